@@ -1,0 +1,4 @@
+// Does nothing: measures the host's dispatch round trip (texmap bench).
+#version 460
+layout(local_size_x = 1) in;
+void main() {}

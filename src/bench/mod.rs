@@ -1,0 +1,200 @@
+//! `texmap bench`: each measurement next to its anchor (the real alternative), measured in the
+//! same run, reported as median, min and max of at least 5 runs and as a ratio. The machine is
+//! shared and noisy, so only the ratio is meaningful.
+//!
+//! A feature adds `pub fn benches(gpu: &Gpu, opts: &BenchOpts) -> Result<Vec<BenchRow>>` in
+//! `src/bench/<feature>.rs` and one line to [`run`].
+
+pub mod noise;
+pub mod sample2d;
+pub mod volume;
+
+use std::time::Instant;
+
+use anyhow::{ensure, Result};
+use serde::Serialize;
+
+use crate::gpu::Gpu;
+
+/// Options shared by all benchmarks.
+#[derive(Debug, Clone)]
+pub struct BenchOpts {
+    /// Repetitions per measurement (at least 5).
+    pub runs: usize,
+    /// Smaller problem sizes, for a quick look.
+    pub quick: bool,
+    /// Only benchmarks whose name contains this.
+    pub filter: Option<String>,
+}
+
+impl Default for BenchOpts {
+    fn default() -> Self {
+        Self {
+            runs: 7,
+            quick: false,
+            filter: None,
+        }
+    }
+}
+
+impl BenchOpts {
+    /// Whether the benchmark `name` is selected.
+    pub fn wants(&self, name: &str) -> bool {
+        self.filter.as_deref().is_none_or(|f| name.contains(f))
+    }
+}
+
+/// Median, minimum and maximum of a set of measurements.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct Stats {
+    /// Median.
+    pub median: f64,
+    /// Smallest.
+    pub min: f64,
+    /// Largest.
+    pub max: f64,
+}
+
+impl Stats {
+    /// Statistics of `samples` (non-empty).
+    pub fn of(samples: &[f64]) -> Self {
+        let mut s = samples.to_vec();
+        s.sort_by(f64::total_cmp);
+        let n = s.len();
+        let median = if n % 2 == 1 {
+            s[n / 2]
+        } else {
+            (s[n / 2 - 1] + s[n / 2]) / 2.0
+        };
+        Self {
+            median,
+            min: s[0],
+            max: s[n - 1],
+        }
+    }
+}
+
+/// Runs `f` `runs` times (after one warm-up run) and returns the statistics of what it returns.
+pub fn measure(runs: usize, mut f: impl FnMut() -> Result<f64>) -> Result<Stats> {
+    ensure!(runs >= 1, "at least one run");
+    f()?;
+    let samples = (0..runs).map(|_| f()).collect::<Result<Vec<f64>>>()?;
+    Ok(Stats::of(&samples))
+}
+
+/// Seconds `f` takes on the host.
+pub fn time_secs(f: impl FnOnce() -> Result<()>) -> Result<f64> {
+    let t = Instant::now();
+    f()?;
+    Ok(t.elapsed().as_secs_f64())
+}
+
+/// One benchmark: a measurement against its anchor.
+#[derive(Debug, Clone, Serialize)]
+pub struct BenchRow {
+    /// What is measured (`sample2d bilinear 2048^2 -> 4096^2`).
+    pub name: String,
+    /// Unit of both values (`Msamp/s`, `us`).
+    pub unit: String,
+    /// Whether a larger value is better (throughput) or worse (latency).
+    pub higher_is_better: bool,
+    /// texmap's measurement.
+    pub value: Stats,
+    /// What it is compared with.
+    pub anchor_name: String,
+    /// The anchor's measurement.
+    pub anchor: Stats,
+    /// The ratio the issue asks for, if any (`1.5` = 1.5x the anchor).
+    pub goal: Option<f64>,
+}
+
+impl BenchRow {
+    /// How many times better than the anchor (medians).
+    pub fn ratio(&self) -> f64 {
+        if self.higher_is_better {
+            self.value.median / self.anchor.median
+        } else {
+            self.anchor.median / self.value.median
+        }
+    }
+
+    /// One line for the report.
+    pub fn text(&self) -> String {
+        let goal = match self.goal {
+            Some(g) => format!(
+                " (goal {g}x: {})",
+                if self.ratio() >= g { "met" } else { "not met" }
+            ),
+            None => String::new(),
+        };
+        format!(
+            "{:<44} {:>10.2} {} [{:.2}..{:.2}]  vs {:<34} {:>10.2} [{:.2}..{:.2}]  ratio {:.2}x{goal}",
+            self.name,
+            self.value.median,
+            self.unit,
+            self.value.min,
+            self.value.max,
+            self.anchor_name,
+            self.anchor.median,
+            self.anchor.min,
+            self.anchor.max,
+            self.ratio()
+        )
+    }
+}
+
+/// The host's own benchmark: an empty dispatch's record + submit + wait round trip against a
+/// bare fence round trip (an empty command buffer).
+pub fn dispatch_round_trip(gpu: &Gpu, opts: &BenchOpts) -> Result<Vec<BenchRow>> {
+    if !opts.wants("dispatch") {
+        return Ok(Vec::new());
+    }
+    let kernel = gpu.kernel("empty", &[])?;
+    let reps = 200;
+    let per_call_us = |f: &mut dyn FnMut() -> Result<()>| -> Result<f64> {
+        let t = Instant::now();
+        for _ in 0..reps {
+            f()?;
+        }
+        Ok(t.elapsed().as_secs_f64() * 1e6 / reps as f64)
+    };
+    let dispatch = measure(opts.runs, || {
+        per_call_us(&mut || {
+            gpu.dispatch(&kernel, &[], &[], [1, 1, 1])?;
+            Ok(())
+        })
+    })?;
+    let fence = measure(opts.runs, || {
+        per_call_us(&mut || {
+            gpu.fence_round_trip()?;
+            Ok(())
+        })
+    })?;
+    Ok(vec![BenchRow {
+        name: "empty dispatch round trip (record+submit+wait)".into(),
+        unit: "us".into(),
+        higher_is_better: false,
+        value: dispatch,
+        anchor_name: "bare fence round trip".into(),
+        anchor: fence,
+        goal: None,
+    }])
+}
+
+/// Runs every selected benchmark.
+pub fn run(
+    gpu: &Gpu,
+    opts: &BenchOpts,
+    mut on_row: impl FnMut(&BenchRow),
+) -> Result<Vec<BenchRow>> {
+    let mut rows = Vec::new();
+    type BenchFn = fn(&Gpu, &BenchOpts) -> Result<Vec<BenchRow>>;
+    let groups: &[BenchFn] = &[dispatch_round_trip];
+    for g in groups {
+        for row in g(gpu, opts)? {
+            on_row(&row);
+            rows.push(row);
+        }
+    }
+    Ok(rows)
+}

@@ -1,0 +1,44 @@
+//! `texmap bench`: every benchmark against its anchor, in one run.
+
+use anyhow::Result;
+
+use super::{CliCtx, Outcome};
+use crate::bench::{self, BenchOpts};
+
+/// Arguments of `texmap bench`.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// Repetitions per measurement (at least 5).
+    #[arg(long, default_value_t = 7, value_parser = clap::value_parser!(u32).range(5..))]
+    pub runs: u32,
+    /// Smaller problem sizes.
+    #[arg(long)]
+    pub quick: bool,
+    /// Only benchmarks whose name contains this.
+    #[arg(long)]
+    pub filter: Option<String>,
+    /// Print JSON at the end.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Runs `texmap bench`.
+pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
+    let gpu = ctx.gpu()?;
+    let opts = BenchOpts {
+        runs: args.runs as usize,
+        quick: args.quick,
+        filter: args.filter.clone(),
+    };
+    println!(
+        "texmap bench on {} (median [min..max] of {} runs; ratios are the figure of merit)",
+        gpu.info().name,
+        opts.runs
+    );
+    let rows = bench::run(&gpu, &opts, |row| println!("{}", row.text()))?;
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&rows)?);
+    }
+    ctx.check_validation(&gpu)?;
+    Ok(Outcome::Success)
+}

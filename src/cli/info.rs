@@ -1,0 +1,96 @@
+//! `texmap info`: the device and every shader's interface.
+
+use anyhow::Result;
+
+use super::{CliCtx, Outcome};
+use crate::shader;
+
+/// Arguments of `texmap info`.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// Print JSON instead of text.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Runs `texmap info`.
+pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
+    let gpu = ctx.gpu()?;
+    let set = ctx.shader_set();
+    let mut shaders = Vec::new();
+    for name in set.compute_shaders()? {
+        let compiled = shader::compile(&set, &name, &[])?;
+        shaders.push((name, compiled.reflection.clone()));
+    }
+    let info = gpu.info();
+    if args.json {
+        let v = serde_json::json!({
+            "device": info,
+            "validation": gpu.validation_enabled(),
+            "shaders": shaders.iter().map(|(n, r)| serde_json::json!({"name": n, "reflection": r})).collect::<Vec<_>>(),
+        });
+        println!("{}", serde_json::to_string_pretty(&v)?);
+    } else {
+        println!("device               {} ({})", info.name, info.device_type);
+        println!("driver               {}", info.driver);
+        println!("api version          {}", info.api_version);
+        println!("conformance version  {}", info.conformance_version);
+        println!("subTexelPrecisionBits {}", info.sub_texel_precision_bits);
+        println!("mipmapPrecisionBits  {}", info.mipmap_precision_bits);
+        println!("subPixelPrecisionBits {}", info.sub_pixel_precision_bits);
+        println!(
+            "max image 2D / 3D    {} / {}",
+            info.max_image_dimension_2d, info.max_image_dimension_3d
+        );
+        println!(
+            "max storage buffer   {} bytes",
+            info.max_storage_buffer_range
+        );
+        println!(
+            "push constants       {} bytes",
+            info.max_push_constants_size
+        );
+        println!(
+            "shared memory        {} bytes",
+            info.max_compute_shared_memory_size
+        );
+        println!(
+            "workgroup            {} invocations, {:?} groups",
+            info.max_compute_work_group_invocations, info.max_compute_work_group_count
+        );
+        println!("subgroup size        {}", info.subgroup_size);
+        println!("max anisotropy       {}", info.max_sampler_anisotropy);
+        println!(
+            "timestamps           {} ({} ns/tick)",
+            info.timestamps, info.timestamp_period_ns
+        );
+        println!(
+            "shaderInt64 {} shaderFloat64 {} bufferInt64Atomics {}",
+            info.shader_int64, info.shader_float64, info.buffer_int64_atomics
+        );
+        println!(
+            "storage image read/write without format: {} / {}",
+            info.storage_image_read_without_format, info.storage_image_write_without_format
+        );
+        let fmts: Vec<String> = info
+            .storage_image_formats
+            .iter()
+            .map(|(f, ok)| format!("{f}:{}", if *ok { "yes" } else { "no" }))
+            .collect();
+        println!("storage-image formats {}", fmts.join(" "));
+        println!(
+            "validation layer     {}",
+            if gpu.validation_enabled() {
+                "on"
+            } else {
+                "off"
+            }
+        );
+        println!();
+        for (name, r) in &shaders {
+            super::shaders::print_reflection(name, r);
+        }
+    }
+    ctx.check_validation(&gpu)?;
+    Ok(Outcome::Success)
+}

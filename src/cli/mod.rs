@@ -1,0 +1,152 @@
+//! The command line: one file per subcommand, each with `Args` and `run`.
+//!
+//! Exit codes: 0 success, 1 a failed comparison or run, 2 bad usage (clap's own).
+
+pub mod bench;
+pub mod compare;
+pub mod conformance;
+pub mod demo;
+pub mod info;
+pub mod noise;
+pub mod sample;
+pub mod shaders;
+pub mod volume;
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use anyhow::{Context, Result};
+use clap::{Parser, Subcommand};
+
+use crate::gpu::{Gpu, GpuOptions};
+
+/// Options accepted before or after any subcommand.
+#[derive(Debug, Clone, clap::Args)]
+pub struct GlobalArgs {
+    /// Use the first Vulkan device whose name contains this (case-insensitive).
+    #[arg(long, global = true, env = "TEXMAP_DEVICE", value_name = "SUBSTRING")]
+    pub device: Option<String>,
+    /// Enable the Khronos validation layer; any validation error fails the command.
+    #[arg(long, global = true, env = "TEXMAP_VALIDATION")]
+    pub validation: bool,
+    /// Load shaders from DIR (laid out like shaders/) instead of the embedded copies.
+    #[arg(long, global = true, env = "TEXMAP_SHADER_DIR", value_name = "DIR")]
+    pub shader_dir: Option<PathBuf>,
+    /// More log output (-v info, -vv debug).
+    #[arg(short, long, global = true, action = clap::ArgAction::Count)]
+    pub verbose: u8,
+}
+
+#[derive(Debug, Parser)]
+#[command(
+    name = "texmap",
+    version,
+    about = "Texture mapping in GLSL compute shaders on Vulkan, held pixel by pixel against a CPU reference"
+)]
+struct Cli {
+    #[command(flatten)]
+    global: GlobalArgs,
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Device, driver, limits and features that matter, and every shader's reflected bindings.
+    Info(info::Args),
+    /// Compile and validate every shader and print its reflected layout.
+    Shaders(shaders::Args),
+    /// Compare two image files.
+    Compare(compare::Args),
+    /// Run the registered conformance cases.
+    Conformance(conformance::Args),
+    /// Run the benchmarks, each against its anchor.
+    Bench(bench::Args),
+    /// Write every figure (GPU and CPU side by side) and an index.html.
+    Demo(demo::Args),
+}
+
+/// What every subcommand gets: the global options and a way to open the GPU.
+pub struct CliCtx {
+    /// The global options.
+    pub global: GlobalArgs,
+}
+
+impl CliCtx {
+    /// The GPU options the global flags ask for.
+    pub fn gpu_options(&self) -> GpuOptions {
+        GpuOptions {
+            validation: self.global.validation,
+            device: self.global.device.clone(),
+            shader_dir: self.global.shader_dir.clone(),
+            ..GpuOptions::default()
+        }
+    }
+
+    /// Opens the GPU.
+    pub fn gpu(&self) -> Result<Gpu> {
+        Gpu::new(&self.gpu_options()).context("cannot open the GPU")
+    }
+
+    /// The shader set the global flags select.
+    pub fn shader_set(&self) -> crate::shader::ShaderSet {
+        crate::shader::ShaderSet::from_option(self.global.shader_dir.as_deref())
+    }
+
+    /// With `--validation`: fails when the layer reported errors.
+    pub fn check_validation(&self, gpu: &Gpu) -> Result<()> {
+        let errors = gpu.take_validation_errors();
+        if errors.is_empty() {
+            return Ok(());
+        }
+        anyhow::bail!(
+            "{} validation errors:\n  {}",
+            errors.len(),
+            errors.join("\n  ")
+        )
+    }
+}
+
+/// How a command ended when it did not fail with an error.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Outcome {
+    /// Exit 0.
+    Success,
+    /// Exit 1: a comparison failed (the command has said which).
+    Failure,
+}
+
+/// Entry point of the `texmap` binary.
+pub fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let level = match cli.global.verbose {
+        0 => "warn",
+        1 => "info",
+        _ => "debug",
+    };
+    env_logger::Builder::from_env(env_logger::Env::default().default_filter_or(level))
+        .format_timestamp(None)
+        .init();
+    let ctx = CliCtx {
+        global: cli.global.clone(),
+    };
+    let result = match &cli.command {
+        Command::Info(a) => info::run(a, &ctx),
+        Command::Shaders(a) => shaders::run(a, &ctx),
+        Command::Compare(a) => compare::run(a, &ctx),
+        Command::Conformance(a) => conformance::run(a, &ctx),
+        Command::Bench(a) => bench::run(a, &ctx),
+        Command::Demo(a) => demo::run(a, &ctx),
+    };
+    match result {
+        Ok(Outcome::Success) => ExitCode::SUCCESS,
+        Ok(Outcome::Failure) => ExitCode::from(1),
+        Err(e) => {
+            eprintln!("texmap: error: {e}");
+            for cause in e.chain().skip(1) {
+                eprintln!("  caused by: {cause}");
+            }
+            ExitCode::from(1)
+        }
+    }
+}

@@ -1,0 +1,157 @@
+//! `texmap demo`: every figure the project can make, GPU and CPU side by side with their
+//! comparison, plus an `index.html` that shows them.
+//!
+//! A feature adds `pub fn figures(gpu: &Gpu, out: &Path) -> Result<Vec<Figure>>` in
+//! `src/demo/<feature>.rs` (writing its PNGs into `out`) and one line to [`run`].
+
+pub mod noise;
+pub mod procedural;
+pub mod sample2d;
+pub mod volume;
+
+use std::path::Path;
+
+use anyhow::{Context, Result};
+
+use crate::compare::{Comparison, Field};
+use crate::gpu::Gpu;
+
+/// One image of a figure.
+#[derive(Debug, Clone)]
+pub struct Panel {
+    /// Caption under the image ("GPU", "CPU reference", "error mask").
+    pub label: String,
+    /// File name relative to the output folder.
+    pub file: String,
+}
+
+/// One figure of the demo.
+#[derive(Debug, Clone)]
+pub struct Figure {
+    /// Short id, also the file-name prefix (`procedural-uv-grid`).
+    pub id: String,
+    /// Title ("Abb. 7: a latitude/longitude grid texture").
+    pub title: String,
+    /// What it shows and how it was made.
+    pub caption: String,
+    /// Its images, left to right.
+    pub panels: Vec<Panel>,
+    /// GPU vs CPU verdict, when the figure has one.
+    pub comparison: Option<Comparison>,
+    /// GPU time of the op that made it, in milliseconds.
+    pub gpu_ms: Option<f64>,
+}
+
+/// Saves `field` as `out/<file>` and returns its panel.
+pub fn save_field(out: &Path, file: &str, label: &str, field: &Field) -> Result<Panel> {
+    let path = out.join(file);
+    crate::compare::field_image(field)
+        .save(&path)
+        .with_context(|| format!("cannot write {}", path.display()))?;
+    Ok(Panel {
+        label: label.to_string(),
+        file: file.to_string(),
+    })
+}
+
+/// The standard trio for a compared figure: GPU, CPU reference and error mask, saved as
+/// `<id>-gpu.png`, `<id>-cpu.png`, `<id>-mask.png`.
+pub fn compared_panels(
+    out: &Path,
+    id: &str,
+    gpu: &Field,
+    reference: &Field,
+    cmp: &Comparison,
+) -> Result<Vec<Panel>> {
+    let mut panels = vec![
+        save_field(out, &format!("{id}-gpu.png"), "GPU (GLSL compute)", gpu)?,
+        save_field(out, &format!("{id}-cpu.png"), "CPU reference", reference)?,
+    ];
+    let mask = crate::compare::mask_image(cmp);
+    let file = format!("{id}-mask.png");
+    mask.save(out.join(&file))
+        .with_context(|| format!("cannot write {}", out.join(&file).display()))?;
+    panels.push(Panel {
+        label: "error mask (green: within tolerance)".into(),
+        file,
+    });
+    Ok(panels)
+}
+
+/// Makes every figure into `out`, writes `out/index.html`, and returns the figures.
+pub fn run(gpu: &Gpu, out: &Path) -> Result<Vec<Figure>> {
+    std::fs::create_dir_all(out)
+        .with_context(|| format!("cannot create output folder {}", out.display()))?;
+    let mut figures = Vec::new();
+    figures.extend(procedural::figures(gpu, out).context("procedural figures")?);
+    write_index(gpu, out, &figures)?;
+    Ok(figures)
+}
+
+fn html_escape(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
+}
+
+fn write_index(gpu: &Gpu, out: &Path, figures: &[Figure]) -> Result<()> {
+    let mut h = String::new();
+    h.push_str("<!doctype html>\n<html><head><meta charset=\"utf-8\"><title>texmap demo</title>\n");
+    h.push_str(
+        "<style>body{font-family:sans-serif;max-width:1400px;margin:auto;background:#fafafa}\
+         figure{display:inline-block;margin:4px;text-align:center}\
+         img{image-rendering:pixelated;max-width:420px;max-height:420px;border:1px solid #ccc;background:#888}\
+         .pass{color:#070}.fail{color:#b00}section{margin:2em 0;padding:1em;background:#fff}\
+         table{border-collapse:collapse}td,th{border:1px solid #ccc;padding:2px 8px}</style></head><body>\n",
+    );
+    h.push_str(&format!(
+        "<h1>texmap demo</h1><p>GLSL compute shaders on <b>{}</b> ({}) next to the CPU reference in Rust.</p>\n",
+        html_escape(&gpu.info().name),
+        html_escape(&gpu.info().driver)
+    ));
+    h.push_str("<table><tr><th>figure</th><th>verdict</th><th>GPU ms</th></tr>\n");
+    for f in figures {
+        let verdict = match &f.comparison {
+            Some(c) if c.passed => "<span class=pass>PASS</span>".to_string(),
+            Some(_) => "<span class=fail>FAIL</span>".to_string(),
+            None => "-".to_string(),
+        };
+        let ms = f
+            .gpu_ms
+            .map(|m| format!("{m:.2}"))
+            .unwrap_or_else(|| "-".into());
+        h.push_str(&format!(
+            "<tr><td><a href=\"#{id}\">{t}</a></td><td>{verdict}</td><td>{ms}</td></tr>\n",
+            id = html_escape(&f.id),
+            t = html_escape(&f.title)
+        ));
+    }
+    h.push_str("</table>\n");
+    for f in figures {
+        h.push_str(&format!(
+            "<section id=\"{}\"><h2>{}</h2><p>{}</p>\n",
+            html_escape(&f.id),
+            html_escape(&f.title),
+            html_escape(&f.caption)
+        ));
+        for p in &f.panels {
+            h.push_str(&format!(
+                "<figure><img src=\"{}\" alt=\"{}\"><figcaption>{}</figcaption></figure>\n",
+                html_escape(&p.file),
+                html_escape(&p.label),
+                html_escape(&p.label)
+            ));
+        }
+        if let Some(c) = &f.comparison {
+            h.push_str(&format!(
+                "<p><code>{}</code></p>\n",
+                html_escape(&c.to_string())
+            ));
+        }
+        h.push_str("</section>\n");
+    }
+    h.push_str("</body></html>\n");
+    let path = out.join("index.html");
+    std::fs::write(&path, h).with_context(|| format!("cannot write {}", path.display()))
+}

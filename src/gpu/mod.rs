@@ -1,0 +1,529 @@
+//! The thin Vulkan host: it uploads, dispatches, reads back. It knows nothing of features.
+//!
+//! One file per Vulkan concept: [`instance`](self) (loader, layers, messenger), `device`
+//! (selection, features, limits), `memory` (buffers, images, samplers by intent), `command`
+//! (one-shot submission, fence timeout, timestamps), `pipeline` (pipelines from reflection,
+//! binding checks), `debug` (validation messages collected), `conv` (Vulkan structures).
+//!
+//! ```no_run
+//! # fn main() -> anyhow::Result<()> {
+//! use texmap::gpu::{Binding, Gpu, GpuOptions};
+//! let gpu = Gpu::new(&GpuOptions::from_env())?;
+//! let kernel = gpu.kernel("procedural", &[])?;
+//! let out = gpu.create_buffer(&texmap::gpu::BufferDesc::storage("out", 4 * 64 * 64))?;
+//! // gpu.dispatch_threads(&kernel, &[Binding::Buffer(0, &out)], bytemuck::bytes_of(&params), [64, 64, 1])?;
+//! let texels: Vec<u32> = gpu.read_buffer(&out)?;
+//! # Ok(()) }
+//! ```
+
+mod command;
+pub mod conv;
+mod debug;
+mod device;
+mod instance;
+mod memory;
+pub mod ops;
+mod pipeline;
+
+use std::collections::HashMap;
+use std::path::PathBuf;
+use std::sync::{Arc, Mutex};
+use std::time::Duration;
+
+use ash::vk;
+use bytemuck::Pod;
+
+pub use command::SubmitStats;
+pub use device::DeviceInfo;
+pub use memory::{Buffer, BufferDesc, Image, ImageDesc, ImageDim, MemoryIntent, Sampler};
+pub use pipeline::{Binding, Kernel};
+
+use crate::shader::{ShaderError, ShaderSet};
+use device::DeviceShared;
+
+/// Host-side failures. Each names what failed and, where a user can act, how.
+#[derive(Debug, thiserror::Error)]
+pub enum GpuError {
+    /// The Vulkan loader library could not be opened.
+    #[error(
+        "no Vulkan loader ({0}); install one with `tools/setup.sh` \
+         (Debian: libvulkan1 and mesa-vulkan-drivers for lavapipe)"
+    )]
+    NoLoader(String),
+    /// No usable device; the text lists every device passed over and why.
+    #[error(
+        "no usable Vulkan device: {0}; install lavapipe with `tools/setup.sh` \
+         (Debian: mesa-vulkan-drivers), or pick another with --device"
+    )]
+    NoDevice(String),
+    /// A Vulkan call returned an error.
+    #[error("{call} failed: {result}")]
+    Vk {
+        /// The Vulkan function.
+        call: &'static str,
+        /// Its result code.
+        result: vk::Result,
+    },
+    /// GPU memory could not be allocated.
+    #[error("GPU memory for {name}: {message}")]
+    Alloc {
+        /// The resource's debug name.
+        name: String,
+        /// The allocator's message.
+        message: String,
+    },
+    /// A submission did not finish in time.
+    #[error("the GPU did not finish {what} within {timeout:?} (a hung or runaway dispatch)")]
+    Timeout {
+        /// What was submitted.
+        what: String,
+        /// The timeout.
+        timeout: Duration,
+    },
+    /// Host bindings disagree with the shader's reflection.
+    #[error("shader {shader}: {message}")]
+    Binding {
+        /// Shader name.
+        shader: String,
+        /// What disagrees (set, binding, types, sizes).
+        message: String,
+    },
+    /// The shader did not compile or reflect.
+    #[error(transparent)]
+    Shader(#[from] ShaderError),
+    /// A request the host refuses (sizes, limits).
+    #[error("{0}")]
+    Invalid(String),
+    /// A previous submission timed out; the device cannot be trusted any more.
+    #[error("the GPU is unusable after an earlier timeout")]
+    Poisoned,
+}
+
+/// `.vk("vkCall")` turns an `ash` result into a [`GpuError::Vk`] naming the call.
+pub(crate) trait VkResultExt<T> {
+    fn vk(self, call: &'static str) -> Result<T, GpuError>;
+}
+
+impl<T> VkResultExt<T> for Result<T, vk::Result> {
+    fn vk(self, call: &'static str) -> Result<T, GpuError> {
+        self.map_err(|result| GpuError::Vk { call, result })
+    }
+}
+
+/// How to open the GPU.
+#[derive(Debug, Clone)]
+pub struct GpuOptions {
+    /// Enable the Khronos validation layer (when installed) and collect its messages.
+    pub validation: bool,
+    /// Pick the first device whose name contains this (case-insensitive).
+    pub device: Option<String>,
+    /// Load shaders from this directory instead of the embedded copies.
+    pub shader_dir: Option<PathBuf>,
+    /// How long a submission may take before it is an error.
+    pub timeout: Duration,
+}
+
+impl Default for GpuOptions {
+    fn default() -> Self {
+        Self {
+            validation: false,
+            device: None,
+            shader_dir: None,
+            timeout: Duration::from_secs(120),
+        }
+    }
+}
+
+impl GpuOptions {
+    /// Defaults overridden by `TEXMAP_VALIDATION=1`, `TEXMAP_DEVICE`, `TEXMAP_SHADER_DIR`.
+    pub fn from_env() -> Self {
+        let env = |k: &str| std::env::var(k).ok().filter(|v| !v.is_empty());
+        Self {
+            validation: env("TEXMAP_VALIDATION").is_some_and(|v| v != "0"),
+            device: env("TEXMAP_DEVICE"),
+            shader_dir: env("TEXMAP_SHADER_DIR").map(PathBuf::from),
+            ..Self::default()
+        }
+    }
+}
+
+type KernelKey = (String, Vec<(String, String)>);
+
+/// An open device with its queue, allocator, submitter and pipeline cache. `Sync`: tests share
+/// one across threads; submissions are serialised.
+pub struct Gpu {
+    submitter: Mutex<Option<command::Submitter>>,
+    kernels: Mutex<HashMap<KernelKey, Arc<Kernel>>>,
+    shaders: ShaderSet,
+    timeout: Duration,
+    shared: Arc<DeviceShared>,
+}
+
+impl Gpu {
+    /// Opens the loader, the instance (with validation if asked) and the chosen device.
+    pub fn new(opts: &GpuOptions) -> Result<Self, GpuError> {
+        let shared = Arc::new(DeviceShared::new(opts.validation, opts.device.as_deref())?);
+        let submitter = command::Submitter::new(&shared)?;
+        Ok(Self {
+            submitter: Mutex::new(Some(submitter)),
+            kernels: Mutex::default(),
+            shaders: ShaderSet::from_option(opts.shader_dir.as_deref()),
+            timeout: opts.timeout,
+            shared,
+        })
+    }
+
+    /// The device's identity, limits and features.
+    pub fn info(&self) -> &DeviceInfo {
+        &self.shared.info
+    }
+
+    /// Whether the validation layer is active.
+    pub fn validation_enabled(&self) -> bool {
+        self.shared.instance.validation
+    }
+
+    /// Takes (and clears) the validation errors reported so far.
+    pub fn take_validation_errors(&self) -> Vec<String> {
+        self.shared.instance.sink.take_errors()
+    }
+
+    /// Takes (and clears) the validation warnings reported so far.
+    pub fn take_validation_warnings(&self) -> Vec<String> {
+        self.shared.instance.sink.take_warnings()
+    }
+
+    /// Where this GPU's shaders come from.
+    pub fn shaders(&self) -> &ShaderSet {
+        &self.shaders
+    }
+
+    /// The pipeline of `shaders/<name>.comp` compiled with `defines`, built once and cached.
+    pub fn kernel(&self, name: &str, defines: &[(&str, String)]) -> Result<Arc<Kernel>, GpuError> {
+        let defines: Vec<(String, String)> = defines
+            .iter()
+            .map(|(k, v)| (k.to_string(), v.clone()))
+            .collect();
+        let key = (name.to_string(), defines);
+        if let Some(k) = self.kernels.lock().unwrap().get(&key) {
+            return Ok(k.clone());
+        }
+        let compiled = crate::shader::compile(&self.shaders, name, &key.1)?;
+        let kernel = Arc::new(Kernel::new(&self.shared, compiled)?);
+        self.kernels.lock().unwrap().insert(key, kernel.clone());
+        Ok(kernel)
+    }
+
+    /// Creates a buffer as described.
+    pub fn create_buffer(&self, desc: &BufferDesc) -> Result<Buffer, GpuError> {
+        Buffer::new(&self.shared, desc)
+    }
+
+    /// A GPU-only buffer with `usage` holding `data` (copied through a staging buffer).
+    pub fn upload_buffer<T: Pod>(
+        &self,
+        name: &str,
+        usage: vk::BufferUsageFlags,
+        data: &[T],
+    ) -> Result<Buffer, GpuError> {
+        let bytes: &[u8] = bytemuck::cast_slice(data);
+        let buf = self.create_buffer(&BufferDesc {
+            name: name.to_string(),
+            size: bytes.len().max(4) as u64,
+            usage,
+            intent: MemoryIntent::GpuOnly,
+        })?;
+        self.write_buffer(&buf, data)?;
+        Ok(buf)
+    }
+
+    /// Copies `data` into the start of `buf` through a staging buffer.
+    pub fn write_buffer<T: Pod>(&self, buf: &Buffer, data: &[T]) -> Result<(), GpuError> {
+        let bytes: &[u8] = bytemuck::cast_slice(data);
+        if bytes.is_empty() {
+            return Ok(());
+        }
+        if bytes.len() as u64 > buf.size() {
+            return Err(GpuError::Invalid(format!(
+                "write of {} bytes into buffer {} of {}",
+                bytes.len(),
+                buf.desc().name,
+                buf.size()
+            )));
+        }
+        let mut staging = self.create_buffer(&BufferDesc {
+            name: format!("{} upload", buf.desc().name),
+            size: bytes.len() as u64,
+            usage: vk::BufferUsageFlags::TRANSFER_SRC,
+            intent: MemoryIntent::CpuToGpu,
+        })?;
+        staging
+            .mapped_mut()
+            .ok_or_else(|| GpuError::Invalid("upload buffer is not host-visible".into()))?
+            .copy_from_slice(bytes);
+        let region = [vk::BufferCopy {
+            src_offset: 0,
+            dst_offset: 0,
+            size: bytes.len() as u64,
+        }];
+        self.submit("buffer upload", false, |dev, cmd| {
+            // SAFETY: both buffers are live and large enough for `region`.
+            unsafe { dev.cmd_copy_buffer(cmd, staging.raw, buf.raw, &region) }
+        })?;
+        Ok(())
+    }
+
+    /// Reads the whole of `buf` back as `T`s (its size must be a multiple of `size_of::<T>()`).
+    pub fn read_buffer<T: Pod>(&self, buf: &Buffer) -> Result<Vec<T>, GpuError> {
+        let size = buf.size();
+        let staging = self.create_buffer(&BufferDesc {
+            name: format!("{} readback", buf.desc().name),
+            size,
+            usage: vk::BufferUsageFlags::TRANSFER_DST,
+            intent: MemoryIntent::GpuToCpu,
+        })?;
+        let region = [vk::BufferCopy {
+            src_offset: 0,
+            dst_offset: 0,
+            size,
+        }];
+        self.submit("buffer readback", false, |dev, cmd| {
+            // SAFETY: both buffers are live and `size` bytes long.
+            unsafe { dev.cmd_copy_buffer(cmd, buf.raw, staging.raw, &region) }
+        })?;
+        let bytes = staging
+            .mapped()
+            .ok_or_else(|| GpuError::Invalid("readback buffer is not host-visible".into()))?;
+        let elem = std::mem::size_of::<T>();
+        if bytes.len() % elem != 0 {
+            return Err(GpuError::Invalid(format!(
+                "buffer {} of {} bytes is not a whole number of {elem}-byte elements",
+                buf.desc().name,
+                bytes.len()
+            )));
+        }
+        // pod_collect_to_vec copes with the mapped pointer's alignment.
+        Ok(bytemuck::pod_collect_to_vec(bytes))
+    }
+
+    /// Creates an image as described and moves it to `GENERAL` layout.
+    pub fn create_image(&self, desc: &ImageDesc) -> Result<Image, GpuError> {
+        let image = Image::new(&self.shared, desc)?;
+        let barrier = [vk::ImageMemoryBarrier::default()
+            .old_layout(vk::ImageLayout::UNDEFINED)
+            .new_layout(vk::ImageLayout::GENERAL)
+            .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+            .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+            .image(image.raw)
+            .subresource_range(conv::color_range(desc.mip_levels.max(1)))
+            .dst_access_mask(vk::AccessFlags::MEMORY_READ | vk::AccessFlags::MEMORY_WRITE)];
+        self.submit("image layout", false, |dev, cmd| {
+            // SAFETY: the image is live; the transition covers all its levels.
+            unsafe {
+                dev.cmd_pipeline_barrier(
+                    cmd,
+                    vk::PipelineStageFlags::TOP_OF_PIPE,
+                    vk::PipelineStageFlags::ALL_COMMANDS,
+                    vk::DependencyFlags::empty(),
+                    &[],
+                    &[],
+                    &barrier,
+                )
+            }
+        })?;
+        Ok(image)
+    }
+
+    fn level_bytes(&self, image: &Image, level: u32) -> Result<(usize, [u32; 3]), GpuError> {
+        let desc = image.desc();
+        if level >= desc.mip_levels.max(1) {
+            return Err(GpuError::Invalid(format!(
+                "image {}: level {level} of {}",
+                desc.name,
+                desc.mip_levels.max(1)
+            )));
+        }
+        let e = image.level_extent(level);
+        let texel = conv::texel_size(desc.format).unwrap_or(4);
+        Ok((texel * e[0] as usize * e[1] as usize * e[2] as usize, e))
+    }
+
+    fn image_copy(image: &Image, level: u32, e: [u32; 3]) -> [vk::BufferImageCopy; 1] {
+        let _ = image;
+        [vk::BufferImageCopy {
+            buffer_offset: 0,
+            buffer_row_length: 0,
+            buffer_image_height: 0,
+            image_subresource: vk::ImageSubresourceLayers {
+                aspect_mask: vk::ImageAspectFlags::COLOR,
+                mip_level: level,
+                base_array_layer: 0,
+                layer_count: 1,
+            },
+            image_offset: vk::Offset3D::default(),
+            image_extent: vk::Extent3D {
+                width: e[0],
+                height: e[1],
+                depth: e[2],
+            },
+        }]
+    }
+
+    /// Fills mip `level` of `image` with tightly packed texels (x fastest, then y, then z).
+    pub fn upload_image(&self, image: &Image, level: u32, bytes: &[u8]) -> Result<(), GpuError> {
+        let (len, e) = self.level_bytes(image, level)?;
+        if bytes.len() != len {
+            return Err(GpuError::Invalid(format!(
+                "image {} level {level}: {} bytes given, {len} needed",
+                image.desc().name,
+                bytes.len()
+            )));
+        }
+        let mut staging = self.create_buffer(&BufferDesc {
+            name: format!("{} upload", image.desc().name),
+            size: len as u64,
+            usage: vk::BufferUsageFlags::TRANSFER_SRC,
+            intent: MemoryIntent::CpuToGpu,
+        })?;
+        staging.mapped_mut().unwrap().copy_from_slice(bytes);
+        let region = Self::image_copy(image, level, e);
+        self.submit("image upload", false, |dev, cmd| {
+            // SAFETY: image in GENERAL layout; region within the level.
+            unsafe {
+                dev.cmd_copy_buffer_to_image(
+                    cmd,
+                    staging.raw,
+                    image.raw,
+                    vk::ImageLayout::GENERAL,
+                    &region,
+                )
+            }
+        })?;
+        Ok(())
+    }
+
+    /// Reads mip `level` of `image` back, tightly packed.
+    pub fn read_image(&self, image: &Image, level: u32) -> Result<Vec<u8>, GpuError> {
+        let (len, e) = self.level_bytes(image, level)?;
+        let staging = self.create_buffer(&BufferDesc {
+            name: format!("{} readback", image.desc().name),
+            size: len as u64,
+            usage: vk::BufferUsageFlags::TRANSFER_DST,
+            intent: MemoryIntent::GpuToCpu,
+        })?;
+        let region = Self::image_copy(image, level, e);
+        self.submit("image readback", false, |dev, cmd| {
+            // SAFETY: image in GENERAL layout; region within the level.
+            unsafe {
+                dev.cmd_copy_image_to_buffer(
+                    cmd,
+                    image.raw,
+                    vk::ImageLayout::GENERAL,
+                    staging.raw,
+                    &region,
+                )
+            }
+        })?;
+        Ok(staging.mapped().unwrap().to_vec())
+    }
+
+    /// Creates a `VkSampler` from `info`.
+    pub fn create_sampler(
+        &self,
+        info: &vk::SamplerCreateInfo<'_>,
+        name: &str,
+    ) -> Result<Sampler, GpuError> {
+        if info.anisotropy_enable != 0 && self.info().max_sampler_anisotropy == 0.0 {
+            return Err(GpuError::Invalid(format!(
+                "sampler {name}: anisotropy is not supported by {}",
+                self.info().name
+            )));
+        }
+        Sampler::new(&self.shared, info, name)
+    }
+
+    /// Runs `kernel` over `groups` workgroups with `bindings` (set 0) and `push` constants, and
+    /// waits. Bindings and push size are checked against the shader's reflection first.
+    pub fn dispatch(
+        &self,
+        kernel: &Kernel,
+        bindings: &[Binding<'_>],
+        push: &[u8],
+        groups: [u32; 3],
+    ) -> Result<SubmitStats, GpuError> {
+        kernel.check(bindings, push)?;
+        let max = self.info().max_compute_work_group_count;
+        if (0..3).any(|i| groups[i] > max[i]) || groups.contains(&0) {
+            return Err(GpuError::Invalid(format!(
+                "shader {}: {groups:?} workgroups, the device allows 1..={max:?}",
+                kernel.name()
+            )));
+        }
+        let (pool, set) = kernel.make_set(bindings)?;
+        let result = self.submit(kernel.name(), true, |dev, cmd| {
+            // SAFETY: pipeline, layout and set belong to this device and match each other
+            // (checked above); push size equals the declared range.
+            unsafe {
+                dev.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::COMPUTE, kernel.pipeline);
+                dev.cmd_bind_descriptor_sets(
+                    cmd,
+                    vk::PipelineBindPoint::COMPUTE,
+                    kernel.pipeline_layout,
+                    0,
+                    &[set],
+                    &[],
+                );
+                if !push.is_empty() {
+                    dev.cmd_push_constants(
+                        cmd,
+                        kernel.pipeline_layout,
+                        vk::ShaderStageFlags::COMPUTE,
+                        0,
+                        push,
+                    );
+                }
+                dev.cmd_dispatch(cmd, groups[0], groups[1], groups[2]);
+            }
+        });
+        // SAFETY: the submission has completed (or the device is poisoned and never reused).
+        unsafe { self.shared.device.destroy_descriptor_pool(pool, None) };
+        result
+    }
+
+    /// [`dispatch`](Self::dispatch) with enough workgroups to cover `threads` invocations;
+    /// the shader must bounds-check its invocation id.
+    pub fn dispatch_threads(
+        &self,
+        kernel: &Kernel,
+        bindings: &[Binding<'_>],
+        push: &[u8],
+        threads: [u32; 3],
+    ) -> Result<SubmitStats, GpuError> {
+        let wg = kernel.workgroup_size();
+        let groups = [0, 1, 2].map(|i| threads[i].div_ceil(wg[i].max(1)));
+        self.dispatch(kernel, bindings, push, groups)
+    }
+
+    /// Submits and waits for an empty command buffer: the bare fence round trip.
+    pub fn fence_round_trip(&self) -> Result<Duration, GpuError> {
+        let mut guard = self.submitter.lock().unwrap();
+        let sub = guard.as_mut().ok_or(GpuError::Poisoned)?;
+        sub.fence_round_trip(self.timeout)
+    }
+
+    fn submit(
+        &self,
+        what: &str,
+        timed: bool,
+        record: impl FnOnce(&ash::Device, vk::CommandBuffer),
+    ) -> Result<SubmitStats, GpuError> {
+        let mut guard = self.submitter.lock().unwrap();
+        let sub = guard.as_mut().ok_or(GpuError::Poisoned)?;
+        let result = sub.submit(what, self.timeout, timed, record);
+        if let Err(GpuError::Timeout { .. }) = &result {
+            // The command buffer may still be executing: never touch it again.
+            std::mem::forget(guard.take());
+        }
+        result
+    }
+}

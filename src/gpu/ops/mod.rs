@@ -1,0 +1,8 @@
+//! GPU operations, one per feature: upload, bind, dispatch, read back. No feature logic lives
+//! here beyond what the shader needs to be driven.
+
+pub mod bake;
+pub mod noise;
+pub mod procedural;
+pub mod sample2d;
+pub mod volume;

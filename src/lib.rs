@@ -1,0 +1,19 @@
+//! texmap: texture mapping in GLSL compute shaders on Vulkan, held pixel by pixel against a CPU
+//! reference in Rust.
+//!
+//! Layout: [`gpu`] is the thin Vulkan host, [`shader`] the GLSL toolchain (glslang + naga
+//! reflection), `shaders/` (embedded) the GPU implementation, [`reference`] the CPU reference,
+//! [`compare`] the comparison harness, [`cases`] the registry of named conformance cases shared by
+//! the tests and `texmap conformance`. Each feature carries one name through all of them.
+
+pub mod bench;
+pub mod cases;
+pub mod cli;
+pub mod compare;
+pub mod demo;
+pub mod gpu;
+pub mod params;
+pub mod points;
+pub mod reference;
+pub mod shader;
+pub mod texture;

@@ -1,0 +1,5 @@
+//! The `texmap` command line (see `texmap --help`).
+
+fn main() -> std::process::ExitCode {
+    texmap::cli::main()
+}

@@ -1,0 +1,8 @@
+//! The CPU reference: each feature written from the spec in f64, no `unsafe`, no GPU types.
+
+pub mod bake;
+pub mod noise;
+pub mod procedural;
+pub mod sample2d;
+pub mod sampler;
+pub mod volume;

@@ -1,0 +1,887 @@
+//! The CPU reference sampler for 2D textures and volumes, written from the Vulkan spec
+//! (chapter Textures) and the seed's formulas: texel-space position, wrap, weights, and for
+//! every sample the interval `[lo, hi]` a correct implementation may return (the Khronos CTS
+//! `tcuTexLookupVerifier` approach).
+//!
+//! The arithmetic the result is defined by is in [`crate::params::sampler`]. Values are f64;
+//! RGBA8 unorm texels with nearest or fixed-point weights are summed as integers times dyadic
+//! weights (exact in f64) and divided by 255 once, so the value is the exact rational result
+//! rounded once.
+
+use anyhow::{ensure, Result};
+
+use crate::params::sampler::{
+    Convention, Filter, Origin, SamplerParams, Wrap, MAX_SUBTEXEL_BITS, POSITION_LIMIT,
+};
+use crate::texture::{Format, Texture2D, Volume};
+
+/// Unit roundoff of f32 (half an ulp of 1).
+pub const F32_U: f64 = 1.0 / 16_777_216.0;
+
+/// Texel access for the reference sampler, the same for 2D textures (z = 0) and volumes.
+pub trait TexelSource {
+    /// Size in texels (2D: depth 1).
+    fn size(&self) -> [u32; 3];
+    /// Texel format.
+    fn format(&self) -> Format;
+    /// Texel as linear normalised RGBA (missing channels g = b = 0, a = 1).
+    fn texel(&self, i: [u32; 3]) -> [f64; 4];
+    /// Texel as 8-bit integers, for unorm8 formats.
+    fn texel_unorm8(&self, i: [u32; 3]) -> Option<[u32; 4]>;
+}
+
+impl TexelSource for Texture2D {
+    fn size(&self) -> [u32; 3] {
+        [self.width, self.height, 1]
+    }
+    fn format(&self) -> Format {
+        self.format
+    }
+    fn texel(&self, i: [u32; 3]) -> [f64; 4] {
+        Texture2D::texel(self, i[0], i[1])
+    }
+    fn texel_unorm8(&self, i: [u32; 3]) -> Option<[u32; 4]> {
+        Texture2D::texel_unorm8(self, i[0], i[1])
+    }
+}
+
+impl TexelSource for Volume {
+    fn size(&self) -> [u32; 3] {
+        self.size
+    }
+    fn format(&self) -> Format {
+        self.format
+    }
+    fn texel(&self, i: [u32; 3]) -> [f64; 4] {
+        Volume::texel(self, i[0], i[1], i[2])
+    }
+    fn texel_unorm8(&self, i: [u32; 3]) -> Option<[u32; 4]> {
+        Volume::texel_unorm8(self, i[0], i[1], i[2])
+    }
+}
+
+/// One sample: the reference value and the interval a correct implementation may return.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Sample {
+    /// The value as the spec defines it (exact arithmetic, rounded once to f64).
+    pub value: [f64; 4],
+    /// Lower bound per channel.
+    pub lo: [f64; 4],
+    /// Upper bound per channel.
+    pub hi: [f64; 4],
+}
+
+/// What an implementation is allowed to get wrong, for [`Reference::bounds`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Precision {
+    /// Error of the texel-space position in f32 ulps of `max(|x|, n)` (an f32 sampler computes
+    /// `u * n - 0.5` in two roundings: 1 ulp each at most).
+    pub coord_ulps: f64,
+    /// The implementation's sub-texel precision: weights may be any neighbouring value on a
+    /// `2^-bits` grid (0: exact weights).
+    pub subtexel_bits: u32,
+    /// Absolute slack on the result (result quantisation, decode error), normalised units.
+    pub value_abs: f64,
+    /// Slack relative to the largest texel magnitude (arithmetic rounding).
+    pub value_rel: f64,
+}
+
+impl Precision {
+    /// An f32 implementation of `params`' own arithmetic, storing f32 results: f32 coordinates
+    /// (2 ulps), `params`' weights, f32 filtering error (see [`f32_filter_error`]).
+    pub fn f32_sampler(params: &SamplerParams, dims: usize) -> Self {
+        let filter = params.filter().unwrap_or(Filter::Linear);
+        Self {
+            coord_ulps: 2.0,
+            subtexel_bits: params.subtexel_bits,
+            value_abs: 0.0,
+            value_rel: f32_filter_error(filter, dims),
+        }
+    }
+}
+
+/// Relative error bound (times the largest texel magnitude) of filtering in f32 with weights
+/// and texels rounded to f32: a separable sum of m taps per axis costs (m + 2) roundings per
+/// axis stage (texel or weight rounding, m products and sums), scaled by the weights' L1 norm
+/// per axis (1 for non-negative weights, at most 5/4 for Catmull-Rom). One rounding is added
+/// for the final store.
+pub fn f32_filter_error(filter: Filter, dims: usize) -> f64 {
+    let m = filter.taps() as f64;
+    let l1: f64 = if filter == Filter::Bicubic { 1.25 } else { 1.0 };
+    let stages = dims as f64 * (m + 2.0) + 1.0;
+    stages * F32_U * l1.powi(dims as i32)
+}
+
+/// Wraps texel index `i` on an axis of `n` texels; `None` is the border.
+pub fn wrap_index(i: i64, n: u32, wrap: Wrap) -> Option<u32> {
+    let n = n as i64;
+    let mirror = |k: i64| if k >= 0 { k } else { -(1 + k) };
+    let r = match wrap {
+        Wrap::Repeat => i.rem_euclid(n),
+        Wrap::MirroredRepeat => (n - 1) - mirror(i.rem_euclid(2 * n) - n),
+        Wrap::ClampToEdge => i.clamp(0, n - 1),
+        Wrap::ClampToBorder => {
+            if i < 0 || i >= n {
+                return None;
+            }
+            i
+        }
+        Wrap::MirrorClampToEdge => mirror(i).clamp(0, n - 1),
+    };
+    Some(r as u32)
+}
+
+/// The texel-space position of normalised coordinate `s` on an axis of `n` texels, flipped
+/// for the lower-left origin (`(1 - s) * n`), clamped to `POSITION_LIMIT`.
+pub fn texel_position(s: f32, n: u32, flip: bool) -> f64 {
+    let n = n as f64;
+    let x = if flip { n - s as f64 * n } else { s as f64 * n };
+    x.clamp(-POSITION_LIMIT, POSITION_LIMIT)
+}
+
+/// Catmull-Rom weights at fraction `a` for taps `i0 - 1 .. i0 + 2`, evaluated as specified.
+pub fn catmull_rom(a: f64) -> [f64; 4] {
+    let w0 = ((-0.5 * a + 1.0) * a - 0.5) * a;
+    let w2 = ((-1.5 * a + 2.0) * a + 0.5) * a;
+    let w3 = (0.5 * a - 0.5) * a * a;
+    let w1 = 1.0 - w0 - w2 - w3;
+    [w0, w1, w2, w3]
+}
+
+/// The seed's Hermite weight `3a^2 - 2a^3`, evaluated as specified.
+pub fn hermite(a: f64) -> f64 {
+    a * a * (3.0 - 2.0 * a)
+}
+
+/// Rounds weight `w` to `bits` fraction bits (half up), as an integer numerator.
+fn fixed(w: f64, bits: u32) -> f64 {
+    (w * (1u32 << bits) as f64 + 0.5).floor()
+}
+
+/// The taps of one axis: wrapped indices and weights.
+#[derive(Clone, Copy, Debug)]
+struct Taps {
+    idx: [Option<u32>; 4],
+    w: [f64; 4],
+    count: usize,
+}
+
+/// A candidate for the bounds on one axis: a first tap and the interval of its fraction.
+#[derive(Clone, Copy, Debug)]
+struct Candidate {
+    idx: [Option<u32>; 4],
+    count: usize,
+    /// Per-tap weight intervals (2-tap filters use only tap 1's and derive tap 0 = 1 - w1).
+    w_lo: [f64; 4],
+    w_hi: [f64; 4],
+}
+
+/// Bounds bookkeeping for one axis.
+enum AxisBounds {
+    /// Few enough candidate positions to evaluate each.
+    Resolved(Vec<Candidate>),
+    /// The position is too uncertain: any texel in `support` may contribute.
+    Unresolved(Vec<Option<u32>>),
+}
+
+/// The reference sampler for one texture and one sampler description.
+pub struct Reference<'a, T: TexelSource> {
+    src: &'a T,
+    dims: usize,
+    size: [u32; 3],
+    filter: Filter,
+    wraps: [Wrap; 3],
+    flip_v: bool,
+    corner: bool,
+    bits: u32,
+    /// Border colour as the format reads it (missing channels replaced, unorm8 quantised).
+    border: [f64; 4],
+    border_unorm8: Option<[u32; 4]>,
+    /// Exact integer path: unorm8 texels with nearest or fixed-point weights.
+    integer: bool,
+    /// Per channel min and max over every texel (and the border if any axis can reach it).
+    global: ([f64; 4], [f64; 4]),
+    max_abs: f64,
+}
+
+impl<'a, T: TexelSource> Reference<'a, T> {
+    /// Prepares sampling `src` (of `dims` axes, 2 or 3) with `params`.
+    pub fn new(src: &'a T, dims: usize, params: &SamplerParams) -> Result<Self> {
+        ensure!(
+            dims == 2 || dims == 3,
+            "sampler dims must be 2 or 3, not {dims}"
+        );
+        params.validate(dims)?;
+        let size = src.size();
+        ensure!(
+            size.iter().all(|&n| n >= 1),
+            "texture size {size:?} has a zero side"
+        );
+        let format = src.format();
+        let filter = params.filter()?;
+        let mut wraps = [Wrap::Repeat; 3];
+        for (a, w) in wraps.iter_mut().enumerate().take(dims) {
+            *w = params.wrap(a)?;
+        }
+        let b = params.border.map(|c| c as f64);
+        let (border, border_unorm8) = match format {
+            Format::Rgba8 => {
+                let q = b.map(|c| (c.clamp(0.0, 1.0) * 255.0).round() as u32);
+                (q.map(|t| t as f64 / 255.0), Some(q))
+            }
+            Format::R8 => {
+                let t = (b[0].clamp(0.0, 1.0) * 255.0).round() as u32;
+                ([t as f64 / 255.0, 0.0, 0.0, 1.0], Some([t, 0, 0, 255]))
+            }
+            Format::R32f => ([b[0], 0.0, 0.0, 1.0], None),
+            Format::Rgba8Srgb | Format::Rgba32f => (b, None),
+        };
+        let integer = format.is_unorm8() && (filter == Filter::Nearest || params.subtexel_bits > 0);
+        let mut lo = [f64::INFINITY; 4];
+        let mut hi = [f64::NEG_INFINITY; 4];
+        let mut max_abs: f64 = 0.0;
+        let mut take = |t: [f64; 4]| {
+            for c in 0..4 {
+                lo[c] = lo[c].min(t[c]);
+                hi[c] = hi[c].max(t[c]);
+                max_abs = max_abs.max(t[c].abs());
+            }
+        };
+        for z in 0..size[2] {
+            for y in 0..size[1] {
+                for x in 0..size[0] {
+                    take(src.texel([x, y, z]));
+                }
+            }
+        }
+        if wraps[..dims].contains(&Wrap::ClampToBorder) {
+            take(border);
+        }
+        Ok(Self {
+            src,
+            dims,
+            size,
+            filter,
+            wraps,
+            flip_v: params.origin()? == Origin::LowerLeft,
+            corner: params.convention()? == Convention::Corner,
+            bits: params.subtexel_bits.min(MAX_SUBTEXEL_BITS),
+            border,
+            border_unorm8,
+            integer,
+            global: (lo, hi),
+            max_abs,
+        })
+    }
+
+    /// Largest absolute value a tap can contribute (texels and, if reachable, the border).
+    pub fn max_abs(&self) -> f64 {
+        self.max_abs
+    }
+
+    /// Whether values come from the exact integer path (bit-exact comparisons apply).
+    pub fn is_integer_path(&self) -> bool {
+        self.integer
+    }
+
+    fn position(&self, axis: usize, s: f32) -> f64 {
+        texel_position(s, self.size[axis], axis == 1 && self.flip_v)
+    }
+
+    fn wrap(&self, axis: usize, i: i64) -> Option<u32> {
+        wrap_index(i, self.size[axis], self.wraps[axis])
+    }
+
+    /// The taps of `axis` at position `x`, with exact or fixed-point weights.
+    fn taps(&self, axis: usize, x: f64) -> Taps {
+        let mut t = Taps {
+            idx: [None; 4],
+            w: [0.0; 4],
+            count: self.filter.taps(),
+        };
+        if self.filter == Filter::Nearest {
+            t.idx[0] = self.wrap(axis, x.floor() as i64);
+            t.w[0] = 1.0;
+            return t;
+        }
+        let p = if self.corner { x } else { x - 0.5 };
+        let i0 = p.floor();
+        let a = p - i0;
+        let i0 = i0 as i64;
+        let one = (1u32 << self.bits) as f64;
+        match self.filter {
+            Filter::Linear | Filter::Hermite => {
+                let w1 = if self.filter == Filter::Hermite {
+                    hermite(a)
+                } else {
+                    a
+                };
+                let w = if self.bits > 0 {
+                    let k1 = fixed(w1, self.bits);
+                    [(one - k1) / one, k1 / one]
+                } else {
+                    [1.0 - w1, w1]
+                };
+                t.idx[0] = self.wrap(axis, i0);
+                t.idx[1] = self.wrap(axis, i0 + 1);
+                t.w[..2].copy_from_slice(&w);
+            }
+            Filter::Bicubic => {
+                let w = catmull_rom(a);
+                for k in 0..4 {
+                    t.idx[k] = self.wrap(axis, i0 - 1 + k as i64);
+                }
+                t.w = if self.bits > 0 {
+                    let k0 = fixed(w[0], self.bits);
+                    let k2 = fixed(w[2], self.bits);
+                    let k3 = fixed(w[3], self.bits);
+                    [k0, one - k0 - k2 - k3, k2, k3].map(|k| k / one)
+                } else {
+                    w
+                };
+            }
+            Filter::Nearest => unreachable!(),
+        }
+        t
+    }
+
+    fn fetch(&self, i: [Option<u32>; 3]) -> [f64; 4] {
+        match (i[0], i[1], i[2]) {
+            (Some(x), Some(y), Some(z)) => self.src.texel([x, y, z]),
+            _ => self.border,
+        }
+    }
+
+    fn fetch_unorm8(&self, i: [Option<u32>; 3]) -> [f64; 4] {
+        let t = match (i[0], i[1], i[2]) {
+            (Some(x), Some(y), Some(z)) => self.src.texel_unorm8([x, y, z]),
+            _ => self.border_unorm8,
+        };
+        t.unwrap_or([0; 4]).map(|c| c as f64)
+    }
+
+    fn axis_taps_3(&self, coord: [f32; 3]) -> [Taps; 3] {
+        let single = Taps {
+            idx: [Some(0), None, None, None],
+            w: [1.0, 0.0, 0.0, 0.0],
+            count: 1,
+        };
+        let mut t = [single; 3];
+        for (a, ta) in t.iter_mut().enumerate().take(self.dims) {
+            *ta = self.taps(a, self.position(a, coord[a]));
+        }
+        t
+    }
+
+    /// The reference value at normalised coordinate `coord` (2D uses x, y).
+    pub fn value(&self, coord: [f32; 3]) -> [f64; 4] {
+        if coord[..self.dims].iter().any(|c| !c.is_finite()) {
+            return [0.0; 4];
+        }
+        let t = self.axis_taps_3(coord);
+        let mut acc = [0.0f64; 4];
+        for kz in 0..t[2].count {
+            for ky in 0..t[1].count {
+                for kx in 0..t[0].count {
+                    let w = t[0].w[kx] * t[1].w[ky] * t[2].w[kz];
+                    if w == 0.0 {
+                        continue;
+                    }
+                    let i = [t[0].idx[kx], t[1].idx[ky], t[2].idx[kz]];
+                    let texel = if self.integer {
+                        self.fetch_unorm8(i)
+                    } else {
+                        self.fetch(i)
+                    };
+                    for c in 0..4 {
+                        acc[c] += w * texel[c];
+                    }
+                }
+            }
+        }
+        if self.integer {
+            // Dyadic weights times integers: `acc` is exact; one rounding here.
+            acc.map(|v| v / 255.0)
+        } else {
+            acc
+        }
+    }
+
+    /// The candidates of one axis for a position known to within `delta` texels, with weights
+    /// on a `2^-bits` grid (0: exact).
+    fn axis_bounds(&self, axis: usize, x: f64, delta: f64, bits: u32) -> AxisBounds {
+        let n = self.size[axis];
+        let wrap = self.wraps[axis];
+        let grid = if bits > 0 {
+            1.0 / (1u32 << bits) as f64
+        } else {
+            0.0
+        };
+        let p = if self.filter != Filter::Nearest && !self.corner {
+            x - 0.5
+        } else {
+            x
+        };
+        let (mut lo, mut hi) = (p - delta - grid, p + delta + grid);
+        if !matches!(wrap, Wrap::Repeat | Wrap::MirroredRepeat) {
+            // Beyond n + 8 texels from the texture every tap clamps (or borders) alike.
+            let lim = n as f64 + 8.0;
+            lo = lo.clamp(-lim, lim);
+            hi = hi.clamp(-lim, lim);
+        }
+        let (f_lo, f_hi) = (lo.floor(), hi.floor());
+        if f_hi - f_lo > 3.0 {
+            let mut support: Vec<Option<u32>> = Vec::new();
+            if f_hi - f_lo >= 2.0 * n as f64 + 4.0 {
+                support.extend((0..n).map(Some));
+                if wrap == Wrap::ClampToBorder {
+                    support.push(None);
+                }
+            } else {
+                let first = f_lo as i64 - 1;
+                for i in first..=f_hi as i64 + 2 {
+                    let w = self.wrap(axis, i);
+                    if !support.contains(&w) {
+                        support.push(w);
+                    }
+                }
+            }
+            return AxisBounds::Unresolved(support);
+        }
+        let mut cands = Vec::new();
+        let mut i0 = f_lo;
+        while i0 <= f_hi {
+            let a_lo = (lo.max(i0) - i0).clamp(0.0, 1.0);
+            let a_hi = (hi.min(i0 + 1.0) - i0).clamp(0.0, 1.0);
+            let i = i0 as i64;
+            let mut c = Candidate {
+                idx: [None; 4],
+                count: self.filter.taps(),
+                w_lo: [1.0; 4],
+                w_hi: [1.0; 4],
+            };
+            match self.filter {
+                Filter::Nearest => c.idx[0] = self.wrap(axis, i),
+                Filter::Linear | Filter::Hermite => {
+                    c.idx[0] = self.wrap(axis, i);
+                    c.idx[1] = self.wrap(axis, i + 1);
+                    let f = |a: f64| {
+                        if self.filter == Filter::Hermite {
+                            hermite(a)
+                        } else {
+                            a
+                        }
+                    };
+                    // The weight itself may also be rounded to the grid (hermite).
+                    c.w_lo[1] = (f(a_lo) - grid).max(0.0);
+                    c.w_hi[1] = (f(a_hi) + grid).min(1.0);
+                }
+                Filter::Bicubic => {
+                    for k in 0..4 {
+                        c.idx[k] = self.wrap(axis, i - 1 + k as i64);
+                    }
+                    let mut pts = vec![a_lo, a_hi];
+                    for crit in [1.0 / 3.0, 2.0 / 3.0] {
+                        if crit > a_lo && crit < a_hi {
+                            pts.push(crit);
+                        }
+                    }
+                    c.w_lo = [f64::INFINITY; 4];
+                    c.w_hi = [f64::NEG_INFINITY; 4];
+                    for &a in &pts {
+                        let w = catmull_rom(a);
+                        for k in 0..4 {
+                            c.w_lo[k] = c.w_lo[k].min(w[k]);
+                            c.w_hi[k] = c.w_hi[k].max(w[k]);
+                        }
+                    }
+                    // Fixed-point: three weights rounded, the fourth takes their sum's error.
+                    for k in 0..4 {
+                        c.w_lo[k] -= 2.0 * grid;
+                        c.w_hi[k] += 2.0 * grid;
+                    }
+                }
+            }
+            cands.push(c);
+            i0 += 1.0;
+        }
+        AxisBounds::Resolved(cands)
+    }
+
+    /// The interval a correct implementation with `prec` may return at `coord`.
+    pub fn bounds(&self, coord: [f32; 3], prec: &Precision) -> ([f64; 4], [f64; 4]) {
+        if coord[..self.dims].iter().any(|c| !c.is_finite()) {
+            return ([0.0; 4], [0.0; 4]);
+        }
+        let mut axes = Vec::with_capacity(self.dims);
+        for (a, &s) in coord.iter().enumerate().take(self.dims) {
+            let x = self.position(a, s);
+            let n = self.size[a] as f64;
+            // One f32 ulp of max(|x|, n) is at most 2^-23 of it.
+            let delta = prec.coord_ulps * x.abs().max(n) * (2.0 * F32_U);
+            axes.push(self.axis_bounds(a, x, delta, prec.subtexel_bits));
+        }
+        let (mut lo, mut hi) = if axes
+            .iter()
+            .any(|ax| matches!(ax, AxisBounds::Unresolved(_)))
+        {
+            self.support_bounds(&axes)
+        } else {
+            self.candidate_bounds(&axes)
+        };
+        let slack = prec.value_abs + prec.value_rel * self.max_abs;
+        for c in 0..4 {
+            lo[c] -= slack;
+            hi[c] += slack;
+        }
+        (lo, hi)
+    }
+
+    /// The value and its bounds.
+    pub fn sample(&self, coord: [f32; 3], prec: &Precision) -> Sample {
+        let (lo, hi) = self.bounds(coord, prec);
+        Sample {
+            value: self.value(coord),
+            lo,
+            hi,
+        }
+    }
+
+    fn support_bounds(&self, axes: &[AxisBounds]) -> ([f64; 4], [f64; 4]) {
+        let sets: Vec<Vec<Option<u32>>> = axes
+            .iter()
+            .map(|ax| match ax {
+                AxisBounds::Unresolved(s) => s.clone(),
+                AxisBounds::Resolved(cands) => {
+                    let mut s: Vec<Option<u32>> = Vec::new();
+                    for c in cands {
+                        for &i in &c.idx[..c.count] {
+                            if !s.contains(&i) {
+                                s.push(i);
+                            }
+                        }
+                    }
+                    s
+                }
+            })
+            .collect();
+        let total: usize = sets.iter().map(Vec::len).product();
+        let (m, big_m) = if total > 4096 {
+            self.global
+        } else {
+            let mut lo = [f64::INFINITY; 4];
+            let mut hi = [f64::NEG_INFINITY; 4];
+            let zs = if self.dims == 3 {
+                sets[2].clone()
+            } else {
+                vec![Some(0)]
+            };
+            for &z in &zs {
+                for &y in &sets[1] {
+                    for &x in &sets[0] {
+                        let t = self.fetch([x, y, z]);
+                        for c in 0..4 {
+                            lo[c] = lo[c].min(t[c]);
+                            hi[c] = hi[c].max(t[c]);
+                        }
+                    }
+                }
+            }
+            (lo, hi)
+        };
+        if self.filter == Filter::Bicubic {
+            // Catmull-Rom's negative lobes: at most 1/8 per axis, 0.28125 in 2D; 0.3 covers
+            // fixed-point rounding of the weights.
+            let mut lo = m;
+            let mut hi = big_m;
+            for c in 0..4 {
+                let r = big_m[c] - m[c];
+                lo[c] -= 0.3 * r;
+                hi[c] += 0.3 * r;
+            }
+            (lo, hi)
+        } else {
+            (m, big_m)
+        }
+    }
+
+    fn candidate_bounds(&self, axes: &[AxisBounds]) -> ([f64; 4], [f64; 4]) {
+        let cands: Vec<&Vec<Candidate>> = axes
+            .iter()
+            .map(|ax| match ax {
+                AxisBounds::Resolved(c) => c,
+                AxisBounds::Unresolved(_) => unreachable!(),
+            })
+            .collect();
+        let mut lo = [f64::INFINITY; 4];
+        let mut hi = [f64::NEG_INFINITY; 4];
+        let single = vec![Candidate {
+            idx: [Some(0), None, None, None],
+            count: 1,
+            w_lo: [1.0; 4],
+            w_hi: [1.0; 4],
+        }];
+        let zc: &Vec<Candidate> = if self.dims == 3 { cands[2] } else { &single };
+        for cz in zc {
+            for cy in cands[1] {
+                for cx in cands[0] {
+                    let (l, h) = if self.filter == Filter::Bicubic {
+                        self.interval_sum(cx, cy)
+                    } else {
+                        self.corner_sum([cx, cy, cz])
+                    };
+                    for c in 0..4 {
+                        lo[c] = lo[c].min(l[c]);
+                        hi[c] = hi[c].max(h[c]);
+                    }
+                }
+            }
+        }
+        (lo, hi)
+    }
+
+    /// Nearest / 2-tap filters: the result is multilinear in each axis' second weight, so its
+    /// extremes over a box of weights lie at the box's corners.
+    fn corner_sum(&self, c: [&Candidate; 3]) -> ([f64; 4], [f64; 4]) {
+        let mut lo = [f64::INFINITY; 4];
+        let mut hi = [f64::NEG_INFINITY; 4];
+        let corners = |cand: &Candidate| -> Vec<[f64; 2]> {
+            if cand.count == 1 {
+                vec![[1.0, 0.0]]
+            } else {
+                vec![
+                    [1.0 - cand.w_lo[1], cand.w_lo[1]],
+                    [1.0 - cand.w_hi[1], cand.w_hi[1]],
+                ]
+            }
+        };
+        let (wx, wy, wz) = (corners(c[0]), corners(c[1]), corners(c[2]));
+        for wzc in &wz {
+            for wyc in &wy {
+                for wxc in &wx {
+                    let mut acc = [0.0; 4];
+                    for kz in 0..c[2].count {
+                        for ky in 0..c[1].count {
+                            for kx in 0..c[0].count {
+                                let w = wxc[kx] * wyc[ky] * wzc[kz];
+                                let t = self.fetch([c[0].idx[kx], c[1].idx[ky], c[2].idx[kz]]);
+                                for ch in 0..4 {
+                                    acc[ch] += w * t[ch];
+                                }
+                            }
+                        }
+                    }
+                    for ch in 0..4 {
+                        lo[ch] = lo[ch].min(acc[ch]);
+                        hi[ch] = hi[ch].max(acc[ch]);
+                    }
+                }
+            }
+        }
+        (lo, hi)
+    }
+
+    /// Bicubic (2D): interval arithmetic over per-tap weight intervals.
+    fn interval_sum(&self, cx: &Candidate, cy: &Candidate) -> ([f64; 4], [f64; 4]) {
+        let mut lo = [0.0; 4];
+        let mut hi = [0.0; 4];
+        for ky in 0..4 {
+            for kx in 0..4 {
+                let prods = [
+                    cx.w_lo[kx] * cy.w_lo[ky],
+                    cx.w_lo[kx] * cy.w_hi[ky],
+                    cx.w_hi[kx] * cy.w_lo[ky],
+                    cx.w_hi[kx] * cy.w_hi[ky],
+                ];
+                let p_lo = prods.iter().copied().fold(f64::INFINITY, f64::min);
+                let p_hi = prods.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+                let t = self.fetch([cx.idx[kx], cy.idx[ky], Some(0)]);
+                for ch in 0..4 {
+                    if t[ch] >= 0.0 {
+                        lo[ch] += t[ch] * p_lo;
+                        hi[ch] += t[ch] * p_hi;
+                    } else {
+                        lo[ch] += t[ch] * p_hi;
+                        hi[ch] += t[ch] * p_lo;
+                    }
+                }
+            }
+        }
+        (lo, hi)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::params::sampler::{FILTER_BICUBIC, FILTER_HERMITE, FILTER_NEAREST};
+
+    fn params(filter: u32, wrap: Wrap) -> SamplerParams {
+        SamplerParams {
+            filter,
+            wrap: [wrap as u32; 4],
+            ..Default::default()
+        }
+    }
+
+    #[test]
+    fn wrap_modes_follow_the_spec_table() {
+        // n = 3, i = -4..=6
+        let want: [(Wrap, [i64; 11]); 5] = [
+            (Wrap::Repeat, [2, 0, 1, 2, 0, 1, 2, 0, 1, 2, 0]),
+            (Wrap::MirroredRepeat, [2, 2, 1, 0, 0, 1, 2, 2, 1, 0, 0]),
+            (Wrap::ClampToEdge, [0, 0, 0, 0, 0, 1, 2, 2, 2, 2, 2]),
+            (
+                Wrap::ClampToBorder,
+                [-1, -1, -1, -1, 0, 1, 2, -1, -1, -1, -1],
+            ),
+            (Wrap::MirrorClampToEdge, [2, 2, 1, 0, 0, 1, 2, 2, 2, 2, 2]),
+        ];
+        for (wrap, row) in want {
+            for (k, &w) in row.iter().enumerate() {
+                let got = wrap_index(k as i64 - 4, 3, wrap).map_or(-1, |v| v as i64);
+                assert_eq!(got, w, "{wrap} at {}", k as i64 - 4);
+            }
+        }
+    }
+
+    #[test]
+    fn bilinear_centre_and_corner_conventions() {
+        // 2x1 texture: 0 and 255 in red.
+        let tex = Texture2D::new(2, 1, Format::Rgba8, vec![0, 0, 0, 255, 255, 0, 0, 255]).unwrap();
+        let p = params(crate::params::sampler::FILTER_LINEAR, Wrap::ClampToEdge);
+        let r = Reference::new(&tex, 2, &p).unwrap();
+        // Texel centres at u = 0.25, 0.75: halfway is u = 0.5.
+        assert_eq!(r.value([0.5, 0.5, 0.0])[0], 0.5);
+        assert_eq!(r.value([0.25, 0.5, 0.0])[0], 0.0);
+        let mut pc = p;
+        pc.convention = crate::params::sampler::CONVENTION_CORNER;
+        let rc = Reference::new(&tex, 2, &pc).unwrap();
+        // The seed's formula: u' = frac(2u); u = 0.25 is halfway between texels 0 and 1.
+        assert_eq!(rc.value([0.25, 0.5, 0.0])[0], 0.5);
+        assert_eq!(rc.value([0.0, 0.5, 0.0])[0], 0.0);
+    }
+
+    #[test]
+    fn lower_left_origin_flips_rows() {
+        let tex = Texture2D::new(
+            1,
+            2,
+            Format::R32f,
+            [1.0f32, 2.0].map(f32::to_le_bytes).concat(),
+        )
+        .unwrap();
+        let mut p = params(FILTER_NEAREST, Wrap::Repeat);
+        assert_eq!(
+            Reference::new(&tex, 2, &p).unwrap().value([0.5, 0.25, 0.0])[0],
+            1.0
+        );
+        p.origin = crate::params::sampler::ORIGIN_LOWER_LEFT;
+        assert_eq!(
+            Reference::new(&tex, 2, &p).unwrap().value([0.5, 0.25, 0.0])[0],
+            2.0
+        );
+    }
+
+    #[test]
+    fn fixed_point_weights_sum_to_one_and_round_half_up() {
+        let tex = Texture2D::random(5, 5, Format::Rgba8, 3).unwrap();
+        for filter in [
+            crate::params::sampler::FILTER_LINEAR,
+            FILTER_HERMITE,
+            FILTER_BICUBIC,
+        ] {
+            let p = params(filter, Wrap::Repeat).with_subtexel_bits(4);
+            let r = Reference::new(&tex, 2, &p).unwrap();
+            assert!(r.is_integer_path());
+            for k in 0..40 {
+                let t = r.taps(0, 0.37 * k as f64);
+                let sum: f64 = t.w[..t.count].iter().sum();
+                assert_eq!(sum, 1.0);
+                for w in &t.w[..t.count] {
+                    assert_eq!((w * 16.0).fract(), 0.0);
+                }
+            }
+        }
+        // alpha = 0.5 + 1/32 rounds up to 9/16 with 4 bits.
+        let p = params(crate::params::sampler::FILTER_LINEAR, Wrap::Repeat).with_subtexel_bits(4);
+        let r = Reference::new(&tex, 2, &p).unwrap();
+        let t = r.taps(0, 1.5 + 0.5 + 1.0 / 32.0);
+        assert_eq!(t.w[1], 9.0 / 16.0);
+    }
+
+    #[test]
+    fn value_lies_in_its_own_bounds_and_bounds_are_tight() {
+        let tex = Texture2D::random(7, 3, Format::Rgba32f, 9).unwrap();
+        let mut rng = crate::texture::Rng::new(1);
+        for filter in 0..4 {
+            for wrap in Wrap::ALL {
+                let p = params(filter, wrap).with_border([0.25, 0.5, 0.75, 1.0]);
+                let r = Reference::new(&tex, 2, &p).unwrap();
+                let prec = Precision::f32_sampler(&p, 2);
+                for _ in 0..200 {
+                    let c = [
+                        rng.range(-3.0, 4.0) as f32,
+                        rng.range(-3.0, 4.0) as f32,
+                        0.0,
+                    ];
+                    let s = r.sample(c, &prec);
+                    for ch in 0..4 {
+                        assert!(
+                            s.lo[ch] <= s.value[ch] && s.value[ch] <= s.hi[ch],
+                            "{} {c:?}: {s:?}",
+                            p.label(2)
+                        );
+                        // Ordinary coordinates: the interval is a hair around the value.
+                        assert!(s.hi[ch] - s.lo[ch] < 1e-3, "{} {c:?}: {s:?}", p.label(2));
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn extreme_and_non_finite_coordinates() {
+        let tex = Texture2D::random(31, 55, Format::Rgba8, 5).unwrap();
+        for wrap in Wrap::ALL {
+            let p = params(crate::params::sampler::FILTER_LINEAR, wrap);
+            let r = Reference::new(&tex, 2, &p).unwrap();
+            let prec = Precision::f32_sampler(&p, 2);
+            for c in [1e6f32, -1e6, 3.0e38, f32::MIN_POSITIVE] {
+                let s = r.sample([c, 0.3, 0.0], &prec);
+                for ch in 0..4 {
+                    assert!(
+                        s.lo[ch] <= s.value[ch] && s.value[ch] <= s.hi[ch],
+                        "{wrap} {c}"
+                    );
+                    assert!((0.0..=1.0).contains(&s.value[ch]));
+                }
+            }
+            for c in [f32::NAN, f32::INFINITY, f32::NEG_INFINITY] {
+                let s = r.sample([0.5, c, 0.0], &prec);
+                assert_eq!(s.value, [0.0; 4]);
+                assert_eq!((s.lo, s.hi), ([0.0; 4], [0.0; 4]));
+            }
+        }
+    }
+
+    #[test]
+    fn border_follows_format_replacement() {
+        let tex = Texture2D::random(2, 2, Format::R32f, 1).unwrap();
+        let p = params(FILTER_NEAREST, Wrap::ClampToBorder).with_border([0.5, 0.5, 0.5, 0.5]);
+        let r = Reference::new(&tex, 2, &p).unwrap();
+        assert_eq!(r.value([-0.5, 0.5, 0.0]), [0.5, 0.0, 0.0, 1.0]);
+        let tex = Texture2D::random(2, 2, Format::Rgba8, 1).unwrap();
+        let p = params(FILTER_NEAREST, Wrap::ClampToBorder).with_border([0.5, 0.0, 1.0, 1.0]);
+        let r = Reference::new(&tex, 2, &p).unwrap();
+        assert_eq!(r.value([-0.5, 0.5, 0.0]), [128.0 / 255.0, 0.0, 1.0, 1.0]);
+    }
+
+    #[test]
+    fn f32_error_bound_grows_with_taps() {
+        let b = f32_filter_error(Filter::Linear, 2);
+        assert_eq!(b, 9.0 * F32_U);
+        assert!(f32_filter_error(Filter::Bicubic, 2) > b);
+        assert!(f32_filter_error(Filter::Linear, 3) > b);
+    }
+}

@@ -1,0 +1,219 @@
+//! Shader interface from naga's reading of the SPIR-V: the one place bindings, push constants and
+//! the workgroup size are known. The host builds its layouts from this and nothing else.
+
+use naga::{AddressSpace, ArraySize, ImageClass, ImageDimension, TypeInner};
+use serde::Serialize;
+
+use super::ShaderError;
+
+/// What a binding holds.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize)]
+pub enum ResourceKind {
+    /// `buffer` block; `min_size` is the fixed part (plus one element of a trailing runtime array).
+    StorageBuffer {
+        /// Declared `readonly`.
+        read_only: bool,
+        /// Smallest buffer size, in bytes, the declaration can address.
+        min_size: u64,
+    },
+    /// `uniform` block of `size` bytes.
+    UniformBuffer {
+        /// Block size in bytes.
+        size: u64,
+    },
+    /// `texture1D/2D/3D` (sampled image, separate from its sampler).
+    SampledImage {
+        /// 1, 2 or 3.
+        dims: u32,
+    },
+    /// `image2D`/`image3D` with a format qualifier.
+    StorageImage {
+        /// 1, 2 or 3.
+        dims: u32,
+        /// naga's name of the declared format.
+        format: String,
+    },
+    /// `sampler`.
+    Sampler,
+}
+
+impl ResourceKind {
+    /// Vulkan descriptor type for this kind.
+    pub fn descriptor_type(&self) -> ash::vk::DescriptorType {
+        use ash::vk::DescriptorType as D;
+        match self {
+            ResourceKind::StorageBuffer { .. } => D::STORAGE_BUFFER,
+            ResourceKind::UniformBuffer { .. } => D::UNIFORM_BUFFER,
+            ResourceKind::SampledImage { .. } => D::SAMPLED_IMAGE,
+            ResourceKind::StorageImage { .. } => D::STORAGE_IMAGE,
+            ResourceKind::Sampler => D::SAMPLER,
+        }
+    }
+}
+
+/// One binding of the shader.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize)]
+pub struct BindingInfo {
+    /// Descriptor set.
+    pub set: u32,
+    /// Binding number in the set.
+    pub binding: u32,
+    /// GLSL variable (or block instance) name, where the SPIR-V kept it.
+    pub name: Option<String>,
+    /// What it holds.
+    pub kind: ResourceKind,
+}
+
+/// A compute shader's whole interface.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize)]
+pub struct Reflection {
+    /// All resource bindings, sorted by (set, binding).
+    pub bindings: Vec<BindingInfo>,
+    /// Size of the push-constant block in bytes (0 when there is none).
+    pub push_constant_size: u32,
+    /// `local_size_x/y/z`.
+    pub workgroup_size: [u32; 3],
+    /// What naga's validator objected to, if anything (informational: see [`reflect`]).
+    pub naga_validation: Option<String>,
+}
+
+fn dims(dim: ImageDimension) -> u32 {
+    match dim {
+        ImageDimension::D1 => 1,
+        ImageDimension::D2 | ImageDimension::Cube => 2,
+        ImageDimension::D3 => 3,
+    }
+}
+
+/// Parses and validates `spirv` with naga and extracts its interface.
+pub fn reflect(shader: &str, spirv: &[u32]) -> Result<Reflection, ShaderError> {
+    let options = naga::front::spv::Options {
+        adjust_coordinate_space: false,
+        strict_capabilities: false,
+        block_ctx_dump_prefix: None,
+    };
+    let bytes: &[u8] = bytemuck::cast_slice(spirv);
+    let module =
+        naga::front::spv::parse_u8_slice(bytes, &options).map_err(|e| ShaderError::Naga {
+            shader: shader.to_string(),
+            stage: "parse",
+            message: e.to_string(),
+        })?;
+    // naga's validator enforces WGSL's rules too (it refuses `writeonly` buffers, for one), so
+    // its findings are reported, not fatal: the SPIR-V itself is checked by glslang and, at
+    // pipeline creation, by the validation layer.
+    let validation = naga::valid::Validator::new(
+        naga::valid::ValidationFlags::all(),
+        naga::valid::Capabilities::all(),
+    )
+    .validate(&module)
+    .err()
+    .map(|e| format!("{:?}", e.into_inner()));
+    if let Some(v) = &validation {
+        log::debug!("shader {shader}: naga validation: {v}");
+    }
+
+    let mut layouter = naga::proc::Layouter::default();
+    layouter
+        .update(module.to_ctx())
+        .map_err(|e| ShaderError::Naga {
+            shader: shader.to_string(),
+            stage: "layout",
+            message: e.to_string(),
+        })?;
+    // Fixed size of a block: a trailing runtime array counts one element.
+    let min_size = |ty: naga::Handle<naga::Type>| -> u64 {
+        match &module.types[ty].inner {
+            TypeInner::Struct { members, span } => match members.last() {
+                Some(last) => match module.types[last.ty].inner {
+                    TypeInner::Array {
+                        size: ArraySize::Dynamic,
+                        stride,
+                        ..
+                    } => last.offset as u64 + stride as u64,
+                    _ => *span as u64,
+                },
+                None => *span as u64,
+            },
+            TypeInner::Array {
+                size: ArraySize::Dynamic,
+                stride,
+                ..
+            } => *stride as u64,
+            _ => layouter[ty].size as u64,
+        }
+    };
+
+    let mut bindings = Vec::new();
+    let mut push_constant_size = 0u32;
+    for (_, var) in module.global_variables.iter() {
+        let interface_err = |message: String| ShaderError::Interface {
+            shader: shader.to_string(),
+            message,
+        };
+        if var.space == AddressSpace::Immediate {
+            push_constant_size = layouter[var.ty].size;
+            continue;
+        }
+        let Some(rb) = &var.binding else { continue };
+        let kind = match var.space {
+            AddressSpace::Storage { access } => ResourceKind::StorageBuffer {
+                read_only: !access.contains(naga::StorageAccess::STORE),
+                min_size: min_size(var.ty),
+            },
+            AddressSpace::Uniform => ResourceKind::UniformBuffer {
+                size: layouter[var.ty].size as u64,
+            },
+            AddressSpace::Handle => match &module.types[var.ty].inner {
+                TypeInner::Sampler { .. } => ResourceKind::Sampler,
+                TypeInner::Image {
+                    dim,
+                    arrayed: false,
+                    class: ImageClass::Sampled { .. },
+                } => ResourceKind::SampledImage { dims: dims(*dim) },
+                TypeInner::Image {
+                    dim,
+                    arrayed: false,
+                    class: ImageClass::Storage { format, .. },
+                } => ResourceKind::StorageImage {
+                    dims: dims(*dim),
+                    format: format!("{format:?}"),
+                },
+                other => {
+                    return Err(interface_err(format!(
+                        "set {} binding {}: unsupported handle type {other:?}",
+                        rb.group, rb.binding
+                    )))
+                }
+            },
+            other => {
+                return Err(interface_err(format!(
+                    "set {} binding {}: unsupported address space {other:?}",
+                    rb.group, rb.binding
+                )))
+            }
+        };
+        bindings.push(BindingInfo {
+            set: rb.group,
+            binding: rb.binding,
+            name: var.name.clone(),
+            kind,
+        });
+    }
+    bindings.sort_by_key(|b| (b.set, b.binding));
+
+    let entry = module
+        .entry_points
+        .iter()
+        .find(|e| e.stage == naga::ShaderStage::Compute)
+        .ok_or_else(|| ShaderError::Interface {
+            shader: shader.to_string(),
+            message: "no compute entry point".into(),
+        })?;
+    Ok(Reflection {
+        bindings,
+        push_constant_size,
+        workgroup_size: entry.workgroup_size,
+        naga_validation: validation,
+    })
+}
