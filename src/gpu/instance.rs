@@ -84,7 +84,15 @@ impl InstanceShared {
             info = info.push_next(&mut messenger_info);
         }
         // SAFETY: every pointer in `info` refers to locals that outlive the call.
-        let instance = unsafe { entry.create_instance(&info, None) }.vk("vkCreateInstance")?;
+        let instance = unsafe { entry.create_instance(&info, None) }.map_err(|e| match e {
+            vk::Result::ERROR_INCOMPATIBLE_DRIVER => {
+                GpuError::NoDevice("the Vulkan loader found no driver".into())
+            }
+            result => GpuError::Vk {
+                call: "vkCreateInstance",
+                result,
+            },
+        })?;
 
         let (debug_utils, messenger) = if has_debug_utils {
             let du = debug_utils::Instance::new(&entry, &instance);

@@ -400,13 +400,22 @@ fn combine<R: Real>(
     }
 }
 
+/// The coordinates a noise of `dims` dimensions reads (z is ignored in 2D).
+fn axes(dims: u32) -> usize {
+    if dims == 2 {
+        2
+    } else {
+        3
+    }
+}
+
 /// The noise value of `params`' kind at noise coordinates `p` (f64 throughout).
-/// Non-finite coordinates give 0.0. `params` must pass [`NoiseParams::validate`].
+/// Coordinates that are not all finite (x, y, and z in 3D) give 0.0. `params` must pass [`NoiseParams::validate`].
 pub fn evaluate(params: &NoiseParams, t: &NoiseTables, p: [f64; 3]) -> f64 {
     let (Ok(kind), Ok(base)) = (params.noise_kind(), kind_base(params)) else {
         return 0.0;
     };
-    if !p.iter().all(|c| c.is_finite()) {
+    if !p[..axes(params.dims)].iter().all(|c| c.is_finite()) {
         return 0.0;
     }
     let (gain, lac) = (params.gain as f64, params.lacunarity as f64);
@@ -675,12 +684,12 @@ fn octave_tracked(
     gpu: [f32; 3],
 ) -> Tracked {
     let v = base_noise(t, base, dims, exact);
-    let axes = if dims == 2 { 2 } else { 3 };
+    let axes = axes(dims);
     if !gpu[..axes].iter().all(|c| c.is_finite()) {
         // The shader returns 0 for what overflowed f32: no accuracy claim there.
         return Tracked {
             v,
-            e: if exact.iter().all(|c| c.is_finite()) {
+            e: if exact[..axes].iter().all(|c| c.is_finite()) {
                 f64::INFINITY
             } else {
                 0.0
@@ -709,7 +718,7 @@ pub fn gpu_error_bound(
     let (Ok(kind), Ok(base)) = (params.noise_kind(), kind_base(params)) else {
         return (0.0, 0.0);
     };
-    if !exact.iter().all(|c| c.is_finite()) {
+    if !exact[..axes(params.dims)].iter().all(|c| c.is_finite()) {
         return (0.0, 0.0);
     }
     let (gain, lac) = (params.gain as f64, params.lacunarity as f64);

@@ -1,0 +1,102 @@
+//! The shader toolchain without a device: every embedded shader compiles and reflects, a broken
+//! shader is reported with its file and line, and `--shader-dir` sources replace the embedded ones.
+
+use texmap::shader::{compile, ResourceKind, ShaderError, ShaderSet};
+
+#[test]
+fn every_embedded_shader_compiles_and_reflects() {
+    let set = ShaderSet::Embedded;
+    let names = set.compute_shaders().unwrap();
+    assert!(names.contains(&"procedural".to_string()), "{names:?}");
+    for name in names {
+        let c = compile(&set, &name, &[]).unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert!(
+            c.reflection.workgroup_size.iter().all(|&s| s >= 1),
+            "{name}"
+        );
+    }
+}
+
+#[test]
+fn reflection_reads_the_interface() {
+    let c = compile(&ShaderSet::Embedded, "procedural", &[]).unwrap();
+    let r = &c.reflection;
+    assert_eq!(r.workgroup_size, [16, 16, 1]);
+    assert_eq!(
+        r.push_constant_size as usize,
+        std::mem::size_of::<texmap::params::procedural::ProceduralParams>()
+    );
+    assert_eq!(r.bindings.len(), 1);
+    assert_eq!((r.bindings[0].set, r.bindings[0].binding), (0, 0));
+    assert!(matches!(
+        r.bindings[0].kind,
+        ResourceKind::StorageBuffer {
+            read_only: false,
+            min_size: 4
+        }
+    ));
+}
+
+fn temp_dir(tag: &str) -> std::path::PathBuf {
+    let d = std::env::temp_dir().join(format!("texmap-test-{tag}-{}", std::process::id()));
+    std::fs::create_dir_all(d.join("common")).unwrap();
+    d
+}
+
+#[test]
+fn a_compile_error_names_file_and_line() {
+    let dir = temp_dir("broken");
+    std::fs::write(
+        dir.join("broken.comp"),
+        "#version 460\nlayout(local_size_x = 1) in;\nvoid main() {\n  undeclared_thing = 1;\n}\n",
+    )
+    .unwrap();
+    let e = compile(&ShaderSet::Dir(dir.clone()), "broken", &[]).unwrap_err();
+    assert!(matches!(e, ShaderError::Compile { .. }), "{e:?}");
+    let text = e.to_string();
+    assert!(text.starts_with("shaders/broken.comp:4:"), "{text}");
+    assert!(text.contains("undeclared_thing"), "{text}");
+    std::fs::remove_dir_all(dir).ok();
+}
+
+#[test]
+fn includes_and_defines_come_from_the_shader_dir() {
+    let dir = temp_dir("include");
+    std::fs::write(
+        dir.join("common/value.glsl"),
+        "uint the_value() { return VALUE; }\n",
+    )
+    .unwrap();
+    std::fs::write(
+        dir.join("inc.comp"),
+        "#version 460\n#extension GL_GOOGLE_include_directive : require\n#include \"common/value.glsl\"\n\
+         layout(local_size_x = 8) in;\nlayout(set = 0, binding = 2) buffer B { uint v[]; } b;\n\
+         void main() { b.v[gl_GlobalInvocationID.x] = the_value(); }\n",
+    )
+    .unwrap();
+    let set = ShaderSet::Dir(dir.clone());
+    let c = compile(&set, "inc", &[("VALUE".into(), "7u".into())]).unwrap();
+    assert_eq!(c.reflection.workgroup_size, [8, 1, 1]);
+    assert_eq!(c.reflection.bindings[0].binding, 2);
+    // Without the define the include does not compile: the error points into the include.
+    let e = compile(&set, "inc", &[]).unwrap_err().to_string();
+    assert!(
+        e.contains("common/value.glsl") || e.contains("VALUE"),
+        "{e}"
+    );
+    // A missing include is named.
+    std::fs::write(
+        dir.join("missing.comp"),
+        "#version 460\n#extension GL_GOOGLE_include_directive : require\n#include \"common/nope.glsl\"\nlayout(local_size_x = 1) in;\nvoid main() {}\n",
+    )
+    .unwrap();
+    let e = compile(&set, "missing", &[]).unwrap_err().to_string();
+    assert!(e.contains("nope.glsl"), "{e}");
+    std::fs::remove_dir_all(dir).ok();
+}
+
+#[test]
+fn an_unknown_shader_is_named() {
+    let e = compile(&ShaderSet::Embedded, "no_such_shader", &[]).unwrap_err();
+    assert!(e.to_string().contains("no_such_shader.comp"), "{e}");
+}
