@@ -93,6 +93,7 @@ impl CaseResult {
 pub fn all() -> Vec<Case> {
     let mut cases = Vec::new();
     cases.extend(procedural::cases());
+    cases.extend(sample2d::cases());
     cases
 }
 

@@ -459,35 +459,33 @@ impl Gpu {
                 kernel.name()
             )));
         }
-        let (pool, set) = kernel.make_set(bindings)?;
-        let result = self.submit(kernel.name(), true, |dev, cmd| {
-            // SAFETY: pipeline, layout and set belong to this device and match each other
-            // (checked above); push size equals the declared range.
-            unsafe {
-                dev.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::COMPUTE, kernel.pipeline);
-                dev.cmd_bind_descriptor_sets(
-                    cmd,
-                    vk::PipelineBindPoint::COMPUTE,
-                    kernel.pipeline_layout,
-                    0,
-                    &[set],
-                    &[],
-                );
-                if !push.is_empty() {
-                    dev.cmd_push_constants(
+        kernel.with_set(bindings, |set| {
+            self.submit(kernel.name(), true, |dev, cmd| {
+                // SAFETY: pipeline, layout and set belong to this device and match each other
+                // (checked above); push size equals the declared range.
+                unsafe {
+                    dev.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::COMPUTE, kernel.pipeline);
+                    dev.cmd_bind_descriptor_sets(
                         cmd,
+                        vk::PipelineBindPoint::COMPUTE,
                         kernel.pipeline_layout,
-                        vk::ShaderStageFlags::COMPUTE,
                         0,
-                        push,
+                        &[set],
+                        &[],
                     );
+                    if !push.is_empty() {
+                        dev.cmd_push_constants(
+                            cmd,
+                            kernel.pipeline_layout,
+                            vk::ShaderStageFlags::COMPUTE,
+                            0,
+                            push,
+                        );
+                    }
+                    dev.cmd_dispatch(cmd, groups[0], groups[1], groups[2]);
                 }
-                dev.cmd_dispatch(cmd, groups[0], groups[1], groups[2]);
-            }
-        });
-        // SAFETY: the submission has completed (or the device is poisoned and never reused).
-        unsafe { self.shared.device.destroy_descriptor_pool(pool, None) };
-        result
+            })
+        })
     }
 
     /// [`dispatch`](Self::dispatch) with enough workgroups to cover `threads` invocations;

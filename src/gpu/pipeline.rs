@@ -17,6 +17,8 @@ pub struct Kernel {
     pub(super) set_layout: vk::DescriptorSetLayout,
     pub(super) pipeline_layout: vk::PipelineLayout,
     pub(super) pipeline: vk::Pipeline,
+    /// One set's worth of descriptors, reset and refilled for every dispatch.
+    pool: std::sync::Mutex<vk::DescriptorPool>,
     shared: Arc<DeviceShared>,
 }
 
@@ -120,6 +122,16 @@ impl Kernel {
                 call: "vkCreateComputePipelines",
                 result: e,
             })?[0];
+            let sizes = Self::pool_sizes(refl);
+            let pool = dev
+                .create_descriptor_pool(
+                    &vk::DescriptorPoolCreateInfo::default()
+                        .max_sets(1)
+                        .pool_sizes(&sizes),
+                    None,
+                )
+                .vk("vkCreateDescriptorPool")?;
+            shared.set_name(pool, &format!("{name} descriptors"));
             shared.set_name(pipeline, name);
             shared.set_name(pipeline_layout, &format!("{name} layout"));
             shared.set_name(set_layout, &format!("{name} set 0"));
@@ -128,6 +140,7 @@ impl Kernel {
                 set_layout,
                 pipeline_layout,
                 pipeline,
+                pool: std::sync::Mutex::new(pool),
                 shared: shared.clone(),
             })
         }
@@ -238,13 +251,8 @@ impl Kernel {
         Ok(())
     }
 
-    /// Creates a descriptor pool holding one set with `bindings` written into it.
-    pub(super) fn make_set(
-        &self,
-        bindings: &[Binding<'_>],
-    ) -> Result<(vk::DescriptorPool, vk::DescriptorSet), GpuError> {
-        let dev = &self.shared.device;
-        let refl = &self.shader.reflection;
+    /// Pool sizes for one set of this shader's bindings.
+    fn pool_sizes(refl: &crate::shader::Reflection) -> Vec<vk::DescriptorPoolSize> {
         let mut sizes: Vec<vk::DescriptorPoolSize> = Vec::new();
         for b in &refl.bindings {
             let ty = b.kind.descriptor_type();
@@ -263,32 +271,33 @@ impl Kernel {
                 descriptor_count: 1,
             });
         }
-        // SAFETY: create infos reference locals; the pool is destroyed by the caller after the
-        // submission that uses the set has completed.
-        unsafe {
-            let pool = dev
-                .create_descriptor_pool(
-                    &vk::DescriptorPoolCreateInfo::default()
-                        .max_sets(1)
-                        .pool_sizes(&sizes),
-                    None,
-                )
-                .vk("vkCreateDescriptorPool")?;
+        sizes
+    }
+
+    /// Resets the kernel's pool, writes `bindings` into a fresh set and runs `f` with it. The
+    /// pool stays locked until `f` returns, so the set cannot be recycled while a submission
+    /// that uses it is in flight.
+    pub(super) fn with_set<R>(
+        &self,
+        bindings: &[Binding<'_>],
+        f: impl FnOnce(vk::DescriptorSet) -> Result<R, GpuError>,
+    ) -> Result<R, GpuError> {
+        let dev = &self.shared.device;
+        let refl = &self.shader.reflection;
+        let pool = self.pool.lock().unwrap();
+        // SAFETY: the pool's previous set is no longer in use (its submission was waited on
+        // while this lock was held); write infos reference locals alive for the update call.
+        let set = unsafe {
+            dev.reset_descriptor_pool(*pool, vk::DescriptorPoolResetFlags::empty())
+                .vk("vkResetDescriptorPool")?;
             let layouts = [self.set_layout];
-            let set = match dev.allocate_descriptor_sets(
-                &vk::DescriptorSetAllocateInfo::default()
-                    .descriptor_pool(pool)
-                    .set_layouts(&layouts),
-            ) {
-                Ok(s) => s[0],
-                Err(e) => {
-                    dev.destroy_descriptor_pool(pool, None);
-                    return Err(GpuError::Vk {
-                        call: "vkAllocateDescriptorSets",
-                        result: e,
-                    });
-                }
-            };
+            let set = dev
+                .allocate_descriptor_sets(
+                    &vk::DescriptorSetAllocateInfo::default()
+                        .descriptor_pool(*pool)
+                        .set_layouts(&layouts),
+                )
+                .vk("vkAllocateDescriptorSets")?[0];
             let mut buffer_infos = Vec::new();
             let mut image_infos = Vec::new();
             for b in bindings {
@@ -333,8 +342,9 @@ impl Kernel {
                 writes.push(w);
             }
             dev.update_descriptor_sets(&writes, &[]);
-            Ok((pool, set))
-        }
+            set
+        };
+        f(set)
     }
 }
 
@@ -343,6 +353,7 @@ impl Drop for Kernel {
         // SAFETY: no submission using the pipeline is in flight (all are waited on).
         unsafe {
             let dev = &self.shared.device;
+            dev.destroy_descriptor_pool(*self.pool.get_mut().unwrap(), None);
             dev.destroy_pipeline(self.pipeline, None);
             dev.destroy_pipeline_layout(self.pipeline_layout, None);
             dev.destroy_descriptor_set_layout(self.set_layout, None);

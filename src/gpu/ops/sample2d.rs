@@ -1,1 +1,419 @@
+//! GPU ops for 2D sampling: the GLSL sampler (`shaders/sample2d.comp`) and the driver oracle
+//! (`shaders/sample2d_driver.comp`, the same samples through a `VkSampler`).
+//!
+//! Both take their coordinates from a points list or from an output grid (see
+//! [`crate::params::sample2d`]) and return one linear RGBA f32 result per sample. Outputs larger
+//! than one storage-buffer binding are split into several dispatches.
 
+use anyhow::{bail, ensure, Context, Result};
+use ash::vk;
+
+use crate::gpu::{Binding, Buffer, BufferDesc, Gpu, Image, ImageDesc, ImageDim};
+use crate::params::sample2d::{Sample2dParams, MODE_GRID, MODE_POINTS};
+use crate::params::sampler::{
+    predefined_border_name, Filter, SamplerParams, Wrap, CONVENTION_CENTER, ORIGIN_UPPER_LEFT,
+};
+use crate::texture::{srgb_decode_table, Format, Texture2D};
+
+/// Invocations per workgroup of both shaders.
+const LOCAL_SIZE: u32 = 64;
+/// Samples per invocation (the shaders' `SPI`).
+pub const SAMPLES_PER_INVOCATION: u32 = 4;
+
+/// Where the samples are taken.
+#[derive(Clone, Copy, Debug)]
+pub enum Coords<'a> {
+    /// One sample per normalised (u, v).
+    Points(&'a [[f32; 2]]),
+    /// A `width` x `height` grid: `uv = (origin + dx * (px + 0.5)) + dy * (py + 0.5)`.
+    Grid {
+        /// Output width.
+        width: u32,
+        /// Output height.
+        height: u32,
+        /// `[origin, dx, dy]` (see [`crate::params::sample2d::GridTransform::to_params`]).
+        transform: [[f32; 2]; 3],
+    },
+}
+
+impl Coords<'_> {
+    /// Number of samples.
+    pub fn count(&self) -> usize {
+        match self {
+            Coords::Points(p) => p.len(),
+            Coords::Grid { width, height, .. } => *width as usize * *height as usize,
+        }
+    }
+}
+
+/// A texture on the GPU, in both forms: raw words for the GLSL sampler and, when the driver
+/// oracle is wanted, a real `VkImage` of the texture's format.
+pub struct GpuTexture2D {
+    /// Width, height.
+    pub size: [u32; 2],
+    /// Texel format.
+    pub format: Format,
+    words: Image,
+    driver: Option<Image>,
+    srgb_table: Buffer,
+}
+
+/// The `VkFormat` of a texture format for the driver oracle.
+pub fn vk_format(format: Format) -> vk::Format {
+    match format {
+        Format::Rgba8 => vk::Format::R8G8B8A8_UNORM,
+        Format::Rgba8Srgb => vk::Format::R8G8B8A8_SRGB,
+        Format::R32f => vk::Format::R32_SFLOAT,
+        Format::Rgba32f => vk::Format::R32G32B32A32_SFLOAT,
+        Format::R8 => vk::Format::R8_UNORM,
+    }
+}
+
+/// The raw-word format the GLSL sampler reads the same bytes through.
+pub fn word_format(format: Format) -> vk::Format {
+    match format {
+        Format::Rgba32f => vk::Format::R32G32B32A32_UINT,
+        Format::R8 => vk::Format::R8_UINT,
+        _ => vk::Format::R32_UINT,
+    }
+}
+
+/// Uploads `tex` (and, with `driver`, a sampled `VkImage` of its own format for the oracle).
+/// Sizes are checked against the device's 2D limit.
+pub fn upload(gpu: &Gpu, tex: &Texture2D, driver: bool) -> Result<GpuTexture2D> {
+    ensure!(tex.format != Format::R8, "format r8 is for volumes only");
+    let limit = gpu.info().max_image_dimension_2d;
+    crate::texture::check_extent(
+        &format!("texture {}x{}", tex.width, tex.height),
+        &[tex.width, tex.height],
+        limit,
+    )
+    .with_context(|| format!("on {}", gpu.info().name))?;
+    let desc = |name: &str, format| ImageDesc {
+        name: name.to_string(),
+        dim: ImageDim::D2,
+        extent: [tex.width, tex.height, 1],
+        format,
+        mip_levels: 1,
+        usage: vk::ImageUsageFlags::SAMPLED,
+    };
+    let words = gpu.create_image(&desc("sample2d texels", word_format(tex.format)))?;
+    gpu.upload_image(&words, 0, &tex.data)?;
+    let driver = if driver {
+        let img = gpu.create_image(&desc("sample2d driver texture", vk_format(tex.format)))?;
+        gpu.upload_image(&img, 0, &tex.data)?;
+        Some(img)
+    } else {
+        None
+    };
+    let srgb_table = gpu.upload_buffer(
+        "sample2d srgb table",
+        vk::BufferUsageFlags::STORAGE_BUFFER,
+        &srgb_decode_table(),
+    )?;
+    Ok(GpuTexture2D {
+        size: [tex.width, tex.height],
+        format: tex.format,
+        words,
+        driver,
+        srgb_table,
+    })
+}
+
+/// Why the driver's `VkSampler` cannot run `params` on this device, if it cannot.
+pub fn driver_unsupported(params: &SamplerParams) -> Option<String> {
+    let filter = params.filter().ok()?;
+    if !matches!(filter, Filter::Nearest | Filter::Linear) {
+        return Some(format!("driver: no {} filter", filter.name(2)));
+    }
+    if params.convention != CONVENTION_CENTER {
+        return Some("driver: no corner texel convention".into());
+    }
+    if params.origin != ORIGIN_UPPER_LEFT {
+        return Some("driver: no lower-left origin".into());
+    }
+    if (0..2).any(|a| params.wrap(a).ok() == Some(Wrap::MirrorClampToEdge)) {
+        return Some(
+            "driver: mirror-clamp-to-edge needs the samplerMirrorClampToEdge feature, which the              host does not enable"
+                .into(),
+        );
+    }
+    let uses_border = (0..2).any(|a| params.wrap(a).ok() == Some(Wrap::ClampToBorder));
+    if uses_border && predefined_border_name(params.border).is_none() {
+        return Some(
+            "driver: custom border colours need VK_EXT_custom_border_color, not enabled".into(),
+        );
+    }
+    None
+}
+
+fn address_mode(w: Wrap) -> vk::SamplerAddressMode {
+    match w {
+        Wrap::Repeat => vk::SamplerAddressMode::REPEAT,
+        Wrap::MirroredRepeat => vk::SamplerAddressMode::MIRRORED_REPEAT,
+        Wrap::ClampToEdge => vk::SamplerAddressMode::CLAMP_TO_EDGE,
+        Wrap::ClampToBorder => vk::SamplerAddressMode::CLAMP_TO_BORDER,
+        Wrap::MirrorClampToEdge => vk::SamplerAddressMode::MIRROR_CLAMP_TO_EDGE,
+    }
+}
+
+/// The `VkSamplerCreateInfo` equivalent to `params` (axes beyond `dims` repeat), for modes
+/// [`driver_unsupported`] accepts.
+pub fn vk_sampler_info(
+    params: &SamplerParams,
+    dims: usize,
+) -> Result<vk::SamplerCreateInfo<'static>> {
+    let filter = match params.filter()? {
+        Filter::Nearest => vk::Filter::NEAREST,
+        Filter::Linear => vk::Filter::LINEAR,
+        f => bail!("the driver has no {} filter", f.name(dims)),
+    };
+    let mut modes = [vk::SamplerAddressMode::REPEAT; 3];
+    for (a, m) in modes.iter_mut().enumerate().take(dims) {
+        *m = address_mode(params.wrap(a)?);
+    }
+    let border = match predefined_border_name(params.border) {
+        Some("opaque-black") => vk::BorderColor::FLOAT_OPAQUE_BLACK,
+        Some("opaque-white") => vk::BorderColor::FLOAT_OPAQUE_WHITE,
+        _ => vk::BorderColor::FLOAT_TRANSPARENT_BLACK,
+    };
+    Ok(vk::SamplerCreateInfo::default()
+        .mag_filter(filter)
+        .min_filter(filter)
+        .mipmap_mode(vk::SamplerMipmapMode::NEAREST)
+        .address_mode_u(modes[0])
+        .address_mode_v(modes[1])
+        .address_mode_w(modes[2])
+        .mip_lod_bias(0.0)
+        .anisotropy_enable(false)
+        .compare_enable(false)
+        .min_lod(0.0)
+        .max_lod(0.0)
+        .border_color(border)
+        .unnormalized_coordinates(false))
+}
+
+/// Which backend runs the samples.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Backend {
+    /// The GLSL sampler, specialised to the whole sampler description by `#define`s.
+    Glsl,
+    /// The GLSL sampler with only filter, format and mode fixed at compile time; wrap,
+    /// convention, origin and sub-texel bits are read from the push constants at run time
+    /// (one pipeline serves many modes: the conformance matrix uses it to bound JIT time).
+    GlslGeneric,
+    /// The driver's `VkSampler`.
+    Driver,
+}
+
+/// One prepared sampling run: kernel, push constants and buffers, dispatchable many times
+/// (the benchmark) and read back once.
+pub struct Prepared<'t> {
+    kernel: std::sync::Arc<crate::gpu::Kernel>,
+    tex: &'t GpuTexture2D,
+    sampler: Option<crate::gpu::Sampler>,
+    chunks: Vec<Chunk>,
+    dummy_points: Option<Buffer>,
+    count: usize,
+}
+
+struct Chunk {
+    params: Sample2dParams,
+    points: Option<Buffer>,
+    results: Buffer,
+    groups: [u32; 3],
+}
+
+fn groups_for(gpu: &Gpu, samples: u32) -> [u32; 3] {
+    let per_group = LOCAL_SIZE * SAMPLES_PER_INVOCATION;
+    let total = samples.div_ceil(per_group).max(1);
+    let max_x = gpu.info().max_compute_work_group_count[0].max(1);
+    let gx = total.min(max_x);
+    [gx, total.div_ceil(gx), 1]
+}
+
+/// Prepares sampling `tex` with `params` at `coords` on `backend`.
+pub fn prepare<'t>(
+    gpu: &Gpu,
+    tex: &'t GpuTexture2D,
+    params: &SamplerParams,
+    coords: &Coords,
+    backend: Backend,
+) -> Result<Prepared<'t>> {
+    params.validate(2)?;
+    let count = coords.count();
+    ensure!(count > 0, "nothing to sample: no points");
+    ensure!(
+        count <= u32::MAX as usize / 2,
+        "{count} samples are more than one run takes"
+    );
+    let mut defines: Vec<(&str, String)> = vec![
+        (
+            "MODE",
+            match coords {
+                Coords::Points(_) => MODE_POINTS,
+                Coords::Grid { .. } => MODE_GRID,
+            }
+            .to_string(),
+        ),
+        ("SPI", SAMPLES_PER_INVOCATION.to_string()),
+    ];
+    let sampler_defines = params.defines(2);
+    let (kernel, sampler) = match backend {
+        Backend::Glsl | Backend::GlslGeneric => {
+            for (k, v) in &sampler_defines {
+                if backend == Backend::Glsl || k == "FILTER" {
+                    defines.push((k.as_str(), v.clone()));
+                }
+            }
+            defines.push(("FORMAT", (tex.format as u32).to_string()));
+            (gpu.kernel("sample2d", &defines)?, None)
+        }
+        Backend::Driver => {
+            if let Some(why) = driver_unsupported(params) {
+                bail!("{why}");
+            }
+            ensure!(
+                tex.driver.is_some(),
+                "texture was uploaded without its driver image"
+            );
+            let info = vk_sampler_info(params, 2)?;
+            let smp = gpu.create_sampler(&info, &format!("sample2d {}", params.label(2)))?;
+            (gpu.kernel("sample2d_driver", &defines)?, Some(smp))
+        }
+    };
+    // Results are vec4 f32: one binding holds max_storage_buffer_range / 16 of them.
+    let per_chunk = ((gpu.info().max_storage_buffer_range as u64 / 16) as usize)
+        .min(1 << 22)
+        .max(LOCAL_SIZE as usize);
+    let mut chunks = Vec::new();
+    let mut start = 0usize;
+    while start < count {
+        let n = per_chunk.min(count - start);
+        let mut p = Sample2dParams {
+            sampler: *params,
+            size: tex.size,
+            format: tex.format as u32,
+            count: n as u32,
+            ..bytemuck::Zeroable::zeroed()
+        };
+        let points = match coords {
+            Coords::Points(pts) => {
+                p.mode = MODE_POINTS;
+                Some(gpu.upload_buffer(
+                    "sample2d points",
+                    vk::BufferUsageFlags::STORAGE_BUFFER,
+                    &pts[start..start + n],
+                )?)
+            }
+            Coords::Grid {
+                width, transform, ..
+            } => {
+                p.mode = MODE_GRID;
+                p.grid_width = *width;
+                p.grid_base = start as u32;
+                p.grid_origin = transform[0];
+                p.grid_dx = transform[1];
+                p.grid_dy = transform[2];
+                None
+            }
+        };
+        let results = gpu.create_buffer(&BufferDesc::storage("sample2d results", n as u64 * 16))?;
+        chunks.push(Chunk {
+            params: p,
+            points,
+            results,
+            groups: groups_for(gpu, n as u32),
+        });
+        start += n;
+    }
+    let dummy_points = if matches!(coords, Coords::Grid { .. }) {
+        Some(gpu.upload_buffer(
+            "sample2d no points",
+            vk::BufferUsageFlags::STORAGE_BUFFER,
+            &[[0f32; 2]],
+        )?)
+    } else {
+        None
+    };
+    Ok(Prepared {
+        kernel,
+        tex,
+        sampler,
+        chunks,
+        dummy_points,
+        count,
+    })
+}
+
+impl Prepared<'_> {
+    /// Dispatches every chunk once; returns the summed GPU time in nanoseconds (wall time
+    /// where the device has no timestamps).
+    pub fn run(&self, gpu: &Gpu) -> Result<f64> {
+        let mut ns = 0.0;
+        for c in &self.chunks {
+            let points = c
+                .points
+                .as_ref()
+                .or(self.dummy_points.as_ref())
+                .expect("points or dummy");
+            let stats = match &self.sampler {
+                None => gpu.dispatch(
+                    &self.kernel,
+                    &[
+                        Binding::SampledImage(0, &self.tex.words),
+                        Binding::Buffer(1, &self.tex.srgb_table),
+                        Binding::Buffer(2, points),
+                        Binding::Buffer(3, &c.results),
+                    ],
+                    bytemuck::bytes_of(&c.params),
+                    c.groups,
+                ),
+                Some(smp) => gpu.dispatch(
+                    &self.kernel,
+                    &[
+                        Binding::SampledImage(0, self.tex.driver.as_ref().expect("driver image")),
+                        Binding::Sampler(1, smp),
+                        Binding::Buffer(2, points),
+                        Binding::Buffer(3, &c.results),
+                    ],
+                    bytemuck::bytes_of(&c.params),
+                    c.groups,
+                ),
+            }
+            .with_context(|| format!("{} dispatch", self.kernel.name()))?;
+            ns += stats
+                .gpu_ns
+                .unwrap_or_else(|| stats.wall.as_secs_f64() * 1e9);
+        }
+        Ok(ns)
+    }
+
+    /// Number of samples.
+    pub fn count(&self) -> usize {
+        self.count
+    }
+
+    /// Reads every result back, in sample order.
+    pub fn read(&self, gpu: &Gpu) -> Result<Vec<[f32; 4]>> {
+        let mut out = Vec::with_capacity(self.count);
+        for c in &self.chunks {
+            let r: Vec<[f32; 4]> = gpu.read_buffer(&c.results)?;
+            out.extend_from_slice(&r[..c.params.count as usize]);
+        }
+        Ok(out)
+    }
+}
+
+/// Samples `tex` with `params` at `coords` on `backend` once: results and GPU milliseconds.
+pub fn sample(
+    gpu: &Gpu,
+    tex: &GpuTexture2D,
+    params: &SamplerParams,
+    coords: &Coords,
+    backend: Backend,
+) -> Result<(Vec<[f32; 4]>, f64)> {
+    let prepared = prepare(gpu, tex, params, coords, backend)?;
+    let ns = prepared.run(gpu)?;
+    Ok((prepared.read(gpu)?, ns * 1e-6))
+}
