@@ -166,3 +166,42 @@ fn dispatch_reports_gpu_time() {
     assert!(gpu.fence_round_trip().is_ok());
     common::assert_no_validation_errors(gpu);
 }
+
+#[test]
+fn dropped_resources_leave_no_allocation_behind() {
+    // Its own device, so other tests' allocations do not count.
+    let gpu = texmap::gpu::Gpu::new(&texmap::gpu::GpuOptions {
+        validation: true,
+        ..texmap::gpu::GpuOptions::from_env()
+    })
+    .expect("a Vulkan device (run tools/setup.sh)");
+    assert_eq!(gpu.live_allocations().0, 0);
+    {
+        let buf = gpu
+            .upload_buffer(
+                "leak check",
+                vk::BufferUsageFlags::STORAGE_BUFFER,
+                &[1u32; 256],
+            )
+            .unwrap();
+        let img = gpu
+            .create_image(&ImageDesc {
+                name: "leak check".into(),
+                dim: ImageDim::D2,
+                extent: [8, 8, 1],
+                format: vk::Format::R32_SFLOAT,
+                mip_levels: 1,
+                usage: vk::ImageUsageFlags::SAMPLED,
+            })
+            .unwrap();
+        assert_eq!(gpu.read_buffer::<u32>(&buf).unwrap().len(), 256);
+        let _ = gpu.read_image(&img, 0).unwrap();
+        assert_eq!(
+            gpu.live_allocations().0,
+            2,
+            "staging buffers are freed after each copy"
+        );
+    }
+    assert_eq!(gpu.live_allocations(), (0, 0));
+    assert!(gpu.take_validation_errors().is_empty());
+}

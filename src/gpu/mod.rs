@@ -193,6 +193,12 @@ impl Gpu {
         self.shared.instance.sink.take_warnings()
     }
 
+    /// Live GPU allocations and their bytes (the allocator's report; 0 once everything is dropped).
+    pub fn live_allocations(&self) -> (usize, u64) {
+        let report = self.shared.allocator.lock().unwrap().generate_report();
+        (report.allocations.len(), report.total_allocated_bytes)
+    }
+
     /// Where this GPU's shaders come from.
     pub fn shaders(&self) -> &ShaderSet {
         &self.shaders
