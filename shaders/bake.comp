@@ -25,7 +25,7 @@ layout(push_constant) uniform BakeParams {
 } pc;
 
 layout(std430, set = 0, binding = 0) readonly buffer Volume { float voxels[]; };
-layout(std430, set = 0, binding = 1) writeonly buffer Out { float values[]; };
+layout(std430, set = 0, binding = 1) buffer Out { float values[]; };
 #if POINTS
 layout(std430, set = 0, binding = 2) readonly buffer Points { vec4 points[]; };
 #endif

@@ -20,7 +20,7 @@
 #define POINTS 0
 #endif
 #ifndef SPI
-#define SPI 1
+#define SPI 8
 #endif
 
 layout(local_size_x = 64, local_size_y = 1, local_size_z = 1) in;
@@ -49,40 +49,44 @@ layout(push_constant) uniform NoiseParams {
 
 #include "common/noise.glsl"
 
-layout(std430, set = 0, binding = 2) writeonly buffer Out { float values[]; };
+layout(std430, set = 0, binding = 2) buffer Out { float values[]; };
 #if POINTS
 // Noise coordinates (xyz; z = 0 in 2D), already scaled by the host.
 layout(std430, set = 0, binding = 3) readonly buffer Points { vec4 points[]; };
 #endif
 
 void main() {
+    vec3 p[SPI];
+    float v[SPI];
+    uint n = uint(values.length());
 #if POINTS
-    uint n = min(min(pc.count, uint(points.length())), uint(values.length()));
+    n = min(min(n, pc.count), uint(points.length()));
     uint first = (gl_GlobalInvocationID.y * gl_NumWorkGroups.x * 64u + gl_GlobalInvocationID.x) * SPI;
-    for (uint s = 0u; s < SPI; ++s) {
-        uint idx = first + s;
-        if (idx >= n) return;
-        values[idx] = noise_value(points[idx].xyz);
-    }
+    if (first >= n) return;
+    uint m = min(SPI, n - first);
+    for (uint s = 0u; s < SPI; ++s) p[s] = points[first + min(s, m - 1u)].xyz;
+    noise_values(p, m, v);
+    for (uint s = 0u; s < SPI; ++s) if (s < m) values[first + s] = v[s];
 #else
     uint j = gl_GlobalInvocationID.y;
     uint k = gl_GlobalInvocationID.z;
-    if (j >= pc.height || k >= pc.depth) return;
+    uint i0 = gl_GlobalInvocationID.x * SPI;
+    if (j >= pc.height || k >= pc.depth || i0 >= pc.width) return;
+    uint row = (k * pc.height + j) * pc.width;
+    if (row + i0 >= n) return;
+    uint m = min(min(SPI, pc.width - i0), n - (row + i0));
     // Sample positions origin + (index + 0.5) * step, each operation rounded (precise).
     precise float y = pc.origin.y + (float(j) + 0.5) * pc.step.y;
     precise float z = pc.origin.z + (float(k) + 0.5) * pc.step.z;
-    uint row = (k * pc.height + j) * pc.width;
-    uint n = uint(values.length());
-    uint i0 = gl_GlobalInvocationID.x * SPI;
     for (uint s = 0u; s < SPI; ++s) {
-        uint i = i0 + s;
-        if (i >= pc.width || row + i >= n) return;
-        precise float x = pc.origin.x + (float(i) + 0.5) * pc.step.x;
+        precise float x = pc.origin.x + (float(i0 + s) + 0.5) * pc.step.x;
 #if DIMS == 2
-        values[row + i] = noise_value(vec3(x, y, 0.0));
+        p[s] = vec3(x, y, 0.0);
 #else
-        values[row + i] = noise_value(vec3(x, y, z));
+        p[s] = vec3(x, y, z);
 #endif
     }
+    noise_values(p, m, v);
+    for (uint s = 0u; s < SPI; ++s) if (s < m) values[row + i0 + s] = v[s];
 #endif
 }

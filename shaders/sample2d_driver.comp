@@ -21,7 +21,8 @@ layout(push_constant, std430) uniform Params {
     uint count;
     uint mode;
     uint grid_width;
-    uvec2 pad0;
+    uint grid_base;
+    uint pad0;
     vec2 grid_origin;
     vec2 grid_dx;
     vec2 grid_dy;
@@ -32,31 +33,51 @@ layout(push_constant, std430) uniform Params {
 layout(set = 0, binding = 0) uniform texture2D tex;
 layout(set = 0, binding = 1) uniform sampler smp;
 layout(set = 0, binding = 2, std430) readonly buffer Points { vec2 points[]; };
+#ifdef OUT_UNORM8
+// Packed RGBA8 results (views and the benchmark: a quarter of the store traffic).
+layout(set = 0, binding = 3, std430) buffer Results { uint results[]; };
+#define STORE(i, v) results[i] = packUnorm4x8(v)
+#else
+// One linear RGBA f32 result per sample.
 layout(set = 0, binding = 3, std430) buffer Results { vec4 results[]; };
+#define STORE(i, v) results[i] = (v)
+#endif
 
 #ifndef MODE
 #define MODE (pc.mode)
 #endif
 
-vec2 sample_coord(uint i) {
-    if (uint(MODE) == 0u) {
-        return points[i];
-    }
-    i += pc.pad0.x;
-    uint w = max(pc.grid_width, 1u);
-    precise float fx = float(i % w) + 0.5;
-    precise float fy = float(i / w) + 0.5;
+// Grid mode: pixel (col, row) of the whole grid; rows are split over dispatches (grid_base is
+// this dispatch's first row) so that results fit one storage buffer.
+vec2 grid_coord(uint col, uint row) {
+    precise float fx = float(col) + 0.5;
+    precise float fy = float(row) + 0.5;
     precise vec2 uv = (pc.grid_origin + pc.grid_dx * fx) + pc.grid_dy * fy;
     return uv;
 }
 
 void main() {
-    uint group = gl_WorkGroupID.y * gl_NumWorkGroups.x + gl_WorkGroupID.x;
+    // Points: a flat index over a 2D grid of workgroups. Grid: one workgroup row per output row,
+    // so no invocation divides (integer division is a scalar loop on lavapipe).
+    uint lane = gl_LocalInvocationIndex;
     for (uint k = 0u; k < uint(SPI); ++k) {
-        uint i = (group * uint(SPI) + k) * uint(LOCAL_SIZE) + gl_LocalInvocationIndex;
-        if (i >= pc.count) {
-            return;
+        uint i;
+        vec2 uv;
+        if (uint(MODE) == 0u) {
+            uint group = gl_WorkGroupID.y * gl_NumWorkGroups.x + gl_WorkGroupID.x;
+            i = (group * uint(SPI) + k) * uint(LOCAL_SIZE) + lane;
+            if (i >= pc.count) {
+                return;
+            }
+            uv = points[i];
+        } else {
+            uint col = (gl_WorkGroupID.x * uint(SPI) + k) * uint(LOCAL_SIZE) + lane;
+            if (col >= pc.grid_width) {
+                return;
+            }
+            i = gl_WorkGroupID.y * pc.grid_width + col;
+            uv = grid_coord(col, gl_WorkGroupID.y + pc.grid_base);
         }
-        results[i] = textureLod(sampler2D(tex, smp), sample_coord(i), 0.0);
+        STORE(i, textureLod(sampler2D(tex, smp), uv, 0.0));
     }
 }

@@ -7,14 +7,20 @@
 // Needs before inclusion: BASE (0 improved, 1 gradient), DIMS (2 or 3), KIND (0..6), and the push
 // constant block `pc` (NoiseParams).
 
-// Perlin's permutation, doubled to 512 entries (indices masked: never out of bounds).
-layout(std430, set = 0, binding = 0) readonly buffer Perm { uint perm[]; };
-#if BASE == 1
-// The seed's 256 unit gradients (xyz, w unused).
-layout(std430, set = 0, binding = 1) readonly buffer Grads { vec4 grads[]; };
+// Hash tables derived from the permutation P by the host (src/gpu/ops/noise.rs), so that one
+// sample needs 3 lookups instead of Perlin's 14 (lavapipe gathers buffer loads lane by lane, and
+// they dominate the cost). All indices are taken mod 256, as P is periodic in the doubled table.
+//   BASE 0: pairs[i] = P(i) | P(i+1) << 8 (uniform), hash[a * 256 + z] = P(P(a)+z) |
+//           P(P(a)+z+1) << 8 | P(P(a+1)+z) << 16 | P(P(a+1)+z+1) << 24.
+//   BASE 1: hash[y * 256 + z] = byte (2 dj + dk): P(y + dj + P(z + dk)); pgrads[i] = G[P(i)].
+layout(std430, set = 0, binding = 0) readonly buffer Hash { uint hash[]; };
+#if BASE == 0
+layout(std140, set = 0, binding = 4) uniform Pairs { uvec4 pairs[64]; };
+uint PP(uint i) { i &= 255u; return pairs[i >> 2][i & 3u]; }
+#else
+layout(std140, set = 0, binding = 1) uniform Grads { vec4 pgrads[256]; };
 #endif
-
-uint P(uint i) { return perm[i & 511u]; }
+uint H(uint a, uint z) { return hash[min(((a & 255u) << 8) | (z & 255u), uint(hash.length()) - 1u)]; }
 
 // floor(x) mod 256 for an integral f32, with no int conversion of a large value (undefined in
 // GLSL): every step is exact for any finite f32.
@@ -54,33 +60,49 @@ float grad(uint hash, float x, float y, float z) {
     return r;
 }
 
-float improved3(vec3 p) {
-    if (!(finite1(p.x) && finite1(p.y) && finite1(p.z))) return 0.0;
-    vec3 fl = floor(p);
-    uint X = lattice(fl.x), Y = lattice(fl.y), Z = lattice(fl.z);
-    precise vec3 f = p - fl;
-    precise vec3 g = f - 1.0;
-    float u = fade(f.x), v = fade(f.y), w = fade(f.z);
-    uint A = P(X) + Y, AA = P(A) + Z, AB = P(A + 1u) + Z;
-    uint B = P(X + 1u) + Y, BA = P(B) + Z, BB = P(B + 1u) + Z;
-    return plerp(w,
-        plerp(v, plerp(u, grad(P(AA), f.x, f.y, f.z), grad(P(BA), g.x, f.y, f.z)),
-                 plerp(u, grad(P(AB), f.x, g.y, f.z), grad(P(BB), g.x, g.y, f.z))),
-        plerp(v, plerp(u, grad(P(AA + 1u), f.x, f.y, g.z), grad(P(BA + 1u), g.x, f.y, g.z)),
-                 plerp(u, grad(P(AB + 1u), f.x, g.y, g.z), grad(P(BB + 1u), g.x, g.y, g.z))));
-}
+// The lattice cell's corner data: improved noise needs the 8 corner hashes, the seed's noise the
+// 8 corner gradients. Corner order: x, then y, then z low/high.
+#if BASE == 0
+struct Corners { uvec4 lo; uvec4 hi; };
+#else
+struct Corners { vec4 g[8]; };
+#endif
 
-// The plane z = 0 of improved3, four corners.
-float improved2(vec2 p) {
-    if (!(finite1(p.x) && finite1(p.y))) return 0.0;
-    vec2 fl = floor(p);
+Corners corners(vec3 fl) {
+    Corners c;
+#if BASE == 0
     uint X = lattice(fl.x), Y = lattice(fl.y);
-    precise vec2 f = p - fl;
-    precise vec2 g = f - 1.0;
-    float u = fade(f.x), v = fade(f.y);
-    uint A = P(X) + Y, B = P(X + 1u) + Y;
-    return plerp(v, plerp(u, grad(P(P(A)), f.x, f.y, 0.0), grad(P(P(B)), g.x, f.y, 0.0)),
-                    plerp(u, grad(P(P(A + 1u)), f.x, g.y, 0.0), grad(P(P(B + 1u)), g.x, g.y, 0.0)));
+    uint px = PP(X);
+    uint A = (px & 255u) + Y, B = (px >> 8) + Y;
+#if DIMS == 2
+    uint ha = H(A, 0u), hb = H(B, 0u);
+    // (P(P(A)), P(P(B)), P(P(A+1)), P(P(B+1)))
+    c.lo = uvec4(ha & 255u, hb & 255u, (ha >> 16) & 255u, (hb >> 16) & 255u);
+    c.hi = c.lo;
+#else
+    uint Z = lattice(fl.z);
+    uint ha = H(A, Z), hb = H(B, Z);
+    // (P(AA), P(BA), P(AB), P(BB)) and the same at +1, AA = P(A)+Z, AB = P(A+1)+Z, ...
+    c.lo = uvec4(ha & 255u, hb & 255u, (ha >> 16) & 255u, (hb >> 16) & 255u);
+    c.hi = uvec4((ha >> 8) & 255u, (hb >> 8) & 255u, ha >> 24, hb >> 24);
+#endif
+#else
+    uint X = lattice(fl.x), Y = lattice(fl.y);
+#if DIMS == 2
+    uint hy = H(Y, 0u);
+    for (uint di = 0u; di < 2u; ++di)
+        for (uint dj = 0u; dj < 2u; ++dj)
+            c.g[di * 2u + dj] = pgrads[(X + di + ((hy >> (16u * dj)) & 255u)) & 255u];
+#else
+    uint hy = H(Y, lattice(fl.z));
+    for (uint di = 0u; di < 2u; ++di)
+        for (uint dj = 0u; dj < 2u; ++dj)
+            for (uint dk = 0u; dk < 2u; ++dk)
+                c.g[di * 4u + dj * 2u + dk] =
+                    pgrads[(X + di + ((hy >> (8u * (2u * dj + dk))) & 255u)) & 255u];
+#endif
+#endif
+    return c;
 }
 
 #if BASE == 1
@@ -92,81 +114,58 @@ float sweight(float t) {
     return r;
 }
 
-float scorner(uint h, float u, float v, float w) {
-    vec3 gr = grads[h & 255u].xyz;
+float scorner(vec4 gr, float u, float v, float w) {
     precise float weight = sweight(u) * sweight(v) * sweight(w);
     precise float d = gr.x * u + gr.y * v + gr.z * w;
     precise float r = weight * d;
     return r;
 }
+#endif
 
-// Sum over the 8 corners, i then j then k, as the reference.
-float gradient3(vec3 p) {
-    if (!(finite1(p.x) && finite1(p.y) && finite1(p.z))) return 0.0;
-    vec3 fl = floor(p);
-    uint X = lattice(fl.x), Y = lattice(fl.y), Z = lattice(fl.z);
-    precise vec3 f = p - fl;
+// One octave inside the cell whose corners are `c`, at offset f = p - floor(p).
+float in_cell(Corners c, vec3 f) {
+#if BASE == 0
+    precise vec3 g = f - 1.0;
+    float u = fade(f.x), v = fade(f.y);
+#if DIMS == 2
+    return plerp(v, plerp(u, grad(c.lo.x, f.x, f.y, 0.0), grad(c.lo.y, g.x, f.y, 0.0)),
+                    plerp(u, grad(c.lo.z, f.x, g.y, 0.0), grad(c.lo.w, g.x, g.y, 0.0)));
+#else
+    float w = fade(f.z);
+    return plerp(w,
+        plerp(v, plerp(u, grad(c.lo.x, f.x, f.y, f.z), grad(c.lo.y, g.x, f.y, f.z)),
+                 plerp(u, grad(c.lo.z, f.x, g.y, f.z), grad(c.lo.w, g.x, g.y, f.z))),
+        plerp(v, plerp(u, grad(c.hi.x, f.x, f.y, g.z), grad(c.hi.y, g.x, f.y, g.z)),
+                 plerp(u, grad(c.hi.z, f.x, g.y, g.z), grad(c.hi.w, g.x, g.y, g.z))));
+#endif
+#else
+    // Sum over the corners, i then j then k, as the reference.
     precise float sum = 0.0;
     for (uint di = 0u; di < 2u; ++di) {
         precise float u = f.x - float(di);
         for (uint dj = 0u; dj < 2u; ++dj) {
             precise float v = f.y - float(dj);
+#if DIMS == 2
+            sum = sum + scorner(c.g[di * 2u + dj], u, v, 0.0);
+#else
             for (uint dk = 0u; dk < 2u; ++dk) {
                 precise float w = f.z - float(dk);
-                uint h = P(X + di + P(Y + dj + P(Z + dk)));
-                sum = sum + scorner(h, u, v, w);
+                sum = sum + scorner(c.g[di * 4u + dj * 2u + dk], u, v, w);
             }
-        }
-    }
-    return sum;
-}
-
-float gradient2(vec2 p) {
-    if (!(finite1(p.x) && finite1(p.y))) return 0.0;
-    vec2 fl = floor(p);
-    uint X = lattice(fl.x), Y = lattice(fl.y);
-    precise vec2 f = p - fl;
-    precise float sum = 0.0;
-    uint pz = P(0u);
-    for (uint di = 0u; di < 2u; ++di) {
-        precise float u = f.x - float(di);
-        for (uint dj = 0u; dj < 2u; ++dj) {
-            precise float v = f.y - float(dj);
-            uint h = P(X + di + P(Y + dj + pz));
-            sum = sum + scorner(h, u, v, 0.0);
-        }
-    }
-    return sum;
-}
 #endif
+        }
+    }
+    return sum;
+#endif
+}
 
+// One octave of the base noise at p (0 for non-finite coordinates).
 float base_noise(vec3 p) {
-#if BASE == 0 && DIMS == 2
-    return improved2(p.xy);
-#elif BASE == 0
-    return improved3(p);
-#elif DIMS == 2
-    return gradient2(p.xy);
-#else
-    return gradient3(p);
-#endif
-}
-
-// sum_{i<N} gain^i n(lac^i p) (|n| when ABSOLUTE), amplitudes and frequencies by repeated f32
-// multiplication. The octave count is capped at 16 (the host rejects more).
-float fractal(vec3 p, bool absolute) {
-    precise float sum = 0.0;
-    precise float amp = 1.0;
-    precise float freq = 1.0;
-    uint n = min(pc.octaves, 16u);
-    for (uint i = 0u; i < n; ++i) {
-        precise vec3 q = p * freq;
-        float v = base_noise(q);
-        sum = sum + amp * (absolute ? abs(v) : v);
-        amp = amp * pc.gain;
-        freq = freq * pc.lacunarity;
-    }
-    return sum;
+    bool ok = finite_p(p);
+    vec3 fl = ok ? floor(p) : vec3(0.0);
+    precise vec3 f = p - fl;
+    float v = in_cell(corners(fl), f);
+    return ok ? v : 0.0;
 }
 
 // sin(x) for x in radians: reduced to turns r in [-1/2, 1/2], folded to a quarter wave
@@ -192,30 +191,55 @@ float sin_reduced(float x) {
     return res;
 }
 
-// The value of the kind KIND at noise coordinates p.
-float noise_value(vec3 p) {
-    if (!finite_p(p)) return 0.0;
+// The kind KIND at the SPI points p[0..n): v[s]. Fractal sums: sum_{i<N} gain^i n(lac^i p)
+// (|n| for turbulence, marble, wood), amplitudes and frequencies by repeated f32
+// multiplication; the octave count is capped at 16 (the host rejects more).
+void noise_values(vec3 p[SPI], uint n, out float v[SPI]) {
 #if KIND == 0 || KIND == 1
-    return base_noise(p);
-#elif KIND == 2
-    return fractal(p, false);
-#elif KIND == 3
-    return fractal(p, true);
-#elif KIND == 4
-    float t = fractal(p, true);
-    precise float phase = pc.frequency * p.x + pc.amplitude * t;
-    return sin_reduced(phase);
-#elif KIND == 5
-    float t = fractal(p, true);
-    precise float r2 = p.x * p.x + p.y * p.y;
-    float r = sqrt(r2);
-    precise float phase = pc.frequency * r + pc.amplitude * t;
-    precise float w = phase - floor(phase);
-    return w;
+    for (uint s = 0u; s < SPI; ++s) if (s < n) v[s] = base_noise(p[s]);
 #else
-    float f = fractal(p, false);
-    precise float s = clamp((f - pc.cloud_lo) / (pc.cloud_hi - pc.cloud_lo), 0.0, 1.0);
-    precise float c = s * s * (3.0 - 2.0 * s);
-    return c;
+#if KIND == 3 || KIND == 4 || KIND == 5
+    const bool absolute = true;
+#else
+    const bool absolute = false;
+#endif
+    float sums[SPI];
+    for (uint s = 0u; s < SPI; ++s) sums[s] = 0.0;
+    precise float amp = 1.0;
+    precise float freq = 1.0;
+    uint octaves = min(pc.octaves, 16u);
+    for (uint i = 0u; i < octaves; ++i) {
+        for (uint s = 0u; s < SPI; ++s) {
+            if (s < n) {
+                precise vec3 q = p[s] * freq;
+                float b = base_noise(q);
+                precise float t = sums[s] + amp * (absolute ? abs(b) : b);
+                sums[s] = t;
+            }
+        }
+        amp = amp * pc.gain;
+        freq = freq * pc.lacunarity;
+    }
+    for (uint s = 0u; s < SPI; ++s) {
+        vec3 q = p[s];
+        float t = sums[s];
+#if KIND == 2 || KIND == 3
+        v[s] = t;
+#elif KIND == 4
+        precise float phase = pc.frequency * q.x + pc.amplitude * t;
+        v[s] = sin_reduced(phase);
+#elif KIND == 5
+        precise float r2 = q.x * q.x + q.y * q.y;
+        float r = sqrt(r2);
+        precise float phase = pc.frequency * r + pc.amplitude * t;
+        precise float w = phase - floor(phase);
+        v[s] = w;
+#else
+        precise float c = clamp((t - pc.cloud_lo) / (pc.cloud_hi - pc.cloud_lo), 0.0, 1.0);
+        precise float cl = c * c * (3.0 - 2.0 * c);
+        v[s] = cl;
+#endif
+        if (!finite_p(q)) v[s] = 0.0;
+    }
 #endif
 }

@@ -1,1 +1,705 @@
+//! Cases for the noise feature: every kind in 2D and 3D on both bases against the f64 reference
+//! under per-sample bounds derived from the f32 arithmetic (`reference::noise::gpu_error_bound`),
+//! coordinates up to 1e4, Perlin's known values, non-finite input, an f32 emulation bit for bit,
+//! and a baked volume sampled back.
 
+use std::ops::{Add, Mul, Neg, Sub};
+
+use anyhow::Result;
+
+use super::{Case, CaseResult};
+use crate::compare::{Field, Tolerance};
+use crate::gpu::ops::bake as gpu_bake;
+use crate::gpu::ops::noise::{noise_grid, noise_points, GpuNoiseTables};
+use crate::gpu::{Gpu, SubmitStats};
+use crate::params::noise::{BakeParams, BaseNoise, NoiseKind, NoiseParams};
+use crate::reference::bake as ref_bake;
+use crate::reference::noise::{
+    base_noise, evaluate, gpu_error_bound, grid_point, grid_point_f32, kind_base, NoiseTables,
+    Real,
+};
+
+/// Where the per-sample bounds come from (the `why` of every noise tolerance).
+pub const BOUND_WHY: &str = "running error bound of the shader's f32 operations in their order \
+     (Vulkan: add/sub/mul correctly rounded, div 2.5 ulp, sqrt 5 ulp) at its own f32 \
+     coordinates, plus the noise's Lipschitz constant (improved 6.625 per axis, gradient 5.5; \
+     2D 4.75 / 4) times the rounding of the coordinates, octave by octave";
+
+/// The value range a kind is drawn over (and its PNG mapping): `[-1, 1]` for the single
+/// octaves, `[-A, A]` for fBm and `[0, A]` for turbulence with `A = sum gain^i`, `[-1, 1]`
+/// for marble, `[0, 1]` for wood and clouds.
+pub fn display_range(p: &NoiseParams) -> (f64, f64) {
+    let amp: f64 = (0..p.effective_octaves())
+        .map(|i| (p.gain as f64).abs().powi(i as i32))
+        .sum();
+    match NoiseKind::from_u32(p.kind) {
+        Some(NoiseKind::Fbm) => (-amp, amp),
+        Some(NoiseKind::Turbulence) => (0.0, amp),
+        Some(NoiseKind::Wood) | Some(NoiseKind::Clouds) => (0.0, 1.0),
+        _ => (-1.0, 1.0),
+    }
+}
+
+/// A GPU grid evaluation next to its reference and per-sample bounds.
+pub struct GridRun {
+    /// GPU values.
+    pub gpu: Vec<f64>,
+    /// Reference values.
+    pub reference: Vec<f64>,
+    /// Per-sample bound on |gpu - reference|.
+    pub bound: Vec<f64>,
+    /// The GPU dispatch's cost.
+    pub stats: SubmitStats,
+}
+
+impl GridRun {
+    /// The largest |gpu - reference| / bound (how much of the bound is used).
+    pub fn worst_ratio(&self) -> f64 {
+        (0..self.gpu.len())
+            .map(|i| (self.gpu[i] - self.reference[i]).abs() / self.bound[i].max(1e-300))
+            .fold(0.0, f64::max)
+    }
+}
+
+/// Wood is a phase modulo 1: the GPU value moved to the reference's period (`r + wrap(g - r)`)
+/// so that a ring boundary crossed by rounding compares as the tiny difference it is.
+fn unwrap_wood(params: &NoiseParams, gpu: &mut [f64], reference: &[f64]) {
+    if params.kind == NoiseKind::Wood as u32 {
+        for (g, r) in gpu.iter_mut().zip(reference) {
+            let d = *g - r;
+            *g = r + (d - d.round());
+        }
+    }
+}
+
+/// Runs `params` over its grid on the GPU and the reference, with bounds.
+pub fn run_grid(
+    gpu: &Gpu,
+    tables: &NoiseTables,
+    gpu_tables: &GpuNoiseTables,
+    params: &NoiseParams,
+) -> Result<GridRun> {
+    let (values, stats) = noise_grid(gpu, gpu_tables, params)?;
+    let mut g: Vec<f64> = values.iter().map(|&v| v as f64).collect();
+    let n = params.sample_count() as usize;
+    let (mut reference, mut bound) = (Vec::with_capacity(n), Vec::with_capacity(n));
+    for k in 0..params.depth {
+        for j in 0..params.height {
+            for i in 0..params.width {
+                let exact = grid_point(params, i, j, k);
+                let (r, b) =
+                    gpu_error_bound(params, tables, exact, grid_point_f32(params, i, j, k));
+                reference.push(r);
+                bound.push(b);
+            }
+        }
+    }
+    unwrap_wood(params, &mut g, &reference);
+    Ok(GridRun {
+        gpu: g,
+        reference,
+        bound,
+        stats,
+    })
+}
+
+/// Runs `params`' kind at `points` (f64 noise coordinates) on the GPU (f32-rounded points)
+/// and the reference, with bounds.
+pub fn run_points(
+    gpu: &Gpu,
+    tables: &NoiseTables,
+    gpu_tables: &GpuNoiseTables,
+    params: &NoiseParams,
+    points: &[[f64; 3]],
+) -> Result<GridRun> {
+    let p32: Vec<[f32; 3]> = points.iter().map(|p| p.map(|c| c as f32)).collect();
+    let (values, stats) = noise_points(gpu, gpu_tables, params, &p32)?;
+    let mut g: Vec<f64> = values.iter().map(|&v| v as f64).collect();
+    let (mut reference, mut bound) = (Vec::new(), Vec::new());
+    for (p, q) in points.iter().zip(&p32) {
+        let (r, b) = gpu_error_bound(params, tables, *p, *q);
+        reference.push(r);
+        bound.push(b);
+    }
+    unwrap_wood(params, &mut g, &reference);
+    Ok(GridRun {
+        gpu: g,
+        reference,
+        bound,
+        stats,
+    })
+}
+
+/// The GPU and reference fields of a run (shaped `w x h`, one channel) and its tolerance.
+pub fn fields(
+    params: &NoiseParams,
+    run: &GridRun,
+    w: u32,
+    h: u32,
+) -> (Field, Field, Tolerance) {
+    let (lo, hi) = display_range(params);
+    let field = |d: Vec<f64>| Field::new(w, h, 1, d).with_range(lo, hi);
+    let tol = Tolerance::Bounds {
+        lo: field(
+            run.reference
+                .iter()
+                .zip(&run.bound)
+                .map(|(r, b)| r - b)
+                .collect(),
+        ),
+        hi: field(
+            run.reference
+                .iter()
+                .zip(&run.bound)
+                .map(|(r, b)| r + b)
+                .collect(),
+        ),
+        why: BOUND_WHY.to_string(),
+    };
+    (field(run.gpu.clone()), field(run.reference.clone()), tol)
+}
+
+/// Records the comparison of a run and a note on how much of the bound it used.
+fn check_run(
+    r: &mut CaseResult,
+    what: &str,
+    params: &NoiseParams,
+    run: &GridRun,
+    w: u32,
+    h: u32,
+) -> Result<()> {
+    let (g, c, tol) = fields(params, run, w, h);
+    r.check(what, g, c, &tol)?;
+    let max_bound = run.bound.iter().cloned().fold(0.0, f64::max);
+    r.note(format!(
+        "largest bound {max_bound:.3e}; the GPU used at most {:.1} % of its bound",
+        100.0 * run.worst_ratio()
+    ));
+    Ok(())
+}
+
+/// A small deterministic generator for case inputs (xorshift64*).
+pub struct CaseRng(u64);
+
+impl CaseRng {
+    /// Seeded generator (seed 0 is remapped).
+    pub fn new(seed: u64) -> CaseRng {
+        CaseRng(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1)
+    }
+
+    /// Uniform in [-1, 1).
+    pub fn signed(&mut self) -> f64 {
+        self.0 ^= self.0 >> 12;
+        self.0 ^= self.0 << 25;
+        self.0 ^= self.0 >> 27;
+        let v = self.0.wrapping_mul(0x2545_F491_4F6C_DD1D);
+        (v >> 11) as f64 / (1u64 << 52) as f64 - 1.0
+    }
+}
+
+/// An f32 evaluation of the reference's operations in their order: the shader's arithmetic
+/// (Vulkan requires correctly rounded add, sub and mul; the shader forbids fusion with
+/// `precise`), so for the single-octave kinds it must reproduce the GPU bit for bit.
+#[derive(Clone, Copy, Debug)]
+pub struct F32(pub f32);
+
+impl Add for F32 {
+    type Output = F32;
+    fn add(self, o: F32) -> F32 {
+        F32(self.0 + o.0)
+    }
+}
+
+impl Sub for F32 {
+    type Output = F32;
+    fn sub(self, o: F32) -> F32 {
+        F32(self.0 - o.0)
+    }
+}
+
+impl Mul for F32 {
+    type Output = F32;
+    fn mul(self, o: F32) -> F32 {
+        F32(self.0 * o.0)
+    }
+}
+
+impl Neg for F32 {
+    type Output = F32;
+    fn neg(self) -> F32 {
+        F32(-self.0)
+    }
+}
+
+impl Real for F32 {
+    fn lit(v: f64) -> F32 {
+        F32(v as f32)
+    }
+    fn value(self) -> f64 {
+        self.0 as f64
+    }
+    fn abs(self) -> F32 {
+        F32(self.0.abs())
+    }
+    fn div(self, y: F32) -> F32 {
+        F32(self.0 / y.0)
+    }
+    fn sqrt(self) -> F32 {
+        F32(self.0.sqrt())
+    }
+    fn clamp01(self) -> F32 {
+        F32(self.0.clamp(0.0, 1.0))
+    }
+    fn sin(self) -> F32 {
+        F32(self.0.sin())
+    }
+    fn fract(self) -> F32 {
+        F32(self.0 - self.0.floor())
+    }
+}
+
+/// One octave of the base noise evaluated in f32 at an f32 point (see [`F32`]).
+pub fn base_noise_f32(t: &NoiseTables, base: BaseNoise, dims: u32, p: [f32; 3]) -> f32 {
+    base_noise(t, base, dims, p.map(F32)).0
+}
+
+fn grid_params(kind: NoiseKind, base: BaseNoise, dims: u32, w: u32, h: u32) -> NoiseParams {
+    let step = 6.0 / w as f32;
+    NoiseParams {
+        kind: kind as u32,
+        base: base as u32,
+        dims,
+        octaves: if kind.is_fractal() { 5 } else { 1 },
+        width: w,
+        height: h,
+        depth: 1,
+        origin: [-3.3, -2.1, 0.7, 0.0],
+        step: [step, step, 0.0, 0.0],
+        ..NoiseParams::default()
+    }
+}
+
+/// Every noise case.
+pub fn cases() -> Vec<Case> {
+    let mut cases = Vec::new();
+    let (w, h) = (64u32, 48u32);
+
+    // Every kind, 2D and 3D, on both bases (the single-octave kinds are their own base).
+    for kind in NoiseKind::ALL {
+        let bases: &[BaseNoise] = match kind {
+            NoiseKind::Perlin => &[BaseNoise::Improved],
+            NoiseKind::Gradient => &[BaseNoise::Gradient],
+            _ => &[BaseNoise::Improved, BaseNoise::Gradient],
+        };
+        for &base in bases {
+            for dims in [2u32, 3] {
+                let seed = if dims == 3 && base == BaseNoise::Improved {
+                    0
+                } else {
+                    7
+                };
+                let p = grid_params(kind, base, dims, w, h);
+                let name = if kind.is_fractal() {
+                    format!("noise/{}/{}-base/{dims}d/seed{seed}", kind.name(), base.name())
+                } else {
+                    format!("noise/{}/{dims}d/seed{seed}", kind.name())
+                };
+                cases.push(Case::new(name, move |gpu| {
+                    let t = NoiseTables::new(seed);
+                    let gt = GpuNoiseTables::upload(gpu, &t)?;
+                    let run = run_grid(gpu, &t, &gt, &p)?;
+                    let mut r = CaseResult::new();
+                    check_run(&mut r, "GPU noise.comp vs f64 reference", &p, &run, w, h)?;
+                    Ok(r)
+                }));
+            }
+        }
+    }
+
+    // The fractal maximum: 16 octaves, a lacunarity and gain with inexact f32 powers.
+    cases.push(Case::new("noise/fbm/16-octaves-odd-lacunarity", |gpu| {
+        let mut p = grid_params(NoiseKind::Fbm, BaseNoise::Improved, 3, 48, 32);
+        p.octaves = 16;
+        p.lacunarity = 2.13;
+        p.gain = 0.57;
+        let t = NoiseTables::new(0);
+        let gt = GpuNoiseTables::upload(gpu, &t)?;
+        let run = run_grid(gpu, &t, &gt, &p)?;
+        let mut r = CaseResult::new();
+        check_run(&mut r, "16-octave fBm, GPU vs f64 reference", &p, &run, 48, 32)?;
+        Ok(r)
+    }));
+
+    // A grid far from the origin: coordinates near 1e4.
+    cases.push(Case::new("noise/perlin/grid-at-1e4", |gpu| {
+        let mut p = grid_params(NoiseKind::Perlin, BaseNoise::Improved, 3, 64, 32);
+        p.origin = [1.0e4, -1.0e4, 5.0e3, 0.0];
+        let t = NoiseTables::new(0);
+        let gt = GpuNoiseTables::upload(gpu, &t)?;
+        let run = run_grid(gpu, &t, &gt, &p)?;
+        let mut r = CaseResult::new();
+        check_run(&mut r, "improved noise near 1e4, GPU vs f64", &p, &run, 64, 32)?;
+        Ok(r)
+    }));
+
+    // Random points at growing magnitudes: the bound grows with |x| (input rounding).
+    for (base, kind) in [
+        (BaseNoise::Improved, NoiseKind::Perlin),
+        (BaseNoise::Gradient, NoiseKind::Gradient),
+        (BaseNoise::Improved, NoiseKind::Turbulence),
+    ] {
+        for dims in [2u32, 3] {
+            let name = format!("noise/{}/points-up-to-1e4/{dims}d", kind.name());
+            cases.push(Case::new(name, move |gpu| {
+                let mut p = grid_params(kind, base, dims, 1, 1);
+                p.octaves = if kind.is_fractal() { 4 } else { 1 };
+                let t = NoiseTables::new(3);
+                let gt = GpuNoiseTables::upload(gpu, &t)?;
+                let mut r = CaseResult::new();
+                for (m, seed) in [(1.0, 1u64), (100.0, 2), (1.0e4, 3)] {
+                    let mut rng = CaseRng::new(seed);
+                    let pts: Vec<[f64; 3]> = (0..1500)
+                        .map(|_| {
+                            let mut q = [0.0; 3].map(|_| rng.signed() * m);
+                            if dims == 2 {
+                                q[2] = 0.0;
+                            }
+                            q
+                        })
+                        .collect();
+                    let run = run_points(gpu, &t, &gt, &p, &pts)?;
+                    check_run(
+                        &mut r,
+                        &format!("|x| <= {m:e}: GPU vs f64 reference"),
+                        &p,
+                        &run,
+                        pts.len() as u32,
+                        1,
+                    )?;
+                }
+                Ok(r)
+            }));
+        }
+    }
+
+    // Perlin's known values (their coordinates rounded to f32 on the way to the GPU).
+    cases.push(Case::new("noise/perlin/known-values", |gpu| {
+        let p = grid_params(NoiseKind::Perlin, BaseNoise::Improved, 3, 1, 1);
+        let t = NoiseTables::new(0);
+        let gt = GpuNoiseTables::upload(gpu, &t)?;
+        let pts = [[3.14, 42.0, 7.0], [-4.2, 10.0, 6.0], [0.5, 0.5, 0.5]];
+        let run = run_points(gpu, &t, &gt, &p, &pts)?;
+        let mut r = CaseResult::new();
+        check_run(&mut r, "noise(3.14, 42, 7) etc., GPU vs f64", &p, &run, 3, 1)?;
+        r.note(format!(
+            "GPU {:?} vs reference {:?}",
+            run.gpu, run.reference
+        ));
+        Ok(r)
+    }));
+
+    // Non-finite coordinates: 0.0 exactly, every kind.
+    cases.push(Case::new("noise/non-finite-is-zero", |gpu| {
+        let t = NoiseTables::new(0);
+        let gt = GpuNoiseTables::upload(gpu, &t)?;
+        let bad = [f32::NAN, f32::INFINITY, f32::NEG_INFINITY];
+        let mut pts = Vec::new();
+        for &b in &bad {
+            pts.extend([[b, 0.3, 0.2], [0.3, b, 0.2], [0.3, 0.2, b], [b, b, b]]);
+        }
+        let mut r = CaseResult::new();
+        for kind in NoiseKind::ALL {
+            for dims in [2u32, 3] {
+                let mut p = grid_params(kind, kind_base_of(kind), dims, 1, 1);
+                p.octaves = if kind.is_fractal() { 3 } else { 1 };
+                // In 2D the z coordinate is not read: only points with a bad x or y count.
+                let pts: Vec<[f32; 3]> = if dims == 2 {
+                    pts.iter().filter(|q| !q[0].is_finite() || !q[1].is_finite()).copied().collect()
+                } else {
+                    pts.clone()
+                };
+                let (v, _) = noise_points(gpu, &gt, &p, &pts)?;
+                let want: Vec<f64> = pts
+                    .iter()
+                    .map(|q| evaluate(&p, &t, q.map(|c| c as f64)))
+                    .collect();
+                let n = pts.len() as u32;
+                r.check(
+                    &format!("{} {dims}D at NaN/inf: documented value 0.0", kind.name()),
+                    Field::new(n, 1, 1, v.iter().map(|&x| x as f64).collect()),
+                    Field::new(n, 1, 1, want),
+                    &Tolerance::Exact,
+                )?;
+            }
+        }
+        Ok(r)
+    }));
+
+    // Bit for bit against an f32 evaluation of the same operations.
+    for (base, dims) in [
+        (BaseNoise::Improved, 3u32),
+        (BaseNoise::Improved, 2),
+        (BaseNoise::Gradient, 3),
+        (BaseNoise::Gradient, 2),
+    ] {
+        let name = format!("noise/{}/f32-bits/{dims}d", base.name());
+        cases.push(Case::new(name, move |gpu| {
+            let kind = match base {
+                BaseNoise::Improved => NoiseKind::Perlin,
+                BaseNoise::Gradient => NoiseKind::Gradient,
+            };
+            let mut p = grid_params(kind, base, dims, 64, 32);
+            p.origin = [-40.3, 17.9, -3.1, 0.0];
+            p.step = [0.37, 0.41, 0.0, 0.0];
+            let t = NoiseTables::new(11);
+            let gt = GpuNoiseTables::upload(gpu, &t)?;
+            let (v, _) = noise_grid(gpu, &gt, &p)?;
+            let mut want = Vec::new();
+            for j in 0..p.height {
+                for i in 0..p.width {
+                    let q = grid_point_f32(&p, i, j, 0);
+                    want.push(base_noise_f32(&t, base, dims, q) as f64);
+                }
+            }
+            let mut r = CaseResult::new();
+            r.check(
+                "GPU vs an f32 evaluation of the same operations in the same order \
+                 (correctly rounded add/sub/mul, no fusion: bit for bit)",
+                Field::new(64, 32, 1, v.iter().map(|&x| x as f64).collect()).with_range(-1.0, 1.0),
+                Field::new(64, 32, 1, want).with_range(-1.0, 1.0),
+                &Tolerance::Exact,
+            )?;
+            Ok(r)
+        }));
+    }
+
+    cases.push(Case::new("noise/bake/trilinear", |gpu| bake_case(gpu, false)));
+    cases.push(Case::new("noise/bake/points", |gpu| bake_case(gpu, true)));
+    cases
+}
+
+fn kind_base_of(kind: NoiseKind) -> BaseNoise {
+    if kind == NoiseKind::Gradient {
+        BaseNoise::Gradient
+    } else {
+        BaseNoise::Improved
+    }
+}
+
+/// The volume the bake cases use: fBm on a 24x20x16 grid.
+pub fn bake_volume_params(w: u32, h: u32, d: u32, kind: NoiseKind) -> NoiseParams {
+    let step = 4.0 / w as f32;
+    NoiseParams {
+        kind: kind as u32,
+        octaves: if kind.is_fractal() { 4 } else { 1 },
+        dims: 3,
+        width: w,
+        height: h,
+        depth: d,
+        origin: [-1.5, 0.25, -0.75, 0.0],
+        step: [step, step, step, 0.0],
+        ..NoiseParams::default()
+    }
+}
+
+fn bake_case(gpu: &Gpu, points: bool) -> Result<CaseResult> {
+    let vp = bake_volume_params(24, 20, 16, NoiseKind::Fbm);
+    let t = NoiseTables::new(0);
+    let gt = GpuNoiseTables::upload(gpu, &t)?;
+    let vol = gpu_bake::bake(gpu, &gt, &vp)?;
+    let gpu_vox: Vec<f64> = gpu_bake::read_voxels(gpu, &vol)?
+        .iter()
+        .map(|&v| v as f64)
+        .collect();
+    // The reference volume and each voxel's bound, as in the noise grid cases.
+    let (mut ref_vox, mut vox_err) = (Vec::new(), Vec::new());
+    for k in 0..vp.depth {
+        for j in 0..vp.height {
+            for i in 0..vp.width {
+                let (r, b) =
+                    gpu_error_bound(&vp, &t, grid_point(&vp, i, j, k), grid_point_f32(&vp, i, j, k));
+                ref_vox.push(r);
+                vox_err.push(b);
+            }
+        }
+    }
+    let size = [vp.width, vp.height, vp.depth];
+    // Samples: a grid that magnifies the volume 2.5x and overhangs it by a voxel (clamp), or
+    // random points in and around it plus non-finite ones.
+    let (bp, exact, f32p): (BakeParams, Vec<[f64; 3]>, Vec<[f32; 3]>) = if points {
+        let bp = ref_bake::bake_params(&vp, [0, 0, 0, 1], [0.0; 3], [0.0; 3]);
+        let mut rng = CaseRng::new(9);
+        let mut e: Vec<[f64; 3]> = (0..3000)
+            .map(|_| {
+                let u = [0.0; 3].map(|_| rng.signed() * 0.6 + 0.5);
+                std::array::from_fn(|a| vp.origin[a] as f64 + u[a] * (size[a] as f64 * vp.step[a] as f64))
+            })
+            .collect();
+        e.extend([[f64::NAN, 0.0, 0.0], [0.0, f64::INFINITY, 0.0], [1e30, -1e30, 0.5]]);
+        let f = e.iter().map(|p| p.map(|c| c as f32)).collect();
+        (bp, e, f)
+    } else {
+        let (ow, oh, od) = (60u32, 50u32, 3u32);
+        let s = vp.step[0] / 2.5;
+        let origin = [vp.origin[0] - vp.step[0], vp.origin[1] - vp.step[1], vp.origin[2] + 0.3];
+        let bp = ref_bake::bake_params(&vp, [ow, oh, od, 0], origin, [s, s, 5.0 * s]);
+        let (mut e, mut f) = (Vec::new(), Vec::new());
+        for k in 0..od {
+            for j in 0..oh {
+                for i in 0..ow {
+                    let (a, b) = ref_bake::out_point(&bp, i, j, k);
+                    e.push(a);
+                    f.push(b);
+                }
+            }
+        }
+        (bp, e, f)
+    };
+    let values: Vec<f64> = if points {
+        gpu_bake::sample_points(gpu, &vol, &bp, &f32p)?.0
+    } else {
+        gpu_bake::sample_grid(gpu, &vol, &bp)?.0
+    }
+    .iter()
+    .map(|&v| v as f64)
+    .collect();
+    let n = values.len() as u32;
+    let (w, h) = if points { (n, 1) } else { (60, n / 60) };
+    let mut r = CaseResult::new();
+    let range = display_range(&vp);
+    let bounded = |reference: &[f64], bound: &[f64]| Tolerance::Bounds {
+        lo: Field::new(w, h, 1, reference.iter().zip(bound).map(|(r, b)| r - b).collect()),
+        hi: Field::new(w, h, 1, reference.iter().zip(bound).map(|(r, b)| r + b).collect()),
+        why: "running error bound of the shader's trilinear lerps at its own f32 voxel \
+              coordinate, plus the largest neighbour difference times the coordinate's \
+              rounding (and, end to end, each voxel's noise bound)"
+            .into(),
+    };
+    // 1. The sampler alone: the same (GPU-baked) voxels on both sides.
+    let lip_g = ref_bake::lipschitz(size, &gpu_vox);
+    let (mut rs, mut bs) = (Vec::new(), Vec::new());
+    for (e, f) in exact.iter().zip(&f32p) {
+        let (v, b) = ref_bake::gpu_error_bound(&bp, &gpu_vox, &|_| 0.0, lip_g, *e, *f);
+        rs.push(v);
+        bs.push(b);
+    }
+    r.check(
+        "bake.comp trilinear vs CPU trilinear over the same voxels",
+        Field::new(w, h, 1, values.clone()).with_range(range.0, range.1),
+        Field::new(w, h, 1, rs.clone()).with_range(range.0, range.1),
+        &bounded(&rs, &bs),
+    )?;
+    // 2. End to end: GPU bake + GPU sampling vs f64 bake + f64 sampling.
+    let lip_r = ref_bake::lipschitz(size, &ref_vox);
+    let (mut re, mut be) = (Vec::new(), Vec::new());
+    for (e, f) in exact.iter().zip(&f32p) {
+        let (v, b) = ref_bake::gpu_error_bound(&bp, &ref_vox, &|i| vox_err[i], lip_r, *e, *f);
+        re.push(v);
+        be.push(b);
+    }
+    r.check(
+        "GPU bake + sample vs f64 bake + sample",
+        Field::new(w, h, 1, values).with_range(range.0, range.1),
+        Field::new(w, h, 1, re.clone()).with_range(range.0, range.1),
+        &bounded(&re, &be),
+    )?;
+    r.note(format!(
+        "volume {}x{}x{} = {} KiB of f32 voxels",
+        vp.width,
+        vp.height,
+        vp.depth,
+        vp.sample_count() * 4 / 1024
+    ));
+    let _ = kind_base(&vp)?;
+    Ok(r)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::reference::noise::improved;
+
+    /// A `mix` in place of Perlin's `lerp` changes f32 bits at many points, so the bit-for-bit
+    /// cases would catch that substitution in the shader.
+    #[test]
+    fn mix_instead_of_lerp_changes_f32_bits() {
+        let t = NoiseTables::new(0);
+        let mut rng = CaseRng::new(4);
+        let mut differ = 0;
+        for _ in 0..2000 {
+            let p = [0.0; 3].map(|_| (rng.signed() * 50.0) as f32);
+            let lerp = improved(&t, F32(p[0]), F32(p[1]), F32(p[2])).0;
+            let mixed = improved(&t, Mix(p[0]), Mix(p[1]), Mix(p[2])).0;
+            differ += (lerp.to_bits() != mixed.to_bits()) as u32;
+        }
+        assert!(differ > 200, "only {differ} of 2000 differ");
+    }
+
+    /// F32 with GLSL's `mix(a, b, t) = a (1 - t) + b t` as its lerp.
+    #[derive(Clone, Copy)]
+    struct Mix(f32);
+    impl Add for Mix {
+        type Output = Mix;
+        fn add(self, o: Mix) -> Mix {
+            Mix(self.0 + o.0)
+        }
+    }
+    impl Sub for Mix {
+        type Output = Mix;
+        fn sub(self, o: Mix) -> Mix {
+            Mix(self.0 - o.0)
+        }
+    }
+    impl Mul for Mix {
+        type Output = Mix;
+        fn mul(self, o: Mix) -> Mix {
+            Mix(self.0 * o.0)
+        }
+    }
+    impl Neg for Mix {
+        type Output = Mix;
+        fn neg(self) -> Mix {
+            Mix(-self.0)
+        }
+    }
+    impl Real for Mix {
+        fn lit(v: f64) -> Mix {
+            Mix(v as f32)
+        }
+        fn value(self) -> f64 {
+            self.0 as f64
+        }
+        fn abs(self) -> Mix {
+            Mix(self.0.abs())
+        }
+        fn div(self, y: Mix) -> Mix {
+            Mix(self.0 / y.0)
+        }
+        fn sqrt(self) -> Mix {
+            Mix(self.0.sqrt())
+        }
+        fn clamp01(self) -> Mix {
+            Mix(self.0.clamp(0.0, 1.0))
+        }
+        fn sin(self) -> Mix {
+            Mix(self.0.sin())
+        }
+        fn fract(self) -> Mix {
+            Mix(self.0 - self.0.floor())
+        }
+        fn lerp(t: Mix, a: Mix, b: Mix) -> Mix {
+            Mix(a.0 * (1.0 - t.0) + b.0 * t.0)
+        }
+    }
+
+    #[test]
+    fn wood_unwrap_moves_to_the_reference_period() {
+        let p = NoiseParams {
+            kind: NoiseKind::Wood as u32,
+            ..NoiseParams::default()
+        };
+        let mut g = vec![0.999_999_9, 0.5];
+        unwrap_wood(&p, &mut g, &[0.000_000_1, 0.5]);
+        assert!((g[0] - -0.000_000_1).abs() < 1e-12 && g[1] == 0.5, "{g:?}");
+    }
+}

@@ -1,1 +1,522 @@
+//! Conformance cases for 2D sampling: every filter x wrap mode x convention x origin x format x
+//! weight precision, on sizes 1x1, 3x7, 31x55, 127x99 and 256x256, at coordinates on the
+//! sub-texel grid, random ones in [-3, 4], points on and next to texel edges, and extreme
+//! values (+-1e6, +-3e38, tiny, NaN, infinities). Each case holds the GLSL sampler against the
+//! CPU reference's bounds and value and, where the driver has the mode, the driver's
+//! `VkSampler` against the bounds for the device's own sub-texel precision.
+//!
+//! The matrix runs the GLSL sampler in its generic form (wrap, convention, origin and bits read
+//! at run time: one pipeline per filter and format, which bounds JIT time); the
+//! `sample2d/specialised/` cases run the same checks on fully specialised kernels (what the
+//! command line and the benchmark use) for a slice of the matrix.
 
+use anyhow::Result;
+
+use super::{Case, CaseResult};
+use crate::compare::{Field, Tolerance};
+use crate::gpu::ops::sample2d::{self as op, Backend, Coords};
+use crate::gpu::Gpu;
+use crate::params::sample2d::GridTransform;
+use crate::params::sampler::{Convention, Filter, Origin, SamplerParams, Wrap};
+use crate::reference::sample2d::{grid_points, sample_with_bounds};
+use crate::reference::sampler::{f32_filter_error, Precision, Sample, F32_U};
+use crate::texture::{Format, Rng, Texture2D};
+
+/// The sizes of issue 3's matrix.
+pub const SIZES: [(u32, u32); 5] = [(1, 1), (3, 7), (31, 55), (127, 99), (256, 256)];
+/// The formats of issue 3's matrix.
+pub const FORMATS: [Format; 4] = [
+    Format::Rgba8,
+    Format::Rgba8Srgb,
+    Format::R32f,
+    Format::Rgba32f,
+];
+/// Samples per row of the evidence images.
+const ROW: usize = 32;
+/// Texel positions at or beyond this (2^23) overflow lavapipe's 8.8 fixed-point coordinates.
+const FIXED_POINT_POSITION_LIMIT: f64 = 8_388_608.0;
+
+/// Coordinates for a texture of `size` texels: grid (sub-texel grid), random, edges, extremes.
+pub fn coordinate_sets(
+    size: (u32, u32),
+    conv: Convention,
+    seed: u64,
+) -> Vec<(&'static str, Vec<[f32; 2]>)> {
+    let mut rng = Rng::new(seed);
+    let n = [size.0 as f64, size.1 as f64];
+    let centre = if conv == Convention::Center { 0.5 } else { 0.0 };
+    // Sub-texel grid: filter positions p = k / 256 over [-n/2, 3n/2], 16 per axis, each
+    // nudged to a different fraction so all weights are visited.
+    let axis = |a: usize, i: usize| -> f32 {
+        let t = -0.5 + 2.0 * i as f64 / 15.0;
+        let k = (t * n[a] * 256.0).round() + (i as f64 * 37.0) % 256.0;
+        ((k / 256.0 + centre) / n[a]) as f32
+    };
+    let grid: Vec<[f32; 2]> = (0..16)
+        .flat_map(|j| (0..16).map(move |i| (i, j)))
+        .map(|(i, j)| [axis(0, i), axis(1, j)])
+        .collect();
+    let random: Vec<[f32; 2]> = (0..256)
+        .map(|_| [rng.range(-3.0, 4.0) as f32, rng.range(-3.0, 4.0) as f32])
+        .collect();
+    // Texel edges: nearest switches at integers x = k, linear filters at p = k.
+    let mut edges = Vec::new();
+    for a in 0..2 {
+        for _ in 0..16 {
+            let k = (rng.range(-n[a], 2.0 * n[a])).floor();
+            let half = if rng.unit() < 0.5 { 0.0 } else { centre };
+            let u = ((k + half) / n[a]) as f32;
+            for e in [u, next_down(u), next_up(u)] {
+                let other = rng.range(-0.5, 1.5) as f32;
+                edges.push(if a == 0 { [e, other] } else { [other, e] });
+            }
+        }
+    }
+    let specials = [
+        0.0f32,
+        1.0,
+        -1.0,
+        1e6,
+        -1e6,
+        3e38,
+        -3e38,
+        1e-30,
+        -1e-30,
+        f32::NAN,
+        f32::INFINITY,
+        f32::NEG_INFINITY,
+    ];
+    let mut extreme = Vec::new();
+    for &e in &specials {
+        extreme.push([e, 0.37]);
+        extreme.push([0.61, e]);
+        extreme.push([e, e]);
+    }
+    vec![
+        ("grid", grid),
+        ("random", random),
+        ("edges", edges),
+        ("extreme", extreme),
+    ]
+}
+
+fn next_up(x: f32) -> f32 {
+    if x == 0.0 {
+        f32::from_bits(1)
+    } else if x > 0.0 {
+        f32::from_bits(x.to_bits() + 1)
+    } else {
+        f32::from_bits(x.to_bits() - 1)
+    }
+}
+
+fn next_down(x: f32) -> f32 {
+    -next_up(-x)
+}
+
+/// All sets concatenated and padded (with the centre of the texture) to whole rows.
+fn all_points(size: (u32, u32), conv: Convention, seed: u64) -> Vec<[f32; 2]> {
+    let mut pts: Vec<[f32; 2]> = coordinate_sets(size, conv, seed)
+        .into_iter()
+        .flat_map(|(_, p)| p)
+        .collect();
+    while pts.len() % ROW != 0 {
+        pts.push([0.5, 0.5]);
+    }
+    pts
+}
+
+fn field_of(rows: &[[f64; 4]], range: (f64, f64)) -> Field {
+    let data: Vec<f64> = rows.iter().flatten().copied().collect();
+    Field::new(ROW as u32, (rows.len() / ROW) as u32, 4, data).with_range(range.0, range.1)
+}
+
+fn display_range(format: Format) -> (f64, f64) {
+    if format.is_8bit() {
+        (0.0, 1.0)
+    } else {
+        (-0.5, 1.5)
+    }
+}
+
+/// Which path lavapipe's own sampler takes for this mode (its AoS 8.8 fixed-point path for
+/// RGBA8 unorm with repeat / clamp-to-edge on both axes, float32 otherwise).
+pub fn lavapipe_path(params: &SamplerParams, format: Format) -> &'static str {
+    let fixed_wraps =
+        (0..2).all(|a| matches!(params.wrap(a), Ok(Wrap::Repeat) | Ok(Wrap::ClampToEdge)));
+    if format == Format::Rgba8 && fixed_wraps {
+        "8.8 fixed point"
+    } else {
+        "float32"
+    }
+}
+
+/// What the driver may return: f32 coordinates (2 ulps), the device's sub-texel bits, and for
+/// 8-bit results the quantisation of its filtering.
+pub fn driver_precision(
+    params: &SamplerParams,
+    format: Format,
+    device_bits: u32,
+) -> (Precision, String) {
+    let filter = params.filter().unwrap_or(Filter::Linear);
+    let mut prec = Precision {
+        coord_ulps: 2.0,
+        subtexel_bits: device_bits,
+        value_abs: 0.0,
+        value_rel: f32_filter_error(filter, 2),
+    };
+    let mut why = format!(
+        "f32 coordinates (2 ulps of the texel position), weights on the device's \
+         {device_bits}-bit sub-texel grid (either neighbour), f32 filtering ({:.1} ulps)",
+        f32_filter_error(filter, 2) / F32_U
+    );
+    if format == Format::Rgba8 && filter != Filter::Nearest {
+        prec.value_abs = 2.0 / 255.0;
+        why.push_str(
+            "; RGBA8 unorm filtered in 8-bit fixed point: each of the two lerp stages may \
+             truncate by up to 1 LSB (2/255)",
+        );
+    }
+    if format == Format::Rgba8Srgb {
+        prec.value_abs = 0.5 / 255.0;
+        why.push_str(
+            "; sRGB decode within half an 8-bit code step (0.5/255), the format's own precision",
+        );
+    }
+    (prec, why)
+}
+
+/// One matrix case: all sizes, all coordinate sets, GLSL (generic or specialised) and driver.
+fn matrix_case(
+    gpu: &Gpu,
+    params: &SamplerParams,
+    format: Format,
+    backend: Backend,
+) -> Result<CaseResult> {
+    let mut r = CaseResult::new();
+    let conv = params.convention()?;
+    let filter = params.filter()?;
+    let want_driver = params.subtexel_bits == 0 && backend == Backend::GlslGeneric;
+    let driver_why = op::driver_unsupported(params);
+    let device_bits = gpu.info().sub_texel_precision_bits;
+    let (mut gpu_rows, mut ref_rows, mut lo_rows, mut hi_rows) = (vec![], vec![], vec![], vec![]);
+    let (mut drv_rows, mut drv_ref, mut drv_lo, mut drv_hi) = (vec![], vec![], vec![], vec![]);
+    let mut integer = false;
+    let mut max_abs: f64 = 0.0;
+    let (mut skipped_nonfinite, mut skipped_overflow, mut skipped_overflow_f32) =
+        (0usize, 0usize, 0usize);
+    for (k, &size) in SIZES.iter().enumerate() {
+        let seed = 0x5A17 + k as u64 * 101 + format as u64;
+        let tex = Texture2D::random(size.0, size.1, format, seed)?;
+        let pts = all_points(size, conv, seed);
+        let run_driver = want_driver && driver_why.is_none();
+        let gt = op::upload(gpu, &tex, run_driver)?;
+        let (values, _) = op::sample(gpu, &gt, params, &Coords::Points(&pts), backend)?;
+        let reference = crate::reference::sampler::Reference::new(&tex, 2, params)?;
+        integer = reference.is_integer_path();
+        max_abs = max_abs.max(reference.max_abs());
+        let prec = Precision::f32_sampler(params, 2);
+        for (p, v) in pts.iter().zip(&values) {
+            let s = reference.sample([p[0], p[1], 0.0], &prec);
+            gpu_rows.push(v.map(|c| c as f64));
+            ref_rows.push(s.value);
+            lo_rows.push(s.lo);
+            hi_rows.push(s.hi);
+        }
+        if run_driver {
+            let (dv, _) = op::sample(gpu, &gt, params, &Coords::Points(&pts), Backend::Driver)?;
+            let (dprec, _) = driver_precision(params, format, device_bits);
+            let fixed = lavapipe_path(params, format) == "8.8 fixed point";
+            for (p, v) in pts.iter().zip(&dv) {
+                if !p[0].is_finite() || !p[1].is_finite() {
+                    skipped_nonfinite += 1;
+                    continue;
+                }
+                let big = (p[0] as f64 * size.0 as f64)
+                    .abs()
+                    .max((p[1] as f64 * size.1 as f64).abs());
+                if big > f32::MAX as f64 {
+                    skipped_overflow_f32 += 1;
+                    continue;
+                }
+                if fixed && big >= FIXED_POINT_POSITION_LIMIT {
+                    skipped_overflow += 1;
+                    continue;
+                }
+                let s: Sample = reference.sample([p[0], p[1], 0.0], &dprec);
+                drv_rows.push(v.map(|c| c as f64));
+                drv_ref.push(s.value);
+                drv_lo.push(s.lo);
+                drv_hi.push(s.hi);
+            }
+        }
+    }
+    let range = display_range(format);
+    let glsl = match backend {
+        Backend::Glsl => "GLSL (specialised)",
+        _ => "GLSL",
+    };
+    let gpu_field = field_of(&gpu_rows, range);
+    let ref_field = field_of(&ref_rows, range);
+    r.check(
+        &format!("{glsl} inside CPU bounds"),
+        gpu_field.clone(),
+        ref_field.clone(),
+        &Tolerance::Bounds {
+            lo: field_of(&lo_rows, range),
+            hi: field_of(&hi_rows, range),
+            why: "f32 coordinates (2 ulps of the texel position), the sampler's own weights \
+                  (N-bit: either neighbour on the grid), f32 filtering"
+                .into(),
+        },
+    )?;
+    if integer {
+        // Unorm8 texels times dyadic weights summed as integers, divided once: the f32 result
+        // is the exact rational rounded once, on both sides.
+        let rounded: Vec<[f64; 4]> = ref_rows
+            .iter()
+            .map(|v| v.map(|c| c as f32 as f64))
+            .collect();
+        r.check(
+            &format!("{glsl} = CPU value (integer path, bit for bit)"),
+            gpu_field,
+            field_of(&rounded, range),
+            &Tolerance::Exact,
+        )?;
+    } else {
+        let eps = f32_filter_error(filter, 2) * max_abs.max(1e-30);
+        r.check(
+            &format!("{glsl} = CPU value (f32 filtering)"),
+            gpu_field,
+            ref_field,
+            &Tolerance::Abs {
+                eps,
+                why: format!(
+                    "positions and weights exact (f64), then weights and texels rounded to f32 \
+                     and summed in f32: {:.1} ulps of the largest texel magnitude {max_abs:.3}; \
+                     below 1 LSB of RGBA8 by far",
+                    f32_filter_error(filter, 2) / F32_U
+                ),
+            },
+        )?;
+    }
+    if want_driver {
+        match &driver_why {
+            Some(why) => r.note(why.clone()),
+            None => {
+                let (_, why) = driver_precision(params, format, device_bits);
+                r.note(format!(
+                    "driver path (lavapipe): {}",
+                    lavapipe_path(params, format)
+                ));
+                r.note(format!(
+                    "driver: {skipped_nonfinite} non-finite samples not compared (undefined in \
+                     Vulkan; lavapipe returns NaN or a texel)"
+                ));
+                if skipped_overflow_f32 > 0 {
+                    r.note(format!(
+                        "driver: {skipped_overflow_f32} samples whose texel position u * n \
+                         overflows f32 not compared (the driver computes it in f32: infinity, \
+                         then NaN or an arbitrary texel)"
+                    ));
+                }
+                if skipped_overflow > 0 {
+                    r.note(format!(
+                        "driver: {skipped_overflow} samples with |texel position| >= 2^23 not \
+                         compared: lavapipe's 8.8 fixed-point coordinates overflow there \
+                         (returns unrelated texels)"
+                    ));
+                }
+                r.check(
+                    &format!("driver VkSampler inside CPU bounds ({device_bits}-bit sub-texel)"),
+                    field_of(&pad(drv_rows), range),
+                    field_of(&pad(drv_ref.clone()), range),
+                    &Tolerance::Bounds {
+                        lo: field_of(&pad(drv_lo), range),
+                        hi: field_of(&pad(drv_hi), range),
+                        why,
+                    },
+                )?;
+            }
+        }
+    }
+    Ok(r)
+}
+
+/// Pads a row list to whole rows by repeating its first entry (or zeros).
+fn pad(mut rows: Vec<[f64; 4]>) -> Vec<[f64; 4]> {
+    let fill = rows.first().copied().unwrap_or([0.0; 4]);
+    while rows.is_empty() || rows.len() % ROW != 0 {
+        rows.push(fill);
+    }
+    rows
+}
+
+fn short(f: Format) -> &'static str {
+    f.name()
+}
+
+/// Every case of the 2D sampling registry.
+pub fn cases() -> Vec<Case> {
+    let mut cases = Vec::new();
+    // The full matrix, same wrap on both axes.
+    for filter in Filter::ALL {
+        for wrap in Wrap::ALL {
+            for conv in [Convention::Center, Convention::Corner] {
+                for origin in [Origin::UpperLeft, Origin::LowerLeft] {
+                    for format in FORMATS {
+                        for bits in [0u32, 8] {
+                            let p = SamplerParams::new(filter, [wrap; 3], conv, origin)
+                                .with_subtexel_bits(bits)
+                                .with_border([1.0, 1.0, 1.0, 1.0]);
+                            let name = format!("sample2d/{}/{}", p.label(2), short(format));
+                            cases.push(Case::new(name, move |gpu| {
+                                matrix_case(gpu, &p, format, Backend::GlslGeneric)
+                            }));
+                        }
+                    }
+                }
+            }
+        }
+    }
+    // Mixed wraps per axis (bilinear, RGBA8 and R32F: both driver paths).
+    for wu in Wrap::ALL {
+        for wv in Wrap::ALL {
+            if wu == wv {
+                continue;
+            }
+            for format in [Format::Rgba8, Format::R32f] {
+                let p = SamplerParams::new(
+                    Filter::Linear,
+                    [wu, wv, wv],
+                    Convention::Center,
+                    Origin::UpperLeft,
+                )
+                .with_border([0.0, 0.0, 0.0, 1.0]);
+                let name = format!("sample2d/{}/{}", p.label(2), short(format));
+                cases.push(Case::new(name, move |gpu| {
+                    matrix_case(gpu, &p, format, Backend::GlslGeneric)
+                }));
+            }
+        }
+    }
+    // A custom border colour (the GLSL sampler has it, the driver needs an extension).
+    for filter in [Filter::Nearest, Filter::Linear, Filter::Bicubic] {
+        for format in FORMATS {
+            let p = SamplerParams::new(
+                filter,
+                [Wrap::ClampToBorder; 3],
+                Convention::Center,
+                Origin::UpperLeft,
+            )
+            .with_border([0.25, 0.5, 0.75, 0.5]);
+            let name = format!("sample2d/custom-border/{}/{}", p.label(2), short(format));
+            cases.push(Case::new(name, move |gpu| {
+                matrix_case(gpu, &p, format, Backend::GlslGeneric)
+            }));
+        }
+    }
+    // Fully specialised kernels: the same matrix slice, GLSL specialised vs the CPU.
+    for filter in Filter::ALL {
+        for wrap in Wrap::ALL {
+            for (conv, origin, bits, format) in [
+                (Convention::Center, Origin::UpperLeft, 0, Format::Rgba8),
+                (Convention::Corner, Origin::LowerLeft, 8, Format::Rgba8),
+                (Convention::Center, Origin::LowerLeft, 0, Format::Rgba32f),
+            ] {
+                let p = SamplerParams::new(filter, [wrap; 3], conv, origin)
+                    .with_subtexel_bits(bits)
+                    .with_border([1.0, 1.0, 1.0, 1.0]);
+                let name = format!("sample2d/specialised/{}/{}", p.label(2), short(format));
+                cases.push(Case::new(name, move |gpu| {
+                    matrix_case(gpu, &p, format, Backend::Glsl)
+                }));
+            }
+        }
+    }
+    // Views through the uv transform (grid mode): scaled, offset and rotated.
+    for filter in Filter::ALL {
+        for wrap in [Wrap::Repeat, Wrap::MirroredRepeat, Wrap::ClampToBorder] {
+            for origin in [Origin::UpperLeft, Origin::LowerLeft] {
+                let p = SamplerParams::new(filter, [wrap; 3], Convention::Center, origin)
+                    .with_border([0.0, 0.0, 0.0, 1.0]);
+                let name = format!("sample2d/view/{}", p.label(2));
+                cases.push(Case::new(name, move |gpu| view_case(gpu, &p)));
+            }
+        }
+    }
+    cases
+}
+
+/// A rendered view (grid mode) of a 31x55 texture: GLSL vs CPU, and the driver where it can.
+fn view_case(gpu: &Gpu, params: &SamplerParams) -> Result<CaseResult> {
+    let mut r = CaseResult::new();
+    let tex = Texture2D::procedural("uv-grid:31x55", Format::Rgba8)?;
+    let (w, h) = (64u32, 48u32);
+    let view = GridTransform {
+        scale: 2.5,
+        offset: [0.1, -0.2],
+        rotate_deg: 30.0,
+    };
+    let t = view.to_params(w, h, params.origin()? == Origin::LowerLeft);
+    let gt = op::upload(gpu, &tex, true)?;
+    let coords = Coords::Grid {
+        width: w,
+        height: h,
+        transform: t,
+    };
+    let (values, _) = op::sample(gpu, &gt, params, &coords, Backend::Glsl)?;
+    let pts = grid_points(w, h, t);
+    let prec = Precision::f32_sampler(params, 2);
+    let samples = sample_with_bounds(&tex, params, &pts, &prec)?;
+    let to_field = |rows: Vec<[f64; 4]>| Field::new(w, h, 4, rows.into_iter().flatten().collect());
+    let gpu_field = to_field(values.iter().map(|v| v.map(|c| c as f64)).collect());
+    let ref_field = to_field(samples.iter().map(|s| s.value).collect());
+    r.check(
+        "GLSL view inside CPU bounds",
+        gpu_field.clone(),
+        ref_field.clone(),
+        &Tolerance::Bounds {
+            lo: to_field(samples.iter().map(|s| s.lo).collect()),
+            hi: to_field(samples.iter().map(|s| s.hi).collect()),
+            why: "f32 coordinates, the sampler's weights, f32 filtering".into(),
+        },
+    )?;
+    let filter = params.filter()?;
+    r.check(
+        "GLSL view = CPU value",
+        gpu_field,
+        ref_field,
+        &Tolerance::Abs {
+            eps: f32_filter_error(filter, 2),
+            why: format!(
+                "both sample the same f32 grid coordinates; f32 filtering of texels <= 1: {:.1} ulps",
+                f32_filter_error(filter, 2) / F32_U
+            ),
+        },
+    )?;
+    match op::driver_unsupported(params) {
+        Some(why) => r.note(why),
+        None => {
+            let (dv, _) = op::sample(gpu, &gt, params, &coords, Backend::Driver)?;
+            let (dprec, why) =
+                driver_precision(params, Format::Rgba8, gpu.info().sub_texel_precision_bits);
+            let ds = sample_with_bounds(&tex, params, &pts, &dprec)?;
+            r.note(format!(
+                "driver path (lavapipe): {}",
+                lavapipe_path(params, Format::Rgba8)
+            ));
+            r.check(
+                "driver view inside CPU bounds",
+                to_field(dv.iter().map(|v| v.map(|c| c as f64)).collect()),
+                to_field(ds.iter().map(|s| s.value).collect()),
+                &Tolerance::Bounds {
+                    lo: to_field(ds.iter().map(|s| s.lo).collect()),
+                    hi: to_field(ds.iter().map(|s| s.hi).collect()),
+                    why,
+                },
+            )?;
+        }
+    }
+    Ok(r)
+}

@@ -64,6 +64,11 @@ enum Command {
     Bench(bench::Args),
     /// Write every figure (GPU and CPU side by side) and an index.html.
     Demo(demo::Args),
+    /// Perlin's improved noise, the seed's gradient noise, fBm, turbulence, marble, wood,
+    /// clouds: an image, a volume or points, on the GPU or the CPU; optionally baked.
+    Noise(noise::Args),
+    /// Sample a 2D texture (GLSL sampler, CPU reference or VkSampler): a view or points.
+    Sample(sample::Args),
 }
 
 /// What every subcommand gets: the global options and a way to open the GPU.
@@ -119,9 +124,11 @@ pub enum Outcome {
 /// Entry point of the `texmap` binary.
 pub fn main() -> ExitCode {
     let cli = Cli::parse();
+    // naga's SPIR-V reader warns about decorations it ignores (NoContraction from `precise`):
+    // noise for users, shown from -vv on.
     let level = match cli.global.verbose {
-        0 => "warn",
-        1 => "info",
+        0 => "warn,naga=error",
+        1 => "info,naga=error",
         _ => "debug",
     };
     env_logger::Builder::from_env(env_logger::Env::default().default_filter_or(level))
@@ -137,6 +144,8 @@ pub fn main() -> ExitCode {
         Command::Conformance(a) => conformance::run(a, &ctx),
         Command::Bench(a) => bench::run(a, &ctx),
         Command::Demo(a) => demo::run(a, &ctx),
+        Command::Noise(a) => noise::run(a, &ctx),
+        Command::Sample(a) => sample::run(a, &ctx),
     };
     match result {
         Ok(Outcome::Success) => ExitCode::SUCCESS,

@@ -1,1 +1,446 @@
+//! `texmap noise`: evaluate a noise kind over an image or volume, or at a list of points, on the
+//! GPU or with the CPU reference; optionally bake it into a volume and sample that back.
 
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::{bail, ensure, Context, Result};
+
+use super::{CliCtx, Outcome};
+use crate::cases::noise::{fields, run_grid, run_points};
+use crate::compare::{compare, field_image, Field, Tolerance};
+use crate::demo::noise::colour_field;
+use crate::gpu::ops::bake as gpu_bake;
+use crate::gpu::ops::noise::{noise_grid, noise_points, GpuNoiseTables};
+use crate::params::noise::{BaseNoise, NoiseKind, NoiseParams, MAX_OCTAVES};
+use crate::reference::bake as ref_bake;
+use crate::reference::noise::{evaluate, evaluate_grid, NoiseTables};
+use crate::texture::parse_dims;
+
+/// Arguments of `texmap noise`.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// perlin (improved noise 2002), gradient (the seed's sum, Shirley), fbm, turbulence,
+    /// marble, wood or clouds.
+    #[arg(long, default_value = "perlin")]
+    pub kind: String,
+    /// The noise the fractal kinds sum: perlin or gradient.
+    #[arg(long, default_value = "perlin")]
+    pub base: String,
+    /// 2 (the plane z = 0, four lattice corners) or 3.
+    #[arg(long, default_value_t = 3)]
+    pub dims: u32,
+    /// Output size WxH, or WxHxD for a volume (--dims 3).
+    #[arg(long, default_value = "512x512")]
+    pub size: String,
+    /// Noise units across the image's width (grid), or the factor applied to --points
+    /// coordinates. Default 8 for a grid, 1 for points.
+    #[arg(long, allow_hyphen_values = true)]
+    pub scale: Option<f64>,
+    /// Noise coordinates of the grid's corner, `X,Y`.
+    #[arg(long, default_value = "0,0", allow_hyphen_values = true)]
+    pub offset: String,
+    /// Octaves of the fractal kinds (1..=16).
+    #[arg(long, default_value_t = 5)]
+    pub octaves: u32,
+    /// Amplitude ratio between octaves.
+    #[arg(long, default_value_t = 0.5, allow_hyphen_values = true)]
+    pub gain: f32,
+    /// Frequency ratio between octaves.
+    #[arg(long, default_value_t = 2.0)]
+    pub lacunarity: f32,
+    /// 0: Perlin's permutation; any other seed: a deterministic shuffle.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u32,
+    /// The slice z = Z of a 3D noise (the first slice of a volume); needs --dims 3.
+    #[arg(long, allow_hyphen_values = true)]
+    pub z: Option<f32>,
+    /// Marble's stripe / wood's ring frequency k.
+    #[arg(long, default_value_t = 4.0, allow_hyphen_values = true)]
+    pub frequency: f32,
+    /// Marble's / wood's turbulence amplitude a.
+    #[arg(long, default_value_t = 4.0, allow_hyphen_values = true)]
+    pub amplitude: f32,
+    /// Clouds: fBm at or below this is clear sky.
+    #[arg(long, default_value_t = -0.1, allow_hyphen_values = true)]
+    pub cloud_lo: f32,
+    /// Clouds: fBm at or above this is full cloud.
+    #[arg(long, default_value_t = 0.5, allow_hyphen_values = true)]
+    pub cloud_hi: f32,
+    /// Evaluate at the `x y z` lines of FILE (`x y` with --dims 2) times --scale instead of a
+    /// grid; prints one value a line (17 significant digits on the CPU, 9 on the GPU).
+    #[arg(long, value_name = "FILE")]
+    pub points: Option<PathBuf>,
+    /// OUT.png (grey or the kind's colour ramp; a volume's slices side by side), OUT.raw
+    /// (little-endian f32, x fastest), or a text file for --points (default stdout).
+    #[arg(short = 'o', long = "output", value_name = "OUT")]
+    pub output: Option<PathBuf>,
+    /// gpu (noise.comp) or cpu (the f64 reference).
+    #[arg(long, default_value = "gpu")]
+    pub backend: String,
+    /// Run both backends and compare them under the derived per-sample bound.
+    #[arg(long)]
+    pub compare: bool,
+    /// Bake the noise into a WxHxD volume covering the output, sample it back trilinearly,
+    /// and report the volume's memory and the speed-up against direct evaluation (GPU).
+    #[arg(long, value_name = "WxHxD")]
+    pub bake: Option<String>,
+}
+
+fn parse_pair(s: &str, what: &str) -> Result<[f32; 2]> {
+    let parts: Vec<&str> = s.split(',').map(str::trim).collect();
+    ensure!(parts.len() == 2, "{what} {s:?}: expected X,Y");
+    let mut out = [0.0f32; 2];
+    for (o, p) in out.iter_mut().zip(&parts) {
+        *o = p
+            .parse()
+            .map_err(|_| anyhow::anyhow!("{what} {s:?}: {p:?} is not a number"))?;
+        ensure!(o.is_finite(), "{what} {s:?}: {p:?} is not finite");
+    }
+    Ok(out)
+}
+
+/// The params the arguments describe (grid size filled in for a grid).
+fn params(args: &Args) -> Result<NoiseParams> {
+    let kind = NoiseKind::from_name(&args.kind).with_context(|| {
+        format!(
+            "--kind {:?}: expected perlin, gradient, fbm, turbulence, marble, wood or clouds",
+            args.kind
+        )
+    })?;
+    let base = match args.base.as_str() {
+        "perlin" | "improved" => BaseNoise::Improved,
+        "gradient" => BaseNoise::Gradient,
+        other => bail!("--base {other:?}: expected perlin or gradient"),
+    };
+    ensure!(
+        args.dims == 2 || args.dims == 3,
+        "--dims {}: expected 2 or 3",
+        args.dims
+    );
+    ensure!(
+        args.z.is_none() || args.dims == 3,
+        "--z needs --dims 3 (a 2D noise is the plane z = 0)"
+    );
+    ensure!(
+        (1..=MAX_OCTAVES).contains(&args.octaves),
+        "--octaves {}: expected 1..={MAX_OCTAVES}",
+        args.octaves
+    );
+    let mut p = NoiseParams {
+        kind: kind as u32,
+        base: base as u32,
+        dims: args.dims,
+        octaves: if kind.is_fractal() { args.octaves } else { 1 },
+        gain: args.gain,
+        lacunarity: args.lacunarity,
+        frequency: args.frequency,
+        amplitude: args.amplitude,
+        cloud_lo: args.cloud_lo,
+        cloud_hi: args.cloud_hi,
+        ..NoiseParams::default()
+    };
+    if args.points.is_none() {
+        let dims = if args.size.matches('x').count() == 2 {
+            parse_dims(&args.size, 3)?
+        } else {
+            parse_dims(&args.size, 2)?
+        };
+        ensure!(
+            dims.len() == 2 || args.dims == 3,
+            "--size {}: a volume needs --dims 3",
+            args.size
+        );
+        let scale = args.scale.unwrap_or(8.0);
+        ensure!(
+            scale.is_finite() && scale > 0.0,
+            "--scale {scale}: expected a positive number"
+        );
+        let step = (scale / dims[0] as f64) as f32;
+        let off = parse_pair(&args.offset, "--offset")?;
+        let z = args.z.unwrap_or(0.0);
+        ensure!(z.is_finite(), "--z {z}: not finite");
+        p.width = dims[0];
+        p.height = dims[1];
+        p.depth = dims.get(2).copied().unwrap_or(1);
+        p.origin = [off[0], off[1], z, 0.0];
+        // A slice sits at z = Z exactly; a volume's voxel centres start half a step above.
+        p.step = [step, step, if p.depth > 1 { step } else { 0.0 }, 0.0];
+    }
+    p.validate().context("noise parameters")?;
+    Ok(p)
+}
+
+fn backend_is_gpu(args: &Args) -> Result<bool> {
+    match args.backend.as_str() {
+        "gpu" => Ok(true),
+        "cpu" => Ok(false),
+        other => bail!("--backend {other:?}: expected gpu or cpu"),
+    }
+}
+
+/// Runs `texmap noise`.
+pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
+    let p = params(args)?;
+    let on_gpu = backend_is_gpu(args)?;
+    let tables = NoiseTables::new(args.seed);
+    if let Some(path) = &args.points {
+        return run_points_file(args, ctx, &p, &tables, on_gpu, path);
+    }
+    let output = args
+        .output
+        .as_ref()
+        .context("-o OUT.png or OUT.raw is required for a grid (or give --points)")?;
+    let ext = output
+        .extension()
+        .and_then(|e| e.to_str())
+        .unwrap_or("")
+        .to_ascii_lowercase();
+    ensure!(
+        ext == "png" || ext == "raw",
+        "-o {}: expected a .png or .raw file",
+        output.display()
+    );
+    let mut outcome = Outcome::Success;
+    let needs_gpu = on_gpu || args.compare || args.bake.is_some();
+    let gpu = if needs_gpu { Some(ctx.gpu()?) } else { None };
+    let values: Vec<f64> = if let (Some(gpu), Some(spec)) = (&gpu, &args.bake) {
+        bake_and_sample(gpu, &tables, &p, spec)?
+    } else if let (Some(gpu), true) = (&gpu, args.compare) {
+        let gt = GpuNoiseTables::upload(gpu, &tables)?;
+        let run = run_grid(gpu, &tables, &gt, &p)?;
+        let (g, r, tol) = fields(&p, &run, p.width, p.height * p.depth);
+        let c = compare("GPU noise.comp vs CPU reference", &g, &r, &tol)?;
+        println!("{c}");
+        if !c.passed {
+            outcome = Outcome::Failure;
+        }
+        if on_gpu {
+            // Wood was unwrapped to the reference's period for the comparison: fold it back.
+            let wood = p.kind == NoiseKind::Wood as u32;
+            run.gpu
+                .iter()
+                .map(|&v| if wood { v.rem_euclid(1.0) } else { v })
+                .collect()
+        } else {
+            run.reference
+        }
+    } else if let Some(gpu) = &gpu {
+        let gt = GpuNoiseTables::upload(gpu, &tables)?;
+        let t = Instant::now();
+        let (v, stats) = noise_grid(gpu, &gt, &p)?;
+        log::info!(
+            "GPU {:.2} ms (wall {:.2} ms)",
+            stats.gpu_ns.unwrap_or(f64::NAN) / 1e6,
+            t.elapsed().as_secs_f64() * 1e3
+        );
+        v.iter().map(|&x| x as f64).collect()
+    } else {
+        evaluate_grid(&p, &tables)
+    };
+    write_grid(output, &ext, &p, &values)?;
+    println!(
+        "wrote {} ({}x{}x{} {} samples, {})",
+        output.display(),
+        p.width,
+        p.height,
+        p.depth,
+        NoiseKind::from_u32(p.kind).map(|k| k.name()).unwrap_or("?"),
+        if on_gpu { "gpu" } else { "cpu" }
+    );
+    if let Some(gpu) = &gpu {
+        ctx.check_validation(gpu)?;
+    }
+    Ok(outcome)
+}
+
+/// Writes grid values as PNG (slices side by side) or raw little-endian f32.
+fn write_grid(path: &Path, ext: &str, p: &NoiseParams, values: &[f64]) -> Result<()> {
+    if ext == "raw" {
+        let bytes: Vec<u8> = values
+            .iter()
+            .flat_map(|&v| (v as f32).to_le_bytes())
+            .collect();
+        return std::fs::write(path, bytes)
+            .with_context(|| format!("cannot write {}", path.display()));
+    }
+    let (w, h, d) = (p.width as usize, p.height as usize, p.depth as usize);
+    // Slices side by side: pixel (x, y) of slice k goes to column k * w + x.
+    let mut tiled = vec![0.0; values.len()];
+    for k in 0..d {
+        for y in 0..h {
+            for x in 0..w {
+                tiled[y * w * d + k * w + x] = values[(k * h + y) * w + x];
+            }
+        }
+    }
+    let field = colour_field(p, &tiled, (w * d) as u32, h as u32);
+    field_image(&field)
+        .save(path)
+        .with_context(|| format!("cannot write {}", path.display()))
+}
+
+/// Bakes `p`'s noise into a volume covering the output grid, samples it back at the grid, and
+/// prints the memory, the times and the speed-up against direct evaluation.
+fn bake_and_sample(
+    gpu: &crate::gpu::Gpu,
+    tables: &NoiseTables,
+    p: &NoiseParams,
+    spec: &str,
+) -> Result<Vec<f64>> {
+    let d = parse_dims(spec, 3).with_context(|| format!("--bake {spec}"))?;
+    ensure!(p.dims == 3, "--bake needs --dims 3 (the volume is 3D)");
+    // The volume spans the output's extent; one voxel layer when the output is a slice.
+    let extent = [
+        p.step[0] as f64 * p.width as f64,
+        p.step[1] as f64 * p.height as f64,
+        (p.step[2] as f64 * p.depth as f64).max(p.step[0] as f64 * d[2] as f64),
+    ];
+    let vstep = [0, 1, 2].map(|a| (extent[a] / d[a] as f64) as f32);
+    let z0 = if p.depth > 1 {
+        p.origin[2]
+    } else {
+        p.origin[2] - vstep[2] * d[2] as f32 / 2.0
+    };
+    let vol = NoiseParams {
+        width: d[0],
+        height: d[1],
+        depth: d[2],
+        origin: [p.origin[0], p.origin[1], z0, 0.0],
+        step: [vstep[0], vstep[1], vstep[2], 0.0],
+        count: 0,
+        ..*p
+    };
+    let gt = GpuNoiseTables::upload(gpu, tables)?;
+    let baked = gpu_bake::bake(gpu, &gt, &vol)?;
+    let bp = ref_bake::bake_params(
+        &vol,
+        [p.width, p.height, p.depth, 0],
+        [p.origin[0], p.origin[1], p.origin[2]],
+        [p.step[0], p.step[1], p.step[2]],
+    );
+    let out = gpu_bake::out_buffer(gpu, &bp)?;
+    let direct_out = crate::gpu::ops::noise::grid_buffer(gpu, p, "direct noise")?;
+    let (mut sample_ns, mut direct_ns) = (f64::MAX, f64::MAX);
+    for _ in 0..3 {
+        let s = gpu_bake::sample_grid_into(gpu, &baked, &bp, &out)?;
+        sample_ns = sample_ns.min(s.gpu_ns.unwrap_or(s.wall.as_nanos() as f64));
+        let s = crate::gpu::ops::noise::noise_grid_into(
+            gpu,
+            &gt,
+            p,
+            &direct_out,
+            crate::gpu::ops::noise::SAMPLES_PER_INVOCATION,
+        )?;
+        direct_ns = direct_ns.min(s.gpu_ns.unwrap_or(s.wall.as_nanos() as f64));
+    }
+    let bake_ns = baked.stats.gpu_ns.unwrap_or(baked.stats.wall.as_nanos() as f64);
+    let sampled: Vec<f64> = {
+        let mut v: Vec<f32> = gpu.read_buffer(&out)?;
+        v.truncate(p.sample_count() as usize);
+        v.iter().map(|&x| x as f64).collect()
+    };
+    let direct: Vec<f64> = {
+        let mut v: Vec<f32> = gpu.read_buffer(&direct_out)?;
+        v.truncate(p.sample_count() as usize);
+        v.iter().map(|&x| x as f64).collect()
+    };
+    let n = sampled.len() as u32;
+    let c = compare(
+        "baked + trilinear vs direct evaluation (information: interpolation error, no bound)",
+        &Field::new(n, 1, 1, sampled.clone()),
+        &Field::new(n, 1, 1, direct),
+        &Tolerance::Abs {
+            eps: f64::INFINITY,
+            why: "reported, not judged: trilinear interpolation of a band-limited noise".into(),
+        },
+    )?;
+    println!(
+        "bake: volume {}x{}x{} f32 = {:.2} MiB (a texture of the same size in R8 would be {:.2} MiB)",
+        d[0],
+        d[1],
+        d[2],
+        baked.bytes() as f64 / (1 << 20) as f64,
+        baked.bytes() as f64 / 4.0 / (1 << 20) as f64
+    );
+    println!(
+        "bake: baking {:.2} ms; sampling {} samples {:.2} ms vs direct evaluation {:.2} ms: \
+         speed-up {:.2}x (break-even after {:.1} evaluations of the output)",
+        bake_ns / 1e6,
+        n,
+        sample_ns / 1e6,
+        direct_ns / 1e6,
+        direct_ns / sample_ns,
+        bake_ns / (direct_ns - sample_ns).max(1e-9)
+    );
+    println!(
+        "bake: difference to direct evaluation: max {:.3e}, rmse {:.3e}",
+        c.max_abs[0], c.rmse
+    );
+    Ok(sampled)
+}
+
+fn run_points_file(
+    args: &Args,
+    ctx: &CliCtx,
+    p: &NoiseParams,
+    tables: &NoiseTables,
+    on_gpu: bool,
+    path: &Path,
+) -> Result<Outcome> {
+    ensure!(args.bake.is_none(), "--bake works on a grid, not with --points");
+    ensure!(args.z.is_none(), "--z applies to a grid, not to --points");
+    let cols = p.dims as usize;
+    let rows = crate::points::read_points(path, cols)?;
+    ensure!(!rows.is_empty(), "{}: no points", path.display());
+    let scale = args.scale.unwrap_or(1.0);
+    ensure!(scale.is_finite(), "--scale {scale}: not finite");
+    let pts: Vec<[f64; 3]> = rows
+        .iter()
+        .map(|r| [r[0] * scale, r[1] * scale, if cols == 3 { r[2] * scale } else { 0.0 }])
+        .collect();
+    let mut outcome = Outcome::Success;
+    let lines: Vec<String> = if on_gpu || args.compare {
+        let gpu = ctx.gpu()?;
+        let gt = GpuNoiseTables::upload(&gpu, tables)?;
+        let values: Vec<f64> = if args.compare {
+            let run = run_points(&gpu, tables, &gt, p, &pts)?;
+            let (g, r, tol) = fields(p, &run, pts.len() as u32, 1);
+            let c = compare("GPU noise.comp vs CPU reference", &g, &r, &tol)?;
+            eprintln!("{c}");
+            if !c.passed {
+                outcome = Outcome::Failure;
+            }
+            if on_gpu {
+                run.gpu
+            } else {
+                run.reference
+            }
+        } else {
+            let p32: Vec<[f32; 3]> = pts.iter().map(|q| q.map(|c| c as f32)).collect();
+            let (v, _) = noise_points(&gpu, &gt, p, &p32)?;
+            v.iter().map(|&x| x as f64).collect()
+        };
+        ctx.check_validation(&gpu)?;
+        if on_gpu {
+            values.iter().map(|v| format!("{v:.8e}")).collect()
+        } else {
+            values.iter().map(|v| format!("{v:.16e}")).collect()
+        }
+    } else {
+        pts.iter()
+            .map(|q| format!("{:.16e}", evaluate(p, tables, *q)))
+            .collect()
+    };
+    let mut text = lines.join("\n");
+    text.push('\n');
+    match &args.output {
+        Some(out) => std::fs::write(out, text)
+            .with_context(|| format!("cannot write {}", out.display()))?,
+        None => std::io::stdout()
+            .write_all(text.as_bytes())
+            .context("cannot write to stdout")?,
+    }
+    Ok(outcome)
+}

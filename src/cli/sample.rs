@@ -1,1 +1,354 @@
+//! `texmap sample`: sample a 2D texture with the GLSL sampler, the CPU reference or the
+//! driver's `VkSampler`, over a transformed view (an image) or at a list of points.
 
+use std::io::Write;
+use std::path::PathBuf;
+
+use anyhow::{bail, ensure, Context, Result};
+
+use super::{CliCtx, Outcome};
+use crate::cases::sample2d::driver_precision;
+use crate::compare::{compare, Comparison, Field, Tolerance};
+use crate::gpu::ops::sample2d::{self as op, Backend, Coords};
+use crate::params::sample2d::GridTransform;
+use crate::params::sampler::{
+    parse_border, parse_wraps, Convention, Filter, Origin, SamplerParams, MAX_SUBTEXEL_BITS,
+};
+use crate::reference::sample2d::{grid_points, sample_with_bounds};
+use crate::reference::sampler::{f32_filter_error, Precision, Sample, F32_U};
+use crate::texture::{parse_size2, write_png, Format, Texture2D};
+
+/// Arguments of `texmap sample`.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// An image file (PNG, JPEG) or `procedural:checker|uv-grid|texel-grid[:WxH]`.
+    pub input: String,
+    /// nearest, bilinear, hermite or bicubic.
+    #[arg(long, default_value = "bilinear")]
+    pub filter: String,
+    /// Wrap mode for both axes, or `U,V`: repeat, mirrored-repeat, clamp-to-edge,
+    /// clamp-to-border, mirror-clamp-to-edge.
+    #[arg(long, default_value = "repeat")]
+    pub wrap: String,
+    /// Texel convention: center (Vulkan) or corner (the seed's bilinear formula).
+    #[arg(long, default_value = "center")]
+    pub texel: String,
+    /// uv origin: upper-left (Vulkan) or lower-left (the seed).
+    #[arg(long, default_value = "upper-left")]
+    pub origin: String,
+    /// Border colour for clamp-to-border: transparent-black, opaque-black, opaque-white or
+    /// R,G,B,A (linear).
+    #[arg(long, default_value = "transparent-black")]
+    pub border: String,
+    /// Texel format: rgba8, rgba8-srgb, r32f, rgba32f.
+    #[arg(long, default_value = "rgba8")]
+    pub format: String,
+    /// Weights in N fraction bits (0: exact float weights).
+    #[arg(long, default_value_t = 0)]
+    pub subtexel_bits: u32,
+    /// Output size WxH (default: the texture's size).
+    #[arg(long)]
+    pub size: Option<String>,
+    /// uv units across the output (2 shows the uv square twice over).
+    #[arg(long, default_value_t = 1.0)]
+    pub scale: f64,
+    /// Shift of the view's centre in uv, `U,V`.
+    #[arg(long, default_value = "0,0", allow_hyphen_values = true)]
+    pub offset: String,
+    /// Rotation of the view in degrees.
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    pub rotate: f64,
+    /// Sample at the `u v` pairs of FILE (one a line, `#` comments) instead of a view; prints
+    /// `r g b a` per point (to -o if given).
+    #[arg(long, value_name = "FILE")]
+    pub points: Option<PathBuf>,
+    /// Output: a PNG for a view, a text file for --points (default stdout).
+    #[arg(short = 'o', long = "output", value_name = "OUT")]
+    pub output: Option<PathBuf>,
+    /// gpu (the GLSL sampler), cpu (the reference) or driver (VkSampler).
+    #[arg(long, default_value = "gpu")]
+    pub backend: String,
+    /// Run every available backend on the same input and print the verdict per pair.
+    #[arg(long)]
+    pub compare: bool,
+}
+
+fn parse_offset(s: &str) -> Result<[f64; 2]> {
+    let parts: Vec<&str> = s.split(',').map(str::trim).collect();
+    ensure!(parts.len() == 2, "--offset {s:?}: expected U,V");
+    let mut out = [0.0f64; 2];
+    for (o, p) in out.iter_mut().zip(&parts) {
+        *o = p
+            .parse()
+            .map_err(|_| anyhow::anyhow!("--offset {s:?}: {p:?} is not a number"))?;
+        ensure!(o.is_finite(), "--offset {s:?}: {p:?} is not finite");
+    }
+    Ok(out)
+}
+
+/// The sampler description the flags ask for.
+fn sampler_params(args: &Args) -> Result<SamplerParams> {
+    let filter: Filter = args.filter.parse().context("--filter")?;
+    let wraps = parse_wraps(&args.wrap, 2).context("--wrap")?;
+    let conv: Convention = args.texel.parse().context("--texel")?;
+    let origin: Origin = args.origin.parse().context("--origin")?;
+    ensure!(
+        args.subtexel_bits <= MAX_SUBTEXEL_BITS,
+        "--subtexel-bits {}: expected 0 (exact) to {MAX_SUBTEXEL_BITS}",
+        args.subtexel_bits
+    );
+    let p = SamplerParams::new(filter, wraps, conv, origin)
+        .with_subtexel_bits(args.subtexel_bits)
+        .with_border(parse_border(&args.border).context("--border")?);
+    p.validate(2)?;
+    Ok(p)
+}
+
+/// A number with at least 9 significant digits, as a decimal.
+pub fn decimal(v: f32) -> String {
+    if v.is_nan() {
+        return "nan".into();
+    }
+    if v.is_infinite() {
+        return if v > 0.0 { "inf".into() } else { "-inf".into() };
+    }
+    if v == 0.0 {
+        return "0.00000000".into();
+    }
+    let mag = (v.abs() as f64).log10().floor() as i32;
+    let decimals = (8 - mag).clamp(0, 60) as usize;
+    format!("{v:.decimals$}")
+}
+
+struct Run {
+    name: &'static str,
+    values: Vec<[f32; 4]>,
+}
+
+/// Runs `texmap sample`.
+pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
+    let params = sampler_params(args)?;
+    let format: Format = args.format.parse().context("--format")?;
+    ensure!(format != Format::R8, "--format r8 is for volumes only");
+    let tex = Texture2D::open(&args.input, format)?;
+    let lower_left = params.origin == Origin::LowerLeft as u32;
+    let (w, h, points, view_transform) = match &args.points {
+        Some(file) => {
+            let pts = crate::points::read_points(file, 2)?;
+            ensure!(!pts.is_empty(), "{}: no points", file.display());
+            let pts: Vec<[f32; 2]> = pts.iter().map(|p| [p[0] as f32, p[1] as f32]).collect();
+            (pts.len() as u32, 1u32, pts, None)
+        }
+        None => {
+            ensure!(
+                args.scale.is_finite() && args.scale != 0.0,
+                "--scale {}: must be finite and non-zero",
+                args.scale
+            );
+            ensure!(args.rotate.is_finite(), "--rotate {}: not finite", args.rotate);
+            let (w, h) = match &args.size {
+                Some(s) => parse_size2(s).context("--size")?,
+                None => (tex.width, tex.height),
+            };
+            crate::texture::check_extent("--size", &[w, h], crate::texture::CPU_MAX_2D)?;
+            let view = GridTransform {
+                scale: args.scale,
+                offset: parse_offset(&args.offset)?,
+                rotate_deg: args.rotate,
+            };
+            let t = view.to_params(w, h, lower_left);
+            (w, h, grid_points(w, h, t), Some(t))
+        }
+    };
+    let coords = match view_transform {
+        Some(t) => Coords::Grid {
+            width: w,
+            height: h,
+            transform: t,
+        },
+        None => Coords::Points(&points),
+    };
+    let backends: Vec<&str> = if args.compare {
+        vec!["gpu", "cpu", "driver"]
+    } else {
+        match args.backend.as_str() {
+            b @ ("gpu" | "cpu" | "driver") => vec![b],
+            b => bail!("--backend {b:?}: expected gpu, cpu or driver"),
+        }
+    };
+    let needs_gpu = backends.iter().any(|b| *b != "cpu");
+    let gpu = if needs_gpu { Some(ctx.gpu()?) } else { None };
+    let mut runs: Vec<Run> = Vec::new();
+    let mut skipped: Vec<String> = Vec::new();
+    let want_driver = backends.contains(&"driver");
+    let driver_why = op::driver_unsupported(&params);
+    let gt = match &gpu {
+        Some(g) => Some(op::upload(g, &tex, want_driver && driver_why.is_none())?),
+        None => None,
+    };
+    for b in &backends {
+        match *b {
+            "gpu" => {
+                let (v, ms) = op::sample(gpu.as_ref().unwrap(), gt.as_ref().unwrap(), &params, &coords, Backend::Glsl)?;
+                log::info!("GLSL sampler: {ms:.3} ms GPU time");
+                runs.push(Run { name: "gpu", values: v });
+            }
+            "driver" => match &driver_why {
+                Some(why) if args.compare => skipped.push(why.clone()),
+                Some(why) => bail!("{why}; use --backend gpu or cpu"),
+                None => {
+                    let (v, ms) = op::sample(gpu.as_ref().unwrap(), gt.as_ref().unwrap(), &params, &coords, Backend::Driver)?;
+                    log::info!("driver VkSampler: {ms:.3} ms GPU time");
+                    runs.push(Run { name: "driver", values: v });
+                }
+            },
+            _ => {
+                let v = crate::reference::sample2d::sample_values(&tex, &params, &points)?;
+                runs.push(Run {
+                    name: "cpu",
+                    values: v.iter().map(|s| s.map(|c| c as f32)).collect(),
+                });
+            }
+        }
+    }
+    // The output of the chosen backend (with --compare: the first of gpu, cpu).
+    let main = runs
+        .iter()
+        .find(|r| r.name == args.backend)
+        .or(runs.first())
+        .context("no backend ran")?;
+    if args.points.is_some() {
+        let mut text = String::new();
+        for v in &main.values {
+            let cols: Vec<String> = v.iter().map(|&c| decimal(c)).collect();
+            text.push_str(&cols.join(" "));
+            text.push('\n');
+        }
+        match &args.output {
+            Some(path) => std::fs::write(path, &text)
+                .with_context(|| format!("cannot write {}", path.display()))?,
+            None if !args.compare => std::io::stdout().write_all(text.as_bytes())?,
+            None => {}
+        }
+    } else if let Some(out) = &args.output {
+        write_png(out, w, h, &main.values, format == Format::Rgba8Srgb)?;
+    } else if !args.compare {
+        bail!("a view needs -o OUT.png (or --points FILE, or --compare)");
+    }
+    let mut outcome = Outcome::Success;
+    if args.compare {
+        for s in &skipped {
+            println!("skipped: {s}");
+        }
+        for c in pair_verdicts(&tex, &params, format, &points, &runs, gpu.as_ref())? {
+            println!("{c}");
+            if !c.passed {
+                outcome = Outcome::Failure;
+            }
+        }
+    }
+    if let Some(g) = &gpu {
+        ctx.check_validation(g)?;
+    }
+    Ok(outcome)
+}
+
+fn to_field(rows: impl Iterator<Item = [f64; 4]>) -> Field {
+    let data: Vec<f64> = rows.flatten().collect();
+    Field::new((data.len() / 4) as u32, 1, 4, data)
+}
+
+/// GPU vs CPU (bounds and value), driver vs CPU (bounds), GPU vs driver.
+fn pair_verdicts(
+    tex: &Texture2D,
+    params: &SamplerParams,
+    format: Format,
+    points: &[[f32; 2]],
+    runs: &[Run],
+    gpu: Option<&crate::gpu::Gpu>,
+) -> Result<Vec<Comparison>> {
+    let get = |n: &str| runs.iter().find(|r| r.name == n);
+    let as_field = |r: &Run| to_field(r.values.iter().map(|v| v.map(|c| c as f64)));
+    let filter = params.filter()?;
+    let mut out = Vec::new();
+    let prec = Precision::f32_sampler(params, 2);
+    let s: Vec<Sample> = sample_with_bounds(tex, params, points, &prec)?;
+    let ref_field = to_field(s.iter().map(|s| s.value));
+    let bounds = |s: &[Sample], why: String| Tolerance::Bounds {
+        lo: to_field(s.iter().map(|s| s.lo)),
+        hi: to_field(s.iter().map(|s| s.hi)),
+        why,
+    };
+    if let Some(g) = get("gpu") {
+        out.push(compare(
+            "gpu vs cpu (bounds)",
+            &as_field(g),
+            &ref_field,
+            &bounds(&s, "f32 coordinates, the sampler's weights, f32 filtering".into()),
+        )?);
+        let r = crate::reference::sampler::Reference::new(tex, 2, params)?;
+        let tol = if r.is_integer_path() {
+            Tolerance::Exact
+        } else {
+            Tolerance::Abs {
+                eps: f32_filter_error(filter, 2) * r.max_abs(),
+                why: format!(
+                    "f32 filtering: {:.1} ulps of the largest texel magnitude",
+                    f32_filter_error(filter, 2) / F32_U
+                ),
+            }
+        };
+        let reference = if r.is_integer_path() {
+            to_field(s.iter().map(|s| s.value.map(|c| c as f32 as f64)))
+        } else {
+            ref_field.clone()
+        };
+        out.push(compare("gpu vs cpu (value)", &as_field(g), &reference, &tol)?);
+    }
+    if let (Some(d), Some(gpu)) = (get("driver"), gpu) {
+        let bits = gpu.info().sub_texel_precision_bits;
+        let (dprec, why) = driver_precision(params, format, bits);
+        let ds = sample_with_bounds(tex, params, points, &dprec)?;
+        out.push(compare(
+            "driver vs cpu (bounds)",
+            &as_field(d),
+            &to_field(ds.iter().map(|s| s.value)),
+            &bounds(&ds, why),
+        )?);
+        if let Some(g) = get("gpu") {
+            // Both inside the driver's interval means they differ by at most its width.
+            let gf = as_field(g);
+            let width: Vec<f64> = ds
+                .iter()
+                .flat_map(|s| (0..4).map(move |c| s.hi[c] - s.lo[c]))
+                .collect();
+            let lo = Field::new(gf.width, 1, 4, gf.data.iter().zip(&width).map(|(v, w)| v - w).collect());
+            let hi = Field::new(gf.width, 1, 4, gf.data.iter().zip(&width).map(|(v, w)| v + w).collect());
+            out.push(compare(
+                "driver vs gpu",
+                &as_field(d),
+                &gf,
+                &Tolerance::Bounds {
+                    lo,
+                    hi,
+                    why: "within the width of the driver's CPU interval of the GPU value".into(),
+                },
+            )?);
+        }
+    }
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::decimal;
+
+    #[test]
+    fn decimals_keep_nine_significant_digits() {
+        assert_eq!(decimal(0.5), "0.500000000");
+        assert_eq!(decimal(1.0 / 255.0), "0.00392156886");
+        assert_eq!(decimal(12.5), "12.5000000");
+        assert_eq!(decimal(0.0), "0.00000000");
+        assert_eq!(decimal(f32::NAN), "nan");
+    }
+}

@@ -22,7 +22,7 @@ pub const MODE_GRID: u32 = 1;
 /// 2D sampling parameters, 112 bytes of push constants.
 ///
 /// GLSL mirror (`shaders/sample2d.comp`): `Sampler smp; uvec2 size; uint format, count;
-/// uint mode, grid_width; uvec2 pad0; vec2 grid_origin, grid_dx, grid_dy, pad1;`.
+/// uint mode, grid_width, grid_base, pad0; vec2 grid_origin, grid_dx, grid_dy, pad1;`.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq, Pod, Zeroable)]
 pub struct Sample2dParams {
@@ -38,8 +38,11 @@ pub struct Sample2dParams {
     pub mode: u32,
     /// Grid width in pixels (grid mode).
     pub grid_width: u32,
+    /// Grid mode: this dispatch's first output row (outputs larger than one storage buffer
+    /// are split into several dispatches of whole rows).
+    pub grid_base: u32,
     /// Padding, kept 0.
-    pub pad0: [u32; 2],
+    pub pad0: u32,
     /// uv at output position (0, 0) (the top-left corner of pixel 0).
     pub grid_origin: [f32; 2],
     /// uv step per output pixel along x.
@@ -53,7 +56,8 @@ pub struct Sample2dParams {
 const _: () = assert!(std::mem::size_of::<Sample2dParams>() == 112);
 
 impl Sample2dParams {
-    /// The uv coordinate of grid sample `index` (f32 arithmetic, as the shader does it).
+    /// The uv coordinate of grid sample `index` of the whole grid (f32 arithmetic, as the
+    /// shader does it).
     pub fn grid_uv(&self, index: u32) -> [f32; 2] {
         let w = self.grid_width.max(1);
         let fx = (index % w) as f32 + 0.5;

@@ -764,11 +764,11 @@ pub fn one_octave_bound(base: BaseNoise, dims: u32, max_abs: f64) -> f64 {
 }
 
 /// Largest running error bound of one f32 improved-noise evaluation at an exact f32 point: the
-/// maximum over 3e5 random points is 3.9e-6 (2D and 3D), taken with 25 % margin. The tests
-/// check every bound they compute against it.
-pub const ARITH_BOUND_IMPROVED: f64 = 5e-6;
-/// The same for the seed's gradient noise (sampled maximum 2.8e-6).
-pub const ARITH_BOUND_GRADIENT: f64 = 3.5e-6;
+/// maximum over 1.6e6 random points at magnitudes 0.01 to 1000 is 7.4e-6 (3D; 2D 5.8e-6),
+/// taken with 35 % margin. The tests check the bounds they compute against it.
+pub const ARITH_BOUND_IMPROVED: f64 = 1e-5;
+/// The same for the seed's gradient noise (sampled maximum 4.3e-6).
+pub const ARITH_BOUND_GRADIENT: f64 = 6e-6;
 
 #[cfg(test)]
 mod tests {

@@ -103,12 +103,13 @@ impl Precision {
 /// Relative error bound (times the largest texel magnitude) of filtering in f32 with weights
 /// and texels rounded to f32: a separable sum of m taps per axis costs (m + 2) roundings per
 /// axis stage (texel or weight rounding, m products and sums), scaled by the weights' L1 norm
-/// per axis (1 for non-negative weights, at most 5/4 for Catmull-Rom). One rounding is added
-/// for the final store.
+/// per axis (1 for non-negative weights, at most 5/4 for Catmull-Rom). Three roundings are
+/// added: the final store, and a unorm-to-float texel conversion that is not correctly rounded
+/// (lavapipe's is within 1.25 ulps: two roundings' worth).
 pub fn f32_filter_error(filter: Filter, dims: usize) -> f64 {
     let m = filter.taps() as f64;
     let l1: f64 = if filter == Filter::Bicubic { 1.25 } else { 1.0 };
-    let stages = dims as f64 * (m + 2.0) + 1.0;
+    let stages = dims as f64 * (m + 2.0) + 3.0;
     stages * F32_U * l1.powi(dims as i32)
 }
 
@@ -880,7 +881,7 @@ mod tests {
     #[test]
     fn f32_error_bound_grows_with_taps() {
         let b = f32_filter_error(Filter::Linear, 2);
-        assert_eq!(b, 9.0 * F32_U);
+        assert_eq!(b, 11.0 * F32_U);
         assert!(f32_filter_error(Filter::Bicubic, 2) > b);
         assert!(f32_filter_error(Filter::Linear, 3) > b);
     }

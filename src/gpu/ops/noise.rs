@@ -10,39 +10,101 @@ use crate::reference::noise::{kind_base, NoiseTables};
 
 /// Samples each invocation computes, consecutive along x (lavapipe pays a fixed cost per
 /// invocation, about 8 ns; several samples amortise it).
-pub const SAMPLES_PER_INVOCATION: u32 = 4;
+pub const SAMPLES_PER_INVOCATION: u32 = 8;
 /// Workgroup width of `noise.comp` (`local_size_x`).
 const LOCAL_SIZE: u32 = 64;
 
-/// A seed's permutation and gradients, resident on the GPU.
+/// The hash tables `common/noise.glsl` reads, derived from a seed's permutation `P` (all indices
+/// mod 256, as in Perlin's doubled table). They fold Perlin's 14 lookups per 3D sample into 3
+/// (lavapipe gathers buffer loads lane by lane, and they dominate the cost).
+#[derive(Clone, Debug, PartialEq)]
+pub struct PackedTables {
+    /// `pairs[i] = P(i) | P(i+1) << 8`.
+    pub pairs: Vec<u32>,
+    /// Improved noise: `[a * 256 + z] = P(P(a)+z) | P(P(a)+z+1) << 8 | P(P(a+1)+z) << 16 |
+    /// P(P(a+1)+z+1) << 24`.
+    pub improved: Vec<u32>,
+    /// The seed's noise: `[y * 256 + z]`, byte `2 dj + dk` = `P(y + dj + P(z + dk))`.
+    pub gradient: Vec<u32>,
+    /// The seed's noise: `pgrads[i] = G[P(i)]` (xyz, w = 0).
+    pub pgrads: Vec<[f32; 4]>,
+}
+
+impl PackedTables {
+    /// Derives the tables from `t`.
+    pub fn new(t: &NoiseTables) -> PackedTables {
+        let p = |i: usize| t.perm[i & 255] as u32;
+        let pairs = (0..256).map(|i| p(i) | p(i + 1) << 8).collect();
+        let mut improved = Vec::with_capacity(65536);
+        let mut gradient = Vec::with_capacity(65536);
+        for a in 0..256usize {
+            for z in 0..256usize {
+                let (pa, pb) = (p(a) as usize, p(a + 1) as usize);
+                improved.push(
+                    p(pa + z) | p(pa + z + 1) << 8 | p(pb + z) << 16 | p(pb + z + 1) << 24,
+                );
+                let mut g = 0;
+                for dj in 0..2 {
+                    for dk in 0..2 {
+                        g |= p(a + dj + p(z + dk) as usize) << (8 * (2 * dj + dk));
+                    }
+                }
+                gradient.push(g);
+            }
+        }
+        let pgrads = (0..256)
+            .map(|i| {
+                let g = t.grads[p(i) as usize];
+                [g[0], g[1], g[2], 0.0]
+            })
+            .collect();
+        PackedTables {
+            pairs,
+            improved,
+            gradient,
+            pgrads,
+        }
+    }
+}
+
+/// A seed's hash tables, resident on the GPU.
 pub struct GpuNoiseTables {
     /// The seed.
     pub seed: u32,
-    perm: Buffer,
-    grads: Buffer,
+    pairs: Buffer,
+    improved: Buffer,
+    gradient: Buffer,
+    pgrads: Buffer,
 }
 
 impl GpuNoiseTables {
-    /// Uploads `tables` (512 permutation entries, 256 gradients).
+    /// Uploads the [`PackedTables`] of `tables` (about 0.5 MiB).
     pub fn upload(gpu: &Gpu, tables: &NoiseTables) -> Result<GpuNoiseTables> {
-        let usage = vk::BufferUsageFlags::STORAGE_BUFFER;
+        let packed = PackedTables::new(tables);
+        let storage = vk::BufferUsageFlags::STORAGE_BUFFER;
+        let uniform = vk::BufferUsageFlags::UNIFORM_BUFFER;
         Ok(GpuNoiseTables {
             seed: tables.seed,
-            perm: gpu.upload_buffer(
-                "noise permutation",
-                usage | vk::BufferUsageFlags::UNIFORM_BUFFER,
-                &tables.perm_u32(),
-            )?,
-            grads: gpu.upload_buffer("noise gradients", usage, &tables.grads_vec4())?,
+            pairs: gpu.upload_buffer("noise pairs", uniform, &packed.pairs)?,
+            improved: gpu.upload_buffer("noise hash (improved)", storage, &packed.improved)?,
+            gradient: gpu.upload_buffer("noise hash (gradient)", storage, &packed.gradient)?,
+            pgrads: gpu.upload_buffer("noise gradients", uniform, &packed.pgrads)?,
         })
     }
 
     fn bindings<'a>(&'a self, base: BaseNoise, out: &'a Buffer) -> Vec<Binding<'a>> {
-        let mut b = vec![Binding::Buffer(0, &self.perm), Binding::Buffer(2, out)];
-        if base == BaseNoise::Gradient {
-            b.push(Binding::Buffer(1, &self.grads));
+        match base {
+            BaseNoise::Improved => vec![
+                Binding::Buffer(0, &self.improved),
+                Binding::Buffer(4, &self.pairs),
+                Binding::Buffer(2, out),
+            ],
+            BaseNoise::Gradient => vec![
+                Binding::Buffer(0, &self.gradient),
+                Binding::Buffer(1, &self.pgrads),
+                Binding::Buffer(2, out),
+            ],
         }
-        b
     }
 }
 

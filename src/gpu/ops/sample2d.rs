@@ -46,16 +46,26 @@ impl Coords<'_> {
     }
 }
 
-/// A texture on the GPU, in both forms: raw words for the GLSL sampler and, when the driver
-/// oracle is wanted, a real `VkImage` of the texture's format.
+/// A texture on the GPU: the image the GLSL sampler fetches from and, for the driver oracle,
+/// one in the texture's own format (the same image except for sRGB, which the GLSL sampler
+/// reads as unorm codes and decodes itself).
 pub struct GpuTexture2D {
     /// Width, height.
     pub size: [u32; 2],
     /// Texel format.
     pub format: Format,
-    words: Image,
-    driver: Option<Image>,
+    image: Image,
+    srgb_image: Option<Image>,
     srgb_table: Buffer,
+}
+
+impl GpuTexture2D {
+    fn driver_image(&self) -> Option<&Image> {
+        match self.format {
+            Format::Rgba8Srgb => self.srgb_image.as_ref(),
+            _ => Some(&self.image),
+        }
+    }
 }
 
 /// The `VkFormat` of a texture format for the driver oracle.
@@ -69,17 +79,16 @@ pub fn vk_format(format: Format) -> vk::Format {
     }
 }
 
-/// The raw-word format the GLSL sampler reads the same bytes through.
-pub fn word_format(format: Format) -> vk::Format {
+/// The format the GLSL sampler fetches the same bytes through (sRGB codes as unorm).
+pub fn fetch_format(format: Format) -> vk::Format {
     match format {
-        Format::Rgba32f => vk::Format::R32G32B32A32_UINT,
-        Format::R8 => vk::Format::R8_UINT,
-        _ => vk::Format::R32_UINT,
+        Format::Rgba8Srgb => vk::Format::R8G8B8A8_UNORM,
+        f => vk_format(f),
     }
 }
 
-/// Uploads `tex` (and, with `driver`, a sampled `VkImage` of its own format for the oracle).
-/// Sizes are checked against the device's 2D limit.
+/// Uploads `tex` (with `driver`, also the sRGB image the driver oracle samples). Sizes are
+/// checked against the device's 2D limit.
 pub fn upload(gpu: &Gpu, tex: &Texture2D, driver: bool) -> Result<GpuTexture2D> {
     ensure!(tex.format != Format::R8, "format r8 is for volumes only");
     let limit = gpu.info().max_image_dimension_2d;
@@ -97,10 +106,10 @@ pub fn upload(gpu: &Gpu, tex: &Texture2D, driver: bool) -> Result<GpuTexture2D> 
         mip_levels: 1,
         usage: vk::ImageUsageFlags::SAMPLED,
     };
-    let words = gpu.create_image(&desc("sample2d texels", word_format(tex.format)))?;
-    gpu.upload_image(&words, 0, &tex.data)?;
-    let driver = if driver {
-        let img = gpu.create_image(&desc("sample2d driver texture", vk_format(tex.format)))?;
+    let image = gpu.create_image(&desc("sample2d texture", fetch_format(tex.format)))?;
+    gpu.upload_image(&image, 0, &tex.data)?;
+    let srgb_image = if driver && tex.format == Format::Rgba8Srgb {
+        let img = gpu.create_image(&desc("sample2d srgb texture", vk_format(tex.format)))?;
         gpu.upload_image(&img, 0, &tex.data)?;
         Some(img)
     } else {
@@ -114,8 +123,8 @@ pub fn upload(gpu: &Gpu, tex: &Texture2D, driver: bool) -> Result<GpuTexture2D> 
     Ok(GpuTexture2D {
         size: [tex.width, tex.height],
         format: tex.format,
-        words,
-        driver,
+        image,
+        srgb_image,
         srgb_table,
     })
 }
@@ -206,6 +215,25 @@ pub enum Backend {
     Driver,
 }
 
+/// What the shaders store per sample.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Output {
+    /// Linear RGBA f32 (exact; every comparison uses it).
+    F32,
+    /// Packed RGBA8 unorm (`packUnorm4x8`, round to nearest): a quarter of the store traffic,
+    /// for 8-bit views and the benchmark.
+    Unorm8,
+}
+
+impl Output {
+    fn bytes(self) -> u64 {
+        match self {
+            Output::F32 => 16,
+            Output::Unorm8 => 4,
+        }
+    }
+}
+
 /// One prepared sampling run: kernel, push constants and buffers, dispatchable many times
 /// (the benchmark) and read back once.
 pub struct Prepared<'t> {
@@ -215,6 +243,7 @@ pub struct Prepared<'t> {
     chunks: Vec<Chunk>,
     dummy_points: Option<Buffer>,
     count: usize,
+    output: Output,
 }
 
 struct Chunk {
@@ -224,21 +253,14 @@ struct Chunk {
     groups: [u32; 3],
 }
 
-fn groups_for(gpu: &Gpu, samples: u32) -> [u32; 3] {
-    let per_group = LOCAL_SIZE * SAMPLES_PER_INVOCATION;
-    let total = samples.div_ceil(per_group).max(1);
-    let max_x = gpu.info().max_compute_work_group_count[0].max(1);
-    let gx = total.min(max_x);
-    [gx, total.div_ceil(gx), 1]
-}
-
-/// Prepares sampling `tex` with `params` at `coords` on `backend`.
+/// Prepares sampling `tex` with `params` at `coords` on `backend`, storing `output`.
 pub fn prepare<'t>(
     gpu: &Gpu,
     tex: &'t GpuTexture2D,
     params: &SamplerParams,
     coords: &Coords,
     backend: Backend,
+    output: Output,
 ) -> Result<Prepared<'t>> {
     params.validate(2)?;
     let count = coords.count();
@@ -258,6 +280,9 @@ pub fn prepare<'t>(
         ),
         ("SPI", SAMPLES_PER_INVOCATION.to_string()),
     ];
+    if output == Output::Unorm8 {
+        defines.push(("OUT_UNORM8", "1".to_string()));
+    }
     let sampler_defines = params.defines(2);
     let (kernel, sampler) = match backend {
         Backend::Glsl | Backend::GlslGeneric => {
@@ -274,7 +299,7 @@ pub fn prepare<'t>(
                 bail!("{why}");
             }
             ensure!(
-                tex.driver.is_some(),
+                tex.driver_image().is_some(),
                 "texture was uploaded without its driver image"
             );
             let info = vk_sampler_info(params, 2)?;
@@ -282,50 +307,89 @@ pub fn prepare<'t>(
             (gpu.kernel("sample2d_driver", &defines)?, Some(smp))
         }
     };
-    // Results are vec4 f32: one binding holds max_storage_buffer_range / 16 of them.
-    let per_chunk = ((gpu.info().max_storage_buffer_range as u64 / 16) as usize)
+    // One binding holds max_storage_buffer_range / (bytes per result) results.
+    let per_chunk = ((gpu.info().max_storage_buffer_range as u64 / output.bytes()) as usize)
         .min(1 << 22)
         .max(LOCAL_SIZE as usize);
+    let per_group = (LOCAL_SIZE * SAMPLES_PER_INVOCATION) as usize;
+    let max_groups = gpu.info().max_compute_work_group_count;
     let mut chunks = Vec::new();
-    let mut start = 0usize;
-    while start < count {
-        let n = per_chunk.min(count - start);
-        let mut p = Sample2dParams {
-            sampler: *params,
-            size: tex.size,
-            format: tex.format as u32,
-            count: n as u32,
-            ..bytemuck::Zeroable::zeroed()
-        };
-        let points = match coords {
-            Coords::Points(pts) => {
-                p.mode = MODE_POINTS;
-                Some(gpu.upload_buffer(
+    match coords {
+        Coords::Points(pts) => {
+            let mut start = 0usize;
+            while start < count {
+                let n = per_chunk.min(count - start);
+                let p = Sample2dParams {
+                    sampler: *params,
+                    size: tex.size,
+                    format: tex.format as u32,
+                    count: n as u32,
+                    mode: MODE_POINTS,
+                    ..bytemuck::Zeroable::zeroed()
+                };
+                let points = gpu.upload_buffer(
                     "sample2d points",
                     vk::BufferUsageFlags::STORAGE_BUFFER,
                     &pts[start..start + n],
-                )?)
+                )?;
+                let total = n.div_ceil(per_group).max(1) as u32;
+                let gx = total.min(max_groups[0].max(1));
+                chunks.push(Chunk {
+                    params: p,
+                    points: Some(points),
+                    results: gpu.create_buffer(&BufferDesc::storage(
+                        "sample2d results",
+                        n as u64 * output.bytes(),
+                    ))?,
+                    groups: [gx, total.div_ceil(gx), 1],
+                });
+                start += n;
             }
-            Coords::Grid {
-                width, transform, ..
-            } => {
-                p.mode = MODE_GRID;
-                p.grid_width = *width;
-                p.grid_base = start as u32;
-                p.grid_origin = transform[0];
-                p.grid_dx = transform[1];
-                p.grid_dy = transform[2];
-                None
+        }
+        Coords::Grid {
+            width,
+            height,
+            transform,
+        } => {
+            // Whole rows per dispatch: one workgroup row per output row.
+            let rows_per_chunk = (per_chunk / *width as usize)
+                .max(1)
+                .min(max_groups[1].max(1) as usize) as u32;
+            let gx = (*width as usize).div_ceil(per_group) as u32;
+            ensure!(
+                gx <= max_groups[0],
+                "grid width {width} needs {gx} workgroups across, the device allows {}",
+                max_groups[0]
+            );
+            let mut row = 0u32;
+            while row < *height {
+                let rows = rows_per_chunk.min(*height - row);
+                let n = rows as u64 * *width as u64;
+                let p = Sample2dParams {
+                    sampler: *params,
+                    size: tex.size,
+                    format: tex.format as u32,
+                    count: n as u32,
+                    mode: MODE_GRID,
+                    grid_width: *width,
+                    grid_base: row,
+                    grid_origin: transform[0],
+                    grid_dx: transform[1],
+                    grid_dy: transform[2],
+                    ..bytemuck::Zeroable::zeroed()
+                };
+                chunks.push(Chunk {
+                    params: p,
+                    points: None,
+                    results: gpu.create_buffer(&BufferDesc::storage(
+                        "sample2d results",
+                        n * output.bytes(),
+                    ))?,
+                    groups: [gx, rows, 1],
+                });
+                row += rows;
             }
-        };
-        let results = gpu.create_buffer(&BufferDesc::storage("sample2d results", n as u64 * 16))?;
-        chunks.push(Chunk {
-            params: p,
-            points,
-            results,
-            groups: groups_for(gpu, n as u32),
-        });
-        start += n;
+        }
     }
     let dummy_points = if matches!(coords, Coords::Grid { .. }) {
         Some(gpu.upload_buffer(
@@ -343,6 +407,7 @@ pub fn prepare<'t>(
         chunks,
         dummy_points,
         count,
+        output,
     })
 }
 
@@ -361,7 +426,7 @@ impl Prepared<'_> {
                 None => gpu.dispatch(
                     &self.kernel,
                     &[
-                        Binding::SampledImage(0, &self.tex.words),
+                        Binding::SampledImage(0, &self.tex.image),
                         Binding::Buffer(1, &self.tex.srgb_table),
                         Binding::Buffer(2, points),
                         Binding::Buffer(3, &c.results),
@@ -372,7 +437,10 @@ impl Prepared<'_> {
                 Some(smp) => gpu.dispatch(
                     &self.kernel,
                     &[
-                        Binding::SampledImage(0, self.tex.driver.as_ref().expect("driver image")),
+                        Binding::SampledImage(
+                            0,
+                            self.tex.driver_image().expect("driver image"),
+                        ),
                         Binding::Sampler(1, smp),
                         Binding::Buffer(2, points),
                         Binding::Buffer(3, &c.results),
@@ -394,12 +462,21 @@ impl Prepared<'_> {
         self.count
     }
 
-    /// Reads every result back, in sample order.
+    /// Reads every result back, in sample order (unorm8 results as `t / 255`).
     pub fn read(&self, gpu: &Gpu) -> Result<Vec<[f32; 4]>> {
         let mut out = Vec::with_capacity(self.count);
         for c in &self.chunks {
-            let r: Vec<[f32; 4]> = gpu.read_buffer(&c.results)?;
-            out.extend_from_slice(&r[..c.params.count as usize]);
+            let n = c.params.count as usize;
+            match self.output {
+                Output::F32 => {
+                    let r: Vec<[f32; 4]> = gpu.read_buffer(&c.results)?;
+                    out.extend_from_slice(&r[..n]);
+                }
+                Output::Unorm8 => {
+                    let r: Vec<[u8; 4]> = gpu.read_buffer(&c.results)?;
+                    out.extend(r[..n].iter().map(|t| t.map(|b| b as f32 / 255.0)));
+                }
+            }
         }
         Ok(out)
     }
@@ -413,7 +490,7 @@ pub fn sample(
     coords: &Coords,
     backend: Backend,
 ) -> Result<(Vec<[f32; 4]>, f64)> {
-    let prepared = prepare(gpu, tex, params, coords, backend)?;
+    let prepared = prepare(gpu, tex, params, coords, backend, Output::F32)?;
     let ns = prepared.run(gpu)?;
     Ok((prepared.read(gpu)?, ns * 1e-6))
 }

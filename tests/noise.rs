@@ -1,0 +1,104 @@
+//! GPU noise against the CPU reference: the registry cases, plus checks that the comparisons can
+//! fail (a wrong permutation, a wrong fade) and that bad input is refused before dispatch.
+
+mod common;
+
+use texmap::cases::noise::{fields, run_grid, run_points, CaseRng};
+use texmap::compare::compare;
+use texmap::gpu::ops::noise::{noise_grid, GpuNoiseTables};
+use texmap::params::noise::{NoiseKind, NoiseParams, MAX_OCTAVES};
+use texmap::reference::noise::{one_octave_bound, NoiseTables};
+
+#[test]
+fn registry_cases_pass() {
+    texmap::cases::assert_cases_pass(common::gpu(), "noise/");
+    common::assert_no_validation_errors(common::gpu());
+}
+
+fn grid(kind: NoiseKind) -> NoiseParams {
+    NoiseParams {
+        kind: kind as u32,
+        octaves: 3,
+        width: 40,
+        height: 30,
+        step: [0.17, 0.17, 0.0, 0.0],
+        origin: [-2.0, 1.5, 0.4, 0.0],
+        ..NoiseParams::default()
+    }
+}
+
+/// The GPU run with one permutation entry swapped fails against the true reference.
+#[test]
+fn a_wrong_permutation_is_detected() {
+    let gpu = common::gpu();
+    let t = NoiseTables::new(0);
+    let mut wrong = t.clone();
+    // X = 0 and 1 are in the grid: P(0) and P(1) are read by every cell there.
+    for half in 0..2 {
+        wrong.perm.swap(half * 256, half * 256 + 1);
+    }
+    let gt = GpuNoiseTables::upload(gpu, &wrong).unwrap();
+    let p = grid(NoiseKind::Perlin);
+    let mut run = run_grid(gpu, &wrong, &gt, &p).unwrap();
+    // Against its own (wrong) tables it agrees; against Perlin's it must not.
+    let (g, r, tol) = fields(&p, &run, 40, 30);
+    assert!(compare("self", &g, &r, &tol).unwrap().passed);
+    let truth = run_grid(gpu, &t, &GpuNoiseTables::upload(gpu, &t).unwrap(), &p).unwrap();
+    run.reference = truth.reference;
+    run.bound = truth.bound;
+    let (g, r, tol) = fields(&p, &run, 40, 30);
+    let c = compare("wrong permutation", &g, &r, &tol).unwrap();
+    assert!(!c.passed && c.over > 0, "{c}");
+    common::assert_no_validation_errors(gpu);
+}
+
+/// The bound is tight enough to matter: near 1e4 the GPU uses a visible part of it, and the
+/// closed form in max |x| covers every per-sample bound.
+#[test]
+fn the_bound_is_tight_and_grows_with_magnitude() {
+    let gpu = common::gpu();
+    let t = NoiseTables::new(0);
+    let gt = GpuNoiseTables::upload(gpu, &t).unwrap();
+    let p = grid(NoiseKind::Perlin);
+    let mut rng = CaseRng::new(21);
+    let mut last = 0.0;
+    for m in [1.0, 1e2, 1e4] {
+        let pts: Vec<[f64; 3]> = (0..4000)
+            .map(|_| [0.0; 3].map(|_| rng.signed() * m))
+            .collect();
+        let run = run_points(gpu, &t, &gt, &p, &pts).unwrap();
+        let (g, r, tol) = fields(&p, &run, pts.len() as u32, 1);
+        let c = compare("points", &g, &r, &tol).unwrap();
+        assert!(c.passed, "{c}");
+        let closed = one_octave_bound(texmap::params::noise::BaseNoise::Improved, 3, m);
+        let worst = run.bound.iter().cloned().fold(0.0, f64::max);
+        assert!(worst <= closed, "closed form {closed:e} < {worst:e}");
+        let ratio = run.worst_ratio();
+        assert!(ratio > 0.05, "|x| <= {m}: the GPU used only {ratio} of the bound");
+        let max_err = c.max_abs[0];
+        assert!(max_err >= last, "error should grow with magnitude");
+        last = max_err;
+    }
+    assert!(last > 1e-5, "near 1e4 the f32 input rounding shows: {last:e}");
+    common::assert_no_validation_errors(gpu);
+}
+
+#[test]
+fn bad_input_is_refused_before_dispatch() {
+    let gpu = common::gpu();
+    let t = NoiseTables::new(0);
+    let gt = GpuNoiseTables::upload(gpu, &t).unwrap();
+    let mut p = grid(NoiseKind::Fbm);
+    p.octaves = MAX_OCTAVES + 1;
+    let e = noise_grid(gpu, &gt, &p).unwrap_err();
+    assert!(e.to_string().contains("octaves"), "{e}");
+    let mut p = grid(NoiseKind::Perlin);
+    p.width = 0;
+    assert!(noise_grid(gpu, &gt, &p).unwrap_err().to_string().contains("zero"));
+    let mut p = grid(NoiseKind::Perlin);
+    p.width = 1 << 15;
+    p.height = 1 << 15;
+    let e = noise_grid(gpu, &gt, &p).unwrap_err();
+    assert!(e.to_string().contains("MiB"), "{e}");
+    common::assert_no_validation_errors(gpu);
+}

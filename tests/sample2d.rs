@@ -1,0 +1,197 @@
+//! 2D sampling: the registry's conformance matrix (GLSL sampler vs CPU bounds and value, driver
+//! `VkSampler` vs CPU bounds), and checks that the comparisons can fail, that failures leave
+//! evidence, and that bad input is refused.
+
+mod common;
+
+use texmap::cases::{run_case, Case, CaseResult};
+use texmap::compare::{compare, Field, Tolerance};
+use texmap::gpu::ops::sample2d::{sample, upload, Backend, Coords};
+use texmap::params::sampler::{Convention, Filter, Origin, SamplerParams, Wrap};
+use texmap::reference::sample2d::{sample_values, sample_with_bounds};
+use texmap::reference::sampler::Precision;
+use texmap::texture::{Format, Rng, Texture2D};
+
+#[test]
+fn registry_cases_pass() {
+    texmap::cases::assert_cases_pass(common::gpu(), "sample2d/");
+}
+
+fn random_points(n: usize, seed: u64) -> Vec<[f32; 2]> {
+    let mut rng = Rng::new(seed);
+    (0..n)
+        .map(|_| [rng.range(-3.0, 4.0) as f32, rng.range(-3.0, 4.0) as f32])
+        .collect()
+}
+
+fn field(rows: impl Iterator<Item = [f64; 4]>) -> Field {
+    let data: Vec<f64> = rows.flatten().collect();
+    let n = data.len() as u32 / 4;
+    Field::new(n, 1, 4, data)
+}
+
+/// The bounds check rejects a result made with another wrap mode or texel convention.
+#[test]
+fn bounds_reject_a_wrong_mode() {
+    let gpu = common::gpu();
+    let tex = Texture2D::random(31, 55, Format::Rgba8, 1).unwrap();
+    let gt = upload(gpu, &tex, false).unwrap();
+    let pts = random_points(512, 2);
+    let right = SamplerParams::new(
+        Filter::Linear,
+        [Wrap::Repeat; 3],
+        Convention::Center,
+        Origin::UpperLeft,
+    );
+    let variants = [
+        SamplerParams {
+            wrap: [Wrap::MirroredRepeat as u32; 4],
+            ..right
+        },
+        SamplerParams {
+            convention: Convention::Corner as u32,
+            ..right
+        },
+        SamplerParams {
+            origin: Origin::LowerLeft as u32,
+            ..right
+        },
+    ];
+    for wrong in variants {
+        let (values, _) = sample(gpu, &gt, &wrong, &Coords::Points(&pts), Backend::Glsl).unwrap();
+        let s = sample_with_bounds(&tex, &right, &pts, &Precision::f32_sampler(&right, 2)).unwrap();
+        let c = compare(
+            "GLSL with a wrong mode vs the right bounds",
+            &field(values.iter().map(|v| v.map(|c| c as f64))),
+            &field(s.iter().map(|s| s.value)),
+            &Tolerance::Bounds {
+                lo: field(s.iter().map(|s| s.lo)),
+                hi: field(s.iter().map(|s| s.hi)),
+                why: "test".into(),
+            },
+        )
+        .unwrap();
+        assert!(!c.passed && c.over > 100, "{} undetected: {c}", wrong.label(2));
+    }
+    common::assert_no_validation_errors(gpu);
+}
+
+/// The exact check sees a one-sub-texel-step difference of the fixed-point weights.
+#[test]
+fn exact_check_sees_one_weight_step() {
+    let gpu = common::gpu();
+    let tex = Texture2D::random(16, 16, Format::Rgba8, 3).unwrap();
+    let gt = upload(gpu, &tex, false).unwrap();
+    let p = SamplerParams::new(
+        Filter::Linear,
+        [Wrap::Repeat; 3],
+        Convention::Center,
+        Origin::UpperLeft,
+    )
+    .with_subtexel_bits(8);
+    // Shift every coordinate by one 1/256 texel step.
+    let pts: Vec<[f32; 2]> = (0..256)
+        .map(|i| [(i as f32 + 0.5) / 256.0, 0.3])
+        .collect();
+    let shifted: Vec<[f32; 2]> = pts.iter().map(|p| [p[0] + 1.0 / 4096.0, p[1]]).collect();
+    let (values, _) = sample(gpu, &gt, &p, &Coords::Points(&shifted), Backend::Glsl).unwrap();
+    let want = sample_values(&tex, &p, &pts).unwrap();
+    let c = compare(
+        "shifted GLSL vs CPU, exact",
+        &field(values.iter().map(|v| v.map(|c| c as f64))),
+        &field(want.iter().map(|v| v.map(|c| c as f32 as f64))),
+        &Tolerance::Exact,
+    )
+    .unwrap();
+    assert!(!c.passed, "{c}");
+    common::assert_no_validation_errors(gpu);
+}
+
+/// A failing case writes the GPU image, the reference, the mask and the heatmap.
+#[test]
+fn a_failing_case_leaves_evidence() {
+    let gpu = common::gpu();
+    let case = Case::new("sample2d-selftest/failing", |gpu| {
+        let tex = Texture2D::random(8, 8, Format::R32f, 4)?;
+        let gt = upload(gpu, &tex, false)?;
+        let p = SamplerParams::default();
+        let pts = random_points(64, 5);
+        let (v, _) = sample(gpu, &gt, &p, &Coords::Points(&pts), Backend::Glsl)?;
+        let mut r = CaseResult::new();
+        let gpu_field = field(v.iter().map(|v| v.map(|c| c as f64 + 0.01)));
+        let ref_field = field(sample_values(&tex, &p, &pts)?.into_iter());
+        r.check(
+            "offset result",
+            gpu_field,
+            ref_field,
+            &Tolerance::Abs {
+                eps: 1e-6,
+                why: "test".into(),
+            },
+        )?;
+        Ok(r)
+    });
+    let dir = std::env::temp_dir().join(format!("texmap-evidence-test-{}", std::process::id()));
+    let report = run_case(gpu, &case, &dir);
+    assert!(!report.passed);
+    assert_eq!(report.evidence.len(), 1, "{}", report.text());
+    for f in ["gpu.png", "reference.png", "mask.png", "heatmap.png"] {
+        assert!(report.evidence[0].join(f).exists(), "{f} missing");
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// NaN and infinite coordinates read transparent black on the GPU, as documented.
+#[test]
+fn non_finite_coordinates_are_transparent_black() {
+    let gpu = common::gpu();
+    let tex = Texture2D::procedural("checker:3x7", Format::Rgba8).unwrap();
+    let gt = upload(gpu, &tex, false).unwrap();
+    let pts = [
+        [f32::NAN, 0.5],
+        [0.5, f32::INFINITY],
+        [f32::NEG_INFINITY, f32::NAN],
+    ];
+    for filter in Filter::ALL {
+        for wrap in Wrap::ALL {
+            let p = SamplerParams::new(filter, [wrap; 3], Convention::Center, Origin::UpperLeft)
+                .with_border([1.0; 4]);
+            let (v, _) = sample(gpu, &gt, &p, &Coords::Points(&pts), Backend::Glsl).unwrap();
+            assert!(v.iter().all(|s| *s == [0.0; 4]), "{}: {v:?}", p.label(2));
+        }
+    }
+    common::assert_no_validation_errors(gpu);
+}
+
+/// Sizes beyond the device, empty point lists and bad codes are errors, not panics.
+#[test]
+fn bad_input_is_refused() {
+    let gpu = common::gpu();
+    let limit = gpu.info().max_image_dimension_2d;
+    let wide = Texture2D::new(limit + 1, 1, Format::R32f, vec![0; (limit as usize + 1) * 4]);
+    match wide {
+        Ok(t) => {
+            let e = upload(gpu, &t, false).err().expect("over-limit upload refused");
+            assert!(format!("{e:#}").contains("exceeds the limit"), "{e:#}");
+        }
+        Err(e) => assert!(e.to_string().contains("exceeds"), "{e}"),
+    }
+    let tex = Texture2D::procedural("texel-grid", Format::Rgba8).unwrap();
+    let gt = upload(gpu, &tex, false).unwrap();
+    let p = SamplerParams::default();
+    assert!(sample(gpu, &gt, &p, &Coords::Points(&[]), Backend::Glsl).is_err());
+    let bad = SamplerParams {
+        filter: 9,
+        ..p
+    };
+    assert!(sample(gpu, &gt, &bad, &Coords::Points(&[[0.5, 0.5]]), Backend::Glsl).is_err());
+    let hermite = SamplerParams {
+        filter: Filter::Hermite as u32,
+        ..p
+    };
+    let e = sample(gpu, &gt, &hermite, &Coords::Points(&[[0.5, 0.5]]), Backend::Driver)
+        .err()
+        .expect("driver has no hermite");
+    assert!(e.to_string().contains("no hermite"), "{e}");
+    common::assert_no_validation_errors(gpu);
+}
