@@ -58,26 +58,29 @@ vec2 grid_coord(uint col, uint row) {
 
 void main() {
     // Points: a flat index over a 2D grid of workgroups. Grid: one workgroup row per output row,
-    // so no invocation divides (integer division is a scalar loop on lavapipe).
+    // so no invocation divides (integer division is a scalar loop on lavapipe). Invocations past
+    // the end sample a valid index and skip the store: no branch diverges around the sampling.
     uint lane = gl_LocalInvocationIndex;
     for (uint k = 0u; k < uint(SPI); ++k) {
         uint i;
         vec2 uv;
+        bool live;
         if (uint(MODE) == 0u) {
             uint group = gl_WorkGroupID.y * gl_NumWorkGroups.x + gl_WorkGroupID.x;
             i = (group * uint(SPI) + k) * uint(LOCAL_SIZE) + lane;
-            if (i >= pc.count) {
-                return;
-            }
+            live = i < pc.count;
+            i = min(i, pc.count - 1u);
             uv = points[i];
         } else {
             uint col = (gl_WorkGroupID.x * uint(SPI) + k) * uint(LOCAL_SIZE) + lane;
-            if (col >= pc.grid_width) {
-                return;
-            }
+            live = col < pc.grid_width;
+            col = min(col, pc.grid_width - 1u);
             i = gl_WorkGroupID.y * pc.grid_width + col;
             uv = grid_coord(col, gl_WorkGroupID.y + pc.grid_base);
         }
-        STORE(i, textureLod(sampler2D(tex, smp), uv, 0.0));
+        vec4 v = textureLod(sampler2D(tex, smp), uv, 0.0);
+        if (live) {
+            STORE(i, v);
+        }
     }
 }

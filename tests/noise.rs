@@ -74,12 +74,18 @@ fn the_bound_is_tight_and_grows_with_magnitude() {
         let worst = run.bound.iter().cloned().fold(0.0, f64::max);
         assert!(worst <= closed, "closed form {closed:e} < {worst:e}");
         let ratio = run.worst_ratio();
-        assert!(ratio > 0.05, "|x| <= {m}: the GPU used only {ratio} of the bound");
+        assert!(
+            ratio > 0.05,
+            "|x| <= {m}: the GPU used only {ratio} of the bound"
+        );
         let max_err = c.max_abs[0];
         assert!(max_err >= last, "error should grow with magnitude");
         last = max_err;
     }
-    assert!(last > 1e-5, "near 1e4 the f32 input rounding shows: {last:e}");
+    assert!(
+        last > 1e-5,
+        "near 1e4 the f32 input rounding shows: {last:e}"
+    );
     common::assert_no_validation_errors(gpu);
 }
 
@@ -94,11 +100,66 @@ fn bad_input_is_refused_before_dispatch() {
     assert!(e.to_string().contains("octaves"), "{e}");
     let mut p = grid(NoiseKind::Perlin);
     p.width = 0;
-    assert!(noise_grid(gpu, &gt, &p).unwrap_err().to_string().contains("zero"));
+    assert!(noise_grid(gpu, &gt, &p)
+        .unwrap_err()
+        .to_string()
+        .contains("zero"));
     let mut p = grid(NoiseKind::Perlin);
     p.width = 1 << 15;
     p.height = 1 << 15;
     let e = noise_grid(gpu, &gt, &p).unwrap_err();
     assert!(e.to_string().contains("MiB"), "{e}");
     common::assert_no_validation_errors(gpu);
+}
+
+fn texmap(args: &[&str]) -> std::process::Output {
+    std::process::Command::new(env!("CARGO_BIN_EXE_texmap"))
+        .args(args)
+        .env("RUST_LOG", "error")
+        .output()
+        .expect("texmap runs")
+}
+
+/// `texmap noise --points`: 17 significant digits on the CPU (Perlin's value round-trips), 9 on
+/// the GPU; `-o OUT.raw` is little-endian f32; a malformed line is an error naming it.
+#[test]
+fn the_command_line_writes_points_and_raw() {
+    let dir = std::env::temp_dir().join(format!("texmap-noise-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let pts = dir.join("pts.txt");
+    std::fs::write(&pts, "# x y z\n3.14 42 7\n-4.2 10 6\n").unwrap();
+    let p = pts.to_str().unwrap();
+    let cpu = texmap(&["noise", "--points", p, "--backend", "cpu"]);
+    assert!(cpu.status.success(), "{cpu:?}");
+    let text = String::from_utf8(cpu.stdout).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(lines, ["1.3691995878400012e-1", "1.4208000000000043e-1"]);
+    assert_eq!(lines[0].parse::<f64>().unwrap(), 0.13691995878400012);
+    let gpu = texmap(&["noise", "--points", p, "--backend", "gpu"]);
+    assert!(gpu.status.success(), "{gpu:?}");
+    let text = String::from_utf8(gpu.stdout).unwrap();
+    let v: Vec<f64> = text.lines().map(|l| l.parse().unwrap()).collect();
+    assert!((v[0] - 0.13691995878400012).abs() < 1e-5, "{v:?}");
+    assert!(text
+        .lines()
+        .all(|l| l.split('e').next().unwrap().len() >= 10));
+    let raw = dir.join("n.raw");
+    let out = texmap(&[
+        "noise",
+        "--kind",
+        "fbm",
+        "--size",
+        "32x16",
+        "-o",
+        raw.to_str().unwrap(),
+    ]);
+    assert!(out.status.success(), "{out:?}");
+    let bytes = std::fs::read(&raw).unwrap();
+    assert_eq!(bytes.len(), 32 * 16 * 4);
+    std::fs::write(&pts, "1 2 3\n1 2 x\n").unwrap();
+    let bad = texmap(&["noise", "--points", p]);
+    assert!(!bad.status.success());
+    let err = String::from_utf8(bad.stderr).unwrap();
+    assert!(err.contains("pts.txt:2"), "{err}");
+    std::fs::remove_dir_all(dir).ok();
 }

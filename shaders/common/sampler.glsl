@@ -69,6 +69,9 @@ struct SamplerDesc {
 #endif
 
 #define TAPS (uint(FILTER) == FILTER_NEAREST ? 1 : (uint(FILTER) == FILTER_BICUBIC ? 4 : 2))
+// Loop bounds are compile-time constants whenever FILTER is defined, so the loops unroll: a
+// texel fetch inside a loop that does not is a masked fetch, lavapipe's slow path.
+#define TAPS_Z (DIMS == 3 ? TAPS : 1)
 #define IS_UNORM8 (uint(TEX_FORMAT) == FORMAT_RGBA8 || uint(TEX_FORMAT) == FORMAT_R8)
 // Integer accumulation: unorm8 texels with nearest or fixed-point weights.
 #define INTEGER_PATH (IS_UNORM8 && (uint(FILTER) == FILTER_NEAREST || uint(SUBTEXEL_BITS) > 0u))
@@ -83,34 +86,46 @@ struct Taps {
     ivec4 k;
 };
 
-// Wraps integral index i (|i| <= 2^40 + 2) onto n texels; -1 is the border. f64 arithmetic:
-// floor(i / n) is exact for |i| <= 2^40, the final fix-up covers a division rounded by one ulp.
-int wrap_index(double i, uint n, uint mode) {
+// The wrapped indices of `count` consecutive taps first..first+count-1 (first integral,
+// |first| <= 2^40 + 2) on n texels; -1 is the border. Repeat and mirrored repeat reduce the first
+// tap in f64 (floor(i / n) is exact for |i| <= 2^40; the fix-ups cover a division off by an ulp)
+// and step the rest in integers, so each axis divides once.
+ivec4 wrap_taps(double first, int count, uint n, uint mode) {
     precise double dn = double(n);
-    if (mode == WRAP_REPEAT) {
-        precise double r = i - dn * floor(i / dn);
-        if (r >= dn) r -= dn;
-        if (r < 0.0lf) r += dn;
-        return clamp(int(r), 0, int(n) - 1);
+    int ni = int(n);
+    ivec4 r = ivec4(-1);
+    if (mode == WRAP_REPEAT || mode == WRAP_MIRRORED_REPEAT) {
+        bool mirrored = mode == WRAP_MIRRORED_REPEAT;
+        precise double period = mirrored ? 2.0lf * dn : dn;
+        precise double t = first - period * floor(first / period);
+        if (t >= period) t -= period;
+        if (t < 0.0lf) t += period;
+        int pi = int(period);
+        int ti = clamp(int(t), 0, pi - 1);
+        for (int k = 0; k < 4; ++k) {
+            if (k < count) {
+                // Mirrored: (n - 1) - mirror(t - n), i.e. t below n, 2n - 1 - t above.
+                r[k] = mirrored && ti >= ni ? 2 * ni - 1 - ti : ti;
+                ti = ti + 1 == pi ? 0 : ti + 1;
+            }
+        }
+        return r;
     }
-    if (mode == WRAP_MIRRORED_REPEAT) {
-        precise double two = 2.0lf * dn;
-        precise double t = i - two * floor(i / two);
-        if (t >= two) t -= two;
-        if (t < 0.0lf) t += two;
-        precise double k = t - dn;
-        precise double m = k >= 0.0lf ? k : -(1.0lf + k);
-        return clamp(int(dn - 1.0lf - m), 0, int(n) - 1);
+    for (int k = 0; k < 4; ++k) {
+        if (k < count) {
+            precise double i = first + double(k);
+            if (mode == WRAP_CLAMP_TO_EDGE) {
+                r[k] = int(clamp(i, 0.0lf, dn - 1.0lf));
+            } else if (mode == WRAP_CLAMP_TO_BORDER) {
+                r[k] = (i < 0.0lf || i >= dn) ? -1 : int(i);
+            } else {
+                // Mirror clamp to edge: clamp(mirror(i), 0, n - 1).
+                precise double m = i >= 0.0lf ? i : -(1.0lf + i);
+                r[k] = int(clamp(m, 0.0lf, dn - 1.0lf));
+            }
+        }
     }
-    if (mode == WRAP_CLAMP_TO_EDGE) {
-        return int(clamp(i, 0.0lf, dn - 1.0lf));
-    }
-    if (mode == WRAP_CLAMP_TO_BORDER) {
-        return (i < 0.0lf || i >= dn) ? -1 : int(i);
-    }
-    // Mirror clamp to edge: clamp(mirror(i), 0, n - 1).
-    precise double m = i >= 0.0lf ? i : -(1.0lf + i);
-    return int(clamp(m, 0.0lf, dn - 1.0lf));
+    return r;
 }
 
 // Rounds weight w to `bits` fraction bits, half up, as an integer numerator.
@@ -119,9 +134,9 @@ int fixed_weight(double w, uint bits) {
     return int(floor(scaled));
 }
 
+// The taps of one axis at normalised coordinate s (finite). Positions and weights in f64.
 Taps axis_taps(float s, uint n, uint wrap, bool flip) {
     Taps t;
-    t.idx = ivec4(-1);
     t.w = vec4(0.0);
     t.k = ivec4(0);
     precise double dn = double(n);
@@ -131,7 +146,7 @@ Taps axis_taps(float s, uint n, uint wrap, bool flip) {
     uint bits = uint(SUBTEXEL_BITS);
     int one = 1 << bits;
     if (uint(FILTER) == FILTER_NEAREST) {
-        t.idx.x = wrap_index(floor(x), n, wrap);
+        t.idx = wrap_taps(floor(x), 1, n, wrap);
         t.w.x = 1.0;
         t.k.x = 1;
         return t;
@@ -144,8 +159,7 @@ Taps axis_taps(float s, uint n, uint wrap, bool flip) {
         precise double w2 = ((-1.5lf * a + 2.0lf) * a + 0.5lf) * a;
         precise double w3 = (0.5lf * a - 0.5lf) * a * a;
         precise double w1 = 1.0lf - w0 - w2 - w3;
-        t.idx = ivec4(wrap_index(i0 - 1.0lf, n, wrap), wrap_index(i0, n, wrap),
-                      wrap_index(i0 + 1.0lf, n, wrap), wrap_index(i0 + 2.0lf, n, wrap));
+        t.idx = wrap_taps(i0 - 1.0lf, 4, n, wrap);
         if (bits > 0u) {
             int k0 = fixed_weight(w0, bits);
             int k2 = fixed_weight(w2, bits);
@@ -158,8 +172,7 @@ Taps axis_taps(float s, uint n, uint wrap, bool flip) {
         return t;
     }
     precise double w1 = uint(FILTER) == FILTER_HERMITE ? a * a * (3.0lf - 2.0lf * a) : a;
-    t.idx.x = wrap_index(i0, n, wrap);
-    t.idx.y = wrap_index(i0 + 1.0lf, n, wrap);
+    t.idx = wrap_taps(i0, 2, n, wrap);
     if (bits > 0u) {
         int k1 = fixed_weight(w1, bits);
         t.k.xy = ivec2(one - k1, k1);
@@ -188,22 +201,30 @@ vec4 border_texel() {
     return SMP.border;
 }
 
+// Every tap fetches (at index 0 for a border tap) and selects: fetches under a divergent
+// branch take lavapipe's slow path, an unconditional one does not.
 vec4 tap_texel(int x, int y, int z, vec4 border) {
-    if (x < 0 || y < 0 || z < 0) return border;
-    return fetch_texel(ivec3(x, y, z));
+    vec4 t = fetch_texel(ivec3(max(x, 0), max(y, 0), max(z, 0)));
+    return (x < 0 || y < 0 || z < 0) ? border : t;
 }
 
 uvec4 tap_unorm8(int x, int y, int z, uvec4 border) {
-    if (x < 0 || y < 0 || z < 0) return border;
-    return fetch_unorm8(ivec3(x, y, z));
+    uvec4 t = fetch_unorm8(ivec3(max(x, 0), max(y, 0), max(z, 0)));
+    return (x < 0 || y < 0 || z < 0) ? border : t;
 }
 
+vec4 sample_finite(vec3 c);
+
 // Samples at normalised coordinate c (2D: c.z unused). Non-finite coordinates return
-// transparent black without reading a texel.
+// transparent black; they are sampled at 0 first, so no branch diverges around the fetches.
 vec4 sample_texture(vec3 c) {
     bool bad = any(isnan(c.xy)) || any(isinf(c.xy));
     if (DIMS == 3) bad = bad || isnan(c.z) || isinf(c.z);
-    if (bad) return vec4(0.0);
+    vec4 v = sample_finite(bad ? vec3(0.0) : c);
+    return bad ? vec4(0.0) : v;
+}
+
+vec4 sample_finite(vec3 c) {
     uvec3 n = TEX_SIZE;
     Taps tx = axis_taps(c.x, n.x, uint(WRAP_U), false);
     Taps ty = axis_taps(c.y, n.y, uint(WRAP_V), uint(ORIGIN) == 1u);
@@ -211,17 +232,15 @@ vec4 sample_texture(vec3 c) {
     tz.idx = ivec4(0, -1, -1, -1);
     tz.w = vec4(1.0, 0.0, 0.0, 0.0);
     tz.k = ivec4(1, 0, 0, 0);
-    int taps_z = 1;
     if (DIMS == 3) {
         tz = axis_taps(c.z, n.z, uint(WRAP_W), false);
-        taps_z = TAPS;
     }
     if (INTEGER_PATH) {
         // Exact integer sums: at most 255 * 2^(DIMS*8) (2D bicubic 1.6 times that, signed),
         // below 2^31 in 2D and 2^32 in 3D.
         uvec4 b = border_unorm8();
         uvec4 acc = uvec4(0u);
-        for (int kz = 0; kz < taps_z; ++kz) {
+        for (int kz = 0; kz < TAPS_Z; ++kz) {
             ivec4 plane = ivec4(0);
             for (int ky = 0; ky < TAPS; ++ky) {
                 ivec4 row = ivec4(0);
@@ -230,7 +249,7 @@ vec4 sample_texture(vec3 c) {
                 }
                 plane += ty.k[ky] * row;
             }
-            // Signed only in 2D bicubic, where taps_z = 1 and k = 1: the bit pattern carries.
+            // Signed only in 2D bicubic, where TAPS_Z = 1 and k = 1: the bit pattern carries.
             acc += uint(tz.k[kz]) * uvec4(plane);
         }
         uint bits = uint(SUBTEXEL_BITS) * uint(FILTER != FILTER_NEAREST);
@@ -241,12 +260,14 @@ vec4 sample_texture(vec3 c) {
         dvec4 num = DIMS == 3 ? dvec4(acc) : dvec4(ivec4(acc));
         return vec4(num * (1.0lf / den));
     }
+    // f32 filtering; contraction to fused multiply-adds only lowers the error, which
+    // f32_filter_error (src/reference/sampler.rs) bounds for separate roundings.
     vec4 border = border_texel();
-    precise vec4 acc = vec4(0.0);
-    for (int kz = 0; kz < taps_z; ++kz) {
-        precise vec4 plane = vec4(0.0);
+    vec4 acc = vec4(0.0);
+    for (int kz = 0; kz < TAPS_Z; ++kz) {
+        vec4 plane = vec4(0.0);
         for (int ky = 0; ky < TAPS; ++ky) {
-            precise vec4 row = vec4(0.0);
+            vec4 row = vec4(0.0);
             for (int kx = 0; kx < TAPS; ++kx) {
                 row += tx.w[kx] * tap_texel(tx.idx[kx], ty.idx[ky], tz.idx[kz], border);
             }

@@ -3,7 +3,7 @@
 
 use anyhow::Result;
 
-use super::{measure, BenchOpts, BenchRow};
+use super::{BenchOpts, BenchRow, Stats};
 use crate::gpu::ops::sample2d::{self as op, Backend, Coords};
 use crate::gpu::Gpu;
 use crate::params::sample2d::GridTransform;
@@ -37,8 +37,15 @@ pub fn benches(gpu: &Gpu, opts: &BenchOpts) -> Result<Vec<BenchRow>> {
     let driver = op::prepare(gpu, &gt, &params, &coords, Backend::Driver, op::Output::Unorm8)?;
     let samples = glsl.count() as f64;
     let msamp = |p: &op::Prepared| -> Result<f64> { Ok(samples / (p.run(gpu)? * 1e-9) / 1e6) };
-    let value = measure(opts.runs, || msamp(&glsl))?;
-    let anchor = measure(opts.runs, || msamp(&driver))?;
+    // Interleaved, so that the shared machine's load swings hit both alike.
+    msamp(&glsl)?;
+    msamp(&driver)?;
+    let (mut g, mut d) = (Vec::new(), Vec::new());
+    for _ in 0..opts.runs.max(5) {
+        g.push(msamp(&glsl)?);
+        d.push(msamp(&driver)?);
+    }
+    let (value, anchor) = (Stats::of(&g), Stats::of(&d));
     Ok(vec![BenchRow {
         name,
         unit: "Msamp/s".into(),

@@ -15,8 +15,7 @@ use crate::gpu::{Gpu, SubmitStats};
 use crate::params::noise::{BakeParams, BaseNoise, NoiseKind, NoiseParams};
 use crate::reference::bake as ref_bake;
 use crate::reference::noise::{
-    base_noise, evaluate, gpu_error_bound, grid_point, grid_point_f32, kind_base, NoiseTables,
-    Real,
+    base_noise, evaluate, gpu_error_bound, grid_point, grid_point_f32, kind_base, NoiseTables, Real,
 };
 
 /// Where the per-sample bounds come from (the `why` of every noise tolerance).
@@ -131,12 +130,7 @@ pub fn run_points(
 }
 
 /// The GPU and reference fields of a run (shaped `w x h`, one channel) and its tolerance.
-pub fn fields(
-    params: &NoiseParams,
-    run: &GridRun,
-    w: u32,
-    h: u32,
-) -> (Field, Field, Tolerance) {
+pub fn fields(params: &NoiseParams, run: &GridRun, w: u32, h: u32) -> (Field, Field, Tolerance) {
     let (lo, hi) = display_range(params);
     let field = |d: Vec<f64>| Field::new(w, h, 1, d).with_range(lo, hi);
     let tol = Tolerance::Bounds {
@@ -300,7 +294,11 @@ pub fn cases() -> Vec<Case> {
                 };
                 let p = grid_params(kind, base, dims, w, h);
                 let name = if kind.is_fractal() {
-                    format!("noise/{}/{}-base/{dims}d/seed{seed}", kind.name(), base.name())
+                    format!(
+                        "noise/{}/{}-base/{dims}d/seed{seed}",
+                        kind.name(),
+                        base.name()
+                    )
                 } else {
                     format!("noise/{}/{dims}d/seed{seed}", kind.name())
                 };
@@ -326,7 +324,14 @@ pub fn cases() -> Vec<Case> {
         let gt = GpuNoiseTables::upload(gpu, &t)?;
         let run = run_grid(gpu, &t, &gt, &p)?;
         let mut r = CaseResult::new();
-        check_run(&mut r, "16-octave fBm, GPU vs f64 reference", &p, &run, 48, 32)?;
+        check_run(
+            &mut r,
+            "16-octave fBm, GPU vs f64 reference",
+            &p,
+            &run,
+            48,
+            32,
+        )?;
         Ok(r)
     }));
 
@@ -338,7 +343,14 @@ pub fn cases() -> Vec<Case> {
         let gt = GpuNoiseTables::upload(gpu, &t)?;
         let run = run_grid(gpu, &t, &gt, &p)?;
         let mut r = CaseResult::new();
-        check_run(&mut r, "improved noise near 1e4, GPU vs f64", &p, &run, 64, 32)?;
+        check_run(
+            &mut r,
+            "improved noise near 1e4, GPU vs f64",
+            &p,
+            &run,
+            64,
+            32,
+        )?;
         Ok(r)
     }));
 
@@ -387,10 +399,19 @@ pub fn cases() -> Vec<Case> {
         let p = grid_params(NoiseKind::Perlin, BaseNoise::Improved, 3, 1, 1);
         let t = NoiseTables::new(0);
         let gt = GpuNoiseTables::upload(gpu, &t)?;
+        // 3.14 is Perlin's test point, not pi.
+        #[allow(clippy::approx_constant)]
         let pts = [[3.14, 42.0, 7.0], [-4.2, 10.0, 6.0], [0.5, 0.5, 0.5]];
         let run = run_points(gpu, &t, &gt, &p, &pts)?;
         let mut r = CaseResult::new();
-        check_run(&mut r, "noise(3.14, 42, 7) etc., GPU vs f64", &p, &run, 3, 1)?;
+        check_run(
+            &mut r,
+            "noise(3.14, 42, 7) etc., GPU vs f64",
+            &p,
+            &run,
+            3,
+            1,
+        )?;
         r.note(format!(
             "GPU {:?} vs reference {:?}",
             run.gpu, run.reference
@@ -414,7 +435,10 @@ pub fn cases() -> Vec<Case> {
                 p.octaves = if kind.is_fractal() { 3 } else { 1 };
                 // In 2D the z coordinate is not read: only points with a bad x or y count.
                 let pts: Vec<[f32; 3]> = if dims == 2 {
-                    pts.iter().filter(|q| !q[0].is_finite() || !q[1].is_finite()).copied().collect()
+                    pts.iter()
+                        .filter(|q| !q[0].is_finite() || !q[1].is_finite())
+                        .copied()
+                        .collect()
                 } else {
                     pts.clone()
                 };
@@ -473,7 +497,9 @@ pub fn cases() -> Vec<Case> {
         }));
     }
 
-    cases.push(Case::new("noise/bake/trilinear", |gpu| bake_case(gpu, false)));
+    cases.push(Case::new("noise/bake/trilinear", |gpu| {
+        bake_case(gpu, false)
+    }));
     cases.push(Case::new("noise/bake/points", |gpu| bake_case(gpu, true)));
     cases
 }
@@ -516,8 +542,12 @@ fn bake_case(gpu: &Gpu, points: bool) -> Result<CaseResult> {
     for k in 0..vp.depth {
         for j in 0..vp.height {
             for i in 0..vp.width {
-                let (r, b) =
-                    gpu_error_bound(&vp, &t, grid_point(&vp, i, j, k), grid_point_f32(&vp, i, j, k));
+                let (r, b) = gpu_error_bound(
+                    &vp,
+                    &t,
+                    grid_point(&vp, i, j, k),
+                    grid_point_f32(&vp, i, j, k),
+                );
                 ref_vox.push(r);
                 vox_err.push(b);
             }
@@ -532,16 +562,26 @@ fn bake_case(gpu: &Gpu, points: bool) -> Result<CaseResult> {
         let mut e: Vec<[f64; 3]> = (0..3000)
             .map(|_| {
                 let u = [0.0; 3].map(|_| rng.signed() * 0.6 + 0.5);
-                std::array::from_fn(|a| vp.origin[a] as f64 + u[a] * (size[a] as f64 * vp.step[a] as f64))
+                std::array::from_fn(|a| {
+                    vp.origin[a] as f64 + u[a] * (size[a] as f64 * vp.step[a] as f64)
+                })
             })
             .collect();
-        e.extend([[f64::NAN, 0.0, 0.0], [0.0, f64::INFINITY, 0.0], [1e30, -1e30, 0.5]]);
+        e.extend([
+            [f64::NAN, 0.0, 0.0],
+            [0.0, f64::INFINITY, 0.0],
+            [1e30, -1e30, 0.5],
+        ]);
         let f = e.iter().map(|p| p.map(|c| c as f32)).collect();
         (bp, e, f)
     } else {
         let (ow, oh, od) = (60u32, 50u32, 3u32);
         let s = vp.step[0] / 2.5;
-        let origin = [vp.origin[0] - vp.step[0], vp.origin[1] - vp.step[1], vp.origin[2] + 0.3];
+        let origin = [
+            vp.origin[0] - vp.step[0],
+            vp.origin[1] - vp.step[1],
+            vp.origin[2] + 0.3,
+        ];
         let bp = ref_bake::bake_params(&vp, [ow, oh, od, 0], origin, [s, s, 5.0 * s]);
         let (mut e, mut f) = (Vec::new(), Vec::new());
         for k in 0..od {
@@ -568,8 +608,18 @@ fn bake_case(gpu: &Gpu, points: bool) -> Result<CaseResult> {
     let mut r = CaseResult::new();
     let range = display_range(&vp);
     let bounded = |reference: &[f64], bound: &[f64]| Tolerance::Bounds {
-        lo: Field::new(w, h, 1, reference.iter().zip(bound).map(|(r, b)| r - b).collect()),
-        hi: Field::new(w, h, 1, reference.iter().zip(bound).map(|(r, b)| r + b).collect()),
+        lo: Field::new(
+            w,
+            h,
+            1,
+            reference.iter().zip(bound).map(|(r, b)| r - b).collect(),
+        ),
+        hi: Field::new(
+            w,
+            h,
+            1,
+            reference.iter().zip(bound).map(|(r, b)| r + b).collect(),
+        ),
         why: "running error bound of the shader's trilinear lerps at its own f32 voxel \
               coordinate, plus the largest neighbour difference times the coordinate's \
               rounding (and, end to end, each voxel's noise bound)"

@@ -38,9 +38,10 @@ pub struct Args {
     /// coordinates. Default 8 for a grid, 1 for points.
     #[arg(long, allow_hyphen_values = true)]
     pub scale: Option<f64>,
-    /// Noise coordinates of the grid's corner, `X,Y`.
-    #[arg(long, default_value = "0,0", allow_hyphen_values = true)]
-    pub offset: String,
+    /// Noise coordinates of the grid's corner, `X,Y` (default 0,0; wood: centred on the rings'
+    /// axis).
+    #[arg(long, allow_hyphen_values = true)]
+    pub offset: Option<String>,
     /// Octaves of the fractal kinds (1..=16).
     #[arg(long, default_value_t = 5)]
     pub octaves: u32,
@@ -56,12 +57,12 @@ pub struct Args {
     /// The slice z = Z of a 3D noise (the first slice of a volume); needs --dims 3.
     #[arg(long, allow_hyphen_values = true)]
     pub z: Option<f32>,
-    /// Marble's stripe / wood's ring frequency k.
-    #[arg(long, default_value_t = 4.0, allow_hyphen_values = true)]
-    pub frequency: f32,
-    /// Marble's / wood's turbulence amplitude a.
-    #[arg(long, default_value_t = 4.0, allow_hyphen_values = true)]
-    pub amplitude: f32,
+    /// Marble's stripe / wood's ring frequency k (default: marble 4, wood 3).
+    #[arg(long, allow_hyphen_values = true)]
+    pub frequency: Option<f32>,
+    /// Marble's / wood's turbulence amplitude a (default: marble 4, wood 0.5).
+    #[arg(long, allow_hyphen_values = true)]
+    pub amplitude: Option<f32>,
     /// Clouds: fBm at or below this is clear sky.
     #[arg(long, default_value_t = -0.1, allow_hyphen_values = true)]
     pub cloud_lo: f32,
@@ -135,8 +136,12 @@ fn params(args: &Args) -> Result<NoiseParams> {
         octaves: if kind.is_fractal() { args.octaves } else { 1 },
         gain: args.gain,
         lacunarity: args.lacunarity,
-        frequency: args.frequency,
-        amplitude: args.amplitude,
+        frequency: args
+            .frequency
+            .unwrap_or(if kind == NoiseKind::Wood { 3.0 } else { 4.0 }),
+        amplitude: args
+            .amplitude
+            .unwrap_or(if kind == NoiseKind::Wood { 0.5 } else { 4.0 }),
         cloud_lo: args.cloud_lo,
         cloud_hi: args.cloud_hi,
         ..NoiseParams::default()
@@ -158,7 +163,14 @@ fn params(args: &Args) -> Result<NoiseParams> {
             "--scale {scale}: expected a positive number"
         );
         let step = (scale / dims[0] as f64) as f32;
-        let off = parse_pair(&args.offset, "--offset")?;
+        let off = match &args.offset {
+            Some(o) => parse_pair(o, "--offset")?,
+            None if kind == NoiseKind::Wood => {
+                let half = -(scale / 2.0) as f32;
+                [half, half * dims[1] as f32 / dims[0] as f32]
+            }
+            None => [0.0, 0.0],
+        };
         let z = args.z.unwrap_or(0.0);
         ensure!(z.is_finite(), "--z {z}: not finite");
         p.width = dims[0];
@@ -335,7 +347,10 @@ fn bake_and_sample(
         )?;
         direct_ns = direct_ns.min(s.gpu_ns.unwrap_or(s.wall.as_nanos() as f64));
     }
-    let bake_ns = baked.stats.gpu_ns.unwrap_or(baked.stats.wall.as_nanos() as f64);
+    let bake_ns = baked
+        .stats
+        .gpu_ns
+        .unwrap_or(baked.stats.wall.as_nanos() as f64);
     let sampled: Vec<f64> = {
         let mut v: Vec<f32> = gpu.read_buffer(&out)?;
         v.truncate(p.sample_count() as usize);
@@ -389,7 +404,10 @@ fn run_points_file(
     on_gpu: bool,
     path: &Path,
 ) -> Result<Outcome> {
-    ensure!(args.bake.is_none(), "--bake works on a grid, not with --points");
+    ensure!(
+        args.bake.is_none(),
+        "--bake works on a grid, not with --points"
+    );
     ensure!(args.z.is_none(), "--z applies to a grid, not to --points");
     let cols = p.dims as usize;
     let rows = crate::points::read_points(path, cols)?;
@@ -398,7 +416,13 @@ fn run_points_file(
     ensure!(scale.is_finite(), "--scale {scale}: not finite");
     let pts: Vec<[f64; 3]> = rows
         .iter()
-        .map(|r| [r[0] * scale, r[1] * scale, if cols == 3 { r[2] * scale } else { 0.0 }])
+        .map(|r| {
+            [
+                r[0] * scale,
+                r[1] * scale,
+                if cols == 3 { r[2] * scale } else { 0.0 },
+            ]
+        })
         .collect();
     let mut outcome = Outcome::Success;
     let lines: Vec<String> = if on_gpu || args.compare {
@@ -413,7 +437,11 @@ fn run_points_file(
                 outcome = Outcome::Failure;
             }
             if on_gpu {
+                let wood = p.kind == NoiseKind::Wood as u32;
                 run.gpu
+                    .iter()
+                    .map(|&v| if wood { v.rem_euclid(1.0) } else { v })
+                    .collect()
             } else {
                 run.reference
             }
@@ -436,11 +464,71 @@ fn run_points_file(
     let mut text = lines.join("\n");
     text.push('\n');
     match &args.output {
-        Some(out) => std::fs::write(out, text)
-            .with_context(|| format!("cannot write {}", out.display()))?,
+        Some(out) => {
+            std::fs::write(out, text).with_context(|| format!("cannot write {}", out.display()))?
+        }
         None => std::io::stdout()
             .write_all(text.as_bytes())
             .context("cannot write to stdout")?,
     }
     Ok(outcome)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::Parser;
+
+    #[derive(Parser)]
+    struct Cli {
+        #[command(flatten)]
+        args: Args,
+    }
+
+    fn parse(argv: &[&str]) -> Result<NoiseParams> {
+        let cli = Cli::try_parse_from(std::iter::once("noise").chain(argv.iter().copied()))
+            .map_err(|e| anyhow::anyhow!("{e}"))?;
+        params(&cli.args)
+    }
+
+    #[test]
+    fn grid_arguments_make_params() {
+        let p = parse(&[
+            "--kind",
+            "fbm",
+            "--size",
+            "200x100",
+            "--scale",
+            "4",
+            "--octaves",
+            "6",
+        ])
+        .unwrap();
+        assert_eq!((p.width, p.height, p.depth, p.octaves), (200, 100, 1, 6));
+        assert_eq!(p.step[0], 0.02);
+        let v = parse(&["--size", "8x8x4", "--z", "1.5"]).unwrap();
+        assert_eq!((v.depth, v.origin[2], v.step[2]), (4, 1.5, 1.0));
+        let w = parse(&["--kind", "wood", "--size", "100x100"]).unwrap();
+        assert_eq!((w.origin[0], w.frequency), (-4.0, 3.0));
+    }
+
+    #[test]
+    fn bad_arguments_name_the_problem() {
+        let cases: [(&[&str], &str); 7] = [
+            (&["--kind", "simplex"], "--kind"),
+            (&["--kind", "fbm", "--octaves", "17"], "--octaves 17"),
+            (&["--dims", "2", "--z", "1"], "--z needs --dims 3"),
+            (
+                &["--dims", "2", "--size", "4x4x4"],
+                "a volume needs --dims 3",
+            ),
+            (&["--size", "0x4"], "at least 1"),
+            (&["--scale", "-1"], "--scale"),
+            (&["--base", "value"], "--base"),
+        ];
+        for (argv, want) in cases {
+            let e = parse(argv).unwrap_err();
+            assert!(format!("{e:#}").contains(want), "{argv:?}: {e:#}");
+        }
+    }
 }

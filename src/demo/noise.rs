@@ -156,7 +156,11 @@ fn abb10_11(gpu: &Gpu, out: &Path) -> Result<Vec<Figure>> {
     for i in 0..octaves {
         let f = 2f64.powi(i as i32);
         for x in 0..w {
-            pts.push([(x as f64 + 0.5) / w as f64 * 4.0 * f, 0.37 + i as f64 * 11.0, 0.0]);
+            pts.push([
+                (x as f64 + 0.5) / w as f64 * 4.0 * f,
+                0.37 + i as f64 * 11.0,
+                0.0,
+            ]);
         }
     }
     let run = run_points(gpu, &t, &gt, &p1, &pts)?;
@@ -192,8 +196,18 @@ fn abb10_11(gpu: &Gpu, out: &Path) -> Result<Vec<Figure>> {
             octaves - 1
         ),
         panels: vec![
-            save(&plot(&rows(&run.gpu), &amps, w, 400, false), out, &format!("{id10}-gpu.png"), "GPU (GLSL compute)")?,
-            save(&plot(&rows(&run.reference), &amps, w, 400, false), out, &format!("{id10}-cpu.png"), "CPU reference")?,
+            save(
+                &plot(&rows(&run.gpu), &amps, w, 400, false),
+                out,
+                &format!("{id10}-gpu.png"),
+                "GPU (GLSL compute)",
+            )?,
+            save(
+                &plot(&rows(&run.reference), &amps, w, 400, false),
+                out,
+                &format!("{id10}-cpu.png"),
+                "CPU reference",
+            )?,
             mask(&cmp, id10)?,
         ],
         comparison: Some(cmp),
@@ -226,11 +240,43 @@ fn abb10_11(gpu: &Gpu, out: &Path) -> Result<Vec<Figure>> {
              mountain range), and over the plane as a height field. Height field: {hcmp}"
         ),
         panels: vec![
-            save(&plot(&[prof.gpu.clone()], &[amp_sum * 0.6], w, 200, true), out, &format!("{id11}-gpu.png"), "GPU profile")?,
-            save(&plot(&[prof.reference.clone()], &[amp_sum * 0.6], w, 200, true), out, &format!("{id11}-cpu.png"), "CPU profile")?,
+            save(
+                &plot(
+                    std::slice::from_ref(&prof.gpu),
+                    &[amp_sum * 0.6],
+                    w,
+                    200,
+                    true,
+                ),
+                out,
+                &format!("{id11}-gpu.png"),
+                "GPU profile",
+            )?,
+            save(
+                &plot(
+                    std::slice::from_ref(&prof.reference),
+                    &[amp_sum * 0.6],
+                    w,
+                    200,
+                    true,
+                ),
+                out,
+                &format!("{id11}-cpu.png"),
+                "CPU profile",
+            )?,
             mask(&cmp11, id11)?,
-            super::save_field(out, &format!("{id11}-height-gpu.png"), "GPU height field", &hg)?,
-            super::save_field(out, &format!("{id11}-height-cpu.png"), "CPU height field", &hr)?,
+            super::save_field(
+                out,
+                &format!("{id11}-height-gpu.png"),
+                "GPU height field",
+                &hg,
+            )?,
+            super::save_field(
+                out,
+                &format!("{id11}-height-cpu.png"),
+                "CPU height field",
+                &hr,
+            )?,
         ],
         comparison: Some(cmp11),
         gpu_ms: prof.stats.gpu_ns.map(|n| n / 1e6),
@@ -256,7 +302,11 @@ fn abb12(gpu: &Gpu, out: &Path) -> Result<Figure> {
             let u = (x as f64 + 0.5) / n as f64 * 2.0 - 1.0;
             let v = 1.0 - (y as f64 + 0.5) / n as f64 * 2.0;
             let r2 = u * u + v * v;
-            let nz = if r2 < 1.0 { (1.0 - r2).sqrt() } else { f64::NAN };
+            let nz = if r2 < 1.0 {
+                (1.0 - r2).sqrt()
+            } else {
+                f64::NAN
+            };
             normals.push([u, v, nz]);
             pts.push(if r2 < 1.0 {
                 [u * 3.0, v * 3.0, nz * 3.0]
@@ -292,9 +342,24 @@ fn abb12(gpu: &Gpu, out: &Path) -> Result<Figure> {
                   both sides map to 0."
             .into(),
         panels: vec![
-            save(&shade(&run.gpu), out, &format!("{id}-gpu.png"), "GPU (GLSL compute)")?,
-            save(&shade(&run.reference), out, &format!("{id}-cpu.png"), "CPU reference")?,
-            save(&mask_image(&cmp), out, &format!("{id}-mask.png"), "error mask")?,
+            save(
+                &shade(&run.gpu),
+                out,
+                &format!("{id}-gpu.png"),
+                "GPU (GLSL compute)",
+            )?,
+            save(
+                &shade(&run.reference),
+                out,
+                &format!("{id}-cpu.png"),
+                "CPU reference",
+            )?,
+            save(
+                &mask_image(&cmp),
+                out,
+                &format!("{id}-mask.png"),
+                "error mask",
+            )?,
         ],
         comparison: Some(cmp),
         gpu_ms: run.stats.gpu_ns.map(|n| n / 1e6),
@@ -349,8 +414,7 @@ fn baked_slices(
         for k in 0..slices {
             for x in 0..out_size {
                 let (e, f) = ref_bake::out_point(&bp, x, y, k);
-                let (v, b) =
-                    ref_bake::gpu_error_bound(&bp, &ref_vox, &|i| vox_err[i], lip, e, f);
+                let (v, b) = ref_bake::gpu_error_bound(&bp, &ref_vox, &|i| vox_err[i], lip, e, f);
                 refs.push(v);
                 bounds.push(b);
                 order.push(((k * out_size + y) * out_size + x) as usize);

@@ -252,13 +252,13 @@ impl NoiseParams {
             }
         }
         if kind.is_fractal() {
-            if !(self.lacunarity > 0.0 && self.lacunarity <= 16.0) {
+            if self.lacunarity <= 0.0 || self.lacunarity > 16.0 {
                 bail!(
                     "noise params: lacunarity must be in (0, 16], got {}",
                     self.lacunarity
                 );
             }
-            if !(self.gain.abs() <= 4.0) {
+            if self.gain.abs() > 4.0 {
                 bail!("noise params: gain must be in [-4, 4], got {}", self.gain);
             }
         }

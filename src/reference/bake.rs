@@ -16,11 +16,22 @@ pub fn bake_params(
     out_origin: [f32; 3],
     out_step: [f32; 3],
 ) -> BakeParams {
-    let inv = |s: f32| if s != 0.0 { (1.0 / s as f64) as f32 } else { 0.0 };
+    let inv = |s: f32| {
+        if s != 0.0 {
+            (1.0 / s as f64) as f32
+        } else {
+            0.0
+        }
+    };
     BakeParams {
         vol_size: [volume.width, volume.height, volume.depth, 0],
         vol_origin: [volume.origin[0], volume.origin[1], volume.origin[2], 0.0],
-        vol_inv_step: [inv(volume.step[0]), inv(volume.step[1]), inv(volume.step[2]), 0.0],
+        vol_inv_step: [
+            inv(volume.step[0]),
+            inv(volume.step[1]),
+            inv(volume.step[2]),
+            0.0,
+        ],
         out_size,
         out_origin: [out_origin[0], out_origin[1], out_origin[2], 0.0],
         out_step: [out_step[0], out_step[1], out_step[2], 0.0],
@@ -51,9 +62,8 @@ pub fn out_point(params: &BakeParams, i: u32, j: u32, k: u32) -> ([f64; 3], [f32
     let exact = std::array::from_fn(|a| {
         params.out_origin[a] as f64 + (idx[a] as f64 + 0.5) * params.out_step[a] as f64
     });
-    let f = std::array::from_fn(|a| {
-        params.out_origin[a] + (idx[a] as f32 + 0.5) * params.out_step[a]
-    });
+    let f =
+        std::array::from_fn(|a| params.out_origin[a] + (idx[a] as f32 + 0.5) * params.out_step[a]);
     (exact, f)
 }
 
@@ -178,7 +188,10 @@ mod tests {
         let vox = evaluate_grid(&v, &NoiseTables::new(0));
         let b = bake_params(&v, [5, 4, 3, 0], [0.25, -1.0, 2.0], [0.5, 0.5, 0.5]);
         let got = sample_grid(&b, &vox);
-        assert_eq!(got, vox, "sampling at the bake grid returns the baked values");
+        assert_eq!(
+            got, vox,
+            "sampling at the bake grid returns the baked values"
+        );
     }
 
     #[test]

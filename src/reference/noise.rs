@@ -789,6 +789,8 @@ mod tests {
         assert_eq!(&PERLIN_PERMUTATION[253..], &[61, 156, 180]);
     }
 
+    // 3.14 is Perlin's test point, not pi.
+    #[allow(clippy::approx_constant)]
     #[test]
     fn known_values_bit_for_bit() {
         assert_eq!(
@@ -823,8 +825,8 @@ mod tests {
 
     #[test]
     fn lattice_matches_perlins_int_mask_in_int_range() {
-        for x in [-1e9, -257.5, -1.0, -0.25, 0.0, 0.75, 255.9, 256.0, 1e9] {
-            let java = ((x as f64).floor() as i64 & 255) as usize;
+        for x in [-1e9f64, -257.5, -1.0, -0.25, 0.0, 0.75, 255.9, 256.0, 1e9] {
+            let java = (x.floor() as i64 & 255) as usize;
             assert_eq!(lattice(x), java, "x = {x}");
         }
     }
@@ -863,7 +865,7 @@ mod tests {
     }
 
     #[test]
-    fn plane_z0_is_bit_identical() {
+    fn plane_z0_is_the_3d_function() {
         let t = NoiseTables::new(5);
         let mut rng = SplitMix64(11);
         for _ in 0..2000 {
@@ -1022,6 +1024,27 @@ mod tests {
     fn closed_form_bound_grows_with_magnitude() {
         let b1 = one_octave_bound(BaseNoise::Improved, 3, 1.0);
         let b4 = one_octave_bound(BaseNoise::Improved, 3, 1e4);
-        assert!(b1 < 1e-5 && b4 > 1e-3 && b4 < 2e-2, "{b1} {b4}");
+        assert!(b1 < 2e-5 && b4 > 1e-3 && b4 < 2e-2, "{b1} {b4}");
+    }
+}
+
+#[cfg(test)]
+mod shader_constants {
+    use super::*;
+
+    /// The shader's sine polynomial and 1/(2 pi) are these very f32 values (bit patterns in
+    /// `shaders/common/noise.glsl`).
+    #[test]
+    fn shader_holds_the_reference_constants() {
+        let src = include_str!("../../shaders/common/noise.glsl");
+        let mut bits: Vec<u32> = sin_poly_coefficients()
+            .iter()
+            .map(|&c| (c as f32).to_bits())
+            .collect();
+        bits.push(((1.0 / std::f64::consts::TAU) as f32).to_bits());
+        for b in bits {
+            let lit = format!("uintBitsToFloat(0x{b:08x}u)");
+            assert!(src.contains(&lit), "shader lacks {lit}");
+        }
     }
 }

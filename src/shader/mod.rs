@@ -272,7 +272,11 @@ fn glslang_log(e: &glslang::error::GlslangError) -> String {
 fn compile_error(file: &str, log: &str) -> ShaderError {
     let errors: Vec<&str> = log
         .lines()
-        .filter(|l| l.starts_with("ERROR:") && !l.contains("compilation terminated"))
+        .filter(|l| {
+            l.starts_with("ERROR:")
+                && !l.contains("compilation terminated")
+                && !l.contains("compilation errors")
+        })
         .collect();
     let first = errors.first().copied().unwrap_or(log.trim());
     let rest = first.trim_start_matches("ERROR:").trim();

@@ -85,7 +85,10 @@ pub fn sample_grid_into(
     out: &Buffer,
 ) -> Result<SubmitStats> {
     check(vol, params)?;
-    ensure!(params.out_size[3] == 0, "bake sampling: params are in points mode");
+    ensure!(
+        params.out_size[3] == 0,
+        "bake sampling: params are in points mode"
+    );
     ensure!(
         out.size() >= params.sample_count() * 4,
         "bake sampling: output buffer too small"

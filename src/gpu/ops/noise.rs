@@ -40,9 +40,8 @@ impl PackedTables {
         for a in 0..256usize {
             for z in 0..256usize {
                 let (pa, pb) = (p(a) as usize, p(a + 1) as usize);
-                improved.push(
-                    p(pa + z) | p(pa + z + 1) << 8 | p(pb + z) << 16 | p(pb + z + 1) << 24,
-                );
+                improved
+                    .push(p(pa + z) | p(pa + z + 1) << 8 | p(pb + z) << 16 | p(pb + z + 1) << 24);
                 let mut g = 0;
                 for dj in 0..2 {
                     for dk in 0..2 {
@@ -181,6 +180,17 @@ pub fn noise_grid_into(
         out.size() >= params.sample_count() * 4,
         "noise grid: output buffer too small"
     );
+    if params.depth > 1 {
+        let max3d = gpu.info().max_image_dimension_3d;
+        let sides = [params.width, params.height, params.depth];
+        ensure!(
+            sides.iter().all(|&s| s <= max3d),
+            "noise volume {}x{}x{}: a side exceeds the device's 3D limit {max3d}",
+            sides[0],
+            sides[1],
+            sides[2]
+        );
+    }
     let base = kind_base(params)?;
     let kernel = gpu.kernel("noise", &defines(params, false, spi)?)?;
     let groups = grid_groups(gpu, [params.width, params.height, params.depth], spi)?;
@@ -252,4 +262,58 @@ pub fn noise_points(
     let mut values: Vec<f32> = gpu.read_buffer(&out)?;
     values.truncate(points.len());
     Ok((values, stats))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The packed tables give the very hashes of Perlin's 14 lookups (and of the seed's
+    /// gradient chain), for every lattice cell the shader can meet.
+    #[test]
+    fn packed_tables_reproduce_the_reference_hashing() {
+        for seed in [0, 5] {
+            let t = NoiseTables::new(seed);
+            let k = PackedTables::new(&t);
+            let p = |i: usize| t.perm[i] as u32;
+            for x in 0..256usize {
+                for (y, z) in [
+                    (0usize, 0usize),
+                    (x, 255 - x),
+                    ((x * 7) % 256, (x * 13) % 256),
+                ] {
+                    let px = k.pairs[x];
+                    let (a, b) = ((px & 255) as usize + y, (px >> 8) as usize + y);
+                    let (ha, hb) = (
+                        k.improved[(a & 255) * 256 + z],
+                        k.improved[(b & 255) * 256 + z],
+                    );
+                    let lo = [ha & 255, hb & 255, (ha >> 16) & 255, (hb >> 16) & 255];
+                    let hi = [(ha >> 8) & 255, (hb >> 8) & 255, ha >> 24, hb >> 24];
+                    let ra = p(x) as usize + y;
+                    let rb = p(x + 1) as usize + y;
+                    let (aa, ab) = (p(ra) as usize + z, p(ra + 1) as usize + z);
+                    let (ba, bb) = (p(rb) as usize + z, p(rb + 1) as usize + z);
+                    assert_eq!(
+                        lo,
+                        [p(aa), p(ba), p(ab), p(bb)],
+                        "seed {seed} cell {x},{y},{z}"
+                    );
+                    assert_eq!(hi, [p(aa + 1), p(ba + 1), p(ab + 1), p(bb + 1)]);
+                    let hy = k.gradient[y * 256 + z];
+                    for di in 0..2 {
+                        for dj in 0..2 {
+                            for dk in 0..2 {
+                                let byte = (hy >> (8 * (2 * dj + dk))) & 255;
+                                let g = k.pgrads[(x + di + byte as usize) & 255];
+                                let h = p(x + di + p(y + dj + p(z + dk) as usize) as usize);
+                                let want = t.grads[h as usize];
+                                assert_eq!([g[0], g[1], g[2]], want);
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
 }
