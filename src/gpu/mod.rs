@@ -7,12 +7,20 @@
 //!
 //! ```no_run
 //! # fn main() -> anyhow::Result<()> {
-//! use texmap::gpu::{Binding, Gpu, GpuOptions};
+//! use texmap::gpu::{Binding, BufferDesc, Gpu, GpuOptions};
+//! use texmap::params::procedural::ProceduralParams;
 //! let gpu = Gpu::new(&GpuOptions::from_env())?;
 //! let kernel = gpu.kernel("procedural", &[])?;
-//! let out = gpu.create_buffer(&texmap::gpu::BufferDesc::storage("out", 4 * 64 * 64))?;
-//! // gpu.dispatch_threads(&kernel, &[Binding::Buffer(0, &out)], bytemuck::bytes_of(&params), [64, 64, 1])?;
+//! let params = ProceduralParams::checkerboard(64, 64, 8);
+//! let out = gpu.create_buffer(&BufferDesc::storage("out", 4 * 64 * 64))?;
+//! let stats = gpu.dispatch_threads(
+//!     &kernel,
+//!     &[Binding::Buffer(0, &out)],
+//!     bytemuck::bytes_of(&params),
+//!     [64, 64, 1],
+//! )?;
 //! let texels: Vec<u32> = gpu.read_buffer(&out)?;
+//! println!("{} texels in {:?} ns", texels.len(), stats.gpu_ns);
 //! # Ok(()) }
 //! ```
 

@@ -15,6 +15,7 @@ use crate::params::sampler::{
 };
 use crate::texture::{srgb_decode_table, Format, Texture2D};
 
+thread_local! { pub static EXTRA: std::cell::RefCell<Vec<(String,String)>> = std::cell::RefCell::new(Vec::new()); }
 /// Invocations per workgroup of both shaders.
 const LOCAL_SIZE: u32 = 64;
 /// Samples per invocation (the shaders' `SPI`).
@@ -283,6 +284,8 @@ pub fn prepare<'t>(
     if output == Output::Unorm8 {
         defines.push(("OUT_UNORM8", "1".to_string()));
     }
+    let extra = EXTRA.with(|e| e.borrow().clone());
+    for (k, v) in &extra { defines.push((k.as_str(), v.clone())); }
     let sampler_defines = params.defines(2);
     let (kernel, sampler) = match backend {
         Backend::Glsl | Backend::GlslGeneric => {
