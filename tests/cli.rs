@@ -69,7 +69,7 @@ fn compare_exit_codes_follow_the_verdict() {
         Some(0)
     );
     let o = texmap(&["compare", a, b, "--tolerance", "fuzzy"]);
-    assert_clean_failure(&o, 1, "unknown tolerance");
+    assert_clean_failure(&o, 2, "unknown tolerance");
 }
 
 #[test]
@@ -78,6 +78,32 @@ fn usage_errors_exit_2() {
     assert_eq!(o.status.code(), Some(2));
     let o = texmap(&["bench", "--runs", "2"]);
     assert_eq!(o.status.code(), Some(2), "fewer than 5 runs is bad usage");
+}
+
+#[test]
+fn refused_argument_values_exit_2_and_name_the_argument() {
+    let o = texmap(&[
+        "noise",
+        "--kind",
+        "wut",
+        "--size",
+        "8x8",
+        "-o",
+        "/tmp/never.png",
+    ]);
+    assert_clean_failure(&o, 2, "--kind \"wut\"");
+    let o = texmap(&[
+        "noise",
+        "--kind",
+        "fbm",
+        "--octaves",
+        "40",
+        "--size",
+        "8x8",
+        "-o",
+        "/tmp/never.png",
+    ]);
+    assert_clean_failure(&o, 2, "--octaves 40");
 }
 
 #[test]

@@ -56,7 +56,7 @@ fn load(path: &PathBuf) -> Result<Field> {
 
 /// Runs `texmap compare`.
 pub fn run(args: &Args, _ctx: &CliCtx) -> Result<Outcome> {
-    let tol = parse_tolerance(&args.tolerance)?;
+    let tol = parse_tolerance(&args.tolerance).map_err(super::usage)?;
     let (a, b) = (load(&args.a)?, load(&args.b)?);
     let what = format!("{} vs {}", args.a.display(), args.b.display());
     let cmp = compare(&what, &a, &b, &tol)?;

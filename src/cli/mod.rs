@@ -69,6 +69,8 @@ enum Command {
     Noise(noise::Args),
     /// Sample a 2D texture (GLSL sampler, CPU reference or VkSampler): a view or points.
     Sample(sample::Args),
+    /// Sample a volume texture (GLSL sampler, CPU reference or 3D VkSampler): points or a slice.
+    Volume(volume::Args),
 }
 
 /// What every subcommand gets: the global options and a way to open the GPU.
@@ -112,6 +114,17 @@ impl CliCtx {
     }
 }
 
+/// An argument clap accepted but the command refuses (an unknown filter name, a size of zero):
+/// bad usage, exit 2 like clap's own errors.
+#[derive(Debug, thiserror::Error)]
+#[error("{0:#}")]
+pub struct UsageError(pub anyhow::Error);
+
+/// Marks an argument-checking error as bad usage (exit 2).
+pub fn usage(e: anyhow::Error) -> anyhow::Error {
+    anyhow::Error::new(UsageError(e))
+}
+
 /// How a command ended when it did not fail with an error.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Outcome {
@@ -146,6 +159,7 @@ pub fn main() -> ExitCode {
         Command::Demo(a) => demo::run(a, &ctx),
         Command::Noise(a) => noise::run(a, &ctx),
         Command::Sample(a) => sample::run(a, &ctx),
+        Command::Volume(a) => volume::run(a, &ctx),
     };
     match result {
         Ok(Outcome::Success) => ExitCode::SUCCESS,
@@ -155,7 +169,11 @@ pub fn main() -> ExitCode {
             for cause in e.chain().skip(1) {
                 eprintln!("  caused by: {cause}");
             }
-            ExitCode::from(1)
+            if e.is::<UsageError>() {
+                ExitCode::from(2)
+            } else {
+                ExitCode::from(1)
+            }
         }
     }
 }

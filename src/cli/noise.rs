@@ -194,7 +194,7 @@ fn backend_is_gpu(args: &Args) -> Result<bool> {
 
 /// Runs `texmap noise`.
 pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
-    let p = params(args)?;
+    let p = params(args).map_err(super::usage)?;
     let on_gpu = backend_is_gpu(args)?;
     let tables = NoiseTables::new(args.seed);
     if let Some(path) = &args.points {
