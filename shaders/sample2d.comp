@@ -7,8 +7,8 @@
 #extension GL_EXT_samplerless_texture_functions : require
 
 #ifndef SPI
-// Samples per invocation: lavapipe pays a fixed cost per invocation, so each does several.
-#define SPI 4
+// Samples per invocation (the host sets it): lavapipe pays a fixed cost per invocation.
+#define SPI 2
 #endif
 #define LOCAL_SIZE 64
 layout(local_size_x = LOCAL_SIZE) in;
@@ -85,6 +85,27 @@ vec4 fetch_texel(ivec3 i) {
 
 #include "common/sampler.glsl"
 
+#ifdef PLAIN_PROBE
+// Benchmark probe only (texmap bench): the plainest f32 bilinear, repeat by fract, none of the
+// sampler description, to show what four texelFetches cost on the device.
+vec4 plain_bilinear(vec2 c) {
+    vec2 p = fract(c) * vec2(pc.size) - 0.5;
+    vec2 f = floor(p);
+    vec2 a = p - f;
+    ivec2 last = ivec2(pc.size) - 1;
+    ivec2 i0 = clamp(ivec2(f), ivec2(0), last);
+    ivec2 i1 = clamp(ivec2(f) + 1, ivec2(0), last);
+    vec4 t00 = texelFetch(texels, i0, 0);
+    vec4 t10 = texelFetch(texels, ivec2(i1.x, i0.y), 0);
+    vec4 t01 = texelFetch(texels, ivec2(i0.x, i1.y), 0);
+    vec4 t11 = texelFetch(texels, i1, 0);
+    return mix(mix(t00, t10, a.x), mix(t01, t11, a.x), a.y);
+}
+#define SAMPLE(uv) plain_bilinear(uv)
+#else
+#define SAMPLE(uv) sample_texture(vec3(uv, 0.0))
+#endif
+
 // Grid mode: pixel (col, row) of the whole grid; rows are split over dispatches (grid_base is
 // this dispatch's first row) so that results fit one storage buffer.
 vec2 grid_coord(uint col, uint row) {
@@ -116,7 +137,7 @@ void main() {
             i = gl_WorkGroupID.y * pc.grid_width + col;
             uv = grid_coord(col, gl_WorkGroupID.y + pc.grid_base);
         }
-        vec4 v = sample_texture(vec3(uv, 0.0));
+        vec4 v = SAMPLE(uv);
         if (live) {
             STORE(i, v);
         }

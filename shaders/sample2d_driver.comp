@@ -5,6 +5,7 @@
 #extension GL_GOOGLE_include_directive : require
 
 #ifndef SPI
+// Samples per invocation (the host sets it): lavapipe pays a fixed cost per invocation.
 #define SPI 4
 #endif
 #define LOCAL_SIZE 64

@@ -3,7 +3,8 @@
 //!
 //! Texels are stored tightly packed in the byte layout of the matching `VkFormat`, rows top to
 //! bottom (the first row of an image file is row 0), x fastest, then y, then z. The same bytes
-//! go to a `VkImage` (the driver oracle) and to the storage buffer the GLSL sampler reads.
+//! go to the `VkImage` the GLSL sampler reads with texelFetch and the driver oracle samples
+//! (sRGB: an extra unorm image, so the GLSL sampler sees the codes undecoded).
 
 use std::fmt;
 use std::path::Path;

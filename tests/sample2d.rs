@@ -71,7 +71,11 @@ fn bounds_reject_a_wrong_mode() {
             },
         )
         .unwrap();
-        assert!(!c.passed && c.over > 100, "{} undetected: {c}", wrong.label(2));
+        assert!(
+            !c.passed && c.over > 100,
+            "{} undetected: {c}",
+            wrong.label(2)
+        );
     }
     common::assert_no_validation_errors(gpu);
 }
@@ -90,9 +94,7 @@ fn exact_check_sees_one_weight_step() {
     )
     .with_subtexel_bits(8);
     // Shift every coordinate by one 1/256 texel step.
-    let pts: Vec<[f32; 2]> = (0..256)
-        .map(|i| [(i as f32 + 0.5) / 256.0, 0.3])
-        .collect();
+    let pts: Vec<[f32; 2]> = (0..256).map(|i| [(i as f32 + 0.5) / 256.0, 0.3]).collect();
     let shifted: Vec<[f32; 2]> = pts.iter().map(|p| [p[0] + 1.0 / 4096.0, p[1]]).collect();
     let (values, _) = sample(gpu, &gt, &p, &Coords::Points(&shifted), Backend::Glsl).unwrap();
     let want = sample_values(&tex, &p, &pts).unwrap();
@@ -168,7 +170,12 @@ fn non_finite_coordinates_are_transparent_black() {
 fn bad_input_is_refused() {
     let gpu = common::gpu();
     let limit = gpu.info().max_image_dimension_2d;
-    let wide = Texture2D::new(limit + 1, 1, Format::R32f, vec![0; (limit as usize + 1) * 4]);
+    let wide = Texture2D::new(
+        limit + 1,
+        1,
+        Format::R32f,
+        vec![0; (limit as usize + 1) * 4],
+    );
     match wide {
         Ok(t) => {
             let e = upload(gpu, &t, false).err().expect("over-limit upload refused");
@@ -180,18 +187,27 @@ fn bad_input_is_refused() {
     let gt = upload(gpu, &tex, false).unwrap();
     let p = SamplerParams::default();
     assert!(sample(gpu, &gt, &p, &Coords::Points(&[]), Backend::Glsl).is_err());
-    let bad = SamplerParams {
-        filter: 9,
-        ..p
-    };
-    assert!(sample(gpu, &gt, &bad, &Coords::Points(&[[0.5, 0.5]]), Backend::Glsl).is_err());
+    let bad = SamplerParams { filter: 9, ..p };
+    assert!(sample(
+        gpu,
+        &gt,
+        &bad,
+        &Coords::Points(&[[0.5, 0.5]]),
+        Backend::Glsl
+    )
+    .is_err());
     let hermite = SamplerParams {
         filter: Filter::Hermite as u32,
         ..p
     };
-    let e = sample(gpu, &gt, &hermite, &Coords::Points(&[[0.5, 0.5]]), Backend::Driver)
-        .err()
-        .expect("driver has no hermite");
+    let e = sample(
+        gpu,
+        &gt,
+        &hermite,
+        &Coords::Points(&[[0.5, 0.5]]),
+        Backend::Driver,
+    )
+    .expect_err("driver has no hermite");
     assert!(e.to_string().contains("no hermite"), "{e}");
     common::assert_no_validation_errors(gpu);
 }

@@ -253,12 +253,14 @@ vec4 sample_finite(vec3 c) {
             acc += uint(tz.k[kz]) * uvec4(plane);
         }
         uint bits = uint(SUBTEXEL_BITS) * uint(FILTER != FILTER_NEAREST);
-        double den = 255.0lf * double(1u << (bits * uint(DIMS == 3 ? 3 : 2)));
-        // Multiplying by the rounded reciprocal is off by at most 2^-52 relative, far inside
-        // the 2^-49 margin between these rationals and any f32 rounding boundary, so the f32
-        // result is the exactly rounded value of acc / den.
+        double scale = 1.0lf / double(1u << (bits * uint(DIMS == 3 ? 3 : 2)));
+        // value = (acc / 255) * 2^-(bits * dims). acc / 255 lies at least 2^-32 (relative)
+        // from any f32 rounding boundary (its denominator is 255, acc < 2^32); the product with
+        // the rounded reciprocal of 255 is within 2^-52, and the power-of-two scale is exact,
+        // so the f32 result is the exactly rounded value.
         dvec4 num = DIMS == 3 ? dvec4(acc) : dvec4(ivec4(acc));
-        return vec4(num * (1.0lf / den));
+        precise dvec4 q = num * (1.0lf / 255.0lf);
+        return vec4(q * scale);
     }
     // f32 filtering; contraction to fused multiply-adds only lowers the error, which
     // f32_filter_error (src/reference/sampler.rs) bounds for separate roundings.

@@ -189,7 +189,12 @@ pub fn run(
 ) -> Result<Vec<BenchRow>> {
     let mut rows = Vec::new();
     type BenchFn = fn(&Gpu, &BenchOpts) -> Result<Vec<BenchRow>>;
-    let groups: &[BenchFn] = &[dispatch_round_trip, sample2d::benches, noise::benches];
+    let groups: &[BenchFn] = &[
+        dispatch_round_trip,
+        sample2d::benches,
+        volume::benches,
+        noise::benches,
+    ];
     for g in groups {
         for row in g(gpu, opts)? {
             on_row(&row);

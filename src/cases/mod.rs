@@ -94,6 +94,7 @@ pub fn all() -> Vec<Case> {
     let mut cases = Vec::new();
     cases.extend(procedural::cases());
     cases.extend(sample2d::cases());
+    cases.extend(volume::cases());
     cases.extend(noise::cases());
     cases
 }

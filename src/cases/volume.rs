@@ -1,1 +1,359 @@
+//! Conformance cases for volume (3D) sampling: nearest, trilinear and Hermite x all five wrap
+//! modes (the same on all axes, plus mixed triples) x centre and corner convention x formats
+//! r8, rgba8, r32f, rgba32f x exact and 8-bit weights, on sizes 1x1x1, 3x7x5, 16x16x16 and
+//! 63x63x63, at sub-texel-grid, random, edge and extreme coordinates. The GLSL sampler is held
+//! against the CPU bounds and value, the driver's 3D `VkSampler` against the bounds for the
+//! device's own sub-texel precision.
 
+use anyhow::Result;
+
+use super::{Case, CaseResult};
+use crate::compare::{Field, Tolerance};
+use crate::gpu::ops::volume::{self as op, Backend, Coords};
+use crate::gpu::Gpu;
+use crate::params::sampler::{Convention, Filter, Origin, SamplerParams, Wrap};
+use crate::reference::sampler::{f32_filter_error, Precision, Reference, F32_U};
+use crate::texture::{Format, Rng, Volume};
+
+/// The sizes of issue 4's volume matrix.
+pub const SIZES: [[u32; 3]; 4] = [[1, 1, 1], [3, 7, 5], [16, 16, 16], [63, 63, 63]];
+/// The volume formats.
+pub const FORMATS: [Format; 4] = [Format::R8, Format::Rgba8, Format::R32f, Format::Rgba32f];
+const ROW: usize = 32;
+/// Texel positions at or beyond 2^23 overflow lavapipe's 8.8 fixed-point coordinates.
+const FIXED_POINT_POSITION_LIMIT: f64 = 8_388_608.0;
+
+fn next_up(x: f32) -> f32 {
+    if x == 0.0 {
+        f32::from_bits(1)
+    } else if x > 0.0 {
+        f32::from_bits(x.to_bits() + 1)
+    } else {
+        f32::from_bits(x.to_bits() - 1)
+    }
+}
+
+/// Coordinates for a volume of `size`: sub-texel grid, random in [-3, 4]^3, texel edges (on
+/// and one ulp either side), extremes; padded to whole rows.
+pub fn coordinates(size: [u32; 3], conv: Convention, seed: u64) -> Vec<[f32; 3]> {
+    let mut rng = Rng::new(seed);
+    let n = size.map(|s| s as f64);
+    let centre = if conv == Convention::Center { 0.5 } else { 0.0 };
+    let axis = |a: usize, i: usize, m: usize| -> f32 {
+        let t = -0.5 + 2.0 * i as f64 / (m - 1) as f64;
+        let k = (t * n[a] * 256.0).round() + (i as f64 * 37.0 + a as f64 * 11.0) % 256.0;
+        ((k / 256.0 + centre) / n[a]) as f32
+    };
+    let mut pts = Vec::new();
+    for k in 0..4 {
+        for j in 0..8 {
+            for i in 0..8 {
+                pts.push([axis(0, i, 8), axis(1, j, 8), axis(2, k, 4)]);
+            }
+        }
+    }
+    for _ in 0..256 {
+        pts.push([0, 1, 2].map(|_| rng.range(-3.0, 4.0) as f32));
+    }
+    for a in 0..3 {
+        for _ in 0..12 {
+            let k = rng.range(-n[a], 2.0 * n[a]).floor();
+            let half = if rng.unit() < 0.5 { 0.0 } else { centre };
+            let u = ((k + half) / n[a]) as f32;
+            for e in [u, -next_up(-u), next_up(u)] {
+                let mut p = [0, 1, 2].map(|_| rng.range(-0.5, 1.5) as f32);
+                p[a] = e;
+                pts.push(p);
+            }
+        }
+    }
+    let specials = [
+        0.0f32,
+        1.0,
+        -1.0,
+        1e6,
+        -1e6,
+        3e38,
+        -3e38,
+        1e-30,
+        f32::NAN,
+        f32::INFINITY,
+        f32::NEG_INFINITY,
+    ];
+    for &e in &specials {
+        pts.push([e, 0.37, 0.52]);
+        pts.push([0.61, e, 0.44]);
+        pts.push([0.29, 0.73, e]);
+        pts.push([e, e, e]);
+    }
+    while pts.len() % ROW != 0 {
+        pts.push([0.5; 3]);
+    }
+    pts
+}
+
+/// What the driver may return for volumes: f32 coordinates, the device's sub-texel bits, f32
+/// filtering, and for 8-bit unorm formats the quantisation of fixed-point filtering.
+pub fn driver_precision(params: &SamplerParams, format: Format, bits: u32) -> (Precision, String) {
+    let filter = params.filter().unwrap_or(Filter::Linear);
+    let mut prec = Precision {
+        coord_ulps: 2.0,
+        subtexel_bits: bits,
+        value_abs: 0.0,
+        value_rel: f32_filter_error(filter, 3),
+    };
+    let mut why = format!(
+        "f32 coordinates (2 ulps of the texel position), weights on the device's {bits}-bit \
+         sub-texel grid (either neighbour), f32 filtering ({:.1} ulps)",
+        f32_filter_error(filter, 3) / F32_U
+    );
+    if format.is_unorm8() && filter != Filter::Nearest {
+        prec.value_abs = 3.0 / 255.0;
+        why.push_str(
+            "; 8-bit unorm filtered in 8-bit fixed point: each of the three lerp stages may \
+             truncate by up to 1 LSB (3/255)",
+        );
+    }
+    (prec, why)
+}
+
+fn field_of(rows: &[[f64; 4]], range: (f64, f64)) -> Field {
+    let mut rows = rows.to_vec();
+    let fill = rows.first().copied().unwrap_or([0.0; 4]);
+    while rows.is_empty() || rows.len() % ROW != 0 {
+        rows.push(fill);
+    }
+    let data: Vec<f64> = rows.iter().flatten().copied().collect();
+    Field::new(ROW as u32, (rows.len() / ROW) as u32, 4, data).with_range(range.0, range.1)
+}
+
+/// Which path lavapipe's own 3D sampler is expected to take.
+pub fn lavapipe_path(params: &SamplerParams, format: Format) -> &'static str {
+    let fixed_wraps =
+        (0..3).all(|a| matches!(params.wrap(a), Ok(Wrap::Repeat) | Ok(Wrap::ClampToEdge)));
+    if format.is_unorm8() && fixed_wraps {
+        "8.8 fixed point"
+    } else {
+        "float32"
+    }
+}
+
+fn matrix_case(
+    gpu: &Gpu,
+    params: &SamplerParams,
+    format: Format,
+    backend: Backend,
+) -> Result<CaseResult> {
+    let mut r = CaseResult::new();
+    let conv = params.convention()?;
+    let filter = params.filter()?;
+    let want_driver = params.subtexel_bits == 0 && backend == Backend::GlslGeneric;
+    let driver_why = op::driver_unsupported(params);
+    let bits = gpu.info().sub_texel_precision_bits;
+    let (dprec, dwhy) = driver_precision(params, format, bits);
+    let fixed = lavapipe_path(params, format) == "8.8 fixed point";
+    let (mut g, mut v, mut lo, mut hi) = (vec![], vec![], vec![], vec![]);
+    let (mut dg, mut dv, mut dlo, mut dhi) = (vec![], vec![], vec![], vec![]);
+    let mut integer = false;
+    let mut max_abs: f64 = 0.0;
+    let (mut skip_nonfinite, mut skip_f32, mut skip_fixed) = (0usize, 0usize, 0usize);
+    for (k, &size) in SIZES.iter().enumerate() {
+        let seed = 0x7010 + k as u64 * 31 + format as u64;
+        let vol = Volume::random(size, format, seed)?;
+        let pts = coordinates(size, conv, seed);
+        let gv = op::upload(gpu, &vol)?;
+        let (values, _) = op::sample(gpu, &gv, params, &Coords::Points(&pts), backend)?;
+        let reference = Reference::new(&vol, 3, params)?;
+        integer = reference.is_integer_path();
+        max_abs = max_abs.max(reference.max_abs());
+        let prec = Precision::f32_sampler(params, 3);
+        for (p, val) in pts.iter().zip(&values) {
+            let s = reference.sample(*p, &prec);
+            g.push(val.map(|c| c as f64));
+            v.push(s.value);
+            lo.push(s.lo);
+            hi.push(s.hi);
+        }
+        if want_driver && driver_why.is_none() {
+            let (d, _) = op::sample(gpu, &gv, params, &Coords::Points(&pts), Backend::Driver)?;
+            for (p, val) in pts.iter().zip(&d) {
+                if p.iter().any(|c| !c.is_finite()) {
+                    skip_nonfinite += 1;
+                    continue;
+                }
+                let big = (0..3)
+                    .map(|a| (p[a] as f64 * size[a] as f64).abs())
+                    .fold(0.0, f64::max);
+                if big > f32::MAX as f64 {
+                    skip_f32 += 1;
+                    continue;
+                }
+                if fixed && big >= FIXED_POINT_POSITION_LIMIT {
+                    skip_fixed += 1;
+                    continue;
+                }
+                let s = reference.sample(*p, &dprec);
+                dg.push(val.map(|c| c as f64));
+                dv.push(s.value);
+                dlo.push(s.lo);
+                dhi.push(s.hi);
+            }
+        }
+    }
+    let range = if format.is_8bit() {
+        (0.0, 1.0)
+    } else {
+        (-0.5, 1.5)
+    };
+    let glsl = if backend == Backend::Glsl {
+        "GLSL (specialised)"
+    } else {
+        "GLSL"
+    };
+    r.check(
+        &format!("{glsl} inside CPU bounds"),
+        field_of(&g, range),
+        field_of(&v, range),
+        &Tolerance::Bounds {
+            lo: field_of(&lo, range),
+            hi: field_of(&hi, range),
+            why: "f32 coordinates (2 ulps of the texel position), the sampler's own weights \
+                  (N-bit: either neighbour on the grid), f32 filtering"
+                .into(),
+        },
+    )?;
+    if integer {
+        // Unorm8 voxels times dyadic weights summed as integers, divided once.
+        let rounded: Vec<[f64; 4]> = v.iter().map(|s| s.map(|c| c as f32 as f64)).collect();
+        r.check(
+            &format!("{glsl} = CPU value (integer path, bit for bit)"),
+            field_of(&g, range),
+            field_of(&rounded, range),
+            &Tolerance::Exact,
+        )?;
+    } else {
+        let eps = f32_filter_error(filter, 3) * max_abs.max(1e-30);
+        r.check(
+            &format!("{glsl} = CPU value (f32 filtering)"),
+            field_of(&g, range),
+            field_of(&v, range),
+            &Tolerance::Abs {
+                eps,
+                why: format!(
+                    "positions and weights exact (f64), then weights and voxels rounded to f32 \
+                     and summed in f32: {:.1} ulps of the largest voxel magnitude {max_abs:.3}",
+                    f32_filter_error(filter, 3) / F32_U
+                ),
+            },
+        )?;
+    }
+    if want_driver {
+        match &driver_why {
+            Some(why) => r.note(why.clone()),
+            None => {
+                r.note(format!(
+                    "driver path (lavapipe): {}",
+                    lavapipe_path(params, format)
+                ));
+                r.note(format!(
+                    "driver: {skip_nonfinite} non-finite samples not compared (undefined in Vulkan)"
+                ));
+                if skip_f32 > 0 {
+                    r.note(format!(
+                        "driver: {skip_f32} samples whose texel position overflows f32 not compared"
+                    ));
+                }
+                if skip_fixed > 0 {
+                    r.note(format!(
+                        "driver: {skip_fixed} samples with |texel position| >= 2^23 not compared: \
+                         lavapipe's 8.8 fixed-point coordinates overflow there"
+                    ));
+                }
+                r.check(
+                    &format!("driver 3D VkSampler inside CPU bounds ({bits}-bit sub-texel)"),
+                    field_of(&dg, range),
+                    field_of(&dv, range),
+                    &Tolerance::Bounds {
+                        lo: field_of(&dlo, range),
+                        hi: field_of(&dhi, range),
+                        why: dwhy,
+                    },
+                )?;
+            }
+        }
+    }
+    Ok(r)
+}
+
+/// Every case of the volume registry.
+pub fn cases() -> Vec<Case> {
+    let mut cases = Vec::new();
+    for filter in [Filter::Nearest, Filter::Linear, Filter::Hermite] {
+        for wrap in Wrap::ALL {
+            for conv in [Convention::Center, Convention::Corner] {
+                for format in FORMATS {
+                    for bits in [0u32, 8] {
+                        let p = SamplerParams::new(filter, [wrap; 3], conv, Origin::UpperLeft)
+                            .with_subtexel_bits(bits)
+                            .with_border([1.0, 1.0, 1.0, 1.0]);
+                        let name = format!("volume/{}/{}", p.label(3), format.name());
+                        cases.push(Case::new(name, move |gpu| {
+                            matrix_case(gpu, &p, format, Backend::GlslGeneric)
+                        }));
+                    }
+                }
+            }
+        }
+    }
+    // Mixed wraps per axis, and the lower-left origin (v flipped).
+    let mixed = [
+        [Wrap::Repeat, Wrap::ClampToEdge, Wrap::MirroredRepeat],
+        [Wrap::ClampToBorder, Wrap::Repeat, Wrap::ClampToEdge],
+        [Wrap::MirrorClampToEdge, Wrap::ClampToBorder, Wrap::Repeat],
+        [
+            Wrap::MirroredRepeat,
+            Wrap::MirrorClampToEdge,
+            Wrap::ClampToBorder,
+        ],
+    ];
+    for w in mixed {
+        for format in [Format::Rgba8, Format::R32f] {
+            let p = SamplerParams::new(Filter::Linear, w, Convention::Center, Origin::UpperLeft)
+                .with_border([0.0, 0.0, 0.0, 1.0]);
+            let name = format!("volume/{}/{}", p.label(3), format.name());
+            cases.push(Case::new(name, move |gpu| {
+                matrix_case(gpu, &p, format, Backend::GlslGeneric)
+            }));
+        }
+    }
+    for filter in [Filter::Nearest, Filter::Linear, Filter::Hermite] {
+        let p = SamplerParams::new(
+            filter,
+            [Wrap::Repeat; 3],
+            Convention::Center,
+            Origin::LowerLeft,
+        );
+        let name = format!("volume/{}/rgba8", p.label(3));
+        cases.push(Case::new(name, move |gpu| {
+            matrix_case(gpu, &p, Format::Rgba8, Backend::GlslGeneric)
+        }));
+    }
+    // Fully specialised kernels on a slice of the matrix.
+    for filter in [Filter::Nearest, Filter::Linear, Filter::Hermite] {
+        for wrap in Wrap::ALL {
+            for (conv, bits, format) in [
+                (Convention::Center, 0, Format::Rgba8),
+                (Convention::Corner, 8, Format::R8),
+            ] {
+                let p = SamplerParams::new(filter, [wrap; 3], conv, Origin::UpperLeft)
+                    .with_subtexel_bits(bits)
+                    .with_border([1.0, 1.0, 1.0, 1.0]);
+                let name = format!("volume/specialised/{}/{}", p.label(3), format.name());
+                cases.push(Case::new(name, move |gpu| {
+                    matrix_case(gpu, &p, format, Backend::Glsl)
+                }));
+            }
+        }
+    }
+    cases
+}

@@ -145,7 +145,11 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
                 "--scale {}: must be finite and non-zero",
                 args.scale
             );
-            ensure!(args.rotate.is_finite(), "--rotate {}: not finite", args.rotate);
+            ensure!(
+                args.rotate.is_finite(),
+                "--rotate {}: not finite",
+                args.rotate
+            );
             let (w, h) = match &args.size {
                 Some(s) => parse_size2(s).context("--size")?,
                 None => (tex.width, tex.height),
@@ -189,17 +193,35 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
     for b in &backends {
         match *b {
             "gpu" => {
-                let (v, ms) = op::sample(gpu.as_ref().unwrap(), gt.as_ref().unwrap(), &params, &coords, Backend::Glsl)?;
+                let (v, ms) = op::sample(
+                    gpu.as_ref().unwrap(),
+                    gt.as_ref().unwrap(),
+                    &params,
+                    &coords,
+                    Backend::Glsl,
+                )?;
                 log::info!("GLSL sampler: {ms:.3} ms GPU time");
-                runs.push(Run { name: "gpu", values: v });
+                runs.push(Run {
+                    name: "gpu",
+                    values: v,
+                });
             }
             "driver" => match &driver_why {
                 Some(why) if args.compare => skipped.push(why.clone()),
                 Some(why) => bail!("{why}; use --backend gpu or cpu"),
                 None => {
-                    let (v, ms) = op::sample(gpu.as_ref().unwrap(), gt.as_ref().unwrap(), &params, &coords, Backend::Driver)?;
+                    let (v, ms) = op::sample(
+                        gpu.as_ref().unwrap(),
+                        gt.as_ref().unwrap(),
+                        &params,
+                        &coords,
+                        Backend::Driver,
+                    )?;
                     log::info!("driver VkSampler: {ms:.3} ms GPU time");
-                    runs.push(Run { name: "driver", values: v });
+                    runs.push(Run {
+                        name: "driver",
+                        values: v,
+                    });
                 }
             },
             _ => {
@@ -284,7 +306,10 @@ fn pair_verdicts(
             "gpu vs cpu (bounds)",
             &as_field(g),
             &ref_field,
-            &bounds(&s, "f32 coordinates, the sampler's weights, f32 filtering".into()),
+            &bounds(
+                &s,
+                "f32 coordinates, the sampler's weights, f32 filtering".into(),
+            ),
         )?);
         let r = crate::reference::sampler::Reference::new(tex, 2, params)?;
         let tol = if r.is_integer_path() {
@@ -303,7 +328,12 @@ fn pair_verdicts(
         } else {
             ref_field.clone()
         };
-        out.push(compare("gpu vs cpu (value)", &as_field(g), &reference, &tol)?);
+        out.push(compare(
+            "gpu vs cpu (value)",
+            &as_field(g),
+            &reference,
+            &tol,
+        )?);
     }
     if let (Some(d), Some(gpu)) = (get("driver"), gpu) {
         let bits = gpu.info().sub_texel_precision_bits;
@@ -322,8 +352,18 @@ fn pair_verdicts(
                 .iter()
                 .flat_map(|s| (0..4).map(move |c| s.hi[c] - s.lo[c]))
                 .collect();
-            let lo = Field::new(gf.width, 1, 4, gf.data.iter().zip(&width).map(|(v, w)| v - w).collect());
-            let hi = Field::new(gf.width, 1, 4, gf.data.iter().zip(&width).map(|(v, w)| v + w).collect());
+            let lo = Field::new(
+                gf.width,
+                1,
+                4,
+                gf.data.iter().zip(&width).map(|(v, w)| v - w).collect(),
+            );
+            let hi = Field::new(
+                gf.width,
+                1,
+                4,
+                gf.data.iter().zip(&width).map(|(v, w)| v + w).collect(),
+            );
             out.push(compare(
                 "driver vs gpu",
                 &as_field(d),

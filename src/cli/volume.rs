@@ -1,1 +1,300 @@
+//! `texmap volume`: sample a volume texture (raw file or procedural) with the GLSL sampler, the
+//! CPU reference or the driver's 3D `VkSampler`, at a list of points or over a slice.
 
+use std::io::Write;
+use std::path::PathBuf;
+
+use anyhow::{bail, ensure, Context, Result};
+
+use super::sample::decimal;
+use super::{CliCtx, Outcome};
+use crate::cases::volume::driver_precision;
+use crate::compare::{compare, Field, Tolerance};
+use crate::gpu::ops::volume::{self as op, Backend, Coords};
+use crate::params::sampler::{
+    parse_border, parse_wraps, Convention, Filter, Origin, SamplerParams, MAX_SUBTEXEL_BITS,
+};
+use crate::params::volume::VolumeGrid;
+use crate::reference::sampler::{f32_filter_error, Precision, Reference, F32_U};
+use crate::texture::{parse_dims, parse_size2, write_png, Format, Volume};
+
+/// Arguments of `texmap volume`.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// A raw voxel file (x fastest, then y, then z) or `procedural:checker|sphere|rgb-cube|random`.
+    pub input: String,
+    /// Volume size WxHxD (the raw file must hold exactly this many voxels).
+    #[arg(long)]
+    pub dims: String,
+    /// Voxel format: r8, rgba8, r32f, rgba32f.
+    #[arg(long, default_value = "r8")]
+    pub format: String,
+    /// nearest, trilinear or hermite.
+    #[arg(long, default_value = "trilinear")]
+    pub filter: String,
+    /// Wrap mode for all axes, or `U,V,W`.
+    #[arg(long, default_value = "repeat")]
+    pub wrap: String,
+    /// Texel convention: center (Vulkan) or corner (the seed's formula).
+    #[arg(long, default_value = "center")]
+    pub texel: String,
+    /// uv origin (flips v): upper-left or lower-left.
+    #[arg(long, default_value = "upper-left")]
+    pub origin: String,
+    /// Border colour: transparent-black, opaque-black, opaque-white or R,G,B,A.
+    #[arg(long, default_value = "transparent-black")]
+    pub border: String,
+    /// Weights in N fraction bits (0: exact float weights).
+    #[arg(long, default_value_t = 0)]
+    pub subtexel_bits: u32,
+    /// Sample at the `u v w` triples of FILE; prints `r g b a` per point (to -o if given).
+    #[arg(long, value_name = "FILE")]
+    pub points: Option<PathBuf>,
+    /// A slice through voxel layer K of an axis: `z=K` (or `x=K`, `y=K`), written to -o.
+    #[arg(long, value_name = "AXIS=K")]
+    pub slice: Option<String>,
+    /// Slice image size WxH (default: the volume's size along the slice's two axes).
+    #[arg(long)]
+    pub size: Option<String>,
+    /// Output: a PNG for a slice, a text file for --points (default stdout).
+    #[arg(short = 'o', long = "output", value_name = "OUT")]
+    pub output: Option<PathBuf>,
+    /// gpu (the GLSL sampler), cpu (the reference) or driver (3D VkSampler).
+    #[arg(long, default_value = "gpu")]
+    pub backend: String,
+    /// Run every available backend and print the verdict per pair.
+    #[arg(long)]
+    pub compare: bool,
+}
+
+fn sampler_params(args: &Args) -> Result<SamplerParams> {
+    let filter: Filter = args.filter.parse().context("--filter")?;
+    ensure!(
+        filter != Filter::Bicubic,
+        "--filter bicubic is 2D only; volumes have nearest, trilinear, hermite"
+    );
+    let wraps = parse_wraps(&args.wrap, 3).context("--wrap")?;
+    let conv: Convention = args.texel.parse().context("--texel")?;
+    let origin: Origin = args.origin.parse().context("--origin")?;
+    ensure!(
+        args.subtexel_bits <= MAX_SUBTEXEL_BITS,
+        "--subtexel-bits {}: expected 0 (exact) to {MAX_SUBTEXEL_BITS}",
+        args.subtexel_bits
+    );
+    let p = SamplerParams::new(filter, wraps, conv, origin)
+        .with_subtexel_bits(args.subtexel_bits)
+        .with_border(parse_border(&args.border).context("--border")?);
+    p.validate(3)?;
+    Ok(p)
+}
+
+/// Parses `z=K` (x, y, z) into the axis and the voxel layer.
+fn parse_slice(s: &str) -> Result<(usize, f64)> {
+    let (axis, k) = s
+        .split_once('=')
+        .with_context(|| format!("--slice {s:?}: expected AXIS=K, e.g. z=3"))?;
+    let axis = match axis.trim() {
+        "x" => 0,
+        "y" => 1,
+        "z" => 2,
+        a => bail!("--slice {s:?}: axis {a:?} is not x, y or z"),
+    };
+    let k: f64 = k
+        .trim()
+        .parse()
+        .map_err(|_| anyhow::anyhow!("--slice {s:?}: {k:?} is not a number"))?;
+    ensure!(k.is_finite(), "--slice {s:?}: K must be finite");
+    Ok((axis, k))
+}
+
+/// Runs `texmap volume`.
+pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
+    let params = sampler_params(args)?;
+    let format: Format = args.format.parse().context("--format")?;
+    let d = parse_dims(&args.dims, 3).context("--dims")?;
+    let dims = [d[0], d[1], d[2]];
+    let vol = Volume::open(&args.input, dims, format)?;
+    ensure!(
+        args.points.is_some() != args.slice.is_some(),
+        "give exactly one of --points FILE and --slice AXIS=K"
+    );
+    let (points, image) = match (&args.points, &args.slice) {
+        (Some(file), _) => {
+            let pts = crate::points::read_points(file, 3)?;
+            ensure!(!pts.is_empty(), "{}: no points", file.display());
+            let pts: Vec<[f32; 3]> = pts
+                .iter()
+                .map(|p| [p[0] as f32, p[1] as f32, p[2] as f32])
+                .collect();
+            (pts, None)
+        }
+        (None, Some(s)) => {
+            let (axis, k) = parse_slice(s)?;
+            let (w, h) = match &args.size {
+                Some(s) => parse_size2(s).context("--size")?,
+                None => match axis {
+                    0 => (dims[1], dims[2]),
+                    1 => (dims[0], dims[2]),
+                    _ => (dims[0], dims[1]),
+                },
+            };
+            crate::texture::check_extent("--size", &[w, h], crate::texture::CPU_MAX_2D)?;
+            let at = ((k + 0.5) / dims[axis] as f64) as f32;
+            let (grid, _) = VolumeGrid::slice(axis, at, w, h);
+            (grid.points(), Some((w, h, grid)))
+        }
+        _ => unreachable!(),
+    };
+    let backends: Vec<&str> = if args.compare {
+        vec!["gpu", "cpu", "driver"]
+    } else {
+        match args.backend.as_str() {
+            b @ ("gpu" | "cpu" | "driver") => vec![b],
+            b => bail!("--backend {b:?}: expected gpu, cpu or driver"),
+        }
+    };
+    let gpu = if backends.iter().any(|b| *b != "cpu") {
+        Some(ctx.gpu()?)
+    } else {
+        None
+    };
+    let gv = match &gpu {
+        Some(g) => Some(op::upload(g, &vol)?),
+        None => None,
+    };
+    let coords = match &image {
+        Some((_, _, grid)) => Coords::Grid(*grid),
+        None => Coords::Points(&points),
+    };
+    let driver_why = op::driver_unsupported(&params);
+    let mut runs: Vec<(&str, Vec<[f32; 4]>)> = Vec::new();
+    for b in &backends {
+        match *b {
+            "gpu" => {
+                let (v, ms) = op::sample(
+                    gpu.as_ref().unwrap(),
+                    gv.as_ref().unwrap(),
+                    &params,
+                    &coords,
+                    Backend::Glsl,
+                )?;
+                log::info!("GLSL volume sampler: {ms:.3} ms GPU time");
+                runs.push(("gpu", v));
+            }
+            "driver" => match &driver_why {
+                Some(why) if args.compare => println!("skipped: {why}"),
+                Some(why) => bail!("{why}; use --backend gpu or cpu"),
+                None => {
+                    let (v, ms) = op::sample(
+                        gpu.as_ref().unwrap(),
+                        gv.as_ref().unwrap(),
+                        &params,
+                        &coords,
+                        Backend::Driver,
+                    )?;
+                    log::info!("driver 3D VkSampler: {ms:.3} ms GPU time");
+                    runs.push(("driver", v));
+                }
+            },
+            _ => {
+                let v = crate::reference::volume::sample_values(&vol, &params, &points)?;
+                runs.push(("cpu", v.iter().map(|s| s.map(|c| c as f32)).collect()));
+            }
+        }
+    }
+    let main = runs
+        .iter()
+        .find(|r| r.0 == args.backend)
+        .or(runs.first())
+        .context("no backend ran")?;
+    match &image {
+        None => {
+            let mut text = String::new();
+            for v in &main.1 {
+                let cols: Vec<String> = v.iter().map(|&c| decimal(c)).collect();
+                text.push_str(&cols.join(" "));
+                text.push('\n');
+            }
+            match &args.output {
+                Some(path) => std::fs::write(path, &text)
+                    .with_context(|| format!("cannot write {}", path.display()))?,
+                None if !args.compare => std::io::stdout().write_all(text.as_bytes())?,
+                None => {}
+            }
+        }
+        Some((w, h, _)) => match &args.output {
+            Some(out) => write_png(out, *w, *h, &main.1, false)?,
+            None if !args.compare => bail!("--slice needs -o OUT.png"),
+            None => {}
+        },
+    }
+    let mut outcome = Outcome::Success;
+    if args.compare {
+        let to_field = |rows: Vec<[f64; 4]>| {
+            let n = rows.len() as u32;
+            Field::new(n, 1, 4, rows.into_iter().flatten().collect())
+        };
+        let reference = Reference::new(&vol, 3, &params)?;
+        let filter = params.filter()?;
+        let check = |name: &str, values: &[[f32; 4]], prec: &Precision, why: String| {
+            let s: Vec<_> = points.iter().map(|&p| reference.sample(p, prec)).collect();
+            compare(
+                name,
+                &to_field(values.iter().map(|v| v.map(|c| c as f64)).collect()),
+                &to_field(s.iter().map(|s| s.value).collect()),
+                &Tolerance::Bounds {
+                    lo: to_field(s.iter().map(|s| s.lo).collect()),
+                    hi: to_field(s.iter().map(|s| s.hi).collect()),
+                    why,
+                },
+            )
+        };
+        let mut results = Vec::new();
+        if let Some((_, v)) = runs.iter().find(|r| r.0 == "gpu") {
+            results.push(check(
+                "gpu vs cpu (bounds)",
+                v,
+                &Precision::f32_sampler(&params, 3),
+                "f32 coordinates, the sampler's weights, f32 filtering".into(),
+            )?);
+            let values: Vec<[f64; 4]> = points.iter().map(|&p| reference.value(p)).collect();
+            let (tol, want) = if reference.is_integer_path() {
+                (
+                    Tolerance::Exact,
+                    values.iter().map(|v| v.map(|c| c as f32 as f64)).collect(),
+                )
+            } else {
+                (
+                    Tolerance::Abs {
+                        eps: f32_filter_error(filter, 3) * reference.max_abs(),
+                        why: format!(
+                            "f32 filtering: {:.1} ulps of the largest voxel magnitude",
+                            f32_filter_error(filter, 3) / F32_U
+                        ),
+                    },
+                    values,
+                )
+            };
+            results.push(compare(
+                "gpu vs cpu (value)",
+                &to_field(v.iter().map(|v| v.map(|c| c as f64)).collect()),
+                &to_field(want),
+                &tol,
+            )?);
+        }
+        if let (Some((_, v)), Some(g)) = (runs.iter().find(|r| r.0 == "driver"), &gpu) {
+            let (prec, why) = driver_precision(&params, format, g.info().sub_texel_precision_bits);
+            results.push(check("driver vs cpu (bounds)", v, &prec, why)?);
+        }
+        for c in results {
+            println!("{c}");
+            if !c.passed {
+                outcome = Outcome::Failure;
+            }
+        }
+    }
+    if let Some(g) = &gpu {
+        ctx.check_validation(g)?;
+    }
+    Ok(outcome)
+}

@@ -85,6 +85,7 @@ pub fn run(gpu: &Gpu, out: &Path) -> Result<Vec<Figure>> {
     let mut figures = Vec::new();
     figures.extend(procedural::figures(gpu, out).context("procedural figures")?);
     figures.extend(sample2d::figures(gpu, out).context("sample2d figures")?);
+    figures.extend(volume::figures(gpu, out).context("volume figures")?);
     figures.extend(noise::figures(gpu, out).context("noise figures")?);
     write_index(gpu, out, &figures)?;
     write_overview(out, &figures)?;

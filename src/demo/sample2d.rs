@@ -52,7 +52,10 @@ fn sheet(gpu: &Gpu, tex: &Texture2D, tiles: &[Tile], tw: u32, th: u32, cols: u32
         gpu_ms += ms;
         let prec = Precision::f32_sampler(&tile.params, 2);
         let samples = sample_with_bounds(tex, &tile.params, &grid_points(tw, th, t), &prec)?;
-        let (ox, oy) = ((k as u32 % cols) * (tw + GAP), (k as u32 / cols) * (th + GAP));
+        let (ox, oy) = (
+            (k as u32 % cols) * (tw + GAP),
+            (k as u32 / cols) * (th + GAP),
+        );
         for y in 0..th {
             for x in 0..tw {
                 let i = (y * tw + x) as usize;
@@ -106,7 +109,12 @@ pub fn figures(gpu: &Gpu, out: &Path) -> Result<Vec<Figure>> {
     let mut figs = Vec::new();
     let grid = Texture2D::procedural("uv-grid:256x128", Format::Rgba8)?;
     let unit = Tile {
-        params: params(Filter::Linear, Wrap::Repeat, Convention::Center, Origin::LowerLeft),
+        params: params(
+            Filter::Linear,
+            Wrap::Repeat,
+            Convention::Center,
+            Origin::LowerLeft,
+        ),
         view: GridTransform::default(),
     };
     figs.push(figure(
@@ -118,7 +126,12 @@ pub fn figures(gpu: &Gpu, out: &Path) -> Result<Vec<Figure>> {
         sheet(gpu, &grid, &[unit], 512, 256, 1)?,
     )?);
     let tiled = Tile {
-        params: params(Filter::Linear, Wrap::Repeat, Convention::Center, Origin::LowerLeft),
+        params: params(
+            Filter::Linear,
+            Wrap::Repeat,
+            Convention::Center,
+            Origin::LowerLeft,
+        ),
         view: GridTransform {
             scale: 4.0,
             offset: [0.0, 0.0],

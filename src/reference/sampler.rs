@@ -401,7 +401,9 @@ impl<'a, T: TexelSource> Reference<'a, T> {
             }
         }
         if self.integer {
-            // Dyadic weights times integers: `acc` is exact; one rounding here.
+            // Dyadic weights times integers: `acc` is exact; one rounding here. acc / 255 lies
+            // at least 2^-32 (relative) from any f32 rounding boundary, so rounding this f64 to
+            // f32 gives the exactly rounded f32 value (what the bit-exact checks compare).
             acc.map(|v| v / 255.0)
         } else {
             acc

@@ -15,11 +15,13 @@ use crate::params::sampler::{
 };
 use crate::texture::{srgb_decode_table, Format, Texture2D};
 
-thread_local! { pub static EXTRA: std::cell::RefCell<Vec<(String,String)>> = std::cell::RefCell::new(Vec::new()); }
 /// Invocations per workgroup of both shaders.
 const LOCAL_SIZE: u32 = 64;
-/// Samples per invocation (the shaders' `SPI`).
-pub const SAMPLES_PER_INVOCATION: u32 = 4;
+/// Samples per invocation (the shaders' `SPI`) of the GLSL sampler: lavapipe pays a fixed cost
+/// per invocation, but unrolling more samples than this spills registers in the full sampler.
+pub const SAMPLES_PER_INVOCATION: u32 = 2;
+/// Samples per invocation of the driver oracle's small shader.
+pub const DRIVER_SAMPLES_PER_INVOCATION: u32 = 4;
 
 /// Where the samples are taken.
 #[derive(Clone, Copy, Debug)]
@@ -214,6 +216,9 @@ pub enum Backend {
     GlslGeneric,
     /// The driver's `VkSampler`.
     Driver,
+    /// Benchmark probe: a plain f32 four-texelFetch bilinear (repeat by `fract`) with none of
+    /// the sampler description; it shows the cost of the fetches alone. Not a sampler.
+    PlainProbe,
 }
 
 /// What the shaders store per sample.
@@ -270,22 +275,23 @@ pub fn prepare<'t>(
         count <= u32::MAX as usize / 2,
         "{count} samples are more than one run takes"
     );
-    let mut defines: Vec<(&str, String)> = vec![
-        (
-            "MODE",
-            match coords {
-                Coords::Points(_) => MODE_POINTS,
-                Coords::Grid { .. } => MODE_GRID,
-            }
-            .to_string(),
-        ),
-        ("SPI", SAMPLES_PER_INVOCATION.to_string()),
-    ];
+    let mut defines: Vec<(&str, String)> = vec![(
+        "MODE",
+        match coords {
+            Coords::Points(_) => MODE_POINTS,
+            Coords::Grid { .. } => MODE_GRID,
+        }
+        .to_string(),
+    )];
+    let spi = match backend {
+        Backend::Driver | Backend::PlainProbe => DRIVER_SAMPLES_PER_INVOCATION,
+        _ => SAMPLES_PER_INVOCATION,
+    };
+    defines.push(("SPI", spi.to_string()));
     if output == Output::Unorm8 {
         defines.push(("OUT_UNORM8", "1".to_string()));
     }
-    let extra = EXTRA.with(|e| e.borrow().clone());
-    for (k, v) in &extra { defines.push((k.as_str(), v.clone())); }
+
     let sampler_defines = params.defines(2);
     let (kernel, sampler) = match backend {
         Backend::Glsl | Backend::GlslGeneric => {
@@ -294,6 +300,15 @@ pub fn prepare<'t>(
                     defines.push((k.as_str(), v.clone()));
                 }
             }
+            defines.push(("FORMAT", (tex.format as u32).to_string()));
+            (gpu.kernel("sample2d", &defines)?, None)
+        }
+        Backend::PlainProbe => {
+            ensure!(
+                tex.format == Format::Rgba8,
+                "the plain probe reads RGBA8 textures only"
+            );
+            defines.push(("PLAIN_PROBE", "1".to_string()));
             defines.push(("FORMAT", (tex.format as u32).to_string()));
             (gpu.kernel("sample2d", &defines)?, None)
         }
@@ -314,7 +329,7 @@ pub fn prepare<'t>(
     let per_chunk = ((gpu.info().max_storage_buffer_range as u64 / output.bytes()) as usize)
         .min(1 << 22)
         .max(LOCAL_SIZE as usize);
-    let per_group = (LOCAL_SIZE * SAMPLES_PER_INVOCATION) as usize;
+    let per_group = (LOCAL_SIZE * spi) as usize;
     let max_groups = gpu.info().max_compute_work_group_count;
     let mut chunks = Vec::new();
     match coords {
@@ -440,10 +455,7 @@ impl Prepared<'_> {
                 Some(smp) => gpu.dispatch(
                     &self.kernel,
                     &[
-                        Binding::SampledImage(
-                            0,
-                            self.tex.driver_image().expect("driver image"),
-                        ),
+                        Binding::SampledImage(0, self.tex.driver_image().expect("driver image")),
                         Binding::Sampler(1, smp),
                         Binding::Buffer(2, points),
                         Binding::Buffer(3, &c.results),
@@ -453,9 +465,7 @@ impl Prepared<'_> {
                 ),
             }
             .with_context(|| format!("{} dispatch", self.kernel.name()))?;
-            ns += stats
-                .gpu_ns
-                .unwrap_or_else(|| stats.wall.as_secs_f64() * 1e9);
+            ns += stats.gpu_ns.unwrap_or(stats.wall.as_secs_f64() * 1e9);
         }
         Ok(ns)
     }

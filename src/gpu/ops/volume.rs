@@ -1,1 +1,369 @@
+//! GPU ops for volume sampling: the GLSL sampler (`shaders/volume.comp`) and the driver oracle
+//! (`shaders/volume_driver.comp`, the same samples through a 3D `VkSampler`). Points or an
+//! axis-aligned grid in, one linear RGBA f32 (or packed RGBA8) result per sample out.
 
+use std::sync::Arc;
+
+use anyhow::{bail, ensure, Context, Result};
+use ash::vk;
+
+use super::sample2d::{vk_format, vk_sampler_info, Output};
+use crate::gpu::{Binding, Buffer, BufferDesc, Gpu, Image, ImageDesc, ImageDim, Kernel, Sampler};
+use crate::params::sampler::{
+    predefined_border_name, Filter, SamplerParams, Wrap, CONVENTION_CENTER, ORIGIN_UPPER_LEFT,
+};
+use crate::params::volume::{VolumeGrid, VolumeParams, MODE_GRID, MODE_POINTS};
+use crate::texture::{Format, Volume};
+
+const LOCAL_SIZE: u32 = 64;
+/// Samples per invocation of the GLSL sampler (more spills registers).
+pub const SAMPLES_PER_INVOCATION: u32 = 2;
+/// Samples per invocation of the driver oracle.
+pub const DRIVER_SAMPLES_PER_INVOCATION: u32 = 4;
+
+/// Where the samples are taken.
+#[derive(Clone, Copy, Debug)]
+pub enum Coords<'a> {
+    /// One sample per normalised (u, v, w).
+    Points(&'a [[f32; 3]]),
+    /// An axis-aligned grid.
+    Grid(VolumeGrid),
+}
+
+impl Coords<'_> {
+    /// Number of samples.
+    pub fn count(&self) -> usize {
+        match self {
+            Coords::Points(p) => p.len(),
+            Coords::Grid(g) => g.count(),
+        }
+    }
+}
+
+/// Which backend runs the samples.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Backend {
+    /// The GLSL sampler, specialised to the whole sampler description.
+    Glsl,
+    /// The GLSL sampler with only filter, format and mode fixed (see the 2D op).
+    GlslGeneric,
+    /// The driver's 3D `VkSampler`.
+    Driver,
+}
+
+/// A volume on the GPU: one 3D image in its own format, read by both backends.
+pub struct GpuVolume {
+    /// Size in voxels.
+    pub size: [u32; 3],
+    /// Voxel format.
+    pub format: Format,
+    image: Image,
+}
+
+/// Uploads `vol` as a 3D image, checking its size against the device's 3D limit.
+pub fn upload(gpu: &Gpu, vol: &Volume) -> Result<GpuVolume> {
+    let limit = gpu.info().max_image_dimension_3d;
+    crate::texture::check_extent(
+        &format!("volume {}x{}x{}", vol.size[0], vol.size[1], vol.size[2]),
+        &vol.size,
+        limit,
+    )
+    .with_context(|| format!("on {}", gpu.info().name))?;
+    ensure!(
+        vol.format != Format::Rgba8Srgb,
+        "format rgba8-srgb is not offered for volumes"
+    );
+    let image = gpu.create_image(&ImageDesc {
+        name: "volume texels".into(),
+        dim: ImageDim::D3,
+        extent: vol.size,
+        format: vk_format(vol.format),
+        mip_levels: 1,
+        usage: vk::ImageUsageFlags::SAMPLED,
+    })?;
+    gpu.upload_image(&image, 0, &vol.data)?;
+    Ok(GpuVolume {
+        size: vol.size,
+        format: vol.format,
+        image,
+    })
+}
+
+/// Why the driver's 3D `VkSampler` cannot run `params`, if it cannot.
+pub fn driver_unsupported(params: &SamplerParams) -> Option<String> {
+    let filter = params.filter().ok()?;
+    if !matches!(filter, Filter::Nearest | Filter::Linear) {
+        return Some(format!("driver: no {} filter", filter.name(3)));
+    }
+    if params.convention != CONVENTION_CENTER {
+        return Some("driver: no corner texel convention".into());
+    }
+    if params.origin != ORIGIN_UPPER_LEFT {
+        return Some("driver: no lower-left origin".into());
+    }
+    if (0..3).any(|a| params.wrap(a).ok() == Some(Wrap::MirrorClampToEdge)) {
+        return Some(
+            "driver: mirror-clamp-to-edge needs the samplerMirrorClampToEdge feature, which the \
+             host does not enable"
+                .into(),
+        );
+    }
+    let uses_border = (0..3).any(|a| params.wrap(a).ok() == Some(Wrap::ClampToBorder));
+    if uses_border && predefined_border_name(params.border).is_none() {
+        return Some(
+            "driver: custom border colours need VK_EXT_custom_border_color, not enabled".into(),
+        );
+    }
+    None
+}
+
+struct Chunk {
+    params: VolumeParams,
+    points: Option<Buffer>,
+    results: Buffer,
+    groups: [u32; 3],
+}
+
+/// One prepared sampling run, dispatchable many times and read back once.
+pub struct Prepared<'v> {
+    kernel: Arc<Kernel>,
+    vol: &'v GpuVolume,
+    sampler: Option<Sampler>,
+    chunks: Vec<Chunk>,
+    dummy_points: Option<Buffer>,
+    count: usize,
+    output: Output,
+}
+
+fn out_bytes(output: Output) -> u64 {
+    match output {
+        Output::F32 => 16,
+        Output::Unorm8 => 4,
+    }
+}
+
+/// Prepares sampling `vol` with `params` at `coords` on `backend`, storing `output`.
+pub fn prepare<'v>(
+    gpu: &Gpu,
+    vol: &'v GpuVolume,
+    params: &SamplerParams,
+    coords: &Coords,
+    backend: Backend,
+    output: Output,
+) -> Result<Prepared<'v>> {
+    params.validate(3)?;
+    let count = coords.count();
+    ensure!(count > 0, "nothing to sample: no points");
+    ensure!(
+        count <= u32::MAX as usize / 2,
+        "{count} samples are more than one run takes"
+    );
+    let spi = match backend {
+        Backend::Driver => DRIVER_SAMPLES_PER_INVOCATION,
+        _ => SAMPLES_PER_INVOCATION,
+    };
+    let mode = match coords {
+        Coords::Points(_) => MODE_POINTS,
+        Coords::Grid(_) => MODE_GRID,
+    };
+    let mut defines: Vec<(&str, String)> =
+        vec![("MODE", mode.to_string()), ("SPI", spi.to_string())];
+    if output == Output::Unorm8 {
+        defines.push(("OUT_UNORM8", "1".to_string()));
+    }
+    let sampler_defines = params.defines(3);
+    let (kernel, sampler) = match backend {
+        Backend::Glsl | Backend::GlslGeneric => {
+            for (k, v) in &sampler_defines {
+                if backend == Backend::Glsl || k == "FILTER" {
+                    defines.push((k.as_str(), v.clone()));
+                }
+            }
+            defines.push(("FORMAT", (vol.format as u32).to_string()));
+            (gpu.kernel("volume", &defines)?, None)
+        }
+        Backend::Driver => {
+            if let Some(why) = driver_unsupported(params) {
+                bail!("{why}");
+            }
+            let info = vk_sampler_info(params, 3)?;
+            let smp = gpu.create_sampler(&info, &format!("volume {}", params.label(3)))?;
+            (gpu.kernel("volume_driver", &defines)?, Some(smp))
+        }
+    };
+    let per_chunk = ((gpu.info().max_storage_buffer_range as u64 / out_bytes(output)) as usize)
+        .min(1 << 22)
+        .max(LOCAL_SIZE as usize);
+    let per_group = (LOCAL_SIZE * spi) as usize;
+    let max_groups = gpu.info().max_compute_work_group_count;
+    let base = VolumeParams {
+        sampler: *params,
+        size: vol.size,
+        format: vol.format as u32,
+        mode,
+        ..bytemuck::Zeroable::zeroed()
+    };
+    let results = |n: u64| {
+        gpu.create_buffer(&BufferDesc::storage(
+            "volume results",
+            n * out_bytes(output),
+        ))
+    };
+    let mut chunks = Vec::new();
+    match coords {
+        Coords::Points(pts) => {
+            let mut start = 0usize;
+            while start < count {
+                let n = per_chunk.min(count - start);
+                let padded: Vec<[f32; 4]> = pts[start..start + n]
+                    .iter()
+                    .map(|p| [p[0], p[1], p[2], 0.0])
+                    .collect();
+                let points = gpu.upload_buffer(
+                    "volume points",
+                    vk::BufferUsageFlags::STORAGE_BUFFER,
+                    &padded,
+                )?;
+                let total = n.div_ceil(per_group).max(1) as u32;
+                let gx = total.min(max_groups[0].max(1));
+                chunks.push(Chunk {
+                    params: VolumeParams {
+                        count: n as u32,
+                        ..base
+                    },
+                    points: Some(points),
+                    results: results(n as u64)?,
+                    groups: [gx, total.div_ceil(gx), 1],
+                });
+                start += n;
+            }
+        }
+        Coords::Grid(g) => {
+            let plane = g.size[0] as usize * g.size[1] as usize;
+            let gx = (g.size[0] as usize).div_ceil(per_group) as u32;
+            ensure!(
+                gx <= max_groups[0] && g.size[1] <= max_groups[1],
+                "grid {:?} needs {gx}x{} workgroups, the device allows {:?}",
+                g.size,
+                g.size[1],
+                max_groups
+            );
+            let slices_per_chunk = (per_chunk / plane.max(1))
+                .max(1)
+                .min(max_groups[2].max(1) as usize) as u32;
+            let mut z = 0u32;
+            while z < g.size[2] {
+                let slices = slices_per_chunk.min(g.size[2] - z);
+                let n = plane as u64 * slices as u64;
+                chunks.push(Chunk {
+                    params: VolumeParams {
+                        count: n as u32,
+                        grid_base: z,
+                        grid_size: g.size,
+                        grid_origin: g.origin,
+                        grid_step: g.step,
+                        ..base
+                    },
+                    points: None,
+                    results: results(n)?,
+                    groups: [gx, g.size[1], slices],
+                });
+                z += slices;
+            }
+        }
+    }
+    let dummy_points = match coords {
+        Coords::Grid(_) => Some(gpu.upload_buffer(
+            "volume no points",
+            vk::BufferUsageFlags::STORAGE_BUFFER,
+            &[[0f32; 4]],
+        )?),
+        Coords::Points(_) => None,
+    };
+    Ok(Prepared {
+        kernel,
+        vol,
+        sampler,
+        chunks,
+        dummy_points,
+        count,
+        output,
+    })
+}
+
+impl Prepared<'_> {
+    /// Dispatches every chunk once; returns the summed GPU time in nanoseconds.
+    pub fn run(&self, gpu: &Gpu) -> Result<f64> {
+        let mut ns = 0.0;
+        for c in &self.chunks {
+            let points = c
+                .points
+                .as_ref()
+                .or(self.dummy_points.as_ref())
+                .expect("points or dummy");
+            let stats = match &self.sampler {
+                None => gpu.dispatch(
+                    &self.kernel,
+                    &[
+                        Binding::SampledImage(0, &self.vol.image),
+                        Binding::Buffer(1, points),
+                        Binding::Buffer(2, &c.results),
+                    ],
+                    bytemuck::bytes_of(&c.params),
+                    c.groups,
+                ),
+                Some(smp) => gpu.dispatch(
+                    &self.kernel,
+                    &[
+                        Binding::SampledImage(0, &self.vol.image),
+                        Binding::Sampler(1, smp),
+                        Binding::Buffer(2, points),
+                        Binding::Buffer(3, &c.results),
+                    ],
+                    bytemuck::bytes_of(&c.params),
+                    c.groups,
+                ),
+            }
+            .with_context(|| format!("{} dispatch", self.kernel.name()))?;
+            ns += stats.gpu_ns.unwrap_or(stats.wall.as_secs_f64() * 1e9);
+        }
+        Ok(ns)
+    }
+
+    /// Number of samples.
+    pub fn count(&self) -> usize {
+        self.count
+    }
+
+    /// Reads every result back, in sample order (unorm8 results as `t / 255`).
+    pub fn read(&self, gpu: &Gpu) -> Result<Vec<[f32; 4]>> {
+        let mut out = Vec::with_capacity(self.count);
+        for c in &self.chunks {
+            let n = c.params.count as usize;
+            match self.output {
+                Output::F32 => {
+                    let r: Vec<[f32; 4]> = gpu.read_buffer(&c.results)?;
+                    out.extend_from_slice(&r[..n]);
+                }
+                Output::Unorm8 => {
+                    let r: Vec<[u8; 4]> = gpu.read_buffer(&c.results)?;
+                    out.extend(r[..n].iter().map(|t| t.map(|b| b as f32 / 255.0)));
+                }
+            }
+        }
+        Ok(out)
+    }
+}
+
+/// Samples `vol` once: f32 results and GPU milliseconds.
+pub fn sample(
+    gpu: &Gpu,
+    vol: &GpuVolume,
+    params: &SamplerParams,
+    coords: &Coords,
+    backend: Backend,
+) -> Result<(Vec<[f32; 4]>, f64)> {
+    let prepared = prepare(gpu, vol, params, coords, backend, Output::F32)?;
+    let ns = prepared.run(gpu)?;
+    Ok((prepared.read(gpu)?, ns * 1e-6))
+}
