@@ -178,7 +178,9 @@ fn bad_input_is_refused() {
     );
     match wide {
         Ok(t) => {
-            let e = upload(gpu, &t, false).err().expect("over-limit upload refused");
+            let e = upload(gpu, &t, false)
+                .err()
+                .expect("over-limit upload refused");
             assert!(format!("{e:#}").contains("exceeds the limit"), "{e:#}");
         }
         Err(e) => assert!(e.to_string().contains("exceeds"), "{e}"),

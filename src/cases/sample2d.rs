@@ -197,7 +197,7 @@ fn matrix_case(
     let conv = params.convention()?;
     let filter = params.filter()?;
     let want_driver = params.subtexel_bits == 0 && backend == Backend::GlslGeneric;
-    let driver_why = op::driver_unsupported(params);
+    let driver_why = op::driver_unsupported(params, gpu.info());
     let device_bits = gpu.info().sub_texel_precision_bits;
     let (mut gpu_rows, mut ref_rows, mut lo_rows, mut hi_rows) = (vec![], vec![], vec![], vec![]);
     let (mut drv_rows, mut drv_ref, mut drv_lo, mut drv_hi) = (vec![], vec![], vec![], vec![]);
@@ -495,7 +495,7 @@ fn view_case(gpu: &Gpu, params: &SamplerParams) -> Result<CaseResult> {
             ),
         },
     )?;
-    match op::driver_unsupported(params) {
+    match op::driver_unsupported(params, gpu.info()) {
         Some(why) => r.note(why),
         None => {
             let (dv, _) = op::sample(gpu, &gt, params, &coords, Backend::Driver)?;

@@ -148,7 +148,7 @@ fn matrix_case(
     let conv = params.convention()?;
     let filter = params.filter()?;
     let want_driver = params.subtexel_bits == 0 && backend == Backend::GlslGeneric;
-    let driver_why = op::driver_unsupported(params);
+    let driver_why = op::driver_unsupported(params, gpu.info());
     let bits = gpu.info().sub_texel_precision_bits;
     let (dprec, dwhy) = driver_precision(params, format, bits);
     let fixed = lavapipe_path(params, format) == "8.8 fixed point";

@@ -185,7 +185,10 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
     let mut runs: Vec<Run> = Vec::new();
     let mut skipped: Vec<String> = Vec::new();
     let want_driver = backends.contains(&"driver");
-    let driver_why = op::driver_unsupported(&params);
+    let driver_why = match &gpu {
+        Some(g) => op::driver_unsupported(&params, g.info()),
+        None => Some("driver: no GPU opened".to_string()),
+    };
     let gt = match &gpu {
         Some(g) => Some(op::upload(g, &tex, want_driver && driver_why.is_none())?),
         None => None,

@@ -166,7 +166,10 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
         Some((_, _, grid)) => Coords::Grid(*grid),
         None => Coords::Points(&points),
     };
-    let driver_why = op::driver_unsupported(&params);
+    let driver_why = match &gpu {
+        Some(g) => op::driver_unsupported(&params, g.info()),
+        None => Some("driver: no GPU opened".to_string()),
+    };
     let mut runs: Vec<(&str, Vec<[f32; 4]>)> = Vec::new();
     for b in &backends {
         match *b {

@@ -45,6 +45,8 @@ pub struct DeviceInfo {
     pub max_compute_work_group_invocations: u32,
     /// Workgroups per dispatch, per axis.
     pub max_compute_work_group_count: [u32; 3],
+    /// `VK_SAMPLER_ADDRESS_MODE_MIRROR_CLAMP_TO_EDGE` (samplerMirrorClampToEdge), enabled when present.
+    pub sampler_mirror_clamp_to_edge: bool,
     /// Largest sampler anisotropy (0 when anisotropic filtering is unsupported).
     pub max_sampler_anisotropy: f32,
     /// Subgroup size.
@@ -180,6 +182,7 @@ fn describe(instance: &ash::Instance, physical: vk::PhysicalDevice) -> Result<Ca
         } else {
             0.0
         },
+        sampler_mirror_clamp_to_edge: f12.sampler_mirror_clamp_to_edge != 0,
         subgroup_size: subgroup.subgroup_size,
         timestamp_period_ns: limits.timestamp_period,
         timestamps: families[queue_family].timestamp_valid_bits > 0,
@@ -268,6 +271,7 @@ impl DeviceShared {
             );
         let mut f12 = vk::PhysicalDeviceVulkan12Features::default()
             .shader_buffer_int64_atomics(true)
+            .sampler_mirror_clamp_to_edge(cand.info.sampler_mirror_clamp_to_edge)
             .host_query_reset(false);
         let info = vk::DeviceCreateInfo::default()
             .queue_create_infos(&queue_info)

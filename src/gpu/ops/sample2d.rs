@@ -5,6 +5,7 @@
 //! [`crate::params::sample2d`]) and return one linear RGBA f32 result per sample. Outputs larger
 //! than one storage-buffer binding are split into several dispatches.
 
+use crate::gpu::DeviceInfo;
 use anyhow::{bail, ensure, Context, Result};
 use ash::vk;
 
@@ -133,10 +134,19 @@ pub fn upload(gpu: &Gpu, tex: &Texture2D, driver: bool) -> Result<GpuTexture2D> 
 }
 
 /// Why the driver's `VkSampler` cannot run `params` on this device, if it cannot.
-pub fn driver_unsupported(params: &SamplerParams) -> Option<String> {
+pub fn driver_unsupported(params: &SamplerParams, info: &DeviceInfo) -> Option<String> {
+    driver_unsupported_dims(params, 2, info)
+}
+
+/// [`driver_unsupported`] for a sampler of `dims` axes (2D or 3D).
+pub fn driver_unsupported_dims(
+    params: &SamplerParams,
+    dims: usize,
+    info: &DeviceInfo,
+) -> Option<String> {
     let filter = params.filter().ok()?;
     if !matches!(filter, Filter::Nearest | Filter::Linear) {
-        return Some(format!("driver: no {} filter", filter.name(2)));
+        return Some(format!("driver: no {} filter", filter.name(dims)));
     }
     if params.convention != CONVENTION_CENTER {
         return Some("driver: no corner texel convention".into());
@@ -144,13 +154,14 @@ pub fn driver_unsupported(params: &SamplerParams) -> Option<String> {
     if params.origin != ORIGIN_UPPER_LEFT {
         return Some("driver: no lower-left origin".into());
     }
-    if (0..2).any(|a| params.wrap(a).ok() == Some(Wrap::MirrorClampToEdge)) {
-        return Some(
-            "driver: mirror-clamp-to-edge needs the samplerMirrorClampToEdge feature, which the              host does not enable"
-                .into(),
-        );
+    let mirror_clamp = (0..dims).any(|a| params.wrap(a).ok() == Some(Wrap::MirrorClampToEdge));
+    if mirror_clamp && !info.sampler_mirror_clamp_to_edge {
+        return Some(format!(
+            "driver: {} lacks samplerMirrorClampToEdge",
+            info.name
+        ));
     }
-    let uses_border = (0..2).any(|a| params.wrap(a).ok() == Some(Wrap::ClampToBorder));
+    let uses_border = (0..dims).any(|a| params.wrap(a).ok() == Some(Wrap::ClampToBorder));
     if uses_border && predefined_border_name(params.border).is_none() {
         return Some(
             "driver: custom border colours need VK_EXT_custom_border_color, not enabled".into(),
@@ -313,7 +324,7 @@ pub fn prepare<'t>(
             (gpu.kernel("sample2d", &defines)?, None)
         }
         Backend::Driver => {
-            if let Some(why) = driver_unsupported(params) {
+            if let Some(why) = driver_unsupported(params, gpu.info()) {
                 bail!("{why}");
             }
             ensure!(

@@ -9,9 +9,7 @@ use ash::vk;
 
 use super::sample2d::{vk_format, vk_sampler_info, Output};
 use crate::gpu::{Binding, Buffer, BufferDesc, Gpu, Image, ImageDesc, ImageDim, Kernel, Sampler};
-use crate::params::sampler::{
-    predefined_border_name, Filter, SamplerParams, Wrap, CONVENTION_CENTER, ORIGIN_UPPER_LEFT,
-};
+use crate::params::sampler::SamplerParams;
 use crate::params::volume::{VolumeGrid, VolumeParams, MODE_GRID, MODE_POINTS};
 use crate::texture::{Format, Volume};
 
@@ -90,31 +88,8 @@ pub fn upload(gpu: &Gpu, vol: &Volume) -> Result<GpuVolume> {
 }
 
 /// Why the driver's 3D `VkSampler` cannot run `params`, if it cannot.
-pub fn driver_unsupported(params: &SamplerParams) -> Option<String> {
-    let filter = params.filter().ok()?;
-    if !matches!(filter, Filter::Nearest | Filter::Linear) {
-        return Some(format!("driver: no {} filter", filter.name(3)));
-    }
-    if params.convention != CONVENTION_CENTER {
-        return Some("driver: no corner texel convention".into());
-    }
-    if params.origin != ORIGIN_UPPER_LEFT {
-        return Some("driver: no lower-left origin".into());
-    }
-    if (0..3).any(|a| params.wrap(a).ok() == Some(Wrap::MirrorClampToEdge)) {
-        return Some(
-            "driver: mirror-clamp-to-edge needs the samplerMirrorClampToEdge feature, which the \
-             host does not enable"
-                .into(),
-        );
-    }
-    let uses_border = (0..3).any(|a| params.wrap(a).ok() == Some(Wrap::ClampToBorder));
-    if uses_border && predefined_border_name(params.border).is_none() {
-        return Some(
-            "driver: custom border colours need VK_EXT_custom_border_color, not enabled".into(),
-        );
-    }
-    None
+pub fn driver_unsupported(params: &SamplerParams, info: &crate::gpu::DeviceInfo) -> Option<String> {
+    super::sample2d::driver_unsupported_dims(params, 3, info)
 }
 
 struct Chunk {
@@ -183,7 +158,7 @@ pub fn prepare<'v>(
             (gpu.kernel("volume", &defines)?, None)
         }
         Backend::Driver => {
-            if let Some(why) = driver_unsupported(params) {
+            if let Some(why) = driver_unsupported(params, gpu.info()) {
                 bail!("{why}");
             }
             let info = vk_sampler_info(params, 3)?;
