@@ -104,6 +104,26 @@ fn refused_argument_values_exit_2_and_name_the_argument() {
         "/tmp/never.png",
     ]);
     assert_clean_failure(&o, 2, "--octaves 40");
+    let o = texmap(&[
+        "sample",
+        "procedural:checker",
+        "--filter",
+        "fancy",
+        "-o",
+        "/tmp/never.png",
+    ]);
+    assert_clean_failure(&o, 2, "unknown filter \"fancy\"");
+    let o = texmap(&[
+        "volume",
+        "procedural:checker",
+        "--dims",
+        "0x4x4",
+        "--slice",
+        "z=0",
+        "-o",
+        "/tmp/never.png",
+    ]);
+    assert_clean_failure(&o, 2, "--dims");
 }
 
 #[test]

@@ -127,9 +127,17 @@ struct Run {
 
 /// Runs `texmap sample`.
 pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
-    let params = sampler_params(args)?;
-    let format: Format = args.format.parse().context("--format")?;
-    ensure!(format != Format::R8, "--format r8 is for volumes only");
+    let params = sampler_params(args).map_err(super::usage)?;
+    let format: Format = args
+        .format
+        .parse()
+        .context("--format")
+        .map_err(super::usage)?;
+    if format == Format::R8 {
+        return Err(super::usage(anyhow::anyhow!(
+            "--format r8 is for volumes only"
+        )));
+    }
     let tex = Texture2D::open(&args.input, format)?;
     let lower_left = params.origin == Origin::LowerLeft as u32;
     let (w, h, points, view_transform) = match &args.points {
@@ -177,7 +185,11 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
     } else {
         match args.backend.as_str() {
             b @ ("gpu" | "cpu" | "driver") => vec![b],
-            b => bail!("--backend {b:?}: expected gpu, cpu or driver"),
+            b => {
+                return Err(super::usage(anyhow::anyhow!(
+                    "--backend {b:?}: expected gpu, cpu or driver"
+                )))
+            }
         }
     };
     let needs_gpu = backends.iter().any(|b| *b != "cpu");

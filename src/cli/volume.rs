@@ -109,15 +109,17 @@ fn parse_slice(s: &str) -> Result<(usize, f64)> {
 
 /// Runs `texmap volume`.
 pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
-    let params = sampler_params(args)?;
-    let format: Format = args.format.parse().context("--format")?;
-    let d = parse_dims(&args.dims, 3).context("--dims")?;
+    let usage = super::usage;
+    let params = sampler_params(args).map_err(usage)?;
+    let format: Format = args.format.parse().context("--format").map_err(usage)?;
+    let d = parse_dims(&args.dims, 3).context("--dims").map_err(usage)?;
     let dims = [d[0], d[1], d[2]];
     let vol = Volume::open(&args.input, dims, format)?;
-    ensure!(
-        args.points.is_some() != args.slice.is_some(),
-        "give exactly one of --points FILE and --slice AXIS=K"
-    );
+    if args.points.is_some() == args.slice.is_some() {
+        return Err(usage(anyhow::anyhow!(
+            "give exactly one of --points FILE and --slice AXIS=K"
+        )));
+    }
     let (points, image) = match (&args.points, &args.slice) {
         (Some(file), _) => {
             let pts = crate::points::read_points(file, 3)?;
