@@ -197,60 +197,70 @@ impl CaseRng {
 #[derive(Clone, Copy, Debug)]
 pub struct F32(pub f32);
 
-impl Add for F32 {
-    type Output = F32;
-    fn add(self, o: F32) -> F32 {
-        F32(self.0 + o.0)
-    }
+/// The arithmetic of an f32 newtype for [`Real`], operation for operation, each rounded to f32;
+/// `lerp = |t, a, b| ...` replaces Perlin's lerp.
+macro_rules! f32_real {
+    ($name:ident $(, lerp = $lerp:expr)?) => {
+        impl Add for $name {
+            type Output = $name;
+            fn add(self, o: $name) -> $name {
+                $name(self.0 + o.0)
+            }
+        }
+        impl Sub for $name {
+            type Output = $name;
+            fn sub(self, o: $name) -> $name {
+                $name(self.0 - o.0)
+            }
+        }
+        impl Mul for $name {
+            type Output = $name;
+            fn mul(self, o: $name) -> $name {
+                $name(self.0 * o.0)
+            }
+        }
+        impl Neg for $name {
+            type Output = $name;
+            fn neg(self) -> $name {
+                $name(-self.0)
+            }
+        }
+        impl Real for $name {
+            fn lit(v: f64) -> $name {
+                $name(v as f32)
+            }
+            fn value(self) -> f64 {
+                self.0 as f64
+            }
+            fn abs(self) -> $name {
+                $name(self.0.abs())
+            }
+            fn div(self, y: $name) -> $name {
+                $name(self.0 / y.0)
+            }
+            fn sqrt(self) -> $name {
+                $name(self.0.sqrt())
+            }
+            fn clamp01(self) -> $name {
+                $name(self.0.clamp(0.0, 1.0))
+            }
+            fn sin(self) -> $name {
+                $name(self.0.sin())
+            }
+            fn fract(self) -> $name {
+                $name(self.0 - self.0.floor())
+            }
+            $(
+                fn lerp(t: $name, a: $name, b: $name) -> $name {
+                    let f: fn(f32, f32, f32) -> f32 = $lerp;
+                    $name(f(t.0, a.0, b.0))
+                }
+            )?
+        }
+    };
 }
 
-impl Sub for F32 {
-    type Output = F32;
-    fn sub(self, o: F32) -> F32 {
-        F32(self.0 - o.0)
-    }
-}
-
-impl Mul for F32 {
-    type Output = F32;
-    fn mul(self, o: F32) -> F32 {
-        F32(self.0 * o.0)
-    }
-}
-
-impl Neg for F32 {
-    type Output = F32;
-    fn neg(self) -> F32 {
-        F32(-self.0)
-    }
-}
-
-impl Real for F32 {
-    fn lit(v: f64) -> F32 {
-        F32(v as f32)
-    }
-    fn value(self) -> f64 {
-        self.0 as f64
-    }
-    fn abs(self) -> F32 {
-        F32(self.0.abs())
-    }
-    fn div(self, y: F32) -> F32 {
-        F32(self.0 / y.0)
-    }
-    fn sqrt(self) -> F32 {
-        F32(self.0.sqrt())
-    }
-    fn clamp01(self) -> F32 {
-        F32(self.0.clamp(0.0, 1.0))
-    }
-    fn sin(self) -> F32 {
-        F32(self.0.sin())
-    }
-    fn fract(self) -> F32 {
-        F32(self.0 - self.0.floor())
-    }
-}
+f32_real!(F32);
 
 /// One octave of the base noise evaluated in f32 at an f32 point (see [`F32`]).
 pub fn base_noise_f32(t: &NoiseTables, base: BaseNoise, dims: u32, p: [f32; 3]) -> f32 {
@@ -688,59 +698,7 @@ mod tests {
     /// F32 with GLSL's `mix(a, b, t) = a (1 - t) + b t` as its lerp.
     #[derive(Clone, Copy)]
     struct Mix(f32);
-    impl Add for Mix {
-        type Output = Mix;
-        fn add(self, o: Mix) -> Mix {
-            Mix(self.0 + o.0)
-        }
-    }
-    impl Sub for Mix {
-        type Output = Mix;
-        fn sub(self, o: Mix) -> Mix {
-            Mix(self.0 - o.0)
-        }
-    }
-    impl Mul for Mix {
-        type Output = Mix;
-        fn mul(self, o: Mix) -> Mix {
-            Mix(self.0 * o.0)
-        }
-    }
-    impl Neg for Mix {
-        type Output = Mix;
-        fn neg(self) -> Mix {
-            Mix(-self.0)
-        }
-    }
-    impl Real for Mix {
-        fn lit(v: f64) -> Mix {
-            Mix(v as f32)
-        }
-        fn value(self) -> f64 {
-            self.0 as f64
-        }
-        fn abs(self) -> Mix {
-            Mix(self.0.abs())
-        }
-        fn div(self, y: Mix) -> Mix {
-            Mix(self.0 / y.0)
-        }
-        fn sqrt(self) -> Mix {
-            Mix(self.0.sqrt())
-        }
-        fn clamp01(self) -> Mix {
-            Mix(self.0.clamp(0.0, 1.0))
-        }
-        fn sin(self) -> Mix {
-            Mix(self.0.sin())
-        }
-        fn fract(self) -> Mix {
-            Mix(self.0 - self.0.floor())
-        }
-        fn lerp(t: Mix, a: Mix, b: Mix) -> Mix {
-            Mix(a.0 * (1.0 - t.0) + b.0 * t.0)
-        }
-    }
+    f32_real!(Mix, lerp = |t, a, b| a * (1.0 - t) + b * t);
 
     #[test]
     fn wood_unwrap_moves_to_the_reference_period() {

@@ -31,6 +31,31 @@ impl MemoryIntent {
     }
 }
 
+/// Memory for a resource with `requirements`, placed by `intent`.
+fn allocate(
+    shared: &DeviceShared,
+    name: &str,
+    requirements: vk::MemoryRequirements,
+    intent: MemoryIntent,
+    linear: bool,
+) -> Result<Allocation, GpuError> {
+    shared
+        .allocator
+        .lock()
+        .unwrap()
+        .allocate(&AllocationCreateDesc {
+            name,
+            requirements,
+            location: intent.location(),
+            linear,
+            allocation_scheme: AllocationScheme::GpuAllocatorManaged,
+        })
+        .map_err(|e| GpuError::Alloc {
+            name: name.to_string(),
+            message: e.to_string(),
+        })
+}
+
 /// A buffer, as plain data (usable as a cache key).
 #[derive(Debug, Clone, PartialEq, Eq, Hash)]
 pub struct BufferDesc {
@@ -82,26 +107,12 @@ impl Buffer {
         let raw = unsafe { dev.create_buffer(&info, None) }.vk("vkCreateBuffer")?;
         // SAFETY: `raw` is a live buffer of `dev`.
         let requirements = unsafe { dev.get_buffer_memory_requirements(raw) };
-        let allocation = shared
-            .allocator
-            .lock()
-            .unwrap()
-            .allocate(&AllocationCreateDesc {
-                name: &desc.name,
-                requirements,
-                location: desc.intent.location(),
-                linear: true,
-                allocation_scheme: AllocationScheme::GpuAllocatorManaged,
-            });
-        let allocation = match allocation {
+        let allocation = match allocate(shared, &desc.name, requirements, desc.intent, true) {
             Ok(a) => a,
             Err(e) => {
                 // SAFETY: not bound, not in use.
                 unsafe { dev.destroy_buffer(raw, None) };
-                return Err(GpuError::Alloc {
-                    name: desc.name.clone(),
-                    message: e.to_string(),
-                });
+                return Err(e);
             }
         };
         // SAFETY: the allocation satisfies `requirements` and is bound once.
@@ -245,26 +256,18 @@ impl Image {
         })?;
         // SAFETY: live image of `dev`.
         let requirements = unsafe { dev.get_image_memory_requirements(raw) };
-        let allocation = shared
-            .allocator
-            .lock()
-            .unwrap()
-            .allocate(&AllocationCreateDesc {
-                name: &desc.name,
-                requirements,
-                location: MemoryLocation::GpuOnly,
-                linear: false,
-                allocation_scheme: AllocationScheme::GpuAllocatorManaged,
-            });
-        let allocation = match allocation {
+        let allocation = match allocate(
+            shared,
+            &desc.name,
+            requirements,
+            MemoryIntent::GpuOnly,
+            false,
+        ) {
             Ok(a) => a,
             Err(e) => {
                 // SAFETY: not bound, not in use.
                 unsafe { dev.destroy_image(raw, None) };
-                return Err(GpuError::Alloc {
-                    name: desc.name.clone(),
-                    message: e.to_string(),
-                });
+                return Err(e);
             }
         };
         // SAFETY: allocation satisfies the requirements; bound once.
