@@ -101,7 +101,7 @@ pub fn upload(gpu: &Gpu, tex: &Texture2D, driver: bool) -> Result<GpuTexture2D> 
         &[tex.width, tex.height],
         limit,
     )
-    .with_context(|| format!("on {}", gpu.info().name))?;
+    .map_err(|e| anyhow::anyhow!("{e} on {}", gpu.info().name))?;
     let desc = |name: &str, format| ImageDesc {
         name: name.to_string(),
         dim: ImageDim::D2,

@@ -66,7 +66,7 @@ pub fn upload(gpu: &Gpu, vol: &Volume) -> Result<GpuVolume> {
         &vol.size,
         limit,
     )
-    .with_context(|| format!("on {}", gpu.info().name))?;
+    .map_err(|e| anyhow::anyhow!("{e} on {}", gpu.info().name))?;
     ensure!(
         vol.format != Format::Rgba8Srgb,
         "format rgba8-srgb is not offered for volumes"
