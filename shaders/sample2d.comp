@@ -2,9 +2,10 @@
 // The GLSL 2D sampler: reads texels itself (texelFetch, no sampler) and samples them either at a
 // list of points or over a grid of output pixels (params: src/params/sample2d.rs). Specialised
 // per mode by #defines (FILTER, WRAP_U, WRAP_V, CONVENTION, ORIGIN, SUBTEXEL_BITS, FORMAT,
-// MODE, SPI); see shaders/common/sampler.glsl for the sampling itself.
+// MODE, SPI, GRID_BLOCKS); see shaders/common/sampler.glsl for the sampling itself.
 #extension GL_GOOGLE_include_directive : require
 #extension GL_EXT_samplerless_texture_functions : require
+#extension GL_EXT_control_flow_attributes : require
 
 #ifndef SPI
 // Samples per invocation (the host sets it): lavapipe pays a fixed cost per invocation.
@@ -27,7 +28,7 @@ layout(push_constant, std430) uniform Params {
     uint mode;
     uint grid_width;
     uint grid_base;
-    uint pad0;
+    uint grid_rows;
     vec2 grid_origin;
     vec2 grid_dx;
     vec2 grid_dy;
@@ -115,6 +116,34 @@ vec2 grid_coord(uint col, uint row) {
     return uv;
 }
 
+#ifdef GRID_BLOCKS
+void main() {
+    // Grid blocks (the host checks the footprint): 2x2 output pixels per invocation, columns
+    // 2c, 2c + 1 of rows 2r, 2r + 1 of this dispatch. Pixels past the edge repeat the last
+    // column or row (the footprint holds) and skip the store.
+    uint col0 = (gl_WorkGroupID.x * uint(LOCAL_SIZE) + gl_LocalInvocationIndex) * 2u;
+    uint row0 = gl_WorkGroupID.y * 2u;
+    vec3 c[4];
+    uint idx[4];
+    bool live[4];
+    [[unroll]] for (uint s = 0u; s < 4u; ++s) {
+        uint col = col0 + (s & 1u);
+        uint row = row0 + (s >> 1u);
+        live[s] = col < pc.grid_width && row < pc.grid_rows;
+        col = min(col, pc.grid_width - 1u);
+        row = min(row, pc.grid_rows - 1u);
+        idx[s] = row * pc.grid_width + col;
+        c[s] = vec3(grid_coord(col, row + pc.grid_base), 0.0);
+    }
+    vec4 v[4];
+    sample_block(c, v);
+    [[unroll]] for (uint s = 0u; s < 4u; ++s) {
+        if (live[s]) {
+            STORE(idx[s], v[s]);
+        }
+    }
+}
+#else
 void main() {
     // Points: a flat index over a 2D grid of workgroups. Grid: one workgroup row per output row,
     // so no invocation divides (integer division is a scalar loop on lavapipe). Invocations past
@@ -143,3 +172,4 @@ void main() {
         }
     }
 }
+#endif

@@ -2,9 +2,10 @@
 // The GLSL volume (3D) sampler: reads voxels itself (texelFetch, no sampler) and samples them at
 // a list of points or over an axis-aligned output grid (params: src/params/volume.rs).
 // Specialised per mode by #defines (FILTER, WRAP_U/V/W, CONVENTION, ORIGIN, SUBTEXEL_BITS,
-// FORMAT, MODE, SPI); see shaders/common/sampler.glsl for the sampling itself.
+// FORMAT, MODE, SPI, GRID_BLOCKS); see shaders/common/sampler.glsl for the sampling itself.
 #extension GL_GOOGLE_include_directive : require
 #extension GL_EXT_samplerless_texture_functions : require
+#extension GL_EXT_control_flow_attributes : require
 
 #ifndef SPI
 // Samples per invocation (the host sets it): lavapipe pays a fixed cost per invocation.
@@ -26,7 +27,7 @@ layout(push_constant, std430) uniform Params {
     uint count;
     uint mode;
     uint grid_base;
-    uint pad0;
+    uint grid_slices;
     uvec3 grid_size;
     uint pad1;
     vec3 grid_origin;
@@ -81,6 +82,33 @@ vec3 grid_coord(uvec3 p) {
     return uvw;
 }
 
+#ifdef GRID_BLOCKS
+void main() {
+    // Grid blocks (the host checks the footprint): 2x2x2 output voxels per invocation, columns
+    // 2c, 2c + 1 of rows 2r, 2r + 1 of slices 2s, 2s + 1 of this dispatch. Voxels past the
+    // edge repeat the last column, row or slice (the footprint holds) and skip the store.
+    uvec3 p0 = uvec3((gl_WorkGroupID.x * uint(LOCAL_SIZE) + gl_LocalInvocationIndex) * 2u,
+                     gl_WorkGroupID.y * 2u, gl_WorkGroupID.z * 2u);
+    uvec3 last = uvec3(pc.grid_size.xy, pc.grid_slices) - 1u;
+    vec3 c[8];
+    uint idx[8];
+    bool live[8];
+    [[unroll]] for (uint s = 0u; s < 8u; ++s) {
+        uvec3 p = p0 + uvec3(s & 1u, (s >> 1u) & 1u, s >> 2u);
+        live[s] = all(lessThanEqual(p, last));
+        p = min(p, last);
+        idx[s] = (p.z * pc.grid_size.y + p.y) * pc.grid_size.x + p.x;
+        c[s] = grid_coord(uvec3(p.xy, p.z + pc.grid_base));
+    }
+    vec4 v[8];
+    sample_block(c, v);
+    [[unroll]] for (uint s = 0u; s < 8u; ++s) {
+        if (live[s]) {
+            STORE(idx[s], v[s]);
+        }
+    }
+}
+#else
 void main() {
     // Points: a flat index over a 2D grid of workgroups. Grid: one workgroup row per output
     // row and slice, so no invocation divides. Invocations past the end sample a valid index and
@@ -110,3 +138,4 @@ void main() {
         }
     }
 }
+#endif

@@ -213,3 +213,128 @@ fn bad_input_is_refused() {
     assert!(e.to_string().contains("no hermite"), "{e}");
     common::assert_no_validation_errors(gpu);
 }
+
+/// The grid-block path (2x2 pixels per invocation sharing a 3x3 footprint) returns exactly
+/// what the per-pixel path does, on the benchmark's view and on several others.
+#[test]
+fn grid_blocks_match_per_pixel_bit_for_bit() {
+    use texmap::gpu::ops::sample2d::{grid_blocks_fit, prepare_with, Output};
+    use texmap::params::sample2d::GridTransform;
+    let gpu = common::gpu();
+    let linear = |wrap: Wrap| {
+        SamplerParams::new(
+            Filter::Linear,
+            [wrap; 3],
+            Convention::Center,
+            Origin::UpperLeft,
+        )
+    };
+    let view = |scale: f64, offset: [f64; 2], rotate_deg: f64| GridTransform {
+        scale,
+        offset,
+        rotate_deg,
+    };
+    // (texture size, format, sampler, output size, view)
+    let cases = [
+        // The benchmark's configuration, at its quick size.
+        (
+            [1024, 1024],
+            Format::Rgba8,
+            linear(Wrap::Repeat),
+            [2048, 2048],
+            GridTransform::default(),
+        ),
+        (
+            [61, 47],
+            Format::Rgba8,
+            linear(Wrap::ClampToEdge),
+            [301, 257],
+            view(1.7, [0.31, -0.2], 33.0),
+        ),
+        (
+            [64, 64],
+            Format::Rgba8,
+            SamplerParams {
+                subtexel_bits: 8,
+                ..linear(Wrap::MirroredRepeat)
+            },
+            [255, 330],
+            view(2.5, [-3.1, 7.25], -71.0),
+        ),
+        (
+            [37, 80],
+            Format::Rgba8Srgb,
+            SamplerParams {
+                border: [0.25, 0.5, 1.0, 0.75],
+                ..linear(Wrap::ClampToBorder)
+            },
+            [129, 311],
+            view(1.3, [0.4, 0.1], 12.0),
+        ),
+        (
+            [50, 33],
+            Format::R32f,
+            SamplerParams {
+                filter: Filter::Hermite as u32,
+                convention: Convention::Corner as u32,
+                origin: Origin::LowerLeft as u32,
+                ..linear(Wrap::MirrorClampToEdge)
+            },
+            [117, 99],
+            view(0.9, [0.05, 0.6], 145.0),
+        ),
+        (
+            [40, 40],
+            Format::Rgba32f,
+            linear(Wrap::Repeat),
+            [200, 163],
+            view(-3.0, [1000.25, -250.5], 5.0),
+        ),
+    ];
+    for (i, (size, format, params, out, t)) in cases.into_iter().enumerate() {
+        let tex = Texture2D::random(size[0], size[1], format, 100 + i as u64).unwrap();
+        let gt = upload(gpu, &tex, false).unwrap();
+        let lower_left = params.origin == Origin::LowerLeft as u32;
+        let coords = Coords::Grid {
+            width: out[0],
+            height: out[1],
+            transform: t.to_params(out[0], out[1], lower_left),
+        };
+        assert!(grid_blocks_fit(&params, size, &coords), "case {i}");
+        for backend in [Backend::Glsl, Backend::GlslGeneric] {
+            let run = |blocks| {
+                let p =
+                    prepare_with(gpu, &gt, &params, &coords, backend, Output::F32, blocks).unwrap();
+                p.run(gpu).unwrap();
+                p.read(gpu).unwrap()
+            };
+            let (a, b) = (run(true), run(false));
+            assert_eq!(a.len(), b.len());
+            for (k, (x, y)) in a.iter().zip(&b).enumerate() {
+                assert_eq!(
+                    x.map(f32::to_bits),
+                    y.map(f32::to_bits),
+                    "case {i} {backend:?} sample {k}: {x:?} vs {y:?}"
+                );
+            }
+        }
+    }
+    // Minified views and bicubic keep the per-pixel path.
+    let coords = Coords::Grid {
+        width: 100,
+        height: 100,
+        transform: view(3.0, [0.0, 0.0], 0.0).to_params(100, 100, false),
+    };
+    assert!(!grid_blocks_fit(&linear(Wrap::Repeat), [64, 64], &coords));
+    let coords = Coords::Grid {
+        width: 256,
+        height: 256,
+        transform: GridTransform::default().to_params(256, 256, false),
+    };
+    let bicubic = SamplerParams {
+        filter: Filter::Bicubic as u32,
+        ..linear(Wrap::Repeat)
+    };
+    assert!(grid_blocks_fit(&linear(Wrap::Repeat), [64, 64], &coords));
+    assert!(!grid_blocks_fit(&bicubic, [64, 64], &coords));
+}

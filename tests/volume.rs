@@ -109,3 +109,117 @@ fn bad_input_is_refused() {
     assert_eq!(v, vec![[0.0; 4]; 2]);
     common::assert_no_validation_errors(gpu);
 }
+
+/// The grid-block path (2x2x2 voxels per invocation sharing a 3x3x3 footprint) returns
+/// exactly what the per-voxel path does, on the benchmark's grid and on several others.
+#[test]
+fn grid_blocks_match_per_voxel_bit_for_bit() {
+    use texmap::gpu::ops::sample2d::Output;
+    use texmap::gpu::ops::volume::{grid_blocks_fit, prepare_with};
+    use texmap::params::volume::VolumeGrid;
+    let gpu = common::gpu();
+    let linear = |wrap: Wrap| {
+        SamplerParams::new(
+            Filter::Linear,
+            [wrap; 3],
+            Convention::Center,
+            Origin::UpperLeft,
+        )
+    };
+    // (volume size, format, sampler, grid)
+    let cases = [
+        // The benchmark's configuration, at its quick size (z exactly one texel a slice).
+        (
+            [64, 64, 64],
+            Format::Rgba8,
+            linear(Wrap::Repeat),
+            VolumeGrid::unit([128, 128, 64]),
+        ),
+        (
+            [17, 23, 9],
+            Format::Rgba8,
+            linear(Wrap::ClampToEdge),
+            VolumeGrid {
+                size: [41, 37, 19],
+                origin: [-0.13, 0.2, -1.7],
+                step: [0.031, 0.027, 0.09],
+            },
+        ),
+        (
+            [12, 10, 14],
+            Format::R8,
+            SamplerParams {
+                subtexel_bits: 8,
+                ..linear(Wrap::MirroredRepeat)
+            },
+            VolumeGrid {
+                size: [33, 30, 31],
+                origin: [2.3, -5.1, 0.7],
+                step: [0.05, 0.07, -0.06],
+            },
+        ),
+        (
+            [9, 11, 13],
+            Format::Rgba32f,
+            SamplerParams {
+                border: [0.25, 0.5, 1.0, 0.75],
+                ..linear(Wrap::ClampToBorder)
+            },
+            VolumeGrid {
+                size: [30, 27, 35],
+                origin: [-0.2, -0.1, -0.15],
+                step: [0.05, 0.05, 0.04],
+            },
+        ),
+        (
+            [10, 12, 8],
+            Format::R32f,
+            SamplerParams {
+                filter: Filter::Hermite as u32,
+                convention: Convention::Corner as u32,
+                origin: Origin::LowerLeft as u32,
+                ..linear(Wrap::MirrorClampToEdge)
+            },
+            VolumeGrid {
+                size: [25, 29, 21],
+                origin: [-0.3, 0.1, -0.2],
+                step: [0.06, 0.05, 0.07],
+            },
+        ),
+    ];
+    for (i, (size, format, params, grid)) in cases.into_iter().enumerate() {
+        let vol = Volume::random(size, format, 200 + i as u64).unwrap();
+        let gv = upload(gpu, &vol).unwrap();
+        let coords = Coords::Grid(grid);
+        assert!(grid_blocks_fit(&params, size, &coords), "case {i}");
+        for backend in [Backend::Glsl, Backend::GlslGeneric] {
+            let run = |blocks| {
+                let p =
+                    prepare_with(gpu, &gv, &params, &coords, backend, Output::F32, blocks).unwrap();
+                p.run(gpu).unwrap();
+                p.read(gpu).unwrap()
+            };
+            let (a, b) = (run(true), run(false));
+            assert_eq!(a.len(), b.len());
+            for (k, (x, y)) in a.iter().zip(&b).enumerate() {
+                assert_eq!(
+                    x.map(f32::to_bits),
+                    y.map(f32::to_bits),
+                    "case {i} {backend:?} sample {k}: {x:?} vs {y:?}"
+                );
+            }
+        }
+    }
+    // Minified grids keep the per-voxel path.
+    let coords = Coords::Grid(VolumeGrid::unit([16, 16, 16]));
+    assert!(!grid_blocks_fit(
+        &linear(Wrap::Repeat),
+        [32, 32, 32],
+        &coords
+    ));
+    assert!(grid_blocks_fit(
+        &linear(Wrap::Repeat),
+        [16, 16, 16],
+        &coords
+    ));
+}

@@ -84,6 +84,8 @@ struct Taps {
     ivec4 idx;
     vec4 w;
     ivec4 k;
+    // The first tap's index before wrapping (the grid blocks' footprint).
+    double first;
 };
 
 // The wrapped indices of `count` consecutive taps first..first+count-1 (first integral,
@@ -146,7 +148,8 @@ Taps axis_taps(float s, uint n, uint wrap, bool flip) {
     uint bits = uint(SUBTEXEL_BITS);
     int one = 1 << bits;
     if (uint(FILTER) == FILTER_NEAREST) {
-        t.idx = wrap_taps(floor(x), 1, n, wrap);
+        t.first = floor(x);
+        t.idx = wrap_taps(t.first, 1, n, wrap);
         t.w.x = 1.0;
         t.k.x = 1;
         return t;
@@ -159,7 +162,8 @@ Taps axis_taps(float s, uint n, uint wrap, bool flip) {
         precise double w2 = ((-1.5lf * a + 2.0lf) * a + 0.5lf) * a;
         precise double w3 = (0.5lf * a - 0.5lf) * a * a;
         precise double w1 = 1.0lf - w0 - w2 - w3;
-        t.idx = wrap_taps(i0 - 1.0lf, 4, n, wrap);
+        t.first = i0 - 1.0lf;
+        t.idx = wrap_taps(t.first, 4, n, wrap);
         if (bits > 0u) {
             int k0 = fixed_weight(w0, bits);
             int k2 = fixed_weight(w2, bits);
@@ -172,6 +176,7 @@ Taps axis_taps(float s, uint n, uint wrap, bool flip) {
         return t;
     }
     precise double w1 = uint(FILTER) == FILTER_HERMITE ? a * a * (3.0lf - 2.0lf * a) : a;
+    t.first = i0;
     t.idx = wrap_taps(i0, 2, n, wrap);
     if (bits > 0u) {
         int k1 = fixed_weight(w1, bits);
@@ -213,13 +218,74 @@ uvec4 tap_unorm8(int x, int y, int z, uvec4 border) {
     return (x < 0 || y < 0 || z < 0) ? border : t;
 }
 
+// The filter sums, one text for every path (the grid blocks' included) so that each compiles
+// to the same arithmetic: TEXEL is the tap (kx, ky, kz)'s texel.
+// Exact integer sums: at most 255 * 2^(DIMS*8) (2D bicubic 1.6 times that, signed), below 2^31
+// in 2D and 2^32 in 3D. Signed only in 2D bicubic, where TAPS_Z = 1 and k = 1: the bit
+// pattern carries.
+#define SUM_INTEGER(ACC, TX, TY, TZ, TEXEL)                                            \
+    ACC = uvec4(0u);                                                                 \
+    for (int kz = 0; kz < TAPS_Z; ++kz) {                                            \
+        ivec4 plane = ivec4(0);                                                      \
+        for (int ky = 0; ky < TAPS; ++ky) {                                          \
+            ivec4 row = ivec4(0);                                                    \
+            for (int kx = 0; kx < TAPS; ++kx) {                                      \
+                row += TX.k[kx] * ivec4(TEXEL);                                      \
+            }                                                                        \
+            plane += TY.k[ky] * row;                                                 \
+        }                                                                            \
+        ACC += uint(TZ.k[kz]) * uvec4(plane);                                        \
+    }
+// f32 filtering; contraction to fused multiply-adds only lowers the error, which
+// f32_filter_error (src/reference/sampler.rs) bounds for separate roundings.
+#define SUM_F32(ACC, TX, TY, TZ, TEXEL)                                                \
+    ACC = vec4(0.0);                                                                 \
+    for (int kz = 0; kz < TAPS_Z; ++kz) {                                            \
+        vec4 plane = vec4(0.0);                                                      \
+        for (int ky = 0; ky < TAPS; ++ky) {                                          \
+            vec4 row = vec4(0.0);                                                    \
+            for (int kx = 0; kx < TAPS; ++kx) {                                      \
+                row += TX.w[kx] * TEXEL;                                             \
+            }                                                                        \
+            plane += TY.w[ky] * row;                                                 \
+        }                                                                            \
+        ACC += TZ.w[kz] * plane;                                                     \
+    }
+
+// The sampled value of an integer sum: (acc / 255) * 2^-(bits * dims). acc / 255 lies at least
+// 2^-32 (relative) from any f32 rounding boundary (its denominator is 255, acc < 2^32); the
+// product with the rounded reciprocal of 255 is within 2^-52, and the power-of-two scale is
+// exact, so the f32 result is the exactly rounded value.
+vec4 integer_value(uvec4 acc) {
+    uint bits = uint(SUBTEXEL_BITS) * uint(FILTER != FILTER_NEAREST);
+    double scale = 1.0lf / double(1u << (bits * uint(DIMS == 3 ? 3 : 2)));
+    dvec4 num = DIMS == 3 ? dvec4(acc) : dvec4(ivec4(acc));
+    precise dvec4 q = num * (1.0lf / 255.0lf);
+    return vec4(q * scale);
+}
+
+// The z taps of a 2D texture: one tap, index 0, weight 1.
+Taps flat_taps() {
+    Taps t;
+    t.idx = ivec4(0, -1, -1, -1);
+    t.w = vec4(1.0, 0.0, 0.0, 0.0);
+    t.k = ivec4(1, 0, 0, 0);
+    t.first = 0.0lf;
+    return t;
+}
+
+bool non_finite(vec3 c) {
+    bool bad = any(isnan(c.xy)) || any(isinf(c.xy));
+    if (DIMS == 3) bad = bad || isnan(c.z) || isinf(c.z);
+    return bad;
+}
+
 vec4 sample_finite(vec3 c);
 
 // Samples at normalised coordinate c (2D: c.z unused). Non-finite coordinates return
 // transparent black; they are sampled at 0 first, so no branch diverges around the fetches.
 vec4 sample_texture(vec3 c) {
-    bool bad = any(isnan(c.xy)) || any(isinf(c.xy));
-    if (DIMS == 3) bad = bad || isnan(c.z) || isinf(c.z);
+    bool bad = non_finite(c);
     vec4 v = sample_finite(bad ? vec3(0.0) : c);
     return bad ? vec4(0.0) : v;
 }
@@ -228,55 +294,120 @@ vec4 sample_finite(vec3 c) {
     uvec3 n = TEX_SIZE;
     Taps tx = axis_taps(c.x, n.x, uint(WRAP_U), false);
     Taps ty = axis_taps(c.y, n.y, uint(WRAP_V), uint(ORIGIN) == 1u);
-    Taps tz;
-    tz.idx = ivec4(0, -1, -1, -1);
-    tz.w = vec4(1.0, 0.0, 0.0, 0.0);
-    tz.k = ivec4(1, 0, 0, 0);
+    Taps tz = flat_taps();
     if (DIMS == 3) {
         tz = axis_taps(c.z, n.z, uint(WRAP_W), false);
     }
     if (INTEGER_PATH) {
-        // Exact integer sums: at most 255 * 2^(DIMS*8) (2D bicubic 1.6 times that, signed),
-        // below 2^31 in 2D and 2^32 in 3D.
         uvec4 b = border_unorm8();
-        uvec4 acc = uvec4(0u);
-        for (int kz = 0; kz < TAPS_Z; ++kz) {
-            ivec4 plane = ivec4(0);
-            for (int ky = 0; ky < TAPS; ++ky) {
-                ivec4 row = ivec4(0);
-                for (int kx = 0; kx < TAPS; ++kx) {
-                    row += tx.k[kx] * ivec4(tap_unorm8(tx.idx[kx], ty.idx[ky], tz.idx[kz], b));
-                }
-                plane += ty.k[ky] * row;
-            }
-            // Signed only in 2D bicubic, where TAPS_Z = 1 and k = 1: the bit pattern carries.
-            acc += uint(tz.k[kz]) * uvec4(plane);
-        }
-        uint bits = uint(SUBTEXEL_BITS) * uint(FILTER != FILTER_NEAREST);
-        double scale = 1.0lf / double(1u << (bits * uint(DIMS == 3 ? 3 : 2)));
-        // value = (acc / 255) * 2^-(bits * dims). acc / 255 lies at least 2^-32 (relative)
-        // from any f32 rounding boundary (its denominator is 255, acc < 2^32); the product with
-        // the rounded reciprocal of 255 is within 2^-52, and the power-of-two scale is exact,
-        // so the f32 result is the exactly rounded value.
-        dvec4 num = DIMS == 3 ? dvec4(acc) : dvec4(ivec4(acc));
-        precise dvec4 q = num * (1.0lf / 255.0lf);
-        return vec4(q * scale);
+        uvec4 acc;
+        SUM_INTEGER(acc, tx, ty, tz, tap_unorm8(tx.idx[kx], ty.idx[ky], tz.idx[kz], b));
+        return integer_value(acc);
     }
-    // f32 filtering; contraction to fused multiply-adds only lowers the error, which
-    // f32_filter_error (src/reference/sampler.rs) bounds for separate roundings.
     vec4 border = border_texel();
-    vec4 acc = vec4(0.0);
-    for (int kz = 0; kz < TAPS_Z; ++kz) {
-        vec4 plane = vec4(0.0);
-        for (int ky = 0; ky < TAPS; ++ky) {
-            vec4 row = vec4(0.0);
-            for (int kx = 0; kx < TAPS; ++kx) {
-                row += tx.w[kx] * tap_texel(tx.idx[kx], ty.idx[ky], tz.idx[kz], border);
-            }
-            plane += ty.w[ky] * row;
-        }
-        acc += tz.w[kz] * plane;
-    }
+    vec4 acc;
+    SUM_F32(acc, tx, ty, tz, tap_texel(tx.idx[kx], ty.idx[ky], tz.idx[kz], border));
     return acc;
 }
+
+#ifdef GRID_BLOCKS
+// Grid blocks: BLOCK_N samples (2x2, in 3D 2x2x2) every pair of which lies within one texel
+// per axis (the host checks it), so each sample's first tap is the block's lowest or one more.
+// The block fetches its 3x3 (3x3x3) texels once, each index wrapped once, and gives each
+// sample its 2x2 (2x2x2) by selects. Positions, weights and sums are sample_finite's, so the
+// results are identical. Filters with 2 taps per axis only (linear, hermite).
+#define BLOCK_N (DIMS == 3 ? 8 : 4)
+#define FOOT_Z (DIMS == 3 ? 3 : 1)
+
+// The footprint, border taps already replaced (unorm8 codes as exact floats on the integer
+// path); 2D fills z = 0 only.
+struct Footprint {
+    vec4 t[3][3][3];
+};
+
+// Entry k (0 or 1, a constant) of a sample's taps at offset o (0 or 1) in a footprint axis.
+#define PICK(o, k, a, b, c) ((k) == 0 ? ((o) == 0 ? (a) : (b)) : ((o) == 0 ? (b) : (c)))
+
+// One sample of the block: its taps and the footprint's lowest first taps m.
+vec4 block_sample(Taps tx, Taps ty, Taps tz, dvec3 m, Footprint f) {
+    int ox = clamp(int(tx.first - m.x), 0, 1);
+    int oy = clamp(int(ty.first - m.y), 0, 1);
+    int oz = clamp(int(tz.first - m.z), 0, 1);
+    // Selects on values (an index computed at run time would put the arrays in memory).
+    vec4 t[2][2][2];
+    [[unroll]] for (int kz = 0; kz < TAPS_Z; ++kz) {
+        vec4 pz[3][3];
+        [[unroll]] for (int y = 0; y < 3; ++y) {
+            [[unroll]] for (int x = 0; x < 3; ++x) {
+                pz[y][x] = DIMS == 3 ? PICK(oz, kz, f.t[0][y][x], f.t[1][y][x], f.t[2][y][x])
+                                     : f.t[0][y][x];
+            }
+        }
+        [[unroll]] for (int ky = 0; ky < 2; ++ky) {
+            vec4 r[3];
+            [[unroll]] for (int x = 0; x < 3; ++x) {
+                r[x] = PICK(oy, ky, pz[0][x], pz[1][x], pz[2][x]);
+            }
+            [[unroll]] for (int kx = 0; kx < 2; ++kx) {
+                t[kz][ky][kx] = PICK(ox, kx, r[0], r[1], r[2]);
+            }
+        }
+    }
+    if (INTEGER_PATH) {
+        uvec4 acc;
+        SUM_INTEGER(acc, tx, ty, tz, uvec4(t[kz][ky][kx]));
+        return integer_value(acc);
+    }
+    vec4 acc;
+    SUM_F32(acc, tx, ty, tz, t[kz][ky][kx]);
+    return acc;
+}
+
+// Samples the block at normalised coordinates c into v.
+void sample_block(vec3 c[BLOCK_N], out vec4 v[BLOCK_N]) {
+    uvec3 n = TEX_SIZE;
+    Taps tx[BLOCK_N];
+    Taps ty[BLOCK_N];
+    Taps tz[BLOCK_N];
+    bool bad[BLOCK_N];
+    // The lowest first taps over the finite samples (far above any tap when there is none).
+    const double NONE = 4.0lf * POSITION_LIMIT;
+    dvec3 m = dvec3(NONE);
+    [[unroll]] for (int s = 0; s < BLOCK_N; ++s) {
+        bad[s] = non_finite(c[s]);
+        vec3 cs = bad[s] ? vec3(0.0) : c[s];
+        tx[s] = axis_taps(cs.x, n.x, uint(WRAP_U), false);
+        ty[s] = axis_taps(cs.y, n.y, uint(WRAP_V), uint(ORIGIN) == 1u);
+        tz[s] = flat_taps();
+        if (DIMS == 3) {
+            tz[s] = axis_taps(cs.z, n.z, uint(WRAP_W), false);
+        }
+        dvec3 first = dvec3(tx[s].first, ty[s].first, tz[s].first);
+        m = bad[s] ? m : min(m, first);
+    }
+    m = m.x == NONE ? dvec3(0.0lf) : m;
+    ivec4 ix = wrap_taps(m.x, 3, n.x, uint(WRAP_U));
+    ivec4 iy = wrap_taps(m.y, 3, n.y, uint(WRAP_V));
+    ivec4 iz = ivec4(0);
+    if (DIMS == 3) {
+        iz = wrap_taps(m.z, 3, n.z, uint(WRAP_W));
+    }
+    vec4 border = INTEGER_PATH ? vec4(border_unorm8()) : border_texel();
+    Footprint f;
+    [[unroll]] for (int z = 0; z < FOOT_Z; ++z) {
+        [[unroll]] for (int y = 0; y < 3; ++y) {
+            [[unroll]] for (int x = 0; x < 3; ++x) {
+                ivec3 i = ivec3(ix[x], iy[y], iz[z]);
+                ivec3 at = max(i, ivec3(0));
+                vec4 t = INTEGER_PATH ? vec4(fetch_unorm8(at)) : fetch_texel(at);
+                f.t[z][y][x] = any(lessThan(i, ivec3(0))) ? border : t;
+            }
+        }
+    }
+    [[unroll]] for (int s = 0; s < BLOCK_N; ++s) {
+        vec4 r = block_sample(tx[s], ty[s], tz[s], m, f);
+        v[s] = bad[s] ? vec4(0.0) : r;
+    }
+}
+#endif
 #endif

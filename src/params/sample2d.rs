@@ -22,7 +22,7 @@ pub const MODE_GRID: u32 = 1;
 /// 2D sampling parameters, 112 bytes of push constants.
 ///
 /// GLSL mirror (`shaders/sample2d.comp`): `Sampler smp; uvec2 size; uint format, count;
-/// uint mode, grid_width, grid_base, pad0; vec2 grid_origin, grid_dx, grid_dy, pad1;`.
+/// uint mode, grid_width, grid_base, grid_rows; vec2 grid_origin, grid_dx, grid_dy, pad1;`.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq, Pod, Zeroable)]
 pub struct Sample2dParams {
@@ -41,8 +41,8 @@ pub struct Sample2dParams {
     /// Grid mode: this dispatch's first output row (outputs larger than one storage buffer
     /// are split into several dispatches of whole rows).
     pub grid_base: u32,
-    /// Padding, kept 0.
-    pub pad0: u32,
+    /// Grid mode: the number of rows in this dispatch (read by the grid-block path).
+    pub grid_rows: u32,
     /// uv at output position (0, 0) (the top-left corner of pixel 0).
     pub grid_origin: [f32; 2],
     /// uv step per output pixel along x.

@@ -19,7 +19,7 @@ pub const MODE_GRID: u32 = 1;
 /// Volume sampling parameters, 128 bytes of push constants.
 ///
 /// GLSL mirror (`shaders/volume.comp`): `Sampler smp; uvec3 size; uint format; uint count, mode,
-/// grid_base, pad0; uvec3 grid_size; uint pad1; vec3 grid_origin; float pad2; vec3 grid_step;
+/// grid_base, grid_slices; uvec3 grid_size; uint pad1; vec3 grid_origin; float pad2; vec3 grid_step;
 /// float pad3;`.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq, Pod, Zeroable)]
@@ -36,8 +36,8 @@ pub struct VolumeParams {
     pub mode: u32,
     /// Grid mode: this dispatch's first output slice (large grids are split by slices).
     pub grid_base: u32,
-    /// Padding, kept 0.
-    pub pad0: u32,
+    /// Grid mode: the number of slices in this dispatch (read by the grid-block path).
+    pub grid_slices: u32,
     /// Grid mode: output size.
     pub grid_size: [u32; 3],
     /// Padding, kept 0.

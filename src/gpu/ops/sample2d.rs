@@ -13,6 +13,7 @@ use crate::gpu::{Binding, Buffer, BufferDesc, Gpu, Image, ImageDesc, ImageDim};
 use crate::params::sample2d::{Sample2dParams, MODE_GRID, MODE_POINTS};
 use crate::params::sampler::{
     predefined_border_name, Filter, SamplerParams, Wrap, CONVENTION_CENTER, ORIGIN_UPPER_LEFT,
+    POSITION_LIMIT,
 };
 use crate::texture::{srgb_decode_table, Format, Texture2D};
 
@@ -270,6 +271,40 @@ struct Chunk {
     groups: [u32; 3],
 }
 
+/// Whether the GLSL sampler's grid blocks serve `coords` on a `size` texture: 2x2 output
+/// pixels per invocation sharing a 3x3 texel footprint (a third fewer texel reads per sample
+/// than separate 2x2s). They need 2-tap filters and every pair of pixels in a block within one
+/// texel per axis, checked here in f64 with bounds on the shader's f32 coordinate rounding.
+pub fn grid_blocks_fit(params: &SamplerParams, size: [u32; 2], coords: &Coords) -> bool {
+    let Coords::Grid {
+        width,
+        height,
+        transform: [o, dx, dy],
+    } = coords
+    else {
+        return false;
+    };
+    if !matches!(params.filter(), Ok(Filter::Linear | Filter::Hermite)) {
+        return false;
+    }
+    // Pixel centres px + 0.5 exact in f32.
+    if *width >= 1 << 22 || *height >= 1 << 22 {
+        return false;
+    }
+    let (fx, fy) = (*width as f64 - 0.5, *height as f64 - 0.5);
+    (0..2).all(|a| {
+        let n = size[a] as f64;
+        let (o, dx, dy) = (o[a] as f64, dx[a] as f64, dy[a] as f64);
+        // |uv| bound and the error of its three f32 roundings (2^-24 relative each).
+        let mag = o.abs() + dx.abs() * fx + dy.abs() * fy;
+        let err = 4.0 * mag * (f32::EPSILON as f64 / 2.0);
+        // Spread of a block's texel positions (its pixels differ by dx, dy, dx +- dy), plus
+        // both ends' rounding and slack for the f64 position arithmetic.
+        let spread = (dx.abs() + dy.abs()) * n + 2.0 * err * n + 4.0 * mag * n * f64::EPSILON;
+        mag.is_finite() && mag * n < POSITION_LIMIT / 4.0 && spread * (1.0 + 1e-9) + 1e-9 <= 1.0
+    })
+}
+
 /// Prepares sampling `tex` with `params` at `coords` on `backend`, storing `output`.
 pub fn prepare<'t>(
     gpu: &Gpu,
@@ -279,7 +314,34 @@ pub fn prepare<'t>(
     backend: Backend,
     output: Output,
 ) -> Result<Prepared<'t>> {
+    prepare_with(gpu, tex, params, coords, backend, output, true)
+}
+
+/// [`prepare`], with the GLSL sampler's grid blocks ([`grid_blocks_fit`]) allowed or not
+/// (tests compare both paths).
+pub fn prepare_with<'t>(
+    gpu: &Gpu,
+    tex: &'t GpuTexture2D,
+    params: &SamplerParams,
+    coords: &Coords,
+    backend: Backend,
+    output: Output,
+    allow_blocks: bool,
+) -> Result<Prepared<'t>> {
+    // One binding holds max_storage_buffer_range / (bytes per result) results.
+    let per_chunk = ((gpu.info().max_storage_buffer_range as u64 / output.bytes()) as usize)
+        .min(1 << 22)
+        .max(LOCAL_SIZE as usize);
     params.validate(2)?;
+    // Grid blocks need two whole rows per dispatch.
+    let two_rows = match coords {
+        Coords::Grid { width, .. } => per_chunk / (*width as usize).max(1) >= 2,
+        Coords::Points(_) => false,
+    };
+    let blocks = two_rows
+        && allow_blocks
+        && matches!(backend, Backend::Glsl | Backend::GlslGeneric)
+        && grid_blocks_fit(params, tex.size, coords);
     let count = coords.count();
     ensure!(count > 0, "nothing to sample: no points");
     ensure!(
@@ -299,6 +361,9 @@ pub fn prepare<'t>(
         _ => SAMPLES_PER_INVOCATION,
     };
     defines.push(("SPI", spi.to_string()));
+    if blocks {
+        defines.push(("GRID_BLOCKS", "1".to_string()));
+    }
     if output == Output::Unorm8 {
         defines.push(("OUT_UNORM8", "1".to_string()));
     }
@@ -336,10 +401,6 @@ pub fn prepare<'t>(
             (gpu.kernel("sample2d_driver", &defines)?, Some(smp))
         }
     };
-    // One binding holds max_storage_buffer_range / (bytes per result) results.
-    let per_chunk = ((gpu.info().max_storage_buffer_range as u64 / output.bytes()) as usize)
-        .min(1 << 22)
-        .max(LOCAL_SIZE as usize);
     let per_group = (LOCAL_SIZE * spi) as usize;
     let max_groups = gpu.info().max_compute_work_group_count;
     let mut chunks = Vec::new();
@@ -380,10 +441,22 @@ pub fn prepare<'t>(
             height,
             transform,
         } => {
-            // Whole rows per dispatch: one workgroup row per output row.
+            // Whole rows per dispatch: one workgroup row per output row (grid blocks: per
+            // row pair, so dispatches hold whole pairs).
+            let (per_group, rows_per_group) = if blocks {
+                (LOCAL_SIZE as usize * 2, 2)
+            } else {
+                (per_group, 1)
+            };
             let rows_per_chunk = (per_chunk / *width as usize)
                 .max(1)
-                .min(max_groups[1].max(1) as usize) as u32;
+                .min(max_groups[1].max(1) as usize * rows_per_group)
+                as u32;
+            let rows_per_chunk = if blocks {
+                (rows_per_chunk & !1).max(2)
+            } else {
+                rows_per_chunk
+            };
             let gx = (*width as usize).div_ceil(per_group) as u32;
             ensure!(
                 gx <= max_groups[0],
@@ -402,6 +475,7 @@ pub fn prepare<'t>(
                     mode: MODE_GRID,
                     grid_width: *width,
                     grid_base: row,
+                    grid_rows: rows,
                     grid_origin: transform[0],
                     grid_dx: transform[1],
                     grid_dy: transform[2],
@@ -414,7 +488,7 @@ pub fn prepare<'t>(
                         "sample2d results",
                         n * output.bytes(),
                     ))?,
-                    groups: [gx, rows, 1],
+                    groups: [gx, rows.div_ceil(rows_per_group as u32), 1],
                 });
                 row += rows;
             }

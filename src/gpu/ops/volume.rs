@@ -9,7 +9,7 @@ use ash::vk;
 
 use super::sample2d::{vk_format, vk_sampler_info, Output};
 use crate::gpu::{Binding, Buffer, BufferDesc, Gpu, Image, ImageDesc, ImageDim, Kernel, Sampler};
-use crate::params::sampler::SamplerParams;
+use crate::params::sampler::{Filter, SamplerParams, POSITION_LIMIT};
 use crate::params::volume::{VolumeGrid, VolumeParams, MODE_GRID, MODE_POINTS};
 use crate::texture::{Format, Volume};
 
@@ -117,6 +117,53 @@ fn out_bytes(output: Output) -> u64 {
     }
 }
 
+/// Whether the GLSL sampler's grid blocks serve `coords` on a `size` volume: 2x2x2 output
+/// voxels per invocation sharing a 3x3x3 texel footprint (27 reads for 8 samples instead of
+/// 64). They need 2-tap filters and neighbouring voxels within one texel per axis.
+pub fn grid_blocks_fit(params: &SamplerParams, size: [u32; 3], coords: &Coords) -> bool {
+    let Coords::Grid(g) = coords else {
+        return false;
+    };
+    matches!(params.filter(), Ok(Filter::Linear | Filter::Hermite))
+        && (0..3).all(|a| axis_fits(g.origin[a], g.step[a], g.size[a], size[a]))
+}
+
+/// One grid axis, `s = origin + step * (p + 0.5)` in f32 on `n` texels: whether neighbouring
+/// samples' texel positions lie within one texel, checked in f64 with bounds on the f32
+/// rounding (none where every value lies exactly on the grid of the step's lowest bit).
+fn axis_fits(origin: f32, step: f32, count: u32, n: u32) -> bool {
+    if count >= 1 << 22 || !origin.is_finite() || !step.is_finite() {
+        return false;
+    }
+    if step == 0.0 || count == 1 {
+        return true;
+    }
+    let (o, st, n) = (origin as f64, step as f64, n as f64);
+    let mag = o.abs() + st.abs() * (count as f64 - 0.5);
+    if mag * n >= POSITION_LIMIT / 4.0 {
+        return false;
+    }
+    // Lowest set bit of |step| (normal numbers), halved: p + 0.5 is a multiple of 0.5.
+    let bits = step.to_bits();
+    let e = ((bits >> 23) & 0xff) as i32;
+    let exact = e > 0 && {
+        let m = (bits & 0x7f_ffff) | 0x80_0000;
+        let q = 2f64.powi(e - 150 + m.trailing_zeros() as i32 - 1);
+        // Every product, the origin and the sum multiples of q below 2^24 q: exact in f32;
+        // positions (f64) multiples of q below 2^52 q: exact too.
+        q <= 0.5
+            && (o / q).fract() == 0.0
+            && mag < 16_777_216.0 * q
+            && (mag + 1.0) * n < 2f64.powi(52) * q
+    };
+    if exact {
+        return st.abs() * n <= 1.0;
+    }
+    let err = 3.0 * mag * (f32::EPSILON as f64 / 2.0);
+    let spread = st.abs() * n + 2.0 * err * n + 4.0 * mag * n * f64::EPSILON;
+    spread * (1.0 + 1e-9) + 1e-9 <= 1.0
+}
+
 /// Prepares sampling `vol` with `params` at `coords` on `backend`, storing `output`.
 pub fn prepare<'v>(
     gpu: &Gpu,
@@ -126,7 +173,33 @@ pub fn prepare<'v>(
     backend: Backend,
     output: Output,
 ) -> Result<Prepared<'v>> {
+    prepare_with(gpu, vol, params, coords, backend, output, true)
+}
+
+/// [`prepare`], with the GLSL sampler's grid blocks ([`grid_blocks_fit`]) allowed or not
+/// (tests compare both paths).
+pub fn prepare_with<'v>(
+    gpu: &Gpu,
+    vol: &'v GpuVolume,
+    params: &SamplerParams,
+    coords: &Coords,
+    backend: Backend,
+    output: Output,
+    allow_blocks: bool,
+) -> Result<Prepared<'v>> {
     params.validate(3)?;
+    let per_chunk = ((gpu.info().max_storage_buffer_range as u64 / out_bytes(output)) as usize)
+        .min(1 << 22)
+        .max(LOCAL_SIZE as usize);
+    // Grid blocks need two whole slices per dispatch.
+    let two_slices = match coords {
+        Coords::Grid(g) => per_chunk / (g.size[0] as usize * g.size[1] as usize).max(1) >= 2,
+        Coords::Points(_) => false,
+    };
+    let blocks = two_slices
+        && allow_blocks
+        && matches!(backend, Backend::Glsl | Backend::GlslGeneric)
+        && grid_blocks_fit(params, vol.size, coords);
     let count = coords.count();
     ensure!(count > 0, "nothing to sample: no points");
     ensure!(
@@ -145,6 +218,9 @@ pub fn prepare<'v>(
         vec![("MODE", mode.to_string()), ("SPI", spi.to_string())];
     if output == Output::Unorm8 {
         defines.push(("OUT_UNORM8", "1".to_string()));
+    }
+    if blocks {
+        defines.push(("GRID_BLOCKS", "1".to_string()));
     }
     let sampler_defines = params.defines(3);
     let (kernel, sampler) = match backend {
@@ -166,9 +242,6 @@ pub fn prepare<'v>(
             (gpu.kernel("volume_driver", &defines)?, Some(smp))
         }
     };
-    let per_chunk = ((gpu.info().max_storage_buffer_range as u64 / out_bytes(output)) as usize)
-        .min(1 << 22)
-        .max(LOCAL_SIZE as usize);
     let per_group = (LOCAL_SIZE * spi) as usize;
     let max_groups = gpu.info().max_compute_work_group_count;
     let base = VolumeParams {
@@ -215,6 +288,12 @@ pub fn prepare<'v>(
         }
         Coords::Grid(g) => {
             let plane = g.size[0] as usize * g.size[1] as usize;
+            // Grid blocks: 2x2x2 voxels per invocation, so whole slice pairs per dispatch.
+            let (per_group, step) = if blocks {
+                (LOCAL_SIZE as usize * 2, 2)
+            } else {
+                (per_group, 1)
+            };
             let gx = (g.size[0] as usize).div_ceil(per_group) as u32;
             ensure!(
                 gx <= max_groups[0] && g.size[1] <= max_groups[1],
@@ -225,7 +304,13 @@ pub fn prepare<'v>(
             );
             let slices_per_chunk = (per_chunk / plane.max(1))
                 .max(1)
-                .min(max_groups[2].max(1) as usize) as u32;
+                .min(max_groups[2].max(1) as usize * step as usize)
+                as u32;
+            let slices_per_chunk = if blocks {
+                slices_per_chunk & !1
+            } else {
+                slices_per_chunk
+            };
             let mut z = 0u32;
             while z < g.size[2] {
                 let slices = slices_per_chunk.min(g.size[2] - z);
@@ -234,6 +319,7 @@ pub fn prepare<'v>(
                     params: VolumeParams {
                         count: n as u32,
                         grid_base: z,
+                        grid_slices: slices,
                         grid_size: g.size,
                         grid_origin: g.origin,
                         grid_step: g.step,
@@ -241,7 +327,7 @@ pub fn prepare<'v>(
                     },
                     points: None,
                     results: results(n)?,
-                    groups: [gx, g.size[1], slices],
+                    groups: [gx, g.size[1].div_ceil(step), slices.div_ceil(step)],
                 });
                 z += slices;
             }
