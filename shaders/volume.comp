@@ -90,18 +90,21 @@ void main() {
     uvec3 p0 = uvec3((gl_WorkGroupID.x * uint(LOCAL_SIZE) + gl_LocalInvocationIndex) * 2u,
                      gl_WorkGroupID.y * 2u, gl_WorkGroupID.z * 2u);
     uvec3 last = uvec3(pc.grid_size.xy, pc.grid_slices) - 1u;
-    vec3 c[8];
+    uvec3 lo = min(p0, last);
+    uvec3 hi = min(p0 + 1u, last);
     uint idx[8];
     bool live[8];
     [[unroll]] for (uint s = 0u; s < 8u; ++s) {
-        uvec3 p = p0 + uvec3(s & 1u, (s >> 1u) & 1u, s >> 2u);
+        uvec3 q = uvec3(s & 1u, (s >> 1u) & 1u, s >> 2u);
+        uvec3 p = p0 + q;
         live[s] = all(lessThanEqual(p, last));
         p = min(p, last);
         idx[s] = (p.z * pc.grid_size.y + p.y) * pc.grid_size.x + p.x;
-        c[s] = grid_coord(uvec3(p.xy, p.z + pc.grid_base));
     }
+    // grid_coord works per axis: the block's coordinates are those of lo and hi.
+    uvec3 base = uvec3(0u, 0u, pc.grid_base);
     vec4 v[8];
-    sample_block(c, v);
+    sample_block_axes(grid_coord(lo + base), grid_coord(hi + base), v);
     [[unroll]] for (uint s = 0u; s < 8u; ++s) {
         if (live[s]) {
             STORE(idx[s], v[s]);

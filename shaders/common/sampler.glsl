@@ -318,6 +318,8 @@ vec4 sample_finite(vec3 c) {
 // results are identical. Filters with 2 taps per axis only (linear, hermite).
 #define BLOCK_N (DIMS == 3 ? 8 : 4)
 #define FOOT_Z (DIMS == 3 ? 3 : 1)
+// Above any first tap: no finite sample yet.
+const double BLOCK_NONE = 4.0lf * POSITION_LIMIT;
 
 // The footprint, border taps already replaced (unorm8 codes as exact floats on the integer
 // path); 2D fills z = 0 only.
@@ -363,29 +365,10 @@ vec4 block_sample(Taps tx, Taps ty, Taps tz, dvec3 m, Footprint f) {
     return acc;
 }
 
-// Samples the block at normalised coordinates c into v.
-void sample_block(vec3 c[BLOCK_N], out vec4 v[BLOCK_N]) {
+// The block's footprint: the lowest first taps m (over finite samples) and the texels.
+Footprint block_footprint(inout dvec3 m) {
     uvec3 n = TEX_SIZE;
-    Taps tx[BLOCK_N];
-    Taps ty[BLOCK_N];
-    Taps tz[BLOCK_N];
-    bool bad[BLOCK_N];
-    // The lowest first taps over the finite samples (far above any tap when there is none).
-    const double NONE = 4.0lf * POSITION_LIMIT;
-    dvec3 m = dvec3(NONE);
-    [[unroll]] for (int s = 0; s < BLOCK_N; ++s) {
-        bad[s] = non_finite(c[s]);
-        vec3 cs = bad[s] ? vec3(0.0) : c[s];
-        tx[s] = axis_taps(cs.x, n.x, uint(WRAP_U), false);
-        ty[s] = axis_taps(cs.y, n.y, uint(WRAP_V), uint(ORIGIN) == 1u);
-        tz[s] = flat_taps();
-        if (DIMS == 3) {
-            tz[s] = axis_taps(cs.z, n.z, uint(WRAP_W), false);
-        }
-        dvec3 first = dvec3(tx[s].first, ty[s].first, tz[s].first);
-        m = bad[s] ? m : min(m, first);
-    }
-    m = m.x == NONE ? dvec3(0.0lf) : m;
+    m = m.x == BLOCK_NONE ? dvec3(0.0lf) : m;
     ivec4 ix = wrap_taps(m.x, 3, n.x, uint(WRAP_U));
     ivec4 iy = wrap_taps(m.y, 3, n.y, uint(WRAP_V));
     ivec4 iz = ivec4(0);
@@ -404,10 +387,70 @@ void sample_block(vec3 c[BLOCK_N], out vec4 v[BLOCK_N]) {
             }
         }
     }
+    return f;
+}
+
+// Samples the block at normalised coordinates c into v.
+void sample_block(vec3 c[BLOCK_N], out vec4 v[BLOCK_N]) {
+    uvec3 n = TEX_SIZE;
+    Taps tx[BLOCK_N];
+    Taps ty[BLOCK_N];
+    Taps tz[BLOCK_N];
+    bool bad[BLOCK_N];
+    dvec3 m = dvec3(BLOCK_NONE);
+    [[unroll]] for (int s = 0; s < BLOCK_N; ++s) {
+        bad[s] = non_finite(c[s]);
+        vec3 cs = bad[s] ? vec3(0.0) : c[s];
+        tx[s] = axis_taps(cs.x, n.x, uint(WRAP_U), false);
+        ty[s] = axis_taps(cs.y, n.y, uint(WRAP_V), uint(ORIGIN) == 1u);
+        tz[s] = flat_taps();
+        if (DIMS == 3) {
+            tz[s] = axis_taps(cs.z, n.z, uint(WRAP_W), false);
+        }
+        dvec3 first = dvec3(tx[s].first, ty[s].first, tz[s].first);
+        m = bad[s] ? m : min(m, first);
+    }
+    Footprint f = block_footprint(m);
     [[unroll]] for (int s = 0; s < BLOCK_N; ++s) {
         vec4 r = block_sample(tx[s], ty[s], tz[s], m, f);
         v[s] = bad[s] ? vec4(0.0) : r;
     }
 }
+
+#if DIMS == 3
+// An axis-aligned 3D block: sample s lies at (lo or hi).x by bit 0, .y by bit 1, .z by bit 2,
+// so each axis computes its taps twice, not eight times (the same taps: sample_block's
+// results).
+void sample_block_axes(vec3 lo, vec3 hi, out vec4 v[8]) {
+    uvec3 n = TEX_SIZE;
+    Taps tx[2];
+    Taps ty[2];
+    Taps tz[2];
+    bvec3 bad[2];
+    dvec3 m = dvec3(BLOCK_NONE);
+    [[unroll]] for (int h = 0; h < 2; ++h) {
+        vec3 c = h == 0 ? lo : hi;
+        bad[h] = bvec3(isnan(c.x) || isinf(c.x), isnan(c.y) || isinf(c.y),
+                       isnan(c.z) || isinf(c.z));
+        tx[h] = axis_taps(bad[h].x ? 0.0 : c.x, n.x, uint(WRAP_U), false);
+        ty[h] = axis_taps(bad[h].y ? 0.0 : c.y, n.y, uint(WRAP_V), uint(ORIGIN) == 1u);
+        tz[h] = axis_taps(bad[h].z ? 0.0 : c.z, n.z, uint(WRAP_W), false);
+        dvec3 first = dvec3(tx[h].first, ty[h].first, tz[h].first);
+        m = dvec3(bad[h].x ? m.x : min(m.x, first.x), bad[h].y ? m.y : min(m.y, first.y),
+                  bad[h].z ? m.z : min(m.z, first.z));
+    }
+    // An axis with no finite value: every sample is non-finite; any footprint serves.
+    m = dvec3(m.x == BLOCK_NONE ? 0.0lf : m.x, m.y == BLOCK_NONE ? 0.0lf : m.y,
+              m.z == BLOCK_NONE ? 0.0lf : m.z);
+    Footprint f = block_footprint(m);
+    [[unroll]] for (int s = 0; s < 8; ++s) {
+        int hx = s & 1;
+        int hy = (s >> 1) & 1;
+        int hz = s >> 2;
+        vec4 r = block_sample(tx[hx], ty[hy], tz[hz], m, f);
+        v[s] = bad[hx].x || bad[hy].y || bad[hz].z ? vec4(0.0) : r;
+    }
+}
+#endif
 #endif
 #endif
