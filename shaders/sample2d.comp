@@ -123,9 +123,11 @@ void main() {
     // column or row (the footprint holds) and skip the store.
     uint col0 = (gl_WorkGroupID.x * uint(LOCAL_SIZE) + gl_LocalInvocationIndex) * 2u;
     uint row0 = gl_WorkGroupID.y * 2u;
-    vec3 c[4];
     uint idx[4];
     bool live[4];
+    uvec2 lo = uvec2(min(col0, pc.grid_width - 1u), min(row0, pc.grid_rows - 1u));
+    uvec2 hi = uvec2(min(col0 + 1u, pc.grid_width - 1u), min(row0 + 1u, pc.grid_rows - 1u));
+    vec3 c[4];
     [[unroll]] for (uint s = 0u; s < 4u; ++s) {
         uint col = col0 + (s & 1u);
         uint row = row0 + (s >> 1u);
@@ -136,7 +138,14 @@ void main() {
         c[s] = vec3(grid_coord(col, row + pc.grid_base), 0.0);
     }
     vec4 v[4];
+#ifdef GRID_AXIS_ALIGNED
+    // dx.y = dy.x = 0 (the host checks): u depends on the column only, v on the row only
+    // (the other term adds a zero), so the diagonal's coordinates serve the block.
+    sample_block_axes(vec3(grid_coord(lo.x, lo.y + pc.grid_base), 0.0),
+                      vec3(grid_coord(hi.x, hi.y + pc.grid_base), 0.0), v);
+#else
     sample_block(c, v);
+#endif
     [[unroll]] for (uint s = 0u; s < 4u; ++s) {
         if (live[s]) {
             STORE(idx[s], v[s]);

@@ -290,6 +290,20 @@ fn grid_blocks_match_per_pixel_bit_for_bit() {
             [200, 163],
             view(-3.0, [1000.25, -250.5], 5.0),
         ),
+        // Axis-aligned, lower-left origin (the per-axis taps path).
+        (
+            [45, 29],
+            Format::Rgba8,
+            SamplerParams {
+                filter: Filter::Hermite as u32,
+                subtexel_bits: 6,
+                origin: Origin::LowerLeft as u32,
+                border: [1.0, 0.0, 0.5, 1.0],
+                ..linear(Wrap::ClampToBorder)
+            },
+            [133, 71],
+            view(0.8, [0.1, -0.05], 0.0),
+        ),
     ];
     for (i, (size, format, params, out, t)) in cases.into_iter().enumerate() {
         let tex = Texture2D::random(size[0], size[1], format, 100 + i as u64).unwrap();

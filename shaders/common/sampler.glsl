@@ -417,11 +417,10 @@ void sample_block(vec3 c[BLOCK_N], out vec4 v[BLOCK_N]) {
     }
 }
 
-#if DIMS == 3
-// An axis-aligned 3D block: sample s lies at (lo or hi).x by bit 0, .y by bit 1, .z by bit 2,
-// so each axis computes its taps twice, not eight times (the same taps: sample_block's
+// An axis-aligned block: sample s lies at (lo or hi).x by bit 0, .y by bit 1, .z by bit 2 (3D),
+// so each axis computes its taps twice, not once a sample (the same taps: sample_block's
 // results).
-void sample_block_axes(vec3 lo, vec3 hi, out vec4 v[8]) {
+void sample_block_axes(vec3 lo, vec3 hi, out vec4 v[BLOCK_N]) {
     uvec3 n = TEX_SIZE;
     Taps tx[2];
     Taps ty[2];
@@ -431,10 +430,13 @@ void sample_block_axes(vec3 lo, vec3 hi, out vec4 v[8]) {
     [[unroll]] for (int h = 0; h < 2; ++h) {
         vec3 c = h == 0 ? lo : hi;
         bad[h] = bvec3(isnan(c.x) || isinf(c.x), isnan(c.y) || isinf(c.y),
-                       isnan(c.z) || isinf(c.z));
+                       DIMS == 3 && (isnan(c.z) || isinf(c.z)));
         tx[h] = axis_taps(bad[h].x ? 0.0 : c.x, n.x, uint(WRAP_U), false);
         ty[h] = axis_taps(bad[h].y ? 0.0 : c.y, n.y, uint(WRAP_V), uint(ORIGIN) == 1u);
-        tz[h] = axis_taps(bad[h].z ? 0.0 : c.z, n.z, uint(WRAP_W), false);
+        tz[h] = flat_taps();
+        if (DIMS == 3) {
+            tz[h] = axis_taps(bad[h].z ? 0.0 : c.z, n.z, uint(WRAP_W), false);
+        }
         dvec3 first = dvec3(tx[h].first, ty[h].first, tz[h].first);
         m = dvec3(bad[h].x ? m.x : min(m.x, first.x), bad[h].y ? m.y : min(m.y, first.y),
                   bad[h].z ? m.z : min(m.z, first.z));
@@ -443,7 +445,7 @@ void sample_block_axes(vec3 lo, vec3 hi, out vec4 v[8]) {
     m = dvec3(m.x == BLOCK_NONE ? 0.0lf : m.x, m.y == BLOCK_NONE ? 0.0lf : m.y,
               m.z == BLOCK_NONE ? 0.0lf : m.z);
     Footprint f = block_footprint(m);
-    [[unroll]] for (int s = 0; s < 8; ++s) {
+    [[unroll]] for (int s = 0; s < BLOCK_N; ++s) {
         int hx = s & 1;
         int hy = (s >> 1) & 1;
         int hz = s >> 2;
@@ -451,6 +453,5 @@ void sample_block_axes(vec3 lo, vec3 hi, out vec4 v[8]) {
         v[s] = bad[hx].x || bad[hy].y || bad[hz].z ? vec4(0.0) : r;
     }
 }
-#endif
 #endif
 #endif

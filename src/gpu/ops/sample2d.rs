@@ -363,6 +363,17 @@ pub fn prepare_with<'t>(
     defines.push(("SPI", spi.to_string()));
     if blocks {
         defines.push(("GRID_BLOCKS", "1".to_string()));
+        // Axis-aligned views: u from the column alone, v from the row alone (the cross
+        // terms are zeros), so the block computes each axis's taps twice, not four times.
+        if let Coords::Grid {
+            transform: [_, dx, dy],
+            ..
+        } = coords
+        {
+            if dx[1] == 0.0 && dy[0] == 0.0 {
+                defines.push(("GRID_AXIS_ALIGNED", "1".to_string()));
+            }
+        }
     }
     if output == Output::Unorm8 {
         defines.push(("OUT_UNORM8", "1".to_string()));
