@@ -2,9 +2,10 @@
 // The GLSL 2D sampler: reads texels itself (texelFetch, no sampler) and samples them either at a
 // list of points or over a grid of output pixels (params: src/params/sample2d.rs). Specialised
 // per mode by #defines (FILTER, WRAP_U, WRAP_V, CONVENTION, ORIGIN, SUBTEXEL_BITS, FORMAT,
-// MODE, SPI); see shaders/common/sampler.glsl for the sampling itself.
+// MODE, SPI, GRID_BLOCKS); see shaders/common/sampler.glsl for the sampling itself.
 #extension GL_GOOGLE_include_directive : require
 #extension GL_EXT_samplerless_texture_functions : require
+#extension GL_EXT_control_flow_attributes : require
 
 #ifndef SPI
 // Samples per invocation (the host sets it): lavapipe pays a fixed cost per invocation.
@@ -27,7 +28,7 @@ layout(push_constant, std430) uniform Params {
     uint mode;
     uint grid_width;
     uint grid_base;
-    uint pad0;
+    uint grid_rows;
     vec2 grid_origin;
     vec2 grid_dx;
     vec2 grid_dy;
@@ -115,6 +116,43 @@ vec2 grid_coord(uint col, uint row) {
     return uv;
 }
 
+#ifdef GRID_BLOCKS
+void main() {
+    // Grid blocks (the host checks the footprint): 2x2 output pixels per invocation, columns
+    // 2c, 2c + 1 of rows 2r, 2r + 1 of this dispatch. Pixels past the edge repeat the last
+    // column or row (the footprint holds) and skip the store.
+    uint col0 = (gl_WorkGroupID.x * uint(LOCAL_SIZE) + gl_LocalInvocationIndex) * 2u;
+    uint row0 = gl_WorkGroupID.y * 2u;
+    uint idx[4];
+    bool live[4];
+    uvec2 lo = uvec2(min(col0, pc.grid_width - 1u), min(row0, pc.grid_rows - 1u));
+    uvec2 hi = uvec2(min(col0 + 1u, pc.grid_width - 1u), min(row0 + 1u, pc.grid_rows - 1u));
+    vec3 c[4];
+    [[unroll]] for (uint s = 0u; s < 4u; ++s) {
+        uint col = col0 + (s & 1u);
+        uint row = row0 + (s >> 1u);
+        live[s] = col < pc.grid_width && row < pc.grid_rows;
+        col = min(col, pc.grid_width - 1u);
+        row = min(row, pc.grid_rows - 1u);
+        idx[s] = row * pc.grid_width + col;
+        c[s] = vec3(grid_coord(col, row + pc.grid_base), 0.0);
+    }
+    vec4 v[4];
+#ifdef GRID_AXIS_ALIGNED
+    // dx.y = dy.x = 0 (the host checks): u depends on the column only, v on the row only
+    // (the other term adds a zero), so the diagonal's coordinates serve the block.
+    sample_block_axes(vec3(grid_coord(lo.x, lo.y + pc.grid_base), 0.0),
+                      vec3(grid_coord(hi.x, hi.y + pc.grid_base), 0.0), v);
+#else
+    sample_block(c, v);
+#endif
+    [[unroll]] for (uint s = 0u; s < 4u; ++s) {
+        if (live[s]) {
+            STORE(idx[s], v[s]);
+        }
+    }
+}
+#else
 void main() {
     // Points: a flat index over a 2D grid of workgroups. Grid: one workgroup row per output row,
     // so no invocation divides (integer division is a scalar loop on lavapipe). Invocations past
@@ -143,3 +181,4 @@ void main() {
         }
     }
 }
+#endif
