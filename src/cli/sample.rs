@@ -26,26 +26,11 @@ pub struct Args {
     /// nearest, bilinear, hermite or bicubic.
     #[arg(long, default_value = "bilinear")]
     pub filter: String,
-    /// Wrap mode for both axes, or `U,V`: repeat, mirrored-repeat, clamp-to-edge,
-    /// clamp-to-border, mirror-clamp-to-edge.
-    #[arg(long, default_value = "repeat")]
-    pub wrap: String,
-    /// Texel convention: center (Vulkan) or corner (the seed's bilinear formula).
-    #[arg(long, default_value = "center")]
-    pub texel: String,
-    /// uv origin: upper-left (Vulkan) or lower-left (the seed).
-    #[arg(long, default_value = "upper-left")]
-    pub origin: String,
-    /// Border colour for clamp-to-border: transparent-black, opaque-black, opaque-white or
-    /// R,G,B,A (linear).
-    #[arg(long, default_value = "transparent-black")]
-    pub border: String,
+    #[command(flatten)]
+    pub sampler: SamplerArgs,
     /// Texel format: rgba8, rgba8-srgb, r32f, rgba32f.
     #[arg(long, default_value = "rgba8")]
     pub format: String,
-    /// Weights in N fraction bits (0: exact float weights).
-    #[arg(long, default_value_t = 0)]
-    pub subtexel_bits: u32,
     /// Output size WxH (default: the texture's size).
     #[arg(long)]
     pub size: Option<String>,
@@ -86,22 +71,51 @@ fn parse_offset(s: &str) -> Result<[f64; 2]> {
     Ok(out)
 }
 
+/// The sampler flags `texmap sample` and `texmap volume` share (the filter is each command's).
+#[derive(Debug, clap::Args)]
+pub struct SamplerArgs {
+    /// Wrap mode for every axis, or one per axis (`U,V`; volumes `U,V,W`): repeat,
+    /// mirrored-repeat, clamp-to-edge, clamp-to-border, mirror-clamp-to-edge.
+    #[arg(long, default_value = "repeat")]
+    pub wrap: String,
+    /// Texel convention: center (Vulkan) or corner (the seed's formula).
+    #[arg(long, default_value = "center")]
+    pub texel: String,
+    /// uv origin: upper-left (Vulkan) or lower-left (the seed; flips v).
+    #[arg(long, default_value = "upper-left")]
+    pub origin: String,
+    /// Border colour for clamp-to-border: transparent-black, opaque-black, opaque-white or
+    /// R,G,B,A (linear).
+    #[arg(long, default_value = "transparent-black")]
+    pub border: String,
+    /// Weights in N fraction bits (0: exact float weights).
+    #[arg(long, default_value_t = 0)]
+    pub subtexel_bits: u32,
+}
+
+impl SamplerArgs {
+    /// The sampler description these flags and `filter` ask for, over `dims` axes.
+    pub fn params(&self, filter: Filter, dims: usize) -> Result<SamplerParams> {
+        let wraps = parse_wraps(&self.wrap, dims).context("--wrap")?;
+        let conv: Convention = self.texel.parse().context("--texel")?;
+        let origin: Origin = self.origin.parse().context("--origin")?;
+        ensure!(
+            self.subtexel_bits <= MAX_SUBTEXEL_BITS,
+            "--subtexel-bits {}: expected 0 (exact) to {MAX_SUBTEXEL_BITS}",
+            self.subtexel_bits
+        );
+        let p = SamplerParams::new(filter, wraps, conv, origin)
+            .with_subtexel_bits(self.subtexel_bits)
+            .with_border(parse_border(&self.border).context("--border")?);
+        p.validate(dims)?;
+        Ok(p)
+    }
+}
+
 /// The sampler description the flags ask for.
 fn sampler_params(args: &Args) -> Result<SamplerParams> {
     let filter: Filter = args.filter.parse().context("--filter")?;
-    let wraps = parse_wraps(&args.wrap, 2).context("--wrap")?;
-    let conv: Convention = args.texel.parse().context("--texel")?;
-    let origin: Origin = args.origin.parse().context("--origin")?;
-    ensure!(
-        args.subtexel_bits <= MAX_SUBTEXEL_BITS,
-        "--subtexel-bits {}: expected 0 (exact) to {MAX_SUBTEXEL_BITS}",
-        args.subtexel_bits
-    );
-    let p = SamplerParams::new(filter, wraps, conv, origin)
-        .with_subtexel_bits(args.subtexel_bits)
-        .with_border(parse_border(&args.border).context("--border")?);
-    p.validate(2)?;
-    Ok(p)
+    args.sampler.params(filter, 2)
 }
 
 /// A number with at least 9 significant digits, as a decimal.

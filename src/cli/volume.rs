@@ -11,9 +11,7 @@ use super::{CliCtx, Outcome};
 use crate::cases::volume::driver_precision;
 use crate::compare::{compare, Field, Tolerance};
 use crate::gpu::ops::volume::{self as op, Backend, Coords};
-use crate::params::sampler::{
-    parse_border, parse_wraps, Convention, Filter, Origin, SamplerParams, MAX_SUBTEXEL_BITS,
-};
+use crate::params::sampler::{Filter, SamplerParams};
 use crate::params::volume::VolumeGrid;
 use crate::reference::sampler::{f32_filter_error, Precision, Reference, F32_U};
 use crate::texture::{parse_dims, parse_size2, write_png, Format, Volume};
@@ -32,21 +30,8 @@ pub struct Args {
     /// nearest, trilinear or hermite.
     #[arg(long, default_value = "trilinear")]
     pub filter: String,
-    /// Wrap mode for all axes, or `U,V,W`.
-    #[arg(long, default_value = "repeat")]
-    pub wrap: String,
-    /// Texel convention: center (Vulkan) or corner (the seed's formula).
-    #[arg(long, default_value = "center")]
-    pub texel: String,
-    /// uv origin (flips v): upper-left or lower-left.
-    #[arg(long, default_value = "upper-left")]
-    pub origin: String,
-    /// Border colour: transparent-black, opaque-black, opaque-white or R,G,B,A.
-    #[arg(long, default_value = "transparent-black")]
-    pub border: String,
-    /// Weights in N fraction bits (0: exact float weights).
-    #[arg(long, default_value_t = 0)]
-    pub subtexel_bits: u32,
+    #[command(flatten)]
+    pub sampler: super::sample::SamplerArgs,
     /// Sample at the `u v w` triples of FILE; prints `r g b a` per point (to -o if given).
     #[arg(long, value_name = "FILE")]
     pub points: Option<PathBuf>,
@@ -73,19 +58,7 @@ fn sampler_params(args: &Args) -> Result<SamplerParams> {
         filter != Filter::Bicubic,
         "--filter bicubic is 2D only; volumes have nearest, trilinear, hermite"
     );
-    let wraps = parse_wraps(&args.wrap, 3).context("--wrap")?;
-    let conv: Convention = args.texel.parse().context("--texel")?;
-    let origin: Origin = args.origin.parse().context("--origin")?;
-    ensure!(
-        args.subtexel_bits <= MAX_SUBTEXEL_BITS,
-        "--subtexel-bits {}: expected 0 (exact) to {MAX_SUBTEXEL_BITS}",
-        args.subtexel_bits
-    );
-    let p = SamplerParams::new(filter, wraps, conv, origin)
-        .with_subtexel_bits(args.subtexel_bits)
-        .with_border(parse_border(&args.border).context("--border")?);
-    p.validate(3)?;
-    Ok(p)
+    args.sampler.params(filter, 3)
 }
 
 /// Parses `z=K` (x, y, z) into the axis and the voxel layer.

@@ -575,20 +575,37 @@ impl Prepared<'_> {
     pub fn read(&self, gpu: &Gpu) -> Result<Vec<[f32; 4]>> {
         let mut out = Vec::with_capacity(self.count);
         for c in &self.chunks {
-            let n = c.params.count as usize;
-            match self.output {
-                Output::F32 => {
-                    let r: Vec<[f32; 4]> = gpu.read_buffer(&c.results)?;
-                    out.extend_from_slice(&r[..n]);
-                }
-                Output::Unorm8 => {
-                    let r: Vec<[u8; 4]> = gpu.read_buffer(&c.results)?;
-                    out.extend(r[..n].iter().map(|t| t.map(|b| b as f32 / 255.0)));
-                }
-            }
+            read_chunk(
+                gpu,
+                &c.results,
+                c.params.count as usize,
+                self.output,
+                &mut out,
+            )?;
         }
         Ok(out)
     }
+}
+
+/// Appends the first `n` results of one dispatch's `results` buffer to `out` (unorm8 as `t / 255`).
+pub(super) fn read_chunk(
+    gpu: &Gpu,
+    results: &Buffer,
+    n: usize,
+    output: Output,
+    out: &mut Vec<[f32; 4]>,
+) -> Result<()> {
+    match output {
+        Output::F32 => {
+            let r: Vec<[f32; 4]> = gpu.read_buffer(results)?;
+            out.extend_from_slice(&r[..n]);
+        }
+        Output::Unorm8 => {
+            let r: Vec<[u8; 4]> = gpu.read_buffer(results)?;
+            out.extend(r[..n].iter().map(|t| t.map(|b| b as f32 / 255.0)));
+        }
+    }
+    Ok(())
 }
 
 /// Samples `tex` with `params` at `coords` on `backend` once: results and GPU milliseconds.

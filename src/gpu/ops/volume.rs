@@ -7,7 +7,7 @@ use std::sync::Arc;
 use anyhow::{bail, ensure, Context, Result};
 use ash::vk;
 
-use super::sample2d::{vk_format, vk_sampler_info, Output};
+use super::sample2d::{read_chunk, vk_format, vk_sampler_info, Output};
 use crate::gpu::{Binding, Buffer, BufferDesc, Gpu, Image, ImageDesc, ImageDim, Kernel, Sampler};
 use crate::params::sampler::{Filter, SamplerParams, POSITION_LIMIT};
 use crate::params::volume::{VolumeGrid, VolumeParams, MODE_GRID, MODE_POINTS};
@@ -400,17 +400,13 @@ impl Prepared<'_> {
     pub fn read(&self, gpu: &Gpu) -> Result<Vec<[f32; 4]>> {
         let mut out = Vec::with_capacity(self.count);
         for c in &self.chunks {
-            let n = c.params.count as usize;
-            match self.output {
-                Output::F32 => {
-                    let r: Vec<[f32; 4]> = gpu.read_buffer(&c.results)?;
-                    out.extend_from_slice(&r[..n]);
-                }
-                Output::Unorm8 => {
-                    let r: Vec<[u8; 4]> = gpu.read_buffer(&c.results)?;
-                    out.extend(r[..n].iter().map(|t| t.map(|b| b as f32 / 255.0)));
-                }
-            }
+            read_chunk(
+                gpu,
+                &c.results,
+                c.params.count as usize,
+                self.output,
+                &mut out,
+            )?;
         }
         Ok(out)
     }
