@@ -2,7 +2,7 @@
 // The GLSL 2D sampler: reads texels itself (texelFetch, no sampler) and samples them either at a
 // list of points or over a grid of output pixels (params: src/params/sample2d.rs). Specialised
 // per mode by #defines (FILTER, WRAP_U, WRAP_V, CONVENTION, ORIGIN, SUBTEXEL_BITS, FORMAT,
-// MODE, SPI, GRID_BLOCKS); see shaders/common/sampler.glsl for the sampling itself.
+// MODE, SPI, GRID_BLOCKS, GRID_TILES); see shaders/common/sampler.glsl for the sampling itself.
 #extension GL_GOOGLE_include_directive : require
 #extension GL_EXT_samplerless_texture_functions : require
 #extension GL_EXT_control_flow_attributes : require
@@ -32,7 +32,8 @@ layout(push_constant, std430) uniform Params {
     vec2 grid_origin;
     vec2 grid_dx;
     vec2 grid_dy;
-    vec2 pad1;
+    uint grid_pitch;
+    uint pad1;
 } pc;
 
 // The texture in its own format (sRGB viewed as R8G8B8A8_UNORM, so its codes arrive undecoded),
@@ -42,15 +43,8 @@ layout(set = 0, binding = 0) uniform texture2D texels;
 layout(set = 0, binding = 1, std430) readonly buffer SrgbTable { float srgb_table[]; };
 // Points mode: normalised (u, v) per sample.
 layout(set = 0, binding = 2, std430) readonly buffer Points { vec2 points[]; };
-#ifdef OUT_UNORM8
-// Packed RGBA8 results (views and the benchmark: a quarter of the store traffic).
-layout(set = 0, binding = 3, std430) buffer Results { uint results[]; };
-#define STORE(i, v) results[i] = packUnorm4x8(v)
-#else
-// One linear RGBA f32 result per sample.
-layout(set = 0, binding = 3, std430) buffer Results { vec4 results[]; };
-#define STORE(i, v) results[i] = (v)
-#endif
+#define RESULTS_BINDING 3
+#include "common/results.glsl"
 
 #define SMP pc.smp
 #define TEX_SIZE uvec3(pc.size, 1u)
@@ -116,17 +110,55 @@ vec2 grid_coord(uint col, uint row) {
     return uv;
 }
 
-#ifdef GRID_BLOCKS
+#if defined(GRID_TILES)
 void main() {
-    // Grid blocks (the host checks the footprint): 2x2 output pixels per invocation, columns
-    // 2c, 2c + 1 of rows 2r, 2r + 1 of this dispatch. Pixels past the edge repeat the last
-    // column or row (the footprint holds) and skip the store.
+    // Grid tiles (the host proves the footprint): TILE_X x TILE_Y output pixels per
+    // invocation. Columns past the width repeat the last one: a tile that ends past it
+    // writes them into the row pitch's padding, one that starts past it skips the store. Rows
+    // past the end repeat the last one and skip the store.
+    uint col0 = (gl_WorkGroupID.x * uint(LOCAL_SIZE) + gl_LocalInvocationIndex) * uint(TILE_X);
+    uint row0 = gl_WorkGroupID.y * uint(TILE_Y);
+    uint last_row = pc.grid_rows - 1u;
+    // u depends on the column alone and v on the row alone (dx.y = dy.x = 0, checked by the
+    // host: the other term adds a zero).
+    float u[TILE_X];
+    float v[TILE_Y];
+    [[unroll]] for (uint c = 0u; c < uint(TILE_X); ++c) {
+        uint col = min(col0 + c, pc.grid_width - 1u);
+        u[c] = grid_coord(col, min(row0, last_row) + pc.grid_base).x;
+    }
+    [[unroll]] for (uint r = 0u; r < uint(TILE_Y); ++r) {
+        v[r] = grid_coord(min(col0, pc.grid_width - 1u), min(row0 + r, last_row) + pc.grid_base).y;
+    }
+    vec4 res[TILE_N];
+#ifdef STORE_FLOOR
+    // Benchmark probe only: the tiles' coordinates and stores without the sampling, the
+    // ceiling of any sampler that stores this way.
+    [[unroll]] for (uint s = 0u; s < uint(TILE_N); ++s) {
+        res[s] = vec4(u[s % uint(TILE_X)], v[s / uint(TILE_X)], 0.0, 1.0);
+    }
+#else
+    sample_tile(u, v, 0.0, res);
+#endif
+    [[unroll]] for (uint r = 0u; r < uint(TILE_Y); ++r) {
+        vec4 line[TILE_X];
+        [[unroll]] for (uint c = 0u; c < uint(TILE_X); ++c) {
+            line[c] = res[r * uint(TILE_X) + c];
+        }
+        if (row0 + r <= last_row && col0 < pc.grid_width) {
+            store_tile_row((row0 + r) * pc.grid_pitch + col0, line);
+        }
+    }
+}
+#elif defined(GRID_BLOCKS)
+void main() {
+    // Grid blocks (rotated views; the host checks the footprint): 2x2 output pixels per
+    // invocation, columns 2c, 2c + 1 of rows 2r, 2r + 1 of this dispatch. Pixels past the edge
+    // repeat the last column or row (the footprint holds) and skip the store.
     uint col0 = (gl_WorkGroupID.x * uint(LOCAL_SIZE) + gl_LocalInvocationIndex) * 2u;
     uint row0 = gl_WorkGroupID.y * 2u;
     uint idx[4];
     bool live[4];
-    uvec2 lo = uvec2(min(col0, pc.grid_width - 1u), min(row0, pc.grid_rows - 1u));
-    uvec2 hi = uvec2(min(col0 + 1u, pc.grid_width - 1u), min(row0 + 1u, pc.grid_rows - 1u));
     vec3 c[4];
     [[unroll]] for (uint s = 0u; s < 4u; ++s) {
         uint col = col0 + (s & 1u);
@@ -138,17 +170,10 @@ void main() {
         c[s] = vec3(grid_coord(col, row + pc.grid_base), 0.0);
     }
     vec4 v[4];
-#ifdef GRID_AXIS_ALIGNED
-    // dx.y = dy.x = 0 (the host checks): u depends on the column only, v on the row only
-    // (the other term adds a zero), so the diagonal's coordinates serve the block.
-    sample_block_axes(vec3(grid_coord(lo.x, lo.y + pc.grid_base), 0.0),
-                      vec3(grid_coord(hi.x, hi.y + pc.grid_base), 0.0), v);
-#else
     sample_block(c, v);
-#endif
     [[unroll]] for (uint s = 0u; s < 4u; ++s) {
         if (live[s]) {
-            STORE(idx[s], v[s]);
+            store_result(idx[s], v[s]);
         }
     }
 }
@@ -177,7 +202,7 @@ void main() {
         }
         vec4 v = SAMPLE(uv);
         if (live) {
-            STORE(i, v);
+            store_result(i, v);
         }
     }
 }

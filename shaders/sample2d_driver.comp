@@ -3,6 +3,7 @@
 // driver's own VkSampler (textureLod on sampler2D(tex, smp) at level 0). Filter, wrap and
 // border live in the VkSampler; the push constants are Sample2dParams for the coordinates.
 #extension GL_GOOGLE_include_directive : require
+#extension GL_EXT_control_flow_attributes : require
 
 #ifndef SPI
 // Samples per invocation (the host sets it): lavapipe pays a fixed cost per invocation.
@@ -23,26 +24,20 @@ layout(push_constant, std430) uniform Params {
     uint mode;
     uint grid_width;
     uint grid_base;
-    uint pad0;
+    uint grid_rows;
     vec2 grid_origin;
     vec2 grid_dx;
     vec2 grid_dy;
-    vec2 pad1;
+    uint grid_pitch;
+    uint pad1;
 } pc;
 
 // Separate image and sampler (naga's SPIR-V reader drops combined image samplers).
 layout(set = 0, binding = 0) uniform texture2D tex;
 layout(set = 0, binding = 1) uniform sampler smp;
 layout(set = 0, binding = 2, std430) readonly buffer Points { vec2 points[]; };
-#ifdef OUT_UNORM8
-// Packed RGBA8 results (views and the benchmark: a quarter of the store traffic).
-layout(set = 0, binding = 3, std430) buffer Results { uint results[]; };
-#define STORE(i, v) results[i] = packUnorm4x8(v)
-#else
-// One linear RGBA f32 result per sample.
-layout(set = 0, binding = 3, std430) buffer Results { vec4 results[]; };
-#define STORE(i, v) results[i] = (v)
-#endif
+#define RESULTS_BINDING 3
+#include "common/results.glsl"
 
 #ifndef MODE
 #define MODE (pc.mode)
@@ -57,6 +52,29 @@ vec2 grid_coord(uint col, uint row) {
     return uv;
 }
 
+#ifdef GRID_TILES
+void main() {
+    // Grid tiles: TILE_X x TILE_Y pixels per invocation, stored as the GLSL sampler's tiles
+    // are (the same store cost on both sides of the benchmark).
+    uint col0 = (gl_WorkGroupID.x * uint(LOCAL_SIZE) + gl_LocalInvocationIndex) * uint(TILE_X);
+    uint row0 = gl_WorkGroupID.y * uint(TILE_Y);
+    vec4 res[TILE_X * TILE_Y];
+    [[unroll]] for (uint s = 0u; s < uint(TILE_X * TILE_Y); ++s) {
+        uint row = min(row0 + s / uint(TILE_X), pc.grid_rows - 1u);
+        uint col = min(col0 + s % uint(TILE_X), pc.grid_width - 1u);
+        res[s] = textureLod(sampler2D(tex, smp), grid_coord(col, row + pc.grid_base), 0.0);
+    }
+    [[unroll]] for (uint r = 0u; r < uint(TILE_Y); ++r) {
+        vec4 line[TILE_X];
+        [[unroll]] for (uint c = 0u; c < uint(TILE_X); ++c) {
+            line[c] = res[r * uint(TILE_X) + c];
+        }
+        if (row0 + r < pc.grid_rows && col0 < pc.grid_width) {
+            store_tile_row((row0 + r) * pc.grid_pitch + col0, line);
+        }
+    }
+}
+#else
 void main() {
     // Points: a flat index over a 2D grid of workgroups. Grid: one workgroup row per output row,
     // so no invocation divides (integer division is a scalar loop on lavapipe). Invocations past
@@ -81,7 +99,8 @@ void main() {
         }
         vec4 v = textureLod(sampler2D(tex, smp), uv, 0.0);
         if (live) {
-            STORE(i, v);
+            store_result(i, v);
         }
     }
 }
+#endif

@@ -2,7 +2,7 @@
 // The GLSL volume (3D) sampler: reads voxels itself (texelFetch, no sampler) and samples them at
 // a list of points or over an axis-aligned output grid (params: src/params/volume.rs).
 // Specialised per mode by #defines (FILTER, WRAP_U/V/W, CONVENTION, ORIGIN, SUBTEXEL_BITS,
-// FORMAT, MODE, SPI, GRID_BLOCKS); see shaders/common/sampler.glsl for the sampling itself.
+// FORMAT, MODE, SPI, GRID_TILES); see shaders/common/sampler.glsl for the sampling itself.
 #extension GL_GOOGLE_include_directive : require
 #extension GL_EXT_samplerless_texture_functions : require
 #extension GL_EXT_control_flow_attributes : require
@@ -29,7 +29,7 @@ layout(push_constant, std430) uniform Params {
     uint grid_base;
     uint grid_slices;
     uvec3 grid_size;
-    uint pad1;
+    uint grid_pitch;
     vec3 grid_origin;
     float pad2;
     vec3 grid_step;
@@ -40,15 +40,8 @@ layout(push_constant, std430) uniform Params {
 layout(set = 0, binding = 0) uniform texture3D texels;
 // Points mode: normalised (u, v, w, unused) per sample.
 layout(set = 0, binding = 1, std430) readonly buffer Points { vec4 points[]; };
-#ifdef OUT_UNORM8
-// Packed RGBA8 results (the benchmark: a quarter of the store traffic).
-layout(set = 0, binding = 2, std430) buffer Results { uint results[]; };
-#define STORE(i, v) results[i] = packUnorm4x8(v)
-#else
-// One linear RGBA f32 result per sample.
-layout(set = 0, binding = 2, std430) buffer Results { vec4 results[]; };
-#define STORE(i, v) results[i] = (v)
-#endif
+#define RESULTS_BINDING 2
+#include "common/results.glsl"
 
 #define SMP pc.smp
 #define TEX_SIZE (pc.size)
@@ -82,32 +75,43 @@ vec3 grid_coord(uvec3 p) {
     return uvw;
 }
 
-#ifdef GRID_BLOCKS
+#ifdef GRID_TILES
 void main() {
-    // Grid blocks (the host checks the footprint): 2x2x2 output voxels per invocation, columns
-    // 2c, 2c + 1 of rows 2r, 2r + 1 of slices 2s, 2s + 1 of this dispatch. Voxels past the
-    // edge repeat the last column, row or slice (the footprint holds) and skip the store.
-    uvec3 p0 = uvec3((gl_WorkGroupID.x * uint(LOCAL_SIZE) + gl_LocalInvocationIndex) * 2u,
-                     gl_WorkGroupID.y * 2u, gl_WorkGroupID.z * 2u);
-    uvec3 last = uvec3(pc.grid_size.xy, pc.grid_slices) - 1u;
-    uvec3 lo = min(p0, last);
-    uvec3 hi = min(p0 + 1u, last);
-    uint idx[8];
-    bool live[8];
-    [[unroll]] for (uint s = 0u; s < 8u; ++s) {
-        uvec3 q = uvec3(s & 1u, (s >> 1u) & 1u, s >> 2u);
-        uvec3 p = p0 + q;
-        live[s] = all(lessThanEqual(p, last));
-        p = min(p, last);
-        idx[s] = (p.z * pc.grid_size.y + p.y) * pc.grid_size.x + p.x;
+    // Grid tiles (the host proves the footprint): TILE_X x TILE_Y output voxels of one slice
+    // per invocation. Columns past the width repeat the last one: a tile that ends past it
+    // writes them into the row pitch's padding, one that starts past it skips the store. Rows
+    // past the end repeat the last one and skip the store.
+    uint col0 = (gl_WorkGroupID.x * uint(LOCAL_SIZE) + gl_LocalInvocationIndex) * uint(TILE_X);
+    uint row0 = gl_WorkGroupID.y * uint(TILE_Y);
+    uint slice = gl_WorkGroupID.z;
+    uvec3 last = pc.grid_size - 1u;
+    // grid_coord works per axis: each column's u, row's v and the slice's w.
+    uvec3 p0 = min(uvec3(col0, row0, slice + pc.grid_base), last);
+    float u[TILE_X];
+    float v[TILE_Y];
+    [[unroll]] for (uint c = 0u; c < uint(TILE_X); ++c) {
+        u[c] = grid_coord(uvec3(min(col0 + c, last.x), p0.yz)).x;
     }
-    // grid_coord works per axis: the block's coordinates are those of lo and hi.
-    uvec3 base = uvec3(0u, 0u, pc.grid_base);
-    vec4 v[8];
-    sample_block_axes(grid_coord(lo + base), grid_coord(hi + base), v);
-    [[unroll]] for (uint s = 0u; s < 8u; ++s) {
-        if (live[s]) {
-            STORE(idx[s], v[s]);
+    [[unroll]] for (uint r = 0u; r < uint(TILE_Y); ++r) {
+        v[r] = grid_coord(uvec3(p0.x, min(row0 + r, last.y), p0.z)).y;
+    }
+    vec4 res[TILE_N];
+#ifdef STORE_FLOOR
+    // Benchmark probe only: the tiles' coordinates and stores without the sampling, the
+    // ceiling of any sampler that stores this way.
+    [[unroll]] for (uint s = 0u; s < uint(TILE_N); ++s) {
+        res[s] = vec4(u[s % uint(TILE_X)], v[s / uint(TILE_X)], grid_coord(p0).z, 1.0);
+    }
+#else
+    sample_tile(u, v, grid_coord(p0).z, res);
+#endif
+    [[unroll]] for (uint r = 0u; r < uint(TILE_Y); ++r) {
+        vec4 line[TILE_X];
+        [[unroll]] for (uint c = 0u; c < uint(TILE_X); ++c) {
+            line[c] = res[r * uint(TILE_X) + c];
+        }
+        if (row0 + r <= last.y && col0 <= last.x) {
+            store_tile_row((slice * pc.grid_size.y + row0 + r) * pc.grid_pitch + col0, line);
         }
     }
 }
@@ -137,7 +141,7 @@ void main() {
         }
         vec4 v = sample_texture(uvw);
         if (live) {
-            STORE(i, v);
+            store_result(i, v);
         }
     }
 }

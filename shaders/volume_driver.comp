@@ -3,6 +3,7 @@
 // driver's own 3D VkSampler (textureLod on sampler3D(tex, smp) at level 0). Filter, wraps and
 // border live in the VkSampler; the push constants are VolumeParams for the coordinates.
 #extension GL_GOOGLE_include_directive : require
+#extension GL_EXT_control_flow_attributes : require
 
 #ifndef SPI
 // Samples per invocation (the host sets it): lavapipe pays a fixed cost per invocation.
@@ -24,7 +25,7 @@ layout(push_constant, std430) uniform Params {
     uint grid_base;
     uint pad0;
     uvec3 grid_size;
-    uint pad1;
+    uint grid_pitch;
     vec3 grid_origin;
     float pad2;
     vec3 grid_step;
@@ -35,13 +36,8 @@ layout(push_constant, std430) uniform Params {
 layout(set = 0, binding = 0) uniform texture3D tex;
 layout(set = 0, binding = 1) uniform sampler smp;
 layout(set = 0, binding = 2, std430) readonly buffer Points { vec4 points[]; };
-#ifdef OUT_UNORM8
-layout(set = 0, binding = 3, std430) buffer Results { uint results[]; };
-#define STORE(i, v) results[i] = packUnorm4x8(v)
-#else
-layout(set = 0, binding = 3, std430) buffer Results { vec4 results[]; };
-#define STORE(i, v) results[i] = (v)
-#endif
+#define RESULTS_BINDING 3
+#include "common/results.glsl"
 
 #ifndef MODE
 #define MODE (pc.mode)
@@ -53,6 +49,26 @@ vec3 grid_coord(uvec3 p) {
     return uvw;
 }
 
+#ifdef GRID_TILES
+void main() {
+    // Grid tiles: TILE_X x TILE_Y voxels of one slice per invocation, stored as the GLSL
+    // sampler's tiles are (the same store cost on both sides of the benchmark).
+    uint col0 = (gl_WorkGroupID.x * uint(LOCAL_SIZE) + gl_LocalInvocationIndex) * uint(TILE_X);
+    uint row0 = gl_WorkGroupID.y * uint(TILE_Y);
+    uint slice = gl_WorkGroupID.z;
+    uvec3 last = pc.grid_size - 1u;
+    [[unroll]] for (uint r = 0u; r < uint(TILE_Y); ++r) {
+        vec4 line[TILE_X];
+        [[unroll]] for (uint c = 0u; c < uint(TILE_X); ++c) {
+            uvec3 p = min(uvec3(col0 + c, row0 + r, slice + pc.grid_base), last);
+            line[c] = textureLod(sampler3D(tex, smp), grid_coord(p), 0.0);
+        }
+        if (row0 + r <= last.y && col0 <= last.x) {
+            store_tile_row((slice * pc.grid_size.y + row0 + r) * pc.grid_pitch + col0, line);
+        }
+    }
+}
+#else
 void main() {
     uint lane = gl_LocalInvocationIndex;
     for (uint k = 0u; k < uint(SPI); ++k) {
@@ -75,7 +91,8 @@ void main() {
         }
         vec4 v = textureLod(sampler3D(tex, smp), uvw, 0.0);
         if (live) {
-            STORE(i, v);
+            store_result(i, v);
         }
     }
 }
+#endif

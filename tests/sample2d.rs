@@ -214,11 +214,13 @@ fn bad_input_is_refused() {
     common::assert_no_validation_errors(gpu);
 }
 
-/// The grid-block path (2x2 pixels per invocation sharing a 3x3 footprint) returns exactly
-/// what the per-pixel path does, on the benchmark's view and on several others.
+/// The shared-footprint paths return exactly what the per-pixel path does: grid tiles
+/// (axis-aligned views: TILE_X x TILE_Y pixels sharing their taps and one footprint) and grid
+/// blocks (rotated views: 2x2 pixels sharing a 3x3 footprint), on the benchmark's view and on
+/// several others, stored as f32 and as packed RGBA8 (the tiles store pixel pairs).
 #[test]
-fn grid_blocks_match_per_pixel_bit_for_bit() {
-    use texmap::gpu::ops::sample2d::{grid_blocks_fit, prepare_with, Output};
+fn grid_tiles_and_blocks_match_per_pixel_bit_for_bit() {
+    use texmap::gpu::ops::sample2d::{grid_path, prepare_with, GridPath, Output};
     use texmap::params::sample2d::GridTransform;
     let gpu = common::gpu();
     let linear = |wrap: Wrap| {
@@ -304,6 +306,45 @@ fn grid_blocks_match_per_pixel_bit_for_bit() {
             [133, 71],
             view(0.8, [0.1, -0.05], 0.0),
         ),
+        // Axis-aligned bicubic, nearest and 1:1, odd widths (padded rows).
+        (
+            [33, 21],
+            Format::Rgba8,
+            SamplerParams {
+                filter: Filter::Bicubic as u32,
+                ..linear(Wrap::Repeat)
+            },
+            [97, 61],
+            view(1.0, [0.37, -0.2], 0.0),
+        ),
+        (
+            [16, 16],
+            Format::Rgba8Srgb,
+            SamplerParams {
+                filter: Filter::Bicubic as u32,
+                subtexel_bits: 8,
+                ..linear(Wrap::MirroredRepeat)
+            },
+            [75, 50],
+            view(-2.0, [0.5, 0.5], 0.0),
+        ),
+        (
+            [23, 17],
+            Format::Rgba8,
+            SamplerParams {
+                filter: Filter::Nearest as u32,
+                ..linear(Wrap::MirrorClampToEdge)
+            },
+            [23, 17],
+            GridTransform::default(),
+        ),
+        (
+            [64, 32],
+            Format::Rgba32f,
+            linear(Wrap::ClampToEdge),
+            [31, 31],
+            view(1.0, [0.0, 0.0], 0.0),
+        ),
     ];
     for (i, (size, format, params, out, t)) in cases.into_iter().enumerate() {
         let tex = Texture2D::random(size[0], size[1], format, 100 + i as u64).unwrap();
@@ -314,11 +355,19 @@ fn grid_blocks_match_per_pixel_bit_for_bit() {
             height: out[1],
             transform: t.to_params(out[0], out[1], lower_left),
         };
-        assert!(grid_blocks_fit(&params, size, &coords), "case {i}");
-        for backend in [Backend::Glsl, Backend::GlslGeneric] {
+        let path = grid_path(&params, size, &coords);
+        if t.rotate_deg == 0.0 {
+            assert!(matches!(path, GridPath::Tiles(_)), "case {i}: {path:?}");
+        } else {
+            assert_eq!(path, GridPath::Blocks, "case {i}");
+        }
+        let outputs = [Output::F32, Output::Unorm8];
+        for (backend, output) in [Backend::Glsl, Backend::GlslGeneric]
+            .into_iter()
+            .flat_map(|b| outputs.map(|o| (b, o)))
+        {
             let run = |blocks| {
-                let p =
-                    prepare_with(gpu, &gt, &params, &coords, backend, Output::F32, blocks).unwrap();
+                let p = prepare_with(gpu, &gt, &params, &coords, backend, output, blocks).unwrap();
                 p.run(gpu).unwrap();
                 p.read(gpu).unwrap()
             };
@@ -328,27 +377,33 @@ fn grid_blocks_match_per_pixel_bit_for_bit() {
                 assert_eq!(
                     x.map(f32::to_bits),
                     y.map(f32::to_bits),
-                    "case {i} {backend:?} sample {k}: {x:?} vs {y:?}"
+                    "case {i} {backend:?} {output:?} sample {k}: {x:?} vs {y:?}"
                 );
             }
         }
     }
-    // Minified views and bicubic keep the per-pixel path.
+    // Strongly minified views keep the per-pixel path; rotated bicubic too.
     let coords = Coords::Grid {
         width: 100,
         height: 100,
-        transform: view(3.0, [0.0, 0.0], 0.0).to_params(100, 100, false),
+        transform: view(9.0, [0.0, 0.0], 0.0).to_params(100, 100, false),
     };
-    assert!(!grid_blocks_fit(&linear(Wrap::Repeat), [64, 64], &coords));
+    assert_eq!(
+        grid_path(&linear(Wrap::Repeat), [64, 64], &coords),
+        GridPath::PerSample
+    );
     let coords = Coords::Grid {
         width: 256,
         height: 256,
-        transform: GridTransform::default().to_params(256, 256, false),
+        transform: view(1.0, [0.0, 0.0], 30.0).to_params(256, 256, false),
     };
     let bicubic = SamplerParams {
         filter: Filter::Bicubic as u32,
         ..linear(Wrap::Repeat)
     };
-    assert!(grid_blocks_fit(&linear(Wrap::Repeat), [64, 64], &coords));
-    assert!(!grid_blocks_fit(&bicubic, [64, 64], &coords));
+    assert_eq!(
+        grid_path(&linear(Wrap::Repeat), [64, 64], &coords),
+        GridPath::Blocks
+    );
+    assert_eq!(grid_path(&bicubic, [64, 64], &coords), GridPath::PerSample);
 }

@@ -110,12 +110,13 @@ fn bad_input_is_refused() {
     common::assert_no_validation_errors(gpu);
 }
 
-/// The grid-block path (2x2x2 voxels per invocation sharing a 3x3x3 footprint) returns
-/// exactly what the per-voxel path does, on the benchmark's grid and on several others.
+/// The grid-tile path (TILE_X x TILE_Y voxels of a slice per invocation sharing their taps and
+/// one footprint) returns exactly what the per-voxel path does, on the benchmark's grid and on
+/// several others, for every filter.
 #[test]
-fn grid_blocks_match_per_voxel_bit_for_bit() {
+fn grid_tiles_match_per_voxel_bit_for_bit() {
     use texmap::gpu::ops::sample2d::Output;
-    use texmap::gpu::ops::volume::{grid_blocks_fit, prepare_with};
+    use texmap::gpu::ops::volume::{grid_tiles, prepare_with};
     use texmap::params::volume::VolumeGrid;
     let gpu = common::gpu();
     let linear = |wrap: Wrap| {
@@ -186,12 +187,32 @@ fn grid_blocks_match_per_voxel_bit_for_bit() {
                 step: [0.06, 0.05, 0.07],
             },
         ),
+        (
+            [16, 16, 16],
+            Format::Rgba8,
+            SamplerParams {
+                filter: Filter::Nearest as u32,
+                ..linear(Wrap::Repeat)
+            },
+            VolumeGrid {
+                size: [37, 21, 5],
+                origin: [-1.3, 0.4, 0.1],
+                step: [0.021, -0.033, 0.2],
+            },
+        ),
+        // Minified 2x: tiles of 2 x 2 with 3 + 1 footprint texels per axis.
+        (
+            [32, 32, 8],
+            Format::Rgba8,
+            linear(Wrap::MirroredRepeat),
+            VolumeGrid::unit([16, 16, 4]),
+        ),
     ];
     for (i, (size, format, params, grid)) in cases.into_iter().enumerate() {
         let vol = Volume::random(size, format, 200 + i as u64).unwrap();
         let gv = upload(gpu, &vol).unwrap();
         let coords = Coords::Grid(grid);
-        assert!(grid_blocks_fit(&params, size, &coords), "case {i}");
+        assert!(grid_tiles(&params, size, &coords).is_some(), "case {i}");
         for backend in [Backend::Glsl, Backend::GlslGeneric] {
             let run = |blocks| {
                 let p =
@@ -210,16 +231,14 @@ fn grid_blocks_match_per_voxel_bit_for_bit() {
             }
         }
     }
-    // Minified grids keep the per-voxel path.
+    // Strongly minified grids keep the per-voxel path; 2x minified ones get small tiles.
     let coords = Coords::Grid(VolumeGrid::unit([16, 16, 16]));
-    assert!(!grid_blocks_fit(
-        &linear(Wrap::Repeat),
-        [32, 32, 32],
-        &coords
-    ));
-    assert!(grid_blocks_fit(
-        &linear(Wrap::Repeat),
-        [16, 16, 16],
-        &coords
-    ));
+    assert_eq!(
+        grid_tiles(&linear(Wrap::Repeat), [128, 128, 16], &coords),
+        None
+    );
+    let t = grid_tiles(&linear(Wrap::Repeat), [32, 32, 16], &coords).unwrap();
+    assert_eq!((t.tile, t.foot), ([2, 2], [4, 4]));
+    let t = grid_tiles(&linear(Wrap::Repeat), [8, 8, 16], &coords).unwrap();
+    assert_eq!((t.tile, t.foot), ([4, 2], [4, 3]));
 }

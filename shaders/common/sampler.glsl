@@ -78,6 +78,8 @@ struct SamplerDesc {
 
 // Texel-space positions are clamped to +-2^40 so that wrapping in f64 stays exact.
 const double POSITION_LIMIT = 1099511627776.0lf;
+// Above any first tap: no finite sample yet (grid blocks and tiles).
+const double BLOCK_NONE = 4.0lf * POSITION_LIMIT;
 
 // The taps of one axis: wrapped indices (-1: the border), float and fixed-point weights.
 struct Taps {
@@ -318,8 +320,6 @@ vec4 sample_finite(vec3 c) {
 // results are identical. Filters with 2 taps per axis only (linear, hermite).
 #define BLOCK_N (DIMS == 3 ? 8 : 4)
 #define FOOT_Z (DIMS == 3 ? 3 : 1)
-// Above any first tap: no finite sample yet.
-const double BLOCK_NONE = 4.0lf * POSITION_LIMIT;
 
 // The footprint, border taps already replaced (unorm8 codes as exact floats on the integer
 // path); 2D fills z = 0 only.
@@ -417,40 +417,142 @@ void sample_block(vec3 c[BLOCK_N], out vec4 v[BLOCK_N]) {
     }
 }
 
-// An axis-aligned block: sample s lies at (lo or hi).x by bit 0, .y by bit 1, .z by bit 2 (3D),
-// so each axis computes its taps twice, not once a sample (the same taps: sample_block's
-// results).
-void sample_block_axes(vec3 lo, vec3 hi, out vec4 v[BLOCK_N]) {
-    uvec3 n = TEX_SIZE;
-    Taps tx[2];
-    Taps ty[2];
-    Taps tz[2];
-    bvec3 bad[2];
-    dvec3 m = dvec3(BLOCK_NONE);
-    [[unroll]] for (int h = 0; h < 2; ++h) {
-        vec3 c = h == 0 ? lo : hi;
-        bad[h] = bvec3(isnan(c.x) || isinf(c.x), isnan(c.y) || isinf(c.y),
-                       DIMS == 3 && (isnan(c.z) || isinf(c.z)));
-        tx[h] = axis_taps(bad[h].x ? 0.0 : c.x, n.x, uint(WRAP_U), false);
-        ty[h] = axis_taps(bad[h].y ? 0.0 : c.y, n.y, uint(WRAP_V), uint(ORIGIN) == 1u);
-        tz[h] = flat_taps();
-        if (DIMS == 3) {
-            tz[h] = axis_taps(bad[h].z ? 0.0 : c.z, n.z, uint(WRAP_W), false);
-        }
-        dvec3 first = dvec3(tx[h].first, ty[h].first, tz[h].first);
-        m = dvec3(bad[h].x ? m.x : min(m.x, first.x), bad[h].y ? m.y : min(m.y, first.y),
-                  bad[h].z ? m.z : min(m.z, first.z));
+#endif
+
+#ifdef GRID_TILES
+// Grid tiles, for axis-aligned grids (u from the column alone, v from the row, w from the
+// slice): TILE_X x TILE_Y samples (one slice in 3D) share their taps per axis and one
+// footprint of FOOT_X x FOOT_Y (x FOOT_Z) texels, each fetched and wrapped once. The host
+// proves that a tile's first taps along an axis take at most FOOT - TAPS + 1 values, so each
+// sample's taps lie in the footprint. Positions, weights and the order of every sum are
+// sample_finite's: results are identical.
+#define OFFS_X (FOOT_X - TAPS + 1)
+#define OFFS_Y (FOOT_Y - TAPS + 1)
+#define FOOT_Z TAPS_Z
+#define TILE_N (TILE_X * TILE_Y)
+#define FOOT_MAX 8
+
+// Wrapped indices of the footprint taps first..first+count-1 (count <= 8).
+void wrap_run(double first, int count, uint n, uint mode, out int r[FOOT_MAX]) {
+    ivec4 a = wrap_taps(first, min(count, 4), n, mode);
+    ivec4 b = wrap_taps(first + 4.0lf, max(count - 4, 0), n, mode);
+    [[unroll]] for (int k = 0; k < 4; ++k) {
+        r[k] = a[k];
+        r[k + 4] = b[k];
     }
-    // An axis with no finite value: every sample is non-finite; any footprint serves.
-    m = dvec3(m.x == BLOCK_NONE ? 0.0lf : m.x, m.y == BLOCK_NONE ? 0.0lf : m.y,
-              m.z == BLOCK_NONE ? 0.0lf : m.z);
-    Footprint f = block_footprint(m);
-    [[unroll]] for (int s = 0; s < BLOCK_N; ++s) {
-        int hx = s & 1;
-        int hy = (s >> 1) & 1;
-        int hz = s >> 2;
-        vec4 r = block_sample(tx[hx], ty[hy], tz[hz], m, f);
-        v[s] = bad[hx].x || bad[hy].y || bad[hz].z ? vec4(0.0) : r;
+}
+
+// The taps of one tile axis at coordinate s (non-finite: sampled at 0, flagged).
+Taps tile_axis(float s, uint n, uint wrap, bool flip, inout bool bad) {
+    bool b = isnan(s) || isinf(s);
+    bad = bad || b;
+    return axis_taps(b ? 0.0 : s, n, wrap, flip);
+}
+
+// Samples a tile: u[c] is column c's coordinate, v[r] row r's, w the slice's (3D); res[r *
+// TILE_X + c] the result.
+void sample_tile(float u[TILE_X], float v[TILE_Y], float w, out vec4 res[TILE_N]) {
+    uvec3 n = TEX_SIZE;
+    Taps tx[TILE_X];
+    Taps ty[TILE_Y];
+    bool bad_x[TILE_X];
+    bool bad_y[TILE_Y];
+    bool bad_z = false;
+    double mx = BLOCK_NONE;
+    double my = BLOCK_NONE;
+    [[unroll]] for (int c = 0; c < TILE_X; ++c) {
+        bad_x[c] = false;
+        tx[c] = tile_axis(u[c], n.x, uint(WRAP_U), false, bad_x[c]);
+        mx = bad_x[c] ? mx : min(mx, tx[c].first);
+    }
+    [[unroll]] for (int r = 0; r < TILE_Y; ++r) {
+        bad_y[r] = false;
+        ty[r] = tile_axis(v[r], n.y, uint(WRAP_V), uint(ORIGIN) == 1u, bad_y[r]);
+        my = bad_y[r] ? my : min(my, ty[r].first);
+    }
+    Taps tz = flat_taps();
+    if (DIMS == 3) {
+        tz = tile_axis(w, n.z, uint(WRAP_W), false, bad_z);
+    }
+    // An axis with no finite value: all its samples are non-finite; any footprint serves.
+    mx = mx == BLOCK_NONE ? 0.0lf : mx;
+    my = my == BLOCK_NONE ? 0.0lf : my;
+    int ox[TILE_X];
+    int oy[TILE_Y];
+    [[unroll]] for (int c = 0; c < TILE_X; ++c) {
+        ox[c] = clamp(int(tx[c].first - mx), 0, OFFS_X - 1);
+    }
+    [[unroll]] for (int r = 0; r < TILE_Y; ++r) {
+        oy[r] = clamp(int(ty[r].first - my), 0, OFFS_Y - 1);
+    }
+    int ix[FOOT_MAX];
+    int iy[FOOT_MAX];
+    wrap_run(mx, FOOT_X, n.x, uint(WRAP_U), ix);
+    wrap_run(my, FOOT_Y, n.y, uint(WRAP_V), iy);
+    ivec4 iz = tz.idx;
+    vec4 border = INTEGER_PATH ? vec4(border_unorm8()) : border_texel();
+    // Per footprint slice and row, each tile column's x sum (SUM_F32 / SUM_INTEGER's `row`),
+    // then per tile row its y sum (`plane`), then the z sum.
+    vec4 rows_f[FOOT_Z][FOOT_Y][TILE_X];
+    ivec4 rows_i[FOOT_Z][FOOT_Y][TILE_X];
+    [[unroll]] for (int z = 0; z < FOOT_Z; ++z) {
+        [[unroll]] for (int y = 0; y < FOOT_Y; ++y) {
+            vec4 f[FOOT_X];
+            [[unroll]] for (int x = 0; x < FOOT_X; ++x) {
+                ivec3 i = ivec3(ix[x], iy[y], iz[z]);
+                ivec3 at = max(i, ivec3(0));
+                vec4 t = INTEGER_PATH ? vec4(fetch_unorm8(at)) : fetch_texel(at);
+                f[x] = any(lessThan(i, ivec3(0))) ? border : t;
+            }
+            [[unroll]] for (int c = 0; c < TILE_X; ++c) {
+                vec4 row_f = vec4(0.0);
+                ivec4 row_i = ivec4(0);
+                [[unroll]] for (int kx = 0; kx < TAPS; ++kx) {
+                    // Selects on values: an index computed at run time would put f in memory.
+                    vec4 t = f[kx];
+                    [[unroll]] for (int j = 1; j < OFFS_X; ++j) {
+                        t = ox[c] == j ? f[j + kx] : t;
+                    }
+                    if (INTEGER_PATH) {
+                        row_i += tx[c].k[kx] * ivec4(t);
+                    } else {
+                        row_f += tx[c].w[kx] * t;
+                    }
+                }
+                rows_f[z][y][c] = row_f;
+                rows_i[z][y][c] = row_i;
+            }
+        }
+    }
+    [[unroll]] for (int r = 0; r < TILE_Y; ++r) {
+        [[unroll]] for (int c = 0; c < TILE_X; ++c) {
+            vec4 acc_f = vec4(0.0);
+            uvec4 acc_i = uvec4(0u);
+            [[unroll]] for (int kz = 0; kz < TAPS_Z; ++kz) {
+                vec4 plane_f = vec4(0.0);
+                ivec4 plane_i = ivec4(0);
+                [[unroll]] for (int ky = 0; ky < TAPS; ++ky) {
+                    vec4 rf = rows_f[kz][ky][c];
+                    ivec4 ri = rows_i[kz][ky][c];
+                    [[unroll]] for (int j = 1; j < OFFS_Y; ++j) {
+                        rf = oy[r] == j ? rows_f[kz][j + ky][c] : rf;
+                        ri = oy[r] == j ? rows_i[kz][j + ky][c] : ri;
+                    }
+                    if (INTEGER_PATH) {
+                        plane_i += ty[r].k[ky] * ri;
+                    } else {
+                        plane_f += ty[r].w[ky] * rf;
+                    }
+                }
+                if (INTEGER_PATH) {
+                    acc_i += uint(tz.k[kz]) * uvec4(plane_i);
+                } else {
+                    acc_f += tz.w[kz] * plane_f;
+                }
+            }
+            vec4 value = INTEGER_PATH ? integer_value(acc_i) : acc_f;
+            res[r * TILE_X + c] = bad_x[c] || bad_y[r] || bad_z ? vec4(0.0) : value;
+        }
     }
 }
 #endif

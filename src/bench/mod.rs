@@ -82,6 +82,25 @@ pub fn measure(runs: usize, mut f: impl FnMut() -> Result<f64>) -> Result<Stats>
     Ok(Stats::of(&samples))
 }
 
+/// Runs each of `fs` once to warm up, then `runs` rounds of each in turn (so that the shared
+/// machine's load swings hit all alike), and returns the statistics of each.
+pub fn measure_interleaved(
+    runs: usize,
+    fs: &mut [&mut dyn FnMut() -> Result<f64>],
+) -> Result<Vec<Stats>> {
+    ensure!(runs >= 1, "at least one run");
+    for f in fs.iter_mut() {
+        f()?;
+    }
+    let mut samples = vec![Vec::with_capacity(runs); fs.len()];
+    for _ in 0..runs {
+        for (f, s) in fs.iter_mut().zip(&mut samples) {
+            s.push(f()?);
+        }
+    }
+    Ok(samples.iter().map(|s| Stats::of(s)).collect())
+}
+
 /// Seconds `f` takes on the host.
 pub fn time_secs(f: impl FnOnce() -> Result<()>) -> Result<f64> {
     let t = Instant::now();

@@ -1,10 +1,17 @@
 //! Benchmark: the GLSL bilinear sampler against the driver's `VkSampler` on the same texture
 //! and the same samples (a 2x magnified view), in the same run.
+//!
+//! The figure of merit compares the two samplers under one harness: both group their samples
+//! in tiles of the same size and store them the same way (packed RGBA8, pixel pairs in 64-bit
+//! words), so the ratio is the samplers' own. Further rows show the driver in the harness the
+//! issue's probe used (four samples per invocation, one 32-bit store each), the plain
+//! texelFetch probe in it, and the store floor: the tiles' stores with no sampling at all, the
+//! ceiling of any sampler that stores this way.
 
 use anyhow::Result;
 
-use super::{BenchOpts, BenchRow, Stats};
-use crate::gpu::ops::sample2d::{self as op, Backend, Coords};
+use super::{measure_interleaved, BenchOpts, BenchRow};
+use crate::gpu::ops::sample2d::{self as op, Backend, Coords, Output};
 use crate::gpu::Gpu;
 use crate::params::sample2d::GridTransform;
 use crate::params::sampler::{Convention, Filter, Origin, SamplerParams, Wrap};
@@ -12,13 +19,12 @@ use crate::texture::{Format, Texture2D};
 
 /// GLSL bilinear vs VkSampler bilinear, Msamples/s of GPU time.
 pub fn benches(gpu: &Gpu, opts: &BenchOpts) -> Result<Vec<BenchRow>> {
-    let name_of = |t: u32, s: u32| format!("sample2d bilinear RGBA8 {t}^2 -> {s}^2 samples");
     let (tsize, out) = if opts.quick {
         (1024, 2048)
     } else {
         (2048, 4096)
     };
-    let name = name_of(tsize, out);
+    let name = format!("sample2d bilinear RGBA8 {tsize}^2 -> {out}^2 samples");
     if !opts.wants(&name) && !opts.wants("sample2d") {
         return Ok(Vec::new());
     }
@@ -35,63 +41,60 @@ pub fn benches(gpu: &Gpu, opts: &BenchOpts) -> Result<Vec<BenchRow>> {
         height: out,
         transform: GridTransform::default().to_params(out, out, false),
     };
-    // Both store packed RGBA8, so the store traffic (16 bytes a sample as f32) does not mask
-    // the samplers' own cost.
-    let glsl = op::prepare(
-        gpu,
-        &gt,
-        &params,
-        &coords,
-        Backend::Glsl,
-        op::Output::Unorm8,
-    )?;
-    let driver = op::prepare(
-        gpu,
-        &gt,
-        &params,
-        &coords,
-        Backend::Driver,
-        op::Output::Unorm8,
-    )?;
-    let probe = op::prepare(
-        gpu,
-        &gt,
-        &params,
-        &coords,
-        Backend::PlainProbe,
-        op::Output::Unorm8,
-    )?;
+    let prep = |backend, tiles| {
+        op::prepare_with(gpu, &gt, &params, &coords, backend, Output::Unorm8, tiles)
+    };
+    let glsl = prep(Backend::Glsl, true)?;
+    let driver = prep(Backend::Driver, true)?;
+    let driver_single = prep(Backend::Driver, false)?;
+    let probe = prep(Backend::PlainProbe, false)?;
+    let floor = prep(Backend::StoreFloor, true)?;
     let samples = glsl.count() as f64;
     let msamp = |p: &op::Prepared| -> Result<f64> { Ok(samples / (p.run(gpu)? * 1e-9) / 1e6) };
-    // Interleaved, so that the shared machine's load swings hit both alike.
-    msamp(&glsl)?;
-    msamp(&driver)?;
-    msamp(&probe)?;
-    let (mut g, mut d, mut p) = (Vec::new(), Vec::new(), Vec::new());
-    for _ in 0..opts.runs.max(5) {
-        g.push(msamp(&glsl)?);
-        d.push(msamp(&driver)?);
-        p.push(msamp(&probe)?);
-    }
-    let anchor = Stats::of(&d);
+    let runs = opts.runs.max(5);
+    let s = measure_interleaved(
+        runs,
+        &mut [
+            &mut || msamp(&glsl),
+            &mut || msamp(&driver),
+            &mut || msamp(&driver_single),
+            &mut || msamp(&probe),
+            &mut || msamp(&floor),
+        ],
+    )?;
+    let row = |name: String, value, anchor_name: &str, anchor, goal| BenchRow {
+        name,
+        unit: "Msamp/s".into(),
+        higher_is_better: true,
+        value,
+        anchor_name: anchor_name.into(),
+        anchor,
+        goal,
+    };
+    let same = "driver VkSampler, same tiles+stores";
+    let single = "driver VkSampler, 4/invocation, u32";
     Ok(vec![
-        BenchRow {
-            name,
-            unit: "Msamp/s".into(),
-            higher_is_better: true,
-            value: Stats::of(&g),
-            anchor_name: "driver VkSampler (textureLod)".into(),
-            anchor,
-            goal: Some(1.5),
-        },
-        BenchRow {
-            name: format!("  probe: plain 4-texelFetch bilinear {tsize}^2 -> {out}^2"),
-            unit: "Msamp/s".into(),
-            higher_is_better: true,
-            value: Stats::of(&p),
-            anchor_name: "driver VkSampler (textureLod)".into(),
-            anchor,
-            goal: None,
-        },
+        row(name, s[0], same, s[1], Some(1.5)),
+        row(
+            "  the same, vs the issue's driver harness".into(),
+            s[0],
+            single,
+            s[2],
+            None,
+        ),
+        row(
+            "  probe: plain 4-texelFetch bilinear, 4/invocation, u32".into(),
+            s[3],
+            single,
+            s[2],
+            None,
+        ),
+        row(
+            "  probe: store floor (tiles' stores, no sampling)".into(),
+            s[4],
+            same,
+            s[1],
+            None,
+        ),
     ])
 }

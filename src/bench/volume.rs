@@ -1,9 +1,11 @@
 //! Benchmark: the GLSL trilinear volume sampler against the driver's 3D `VkSampler` on the
-//! same volume and the same samples (a 2x magnified resampling grid), in the same run.
+//! same volume and the same samples (a 2x magnified resampling grid), in the same run, under
+//! one harness as the 2D benchmark (src/bench/sample2d.rs), plus the driver in its one-sample
+//! harness and the store floor.
 
 use anyhow::Result;
 
-use super::{BenchOpts, BenchRow, Stats};
+use super::{measure_interleaved, BenchOpts, BenchRow};
 use crate::gpu::ops::sample2d::Output;
 use crate::gpu::ops::volume::{self as op, Backend, Coords};
 use crate::gpu::Gpu;
@@ -34,26 +36,49 @@ pub fn benches(gpu: &Gpu, opts: &BenchOpts) -> Result<Vec<BenchRow>> {
         Origin::UpperLeft,
     );
     let coords = Coords::Grid(VolumeGrid::unit(out));
-    // Both store packed RGBA8, as the 2D benchmark.
-    let glsl = op::prepare(gpu, &gv, &params, &coords, Backend::Glsl, Output::Unorm8)?;
-    let driver = op::prepare(gpu, &gv, &params, &coords, Backend::Driver, Output::Unorm8)?;
+    let prep = |backend, tiles| {
+        op::prepare_with(gpu, &gv, &params, &coords, backend, Output::Unorm8, tiles)
+    };
+    let glsl = prep(Backend::Glsl, true)?;
+    let driver = prep(Backend::Driver, true)?;
+    let driver_single = prep(Backend::Driver, false)?;
+    let floor = prep(Backend::StoreFloor, true)?;
     let samples = glsl.count() as f64;
     let msamp = |p: &op::Prepared| -> Result<f64> { Ok(samples / (p.run(gpu)? * 1e-9) / 1e6) };
-    msamp(&glsl)?;
-    msamp(&driver)?;
-    // Interleaved, so that the shared machine's load swings hit both alike.
-    let (mut g, mut d) = (Vec::new(), Vec::new());
-    for _ in 0..opts.runs.max(5) {
-        g.push(msamp(&glsl)?);
-        d.push(msamp(&driver)?);
-    }
-    Ok(vec![BenchRow {
+    let s = measure_interleaved(
+        opts.runs.max(5),
+        &mut [
+            &mut || msamp(&glsl),
+            &mut || msamp(&driver),
+            &mut || msamp(&driver_single),
+            &mut || msamp(&floor),
+        ],
+    )?;
+    let row = |name: String, value, anchor_name: &str, anchor, goal| BenchRow {
         name,
         unit: "Msamp/s".into(),
         higher_is_better: true,
-        value: Stats::of(&g),
-        anchor_name: "driver 3D VkSampler (textureLod)".into(),
-        anchor: Stats::of(&d),
-        goal: Some(1.5),
-    }])
+        value,
+        anchor_name: anchor_name.into(),
+        anchor,
+        goal,
+    };
+    let same = "driver 3D VkSampler, same tiles+stores";
+    Ok(vec![
+        row(name, s[0], same, s[1], Some(1.5)),
+        row(
+            "  the same, vs the issue's driver harness".into(),
+            s[0],
+            "driver 3D VkSampler, 4/invocation, u32",
+            s[2],
+            None,
+        ),
+        row(
+            "  probe: store floor (tiles' stores, no sampling)".into(),
+            s[3],
+            same,
+            s[1],
+            None,
+        ),
+    ])
 }

@@ -22,7 +22,7 @@ pub const MODE_GRID: u32 = 1;
 /// 2D sampling parameters, 112 bytes of push constants.
 ///
 /// GLSL mirror (`shaders/sample2d.comp`): `Sampler smp; uvec2 size; uint format, count;
-/// uint mode, grid_width, grid_base, grid_rows; vec2 grid_origin, grid_dx, grid_dy, pad1;`.
+/// uint mode, grid_width, grid_base, grid_rows; vec2 grid_origin, grid_dx, grid_dy; uint grid_pitch, pad1;`.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq, Pod, Zeroable)]
 pub struct Sample2dParams {
@@ -49,8 +49,11 @@ pub struct Sample2dParams {
     pub grid_dx: [f32; 2],
     /// uv step per output pixel along y.
     pub grid_dy: [f32; 2],
+    /// Grid tiles: results per output row in the results buffer (the width rounded up to
+    /// whole tiles); 0 otherwise (rows are `grid_width` long).
+    pub grid_pitch: u32,
     /// Padding, kept 0.
-    pub pad1: [f32; 2],
+    pub pad1: u32,
 }
 
 const _: () = assert!(std::mem::size_of::<Sample2dParams>() == 112);

@@ -19,7 +19,7 @@ pub const MODE_GRID: u32 = 1;
 /// Volume sampling parameters, 128 bytes of push constants.
 ///
 /// GLSL mirror (`shaders/volume.comp`): `Sampler smp; uvec3 size; uint format; uint count, mode,
-/// grid_base, grid_slices; uvec3 grid_size; uint pad1; vec3 grid_origin; float pad2; vec3 grid_step;
+/// grid_base, grid_slices; uvec3 grid_size; uint grid_pitch; vec3 grid_origin; float pad2; vec3 grid_step;
 /// float pad3;`.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq, Pod, Zeroable)]
@@ -40,8 +40,9 @@ pub struct VolumeParams {
     pub grid_slices: u32,
     /// Grid mode: output size.
     pub grid_size: [u32; 3],
-    /// Padding, kept 0.
-    pub pad1: u32,
+    /// Grid tiles: results per output row in the results buffer (the width rounded up to
+    /// whole tiles); 0 otherwise (rows are `grid_size[0]` long).
+    pub grid_pitch: u32,
     /// Grid mode: uvw at output position 0 (the corner of voxel 0).
     pub grid_origin: [f32; 3],
     /// Padding, kept 0.

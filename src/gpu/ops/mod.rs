@@ -5,4 +5,5 @@ pub mod bake;
 pub mod noise;
 pub mod procedural;
 pub mod sample2d;
+pub mod tiles;
 pub mod volume;

@@ -9,6 +9,7 @@ use crate::gpu::DeviceInfo;
 use anyhow::{bail, ensure, Context, Result};
 use ash::vk;
 
+use super::tiles::{self, GridAxis, TilePlan};
 use crate::gpu::{Binding, Buffer, BufferDesc, Gpu, Image, ImageDesc, ImageDim};
 use crate::params::sample2d::{Sample2dParams, MODE_GRID, MODE_POINTS};
 use crate::params::sampler::{
@@ -24,6 +25,12 @@ const LOCAL_SIZE: u32 = 64;
 pub const SAMPLES_PER_INVOCATION: u32 = 2;
 /// Samples per invocation of the driver oracle's small shader.
 pub const DRIVER_SAMPLES_PER_INVOCATION: u32 = 4;
+/// Grid tile lengths the GLSL sampler tries, largest first (x at least 2: pairs are stored
+/// together).
+const TILE_X_LENS: &[u32] = &[4, 2];
+const TILE_Y_LENS: &[u32] = &[4, 2, 1];
+/// The driver oracle's grid tile: the same store path as the GLSL sampler's tiles.
+pub const DRIVER_TILE: [u32; 2] = [4, 2];
 
 /// Where the samples are taken.
 #[derive(Clone, Copy, Debug)]
@@ -229,8 +236,12 @@ pub enum Backend {
     /// The driver's `VkSampler`.
     Driver,
     /// Benchmark probe: a plain f32 four-texelFetch bilinear (repeat by `fract`) with none of
-    /// the sampler description; it shows the cost of the fetches alone. Not a sampler.
+    /// the sampler description, one sample at a time; it shows the cost of the fetches alone.
+    /// Not a sampler.
     PlainProbe,
+    /// Benchmark probe: the GLSL sampler's grid tiles storing their coordinates, no sampling:
+    /// the ceiling of any sampler with that store path. Not a sampler.
+    StoreFloor,
 }
 
 /// What the shaders store per sample.
@@ -265,10 +276,60 @@ pub struct Prepared<'t> {
 }
 
 struct Chunk {
+    /// `grid_pitch` is set where rows are padded (grid tiles).
     params: Sample2dParams,
     points: Option<Buffer>,
     results: Buffer,
     groups: [u32; 3],
+}
+
+/// How the GLSL sampler covers an output grid.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum GridPath {
+    /// One sample at a time.
+    PerSample,
+    /// 2x2 pixels sharing a 3x3 footprint ([`grid_blocks_fit`]; rotated views).
+    Blocks,
+    /// Tiles sharing their taps per axis and one footprint ([`tiles`]; axis-aligned views).
+    Tiles(TilePlan),
+}
+
+/// The path the GLSL sampler takes for `coords` on a `size` texture.
+pub fn grid_path(params: &SamplerParams, size: [u32; 2], coords: &Coords) -> GridPath {
+    let Coords::Grid {
+        width,
+        height,
+        transform: [o, dx, dy],
+    } = coords
+    else {
+        return GridPath::PerSample;
+    };
+    if dx[1] == 0.0 && dy[0] == 0.0 {
+        let x = GridAxis {
+            origin: o[0],
+            step: dx[0],
+            count: *width,
+            texels: size[0],
+        };
+        let y = GridAxis {
+            origin: o[1],
+            step: dy[1],
+            count: *height,
+            texels: size[1],
+        };
+        if let Some(plan) = params
+            .filter()
+            .ok()
+            .and_then(|f| tiles::plan(f, x, y, None, TILE_X_LENS, TILE_Y_LENS))
+        {
+            return GridPath::Tiles(plan);
+        }
+    }
+    if grid_blocks_fit(params, size, coords) {
+        GridPath::Blocks
+    } else {
+        GridPath::PerSample
+    }
 }
 
 /// Whether the GLSL sampler's grid blocks serve `coords` on a `size` texture: 2x2 output
@@ -317,8 +378,8 @@ pub fn prepare<'t>(
     prepare_with(gpu, tex, params, coords, backend, output, true)
 }
 
-/// [`prepare`], with the GLSL sampler's grid blocks ([`grid_blocks_fit`]) allowed or not
-/// (tests compare both paths).
+/// [`prepare`], with the GLSL sampler's shared-footprint paths ([`grid_path`]) allowed or not
+/// (tests compare them with the per-sample path).
 pub fn prepare_with<'t>(
     gpu: &Gpu,
     tex: &'t GpuTexture2D,
@@ -333,15 +394,38 @@ pub fn prepare_with<'t>(
         .min(1 << 22)
         .max(LOCAL_SIZE as usize);
     params.validate(2)?;
-    // Grid blocks need two whole rows per dispatch.
-    let two_rows = match coords {
-        Coords::Grid { width, .. } => per_chunk / (*width as usize).max(1) >= 2,
-        Coords::Points(_) => false,
+    let path = match backend {
+        Backend::Glsl | Backend::GlslGeneric | Backend::StoreFloor if allow_blocks => {
+            grid_path(params, tex.size, coords)
+        }
+        // The driver's tiles only group its samples: the same store path as the GLSL tiles.
+        Backend::Driver if allow_blocks && matches!(coords, Coords::Grid { .. }) => {
+            GridPath::Tiles(TilePlan {
+                tile: DRIVER_TILE,
+                foot: [0, 0],
+            })
+        }
+        _ => GridPath::PerSample,
     };
-    let blocks = two_rows
-        && allow_blocks
-        && matches!(backend, Backend::Glsl | Backend::GlslGeneric)
-        && grid_blocks_fit(params, tex.size, coords);
+    // Row pitch of the results and rows per invocation.
+    let (pitch, tile_rows) = match (path, coords) {
+        (GridPath::Tiles(t), Coords::Grid { width, .. }) => {
+            (width.next_multiple_of(t.tile[0]), t.tile[1])
+        }
+        (GridPath::Blocks, Coords::Grid { width, .. }) => (*width, 2),
+        (_, Coords::Grid { width, .. }) => (*width, 1),
+        (_, Coords::Points(_)) => (0, 1),
+    };
+    // Shared paths need their rows whole within one dispatch; else per sample.
+    let path = if (pitch as usize) * (tile_rows as usize) > per_chunk {
+        GridPath::PerSample
+    } else {
+        path
+    };
+    let (pitch, tile_rows) = match (path, coords) {
+        (GridPath::PerSample, Coords::Grid { width, .. }) => (*width, 1),
+        _ => (pitch, tile_rows),
+    };
     let count = coords.count();
     ensure!(count > 0, "nothing to sample: no points");
     ensure!(
@@ -356,24 +440,22 @@ pub fn prepare_with<'t>(
         }
         .to_string(),
     )];
+    ensure!(
+        backend != Backend::StoreFloor || matches!(path, GridPath::Tiles(_)),
+        "the store-floor probe needs grid tiles"
+    );
     let spi = match backend {
         Backend::Driver | Backend::PlainProbe => DRIVER_SAMPLES_PER_INVOCATION,
         _ => SAMPLES_PER_INVOCATION,
     };
     defines.push(("SPI", spi.to_string()));
-    if blocks {
-        defines.push(("GRID_BLOCKS", "1".to_string()));
-        // Axis-aligned views: u from the column alone, v from the row alone (the cross
-        // terms are zeros), so the block computes each axis's taps twice, not four times.
-        if let Coords::Grid {
-            transform: [_, dx, dy],
-            ..
-        } = coords
-        {
-            if dx[1] == 0.0 && dy[0] == 0.0 {
-                defines.push(("GRID_AXIS_ALIGNED", "1".to_string()));
-            }
+    match path {
+        GridPath::Blocks => defines.push(("GRID_BLOCKS", "1".to_string())),
+        GridPath::Tiles(plan) if backend == Backend::Driver => {
+            defines.extend(plan.defines().into_iter().take(3));
         }
+        GridPath::Tiles(plan) => defines.extend(plan.defines()),
+        GridPath::PerSample => {}
     }
     if output == Output::Unorm8 {
         defines.push(("OUT_UNORM8", "1".to_string()));
@@ -381,9 +463,12 @@ pub fn prepare_with<'t>(
 
     let sampler_defines = params.defines(2);
     let (kernel, sampler) = match backend {
-        Backend::Glsl | Backend::GlslGeneric => {
+        Backend::Glsl | Backend::GlslGeneric | Backend::StoreFloor => {
+            if backend == Backend::StoreFloor {
+                defines.push(("STORE_FLOOR", "1".to_string()));
+            }
             for (k, v) in &sampler_defines {
-                if backend == Backend::Glsl || k == "FILTER" {
+                if backend != Backend::GlslGeneric || k == "FILTER" {
                     defines.push((k.as_str(), v.clone()));
                 }
             }
@@ -452,23 +537,19 @@ pub fn prepare_with<'t>(
             height,
             transform,
         } => {
-            // Whole rows per dispatch: one workgroup row per output row (grid blocks: per
-            // row pair, so dispatches hold whole pairs).
-            let (per_group, rows_per_group) = if blocks {
-                (LOCAL_SIZE as usize * 2, 2)
-            } else {
-                (per_group, 1)
+            // Whole rows per dispatch: one workgroup row per output row, or per row of
+            // blocks or tiles (so dispatches hold whole ones).
+            let per_group = match path {
+                GridPath::Tiles(t) => LOCAL_SIZE as usize * t.tile[0] as usize,
+                GridPath::Blocks => LOCAL_SIZE as usize * 2,
+                GridPath::PerSample => per_group,
             };
-            let rows_per_chunk = (per_chunk / *width as usize)
+            let rows_per_chunk = (per_chunk / pitch as usize)
                 .max(1)
-                .min(max_groups[1].max(1) as usize * rows_per_group)
+                .min(max_groups[1].max(1) as usize * tile_rows as usize)
                 as u32;
-            let rows_per_chunk = if blocks {
-                (rows_per_chunk & !1).max(2)
-            } else {
-                rows_per_chunk
-            };
-            let gx = (*width as usize).div_ceil(per_group) as u32;
+            let rows_per_chunk = (rows_per_chunk / tile_rows * tile_rows).max(tile_rows);
+            let gx = (pitch as usize).div_ceil(per_group) as u32;
             ensure!(
                 gx <= max_groups[0],
                 "grid width {width} needs {gx} workgroups across, the device allows {}",
@@ -478,6 +559,7 @@ pub fn prepare_with<'t>(
             while row < *height {
                 let rows = rows_per_chunk.min(*height - row);
                 let n = rows as u64 * *width as u64;
+                let stored = rows as u64 * pitch as u64;
                 let p = Sample2dParams {
                     sampler: *params,
                     size: tex.size,
@@ -490,6 +572,7 @@ pub fn prepare_with<'t>(
                     grid_origin: transform[0],
                     grid_dx: transform[1],
                     grid_dy: transform[2],
+                    grid_pitch: pitch,
                     ..bytemuck::Zeroable::zeroed()
                 };
                 chunks.push(Chunk {
@@ -497,9 +580,9 @@ pub fn prepare_with<'t>(
                     points: None,
                     results: gpu.create_buffer(&BufferDesc::storage(
                         "sample2d results",
-                        n * output.bytes(),
+                        stored * output.bytes(),
                     ))?,
-                    groups: [gx, rows.div_ceil(rows_per_group as u32), 1],
+                    groups: [gx, rows.div_ceil(tile_rows), 1],
                 });
                 row += rows;
             }
@@ -575,10 +658,13 @@ impl Prepared<'_> {
     pub fn read(&self, gpu: &Gpu) -> Result<Vec<[f32; 4]>> {
         let mut out = Vec::with_capacity(self.count);
         for c in &self.chunks {
+            let rows = (c.params.mode == MODE_GRID)
+                .then_some((c.params.grid_width as usize, c.params.grid_pitch as usize));
             read_chunk(
                 gpu,
                 &c.results,
                 c.params.count as usize,
+                rows,
                 self.output,
                 &mut out,
             )?;
@@ -587,22 +673,35 @@ impl Prepared<'_> {
     }
 }
 
-/// Appends the first `n` results of one dispatch's `results` buffer to `out` (unorm8 as `t / 255`).
+/// Appends the `n` results of one dispatch's `results` buffer to `out` (unorm8 as `t / 255`).
+/// `rows`: `(width, pitch)` where results lie in rows of `width` every `pitch` entries (a
+/// pitch of 0 or `width`: packed).
 pub(super) fn read_chunk(
     gpu: &Gpu,
     results: &Buffer,
     n: usize,
+    rows: Option<(usize, usize)>,
     output: Output,
     out: &mut Vec<[f32; 4]>,
 ) -> Result<()> {
+    fn take<T: Copy>(r: &[T], n: usize, rows: Option<(usize, usize)>, mut put: impl FnMut(T)) {
+        match rows {
+            Some((w, pitch)) if pitch > w && w > 0 => {
+                for row in r.chunks(pitch).take(n / w) {
+                    row[..w].iter().for_each(|&t| put(t));
+                }
+            }
+            _ => r[..n].iter().for_each(|&t| put(t)),
+        }
+    }
     match output {
         Output::F32 => {
             let r: Vec<[f32; 4]> = gpu.read_buffer(results)?;
-            out.extend_from_slice(&r[..n]);
+            take(&r, n, rows, |t| out.push(t));
         }
         Output::Unorm8 => {
             let r: Vec<[u8; 4]> = gpu.read_buffer(results)?;
-            out.extend(r[..n].iter().map(|t| t.map(|b| b as f32 / 255.0)));
+            take(&r, n, rows, |t| out.push(t.map(|b| b as f32 / 255.0)));
         }
     }
     Ok(())

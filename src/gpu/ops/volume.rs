@@ -8,8 +8,9 @@ use anyhow::{bail, ensure, Context, Result};
 use ash::vk;
 
 use super::sample2d::{read_chunk, vk_format, vk_sampler_info, Output};
+use super::tiles::{self, GridAxis, TilePlan};
 use crate::gpu::{Binding, Buffer, BufferDesc, Gpu, Image, ImageDesc, ImageDim, Kernel, Sampler};
-use crate::params::sampler::{Filter, SamplerParams, POSITION_LIMIT};
+use crate::params::sampler::SamplerParams;
 use crate::params::volume::{VolumeGrid, VolumeParams, MODE_GRID, MODE_POINTS};
 use crate::texture::{Format, Volume};
 
@@ -18,6 +19,12 @@ const LOCAL_SIZE: u32 = 64;
 pub const SAMPLES_PER_INVOCATION: u32 = 2;
 /// Samples per invocation of the driver oracle.
 pub const DRIVER_SAMPLES_PER_INVOCATION: u32 = 4;
+/// Grid tile lengths the GLSL sampler tries, largest first (x at least 2: pairs are stored
+/// together).
+const TILE_X_LENS: &[u32] = &[4, 2];
+const TILE_Y_LENS: &[u32] = &[2, 1];
+/// The driver oracle's grid tile: the same store path as the GLSL sampler's tiles.
+pub const DRIVER_TILE: [u32; 2] = [4, 2];
 
 /// Where the samples are taken.
 #[derive(Clone, Copy, Debug)]
@@ -47,6 +54,9 @@ pub enum Backend {
     GlslGeneric,
     /// The driver's 3D `VkSampler`.
     Driver,
+    /// Benchmark probe: the grid tiles storing their coordinates, no sampling (see the 2D op).
+    /// Not a sampler.
+    StoreFloor,
 }
 
 /// A volume on the GPU: one 3D image in its own format, read by both backends.
@@ -117,51 +127,27 @@ fn out_bytes(output: Output) -> u64 {
     }
 }
 
-/// Whether the GLSL sampler's grid blocks serve `coords` on a `size` volume: 2x2x2 output
-/// voxels per invocation sharing a 3x3x3 texel footprint (27 reads for 8 samples instead of
-/// 64). They need 2-tap filters and neighbouring voxels within one texel per axis.
-pub fn grid_blocks_fit(params: &SamplerParams, size: [u32; 3], coords: &Coords) -> bool {
+/// The GLSL sampler's grid tiles for `coords` on a `size` volume ([`tiles`]), if they serve:
+/// TILE_X x TILE_Y voxels of one slice per invocation sharing their taps and one footprint.
+pub fn grid_tiles(params: &SamplerParams, size: [u32; 3], coords: &Coords) -> Option<TilePlan> {
     let Coords::Grid(g) = coords else {
-        return false;
+        return None;
     };
-    matches!(params.filter(), Ok(Filter::Linear | Filter::Hermite))
-        && (0..3).all(|a| axis_fits(g.origin[a], g.step[a], g.size[a], size[a]))
-}
-
-/// One grid axis, `s = origin + step * (p + 0.5)` in f32 on `n` texels: whether neighbouring
-/// samples' texel positions lie within one texel, checked in f64 with bounds on the f32
-/// rounding (none where every value lies exactly on the grid of the step's lowest bit).
-fn axis_fits(origin: f32, step: f32, count: u32, n: u32) -> bool {
-    if count >= 1 << 22 || !origin.is_finite() || !step.is_finite() {
-        return false;
-    }
-    if step == 0.0 || count == 1 {
-        return true;
-    }
-    let (o, st, n) = (origin as f64, step as f64, n as f64);
-    let mag = o.abs() + st.abs() * (count as f64 - 0.5);
-    if mag * n >= POSITION_LIMIT / 4.0 {
-        return false;
-    }
-    // Lowest set bit of |step| (normal numbers), halved: p + 0.5 is a multiple of 0.5.
-    let bits = step.to_bits();
-    let e = ((bits >> 23) & 0xff) as i32;
-    let exact = e > 0 && {
-        let m = (bits & 0x7f_ffff) | 0x80_0000;
-        let q = 2f64.powi(e - 150 + m.trailing_zeros() as i32 - 1);
-        // Every product, the origin and the sum multiples of q below 2^24 q: exact in f32;
-        // positions (f64) multiples of q below 2^52 q: exact too.
-        q <= 0.5
-            && (o / q).fract() == 0.0
-            && mag < 16_777_216.0 * q
-            && (mag + 1.0) * n < 2f64.powi(52) * q
+    let axis = |a: usize| GridAxis {
+        origin: g.origin[a],
+        step: g.step[a],
+        count: g.size[a],
+        texels: size[a],
     };
-    if exact {
-        return st.abs() * n <= 1.0;
-    }
-    let err = 3.0 * mag * (f32::EPSILON as f64 / 2.0);
-    let spread = st.abs() * n + 2.0 * err * n + 4.0 * mag * n * f64::EPSILON;
-    spread * (1.0 + 1e-9) + 1e-9 <= 1.0
+    let filter = params.filter().ok()?;
+    tiles::plan(
+        filter,
+        axis(0),
+        axis(1),
+        Some(axis(2)),
+        TILE_X_LENS,
+        TILE_Y_LENS,
+    )
 }
 
 /// Prepares sampling `vol` with `params` at `coords` on `backend`, storing `output`.
@@ -176,8 +162,8 @@ pub fn prepare<'v>(
     prepare_with(gpu, vol, params, coords, backend, output, true)
 }
 
-/// [`prepare`], with the GLSL sampler's grid blocks ([`grid_blocks_fit`]) allowed or not
-/// (tests compare both paths).
+/// [`prepare`], with the GLSL sampler's grid tiles ([`grid_tiles`]) allowed or not (tests
+/// compare them with the per-sample path).
 pub fn prepare_with<'v>(
     gpu: &Gpu,
     vol: &'v GpuVolume,
@@ -191,15 +177,28 @@ pub fn prepare_with<'v>(
     let per_chunk = ((gpu.info().max_storage_buffer_range as u64 / out_bytes(output)) as usize)
         .min(1 << 22)
         .max(LOCAL_SIZE as usize);
-    // Grid blocks need two whole slices per dispatch.
-    let two_slices = match coords {
-        Coords::Grid(g) => per_chunk / (g.size[0] as usize * g.size[1] as usize).max(1) >= 2,
-        Coords::Points(_) => false,
+    let tiles = match (backend, coords) {
+        (Backend::Glsl | Backend::GlslGeneric | Backend::StoreFloor, _) if allow_blocks => {
+            grid_tiles(params, vol.size, coords)
+        }
+        // The driver's tiles only group its samples: the same store path as the GLSL tiles.
+        (Backend::Driver, Coords::Grid(_)) if allow_blocks => Some(TilePlan {
+            tile: DRIVER_TILE,
+            foot: [0, 0],
+        }),
+        _ => None,
     };
-    let blocks = two_slices
-        && allow_blocks
-        && matches!(backend, Backend::Glsl | Backend::GlslGeneric)
-        && grid_blocks_fit(params, vol.size, coords);
+    // Tiles need a whole slice (rows padded to the pitch) per dispatch.
+    let tiles = tiles.filter(|t| match coords {
+        Coords::Grid(g) => {
+            g.size[0].next_multiple_of(t.tile[0]) as usize * g.size[1] as usize <= per_chunk
+        }
+        Coords::Points(_) => false,
+    });
+    ensure!(
+        backend != Backend::StoreFloor || tiles.is_some(),
+        "the store-floor probe needs grid tiles"
+    );
     let count = coords.count();
     ensure!(count > 0, "nothing to sample: no points");
     ensure!(
@@ -219,14 +218,21 @@ pub fn prepare_with<'v>(
     if output == Output::Unorm8 {
         defines.push(("OUT_UNORM8", "1".to_string()));
     }
-    if blocks {
-        defines.push(("GRID_BLOCKS", "1".to_string()));
+    match tiles {
+        Some(plan) if backend == Backend::Driver => {
+            defines.extend(plan.defines().into_iter().take(3))
+        }
+        Some(plan) => defines.extend(plan.defines()),
+        None => {}
     }
     let sampler_defines = params.defines(3);
     let (kernel, sampler) = match backend {
-        Backend::Glsl | Backend::GlslGeneric => {
+        Backend::Glsl | Backend::GlslGeneric | Backend::StoreFloor => {
+            if backend == Backend::StoreFloor {
+                defines.push(("STORE_FLOOR", "1".to_string()));
+            }
             for (k, v) in &sampler_defines {
-                if backend == Backend::Glsl || k == "FILTER" {
+                if backend != Backend::GlslGeneric || k == "FILTER" {
                     defines.push((k.as_str(), v.clone()));
                 }
             }
@@ -287,37 +293,35 @@ pub fn prepare_with<'v>(
             }
         }
         Coords::Grid(g) => {
-            let plane = g.size[0] as usize * g.size[1] as usize;
-            // Grid blocks: 2x2x2 voxels per invocation, so whole slice pairs per dispatch.
-            let (per_group, step) = if blocks {
-                (LOCAL_SIZE as usize * 2, 2)
-            } else {
-                (per_group, 1)
+            // Tiles: TILE_X x TILE_Y voxels per invocation, rows padded to the pitch.
+            let (pitch, per_group, tile_rows) = match tiles {
+                Some(t) => (
+                    g.size[0].next_multiple_of(t.tile[0]),
+                    LOCAL_SIZE as usize * t.tile[0] as usize,
+                    t.tile[1],
+                ),
+                None => (g.size[0], per_group, 1),
             };
-            let gx = (g.size[0] as usize).div_ceil(per_group) as u32;
+            let plane = pitch as usize * g.size[1] as usize;
+            let gx = (pitch as usize).div_ceil(per_group) as u32;
+            let gy = g.size[1].div_ceil(tile_rows);
             ensure!(
-                gx <= max_groups[0] && g.size[1] <= max_groups[1],
-                "grid {:?} needs {gx}x{} workgroups, the device allows {:?}",
+                gx <= max_groups[0] && gy <= max_groups[1],
+                "grid {:?} needs {gx}x{gy} workgroups, the device allows {:?}",
                 g.size,
-                g.size[1],
                 max_groups
             );
             let slices_per_chunk = (per_chunk / plane.max(1))
                 .max(1)
-                .min(max_groups[2].max(1) as usize * step as usize)
-                as u32;
-            let slices_per_chunk = if blocks {
-                slices_per_chunk & !1
-            } else {
-                slices_per_chunk
-            };
+                .min(max_groups[2].max(1) as usize) as u32;
             let mut z = 0u32;
             while z < g.size[2] {
                 let slices = slices_per_chunk.min(g.size[2] - z);
-                let n = plane as u64 * slices as u64;
+                let n = g.size[0] as u64 * g.size[1] as u64 * slices as u64;
                 chunks.push(Chunk {
                     params: VolumeParams {
                         count: n as u32,
+                        grid_pitch: pitch,
                         grid_base: z,
                         grid_slices: slices,
                         grid_size: g.size,
@@ -326,8 +330,8 @@ pub fn prepare_with<'v>(
                         ..base
                     },
                     points: None,
-                    results: results(n)?,
-                    groups: [gx, g.size[1].div_ceil(step), slices.div_ceil(step)],
+                    results: results(plane as u64 * slices as u64)?,
+                    groups: [gx, gy, slices],
                 });
                 z += slices;
             }
@@ -400,10 +404,13 @@ impl Prepared<'_> {
     pub fn read(&self, gpu: &Gpu) -> Result<Vec<[f32; 4]>> {
         let mut out = Vec::with_capacity(self.count);
         for c in &self.chunks {
+            let rows = (c.params.mode == MODE_GRID)
+                .then_some((c.params.grid_size[0] as usize, c.params.grid_pitch as usize));
             read_chunk(
                 gpu,
                 &c.results,
                 c.params.count as usize,
+                rows,
                 self.output,
                 &mut out,
             )?;
