@@ -8,19 +8,25 @@
 // constant block `pc` (NoiseParams).
 
 // Hash tables derived from the permutation P by the host (src/gpu/ops/noise.rs), so that one
-// sample needs 3 lookups instead of Perlin's 14 (lavapipe gathers buffer loads lane by lane, and
-// they dominate the cost). All indices are taken mod 256, as P is periodic in the doubled table.
-//   BASE 0: pairs[i] = P(i) | P(i+1) << 8 (uniform), hash[a * 256 + z] = P(P(a)+z) |
-//           P(P(a)+z+1) << 8 | P(P(a+1)+z) << 16 | P(P(a+1)+z+1) << 24.
-//   BASE 1: hash[y * 256 + z] = byte (2 dj + dk): P(y + dj + P(z + dk)); pgrads[i] = G[P(i)].
-layout(std430, set = 0, binding = 0) readonly buffer Hash { uint hash[]; };
+// sample needs 3 lookups instead of Perlin's 14. All indices are taken mod 256, as P is
+// periodic in the doubled table. The 256 x 256 table is an RGBA8 unorm image, texel (z, a)
+// holding 4 bytes: lavapipe fetches texels as one vector gather, buffer loads lane by lane.
+//   BASE 0: pairs[i] = P(i) | P(i+1) << 8 (uniform), hash (z, a) = (P(P(a)+z), P(P(a)+z+1),
+//           P(P(a+1)+z), P(P(a+1)+z+1)).
+//   BASE 1: hash (z, y), byte 2 dj + dk = P(y + dj + P(z + dk)); pgrads[i] = G[P(i)].
+#extension GL_EXT_samplerless_texture_functions : require
+layout(set = 0, binding = 0) uniform texture2D hash_bytes;
 #if BASE == 0
 layout(std140, set = 0, binding = 4) uniform Pairs { uvec4 pairs[64]; };
 uint PP(uint i) { i &= 255u; return pairs[i >> 2][i & 3u]; }
 #else
 layout(std140, set = 0, binding = 1) uniform Grads { vec4 pgrads[256]; };
 #endif
-uint H(uint a, uint z) { return hash[min(((a & 255u) << 8) | (z & 255u), uint(hash.length()) - 1u)]; }
+// The 4 bytes of hash (z, a): a unorm8 fetch is within an ulp of t / 255, so round(x * 255)
+// is t exactly.
+uvec4 H(uint a, uint z) {
+    return uvec4(round(texelFetch(hash_bytes, ivec2(z & 255u, a & 255u), 0) * 255.0));
+}
 
 // floor(x) mod 256 for an integral f32, with no int conversion of a large value (undefined in
 // GLSL): every step is exact for any finite f32.
@@ -75,31 +81,30 @@ Corners corners(vec3 fl) {
     uint px = PP(X);
     uint A = (px & 255u) + Y, B = (px >> 8) + Y;
 #if DIMS == 2
-    uint ha = H(A, 0u), hb = H(B, 0u);
+    uvec4 ha = H(A, 0u), hb = H(B, 0u);
     // (P(P(A)), P(P(B)), P(P(A+1)), P(P(B+1)))
-    c.lo = uvec4(ha & 255u, hb & 255u, (ha >> 16) & 255u, (hb >> 16) & 255u);
+    c.lo = uvec4(ha.x, hb.x, ha.z, hb.z);
     c.hi = c.lo;
 #else
     uint Z = lattice(fl.z);
-    uint ha = H(A, Z), hb = H(B, Z);
+    uvec4 ha = H(A, Z), hb = H(B, Z);
     // (P(AA), P(BA), P(AB), P(BB)) and the same at +1, AA = P(A)+Z, AB = P(A+1)+Z, ...
-    c.lo = uvec4(ha & 255u, hb & 255u, (ha >> 16) & 255u, (hb >> 16) & 255u);
-    c.hi = uvec4((ha >> 8) & 255u, (hb >> 8) & 255u, ha >> 24, hb >> 24);
+    c.lo = uvec4(ha.x, hb.x, ha.z, hb.z);
+    c.hi = uvec4(ha.y, hb.y, ha.w, hb.w);
 #endif
 #else
     uint X = lattice(fl.x), Y = lattice(fl.y);
 #if DIMS == 2
-    uint hy = H(Y, 0u);
+    uvec4 hy = H(Y, 0u);
     for (uint di = 0u; di < 2u; ++di)
         for (uint dj = 0u; dj < 2u; ++dj)
-            c.g[di * 2u + dj] = pgrads[(X + di + ((hy >> (16u * dj)) & 255u)) & 255u];
+            c.g[di * 2u + dj] = pgrads[(X + di + hy[2u * dj]) & 255u];
 #else
-    uint hy = H(Y, lattice(fl.z));
+    uvec4 hy = H(Y, lattice(fl.z));
     for (uint di = 0u; di < 2u; ++di)
         for (uint dj = 0u; dj < 2u; ++dj)
             for (uint dk = 0u; dk < 2u; ++dk)
-                c.g[di * 4u + dj * 2u + dk] =
-                    pgrads[(X + di + ((hy >> (8u * (2u * dj + dk))) & 255u)) & 255u];
+                c.g[di * 4u + dj * 2u + dk] = pgrads[(X + di + hy[2u * dj + dk]) & 255u];
 #endif
 #endif
     return c;

@@ -4,7 +4,7 @@
 use anyhow::{bail, ensure, Context, Result};
 use ash::vk;
 
-use crate::gpu::{Binding, Buffer, BufferDesc, Gpu, SubmitStats};
+use crate::gpu::{Binding, Buffer, BufferDesc, Gpu, Image, ImageDesc, ImageDim, SubmitStats};
 use crate::params::noise::{BaseNoise, NoiseParams};
 use crate::reference::noise::{kind_base, NoiseTables};
 
@@ -16,7 +16,8 @@ const LOCAL_SIZE: u32 = 64;
 
 /// The hash tables `common/noise.glsl` reads, derived from a seed's permutation `P` (all indices
 /// mod 256, as in Perlin's doubled table). They fold Perlin's 14 lookups per 3D sample into 3
-/// (lavapipe gathers buffer loads lane by lane, and they dominate the cost).
+/// (lavapipe gathers buffer loads lane by lane, and they dominate the cost; the large tables go
+/// up as images, whose fetches it gathers as one vector).
 #[derive(Clone, Debug, PartialEq)]
 pub struct PackedTables {
     /// `pairs[i] = P(i) | P(i+1) << 8`.
@@ -71,8 +72,8 @@ pub struct GpuNoiseTables {
     /// The seed.
     pub seed: u32,
     pairs: Buffer,
-    improved: Buffer,
-    gradient: Buffer,
+    improved: Image,
+    gradient: Image,
     pgrads: Buffer,
 }
 
@@ -80,13 +81,27 @@ impl GpuNoiseTables {
     /// Uploads the [`PackedTables`] of `tables` (about 0.5 MiB).
     pub fn upload(gpu: &Gpu, tables: &NoiseTables) -> Result<GpuNoiseTables> {
         let packed = PackedTables::new(tables);
-        let storage = vk::BufferUsageFlags::STORAGE_BUFFER;
         let uniform = vk::BufferUsageFlags::UNIFORM_BUFFER;
+        // A 256 x 256 table as an RGBA8 unorm image: entry a * 256 + z is texel (z, a), its
+        // bytes (little-endian) the channels.
+        let image = |name: &str, table: &[u32]| -> Result<Image> {
+            let img = gpu.create_image(&ImageDesc {
+                name: name.to_string(),
+                dim: ImageDim::D2,
+                extent: [256, 256, 1],
+                format: vk::Format::R8G8B8A8_UNORM,
+                mip_levels: 1,
+                usage: vk::ImageUsageFlags::SAMPLED,
+            })?;
+            let bytes: Vec<u8> = table.iter().flat_map(|w| w.to_le_bytes()).collect();
+            gpu.upload_image(&img, 0, &bytes)?;
+            Ok(img)
+        };
         Ok(GpuNoiseTables {
             seed: tables.seed,
             pairs: gpu.upload_buffer("noise pairs", uniform, &packed.pairs)?,
-            improved: gpu.upload_buffer("noise hash (improved)", storage, &packed.improved)?,
-            gradient: gpu.upload_buffer("noise hash (gradient)", storage, &packed.gradient)?,
+            improved: image("noise hash (improved)", &packed.improved)?,
+            gradient: image("noise hash (gradient)", &packed.gradient)?,
             pgrads: gpu.upload_buffer("noise gradients", uniform, &packed.pgrads)?,
         })
     }
@@ -94,12 +109,12 @@ impl GpuNoiseTables {
     fn bindings<'a>(&'a self, base: BaseNoise, out: &'a Buffer) -> Vec<Binding<'a>> {
         match base {
             BaseNoise::Improved => vec![
-                Binding::Buffer(0, &self.improved),
+                Binding::SampledImage(0, &self.improved),
                 Binding::Buffer(4, &self.pairs),
                 Binding::Buffer(2, out),
             ],
             BaseNoise::Gradient => vec![
-                Binding::Buffer(0, &self.gradient),
+                Binding::SampledImage(0, &self.gradient),
                 Binding::Buffer(1, &self.pgrads),
                 Binding::Buffer(2, out),
             ],
