@@ -407,3 +407,47 @@ fn grid_tiles_and_blocks_match_per_pixel_bit_for_bit() {
     );
     assert_eq!(grid_path(&bicubic, [64, 64], &coords), GridPath::PerSample);
 }
+
+/// A grid too large for one storage-buffer binding is split over dispatches of whole tile
+/// rows, its rows padded to whole tiles: the GLSL tiles and the driver's tile harness return
+/// exactly what the per-pixel paths do, in order, every pixel once.
+#[test]
+fn tiles_split_over_dispatches_match_per_pixel() {
+    use texmap::gpu::ops::sample2d::{grid_path, prepare_with, GridPath, Output};
+    use texmap::params::sample2d::GridTransform;
+    let gpu = common::gpu();
+    let tex = Texture2D::random(300, 200, Format::Rgba8, 77).unwrap();
+    let gt = upload(gpu, &tex, true).unwrap();
+    let params = SamplerParams::new(
+        Filter::Linear,
+        [Wrap::Repeat; 3],
+        Convention::Center,
+        Origin::UpperLeft,
+    );
+    // 4099 x 1030 = 4.2 M results: more than one dispatch holds (4 M), a width of no whole
+    // tiles.
+    let (w, h) = (4099u32, 1030u32);
+    let coords = Coords::Grid {
+        width: w,
+        height: h,
+        transform: GridTransform::default().to_params(w, h, false),
+    };
+    assert!(matches!(
+        grid_path(&params, [300, 200], &coords),
+        GridPath::Tiles(_)
+    ));
+    for backend in [Backend::Glsl, Backend::Driver] {
+        let run = |tiles| {
+            let p =
+                prepare_with(gpu, &gt, &params, &coords, backend, Output::Unorm8, tiles).unwrap();
+            p.run(gpu).unwrap();
+            p.read(gpu).unwrap()
+        };
+        let (a, b) = (run(true), run(false));
+        assert_eq!(a.len(), (w * h) as usize);
+        assert_eq!(b.len(), a.len());
+        let first = a.iter().zip(&b).position(|(x, y)| x != y);
+        assert_eq!(first, None, "{backend:?}: first difference");
+    }
+    common::assert_no_validation_errors(gpu);
+}

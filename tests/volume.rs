@@ -242,3 +242,41 @@ fn grid_tiles_match_per_voxel_bit_for_bit() {
     let t = grid_tiles(&linear(Wrap::Repeat), [8, 8, 16], &coords).unwrap();
     assert_eq!((t.tile, t.foot), ([4, 2], [4, 3]));
 }
+
+/// A grid too large for one storage-buffer binding is split over dispatches of whole slices,
+/// its rows padded to whole tiles: the GLSL tiles and the driver's tile harness return exactly
+/// what the per-voxel paths do, in order, every voxel once.
+#[test]
+fn tiles_split_over_dispatches_match_per_voxel() {
+    use texmap::gpu::ops::sample2d::Output;
+    use texmap::gpu::ops::volume::{grid_tiles, prepare_with};
+    use texmap::params::volume::VolumeGrid;
+    let gpu = common::gpu();
+    let vol = Volume::random([40, 30, 20], Format::Rgba8, 91).unwrap();
+    let gv = upload(gpu, &vol).unwrap();
+    let params = SamplerParams::new(
+        Filter::Linear,
+        [Wrap::MirroredRepeat; 3],
+        Convention::Center,
+        Origin::UpperLeft,
+    );
+    // 259 x 130 x 130 = 4.4 M results: more than one dispatch holds (4 M), a width of no
+    // whole tiles.
+    let grid = VolumeGrid::unit([259, 130, 130]);
+    let coords = Coords::Grid(grid);
+    assert!(grid_tiles(&params, [40, 30, 20], &coords).is_some());
+    for backend in [Backend::Glsl, Backend::Driver] {
+        let run = |tiles| {
+            let p =
+                prepare_with(gpu, &gv, &params, &coords, backend, Output::Unorm8, tiles).unwrap();
+            p.run(gpu).unwrap();
+            p.read(gpu).unwrap()
+        };
+        let (a, b) = (run(true), run(false));
+        assert_eq!(a.len(), 259 * 130 * 130);
+        assert_eq!(b.len(), a.len());
+        let first = a.iter().zip(&b).position(|(x, y)| x != y);
+        assert_eq!(first, None, "{backend:?}: first difference");
+    }
+    common::assert_no_validation_errors(gpu);
+}
