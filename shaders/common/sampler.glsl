@@ -313,8 +313,9 @@ vec4 sample_finite(vec3 c) {
 }
 
 #ifdef GRID_BLOCKS
-// Grid blocks: BLOCK_N samples (2x2, in 3D 2x2x2) every pair of which lies within one texel
-// per axis (the host checks it), so each sample's first tap is the block's lowest or one more.
+// Grid blocks (rotated 2D views; written for DIMS 3 too): BLOCK_N samples (2x2, 2x2x2) every
+// pair of which lies within one texel per axis (the host checks it), so each sample's first
+// tap is the block's lowest or one more.
 // The block fetches its 3x3 (3x3x3) texels once, each index wrapped once, and gives each
 // sample its 2x2 (2x2x2) by selects. Positions, weights and sums are sample_finite's, so the
 // results are identical. Filters with 2 taps per axis only (linear, hermite).

@@ -128,6 +128,25 @@ pub struct BenchRow {
 }
 
 impl BenchRow {
+    /// A throughput row in Msamples/s (higher is better) against `anchor`.
+    pub fn msamp(
+        name: String,
+        value: Stats,
+        anchor_name: &str,
+        anchor: Stats,
+        goal: Option<f64>,
+    ) -> Self {
+        BenchRow {
+            name,
+            unit: "Msamp/s".into(),
+            higher_is_better: true,
+            value,
+            anchor_name: anchor_name.into(),
+            anchor,
+            goal,
+        }
+    }
+
     /// How many times better than the anchor (medians).
     pub fn ratio(&self) -> f64 {
         if self.higher_is_better {

@@ -87,15 +87,7 @@ pub fn benches(gpu: &Gpu, opts: &BenchOpts) -> Result<Vec<BenchRow>> {
     let t = NoiseTables::new(0);
     let gt = GpuNoiseTables::upload(gpu, &t)?;
     let mut rows = Vec::new();
-    let row = |name: String, value: Stats, anchor_name: &str, anchor: Stats, goal| BenchRow {
-        name,
-        unit: "Msamp/s".into(),
-        higher_is_better: true,
-        value,
-        anchor_name: anchor_name.into(),
-        anchor,
-        goal,
-    };
+    let row = BenchRow::msamp;
 
     let one = slice(NoiseKind::Perlin, 1, n);
     let fbm = slice(NoiseKind::Fbm, 8, n);

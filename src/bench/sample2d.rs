@@ -62,15 +62,7 @@ pub fn benches(gpu: &Gpu, opts: &BenchOpts) -> Result<Vec<BenchRow>> {
             &mut || msamp(&floor),
         ],
     )?;
-    let row = |name: String, value, anchor_name: &str, anchor, goal| BenchRow {
-        name,
-        unit: "Msamp/s".into(),
-        higher_is_better: true,
-        value,
-        anchor_name: anchor_name.into(),
-        anchor,
-        goal,
-    };
+    let row = BenchRow::msamp;
     let same = "driver VkSampler, same tiles+stores";
     let single = "driver VkSampler, 4/invocation, u32";
     Ok(vec![

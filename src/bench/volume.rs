@@ -54,15 +54,7 @@ pub fn benches(gpu: &Gpu, opts: &BenchOpts) -> Result<Vec<BenchRow>> {
             &mut || msamp(&floor),
         ],
     )?;
-    let row = |name: String, value, anchor_name: &str, anchor, goal| BenchRow {
-        name,
-        unit: "Msamp/s".into(),
-        higher_is_better: true,
-        value,
-        anchor_name: anchor_name.into(),
-        anchor,
-        goal,
-    };
+    let row = BenchRow::msamp;
     let same = "driver 3D VkSampler, same tiles+stores";
     Ok(vec![
         row(name, s[0], same, s[1], Some(1.5)),

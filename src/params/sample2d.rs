@@ -41,7 +41,7 @@ pub struct Sample2dParams {
     /// Grid mode: this dispatch's first output row (outputs larger than one storage buffer
     /// are split into several dispatches of whole rows).
     pub grid_base: u32,
-    /// Grid mode: the number of rows in this dispatch (read by the grid-block path).
+    /// Grid mode: the number of rows in this dispatch (read by the grid-block and tile paths).
     pub grid_rows: u32,
     /// uv at output position (0, 0) (the top-left corner of pixel 0).
     pub grid_origin: [f32; 2],

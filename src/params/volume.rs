@@ -36,7 +36,7 @@ pub struct VolumeParams {
     pub mode: u32,
     /// Grid mode: this dispatch's first output slice (large grids are split by slices).
     pub grid_base: u32,
-    /// Grid mode: the number of slices in this dispatch (read by the grid-block path).
+    /// Grid mode: the number of slices in this dispatch (its workgroups cover exactly these).
     pub grid_slices: u32,
     /// Grid mode: output size.
     pub grid_size: [u32; 3],

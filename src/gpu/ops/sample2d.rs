@@ -288,7 +288,7 @@ struct Chunk {
 pub enum GridPath {
     /// One sample at a time.
     PerSample,
-    /// 2x2 pixels sharing a 3x3 footprint ([`grid_blocks_fit`]; rotated views).
+    /// 2x2 pixels sharing a 3x3 footprint (rotated views).
     Blocks,
     /// Tiles sharing their taps per axis and one footprint ([`tiles`]; axis-aligned views).
     Tiles(TilePlan),
@@ -325,26 +325,25 @@ pub fn grid_path(params: &SamplerParams, size: [u32; 2], coords: &Coords) -> Gri
             return GridPath::Tiles(plan);
         }
     }
-    if grid_blocks_fit(params, size, coords) {
+    if grid_blocks_fit(params, size, width, height, &[*o, *dx, *dy]) {
         GridPath::Blocks
     } else {
         GridPath::PerSample
     }
 }
 
-/// Whether the GLSL sampler's grid blocks serve `coords` on a `size` texture: 2x2 output
-/// pixels per invocation sharing a 3x3 texel footprint (a third fewer texel reads per sample
-/// than separate 2x2s). They need 2-tap filters and every pair of pixels in a block within one
-/// texel per axis, checked here in f64 with bounds on the shader's f32 coordinate rounding.
-pub fn grid_blocks_fit(params: &SamplerParams, size: [u32; 2], coords: &Coords) -> bool {
-    let Coords::Grid {
-        width,
-        height,
-        transform: [o, dx, dy],
-    } = coords
-    else {
-        return false;
-    };
+/// Whether the GLSL sampler's grid blocks serve a `width` x `height` grid through `[o, dx, dy]`
+/// on a `size` texture: 2x2 output pixels per invocation sharing a 3x3 texel footprint (a
+/// third fewer texel reads per sample than separate 2x2s). They need 2-tap filters and every
+/// pair of pixels in a block within one texel per axis, checked here in f64 with bounds on the
+/// shader's f32 coordinate rounding.
+fn grid_blocks_fit(
+    params: &SamplerParams,
+    size: [u32; 2],
+    width: &u32,
+    height: &u32,
+    [o, dx, dy]: &[[f32; 2]; 3],
+) -> bool {
     if !matches!(params.filter(), Ok(Filter::Linear | Filter::Hermite)) {
         return false;
     }
