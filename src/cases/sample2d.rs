@@ -434,14 +434,40 @@ pub fn cases() -> Vec<Case> {
             }
         }
     }
-    // Views through the uv transform (grid mode): scaled, offset and rotated.
-    for filter in Filter::ALL {
-        for wrap in [Wrap::Repeat, Wrap::MirroredRepeat, Wrap::ClampToBorder] {
-            for origin in [Origin::UpperLeft, Origin::LowerLeft] {
-                let p = SamplerParams::new(filter, [wrap; 3], Convention::Center, origin)
-                    .with_border([0.0, 0.0, 0.0, 1.0]);
-                let name = format!("sample2d/view/{}", p.label(2));
-                cases.push(Case::new(name, move |gpu| view_case(gpu, &p)));
+    // Views through the uv transform (grid mode): rotated (the GLSL sampler's grid blocks or
+    // per-pixel path), and axis-aligned minified and magnified (its grid tiles), in both
+    // texel conventions.
+    let views = [
+        ("view", 2.5, 30.0, &[Convention::Center][..]),
+        (
+            "view-aligned",
+            2.5,
+            0.0,
+            &[Convention::Center, Convention::Corner][..],
+        ),
+        (
+            "view-magnified",
+            0.6,
+            0.0,
+            &[Convention::Center, Convention::Corner][..],
+        ),
+    ];
+    for (kind, scale, rotate_deg, conventions) in views {
+        for filter in Filter::ALL {
+            for wrap in [Wrap::Repeat, Wrap::MirroredRepeat, Wrap::ClampToBorder] {
+                for origin in [Origin::UpperLeft, Origin::LowerLeft] {
+                    for &conv in conventions {
+                        let p = SamplerParams::new(filter, [wrap; 3], conv, origin)
+                            .with_border([0.0, 0.0, 0.0, 1.0]);
+                        let name = format!("sample2d/{kind}/{}", p.label(2));
+                        let view = GridTransform {
+                            scale,
+                            offset: [0.1, -0.2],
+                            rotate_deg,
+                        };
+                        cases.push(Case::new(name, move |gpu| view_case(gpu, &p, view)));
+                    }
+                }
             }
         }
     }
@@ -449,15 +475,10 @@ pub fn cases() -> Vec<Case> {
 }
 
 /// A rendered view (grid mode) of a 31x55 texture: GLSL vs CPU, and the driver where it can.
-fn view_case(gpu: &Gpu, params: &SamplerParams) -> Result<CaseResult> {
+fn view_case(gpu: &Gpu, params: &SamplerParams, view: GridTransform) -> Result<CaseResult> {
     let mut r = CaseResult::new();
     let tex = Texture2D::procedural("uv-grid:31x55", Format::Rgba8)?;
     let (w, h) = (64u32, 48u32);
-    let view = GridTransform {
-        scale: 2.5,
-        offset: [0.1, -0.2],
-        rotate_deg: 30.0,
-    };
     let t = view.to_params(w, h, params.origin()? == Origin::LowerLeft);
     let gt = op::upload(gpu, &tex, true)?;
     let coords = Coords::Grid {
@@ -465,6 +486,10 @@ fn view_case(gpu: &Gpu, params: &SamplerParams) -> Result<CaseResult> {
         height: h,
         transform: t,
     };
+    r.note(format!(
+        "GLSL grid path: {:?}",
+        op::grid_path(params, [tex.width, tex.height], &coords)
+    ));
     let (values, _) = op::sample(gpu, &gt, params, &coords, Backend::Glsl)?;
     let pts = grid_points(w, h, t);
     let prec = Precision::f32_sampler(params, 2);
