@@ -2,6 +2,7 @@
 //! here beyond what the shader needs to be driven.
 
 pub mod bake;
+mod chunks;
 pub mod noise;
 pub mod procedural;
 pub mod sample2d;

@@ -6,9 +6,11 @@
 //! than one storage-buffer binding are split into several dispatches.
 
 use crate::gpu::DeviceInfo;
-use anyhow::{bail, ensure, Context, Result};
+use anyhow::{bail, ensure, Result};
 use ash::vk;
 
+pub use super::chunks::Output;
+use super::chunks::{Chunk, Chunks};
 use super::tiles::{self, GridAxis, TilePlan};
 use crate::gpu::{Binding, Buffer, BufferDesc, Gpu, Image, ImageDesc, ImageDim};
 use crate::params::sample2d::{Sample2dParams, MODE_GRID, MODE_POINTS};
@@ -244,43 +246,13 @@ pub enum Backend {
     StoreFloor,
 }
 
-/// What the shaders store per sample.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Output {
-    /// Linear RGBA f32 (exact; every comparison uses it).
-    F32,
-    /// Packed RGBA8 unorm (`packUnorm4x8`, round to nearest): a quarter of the store traffic,
-    /// for 8-bit views and the benchmark.
-    Unorm8,
-}
-
-impl Output {
-    fn bytes(self) -> u64 {
-        match self {
-            Output::F32 => 16,
-            Output::Unorm8 => 4,
-        }
-    }
-}
-
 /// One prepared sampling run: kernel, push constants and buffers, dispatchable many times
 /// (the benchmark) and read back once.
 pub struct Prepared<'t> {
-    kernel: std::sync::Arc<crate::gpu::Kernel>,
     tex: &'t GpuTexture2D,
     sampler: Option<crate::gpu::Sampler>,
-    chunks: Vec<Chunk>,
-    dummy_points: Option<Buffer>,
+    chunks: Chunks<Sample2dParams>,
     count: usize,
-    output: Output,
-}
-
-struct Chunk {
-    /// `grid_pitch` is set where rows are padded (grid tiles).
-    params: Sample2dParams,
-    points: Option<Buffer>,
-    results: Buffer,
-    groups: [u32; 3],
 }
 
 /// How the GLSL sampler covers an output grid.
@@ -527,6 +499,8 @@ pub fn prepare_with<'t>(
                         n as u64 * output.bytes(),
                     ))?,
                     groups: [gx, total.div_ceil(gx), 1],
+                    count: n,
+                    rows: None,
                 });
                 start += n;
             }
@@ -582,6 +556,8 @@ pub fn prepare_with<'t>(
                         stored * output.bytes(),
                     ))?,
                     groups: [gx, rows.div_ceil(tile_rows), 1],
+                    count: n as usize,
+                    rows: Some((*width as usize, pitch as usize)),
                 });
                 row += rows;
             }
@@ -597,13 +573,15 @@ pub fn prepare_with<'t>(
         None
     };
     Ok(Prepared {
-        kernel,
         tex,
         sampler,
-        chunks,
-        dummy_points,
+        chunks: Chunks {
+            kernel,
+            list: chunks,
+            dummy_points,
+            output,
+        },
         count,
-        output,
     })
 }
 
@@ -611,41 +589,22 @@ impl Prepared<'_> {
     /// Dispatches every chunk once; returns the summed GPU time in nanoseconds (wall time
     /// where the device has no timestamps).
     pub fn run(&self, gpu: &Gpu) -> Result<f64> {
-        let mut ns = 0.0;
-        for c in &self.chunks {
-            let points = c
-                .points
-                .as_ref()
-                .or(self.dummy_points.as_ref())
-                .expect("points or dummy");
-            let stats = match &self.sampler {
-                None => gpu.dispatch(
-                    &self.kernel,
-                    &[
-                        Binding::SampledImage(0, &self.tex.image),
-                        Binding::Buffer(1, &self.tex.srgb_table),
-                        Binding::Buffer(2, points),
-                        Binding::Buffer(3, &c.results),
-                    ],
-                    bytemuck::bytes_of(&c.params),
-                    c.groups,
-                ),
-                Some(smp) => gpu.dispatch(
-                    &self.kernel,
-                    &[
-                        Binding::SampledImage(0, self.tex.driver_image().expect("driver image")),
-                        Binding::Sampler(1, smp),
-                        Binding::Buffer(2, points),
-                        Binding::Buffer(3, &c.results),
-                    ],
-                    bytemuck::bytes_of(&c.params),
-                    c.groups,
-                ),
-            }
-            .with_context(|| format!("{} dispatch", self.kernel.name()))?;
-            ns += stats.gpu_ns.unwrap_or(stats.wall.as_secs_f64() * 1e9);
-        }
-        Ok(ns)
+        let tex = self.tex;
+        self.chunks.run(gpu, |points, results| match &self.sampler {
+            None => vec![
+                Binding::SampledImage(0, &tex.image),
+                Binding::Buffer(1, &tex.srgb_table),
+                Binding::Buffer(2, points),
+                Binding::Buffer(3, results),
+            ],
+            Some(smp) => vec![
+                // prepare() checked that the driver image exists.
+                Binding::SampledImage(0, tex.driver_image().unwrap_or(&tex.image)),
+                Binding::Sampler(1, smp),
+                Binding::Buffer(2, points),
+                Binding::Buffer(3, results),
+            ],
+        })
     }
 
     /// Number of samples.
@@ -655,55 +614,8 @@ impl Prepared<'_> {
 
     /// Reads every result back, in sample order (unorm8 results as `t / 255`).
     pub fn read(&self, gpu: &Gpu) -> Result<Vec<[f32; 4]>> {
-        let mut out = Vec::with_capacity(self.count);
-        for c in &self.chunks {
-            let rows = (c.params.mode == MODE_GRID)
-                .then_some((c.params.grid_width as usize, c.params.grid_pitch as usize));
-            read_chunk(
-                gpu,
-                &c.results,
-                c.params.count as usize,
-                rows,
-                self.output,
-                &mut out,
-            )?;
-        }
-        Ok(out)
+        self.chunks.read(gpu)
     }
-}
-
-/// Appends the `n` results of one dispatch's `results` buffer to `out` (unorm8 as `t / 255`).
-/// `rows`: `(width, pitch)` where results lie in rows of `width` every `pitch` entries (a
-/// pitch of 0 or `width`: packed).
-pub(super) fn read_chunk(
-    gpu: &Gpu,
-    results: &Buffer,
-    n: usize,
-    rows: Option<(usize, usize)>,
-    output: Output,
-    out: &mut Vec<[f32; 4]>,
-) -> Result<()> {
-    fn take<T: Copy>(r: &[T], n: usize, rows: Option<(usize, usize)>, mut put: impl FnMut(T)) {
-        match rows {
-            Some((w, pitch)) if pitch > w && w > 0 => {
-                for row in r.chunks(pitch).take(n / w) {
-                    row[..w].iter().for_each(|&t| put(t));
-                }
-            }
-            _ => r[..n].iter().for_each(|&t| put(t)),
-        }
-    }
-    match output {
-        Output::F32 => {
-            let r: Vec<[f32; 4]> = gpu.read_buffer(results)?;
-            take(&r, n, rows, |t| out.push(t));
-        }
-        Output::Unorm8 => {
-            let r: Vec<[u8; 4]> = gpu.read_buffer(results)?;
-            take(&r, n, rows, |t| out.push(t.map(|b| b as f32 / 255.0)));
-        }
-    }
-    Ok(())
 }
 
 /// Samples `tex` with `params` at `coords` on `backend` once: results and GPU milliseconds.

@@ -2,14 +2,14 @@
 //! (`shaders/volume_driver.comp`, the same samples through a 3D `VkSampler`). Points or an
 //! axis-aligned grid in, one linear RGBA f32 (or packed RGBA8) result per sample out.
 
-use std::sync::Arc;
-
-use anyhow::{bail, ensure, Context, Result};
+use anyhow::{bail, ensure, Result};
 use ash::vk;
 
-use super::sample2d::{read_chunk, vk_format, vk_sampler_info, Output};
+pub use super::chunks::Output;
+use super::chunks::{Chunk, Chunks};
+use super::sample2d::{vk_format, vk_sampler_info};
 use super::tiles::{self, GridAxis, TilePlan};
-use crate::gpu::{Binding, Buffer, BufferDesc, Gpu, Image, ImageDesc, ImageDim, Kernel, Sampler};
+use crate::gpu::{Binding, BufferDesc, Gpu, Image, ImageDesc, ImageDim, Sampler};
 use crate::params::sampler::SamplerParams;
 use crate::params::volume::{VolumeGrid, VolumeParams, MODE_GRID, MODE_POINTS};
 use crate::texture::{Format, Volume};
@@ -102,29 +102,12 @@ pub fn driver_unsupported(params: &SamplerParams, info: &crate::gpu::DeviceInfo)
     super::sample2d::driver_unsupported_dims(params, 3, info)
 }
 
-struct Chunk {
-    params: VolumeParams,
-    points: Option<Buffer>,
-    results: Buffer,
-    groups: [u32; 3],
-}
-
 /// One prepared sampling run, dispatchable many times and read back once.
 pub struct Prepared<'v> {
-    kernel: Arc<Kernel>,
     vol: &'v GpuVolume,
     sampler: Option<Sampler>,
-    chunks: Vec<Chunk>,
-    dummy_points: Option<Buffer>,
+    chunks: Chunks<VolumeParams>,
     count: usize,
-    output: Output,
-}
-
-fn out_bytes(output: Output) -> u64 {
-    match output {
-        Output::F32 => 16,
-        Output::Unorm8 => 4,
-    }
 }
 
 /// The GLSL sampler's grid tiles for `coords` on a `size` volume ([`tiles`]), if they serve:
@@ -174,7 +157,7 @@ pub fn prepare_with<'v>(
     allow_blocks: bool,
 ) -> Result<Prepared<'v>> {
     params.validate(3)?;
-    let per_chunk = ((gpu.info().max_storage_buffer_range as u64 / out_bytes(output)) as usize)
+    let per_chunk = ((gpu.info().max_storage_buffer_range as u64 / output.bytes()) as usize)
         .min(1 << 22)
         .max(LOCAL_SIZE as usize);
     let tiles = match (backend, coords) {
@@ -257,12 +240,8 @@ pub fn prepare_with<'v>(
         mode,
         ..bytemuck::Zeroable::zeroed()
     };
-    let results = |n: u64| {
-        gpu.create_buffer(&BufferDesc::storage(
-            "volume results",
-            n * out_bytes(output),
-        ))
-    };
+    let results =
+        |n: u64| gpu.create_buffer(&BufferDesc::storage("volume results", n * output.bytes()));
     let mut chunks = Vec::new();
     match coords {
         Coords::Points(pts) => {
@@ -288,6 +267,8 @@ pub fn prepare_with<'v>(
                     points: Some(points),
                     results: results(n as u64)?,
                     groups: [gx, total.div_ceil(gx), 1],
+                    count: n,
+                    rows: None,
                 });
                 start += n;
             }
@@ -332,6 +313,8 @@ pub fn prepare_with<'v>(
                     points: None,
                     results: results(plane as u64 * slices as u64)?,
                     groups: [gx, gy, slices],
+                    count: n as usize,
+                    rows: Some((g.size[0] as usize, pitch as usize)),
                 });
                 z += slices;
             }
@@ -346,53 +329,35 @@ pub fn prepare_with<'v>(
         Coords::Points(_) => None,
     };
     Ok(Prepared {
-        kernel,
         vol,
         sampler,
-        chunks,
-        dummy_points,
+        chunks: Chunks {
+            kernel,
+            list: chunks,
+            dummy_points,
+            output,
+        },
         count,
-        output,
     })
 }
 
 impl Prepared<'_> {
     /// Dispatches every chunk once; returns the summed GPU time in nanoseconds.
     pub fn run(&self, gpu: &Gpu) -> Result<f64> {
-        let mut ns = 0.0;
-        for c in &self.chunks {
-            let points = c
-                .points
-                .as_ref()
-                .or(self.dummy_points.as_ref())
-                .expect("points or dummy");
-            let stats = match &self.sampler {
-                None => gpu.dispatch(
-                    &self.kernel,
-                    &[
-                        Binding::SampledImage(0, &self.vol.image),
-                        Binding::Buffer(1, points),
-                        Binding::Buffer(2, &c.results),
-                    ],
-                    bytemuck::bytes_of(&c.params),
-                    c.groups,
-                ),
-                Some(smp) => gpu.dispatch(
-                    &self.kernel,
-                    &[
-                        Binding::SampledImage(0, &self.vol.image),
-                        Binding::Sampler(1, smp),
-                        Binding::Buffer(2, points),
-                        Binding::Buffer(3, &c.results),
-                    ],
-                    bytemuck::bytes_of(&c.params),
-                    c.groups,
-                ),
-            }
-            .with_context(|| format!("{} dispatch", self.kernel.name()))?;
-            ns += stats.gpu_ns.unwrap_or(stats.wall.as_secs_f64() * 1e9);
-        }
-        Ok(ns)
+        let image = &self.vol.image;
+        self.chunks.run(gpu, |points, results| match &self.sampler {
+            None => vec![
+                Binding::SampledImage(0, image),
+                Binding::Buffer(1, points),
+                Binding::Buffer(2, results),
+            ],
+            Some(smp) => vec![
+                Binding::SampledImage(0, image),
+                Binding::Sampler(1, smp),
+                Binding::Buffer(2, points),
+                Binding::Buffer(3, results),
+            ],
+        })
     }
 
     /// Number of samples.
@@ -402,20 +367,7 @@ impl Prepared<'_> {
 
     /// Reads every result back, in sample order (unorm8 results as `t / 255`).
     pub fn read(&self, gpu: &Gpu) -> Result<Vec<[f32; 4]>> {
-        let mut out = Vec::with_capacity(self.count);
-        for c in &self.chunks {
-            let rows = (c.params.mode == MODE_GRID)
-                .then_some((c.params.grid_size[0] as usize, c.params.grid_pitch as usize));
-            read_chunk(
-                gpu,
-                &c.results,
-                c.params.count as usize,
-                rows,
-                self.output,
-                &mut out,
-            )?;
-        }
-        Ok(out)
+        self.chunks.read(gpu)
     }
 }
 

@@ -1,0 +1,115 @@
+//! Sampling runs split into dispatches that each fit one storage-buffer binding ("chunks"),
+//! shared by the 2D and the volume op: dispatch them all, read the results back in order.
+
+use std::sync::Arc;
+
+use anyhow::{Context, Result};
+use bytemuck::Pod;
+
+use crate::gpu::{Binding, Buffer, Gpu, Kernel};
+
+/// What the sampling shaders store per sample.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Output {
+    /// Linear RGBA f32 (exact; every comparison uses it).
+    F32,
+    /// Packed RGBA8 unorm (`packUnorm4x8`, round to nearest): a quarter of the store traffic,
+    /// for 8-bit views and the benchmark.
+    Unorm8,
+}
+
+impl Output {
+    /// Bytes per stored result.
+    pub fn bytes(self) -> u64 {
+        match self {
+            Output::F32 => 16,
+            Output::Unorm8 => 4,
+        }
+    }
+}
+
+/// One dispatch: its push constants, points (none on a grid) and results.
+pub(super) struct Chunk<P> {
+    pub params: P,
+    pub points: Option<Buffer>,
+    pub results: Buffer,
+    pub groups: [u32; 3],
+    /// Results of this dispatch.
+    pub count: usize,
+    /// `(width, pitch)` where results lie in rows of `width` every `pitch` entries (grid tiles
+    /// pad rows to whole tiles).
+    pub rows: Option<(usize, usize)>,
+}
+
+/// The dispatches of one run, each with the same kernel.
+pub(super) struct Chunks<P> {
+    pub kernel: Arc<Kernel>,
+    pub list: Vec<Chunk<P>>,
+    /// Bound as the points of grid dispatches (the binding must exist).
+    pub dummy_points: Option<Buffer>,
+    pub output: Output,
+}
+
+impl<P: Pod> Chunks<P> {
+    /// Dispatches every chunk once with `bindings(points, results)`; returns the summed GPU
+    /// time in nanoseconds (wall time where the device has no timestamps).
+    pub fn run<'a>(
+        &'a self,
+        gpu: &Gpu,
+        bindings: impl Fn(&'a Buffer, &'a Buffer) -> Vec<Binding<'a>>,
+    ) -> Result<f64> {
+        let mut ns = 0.0;
+        for c in &self.list {
+            let points = c
+                .points
+                .as_ref()
+                .or(self.dummy_points.as_ref())
+                .context("a points dispatch without points")?;
+            let stats = gpu
+                .dispatch(
+                    &self.kernel,
+                    &bindings(points, &c.results),
+                    bytemuck::bytes_of(&c.params),
+                    c.groups,
+                )
+                .with_context(|| format!("{} dispatch", self.kernel.name()))?;
+            ns += stats.gpu_ns.unwrap_or(stats.wall.as_secs_f64() * 1e9);
+        }
+        Ok(ns)
+    }
+
+    /// Every result, in sample order (unorm8 results as `t / 255`).
+    pub fn read(&self, gpu: &Gpu) -> Result<Vec<[f32; 4]>> {
+        let mut out = Vec::with_capacity(self.list.iter().map(|c| c.count).sum());
+        for c in &self.list {
+            read_chunk(gpu, c, self.output, &mut out)?;
+        }
+        Ok(out)
+    }
+}
+
+/// Appends the results of one dispatch to `out`, without the rows' padding.
+fn read_chunk<P>(gpu: &Gpu, c: &Chunk<P>, output: Output, out: &mut Vec<[f32; 4]>) -> Result<()> {
+    let (n, rows) = (c.count, c.rows);
+    fn take<T: Copy>(r: &[T], n: usize, rows: Option<(usize, usize)>, mut put: impl FnMut(T)) {
+        match rows {
+            Some((w, pitch)) if pitch > w && w > 0 => {
+                for row in r.chunks(pitch).take(n / w) {
+                    row[..w].iter().for_each(|&t| put(t));
+                }
+            }
+            _ => r[..n].iter().for_each(|&t| put(t)),
+        }
+    }
+    match output {
+        Output::F32 => {
+            let r: Vec<[f32; 4]> = gpu.read_buffer(&c.results)?;
+            take(&r, n, rows, |t| out.push(t));
+        }
+        Output::Unorm8 => {
+            let r: Vec<[u8; 4]> = gpu.read_buffer(&c.results)?;
+            take(&r, n, rows, |t| out.push(t.map(|b| b as f32 / 255.0)));
+        }
+    }
+    Ok(())
+}
