@@ -28,6 +28,12 @@ impl Output {
     }
 }
 
+/// Results one dispatch may hold: what one storage-buffer binding holds
+/// (`maxStorageBufferRange`), at most 4 Mi (bounded buffers, and every index fits a u32).
+pub(super) fn results_per_dispatch(gpu: &Gpu, output: Output) -> usize {
+    ((gpu.info().max_storage_buffer_range as u64 / output.bytes()) as usize).clamp(64, 1 << 22)
+}
+
 /// One dispatch: its push constants, points (none on a grid) and results.
 pub(super) struct Chunk<P> {
     pub params: P,

@@ -10,7 +10,7 @@ use anyhow::{bail, ensure, Result};
 use ash::vk;
 
 pub use super::chunks::Output;
-use super::chunks::{Chunk, Chunks};
+use super::chunks::{results_per_dispatch, Chunk, Chunks};
 use super::tiles::{self, GridAxis, TilePlan};
 use crate::gpu::{Binding, Buffer, BufferDesc, Gpu, Image, ImageDesc, ImageDim};
 use crate::params::sample2d::{Sample2dParams, MODE_GRID, MODE_POINTS};
@@ -360,10 +360,7 @@ pub fn prepare_with<'t>(
     output: Output,
     allow_blocks: bool,
 ) -> Result<Prepared<'t>> {
-    // One binding holds max_storage_buffer_range / (bytes per result) results.
-    let per_chunk = ((gpu.info().max_storage_buffer_range as u64 / output.bytes()) as usize)
-        .min(1 << 22)
-        .max(LOCAL_SIZE as usize);
+    let per_chunk = results_per_dispatch(gpu, output);
     params.validate(2)?;
     let path = match backend {
         Backend::Glsl | Backend::GlslGeneric | Backend::StoreFloor if allow_blocks => {

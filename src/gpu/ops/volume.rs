@@ -6,7 +6,7 @@ use anyhow::{bail, ensure, Result};
 use ash::vk;
 
 pub use super::chunks::Output;
-use super::chunks::{Chunk, Chunks};
+use super::chunks::{results_per_dispatch, Chunk, Chunks};
 use super::sample2d::{vk_format, vk_sampler_info};
 use super::tiles::{self, GridAxis, TilePlan};
 use crate::gpu::{Binding, BufferDesc, Gpu, Image, ImageDesc, ImageDim, Sampler};
@@ -157,9 +157,7 @@ pub fn prepare_with<'v>(
     allow_blocks: bool,
 ) -> Result<Prepared<'v>> {
     params.validate(3)?;
-    let per_chunk = ((gpu.info().max_storage_buffer_range as u64 / output.bytes()) as usize)
-        .min(1 << 22)
-        .max(LOCAL_SIZE as usize);
+    let per_chunk = results_per_dispatch(gpu, output);
     let tiles = match (backend, coords) {
         (Backend::Glsl | Backend::GlslGeneric | Backend::StoreFloor, _) if allow_blocks => {
             grid_tiles(params, vol.size, coords)
