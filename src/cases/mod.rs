@@ -8,6 +8,7 @@
 pub mod noise;
 pub mod procedural;
 pub mod sample2d;
+mod sampler;
 pub mod volume;
 
 use std::path::{Path, PathBuf};

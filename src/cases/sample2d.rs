@@ -12,6 +12,7 @@
 
 use anyhow::Result;
 
+use super::sampler::{display_range, DriverSkips, SampleRows, ROW};
 use super::{Case, CaseResult};
 use crate::compare::{Field, Tolerance};
 use crate::gpu::ops::sample2d::{self as op, Backend, Coords};
@@ -19,7 +20,7 @@ use crate::gpu::Gpu;
 use crate::params::sample2d::GridTransform;
 use crate::params::sampler::{Convention, Filter, Origin, SamplerParams, Wrap};
 use crate::reference::sample2d::{grid_points, sample_with_bounds};
-use crate::reference::sampler::{f32_filter_error, Precision, Sample, F32_U};
+use crate::reference::sampler::{f32_filter_error, Precision, F32_U};
 use crate::texture::{Format, Rng, Texture2D};
 
 /// The sizes of issue 3's matrix.
@@ -31,10 +32,6 @@ pub const FORMATS: [Format; 4] = [
     Format::R32f,
     Format::Rgba32f,
 ];
-/// Samples per row of the evidence images.
-const ROW: usize = 32;
-/// Texel positions at or beyond this (2^23) overflow lavapipe's 8.8 fixed-point coordinates.
-const FIXED_POINT_POSITION_LIMIT: f64 = 8_388_608.0;
 
 /// Coordinates for a texture of `size` texels: grid (sub-texel grid), random, edges, extremes.
 pub fn coordinate_sets(
@@ -126,19 +123,6 @@ fn all_points(size: (u32, u32), conv: Convention, seed: u64) -> Vec<[f32; 2]> {
     pts
 }
 
-fn field_of(rows: &[[f64; 4]], range: (f64, f64)) -> Field {
-    let data: Vec<f64> = rows.iter().flatten().copied().collect();
-    Field::new(ROW as u32, (rows.len() / ROW) as u32, 4, data).with_range(range.0, range.1)
-}
-
-fn display_range(format: Format) -> (f64, f64) {
-    if format.is_8bit() {
-        (0.0, 1.0)
-    } else {
-        (-0.5, 1.5)
-    }
-}
-
 /// Which path lavapipe's own sampler takes for this mode (its AoS 8.8 fixed-point path for
 /// RGBA8 unorm with repeat / clamp-to-edge on both axes, float32 otherwise).
 pub fn lavapipe_path(params: &SamplerParams, format: Format) -> &'static str {
@@ -199,12 +183,12 @@ fn matrix_case(
     let want_driver = params.subtexel_bits == 0 && backend == Backend::GlslGeneric;
     let driver_why = op::driver_unsupported(params, gpu.info());
     let device_bits = gpu.info().sub_texel_precision_bits;
-    let (mut gpu_rows, mut ref_rows, mut lo_rows, mut hi_rows) = (vec![], vec![], vec![], vec![]);
-    let (mut drv_rows, mut drv_ref, mut drv_lo, mut drv_hi) = (vec![], vec![], vec![], vec![]);
+    let (dprec, dwhy) = driver_precision(params, format, device_bits);
+    let fixed = lavapipe_path(params, format) == "8.8 fixed point";
+    let (mut glsl_rows, mut driver_rows) = (SampleRows::default(), SampleRows::default());
+    let mut skips = DriverSkips::default();
     let mut integer = false;
     let mut max_abs: f64 = 0.0;
-    let (mut skipped_nonfinite, mut skipped_overflow, mut skipped_overflow_f32) =
-        (0usize, 0usize, 0usize);
     for (k, &size) in SIZES.iter().enumerate() {
         let seed = 0x5A17 + k as u64 * 101 + format as u64;
         let tex = Texture2D::random(size.0, size.1, format, seed)?;
@@ -217,37 +201,14 @@ fn matrix_case(
         max_abs = max_abs.max(reference.max_abs());
         let prec = Precision::f32_sampler(params, 2);
         for (p, v) in pts.iter().zip(&values) {
-            let s = reference.sample([p[0], p[1], 0.0], &prec);
-            gpu_rows.push(v.map(|c| c as f64));
-            ref_rows.push(s.value);
-            lo_rows.push(s.lo);
-            hi_rows.push(s.hi);
+            glsl_rows.push(*v, &reference.sample([p[0], p[1], 0.0], &prec));
         }
         if run_driver {
             let (dv, _) = op::sample(gpu, &gt, params, &Coords::Points(&pts), Backend::Driver)?;
-            let (dprec, _) = driver_precision(params, format, device_bits);
-            let fixed = lavapipe_path(params, format) == "8.8 fixed point";
             for (p, v) in pts.iter().zip(&dv) {
-                if !p[0].is_finite() || !p[1].is_finite() {
-                    skipped_nonfinite += 1;
-                    continue;
+                if skips.admit(p, &[size.0, size.1], fixed) {
+                    driver_rows.push(*v, &reference.sample([p[0], p[1], 0.0], &dprec));
                 }
-                let big = (p[0] as f64 * size.0 as f64)
-                    .abs()
-                    .max((p[1] as f64 * size.1 as f64).abs());
-                if big > f32::MAX as f64 {
-                    skipped_overflow_f32 += 1;
-                    continue;
-                }
-                if fixed && big >= FIXED_POINT_POSITION_LIMIT {
-                    skipped_overflow += 1;
-                    continue;
-                }
-                let s: Sample = reference.sample([p[0], p[1], 0.0], &dprec);
-                drv_rows.push(v.map(|c| c as f64));
-                drv_ref.push(s.value);
-                drv_lo.push(s.lo);
-                drv_hi.push(s.hi);
             }
         }
     }
@@ -256,100 +217,34 @@ fn matrix_case(
         Backend::Glsl => "GLSL (specialised)",
         _ => "GLSL",
     };
-    let gpu_field = field_of(&gpu_rows, range);
-    let ref_field = field_of(&ref_rows, range);
-    r.check(
+    glsl_rows.check_bounds(
+        &mut r,
         &format!("{glsl} inside CPU bounds"),
-        gpu_field.clone(),
-        ref_field.clone(),
-        &Tolerance::Bounds {
-            lo: field_of(&lo_rows, range),
-            hi: field_of(&hi_rows, range),
-            why: "f32 coordinates (2 ulps of the texel position), the sampler's own weights \
-                  (N-bit: either neighbour on the grid), f32 filtering"
-                .into(),
-        },
+        range,
+        "f32 coordinates (2 ulps of the texel position), the sampler's own weights (N-bit: \
+         either neighbour on the grid), f32 filtering"
+            .into(),
     )?;
-    if integer {
-        // Unorm8 texels times dyadic weights summed as integers, divided once: the f32 result
-        // is the exact rational rounded once, on both sides.
-        let rounded: Vec<[f64; 4]> = ref_rows
-            .iter()
-            .map(|v| v.map(|c| c as f32 as f64))
-            .collect();
-        r.check(
-            &format!("{glsl} = CPU value (integer path, bit for bit)"),
-            gpu_field,
-            field_of(&rounded, range),
-            &Tolerance::Exact,
-        )?;
-    } else {
-        let eps = f32_filter_error(filter, 2) * max_abs.max(1e-30);
-        r.check(
-            &format!("{glsl} = CPU value (f32 filtering)"),
-            gpu_field,
-            ref_field,
-            &Tolerance::Abs {
-                eps,
-                why: format!(
-                    "positions and weights exact (f64), then weights and texels rounded to f32 \
-                     and summed in f32: {:.1} ulps of the largest texel magnitude {max_abs:.3}; \
-                     below 1 LSB of RGBA8 by far",
-                    f32_filter_error(filter, 2) / F32_U
-                ),
-            },
-        )?;
-    }
+    glsl_rows.check_values(&mut r, glsl, range, integer, filter, 2, max_abs)?;
     if want_driver {
         match &driver_why {
             Some(why) => r.note(why.clone()),
             None => {
-                let (_, why) = driver_precision(params, format, device_bits);
                 r.note(format!(
                     "driver path (lavapipe): {}",
                     lavapipe_path(params, format)
                 ));
-                r.note(format!(
-                    "driver: {skipped_nonfinite} non-finite samples not compared (undefined in \
-                     Vulkan; lavapipe returns NaN or a texel)"
-                ));
-                if skipped_overflow_f32 > 0 {
-                    r.note(format!(
-                        "driver: {skipped_overflow_f32} samples whose texel position u * n \
-                         overflows f32 not compared (the driver computes it in f32: infinity, \
-                         then NaN or an arbitrary texel)"
-                    ));
-                }
-                if skipped_overflow > 0 {
-                    r.note(format!(
-                        "driver: {skipped_overflow} samples with |texel position| >= 2^23 not \
-                         compared: lavapipe's 8.8 fixed-point coordinates overflow there \
-                         (returns unrelated texels)"
-                    ));
-                }
-                r.check(
+                skips.note(&mut r);
+                driver_rows.check_bounds(
+                    &mut r,
                     &format!("driver VkSampler inside CPU bounds ({device_bits}-bit sub-texel)"),
-                    field_of(&pad(drv_rows), range),
-                    field_of(&pad(drv_ref.clone()), range),
-                    &Tolerance::Bounds {
-                        lo: field_of(&pad(drv_lo), range),
-                        hi: field_of(&pad(drv_hi), range),
-                        why,
-                    },
+                    range,
+                    dwhy,
                 )?;
             }
         }
     }
     Ok(r)
-}
-
-/// Pads a row list to whole rows by repeating its first entry (or zeros).
-fn pad(mut rows: Vec<[f64; 4]>) -> Vec<[f64; 4]> {
-    let fill = rows.first().copied().unwrap_or([0.0; 4]);
-    while rows.is_empty() || rows.len() % ROW != 0 {
-        rows.push(fill);
-    }
-    rows
 }
 
 fn short(f: Format) -> &'static str {

@@ -7,8 +7,8 @@
 
 use anyhow::Result;
 
+use super::sampler::{display_range, DriverSkips, SampleRows, ROW};
 use super::{Case, CaseResult};
-use crate::compare::{Field, Tolerance};
 use crate::gpu::ops::volume::{self as op, Backend, Coords};
 use crate::gpu::Gpu;
 use crate::params::sampler::{Convention, Filter, Origin, SamplerParams, Wrap};
@@ -19,9 +19,6 @@ use crate::texture::{Format, Rng, Volume};
 pub const SIZES: [[u32; 3]; 4] = [[1, 1, 1], [3, 7, 5], [16, 16, 16], [63, 63, 63]];
 /// The volume formats.
 pub const FORMATS: [Format; 4] = [Format::R8, Format::Rgba8, Format::R32f, Format::Rgba32f];
-const ROW: usize = 32;
-/// Texel positions at or beyond 2^23 overflow lavapipe's 8.8 fixed-point coordinates.
-const FIXED_POINT_POSITION_LIMIT: f64 = 8_388_608.0;
 
 fn next_up(x: f32) -> f32 {
     if x == 0.0 {
@@ -117,16 +114,6 @@ pub fn driver_precision(params: &SamplerParams, format: Format, bits: u32) -> (P
     (prec, why)
 }
 
-fn field_of(rows: &[[f64; 4]], range: (f64, f64)) -> Field {
-    let mut rows = rows.to_vec();
-    let fill = rows.first().copied().unwrap_or([0.0; 4]);
-    while rows.is_empty() || rows.len() % ROW != 0 {
-        rows.push(fill);
-    }
-    let data: Vec<f64> = rows.iter().flatten().copied().collect();
-    Field::new(ROW as u32, (rows.len() / ROW) as u32, 4, data).with_range(range.0, range.1)
-}
-
 /// Which path lavapipe's own 3D sampler is expected to take.
 pub fn lavapipe_path(params: &SamplerParams, format: Format) -> &'static str {
     let fixed_wraps =
@@ -152,11 +139,10 @@ fn matrix_case(
     let bits = gpu.info().sub_texel_precision_bits;
     let (dprec, dwhy) = driver_precision(params, format, bits);
     let fixed = lavapipe_path(params, format) == "8.8 fixed point";
-    let (mut g, mut v, mut lo, mut hi) = (vec![], vec![], vec![], vec![]);
-    let (mut dg, mut dv, mut dlo, mut dhi) = (vec![], vec![], vec![], vec![]);
+    let (mut glsl_rows, mut driver_rows) = (SampleRows::default(), SampleRows::default());
+    let mut skips = DriverSkips::default();
     let mut integer = false;
     let mut max_abs: f64 = 0.0;
-    let (mut skip_nonfinite, mut skip_f32, mut skip_fixed) = (0usize, 0usize, 0usize);
     for (k, &size) in SIZES.iter().enumerate() {
         let seed = 0x7010 + k as u64 * 31 + format as u64;
         let vol = Volume::random(size, format, seed)?;
@@ -168,85 +154,32 @@ fn matrix_case(
         max_abs = max_abs.max(reference.max_abs());
         let prec = Precision::f32_sampler(params, 3);
         for (p, val) in pts.iter().zip(&values) {
-            let s = reference.sample(*p, &prec);
-            g.push(val.map(|c| c as f64));
-            v.push(s.value);
-            lo.push(s.lo);
-            hi.push(s.hi);
+            glsl_rows.push(*val, &reference.sample(*p, &prec));
         }
         if want_driver && driver_why.is_none() {
             let (d, _) = op::sample(gpu, &gv, params, &Coords::Points(&pts), Backend::Driver)?;
             for (p, val) in pts.iter().zip(&d) {
-                if p.iter().any(|c| !c.is_finite()) {
-                    skip_nonfinite += 1;
-                    continue;
+                if skips.admit(p, &size, fixed) {
+                    driver_rows.push(*val, &reference.sample(*p, &dprec));
                 }
-                let big = (0..3)
-                    .map(|a| (p[a] as f64 * size[a] as f64).abs())
-                    .fold(0.0, f64::max);
-                if big > f32::MAX as f64 {
-                    skip_f32 += 1;
-                    continue;
-                }
-                if fixed && big >= FIXED_POINT_POSITION_LIMIT {
-                    skip_fixed += 1;
-                    continue;
-                }
-                let s = reference.sample(*p, &dprec);
-                dg.push(val.map(|c| c as f64));
-                dv.push(s.value);
-                dlo.push(s.lo);
-                dhi.push(s.hi);
             }
         }
     }
-    let range = if format.is_8bit() {
-        (0.0, 1.0)
-    } else {
-        (-0.5, 1.5)
-    };
+    let range = display_range(format);
     let glsl = if backend == Backend::Glsl {
         "GLSL (specialised)"
     } else {
         "GLSL"
     };
-    r.check(
+    glsl_rows.check_bounds(
+        &mut r,
         &format!("{glsl} inside CPU bounds"),
-        field_of(&g, range),
-        field_of(&v, range),
-        &Tolerance::Bounds {
-            lo: field_of(&lo, range),
-            hi: field_of(&hi, range),
-            why: "f32 coordinates (2 ulps of the texel position), the sampler's own weights \
-                  (N-bit: either neighbour on the grid), f32 filtering"
-                .into(),
-        },
+        range,
+        "f32 coordinates (2 ulps of the texel position), the sampler's own weights (N-bit: \
+         either neighbour on the grid), f32 filtering"
+            .into(),
     )?;
-    if integer {
-        // Unorm8 voxels times dyadic weights summed as integers, divided once.
-        let rounded: Vec<[f64; 4]> = v.iter().map(|s| s.map(|c| c as f32 as f64)).collect();
-        r.check(
-            &format!("{glsl} = CPU value (integer path, bit for bit)"),
-            field_of(&g, range),
-            field_of(&rounded, range),
-            &Tolerance::Exact,
-        )?;
-    } else {
-        let eps = f32_filter_error(filter, 3) * max_abs.max(1e-30);
-        r.check(
-            &format!("{glsl} = CPU value (f32 filtering)"),
-            field_of(&g, range),
-            field_of(&v, range),
-            &Tolerance::Abs {
-                eps,
-                why: format!(
-                    "positions and weights exact (f64), then weights and voxels rounded to f32 \
-                     and summed in f32: {:.1} ulps of the largest voxel magnitude {max_abs:.3}",
-                    f32_filter_error(filter, 3) / F32_U
-                ),
-            },
-        )?;
-    }
+    glsl_rows.check_values(&mut r, glsl, range, integer, filter, 3, max_abs)?;
     if want_driver {
         match &driver_why {
             Some(why) => r.note(why.clone()),
@@ -255,29 +188,12 @@ fn matrix_case(
                     "driver path (lavapipe): {}",
                     lavapipe_path(params, format)
                 ));
-                r.note(format!(
-                    "driver: {skip_nonfinite} non-finite samples not compared (undefined in Vulkan)"
-                ));
-                if skip_f32 > 0 {
-                    r.note(format!(
-                        "driver: {skip_f32} samples whose texel position overflows f32 not compared"
-                    ));
-                }
-                if skip_fixed > 0 {
-                    r.note(format!(
-                        "driver: {skip_fixed} samples with |texel position| >= 2^23 not compared: \
-                         lavapipe's 8.8 fixed-point coordinates overflow there"
-                    ));
-                }
-                r.check(
+                skips.note(&mut r);
+                driver_rows.check_bounds(
+                    &mut r,
                     &format!("driver 3D VkSampler inside CPU bounds ({bits}-bit sub-texel)"),
-                    field_of(&dg, range),
-                    field_of(&dv, range),
-                    &Tolerance::Bounds {
-                        lo: field_of(&dlo, range),
-                        hi: field_of(&dhi, range),
-                        why: dwhy,
-                    },
+                    range,
+                    dwhy,
                 )?;
             }
         }

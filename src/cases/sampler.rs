@@ -1,0 +1,177 @@
+//! What the 2D and the volume registries share: GPU results row by row against the CPU
+//! reference's values and `[lo, hi]` bounds, the checks made of them, and the driver samples
+//! that cannot be compared (and why).
+
+use anyhow::Result;
+
+use super::CaseResult;
+use crate::compare::{Field, Tolerance};
+use crate::params::sampler::Filter;
+use crate::reference::sampler::{f32_filter_error, Sample, F32_U};
+use crate::texture::Format;
+
+/// Samples per row of the comparison images (the evidence shows points as rows of 32).
+pub(super) const ROW: usize = 32;
+/// Texel positions from which lavapipe's 8.8 fixed-point coordinates overflow (2^23).
+pub(super) const FIXED_POINT_POSITION_LIMIT: f64 = 8_388_608.0;
+
+/// Rows of RGBA values as a field of ROW columns, padded to whole rows with the first entry.
+pub(super) fn field_of(rows: &[[f64; 4]], range: (f64, f64)) -> Field {
+    let mut rows = rows.to_vec();
+    let fill = rows.first().copied().unwrap_or([0.0; 4]);
+    while rows.is_empty() || rows.len() % ROW != 0 {
+        rows.push(fill);
+    }
+    let data: Vec<f64> = rows.iter().flatten().copied().collect();
+    Field::new(ROW as u32, (rows.len() / ROW) as u32, 4, data).with_range(range.0, range.1)
+}
+
+/// The value range the evidence images show for `format`.
+pub(super) fn display_range(format: Format) -> (f64, f64) {
+    if format.is_8bit() {
+        (0.0, 1.0)
+    } else {
+        (-0.5, 1.5)
+    }
+}
+
+/// GPU results with the reference's sample at the same coordinate.
+#[derive(Default)]
+pub(super) struct SampleRows {
+    gpu: Vec<[f64; 4]>,
+    value: Vec<[f64; 4]>,
+    lo: Vec<[f64; 4]>,
+    hi: Vec<[f64; 4]>,
+}
+
+impl SampleRows {
+    /// Appends one GPU result and its reference sample.
+    pub fn push(&mut self, gpu: [f32; 4], s: &Sample) {
+        self.gpu.push(gpu.map(|c| c as f64));
+        self.value.push(s.value);
+        self.lo.push(s.lo);
+        self.hi.push(s.hi);
+    }
+
+    /// Checks every result inside its bounds.
+    pub fn check_bounds(
+        &self,
+        r: &mut CaseResult,
+        name: &str,
+        range: (f64, f64),
+        why: String,
+    ) -> Result<()> {
+        r.check(
+            name,
+            field_of(&self.gpu, range),
+            field_of(&self.value, range),
+            &Tolerance::Bounds {
+                lo: field_of(&self.lo, range),
+                hi: field_of(&self.hi, range),
+                why,
+            },
+        )
+    }
+
+    /// Checks the GLSL sampler's results against the reference's values: bit for bit on the
+    /// integer path, else within the f32 filtering error of a `dims`-axis `filter` over
+    /// texels of magnitude up to `max_abs`.
+    #[allow(clippy::too_many_arguments)]
+    pub fn check_values(
+        &self,
+        r: &mut CaseResult,
+        glsl: &str,
+        range: (f64, f64),
+        integer: bool,
+        filter: Filter,
+        dims: usize,
+        max_abs: f64,
+    ) -> Result<()> {
+        if integer {
+            // Unorm8 texels times dyadic weights summed as integers, divided once: the f32
+            // result is the exact rational rounded once, on both sides.
+            let rounded: Vec<[f64; 4]> = self
+                .value
+                .iter()
+                .map(|v| v.map(|c| c as f32 as f64))
+                .collect();
+            return r.check(
+                &format!("{glsl} = CPU value (integer path, bit for bit)"),
+                field_of(&self.gpu, range),
+                field_of(&rounded, range),
+                &Tolerance::Exact,
+            );
+        }
+        let ulps = f32_filter_error(filter, dims);
+        r.check(
+            &format!("{glsl} = CPU value (f32 filtering)"),
+            field_of(&self.gpu, range),
+            field_of(&self.value, range),
+            &Tolerance::Abs {
+                eps: ulps * max_abs.max(1e-30),
+                why: format!(
+                    "positions and weights exact (f64), then weights and texels rounded to f32 \
+                     and summed in f32: {:.1} ulps of the largest texel magnitude {max_abs:.3}; \
+                     below 1 LSB of RGBA8 by far",
+                    ulps / F32_U
+                ),
+            },
+        )
+    }
+}
+
+/// Driver samples left out of the comparison, counted by reason.
+#[derive(Default)]
+pub(super) struct DriverSkips {
+    non_finite: usize,
+    f32_overflow: usize,
+    fixed_overflow: usize,
+}
+
+impl DriverSkips {
+    /// Whether the driver's sample at normalised `p` on axes of `size` texels can be held to
+    /// the bounds; counts it if not. `fixed`: the driver takes lavapipe's 8.8 fixed-point path.
+    pub fn admit(&mut self, p: &[f32], size: &[u32], fixed: bool) -> bool {
+        if p.iter().any(|c| !c.is_finite()) {
+            self.non_finite += 1;
+            return false;
+        }
+        let big = p
+            .iter()
+            .zip(size)
+            .map(|(&c, &n)| (c as f64 * n as f64).abs())
+            .fold(0.0, f64::max);
+        if big > f32::MAX as f64 {
+            self.f32_overflow += 1;
+            return false;
+        }
+        if fixed && big >= FIXED_POINT_POSITION_LIMIT {
+            self.fixed_overflow += 1;
+            return false;
+        }
+        true
+    }
+
+    /// Notes what was left out and why.
+    pub fn note(&self, r: &mut CaseResult) {
+        r.note(format!(
+            "driver: {} non-finite samples not compared (undefined in Vulkan; lavapipe returns \
+             NaN or a texel)",
+            self.non_finite
+        ));
+        if self.f32_overflow > 0 {
+            r.note(format!(
+                "driver: {} samples whose texel position u * n overflows f32 not compared (the \
+                 driver computes it in f32: infinity, then NaN or an arbitrary texel)",
+                self.f32_overflow
+            ));
+        }
+        if self.fixed_overflow > 0 {
+            r.note(format!(
+                "driver: {} samples with |texel position| >= 2^23 not compared: lavapipe's 8.8 \
+                 fixed-point coordinates overflow there (returns unrelated texels)",
+                self.fixed_overflow
+            ));
+        }
+    }
+}
