@@ -313,47 +313,37 @@ vec4 sample_finite(vec3 c) {
 }
 
 #ifdef GRID_BLOCKS
-// Grid blocks (rotated 2D views; written for DIMS 3 too): BLOCK_N samples (2x2, 2x2x2) every
-// pair of which lies within one texel per axis (the host checks it), so each sample's first
-// tap is the block's lowest or one more.
-// The block fetches its 3x3 (3x3x3) texels once, each index wrapped once, and gives each
-// sample its 2x2 (2x2x2) by selects. Positions, weights and sums are sample_finite's, so the
-// results are identical. Filters with 2 taps per axis only (linear, hermite).
-#define BLOCK_N (DIMS == 3 ? 8 : 4)
-#define FOOT_Z (DIMS == 3 ? 3 : 1)
+// Grid blocks (rotated 2D views): 4 samples (2x2) every pair of which lies within one texel
+// per axis (the host checks it), so each sample's first tap is the block's lowest or one more.
+// The block fetches its 3x3 texels once, each index wrapped once, and gives each sample its
+// 2x2 by selects. Positions, weights and sums are sample_finite's, so the results are
+// identical. 2D, filters with 2 taps per axis only (linear, hermite).
+#define BLOCK_N 4
 
 // The footprint, border taps already replaced (unorm8 codes as exact floats on the integer
-// path); 2D fills z = 0 only.
+// path).
 struct Footprint {
-    vec4 t[3][3][3];
+    vec4 t[3][3];
 };
 
 // Entry k (0 or 1, a constant) of a sample's taps at offset o (0 or 1) in a footprint axis.
 #define PICK(o, k, a, b, c) ((k) == 0 ? ((o) == 0 ? (a) : (b)) : ((o) == 0 ? (b) : (c)))
 
 // One sample of the block: its taps and the footprint's lowest first taps m.
-vec4 block_sample(Taps tx, Taps ty, Taps tz, dvec3 m, Footprint f) {
+vec4 block_sample(Taps tx, Taps ty, dvec2 m, Footprint f) {
     int ox = clamp(int(tx.first - m.x), 0, 1);
     int oy = clamp(int(ty.first - m.y), 0, 1);
-    int oz = clamp(int(tz.first - m.z), 0, 1);
-    // Selects on values (an index computed at run time would put the arrays in memory).
-    vec4 t[2][2][2];
-    [[unroll]] for (int kz = 0; kz < TAPS_Z; ++kz) {
-        vec4 pz[3][3];
-        [[unroll]] for (int y = 0; y < 3; ++y) {
-            [[unroll]] for (int x = 0; x < 3; ++x) {
-                pz[y][x] = DIMS == 3 ? PICK(oz, kz, f.t[0][y][x], f.t[1][y][x], f.t[2][y][x])
-                                     : f.t[0][y][x];
-            }
+    Taps tz = flat_taps();
+    // Selects on values (an index computed at run time would put the arrays in memory);
+    // t[kz][ky][kx] as the filter sums read it, kz = 0.
+    vec4 t[1][2][2];
+    [[unroll]] for (int ky = 0; ky < 2; ++ky) {
+        vec4 r[3];
+        [[unroll]] for (int x = 0; x < 3; ++x) {
+            r[x] = PICK(oy, ky, f.t[0][x], f.t[1][x], f.t[2][x]);
         }
-        [[unroll]] for (int ky = 0; ky < 2; ++ky) {
-            vec4 r[3];
-            [[unroll]] for (int x = 0; x < 3; ++x) {
-                r[x] = PICK(oy, ky, pz[0][x], pz[1][x], pz[2][x]);
-            }
-            [[unroll]] for (int kx = 0; kx < 2; ++kx) {
-                t[kz][ky][kx] = PICK(ox, kx, r[0], r[1], r[2]);
-            }
+        [[unroll]] for (int kx = 0; kx < 2; ++kx) {
+            t[0][ky][kx] = PICK(ox, kx, r[0], r[1], r[2]);
         }
     }
     if (INTEGER_PATH) {
@@ -367,25 +357,19 @@ vec4 block_sample(Taps tx, Taps ty, Taps tz, dvec3 m, Footprint f) {
 }
 
 // The block's footprint: the lowest first taps m (over finite samples) and the texels.
-Footprint block_footprint(inout dvec3 m) {
+Footprint block_footprint(inout dvec2 m) {
     uvec3 n = TEX_SIZE;
-    m = m.x == BLOCK_NONE ? dvec3(0.0lf) : m;
+    m = m.x == BLOCK_NONE ? dvec2(0.0lf) : m;
     ivec4 ix = wrap_taps(m.x, 3, n.x, uint(WRAP_U));
     ivec4 iy = wrap_taps(m.y, 3, n.y, uint(WRAP_V));
-    ivec4 iz = ivec4(0);
-    if (DIMS == 3) {
-        iz = wrap_taps(m.z, 3, n.z, uint(WRAP_W));
-    }
     vec4 border = INTEGER_PATH ? vec4(border_unorm8()) : border_texel();
     Footprint f;
-    [[unroll]] for (int z = 0; z < FOOT_Z; ++z) {
-        [[unroll]] for (int y = 0; y < 3; ++y) {
-            [[unroll]] for (int x = 0; x < 3; ++x) {
-                ivec3 i = ivec3(ix[x], iy[y], iz[z]);
-                ivec3 at = max(i, ivec3(0));
-                vec4 t = INTEGER_PATH ? vec4(fetch_unorm8(at)) : fetch_texel(at);
-                f.t[z][y][x] = any(lessThan(i, ivec3(0))) ? border : t;
-            }
+    [[unroll]] for (int y = 0; y < 3; ++y) {
+        [[unroll]] for (int x = 0; x < 3; ++x) {
+            ivec3 i = ivec3(ix[x], iy[y], 0);
+            ivec3 at = max(i, ivec3(0));
+            vec4 t = INTEGER_PATH ? vec4(fetch_unorm8(at)) : fetch_texel(at);
+            f.t[y][x] = any(lessThan(i, ivec3(0))) ? border : t;
         }
     }
     return f;
@@ -396,28 +380,22 @@ void sample_block(vec3 c[BLOCK_N], out vec4 v[BLOCK_N]) {
     uvec3 n = TEX_SIZE;
     Taps tx[BLOCK_N];
     Taps ty[BLOCK_N];
-    Taps tz[BLOCK_N];
     bool bad[BLOCK_N];
-    dvec3 m = dvec3(BLOCK_NONE);
+    dvec2 m = dvec2(BLOCK_NONE);
     [[unroll]] for (int s = 0; s < BLOCK_N; ++s) {
         bad[s] = non_finite(c[s]);
         vec3 cs = bad[s] ? vec3(0.0) : c[s];
         tx[s] = axis_taps(cs.x, n.x, uint(WRAP_U), false);
         ty[s] = axis_taps(cs.y, n.y, uint(WRAP_V), uint(ORIGIN) == 1u);
-        tz[s] = flat_taps();
-        if (DIMS == 3) {
-            tz[s] = axis_taps(cs.z, n.z, uint(WRAP_W), false);
-        }
-        dvec3 first = dvec3(tx[s].first, ty[s].first, tz[s].first);
+        dvec2 first = dvec2(tx[s].first, ty[s].first);
         m = bad[s] ? m : min(m, first);
     }
     Footprint f = block_footprint(m);
     [[unroll]] for (int s = 0; s < BLOCK_N; ++s) {
-        vec4 r = block_sample(tx[s], ty[s], tz[s], m, f);
+        vec4 r = block_sample(tx[s], ty[s], m, f);
         v[s] = bad[s] ? vec4(0.0) : r;
     }
 }
-
 #endif
 
 #ifdef GRID_TILES

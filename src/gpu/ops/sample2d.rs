@@ -366,17 +366,13 @@ pub fn prepare_with<'t>(
         Backend::Glsl | Backend::GlslGeneric | Backend::StoreFloor if allow_blocks => {
             grid_path(params, tex.size, coords)
         }
-        // The driver's tiles only group its samples: the same store path as the GLSL tiles.
         Backend::Driver if allow_blocks && matches!(coords, Coords::Grid { .. }) => {
-            GridPath::Tiles(TilePlan {
-                tile: DRIVER_TILE,
-                foot: [0, 0],
-            })
+            GridPath::Tiles(TilePlan::grouping(DRIVER_TILE))
         }
         _ => GridPath::PerSample,
     };
     // Row pitch of the results and rows per invocation.
-    let (pitch, tile_rows) = match (path, coords) {
+    let layout = |path: GridPath| match (path, coords) {
         (GridPath::Tiles(t), Coords::Grid { width, .. }) => {
             (width.next_multiple_of(t.tile[0]), t.tile[1])
         }
@@ -385,15 +381,13 @@ pub fn prepare_with<'t>(
         (_, Coords::Points(_)) => (0, 1),
     };
     // Shared paths need their rows whole within one dispatch; else per sample.
-    let path = if (pitch as usize) * (tile_rows as usize) > per_chunk {
+    let (pitch, tile_rows) = layout(path);
+    let path = if pitch as usize * tile_rows as usize > per_chunk {
         GridPath::PerSample
     } else {
         path
     };
-    let (pitch, tile_rows) = match (path, coords) {
-        (GridPath::PerSample, Coords::Grid { width, .. }) => (*width, 1),
-        _ => (pitch, tile_rows),
-    };
+    let (pitch, tile_rows) = layout(path);
     let count = coords.count();
     ensure!(count > 0, "nothing to sample: no points");
     ensure!(
@@ -419,9 +413,6 @@ pub fn prepare_with<'t>(
     defines.push(("SPI", spi.to_string()));
     match path {
         GridPath::Blocks => defines.push(("GRID_BLOCKS", "1".to_string())),
-        GridPath::Tiles(plan) if backend == Backend::Driver => {
-            defines.extend(plan.defines().into_iter().take(3));
-        }
         GridPath::Tiles(plan) => defines.extend(plan.defines()),
         GridPath::PerSample => {}
     }

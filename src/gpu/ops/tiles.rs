@@ -89,15 +89,24 @@ pub struct TilePlan {
 }
 
 impl TilePlan {
-    /// The shader defines.
+    /// Tiles that only group samples, with no footprint (the driver oracle's: the same store
+    /// path as the GLSL sampler's tiles).
+    pub fn grouping(tile: [u32; 2]) -> Self {
+        TilePlan { tile, foot: [0, 0] }
+    }
+
+    /// The shader defines: the tile shape, and the footprint where there is one.
     pub fn defines(&self) -> Vec<(&'static str, String)> {
-        vec![
+        let mut d = vec![
             ("GRID_TILES", "1".into()),
             ("TILE_X", self.tile[0].to_string()),
             ("TILE_Y", self.tile[1].to_string()),
-            ("FOOT_X", self.foot[0].to_string()),
-            ("FOOT_Y", self.foot[1].to_string()),
-        ]
+        ];
+        if self.foot != [0, 0] {
+            d.push(("FOOT_X", self.foot[0].to_string()));
+            d.push(("FOOT_Y", self.foot[1].to_string()));
+        }
+        d
     }
 }
 

@@ -162,11 +162,7 @@ pub fn prepare_with<'v>(
         (Backend::Glsl | Backend::GlslGeneric | Backend::StoreFloor, _) if allow_blocks => {
             grid_tiles(params, vol.size, coords)
         }
-        // The driver's tiles only group its samples: the same store path as the GLSL tiles.
-        (Backend::Driver, Coords::Grid(_)) if allow_blocks => Some(TilePlan {
-            tile: DRIVER_TILE,
-            foot: [0, 0],
-        }),
+        (Backend::Driver, Coords::Grid(_)) if allow_blocks => Some(TilePlan::grouping(DRIVER_TILE)),
         _ => None,
     };
     // Tiles need a whole slice (rows padded to the pitch) per dispatch.
@@ -199,12 +195,8 @@ pub fn prepare_with<'v>(
     if output == Output::Unorm8 {
         defines.push(("OUT_UNORM8", "1".to_string()));
     }
-    match tiles {
-        Some(plan) if backend == Backend::Driver => {
-            defines.extend(plan.defines().into_iter().take(3))
-        }
-        Some(plan) => defines.extend(plan.defines()),
-        None => {}
+    if let Some(plan) = tiles {
+        defines.extend(plan.defines());
     }
     let sampler_defines = params.defines(3);
     let (kernel, sampler) = match backend {
