@@ -5,11 +5,18 @@
 //! reflection), `shaders/` (embedded) the GPU implementation, [`reference`] the CPU reference,
 //! [`compare`] the comparison harness, [`cases`] the registry of named conformance cases shared by
 //! the tests and `texmap conformance`. Each feature carries one name through all of them.
+//!
+//! The default feature `cli` adds the command line (`cli`), the demo figures (`demo`) and the
+//! benchmarks (`bench`); `default-features = false` leaves the host, the ops, the references, the
+//! harness and the cases, without clap or the benchmark anchors.
 
+#[cfg(feature = "cli")]
 pub mod bench;
 pub mod cases;
+#[cfg(feature = "cli")]
 pub mod cli;
 pub mod compare;
+#[cfg(feature = "cli")]
 pub mod demo;
 pub mod gpu;
 pub mod params;

@@ -4,7 +4,8 @@
 use bytemuck::{Pod, Zeroable};
 
 /// Which procedural texture.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 pub enum ProceduralKind {
     /// `cells_x` x `cells_y` squares alternating `color_a` / `color_b`.
     Checkerboard = 0,
