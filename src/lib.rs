@@ -16,6 +16,7 @@ pub mod cases;
 #[cfg(feature = "cli")]
 pub mod cli;
 pub mod compare;
+pub mod conformance;
 #[cfg(feature = "cli")]
 pub mod demo;
 pub mod gpu;

@@ -108,6 +108,28 @@ pub fn matching(filter: &str) -> Vec<Case> {
         .collect()
 }
 
+/// Whether `pattern` matches the whole of `name`, `*` standing for any run of characters (the
+/// expectations' patterns; `--filter` instead matches a part of the name).
+pub fn glob_full(pattern: &str, name: &str) -> bool {
+    let parts: Vec<&str> = pattern.split('*').collect();
+    let (first, last) = (parts[0], parts[parts.len() - 1]);
+    if parts.len() == 1 {
+        return pattern == name;
+    }
+    if !name.starts_with(first) || name.len() < first.len() + last.len() || !name.ends_with(last) {
+        return false;
+    }
+    // Greedy left to right over the middle parts, between the fixed prefix and suffix.
+    let mut rest = &name[first.len()..name.len() - last.len()];
+    for part in &parts[1..parts.len() - 1] {
+        match rest.find(part) {
+            Some(pos) => rest = &rest[pos + part.len()..],
+            None => return false,
+        }
+    }
+    true
+}
+
 fn glob_match(pattern: &str, name: &str) -> bool {
     if !pattern.contains('*') {
         return name.contains(pattern);
@@ -137,6 +159,8 @@ pub struct CaseReport {
     pub error: Option<String>,
     /// One line per comparison.
     pub checks: Vec<String>,
+    /// The lines of the comparisons that failed.
+    pub failures: Vec<String>,
     /// Where the evidence of failed comparisons went.
     pub evidence: Vec<PathBuf>,
     /// The case's notes.
@@ -181,6 +205,7 @@ pub fn run_case(gpu: &Gpu, case: &Case, evidence_root: &Path) -> CaseReport {
         passed: false,
         error: None,
         checks: Vec::new(),
+        failures: Vec::new(),
         evidence: Vec::new(),
         notes: Vec::new(),
         validation_errors,
@@ -195,6 +220,7 @@ pub fn run_case(gpu: &Gpu, case: &Case, evidence_root: &Path) -> CaseReport {
             for (n, check) in result.checks.iter().enumerate() {
                 report.checks.push(check.comparison.to_string());
                 if !check.comparison.passed {
+                    report.failures.push(check.comparison.to_string());
                     let dir = evidence_root
                         .join(slug(&case.name))
                         .join(format!("{n}-{}", slug(&check.comparison.what)));
@@ -273,5 +299,18 @@ mod tests {
         assert!(glob_match("sample2d/*/repeat", "sample2d/bilinear/repeat"));
         assert!(!glob_match("sample2d/*/clamp", "sample2d/bilinear/repeat"));
         assert!(glob_match("*", "anything"));
+    }
+
+    #[test]
+    fn whole_name_globs() {
+        use super::glob_full;
+        assert!(glob_full("noise/*", "noise/fbm"));
+        assert!(glob_full("*/fbm", "noise/fbm"));
+        assert!(glob_full("a*b*c", "a-b-c"));
+        assert!(glob_full("a*a", "aa"));
+        assert!(!glob_full("a*a", "a"));
+        assert!(!glob_full("noise", "noise/fbm"));
+        assert!(!glob_full("a*b*c", "a-c-b"));
+        assert!(glob_full("exact/name", "exact/name"));
     }
 }

@@ -1,11 +1,15 @@
-//! `texmap conformance`: the registered cases, a line each, a summary, a report folder.
+//! `texmap conformance`: the registered cases, selected by filter, shard and expectations, a line
+//! each (or a progress bar on a terminal), a summary, and the reports: `report.txt`,
+//! `report.json`, `--junit FILE`, `--html` (`index.html`), with the evidence of failures.
 
+use std::io::IsTerminal;
 use std::path::PathBuf;
 
 use anyhow::{Context, Result};
 
 use super::{CliCtx, Outcome};
 use crate::cases;
+use crate::conformance::{self, Expectations, RunOptions, Shard, Summary, Verdict};
 
 /// Arguments of `texmap conformance`.
 #[derive(Debug, clap::Args)]
@@ -13,6 +17,27 @@ pub struct Args {
     /// Only cases whose name contains PATTERN (`*` matches anything).
     #[arg(long, value_name = "PATTERN")]
     pub filter: Option<String>,
+    /// Print the matching case names (after --shard and skips), one a line, and run nothing.
+    #[arg(long)]
+    pub list: bool,
+    /// Run the K-th of N deterministic shares of the matching cases (1-based).
+    #[arg(long, value_name = "K/N")]
+    pub shard: Option<Shard>,
+    /// A baseline: one `PATTERN fail|flake|skip  # reason` a line.
+    #[arg(long, value_name = "FILE")]
+    pub expectations: Option<PathBuf>,
+    /// Extra tries for a case the expectations mark as a flake.
+    #[arg(long, value_name = "N", default_value_t = 2)]
+    pub flake_retries: u32,
+    /// An unexpected pass (a case expected to fail that passes) fails the run.
+    #[arg(long)]
+    pub strict: bool,
+    /// Write JUnit XML here.
+    #[arg(long, value_name = "FILE")]
+    pub junit: Option<PathBuf>,
+    /// Write index.html into the report folder.
+    #[arg(long)]
+    pub html: bool,
     /// Write report.json, report.txt and the evidence of failures here.
     #[arg(long, value_name = "DIR", default_value = "texmap-out/conformance")]
     pub report: PathBuf,
@@ -23,52 +48,113 @@ pub struct Args {
 
 /// Runs `texmap conformance`.
 pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
-    let gpu = ctx.gpu()?;
-    let list = cases::matching(args.filter.as_deref().unwrap_or(""));
+    let filter = args.filter.as_deref().unwrap_or("");
+    let expectations = match &args.expectations {
+        Some(p) => Expectations::load(p).map_err(|e| super::usage(e.into()))?,
+        None => Expectations::default(),
+    };
+    let mut list = cases::matching(filter);
     if list.is_empty() {
-        anyhow::bail!("no case matches {:?}", args.filter.as_deref().unwrap_or(""));
+        anyhow::bail!("no case matches {filter:?}");
     }
+    if let Some(shard) = args.shard {
+        list = shard.select(list);
+    }
+    if args.list {
+        let skipped = |name: &str| {
+            expectations
+                .rule_for(name)
+                .is_some_and(|r| r.expect == conformance::Expect::Skip)
+        };
+        for c in list.iter().filter(|c| !skipped(&c.name)) {
+            println!("{}", c.name);
+        }
+        return Ok(Outcome::Success);
+    }
+    let gpu = ctx.gpu()?;
     std::fs::create_dir_all(&args.report)
         .with_context(|| format!("cannot create report folder {}", args.report.display()))?;
     let evidence = args.report.join("evidence");
-    let mut reports = Vec::new();
-    for case in &list {
-        let r = cases::run_case(&gpu, case, &evidence);
-        if r.passed && !args.details {
-            println!("PASS {} ({:.1} ms)", r.name, r.duration.as_secs_f64() * 1e3);
-        } else {
-            println!("{}", r.text());
+    let opts = RunOptions {
+        expectations,
+        flake_retries: args.flake_retries,
+    };
+    let bar = std::io::stdout().is_terminal().then(|| {
+        let b = indicatif::ProgressBar::new(list.len() as u64);
+        b.set_style(
+            indicatif::ProgressStyle::with_template(
+                "{bar:40} {pos}/{len} cases, {elapsed} elapsed, ~{eta} left  {msg}",
+            )
+            .expect("a valid template"),
+        );
+        b
+    });
+    let details = args.details;
+    let outcomes = conformance::run(&gpu, &list, &opts, &evidence, |o| {
+        let quiet = o.verdict != Verdict::Fail && !details;
+        let text = match (&o.report, quiet) {
+            (Some(r), false) => format!("{}\n    {}", o.line(), r.text().replace('\n', "\n    ")),
+            _ => o.line(),
+        };
+        match &bar {
+            Some(b) => {
+                if !quiet {
+                    b.println(text);
+                }
+                b.set_message(o.name.clone());
+                b.inc(1);
+            }
+            None => println!("{text}"),
         }
-        reports.push(r);
+    });
+    if let Some(b) = bar {
+        b.finish_and_clear();
     }
-    let failed = reports.iter().filter(|r| !r.passed).count();
-    let summary = format!(
-        "{} passed, {} failed ({} cases on {})",
-        reports.len() - failed,
-        failed,
-        reports.len(),
-        gpu.info().name
+    let summary = Summary::of(&outcomes);
+    let title = format!(
+        "texmap conformance on {}{}{}",
+        gpu.info().name,
+        if filter.is_empty() { String::new() } else { format!(", filter {filter:?}") },
+        args.shard.map(|s| format!(", shard {}/{}", s.index, s.count)).unwrap_or_default()
     );
-    println!("{summary}");
-    let text: Vec<String> = reports.iter().map(|r| r.text()).collect();
-    std::fs::write(
+    let line = summary.line();
+    println!("{line}");
+    let text: Vec<String> = outcomes
+        .iter()
+        .map(|o| match &o.report {
+            Some(r) => format!("{}\n    {}", o.line(), r.text().replace('\n', "\n    ")),
+            None => o.line(),
+        })
+        .collect();
+    let write = |path: PathBuf, contents: String| {
+        std::fs::write(&path, contents).with_context(|| format!("cannot write {}", path.display()))
+    };
+    write(
         args.report.join("report.txt"),
-        format!("{}\n{summary}\n", text.join("\n")),
+        format!("{title}\n{}\n{line}\n", text.join("\n")),
     )?;
-    std::fs::write(
+    write(
         args.report.join("report.json"),
         serde_json::to_string_pretty(&serde_json::json!({
             "device": gpu.info(),
-            "cases": reports,
-            "passed": reports.len() - failed,
-            "failed": failed,
+            "filter": filter,
+            "shard": args.shard.map(|s| format!("{}/{}", s.index, s.count)),
+            "summary": summary,
+            "cases": outcomes,
         }))?,
     )?;
-    if failed > 0 {
+    if let Some(path) = &args.junit {
+        write(path.clone(), conformance::junit::document(&title, &outcomes, args.strict))?;
+    }
+    if args.html {
+        let page = conformance::html::page(&title, &outcomes, args.strict, &args.report);
+        write(args.report.join("index.html"), page)?;
+        println!("report: {}", args.report.join("index.html").display());
+    } else if !summary.ok(args.strict) {
         println!("report and evidence: {}", args.report.display());
     }
     ctx.check_validation(&gpu)?;
-    Ok(if failed == 0 {
+    Ok(if summary.ok(args.strict) {
         Outcome::Success
     } else {
         Outcome::Failure

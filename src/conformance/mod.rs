@@ -1,0 +1,310 @@
+//! The conformance runner: selects cases (filter, shard, expectations), runs them with flake
+//! retries, classifies each against its expectation, and writes the reports (text, JSON, JUnit,
+//! HTML). `texmap conformance` is its command line; CI jobs on lavapipe are its users, in the way
+//! deqp-runner drives the Khronos CTS.
+
+pub mod expectations;
+pub mod html;
+pub mod junit;
+
+use std::path::Path;
+use std::time::Duration;
+
+use serde::Serialize;
+
+use crate::cases::{run_case, Case, CaseReport};
+use crate::gpu::Gpu;
+pub use expectations::{Expect, Expectations, ExpectationsError};
+
+/// `--shard K/N`: the K-th (1-based) of N deterministic shares of the matching cases.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Shard {
+    /// 1-based index.
+    pub index: u32,
+    /// Number of shards.
+    pub count: u32,
+}
+
+impl std::str::FromStr for Shard {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Self, String> {
+        let bad = || format!("shard {s:?}: expected K/N with 1 <= K <= N, e.g. 2/4");
+        let (k, n) = s.split_once('/').ok_or_else(bad)?;
+        let index: u32 = k.trim().parse().map_err(|_| bad())?;
+        let count: u32 = n.trim().parse().map_err(|_| bad())?;
+        if count == 0 || index == 0 || index > count {
+            return Err(bad());
+        }
+        Ok(Self { index, count })
+    }
+}
+
+impl Shard {
+    /// Keeps the cases of this shard: case `i` of the list goes to shard `i mod N + 1`, so the N
+    /// shards partition the list and their sizes differ by at most one, on any machine (the
+    /// registry's order is fixed by the code, not by the device).
+    pub fn select<T>(&self, list: Vec<T>) -> Vec<T> {
+        list.into_iter()
+            .enumerate()
+            .filter(|(i, _)| (*i as u32) % self.count + 1 == self.index)
+            .map(|(_, c)| c)
+            .collect()
+    }
+}
+
+/// How a case ended, measured against its expectation.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Verdict {
+    /// Passed, and nothing expected otherwise.
+    Pass,
+    /// Failed with no expectation: fails the run.
+    Fail,
+    /// Failed, and the baseline says it fails.
+    ExpectedFail,
+    /// Passed although the baseline says it fails (fails the run under `--strict`).
+    UnexpectedPass,
+    /// A known flake that passed on a retry (or failed every try: then it is `Fail`).
+    Flake,
+    /// Not run: the baseline skips it.
+    Skip,
+}
+
+impl Verdict {
+    /// The word printed for it.
+    pub fn word(self) -> &'static str {
+        match self {
+            Verdict::Pass => "PASS",
+            Verdict::Fail => "FAIL",
+            Verdict::ExpectedFail => "XFAIL",
+            Verdict::UnexpectedPass => "XPASS",
+            Verdict::Flake => "FLAKE",
+            Verdict::Skip => "SKIP",
+        }
+    }
+
+    /// Whether this verdict meets its expectation (`strict`: an unexpected pass does not).
+    pub fn ok(self, strict: bool) -> bool {
+        match self {
+            Verdict::Fail => false,
+            Verdict::UnexpectedPass => !strict,
+            _ => true,
+        }
+    }
+}
+
+/// One case's outcome: its last report (none when skipped), the tries and the verdict.
+#[derive(Debug, Clone, Serialize)]
+pub struct Outcome {
+    /// Case name.
+    pub name: String,
+    /// The verdict against the expectation.
+    pub verdict: Verdict,
+    /// Runs made (0 when skipped; more than 1 for a retried flake).
+    pub tries: u32,
+    /// The expectation's reason, when a rule matched.
+    pub reason: Option<String>,
+    /// The report of the last try.
+    pub report: Option<CaseReport>,
+}
+
+impl Outcome {
+    /// Time of all tries.
+    pub fn duration(&self) -> Duration {
+        self.report.as_ref().map_or(Duration::ZERO, |r| r.duration)
+    }
+
+    /// The first failing check, error or validation message of the last try.
+    pub fn failure_message(&self) -> Option<String> {
+        let r = self.report.as_ref()?;
+        if r.passed {
+            return None;
+        }
+        r.error
+            .clone()
+            .or_else(|| r.failures.first().cloned())
+            .or_else(|| r.validation_errors.first().map(|v| format!("validation: {v}")))
+    }
+
+    /// One line for logs: verdict, name, time, and why it failed.
+    pub fn line(&self) -> String {
+        let mut s = format!(
+            "{} {} ({:.1} ms",
+            self.verdict.word(),
+            self.name,
+            self.duration().as_secs_f64() * 1e3
+        );
+        if self.tries > 1 {
+            s.push_str(&format!(", {} tries", self.tries));
+        }
+        s.push(')');
+        if let Some(r) = &self.reason {
+            s.push_str(&format!(" # {r}"));
+        }
+        s
+    }
+}
+
+/// What the runner is told.
+#[derive(Debug, Clone, Default)]
+pub struct RunOptions {
+    /// The baseline.
+    pub expectations: Expectations,
+    /// Extra tries for a case the baseline marks as a flake.
+    pub flake_retries: u32,
+}
+
+/// Runs `cases` in order, calling `progress` after each with the outcome; failed comparisons leave
+/// their evidence under `evidence`.
+pub fn run(
+    gpu: &Gpu,
+    cases: &[Case],
+    opts: &RunOptions,
+    evidence: &Path,
+    mut progress: impl FnMut(&Outcome),
+) -> Vec<Outcome> {
+    let mut out = Vec::with_capacity(cases.len());
+    for case in cases {
+        let rule = opts.expectations.rule_for(&case.name);
+        let expect = rule.map(|r| r.expect);
+        let reason = rule.filter(|r| !r.reason.is_empty()).map(|r| r.reason.clone());
+        let outcome = if expect == Some(Expect::Skip) {
+            Outcome {
+                name: case.name.clone(),
+                verdict: Verdict::Skip,
+                tries: 0,
+                reason,
+                report: None,
+            }
+        } else {
+            let max_tries = if expect == Some(Expect::Flake) {
+                1 + opts.flake_retries
+            } else {
+                1
+            };
+            let mut tries = 0;
+            let mut total = Duration::ZERO;
+            let mut report = loop {
+                tries += 1;
+                let r = run_case(gpu, case, evidence);
+                total += r.duration;
+                if r.passed || tries >= max_tries {
+                    break r;
+                }
+            };
+            report.duration = total;
+            let verdict = match (expect, report.passed) {
+                (None, true) => Verdict::Pass,
+                (None, false) | (Some(Expect::Flake), false) => Verdict::Fail,
+                (Some(Expect::Flake), true) => Verdict::Flake,
+                (Some(Expect::Fail), false) => Verdict::ExpectedFail,
+                (Some(Expect::Fail), true) => Verdict::UnexpectedPass,
+                (Some(Expect::Skip), _) => unreachable!("skips are not run"),
+            };
+            Outcome {
+                name: case.name.clone(),
+                verdict,
+                tries,
+                reason,
+                report: Some(report),
+            }
+        };
+        progress(&outcome);
+        out.push(outcome);
+    }
+    out
+}
+
+/// Counts per verdict, in the order the summary prints them.
+#[derive(Debug, Clone, Copy, Default, Serialize)]
+pub struct Summary {
+    /// [`Verdict::Pass`].
+    pub passed: usize,
+    /// [`Verdict::Fail`].
+    pub failed: usize,
+    /// [`Verdict::ExpectedFail`].
+    pub expected_failures: usize,
+    /// [`Verdict::UnexpectedPass`].
+    pub unexpected_passes: usize,
+    /// [`Verdict::Flake`].
+    pub flakes: usize,
+    /// [`Verdict::Skip`].
+    pub skipped: usize,
+}
+
+impl Summary {
+    /// Counts `outcomes`.
+    pub fn of(outcomes: &[Outcome]) -> Self {
+        let mut s = Self::default();
+        for o in outcomes {
+            *match o.verdict {
+                Verdict::Pass => &mut s.passed,
+                Verdict::Fail => &mut s.failed,
+                Verdict::ExpectedFail => &mut s.expected_failures,
+                Verdict::UnexpectedPass => &mut s.unexpected_passes,
+                Verdict::Flake => &mut s.flakes,
+                Verdict::Skip => &mut s.skipped,
+            } += 1;
+        }
+        s
+    }
+
+    /// Every case met its expectation.
+    pub fn ok(&self, strict: bool) -> bool {
+        self.failed == 0 && (!strict || self.unexpected_passes == 0)
+    }
+
+    /// `N passed, N failed` first (the line CI tools read), then the other classes.
+    pub fn line(&self) -> String {
+        format!(
+            "{} passed, {} failed, {} skipped ({} expected failures, {} unexpected passes, {} flakes)",
+            self.passed + self.flakes,
+            self.failed,
+            self.skipped,
+            self.expected_failures,
+            self.unexpected_passes,
+            self.flakes
+        )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn shards_partition_the_list_in_near_equal_parts() {
+        let list: Vec<u32> = (0..103).collect();
+        for n in 1..=9u32 {
+            let mut seen = vec![0u32; list.len()];
+            let mut sizes = Vec::new();
+            for k in 1..=n {
+                let part = Shard { index: k, count: n }.select(list.clone());
+                sizes.push(part.len());
+                for i in part {
+                    seen[i as usize] += 1;
+                }
+            }
+            assert!(seen.iter().all(|&c| c == 1), "{n} shards: each case in exactly one");
+            let (lo, hi) = (sizes.iter().min().unwrap(), sizes.iter().max().unwrap());
+            assert!(hi - lo <= 1, "{n} shards: sizes {sizes:?}");
+        }
+    }
+
+    #[test]
+    fn shard_syntax() {
+        assert_eq!("2/3".parse::<Shard>(), Ok(Shard { index: 2, count: 3 }));
+        for bad in ["0/3", "4/3", "a/b", "3", "1/0", "-1/2", ""] {
+            assert!(bad.parse::<Shard>().is_err(), "{bad}");
+        }
+    }
+
+    #[test]
+    fn verdicts_and_strictness() {
+        assert!(!Verdict::Fail.ok(false));
+        assert!(Verdict::ExpectedFail.ok(true));
+        assert!(Verdict::UnexpectedPass.ok(false));
+        assert!(!Verdict::UnexpectedPass.ok(true));
+    }
+}
