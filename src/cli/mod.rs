@@ -11,6 +11,7 @@ pub mod noise;
 pub mod sample;
 pub mod shaders;
 pub mod volume;
+pub mod watch;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -60,6 +61,8 @@ enum Command {
     Compare(compare::Args),
     /// Run the registered conformance cases.
     Conformance(conformance::Args),
+    /// Watch the shader folder and rerun the matching cases on every save.
+    Watch(watch::Args),
     /// Run the benchmarks, each against its anchor.
     Bench(bench::Args),
     /// Write every figure (GPU and CPU side by side) and an index.html.
@@ -155,6 +158,7 @@ pub fn main() -> ExitCode {
         Command::Shaders(a) => shaders::run(a, &ctx),
         Command::Compare(a) => compare::run(a, &ctx),
         Command::Conformance(a) => conformance::run(a, &ctx),
+        Command::Watch(a) => watch::run(a, &ctx),
         Command::Bench(a) => bench::run(a, &ctx),
         Command::Demo(a) => demo::run(a, &ctx),
         Command::Noise(a) => noise::run(a, &ctx),

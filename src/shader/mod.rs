@@ -155,6 +155,12 @@ fn cache() -> &'static Mutex<HashMap<CacheKey, Arc<CompiledShader>>> {
     CACHE.get_or_init(Default::default)
 }
 
+/// Forgets every compiled shader, so the next [`compile`] reads the sources again (`texmap
+/// watch` after a save; a `Gpu` caches its pipelines separately, so open a new one too).
+pub fn forget_compiled() {
+    cache().lock().unwrap().clear();
+}
+
 /// Compiles `shaders/<name>.comp` with `defines`, once per process.
 pub fn compile(
     set: &ShaderSet,
