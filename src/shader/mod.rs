@@ -4,6 +4,8 @@
 //!
 //! A process compiles each (source set, shader, defines) once: results are cached.
 
+#[cfg(feature = "cli")]
+pub mod emit;
 pub mod reflect;
 
 use std::collections::HashMap;
@@ -159,6 +161,13 @@ fn cache() -> &'static Mutex<HashMap<CacheKey, Arc<CompiledShader>>> {
 /// watch` after a save; a `Gpu` caches its pipelines separately, so open a new one too).
 pub fn forget_compiled() {
     cache().lock().unwrap().clear();
+}
+
+/// Every variant compiled so far in this process, sorted by name and defines.
+pub fn compiled_variants() -> Vec<Arc<CompiledShader>> {
+    let mut v: Vec<_> = cache().lock().unwrap().values().cloned().collect();
+    v.sort_by(|a, b| (&a.name, &a.defines).cmp(&(&b.name, &b.defines)));
+    v
 }
 
 /// Compiles `shaders/<name>.comp` with `defines`, once per process.
