@@ -54,7 +54,9 @@ fn a_compile_error_names_file_and_line() {
     let e = compile(&ShaderSet::Dir(dir.clone()), "broken", &[]).unwrap_err();
     assert!(matches!(e, ShaderError::Compile { .. }), "{e:?}");
     let text = e.to_string();
-    assert!(text.starts_with("shaders/broken.comp:4:"), "{text}");
+    // Named where it is on disk, not under the embedded shaders' path.
+    let on_disk = format!("{}:4:", dir.join("broken.comp").display());
+    assert!(text.starts_with(&on_disk), "{text}");
     assert!(text.contains("undeclared_thing"), "{text}");
     std::fs::remove_dir_all(dir).ok();
 }

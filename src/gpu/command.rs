@@ -7,7 +7,18 @@ use std::time::{Duration, Instant};
 use ash::vk;
 
 use super::device::DeviceShared;
-use super::{conv, GpuError, VkResultExt};
+use super::{conv, GpuError, LostCause, VkResultExt};
+
+/// Ticks between two timestamps of a queue whose timestamps have `valid_bits` bits: the bits
+/// above are undefined (masked off), and the counter may wrap once between the two.
+pub(crate) fn timestamp_ticks(start: u64, end: u64, valid_bits: u32) -> u64 {
+    let mask = if valid_bits >= 64 {
+        u64::MAX
+    } else {
+        (1u64 << valid_bits) - 1
+    };
+    (end & mask).wrapping_sub(start & mask) & mask
+}
 
 /// What a submission cost.
 #[derive(Debug, Clone, Copy, Default)]
@@ -80,11 +91,30 @@ impl Submitter {
         record: impl FnOnce(&ash::Device, vk::CommandBuffer),
     ) -> Result<SubmitStats, GpuError> {
         let start = Instant::now();
+        // A lost device may still run the previous submission: its command buffer must not be
+        // reset.
+        self.shared.check_alive()?;
         let dev = &self.shared.device;
         let timed = timed && self.shared.info.timestamps;
         let cmd = self.cmd;
-        // SAFETY: the command buffer is not in use (the previous submission was waited on); all
-        // handles belong to this device; the queue is externally synchronised by its mutex.
+        let shared = &self.shared;
+        let lost = |call: &'static str| {
+            move |result: vk::Result| -> GpuError {
+                if result == vk::Result::ERROR_DEVICE_LOST {
+                    let cause = LostCause::DeviceLost {
+                        what: what.to_string(),
+                        call,
+                    };
+                    shared.mark_lost(cause.clone());
+                    GpuError::Lost { cause }
+                } else {
+                    GpuError::Vk { call, result }
+                }
+            }
+        };
+        // SAFETY: the command buffer is not in use (the previous submission was waited on, and
+        // the device is not lost); all handles belong to this device; the queue is externally
+        // synchronised by its mutex.
         unsafe {
             dev.reset_command_buffer(cmd, vk::CommandBufferResetFlags::empty())
                 .vk("vkResetCommandBuffer")?;
@@ -136,17 +166,23 @@ impl Submitter {
             {
                 let queue = self.shared.queue.lock().unwrap();
                 dev.queue_submit(*queue, &submit, self.fence)
-                    .vk("vkQueueSubmit")?;
+                    .map_err(lost("vkQueueSubmit"))?;
             }
             match dev.wait_for_fences(&[self.fence], true, timeout.as_nanos() as u64) {
                 Ok(()) => {}
                 Err(vk::Result::TIMEOUT) => {
+                    // Still running: everything it references must outlive it, so the device
+                    // is lost from here on and every drop leaks.
+                    self.shared.mark_lost(LostCause::Timeout {
+                        what: what.to_string(),
+                        timeout,
+                    });
                     return Err(GpuError::Timeout {
                         what: what.to_string(),
                         timeout,
-                    })
+                    });
                 }
-                Err(e) => return Err(e).vk("vkWaitForFences"),
+                Err(e) => return Err(lost("vkWaitForFences")(e)),
             }
             let gpu_ns = if timed {
                 let mut ticks = [0u64; 2];
@@ -156,9 +192,10 @@ impl Submitter {
                     &mut ticks,
                     vk::QueryResultFlags::TYPE_64 | vk::QueryResultFlags::WAIT,
                 )
-                .vk("vkGetQueryPoolResults")?;
+                .map_err(lost("vkGetQueryPoolResults"))?;
+                let bits = self.shared.info.timestamp_valid_bits;
                 Some(
-                    ticks[1].saturating_sub(ticks[0]) as f64
+                    timestamp_ticks(ticks[0], ticks[1], bits) as f64
                         * self.shared.info.timestamp_period_ns as f64,
                 )
             } else {
@@ -174,7 +211,22 @@ impl Submitter {
     /// Submits an empty command buffer and waits: the bare fence round trip.
     pub fn fence_round_trip(&mut self, timeout: Duration) -> Result<Duration, GpuError> {
         let start = Instant::now();
+        self.shared.check_alive()?;
+        let what = "empty submission";
         let dev = &self.shared.device;
+        let shared = &self.shared;
+        let lost = |call: &'static str, result: vk::Result| -> GpuError {
+            if result == vk::Result::ERROR_DEVICE_LOST {
+                let cause = LostCause::DeviceLost {
+                    what: what.into(),
+                    call,
+                };
+                shared.mark_lost(cause.clone());
+                GpuError::Lost { cause }
+            } else {
+                GpuError::Vk { call, result }
+            }
+        };
         // SAFETY: as in `submit`.
         unsafe {
             dev.reset_command_buffer(self.cmd, vk::CommandBufferResetFlags::empty())
@@ -188,19 +240,22 @@ impl Submitter {
             {
                 let queue = self.shared.queue.lock().unwrap();
                 dev.queue_submit(*queue, &submit, self.fence)
-                    .vk("vkQueueSubmit")?;
+                    .map_err(|e| lost("vkQueueSubmit", e))?;
             }
-            dev.wait_for_fences(&[self.fence], true, timeout.as_nanos() as u64)
-                .map_err(|e| match e {
-                    vk::Result::TIMEOUT => GpuError::Timeout {
-                        what: "empty submission".into(),
+            match dev.wait_for_fences(&[self.fence], true, timeout.as_nanos() as u64) {
+                Ok(()) => {}
+                Err(vk::Result::TIMEOUT) => {
+                    self.shared.mark_lost(LostCause::Timeout {
+                        what: what.into(),
                         timeout,
-                    },
-                    e => GpuError::Vk {
-                        call: "vkWaitForFences",
-                        result: e,
-                    },
-                })?;
+                    });
+                    return Err(GpuError::Timeout {
+                        what: what.into(),
+                        timeout,
+                    });
+                }
+                Err(e) => return Err(lost("vkWaitForFences", e)),
+            }
         }
         Ok(start.elapsed())
     }
@@ -208,7 +263,13 @@ impl Submitter {
 
 impl Drop for Submitter {
     fn drop(&mut self) {
-        // SAFETY: every submission was waited on; objects belong to this device.
+        if self.shared.is_lost() {
+            // A lost submission may still run the command buffer, signal the fence and write
+            // the timestamps: leak them.
+            return;
+        }
+        // SAFETY: every submission was waited on (the device is not lost); objects belong to
+        // this device.
         unsafe {
             let dev = &self.shared.device;
             let _ = dev.device_wait_idle();
@@ -216,5 +277,22 @@ impl Drop for Submitter {
             dev.destroy_fence(self.fence, None);
             dev.destroy_command_pool(self.pool, None);
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::timestamp_ticks;
+
+    #[test]
+    fn timestamps_are_masked_and_may_wrap() {
+        assert_eq!(timestamp_ticks(100, 350, 64), 250);
+        // Undefined bits above timestampValidBits are ignored.
+        assert_eq!(timestamp_ticks(0xdead_0000_0000_0010, 0xbeef_0000_0000_0030, 36), 0x20);
+        // A 36-bit counter that wrapped between the two.
+        let top = (1u64 << 36) - 5;
+        assert_eq!(timestamp_ticks(top, 10, 36), 15);
+        // Old code: saturating_sub gave 0 here.
+        assert_eq!(timestamp_ticks(u64::MAX - 1, 3, 64), 5);
     }
 }

@@ -6,7 +6,8 @@ use std::sync::Mutex;
 
 use ash::vk;
 
-/// Where the debug messenger puts what the layers say.
+/// Where the debug messenger puts what the layers say ([`Gpu::validation_sink`](super::Gpu::validation_sink)
+/// hands out a handle that outlives the `Gpu`).
 #[derive(Debug, Default)]
 pub struct DebugSink {
     errors: Mutex<Vec<String>>,
@@ -29,7 +30,8 @@ impl DebugSink {
 ///
 /// # Safety
 /// Called by the loader with a valid callback-data pointer; `user_data` points to a `DebugSink`
-/// that outlives the messenger (the instance destroys the messenger before dropping the sink).
+/// that outlives the messenger (the instance destroys the messenger before dropping its `Arc`
+/// of the sink, or leaks both when the device is lost).
 pub(super) unsafe extern "system" fn callback(
     severity: vk::DebugUtilsMessageSeverityFlagsEXT,
     types: vk::DebugUtilsMessageTypeFlagsEXT,

@@ -3,14 +3,68 @@
 
 use std::ffi::CStr;
 use std::mem::ManuallyDrop;
-use std::sync::Mutex;
+use std::sync::{Mutex, OnceLock};
 
 use ash::{ext::debug_utils, vk};
 use gpu_allocator::vulkan::{Allocator, AllocatorCreateDesc};
 use serde::Serialize;
 
 use super::instance::InstanceShared;
-use super::{GpuError, VkResultExt};
+use super::{GpuError, GpuOptions, LostCause, VkResultExt};
+
+/// One device feature texmap knows: whether the device has it, whether texmap enabled it, and
+/// what it is for.
+#[derive(Debug, Clone, Serialize)]
+pub struct FeatureState {
+    /// The Vulkan name (`shaderFloat64`).
+    pub name: String,
+    /// The device reports it.
+    pub supported: bool,
+    /// texmap enabled it on the logical device (supported, and not disabled by the caller).
+    pub enabled: bool,
+    /// texmap refuses a device without it.
+    pub required: bool,
+    /// What texmap or a shader uses it for.
+    pub purpose: String,
+}
+
+/// The float-controls properties (`VkPhysicalDeviceFloatControlsProperties`, Vulkan 1.2) that
+/// decide whether texmap can pin the rounding mode its bit-exact claims rely on. Arrays are
+/// indexed 16, 32, 64-bit.
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct FloatControls {
+    /// `roundingModeIndependence` (`ALL`, `32_BIT_ONLY`, `NONE`).
+    pub rounding_mode_independence: String,
+    /// `denormBehaviorIndependence`.
+    pub denorm_behavior_independence: String,
+    /// `shaderRoundingModeRTEFloat{16,32,64}`.
+    pub rounding_mode_rte: [bool; 3],
+    /// `shaderRoundingModeRTZFloat{16,32,64}`.
+    pub rounding_mode_rtz: [bool; 3],
+    /// `shaderDenormPreserveFloat{16,32,64}`.
+    pub denorm_preserve: [bool; 3],
+    /// `shaderDenormFlushToZeroFloat{16,32,64}`.
+    pub denorm_flush_to_zero: [bool; 3],
+    /// `shaderSignedZeroInfNanPreserveFloat{16,32,64}`.
+    pub signed_zero_inf_nan_preserve: [bool; 3],
+    /// texmap declares `RoundingModeRTE` for 32-bit floats on every pipeline (it does whenever
+    /// `shaderRoundingModeRTEFloat32` is supported).
+    pub rte_f32_declared: bool,
+    /// Why f32 results round to nearest even on this device, or why texmap cannot promise it.
+    pub rounding_note: String,
+}
+
+impl FloatControls {
+    /// Index of a float width in the arrays (16, 32, 64).
+    pub fn width_index(width: u32) -> Option<usize> {
+        match width {
+            16 => Some(0),
+            32 => Some(1),
+            64 => Some(2),
+            _ => None,
+        }
+    }
+}
 
 /// What the device is and the limits and features that matter to texmap.
 #[derive(Debug, Clone, Serialize)]
@@ -19,6 +73,8 @@ pub struct DeviceInfo {
     pub name: String,
     /// CPU, integrated, discrete, virtual or other.
     pub device_type: String,
+    /// Why this device was chosen (its rank among the usable ones, or `--device`).
+    pub rank_reason: String,
     /// Vulkan version the device supports.
     pub api_version: String,
     /// Driver name and info (VkPhysicalDeviceDriverProperties).
@@ -37,29 +93,42 @@ pub struct DeviceInfo {
     pub max_image_dimension_3d: u32,
     /// Largest storage-buffer binding in bytes.
     pub max_storage_buffer_range: u32,
+    /// Largest uniform-buffer binding in bytes.
+    pub max_uniform_buffer_range: u32,
+    /// Alignment of a storage-buffer binding's offset.
+    pub min_storage_buffer_offset_alignment: u64,
+    /// Alignment of a uniform-buffer binding's offset.
+    pub min_uniform_buffer_offset_alignment: u64,
     /// Bytes of push constants.
     pub max_push_constants_size: u32,
     /// Shared (workgroup) memory in bytes.
     pub max_compute_shared_memory_size: u32,
     /// Invocations per workgroup.
     pub max_compute_work_group_invocations: u32,
+    /// Workgroup size per axis (`local_size`).
+    pub max_compute_work_group_size: [u32; 3],
     /// Workgroups per dispatch, per axis.
     pub max_compute_work_group_count: [u32; 3],
     /// `VK_SAMPLER_ADDRESS_MODE_MIRROR_CLAMP_TO_EDGE` (samplerMirrorClampToEdge), enabled when present.
     pub sampler_mirror_clamp_to_edge: bool,
-    /// Largest sampler anisotropy (0 when anisotropic filtering is unsupported).
+    /// Largest sampler anisotropy (0 when anisotropic filtering is unsupported or disabled).
     pub max_sampler_anisotropy: f32,
     /// Subgroup size.
     pub subgroup_size: u32,
+    /// Subgroup operations available in compute shaders (`VkSubgroupFeatureFlags`, 0 when the
+    /// compute stage has none).
+    pub subgroup_operations: u32,
     /// Nanoseconds per timestamp tick.
     pub timestamp_period_ns: f32,
     /// Whether the compute queue has timestamps.
     pub timestamps: bool,
-    /// 64-bit integers in shaders.
+    /// Valid bits of the compute queue's timestamps (`timestampValidBits`; 0 for none).
+    pub timestamp_valid_bits: u32,
+    /// 64-bit integers in shaders (required).
     pub shader_int64: bool,
-    /// 64-bit floats in shaders.
+    /// 64-bit floats in shaders (enabled when present).
     pub shader_float64: bool,
-    /// 64-bit atomics on storage buffers.
+    /// 64-bit atomics on storage buffers (enabled when present).
     pub buffer_int64_atomics: bool,
     /// Storage-image reads without a format qualifier.
     pub storage_image_read_without_format: bool,
@@ -67,14 +136,217 @@ pub struct DeviceInfo {
     pub storage_image_write_without_format: bool,
     /// Which formats of interest work as storage images.
     pub storage_image_formats: Vec<(String, bool)>,
+    /// Every feature texmap knows, supported and enabled or not.
+    pub features: Vec<FeatureState>,
+    /// Rounding, denormal and signed-zero controls.
+    pub float_controls: FloatControls,
 }
 
-/// Features texmap needs from every device, by their Vulkan names.
-const REQUIRED: &[&str] = &["shaderInt64", "shaderBufferInt64Atomics"];
+impl DeviceInfo {
+    /// Whether feature `name` (Vulkan spelling) is enabled on the device.
+    pub fn feature_enabled(&self, name: &str) -> bool {
+        self.features.iter().any(|f| f.name == name && f.enabled)
+    }
+
+    /// The state of feature `name`, if texmap knows it.
+    pub fn feature(&self, name: &str) -> Option<&FeatureState> {
+        self.features.iter().find(|f| f.name == name)
+    }
+}
+
+/// Features texmap needs from every device, by their Vulkan names: the shaders store packed
+/// pixel pairs as `uint64_t` (shaders/common/results.glsl), and nothing else is needed.
+pub const REQUIRED_FEATURES: &[&str] = &["shaderInt64"];
+
+/// Every feature texmap knows (and enables when present and not disabled), with its purpose.
+const KNOWN_FEATURES: &[(&str, &str)] = &[
+    ("shaderInt64", "uint64_t in shaders (the packed RGBA8 stores of shaders/common/results.glsl)"),
+    ("shaderFloat64", "double in shaders (SPIR-V Float64); no hot path needs it"),
+    ("shaderInt16", "int16_t in shaders (SPIR-V Int16)"),
+    ("shaderInt8", "int8_t in shaders (SPIR-V Int8)"),
+    ("shaderFloat16", "float16_t in shaders (SPIR-V Float16)"),
+    ("shaderBufferInt64Atomics", "64-bit atomics on storage buffers (depth/visibility atomics)"),
+    ("shaderSharedInt64Atomics", "64-bit atomics on shared memory"),
+    ("samplerAnisotropy", "anisotropic filtering in the driver's VkSampler"),
+    ("samplerMirrorClampToEdge", "MIRROR_CLAMP_TO_EDGE in the driver's VkSampler"),
+    ("shaderStorageImageReadWithoutFormat", "storage-image reads without a format qualifier"),
+    ("shaderStorageImageWriteWithoutFormat", "storage-image writes without a format qualifier"),
+    ("shaderStorageImageExtendedFormats", "storage images of the extended formats"),
+    ("shaderImageGatherExtended", "textureGatherOffset and its kin"),
+    ("shaderStorageImageMultisample", "multisampled storage images"),
+    ("imageCubeArray", "cube-map arrays"),
+    ("shaderResourceMinLod", "textureClamp (SPIR-V MinLod)"),
+    ("shaderResourceResidency", "sparse residency queries"),
+    ("shaderUniformBufferArrayDynamicIndexing", "dynamically indexed uniform-buffer arrays"),
+    ("shaderSampledImageArrayDynamicIndexing", "dynamically indexed sampled-image arrays"),
+    ("shaderStorageBufferArrayDynamicIndexing", "dynamically indexed storage-buffer arrays"),
+    ("shaderStorageImageArrayDynamicIndexing", "dynamically indexed storage-image arrays"),
+    ("storageBuffer16BitAccess", "16-bit values in storage buffers"),
+    ("uniformAndStorageBuffer16BitAccess", "16-bit values in uniform buffers"),
+    ("storagePushConstant16", "16-bit push constants"),
+    ("storageBuffer8BitAccess", "8-bit values in storage buffers"),
+    ("uniformAndStorageBuffer8BitAccess", "8-bit values in uniform buffers"),
+    ("storagePushConstant8", "8-bit push constants"),
+    ("variablePointersStorageBuffer", "variable pointers to storage buffers"),
+    ("variablePointers", "variable pointers"),
+    ("runtimeDescriptorArray", "unsized descriptor arrays"),
+    ("vulkanMemoryModel", "the Vulkan memory model"),
+    ("vulkanMemoryModelDeviceScope", "device-scope memory-model operations"),
+];
+
+/// The three feature structures texmap queries and enables, unchained (their `p_next` is only
+/// set for the duration of a call).
+#[derive(Clone, Copy, Default)]
+struct FeatureBits {
+    core: vk::PhysicalDeviceFeatures,
+    v11: vk::PhysicalDeviceVulkan11Features<'static>,
+    v12: vk::PhysicalDeviceVulkan12Features<'static>,
+}
+
+impl FeatureBits {
+    /// The flag of feature `name`, `None` for a name texmap does not know.
+    fn flag(&mut self, name: &str) -> Option<&mut vk::Bool32> {
+        let (c, v11, v12) = (&mut self.core, &mut self.v11, &mut self.v12);
+        Some(match name {
+            "shaderInt64" => &mut c.shader_int64,
+            "shaderFloat64" => &mut c.shader_float64,
+            "shaderInt16" => &mut c.shader_int16,
+            "samplerAnisotropy" => &mut c.sampler_anisotropy,
+            "shaderStorageImageReadWithoutFormat" => &mut c.shader_storage_image_read_without_format,
+            "shaderStorageImageWriteWithoutFormat" => {
+                &mut c.shader_storage_image_write_without_format
+            }
+            "shaderStorageImageExtendedFormats" => &mut c.shader_storage_image_extended_formats,
+            "shaderImageGatherExtended" => &mut c.shader_image_gather_extended,
+            "shaderStorageImageMultisample" => &mut c.shader_storage_image_multisample,
+            "imageCubeArray" => &mut c.image_cube_array,
+            "shaderResourceMinLod" => &mut c.shader_resource_min_lod,
+            "shaderResourceResidency" => &mut c.shader_resource_residency,
+            "shaderUniformBufferArrayDynamicIndexing" => {
+                &mut c.shader_uniform_buffer_array_dynamic_indexing
+            }
+            "shaderSampledImageArrayDynamicIndexing" => {
+                &mut c.shader_sampled_image_array_dynamic_indexing
+            }
+            "shaderStorageBufferArrayDynamicIndexing" => {
+                &mut c.shader_storage_buffer_array_dynamic_indexing
+            }
+            "shaderStorageImageArrayDynamicIndexing" => {
+                &mut c.shader_storage_image_array_dynamic_indexing
+            }
+            "storageBuffer16BitAccess" => &mut v11.storage_buffer16_bit_access,
+            "uniformAndStorageBuffer16BitAccess" => &mut v11.uniform_and_storage_buffer16_bit_access,
+            "storagePushConstant16" => &mut v11.storage_push_constant16,
+            "variablePointersStorageBuffer" => &mut v11.variable_pointers_storage_buffer,
+            "variablePointers" => &mut v11.variable_pointers,
+            "shaderInt8" => &mut v12.shader_int8,
+            "shaderFloat16" => &mut v12.shader_float16,
+            "shaderBufferInt64Atomics" => &mut v12.shader_buffer_int64_atomics,
+            "shaderSharedInt64Atomics" => &mut v12.shader_shared_int64_atomics,
+            "samplerMirrorClampToEdge" => &mut v12.sampler_mirror_clamp_to_edge,
+            "storageBuffer8BitAccess" => &mut v12.storage_buffer8_bit_access,
+            "uniformAndStorageBuffer8BitAccess" => &mut v12.uniform_and_storage_buffer8_bit_access,
+            "storagePushConstant8" => &mut v12.storage_push_constant8,
+            "runtimeDescriptorArray" => &mut v12.runtime_descriptor_array,
+            "vulkanMemoryModel" => &mut v12.vulkan_memory_model,
+            "vulkanMemoryModelDeviceScope" => &mut v12.vulkan_memory_model_device_scope,
+            _ => return None,
+        })
+    }
+
+    fn has(&self, name: &str) -> bool {
+        let mut copy = *self;
+        copy.flag(name).is_some_and(|f| *f != 0)
+    }
+}
+
+/// Checks the caller's list of features to disable: each must be known and optional.
+pub(super) fn check_disabled(names: &[String]) -> Result<(), GpuError> {
+    for n in names {
+        if REQUIRED_FEATURES.contains(&n.as_str()) {
+            return Err(GpuError::Invalid(format!(
+                "feature {n} cannot be disabled: texmap requires it"
+            )));
+        }
+        if !KNOWN_FEATURES.iter().any(|(k, _)| k == n) {
+            let known: Vec<&str> = KNOWN_FEATURES.iter().map(|(k, _)| *k).collect();
+            return Err(GpuError::Invalid(format!(
+                "unknown feature {n:?} to disable; known features: {}",
+                known.join(", ")
+            )));
+        }
+    }
+    Ok(())
+}
+
+/// Rank of a device type: the higher, the more preferred (discrete > integrated > virtual >
+/// CPU > other).
+pub(crate) fn type_rank(t: vk::PhysicalDeviceType) -> u32 {
+    match t {
+        vk::PhysicalDeviceType::DISCRETE_GPU => 4,
+        vk::PhysicalDeviceType::INTEGRATED_GPU => 3,
+        vk::PhysicalDeviceType::VIRTUAL_GPU => 2,
+        vk::PhysicalDeviceType::CPU => 1,
+        _ => 0,
+    }
+}
+
+fn type_name(t: vk::PhysicalDeviceType) -> &'static str {
+    match t {
+        vk::PhysicalDeviceType::DISCRETE_GPU => "discrete GPU",
+        vk::PhysicalDeviceType::INTEGRATED_GPU => "integrated GPU",
+        vk::PhysicalDeviceType::VIRTUAL_GPU => "virtual GPU",
+        vk::PhysicalDeviceType::CPU => "CPU",
+        _ => "other device",
+    }
+}
+
+/// Picks among usable devices `(name, type)` in enumeration order: the highest-ranked type wins,
+/// the first enumerated among equals. Returns the index, why it was chosen, and a reason for
+/// every device passed over. `filtered` says the list was already narrowed by `--device`.
+pub(crate) fn choose_device(
+    devices: &[(String, vk::PhysicalDeviceType)],
+    filtered: Option<&str>,
+) -> Option<(usize, String, Vec<String>)> {
+    let best = (0..devices.len())
+        .max_by_key(|&i| (type_rank(devices[i].1), std::cmp::Reverse(i)))?;
+    let (best_name, best_type) = &devices[best];
+    let passed = devices
+        .iter()
+        .enumerate()
+        .filter(|(i, _)| *i != best)
+        .map(|(i, (name, t))| {
+            if type_rank(*t) < type_rank(*best_type) {
+                format!(
+                    "{name}: a {} ranks below the {} {best_name}",
+                    type_name(*t),
+                    type_name(*best_type)
+                )
+            } else {
+                let _ = i;
+                format!(
+                    "{name}: a {} like {best_name}, which was enumerated first",
+                    type_name(*t)
+                )
+            }
+        })
+        .collect();
+    let mut reason = format!(
+        "the highest-ranked of {} usable device(s): a {} (discrete > integrated > virtual > CPU > other)",
+        devices.len(),
+        type_name(*best_type)
+    );
+    if let Some(f) = filtered {
+        reason = format!("--device {f:?} matched it; {reason}");
+    }
+    Some((best, reason, passed))
+}
 
 struct Candidate {
     physical: vk::PhysicalDevice,
     queue_family: u32,
+    device_type: vk::PhysicalDeviceType,
+    bits: FeatureBits,
     info: DeviceInfo,
 }
 
@@ -95,14 +367,77 @@ const FORMATS_OF_INTEREST: &[(&str, vk::Format)] = &[
     ("R32_UINT", vk::Format::R32_UINT),
 ];
 
-fn describe(instance: &ash::Instance, physical: vk::PhysicalDevice) -> Result<Candidate, String> {
+fn independence(i: vk::ShaderFloatControlsIndependence) -> String {
+    match i {
+        vk::ShaderFloatControlsIndependence::TYPE_32_ONLY => "32_BIT_ONLY".into(),
+        vk::ShaderFloatControlsIndependence::ALL => "ALL".into(),
+        vk::ShaderFloatControlsIndependence::NONE => "NONE".into(),
+        other => format!("{other:?}"),
+    }
+}
+
+fn float_controls(fc: &vk::PhysicalDeviceFloatControlsProperties<'_>) -> FloatControls {
+    let b = |x: vk::Bool32| x != 0;
+    let rte32 = b(fc.shader_rounding_mode_rte_float32);
+    FloatControls {
+        rounding_mode_independence: independence(fc.rounding_mode_independence),
+        denorm_behavior_independence: independence(fc.denorm_behavior_independence),
+        rounding_mode_rte: [
+            b(fc.shader_rounding_mode_rte_float16),
+            rte32,
+            b(fc.shader_rounding_mode_rte_float64),
+        ],
+        rounding_mode_rtz: [
+            b(fc.shader_rounding_mode_rtz_float16),
+            b(fc.shader_rounding_mode_rtz_float32),
+            b(fc.shader_rounding_mode_rtz_float64),
+        ],
+        denorm_preserve: [
+            b(fc.shader_denorm_preserve_float16),
+            b(fc.shader_denorm_preserve_float32),
+            b(fc.shader_denorm_preserve_float64),
+        ],
+        denorm_flush_to_zero: [
+            b(fc.shader_denorm_flush_to_zero_float16),
+            b(fc.shader_denorm_flush_to_zero_float32),
+            b(fc.shader_denorm_flush_to_zero_float64),
+        ],
+        signed_zero_inf_nan_preserve: [
+            b(fc.shader_signed_zero_inf_nan_preserve_float16),
+            b(fc.shader_signed_zero_inf_nan_preserve_float32),
+            b(fc.shader_signed_zero_inf_nan_preserve_float64),
+        ],
+        rte_f32_declared: rte32,
+        rounding_note: if rte32 {
+            "every pipeline declares RoundingModeRTE for 32-bit floats (shaderRoundingModeRTEFloat32), \
+             so f32 add, sub and mul are correctly rounded to nearest even"
+                .into()
+        } else {
+            "shaderRoundingModeRTEFloat32 is not supported: Vulkan requires f32 add, sub and mul to \
+             be correctly rounded but leaves the mode to the implementation; bit-exact f32 claims \
+             assume the round-to-nearest-even every known GPU and CPU driver uses"
+                .into()
+        },
+    }
+}
+
+fn describe(
+    instance: &ash::Instance,
+    physical: vk::PhysicalDevice,
+    disabled: &[String],
+) -> Result<Candidate, String> {
     let mut driver = vk::PhysicalDeviceDriverProperties::default();
     let mut subgroup = vk::PhysicalDeviceSubgroupProperties::default();
+    let mut fc = vk::PhysicalDeviceFloatControlsProperties::default();
     let mut props2 = vk::PhysicalDeviceProperties2::default()
         .push_next(&mut driver)
-        .push_next(&mut subgroup);
+        .push_next(&mut subgroup)
+        .push_next(&mut fc);
+    let mut f11 = vk::PhysicalDeviceVulkan11Features::default();
     let mut f12 = vk::PhysicalDeviceVulkan12Features::default();
-    let mut feats2 = vk::PhysicalDeviceFeatures2::default().push_next(&mut f12);
+    let mut feats2 = vk::PhysicalDeviceFeatures2::default()
+        .push_next(&mut f11)
+        .push_next(&mut f12);
     // SAFETY: `physical` came from this instance; the out-structs are properly chained.
     let families = unsafe {
         instance.get_physical_device_properties2(physical, &mut props2);
@@ -110,7 +445,14 @@ fn describe(instance: &ash::Instance, physical: vk::PhysicalDevice) -> Result<Ca
         instance.get_physical_device_queue_family_properties(physical)
     };
     let props = props2.properties;
-    let feats = feats2.features;
+    let mut supported = FeatureBits {
+        core: feats2.features,
+        v11: f11,
+        v12: f12,
+    };
+    // Unchain: the copies outlive the locals their p_next pointed to.
+    supported.v11.p_next = std::ptr::null_mut();
+    supported.v12.p_next = std::ptr::null_mut();
     let name = props
         .device_name_as_c_str()
         .map(|c| c.to_string_lossy().into_owned())
@@ -127,19 +469,36 @@ fn describe(instance: &ash::Instance, physical: vk::PhysicalDevice) -> Result<Ca
     else {
         return Err(format!("{name}: no compute queue"));
     };
-    let mut missing = Vec::new();
-    if feats.shader_int64 == 0 {
-        missing.push(REQUIRED[0]);
-    }
-    if f12.shader_buffer_int64_atomics == 0 {
-        missing.push(REQUIRED[1]);
-    }
+    let missing: Vec<&str> = REQUIRED_FEATURES
+        .iter()
+        .copied()
+        .filter(|f| !supported.has(f))
+        .collect();
     if !missing.is_empty() {
         return Err(format!(
             "{name}: missing required features {}",
             missing.join(", ")
         ));
     }
+    // Enable every known feature the device has, minus the caller's list.
+    let mut enabled = FeatureBits::default();
+    let features = KNOWN_FEATURES
+        .iter()
+        .map(|(f, purpose)| {
+            let has = supported.has(f);
+            let on = has && !disabled.iter().any(|d| d == f);
+            if on {
+                *enabled.flag(f).expect("every known feature has a flag") = vk::TRUE;
+            }
+            FeatureState {
+                name: f.to_string(),
+                supported: has,
+                enabled: on,
+                required: REQUIRED_FEATURES.contains(f),
+                purpose: purpose.to_string(),
+            }
+        })
+        .collect::<Vec<_>>();
     let storage_image_formats = FORMATS_OF_INTEREST
         .iter()
         .map(|(n, f)| {
@@ -161,9 +520,19 @@ fn describe(instance: &ash::Instance, physical: vk::PhysicalDevice) -> Result<Ca
     };
     let cv = driver.conformance_version;
     let limits = props.limits;
+    let on = |f: &str| enabled.has(f);
+    let subgroup_operations = if subgroup
+        .supported_stages
+        .contains(vk::ShaderStageFlags::COMPUTE)
+    {
+        subgroup.supported_operations.as_raw()
+    } else {
+        0
+    };
     let info = DeviceInfo {
         name,
         device_type: format!("{:?}", props.device_type),
+        rank_reason: String::new(),
         api_version: vk_version(props.api_version),
         driver: format!("{} ({})", c(&driver.driver_name), c(&driver.driver_info)),
         conformance_version: format!("{}.{}.{}.{}", cv.major, cv.minor, cv.subminor, cv.patch),
@@ -173,35 +542,46 @@ fn describe(instance: &ash::Instance, physical: vk::PhysicalDevice) -> Result<Ca
         max_image_dimension_2d: limits.max_image_dimension2_d,
         max_image_dimension_3d: limits.max_image_dimension3_d,
         max_storage_buffer_range: limits.max_storage_buffer_range,
+        max_uniform_buffer_range: limits.max_uniform_buffer_range,
+        min_storage_buffer_offset_alignment: limits.min_storage_buffer_offset_alignment,
+        min_uniform_buffer_offset_alignment: limits.min_uniform_buffer_offset_alignment,
         max_push_constants_size: limits.max_push_constants_size,
         max_compute_shared_memory_size: limits.max_compute_shared_memory_size,
         max_compute_work_group_invocations: limits.max_compute_work_group_invocations,
+        max_compute_work_group_size: limits.max_compute_work_group_size,
         max_compute_work_group_count: limits.max_compute_work_group_count,
-        max_sampler_anisotropy: if feats.sampler_anisotropy != 0 {
+        max_sampler_anisotropy: if on("samplerAnisotropy") {
             limits.max_sampler_anisotropy
         } else {
             0.0
         },
-        sampler_mirror_clamp_to_edge: f12.sampler_mirror_clamp_to_edge != 0,
+        sampler_mirror_clamp_to_edge: on("samplerMirrorClampToEdge"),
         subgroup_size: subgroup.subgroup_size,
+        subgroup_operations,
         timestamp_period_ns: limits.timestamp_period,
         timestamps: families[queue_family].timestamp_valid_bits > 0,
-        shader_int64: feats.shader_int64 != 0,
-        shader_float64: feats.shader_float64 != 0,
-        buffer_int64_atomics: f12.shader_buffer_int64_atomics != 0,
-        storage_image_read_without_format: feats.shader_storage_image_read_without_format != 0,
-        storage_image_write_without_format: feats.shader_storage_image_write_without_format != 0,
+        timestamp_valid_bits: families[queue_family].timestamp_valid_bits,
+        shader_int64: on("shaderInt64"),
+        shader_float64: on("shaderFloat64"),
+        buffer_int64_atomics: on("shaderBufferInt64Atomics"),
+        storage_image_read_without_format: on("shaderStorageImageReadWithoutFormat"),
+        storage_image_write_without_format: on("shaderStorageImageWriteWithoutFormat"),
         storage_image_formats,
+        features,
+        float_controls: float_controls(&fc),
     };
     Ok(Candidate {
         physical,
         queue_family: queue_family as u32,
+        device_type: props.device_type,
+        bits: enabled,
         info,
     })
 }
 
 /// Device-level state. Every GPU object holds an `Arc` of it, so it is destroyed last:
-/// the allocator (leak report) first, then the device, then the instance.
+/// the allocator (leak report) first, then the device, then the instance. Once the device is
+/// lost (a fence timeout or `VK_ERROR_DEVICE_LOST`), nothing is destroyed any more.
 pub(crate) struct DeviceShared {
     pub device: ash::Device,
     #[allow(dead_code)]
@@ -211,20 +591,35 @@ pub(crate) struct DeviceShared {
     pub info: DeviceInfo,
     pub allocator: ManuallyDrop<Mutex<Allocator>>,
     pub debug_utils: Option<debug_utils::Device>,
+    /// Set once, when a submission times out or the device reports `VK_ERROR_DEVICE_LOST`:
+    /// from then on no work is submitted, no per-dispatch state is reset, and every drop of a
+    /// GPU object leaks it (the GPU may still be using it), as wgpu-hal does on device loss.
+    lost: OnceLock<LostCause>,
     /// Dropped last (field order does not matter: `Drop` below is explicit).
     pub instance: ManuallyDrop<InstanceShared>,
 }
 
 impl DeviceShared {
-    pub fn new(want_validation: bool, device_filter: Option<&str>) -> Result<Self, GpuError> {
-        let inst = InstanceShared::new(want_validation)?;
+    pub fn new(opts: &GpuOptions) -> Result<Self, GpuError> {
+        let mut disabled = opts.disable_features.clone();
+        if let Ok(env) = std::env::var("TEXMAP_DISABLE_FEATURES") {
+            disabled.extend(
+                env.split(',')
+                    .map(str::trim)
+                    .filter(|s| !s.is_empty())
+                    .map(str::to_string),
+            );
+        }
+        check_disabled(&disabled)?;
+        let device_filter = opts.device.as_deref();
+        let inst = InstanceShared::new(opts.validation)?;
         // SAFETY: a plain query on a live instance.
         let physicals = unsafe { inst.instance.enumerate_physical_devices() }
             .vk("vkEnumeratePhysicalDevices")?;
         let mut rejected = Vec::new();
-        let mut chosen = None;
+        let mut usable = Vec::new();
         for p in physicals {
-            match describe(&inst.instance, p) {
+            match describe(&inst.instance, p, &disabled) {
                 Ok(c) => {
                     if let Some(f) = device_filter {
                         if !c.info.name.to_lowercase().contains(&f.to_lowercase()) {
@@ -234,14 +629,7 @@ impl DeviceShared {
                             continue;
                         }
                     }
-                    if chosen.is_none() {
-                        chosen = Some(c);
-                    } else {
-                        log::info!(
-                            "device passed over: {}: a device was already chosen",
-                            c.info.name
-                        );
-                    }
+                    usable.push(c);
                 }
                 Err(why) => {
                     log::info!("device passed over: {why}");
@@ -249,35 +637,44 @@ impl DeviceShared {
                 }
             }
         }
-        let Some(cand) = chosen else {
+        let ranked: Vec<_> = usable
+            .iter()
+            .map(|c| (c.info.name.clone(), c.device_type))
+            .collect();
+        let Some((best, reason, passed)) = choose_device(&ranked, device_filter) else {
             return Err(GpuError::NoDevice(if rejected.is_empty() {
                 "the loader reports no Vulkan device".into()
             } else {
                 rejected.join("; ")
             }));
         };
-        log::info!("device: {} ({})", cand.info.name, cand.info.driver);
+        for why in passed {
+            log::info!("device passed over: {why}");
+        }
+        let mut cand = usable.swap_remove(best);
+        cand.info.rank_reason = reason;
+        log::info!(
+            "device: {} ({}): {}",
+            cand.info.name,
+            cand.info.driver,
+            cand.info.rank_reason
+        );
 
         let priorities = [1.0f32];
         let queue_info = [vk::DeviceQueueCreateInfo::default()
             .queue_family_index(cand.queue_family)
             .queue_priorities(&priorities)];
-        let features = vk::PhysicalDeviceFeatures::default()
-            .shader_int64(true)
-            .shader_float64(cand.info.shader_float64)
-            .sampler_anisotropy(cand.info.max_sampler_anisotropy > 0.0)
-            .shader_storage_image_write_without_format(
-                cand.info.storage_image_write_without_format,
-            );
-        let mut f12 = vk::PhysicalDeviceVulkan12Features::default()
-            .shader_buffer_int64_atomics(true)
-            .sampler_mirror_clamp_to_edge(cand.info.sampler_mirror_clamp_to_edge)
-            .host_query_reset(false);
+        let FeatureBits {
+            core,
+            mut v11,
+            mut v12,
+        } = cand.bits;
         let info = vk::DeviceCreateInfo::default()
             .queue_create_infos(&queue_info)
-            .enabled_features(&features)
-            .push_next(&mut f12);
-        // SAFETY: the features enabled were all reported as supported by `describe`.
+            .enabled_features(&core)
+            .push_next(&mut v11)
+            .push_next(&mut v12);
+        // SAFETY: only features `describe` saw reported as supported are enabled.
         let device = unsafe { inst.instance.create_device(cand.physical, &info, None) }
             .vk("vkCreateDevice")?;
         // SAFETY: family and index 0 were requested above.
@@ -306,8 +703,36 @@ impl DeviceShared {
             info: cand.info,
             allocator: ManuallyDrop::new(Mutex::new(allocator)),
             debug_utils,
+            lost: OnceLock::new(),
             instance: ManuallyDrop::new(inst),
         })
+    }
+
+    /// Marks the device lost (the first cause is kept). From now on every GPU object leaks.
+    pub fn mark_lost(&self, cause: LostCause) {
+        if self.lost.set(cause).is_ok() {
+            log::error!(
+                "{}: the device is lost ({}); GPU objects are leaked from now on",
+                self.info.name,
+                self.lost.get().unwrap()
+            );
+        }
+    }
+
+    /// Whether the device is lost; a `Drop` that sees `true` must not call Vulkan.
+    pub fn is_lost(&self) -> bool {
+        self.lost.get().is_some()
+    }
+
+    /// `Err(GpuError::Lost)` once the device is lost: called before anything touches state a
+    /// lost submission may still use (command buffers, descriptor pools).
+    pub fn check_alive(&self) -> Result<(), GpuError> {
+        match self.lost.get() {
+            Some(cause) => Err(GpuError::Lost {
+                cause: cause.clone(),
+            }),
+            None => Ok(()),
+        }
     }
 
     /// Gives a Vulkan object a debug name (shown in validation messages and tools).
@@ -326,10 +751,23 @@ impl DeviceShared {
 
 impl Drop for DeviceShared {
     fn drop(&mut self) {
+        if !self.is_lost() {
+            // SAFETY: the device is live; waiting has no other effect.
+            if let Err(vk::Result::ERROR_DEVICE_LOST) = unsafe { self.device.device_wait_idle() } {
+                self.mark_lost(LostCause::DeviceLost {
+                    what: "shutdown".into(),
+                    call: "vkDeviceWaitIdle",
+                });
+            }
+        }
+        if self.is_lost() {
+            // The GPU may still run a lost submission: leak the allocator's memory blocks, the
+            // device and the instance (with the messenger and its sink) rather than free them.
+            return;
+        }
         // SAFETY: every object that held an `Arc<DeviceShared>` is gone, so nothing uses the
         // device; the allocator is dropped (freeing its blocks) before the device it came from.
         unsafe {
-            let _ = self.device.device_wait_idle();
             let allocator = ManuallyDrop::take(&mut self.allocator)
                 .into_inner()
                 .unwrap();
@@ -345,5 +783,57 @@ impl Drop for DeviceShared {
             self.device.destroy_device(None);
             ManuallyDrop::drop(&mut self.instance);
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use vk::PhysicalDeviceType as T;
+
+    fn devices(list: &[(&str, T)]) -> Vec<(String, T)> {
+        list.iter().map(|(n, t)| (n.to_string(), *t)).collect()
+    }
+
+    #[test]
+    fn discrete_beats_integrated_beats_virtual_beats_cpu() {
+        let d = devices(&[
+            ("llvmpipe", T::CPU),
+            ("virtio", T::VIRTUAL_GPU),
+            ("Intel UHD", T::INTEGRATED_GPU),
+            ("GeForce", T::DISCRETE_GPU),
+            ("odd", T::OTHER),
+        ]);
+        let (best, reason, passed) = choose_device(&d, None).unwrap();
+        assert_eq!(d[best].0, "GeForce");
+        assert!(reason.contains("discrete GPU") && reason.contains("5 usable"), "{reason}");
+        assert_eq!(passed.len(), 4);
+        assert!(passed.iter().all(|p| p.contains("ranks below")), "{passed:?}");
+        // Without the discrete one, the integrated wins; then the virtual; then the CPU.
+        let (best, ..) = choose_device(&d[..3], None).unwrap();
+        assert_eq!(d[best].0, "Intel UHD");
+        let (best, ..) = choose_device(&d[..2], None).unwrap();
+        assert_eq!(d[best].0, "virtio");
+        let (best, ..) = choose_device(&[d[4].clone(), d[0].clone()], None).unwrap();
+        assert_eq!(best, 1, "a CPU beats an 'other' device");
+    }
+
+    #[test]
+    fn equal_ranks_keep_enumeration_order_and_the_filter_is_named() {
+        let d = devices(&[("first", T::CPU), ("second", T::CPU)]);
+        let (best, reason, passed) = choose_device(&d, Some("f")).unwrap();
+        assert_eq!(best, 0);
+        assert!(reason.starts_with("--device \"f\""), "{reason}");
+        assert!(passed[0].contains("enumerated first"), "{passed:?}");
+        assert!(choose_device(&[], None).is_none());
+    }
+
+    #[test]
+    fn only_optional_known_features_can_be_disabled() {
+        assert!(check_disabled(&["shaderFloat64".into()]).is_ok());
+        let e = check_disabled(&["shaderInt64".into()]).unwrap_err().to_string();
+        assert!(e.contains("requires"), "{e}");
+        let e = check_disabled(&["shaderFloat65".into()]).unwrap_err().to_string();
+        assert!(e.contains("unknown feature") && e.contains("shaderFloat64"), "{e}");
     }
 }

@@ -2,6 +2,7 @@
 //! debug messenger.
 
 use std::ffi::{c_char, CStr};
+use std::sync::Arc;
 
 use ash::{ext::debug_utils, vk};
 
@@ -18,8 +19,9 @@ pub(super) struct InstanceShared {
     pub instance: ash::Instance,
     pub debug_utils: Option<debug_utils::Instance>,
     messenger: vk::DebugUtilsMessengerEXT,
-    /// Boxed so its address stays fixed for the messenger's `user_data`.
-    pub sink: Box<DebugSink>,
+    /// Shared so its address stays fixed for the messenger's `user_data`, and so a caller can
+    /// keep it past the instance to read what the layer said while objects were destroyed.
+    pub sink: Arc<DebugSink>,
     /// Whether the Khronos validation layer is active.
     pub validation: bool,
 }
@@ -61,7 +63,7 @@ impl InstanceShared {
         if has_debug_utils {
             ext_names.push(debug_utils::NAME.as_ptr());
         }
-        let sink = Box::new(DebugSink::default());
+        let sink = Arc::new(DebugSink::default());
         let mut messenger_info = vk::DebugUtilsMessengerCreateInfoEXT::default()
             .message_severity(
                 vk::DebugUtilsMessageSeverityFlagsEXT::ERROR
@@ -74,7 +76,7 @@ impl InstanceShared {
                     | vk::DebugUtilsMessageTypeFlagsEXT::PERFORMANCE,
             )
             .pfn_user_callback(Some(debug::callback))
-            .user_data(&*sink as *const DebugSink as *mut _);
+            .user_data(Arc::as_ptr(&sink) as *mut _);
         let mut info = vk::InstanceCreateInfo::default()
             .application_info(&app)
             .enabled_layer_names(&layer_names)
@@ -97,8 +99,8 @@ impl InstanceShared {
         let (debug_utils, messenger) = if has_debug_utils {
             let du = debug_utils::Instance::new(&entry, &instance);
             let messenger = if validation {
-                // SAFETY: `sink` is boxed and owned by the returned struct, which destroys the
-                // messenger before the box is dropped.
+                // SAFETY: `sink` is owned by the returned struct, which destroys the messenger
+                // before its `Arc` is dropped (or, on device loss, leaks both).
                 unsafe { du.create_debug_utils_messenger(&messenger_info, None) }
                     .vk("vkCreateDebugUtilsMessengerEXT")?
             } else {

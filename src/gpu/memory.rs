@@ -81,7 +81,7 @@ impl BufferDesc {
     }
 }
 
-/// A Vulkan buffer with its memory. Freed on drop.
+/// A Vulkan buffer with its memory. Freed on drop (leaked once the device is lost).
 pub struct Buffer {
     pub(super) raw: vk::Buffer,
     allocation: Option<Allocation>,
@@ -157,7 +157,13 @@ impl Buffer {
 
 impl Drop for Buffer {
     fn drop(&mut self) {
-        // SAFETY: submissions are waited on before returning, so the GPU no longer uses it.
+        if self.shared.is_lost() {
+            // A lost submission may still read or write it: leak the buffer and its memory.
+            std::mem::forget(self.allocation.take());
+            return;
+        }
+        // SAFETY: submissions are waited on before returning, and the device is not lost, so
+        // the GPU no longer uses it.
         unsafe { self.shared.device.destroy_buffer(self.raw, None) };
         if let Some(a) = self.allocation.take() {
             let _ = self.shared.allocator.lock().unwrap().free(a);
@@ -307,7 +313,12 @@ impl Image {
 
 impl Drop for Image {
     fn drop(&mut self) {
-        // SAFETY: the GPU no longer uses it (every submission is waited on).
+        if self.shared.is_lost() {
+            // A lost submission may still use it: leak the image, its view and its memory.
+            std::mem::forget(self.allocation.take());
+            return;
+        }
+        // SAFETY: the GPU no longer uses it (every submission is waited on; none was lost).
         unsafe {
             self.shared.device.destroy_image_view(self.view, None);
             self.shared.device.destroy_image(self.raw, None);
@@ -343,7 +354,10 @@ impl Sampler {
 
 impl Drop for Sampler {
     fn drop(&mut self) {
-        // SAFETY: no submission in flight uses it.
+        if self.shared.is_lost() {
+            return; // a lost submission may still sample with it
+        }
+        // SAFETY: no submission in flight uses it (none was lost).
         unsafe { self.shared.device.destroy_sampler(self.raw, None) };
     }
 }

@@ -42,7 +42,8 @@ use ash::vk;
 use bytemuck::Pod;
 
 pub use command::SubmitStats;
-pub use device::DeviceInfo;
+pub use debug::DebugSink;
+pub use device::{DeviceInfo, FeatureState, FloatControls, REQUIRED_FEATURES};
 pub use memory::{Buffer, BufferDesc, Image, ImageDesc, ImageDim, MemoryIntent, Sampler};
 pub use pipeline::{Binding, Kernel};
 
@@ -102,9 +103,67 @@ pub enum GpuError {
     /// A request the host refuses (sizes, limits).
     #[error("{0}")]
     Invalid(String),
-    /// A previous submission timed out; the device cannot be trusted any more.
-    #[error("the GPU is unusable after an earlier timeout")]
-    Poisoned,
+    /// The device is lost: a submission timed out or Vulkan reported `VK_ERROR_DEVICE_LOST`.
+    /// Nothing more is submitted, and GPU objects dropped from then on are leaked, not
+    /// destroyed, because the GPU may still be using them.
+    #[error(
+        "the GPU is lost ({cause}); it takes no more work, and texmap leaks its objects rather \
+         than free memory the GPU may still use"
+    )]
+    Lost {
+        /// What lost it.
+        cause: LostCause,
+    },
+    /// A shader uses a SPIR-V capability the device does not enable.
+    #[error("shader {shader}: SPIR-V capability {capability} needs {needs}, which {device} {reason}")]
+    Capability {
+        /// Shader name.
+        shader: String,
+        /// The capability (`Float64`).
+        capability: String,
+        /// What it needs (`the feature shaderFloat64`).
+        needs: String,
+        /// The device's name.
+        device: String,
+        /// Why it is not there (`does not support`, `has but it was disabled ...`).
+        reason: String,
+    },
+    /// A shader's interface exceeds a device limit (shared memory, workgroup size, push
+    /// constants).
+    #[error("shader {shader}: {what} is {value}, over the device's {limit_name} of {limit}")]
+    Limit {
+        /// Shader name.
+        shader: String,
+        /// What was measured (`shared memory in bytes`).
+        what: String,
+        /// The shader's value.
+        value: String,
+        /// The Vulkan limit's name (`maxComputeSharedMemorySize`).
+        limit_name: &'static str,
+        /// The device's value.
+        limit: String,
+    },
+}
+
+/// What lost the device (see [`GpuError::Lost`]).
+#[derive(Debug, Clone, thiserror::Error)]
+pub enum LostCause {
+    /// A submission did not finish within the fence timeout; it may still be running.
+    #[error("{what} did not finish within {timeout:?}")]
+    Timeout {
+        /// What was submitted.
+        what: String,
+        /// The timeout.
+        timeout: Duration,
+    },
+    /// A Vulkan call returned `VK_ERROR_DEVICE_LOST`.
+    #[error("{call} returned VK_ERROR_DEVICE_LOST during {what}")]
+    DeviceLost {
+        /// What was submitted (or being done).
+        what: String,
+        /// The Vulkan function.
+        call: &'static str,
+    },
 }
 
 /// `.vk("vkCall")` turns an `ash` result into a [`GpuError::Vk`] naming the call.
@@ -127,8 +186,12 @@ pub struct GpuOptions {
     pub device: Option<String>,
     /// Load shaders from this directory instead of the embedded copies.
     pub shader_dir: Option<PathBuf>,
-    /// How long a submission may take before it is an error.
+    /// How long a submission may take before it is an error (and the device is lost).
     pub timeout: Duration,
+    /// Optional device features not to enable, by Vulkan name (`shaderFloat64`), to try how
+    /// texmap behaves on a device without them; `TEXMAP_DISABLE_FEATURES=a,b` adds to the list
+    /// wherever a `Gpu` is opened. Required features cannot be disabled.
+    pub disable_features: Vec<String>,
 }
 
 impl Default for GpuOptions {
@@ -138,12 +201,14 @@ impl Default for GpuOptions {
             device: None,
             shader_dir: None,
             timeout: Duration::from_secs(120),
+            disable_features: Vec::new(),
         }
     }
 }
 
 impl GpuOptions {
-    /// Defaults overridden by `TEXMAP_VALIDATION=1`, `TEXMAP_DEVICE`, `TEXMAP_SHADER_DIR`.
+    /// Defaults overridden by `TEXMAP_VALIDATION=1`, `TEXMAP_DEVICE`, `TEXMAP_SHADER_DIR`
+    /// (`TEXMAP_DISABLE_FEATURES` is read when the device is opened).
     pub fn from_env() -> Self {
         let env = |k: &str| std::env::var(k).ok().filter(|v| !v.is_empty());
         Self {
@@ -160,7 +225,7 @@ type KernelKey = (String, Vec<(String, String)>);
 /// An open device with its queue, allocator, submitter and pipeline cache. `Sync`: tests share
 /// one across threads; submissions are serialised.
 pub struct Gpu {
-    submitter: Mutex<Option<command::Submitter>>,
+    submitter: Mutex<command::Submitter>,
     kernels: Mutex<HashMap<KernelKey, Arc<Kernel>>>,
     shaders: ShaderSet,
     timeout: Duration,
@@ -170,10 +235,10 @@ pub struct Gpu {
 impl Gpu {
     /// Opens the loader, the instance (with validation if asked) and the chosen device.
     pub fn new(opts: &GpuOptions) -> Result<Self, GpuError> {
-        let shared = Arc::new(DeviceShared::new(opts.validation, opts.device.as_deref())?);
+        let shared = Arc::new(DeviceShared::new(opts)?);
         let submitter = command::Submitter::new(&shared)?;
         Ok(Self {
-            submitter: Mutex::new(Some(submitter)),
+            submitter: Mutex::new(submitter),
             kernels: Mutex::default(),
             shaders: ShaderSet::from_option(opts.shader_dir.as_deref()),
             timeout: opts.timeout,
@@ -201,6 +266,27 @@ impl Gpu {
         self.shared.instance.sink.take_warnings()
     }
 
+    /// The sink the validation layer writes into. It outlives the `Gpu`, so a caller can also
+    /// collect what the layer reports while the `Gpu` and its objects are destroyed.
+    pub fn validation_sink(&self) -> Arc<DebugSink> {
+        self.shared.instance.sink.clone()
+    }
+
+    /// Why the device is lost, `None` while it is usable.
+    pub fn lost(&self) -> Option<LostCause> {
+        self.shared.check_alive().err().and_then(|e| match e {
+            GpuError::Lost { cause } => Some(cause),
+            _ => None,
+        })
+    }
+
+    /// Checks a compiled shader against this device without making a pipeline: its SPIR-V
+    /// capabilities against the enabled features, its workgroup size, shared memory and push
+    /// constants against the limits. [`kernel`](Self::kernel) runs the same checks.
+    pub fn check_shader(&self, shader: &crate::shader::CompiledShader) -> Result<(), GpuError> {
+        pipeline::check_shader(&self.shared.info, shader)
+    }
+
     /// Live GPU allocations and their bytes (the allocator's report; 0 once everything is dropped).
     pub fn live_allocations(&self) -> (usize, u64) {
         let report = self.shared.allocator.lock().unwrap().generate_report();
@@ -222,6 +308,7 @@ impl Gpu {
         if let Some(k) = self.kernels.lock().unwrap().get(&key) {
             return Ok(k.clone());
         }
+        self.shared.check_alive()?;
         let compiled = crate::shader::compile(&self.shaders, name, &key.1)?;
         let kernel = Arc::new(Kernel::new(&self.shared, compiled)?);
         self.kernels.lock().unwrap().insert(key, kernel.clone());
@@ -230,6 +317,7 @@ impl Gpu {
 
     /// Creates a buffer as described.
     pub fn create_buffer(&self, desc: &BufferDesc) -> Result<Buffer, GpuError> {
+        self.shared.check_alive()?;
         Buffer::new(&self.shared, desc)
     }
 
@@ -322,6 +410,7 @@ impl Gpu {
 
     /// Creates an image as described and moves it to `GENERAL` layout.
     pub fn create_image(&self, desc: &ImageDesc) -> Result<Image, GpuError> {
+        self.shared.check_alive()?;
         let image = Image::new(&self.shared, desc)?;
         let barrier = [vk::ImageMemoryBarrier::default()
             .old_layout(vk::ImageLayout::UNDEFINED)
@@ -453,6 +542,7 @@ impl Gpu {
                 self.info().name
             )));
         }
+        self.shared.check_alive()?;
         Sampler::new(&self.shared, info, name)
     }
 
@@ -465,6 +555,8 @@ impl Gpu {
         push: &[u8],
         groups: [u32; 3],
     ) -> Result<SubmitStats, GpuError> {
+        // Before anything else: after a loss the kernel's descriptor pool may still be in use.
+        self.shared.check_alive()?;
         kernel.check(bindings, push)?;
         let max = self.info().max_compute_work_group_count;
         if (0..3).any(|i| groups[i] > max[i]) || groups.contains(&0) {
@@ -518,9 +610,8 @@ impl Gpu {
 
     /// Submits and waits for an empty command buffer: the bare fence round trip.
     pub fn fence_round_trip(&self) -> Result<Duration, GpuError> {
-        let mut guard = self.submitter.lock().unwrap();
-        let sub = guard.as_mut().ok_or(GpuError::Poisoned)?;
-        sub.fence_round_trip(self.timeout)
+        self.shared.check_alive()?;
+        self.submitter.lock().unwrap().fence_round_trip(self.timeout)
     }
 
     fn submit(
@@ -529,13 +620,11 @@ impl Gpu {
         timed: bool,
         record: impl FnOnce(&ash::Device, vk::CommandBuffer),
     ) -> Result<SubmitStats, GpuError> {
-        let mut guard = self.submitter.lock().unwrap();
-        let sub = guard.as_mut().ok_or(GpuError::Poisoned)?;
-        let result = sub.submit(what, self.timeout, timed, record);
-        if let Err(GpuError::Timeout { .. }) = &result {
-            // The command buffer may still be executing: never touch it again.
-            std::mem::forget(guard.take());
-        }
-        result
+        // The submitter checks for a lost device before it resets its command buffer, and
+        // marks the device lost on a timeout or VK_ERROR_DEVICE_LOST.
+        self.submitter
+            .lock()
+            .unwrap()
+            .submit(what, self.timeout, timed, record)
     }
 }

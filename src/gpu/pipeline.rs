@@ -6,10 +6,260 @@ use std::sync::Arc;
 
 use ash::vk;
 
-use super::device::DeviceShared;
+use super::device::{DeviceInfo, DeviceShared, FloatControls};
 use super::memory::{Buffer, Image, Sampler};
 use super::{GpuError, VkResultExt};
+use crate::shader::spirv;
 use crate::shader::{CompiledShader, ResourceKind};
+
+/// What a SPIR-V capability needs from a Vulkan device (Vulkan spec, appendix "Vulkan
+/// Environment for SPIR-V", table of capabilities).
+enum Need {
+    /// Every Vulkan 1.2 device supports it.
+    Core,
+    /// Any one of these features, enabled.
+    Feature(&'static [&'static str]),
+    /// These subgroup operations in the compute stage.
+    Subgroup(vk::SubgroupFeatureFlags, &'static str),
+    /// A float-controls property, for some float width.
+    FloatControl(fn(&FloatControls) -> [bool; 3], &'static str),
+    /// Not allowed in Vulkan, or needs something texmap never enables.
+    Never(&'static str),
+}
+
+fn capability_need(id: u32) -> Option<Need> {
+    use vk::SubgroupFeatureFlags as S;
+    Some(match spirv::capability_name(id)? {
+        "Matrix" | "Shader" | "InputAttachment" | "Sampled1D" | "Image1D" | "SampledBuffer"
+        | "ImageBuffer" | "ImageQuery" | "DerivativeControl" | "ShaderNonUniform" => Need::Core,
+        "Float64" => Need::Feature(&["shaderFloat64"]),
+        "Int64" => Need::Feature(&["shaderInt64"]),
+        "Int16" => Need::Feature(&["shaderInt16"]),
+        "Int8" => Need::Feature(&["shaderInt8"]),
+        "Float16" => Need::Feature(&["shaderFloat16"]),
+        // The module does not say which storage class its 64-bit atomics touch.
+        "Int64Atomics" => Need::Feature(&["shaderBufferInt64Atomics", "shaderSharedInt64Atomics"]),
+        "StorageImageReadWithoutFormat" => Need::Feature(&["shaderStorageImageReadWithoutFormat"]),
+        "StorageImageWriteWithoutFormat" => {
+            Need::Feature(&["shaderStorageImageWriteWithoutFormat"])
+        }
+        "StorageImageExtendedFormats" => Need::Feature(&["shaderStorageImageExtendedFormats"]),
+        "ImageGatherExtended" => Need::Feature(&["shaderImageGatherExtended"]),
+        "StorageImageMultisample" => Need::Feature(&["shaderStorageImageMultisample"]),
+        "ImageCubeArray" | "SampledCubeArray" => Need::Feature(&["imageCubeArray"]),
+        "MinLod" => Need::Feature(&["shaderResourceMinLod"]),
+        "SparseResidency" => Need::Feature(&["shaderResourceResidency"]),
+        "UniformBufferArrayDynamicIndexing" => {
+            Need::Feature(&["shaderUniformBufferArrayDynamicIndexing"])
+        }
+        "SampledImageArrayDynamicIndexing" => {
+            Need::Feature(&["shaderSampledImageArrayDynamicIndexing"])
+        }
+        "StorageBufferArrayDynamicIndexing" => {
+            Need::Feature(&["shaderStorageBufferArrayDynamicIndexing"])
+        }
+        "StorageImageArrayDynamicIndexing" => {
+            Need::Feature(&["shaderStorageImageArrayDynamicIndexing"])
+        }
+        "StorageBuffer16BitAccess" => Need::Feature(&["storageBuffer16BitAccess"]),
+        "UniformAndStorageBuffer16BitAccess" => {
+            Need::Feature(&["uniformAndStorageBuffer16BitAccess"])
+        }
+        "StoragePushConstant16" => Need::Feature(&["storagePushConstant16"]),
+        "StorageBuffer8BitAccess" => Need::Feature(&["storageBuffer8BitAccess"]),
+        "UniformAndStorageBuffer8BitAccess" => {
+            Need::Feature(&["uniformAndStorageBuffer8BitAccess"])
+        }
+        "StoragePushConstant8" => Need::Feature(&["storagePushConstant8"]),
+        "VariablePointersStorageBuffer" => Need::Feature(&["variablePointersStorageBuffer"]),
+        "VariablePointers" => Need::Feature(&["variablePointers"]),
+        "RuntimeDescriptorArray" => Need::Feature(&["runtimeDescriptorArray"]),
+        "VulkanMemoryModel" => Need::Feature(&["vulkanMemoryModel"]),
+        "VulkanMemoryModelDeviceScope" => Need::Feature(&["vulkanMemoryModelDeviceScope"]),
+        "GroupNonUniform" => Need::Subgroup(S::BASIC, "BASIC"),
+        "GroupNonUniformVote" => Need::Subgroup(S::VOTE, "VOTE"),
+        "GroupNonUniformArithmetic" => Need::Subgroup(S::ARITHMETIC, "ARITHMETIC"),
+        "GroupNonUniformBallot" => Need::Subgroup(S::BALLOT, "BALLOT"),
+        "GroupNonUniformShuffle" => Need::Subgroup(S::SHUFFLE, "SHUFFLE"),
+        "GroupNonUniformShuffleRelative" => Need::Subgroup(S::SHUFFLE_RELATIVE, "SHUFFLE_RELATIVE"),
+        "GroupNonUniformClustered" => Need::Subgroup(S::CLUSTERED, "CLUSTERED"),
+        "GroupNonUniformQuad" => Need::Subgroup(S::QUAD, "QUAD"),
+        "DenormPreserve" => Need::FloatControl(|f| f.denorm_preserve, "shaderDenormPreserveFloat"),
+        "DenormFlushToZero" => {
+            Need::FloatControl(|f| f.denorm_flush_to_zero, "shaderDenormFlushToZeroFloat")
+        }
+        "SignedZeroInfNanPreserve" => Need::FloatControl(
+            |f| f.signed_zero_inf_nan_preserve,
+            "shaderSignedZeroInfNanPreserveFloat",
+        ),
+        "RoundingModeRTE" => Need::FloatControl(|f| f.rounding_mode_rte, "shaderRoundingModeRTEFloat"),
+        "RoundingModeRTZ" => Need::FloatControl(|f| f.rounding_mode_rtz, "shaderRoundingModeRTZFloat"),
+        "Addresses" | "Linkage" | "Kernel" | "Float16Buffer" => {
+            Need::Never("is an OpenCL capability Vulkan does not allow")
+        }
+        "Int64ImageEXT" => Need::Never("needs VK_EXT_shader_image_atomic_int64, which texmap does not enable"),
+        "PhysicalStorageBufferAddresses" => {
+            Need::Never("needs bufferDeviceAddress, which texmap does not enable")
+        }
+        _ => return None,
+    })
+}
+
+/// The feature-dependent part of [`check_shader`]: every capability the module declares, and
+/// every float-controls execution mode for its width, must be enabled on the device.
+fn check_capabilities(info: &DeviceInfo, shader: &CompiledShader) -> Result<(), GpuError> {
+    let err = |capability: String, needs: String, reason: String| GpuError::Capability {
+        shader: shader.name.clone(),
+        capability,
+        needs,
+        device: info.name.clone(),
+        reason,
+    };
+    for id in spirv::capabilities(&shader.spirv) {
+        let name = spirv::capability_display(id);
+        let Some(need) = capability_need(id) else {
+            return Err(err(
+                name,
+                "a device check texmap does not know".into(),
+                "cannot be confirmed (add the capability to src/gpu/pipeline.rs)".into(),
+            ));
+        };
+        match need {
+            Need::Core => {}
+            Need::Feature(any) => {
+                if !any.iter().any(|f| info.feature_enabled(f)) {
+                    let supported = any
+                        .iter()
+                        .any(|f| info.feature(f).is_some_and(|s| s.supported));
+                    let reason = if supported {
+                        "supports, but it was disabled (GpuOptions::disable_features or \
+                         TEXMAP_DISABLE_FEATURES)"
+                    } else {
+                        "does not support"
+                    };
+                    return Err(err(
+                        name,
+                        format!("the device feature {}", any.join(" or ")),
+                        reason.into(),
+                    ));
+                }
+            }
+            Need::Subgroup(flag, flag_name) => {
+                if info.subgroup_operations & flag.as_raw() != flag.as_raw() {
+                    return Err(err(
+                        name,
+                        format!("subgroup operations {flag_name} in compute shaders"),
+                        "does not support".into(),
+                    ));
+                }
+            }
+            Need::FloatControl(get, prop) => {
+                if !get(&info.float_controls).iter().any(|b| *b) {
+                    return Err(err(
+                        name,
+                        format!("{prop}16, 32 or 64"),
+                        "does not support".into(),
+                    ));
+                }
+            }
+            Need::Never(why) => return Err(err(name, "nothing".into(), why.into())),
+        }
+    }
+    // Float-controls execution modes name their width: that width must be supported.
+    let modes: [(u32, &str, fn(&FloatControls) -> [bool; 3]); 5] = [
+        (4459, "DenormPreserve", |f| f.denorm_preserve),
+        (4460, "DenormFlushToZero", |f| f.denorm_flush_to_zero),
+        (4461, "SignedZeroInfNanPreserve", |f| f.signed_zero_inf_nan_preserve),
+        (
+            spirv::EXECUTION_MODE_ROUNDING_MODE_RTE,
+            "RoundingModeRTE",
+            |f| f.rounding_mode_rte,
+        ),
+        (
+            spirv::EXECUTION_MODE_ROUNDING_MODE_RTZ,
+            "RoundingModeRTZ",
+            |f| f.rounding_mode_rtz,
+        ),
+    ];
+    for (mode, operands) in spirv::execution_modes(&shader.spirv) {
+        let Some((_, mode_name, get)) = modes.iter().find(|(m, ..)| *m == mode) else {
+            continue;
+        };
+        let width = operands.first().copied().unwrap_or(0);
+        let ok = FloatControls::width_index(width).is_some_and(|i| get(&info.float_controls)[i]);
+        if !ok {
+            return Err(err(
+                format!("{mode_name} (execution mode, {width}-bit)"),
+                format!("the float-controls property for {width}-bit floats"),
+                "does not support".into(),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Checks a shader against a device before any pipeline is made: its capabilities against the
+/// enabled features, its workgroup size against `maxComputeWorkGroupSize` and
+/// `maxComputeWorkGroupInvocations`, its shared memory against `maxComputeSharedMemorySize`,
+/// its push constants against `maxPushConstantsSize`, and its bindings to set 0.
+pub(super) fn check_shader(info: &DeviceInfo, shader: &CompiledShader) -> Result<(), GpuError> {
+    let refl = &shader.reflection;
+    let name = &shader.name;
+    if let Some(b) = refl.bindings.iter().find(|b| b.set != 0) {
+        return Err(GpuError::Binding {
+            shader: name.clone(),
+            message: format!(
+                "set {} binding {}: only set 0 is supported",
+                b.set, b.binding
+            ),
+        });
+    }
+    let limit = |what: &str, value: String, limit_name: &'static str, limit: String| {
+        GpuError::Limit {
+            shader: name.clone(),
+            what: what.into(),
+            value,
+            limit_name,
+            limit,
+        }
+    };
+    if refl.push_constant_size > info.max_push_constants_size {
+        return Err(limit(
+            "the push-constant block in bytes",
+            refl.push_constant_size.to_string(),
+            "maxPushConstantsSize",
+            info.max_push_constants_size.to_string(),
+        ));
+    }
+    if refl.shared_memory_bytes > info.max_compute_shared_memory_size as u64 {
+        return Err(limit(
+            "shared (workgroup) memory in bytes",
+            refl.shared_memory_bytes.to_string(),
+            "maxComputeSharedMemorySize",
+            info.max_compute_shared_memory_size.to_string(),
+        ));
+    }
+    let wg = refl.workgroup_size;
+    let max = info.max_compute_work_group_size;
+    if (0..3).any(|i| wg[i] > max[i]) {
+        return Err(limit(
+            "the workgroup size (local_size)",
+            format!("{wg:?}"),
+            "maxComputeWorkGroupSize",
+            format!("{max:?}"),
+        ));
+    }
+    let invocations = wg.iter().map(|&x| x as u64).product::<u64>();
+    if invocations > info.max_compute_work_group_invocations as u64 {
+        return Err(limit(
+            "invocations per workgroup",
+            invocations.to_string(),
+            "maxComputeWorkGroupInvocations",
+            info.max_compute_work_group_invocations.to_string(),
+        ));
+    }
+    check_capabilities(info, shader)
+}
 
 /// A compute pipeline and its layouts.
 pub struct Kernel {
@@ -24,8 +274,14 @@ pub struct Kernel {
 
 /// One resource bound at dispatch time, by binding number in set 0.
 pub enum Binding<'a> {
-    /// A storage or uniform buffer.
+    /// A storage or uniform buffer, whole. Its size must be within the device's
+    /// `maxStorageBufferRange` / `maxUniformBufferRange`.
     Buffer(u32, &'a Buffer),
+    /// `size` bytes of a storage or uniform buffer from byte `offset`, for work split into
+    /// chunks that each fit the range limits: `offset` must be a multiple of
+    /// `minStorageBufferOffsetAlignment` (`minUniformBufferOffsetAlignment` for a uniform
+    /// buffer), and the range must lie within the buffer and the limits.
+    BufferRange(u32, &'a Buffer, u64, u64),
     /// A sampled image (`texture2D` / `texture3D`).
     SampledImage(u32, &'a Image),
     /// A storage image (`image2D` / `image3D`).
@@ -38,6 +294,7 @@ impl Binding<'_> {
     fn number(&self) -> u32 {
         match self {
             Binding::Buffer(b, _)
+            | Binding::BufferRange(b, ..)
             | Binding::SampledImage(b, _)
             | Binding::StorageImage(b, _)
             | Binding::Sampler(b, _) => *b,
@@ -52,25 +309,15 @@ impl Kernel {
     ) -> Result<Self, GpuError> {
         let refl = &shader.reflection;
         let name = &shader.name;
-        if let Some(b) = refl.bindings.iter().find(|b| b.set != 0) {
-            return Err(GpuError::Binding {
-                shader: name.clone(),
-                message: format!(
-                    "set {} binding {}: only set 0 is supported",
-                    b.set, b.binding
-                ),
-            });
-        }
-        let limit = shared.info.max_push_constants_size;
-        if refl.push_constant_size > limit {
-            return Err(GpuError::Binding {
-                shader: name.clone(),
-                message: format!(
-                    "push constants of {} bytes exceed the device's {limit}",
-                    refl.push_constant_size
-                ),
-            });
-        }
+        // Refuse what the device cannot run before any Vulkan object exists.
+        check_shader(&shared.info, &shader)?;
+        // Pin f32 rounding to nearest even where the device lets a shader declare it (the
+        // bit-exact f32 claims rely on it; see DeviceInfo::float_controls).
+        let code = if shared.info.float_controls.rte_f32_declared {
+            spirv::with_rounding_mode_rte(&shader.spirv, 32)
+        } else {
+            shader.spirv.clone()
+        };
         let layout_bindings: Vec<_> = refl
             .bindings
             .iter()
@@ -105,7 +352,7 @@ impl Kernel {
                 .vk("vkCreatePipelineLayout")?;
             let module = dev
                 .create_shader_module(
-                    &vk::ShaderModuleCreateInfo::default().code(&shader.spirv),
+                    &vk::ShaderModuleCreateInfo::default().code(&code),
                     None,
                 )
                 .vk("vkCreateShaderModule")?;
@@ -162,10 +409,13 @@ impl Kernel {
     }
 
     /// Checks `bindings` and `push` against the reflection: every declared binding supplied once
-    /// with a resource of the declared kind and large enough, nothing undeclared, and the push
-    /// constants of exactly the declared size.
+    /// with a resource of the declared kind and large enough, each buffer range within the
+    /// buffer, aligned, and within `maxStorageBufferRange` / `maxUniformBufferRange`, nothing
+    /// undeclared, and the push constants of exactly the declared size. Runs before any
+    /// descriptor is written.
     pub(super) fn check(&self, bindings: &[Binding<'_>], push: &[u8]) -> Result<(), GpuError> {
         let refl = &self.shader.reflection;
+        let info = &self.shared.info;
         let err = |message: String| GpuError::Binding {
             shader: self.shader.name.clone(),
             message,
@@ -194,17 +444,57 @@ impl Kernel {
                     decl.kind
                 ))
             };
-            match (b, &decl.kind) {
-                (Binding::Buffer(_, buf), ResourceKind::StorageBuffer { min_size, .. })
-                | (Binding::Buffer(_, buf), ResourceKind::UniformBuffer { size: min_size }) => {
-                    if buf.size() < *min_size {
+            let buffer = match b {
+                Binding::Buffer(_, buf) => Some((*buf, 0, buf.size())),
+                Binding::BufferRange(_, buf, offset, size) => Some((*buf, *offset, *size)),
+                _ => None,
+            };
+            match (b, buffer, &decl.kind) {
+                (_, Some((buf, offset, range)), ResourceKind::StorageBuffer { min_size, .. })
+                | (_, Some((buf, offset, range)), ResourceKind::UniformBuffer { size: min_size }) => {
+                    let uniform = matches!(decl.kind, ResourceKind::UniformBuffer { .. });
+                    let (limit, limit_name, align, align_name) = if uniform {
+                        (
+                            info.max_uniform_buffer_range,
+                            "maxUniformBufferRange",
+                            info.min_uniform_buffer_offset_alignment,
+                            "minUniformBufferOffsetAlignment",
+                        )
+                    } else {
+                        (
+                            info.max_storage_buffer_range,
+                            "maxStorageBufferRange",
+                            info.min_storage_buffer_offset_alignment,
+                            "minStorageBufferOffsetAlignment",
+                        )
+                    };
+                    let bname = &buf.desc().name;
+                    if range == 0 || offset.checked_add(range).is_none_or(|end| end > buf.size()) {
                         return Err(err(format!(
-                            "set 0 binding {n} ({what}): buffer {} has {} bytes, shader needs at least {min_size}",
-                            buf.desc().name,
+                            "set 0 binding {n} ({what}): bytes {offset}..+{range} of buffer {bname} \
+                             ({} bytes) is empty or runs past its end",
                             buf.size()
                         )));
                     }
-                    let need = if matches!(decl.kind, ResourceKind::UniformBuffer { .. }) {
+                    if offset % align.max(1) != 0 {
+                        return Err(err(format!(
+                            "set 0 binding {n} ({what}): offset {offset} into buffer {bname} is not \
+                             a multiple of the device's {align_name} of {align}"
+                        )));
+                    }
+                    if range > limit as u64 {
+                        return Err(err(format!(
+                            "set 0 binding {n} ({what}): {range} bytes of buffer {bname} exceed the \
+                             device's {limit_name} of {limit} bytes; bind it in chunks \
+                             (Binding::BufferRange)"
+                        )));
+                    }
+                    if range < *min_size {
+                        return Err(err(format!(
+                            "set 0 binding {n} ({what}): buffer {bname} binds {range} bytes, shader needs at least {min_size}",
+                        )));
+                    }
+                    let need = if uniform {
                         vk::BufferUsageFlags::UNIFORM_BUFFER
                     } else {
                         vk::BufferUsageFlags::STORAGE_BUFFER
@@ -216,8 +506,8 @@ impl Kernel {
                         )));
                     }
                 }
-                (Binding::SampledImage(_, img), ResourceKind::SampledImage { dims })
-                | (Binding::StorageImage(_, img), ResourceKind::StorageImage { dims, .. }) => {
+                (Binding::SampledImage(_, img), _, ResourceKind::SampledImage { dims })
+                | (Binding::StorageImage(_, img), _, ResourceKind::StorageImage { dims, .. }) => {
                     let img_dims = match img.desc().dim {
                         super::ImageDim::D2 => 2,
                         super::ImageDim::D3 => 3,
@@ -226,17 +516,20 @@ impl Kernel {
                         return Err(mismatch(&format!("{img_dims}D image {}", img.desc().name)));
                     }
                 }
-                (Binding::Sampler(..), ResourceKind::Sampler) => {}
-                (Binding::Buffer(_, buf), _) => {
+                (Binding::Sampler(..), _, ResourceKind::Sampler) => {}
+                (_, Some((buf, ..)), _) => {
                     return Err(mismatch(&format!("buffer {}", buf.desc().name)))
                 }
-                (Binding::SampledImage(_, i), _) => {
+                (Binding::SampledImage(_, i), ..) => {
                     return Err(mismatch(&format!("sampled image {}", i.desc().name)))
                 }
-                (Binding::StorageImage(_, i), _) => {
+                (Binding::StorageImage(_, i), ..) => {
                     return Err(mismatch(&format!("storage image {}", i.desc().name)))
                 }
-                (Binding::Sampler(..), _) => return Err(mismatch("a sampler")),
+                (Binding::Sampler(..), ..) => return Err(mismatch("a sampler")),
+                (Binding::Buffer(..) | Binding::BufferRange(..), None, _) => {
+                    unreachable!("buffer bindings always carry a range")
+                }
             }
         }
         for decl in &refl.bindings {
@@ -285,8 +578,11 @@ impl Kernel {
         let dev = &self.shared.device;
         let refl = &self.shader.reflection;
         let pool = self.pool.lock().unwrap();
+        // After a loss the previous set may still be in use by the lost submission.
+        self.shared.check_alive()?;
         // SAFETY: the pool's previous set is no longer in use (its submission was waited on
-        // while this lock was held); write infos reference locals alive for the update call.
+        // while this lock was held, and the device is not lost); write infos reference locals
+        // alive for the update call.
         let set = unsafe {
             dev.reset_descriptor_pool(*pool, vk::DescriptorPoolResetFlags::empty())
                 .vk("vkResetDescriptorPool")?;
@@ -307,6 +603,13 @@ impl Kernel {
                         offset: 0,
                         range: vk::WHOLE_SIZE,
                     }]),
+                    Binding::BufferRange(_, buf, offset, size) => {
+                        buffer_infos.push([vk::DescriptorBufferInfo {
+                            buffer: buf.raw,
+                            offset: *offset,
+                            range: *size,
+                        }])
+                    }
                     Binding::SampledImage(_, img) | Binding::StorageImage(_, img) => image_infos
                         .push([vk::DescriptorImageInfo {
                             sampler: vk::Sampler::null(),
@@ -330,7 +633,7 @@ impl Kernel {
                     .dst_binding(n)
                     .descriptor_type(decl.kind.descriptor_type());
                 let w = match b {
-                    Binding::Buffer(..) => {
+                    Binding::Buffer(..) | Binding::BufferRange(..) => {
                         bi += 1;
                         w.buffer_info(&buffer_infos[bi - 1])
                     }
@@ -350,7 +653,11 @@ impl Kernel {
 
 impl Drop for Kernel {
     fn drop(&mut self) {
-        // SAFETY: no submission using the pipeline is in flight (all are waited on).
+        if self.shared.is_lost() {
+            // A lost submission may still run the pipeline with a set from the pool: leak them.
+            return;
+        }
+        // SAFETY: no submission using the pipeline is in flight (all are waited on, none lost).
         unsafe {
             let dev = &self.shared.device;
             dev.destroy_descriptor_pool(*self.pool.get_mut().unwrap(), None);

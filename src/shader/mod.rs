@@ -5,6 +5,7 @@
 //! A process compiles each (source set, shader, defines) once: results are cached.
 
 pub mod reflect;
+pub mod spirv;
 
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
@@ -82,6 +83,15 @@ impl ShaderSet {
         }
     }
 
+    /// The path a source file is shown under in messages: `shaders/<file>` for the embedded
+    /// copies (their place in the repository), `<dir>/<file>` for a shader directory.
+    pub fn display_path(&self, file: &str) -> String {
+        match self {
+            ShaderSet::Embedded => format!("shaders/{file}"),
+            ShaderSet::Dir(d) => d.join(file).display().to_string(),
+        }
+    }
+
     fn origin(&self) -> String {
         match self {
             ShaderSet::Embedded => "the embedded shaders".to_string(),
@@ -132,6 +142,22 @@ impl ShaderSet {
         };
         names.sort();
         Ok(names)
+    }
+}
+
+impl ShaderSet {
+    /// The embedded compute shaders this set lacks (empty for the embedded set): a `--shader-dir`
+    /// replaces the embedded sources wholesale, so every shader texmap runs must be there.
+    pub fn missing_shaders(&self) -> Result<Vec<String>, ShaderError> {
+        if *self == ShaderSet::Embedded {
+            return Ok(Vec::new());
+        }
+        let have = self.compute_shaders()?;
+        Ok(ShaderSet::Embedded
+            .compute_shaders()?
+            .into_iter()
+            .filter(|n| !have.contains(n))
+            .collect())
     }
 }
 
@@ -230,7 +256,7 @@ fn compile_uncached(
                 origin: set.origin(),
             };
         }
-        compile_error(&file, &log)
+        compile_error(set, &file, &log)
     };
     let input = ShaderInput::new(
         &source,
@@ -239,7 +265,7 @@ fn compile_uncached(
         Some(&macro_defs[..]),
         Some(&mut includer),
     )
-    .map_err(|e| compile_error(&file, &e.to_string()))?;
+    .map_err(|e| compile_error(set, &file, &e.to_string()))?;
     let shader = compiler
         .create_shader(input)
         .map_err(|e| to_compile_error(glslang_log(&e), &None))?;
@@ -268,8 +294,9 @@ fn glslang_log(e: &glslang::error::GlslangError) -> String {
 }
 
 /// Turns glslang's log (`ERROR: 0:12: 'x' : undeclared identifier`, or
-/// `ERROR: common/a.glsl:3: ...` inside an include) into `file:line: message`.
-fn compile_error(file: &str, log: &str) -> ShaderError {
+/// `ERROR: common/a.glsl:3: ...` inside an include) into `file:line: message`, the file shown
+/// where it lives (`shaders/...` embedded, the directory's path for `--shader-dir`).
+fn compile_error(set: &ShaderSet, file: &str, log: &str) -> ShaderError {
     let errors: Vec<&str> = log
         .lines()
         .filter(|l| {
@@ -286,13 +313,13 @@ fn compile_error(file: &str, log: &str) -> ShaderError {
         (Some(s), Some(n)) => {
             let s = s.trim();
             let shown = if s == "0" || s.is_empty() {
-                format!("shaders/{file}")
+                set.display_path(file)
             } else {
-                format!("shaders/{s}")
+                set.display_path(s)
             };
             format!("{shown}:{n}")
         }
-        _ => format!("shaders/{file}"),
+        _ => set.display_path(file),
     };
     let message = match msg {
         Some(m) if location.contains(':') => m.trim().to_string(),
@@ -316,6 +343,7 @@ mod tests {
     #[test]
     fn error_location_names_file_and_line() {
         let e = compile_error(
+            &ShaderSet::Embedded,
             "x.comp",
             "ERROR: 0:7: 'foo' : undeclared identifier\nERROR: 1 compilation errors.  No code generated.\n",
         );
@@ -323,7 +351,15 @@ mod tests {
             e.to_string(),
             "shaders/x.comp:7: 'foo' : undeclared identifier"
         );
-        let e = compile_error("x.comp", "ERROR: common/a.glsl:3: 'bar' : syntax error\n");
+        let e = compile_error(
+            &ShaderSet::Embedded,
+            "x.comp",
+            "ERROR: common/a.glsl:3: 'bar' : syntax error\n",
+        );
         assert!(e.to_string().starts_with("shaders/common/a.glsl:3:"), "{e}");
+        // A --shader-dir source is named where it is on disk, not where the embedded copy is.
+        let dir = ShaderSet::Dir(PathBuf::from("/tmp/mine"));
+        let e = compile_error(&dir, "x.comp", "ERROR: 0:7: 'foo' : undeclared identifier\n");
+        assert!(e.to_string().starts_with("/tmp/mine/x.comp:7:"), "{e}");
     }
 }

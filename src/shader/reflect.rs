@@ -73,6 +73,12 @@ pub struct Reflection {
     pub push_constant_size: u32,
     /// `local_size_x/y/z`.
     pub workgroup_size: [u32; 3],
+    /// Bytes of `shared` (workgroup) variables, summed (checked against
+    /// `maxComputeSharedMemorySize`).
+    pub shared_memory_bytes: u64,
+    /// The SPIR-V capabilities the module declares (`OpCapability`), by name, checked against
+    /// the device's enabled features before a pipeline is made.
+    pub capabilities: Vec<String>,
     /// What naga's validator objected to, if anything (informational: see [`reflect`]).
     pub naga_validation: Option<String>,
 }
@@ -146,6 +152,7 @@ pub fn reflect(shader: &str, spirv: &[u32]) -> Result<Reflection, ShaderError> {
 
     let mut bindings = Vec::new();
     let mut push_constant_size = 0u32;
+    let mut shared_memory_bytes = 0u64;
     for (_, var) in module.global_variables.iter() {
         let interface_err = |message: String| ShaderError::Interface {
             shader: shader.to_string(),
@@ -153,6 +160,10 @@ pub fn reflect(shader: &str, spirv: &[u32]) -> Result<Reflection, ShaderError> {
         };
         if var.space == AddressSpace::Immediate {
             push_constant_size = layouter[var.ty].size;
+            continue;
+        }
+        if var.space == AddressSpace::WorkGroup {
+            shared_memory_bytes += layouter[var.ty].size as u64;
             continue;
         }
         let Some(rb) = &var.binding else { continue };
@@ -214,6 +225,11 @@ pub fn reflect(shader: &str, spirv: &[u32]) -> Result<Reflection, ShaderError> {
         bindings,
         push_constant_size,
         workgroup_size: entry.workgroup_size,
+        shared_memory_bytes,
+        capabilities: super::spirv::capabilities(spirv)
+            .into_iter()
+            .map(super::spirv::capability_display)
+            .collect(),
         naga_validation: validation,
     })
 }
