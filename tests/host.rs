@@ -160,9 +160,18 @@ fn bindings_are_checked_against_reflection() {
 #[test]
 fn dispatch_reports_gpu_time() {
     let gpu = common::gpu();
-    let kernel = gpu.kernel("empty", &[]).unwrap();
-    let stats = gpu.dispatch(&kernel, &[], &[], [1, 1, 1]).unwrap();
-    assert!(stats.gpu_ns.is_some_and(|ns| ns >= 0.0));
+    let kernel = gpu.kernel("spin", &[]).unwrap();
+    let out = gpu
+        .create_buffer(&BufferDesc::storage("spin out", 64))
+        .unwrap();
+    // Real work (64 invocations of 10000 steps), so the GPU time is measurable; it is spent
+    // between recording and the fence, so it cannot exceed the host's wall time of the submit.
+    let stats = gpu
+        .dispatch(&kernel, &[Binding::Buffer(0, &out)], &10_000u32.to_ne_bytes(), [1, 1, 1])
+        .unwrap();
+    let ns = stats.gpu_ns.expect("lavapipe's compute queue has timestamps");
+    let wall = stats.wall.as_nanos() as f64;
+    assert!(ns > 0.0 && ns <= wall, "GPU {ns} ns, wall {wall} ns");
     assert!(gpu.fence_round_trip().is_ok());
     common::assert_no_validation_errors(gpu);
 }
@@ -204,4 +213,192 @@ fn dropped_resources_leave_no_allocation_behind() {
     }
     assert_eq!(gpu.live_allocations(), (0, 0));
     assert!(gpu.take_validation_errors().is_empty());
+}
+
+/// A shader directory holding the given `(file, source)` pairs, removed when dropped.
+struct TempShaders(std::path::PathBuf);
+
+impl TempShaders {
+    fn new(tag: &str, files: &[(&str, String)]) -> Self {
+        let dir = std::env::temp_dir().join(format!("texmap-host-{tag}-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        for (name, text) in files {
+            std::fs::write(dir.join(name), text).unwrap();
+        }
+        Self(dir)
+    }
+
+    fn gpu(&self, disable: &[&str]) -> texmap::gpu::Gpu {
+        texmap::gpu::Gpu::new(&texmap::gpu::GpuOptions {
+            validation: true,
+            shader_dir: Some(self.0.clone()),
+            disable_features: disable.iter().map(|s| s.to_string()).collect(),
+            ..texmap::gpu::GpuOptions::from_env()
+        })
+        .expect("a Vulkan device (run tools/setup.sh)")
+    }
+}
+
+impl Drop for TempShaders {
+    fn drop(&mut self) {
+        std::fs::remove_dir_all(&self.0).ok();
+    }
+}
+
+/// A shader whose arithmetic is in `double` (SPIR-V capability Float64).
+const F64_SHADER: &str = "#version 460
+layout(local_size_x = 1) in;
+layout(set = 0, binding = 0) buffer Out { double v[]; } o;
+void main() { o.v[0] = double(gl_GlobalInvocationID.x) * 1.5lf; }
+";
+
+#[test]
+fn a_shader_needing_a_disabled_feature_is_refused_with_the_capability_named() {
+    let dir = TempShaders::new("f64", &[("f64.comp", F64_SHADER.to_string())]);
+    let gpu = dir.gpu(&["shaderFloat64"]);
+    assert!(!gpu.info().shader_float64, "disabled on request");
+    assert!(
+        gpu.info().feature("shaderFloat64").is_some_and(|f| !f.enabled),
+        "{:?}",
+        gpu.info().feature("shaderFloat64")
+    );
+    let e = gpu.kernel("f64", &[]).err().expect("refused");
+    assert!(matches!(e, texmap::gpu::GpuError::Capability { .. }), "{e}");
+    let text = e.to_string();
+    assert!(
+        text.contains("f64") && text.contains("Float64") && text.contains("shaderFloat64"),
+        "{text}"
+    );
+    // Refused before any pipeline existed: the layer saw nothing to object to.
+    let errors = gpu.take_validation_errors();
+    assert!(errors.is_empty(), "{errors:?}");
+}
+
+#[test]
+fn only_shader_int64_is_required_and_other_features_are_optional() {
+    assert_eq!(texmap::gpu::REQUIRED_FEATURES, &["shaderInt64"]);
+    let gpu = common::gpu();
+    let atomics = gpu.info().feature("shaderBufferInt64Atomics").unwrap();
+    assert!(!atomics.required, "nothing uses 64-bit buffer atomics yet");
+    // The same double shader runs where fp64 is enabled (lavapipe has it).
+    if gpu.info().shader_float64 {
+        let dir = TempShaders::new("f64-on", &[("f64.comp", F64_SHADER.to_string())]);
+        let gpu = dir.gpu(&[]);
+        let out = gpu.create_buffer(&BufferDesc::storage("f64 out", 8)).unwrap();
+        gpu.dispatch(&gpu.kernel("f64", &[]).unwrap(), &[Binding::Buffer(0, &out)], &[], [1, 1, 1])
+            .unwrap();
+        assert_eq!(gpu.read_buffer::<f64>(&out).unwrap(), vec![0.0]);
+        assert!(gpu.take_validation_errors().is_empty());
+    }
+    // A required or unknown feature cannot be disabled.
+    for bad in ["shaderInt64", "shaderFloat65"] {
+        let e = texmap::gpu::Gpu::new(&texmap::gpu::GpuOptions {
+            disable_features: vec![bad.to_string()],
+            ..texmap::gpu::GpuOptions::from_env()
+        })
+        .err()
+        .expect("refused");
+        assert!(e.to_string().contains(bad), "{e}");
+    }
+    common::assert_no_validation_errors(gpu);
+}
+
+#[test]
+fn shaders_over_the_device_limits_are_refused_at_kernel_creation() {
+    let info = common::gpu().info().clone();
+    let shared_words = info.max_compute_shared_memory_size / 4 + 1;
+    let push_words = info.max_push_constants_size / 4 + 1;
+    let files = [
+        (
+            "shared.comp",
+            format!(
+                "#version 460\nlayout(local_size_x = 64) in;\nshared uint big[{shared_words}];\n\
+                 layout(set = 0, binding = 0) buffer Out {{ uint v[]; }} o;\n\
+                 void main() {{ big[gl_LocalInvocationID.x] = 1u; barrier(); \
+                 o.v[gl_LocalInvocationID.x] = big[{} - gl_LocalInvocationID.x]; }}\n",
+                shared_words - 1
+            ),
+        ),
+        (
+            "push.comp",
+            format!(
+                "#version 460\nlayout(local_size_x = 1) in;\n\
+                 layout(push_constant) uniform P {{ uint w[{push_words}]; }} p;\n\
+                 layout(set = 0, binding = 0) buffer Out {{ uint v[]; }} o;\n\
+                 void main() {{ o.v[0] = p.w[{}]; }}\n",
+                push_words - 1
+            ),
+        ),
+        (
+            // Each side within glslang's own limits, the product over the device's.
+            "wide.comp",
+            format!(
+                "#version 460\nlayout(local_size_x = 32, local_size_y = 32, local_size_z = {}) in;\n\
+                 void main() {{}}\n",
+                info.max_compute_work_group_invocations / 1024 + 1
+            ),
+        ),
+    ];
+    let dir = TempShaders::new("limits", &files);
+    let gpu = dir.gpu(&[]);
+    for (shader, limit) in [
+        ("shared", "maxComputeSharedMemorySize"),
+        ("push", "maxPushConstantsSize"),
+        ("wide", "maxComputeWorkGroup"),
+    ] {
+        let e = match gpu.kernel(shader, &[]) {
+            Ok(_) => panic!("{shader}: a pipeline was made"),
+            Err(e) => e.to_string(),
+        };
+        assert!(e.contains(shader) && e.contains(limit), "{shader}: {e}");
+    }
+    let errors = gpu.take_validation_errors();
+    assert!(errors.is_empty(), "refused before Vulkan saw them: {errors:?}");
+}
+
+#[test]
+fn a_buffer_over_max_storage_buffer_range_is_refused_and_ranges_are_checked() {
+    let gpu = common::gpu();
+    let info = gpu.info();
+    let limit = info.max_storage_buffer_range as u64;
+    let kernel = gpu.kernel("spin", &[]).unwrap();
+    // Creating a buffer over the range limit is legal; binding all of it is not.
+    let big = gpu
+        .create_buffer(&BufferDesc::storage("over the range", limit + (1 << 20)))
+        .unwrap();
+    let e = gpu
+        .dispatch(&kernel, &[Binding::Buffer(0, &big)], &1u32.to_ne_bytes(), [1, 1, 1])
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("maxStorageBufferRange") && e.contains(&limit.to_string()),
+        "{e}"
+    );
+    // A range of it within the limit, at an aligned offset, is fine.
+    let align = info.min_storage_buffer_offset_alignment.max(1);
+    gpu.dispatch(
+        &kernel,
+        &[Binding::BufferRange(0, &big, 4 * align, limit)],
+        &1u32.to_ne_bytes(),
+        [1, 1, 1],
+    )
+    .unwrap();
+    // A range over the limit, past the end, or misaligned is refused with the numbers.
+    for (offset, size, expect) in [
+        (0, limit + 4, "maxStorageBufferRange"),
+        (limit, 2 << 20, "past its end"),
+        (align + 1, 64, "minStorageBufferOffsetAlignment"),
+    ] {
+        let e = gpu
+            .dispatch(
+                &kernel,
+                &[Binding::BufferRange(0, &big, offset, size)],
+                &1u32.to_ne_bytes(),
+                [1, 1, 1],
+            )
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains(expect), "{offset}+{size}: {e}");
+    }
+    common::assert_no_validation_errors(gpu);
 }

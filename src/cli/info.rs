@@ -32,6 +32,7 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
         println!("{}", serde_json::to_string_pretty(&v)?);
     } else {
         println!("device               {} ({})", info.name, info.device_type);
+        println!("chosen as            {}", info.rank_reason);
         println!("driver               {}", info.driver);
         println!("api version          {}", info.api_version);
         println!("conformance version  {}", info.conformance_version);
@@ -43,8 +44,12 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
             info.max_image_dimension_2d, info.max_image_dimension_3d
         );
         println!(
-            "max storage buffer   {} bytes",
-            info.max_storage_buffer_range
+            "max storage buffer   {} bytes (offset alignment {})",
+            info.max_storage_buffer_range, info.min_storage_buffer_offset_alignment
+        );
+        println!(
+            "max uniform buffer   {} bytes (offset alignment {})",
+            info.max_uniform_buffer_range, info.min_uniform_buffer_offset_alignment
         );
         println!(
             "push constants       {} bytes",
@@ -55,19 +60,53 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
             info.max_compute_shared_memory_size
         );
         println!(
-            "workgroup            {} invocations, {:?} groups",
-            info.max_compute_work_group_invocations, info.max_compute_work_group_count
+            "workgroup            {} invocations, size {:?}, {:?} groups",
+            info.max_compute_work_group_invocations,
+            info.max_compute_work_group_size,
+            info.max_compute_work_group_count
         );
         println!("subgroup size        {}", info.subgroup_size);
         println!("max anisotropy       {}", info.max_sampler_anisotropy);
         println!(
-            "timestamps           {} ({} ns/tick)",
-            info.timestamps, info.timestamp_period_ns
+            "timestamps           {} ({} ns/tick, {} valid bits)",
+            info.timestamps, info.timestamp_period_ns, info.timestamp_valid_bits
         );
+        let fc = &info.float_controls;
+        let widths = |b: &[bool; 3]| {
+            [16, 32, 64]
+                .iter()
+                .zip(b)
+                .filter(|(_, on)| **on)
+                .map(|(w, _)| w.to_string())
+                .collect::<Vec<_>>()
+                .join(",")
+        };
         println!(
-            "shaderInt64 {} shaderFloat64 {} bufferInt64Atomics {}",
-            info.shader_int64, info.shader_float64, info.buffer_int64_atomics
+            "float controls       RTE {{{}}} RTZ {{{}}} denorm-preserve {{{}}} flush-to-zero {{{}}} \
+             signed-zero-inf-nan {{{}}}; rounding independence {}, denorm independence {}",
+            widths(&fc.rounding_mode_rte),
+            widths(&fc.rounding_mode_rtz),
+            widths(&fc.denorm_preserve),
+            widths(&fc.denorm_flush_to_zero),
+            widths(&fc.signed_zero_inf_nan_preserve),
+            fc.rounding_mode_independence,
+            fc.denorm_behavior_independence
         );
+        println!("f32 rounding         {}", fc.rounding_note);
+        println!("features (+ enabled, - supported but disabled, . absent; * required):");
+        for f in &info.features {
+            let mark = match (f.enabled, f.supported) {
+                (true, _) => '+',
+                (false, true) => '-',
+                (false, false) => '.',
+            };
+            println!(
+                "  {mark}{} {:<40} {}",
+                if f.required { '*' } else { ' ' },
+                f.name,
+                f.purpose
+            );
+        }
         println!(
             "storage image read/write without format: {} / {}",
             info.storage_image_read_without_format, info.storage_image_write_without_format

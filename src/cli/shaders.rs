@@ -1,4 +1,5 @@
-//! `texmap shaders`: compile and reflect every shader, no device needed.
+//! `texmap shaders`: compile and reflect every shader, and check each against the device's
+//! limits and features when there is a device.
 
 use anyhow::Result;
 
@@ -13,9 +14,10 @@ pub struct Args {}
 pub fn print_reflection(name: &str, r: &Reflection) {
     let [x, y, z] = r.workgroup_size;
     println!(
-        "{name}.comp: local_size {x}x{y}x{z}, push constants {} bytes",
-        r.push_constant_size
+        "{name}.comp: local_size {x}x{y}x{z}, push constants {} bytes, shared memory {} bytes",
+        r.push_constant_size, r.shared_memory_bytes
     );
+    println!("    capabilities {}", r.capabilities.join(" "));
     for b in &r.bindings {
         println!(
             "    set {} binding {} {:<14} {:?}",
@@ -30,23 +32,56 @@ pub fn print_reflection(name: &str, r: &Reflection) {
     }
 }
 
-/// Runs `texmap shaders`.
+/// Runs `texmap shaders`: exit 1 when the source set has no shaders or lacks one texmap runs,
+/// when a shader does not compile, or when one exceeds the device's limits or needs a feature
+/// the device does not enable.
 pub fn run(_args: &Args, ctx: &CliCtx) -> Result<Outcome> {
     let set = ctx.shader_set();
+    let names = set.compute_shaders()?;
+    if names.is_empty() {
+        anyhow::bail!(
+            "no compute shaders (*.comp) in {}: a --shader-dir must hold a copy of shaders/",
+            set.display_path("")
+        );
+    }
     let mut failed = 0;
-    for name in set.compute_shaders()? {
+    for missing in set.missing_shaders()? {
+        eprintln!(
+            "{}: missing; texmap runs it, and --shader-dir replaces every embedded shader",
+            set.display_path(&format!("{missing}.comp"))
+        );
+        failed += 1;
+    }
+    // The limits and features are the device's: without one, only compilation is checked.
+    let gpu = match ctx.gpu() {
+        Ok(g) => Some(g),
+        Err(e) => {
+            eprintln!("warning: no device to check limits and capabilities against: {e:#}");
+            None
+        }
+    };
+    for name in names {
         match shader::compile(&set, &name, &[]) {
-            Ok(c) => print_reflection(&name, &c.reflection),
+            Ok(c) => {
+                print_reflection(&name, &c.reflection);
+                if let Some(Err(e)) = gpu.as_ref().map(|g| g.check_shader(&c)) {
+                    eprintln!("{}: {e}", set.display_path(&format!("{name}.comp")));
+                    failed += 1;
+                }
+            }
             Err(e) => {
                 eprintln!("{e}");
                 failed += 1;
             }
         }
     }
+    if let Some(gpu) = &gpu {
+        ctx.check_validation(gpu)?;
+    }
     Ok(if failed == 0 {
         Outcome::Success
     } else {
-        eprintln!("{failed} shader(s) failed");
+        eprintln!("{failed} shader problem(s)");
         Outcome::Failure
     })
 }
