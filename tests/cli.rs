@@ -135,7 +135,7 @@ fn a_broken_shader_under_shader_dir_names_file_and_line() {
     )
     .unwrap();
     let o = texmap(&["--shader-dir", d.to_str().unwrap(), "shaders"]);
-    assert_clean_failure(&o, 1, "shaders/bad.comp:4:");
+    assert_clean_failure(&o, 1, &format!("{}:4:", d.join("bad.comp").display()));
 }
 
 #[test]

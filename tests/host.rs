@@ -167,9 +167,16 @@ fn dispatch_reports_gpu_time() {
     // Real work (64 invocations of 10000 steps), so the GPU time is measurable; it is spent
     // between recording and the fence, so it cannot exceed the host's wall time of the submit.
     let stats = gpu
-        .dispatch(&kernel, &[Binding::Buffer(0, &out)], &10_000u32.to_ne_bytes(), [1, 1, 1])
+        .dispatch(
+            &kernel,
+            &[Binding::Buffer(0, &out)],
+            &10_000u32.to_ne_bytes(),
+            [1, 1, 1],
+        )
         .unwrap();
-    let ns = stats.gpu_ns.expect("lavapipe's compute queue has timestamps");
+    let ns = stats
+        .gpu_ns
+        .expect("lavapipe's compute queue has timestamps");
     let wall = stats.wall.as_nanos() as f64;
     assert!(ns > 0.0 && ns <= wall, "GPU {ns} ns, wall {wall} ns");
     assert!(gpu.fence_round_trip().is_ok());
@@ -258,7 +265,9 @@ fn a_shader_needing_a_disabled_feature_is_refused_with_the_capability_named() {
     let gpu = dir.gpu(&["shaderFloat64"]);
     assert!(!gpu.info().shader_float64, "disabled on request");
     assert!(
-        gpu.info().feature("shaderFloat64").is_some_and(|f| !f.enabled),
+        gpu.info()
+            .feature("shaderFloat64")
+            .is_some_and(|f| !f.enabled),
         "{:?}",
         gpu.info().feature("shaderFloat64")
     );
@@ -284,9 +293,16 @@ fn only_shader_int64_is_required_and_other_features_are_optional() {
     if gpu.info().shader_float64 {
         let dir = TempShaders::new("f64-on", &[("f64.comp", F64_SHADER.to_string())]);
         let gpu = dir.gpu(&[]);
-        let out = gpu.create_buffer(&BufferDesc::storage("f64 out", 8)).unwrap();
-        gpu.dispatch(&gpu.kernel("f64", &[]).unwrap(), &[Binding::Buffer(0, &out)], &[], [1, 1, 1])
+        let out = gpu
+            .create_buffer(&BufferDesc::storage("f64 out", 8))
             .unwrap();
+        gpu.dispatch(
+            &gpu.kernel("f64", &[]).unwrap(),
+            &[Binding::Buffer(0, &out)],
+            &[],
+            [1, 1, 1],
+        )
+        .unwrap();
         assert_eq!(gpu.read_buffer::<f64>(&out).unwrap(), vec![0.0]);
         assert!(gpu.take_validation_errors().is_empty());
     }
@@ -353,7 +369,10 @@ fn shaders_over_the_device_limits_are_refused_at_kernel_creation() {
         assert!(e.contains(shader) && e.contains(limit), "{shader}: {e}");
     }
     let errors = gpu.take_validation_errors();
-    assert!(errors.is_empty(), "refused before Vulkan saw them: {errors:?}");
+    assert!(
+        errors.is_empty(),
+        "refused before Vulkan saw them: {errors:?}"
+    );
 }
 
 #[test]
@@ -367,7 +386,12 @@ fn a_buffer_over_max_storage_buffer_range_is_refused_and_ranges_are_checked() {
         .create_buffer(&BufferDesc::storage("over the range", limit + (1 << 20)))
         .unwrap();
     let e = gpu
-        .dispatch(&kernel, &[Binding::Buffer(0, &big)], &1u32.to_ne_bytes(), [1, 1, 1])
+        .dispatch(
+            &kernel,
+            &[Binding::Buffer(0, &big)],
+            &1u32.to_ne_bytes(),
+            [1, 1, 1],
+        )
         .unwrap_err()
         .to_string();
     assert!(

@@ -102,3 +102,113 @@ fn an_unknown_shader_is_named() {
     let e = compile(&ShaderSet::Embedded, "no_such_shader", &[]).unwrap_err();
     assert!(e.to_string().contains("no_such_shader.comp"), "{e}");
 }
+
+/// A copy of the repository's `shaders/` in a temp dir, to break one file of.
+fn copy_of_shaders(tag: &str) -> std::path::PathBuf {
+    fn copy(from: &std::path::Path, to: &std::path::Path) {
+        std::fs::create_dir_all(to).unwrap();
+        for e in std::fs::read_dir(from).unwrap() {
+            let e = e.unwrap();
+            let target = to.join(e.file_name());
+            if e.file_type().unwrap().is_dir() {
+                copy(&e.path(), &target);
+            } else {
+                std::fs::copy(e.path(), target).unwrap();
+            }
+        }
+    }
+    let d = std::env::temp_dir().join(format!("texmap-cli-{tag}-{}", std::process::id()));
+    std::fs::remove_dir_all(&d).ok();
+    copy(
+        &std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("shaders"),
+        &d,
+    );
+    d
+}
+
+/// `texmap shaders --shader-dir DIR`: (exit code, stderr).
+fn shaders_cli(dir: &std::path::Path) -> (Option<i32>, String) {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_texmap"))
+        .args(["shaders", "--validation", "--shader-dir"])
+        .arg(dir)
+        .env_remove("TEXMAP_DISABLE_FEATURES")
+        .output()
+        .expect("texmap runs");
+    (
+        out.status.code(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+#[test]
+fn texmap_shaders_passes_an_intact_copy() {
+    let dir = copy_of_shaders("intact");
+    let (code, err) = shaders_cli(&dir);
+    assert_eq!(code, Some(0), "{err}");
+    std::fs::remove_dir_all(dir).ok();
+}
+
+#[test]
+fn texmap_shaders_fails_on_an_empty_or_incomplete_shader_dir() {
+    let empty = temp_dir("empty-cli");
+    std::fs::remove_dir_all(empty.join("common")).ok();
+    let (code, err) = shaders_cli(&empty);
+    assert_eq!(code, Some(1), "{err}");
+    assert!(err.contains("no compute shaders"), "{err}");
+
+    let dir = copy_of_shaders("missing");
+    std::fs::remove_file(dir.join("procedural.comp")).unwrap();
+    let (code, err) = shaders_cli(&dir);
+    assert_eq!(code, Some(1), "{err}");
+    assert!(
+        err.contains("procedural.comp") && err.contains("missing"),
+        "{err}"
+    );
+    std::fs::remove_dir_all(dir).ok();
+    std::fs::remove_dir_all(empty).ok();
+}
+
+#[test]
+fn texmap_shaders_names_the_on_disk_file_of_a_compile_error() {
+    let dir = copy_of_shaders("broken-cli");
+    let path = dir.join("empty.comp");
+    std::fs::write(
+        &path,
+        "#version 460\nlayout(local_size_x = 1) in;\nvoid main() { nope = 1; }\n",
+    )
+    .unwrap();
+    let (code, err) = shaders_cli(&dir);
+    assert_eq!(code, Some(1), "{err}");
+    assert!(err.contains(&format!("{}:3:", path.display())), "{err}");
+    std::fs::remove_dir_all(dir).ok();
+}
+
+#[test]
+fn texmap_shaders_fails_on_a_shader_over_the_device_limits() {
+    let dir = copy_of_shaders("limits-cli");
+    // 64 KiB of shared memory: over lavapipe's 32 KiB (and the 48 KiB most GPUs have).
+    std::fs::write(
+        dir.join("empty.comp"),
+        "#version 460\nlayout(local_size_x = 64) in;\nshared uint big[16384];\n\
+         layout(set = 0, binding = 0) buffer Out { uint v[]; } o;\n\
+         void main() { big[gl_LocalInvocationID.x] = 1u; barrier(); \
+         o.v[gl_LocalInvocationID.x] = big[16383u - gl_LocalInvocationID.x]; }\n",
+    )
+    .unwrap();
+    // 132 bytes of push constants: over lavapipe's 128 (the minimum Vulkan allows).
+    let push = std::fs::read_to_string(dir.join("spin.comp"))
+        .unwrap()
+        .replace("uint steps; }", "uint steps; uint pad[32]; }");
+    std::fs::write(dir.join("spin.comp"), push).unwrap();
+    let (code, err) = shaders_cli(&dir);
+    assert_eq!(code, Some(1), "{err}");
+    assert!(
+        err.contains("empty.comp") && err.contains("maxComputeSharedMemorySize"),
+        "{err}"
+    );
+    assert!(
+        err.contains("spin.comp") && err.contains("maxPushConstantsSize"),
+        "{err}"
+    );
+    std::fs::remove_dir_all(dir).ok();
+}

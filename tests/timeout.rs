@@ -77,7 +77,8 @@ fn a_runaway_dispatch_times_out_and_nothing_it_uses_is_freed() {
     let round_trip = gpu.fence_round_trip().unwrap_err();
     assert!(matches!(round_trip, GpuError::Lost { .. }), "{round_trip}");
     assert!(
-        gpu.create_buffer(&BufferDesc::storage("after", 64)).is_err(),
+        gpu.create_buffer(&BufferDesc::storage("after", 64))
+            .is_err(),
         "no new objects on a lost device"
     );
     let before_drop = gpu.take_validation_errors();

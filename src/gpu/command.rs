@@ -288,7 +288,10 @@ mod tests {
     fn timestamps_are_masked_and_may_wrap() {
         assert_eq!(timestamp_ticks(100, 350, 64), 250);
         // Undefined bits above timestampValidBits are ignored.
-        assert_eq!(timestamp_ticks(0xdead_0000_0000_0010, 0xbeef_0000_0000_0030, 36), 0x20);
+        assert_eq!(
+            timestamp_ticks(0xdead_0000_0000_0010, 0xbeef_0000_0000_0030, 36),
+            0x20
+        );
         // A 36-bit counter that wrapped between the two.
         let top = (1u64 << 36) - 5;
         assert_eq!(timestamp_ticks(top, 10, 36), 15);

@@ -160,38 +160,98 @@ pub const REQUIRED_FEATURES: &[&str] = &["shaderInt64"];
 
 /// Every feature texmap knows (and enables when present and not disabled), with its purpose.
 const KNOWN_FEATURES: &[(&str, &str)] = &[
-    ("shaderInt64", "uint64_t in shaders (the packed RGBA8 stores of shaders/common/results.glsl)"),
-    ("shaderFloat64", "double in shaders (SPIR-V Float64); no hot path needs it"),
+    (
+        "shaderInt64",
+        "uint64_t in shaders (the packed RGBA8 stores of shaders/common/results.glsl)",
+    ),
+    (
+        "shaderFloat64",
+        "double in shaders (SPIR-V Float64); no hot path needs it",
+    ),
     ("shaderInt16", "int16_t in shaders (SPIR-V Int16)"),
     ("shaderInt8", "int8_t in shaders (SPIR-V Int8)"),
     ("shaderFloat16", "float16_t in shaders (SPIR-V Float16)"),
-    ("shaderBufferInt64Atomics", "64-bit atomics on storage buffers (depth/visibility atomics)"),
-    ("shaderSharedInt64Atomics", "64-bit atomics on shared memory"),
-    ("samplerAnisotropy", "anisotropic filtering in the driver's VkSampler"),
-    ("samplerMirrorClampToEdge", "MIRROR_CLAMP_TO_EDGE in the driver's VkSampler"),
-    ("shaderStorageImageReadWithoutFormat", "storage-image reads without a format qualifier"),
-    ("shaderStorageImageWriteWithoutFormat", "storage-image writes without a format qualifier"),
-    ("shaderStorageImageExtendedFormats", "storage images of the extended formats"),
-    ("shaderImageGatherExtended", "textureGatherOffset and its kin"),
-    ("shaderStorageImageMultisample", "multisampled storage images"),
+    (
+        "shaderBufferInt64Atomics",
+        "64-bit atomics on storage buffers (depth/visibility atomics)",
+    ),
+    (
+        "shaderSharedInt64Atomics",
+        "64-bit atomics on shared memory",
+    ),
+    (
+        "samplerAnisotropy",
+        "anisotropic filtering in the driver's VkSampler",
+    ),
+    (
+        "samplerMirrorClampToEdge",
+        "MIRROR_CLAMP_TO_EDGE in the driver's VkSampler",
+    ),
+    (
+        "shaderStorageImageReadWithoutFormat",
+        "storage-image reads without a format qualifier",
+    ),
+    (
+        "shaderStorageImageWriteWithoutFormat",
+        "storage-image writes without a format qualifier",
+    ),
+    (
+        "shaderStorageImageExtendedFormats",
+        "storage images of the extended formats",
+    ),
+    (
+        "shaderImageGatherExtended",
+        "textureGatherOffset and its kin",
+    ),
+    (
+        "shaderStorageImageMultisample",
+        "multisampled storage images",
+    ),
     ("imageCubeArray", "cube-map arrays"),
     ("shaderResourceMinLod", "textureClamp (SPIR-V MinLod)"),
     ("shaderResourceResidency", "sparse residency queries"),
-    ("shaderUniformBufferArrayDynamicIndexing", "dynamically indexed uniform-buffer arrays"),
-    ("shaderSampledImageArrayDynamicIndexing", "dynamically indexed sampled-image arrays"),
-    ("shaderStorageBufferArrayDynamicIndexing", "dynamically indexed storage-buffer arrays"),
-    ("shaderStorageImageArrayDynamicIndexing", "dynamically indexed storage-image arrays"),
-    ("storageBuffer16BitAccess", "16-bit values in storage buffers"),
-    ("uniformAndStorageBuffer16BitAccess", "16-bit values in uniform buffers"),
+    (
+        "shaderUniformBufferArrayDynamicIndexing",
+        "dynamically indexed uniform-buffer arrays",
+    ),
+    (
+        "shaderSampledImageArrayDynamicIndexing",
+        "dynamically indexed sampled-image arrays",
+    ),
+    (
+        "shaderStorageBufferArrayDynamicIndexing",
+        "dynamically indexed storage-buffer arrays",
+    ),
+    (
+        "shaderStorageImageArrayDynamicIndexing",
+        "dynamically indexed storage-image arrays",
+    ),
+    (
+        "storageBuffer16BitAccess",
+        "16-bit values in storage buffers",
+    ),
+    (
+        "uniformAndStorageBuffer16BitAccess",
+        "16-bit values in uniform buffers",
+    ),
     ("storagePushConstant16", "16-bit push constants"),
     ("storageBuffer8BitAccess", "8-bit values in storage buffers"),
-    ("uniformAndStorageBuffer8BitAccess", "8-bit values in uniform buffers"),
+    (
+        "uniformAndStorageBuffer8BitAccess",
+        "8-bit values in uniform buffers",
+    ),
     ("storagePushConstant8", "8-bit push constants"),
-    ("variablePointersStorageBuffer", "variable pointers to storage buffers"),
+    (
+        "variablePointersStorageBuffer",
+        "variable pointers to storage buffers",
+    ),
     ("variablePointers", "variable pointers"),
     ("runtimeDescriptorArray", "unsized descriptor arrays"),
     ("vulkanMemoryModel", "the Vulkan memory model"),
-    ("vulkanMemoryModelDeviceScope", "device-scope memory-model operations"),
+    (
+        "vulkanMemoryModelDeviceScope",
+        "device-scope memory-model operations",
+    ),
 ];
 
 /// The three feature structures texmap queries and enables, unchained (their `p_next` is only
@@ -212,7 +272,9 @@ impl FeatureBits {
             "shaderFloat64" => &mut c.shader_float64,
             "shaderInt16" => &mut c.shader_int16,
             "samplerAnisotropy" => &mut c.sampler_anisotropy,
-            "shaderStorageImageReadWithoutFormat" => &mut c.shader_storage_image_read_without_format,
+            "shaderStorageImageReadWithoutFormat" => {
+                &mut c.shader_storage_image_read_without_format
+            }
             "shaderStorageImageWriteWithoutFormat" => {
                 &mut c.shader_storage_image_write_without_format
             }
@@ -235,7 +297,9 @@ impl FeatureBits {
                 &mut c.shader_storage_image_array_dynamic_indexing
             }
             "storageBuffer16BitAccess" => &mut v11.storage_buffer16_bit_access,
-            "uniformAndStorageBuffer16BitAccess" => &mut v11.uniform_and_storage_buffer16_bit_access,
+            "uniformAndStorageBuffer16BitAccess" => {
+                &mut v11.uniform_and_storage_buffer16_bit_access
+            }
             "storagePushConstant16" => &mut v11.storage_push_constant16,
             "variablePointersStorageBuffer" => &mut v11.variable_pointers_storage_buffer,
             "variablePointers" => &mut v11.variable_pointers,
@@ -308,8 +372,8 @@ pub(crate) fn choose_device(
     devices: &[(String, vk::PhysicalDeviceType)],
     filtered: Option<&str>,
 ) -> Option<(usize, String, Vec<String>)> {
-    let best = (0..devices.len())
-        .max_by_key(|&i| (type_rank(devices[i].1), std::cmp::Reverse(i)))?;
+    let best =
+        (0..devices.len()).max_by_key(|&i| (type_rank(devices[i].1), std::cmp::Reverse(i)))?;
     let (best_name, best_type) = &devices[best];
     let passed = devices
         .iter()
@@ -806,9 +870,15 @@ mod tests {
         ]);
         let (best, reason, passed) = choose_device(&d, None).unwrap();
         assert_eq!(d[best].0, "GeForce");
-        assert!(reason.contains("discrete GPU") && reason.contains("5 usable"), "{reason}");
+        assert!(
+            reason.contains("discrete GPU") && reason.contains("5 usable"),
+            "{reason}"
+        );
         assert_eq!(passed.len(), 4);
-        assert!(passed.iter().all(|p| p.contains("ranks below")), "{passed:?}");
+        assert!(
+            passed.iter().all(|p| p.contains("ranks below")),
+            "{passed:?}"
+        );
         // Without the discrete one, the integrated wins; then the virtual; then the CPU.
         let (best, ..) = choose_device(&d[..3], None).unwrap();
         assert_eq!(d[best].0, "Intel UHD");
@@ -831,9 +901,16 @@ mod tests {
     #[test]
     fn only_optional_known_features_can_be_disabled() {
         assert!(check_disabled(&["shaderFloat64".into()]).is_ok());
-        let e = check_disabled(&["shaderInt64".into()]).unwrap_err().to_string();
+        let e = check_disabled(&["shaderInt64".into()])
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("requires"), "{e}");
-        let e = check_disabled(&["shaderFloat65".into()]).unwrap_err().to_string();
-        assert!(e.contains("unknown feature") && e.contains("shaderFloat64"), "{e}");
+        let e = check_disabled(&["shaderFloat65".into()])
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("unknown feature") && e.contains("shaderFloat64"),
+            "{e}"
+        );
     }
 }

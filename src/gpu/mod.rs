@@ -115,7 +115,9 @@ pub enum GpuError {
         cause: LostCause,
     },
     /// A shader uses a SPIR-V capability the device does not enable.
-    #[error("shader {shader}: SPIR-V capability {capability} needs {needs}, which {device} {reason}")]
+    #[error(
+        "shader {shader}: SPIR-V capability {capability} needs {needs}, which {device} {reason}"
+    )]
     Capability {
         /// Shader name.
         shader: String,
@@ -611,7 +613,10 @@ impl Gpu {
     /// Submits and waits for an empty command buffer: the bare fence round trip.
     pub fn fence_round_trip(&self) -> Result<Duration, GpuError> {
         self.shared.check_alive()?;
-        self.submitter.lock().unwrap().fence_round_trip(self.timeout)
+        self.submitter
+            .lock()
+            .unwrap()
+            .fence_round_trip(self.timeout)
     }
 
     fn submit(

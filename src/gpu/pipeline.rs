@@ -92,12 +92,18 @@ fn capability_need(id: u32) -> Option<Need> {
             |f| f.signed_zero_inf_nan_preserve,
             "shaderSignedZeroInfNanPreserveFloat",
         ),
-        "RoundingModeRTE" => Need::FloatControl(|f| f.rounding_mode_rte, "shaderRoundingModeRTEFloat"),
-        "RoundingModeRTZ" => Need::FloatControl(|f| f.rounding_mode_rtz, "shaderRoundingModeRTZFloat"),
+        "RoundingModeRTE" => {
+            Need::FloatControl(|f| f.rounding_mode_rte, "shaderRoundingModeRTEFloat")
+        }
+        "RoundingModeRTZ" => {
+            Need::FloatControl(|f| f.rounding_mode_rtz, "shaderRoundingModeRTZFloat")
+        }
         "Addresses" | "Linkage" | "Kernel" | "Float16Buffer" => {
             Need::Never("is an OpenCL capability Vulkan does not allow")
         }
-        "Int64ImageEXT" => Need::Never("needs VK_EXT_shader_image_atomic_int64, which texmap does not enable"),
+        "Int64ImageEXT" => {
+            Need::Never("needs VK_EXT_shader_image_atomic_int64, which texmap does not enable")
+        }
         "PhysicalStorageBufferAddresses" => {
             Need::Never("needs bufferDeviceAddress, which texmap does not enable")
         }
@@ -169,7 +175,9 @@ fn check_capabilities(info: &DeviceInfo, shader: &CompiledShader) -> Result<(), 
     let modes: [(u32, &str, fn(&FloatControls) -> [bool; 3]); 5] = [
         (4459, "DenormPreserve", |f| f.denorm_preserve),
         (4460, "DenormFlushToZero", |f| f.denorm_flush_to_zero),
-        (4461, "SignedZeroInfNanPreserve", |f| f.signed_zero_inf_nan_preserve),
+        (4461, "SignedZeroInfNanPreserve", |f| {
+            f.signed_zero_inf_nan_preserve
+        }),
         (
             spirv::EXECUTION_MODE_ROUNDING_MODE_RTE,
             "RoundingModeRTE",
@@ -214,15 +222,14 @@ pub(super) fn check_shader(info: &DeviceInfo, shader: &CompiledShader) -> Result
             ),
         });
     }
-    let limit = |what: &str, value: String, limit_name: &'static str, limit: String| {
-        GpuError::Limit {
+    let limit =
+        |what: &str, value: String, limit_name: &'static str, limit: String| GpuError::Limit {
             shader: name.clone(),
             what: what.into(),
             value,
             limit_name,
             limit,
-        }
-    };
+        };
     if refl.push_constant_size > info.max_push_constants_size {
         return Err(limit(
             "the push-constant block in bytes",
@@ -351,10 +358,7 @@ impl Kernel {
                 .create_pipeline_layout(&pl_info, None)
                 .vk("vkCreatePipelineLayout")?;
             let module = dev
-                .create_shader_module(
-                    &vk::ShaderModuleCreateInfo::default().code(&code),
-                    None,
-                )
+                .create_shader_module(&vk::ShaderModuleCreateInfo::default().code(&code), None)
                 .vk("vkCreateShaderModule")?;
             let stage = vk::PipelineShaderStageCreateInfo::default()
                 .stage(vk::ShaderStageFlags::COMPUTE)
@@ -451,7 +455,8 @@ impl Kernel {
             };
             match (b, buffer, &decl.kind) {
                 (_, Some((buf, offset, range)), ResourceKind::StorageBuffer { min_size, .. })
-                | (_, Some((buf, offset, range)), ResourceKind::UniformBuffer { size: min_size }) => {
+                | (_, Some((buf, offset, range)), ResourceKind::UniformBuffer { size: min_size }) =>
+                {
                     let uniform = matches!(decl.kind, ResourceKind::UniformBuffer { .. });
                     let (limit, limit_name, align, align_name) = if uniform {
                         (

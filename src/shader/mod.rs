@@ -359,7 +359,11 @@ mod tests {
         assert!(e.to_string().starts_with("shaders/common/a.glsl:3:"), "{e}");
         // A --shader-dir source is named where it is on disk, not where the embedded copy is.
         let dir = ShaderSet::Dir(PathBuf::from("/tmp/mine"));
-        let e = compile_error(&dir, "x.comp", "ERROR: 0:7: 'foo' : undeclared identifier\n");
+        let e = compile_error(
+            &dir,
+            "x.comp",
+            "ERROR: 0:7: 'foo' : undeclared identifier\n",
+        );
         assert!(e.to_string().starts_with("/tmp/mine/x.comp:7:"), "{e}");
     }
 }

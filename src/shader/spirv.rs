@@ -245,10 +245,17 @@ mod tests {
         let m = with_rounding_mode_rte(&module(), 32);
         assert_eq!(capabilities(&m), vec![1, 10, CAPABILITY_ROUNDING_MODE_RTE]);
         let modes = execution_modes(&m);
-        assert!(modes.contains(&(EXECUTION_MODE_ROUNDING_MODE_RTE, vec![32])), "{modes:?}");
+        assert!(
+            modes.contains(&(EXECUTION_MODE_ROUNDING_MODE_RTE, vec![32])),
+            "{modes:?}"
+        );
         assert_eq!(with_rounding_mode_rte(&m, 32), m, "idempotent");
         let mut old = module();
         old[1] = 0x0001_0300;
-        assert_eq!(with_rounding_mode_rte(&old, 32), old, "SPIR-V 1.3 is left alone");
+        assert_eq!(
+            with_rounding_mode_rte(&old, 32),
+            old,
+            "SPIR-V 1.3 is left alone"
+        );
     }
 }
