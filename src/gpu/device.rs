@@ -379,7 +379,7 @@ pub(crate) fn choose_device(
         .iter()
         .enumerate()
         .filter(|(i, _)| *i != best)
-        .map(|(i, (name, t))| {
+        .map(|(_, (name, t))| {
             if type_rank(*t) < type_rank(*best_type) {
                 format!(
                     "{name}: a {} ranks below the {} {best_name}",
@@ -387,7 +387,6 @@ pub(crate) fn choose_device(
                     type_name(*best_type)
                 )
             } else {
-                let _ = i;
                 format!(
                     "{name}: a {} like {best_name}, which was enumerated first",
                     type_name(*t)

@@ -225,7 +225,9 @@ impl GpuOptions {
 type KernelKey = (String, Vec<(String, String)>);
 
 /// An open device with its queue, allocator, submitter and pipeline cache. `Sync`: tests share
-/// one across threads; submissions are serialised.
+/// one across threads; submissions are serialised. Once a submission times out or the device
+/// reports `VK_ERROR_DEVICE_LOST`, the device is lost: every call returns [`GpuError::Lost`],
+/// and the `Gpu` and its objects leak on drop instead of freeing what the GPU may still use.
 pub struct Gpu {
     submitter: Mutex<command::Submitter>,
     kernels: Mutex<HashMap<KernelKey, Arc<Kernel>>>,
@@ -312,7 +314,7 @@ impl Gpu {
         }
         self.shared.check_alive()?;
         let compiled = crate::shader::compile(&self.shaders, name, &key.1)?;
-        let kernel = Arc::new(Kernel::new(&self.shared, compiled)?);
+        let kernel = Arc::new(self.note_loss(name, Kernel::new(&self.shared, compiled))?);
         self.kernels.lock().unwrap().insert(key, kernel.clone());
         Ok(kernel)
     }
@@ -320,7 +322,7 @@ impl Gpu {
     /// Creates a buffer as described.
     pub fn create_buffer(&self, desc: &BufferDesc) -> Result<Buffer, GpuError> {
         self.shared.check_alive()?;
-        Buffer::new(&self.shared, desc)
+        self.note_loss(&desc.name, Buffer::new(&self.shared, desc))
     }
 
     /// A GPU-only buffer with `usage` holding `data` (copied through a staging buffer).
@@ -413,7 +415,7 @@ impl Gpu {
     /// Creates an image as described and moves it to `GENERAL` layout.
     pub fn create_image(&self, desc: &ImageDesc) -> Result<Image, GpuError> {
         self.shared.check_alive()?;
-        let image = Image::new(&self.shared, desc)?;
+        let image = self.note_loss(&desc.name, Image::new(&self.shared, desc))?;
         let barrier = [vk::ImageMemoryBarrier::default()
             .old_layout(vk::ImageLayout::UNDEFINED)
             .new_layout(vk::ImageLayout::GENERAL)
@@ -545,7 +547,7 @@ impl Gpu {
             )));
         }
         self.shared.check_alive()?;
-        Sampler::new(&self.shared, info, name)
+        self.note_loss(name, Sampler::new(&self.shared, info, name))
     }
 
     /// Runs `kernel` over `groups` workgroups with `bindings` (set 0) and `push` constants, and
@@ -567,7 +569,7 @@ impl Gpu {
                 kernel.name()
             )));
         }
-        kernel.with_set(bindings, |set| {
+        let result = kernel.with_set(bindings, |set| {
             self.submit(kernel.name(), true, |dev, cmd| {
                 // SAFETY: pipeline, layout and set belong to this device and match each other
                 // (checked above); push size equals the declared range.
@@ -593,7 +595,27 @@ impl Gpu {
                     dev.cmd_dispatch(cmd, groups[0], groups[1], groups[2]);
                 }
             })
-        })
+        });
+        self.note_loss(kernel.name(), result)
+    }
+
+    /// Marks the device lost when `result` is a `VK_ERROR_DEVICE_LOST` from any call (the
+    /// submitter catches its own; this catches the rest), so later drops leak.
+    fn note_loss<T>(&self, what: &str, result: Result<T, GpuError>) -> Result<T, GpuError> {
+        match result {
+            Err(GpuError::Vk {
+                call,
+                result: vk::Result::ERROR_DEVICE_LOST,
+            }) => {
+                let cause = LostCause::DeviceLost {
+                    what: what.to_string(),
+                    call,
+                };
+                self.shared.mark_lost(cause.clone());
+                Err(GpuError::Lost { cause })
+            }
+            other => other,
+        }
     }
 
     /// [`dispatch`](Self::dispatch) with enough workgroups to cover `threads` invocations;

@@ -22,7 +22,7 @@ enum Need {
     /// These subgroup operations in the compute stage.
     Subgroup(vk::SubgroupFeatureFlags, &'static str),
     /// A float-controls property, for some float width.
-    FloatControl(fn(&FloatControls) -> [bool; 3], &'static str),
+    FloatControl(FloatProperty, &'static str),
     /// Not allowed in Vulkan, or needs something texmap never enables.
     Never(&'static str),
 }
@@ -111,6 +111,9 @@ fn capability_need(id: u32) -> Option<Need> {
     })
 }
 
+/// Reads one float-controls property for 16, 32 and 64-bit floats.
+type FloatProperty = fn(&FloatControls) -> [bool; 3];
+
 /// The feature-dependent part of [`check_shader`]: every capability the module declares, and
 /// every float-controls execution mode for its width, must be enabled on the device.
 fn check_capabilities(info: &DeviceInfo, shader: &CompiledShader) -> Result<(), GpuError> {
@@ -172,7 +175,7 @@ fn check_capabilities(info: &DeviceInfo, shader: &CompiledShader) -> Result<(), 
         }
     }
     // Float-controls execution modes name their width: that width must be supported.
-    let modes: [(u32, &str, fn(&FloatControls) -> [bool; 3]); 5] = [
+    let modes: [(u32, &str, FloatProperty); 5] = [
         (4459, "DenormPreserve", |f| f.denorm_preserve),
         (4460, "DenormFlushToZero", |f| f.denorm_flush_to_zero),
         (4461, "SignedZeroInfNanPreserve", |f| {

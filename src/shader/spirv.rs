@@ -165,7 +165,7 @@ pub fn with_rounding_mode_rte(words: &[u32], width: u32) -> Vec<u32> {
         .iter()
         .filter(|(op, ..)| *op == OP_CAPABILITY)
         .map(|(_, at, o)| at + 1 + o.len())
-        .last();
+        .next_back();
     // Execution modes follow the entry points (logical layout, section 2.4).
     let entries: Vec<u32> = insts
         .iter()
@@ -176,7 +176,7 @@ pub fn with_rounding_mode_rte(words: &[u32], width: u32) -> Vec<u32> {
         .iter()
         .filter(|(op, ..)| *op == OP_ENTRY_POINT)
         .map(|(_, at, o)| at + 1 + o.len())
-        .last();
+        .next_back();
     let (Some(last_cap), Some(after_entries)) = (last_cap, after_entries) else {
         return words.to_vec();
     };
