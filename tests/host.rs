@@ -287,6 +287,14 @@ fn a_shader_needing_a_disabled_feature_is_refused_with_the_capability_named() {
 fn only_shader_int64_is_required_and_other_features_are_optional() {
     assert_eq!(texmap::gpu::REQUIRED_FEATURES, &["shaderInt64"]);
     let gpu = common::gpu();
+    assert!(
+        gpu.info().rank_reason.contains("highest-ranked"),
+        "{}",
+        gpu.info().rank_reason
+    );
+    // The rounding mode is declared exactly where the device lets a shader declare it.
+    let fc = &gpu.info().float_controls;
+    assert_eq!(fc.rte_f32_declared, fc.rounding_mode_rte[1]);
     let atomics = gpu.info().feature("shaderBufferInt64Atomics").unwrap();
     assert!(!atomics.required, "nothing uses 64-bit buffer atomics yet");
     // The same double shader runs where fp64 is enabled (lavapipe has it).

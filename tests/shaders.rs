@@ -212,3 +212,31 @@ fn texmap_shaders_fails_on_a_shader_over_the_device_limits() {
     );
     std::fs::remove_dir_all(dir).ok();
 }
+
+#[test]
+fn texmap_shaders_fails_on_a_shader_needing_a_disabled_feature() {
+    // What a device without fp64 (Intel Arc, Apple, most mobile GPUs) would say.
+    let dir = copy_of_shaders("f64-cli");
+    std::fs::write(
+        dir.join("f64.comp"),
+        "#version 460\nlayout(local_size_x = 1) in;\n\
+         layout(set = 0, binding = 0) buffer Out { double v[]; } o;\n\
+         void main() { o.v[0] = double(gl_GlobalInvocationID.x) * 1.5lf; }\n",
+    )
+    .unwrap();
+    let (code, err) = shaders_cli(&dir);
+    assert_eq!(code, Some(0), "fp64 enabled: {err}");
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_texmap"))
+        .args(["shaders", "--validation", "--shader-dir"])
+        .arg(&dir)
+        .env("TEXMAP_DISABLE_FEATURES", "shaderFloat64")
+        .output()
+        .expect("texmap runs");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("f64.comp") && err.contains("Float64") && err.contains("shaderFloat64"),
+        "{err}"
+    );
+    std::fs::remove_dir_all(dir).ok();
+}

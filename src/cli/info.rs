@@ -20,14 +20,16 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
     let mut shaders = Vec::new();
     for name in set.compute_shaders()? {
         let compiled = shader::compile(&set, &name, &[])?;
-        shaders.push((name, compiled.reflection.clone()));
+        // Whether this device would run it (capabilities, limits); `texmap shaders` fails on it.
+        let refused = gpu.check_shader(&compiled).err().map(|e| e.to_string());
+        shaders.push((name, compiled.reflection.clone(), refused));
     }
     let info = gpu.info();
     if args.json {
         let v = serde_json::json!({
             "device": info,
             "validation": gpu.validation_enabled(),
-            "shaders": shaders.iter().map(|(n, r)| serde_json::json!({"name": n, "reflection": r})).collect::<Vec<_>>(),
+            "shaders": shaders.iter().map(|(n, r, refused)| serde_json::json!({"name": n, "reflection": r, "refused": refused})).collect::<Vec<_>>(),
         });
         println!("{}", serde_json::to_string_pretty(&v)?);
     } else {
@@ -126,8 +128,11 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
             }
         );
         println!();
-        for (name, r) in &shaders {
+        for (name, r, refused) in &shaders {
             super::shaders::print_reflection(name, r);
+            if let Some(why) = refused {
+                println!("    refused on this device: {why}");
+            }
         }
     }
     ctx.check_validation(&gpu)?;
