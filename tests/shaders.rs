@@ -240,3 +240,54 @@ fn texmap_shaders_fails_on_a_shader_needing_a_disabled_feature() {
     );
     std::fs::remove_dir_all(dir).ok();
 }
+
+/// `texmap shaders --emit DIR --lang L [--cases P]`: every variant the host compiled, as
+/// SPIR-V and the language, each listed in `variants.txt` with its file or naga's reason.
+#[test]
+fn texmap_shaders_emits_every_compiled_variant() {
+    let run = |args: &[&str]| {
+        std::process::Command::new(env!("CARGO_BIN_EXE_texmap"))
+            .arg("shaders")
+            .args(args)
+            .env_remove("TEXMAP_SHADER_DIR")
+            .output()
+            .expect("texmap runs")
+    };
+    let o = run(&["--lang", "wgsl"]);
+    assert_eq!(o.status.code(), Some(2), "--lang needs --emit");
+    for lang in ["wgsl", "msl", "hlsl"] {
+        let dir = temp_dir(&format!("emit-{lang}"));
+        let o = run(&[
+            "--emit",
+            dir.to_str().unwrap(),
+            "--lang",
+            lang,
+            "--cases",
+            "procedural/checkerboard/1x1",
+        ]);
+        let out = String::from_utf8_lossy(&o.stdout).into_owned();
+        assert!(o.status.success(), "{out}{}", String::from_utf8_lossy(&o.stderr));
+        let index = std::fs::read_to_string(dir.join("variants.txt")).unwrap();
+        let spvs: Vec<_> = std::fs::read_dir(&dir)
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .filter(|p| p.extension().is_some_and(|e| e == "spv"))
+            .collect();
+        assert_eq!(index.lines().count(), spvs.len(), "one index line per variant:\n{index}");
+        assert!(index.contains("procedural\t"), "the case's variant is there:\n{index}");
+        for spv in &spvs {
+            let words = std::fs::read(spv).unwrap();
+            assert_eq!(&words[..4], &0x0723_0203u32.to_le_bytes(), "{} is SPIR-V", spv.display());
+        }
+        for line in index.lines() {
+            let last = line.rsplit('\t').next().unwrap();
+            if let Some(why) = last.strip_prefix("not translated: ") {
+                assert!(!why.is_empty(), "a reason: {line}");
+                assert!(out.contains(why), "listed on stdout too: {line}");
+            } else {
+                let text = std::fs::read_to_string(dir.join(last)).unwrap();
+                assert!(text.contains("main"), "{last} holds a translation of main:\n{text}");
+            }
+        }
+    }
+}

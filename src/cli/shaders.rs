@@ -8,7 +8,19 @@ use crate::shader::{self, Reflection};
 
 /// Arguments of `texmap shaders`.
 #[derive(Debug, clap::Args)]
-pub struct Args {}
+pub struct Args {
+    /// Write every compiled variant (name, defines) here as SPIR-V, plus `--lang`, with an
+    /// index `variants.txt`.
+    #[arg(long, value_name = "DIR")]
+    pub emit: Option<std::path::PathBuf>,
+    /// The language written beside the SPIR-V, translated by naga.
+    #[arg(long, value_enum, default_value = "spv", requires = "emit")]
+    pub lang: crate::shader::emit::Lang,
+    /// Also run the conformance cases matching PATTERN first, so the variants they compile (the
+    /// defines each op specialises with) are emitted too.
+    #[arg(long, value_name = "PATTERN", requires = "emit")]
+    pub cases: Option<String>,
+}
 
 /// Prints one shader's reflected interface.
 pub fn print_reflection(name: &str, r: &Reflection) {
@@ -35,7 +47,7 @@ pub fn print_reflection(name: &str, r: &Reflection) {
 /// Runs `texmap shaders`: exit 1 when the source set has no shaders or lacks one texmap runs,
 /// when a shader does not compile, or when one exceeds the device's limits or needs a feature
 /// the device does not enable.
-pub fn run(_args: &Args, ctx: &CliCtx) -> Result<Outcome> {
+pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
     let set = ctx.shader_set();
     let names = set.compute_shaders()?;
     if names.is_empty() {
@@ -73,6 +85,36 @@ pub fn run(_args: &Args, ctx: &CliCtx) -> Result<Outcome> {
                 eprintln!("{e}");
                 failed += 1;
             }
+        }
+    }
+    if let (Some(dir), true) = (&args.emit, failed == 0) {
+        if let Some(pattern) = &args.cases {
+            let gpu = gpu
+                .as_ref()
+                .ok_or_else(|| anyhow::anyhow!("--cases needs a device to run the cases on"))?;
+            let list = crate::cases::matching(pattern);
+            if list.is_empty() {
+                return Err(super::usage(anyhow::anyhow!("no case matches {pattern:?}")));
+            }
+            for case in &list {
+                // Only the compiled variants matter here; the verdicts are conformance's job.
+                let _ = crate::cases::run_case(gpu, case, &std::env::temp_dir().join("texmap-emit"));
+            }
+        }
+        let variants = shader::compiled_variants();
+        let written = shader::emit::emit(&variants, dir, args.lang)
+            .map_err(|e| anyhow::anyhow!("cannot write into {}: {e}", dir.display()))?;
+        let untranslated: Vec<_> = written.iter().filter(|w| w.translation.is_err()).collect();
+        println!(
+            "{} variants written to {} ({} not translated to {:?}; index: variants.txt)",
+            written.len(),
+            dir.display(),
+            untranslated.len(),
+            args.lang
+        );
+        for w in untranslated {
+            let why = w.translation.as_ref().err().unwrap();
+            println!("    not translated: {} [{}]: {why}", w.name, w.defines);
         }
     }
     if let Some(gpu) = &gpu {

@@ -60,8 +60,20 @@ fn stem(shader: &CompiledShader) -> String {
     format!("{}-{:08x}", shader.name, h as u32)
 }
 
-/// Translates one variant's SPIR-V to `lang` through naga (`Ok(None)` for [`Lang::Spv`]).
+/// Translates one variant's SPIR-V to `lang` through naga (`Ok(None)` for [`Lang::Spv`]). A
+/// panic inside a naga back end is reported as the variant's reason, not a crash.
 pub fn translate(shader: &CompiledShader, lang: Lang) -> Result<Option<String>, String> {
+    std::panic::catch_unwind(|| translate_inner(shader, lang)).unwrap_or_else(|p| {
+        let msg = p
+            .downcast_ref::<&str>()
+            .map(|s| s.to_string())
+            .or_else(|| p.downcast_ref::<String>().cloned())
+            .unwrap_or_else(|| "unknown".into());
+        Err(format!("naga's back end panicked: {msg}"))
+    })
+}
+
+fn translate_inner(shader: &CompiledShader, lang: Lang) -> Result<Option<String>, String> {
     if lang == Lang::Spv {
         return Ok(None);
     }
@@ -93,7 +105,18 @@ pub fn translate(shader: &CompiledShader, lang: Lang) -> Result<Option<String>, 
         .map_err(|e| e.to_string())?,
         Lang::Hlsl => {
             let mut s = String::new();
-            let options = naga::back::hlsl::Options::default();
+            // Push constants become a root-constant cbuffer; register b0 of a space of its own
+            // keeps it apart from the descriptor bindings (space 0, faked from set/binding).
+            let options = naga::back::hlsl::Options {
+                immediates_target: Some(naga::back::hlsl::BindTarget {
+                    space: 1,
+                    register: 0,
+                    binding_array_size: None,
+                    dynamic_storage_buffer_offsets_index: None,
+                    restrict_indexing: false,
+                }),
+                ..Default::default()
+            };
             let pipeline = naga::back::hlsl::PipelineOptions::default();
             naga::back::hlsl::Writer::new(&mut s, &options, &pipeline)
                 .write(&module, &info, None)
