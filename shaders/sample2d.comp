@@ -70,9 +70,9 @@ uvec4 fetch_unorm8(ivec3 i) {
 vec4 fetch_texel(ivec3 i) {
     if (uint(TEX_FORMAT) == FORMAT_RGBA8_SRGB) {
         uvec4 t = fetch_unorm8(i);
-        // Alpha is linear: t / 255 rounded once (f64 quotient, then f32).
+        // Alpha is linear: t / 255 correctly rounded (integers, no division in f32).
         return vec4(srgb_table[t.r], srgb_table[t.g], srgb_table[t.b],
-                    float(double(t.a) * (1.0lf / 255.0lf)));
+                    unorm8_quotient(uvec4(t.a), 0u).x);
     }
     // R32F reads (r, 0, 0, 1) as Vulkan converts it.
     return texel_at(i);

@@ -1,7 +1,8 @@
 // The GLSL sampler for 2D textures and volumes: texel-space position, wrap, weights and the
 // filter sum, reading texels through functions the including shader provides. The arithmetic
-// is the one documented in src/params/sampler.rs (positions and weights in f64, so the integer
-// path is bit exact; filtering in f32 otherwise).
+// is the one documented in src/params/sampler.rs: f32 and integers only (no fp64), positions and
+// weights in correctly rounded f32 steps marked `precise` that the CPU reference mirrors, so
+// the integer path is bit exact; filtering in f32 otherwise.
 //
 // Included twice: first with SAMPLER_TYPES_ONLY defined (the SamplerDesc struct and constants,
 // for the push-constant block), then without, after the push-constant block (the functions).
@@ -41,6 +42,24 @@ struct SamplerDesc {
 #define FORMAT_R32F 2u
 #define FORMAT_RGBA32F 3u
 #define FORMAT_R8 4u
+
+// acc / (255 * 2^shift) correctly rounded to f32, per channel (acc <= 255 * 2^24, shift <= 24),
+// from integers alone: acc is normalised to A = acc << sh in [2^31, 2^32); below 255 * 2^24,
+// A / 255 lies in [2^23, 2^24), where f32 has integer steps, so its rounding is
+// M = (A + 127) / 255 (an integer division by a constant; never a tie: 2A is even, 255 times
+// an odd number is not); from 255 * 2^24 up (A even there) the steps are 2, and A / 2 takes its
+// place. M converts exactly, and the power-of-two scale is exact. For the unorm8 integer path
+// and the sRGB alpha (t / 255).
+vec4 unorm8_quotient(uvec4 acc, uint shift) {
+    // 31 - the top bit's index (31 for acc = 0, which gives 0), through the signed findMSB.
+    uvec4 sh = uvec4(30 - findMSB(ivec4(acc >> 1u)));
+    uvec4 a = acc << sh;
+    uvec4 hb = uvec4(greaterThanEqual(a, uvec4(4278190080u)));
+    uvec4 m = ((a >> hb) + 127u) / 255u;
+    ivec4 e = 127 + ivec4(hb) - ivec4(sh) - int(shift);
+    precise vec4 v = vec4(m) * uintBitsToFloat(uvec4(e) << 23);
+    return v;
+}
 #endif
 
 #if !defined(SAMPLER_TYPES_ONLY) && !defined(SAMPLER_GLSL_FUNCTIONS)
@@ -76,117 +95,169 @@ struct SamplerDesc {
 // Integer accumulation: unorm8 texels with nearest or fixed-point weights.
 #define INTEGER_PATH (IS_UNORM8 && (uint(FILTER) == FILTER_NEAREST || uint(SUBTEXEL_BITS) > 0u))
 
-// Texel-space positions are clamped to +-2^40 so that wrapping in f64 stays exact.
-const double POSITION_LIMIT = 1099511627776.0lf;
+// No fp64 anywhere: positions, wrapping and weights are f32 and integer arithmetic whose every
+// rounded step is a correctly rounded f32 add, sub or mul (Vulkan: round to nearest even),
+// marked `precise` so that none is contracted into a fused multiply-add, and mirrored step by
+// step in src/reference/sampler.rs. No division and no transcendental function (not correctly
+// rounded in Vulkan) takes part.
+
+// The grid tiles and blocks compare unwrapped first taps as ints: the host uses them only where
+// every texel-space position is below TILE_POSITION_LIMIT (src/params/sampler.rs, 2^22) in
+// magnitude; period counts are clamped so that converting them to int stays defined.
+const float TILE_PERIODS = 4194304.0;
 // Above any first tap: no finite sample yet (grid blocks and tiles).
-const double BLOCK_NONE = 4.0lf * POSITION_LIMIT;
+const int FIRST_NONE = 0x7fffffff;
 
 // The taps of one axis: wrapped indices (-1: the border), float and fixed-point weights.
 struct Taps {
     ivec4 idx;
     vec4 w;
     ivec4 k;
-    // The first tap's index before wrapping (the grid blocks' footprint).
-    double first;
+    // The first tap's index before wrapping, K * n + j (grid blocks and tiles only).
+    int first;
+    // The same index with the period count K reduced to what the wrap mode reads of it
+    // (period_offset): the input of wrap_taps.
+    int base;
 };
 
-// The wrapped indices of `count` consecutive taps first..first+count-1 (first integral,
-// |first| <= 2^40 + 2) on n texels; -1 is the border. Repeat and mirrored repeat reduce the first
-// tap in f64 (floor(i / n) is exact for |i| <= 2^40; the fix-ups cover a division off by an ulp)
-// and step the rest in integers, so each axis divides once.
-ivec4 wrap_taps(double first, int count, uint n, uint mode) {
-    precise double dn = double(n);
+// i mod period for i in [-2 period, 5 period), without a division (an integer division is a
+// scalar loop on lavapipe).
+int reduce_period(int i, int period) {
+    i += i < 0 ? period : 0;
+    i += i < 0 ? period : 0;
+    [[unroll]] for (int k = 0; k < 4; ++k) {
+        i -= i >= period ? period : 0;
+    }
+    return i;
+}
+
+// What wrap mode `mode` reads of the period count K (an integral float), as a whole number of
+// periods: repeat nothing; mirrored repeat its parity (exact in f32 at any magnitude: above 2^24
+// every float is even); the clamps K clamped to +-16: every tap (indices K n - 2 .. K n + n + 7)
+// of a position 16 or more periods out clamps, or reads the border, as there.
+int period_offset(float K, uint mode) {
+    if (mode == WRAP_REPEAT) {
+        return 0;
+    }
+    if (mode == WRAP_MIRRORED_REPEAT) {
+        precise float half_k = floor(K * 0.5);
+        precise float parity = K - 2.0 * half_k;
+        return int(parity);
+    }
+    return int(clamp(K, -16.0, 16.0));
+}
+
+// The wrapped indices of `count` consecutive taps base..base+count-1 on n texels; -1 is the
+// border. `base` is a first tap with its period count reduced (Taps.base: in [-2, 2n] for
+// the periodic modes, so one reduce_period serves; the taps after it step in integers).
+ivec4 wrap_taps(int base, int count, uint n, uint mode) {
     int ni = int(n);
     ivec4 r = ivec4(-1);
     if (mode == WRAP_REPEAT || mode == WRAP_MIRRORED_REPEAT) {
         bool mirrored = mode == WRAP_MIRRORED_REPEAT;
-        precise double period = mirrored ? 2.0lf * dn : dn;
-        precise double t = first - period * floor(first / period);
-        if (t >= period) t -= period;
-        if (t < 0.0lf) t += period;
-        int pi = int(period);
-        int ti = clamp(int(t), 0, pi - 1);
+        int period = mirrored ? 2 * ni : ni;
+        int ti = reduce_period(base, period);
         for (int k = 0; k < 4; ++k) {
             if (k < count) {
                 // Mirrored: (n - 1) - mirror(t - n), i.e. t below n, 2n - 1 - t above.
                 r[k] = mirrored && ti >= ni ? 2 * ni - 1 - ti : ti;
-                ti = ti + 1 == pi ? 0 : ti + 1;
+                ti = ti + 1 == period ? 0 : ti + 1;
             }
         }
         return r;
     }
     for (int k = 0; k < 4; ++k) {
         if (k < count) {
-            precise double i = first + double(k);
+            int i = base + k;
             if (mode == WRAP_CLAMP_TO_EDGE) {
-                r[k] = int(clamp(i, 0.0lf, dn - 1.0lf));
+                r[k] = clamp(i, 0, ni - 1);
             } else if (mode == WRAP_CLAMP_TO_BORDER) {
-                r[k] = (i < 0.0lf || i >= dn) ? -1 : int(i);
+                r[k] = (i < 0 || i >= ni) ? -1 : i;
             } else {
                 // Mirror clamp to edge: clamp(mirror(i), 0, n - 1).
-                precise double m = i >= 0.0lf ? i : -(1.0lf + i);
-                r[k] = int(clamp(m, 0.0lf, dn - 1.0lf));
+                int m = i >= 0 ? i : -(1 + i);
+                r[k] = clamp(m, 0, ni - 1);
             }
         }
     }
     return r;
 }
 
-// Rounds weight w to `bits` fraction bits, half up, as an integer numerator.
-int fixed_weight(double w, uint bits) {
-    precise double scaled = w * double(1u << bits) + 0.5lf;
+// 2^e, exactly (e in [-126, 127]): multiplying by it is exact, where a division by a power of
+// two is only 2.5 ulps in Vulkan.
+float exp2_exact(int e) {
+    return uintBitsToFloat(uint(127 + e) << 23);
+}
+
+// Rounds weight w to `bits` fraction bits, half up, as an integer numerator. w * 2^bits is
+// exact, and adding 0.5 never rounds across an integer, so this is floor(w 2^bits + 1/2).
+int fixed_weight(float w, uint bits) {
+    precise float scaled = w * exp2_exact(int(bits)) + 0.5;
     return int(floor(scaled));
 }
 
-// The taps of one axis at normalised coordinate s (finite). Positions and weights in f64.
+// The taps of one axis at normalised coordinate s (finite), in f32 and integers (the
+// arithmetic of src/params/sampler.rs): s splits exactly into its integer part and fraction f;
+// the position is K * n + r with K = floor(s) (-floor(s) flipped) and r = f * n (n - f * n
+// flipped) rounded once in f32, so r keeps its precision at any |s|.
 Taps axis_taps(float s, uint n, uint wrap, bool flip) {
     Taps t;
     t.w = vec4(0.0);
     t.k = ivec4(0);
-    precise double dn = double(n);
-    precise double ds = double(s);
-    precise double x = flip ? dn - ds * dn : ds * dn;
-    x = clamp(x, -POSITION_LIMIT, POSITION_LIMIT);
+    float nf = float(n);
+    float fs = floor(s);
+    precise float f = s - fs;
+    precise float r0 = f * nf;
+    precise float r = flip ? nf - r0 : r0;
+    float K = flip ? -fs : fs;
+    int offset = period_offset(K, wrap) * int(n);
+    int whole = int(clamp(K, -TILE_PERIODS, TILE_PERIODS)) * int(n);
     uint bits = uint(SUBTEXEL_BITS);
     int one = 1 << bits;
     if (uint(FILTER) == FILTER_NEAREST) {
-        t.first = floor(x);
-        t.idx = wrap_taps(t.first, 1, n, wrap);
+        int j = int(floor(r));
+        t.first = whole + j;
+        t.base = offset + j;
+        t.idx = wrap_taps(t.base, 1, n, wrap);
         t.w.x = 1.0;
         t.k.x = 1;
         return t;
     }
-    precise double p = uint(CONVENTION) == 1u ? x : x - 0.5lf;
-    double i0 = floor(p);
-    precise double a = p - i0;
+    precise float p = uint(CONVENTION) == 1u ? r : r - 0.5;
+    float i0 = floor(p);
+    precise float a = p - i0;
+    int j = int(i0);
     if (uint(FILTER) == FILTER_BICUBIC) {
-        precise double w0 = ((-0.5lf * a + 1.0lf) * a - 0.5lf) * a;
-        precise double w2 = ((-1.5lf * a + 2.0lf) * a + 0.5lf) * a;
-        precise double w3 = (0.5lf * a - 0.5lf) * a * a;
-        precise double w1 = 1.0lf - w0 - w2 - w3;
-        t.first = i0 - 1.0lf;
-        t.idx = wrap_taps(t.first, 4, n, wrap);
+        precise float w0 = ((-0.5 * a + 1.0) * a - 0.5) * a;
+        precise float w2 = ((-1.5 * a + 2.0) * a + 0.5) * a;
+        precise float w3 = (0.5 * a - 0.5) * a * a;
+        precise float w1 = 1.0 - w0 - w2 - w3;
+        t.first = whole + j - 1;
+        t.base = offset + j - 1;
+        t.idx = wrap_taps(t.base, 4, n, wrap);
         if (bits > 0u) {
             int k0 = fixed_weight(w0, bits);
             int k2 = fixed_weight(w2, bits);
             int k3 = fixed_weight(w3, bits);
             t.k = ivec4(k0, one - k0 - k2 - k3, k2, k3);
-            t.w = vec4(t.k) / float(one);
+            // Exact: integers times a power of two.
+            t.w = vec4(t.k) * exp2_exact(-int(bits));
         } else {
-            t.w = vec4(float(w0), float(w1), float(w2), float(w3));
+            t.w = vec4(w0, w1, w2, w3);
         }
         return t;
     }
-    precise double w1 = uint(FILTER) == FILTER_HERMITE ? a * a * (3.0lf - 2.0lf * a) : a;
-    t.first = i0;
-    t.idx = wrap_taps(i0, 2, n, wrap);
+    precise float w1 = uint(FILTER) == FILTER_HERMITE ? a * a * (3.0 - 2.0 * a) : a;
+    precise float w0 = 1.0 - w1;
+    t.first = whole + j;
+    t.base = offset + j;
+    t.idx = wrap_taps(t.base, 2, n, wrap);
     if (bits > 0u) {
         int k1 = fixed_weight(w1, bits);
         t.k.xy = ivec2(one - k1, k1);
-        // Exact: integers over a power of two.
-        t.w.xy = vec2(t.k.xy) / float(one);
+        t.w.xy = vec2(t.k.xy) * exp2_exact(-int(bits));
     } else {
-        t.w.xy = vec2(float(1.0lf - w1), float(w1));
+        t.w.xy = vec2(w0, w1);
     }
     return t;
 }
@@ -254,16 +325,18 @@ uvec4 tap_unorm8(int x, int y, int z, uvec4 border) {
         ACC += TZ.w[kz] * plane;                                                     \
     }
 
-// The sampled value of an integer sum: (acc / 255) * 2^-(bits * dims). acc / 255 lies at least
-// 2^-32 (relative) from any f32 rounding boundary (its denominator is 255, acc < 2^32); the
-// product with the rounded reciprocal of 255 is within 2^-52, and the power-of-two scale is
-// exact, so the f32 result is the exactly rounded value.
+// The sampled value of an integer sum: acc / (255 * 2^(bits * dims)), correctly rounded
+// (unorm8_quotient). 2D sums are signed (bicubic's negative lobes, |acc| < 2^31): the
+// magnitude is rounded, the sign restored exactly.
 vec4 integer_value(uvec4 acc) {
     uint bits = uint(SUBTEXEL_BITS) * uint(FILTER != FILTER_NEAREST);
-    double scale = 1.0lf / double(1u << (bits * uint(DIMS == 3 ? 3 : 2)));
-    dvec4 num = DIMS == 3 ? dvec4(acc) : dvec4(ivec4(acc));
-    precise dvec4 q = num * (1.0lf / 255.0lf);
-    return vec4(q * scale);
+    uint shift = bits * uint(DIMS == 3 ? 3 : 2);
+    if (DIMS == 3) {
+        return unorm8_quotient(acc, shift);
+    }
+    ivec4 sacc = ivec4(acc);
+    vec4 m = unorm8_quotient(uvec4(abs(sacc)), shift);
+    return mix(m, -m, lessThan(sacc, ivec4(0)));
 }
 
 // The z taps of a 2D texture: one tap, index 0, weight 1.
@@ -272,7 +345,8 @@ Taps flat_taps() {
     t.idx = ivec4(0, -1, -1, -1);
     t.w = vec4(1.0, 0.0, 0.0, 0.0);
     t.k = ivec4(1, 0, 0, 0);
-    t.first = 0.0lf;
+    t.first = 0;
+    t.base = 0;
     return t;
 }
 
@@ -330,9 +404,9 @@ struct Footprint {
 #define PICK(o, k, a, b, c) ((k) == 0 ? ((o) == 0 ? (a) : (b)) : ((o) == 0 ? (b) : (c)))
 
 // One sample of the block: its taps and the footprint's lowest first taps m.
-vec4 block_sample(Taps tx, Taps ty, dvec2 m, Footprint f) {
-    int ox = clamp(int(tx.first - m.x), 0, 1);
-    int oy = clamp(int(ty.first - m.y), 0, 1);
+vec4 block_sample(Taps tx, Taps ty, ivec2 m, Footprint f) {
+    int ox = clamp(tx.first - m.x, 0, 1);
+    int oy = clamp(ty.first - m.y, 0, 1);
     Taps tz = flat_taps();
     // Selects on values (an index computed at run time would put the arrays in memory);
     // t[kz][ky][kx] as the filter sums read it, kz = 0.
@@ -356,12 +430,15 @@ vec4 block_sample(Taps tx, Taps ty, dvec2 m, Footprint f) {
     return acc;
 }
 
-// The block's footprint: the lowest first taps m (over finite samples) and the texels.
-Footprint block_footprint(inout dvec2 m) {
+// The block's footprint: the lowest first taps m (over finite samples; mb, the same taps with
+// their period counts reduced) and the texels.
+Footprint block_footprint(inout ivec2 m, ivec2 mb) {
     uvec3 n = TEX_SIZE;
-    m = m.x == BLOCK_NONE ? dvec2(0.0lf) : m;
-    ivec4 ix = wrap_taps(m.x, 3, n.x, uint(WRAP_U));
-    ivec4 iy = wrap_taps(m.y, 3, n.y, uint(WRAP_V));
+    bool none = m.x == FIRST_NONE;
+    m = none ? ivec2(0) : m;
+    mb = none ? ivec2(0) : mb;
+    ivec4 ix = wrap_taps(mb.x, 3, n.x, uint(WRAP_U));
+    ivec4 iy = wrap_taps(mb.y, 3, n.y, uint(WRAP_V));
     vec4 border = INTEGER_PATH ? vec4(border_unorm8()) : border_texel();
     Footprint f;
     [[unroll]] for (int y = 0; y < 3; ++y) {
@@ -381,16 +458,19 @@ void sample_block(vec3 c[BLOCK_N], out vec4 v[BLOCK_N]) {
     Taps tx[BLOCK_N];
     Taps ty[BLOCK_N];
     bool bad[BLOCK_N];
-    dvec2 m = dvec2(BLOCK_NONE);
+    ivec2 m = ivec2(FIRST_NONE);
+    ivec2 mb = ivec2(0);
     [[unroll]] for (int s = 0; s < BLOCK_N; ++s) {
         bad[s] = non_finite(c[s]);
         vec3 cs = bad[s] ? vec3(0.0) : c[s];
         tx[s] = axis_taps(cs.x, n.x, uint(WRAP_U), false);
         ty[s] = axis_taps(cs.y, n.y, uint(WRAP_V), uint(ORIGIN) == 1u);
-        dvec2 first = dvec2(tx[s].first, ty[s].first);
-        m = bad[s] ? m : min(m, first);
+        // The lowest first taps, and their reduced form for wrapping the footprint.
+        bvec2 lower = bvec2(!bad[s] && tx[s].first < m.x, !bad[s] && ty[s].first < m.y);
+        m = mix(m, ivec2(tx[s].first, ty[s].first), lower);
+        mb = mix(mb, ivec2(tx[s].base, ty[s].base), lower);
     }
-    Footprint f = block_footprint(m);
+    Footprint f = block_footprint(m, mb);
     [[unroll]] for (int s = 0; s < BLOCK_N; ++s) {
         vec4 r = block_sample(tx[s], ty[s], m, f);
         v[s] = bad[s] ? vec4(0.0) : r;
@@ -411,10 +491,15 @@ void sample_block(vec3 c[BLOCK_N], out vec4 v[BLOCK_N]) {
 #define TILE_N (TILE_X * TILE_Y)
 #define FOOT_MAX 8
 
-// Wrapped indices of the footprint taps first..first+count-1 (count <= 8).
-void wrap_run(double first, int count, uint n, uint mode, out int r[FOOT_MAX]) {
-    ivec4 a = wrap_taps(first, min(count, 4), n, mode);
-    ivec4 b = wrap_taps(first + 4.0lf, max(count - 4, 0), n, mode);
+// Wrapped indices of the footprint taps base..base+count-1 (count <= 8; base reduced as
+// Taps.base). The periodic modes start the second four from base reduced, plus 4: within
+// reduce_period's range.
+void wrap_run(int base, int count, uint n, uint mode, out int r[FOOT_MAX]) {
+    ivec4 a = wrap_taps(base, min(count, 4), n, mode);
+    int period = mode == WRAP_MIRRORED_REPEAT ? 2 * int(n) : int(n);
+    bool periodic = mode == WRAP_REPEAT || mode == WRAP_MIRRORED_REPEAT;
+    int next = periodic ? reduce_period(base, period) + 4 : base + 4;
+    ivec4 b = wrap_taps(next, max(count - 4, 0), n, mode);
     [[unroll]] for (int k = 0; k < 4; ++k) {
         r[k] = a[k];
         r[k + 4] = b[k];
@@ -437,37 +522,47 @@ void sample_tile(float u[TILE_X], float v[TILE_Y], float w, out vec4 res[TILE_N]
     bool bad_x[TILE_X];
     bool bad_y[TILE_Y];
     bool bad_z = false;
-    double mx = BLOCK_NONE;
-    double my = BLOCK_NONE;
+    // The lowest first taps over finite samples, and their reduced form (bx, by) for wrapping
+    // the footprint.
+    int mx = FIRST_NONE;
+    int my = FIRST_NONE;
+    int bx = 0;
+    int by = 0;
     [[unroll]] for (int c = 0; c < TILE_X; ++c) {
         bad_x[c] = false;
         tx[c] = tile_axis(u[c], n.x, uint(WRAP_U), false, bad_x[c]);
-        mx = bad_x[c] ? mx : min(mx, tx[c].first);
+        bool lower = !bad_x[c] && tx[c].first < mx;
+        mx = lower ? tx[c].first : mx;
+        bx = lower ? tx[c].base : bx;
     }
     [[unroll]] for (int r = 0; r < TILE_Y; ++r) {
         bad_y[r] = false;
         ty[r] = tile_axis(v[r], n.y, uint(WRAP_V), uint(ORIGIN) == 1u, bad_y[r]);
-        my = bad_y[r] ? my : min(my, ty[r].first);
+        bool lower = !bad_y[r] && ty[r].first < my;
+        my = lower ? ty[r].first : my;
+        by = lower ? ty[r].base : by;
     }
     Taps tz = flat_taps();
     if (DIMS == 3) {
         tz = tile_axis(w, n.z, uint(WRAP_W), false, bad_z);
     }
     // An axis with no finite value: all its samples are non-finite; any footprint serves.
-    mx = mx == BLOCK_NONE ? 0.0lf : mx;
-    my = my == BLOCK_NONE ? 0.0lf : my;
+    bx = mx == FIRST_NONE ? 0 : bx;
+    by = my == FIRST_NONE ? 0 : by;
+    mx = mx == FIRST_NONE ? 0 : mx;
+    my = my == FIRST_NONE ? 0 : my;
     int ox[TILE_X];
     int oy[TILE_Y];
     [[unroll]] for (int c = 0; c < TILE_X; ++c) {
-        ox[c] = clamp(int(tx[c].first - mx), 0, OFFS_X - 1);
+        ox[c] = clamp(tx[c].first - mx, 0, OFFS_X - 1);
     }
     [[unroll]] for (int r = 0; r < TILE_Y; ++r) {
-        oy[r] = clamp(int(ty[r].first - my), 0, OFFS_Y - 1);
+        oy[r] = clamp(ty[r].first - my, 0, OFFS_Y - 1);
     }
     int ix[FOOT_MAX];
     int iy[FOOT_MAX];
-    wrap_run(mx, FOOT_X, n.x, uint(WRAP_U), ix);
-    wrap_run(my, FOOT_Y, n.y, uint(WRAP_V), iy);
+    wrap_run(bx, FOOT_X, n.x, uint(WRAP_U), ix);
+    wrap_run(by, FOOT_Y, n.y, uint(WRAP_V), iy);
     ivec4 iz = tz.idx;
     vec4 border = INTEGER_PATH ? vec4(border_unorm8()) : border_texel();
     // Per footprint slice and row, each tile column's x sum (SUM_F32 / SUM_INTEGER's `row`),

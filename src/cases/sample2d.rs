@@ -20,7 +20,7 @@ use crate::gpu::Gpu;
 use crate::params::sample2d::GridTransform;
 use crate::params::sampler::{Convention, Filter, Origin, SamplerParams, Wrap};
 use crate::reference::sample2d::{grid_points, sample_with_bounds};
-use crate::reference::sampler::{f32_filter_error, Precision, F32_U};
+use crate::reference::sampler::{f32_filter_error, f32_sum_error, Precision, F32_U};
 use crate::texture::{Format, Rng, Texture2D};
 
 /// The sizes of issue 3's matrix.
@@ -188,7 +188,6 @@ fn matrix_case(
     let (mut glsl_rows, mut driver_rows) = (SampleRows::default(), SampleRows::default());
     let mut skips = DriverSkips::default();
     let mut integer = false;
-    let mut max_abs: f64 = 0.0;
     for (k, &size) in SIZES.iter().enumerate() {
         let seed = 0x5A17 + k as u64 * 101 + format as u64;
         let tex = Texture2D::random(size.0, size.1, format, seed)?;
@@ -198,16 +197,15 @@ fn matrix_case(
         let (values, _) = op::sample(gpu, &gt, params, &Coords::Points(&pts), backend)?;
         let reference = crate::reference::sampler::Reference::new(&tex, 2, params)?;
         integer = reference.is_integer_path();
-        max_abs = max_abs.max(reference.max_abs());
         let prec = Precision::f32_sampler(params, 2);
         for (p, v) in pts.iter().zip(&values) {
-            glsl_rows.push(*v, &reference.sample([p[0], p[1], 0.0], &prec));
+            glsl_rows.push(*v, &reference.checked_sample([p[0], p[1], 0.0], &prec)?);
         }
         if run_driver {
             let (dv, _) = op::sample(gpu, &gt, params, &Coords::Points(&pts), Backend::Driver)?;
             for (p, v) in pts.iter().zip(&dv) {
                 if skips.admit(p, &[size.0, size.1], fixed) {
-                    driver_rows.push(*v, &reference.sample([p[0], p[1], 0.0], &dprec));
+                    driver_rows.push(*v, &reference.checked_sample([p[0], p[1], 0.0], &dprec)?);
                 }
             }
         }
@@ -225,7 +223,7 @@ fn matrix_case(
          either neighbour on the grid), f32 filtering"
             .into(),
     )?;
-    glsl_rows.check_values(&mut r, glsl, range, integer, filter, 2, max_abs)?;
+    glsl_rows.check_values(&mut r, glsl, range, integer, filter, 2)?;
     if want_driver {
         match &driver_why {
             Some(why) => r.note(why.clone()),
@@ -403,15 +401,25 @@ fn view_case(gpu: &Gpu, params: &SamplerParams, view: GridTransform) -> Result<C
         },
     )?;
     let filter = params.filter()?;
+    let err = |sign: f64| {
+        to_field(
+            samples
+                .iter()
+                .map(|s| s.value.map(|c| c + sign * s.sum_error(filter, 2)))
+                .collect(),
+        )
+    };
     r.check(
         "GLSL view = CPU value",
         gpu_field,
         ref_field,
-        &Tolerance::Abs {
-            eps: f32_filter_error(filter, 2),
+        &Tolerance::Bounds {
+            lo: err(-1.0),
+            hi: err(1.0),
             why: format!(
-                "both sample the same f32 grid coordinates; f32 filtering of texels <= 1: {:.1} ulps",
-                f32_filter_error(filter, 2) / F32_U
+                "both sample the same f32 grid coordinates with the same f32 positions and \
+                 weights; texels and the sum in f32: {:.1} ulps of each sample's largest tap",
+                f32_sum_error(filter, 2) / F32_U
             ),
         },
     )?;

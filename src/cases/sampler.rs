@@ -2,12 +2,12 @@
 //! reference's values and `[lo, hi]` bounds, the checks made of them, and the driver samples
 //! that cannot be compared (and why).
 
-use anyhow::Result;
+use anyhow::{ensure, Result};
 
 use super::CaseResult;
 use crate::compare::{Field, Tolerance};
 use crate::params::sampler::Filter;
-use crate::reference::sampler::{f32_filter_error, Sample, F32_U};
+use crate::reference::sampler::{f32_sum_error, Sample, F32_U};
 use crate::texture::Format;
 
 /// Samples per row of the comparison images (the evidence shows points as rows of 32).
@@ -42,6 +42,8 @@ pub(super) struct SampleRows {
     value: Vec<[f64; 4]>,
     lo: Vec<[f64; 4]>,
     hi: Vec<[f64; 4]>,
+    /// Per sample, the largest magnitude among the texels its taps read.
+    scale: Vec<f64>,
 }
 
 impl SampleRows {
@@ -51,9 +53,11 @@ impl SampleRows {
         self.value.push(s.value);
         self.lo.push(s.lo);
         self.hi.push(s.hi);
+        self.scale.push(s.tap_max_abs);
     }
 
-    /// Checks every result inside its bounds.
+    /// Checks every result inside its bounds. A bound that is not finite is an error of the
+    /// harness (it would pass anything, or nothing), not a verdict.
     pub fn check_bounds(
         &self,
         r: &mut CaseResult,
@@ -61,6 +65,15 @@ impl SampleRows {
         range: (f64, f64),
         why: String,
     ) -> Result<()> {
+        if let Some(i) = (0..self.lo.len())
+            .find(|&i| self.lo[i].iter().chain(&self.hi[i]).any(|b| !b.is_finite()))
+        {
+            anyhow::bail!(
+                "{name}: sample {i} has bounds [{:?}, {:?}] that are not finite: no verdict",
+                self.lo[i],
+                self.hi[i]
+            );
+        }
         r.check(
             name,
             field_of(&self.gpu, range),
@@ -74,9 +87,8 @@ impl SampleRows {
     }
 
     /// Checks the GLSL sampler's results against the reference's values: bit for bit on the
-    /// integer path, else within the f32 filtering error of a `dims`-axis `filter` over
-    /// texels of magnitude up to `max_abs`.
-    #[allow(clippy::too_many_arguments)]
+    /// integer path, else each within the f32 filtering error of a `dims`-axis `filter` over
+    /// the texels that sample's taps read ([`f32_sum_error`]).
     pub fn check_values(
         &self,
         r: &mut CaseResult,
@@ -85,11 +97,11 @@ impl SampleRows {
         integer: bool,
         filter: Filter,
         dims: usize,
-        max_abs: f64,
     ) -> Result<()> {
         if integer {
-            // Unorm8 texels times dyadic weights summed as integers, divided once: the f32
-            // result is the exact rational rounded once, on both sides.
+            // The same f32 positions and weights on both sides, unorm8 texels times dyadic
+            // weights summed as integers, divided once: the f32 result is the exact rational
+            // rounded once, on both sides.
             let rounded: Vec<[f64; 4]> = self
                 .value
                 .iter()
@@ -102,18 +114,29 @@ impl SampleRows {
                 &Tolerance::Exact,
             );
         }
-        let ulps = f32_filter_error(filter, dims);
+        let rel = f32_sum_error(filter, dims);
+        let mut lo = Vec::with_capacity(self.value.len());
+        let mut hi = Vec::with_capacity(self.value.len());
+        for (v, &scale) in self.value.iter().zip(&self.scale) {
+            let eps = rel * scale;
+            ensure!(
+                eps.is_finite(),
+                "{glsl}: a sample reads a texel that is not finite: no value check is possible"
+            );
+            lo.push(v.map(|c| c - eps));
+            hi.push(v.map(|c| c + eps));
+        }
         r.check(
             &format!("{glsl} = CPU value (f32 filtering)"),
             field_of(&self.gpu, range),
             field_of(&self.value, range),
-            &Tolerance::Abs {
-                eps: ulps * max_abs.max(1e-30),
+            &Tolerance::Bounds {
+                lo: field_of(&lo, range),
+                hi: field_of(&hi, range),
                 why: format!(
-                    "positions and weights exact (f64), then weights and texels rounded to f32 \
-                     and summed in f32: {:.1} ulps of the largest texel magnitude {max_abs:.3}; \
-                     below 1 LSB of RGBA8 by far",
-                    ulps / F32_U
+                    "the same f32 positions and weights on both sides; texels and the sum in \
+                     f32: {:.1} ulps of the largest texel magnitude among each sample's taps",
+                    rel / F32_U
                 ),
             },
         )

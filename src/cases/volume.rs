@@ -142,7 +142,6 @@ fn matrix_case(
     let (mut glsl_rows, mut driver_rows) = (SampleRows::default(), SampleRows::default());
     let mut skips = DriverSkips::default();
     let mut integer = false;
-    let mut max_abs: f64 = 0.0;
     for (k, &size) in SIZES.iter().enumerate() {
         let seed = 0x7010 + k as u64 * 31 + format as u64;
         let vol = Volume::random(size, format, seed)?;
@@ -151,16 +150,15 @@ fn matrix_case(
         let (values, _) = op::sample(gpu, &gv, params, &Coords::Points(&pts), backend)?;
         let reference = Reference::new(&vol, 3, params)?;
         integer = reference.is_integer_path();
-        max_abs = max_abs.max(reference.max_abs());
         let prec = Precision::f32_sampler(params, 3);
         for (p, val) in pts.iter().zip(&values) {
-            glsl_rows.push(*val, &reference.sample(*p, &prec));
+            glsl_rows.push(*val, &reference.checked_sample(*p, &prec)?);
         }
         if want_driver && driver_why.is_none() {
             let (d, _) = op::sample(gpu, &gv, params, &Coords::Points(&pts), Backend::Driver)?;
             for (p, val) in pts.iter().zip(&d) {
                 if skips.admit(p, &size, fixed) {
-                    driver_rows.push(*val, &reference.sample(*p, &dprec));
+                    driver_rows.push(*val, &reference.checked_sample(*p, &dprec)?);
                 }
             }
         }
@@ -179,7 +177,7 @@ fn matrix_case(
          either neighbour on the grid), f32 filtering"
             .into(),
     )?;
-    glsl_rows.check_values(&mut r, glsl, range, integer, filter, 3, max_abs)?;
+    glsl_rows.check_values(&mut r, glsl, range, integer, filter, 3)?;
     if want_driver {
         match &driver_why {
             Some(why) => r.note(why.clone()),

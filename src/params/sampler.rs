@@ -4,16 +4,32 @@
 //!
 //! # Arithmetic both sides agree on
 //!
-//! Texel-space positions are computed in f64 from the f32 input coordinate `s`:
-//! `x = s * n` (exact: a 24-bit mantissa times an integer below 2^15); with the lower-left
-//! origin the v axis reads `y = n - t * n` (that is `(1 - t) * n`); then `x` is clamped to
-//! `[-POSITION_LIMIT, POSITION_LIMIT]` so that wrapping stays exact in f64 (beyond 2^24 no f32
-//! coordinate has a fractional part, so no f32 sampler resolves these positions anyway).
-//! The centre convention filters at `p = x - 0.5`, the corner convention (the seed's formula)
-//! at `p = x`; `i0 = floor(p)`, `alpha = p - i0`. Nearest reads texel `floor(x)` in both
-//! conventions (the seed's `i = floor(u * nx)`).
+//! f32 and integers only (no fp64: absent on many GPUs, 1/64 rate on consumer NVIDIA ones).
+//! Every rounded step is an f32 add, subtract or multiply, which Vulkan rounds correctly (round
+//! to nearest even); the shader marks them `precise` (no contraction into a fused multiply-add)
+//! and the reference performs the same f32 operations in the same order, so both get the same
+//! bits. No division or transcendental function (2.5 ulps and worse in Vulkan) takes part.
 //!
-//! Weights, per axis, from `alpha` (written exactly as evaluated, f64, no fused multiply-add):
+//! Position, per axis, from the f32 coordinate `s` on `n` texels: `s` splits exactly into
+//! `K = floor(s)` and `f = s - K` (exact); `r = f * n` (one rounding; `r` in `[0, n]`). With
+//! the lower-left origin the v axis reads `(1 - t) * n`, that is `K = -floor(t)` and
+//! `r = n - f * n` (one more rounding). The texel-space position is `K * n + r`: the period
+//! count `K` is exact at any magnitude, and `r` is within two roundings of a value at most
+//! `n`, however large `|s|` is. There is no position limit: beyond `|s| = 2^24` an f32 has no
+//! fraction bits, `f = 0`, and the position `K * n` is exact. The centre convention filters at
+//! `p = r - 0.5`, the corner convention (the seed's formula) at `p = r`; `i0 = floor(p)`,
+//! `alpha = p - i0`; the first tap is `K * n + i0` (`i0 - 1` for bicubic). Nearest reads texel
+//! `K * n + floor(r)` in both conventions (the seed's `i = floor(u * nx)`). In all, `alpha`'s
+//! position is off the exact `s * n` by at most 4 roundings of values at most `n` (2 ulps of
+//! `n`).
+//!
+//! Wrapping works on the integer index: what a wrap mode reads of `K` is reduced first (repeat:
+//! nothing; mirrored repeat: its parity, exact in f32; the clamps: `K` clamped to +-16 periods,
+//! beyond which every tap clamps, or reads the border, alike), then the index is wrapped with
+//! integer adds and compares (no division).
+//!
+//! Weights, per axis, from `alpha`, in f32, written exactly as evaluated (left to right, each
+//! operation rounded, no fused multiply-add):
 //! - linear: `(1 - alpha, alpha)`;
 //! - hermite (the seed's `3a^2 - 2a^3`): `h = alpha * alpha * (3 - 2 * alpha)`, `(1 - h, h)`;
 //! - bicubic (Catmull-Rom, taps `i0 - 1 .. i0 + 2`):
@@ -24,7 +40,9 @@
 //! every weight but one (linear/hermite round the second tap's weight and give the first
 //! `2^N - k1`; bicubic rounds `w0`, `w2`, `w3` and gives `w1` the rest), so they sum to exactly
 //! one. For linear filtering this is rounding `alpha` to N bits (half up), what a device with
-//! `subTexelPrecisionBits = N` does.
+//! `subTexelPrecisionBits = N` does. Unorm8 texels are then summed as integers and normalised
+//! once: the result is `acc / (255 * 2^(N * dims))` correctly rounded to f32, computed from
+//! integers alone on the GPU.
 //!
 //! Non-finite coordinates (NaN, +-inf on any axis) return transparent black `(0, 0, 0, 0)` in
 //! every mode, without reading a texel.
@@ -35,11 +53,13 @@ use std::str::FromStr;
 use anyhow::{bail, Result};
 use bytemuck::{Pod, Zeroable};
 
-/// Texel-space positions are clamped to +-2^40 before wrapping (see the module docs).
-pub const POSITION_LIMIT: f64 = 1_099_511_627_776.0;
+/// The grid tiles and blocks compare unwrapped first-tap indices as 32-bit integers: the host
+/// uses them only where every texel-space position is below this (2^22) in magnitude. Per
+/// sample there is no limit (see the module docs).
+pub const POSITION_LIMIT: f64 = 4_194_304.0;
 
 /// Largest supported fixed-point weight precision: integer accumulation of RGBA8 texels stays
-/// below 2^31 and converts to f64 exactly.
+/// at most 255 * 2^24 (3D), what the GPU's exact normalisation takes.
 pub const MAX_SUBTEXEL_BITS: u32 = 8;
 
 /// Filter codes (`SamplerParams::filter`, the GLSL `FILTER` define).

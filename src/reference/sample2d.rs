@@ -30,7 +30,8 @@ pub fn sample_values(
     Ok(points.iter().map(|p| r.value([p[0], p[1], 0.0])).collect())
 }
 
-/// Reference values and their bounds under `prec` at `points`.
+/// Reference values and their bounds under `prec` at `points`; an error where a bound is not
+/// finite ([`Reference::checked_sample`]).
 pub fn sample_with_bounds(
     tex: &Texture2D,
     params: &SamplerParams,
@@ -38,10 +39,10 @@ pub fn sample_with_bounds(
     prec: &Precision,
 ) -> Result<Vec<Sample>> {
     let r = Reference::new(tex, 2, params)?;
-    Ok(points
+    points
         .iter()
-        .map(|p| r.sample([p[0], p[1], 0.0], prec))
-        .collect())
+        .map(|p| r.checked_sample([p[0], p[1], 0.0], prec))
+        .collect()
 }
 
 #[cfg(test)]

@@ -3,16 +3,21 @@
 //! every sample the interval `[lo, hi]` a correct implementation may return (the Khronos CTS
 //! `tcuTexLookupVerifier` approach).
 //!
-//! The arithmetic the result is defined by is in [`crate::params::sampler`]. Values are f64;
-//! RGBA8 unorm texels with nearest or fixed-point weights are summed as integers times dyadic
-//! weights (exact in f64) and divided by 255 once, so the value is the exact rational result
-//! rounded once.
+//! The arithmetic the result is defined by is in [`crate::params::sampler`]: positions and
+//! weights are the GLSL sampler's f32 steps, performed here as the same Rust f32 operations in
+//! the same order (Rust never fuses a multiply-add), so both sides tap the same texels with the
+//! same weights. Filter sums are f64; RGBA8 unorm texels with nearest or fixed-point weights are
+//! summed as integers times dyadic weights (exact in f64) and divided by 255 once, so the value
+//! is the exact rational result rounded once.
+//!
+//! The bounds start from the exact position `s * n` (f64) instead, widened by the
+//! implementation's coordinate error, and take their f32 slack from the texels they read: one
+//! huge or infinite texel widens only the samples that can reach it. A bound that is not
+//! finite is an error of the harness ([`Reference::checked_sample`]), never a pass.
 
 use anyhow::{ensure, Result};
 
-use crate::params::sampler::{
-    Convention, Filter, Origin, SamplerParams, Wrap, MAX_SUBTEXEL_BITS, POSITION_LIMIT,
-};
+use crate::params::sampler::{Convention, Filter, Origin, SamplerParams, Wrap, MAX_SUBTEXEL_BITS};
 use crate::texture::{Format, Texture2D, Volume};
 
 /// Unit roundoff of f32 (half an ulp of 1).
@@ -63,12 +68,25 @@ impl TexelSource for Volume {
 /// One sample: the reference value and the interval a correct implementation may return.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Sample {
-    /// The value as the spec defines it (exact arithmetic, rounded once to f64).
+    /// The value of the arithmetic in [`crate::params::sampler`] (f32 positions and weights,
+    /// the filter sum exact, rounded once to f64).
     pub value: [f64; 4],
-    /// Lower bound per channel.
+    /// Lower bound per channel (`+inf` everywhere, an empty interval, when a bound was not
+    /// finite: see [`Reference::checked_sample`]).
     pub lo: [f64; 4],
-    /// Upper bound per channel.
+    /// Upper bound per channel (`-inf` everywhere when a bound was not finite).
     pub hi: [f64; 4],
+    /// The largest magnitude among the texels the value's taps read (weight 0 included: the
+    /// GPU reads them too): the scale of the f32 filtering error ([`f32_sum_error`]).
+    pub tap_max_abs: f64,
+}
+
+impl Sample {
+    /// The largest `|gpu - value|` an f32 evaluation of this sample's sum may have
+    /// ([`f32_sum_error`] of the taps this sample reads).
+    pub fn sum_error(&self, filter: Filter, dims: usize) -> f64 {
+        f32_sum_error(filter, dims) * self.tap_max_abs
+    }
 }
 
 /// What an implementation is allowed to get wrong, for [`Reference::bounds`].
@@ -82,35 +100,85 @@ pub struct Precision {
     pub subtexel_bits: u32,
     /// Absolute slack on the result (result quantisation, decode error), normalised units.
     pub value_abs: f64,
-    /// Slack relative to the largest texel magnitude (arithmetic rounding).
+    /// Slack relative to the largest magnitude among the texels the bounds read (arithmetic
+    /// rounding).
     pub value_rel: f64,
 }
 
 impl Precision {
-    /// An f32 implementation of `params`' own arithmetic, storing f32 results: f32 coordinates
-    /// (2 ulps), `params`' weights, f32 filtering error (see [`f32_filter_error`]).
+    /// The GLSL sampler ([`crate::params::sampler`]'s arithmetic), storing f32 results: its
+    /// position error (at most 4 roundings of values up to `n`, 2 ulps of `max(|x|, n)`), its
+    /// weights (N-bit: either neighbour on the grid; exact: f32-evaluated, see
+    /// [`f32_weight_error`]) and its f32 filter sum ([`f32_sum_error`]).
     pub fn f32_sampler(params: &SamplerParams, dims: usize) -> Self {
         let filter = params.filter().unwrap_or(Filter::Linear);
+        let weights = if params.subtexel_bits == 0 {
+            dims as f64 * f32_weight_error(filter) * l1_norm(filter).powi(dims as i32 - 1)
+        } else {
+            // Fixed-point weights are exact dyadic numbers; their rounding is in the bounds.
+            0.0
+        };
         Self {
             coord_ulps: 2.0,
             subtexel_bits: params.subtexel_bits,
             value_abs: 0.0,
-            value_rel: f32_filter_error(filter, dims),
+            value_rel: f32_sum_error(filter, dims) + weights * F32_U,
         }
     }
 }
 
-/// Relative error bound (times the largest texel magnitude) of filtering in f32 with weights
-/// and texels rounded to f32: a separable sum of m taps per axis costs (m + 2) roundings per
-/// axis stage (texel or weight rounding, m products and sums), scaled by the weights' L1 norm
-/// per axis (1 for non-negative weights, at most 5/4 for Catmull-Rom). Three roundings are
-/// added: the final store, and a unorm-to-float texel conversion that is not correctly rounded
-/// (lavapipe's is within 1.25 ulps: two roundings' worth).
+/// The weights' L1 norm per axis: 1 for non-negative weights, at most 5/4 for Catmull-Rom.
+fn l1_norm(filter: Filter) -> f64 {
+    if filter == Filter::Bicubic {
+        1.25
+    } else {
+        1.0
+    }
+}
+
+/// Relative error bound (times the largest texel magnitude) of a driver's f32 filtering with
+/// weights and texels rounded to f32: a separable sum of m taps per axis costs (m + 2)
+/// roundings per axis stage (texel or weight rounding, m products and sums), scaled by the
+/// weights' L1 norm per axis. Three roundings are added: the final store, and a
+/// unorm-to-float texel conversion that is not correctly rounded (lavapipe's is within 1.25
+/// ulps: two roundings' worth). The bound the `VkSampler` oracle is held to.
 pub fn f32_filter_error(filter: Filter, dims: usize) -> f64 {
     let m = filter.taps() as f64;
-    let l1: f64 = if filter == Filter::Bicubic { 1.25 } else { 1.0 };
     let stages = dims as f64 * (m + 2.0) + 3.0;
-    stages * F32_U * l1.powi(dims as i32)
+    stages * F32_U * l1_norm(filter).powi(dims as i32)
+}
+
+/// Relative error bound (times the largest magnitude among the taps) of the GLSL sampler's f32
+/// filter sum against the reference's, given the same f32 weights (the reference mirrors them)
+/// and texels: each axis stage is a dot product of m terms whose inputs carry the previous
+/// stages' errors, so (Higham's gamma_m per stage) at most `dims * m` roundings of the L1-scaled
+/// magnitude; plus the unorm-to-float texel conversion, within 1.25 ulps (2.5 roundings) on
+/// lavapipe, rounded up to 3. A fused multiply-add in place of a product and a sum only lowers
+/// the count.
+pub fn f32_sum_error(filter: Filter, dims: usize) -> f64 {
+    let m = filter.taps() as f64;
+    (dims as f64 * m + 3.0) * F32_U * l1_norm(filter).powi(dims as i32) * (1.0 + 1e-6)
+}
+
+/// Error bound of the GLSL sampler's f32 weights of one axis against the exact weights at the
+/// same alpha: the sum over taps of `|w_f32 - w|`, in units of [`F32_U`] (each rounding of a
+/// value `v` costs at most `u |v|`, and every intermediate is at most 2 in magnitude):
+/// - nearest: 0 (weight 1);
+/// - linear: `1 - alpha` is one rounding of a value at most 1: 1;
+/// - hermite: `h = (a a)(3 - 2a)` takes 3 roundings, at most `3u h`; `1 - h` inherits it and
+///   adds one of `1 - h`: `6 h + (1 - h) <= 7`;
+/// - bicubic: `w0` 4 roundings (at most 3u: each error is damped by the later factors of
+///   `a <= 1`), `w2` 5 (6.4u), `w3` 3 (0.9u), `w1 = 1 - w0 - w2 - w3` inherits their 10.3u
+///   and adds 3 roundings of values up to 1.1 (3.3u): 24 in all.
+///
+/// `f32_weight_error_is_an_upper_bound` checks these against the exact weights.
+pub fn f32_weight_error(filter: Filter) -> f64 {
+    match filter {
+        Filter::Nearest => 0.0,
+        Filter::Linear => 1.0,
+        Filter::Hermite => 7.0,
+        Filter::Bicubic => 24.0,
+    }
 }
 
 /// Wraps texel index `i` on an axis of `n` texels; `None` is the border.
@@ -132,15 +200,52 @@ pub fn wrap_index(i: i64, n: u32, wrap: Wrap) -> Option<u32> {
     Some(r as u32)
 }
 
-/// The texel-space position of normalised coordinate `s` on an axis of `n` texels, flipped
-/// for the lower-left origin (`(1 - s) * n`), clamped to `POSITION_LIMIT`.
+/// The exact texel-space position `s * n` of normalised coordinate `s` on an axis of `n`
+/// texels, flipped for the lower-left origin (`(1 - s) * n`), in f64 (exact: 24 bits times at
+/// most 15), for the bounds.
 pub fn texel_position(s: f32, n: u32, flip: bool) -> f64 {
     let n = n as f64;
-    let x = if flip { n - s as f64 * n } else { s as f64 * n };
-    x.clamp(-POSITION_LIMIT, POSITION_LIMIT)
+    if flip {
+        n - s as f64 * n
+    } else {
+        s as f64 * n
+    }
 }
 
-/// Catmull-Rom weights at fraction `a` for taps `i0 - 1 .. i0 + 2`, evaluated as specified.
+/// The GLSL sampler's position of normalised coordinate `s` on an axis of `n` texels, as its
+/// f32 steps compute it: the period count `K` (an integral f32) and the position within the
+/// period `r` in `[0, n]`; the texel-space position is `K n + r` (see
+/// [`crate::params::sampler`]).
+pub fn split_position(s: f32, n: u32, flip: bool) -> (f32, f32) {
+    let nf = n as f32;
+    let k = s.floor();
+    // Exact: a float less its floor.
+    let f = s - k;
+    let r = f * nf;
+    if flip {
+        (-k, nf - r)
+    } else {
+        (k, r)
+    }
+}
+
+/// What `wrap` reads of the period count `k` (integral), as a whole number of periods: repeat
+/// nothing, mirrored repeat its parity (exact f32 steps at any magnitude), the clamps `k`
+/// clamped to +-16 (every tap 16 or more periods out clamps, or reads the border, as there).
+/// `wrap_index` of the index with `k` so reduced equals that of the exact index.
+pub fn period_offset(k: f32, wrap: Wrap) -> i64 {
+    match wrap {
+        Wrap::Repeat => 0,
+        Wrap::MirroredRepeat => {
+            let half = (k * 0.5).floor();
+            (k - 2.0 * half) as i64
+        }
+        _ => k.clamp(-16.0, 16.0) as i64,
+    }
+}
+
+/// Catmull-Rom weights at fraction `a` for taps `i0 - 1 .. i0 + 2`, evaluated exactly (f64
+/// here is exact to far below the bounds' scale), for the bounds.
 pub fn catmull_rom(a: f64) -> [f64; 4] {
     let w0 = ((-0.5 * a + 1.0) * a - 0.5) * a;
     let w2 = ((-1.5 * a + 2.0) * a + 0.5) * a;
@@ -149,14 +254,29 @@ pub fn catmull_rom(a: f64) -> [f64; 4] {
     [w0, w1, w2, w3]
 }
 
-/// The seed's Hermite weight `3a^2 - 2a^3`, evaluated as specified.
+/// The GLSL sampler's Catmull-Rom weights: [`catmull_rom`]'s steps in f32, in its order.
+pub fn catmull_rom_f32(a: f32) -> [f32; 4] {
+    let w0 = ((-0.5 * a + 1.0) * a - 0.5) * a;
+    let w2 = ((-1.5 * a + 2.0) * a + 0.5) * a;
+    let w3 = (0.5 * a - 0.5) * a * a;
+    let w1 = 1.0 - w0 - w2 - w3;
+    [w0, w1, w2, w3]
+}
+
+/// The seed's Hermite weight `3a^2 - 2a^3`, evaluated exactly, for the bounds.
 pub fn hermite(a: f64) -> f64 {
     a * a * (3.0 - 2.0 * a)
 }
 
-/// Rounds weight `w` to `bits` fraction bits (half up), as an integer numerator.
-fn fixed(w: f64, bits: u32) -> f64 {
-    (w * (1u32 << bits) as f64 + 0.5).floor()
+/// The GLSL sampler's Hermite weight: [`hermite`]'s steps in f32, in its order.
+pub fn hermite_f32(a: f32) -> f32 {
+    a * a * (3.0 - 2.0 * a)
+}
+
+/// Rounds weight `w` to `bits` fraction bits (half up), as an integer numerator: the GLSL
+/// sampler's f32 steps (`w * 2^bits` is exact, and adding 0.5 never rounds across an integer).
+fn fixed(w: f32, bits: u32) -> f64 {
+    (w * (1u32 << bits) as f32 + 0.5).floor() as f64
 }
 
 /// The taps of one axis: wrapped indices and weights.
@@ -285,6 +405,7 @@ impl<'a, T: TexelSource> Reference<'a, T> {
         self.integer
     }
 
+    /// The exact texel-space position (the bounds' centre).
     fn position(&self, axis: usize, s: f32) -> f64 {
         texel_position(s, self.size[axis], axis == 1 && self.flip_v)
     }
@@ -293,27 +414,31 @@ impl<'a, T: TexelSource> Reference<'a, T> {
         wrap_index(i, self.size[axis], self.wraps[axis])
     }
 
-    /// The taps of `axis` at position `x`, with exact or fixed-point weights.
-    fn taps(&self, axis: usize, x: f64) -> Taps {
+    /// The taps of `axis` at normalised coordinate `s` (finite), as the GLSL sampler computes
+    /// them: f32 position and weights step by step, fixed-point weights from those.
+    fn taps(&self, axis: usize, s: f32) -> Taps {
         let mut t = Taps {
             idx: [None; 4],
             w: [0.0; 4],
             count: self.filter.taps(),
         };
+        let n = self.size[axis];
+        let (k, r) = split_position(s, n, axis == 1 && self.flip_v);
+        let base = period_offset(k, self.wraps[axis]) * n as i64;
         if self.filter == Filter::Nearest {
-            t.idx[0] = self.wrap(axis, x.floor() as i64);
+            t.idx[0] = self.wrap(axis, base + r.floor() as i64);
             t.w[0] = 1.0;
             return t;
         }
-        let p = if self.corner { x } else { x - 0.5 };
+        let p = if self.corner { r } else { r - 0.5 };
         let i0 = p.floor();
         let a = p - i0;
-        let i0 = i0 as i64;
+        let i0 = base + i0 as i64;
         let one = (1u32 << self.bits) as f64;
         match self.filter {
             Filter::Linear | Filter::Hermite => {
                 let w1 = if self.filter == Filter::Hermite {
-                    hermite(a)
+                    hermite_f32(a)
                 } else {
                     a
                 };
@@ -321,14 +446,14 @@ impl<'a, T: TexelSource> Reference<'a, T> {
                     let k1 = fixed(w1, self.bits);
                     [(one - k1) / one, k1 / one]
                 } else {
-                    [1.0 - w1, w1]
+                    [(1.0 - w1) as f64, w1 as f64]
                 };
                 t.idx[0] = self.wrap(axis, i0);
                 t.idx[1] = self.wrap(axis, i0 + 1);
                 t.w[..2].copy_from_slice(&w);
             }
             Filter::Bicubic => {
-                let w = catmull_rom(a);
+                let w = catmull_rom_f32(a);
                 for k in 0..4 {
                     t.idx[k] = self.wrap(axis, i0 - 1 + k as i64);
                 }
@@ -338,7 +463,7 @@ impl<'a, T: TexelSource> Reference<'a, T> {
                     let k3 = fixed(w[3], self.bits);
                     [k0, one - k0 - k2 - k3, k2, k3].map(|k| k / one)
                 } else {
-                    w
+                    w.map(|c| c as f64)
                 };
             }
             Filter::Nearest => unreachable!(),
@@ -369,30 +494,38 @@ impl<'a, T: TexelSource> Reference<'a, T> {
         };
         let mut t = [single; 3];
         for (a, ta) in t.iter_mut().enumerate().take(self.dims) {
-            *ta = self.taps(a, self.position(a, coord[a]));
+            *ta = self.taps(a, coord[a]);
         }
         t
     }
 
     /// The reference value at normalised coordinate `coord` (2D uses x, y).
     pub fn value(&self, coord: [f32; 3]) -> [f64; 4] {
+        self.value_and_scale(coord).0
+    }
+
+    /// The value, and the largest magnitude among the texels its taps read (weight 0 too).
+    fn value_and_scale(&self, coord: [f32; 3]) -> ([f64; 4], f64) {
         if coord[..self.dims].iter().any(|c| !c.is_finite()) {
-            return [0.0; 4];
+            return ([0.0; 4], 0.0);
         }
         let t = self.axis_taps_3(coord);
         let mut acc = [0.0f64; 4];
+        let mut scale: f64 = 0.0;
         for kz in 0..t[2].count {
             for ky in 0..t[1].count {
                 for kx in 0..t[0].count {
+                    let i = [t[0].idx[kx], t[1].idx[ky], t[2].idx[kz]];
+                    let texel = self.fetch(i);
+                    scale = texel.iter().fold(scale, |m, c| m.max(c.abs()));
                     let w = t[0].w[kx] * t[1].w[ky] * t[2].w[kz];
                     if w == 0.0 {
                         continue;
                     }
-                    let i = [t[0].idx[kx], t[1].idx[ky], t[2].idx[kz]];
                     let texel = if self.integer {
                         self.fetch_unorm8(i)
                     } else {
-                        self.fetch(i)
+                        texel
                     };
                     for c in 0..4 {
                         acc[c] += w * texel[c];
@@ -402,11 +535,12 @@ impl<'a, T: TexelSource> Reference<'a, T> {
         }
         if self.integer {
             // Dyadic weights times integers: `acc` is exact; one rounding here. acc / 255 lies
-            // at least 2^-32 (relative) from any f32 rounding boundary, so rounding this f64 to
-            // f32 gives the exactly rounded f32 value (what the bit-exact checks compare).
-            acc.map(|v| v / 255.0)
+            // at least 2^-33 (relative) from any f32 rounding boundary and is never one (acc
+            // <= 255 * 2^24), so rounding this f64 to f32 gives the exactly rounded f32 value,
+            // what the GPU computes from integers (what the bit-exact checks compare).
+            (acc.map(|v| v / 255.0), scale)
         } else {
-            acc
+            (acc, scale)
         }
     }
 
@@ -425,7 +559,18 @@ impl<'a, T: TexelSource> Reference<'a, T> {
         } else {
             x
         };
-        let (mut lo, mut hi) = (p - delta - grid, p + delta + grid);
+        let (mut lo, mut hi) = (p - delta, p + delta);
+        // The sub-texel grid counts once. Nearest and linear: the position itself is on the
+        // grid, either neighbour of where the coordinate put it (rounding alpha to N bits, or
+        // quantising the position before splitting it, as lavapipe's 8.8 fixed point does:
+        // the same taps and weights), and linear's weight is then the position's fraction,
+        // with no second rounding. Hermite and bicubic round the weights computed from an
+        // unrounded alpha instead (below).
+        if bits > 0 && matches!(self.filter, Filter::Nearest | Filter::Linear) {
+            let g = (1u32 << bits) as f64;
+            lo = (lo * g).floor() / g;
+            hi = (hi * g).ceil() / g;
+        }
         if !matches!(wrap, Wrap::Repeat | Wrap::MirroredRepeat) {
             // Beyond n + 8 texels from the texture every tap clamps (or borders) alike.
             let lim = n as f64 + 8.0;
@@ -465,19 +610,24 @@ impl<'a, T: TexelSource> Reference<'a, T> {
             };
             match self.filter {
                 Filter::Nearest => c.idx[0] = self.wrap(axis, i),
-                Filter::Linear | Filter::Hermite => {
+                Filter::Linear => {
                     c.idx[0] = self.wrap(axis, i);
                     c.idx[1] = self.wrap(axis, i + 1);
-                    let f = |a: f64| {
-                        if self.filter == Filter::Hermite {
-                            hermite(a)
-                        } else {
-                            a
-                        }
+                    // On the grid already where there is one (above).
+                    c.w_lo[1] = a_lo;
+                    c.w_hi[1] = a_hi;
+                }
+                Filter::Hermite => {
+                    c.idx[0] = self.wrap(axis, i);
+                    c.idx[1] = self.wrap(axis, i + 1);
+                    // The weight rounded to the grid: either neighbour.
+                    let (h_lo, h_hi) = (hermite(a_lo), hermite(a_hi));
+                    (c.w_lo[1], c.w_hi[1]) = if bits > 0 {
+                        let g = (1u32 << bits) as f64;
+                        ((h_lo * g).floor() / g, (h_hi * g).ceil() / g)
+                    } else {
+                        (h_lo, h_hi)
                     };
-                    // The weight itself may also be rounded to the grid (hermite).
-                    c.w_lo[1] = (f(a_lo) - grid).max(0.0);
-                    c.w_hi[1] = (f(a_hi) + grid).min(1.0);
                 }
                 Filter::Bicubic => {
                     for k in 0..4 {
@@ -511,8 +661,29 @@ impl<'a, T: TexelSource> Reference<'a, T> {
         AxisBounds::Resolved(cands)
     }
 
-    /// The interval a correct implementation with `prec` may return at `coord`.
+    /// The interval a correct implementation with `prec` may return at `coord`. Where a bound
+    /// is not finite (a tap the sample can reach is huge or infinite), the interval is empty
+    /// (`[+inf, -inf]`), which no value satisfies: such a sample cannot pass.
     pub fn bounds(&self, coord: [f32; 3], prec: &Precision) -> ([f64; 4], [f64; 4]) {
+        match self.finite_bounds(coord, prec) {
+            Ok(b) => b,
+            Err(_) => ([f64::INFINITY; 4], [f64::NEG_INFINITY; 4]),
+        }
+    }
+
+    /// [`Self::bounds`], or an error naming the coordinate where a bound is not finite.
+    pub fn finite_bounds(&self, coord: [f32; 3], prec: &Precision) -> Result<([f64; 4], [f64; 4])> {
+        let (lo, hi) = self.raw_bounds(coord, prec);
+        ensure!(
+            lo.iter().chain(&hi).all(|b| b.is_finite()),
+            "the bounds at {:?} are not finite ([{lo:?}, {hi:?}]): a texel the sample can reach \
+             is infinite, NaN or too large for the f32 slack; no verdict is possible there",
+            &coord[..self.dims]
+        );
+        Ok((lo, hi))
+    }
+
+    fn raw_bounds(&self, coord: [f32; 3], prec: &Precision) -> ([f64; 4], [f64; 4]) {
         if coord[..self.dims].iter().any(|c| !c.is_finite()) {
             return ([0.0; 4], [0.0; 4]);
         }
@@ -524,7 +695,7 @@ impl<'a, T: TexelSource> Reference<'a, T> {
             let delta = prec.coord_ulps * x.abs().max(n) * (2.0 * F32_U);
             axes.push(self.axis_bounds(a, x, delta, prec.subtexel_bits));
         }
-        let (mut lo, mut hi) = if axes
+        let (mut lo, mut hi, scale) = if axes
             .iter()
             .any(|ax| matches!(ax, AxisBounds::Unresolved(_)))
         {
@@ -532,7 +703,8 @@ impl<'a, T: TexelSource> Reference<'a, T> {
         } else {
             self.candidate_bounds(&axes)
         };
-        let slack = prec.value_abs + prec.value_rel * self.max_abs;
+        // The f32 slack scales with the texels these bounds read, not the whole texture's.
+        let slack = prec.value_abs + prec.value_rel * scale;
         for c in 0..4 {
             lo[c] -= slack;
             hi[c] += slack;
@@ -540,17 +712,40 @@ impl<'a, T: TexelSource> Reference<'a, T> {
         (lo, hi)
     }
 
-    /// The value and its bounds.
+    /// The value and its bounds (an empty interval where a bound is not finite: see
+    /// [`Self::bounds`]; [`Self::checked_sample`] reports it as an error instead).
     pub fn sample(&self, coord: [f32; 3], prec: &Precision) -> Sample {
         let (lo, hi) = self.bounds(coord, prec);
+        let (value, tap_max_abs) = self.value_and_scale(coord);
         Sample {
-            value: self.value(coord),
+            value,
             lo,
             hi,
+            tap_max_abs,
         }
     }
 
-    fn support_bounds(&self, axes: &[AxisBounds]) -> ([f64; 4], [f64; 4]) {
+    /// The value and its bounds, or an error where a bound (or the value's error scale) is not
+    /// finite: a harness error, never a pass.
+    pub fn checked_sample(&self, coord: [f32; 3], prec: &Precision) -> Result<Sample> {
+        let (lo, hi) = self.finite_bounds(coord, prec)?;
+        let (value, tap_max_abs) = self.value_and_scale(coord);
+        ensure!(
+            tap_max_abs.is_finite(),
+            "a texel the sample at {:?} reads is not finite: no verdict is possible there",
+            &coord[..self.dims]
+        );
+        Ok(Sample {
+            value,
+            lo,
+            hi,
+            tap_max_abs,
+        })
+    }
+
+    /// Bounds from every texel the axes' supports can reach, and the largest magnitude among
+    /// them.
+    fn support_bounds(&self, axes: &[AxisBounds]) -> ([f64; 4], [f64; 4], f64) {
         let sets: Vec<Vec<Option<u32>>> = axes
             .iter()
             .map(|ax| match ax {
@@ -569,7 +764,10 @@ impl<'a, T: TexelSource> Reference<'a, T> {
             })
             .collect();
         let total: usize = sets.iter().map(Vec::len).product();
+        let mut scale: f64 = 0.0;
         let (m, big_m) = if total > 4096 {
+            // Too many to visit: every texel may contribute (the supports cover most of it).
+            scale = self.max_abs;
             self.global
         } else {
             let mut lo = [f64::INFINITY; 4];
@@ -586,6 +784,7 @@ impl<'a, T: TexelSource> Reference<'a, T> {
                         for c in 0..4 {
                             lo[c] = lo[c].min(t[c]);
                             hi[c] = hi[c].max(t[c]);
+                            scale = scale.max(t[c].abs());
                         }
                     }
                 }
@@ -602,13 +801,14 @@ impl<'a, T: TexelSource> Reference<'a, T> {
                 lo[c] -= 0.3 * r;
                 hi[c] += 0.3 * r;
             }
-            (lo, hi)
+            (lo, hi, scale)
         } else {
-            (m, big_m)
+            (m, big_m, scale)
         }
     }
 
-    fn candidate_bounds(&self, axes: &[AxisBounds]) -> ([f64; 4], [f64; 4]) {
+    /// Bounds over every candidate combination, and the largest magnitude among their texels.
+    fn candidate_bounds(&self, axes: &[AxisBounds]) -> ([f64; 4], [f64; 4], f64) {
         let cands: Vec<&Vec<Candidate>> = axes
             .iter()
             .map(|ax| match ax {
@@ -618,6 +818,7 @@ impl<'a, T: TexelSource> Reference<'a, T> {
             .collect();
         let mut lo = [f64::INFINITY; 4];
         let mut hi = [f64::NEG_INFINITY; 4];
+        let mut scale: f64 = 0.0;
         let single = vec![Candidate {
             idx: [Some(0), None, None, None],
             count: 1,
@@ -637,10 +838,18 @@ impl<'a, T: TexelSource> Reference<'a, T> {
                         lo[c] = lo[c].min(l[c]);
                         hi[c] = hi[c].max(h[c]);
                     }
+                    for kz in 0..cz.count {
+                        for ky in 0..cy.count {
+                            for kx in 0..cx.count {
+                                let t = self.fetch([cx.idx[kx], cy.idx[ky], cz.idx[kz]]);
+                                scale = t.iter().fold(scale, |m, c| m.max(c.abs()));
+                            }
+                        }
+                    }
                 }
             }
         }
-        (lo, hi)
+        (lo, hi, scale)
     }
 
     /// Nearest / 2-tap filters: the result is multilinear in each axis' second weight, so its
@@ -798,7 +1007,7 @@ mod tests {
             let r = Reference::new(&tex, 2, &p).unwrap();
             assert!(r.is_integer_path());
             for k in 0..40 {
-                let t = r.taps(0, 0.37 * k as f64);
+                let t = r.taps(0, 0.37 * k as f32 / 5.0);
                 let sum: f64 = t.w[..t.count].iter().sum();
                 assert_eq!(sum, 1.0);
                 for w in &t.w[..t.count] {
@@ -806,10 +1015,11 @@ mod tests {
                 }
             }
         }
-        // alpha = 0.5 + 1/32 rounds up to 9/16 with 4 bits.
+        // alpha = 0.5 + 1/32 rounds up to 9/16 with 4 bits (4 texels: every step exact).
+        let tex4 = Texture2D::random(4, 4, Format::Rgba8, 3).unwrap();
         let p = params(crate::params::sampler::FILTER_LINEAR, Wrap::Repeat).with_subtexel_bits(4);
-        let r = Reference::new(&tex, 2, &p).unwrap();
-        let t = r.taps(0, 1.5 + 0.5 + 1.0 / 32.0);
+        let r = Reference::new(&tex4, 2, &p).unwrap();
+        let t = r.taps(0, (1.5 + 0.5 + 1.0 / 32.0) / 4.0);
         assert_eq!(t.w[1], 9.0 / 16.0);
     }
 

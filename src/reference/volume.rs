@@ -17,7 +17,8 @@ pub fn sample_values(
     Ok(points.iter().map(|&p| r.value(p)).collect())
 }
 
-/// Reference values and their bounds under `prec` at `points`.
+/// Reference values and their bounds under `prec` at `points`; an error where a bound is not
+/// finite ([`Reference::checked_sample`]).
 pub fn sample_with_bounds(
     vol: &Volume,
     params: &SamplerParams,
@@ -25,7 +26,7 @@ pub fn sample_with_bounds(
     prec: &Precision,
 ) -> Result<Vec<Sample>> {
     let r = Reference::new(vol, 3, params)?;
-    Ok(points.iter().map(|&p| r.sample(p, prec)).collect())
+    points.iter().map(|&p| r.checked_sample(p, prec)).collect()
 }
 
 #[cfg(test)]

@@ -331,9 +331,12 @@ fn grid_blocks_fit(
         let mag = o.abs() + dx.abs() * fx + dy.abs() * fy;
         let err = 4.0 * mag * (f32::EPSILON as f64 / 2.0);
         // Spread of a block's texel positions (its pixels differ by dx, dy, dx +- dy), plus
-        // both ends' rounding and slack for the f64 position arithmetic.
-        let spread = (dx.abs() + dy.abs()) * n + 2.0 * err * n + 4.0 * mag * n * f64::EPSILON;
-        mag.is_finite() && mag * n < POSITION_LIMIT / 4.0 && spread * (1.0 + 1e-9) + 1e-9 <= 1.0
+        // both ends' rounding and the f32 position arithmetic (four roundings of values at
+        // most n per sample: src/gpu/ops/tiles.rs); positions below POSITION_LIMIT keep the
+        // shader's integer first taps exact.
+        let u = f32::EPSILON as f64 / 2.0;
+        let spread = (dx.abs() + dy.abs()) * n + 2.0 * err * n + 2.0 * 4.0 * n * u;
+        mag.is_finite() && mag * n < POSITION_LIMIT && spread * (1.0 + 1e-9) + 1e-9 <= 1.0
     })
 }
 

@@ -36,9 +36,10 @@ impl GridAxis {
         }
         let (o, st, n) = (self.origin as f64, self.step as f64, self.texels as f64);
         let mag = o.abs() + st.abs() * (self.count as f64 - 0.5);
-        // No position reaches the shader's clamp: the footprint's offsets stay differences of
-        // unclamped positions.
-        if mag * n >= POSITION_LIMIT / 4.0 {
+        // Every position below POSITION_LIMIT: the shader's unwrapped first taps (32-bit
+        // integers, period counts clamped far beyond) are exact, so the footprint's offsets
+        // are differences of true first taps.
+        if mag * n >= POSITION_LIMIT {
             return None;
         }
         let len = len.min(self.count).max(1);
@@ -49,19 +50,25 @@ impl GridAxis {
         let span = if self.exact(mag) {
             reach
         } else {
-            // Each coordinate is off by at most two f32 roundings (2^-24 relative of mag);
-            // both ends of the run, plus slack for the f64 position arithmetic.
-            let err = 2.0 * mag * (f32::EPSILON as f64 / 2.0);
-            (reach + 2.0 * err * n + 4.0 * mag * n * f64::EPSILON) * (1.0 + 1e-9) + 1e-9
+            // Each coordinate is off by at most two f32 roundings (2^-24 relative of mag),
+            // which the texel scale n multiplies. The shader's first tap is then
+            // K n + floor(p), K = floor(s) exact, p within four f32 roundings (f * n, the
+            // flip n - r, r - 0.5, and alpha's p - i0, which moves the position alike) of
+            // values at most n: 4 n 2^-24 per sample. Both ends of the run.
+            let u = f32::EPSILON as f64 / 2.0;
+            let err = 2.0 * mag * u;
+            (reach + 2.0 * err * n + 2.0 * 4.0 * n * u) * (1.0 + 1e-9) + 1e-9
         };
         // Positions within `span` of each other have at most ceil(span) + 1 distinct floors.
         let d = span.ceil() + 1.0;
         (d <= u32::MAX as f64).then_some(d as u32)
     }
 
-    /// Whether every coordinate is exact in f32 and every texel position exact in f64: all
+    /// Whether every coordinate and every step of the shader's position is exact in f32: all
     /// values lie on the grid of q, half the step's lowest set bit (p + 0.5 is a multiple of
-    /// 0.5), far enough below 2^24 q.
+    /// 0.5), with q <= 0.5 (so the fraction s - floor(s), the offset 0.5 and the texel
+    /// indices are on it too); coordinates below 2^24 q, and the position within its period
+    /// (f * n, n - f * n, less 0.5: at most n in magnitude) too.
     fn exact(&self, mag: f64) -> bool {
         let bits = self.step.abs().to_bits();
         let e = ((bits >> 23) & 0xff) as i32;
@@ -71,10 +78,7 @@ impl GridAxis {
         let m = (bits & 0x7f_ffff) | 0x80_0000;
         let q = 2f64.powi(e - 150 + m.trailing_zeros() as i32 - 1);
         let (o, n) = (self.origin as f64, self.texels as f64);
-        q <= 0.5
-            && (o / q).fract() == 0.0
-            && mag < 16_777_216.0 * q
-            && (mag + 1.0) * n < 2f64.powi(52) * q
+        q <= 0.5 && (o / q).fract() == 0.0 && mag < 16_777_216.0 * q && n + 1.0 < 16_777_216.0 * q
     }
 }
 
