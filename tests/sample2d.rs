@@ -451,3 +451,92 @@ fn tiles_split_over_dispatches_match_per_pixel() {
     }
     common::assert_no_validation_errors(gpu);
 }
+
+#[test]
+fn the_rgba8_driver_bound_counts_the_sub_texel_grid_once() {
+    // 2x1 RGBA8: black, then white; bilinear, clamp-to-edge, texel centres. At u = 0.5 + 1/1024
+    // the filter position is 0.5 + 1/512, half a step of the 8-bit sub-texel grid: the driver
+    // may weight the white texel 128/256 or 129/256, then truncate each of its two lerp stages
+    // by up to 1 LSB. So [128/256 - 2/255, 129/256 + 2/255], plus f32 slack.
+    let tex = Texture2D::new(2, 1, Format::Rgba8, vec![0, 0, 0, 255, 255, 255, 255, 255]).unwrap();
+    let p = SamplerParams::new(
+        Filter::Linear,
+        [Wrap::ClampToEdge; 3],
+        Convention::Center,
+        Origin::UpperLeft,
+    );
+    let (prec, _) = texmap::cases::sample2d::driver_precision(&p, Format::Rgba8, 8);
+    let r = texmap::reference::sampler::Reference::new(&tex, 2, &p).unwrap();
+    let c = [0.5 + 1.0 / 1024.0, 0.5, 0.0];
+    let s = r.checked_sample(c, &prec).unwrap();
+    let lsb = 1.0 / 255.0;
+    let (lo, hi) = (128.0 / 256.0 - 2.0 * lsb, 129.0 / 256.0 + 2.0 * lsb);
+    let verdict = |v: f64| {
+        let f = |x: f64| Field::new(1, 1, 4, vec![x, x, x, 1.0]);
+        let tol = Tolerance::Bounds {
+            lo: Field::new(1, 1, 4, s.lo.to_vec()),
+            hi: Field::new(1, 1, 4, s.hi.to_vec()),
+            why: "driver".into(),
+        };
+        compare("driver", &f(v), &f(s.value[0]), &tol)
+            .unwrap()
+            .passed
+    };
+    assert!(verdict(lo) && verdict(hi), "{s:?}");
+    // One LSB beyond either end fails. Counting the grid twice (in the position and again in
+    // the weight) put the upper bound at 0.5 + 3/512 + 1/256 + 2/255 = 0.5176: hi + 1 LSB
+    // (0.5157) passed.
+    assert!(!verdict(hi + lsb), "{s:?}");
+    assert!(!verdict(lo - lsb), "{s:?}");
+    assert!(s.hi[0] < 0.5176 - lsb, "{s:?}");
+}
+
+#[test]
+fn large_coordinates_agree_with_the_reference_in_f32() {
+    // Coordinates from 1e2 to past 2^24 (where an f32 has no fraction bits), in texture
+    // units, on a texture whose size is not a power of two: the f32 positions (period count
+    // and fraction split exactly) tap the reference's texels with its weights, bit for bit on
+    // the integer path, and inside the bounds everywhere.
+    let gpu = common::gpu();
+    let mut rng = Rng::new(11);
+    let mut pts = Vec::new();
+    for mag in [1e2, 1e4, 1e5, 1e7, 16_777_216.0, 1e9, 1e20] {
+        for _ in 0..32 {
+            let sign = |r: &mut Rng| if r.unit() < 0.5 { -1.0 } else { 1.0 };
+            let u = sign(&mut rng) * mag * (1.0 + rng.unit());
+            let v = sign(&mut rng) * mag * (1.0 + rng.unit());
+            pts.push([u as f32, v as f32]);
+        }
+    }
+    for format in [Format::Rgba8, Format::Rgba32f] {
+        let tex = Texture2D::random(61, 47, format, 5).unwrap();
+        let gt = upload(gpu, &tex, false).unwrap();
+        for filter in Filter::ALL {
+            for wrap in Wrap::ALL {
+                for (origin, bits) in [(Origin::UpperLeft, 8), (Origin::LowerLeft, 0)] {
+                    let p = SamplerParams::new(filter, [wrap; 3], Convention::Center, origin)
+                        .with_subtexel_bits(bits);
+                    let (values, _) =
+                        sample(gpu, &gt, &p, &Coords::Points(&pts), Backend::Glsl).unwrap();
+                    let s =
+                        sample_with_bounds(&tex, &p, &pts, &Precision::f32_sampler(&p, 2)).unwrap();
+                    let integer = format == Format::Rgba8 && bits > 0;
+                    for (i, (v, s)) in values.iter().zip(&s).enumerate() {
+                        for c in 0..4 {
+                            let g = v[c] as f64;
+                            let what = format!("{} {format:?} at {:?}", p.label(2), pts[i]);
+                            assert!(s.lo[c] <= g && g <= s.hi[c], "{what}: {g} not in {s:?}");
+                            if integer {
+                                assert_eq!(v[c], s.value[c] as f32, "{what}");
+                            } else {
+                                let eps = s.sum_error(filter, 2);
+                                assert!((g - s.value[c]).abs() <= eps, "{what}: {g} vs {s:?}");
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
+    common::assert_no_validation_errors(gpu);
+}

@@ -1096,5 +1096,166 @@ mod tests {
         assert_eq!(b, 11.0 * F32_U);
         assert!(f32_filter_error(Filter::Bicubic, 2) > b);
         assert!(f32_filter_error(Filter::Linear, 3) > b);
+        assert!(f32_sum_error(Filter::Linear, 2) < b);
+    }
+
+    /// The largest sum over taps of |f32 weight - exact weight|, in units of F32_U, seen on
+    /// alphas in [0, 1) (every 2^-16, and random ones).
+    fn worst_weight_error(filter: Filter) -> f64 {
+        let mut rng = crate::texture::Rng::new(7);
+        let alphas = (0..65_536)
+            .map(|k| k as f32 / 65_536.0)
+            .chain((0..200_000).map(|_| rng.unit() as f32))
+            .filter(|a| *a < 1.0);
+        let mut worst: f64 = 0.0;
+        for a in alphas {
+            let err = match filter {
+                Filter::Nearest => 0.0,
+                Filter::Linear => ((1.0 - a) as f64 - (1.0 - a as f64)).abs(),
+                Filter::Hermite => {
+                    let h = hermite_f32(a) as f64;
+                    let e = hermite(a as f64);
+                    (h - e).abs() + ((1.0 - hermite_f32(a)) as f64 - (1.0 - e)).abs()
+                }
+                Filter::Bicubic => {
+                    let w = catmull_rom_f32(a);
+                    let e = catmull_rom(a as f64);
+                    (0..4).map(|k| (w[k] as f64 - e[k]).abs()).sum()
+                }
+            };
+            worst = worst.max(err / F32_U);
+        }
+        worst
+    }
+
+    #[test]
+    fn f32_weight_error_is_an_upper_bound() {
+        for filter in Filter::ALL {
+            let worst = worst_weight_error(filter);
+            eprintln!(
+                "{filter:?}: worst {worst:.2} ulps, bound {}",
+                f32_weight_error(filter)
+            );
+            assert!(
+                worst <= f32_weight_error(filter),
+                "{filter:?}: {worst} ulps over the bound {}",
+                f32_weight_error(filter)
+            );
+        }
+        // The check can fail: a bound below what the arithmetic does is caught.
+        assert!(worst_weight_error(Filter::Bicubic) > 1.0);
+        assert!(worst_weight_error(Filter::Hermite) > 0.5);
+    }
+
+    #[test]
+    fn mirrored_positions_split_exactly_and_wrap_on_the_integer_index() {
+        // K n + r is the position however large s is, r within one rounding.
+        for (s, n) in [
+            (0.3f32, 7u32),
+            (-2.75, 4),
+            (1e4, 2048),
+            (-1e6, 31),
+            (3e38, 55),
+        ] {
+            let (k, r) = split_position(s, n, false);
+            assert_eq!(k, s.floor());
+            assert!((0.0..=n as f32).contains(&r), "{s} {n}: {r}");
+            let exact = (s as f64 - s.floor() as f64) * n as f64;
+            assert!((r as f64 - exact).abs() <= n as f64 * F32_U, "{s} {n}");
+            let (kf, rf) = split_position(s, n, true);
+            assert_eq!((kf, rf), (-k, n as f32 - r));
+        }
+        // The reduced period count wraps like the exact index, for every mode, even where the
+        // exact index overflows any integer.
+        for wrap in Wrap::ALL {
+            for n in [1u32, 2, 3, 5] {
+                for k in -40i64..40 {
+                    for j in -2i64..=n as i64 + 7 {
+                        let exact = wrap_index(k * n as i64 + j, n, wrap);
+                        let reduced = period_offset(k as f32, wrap) * n as i64 + j;
+                        assert_eq!(wrap_index(reduced, n, wrap), exact, "{wrap} {n} {k} {j}");
+                    }
+                }
+            }
+            // 2^100 periods: even; 2^100 + 2^77 (the next float) too.
+            let huge = 2f32.powi(100);
+            let p = period_offset(huge, wrap);
+            assert!(p.abs() <= 16, "{wrap}: {p}");
+        }
+    }
+
+    /// An RGBA32F `w` x `h` texture of `base` everywhere but texel (0, 0), which is `odd`.
+    fn texture_with_one(w: u32, h: u32, base: [f32; 4], odd: [f32; 4]) -> Texture2D {
+        let mut data = Vec::new();
+        for i in 0..w * h {
+            let t = if i == 0 { odd } else { base };
+            data.extend(t.iter().flat_map(|c| c.to_le_bytes()));
+        }
+        Texture2D::new(w, h, Format::Rgba32f, data).unwrap()
+    }
+
+    /// Whether `value` lies in the reference's bounds at `coord` (the harness's own compare).
+    fn passes(
+        r: &Reference<Texture2D>,
+        p: &SamplerParams,
+        coord: [f32; 3],
+        value: [f64; 4],
+    ) -> bool {
+        let prec = Precision::f32_sampler(p, 2);
+        let (lo, hi) = r.bounds(coord, &prec);
+        let f = |v: [f64; 4]| crate::compare::Field::new(1, 1, 4, v.to_vec());
+        let tol = crate::compare::Tolerance::Bounds {
+            lo: f(lo),
+            hi: f(hi),
+            why: "test".into(),
+        };
+        crate::compare::compare("t", &f(value), &f(r.value(coord)), &tol)
+            .unwrap()
+            .passed
+    }
+
+    #[test]
+    fn an_infinite_texel_far_away_leaves_the_bounds_tight() {
+        let base = [0.25, 0.5, 0.75, 1.0];
+        let tex = texture_with_one(16, 16, base, [f32::INFINITY, 0.0, 0.0, 1.0]);
+        for filter in Filter::ALL {
+            let p = params(filter as u32, Wrap::ClampToEdge);
+            let r = Reference::new(&tex, 2, &p).unwrap();
+            let prec = Precision::f32_sampler(&p, 2);
+            let c = [0.5, 0.5, 0.0];
+            let s = r.checked_sample(c, &prec).unwrap();
+            assert!(s.hi[0] - s.lo[0] < 1e-4, "{filter:?}: {s:?}");
+            assert!(passes(&r, &p, c, s.value), "{filter:?}");
+            // A wrong value is rejected (with the whole texture's maximum, +inf, it passed).
+            assert!(!passes(&r, &p, c, [0.26, 0.5, 0.75, 1.0]), "{filter:?}");
+            // A sample that can reach the infinite texel has no verdict: an error, and bounds
+            // that nothing satisfies.
+            let near = [0.5 / 16.0, 0.5 / 16.0, 0.0];
+            let e = r.checked_sample(near, &prec).unwrap_err().to_string();
+            assert!(e.contains("not finite"), "{e}");
+            assert!(!passes(&r, &p, near, r.value(near)), "{filter:?}");
+            assert!(!passes(&r, &p, near, [f64::INFINITY, 0.0, 0.0, 1.0]));
+        }
+    }
+
+    #[test]
+    fn an_hdr_texel_elsewhere_does_not_widen_the_bounds() {
+        let tex = texture_with_one(16, 16, [0.25, 0.5, 0.75, 1.0], [1e6, -1e6, 1e6, 1.0]);
+        for filter in Filter::ALL {
+            let p = params(filter as u32, Wrap::Repeat);
+            let r = Reference::new(&tex, 2, &p).unwrap();
+            let c = [0.5, 0.5, 0.0];
+            // With the whole texture's 1e6 the slack was +-0.66: this passed.
+            assert!(!passes(&r, &p, c, [123.0, -7.0, 42.0, 0.0]), "{filter:?}");
+            assert!(!passes(&r, &p, c, [0.26, 0.5, 0.75, 1.0]), "{filter:?}");
+            assert!(passes(&r, &p, c, r.value(c)), "{filter:?}");
+            // Next to the HDR texel the slack is its own (and the value is far off 0.25).
+            let s = r
+                .checked_sample([0.0, 0.0, 0.0], &Precision::f32_sampler(&p, 2))
+                .unwrap();
+            if filter != Filter::Nearest {
+                assert!(s.hi[0] - s.lo[0] > 1.0, "{filter:?}: {s:?}");
+            }
+        }
     }
 }
