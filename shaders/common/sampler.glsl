@@ -310,7 +310,8 @@ uvec4 tap_unorm8(int x, int y, int z, uvec4 border) {
         ACC += uint(TZ.k[kz]) * uvec4(plane);                                        \
     }
 // f32 filtering; contraction to fused multiply-adds only lowers the error, which
-// f32_filter_error (src/reference/sampler.rs) bounds for separate roundings.
+// f32_sum_error (src/reference/sampler.rs) bounds for separate roundings. The weights and texels
+// are the same on every path (tiles and blocks included), and so is the order of the sums.
 #define SUM_F32(ACC, TX, TY, TZ, TEXEL)                                                \
     ACC = vec4(0.0);                                                                 \
     for (int kz = 0; kz < TAPS_Z; ++kz) {                                            \
