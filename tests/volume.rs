@@ -67,6 +67,55 @@ fn bounds_reject_a_wrong_mode() {
     common::assert_no_validation_errors(gpu);
 }
 
+/// Coordinates from 1e2 to past 2^24 on every axis: the GLSL sampler's f32 positions (period
+/// count and fraction split exactly) agree with the reference bit for bit on the integer path
+/// and lie inside the bounds everywhere.
+#[test]
+fn large_coordinates_agree_with_the_reference_in_f32() {
+    let gpu = common::gpu();
+    let mut rng = Rng::new(12);
+    let mut pts = Vec::new();
+    for mag in [1e2, 1e4, 1e5, 1e7, 16_777_216.0, 1e9, 1e20] {
+        for _ in 0..32 {
+            pts.push([0, 1, 2].map(|_| {
+                let sign = if rng.unit() < 0.5 { -1.0 } else { 1.0 };
+                (sign * mag * (1.0 + rng.unit())) as f32
+            }));
+        }
+    }
+    for format in [Format::Rgba8, Format::R32f] {
+        let vol = Volume::random([13, 7, 11], format, 4).unwrap();
+        let gv = upload(gpu, &vol).unwrap();
+        for filter in [Filter::Nearest, Filter::Linear, Filter::Hermite] {
+            for wrap in Wrap::ALL {
+                for (origin, bits) in [(Origin::UpperLeft, 8), (Origin::LowerLeft, 0)] {
+                    let p = SamplerParams::new(filter, [wrap; 3], Convention::Center, origin)
+                        .with_subtexel_bits(bits);
+                    let (values, _) =
+                        sample(gpu, &gv, &p, &Coords::Points(&pts), Backend::Glsl).unwrap();
+                    let s =
+                        sample_with_bounds(&vol, &p, &pts, &Precision::f32_sampler(&p, 3)).unwrap();
+                    let integer = format == Format::Rgba8 && bits > 0;
+                    for (i, (v, s)) in values.iter().zip(&s).enumerate() {
+                        for c in 0..4 {
+                            let g = v[c] as f64;
+                            let what = format!("{} {format:?} at {:?}", p.label(3), pts[i]);
+                            assert!(s.lo[c] <= g && g <= s.hi[c], "{what}: {g} not in {s:?}");
+                            if integer {
+                                assert_eq!(v[c], s.value[c] as f32, "{what}");
+                            } else {
+                                let eps = s.sum_error(filter, 3);
+                                assert!((g - s.value[c]).abs() <= eps, "{what}: {g} vs {s:?}");
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
+    common::assert_no_validation_errors(gpu);
+}
+
 /// Over-limit and mismatched volumes, bicubic in 3D and empty point lists are errors.
 #[test]
 fn bad_input_is_refused() {

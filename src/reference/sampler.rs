@@ -113,6 +113,8 @@ impl Precision {
     pub fn f32_sampler(params: &SamplerParams, dims: usize) -> Self {
         let filter = params.filter().unwrap_or(Filter::Linear);
         let weights = if params.subtexel_bits == 0 {
+            // Per axis, its weights' error times the texel magnitude and the other axes'
+            // weights (L1 norm each).
             dims as f64 * f32_weight_error(filter) * l1_norm(filter).powi(dims as i32 - 1)
         } else {
             // Fixed-point weights are exact dyadic numbers; their rounding is in the bounds.
