@@ -97,12 +97,12 @@ fn large_coordinates_agree_with_the_reference_in_f32() {
                         sample_with_bounds(&vol, &p, &pts, &Precision::f32_sampler(&p, 3)).unwrap();
                     let integer = format == Format::Rgba8 && bits > 0;
                     for (i, (v, s)) in values.iter().zip(&s).enumerate() {
-                        for c in 0..4 {
-                            let g = v[c] as f64;
+                        for (c, &vc) in v.iter().enumerate() {
+                            let g = vc as f64;
                             let what = format!("{} {format:?} at {:?}", p.label(3), pts[i]);
                             assert!(s.lo[c] <= g && g <= s.hi[c], "{what}: {g} not in {s:?}");
                             if integer {
-                                assert_eq!(v[c], s.value[c] as f32, "{what}");
+                                assert_eq!(vc, s.value[c] as f32, "{what}");
                             } else {
                                 let eps = s.sum_error(filter, 3);
                                 assert!((g - s.value[c]).abs() <= eps, "{what}: {g} vs {s:?}");

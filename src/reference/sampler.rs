@@ -667,10 +667,8 @@ impl<'a, T: TexelSource> Reference<'a, T> {
     /// is not finite (a tap the sample can reach is huge or infinite), the interval is empty
     /// (`[+inf, -inf]`), which no value satisfies: such a sample cannot pass.
     pub fn bounds(&self, coord: [f32; 3], prec: &Precision) -> ([f64; 4], [f64; 4]) {
-        match self.finite_bounds(coord, prec) {
-            Ok(b) => b,
-            Err(_) => ([f64::INFINITY; 4], [f64::NEG_INFINITY; 4]),
-        }
+        self.finite_bounds(coord, prec)
+            .unwrap_or(([f64::INFINITY; 4], [f64::NEG_INFINITY; 4]))
     }
 
     /// [`Self::bounds`], or an error naming the coordinate where a bound is not finite.
