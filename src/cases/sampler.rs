@@ -2,12 +2,12 @@
 //! reference's values and `[lo, hi]` bounds, the checks made of them, and the driver samples
 //! that cannot be compared (and why).
 
-use anyhow::Result;
+use anyhow::{ensure, Result};
 
 use super::CaseResult;
 use crate::compare::{Field, Tolerance};
 use crate::params::sampler::Filter;
-use crate::reference::sampler::{f32_filter_error, Sample, F32_U};
+use crate::reference::sampler::{f32_sum_error, Sample, F32_U};
 use crate::texture::Format;
 
 /// Samples per row of the comparison images (the evidence shows points as rows of 32).
@@ -42,6 +42,8 @@ pub(super) struct SampleRows {
     value: Vec<[f64; 4]>,
     lo: Vec<[f64; 4]>,
     hi: Vec<[f64; 4]>,
+    /// Per sample, the largest magnitude among the texels its taps read.
+    scale: Vec<f64>,
 }
 
 impl SampleRows {
@@ -51,9 +53,11 @@ impl SampleRows {
         self.value.push(s.value);
         self.lo.push(s.lo);
         self.hi.push(s.hi);
+        self.scale.push(s.tap_max_abs);
     }
 
-    /// Checks every result inside its bounds.
+    /// Checks every result inside its bounds. A bound that is not finite is an error of the
+    /// harness (it would pass anything, or nothing), not a verdict.
     pub fn check_bounds(
         &self,
         r: &mut CaseResult,
@@ -61,6 +65,15 @@ impl SampleRows {
         range: (f64, f64),
         why: String,
     ) -> Result<()> {
+        if let Some(i) = (0..self.lo.len())
+            .find(|&i| self.lo[i].iter().chain(&self.hi[i]).any(|b| !b.is_finite()))
+        {
+            anyhow::bail!(
+                "{name}: sample {i} has bounds [{:?}, {:?}] that are not finite: no verdict",
+                self.lo[i],
+                self.hi[i]
+            );
+        }
         r.check(
             name,
             field_of(&self.gpu, range),
@@ -74,9 +87,8 @@ impl SampleRows {
     }
 
     /// Checks the GLSL sampler's results against the reference's values: bit for bit on the
-    /// integer path, else within the f32 filtering error of a `dims`-axis `filter` over
-    /// texels of magnitude up to `max_abs`.
-    #[allow(clippy::too_many_arguments)]
+    /// integer path, else each within the f32 filtering error of a `dims`-axis `filter` over
+    /// the texels that sample's taps read ([`f32_sum_error`]).
     pub fn check_values(
         &self,
         r: &mut CaseResult,
@@ -85,11 +97,11 @@ impl SampleRows {
         integer: bool,
         filter: Filter,
         dims: usize,
-        max_abs: f64,
     ) -> Result<()> {
         if integer {
-            // Unorm8 texels times dyadic weights summed as integers, divided once: the f32
-            // result is the exact rational rounded once, on both sides.
+            // The same f32 positions and weights on both sides, unorm8 texels times dyadic
+            // weights summed as integers, divided once: the f32 result is the exact rational
+            // rounded once, on both sides.
             let rounded: Vec<[f64; 4]> = self
                 .value
                 .iter()
@@ -102,18 +114,29 @@ impl SampleRows {
                 &Tolerance::Exact,
             );
         }
-        let ulps = f32_filter_error(filter, dims);
+        let rel = f32_sum_error(filter, dims);
+        let mut lo = Vec::with_capacity(self.value.len());
+        let mut hi = Vec::with_capacity(self.value.len());
+        for (v, &scale) in self.value.iter().zip(&self.scale) {
+            let eps = rel * scale;
+            ensure!(
+                eps.is_finite(),
+                "{glsl}: a sample reads a texel that is not finite: no value check is possible"
+            );
+            lo.push(v.map(|c| c - eps));
+            hi.push(v.map(|c| c + eps));
+        }
         r.check(
             &format!("{glsl} = CPU value (f32 filtering)"),
             field_of(&self.gpu, range),
             field_of(&self.value, range),
-            &Tolerance::Abs {
-                eps: ulps * max_abs.max(1e-30),
+            &Tolerance::Bounds {
+                lo: field_of(&lo, range),
+                hi: field_of(&hi, range),
                 why: format!(
-                    "positions and weights exact (f64), then weights and texels rounded to f32 \
-                     and summed in f32: {:.1} ulps of the largest texel magnitude {max_abs:.3}; \
-                     below 1 LSB of RGBA8 by far",
-                    ulps / F32_U
+                    "the same f32 positions and weights on both sides; texels and the sum in \
+                     f32: {:.1} ulps of the largest texel magnitude among each sample's taps",
+                    rel / F32_U
                 ),
             },
         )
@@ -173,5 +196,79 @@ impl DriverSkips {
                 self.fixed_overflow
             ));
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::params::sampler::{Convention, Origin, SamplerParams, Wrap};
+    use crate::reference::sampler::{Precision, Reference};
+    use crate::texture::Texture2D;
+
+    /// An RGBA32F 8 x 8 texture of 0.25 everywhere but texel (0, 0), which is `odd`.
+    fn texture(odd: [f32; 4]) -> Texture2D {
+        let data = (0..64)
+            .flat_map(|i| if i == 0 { odd } else { [0.25; 4] })
+            .flat_map(f32::to_le_bytes)
+            .collect();
+        Texture2D::new(8, 8, Format::Rgba32f, data).unwrap()
+    }
+
+    /// The value check's verdict on `gpu` at the texture's centre.
+    fn value_check(tex: &Texture2D, gpu: [f32; 4]) -> Result<bool> {
+        let p = SamplerParams::new(
+            Filter::Linear,
+            [Wrap::Repeat; 3],
+            Convention::Center,
+            Origin::UpperLeft,
+        );
+        let r = Reference::new(tex, 2, &p)?;
+        let s = r.checked_sample([0.5, 0.5, 0.0], &Precision::f32_sampler(&p, 2))?;
+        let mut rows = SampleRows::default();
+        rows.push(gpu, &s);
+        let mut res = CaseResult::new();
+        rows.check_values(&mut res, "GLSL", (0.0, 1.0), false, Filter::Linear, 2)?;
+        Ok(res.checks.iter().all(|c| c.comparison.passed))
+    }
+
+    #[test]
+    fn the_value_check_scales_with_the_samples_own_taps() {
+        // An HDR texel elsewhere: its 1e6 once gave +-0.7 of slack everywhere, and a bogus
+        // result passed; now the right value passes and a bogus one fails.
+        let hdr = texture([1e6, -1e6, 1e6, 1.0]);
+        assert!(value_check(&hdr, [0.25; 4]).unwrap());
+        assert!(!value_check(&hdr, [123.0, -7.0, 42.0, 0.0]).unwrap());
+        assert!(!value_check(&hdr, [0.2501, 0.25, 0.25, 0.25]).unwrap());
+        // An infinite texel elsewhere: the same (it made every tolerance infinite).
+        let inf = texture([f32::INFINITY, 0.0, 0.0, 1.0]);
+        assert!(value_check(&inf, [0.25; 4]).unwrap());
+        assert!(!value_check(&inf, [0.2501, 0.25, 0.25, 0.25]).unwrap());
+    }
+
+    #[test]
+    fn a_bound_that_is_not_finite_is_an_error_not_a_pass() {
+        let mut rows = SampleRows::default();
+        let s = Sample {
+            value: [0.25; 4],
+            lo: [f64::NEG_INFINITY; 4],
+            hi: [f64::INFINITY; 4],
+            tap_max_abs: 0.25,
+        };
+        rows.push([0.25; 4], &s);
+        let mut res = CaseResult::new();
+        assert!(rows
+            .check_bounds(&mut res, "GLSL", (0.0, 1.0), "test".into())
+            .is_err());
+        let s = Sample {
+            tap_max_abs: f64::INFINITY,
+            ..s
+        };
+        let mut rows = SampleRows::default();
+        rows.push([0.25; 4], &s);
+        assert!(rows
+            .check_values(&mut res, "GLSL", (0.0, 1.0), false, Filter::Linear, 2)
+            .is_err());
+        assert!(res.checks.is_empty());
     }
 }
