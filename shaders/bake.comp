@@ -72,12 +72,15 @@ void main() {
         values[idx] = sample_volume(points[idx].xyz);
     }
 #else
-    uint j = gl_GlobalInvocationID.y;
-    uint k = gl_GlobalInvocationID.z;
-    if (j >= pc.out_size.y || k >= pc.out_size.z) return;
+    // Large grids are split into runs of rows (vol_size.w is this run's first row, of all
+    // slices' rows in order), each stored from the start of its own buffer.
+    uint g = pc.vol_size.w + gl_GlobalInvocationID.y;
+    uint j = g % pc.out_size.y;
+    uint k = g / pc.out_size.y;
+    if (k >= pc.out_size.z) return;
     precise float y = pc.out_origin.y + (float(j) + 0.5) * pc.out_step.y;
     precise float z = pc.out_origin.z + (float(k) + 0.5) * pc.out_step.z;
-    uint row = (k * pc.out_size.y + j) * pc.out_size.x;
+    uint row = gl_GlobalInvocationID.y * pc.out_size.x;
     uint i0 = gl_GlobalInvocationID.x * SPI;
     for (uint s = 0u; s < SPI; ++s) {
         uint i = i0 + s;

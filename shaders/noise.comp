@@ -43,8 +43,8 @@ layout(push_constant) uniform NoiseParams {
     float amplitude;
     float cloud_lo;
     float cloud_hi;
-    uint pad0;
-    uint pad1;
+    uint row_base;   // grid: first grid row of this dispatch (rows of all slices in order)
+    uint store_base; // grid: the grid row stored at values[0]
 } pc;
 
 #include "common/noise.glsl"
@@ -68,11 +68,13 @@ void main() {
     noise_values(p, m, v);
     for (uint s = 0u; s < SPI; ++s) if (s < m) values[first + s] = v[s];
 #else
-    uint j = gl_GlobalInvocationID.y;
-    uint k = gl_GlobalInvocationID.z;
+    // Large grids are split into runs of rows, one dispatch each (src/gpu/ops/noise.rs).
+    uint g = pc.row_base + gl_GlobalInvocationID.y;
+    uint j = g % pc.height;
+    uint k = g / pc.height;
     uint i0 = gl_GlobalInvocationID.x * SPI;
-    if (j >= pc.height || k >= pc.depth || i0 >= pc.width) return;
-    uint row = (k * pc.height + j) * pc.width;
+    if (k >= pc.depth || i0 >= pc.width || g < pc.store_base) return;
+    uint row = (g - pc.store_base) * pc.width;
     if (row + i0 >= n) return;
     uint m = min(min(SPI, pc.width - i0), n - (row + i0));
     // Sample positions origin + (index + 0.5) * step, each operation rounded (precise).

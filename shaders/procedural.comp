@@ -13,7 +13,7 @@ layout(push_constant) uniform Params {
     uint cells_x;
     uint cells_y;
     uint line_px;
-    uint pad0;
+    uint row_base; // first row of this dispatch (rows split over dispatches)
     uint pad1;
     uint color_a;
     uint color_b;
@@ -47,7 +47,7 @@ uint grade(uint a, uint b, uint t, uint d) {
 
 void main() {
     uint x = gl_GlobalInvocationID.x;
-    uint y = gl_GlobalInvocationID.y;
+    uint y = gl_GlobalInvocationID.y + p.row_base;
     if (x >= p.width || y >= p.height) return;
     uint color;
     if (p.kind == 0u) {
@@ -63,5 +63,7 @@ void main() {
         bool equator = parallel >= 0 && uint(parallel) * 2u == p.cells_y;
         if (prime || equator) color = p.color_accent;
     }
-    out_texels.texels[y * p.width + x] = color;
+    // Each dispatch stores its own rows from the start of its buffer (sized to them).
+    uint i = gl_GlobalInvocationID.y * p.width + x;
+    if (i < uint(out_texels.texels.length())) out_texels.texels[i] = color;
 }

@@ -7,6 +7,7 @@
 //! the tests and `texmap conformance`. Each feature carries one name through all of them.
 
 pub mod bench;
+pub mod budget;
 pub mod cases;
 pub mod cli;
 pub mod compare;

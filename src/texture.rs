@@ -232,6 +232,45 @@ pub const CPU_MAX_2D: u32 = 32768;
 /// Volume sides above this are refused even on the CPU.
 pub const CPU_MAX_3D: u32 = 4096;
 
+/// Opens an image file within the host memory budget ([`crate::budget`]): a directory or a
+/// missing file is named as such, the decoded size is estimated from the header and refused
+/// with the numbers when it does not fit, and the decoder's own limit is the same budget.
+pub fn open_image(path: &Path) -> Result<image::DynamicImage> {
+    if path.is_dir() {
+        bail!("{}: is a directory, not an image file", path.display());
+    }
+    let reader = image::ImageReader::open(path)
+        .with_context(|| format!("cannot open {}", path.display()))?
+        .with_guessed_format()
+        .with_context(|| format!("cannot read {}", path.display()))?;
+    let budget = crate::budget::host_limit();
+    let (w, h) = reader
+        .into_dimensions()
+        .with_context(|| format!("{}: not a readable image (PNG, JPEG, ...)", path.display()))?;
+    // The decoded pixels (up to 16 bytes each, RGBA f32) and one converted copy of them.
+    let est = crate::budget::Estimate::host(w as u64 * h as u64 * 32);
+    est.check(&format!("decoding {} ({w}x{h})", path.display()), None)?;
+    let mut reader = image::ImageReader::open(path)
+        .with_context(|| format!("cannot open {}", path.display()))?
+        .with_guessed_format()
+        .with_context(|| format!("cannot read {}", path.display()))?;
+    let mut limits = image::Limits::default();
+    limits.max_alloc = Some(budget);
+    reader.limits(limits);
+    reader.decode().map_err(|e| match e {
+        image::ImageError::Limits(l) => anyhow::anyhow!(
+            "{}: decoding it exceeds the memory limit of {} ({l}); raise --memory-limit \
+             (TEXMAP_MEMORY_LIMIT)",
+            path.display(),
+            crate::budget::mib(budget)
+        ),
+        e => anyhow::Error::new(e).context(format!(
+            "{}: not a readable image (PNG, JPEG, ...)",
+            path.display()
+        )),
+    })
+}
+
 /// A 2D texture.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Texture2D {
@@ -285,9 +324,7 @@ impl Texture2D {
     /// the file's 8-bit values as stored (`rgba8-srgb` reinterprets them as sRGB codes); float
     /// formats take the file's values scaled to [0, 1] (r32f: the red channel).
     pub fn load(path: &Path, format: Format) -> Result<Self> {
-        let img = image::open(path).with_context(|| {
-            format!("{}: not a readable image (PNG, JPEG, ...)", path.display())
-        })?;
+        let img = open_image(path)?;
         let (width, height) = (img.width(), img.height());
         check_extent(&path.display().to_string(), &[width, height], CPU_MAX_2D)?;
         let data = match format {
@@ -314,6 +351,36 @@ impl Texture2D {
         match spec.strip_prefix("procedural:") {
             Some(rest) => Self::procedural(rest, format),
             None => Self::load(Path::new(spec), format),
+        }
+    }
+
+    /// The size `spec` (`procedural:NAME[:WxH]` or an image file) will have, read from the
+    /// spec or the file's header without decoding it, so a request can be sized first.
+    pub fn planned_size(spec: &str) -> Result<(u32, u32)> {
+        match spec.strip_prefix("procedural:") {
+            Some(rest) => {
+                let (name, size) = match rest.split_once(':') {
+                    Some((n, s)) => (n, Some(parse_size2(s)?)),
+                    None => (rest, None),
+                };
+                Ok(size.unwrap_or(match name {
+                    "uv-grid" => (256, 128),
+                    "texel-grid" => (8, 8),
+                    _ => (64, 64),
+                }))
+            }
+            None => {
+                let path = Path::new(spec);
+                if path.is_dir() {
+                    bail!("{spec}: is a directory, not an image file");
+                }
+                image::ImageReader::open(path)
+                    .with_context(|| format!("cannot open {spec}"))?
+                    .with_guessed_format()
+                    .with_context(|| format!("cannot read {spec}"))?
+                    .into_dimensions()
+                    .with_context(|| format!("{spec}: not a readable image (PNG, JPEG, ...)"))
+            }
         }
     }
 
@@ -653,6 +720,31 @@ pub fn write_png(
             bytes.push((v.clamp(0.0, 1.0) * 255.0).round() as u8);
         }
     }
+    write_rgba8(path, width, height, bytes)
+}
+
+/// The image file types texmap writes, by extension: `png` (RGBA) or `jpg`/`jpeg` (RGB: JPEG
+/// has no alpha, so it is dropped). Checked before any work, so no empty file is left behind.
+pub fn check_image_output(path: &Path) -> Result<()> {
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .unwrap_or("")
+        .to_ascii_lowercase();
+    ensure!(
+        matches!(ext.as_str(), "png" | "jpg" | "jpeg"),
+        "-o {}: expected a .png (or .jpg, without alpha) file",
+        path.display()
+    );
+    if path.is_dir() {
+        bail!("-o {}: is a directory", path.display());
+    }
+    Ok(())
+}
+
+/// Writes tightly packed RGBA8 pixels as PNG, or as JPEG without the alpha channel.
+pub fn write_rgba8(path: &Path, width: u32, height: u32, bytes: Vec<u8>) -> Result<()> {
+    check_image_output(path)?;
     let img = image::RgbaImage::from_raw(width, height, bytes)
         .context("write_png: buffer size mismatch")?;
     if let Some(dir) = path.parent() {
@@ -661,8 +753,13 @@ pub fn write_png(
                 .with_context(|| format!("cannot create directory {}", dir.display()))?;
         }
     }
-    img.save(path)
-        .with_context(|| format!("cannot write {}", path.display()))
+    let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("");
+    let result = if ext.eq_ignore_ascii_case("png") {
+        img.save(path)
+    } else {
+        image::DynamicImage::ImageRgba8(img).to_rgb8().save(path)
+    };
+    result.with_context(|| format!("cannot write {}", path.display()))
 }
 
 #[cfg(test)]

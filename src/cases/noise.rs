@@ -60,15 +60,33 @@ impl GridRun {
     }
 }
 
-/// Wood is a phase modulo 1: the GPU value moved to the reference's period (`r + wrap(g - r)`)
-/// so that a ring boundary crossed by rounding compares as the tiny difference it is.
-fn unwrap_wood(params: &NoiseParams, gpu: &mut [f64], reference: &[f64]) {
+/// Wood is a phase modulo 1: where the reference lies within its bound of a ring boundary (0 or
+/// 1), rounding may put the GPU value on the other side of it, so the GPU value is moved to the
+/// reference's period (`r + wrap(g - r)`) and compares as the tiny difference it is. Nowhere
+/// else: a wood that drops its `fract` (values off by whole rings) must fail.
+pub fn unwrap_wood(params: &NoiseParams, gpu: &mut [f64], reference: &[f64], bound: &[f64]) {
     if params.kind == NoiseKind::Wood as u32 {
-        for (g, r) in gpu.iter_mut().zip(reference) {
-            let d = *g - r;
-            *g = r + (d - d.round());
+        for ((g, r), b) in gpu.iter_mut().zip(reference).zip(bound) {
+            let near_boundary = *r <= *b || *r >= 1.0 - *b;
+            if near_boundary && g.is_finite() {
+                let d = *g - r;
+                *g = r + (d - d.round());
+            }
         }
     }
+}
+
+/// The documented value of every kind at a non-finite coordinate is 0.0: `values` held to it
+/// exactly (a NaN fails: it is not the documented value).
+pub fn documented_zero_check(r: &mut CaseResult, what: &str, values: &[f32]) -> Result<()> {
+    let n = values.len() as u32;
+    r.check(
+        what,
+        Field::new(n, 1, 1, values.iter().map(|&x| x as f64).collect()),
+        Field::new(n, 1, 1, vec![0.0; values.len()]),
+        &Tolerance::Exact,
+    )?;
+    Ok(())
 }
 
 /// Runs `params` over its grid on the GPU and the reference, with bounds.
@@ -93,7 +111,7 @@ pub fn run_grid(
             }
         }
     }
-    unwrap_wood(params, &mut g, &reference);
+    unwrap_wood(params, &mut g, &reference, &bound);
     Ok(GridRun {
         gpu: g,
         reference,
@@ -120,7 +138,7 @@ pub fn run_points(
         reference.push(r);
         bound.push(b);
     }
-    unwrap_wood(params, &mut g, &reference);
+    unwrap_wood(params, &mut g, &reference, &bound);
     Ok(GridRun {
         gpu: g,
         reference,
@@ -453,16 +471,20 @@ pub fn cases() -> Vec<Case> {
                     pts.clone()
                 };
                 let (v, _) = noise_points(gpu, &gt, &p, &pts)?;
-                let want: Vec<f64> = pts
+                // The reference is held to the documented value too.
+                let cpu: Vec<f32> = pts
                     .iter()
-                    .map(|q| evaluate(&p, &t, q.map(|c| c as f64)))
+                    .map(|q| evaluate(&p, &t, q.map(|c| c as f64)) as f32)
                     .collect();
-                let n = pts.len() as u32;
-                r.check(
-                    &format!("{} {dims}D at NaN/inf: documented value 0.0", kind.name()),
-                    Field::new(n, 1, 1, v.iter().map(|&x| x as f64).collect()),
-                    Field::new(n, 1, 1, want),
-                    &Tolerance::Exact,
+                documented_zero_check(
+                    &mut r,
+                    &format!("{} {dims}D at NaN/inf (GPU): documented value 0.0", kind.name()),
+                    &v,
+                )?;
+                documented_zero_check(
+                    &mut r,
+                    &format!("{} {dims}D at NaN/inf (CPU): documented value 0.0", kind.name()),
+                    &cpu,
                 )?;
             }
         }
@@ -707,7 +729,61 @@ mod tests {
             ..NoiseParams::default()
         };
         let mut g = vec![0.999_999_9, 0.5];
-        unwrap_wood(&p, &mut g, &[0.000_000_1, 0.5]);
+        unwrap_wood(&p, &mut g, &[0.000_000_1, 0.5], &[1e-6, 1e-6]);
         assert!((g[0] - -0.000_000_1).abs() < 1e-12 && g[1] == 0.5, "{g:?}");
+    }
+
+    /// A wood without its `fract` returns the phase with its whole rings: off by an integer
+    /// from the reference away from the ring boundaries. The wood check must reject it.
+    #[test]
+    fn wood_without_fract_fails_its_check() {
+        let t = NoiseTables::new(0);
+        let p = NoiseParams {
+            kind: NoiseKind::Wood as u32,
+            width: 32,
+            height: 32,
+            origin: [-4.0, -4.0, 0.3, 0.0],
+            step: [0.25, 0.25, 0.0, 0.0],
+            frequency: 3.0,
+            amplitude: 0.5,
+            ..NoiseParams::default()
+        };
+        let (mut reference, mut bound, mut wrong) = (Vec::new(), Vec::new(), Vec::new());
+        for j in 0..p.height {
+            for i in 0..p.width {
+                let exact = grid_point(&p, i, j, 0);
+                let (r, b) = gpu_error_bound(&p, &t, exact, grid_point_f32(&p, i, j, 0));
+                // The unreduced phase k * (distance + a * noise): the wood value plus its rings.
+                let rings = (3.0 * (exact[0].hypot(exact[1]))).floor().max(1.0);
+                reference.push(r);
+                bound.push(b);
+                wrong.push(r + rings);
+            }
+        }
+        let mut g = wrong.clone();
+        unwrap_wood(&p, &mut g, &reference, &bound);
+        let run = GridRun {
+            gpu: g,
+            reference,
+            bound,
+            stats: SubmitStats {
+                gpu_ns: None,
+                wall: std::time::Duration::ZERO,
+            },
+        };
+        let (g, r, tol) = fields(&p, &run, p.width, p.height);
+        let c = crate::compare::compare("wood without fract", &g, &r, &tol).unwrap();
+        assert!(!c.passed && c.over > c.pixels / 2, "{c}");
+    }
+
+    /// A NaN at a non-finite coordinate is not the documented 0.0.
+    #[test]
+    fn nan_is_not_the_documented_zero() {
+        let mut r = CaseResult::new();
+        documented_zero_check(&mut r, "t", &[0.0, f32::NAN]).unwrap();
+        assert!(!r.checks[0].comparison.passed);
+        let mut r = CaseResult::new();
+        documented_zero_check(&mut r, "t", &[0.0, 0.0]).unwrap();
+        assert!(r.checks[0].comparison.passed);
     }
 }

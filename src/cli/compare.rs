@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use anyhow::{bail, Context, Result};
 
 use super::{CliCtx, Outcome};
-use crate::compare::{compare, heatmap_image, mask_image, Field, Tolerance};
+use crate::compare::{compare, heatmap_image, image_bits, mask_image, Field, Tolerance};
 
 /// Arguments of `texmap compare`.
 #[derive(Debug, clap::Args)]
@@ -17,13 +17,34 @@ pub struct Args {
     /// Write the error mask here (and the heatmap beside it as NAME-heatmap.png).
     #[arg(long, value_name = "OUT.png")]
     pub diff: Option<PathBuf>,
-    /// `exact`, `lsb:N` (N steps of 1/255) or `abs:EPS` (in normalised units).
+    /// `exact`, `lsb:N` (N steps of the files' least significant bit: 1/255 for 8-bit files,
+    /// 1/65535 for 16-bit ones) or `abs:EPS` (in normalised units). Files are compared at their
+    /// own bit depth.
     #[arg(long, default_value = "exact")]
     pub tolerance: String,
 }
 
-/// Parses `exact`, `lsb:N`, `abs:EPS`.
+/// Parses `exact`, `lsb:N`, `abs:EPS` (LSBs of 8-bit values).
 pub fn parse_tolerance(s: &str) -> Result<Tolerance> {
+    parse_tolerance_bits(s, 8)
+}
+
+/// Parses `exact`, `lsb:N`, `abs:EPS`, an LSB being one step of `bits`-bit values. A NaN,
+/// infinite or negative allowance is refused: it would judge nothing.
+pub fn parse_tolerance_bits(s: &str, bits: u32) -> Result<Tolerance> {
+    let tol = parse_tolerance_inner(s, bits)?;
+    if let Some(why) = tol.invalid() {
+        bail!("tolerance {s:?}: {why}");
+    }
+    if let Tolerance::Abs { eps, .. } | Tolerance::Lsb { units: eps, .. } = &tol {
+        if eps.is_infinite() {
+            bail!("tolerance {s:?}: an infinite allowance judges nothing");
+        }
+    }
+    Ok(tol)
+}
+
+fn parse_tolerance_inner(s: &str, bits: u32) -> Result<Tolerance> {
     let why = "given on the command line".to_string();
     if s == "exact" {
         return Ok(Tolerance::Exact);
@@ -35,7 +56,7 @@ pub fn parse_tolerance(s: &str) -> Result<Tolerance> {
         // The quotient t/255 is rounded, so N steps measured in f64 can exceed N/255 by an ulp.
         return Ok(Tolerance::Lsb {
             units: units * (1.0 + 1e-12),
-            quantum: 1.0 / 255.0,
+            quantum: 1.0 / ((1u64 << bits.min(16)) - 1) as f64,
             why,
         });
     }
@@ -48,16 +69,17 @@ pub fn parse_tolerance(s: &str) -> Result<Tolerance> {
     bail!("unknown tolerance {s:?} (use exact, lsb:N or abs:EPS)")
 }
 
-fn load(path: &PathBuf) -> Result<Field> {
-    let img =
-        image::open(path).with_context(|| format!("{}: not a readable image", path.display()))?;
-    Ok(Field::from_image(&img))
+fn load(path: &PathBuf) -> Result<(Field, u32)> {
+    let img = crate::texture::open_image(path)?;
+    Ok((Field::from_image(&img), image_bits(&img)))
 }
 
 /// Runs `texmap compare`.
 pub fn run(args: &Args, _ctx: &CliCtx) -> Result<Outcome> {
-    let tol = parse_tolerance(&args.tolerance).map_err(super::usage)?;
-    let (a, b) = (load(&args.a)?, load(&args.b)?);
+    // Checked before the files are read (bad usage first), then again at the files' depth.
+    parse_tolerance(&args.tolerance).map_err(super::usage)?;
+    let ((a, abits), (b, bbits)) = (load(&args.a)?, load(&args.b)?);
+    let tol = parse_tolerance_bits(&args.tolerance, abits.max(bbits)).map_err(super::usage)?;
     let what = format!("{} vs {}", args.a.display(), args.b.display());
     let cmp = compare(&what, &a, &b, &tol)?;
     println!("{cmp}");

@@ -32,9 +32,99 @@ pub struct GlobalArgs {
     /// Load shaders from DIR (laid out like shaders/) instead of the embedded copies.
     #[arg(long, global = true, env = "TEXMAP_SHADER_DIR", value_name = "DIR")]
     pub shader_dir: Option<PathBuf>,
+    /// Seconds a GPU submission may take before it is an error (default 120).
+    #[arg(long, global = true, env = "TEXMAP_TIMEOUT", value_name = "SECS",
+          value_parser = parse_timeout)]
+    pub timeout: Option<std::time::Duration>,
+    /// Host memory a command may plan to use, e.g. `8G` or `512M` (default: half of physical
+    /// memory). Requests are sized before anything is allocated and refused beyond it.
+    #[arg(long, global = true, env = "TEXMAP_MEMORY_LIMIT", value_name = "SIZE",
+          value_parser = parse_memory_limit)]
+    pub memory_limit: Option<u64>,
     /// More log output (-v info, -vv debug).
     #[arg(short, long, global = true, action = clap::ArgAction::Count)]
     pub verbose: u8,
+}
+
+fn parse_timeout(s: &str) -> Result<std::time::Duration, String> {
+    let v: f64 = s
+        .trim()
+        .parse()
+        .map_err(|_| format!("{s:?} is not a number of seconds"))?;
+    if !(v.is_finite() && v > 0.0 && v <= 1e6) {
+        return Err(format!("{s:?}: expected seconds in (0, 1e6]"));
+    }
+    Ok(std::time::Duration::from_secs_f64(v))
+}
+
+fn parse_memory_limit(s: &str) -> Result<u64, String> {
+    crate::budget::parse_size(s)
+}
+
+/// The backends of `texmap sample` and `texmap volume`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum SamplerBackend {
+    /// The GLSL sampler.
+    Gpu,
+    /// The CPU reference.
+    Cpu,
+    /// The driver's `VkSampler`.
+    Driver,
+}
+
+impl SamplerBackend {
+    /// The command-line name.
+    pub fn name(self) -> &'static str {
+        match self {
+            SamplerBackend::Gpu => "gpu",
+            SamplerBackend::Cpu => "cpu",
+            SamplerBackend::Driver => "driver",
+        }
+    }
+}
+
+/// The backends of `texmap noise`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum NoiseBackend {
+    /// `noise.comp` on the GPU.
+    Gpu,
+    /// The f64 CPU reference.
+    Cpu,
+}
+
+/// The backends a sampling command runs: with `--compare`, the given ones (at least two) or
+/// all three; without, exactly one (default gpu).
+pub fn sampler_backends(
+    given: &[SamplerBackend],
+    compare: bool,
+) -> Result<Vec<SamplerBackend>> {
+    use SamplerBackend::*;
+    if compare {
+        if given.is_empty() {
+            return Ok(vec![Gpu, Cpu, Driver]);
+        }
+        let mut v: Vec<SamplerBackend> = Vec::new();
+        for b in given {
+            if !v.contains(b) {
+                v.push(*b);
+            }
+        }
+        if v.len() < 2 {
+            return Err(usage(anyhow::anyhow!(
+                "--compare with --backend {}: give at least two backends to compare \
+                 (e.g. --backend gpu,driver), or none for all three",
+                v[0].name()
+            )));
+        }
+        return Ok(v);
+    }
+    match given {
+        [] => Ok(vec![Gpu]),
+        [b] => Ok(vec![*b]),
+        _ => Err(usage(anyhow::anyhow!(
+            "several backends need --compare; without it give one --backend"
+        ))),
+    }
 }
 
 #[derive(Debug, Parser)]
@@ -82,17 +172,39 @@ pub struct CliCtx {
 impl CliCtx {
     /// The GPU options the global flags ask for.
     pub fn gpu_options(&self) -> GpuOptions {
+        let d = GpuOptions::default();
         GpuOptions {
             validation: self.global.validation,
             device: self.global.device.clone(),
             shader_dir: self.global.shader_dir.clone(),
-            ..GpuOptions::default()
+            timeout: self.global.timeout.unwrap_or(d.timeout),
         }
     }
 
-    /// Opens the GPU.
+    /// Opens the GPU. With `--validation`, a missing validation layer is an error (the run
+    /// could not keep its promise that validation errors fail it).
     pub fn gpu(&self) -> Result<Gpu> {
-        Gpu::new(&self.gpu_options()).context("cannot open the GPU")
+        let gpu = Gpu::new(&self.gpu_options()).context("cannot open the GPU")?;
+        if self.global.validation && !gpu.validation_enabled() {
+            anyhow::bail!(
+                "--validation (TEXMAP_VALIDATION) was asked for, but the Khronos validation \
+                 layer VK_LAYER_KHRONOS_validation is not installed (or VK_EXT_debug_utils is \
+                 missing); install it with tools/setup.sh (Debian: apt-get install \
+                 vulkan-validationlayers), or run without --validation"
+            );
+        }
+        Ok(gpu)
+    }
+
+    /// Checks `est` against the host budget and, with a GPU, the device's heap.
+    pub fn check_memory(
+        &self,
+        what: &str,
+        est: crate::budget::Estimate,
+        gpu: Option<&Gpu>,
+    ) -> Result<()> {
+        est.check(what, gpu.map(|g| crate::budget::device_of(g.info())))?;
+        Ok(())
     }
 
     /// The shader set the global flags select.
@@ -147,6 +259,9 @@ pub fn main() -> ExitCode {
     env_logger::Builder::from_env(env_logger::Env::default().default_filter_or(level))
         .format_timestamp(None)
         .init();
+    if let Some(limit) = cli.global.memory_limit {
+        crate::budget::set_host_limit(limit);
+    }
     let ctx = CliCtx {
         global: cli.global.clone(),
     };

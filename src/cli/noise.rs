@@ -351,16 +351,8 @@ fn bake_and_sample(
         .stats
         .gpu_ns
         .unwrap_or(baked.stats.wall.as_nanos() as f64);
-    let sampled: Vec<f64> = {
-        let mut v: Vec<f32> = gpu.read_buffer(&out)?;
-        v.truncate(p.sample_count() as usize);
-        v.iter().map(|&x| x as f64).collect()
-    };
-    let direct: Vec<f64> = {
-        let mut v: Vec<f32> = gpu.read_buffer(&direct_out)?;
-        v.truncate(p.sample_count() as usize);
-        v.iter().map(|&x| x as f64).collect()
-    };
+    let sampled: Vec<f64> = out.read(gpu)?.iter().map(|&x| x as f64).collect();
+    let direct: Vec<f64> = direct_out.read(gpu)?.iter().map(|&x| x as f64).collect();
     let n = sampled.len() as u32;
     let c = compare(
         "baked + trilinear vs direct evaluation (information: interpolation error, no bound)",

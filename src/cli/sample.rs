@@ -9,14 +9,15 @@ use anyhow::{bail, ensure, Context, Result};
 use super::{CliCtx, Outcome};
 use crate::cases::sample2d::driver_precision;
 use crate::compare::{compare, Comparison, Field, Tolerance};
-use crate::gpu::ops::sample2d::{self as op, Backend, Coords};
+use crate::gpu::ops::sample2d::{self as op, Backend, Coords, Output};
 use crate::params::sample2d::GridTransform;
 use crate::params::sampler::{
     parse_border, parse_wraps, Convention, Filter, Origin, SamplerParams, MAX_SUBTEXEL_BITS,
+    POSITION_LIMIT,
 };
 use crate::reference::sample2d::{grid_points, sample_with_bounds};
 use crate::reference::sampler::{f32_filter_error, Precision, Sample, F32_U};
-use crate::texture::{parse_size2, write_png, Format, Texture2D};
+use crate::texture::{parse_size2, write_png, write_rgba8, Format, Texture2D};
 
 /// Arguments of `texmap sample`.
 #[derive(Debug, clap::Args)]
@@ -35,9 +36,9 @@ pub struct Args {
     #[arg(long)]
     pub size: Option<String>,
     /// uv units across the output (2 shows the uv square twice over).
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
     pub scale: f64,
-    /// Shift of the view's centre in uv, `U,V`.
+    /// Shift of the view's centre in uv, `U,V` (negative values work without `=`).
     #[arg(long, default_value = "0,0", allow_hyphen_values = true)]
     pub offset: String,
     /// Rotation of the view in degrees.
@@ -47,15 +48,61 @@ pub struct Args {
     /// `r g b a` per point (to -o if given).
     #[arg(long, value_name = "FILE")]
     pub points: Option<PathBuf>,
-    /// Output: a PNG for a view, a text file for --points (default stdout).
+    /// Output: a PNG (or JPEG, without alpha) for a view, a text file for --points (default
+    /// stdout).
     #[arg(short = 'o', long = "output", value_name = "OUT")]
     pub output: Option<PathBuf>,
-    /// gpu (the GLSL sampler), cpu (the reference) or driver (VkSampler).
-    #[arg(long, default_value = "gpu")]
-    pub backend: String,
-    /// Run every available backend on the same input and print the verdict per pair.
+    /// gpu (the GLSL sampler), cpu (the reference) or driver (VkSampler), default gpu. With
+    /// --compare, a comma-separated list restricts the comparison to those backends (default:
+    /// all three); the output is the first one's.
+    #[arg(long, value_enum, value_delimiter = ',')]
+    pub backend: Vec<super::SamplerBackend>,
+    /// Run every available backend (or those of --backend) on the same input and print the
+    /// verdict per pair.
     #[arg(long)]
     pub compare: bool,
+}
+
+/// Host and device bytes per sample of a run (estimates, generous): what the backends, the
+/// comparison's reference samples, bounds and fields hold at once.
+fn bytes_per_sample(backends: &[super::SamplerBackend], compare: bool, unorm8: bool) -> (u64, u64) {
+    use super::SamplerBackend::*;
+    let gpu_runs = backends.iter().filter(|b| **b != Cpu).count() as u64;
+    let per_result = if unorm8 { 4 } else { 16 };
+    // Device: each GPU backend's results; host: their copies, the PNG's bytes.
+    let (mut host, device) = (gpu_runs * per_result + 4, gpu_runs * per_result);
+    if backends.contains(&Cpu) || compare {
+        // Coordinates (8), the reference's f64 RGBA and its f32 copy (48).
+        host += 56;
+    }
+    if compare {
+        // Reference samples with bounds (96 per precision, two precisions) and the f64 fields
+        // of each pair's comparison (about a dozen of 32 bytes).
+        host += 2 * 96 + 12 * 32;
+    }
+    (host, device)
+}
+
+/// Checks that the view's coordinates are representable: finite in f32, and within the
+/// sampler's position limit over a `size` texture (else every sample would be transparent
+/// black, silently).
+fn check_view(t: &[[f32; 2]; 3], w: u32, h: u32, size: [u32; 2]) -> Result<()> {
+    let [o, dx, dy] = t;
+    for y in [0.0, h as f64] {
+        for x in [0.0, w as f64] {
+            for a in 0..2 {
+                let uv = o[a] as f64 + dx[a] as f64 * x + dy[a] as f64 * y;
+                ensure!(
+                    uv.is_finite() && (uv * size[a] as f64).abs() <= POSITION_LIMIT,
+                    "the view reaches uv {uv:e} on axis {}, beyond what the sampler resolves \
+                     (|uv x texture size| <= {POSITION_LIMIT:e}, coordinates finite in f32); \
+                     choose a smaller --offset/--scale",
+                    ["u", "v"][a]
+                );
+            }
+        }
+    }
+    Ok(())
 }
 
 fn parse_offset(s: &str) -> Result<[f64; 2]> {
@@ -139,52 +186,106 @@ struct Run {
     values: Vec<[f32; 4]>,
 }
 
+/// The view's size (if given) and offset, checked.
+fn view_args(args: &Args) -> Result<(Option<(u32, u32)>, [f64; 2])> {
+    ensure!(
+        args.scale.is_finite() && args.scale != 0.0,
+        "--scale {}: must be finite and non-zero",
+        args.scale
+    );
+    ensure!(
+        args.rotate.is_finite(),
+        "--rotate {}: not finite",
+        args.rotate
+    );
+    let size = match &args.size {
+        Some(s) => Some(parse_size2(s).with_context(|| format!("--size {s}"))?),
+        None => None,
+    };
+    if let Some((w, h)) = size {
+        crate::texture::check_extent("--size", &[w, h], crate::texture::CPU_MAX_2D)?;
+    }
+    Ok((size, parse_offset(&args.offset)?))
+}
+
 /// Runs `texmap sample`.
 pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
-    let params = sampler_params(args).map_err(super::usage)?;
-    let format: Format = args
-        .format
-        .parse()
-        .context("--format")
-        .map_err(super::usage)?;
+    use super::SamplerBackend as B;
+    let usage = super::usage;
+    let params = sampler_params(args).map_err(usage)?;
+    let format: Format = args.format.parse().context("--format").map_err(usage)?;
     if format == Format::R8 {
-        return Err(super::usage(anyhow::anyhow!(
-            "--format r8 is for volumes only"
+        return Err(usage(anyhow::anyhow!("--format r8 is for volumes only")));
+    }
+    let backends = super::sampler_backends(&args.backend, args.compare)?;
+    if let Some(out) = &args.output {
+        if args.points.is_none() {
+            crate::texture::check_image_output(out).map_err(usage)?;
+        }
+    }
+    // The view's arguments are checked before anything is read or allocated.
+    let view = match &args.points {
+        Some(_) => None,
+        None => Some(view_args(args).map_err(usage)?),
+    };
+    if view.is_some() && args.output.is_none() && !args.compare {
+        return Err(usage(anyhow::anyhow!(
+            "a view needs -o OUT.png (or --points FILE, or --compare)"
         )));
     }
-    let tex = Texture2D::open(&args.input, format)?;
+    let (tw, th) = Texture2D::planned_size(&args.input)?;
+    let tex_bytes = tw as u64 * th as u64 * format.texel_bytes() as u64;
     let lower_left = params.origin == Origin::LowerLeft as u32;
-    let (w, h, points, view_transform) = match &args.points {
+    let points_file = match &args.points {
         Some(file) => {
             let pts = crate::points::read_points(file, 2)?;
             ensure!(!pts.is_empty(), "{}: no points", file.display());
-            let pts: Vec<[f32; 2]> = pts.iter().map(|p| [p[0] as f32, p[1] as f32]).collect();
-            (pts.len() as u32, 1u32, pts, None)
+            Some(pts.iter().map(|p| [p[0] as f32, p[1] as f32]).collect::<Vec<_>>())
         }
-        None => {
-            ensure!(
-                args.scale.is_finite() && args.scale != 0.0,
-                "--scale {}: must be finite and non-zero",
-                args.scale
-            );
-            ensure!(
-                args.rotate.is_finite(),
-                "--rotate {}: not finite",
-                args.rotate
-            );
-            let (w, h) = match &args.size {
-                Some(s) => parse_size2(s).context("--size")?,
-                None => (tex.width, tex.height),
-            };
-            crate::texture::check_extent("--size", &[w, h], crate::texture::CPU_MAX_2D)?;
-            let view = GridTransform {
+        None => None,
+    };
+    let (w, h) = match (&points_file, &view) {
+        (Some(p), _) => (p.len() as u32, 1),
+        (None, Some((Some(s), _))) => *s,
+        (None, _) => (tw, th),
+    };
+    let samples = w as u64 * h as u64;
+    // A view on the GPU alone to an 8-bit file: results stored as unorm8 (4 bytes a sample).
+    let unorm8 = view.is_some()
+        && !args.compare
+        && format == Format::Rgba8
+        && backends.iter().all(|b| *b != B::Cpu);
+    let (host_per, device_per) = bytes_per_sample(&backends, args.compare, unorm8);
+    let needs_gpu = backends.iter().any(|b| *b != B::Cpu);
+    let gpu = if needs_gpu { Some(ctx.gpu()?) } else { None };
+    ctx.check_memory(
+        &format!("sample {}x{} of a {tw}x{th} texture", w, h),
+        crate::budget::Estimate {
+            host: samples * host_per + 2 * tex_bytes,
+            device: samples * device_per + 2 * tex_bytes,
+        },
+        gpu.as_ref(),
+    )?;
+    let tex = Texture2D::open(&args.input, format)?;
+    let view_transform = match &view {
+        Some((_, offset)) => {
+            let v = GridTransform {
                 scale: args.scale,
-                offset: parse_offset(&args.offset)?,
+                offset: *offset,
                 rotate_deg: args.rotate,
             };
-            let t = view.to_params(w, h, lower_left);
-            (w, h, grid_points(w, h, t), Some(t))
+            let t = v.to_params(w, h, lower_left);
+            check_view(&t, w, h, [tex.width, tex.height]).map_err(usage)?;
+            Some(t)
         }
+        None => None,
+    };
+    // The coordinates as a list: the CPU reference and the comparison need them; the GPU
+    // backends make a view's themselves.
+    let points: Vec<[f32; 2]> = match (points_file, view_transform) {
+        (Some(p), _) => p,
+        (None, Some(t)) if args.compare || backends.contains(&B::Cpu) => grid_points(w, h, t),
+        _ => Vec::new(),
     };
     let coords = match view_transform {
         Some(t) => Coords::Grid {
@@ -194,23 +295,9 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
         },
         None => Coords::Points(&points),
     };
-    let backends: Vec<&str> = if args.compare {
-        vec!["gpu", "cpu", "driver"]
-    } else {
-        match args.backend.as_str() {
-            b @ ("gpu" | "cpu" | "driver") => vec![b],
-            b => {
-                return Err(super::usage(anyhow::anyhow!(
-                    "--backend {b:?}: expected gpu, cpu or driver"
-                )))
-            }
-        }
-    };
-    let needs_gpu = backends.iter().any(|b| *b != "cpu");
-    let gpu = if needs_gpu { Some(ctx.gpu()?) } else { None };
     let mut runs: Vec<Run> = Vec::new();
     let mut skipped: Vec<String> = Vec::new();
-    let want_driver = backends.contains(&"driver");
+    let want_driver = backends.contains(&B::Driver);
     let driver_why = match &gpu {
         Some(g) => op::driver_unsupported(&params, g.info()),
         None => Some("driver: no GPU opened".to_string()),
@@ -219,41 +306,37 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
         Some(g) => Some(op::upload(g, &tex, want_driver && driver_why.is_none())?),
         None => None,
     };
+    let mut bytes8: Option<Vec<[u8; 4]>> = None;
     for b in &backends {
         match *b {
-            "gpu" => {
-                let (v, ms) = op::sample(
-                    gpu.as_ref().unwrap(),
-                    gt.as_ref().unwrap(),
-                    &params,
-                    &coords,
-                    Backend::Glsl,
-                )?;
-                log::info!("GLSL sampler: {ms:.3} ms GPU time");
+            B::Gpu | B::Driver => {
+                let backend = if *b == B::Gpu { Backend::Glsl } else { Backend::Driver };
+                if *b == B::Driver {
+                    if let Some(why) = &driver_why {
+                        if args.compare {
+                            skipped.push(why.clone());
+                            continue;
+                        }
+                        bail!("{why}; use --backend gpu or cpu");
+                    }
+                }
+                let (g, gt) = (gpu.as_ref().unwrap(), gt.as_ref().unwrap());
+                let out = if unorm8 { Output::Unorm8 } else { Output::F32 };
+                let prepared = op::prepare(g, gt, &params, &coords, backend, out)?;
+                let ms = prepared.run(g)? * 1e-6;
+                log::info!("{} ({backend:?}): {ms:.3} ms GPU time", b.name());
+                let values = if unorm8 {
+                    bytes8 = Some(prepared.read_unorm8(g)?);
+                    Vec::new()
+                } else {
+                    prepared.read(g)?
+                };
                 runs.push(Run {
-                    name: "gpu",
-                    values: v,
+                    name: b.name(),
+                    values,
                 });
             }
-            "driver" => match &driver_why {
-                Some(why) if args.compare => skipped.push(why.clone()),
-                Some(why) => bail!("{why}; use --backend gpu or cpu"),
-                None => {
-                    let (v, ms) = op::sample(
-                        gpu.as_ref().unwrap(),
-                        gt.as_ref().unwrap(),
-                        &params,
-                        &coords,
-                        Backend::Driver,
-                    )?;
-                    log::info!("driver VkSampler: {ms:.3} ms GPU time");
-                    runs.push(Run {
-                        name: "driver",
-                        values: v,
-                    });
-                }
-            },
-            _ => {
+            B::Cpu => {
                 let v = crate::reference::sample2d::sample_values(&tex, &params, &points)?;
                 runs.push(Run {
                     name: "cpu",
@@ -262,12 +345,8 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
             }
         }
     }
-    // The output of the chosen backend (with --compare: the first of gpu, cpu).
-    let main = runs
-        .iter()
-        .find(|r| r.name == args.backend)
-        .or(runs.first())
-        .context("no backend ran")?;
+    // The output is the first backend's (the one given, or gpu).
+    let main = runs.first().context("no backend ran")?;
     if args.points.is_some() {
         let mut text = String::new();
         for v in &main.values {
@@ -282,16 +361,21 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
             None => {}
         }
     } else if let Some(out) = &args.output {
-        write_png(out, w, h, &main.values, format == Format::Rgba8Srgb)?;
-    } else if !args.compare {
-        bail!("a view needs -o OUT.png (or --points FILE, or --compare)");
+        match bytes8.take() {
+            Some(b) => write_rgba8(out, w, h, bytemuck::cast_vec(b))?,
+            None => write_png(out, w, h, &main.values, format == Format::Rgba8Srgb)?,
+        }
     }
     let mut outcome = Outcome::Success;
     if args.compare {
         for s in &skipped {
             println!("skipped: {s}");
         }
-        for c in pair_verdicts(&tex, &params, format, &points, &runs, gpu.as_ref())? {
+        let (verdicts, notes) = pair_verdicts(&tex, &params, format, &points, &runs, gpu.as_ref())?;
+        for n in notes {
+            println!("{n}");
+        }
+        for c in verdicts {
             println!("{c}");
             if !c.passed {
                 outcome = Outcome::Failure;
@@ -317,8 +401,46 @@ fn pair_verdicts(
     points: &[[f32; 2]],
     runs: &[Run],
     gpu: Option<&crate::gpu::Gpu>,
-) -> Result<Vec<Comparison>> {
+) -> Result<(Vec<Comparison>, Vec<String>)> {
     let get = |n: &str| runs.iter().find(|r| r.name == n);
+    let mut notes = Vec::new();
+    // The driver's result at a NaN or infinite coordinate is undefined by the Vulkan spec: those
+    // points are reported apart (counted, listed), not judged, in the driver's pairs.
+    let bad: Vec<usize> = (0..points.len())
+        .filter(|&i| !points[i].iter().all(|c| c.is_finite()))
+        .collect();
+    let kept: Vec<usize> = (0..points.len())
+        .filter(|&i| points[i].iter().all(|c| c.is_finite()))
+        .collect();
+    let driver_points: Vec<[f32; 2]> = kept.iter().map(|&i| points[i]).collect();
+    let subset = |r: &Run| Run {
+        name: r.name,
+        values: kept.iter().map(|&i| r.values[i]).collect(),
+    };
+    if !bad.is_empty() && get("driver").is_some() {
+        let d = get("driver").unwrap();
+        let listed: Vec<String> = bad
+            .iter()
+            .take(20)
+            .map(|&i| {
+                let v: Vec<String> = d.values[i].iter().map(|&c| decimal(c)).collect();
+                format!(
+                    "#{i} ({}, {}) -> {}",
+                    points[i][0],
+                    points[i][1],
+                    v.join(" ")
+                )
+            })
+            .collect();
+        notes.push(format!(
+            "driver: {} of {} points have NaN or infinite coordinates, where VkSampler's result \
+             is undefined; reported apart, not judged: {}{}",
+            bad.len(),
+            points.len(),
+            listed.join("; "),
+            if bad.len() > 20 { "; ..." } else { "" }
+        ));
+    }
     let as_field = |r: &Run| to_field(r.values.iter().map(|v| v.map(|c| c as f64)));
     let filter = params.filter()?;
     let mut out = Vec::new();
@@ -365,6 +487,8 @@ fn pair_verdicts(
         )?);
     }
     if let (Some(d), Some(gpu)) = (get("driver"), gpu) {
+        let (d, g) = (&subset(d), get("gpu").map(subset));
+        let points = &driver_points[..];
         let bits = gpu.info().sub_texel_precision_bits;
         let (dprec, why) = driver_precision(params, format, bits);
         let ds = sample_with_bounds(tex, params, points, &dprec)?;
@@ -374,7 +498,7 @@ fn pair_verdicts(
             &to_field(ds.iter().map(|s| s.value)),
             &bounds(&ds, why),
         )?);
-        if let Some(g) = get("gpu") {
+        if let Some(g) = &g {
             // Both inside the driver's interval means they differ by at most its width.
             let gf = as_field(g);
             let width: Vec<f64> = ds
@@ -405,7 +529,7 @@ fn pair_verdicts(
             )?);
         }
     }
-    Ok(out)
+    Ok((out, notes))
 }
 
 #[cfg(test)]

@@ -40,6 +40,17 @@ pub enum CompareError {
         /// The second shape.
         b: String,
     },
+    /// A tolerance that cannot judge anything (a NaN or negative epsilon): an error of the
+    /// harness, never a pass.
+    #[error("{what}: invalid tolerance {tolerance}: {why}")]
+    InvalidTolerance {
+        /// What was compared.
+        what: String,
+        /// The tolerance as described.
+        tolerance: String,
+        /// What is wrong with it.
+        why: String,
+    },
 }
 
 impl Field {
@@ -83,10 +94,26 @@ impl Field {
         Self::from_rgba8(width, height, bytemuck::cast_slice(texels))
     }
 
-    /// From an image file's pixels, as RGBA8.
+    /// From an image file's pixels at the file's own depth: 8-bit files as `t/255`, 16-bit as
+    /// `t/65535`, float files as stored (so two 16-bit files that differ never compare equal).
     pub fn from_image(img: &image::DynamicImage) -> Self {
-        let rgba = img.to_rgba8();
-        Self::from_rgba8(rgba.width(), rgba.height(), rgba.as_raw())
+        let (w, h) = (img.width(), img.height());
+        match image_bits(img) {
+            8 => {
+                let rgba = img.to_rgba8();
+                Self::from_rgba8(w, h, rgba.as_raw())
+            }
+            16 => {
+                let rgba = img.to_rgba16();
+                let data = rgba.as_raw().iter().map(|&t| t as f64 / 65535.0).collect();
+                Self::new(w, h, 4, data)
+            }
+            _ => {
+                let rgba = img.to_rgba32f();
+                let data = rgba.as_raw().iter().map(|&t| t as f64).collect();
+                Self::new(w, h, 4, data)
+            }
+        }
     }
 
     /// Number of pixels.
@@ -101,6 +128,16 @@ impl Field {
 
     fn shape(&self) -> String {
         format!("{}x{}x{}", self.width, self.height, self.channels)
+    }
+}
+
+/// Bits per channel of an image file's samples: 8, 16 or 32 (float).
+pub fn image_bits(img: &image::DynamicImage) -> u32 {
+    use image::ColorType as C;
+    match img.color() {
+        C::L16 | C::La16 | C::Rgb16 | C::Rgba16 => 16,
+        C::Rgb32F | C::Rgba32F => 32,
+        _ => 8,
     }
 }
 
@@ -151,7 +188,22 @@ impl Tolerance {
         }
     }
 
+    /// Why this tolerance cannot judge anything, if it cannot: a NaN or negative allowance.
+    pub fn invalid(&self) -> Option<String> {
+        let bad = |name: &str, x: f64| {
+            (x.is_nan() || x < 0.0).then(|| format!("{name} is {x}; it must be a number >= 0"))
+        };
+        match self {
+            Tolerance::Exact | Tolerance::Bounds { .. } => None,
+            Tolerance::Lsb { units, quantum, .. } => {
+                bad("the LSB count", *units).or_else(|| bad("the LSB size", *quantum))
+            }
+            Tolerance::Abs { eps, .. } => bad("the epsilon", *eps),
+        }
+    }
+
     /// Allowed deviation and the (signed) excess of `v` over it; `excess <= 0` passes.
+    /// A NaN bound fails every sample but a NaN one (it says "NaN expected"), never passes it.
     fn excess(&self, i: usize, v: f64, r: f64) -> f64 {
         let outside = |d: f64, lim: f64| {
             if v.is_nan() || r.is_nan() {
@@ -178,6 +230,9 @@ impl Tolerance {
                     } else {
                         f64::INFINITY
                     }
+                } else if l.is_nan() || h.is_nan() {
+                    // A NaN bound is no bound: the sample fails rather than passing unchecked.
+                    f64::INFINITY
                 } else if v >= l && v <= h {
                     -1.0
                 } else if v < l {
@@ -264,6 +319,13 @@ pub fn compare(
     };
     if !same(gpu, reference) {
         return Err(shape_err(reference));
+    }
+    if let Some(why) = tol.invalid() {
+        return Err(CompareError::InvalidTolerance {
+            what: what.to_string(),
+            tolerance: tol.describe(),
+            why,
+        });
     }
     if let Tolerance::Bounds { lo, hi, .. } = tol {
         for b in [lo, hi] {
@@ -400,6 +462,40 @@ mod tests {
         let b = Field::new(2, 1, 1, vec![f64::NAN, f64::NAN]);
         let c = compare("t", &a, &b, &Tolerance::Exact).unwrap();
         assert_eq!(c.mask, vec![false, true]);
+    }
+
+    #[test]
+    fn a_nan_bound_fails_the_sample() {
+        let v = Field::new(3, 1, 1, vec![0.5, 0.5, f64::NAN]);
+        let lo = Field::new(3, 1, 1, vec![f64::NAN, 0.0, f64::NAN]);
+        let hi = Field::new(3, 1, 1, vec![1.0, f64::NAN, f64::NAN]);
+        let tol = Tolerance::Bounds {
+            lo,
+            hi,
+            why: "test".into(),
+        };
+        let c = compare("t", &v, &v.clone(), &tol).unwrap();
+        assert_eq!(c.mask, vec![true, true, false], "{c}");
+    }
+
+    #[test]
+    fn a_nan_or_negative_tolerance_is_an_error() {
+        let a = Field::new(1, 1, 1, vec![0.0]);
+        let b = Field::new(1, 1, 1, vec![5.0]);
+        for eps in [f64::NAN, -1.0] {
+            let tol = Tolerance::Abs {
+                eps,
+                why: "test".into(),
+            };
+            let e = compare("t", &a, &b, &tol).unwrap_err();
+            assert!(e.to_string().contains("invalid tolerance"), "{e}");
+        }
+        let tol = Tolerance::Lsb {
+            units: f64::NAN,
+            quantum: 1.0 / 255.0,
+            why: "test".into(),
+        };
+        assert!(compare("t", &a, &a, &tol).is_err());
     }
 
     #[test]

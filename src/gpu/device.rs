@@ -67,6 +67,8 @@ pub struct DeviceInfo {
     pub storage_image_write_without_format: bool,
     /// Which formats of interest work as storage images.
     pub storage_image_formats: Vec<(String, bool)>,
+    /// Bytes of the largest device-local memory heap (what one run may allocate at most).
+    pub device_local_heap_bytes: u64,
 }
 
 /// Features texmap needs from every device, by their Vulkan names.
@@ -161,6 +163,14 @@ fn describe(instance: &ash::Instance, physical: vk::PhysicalDevice) -> Result<Ca
     };
     let cv = driver.conformance_version;
     let limits = props.limits;
+    // SAFETY: valid physical device of this instance.
+    let mem = unsafe { instance.get_physical_device_memory_properties(physical) };
+    let device_local_heap_bytes = mem.memory_heaps[..mem.memory_heap_count as usize]
+        .iter()
+        .filter(|h| h.flags.contains(vk::MemoryHeapFlags::DEVICE_LOCAL))
+        .map(|h| h.size)
+        .max()
+        .unwrap_or(0);
     let info = DeviceInfo {
         name,
         device_type: format!("{:?}", props.device_type),
@@ -192,6 +202,7 @@ fn describe(instance: &ash::Instance, physical: vk::PhysicalDevice) -> Result<Ca
         storage_image_read_without_format: feats.shader_storage_image_read_without_format != 0,
         storage_image_write_without_format: feats.shader_storage_image_write_without_format != 0,
         storage_image_formats,
+        device_local_heap_bytes,
     };
     Ok(Candidate {
         physical,

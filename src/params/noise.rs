@@ -147,8 +147,12 @@ pub struct NoiseParams {
     pub cloud_lo: f32,
     /// Clouds: fBm values at or above this are full cloud (1).
     pub cloud_hi: f32,
-    /// Padding to a 16-byte group.
-    pub _pad: [u32; 2],
+    /// Grid mode, set by the GPU op per dispatch: the first grid row (of all rows, slices one
+    /// after another) this dispatch evaluates. The reference ignores it.
+    pub row_base: u32,
+    /// Grid mode, per dispatch: the grid row stored at the start of the output buffer
+    /// (`row_base` when each dispatch has its own buffer, 0 when they share one).
+    pub store_base: u32,
 }
 
 const _: () = assert!(std::mem::size_of::<NoiseParams>() == 96);
@@ -172,7 +176,8 @@ impl Default for NoiseParams {
             amplitude: 4.0,
             cloud_lo: -0.1,
             cloud_hi: 0.5,
-            _pad: [0; 2],
+            row_base: 0,
+            store_base: 0,
         }
     }
 }
@@ -284,7 +289,9 @@ impl NoiseParams {
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq, Pod, Zeroable)]
 pub struct BakeParams {
-    /// Volume size in voxels `(w, h, d, unused)`.
+    /// Volume size in voxels `(w, h, d, row_base)`; grid mode: `row_base` is the first output
+    /// row (of all rows, slices one after another) of this dispatch, stored at the start of
+    /// its buffer (set by the GPU op; the reference ignores it).
     pub vol_size: [u32; 4],
     /// Volume origin in noise units `(x, y, z, unused)`.
     pub vol_origin: [f32; 4],

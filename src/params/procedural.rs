@@ -44,8 +44,11 @@ pub struct ProceduralParams {
     pub cells_y: u32,
     /// Line width in texels (uv grid).
     pub line_px: u32,
+    /// First row of this dispatch (the GPU op splits large textures into row runs that each
+    /// fit one storage-buffer binding); the reference ignores it.
+    pub row_base: u32,
     /// Padding to a 16-byte boundary.
-    pub _pad: [u32; 2],
+    pub _pad: u32,
     /// First colour.
     pub color_a: u32,
     /// Second colour.
@@ -73,7 +76,8 @@ impl ProceduralParams {
             cells_x: cells,
             cells_y: cells,
             line_px: 1,
-            _pad: [0; 2],
+            row_base: 0,
+            _pad: 0,
             color_a: rgba(235, 235, 235, 255),
             color_b: rgba(30, 30, 30, 255),
             color_line: 0,
@@ -91,7 +95,8 @@ impl ProceduralParams {
             cells_x: 24,
             cells_y: 12,
             line_px: (width / 512).max(1),
-            _pad: [0; 2],
+            row_base: 0,
+            _pad: 0,
             color_a: rgba(40, 90, 160, 255),
             color_b: rgba(10, 40, 90, 255),
             color_line: rgba(250, 250, 250, 255),

@@ -4,8 +4,10 @@
 use anyhow::{ensure, Context, Result};
 use ash::vk;
 
-use super::noise::{grid_buffer, linear_groups, noise_grid_into, GpuNoiseTables};
-use crate::gpu::{Binding, Buffer, BufferDesc, Gpu, SubmitStats};
+use super::noise::{
+    add_stats, linear_groups, noise_grid_into, points_per_dispatch, GpuNoiseTables, GridOut,
+};
+use crate::gpu::{Binding, BufferDesc, Gpu, SubmitStats};
 use crate::params::noise::{BakeParams, NoiseParams};
 
 /// Samples per invocation of `bake.comp`.
@@ -15,8 +17,8 @@ pub const SAMPLES_PER_INVOCATION: u32 = 4;
 pub struct BakedVolume {
     /// The grid it was baked on.
     pub params: NoiseParams,
-    /// The voxels.
-    pub voxels: Buffer,
+    /// The voxels, in one buffer (bake.comp binds them whole).
+    pub voxels: GridOut,
     /// What the bake dispatch cost.
     pub stats: SubmitStats,
 }
@@ -46,7 +48,11 @@ pub fn bake(gpu: &Gpu, tables: &GpuNoiseTables, volume: &NoiseParams) -> Result<
             "bake: volume {name} {v} exceeds the device's 3D limit {max3d}"
         );
     }
-    let voxels = grid_buffer(gpu, volume, "baked noise volume")?;
+    let voxels = GridOut::whole(
+        gpu,
+        [volume.width, volume.height, volume.depth],
+        "baked noise volume",
+    )?;
     let stats = noise_grid_into(
         gpu,
         tables,
@@ -77,12 +83,13 @@ fn check(vol: &BakedVolume, params: &BakeParams) -> Result<()> {
     Ok(())
 }
 
-/// Samples the volume over the output grid of `params` into `out` (no readback).
+/// Samples the volume over the output grid of `params` into `out` (from [`out_buffer`]; no
+/// readback), one dispatch per run of output rows.
 pub fn sample_grid_into(
     gpu: &Gpu,
     vol: &BakedVolume,
     params: &BakeParams,
-    out: &Buffer,
+    out: &GridOut,
 ) -> Result<SubmitStats> {
     check(vol, params)?;
     ensure!(
@@ -90,33 +97,30 @@ pub fn sample_grid_into(
         "bake sampling: params are in points mode"
     );
     ensure!(
-        out.size() >= params.sample_count() * 4,
-        "bake sampling: output buffer too small"
+        out.samples() == params.sample_count() && out.runs_own_buffers(),
+        "bake sampling: output laid out for another grid"
     );
+    let voxels = vol.voxels.single().context("bake: voxels in several buffers")?;
     let spi = SAMPLES_PER_INVOCATION;
     let kernel = gpu.kernel("bake", &[("POINTS", "0".into()), ("SPI", spi.to_string())])?;
-    let s = params.out_size;
-    let groups = super::noise::grid_groups(gpu, [s[0], s[1], s[2]], spi)?;
-    let stats = gpu
-        .dispatch(
-            &kernel,
-            &[Binding::Buffer(0, &vol.voxels), Binding::Buffer(1, out)],
-            bytemuck::bytes_of(params),
-            groups,
-        )
-        .context("bake sampling dispatch")?;
-    Ok(stats)
+    out.dispatch(
+        gpu,
+        &kernel,
+        spi,
+        |b| vec![Binding::Buffer(0, voxels), Binding::Buffer(1, b)],
+        |first, _| {
+            let mut p = *params;
+            p.vol_size[3] = first;
+            p
+        },
+        "bake sampling",
+    )
 }
 
-/// A GPU buffer for the output grid of `params`.
-pub fn out_buffer(gpu: &Gpu, params: &BakeParams) -> Result<Buffer> {
-    let grid = NoiseParams {
-        width: params.out_size[0],
-        height: params.out_size[1],
-        depth: params.out_size[2],
-        ..NoiseParams::default()
-    };
-    grid_buffer(gpu, &grid, "baked samples")
+/// GPU buffers for the output grid of `params`, split into runs that fit one binding each.
+pub fn out_buffer(gpu: &Gpu, params: &BakeParams) -> Result<GridOut> {
+    let s = params.out_size;
+    GridOut::chunked(gpu, [s[0], s[1], s[2]], "baked samples")
 }
 
 /// Samples the volume over the output grid of `params` and reads the values back.
@@ -128,12 +132,11 @@ pub fn sample_grid(
     check(vol, params)?;
     let out = out_buffer(gpu, params)?;
     let stats = sample_grid_into(gpu, vol, params, &out)?;
-    let mut v: Vec<f32> = gpu.read_buffer(&out)?;
-    v.truncate(params.sample_count() as usize);
-    Ok((v, stats))
+    Ok((out.read(gpu)?, stats))
 }
 
-/// Samples the volume at `points` (noise coordinates).
+/// Samples the volume at `points` (noise coordinates), in dispatches whose inputs and outputs
+/// each fit one binding.
 pub fn sample_points(
     gpu: &Gpu,
     vol: &BakedVolume,
@@ -141,45 +144,47 @@ pub fn sample_points(
     points: &[[f32; 3]],
 ) -> Result<(Vec<f32>, SubmitStats)> {
     ensure!(!points.is_empty(), "bake sampling: no points given");
-    let mut p = *params;
-    p.out_size[3] = u32::try_from(points.len()).context("bake sampling: too many points")?;
-    check(vol, &p)?;
-    let limit = gpu.info().max_storage_buffer_range as u64;
-    ensure!(
-        points.len() as u64 * 16 <= limit,
-        "bake sampling: {} points exceed one storage buffer ({} MiB)",
-        points.len(),
-        limit >> 20
-    );
-    let coords: Vec<[f32; 4]> = points.iter().map(|c| [c[0], c[1], c[2], 0.0]).collect();
-    let input = gpu.upload_buffer("bake points", vk::BufferUsageFlags::STORAGE_BUFFER, &coords)?;
-    let out = gpu.create_buffer(&BufferDesc::storage(
-        "bake point values",
-        points.len() as u64 * 4,
-    ))?;
+    let voxels = vol.voxels.single().context("bake: voxels in several buffers")?;
     let spi = SAMPLES_PER_INVOCATION;
     let kernel = gpu.kernel("bake", &[("POINTS", "1".into()), ("SPI", spi.to_string())])?;
-    let groups = linear_groups(gpu, (points.len() as u64).div_ceil(spi as u64))?;
-    let stats = gpu
-        .dispatch(
-            &kernel,
-            &[
-                Binding::Buffer(0, &vol.voxels),
-                Binding::Buffer(1, &out),
-                Binding::Buffer(2, &input),
-            ],
-            bytemuck::bytes_of(&p),
-            groups,
-        )
-        .context("bake points dispatch")?;
-    let mut v: Vec<f32> = gpu.read_buffer(&out)?;
-    v.truncate(points.len());
-    Ok((v, stats))
+    let mut values = Vec::with_capacity(points.len());
+    let mut total: Option<SubmitStats> = None;
+    for chunk in points.chunks(points_per_dispatch(gpu, spi)) {
+        let mut p = *params;
+        p.out_size[3] = chunk.len() as u32;
+        check(vol, &p)?;
+        let coords: Vec<[f32; 4]> = chunk.iter().map(|c| [c[0], c[1], c[2], 0.0]).collect();
+        let input =
+            gpu.upload_buffer("bake points", vk::BufferUsageFlags::STORAGE_BUFFER, &coords)?;
+        let out = gpu.create_buffer(&BufferDesc::storage(
+            "bake point values",
+            chunk.len() as u64 * 4,
+        ))?;
+        let groups = linear_groups(gpu, (chunk.len() as u64).div_ceil(spi as u64))?;
+        let stats = gpu
+            .dispatch(
+                &kernel,
+                &[
+                    Binding::Buffer(0, voxels),
+                    Binding::Buffer(1, &out),
+                    Binding::Buffer(2, &input),
+                ],
+                bytemuck::bytes_of(&p),
+                groups,
+            )
+            .context("bake points dispatch")?;
+        let mut v: Vec<f32> = gpu.read_buffer(&out)?;
+        v.truncate(chunk.len());
+        values.extend(v);
+        total = Some(match total {
+            None => stats,
+            Some(t) => add_stats(t, stats),
+        });
+    }
+    Ok((values, total.context("no points")?))
 }
 
 /// Reads the baked voxels back.
 pub fn read_voxels(gpu: &Gpu, vol: &BakedVolume) -> Result<Vec<f32>> {
-    let mut v: Vec<f32> = gpu.read_buffer(&vol.voxels)?;
-    v.truncate(vol.params.sample_count() as usize);
-    Ok(v)
+    vol.voxels.read(gpu)
 }

@@ -94,6 +94,27 @@ impl<P: Pod> Chunks<P> {
     }
 }
 
+impl<P: Pod> Chunks<P> {
+    /// Every result as stored by an [`Output::Unorm8`] run, in sample order: 4 bytes a
+    /// sample instead of the 16 of [`Chunks::read`] (large 8-bit views).
+    pub fn read_unorm8(&self, gpu: &Gpu) -> Result<Vec<[u8; 4]>> {
+        anyhow::ensure!(self.output == Output::Unorm8, "results are not stored as unorm8");
+        let mut out = Vec::with_capacity(self.list.iter().map(|c| c.count).sum());
+        for c in &self.list {
+            let r: Vec<[u8; 4]> = gpu.read_buffer(&c.results)?;
+            match c.rows {
+                Some((w, pitch)) if pitch > w && w > 0 => {
+                    for row in r.chunks(pitch).take(c.count / w) {
+                        out.extend_from_slice(&row[..w]);
+                    }
+                }
+                _ => out.extend_from_slice(&r[..c.count]),
+            }
+        }
+        Ok(out)
+    }
+}
+
 /// Appends the results of one dispatch to `out`, without the rows' padding.
 fn read_chunk<P>(gpu: &Gpu, c: &Chunk<P>, output: Output, out: &mut Vec<[f32; 4]>) -> Result<()> {
     let (n, rows) = (c.count, c.rows);
@@ -118,4 +139,59 @@ fn read_chunk<P>(gpu: &Gpu, c: &Chunk<P>, output: Output, out: &mut Vec<[f32; 4]
         }
     }
     Ok(())
+}
+
+/// A run of consecutive rows of a grid that one dispatch covers: `first` and `rows`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct RowRun {
+    /// The run's first row (of all the grid's rows, slices one after another).
+    pub first: u32,
+    /// Rows in the run.
+    pub rows: u32,
+}
+
+/// Splits `rows` rows of `row_bytes` each into runs whose results fit one storage-buffer
+/// binding of `max_bytes` and whose rows fit the workgroup-count limit `max_groups_y` (one
+/// workgroup row per grid row). Refuses a single row larger than a binding.
+pub fn row_runs(
+    rows: u64,
+    row_bytes: u64,
+    max_bytes: u64,
+    max_groups_y: u32,
+) -> Result<Vec<RowRun>> {
+    anyhow::ensure!(
+        row_bytes <= max_bytes,
+        "one row of {row_bytes} bytes exceeds the device's storage-buffer range of {max_bytes} \
+         bytes"
+    );
+    anyhow::ensure!(rows <= u32::MAX as u64, "{rows} rows are more than a run takes");
+    let per = (max_bytes / row_bytes.max(1))
+        .min(max_groups_y.max(1) as u64)
+        .max(1);
+    let mut out = Vec::new();
+    let mut first = 0u64;
+    while first < rows {
+        let n = per.min(rows - first);
+        out.push(RowRun {
+            first: first as u32,
+            rows: n as u32,
+        });
+        first += n;
+    }
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn row_runs_fit_the_binding_and_the_dispatch() {
+        let runs = row_runs(10, 4, 12, 65535).unwrap();
+        assert_eq!(runs.iter().map(|r| r.rows).collect::<Vec<_>>(), [3, 3, 3, 1]);
+        assert_eq!(runs[3].first, 9);
+        let runs = row_runs(100_000, 4, 1 << 27, 65535).unwrap();
+        assert_eq!(runs.len(), 2, "the workgroup-count limit splits too");
+        assert!(row_runs(1, 16, 8, 1).is_err());
+    }
 }

@@ -1,7 +1,7 @@
 //! GPU op for `shaders/noise.comp`: upload the seed's tables once, evaluate a noise kind over a
 //! grid or at points, read the values back.
 
-use anyhow::{bail, ensure, Context, Result};
+use anyhow::{ensure, Context, Result};
 use ash::vk;
 
 use crate::gpu::{Binding, Buffer, BufferDesc, Gpu, Image, ImageDesc, ImageDim, SubmitStats};
@@ -138,6 +138,9 @@ pub fn defines(
     ])
 }
 
+/// Most samples one grid run takes (1 GiB of f32 values, as the procedural textures' 16384^2).
+pub const MAX_GRID_SAMPLES: u64 = 1 << 28;
+
 /// Checks that `samples` f32 values fit one storage-buffer binding of this device.
 fn check_output_size(gpu: &Gpu, samples: u64, what: &str) -> Result<u64> {
     let bytes = samples * 4;
@@ -150,6 +153,14 @@ fn check_output_size(gpu: &Gpu, samples: u64, what: &str) -> Result<u64> {
         limit >> 20
     );
     Ok(bytes)
+}
+
+/// Sums the stats of several dispatches of one run.
+pub fn add_stats(a: SubmitStats, b: SubmitStats) -> SubmitStats {
+    SubmitStats {
+        gpu_ns: a.gpu_ns.zip(b.gpu_ns).map(|(x, y)| x + y),
+        wall: a.wall + b.wall,
+    }
 }
 
 /// Workgroup counts covering `invocations` in a 1D dispatch folded into x and y (each at most
@@ -166,34 +177,203 @@ pub fn linear_groups(gpu: &Gpu, invocations: u64) -> Result<[u32; 3]> {
     Ok([gx as u32, gy as u32, 1])
 }
 
-/// Workgroup counts of a grid dispatch: x covers `width / spi` invocations, y rows, z slices.
-pub fn grid_groups(gpu: &Gpu, size: [u32; 3], spi: u32) -> Result<[u32; 3]> {
+/// Points one points dispatch takes: its vec4 inputs (16 bytes each) within one binding, and
+/// its invocations within the workgroup counts.
+pub fn points_per_dispatch(gpu: &Gpu, spi: u32) -> usize {
+    let info = gpu.info();
+    let by_binding = info.max_storage_buffer_range as u64 / 16;
+    let max = info.max_compute_work_group_count;
+    let by_groups = max[0] as u64 * max[1] as u64 * LOCAL_SIZE as u64 * spi as u64;
+    by_binding.min(by_groups).min(u32::MAX as u64 / 2).max(1) as usize
+}
+
+/// Workgroups across one grid row of `width` samples, `spi` per invocation.
+fn groups_x(gpu: &Gpu, width: u32, spi: u32) -> Result<u32> {
     let max = gpu.info().max_compute_work_group_count;
-    let g = [size[0].div_ceil(spi).div_ceil(LOCAL_SIZE), size[1], size[2]];
-    if (0..3).any(|i| g[i] > max[i] || g[i] == 0) {
-        bail!(
-            "grid {}x{}x{} needs {g:?} workgroups, the device allows {max:?}",
+    let gx = width.div_ceil(spi).div_ceil(LOCAL_SIZE);
+    ensure!(
+        gx >= 1 && gx <= max[0],
+        "a grid row of {width} samples needs {gx} workgroups across, the device allows {}",
+        max[0]
+    );
+    Ok(gx)
+}
+
+/// One dispatch of a grid run: rows `[first, first + rows)` of all the grid's rows (slices one
+/// after another), stored into `buffer` from row `store_base` on.
+#[derive(Clone, Copy, Debug)]
+struct GridRun {
+    first: u32,
+    rows: u32,
+    buffer: usize,
+    store_base: u32,
+}
+
+/// Where a grid's f32 values go on the GPU: buffers, and the row runs dispatched into them, so
+/// that no binding exceeds `maxStorageBufferRange` and no dispatch the workgroup counts.
+pub struct GridOut {
+    buffers: Vec<Buffer>,
+    runs: Vec<GridRun>,
+    width: u32,
+    samples: u64,
+}
+
+impl GridOut {
+    fn check_grid(size: [u32; 3], what: &str) -> Result<u64> {
+        ensure!(
+            size.iter().all(|&s| s >= 1),
+            "{what}: grid {}x{}x{} has a zero side",
             size[0],
             size[1],
             size[2]
         );
+        let samples = size.iter().map(|&s| s as u64).product::<u64>();
+        ensure!(
+            samples <= MAX_GRID_SAMPLES,
+            "{what}: grid {}x{}x{} has {samples} samples ({} MiB of f32), more than one run \
+             takes ({} MiB); ask for fewer samples",
+            size[0],
+            size[1],
+            size[2],
+            samples * 4 >> 20,
+            MAX_GRID_SAMPLES * 4 >> 20
+        );
+        Ok(samples)
     }
-    Ok(g)
+
+    /// A `size` grid split into row runs, each in its own buffer within one binding.
+    pub fn chunked(gpu: &Gpu, size: [u32; 3], name: &str) -> Result<GridOut> {
+        let samples = Self::check_grid(size, name)?;
+        let info = gpu.info();
+        let runs = super::chunks::row_runs(
+            size[1] as u64 * size[2] as u64,
+            size[0] as u64 * 4,
+            info.max_storage_buffer_range as u64,
+            info.max_compute_work_group_count[1],
+        )
+        .with_context(|| format!("{name}: grid {}x{}x{}", size[0], size[1], size[2]))?;
+        let mut buffers = Vec::with_capacity(runs.len());
+        let mut out = Vec::with_capacity(runs.len());
+        for (i, r) in runs.iter().enumerate() {
+            buffers.push(gpu.create_buffer(&BufferDesc::storage(
+                name,
+                r.rows as u64 * size[0] as u64 * 4,
+            ))?);
+            out.push(GridRun {
+                first: r.first,
+                rows: r.rows,
+                buffer: i,
+                store_base: r.first,
+            });
+        }
+        Ok(GridOut {
+            buffers,
+            runs: out,
+            width: size[0],
+            samples,
+        })
+    }
+
+    /// A `size` grid in one buffer (it must fit one binding: a baked volume is read whole),
+    /// dispatched in row runs within the workgroup counts.
+    pub fn whole(gpu: &Gpu, size: [u32; 3], name: &str) -> Result<GridOut> {
+        let samples = Self::check_grid(size, name)?;
+        let bytes = check_output_size(gpu, samples, name)?;
+        let runs = super::chunks::row_runs(
+            size[1] as u64 * size[2] as u64,
+            size[0] as u64 * 4,
+            u64::MAX,
+            gpu.info().max_compute_work_group_count[1],
+        )?;
+        Ok(GridOut {
+            buffers: vec![gpu.create_buffer(&BufferDesc::storage(name, bytes))?],
+            runs: runs
+                .iter()
+                .map(|r| GridRun {
+                    first: r.first,
+                    rows: r.rows,
+                    buffer: 0,
+                    store_base: 0,
+                })
+                .collect(),
+            width: size[0],
+            samples,
+        })
+    }
+
+    /// The one buffer of a [`GridOut::whole`] grid.
+    pub fn single(&self) -> Option<&Buffer> {
+        match self.buffers.as_slice() {
+            [b] => Some(b),
+            _ => None,
+        }
+    }
+
+    /// Samples in the grid.
+    pub fn samples(&self) -> u64 {
+        self.samples
+    }
+
+    /// Every value, x fastest, then y, then z.
+    pub fn read(&self, gpu: &Gpu) -> Result<Vec<f32>> {
+        let mut out = Vec::with_capacity(self.samples as usize);
+        for b in &self.buffers {
+            out.extend(gpu.read_buffer::<f32>(b)?);
+        }
+        out.truncate(self.samples as usize);
+        Ok(out)
+    }
+
+    /// Whether every run stores from the start of its own buffer.
+    pub(super) fn runs_own_buffers(&self) -> bool {
+        self.runs.iter().all(|r| r.store_base == r.first)
+    }
+
+    /// Dispatches `kernel` once per run with `bindings(buffer)` and `push(first, store_base)`.
+    pub(super) fn dispatch<'a, P: bytemuck::Pod>(
+        &'a self,
+        gpu: &Gpu,
+        kernel: &crate::gpu::Kernel,
+        spi: u32,
+        bindings: impl Fn(&'a Buffer) -> Vec<Binding<'a>>,
+        push: impl Fn(u32, u32) -> P,
+        what: &str,
+    ) -> Result<SubmitStats> {
+        let gx = groups_x(gpu, self.width, spi)?;
+        let mut total: Option<SubmitStats> = None;
+        for r in &self.runs {
+            let p = push(r.first, r.store_base);
+            let s = gpu
+                .dispatch(
+                    kernel,
+                    &bindings(&self.buffers[r.buffer]),
+                    bytemuck::bytes_of(&p),
+                    [gx, r.rows, 1],
+                )
+                .with_context(|| format!("{what} dispatch"))?;
+            total = Some(match total {
+                None => s,
+                Some(t) => add_stats(t, s),
+            });
+        }
+        total.context("an empty grid")
+    }
 }
 
-/// Evaluates `params` (grid mode) into `out` on the GPU, without reading back.
+/// Evaluates `params` (grid mode) into `out` on the GPU, without reading back; stats summed
+/// over the dispatches.
 pub fn noise_grid_into(
     gpu: &Gpu,
     tables: &GpuNoiseTables,
     params: &NoiseParams,
-    out: &Buffer,
+    out: &GridOut,
     spi: u32,
 ) -> Result<SubmitStats> {
     params.validate()?;
     ensure!(params.count == 0, "noise grid: params are in points mode");
     ensure!(
-        out.size() >= params.sample_count() * 4,
-        "noise grid: output buffer too small"
+        out.samples == params.sample_count() && out.width == params.width,
+        "noise grid: output laid out for another grid"
     );
     if params.depth > 1 {
         let max3d = gpu.info().max_image_dimension_3d;
@@ -208,22 +388,24 @@ pub fn noise_grid_into(
     }
     let base = kind_base(params)?;
     let kernel = gpu.kernel("noise", &defines(params, false, spi)?)?;
-    let groups = grid_groups(gpu, [params.width, params.height, params.depth], spi)?;
-    let stats = gpu
-        .dispatch(
-            &kernel,
-            &tables.bindings(base, out),
-            bytemuck::bytes_of(params),
-            groups,
-        )
-        .context("noise dispatch")?;
-    Ok(stats)
+    out.dispatch(
+        gpu,
+        &kernel,
+        spi,
+        |b| tables.bindings(base, b),
+        |first, store_base| NoiseParams {
+            row_base: first,
+            store_base,
+            ..*params
+        },
+        "noise",
+    )
 }
 
-/// A GPU buffer sized for the grid of `params`.
-pub fn grid_buffer(gpu: &Gpu, params: &NoiseParams, name: &str) -> Result<Buffer> {
-    let bytes = check_output_size(gpu, params.sample_count(), name)?;
-    Ok(gpu.create_buffer(&BufferDesc::storage(name, bytes))?)
+/// GPU buffers for the grid of `params`, split into runs that fit one binding each.
+pub fn grid_buffer(gpu: &Gpu, params: &NoiseParams, name: &str) -> Result<GridOut> {
+    params.validate()?;
+    GridOut::chunked(gpu, [params.width, params.height, params.depth], name)
 }
 
 /// Evaluates `params` over its grid on the GPU: values x fastest, then y, then z.
@@ -232,16 +414,14 @@ pub fn noise_grid(
     tables: &GpuNoiseTables,
     params: &NoiseParams,
 ) -> Result<(Vec<f32>, SubmitStats)> {
-    params.validate()?;
     let out = grid_buffer(gpu, params, "noise values")?;
     let stats = noise_grid_into(gpu, tables, params, &out, SAMPLES_PER_INVOCATION)?;
-    let mut values: Vec<f32> = gpu.read_buffer(&out)?;
-    values.truncate(params.sample_count() as usize);
-    Ok((values, stats))
+    Ok((out.read(gpu)?, stats))
 }
 
-/// Evaluates `params`' kind at `points` (noise coordinates, already scaled; z = 0 in 2D).
-/// `params.count` is set from the points.
+/// Evaluates `params`' kind at `points` (noise coordinates, already scaled; z = 0 in 2D), in
+/// dispatches whose inputs and outputs each fit one binding. `params.count` is set per
+/// dispatch from its points.
 pub fn noise_points(
     gpu: &Gpu,
     tables: &GpuNoiseTables,
@@ -249,34 +429,39 @@ pub fn noise_points(
     points: &[[f32; 3]],
 ) -> Result<(Vec<f32>, SubmitStats)> {
     ensure!(!points.is_empty(), "noise points: no points given");
-    ensure!(
-        points.len() <= u32::MAX as usize,
-        "noise points: too many points"
-    );
-    let mut p = *params;
-    p.count = points.len() as u32;
-    p.validate()?;
-    let bytes = check_output_size(gpu, points.len() as u64, "noise points")?;
-    // The input holds a vec4 per point: four times the output.
-    check_output_size(gpu, points.len() as u64 * 4, "noise points input")?;
-    let coords: Vec<[f32; 4]> = points.iter().map(|c| [c[0], c[1], c[2], 0.0]).collect();
-    let input = gpu.upload_buffer(
-        "noise points",
-        vk::BufferUsageFlags::STORAGE_BUFFER,
-        &coords,
-    )?;
-    let out = gpu.create_buffer(&BufferDesc::storage("noise point values", bytes))?;
     let spi = SAMPLES_PER_INVOCATION;
-    let kernel = gpu.kernel("noise", &defines(&p, true, spi)?)?;
-    let mut bindings = tables.bindings(kind_base(&p)?, &out);
-    bindings.push(Binding::Buffer(3, &input));
-    let groups = linear_groups(gpu, (points.len() as u64).div_ceil(spi as u64))?;
-    let stats = gpu
-        .dispatch(&kernel, &bindings, bytemuck::bytes_of(&p), groups)
-        .context("noise points dispatch")?;
-    let mut values: Vec<f32> = gpu.read_buffer(&out)?;
-    values.truncate(points.len());
-    Ok((values, stats))
+    let mut values = Vec::with_capacity(points.len());
+    let mut total: Option<SubmitStats> = None;
+    for chunk in points.chunks(points_per_dispatch(gpu, spi)) {
+        let mut p = *params;
+        p.count = chunk.len() as u32;
+        p.validate()?;
+        let coords: Vec<[f32; 4]> = chunk.iter().map(|c| [c[0], c[1], c[2], 0.0]).collect();
+        let input = gpu.upload_buffer(
+            "noise points",
+            vk::BufferUsageFlags::STORAGE_BUFFER,
+            &coords,
+        )?;
+        let out = gpu.create_buffer(&BufferDesc::storage(
+            "noise point values",
+            chunk.len() as u64 * 4,
+        ))?;
+        let kernel = gpu.kernel("noise", &defines(&p, true, spi)?)?;
+        let mut bindings = tables.bindings(kind_base(&p)?, &out);
+        bindings.push(Binding::Buffer(3, &input));
+        let groups = linear_groups(gpu, (chunk.len() as u64).div_ceil(spi as u64))?;
+        let stats = gpu
+            .dispatch(&kernel, &bindings, bytemuck::bytes_of(&p), groups)
+            .context("noise points dispatch")?;
+        let mut v: Vec<f32> = gpu.read_buffer(&out)?;
+        v.truncate(chunk.len());
+        values.extend(v);
+        total = Some(match total {
+            None => stats,
+            Some(t) => add_stats(t, stats),
+        });
+    }
+    Ok((values, total.context("no points")?))
 }
 
 #[cfg(test)]

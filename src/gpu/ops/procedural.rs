@@ -1,23 +1,53 @@
-//! GPU op for `shaders/procedural.comp`: one dispatch, one texel per invocation.
+//! GPU op for `shaders/procedural.comp`: one texel per invocation, in row runs that each fit one
+//! storage-buffer binding and one dispatch.
 
 use anyhow::{anyhow, Context, Result};
 
+use super::chunks::row_runs;
 use crate::gpu::{Binding, BufferDesc, Gpu, SubmitStats};
 use crate::params::procedural::ProceduralParams;
 
-/// Generates the texture on the GPU: packed RGBA8 (red in the low byte), row 0 first.
+/// Workgroup side of `procedural.comp` (16 x 16).
+const LOCAL_SIZE: u32 = 16;
+
+/// Generates the texture on the GPU: packed RGBA8 (red in the low byte), row 0 first. Stats are
+/// summed over the dispatches.
 pub fn procedural(gpu: &Gpu, p: &ProceduralParams) -> Result<(Vec<u32>, SubmitStats)> {
     p.validate().map_err(|e| anyhow!(e))?;
     let kernel = gpu.kernel("procedural", &[])?;
-    let texels = p.width as u64 * p.height as u64;
-    let out = gpu.create_buffer(&BufferDesc::storage("procedural texels", texels * 4))?;
-    let stats = gpu
-        .dispatch_threads(
-            &kernel,
-            &[Binding::Buffer(0, &out)],
-            bytemuck::bytes_of(p),
-            [p.width, p.height, 1],
-        )
-        .context("procedural dispatch")?;
-    Ok((gpu.read_buffer(&out)?, stats))
+    let info = gpu.info();
+    let row_bytes = p.width as u64 * 4;
+    let runs = row_runs(
+        p.height as u64,
+        row_bytes,
+        info.max_storage_buffer_range as u64,
+        info.max_compute_work_group_count[1].saturating_mul(LOCAL_SIZE),
+    )
+    .context("procedural texture")?;
+    let mut texels = Vec::with_capacity(p.width as usize * p.height as usize);
+    let mut total: Option<SubmitStats> = None;
+    for run in runs {
+        let out = gpu.create_buffer(&BufferDesc::storage(
+            "procedural texels",
+            run.rows as u64 * row_bytes,
+        ))?;
+        let q = ProceduralParams {
+            row_base: run.first,
+            ..*p
+        };
+        let stats = gpu
+            .dispatch_threads(
+                &kernel,
+                &[Binding::Buffer(0, &out)],
+                bytemuck::bytes_of(&q),
+                [p.width, run.rows, 1],
+            )
+            .context("procedural dispatch")?;
+        texels.extend(gpu.read_buffer::<u32>(&out)?);
+        total = Some(match total {
+            None => stats,
+            Some(t) => super::noise::add_stats(t, stats),
+        });
+    }
+    Ok((texels, total.context("no rows")?))
 }

@@ -604,6 +604,12 @@ impl Prepared<'_> {
     pub fn read(&self, gpu: &Gpu) -> Result<Vec<[f32; 4]>> {
         self.chunks.read(gpu)
     }
+
+    /// Reads the results of an [`Output::Unorm8`] run back as bytes (a quarter of the host
+    /// memory of [`Prepared::read`]).
+    pub fn read_unorm8(&self, gpu: &Gpu) -> Result<Vec<[u8; 4]>> {
+        self.chunks.read_unorm8(gpu)
+    }
 }
 
 /// Samples `tex` with `params` at `coords` on `backend` once: results and GPU milliseconds.

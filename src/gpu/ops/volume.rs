@@ -186,9 +186,26 @@ pub fn prepare_with<'v>(
         Backend::Driver => DRIVER_SAMPLES_PER_INVOCATION,
         _ => SAMPLES_PER_INVOCATION,
     };
+    let max_groups = gpu.info().max_compute_work_group_count;
+    // The shaders split a grid by whole slices only: a grid one slice of which exceeds one
+    // binding (or the workgroup counts) runs as points instead, its coordinates made chunk by
+    // chunk with the shaders' own f32 arithmetic (`VolumeGrid::uvw`), so the values are the same.
+    let grid_as_points = match coords {
+        Coords::Grid(g) if tiles.is_none() => {
+            let gx = (g.size[0] as usize).div_ceil((LOCAL_SIZE * spi) as usize);
+            g.size[0] as usize * g.size[1] as usize > per_chunk
+                || gx > max_groups[0] as usize
+                || g.size[1] > max_groups[1]
+        }
+        _ => false,
+    };
+    ensure!(
+        !(grid_as_points && backend == Backend::StoreFloor),
+        "the store-floor probe needs grid tiles"
+    );
     let mode = match coords {
-        Coords::Points(_) => MODE_POINTS,
-        Coords::Grid(_) => MODE_GRID,
+        Coords::Grid(_) if !grid_as_points => MODE_GRID,
+        _ => MODE_POINTS,
     };
     let mut defines: Vec<(&str, String)> =
         vec![("MODE", mode.to_string()), ("SPI", spi.to_string())];
@@ -222,7 +239,6 @@ pub fn prepare_with<'v>(
         }
     };
     let per_group = (LOCAL_SIZE * spi) as usize;
-    let max_groups = gpu.info().max_compute_work_group_count;
     let base = VolumeParams {
         sampler: *params,
         size: vol.size,
@@ -233,15 +249,23 @@ pub fn prepare_with<'v>(
     let results =
         |n: u64| gpu.create_buffer(&BufferDesc::storage("volume results", n * output.bytes()));
     let mut chunks = Vec::new();
+    // Sample i's coordinates in points mode.
+    let point = |i: usize| -> [f32; 4] {
+        let p = match coords {
+            Coords::Points(pts) => pts[i],
+            Coords::Grid(g) => {
+                let (w, h) = (g.size[0] as usize, g.size[1] as usize);
+                g.uvw([(i % w) as u32, (i / w % h) as u32, (i / (w * h)) as u32])
+            }
+        };
+        [p[0], p[1], p[2], 0.0]
+    };
     match coords {
-        Coords::Points(pts) => {
+        _ if mode == MODE_POINTS => {
             let mut start = 0usize;
             while start < count {
                 let n = per_chunk.min(count - start);
-                let padded: Vec<[f32; 4]> = pts[start..start + n]
-                    .iter()
-                    .map(|p| [p[0], p[1], p[2], 0.0])
-                    .collect();
+                let padded: Vec<[f32; 4]> = (start..start + n).map(point).collect();
                 let points = gpu.upload_buffer(
                     "volume points",
                     vk::BufferUsageFlags::STORAGE_BUFFER,
@@ -309,14 +333,16 @@ pub fn prepare_with<'v>(
                 z += slices;
             }
         }
+        // Points always run in points mode (above).
+        Coords::Points(_) => bail!("volume: points in grid mode"),
     }
     let dummy_points = match coords {
-        Coords::Grid(_) => Some(gpu.upload_buffer(
+        Coords::Grid(_) if mode == MODE_GRID => Some(gpu.upload_buffer(
             "volume no points",
             vk::BufferUsageFlags::STORAGE_BUFFER,
             &[[0f32; 4]],
         )?),
-        Coords::Points(_) => None,
+        _ => None,
     };
     Ok(Prepared {
         vol,

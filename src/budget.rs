@@ -1,0 +1,181 @@
+//! Memory budgets: every request is sized before anything is allocated, and refused with the
+//! numbers when it does not fit.
+//!
+//! The host budget is half of the machine's physical memory (`MemTotal` in `/proc/meminfo`;
+//! 4 GiB where that cannot be read), or the size given by `--memory-limit` / `TEXMAP_MEMORY_LIMIT`
+//! (`8G`, `512M`, plain bytes). The device budget is the device's largest device-local heap. On a
+//! CPU device (lavapipe) device memory is host memory, so both sides count against the host
+//! budget together.
+
+use std::sync::OnceLock;
+
+static HOST_LIMIT: OnceLock<u64> = OnceLock::new();
+
+/// Host bytes assumed where `/proc/meminfo` cannot be read.
+const FALLBACK_HOST_BYTES: u64 = 4 << 30;
+
+/// A request that does not fit its budget.
+#[derive(Debug, thiserror::Error)]
+#[error(
+    "{what} needs about {} of memory ({}), more than the {budget_name} of {}; \
+     ask for less{hint}",
+    mib(*need),
+    detail,
+    mib(*budget)
+)]
+pub struct OverBudget {
+    /// What was asked for.
+    pub what: String,
+    /// Bytes it needs.
+    pub need: u64,
+    /// How the bytes split (host, device).
+    pub detail: String,
+    /// Bytes allowed.
+    pub budget: u64,
+    /// Which budget it exceeds.
+    pub budget_name: &'static str,
+    /// How to raise the budget, if it can be raised.
+    pub hint: &'static str,
+}
+
+/// Bytes as MiB (or GiB from 10 GiB on), for messages.
+pub fn mib(bytes: u64) -> String {
+    if bytes >= 10 << 30 {
+        format!("{:.1} GiB", bytes as f64 / (1u64 << 30) as f64)
+    } else {
+        format!("{:.1} MiB", bytes as f64 / (1u64 << 20) as f64)
+    }
+}
+
+/// Parses `8G`, `512M`, `64K` or plain bytes.
+pub fn parse_size(s: &str) -> Result<u64, String> {
+    let t = s.trim();
+    let (num, mult) = match t.chars().last().map(|c| c.to_ascii_uppercase()) {
+        Some('G') => (&t[..t.len() - 1], 1u64 << 30),
+        Some('M') => (&t[..t.len() - 1], 1 << 20),
+        Some('K') => (&t[..t.len() - 1], 1 << 10),
+        _ => (t, 1),
+    };
+    let v: f64 = num
+        .trim()
+        .parse()
+        .map_err(|_| format!("{s:?} is not a size (e.g. 8G, 512M, 1048576)"))?;
+    if !(v.is_finite() && v > 0.0) {
+        return Err(format!("{s:?}: a memory limit must be positive"));
+    }
+    Ok((v * mult as f64) as u64)
+}
+
+/// Sets the host budget for this process (the `--memory-limit` flag); the first call wins.
+pub fn set_host_limit(bytes: u64) {
+    let _ = HOST_LIMIT.set(bytes);
+}
+
+/// The host budget in bytes: the set limit, else `TEXMAP_MEMORY_LIMIT`, else half of physical
+/// memory.
+pub fn host_limit() -> u64 {
+    *HOST_LIMIT.get_or_init(|| {
+        if let Some(v) = std::env::var("TEXMAP_MEMORY_LIMIT")
+            .ok()
+            .and_then(|s| parse_size(&s).ok())
+        {
+            return v;
+        }
+        physical_memory().map_or(FALLBACK_HOST_BYTES, |m| m / 2)
+    })
+}
+
+/// `MemTotal` from `/proc/meminfo`, in bytes.
+pub fn physical_memory() -> Option<u64> {
+    let text = std::fs::read_to_string("/proc/meminfo").ok()?;
+    let line = text.lines().find(|l| l.starts_with("MemTotal:"))?;
+    let kib: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kib * 1024)
+}
+
+/// The device side of a check: the largest device-local heap, and whether device memory is host
+/// memory (a CPU device such as lavapipe).
+pub fn device_of(info: &crate::gpu::DeviceInfo) -> (u64, bool) {
+    let heap = if info.device_local_heap_bytes == 0 {
+        u64::MAX
+    } else {
+        info.device_local_heap_bytes
+    };
+    (heap, info.device_type.eq_ignore_ascii_case("cpu"))
+}
+
+/// What one request needs, in bytes.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Estimate {
+    /// Host (CPU) memory.
+    pub host: u64,
+    /// Device memory.
+    pub device: u64,
+}
+
+impl Estimate {
+    /// `host` bytes on the host, none on the device.
+    pub fn host(host: u64) -> Self {
+        Self { host, device: 0 }
+    }
+
+    /// Both sides added.
+    pub fn total(&self) -> u64 {
+        self.host.saturating_add(self.device)
+    }
+
+    /// Checks the estimate against the host budget and, when `device` is given (the largest
+    /// device-local heap and whether device memory is host memory), the device's.
+    pub fn check(&self, what: &str, device: Option<(u64, bool)>) -> Result<(), OverBudget> {
+        let detail = format!("host {}, device {}", mib(self.host), mib(self.device));
+        let host_limit = host_limit();
+        let over = |need, budget, budget_name, hint| OverBudget {
+            what: what.to_string(),
+            need,
+            detail: detail.clone(),
+            budget,
+            budget_name,
+            hint,
+        };
+        const HOST_HINT: &str = ", or raise --memory-limit (TEXMAP_MEMORY_LIMIT)";
+        // On a CPU device both sides are the same memory.
+        let shared = device.is_some_and(|(_, shared)| shared);
+        let host_need = if shared { self.total() } else { self.host };
+        if host_need > host_limit {
+            return Err(over(host_need, host_limit, "host memory budget", HOST_HINT));
+        }
+        if let Some((heap, _)) = device {
+            if self.device > heap {
+                return Err(over(self.device, heap, "device's memory heap", ""));
+            }
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sizes_parse_with_suffixes() {
+        assert_eq!(parse_size("8G"), Ok(8 << 30));
+        assert_eq!(parse_size("512m"), Ok(512 << 20));
+        assert_eq!(parse_size("4096"), Ok(4096));
+        assert!(parse_size("lots").is_err());
+        assert!(parse_size("-1G").is_err());
+    }
+
+    #[test]
+    fn totals_count_both_sides_on_a_shared_device() {
+        let e = Estimate {
+            host: host_limit() / 2 + 1,
+            device: host_limit() / 2 + 1,
+        };
+        assert!(e.check("t", None).is_ok());
+        assert!(e.check("t", Some((u64::MAX, false))).is_ok());
+        let err = e.check("t", Some((u64::MAX, true))).unwrap_err();
+        assert!(err.to_string().contains("host memory budget"), "{err}");
+        assert!(e.check("t", Some((1, false))).is_err());
+    }
+}
