@@ -38,9 +38,12 @@ impl Default for BenchOpts {
 }
 
 impl BenchOpts {
-    /// Whether the benchmark `name` is selected.
+    /// Whether the benchmark printed as `name` is selected: the filter is a case-insensitive
+    /// part of the printed name (see [`names`]).
     pub fn wants(&self, name: &str) -> bool {
-        self.filter.as_deref().is_none_or(|f| name.contains(f))
+        self.filter
+            .as_deref()
+            .is_none_or(|f| name.to_lowercase().contains(&f.to_lowercase()))
     }
 }
 
@@ -184,7 +187,7 @@ impl BenchRow {
 /// The host's own benchmark: an empty dispatch's record + submit + wait round trip against a
 /// bare fence round trip (an empty command buffer).
 pub fn dispatch_round_trip(gpu: &Gpu, opts: &BenchOpts) -> Result<Vec<BenchRow>> {
-    if !opts.wants("dispatch") {
+    if !opts.wants(DISPATCH_NAME) {
         return Ok(Vec::new());
     }
     let kernel = gpu.kernel("empty", &[])?;
@@ -209,7 +212,7 @@ pub fn dispatch_round_trip(gpu: &Gpu, opts: &BenchOpts) -> Result<Vec<BenchRow>>
         })
     })?;
     Ok(vec![BenchRow {
-        name: "empty dispatch round trip (record+submit+wait)".into(),
+        name: DISPATCH_NAME.into(),
         unit: "us".into(),
         higher_is_better: false,
         value: dispatch,
@@ -217,6 +220,18 @@ pub fn dispatch_round_trip(gpu: &Gpu, opts: &BenchOpts) -> Result<Vec<BenchRow>>
         anchor: fence,
         goal: None,
     }])
+}
+
+const DISPATCH_NAME: &str = "empty dispatch round trip (record+submit+wait)";
+
+/// The printed name of every benchmark at these options' sizes, in run order: what
+/// `--filter` matches.
+pub fn names(opts: &BenchOpts) -> Vec<String> {
+    let mut v = vec![DISPATCH_NAME.to_string()];
+    v.push(sample2d::name(opts));
+    v.push(volume::name(opts));
+    v.extend(noise::names(opts));
+    v
 }
 
 /// Runs every selected benchmark.

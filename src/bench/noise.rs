@@ -78,8 +78,25 @@ fn cpu_rate(runs: usize, pts: &[[f64; 3]], f: &dyn Fn([f64; 3]) -> f64) -> Resul
     })
 }
 
+/// The printed names of the noise benchmarks: perlin, fBm, points, bake.
+pub fn names(opts: &BenchOpts) -> [String; 4] {
+    let n = if opts.quick { 512 } else { 2048 };
+    let count = (n as usize * n as usize) / 4;
+    let v: u64 = if opts.quick { 64 } else { 128 };
+    [
+        format!("noise perlin 3D 1 octave {n}^2 (GPU)"),
+        format!("noise fbm 3D 8 octaves {n}^2 (GPU)"),
+        format!("noise perlin 3D at {count} random points (GPU)"),
+        format!(
+            "noise bake: sample {v}^3 fBm volume ({} MiB) {n}^2",
+            (v * v * v * 4) >> 20
+        ),
+    ]
+}
+
 /// Every noise benchmark.
 pub fn benches(gpu: &Gpu, opts: &BenchOpts) -> Result<Vec<BenchRow>> {
+    let [perlin_name, fbm_name, points_name, bake_name] = names(opts);
     let n = if opts.quick { 512 } else { 2048 };
     let runs = opts.runs.max(5);
     // The CPU anchors evaluate every 8th row (quick: every 2nd): same coordinates, fewer rows.
@@ -92,12 +109,12 @@ pub fn benches(gpu: &Gpu, opts: &BenchOpts) -> Result<Vec<BenchRow>> {
     let one = slice(NoiseKind::Perlin, 1, n);
     let fbm = slice(NoiseKind::Fbm, 8, n);
     let pts = cpu_rows(&one, stride);
-    if opts.wants("noise perlin") {
+    if opts.wants(&perlin_name) {
         let g = gpu_grid(gpu, &gt, &one, runs)?;
         let crate_perlin = Perlin::new(0);
         let c = cpu_rate(runs, &pts, &|p| crate_perlin.get(p))?;
         rows.push(row(
-            format!("noise perlin 3D 1 octave {n}^2 (GPU)"),
+            perlin_name.clone(),
             g,
             "noise crate Perlin (f64, 1 thread)",
             c,
@@ -105,14 +122,14 @@ pub fn benches(gpu: &Gpu, opts: &BenchOpts) -> Result<Vec<BenchRow>> {
         ));
         let r = cpu_rate(runs, &pts, &|p| evaluate(&one, &t, p))?;
         rows.push(row(
-            format!("noise perlin 3D 1 octave {n}^2 (GPU)"),
+            perlin_name.clone(),
             g,
             "texmap CPU reference (f64, 1 thread)",
             r,
             None,
         ));
     }
-    if opts.wants("noise fbm") {
+    if opts.wants(&fbm_name) {
         let g = gpu_grid(gpu, &gt, &fbm, runs)?;
         let crate_fbm = Fbm::<Perlin>::new(0)
             .set_octaves(8)
@@ -122,7 +139,7 @@ pub fn benches(gpu: &Gpu, opts: &BenchOpts) -> Result<Vec<BenchRow>> {
         let fpts: Vec<[f64; 3]> = pts.iter().step_by(4).copied().collect();
         let c = cpu_rate(runs, &fpts, &|p| crate_fbm.get(p))?;
         rows.push(row(
-            format!("noise fbm 3D 8 octaves {n}^2 (GPU)"),
+            fbm_name.clone(),
             g,
             "noise crate Fbm<Perlin> (f64, 1 thread)",
             c,
@@ -130,14 +147,14 @@ pub fn benches(gpu: &Gpu, opts: &BenchOpts) -> Result<Vec<BenchRow>> {
         ));
         let r = cpu_rate(runs, &fpts, &|p| evaluate(&fbm, &t, p))?;
         rows.push(row(
-            format!("noise fbm 3D 8 octaves {n}^2 (GPU)"),
+            fbm_name.clone(),
             g,
             "texmap CPU reference (f64, 1 thread)",
             r,
             None,
         ));
     }
-    if opts.wants("noise points") {
+    if opts.wants(&points_name) {
         // Incoherent input: random points, uploaded once; the dispatch alone is timed.
         let count = (n as usize * n as usize) / 4;
         let mut rng = crate::cases::noise::CaseRng::new(5);
@@ -156,14 +173,14 @@ pub fn benches(gpu: &Gpu, opts: &BenchOpts) -> Result<Vec<BenchRow>> {
         let sub: Vec<[f64; 3]> = pts64.iter().step_by(8).copied().collect();
         let c = cpu_rate(runs, &sub, &|p| crate_perlin.get(p))?;
         rows.push(row(
-            format!("noise perlin 3D at {count} random points (GPU)"),
+            points_name.clone(),
             g,
             "noise crate Perlin (f64, 1 thread)",
             c,
             None,
         ));
     }
-    if opts.wants("noise bake") {
+    if opts.wants(&bake_name) {
         // Sample a 128^3 volume of 8-octave fBm back over the slice vs evaluating it directly.
         let v = if opts.quick { 64 } else { 128 };
         let s = 8.0 / v as f32;
@@ -192,10 +209,7 @@ pub fn benches(gpu: &Gpu, opts: &BenchOpts) -> Result<Vec<BenchRow>> {
         })?;
         let direct = gpu_grid(gpu, &gt, &fbm, runs)?;
         rows.push(row(
-            format!(
-                "noise bake: sample {v}^3 fBm volume ({} MiB) {n}^2",
-                baked.bytes() >> 20
-            ),
+            bake_name.clone(),
             sampled,
             "direct 8-octave fBm (GPU)",
             direct,

@@ -17,15 +17,25 @@ use crate::params::sample2d::GridTransform;
 use crate::params::sampler::{Convention, Filter, Origin, SamplerParams, Wrap};
 use crate::texture::{Format, Texture2D};
 
-/// GLSL bilinear vs VkSampler bilinear, Msamples/s of GPU time.
-pub fn benches(gpu: &Gpu, opts: &BenchOpts) -> Result<Vec<BenchRow>> {
-    let (tsize, out) = if opts.quick {
+fn sizes(opts: &BenchOpts) -> (u32, u32) {
+    if opts.quick {
         (1024, 2048)
     } else {
         (2048, 4096)
-    };
-    let name = format!("sample2d bilinear RGBA8 {tsize}^2 -> {out}^2 samples");
-    if !opts.wants(&name) && !opts.wants("sample2d") {
+    }
+}
+
+/// The benchmark's printed name.
+pub fn name(opts: &BenchOpts) -> String {
+    let (tsize, out) = sizes(opts);
+    format!("sample2d bilinear RGBA8 {tsize}^2 -> {out}^2 samples")
+}
+
+/// GLSL bilinear vs VkSampler bilinear, Msamples/s of GPU time.
+pub fn benches(gpu: &Gpu, opts: &BenchOpts) -> Result<Vec<BenchRow>> {
+    let (tsize, out) = sizes(opts);
+    let name = name(opts);
+    if !opts.wants(&name) {
         return Ok(Vec::new());
     }
     let tex = Texture2D::random(tsize, tsize, Format::Rgba8, 0xBE7C)?;

@@ -13,18 +13,28 @@ use crate::params::sampler::{Convention, Filter, Origin, SamplerParams, Wrap};
 use crate::params::volume::VolumeGrid;
 use crate::texture::{Format, Volume};
 
-/// GLSL trilinear vs 3D VkSampler trilinear, Msamples/s of GPU time.
-pub fn benches(gpu: &Gpu, opts: &BenchOpts) -> Result<Vec<BenchRow>> {
-    let (vsize, out) = if opts.quick {
+fn sizes(opts: &BenchOpts) -> (u32, [u32; 3]) {
+    if opts.quick {
         (64, [128, 128, 64])
     } else {
         (128, [256, 256, 128])
-    };
-    let name = format!(
+    }
+}
+
+/// The benchmark's printed name.
+pub fn name(opts: &BenchOpts) -> String {
+    let (vsize, out) = sizes(opts);
+    format!(
         "volume trilinear RGBA8 {vsize}^3 -> {}x{}x{} samples",
         out[0], out[1], out[2]
-    );
-    if !opts.wants(&name) && !opts.wants("volume") {
+    )
+}
+
+/// GLSL trilinear vs 3D VkSampler trilinear, Msamples/s of GPU time.
+pub fn benches(gpu: &Gpu, opts: &BenchOpts) -> Result<Vec<BenchRow>> {
+    let (vsize, out) = sizes(opts);
+    let name = name(opts);
+    if !opts.wants(&name) {
         return Ok(Vec::new());
     }
     let vol = Volume::random([vsize; 3], Format::Rgba8, 0xB3D)?;

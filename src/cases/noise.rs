@@ -560,6 +560,90 @@ pub fn bake_volume_params(w: u32, h: u32, d: u32, kind: NoiseKind) -> NoiseParam
     }
 }
 
+/// The two checks of GPU-baked, GPU-sampled noise `values` at sample positions `exact` (f64)
+/// and `f32p` (as the GPU rounds them) of `bp`: the sampler alone (CPU trilinear over the
+/// GPU's voxels `gpu_vox`) and end to end (against the f64 bake of `vp`), each under the bound
+/// of the shader's lerps plus the voxels' own noise bounds. `w x h` shapes the fields.
+#[allow(clippy::too_many_arguments)]
+pub fn bake_checks(
+    vp: &NoiseParams,
+    t: &NoiseTables,
+    gpu_vox: &[f64],
+    bp: &BakeParams,
+    exact: &[[f64; 3]],
+    f32p: &[[f32; 3]],
+    values: Vec<f64>,
+    w: u32,
+    h: u32,
+) -> Result<CaseResult> {
+    // The reference volume and each voxel's bound, as in the noise grid cases.
+    let (mut ref_vox, mut vox_err) = (Vec::new(), Vec::new());
+    for k in 0..vp.depth {
+        for j in 0..vp.height {
+            for i in 0..vp.width {
+                let (r, b) = gpu_error_bound(
+                    vp,
+                    t,
+                    grid_point(vp, i, j, k),
+                    grid_point_f32(vp, i, j, k),
+                );
+                ref_vox.push(r);
+                vox_err.push(b);
+            }
+        }
+    }
+    let size = [vp.width, vp.height, vp.depth];
+    let mut r = CaseResult::new();
+    let range = display_range(vp);
+    let bounded = |reference: &[f64], bound: &[f64]| Tolerance::Bounds {
+        lo: Field::new(
+            w,
+            h,
+            1,
+            reference.iter().zip(bound).map(|(r, b)| r - b).collect(),
+        ),
+        hi: Field::new(
+            w,
+            h,
+            1,
+            reference.iter().zip(bound).map(|(r, b)| r + b).collect(),
+        ),
+        why: "running error bound of the shader's trilinear lerps at its own f32 voxel \
+              coordinate, plus the largest neighbour difference times the coordinate's \
+              rounding (and, end to end, each voxel's noise bound)"
+            .into(),
+    };
+    // 1. The sampler alone: the same (GPU-baked) voxels on both sides.
+    let lip_g = ref_bake::lipschitz(size, gpu_vox);
+    let (mut rs, mut bs) = (Vec::new(), Vec::new());
+    for (e, f) in exact.iter().zip(f32p) {
+        let (v, b) = ref_bake::gpu_error_bound(bp, gpu_vox, &|_| 0.0, lip_g, *e, *f);
+        rs.push(v);
+        bs.push(b);
+    }
+    r.check(
+        "bake.comp trilinear vs CPU trilinear over the same voxels",
+        Field::new(w, h, 1, values.clone()).with_range(range.0, range.1),
+        Field::new(w, h, 1, rs.clone()).with_range(range.0, range.1),
+        &bounded(&rs, &bs),
+    )?;
+    // 2. End to end: GPU bake + GPU sampling vs f64 bake + f64 sampling.
+    let lip_r = ref_bake::lipschitz(size, &ref_vox);
+    let (mut re, mut be) = (Vec::new(), Vec::new());
+    for (e, f) in exact.iter().zip(f32p) {
+        let (v, b) = ref_bake::gpu_error_bound(bp, &ref_vox, &|i| vox_err[i], lip_r, *e, *f);
+        re.push(v);
+        be.push(b);
+    }
+    r.check(
+        "GPU bake + sample vs f64 bake + sample",
+        Field::new(w, h, 1, values).with_range(range.0, range.1),
+        Field::new(w, h, 1, re.clone()).with_range(range.0, range.1),
+        &bounded(&re, &be),
+    )?;
+    Ok(r)
+}
+
 fn bake_case(gpu: &Gpu, points: bool) -> Result<CaseResult> {
     let vp = bake_volume_params(24, 20, 16, NoiseKind::Fbm);
     let t = NoiseTables::new(0);
@@ -569,22 +653,6 @@ fn bake_case(gpu: &Gpu, points: bool) -> Result<CaseResult> {
         .iter()
         .map(|&v| v as f64)
         .collect();
-    // The reference volume and each voxel's bound, as in the noise grid cases.
-    let (mut ref_vox, mut vox_err) = (Vec::new(), Vec::new());
-    for k in 0..vp.depth {
-        for j in 0..vp.height {
-            for i in 0..vp.width {
-                let (r, b) = gpu_error_bound(
-                    &vp,
-                    &t,
-                    grid_point(&vp, i, j, k),
-                    grid_point_f32(&vp, i, j, k),
-                );
-                ref_vox.push(r);
-                vox_err.push(b);
-            }
-        }
-    }
     let size = [vp.width, vp.height, vp.depth];
     // Samples: a grid that magnifies the volume 2.5x and overhangs it by a voxel (clamp), or
     // random points in and around it plus non-finite ones.
@@ -637,54 +705,7 @@ fn bake_case(gpu: &Gpu, points: bool) -> Result<CaseResult> {
     .collect();
     let n = values.len() as u32;
     let (w, h) = if points { (n, 1) } else { (60, n / 60) };
-    let mut r = CaseResult::new();
-    let range = display_range(&vp);
-    let bounded = |reference: &[f64], bound: &[f64]| Tolerance::Bounds {
-        lo: Field::new(
-            w,
-            h,
-            1,
-            reference.iter().zip(bound).map(|(r, b)| r - b).collect(),
-        ),
-        hi: Field::new(
-            w,
-            h,
-            1,
-            reference.iter().zip(bound).map(|(r, b)| r + b).collect(),
-        ),
-        why: "running error bound of the shader's trilinear lerps at its own f32 voxel \
-              coordinate, plus the largest neighbour difference times the coordinate's \
-              rounding (and, end to end, each voxel's noise bound)"
-            .into(),
-    };
-    // 1. The sampler alone: the same (GPU-baked) voxels on both sides.
-    let lip_g = ref_bake::lipschitz(size, &gpu_vox);
-    let (mut rs, mut bs) = (Vec::new(), Vec::new());
-    for (e, f) in exact.iter().zip(&f32p) {
-        let (v, b) = ref_bake::gpu_error_bound(&bp, &gpu_vox, &|_| 0.0, lip_g, *e, *f);
-        rs.push(v);
-        bs.push(b);
-    }
-    r.check(
-        "bake.comp trilinear vs CPU trilinear over the same voxels",
-        Field::new(w, h, 1, values.clone()).with_range(range.0, range.1),
-        Field::new(w, h, 1, rs.clone()).with_range(range.0, range.1),
-        &bounded(&rs, &bs),
-    )?;
-    // 2. End to end: GPU bake + GPU sampling vs f64 bake + f64 sampling.
-    let lip_r = ref_bake::lipschitz(size, &ref_vox);
-    let (mut re, mut be) = (Vec::new(), Vec::new());
-    for (e, f) in exact.iter().zip(&f32p) {
-        let (v, b) = ref_bake::gpu_error_bound(&bp, &ref_vox, &|i| vox_err[i], lip_r, *e, *f);
-        re.push(v);
-        be.push(b);
-    }
-    r.check(
-        "GPU bake + sample vs f64 bake + sample",
-        Field::new(w, h, 1, values).with_range(range.0, range.1),
-        Field::new(w, h, 1, re.clone()).with_range(range.0, range.1),
-        &bounded(&re, &be),
-    )?;
+    let mut r = bake_checks(&vp, &t, &gpu_vox, &bp, &exact, &f32p, values, w, h)?;
     r.note(format!(
         "volume {}x{}x{} = {} KiB of f32 voxels",
         vp.width,

@@ -14,7 +14,8 @@ pub struct Args {
     /// Smaller problem sizes.
     #[arg(long)]
     pub quick: bool,
-    /// Only benchmarks whose name contains this.
+    /// Only benchmarks whose printed name contains this (case-insensitive); one that matches
+    /// none is an error listing the names.
     #[arg(long)]
     pub filter: Option<String>,
     /// Print JSON at the end.
@@ -24,12 +25,21 @@ pub struct Args {
 
 /// Runs `texmap bench`.
 pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
-    let gpu = ctx.gpu()?;
     let opts = BenchOpts {
         runs: args.runs as usize,
         quick: args.quick,
         filter: args.filter.clone(),
     };
+    let names = bench::names(&opts);
+    if let Some(f) = &args.filter {
+        if !names.iter().any(|n| opts.wants(n)) {
+            return Err(super::usage(anyhow::anyhow!(
+                "--filter {f:?} matches no benchmark; the benchmarks are:\n  {}",
+                names.join("\n  ")
+            )));
+        }
+    }
+    let gpu = ctx.gpu()?;
     println!(
         "texmap bench on {} (median [min..max] of {} runs; ratios are the figure of merit)",
         gpu.info().name,

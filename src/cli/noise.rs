@@ -77,14 +77,16 @@ pub struct Args {
     /// (little-endian f32, x fastest), or a text file for --points (default stdout).
     #[arg(short = 'o', long = "output", value_name = "OUT")]
     pub output: Option<PathBuf>,
-    /// gpu (noise.comp) or cpu (the f64 reference).
-    #[arg(long, default_value = "gpu")]
-    pub backend: String,
+    /// gpu (noise.comp) or cpu (the f64 reference). With --compare both run; this one's
+    /// values are written.
+    #[arg(long, value_enum, default_value = "gpu")]
+    pub backend: super::NoiseBackend,
     /// Run both backends and compare them under the derived per-sample bound.
     #[arg(long)]
     pub compare: bool,
-    /// Bake the noise into a WxHxD volume covering the output, sample it back trilinearly,
-    /// and report the volume's memory and the speed-up against direct evaluation (GPU).
+    /// Bake the noise into a WxHxD volume covering the output and sample it back trilinearly,
+    /// on the chosen backend: on the GPU it also reports the volume's memory and the speed-up
+    /// against direct evaluation; with --compare the GPU's bake is held to the CPU's.
     #[arg(long, value_name = "WxHxD")]
     pub bake: Option<String>,
 }
@@ -184,18 +186,17 @@ fn params(args: &Args) -> Result<NoiseParams> {
     Ok(p)
 }
 
-fn backend_is_gpu(args: &Args) -> Result<bool> {
-    match args.backend.as_str() {
-        "gpu" => Ok(true),
-        "cpu" => Ok(false),
-        other => bail!("--backend {other:?}: expected gpu or cpu"),
-    }
-}
+
+/// Host bytes per grid sample (estimates): the f64 values, the PNG's tiled copy, colours and
+/// pixels; with --compare the GPU values, the reference, its bounds and the fields.
+const HOST_BYTES_PER_SAMPLE: u64 = 64;
+const COMPARE_BYTES_PER_SAMPLE: u64 = 96;
 
 /// Runs `texmap noise`.
 pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
-    let p = params(args).map_err(super::usage)?;
-    let on_gpu = backend_is_gpu(args)?;
+    let usage = super::usage;
+    let p = params(args).map_err(usage)?;
+    let on_gpu = args.backend == super::NoiseBackend::Gpu;
     let tables = NoiseTables::new(args.seed);
     if let Some(path) = &args.points {
         return run_points_file(args, ctx, &p, &tables, on_gpu, path);
@@ -203,22 +204,108 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
     let output = args
         .output
         .as_ref()
-        .context("-o OUT.png or OUT.raw is required for a grid (or give --points)")?;
+        .context("-o OUT.png or OUT.raw is required for a grid (or give --points)")
+        .map_err(usage)?;
     let ext = output
         .extension()
         .and_then(|e| e.to_str())
         .unwrap_or("")
         .to_ascii_lowercase();
-    ensure!(
-        ext == "png" || ext == "raw",
-        "-o {}: expected a .png or .raw file",
-        output.display()
-    );
-    let mut outcome = Outcome::Success;
-    let needs_gpu = on_gpu || args.compare || args.bake.is_some();
+    if !(ext == "png" || ext == "raw") || output.is_dir() {
+        return Err(usage(anyhow::anyhow!(
+            "-o {}: expected a .png or .raw file",
+            output.display()
+        )));
+    }
+    let bake = match &args.bake {
+        Some(spec) => Some(bake_volume(&p, spec).map_err(usage)?),
+        None => None,
+    };
+    let samples = p.sample_count();
+    let voxels = bake.map_or(0, |v| v.sample_count());
+    let needs_gpu = on_gpu || args.compare;
     let gpu = if needs_gpu { Some(ctx.gpu()?) } else { None };
-    let values: Vec<f64> = if let (Some(gpu), Some(spec)) = (&gpu, &args.bake) {
-        bake_and_sample(gpu, &tables, &p, spec)?
+    let mut host = samples * HOST_BYTES_PER_SAMPLE;
+    let mut device = 0;
+    if args.compare {
+        host += samples * COMPARE_BYTES_PER_SAMPLE;
+    }
+    if needs_gpu {
+        // The values (and, baking, the direct evaluation it is timed against).
+        device += samples * 4 * if bake.is_some() { 2 } else { 1 };
+        host += samples * 4;
+    }
+    if bake.is_some() {
+        // f32 voxels on the GPU; f64 voxels and their bounds on the CPU.
+        device += voxels * 4;
+        host += voxels * 16 + samples * 32;
+    }
+    ctx.check_memory(
+        &format!(
+            "noise {}x{}x{}{}",
+            p.width,
+            p.height,
+            p.depth,
+            bake.map_or(String::new(), |v| format!(
+                " baked into {}x{}x{}",
+                v.width, v.height, v.depth
+            ))
+        ),
+        crate::budget::Estimate { host, device },
+        gpu.as_ref(),
+    )?;
+    let mut outcome = Outcome::Success;
+    let values: Vec<f64> = if let Some(vol) = bake {
+        let bp = ref_bake::bake_params(
+            &vol,
+            [p.width, p.height, p.depth, 0],
+            [p.origin[0], p.origin[1], p.origin[2]],
+            [p.step[0], p.step[1], p.step[2]],
+        );
+        let cpu = || -> Vec<f64> {
+            let voxels = evaluate_grid(&vol, &tables);
+            ref_bake::sample_grid(&bp, &voxels)
+        };
+        match &gpu {
+            Some(gpu) => {
+                let (sampled, gpu_vox) = bake_and_sample(gpu, &tables, &p, &vol, &bp)?;
+                if args.compare {
+                    let (mut exact, mut f32p) = (Vec::new(), Vec::new());
+                    for k in 0..p.depth {
+                        for j in 0..p.height {
+                            for i in 0..p.width {
+                                let (e, f) = ref_bake::out_point(&bp, i, j, k);
+                                exact.push(e);
+                                f32p.push(f);
+                            }
+                        }
+                    }
+                    let r = crate::cases::noise::bake_checks(
+                        &vol,
+                        &tables,
+                        &gpu_vox,
+                        &bp,
+                        &exact,
+                        &f32p,
+                        sampled.clone(),
+                        p.width,
+                        p.height * p.depth,
+                    )?;
+                    for c in &r.checks {
+                        println!("{}", c.comparison);
+                        if !c.comparison.passed {
+                            outcome = Outcome::Failure;
+                        }
+                    }
+                }
+                if on_gpu {
+                    sampled
+                } else {
+                    cpu()
+                }
+            }
+            None => cpu(),
+        }
     } else if let (Some(gpu), true) = (&gpu, args.compare) {
         let gt = GpuNoiseTables::upload(gpu, &tables)?;
         let run = run_grid(gpu, &tables, &gt, &p)?;
@@ -253,12 +340,13 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
     };
     write_grid(output, &ext, &p, &values)?;
     println!(
-        "wrote {} ({}x{}x{} {} samples, {})",
+        "wrote {} ({}x{}x{} {} samples{}, {})",
         output.display(),
         p.width,
         p.height,
         p.depth,
         NoiseKind::from_u32(p.kind).map(|k| k.name()).unwrap_or("?"),
+        if bake.is_some() { ", baked" } else { "" },
         if on_gpu { "gpu" } else { "cpu" }
     );
     if let Some(gpu) = &gpu {
@@ -293,17 +381,11 @@ fn write_grid(path: &Path, ext: &str, p: &NoiseParams, values: &[f64]) -> Result
         .with_context(|| format!("cannot write {}", path.display()))
 }
 
-/// Bakes `p`'s noise into a volume covering the output grid, samples it back at the grid, and
-/// prints the memory, the times and the speed-up against direct evaluation.
-fn bake_and_sample(
-    gpu: &crate::gpu::Gpu,
-    tables: &NoiseTables,
-    p: &NoiseParams,
-    spec: &str,
-) -> Result<Vec<f64>> {
+/// The volume `--bake WxHxD` asks for: it spans the output grid's extent (one voxel layer's
+/// worth of depth when the output is a slice).
+fn bake_volume(p: &NoiseParams, spec: &str) -> Result<NoiseParams> {
     let d = parse_dims(spec, 3).with_context(|| format!("--bake {spec}"))?;
     ensure!(p.dims == 3, "--bake needs --dims 3 (the volume is 3D)");
-    // The volume spans the output's extent; one voxel layer when the output is a slice.
     let extent = [
         p.step[0] as f64 * p.width as f64,
         p.step[1] as f64 * p.height as f64,
@@ -324,14 +406,23 @@ fn bake_and_sample(
         count: 0,
         ..*p
     };
+    vol.validate().with_context(|| format!("--bake {spec}"))?;
+    Ok(vol)
+}
+
+/// Bakes `vol` on the GPU, samples it back at `p`'s grid, and prints the memory, the times
+/// and the speed-up against direct evaluation. Returns the samples and the GPU's voxels.
+fn bake_and_sample(
+    gpu: &crate::gpu::Gpu,
+    tables: &NoiseTables,
+    p: &NoiseParams,
+    vol: &NoiseParams,
+    bp: &crate::params::noise::BakeParams,
+) -> Result<(Vec<f64>, Vec<f64>)> {
+    let d = [vol.width, vol.height, vol.depth];
+    let bp = *bp;
     let gt = GpuNoiseTables::upload(gpu, tables)?;
-    let baked = gpu_bake::bake(gpu, &gt, &vol)?;
-    let bp = ref_bake::bake_params(
-        &vol,
-        [p.width, p.height, p.depth, 0],
-        [p.origin[0], p.origin[1], p.origin[2]],
-        [p.step[0], p.step[1], p.step[2]],
-    );
+    let baked = gpu_bake::bake(gpu, &gt, vol)?;
     let out = gpu_bake::out_buffer(gpu, &bp)?;
     let direct_out = crate::gpu::ops::noise::grid_buffer(gpu, p, "direct noise")?;
     let (mut sample_ns, mut direct_ns) = (f64::MAX, f64::MAX);
@@ -385,7 +476,11 @@ fn bake_and_sample(
         "bake: difference to direct evaluation: max {:.3e}, rmse {:.3e}",
         c.max_abs[0], c.rmse
     );
-    Ok(sampled)
+    let voxels = gpu_bake::read_voxels(gpu, &baked)?
+        .iter()
+        .map(|&v| v as f64)
+        .collect();
+    Ok((sampled, voxels))
 }
 
 fn run_points_file(

@@ -44,10 +44,12 @@ pub struct Args {
     /// Output: a PNG for a slice, a text file for --points (default stdout).
     #[arg(short = 'o', long = "output", value_name = "OUT")]
     pub output: Option<PathBuf>,
-    /// gpu (the GLSL sampler), cpu (the reference) or driver (3D VkSampler).
-    #[arg(long, default_value = "gpu")]
-    pub backend: String,
-    /// Run every available backend and print the verdict per pair.
+    /// gpu (the GLSL sampler), cpu (the reference) or driver (3D VkSampler), default gpu.
+    /// With --compare, a comma-separated list restricts the comparison to those backends
+    /// (default: all three); the output is the first one's.
+    #[arg(long, value_enum, value_delimiter = ',')]
+    pub backend: Vec<super::SamplerBackend>,
+    /// Run every available backend (or those of --backend) and print the verdict per pair.
     #[arg(long)]
     pub compare: bool,
 }
@@ -61,8 +63,9 @@ fn sampler_params(args: &Args) -> Result<SamplerParams> {
     args.sampler.params(filter, 3)
 }
 
-/// Parses `z=K` (x, y, z) into the axis and the voxel layer.
-fn parse_slice(s: &str) -> Result<(usize, f64)> {
+/// Parses `z=K` (x, y, z) into the axis and the voxel layer, `K` within the volume's
+/// `0..=D-1` along that axis (`dims`).
+fn parse_slice(s: &str, dims: [u32; 3]) -> Result<(usize, f64)> {
     let (axis, k) = s
         .split_once('=')
         .with_context(|| format!("--slice {s:?}: expected AXIS=K, e.g. z=3"))?;
@@ -76,62 +79,121 @@ fn parse_slice(s: &str) -> Result<(usize, f64)> {
         .trim()
         .parse()
         .map_err(|_| anyhow::anyhow!("--slice {s:?}: {k:?} is not a number"))?;
-    ensure!(k.is_finite(), "--slice {s:?}: K must be finite");
+    let last = dims[axis] - 1;
+    ensure!(
+        k.is_finite() && (0.0..=last as f64).contains(&k),
+        "--slice {s:?}: layer {k} is outside the volume; {} has {} layers, K in 0..={last}",
+        ["x", "y", "z"][axis],
+        dims[axis]
+    );
     Ok((axis, k))
 }
 
 /// Runs `texmap volume`.
 pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
+    use super::SamplerBackend as B;
     let usage = super::usage;
     let params = sampler_params(args).map_err(usage)?;
     let format: Format = args.format.parse().context("--format").map_err(usage)?;
     let d = parse_dims(&args.dims, 3).context("--dims").map_err(usage)?;
     let dims = [d[0], d[1], d[2]];
-    let vol = Volume::open(&args.input, dims, format)?;
+    crate::texture::check_extent("--dims", &dims, crate::texture::CPU_MAX_3D).map_err(usage)?;
+    let backends = super::sampler_backends(&args.backend, args.compare)?;
     if args.points.is_some() == args.slice.is_some() {
         return Err(usage(anyhow::anyhow!(
             "give exactly one of --points FILE and --slice AXIS=K"
         )));
     }
-    let (points, image) = match (&args.points, &args.slice) {
-        (Some(file), _) => {
-            let pts = crate::points::read_points(file, 3)?;
-            ensure!(!pts.is_empty(), "{}: no points", file.display());
-            let pts: Vec<[f32; 3]> = pts
-                .iter()
-                .map(|p| [p[0] as f32, p[1] as f32, p[2] as f32])
-                .collect();
-            (pts, None)
-        }
-        (None, Some(s)) => {
-            let (axis, k) = parse_slice(s)?;
+    // The slice's arguments are checked before anything is allocated.
+    let slice = match &args.slice {
+        Some(s) => {
+            let (axis, k) = parse_slice(s, dims).map_err(usage)?;
             let (w, h) = match &args.size {
-                Some(s) => parse_size2(s).context("--size")?,
+                Some(s) => parse_size2(s)
+                    .with_context(|| format!("--size {s}"))
+                    .map_err(usage)?,
                 None => match axis {
                     0 => (dims[1], dims[2]),
                     1 => (dims[0], dims[2]),
                     _ => (dims[0], dims[1]),
                 },
             };
-            crate::texture::check_extent("--size", &[w, h], crate::texture::CPU_MAX_2D)?;
-            let at = ((k + 0.5) / dims[axis] as f64) as f32;
-            let (grid, _) = VolumeGrid::slice(axis, at, w, h);
-            (grid.points(), Some((w, h, grid)))
+            crate::texture::check_extent("--size", &[w, h], crate::texture::CPU_MAX_2D)
+                .map_err(usage)?;
+            match &args.output {
+                Some(out) => crate::texture::check_image_output(out).map_err(usage)?,
+                None if !args.compare => {
+                    return Err(usage(anyhow::anyhow!("--slice needs -o OUT.png")))
+                }
+                None => {}
+            }
+            Some((axis, k, w, h))
         }
-        _ => unreachable!(),
+        None => None,
     };
-    let backends: Vec<&str> = if args.compare {
-        vec!["gpu", "cpu", "driver"]
-    } else {
-        match args.backend.as_str() {
-            b @ ("gpu" | "cpu" | "driver") => vec![b],
-            b => bail!("--backend {b:?}: expected gpu, cpu or driver"),
+    let points_file = match &args.points {
+        Some(file) => {
+            let pts = crate::points::read_points(file, 3)?;
+            ensure!(!pts.is_empty(), "{}: no points", file.display());
+            Some(
+                pts.iter()
+                    .map(|p| [p[0] as f32, p[1] as f32, p[2] as f32])
+                    .collect::<Vec<_>>(),
+            )
         }
+        None => None,
     };
-    let gpu = if backends.iter().any(|b| *b != "cpu") {
+    let samples = match (&points_file, slice) {
+        (Some(p), _) => p.len() as u64,
+        (None, Some((_, _, w, h))) => w as u64 * h as u64,
+        _ => 0,
+    };
+    let vol_bytes = dims.iter().map(|&s| s as u64).product::<u64>() * format.texel_bytes() as u64;
+    let gpu_runs = backends.iter().filter(|b| **b != B::Cpu).count() as u64;
+    // Per sample: each GPU backend's f32 results (device and host), the coordinates and the
+    // reference's values for the CPU or a comparison, the comparison's bounds and fields.
+    let mut host_per = gpu_runs * 16 + 4;
+    if args.compare || backends.contains(&B::Cpu) {
+        host_per += 12 + 48;
+    }
+    if args.compare {
+        host_per += 2 * 96 + 12 * 32;
+    }
+    let gpu = if backends.iter().any(|b| *b != B::Cpu) {
         Some(ctx.gpu()?)
     } else {
         None
+    };
+    ctx.check_memory(
+        &format!(
+            "volume {}x{}x{} {format} with {samples} samples",
+            dims[0], dims[1], dims[2]
+        ),
+        crate::budget::Estimate {
+            host: vol_bytes + samples * host_per,
+            device: if gpu.is_some() {
+                vol_bytes + samples * gpu_runs * 16
+            } else {
+                0
+            },
+        },
+        gpu.as_ref(),
+    )?;
+    let vol = Volume::open(&args.input, dims, format)?;
+    let needs_points = args.compare || backends.contains(&B::Cpu);
+    let (points, image) = match (points_file, slice) {
+        (Some(pts), _) => (pts, None),
+        (None, Some((axis, k, w, h))) => {
+            let at = ((k + 0.5) / dims[axis] as f64) as f32;
+            let (grid, _) = VolumeGrid::slice(axis, at, w, h);
+            let pts = if needs_points {
+                grid.points()
+            } else {
+                Vec::new()
+            };
+            (pts, Some((w, h, grid)))
+        }
+        _ => unreachable!("checked above: points or a slice"),
     };
     let gv = match &gpu {
         Some(g) => Some(op::upload(g, &vol)?),
@@ -148,7 +210,7 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
     let mut runs: Vec<(&str, Vec<[f32; 4]>)> = Vec::new();
     for b in &backends {
         match *b {
-            "gpu" => {
+            B::Gpu => {
                 let (v, ms) = op::sample(
                     gpu.as_ref().unwrap(),
                     gv.as_ref().unwrap(),
@@ -159,7 +221,7 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
                 log::info!("GLSL volume sampler: {ms:.3} ms GPU time");
                 runs.push(("gpu", v));
             }
-            "driver" => match &driver_why {
+            B::Driver => match &driver_why {
                 Some(why) if args.compare => println!("skipped: {why}"),
                 Some(why) => bail!("{why}; use --backend gpu or cpu"),
                 None => {
@@ -174,17 +236,14 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
                     runs.push(("driver", v));
                 }
             },
-            _ => {
+            B::Cpu => {
                 let v = crate::reference::volume::sample_values(&vol, &params, &points)?;
                 runs.push(("cpu", v.iter().map(|s| s.map(|c| c as f32)).collect()));
             }
         }
     }
-    let main = runs
-        .iter()
-        .find(|r| r.0 == args.backend)
-        .or(runs.first())
-        .context("no backend ran")?;
+    // The output is the first backend's (the one given, or gpu).
+    let main = runs.first().context("no backend ran")?;
     match &image {
         None => {
             let mut text = String::new();
@@ -202,7 +261,6 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
         }
         Some((w, h, _)) => match &args.output {
             Some(out) => write_png(out, *w, *h, &main.1, false)?,
-            None if !args.compare => bail!("--slice needs -o OUT.png"),
             None => {}
         },
     }
