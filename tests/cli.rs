@@ -173,3 +173,191 @@ fn info_and_shaders_run() {
     let o = texmap(&["shaders"]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
 }
+
+fn texmap_env(args: &[&str], env: &[(&str, &str)]) -> Output {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_texmap"));
+    c.args(args)
+        .env_remove("TEXMAP_DEVICE")
+        .env_remove("TEXMAP_SHADER_DIR")
+        .env_remove("TEXMAP_MEMORY_LIMIT");
+    for (k, v) in env {
+        c.env(k, v);
+    }
+    c.output().expect("texmap runs")
+}
+
+fn stdout(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+/// Requests too large for memory are sized before anything is allocated and refused with the
+/// numbers: an exit status, never SIGABRT.
+#[test]
+fn memory_is_sized_before_allocating() {
+    let d = temp("memory");
+    let out = d.join("o.png");
+    let out = out.to_str().unwrap();
+    // A 4 GiB image against a 2 GiB budget (on any machine).
+    let o = texmap_env(
+        &["sample", "procedural:checker", "--size", "32768x32768", "-o", out],
+        &[("TEXMAP_MEMORY_LIMIT", "2G")],
+    );
+    assert_clean_failure(&o, 1, "needs about");
+    assert!(stderr(&o).contains("host memory budget of 2048.0 MiB"), "{}", stderr(&o));
+    // A 64 GiB procedural volume and a 100000^2 CPU noise grid (hundreds of GiB).
+    let o = texmap_env(
+        &[
+            "volume", "procedural:sphere", "--dims", "4096x4096x4096", "--slice", "z=3", "-o",
+            out,
+        ],
+        &[],
+    );
+    assert_clean_failure(&o, 1, "needs about");
+    let o = texmap_env(
+        &["noise", "--backend", "cpu", "--size", "100000x100000", "-o", out],
+        &[],
+    );
+    assert_clean_failure(&o, 1, "needs about");
+    assert!(!std::path::Path::new(out).exists(), "nothing written");
+}
+
+/// Verdicts that used to pass silently: a NaN tolerance, 16-bit files cut to 8 bits, slices
+/// outside the volume, coordinates beyond the sampler's reach, --backend under --compare,
+/// a CPU bake labelled as one, a bake that --compare did not compare.
+#[test]
+fn no_silent_wrong_verdicts() {
+    let d = temp("verdicts");
+    let (a, b) = (d.join("a16.png"), d.join("b16.png"));
+    let mut img = image::ImageBuffer::<image::Rgba<u16>, Vec<u16>>::from_pixel(
+        4,
+        4,
+        image::Rgba([1000, 2000, 3000, 65535]),
+    );
+    img.save(&a).unwrap();
+    // One step of 16 bits: the same 8-bit value, a different 16-bit one.
+    img.put_pixel(2, 1, image::Rgba([1001, 2000, 3000, 65535]));
+    img.save(&b).unwrap();
+    let (a, b) = (a.to_str().unwrap(), b.to_str().unwrap());
+    let o = texmap(&["compare", a, b]);
+    assert_eq!(o.status.code(), Some(1), "16-bit files that differ: {}", stdout(&o));
+    assert_eq!(texmap(&["compare", a, b, "--tolerance", "lsb:1"]).status.code(), Some(0));
+    let o = texmap(&["compare", a, a, "--tolerance", "abs:nan"]);
+    assert_clean_failure(&o, 2, "abs:nan");
+    let png = d.join("o.png");
+    let png = png.to_str().unwrap();
+    for k in ["z=-1", "z=16", "z=1e10"] {
+        let o = texmap(&[
+            "volume", "procedural:sphere", "--dims", "16x16x16", "--slice", k, "-o", png,
+        ]);
+        assert_clean_failure(&o, 2, "K in 0..=15");
+    }
+    let o = texmap(&[
+        "sample", "procedural:checker", "--size", "8x8", "--offset", "1e300,1e300", "-o", png,
+    ]);
+    assert_clean_failure(&o, 2, "beyond what the sampler resolves");
+    let o = texmap(&["sample", "procedural:checker", "--size", "8x8", "--compare", "--backend", "gpu"]);
+    assert_clean_failure(&o, 2, "at least two backends");
+    let o = texmap(&[
+        "sample", "procedural:checker", "--size", "8x8", "--compare", "--backend", "gpu,cpu",
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(stdout(&o).contains("gpu vs cpu") && !stdout(&o).contains("driver"), "{}", stdout(&o));
+    let o = texmap(&[
+        "noise", "--kind", "fbm", "--size", "24x16", "--bake", "8x8x4", "--backend", "cpu", "-o",
+        png,
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(stdout(&o).contains("baked, cpu") && !stdout(&o).contains("bake: baking"), "{}", stdout(&o));
+    let o = texmap(&[
+        "noise", "--kind", "fbm", "--size", "24x16", "--bake", "8x8x4", "--compare", "-o", png,
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(stdout(&o).contains("GPU bake + sample vs f64 bake + sample: PASS"), "{}", stdout(&o));
+}
+
+/// Errors that used to exit 0: validation asked for without the layer, a benchmark filter
+/// that matches nothing.
+#[test]
+fn errors_do_not_exit_0() {
+    let o = texmap_env(&["--validation", "info"], &[("VK_LAYER_PATH", "/nonexistent")]);
+    assert_clean_failure(&o, 1, "tools/setup.sh");
+    let o = texmap(&["bench", "--filter", "no-such-benchmark"]);
+    assert_clean_failure(&o, 2, "matches no benchmark");
+    assert!(stderr(&o).contains("noise fbm 3D 8 octaves"), "{}", stderr(&o));
+}
+
+/// The driver's result at a NaN or infinite coordinate is undefined: reported apart, not failed.
+#[test]
+fn non_finite_points_do_not_fail_the_driver() {
+    let d = temp("nanpoints");
+    let pts = d.join("p.txt");
+    std::fs::write(&pts, "0.5 0.5\nnan 0.5\n0.25 inf\n-inf 0.1\n0.3 0.7\n").unwrap();
+    let o = texmap(&["sample", "procedural:checker", "--points", pts.to_str().unwrap(), "--compare"]);
+    assert_eq!(o.status.code(), Some(0), "{}{}", stdout(&o), stderr(&o));
+    assert!(stdout(&o).contains("3 of 5 points have NaN or infinite coordinates"), "{}", stdout(&o));
+    assert!(stdout(&o).contains("driver vs cpu (bounds): PASS"), "{}", stdout(&o));
+}
+
+/// The image decoder's limit is the memory budget, named with its numbers: a valid 12000^2
+/// RGBA PNG (576 MB decoded, past the image crate's default 512 MiB) loads.
+#[test]
+fn image_limits_follow_the_memory_budget() {
+    let d = temp("bigpng");
+    let big = d.join("big.png");
+    image::RgbaImage::from_pixel(12000, 12000, image::Rgba([10, 200, 30, 255]))
+        .save(&big)
+        .unwrap();
+    let out = d.join("o.png");
+    let args = [
+        "sample", big.to_str().unwrap(), "--size", "4x4", "--backend", "cpu", "-o",
+        out.to_str().unwrap(),
+    ];
+    let o = texmap(&args);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let o = texmap_env(&args, &[("TEXMAP_MEMORY_LIMIT", "256M")]);
+    assert_clean_failure(&o, 1, "budget of 256.0 MiB");
+    std::fs::remove_file(&big).unwrap();
+}
+
+/// Bad usage exits 2 for every command; negative numbers need no `=`; a JPEG of an RGBA result
+/// is a real file; a directory is named as one; the fence timeout is settable.
+#[test]
+fn usage_is_exit_2_and_inputs_are_named() {
+    let d = temp("usage");
+    let png = d.join("o.png");
+    let png = png.to_str().unwrap();
+    for args in [
+        &["sample", "procedural:checker", "--size", "0x0", "-o", png][..],
+        &["sample", "procedural:checker", "--scale", "nan", "-o", png],
+        &["sample", "procedural:checker", "--offset", "1", "-o", png],
+        &["sample", "procedural:checker", "--backend", "bogus", "-o", png],
+        &["sample", "procedural:checker", "-o", "/tmp/never.bmp"],
+        &["volume", "procedural:sphere", "--dims", "8x8x8", "--slice", "q3", "-o", png],
+        &["volume", "procedural:sphere", "--dims", "8x8x8", "--slice", "z=1", "--backend", "bogus", "-o", png],
+        &["noise", "--backend", "cuda", "-o", png],
+        &["noise", "--size", "8x8", "-o", "/tmp/never.bmp"],
+        &["--timeout", "0", "info"],
+        &["--timeout", "soon", "info"],
+    ] {
+        let o = texmap(args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
+        assert!(!stderr(&o).contains("panicked"), "{}", stderr(&o));
+    }
+    let o = texmap(&[
+        "sample", "procedural:checker", "--size", "8x8", "--offset", "-0.5,0.25", "--rotate",
+        "-30", "--scale", "-2", "-o", png,
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let jpg = d.join("o.jpg");
+    let o = texmap(&["sample", "procedural:checker", "--size", "8x8", "-o", jpg.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert_eq!(image::open(&jpg).unwrap().width(), 8, "a readable JPEG");
+    let o = texmap(&["sample", d.to_str().unwrap(), "-o", png]);
+    assert_clean_failure(&o, 1, "is a directory");
+    let o = texmap(&[
+        "--timeout", "0.001", "sample", "procedural:checker", "--size", "4096x4096", "-o", png,
+    ]);
+    assert_clean_failure(&o, 1, "within 1ms");
+    let o = texmap_env(&["info"], &[("TEXMAP_TIMEOUT", "nope")]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+}

@@ -163,3 +163,83 @@ fn the_command_line_writes_points_and_raw() {
     assert!(err.contains("pts.txt:2"), "{err}");
     std::fs::remove_dir_all(dir).ok();
 }
+
+/// GPU values at the sampled indices `idx` within the reference's per-sample bound.
+fn assert_within_bound(p: &NoiseParams, t: &NoiseTables, values: &[f32], idx: &[usize]) {
+    use texmap::reference::noise::{gpu_error_bound, grid_point, grid_point_f32};
+    let (w, h) = (p.width as usize, p.height as usize);
+    for &i in idx {
+        let (x, y, z) = ((i % w) as u32, (i / w % h) as u32, (i / (w * h)) as u32);
+        let (r, b) = gpu_error_bound(p, t, grid_point(p, x, y, z), grid_point_f32(p, x, y, z));
+        let g = values[i] as f64;
+        assert!((g - r).abs() <= b, "sample {i} ({x}, {y}, {z}): gpu {g} vs {r} +- {b}");
+    }
+}
+
+/// Grids past one binding (5794^2 f32 > 128 MiB) or past the workgroup counts (1 x 100000
+/// rows > 65535) run in row runs; points past one binding (8.4 M vec4 inputs) in chunks;
+/// baked samples past one binding too. No validation errors; values within their bounds.
+#[test]
+fn largest_grids_and_point_lists_are_split() {
+    let gpu = common::gpu();
+    let t = NoiseTables::new(0);
+    let gt = GpuNoiseTables::upload(gpu, &t).unwrap();
+    let range = gpu.info().max_storage_buffer_range as u64;
+    for (w, h) in [(5794u32, 5794u32), (1, 100_000)] {
+        let p = NoiseParams {
+            width: w,
+            height: h,
+            step: [0.013, 0.017, 0.0, 0.0],
+            origin: [-3.0, 2.0, 0.4, 0.0],
+            ..NoiseParams::default()
+        };
+        let (v, _) = noise_grid(gpu, &gt, &p).unwrap();
+        common::assert_no_validation_errors(gpu);
+        assert_eq!(v.len() as u64, p.sample_count());
+        let idx: Vec<usize> = (0..v.len()).step_by(v.len() / 3000 + 1).chain([v.len() - 1]).collect();
+        assert_within_bound(&p, &t, &v, &idx);
+    }
+    assert!(5794u64 * 5794 * 4 > range);
+    // Points: more vec4 inputs than one binding holds.
+    let n = (range / 16 + 4097) as usize;
+    let mut rng = CaseRng::new(11);
+    let pts: Vec<[f32; 3]> = (0..n)
+        .map(|_| [0.0; 3].map(|_| (rng.signed() * 40.0) as f32))
+        .collect();
+    let p = NoiseParams::default();
+    let (v, _) = texmap::gpu::ops::noise::noise_points(gpu, &gt, &p, &pts).unwrap();
+    common::assert_no_validation_errors(gpu);
+    assert_eq!(v.len(), n);
+    for i in (0..n).step_by(n / 2000).chain([n - 1]) {
+        let q = pts[i];
+        let (r, b) =
+            texmap::reference::noise::gpu_error_bound(&p, &t, q.map(|c| c as f64), q);
+        assert!((v[i] as f64 - r).abs() <= b, "point {i}: {} vs {r} +- {b}", v[i]);
+    }
+    // Bake: a small volume sampled over a grid whose values exceed one binding.
+    let vp = texmap::cases::noise::bake_volume_params(16, 16, 8, NoiseKind::Perlin);
+    let vol = texmap::gpu::ops::bake::bake(gpu, &gt, &vp).unwrap();
+    let s = 4.0 / 5800.0;
+    let bp = texmap::reference::bake::bake_params(
+        &vp,
+        [5800, 5800, 1, 0],
+        [vp.origin[0], vp.origin[1], vp.origin[2] + 0.3],
+        [s, s, 0.0],
+    );
+    assert!(bp.sample_count() * 4 > range);
+    let (v, _) = texmap::gpu::ops::bake::sample_grid(gpu, &vol, &bp).unwrap();
+    common::assert_no_validation_errors(gpu);
+    let vox: Vec<f64> = texmap::gpu::ops::bake::read_voxels(gpu, &vol)
+        .unwrap()
+        .iter()
+        .map(|&x| x as f64)
+        .collect();
+    for i in (0..v.len()).step_by(v.len() / 2000).chain([v.len() - 1]) {
+        let (x, y) = ((i % 5800) as u32, (i / 5800) as u32);
+        let (e, f) = texmap::reference::bake::out_point(&bp, x, y, 0);
+        let lip = texmap::reference::bake::lipschitz([16, 16, 8], &vox);
+        let (r, b) =
+            texmap::reference::bake::gpu_error_bound(&bp, &vox, &|_| 0.0, lip, e, f);
+        assert!((v[i] as f64 - r).abs() <= b, "baked sample {i}: {} vs {r} +- {b}", v[i]);
+    }
+}

@@ -42,3 +42,23 @@ fn bad_parameters_are_refused_before_dispatch() {
     assert!(procedural(gpu, &p).is_err());
     common::assert_no_validation_errors(gpu);
 }
+
+/// A texture 16384 wide (the widest allowed) whose texels exceed one storage-buffer binding
+/// (16384 x 2100 x 4 bytes > lavapipe's 128 MiB) runs in row runs that each fit one, bit for bit.
+#[test]
+fn largest_width_over_one_binding_is_split() {
+    let gpu = common::gpu();
+    let (w, h) = (texmap::params::procedural::MAX_PROCEDURAL_SIZE, 2100);
+    assert!(w as u64 * h as u64 * 4 > gpu.info().max_storage_buffer_range as u64);
+    for p in [
+        ProceduralParams::checkerboard(w, h, 64),
+        ProceduralParams::uv_grid(w, h),
+    ] {
+        let (texels, _) = procedural(gpu, &p).unwrap();
+        common::assert_no_validation_errors(gpu);
+        let want = texmap::reference::procedural::procedural(&p);
+        assert_eq!(texels.len(), want.len());
+        let wrong = texels.iter().zip(&want).filter(|(a, b)| a != b).count();
+        assert_eq!(wrong, 0, "{wrong} texels differ");
+    }
+}

@@ -280,3 +280,47 @@ fn tiles_split_over_dispatches_match_per_voxel() {
     }
     common::assert_no_validation_errors(gpu);
 }
+
+/// The largest slice a volume run takes (4096^2 samples of f32 RGBA: 256 MiB of results, past
+/// lavapipe's 128 MiB maxStorageBufferRange) is split into dispatches that each fit one
+/// binding: no validation error, and the values are the per-sample ones.
+#[test]
+fn largest_slice_fits_the_bindings() {
+    use texmap::params::volume::VolumeGrid;
+    let gpu = common::gpu();
+    let vol = Volume::procedural("sphere", [16, 16, 16], Format::Rgba8).unwrap();
+    let params = SamplerParams::new(
+        Filter::Linear,
+        [Wrap::Repeat; 3],
+        Convention::Center,
+        Origin::UpperLeft,
+    );
+    let gv = upload(gpu, &vol).unwrap();
+    let n = 4096u32;
+    let (grid, _) = VolumeGrid::slice(2, 3.5 / 16.0, n, n);
+    let bytes = n as u64 * n as u64 * 16;
+    assert!(bytes > gpu.info().max_storage_buffer_range as u64);
+    let (values, _) = sample(gpu, &gv, &params, &Coords::Grid(grid), Backend::Glsl).unwrap();
+    common::assert_no_validation_errors(gpu);
+    assert_eq!(values.len(), (n * n) as usize);
+    // Every 4099th sample (all rows and columns, every dispatch) within the CPU bounds.
+    let idx: Vec<usize> = (0..values.len()).step_by(4099).collect();
+    let pts: Vec<[f32; 3]> = idx
+        .iter()
+        .map(|&i| grid.uvw([(i % n as usize) as u32, (i / n as usize) as u32, 0]))
+        .collect();
+    let s = sample_with_bounds(&vol, &params, &pts, &Precision::f32_sampler(&params, 3)).unwrap();
+    let got = field(idx.iter().map(|&i| values[i].map(|c| c as f64)));
+    let c = compare(
+        "4096^2 slice vs cpu (bounds)",
+        &got,
+        &field(s.iter().map(|s| s.value)),
+        &Tolerance::Bounds {
+            lo: field(s.iter().map(|s| s.lo)),
+            hi: field(s.iter().map(|s| s.hi)),
+            why: "f32 sampler".into(),
+        },
+    )
+    .unwrap();
+    assert!(c.passed, "{c}");
+}
