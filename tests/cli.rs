@@ -199,22 +199,47 @@ fn memory_is_sized_before_allocating() {
     let out = out.to_str().unwrap();
     // A 4 GiB image against a 2 GiB budget (on any machine).
     let o = texmap_env(
-        &["sample", "procedural:checker", "--size", "32768x32768", "-o", out],
+        &[
+            "sample",
+            "procedural:checker",
+            "--size",
+            "32768x32768",
+            "-o",
+            out,
+        ],
         &[("TEXMAP_MEMORY_LIMIT", "2G")],
     );
     assert_clean_failure(&o, 1, "needs about");
-    assert!(stderr(&o).contains("host memory budget of 2048.0 MiB"), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("host memory budget of 2048.0 MiB"),
+        "{}",
+        stderr(&o)
+    );
     // A 64 GiB procedural volume and a 100000^2 CPU noise grid (hundreds of GiB).
     let o = texmap_env(
         &[
-            "volume", "procedural:sphere", "--dims", "4096x4096x4096", "--slice", "z=3", "-o",
+            "volume",
+            "procedural:sphere",
+            "--dims",
+            "4096x4096x4096",
+            "--slice",
+            "z=3",
+            "-o",
             out,
         ],
         &[],
     );
     assert_clean_failure(&o, 1, "needs about");
     let o = texmap_env(
-        &["noise", "--backend", "cpu", "--size", "100000x100000", "-o", out],
+        &[
+            "noise",
+            "--backend",
+            "cpu",
+            "--size",
+            "100000x100000",
+            "-o",
+            out,
+        ],
         &[],
     );
     assert_clean_failure(&o, 1, "needs about");
@@ -239,51 +264,126 @@ fn no_silent_wrong_verdicts() {
     img.save(&b).unwrap();
     let (a, b) = (a.to_str().unwrap(), b.to_str().unwrap());
     let o = texmap(&["compare", a, b]);
-    assert_eq!(o.status.code(), Some(1), "16-bit files that differ: {}", stdout(&o));
-    assert_eq!(texmap(&["compare", a, b, "--tolerance", "lsb:1"]).status.code(), Some(0));
+    assert_eq!(
+        o.status.code(),
+        Some(1),
+        "16-bit files that differ: {}",
+        stdout(&o)
+    );
+    assert_eq!(
+        texmap(&["compare", a, b, "--tolerance", "lsb:1"])
+            .status
+            .code(),
+        Some(0)
+    );
     let o = texmap(&["compare", a, a, "--tolerance", "abs:nan"]);
     assert_clean_failure(&o, 2, "abs:nan");
     let png = d.join("o.png");
     let png = png.to_str().unwrap();
     for k in ["z=-1", "z=16", "z=1e10"] {
         let o = texmap(&[
-            "volume", "procedural:sphere", "--dims", "16x16x16", "--slice", k, "-o", png,
+            "volume",
+            "procedural:sphere",
+            "--dims",
+            "16x16x16",
+            "--slice",
+            k,
+            "-o",
+            png,
         ]);
         assert_clean_failure(&o, 2, "K in 0..=15");
     }
     let o = texmap(&[
-        "sample", "procedural:checker", "--size", "8x8", "--offset", "1e300,1e300", "-o", png,
+        "sample",
+        "procedural:checker",
+        "--size",
+        "8x8",
+        "--offset",
+        "1e300,1e300",
+        "-o",
+        png,
     ]);
     assert_clean_failure(&o, 2, "beyond what the sampler resolves");
-    let o = texmap(&["sample", "procedural:checker", "--size", "8x8", "--compare", "--backend", "gpu"]);
+    let o = texmap(&[
+        "sample",
+        "procedural:checker",
+        "--size",
+        "8x8",
+        "--compare",
+        "--backend",
+        "gpu",
+    ]);
     assert_clean_failure(&o, 2, "at least two backends");
     let o = texmap(&[
-        "sample", "procedural:checker", "--size", "8x8", "--compare", "--backend", "gpu,cpu",
+        "sample",
+        "procedural:checker",
+        "--size",
+        "8x8",
+        "--compare",
+        "--backend",
+        "gpu,cpu",
     ]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
-    assert!(stdout(&o).contains("gpu vs cpu") && !stdout(&o).contains("driver"), "{}", stdout(&o));
+    assert!(
+        stdout(&o).contains("gpu vs cpu") && !stdout(&o).contains("driver"),
+        "{}",
+        stdout(&o)
+    );
     let o = texmap(&[
-        "noise", "--kind", "fbm", "--size", "24x16", "--bake", "8x8x4", "--backend", "cpu", "-o",
+        "noise",
+        "--kind",
+        "fbm",
+        "--size",
+        "24x16",
+        "--bake",
+        "8x8x4",
+        "--backend",
+        "cpu",
+        "-o",
         png,
     ]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
-    assert!(stdout(&o).contains("baked, cpu") && !stdout(&o).contains("bake: baking"), "{}", stdout(&o));
+    assert!(
+        stdout(&o).contains("baked, cpu") && !stdout(&o).contains("bake: baking"),
+        "{}",
+        stdout(&o)
+    );
     let o = texmap(&[
-        "noise", "--kind", "fbm", "--size", "24x16", "--bake", "8x8x4", "--compare", "-o", png,
+        "noise",
+        "--kind",
+        "fbm",
+        "--size",
+        "24x16",
+        "--bake",
+        "8x8x4",
+        "--compare",
+        "-o",
+        png,
     ]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
-    assert!(stdout(&o).contains("GPU bake + sample vs f64 bake + sample: PASS"), "{}", stdout(&o));
+    assert!(
+        stdout(&o).contains("GPU bake + sample vs f64 bake + sample: PASS"),
+        "{}",
+        stdout(&o)
+    );
 }
 
 /// Errors that used to exit 0: validation asked for without the layer, a benchmark filter
 /// that matches nothing.
 #[test]
 fn errors_do_not_exit_0() {
-    let o = texmap_env(&["--validation", "info"], &[("VK_LAYER_PATH", "/nonexistent")]);
+    let o = texmap_env(
+        &["--validation", "info"],
+        &[("VK_LAYER_PATH", "/nonexistent")],
+    );
     assert_clean_failure(&o, 1, "tools/setup.sh");
     let o = texmap(&["bench", "--filter", "no-such-benchmark"]);
     assert_clean_failure(&o, 2, "matches no benchmark");
-    assert!(stderr(&o).contains("noise fbm 3D 8 octaves"), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("noise fbm 3D 8 octaves"),
+        "{}",
+        stderr(&o)
+    );
 }
 
 /// The driver's result at a NaN or infinite coordinate is undefined: reported apart, not failed.
@@ -292,10 +392,24 @@ fn non_finite_points_do_not_fail_the_driver() {
     let d = temp("nanpoints");
     let pts = d.join("p.txt");
     std::fs::write(&pts, "0.5 0.5\nnan 0.5\n0.25 inf\n-inf 0.1\n0.3 0.7\n").unwrap();
-    let o = texmap(&["sample", "procedural:checker", "--points", pts.to_str().unwrap(), "--compare"]);
+    let o = texmap(&[
+        "sample",
+        "procedural:checker",
+        "--points",
+        pts.to_str().unwrap(),
+        "--compare",
+    ]);
     assert_eq!(o.status.code(), Some(0), "{}{}", stdout(&o), stderr(&o));
-    assert!(stdout(&o).contains("3 of 5 points have NaN or infinite coordinates"), "{}", stdout(&o));
-    assert!(stdout(&o).contains("driver vs cpu (bounds): PASS"), "{}", stdout(&o));
+    assert!(
+        stdout(&o).contains("3 of 5 points have NaN or infinite coordinates"),
+        "{}",
+        stdout(&o)
+    );
+    assert!(
+        stdout(&o).contains("driver vs cpu (bounds): PASS"),
+        "{}",
+        stdout(&o)
+    );
 }
 
 /// The image decoder's limit is the memory budget, named with its numbers: a valid 12000^2
@@ -309,7 +423,13 @@ fn image_limits_follow_the_memory_budget() {
         .unwrap();
     let out = d.join("o.png");
     let args = [
-        "sample", big.to_str().unwrap(), "--size", "4x4", "--backend", "cpu", "-o",
+        "sample",
+        big.to_str().unwrap(),
+        "--size",
+        "4x4",
+        "--backend",
+        "cpu",
+        "-o",
         out.to_str().unwrap(),
     ];
     let o = texmap(&args);
@@ -330,10 +450,37 @@ fn usage_is_exit_2_and_inputs_are_named() {
         &["sample", "procedural:checker", "--size", "0x0", "-o", png][..],
         &["sample", "procedural:checker", "--scale", "nan", "-o", png],
         &["sample", "procedural:checker", "--offset", "1", "-o", png],
-        &["sample", "procedural:checker", "--backend", "bogus", "-o", png],
+        &[
+            "sample",
+            "procedural:checker",
+            "--backend",
+            "bogus",
+            "-o",
+            png,
+        ],
         &["sample", "procedural:checker", "-o", "/tmp/never.bmp"],
-        &["volume", "procedural:sphere", "--dims", "8x8x8", "--slice", "q3", "-o", png],
-        &["volume", "procedural:sphere", "--dims", "8x8x8", "--slice", "z=1", "--backend", "bogus", "-o", png],
+        &[
+            "volume",
+            "procedural:sphere",
+            "--dims",
+            "8x8x8",
+            "--slice",
+            "q3",
+            "-o",
+            png,
+        ],
+        &[
+            "volume",
+            "procedural:sphere",
+            "--dims",
+            "8x8x8",
+            "--slice",
+            "z=1",
+            "--backend",
+            "bogus",
+            "-o",
+            png,
+        ],
         &["noise", "--backend", "cuda", "-o", png],
         &["noise", "--size", "8x8", "-o", "/tmp/never.bmp"],
         &["--timeout", "0", "info"],
@@ -344,18 +491,42 @@ fn usage_is_exit_2_and_inputs_are_named() {
         assert!(!stderr(&o).contains("panicked"), "{}", stderr(&o));
     }
     let o = texmap(&[
-        "sample", "procedural:checker", "--size", "8x8", "--offset", "-0.5,0.25", "--rotate",
-        "-30", "--scale", "-2", "-o", png,
+        "sample",
+        "procedural:checker",
+        "--size",
+        "8x8",
+        "--offset",
+        "-0.5,0.25",
+        "--rotate",
+        "-30",
+        "--scale",
+        "-2",
+        "-o",
+        png,
     ]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     let jpg = d.join("o.jpg");
-    let o = texmap(&["sample", "procedural:checker", "--size", "8x8", "-o", jpg.to_str().unwrap()]);
+    let o = texmap(&[
+        "sample",
+        "procedural:checker",
+        "--size",
+        "8x8",
+        "-o",
+        jpg.to_str().unwrap(),
+    ]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     assert_eq!(image::open(&jpg).unwrap().width(), 8, "a readable JPEG");
     let o = texmap(&["sample", d.to_str().unwrap(), "-o", png]);
     assert_clean_failure(&o, 1, "is a directory");
     let o = texmap(&[
-        "--timeout", "0.001", "sample", "procedural:checker", "--size", "4096x4096", "-o", png,
+        "--timeout",
+        "0.001",
+        "sample",
+        "procedural:checker",
+        "--size",
+        "4096x4096",
+        "-o",
+        png,
     ]);
     assert_clean_failure(&o, 1, "within 1ms");
     let o = texmap_env(&["info"], &[("TEXMAP_TIMEOUT", "nope")]);

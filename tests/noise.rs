@@ -172,7 +172,10 @@ fn assert_within_bound(p: &NoiseParams, t: &NoiseTables, values: &[f32], idx: &[
         let (x, y, z) = ((i % w) as u32, (i / w % h) as u32, (i / (w * h)) as u32);
         let (r, b) = gpu_error_bound(p, t, grid_point(p, x, y, z), grid_point_f32(p, x, y, z));
         let g = values[i] as f64;
-        assert!((g - r).abs() <= b, "sample {i} ({x}, {y}, {z}): gpu {g} vs {r} +- {b}");
+        assert!(
+            (g - r).abs() <= b,
+            "sample {i} ({x}, {y}, {z}): gpu {g} vs {r} +- {b}"
+        );
     }
 }
 
@@ -196,7 +199,10 @@ fn largest_grids_and_point_lists_are_split() {
         let (v, _) = noise_grid(gpu, &gt, &p).unwrap();
         common::assert_no_validation_errors(gpu);
         assert_eq!(v.len() as u64, p.sample_count());
-        let idx: Vec<usize> = (0..v.len()).step_by(v.len() / 3000 + 1).chain([v.len() - 1]).collect();
+        let idx: Vec<usize> = (0..v.len())
+            .step_by(v.len() / 3000 + 1)
+            .chain([v.len() - 1])
+            .collect();
         assert_within_bound(&p, &t, &v, &idx);
     }
     assert!(5794u64 * 5794 * 4 > range);
@@ -212,9 +218,12 @@ fn largest_grids_and_point_lists_are_split() {
     assert_eq!(v.len(), n);
     for i in (0..n).step_by(n / 2000).chain([n - 1]) {
         let q = pts[i];
-        let (r, b) =
-            texmap::reference::noise::gpu_error_bound(&p, &t, q.map(|c| c as f64), q);
-        assert!((v[i] as f64 - r).abs() <= b, "point {i}: {} vs {r} +- {b}", v[i]);
+        let (r, b) = texmap::reference::noise::gpu_error_bound(&p, &t, q.map(|c| c as f64), q);
+        assert!(
+            (v[i] as f64 - r).abs() <= b,
+            "point {i}: {} vs {r} +- {b}",
+            v[i]
+        );
     }
     // Bake: a small volume sampled over a grid whose values exceed one binding.
     let vp = texmap::cases::noise::bake_volume_params(16, 16, 8, NoiseKind::Perlin);
@@ -238,8 +247,11 @@ fn largest_grids_and_point_lists_are_split() {
         let (x, y) = ((i % 5800) as u32, (i / 5800) as u32);
         let (e, f) = texmap::reference::bake::out_point(&bp, x, y, 0);
         let lip = texmap::reference::bake::lipschitz([16, 16, 8], &vox);
-        let (r, b) =
-            texmap::reference::bake::gpu_error_bound(&bp, &vox, &|_| 0.0, lip, e, f);
-        assert!((v[i] as f64 - r).abs() <= b, "baked sample {i}: {} vs {r} +- {b}", v[i]);
+        let (r, b) = texmap::reference::bake::gpu_error_bound(&bp, &vox, &|_| 0.0, lip, e, f);
+        assert!(
+            (v[i] as f64 - r).abs() <= b,
+            "baked sample {i}: {} vs {r} +- {b}",
+            v[i]
+        );
     }
 }

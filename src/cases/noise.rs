@@ -478,12 +478,18 @@ pub fn cases() -> Vec<Case> {
                     .collect();
                 documented_zero_check(
                     &mut r,
-                    &format!("{} {dims}D at NaN/inf (GPU): documented value 0.0", kind.name()),
+                    &format!(
+                        "{} {dims}D at NaN/inf (GPU): documented value 0.0",
+                        kind.name()
+                    ),
                     &v,
                 )?;
                 documented_zero_check(
                     &mut r,
-                    &format!("{} {dims}D at NaN/inf (CPU): documented value 0.0", kind.name()),
+                    &format!(
+                        "{} {dims}D at NaN/inf (CPU): documented value 0.0",
+                        kind.name()
+                    ),
                     &cpu,
                 )?;
             }
@@ -581,12 +587,8 @@ pub fn bake_checks(
     for k in 0..vp.depth {
         for j in 0..vp.height {
             for i in 0..vp.width {
-                let (r, b) = gpu_error_bound(
-                    vp,
-                    t,
-                    grid_point(vp, i, j, k),
-                    grid_point_f32(vp, i, j, k),
-                );
+                let (r, b) =
+                    gpu_error_bound(vp, t, grid_point(vp, i, j, k), grid_point_f32(vp, i, j, k));
                 ref_vox.push(r);
                 vox_err.push(b);
             }

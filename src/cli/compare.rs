@@ -69,7 +69,7 @@ fn parse_tolerance_inner(s: &str, bits: u32) -> Result<Tolerance> {
     bail!("unknown tolerance {s:?} (use exact, lsb:N or abs:EPS)")
 }
 
-fn load(path: &PathBuf) -> Result<(Field, u32)> {
+fn load(path: &std::path::Path) -> Result<(Field, u32)> {
     let img = crate::texture::open_image(path)?;
     Ok((Field::from_image(&img), image_bits(&img)))
 }

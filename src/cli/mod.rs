@@ -94,10 +94,7 @@ pub enum NoiseBackend {
 
 /// The backends a sampling command runs: with `--compare`, the given ones (at least two) or
 /// all three; without, exactly one (default gpu).
-pub fn sampler_backends(
-    given: &[SamplerBackend],
-    compare: bool,
-) -> Result<Vec<SamplerBackend>> {
+pub fn sampler_backends(given: &[SamplerBackend], compare: bool) -> Result<Vec<SamplerBackend>> {
     use SamplerBackend::*;
     if compare {
         if given.is_empty() {

@@ -186,7 +186,6 @@ fn params(args: &Args) -> Result<NoiseParams> {
     Ok(p)
 }
 
-
 /// Host bytes per grid sample (estimates): the f64 values, the PNG's tiled copy, colours and
 /// pixels; with --compare the GPU values, the reference, its bounds and the fields.
 const HOST_BYTES_PER_SAMPLE: u64 = 64;

@@ -186,8 +186,11 @@ struct Run {
     values: Vec<[f32; 4]>,
 }
 
+/// A view's output size (if given) and offset.
+type ViewArgs = (Option<(u32, u32)>, [f64; 2]);
+
 /// The view's size (if given) and offset, checked.
-fn view_args(args: &Args) -> Result<(Option<(u32, u32)>, [f64; 2])> {
+fn view_args(args: &Args) -> Result<ViewArgs> {
     ensure!(
         args.scale.is_finite() && args.scale != 0.0,
         "--scale {}: must be finite and non-zero",
@@ -240,7 +243,11 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
         Some(file) => {
             let pts = crate::points::read_points(file, 2)?;
             ensure!(!pts.is_empty(), "{}: no points", file.display());
-            Some(pts.iter().map(|p| [p[0] as f32, p[1] as f32]).collect::<Vec<_>>())
+            Some(
+                pts.iter()
+                    .map(|p| [p[0] as f32, p[1] as f32])
+                    .collect::<Vec<_>>(),
+            )
         }
         None => None,
     };
@@ -310,7 +317,11 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
     for b in &backends {
         match *b {
             B::Gpu | B::Driver => {
-                let backend = if *b == B::Gpu { Backend::Glsl } else { Backend::Driver };
+                let backend = if *b == B::Gpu {
+                    Backend::Glsl
+                } else {
+                    Backend::Driver
+                };
                 if *b == B::Driver {
                     if let Some(why) = &driver_why {
                         if args.compare {

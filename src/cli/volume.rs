@@ -259,10 +259,11 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
                 None => {}
             }
         }
-        Some((w, h, _)) => match &args.output {
-            Some(out) => write_png(out, *w, *h, &main.1, false)?,
-            None => {}
-        },
+        Some((w, h, _)) => {
+            if let Some(out) = &args.output {
+                write_png(out, *w, *h, &main.1, false)?;
+            }
+        }
     }
     let mut outcome = Outcome::Success;
     if args.compare {

@@ -100,7 +100,10 @@ pub fn sample_grid_into(
         out.samples() == params.sample_count() && out.runs_own_buffers(),
         "bake sampling: output laid out for another grid"
     );
-    let voxels = vol.voxels.single().context("bake: voxels in several buffers")?;
+    let voxels = vol
+        .voxels
+        .single()
+        .context("bake: voxels in several buffers")?;
     let spi = SAMPLES_PER_INVOCATION;
     let kernel = gpu.kernel("bake", &[("POINTS", "0".into()), ("SPI", spi.to_string())])?;
     out.dispatch(
@@ -144,7 +147,10 @@ pub fn sample_points(
     points: &[[f32; 3]],
 ) -> Result<(Vec<f32>, SubmitStats)> {
     ensure!(!points.is_empty(), "bake sampling: no points given");
-    let voxels = vol.voxels.single().context("bake: voxels in several buffers")?;
+    let voxels = vol
+        .voxels
+        .single()
+        .context("bake: voxels in several buffers")?;
     let spi = SAMPLES_PER_INVOCATION;
     let kernel = gpu.kernel("bake", &[("POINTS", "1".into()), ("SPI", spi.to_string())])?;
     let mut values = Vec::with_capacity(points.len());

@@ -98,7 +98,10 @@ impl<P: Pod> Chunks<P> {
     /// Every result as stored by an [`Output::Unorm8`] run, in sample order: 4 bytes a
     /// sample instead of the 16 of [`Chunks::read`] (large 8-bit views).
     pub fn read_unorm8(&self, gpu: &Gpu) -> Result<Vec<[u8; 4]>> {
-        anyhow::ensure!(self.output == Output::Unorm8, "results are not stored as unorm8");
+        anyhow::ensure!(
+            self.output == Output::Unorm8,
+            "results are not stored as unorm8"
+        );
         let mut out = Vec::with_capacity(self.list.iter().map(|c| c.count).sum());
         for c in &self.list {
             let r: Vec<[u8; 4]> = gpu.read_buffer(&c.results)?;
@@ -164,7 +167,10 @@ pub fn row_runs(
         "one row of {row_bytes} bytes exceeds the device's storage-buffer range of {max_bytes} \
          bytes"
     );
-    anyhow::ensure!(rows <= u32::MAX as u64, "{rows} rows are more than a run takes");
+    anyhow::ensure!(
+        rows <= u32::MAX as u64,
+        "{rows} rows are more than a run takes"
+    );
     let per = (max_bytes / row_bytes.max(1))
         .min(max_groups_y.max(1) as u64)
         .max(1);
@@ -188,7 +194,10 @@ mod tests {
     #[test]
     fn row_runs_fit_the_binding_and_the_dispatch() {
         let runs = row_runs(10, 4, 12, 65535).unwrap();
-        assert_eq!(runs.iter().map(|r| r.rows).collect::<Vec<_>>(), [3, 3, 3, 1]);
+        assert_eq!(
+            runs.iter().map(|r| r.rows).collect::<Vec<_>>(),
+            [3, 3, 3, 1]
+        );
         assert_eq!(runs[3].first, 9);
         let runs = row_runs(100_000, 4, 1 << 27, 65535).unwrap();
         assert_eq!(runs.len(), 2, "the workgroup-count limit splits too");

@@ -235,8 +235,8 @@ impl GridOut {
             size[0],
             size[1],
             size[2],
-            samples * 4 >> 20,
-            MAX_GRID_SAMPLES * 4 >> 20
+            (samples * 4) >> 20,
+            (MAX_GRID_SAMPLES * 4) >> 20
         );
         Ok(samples)
     }
