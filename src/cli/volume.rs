@@ -273,7 +273,11 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
         };
         let reference = Reference::new(&vol, 3, &params)?;
         let filter = params.filter()?;
-        let check = |name: &str, values: &[[f32; 4]], prec: &Precision, why: String| {
+        let check = |name: &str,
+                     points: &[[f32; 3]],
+                     values: &[[f32; 4]],
+                     prec: &Precision,
+                     why: String| {
             let s: Vec<_> = points.iter().map(|&p| reference.sample(p, prec)).collect();
             compare(
                 name,
@@ -290,6 +294,7 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
         if let Some((_, v)) = runs.iter().find(|r| r.0 == "gpu") {
             results.push(check(
                 "gpu vs cpu (bounds)",
+                &points,
                 v,
                 &Precision::f32_sampler(&params, 3),
                 "f32 coordinates, the sampler's weights, f32 filtering".into(),
@@ -321,7 +326,35 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
         }
         if let (Some((_, v)), Some(g)) = (runs.iter().find(|r| r.0 == "driver"), &gpu) {
             let (prec, why) = driver_precision(&params, format, g.info().sub_texel_precision_bits);
-            results.push(check("driver vs cpu (bounds)", v, &prec, why)?);
+            // The driver's result at a NaN or infinite coordinate is undefined by the Vulkan
+            // spec: those points are reported apart (counted, listed), not judged.
+            let finite = |p: &[f32; 3]| p.iter().all(|c| c.is_finite());
+            let bad: Vec<usize> = (0..points.len()).filter(|&i| !finite(&points[i])).collect();
+            if !bad.is_empty() {
+                let listed: Vec<String> = bad
+                    .iter()
+                    .take(20)
+                    .map(|&i| {
+                        let q = points[i];
+                        let r: Vec<String> = v[i].iter().map(|&c| decimal(c)).collect();
+                        format!("#{i} ({}, {}, {}) -> {}", q[0], q[1], q[2], r.join(" "))
+                    })
+                    .collect();
+                println!(
+                    "driver: {} of {} points have NaN or infinite coordinates, where \
+                     VkSampler's result is undefined; reported apart, not judged: {}{}",
+                    bad.len(),
+                    points.len(),
+                    listed.join("; "),
+                    if bad.len() > 20 { "; ..." } else { "" }
+                );
+            }
+            let keep: Vec<usize> = (0..points.len()).filter(|&i| finite(&points[i])).collect();
+            let kp: Vec<[f32; 3]> = keep.iter().map(|&i| points[i]).collect();
+            let kv: Vec<[f32; 4]> = keep.iter().map(|&i| v[i]).collect();
+            if !kp.is_empty() {
+                results.push(check("driver vs cpu (bounds)", &kp, &kv, &prec, why)?);
+            }
         }
         for c in results {
             println!("{c}");
