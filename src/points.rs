@@ -38,8 +38,29 @@ pub fn parse_points(text: &str, columns: usize, source: &str) -> Result<Vec<Vec<
     Ok(points)
 }
 
-/// Reads and parses a points file (see [`parse_points`]).
+/// Host bytes a point costs from its parsed row to the results (the row, its f32 copy, the
+/// backends' results and a comparison's reference, bounds and fields): an estimate.
+const BYTES_PER_POINT: u64 = 1024;
+
+/// Reads and parses a points file (see [`parse_points`]). The file is sized first: a directory
+/// is named as such, and a file whose points would not fit the host memory budget
+/// ([`crate::budget`]) is refused with the numbers before it is read.
 pub fn read_points(path: &Path, columns: usize) -> Result<Vec<Vec<f64>>> {
+    if path.is_dir() {
+        bail!("points file {}: is a directory", path.display());
+    }
+    if let Ok(meta) = std::fs::metadata(path) {
+        // Every number takes at least one character and one separator.
+        let most = meta.len() / (2 * columns as u64).max(1);
+        crate::budget::Estimate::host(meta.len() + most * BYTES_PER_POINT).check(
+            &format!(
+                "points file {} ({} bytes, up to {most} points)",
+                path.display(),
+                meta.len()
+            ),
+            None,
+        )?;
+    }
     let text = std::fs::read_to_string(path)
         .with_context(|| format!("cannot read points file {}", path.display()))?;
     parse_points(&text, columns, &path.display().to_string())
@@ -55,6 +76,12 @@ mod tests {
         assert_eq!(pts.len(), 3);
         assert_eq!(pts[1], vec![1.0, -2.0]);
         assert!(pts[2][0].is_nan() && pts[2][1].is_infinite());
+    }
+
+    #[test]
+    fn a_directory_is_named() {
+        let err = read_points(&std::env::temp_dir(), 2).unwrap_err();
+        assert!(err.to_string().contains("is a directory"), "{err}");
     }
 
     #[test]

@@ -244,6 +244,15 @@ fn memory_is_sized_before_allocating() {
     );
     assert_clean_failure(&o, 1, "needs about");
     assert!(!std::path::Path::new(out).exists(), "nothing written");
+    // A points file is sized before it is read.
+    let pts = d.join("many.txt");
+    std::fs::write(&pts, "0.5 0.5\n".repeat(200_000)).unwrap();
+    let o = texmap_env(
+        &["sample", "procedural:checker", "--points", pts.to_str().unwrap()],
+        &[("TEXMAP_MEMORY_LIMIT", "64M")],
+    );
+    assert_clean_failure(&o, 1, "points file");
+    assert!(stderr(&o).contains("budget of 64.0 MiB"), "{}", stderr(&o));
 }
 
 /// Verdicts that used to pass silently: a NaN tolerance, 16-bit files cut to 8 bits, slices
