@@ -262,7 +262,11 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
         && !args.compare
         && format == Format::Rgba8
         && backends.iter().all(|b| *b != B::Cpu);
-    let (host_per, device_per) = bytes_per_sample(&backends, args.compare, unorm8);
+    let (host_per, mut device_per) = bytes_per_sample(&backends, args.compare, unorm8);
+    if args.points.is_some() {
+        // The GPU backends' uploaded coordinates.
+        device_per += 8 * backends.iter().filter(|b| **b != B::Cpu).count() as u64;
+    }
     let needs_gpu = backends.iter().any(|b| *b != B::Cpu);
     let gpu = if needs_gpu { Some(ctx.gpu()?) } else { None };
     ctx.check_memory(

@@ -171,8 +171,10 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
         ),
         crate::budget::Estimate {
             host: vol_bytes + samples * host_per,
+            // Each GPU backend's f32 results, and its coordinates where it samples points
+            // (a points file, or a slice too large for one binding).
             device: if gpu.is_some() {
-                vol_bytes + samples * gpu_runs * 16
+                vol_bytes + samples * gpu_runs * 32
             } else {
                 0
             },
