@@ -248,7 +248,12 @@ fn memory_is_sized_before_allocating() {
     let pts = d.join("many.txt");
     std::fs::write(&pts, "0.5 0.5\n".repeat(200_000)).unwrap();
     let o = texmap_env(
-        &["sample", "procedural:checker", "--points", pts.to_str().unwrap()],
+        &[
+            "sample",
+            "procedural:checker",
+            "--points",
+            pts.to_str().unwrap(),
+        ],
         &[("TEXMAP_MEMORY_LIMIT", "64M")],
     );
     assert_clean_failure(&o, 1, "points file");
