@@ -97,13 +97,15 @@ impl<P: Pod> Chunks<P> {
 impl<P: Pod> Chunks<P> {
     /// Every result as stored by an [`Output::Unorm8`] run, in sample order: 4 bytes a
     /// sample instead of the 16 of [`Chunks::read`] (large 8-bit views).
-    pub fn read_unorm8(&self, gpu: &Gpu) -> Result<Vec<[u8; 4]>> {
+    pub fn read_unorm8(self, gpu: &Gpu) -> Result<Vec<[u8; 4]>> {
         anyhow::ensure!(
             self.output == Output::Unorm8,
             "results are not stored as unorm8"
         );
         let mut out = Vec::with_capacity(self.list.iter().map(|c| c.count).sum());
-        for c in &self.list {
+        // Each dispatch's results are freed once read (the run is consumed), so the host and
+        // device copies of the whole output never coexist.
+        for c in self.list {
             let r: Vec<[u8; 4]> = gpu.read_buffer(&c.results)?;
             match c.rows {
                 Some((w, pitch)) if pitch > w && w > 0 => {

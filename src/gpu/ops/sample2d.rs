@@ -606,8 +606,8 @@ impl Prepared<'_> {
     }
 
     /// Reads the results of an [`Output::Unorm8`] run back as bytes (a quarter of the host
-    /// memory of [`Prepared::read`]).
-    pub fn read_unorm8(&self, gpu: &Gpu) -> Result<Vec<[u8; 4]>> {
+    /// memory of [`Prepared::read`]), freeing each dispatch's results once read.
+    pub fn read_unorm8(self, gpu: &Gpu) -> Result<Vec<[u8; 4]>> {
         self.chunks.read_unorm8(gpu)
     }
 }
