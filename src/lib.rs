@@ -12,6 +12,7 @@
 
 #[cfg(feature = "cli")]
 pub mod bench;
+pub mod budget;
 pub mod cases;
 #[cfg(feature = "cli")]
 pub mod cli;

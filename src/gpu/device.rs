@@ -140,6 +140,8 @@ pub struct DeviceInfo {
     pub features: Vec<FeatureState>,
     /// Rounding, denormal and signed-zero controls.
     pub float_controls: FloatControls,
+    /// Bytes of the largest device-local memory heap (what one run may allocate at most).
+    pub device_local_heap_bytes: u64,
 }
 
 impl DeviceInfo {
@@ -592,6 +594,14 @@ fn describe(
     } else {
         0
     };
+    // SAFETY: valid physical device of this instance.
+    let mem = unsafe { instance.get_physical_device_memory_properties(physical) };
+    let device_local_heap_bytes = mem.memory_heaps[..mem.memory_heap_count as usize]
+        .iter()
+        .filter(|h| h.flags.contains(vk::MemoryHeapFlags::DEVICE_LOCAL))
+        .map(|h| h.size)
+        .max()
+        .unwrap_or(0);
     let info = DeviceInfo {
         name,
         device_type: format!("{:?}", props.device_type),
@@ -632,6 +642,7 @@ fn describe(
         storage_image_formats,
         features,
         float_controls: float_controls(&fc),
+        device_local_heap_bytes,
     };
     Ok(Candidate {
         physical,
