@@ -203,3 +203,21 @@ fn the_scan_sees_fp64() {
     );
     assert!(found.contains(&"OpTypeFloat 64".to_string()), "{found:?}");
 }
+
+/// The samplers run, and hold their bounds, on a device without `shaderFloat64`: lavapipe with
+/// that feature disabled refuses any pipeline declaring `Float64` (the host's capability check),
+/// so this fails if an fp64 use creeps back into a sampler variant.
+#[test]
+fn the_samplers_run_without_shader_float64() {
+    let gpu = texmap::gpu::Gpu::new(&texmap::gpu::GpuOptions {
+        validation: true,
+        disable_features: vec!["shaderFloat64".into()],
+        ..texmap::gpu::GpuOptions::from_env()
+    })
+    .expect("a Vulkan device (run tools/setup.sh)");
+    for filter in ["sample2d/specialised", "sample2d/view", "volume/specialised"] {
+        texmap::cases::assert_cases_pass(&gpu, filter);
+    }
+    let errors = gpu.take_validation_errors();
+    assert!(errors.is_empty(), "validation errors:\n{}", errors.join("\n"));
+}

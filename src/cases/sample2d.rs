@@ -226,7 +226,7 @@ fn matrix_case(
     glsl_rows.check_values(&mut r, glsl, range, integer, filter, 2)?;
     if want_driver {
         match &driver_why {
-            Some(why) => r.note(why.clone()),
+            Some(why) => r.note(why.to_string()),
             None => {
                 r.note(format!(
                     "driver path (lavapipe): {}",
@@ -424,7 +424,7 @@ fn view_case(gpu: &Gpu, params: &SamplerParams, view: GridTransform) -> Result<C
         },
     )?;
     match op::driver_unsupported(params, gpu.info()) {
-        Some(why) => r.note(why),
+        Some(why) => r.note(why.to_string()),
         None => {
             let (dv, _) = op::sample(gpu, &gt, params, &coords, Backend::Driver)?;
             let (dprec, why) =

@@ -180,7 +180,7 @@ fn matrix_case(
     glsl_rows.check_values(&mut r, glsl, range, integer, filter, 3)?;
     if want_driver {
         match &driver_why {
-            Some(why) => r.note(why.clone()),
+            Some(why) => r.note(why.to_string()),
             None => {
                 r.note(format!(
                     "driver path (lavapipe): {}",

@@ -310,7 +310,7 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
     let mut skipped: Vec<String> = Vec::new();
     let want_driver = backends.contains(&B::Driver);
     let driver_why = match &gpu {
-        Some(g) => op::driver_unsupported(&params, g.info()),
+        Some(g) => op::driver_unsupported(&params, g.info()).map(|e| e.to_string()),
         None => Some("driver: no GPU opened".to_string()),
     };
     let gt = match &gpu {

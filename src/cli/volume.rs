@@ -206,7 +206,7 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
         None => Coords::Points(&points),
     };
     let driver_why = match &gpu {
-        Some(g) => op::driver_unsupported(&params, g.info()),
+        Some(g) => op::driver_unsupported(&params, g.info()).map(|e| e.to_string()),
         None => Some("driver: no GPU opened".to_string()),
     };
     let mut runs: Vec<(&str, Vec<[f32; 4]>)> = Vec::new();

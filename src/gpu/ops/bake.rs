@@ -1,12 +1,12 @@
 //! GPU op for baking noise into a volume (`noise.comp` over a 3D grid, the voxels staying on the
 //! GPU) and sampling it back with `shaders/bake.comp`'s trilinear fetch.
 
-use anyhow::{ensure, Context, Result};
 use ash::vk;
 
 use super::noise::{
     add_stats, linear_groups, noise_grid_into, points_per_dispatch, GpuNoiseTables, GridOut,
 };
+use super::{OpError, OpResult};
 use crate::gpu::{Binding, BufferDesc, Gpu, SubmitStats};
 use crate::params::noise::{BakeParams, NoiseParams};
 
@@ -31,9 +31,9 @@ impl BakedVolume {
 }
 
 /// Evaluates `volume` (a 3D grid) into a GPU volume.
-pub fn bake(gpu: &Gpu, tables: &GpuNoiseTables, volume: &NoiseParams) -> Result<BakedVolume> {
-    volume.validate()?;
-    ensure!(
+pub fn bake(gpu: &Gpu, tables: &GpuNoiseTables, volume: &NoiseParams) -> OpResult<BakedVolume> {
+    volume.validate().map_err(|e| OpError::params("bake", format!("{e:#}")))?;
+    ensure_op!("bake", 
         volume.dims == 3 && volume.count == 0,
         "bake: the volume must be a 3D grid"
     );
@@ -43,7 +43,7 @@ pub fn bake(gpu: &Gpu, tables: &GpuNoiseTables, volume: &NoiseParams) -> Result<
         ("height", volume.height),
         ("depth", volume.depth),
     ] {
-        ensure!(
+        ensure_op!("bake", 
             v <= max3d,
             "bake: volume {name} {v} exceeds the device's 3D limit {max3d}"
         );
@@ -59,8 +59,7 @@ pub fn bake(gpu: &Gpu, tables: &GpuNoiseTables, volume: &NoiseParams) -> Result<
         volume,
         &voxels,
         super::noise::SAMPLES_PER_INVOCATION,
-    )
-    .context("baking the noise volume")?;
+    )?;
     Ok(BakedVolume {
         params: *volume,
         voxels,
@@ -69,10 +68,10 @@ pub fn bake(gpu: &Gpu, tables: &GpuNoiseTables, volume: &NoiseParams) -> Result<
 }
 
 /// Checks `params` against the baked volume.
-fn check(vol: &BakedVolume, params: &BakeParams) -> Result<()> {
-    params.validate()?;
+fn check(vol: &BakedVolume, params: &BakeParams) -> OpResult<()> {
+    params.validate().map_err(|e| OpError::params("bake", format!("{e:#}")))?;
     let v = &vol.params;
-    ensure!(
+    ensure_op!("bake", 
         params.vol_size[..3] == [v.width, v.height, v.depth],
         "bake sampling: params describe a {:?} volume, the baked one is {}x{}x{}",
         &params.vol_size[..3],
@@ -90,20 +89,20 @@ pub fn sample_grid_into(
     vol: &BakedVolume,
     params: &BakeParams,
     out: &GridOut,
-) -> Result<SubmitStats> {
+) -> OpResult<SubmitStats> {
     check(vol, params)?;
-    ensure!(
+    ensure_op!("bake", 
         params.out_size[3] == 0,
         "bake sampling: params are in points mode"
     );
-    ensure!(
+    ensure_op!("bake", 
         out.samples() == params.sample_count() && out.runs_own_buffers(),
         "bake sampling: output laid out for another grid"
     );
     let voxels = vol
         .voxels
         .single()
-        .context("bake: voxels in several buffers")?;
+        .ok_or_else(|| OpError::invalid("bake", "voxels in several buffers"))?;
     let spi = SAMPLES_PER_INVOCATION;
     let kernel = gpu.kernel("bake", &[("POINTS", "0".into()), ("SPI", spi.to_string())])?;
     out.dispatch(
@@ -121,7 +120,7 @@ pub fn sample_grid_into(
 }
 
 /// GPU buffers for the output grid of `params`, split into runs that fit one binding each.
-pub fn out_buffer(gpu: &Gpu, params: &BakeParams) -> Result<GridOut> {
+pub fn out_buffer(gpu: &Gpu, params: &BakeParams) -> OpResult<GridOut> {
     let s = params.out_size;
     GridOut::chunked(gpu, [s[0], s[1], s[2]], "baked samples")
 }
@@ -131,7 +130,7 @@ pub fn sample_grid(
     gpu: &Gpu,
     vol: &BakedVolume,
     params: &BakeParams,
-) -> Result<(Vec<f32>, SubmitStats)> {
+) -> OpResult<(Vec<f32>, SubmitStats)> {
     check(vol, params)?;
     let out = out_buffer(gpu, params)?;
     let stats = sample_grid_into(gpu, vol, params, &out)?;
@@ -145,12 +144,12 @@ pub fn sample_points(
     vol: &BakedVolume,
     params: &BakeParams,
     points: &[[f32; 3]],
-) -> Result<(Vec<f32>, SubmitStats)> {
-    ensure!(!points.is_empty(), "bake sampling: no points given");
+) -> OpResult<(Vec<f32>, SubmitStats)> {
+    ensure_op!("bake", !points.is_empty(), "bake sampling: no points given");
     let voxels = vol
         .voxels
         .single()
-        .context("bake: voxels in several buffers")?;
+        .ok_or_else(|| OpError::invalid("bake", "voxels in several buffers"))?;
     let spi = SAMPLES_PER_INVOCATION;
     let kernel = gpu.kernel("bake", &[("POINTS", "1".into()), ("SPI", spi.to_string())])?;
     let mut values = Vec::with_capacity(points.len());
@@ -177,8 +176,7 @@ pub fn sample_points(
                 ],
                 bytemuck::bytes_of(&p),
                 groups,
-            )
-            .context("bake points dispatch")?;
+            )?;
         let mut v: Vec<f32> = gpu.read_buffer(&out)?;
         v.truncate(chunk.len());
         values.extend(v);
@@ -187,10 +185,10 @@ pub fn sample_points(
             Some(t) => add_stats(t, stats),
         });
     }
-    Ok((values, total.context("no points")?))
+    Ok((values, total.ok_or_else(|| OpError::invalid("bake", "no points"))?))
 }
 
 /// Reads the baked voxels back.
-pub fn read_voxels(gpu: &Gpu, vol: &BakedVolume) -> Result<Vec<f32>> {
+pub fn read_voxels(gpu: &Gpu, vol: &BakedVolume) -> OpResult<Vec<f32>> {
     vol.voxels.read(gpu)
 }

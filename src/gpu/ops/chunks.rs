@@ -3,9 +3,9 @@
 
 use std::sync::Arc;
 
-use anyhow::{Context, Result};
 use bytemuck::Pod;
 
+use super::{OpError, OpResult};
 use crate::gpu::{Binding, Buffer, Gpu, Kernel};
 
 /// What the sampling shaders store per sample.
@@ -63,29 +63,26 @@ impl<P: Pod> Chunks<P> {
         &'a self,
         gpu: &Gpu,
         bindings: impl Fn(&'a Buffer, &'a Buffer) -> Vec<Binding<'a>>,
-    ) -> Result<f64> {
+    ) -> OpResult<f64> {
         let mut ns = 0.0;
         for c in &self.list {
-            let points = c
-                .points
-                .as_ref()
-                .or(self.dummy_points.as_ref())
-                .context("a points dispatch without points")?;
-            let stats = gpu
-                .dispatch(
-                    &self.kernel,
-                    &bindings(points, &c.results),
-                    bytemuck::bytes_of(&c.params),
-                    c.groups,
-                )
-                .with_context(|| format!("{} dispatch", self.kernel.name()))?;
+            let points = c.points.as_ref().or(self.dummy_points.as_ref()).ok_or_else(|| {
+                OpError::invalid("sampling", "a points dispatch without points")
+            })?;
+            // GpuError names the shader already.
+            let stats = gpu.dispatch(
+                &self.kernel,
+                &bindings(points, &c.results),
+                bytemuck::bytes_of(&c.params),
+                c.groups,
+            )?;
             ns += stats.gpu_ns.unwrap_or(stats.wall.as_secs_f64() * 1e9);
         }
         Ok(ns)
     }
 
     /// Every result, in sample order (unorm8 results as `t / 255`).
-    pub fn read(&self, gpu: &Gpu) -> Result<Vec<[f32; 4]>> {
+    pub fn read(&self, gpu: &Gpu) -> OpResult<Vec<[f32; 4]>> {
         let mut out = Vec::with_capacity(self.list.iter().map(|c| c.count).sum());
         for c in &self.list {
             read_chunk(gpu, c, self.output, &mut out)?;
@@ -97,11 +94,10 @@ impl<P: Pod> Chunks<P> {
 impl<P: Pod> Chunks<P> {
     /// Every result as stored by an [`Output::Unorm8`] run, in sample order: 4 bytes a
     /// sample instead of the 16 of [`Chunks::read`] (large 8-bit views).
-    pub fn read_unorm8(self, gpu: &Gpu) -> Result<Vec<[u8; 4]>> {
-        anyhow::ensure!(
-            self.output == Output::Unorm8,
-            "results are not stored as unorm8"
-        );
+    pub fn read_unorm8(self, gpu: &Gpu) -> OpResult<Vec<[u8; 4]>> {
+        if self.output != Output::Unorm8 {
+            return Err(OpError::invalid("sampling", "results are not stored as unorm8"));
+        }
         let mut out = Vec::with_capacity(self.list.iter().map(|c| c.count).sum());
         // Each dispatch's results are freed once read (the run is consumed), so the host and
         // device copies of the whole output never coexist.
@@ -121,7 +117,12 @@ impl<P: Pod> Chunks<P> {
 }
 
 /// Appends the results of one dispatch to `out`, without the rows' padding.
-fn read_chunk<P>(gpu: &Gpu, c: &Chunk<P>, output: Output, out: &mut Vec<[f32; 4]>) -> Result<()> {
+fn read_chunk<P>(
+    gpu: &Gpu,
+    c: &Chunk<P>,
+    output: Output,
+    out: &mut Vec<[f32; 4]>,
+) -> OpResult<()> {
     let (n, rows) = (c.count, c.rows);
     fn take<T: Copy>(r: &[T], n: usize, rows: Option<(usize, usize)>, mut put: impl FnMut(T)) {
         match rows {
@@ -163,16 +164,22 @@ pub fn row_runs(
     row_bytes: u64,
     max_bytes: u64,
     max_groups_y: u32,
-) -> Result<Vec<RowRun>> {
-    anyhow::ensure!(
-        row_bytes <= max_bytes,
-        "one row of {row_bytes} bytes exceeds the device's storage-buffer range of {max_bytes} \
-         bytes"
-    );
-    anyhow::ensure!(
-        rows <= u32::MAX as u64,
-        "{rows} rows are more than a run takes"
-    );
+) -> OpResult<Vec<RowRun>> {
+    if row_bytes > max_bytes {
+        return Err(OpError::too_large(
+            "row runs",
+            format!(
+                "one row of {row_bytes} bytes exceeds the device's storage-buffer range of \
+                 {max_bytes} bytes"
+            ),
+        ));
+    }
+    if rows > u32::MAX as u64 {
+        return Err(OpError::too_large(
+            "row runs",
+            format!("{rows} rows are more than a run takes"),
+        ));
+    }
     let per = (max_bytes / row_bytes.max(1))
         .min(max_groups_y.max(1) as u64)
         .max(1);

@@ -1,5 +1,18 @@
 //! GPU operations, one per feature: upload, bind, dispatch, read back. No feature logic lives
 //! here beyond what the shader needs to be driven.
+//!
+//! Ops return [`OpError`], typed as [`GpuError`](crate::gpu::GpuError) is, so a caller can tell
+//! a refused request or a mode the driver lacks from a failure of the device.
+
+/// `ensure_op!(op, condition, "format", args...)`: returns [`OpError::Invalid`] for `op` when the
+/// condition does not hold (the typed counterpart of `anyhow::ensure!`).
+macro_rules! ensure_op {
+    ($op:expr, $cond:expr, $($fmt:tt)+) => {
+        if !$cond {
+            return Err($crate::gpu::ops::OpError::invalid($op, format!($($fmt)+)));
+        }
+    };
+}
 
 pub mod bake;
 mod chunks;
@@ -8,3 +21,63 @@ pub mod procedural;
 pub mod sample2d;
 pub mod tiles;
 pub mod volume;
+
+use crate::gpu::GpuError;
+
+/// Why an op did not run or did not finish.
+#[derive(Debug, thiserror::Error)]
+pub enum OpError {
+    /// The host or the device failed (or refused a binding, a limit, a capability).
+    #[error(transparent)]
+    Gpu(#[from] GpuError),
+    /// The op's parameters are refused before anything is allocated.
+    #[error("{op}: {message}")]
+    Invalid {
+        /// The op (`procedural`, `noise grid`, ...).
+        op: &'static str,
+        /// What is wrong, with the numbers.
+        message: String,
+    },
+    /// The request does not fit the device's limits even when split into chunks.
+    #[error("{op}: {message}")]
+    TooLarge {
+        /// The op.
+        op: &'static str,
+        /// The request and the limit, with the numbers.
+        message: String,
+    },
+    /// The driver's own path (`VkSampler`, `vkCmdBlitImage`) has no such mode on this device.
+    #[error("the driver on {device} has no {mode}")]
+    DriverUnsupported {
+        /// The device's name.
+        device: String,
+        /// The mode it lacks (`hermite filter`, `mirror-clamp-to-edge`, ...).
+        mode: String,
+    },
+}
+
+/// `Result` of an op.
+pub type OpResult<T> = Result<T, OpError>;
+
+impl OpError {
+    /// An [`OpError::Invalid`] for `op`.
+    pub fn invalid(op: &'static str, message: impl Into<String>) -> Self {
+        OpError::Invalid {
+            op,
+            message: message.into(),
+        }
+    }
+
+    /// Parameters that failed their own validation, as [`OpError::Invalid`] for `op`.
+    pub fn params(op: &'static str, e: impl std::fmt::Display) -> Self {
+        OpError::invalid(op, e.to_string())
+    }
+
+    /// An [`OpError::TooLarge`] for `op`.
+    pub fn too_large(op: &'static str, message: impl Into<String>) -> Self {
+        OpError::TooLarge {
+            op,
+            message: message.into(),
+        }
+    }
+}

@@ -1,7 +1,7 @@
 //! GPU op for `shaders/noise.comp`: upload the seed's tables once, evaluate a noise kind over a
 //! grid or at points, read the values back.
 
-use anyhow::{ensure, Context, Result};
+use super::{OpError, OpResult};
 use ash::vk;
 
 use crate::gpu::{Binding, Buffer, BufferDesc, Gpu, Image, ImageDesc, ImageDim, SubmitStats};
@@ -79,12 +79,12 @@ pub struct GpuNoiseTables {
 
 impl GpuNoiseTables {
     /// Uploads the [`PackedTables`] of `tables` (about 0.5 MiB).
-    pub fn upload(gpu: &Gpu, tables: &NoiseTables) -> Result<GpuNoiseTables> {
+    pub fn upload(gpu: &Gpu, tables: &NoiseTables) -> OpResult<GpuNoiseTables> {
         let packed = PackedTables::new(tables);
         let uniform = vk::BufferUsageFlags::UNIFORM_BUFFER;
         // A 256 x 256 table as an RGBA8 unorm image: entry a * 256 + z is texel (z, a), its
         // bytes (little-endian) the channels.
-        let image = |name: &str, table: &[u32]| -> Result<Image> {
+        let image = |name: &str, table: &[u32]| -> OpResult<Image> {
             let img = gpu.create_image(&ImageDesc {
                 name: name.to_string(),
                 dim: ImageDim::D2,
@@ -127,8 +127,8 @@ pub fn defines(
     params: &NoiseParams,
     points: bool,
     spi: u32,
-) -> Result<Vec<(&'static str, String)>> {
-    let base = kind_base(params)?;
+) -> OpResult<Vec<(&'static str, String)>> {
+    let base = kind_base(params).map_err(|e| OpError::params("noise", format!("{e:#}")))?;
     Ok(vec![
         ("KIND", params.kind.to_string()),
         ("BASE", (base as u32).to_string()),
@@ -142,10 +142,10 @@ pub fn defines(
 pub const MAX_GRID_SAMPLES: u64 = 1 << 28;
 
 /// Checks that `samples` f32 values fit one storage-buffer binding of this device.
-fn check_output_size(gpu: &Gpu, samples: u64, what: &str) -> Result<u64> {
+fn check_output_size(gpu: &Gpu, samples: u64, what: &str) -> OpResult<u64> {
     let bytes = samples * 4;
     let limit = gpu.info().max_storage_buffer_range as u64;
-    ensure!(
+    ensure_op!("noise", 
         bytes <= limit,
         "{what}: {samples} samples need {} MiB, more than one storage buffer of this device \
          holds ({} MiB); ask for fewer samples",
@@ -165,12 +165,12 @@ pub fn add_stats(a: SubmitStats, b: SubmitStats) -> SubmitStats {
 
 /// Workgroup counts covering `invocations` in a 1D dispatch folded into x and y (each at most
 /// the device's limit); the shader linearises `gid.y * groups_x * 64 + gid.x`.
-pub fn linear_groups(gpu: &Gpu, invocations: u64) -> Result<[u32; 3]> {
+pub fn linear_groups(gpu: &Gpu, invocations: u64) -> OpResult<[u32; 3]> {
     let max = gpu.info().max_compute_work_group_count;
     let groups = invocations.div_ceil(LOCAL_SIZE as u64).max(1);
     let gx = groups.min(max[0] as u64);
     let gy = groups.div_ceil(gx);
-    ensure!(
+    ensure_op!("noise", 
         gy <= max[1] as u64,
         "{invocations} invocations exceed the device's workgroup counts"
     );
@@ -188,10 +188,10 @@ pub fn points_per_dispatch(gpu: &Gpu, spi: u32) -> usize {
 }
 
 /// Workgroups across one grid row of `width` samples, `spi` per invocation.
-fn groups_x(gpu: &Gpu, width: u32, spi: u32) -> Result<u32> {
+fn groups_x(gpu: &Gpu, width: u32, spi: u32) -> OpResult<u32> {
     let max = gpu.info().max_compute_work_group_count;
     let gx = width.div_ceil(spi).div_ceil(LOCAL_SIZE);
-    ensure!(
+    ensure_op!("noise", 
         gx >= 1 && gx <= max[0],
         "a grid row of {width} samples needs {gx} workgroups across, the device allows {}",
         max[0]
@@ -219,8 +219,8 @@ pub struct GridOut {
 }
 
 impl GridOut {
-    fn check_grid(size: [u32; 3], what: &str) -> Result<u64> {
-        ensure!(
+    fn check_grid(size: [u32; 3], what: &str) -> OpResult<u64> {
+        ensure_op!("noise", 
             size.iter().all(|&s| s >= 1),
             "{what}: grid {}x{}x{} has a zero side",
             size[0],
@@ -228,7 +228,7 @@ impl GridOut {
             size[2]
         );
         let samples = size.iter().map(|&s| s as u64).product::<u64>();
-        ensure!(
+        ensure_op!("noise", 
             samples <= MAX_GRID_SAMPLES,
             "{what}: grid {}x{}x{} has {samples} samples ({} MiB of f32), more than one run \
              takes ({} MiB); ask for fewer samples",
@@ -242,7 +242,7 @@ impl GridOut {
     }
 
     /// A `size` grid split into row runs, each in its own buffer within one binding.
-    pub fn chunked(gpu: &Gpu, size: [u32; 3], name: &str) -> Result<GridOut> {
+    pub fn chunked(gpu: &Gpu, size: [u32; 3], name: &str) -> OpResult<GridOut> {
         let samples = Self::check_grid(size, name)?;
         let info = gpu.info();
         let runs = super::chunks::row_runs(
@@ -250,8 +250,7 @@ impl GridOut {
             size[0] as u64 * 4,
             info.max_storage_buffer_range as u64,
             info.max_compute_work_group_count[1],
-        )
-        .with_context(|| format!("{name}: grid {}x{}x{}", size[0], size[1], size[2]))?;
+        )?;
         let mut buffers = Vec::with_capacity(runs.len());
         let mut out = Vec::with_capacity(runs.len());
         for (i, r) in runs.iter().enumerate() {
@@ -276,7 +275,7 @@ impl GridOut {
 
     /// A `size` grid in one buffer (it must fit one binding: a baked volume is read whole),
     /// dispatched in row runs within the workgroup counts.
-    pub fn whole(gpu: &Gpu, size: [u32; 3], name: &str) -> Result<GridOut> {
+    pub fn whole(gpu: &Gpu, size: [u32; 3], name: &str) -> OpResult<GridOut> {
         let samples = Self::check_grid(size, name)?;
         let bytes = check_output_size(gpu, samples, name)?;
         let runs = super::chunks::row_runs(
@@ -315,7 +314,7 @@ impl GridOut {
     }
 
     /// Every value, x fastest, then y, then z.
-    pub fn read(&self, gpu: &Gpu) -> Result<Vec<f32>> {
+    pub fn read(&self, gpu: &Gpu) -> OpResult<Vec<f32>> {
         let mut out = Vec::with_capacity(self.samples as usize);
         for b in &self.buffers {
             out.extend(gpu.read_buffer::<f32>(b)?);
@@ -338,7 +337,7 @@ impl GridOut {
         bindings: impl Fn(&'a Buffer) -> Vec<Binding<'a>>,
         push: impl Fn(u32, u32) -> P,
         what: &str,
-    ) -> Result<SubmitStats> {
+    ) -> OpResult<SubmitStats> {
         let gx = groups_x(gpu, self.width, spi)?;
         let mut total: Option<SubmitStats> = None;
         for r in &self.runs {
@@ -349,14 +348,13 @@ impl GridOut {
                     &bindings(&self.buffers[r.buffer]),
                     bytemuck::bytes_of(&p),
                     [gx, r.rows, 1],
-                )
-                .with_context(|| format!("{what} dispatch"))?;
+                )?;
             total = Some(match total {
                 None => s,
                 Some(t) => add_stats(t, s),
             });
         }
-        total.context("an empty grid")
+        total.ok_or_else(|| OpError::invalid("noise", "an empty grid"))
     }
 }
 
@@ -368,17 +366,17 @@ pub fn noise_grid_into(
     params: &NoiseParams,
     out: &GridOut,
     spi: u32,
-) -> Result<SubmitStats> {
-    params.validate()?;
-    ensure!(params.count == 0, "noise grid: params are in points mode");
-    ensure!(
+) -> OpResult<SubmitStats> {
+    params.validate().map_err(|e| OpError::params("noise", format!("{e:#}")))?;
+    ensure_op!("noise", params.count == 0, "noise grid: params are in points mode");
+    ensure_op!("noise", 
         out.samples == params.sample_count() && out.width == params.width,
         "noise grid: output laid out for another grid"
     );
     if params.depth > 1 {
         let max3d = gpu.info().max_image_dimension_3d;
         let sides = [params.width, params.height, params.depth];
-        ensure!(
+        ensure_op!("noise", 
             sides.iter().all(|&s| s <= max3d),
             "noise volume {}x{}x{}: a side exceeds the device's 3D limit {max3d}",
             sides[0],
@@ -386,7 +384,7 @@ pub fn noise_grid_into(
             sides[2]
         );
     }
-    let base = kind_base(params)?;
+    let base = kind_base(params).map_err(|e| OpError::params("noise", format!("{e:#}")))?;
     let kernel = gpu.kernel("noise", &defines(params, false, spi)?)?;
     out.dispatch(
         gpu,
@@ -403,8 +401,8 @@ pub fn noise_grid_into(
 }
 
 /// GPU buffers for the grid of `params`, split into runs that fit one binding each.
-pub fn grid_buffer(gpu: &Gpu, params: &NoiseParams, name: &str) -> Result<GridOut> {
-    params.validate()?;
+pub fn grid_buffer(gpu: &Gpu, params: &NoiseParams, name: &str) -> OpResult<GridOut> {
+    params.validate().map_err(|e| OpError::params("noise", format!("{e:#}")))?;
     GridOut::chunked(gpu, [params.width, params.height, params.depth], name)
 }
 
@@ -413,7 +411,7 @@ pub fn noise_grid(
     gpu: &Gpu,
     tables: &GpuNoiseTables,
     params: &NoiseParams,
-) -> Result<(Vec<f32>, SubmitStats)> {
+) -> OpResult<(Vec<f32>, SubmitStats)> {
     let out = grid_buffer(gpu, params, "noise values")?;
     let stats = noise_grid_into(gpu, tables, params, &out, SAMPLES_PER_INVOCATION)?;
     Ok((out.read(gpu)?, stats))
@@ -427,15 +425,15 @@ pub fn noise_points(
     tables: &GpuNoiseTables,
     params: &NoiseParams,
     points: &[[f32; 3]],
-) -> Result<(Vec<f32>, SubmitStats)> {
-    ensure!(!points.is_empty(), "noise points: no points given");
+) -> OpResult<(Vec<f32>, SubmitStats)> {
+    ensure_op!("noise", !points.is_empty(), "noise points: no points given");
     let spi = SAMPLES_PER_INVOCATION;
     let mut values = Vec::with_capacity(points.len());
     let mut total: Option<SubmitStats> = None;
     for chunk in points.chunks(points_per_dispatch(gpu, spi)) {
         let mut p = *params;
         p.count = chunk.len() as u32;
-        p.validate()?;
+        p.validate().map_err(|e| OpError::params("noise", format!("{e:#}")))?;
         let coords: Vec<[f32; 4]> = chunk.iter().map(|c| [c[0], c[1], c[2], 0.0]).collect();
         let input = gpu.upload_buffer(
             "noise points",
@@ -447,12 +445,11 @@ pub fn noise_points(
             chunk.len() as u64 * 4,
         ))?;
         let kernel = gpu.kernel("noise", &defines(&p, true, spi)?)?;
-        let mut bindings = tables.bindings(kind_base(&p)?, &out);
+        let mut bindings = tables.bindings(kind_base(&p).map_err(|e| OpError::params("noise", format!("{e:#}")))?, &out);
         bindings.push(Binding::Buffer(3, &input));
         let groups = linear_groups(gpu, (chunk.len() as u64).div_ceil(spi as u64))?;
         let stats = gpu
-            .dispatch(&kernel, &bindings, bytemuck::bytes_of(&p), groups)
-            .context("noise points dispatch")?;
+            .dispatch(&kernel, &bindings, bytemuck::bytes_of(&p), groups)?;
         let mut v: Vec<f32> = gpu.read_buffer(&out)?;
         v.truncate(chunk.len());
         values.extend(v);
@@ -461,7 +458,7 @@ pub fn noise_points(
             Some(t) => add_stats(t, stats),
         });
     }
-    Ok((values, total.context("no points")?))
+    Ok((values, total.ok_or_else(|| OpError::invalid("noise", "no points"))?))
 }
 
 #[cfg(test)]

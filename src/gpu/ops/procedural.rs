@@ -1,9 +1,8 @@
 //! GPU op for `shaders/procedural.comp`: one texel per invocation, in row runs that each fit one
 //! storage-buffer binding and one dispatch.
 
-use anyhow::{anyhow, Context, Result};
-
 use super::chunks::row_runs;
+use super::{OpError, OpResult};
 use crate::gpu::{Binding, BufferDesc, Gpu, SubmitStats};
 use crate::params::procedural::ProceduralParams;
 
@@ -12,8 +11,8 @@ const LOCAL_SIZE: u32 = 16;
 
 /// Generates the texture on the GPU: packed RGBA8 (red in the low byte), row 0 first. Stats are
 /// summed over the dispatches.
-pub fn procedural(gpu: &Gpu, p: &ProceduralParams) -> Result<(Vec<u32>, SubmitStats)> {
-    p.validate().map_err(|e| anyhow!(e))?;
+pub fn procedural(gpu: &Gpu, p: &ProceduralParams) -> OpResult<(Vec<u32>, SubmitStats)> {
+    p.validate().map_err(|e| OpError::params("procedural", e))?;
     let kernel = gpu.kernel("procedural", &[])?;
     let info = gpu.info();
     let row_bytes = p.width as u64 * 4;
@@ -22,8 +21,7 @@ pub fn procedural(gpu: &Gpu, p: &ProceduralParams) -> Result<(Vec<u32>, SubmitSt
         row_bytes,
         info.max_storage_buffer_range as u64,
         info.max_compute_work_group_count[1].saturating_mul(LOCAL_SIZE),
-    )
-    .context("procedural texture")?;
+    )?;
     let mut texels = Vec::with_capacity(p.width as usize * p.height as usize);
     let mut total: Option<SubmitStats> = None;
     for run in runs {
@@ -35,19 +33,17 @@ pub fn procedural(gpu: &Gpu, p: &ProceduralParams) -> Result<(Vec<u32>, SubmitSt
             row_base: run.first,
             ..*p
         };
-        let stats = gpu
-            .dispatch_threads(
-                &kernel,
-                &[Binding::Buffer(0, &out)],
-                bytemuck::bytes_of(&q),
-                [p.width, run.rows, 1],
-            )
-            .context("procedural dispatch")?;
+        let stats = gpu.dispatch_threads(
+            &kernel,
+            &[Binding::Buffer(0, &out)],
+            bytemuck::bytes_of(&q),
+            [p.width, run.rows, 1],
+        )?;
         texels.extend(gpu.read_buffer::<u32>(&out)?);
         total = Some(match total {
             None => stats,
             Some(t) => super::noise::add_stats(t, stats),
         });
     }
-    Ok((texels, total.context("no rows")?))
+    Ok((texels, total.ok_or_else(|| OpError::invalid("procedural", "no rows"))?))
 }

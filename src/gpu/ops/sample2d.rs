@@ -6,10 +6,10 @@
 //! than one storage-buffer binding are split into several dispatches.
 
 use crate::gpu::DeviceInfo;
-use anyhow::{bail, ensure, Result};
 use ash::vk;
 
 pub use super::chunks::Output;
+use super::{OpError, OpResult};
 use super::chunks::{results_per_dispatch, Chunk, Chunks};
 use super::tiles::{self, GridAxis, TilePlan};
 use crate::gpu::{Binding, Buffer, BufferDesc, Gpu, Image, ImageDesc, ImageDim};
@@ -103,15 +103,15 @@ pub fn fetch_format(format: Format) -> vk::Format {
 
 /// Uploads `tex` (with `driver`, also the sRGB image the driver oracle samples). Sizes are
 /// checked against the device's 2D limit.
-pub fn upload(gpu: &Gpu, tex: &Texture2D, driver: bool) -> Result<GpuTexture2D> {
-    ensure!(tex.format != Format::R8, "format r8 is for volumes only");
+pub fn upload(gpu: &Gpu, tex: &Texture2D, driver: bool) -> OpResult<GpuTexture2D> {
+    ensure_op!("sample2d", tex.format != Format::R8, "format r8 is for volumes only");
     let limit = gpu.info().max_image_dimension_2d;
     crate::texture::check_extent(
         &format!("texture {}x{}", tex.width, tex.height),
         &[tex.width, tex.height],
         limit,
     )
-    .map_err(|e| anyhow::anyhow!("{e} on {}", gpu.info().name))?;
+    .map_err(|e| OpError::too_large("sample2d", format!("{e} on {}", gpu.info().name)))?;
     let desc = |name: &str, format| ImageDesc {
         name: name.to_string(),
         dim: ImageDim::D2,
@@ -143,8 +143,9 @@ pub fn upload(gpu: &Gpu, tex: &Texture2D, driver: bool) -> Result<GpuTexture2D> 
     })
 }
 
-/// Why the driver's `VkSampler` cannot run `params` on this device, if it cannot.
-pub fn driver_unsupported(params: &SamplerParams, info: &DeviceInfo) -> Option<String> {
+/// Why the driver's `VkSampler` cannot run `params` on this device, if it cannot: an
+/// [`OpError::DriverUnsupported`] naming the mode.
+pub fn driver_unsupported(params: &SamplerParams, info: &DeviceInfo) -> Option<OpError> {
     driver_unsupported_dims(params, 2, info)
 }
 
@@ -153,29 +154,30 @@ pub fn driver_unsupported_dims(
     params: &SamplerParams,
     dims: usize,
     info: &DeviceInfo,
-) -> Option<String> {
+) -> Option<OpError> {
+    let gap = |mode: String| {
+        Some(OpError::DriverUnsupported {
+            device: info.name.clone(),
+            mode,
+        })
+    };
     let filter = params.filter().ok()?;
     if !matches!(filter, Filter::Nearest | Filter::Linear) {
-        return Some(format!("driver: no {} filter", filter.name(dims)));
+        return gap(format!("{} filter", filter.name(dims)));
     }
     if params.convention != CONVENTION_CENTER {
-        return Some("driver: no corner texel convention".into());
+        return gap("corner texel convention".into());
     }
     if params.origin != ORIGIN_UPPER_LEFT {
-        return Some("driver: no lower-left origin".into());
+        return gap("lower-left origin".into());
     }
     let mirror_clamp = (0..dims).any(|a| params.wrap(a).ok() == Some(Wrap::MirrorClampToEdge));
     if mirror_clamp && !info.sampler_mirror_clamp_to_edge {
-        return Some(format!(
-            "driver: {} lacks samplerMirrorClampToEdge",
-            info.name
-        ));
+        return gap("mirror-clamp-to-edge (samplerMirrorClampToEdge)".into());
     }
     let uses_border = (0..dims).any(|a| params.wrap(a).ok() == Some(Wrap::ClampToBorder));
     if uses_border && predefined_border_name(params.border).is_none() {
-        return Some(
-            "driver: custom border colours need VK_EXT_custom_border_color, not enabled".into(),
-        );
+        return gap("custom border colour (VK_EXT_custom_border_color is not enabled)".into());
     }
     None
 }
@@ -195,15 +197,24 @@ fn address_mode(w: Wrap) -> vk::SamplerAddressMode {
 pub fn vk_sampler_info(
     params: &SamplerParams,
     dims: usize,
-) -> Result<vk::SamplerCreateInfo<'static>> {
-    let filter = match params.filter()? {
+) -> OpResult<vk::SamplerCreateInfo<'static>> {
+    let filter = match params.filter().map_err(|e| OpError::params("sampler", format!("{e:#}")))? {
         Filter::Nearest => vk::Filter::NEAREST,
         Filter::Linear => vk::Filter::LINEAR,
-        f => bail!("the driver has no {} filter", f.name(dims)),
+        f => {
+            return Err(OpError::DriverUnsupported {
+                device: "any device".into(),
+                mode: format!("{} filter", f.name(dims)),
+            })
+        }
     };
     let mut modes = [vk::SamplerAddressMode::REPEAT; 3];
     for (a, m) in modes.iter_mut().enumerate().take(dims) {
-        *m = address_mode(params.wrap(a)?);
+        *m = address_mode(
+            params
+                .wrap(a)
+                .map_err(|e| OpError::params("sampler", format!("{e:#}")))?,
+        );
     }
     let border = match predefined_border_name(params.border) {
         Some("opaque-black") => vk::BorderColor::FLOAT_OPAQUE_BLACK,
@@ -348,7 +359,7 @@ pub fn prepare<'t>(
     coords: &Coords,
     backend: Backend,
     output: Output,
-) -> Result<Prepared<'t>> {
+) -> OpResult<Prepared<'t>> {
     prepare_with(gpu, tex, params, coords, backend, output, true)
 }
 
@@ -362,9 +373,9 @@ pub fn prepare_with<'t>(
     backend: Backend,
     output: Output,
     allow_blocks: bool,
-) -> Result<Prepared<'t>> {
+) -> OpResult<Prepared<'t>> {
     let per_chunk = results_per_dispatch(gpu, output);
-    params.validate(2)?;
+    params.validate(2).map_err(|e| OpError::params("sample2d", format!("{e:#}")))?;
     let path = match backend {
         Backend::Glsl | Backend::GlslGeneric | Backend::StoreFloor if allow_blocks => {
             grid_path(params, tex.size, coords)
@@ -392,8 +403,8 @@ pub fn prepare_with<'t>(
     };
     let (pitch, tile_rows) = layout(path);
     let count = coords.count();
-    ensure!(count > 0, "nothing to sample: no points");
-    ensure!(
+    ensure_op!("sample2d", count > 0, "nothing to sample: no points");
+    ensure_op!("sample2d", 
         count <= u32::MAX as usize / 2,
         "{count} samples are more than one run takes"
     );
@@ -405,7 +416,7 @@ pub fn prepare_with<'t>(
         }
         .to_string(),
     )];
-    ensure!(
+    ensure_op!("sample2d", 
         backend != Backend::StoreFloor || matches!(path, GridPath::Tiles(_)),
         "the store-floor probe needs grid tiles"
     );
@@ -438,7 +449,7 @@ pub fn prepare_with<'t>(
             (gpu.kernel("sample2d", &defines)?, None)
         }
         Backend::PlainProbe => {
-            ensure!(
+            ensure_op!("sample2d", 
                 tex.format == Format::Rgba8,
                 "the plain probe reads RGBA8 textures only"
             );
@@ -447,10 +458,10 @@ pub fn prepare_with<'t>(
             (gpu.kernel("sample2d", &defines)?, None)
         }
         Backend::Driver => {
-            if let Some(why) = driver_unsupported(params, gpu.info()) {
-                bail!("{why}");
+            if let Some(e) = driver_unsupported(params, gpu.info()) {
+                return Err(e);
             }
-            ensure!(
+            ensure_op!("sample2d", 
                 tex.driver_image().is_some(),
                 "texture was uploaded without its driver image"
             );
@@ -514,7 +525,7 @@ pub fn prepare_with<'t>(
                 as u32;
             let rows_per_chunk = (rows_per_chunk / tile_rows * tile_rows).max(tile_rows);
             let gx = (pitch as usize).div_ceil(per_group) as u32;
-            ensure!(
+            ensure_op!("sample2d", 
                 gx <= max_groups[0],
                 "grid width {width} needs {gx} workgroups across, the device allows {}",
                 max_groups[0]
@@ -579,7 +590,7 @@ pub fn prepare_with<'t>(
 impl Prepared<'_> {
     /// Dispatches every chunk once; returns the summed GPU time in nanoseconds (wall time
     /// where the device has no timestamps).
-    pub fn run(&self, gpu: &Gpu) -> Result<f64> {
+    pub fn run(&self, gpu: &Gpu) -> OpResult<f64> {
         let tex = self.tex;
         self.chunks.run(gpu, |points, results| match &self.sampler {
             None => vec![
@@ -604,13 +615,13 @@ impl Prepared<'_> {
     }
 
     /// Reads every result back, in sample order (unorm8 results as `t / 255`).
-    pub fn read(&self, gpu: &Gpu) -> Result<Vec<[f32; 4]>> {
+    pub fn read(&self, gpu: &Gpu) -> OpResult<Vec<[f32; 4]>> {
         self.chunks.read(gpu)
     }
 
     /// Reads the results of an [`Output::Unorm8`] run back as bytes (a quarter of the host
     /// memory of [`Prepared::read`]), freeing each dispatch's results once read.
-    pub fn read_unorm8(self, gpu: &Gpu) -> Result<Vec<[u8; 4]>> {
+    pub fn read_unorm8(self, gpu: &Gpu) -> OpResult<Vec<[u8; 4]>> {
         self.chunks.read_unorm8(gpu)
     }
 }
@@ -622,7 +633,7 @@ pub fn sample(
     params: &SamplerParams,
     coords: &Coords,
     backend: Backend,
-) -> Result<(Vec<[f32; 4]>, f64)> {
+) -> OpResult<(Vec<[f32; 4]>, f64)> {
     let prepared = prepare(gpu, tex, params, coords, backend, Output::F32)?;
     let ns = prepared.run(gpu)?;
     Ok((prepared.read(gpu)?, ns * 1e-6))

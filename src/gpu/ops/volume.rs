@@ -2,10 +2,10 @@
 //! (`shaders/volume_driver.comp`, the same samples through a 3D `VkSampler`). Points or an
 //! axis-aligned grid in, one linear RGBA f32 (or packed RGBA8) result per sample out.
 
-use anyhow::{bail, ensure, Result};
 use ash::vk;
 
 pub use super::chunks::Output;
+use super::{OpError, OpResult};
 use super::chunks::{results_per_dispatch, Chunk, Chunks};
 use super::sample2d::{vk_format, vk_sampler_info};
 use super::tiles::{self, GridAxis, TilePlan};
@@ -69,15 +69,15 @@ pub struct GpuVolume {
 }
 
 /// Uploads `vol` as a 3D image, checking its size against the device's 3D limit.
-pub fn upload(gpu: &Gpu, vol: &Volume) -> Result<GpuVolume> {
+pub fn upload(gpu: &Gpu, vol: &Volume) -> OpResult<GpuVolume> {
     let limit = gpu.info().max_image_dimension_3d;
     crate::texture::check_extent(
         &format!("volume {}x{}x{}", vol.size[0], vol.size[1], vol.size[2]),
         &vol.size,
         limit,
     )
-    .map_err(|e| anyhow::anyhow!("{e} on {}", gpu.info().name))?;
-    ensure!(
+    .map_err(|e| OpError::too_large("volume", format!("{e} on {}", gpu.info().name)))?;
+    ensure_op!("volume", 
         vol.format != Format::Rgba8Srgb,
         "format rgba8-srgb is not offered for volumes"
     );
@@ -98,7 +98,10 @@ pub fn upload(gpu: &Gpu, vol: &Volume) -> Result<GpuVolume> {
 }
 
 /// Why the driver's 3D `VkSampler` cannot run `params`, if it cannot.
-pub fn driver_unsupported(params: &SamplerParams, info: &crate::gpu::DeviceInfo) -> Option<String> {
+pub fn driver_unsupported(
+    params: &SamplerParams,
+    info: &crate::gpu::DeviceInfo,
+) -> Option<OpError> {
     super::sample2d::driver_unsupported_dims(params, 3, info)
 }
 
@@ -141,7 +144,7 @@ pub fn prepare<'v>(
     coords: &Coords,
     backend: Backend,
     output: Output,
-) -> Result<Prepared<'v>> {
+) -> OpResult<Prepared<'v>> {
     prepare_with(gpu, vol, params, coords, backend, output, true)
 }
 
@@ -155,8 +158,8 @@ pub fn prepare_with<'v>(
     backend: Backend,
     output: Output,
     allow_blocks: bool,
-) -> Result<Prepared<'v>> {
-    params.validate(3)?;
+) -> OpResult<Prepared<'v>> {
+    params.validate(3).map_err(|e| OpError::params("volume", format!("{e:#}")))?;
     let per_chunk = results_per_dispatch(gpu, output);
     let tiles = match (backend, coords) {
         (Backend::Glsl | Backend::GlslGeneric | Backend::StoreFloor, _) if allow_blocks => {
@@ -172,13 +175,13 @@ pub fn prepare_with<'v>(
         }
         Coords::Points(_) => false,
     });
-    ensure!(
+    ensure_op!("volume", 
         backend != Backend::StoreFloor || tiles.is_some(),
         "the store-floor probe needs grid tiles"
     );
     let count = coords.count();
-    ensure!(count > 0, "nothing to sample: no points");
-    ensure!(
+    ensure_op!("volume", count > 0, "nothing to sample: no points");
+    ensure_op!("volume", 
         count <= u32::MAX as usize / 2,
         "{count} samples are more than one run takes"
     );
@@ -199,7 +202,7 @@ pub fn prepare_with<'v>(
         }
         _ => false,
     };
-    ensure!(
+    ensure_op!("volume", 
         !(grid_as_points && backend == Backend::StoreFloor),
         "the store-floor probe needs grid tiles"
     );
@@ -230,8 +233,8 @@ pub fn prepare_with<'v>(
             (gpu.kernel("volume", &defines)?, None)
         }
         Backend::Driver => {
-            if let Some(why) = driver_unsupported(params, gpu.info()) {
-                bail!("{why}");
+            if let Some(e) = driver_unsupported(params, gpu.info()) {
+                return Err(e);
             }
             let info = vk_sampler_info(params, 3)?;
             let smp = gpu.create_sampler(&info, &format!("volume {}", params.label(3)))?;
@@ -300,7 +303,7 @@ pub fn prepare_with<'v>(
             let plane = pitch as usize * g.size[1] as usize;
             let gx = (pitch as usize).div_ceil(per_group) as u32;
             let gy = g.size[1].div_ceil(tile_rows);
-            ensure!(
+            ensure_op!("volume", 
                 gx <= max_groups[0] && gy <= max_groups[1],
                 "grid {:?} needs {gx}x{gy} workgroups, the device allows {:?}",
                 g.size,
@@ -334,7 +337,7 @@ pub fn prepare_with<'v>(
             }
         }
         // Points always run in points mode (above).
-        Coords::Points(_) => bail!("volume: points in grid mode"),
+        Coords::Points(_) => return Err(OpError::invalid("volume", "points in grid mode")),
     }
     let dummy_points = match coords {
         Coords::Grid(_) if mode == MODE_GRID => Some(gpu.upload_buffer(
@@ -359,7 +362,7 @@ pub fn prepare_with<'v>(
 
 impl Prepared<'_> {
     /// Dispatches every chunk once; returns the summed GPU time in nanoseconds.
-    pub fn run(&self, gpu: &Gpu) -> Result<f64> {
+    pub fn run(&self, gpu: &Gpu) -> OpResult<f64> {
         let image = &self.vol.image;
         self.chunks.run(gpu, |points, results| match &self.sampler {
             None => vec![
@@ -382,7 +385,7 @@ impl Prepared<'_> {
     }
 
     /// Reads every result back, in sample order (unorm8 results as `t / 255`).
-    pub fn read(&self, gpu: &Gpu) -> Result<Vec<[f32; 4]>> {
+    pub fn read(&self, gpu: &Gpu) -> OpResult<Vec<[f32; 4]>> {
         self.chunks.read(gpu)
     }
 }
@@ -394,7 +397,7 @@ pub fn sample(
     params: &SamplerParams,
     coords: &Coords,
     backend: Backend,
-) -> Result<(Vec<[f32; 4]>, f64)> {
+) -> OpResult<(Vec<[f32; 4]>, f64)> {
     let prepared = prepare(gpu, vol, params, coords, backend, Output::F32)?;
     let ns = prepared.run(gpu)?;
     Ok((prepared.read(gpu)?, ns * 1e-6))
