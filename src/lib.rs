@@ -21,6 +21,7 @@ pub mod conformance;
 #[cfg(feature = "cli")]
 pub mod demo;
 pub mod gpu;
+pub mod pair;
 pub mod params;
 pub mod points;
 pub mod reference;

@@ -3,7 +3,7 @@
 
 mod common;
 
-use texmap::cases::noise::{fields, run_grid, run_points, CaseRng};
+use texmap::pair::noise::{fields, run_grid, run_points, CaseRng};
 use texmap::compare::compare;
 use texmap::gpu::ops::noise::{noise_grid, GpuNoiseTables};
 use texmap::params::noise::{NoiseKind, NoiseParams, MAX_OCTAVES};
@@ -226,7 +226,7 @@ fn largest_grids_and_point_lists_are_split() {
         );
     }
     // Bake: a small volume sampled over a grid whose values exceed one binding.
-    let vp = texmap::cases::noise::bake_volume_params(16, 16, 8, NoiseKind::Perlin);
+    let vp = texmap::pair::noise::bake_volume_params(16, 16, 8, NoiseKind::Perlin);
     let vol = texmap::gpu::ops::bake::bake(gpu, &gt, &vp).unwrap();
     let s = 4.0 / 5800.0;
     let bp = texmap::reference::bake::bake_params(

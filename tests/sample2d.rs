@@ -465,7 +465,7 @@ fn the_rgba8_driver_bound_counts_the_sub_texel_grid_once() {
         Convention::Center,
         Origin::UpperLeft,
     );
-    let (prec, _) = texmap::cases::sample2d::driver_precision(&p, Format::Rgba8, 8);
+    let (prec, _) = texmap::reference::tolerance::driver_precision(&p, Format::Rgba8, 8, 2);
     let r = texmap::reference::sampler::Reference::new(&tex, 2, &p).unwrap();
     let c = [0.5 + 1.0 / 1024.0, 0.5, 0.0];
     let s = r.checked_sample(c, &prec).unwrap();

@@ -157,7 +157,7 @@ pub fn benches(gpu: &Gpu, opts: &BenchOpts) -> Result<Vec<BenchRow>> {
     if opts.wants(&points_name) {
         // Incoherent input: random points, uploaded once; the dispatch alone is timed.
         let count = (n as usize * n as usize) / 4;
-        let mut rng = crate::cases::noise::CaseRng::new(5);
+        let mut rng = crate::pair::noise::CaseRng::new(5);
         let pts64: Vec<[f64; 3]> = (0..count)
             .map(|_| [0.0; 3].map(|_| rng.signed() * 100.0))
             .collect();

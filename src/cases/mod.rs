@@ -17,7 +17,8 @@ use std::time::{Duration, Instant};
 use anyhow::Result;
 use serde::Serialize;
 
-use crate::compare::{compare, write_evidence, Comparison, Field, Tolerance};
+pub use crate::compare::checks::{CaseResult, Check};
+use crate::compare::write_evidence;
 use crate::gpu::Gpu;
 
 type CaseFn = Box<dyn Fn(&Gpu) -> Result<CaseResult> + Send + Sync>;
@@ -39,54 +40,6 @@ impl Case {
             name: name.into(),
             run: Box::new(f),
         }
-    }
-}
-
-/// One comparison a case made, with the fields it compared (kept for the evidence).
-pub struct Check {
-    /// The verdict.
-    pub comparison: Comparison,
-    /// GPU result.
-    pub gpu: Field,
-    /// CPU reference.
-    pub reference: Field,
-}
-
-/// What a case produced: its comparisons and notes (e.g. "driver: no hermite filter").
-#[derive(Default)]
-pub struct CaseResult {
-    /// The comparisons, in order.
-    pub checks: Vec<Check>,
-    /// Remarks shown in the report.
-    pub notes: Vec<String>,
-}
-
-impl CaseResult {
-    /// An empty result.
-    pub fn new() -> Self {
-        Self::default()
-    }
-
-    /// Compares `gpu` with `reference` under `tol` and records it.
-    pub fn check(
-        &mut self,
-        what: &str,
-        gpu: Field,
-        reference: Field,
-        tol: &Tolerance,
-    ) -> Result<()> {
-        let comparison = compare(what, &gpu, &reference, tol)?;
-        self.checks.push(Check {
-            comparison,
-            gpu,
-            reference,
-        });
-        Ok(())
-    }
-
-    /// Adds a note.
-    pub fn note(&mut self, note: impl Into<String>) {
-        self.notes.push(note.into());
     }
 }
 

@@ -20,7 +20,8 @@ use crate::gpu::Gpu;
 use crate::params::sample2d::GridTransform;
 use crate::params::sampler::{Convention, Filter, Origin, SamplerParams, Wrap};
 use crate::reference::sample2d::{grid_points, sample_with_bounds};
-use crate::reference::sampler::{f32_filter_error, f32_sum_error, Precision, F32_U};
+use crate::reference::tolerance::{driver_precision, lavapipe_path};
+use crate::reference::sampler::{f32_sum_error, Precision, F32_U};
 use crate::texture::{Format, Rng, Texture2D};
 
 /// The sizes of issue 3's matrix.
@@ -123,53 +124,6 @@ fn all_points(size: (u32, u32), conv: Convention, seed: u64) -> Vec<[f32; 2]> {
     pts
 }
 
-/// Which path lavapipe's own sampler takes for this mode (its AoS 8.8 fixed-point path for
-/// RGBA8 unorm with repeat / clamp-to-edge on both axes, float32 otherwise).
-pub fn lavapipe_path(params: &SamplerParams, format: Format) -> &'static str {
-    let fixed_wraps =
-        (0..2).all(|a| matches!(params.wrap(a), Ok(Wrap::Repeat) | Ok(Wrap::ClampToEdge)));
-    if format == Format::Rgba8 && fixed_wraps {
-        "8.8 fixed point"
-    } else {
-        "float32"
-    }
-}
-
-/// What the driver may return: f32 coordinates (2 ulps), the device's sub-texel bits, and for
-/// 8-bit results the quantisation of its filtering.
-pub fn driver_precision(
-    params: &SamplerParams,
-    format: Format,
-    device_bits: u32,
-) -> (Precision, String) {
-    let filter = params.filter().unwrap_or(Filter::Linear);
-    let mut prec = Precision {
-        coord_ulps: 2.0,
-        subtexel_bits: device_bits,
-        value_abs: 0.0,
-        value_rel: f32_filter_error(filter, 2),
-    };
-    let mut why = format!(
-        "f32 coordinates (2 ulps of the texel position), weights on the device's \
-         {device_bits}-bit sub-texel grid (either neighbour), f32 filtering ({:.1} ulps)",
-        f32_filter_error(filter, 2) / F32_U
-    );
-    if format == Format::Rgba8 && filter != Filter::Nearest {
-        prec.value_abs = 2.0 / 255.0;
-        why.push_str(
-            "; RGBA8 unorm filtered in 8-bit fixed point: each of the two lerp stages may \
-             truncate by up to 1 LSB (2/255)",
-        );
-    }
-    if format == Format::Rgba8Srgb {
-        prec.value_abs = 0.5 / 255.0;
-        why.push_str(
-            "; sRGB decode within half an 8-bit code step (0.5/255), the format's own precision",
-        );
-    }
-    (prec, why)
-}
-
 /// One matrix case: all sizes, all coordinate sets, GLSL (generic or specialised) and driver.
 fn matrix_case(
     gpu: &Gpu,
@@ -183,8 +137,8 @@ fn matrix_case(
     let want_driver = params.subtexel_bits == 0 && backend == Backend::GlslGeneric;
     let driver_why = op::driver_unsupported(params, gpu.info());
     let device_bits = gpu.info().sub_texel_precision_bits;
-    let (dprec, dwhy) = driver_precision(params, format, device_bits);
-    let fixed = lavapipe_path(params, format) == "8.8 fixed point";
+    let (dprec, dwhy) = driver_precision(params, format, device_bits, 2);
+    let fixed = lavapipe_path(params, format, 2) == "8.8 fixed point";
     let (mut glsl_rows, mut driver_rows) = (SampleRows::default(), SampleRows::default());
     let mut skips = DriverSkips::default();
     let mut integer = false;
@@ -230,7 +184,7 @@ fn matrix_case(
             None => {
                 r.note(format!(
                     "driver path (lavapipe): {}",
-                    lavapipe_path(params, format)
+                    lavapipe_path(params, format, 2)
                 ));
                 skips.note(&mut r);
                 driver_rows.check_bounds(
@@ -428,11 +382,11 @@ fn view_case(gpu: &Gpu, params: &SamplerParams, view: GridTransform) -> Result<C
         None => {
             let (dv, _) = op::sample(gpu, &gt, params, &coords, Backend::Driver)?;
             let (dprec, why) =
-                driver_precision(params, Format::Rgba8, gpu.info().sub_texel_precision_bits);
+                driver_precision(params, Format::Rgba8, gpu.info().sub_texel_precision_bits, 2);
             let ds = sample_with_bounds(&tex, params, &pts, &dprec)?;
             r.note(format!(
                 "driver path (lavapipe): {}",
-                lavapipe_path(params, Format::Rgba8)
+                lavapipe_path(params, Format::Rgba8, 2)
             ));
             r.check(
                 "driver view inside CPU bounds",

@@ -12,7 +12,8 @@ use super::{Case, CaseResult};
 use crate::gpu::ops::volume::{self as op, Backend, Coords};
 use crate::gpu::Gpu;
 use crate::params::sampler::{Convention, Filter, Origin, SamplerParams, Wrap};
-use crate::reference::sampler::{f32_filter_error, Precision, Reference, F32_U};
+use crate::reference::tolerance::{driver_precision, lavapipe_path};
+use crate::reference::sampler::{Precision, Reference};
 use crate::texture::{Format, Rng, Volume};
 
 /// The sizes of issue 4's volume matrix.
@@ -89,42 +90,6 @@ pub fn coordinates(size: [u32; 3], conv: Convention, seed: u64) -> Vec<[f32; 3]>
     pts
 }
 
-/// What the driver may return for volumes: f32 coordinates, the device's sub-texel bits, f32
-/// filtering, and for 8-bit unorm formats the quantisation of fixed-point filtering.
-pub fn driver_precision(params: &SamplerParams, format: Format, bits: u32) -> (Precision, String) {
-    let filter = params.filter().unwrap_or(Filter::Linear);
-    let mut prec = Precision {
-        coord_ulps: 2.0,
-        subtexel_bits: bits,
-        value_abs: 0.0,
-        value_rel: f32_filter_error(filter, 3),
-    };
-    let mut why = format!(
-        "f32 coordinates (2 ulps of the texel position), weights on the device's {bits}-bit \
-         sub-texel grid (either neighbour), f32 filtering ({:.1} ulps)",
-        f32_filter_error(filter, 3) / F32_U
-    );
-    if format.is_unorm8() && filter != Filter::Nearest {
-        prec.value_abs = 3.0 / 255.0;
-        why.push_str(
-            "; 8-bit unorm filtered in 8-bit fixed point: each of the three lerp stages may \
-             truncate by up to 1 LSB (3/255)",
-        );
-    }
-    (prec, why)
-}
-
-/// Which path lavapipe's own 3D sampler is expected to take.
-pub fn lavapipe_path(params: &SamplerParams, format: Format) -> &'static str {
-    let fixed_wraps =
-        (0..3).all(|a| matches!(params.wrap(a), Ok(Wrap::Repeat) | Ok(Wrap::ClampToEdge)));
-    if format.is_unorm8() && fixed_wraps {
-        "8.8 fixed point"
-    } else {
-        "float32"
-    }
-}
-
 fn matrix_case(
     gpu: &Gpu,
     params: &SamplerParams,
@@ -137,8 +102,8 @@ fn matrix_case(
     let want_driver = params.subtexel_bits == 0 && backend == Backend::GlslGeneric;
     let driver_why = op::driver_unsupported(params, gpu.info());
     let bits = gpu.info().sub_texel_precision_bits;
-    let (dprec, dwhy) = driver_precision(params, format, bits);
-    let fixed = lavapipe_path(params, format) == "8.8 fixed point";
+    let (dprec, dwhy) = driver_precision(params, format, bits, 3);
+    let fixed = lavapipe_path(params, format, 3) == "8.8 fixed point";
     let (mut glsl_rows, mut driver_rows) = (SampleRows::default(), SampleRows::default());
     let mut skips = DriverSkips::default();
     let mut integer = false;
@@ -184,7 +149,7 @@ fn matrix_case(
             None => {
                 r.note(format!(
                     "driver path (lavapipe): {}",
-                    lavapipe_path(params, format)
+                    lavapipe_path(params, format, 3)
                 ));
                 skips.note(&mut r);
                 driver_rows.check_bounds(

@@ -8,7 +8,7 @@ use std::time::Instant;
 use anyhow::{bail, ensure, Context, Result};
 
 use super::{CliCtx, Outcome};
-use crate::cases::noise::{fields, run_grid, run_points};
+use crate::pair::noise::{fields, run_grid, run_points};
 use crate::compare::{compare, field_image, Field, Tolerance};
 use crate::demo::noise::colour_field;
 use crate::gpu::ops::bake as gpu_bake;
@@ -279,7 +279,7 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
                             }
                         }
                     }
-                    let r = crate::cases::noise::bake_checks(
+                    let r = crate::pair::noise::bake_checks(
                         &vol,
                         &tables,
                         &gpu_vox,

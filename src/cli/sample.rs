@@ -7,7 +7,7 @@ use std::path::PathBuf;
 use anyhow::{bail, ensure, Context, Result};
 
 use super::{CliCtx, Outcome};
-use crate::cases::sample2d::driver_precision;
+use crate::reference::tolerance::driver_precision;
 use crate::compare::{compare, Comparison, Field, Tolerance};
 use crate::gpu::ops::sample2d::{self as op, Backend, Coords, Output};
 use crate::params::sample2d::GridTransform;
@@ -505,7 +505,7 @@ fn pair_verdicts(
         let (d, g) = (&subset(d), get("gpu").map(subset));
         let points = &driver_points[..];
         let bits = gpu.info().sub_texel_precision_bits;
-        let (dprec, why) = driver_precision(params, format, bits);
+        let (dprec, why) = driver_precision(params, format, bits, 2);
         let ds = sample_with_bounds(tex, params, points, &dprec)?;
         out.push(compare(
             "driver vs cpu (bounds)",

@@ -6,6 +6,7 @@
 //! place of the format, an absolute epsilon derived from the arithmetic, or per-sample `[lo, hi]`
 //! bounds computed by the CPU reference (the way the Khronos CTS verifies texture lookups).
 
+pub mod checks;
 mod evidence;
 
 use std::fmt;

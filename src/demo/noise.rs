@@ -10,7 +10,7 @@ use anyhow::{Context, Result};
 use image::{Rgba, RgbaImage};
 
 use super::{compared_panels, Figure, Panel};
-use crate::cases::noise::{bake_volume_params, display_range, fields, run_grid, run_points};
+use crate::pair::noise::{bake_volume_params, display_range, fields, run_grid, run_points};
 use crate::compare::{compare, mask_image, Comparison, Field, Tolerance};
 use crate::gpu::ops::bake as gpu_bake;
 use crate::gpu::ops::noise::GpuNoiseTables;

@@ -5,4 +5,5 @@ pub mod noise;
 pub mod procedural;
 pub mod sample2d;
 pub mod sampler;
+pub mod tolerance;
 pub mod volume;

@@ -354,7 +354,7 @@ impl GridOut {
                 Some(t) => add_stats(t, s),
             });
         }
-        total.ok_or_else(|| OpError::invalid("noise", "an empty grid"))
+        total.ok_or_else(|| OpError::invalid("noise", format!("{what}: an empty grid")))
     }
 }
 
