@@ -5,6 +5,7 @@
 //! A feature adds `pub fn cases() -> Vec<Case>` in `src/cases/<feature>.rs` and one line to
 //! [`all`]. Case names are `<feature>/<what>`.
 
+pub mod mip;
 pub mod noise;
 pub mod procedural;
 pub mod sample2d;
@@ -97,6 +98,7 @@ pub fn all() -> Vec<Case> {
     cases.extend(sample2d::cases());
     cases.extend(volume::cases());
     cases.extend(noise::cases());
+    cases.extend(mip::cases());
     cases
 }
 

@@ -24,6 +24,7 @@
 //! # Ok(()) }
 //! ```
 
+pub mod blit;
 mod command;
 pub mod conv;
 mod debug;

@@ -3,6 +3,7 @@
 
 pub mod bake;
 mod chunks;
+pub mod mip;
 pub mod noise;
 pub mod procedural;
 pub mod sample2d;

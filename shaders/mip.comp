@@ -1,0 +1,262 @@
+// Mip chain generation: one level from the one before, the exact box over each output texel's
+// area, separable per axis (src/params/mip.rs has the rules, src/reference/mip.rs the CPU twin).
+//
+// Specialised by #define (src/gpu/ops/mip.rs picks them per step):
+//   FORMAT  0 rgba8, 1 rgba8-srgb, 2 r32f, 3 rgba32f, 4 r8 (the codes of texture::Format)
+//   TAPS_X, TAPS_Y, TAPS_Z  taps per axis: 1 (extent 1), 2 (even extent), 3 (odd extent)
+//   WIDE    1: unorm sums in u64 (when 255 P + P/2 does not fit a u32; see below)
+//   TX      outputs per invocation along x (not r8)
+//
+// Levels live in storage buffers, tightly packed like the texture's bytes (x fastest, then y,
+// then z). Buffers rather than storage images: RGBA8_SRGB cannot be a storage image, an R8 or
+// RGBA8 storage image read needs a format qualifier per format, and buffers let a level be
+// split into bands that each fit maxStorageBufferRange; the host copies them to an image when
+// one is wanted.
+//
+// Unorm arithmetic (rgba8, r8, and the alpha of rgba8-srgb) is exact: with integer numerators
+// wx, wy, wz (each axis's weights sum to its denominator Dx, Dy, Dz: 1, 2 or the odd extent) an
+// output is S = sum wx*wy*wz*v over the taps, S <= 255 P with P = Dx*Dy*Dz, and the result is
+// (S + P/2) / P in integers: the exact box rounded to nearest, ties up. The host takes the u32
+// path only when 255 P + P/2 <= 2^32 - 1 (every 2D level of sides up to 4096, volumes up to
+// 255^3), so no intermediate overflows; otherwise WIDE accumulates in u64 (shaderInt64, which
+// texmap requires; 255 * 4095^3 < 2^44). No floating point touches these values.
+//
+// Float arithmetic (r32f, rgba32f, the colour of rgba8-srgb) is f32, no fp64: nested sums per
+// axis, sum_k fz_k (sum_j fy_j (sum_i fx_i v)), with f = float(num) * rcp and rcp = 1/D rounded
+// on the host. The bound it meets is derived in reference::mip::f32_roundings.
+#version 460
+#extension GL_GOOGLE_include_directive : require
+#if WIDE
+#extension GL_EXT_shader_explicit_arithmetic_types_int64 : require
+#endif
+
+#ifndef FORMAT
+#define FORMAT 0
+#endif
+#ifndef TAPS_X
+#define TAPS_X 2
+#endif
+#ifndef TAPS_Y
+#define TAPS_Y 2
+#endif
+#ifndef TAPS_Z
+#define TAPS_Z 1
+#endif
+#ifndef WIDE
+#define WIDE 0
+#endif
+#ifndef TX
+#define TX 1
+#endif
+
+layout(local_size_x = 64, local_size_y = 1, local_size_z = 1) in;
+
+// Mirrors MipParams (src/params/mip.rs).
+layout(push_constant) uniform Params {
+    uvec4 src;  // source extent, format code
+    uvec4 dst;  // destination extent, first destination row of the band (outer axis)
+    vec4 rcp;   // 1/Dx, 1/Dy, 1/Dz (f32, correctly rounded), unused
+    uvec4 band; // source texel offset, destination texel offset, band rows, outer axis
+} p;
+
+#if FORMAT == 2
+layout(set = 0, binding = 0) readonly buffer Src { float texels[]; } src;
+layout(set = 0, binding = 1) writeonly buffer Dst { float texels[]; } dst;
+#elif FORMAT == 3
+layout(set = 0, binding = 0) readonly buffer Src { vec4 texels[]; } src;
+layout(set = 0, binding = 1) writeonly buffer Dst { vec4 texels[]; } dst;
+#else
+// Packed RGBA8 texels (red in the low byte), or R8 bytes four to a word.
+layout(set = 0, binding = 0) readonly buffer Src { uint texels[]; } src;
+layout(set = 0, binding = 1) writeonly buffer Dst { uint texels[]; } dst;
+#endif
+#if FORMAT == 1
+// The decoded value of every sRGB code (texture::srgb_decode_table, f64 rounded to f32).
+layout(set = 0, binding = 2) readonly buffer Srgb { float decode[]; } srgb;
+#endif
+
+#if WIDE
+#define UACC uint64_t
+#define UACC4 u64vec4
+#else
+#define UACC uint
+#define UACC4 uvec4
+#endif
+
+// Integer weight numerators of output o along an axis of extent d with `taps` taps.
+uvec3 axis_num(uint o, uint d, uint taps) {
+    if (taps == 1u) return uvec3(1u, 0u, 0u);
+    if (taps == 2u) return uvec3(1u, 1u, 0u);
+    uint n = d >> 1;
+    return uvec3(n - o, n, o + 1u);
+}
+
+// First input of output o along an axis with `taps` taps.
+uint axis_first(uint o, uint taps) {
+    return taps == 1u ? 0u : 2u * o;
+}
+
+// The denominator product P; a constant (1, 2, 4 or 8: a shift) when no axis is odd.
+#if TAPS_X == 3
+#define DEN_X p.src.x
+#else
+#define DEN_X uint(TAPS_X)
+#endif
+#if TAPS_Y == 3
+#define DEN_Y p.src.y
+#else
+#define DEN_Y uint(TAPS_Y)
+#endif
+#if TAPS_Z == 3
+#define DEN_Z p.src.z
+#else
+#define DEN_Z uint(TAPS_Z)
+#endif
+
+uint round_div(UACC s, UACC den) {
+    return uint((s + den / UACC(2)) / den);
+}
+
+uvec4 bytes4(uint v) {
+    return uvec4(v & 255u, (v >> 8) & 255u, (v >> 16) & 255u, v >> 24);
+}
+
+#if FORMAT == 4
+uint src_byte(uint i) {
+    return (src.texels[i >> 2] >> ((i & 3u) * 8u)) & 255u;
+}
+
+// One R8 output at destination texel (x, y, z).
+uint r8_output(uint x, uint y, uint z) {
+    uvec3 wx = axis_num(x, p.src.x, TAPS_X);
+    uvec3 wy = axis_num(y, p.src.y, TAPS_Y);
+    uvec3 wz = axis_num(z, p.src.z, TAPS_Z);
+    uint x0 = axis_first(x, TAPS_X), y0 = axis_first(y, TAPS_Y), z0 = axis_first(z, TAPS_Z);
+    UACC s = UACC(0);
+    for (uint k = 0u; k < uint(TAPS_Z); k++) {
+        for (uint j = 0u; j < uint(TAPS_Y); j++) {
+            uint row = ((z0 + k) * p.src.y + (y0 + j)) * p.src.x + x0;
+            UACC wjk = UACC(wy[j] * wz[k]);
+            for (uint i = 0u; i < uint(TAPS_X); i++) {
+                s += wjk * UACC(wx[i]) * UACC(src_byte(row + i));
+            }
+        }
+    }
+    return round_div(s, UACC(DEN_X) * UACC(DEN_Y) * UACC(DEN_Z));
+}
+
+void main() {
+    // One invocation per destination word (four R8 texels in flat order): no two invocations
+    // write the same word.
+    uint word = gl_GlobalInvocationID.x + gl_GlobalInvocationID.y * gl_NumWorkGroups.x * 64u;
+    uint plane = p.dst.x * p.dst.y;
+    uint total = plane * p.dst.z;
+    if (word * 4u >= total) return;
+    uint packed = 0u;
+    for (uint b = 0u; b < 4u; b++) {
+        uint f = word * 4u + b;
+        if (f >= total) break;
+        uint z = f / plane;
+        uint r = f - z * plane;
+        uint y = r / p.dst.x;
+        uint x = r - y * p.dst.x;
+        packed |= r8_output(x, y, z) << (8u * b);
+    }
+    dst.texels[word] = packed;
+}
+
+#else
+
+void main() {
+    uint gx = gl_GlobalInvocationID.x * uint(TX);
+    uint y = gl_GlobalInvocationID.y;
+    uint z = gl_GlobalInvocationID.z;
+    uint band_rows = p.band.z;
+    if (p.band.w == 1u) {
+        if (y >= band_rows) return;
+        y += p.dst.w;
+    } else {
+        if (z >= band_rows) return;
+        z += p.dst.w;
+    }
+    if (gx >= p.dst.x || y >= p.dst.y || z >= p.dst.z) return;
+    uvec3 wy = axis_num(y, p.src.y, TAPS_Y);
+    uvec3 wz = axis_num(z, p.src.z, TAPS_Z);
+    uint y0 = axis_first(y, TAPS_Y), z0 = axis_first(z, TAPS_Z);
+    uint dst_row = (z * p.dst.y + y) * p.dst.x - p.band.y;
+#if FORMAT == 0 || FORMAT == 1
+    UACC den = UACC(DEN_X) * UACC(DEN_Y) * UACC(DEN_Z);
+#endif
+    for (uint t = 0u; t < uint(TX); t++) {
+        uint x = gx + t;
+        if (x >= p.dst.x) break;
+        uvec3 wx = axis_num(x, p.src.x, TAPS_X);
+        uint x0 = axis_first(x, TAPS_X);
+#if FORMAT == 0
+        UACC4 s = UACC4(0);
+        for (uint k = 0u; k < uint(TAPS_Z); k++) {
+            for (uint j = 0u; j < uint(TAPS_Y); j++) {
+                uint row = ((z0 + k) * p.src.y + (y0 + j)) * p.src.x + x0 - p.band.x;
+                UACC wjk = UACC(wy[j] * wz[k]);
+                for (uint i = 0u; i < uint(TAPS_X); i++) {
+                    s += (wjk * UACC(wx[i])) * UACC4(bytes4(src.texels[row + i]));
+                }
+            }
+        }
+        uvec4 c = uvec4(round_div(s.x, den), round_div(s.y, den), round_div(s.z, den),
+                        round_div(s.w, den));
+        dst.texels[dst_row + x] = c.x | (c.y << 8) | (c.z << 16) | (c.w << 24);
+#elif FORMAT == 1
+        // Colour: linear light in f32; alpha: the exact integer path.
+        vec3 lz = vec3(0.0);
+        UACC alpha = UACC(0);
+        for (uint k = 0u; k < uint(TAPS_Z); k++) {
+            vec3 ly = vec3(0.0);
+            for (uint j = 0u; j < uint(TAPS_Y); j++) {
+                uint row = ((z0 + k) * p.src.y + (y0 + j)) * p.src.x + x0 - p.band.x;
+                UACC wjk = UACC(wy[j] * wz[k]);
+                vec3 lx = vec3(0.0);
+                for (uint i = 0u; i < uint(TAPS_X); i++) {
+                    uint v = src.texels[row + i];
+                    vec3 lin = vec3(srgb.decode[v & 255u], srgb.decode[(v >> 8) & 255u],
+                                    srgb.decode[(v >> 16) & 255u]);
+                    lx += TAPS_X == 1 ? lin : (float(wx[i]) * p.rcp.x) * lin;
+                    alpha += (wjk * UACC(wx[i])) * UACC(v >> 24);
+                }
+                ly += TAPS_Y == 1 ? lx : (float(wy[j]) * p.rcp.y) * lx;
+            }
+            lz += TAPS_Z == 1 ? ly : (float(wz[k]) * p.rcp.z) * ly;
+        }
+        // sRGB encode (IEC 61966-2-1) and round to nearest; pow's error is far below half an
+        // LSB (see cases::mip), so the code is within 1 LSB of the f64 reference.
+        vec3 l = clamp(lz, 0.0, 1.0);
+        vec3 e = mix(1.055 * pow(l, vec3(1.0 / 2.4)) - 0.055, 12.92 * l,
+                     lessThanEqual(l, vec3(0.0031308)));
+        uvec3 code = uvec3(clamp(e, 0.0, 1.0) * 255.0 + 0.5);
+        dst.texels[dst_row + x] = code.x | (code.y << 8) | (code.z << 16)
+                                | (round_div(alpha, den) << 24);
+#else
+#if FORMAT == 2
+#define FVEC float
+#else
+#define FVEC vec4
+#endif
+        FVEC sz = FVEC(0.0);
+        for (uint k = 0u; k < uint(TAPS_Z); k++) {
+            FVEC sy = FVEC(0.0);
+            for (uint j = 0u; j < uint(TAPS_Y); j++) {
+                uint row = ((z0 + k) * p.src.y + (y0 + j)) * p.src.x + x0 - p.band.x;
+                FVEC sx = FVEC(0.0);
+                for (uint i = 0u; i < uint(TAPS_X); i++) {
+                    FVEC v = src.texels[row + i];
+                    sx += TAPS_X == 1 ? v : (float(wx[i]) * p.rcp.x) * v;
+                }
+                sy += TAPS_Y == 1 ? sx : (float(wy[j]) * p.rcp.y) * sx;
+            }
+            sz += TAPS_Z == 1 ? sy : (float(wz[k]) * p.rcp.z) * sy;
+        }
+        dst.texels[dst_row + x] = sz;
+#endif
+    }
+}
+#endif

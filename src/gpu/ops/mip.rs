@@ -1,0 +1,348 @@
+//! GPU op for `shaders/mip.comp`: upload the base level, one dispatch per level (each level
+//! from the one before, specialised on the level's taps per axis and format), read back.
+//!
+//! Every level lives in its own storage buffer. A step whose source or destination level does
+//! not fit one binding (`maxStorageBufferRange`) runs in bands of destination rows (2D: y,
+//! volumes: z): the band's source rows are copied into a scratch buffer that fits, dispatched,
+//! and the result copied into the level. Dispatches are sized against the workgroup-count limit.
+
+use std::sync::Arc;
+
+use anyhow::{bail, ensure, Context, Result};
+use ash::vk;
+
+use crate::gpu::{Binding, Buffer, BufferDesc, Gpu, Kernel};
+use crate::params::mip::{
+    chain_sizes, format_code, outer_axis, tap_count, taps, texels, unorm_fits_u32, Level, MipParams,
+};
+use crate::texture::{srgb_decode_table, Format};
+
+/// Local size of `mip.comp` along x.
+const LOCAL_X: u32 = 64;
+
+/// How the chain is dispatched (the benchmark compares settings).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct MipOptions {
+    /// Outputs per invocation along x for levels at least `tile_min_width` wide (1 below).
+    pub tile_x: u32,
+    /// Narrowest destination level that gets `tile_x`.
+    pub tile_min_width: u32,
+    /// Largest binding in bytes (the device's `maxStorageBufferRange` unless lowered to test
+    /// the banded path).
+    pub max_binding: Option<u64>,
+    /// Take the u64 (`WIDE`) unorm path even where u32 suffices (tests it on small levels).
+    pub force_wide: bool,
+}
+
+impl Default for MipOptions {
+    fn default() -> Self {
+        Self {
+            tile_x: 4,
+            tile_min_width: 64,
+            max_binding: None,
+            force_wide: false,
+        }
+    }
+}
+
+/// One dispatch of a step: its push constants and workgroups, and for a banded step the
+/// source rows to copy in and the destination rows to copy out (byte offset, bytes).
+struct Band {
+    params: MipParams,
+    groups: [u32; 3],
+    copy_in: Option<(u64, u64)>,
+    copy_out: Option<(u64, u64)>,
+}
+
+/// One level's step.
+struct Step {
+    kernel: Arc<Kernel>,
+    bands: Vec<Band>,
+    /// Scratch buffers of a banded step (source band, destination band).
+    scratch: Option<(Buffer, Buffer)>,
+}
+
+/// A chain on the GPU: its level buffers and the prepared steps, run as often as wanted.
+pub struct GpuChain {
+    /// Format of every level.
+    pub format: Format,
+    /// Level extents.
+    pub sizes: Vec<[u32; 3]>,
+    levels: Vec<Buffer>,
+    steps: Vec<Step>,
+    srgb_table: Option<Buffer>,
+}
+
+fn level_bytes(size: [u32; 3], format: Format) -> u64 {
+    texels(size) as u64 * format.texel_bytes() as u64
+}
+
+/// Buffers hold whole 32-bit words (R8 packs four texels to a word).
+fn buffer_bytes(size: [u32; 3], format: Format) -> u64 {
+    level_bytes(size, format).div_ceil(4).max(1) * 4
+}
+
+/// Uploads `base` and prepares the steps of a `levels`-level chain.
+pub fn prepare(gpu: &Gpu, base: &Level, levels: u32, opts: &MipOptions) -> Result<GpuChain> {
+    let sizes = chain_sizes(base.size, levels)?;
+    let format = base.format;
+    let info = gpu.info();
+    let limit = if base.is_2d() {
+        info.max_image_dimension_2d
+    } else {
+        info.max_image_dimension_3d
+    };
+    crate::texture::check_extent("mip base level", &base.size, limit)
+        .with_context(|| format!("on {}", info.name))?;
+    let range = opts
+        .max_binding
+        .unwrap_or(info.max_storage_buffer_range as u64)
+        .min(info.max_storage_buffer_range as u64);
+    let mut padded = base.data.clone();
+    padded.resize(buffer_bytes(base.size, format) as usize, 0);
+    let mut level_bufs =
+        vec![gpu.upload_buffer("mip level 0", vk::BufferUsageFlags::STORAGE_BUFFER, &padded)?];
+    for (k, &s) in sizes.iter().enumerate().skip(1) {
+        level_bufs.push(gpu.create_buffer(&BufferDesc::storage(
+            format!("mip level {k}"),
+            buffer_bytes(s, format),
+        ))?);
+    }
+    let srgb_table = if format == Format::Rgba8Srgb {
+        Some(gpu.upload_buffer(
+            "mip srgb table",
+            vk::BufferUsageFlags::STORAGE_BUFFER,
+            &srgb_decode_table(),
+        )?)
+    } else {
+        None
+    };
+    let mut steps = Vec::new();
+    for w in sizes.windows(2) {
+        steps.push(plan_step(gpu, w[0], w[1], format, range, opts)?);
+    }
+    Ok(GpuChain {
+        format,
+        sizes,
+        levels: level_bufs,
+        steps,
+        srgb_table,
+    })
+}
+
+fn plan_step(
+    gpu: &Gpu,
+    src: [u32; 3],
+    dst: [u32; 3],
+    format: Format,
+    range: u64,
+    opts: &MipOptions,
+) -> Result<Step> {
+    let wide = format.is_8bit() && (opts.force_wide || !unorm_fits_u32(src));
+    let tx = if format == Format::R8 || dst[0] < opts.tile_min_width {
+        1
+    } else {
+        opts.tile_x.max(1)
+    };
+    let defines = [
+        ("FORMAT", format_code(format).to_string()),
+        ("TAPS_X", tap_count(src[0]).to_string()),
+        ("TAPS_Y", tap_count(src[1]).to_string()),
+        ("TAPS_Z", tap_count(src[2]).to_string()),
+        ("WIDE", (wide as u32).to_string()),
+        ("TX", tx.to_string()),
+    ];
+    let kernel = gpu.kernel("mip", &defines)?;
+    let max_groups = gpu.info().max_compute_work_group_count;
+    let whole = MipParams::step(src, format);
+    let src_bytes = buffer_bytes(src, format);
+    let dst_bytes = buffer_bytes(dst, format);
+    if format == Format::R8 {
+        ensure!(
+            src_bytes <= range,
+            "mip step from {src:?} r8: {src_bytes} bytes exceed one storage binding \
+             ({range} bytes, maxStorageBufferRange); r8 levels are not split into bands"
+        );
+        let words = (texels(dst) as u64).div_ceil(4);
+        let groups = words.div_ceil(LOCAL_X as u64);
+        let gx = groups.min(max_groups[0] as u64) as u32;
+        let gy = groups.div_ceil(gx as u64);
+        ensure!(
+            gy <= max_groups[1] as u64,
+            "mip step from {src:?}: {groups} workgroups exceed the device's limit"
+        );
+        return Ok(Step {
+            kernel,
+            bands: vec![Band {
+                params: whole,
+                groups: [gx, gy as u32, 1],
+                copy_in: None,
+                copy_out: None,
+            }],
+            scratch: None,
+        });
+    }
+    let outer = outer_axis(src);
+    let gx = dst[0].div_ceil(tx).div_ceil(LOCAL_X);
+    let texel = format.texel_bytes() as u64;
+    // Bytes per row (2D) or slice (volume) along the outer axis.
+    let src_row = texel
+        * if outer == 1 {
+            src[0] as u64
+        } else {
+            src[0] as u64 * src[1] as u64
+        };
+    let dst_row = texel
+        * if outer == 1 {
+            dst[0] as u64
+        } else {
+            dst[0] as u64 * dst[1] as u64
+        };
+    let rows_limit = max_groups[outer] as u64;
+    let groups = |rows: u32| -> [u32; 3] {
+        if outer == 1 {
+            [gx, rows, 1]
+        } else {
+            [gx, dst[1], rows]
+        }
+    };
+    ensure!(
+        gx <= max_groups[0] && (outer == 1 || dst[1] <= max_groups[1]),
+        "mip step from {src:?}: more workgroups across than the device allows ({max_groups:?})"
+    );
+    if src_bytes <= range && dst_bytes <= range && (dst[outer] as u64) <= rows_limit {
+        return Ok(Step {
+            kernel,
+            bands: vec![Band {
+                params: whole,
+                groups: groups(dst[outer]),
+                copy_in: None,
+                copy_out: None,
+            }],
+            scratch: None,
+        });
+    }
+    // Bands of destination rows: at most 2 r + 1 source rows each (r destination rows).
+    let by_src = (range / src_row).saturating_sub(1) / 2;
+    let by_dst = range / dst_row;
+    let rows = by_src.min(by_dst).min(rows_limit) as u32;
+    if rows == 0 {
+        bail!(
+            "mip step from {}x{}x{} {format}: one row of the level ({src_row} bytes) needs \
+             more than one storage binding ({range} bytes, maxStorageBufferRange)",
+            src[0],
+            src[1],
+            src[2]
+        );
+    }
+    let scratch_src = gpu.create_buffer(&BufferDesc::storage(
+        "mip band source",
+        (2 * rows as u64 + 1) * src_row,
+    ))?;
+    let scratch_dst = gpu.create_buffer(&BufferDesc::storage(
+        "mip band destination",
+        rows as u64 * dst_row,
+    ))?;
+    let mut bands = Vec::new();
+    let mut a = 0;
+    while a < dst[outer] {
+        let b = (a + rows).min(dst[outer]);
+        let t_first = taps(a, src[outer]);
+        let t_last = taps(b - 1, src[outer]);
+        let (s0, s1) = (t_first.first, t_last.first + t_last.count);
+        let mut params = whole;
+        params.dst[3] = a;
+        let src_plane = src_row / texel;
+        let dst_plane = dst_row / texel;
+        params.band = [
+            (s0 as u64 * src_plane) as u32,
+            (a as u64 * dst_plane) as u32,
+            b - a,
+            outer as u32,
+        ];
+        bands.push(Band {
+            params,
+            groups: groups(b - a),
+            copy_in: Some((s0 as u64 * src_row, (s1 - s0) as u64 * src_row)),
+            copy_out: Some((a as u64 * dst_row, (b - a) as u64 * dst_row)),
+        });
+        a = b;
+    }
+    Ok(Step {
+        kernel,
+        bands,
+        scratch: Some((scratch_src, scratch_dst)),
+    })
+}
+
+impl GpuChain {
+    /// Runs every step once; returns the summed GPU time in nanoseconds (wall time where the
+    /// device has no timestamps).
+    pub fn run(&self, gpu: &Gpu) -> Result<f64> {
+        let mut ns = 0.0;
+        for (k, step) in self.steps.iter().enumerate() {
+            let (src, dst) = (&self.levels[k], &self.levels[k + 1]);
+            for band in &step.bands {
+                let (bsrc, bdst) = match &step.scratch {
+                    Some((s, d)) => (s, d),
+                    None => (src, dst),
+                };
+                if let (Some((off, len)), Some((s, _))) = (band.copy_in, &step.scratch) {
+                    ns += gpu.copy_buffer_region(src, off, s, 0, len)?;
+                }
+                let mut bindings = vec![Binding::Buffer(0, bsrc), Binding::Buffer(1, bdst)];
+                if let Some(t) = &self.srgb_table {
+                    bindings.push(Binding::Buffer(2, t));
+                }
+                let stats = gpu
+                    .dispatch(
+                        &step.kernel,
+                        &bindings,
+                        bytemuck::bytes_of(&band.params),
+                        band.groups,
+                    )
+                    .with_context(|| format!("mip level {} dispatch", k + 1))?;
+                ns += stats.gpu_ns.unwrap_or(stats.wall.as_secs_f64() * 1e9);
+                if let (Some((off, len)), Some((_, d))) = (band.copy_out, &step.scratch) {
+                    ns += gpu.copy_buffer_region(d, 0, dst, off, len)?;
+                }
+            }
+        }
+        Ok(ns)
+    }
+
+    /// Number of dispatches one run makes.
+    pub fn dispatches(&self) -> usize {
+        self.steps.iter().map(|s| s.bands.len()).sum()
+    }
+
+    /// Reads every level back.
+    pub fn read(&self, gpu: &Gpu) -> Result<Vec<Level>> {
+        self.sizes
+            .iter()
+            .zip(&self.levels)
+            .map(|(&s, b)| {
+                let mut bytes: Vec<u8> = gpu.read_buffer(b)?;
+                bytes.truncate(level_bytes(s, self.format) as usize);
+                Level::new(s, self.format, bytes)
+            })
+            .collect()
+    }
+}
+
+/// The chain of `levels` levels of `base` on the GPU, and its GPU time in nanoseconds.
+pub fn generate(gpu: &Gpu, base: &Level, levels: u32) -> Result<(Vec<Level>, f64)> {
+    generate_with(gpu, base, levels, &MipOptions::default())
+}
+
+/// [`generate`] with explicit options.
+pub fn generate_with(
+    gpu: &Gpu,
+    base: &Level,
+    levels: u32,
+    opts: &MipOptions,
+) -> Result<(Vec<Level>, f64)> {
+    let chain = prepare(gpu, base, levels, opts)?;
+    let ns = chain.run(gpu)?;
+    Ok((chain.read(gpu)?, ns))
+}

@@ -1,0 +1,133 @@
+//! Mip chain generation: the registry's mip cases (GPU against the CPU reference, the driver's
+//! blit chain on power-of-two extents) with the validation layer on, the banded path, and
+//! checks that a wrong result fails the comparison.
+
+mod common;
+
+use texmap::cases::mip::{check_chain, level_field, random_base};
+use texmap::cases::CaseResult;
+use texmap::compare::{compare, Tolerance};
+use texmap::gpu::ops::mip::{generate, generate_with, MipOptions};
+use texmap::params::mip::{full_levels, Level};
+use texmap::reference::mip as reference;
+use texmap::texture::Format;
+
+#[test]
+fn registry_cases_pass() {
+    texmap::cases::assert_cases_pass(common::gpu(), "mip/");
+    common::assert_no_validation_errors(common::gpu());
+}
+
+#[test]
+fn a_wrong_unorm_level_fails() {
+    let gpu = common::gpu();
+    let base = random_base([37, 23, 1], Format::Rgba8).unwrap();
+    let (mut got, ns) = generate(gpu, &base, 4).unwrap();
+    assert!(ns > 0.0);
+    let expected = reference::chain(&base, 4);
+    got[2].data[5] ^= 1;
+    let mut r = CaseResult::new();
+    check_chain(&mut r, "gpu (one code flipped)", &got, &expected).unwrap();
+    let failed: Vec<_> = r.checks.iter().filter(|c| !c.comparison.passed).collect();
+    assert_eq!(failed.len(), 1, "only level 2 fails");
+    assert_eq!(failed[0].comparison.over, 1);
+    common::assert_no_validation_errors(gpu);
+}
+
+#[test]
+fn a_wrong_float_level_fails_its_bound() {
+    let gpu = common::gpu();
+    let base = random_base([13, 6, 5], Format::Rgba32f).unwrap();
+    let levels = full_levels(base.size);
+    let (mut got, _) = generate(gpu, &base, levels).unwrap();
+    let expected = reference::chain(&base, levels);
+    // One ulp-scale change is allowed by the bound; 1e-4 is far outside it.
+    let v = f32::from_le_bytes(got[1].data[0..4].try_into().unwrap()) + 1e-4;
+    got[1].data[0..4].copy_from_slice(&v.to_le_bytes());
+    let mut r = CaseResult::new();
+    check_chain(&mut r, "gpu (one value moved)", &got, &expected).unwrap();
+    // Level 1 fails at that one texel; level 2 is then held to the reference's step from the
+    // moved level 1, so it may fail too (each level is checked against its own input).
+    let c = &r.checks[0].comparison;
+    assert!(!c.passed && c.over == 1, "{c}");
+}
+
+#[test]
+fn a_wrong_srgb_level_fails() {
+    let gpu = common::gpu();
+    let base = random_base([64, 64, 1], Format::Rgba8Srgb).unwrap();
+    let (mut got, _) = generate(gpu, &base, 3).unwrap();
+    let expected = reference::chain(&base, 3);
+    got[1].data[0] = got[1].data[0].wrapping_add(2);
+    let mut r = CaseResult::new();
+    check_chain(&mut r, "gpu (two codes off)", &got, &expected).unwrap();
+    assert!(!r.checks[0].comparison.passed);
+}
+
+#[test]
+fn banded_steps_match_whole_steps() {
+    // A binding limit of 4 KiB forces every large step into bands of rows (2D) or slices (3D).
+    let gpu = common::gpu();
+    let opts = MipOptions {
+        max_binding: Some(4096),
+        ..MipOptions::default()
+    };
+    for (size, format) in [
+        ([256, 37, 1], Format::Rgba8),
+        ([61, 40, 1], Format::Rgba32f),
+        ([16, 16, 21], Format::Rgba8),
+    ] {
+        let base = random_base(size, format).unwrap();
+        let levels = full_levels(size);
+        let (whole, _) = generate(gpu, &base, levels).unwrap();
+        let (banded, _) = generate_with(gpu, &base, levels, &opts).unwrap();
+        assert_eq!(whole, banded, "{size:?} {format}");
+    }
+    common::assert_no_validation_errors(gpu);
+}
+
+#[test]
+fn the_u64_unorm_path_equals_the_exact_reference() {
+    // Forced on small chains (odd, even and unit extents, every 8-bit format), and for real on
+    // a step whose denominator product 257^3 takes 255 P past 2^32.
+    let gpu = common::gpu();
+    let wide = MipOptions {
+        force_wide: true,
+        ..MipOptions::default()
+    };
+    for (size, format) in [
+        ([37, 23, 1], Format::Rgba8),
+        ([37, 23, 1], Format::Rgba8Srgb),
+        ([13, 6, 5], Format::R8),
+        ([13, 6, 5], Format::Rgba8),
+    ] {
+        let base = random_base(size, format).unwrap();
+        let levels = full_levels(size);
+        let (got, _) = generate_with(gpu, &base, levels, &wide).unwrap();
+        let (narrow, _) = generate(gpu, &base, levels).unwrap();
+        assert_eq!(got, narrow, "{size:?} {format}");
+    }
+    let size = [257, 257, 257];
+    assert!(!texmap::params::mip::unorm_fits_u32(size));
+    let base = random_base(size, Format::R8).unwrap();
+    let (got, _) = generate(gpu, &base, 2).unwrap();
+    let expected = reference::downsample(&base);
+    let c = compare(
+        "r8 257^3 -> 128^3 (u64 sums) vs reference",
+        &level_field(&got[1]),
+        &level_field(&expected),
+        &Tolerance::Exact,
+    )
+    .unwrap();
+    assert!(c.passed, "{c}");
+    common::assert_no_validation_errors(gpu);
+}
+
+#[test]
+fn too_many_levels_are_refused_naming_the_maximum() {
+    let gpu = common::gpu();
+    let base = Level::new([4, 4, 1], Format::Rgba8, vec![0; 64]).unwrap();
+    let e = generate(gpu, &base, 4).unwrap_err().to_string();
+    assert!(e.contains("1..=3"), "{e}");
+    assert!(generate(gpu, &base, 0).is_err());
+}
