@@ -278,6 +278,61 @@ fn chain_case(size: [u32; 3], format: Format) -> Case {
     })
 }
 
+/// Checks the driver's chain `got` (level 0 is the base): on power-of-two extents each level
+/// within 1 LSB (8-bit) or the driver's f32 bound of the reference's step from the driver's own
+/// previous level; on other extents the difference as notes and only a sanity bound.
+pub fn check_driver(r: &mut CaseResult, got: &[Level]) -> Result<()> {
+    if is_pot(got[0].size) {
+        // A power-of-two step is the 2x2(x2) box: the blit's linear filter samples exactly
+        // between texel centres, each level checked against the reference's step from the
+        // driver's own previous level.
+        for k in 1..got.len() {
+            let (want, tol) = if got[0].format.is_8bit() {
+                (
+                    reference::downsample(&got[k - 1]),
+                    one_lsb(
+                        "a power-of-two blit is the 2x2 box; the driver rounds its own way (1 LSB)",
+                    ),
+                )
+            } else {
+                driver_float_tolerance(&got[k - 1])
+            };
+            let s = got[k].size;
+            r.check(
+                &format!(
+                    "level {k} {}x{}x{}: vkCmdBlitImage vs CPU reference step from the same level",
+                    s[0], s[1], s[2]
+                ),
+                level_field(&got[k]),
+                level_field(&want),
+                &tol,
+            )?;
+        }
+    } else {
+        let unit = if got[0].format.is_8bit() { " LSB" } else { "" };
+        for (k, max, mean) in difference_report(&got) {
+            r.note(format!(
+                "level {k}: vkCmdBlitImage vs the exact box from the same level: max {max:.3e}{unit}, \
+                 mean {mean:.3e}{unit} (a different filter on odd extents: no verdict)"
+            ));
+        }
+        // Only a sanity check: every value inside the range the inputs span.
+        let (lo, hi) = value_span(&got[0]);
+        for k in 1..got.len() {
+            r.check(
+                &format!("level {k}: vkCmdBlitImage vs CPU reference step (odd extents: a sanity bound, not a verdict on the filter)"),
+                level_field(&got[k]),
+                level_field(&reference::downsample(&got[k - 1])),
+                &Tolerance::Abs {
+                    eps: hi - lo,
+                    why: "two weighted averages of the same inputs differ by at most their span".into(),
+                },
+            )?;
+        }
+    }
+    Ok(())
+}
+
 fn driver_case(size: [u32; 3], format: Format) -> Case {
     let dims = format!("{}x{}x{}", size[0], size[1], size[2]);
     Case::new(format!("mip/driver/{dims}/{format}"), move |gpu| {
@@ -285,49 +340,7 @@ fn driver_case(size: [u32; 3], format: Format) -> Case {
         let levels = full_levels(size);
         let (got, _) = driver_chain(gpu, &base, levels)?;
         let mut r = CaseResult::new();
-        if is_pot(size) {
-            // A power-of-two step is the 2x2(x2) box: the blit's linear filter samples exactly
-            // between texel centres, each level checked against the reference's step from the
-            // driver's own previous level.
-            for k in 1..levels as usize {
-                let (want, tol) = if format.is_8bit() {
-                    (
-                        reference::downsample(&got[k - 1]),
-                        one_lsb("a power-of-two blit is the 2x2 box; the driver rounds its own way (1 LSB)"),
-                    )
-                } else {
-                    driver_float_tolerance(&got[k - 1])
-                };
-                let s = got[k].size;
-                r.check(
-                    &format!("level {k} {}x{}x{}: vkCmdBlitImage vs CPU reference step from the same level", s[0], s[1], s[2]),
-                    level_field(&got[k]),
-                    level_field(&want),
-                    &tol,
-                )?;
-            }
-        } else {
-            let unit = if format.is_8bit() { " LSB" } else { "" };
-            for (k, max, mean) in difference_report(&got) {
-                r.note(format!(
-                    "level {k}: vkCmdBlitImage vs the exact box from the same level: max {max:.3e}{unit}, \
-                     mean {mean:.3e}{unit} (a different filter on odd extents: no verdict)"
-                ));
-            }
-            // Only a sanity check: every value inside the range the inputs span.
-            let (lo, hi) = value_span(&got[0]);
-            for k in 1..levels as usize {
-                r.check(
-                    &format!("level {k}: vkCmdBlitImage vs CPU reference step (odd extents: a sanity bound, not a verdict on the filter)"),
-                    level_field(&got[k]),
-                    level_field(&reference::downsample(&got[k - 1])),
-                    &Tolerance::Abs {
-                        eps: hi - lo,
-                        why: "two weighted averages of the same inputs differ by at most their span".into(),
-                    },
-                )?;
-            }
-        }
+        check_driver(&mut r, &got)?;
         Ok(r)
     })
 }

@@ -7,6 +7,7 @@ pub mod compare;
 pub mod conformance;
 pub mod demo;
 pub mod info;
+pub mod mip;
 pub mod noise;
 pub mod sample;
 pub mod shaders;
@@ -71,6 +72,8 @@ enum Command {
     Sample(sample::Args),
     /// Sample a volume texture (GLSL sampler, CPU reference or 3D VkSampler): points or a slice.
     Volume(volume::Args),
+    /// A mip chain (GLSL compute, CPU reference or vkCmdBlitImage): levels written, verdicts.
+    Mip(mip::Args),
 }
 
 /// What every subcommand gets: the global options and a way to open the GPU.
@@ -160,6 +163,7 @@ pub fn main() -> ExitCode {
         Command::Noise(a) => noise::run(a, &ctx),
         Command::Sample(a) => sample::run(a, &ctx),
         Command::Volume(a) => volume::run(a, &ctx),
+        Command::Mip(a) => mip::run(a, &ctx),
     };
     match result {
         Ok(Outcome::Success) => ExitCode::SUCCESS,
