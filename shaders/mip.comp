@@ -6,6 +6,7 @@
 //   TAPS_X, TAPS_Y, TAPS_Z  taps per axis: 1 (extent 1), 2 (even extent), 3 (odd extent)
 //   WIDE    1: unorm sums in u64 (when 255 P + P/2 does not fit a u32; see below)
 //   TX      outputs per invocation along x (not r8)
+//   VEC4    1: the power-of-two RGBA8 fast path (below), VG pairs of outputs per invocation
 //
 // Levels live in storage buffers, tightly packed like the texture's bytes (x fastest, then y,
 // then z). Buffers rather than storage images: RGBA8_SRGB cannot be a storage image, an R8 or
@@ -48,6 +49,12 @@
 #ifndef TX
 #define TX 1
 #endif
+#ifndef VEC4
+#define VEC4 0
+#endif
+#ifndef VG
+#define VG 1
+#endif
 
 layout(local_size_x = 64, local_size_y = 1, local_size_z = 1) in;
 
@@ -59,7 +66,12 @@ layout(push_constant) uniform Params {
     uvec4 band; // source texel offset, destination texel offset, band rows, outer axis
 } p;
 
-#if FORMAT == 2
+#if VEC4
+// Four RGBA8 texels per element; the source width is a multiple of 8 (the host checks), so
+// every source and destination row starts on an element.
+layout(set = 0, binding = 0) readonly buffer Src { uvec4 texels[]; } src;
+layout(set = 0, binding = 1) writeonly buffer Dst { uvec4 texels[]; } dst;
+#elif FORMAT == 2
 layout(set = 0, binding = 0) readonly buffer Src { float texels[]; } src;
 layout(set = 0, binding = 1) writeonly buffer Dst { float texels[]; } dst;
 #elif FORMAT == 3
@@ -121,7 +133,55 @@ uvec4 bytes4(uint v) {
     return uvec4(v & 255u, (v >> 8) & 255u, (v >> 16) & 255u, v >> 24);
 }
 
-#if FORMAT == 4
+#if VEC4
+// Power-of-two RGBA8 steps (every axis 1 or even: P = 2, 4 or 8, a shift), SWAR: a 64-bit
+// element holds texels A (low word) and B; w & 0x00FF00FF00FF00FF holds the red and blue of
+// both in 16-bit lanes, (w >> 8) & ... their green and alpha. A sum of 8 texels plus P/2 is at
+// most 8 * 255 + 4 < 2^16, so lanes never carry into each other, and (sum + P/2) >> log2(P)
+// is the same integer as the generic path.
+const uint SHIFT = uint(TAPS_X - 1 + TAPS_Y - 1 + TAPS_Z - 1);
+const uint HALF = (1u << SHIFT) >> 1;
+uvec4 lo_lanes(uvec4 v) { return v & 0x00FF00FFu; }
+uvec4 hi_lanes(uvec4 v) { return (v >> 8) & 0x00FF00FFu; }
+
+void main() {
+    // Outputs 4g .. 4g+3 of a row, for VG consecutive groups g: inputs 8g .. 8g+7 of each
+    // source row.
+    uint g0 = gl_GlobalInvocationID.x * uint(VG);
+    uint y = gl_GlobalInvocationID.y;
+    uint z = gl_GlobalInvocationID.z;
+    if (p.band.w == 1u) {
+        if (y >= p.band.z) return;
+        y += p.dst.w;
+    } else {
+        if (z >= p.band.z) return;
+        z += p.dst.w;
+    }
+    if (y >= p.dst.y || z >= p.dst.z) return;
+    uint y0 = axis_first(y, TAPS_Y), z0 = axis_first(z, TAPS_Z);
+    uint dst_e = ((z * p.dst.y + y) * p.dst.x - p.band.y) >> 2;
+    for (uint t = 0u; t < uint(VG); t++) {
+        uint g = g0 + t;
+        if (4u * g >= p.dst.x) return;
+        uvec4 lo = uvec4(HALF | (HALF << 16));
+        uvec4 hi = lo;
+        for (uint k = 0u; k < uint(TAPS_Z); k++) {
+            for (uint j = 0u; j < uint(TAPS_Y); j++) {
+                uint e = ((((z0 + k) * p.src.y + (y0 + j)) * p.src.x - p.band.x) >> 2) + 2u * g;
+                uvec4 a = src.texels[e];      // inputs 0..3
+                uvec4 b = src.texels[e + 1u]; // inputs 4..7
+                // Pairs (0,1), (2,3), (4,5), (6,7) go to outputs 0..3.
+                uvec4 even = uvec4(a.x, a.z, b.x, b.z);
+                uvec4 odd = uvec4(a.y, a.w, b.y, b.w);
+                lo += lo_lanes(even) + lo_lanes(odd);
+                hi += hi_lanes(even) + hi_lanes(odd);
+            }
+        }
+        dst.texels[dst_e + g] = ((lo >> SHIFT) & 0x00FF00FFu) | (((hi >> SHIFT) & 0x00FF00FFu) << 8);
+    }
+}
+
+#elif FORMAT == 4
 uint src_byte(uint i) {
     return (src.texels[i >> 2] >> ((i & 3u) * 8u)) & 255u;
 }

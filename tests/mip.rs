@@ -66,16 +66,18 @@ fn a_wrong_srgb_level_fails() {
 
 #[test]
 fn banded_steps_match_whole_steps() {
-    // A binding limit of 4 KiB forces every large step into bands of rows (2D) or slices (3D).
+    // A binding limit of 8 KiB forces every large step into bands of rows (2D) or slices (3D).
     let gpu = common::gpu();
     let opts = MipOptions {
-        max_binding: Some(4096),
+        max_binding: Some(8192),
         ..MipOptions::default()
     };
     for (size, format) in [
         ([256, 37, 1], Format::Rgba8),
         ([61, 40, 1], Format::Rgba32f),
         ([16, 16, 21], Format::Rgba8),
+        ([256, 64, 1], Format::Rgba8),
+        ([32, 16, 16], Format::Rgba8),
     ] {
         let base = random_base(size, format).unwrap();
         let levels = full_levels(size);
@@ -130,4 +132,36 @@ fn too_many_levels_are_refused_naming_the_maximum() {
     let e = generate(gpu, &base, 4).unwrap_err().to_string();
     assert!(e.contains("1..=3"), "{e}");
     assert!(generate(gpu, &base, 0).is_err());
+}
+
+#[test]
+fn the_benchmark_cpu_box_equals_the_reference() {
+    for (size, levels) in [
+        ([64, 32, 1], 7),
+        ([16, 8, 4], 5),
+        ([12, 10, 1], 4),
+        ([8, 8, 8], 4),
+    ] {
+        let base = random_base(size, Format::Rgba8).unwrap();
+        let fast = texmap::bench::mip::cpu_box_chain(&base, levels, 3);
+        assert_eq!(fast, reference::chain(&base, levels), "{size:?}");
+    }
+}
+
+#[test]
+fn the_power_of_two_fast_path_equals_the_generic_path() {
+    let gpu = common::gpu();
+    let generic = MipOptions {
+        vec4: false,
+        ..MipOptions::default()
+    };
+    for size in [[64, 64, 1], [256, 8, 1], [16, 4, 8], [32, 32, 32]] {
+        let base = random_base(size, Format::Rgba8).unwrap();
+        let levels = full_levels(size);
+        let (fast, _) = generate(gpu, &base, levels).unwrap();
+        let (slow, _) = generate_with(gpu, &base, levels, &generic).unwrap();
+        assert_eq!(fast, slow, "{size:?}");
+        assert_eq!(fast, reference::chain(&base, levels), "{size:?}");
+    }
+    common::assert_no_validation_errors(gpu);
 }

@@ -5,6 +5,7 @@
 //! A feature adds `pub fn benches(gpu: &Gpu, opts: &BenchOpts) -> Result<Vec<BenchRow>>` in
 //! `src/bench/<feature>.rs` and one line to [`run`].
 
+pub mod mip;
 pub mod noise;
 pub mod sample2d;
 pub mod volume;
@@ -232,6 +233,7 @@ pub fn run(
         sample2d::benches,
         volume::benches,
         noise::benches,
+        mip::benches,
     ];
     for g in groups {
         for row in g(gpu, opts)? {

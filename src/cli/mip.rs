@@ -187,7 +187,7 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
         for (name, chain) in &runs {
             let mut r = CaseResult::new();
             match *name {
-                "gpu" => check_chain(&mut r, "gpu vs cpu", chain, cpu)?,
+                "gpu" => check_chain(&mut r, "GPU mip.comp", chain, cpu)?,
                 "driver" => check_driver(&mut r, chain)?,
                 _ => continue,
             }

@@ -18,7 +18,7 @@ use crate::params::mip::{
 use crate::texture::{srgb_decode_table, Format};
 
 /// Local size of `mip.comp` along x.
-const LOCAL_X: u32 = 64;
+const LOCAL_X: u32 = 64; // r8 only; the others read the kernel's reflected size
 
 /// How the chain is dispatched (the benchmark compares settings).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -30,6 +30,11 @@ pub struct MipOptions {
     /// Largest binding in bytes (the device's `maxStorageBufferRange` unless lowered to test
     /// the banded path).
     pub max_binding: Option<u64>,
+    /// Use the power-of-two RGBA8 path (`VEC4`: two texels per 64-bit load and store, two
+    /// channels per 32-bit lane) where it applies.
+    pub vec4: bool,
+    /// Groups of four outputs per invocation on the `VEC4` path.
+    pub vec4_groups: u32,
     /// Take the u64 (`WIDE`) unorm path even where u32 suffices (tests it on small levels).
     pub force_wide: bool,
 }
@@ -41,6 +46,8 @@ impl Default for MipOptions {
             tile_min_width: 64,
             max_binding: None,
             force_wide: false,
+            vec4: true,
+            vec4_groups: 4,
         }
     }
 }
@@ -139,7 +146,16 @@ fn plan_step(
     opts: &MipOptions,
 ) -> Result<Step> {
     let wide = format.is_8bit() && (opts.force_wide || !unorm_fits_u32(src));
-    let tx = if format == Format::R8 || dst[0] < opts.tile_min_width {
+    // The power-of-two RGBA8 fast path: every axis 1 or even, rows of whole 8-texel groups.
+    let vec4 = opts.vec4
+        && format == Format::Rgba8
+        && tap_count(src[0]) == 2
+        && src.iter().all(|&d| tap_count(d) < 3)
+        && src[0] % 8 == 0;
+    let vg = opts.vec4_groups.max(1);
+    let tx = if vec4 {
+        4 * vg
+    } else if format == Format::R8 || dst[0] < opts.tile_min_width {
         1
     } else {
         opts.tile_x.max(1)
@@ -151,6 +167,8 @@ fn plan_step(
         ("TAPS_Z", tap_count(src[2]).to_string()),
         ("WIDE", (wide as u32).to_string()),
         ("TX", tx.to_string()),
+        ("VEC4", (vec4 as u32).to_string()),
+        ("VG", vg.to_string()),
     ];
     let kernel = gpu.kernel("mip", &defines)?;
     let max_groups = gpu.info().max_compute_work_group_count;
@@ -183,7 +201,7 @@ fn plan_step(
         });
     }
     let outer = outer_axis(src);
-    let gx = dst[0].div_ceil(tx).div_ceil(LOCAL_X);
+    let gx = dst[0].div_ceil(tx).div_ceil(kernel.workgroup_size()[0]);
     let texel = format.texel_bytes() as u64;
     // Bytes per row (2D) or slice (volume) along the outer axis.
     let src_row = texel
@@ -279,8 +297,14 @@ impl GpuChain {
     /// Runs every step once; returns the summed GPU time in nanoseconds (wall time where the
     /// device has no timestamps).
     pub fn run(&self, gpu: &Gpu) -> Result<f64> {
-        let mut ns = 0.0;
+        Ok(self.run_steps(gpu)?.iter().sum())
+    }
+
+    /// Runs every step once; returns each step's GPU time in nanoseconds.
+    pub fn run_steps(&self, gpu: &Gpu) -> Result<Vec<f64>> {
+        let mut per = Vec::new();
         for (k, step) in self.steps.iter().enumerate() {
+            let mut ns = 0.0;
             let (src, dst) = (&self.levels[k], &self.levels[k + 1]);
             for band in &step.bands {
                 let (bsrc, bdst) = match &step.scratch {
@@ -307,8 +331,9 @@ impl GpuChain {
                     ns += gpu.copy_buffer_region(d, 0, dst, off, len)?;
                 }
             }
+            per.push(ns);
         }
-        Ok(ns)
+        Ok(per)
     }
 
     /// Number of dispatches one run makes.

@@ -1,0 +1,234 @@
+//! Benchmarks of mip chain generation, each against its alternative in the same run:
+//! - a 4096x4096 RGBA8 full chain: the GLSL chain (one dispatch per level; GPU timestamps)
+//!   against the driver's `vkCmdBlitImage` chain (one submission; GPU timestamps) and against
+//!   a multithreaded CPU box on all cores (wall time);
+//! - a 256^3 RGBA8 volume chain: the GLSL chain against the CPU box.
+//!
+//! The CPU box is a fair competitor, not the reference: power-of-two steps sum the 2x2(x2)
+//! texels of all four channels at once in a u64 (16 bits per channel: at most 8 * 255 + 4
+//! fits), split by output rows over `std::thread::scope` threads; other steps fall back to the
+//! reference. Its results are checked equal to the reference (`tests/mip.rs`).
+
+use anyhow::Result;
+
+use super::{measure_interleaved, time_secs, BenchOpts, BenchRow};
+use crate::cases::mip::random_base;
+use crate::gpu::ops::mip::{self as op, MipOptions};
+use crate::gpu::ops::sample2d::vk_format;
+use crate::gpu::Gpu;
+use crate::params::mip::{full_levels, level_size, Level};
+use crate::texture::Format;
+
+/// Threads the CPU box uses: every core.
+pub fn cpu_threads() -> usize {
+    std::thread::available_parallelism().map_or(1, |n| n.get())
+}
+
+/// RGBA8 texel spread to 16 bits per channel.
+fn spread(v: u32) -> u64 {
+    let v = v as u64;
+    (v & 0xFF) | (v & 0xFF00) << 8 | (v & 0xFF_0000) << 16 | (v & 0xFF00_0000) << 24
+}
+
+/// Inverse of [`spread`] after the sum was divided (each lane below 256).
+fn pack(s: u64) -> u32 {
+    ((s & 0xFF) | (s >> 8) & 0xFF00 | (s >> 16) & 0xFF_0000 | (s >> 24) & 0xFF00_0000) as u32
+}
+
+/// One power-of-two RGBA8 step on `threads` threads (exact: `(sum + P/2) / P` per channel,
+/// P = 4 or 8 a shift, the same integers as the reference).
+fn box_step_pot(src: &[u32], size: [u32; 3], threads: usize) -> Vec<u32> {
+    let dst = level_size(size, 1);
+    let [sw, sh, _] = size.map(|n| n as usize);
+    let [dw, dh, dd] = dst.map(|n| n as usize);
+    let (tx, ty, tz) = (size[0] > 1, size[1] > 1, size[2] > 1);
+    let shift = tx as u32 + ty as u32 + tz as u32;
+    let half = if shift == 0 { 0 } else { 1u64 << (shift - 1) };
+    let half = half * 0x0001_0001_0001_0001;
+    let mask = 0x00FF_00FF_00FF_00FFu64;
+    let mut out = vec![0u32; dw * dh * dd];
+    let rows = dh * dd;
+    let per = rows.div_ceil(threads.max(1)).max(1);
+    std::thread::scope(|s| {
+        for (chunk, block) in out.chunks_mut(per * dw).enumerate() {
+            s.spawn(move || {
+                for (r, row) in block.chunks_mut(dw).enumerate() {
+                    let row_index = chunk * per + r;
+                    let (y, z) = (row_index % dh, row_index / dh);
+                    let (y0, z0) = (if ty { 2 * y } else { y }, if tz { 2 * z } else { z });
+                    let line =
+                        |yy: usize, zz: usize| &src[(zz * sh + yy) * sw..(zz * sh + yy + 1) * sw];
+                    let mut lines = [line(y0, z0); 4];
+                    let mut n = 1;
+                    if ty {
+                        lines[n] = line(y0 + 1, z0);
+                        n += 1;
+                    }
+                    if tz {
+                        lines[n] = line(y0, z0 + 1);
+                        n += 1;
+                        if ty {
+                            lines[n] = line(y0 + 1, z0 + 1);
+                            n += 1;
+                        }
+                    }
+                    for (x, o) in row.iter_mut().enumerate() {
+                        let mut acc = half;
+                        for l in &lines[..n] {
+                            if tx {
+                                acc += spread(l[2 * x]) + spread(l[2 * x + 1]);
+                            } else {
+                                acc += spread(l[x]);
+                            }
+                        }
+                        *o = pack((acc >> shift) & mask);
+                    }
+                }
+            });
+        }
+    });
+    out
+}
+
+/// The multithreaded CPU box chain of an RGBA8 base: power-of-two steps on `threads` threads,
+/// others through the reference.
+pub fn cpu_box_chain(base: &Level, levels: u32, threads: usize) -> Vec<Level> {
+    let mut out = vec![base.clone()];
+    for _ in 1..levels {
+        let prev = out.last().unwrap();
+        let next =
+            if prev.format == Format::Rgba8 && prev.size.iter().all(|&n| n == 1 || n % 2 == 0) {
+                let src: Vec<u32> = bytemuck::pod_collect_to_vec(&prev.data);
+                let dst = box_step_pot(&src, prev.size, threads);
+                Level {
+                    size: level_size(prev.size, 1),
+                    format: prev.format,
+                    data: bytemuck::cast_slice(&dst).to_vec(),
+                }
+            } else {
+                crate::reference::mip::downsample(prev)
+            };
+        out.push(next);
+    }
+    out
+}
+
+fn ms_row(
+    name: String,
+    value: super::Stats,
+    anchor_name: &str,
+    anchor: super::Stats,
+    goal: Option<f64>,
+) -> BenchRow {
+    BenchRow {
+        name,
+        unit: "ms".into(),
+        higher_is_better: false,
+        value,
+        anchor_name: anchor_name.into(),
+        anchor,
+        goal,
+    }
+}
+
+/// The mip benchmarks.
+pub fn benches(gpu: &Gpu, opts: &BenchOpts) -> Result<Vec<BenchRow>> {
+    let mut rows = Vec::new();
+    let threads = cpu_threads();
+    let profile = if cfg!(debug_assertions) {
+        "dev profile"
+    } else {
+        "release"
+    };
+    let cpu_name = format!("CPU box, {threads} threads ({profile})");
+    let side = if opts.quick { 1024 } else { 4096 };
+    let name = format!("mip chain RGBA8 {side}^2, GLSL per level");
+    if opts.wants(&name) || opts.wants("mip") {
+        let base = random_base([side, side, 1], Format::Rgba8)?;
+        let levels = full_levels(base.size);
+        let glsl = op::prepare(gpu, &base, levels, &MipOptions::default())?;
+        let tile1 = op::prepare(
+            gpu,
+            &base,
+            levels,
+            &MipOptions {
+                tile_x: 1,
+                vec4: false,
+                ..MipOptions::default()
+            },
+        )?;
+        let blit = gpu.blit_chain(vk_format(Format::Rgba8), base.size, levels, &base.data)?;
+        let ms = |ns: f64| ns * 1e-6;
+        let s = measure_interleaved(
+            opts.runs.max(5),
+            &mut [
+                &mut || Ok(ms(glsl.run(gpu)?)),
+                &mut || Ok(ms(blit.run(gpu)?)),
+                &mut || Ok(ms(tile1.run(gpu)?)),
+                &mut || {
+                    Ok(time_secs(|| {
+                        std::hint::black_box(cpu_box_chain(&base, levels, threads));
+                        Ok(())
+                    })? * 1e3)
+                },
+            ],
+        )?;
+        let per: Vec<String> = glsl
+            .run_steps(gpu)?
+            .iter()
+            .map(|ns| format!("{:.2}", ns * 1e-6))
+            .collect();
+        log::info!("GLSL chain per level (ms): {}", per.join(" "));
+        rows.push(ms_row(
+            name.clone(),
+            s[0],
+            "vkCmdBlitImage chain (linear)",
+            s[1],
+            Some(3.0),
+        ));
+        rows.push(ms_row(
+            "  the same".into(),
+            s[0],
+            &cpu_name,
+            s[3],
+            Some(1.0),
+        ));
+        rows.push(ms_row(
+            "  probe: GLSL generic path (no SWAR), 1 output/invocation".into(),
+            s[2],
+            "vkCmdBlitImage chain (linear)",
+            s[1],
+            None,
+        ));
+    }
+    let vside = if opts.quick { 64 } else { 256 };
+    let name = format!("mip chain RGBA8 volume {vside}^3, GLSL per level");
+    if opts.wants(&name) || opts.wants("mip") {
+        let base = random_base([vside; 3], Format::Rgba8)?;
+        let levels = full_levels(base.size);
+        let glsl = op::prepare(gpu, &base, levels, &MipOptions::default())?;
+        let blit = gpu.blit_chain(vk_format(Format::Rgba8), base.size, levels, &base.data)?;
+        let s = measure_interleaved(
+            opts.runs.max(5),
+            &mut [
+                &mut || Ok(glsl.run(gpu)? * 1e-6),
+                &mut || {
+                    Ok(time_secs(|| {
+                        std::hint::black_box(cpu_box_chain(&base, levels, threads));
+                        Ok(())
+                    })? * 1e3)
+                },
+                &mut || Ok(blit.run(gpu)? * 1e-6),
+            ],
+        )?;
+        rows.push(ms_row(name, s[0], &cpu_name, s[1], Some(1.0)));
+        rows.push(ms_row(
+            "  the same".into(),
+            s[0],
+            "vkCmdBlitImage 3D chain (linear)",
+            s[2],
+            None,
+        ));
+    }
+    Ok(rows)
+}
