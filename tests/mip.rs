@@ -165,3 +165,20 @@ fn the_power_of_two_fast_path_equals_the_generic_path() {
     }
     common::assert_no_validation_errors(gpu);
 }
+
+#[test]
+fn demo_figures_pass_their_comparisons() {
+    let gpu = common::gpu();
+    let out = std::env::temp_dir().join(format!("texmap-mip-demo-{}", std::process::id()));
+    std::fs::create_dir_all(&out).unwrap();
+    let figures = texmap::demo::mip::figures(gpu, &out).unwrap();
+    for f in &figures {
+        let c = f.comparison.as_ref().unwrap();
+        assert!(c.passed, "{}: {c}", f.id);
+        for p in &f.panels {
+            assert!(out.join(&p.file).exists(), "{}", p.file);
+        }
+    }
+    std::fs::remove_dir_all(&out).unwrap();
+    common::assert_no_validation_errors(gpu);
+}

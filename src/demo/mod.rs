@@ -4,6 +4,7 @@
 //! A feature adds `pub fn figures(gpu: &Gpu, out: &Path) -> Result<Vec<Figure>>` in
 //! `src/demo/<feature>.rs` (writing its PNGs into `out`) and one line to [`run`].
 
+pub mod mip;
 pub mod noise;
 pub mod procedural;
 pub mod sample2d;
@@ -87,6 +88,7 @@ pub fn run(gpu: &Gpu, out: &Path) -> Result<Vec<Figure>> {
     figures.extend(sample2d::figures(gpu, out).context("sample2d figures")?);
     figures.extend(volume::figures(gpu, out).context("volume figures")?);
     figures.extend(noise::figures(gpu, out).context("noise figures")?);
+    figures.extend(mip::figures(gpu, out).context("mip figures")?);
     write_index(gpu, out, &figures)?;
     write_overview(out, &figures)?;
     Ok(figures)
