@@ -6,7 +6,8 @@
 //   TAPS_X, TAPS_Y, TAPS_Z  taps per axis: 1 (extent 1), 2 (even extent), 3 (odd extent)
 //   WIDE    1: unorm sums in u64 (when 255 P + P/2 does not fit a u32; see below)
 //   TX      outputs per invocation along x (not r8)
-//   VEC4    1: the power-of-two RGBA8 fast path (below), VG pairs of outputs per invocation
+//   VEC4    1: the power-of-two RGBA8 fast path (below), VG groups of 4 outputs per invocation
+//   FUSE2   1 (with VEC4, 2D): two levels per dispatch, the second from the first in registers
 //
 // Levels live in storage buffers, tightly packed like the texture's bytes (x fastest, then y,
 // then z). Buffers rather than storage images: RGBA8_SRGB cannot be a storage image, an R8 or
@@ -55,6 +56,9 @@
 #ifndef VG
 #define VG 1
 #endif
+#ifndef FUSE2
+#define FUSE2 0
+#endif
 
 layout(local_size_x = 64, local_size_y = 1, local_size_z = 1) in;
 
@@ -71,6 +75,10 @@ layout(push_constant) uniform Params {
 // every source and destination row starts on an element.
 layout(set = 0, binding = 0) readonly buffer Src { uvec4 texels[]; } src;
 layout(set = 0, binding = 1) writeonly buffer Dst { uvec4 texels[]; } dst;
+#if FUSE2
+// The level after dst (its width a multiple of 4 as well).
+layout(set = 0, binding = 2) writeonly buffer Dst2 { uvec4 texels[]; } dst2;
+#endif
 #elif FORMAT == 2
 layout(set = 0, binding = 0) readonly buffer Src { float texels[]; } src;
 layout(set = 0, binding = 1) writeonly buffer Dst { float texels[]; } dst;
@@ -134,16 +142,56 @@ uvec4 bytes4(uint v) {
 }
 
 #if VEC4
-// Power-of-two RGBA8 steps (every axis 1 or even: P = 2, 4 or 8, a shift), SWAR: a 64-bit
-// element holds texels A (low word) and B; w & 0x00FF00FF00FF00FF holds the red and blue of
-// both in 16-bit lanes, (w >> 8) & ... their green and alpha. A sum of 8 texels plus P/2 is at
-// most 8 * 255 + 4 < 2^16, so lanes never carry into each other, and (sum + P/2) >> log2(P)
-// is the same integer as the generic path.
+// Power-of-two RGBA8 steps (every axis 1 or even: P = 2, 4 or 8, a shift), SWAR: v & 0x00FF00FF
+// holds a texel's red and blue in 16-bit lanes, (v >> 8) & 0x00FF00FF its green and alpha. A
+// sum of 8 texels plus P/2 is at most 8 * 255 + 4 < 2^16, so lanes never carry into each
+// other, and (sum + P/2) >> log2(P) is the same integer as the generic path. Four texels per
+// load and store: lavapipe accesses buffers lane by lane, one access per load instruction.
 const uint SHIFT = uint(TAPS_X - 1 + TAPS_Y - 1 + TAPS_Z - 1);
 const uint HALF = (1u << SHIFT) >> 1;
 uvec4 lo_lanes(uvec4 v) { return v & 0x00FF00FFu; }
 uvec4 hi_lanes(uvec4 v) { return (v >> 8) & 0x00FF00FFu; }
 
+#if FUSE2
+// The 2x2 box of inputs 8g .. 8g+7 of two rows (a, b above, c, d below): outputs 4g .. 4g+3.
+uvec4 box2x2(uvec4 a, uvec4 b, uvec4 c, uvec4 d) {
+    uvec4 e0 = uvec4(a.x, a.z, b.x, b.z), o0 = uvec4(a.y, a.w, b.y, b.w);
+    uvec4 e1 = uvec4(c.x, c.z, d.x, d.z), o1 = uvec4(c.y, c.w, d.y, d.w);
+    uvec4 lo = uvec4(0x00020002u) + lo_lanes(e0) + lo_lanes(o0) + lo_lanes(e1) + lo_lanes(o1);
+    uvec4 hi = uvec4(0x00020002u) + hi_lanes(e0) + hi_lanes(o0) + hi_lanes(e1) + hi_lanes(o1);
+    return ((lo >> 2) & 0x00FF00FFu) | (((hi >> 2) & 0x00FF00FFu) << 8);
+}
+
+// Element g of row y1 of the first level, stored and returned.
+uvec4 first_level(uint y1, uint g, uint sw, uint w1) {
+    uint e0 = 2u * y1 * sw + 2u * g;
+    uint e1 = e0 + sw;
+    uvec4 v = box2x2(src.texels[e0], src.texels[e0 + 1u], src.texels[e1], src.texels[e1 + 1u]);
+    dst.texels[y1 * w1 + g] = v;
+    return v;
+}
+
+void main() {
+    // Two 2D levels: rows 2Y, 2Y+1 of the first (elements g0 .. g0+VG-1, VG even), from rows
+    // 4Y .. 4Y+3 of the source, and row Y of the second (elements g0/2 ..), from the first's
+    // rounded values held in registers: the same integers as two separate steps.
+    uint g0 = gl_GlobalInvocationID.x * uint(VG);
+    uint Y = gl_GlobalInvocationID.y;
+    uvec2 l1 = p.dst.xy;
+    uvec2 l2 = l1 / 2u;
+    if (Y >= l2.y) return;
+    uint sw = p.src.x >> 2, w1 = l1.x >> 2, w2 = l2.x >> 2; // row lengths in elements
+    for (uint t = 0u; t < uint(VG); t += 2u) {
+        uint g = g0 + t;
+        if (4u * g >= l1.x) return;
+        uvec4 q00 = first_level(2u * Y, g, sw, w1);
+        uvec4 q01 = first_level(2u * Y, g + 1u, sw, w1);
+        uvec4 q10 = first_level(2u * Y + 1u, g, sw, w1);
+        uvec4 q11 = first_level(2u * Y + 1u, g + 1u, sw, w1);
+        dst2.texels[Y * w2 + g / 2u] = box2x2(q00, q01, q10, q11);
+    }
+}
+#else
 void main() {
     // Outputs 4g .. 4g+3 of a row, for VG consecutive groups g: inputs 8g .. 8g+7 of each
     // source row.
@@ -180,6 +228,7 @@ void main() {
         dst.texels[dst_e + g] = ((lo >> SHIFT) & 0x00FF00FFu) | (((hi >> SHIFT) & 0x00FF00FFu) << 8);
     }
 }
+#endif
 
 #elif FORMAT == 4
 uint src_byte(uint i) {

@@ -155,12 +155,24 @@ fn the_power_of_two_fast_path_equals_the_generic_path() {
         vec4: false,
         ..MipOptions::default()
     };
-    for size in [[64, 64, 1], [256, 8, 1], [16, 4, 8], [32, 32, 32]] {
+    for size in [
+        [64, 64, 1],
+        [256, 8, 1],
+        [48, 12, 1],
+        [16, 4, 8],
+        [32, 32, 32],
+    ] {
         let base = random_base(size, Format::Rgba8).unwrap();
         let levels = full_levels(size);
         let (fast, _) = generate(gpu, &base, levels).unwrap();
         let (slow, _) = generate_with(gpu, &base, levels, &generic).unwrap();
         assert_eq!(fast, slow, "{size:?}");
+        let unfused = MipOptions {
+            fuse: false,
+            ..MipOptions::default()
+        };
+        let (one_by_one, _) = generate_with(gpu, &base, levels, &unfused).unwrap();
+        assert_eq!(fast, one_by_one, "{size:?} fused two levels per dispatch");
         assert_eq!(fast, reference::chain(&base, levels), "{size:?}");
     }
     common::assert_no_validation_errors(gpu);

@@ -1,5 +1,6 @@
 //! Benchmarks of mip chain generation, each against its alternative in the same run:
-//! - a 4096x4096 RGBA8 full chain: the GLSL chain (one dispatch per level; GPU timestamps)
+//! - a 4096x4096 RGBA8 full chain: the GLSL chain (two levels per dispatch where they fuse;
+//!   GPU timestamps summed over its dispatches)
 //!   against the driver's `vkCmdBlitImage` chain (one submission; GPU timestamps) and against
 //!   a multithreaded CPU box on all cores (wall time);
 //! - a 256^3 RGBA8 volume chain: the GLSL chain against the CPU box.
@@ -142,7 +143,7 @@ pub fn benches(gpu: &Gpu, opts: &BenchOpts) -> Result<Vec<BenchRow>> {
     };
     let cpu_name = format!("CPU box, {threads} threads ({profile})");
     let side = if opts.quick { 1024 } else { 4096 };
-    let name = format!("mip chain RGBA8 {side}^2, GLSL per level");
+    let name = format!("mip chain RGBA8 {side}^2, GLSL");
     if opts.wants(&name) || opts.wants("mip") {
         let base = random_base([side, side, 1], Format::Rgba8)?;
         let levels = full_levels(base.size);
@@ -157,6 +158,15 @@ pub fn benches(gpu: &Gpu, opts: &BenchOpts) -> Result<Vec<BenchRow>> {
                 ..MipOptions::default()
             },
         )?;
+        let unfused = op::prepare(
+            gpu,
+            &base,
+            levels,
+            &MipOptions {
+                fuse: false,
+                ..MipOptions::default()
+            },
+        )?;
         let blit = gpu.blit_chain(vk_format(Format::Rgba8), base.size, levels, &base.data)?;
         let ms = |ns: f64| ns * 1e-6;
         let s = measure_interleaved(
@@ -165,6 +175,7 @@ pub fn benches(gpu: &Gpu, opts: &BenchOpts) -> Result<Vec<BenchRow>> {
                 &mut || Ok(ms(glsl.run(gpu)?)),
                 &mut || Ok(ms(blit.run(gpu)?)),
                 &mut || Ok(ms(tile1.run(gpu)?)),
+                &mut || Ok(ms(unfused.run(gpu)?)),
                 &mut || {
                     Ok(time_secs(|| {
                         std::hint::black_box(cpu_box_chain(&base, levels, threads));
@@ -178,7 +189,7 @@ pub fn benches(gpu: &Gpu, opts: &BenchOpts) -> Result<Vec<BenchRow>> {
             .iter()
             .map(|ns| format!("{:.2}", ns * 1e-6))
             .collect();
-        log::info!("GLSL chain per level (ms): {}", per.join(" "));
+        log::info!("GLSL chain per dispatch (ms): {}", per.join(" "));
         rows.push(ms_row(
             name.clone(),
             s[0],
@@ -190,8 +201,15 @@ pub fn benches(gpu: &Gpu, opts: &BenchOpts) -> Result<Vec<BenchRow>> {
             "  the same".into(),
             s[0],
             &cpu_name,
-            s[3],
+            s[4],
             Some(1.0),
+        ));
+        rows.push(ms_row(
+            "  probe: GLSL one dispatch per level".into(),
+            s[3],
+            "vkCmdBlitImage chain (linear)",
+            s[1],
+            None,
         ));
         rows.push(ms_row(
             "  probe: GLSL generic path (no SWAR), 1 output/invocation".into(),
@@ -202,7 +220,7 @@ pub fn benches(gpu: &Gpu, opts: &BenchOpts) -> Result<Vec<BenchRow>> {
         ));
     }
     let vside = if opts.quick { 64 } else { 256 };
-    let name = format!("mip chain RGBA8 volume {vside}^3, GLSL per level");
+    let name = format!("mip chain RGBA8 volume {vside}^3, GLSL");
     if opts.wants(&name) || opts.wants("mip") {
         let base = random_base([vside; 3], Format::Rgba8)?;
         let levels = full_levels(base.size);

@@ -13,7 +13,8 @@ use ash::vk;
 
 use crate::gpu::{Binding, Buffer, BufferDesc, Gpu, Kernel};
 use crate::params::mip::{
-    chain_sizes, format_code, outer_axis, tap_count, taps, texels, unorm_fits_u32, Level, MipParams,
+    chain_sizes, format_code, level_size, outer_axis, tap_count, taps, texels, unorm_fits_u32,
+    Level, MipParams,
 };
 use crate::texture::{srgb_decode_table, Format};
 
@@ -35,6 +36,8 @@ pub struct MipOptions {
     pub vec4: bool,
     /// Groups of four outputs per invocation on the `VEC4` path.
     pub vec4_groups: u32,
+    /// Make two 2D power-of-two RGBA8 levels per dispatch (`FUSE2`) where they apply.
+    pub fuse: bool,
     /// Take the u64 (`WIDE`) unorm path even where u32 suffices (tests it on small levels).
     pub force_wide: bool,
 }
@@ -47,7 +50,8 @@ impl Default for MipOptions {
             max_binding: None,
             force_wide: false,
             vec4: true,
-            vec4_groups: 4,
+            vec4_groups: 2,
+            fuse: true,
         }
     }
 }
@@ -61,9 +65,10 @@ struct Band {
     copy_out: Option<(u64, u64)>,
 }
 
-/// One level's step.
+/// One step: one level from the one before, or two (`fused`) in one dispatch.
 struct Step {
     kernel: Arc<Kernel>,
+    fused: bool,
     bands: Vec<Band>,
     /// Scratch buffers of a banded step (source band, destination band).
     scratch: Option<(Buffer, Buffer)>,
@@ -125,8 +130,15 @@ pub fn prepare(gpu: &Gpu, base: &Level, levels: u32, opts: &MipOptions) -> Resul
         None
     };
     let mut steps = Vec::new();
-    for w in sizes.windows(2) {
-        steps.push(plan_step(gpu, w[0], w[1], format, range, opts)?);
+    let mut k = 0;
+    while k + 1 < sizes.len() {
+        let step =
+            match (k + 2 < sizes.len()).then(|| plan_fused(gpu, sizes[k], format, range, opts)) {
+                Some(Some(step)) => step?,
+                _ => plan_step(gpu, sizes[k], sizes[k + 1], format, range, opts)?,
+            };
+        k += if step.fused { 2 } else { 1 };
+        steps.push(step);
     }
     Ok(GpuChain {
         format,
@@ -135,6 +147,62 @@ pub fn prepare(gpu: &Gpu, base: &Level, levels: u32, opts: &MipOptions) -> Resul
         steps,
         srgb_table,
     })
+}
+
+/// Two 2D power-of-two RGBA8 levels in one dispatch (`FUSE2`), where they apply: the source
+/// width a multiple of 16 and height of 4 (both levels even, rows of whole elements), and all
+/// three levels within one binding.
+fn plan_fused(
+    gpu: &Gpu,
+    src: [u32; 3],
+    format: Format,
+    range: u64,
+    opts: &MipOptions,
+) -> Option<Result<Step>> {
+    let applies = opts.fuse
+        && opts.vec4
+        && format == Format::Rgba8
+        && src[2] == 1
+        && src[0] % 16 == 0
+        && src[1] % 4 == 0
+        && buffer_bytes(src, format) <= range;
+    if !applies {
+        return None;
+    }
+    let dst = level_size(src, 1);
+    let vg = (opts.vec4_groups.max(2) / 2) * 2;
+    let defines = [
+        ("FORMAT", format_code(format).to_string()),
+        ("TAPS_X", "2".to_string()),
+        ("TAPS_Y", "2".to_string()),
+        ("TAPS_Z", "1".to_string()),
+        ("VEC4", "1".to_string()),
+        ("VG", vg.to_string()),
+        ("FUSE2", "1".to_string()),
+    ];
+    Some((|| {
+        let kernel = gpu.kernel("mip", &defines)?;
+        let gx = (dst[0] / 4)
+            .div_ceil(vg)
+            .div_ceil(kernel.workgroup_size()[0]);
+        let gy = dst[1] / 2;
+        let max = gpu.info().max_compute_work_group_count;
+        ensure!(
+            gx <= max[0] && gy <= max[1],
+            "mip step from {src:?}: too many workgroups"
+        );
+        Ok(Step {
+            kernel,
+            fused: true,
+            bands: vec![Band {
+                params: MipParams::step(src, format),
+                groups: [gx, gy, 1],
+                copy_in: None,
+                copy_out: None,
+            }],
+            scratch: None,
+        })
+    })())
 }
 
 fn plan_step(
@@ -191,6 +259,7 @@ fn plan_step(
         );
         return Ok(Step {
             kernel,
+            fused: false,
             bands: vec![Band {
                 params: whole,
                 groups: [gx, gy as u32, 1],
@@ -231,6 +300,7 @@ fn plan_step(
     if src_bytes <= range && dst_bytes <= range && (dst[outer] as u64) <= rows_limit {
         return Ok(Step {
             kernel,
+            fused: false,
             bands: vec![Band {
                 params: whole,
                 groups: groups(dst[outer]),
@@ -288,6 +358,7 @@ fn plan_step(
     }
     Ok(Step {
         kernel,
+        fused: false,
         bands,
         scratch: Some((scratch_src, scratch_dst)),
     })
@@ -300,10 +371,12 @@ impl GpuChain {
         Ok(self.run_steps(gpu)?.iter().sum())
     }
 
-    /// Runs every step once; returns each step's GPU time in nanoseconds.
+    /// Runs every step once; returns each step's GPU time in nanoseconds (a fused step makes
+    /// two levels).
     pub fn run_steps(&self, gpu: &Gpu) -> Result<Vec<f64>> {
         let mut per = Vec::new();
-        for (k, step) in self.steps.iter().enumerate() {
+        let mut k = 0;
+        for step in &self.steps {
             let mut ns = 0.0;
             let (src, dst) = (&self.levels[k], &self.levels[k + 1]);
             for band in &step.bands {
@@ -317,6 +390,9 @@ impl GpuChain {
                 let mut bindings = vec![Binding::Buffer(0, bsrc), Binding::Buffer(1, bdst)];
                 if let Some(t) = &self.srgb_table {
                     bindings.push(Binding::Buffer(2, t));
+                }
+                if step.fused {
+                    bindings.push(Binding::Buffer(2, &self.levels[k + 2]));
                 }
                 let stats = gpu
                     .dispatch(
@@ -332,11 +408,12 @@ impl GpuChain {
                 }
             }
             per.push(ns);
+            k += if step.fused { 2 } else { 1 };
         }
         Ok(per)
     }
 
-    /// Number of dispatches one run makes.
+    /// Number of dispatches one run makes (fused steps make two levels in one).
     pub fn dispatches(&self) -> usize {
         self.steps.iter().map(|s| s.bands.len()).sum()
     }
