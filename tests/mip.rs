@@ -194,3 +194,83 @@ fn demo_figures_pass_their_comparisons() {
     std::fs::remove_dir_all(&out).unwrap();
     common::assert_no_validation_errors(gpu);
 }
+
+fn texmap_mip(args: &[&str]) -> std::process::Output {
+    std::process::Command::new(env!("CARGO_BIN_EXE_texmap"))
+        .arg("mip")
+        .args(args)
+        .arg("--validation")
+        .env_remove("TEXMAP_DEVICE")
+        .env_remove("TEXMAP_SHADER_DIR")
+        .output()
+        .expect("texmap runs")
+}
+
+#[test]
+fn the_mip_command_writes_levels_and_verdicts() {
+    let dir = std::env::temp_dir().join(format!("texmap-mip-cli-{}", std::process::id()));
+    let d = dir.to_str().unwrap();
+    let o = texmap_mip(&[
+        "procedural:checker",
+        "--dims",
+        "37x23",
+        "--out",
+        d,
+        "--compare",
+    ]);
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{out}\n{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(out.starts_with("level 0 37x23\nlevel 1 18x11\n"), "{out}");
+    assert!(
+        out.contains("level 5 1x1\n") && out.contains("gpu vs cpu: PASS"),
+        "{out}"
+    );
+    assert!(out.contains("driver vs cpu: PASS"), "{out}");
+    for f in ["level-0.png", "level-5.png", "chain.png"] {
+        assert!(dir.join(f).exists(), "{f}");
+    }
+    // A volume writes raw levels in the input's layout.
+    let o = texmap_mip(&[
+        "procedural:sphere",
+        "--dims",
+        "5x4x3",
+        "--format",
+        "r8",
+        "--out",
+        d,
+        "--backend",
+        "cpu",
+    ]);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert_eq!(
+        String::from_utf8_lossy(&o.stdout),
+        "level 0 5x4x3\nlevel 1 2x2x1\nlevel 2 1x1x1\n"
+    );
+    assert_eq!(std::fs::metadata(dir.join("level-1.raw")).unwrap().len(), 4);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn bad_levels_exit_2_naming_the_maximum() {
+    let d = std::env::temp_dir().join(format!("texmap-mip-bad-{}", std::process::id()));
+    let d = d.to_str().unwrap();
+    for levels in ["0", "8"] {
+        let o = texmap_mip(&["procedural:checker", "--levels", levels, "--out", d]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{err}");
+        assert!(err.contains("1..=7"), "{err}");
+    }
+    let o = texmap_mip(&["procedural:sphere", "--format", "r8", "--out", d]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--dims"));
+}
