@@ -161,26 +161,10 @@ impl Level {
         texels(self.size)
     }
 
-    /// Whether it is a volume (depth above 1 at the base; a 2D chain keeps depth 1).
+    /// Whether it is 2D (depth 1; a volume's chain keeps depth above 1 until its last levels,
+    /// and a 2D chain keeps depth 1 throughout).
     pub fn is_2d(&self) -> bool {
         self.size[2] == 1
-    }
-
-    /// The level as linear normalised RGBA per texel (sRGB decoded; missing channels as Vulkan
-    /// reads them), for comparisons and pictures.
-    pub fn rgba(&self) -> Vec<[f64; 4]> {
-        let n = self.texels();
-        let [w, h, _] = self.size;
-        // Texture2D / Volume hold the byte-level format rules; a level is either.
-        if let Ok(v) = Volume::new(self.size, self.format, self.data.clone()) {
-            (0..n as u32)
-                .map(|i| v.texel(i % w, (i / w) % h, i / (w * h)))
-                .collect()
-        } else {
-            let t = Texture2D::new(w, h * self.size[2], self.format, self.data.clone())
-                .expect("a level's bytes match its extent");
-            (0..n as u32).map(|i| t.texel(i % w, i / w)).collect()
-        }
     }
 
     /// The texels as one value per stored channel (8-bit formats: the codes as integers; float
@@ -221,8 +205,8 @@ pub struct MipParams {
     pub src: [u32; 4],
     /// Destination extent, and the band's first destination row (outer axis) in the fourth.
     pub dst: [u32; 4],
-    /// The f32 reciprocal of each axis's denominator (1, 1/2 or 1/D, correctly rounded), and
-    /// the unorm denominator product as f32 bits (unused) in the fourth.
+    /// The f32 reciprocal of each axis's denominator (1, 1/2 or 1/D, correctly rounded); the
+    /// fourth is unused.
     pub rcp: [f32; 4],
     /// Texel offsets into the bound source and destination buffers, the band's row count, and
     /// the outer axis (1 for 2D, 2 for volumes).
