@@ -8,6 +8,7 @@
 //   TX      outputs per invocation along x (not r8)
 //   VEC4    1: the power-of-two RGBA8 fast path (below), VG groups of 4 outputs per invocation
 //   FUSE2   1 (with VEC4, 2D): two levels per dispatch, the second from the first in registers
+//   NARROW  1 (with VEC4): 8 x 8 workgroups for rows of fewer than 64 invocations
 //
 // Levels live in storage buffers, tightly packed like the texture's bytes (x fastest, then y,
 // then z). Buffers rather than storage images: RGBA8_SRGB cannot be a storage image, an R8 or
@@ -59,8 +60,18 @@
 #ifndef FUSE2
 #define FUSE2 0
 #endif
+#ifndef NARROW
+#define NARROW 0
+#endif
 
+#if VEC4 && NARROW
+// 8 x 8 for levels whose rows are narrower than 64 invocations (a 256^3 volume's rows are 16):
+// one SIMD vector of lavapipe across a row and 8 rows, so whole vectors stay busy. (Wide 2D
+// levels run faster with 64 x 1: measured, about 2x.)
+layout(local_size_x = 8, local_size_y = 8, local_size_z = 1) in;
+#else
 layout(local_size_x = 64, local_size_y = 1, local_size_z = 1) in;
+#endif
 
 // Mirrors MipParams (src/params/mip.rs).
 layout(push_constant) uniform Params {

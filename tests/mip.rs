@@ -143,7 +143,7 @@ fn the_benchmark_cpu_box_equals_the_reference() {
         ([8, 8, 8], 4),
     ] {
         let base = random_base(size, Format::Rgba8).unwrap();
-        let fast = texmap::bench::mip::cpu_box_chain(&base, levels, 3);
+        let fast = texmap::bench::mip::cpu_box_chain(&base, levels, 3).unwrap();
         assert_eq!(fast, reference::chain(&base, levels), "{size:?}");
     }
 }

@@ -38,7 +38,7 @@ fn pack(s: u64) -> u32 {
 
 /// One power-of-two RGBA8 step on `threads` threads (exact: `(sum + P/2) / P` per channel,
 /// P = 4 or 8 a shift, the same integers as the reference).
-fn box_step_pot(src: &[u32], size: [u32; 3], threads: usize) -> Vec<u32> {
+fn box_step_pot(src: &[u32], size: [u32; 3], out: &mut [u32], threads: usize) {
     let dst = level_size(size, 1);
     let [sw, sh, _] = size.map(|n| n as usize);
     let [dw, dh, dd] = dst.map(|n| n as usize);
@@ -47,9 +47,15 @@ fn box_step_pot(src: &[u32], size: [u32; 3], threads: usize) -> Vec<u32> {
     let half = if shift == 0 { 0 } else { 1u64 << (shift - 1) };
     let half = half * 0x0001_0001_0001_0001;
     let mask = 0x00FF_00FF_00FF_00FFu64;
-    let mut out = vec![0u32; dw * dh * dd];
+    debug_assert_eq!(out.len(), dw * dh * dd);
     let rows = dh * dd;
-    let per = rows.div_ceil(threads.max(1)).max(1);
+    // Small levels on one thread: spawning costs more than they do.
+    let threads = if out.len() < 1 << 16 {
+        1
+    } else {
+        threads.max(1)
+    };
+    let per = rows.div_ceil(threads).max(1);
     std::thread::scope(|s| {
         for (chunk, block) in out.chunks_mut(per * dw).enumerate() {
             s.spawn(move || {
@@ -88,30 +94,76 @@ fn box_step_pot(src: &[u32], size: [u32; 3], threads: usize) -> Vec<u32> {
             });
         }
     });
-    out
 }
 
-/// The multithreaded CPU box chain of an RGBA8 base: power-of-two steps on `threads` threads,
-/// others through the reference.
-pub fn cpu_box_chain(base: &Level, levels: u32, threads: usize) -> Vec<Level> {
-    let mut out = vec![base.clone()];
-    for _ in 1..levels {
-        let prev = out.last().unwrap();
-        let next =
-            if prev.format == Format::Rgba8 && prev.size.iter().all(|&n| n == 1 || n % 2 == 0) {
-                let src: Vec<u32> = bytemuck::pod_collect_to_vec(&prev.data);
-                let dst = box_step_pot(&src, prev.size, threads);
-                Level {
-                    size: level_size(prev.size, 1),
-                    format: prev.format,
-                    data: bytemuck::cast_slice(&dst).to_vec(),
-                }
-            } else {
-                crate::reference::mip::downsample(prev)
-            };
-        out.push(next);
+/// The multithreaded CPU box of an RGBA8 chain, its levels allocated (and touched) once, as
+/// the GPU's are, so a run measures the filtering and not the page faults of fresh memory.
+pub struct CpuBox {
+    sizes: Vec<[u32; 3]>,
+    levels: Vec<Vec<u32>>,
+    threads: usize,
+}
+
+impl CpuBox {
+    /// The chain of `levels` levels of an RGBA8 `base` on `threads` threads.
+    pub fn new(base: &Level, levels: u32, threads: usize) -> Result<Self> {
+        anyhow::ensure!(
+            base.format == Format::Rgba8,
+            "the CPU box benchmark is RGBA8 only"
+        );
+        let sizes = crate::params::mip::chain_sizes(base.size, levels)?;
+        let mut bufs: Vec<Vec<u32>> = sizes
+            .iter()
+            .map(|&s| vec![1u32; crate::params::mip::texels(s)])
+            .collect();
+        bufs[0] = bytemuck::pod_collect_to_vec(&base.data);
+        Ok(Self {
+            sizes,
+            levels: bufs,
+            threads,
+        })
     }
-    out
+
+    /// Makes every level from the one before: power-of-two steps on the threads, others
+    /// through the reference.
+    pub fn run(&mut self) {
+        for k in 1..self.sizes.len() {
+            let size = self.sizes[k - 1];
+            let (done, rest) = self.levels.split_at_mut(k);
+            let (src, dst) = (&done[k - 1], &mut rest[0]);
+            if size.iter().all(|&n| n == 1 || n % 2 == 0) {
+                box_step_pot(src, size, dst, self.threads);
+            } else {
+                let prev = Level {
+                    size,
+                    format: Format::Rgba8,
+                    data: bytemuck::cast_slice(src).to_vec(),
+                };
+                let next = crate::reference::mip::downsample(&prev);
+                dst.copy_from_slice(&bytemuck::pod_collect_to_vec::<u8, u32>(&next.data));
+            }
+        }
+    }
+
+    /// The levels.
+    pub fn levels(&self) -> Vec<Level> {
+        self.sizes
+            .iter()
+            .zip(&self.levels)
+            .map(|(&size, l)| Level {
+                size,
+                format: Format::Rgba8,
+                data: bytemuck::cast_slice(l).to_vec(),
+            })
+            .collect()
+    }
+}
+
+/// The multithreaded CPU box chain of an RGBA8 base (see [`CpuBox`]).
+pub fn cpu_box_chain(base: &Level, levels: u32, threads: usize) -> Result<Vec<Level>> {
+    let mut b = CpuBox::new(base, levels, threads)?;
+    b.run();
+    Ok(b.levels())
 }
 
 fn ms_row(
@@ -168,6 +220,7 @@ pub fn benches(gpu: &Gpu, opts: &BenchOpts) -> Result<Vec<BenchRow>> {
             },
         )?;
         let blit = gpu.blit_chain(vk_format(Format::Rgba8), base.size, levels, &base.data)?;
+        let mut cpu = CpuBox::new(&base, levels, threads)?;
         let ms = |ns: f64| ns * 1e-6;
         let s = measure_interleaved(
             opts.runs.max(5),
@@ -178,7 +231,7 @@ pub fn benches(gpu: &Gpu, opts: &BenchOpts) -> Result<Vec<BenchRow>> {
                 &mut || Ok(ms(unfused.run(gpu)?)),
                 &mut || {
                     Ok(time_secs(|| {
-                        std::hint::black_box(cpu_box_chain(&base, levels, threads));
+                        cpu.run();
                         Ok(())
                     })? * 1e3)
                 },
@@ -226,13 +279,14 @@ pub fn benches(gpu: &Gpu, opts: &BenchOpts) -> Result<Vec<BenchRow>> {
         let levels = full_levels(base.size);
         let glsl = op::prepare(gpu, &base, levels, &MipOptions::default())?;
         let blit = gpu.blit_chain(vk_format(Format::Rgba8), base.size, levels, &base.data)?;
+        let mut cpu = CpuBox::new(&base, levels, threads)?;
         let s = measure_interleaved(
             opts.runs.max(5),
             &mut [
                 &mut || Ok(glsl.run(gpu)? * 1e-6),
                 &mut || {
                     Ok(time_secs(|| {
-                        std::hint::black_box(cpu_box_chain(&base, levels, threads));
+                        cpu.run();
                         Ok(())
                     })? * 1e3)
                 },

@@ -179,13 +179,21 @@ fn plan_fused(
         ("VEC4", "1".to_string()),
         ("VG", vg.to_string()),
         ("FUSE2", "1".to_string()),
+        (
+            "NARROW",
+            ((dst[0] / 4).div_ceil(vg) < 64)
+                .then_some(1)
+                .unwrap_or(0)
+                .to_string(),
+        ),
     ];
     Some((|| {
         let kernel = gpu.kernel("mip", &defines)?;
+        let wg = kernel.workgroup_size();
         let gx = (dst[0] / 4)
             .div_ceil(vg)
             .div_ceil(kernel.workgroup_size()[0]);
-        let gy = dst[1] / 2;
+        let gy = (dst[1] / 2).div_ceil(wg[1]);
         let max = gpu.info().max_compute_work_group_count;
         ensure!(
             gx <= max[0] && gy <= max[1],
@@ -237,6 +245,13 @@ fn plan_step(
         ("TX", tx.to_string()),
         ("VEC4", (vec4 as u32).to_string()),
         ("VG", vg.to_string()),
+        (
+            "NARROW",
+            (vec4 && dst[0].div_ceil(tx) < 64)
+                .then_some(1)
+                .unwrap_or(0)
+                .to_string(),
+        ),
     ];
     let kernel = gpu.kernel("mip", &defines)?;
     let max_groups = gpu.info().max_compute_work_group_count;
@@ -270,7 +285,8 @@ fn plan_step(
         });
     }
     let outer = outer_axis(src);
-    let gx = dst[0].div_ceil(tx).div_ceil(kernel.workgroup_size()[0]);
+    let wg = kernel.workgroup_size();
+    let gx = dst[0].div_ceil(tx).div_ceil(wg[0]);
     let texel = format.texel_bytes() as u64;
     // Bytes per row (2D) or slice (volume) along the outer axis.
     let src_row = texel
@@ -285,16 +301,16 @@ fn plan_step(
         } else {
             dst[0] as u64 * dst[1] as u64
         };
-    let rows_limit = max_groups[outer] as u64;
+    let rows_limit = max_groups[outer] as u64 * wg[outer] as u64;
     let groups = |rows: u32| -> [u32; 3] {
         if outer == 1 {
-            [gx, rows, 1]
+            [gx, rows.div_ceil(wg[1]), 1]
         } else {
-            [gx, dst[1], rows]
+            [gx, dst[1].div_ceil(wg[1]), rows.div_ceil(wg[2])]
         }
     };
     ensure!(
-        gx <= max_groups[0] && (outer == 1 || dst[1] <= max_groups[1]),
+        gx <= max_groups[0] && (outer == 1 || dst[1].div_ceil(wg[1]) <= max_groups[1]),
         "mip step from {src:?}: more workgroups across than the device allows ({max_groups:?})"
     );
     if src_bytes <= range && dst_bytes <= range && (dst[outer] as u64) <= rows_limit {
