@@ -7,7 +7,7 @@
 //   WIDE    1: unorm sums in u64 (when 255 P + P/2 does not fit a u32; see below)
 //   TX      outputs per invocation along x (not r8)
 //   VEC4    1: the power-of-two RGBA8 fast path (below), VG groups of 4 outputs per invocation
-//   FUSE2   1 (with VEC4, 2D): two levels per dispatch, the second from the first in registers
+//   FUSE2   1 (with VEC4): two levels per dispatch, the second from the first in registers
 //   NARROW  1 (with VEC4): 8 x 8 workgroups for rows of fewer than 64 invocations
 //
 // Levels live in storage buffers, tightly packed like the texture's bytes (x fastest, then y,
@@ -164,42 +164,53 @@ uvec4 lo_lanes(uvec4 v) { return v & 0x00FF00FFu; }
 uvec4 hi_lanes(uvec4 v) { return (v >> 8) & 0x00FF00FFu; }
 
 #if FUSE2
-// The 2x2 box of inputs 8g .. 8g+7 of two rows (a, b above, c, d below): outputs 4g .. 4g+3.
-uvec4 box2x2(uvec4 a, uvec4 b, uvec4 c, uvec4 d) {
-    uvec4 e0 = uvec4(a.x, a.z, b.x, b.z), o0 = uvec4(a.y, a.w, b.y, b.w);
-    uvec4 e1 = uvec4(c.x, c.z, d.x, d.z), o1 = uvec4(c.y, c.w, d.y, d.w);
-    uvec4 lo = uvec4(0x00020002u) + lo_lanes(e0) + lo_lanes(o0) + lo_lanes(e1) + lo_lanes(o1);
-    uvec4 hi = uvec4(0x00020002u) + hi_lanes(e0) + hi_lanes(o0) + hi_lanes(e1) + hi_lanes(o1);
-    return ((lo >> 2) & 0x00FF00FFu) | (((hi >> 2) & 0x00FF00FFu) << 8);
+// Adds the pair sums of inputs 8g .. 8g+7 of one row (a: 0..3, b: 4..7) to outputs 4g .. 4g+3.
+void acc_pair(uvec4 a, uvec4 b, inout uvec4 lo, inout uvec4 hi) {
+    uvec4 even = uvec4(a.x, a.z, b.x, b.z), odd = uvec4(a.y, a.w, b.y, b.w);
+    lo += lo_lanes(even) + lo_lanes(odd);
+    hi += hi_lanes(even) + hi_lanes(odd);
 }
 
-// Element g of row y1 of the first level, stored and returned.
-uvec4 first_level(uint y1, uint g, uint sw, uint w1) {
-    uint e0 = 2u * y1 * sw + 2u * g;
-    uint e1 = e0 + sw;
-    uvec4 v = box2x2(src.texels[e0], src.texels[e0 + 1u], src.texels[e1], src.texels[e1 + 1u]);
-    dst.texels[y1 * w1 + g] = v;
+uvec4 finish(uvec4 lo, uvec4 hi) {
+    return ((lo >> SHIFT) & 0x00FF00FFu) | (((hi >> SHIFT) & 0x00FF00FFu) << 8);
+}
+
+// Element g of row y1, slice z1 of the first level (from 2 rows x TAPS_Z slices of the
+// source), stored and returned.
+uvec4 first_level(uint y1, uint z1, uint g) {
+    uint sw = p.src.x >> 2;
+    uvec4 lo = uvec4(HALF | (HALF << 16)), hi = lo;
+    for (uint k = 0u; k < uint(TAPS_Z); k++) {
+        for (uint j = 0u; j < 2u; j++) {
+            uint e = ((axis_first(z1, TAPS_Z) + k) * p.src.y + 2u * y1 + j) * sw + 2u * g;
+            acc_pair(src.texels[e], src.texels[e + 1u], lo, hi);
+        }
+    }
+    uvec4 v = finish(lo, hi);
+    dst.texels[(z1 * p.dst.y + y1) * (p.dst.x >> 2) + g] = v;
     return v;
 }
 
 void main() {
-    // Two 2D levels: rows 2Y, 2Y+1 of the first (elements g0 .. g0+VG-1, VG even), from rows
-    // 4Y .. 4Y+3 of the source, and row Y of the second (elements g0/2 ..), from the first's
-    // rounded values held in registers: the same integers as two separate steps.
+    // Two levels: rows 2Y, 2Y+1 (of slices 2Z, 2Z+1 for volumes) of the first, elements
+    // g0 .. g0+VG-1 (VG even), and row Y (slice Z) of the second, elements g0/2 .., from the
+    // first's rounded values as they are made: the same integers as two separate steps.
     uint g0 = gl_GlobalInvocationID.x * uint(VG);
     uint Y = gl_GlobalInvocationID.y;
-    uvec2 l1 = p.dst.xy;
-    uvec2 l2 = l1 / 2u;
-    if (Y >= l2.y) return;
-    uint sw = p.src.x >> 2, w1 = l1.x >> 2, w2 = l2.x >> 2; // row lengths in elements
+    uint Z = gl_GlobalInvocationID.z;
+    uvec3 l2 = uvec3(p.dst.x / 2u, p.dst.y / 2u, TAPS_Z == 2 ? p.dst.z / 2u : 1u);
+    if (Y >= l2.y || Z >= l2.z) return;
     for (uint t = 0u; t < uint(VG); t += 2u) {
         uint g = g0 + t;
-        if (4u * g >= l1.x) return;
-        uvec4 q00 = first_level(2u * Y, g, sw, w1);
-        uvec4 q01 = first_level(2u * Y, g + 1u, sw, w1);
-        uvec4 q10 = first_level(2u * Y + 1u, g, sw, w1);
-        uvec4 q11 = first_level(2u * Y + 1u, g + 1u, sw, w1);
-        dst2.texels[Y * w2 + g / 2u] = box2x2(q00, q01, q10, q11);
+        if (4u * g >= p.dst.x) return;
+        uvec4 lo = uvec4(HALF | (HALF << 16)), hi = lo;
+        for (uint k = 0u; k < uint(TAPS_Z); k++) {
+            for (uint j = 0u; j < 2u; j++) {
+                uint y1 = 2u * Y + j, z1 = TAPS_Z == 2 ? 2u * Z + k : 0u;
+                acc_pair(first_level(y1, z1, g), first_level(y1, z1, g + 1u), lo, hi);
+            }
+        }
+        dst2.texels[(Z * l2.y + Y) * (l2.x >> 2) + g / 2u] = finish(lo, hi);
     }
 }
 #else

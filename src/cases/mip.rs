@@ -310,7 +310,7 @@ pub fn check_driver(r: &mut CaseResult, got: &[Level]) -> Result<()> {
         }
     } else {
         let unit = if got[0].format.is_8bit() { " LSB" } else { "" };
-        for (k, max, mean) in difference_report(&got) {
+        for (k, max, mean) in difference_report(got) {
             r.note(format!(
                 "level {k}: vkCmdBlitImage vs the exact box from the same level: max {max:.3e}{unit}, \
                  mean {mean:.3e}{unit} (a different filter on odd extents: no verdict)"

@@ -36,7 +36,7 @@ pub struct MipOptions {
     pub vec4: bool,
     /// Groups of four outputs per invocation on the `VEC4` path.
     pub vec4_groups: u32,
-    /// Make two 2D power-of-two RGBA8 levels per dispatch (`FUSE2`) where they apply.
+    /// Make two power-of-two RGBA8 levels per dispatch (`FUSE2`) where they apply.
     pub fuse: bool,
     /// Take the u64 (`WIDE`) unorm path even where u32 suffices (tests it on small levels).
     pub force_wide: bool,
@@ -149,9 +149,9 @@ pub fn prepare(gpu: &Gpu, base: &Level, levels: u32, opts: &MipOptions) -> Resul
     })
 }
 
-/// Two 2D power-of-two RGBA8 levels in one dispatch (`FUSE2`), where they apply: the source
-/// width a multiple of 16 and height of 4 (both levels even, rows of whole elements), and all
-/// three levels within one binding.
+/// Two power-of-two RGBA8 levels in one dispatch (`FUSE2`), where they apply: the source
+/// width a multiple of 16, height (and a volume's depth) of 4 (both levels even, rows of whole
+/// elements), and all three levels within one binding.
 fn plan_fused(
     gpu: &Gpu,
     src: [u32; 3],
@@ -162,9 +162,9 @@ fn plan_fused(
     let applies = opts.fuse
         && opts.vec4
         && format == Format::Rgba8
-        && src[2] == 1
         && src[0] % 16 == 0
         && src[1] % 4 == 0
+        && (src[2] == 1 || src[2] % 4 == 0)
         && buffer_bytes(src, format) <= range;
     if !applies {
         return None;
@@ -175,16 +175,13 @@ fn plan_fused(
         ("FORMAT", format_code(format).to_string()),
         ("TAPS_X", "2".to_string()),
         ("TAPS_Y", "2".to_string()),
-        ("TAPS_Z", "1".to_string()),
+        ("TAPS_Z", tap_count(src[2]).to_string()),
         ("VEC4", "1".to_string()),
         ("VG", vg.to_string()),
         ("FUSE2", "1".to_string()),
         (
             "NARROW",
-            ((dst[0] / 4).div_ceil(vg) < 64)
-                .then_some(1)
-                .unwrap_or(0)
-                .to_string(),
+            (((dst[0] / 4).div_ceil(vg) < 64) as u32).to_string(),
         ),
     ];
     Some((|| {
@@ -194,9 +191,10 @@ fn plan_fused(
             .div_ceil(vg)
             .div_ceil(kernel.workgroup_size()[0]);
         let gy = (dst[1] / 2).div_ceil(wg[1]);
+        let gz = (dst[2] / 2).max(1);
         let max = gpu.info().max_compute_work_group_count;
         ensure!(
-            gx <= max[0] && gy <= max[1],
+            gx <= max[0] && gy <= max[1] && gz <= max[2],
             "mip step from {src:?}: too many workgroups"
         );
         Ok(Step {
@@ -204,7 +202,7 @@ fn plan_fused(
             fused: true,
             bands: vec![Band {
                 params: MipParams::step(src, format),
-                groups: [gx, gy, 1],
+                groups: [gx, gy, gz],
                 copy_in: None,
                 copy_out: None,
             }],
@@ -247,10 +245,7 @@ fn plan_step(
         ("VG", vg.to_string()),
         (
             "NARROW",
-            (vec4 && dst[0].div_ceil(tx) < 64)
-                .then_some(1)
-                .unwrap_or(0)
-                .to_string(),
+            ((vec4 && dst[0].div_ceil(tx) < 64) as u32).to_string(),
         ),
     ];
     let kernel = gpu.kernel("mip", &defines)?;
