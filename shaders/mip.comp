@@ -13,8 +13,7 @@
 // Levels live in storage buffers, tightly packed like the texture's bytes (x fastest, then y,
 // then z). Buffers rather than storage images: RGBA8_SRGB cannot be a storage image, an R8 or
 // RGBA8 storage image read needs a format qualifier per format, and buffers let a level be
-// split into bands that each fit maxStorageBufferRange; the host copies them to an image when
-// one is wanted.
+// split into bands that each fit maxStorageBufferRange.
 //
 // Unorm arithmetic (rgba8, r8, and the alpha of rgba8-srgb) is exact: with integer numerators
 // wx, wy, wz (each axis's weights sum to its denominator Dx, Dy, Dz: 1, 2 or the odd extent) an

@@ -1,5 +1,9 @@
 //! GPU op for `shaders/mip.comp`: upload the base level, one dispatch per level (each level
 //! from the one before, specialised on the level's taps per axis and format), read back.
+//! Power-of-two RGBA8 levels take a fast path (`VEC4`: four texels per access, two channels per
+//! 32-bit lane) and, where two levels in a row are even with whole rows, make both levels in one
+//! dispatch (`FUSE2`): measured against one dispatch per level on lavapipe (4096^2 chain: about
+//! 1.4 to 1.9x faster; `texmap bench --filter mip` shows both) and kept where it applies.
 //!
 //! Every level lives in its own storage buffer. A step whose source or destination level does
 //! not fit one binding (`maxStorageBufferRange`) runs in bands of destination rows (2D: y,
