@@ -10,7 +10,7 @@
 //! - R32F / RGBA32F: the weighted sum in f64, rounded once to f32. [`float_magnitude`] gives
 //!   the sum of `|w v|` the GPU's f32 error bound is proportional to.
 
-use crate::params::mip::{level_size, taps, texels, Level, Taps};
+use crate::params::mip::{level_size, taps, texels, Level, MipParams, Taps};
 use crate::texture::{linear_to_srgb, srgb_to_linear, Format};
 
 /// The taps of output `(x, y, z)` of a step from `src`, one per axis.
@@ -43,9 +43,11 @@ pub fn round_div(s: u64, p: u64) -> u64 {
     (s + p / 2) / p
 }
 
-/// The next level of `src` (its extent is [`level_size`]`(src.size, 1)`).
+/// The next level of `src` (its extent is [`level_size`]`(src.size, 1)`), from the same
+/// [`MipParams`] the GPU step gets as push constants.
 pub fn downsample(src: &Level) -> Level {
-    let dst_size = level_size(src.size, 1);
+    let params = MipParams::step(src.size, src.format);
+    let dst_size = params.dst_size();
     let n = texels(dst_size);
     let fmt = src.format;
     let bytes = fmt.texel_bytes();
