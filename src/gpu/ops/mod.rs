@@ -16,6 +16,7 @@ macro_rules! ensure_op {
 
 pub mod bake;
 mod chunks;
+pub mod mip;
 pub mod noise;
 pub mod procedural;
 pub mod sample2d;
