@@ -55,7 +55,10 @@ fn broken_shaders(d: &Path) -> PathBuf {
 }
 
 fn lines(o: &Output) -> Vec<String> {
-    String::from_utf8_lossy(&o.stdout).lines().map(str::to_string).collect()
+    String::from_utf8_lossy(&o.stdout)
+        .lines()
+        .map(str::to_string)
+        .collect()
 }
 
 #[test]
@@ -66,12 +69,22 @@ fn shards_partition_the_matching_cases() {
     let mut sizes = Vec::new();
     for k in 1..=3 {
         let shard = format!("{k}/3");
-        let o = texmap(&["conformance", "--list", "--filter", "sample2d", "--shard", &shard]);
+        let o = texmap(&[
+            "conformance",
+            "--list",
+            "--filter",
+            "sample2d",
+            "--shard",
+            &shard,
+        ]);
         assert!(o.status.success(), "{}", text(&o));
         sizes.push(lines(&o).len());
         union.extend(lines(&o));
     }
-    assert!(sizes.iter().max().unwrap() - sizes.iter().min().unwrap() <= 1, "{sizes:?}");
+    assert!(
+        sizes.iter().max().unwrap() - sizes.iter().min().unwrap() <= 1,
+        "{sizes:?}"
+    );
     let mut sorted_union = union.clone();
     sorted_union.sort();
     sorted_union.dedup();
@@ -89,10 +102,23 @@ fn bad_shards_and_expectations_are_usage_errors() {
     }
     let d = temp("badexp");
     let exp = d.join("baseline.txt");
-    std::fs::write(&exp, "procedural/* skip\nprocedural/uv-grid/1x1 broken # no\n").unwrap();
-    let o = texmap(&["conformance", "--list", "--expectations", exp.to_str().unwrap()]);
+    std::fs::write(
+        &exp,
+        "procedural/* skip\nprocedural/uv-grid/1x1 broken # no\n",
+    )
+    .unwrap();
+    let o = texmap(&[
+        "conformance",
+        "--list",
+        "--expectations",
+        exp.to_str().unwrap(),
+    ]);
     assert_eq!(o.status.code(), Some(2), "{}", text(&o));
-    assert!(text(&o).contains("baseline.txt:2:"), "names the line: {}", text(&o));
+    assert!(
+        text(&o).contains("baseline.txt:2:"),
+        "names the line: {}",
+        text(&o)
+    );
 }
 
 #[test]
@@ -123,7 +149,10 @@ fn failures_junit_html_and_expectations() {
     assert_eq!(o.status.code(), Some(1), "{}", text(&o));
     let xml = std::fs::read_to_string(&junit).unwrap();
     let doc = roxmltree::Document::parse(&xml).expect("JUnit parses");
-    let cases: Vec<_> = doc.descendants().filter(|n| n.has_tag_name("testcase")).collect();
+    let cases: Vec<_> = doc
+        .descendants()
+        .filter(|n| n.has_tag_name("testcase"))
+        .collect();
     let failed: Vec<_> = cases
         .iter()
         .filter(|c| c.children().any(|n| n.has_tag_name("failure")))
@@ -133,18 +162,35 @@ fn failures_junit_html_and_expectations() {
     for c in &failed {
         assert_eq!(c.attribute("classname"), Some("procedural.checkerboard"));
         let f = c.children().find(|n| n.has_tag_name("failure")).unwrap();
-        assert!(f.attribute("message").unwrap().contains("FAIL"), "the failing check");
+        assert!(
+            f.attribute("message").unwrap().contains("FAIL"),
+            "the failing check"
+        );
         let files: Vec<&str> = f.text().unwrap_or("").lines().collect();
-        assert!(files.iter().any(|l| l.ends_with("mask.png")), "names the evidence");
+        assert!(
+            files.iter().any(|l| l.ends_with("mask.png")),
+            "names the evidence"
+        );
         for file in files {
             assert!(Path::new(file).exists(), "{file} exists");
         }
     }
-    let suite = doc.descendants().find(|n| n.has_tag_name("testsuite")).unwrap();
+    let suite = doc
+        .descendants()
+        .find(|n| n.has_tag_name("testsuite"))
+        .unwrap();
     assert_eq!(suite.attribute("failures"), Some("5"));
     let html = std::fs::read_to_string(report.join("index.html")).unwrap();
-    let imgs: Vec<&str> = html.split("<img src=\"").skip(1).map(|s| s.split('"').next().unwrap()).collect();
-    assert_eq!(imgs.len(), 5 * 4, "GPU, reference, mask and heatmap per failure");
+    let imgs: Vec<&str> = html
+        .split("<img src=\"")
+        .skip(1)
+        .map(|s| s.split('"').next().unwrap())
+        .collect();
+    assert_eq!(
+        imgs.len(),
+        5 * 4,
+        "GPU, reference, mask and heatmap per failure"
+    );
     for img in imgs {
         assert!(report.join(img).exists(), "{img} exists beside index.html");
     }
@@ -168,16 +214,32 @@ fn failures_junit_html_and_expectations() {
     // A flake that fails every try is a failure, after 1 + retries tries.
     std::fs::write(&exp, "procedural/checkerboard/1x1 flake\n").unwrap();
     let o = texmap(&[
-        "conformance", "--filter", "procedural/checkerboard/1x1", "--shader-dir", sd,
-        "--report", report.to_str().unwrap(), "--expectations", e, "--flake-retries", "2",
+        "conformance",
+        "--filter",
+        "procedural/checkerboard/1x1",
+        "--shader-dir",
+        sd,
+        "--report",
+        report.to_str().unwrap(),
+        "--expectations",
+        e,
+        "--flake-retries",
+        "2",
     ]);
     assert_eq!(o.status.code(), Some(1), "{}", text(&o));
     assert!(text(&o).contains("3 tries"), "{}", text(&o));
 
     // With the real shaders an expected failure passes: fine, unless --strict.
     std::fs::write(&exp, "procedural/checkerboard/1x1 fail\n").unwrap();
-    let args = ["conformance", "--filter", "procedural/checkerboard/1x1", "--report",
-        report.to_str().unwrap(), "--expectations", e];
+    let args = [
+        "conformance",
+        "--filter",
+        "procedural/checkerboard/1x1",
+        "--report",
+        report.to_str().unwrap(),
+        "--expectations",
+        e,
+    ];
     let o = texmap(&args);
     assert_eq!(o.status.code(), Some(0), "{}", text(&o));
     assert!(text(&o).contains("XPASS"), "{}", text(&o));

@@ -9,7 +9,15 @@ use std::process::Command;
 fn tree(args: &[&str]) -> String {
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
     let out = Command::new(cargo)
-        .args(["tree", "--locked", "--offline", "-e", "normal", "--prefix", "none"])
+        .args([
+            "tree",
+            "--locked",
+            "--offline",
+            "-e",
+            "normal",
+            "--prefix",
+            "none",
+        ])
         .args(args)
         .current_dir(env!("CARGO_MANIFEST_DIR"))
         .output()
@@ -23,7 +31,8 @@ fn tree(args: &[&str]) -> String {
 }
 
 fn has(tree: &str, krate: &str) -> bool {
-    tree.lines().any(|l| l.split_whitespace().next() == Some(krate))
+    tree.lines()
+        .any(|l| l.split_whitespace().next() == Some(krate))
 }
 
 #[test]
@@ -32,8 +41,14 @@ fn the_library_without_default_features_has_no_cli_dependencies() {
     let lean = tree(&["--no-default-features"]);
     for krate in ["clap", "env_logger", "noise"] {
         // The full tree has them: the check below would be vacuous otherwise.
-        assert!(has(&full, krate), "{krate} missing from the default tree:\n{full}");
-        assert!(!has(&lean, krate), "{krate} in the lean library's tree:\n{lean}");
+        assert!(
+            has(&full, krate),
+            "{krate} missing from the default tree:\n{full}"
+        );
+        assert!(
+            !has(&lean, krate),
+            "{krate} in the lean library's tree:\n{lean}"
+        );
     }
     for krate in ["ash", "naga", "glslang", "gpu-allocator", "image", "glam"] {
         assert!(has(&lean, krate), "{krate} missing from the lean tree");

@@ -3,9 +3,9 @@
 
 mod common;
 
-use texmap::pair::noise::{fields, run_grid, run_points, CaseRng};
 use texmap::compare::compare;
 use texmap::gpu::ops::noise::{noise_grid, GpuNoiseTables};
+use texmap::pair::noise::{fields, run_grid, run_points, CaseRng};
 use texmap::params::noise::{NoiseKind, NoiseParams, MAX_OCTAVES};
 use texmap::reference::noise::{one_octave_bound, NoiseTables};
 

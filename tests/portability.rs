@@ -215,9 +215,17 @@ fn the_samplers_run_without_shader_float64() {
         ..texmap::gpu::GpuOptions::from_env()
     })
     .expect("a Vulkan device (run tools/setup.sh)");
-    for filter in ["sample2d/specialised", "sample2d/view", "volume/specialised"] {
+    for filter in [
+        "sample2d/specialised",
+        "sample2d/view",
+        "volume/specialised",
+    ] {
         texmap::cases::assert_cases_pass(&gpu, filter);
     }
     let errors = gpu.take_validation_errors();
-    assert!(errors.is_empty(), "validation errors:\n{}", errors.join("\n"));
+    assert!(
+        errors.is_empty(),
+        "validation errors:\n{}",
+        errors.join("\n")
+    );
 }

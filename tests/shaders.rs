@@ -266,18 +266,34 @@ fn texmap_shaders_emits_every_compiled_variant() {
             "procedural/checkerboard/1x1",
         ]);
         let out = String::from_utf8_lossy(&o.stdout).into_owned();
-        assert!(o.status.success(), "{out}{}", String::from_utf8_lossy(&o.stderr));
+        assert!(
+            o.status.success(),
+            "{out}{}",
+            String::from_utf8_lossy(&o.stderr)
+        );
         let index = std::fs::read_to_string(dir.join("variants.txt")).unwrap();
         let spvs: Vec<_> = std::fs::read_dir(&dir)
             .unwrap()
             .map(|e| e.unwrap().path())
             .filter(|p| p.extension().is_some_and(|e| e == "spv"))
             .collect();
-        assert_eq!(index.lines().count(), spvs.len(), "one index line per variant:\n{index}");
-        assert!(index.contains("procedural\t"), "the case's variant is there:\n{index}");
+        assert_eq!(
+            index.lines().count(),
+            spvs.len(),
+            "one index line per variant:\n{index}"
+        );
+        assert!(
+            index.contains("procedural\t"),
+            "the case's variant is there:\n{index}"
+        );
         for spv in &spvs {
             let words = std::fs::read(spv).unwrap();
-            assert_eq!(&words[..4], &0x0723_0203u32.to_le_bytes(), "{} is SPIR-V", spv.display());
+            assert_eq!(
+                &words[..4],
+                &0x0723_0203u32.to_le_bytes(),
+                "{} is SPIR-V",
+                spv.display()
+            );
         }
         for line in index.lines() {
             let last = line.rsplit('\t').next().unwrap();
@@ -286,7 +302,10 @@ fn texmap_shaders_emits_every_compiled_variant() {
                 assert!(out.contains(why), "listed on stdout too: {line}");
             } else {
                 let text = std::fs::read_to_string(dir.join(last)).unwrap();
-                assert!(text.contains("main"), "{last} holds a translation of main:\n{text}");
+                assert!(
+                    text.contains("main"),
+                    "{last} holds a translation of main:\n{text}"
+                );
             }
         }
     }

@@ -26,9 +26,17 @@ fn watch_reruns_on_save_and_stops_on_ctrl_c() {
     let d = std::env::temp_dir().join(format!("texmap-watch-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&d);
     let shaders = d.join("shaders");
-    copy_dir(&Path::new(env!("CARGO_MANIFEST_DIR")).join("shaders"), &shaders);
+    copy_dir(
+        &Path::new(env!("CARGO_MANIFEST_DIR")).join("shaders"),
+        &shaders,
+    );
     let mut child = Command::new(env!("CARGO_BIN_EXE_texmap"))
-        .args(["watch", "--filter", "procedural/checkerboard/1x1", "--shader-dir"])
+        .args([
+            "watch",
+            "--filter",
+            "procedural/checkerboard/1x1",
+            "--shader-dir",
+        ])
         .arg(&shaders)
         .arg("--report")
         .arg(d.join("report"))
@@ -71,7 +79,11 @@ fn watch_reruns_on_save_and_stops_on_ctrl_c() {
     wait_for("evidence:");
     wait_for("watching");
 
-    std::fs::write(&comp, swapped.replace("void main() {", "void main() { garbage")).unwrap();
+    std::fs::write(
+        &comp,
+        swapped.replace("void main() {", "void main() { garbage"),
+    )
+    .unwrap();
     wait_for("procedural.comp:");
     wait_for("watching");
 
@@ -80,7 +92,11 @@ fn watch_reruns_on_save_and_stops_on_ctrl_c() {
     wait_for("watching");
 
     let pid = child.id().to_string();
-    assert!(Command::new("kill").args(["-INT", &pid]).status().unwrap().success());
+    assert!(Command::new("kill")
+        .args(["-INT", &pid])
+        .status()
+        .unwrap()
+        .success());
     wait_for("stopped");
     let status = child.wait().unwrap();
     assert_eq!(status.code(), Some(0), "clean exit on Ctrl-C");

@@ -8,18 +8,16 @@ use std::ops::{Add, Mul, Neg, Sub};
 use anyhow::Result;
 
 use super::{Case, CaseResult};
-use crate::pair::noise::{
-    bake_checks, bake_volume_params, fields, run_grid, run_points, CaseRng, GridRun,
-};
 use crate::compare::{Field, Tolerance};
 use crate::gpu::ops::bake as gpu_bake;
 use crate::gpu::ops::noise::{noise_grid, noise_points, GpuNoiseTables};
 use crate::gpu::Gpu;
+use crate::pair::noise::{
+    bake_checks, bake_volume_params, fields, run_grid, run_points, CaseRng, GridRun,
+};
 use crate::params::noise::{BakeParams, BaseNoise, NoiseKind, NoiseParams};
 use crate::reference::bake as ref_bake;
-use crate::reference::noise::{
-    base_noise, evaluate, grid_point_f32, kind_base, NoiseTables, Real,
-};
+use crate::reference::noise::{base_noise, evaluate, grid_point_f32, kind_base, NoiseTables, Real};
 
 /// The documented value of every kind at a non-finite coordinate is 0.0: `values` held to it
 /// exactly (a NaN fails: it is not the documented value).
@@ -33,7 +31,6 @@ pub fn documented_zero_check(r: &mut CaseResult, what: &str, values: &[f32]) -> 
     )?;
     Ok(())
 }
-
 
 /// Records the comparison of a run and a note on how much of the bound it used.
 fn check_run(
@@ -53,7 +50,6 @@ fn check_run(
     ));
     Ok(())
 }
-
 
 /// An f32 evaluation of the reference's operations in their order: the shader's arithmetic
 /// (Vulkan requires correctly rounded add, sub and mul; the shader forbids fusion with
@@ -396,8 +392,6 @@ fn kind_base_of(kind: NoiseKind) -> BaseNoise {
     }
 }
 
-
-
 fn bake_case(gpu: &Gpu, points: bool) -> Result<CaseResult> {
     let vp = bake_volume_params(24, 20, 16, NoiseKind::Fbm);
     let t = NoiseTables::new(0);
@@ -473,11 +467,11 @@ fn bake_case(gpu: &Gpu, points: bool) -> Result<CaseResult> {
 
 #[cfg(test)]
 mod tests {
+    use super::*;
     use crate::gpu::SubmitStats;
     use crate::pair::noise::unwrap_wood;
-    use crate::reference::noise::{gpu_error_bound, grid_point};
-    use super::*;
     use crate::reference::noise::improved;
+    use crate::reference::noise::{gpu_error_bound, grid_point};
 
     /// A `mix` in place of Perlin's `lerp` changes f32 bits at many points, so the bit-for-bit
     /// cases would catch that substitution in the shader.

@@ -20,8 +20,8 @@ use crate::gpu::Gpu;
 use crate::params::sample2d::GridTransform;
 use crate::params::sampler::{Convention, Filter, Origin, SamplerParams, Wrap};
 use crate::reference::sample2d::{grid_points, sample_with_bounds};
-use crate::reference::tolerance::{driver_precision, lavapipe_path};
 use crate::reference::sampler::{f32_sum_error, Precision, F32_U};
+use crate::reference::tolerance::{driver_precision, lavapipe_path};
 use crate::texture::{Format, Rng, Texture2D};
 
 /// The sizes of issue 3's matrix.
@@ -381,8 +381,12 @@ fn view_case(gpu: &Gpu, params: &SamplerParams, view: GridTransform) -> Result<C
         Some(why) => r.note(why.to_string()),
         None => {
             let (dv, _) = op::sample(gpu, &gt, params, &coords, Backend::Driver)?;
-            let (dprec, why) =
-                driver_precision(params, Format::Rgba8, gpu.info().sub_texel_precision_bits, 2);
+            let (dprec, why) = driver_precision(
+                params,
+                Format::Rgba8,
+                gpu.info().sub_texel_precision_bits,
+                2,
+            );
             let ds = sample_with_bounds(&tex, params, &pts, &dprec)?;
             r.note(format!(
                 "driver path (lavapipe): {}",

@@ -12,8 +12,8 @@ use super::{Case, CaseResult};
 use crate::gpu::ops::volume::{self as op, Backend, Coords};
 use crate::gpu::Gpu;
 use crate::params::sampler::{Convention, Filter, Origin, SamplerParams, Wrap};
-use crate::reference::tolerance::{driver_precision, lavapipe_path};
 use crate::reference::sampler::{Precision, Reference};
+use crate::reference::tolerance::{driver_precision, lavapipe_path};
 use crate::texture::{Format, Rng, Volume};
 
 /// The sizes of issue 4's volume matrix.

@@ -114,8 +114,14 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
     let title = format!(
         "texmap conformance on {}{}{}",
         gpu.info().name,
-        if filter.is_empty() { String::new() } else { format!(", filter {filter:?}") },
-        args.shard.map(|s| format!(", shard {}/{}", s.index, s.count)).unwrap_or_default()
+        if filter.is_empty() {
+            String::new()
+        } else {
+            format!(", filter {filter:?}")
+        },
+        args.shard
+            .map(|s| format!(", shard {}/{}", s.index, s.count))
+            .unwrap_or_default()
     );
     let line = summary.line();
     println!("{line}");
@@ -144,7 +150,10 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
         }))?,
     )?;
     if let Some(path) = &args.junit {
-        write(path.clone(), conformance::junit::document(&title, &outcomes, args.strict))?;
+        write(
+            path.clone(),
+            conformance::junit::document(&title, &outcomes, args.strict),
+        )?;
     }
     if args.html {
         let page = conformance::html::page(&title, &outcomes, args.strict, &args.report);

@@ -8,11 +8,11 @@ use std::time::Instant;
 use anyhow::{bail, ensure, Context, Result};
 
 use super::{CliCtx, Outcome};
-use crate::pair::noise::{fields, run_grid, run_points};
 use crate::compare::{compare, field_image, Field, Tolerance};
 use crate::demo::noise::colour_field;
 use crate::gpu::ops::bake as gpu_bake;
 use crate::gpu::ops::noise::{noise_grid, noise_points, GpuNoiseTables};
+use crate::pair::noise::{fields, run_grid, run_points};
 use crate::params::noise::{BaseNoise, NoiseKind, NoiseParams, MAX_OCTAVES};
 use crate::reference::bake as ref_bake;
 use crate::reference::noise::{evaluate, evaluate_grid, NoiseTables};

@@ -7,7 +7,6 @@ use std::path::PathBuf;
 use anyhow::{bail, ensure, Context, Result};
 
 use super::{CliCtx, Outcome};
-use crate::reference::tolerance::driver_precision;
 use crate::compare::{compare, Comparison, Field, Tolerance};
 use crate::gpu::ops::sample2d::{self as op, Backend, Coords, Output};
 use crate::params::sample2d::GridTransform;
@@ -17,6 +16,7 @@ use crate::params::sampler::{
 };
 use crate::reference::sample2d::{grid_points, sample_with_bounds};
 use crate::reference::sampler::{f32_filter_error, Precision, Sample, F32_U};
+use crate::reference::tolerance::driver_precision;
 use crate::texture::{parse_size2, write_png, write_rgba8, Format, Texture2D};
 
 /// Arguments of `texmap sample`.

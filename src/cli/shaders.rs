@@ -98,7 +98,8 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
             }
             for case in &list {
                 // Only the compiled variants matter here; the verdicts are conformance's job.
-                let _ = crate::cases::run_case(gpu, case, &std::env::temp_dir().join("texmap-emit"));
+                let _ =
+                    crate::cases::run_case(gpu, case, &std::env::temp_dir().join("texmap-emit"));
             }
         }
         let variants = shader::compiled_variants();

@@ -8,12 +8,12 @@ use anyhow::{bail, ensure, Context, Result};
 
 use super::sample::decimal;
 use super::{CliCtx, Outcome};
-use crate::reference::tolerance::driver_precision;
 use crate::compare::{compare, Field, Tolerance};
 use crate::gpu::ops::volume::{self as op, Backend, Coords};
 use crate::params::sampler::{Filter, SamplerParams};
 use crate::params::volume::VolumeGrid;
 use crate::reference::sampler::{f32_filter_error, Precision, Reference, F32_U};
+use crate::reference::tolerance::driver_precision;
 use crate::texture::{parse_dims, parse_size2, write_png, Format, Volume};
 
 /// Arguments of `texmap volume`.
@@ -327,7 +327,8 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
             )?);
         }
         if let (Some((_, v)), Some(g)) = (runs.iter().find(|r| r.0 == "driver"), &gpu) {
-            let (prec, why) = driver_precision(&params, format, g.info().sub_texel_precision_bits, 3);
+            let (prec, why) =
+                driver_precision(&params, format, g.info().sub_texel_precision_bits, 3);
             // The driver's result at a NaN or infinite coordinate is undefined by the Vulkan
             // spec: those points are reported apart (counted, listed), not judged.
             let finite = |p: &[f32; 3]| p.iter().all(|c| c.is_finite());

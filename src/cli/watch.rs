@@ -62,7 +62,11 @@ fn rerun(ctx: &CliCtx, filter: &str, report: &Path) -> Result<()> {
     let start = Instant::now();
     let outcomes = conformance::run(&gpu, &list, &RunOptions::default(), report, |_| {});
     let summary = Summary::of(&outcomes);
-    println!("{} in {:.1} s", summary.line(), start.elapsed().as_secs_f64());
+    println!(
+        "{} in {:.1} s",
+        summary.line(),
+        start.elapsed().as_secs_f64()
+    );
     if let Some(o) = outcomes.iter().find(|o| o.verdict == Verdict::Fail) {
         println!("first failure: {}", o.name);
         if let Some(m) = o.failure_message() {
@@ -80,14 +84,15 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
     let dir = match &ctx.global.shader_dir {
         Some(d) => d.clone(),
         None if Path::new("shaders").is_dir() => PathBuf::from("shaders"),
-        None => {
-            return Err(usage(anyhow::anyhow!(
-                "watch needs --shader-dir DIR (no ./shaders here; the embedded shaders never change)"
-            )))
-        }
+        None => return Err(usage(anyhow::anyhow!(
+            "watch needs --shader-dir DIR (no ./shaders here; the embedded shaders never change)"
+        ))),
     };
     if !dir.is_dir() {
-        return Err(usage(anyhow::anyhow!("shader folder {} is not a directory", dir.display())));
+        return Err(usage(anyhow::anyhow!(
+            "shader folder {} is not a directory",
+            dir.display()
+        )));
     }
     // Events name absolute paths: shown relative to the folder.
     let dir = std::fs::canonicalize(&dir).unwrap_or(dir);
@@ -138,10 +143,7 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
         while let Ok(more) = rx.recv_timeout(SETTLE) {
             changed.extend(more);
         }
-        changed.retain(|p| {
-            p.extension()
-                .is_some_and(|e| e == "comp" || e == "glsl")
-        });
+        changed.retain(|p| p.extension().is_some_and(|e| e == "comp" || e == "glsl"));
         if changed.is_empty() {
             continue;
         }

@@ -50,4 +50,3 @@ impl CaseResult {
         self.notes.push(note.into());
     }
 }
-

@@ -57,7 +57,11 @@ pub fn page(title: &str, outcomes: &[Outcome], strict: bool, report_dir: &Path) 
     if !failing.is_empty() {
         let _ = writeln!(h, "<h2>Failures ({})</h2>", failing.len());
         for o in &failing {
-            let _ = writeln!(h, "<div class=\"fail\" id=\"{0}\"><h3>{0}</h3>", escape(&o.name));
+            let _ = writeln!(
+                h,
+                "<div class=\"fail\" id=\"{0}\"><h3>{0}</h3>",
+                escape(&o.name)
+            );
             if let Some(r) = &o.report {
                 let _ = writeln!(h, "<pre>{}</pre>", escape(&r.text()));
                 for dir in &r.evidence {

@@ -33,7 +33,13 @@ fn evidence_text(o: &Outcome) -> String {
     };
     let mut s = String::new();
     for dir in &r.evidence {
-        for f in ["gpu.png", "reference.png", "mask.png", "heatmap.png", "comparison.txt"] {
+        for f in [
+            "gpu.png",
+            "reference.png",
+            "mask.png",
+            "heatmap.png",
+            "comparison.txt",
+        ] {
             let _ = writeln!(s, "{}", dir.join(f).display());
         }
     }
@@ -114,6 +120,9 @@ mod tests {
 
     #[test]
     fn escapes_markup_and_control_characters() {
-        assert_eq!(escape("a<b & \"c\"\u{1}"), "a&lt;b &amp; &quot;c&quot;\u{FFFD}");
+        assert_eq!(
+            escape("a<b & \"c\"\u{1}"),
+            "a&lt;b &amp; &quot;c&quot;\u{FFFD}"
+        );
     }
 }

@@ -124,7 +124,11 @@ impl Outcome {
         r.error
             .clone()
             .or_else(|| r.failures.first().cloned())
-            .or_else(|| r.validation_errors.first().map(|v| format!("validation: {v}")))
+            .or_else(|| {
+                r.validation_errors
+                    .first()
+                    .map(|v| format!("validation: {v}"))
+            })
     }
 
     /// One line for logs: verdict, name, time, and why it failed.
@@ -168,7 +172,9 @@ pub fn run(
     for case in cases {
         let rule = opts.expectations.rule_for(&case.name);
         let expect = rule.map(|r| r.expect);
-        let reason = rule.filter(|r| !r.reason.is_empty()).map(|r| r.reason.clone());
+        let reason = rule
+            .filter(|r| !r.reason.is_empty())
+            .map(|r| r.reason.clone());
         let outcome = if expect == Some(Expect::Skip) {
             Outcome {
                 name: case.name.clone(),
@@ -286,7 +292,10 @@ mod tests {
                     seen[i as usize] += 1;
                 }
             }
-            assert!(seen.iter().all(|&c| c == 1), "{n} shards: each case in exactly one");
+            assert!(
+                seen.iter().all(|&c| c == 1),
+                "{n} shards: each case in exactly one"
+            );
             let (lo, hi) = (sizes.iter().min().unwrap(), sizes.iter().max().unwrap());
             assert!(hi - lo <= 1, "{n} shards: sizes {sizes:?}");
         }

@@ -10,11 +10,11 @@ use anyhow::{Context, Result};
 use image::{Rgba, RgbaImage};
 
 use super::{compared_panels, Figure, Panel};
-use crate::pair::noise::{bake_volume_params, display_range, fields, run_grid, run_points};
 use crate::compare::{compare, mask_image, Comparison, Field, Tolerance};
 use crate::gpu::ops::bake as gpu_bake;
 use crate::gpu::ops::noise::GpuNoiseTables;
 use crate::gpu::Gpu;
+use crate::pair::noise::{bake_volume_params, display_range, fields, run_grid, run_points};
 use crate::params::noise::{BaseNoise, NoiseKind, NoiseParams};
 use crate::reference::bake as ref_bake;
 use crate::reference::noise::{gpu_error_bound, grid_point, grid_point_f32, NoiseTables};

@@ -168,7 +168,6 @@ pub fn bake_volume_params(w: u32, h: u32, d: u32, kind: NoiseKind) -> NoiseParam
     }
 }
 
-
 /// The two checks of GPU-baked, GPU-sampled noise `values` at sample positions `exact` (f64)
 /// and `f32p` (as the GPU rounds them) of `bp`: the sampler alone (CPU trilinear over the
 /// GPU's voxels `gpu_vox`) and end to end (against the f64 bake of `vp`), each under the bound

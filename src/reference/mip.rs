@@ -193,7 +193,13 @@ mod tests {
                 if fmt == Format::R8 && size[2] == 1 || fmt == Format::Rgba8Srgb && size[2] > 1 {
                     continue;
                 }
-                let base = level(size, fmt, |i| if fmt == Format::R8 { 200 } else { [200, 17, 99, 255][i % 4] });
+                let base = level(size, fmt, |i| {
+                    if fmt == Format::R8 {
+                        200
+                    } else {
+                        [200, 17, 99, 255][i % 4]
+                    }
+                });
                 for l in chain(&base, crate::params::mip::full_levels(size)) {
                     for (i, &b) in l.data.iter().enumerate() {
                         let want = if fmt == Format::R8 {

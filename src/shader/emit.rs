@@ -93,8 +93,10 @@ fn translate_inner(shader: &CompiledShader, lang: Lang) -> Result<Option<String>
         .map_err(|e| format!("naga's validator refuses it: {:?}", e.into_inner()))?;
     let text = match lang {
         Lang::Spv => unreachable!(),
-        Lang::Wgsl => naga::back::wgsl::write_string(&module, &info, naga::back::wgsl::WriterFlags::empty())
-            .map_err(|e| e.to_string())?,
+        Lang::Wgsl => {
+            naga::back::wgsl::write_string(&module, &info, naga::back::wgsl::WriterFlags::empty())
+                .map_err(|e| e.to_string())?
+        }
         Lang::Msl => naga::back::msl::write_string(
             &module,
             &info,
@@ -129,7 +131,11 @@ fn translate_inner(shader: &CompiledShader, lang: Lang) -> Result<Option<String>
 
 /// Writes every variant in `shaders` into `dir` (SPIR-V, plus `lang`) and an index,
 /// `variants.txt`: one line per variant with its defines, files and naga's verdict.
-pub fn emit(shaders: &[std::sync::Arc<CompiledShader>], dir: &Path, lang: Lang) -> std::io::Result<Vec<Emitted>> {
+pub fn emit(
+    shaders: &[std::sync::Arc<CompiledShader>],
+    dir: &Path,
+    lang: Lang,
+) -> std::io::Result<Vec<Emitted>> {
     std::fs::create_dir_all(dir)?;
     let mut out = Vec::new();
     let mut index = String::new();

@@ -32,8 +32,11 @@ impl BakedVolume {
 
 /// Evaluates `volume` (a 3D grid) into a GPU volume.
 pub fn bake(gpu: &Gpu, tables: &GpuNoiseTables, volume: &NoiseParams) -> OpResult<BakedVolume> {
-    volume.validate().map_err(|e| OpError::params("bake", format!("{e:#}")))?;
-    ensure_op!("bake", 
+    volume
+        .validate()
+        .map_err(|e| OpError::params("bake", format!("{e:#}")))?;
+    ensure_op!(
+        "bake",
         volume.dims == 3 && volume.count == 0,
         "bake: the volume must be a 3D grid"
     );
@@ -43,7 +46,8 @@ pub fn bake(gpu: &Gpu, tables: &GpuNoiseTables, volume: &NoiseParams) -> OpResul
         ("height", volume.height),
         ("depth", volume.depth),
     ] {
-        ensure_op!("bake", 
+        ensure_op!(
+            "bake",
             v <= max3d,
             "bake: volume {name} {v} exceeds the device's 3D limit {max3d}"
         );
@@ -69,9 +73,12 @@ pub fn bake(gpu: &Gpu, tables: &GpuNoiseTables, volume: &NoiseParams) -> OpResul
 
 /// Checks `params` against the baked volume.
 fn check(vol: &BakedVolume, params: &BakeParams) -> OpResult<()> {
-    params.validate().map_err(|e| OpError::params("bake", format!("{e:#}")))?;
+    params
+        .validate()
+        .map_err(|e| OpError::params("bake", format!("{e:#}")))?;
     let v = &vol.params;
-    ensure_op!("bake", 
+    ensure_op!(
+        "bake",
         params.vol_size[..3] == [v.width, v.height, v.depth],
         "bake sampling: params describe a {:?} volume, the baked one is {}x{}x{}",
         &params.vol_size[..3],
@@ -91,11 +98,13 @@ pub fn sample_grid_into(
     out: &GridOut,
 ) -> OpResult<SubmitStats> {
     check(vol, params)?;
-    ensure_op!("bake", 
+    ensure_op!(
+        "bake",
         params.out_size[3] == 0,
         "bake sampling: params are in points mode"
     );
-    ensure_op!("bake", 
+    ensure_op!(
+        "bake",
         out.samples() == params.sample_count() && out.runs_own_buffers(),
         "bake sampling: output laid out for another grid"
     );
@@ -166,17 +175,16 @@ pub fn sample_points(
             chunk.len() as u64 * 4,
         ))?;
         let groups = linear_groups(gpu, (chunk.len() as u64).div_ceil(spi as u64))?;
-        let stats = gpu
-            .dispatch(
-                &kernel,
-                &[
-                    Binding::Buffer(0, voxels),
-                    Binding::Buffer(1, &out),
-                    Binding::Buffer(2, &input),
-                ],
-                bytemuck::bytes_of(&p),
-                groups,
-            )?;
+        let stats = gpu.dispatch(
+            &kernel,
+            &[
+                Binding::Buffer(0, voxels),
+                Binding::Buffer(1, &out),
+                Binding::Buffer(2, &input),
+            ],
+            bytemuck::bytes_of(&p),
+            groups,
+        )?;
         let mut v: Vec<f32> = gpu.read_buffer(&out)?;
         v.truncate(chunk.len());
         values.extend(v);
@@ -185,7 +193,10 @@ pub fn sample_points(
             Some(t) => add_stats(t, stats),
         });
     }
-    Ok((values, total.ok_or_else(|| OpError::invalid("bake", "no points"))?))
+    Ok((
+        values,
+        total.ok_or_else(|| OpError::invalid("bake", "no points"))?,
+    ))
 }
 
 /// Reads the baked voxels back.

@@ -66,9 +66,11 @@ impl<P: Pod> Chunks<P> {
     ) -> OpResult<f64> {
         let mut ns = 0.0;
         for c in &self.list {
-            let points = c.points.as_ref().or(self.dummy_points.as_ref()).ok_or_else(|| {
-                OpError::invalid("sampling", "a points dispatch without points")
-            })?;
+            let points = c
+                .points
+                .as_ref()
+                .or(self.dummy_points.as_ref())
+                .ok_or_else(|| OpError::invalid("sampling", "a points dispatch without points"))?;
             // GpuError names the shader already.
             let stats = gpu.dispatch(
                 &self.kernel,
@@ -96,7 +98,10 @@ impl<P: Pod> Chunks<P> {
     /// sample instead of the 16 of [`Chunks::read`] (large 8-bit views).
     pub fn read_unorm8(self, gpu: &Gpu) -> OpResult<Vec<[u8; 4]>> {
         if self.output != Output::Unorm8 {
-            return Err(OpError::invalid("sampling", "results are not stored as unorm8"));
+            return Err(OpError::invalid(
+                "sampling",
+                "results are not stored as unorm8",
+            ));
         }
         let mut out = Vec::with_capacity(self.list.iter().map(|c| c.count).sum());
         // Each dispatch's results are freed once read (the run is consumed), so the host and
@@ -117,12 +122,7 @@ impl<P: Pod> Chunks<P> {
 }
 
 /// Appends the results of one dispatch to `out`, without the rows' padding.
-fn read_chunk<P>(
-    gpu: &Gpu,
-    c: &Chunk<P>,
-    output: Output,
-    out: &mut Vec<[f32; 4]>,
-) -> OpResult<()> {
+fn read_chunk<P>(gpu: &Gpu, c: &Chunk<P>, output: Output, out: &mut Vec<[f32; 4]>) -> OpResult<()> {
     let (n, rows) = (c.count, c.rows);
     fn take<T: Copy>(r: &[T], n: usize, rows: Option<(usize, usize)>, mut put: impl FnMut(T)) {
         match rows {

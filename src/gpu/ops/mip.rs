@@ -12,7 +12,7 @@
 
 use std::sync::Arc;
 
-use anyhow::{bail, ensure, Context, Result};
+use super::{OpError, OpResult};
 use ash::vk;
 
 use crate::gpu::{Binding, Buffer, BufferDesc, Gpu, Kernel};
@@ -99,8 +99,9 @@ fn buffer_bytes(size: [u32; 3], format: Format) -> u64 {
 }
 
 /// Uploads `base` and prepares the steps of a `levels`-level chain.
-pub fn prepare(gpu: &Gpu, base: &Level, levels: u32, opts: &MipOptions) -> Result<GpuChain> {
-    let sizes = chain_sizes(base.size, levels)?;
+pub fn prepare(gpu: &Gpu, base: &Level, levels: u32, opts: &MipOptions) -> OpResult<GpuChain> {
+    let sizes =
+        chain_sizes(base.size, levels).map_err(|e| OpError::params("mip", format!("{e:#}")))?;
     let format = base.format;
     let info = gpu.info();
     let limit = if base.is_2d() {
@@ -109,7 +110,7 @@ pub fn prepare(gpu: &Gpu, base: &Level, levels: u32, opts: &MipOptions) -> Resul
         info.max_image_dimension_3d
     };
     crate::texture::check_extent("mip base level", &base.size, limit)
-        .with_context(|| format!("on {}", info.name))?;
+        .map_err(|e| OpError::too_large("mip", format!("{e} on {}", info.name)))?;
     let range = opts
         .max_binding
         .unwrap_or(info.max_storage_buffer_range as u64)
@@ -162,7 +163,7 @@ fn plan_fused(
     format: Format,
     range: u64,
     opts: &MipOptions,
-) -> Option<Result<Step>> {
+) -> Option<OpResult<Step>> {
     let applies = opts.fuse
         && opts.vec4
         && format == Format::Rgba8
@@ -197,7 +198,8 @@ fn plan_fused(
         let gy = (dst[1] / 2).div_ceil(wg[1]);
         let gz = (dst[2] / 2).max(1);
         let max = gpu.info().max_compute_work_group_count;
-        ensure!(
+        ensure_op!(
+            "mip",
             gx <= max[0] && gy <= max[1] && gz <= max[2],
             "mip step from {src:?}: too many workgroups"
         );
@@ -222,7 +224,7 @@ fn plan_step(
     format: Format,
     range: u64,
     opts: &MipOptions,
-) -> Result<Step> {
+) -> OpResult<Step> {
     let wide = format.is_8bit() && (opts.force_wide || !unorm_fits_u32(src));
     // The power-of-two RGBA8 fast path: every axis 1 or even, rows of whole 8-texel groups.
     let vec4 = opts.vec4
@@ -258,7 +260,8 @@ fn plan_step(
     let src_bytes = buffer_bytes(src, format);
     let dst_bytes = buffer_bytes(dst, format);
     if format == Format::R8 {
-        ensure!(
+        ensure_op!(
+            "mip",
             src_bytes <= range,
             "mip step from {src:?} r8: {src_bytes} bytes exceed one storage binding \
              ({range} bytes, maxStorageBufferRange); r8 levels are not split into bands"
@@ -267,7 +270,8 @@ fn plan_step(
         let groups = words.div_ceil(LOCAL_X as u64);
         let gx = groups.min(max_groups[0] as u64) as u32;
         let gy = groups.div_ceil(gx as u64);
-        ensure!(
+        ensure_op!(
+            "mip",
             gy <= max_groups[1] as u64,
             "mip step from {src:?}: {groups} workgroups exceed the device's limit"
         );
@@ -308,7 +312,8 @@ fn plan_step(
             [gx, dst[1].div_ceil(wg[1]), rows.div_ceil(wg[2])]
         }
     };
-    ensure!(
+    ensure_op!(
+        "mip",
         gx <= max_groups[0] && (outer == 1 || dst[1].div_ceil(wg[1]) <= max_groups[1]),
         "mip step from {src:?}: more workgroups across than the device allows ({max_groups:?})"
     );
@@ -330,13 +335,14 @@ fn plan_step(
     let by_dst = range / dst_row;
     let rows = by_src.min(by_dst).min(rows_limit) as u32;
     if rows == 0 {
-        bail!(
-            "mip step from {}x{}x{} {format}: one row of the level ({src_row} bytes) needs \
-             more than one storage binding ({range} bytes, maxStorageBufferRange)",
-            src[0],
-            src[1],
-            src[2]
-        );
+        return Err(OpError::too_large(
+            "mip",
+            format!(
+                "step from {}x{}x{} {format}: one row of the level ({src_row} bytes) needs \
+                 more than one storage binding ({range} bytes, maxStorageBufferRange)",
+                src[0], src[1], src[2]
+            ),
+        ));
     }
     let scratch_src = gpu.create_buffer(&BufferDesc::storage(
         "mip band source",
@@ -382,13 +388,13 @@ fn plan_step(
 impl GpuChain {
     /// Runs every step once; returns the summed GPU time in nanoseconds (wall time where the
     /// device has no timestamps).
-    pub fn run(&self, gpu: &Gpu) -> Result<f64> {
+    pub fn run(&self, gpu: &Gpu) -> OpResult<f64> {
         Ok(self.run_steps(gpu)?.iter().sum())
     }
 
     /// Runs every step once; returns each step's GPU time in nanoseconds (a fused step makes
     /// two levels).
-    pub fn run_steps(&self, gpu: &Gpu) -> Result<Vec<f64>> {
+    pub fn run_steps(&self, gpu: &Gpu) -> OpResult<Vec<f64>> {
         let mut per = Vec::new();
         let mut k = 0;
         for step in &self.steps {
@@ -409,14 +415,12 @@ impl GpuChain {
                 if step.fused {
                     bindings.push(Binding::Buffer(2, &self.levels[k + 2]));
                 }
-                let stats = gpu
-                    .dispatch(
-                        &step.kernel,
-                        &bindings,
-                        bytemuck::bytes_of(&band.params),
-                        band.groups,
-                    )
-                    .with_context(|| format!("mip level {} dispatch", k + 1))?;
+                let stats = gpu.dispatch(
+                    &step.kernel,
+                    &bindings,
+                    bytemuck::bytes_of(&band.params),
+                    band.groups,
+                )?;
                 ns += stats.gpu_ns.unwrap_or(stats.wall.as_secs_f64() * 1e9);
                 if let (Some((off, len)), Some((_, d))) = (band.copy_out, &step.scratch) {
                     ns += gpu.copy_buffer_region(d, 0, dst, off, len)?;
@@ -434,7 +438,7 @@ impl GpuChain {
     }
 
     /// Reads every level back.
-    pub fn read(&self, gpu: &Gpu) -> Result<Vec<Level>> {
+    pub fn read(&self, gpu: &Gpu) -> OpResult<Vec<Level>> {
         self.sizes
             .iter()
             .zip(&self.levels)
@@ -442,13 +446,14 @@ impl GpuChain {
                 let mut bytes: Vec<u8> = gpu.read_buffer(b)?;
                 bytes.truncate(level_bytes(s, self.format) as usize);
                 Level::new(s, self.format, bytes)
+                    .map_err(|e| OpError::params("mip", format!("{e:#}")))
             })
             .collect()
     }
 }
 
 /// The chain of `levels` levels of `base` on the GPU, and its GPU time in nanoseconds.
-pub fn generate(gpu: &Gpu, base: &Level, levels: u32) -> Result<(Vec<Level>, f64)> {
+pub fn generate(gpu: &Gpu, base: &Level, levels: u32) -> OpResult<(Vec<Level>, f64)> {
     generate_with(gpu, base, levels, &MipOptions::default())
 }
 
@@ -458,7 +463,7 @@ pub fn generate_with(
     base: &Level,
     levels: u32,
     opts: &MipOptions,
-) -> Result<(Vec<Level>, f64)> {
+) -> OpResult<(Vec<Level>, f64)> {
     let chain = prepare(gpu, base, levels, opts)?;
     let ns = chain.run(gpu)?;
     Ok((chain.read(gpu)?, ns))

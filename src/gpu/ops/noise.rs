@@ -145,7 +145,8 @@ pub const MAX_GRID_SAMPLES: u64 = 1 << 28;
 fn check_output_size(gpu: &Gpu, samples: u64, what: &str) -> OpResult<u64> {
     let bytes = samples * 4;
     let limit = gpu.info().max_storage_buffer_range as u64;
-    ensure_op!("noise", 
+    ensure_op!(
+        "noise",
         bytes <= limit,
         "{what}: {samples} samples need {} MiB, more than one storage buffer of this device \
          holds ({} MiB); ask for fewer samples",
@@ -170,7 +171,8 @@ pub fn linear_groups(gpu: &Gpu, invocations: u64) -> OpResult<[u32; 3]> {
     let groups = invocations.div_ceil(LOCAL_SIZE as u64).max(1);
     let gx = groups.min(max[0] as u64);
     let gy = groups.div_ceil(gx);
-    ensure_op!("noise", 
+    ensure_op!(
+        "noise",
         gy <= max[1] as u64,
         "{invocations} invocations exceed the device's workgroup counts"
     );
@@ -191,7 +193,8 @@ pub fn points_per_dispatch(gpu: &Gpu, spi: u32) -> usize {
 fn groups_x(gpu: &Gpu, width: u32, spi: u32) -> OpResult<u32> {
     let max = gpu.info().max_compute_work_group_count;
     let gx = width.div_ceil(spi).div_ceil(LOCAL_SIZE);
-    ensure_op!("noise", 
+    ensure_op!(
+        "noise",
         gx >= 1 && gx <= max[0],
         "a grid row of {width} samples needs {gx} workgroups across, the device allows {}",
         max[0]
@@ -220,7 +223,8 @@ pub struct GridOut {
 
 impl GridOut {
     fn check_grid(size: [u32; 3], what: &str) -> OpResult<u64> {
-        ensure_op!("noise", 
+        ensure_op!(
+            "noise",
             size.iter().all(|&s| s >= 1),
             "{what}: grid {}x{}x{} has a zero side",
             size[0],
@@ -228,7 +232,8 @@ impl GridOut {
             size[2]
         );
         let samples = size.iter().map(|&s| s as u64).product::<u64>();
-        ensure_op!("noise", 
+        ensure_op!(
+            "noise",
             samples <= MAX_GRID_SAMPLES,
             "{what}: grid {}x{}x{} has {samples} samples ({} MiB of f32), more than one run \
              takes ({} MiB); ask for fewer samples",
@@ -342,13 +347,12 @@ impl GridOut {
         let mut total: Option<SubmitStats> = None;
         for r in &self.runs {
             let p = push(r.first, r.store_base);
-            let s = gpu
-                .dispatch(
-                    kernel,
-                    &bindings(&self.buffers[r.buffer]),
-                    bytemuck::bytes_of(&p),
-                    [gx, r.rows, 1],
-                )?;
+            let s = gpu.dispatch(
+                kernel,
+                &bindings(&self.buffers[r.buffer]),
+                bytemuck::bytes_of(&p),
+                [gx, r.rows, 1],
+            )?;
             total = Some(match total {
                 None => s,
                 Some(t) => add_stats(t, s),
@@ -367,16 +371,24 @@ pub fn noise_grid_into(
     out: &GridOut,
     spi: u32,
 ) -> OpResult<SubmitStats> {
-    params.validate().map_err(|e| OpError::params("noise", format!("{e:#}")))?;
-    ensure_op!("noise", params.count == 0, "noise grid: params are in points mode");
-    ensure_op!("noise", 
+    params
+        .validate()
+        .map_err(|e| OpError::params("noise", format!("{e:#}")))?;
+    ensure_op!(
+        "noise",
+        params.count == 0,
+        "noise grid: params are in points mode"
+    );
+    ensure_op!(
+        "noise",
         out.samples == params.sample_count() && out.width == params.width,
         "noise grid: output laid out for another grid"
     );
     if params.depth > 1 {
         let max3d = gpu.info().max_image_dimension_3d;
         let sides = [params.width, params.height, params.depth];
-        ensure_op!("noise", 
+        ensure_op!(
+            "noise",
             sides.iter().all(|&s| s <= max3d),
             "noise volume {}x{}x{}: a side exceeds the device's 3D limit {max3d}",
             sides[0],
@@ -402,7 +414,9 @@ pub fn noise_grid_into(
 
 /// GPU buffers for the grid of `params`, split into runs that fit one binding each.
 pub fn grid_buffer(gpu: &Gpu, params: &NoiseParams, name: &str) -> OpResult<GridOut> {
-    params.validate().map_err(|e| OpError::params("noise", format!("{e:#}")))?;
+    params
+        .validate()
+        .map_err(|e| OpError::params("noise", format!("{e:#}")))?;
     GridOut::chunked(gpu, [params.width, params.height, params.depth], name)
 }
 
@@ -433,7 +447,8 @@ pub fn noise_points(
     for chunk in points.chunks(points_per_dispatch(gpu, spi)) {
         let mut p = *params;
         p.count = chunk.len() as u32;
-        p.validate().map_err(|e| OpError::params("noise", format!("{e:#}")))?;
+        p.validate()
+            .map_err(|e| OpError::params("noise", format!("{e:#}")))?;
         let coords: Vec<[f32; 4]> = chunk.iter().map(|c| [c[0], c[1], c[2], 0.0]).collect();
         let input = gpu.upload_buffer(
             "noise points",
@@ -445,11 +460,13 @@ pub fn noise_points(
             chunk.len() as u64 * 4,
         ))?;
         let kernel = gpu.kernel("noise", &defines(&p, true, spi)?)?;
-        let mut bindings = tables.bindings(kind_base(&p).map_err(|e| OpError::params("noise", format!("{e:#}")))?, &out);
+        let mut bindings = tables.bindings(
+            kind_base(&p).map_err(|e| OpError::params("noise", format!("{e:#}")))?,
+            &out,
+        );
         bindings.push(Binding::Buffer(3, &input));
         let groups = linear_groups(gpu, (chunk.len() as u64).div_ceil(spi as u64))?;
-        let stats = gpu
-            .dispatch(&kernel, &bindings, bytemuck::bytes_of(&p), groups)?;
+        let stats = gpu.dispatch(&kernel, &bindings, bytemuck::bytes_of(&p), groups)?;
         let mut v: Vec<f32> = gpu.read_buffer(&out)?;
         v.truncate(chunk.len());
         values.extend(v);
@@ -458,7 +475,10 @@ pub fn noise_points(
             Some(t) => add_stats(t, stats),
         });
     }
-    Ok((values, total.ok_or_else(|| OpError::invalid("noise", "no points"))?))
+    Ok((
+        values,
+        total.ok_or_else(|| OpError::invalid("noise", "no points"))?,
+    ))
 }
 
 #[cfg(test)]

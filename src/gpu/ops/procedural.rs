@@ -45,5 +45,8 @@ pub fn procedural(gpu: &Gpu, p: &ProceduralParams) -> OpResult<(Vec<u32>, Submit
             Some(t) => super::noise::add_stats(t, stats),
         });
     }
-    Ok((texels, total.ok_or_else(|| OpError::invalid("procedural", "no rows"))?))
+    Ok((
+        texels,
+        total.ok_or_else(|| OpError::invalid("procedural", "no rows"))?,
+    ))
 }

@@ -9,9 +9,9 @@ use crate::gpu::DeviceInfo;
 use ash::vk;
 
 pub use super::chunks::Output;
-use super::{OpError, OpResult};
 use super::chunks::{results_per_dispatch, Chunk, Chunks};
 use super::tiles::{self, GridAxis, TilePlan};
+use super::{OpError, OpResult};
 use crate::gpu::{Binding, Buffer, BufferDesc, Gpu, Image, ImageDesc, ImageDim};
 use crate::params::sample2d::{Sample2dParams, MODE_GRID, MODE_POINTS};
 use crate::params::sampler::{
@@ -104,7 +104,11 @@ pub fn fetch_format(format: Format) -> vk::Format {
 /// Uploads `tex` (with `driver`, also the sRGB image the driver oracle samples). Sizes are
 /// checked against the device's 2D limit.
 pub fn upload(gpu: &Gpu, tex: &Texture2D, driver: bool) -> OpResult<GpuTexture2D> {
-    ensure_op!("sample2d", tex.format != Format::R8, "format r8 is for volumes only");
+    ensure_op!(
+        "sample2d",
+        tex.format != Format::R8,
+        "format r8 is for volumes only"
+    );
     let limit = gpu.info().max_image_dimension_2d;
     crate::texture::check_extent(
         &format!("texture {}x{}", tex.width, tex.height),
@@ -198,7 +202,10 @@ pub fn vk_sampler_info(
     params: &SamplerParams,
     dims: usize,
 ) -> OpResult<vk::SamplerCreateInfo<'static>> {
-    let filter = match params.filter().map_err(|e| OpError::params("sampler", format!("{e:#}")))? {
+    let filter = match params
+        .filter()
+        .map_err(|e| OpError::params("sampler", format!("{e:#}")))?
+    {
         Filter::Nearest => vk::Filter::NEAREST,
         Filter::Linear => vk::Filter::LINEAR,
         f => {
@@ -375,7 +382,9 @@ pub fn prepare_with<'t>(
     allow_blocks: bool,
 ) -> OpResult<Prepared<'t>> {
     let per_chunk = results_per_dispatch(gpu, output);
-    params.validate(2).map_err(|e| OpError::params("sample2d", format!("{e:#}")))?;
+    params
+        .validate(2)
+        .map_err(|e| OpError::params("sample2d", format!("{e:#}")))?;
     let path = match backend {
         Backend::Glsl | Backend::GlslGeneric | Backend::StoreFloor if allow_blocks => {
             grid_path(params, tex.size, coords)
@@ -404,7 +413,8 @@ pub fn prepare_with<'t>(
     let (pitch, tile_rows) = layout(path);
     let count = coords.count();
     ensure_op!("sample2d", count > 0, "nothing to sample: no points");
-    ensure_op!("sample2d", 
+    ensure_op!(
+        "sample2d",
         count <= u32::MAX as usize / 2,
         "{count} samples are more than one run takes"
     );
@@ -416,7 +426,8 @@ pub fn prepare_with<'t>(
         }
         .to_string(),
     )];
-    ensure_op!("sample2d", 
+    ensure_op!(
+        "sample2d",
         backend != Backend::StoreFloor || matches!(path, GridPath::Tiles(_)),
         "the store-floor probe needs grid tiles"
     );
@@ -449,7 +460,8 @@ pub fn prepare_with<'t>(
             (gpu.kernel("sample2d", &defines)?, None)
         }
         Backend::PlainProbe => {
-            ensure_op!("sample2d", 
+            ensure_op!(
+                "sample2d",
                 tex.format == Format::Rgba8,
                 "the plain probe reads RGBA8 textures only"
             );
@@ -461,7 +473,8 @@ pub fn prepare_with<'t>(
             if let Some(e) = driver_unsupported(params, gpu.info()) {
                 return Err(e);
             }
-            ensure_op!("sample2d", 
+            ensure_op!(
+                "sample2d",
                 tex.driver_image().is_some(),
                 "texture was uploaded without its driver image"
             );
@@ -525,7 +538,8 @@ pub fn prepare_with<'t>(
                 as u32;
             let rows_per_chunk = (rows_per_chunk / tile_rows * tile_rows).max(tile_rows);
             let gx = (pitch as usize).div_ceil(per_group) as u32;
-            ensure_op!("sample2d", 
+            ensure_op!(
+                "sample2d",
                 gx <= max_groups[0],
                 "grid width {width} needs {gx} workgroups across, the device allows {}",
                 max_groups[0]

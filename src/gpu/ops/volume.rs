@@ -5,10 +5,10 @@
 use ash::vk;
 
 pub use super::chunks::Output;
-use super::{OpError, OpResult};
 use super::chunks::{results_per_dispatch, Chunk, Chunks};
 use super::sample2d::{vk_format, vk_sampler_info};
 use super::tiles::{self, GridAxis, TilePlan};
+use super::{OpError, OpResult};
 use crate::gpu::{Binding, BufferDesc, Gpu, Image, ImageDesc, ImageDim, Sampler};
 use crate::params::sampler::SamplerParams;
 use crate::params::volume::{VolumeGrid, VolumeParams, MODE_GRID, MODE_POINTS};
@@ -77,7 +77,8 @@ pub fn upload(gpu: &Gpu, vol: &Volume) -> OpResult<GpuVolume> {
         limit,
     )
     .map_err(|e| OpError::too_large("volume", format!("{e} on {}", gpu.info().name)))?;
-    ensure_op!("volume", 
+    ensure_op!(
+        "volume",
         vol.format != Format::Rgba8Srgb,
         "format rgba8-srgb is not offered for volumes"
     );
@@ -159,7 +160,9 @@ pub fn prepare_with<'v>(
     output: Output,
     allow_blocks: bool,
 ) -> OpResult<Prepared<'v>> {
-    params.validate(3).map_err(|e| OpError::params("volume", format!("{e:#}")))?;
+    params
+        .validate(3)
+        .map_err(|e| OpError::params("volume", format!("{e:#}")))?;
     let per_chunk = results_per_dispatch(gpu, output);
     let tiles = match (backend, coords) {
         (Backend::Glsl | Backend::GlslGeneric | Backend::StoreFloor, _) if allow_blocks => {
@@ -175,13 +178,15 @@ pub fn prepare_with<'v>(
         }
         Coords::Points(_) => false,
     });
-    ensure_op!("volume", 
+    ensure_op!(
+        "volume",
         backend != Backend::StoreFloor || tiles.is_some(),
         "the store-floor probe needs grid tiles"
     );
     let count = coords.count();
     ensure_op!("volume", count > 0, "nothing to sample: no points");
-    ensure_op!("volume", 
+    ensure_op!(
+        "volume",
         count <= u32::MAX as usize / 2,
         "{count} samples are more than one run takes"
     );
@@ -202,7 +207,8 @@ pub fn prepare_with<'v>(
         }
         _ => false,
     };
-    ensure_op!("volume", 
+    ensure_op!(
+        "volume",
         !(grid_as_points && backend == Backend::StoreFloor),
         "the store-floor probe needs grid tiles"
     );
@@ -303,7 +309,8 @@ pub fn prepare_with<'v>(
             let plane = pitch as usize * g.size[1] as usize;
             let gx = (pitch as usize).div_ceil(per_group) as u32;
             let gy = g.size[1].div_ceil(tile_rows);
-            ensure_op!("volume", 
+            ensure_op!(
+                "volume",
                 gx <= max_groups[0] && gy <= max_groups[1],
                 "grid {:?} needs {gx}x{gy} workgroups, the device allows {:?}",
                 g.size,
