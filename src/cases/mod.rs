@@ -134,6 +134,7 @@ fn ser_ms<S: serde::Serializer>(d: &Duration, s: S) -> Result<S::Ok, S::Error> {
 /// Where tests put evidence: `$TEXMAP_EVIDENCE_DIR`, else `target/texmap-evidence`.
 pub fn default_evidence_root() -> PathBuf {
     std::env::var_os("TEXMAP_EVIDENCE_DIR")
+        .filter(|v| !v.is_empty())
         .map(PathBuf::from)
         .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("target/texmap-evidence"))
 }

@@ -29,7 +29,10 @@ pub struct GlobalArgs {
     #[arg(long, global = true, env = "TEXMAP_DEVICE", value_name = "SUBSTRING")]
     pub device: Option<String>,
     /// Enable the Khronos validation layer; any validation error fails the command.
-    #[arg(long, global = true, env = "TEXMAP_VALIDATION")]
+    /// `TEXMAP_VALIDATION`: 1/true/yes/on enable it, 0/false/no/off or empty do not.
+    #[arg(long, global = true, env = "TEXMAP_VALIDATION",
+          action = clap::ArgAction::SetTrue,
+          value_parser = clap::builder::FalseyValueParser::new())]
     pub validation: bool,
     /// Load shaders from DIR (laid out like shaders/) instead of the embedded copies.
     #[arg(long, global = true, env = "TEXMAP_SHADER_DIR", value_name = "DIR")]
@@ -250,8 +253,24 @@ pub enum Outcome {
     Failure,
 }
 
+/// The environment variables the README documents: an empty one means unset, as it does in a
+/// shell (`TEXMAP_DEVICE= texmap ...`), so clap never sees an empty value.
+pub const ENV_VARS: &[&str] = &[
+    "TEXMAP_DEVICE",
+    "TEXMAP_VALIDATION",
+    "TEXMAP_SHADER_DIR",
+    "TEXMAP_TIMEOUT",
+    "TEXMAP_MEMORY_LIMIT",
+];
+
 /// Entry point of the `texmap` binary.
 pub fn main() -> ExitCode {
+    for k in ENV_VARS {
+        if std::env::var_os(k).is_some_and(|v| v.is_empty()) {
+            // Edition 2021, so not `unsafe`; still done first, before any thread exists.
+            std::env::remove_var(k);
+        }
+    }
     let cli = Cli::parse();
     // naga's SPIR-V reader warns about decorations it ignores (NoContraction from `precise`):
     // noise for users, shown from -vv on.

@@ -1,0 +1,63 @@
+//! Every environment variable the README documents, run as the README writes it, with the
+//! values people use: `1`, `0`, `true`, `false` and empty (which means unset, as in a shell).
+
+use std::process::{Command, Output};
+
+fn texmap(env: &[(&str, &str)], args: &[&str]) -> Output {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_texmap"));
+    for k in [
+        "TEXMAP_DEVICE",
+        "TEXMAP_VALIDATION",
+        "TEXMAP_SHADER_DIR",
+        "TEXMAP_TIMEOUT",
+        "TEXMAP_MEMORY_LIMIT",
+        "TEXMAP_DISABLE_FEATURES",
+    ] {
+        c.env_remove(k);
+    }
+    c.envs(env.iter().copied()).args(args).output().expect("texmap runs")
+}
+
+fn text(o: &Output) -> String {
+    format!("{}{}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr))
+}
+
+#[test]
+fn texmap_validation_takes_the_usual_values() {
+    for (v, on) in [("1", true), ("0", false), ("true", true), ("false", false), ("", false), ("yes", true)] {
+        let o = texmap(&[("TEXMAP_VALIDATION", v)], &["info"]);
+        assert!(o.status.success(), "TEXMAP_VALIDATION={v:?}: {}", text(&o));
+        let want = if on { "validation layer     on" } else { "validation layer     off" };
+        assert!(text(&o).contains(want), "TEXMAP_VALIDATION={v:?}: {}", text(&o));
+    }
+}
+
+#[test]
+fn the_other_variables_take_values_and_empty() {
+    let shaders = concat!(env!("CARGO_MANIFEST_DIR"), "/shaders");
+    let ok: &[(&str, &str, &[&str])] = &[
+        ("TEXMAP_DEVICE", "llvmpipe", &["info"]),
+        ("TEXMAP_DEVICE", "", &["info"]),
+        ("TEXMAP_SHADER_DIR", shaders, &["shaders"]),
+        ("TEXMAP_SHADER_DIR", "", &["shaders"]),
+        ("TEXMAP_TIMEOUT", "30", &["info"]),
+        ("TEXMAP_TIMEOUT", "", &["info"]),
+        ("TEXMAP_MEMORY_LIMIT", "8G", &["info"]),
+        ("TEXMAP_MEMORY_LIMIT", "", &["info"]),
+        ("TEXMAP_DISABLE_FEATURES", "shaderFloat64", &["info"]),
+        ("TEXMAP_DISABLE_FEATURES", "", &["info"]),
+    ];
+    for (k, v, args) in ok {
+        let o = texmap(&[(k, v)], args);
+        assert!(o.status.success(), "{k}={v:?} texmap {args:?}: {}", text(&o));
+    }
+    // Values that say something wrong are refused, naming the problem.
+    let o = texmap(&[("TEXMAP_TIMEOUT", "soon")], &["info"]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    let o = texmap(&[("TEXMAP_DEVICE", "no-such-device")], &["info"]);
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o));
+    assert!(text(&o).contains("no-such-device"), "{}", text(&o));
+    let o = texmap(&[("TEXMAP_DISABLE_FEATURES", "shaderFloat64")], &["info"]);
+    let line = text(&o).lines().find(|l| l.contains("shaderFloat64")).unwrap_or("").to_string();
+    assert!(line.trim_start().starts_with('-'), "shown as disabled: {line}");
+}
