@@ -546,3 +546,86 @@ fn usage_is_exit_2_and_inputs_are_named() {
     let o = texmap_env(&["info"], &[("TEXMAP_TIMEOUT", "nope")]);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
 }
+
+/// `--golden`: `--update-golden` writes it, the same render passes, another fails with the
+/// mask and heatmap next to the output, and a non-PNG output is bad usage.
+#[test]
+fn golden_images_for_headless_rendering() {
+    let d = temp("golden");
+    let (out, golden) = (d.join("out.png"), d.join("goldens/out.png"));
+    let (o, g) = (out.to_str().unwrap(), golden.to_str().unwrap());
+    let render = |extra: &[&str]| {
+        let mut a = vec![
+            "sample",
+            "procedural:checker",
+            "--filter",
+            "bilinear",
+            "--wrap",
+            "repeat",
+            "--size",
+            "48x32",
+            "-o",
+            o,
+            "--golden",
+            g,
+        ];
+        a.extend_from_slice(extra);
+        texmap(&a)
+    };
+    let r = render(&["--update-golden"]);
+    assert!(r.status.success(), "{}", stderr(&r));
+    assert!(golden.exists(), "the golden is written");
+    let r = render(&[]);
+    assert_eq!(r.status.code(), Some(0), "{}", stderr(&r));
+    let r = render(&["--scale", "1.5"]);
+    assert_eq!(r.status.code(), Some(1), "{}", stderr(&r));
+    assert!(d.join("out-mask.png").exists() && d.join("out-heatmap.png").exists());
+    let r = render(&["--scale", "1.5", "--tolerance", "abs:1"]);
+    assert_eq!(
+        r.status.code(),
+        Some(0),
+        "a tolerance that covers it: {}",
+        stderr(&r)
+    );
+    let jpg = d.join("out.jpg");
+    let r = texmap(&[
+        "sample",
+        "procedural:checker",
+        "--filter",
+        "nearest",
+        "--wrap",
+        "repeat",
+        "--size",
+        "8x8",
+        "-o",
+        jpg.to_str().unwrap(),
+        "--golden",
+        g,
+    ]);
+    assert_clean_failure(&r, 2, "not a .png");
+    let r = texmap(&[
+        "noise",
+        "--size",
+        "32x32",
+        "-o",
+        d.join("n.png").to_str().unwrap(),
+        "--golden",
+        d.join("n-golden.png").to_str().unwrap(),
+        "--update-golden",
+    ]);
+    assert!(r.status.success(), "{}", stderr(&r));
+    let r = texmap(&[
+        "noise",
+        "--size",
+        "32x32",
+        "-o",
+        d.join("n.png").to_str().unwrap(),
+        "--golden",
+        d.join("n-golden.png").to_str().unwrap(),
+    ]);
+    assert!(
+        r.status.success(),
+        "noise against its golden: {}",
+        stderr(&r)
+    );
+}

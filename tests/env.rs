@@ -15,20 +15,42 @@ fn texmap(env: &[(&str, &str)], args: &[&str]) -> Output {
     ] {
         c.env_remove(k);
     }
-    c.envs(env.iter().copied()).args(args).output().expect("texmap runs")
+    c.envs(env.iter().copied())
+        .args(args)
+        .output()
+        .expect("texmap runs")
 }
 
 fn text(o: &Output) -> String {
-    format!("{}{}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr))
+    format!(
+        "{}{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    )
 }
 
 #[test]
 fn texmap_validation_takes_the_usual_values() {
-    for (v, on) in [("1", true), ("0", false), ("true", true), ("false", false), ("", false), ("yes", true)] {
+    for (v, on) in [
+        ("1", true),
+        ("0", false),
+        ("true", true),
+        ("false", false),
+        ("", false),
+        ("yes", true),
+    ] {
         let o = texmap(&[("TEXMAP_VALIDATION", v)], &["info"]);
         assert!(o.status.success(), "TEXMAP_VALIDATION={v:?}: {}", text(&o));
-        let want = if on { "validation layer     on" } else { "validation layer     off" };
-        assert!(text(&o).contains(want), "TEXMAP_VALIDATION={v:?}: {}", text(&o));
+        let want = if on {
+            "validation layer     on"
+        } else {
+            "validation layer     off"
+        };
+        assert!(
+            text(&o).contains(want),
+            "TEXMAP_VALIDATION={v:?}: {}",
+            text(&o)
+        );
     }
 }
 
@@ -49,7 +71,11 @@ fn the_other_variables_take_values_and_empty() {
     ];
     for (k, v, args) in ok {
         let o = texmap(&[(k, v)], args);
-        assert!(o.status.success(), "{k}={v:?} texmap {args:?}: {}", text(&o));
+        assert!(
+            o.status.success(),
+            "{k}={v:?} texmap {args:?}: {}",
+            text(&o)
+        );
     }
     // Values that say something wrong are refused, naming the problem.
     let o = texmap(&[("TEXMAP_TIMEOUT", "soon")], &["info"]);
@@ -58,6 +84,13 @@ fn the_other_variables_take_values_and_empty() {
     assert_eq!(o.status.code(), Some(1), "{}", text(&o));
     assert!(text(&o).contains("no-such-device"), "{}", text(&o));
     let o = texmap(&[("TEXMAP_DISABLE_FEATURES", "shaderFloat64")], &["info"]);
-    let line = text(&o).lines().find(|l| l.contains("shaderFloat64")).unwrap_or("").to_string();
-    assert!(line.trim_start().starts_with('-'), "shown as disabled: {line}");
+    let line = text(&o)
+        .lines()
+        .find(|l| l.contains("shaderFloat64"))
+        .unwrap_or("")
+        .to_string();
+    assert!(
+        line.trim_start().starts_with('-'),
+        "shown as disabled: {line}"
+    );
 }

@@ -6,6 +6,7 @@ pub mod bench;
 pub mod compare;
 pub mod conformance;
 pub mod demo;
+pub mod golden;
 pub mod info;
 pub mod mip;
 pub mod noise;
@@ -263,6 +264,18 @@ pub const ENV_VARS: &[&str] = &[
     "TEXMAP_MEMORY_LIMIT",
 ];
 
+/// Runs an image-writing command with its `--golden` check before (the flags) and after (the
+/// comparison).
+fn with_golden(
+    g: &golden::GoldenArgs,
+    output: Option<&std::path::Path>,
+    run: impl FnOnce() -> Result<Outcome>,
+) -> Result<Outcome> {
+    g.validate(output)?;
+    let outcome = run()?;
+    g.finish(output, outcome)
+}
+
 /// Entry point of the `texmap` binary.
 pub fn main() -> ExitCode {
     for k in ENV_VARS {
@@ -296,9 +309,9 @@ pub fn main() -> ExitCode {
         Command::Watch(a) => watch::run(a, &ctx),
         Command::Bench(a) => bench::run(a, &ctx),
         Command::Demo(a) => demo::run(a, &ctx),
-        Command::Noise(a) => noise::run(a, &ctx),
-        Command::Sample(a) => sample::run(a, &ctx),
-        Command::Volume(a) => volume::run(a, &ctx),
+        Command::Noise(a) => with_golden(&a.golden, a.output.as_deref(), || noise::run(a, &ctx)),
+        Command::Sample(a) => with_golden(&a.golden, a.output.as_deref(), || sample::run(a, &ctx)),
+        Command::Volume(a) => with_golden(&a.golden, a.output.as_deref(), || volume::run(a, &ctx)),
         Command::Mip(a) => mip::run(a, &ctx),
     };
     match result {

@@ -77,6 +77,9 @@ pub struct Args {
     /// (little-endian f32, x fastest), or a text file for --points (default stdout).
     #[arg(short = 'o', long = "output", value_name = "OUT")]
     pub output: Option<PathBuf>,
+    /// `--golden FILE.png`, `--update-golden`, `--tolerance`.
+    #[command(flatten)]
+    pub golden: super::golden::GoldenArgs,
     /// gpu (noise.comp) or cpu (the f64 reference). With --compare both run; this one's
     /// values are written.
     #[arg(long, value_enum, default_value = "gpu")]

@@ -44,6 +44,9 @@ pub struct Args {
     /// Output: a PNG for a slice, a text file for --points (default stdout).
     #[arg(short = 'o', long = "output", value_name = "OUT")]
     pub output: Option<PathBuf>,
+    /// `--golden FILE.png`, `--update-golden`, `--tolerance`.
+    #[command(flatten)]
+    pub golden: super::golden::GoldenArgs,
     /// gpu (the GLSL sampler), cpu (the reference) or driver (3D VkSampler), default gpu.
     /// With --compare, a comma-separated list restricts the comparison to those backends
     /// (default: all three); the output is the first one's.

@@ -84,9 +84,11 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
     let dir = match &ctx.global.shader_dir {
         Some(d) => d.clone(),
         None if Path::new("shaders").is_dir() => PathBuf::from("shaders"),
-        None => return Err(usage(anyhow::anyhow!(
+        None => {
+            return Err(usage(anyhow::anyhow!(
             "watch needs --shader-dir DIR (no ./shaders here; the embedded shaders never change)"
-        ))),
+        )))
+        }
     };
     if !dir.is_dir() {
         return Err(usage(anyhow::anyhow!(
