@@ -2,50 +2,16 @@
 //! change the exit status, JUnit that parses, an HTML report whose images exist. Failures are
 //! made for real: a `--shader-dir` copy of the shaders whose procedural texture is wrong.
 
+mod common;
+
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Output;
 
-fn texmap(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_texmap"))
-        .args(args)
-        .env_remove("TEXMAP_DEVICE")
-        .env_remove("TEXMAP_SHADER_DIR")
-        .output()
-        .expect("texmap runs")
-}
-
-fn text(o: &Output) -> String {
-    format!(
-        "{}{}",
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    )
-}
-
-fn temp(tag: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("texmap-conf-{tag}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn copy_dir(from: &Path, to: &Path) {
-    std::fs::create_dir_all(to).unwrap();
-    for e in std::fs::read_dir(from).unwrap() {
-        let e = e.unwrap();
-        let dst = to.join(e.file_name());
-        if e.file_type().unwrap().is_dir() {
-            copy_dir(&e.path(), &dst);
-        } else {
-            std::fs::copy(e.path(), dst).unwrap();
-        }
-    }
-}
+use common::{copy_of_shaders, output_text as text, temp_dir as temp, texmap};
 
 /// A shader folder whose checkerboard swaps its two colours: every checkerboard case fails.
 fn broken_shaders(d: &Path) -> PathBuf {
-    let dir = d.join("shaders");
-    copy_dir(&Path::new(env!("CARGO_MANIFEST_DIR")).join("shaders"), &dir);
+    let dir = copy_of_shaders(&d.join("shaders"));
     let p = dir.join("procedural.comp");
     let src = std::fs::read_to_string(&p).unwrap();
     let broken = src.replace("? p.color_a : p.color_b", "? p.color_b : p.color_a");

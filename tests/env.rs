@@ -1,33 +1,9 @@
 //! Every environment variable the README documents, run as the README writes it, with the
 //! values people use: `1`, `0`, `true`, `false` and empty (which means unset, as in a shell).
 
-use std::process::{Command, Output};
+mod common;
 
-fn texmap(env: &[(&str, &str)], args: &[&str]) -> Output {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_texmap"));
-    for k in [
-        "TEXMAP_DEVICE",
-        "TEXMAP_VALIDATION",
-        "TEXMAP_SHADER_DIR",
-        "TEXMAP_TIMEOUT",
-        "TEXMAP_MEMORY_LIMIT",
-        "TEXMAP_DISABLE_FEATURES",
-    ] {
-        c.env_remove(k);
-    }
-    c.envs(env.iter().copied())
-        .args(args)
-        .output()
-        .expect("texmap runs")
-}
-
-fn text(o: &Output) -> String {
-    format!(
-        "{}{}",
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    )
-}
+use common::{output_text as text, texmap_env as texmap};
 
 #[test]
 fn texmap_validation_takes_the_usual_values() {

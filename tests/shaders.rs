@@ -1,6 +1,8 @@
 //! The shader toolchain without a device: every embedded shader compiles and reflects, a broken
 //! shader is reported with its file and line, and `--shader-dir` sources replace the embedded ones.
 
+mod common;
+
 use texmap::shader::{compile, ResourceKind, ShaderError, ShaderSet};
 
 #[test]
@@ -105,25 +107,7 @@ fn an_unknown_shader_is_named() {
 
 /// A copy of the repository's `shaders/` in a temp dir, to break one file of.
 fn copy_of_shaders(tag: &str) -> std::path::PathBuf {
-    fn copy(from: &std::path::Path, to: &std::path::Path) {
-        std::fs::create_dir_all(to).unwrap();
-        for e in std::fs::read_dir(from).unwrap() {
-            let e = e.unwrap();
-            let target = to.join(e.file_name());
-            if e.file_type().unwrap().is_dir() {
-                copy(&e.path(), &target);
-            } else {
-                std::fs::copy(e.path(), target).unwrap();
-            }
-        }
-    }
-    let d = std::env::temp_dir().join(format!("texmap-cli-{tag}-{}", std::process::id()));
-    std::fs::remove_dir_all(&d).ok();
-    copy(
-        &std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("shaders"),
-        &d,
-    );
-    d
+    common::copy_of_shaders(&common::temp_dir(&format!("shaders-{tag}")))
 }
 
 /// `texmap shaders --shader-dir DIR`: (exit code, stderr).

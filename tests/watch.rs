@@ -2,34 +2,17 @@
 //! shows the failure a broken shader causes, a compile error that keeps it watching, and a clean
 //! exit on Ctrl-C.
 
+mod common;
+
 use std::io::{BufRead, BufReader};
-use std::path::Path;
 use std::process::{Command, Stdio};
 use std::sync::mpsc;
 use std::time::{Duration, Instant};
 
-fn copy_dir(from: &Path, to: &Path) {
-    std::fs::create_dir_all(to).unwrap();
-    for e in std::fs::read_dir(from).unwrap() {
-        let e = e.unwrap();
-        let dst = to.join(e.file_name());
-        if e.file_type().unwrap().is_dir() {
-            copy_dir(&e.path(), &dst);
-        } else {
-            std::fs::copy(e.path(), dst).unwrap();
-        }
-    }
-}
-
 #[test]
 fn watch_reruns_on_save_and_stops_on_ctrl_c() {
-    let d = std::env::temp_dir().join(format!("texmap-watch-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    let shaders = d.join("shaders");
-    copy_dir(
-        &Path::new(env!("CARGO_MANIFEST_DIR")).join("shaders"),
-        &shaders,
-    );
+    let d = common::temp_dir("watch");
+    let shaders = common::copy_of_shaders(&d.join("shaders"));
     let mut child = Command::new(env!("CARGO_BIN_EXE_texmap"))
         .args([
             "watch",

@@ -43,3 +43,71 @@ pub fn assert_no_validation_errors(gpu: &Gpu) {
         errors.join("\n")
     );
 }
+
+/// The documented `TEXMAP_*` variables, cleared for every CLI run so the caller's environment
+/// cannot change a test.
+pub const TEXMAP_ENV: &[&str] = &[
+    "TEXMAP_DEVICE",
+    "TEXMAP_VALIDATION",
+    "TEXMAP_SHADER_DIR",
+    "TEXMAP_TIMEOUT",
+    "TEXMAP_MEMORY_LIMIT",
+    "TEXMAP_DISABLE_FEATURES",
+];
+
+/// `texmap ARGS` with `env` set (and the other `TEXMAP_*` variables cleared).
+pub fn texmap_env(env: &[(&str, &str)], args: &[&str]) -> std::process::Output {
+    let mut c = std::process::Command::new(env!("CARGO_BIN_EXE_texmap"));
+    for k in TEXMAP_ENV {
+        c.env_remove(k);
+    }
+    c.envs(env.iter().copied())
+        .args(args)
+        .output()
+        .expect("texmap runs")
+}
+
+/// `texmap ARGS` with no `TEXMAP_*` variable set.
+pub fn texmap(args: &[&str]) -> std::process::Output {
+    texmap_env(&[], args)
+}
+
+/// Standard output and standard error, one after the other.
+pub fn output_text(o: &std::process::Output) -> String {
+    format!(
+        "{}{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    )
+}
+
+/// A fresh, empty temporary folder for one test (`tag` and the process id in its name).
+pub fn temp_dir(tag: &str) -> std::path::PathBuf {
+    let d = std::env::temp_dir().join(format!("texmap-test-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// Copies the folder `from` into `to`, recursively.
+pub fn copy_dir(from: &std::path::Path, to: &std::path::Path) {
+    std::fs::create_dir_all(to).unwrap();
+    for e in std::fs::read_dir(from).unwrap() {
+        let e = e.unwrap();
+        let dst = to.join(e.file_name());
+        if e.file_type().unwrap().is_dir() {
+            copy_dir(&e.path(), &dst);
+        } else {
+            std::fs::copy(e.path(), dst).unwrap();
+        }
+    }
+}
+
+/// A copy of the repository's `shaders/` at `dir`, to break one file of.
+pub fn copy_of_shaders(dir: &std::path::Path) -> std::path::PathBuf {
+    copy_dir(
+        &std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("shaders"),
+        dir,
+    );
+    dir.to_path_buf()
+}
