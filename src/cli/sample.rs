@@ -15,7 +15,7 @@ use crate::params::sampler::{
     POSITION_LIMIT,
 };
 use crate::reference::sample2d::{grid_points, sample_with_bounds};
-use crate::reference::sampler::{f32_filter_error, Precision, Sample, F32_U};
+use crate::reference::sampler::{Precision, Sample};
 use crate::reference::tolerance::driver_precision;
 use crate::texture::{parse_size2, write_png, write_rgba8, Format, Texture2D};
 
@@ -484,12 +484,12 @@ fn pair_verdicts(
         let tol = if r.is_integer_path() {
             Tolerance::Exact
         } else {
-            Tolerance::Abs {
-                eps: f32_filter_error(filter, 2) * r.max_abs(),
-                why: format!(
-                    "f32 filtering: {:.1} ulps of the largest texel magnitude",
-                    f32_filter_error(filter, 2) / F32_U
-                ),
+            let (lo, hi) = crate::reference::tolerance::value_bounds(&s, filter, 2)
+                .map_err(|e| anyhow::anyhow!("gpu vs cpu (value): {e}"))?;
+            Tolerance::Bounds {
+                lo: to_field(lo.into_iter()),
+                hi: to_field(hi.into_iter()),
+                why: crate::reference::tolerance::value_bounds_why(filter, 2),
             }
         };
         let reference = if r.is_integer_path() {

@@ -12,7 +12,7 @@ use crate::compare::{compare, Field, Tolerance};
 use crate::gpu::ops::volume::{self as op, Backend, Coords};
 use crate::params::sampler::{Filter, SamplerParams};
 use crate::params::volume::VolumeGrid;
-use crate::reference::sampler::{f32_filter_error, Precision, Reference, F32_U};
+use crate::reference::sampler::{Precision, Reference};
 use crate::reference::tolerance::driver_precision;
 use crate::texture::{parse_dims, parse_size2, write_png, Format, Volume};
 
@@ -304,20 +304,22 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
                 &Precision::f32_sampler(&params, 3),
                 "f32 coordinates, the sampler's weights, f32 filtering".into(),
             )?);
-            let values: Vec<[f64; 4]> = points.iter().map(|&p| reference.value(p)).collect();
+            let prec = Precision::f32_sampler(&params, 3);
+            let samples: Vec<_> = points.iter().map(|&p| reference.sample(p, &prec)).collect();
+            let values: Vec<[f64; 4]> = samples.iter().map(|s| s.value).collect();
             let (tol, want) = if reference.is_integer_path() {
                 (
                     Tolerance::Exact,
                     values.iter().map(|v| v.map(|c| c as f32 as f64)).collect(),
                 )
             } else {
+                let (lo, hi) = crate::reference::tolerance::value_bounds(&samples, filter, 3)
+                    .map_err(|e| anyhow::anyhow!("gpu vs cpu (value): {e}"))?;
                 (
-                    Tolerance::Abs {
-                        eps: f32_filter_error(filter, 3) * reference.max_abs(),
-                        why: format!(
-                            "f32 filtering: {:.1} ulps of the largest voxel magnitude",
-                            f32_filter_error(filter, 3) / F32_U
-                        ),
+                    Tolerance::Bounds {
+                        lo: to_field(lo),
+                        hi: to_field(hi),
+                        why: crate::reference::tolerance::value_bounds_why(filter, 3),
                     },
                     values,
                 )

@@ -2,7 +2,7 @@
 //! bounds it widens: what the Vulkan spec lets a driver return, and which of lavapipe's paths a
 //! mode takes. The case registry, the command line and the demo all take it from here.
 
-use super::sampler::{f32_filter_error, Precision, F32_U};
+use super::sampler::{f32_filter_error, Precision, Sample, F32_U};
 use crate::params::sampler::{Filter, SamplerParams, Wrap};
 use crate::texture::Format;
 
@@ -54,4 +54,69 @@ pub fn driver_precision(
         );
     }
     (prec, why)
+}
+
+/// The GLSL sampler's f32 value against the reference's, sample by sample: each within
+/// [`Sample::sum_error`] (the f32 filtering error over the texels that sample's taps read, never
+/// the whole texture's largest texel). `(lo, hi)` per sample, or an error naming the first sample
+/// whose taps read a non-finite texel (no value check is possible there).
+pub fn value_bounds(
+    samples: &[Sample],
+    filter: Filter,
+    dims: usize,
+) -> Result<(Vec<[f64; 4]>, Vec<[f64; 4]>), String> {
+    let mut lo = Vec::with_capacity(samples.len());
+    let mut hi = Vec::with_capacity(samples.len());
+    for (i, s) in samples.iter().enumerate() {
+        let eps = s.sum_error(filter, dims);
+        if !eps.is_finite() {
+            return Err(format!(
+                "sample {i} reads a texel that is not finite: no value check is possible"
+            ));
+        }
+        lo.push(s.value.map(|c| c - eps));
+        hi.push(s.value.map(|c| c + eps));
+    }
+    Ok((lo, hi))
+}
+
+/// The `why` of [`value_bounds`].
+pub fn value_bounds_why(filter: Filter, dims: usize) -> String {
+    format!(
+        "f32 filtering: {:.1} ulps of the largest texel each sample's taps read",
+        super::sampler::f32_sum_error(filter, dims) / F32_U
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sample(v: f64, tap_max_abs: f64) -> Sample {
+        Sample {
+            value: [v; 4],
+            lo: [v; 4],
+            hi: [v; 4],
+            tap_max_abs,
+        }
+    }
+
+    #[test]
+    fn value_bounds_scale_with_each_samples_own_taps() {
+        // One sample next to an HDR texel, one far from it: only the first gets its slack.
+        let s = [sample(0.5, 1e6), sample(0.5, 1.0)];
+        let (lo, hi) = value_bounds(&s, Filter::Linear, 2).unwrap();
+        assert!(hi[0][0] - 0.5 > 0.1, "the HDR sample's slack is large");
+        assert!(hi[1][0] - 0.5 < 1e-5, "the plain sample's slack stays tight");
+        assert!(lo[1][0] > 0.5 - 1e-5);
+        // A wrong value far from the HDR texel is outside its bound.
+        assert!(123.0 > hi[1][0] && -7.0 < lo[1][0]);
+    }
+
+    #[test]
+    fn a_non_finite_tap_is_an_error_not_a_pass() {
+        let s = [sample(0.5, 1.0), sample(0.5, f64::INFINITY)];
+        let e = value_bounds(&s, Filter::Linear, 2).unwrap_err();
+        assert!(e.contains("sample 1"), "{e}");
+    }
 }
