@@ -20,6 +20,7 @@ pub mod conformance;
 #[cfg(feature = "cli")]
 pub mod demo;
 pub mod gpu;
+pub mod mesh;
 pub mod params;
 pub mod points;
 pub mod reference;
