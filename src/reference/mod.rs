@@ -3,6 +3,7 @@
 pub mod bake;
 pub mod noise;
 pub mod procedural;
+pub mod raster;
 pub mod sample2d;
 pub mod sampler;
 pub mod volume;

@@ -1,0 +1,641 @@
+//! Parameters of the rasterizer (`shaders/raster.comp`, `shaders/raster_resolve.comp`,
+//! `src/reference/raster.rs`) and the triangle setup both backends share.
+//!
+//! # Where the numbers come from
+//!
+//! The host projects every vertex once, in f64 ([`setup`]): look-at camera, projection to
+//! homogeneous clip space, clipping against the near and far planes and a guard band
+//! ([`GUARD_PX`] pixels around the screen), the division by `w`, and the viewport. The screen
+//! position is then snapped to 1/256 pixel ([`SUBPIXEL_BITS`]) by round-to-nearest-even, as
+//! lavapipe does. Both backends receive the same [`RasterTri`] records, so coverage (integer
+//! edge functions, the top-left rule) and the depth (a plane equation evaluated in correctly
+//! rounded f32 steps) are the same integers and the same floats on both: ids, coverage and
+//! depth agree bit for bit by construction. Attributes are interpolated from the same edge
+//! functions in f32 on the GPU and in f64 on the CPU, and held to [`INTERP_ULPS`].
+//!
+//! # Framebuffer conventions
+//!
+//! Pixel `(px, py)`, row 0 at the top, has its centre at `(px + 0.5, py + 0.5)`; fixed-point
+//! positions are `round_half_even(x * 256)`, y down. A triangle is stored with positive area
+//! `(x1 - x0)(y2 - y0) - (y1 - y0)(x2 - x0) > 0` (y down); edge `a -> b` covers centre `p` when
+//! `E(p) = (bx - ax)(py - ay) - (by - ay)(px - ax) > 0`, or `E(p) = 0` on a top edge
+//! (`dy = 0, dx > 0`) or a left edge (`dy < 0`). Front faces are counter-clockwise as the viewer
+//! sees them (negative area in y-down coordinates before the record is reoriented).
+
+use anyhow::{bail, ensure, Context, Result};
+use bytemuck::{Pod, Zeroable};
+
+use super::sampler::SamplerParams;
+use crate::mesh::Mesh;
+
+/// Sub-pixel bits of the snapped positions (lavapipe's `subPixelPrecisionBits`).
+pub const SUBPIXEL_BITS: u32 = 8;
+/// One pixel in fixed-point units.
+pub const ONE: i64 = 1 << SUBPIXEL_BITS;
+/// Largest output side: with the guard band, every fixed-point position, pixel centre and
+/// difference of the two stays below 2^24 in magnitude (exact in f32) and every edge function
+/// below 2^50 (exact in i64 and f64).
+pub const MAX_SIZE: u32 = 16384;
+/// Guard band: triangles are clipped to `[-GUARD_PX, size + GUARD_PX]` pixels per axis.
+pub const GUARD_PX: f64 = 16384.0;
+/// Error bound of the GPU's f32 attribute interpolation, in units of `u = 2^-24` times the
+/// largest magnitude of the attribute at the three vertices. Per barycentric weight: the edge
+/// function and the area converted to f32 (1 rounding each) and divided (2.5 ulp = 5u in
+/// Vulkan): 7u; perspective adds the product by `1/w` (1u), the sum of three positive terms
+/// (2u) and the normalising division (5u): 15u per weight. The sum of three weighted values
+/// adds 3u (products and sums) relative to `sum w_i |a_i| <= max |a_i|`. 18u, rounded up to 20
+/// for second-order terms; a fused multiply-add only removes roundings.
+pub const INTERP_ULPS: f64 = 20.0;
+
+/// How the camera projects.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Projection {
+    /// Pinhole camera, vertical field of view in degrees.
+    Perspective(f64),
+    /// Orthographic, half the view's height in world units.
+    Ortho(f64),
+    /// Positions are pixels already (`x` right, `y` down, `z` the depth in [0, 1]); no camera.
+    Screen,
+}
+
+impl std::str::FromStr for Projection {
+    type Err = anyhow::Error;
+    fn from_str(s: &str) -> Result<Self> {
+        let (name, arg) = match s.split_once(':') {
+            Some((n, a)) => (n, Some(a)),
+            None => (s, None),
+        };
+        let num = |def: f64| -> Result<f64> {
+            match arg {
+                None => Ok(def),
+                Some(a) => a
+                    .trim()
+                    .parse::<f64>()
+                    .map_err(|_| anyhow::anyhow!("--projection {s:?}: {a:?} is not a number")),
+            }
+        };
+        let p = match name {
+            "perspective" => Projection::Perspective(num(45.0)?),
+            "ortho" => Projection::Ortho(num(1.5)?),
+            "screen" if arg.is_none() => Projection::Screen,
+            _ => bail!("--projection {s:?}: expected perspective[:FOV], ortho[:HALF] or screen"),
+        };
+        match p {
+            Projection::Perspective(f) => ensure!(
+                f.is_finite() && f > 0.0 && f < 180.0,
+                "--projection {s:?}: the field of view must lie in (0, 180) degrees"
+            ),
+            Projection::Ortho(h) => ensure!(
+                h.is_finite() && h > 0.0,
+                "--projection {s:?}: the half height must be positive"
+            ),
+            Projection::Screen => {}
+        }
+        Ok(p)
+    }
+}
+
+/// Which faces are dropped.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Cull {
+    /// None.
+    None,
+    /// Back faces (clockwise as the viewer sees them).
+    Back,
+    /// Front faces.
+    Front,
+}
+
+impl std::str::FromStr for Cull {
+    type Err = anyhow::Error;
+    fn from_str(s: &str) -> Result<Self> {
+        Ok(match s {
+            "none" => Cull::None,
+            "back" => Cull::Back,
+            "front" => Cull::Front,
+            _ => bail!("--cull {s:?}: expected none, back or front"),
+        })
+    }
+}
+
+/// How `(u, v)` is computed per pixel.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Mapping {
+    /// The mesh's interpolated texture coordinates.
+    Uv = 0,
+    /// The seed's sphere: `u = phi / 2pi` (phi wrapped into [0, 2pi)), `v = (pi - theta) / pi`,
+    /// from the interpolated object-space position.
+    Sphere = 1,
+    /// Cylinder around `z`: `u = phi / 2pi`, `v = (z + 1) / 2`.
+    Cylinder = 2,
+    /// Planar along `z`: `u = (x + 1) / 2`, `v = (y + 1) / 2`.
+    Planar = 3,
+}
+
+impl std::str::FromStr for Mapping {
+    type Err = anyhow::Error;
+    fn from_str(s: &str) -> Result<Self> {
+        Ok(match s {
+            "uv" => Mapping::Uv,
+            "sphere" => Mapping::Sphere,
+            "cylinder" => Mapping::Cylinder,
+            "planar" => Mapping::Planar,
+            _ => bail!("--mapping {s:?}: expected uv, sphere, cylinder or planar"),
+        })
+    }
+}
+
+/// Attribute interpolation.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Interpolation {
+    /// Perspective-correct: `f = sum(b_i f_i / w_i) / sum(b_i / w_i)`.
+    Perspective = 0,
+    /// The seed's screen-linear interpolation: `f = sum(b_i f_i)`.
+    Affine = 1,
+}
+
+impl std::str::FromStr for Interpolation {
+    type Err = anyhow::Error;
+    fn from_str(s: &str) -> Result<Self> {
+        Ok(match s {
+            "perspective" => Interpolation::Perspective,
+            "affine" => Interpolation::Affine,
+            _ => bail!("--interpolation {s:?}: expected perspective or affine"),
+        })
+    }
+}
+
+/// The camera and the screen: what [`setup`] needs.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Scene {
+    /// Output width in pixels.
+    pub width: u32,
+    /// Output height in pixels.
+    pub height: u32,
+    /// Eye position.
+    pub eye: [f64; 3],
+    /// Look-at target.
+    pub target: [f64; 3],
+    /// Up vector.
+    pub up: [f64; 3],
+    /// Projection.
+    pub projection: Projection,
+    /// Near plane distance (perspective, ortho).
+    pub near: f64,
+    /// Far plane distance.
+    pub far: f64,
+    /// Face culling.
+    pub cull: Cull,
+}
+
+impl Scene {
+    /// The defaults: eye `(-3, 0, 0)`, target the origin, up `+z`, perspective 45
+    /// degrees, near 0.05, far 100, no culling.
+    pub fn new(width: u32, height: u32) -> Self {
+        Self {
+            width,
+            height,
+            eye: [-3.0, 0.0, 0.0],
+            target: [0.0; 3],
+            up: [0.0, 0.0, 1.0],
+            projection: Projection::Perspective(45.0),
+            near: 0.05,
+            far: 100.0,
+            cull: Cull::None,
+        }
+    }
+
+    /// The camera frame `(r, u, f)`: `f = normalize(target - eye)`, `r = normalize(f x up)`,
+    /// `u = r x f`.
+    pub fn frame(&self) -> Result<[[f64; 3]; 3]> {
+        let d = sub(self.target, self.eye);
+        ensure!(
+            d.iter().all(|c| c.is_finite()) && norm(d) > 0.0,
+            "the eye {:?} equals the target {:?}",
+            self.eye,
+            self.target
+        );
+        let f = scale(d, 1.0 / norm(d));
+        let r = cross(f, self.up);
+        ensure!(
+            norm(self.up) > 0.0 && norm(r) > 1e-9 * norm(self.up),
+            "the up vector {:?} is parallel to the view direction",
+            self.up
+        );
+        let r = scale(r, 1.0 / norm(r));
+        Ok([r, cross(r, f), f])
+    }
+
+    /// Checks sizes, planes and the camera.
+    pub fn validate(&self) -> Result<()> {
+        ensure!(
+            (1..=MAX_SIZE).contains(&self.width) && (1..=MAX_SIZE).contains(&self.height),
+            "--size {}x{}: each side must lie in 1..={MAX_SIZE}",
+            self.width,
+            self.height
+        );
+        ensure!(
+            self.near.is_finite() && self.far.is_finite() && self.near > 0.0 && self.far > self.near,
+            "--near {} --far {}: expected 0 < near < far, both finite",
+            self.near,
+            self.far
+        );
+        if self.projection != Projection::Screen {
+            self.frame()?;
+        }
+        Ok(())
+    }
+
+    /// The direction towards the camera in object space (the Lambert light), unit length.
+    pub fn light_dir(&self) -> [f64; 3] {
+        match (self.projection, self.frame()) {
+            (Projection::Screen, _) | (_, Err(_)) => [0.0, 0.0, -1.0],
+            (_, Ok([_, _, f])) => scale(f, -1.0),
+        }
+    }
+}
+
+/// Shading parameters: 128 bytes of push constants (the most every Vulkan device allows).
+///
+/// GLSL mirror (`shaders/raster.comp`, `shaders/raster_resolve.comp`): `SamplerDesc smp;
+/// uint width, height, tri_count, mapping; uint interpolation, light, format, base;
+/// uint tex_w, tex_h, wire, pad; vec4 background; vec4 light_dir;`.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable)]
+pub struct RasterParams {
+    /// The texture's sampler.
+    pub sampler: SamplerParams,
+    /// Output width.
+    pub width: u32,
+    /// Output height.
+    pub height: u32,
+    /// Number of [`RasterTri`] records.
+    pub tri_count: u32,
+    /// [`Mapping`] as u32.
+    pub mapping: u32,
+    /// [`Interpolation`] as u32.
+    pub interpolation: u32,
+    /// 0: no light; 1: Lambert from `light_dir`.
+    pub light: u32,
+    /// Texel format code.
+    pub format: u32,
+    /// First record of this dispatch (the raster pass is split to respect workgroup limits).
+    pub base: u32,
+    /// Texture width.
+    pub tex_w: u32,
+    /// Texture height.
+    pub tex_h: u32,
+    /// Padding, kept 0.
+    pub _pad: [u32; 2],
+    /// Colour where nothing is covered, linear RGBA.
+    pub background: [f32; 4],
+    /// Unit direction towards the light in `xyz`, the uv scale in `w`.
+    pub light_dir: [f32; 4],
+}
+
+const _: () = assert!(std::mem::size_of::<RasterParams>() == 128);
+
+/// One triangle after setup, shared by both backends: 41 words (std430, scalars only).
+///
+/// GLSL mirror: `int v[6]; int bbox[4]; float zplane[3]; uint id; float q[3]; float uv[6];
+/// float normal[9]; float pos[9];`.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable)]
+pub struct RasterTri {
+    /// Snapped vertices, fixed point (1/256 pixel), y down, positive area.
+    pub v: [[i32; 2]; 3],
+    /// Pixel bounding box `[x0, y0, x1, y1]`, inclusive, within the screen.
+    pub bbox: [i32; 4],
+    /// Depth plane in fixed-point units from vertex 0: `z = (z0 + dzdx * dx) + dzdy * dy`,
+    /// evaluated in f32 in that order, then clamped to [0, 1].
+    pub zplane: [f32; 3],
+    /// The mesh triangle `k` it came from (near-plane clipping can make several records).
+    pub id: u32,
+    /// `1 / w` per vertex (1 for ortho and screen).
+    pub q: [f32; 3],
+    /// Texture coordinates per vertex.
+    pub uv: [[f32; 2]; 3],
+    /// Normals per vertex.
+    pub normal: [[f32; 3]; 3],
+    /// Object-space positions per vertex.
+    pub pos: [[f32; 3]; 3],
+}
+
+const _: () = assert!(std::mem::size_of::<RasterTri>() == 41 * 4);
+
+impl RasterTri {
+    /// Twice the signed area in fixed-point units squared (positive for every stored record).
+    pub fn area(&self) -> i64 {
+        area(self.v)
+    }
+
+    /// The edge functions `(e0, e1, e2)` at pixel `(px, py)`'s centre, `e_i` opposite vertex
+    /// `i` (so `e_i / area` is vertex `i`'s barycentric weight).
+    pub fn edges(&self, px: i32, py: i32) -> [i64; 3] {
+        let p = [px as i64 * ONE + ONE / 2, py as i64 * ONE + ONE / 2];
+        let v = self.v.map(|c| [c[0] as i64, c[1] as i64]);
+        [edge(v[1], v[2], p), edge(v[2], v[0], p), edge(v[0], v[1], p)]
+    }
+
+    /// Whether pixel `(px, py)`'s centre is covered (the top-left rule).
+    pub fn covers(&self, px: i32, py: i32) -> bool {
+        let e = self.edges(px, py);
+        let v = self.v.map(|c| [c[0] as i64, c[1] as i64]);
+        let tl = [top_left(v[1], v[2]), top_left(v[2], v[0]), top_left(v[0], v[1])];
+        (0..3).all(|i| e[i] > 0 || (e[i] == 0 && tl[i]))
+    }
+
+    /// The depth at pixel `(px, py)`'s centre: the plane in f32 steps, as the shader does.
+    pub fn depth(&self, px: i32, py: i32) -> f32 {
+        let dx = (px as i64 * ONE + ONE / 2 - self.v[0][0] as i64) as f32;
+        let dy = (py as i64 * ONE + ONE / 2 - self.v[0][1] as i64) as f32;
+        let [z0, a, b] = self.zplane;
+        let z = (z0 + a * dx) + b * dy;
+        // Also maps NaN and -0.0 to +0.0, so the key's bits order as the depths do.
+        if z > 0.0 {
+            z.min(1.0)
+        } else {
+            0.0
+        }
+    }
+}
+
+/// `E(p)` of edge `a -> b`.
+pub fn edge(a: [i64; 2], b: [i64; 2], p: [i64; 2]) -> i64 {
+    (b[0] - a[0]) * (p[1] - a[1]) - (b[1] - a[1]) * (p[0] - a[0])
+}
+
+/// A top edge (horizontal, interior below in y-down coordinates) or a left edge, for a
+/// positively oriented triangle.
+pub fn top_left(a: [i64; 2], b: [i64; 2]) -> bool {
+    let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+    (dy == 0 && dx > 0) || dy < 0
+}
+
+fn area(v: [[i32; 2]; 3]) -> i64 {
+    let v = v.map(|c| [c[0] as i64, c[1] as i64]);
+    edge(v[0], v[1], v[2])
+}
+
+/// `x * 256` rounded half to even (the snapping).
+pub fn snap(x: f64) -> i64 {
+    (x * ONE as f64).round_ties_even() as i64
+}
+
+/// A vertex in homogeneous clip space with its attributes (uv 2, normal 3, position 3).
+#[derive(Clone, Copy, Debug)]
+struct ClipVertex {
+    c: [f64; 4],
+    a: [f64; 8],
+}
+
+fn lerp_vertex(p: &ClipVertex, q: &ClipVertex, t: f64) -> ClipVertex {
+    let mut r = *p;
+    for i in 0..4 {
+        r.c[i] = p.c[i] + t * (q.c[i] - p.c[i]);
+    }
+    for i in 0..8 {
+        r.a[i] = p.a[i] + t * (q.a[i] - p.a[i]);
+    }
+    r
+}
+
+/// The viewport `X = ax * x / w + bx` (and likewise `Y`) for a scene.
+fn viewport(scene: &Scene) -> [f64; 4] {
+    let (w, h) = (scene.width as f64, scene.height as f64);
+    match scene.projection {
+        Projection::Screen => [1.0, 0.0, 1.0, 0.0],
+        _ => [w / 2.0, w / 2.0, -h / 2.0, h / 2.0],
+    }
+}
+
+/// Clip-space position of an object-space point.
+fn to_clip(scene: &Scene, frame: &[[f64; 3]; 3], p: [f64; 3]) -> [f64; 4] {
+    let (w, h) = (scene.width as f64, scene.height as f64);
+    let aspect = w / h;
+    let (n, f) = (scene.near, scene.far);
+    match scene.projection {
+        Projection::Screen => [p[0], p[1], p[2], 1.0],
+        Projection::Perspective(fov) => {
+            let e = sub(p, scene.eye);
+            let (xe, ye, ze) = (dot(e, frame[0]), dot(e, frame[1]), dot(e, frame[2]));
+            let t = (fov.to_radians() / 2.0).tan();
+            [xe / (t * aspect), ye / t, f / (f - n) * (ze - n), ze]
+        }
+        Projection::Ortho(half) => {
+            let e = sub(p, scene.eye);
+            let (xe, ye, ze) = (dot(e, frame[0]), dot(e, frame[1]), dot(e, frame[2]));
+            [xe / (half * aspect), ye / half, (ze - n) / (f - n), 1.0]
+        }
+    }
+}
+
+/// Sutherland-Hodgman against `d(v) >= 0`, `d` linear in clip coordinates.
+fn clip_polygon(poly: Vec<ClipVertex>, d: impl Fn(&[f64; 4]) -> f64) -> Vec<ClipVertex> {
+    let mut out = Vec::with_capacity(poly.len() + 1);
+    for i in 0..poly.len() {
+        let (p, q) = (&poly[i], &poly[(i + 1) % poly.len()]);
+        let (dp, dq) = (d(&p.c), d(&q.c));
+        if dp >= 0.0 {
+            out.push(*p);
+        }
+        if (dp >= 0.0) != (dq >= 0.0) {
+            out.push(lerp_vertex(p, q, dp / (dp - dq)));
+        }
+    }
+    out
+}
+
+/// Projects, clips, snaps and culls `mesh` for `scene`: the records both backends rasterize,
+/// in triangle order (pieces of one clipped triangle consecutive). Triangles wholly off
+/// screen, degenerate after snapping, or culled produce none.
+pub fn setup(mesh: &Mesh, scene: &Scene) -> Result<Vec<RasterTri>> {
+    mesh.validate()?;
+    scene.validate()?;
+    let frame = if scene.projection == Projection::Screen {
+        [[0.0; 3]; 3]
+    } else {
+        scene.frame()?
+    };
+    let [ax, bx, ay, by] = viewport(scene);
+    let (w, h) = (scene.width as f64, scene.height as f64);
+    let mut out = Vec::new();
+    for (k, t) in mesh.indices.iter().enumerate() {
+        let poly: Vec<ClipVertex> = t
+            .iter()
+            .map(|&i| {
+                let i = i as usize;
+                let p = mesh.positions[i].map(|c| c as f64);
+                let (n, uv) = (mesh.normals[i], mesh.uvs[i]);
+                ClipVertex {
+                    c: to_clip(scene, &frame, p),
+                    a: [
+                        uv[0] as f64,
+                        uv[1] as f64,
+                        n[0] as f64,
+                        n[1] as f64,
+                        n[2] as f64,
+                        p[0],
+                        p[1],
+                        p[2],
+                    ],
+                }
+            })
+            .collect();
+        // Near and far first (w > 0 after them), then the guard band.
+        let mut poly = clip_polygon(poly, |c| c[2]);
+        poly = clip_polygon(poly, |c| c[3] - c[2]);
+        poly = clip_polygon(poly, |c| ax * c[0] + bx * c[3] + GUARD_PX * c[3]);
+        poly = clip_polygon(poly, |c| (w + GUARD_PX) * c[3] - (ax * c[0] + bx * c[3]));
+        poly = clip_polygon(poly, |c| ay * c[1] + by * c[3] + GUARD_PX * c[3]);
+        poly = clip_polygon(poly, |c| (h + GUARD_PX) * c[3] - (ay * c[1] + by * c[3]));
+        if poly.len() < 3 {
+            continue;
+        }
+        let lo = -GUARD_PX * ONE as f64;
+        let screen: Vec<([i32; 2], f64, f64, [f64; 8])> = poly
+            .iter()
+            .map(|v| {
+                let iw = 1.0 / v.c[3];
+                let x = snap(ax * v.c[0] * iw + bx).clamp(lo as i64, ((w + GUARD_PX) * ONE as f64) as i64);
+                let y = snap(ay * v.c[1] * iw + by).clamp(lo as i64, ((h + GUARD_PX) * ONE as f64) as i64);
+                ([x as i32, y as i32], (v.c[2] * iw).clamp(0.0, 1.0), iw, v.a)
+            })
+            .collect();
+        for i in 1..screen.len() - 1 {
+            let mut tri = [screen[0], screen[i], screen[i + 1]];
+            let a = area([tri[0].0, tri[1].0, tri[2].0]);
+            if a == 0 {
+                continue;
+            }
+            let front = a < 0;
+            match scene.cull {
+                Cull::Back if !front => continue,
+                Cull::Front if front => continue,
+                _ => {}
+            }
+            if a < 0 {
+                tri.swap(1, 2);
+            }
+            if let Some(r) = record(&tri, k as u32, scene) {
+                out.push(r);
+            }
+        }
+    }
+    Ok(out)
+}
+
+/// The record of one positively oriented snapped triangle, or `None` when its bounding box
+/// misses the screen.
+fn record(tri: &[([i32; 2], f64, f64, [f64; 8]); 3], k: u32, scene: &Scene) -> Option<RasterTri> {
+    let v = [tri[0].0, tri[1].0, tri[2].0];
+    // Pixels whose centre px * 256 + 128 lies in [min, max].
+    let lo = |m: i32| (m as i64 - ONE / 2).div_euclid(ONE) + i64::from((m as i64 - ONE / 2).rem_euclid(ONE) != 0);
+    let hi = |m: i32| (m as i64 - ONE / 2).div_euclid(ONE);
+    let xs = v.map(|c| c[0]);
+    let ys = v.map(|c| c[1]);
+    let x0 = lo(*xs.iter().min()?).max(0);
+    let y0 = lo(*ys.iter().min()?).max(0);
+    let x1 = hi(*xs.iter().max()?).min(scene.width as i64 - 1);
+    let y1 = hi(*ys.iter().max()?).min(scene.height as i64 - 1);
+    if x0 > x1 || y0 > y1 {
+        return None;
+    }
+    let a = area(v) as f64;
+    let (dx1, dy1) = ((v[1][0] - v[0][0]) as f64, (v[1][1] - v[0][1]) as f64);
+    let (dx2, dy2) = ((v[2][0] - v[0][0]) as f64, (v[2][1] - v[0][1]) as f64);
+    let (dz1, dz2) = (tri[1].1 - tri[0].1, tri[2].1 - tri[0].1);
+    let zdx = (dz1 * dy2 - dz2 * dy1) / a;
+    let zdy = (dz2 * dx1 - dz1 * dx2) / a;
+    let f = |x: f64| x as f32;
+    Some(RasterTri {
+        v,
+        bbox: [x0 as i32, y0 as i32, x1 as i32, y1 as i32],
+        zplane: [f(tri[0].1), f(zdx), f(zdy)],
+        id: k,
+        q: tri.map(|t| f(t.2)),
+        uv: tri.map(|t| [f(t.3[0]), f(t.3[1])]),
+        normal: tri.map(|t| [f(t.3[2]), f(t.3[3]), f(t.3[4])]),
+        pos: tri.map(|t| [f(t.3[5]), f(t.3[6]), f(t.3[7])]),
+    })
+}
+
+/// Parses `X,Y,Z` (finite numbers).
+pub fn parse_vec3(s: &str, what: &str) -> Result<[f64; 3]> {
+    let v: Vec<f64> = s
+        .split(',')
+        .map(|p| p.trim().parse::<f64>())
+        .collect::<Result<_, _>>()
+        .with_context(|| format!("{what} {s:?}: expected X,Y,Z"))?;
+    ensure!(
+        v.len() == 3 && v.iter().all(|c| c.is_finite()),
+        "{what} {s:?}: expected three finite numbers X,Y,Z"
+    );
+    Ok([v[0], v[1], v[2]])
+}
+
+fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+fn norm(a: [f64; 3]) -> f64 {
+    dot(a, a).sqrt()
+}
+fn scale(a: [f64; 3], s: f64) -> [f64; 3] {
+    a.map(|c| c * s)
+}
+fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn snapping_rounds_half_to_even() {
+        assert_eq!(snap(0.5 / 256.0), 0);
+        assert_eq!(snap(1.5 / 256.0), 2);
+        assert_eq!(snap(2.5 / 256.0), 2);
+        assert_eq!(snap(-0.5 / 256.0), 0);
+    }
+
+    #[test]
+    fn the_default_camera_looks_at_phi_pi_with_north_up() {
+        let s = Scene::new(64, 64);
+        let [r, u, f] = s.frame().unwrap();
+        assert_eq!(f, [1.0, 0.0, 0.0]);
+        assert_eq!(u, [0.0, 0.0, 1.0]);
+        assert_eq!(r, [0.0, -1.0, 0.0]);
+        let mut bad = s;
+        bad.up = [1.0, 0.0, 0.0];
+        assert!(bad.validate().is_err());
+        bad = s;
+        bad.eye = [0.0; 3];
+        assert!(bad.validate().is_err());
+        assert!("perspective:180".parse::<Projection>().is_err());
+        assert!("perspective:0".parse::<Projection>().is_err());
+    }
+
+    #[test]
+    fn near_plane_crossings_are_clipped_not_dropped() {
+        // A big plane through the eye's near plane: it still covers the lower half.
+        let mut m = Mesh::plane();
+        for p in &mut m.positions {
+            p[0] *= 10.0;
+            p[1] *= 10.0;
+            p[2] = -0.5;
+        }
+        let mut s = Scene::new(32, 32);
+        s.eye = [-2.0, 0.0, 0.0];
+        let tris = setup(&m, &s).unwrap();
+        assert!(tris.len() >= 2, "{}", tris.len());
+        assert!(tris.iter().all(|t| t.area() > 0));
+    }
+}

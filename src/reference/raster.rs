@@ -1,0 +1,322 @@
+//! CPU reference of the rasterizer: the same integer coverage and f32 depth plane as
+//! `shaders/raster.comp` over the records of [`crate::params::raster::setup`], then the resolve
+//! (`shaders/raster_resolve.comp`): barycentrics from the same edge functions, attributes and
+//! mappings in f64, sampled through the reference sampler.
+
+use std::f64::consts::PI;
+
+use anyhow::Result;
+
+use super::sampler::Reference;
+use crate::params::raster::{Interpolation, Mapping, RasterParams, RasterTri, INTERP_ULPS};
+use crate::texture::Texture2D;
+
+/// The visibility key where nothing is covered.
+pub const EMPTY: u64 = u64::MAX;
+const U: f64 = 1.0 / 16_777_216.0;
+
+/// The depth | record key of record `r` at depth `z`: smaller depth wins, then the lower
+/// record (records are in triangle order, so the lower triangle index).
+pub fn key(z: f32, r: u32) -> u64 {
+    (z.to_bits() as u64) << 32 | r as u64
+}
+
+/// The visibility buffer (`width * height` keys, row 0 first): per pixel the least key among
+/// the records covering its centre, [`EMPTY`] where none does.
+pub fn visibility(tris: &[RasterTri], width: u32, height: u32) -> Vec<u64> {
+    let mut vis = vec![EMPTY; width as usize * height as usize];
+    for (r, t) in tris.iter().enumerate() {
+        let [x0, y0, x1, y1] = t.bbox;
+        for py in y0.max(0)..=y1.min(height as i32 - 1) {
+            for px in x0.max(0)..=x1.min(width as i32 - 1) {
+                if t.covers(px, py) {
+                    let i = py as usize * width as usize + px as usize;
+                    vis[i] = vis[i].min(key(t.depth(px, py), r as u32));
+                }
+            }
+        }
+    }
+    vis
+}
+
+/// How many records cover each pixel centre, testing every record at every pixel (no
+/// bounding boxes): the brute-force check of the fill rule's "exactly once".
+pub fn coverage_counts(tris: &[RasterTri], width: u32, height: u32) -> Vec<u32> {
+    let mut n = vec![0u32; width as usize * height as usize];
+    for t in tris {
+        for py in 0..height as i32 {
+            for px in 0..width as i32 {
+                if t.covers(px, py) {
+                    n[py as usize * width as usize + px as usize] += 1;
+                }
+            }
+        }
+    }
+    n
+}
+
+/// The interpolation weights of record `t` at pixel `(px, py)` (sum 1).
+pub fn weights(t: &RasterTri, px: i32, py: i32, interp: Interpolation) -> [f64; 3] {
+    let e = t.edges(px, py);
+    let a = t.area() as f64;
+    let b = e.map(|e| e as f64 / a);
+    match interp {
+        Interpolation::Affine => b,
+        Interpolation::Perspective => {
+            let p = [0, 1, 2].map(|i| b[i] * t.q[i] as f64);
+            let s = p[0] + p[1] + p[2];
+            p.map(|x| x / s)
+        }
+    }
+}
+
+fn lerp3<const N: usize>(w: [f64; 3], a: [[f32; N]; 3]) -> [f64; N] {
+    std::array::from_fn(|c| (0..3).map(|i| w[i] * a[i][c] as f64).sum())
+}
+
+/// Largest magnitude per component among the three vertices.
+fn vmax<const N: usize>(a: [[f32; N]; 3]) -> [f64; N] {
+    std::array::from_fn(|c| (0..3).fold(0.0, |m, i| f64::max(m, (a[i][c] as f64).abs())))
+}
+
+/// `phi` in [0, 2pi).
+fn phi(x: f64, y: f64) -> f64 {
+    let p = y.atan2(x);
+    if p < 0.0 {
+        p + 2.0 * PI
+    } else {
+        p
+    }
+}
+
+/// The texture coordinates a mapping gives (before the uv scale).
+pub fn map_uv(mapping: Mapping, uv: [f64; 2], pos: [f64; 3]) -> [f64; 2] {
+    match mapping {
+        Mapping::Uv => uv,
+        Mapping::Sphere => {
+            let rxy = pos[0].hypot(pos[1]);
+            [phi(pos[0], pos[1]) / (2.0 * PI), 0.5 + pos[2].atan2(rxy) / PI]
+        }
+        Mapping::Cylinder => [phi(pos[0], pos[1]) / (2.0 * PI), (pos[2] + 1.0) * 0.5],
+        Mapping::Planar => [(pos[0] + 1.0) * 0.5, (pos[1] + 1.0) * 0.5],
+    }
+}
+
+/// Vulkan's precision of `atan` (4096 ulp), as an absolute error for results up to pi in
+/// magnitude (ulp 2^-22 there).
+const ATAN_ABS: f64 = 4096.0 / 4_194_304.0;
+
+/// The largest `|gpu - reference|` of `(u, v)` (before the scale) at one pixel: the f32
+/// interpolation error of the attribute it reads ([`INTERP_ULPS`] times the largest vertex
+/// magnitude), carried through the mapping's formula, plus the mapping's own f32 steps
+/// (`atan` at Vulkan's 4096 ulp, products and sums at one rounding each).
+pub fn uv_error(t: &RasterTri, mapping: Mapping, pos: [f64; 3]) -> [f64; 2] {
+    let d_uv = vmax(t.uv).map(|m| INTERP_ULPS * U * m);
+    let dp = vmax(t.pos).iter().fold(0.0f64, |m, &c| m.max(c)) * INTERP_ULPS * U;
+    match mapping {
+        Mapping::Uv => d_uv,
+        Mapping::Planar => [0, 1].map(|c| (dp + 2.0 * U * (pos[c].abs() + 1.0)) * 0.5),
+        Mapping::Sphere | Mapping::Cylinder => {
+            let rxy = pos[0].hypot(pos[1]);
+            // atan2(y, x) moves by at most |d(x, y)| / r; then the wrap (+2pi) and the scale
+            // by 1/2pi round once each.
+            let dphi = (2f64.sqrt() * dp / rxy + ATAN_ABS + 2.0 * U * 2.0 * PI) / (2.0 * PI)
+                + 2.0 * U;
+            let du = if dphi.is_finite() { dphi.min(1.0) } else { 1.0 };
+            let dv = if mapping == Mapping::Sphere {
+                // atan2(z, |xy|): |xy| through sqrt (about 4 roundings), the angle moves by
+                // |d(z, r)| / |p|.
+                let r = (rxy * rxy + pos[2] * pos[2]).sqrt();
+                let dr = dp * 2f64.sqrt() + 4.0 * U * rxy;
+                let dth = ((dp + dr) / r + ATAN_ABS) / PI + 3.0 * U;
+                if dth.is_finite() {
+                    dth.min(1.0)
+                } else {
+                    1.0
+                }
+            } else {
+                (dp + 2.0 * U * (pos[2].abs() + 1.0)) * 0.5
+            };
+            [du, dv]
+        }
+    }
+}
+
+/// The resolved frame, row 0 first.
+#[derive(Debug, Clone)]
+pub struct Frame {
+    /// Width.
+    pub width: u32,
+    /// Height.
+    pub height: u32,
+    /// `k + 1` of the visible mesh triangle, 0 where nothing is covered.
+    pub ids: Vec<u32>,
+    /// Depth in [0, 1], 1 where nothing is covered.
+    pub depth: Vec<f32>,
+    /// The mapping's `(u, v)` times the uv scale, NaN where nothing is covered.
+    pub uv: Vec<[f64; 2]>,
+    /// The interpolated normal, normalised; NaN where nothing is covered.
+    pub normal: Vec<[f64; 3]>,
+    /// Linear RGBA.
+    pub color: Vec<[f64; 4]>,
+    /// The visible record per pixel (`u32::MAX`: none).
+    pub record: Vec<u32>,
+}
+
+/// The Lambert factor `max(n . l, 0)` (1 without light).
+pub fn lambert(p: &RasterParams, n: [f64; 3]) -> f64 {
+    if p.light == 0 {
+        return 1.0;
+    }
+    let l = p.light_dir;
+    (n[0] * l[0] as f64 + n[1] * l[1] as f64 + n[2] * l[2] as f64).max(0.0)
+}
+
+/// Resolves `vis` (from [`visibility`]) through `tris` with `params`, sampling `tex` (a white
+/// texel where there is none).
+pub fn resolve(
+    tris: &[RasterTri],
+    vis: &[u64],
+    params: &RasterParams,
+    tex: Option<&Texture2D>,
+) -> Result<Frame> {
+    let (w, h) = (params.width, params.height);
+    let n = w as usize * h as usize;
+    let sampler = tex.map(|t| Reference::new(t, 2, &params.sampler)).transpose()?;
+    let mapping = mapping_of(params);
+    let mode = interpolation_of(params);
+    let scale = params.light_dir[3] as f64;
+    let bg = params.background.map(|c| c as f64);
+    let mut f = Frame {
+        width: w,
+        height: h,
+        ids: vec![0; n],
+        depth: vec![1.0; n],
+        uv: vec![[f64::NAN; 2]; n],
+        normal: vec![[f64::NAN; 3]; n],
+        color: vec![bg; n],
+        record: vec![u32::MAX; n],
+    };
+    for i in 0..n {
+        let k = vis[i];
+        if k == EMPTY {
+            continue;
+        }
+        let r = (k & 0xffff_ffff) as u32;
+        let t = &tris[r as usize];
+        let (px, py) = ((i % w as usize) as i32, (i / w as usize) as i32);
+        let wts = weights(t, px, py, mode);
+        let uv = map_uv(mapping, lerp3(wts, t.uv), lerp3(wts, t.pos)).map(|c| c * scale);
+        let nrm = lerp3(wts, t.normal);
+        let len = (nrm[0] * nrm[0] + nrm[1] * nrm[1] + nrm[2] * nrm[2]).sqrt();
+        let nrm = nrm.map(|c| c / len);
+        let texel = match &sampler {
+            Some(s) => s.value([uv[0] as f32, uv[1] as f32, 0.0]),
+            None => [1.0; 4],
+        };
+        let l = lambert(params, nrm);
+        f.ids[i] = t.id + 1;
+        f.depth[i] = f32::from_bits((k >> 32) as u32);
+        f.uv[i] = uv;
+        f.normal[i] = nrm;
+        f.color[i] = [texel[0] * l, texel[1] * l, texel[2] * l, texel[3]];
+        f.record[i] = r;
+    }
+    Ok(f)
+}
+
+/// The interpolation code of `params`.
+pub fn interpolation_of(params: &RasterParams) -> Interpolation {
+    if params.interpolation == Interpolation::Affine as u32 {
+        Interpolation::Affine
+    } else {
+        Interpolation::Perspective
+    }
+}
+
+/// The mapping code of `params` as a [`Mapping`].
+pub fn mapping_of(params: &RasterParams) -> Mapping {
+    match params.mapping {
+        1 => Mapping::Sphere,
+        2 => Mapping::Cylinder,
+        3 => Mapping::Planar,
+        _ => Mapping::Uv,
+    }
+}
+
+/// Per-pixel `[lo, hi]` of the GPU's `(u, v)` around the reference's: [`uv_error`] scaled by
+/// the uv scale, plus the scaling's rounding. `u` of the periodic mappings is compared on the
+/// circle: where the GPU's lies across the seam (more than 1/2 away), the reference's is moved by
+/// one period first. Background pixels must be NaN on both.
+pub fn uv_bounds(
+    tris: &[RasterTri],
+    frame: &Frame,
+    params: &RasterParams,
+    gpu_uv: &[[f32; 2]],
+) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
+    let mapping = mapping_of(params);
+    let scale = params.light_dir[3] as f64;
+    let mode = interpolation_of(params);
+    let (mut lo, mut hi, mut centre) = (Vec::new(), Vec::new(), Vec::new());
+    for (i, &r) in frame.record.iter().enumerate() {
+        if r == u32::MAX {
+            for _ in 0..2 {
+                lo.push(f64::NAN);
+                hi.push(f64::NAN);
+                centre.push(f64::NAN);
+            }
+            continue;
+        }
+        let t = &tris[r as usize];
+        let (px, py) = ((i % frame.width as usize) as i32, (i / frame.width as usize) as i32);
+        let pos = lerp3(weights(t, px, py, mode), t.pos);
+        let err = uv_error(t, mapping, pos);
+        for c in 0..2 {
+            let mut v = frame.uv[i][c];
+            if c == 0 && matches!(mapping, Mapping::Sphere | Mapping::Cylinder) {
+                let g = gpu_uv[i][0] as f64;
+                if g - v > 0.5 * scale.abs() {
+                    v += scale;
+                } else if v - g > 0.5 * scale.abs() {
+                    v -= scale;
+                }
+            }
+            let e = err[c] * scale.abs() + U * v.abs() * 2.0;
+            lo.push(v - e);
+            hi.push(v + e);
+            centre.push(v);
+        }
+    }
+    (lo, hi, centre)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::params::raster::ONE;
+
+    fn tri(v: [[i32; 2]; 3], w: i32, h: i32) -> RasterTri {
+        RasterTri {
+            v,
+            bbox: [0, 0, w - 1, h - 1],
+            zplane: [0.5, 0.0, 0.0],
+            id: 0,
+            q: [1.0; 3],
+            uv: [[0.0; 2]; 3],
+            normal: [[0.0, 0.0, 1.0]; 3],
+            pos: [[0.0; 3]; 3],
+        }
+    }
+
+    #[test]
+    fn a_shared_edge_through_centres_is_covered_once() {
+        // Two triangles of a square split along its diagonal, which runs through pixel
+        // centres (k + 0.5, k + 0.5); every centre of the 8x8 square exactly once.
+        let s = 8 * ONE as i32;
+        let a = tri([[0, 0], [s, 0], [s, s]], 8, 8);
+        let b = tri([[0, 0], [s, s], [0, s]], 8, 8);
+        assert!(a.area() > 0 && b.area() > 0);
+        let n = coverage_counts(&[a, b], 8, 8);
+        assert!(n.iter().all(|&c| c == 1), "{n:?}");
+    }
+}
