@@ -7,6 +7,7 @@
 
 pub mod noise;
 pub mod procedural;
+pub mod raster;
 pub mod sample2d;
 mod sampler;
 pub mod volume;
@@ -97,6 +98,7 @@ pub fn all() -> Vec<Case> {
     cases.extend(sample2d::cases());
     cases.extend(volume::cases());
     cases.extend(noise::cases());
+    cases.extend(raster::cases());
     cases
 }
 

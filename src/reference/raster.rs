@@ -209,7 +209,11 @@ pub fn resolve(
         let uv = map_uv(mapping, lerp3(wts, t.uv), lerp3(wts, t.pos)).map(|c| c * scale);
         let nrm = lerp3(wts, t.normal);
         let len = (nrm[0] * nrm[0] + nrm[1] * nrm[1] + nrm[2] * nrm[2]).sqrt();
-        let nrm = nrm.map(|c| c / len);
+        let nrm = if len > 0.0 {
+            nrm.map(|c| c / len)
+        } else {
+            [0.0, 0.0, 1.0]
+        };
         let texel = match &sampler {
             Some(s) => s.value([uv[0] as f32, uv[1] as f32, 0.0]),
             None => [1.0; 4],

@@ -5,6 +5,7 @@ pub mod bake;
 mod chunks;
 pub mod noise;
 pub mod procedural;
+pub mod raster;
 pub mod sample2d;
 pub mod tiles;
 pub mod volume;

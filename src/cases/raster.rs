@@ -1,0 +1,488 @@
+//! Cases for the rasterizer: GPU (`raster.comp` + `raster_resolve.comp`) against the CPU
+//! reference on the same setup records. Coverage, ids and depth are compared bit for bit (the
+//! same integers and the same correctly rounded f32 steps); uv, normals and colours within
+//! bounds derived from the f32 arithmetic. The analytic scenes (a plane and a sphere in
+//! perspective) hold the reference itself against ray casting.
+
+use std::f64::consts::PI;
+
+use anyhow::Result;
+
+use super::{Case, CaseResult};
+use crate::compare::{Field, Tolerance};
+use crate::gpu::ops::raster::{self as op, RasterOutput};
+use crate::gpu::Gpu;
+use crate::mesh::Mesh;
+use crate::params::raster::{
+    setup, Interpolation, Mapping, Projection, RasterParams, RasterTri, Scene, INTERP_ULPS,
+};
+use crate::params::sampler::{Convention, Filter, Origin, SamplerParams, Wrap};
+use crate::reference::raster::{self as cpu, Frame};
+use crate::reference::sampler::{Precision, Reference};
+use crate::texture::{Format, Rng, Texture2D};
+
+const U: f64 = 1.0 / 16_777_216.0;
+
+/// Shading parameters for a scene with `mapping`, lower-left origin (the seed's), bilinear.
+pub fn params_for(scene: &Scene, mapping: Mapping, interp: Interpolation) -> RasterParams {
+    let l = scene.light_dir();
+    RasterParams {
+        sampler: SamplerParams::new(
+            Filter::Linear,
+            [Wrap::Repeat; 3],
+            Convention::Center,
+            Origin::LowerLeft,
+        ),
+        width: scene.width,
+        height: scene.height,
+        mapping: mapping as u32,
+        interpolation: interp as u32,
+        background: [0.0, 0.0, 0.0, 1.0],
+        light_dir: [l[0] as f32, l[1] as f32, l[2] as f32, 1.0],
+        ..bytemuck::Zeroable::zeroed()
+    }
+}
+
+/// A 1x1 white RGBA8 texture (untextured rendering).
+pub fn white() -> Texture2D {
+    Texture2D::new(1, 1, Format::Rgba8, vec![255; 4]).expect("1x1 texture")
+}
+
+/// Every GPU-vs-reference comparison of one frame: visibility keys, ids and depth bit for bit;
+/// uv and normals within their per-pixel bounds; colours within the reference sampler's
+/// bounds at the GPU's own uv (so a texel boundary between the two uv's cannot flip a
+/// nearest sample), times the Lambert factor of the GPU's normal.
+pub fn check_frame(
+    r: &mut CaseResult,
+    tris: &[RasterTri],
+    params: &RasterParams,
+    tex: &Texture2D,
+    g: &RasterOutput,
+    c: &Frame,
+    vis: &[u64],
+) -> Result<()> {
+    let (w, h) = (params.width, params.height);
+    let n = w as usize * h as usize;
+    let ids = |v: &[u32]| Field::new(w, h, 1, v.iter().map(|&x| x as f64).collect())
+        .with_range(0.0, tris.last().map_or(1.0, |t| t.id as f64 + 1.0));
+    // The key holds the record, so this is coverage, the depth test and its ties at once.
+    let keys = |v: &[u64]| Field::new(w, h, 2, v.iter().flat_map(|&k| [(k >> 32) as f64, (k & 0xffff_ffff) as f64]).collect());
+    r.check(
+        "visibility keys depth|record: GPU atomicMin vs CPU (integer coverage, f32 depth plane: bit for bit)",
+        keys(&g.vis),
+        keys(vis),
+        &Tolerance::Exact,
+    )?;
+    r.check(
+        "ids k+1: GPU resolve vs CPU (integer coverage and depth test: bit for bit)",
+        ids(&g.ids),
+        ids(&c.ids),
+        &Tolerance::Exact,
+    )?;
+    r.check(
+        "depth: GPU vs CPU (the record's plane in the same precise f32 steps: bit for bit)",
+        Field::new(w, h, 1, g.depth.iter().map(|&d| d as f64).collect()),
+        Field::new(w, h, 1, c.depth.iter().map(|&d| d as f64).collect()),
+        &Tolerance::Exact,
+    )?;
+    let (lo, hi, centre) = cpu::uv_bounds(tris, c, params, &g.uv);
+    let uv_range = centre.iter().filter(|v| v.is_finite()).fold((0.0f64, 1.0f64), |(a, b), &v| (a.min(v), b.max(v)));
+    let fld = |d: Vec<f64>| Field::new(w, h, 2, d).with_range(uv_range.0, uv_range.1);
+    r.check(
+        "uv: GPU f32 vs CPU f64 (INTERP_ULPS interpolation bound through the mapping, atan at 4096 ulp)",
+        fld(g.uv.iter().flat_map(|v| v.map(|x| x as f64)).collect()),
+        fld(centre),
+        &Tolerance::Bounds {
+            lo: fld(lo),
+            hi: fld(hi),
+            why: "per pixel: INTERP_ULPS u times the largest vertex attribute, through the mapping".into(),
+        },
+    )?;
+    // Normals: the interpolated normal's error (INTERP_ULPS u max|n_i|) grows by 1/|n| when
+    // normalised, plus inversesqrt (2 ulp) and the product (1 rounding): 6u.
+    let mode = cpu::interpolation_of(params);
+    let (mut nlo, mut nhi) = (Vec::with_capacity(3 * n), Vec::with_capacity(3 * n));
+    for i in 0..n {
+        let rec = c.record[i];
+        if rec == u32::MAX {
+            nlo.extend([f64::NAN; 3]);
+            nhi.extend([f64::NAN; 3]);
+            continue;
+        }
+        let t = &tris[rec as usize];
+        let wts = cpu::weights(t, (i % w as usize) as i32, (i / w as usize) as i32, mode);
+        let m: [f64; 3] = std::array::from_fn(|k| (0..3).map(|j| wts[j] * t.normal[j][k] as f64).sum());
+        let len = (m[0] * m[0] + m[1] * m[1] + m[2] * m[2]).sqrt();
+        let nmax = t.normal.iter().flatten().fold(0.0f64, |a, &b| a.max((b as f64).abs()));
+        let e = 2.0 * INTERP_ULPS * U * nmax * 3f64.sqrt() / len + 6.0 * U;
+        let e = if e.is_finite() { e.min(2.0) } else { 2.0 };
+        for k in 0..3 {
+            nlo.push(c.normal[i][k] - e);
+            nhi.push(c.normal[i][k] + e);
+        }
+    }
+    let nf = |d: Vec<f64>| Field::new(w, h, 3, d).with_range(-1.0, 1.0);
+    r.check(
+        "normals: GPU f32 vs CPU f64 (interpolation bound over |n|, inversesqrt 2 ulp)",
+        nf(g.normal.iter().flat_map(|v| [v[0], v[1], v[2]].map(|x| x as f64)).collect()),
+        nf(c.normal.iter().flatten().copied().collect()),
+        &Tolerance::Bounds { lo: nf(nlo), hi: nf(nhi), why: "per pixel, from the interpolation bound".into() },
+    )?;
+    // Colours: the reference sampler's bounds at the GPU's uv, scaled by the Lambert factor of
+    // the GPU's normal (its dot product: 5 roundings of terms at most 1, then the product by the
+    // colour: one more).
+    let sampler = Reference::new(tex, 2, &params.sampler)?;
+    let prec = Precision::f32_sampler(&params.sampler, 2);
+    let (mut clo, mut chi, mut cref) = (Vec::new(), Vec::new(), Vec::new());
+    for i in 0..n {
+        if c.record[i] == u32::MAX {
+            let b = params.background.map(|x| x as f64);
+            clo.extend(b);
+            chi.extend(b);
+            cref.extend(b);
+            continue;
+        }
+        let uv = g.uv[i];
+        let s = sampler.checked_sample([uv[0], uv[1], 0.0], &prec)?;
+        let gn = g.normal[i];
+        let l = cpu::lambert(params, [gn[0] as f64, gn[1] as f64, gn[2] as f64]);
+        let dl = if params.light != 0 { 6.0 * U } else { 0.0 };
+        for k in 0..4 {
+            let (f_lo, f_hi) = if k < 3 { ((l - dl).max(0.0), l + dl) } else { (1.0, 1.0) };
+            let lo = (s.lo[k] * f_lo).min(s.lo[k] * f_hi);
+            let hi = (s.hi[k] * f_hi).max(s.hi[k] * f_lo);
+            clo.push(lo - U * lo.abs());
+            chi.push(hi + U * hi.abs());
+            cref.push(s.value[k] * if k < 3 { l } else { 1.0 });
+        }
+    }
+    let cf = |d: Vec<f64>| Field::new(w, h, 4, d);
+    r.check(
+        "colour: GPU vs the reference sampler at the GPU's uv (sampler bounds x Lambert factor)",
+        cf(g.color.iter().flat_map(|v| v.map(|x| x as f64)).collect()),
+        cf(cref),
+        &Tolerance::Bounds { lo: cf(clo), hi: cf(chi), why: "Precision::f32_sampler bounds, Lambert factor within 6u".into() },
+    )?;
+    Ok(())
+}
+
+/// Runs both backends on `mesh` in `scene` and compares everything.
+pub fn run_scene(
+    gpu: &Gpu,
+    mesh: &Mesh,
+    scene: &Scene,
+    params: &RasterParams,
+    tex: &Texture2D,
+) -> Result<(CaseResult, Vec<RasterTri>, Frame)> {
+    let tris = setup(mesh, scene)?;
+    let gtex = op::upload_texture(gpu, tex)?;
+    let g = op::render(gpu, &tris, params, &gtex)?;
+    let vis = cpu::visibility(&tris, params.width, params.height);
+    let c = cpu::resolve(&tris, &vis, params, Some(tex))?;
+    let mut r = CaseResult::new();
+    check_frame(&mut r, &tris, params, tex, &g, &c, &vis)?;
+    r.note(format!(
+        "{} records; GPU raster {:.2} ms, resolve {:.2} ms",
+        tris.len(),
+        g.raster_ms,
+        g.resolve_ms
+    ));
+    Ok((r, tris, c))
+}
+
+/// A mesh of screen-space triangles (positions in pixels, `z` the depth), uv from position.
+pub fn screen_mesh(tris: &[[[f64; 3]; 3]], w: u32, h: u32) -> Mesh {
+    let mut m = Mesh::default();
+    for t in tris {
+        let base = m.positions.len() as u32;
+        for p in t {
+            m.positions.push(p.map(|c| c as f32));
+            m.normals.push([0.0, 0.0, 1.0]);
+            m.uvs.push([(p[0] / w as f64) as f32, (p[1] / h as f64) as f32]);
+        }
+        m.indices.push([base, base + 1, base + 2]);
+    }
+    m
+}
+
+/// A `cols x rows` grid of quads over the screen, vertices jittered (shared between the
+/// triangles, so the tiling has no gaps or overlaps in exact arithmetic), each quad split in
+/// two; `on_centres` puts the vertices on pixel centres instead, so many edges run through
+/// centres.
+pub fn tiling(w: u32, h: u32, cols: u32, rows: u32, seed: u64, on_centres: bool) -> Mesh {
+    let mut rng = Rng::new(seed);
+    let mut v = vec![[0.0f64; 3]; ((cols + 1) * (rows + 1)) as usize];
+    for j in 0..=rows {
+        for i in 0..=cols {
+            let mut x = i as f64 * w as f64 / cols as f64;
+            let mut y = j as f64 * h as f64 / rows as f64;
+            if i > 0 && i < cols {
+                x += rng.range(-0.4, 0.4) * w as f64 / cols as f64;
+            }
+            if j > 0 && j < rows {
+                y += rng.range(-0.4, 0.4) * h as f64 / rows as f64;
+            }
+            if on_centres {
+                x = x.floor() + 0.5;
+                y = y.floor() + 0.5;
+            }
+            v[(j * (cols + 1) + i) as usize] = [x, y, rng.range(0.0, 1.0)];
+        }
+    }
+    let at = |i: u32, j: u32| v[(j * (cols + 1) + i) as usize];
+    let mut tris = Vec::new();
+    for j in 0..rows {
+        for i in 0..cols {
+            let (a, b, c, d) = (at(i, j), at(i + 1, j), at(i + 1, j + 1), at(i, j + 1));
+            if (i + j) % 2 == 0 {
+                tris.push([a, b, c]);
+                tris.push([a, c, d]);
+            } else {
+                tris.push([a, b, d]);
+                tris.push([b, c, d]);
+            }
+        }
+    }
+    screen_mesh(&tris, w, h)
+}
+
+fn random_tris(w: u32, h: u32, n: usize, seed: u64, kind: &str) -> Mesh {
+    let mut rng = Rng::new(seed);
+    let (fw, fh) = (w as f64, h as f64);
+    let mut tris = Vec::new();
+    for _ in 0..n {
+        let mut p = || -> [f64; 3] {
+            let (x, y) = (rng.range(-0.2 * fw, 1.2 * fw), rng.range(-0.2 * fh, 1.2 * fh));
+            match kind {
+                // On the 1/256 grid already, many on pixel centres or pixel corners.
+                "centres" => [x.floor() + 0.5, y.floor() + 0.5, rng.unit()],
+                "grid" => [(x * 4.0).round() / 4.0, (y * 4.0).round() / 4.0, rng.unit()],
+                _ => [x, y, rng.unit()],
+            }
+        };
+        let a = p();
+        let mut b = p();
+        let mut c = p();
+        if kind == "slivers" {
+            // Nearly collinear: c close to the line a-b.
+            let t = rng.unit();
+            c = [a[0] + t * (b[0] - a[0]) + rng.range(-0.3, 0.3), a[1] + t * (b[1] - a[1]) + rng.range(-0.3, 0.3), c[2]];
+        }
+        if kind == "huge" {
+            b = [b[0] * 300.0 - 1e4, b[1] * 200.0, b[2]];
+            c = [c[0] * -250.0, c[1] * 400.0 + 2e4, c[2]];
+        }
+        tris.push([a, b, c]);
+    }
+    screen_mesh(&tris, w, h)
+}
+
+fn screen_scene(w: u32, h: u32) -> Scene {
+    let mut s = Scene::new(w, h);
+    s.projection = Projection::Screen;
+    s
+}
+
+/// The reference's `uv` on a plane in perspective against the analytic ray-plane hit: the
+/// plane `z = 0`, `uv = ((x + 1) / 2, (y + 1) / 2)`, pixel centres cast with the issue's
+/// camera formula. Bound: the snapping moves each vertex by at most 2^-9 pixel per axis; to
+/// first order that shifts the interpolated value by at most its screen gradient times 2^-9
+/// per axis, taken as the largest gradient over the frame, doubled for the projective
+/// variation across the triangle, plus the f32 attributes' rounding.
+pub fn plane_vs_analytic(r: &mut CaseResult, scene: &Scene, c: &Frame) -> Result<()> {
+    let (w, h) = (scene.width, scene.height);
+    let Projection::Perspective(fov) = scene.projection else {
+        anyhow::bail!("the analytic plane needs a perspective camera");
+    };
+    let [rt, up, f] = scene.frame()?;
+    let t = (fov.to_radians() / 2.0).tan();
+    let hit = |px: f64, py: f64| -> Option<[f64; 2]> {
+        let sx = (2.0 * px / w as f64 - 1.0) * t * w as f64 / h as f64;
+        let sy = (1.0 - 2.0 * py / h as f64) * t;
+        let d: [f64; 3] = std::array::from_fn(|k| f[k] + sx * rt[k] + sy * up[k]);
+        let s = -scene.eye[2] / d[2];
+        (s > 0.0).then(|| {
+            let x = scene.eye[0] + s * d[0];
+            let y = scene.eye[1] + s * d[1];
+            [(x + 1.0) / 2.0, (y + 1.0) / 2.0]
+        })
+    };
+    let mut grad: f64 = 0.0;
+    for i in 0..w as usize * h as usize {
+        if c.ids[i] == 0 {
+            continue;
+        }
+        let (px, py) = ((i % w as usize) as f64 + 0.5, (i / w as usize) as f64 + 0.5);
+        if let (Some(a), Some(b), Some(d)) = (hit(px, py), hit(px + 1.0, py), hit(px, py + 1.0)) {
+            grad = grad.max((b[0] - a[0]).abs().max((b[1] - a[1]).abs())).max((d[0] - a[0]).abs().max((d[1] - a[1]).abs()));
+        }
+    }
+    let eps = 2.0 * 2.0 * grad / 512.0 + 4.0 * U;
+    let (mut got, mut want) = (Vec::new(), Vec::new());
+    for i in 0..w as usize * h as usize {
+        let (px, py) = ((i % w as usize) as f64 + 0.5, (i / w as usize) as f64 + 0.5);
+        match (c.ids[i], hit(px, py)) {
+            (0, _) | (_, None) => {
+                got.extend([0.0; 2]);
+                want.extend([0.0; 2]);
+            }
+            (_, Some(a)) => {
+                got.extend(c.uv[i]);
+                want.extend(a);
+            }
+        }
+    }
+    r.check(
+        "uv: CPU reference (perspective-correct) vs analytic ray-plane hit",
+        Field::new(w, h, 2, got),
+        Field::new(w, h, 2, want),
+        &Tolerance::Abs { eps, why: format!("snapping 2^-9 px times 2x the largest uv gradient {grad:.3e}/px, plus f32 attributes") },
+    )?;
+    Ok(())
+}
+
+/// The reference's sphere mapping on `sphere:SEG,RINGS` against the analytic ray-sphere hit,
+/// where the surface faces the camera (incidence below 60 degrees) and away from the poles and
+/// the seam. Bound: the facets lie between radius `cos(a)` (`a` the larger angular step) and
+/// 1, so along a ray at incidence `alpha` the facet hit's direction differs from the sphere's
+/// by at most `(1 - cos a) tan(alpha)`, doubled for the facet's tilt; phi moves by that over
+/// `sin(theta)`, latitude by that; plus the snapping (2^-9 px times the angle a pixel spans at
+/// the hit distance).
+pub fn sphere_vs_analytic(r: &mut CaseResult, scene: &Scene, c: &Frame, seg: u32, rings: u32) -> Result<()> {
+    let (w, h) = (scene.width, scene.height);
+    let Projection::Perspective(fov) = scene.projection else {
+        anyhow::bail!("the analytic sphere needs a perspective camera");
+    };
+    let [rt, up, f] = scene.frame()?;
+    let t = (fov.to_radians() / 2.0).tan();
+    let step = (2.0 * PI / seg as f64).max(PI / rings as f64);
+    let facet = 2.0 * (1.0 - step.cos()) * 3f64.sqrt();
+    let e = scene.eye;
+    let (mut got, mut want, mut eps_lo, mut eps_hi) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    let mut compared = 0usize;
+    for i in 0..w as usize * h as usize {
+        let (px, py) = ((i % w as usize) as f64 + 0.5, (i / w as usize) as f64 + 0.5);
+        let sx = (2.0 * px / w as f64 - 1.0) * t * w as f64 / h as f64;
+        let sy = (1.0 - 2.0 * py / h as f64) * t;
+        let d: [f64; 3] = std::array::from_fn(|k| f[k] + sx * rt[k] + sy * up[k]);
+        let dd = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+        let b = e[0] * d[0] + e[1] * d[1] + e[2] * d[2];
+        let cc = e[0] * e[0] + e[1] * e[1] + e[2] * e[2] - 1.0;
+        let disc = b * b - dd * cc;
+        let mut push = |g: [f64; 2], a: [f64; 2], eps: [f64; 2]| {
+            got.extend(g);
+            want.extend(a);
+            eps_lo.extend([a[0] - eps[0], a[1] - eps[1]]);
+            eps_hi.extend([a[0] + eps[0], a[1] + eps[1]]);
+        };
+        if c.ids[i] == 0 || disc <= 0.0 {
+            push([0.0; 2], [0.0; 2], [0.0; 2]);
+            continue;
+        }
+        let s = (-b - disc.sqrt()) / dd;
+        let p: [f64; 3] = std::array::from_fn(|k| e[k] + s * d[k]);
+        let cos_a = -(p[0] * d[0] + p[1] * d[1] + p[2] * d[2]) / dd.sqrt();
+        let rxy = p[0].hypot(p[1]);
+        let a = cpu::map_uv(Mapping::Sphere, [0.0; 2], p);
+        let dist = s * dd.sqrt();
+        let px_angle = 2.0 * t / h as f64 * dist / cos_a.max(0.5);
+        let ang = facet * (1.0 - cos_a * cos_a).sqrt() / cos_a.max(0.5) + 2.0 * px_angle / 512.0;
+        let eps = [ang / rxy / (2.0 * PI), ang / PI];
+        if cos_a < 0.5 || rxy < 0.2 || a[0] < eps[0] || a[0] > 1.0 - eps[0] {
+            push([0.0; 2], [0.0; 2], [0.0; 2]);
+            continue;
+        }
+        compared += 1;
+        push(c.uv[i], a, eps);
+    }
+    anyhow::ensure!(compared > 0, "no pixel of the sphere was compared");
+    let fld = |d: Vec<f64>| Field::new(w, h, 2, d);
+    r.check(
+        "uv: CPU reference sphere mapping vs analytic ray-sphere hit",
+        fld(got),
+        fld(want.clone()),
+        &Tolerance::Bounds { lo: fld(eps_lo), hi: fld(eps_hi), why: "facet-to-sphere distance at the incidence, plus snapping".into() },
+    )?;
+    r.note(format!("{compared} sphere pixels compared with the analytic hit"));
+    Ok(())
+}
+
+/// The rasterizer cases.
+pub fn cases() -> Vec<Case> {
+    let mut cases = Vec::new();
+    for (kind, n, seed) in [("random", 300usize, 1u64), ("centres", 300, 2), ("grid", 300, 3), ("slivers", 200, 4), ("huge", 6, 5)] {
+        cases.push(Case::new(format!("raster/screen/{kind}"), move |gpu| {
+            let (w, h) = (67, 45);
+            let mesh = random_tris(w, h, n, seed, kind);
+            let scene = screen_scene(w, h);
+            let p = params_for(&scene, Mapping::Uv, Interpolation::Affine);
+            let tex = Texture2D::random(8, 8, Format::Rgba8, seed)?;
+            Ok(run_scene(gpu, &mesh, &scene, &p, &tex)?.0)
+        }));
+    }
+    for (name, centres) in [("jittered", false), ("centres", true)] {
+        cases.push(Case::new(format!("raster/tiling/{name}"), move |gpu| {
+            let (w, h) = (61, 47);
+            let mesh = tiling(w, h, 9, 7, 11, centres);
+            let scene = screen_scene(w, h);
+            let p = params_for(&scene, Mapping::Uv, Interpolation::Affine);
+            let (mut r, tris, _) = run_scene(gpu, &mesh, &scene, &p, &white())?;
+            // Brute force, every record at every pixel: each centre covered exactly once.
+            let counts = cpu::coverage_counts(&tris, w, h);
+            r.check(
+                "coverage count per pixel centre, brute force on the CPU: exactly one (top-left rule)",
+                Field::new(w, h, 1, counts.iter().map(|&c| c as f64).collect()).with_range(0.0, 2.0),
+                Field::new(w, h, 1, vec![1.0; counts.len()]).with_range(0.0, 2.0),
+                &Tolerance::Exact,
+            )?;
+            Ok(r)
+        }));
+    }
+    cases.push(Case::new("raster/plane/perspective", |gpu| {
+        let mut scene = Scene::new(96, 64);
+        scene.eye = [0.3, -2.2, 1.1];
+        let p = params_for(&scene, Mapping::Uv, Interpolation::Perspective);
+        let tex = Texture2D::procedural("checker:64x64", Format::Rgba8)?;
+        let (mut r, _, c) = run_scene(gpu, &Mesh::plane(), &scene, &p, &tex)?;
+        plane_vs_analytic(&mut r, &scene, &c)?;
+        Ok(r)
+    }));
+    cases.push(Case::new("raster/plane/near-crossing", |gpu| {
+        let mut mesh = Mesh::plane();
+        for v in &mut mesh.positions {
+            v[0] *= 8.0;
+            v[1] *= 8.0;
+        }
+        let mut scene = Scene::new(80, 60);
+        scene.eye = [0.0, -1.0, 0.4];
+        scene.target = [0.0, 1.0, 0.0];
+        let p = params_for(&scene, Mapping::Planar, Interpolation::Perspective);
+        let (r, tris, _) = run_scene(gpu, &mesh, &scene, &p, &Texture2D::procedural("checker", Format::Rgba8)?)?;
+        // Clipped vertices on the near plane have w = near: 1/w = 20.
+        let on_near = tris.iter().flat_map(|t| t.q).filter(|&q| (q - 1.0 / scene.near as f32).abs() < 1e-3).count();
+        anyhow::ensure!(on_near > 0, "no record has a vertex on the near plane: nothing was clipped");
+        Ok(r)
+    }));
+    cases.push(Case::new("raster/sphere/analytic", |gpu| {
+        let scene = Scene::new(96, 96);
+        let mut p = params_for(&scene, Mapping::Sphere, Interpolation::Perspective);
+        p.light = 1;
+        let tex = Texture2D::procedural("uv-grid", Format::Rgba8)?;
+        let (mut r, _, c) = run_scene(gpu, &Mesh::sphere(128, 64)?, &scene, &p, &tex)?;
+        sphere_vs_analytic(&mut r, &scene, &c, 128, 64)?;
+        Ok(r)
+    }));
+    for (mesh, proj) in [("cylinder:24", "perspective:50"), ("torus:24,12", "ortho:1.6"), ("cube", "perspective")] {
+        cases.push(Case::new(format!("raster/mesh/{mesh}"), move |gpu| {
+            let mut scene = Scene::new(72, 56);
+            scene.eye = [-2.5, 1.8, 1.4];
+            scene.projection = proj.parse()?;
+            scene.cull = crate::params::raster::Cull::Back;
+            let mut p = params_for(&scene, Mapping::Uv, Interpolation::Perspective);
+            p.light = 1;
+            let tex = Texture2D::procedural("uv-grid:64x32", Format::Rgba8)?;
+            Ok(run_scene(gpu, &Mesh::open(mesh)?, &scene, &p, &tex)?.0)
+        }));
+    }
+    cases
+}

@@ -1,0 +1,246 @@
+//! GPU op for the rasterizer: `shaders/raster.comp` (visibility: per triangle record over its
+//! bounding box, `atomicMin` of depth | record into a 64-bit buffer) then
+//! `shaders/raster_resolve.comp` (per pixel: barycentrics, attributes, mapping, sampling).
+//! The records come from [`crate::params::raster::setup`], the same ones the CPU reference reads.
+
+use anyhow::{ensure, Context, Result};
+use ash::vk;
+
+use crate::gpu::{Binding, Buffer, BufferDesc, Gpu, Image, ImageDesc, ImageDim};
+use crate::params::raster::{RasterParams, RasterTri};
+use crate::texture::{srgb_decode_table, Format, Texture2D};
+
+/// Invocations per workgroup of the visibility pass.
+const RASTER_LOCAL: u32 = 64;
+
+/// A texture as the resolve pass reads it (sRGB codes fetched as unorm and decoded in the
+/// shader through the table, as `sample2d.comp` does).
+pub struct RasterTexture {
+    size: [u32; 2],
+    format: Format,
+    image: Image,
+    srgb_table: Buffer,
+}
+
+/// Uploads `tex` for the resolve pass (checked against the device's 2D limit).
+pub fn upload_texture(gpu: &Gpu, tex: &Texture2D) -> Result<RasterTexture> {
+    ensure!(tex.format != Format::R8, "format r8 is for volumes only");
+    crate::texture::check_extent(
+        &format!("texture {}x{}", tex.width, tex.height),
+        &[tex.width, tex.height],
+        gpu.info().max_image_dimension_2d,
+    )?;
+    let image = gpu.create_image(&ImageDesc {
+        name: "raster texture".into(),
+        dim: ImageDim::D2,
+        extent: [tex.width, tex.height, 1],
+        format: super::sample2d::fetch_format(tex.format),
+        mip_levels: 1,
+        usage: vk::ImageUsageFlags::SAMPLED,
+    })?;
+    gpu.upload_image(&image, 0, &tex.data)?;
+    let srgb_table = gpu.upload_buffer(
+        "raster srgb table",
+        vk::BufferUsageFlags::STORAGE_BUFFER,
+        &srgb_decode_table(),
+    )?;
+    Ok(RasterTexture {
+        size: [tex.width, tex.height],
+        format: tex.format,
+        image,
+        srgb_table,
+    })
+}
+
+/// What the GPU rendered, row 0 first.
+pub struct RasterOutput {
+    /// `k + 1`, 0 where nothing is covered.
+    pub ids: Vec<u32>,
+    /// Depth, 1 where nothing is covered.
+    pub depth: Vec<f32>,
+    /// `(u, v)`, NaN where nothing is covered.
+    pub uv: Vec<[f32; 2]>,
+    /// Unit normal (w unused), NaN where nothing is covered.
+    pub normal: Vec<[f32; 4]>,
+    /// Linear RGBA.
+    pub color: Vec<[f32; 4]>,
+    /// The raw visibility keys (depth bits << 32 | record).
+    pub vis: Vec<u64>,
+    /// GPU time of the visibility pass, ms.
+    pub raster_ms: f64,
+    /// GPU time of the resolve pass, ms.
+    pub resolve_ms: f64,
+}
+
+/// The buffers of one frame, reusable across runs (the benchmark).
+pub struct Prepared {
+    params: RasterParams,
+    tris: Buffer,
+    vis: Buffer,
+    outs: [Buffer; 5],
+    raster_groups: Option<[u32; 3]>,
+    defines: Vec<(String, String)>,
+}
+
+/// Sizes every request and allocates the frame's buffers; refuses, with the numbers, a mesh or
+/// a frame that one storage-buffer binding cannot hold.
+pub fn prepare(gpu: &Gpu, tris: &[RasterTri], params: &RasterParams, tex: &RasterTexture) -> Result<Prepared> {
+    let info = gpu.info();
+    let limit = info.max_storage_buffer_range as u64;
+    let pixels = params.width as u64 * params.height as u64;
+    ensure!(pixels > 0, "render: the frame has no pixels");
+    let tri_bytes = std::mem::size_of_val(tris) as u64;
+    ensure!(
+        tri_bytes <= limit,
+        "render: {} triangle records ({} MiB) exceed one storage buffer on {} ({} MiB)",
+        tris.len(),
+        tri_bytes >> 20,
+        info.name,
+        limit >> 20
+    );
+    ensure!(
+        pixels * 16 <= limit,
+        "render: a {}x{} frame needs {} MiB per colour buffer, over {}'s storage-buffer range \
+         ({} MiB)",
+        params.width,
+        params.height,
+        (pixels * 16) >> 20,
+        info.name,
+        limit >> 20
+    );
+    let max = info.max_compute_work_group_count;
+    let mut p = *params;
+    p.tri_count = tris.len() as u32;
+    p.tex_w = tex.size[0];
+    p.tex_h = tex.size[1];
+    p.format = tex.format as u32;
+    p.base = 0;
+    let raster_groups = if tris.is_empty() {
+        None
+    } else {
+        let total = (tris.len() as u64).div_ceil(RASTER_LOCAL as u64);
+        let gx = total.min(max[0] as u64) as u32;
+        let gy = total.div_ceil(gx as u64);
+        ensure!(
+            gy <= max[1] as u64,
+            "render: {} records need {gy} workgroup rows, the device allows {}",
+            tris.len(),
+            max[1]
+        );
+        Some([gx, gy as u32, 1])
+    };
+    let dummy = [RasterTri::zeroed_record()];
+    let tris_buf = gpu.upload_buffer(
+        "raster triangles",
+        vk::BufferUsageFlags::STORAGE_BUFFER,
+        if tris.is_empty() { &dummy[..] } else { tris },
+    )?;
+    let vis = gpu.create_buffer(&BufferDesc::storage("raster visibility", pixels * 8))?;
+    let out = |name: &str, bytes: u64| gpu.create_buffer(&BufferDesc::storage(name, pixels * bytes));
+    let outs = [
+        out("raster ids", 4)?,
+        out("raster depth", 4)?,
+        out("raster uv", 8)?,
+        out("raster normals", 16)?,
+        out("raster colours", 16)?,
+    ];
+    let mut defines = params.sampler.defines(2);
+    defines.push(("FORMAT".into(), (tex.format as u32).to_string()));
+    Ok(Prepared {
+        params: p,
+        tris: tris_buf,
+        vis,
+        outs,
+        raster_groups,
+        defines,
+    })
+}
+
+impl RasterTri {
+    fn zeroed_record() -> Self {
+        bytemuck::Zeroable::zeroed()
+    }
+}
+
+impl Prepared {
+    /// Clears the visibility buffer, rasterizes and resolves once: GPU ms of both passes.
+    pub fn run(&self, gpu: &Gpu, tex: &RasterTexture) -> Result<(f64, f64)> {
+        let pixels = self.params.width as usize * self.params.height as usize;
+        gpu.write_buffer(&self.vis, &vec![u64::MAX; pixels])?;
+        let ms = |s: crate::gpu::SubmitStats| s.gpu_ns.map_or(s.wall.as_secs_f64() * 1e3, |n| n * 1e-6);
+        let raster_ms = match self.raster_groups {
+            Some(groups) => {
+                let kernel = gpu.kernel("raster", &[])?;
+                ms(gpu
+                    .dispatch(
+                        &kernel,
+                        &[Binding::Buffer(0, &self.tris), Binding::Buffer(1, &self.vis)],
+                        bytemuck::bytes_of(&self.params),
+                        groups,
+                    )
+                    .context("raster visibility dispatch")?)
+            }
+            None => 0.0,
+        };
+        let defines: Vec<(&str, String)> =
+            self.defines.iter().map(|(k, v)| (k.as_str(), v.clone())).collect();
+        let kernel = gpu.kernel("raster_resolve", &defines)?;
+        let mut bindings = vec![
+            Binding::Buffer(0, &self.tris),
+            Binding::Buffer(1, &self.vis),
+            Binding::SampledImage(2, &tex.image),
+            Binding::Buffer(3, &tex.srgb_table),
+        ];
+        for (i, b) in self.outs.iter().enumerate() {
+            bindings.push(Binding::Buffer(4 + i as u32, b));
+        }
+        let resolve_ms = ms(gpu
+            .dispatch_threads(
+                &kernel,
+                &bindings,
+                bytemuck::bytes_of(&self.params),
+                [self.params.width, self.params.height, 1],
+            )
+            .context("raster resolve dispatch")?);
+        Ok((raster_ms, resolve_ms))
+    }
+
+    /// Reads the frame back.
+    pub fn read(&self, gpu: &Gpu, raster_ms: f64, resolve_ms: f64) -> Result<RasterOutput> {
+        let n = self.params.width as usize * self.params.height as usize;
+        let mut ids: Vec<u32> = gpu.read_buffer(&self.outs[0])?;
+        let mut depth: Vec<f32> = gpu.read_buffer(&self.outs[1])?;
+        let mut uv: Vec<[f32; 2]> = gpu.read_buffer(&self.outs[2])?;
+        let mut normal: Vec<[f32; 4]> = gpu.read_buffer(&self.outs[3])?;
+        let mut color: Vec<[f32; 4]> = gpu.read_buffer(&self.outs[4])?;
+        let mut vis: Vec<u64> = gpu.read_buffer(&self.vis)?;
+        ids.truncate(n);
+        depth.truncate(n);
+        uv.truncate(n);
+        normal.truncate(n);
+        color.truncate(n);
+        vis.truncate(n);
+        Ok(RasterOutput {
+            ids,
+            depth,
+            uv,
+            normal,
+            color,
+            vis,
+            raster_ms,
+            resolve_ms,
+        })
+    }
+}
+
+/// Renders `tris` with `params` and `tex` once and reads the frame back.
+pub fn render(
+    gpu: &Gpu,
+    tris: &[RasterTri],
+    params: &RasterParams,
+    tex: &RasterTexture,
+) -> Result<RasterOutput> {
+    let prepared = prepare(gpu, tris, params, tex)?;
+    let (a, b) = prepared.run(gpu, tex)?;
+    prepared.read(gpu, a, b)
+}
