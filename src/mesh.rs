@@ -88,7 +88,11 @@ impl Mesh {
             let theta = PI * i as f64 / r as f64;
             for j in 0..=s {
                 let phi = 2.0 * PI * j as f64 / s as f64;
-                let p = [theta.sin() * phi.cos(), theta.sin() * phi.sin(), theta.cos()];
+                let p = [
+                    theta.sin() * phi.cos(),
+                    theta.sin() * phi.sin(),
+                    theta.cos(),
+                ];
                 m.push(p, p, [j as f64 / s as f64, (PI - theta) / PI]);
             }
         }
@@ -127,7 +131,12 @@ impl Mesh {
             m.push([c, sn, 1.0], [c, sn, 0.0], [u, 1.0]);
         }
         for j in 0..s as u32 {
-            let (b0, t0, b1, t1) = (base + 2 * j, base + 2 * j + 1, base + 2 * j + 2, base + 2 * j + 3);
+            let (b0, t0, b1, t1) = (
+                base + 2 * j,
+                base + 2 * j + 1,
+                base + 2 * j + 2,
+                base + 2 * j + 3,
+            );
             m.indices.push([b0, b1, t1]);
             m.indices.push([b0, t1, t0]);
         }
@@ -137,11 +146,19 @@ impl Mesh {
             for j in 0..s {
                 let phi = 2.0 * PI * j as f64 / s as f64;
                 let (c, sn) = (phi.cos(), phi.sin());
-                m.push([c, sn, z], [0.0, 0.0, nz], [(c + 1.0) / 2.0, (sn + 1.0) / 2.0]);
+                m.push(
+                    [c, sn, z],
+                    [0.0, 0.0, nz],
+                    [(c + 1.0) / 2.0, (sn + 1.0) / 2.0],
+                );
             }
             for j in 0..s as u32 {
                 let (a, b) = (rim + j, rim + (j + 1) % s as u32);
-                m.indices.push(if nz > 0.0 { [centre, a, b] } else { [centre, b, a] });
+                m.indices.push(if nz > 0.0 {
+                    [centre, a, b]
+                } else {
+                    [centre, b, a]
+                });
             }
         }
         Ok(m)
@@ -151,7 +168,11 @@ impl Mesh {
     pub fn plane() -> Self {
         let mut m = Mesh::default();
         for (x, y) in [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)] {
-            m.push([x, y, 0.0], [0.0, 0.0, 1.0], [(x + 1.0) / 2.0, (y + 1.0) / 2.0]);
+            m.push(
+                [x, y, 0.0],
+                [0.0, 0.0, 1.0],
+                [(x + 1.0) / 2.0, (y + 1.0) / 2.0],
+            );
         }
         m.indices = vec![[0, 1, 2], [0, 2, 3]];
         m
@@ -236,7 +257,10 @@ impl Mesh {
                 "mesh {spec:?}: expected at most {} numbers",
                 def.len()
             );
-            Ok(v.iter().copied().chain(def[v.len()..].iter().copied()).collect())
+            Ok(v.iter()
+                .copied()
+                .chain(def[v.len()..].iter().copied())
+                .collect())
         };
         let m = match name {
             "sphere" => {
@@ -250,7 +274,10 @@ impl Mesh {
             }
             "plane" if args.is_none() => Self::plane(),
             "cube" if args.is_none() => Self::cube(),
-            _ if Path::new(spec).extension().is_some_and(|e| e.eq_ignore_ascii_case("obj")) => {
+            _ if Path::new(spec)
+                .extension()
+                .is_some_and(|e| e.eq_ignore_ascii_case("obj")) =>
+            {
                 Self::load_obj(Path::new(spec))?
             }
             _ => bail!(
@@ -281,17 +308,17 @@ impl Mesh {
             ignore_lines: true,
         };
         let mut reader = std::io::BufReader::new(text.as_bytes());
-        let (models, _) = tobj::load_obj_buf(&mut reader, &opts, |_| {
-            Err(tobj::LoadError::OpenFileFailed)
-        })
-        .map_err(|e| anyhow::anyhow!("OBJ does not parse: {e}"))?;
+        let (models, _) =
+            tobj::load_obj_buf(&mut reader, &opts, |_| Err(tobj::LoadError::OpenFileFailed))
+                .map_err(|e| anyhow::anyhow!("OBJ does not parse: {e}"))?;
         let mut m = Mesh::default();
         for model in &models {
             let mesh = &model.mesh;
             let base = m.positions.len() as u32;
             let n = mesh.positions.len() / 3;
             for i in 0..n {
-                m.positions.push([0, 1, 2].map(|c| mesh.positions[3 * i + c]));
+                m.positions
+                    .push([0, 1, 2].map(|c| mesh.positions[3 * i + c]));
                 m.normals.push(if mesh.normals.len() >= 3 * n {
                     [0, 1, 2].map(|c| mesh.normals[3 * i + c])
                 } else {
@@ -331,7 +358,11 @@ impl Mesh {
             let e2 = [0, 1, 2].map(|c| p[2][c] as f64 - p[0][c] as f64);
             let n = cross(e1, e2);
             let len = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
-            let n = if len > 0.0 { n.map(|c| c / len) } else { [0.0, 0.0, 1.0] };
+            let n = if len > 0.0 {
+                n.map(|c| c / len)
+            } else {
+                [0.0, 0.0, 1.0]
+            };
             for i in t {
                 if let Some(v) = m.normals.get_mut(i as usize) {
                     if v[0].is_nan() {
@@ -374,15 +405,24 @@ fn check_obj_lines(text: &str) -> Result<()> {
                 .iter()
                 .map(|w| w.parse::<f64>())
                 .collect::<Result<_, _>>()
-                .map_err(|_| anyhow::anyhow!("line {ln}: {tag:?} with a value that is not a number: {line:?}"))?;
-            ensure!(v.len() >= min, "line {ln}: {tag:?} needs {min} numbers: {line:?}");
+                .map_err(|_| {
+                    anyhow::anyhow!(
+                        "line {ln}: {tag:?} with a value that is not a number: {line:?}"
+                    )
+                })?;
+            ensure!(
+                v.len() >= min,
+                "line {ln}: {tag:?} needs {min} numbers: {line:?}"
+            );
             Ok(v)
         };
         match tag {
             "v" => {
                 let v = numbers(3)?;
                 ensure!(
-                    v[..3].iter().all(|c| c.is_finite() && c.abs() <= f32::MAX as f64),
+                    v[..3]
+                        .iter()
+                        .all(|c| c.is_finite() && c.abs() <= f32::MAX as f64),
                     "line {ln}: position is not finite: {line:?}"
                 );
                 nv += 1;
@@ -396,7 +436,10 @@ fn check_obj_lines(text: &str) -> Result<()> {
                 nn += 1;
             }
             "f" => {
-                ensure!(rest.len() >= 3, "line {ln}: a face needs 3 corners: {line:?}");
+                ensure!(
+                    rest.len() >= 3,
+                    "line {ln}: a face needs 3 corners: {line:?}"
+                );
                 for corner in &rest {
                     for (slot, (part, count, what)) in corner
                         .split('/')
@@ -410,7 +453,11 @@ fn check_obj_lines(text: &str) -> Result<()> {
                         let i: i64 = part.parse().map_err(|_| {
                             anyhow::anyhow!("line {ln}: face corner {corner:?} is not an index")
                         })?;
-                        let ok = if i > 0 { i <= count } else { i < 0 && -i <= count };
+                        let ok = if i > 0 {
+                            i <= count
+                        } else {
+                            i < 0 && -i <= count
+                        };
                         ensure!(
                             ok,
                             "line {ln}: {what} index {i} out of range ({count} defined before \
@@ -450,18 +497,29 @@ mod tests {
 
     #[test]
     fn obj_polygons_are_fans_in_file_order() {
-        let m = Mesh::parse_obj("v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3 4\nf 1 3 4\n").unwrap();
+        let m =
+            Mesh::parse_obj("v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3 4\nf 1 3 4\n").unwrap();
         assert_eq!(m.triangles(), 3);
         let p = |t: [u32; 3]| t.map(|i| m.positions[i as usize]);
-        assert_eq!(p(m.indices[0]), [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 1.0, 0.0]]);
-        assert_eq!(p(m.indices[1]), [[0.0, 0.0, 0.0], [1.0, 1.0, 0.0], [0.0, 1.0, 0.0]]);
+        assert_eq!(
+            p(m.indices[0]),
+            [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 1.0, 0.0]]
+        );
+        assert_eq!(
+            p(m.indices[1]),
+            [[0.0, 0.0, 0.0], [1.0, 1.0, 0.0], [0.0, 1.0, 0.0]]
+        );
     }
 
     #[test]
     fn bad_obj_errors_name_the_line() {
-        let e = Mesh::parse_obj("v 0 0 0\nv 1 0 0\nf 1 2 3\n").unwrap_err().to_string();
+        let e = Mesh::parse_obj("v 0 0 0\nv 1 0 0\nf 1 2 3\n")
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("line 3") && e.contains("out of range"), "{e}");
-        let e = Mesh::parse_obj("v 0 0 0\nv nan 0 0\n").unwrap_err().to_string();
+        let e = Mesh::parse_obj("v 0 0 0\nv nan 0 0\n")
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("line 2") && e.contains("not finite"), "{e}");
         let e = Mesh::parse_obj("v 0 x 0\n").unwrap_err().to_string();
         assert!(e.contains("line 1"), "{e}");

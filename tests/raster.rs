@@ -22,7 +22,11 @@ fn wrong_rule(tris: &[RasterTri], w: u32, h: u32, inclusive: bool) -> Vec<u64> {
         for py in 0..h as i32 {
             for px in 0..w as i32 {
                 let e = t.edges(px, py);
-                let inside = if inclusive { e.iter().all(|&e| e >= 0) } else { e.iter().all(|&e| e > 0) };
+                let inside = if inclusive {
+                    e.iter().all(|&e| e >= 0)
+                } else {
+                    e.iter().all(|&e| e > 0)
+                };
                 if inside {
                     let i = (py as u32 * w + px as u32) as usize;
                     vis[i] = vis[i].min(key(t.depth(px, py), r as u32));
@@ -46,13 +50,22 @@ fn a_wrong_fill_rule_is_caught() {
     let mut holes = 0;
     for py in 0..h as i32 {
         for px in 0..w as i32 {
-            let n_incl = tris.iter().filter(|t| t.edges(px, py).iter().all(|&e| e >= 0)).count();
-            let n_excl = tris.iter().filter(|t| t.edges(px, py).iter().all(|&e| e > 0)).count();
+            let n_incl = tris
+                .iter()
+                .filter(|t| t.edges(px, py).iter().all(|&e| e >= 0))
+                .count();
+            let n_excl = tris
+                .iter()
+                .filter(|t| t.edges(px, py).iter().all(|&e| e > 0))
+                .count();
             doubled += (n_incl > 1) as u32;
             holes += (n_excl == 0) as u32;
         }
     }
-    assert!(doubled > 0 && holes > 0, "the tiling must put centres on edges: {doubled} {holes}");
+    assert!(
+        doubled > 0 && holes > 0,
+        "the tiling must put centres on edges: {doubled} {holes}"
+    );
     assert!(coverage_counts(&tris, w, h).iter().all(|&c| c == 1));
     // The GPU against a reference with a wrong rule: the exact comparison fails.
     let p = params_for(&scene, Mapping::Uv, Interpolation::Affine);
@@ -61,7 +74,13 @@ fn a_wrong_fill_rule_is_caught() {
     let keys = |v: &[u64]| Field::new(w, h, 1, v.iter().map(|&k| k as f64).collect());
     for inclusive in [true, false] {
         let wrong = wrong_rule(&tris, w, h, inclusive);
-        let c = compare("gpu vs wrong rule", &keys(&g.vis), &keys(&wrong), &Tolerance::Exact).unwrap();
+        let c = compare(
+            "gpu vs wrong rule",
+            &keys(&g.vis),
+            &keys(&wrong),
+            &Tolerance::Exact,
+        )
+        .unwrap();
         assert!(!c.passed && c.over > 0, "{c}");
     }
     common::assert_no_validation_errors(gpu);
@@ -79,8 +98,11 @@ fn depth_ties_go_to_the_lower_triangle() {
     let p = params_for(&scene, Mapping::Uv, Interpolation::Affine);
     let tex = upload_texture(gpu, &white()).unwrap();
     let g = render(gpu, &tris, &p, &tex).unwrap();
-    assert!(g.ids.iter().any(|&i| i == 1));
-    assert!(g.ids.iter().all(|&i| i <= 1), "triangle 1 (id 2) must lose every tie");
+    assert!(g.ids.contains(&1));
+    assert!(
+        g.ids.iter().all(|&i| i <= 1),
+        "triangle 1 (id 2) must lose every tie"
+    );
     common::assert_no_validation_errors(gpu);
 }
 
@@ -99,4 +121,87 @@ fn everything_culled_renders_the_background() {
     let g = render(gpu, &tris, &p, &tex).unwrap();
     assert!(g.ids.iter().all(|&i| i == 0) && g.depth.iter().all(|&d| d == 1.0));
     common::assert_no_validation_errors(gpu);
+}
+
+fn texmap(args: &[&str]) -> std::process::Output {
+    std::process::Command::new(env!("CARGO_BIN_EXE_texmap"))
+        .args(args)
+        .output()
+        .expect("texmap runs")
+}
+
+#[test]
+fn render_refuses_bad_input_with_exit_2() {
+    let dir = std::env::temp_dir().join(format!("texmap-raster-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let bad_obj = dir.join("bad.obj");
+    std::fs::write(&bad_obj, "v 0 0 0\nv 1 0 0\nf 1 2 3\n").unwrap();
+    let nan_obj = dir.join("nan.obj");
+    std::fs::write(&nan_obj, "v 0 0 0\nv nan 0 0\nv 0 1 0\nf 1 2 3\n").unwrap();
+    let empty_obj = dir.join("empty.obj");
+    std::fs::write(&empty_obj, "v 0 0 0\n").unwrap();
+    let out = dir.join("x.png");
+    let out = out.to_str().unwrap();
+    let cases: &[(&[&str], &str)] = &[
+        (&["sphere", "--size", "0x0"], "at least 1"),
+        (&["sphere", "--projection", "perspective:180"], "(0, 180)"),
+        (&["sphere", "--eye", "0,0,0"], "equals the target"),
+        (&["sphere", "--up", "1,0,0"], "parallel"),
+        (&[bad_obj.to_str().unwrap()], "line 3"),
+        (&[nan_obj.to_str().unwrap()], "line 2"),
+        (&[empty_obj.to_str().unwrap()], "empty mesh"),
+        (&["sphere", "--size", "20000x20000"], "16384"),
+    ];
+    for (args, want) in cases {
+        let mut a = vec!["render"];
+        a.extend_from_slice(args);
+        a.extend(["-o", out, "--backend", "cpu"]);
+        let o = texmap(&a);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert!(
+            err.contains(want) && !err.contains("panicked"),
+            "{args:?}: {err}"
+        );
+    }
+}
+
+#[test]
+fn render_compare_passes_and_writes_raw_ids() {
+    let dir = std::env::temp_dir().join(format!("texmap-raster-cmp-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let raw = dir.join("ids.raw");
+    let o = texmap(&[
+        "render",
+        "sphere:32,16",
+        "--size",
+        "40x30",
+        "--texture",
+        "procedural:uv-grid",
+        "--mapping",
+        "sphere",
+        "--light",
+        "lambert",
+        "--compare",
+        "--output",
+        "id",
+        "-o",
+        raw.to_str().unwrap(),
+    ]);
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{text}{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(text.contains("ids k+1") && !text.contains("FAIL"), "{text}");
+    let ids: Vec<u32> = std::fs::read(&raw)
+        .unwrap()
+        .chunks_exact(4)
+        .map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]))
+        .collect();
+    assert_eq!(ids.len(), 40 * 30);
+    assert_eq!(ids[0], 0, "the corner is background");
+    assert!(ids[15 * 40 + 20] > 0, "the centre is the sphere");
 }

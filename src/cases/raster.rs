@@ -63,10 +63,21 @@ pub fn check_frame(
 ) -> Result<()> {
     let (w, h) = (params.width, params.height);
     let n = w as usize * h as usize;
-    let ids = |v: &[u32]| Field::new(w, h, 1, v.iter().map(|&x| x as f64).collect())
-        .with_range(0.0, tris.last().map_or(1.0, |t| t.id as f64 + 1.0));
+    let ids = |v: &[u32]| {
+        Field::new(w, h, 1, v.iter().map(|&x| x as f64).collect())
+            .with_range(0.0, tris.last().map_or(1.0, |t| t.id as f64 + 1.0))
+    };
     // The key holds the record, so this is coverage, the depth test and its ties at once.
-    let keys = |v: &[u64]| Field::new(w, h, 2, v.iter().flat_map(|&k| [(k >> 32) as f64, (k & 0xffff_ffff) as f64]).collect());
+    let keys = |v: &[u64]| {
+        Field::new(
+            w,
+            h,
+            2,
+            v.iter()
+                .flat_map(|&k| [(k >> 32) as f64, (k & 0xffff_ffff) as f64])
+                .collect(),
+        )
+    };
     r.check(
         "visibility keys depth|record: GPU atomicMin vs CPU (integer coverage, f32 depth plane: bit for bit)",
         keys(&g.vis),
@@ -86,7 +97,10 @@ pub fn check_frame(
         &Tolerance::Exact,
     )?;
     let (lo, hi, centre) = cpu::uv_bounds(tris, c, params, &g.uv);
-    let uv_range = centre.iter().filter(|v| v.is_finite()).fold((0.0f64, 1.0f64), |(a, b), &v| (a.min(v), b.max(v)));
+    let uv_range = centre
+        .iter()
+        .filter(|v| v.is_finite())
+        .fold((0.0f64, 1.0f64), |(a, b), &v| (a.min(v), b.max(v)));
     let fld = |d: Vec<f64>| Field::new(w, h, 2, d).with_range(uv_range.0, uv_range.1);
     r.check(
         "uv: GPU f32 vs CPU f64 (INTERP_ULPS interpolation bound through the mapping, atan at 4096 ulp)",
@@ -111,9 +125,14 @@ pub fn check_frame(
         }
         let t = &tris[rec as usize];
         let wts = cpu::weights(t, (i % w as usize) as i32, (i / w as usize) as i32, mode);
-        let m: [f64; 3] = std::array::from_fn(|k| (0..3).map(|j| wts[j] * t.normal[j][k] as f64).sum());
+        let m: [f64; 3] =
+            std::array::from_fn(|k| (0..3).map(|j| wts[j] * t.normal[j][k] as f64).sum());
         let len = (m[0] * m[0] + m[1] * m[1] + m[2] * m[2]).sqrt();
-        let nmax = t.normal.iter().flatten().fold(0.0f64, |a, &b| a.max((b as f64).abs()));
+        let nmax = t
+            .normal
+            .iter()
+            .flatten()
+            .fold(0.0f64, |a, &b| a.max((b as f64).abs()));
         let e = 2.0 * INTERP_ULPS * U * nmax * 3f64.sqrt() / len + 6.0 * U;
         let e = if e.is_finite() { e.min(2.0) } else { 2.0 };
         for k in 0..3 {
@@ -124,9 +143,16 @@ pub fn check_frame(
     let nf = |d: Vec<f64>| Field::new(w, h, 3, d).with_range(-1.0, 1.0);
     r.check(
         "normals: GPU f32 vs CPU f64 (interpolation bound over |n|, inversesqrt 2 ulp)",
-        nf(g.normal.iter().flat_map(|v| [v[0], v[1], v[2]].map(|x| x as f64)).collect()),
+        nf(g.normal
+            .iter()
+            .flat_map(|v| [v[0], v[1], v[2]].map(|x| x as f64))
+            .collect()),
         nf(c.normal.iter().flatten().copied().collect()),
-        &Tolerance::Bounds { lo: nf(nlo), hi: nf(nhi), why: "per pixel, from the interpolation bound".into() },
+        &Tolerance::Bounds {
+            lo: nf(nlo),
+            hi: nf(nhi),
+            why: "per pixel, from the interpolation bound".into(),
+        },
     )?;
     // Colours: the reference sampler's bounds at the GPU's uv, scaled by the Lambert factor of
     // the GPU's normal (its dot product: 5 roundings of terms at most 1, then the product by the
@@ -148,7 +174,11 @@ pub fn check_frame(
         let l = cpu::lambert(params, [gn[0] as f64, gn[1] as f64, gn[2] as f64]);
         let dl = if params.light != 0 { 6.0 * U } else { 0.0 };
         for k in 0..4 {
-            let (f_lo, f_hi) = if k < 3 { ((l - dl).max(0.0), l + dl) } else { (1.0, 1.0) };
+            let (f_lo, f_hi) = if k < 3 {
+                ((l - dl).max(0.0), l + dl)
+            } else {
+                (1.0, 1.0)
+            };
             let lo = (s.lo[k] * f_lo).min(s.lo[k] * f_hi);
             let hi = (s.hi[k] * f_hi).max(s.hi[k] * f_lo);
             clo.push(lo - U * lo.abs());
@@ -161,7 +191,11 @@ pub fn check_frame(
         "colour: GPU vs the reference sampler at the GPU's uv (sampler bounds x Lambert factor)",
         cf(g.color.iter().flat_map(|v| v.map(|x| x as f64)).collect()),
         cf(cref),
-        &Tolerance::Bounds { lo: cf(clo), hi: cf(chi), why: "Precision::f32_sampler bounds, Lambert factor within 6u".into() },
+        &Tolerance::Bounds {
+            lo: cf(clo),
+            hi: cf(chi),
+            why: "Precision::f32_sampler bounds, Lambert factor within 6u".into(),
+        },
     )?;
     Ok(())
 }
@@ -198,7 +232,8 @@ pub fn screen_mesh(tris: &[[[f64; 3]; 3]], w: u32, h: u32) -> Mesh {
         for p in t {
             m.positions.push(p.map(|c| c as f32));
             m.normals.push([0.0, 0.0, 1.0]);
-            m.uvs.push([(p[0] / w as f64) as f32, (p[1] / h as f64) as f32]);
+            m.uvs
+                .push([(p[0] / w as f64) as f32, (p[1] / h as f64) as f32]);
         }
         m.indices.push([base, base + 1, base + 2]);
     }
@@ -252,7 +287,10 @@ fn random_tris(w: u32, h: u32, n: usize, seed: u64, kind: &str) -> Mesh {
     let mut tris = Vec::new();
     for _ in 0..n {
         let mut p = || -> [f64; 3] {
-            let (x, y) = (rng.range(-0.2 * fw, 1.2 * fw), rng.range(-0.2 * fh, 1.2 * fh));
+            let (x, y) = (
+                rng.range(-0.2 * fw, 1.2 * fw),
+                rng.range(-0.2 * fh, 1.2 * fh),
+            );
             match kind {
                 // On the 1/256 grid already, many on pixel centres or pixel corners.
                 "centres" => [x.floor() + 0.5, y.floor() + 0.5, rng.unit()],
@@ -266,7 +304,11 @@ fn random_tris(w: u32, h: u32, n: usize, seed: u64, kind: &str) -> Mesh {
         if kind == "slivers" {
             // Nearly collinear: c close to the line a-b.
             let t = rng.unit();
-            c = [a[0] + t * (b[0] - a[0]) + rng.range(-0.3, 0.3), a[1] + t * (b[1] - a[1]) + rng.range(-0.3, 0.3), c[2]];
+            c = [
+                a[0] + t * (b[0] - a[0]) + rng.range(-0.3, 0.3),
+                a[1] + t * (b[1] - a[1]) + rng.range(-0.3, 0.3),
+                c[2],
+            ];
         }
         if kind == "huge" {
             b = [b[0] * 300.0 - 1e4, b[1] * 200.0, b[2]];
@@ -314,7 +356,9 @@ pub fn plane_vs_analytic(r: &mut CaseResult, scene: &Scene, c: &Frame) -> Result
         }
         let (px, py) = ((i % w as usize) as f64 + 0.5, (i / w as usize) as f64 + 0.5);
         if let (Some(a), Some(b), Some(d)) = (hit(px, py), hit(px + 1.0, py), hit(px, py + 1.0)) {
-            grad = grad.max((b[0] - a[0]).abs().max((b[1] - a[1]).abs())).max((d[0] - a[0]).abs().max((d[1] - a[1]).abs()));
+            grad = grad
+                .max((b[0] - a[0]).abs().max((b[1] - a[1]).abs()))
+                .max((d[0] - a[0]).abs().max((d[1] - a[1]).abs()));
         }
     }
     let eps = 2.0 * 2.0 * grad / 512.0 + 4.0 * U;
@@ -348,7 +392,13 @@ pub fn plane_vs_analytic(r: &mut CaseResult, scene: &Scene, c: &Frame) -> Result
 /// by at most `(1 - cos a) tan(alpha)`, doubled for the facet's tilt; phi moves by that over
 /// `sin(theta)`, latitude by that; plus the snapping (2^-9 px times the angle a pixel spans at
 /// the hit distance).
-pub fn sphere_vs_analytic(r: &mut CaseResult, scene: &Scene, c: &Frame, seg: u32, rings: u32) -> Result<()> {
+pub fn sphere_vs_analytic(
+    r: &mut CaseResult,
+    scene: &Scene,
+    c: &Frame,
+    seg: u32,
+    rings: u32,
+) -> Result<()> {
     let (w, h) = (scene.width, scene.height);
     let Projection::Perspective(fov) = scene.projection else {
         anyhow::bail!("the analytic sphere needs a perspective camera");
@@ -358,7 +408,8 @@ pub fn sphere_vs_analytic(r: &mut CaseResult, scene: &Scene, c: &Frame, seg: u32
     let step = (2.0 * PI / seg as f64).max(PI / rings as f64);
     let facet = 2.0 * (1.0 - step.cos()) * 3f64.sqrt();
     let e = scene.eye;
-    let (mut got, mut want, mut eps_lo, mut eps_hi) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    let (mut got, mut want, mut eps_lo, mut eps_hi) =
+        (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     let mut compared = 0usize;
     for i in 0..w as usize * h as usize {
         let (px, py) = ((i % w as usize) as f64 + 0.5, (i / w as usize) as f64 + 0.5);
@@ -401,16 +452,28 @@ pub fn sphere_vs_analytic(r: &mut CaseResult, scene: &Scene, c: &Frame, seg: u32
         "uv: CPU reference sphere mapping vs analytic ray-sphere hit",
         fld(got),
         fld(want.clone()),
-        &Tolerance::Bounds { lo: fld(eps_lo), hi: fld(eps_hi), why: "facet-to-sphere distance at the incidence, plus snapping".into() },
+        &Tolerance::Bounds {
+            lo: fld(eps_lo),
+            hi: fld(eps_hi),
+            why: "facet-to-sphere distance at the incidence, plus snapping".into(),
+        },
     )?;
-    r.note(format!("{compared} sphere pixels compared with the analytic hit"));
+    r.note(format!(
+        "{compared} sphere pixels compared with the analytic hit"
+    ));
     Ok(())
 }
 
 /// The rasterizer cases.
 pub fn cases() -> Vec<Case> {
     let mut cases = Vec::new();
-    for (kind, n, seed) in [("random", 300usize, 1u64), ("centres", 300, 2), ("grid", 300, 3), ("slivers", 200, 4), ("huge", 6, 5)] {
+    for (kind, n, seed) in [
+        ("random", 300usize, 1u64),
+        ("centres", 300, 2),
+        ("grid", 300, 3),
+        ("slivers", 200, 4),
+        ("huge", 6, 5),
+    ] {
         cases.push(Case::new(format!("raster/screen/{kind}"), move |gpu| {
             let (w, h) = (67, 45);
             let mesh = random_tris(w, h, n, seed, kind);
@@ -457,10 +520,23 @@ pub fn cases() -> Vec<Case> {
         scene.eye = [0.0, -1.0, 0.4];
         scene.target = [0.0, 1.0, 0.0];
         let p = params_for(&scene, Mapping::Planar, Interpolation::Perspective);
-        let (r, tris, _) = run_scene(gpu, &mesh, &scene, &p, &Texture2D::procedural("checker", Format::Rgba8)?)?;
+        let (r, tris, _) = run_scene(
+            gpu,
+            &mesh,
+            &scene,
+            &p,
+            &Texture2D::procedural("checker", Format::Rgba8)?,
+        )?;
         // Clipped vertices on the near plane have w = near: 1/w = 20.
-        let on_near = tris.iter().flat_map(|t| t.q).filter(|&q| (q - 1.0 / scene.near as f32).abs() < 1e-3).count();
-        anyhow::ensure!(on_near > 0, "no record has a vertex on the near plane: nothing was clipped");
+        let on_near = tris
+            .iter()
+            .flat_map(|t| t.q)
+            .filter(|&q| (q - 1.0 / scene.near as f32).abs() < 1e-3)
+            .count();
+        anyhow::ensure!(
+            on_near > 0,
+            "no record has a vertex on the near plane: nothing was clipped"
+        );
         Ok(r)
     }));
     cases.push(Case::new("raster/sphere/analytic", |gpu| {
@@ -472,7 +548,11 @@ pub fn cases() -> Vec<Case> {
         sphere_vs_analytic(&mut r, &scene, &c, 128, 64)?;
         Ok(r)
     }));
-    for (mesh, proj) in [("cylinder:24", "perspective:50"), ("torus:24,12", "ortho:1.6"), ("cube", "perspective")] {
+    for (mesh, proj) in [
+        ("cylinder:24", "perspective:50"),
+        ("torus:24,12", "ortho:1.6"),
+        ("cube", "perspective"),
+    ] {
         cases.push(Case::new(format!("raster/mesh/{mesh}"), move |gpu| {
             let mut scene = Scene::new(72, 56);
             scene.eye = [-2.5, 1.8, 1.4];

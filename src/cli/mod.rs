@@ -8,6 +8,7 @@ pub mod conformance;
 pub mod demo;
 pub mod info;
 pub mod noise;
+pub mod render;
 pub mod sample;
 pub mod shaders;
 pub mod volume;
@@ -70,6 +71,8 @@ enum Command {
     /// Perlin's improved noise, the seed's gradient noise, fBm, turbulence, marble, wood,
     /// clouds: an image, a volume or points, on the GPU or the CPU; optionally baked.
     Noise(noise::Args),
+    /// Rasterize a mesh (GLSL compute or the CPU reference), textured through the sampler.
+    Render(render::Args),
     /// Sample a 2D texture (GLSL sampler, CPU reference or VkSampler): a view or points.
     Sample(sample::Args),
     /// Sample a volume texture (GLSL sampler, CPU reference or 3D VkSampler): points or a slice.
@@ -162,6 +165,7 @@ pub fn main() -> ExitCode {
         Command::Bench(a) => bench::run(a, &ctx),
         Command::Demo(a) => demo::run(a, &ctx),
         Command::Noise(a) => noise::run(a, &ctx),
+        Command::Render(a) => render::run(a, &ctx),
         Command::Sample(a) => sample::run(a, &ctx),
         Command::Volume(a) => volume::run(a, &ctx),
     };

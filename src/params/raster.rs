@@ -235,7 +235,10 @@ impl Scene {
             self.height
         );
         ensure!(
-            self.near.is_finite() && self.far.is_finite() && self.near > 0.0 && self.far > self.near,
+            self.near.is_finite()
+                && self.far.is_finite()
+                && self.near > 0.0
+                && self.far > self.near,
             "--near {} --far {}: expected 0 < near < far, both finite",
             self.near,
             self.far
@@ -334,14 +337,22 @@ impl RasterTri {
     pub fn edges(&self, px: i32, py: i32) -> [i64; 3] {
         let p = [px as i64 * ONE + ONE / 2, py as i64 * ONE + ONE / 2];
         let v = self.v.map(|c| [c[0] as i64, c[1] as i64]);
-        [edge(v[1], v[2], p), edge(v[2], v[0], p), edge(v[0], v[1], p)]
+        [
+            edge(v[1], v[2], p),
+            edge(v[2], v[0], p),
+            edge(v[0], v[1], p),
+        ]
     }
 
     /// Whether pixel `(px, py)`'s centre is covered (the top-left rule).
     pub fn covers(&self, px: i32, py: i32) -> bool {
         let e = self.edges(px, py);
         let v = self.v.map(|c| [c[0] as i64, c[1] as i64]);
-        let tl = [top_left(v[1], v[2]), top_left(v[2], v[0]), top_left(v[0], v[1])];
+        let tl = [
+            top_left(v[1], v[2]),
+            top_left(v[2], v[0]),
+            top_left(v[0], v[1]),
+        ];
         (0..3).all(|i| e[i] > 0 || (e[i] == 0 && tl[i]))
     }
 
@@ -497,8 +508,10 @@ pub fn setup(mesh: &Mesh, scene: &Scene) -> Result<Vec<RasterTri>> {
             .iter()
             .map(|v| {
                 let iw = 1.0 / v.c[3];
-                let x = snap(ax * v.c[0] * iw + bx).clamp(lo as i64, ((w + GUARD_PX) * ONE as f64) as i64);
-                let y = snap(ay * v.c[1] * iw + by).clamp(lo as i64, ((h + GUARD_PX) * ONE as f64) as i64);
+                let x = snap(ax * v.c[0] * iw + bx)
+                    .clamp(lo as i64, ((w + GUARD_PX) * ONE as f64) as i64);
+                let y = snap(ay * v.c[1] * iw + by)
+                    .clamp(lo as i64, ((h + GUARD_PX) * ONE as f64) as i64);
                 ([x as i32, y as i32], (v.c[2] * iw).clamp(0.0, 1.0), iw, v.a)
             })
             .collect();
@@ -530,7 +543,9 @@ pub fn setup(mesh: &Mesh, scene: &Scene) -> Result<Vec<RasterTri>> {
 fn record(tri: &[([i32; 2], f64, f64, [f64; 8]); 3], k: u32, scene: &Scene) -> Option<RasterTri> {
     let v = [tri[0].0, tri[1].0, tri[2].0];
     // Pixels whose centre px * 256 + 128 lies in [min, max].
-    let lo = |m: i32| (m as i64 - ONE / 2).div_euclid(ONE) + i64::from((m as i64 - ONE / 2).rem_euclid(ONE) != 0);
+    let lo = |m: i32| {
+        (m as i64 - ONE / 2).div_euclid(ONE) + i64::from((m as i64 - ONE / 2).rem_euclid(ONE) != 0)
+    };
     let hi = |m: i32| (m as i64 - ONE / 2).div_euclid(ONE);
     let xs = v.map(|c| c[0]);
     let ys = v.map(|c| c[1]);

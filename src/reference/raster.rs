@@ -95,7 +95,10 @@ pub fn map_uv(mapping: Mapping, uv: [f64; 2], pos: [f64; 3]) -> [f64; 2] {
         Mapping::Uv => uv,
         Mapping::Sphere => {
             let rxy = pos[0].hypot(pos[1]);
-            [phi(pos[0], pos[1]) / (2.0 * PI), 0.5 + pos[2].atan2(rxy) / PI]
+            [
+                phi(pos[0], pos[1]) / (2.0 * PI),
+                0.5 + pos[2].atan2(rxy) / PI,
+            ]
         }
         Mapping::Cylinder => [phi(pos[0], pos[1]) / (2.0 * PI), (pos[2] + 1.0) * 0.5],
         Mapping::Planar => [(pos[0] + 1.0) * 0.5, (pos[1] + 1.0) * 0.5],
@@ -120,8 +123,8 @@ pub fn uv_error(t: &RasterTri, mapping: Mapping, pos: [f64; 3]) -> [f64; 2] {
             let rxy = pos[0].hypot(pos[1]);
             // atan2(y, x) moves by at most |d(x, y)| / r; then the wrap (+2pi) and the scale
             // by 1/2pi round once each.
-            let dphi = (2f64.sqrt() * dp / rxy + ATAN_ABS + 2.0 * U * 2.0 * PI) / (2.0 * PI)
-                + 2.0 * U;
+            let dphi =
+                (2f64.sqrt() * dp / rxy + ATAN_ABS + 2.0 * U * 2.0 * PI) / (2.0 * PI) + 2.0 * U;
             let du = if dphi.is_finite() { dphi.min(1.0) } else { 1.0 };
             let dv = if mapping == Mapping::Sphere {
                 // atan2(z, |xy|): |xy| through sqrt (about 4 roundings), the angle moves by
@@ -182,7 +185,9 @@ pub fn resolve(
 ) -> Result<Frame> {
     let (w, h) = (params.width, params.height);
     let n = w as usize * h as usize;
-    let sampler = tex.map(|t| Reference::new(t, 2, &params.sampler)).transpose()?;
+    let sampler = tex
+        .map(|t| Reference::new(t, 2, &params.sampler))
+        .transpose()?;
     let mapping = mapping_of(params);
     let mode = interpolation_of(params);
     let scale = params.light_dir[3] as f64;
@@ -197,8 +202,7 @@ pub fn resolve(
         color: vec![bg; n],
         record: vec![u32::MAX; n],
     };
-    for i in 0..n {
-        let k = vis[i];
+    for (i, &k) in vis.iter().enumerate().take(n) {
         if k == EMPTY {
             continue;
         }
@@ -272,10 +276,13 @@ pub fn uv_bounds(
             continue;
         }
         let t = &tris[r as usize];
-        let (px, py) = ((i % frame.width as usize) as i32, (i / frame.width as usize) as i32);
+        let (px, py) = (
+            (i % frame.width as usize) as i32,
+            (i / frame.width as usize) as i32,
+        );
         let pos = lerp3(weights(t, px, py, mode), t.pos);
         let err = uv_error(t, mapping, pos);
-        for c in 0..2 {
+        for (c, &ec) in err.iter().enumerate() {
             let mut v = frame.uv[i][c];
             if c == 0 && matches!(mapping, Mapping::Sphere | Mapping::Cylinder) {
                 let g = gpu_uv[i][0] as f64;
@@ -285,7 +292,7 @@ pub fn uv_bounds(
                     v -= scale;
                 }
             }
-            let e = err[c] * scale.abs() + U * v.abs() * 2.0;
+            let e = ec * scale.abs() + U * v.abs() * 2.0;
             lo.push(v - e);
             hi.push(v + e);
             centre.push(v);

@@ -84,7 +84,12 @@ pub struct Prepared {
 
 /// Sizes every request and allocates the frame's buffers; refuses, with the numbers, a mesh or
 /// a frame that one storage-buffer binding cannot hold.
-pub fn prepare(gpu: &Gpu, tris: &[RasterTri], params: &RasterParams, tex: &RasterTexture) -> Result<Prepared> {
+pub fn prepare(
+    gpu: &Gpu,
+    tris: &[RasterTri],
+    params: &RasterParams,
+    tex: &RasterTexture,
+) -> Result<Prepared> {
     let info = gpu.info();
     let limit = info.max_storage_buffer_range as u64;
     let pixels = params.width as u64 * params.height as u64;
@@ -136,7 +141,8 @@ pub fn prepare(gpu: &Gpu, tris: &[RasterTri], params: &RasterParams, tex: &Raste
         if tris.is_empty() { &dummy[..] } else { tris },
     )?;
     let vis = gpu.create_buffer(&BufferDesc::storage("raster visibility", pixels * 8))?;
-    let out = |name: &str, bytes: u64| gpu.create_buffer(&BufferDesc::storage(name, pixels * bytes));
+    let out =
+        |name: &str, bytes: u64| gpu.create_buffer(&BufferDesc::storage(name, pixels * bytes));
     let outs = [
         out("raster ids", 4)?,
         out("raster depth", 4)?,
@@ -167,14 +173,18 @@ impl Prepared {
     pub fn run(&self, gpu: &Gpu, tex: &RasterTexture) -> Result<(f64, f64)> {
         let pixels = self.params.width as usize * self.params.height as usize;
         gpu.write_buffer(&self.vis, &vec![u64::MAX; pixels])?;
-        let ms = |s: crate::gpu::SubmitStats| s.gpu_ns.map_or(s.wall.as_secs_f64() * 1e3, |n| n * 1e-6);
+        let ms =
+            |s: crate::gpu::SubmitStats| s.gpu_ns.map_or(s.wall.as_secs_f64() * 1e3, |n| n * 1e-6);
         let raster_ms = match self.raster_groups {
             Some(groups) => {
                 let kernel = gpu.kernel("raster", &[])?;
                 ms(gpu
                     .dispatch(
                         &kernel,
-                        &[Binding::Buffer(0, &self.tris), Binding::Buffer(1, &self.vis)],
+                        &[
+                            Binding::Buffer(0, &self.tris),
+                            Binding::Buffer(1, &self.vis),
+                        ],
                         bytemuck::bytes_of(&self.params),
                         groups,
                     )
@@ -182,8 +192,11 @@ impl Prepared {
             }
             None => 0.0,
         };
-        let defines: Vec<(&str, String)> =
-            self.defines.iter().map(|(k, v)| (k.as_str(), v.clone())).collect();
+        let defines: Vec<(&str, String)> = self
+            .defines
+            .iter()
+            .map(|(k, v)| (k.as_str(), v.clone()))
+            .collect();
         let kernel = gpu.kernel("raster_resolve", &defines)?;
         let mut bindings = vec![
             Binding::Buffer(0, &self.tris),

@@ -1,0 +1,388 @@
+//! `texmap render`: rasterize a mesh with the GLSL compute rasterizer or the CPU reference,
+//! textured through the project's sampler; `--compare` runs both and prints the verdicts.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{anyhow, bail, ensure, Context, Result};
+
+use super::{usage, CliCtx, Outcome};
+use crate::cases::raster::check_frame;
+use crate::cases::CaseResult;
+use crate::gpu::ops::raster as op;
+use crate::mesh::Mesh;
+use crate::params::raster::{
+    parse_vec3, setup, Cull, Interpolation, Mapping, Projection, RasterParams, Scene,
+};
+use crate::params::sampler::{
+    parse_border, parse_wraps, Convention, Filter, Origin, SamplerParams, MAX_SUBTEXEL_BITS,
+};
+use crate::reference::raster as cpu;
+use crate::texture::{parse_size2, write_png, Format, Texture2D};
+
+/// Arguments of `texmap render`.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// `sphere[:SEG[,RINGS]]`, `cylinder[:SEG]`, `plane`, `cube`, `torus[:SEG[,RINGS]]` or an
+    /// OBJ file.
+    pub mesh: String,
+    /// Output size WxH.
+    #[arg(long, default_value = "512x512")]
+    pub size: String,
+    /// Eye position X,Y,Z.
+    #[arg(long, default_value = "-3,0,0", allow_hyphen_values = true)]
+    pub eye: String,
+    /// Look-at target X,Y,Z.
+    #[arg(long, default_value = "0,0,0", allow_hyphen_values = true)]
+    pub target: String,
+    /// Up vector X,Y,Z.
+    #[arg(long, default_value = "0,0,1", allow_hyphen_values = true)]
+    pub up: String,
+    /// perspective[:FOV_DEG] (vertical, default 45), ortho[:HALF_HEIGHT] (default 1.5) or
+    /// screen (OBJ positions are pixels, y down, z the depth).
+    #[arg(long, default_value = "perspective")]
+    pub projection: String,
+    /// Near plane distance.
+    #[arg(long, default_value_t = 0.05)]
+    pub near: f64,
+    /// Far plane distance.
+    #[arg(long, default_value_t = 100.0)]
+    pub far: f64,
+    /// An image file or `procedural:checker|uv-grid|texel-grid[:WxH]` (default: white).
+    #[arg(long)]
+    pub texture: Option<String>,
+    /// uv (the mesh's), sphere, cylinder or planar (from the object-space position).
+    #[arg(long, default_value = "uv")]
+    pub mapping: String,
+    /// perspective (correct) or affine (the seed's screen-linear interpolation).
+    #[arg(long, default_value = "perspective")]
+    pub interpolation: String,
+    /// none, back or front.
+    #[arg(long, default_value = "none")]
+    pub cull: String,
+    /// none or lambert (a directional light from the camera).
+    #[arg(long, default_value = "none")]
+    pub light: String,
+    /// Colour where nothing is covered: a name (transparent-black, opaque-black, opaque-white)
+    /// or R,G,B,A (linear).
+    #[arg(long, default_value = "opaque-black")]
+    pub background: String,
+    /// Multiplies the texture coordinates (tiling).
+    #[arg(long, default_value_t = 1.0, allow_hyphen_values = true)]
+    pub uv_scale: f64,
+    /// nearest, bilinear, hermite or bicubic.
+    #[arg(long, default_value = "bilinear")]
+    pub filter: String,
+    /// Wrap mode, one for both axes or `U,V`.
+    #[arg(long, default_value = "repeat")]
+    pub wrap: String,
+    /// Texel convention: center (Vulkan) or corner (the seed's formula).
+    #[arg(long, default_value = "center")]
+    pub texel: String,
+    /// uv origin: lower-left (the seed's and OBJ's, the default here: v = 1 is the image's top
+    /// row) or upper-left (Vulkan's).
+    #[arg(long, default_value = "lower-left")]
+    pub origin: String,
+    /// Border colour for clamp-to-border.
+    #[arg(long, default_value = "transparent-black")]
+    pub border: String,
+    /// Weights in N fraction bits (0: exact float weights).
+    #[arg(long, default_value_t = 0)]
+    pub subtexel_bits: u32,
+    /// Texel format: rgba8, rgba8-srgb, r32f, rgba32f.
+    #[arg(long, default_value = "rgba8")]
+    pub format: String,
+    /// What to write: color, id, depth, uv or normal.
+    #[arg(long = "output", default_value = "color")]
+    pub what: String,
+    /// Output file: `.png` (false colour for id, depth, uv, normal) or `.raw` (little endian,
+    /// row 0 first: id u32, depth f32, uv 2 f32, normal 3 f32, color 4 f32).
+    #[arg(short = 'o', value_name = "OUT")]
+    pub out: PathBuf,
+    /// gpu (GLSL compute) or cpu (the reference).
+    #[arg(long, default_value = "gpu")]
+    pub backend: String,
+    /// Run both backends and print the verdict of every comparison (writes the GPU's image).
+    #[arg(long)]
+    pub compare: bool,
+}
+
+fn parse<T: std::str::FromStr<Err = anyhow::Error>>(s: &str, what: &str) -> Result<T> {
+    s.parse().with_context(|| what.to_string()).map_err(usage)
+}
+
+/// A frame as written: one backend's outputs.
+struct Image {
+    ids: Vec<u32>,
+    depth: Vec<f32>,
+    uv: Vec<[f32; 2]>,
+    normal: Vec<[f32; 3]>,
+    color: Vec<[f32; 4]>,
+}
+
+/// Runs `texmap render`.
+pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
+    let (w, h) = parse_size2(&args.size).context("--size").map_err(usage)?;
+    let mut scene = Scene::new(w, h);
+    scene.eye = parse_vec3(&args.eye, "--eye").map_err(usage)?;
+    scene.target = parse_vec3(&args.target, "--target").map_err(usage)?;
+    scene.up = parse_vec3(&args.up, "--up").map_err(usage)?;
+    scene.projection = parse::<Projection>(&args.projection, "--projection")?;
+    scene.near = args.near;
+    scene.far = args.far;
+    scene.cull = parse::<Cull>(&args.cull, "--cull")?;
+    scene.validate().map_err(usage)?;
+    let mapping: Mapping = parse(&args.mapping, "--mapping")?;
+    let interp: Interpolation = parse(&args.interpolation, "--interpolation")?;
+    let light = match args.light.as_str() {
+        "none" => 0,
+        "lambert" => 1,
+        l => return Err(usage(anyhow!("--light {l:?}: expected none or lambert"))),
+    };
+    if !(args.uv_scale.is_finite() && args.uv_scale != 0.0) {
+        return Err(usage(anyhow!(
+            "--uv-scale {}: must be finite and non-zero",
+            args.uv_scale
+        )));
+    }
+    let filter: Filter = parse(&args.filter, "--filter")?;
+    let sampler = (|| -> Result<SamplerParams> {
+        let conv: Convention = args.texel.parse().context("--texel")?;
+        let origin: Origin = args.origin.parse().context("--origin")?;
+        ensure!(
+            args.subtexel_bits <= MAX_SUBTEXEL_BITS,
+            "--subtexel-bits {}: expected 0 to {MAX_SUBTEXEL_BITS}",
+            args.subtexel_bits
+        );
+        let p = SamplerParams::new(
+            filter,
+            parse_wraps(&args.wrap, 2).context("--wrap")?,
+            conv,
+            origin,
+        )
+        .with_subtexel_bits(args.subtexel_bits)
+        .with_border(parse_border(&args.border).context("--border")?);
+        p.validate(2)?;
+        Ok(p)
+    })()
+    .map_err(usage)?;
+    let background = parse_border(&args.background)
+        .context("--background")
+        .map_err(usage)?;
+    let format: Format = parse(&args.format, "--format")?;
+    if format == Format::R8 {
+        return Err(usage(anyhow!("--format r8 is for volumes only")));
+    }
+    let what = args.what.as_str();
+    if !matches!(what, "color" | "id" | "depth" | "uv" | "normal") {
+        return Err(usage(anyhow!(
+            "--output {what:?}: expected color, id, depth, uv or normal"
+        )));
+    }
+    let ext = args
+        .out
+        .extension()
+        .and_then(|e| e.to_str())
+        .unwrap_or("")
+        .to_ascii_lowercase();
+    if !matches!(ext.as_str(), "png" | "raw") {
+        return Err(usage(anyhow!(
+            "-o {}: expected a .png or .raw file",
+            args.out.display()
+        )));
+    }
+    let backends: Vec<&str> = if args.compare {
+        vec!["gpu", "cpu"]
+    } else {
+        match args.backend.as_str() {
+            b @ ("gpu" | "cpu") => vec![b],
+            "driver" => {
+                return Err(usage(anyhow!(
+                    "--backend driver: the graphics-pipeline oracle is not built yet"
+                )))
+            }
+            b => return Err(usage(anyhow!("--backend {b:?}: expected gpu or cpu"))),
+        }
+    };
+    let mesh = Mesh::open(&args.mesh).map_err(usage)?;
+    let tex = match &args.texture {
+        Some(t) => Texture2D::open(t, format).map_err(usage)?,
+        None => crate::cases::raster::white(),
+    };
+    let l = scene.light_dir();
+    let params = RasterParams {
+        sampler,
+        width: w,
+        height: h,
+        mapping: mapping as u32,
+        interpolation: interp as u32,
+        light,
+        background,
+        light_dir: [l[0] as f32, l[1] as f32, l[2] as f32, args.uv_scale as f32],
+        ..bytemuck::Zeroable::zeroed()
+    };
+    let tris = setup(&mesh, &scene).map_err(usage)?;
+    log::info!(
+        "{} triangles, {} records after clipping and culling",
+        mesh.triangles(),
+        tris.len()
+    );
+
+    let gpu = if backends.contains(&"gpu") {
+        Some(ctx.gpu()?)
+    } else {
+        None
+    };
+    let mut gpu_frame = None;
+    if let Some(g) = &gpu {
+        let limit = g.info().max_storage_buffer_range as u64;
+        if w as u64 * h as u64 * 16 > limit {
+            return Err(usage(anyhow!(
+                "--size {w}x{h}: {} MiB per colour buffer exceeds {}'s maxStorageBufferRange ({} MiB)",
+                (w as u64 * h as u64 * 16) >> 20,
+                g.info().name,
+                limit >> 20
+            )));
+        }
+        let gtex = op::upload_texture(g, &tex).map_err(usage)?;
+        let out = op::render(g, &tris, &params, &gtex)?;
+        ctx.check_validation(g)?;
+        println!(
+            "gpu: {} records, raster {:.2} ms, resolve {:.2} ms",
+            tris.len(),
+            out.raster_ms,
+            out.resolve_ms
+        );
+        gpu_frame = Some(out);
+    }
+    let cpu_frame = if backends.contains(&"cpu") {
+        let vis = cpu::visibility(&tris, w, h);
+        let f = cpu::resolve(&tris, &vis, &params, Some(&tex))?;
+        Some((f, vis))
+    } else {
+        None
+    };
+    let mut outcome = Outcome::Success;
+    if let (Some(g), Some((c, vis))) = (&gpu_frame, &cpu_frame) {
+        let mut r = CaseResult::new();
+        check_frame(&mut r, &tris, &params, &tex, g, c, vis)?;
+        for chk in &r.checks {
+            println!("gpu vs cpu: {}", chk.comparison);
+            if !chk.comparison.passed {
+                outcome = Outcome::Failure;
+            }
+        }
+    }
+    let image = match (gpu_frame, cpu_frame) {
+        (Some(g), _) => Image {
+            ids: g.ids,
+            depth: g.depth,
+            uv: g.uv,
+            normal: g.normal.iter().map(|n| [n[0], n[1], n[2]]).collect(),
+            color: g.color,
+        },
+        (None, Some((c, _))) => Image {
+            ids: c.ids,
+            depth: c.depth,
+            uv: c.uv.iter().map(|v| v.map(|x| x as f32)).collect(),
+            normal: c.normal.iter().map(|v| v.map(|x| x as f32)).collect(),
+            color: c.color.iter().map(|v| v.map(|x| x as f32)).collect(),
+        },
+        (None, None) => bail!("no backend ran"),
+    };
+    write(
+        &args.out,
+        &ext,
+        what,
+        w,
+        h,
+        &image,
+        format == Format::Rgba8Srgb,
+    )?;
+    println!("wrote {}", args.out.display());
+    Ok(outcome)
+}
+
+fn write(
+    path: &Path,
+    ext: &str,
+    what: &str,
+    w: u32,
+    h: u32,
+    img: &Image,
+    srgb: bool,
+) -> Result<()> {
+    if ext == "raw" {
+        let bytes: Vec<u8> = match what {
+            "id" => bytemuck::cast_slice(&img.ids).to_vec(),
+            "depth" => bytemuck::cast_slice(&img.depth).to_vec(),
+            "uv" => bytemuck::cast_slice(&img.uv).to_vec(),
+            "normal" => bytemuck::cast_slice(&img.normal).to_vec(),
+            _ => bytemuck::cast_slice(&img.color).to_vec(),
+        };
+        return std::fs::write(path, bytes)
+            .with_context(|| format!("cannot write {}", path.display()));
+    }
+    let px: Vec<[f32; 4]> = match what {
+        "id" => img
+            .ids
+            .iter()
+            .map(|&id| {
+                if id == 0 {
+                    return [0.0, 0.0, 0.0, 1.0];
+                }
+                // A hash of the id: neighbouring triangles get unrelated colours.
+                let x = id.wrapping_mul(0x9e37_79b9);
+                [
+                    (x >> 24) as f32 / 255.0,
+                    ((x >> 16) & 255) as f32 / 255.0,
+                    ((x >> 8) & 255) as f32 / 255.0,
+                    1.0,
+                ]
+            })
+            .collect(),
+        "depth" => {
+            let (lo, hi) = img
+                .depth
+                .iter()
+                .zip(&img.ids)
+                .filter(|(_, &id)| id != 0)
+                .fold((1.0f32, 0.0f32), |(a, b), (&d, _)| (a.min(d), b.max(d)));
+            img.depth
+                .iter()
+                .zip(&img.ids)
+                .map(|(&d, &id)| {
+                    let g = if id == 0 || hi <= lo {
+                        0.0
+                    } else {
+                        1.0 - 0.9 * (d - lo) / (hi - lo)
+                    };
+                    [g, g, g, 1.0]
+                })
+                .collect()
+        }
+        "uv" => img
+            .uv
+            .iter()
+            .map(|v| {
+                if v[0].is_nan() {
+                    [0.0, 0.0, 0.0, 1.0]
+                } else {
+                    [v[0].rem_euclid(1.0), v[1].rem_euclid(1.0), 0.0, 1.0]
+                }
+            })
+            .collect(),
+        "normal" => img
+            .normal
+            .iter()
+            .map(|n| {
+                if n[0].is_nan() {
+                    [0.0, 0.0, 0.0, 1.0]
+                } else {
+                    [n[0] * 0.5 + 0.5, n[1] * 0.5 + 0.5, n[2] * 0.5 + 0.5, 1.0]
+                }
+            })
+            .collect(),
+        _ => img.color.clone(),
+    };
+    write_png(path, w, h, &px, srgb && what == "color")
+}
