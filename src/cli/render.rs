@@ -104,6 +104,9 @@ pub struct Args {
     /// Run both backends and print the verdict of every comparison (writes the GPU's image).
     #[arg(long)]
     pub compare: bool,
+    /// GPU: render N times and print the median and minimum GPU times of both passes.
+    #[arg(long, default_value_t = 1)]
+    pub runs: u32,
 }
 
 fn parse<T: std::str::FromStr<Err = anyhow::Error>>(s: &str, what: &str) -> Result<T> {
@@ -244,14 +247,35 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
             )));
         }
         let gtex = op::upload_texture(g, &tex).map_err(usage)?;
-        let out = op::render(g, &tris, &params, &gtex)?;
+        let prepared = op::prepare(g, &tris, &params, &gtex)?;
+        let mut times = Vec::new();
+        for _ in 0..args.runs.max(1) {
+            times.push(prepared.run(g, &gtex)?);
+        }
+        let (raster_ms, resolve_ms) = times[times.len() - 1];
+        let out = prepared.read(g, raster_ms, resolve_ms)?;
         ctx.check_validation(g)?;
-        println!(
-            "gpu: {} records, raster {:.2} ms, resolve {:.2} ms",
-            tris.len(),
-            out.raster_ms,
-            out.resolve_ms
-        );
+        if times.len() > 1 {
+            let stat = |f: fn(&(f64, f64)) -> f64| {
+                let mut v: Vec<f64> = times.iter().map(f).collect();
+                v.sort_by(f64::total_cmp);
+                (v[v.len() / 2], v[0])
+            };
+            let (a, b) = (stat(|t| t.0), stat(|t| t.1));
+            let mut tot: Vec<f64> = times.iter().map(|t| t.0 + t.1).collect();
+            tot.sort_by(f64::total_cmp);
+            println!(
+                "gpu: {} records, {} runs: raster median {:.2} ms (min {:.2}), resolve median {:.2} ms (min {:.2}), frame median {:.2} ms (min {:.2})",
+                tris.len(), times.len(), a.0, a.1, b.0, b.1, tot[tot.len() / 2], tot[0]
+            );
+        } else {
+            println!(
+                "gpu: {} records, raster {:.2} ms, resolve {:.2} ms",
+                tris.len(),
+                out.raster_ms,
+                out.resolve_ms
+            );
+        }
         gpu_frame = Some(out);
     }
     let cpu_frame = if backends.contains(&"cpu") {
