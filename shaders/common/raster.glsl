@@ -15,8 +15,8 @@ layout(push_constant, std430) uniform Params {
     uint base;
     uint tex_w;
     uint tex_h;
-    uint pad0;
-    uint pad1;
+    uint wire_color;
+    uint wire;
     vec4 background;
     vec4 light_dir;
 } pc;

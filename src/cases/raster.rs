@@ -160,7 +160,26 @@ pub fn check_frame(
     let sampler = Reference::new(tex, 2, &params.sampler)?;
     let prec = Precision::f32_sampler(&params.sampler, 2);
     let (mut clo, mut chi, mut cref) = (Vec::new(), Vec::new(), Vec::new());
-    for i in 0..n {
+    // Wireframe pixels: integer lines in a colour exact on both sides.
+    let mut wired = vec![false; n];
+    if params.wire != 0 {
+        for t in tris {
+            for e in 0..3 {
+                crate::params::raster::wire_pixels(t.v[e], t.v[(e + 1) % 3], |x, y| {
+                    if x >= 0 && y >= 0 && x < w as i32 && y < h as i32 {
+                        wired[(y * w as i32 + x) as usize] = true;
+                    }
+                });
+            }
+        }
+    }
+    for (i, &is_wire) in wired.iter().enumerate() {
+        if is_wire {
+            clo.extend(c.color[i]);
+            chi.extend(c.color[i]);
+            cref.extend(c.color[i]);
+            continue;
+        }
         if c.record[i] == u32::MAX {
             let b = params.background.map(|x| x as f64);
             clo.extend(b);
@@ -188,7 +207,7 @@ pub fn check_frame(
     }
     let cf = |d: Vec<f64>| Field::new(w, h, 4, d);
     r.check(
-        "colour: GPU vs the reference sampler at the GPU's uv (sampler bounds x Lambert factor)",
+        "colour: GPU vs the reference sampler at the GPU's uv (sampler bounds x Lambert factor; wireframe pixels exact)",
         cf(g.color.iter().flat_map(|v| v.map(|x| x as f64)).collect()),
         cf(cref),
         &Tolerance::Bounds {
@@ -546,6 +565,22 @@ pub fn cases() -> Vec<Case> {
         let tex = Texture2D::procedural("uv-grid", Format::Rgba8)?;
         let (mut r, _, c) = run_scene(gpu, &Mesh::sphere(128, 64)?, &scene, &p, &tex)?;
         sphere_vs_analytic(&mut r, &scene, &c, 128, 64)?;
+        Ok(r)
+    }));
+    cases.push(Case::new("raster/wireframe/sphere", |gpu| {
+        let scene = Scene::new(80, 80);
+        let mut p = params_for(&scene, Mapping::Sphere, Interpolation::Perspective);
+        p.wire = 1;
+        p.wire_color = u32::from_le_bytes([255, 255, 0, 255]);
+        let tex = Texture2D::procedural("uv-grid", Format::Rgba8)?;
+        let (mut r, _, c) = run_scene(gpu, &Mesh::sphere(16, 8)?, &scene, &p, &tex)?;
+        let wire = c
+            .color
+            .iter()
+            .filter(|v| **v == [1.0, 1.0, 0.0, 1.0])
+            .count();
+        anyhow::ensure!(wire > 100, "only {wire} wireframe pixels");
+        r.note(format!("{wire} wireframe pixels"));
         Ok(r)
     }));
     for (mesh, proj) in [

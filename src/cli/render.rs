@@ -104,6 +104,10 @@ pub struct Args {
     /// Run both backends and print the verdict of every comparison (writes the GPU's image).
     #[arg(long)]
     pub compare: bool,
+    /// Draw every triangle's edges over the fill (Bresenham), in COLOUR (a name or R,G,B,A;
+    /// default opaque-white).
+    #[arg(long, num_args = 0..=1, default_missing_value = "opaque-white", value_name = "COLOUR")]
+    pub wireframe: Option<String>,
     /// GPU: render N times and print the median and minimum GPU times of both passes.
     #[arg(long, default_value_t = 1)]
     pub runs: u32,
@@ -223,6 +227,13 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
         light_dir: [l[0] as f32, l[1] as f32, l[2] as f32, args.uv_scale as f32],
         ..bytemuck::Zeroable::zeroed()
     };
+    let mut params = params;
+    if let Some(c) = &args.wireframe {
+        let c = parse_border(c).context("--wireframe").map_err(usage)?;
+        let b = c.map(|x| (x.clamp(0.0, 1.0) * 255.0).round() as u8);
+        params.wire = 1;
+        params.wire_color = u32::from_le_bytes(b);
+    }
     let tris = setup(&mesh, &scene).map_err(usage)?;
     log::info!(
         "{} triangles, {} records after clipping and culling",

@@ -262,7 +262,7 @@ impl Scene {
 ///
 /// GLSL mirror (`shaders/raster.comp`, `shaders/raster_resolve.comp`): `SamplerDesc smp;
 /// uint width, height, tri_count, mapping; uint interpolation, light, format, base;
-/// uint tex_w, tex_h, wire, pad; vec4 background; vec4 light_dir;`.
+/// uint tex_w, tex_h, wire_color, wire; vec4 background; vec4 light_dir;`.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable)]
 pub struct RasterParams {
@@ -288,8 +288,10 @@ pub struct RasterParams {
     pub tex_w: u32,
     /// Texture height.
     pub tex_h: u32,
-    /// Padding, kept 0.
-    pub _pad: [u32; 2],
+    /// Wireframe colour, packed RGBA8 (red in the low byte).
+    pub wire_color: u32,
+    /// 1: draw every record's edges over the fill ([`wire_pixels`]).
+    pub wire: u32,
     /// Colour where nothing is covered, linear RGBA.
     pub background: [f32; 4],
     /// Unit direction towards the light in `xyz`, the uv scale in `w`.
@@ -575,6 +577,39 @@ fn record(tri: &[([i32; 2], f64, f64, [f64; 8]); 3], k: u32, scene: &Scene) -> O
     })
 }
 
+/// The pixels of the wireframe edge from `a` to `b` (snapped fixed-point end points): the
+/// seed's Bresenham / midpoint line from the pixel holding one end to the pixel holding the
+/// other, 8-connected, one pixel per step along the major axis, both ends included. The edge
+/// is always walked from its lexicographically smaller end, so an edge shared by two triangles
+/// gives the same pixels from either. `plot` gets every pixel, on screen or not.
+pub fn wire_pixels(a: [i32; 2], b: [i32; 2], mut plot: impl FnMut(i32, i32)) {
+    let (a, b) = if (a[0], a[1]) <= (b[0], b[1]) {
+        (a, b)
+    } else {
+        (b, a)
+    };
+    let (mut x, mut y) = (a[0] >> SUBPIXEL_BITS, a[1] >> SUBPIXEL_BITS);
+    let (x1, y1) = (b[0] >> SUBPIXEL_BITS, b[1] >> SUBPIXEL_BITS);
+    let (dx, dy) = ((x1 - x).abs(), -(y1 - y).abs());
+    let (sx, sy) = (if x < x1 { 1 } else { -1 }, if y < y1 { 1 } else { -1 });
+    let mut err = dx + dy;
+    loop {
+        plot(x, y);
+        if x == x1 && y == y1 {
+            break;
+        }
+        let e2 = 2 * err;
+        if e2 >= dy {
+            err += dy;
+            x += sx;
+        }
+        if e2 <= dx {
+            err += dx;
+            y += sy;
+        }
+    }
+}
+
 /// Parses `X,Y,Z` (finite numbers).
 pub fn parse_vec3(s: &str, what: &str) -> Result<[f64; 3]> {
     let v: Vec<f64> = s
@@ -612,6 +647,33 @@ fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn wire_lines_are_8_connected_with_both_ends() {
+        let mut px = Vec::new();
+        wire_pixels(
+            [10 * 256 + 3, 2 * 256],
+            [2 * 256 + 255, 5 * 256 + 1],
+            |x, y| px.push((x, y)),
+        );
+        assert_eq!(px.first(), Some(&(2, 5)));
+        assert_eq!(px.last(), Some(&(10, 2)));
+        assert_eq!(
+            px.len(),
+            9,
+            "one pixel per step along the major axis: {px:?}"
+        );
+        assert!(px
+            .windows(2)
+            .all(|w| (w[0].0 - w[1].0).abs() <= 1 && (w[0].1 - w[1].1).abs() <= 1));
+        let mut back = Vec::new();
+        wire_pixels(
+            [2 * 256 + 255, 5 * 256 + 1],
+            [10 * 256 + 3, 2 * 256],
+            |x, y| back.push((x, y)),
+        );
+        assert_eq!(px, back, "either direction draws the same pixels");
+    }
 
     #[test]
     fn snapping_rounds_half_to_even() {

@@ -8,7 +8,9 @@ use std::f64::consts::PI;
 use anyhow::Result;
 
 use super::sampler::Reference;
-use crate::params::raster::{Interpolation, Mapping, RasterParams, RasterTri, INTERP_ULPS};
+use crate::params::raster::{
+    wire_pixels, Interpolation, Mapping, RasterParams, RasterTri, INTERP_ULPS,
+};
 use crate::texture::Texture2D;
 
 /// The visibility key where nothing is covered.
@@ -230,7 +232,29 @@ pub fn resolve(
         f.color[i] = [texel[0] * l, texel[1] * l, texel[2] * l, texel[3]];
         f.record[i] = r;
     }
+    if params.wire != 0 {
+        wireframe(tris, params, &mut f.color);
+    }
     Ok(f)
+}
+
+/// Draws every record's three edges in the wire colour over `color` (no depth test).
+pub fn wireframe(tris: &[RasterTri], params: &RasterParams, color: &mut [[f64; 4]]) {
+    let (w, h) = (params.width as i32, params.height as i32);
+    // t / 255 rounded to f32, as the shader's exact unorm8 quotient.
+    let c = params
+        .wire_color
+        .to_le_bytes()
+        .map(|t| (t as f32 / 255.0) as f64);
+    for t in tris {
+        for e in 0..3 {
+            wire_pixels(t.v[e], t.v[(e + 1) % 3], |x, y| {
+                if (0..w).contains(&x) && (0..h).contains(&y) {
+                    color[(y * w + x) as usize] = c;
+                }
+            });
+        }
+    }
 }
 
 /// The interpolation code of `params`.

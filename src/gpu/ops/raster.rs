@@ -215,7 +215,25 @@ impl Prepared {
                 [self.params.width, self.params.height, 1],
             )
             .context("raster resolve dispatch")?);
-        Ok((raster_ms, resolve_ms))
+        let wire_ms = match self.raster_groups {
+            Some(groups) if self.params.wire != 0 => {
+                let kernel = gpu.kernel("raster_wire", &[])?;
+                ms(gpu
+                    .dispatch(
+                        &kernel,
+                        &[
+                            Binding::Buffer(0, &self.tris),
+                            Binding::Buffer(1, &self.outs[4]),
+                        ],
+                        bytemuck::bytes_of(&self.params),
+                        groups,
+                    )
+                    .context("raster wireframe dispatch")?)
+            }
+            _ => 0.0,
+        };
+        // The wireframe is part of the shading.
+        Ok((raster_ms, resolve_ms + wire_ms))
     }
 
     /// Reads the frame back.
