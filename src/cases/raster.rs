@@ -219,14 +219,15 @@ pub fn check_frame(
     Ok(())
 }
 
-/// Runs both backends on `mesh` in `scene` and compares everything.
+/// Runs both backends on `mesh` in `scene` and compares everything: the comparisons, the
+/// records, the reference frame and the GPU milliseconds of both passes.
 pub fn run_scene(
     gpu: &Gpu,
     mesh: &Mesh,
     scene: &Scene,
     params: &RasterParams,
     tex: &Texture2D,
-) -> Result<(CaseResult, Vec<RasterTri>, Frame)> {
+) -> Result<(CaseResult, Vec<RasterTri>, Frame, f64)> {
     let tris = setup(mesh, scene)?;
     let gtex = op::upload_texture(gpu, tex)?;
     let g = op::render(gpu, &tris, params, &gtex)?;
@@ -240,7 +241,7 @@ pub fn run_scene(
         g.raster_ms,
         g.resolve_ms
     ));
-    Ok((r, tris, c))
+    Ok((r, tris, c, g.raster_ms + g.resolve_ms))
 }
 
 /// A mesh of screen-space triangles (positions in pixels, `z` the depth), uv from position.
@@ -508,7 +509,7 @@ pub fn cases() -> Vec<Case> {
             let mesh = tiling(w, h, 9, 7, 11, centres);
             let scene = screen_scene(w, h);
             let p = params_for(&scene, Mapping::Uv, Interpolation::Affine);
-            let (mut r, tris, _) = run_scene(gpu, &mesh, &scene, &p, &white())?;
+            let (mut r, tris, _, _) = run_scene(gpu, &mesh, &scene, &p, &white())?;
             // Brute force, every record at every pixel: each centre covered exactly once.
             let counts = cpu::coverage_counts(&tris, w, h);
             r.check(
@@ -525,7 +526,7 @@ pub fn cases() -> Vec<Case> {
         scene.eye = [0.3, -2.2, 1.1];
         let p = params_for(&scene, Mapping::Uv, Interpolation::Perspective);
         let tex = Texture2D::procedural("checker:64x64", Format::Rgba8)?;
-        let (mut r, _, c) = run_scene(gpu, &Mesh::plane(), &scene, &p, &tex)?;
+        let (mut r, _, c, _) = run_scene(gpu, &Mesh::plane(), &scene, &p, &tex)?;
         plane_vs_analytic(&mut r, &scene, &c)?;
         Ok(r)
     }));
@@ -539,7 +540,7 @@ pub fn cases() -> Vec<Case> {
         scene.eye = [0.0, -1.0, 0.4];
         scene.target = [0.0, 1.0, 0.0];
         let p = params_for(&scene, Mapping::Planar, Interpolation::Perspective);
-        let (r, tris, _) = run_scene(
+        let (r, tris, _, _) = run_scene(
             gpu,
             &mesh,
             &scene,
@@ -563,7 +564,7 @@ pub fn cases() -> Vec<Case> {
         let mut p = params_for(&scene, Mapping::Sphere, Interpolation::Perspective);
         p.light = 1;
         let tex = Texture2D::procedural("uv-grid", Format::Rgba8)?;
-        let (mut r, _, c) = run_scene(gpu, &Mesh::sphere(128, 64)?, &scene, &p, &tex)?;
+        let (mut r, _, c, _) = run_scene(gpu, &Mesh::sphere(128, 64)?, &scene, &p, &tex)?;
         sphere_vs_analytic(&mut r, &scene, &c, 128, 64)?;
         Ok(r)
     }));
@@ -573,7 +574,7 @@ pub fn cases() -> Vec<Case> {
         p.wire = 1;
         p.wire_color = u32::from_le_bytes([255, 255, 0, 255]);
         let tex = Texture2D::procedural("uv-grid", Format::Rgba8)?;
-        let (mut r, _, c) = run_scene(gpu, &Mesh::sphere(16, 8)?, &scene, &p, &tex)?;
+        let (mut r, _, c, _) = run_scene(gpu, &Mesh::sphere(16, 8)?, &scene, &p, &tex)?;
         let wire = c
             .color
             .iter()

@@ -6,6 +6,7 @@
 
 pub mod noise;
 pub mod procedural;
+pub mod raster;
 pub mod sample2d;
 pub mod volume;
 
@@ -87,6 +88,7 @@ pub fn run(gpu: &Gpu, out: &Path) -> Result<Vec<Figure>> {
     figures.extend(sample2d::figures(gpu, out).context("sample2d figures")?);
     figures.extend(volume::figures(gpu, out).context("volume figures")?);
     figures.extend(noise::figures(gpu, out).context("noise figures")?);
+    figures.extend(raster::figures(gpu, out).context("raster figures")?);
     write_index(gpu, out, &figures)?;
     write_overview(out, &figures)?;
     Ok(figures)

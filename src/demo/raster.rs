@@ -1,0 +1,181 @@
+//! Demo figures of the rasterizer: the seed's cylinder (Abb. 1), grid sphere (Abb. 7),
+//! wireframe (Abb. 8) and globe (Abb. 9), and affine against perspective-correct
+//! interpolation on a checkerboard plane.
+
+use std::path::Path;
+
+use anyhow::Result;
+
+use super::{compared_panels, Figure};
+use crate::cases::raster::{params_for, run_scene};
+use crate::compare::Field;
+use crate::gpu::Gpu;
+use crate::mesh::Mesh;
+use crate::params::procedural::ProceduralParams;
+use crate::params::raster::{Cull, Interpolation, Mapping, Scene};
+use crate::texture::{Format, Texture2D};
+
+/// The NASA world map of Debian's `xplanet-images`, when installed.
+const EARTH: &str = "/usr/share/xplanet/images/earth.jpg";
+
+struct Item {
+    id: &'static str,
+    title: &'static str,
+    caption: String,
+    mesh: Mesh,
+    scene: Scene,
+    mapping: Mapping,
+    interp: Interpolation,
+    light: bool,
+    wire: bool,
+    tex: Texture2D,
+}
+
+/// The rasterizer figures, each GPU, CPU and the mask of the colour check (the verdict is the
+/// first failing check of the frame, else the colour check).
+pub fn figures(gpu: &Gpu, out: &Path) -> Result<Vec<Figure>> {
+    let size = 320;
+    let mut oblique = Scene::new(size, size);
+    oblique.eye = [-3.2, 1.4, 1.6];
+    oblique.cull = Cull::Back;
+    let mut front = Scene::new(size, size);
+    front.cull = Cull::Back;
+    let (earth, earth_note) = match Texture2D::load(Path::new(EARTH), Format::Rgba8) {
+        Ok(t) => (t, "the NASA Visible Earth map from xplanet-images"),
+        Err(_) => (
+            Texture2D::procedural("uv-grid:1024x512", Format::Rgba8)?,
+            "xplanet-images is not installed: the procedural grid stands in for the world map",
+        ),
+    };
+    let mut plane = Scene::new(size, size * 3 / 4);
+    plane.eye = [0.35, -1.45, 0.42];
+    plane.target = [0.0, 0.2, 0.0];
+    let plane_mesh = Mesh::plane();
+    let checker = Texture2D::procedural("checker:256x256", Format::Rgba8)?;
+    // procedural.comp's latitude/longitude grid (every 15 degrees, prime meridian and equator
+    // in red), made by its CPU reference.
+    let gp = ProceduralParams::uv_grid(1024, 512);
+    let texels = crate::reference::procedural::procedural(&gp);
+    let grid = Texture2D::new(
+        gp.width,
+        gp.height,
+        Format::Rgba8,
+        bytemuck::cast_slice(&texels).to_vec(),
+    )?;
+    let items = vec![
+        Item {
+            id: "raster-cylinder",
+            title: "Abb. 1: a textured cylinder",
+            caption: "cylinder:64 with caps, the checkerboard by its uv (u = phi/2pi around, v = \
+                      (z+1)/2 up), Lambert light from the camera, back faces culled."
+                .into(),
+            mesh: Mesh::cylinder(64)?,
+            scene: oblique,
+            mapping: Mapping::Uv,
+            interp: Interpolation::Perspective,
+            light: true,
+            wire: false,
+            tex: checker.clone(),
+        },
+        Item {
+            id: "raster-grid-sphere",
+            title: "Abb. 7: the latitude/longitude grid on the sphere",
+            caption: "sphere:128,64 with the seed's sphere mapping per pixel (phi wrapped into \
+                      [0, 2pi): no seam), the procedural uv grid, Lambert light."
+                .into(),
+            mesh: Mesh::sphere(128, 64)?,
+            scene: oblique,
+            mapping: Mapping::Sphere,
+            interp: Interpolation::Perspective,
+            light: true,
+            wire: false,
+            tex: grid.clone(),
+        },
+        Item {
+            id: "raster-wireframe",
+            title: "Abb. 8: the sphere's wireframe",
+            caption: "sphere:24,12, every front triangle's edges drawn with the seed's Bresenham \
+                      line (8-connected, both ends) over the grid-textured fill."
+                .into(),
+            mesh: Mesh::sphere(24, 12)?,
+            scene: oblique,
+            mapping: Mapping::Sphere,
+            interp: Interpolation::Perspective,
+            light: true,
+            wire: true,
+            tex: Texture2D::procedural("uv-grid:512x256", Format::Rgba8)?,
+        },
+        Item {
+            id: "raster-globe",
+            title: "Abb. 9: the textured globe",
+            caption: format!(
+                "sphere:128,64 from the default camera (eye -3,0,0, up +z: the phi = pi \
+                 meridian, longitude 0, faces the camera, north up), {earth_note}."
+            ),
+            mesh: Mesh::sphere(128, 64)?,
+            scene: front,
+            mapping: Mapping::Sphere,
+            interp: Interpolation::Perspective,
+            light: false,
+            wire: false,
+            tex: earth,
+        },
+        Item {
+            id: "raster-plane-affine",
+            title: "Affine (the seed's screen-linear) interpolation on a receding plane",
+            caption: "The plane's two triangles with uv interpolated linearly in screen space: \
+                      the checkerboard bends along the diagonal."
+                .into(),
+            mesh: plane_mesh.clone(),
+            scene: plane,
+            mapping: Mapping::Uv,
+            interp: Interpolation::Affine,
+            light: false,
+            wire: false,
+            tex: checker.clone(),
+        },
+        Item {
+            id: "raster-plane-perspective",
+            title: "Perspective-correct interpolation on the same plane",
+            caption: "f = sum(b_i f_i / w_i) / sum(b_i / w_i): straight squares receding.".into(),
+            mesh: plane_mesh,
+            scene: plane,
+            mapping: Mapping::Uv,
+            interp: Interpolation::Perspective,
+            light: false,
+            wire: false,
+            tex: checker,
+        },
+    ];
+    let mut figures = Vec::new();
+    for it in items {
+        let mut p = params_for(&it.scene, it.mapping, it.interp);
+        p.light = it.light as u32;
+        if it.wire {
+            p.wire = 1;
+            p.wire_color = u32::from_le_bytes([255, 255, 255, 255]);
+        }
+        let (r, _, frame, gpu_ms) = run_scene(gpu, &it.mesh, &it.scene, &p, &it.tex)?;
+        let colour = r
+            .checks
+            .iter()
+            .find(|c| !c.comparison.passed)
+            .or_else(|| {
+                r.checks
+                    .iter()
+                    .find(|c| c.comparison.what.starts_with("colour"))
+            })
+            .ok_or_else(|| anyhow::anyhow!("{}: no colour check", it.id))?;
+        let (w, h) = (it.scene.width, it.scene.height);
+        let cpu = Field::new(w, h, 4, frame.color.iter().flatten().copied().collect());
+        figures.push(Figure {
+            id: it.id.into(),
+            title: it.title.into(),
+            caption: it.caption,
+            panels: compared_panels(out, it.id, &colour.gpu, &cpu, &colour.comparison)?,
+            comparison: Some(colour.comparison.clone()),
+            gpu_ms: Some(gpu_ms),
+        });
+    }
+    Ok(figures)
+}
