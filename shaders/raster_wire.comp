@@ -47,7 +47,7 @@ void main() {
     uint local = (gl_WorkGroupID.y * gl_NumWorkGroups.x + gl_WorkGroupID.x) * 64u
         + gl_LocalInvocationIndex;
     if (local >= pc.tri_count) return;
-    uint r = pc.base + local;
+    uint r = local;
     vec4 c = unorm8_quotient(uvec4(pc.wire_color, pc.wire_color >> 8, pc.wire_color >> 16,
                                    pc.wire_color >> 24) & 255u, 0u);
     ivec2 v0 = ivec2(tris[r].v[0], tris[r].v[1]);

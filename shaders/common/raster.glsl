@@ -12,7 +12,7 @@ layout(push_constant, std430) uniform Params {
     uint interpolation;
     uint light;
     uint format;
-    uint base;
+    uint work_count;
     uint tex_w;
     uint tex_h;
     uint wire_color;

@@ -503,6 +503,23 @@ pub fn cases() -> Vec<Case> {
             Ok(run_scene(gpu, &mesh, &scene, &p, &tex)?.0)
         }));
     }
+    // Triangles covering far more than 65535 pixels each: lavapipe ends any shader loop after
+    // 65535 iterations, so one invocation per triangle over its whole box would stop early.
+    cases.push(Case::new("raster/screen/large-frame", |gpu| {
+        let (w, h) = (420, 330);
+        let t = [
+            [[-50.0, -20.0, 0.3], [500.0, 10.0, 0.7], [30.0, 400.0, 0.5]],
+            [
+                [410.0, 320.0, 0.2],
+                [-30.0, 300.5, 0.9],
+                [400.5, -40.0, 0.4],
+            ],
+        ];
+        let mesh = screen_mesh(&t, w, h);
+        let scene = screen_scene(w, h);
+        let p = params_for(&scene, Mapping::Uv, Interpolation::Affine);
+        Ok(run_scene(gpu, &mesh, &scene, &p, &white())?.0)
+    }));
     for (name, centres) in [("jittered", false), ("centres", true)] {
         cases.push(Case::new(format!("raster/tiling/{name}"), move |gpu| {
             let (w, h) = (61, 47);
@@ -528,6 +545,22 @@ pub fn cases() -> Vec<Case> {
         let tex = Texture2D::procedural("checker:64x64", Format::Rgba8)?;
         let (mut r, _, c, _) = run_scene(gpu, &Mesh::plane(), &scene, &p, &tex)?;
         plane_vs_analytic(&mut r, &scene, &c)?;
+        Ok(r)
+    }));
+    cases.push(Case::new("raster/plane/supersample-4x4", |gpu| {
+        // --samples 16: the sample grid is 4x the image per axis, positions snapped to 1/256
+        // of an image pixel (multiples of 4 in the grid's fixed point).
+        let mut scene = Scene::new(4 * 40, 4 * 30);
+        scene.supersample = 4;
+        scene.eye = [0.35, -1.45, 0.42];
+        scene.target = [0.0, 0.2, 0.0];
+        let p = params_for(&scene, Mapping::Uv, Interpolation::Perspective);
+        let tex = Texture2D::procedural("checker", Format::Rgba8)?;
+        let (r, tris, _, _) = run_scene(gpu, &Mesh::plane(), &scene, &p, &tex)?;
+        anyhow::ensure!(
+            tris.iter().flat_map(|t| t.v).flatten().all(|c| c % 4 == 0),
+            "supersampled vertices must lie on the image's 1/256 grid"
+        );
         Ok(r)
     }));
     cases.push(Case::new("raster/plane/near-crossing", |gpu| {

@@ -108,6 +108,10 @@ pub struct Args {
     /// default opaque-white).
     #[arg(long, num_args = 0..=1, default_missing_value = "opaque-white", value_name = "COLOUR")]
     pub wireframe: Option<String>,
+    /// Samples per pixel on a regular grid (1, 4 or 16), averaged in linear light (colour
+    /// output only).
+    #[arg(long, default_value_t = 1)]
+    pub samples: u32,
     /// GPU: render N times and print the median and minimum GPU times of both passes.
     #[arg(long, default_value_t = 1)]
     pub runs: u32,
@@ -128,8 +132,22 @@ struct Image {
 
 /// Runs `texmap render`.
 pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
-    let (w, h) = parse_size2(&args.size).context("--size").map_err(usage)?;
+    let (iw, ih) = parse_size2(&args.size).context("--size").map_err(usage)?;
+    let ss = match args.samples {
+        1 => 1,
+        4 => 2,
+        16 => 4,
+        n => return Err(usage(anyhow!("--samples {n}: expected 1, 4 or 16"))),
+    };
+    if ss > 1 && args.what != "color" {
+        return Err(usage(anyhow!(
+            "--samples {}: only for --output color",
+            args.samples
+        )));
+    }
+    let (w, h) = (iw.saturating_mul(ss), ih.saturating_mul(ss));
     let mut scene = Scene::new(w, h);
+    scene.supersample = ss;
     scene.eye = parse_vec3(&args.eye, "--eye").map_err(usage)?;
     scene.target = parse_vec3(&args.target, "--target").map_err(usage)?;
     scene.up = parse_vec3(&args.up, "--up").map_err(usage)?;

@@ -186,6 +186,10 @@ pub struct Scene {
     pub far: f64,
     /// Face culling.
     pub cull: Cull,
+    /// Supersampling per axis (1, 2 or 4): `width` and `height` are then the sample grid's,
+    /// `supersample` times the image's, and positions are snapped to 1/256 of an image pixel
+    /// (the sample grid's pixel centres are the regular grid of sample points in each pixel).
+    pub supersample: u32,
 }
 
 impl Scene {
@@ -202,6 +206,7 @@ impl Scene {
             near: 0.05,
             far: 100.0,
             cull: Cull::None,
+            supersample: 1,
         }
     }
 
@@ -246,6 +251,11 @@ impl Scene {
         if self.projection != Projection::Screen {
             self.frame()?;
         }
+        ensure!(
+            matches!(self.supersample, 1 | 2 | 4),
+            "supersampling {} per axis: expected 1, 2 or 4 (--samples 1, 4 or 16)",
+            self.supersample
+        );
         Ok(())
     }
 
@@ -261,7 +271,7 @@ impl Scene {
 /// Shading parameters: 128 bytes of push constants (the most every Vulkan device allows).
 ///
 /// GLSL mirror (`shaders/raster.comp`, `shaders/raster_resolve.comp`): `SamplerDesc smp;
-/// uint width, height, tri_count, mapping; uint interpolation, light, format, base;
+/// uint width, height, tri_count, mapping; uint interpolation, light, format, work_count;
 /// uint tex_w, tex_h, wire_color, wire; vec4 background; vec4 light_dir;`.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable)]
@@ -282,8 +292,9 @@ pub struct RasterParams {
     pub light: u32,
     /// Texel format code.
     pub format: u32,
-    /// First record of this dispatch (the raster pass is split to respect workgroup limits).
-    pub base: u32,
+    /// Entries of the visibility pass's work list: (record, 64x64 tile) pairs, so that no
+    /// invocation loops more than 4096 times (lavapipe ends any loop after 65535 iterations).
+    pub work_count: u32,
     /// Texture width.
     pub tex_w: u32,
     /// Texture height.
@@ -395,6 +406,12 @@ pub fn snap(x: f64) -> i64 {
     (x * ONE as f64).round_ties_even() as i64
 }
 
+/// `x` (in pixels of a grid `ss` times finer than the image) snapped to 1/256 of an image
+/// pixel, in the fine grid's fixed-point units: `snap(x / ss) * ss` (exact for ss = 1, 2, 4).
+pub fn snap_scaled(x: f64, ss: u32) -> i64 {
+    snap(x / ss as f64) * ss as i64
+}
+
 /// A vertex in homogeneous clip space with its attributes (uv 2, normal 3, position 3).
 #[derive(Clone, Copy, Debug)]
 struct ClipVertex {
@@ -471,6 +488,7 @@ pub fn setup(mesh: &Mesh, scene: &Scene) -> Result<Vec<RasterTri>> {
         scene.frame()?
     };
     let [ax, bx, ay, by] = viewport(scene);
+    let ss = scene.supersample;
     let (w, h) = (scene.width as f64, scene.height as f64);
     let mut out = Vec::new();
     for (k, t) in mesh.indices.iter().enumerate() {
@@ -510,9 +528,9 @@ pub fn setup(mesh: &Mesh, scene: &Scene) -> Result<Vec<RasterTri>> {
             .iter()
             .map(|v| {
                 let iw = 1.0 / v.c[3];
-                let x = snap(ax * v.c[0] * iw + bx)
+                let x = snap_scaled(ax * v.c[0] * iw + bx, ss)
                     .clamp(lo as i64, ((w + GUARD_PX) * ONE as f64) as i64);
-                let y = snap(ay * v.c[1] * iw + by)
+                let y = snap_scaled(ay * v.c[1] * iw + by, ss)
                     .clamp(lo as i64, ((h + GUARD_PX) * ONE as f64) as i64);
                 ([x as i32, y as i32], (v.c[2] * iw).clamp(0.0, 1.0), iw, v.a)
             })

@@ -1,5 +1,5 @@
-//! GPU op for the rasterizer: `shaders/raster.comp` (visibility: per triangle record over its
-//! bounding box, `atomicMin` of depth | record into a 64-bit buffer) then
+//! GPU op for the rasterizer: `shaders/raster.comp` (visibility: per (triangle record, 64x64
+//! tile) pair over its bounding box, `atomicMin` of depth | record into a 64-bit buffer) then
 //! `shaders/raster_resolve.comp` (per pixel: barycentrics, attributes, mapping, sampling).
 //! The records come from [`crate::params::raster::setup`], the same ones the CPU reference reads.
 
@@ -12,6 +12,8 @@ use crate::texture::{srgb_decode_table, Format, Texture2D};
 
 /// Invocations per workgroup of the visibility pass.
 const RASTER_LOCAL: u32 = 64;
+/// Side of the visibility pass's tiles in pixels (`TILE` in `raster.comp`).
+const RASTER_TILE: u32 = 64;
 
 /// A texture as the resolve pass reads it (sRGB codes fetched as unorm and decoded in the
 /// shader through the table, as `sample2d.comp` does).
@@ -79,6 +81,8 @@ pub struct Prepared {
     vis: Buffer,
     outs: [Buffer; 5],
     raster_groups: Option<[u32; 3]>,
+    wire_groups: Option<[u32; 3]>,
+    work: Buffer,
     defines: Vec<(String, String)>,
 }
 
@@ -119,21 +123,49 @@ pub fn prepare(
     p.tex_w = tex.size[0];
     p.tex_h = tex.size[1];
     p.format = tex.format as u32;
-    p.base = 0;
-    let raster_groups = if tris.is_empty() {
-        None
-    } else {
-        let total = (tris.len() as u64).div_ceil(RASTER_LOCAL as u64);
+    // The visibility pass's work list: every (record, tile) pair its bounding box touches.
+    let mut work: Vec<[u32; 2]> = Vec::new();
+    for (r, t) in tris.iter().enumerate() {
+        let [x0, y0, x1, y1] = t.bbox.map(|c| c.max(0) as u32 / RASTER_TILE);
+        for ty in y0..=y1 {
+            for tx in x0..=x1 {
+                work.push([r as u32, ty << 16 | tx]);
+            }
+        }
+    }
+    ensure!(
+        (work.len() as u64) * 8 <= limit && work.len() < u32::MAX as usize,
+        "render: {} (triangle, tile) pairs exceed one storage buffer on {} ({} MiB)",
+        work.len(),
+        info.name,
+        limit >> 20
+    );
+    p.work_count = work.len() as u32;
+    let groups = |n: usize| -> Result<Option<[u32; 3]>> {
+        if n == 0 {
+            return Ok(None);
+        }
+        let total = (n as u64).div_ceil(RASTER_LOCAL as u64);
         let gx = total.min(max[0] as u64) as u32;
         let gy = total.div_ceil(gx as u64);
         ensure!(
             gy <= max[1] as u64,
-            "render: {} records need {gy} workgroup rows, the device allows {}",
-            tris.len(),
+            "render: {n} invocations need {gy} workgroup rows, the device allows {}",
             max[1]
         );
-        Some([gx, gy as u32, 1])
+        Ok(Some([gx, gy as u32, 1]))
     };
+    let raster_groups = groups(work.len())?;
+    let wire_groups = groups(tris.len())?;
+    let work_buf = gpu.upload_buffer(
+        "raster work list",
+        vk::BufferUsageFlags::STORAGE_BUFFER,
+        if work.is_empty() {
+            &[[0u32; 2]][..]
+        } else {
+            &work
+        },
+    )?;
     let dummy = [RasterTri::zeroed_record()];
     let tris_buf = gpu.upload_buffer(
         "raster triangles",
@@ -158,6 +190,8 @@ pub fn prepare(
         vis,
         outs,
         raster_groups,
+        wire_groups,
+        work: work_buf,
         defines,
     })
 }
@@ -184,6 +218,7 @@ impl Prepared {
                         &[
                             Binding::Buffer(0, &self.tris),
                             Binding::Buffer(1, &self.vis),
+                            Binding::Buffer(2, &self.work),
                         ],
                         bytemuck::bytes_of(&self.params),
                         groups,
@@ -215,7 +250,7 @@ impl Prepared {
                 [self.params.width, self.params.height, 1],
             )
             .context("raster resolve dispatch")?);
-        let wire_ms = match self.raster_groups {
+        let wire_ms = match self.wire_groups {
             Some(groups) if self.params.wire != 0 => {
                 let kernel = gpu.kernel("raster_wire", &[])?;
                 ms(gpu
