@@ -8,6 +8,7 @@
 pub mod mip;
 pub mod noise;
 pub mod procedural;
+pub mod raster;
 pub mod sample2d;
 mod sampler;
 pub mod volume;
@@ -52,6 +53,7 @@ pub fn all() -> Vec<Case> {
     cases.extend(volume::cases());
     cases.extend(noise::cases());
     cases.extend(mip::cases());
+    cases.extend(raster::cases());
     cases
 }
 

@@ -10,6 +10,7 @@ pub mod golden;
 pub mod info;
 pub mod mip;
 pub mod noise;
+pub mod render;
 pub mod sample;
 pub mod shaders;
 pub mod volume;
@@ -162,6 +163,8 @@ enum Command {
     /// Perlin's improved noise, the seed's gradient noise, fBm, turbulence, marble, wood,
     /// clouds: an image, a volume or points, on the GPU or the CPU; optionally baked.
     Noise(noise::Args),
+    /// Rasterize a mesh (GLSL compute or the CPU reference), textured through the sampler.
+    Render(render::Args),
     /// Sample a 2D texture (GLSL sampler, CPU reference or VkSampler): a view or points.
     Sample(sample::Args),
     /// Sample a volume texture (GLSL sampler, CPU reference or 3D VkSampler): points or a slice.
@@ -313,6 +316,9 @@ pub fn main() -> ExitCode {
         Command::Sample(a) => with_golden(&a.golden, a.output.as_deref(), || sample::run(a, &ctx)),
         Command::Volume(a) => with_golden(&a.golden, a.output.as_deref(), || volume::run(a, &ctx)),
         Command::Mip(a) => mip::run(a, &ctx),
+        Command::Render(a) => {
+            with_golden(&a.golden, Some(a.out.as_path()), || render::run(a, &ctx))
+        }
     };
     match result {
         Ok(Outcome::Success) => ExitCode::SUCCESS,

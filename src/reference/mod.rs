@@ -4,6 +4,7 @@ pub mod bake;
 pub mod mip;
 pub mod noise;
 pub mod procedural;
+pub mod raster;
 pub mod sample2d;
 pub mod sampler;
 pub mod tolerance;

@@ -107,7 +107,10 @@ mod tests {
         let s = [sample(0.5, 1e6), sample(0.5, 1.0)];
         let (lo, hi) = value_bounds(&s, Filter::Linear, 2).unwrap();
         assert!(hi[0][0] - 0.5 > 0.1, "the HDR sample's slack is large");
-        assert!(hi[1][0] - 0.5 < 1e-5, "the plain sample's slack stays tight");
+        assert!(
+            hi[1][0] - 0.5 < 1e-5,
+            "the plain sample's slack stays tight"
+        );
         assert!(lo[1][0] > 0.5 - 1e-5);
         // A wrong value far from the HDR texel is outside its bound.
         assert!(123.0 > hi[1][0] && -7.0 < lo[1][0]);

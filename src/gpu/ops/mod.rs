@@ -19,6 +19,7 @@ mod chunks;
 pub mod mip;
 pub mod noise;
 pub mod procedural;
+pub mod raster;
 pub mod sample2d;
 pub mod tiles;
 pub mod volume;
