@@ -43,6 +43,17 @@ layout(set = 0, binding = 2, std430) readonly buffer Points { vec2 points[]; };
 #define MODE (pc.mode)
 #endif
 
+// The driver's lookup: textureLod at level 0 (no LOD), at an explicit LOD, or textureGrad
+// (compute shaders have no implicit derivatives). Bias, clamps, mip and anisotropic
+// filtering live in the VkSampler.
+#if defined(LOD) && LOD_SOURCE == 0
+#define LOOKUP(uv, lodin) textureLod(sampler2D(tex, smp), uv, (lodin).x)
+#elif defined(LOD)
+#define LOOKUP(uv, lodin) textureGrad(sampler2D(tex, smp), uv, (lodin).xy, (lodin).zw)
+#else
+#define LOOKUP(uv, lodin) textureLod(sampler2D(tex, smp), uv, 0.0)
+#endif
+
 // Grid mode: pixel (col, row) of the whole grid; rows are split over dispatches (grid_base is
 // this dispatch's first row) so that results fit one storage buffer.
 vec2 grid_coord(uint col, uint row) {
@@ -62,7 +73,7 @@ void main() {
     [[unroll]] for (uint s = 0u; s < uint(TILE_X * TILE_Y); ++s) {
         uint row = min(row0 + s / uint(TILE_X), pc.grid_rows - 1u);
         uint col = min(col0 + s % uint(TILE_X), pc.grid_width - 1u);
-        res[s] = textureLod(sampler2D(tex, smp), grid_coord(col, row + pc.grid_base), 0.0);
+        res[s] = LOOKUP(grid_coord(col, row + pc.grid_base), vec4(pc.grid_dx, pc.grid_dy));
     }
     [[unroll]] for (uint r = 0u; r < uint(TILE_Y); ++r) {
         vec4 line[TILE_X];
@@ -83,21 +94,31 @@ void main() {
     for (uint k = 0u; k < uint(SPI); ++k) {
         uint i;
         vec2 uv;
+        vec4 lodin = vec4(0.0);
         bool live;
         if (uint(MODE) == 0u) {
             uint group = gl_WorkGroupID.y * gl_NumWorkGroups.x + gl_WorkGroupID.x;
             i = (group * uint(SPI) + k) * uint(LOCAL_SIZE) + lane;
             live = i < pc.count;
             i = min(i, pc.count - 1u);
+#if defined(LOD) && LOD_SOURCE == 0
+            uv = points[2u * i];
+            lodin = vec4(points[2u * i + 1u], 0.0, 0.0);
+#elif defined(LOD)
+            uv = points[3u * i];
+            lodin = vec4(points[3u * i + 1u], points[3u * i + 2u]);
+#else
             uv = points[i];
+#endif
         } else {
             uint col = (gl_WorkGroupID.x * uint(SPI) + k) * uint(LOCAL_SIZE) + lane;
             live = col < pc.grid_width;
             col = min(col, pc.grid_width - 1u);
             i = gl_WorkGroupID.y * pc.grid_width + col;
             uv = grid_coord(col, gl_WorkGroupID.y + pc.grid_base);
+            lodin = vec4(pc.grid_dx, pc.grid_dy);
         }
-        vec4 v = textureLod(sampler2D(tex, smp), uv, 0.0);
+        vec4 v = LOOKUP(uv, lodin);
         if (live) {
             store_result(i, v);
         }

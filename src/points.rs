@@ -38,6 +38,72 @@ pub fn parse_points(text: &str, columns: usize, source: &str) -> Result<Vec<Vec<
     Ok(points)
 }
 
+/// Parses points text whose lines all have one of the `allowed` counts of numbers (the first
+/// line decides which); a line with another count is an error naming it.
+pub fn parse_points_any(text: &str, allowed: &[usize], source: &str) -> Result<Vec<Vec<f64>>> {
+    let first = text
+        .lines()
+        .map(|l| l.split('#').next().unwrap_or("").split_whitespace().count())
+        .find(|&n| n > 0);
+    let columns = match first {
+        None => return Ok(Vec::new()),
+        Some(n) if allowed.contains(&n) => n,
+        Some(n) => {
+            let (index, raw) = text
+                .lines()
+                .enumerate()
+                .find(|(_, l)| !l.split('#').next().unwrap_or("").trim().is_empty())
+                .unwrap_or((0, ""));
+            let names: Vec<String> = allowed.iter().map(|a| a.to_string()).collect();
+            bail!(
+                "{source}:{}: expected {} numbers, found {n} in {:?}",
+                index + 1,
+                names.join(" or "),
+                raw.trim()
+            );
+        }
+    };
+    parse_points(text, columns, source)
+}
+
+/// The number count of the first point line of `path` (None: no points), for choosing how to
+/// read it; errors as [`read_points`].
+pub fn first_columns(path: &Path) -> Result<Option<usize>> {
+    if path.is_dir() {
+        bail!("points file {}: is a directory", path.display());
+    }
+    use std::io::BufRead;
+    let f = std::fs::File::open(path)
+        .with_context(|| format!("cannot read points file {}", path.display()))?;
+    for line in std::io::BufReader::new(f).lines() {
+        let line = line.with_context(|| format!("cannot read points file {}", path.display()))?;
+        let n = line
+            .split('#')
+            .next()
+            .unwrap_or("")
+            .split_whitespace()
+            .count();
+        if n > 0 {
+            return Ok(Some(n));
+        }
+    }
+    Ok(None)
+}
+
+/// [`read_points`] for files of any of the `allowed` column counts ([`parse_points_any`]).
+pub fn read_points_any(path: &Path, allowed: &[usize]) -> Result<Vec<Vec<f64>>> {
+    if let Ok(meta) = std::fs::metadata(path) {
+        let n = meta.len() / 4;
+        crate::budget::Estimate::host(meta.len() + n * BYTES_PER_POINT).check(
+            &format!("points file {} ({} bytes)", path.display(), meta.len()),
+            None,
+        )?;
+    }
+    let text = std::fs::read_to_string(path)
+        .with_context(|| format!("cannot read points file {}", path.display()))?;
+    parse_points_any(&text, allowed, &path.display().to_string())
+}
+
 /// Host bytes a point costs from its parsed row to the results (the row, its f32 copy, the
 /// backends' results and a comparison's reference, bounds and fields): an estimate.
 const BYTES_PER_POINT: u64 = 1024;
@@ -69,6 +135,23 @@ pub fn read_points(path: &Path, columns: usize) -> Result<Vec<Vec<f64>>> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn lod_files_take_2_3_or_6_columns_and_name_the_line() {
+        let p = parse_points_any("0 0 1.5\n1 1 2\n", &[2, 3, 6], "t").unwrap();
+        assert_eq!(p[1], vec![1.0, 1.0, 2.0]);
+        let e = parse_points_any("0 0 1 2\n", &[2, 3, 6], "t").unwrap_err();
+        assert!(
+            e.to_string()
+                .contains("t:1: expected 2 or 3 or 6 numbers, found 4"),
+            "{e}"
+        );
+        let e = parse_points_any("0 0 1 2 3 4\n# c\n0 0 1\n", &[2, 3, 6], "t").unwrap_err();
+        assert!(
+            e.to_string().contains("t:3: expected 6 numbers, found 3"),
+            "{e}"
+        );
+    }
 
     #[test]
     fn parses_comments_blank_lines_and_specials() {

@@ -5,6 +5,7 @@
 //! A feature adds `pub fn cases() -> Vec<Case>` in `src/cases/<feature>.rs` and one line to
 //! [`all`]. Case names are `<feature>/<what>`.
 
+pub mod lod;
 pub mod mip;
 pub mod noise;
 pub mod procedural;
@@ -99,6 +100,7 @@ pub fn all() -> Vec<Case> {
     cases.extend(volume::cases());
     cases.extend(noise::cases());
     cases.extend(mip::cases());
+    cases.extend(lod::cases());
     cases
 }
 

@@ -7,6 +7,7 @@ pub mod compare;
 pub mod conformance;
 pub mod demo;
 pub mod info;
+pub mod lod;
 pub mod mip;
 pub mod noise;
 pub mod sample;

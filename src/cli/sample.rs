@@ -61,6 +61,8 @@ pub struct Args {
     /// verdict per pair.
     #[arg(long)]
     pub compare: bool,
+    #[command(flatten)]
+    pub lod: super::lod::LodArgs,
 }
 
 /// Host and device bytes per sample of a run (estimates, generous): what the backends, the
@@ -219,6 +221,14 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
     let format: Format = args.format.parse().context("--format").map_err(usage)?;
     if format == Format::R8 {
         return Err(usage(anyhow::anyhow!("--format r8 is for volumes only")));
+    }
+    // Across levels: LOD flags, or a points file with a LOD or gradients per line.
+    let lod_columns = match &args.points {
+        Some(file) => crate::points::first_columns(file)? != Some(2),
+        None => false,
+    };
+    if args.lod.wanted() || lod_columns {
+        return super::lod::run(args, &params, format, ctx);
     }
     let backends = super::sampler_backends(&args.backend, args.compare)?;
     if let Some(out) = &args.output {

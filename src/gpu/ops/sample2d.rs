@@ -9,10 +9,11 @@ use crate::gpu::DeviceInfo;
 use ash::vk;
 
 pub use super::chunks::Output;
-use super::{OpError, OpResult};
 use super::chunks::{results_per_dispatch, Chunk, Chunks};
 use super::tiles::{self, GridAxis, TilePlan};
+use super::{OpError, OpResult};
 use crate::gpu::{Binding, Buffer, BufferDesc, Gpu, Image, ImageDesc, ImageDim};
+use crate::params::lod::{LodParams, Mipmap, SOURCE_EXPLICIT, SOURCE_GRADIENTS};
 use crate::params::sample2d::{Sample2dParams, MODE_GRID, MODE_POINTS};
 use crate::params::sampler::{
     predefined_border_name, Filter, SamplerParams, Wrap, CONVENTION_CENTER, ORIGIN_UPPER_LEFT,
@@ -60,6 +61,27 @@ impl Coords<'_> {
     }
 }
 
+/// The LOD input of a sampling run across levels.
+#[derive(Clone, Copy, Debug)]
+pub enum LodPoints<'a> {
+    /// A grid view (its gradients are its steps per pixel), or points without LOD input
+    /// (`--mipmap none`).
+    View,
+    /// An explicit LOD per point.
+    Lod(&'a [f32]),
+    /// Gradients `(du/dx, dv/dx, du/dy, dv/dy)` per point.
+    Grad(&'a [[f32; 4]]),
+}
+
+/// Sampling across levels: the description and its per-sample input.
+#[derive(Clone, Copy, Debug)]
+pub struct Lod<'a> {
+    /// The LOD description (its `levels` must be the texture's).
+    pub params: LodParams,
+    /// The per-sample input.
+    pub points: LodPoints<'a>,
+}
+
 /// A texture on the GPU: the image the GLSL sampler fetches from and, for the driver oracle,
 /// one in the texture's own format (the same image except for sRGB, which the GLSL sampler
 /// reads as unorm codes and decodes itself).
@@ -68,6 +90,8 @@ pub struct GpuTexture2D {
     pub size: [u32; 2],
     /// Texel format.
     pub format: Format,
+    /// Mip levels in the images (1: the base level only).
+    pub levels: u32,
     image: Image,
     srgb_image: Option<Image>,
     srgb_table: Buffer,
@@ -104,7 +128,34 @@ pub fn fetch_format(format: Format) -> vk::Format {
 /// Uploads `tex` (with `driver`, also the sRGB image the driver oracle samples). Sizes are
 /// checked against the device's 2D limit.
 pub fn upload(gpu: &Gpu, tex: &Texture2D, driver: bool) -> OpResult<GpuTexture2D> {
-    ensure_op!("sample2d", tex.format != Format::R8, "format r8 is for volumes only");
+    upload_chain(gpu, std::slice::from_ref(tex), driver)
+}
+
+/// Uploads a mip chain (`chain[0]` the base level, each next level of Vulkan's size: see
+/// [`crate::reference::lod::chain`]) into one image of `chain.len()` levels, as [`upload`].
+pub fn upload_chain(gpu: &Gpu, chain: &[Texture2D], driver: bool) -> OpResult<GpuTexture2D> {
+    ensure_op!("sample2d", !chain.is_empty(), "a chain of no levels");
+    let tex = &chain[0];
+    ensure_op!(
+        "sample2d",
+        tex.format != Format::R8,
+        "format r8 is for volumes only"
+    );
+    for (k, t) in chain.iter().enumerate() {
+        let want = crate::params::mip::level_size([tex.width, tex.height, 1], k as u32);
+        ensure_op!(
+            "sample2d",
+            [t.width, t.height] == [want[0], want[1]] && t.format == tex.format,
+            "level {k} is {}x{} {}, not {}x{} {}",
+            t.width,
+            t.height,
+            t.format,
+            want[0],
+            want[1],
+            tex.format
+        );
+    }
+    let levels = chain.len() as u32;
     let limit = gpu.info().max_image_dimension_2d;
     crate::texture::check_extent(
         &format!("texture {}x{}", tex.width, tex.height),
@@ -117,14 +168,18 @@ pub fn upload(gpu: &Gpu, tex: &Texture2D, driver: bool) -> OpResult<GpuTexture2D
         dim: ImageDim::D2,
         extent: [tex.width, tex.height, 1],
         format,
-        mip_levels: 1,
+        mip_levels: levels,
         usage: vk::ImageUsageFlags::SAMPLED,
     };
     let image = gpu.create_image(&desc("sample2d texture", fetch_format(tex.format)))?;
-    gpu.upload_image(&image, 0, &tex.data)?;
+    for (k, t) in chain.iter().enumerate() {
+        gpu.upload_image(&image, k as u32, &t.data)?;
+    }
     let srgb_image = if driver && tex.format == Format::Rgba8Srgb {
         let img = gpu.create_image(&desc("sample2d srgb texture", vk_format(tex.format)))?;
-        gpu.upload_image(&img, 0, &tex.data)?;
+        for (k, t) in chain.iter().enumerate() {
+            gpu.upload_image(&img, k as u32, &t.data)?;
+        }
         Some(img)
     } else {
         None
@@ -137,6 +192,7 @@ pub fn upload(gpu: &Gpu, tex: &Texture2D, driver: bool) -> OpResult<GpuTexture2D
     Ok(GpuTexture2D {
         size: [tex.width, tex.height],
         format: tex.format,
+        levels,
         image,
         srgb_image,
         srgb_table,
@@ -192,13 +248,46 @@ fn address_mode(w: Wrap) -> vk::SamplerAddressMode {
     }
 }
 
+/// The `VkSamplerCreateInfo` equivalent to `params` and `lod` (mip filter, bias, LOD clamps,
+/// anisotropy; `--mipmap none` clamps to level 0).
+pub fn vk_sampler_info_lod(
+    params: &SamplerParams,
+    lod: &LodParams,
+) -> OpResult<vk::SamplerCreateInfo<'static>> {
+    let info = vk_sampler_info(params, 2)?;
+    let mipmap = lod
+        .mipmap()
+        .map_err(|e| OpError::params("sampler", format!("{e:#}")))?;
+    let info = match mipmap {
+        Mipmap::None => info,
+        Mipmap::Nearest | Mipmap::Linear => info
+            .mipmap_mode(if mipmap == Mipmap::Linear {
+                vk::SamplerMipmapMode::LINEAR
+            } else {
+                vk::SamplerMipmapMode::NEAREST
+            })
+            .mip_lod_bias(lod.bias)
+            .min_lod(lod.min_lod)
+            .max_lod(lod.max_lod),
+    };
+    Ok(if lod.anisotropy > 1 {
+        info.anisotropy_enable(true)
+            .max_anisotropy(lod.anisotropy as f32)
+    } else {
+        info
+    })
+}
+
 /// The `VkSamplerCreateInfo` equivalent to `params` (axes beyond `dims` repeat), for modes
 /// [`driver_unsupported`] accepts.
 pub fn vk_sampler_info(
     params: &SamplerParams,
     dims: usize,
 ) -> OpResult<vk::SamplerCreateInfo<'static>> {
-    let filter = match params.filter().map_err(|e| OpError::params("sampler", format!("{e:#}")))? {
+    let filter = match params
+        .filter()
+        .map_err(|e| OpError::params("sampler", format!("{e:#}")))?
+    {
         Filter::Nearest => vk::Filter::NEAREST,
         Filter::Linear => vk::Filter::LINEAR,
         f => {
@@ -261,6 +350,8 @@ pub enum Backend {
 /// (the benchmark) and read back once.
 pub struct Prepared<'t> {
     tex: &'t GpuTexture2D,
+    /// A LOD run's table buffer (the texture's, then the LOD description), bound in its place.
+    lod_table: Option<Buffer>,
     sampler: Option<crate::gpu::Sampler>,
     chunks: Chunks<Sample2dParams>,
     count: usize,
@@ -374,9 +465,80 @@ pub fn prepare_with<'t>(
     output: Output,
     allow_blocks: bool,
 ) -> OpResult<Prepared<'t>> {
+    prepare_lod(
+        gpu,
+        tex,
+        params,
+        None,
+        coords,
+        backend,
+        output,
+        allow_blocks,
+    )
+}
+
+/// [`prepare_with`] sampling across levels with `lod` (`None`: the base level, as before).
+/// The GLSL sampler takes its per-sample path; the driver oracle keeps its grid tiles.
+#[allow(clippy::too_many_arguments)]
+pub fn prepare_lod<'t>(
+    gpu: &Gpu,
+    tex: &'t GpuTexture2D,
+    params: &SamplerParams,
+    lod: Option<&Lod>,
+    coords: &Coords,
+    backend: Backend,
+    output: Output,
+    allow_blocks: bool,
+) -> OpResult<Prepared<'t>> {
     let per_chunk = results_per_dispatch(gpu, output);
-    params.validate(2).map_err(|e| OpError::params("sample2d", format!("{e:#}")))?;
+    params
+        .validate(2)
+        .map_err(|e| OpError::params("sample2d", format!("{e:#}")))?;
+    // Per point in the points buffer: (u, v), then (lod, 0) or the two gradient pairs.
+    let lod_params = match lod {
+        None => <LodParams as bytemuck::Zeroable>::zeroed(),
+        Some(l) => {
+            l.params
+                .validate()
+                .map_err(|e| OpError::params("sample2d", format!("{e:#}")))?;
+            ensure_op!(
+                "sample2d",
+                l.params.levels == tex.levels,
+                "LOD description for {} levels, the texture has {}",
+                l.params.levels,
+                tex.levels
+            );
+            let (source, n) = match (l.points, coords) {
+                (LodPoints::View, Coords::Grid { .. }) => (SOURCE_GRADIENTS, None),
+                (LodPoints::Lod(v), Coords::Points(_)) => (SOURCE_EXPLICIT, Some(v.len())),
+                (LodPoints::Grad(v), Coords::Points(_)) => (SOURCE_GRADIENTS, Some(v.len())),
+                _ => {
+                    return Err(OpError::invalid(
+                        "sample2d",
+                        "LOD input: a view takes its gradients from the grid, points a LOD or \
+                         gradients each",
+                    ))
+                }
+            };
+            ensure_op!(
+                "sample2d",
+                l.params.source == source,
+                "LOD source code does not match the input"
+            );
+            if let (Some(n), Coords::Points(p)) = (n, coords) {
+                ensure_op!(
+                    "sample2d",
+                    n == p.len(),
+                    "{n} LOD inputs for {} points",
+                    p.len()
+                );
+            }
+            l.params
+        }
+    };
+    let lod_on = lod.is_some();
     let path = match backend {
+        _ if lod_on && backend != Backend::Driver => GridPath::PerSample,
         Backend::Glsl | Backend::GlslGeneric | Backend::StoreFloor if allow_blocks => {
             grid_path(params, tex.size, coords)
         }
@@ -404,7 +566,8 @@ pub fn prepare_with<'t>(
     let (pitch, tile_rows) = layout(path);
     let count = coords.count();
     ensure_op!("sample2d", count > 0, "nothing to sample: no points");
-    ensure_op!("sample2d", 
+    ensure_op!(
+        "sample2d",
         count <= u32::MAX as usize / 2,
         "{count} samples are more than one run takes"
     );
@@ -416,7 +579,8 @@ pub fn prepare_with<'t>(
         }
         .to_string(),
     )];
-    ensure_op!("sample2d", 
+    ensure_op!(
+        "sample2d",
         backend != Backend::StoreFloor || matches!(path, GridPath::Tiles(_)),
         "the store-floor probe needs grid tiles"
     );
@@ -435,6 +599,7 @@ pub fn prepare_with<'t>(
     }
 
     let sampler_defines = params.defines(2);
+    let lod_defines = lod_params.defines();
     let (kernel, sampler) = match backend {
         Backend::Glsl | Backend::GlslGeneric | Backend::StoreFloor => {
             if backend == Backend::StoreFloor {
@@ -445,11 +610,17 @@ pub fn prepare_with<'t>(
                     defines.push((k.as_str(), v.clone()));
                 }
             }
+            if lod_on {
+                for (k, v) in &lod_defines {
+                    defines.push((k.as_str(), v.clone()));
+                }
+            }
             defines.push(("FORMAT", (tex.format as u32).to_string()));
             (gpu.kernel("sample2d", &defines)?, None)
         }
         Backend::PlainProbe => {
-            ensure_op!("sample2d", 
+            ensure_op!(
+                "sample2d",
                 tex.format == Format::Rgba8,
                 "the plain probe reads RGBA8 textures only"
             );
@@ -461,11 +632,27 @@ pub fn prepare_with<'t>(
             if let Some(e) = driver_unsupported(params, gpu.info()) {
                 return Err(e);
             }
-            ensure_op!("sample2d", 
+            ensure_op!(
+                "sample2d",
                 tex.driver_image().is_some(),
                 "texture was uploaded without its driver image"
             );
-            let info = vk_sampler_info(params, 2)?;
+            let info = if lod_on {
+                if lod_params.anisotropy > 1 && gpu.info().max_sampler_anisotropy == 0.0 {
+                    return Err(OpError::DriverUnsupported {
+                        device: gpu.info().name.clone(),
+                        mode: "anisotropic filtering (samplerAnisotropy)".into(),
+                    });
+                }
+                for (k, v) in &lod_defines {
+                    if k == "LOD" || k == "LOD_SOURCE" {
+                        defines.push((k.as_str(), v.clone()));
+                    }
+                }
+                vk_sampler_info_lod(params, &lod_params)?
+            } else {
+                vk_sampler_info(params, 2)?
+            };
             let smp = gpu.create_sampler(&info, &format!("sample2d {}", params.label(2)))?;
             (gpu.kernel("sample2d_driver", &defines)?, Some(smp))
         }
@@ -486,11 +673,38 @@ pub fn prepare_with<'t>(
                     mode: MODE_POINTS,
                     ..bytemuck::Zeroable::zeroed()
                 };
-                let points = gpu.upload_buffer(
-                    "sample2d points",
-                    vk::BufferUsageFlags::STORAGE_BUFFER,
-                    &pts[start..start + n],
-                )?;
+                let range = start..start + n;
+                let points = match lod.map(|l| l.points) {
+                    Some(LodPoints::Lod(v)) => {
+                        let inter: Vec<[f32; 2]> = pts[range.clone()]
+                            .iter()
+                            .zip(&v[range])
+                            .flat_map(|(p, &l)| [*p, [l, 0.0]])
+                            .collect();
+                        gpu.upload_buffer(
+                            "sample2d points",
+                            vk::BufferUsageFlags::STORAGE_BUFFER,
+                            &inter,
+                        )?
+                    }
+                    Some(LodPoints::Grad(v)) => {
+                        let inter: Vec<[f32; 2]> = pts[range.clone()]
+                            .iter()
+                            .zip(&v[range])
+                            .flat_map(|(p, g)| [*p, [g[0], g[1]], [g[2], g[3]]])
+                            .collect();
+                        gpu.upload_buffer(
+                            "sample2d points",
+                            vk::BufferUsageFlags::STORAGE_BUFFER,
+                            &inter,
+                        )?
+                    }
+                    _ => gpu.upload_buffer(
+                        "sample2d points",
+                        vk::BufferUsageFlags::STORAGE_BUFFER,
+                        &pts[range],
+                    )?,
+                };
                 let total = n.div_ceil(per_group).max(1) as u32;
                 let gx = total.min(max_groups[0].max(1));
                 chunks.push(Chunk {
@@ -525,7 +739,8 @@ pub fn prepare_with<'t>(
                 as u32;
             let rows_per_chunk = (rows_per_chunk / tile_rows * tile_rows).max(tile_rows);
             let gx = (pitch as usize).div_ceil(per_group) as u32;
-            ensure_op!("sample2d", 
+            ensure_op!(
+                "sample2d",
                 gx <= max_groups[0],
                 "grid width {width} needs {gx} workgroups across, the device allows {}",
                 max_groups[0]
@@ -574,8 +789,23 @@ pub fn prepare_with<'t>(
     } else {
         None
     };
+    let lod_table = if lod_on && backend != Backend::Driver {
+        let mut table = srgb_decode_table();
+        table.extend(crate::params::lod::rcp_table());
+        table.extend(bytemuck::cast_slice::<LodParams, f32>(
+            std::slice::from_ref(&lod_params),
+        ));
+        Some(gpu.upload_buffer(
+            "sample2d lod tables",
+            vk::BufferUsageFlags::STORAGE_BUFFER,
+            &table,
+        )?)
+    } else {
+        None
+    };
     Ok(Prepared {
         tex,
+        lod_table,
         sampler,
         chunks: Chunks {
             kernel,
@@ -595,7 +825,7 @@ impl Prepared<'_> {
         self.chunks.run(gpu, |points, results| match &self.sampler {
             None => vec![
                 Binding::SampledImage(0, &tex.image),
-                Binding::Buffer(1, &tex.srgb_table),
+                Binding::Buffer(1, self.lod_table.as_ref().unwrap_or(&tex.srgb_table)),
                 Binding::Buffer(2, points),
                 Binding::Buffer(3, results),
             ],
@@ -635,6 +865,30 @@ pub fn sample(
     backend: Backend,
 ) -> OpResult<(Vec<[f32; 4]>, f64)> {
     let prepared = prepare(gpu, tex, params, coords, backend, Output::F32)?;
+    let ns = prepared.run(gpu)?;
+    Ok((prepared.read(gpu)?, ns * 1e-6))
+}
+
+/// Samples `tex` (a chain of `lod.params.levels` levels) across levels once: results and GPU
+/// milliseconds.
+pub fn sample_lod(
+    gpu: &Gpu,
+    tex: &GpuTexture2D,
+    params: &SamplerParams,
+    lod: &Lod,
+    coords: &Coords,
+    backend: Backend,
+) -> OpResult<(Vec<[f32; 4]>, f64)> {
+    let prepared = prepare_lod(
+        gpu,
+        tex,
+        params,
+        Some(lod),
+        coords,
+        backend,
+        Output::F32,
+        true,
+    )?;
     let ns = prepared.run(gpu)?;
     Ok((prepared.read(gpu)?, ns * 1e-6))
 }

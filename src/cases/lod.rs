@@ -1,0 +1,384 @@
+//! Sampling across mip levels: the GLSL sampler against the CPU reference's values and
+//! bounds ([`crate::reference::lod`]), and the driver's `VkSampler` against the spec's bounds.
+//!
+//! The matrix is representative, not the cross product (each case JITs its own pipelines, and
+//! CI has 2 cores): every mip mode with every LOD source once on RGBA8 bilinear with
+//! fixed-point weights (the bit-exact integer path); each filter (nearest, bilinear, hermite,
+//! bicubic) once; each wrap mode once, on the mode most sensitive to it (mip linear, where
+//! two levels of different sizes wrap differently); each float format once; bias, clamps,
+//! `mipmapPrecisionBits` quantisation and anisotropy (2, 4, 16) on the gradient source.
+//! Textures are NPOT (37x23: odd extents at every level down to 1x1) and POT (64x64).
+//!
+//! Points: random coordinates and LODs over and beyond the chain, plus LODs exactly at
+//! levels (integers), at mip-nearest's rounding boundaries (half-integers), at the
+//! quantisation grid's ties (`k/2^b + 2^-(b+1)`), coordinates exactly on texel edges and
+//! centres of the levels selected, and gradients exactly `2^k` texels per pixel (lambda an
+//! integer), magnified (`lambda < 0`), anisotropic at 1:1..32:1 in both orientations, and
+//! zero.
+
+use anyhow::Result;
+
+use super::sampler::{display_range, SampleRows};
+use super::{Case, CaseResult};
+use crate::cases::sample2d::driver_precision;
+use crate::gpu::ops::sample2d::{self as op, Backend, Coords, Lod, LodPoints};
+use crate::gpu::Gpu;
+use crate::params::lod::{LodParams, Mipmap, SOURCE_EXPLICIT, SOURCE_GRADIENTS};
+use crate::params::mip::full_levels;
+use crate::params::sampler::{Convention, Filter, Origin, SamplerParams, Wrap};
+use crate::reference::lod::{chain, Freedom, LodInput, LodReference};
+use crate::reference::sampler::{Precision, Sample};
+use crate::texture::{Format, Rng, Texture2D};
+
+/// A uniform integer below `n` (n >= 1).
+fn below(rng: &mut Rng, n: u64) -> u64 {
+    rng.next_u64() % n.max(1)
+}
+
+/// The driver's freedom in `lambda` beyond `rho`'s approximation: its `log2` and LOD
+/// arithmetic (lavapipe: a polynomial `log2`, LOD in 8-bit fixed point on its 8.8 path), one
+/// 256th of a level; `delta` is free within `2^-mipmapPrecisionBits` separately.
+pub const DRIVER_LAMBDA_SLACK: f64 = 1.0 / 256.0;
+
+/// One LOD case's description.
+#[derive(Clone, Copy, Debug)]
+pub struct LodCase {
+    /// Texture size.
+    pub size: (u32, u32),
+    /// Texel format.
+    pub format: Format,
+    /// Sampler (filter, wraps, sub-texel bits).
+    pub sampler: SamplerParams,
+    /// LOD description (`levels` is set from the size).
+    pub lod: LodParams,
+}
+
+impl LodCase {
+    /// The case's registry name.
+    pub fn name(&self) -> String {
+        format!(
+            "lod/{}x{}/{}/{}/{}",
+            self.size.0,
+            self.size.1,
+            self.format.name(),
+            self.sampler.label(2),
+            self.lod.label()
+        )
+    }
+}
+
+/// Points and LOD inputs of a case (see the module docs).
+pub fn case_points(c: &LodCase, seed: u64) -> (Vec<[f32; 2]>, Vec<LodInput>) {
+    let mut rng = Rng::new(seed);
+    let levels = c.lod.levels as f64;
+    let (w, h) = (c.size.0 as f64, c.size.1 as f64);
+    let mut pts = Vec::new();
+    let mut ins = Vec::new();
+    let uv = |rng: &mut Rng, k: i32| -> [f32; 2] {
+        // Random, or exactly on a texel edge / centre of level k (when k >= 0).
+        let lw = (w / 2f64.powi(k.max(0))).floor().max(1.0);
+        let lh = (h / 2f64.powi(k.max(0))).floor().max(1.0);
+        match below(rng, 3) {
+            0 => [rng.range(-1.5, 2.5) as f32, rng.range(-1.5, 2.5) as f32],
+            1 => [
+                ((below(rng, lw as u64 * 3) as f64 - lw) / lw) as f32,
+                ((below(rng, lh as u64 * 3) as f64 - lh) / lh) as f32,
+            ],
+            _ => [
+                ((below(rng, lw as u64) as f64 + 0.5) / lw) as f32,
+                ((below(rng, lh as u64) as f64 + 0.5) / lh) as f32,
+            ],
+        }
+    };
+    if c.lod.source == SOURCE_EXPLICIT {
+        let bits = c.lod.mip_bits.max(4);
+        let q = (1u32 << bits) as f64;
+        for i in 0..768 {
+            let k = below(&mut rng, c.lod.levels as u64 + 1) as i32;
+            let lod = match i % 6 {
+                0 => rng.range(-1.0, levels + 1.0),
+                1 => k as f64,
+                2 => k as f64 + 0.5,
+                3 => k as f64 + (below(&mut rng, q as u64) as f64 + 0.5) / q,
+                4 => k as f64 + below(&mut rng, q as u64) as f64 / q,
+                _ => rng.range(0.0, levels),
+            } - c.lod.bias as f64;
+            pts.push(uv(&mut rng, k));
+            ins.push(LodInput::Lod(lod as f32));
+        }
+    } else {
+        for i in 0..768 {
+            let k = below(&mut rng, c.lod.levels as u64 + 1) as i32;
+            // Texels per pixel along the major axis: 2^k exactly, or random, or magnified.
+            let t = match i % 4 {
+                0 => 2f64.powi(k),
+                1 => 2f64.powf(rng.range(-2.0, levels + 0.5)),
+                2 => rng.range(0.0, 0.9),
+                _ => 2f64.powf(rng.range(0.0, levels)),
+            };
+            let ratio = match i % 5 {
+                0 => 1.0,
+                1 => 2.0,
+                2 => rng.range(1.0, 6.0),
+                3 => 1.0 / rng.range(1.0, 32.0),
+                _ => 16.0 * rng.range(1.0, 2.0),
+            };
+            let angle = if i % 3 == 0 {
+                0.0
+            } else {
+                rng.range(0.0, std::f64::consts::TAU)
+            };
+            let (s, co) = angle.sin_cos();
+            let (ma, mi) = (t, t / ratio);
+            // Pixel x along the angle, pixel y across it, in texels; then normalised.
+            let g = if i == 7 {
+                [0.0; 4]
+            } else {
+                [
+                    (ma * co / w) as f32,
+                    (ma * s / h) as f32,
+                    (-mi * s / w) as f32,
+                    (mi * co / h) as f32,
+                ]
+            };
+            pts.push(uv(&mut rng, k));
+            ins.push(LodInput::Grad(g));
+        }
+    }
+    (pts, ins)
+}
+
+/// Runs one case on `backend` (the registry uses the specialised GLSL sampler), with the
+/// driver as a third opinion where it has the modes.
+pub fn run_case(gpu: &Gpu, c: &LodCase, backend: Backend, driver: bool) -> Result<CaseResult> {
+    let mut r = CaseResult::new();
+    let base = Texture2D::random(c.size.0, c.size.1, c.format, 0x10D + c.size.0 as u64)?;
+    let levels = chain(&base, c.lod.levels)?;
+    let (pts, ins) = case_points(
+        c,
+        0x5EED + c.lod.mipmap as u64 * 7 + c.lod.anisotropy as u64,
+    );
+    let lods: Vec<f32> = ins
+        .iter()
+        .map(|i| match i {
+            LodInput::Lod(l) => *l,
+            _ => 0.0,
+        })
+        .collect();
+    let grads: Vec<[f32; 4]> = ins
+        .iter()
+        .map(|i| match i {
+            LodInput::Grad(g) => *g,
+            _ => [0.0; 4],
+        })
+        .collect();
+    let lp = if c.lod.source == SOURCE_EXPLICIT {
+        LodPoints::Lod(&lods)
+    } else {
+        LodPoints::Grad(&grads)
+    };
+    let lod = Lod {
+        params: c.lod,
+        points: lp,
+    };
+    let run_driver = driver
+        && op::driver_unsupported(&c.sampler, gpu.info()).is_none()
+        && c.sampler.subtexel_bits == 0
+        && c.lod.anisotropy == 1;
+    let gt = op::upload_chain(gpu, &levels, run_driver)?;
+    let coords = Coords::Points(&pts);
+    let (values, _) = op::sample_lod(gpu, &gt, &c.sampler, &lod, &coords, backend)?;
+    let reference = LodReference::new(&levels, &c.sampler, &c.lod)?;
+    let prec = Precision::f32_sampler(&c.sampler, 2);
+    let integer = reference.is_integer_path();
+    let mut rows = SampleRows::default();
+    let mut exact_rows = SampleRows::default();
+    let mut ambiguous = 0usize;
+    for ((p, i), v) in pts.iter().zip(&ins).zip(&values) {
+        let s = reference.sample(*p, *i, Freedom::Glsl, &prec);
+        rows.push(*v, &as_sample(s.value, &s));
+        if s.candidates.len() > 1 {
+            ambiguous += 1;
+        }
+        // The candidate the GPU value equals, if any (else the exact lambda's: a failure).
+        let pick = s
+            .candidates
+            .iter()
+            .find(|c| **c == *v)
+            .copied()
+            .unwrap_or(s.value);
+        if !s.candidates.is_empty() {
+            exact_rows.push(*v, &as_sample(pick, &s));
+        }
+    }
+    let range = display_range(c.format);
+    rows.check_bounds(
+        &mut r,
+        "GLSL inside CPU bounds (LOD)",
+        range,
+        "the level(s) the GLSL's lambda selects within its log2 error (3 ulp of lambda, \
+         2^-14 levels), each level's own bounds (f32 coordinates, the sampler's weights, f32 \
+         filtering), combined with delta at both ends, plus f32 slack of the level and probe \
+         combination"
+            .into(),
+    )?;
+    if integer {
+        r.note(format!(
+            "{ambiguous} of {} samples have a lambda within the GLSL's log2 error of a \
+             selection boundary: any of their candidate selections is accepted bit for bit",
+            pts.len()
+        ));
+        exact_rows.check_values(&mut r, "GLSL (LOD)", range, true, c.sampler.filter()?, 2)?;
+    }
+    if run_driver {
+        let (dv, _) = op::sample_lod(gpu, &gt, &c.sampler, &lod, &coords, Backend::Driver)?;
+        let device_bits = gpu.info().sub_texel_precision_bits;
+        let mip_bits = gpu.info().mipmap_precision_bits;
+        let (mut dprec, mut dwhy) = driver_precision(&c.sampler, c.format, device_bits);
+        if c.lod.mipmap == Mipmap::Linear as u32
+            && crate::cases::sample2d::lavapipe_path(&c.sampler, c.format) == "8.8 fixed point"
+        {
+            // lavapipe's 8.8 path lerps the two levels in 8-bit fixed point too.
+            dprec.value_abs += 2.0 / 255.0;
+            dwhy.push_str("; the mip lerp in 8-bit fixed point (2/255 more)");
+        }
+        let freedom = Freedom::Spec {
+            lambda_slack: DRIVER_LAMBDA_SLACK,
+            mip_bits,
+        };
+        let mut drows = SampleRows::default();
+        for ((p, i), v) in pts.iter().zip(&ins).zip(&dv) {
+            let s = reference.sample(*p, *i, freedom, &dprec);
+            drows.push(*v, &as_sample(s.value, &s));
+        }
+        drows.check_bounds(
+            &mut r,
+            "driver VkSampler inside CPU bounds (LOD, the spec's freedom)",
+            range,
+            format!(
+                "rho anywhere in the spec's [max |m|, sqrt(2) sum |m|] per axis (gradients), \
+                 lambda within {DRIVER_LAMBDA_SLACK} levels, delta within \
+                 2^-{mip_bits} (mipmapPrecisionBits), either nearest-level rounding; per level: \
+                 {dwhy}"
+            ),
+        )?;
+    } else if driver {
+        r.note("driver: not compared (mode the oracle lacks, fixed-point weights, or anisotropy: the spec leaves the probes to the implementation)");
+    }
+    Ok(r)
+}
+
+fn as_sample(value: [f32; 4], s: &crate::reference::lod::LodSample) -> Sample {
+    Sample {
+        value: value.map(|c| c as f64),
+        lo: s.lo,
+        hi: s.hi,
+        tap_max_abs: 1.0,
+    }
+}
+
+/// The registry's matrix (see the module docs for how it is chosen).
+pub fn matrix() -> Vec<LodCase> {
+    let smp = |f: Filter, w: Wrap, bits: u32| {
+        SamplerParams::new(f, [w; 3], Convention::Center, Origin::UpperLeft)
+            .with_subtexel_bits(bits)
+    };
+    let mk = |size: (u32, u32), format, sampler, mipmap, source| {
+        let levels = full_levels([size.0, size.1, 1]);
+        LodCase {
+            size,
+            format,
+            sampler,
+            lod: LodParams::new(mipmap, levels, source),
+        }
+    };
+    let npot = (37, 23);
+    let pot = (64, 64);
+    let fixed = smp(Filter::Linear, Wrap::Repeat, 8);
+    let mut m = Vec::new();
+    // With gradients, delta quantised to lavapipe's 4 bits pins the value (log2's freedom
+    // only moves it across a quantisation boundary: both candidates are accepted).
+    for mipmap in [Mipmap::None, Mipmap::Nearest, Mipmap::Linear] {
+        for source in [SOURCE_EXPLICIT, SOURCE_GRADIENTS] {
+            let mut c = mk(npot, Format::Rgba8, fixed, mipmap, source);
+            c.lod.mip_bits = if source == SOURCE_GRADIENTS { 4 } else { 0 };
+            m.push(c);
+        }
+    }
+    // Float weights on unorm8 and float formats, with the driver as a third opinion.
+    for (filter, wrap, format, size) in [
+        (Filter::Linear, Wrap::Repeat, Format::Rgba8, pot),
+        (Filter::Nearest, Wrap::ClampToEdge, Format::Rgba8, npot),
+        (Filter::Linear, Wrap::MirroredRepeat, Format::Rgba32f, npot),
+        (Filter::Linear, Wrap::ClampToBorder, Format::R32f, pot),
+        (
+            Filter::Linear,
+            Wrap::MirrorClampToEdge,
+            Format::Rgba8Srgb,
+            npot,
+        ),
+        (Filter::Hermite, Wrap::Repeat, Format::Rgba32f, npot),
+        (Filter::Bicubic, Wrap::ClampToEdge, Format::Rgba8, npot),
+    ] {
+        m.push(mk(
+            size,
+            format,
+            smp(filter, wrap, 0),
+            Mipmap::Linear,
+            SOURCE_EXPLICIT,
+        ));
+        m.push(mk(
+            size,
+            format,
+            smp(filter, wrap, 0),
+            Mipmap::Linear,
+            SOURCE_GRADIENTS,
+        ));
+    }
+    // Bias, clamps, quantisation.
+    let mut c = mk(npot, Format::Rgba8, fixed, Mipmap::Linear, SOURCE_GRADIENTS);
+    c.lod.bias = 0.75;
+    c.lod.min_lod = 0.5;
+    c.lod.max_lod = 3.25;
+    c.lod.mip_bits = 4;
+    m.push(c);
+    let mut c = mk(
+        pot,
+        Format::Rgba8,
+        smp(Filter::Linear, Wrap::Repeat, 0),
+        Mipmap::Nearest,
+        SOURCE_EXPLICIT,
+    );
+    c.lod.bias = -1.5;
+    c.lod.max_lod = 4.0;
+    m.push(c);
+    let mut c = mk(npot, Format::Rgba8, fixed, Mipmap::Linear, SOURCE_EXPLICIT);
+    c.lod.mip_bits = 2;
+    m.push(c);
+    // Anisotropy.
+    for (n, format, bits) in [
+        (2, Format::Rgba8, 8),
+        (4, Format::Rgba32f, 0),
+        (16, Format::Rgba8, 8),
+    ] {
+        let mut c = mk(
+            pot,
+            format,
+            smp(Filter::Linear, Wrap::Repeat, bits),
+            Mipmap::Linear,
+            SOURCE_GRADIENTS,
+        );
+        c.lod = c.lod.with_anisotropy(n);
+        c.lod.mip_bits = if bits > 0 { 4 } else { 0 };
+        m.push(c);
+    }
+    m
+}
+
+/// Every case of the LOD registry.
+pub fn cases() -> Vec<Case> {
+    matrix()
+        .into_iter()
+        .map(|c| Case::new(c.name(), move |gpu| run_case(gpu, &c, Backend::Glsl, true)))
+        .collect()
+}

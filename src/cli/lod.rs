@@ -1,0 +1,445 @@
+//! `texmap sample` across mip levels: `--mipmap nearest|linear`, a points file with a LOD or
+//! gradients per point, or `--anisotropy`. The chain is the box chain of `texmap mip`
+//! ([`crate::reference::lod::chain`]), computed once and given to every backend, so the
+//! comparison is of the sampling alone (the chain has its own checks).
+
+use std::io::Write;
+
+use anyhow::{bail, ensure, Context, Result};
+
+use super::sample::{decimal, Args};
+use super::{usage, CliCtx, Outcome, SamplerBackend as B};
+use crate::cases::lod::DRIVER_LAMBDA_SLACK;
+use crate::cases::sample2d::{driver_precision, lavapipe_path};
+use crate::compare::{compare, Field, Tolerance};
+use crate::gpu::ops::sample2d::{self as op, Backend, Coords, Lod, LodPoints};
+use crate::params::lod::{LodParams, Mipmap, SOURCE_EXPLICIT, SOURCE_GRADIENTS};
+use crate::params::mip::full_levels;
+use crate::params::sample2d::GridTransform;
+use crate::params::sampler::{Origin, SamplerParams};
+use crate::reference::lod::{chain, Freedom, LodInput, LodReference};
+use crate::reference::sample2d::grid_points;
+use crate::reference::sampler::Precision;
+use crate::texture::{parse_size2, write_png, Format, Texture2D};
+
+/// The LOD flags of `texmap sample`.
+#[derive(Debug, clap::Args)]
+pub struct LodArgs {
+    /// Mip filter: none (the base level only, the default), nearest or linear.
+    #[arg(long, default_value = "none")]
+    pub mipmap: String,
+    /// Levels of the chain (default: the full chain, down to 1x1).
+    #[arg(long)]
+    pub levels: Option<u32>,
+    /// LOD bias, added to lambda (finite, at most 16 in magnitude).
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    pub lod_bias: f32,
+    /// Lowest LOD (minLod).
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    pub min_lod: f32,
+    /// Highest LOD (maxLod; default: the chain's last level).
+    #[arg(long, allow_negative_numbers = true)]
+    pub max_lod: Option<f32>,
+    /// delta in N fraction bits (mipmapPrecisionBits; 0: unquantised).
+    #[arg(long, default_value_t = 0)]
+    pub mip_bits: u32,
+    /// Maximum anisotropy N (1..16): N probes along the footprint's major axis.
+    #[arg(long, default_value_t = 1)]
+    pub anisotropy: u32,
+}
+
+impl LodArgs {
+    /// Whether any flag asks for sampling across levels.
+    pub fn wanted(&self) -> bool {
+        self.mipmap != "none" || self.anisotropy != 1 || self.levels.is_some()
+    }
+
+    /// The description for a `size` base level and LOD `source`, checked (usage errors).
+    pub fn params(&self, size: [u32; 2], source: u32) -> Result<LodParams> {
+        let mipmap: Mipmap = self.mipmap.parse().context("--mipmap")?;
+        let full = full_levels([size[0], size[1], 1]);
+        let levels = self.levels.unwrap_or(full);
+        ensure!(levels >= 1, "--levels 0: at least 1 level");
+        ensure!(
+            levels <= full,
+            "--levels {levels}: a {}x{} texture has at most {full} levels",
+            size[0],
+            size[1]
+        );
+        ensure!(
+            (1..=crate::params::lod::MAX_ANISOTROPY).contains(&self.anisotropy),
+            "--anisotropy {}: expected 1 to {}",
+            self.anisotropy,
+            crate::params::lod::MAX_ANISOTROPY
+        );
+        for (name, v) in [("--lod-bias", self.lod_bias), ("--min-lod", self.min_lod)]
+            .into_iter()
+            .chain(self.max_lod.map(|m| ("--max-lod", m)))
+        {
+            ensure!(v.is_finite(), "{name} {v}: must be finite");
+        }
+        let mut p = LodParams::new(mipmap, levels, source).with_anisotropy(self.anisotropy);
+        p.bias = self.lod_bias;
+        p.min_lod = self.min_lod;
+        p.max_lod = self.max_lod.unwrap_or((levels - 1) as f32);
+        p.mip_bits = self.mip_bits;
+        p.validate()?;
+        Ok(p)
+    }
+}
+
+/// A points file: `u v`, `u v lod` or `u v dudx dvdx dudy dvdy` per line.
+pub type LodPointsFile = (Vec<[f32; 2]>, Vec<LodInput>, u32);
+
+/// Reads a `sample` points file of 2, 3 or 6 columns (the first line decides; every line
+/// must have as many). Without a LOD column the LOD is 0 (the base level).
+pub fn read_lod_points(path: &std::path::Path) -> Result<LodPointsFile> {
+    let rows = crate::points::read_points_any(path, &[2, 3, 6])?;
+    ensure!(!rows.is_empty(), "{}: no points", path.display());
+    let cols = rows[0].len();
+    let uv = rows.iter().map(|r| [r[0] as f32, r[1] as f32]).collect();
+    let (ins, source) = match cols {
+        6 => (
+            rows.iter()
+                .map(|r| LodInput::Grad([r[2] as f32, r[3] as f32, r[4] as f32, r[5] as f32]))
+                .collect(),
+            SOURCE_GRADIENTS,
+        ),
+        3 => (
+            rows.iter().map(|r| LodInput::Lod(r[2] as f32)).collect(),
+            SOURCE_EXPLICIT,
+        ),
+        _ => (
+            rows.iter().map(|_| LodInput::Lod(0.0)).collect(),
+            SOURCE_EXPLICIT,
+        ),
+    };
+    Ok((uv, ins, source))
+}
+
+fn field(rows: &[[f64; 4]], w: u32, h: u32) -> Field {
+    Field::new(w, h, 4, rows.iter().flatten().copied().collect())
+}
+
+/// Runs `texmap sample` across levels.
+pub fn run(args: &Args, params: &SamplerParams, format: Format, ctx: &CliCtx) -> Result<Outcome> {
+    let backends = super::sampler_backends(&args.backend, args.compare)?;
+    let tex = Texture2D::open(&args.input, format)?;
+    let size = [tex.width, tex.height];
+    let lower_left = params.origin == Origin::LowerLeft as u32;
+    let (pts, ins, source, grid) = match &args.points {
+        Some(file) => {
+            let (p, i, s) = read_lod_points(file).map_err(usage)?;
+            (p, i, s, None)
+        }
+        None => {
+            ensure!(
+                args.output.is_some() || args.compare,
+                "a view needs -o OUT.png (or --points FILE, or --compare)"
+            );
+            ensure!(
+                args.scale.is_finite() && args.scale != 0.0 && args.rotate.is_finite(),
+                "--scale and --rotate must be finite (scale non-zero)"
+            );
+            let (w, h) = match &args.size {
+                Some(s) => parse_size2(s)
+                    .with_context(|| format!("--size {s}"))
+                    .map_err(usage)?,
+                None => (tex.width, tex.height),
+            };
+            let offset = parse_pair(&args.offset).map_err(usage)?;
+            let t = GridTransform {
+                scale: args.scale,
+                offset,
+                rotate_deg: args.rotate,
+            }
+            .to_params(w, h, lower_left);
+            // A view's gradients: its steps per pixel (constant over the view).
+            let g = [t[1][0], t[1][1], t[2][0], t[2][1]];
+            let p = grid_points(w, h, t);
+            let n = p.len();
+            (
+                p,
+                vec![LodInput::Grad(g); n],
+                SOURCE_GRADIENTS,
+                Some((w, h, t)),
+            )
+        }
+    };
+    let lod = args.lod.params(size, source).map_err(usage)?;
+    let levels = chain(&tex, lod.levels)?;
+    let lods: Vec<f32> = ins
+        .iter()
+        .map(|i| if let LodInput::Lod(l) = i { *l } else { 0.0 })
+        .collect();
+    let grads: Vec<[f32; 4]> = ins
+        .iter()
+        .map(|i| {
+            if let LodInput::Grad(g) = i {
+                *g
+            } else {
+                [0.0; 4]
+            }
+        })
+        .collect();
+    let (coords, lp) = match grid {
+        Some((w, h, t)) => (
+            Coords::Grid {
+                width: w,
+                height: h,
+                transform: t,
+            },
+            LodPoints::View,
+        ),
+        None if source == SOURCE_GRADIENTS => (Coords::Points(&pts), LodPoints::Grad(&grads)),
+        None => (Coords::Points(&pts), LodPoints::Lod(&lods)),
+    };
+    let run = Lod {
+        params: lod,
+        points: lp,
+    };
+    let reference = LodReference::new(&levels, params, &lod)?;
+    let needs_gpu = backends.iter().any(|b| *b != B::Cpu);
+    let gpu = if needs_gpu { Some(ctx.gpu()?) } else { None };
+    let gt = match &gpu {
+        Some(g) => Some(op::upload_chain(g, &levels, backends.contains(&B::Driver))?),
+        None => None,
+    };
+    let prec = Precision::f32_sampler(params, 2);
+    let mut runs: Vec<(&'static str, Vec<[f32; 4]>)> = Vec::new();
+    let mut skipped = Vec::new();
+    for &b in &backends {
+        match b {
+            B::Cpu => runs.push((
+                "cpu",
+                pts.iter()
+                    .zip(&ins)
+                    .map(|(p, i)| reference.sample(*p, *i, Freedom::Glsl, &prec).value)
+                    .collect(),
+            )),
+            B::Gpu | B::Driver => {
+                let (g, gt) = (gpu.as_ref().unwrap(), gt.as_ref().unwrap());
+                let backend = if b == B::Gpu {
+                    Backend::Glsl
+                } else {
+                    Backend::Driver
+                };
+                match op::sample_lod(g, gt, params, &run, &coords, backend) {
+                    Ok((v, ms)) => {
+                        log::info!("{} (LOD): {ms:.3} ms GPU time", b.name());
+                        runs.push((b.name(), v));
+                    }
+                    Err(e @ crate::gpu::ops::OpError::DriverUnsupported { .. }) if args.compare => {
+                        skipped.push(e.to_string())
+                    }
+                    Err(e) => return Err(e.into()),
+                }
+            }
+        }
+    }
+    let (name0, main) = runs.first().context("no backend ran")?;
+    log::debug!("output from {name0}");
+    match grid {
+        None => {
+            let mut text = String::new();
+            for v in main {
+                let cols: Vec<String> = v.iter().map(|&c| decimal(c)).collect();
+                text.push_str(&cols.join(" "));
+                text.push('\n');
+            }
+            match &args.output {
+                Some(path) => std::fs::write(path, &text)
+                    .with_context(|| format!("cannot write {}", path.display()))?,
+                None if !args.compare => std::io::stdout().write_all(text.as_bytes())?,
+                None => {}
+            }
+        }
+        Some((w, h, _)) => {
+            if let Some(out) = &args.output {
+                write_png(out, w, h, main, format == Format::Rgba8Srgb)?;
+            }
+        }
+    }
+    let mut outcome = Outcome::Success;
+    if args.compare {
+        for s in &skipped {
+            println!("skipped: {s}");
+        }
+        let (w, h) = grid.map(|g| (g.0, g.1)).unwrap_or((pts.len() as u32, 1));
+        let glsl_samples: Vec<_> = pts
+            .iter()
+            .zip(&ins)
+            .map(|(p, i)| reference.sample(*p, *i, Freedom::Glsl, &prec))
+            .collect();
+        let value: Vec<[f64; 4]> = glsl_samples
+            .iter()
+            .map(|s| s.value.map(|c| c as f64))
+            .collect();
+        let g = gpu.as_ref();
+        for (name, v) in &runs {
+            let got: Vec<[f64; 4]> = v.iter().map(|s| s.map(|c| c as f64)).collect();
+            let (lo, hi, why): (Vec<_>, Vec<_>, String) = match *name {
+                "gpu" => (
+                    glsl_samples.iter().map(|s| s.lo).collect(),
+                    glsl_samples.iter().map(|s| s.hi).collect(),
+                    "the GLSL's lambda within its log2 error; each level's bounds".into(),
+                ),
+                "driver" => {
+                    let info = g.unwrap().info();
+                    let (mut dp, mut why) =
+                        driver_precision(params, format, info.sub_texel_precision_bits);
+                    if lod.mipmap == Mipmap::Linear as u32
+                        && lavapipe_path(params, format) == "8.8 fixed point"
+                    {
+                        dp.value_abs += 2.0 / 255.0;
+                        why.push_str("; the mip lerp in 8-bit fixed point");
+                    }
+                    let f = Freedom::Spec {
+                        lambda_slack: DRIVER_LAMBDA_SLACK,
+                        mip_bits: info.mipmap_precision_bits,
+                    };
+                    // A NaN LOD or gradient is undefined for a VkSampler: those samples are
+                    // reported, not judged (their bounds are the driver's own value).
+                    let nan = |i: &LodInput| match i {
+                        LodInput::Lod(l) => l.is_nan(),
+                        LodInput::Grad(g) => g.iter().any(|c| c.is_nan()),
+                    };
+                    let mut unjudged = 0;
+                    let s: Vec<_> = pts
+                        .iter()
+                        .zip(&ins)
+                        .zip(v)
+                        .map(|((p, i), got)| {
+                            let mut s = reference.sample(*p, *i, f, &dp);
+                            if nan(i) || !p.iter().all(|c| c.is_finite()) {
+                                unjudged += 1;
+                                s.lo = got.map(|c| c as f64);
+                                s.hi = s.lo;
+                            }
+                            s
+                        })
+                        .collect();
+                    if unjudged > 0 {
+                        println!(
+                            "driver: {unjudged} samples with a NaN LOD, gradient or coordinate \
+                             (undefined for a VkSampler) are not judged"
+                        );
+                    }
+                    if lod.anisotropy > 1 {
+                        println!(
+                            "driver: anisotropic filtering is the implementation's own \
+                             (the spec leaves its probes open): no verdict, see the box \
+                             integral figures"
+                        );
+                        continue;
+                    }
+                    (
+                        s.iter().map(|s| s.lo).collect(),
+                        s.iter().map(|s| s.hi).collect(),
+                        format!("the spec's freedom in rho, lambda and delta; per level: {why}"),
+                    )
+                }
+                _ => continue,
+            };
+            let c = compare(
+                &format!("{name} inside CPU bounds (LOD)"),
+                &field(&got, w, h),
+                &field(&value, w, h),
+                &Tolerance::Bounds {
+                    lo: field(&lo, w, h),
+                    hi: field(&hi, w, h),
+                    why,
+                },
+            )?;
+            println!("{c}");
+            if !c.passed {
+                outcome = Outcome::Failure;
+            }
+        }
+        if source == SOURCE_GRADIENTS {
+            box_report(&reference, &levels, params, &lod, &pts, &ins, &runs)?;
+        }
+    }
+    if let Some(g) = &gpu {
+        ctx.check_validation(g)?;
+    }
+    Ok(outcome)
+}
+
+/// Prints each backend's RMS distance to the exact box integral of the footprint, and the
+/// CPU reference's at anisotropy 1 (trilinear) and at the run's, so a report shows how much
+/// closer anisotropic filtering gets.
+fn box_report(
+    reference: &LodReference,
+    levels: &[Texture2D],
+    params: &SamplerParams,
+    lod: &LodParams,
+    pts: &[[f32; 2]],
+    ins: &[LodInput],
+    runs: &[(&'static str, Vec<[f32; 4]>)],
+) -> Result<()> {
+    // At most 4096 samples: the box integral supersamples every footprint.
+    let step = (pts.len() / 4096).max(1);
+    let idx: Vec<usize> = (0..pts.len()).step_by(step).collect();
+    let boxes: Vec<[f64; 4]> = idx
+        .iter()
+        .map(|&i| match ins[i] {
+            LodInput::Grad(g) => reference.box_integral(pts[i], g),
+            LodInput::Lod(_) => [0.0; 4],
+        })
+        .collect();
+    let rms = |v: &dyn Fn(usize) -> [f64; 4]| -> f64 {
+        let mut s = 0.0;
+        for (k, &i) in idx.iter().enumerate() {
+            let a = v(i);
+            for c in 0..3 {
+                s += (a[c] - boxes[k][c]).powi(2);
+            }
+        }
+        (s / (3 * idx.len()) as f64).sqrt()
+    };
+    let prec = Precision::f32_sampler(params, 2);
+    let tri = LodParams {
+        anisotropy: 1,
+        inv_aniso2: 1.0,
+        ..*lod
+    };
+    let tri_ref = LodReference::new(levels, params, &tri)?;
+    let t = rms(&|i| {
+        tri_ref
+            .sample(pts[i], ins[i], Freedom::Glsl, &prec)
+            .value
+            .map(|c| c as f64)
+    });
+    print!(
+        "rms distance to the footprint's box integral ({} samples): cpu anisotropy 1: {t:.5}",
+        idx.len()
+    );
+    if lod.anisotropy > 1 {
+        let a = rms(&|i| {
+            reference
+                .sample(pts[i], ins[i], Freedom::Glsl, &prec)
+                .value
+                .map(|c| c as f64)
+        });
+        print!(", cpu anisotropy {}: {a:.5}", lod.anisotropy);
+    }
+    for (name, v) in runs {
+        if *name != "cpu" {
+            let r = rms(&|i| v[i].map(|c| c as f64));
+            print!(", {name}: {r:.5}");
+        }
+    }
+    println!();
+    Ok(())
+}
+
+fn parse_pair(s: &str) -> Result<[f64; 2]> {
+    let parts: Vec<&str> = s.split(',').collect();
+    if parts.len() != 2 {
+        bail!("--offset {s}: expected U,V");
+    }
+    let a: f64 = parts[0].trim().parse().context("--offset")?;
+    let b: f64 = parts[1].trim().parse().context("--offset")?;
+    Ok([a, b])
+}

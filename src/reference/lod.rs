@@ -1,0 +1,537 @@
+//! The CPU reference for sampling across mip levels ([`crate::params::lod`]): each level is
+//! sampled by the shared reference sampler ([`super::sampler`]), the level selection and the
+//! combination of levels and anisotropic probes are the shader's f32 steps, and the bounds
+//! cover what the spec leaves free.
+//!
+//! Two kinds of bounds:
+//! - [`Freedom::Glsl`]: the GLSL sampler's own approximation (the ideal `rho`, f32 squares
+//!   mirrored exactly), free only in its `log2` ([`LOG2_ERROR`]): `lambda` within that of the
+//!   exact value. Where that freedom cannot change the selection, the value is bit exact on
+//!   the integer path (unorm8 with nearest or fixed-point weights; see
+//!   [`LodSample::candidates`]).
+//! - [`Freedom::Spec`]: any conformant `VkSampler`: `rho_x` anywhere in the spec's
+//!   `[max(|m_ux|, |m_vx|), sqrt(2) (|m_ux| + |m_vx|)]` (y alike), `lambda` within
+//!   `lambda_slack`, `delta` within `2^-mipmapPrecisionBits`, and nearest level selection
+//!   either of the spec's two roundings.
+//!
+//! Given a `lambda` interval, the bounds are the hull over the levels it can select of each
+//! level's own bounds (the per-level sampler's, [`Reference::bounds`]); for mip linear, the
+//! combination `(1 - delta) lo_k + delta lo_{k+1}` (and `hi` alike) at both ends of each
+//! pair's `delta` interval (the combination is linear in `delta`, so its extremes are
+//! there), plus the f32 slack of the combination and of the probes' mean.
+
+use anyhow::{ensure, Result};
+
+use super::sampler::{Precision, Reference, F32_U};
+use crate::params::lod::{
+    combine, footprint, lambda_of, rcp_table, select, LodParams, Mipmap, Selection, LOG2_ERROR,
+    SOURCE_GRADIENTS,
+};
+use crate::params::mip::{level_size, Level};
+use crate::params::sampler::{Filter, SamplerParams};
+use crate::texture::Texture2D;
+
+/// The LOD input of one sample.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum LodInput {
+    /// An explicit `lod` (`textureLod`).
+    Lod(f32),
+    /// Gradients `(du/dx, dv/dx, du/dy, dv/dy)`, normalised units per pixel (`textureGrad`).
+    Grad([f32; 4]),
+}
+
+/// What an implementation may choose in the LOD computation.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Freedom {
+    /// The GLSL sampler ([`crate::params::lod`]): its `log2` error only.
+    Glsl,
+    /// Any conformant `VkSampler`.
+    Spec {
+        /// Error allowed in `lambda` beyond `rho`'s approximation (the device's `log2`).
+        lambda_slack: f64,
+        /// The device's `mipmapPrecisionBits` (0: `delta` exact).
+        mip_bits: u32,
+    },
+}
+
+/// One LOD sample: its value, the candidates the GLSL may return, and the bounds.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LodSample {
+    /// The value at the exact `lambda` (rounded to f32), mirrored f32 combination.
+    pub value: [f32; 4],
+    /// The values the GLSL sampler may return, one per selection its `log2` freedom reaches
+    /// (bit exact on the integer path).
+    pub candidates: Vec<[f32; 4]>,
+    /// Lower bound per channel.
+    pub lo: [f64; 4],
+    /// Upper bound per channel.
+    pub hi: [f64; 4],
+}
+
+/// Converts a mip level to a 2D texture.
+pub fn level_texture(l: &Level) -> Result<Texture2D> {
+    Texture2D::new(l.size[0], l.size[1], l.format, l.data.clone())
+}
+
+/// The chain of `tex` with `levels` levels (the box chain of [`super::mip`]; the same bytes
+/// the GPU sampler is given).
+pub fn chain(tex: &Texture2D, levels: u32) -> Result<Vec<Texture2D>> {
+    let sizes = crate::params::mip::chain_sizes([tex.width, tex.height, 1], levels)?;
+    ensure!(sizes.len() == levels as usize, "chain of {levels} levels");
+    super::mip::chain(&Level::from_texture(tex), levels)
+        .iter()
+        .map(level_texture)
+        .collect()
+}
+
+/// The reference for one chain, one sampler and one LOD description.
+pub struct LodReference<'a> {
+    levels: Vec<Reference<'a, Texture2D>>,
+    base: Reference<'a, Texture2D>,
+    lod: LodParams,
+    size: [u32; 2],
+    rcp: Vec<f32>,
+    filter: Filter,
+}
+
+impl<'a> LodReference<'a> {
+    /// Prepares sampling `chain` (level 0 first, each the next's parent) with `params` and
+    /// `lod` (whose `levels` must be the chain's length).
+    pub fn new(chain: &'a [Texture2D], params: &SamplerParams, lod: &LodParams) -> Result<Self> {
+        lod.validate()?;
+        ensure!(
+            lod.levels as usize == chain.len() && !chain.is_empty(),
+            "LOD description has {} levels, the chain {}",
+            lod.levels,
+            chain.len()
+        );
+        let size = [chain[0].width, chain[0].height];
+        for (k, t) in chain.iter().enumerate() {
+            let s = level_size([size[0], size[1], 1], k as u32);
+            ensure!(
+                [t.width, t.height] == [s[0], s[1]],
+                "level {k} is {}x{}, not {}x{}",
+                t.width,
+                t.height,
+                s[0],
+                s[1]
+            );
+        }
+        let levels = chain
+            .iter()
+            .map(|t| Reference::new(t, 2, params))
+            .collect::<Result<Vec<_>>>()?;
+        let nearest = SamplerParams {
+            filter: Filter::Nearest as u32,
+            subtexel_bits: 0,
+            ..*params
+        };
+        Ok(Self {
+            levels,
+            base: Reference::new(&chain[0], 2, &nearest)?,
+            lod: *lod,
+            size,
+            rcp: rcp_table(),
+            filter: params.filter()?,
+        })
+    }
+
+    /// Whether values are bit exact per level (the integer path).
+    pub fn is_integer_path(&self) -> bool {
+        self.levels[0].is_integer_path()
+    }
+
+    /// The probes (positions) of a sample and the f32 `q` its lambda comes from (explicit:
+    /// none).
+    fn probes(&self, uv: [f32; 2], input: LodInput) -> (Vec<[f32; 2]>, Option<f32>) {
+        match input {
+            LodInput::Lod(_) => (vec![uv], None),
+            LodInput::Grad(g) => {
+                let f = footprint(g, self.size, &self.lod);
+                let k = f.probes;
+                let step = self.rcp[(k + 1) as usize];
+                let pts = (1..=k)
+                    .map(|i| {
+                        let t = i as f32 * step - 0.5;
+                        [uv[0] + f.major[0] * t, uv[1] + f.major[1] * t]
+                    })
+                    .collect();
+                (pts, Some(f.q))
+            }
+        }
+    }
+
+    /// The f32 value for one selection at `probes`, in the shader's order.
+    fn value_at(&self, probes: &[[f32; 2]], s: Selection) -> [f32; 4] {
+        let lv = |k: u32, p: [f32; 2]| -> [f32; 4] {
+            self.levels[k as usize]
+                .value([p[0], p[1], 0.0])
+                .map(|c| c as f32)
+        };
+        let mut acc = [0f32; 4];
+        for &p in probes {
+            let a = lv(s.level, p);
+            let v = if self.lod.mipmap().ok() == Some(Mipmap::Linear) {
+                combine(a, lv(s.next, p), s.delta)
+            } else {
+                a
+            };
+            for c in 0..4 {
+                acc[c] += v[c];
+            }
+        }
+        if probes.len() > 1 {
+            let r = self.rcp[probes.len()];
+            acc = acc.map(|c| c * r);
+        }
+        acc
+    }
+
+    /// The exact `lambda` (before bias) of a sample, and the GLSL's interval of it.
+    fn glsl_lambda(&self, q: Option<f32>, input: LodInput) -> (f64, f64, f64) {
+        match (input, q) {
+            (LodInput::Lod(l), _) => (l as f64, l as f64, l as f64),
+            (_, Some(q)) => {
+                let l = lambda_of(q);
+                if q > 0.0 {
+                    (l, l - LOG2_ERROR, l + LOG2_ERROR)
+                } else {
+                    (l, l, l)
+                }
+            }
+            _ => unreachable!("gradients always give q"),
+        }
+    }
+
+    /// The spec's interval of `lambda` (before bias) for gradients `g` (isotropic).
+    fn spec_lambda(&self, g: [f32; 4], slack: f64) -> (f64, f64) {
+        let (w, h) = (self.size[0] as f64, self.size[1] as f64);
+        let m = [
+            g[0] as f64 * w,
+            g[1] as f64 * h,
+            g[2] as f64 * w,
+            g[3] as f64 * h,
+        ]
+        .map(f64::abs);
+        let lo = m[0].max(m[1]).max(m[2].max(m[3]));
+        let hi = std::f64::consts::SQRT_2 * (m[0] + m[1]).max(m[2] + m[3]);
+        let l = |r: f64| {
+            if r > 0.0 {
+                r.log2()
+            } else {
+                crate::params::lod::LAMBDA_ZERO as f64
+            }
+        };
+        (l(lo) - slack, l(hi) + slack)
+    }
+
+    /// The sample at `uv` with `input`, its GLSL candidates and the bounds under `freedom`
+    /// and `prec` (the per-level sampler's precision). NaN LOD input or coordinates: black.
+    pub fn sample(
+        &self,
+        uv: [f32; 2],
+        input: LodInput,
+        freedom: Freedom,
+        prec: &Precision,
+    ) -> LodSample {
+        let nan_input = match input {
+            LodInput::Lod(l) => l.is_nan(),
+            LodInput::Grad(g) => g.iter().any(|c| c.is_nan()),
+        };
+        if nan_input || !uv.iter().all(|c| c.is_finite()) {
+            return LodSample {
+                value: [0.0; 4],
+                candidates: vec![[0.0; 4]],
+                lo: [0.0; 4],
+                hi: [0.0; 4],
+            };
+        }
+        let (probes, q) = self.probes(uv, input);
+        let (exact, glo, ghi) = self.glsl_lambda(q, input);
+        let value = self.value_at(&probes, select(exact as f32, &self.lod));
+        // The selections the GLSL's lambda interval reaches: its ends and, between them, a
+        // selection boundary at most (the interval is 2^-13 wide).
+        let mut sels: Vec<Selection> = Vec::new();
+        for l in [glo, exact, ghi] {
+            for lf in [l as f32, next_down(l as f32), next_up(l as f32)] {
+                if (lf as f64) < glo - 1e-12 || (lf as f64) > ghi + 1e-12 {
+                    continue;
+                }
+                let s = select(lf, &self.lod);
+                if !sels.contains(&s) {
+                    sels.push(s);
+                }
+            }
+        }
+        // With gradients and an unquantised delta, log2's freedom moves delta continuously:
+        // no value is pinned, the bounds alone apply.
+        let free_delta = self.lod.source == SOURCE_GRADIENTS
+            && self.lod.mipmap().ok() == Some(Mipmap::Linear)
+            && self.lod.mip_bits == 0;
+        let candidates = if free_delta {
+            Vec::new()
+        } else {
+            sels.iter().map(|&s| self.value_at(&probes, s)).collect()
+        };
+        let (lam_lo, lam_hi, bits, both_roundings) = match (freedom, input) {
+            (Freedom::Glsl, _) => (glo, ghi, self.lod.mip_bits, false),
+            (
+                Freedom::Spec {
+                    lambda_slack,
+                    mip_bits,
+                },
+                LodInput::Lod(l),
+            ) => (
+                l as f64 - lambda_slack,
+                l as f64 + lambda_slack,
+                mip_bits,
+                true,
+            ),
+            (
+                Freedom::Spec {
+                    lambda_slack,
+                    mip_bits,
+                },
+                LodInput::Grad(g),
+            ) => {
+                let (a, b) = self.spec_lambda(g, lambda_slack);
+                (a, b, mip_bits, true)
+            }
+        };
+        let (lo, hi) = self.bounds(&probes, lam_lo, lam_hi, bits, both_roundings, freedom, prec);
+        LodSample {
+            value,
+            candidates,
+            lo,
+            hi,
+        }
+    }
+
+    /// The hull of what a `lambda` in `[lam_lo, lam_hi]` can give at `probes`.
+    #[allow(clippy::too_many_arguments)]
+    fn bounds(
+        &self,
+        probes: &[[f32; 2]],
+        lam_lo: f64,
+        lam_hi: f64,
+        bits: u32,
+        both_roundings: bool,
+        freedom: Freedom,
+        prec: &Precision,
+    ) -> ([f64; 4], [f64; 4]) {
+        let top = (self.lod.levels - 1) as f64;
+        let lod = &self.lod;
+        // The selection's f32 steps are monotonic in lambda; the bias add rounds once.
+        let d = |l: f64, dir: f64| {
+            let b = l + lod.bias as f64;
+            let b = b + dir * (b.abs() * 2.0 * F32_U + 1e-12);
+            b.clamp(lod.min_lod as f64, lod.max_lod as f64)
+                .clamp(0.0, top)
+        };
+        let (d_lo, d_hi) = (d(lam_lo, -1.0), d(lam_hi, 1.0));
+        // Per level and probe: the per-level sampler's bounds.
+        let level_bounds = |k: usize| -> Vec<([f64; 4], [f64; 4])> {
+            probes
+                .iter()
+                .map(|p| self.levels[k].bounds([p[0], p[1], 0.0], prec))
+                .collect()
+        };
+        // Per probe, the hull over the selections.
+        let mut lo = vec![[f64::INFINITY; 4]; probes.len()];
+        let mut hi = vec![[f64::NEG_INFINITY; 4]; probes.len()];
+        let mut take = |p: usize, l: [f64; 4], h: [f64; 4]| {
+            for c in 0..4 {
+                lo[p][c] = lo[p][c].min(l[c]);
+                hi[p][c] = hi[p][c].max(h[c]);
+            }
+        };
+        match lod.mipmap().unwrap_or(Mipmap::None) {
+            Mipmap::None => {
+                for (p, b) in level_bounds(0).into_iter().enumerate() {
+                    take(p, b.0, b.1);
+                }
+            }
+            Mipmap::Nearest => {
+                // floor(d + 0.5) and, for a VkSampler, ceil(d + 0.5) - 1 too.
+                let k_lo = if both_roundings {
+                    ((d_lo + 0.5).ceil() - 1.0).max(0.0)
+                } else {
+                    (d_lo + 0.5).floor()
+                } as usize;
+                let k_hi = ((d_hi + 0.5).floor().min(top)) as usize;
+                for k in k_lo..=k_hi {
+                    for (p, b) in level_bounds(k).into_iter().enumerate() {
+                        take(p, b.0, b.1);
+                    }
+                }
+            }
+            Mipmap::Linear => {
+                // delta within half a step of its quantisation grid (the GLSL rounds to
+                // nearest), a whole step for a device that may truncate.
+                let qe = match (bits, freedom) {
+                    (0, _) => 0.0,
+                    (b, Freedom::Glsl) => 0.5 / (1u32 << b) as f64,
+                    (b, Freedom::Spec { .. }) => 1.0 / (1u32 << b) as f64,
+                };
+                let (a, b) = ((d_lo - qe).max(0.0), (d_hi + qe).min(top));
+                let mut k = a.floor();
+                while k <= b.floor() {
+                    let ku = k as usize;
+                    let first = level_bounds(ku);
+                    let next = if ku + 1 < self.levels.len() {
+                        level_bounds(ku + 1)
+                    } else {
+                        first.clone()
+                    };
+                    let e0 = (a.max(k) - k).clamp(0.0, 1.0);
+                    let e1 = (b.min(k + 1.0) - k).clamp(0.0, 1.0);
+                    for e in [e0, e1] {
+                        for p in 0..probes.len() {
+                            let l: [f64; 4] = std::array::from_fn(|c| {
+                                (1.0 - e) * first[p].0[c] + e * next[p].0[c]
+                            });
+                            let h: [f64; 4] = std::array::from_fn(|c| {
+                                (1.0 - e) * first[p].1[c] + e * next[p].1[c]
+                            });
+                            take(p, l, h);
+                        }
+                    }
+                    k += 1.0;
+                }
+            }
+        }
+        // The probes' mean and the f32 slack: the combination's three roundings and the
+        // mean's n - 1 adds and one multiply, each at most an f32 unit of the largest
+        // magnitude involved.
+        let n = probes.len() as f64;
+        let mut out_lo = [0.0; 4];
+        let mut out_hi = [0.0; 4];
+        for c in 0..4 {
+            out_lo[c] = lo.iter().map(|b| b[c]).sum::<f64>() / n;
+            out_hi[c] = hi.iter().map(|b| b[c]).sum::<f64>() / n;
+        }
+        let mag = out_lo
+            .iter()
+            .chain(&out_hi)
+            .chain(lo.iter().flatten())
+            .chain(hi.iter().flatten())
+            .fold(0f64, |m, v| m.max(v.abs()));
+        let slack = (4.0 + 2.0 * n) * F32_U * mag;
+        for c in 0..4 {
+            out_lo[c] -= slack;
+            out_hi[c] += slack;
+        }
+        (out_lo, out_hi)
+    }
+
+    /// The exact box integral of the pixel footprint (the parallelogram
+    /// `uv + a g_x + b g_y`, `a, b` in `[-1/2, 1/2]`) over the base level, by dense
+    /// supersampling (`s x s` nearest samples, `s` four per texel the footprint spans, 16 to
+    /// 512): the ideal a minifying filter approximates.
+    pub fn box_integral(&self, uv: [f32; 2], g: [f32; 4]) -> [f64; 4] {
+        let (w, h) = (self.size[0] as f64, self.size[1] as f64);
+        let span = ((g[0] as f64 * w).abs() + (g[2] as f64 * w).abs())
+            .max((g[1] as f64 * h).abs() + (g[3] as f64 * h).abs());
+        let s = ((span * 4.0).ceil() as usize).clamp(16, 512);
+        let mut acc = [0f64; 4];
+        for j in 0..s {
+            let b = (j as f64 + 0.5) / s as f64 - 0.5;
+            for i in 0..s {
+                let a = (i as f64 + 0.5) / s as f64 - 0.5;
+                let u = uv[0] as f64 + a * g[0] as f64 + b * g[2] as f64;
+                let v = uv[1] as f64 + a * g[1] as f64 + b * g[3] as f64;
+                let t = self.base.value([u as f32, v as f32, 0.0]);
+                for c in 0..4 {
+                    acc[c] += t[c];
+                }
+            }
+        }
+        acc.map(|c| c / (s * s) as f64)
+    }
+
+    /// The filter of the levels.
+    pub fn filter(&self) -> Filter {
+        self.filter
+    }
+
+    /// Whether the LOD comes from gradients.
+    pub fn uses_gradients(&self) -> bool {
+        self.lod.source == SOURCE_GRADIENTS
+    }
+}
+
+fn next_up(x: f32) -> f32 {
+    if x.is_finite() {
+        f32::from_bits(if x >= 0.0 {
+            x.to_bits() + 1
+        } else {
+            x.to_bits() - 1
+        })
+    } else {
+        x
+    }
+}
+
+fn next_down(x: f32) -> f32 {
+    -next_up(-x)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::params::lod::{SOURCE_EXPLICIT, SOURCE_GRADIENTS};
+    use crate::params::sampler::{Convention, Origin, Wrap};
+    use crate::texture::Format;
+
+    fn setup(mipmap: Mipmap, source: u32) -> (Vec<Texture2D>, SamplerParams, LodParams) {
+        let tex = Texture2D::random(16, 8, Format::Rgba8, 3).unwrap();
+        let chain = chain(&tex, 5).unwrap();
+        let p = SamplerParams::new(
+            Filter::Linear,
+            [Wrap::Repeat; 3],
+            Convention::Center,
+            Origin::UpperLeft,
+        )
+        .with_subtexel_bits(8);
+        (chain, p, LodParams::new(mipmap, 5, source))
+    }
+
+    #[test]
+    fn explicit_lod_at_a_level_is_that_level() {
+        let (chain, p, lod) = setup(Mipmap::Linear, SOURCE_EXPLICIT);
+        let r = LodReference::new(&chain, &p, &lod).unwrap();
+        let prec = Precision::f32_sampler(&p, 2);
+        let one = Reference::new(&chain[2], 2, &p).unwrap();
+        let s = r.sample([0.3, 0.6], LodInput::Lod(2.0), Freedom::Glsl, &prec);
+        let want = one.value([0.3, 0.6, 0.0]).map(|c| c as f32);
+        assert_eq!(s.value, want);
+        assert_eq!(s.candidates, vec![want]);
+        // Level 2's bounds hold it, level 1's value lies outside them for this texture.
+        let l1 = Reference::new(&chain[1], 2, &p)
+            .unwrap()
+            .value([0.3, 0.6, 0.0]);
+        assert!(
+            (0..4).any(|c| l1[c] < s.lo[c] || l1[c] > s.hi[c]),
+            "{l1:?} {s:?}"
+        );
+    }
+
+    #[test]
+    fn gradients_pick_the_level_of_the_footprint() {
+        let (chain, p, lod) = setup(Mipmap::Nearest, SOURCE_GRADIENTS);
+        let r = LodReference::new(&chain, &p, &lod).unwrap();
+        let prec = Precision::f32_sampler(&p, 2);
+        // 4 texels per pixel along u on 16 wide: lambda 2.
+        let s = r.sample(
+            [0.3, 0.6],
+            LodInput::Grad([0.25, 0.0, 0.0, 0.125]),
+            Freedom::Glsl,
+            &prec,
+        );
+        let want = Reference::new(&chain[2], 2, &p)
+            .unwrap()
+            .value([0.3, 0.6, 0.0])
+            .map(|c| c as f32);
+        assert_eq!(s.value, want);
+    }
+}

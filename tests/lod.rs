@@ -1,0 +1,123 @@
+//! Sampling across mip levels: the registry's LOD matrix (GLSL vs CPU values and bounds, the
+//! driver's `VkSampler` vs the spec's bounds), and checks that the comparisons can fail.
+
+mod common;
+
+use texmap::cases::lod::{matrix, run_case};
+use texmap::gpu::ops::sample2d::Backend;
+
+#[test]
+fn registry_cases_pass() {
+    texmap::cases::assert_cases_pass(common::gpu(), "lod/");
+}
+
+/// The same matrix on the generic GLSL pipeline's run-time-read sampler description is not
+/// needed (LOD specialises by define); instead, one case per mip mode also runs generic.
+#[test]
+fn generic_pipeline_agrees() {
+    let gpu = common::gpu();
+    for c in matrix().iter().take(6) {
+        let r = run_case(gpu, c, Backend::GlslGeneric, false).unwrap();
+        for ch in &r.checks {
+            assert!(ch.comparison.passed, "{}: {}", c.name(), ch.comparison);
+        }
+    }
+    common::assert_no_validation_errors(gpu);
+}
+
+/// A copy of `shaders/` with `from` replaced by `to` in `file`, removed when dropped.
+struct Mutant(std::path::PathBuf);
+
+impl Mutant {
+    fn new(tag: &str, file: &str, from: &str, to: &str) -> Self {
+        let src = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("shaders");
+        let dir = std::env::temp_dir().join(format!("texmap-lod-{tag}-{}", std::process::id()));
+        std::fs::create_dir_all(dir.join("common")).unwrap();
+        for sub in ["", "common"] {
+            for e in std::fs::read_dir(src.join(sub)).unwrap() {
+                let p = e.unwrap().path();
+                if p.is_file() {
+                    std::fs::copy(&p, dir.join(sub).join(p.file_name().unwrap())).unwrap();
+                }
+            }
+        }
+        let f = dir.join(file);
+        let text = std::fs::read_to_string(&f).unwrap();
+        assert!(text.contains(from), "mutation site {from:?} not found");
+        std::fs::write(&f, text.replacen(from, to, 1)).unwrap();
+        Self(dir)
+    }
+
+    fn gpu(&self) -> texmap::gpu::Gpu {
+        texmap::gpu::Gpu::new(&texmap::gpu::GpuOptions {
+            validation: true,
+            shader_dir: Some(self.0.clone()),
+            ..texmap::gpu::GpuOptions::from_env()
+        })
+        .expect("a Vulkan device (run tools/setup.sh)")
+    }
+}
+
+impl Drop for Mutant {
+    fn drop(&mut self) {
+        std::fs::remove_dir_all(&self.0).ok();
+    }
+}
+
+/// Shader mutants that pick the wrong level or weight fail the checks: mip nearest rounding
+/// down instead of to nearest, mip linear without its second level's weight, and lambda from
+/// the sum of the axes' P instead of their maximum (rho off by up to sqrt(2)).
+#[test]
+fn a_wrong_level_fails() {
+    let glsl = "sample2d.comp";
+    let driver = "sample2d_driver.comp";
+    let mutants = [
+        (
+            "round",
+            glsl,
+            "precise float h = d + 0.5;",
+            "precise float h = d;",
+            "mip-nearest/lod",
+        ),
+        (
+            "delta",
+            glsl,
+            "s.delta = delta;",
+            "s.delta = 0.0;",
+            "mip-linear/lod",
+        ),
+        (
+            "rho",
+            glsl,
+            "float q = pmax;",
+            "float q = px + py;",
+            "mip-nearest/grad",
+        ),
+        // The driver oracle's check: its lookup one level off.
+        (
+            "driver",
+            driver,
+            "uv, (lodin).x)",
+            "uv, (lodin).x + 1.0)",
+            "exact/mip-linear/lod",
+        ),
+    ];
+    let cases = matrix();
+    for (tag, file, from, to, which) in mutants {
+        let m = Mutant::new(tag, file, from, to);
+        let gpu = m.gpu();
+        let c = cases
+            .iter()
+            .find(|c| c.name().ends_with(which) || c.name().contains(&format!("{which}/")))
+            .unwrap();
+        let r = run_case(&gpu, c, Backend::Glsl, file == driver).unwrap();
+        let failed: Vec<String> = r
+            .checks
+            .iter()
+            .filter(|ch| !ch.comparison.passed)
+            .map(|ch| ch.comparison.to_string())
+            .collect();
+        assert!(!failed.is_empty(), "mutant {tag} passed {}", c.name());
+        eprintln!("mutant {tag} on {}: {}", c.name(), failed.join(" / "));
+    }
+}
