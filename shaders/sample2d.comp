@@ -112,9 +112,13 @@ float rcp_table(uint j) {
 #define LOD_MAX LOD_WORD(10u)
 #define LOD_INV_ANISO2 LOD_WORD(11u)
 
-vec4 sample_level(vec2 uv, uint level) {
+void set_level(uint level) {
     lvl = int(level);
     lvl_size = max(pc.size >> level, uvec2(1u));
+}
+
+vec4 sample_level(vec2 uv, uint level) {
+    set_level(level);
     return sample_texture(vec3(uv, 0.0));
 }
 
@@ -162,6 +166,19 @@ vec4 sample_selected(vec2 uv, Selection s) {
     return a;
 }
 
+// Isotropic lambda from gradients g = (du/dx, dv/dx, du/dy, dv/dy): 0.5 log2(max(Px, Py)).
+float grad_lambda(vec4 g) {
+    vec2 sz = vec2(pc.size);
+    precise float mux = g.x * sz.x;
+    precise float mvx = g.y * sz.y;
+    precise float muy = g.z * sz.x;
+    precise float mvy = g.w * sz.y;
+    precise float px = mux * mux + mvx * mvx;
+    precise float py = muy * muy + mvy * mvy;
+    float q = max(px, py);
+    return q > 0.0 ? 0.5 * log2(q) : -64.0;
+}
+
 // Samples at uv with lodin: (lod, -, -, -) explicit, (du/dx, dv/dx, du/dy, dv/dy) gradients.
 // A NaN input gives transparent black.
 vec4 sample_lod(vec2 uv, vec4 lodin) {
@@ -173,6 +190,10 @@ vec4 sample_lod(vec2 uv, vec4 lodin) {
 #else
     bool bad = any(isnan(lodin));
     vec4 g = bad ? vec4(0.0) : lodin;
+#ifndef ANISO
+    Selection s = select_levels(grad_lambda(g));
+    vec4 v = sample_selected(uv, s);
+#else
     vec2 sz = vec2(pc.size);
     precise float mux = g.x * sz.x;
     precise float mvx = g.y * sz.y;
@@ -183,8 +204,6 @@ vec4 sample_lod(vec2 uv, vec4 lodin) {
     bool x_major = px >= py;
     float pmax = x_major ? px : py;
     float pmin = x_major ? py : px;
-    float q = pmax;
-#ifdef ANISO
     vec2 major = x_major ? g.xy : g.zw;
     // ceil(eta): the least k with k^2 Pmin >= Pmax, at most ANISO (no division).
     uint probes = 1u;
@@ -193,11 +212,9 @@ vec4 sample_lod(vec2 uv, vec4 lodin) {
         probes = t < pmax ? k + 1u : probes;
     }
     precise float qa = pmax * LOD_INV_ANISO2;
-    q = max(pmin, qa);
-#endif
+    float q = max(pmin, qa);
     float lambda = q > 0.0 ? 0.5 * log2(q) : -64.0;
     Selection s = select_levels(lambda);
-#ifdef ANISO
     precise float step = rcp_table(probes + 1u);
     precise vec4 acc = vec4(0.0);
     for (uint i = 1u; i <= probes; ++i) {
@@ -206,8 +223,6 @@ vec4 sample_lod(vec2 uv, vec4 lodin) {
         acc += sample_selected(p, s);
     }
     precise vec4 v = acc * rcp_table(probes);
-#else
-    vec4 v = sample_selected(uv, s);
 #endif
 #endif
     return bad ? vec4(0.0) : v;
@@ -270,6 +285,22 @@ void main() {
     // ceiling of any sampler that stores this way.
     [[unroll]] for (uint s = 0u; s < uint(TILE_N); ++s) {
         res[s] = vec4(u[s % uint(TILE_X)], v[s / uint(TILE_X)], 0.0, 1.0);
+    }
+#elif defined(LOD)
+    // A view's gradients, so its LOD, are uniform: every sample of the tile reads the same
+    // levels (the host proved the footprint at each level the LOD can select).
+    Selection s = select_levels(grad_lambda(vec4(pc.grid_dx, pc.grid_dy)));
+    set_level(s.level);
+    sample_tile(u, v, 0.0, res);
+    if (uint(MIPMAP) == 2u) {
+        vec4 res_b[TILE_N];
+        set_level(s.next);
+        sample_tile(u, v, 0.0, res_b);
+        precise float wa = 1.0 - s.delta;
+        [[unroll]] for (uint k = 0u; k < uint(TILE_N); ++k) {
+            precise vec4 c = res[k] * wa + res_b[k] * s.delta;
+            res[k] = c;
+        }
     }
 #else
     sample_tile(u, v, 0.0, res);

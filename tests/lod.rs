@@ -89,7 +89,7 @@ fn a_wrong_level_fails() {
         (
             "rho",
             glsl,
-            "float q = pmax;",
+            "float q = max(px, py);",
             "float q = px + py;",
             "mip-nearest/grad",
         ),
@@ -120,4 +120,72 @@ fn a_wrong_level_fails() {
         assert!(!failed.is_empty(), "mutant {tag} passed {}", c.name());
         eprintln!("mutant {tag} on {}: {}", c.name(), failed.join(" / "));
     }
+}
+
+/// A minified axis-aligned view takes grid tiles across levels: bit for bit the per-sample
+/// path's results, and inside the reference's bounds.
+#[test]
+fn lod_tiles_match_per_sample_bit_for_bit() {
+    use texmap::gpu::ops::sample2d::{self as op, Coords, GridPath, Lod, LodPoints, Output};
+    use texmap::params::lod::{LodParams, Mipmap, SOURCE_GRADIENTS};
+    use texmap::params::sample2d::GridTransform;
+    use texmap::params::sampler::{Convention, Filter, Origin, SamplerParams, Wrap};
+    use texmap::texture::{Format, Texture2D};
+    let gpu = common::gpu();
+    let tex = Texture2D::random(200, 120, Format::Rgba8, 9).unwrap();
+    let levels = texmap::reference::lod::chain(&tex, 8).unwrap();
+    let gt = op::upload_chain(gpu, &levels, false).unwrap();
+    for (filter, bits, mipmap, scale) in [
+        (Filter::Linear, 0, Mipmap::Linear, 2.9),
+        (Filter::Linear, 8, Mipmap::Linear, 1.7),
+        (Filter::Nearest, 0, Mipmap::Nearest, 3.3),
+    ] {
+        let params = SamplerParams::new(
+            filter,
+            [Wrap::Repeat; 3],
+            Convention::Center,
+            Origin::UpperLeft,
+        )
+        .with_subtexel_bits(bits);
+        let t = GridTransform {
+            scale,
+            offset: [0.1, -0.2],
+            rotate_deg: 0.0,
+        }
+        .to_params(64, 48, false);
+        let coords = Coords::Grid {
+            width: 64,
+            height: 48,
+            transform: t,
+        };
+        let lod = Lod {
+            params: LodParams::new(mipmap, 8, SOURCE_GRADIENTS),
+            points: LodPoints::View,
+        };
+        assert!(matches!(
+            op::lod_tile_path(&params, &lod.params, [200, 120], &coords),
+            GridPath::Tiles(_)
+        ));
+        let run = |tiles| {
+            let p = op::prepare_lod(
+                gpu,
+                &gt,
+                &params,
+                Some(&lod),
+                &coords,
+                Backend::Glsl,
+                Output::F32,
+                tiles,
+            )
+            .unwrap();
+            p.run(gpu).unwrap();
+            p.read(gpu).unwrap()
+        };
+        let (a, b) = (run(true), run(false));
+        assert!(
+            a == b,
+            "{filter:?} {mipmap:?}: tiles differ from per-sample"
+        );
+    }
+    common::assert_no_validation_errors(gpu);
 }

@@ -230,6 +230,7 @@ const DISPATCH_NAME: &str = "empty dispatch round trip (record+submit+wait)";
 pub fn names(opts: &BenchOpts) -> Vec<String> {
     let mut v = vec![DISPATCH_NAME.to_string()];
     v.push(sample2d::name(opts));
+    v.push(sample2d::trilinear_name(opts));
     v.push(volume::name(opts));
     v.extend(noise::names(opts));
     v
@@ -246,6 +247,7 @@ pub fn run(
     let groups: &[BenchFn] = &[
         dispatch_round_trip,
         sample2d::benches,
+        sample2d::trilinear_benches,
         volume::benches,
         noise::benches,
         mip::benches,

@@ -100,3 +100,98 @@ pub fn benches(gpu: &Gpu, opts: &BenchOpts) -> Result<Vec<BenchRow>> {
         ),
     ])
 }
+
+/// The trilinear benchmark's texture size and output size.
+fn trilinear_sizes(opts: &BenchOpts) -> (u32, u32) {
+    if opts.quick {
+        (1024, 512)
+    } else {
+        (2048, 1024)
+    }
+}
+
+/// The trilinear benchmark's printed name.
+pub fn trilinear_name(opts: &BenchOpts) -> String {
+    let (tsize, out) = trilinear_sizes(opts);
+    format!("sample2d trilinear (mip linear) RGBA8 {tsize}^2 chain -> {out}^2, lambda 1.5")
+}
+
+/// GLSL trilinear (bilinear within levels, mip linear) against the driver's `VkSampler` on a
+/// minified view (2.83 texels per pixel: lambda 1.5, halfway between levels 1 and 2), the
+/// same chain and samples, under one harness: both in grid tiles storing packed RGBA8 (the
+/// GLSL's tiles share taps per level, both levels' footprints proven by the host). A further
+/// row has the driver one sample at a time.
+pub fn trilinear_benches(gpu: &Gpu, opts: &BenchOpts) -> Result<Vec<BenchRow>> {
+    use crate::gpu::ops::sample2d::{Lod, LodPoints};
+    use crate::params::lod::{LodParams, Mipmap, SOURCE_GRADIENTS};
+    let (tsize, out) = trilinear_sizes(opts);
+    let name = trilinear_name(opts);
+    if !opts.wants(&name) {
+        return Ok(Vec::new());
+    }
+    let tex = Texture2D::random(tsize, tsize, Format::Rgba8, 0x7A1)?;
+    let levels = crate::params::mip::full_levels([tsize, tsize, 1]);
+    let chain = crate::reference::lod::chain(&tex, levels)?;
+    let gt = op::upload_chain(gpu, &chain, true)?;
+    let params = SamplerParams::new(
+        Filter::Linear,
+        [Wrap::Repeat; 3],
+        Convention::Center,
+        Origin::UpperLeft,
+    );
+    let view = GridTransform {
+        scale: std::f64::consts::SQRT_2 * out as f64 / tsize as f64 * 2.0,
+        ..GridTransform::default()
+    };
+    let coords = Coords::Grid {
+        width: out,
+        height: out,
+        transform: view.to_params(out, out, false),
+    };
+    let lod = Lod {
+        params: LodParams::new(Mipmap::Linear, levels, SOURCE_GRADIENTS),
+        points: LodPoints::View,
+    };
+    let prep = |backend, tiles| {
+        op::prepare_lod(
+            gpu,
+            &gt,
+            &params,
+            Some(&lod),
+            &coords,
+            backend,
+            Output::Unorm8,
+            tiles,
+        )
+    };
+    let glsl = prep(Backend::Glsl, true)?;
+    let driver_single = prep(Backend::Driver, false)?;
+    let driver_tiles = prep(Backend::Driver, true)?;
+    let samples = glsl.count() as f64;
+    let msamp = |p: &op::Prepared| -> Result<f64> { Ok(samples / (p.run(gpu)? * 1e-9) / 1e6) };
+    let s = measure_interleaved(
+        opts.runs.max(5),
+        &mut [
+            &mut || msamp(&glsl),
+            &mut || msamp(&driver_single),
+            &mut || msamp(&driver_tiles),
+        ],
+    )?;
+    let row = BenchRow::msamp;
+    Ok(vec![
+        row(
+            name,
+            s[0],
+            "driver VkSampler textureGrad, same tiles+stores",
+            s[2],
+            Some(1.0),
+        ),
+        row(
+            "  the same, vs the driver one sample at a time".into(),
+            s[0],
+            "driver VkSampler textureGrad, 4/invocation",
+            s[1],
+            None,
+        ),
+    ])
+}

@@ -442,6 +442,87 @@ fn grid_blocks_fit(
     })
 }
 
+/// The GLSL sampler's path for a view sampled across levels: grid tiles where the view is
+/// axis aligned and isotropic filtering reads the same levels for every sample (a view's
+/// gradients are uniform), with a tile plan proven at every level the LOD can select
+/// (lambda within the GLSL's log2 error, [`crate::params::lod::LOG2_ERROR`]); else per sample.
+pub fn lod_tile_path(
+    params: &SamplerParams,
+    lod: &LodParams,
+    size: [u32; 2],
+    coords: &Coords,
+) -> GridPath {
+    use crate::params::lod::{footprint, lambda_of, select, LOG2_ERROR};
+    let Coords::Grid {
+        width,
+        height,
+        transform: [o, dx, dy],
+    } = coords
+    else {
+        return GridPath::PerSample;
+    };
+    let Ok(filter) = params.filter() else {
+        return GridPath::PerSample;
+    };
+    if lod.anisotropy != 1 || dx[1] != 0.0 || dy[0] != 0.0 {
+        return GridPath::PerSample;
+    }
+    let f = footprint([dx[0], dx[1], dy[0], dy[1]], size, lod);
+    let l = lambda_of(f.q);
+    if !l.is_finite() {
+        return GridPath::PerSample;
+    }
+    let mut levels: Vec<u32> = Vec::new();
+    for lam in [l - LOG2_ERROR, l, l + LOG2_ERROR] {
+        for lf in [
+            lam as f32,
+            f32::from_bits((lam as f32).to_bits().wrapping_add(1)),
+            f32::from_bits((lam as f32).to_bits().wrapping_sub(1)),
+        ] {
+            let s = select(lf, lod);
+            for k in [s.level, s.next] {
+                if !levels.contains(&k) {
+                    levels.push(k);
+                }
+            }
+        }
+    }
+    for &tx in TILE_X_LENS {
+        for &ty in TILE_Y_LENS {
+            let mut foot = [0u32; 2];
+            let ok = levels.iter().all(|&k| {
+                let ls = crate::params::mip::level_size([size[0], size[1], 1], k);
+                let x = GridAxis {
+                    origin: o[0],
+                    step: dx[0],
+                    count: *width,
+                    texels: ls[0],
+                };
+                let y = GridAxis {
+                    origin: o[1],
+                    step: dy[1],
+                    count: *height,
+                    texels: ls[1],
+                };
+                match tiles::plan(filter, x, y, None, &[tx], &[ty]) {
+                    Some(p) => {
+                        foot = [foot[0].max(p.foot[0]), foot[1].max(p.foot[1])];
+                        true
+                    }
+                    None => false,
+                }
+            });
+            if ok {
+                return GridPath::Tiles(TilePlan {
+                    tile: [tx, ty],
+                    foot,
+                });
+            }
+        }
+    }
+    GridPath::PerSample
+}
+
 /// Prepares sampling `tex` with `params` at `coords` on `backend`, storing `output`.
 pub fn prepare<'t>(
     gpu: &Gpu,
@@ -538,6 +619,9 @@ pub fn prepare_lod<'t>(
     };
     let lod_on = lod.is_some();
     let path = match backend {
+        Backend::Glsl | Backend::GlslGeneric if lod_on && allow_blocks => {
+            lod_tile_path(params, &lod_params, tex.size, coords)
+        }
         _ if lod_on && backend != Backend::Driver => GridPath::PerSample,
         Backend::Glsl | Backend::GlslGeneric | Backend::StoreFloor if allow_blocks => {
             grid_path(params, tex.size, coords)
