@@ -546,3 +546,60 @@ fn usage_is_exit_2_and_inputs_are_named() {
     let o = texmap_env(&["info"], &[("TEXMAP_TIMEOUT", "nope")]);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
 }
+
+/// Sampling across levels: bad LOD flags and points files exit 2 naming the problem; a
+/// points file with a LOD per line samples through the GLSL sampler, the reference and the
+/// driver, and passes.
+#[test]
+fn lod_flags_and_points_files() {
+    let d = temp("lod");
+    let three = d.join("lod.txt");
+    std::fs::write(&three, "0.3 0.6 0\n0.3 0.6 1.5\n0.7 0.2 2.25\n").unwrap();
+    let p = three.to_str().unwrap();
+    let bad: &[(&[&str], &str)] = &[
+        (&["--mipmap", "linear", "--levels", "0"], "--levels 0"),
+        (&["--mipmap", "linear", "--levels", "99"], "at most"),
+        (&["--anisotropy", "17"], "--anisotropy 17"),
+        (&["--anisotropy", "0"], "--anisotropy 0"),
+        (
+            &["--mipmap", "linear", "--lod-bias", "nan"],
+            "--lod-bias NaN",
+        ),
+        (&["--mipmap", "linear", "--max-lod", "inf"], "--max-lod inf"),
+        (
+            &["--mipmap", "linear", "--min-lod", "-inf"],
+            "--min-lod -inf",
+        ),
+        (&["--mipmap", "cubic"], "unknown mipmap mode"),
+    ];
+    for (flags, needle) in bad {
+        let mut args = vec!["sample", "procedural:checker", "--points", p];
+        args.extend_from_slice(flags);
+        assert_clean_failure(&texmap(&args), 2, needle);
+    }
+    let four = d.join("four.txt");
+    std::fs::write(&four, "0 0 1\n0 0 1 2\n").unwrap();
+    let o = texmap(&[
+        "sample",
+        "procedural:checker",
+        "--points",
+        four.to_str().unwrap(),
+    ]);
+    assert_clean_failure(&o, 2, "four.txt:2: expected 3 numbers, found 4");
+    let o = texmap(&[
+        "sample",
+        "procedural:checker",
+        "--mipmap",
+        "linear",
+        "--points",
+        p,
+        "--compare",
+    ]);
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(o.status.code(), Some(0), "{out}{}", stderr(&o));
+    assert!(out.contains("gpu inside CPU bounds (LOD): PASS"), "{out}");
+    assert!(
+        out.contains("driver inside CPU bounds (LOD): PASS"),
+        "{out}"
+    );
+}

@@ -189,3 +189,81 @@ fn lod_tiles_match_per_sample_bit_for_bit() {
     }
     common::assert_no_validation_errors(gpu);
 }
+
+/// On an anisotropic view (4:1, rotated), 16x anisotropic filtering lands closer to the
+/// footprint's exact box integral than trilinear does, on the GPU as in the reference.
+#[test]
+fn anisotropic_gets_closer_to_the_box_integral_than_trilinear() {
+    use texmap::gpu::ops::sample2d::{self as op, Coords, Lod, LodPoints};
+    use texmap::params::lod::{LodParams, Mipmap, SOURCE_GRADIENTS};
+    use texmap::params::sampler::{Convention, Filter, Origin, SamplerParams, Wrap};
+    use texmap::reference::lod::{Freedom, LodInput, LodReference};
+    use texmap::reference::sampler::Precision;
+    use texmap::texture::{Format, Texture2D};
+    let gpu = common::gpu();
+    let tex = Texture2D::procedural("checker:64x64", Format::Rgba8).unwrap();
+    let levels = texmap::reference::lod::chain(&tex, 7).unwrap();
+    let gt = op::upload_chain(gpu, &levels, false).unwrap();
+    let params = SamplerParams::new(
+        Filter::Linear,
+        [Wrap::Repeat; 3],
+        Convention::Center,
+        Origin::UpperLeft,
+    );
+    // 4:1 footprints at 20 degrees, 8 texels across along the major axis.
+    let (s, c) = 20f32.to_radians().sin_cos();
+    let g = [
+        8.0 * c / 64.0,
+        8.0 * s / 64.0,
+        -2.0 * s / 64.0,
+        2.0 * c / 64.0,
+    ];
+    let pts: Vec<[f32; 2]> = (0..256)
+        .map(|i| {
+            [
+                (i % 16) as f32 / 16.0 + 0.013,
+                (i / 16) as f32 / 16.0 + 0.029,
+            ]
+        })
+        .collect();
+    let grads = vec![g; pts.len()];
+    let prec = Precision::f32_sampler(&params, 2);
+    let mut rms = Vec::new();
+    for n in [1, 16] {
+        let lp = LodParams::new(Mipmap::Linear, 7, SOURCE_GRADIENTS).with_anisotropy(n);
+        let lod = Lod {
+            params: lp,
+            points: LodPoints::Grad(&grads),
+        };
+        let (v, _) = op::sample_lod(
+            gpu,
+            &gt,
+            &params,
+            &lod,
+            &Coords::Points(&pts),
+            Backend::Glsl,
+        )
+        .unwrap();
+        let r = LodReference::new(&levels, &params, &lp).unwrap();
+        let (mut e, mut e_cpu) = (0.0, 0.0);
+        for (p, got) in pts.iter().zip(&v) {
+            let b = r.box_integral(*p, g);
+            let cpu = r.sample(*p, LodInput::Grad(g), Freedom::Glsl, &prec).value;
+            for ch in 0..3 {
+                e += (got[ch] as f64 - b[ch]).powi(2);
+                e_cpu += (cpu[ch] as f64 - b[ch]).powi(2);
+            }
+        }
+        let k = (3 * pts.len()) as f64;
+        rms.push(((e / k).sqrt(), (e_cpu / k).sqrt()));
+    }
+    eprintln!(
+        "rms to the box integral: trilinear gpu {:.4} cpu {:.4}, 16x gpu {:.4} cpu {:.4}",
+        rms[0].0, rms[0].1, rms[1].0, rms[1].1
+    );
+    assert!(rms[1].0 < 0.5 * rms[0].0, "{rms:?}");
+    assert!(
+        (rms[1].0 - rms[1].1).abs() < 1e-6 && (rms[0].0 - rms[0].1).abs() < 1e-6,
+        "{rms:?}"
+    );
+}

@@ -32,13 +32,13 @@ pub struct LodArgs {
     #[arg(long)]
     pub levels: Option<u32>,
     /// LOD bias, added to lambda (finite, at most 16 in magnitude).
-    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
     pub lod_bias: f32,
     /// Lowest LOD (minLod).
-    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
     pub min_lod: f32,
     /// Highest LOD (maxLod; default: the chain's last level).
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, allow_hyphen_values = true)]
     pub max_lod: Option<f32>,
     /// delta in N fraction bits (mipmapPrecisionBits; 0: unquantised).
     #[arg(long, default_value_t = 0)]
