@@ -138,6 +138,55 @@ fn sampler_define_sets() -> Vec<(&'static str, Vec<(String, String)>)> {
             sets.push((driver, defs(&d)));
         }
     }
+    // Across levels: each mip mode and LOD source, anisotropic, points, grid and grid tiles,
+    // and the driver oracle's textureLod / textureGrad.
+    for mipmap in 0..3u32 {
+        for source in 0..2u32 {
+            for aniso in [None, Some(4u32)] {
+                if aniso.is_some() && source == 0 {
+                    continue;
+                }
+                let mut base = vec![
+                    ("FILTER", "1".to_string()),
+                    ("FORMAT", "0".into()),
+                    ("SPI", "2".into()),
+                    ("LOD", "1".into()),
+                    ("MIPMAP", mipmap.to_string()),
+                    ("LOD_SOURCE", source.to_string()),
+                    ("MIP_BITS", "4".into()),
+                ];
+                if let Some(n) = aniso {
+                    base.push(("ANISO", n.to_string()));
+                }
+                for mode in [0u32, 1] {
+                    let mut d = base.clone();
+                    d.push(("MODE", mode.to_string()));
+                    sets.push(("sample2d", defs(&d)));
+                }
+                if source == 1 && aniso.is_none() {
+                    let mut d = base.clone();
+                    d.extend([
+                        ("MODE", "1".to_string()),
+                        ("GRID_TILES", "1".into()),
+                        ("TILE_X", "4".into()),
+                        ("TILE_Y", "2".into()),
+                        ("FOOT_X", "5".into()),
+                        ("FOOT_Y", "3".into()),
+                    ]);
+                    sets.push(("sample2d", defs(&d)));
+                }
+            }
+        }
+    }
+    for source in 0..2u32 {
+        let d = [
+            ("SPI", "4".to_string()),
+            ("MODE", "0".into()),
+            ("LOD", "1".into()),
+            ("LOD_SOURCE", source.to_string()),
+        ];
+        sets.push(("sample2d_driver", defs(&d)));
+    }
     // The plain texelFetch probe.
     sets.push((
         "sample2d",
@@ -215,7 +264,12 @@ fn the_samplers_run_without_shader_float64() {
         ..texmap::gpu::GpuOptions::from_env()
     })
     .expect("a Vulkan device (run tools/setup.sh)");
-    for filter in ["sample2d/specialised", "sample2d/view", "volume/specialised"] {
+    for filter in [
+        "sample2d/specialised",
+        "sample2d/view",
+        "volume/specialised",
+        "lod/37x23/rgba8/bilinear",
+    ] {
         texmap::cases::assert_cases_pass(&gpu, filter);
     }
     let errors = gpu.take_validation_errors();
