@@ -124,6 +124,31 @@ fn field(rows: &[[f64; 4]], w: u32, h: u32) -> Field {
 /// Runs `texmap sample` across levels.
 pub fn run(args: &Args, params: &SamplerParams, format: Format, ctx: &CliCtx) -> Result<Outcome> {
     let backends = super::sampler_backends(&args.backend, args.compare)?;
+    // Sized before anything is read or allocated: the chain (at most 4/3 of the base) on
+    // each side, and per sample the inputs, every backend's results and the comparison's.
+    let (tw, th) = Texture2D::planned_size(&args.input)?;
+    let tex_bytes = tw as u64 * th as u64 * format.texel_bytes() as u64;
+    let samples = match (&args.points, &args.size) {
+        (Some(f), _) => std::fs::metadata(f).map(|m| m.len() / 4).unwrap_or(0),
+        (None, Some(s)) => parse_size2(s)
+            .map(|(w, h)| w as u64 * h as u64)
+            .unwrap_or(0),
+        (None, None) => tw as u64 * th as u64,
+    };
+    let gpu_needed = backends.iter().any(|b| *b != B::Cpu);
+    let estimate = crate::budget::Estimate {
+        host: samples * 1024 + 4 * tex_bytes,
+        device: if gpu_needed {
+            samples * 64 + 4 * tex_bytes
+        } else {
+            0
+        },
+    };
+    ctx.check_memory(
+        &format!("sample across levels of a {tw}x{th} texture"),
+        estimate,
+        None,
+    )?;
     let tex = Texture2D::open(&args.input, format)?;
     let size = [tex.width, tex.height];
     let lower_left = params.origin == Origin::LowerLeft as u32;
@@ -154,6 +179,7 @@ pub fn run(args: &Args, params: &SamplerParams, format: Format, ctx: &CliCtx) ->
                 rotate_deg: args.rotate,
             }
             .to_params(w, h, lower_left);
+            super::sample::check_view(&t, w, h, size).map_err(usage)?;
             // A view's gradients: its steps per pixel (constant over the view).
             let g = [t[1][0], t[1][1], t[2][0], t[2][1]];
             let p = grid_points(w, h, t);

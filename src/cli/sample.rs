@@ -88,7 +88,7 @@ fn bytes_per_sample(backends: &[super::SamplerBackend], compare: bool, unorm8: b
 /// Checks that the view's coordinates are representable: finite in f32, and within the
 /// sampler's position limit over a `size` texture (else every sample would be transparent
 /// black, silently).
-fn check_view(t: &[[f32; 2]; 3], w: u32, h: u32, size: [u32; 2]) -> Result<()> {
+pub(super) fn check_view(t: &[[f32; 2]; 3], w: u32, h: u32, size: [u32; 2]) -> Result<()> {
     let [o, dx, dy] = t;
     for y in [0.0, h as f64] {
         for x in [0.0, w as f64] {
