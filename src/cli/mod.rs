@@ -8,6 +8,7 @@ pub mod conformance;
 pub mod demo;
 pub mod golden;
 pub mod info;
+pub mod lod;
 pub mod mip;
 pub mod noise;
 pub mod render;

@@ -64,6 +64,8 @@ pub struct Args {
     /// verdict per pair.
     #[arg(long)]
     pub compare: bool,
+    #[command(flatten)]
+    pub lod: super::lod::LodArgs,
 }
 
 /// Host and device bytes per sample of a run (estimates, generous): what the backends, the
@@ -89,7 +91,7 @@ fn bytes_per_sample(backends: &[super::SamplerBackend], compare: bool, unorm8: b
 /// Checks that the view's coordinates are representable: finite in f32, and within the
 /// sampler's position limit over a `size` texture (else every sample would be transparent
 /// black, silently).
-fn check_view(t: &[[f32; 2]; 3], w: u32, h: u32, size: [u32; 2]) -> Result<()> {
+pub(super) fn check_view(t: &[[f32; 2]; 3], w: u32, h: u32, size: [u32; 2]) -> Result<()> {
     let [o, dx, dy] = t;
     for y in [0.0, h as f64] {
         for x in [0.0, w as f64] {
@@ -222,6 +224,14 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
     let format: Format = args.format.parse().context("--format").map_err(usage)?;
     if format == Format::R8 {
         return Err(usage(anyhow::anyhow!("--format r8 is for volumes only")));
+    }
+    // Across levels: LOD flags, or a points file with a LOD or gradients per line.
+    let lod_columns = match &args.points {
+        Some(file) => crate::points::first_columns(file)? != Some(2),
+        None => false,
+    };
+    if args.lod.wanted() || lod_columns {
+        return super::lod::run(args, &params, format, ctx);
     }
     let backends = super::sampler_backends(&args.backend, args.compare)?;
     if let Some(out) = &args.output {

@@ -13,6 +13,7 @@ use super::chunks::{results_per_dispatch, Chunk, Chunks};
 use super::tiles::{self, GridAxis, TilePlan};
 use super::{OpError, OpResult};
 use crate::gpu::{Binding, Buffer, BufferDesc, Gpu, Image, ImageDesc, ImageDim};
+use crate::params::lod::{LodParams, Mipmap, SOURCE_EXPLICIT, SOURCE_GRADIENTS};
 use crate::params::sample2d::{Sample2dParams, MODE_GRID, MODE_POINTS};
 use crate::params::sampler::{
     predefined_border_name, Filter, SamplerParams, Wrap, CONVENTION_CENTER, ORIGIN_UPPER_LEFT,
@@ -60,6 +61,27 @@ impl Coords<'_> {
     }
 }
 
+/// The LOD input of a sampling run across levels.
+#[derive(Clone, Copy, Debug)]
+pub enum LodPoints<'a> {
+    /// A grid view (its gradients are its steps per pixel), or points without LOD input
+    /// (`--mipmap none`).
+    View,
+    /// An explicit LOD per point.
+    Lod(&'a [f32]),
+    /// Gradients `(du/dx, dv/dx, du/dy, dv/dy)` per point.
+    Grad(&'a [[f32; 4]]),
+}
+
+/// Sampling across levels: the description and its per-sample input.
+#[derive(Clone, Copy, Debug)]
+pub struct Lod<'a> {
+    /// The LOD description (its `levels` must be the texture's).
+    pub params: LodParams,
+    /// The per-sample input.
+    pub points: LodPoints<'a>,
+}
+
 /// A texture on the GPU: the image the GLSL sampler fetches from and, for the driver oracle,
 /// one in the texture's own format (the same image except for sRGB, which the GLSL sampler
 /// reads as unorm codes and decodes itself).
@@ -68,6 +90,8 @@ pub struct GpuTexture2D {
     pub size: [u32; 2],
     /// Texel format.
     pub format: Format,
+    /// Mip levels in the images (1: the base level only).
+    pub levels: u32,
     image: Image,
     srgb_image: Option<Image>,
     srgb_table: Buffer,
@@ -104,11 +128,34 @@ pub fn fetch_format(format: Format) -> vk::Format {
 /// Uploads `tex` (with `driver`, also the sRGB image the driver oracle samples). Sizes are
 /// checked against the device's 2D limit.
 pub fn upload(gpu: &Gpu, tex: &Texture2D, driver: bool) -> OpResult<GpuTexture2D> {
+    upload_chain(gpu, std::slice::from_ref(tex), driver)
+}
+
+/// Uploads a mip chain (`chain[0]` the base level, each next level of Vulkan's size: see
+/// [`crate::reference::lod::chain`]) into one image of `chain.len()` levels, as [`upload`].
+pub fn upload_chain(gpu: &Gpu, chain: &[Texture2D], driver: bool) -> OpResult<GpuTexture2D> {
+    ensure_op!("sample2d", !chain.is_empty(), "a chain of no levels");
+    let tex = &chain[0];
     ensure_op!(
         "sample2d",
         tex.format != Format::R8,
         "format r8 is for volumes only"
     );
+    for (k, t) in chain.iter().enumerate() {
+        let want = crate::params::mip::level_size([tex.width, tex.height, 1], k as u32);
+        ensure_op!(
+            "sample2d",
+            [t.width, t.height] == [want[0], want[1]] && t.format == tex.format,
+            "level {k} is {}x{} {}, not {}x{} {}",
+            t.width,
+            t.height,
+            t.format,
+            want[0],
+            want[1],
+            tex.format
+        );
+    }
+    let levels = chain.len() as u32;
     let limit = gpu.info().max_image_dimension_2d;
     crate::texture::check_extent(
         &format!("texture {}x{}", tex.width, tex.height),
@@ -121,14 +168,18 @@ pub fn upload(gpu: &Gpu, tex: &Texture2D, driver: bool) -> OpResult<GpuTexture2D
         dim: ImageDim::D2,
         extent: [tex.width, tex.height, 1],
         format,
-        mip_levels: 1,
+        mip_levels: levels,
         usage: vk::ImageUsageFlags::SAMPLED,
     };
     let image = gpu.create_image(&desc("sample2d texture", fetch_format(tex.format)))?;
-    gpu.upload_image(&image, 0, &tex.data)?;
+    for (k, t) in chain.iter().enumerate() {
+        gpu.upload_image(&image, k as u32, &t.data)?;
+    }
     let srgb_image = if driver && tex.format == Format::Rgba8Srgb {
         let img = gpu.create_image(&desc("sample2d srgb texture", vk_format(tex.format)))?;
-        gpu.upload_image(&img, 0, &tex.data)?;
+        for (k, t) in chain.iter().enumerate() {
+            gpu.upload_image(&img, k as u32, &t.data)?;
+        }
         Some(img)
     } else {
         None
@@ -141,6 +192,7 @@ pub fn upload(gpu: &Gpu, tex: &Texture2D, driver: bool) -> OpResult<GpuTexture2D
     Ok(GpuTexture2D {
         size: [tex.width, tex.height],
         format: tex.format,
+        levels,
         image,
         srgb_image,
         srgb_table,
@@ -194,6 +246,36 @@ fn address_mode(w: Wrap) -> vk::SamplerAddressMode {
         Wrap::ClampToBorder => vk::SamplerAddressMode::CLAMP_TO_BORDER,
         Wrap::MirrorClampToEdge => vk::SamplerAddressMode::MIRROR_CLAMP_TO_EDGE,
     }
+}
+
+/// The `VkSamplerCreateInfo` equivalent to `params` and `lod` (mip filter, bias, LOD clamps,
+/// anisotropy; `--mipmap none` clamps to level 0).
+pub fn vk_sampler_info_lod(
+    params: &SamplerParams,
+    lod: &LodParams,
+) -> OpResult<vk::SamplerCreateInfo<'static>> {
+    let info = vk_sampler_info(params, 2)?;
+    let mipmap = lod
+        .mipmap()
+        .map_err(|e| OpError::params("sampler", format!("{e:#}")))?;
+    let info = match mipmap {
+        Mipmap::None => info,
+        Mipmap::Nearest | Mipmap::Linear => info
+            .mipmap_mode(if mipmap == Mipmap::Linear {
+                vk::SamplerMipmapMode::LINEAR
+            } else {
+                vk::SamplerMipmapMode::NEAREST
+            })
+            .mip_lod_bias(lod.bias)
+            .min_lod(lod.min_lod)
+            .max_lod(lod.max_lod),
+    };
+    Ok(if lod.anisotropy > 1 {
+        info.anisotropy_enable(true)
+            .max_anisotropy(lod.anisotropy as f32)
+    } else {
+        info
+    })
 }
 
 /// The `VkSamplerCreateInfo` equivalent to `params` (axes beyond `dims` repeat), for modes
@@ -268,6 +350,8 @@ pub enum Backend {
 /// (the benchmark) and read back once.
 pub struct Prepared<'t> {
     tex: &'t GpuTexture2D,
+    /// A LOD run's table buffer (the texture's, then the LOD description), bound in its place.
+    lod_table: Option<Buffer>,
     sampler: Option<crate::gpu::Sampler>,
     chunks: Chunks<Sample2dParams>,
     count: usize,
@@ -358,6 +442,87 @@ fn grid_blocks_fit(
     })
 }
 
+/// The GLSL sampler's path for a view sampled across levels: grid tiles where the view is
+/// axis aligned and isotropic filtering reads the same levels for every sample (a view's
+/// gradients are uniform), with a tile plan proven at every level the LOD can select
+/// (lambda within the GLSL's log2 error, [`crate::params::lod::LOG2_ERROR`]); else per sample.
+pub fn lod_tile_path(
+    params: &SamplerParams,
+    lod: &LodParams,
+    size: [u32; 2],
+    coords: &Coords,
+) -> GridPath {
+    use crate::params::lod::{footprint, lambda_of, select, LOG2_ERROR};
+    let Coords::Grid {
+        width,
+        height,
+        transform: [o, dx, dy],
+    } = coords
+    else {
+        return GridPath::PerSample;
+    };
+    let Ok(filter) = params.filter() else {
+        return GridPath::PerSample;
+    };
+    if lod.anisotropy != 1 || dx[1] != 0.0 || dy[0] != 0.0 {
+        return GridPath::PerSample;
+    }
+    let f = footprint([dx[0], dx[1], dy[0], dy[1]], size, lod);
+    let l = lambda_of(f.q);
+    if !l.is_finite() {
+        return GridPath::PerSample;
+    }
+    let mut levels: Vec<u32> = Vec::new();
+    for lam in [l - LOG2_ERROR, l, l + LOG2_ERROR] {
+        for lf in [
+            lam as f32,
+            f32::from_bits((lam as f32).to_bits().wrapping_add(1)),
+            f32::from_bits((lam as f32).to_bits().wrapping_sub(1)),
+        ] {
+            let s = select(lf, lod);
+            for k in [s.level, s.next] {
+                if !levels.contains(&k) {
+                    levels.push(k);
+                }
+            }
+        }
+    }
+    for &tx in TILE_X_LENS {
+        for &ty in TILE_Y_LENS {
+            let mut foot = [0u32; 2];
+            let ok = levels.iter().all(|&k| {
+                let ls = crate::params::mip::level_size([size[0], size[1], 1], k);
+                let x = GridAxis {
+                    origin: o[0],
+                    step: dx[0],
+                    count: *width,
+                    texels: ls[0],
+                };
+                let y = GridAxis {
+                    origin: o[1],
+                    step: dy[1],
+                    count: *height,
+                    texels: ls[1],
+                };
+                match tiles::plan(filter, x, y, None, &[tx], &[ty]) {
+                    Some(p) => {
+                        foot = [foot[0].max(p.foot[0]), foot[1].max(p.foot[1])];
+                        true
+                    }
+                    None => false,
+                }
+            });
+            if ok {
+                return GridPath::Tiles(TilePlan {
+                    tile: [tx, ty],
+                    foot,
+                });
+            }
+        }
+    }
+    GridPath::PerSample
+}
+
 /// Prepares sampling `tex` with `params` at `coords` on `backend`, storing `output`.
 pub fn prepare<'t>(
     gpu: &Gpu,
@@ -381,11 +546,83 @@ pub fn prepare_with<'t>(
     output: Output,
     allow_blocks: bool,
 ) -> OpResult<Prepared<'t>> {
+    prepare_lod(
+        gpu,
+        tex,
+        params,
+        None,
+        coords,
+        backend,
+        output,
+        allow_blocks,
+    )
+}
+
+/// [`prepare_with`] sampling across levels with `lod` (`None`: the base level, as before).
+/// The GLSL sampler takes its per-sample path; the driver oracle keeps its grid tiles.
+#[allow(clippy::too_many_arguments)]
+pub fn prepare_lod<'t>(
+    gpu: &Gpu,
+    tex: &'t GpuTexture2D,
+    params: &SamplerParams,
+    lod: Option<&Lod>,
+    coords: &Coords,
+    backend: Backend,
+    output: Output,
+    allow_blocks: bool,
+) -> OpResult<Prepared<'t>> {
     let per_chunk = results_per_dispatch(gpu, output);
     params
         .validate(2)
         .map_err(|e| OpError::params("sample2d", format!("{e:#}")))?;
+    // Per point in the points buffer: (u, v), then (lod, 0) or the two gradient pairs.
+    let lod_params = match lod {
+        None => <LodParams as bytemuck::Zeroable>::zeroed(),
+        Some(l) => {
+            l.params
+                .validate()
+                .map_err(|e| OpError::params("sample2d", format!("{e:#}")))?;
+            ensure_op!(
+                "sample2d",
+                l.params.levels == tex.levels,
+                "LOD description for {} levels, the texture has {}",
+                l.params.levels,
+                tex.levels
+            );
+            let (source, n) = match (l.points, coords) {
+                (LodPoints::View, Coords::Grid { .. }) => (SOURCE_GRADIENTS, None),
+                (LodPoints::Lod(v), Coords::Points(_)) => (SOURCE_EXPLICIT, Some(v.len())),
+                (LodPoints::Grad(v), Coords::Points(_)) => (SOURCE_GRADIENTS, Some(v.len())),
+                _ => {
+                    return Err(OpError::invalid(
+                        "sample2d",
+                        "LOD input: a view takes its gradients from the grid, points a LOD or \
+                         gradients each",
+                    ))
+                }
+            };
+            ensure_op!(
+                "sample2d",
+                l.params.source == source,
+                "LOD source code does not match the input"
+            );
+            if let (Some(n), Coords::Points(p)) = (n, coords) {
+                ensure_op!(
+                    "sample2d",
+                    n == p.len(),
+                    "{n} LOD inputs for {} points",
+                    p.len()
+                );
+            }
+            l.params
+        }
+    };
+    let lod_on = lod.is_some();
     let path = match backend {
+        Backend::Glsl | Backend::GlslGeneric if lod_on && allow_blocks => {
+            lod_tile_path(params, &lod_params, tex.size, coords)
+        }
+        _ if lod_on && backend != Backend::Driver => GridPath::PerSample,
         Backend::Glsl | Backend::GlslGeneric | Backend::StoreFloor if allow_blocks => {
             grid_path(params, tex.size, coords)
         }
@@ -446,6 +683,7 @@ pub fn prepare_with<'t>(
     }
 
     let sampler_defines = params.defines(2);
+    let lod_defines = lod_params.defines();
     let (kernel, sampler) = match backend {
         Backend::Glsl | Backend::GlslGeneric | Backend::StoreFloor => {
             if backend == Backend::StoreFloor {
@@ -453,6 +691,11 @@ pub fn prepare_with<'t>(
             }
             for (k, v) in &sampler_defines {
                 if backend != Backend::GlslGeneric || k == "FILTER" {
+                    defines.push((k.as_str(), v.clone()));
+                }
+            }
+            if lod_on {
+                for (k, v) in &lod_defines {
                     defines.push((k.as_str(), v.clone()));
                 }
             }
@@ -478,7 +721,22 @@ pub fn prepare_with<'t>(
                 tex.driver_image().is_some(),
                 "texture was uploaded without its driver image"
             );
-            let info = vk_sampler_info(params, 2)?;
+            let info = if lod_on {
+                if lod_params.anisotropy > 1 && gpu.info().max_sampler_anisotropy == 0.0 {
+                    return Err(OpError::DriverUnsupported {
+                        device: gpu.info().name.clone(),
+                        mode: "anisotropic filtering (samplerAnisotropy)".into(),
+                    });
+                }
+                for (k, v) in &lod_defines {
+                    if k == "LOD" || k == "LOD_SOURCE" {
+                        defines.push((k.as_str(), v.clone()));
+                    }
+                }
+                vk_sampler_info_lod(params, &lod_params)?
+            } else {
+                vk_sampler_info(params, 2)?
+            };
             let smp = gpu.create_sampler(&info, &format!("sample2d {}", params.label(2)))?;
             (gpu.kernel("sample2d_driver", &defines)?, Some(smp))
         }
@@ -499,11 +757,38 @@ pub fn prepare_with<'t>(
                     mode: MODE_POINTS,
                     ..bytemuck::Zeroable::zeroed()
                 };
-                let points = gpu.upload_buffer(
-                    "sample2d points",
-                    vk::BufferUsageFlags::STORAGE_BUFFER,
-                    &pts[start..start + n],
-                )?;
+                let range = start..start + n;
+                let points = match lod.map(|l| l.points) {
+                    Some(LodPoints::Lod(v)) => {
+                        let inter: Vec<[f32; 2]> = pts[range.clone()]
+                            .iter()
+                            .zip(&v[range])
+                            .flat_map(|(p, &l)| [*p, [l, 0.0]])
+                            .collect();
+                        gpu.upload_buffer(
+                            "sample2d points",
+                            vk::BufferUsageFlags::STORAGE_BUFFER,
+                            &inter,
+                        )?
+                    }
+                    Some(LodPoints::Grad(v)) => {
+                        let inter: Vec<[f32; 2]> = pts[range.clone()]
+                            .iter()
+                            .zip(&v[range])
+                            .flat_map(|(p, g)| [*p, [g[0], g[1]], [g[2], g[3]]])
+                            .collect();
+                        gpu.upload_buffer(
+                            "sample2d points",
+                            vk::BufferUsageFlags::STORAGE_BUFFER,
+                            &inter,
+                        )?
+                    }
+                    _ => gpu.upload_buffer(
+                        "sample2d points",
+                        vk::BufferUsageFlags::STORAGE_BUFFER,
+                        &pts[range],
+                    )?,
+                };
                 let total = n.div_ceil(per_group).max(1) as u32;
                 let gx = total.min(max_groups[0].max(1));
                 chunks.push(Chunk {
@@ -588,8 +873,23 @@ pub fn prepare_with<'t>(
     } else {
         None
     };
+    let lod_table = if lod_on && backend != Backend::Driver {
+        let mut table = srgb_decode_table();
+        table.extend(crate::params::lod::rcp_table());
+        table.extend(bytemuck::cast_slice::<LodParams, f32>(
+            std::slice::from_ref(&lod_params),
+        ));
+        Some(gpu.upload_buffer(
+            "sample2d lod tables",
+            vk::BufferUsageFlags::STORAGE_BUFFER,
+            &table,
+        )?)
+    } else {
+        None
+    };
     Ok(Prepared {
         tex,
+        lod_table,
         sampler,
         chunks: Chunks {
             kernel,
@@ -609,7 +909,7 @@ impl Prepared<'_> {
         self.chunks.run(gpu, |points, results| match &self.sampler {
             None => vec![
                 Binding::SampledImage(0, &tex.image),
-                Binding::Buffer(1, &tex.srgb_table),
+                Binding::Buffer(1, self.lod_table.as_ref().unwrap_or(&tex.srgb_table)),
                 Binding::Buffer(2, points),
                 Binding::Buffer(3, results),
             ],
@@ -649,6 +949,30 @@ pub fn sample(
     backend: Backend,
 ) -> OpResult<(Vec<[f32; 4]>, f64)> {
     let prepared = prepare(gpu, tex, params, coords, backend, Output::F32)?;
+    let ns = prepared.run(gpu)?;
+    Ok((prepared.read(gpu)?, ns * 1e-6))
+}
+
+/// Samples `tex` (a chain of `lod.params.levels` levels) across levels once: results and GPU
+/// milliseconds.
+pub fn sample_lod(
+    gpu: &Gpu,
+    tex: &GpuTexture2D,
+    params: &SamplerParams,
+    lod: &Lod,
+    coords: &Coords,
+    backend: Backend,
+) -> OpResult<(Vec<[f32; 4]>, f64)> {
+    let prepared = prepare_lod(
+        gpu,
+        tex,
+        params,
+        Some(lod),
+        coords,
+        backend,
+        Output::F32,
+        true,
+    )?;
     let ns = prepared.run(gpu)?;
     Ok((prepared.read(gpu)?, ns * 1e-6))
 }
