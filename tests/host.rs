@@ -167,11 +167,12 @@ fn dispatch_reports_gpu_time() {
     // Real work (64 invocations of 10000 steps), so the GPU time is measurable; it is spent
     // between recording and the fence, so it cannot exceed the host's wall time of the submit.
     let stats = gpu
-        .dispatch(
+        .dispatch_timed(
             &kernel,
             &[Binding::Buffer(0, &out)],
             &10_000u32.to_ne_bytes(),
             [1, 1, 1],
+            true,
         )
         .unwrap();
     let ns = stats

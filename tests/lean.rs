@@ -1,7 +1,7 @@
 //! The library without its default `cli` feature is the host, the ops, the references and the
 //! harness: a crate that uses texmap in its own tests must not compile clap, env_logger or the
-//! `noise` crate (a benchmark anchor). `.ci/run` also builds that configuration
-//! (`cargo check --lib --no-default-features`).
+//! benchmark anchors (`noise`, `simdnoise`, `fastnoise-lite`). `.ci/run` also builds that
+//! configuration (`cargo check --lib --no-default-features`).
 
 use std::process::Command;
 
@@ -30,7 +30,7 @@ fn has(tree: &str, krate: &str) -> bool {
 fn the_library_without_default_features_has_no_cli_dependencies() {
     let full = tree(&[]);
     let lean = tree(&["--no-default-features"]);
-    for krate in ["clap", "env_logger", "noise"] {
+    for krate in ["clap", "env_logger", "noise", "simdnoise", "fastnoise-lite"] {
         // The full tree has them: the check below would be vacuous otherwise.
         assert!(has(&full, krate), "{krate} missing from the default tree:\n{full}");
         assert!(!has(&lean, krate), "{krate} in the lean library's tree:\n{lean}");

@@ -28,7 +28,8 @@ fn a_changed_parameter_is_detected() {
     )
     .unwrap();
     assert!(!c.passed && c.over > 0, "{c}");
-    assert!(stats.gpu_ns.is_some(), "timestamps are reported");
+    // Timestamps are opt-in (GpuOptions::timestamps): reported exactly when asked for.
+    assert_eq!(stats.gpu_ns.is_some(), gpu.timestamps(), "timestamps as asked");
     common::assert_no_validation_errors(gpu);
 }
 

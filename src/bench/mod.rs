@@ -185,7 +185,8 @@ impl BenchRow {
 }
 
 /// The host's own benchmark: an empty dispatch's record + submit + wait round trip against a
-/// bare fence round trip (an empty command buffer).
+/// bare fence round trip (an empty command buffer), interleaved; untimed (the default, as a
+/// user's dispatch) and, for context, with the timestamps a benchmark turns on.
 pub fn dispatch_round_trip(gpu: &Gpu, opts: &BenchOpts) -> Result<Vec<BenchRow>> {
     if !opts.wants(DISPATCH_NAME) {
         return Ok(Vec::new());
@@ -199,27 +200,43 @@ pub fn dispatch_round_trip(gpu: &Gpu, opts: &BenchOpts) -> Result<Vec<BenchRow>>
         }
         Ok(t.elapsed().as_secs_f64() * 1e6 / reps as f64)
     };
-    let dispatch = measure(opts.runs, || {
+    let mut plain = || {
         per_call_us(&mut || {
-            gpu.dispatch(&kernel, &[], &[], [1, 1, 1])?;
+            gpu.dispatch_timed(&kernel, &[], &[], [1, 1, 1], false)?;
             Ok(())
         })
-    })?;
-    let fence = measure(opts.runs, || {
+    };
+    let mut timed = || {
+        per_call_us(&mut || {
+            gpu.dispatch_timed(&kernel, &[], &[], [1, 1, 1], true)?;
+            Ok(())
+        })
+    };
+    let mut fence = || {
         per_call_us(&mut || {
             gpu.fence_round_trip()?;
             Ok(())
         })
-    })?;
-    Ok(vec![BenchRow {
-        name: DISPATCH_NAME.into(),
+    };
+    let s = measure_interleaved(opts.runs, &mut [&mut plain, &mut timed, &mut fence])?;
+    let row = |name: &str, value: Stats, goal| BenchRow {
+        name: name.into(),
         unit: "us".into(),
         higher_is_better: false,
-        value: dispatch,
+        value,
         anchor_name: "bare fence round trip".into(),
-        anchor: fence,
-        goal: None,
-    }])
+        anchor: s[2],
+        goal,
+    };
+    // Goal 1.3x the fence: the ratio of a latency row is anchor / value, so 1/1.3.
+    Ok(vec![
+        row(DISPATCH_NAME, s[0], Some(0.77)),
+        row(
+            "  the same with timestamps (GpuOptions::timestamps)",
+            s[1],
+            None,
+        ),
+    ])
 }
 
 const DISPATCH_NAME: &str = "empty dispatch round trip (record+submit+wait)";
@@ -241,6 +258,8 @@ pub fn run(
     mut on_row: impl FnMut(&BenchRow),
 ) -> Result<Vec<BenchRow>> {
     let mut rows = Vec::new();
+    // GPU figures are timestamp intervals (the round trip chooses per dispatch).
+    gpu.set_timestamps(true);
     type BenchFn = fn(&Gpu, &BenchOpts) -> Result<Vec<BenchRow>>;
     let groups: &[BenchFn] = &[
         dispatch_round_trip,

@@ -1,19 +1,26 @@
-//! Noise benchmarks, each against its anchor in the same run: improved noise (3D, one octave)
-//! and 8-octave fBm over a 2048x2048 slice against the `noise` crate (f64, one thread) and the
-//! project's own CPU reference; the same at incoherent random points; and sampling a baked
+//! Noise benchmarks, each against its anchors in the same run (interleaved): improved noise (3D,
+//! one octave), 8-octave fBm and 8-octave turbulence over a 2048x2048 slice, and one octave at
+//! incoherent random points, against the fastest CPU libraries on all cores (`simdnoise` 3,
+//! AVX2 simplex "gradient" noise chosen at run time; `fastnoise-lite` 1 Perlin, scalar), the
+//! `noise` crate (f64, one thread) and the project's own CPU reference; and sampling a baked
 //! volume back against evaluating the noise directly.
 //!
 //! GPU figures are the dispatch's timestamp interval (no upload, no readback); CPU figures are
-//! host time on one thread. Every sample is the same function of the same coordinates on both
-//! sides of a row, except the `noise` crate, which has its own permutation and gradients.
+//! host time, each row labelled with its thread count (one band of rows per thread, with
+//! `std::thread::scope`). The dependencies are built optimised even in the dev profile
+//! (`[profile.dev.package."*"]` opt-level 2), so the peers' rows are fair in a dev build too.
+//! Every sample of a row is at the same coordinates on both sides; the peers have their own
+//! noise functions (simplex for `simdnoise`), permutations and gradients.
 
 use anyhow::Result;
+use fastnoise_lite::{FastNoiseLite, FractalType, NoiseType as FastType};
 use noise::{Fbm, MultiFractal, NoiseFn, Perlin};
+use simdnoise::NoiseBuilder;
 
-use super::{measure, time_secs, BenchOpts, BenchRow, Stats};
+use super::{measure, measure_interleaved, time_secs, BenchOpts, BenchRow, Stats};
 use crate::gpu::ops::bake as gpu_bake;
 use crate::gpu::ops::noise::{
-    grid_buffer, noise_grid_into, GpuNoiseTables, SAMPLES_PER_INVOCATION,
+    grid_buffer, noise_grid_into, GpuNoiseTables, GridOut, SAMPLES_PER_INVOCATION,
 };
 use crate::gpu::Gpu;
 use crate::params::noise::{NoiseKind, NoiseParams};
@@ -64,28 +71,195 @@ fn cpu_rows(p: &NoiseParams, stride: u32) -> Vec<[f64; 3]> {
     pts
 }
 
-fn cpu_rate(runs: usize, pts: &[[f64; 3]], f: &dyn Fn([f64; 3]) -> f64) -> Result<Stats> {
-    measure(runs, || {
-        let mut acc = 0.0;
-        let secs = time_secs(|| {
-            for &p in pts {
-                acc += f(p);
-            }
-            Ok(())
-        })?;
-        std::hint::black_box(acc);
-        Ok(msamps(pts.len() as u64, secs))
-    })
+/// One thread's rate over `pts` (Msamp/s).
+fn cpu_once(pts: &[[f64; 3]], f: &dyn Fn([f64; 3]) -> f64) -> Result<f64> {
+    let mut acc = 0.0;
+    let secs = time_secs(|| {
+        for &p in pts {
+            acc += f(p);
+        }
+        Ok(())
+    })?;
+    std::hint::black_box(acc);
+    Ok(msamps(pts.len() as u64, secs))
 }
 
-/// The printed names of the noise benchmarks: perlin, fBm, points, bake.
-pub fn names(opts: &BenchOpts) -> [String; 4] {
+/// Threads the all-core rows use.
+fn threads() -> usize {
+    std::thread::available_parallelism().map_or(1, |n| n.get())
+}
+
+/// Rate of `band(first_row, rows)` over `rows` rows of `width` samples, split into one band
+/// per thread (Msamp/s). `band` returns its values' sum, so nothing is optimised away.
+fn bands_rate(rows: u32, width: u32, band: &(dyn Fn(u32, u32) -> f64 + Sync)) -> Result<f64> {
+    let t = threads() as u32;
+    let secs = time_secs(|| {
+        let sum: f64 = std::thread::scope(|s| {
+            let hs: Vec<_> = (0..t)
+                .map(|i| {
+                    let (a, b) = (rows * i / t, rows * (i + 1) / t);
+                    s.spawn(move || if b > a { band(a, b - a) } else { 0.0 })
+                })
+                .collect();
+            hs.into_iter().map(|h| h.join().unwrap()).sum()
+        });
+        std::hint::black_box(sum);
+        Ok(())
+    })?;
+    Ok(msamps(rows as u64 * width as u64, secs))
+}
+
+/// The slice's rows `[first, first + rows)` of `simdnoise` noise, as its builders generate
+/// them: sample `i` at `(start + i) * freq`, so the start is the pixel centre in steps.
+fn simd_band(p: &NoiseParams, kind: SimdKind, first: u32, rows: u32) -> f64 {
+    let step = p.step[0];
+    let (x, y, z) = (0.5, first as f32 + 0.5, p.origin[2] / step);
+    let (w, h) = (p.width as usize, rows as usize);
+    let v = match kind {
+        SimdKind::Gradient => {
+            NoiseBuilder::gradient_3d_offset(x, w, y, h, z, 1)
+                .with_freq(step)
+                .generate()
+                .0
+        }
+        SimdKind::Fbm => {
+            NoiseBuilder::fbm_3d_offset(x, w, y, h, z, 1)
+                .with_freq(step)
+                .with_octaves(p.octaves as u8)
+                .with_gain(p.gain)
+                .with_lacunarity(p.lacunarity)
+                .generate()
+                .0
+        }
+        SimdKind::Turbulence => {
+            NoiseBuilder::turbulence_3d_offset(x, w, y, h, z, 1)
+                .with_freq(step)
+                .with_octaves(p.octaves as u8)
+                .with_gain(p.gain)
+                .with_lacunarity(p.lacunarity)
+                .generate()
+                .0
+        }
+    };
+    v[0] as f64 + v[v.len() - 1] as f64
+}
+
+#[derive(Clone, Copy)]
+enum SimdKind {
+    Gradient,
+    Fbm,
+    Turbulence,
+}
+
+/// `fastnoise-lite` Perlin (frequency 1: the coordinates are the slice's), fBm of `octaves`
+/// when more than one.
+fn fast_perlin(p: &NoiseParams, fbm: bool) -> FastNoiseLite {
+    let mut f = FastNoiseLite::with_seed(0);
+    f.set_noise_type(Some(FastType::Perlin));
+    f.set_frequency(Some(1.0));
+    if fbm {
+        f.set_fractal_type(Some(FractalType::FBm));
+        f.set_fractal_octaves(Some(p.octaves as i32));
+        f.set_fractal_gain(Some(p.gain));
+        f.set_fractal_lacunarity(Some(p.lacunarity));
+    }
+    f
+}
+
+/// The slice's rows `[first, first + rows)` at every `stride`-th row through `f`.
+fn fast_band(p: &NoiseParams, first: u32, rows: u32, f: &dyn Fn(f32, f32, f32) -> f32) -> f64 {
+    let mut acc = 0.0f32;
+    for j in first..first + rows {
+        let y = p.origin[1] + (j as f32 + 0.5) * p.step[1];
+        for i in 0..p.width {
+            let x = p.origin[0] + (i as f32 + 0.5) * p.step[0];
+            acc += f(x, y, p.origin[2]);
+        }
+    }
+    acc as f64
+}
+
+/// Turbulence by hand from one-octave `fastnoise-lite` Perlin (it has no turbulence fractal):
+/// `sum gain^i |n(lac^i p)|`, as texmap's.
+fn fast_turbulence(n: &FastNoiseLite, p: &NoiseParams, x: f32, y: f32, z: f32) -> f32 {
+    let (mut sum, mut amp, mut freq) = (0.0, 1.0, 1.0);
+    for _ in 0..p.octaves {
+        sum += amp * n.get_noise_3d(x * freq, y * freq, z * freq).abs();
+        amp *= p.gain;
+        freq *= p.lacunarity;
+    }
+    sum
+}
+
+/// `simdnoise` at arbitrary points, 8 at a time through its AVX2 function (None without AVX2).
+fn simd_points(pts: &[[f32; 3]]) -> Option<f64> {
+    if !is_x86_feature_detected!("avx2") {
+        return None;
+    }
+    // SAFETY: AVX2 is present (checked above).
+    Some(unsafe { simd_points_avx2(pts) })
+}
+
+#[target_feature(enable = "avx2")]
+unsafe fn simd_points_avx2(pts: &[[f32; 3]]) -> f64 {
+    use std::arch::x86_64::{_mm256_loadu_ps, _mm256_storeu_ps};
+    let mut acc = [0.0f32; 8];
+    for c in pts.chunks_exact(8) {
+        let (mut x, mut y, mut z) = ([0.0f32; 8], [0.0f32; 8], [0.0f32; 8]);
+        for (k, p) in c.iter().enumerate() {
+            (x[k], y[k], z[k]) = (p[0], p[1], p[2]);
+        }
+        // SAFETY: the arrays hold 8 f32 each; AVX2 is enabled for this function.
+        unsafe {
+            let v = simdnoise::avx2::simplex_3d(
+                _mm256_loadu_ps(x.as_ptr()),
+                _mm256_loadu_ps(y.as_ptr()),
+                _mm256_loadu_ps(z.as_ptr()),
+                0,
+            );
+            let mut o = [0.0f32; 8];
+            _mm256_storeu_ps(o.as_mut_ptr(), v);
+            for k in 0..8 {
+                acc[k] += o[k];
+            }
+        }
+    }
+    acc.iter().map(|&a| a as f64).sum()
+}
+
+/// Rate of `f` over `pts` split into one chunk per thread (Msamp/s).
+fn points_rate(pts: &[[f32; 3]], f: &(dyn Fn(&[[f32; 3]]) -> f64 + Sync)) -> Result<f64> {
+    let t = threads();
+    let per = pts.len().div_ceil(t).next_multiple_of(8);
+    let secs = time_secs(|| {
+        let sum: f64 = std::thread::scope(|s| {
+            let hs: Vec<_> = pts.chunks(per).map(|c| s.spawn(move || f(c))).collect();
+            hs.into_iter().map(|h| h.join().unwrap()).sum()
+        });
+        std::hint::black_box(sum);
+        Ok(())
+    })?;
+    Ok(msamps(pts.len() as u64, secs))
+}
+
+/// The GPU's rate over the slice `p` into `out` (Msamp/s).
+fn gpu_once(gpu: &Gpu, gt: &GpuNoiseTables, p: &NoiseParams, out: &GridOut) -> Result<f64> {
+    let s = noise_grid_into(gpu, gt, p, out, SAMPLES_PER_INVOCATION)?;
+    Ok(msamps(
+        p.sample_count(),
+        s.gpu_ns.unwrap_or(s.wall.as_nanos() as f64) / 1e9,
+    ))
+}
+
+/// The printed names of the noise benchmarks: perlin, fBm, turbulence, points, bake.
+pub fn names(opts: &BenchOpts) -> [String; 5] {
     let n = if opts.quick { 512 } else { 2048 };
     let count = (n as usize * n as usize) / 4;
     let v: u64 = if opts.quick { 64 } else { 128 };
     [
         format!("noise perlin 3D 1 octave {n}^2 (GPU)"),
         format!("noise fbm 3D 8 octaves {n}^2 (GPU)"),
+        format!("noise turbulence 3D 8 octaves {n}^2 (GPU)"),
         format!("noise perlin 3D at {count} random points (GPU)"),
         format!(
             "noise bake: sample {v}^3 fBm volume ({} MiB) {n}^2",
@@ -96,61 +270,165 @@ pub fn names(opts: &BenchOpts) -> [String; 4] {
 
 /// Every noise benchmark.
 pub fn benches(gpu: &Gpu, opts: &BenchOpts) -> Result<Vec<BenchRow>> {
-    let [perlin_name, fbm_name, points_name, bake_name] = names(opts);
+    let [perlin_name, fbm_name, turb_name, points_name, bake_name] = names(opts);
     let n = if opts.quick { 512 } else { 2048 };
     let runs = opts.runs.max(5);
-    // The CPU anchors evaluate every 8th row (quick: every 2nd): same coordinates, fewer rows.
+    // The one-thread f64 anchors evaluate every 8th row (quick: every 2nd), fastnoise-lite's
+    // fractal sums a quarter of the rows: same coordinates, fewer of them.
     let stride = if opts.quick { 2 } else { 8 };
     let t = NoiseTables::new(0);
     let gt = GpuNoiseTables::upload(gpu, &t)?;
     let mut rows = Vec::new();
     let row = BenchRow::msamp;
+    let nt = threads();
+    let th = |s: &str| format!("{s}, {nt} thread{}", if nt == 1 { "" } else { "s" });
 
     let one = slice(NoiseKind::Perlin, 1, n);
     let fbm = slice(NoiseKind::Fbm, 8, n);
+    let turb = slice(NoiseKind::Turbulence, 8, n);
     let pts = cpu_rows(&one, stride);
     if opts.wants(&perlin_name) {
-        let g = gpu_grid(gpu, &gt, &one, runs)?;
+        let out = grid_buffer(gpu, &one, "bench noise")?;
         let crate_perlin = Perlin::new(0);
-        let c = cpu_rate(runs, &pts, &|p| crate_perlin.get(p))?;
+        let fast = fast_perlin(&one, false);
+        let s = measure_interleaved(
+            runs,
+            &mut [
+                &mut || gpu_once(gpu, &gt, &one, &out),
+                &mut || bands_rate(n, n, &|a, r| simd_band(&one, SimdKind::Gradient, a, r)),
+                &mut || {
+                    bands_rate(n, n, &|a, r| {
+                        fast_band(&one, a, r, &|x, y, z| fast.get_noise_3d(x, y, z))
+                    })
+                },
+                &mut || cpu_once(&pts, &|p| crate_perlin.get(p)),
+                &mut || cpu_once(&pts, &|p| evaluate(&one, &t, p)),
+            ],
+        )?;
+        let g = s[0];
+        rows.push(row(
+            perlin_name.clone(),
+            g,
+            &th("simdnoise gradient (AVX2)"),
+            s[1],
+            Some(1.0),
+        ));
+        rows.push(row(
+            perlin_name.clone(),
+            g,
+            &th("fastnoise-lite Perlin"),
+            s[2],
+            None,
+        ));
         rows.push(row(
             perlin_name.clone(),
             g,
             "noise crate Perlin (f64, 1 thread)",
-            c,
+            s[3],
             Some(3.0),
         ));
-        let r = cpu_rate(runs, &pts, &|p| evaluate(&one, &t, p))?;
         rows.push(row(
             perlin_name.clone(),
             g,
             "texmap CPU reference (f64, 1 thread)",
-            r,
+            s[4],
             None,
         ));
     }
     if opts.wants(&fbm_name) {
-        let g = gpu_grid(gpu, &gt, &fbm, runs)?;
+        let out = grid_buffer(gpu, &fbm, "bench noise")?;
         let crate_fbm = Fbm::<Perlin>::new(0)
             .set_octaves(8)
             .set_frequency(1.0)
             .set_lacunarity(2.0)
             .set_persistence(0.5);
+        let fast = fast_perlin(&fbm, true);
         let fpts: Vec<[f64; 3]> = pts.iter().step_by(4).copied().collect();
-        let c = cpu_rate(runs, &fpts, &|p| crate_fbm.get(p))?;
+        let q = n / 4;
+        let s = measure_interleaved(
+            runs,
+            &mut [
+                &mut || gpu_once(gpu, &gt, &fbm, &out),
+                &mut || bands_rate(q, n, &|a, r| simd_band(&fbm, SimdKind::Fbm, a, r)),
+                &mut || {
+                    bands_rate(q, n, &|a, r| {
+                        fast_band(&fbm, a, r, &|x, y, z| fast.get_noise_3d(x, y, z))
+                    })
+                },
+                &mut || cpu_once(&fpts, &|p| crate_fbm.get(p)),
+                &mut || cpu_once(&fpts, &|p| evaluate(&fbm, &t, p)),
+            ],
+        )?;
+        let g = s[0];
+        rows.push(row(
+            fbm_name.clone(),
+            g,
+            &th("simdnoise fbm (AVX2)"),
+            s[1],
+            Some(1.0),
+        ));
+        rows.push(row(
+            fbm_name.clone(),
+            g,
+            &th("fastnoise-lite Perlin FBm"),
+            s[2],
+            None,
+        ));
         rows.push(row(
             fbm_name.clone(),
             g,
             "noise crate Fbm<Perlin> (f64, 1 thread)",
-            c,
+            s[3],
             Some(8.0),
         ));
-        let r = cpu_rate(runs, &fpts, &|p| evaluate(&fbm, &t, p))?;
         rows.push(row(
             fbm_name.clone(),
             g,
             "texmap CPU reference (f64, 1 thread)",
-            r,
+            s[4],
+            None,
+        ));
+    }
+    if opts.wants(&turb_name) {
+        let out = grid_buffer(gpu, &turb, "bench noise")?;
+        let fast = fast_perlin(&turb, false);
+        let fpts: Vec<[f64; 3]> = pts.iter().step_by(4).copied().collect();
+        let q = n / 4;
+        let s = measure_interleaved(
+            runs,
+            &mut [
+                &mut || gpu_once(gpu, &gt, &turb, &out),
+                &mut || bands_rate(q, n, &|a, r| simd_band(&turb, SimdKind::Turbulence, a, r)),
+                &mut || {
+                    bands_rate(q, n, &|a, r| {
+                        fast_band(&turb, a, r, &|x, y, z| {
+                            fast_turbulence(&fast, &turb, x, y, z)
+                        })
+                    })
+                },
+                &mut || cpu_once(&fpts, &|p| evaluate(&turb, &t, p)),
+            ],
+        )?;
+        let g = s[0];
+        rows.push(row(
+            turb_name.clone(),
+            g,
+            &th("simdnoise turbulence (AVX2)"),
+            s[1],
+            None,
+        ));
+        rows.push(row(
+            turb_name.clone(),
+            g,
+            &th("fastnoise-lite |Perlin| summed"),
+            s[2],
+            None,
+        ));
+        rows.push(row(
+            turb_name.clone(),
+            g,
+            "texmap CPU reference (f64, 1 thread)",
+            s[3],
             None,
         ));
     }
@@ -162,21 +440,59 @@ pub fn benches(gpu: &Gpu, opts: &BenchOpts) -> Result<Vec<BenchRow>> {
             .map(|_| [0.0; 3].map(|_| rng.signed() * 100.0))
             .collect();
         let p32: Vec<[f32; 3]> = pts64.iter().map(|p| p.map(|c| c as f32)).collect();
-        let g = measure(runs, || {
-            let (_, s) = crate::gpu::ops::noise::noise_points(gpu, &gt, &one, &p32)?;
-            Ok(msamps(
-                count as u64,
-                s.gpu_ns.unwrap_or(s.wall.as_nanos() as f64) / 1e9,
-            ))
-        })?;
         let crate_perlin = Perlin::new(0);
+        let fast = fast_perlin(&one, false);
         let sub: Vec<[f64; 3]> = pts64.iter().step_by(8).copied().collect();
-        let c = cpu_rate(runs, &sub, &|p| crate_perlin.get(p))?;
+        let has_avx2 = simd_points(&p32[..8]).is_some();
+        let s = measure_interleaved(
+            runs,
+            &mut [
+                &mut || {
+                    let (_, s) = crate::gpu::ops::noise::noise_points(gpu, &gt, &one, &p32)?;
+                    Ok(msamps(
+                        count as u64,
+                        s.gpu_ns.unwrap_or(s.wall.as_nanos() as f64) / 1e9,
+                    ))
+                },
+                &mut || {
+                    if has_avx2 {
+                        points_rate(&p32, &|c| simd_points(c).unwrap_or(0.0))
+                    } else {
+                        Ok(f64::NAN)
+                    }
+                },
+                &mut || {
+                    points_rate(&p32, &|c| {
+                        c.iter()
+                            .map(|p| fast.get_noise_3d(p[0], p[1], p[2]) as f64)
+                            .sum()
+                    })
+                },
+                &mut || cpu_once(&sub, &|p| crate_perlin.get(p)),
+            ],
+        )?;
+        let g = s[0];
+        if has_avx2 {
+            rows.push(row(
+                points_name.clone(),
+                g,
+                &th("simdnoise gradient (AVX2)"),
+                s[1],
+                None,
+            ));
+        }
+        rows.push(row(
+            points_name.clone(),
+            g,
+            &th("fastnoise-lite Perlin"),
+            s[2],
+            None,
+        ));
         rows.push(row(
             points_name.clone(),
             g,
             "noise crate Perlin (f64, 1 thread)",
-            c,
+            s[3],
             None,
         ));
     }

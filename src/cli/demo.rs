@@ -17,6 +17,8 @@ pub struct Args {
 /// Runs `texmap demo`.
 pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
     let gpu = ctx.gpu()?;
+    // The figures report GPU milliseconds.
+    gpu.set_timestamps(true);
     let figures = crate::demo::run(&gpu, &args.out)?;
     println!(
         "{:<34} {:<7} {:>9}  {}",

@@ -35,6 +35,7 @@ mod pipeline;
 
 use std::collections::HashMap;
 use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
@@ -194,6 +195,11 @@ pub struct GpuOptions {
     /// texmap behaves on a device without them; `TEXMAP_DISABLE_FEATURES=a,b` adds to the list
     /// wherever a `Gpu` is opened. Required features cannot be disabled.
     pub disable_features: Vec<String>,
+    /// Write timestamps around every dispatch, so [`SubmitStats::gpu_ns`] is set (off by
+    /// default: on lavapipe each timestamp costs more than an empty dispatch, and host wall time
+    /// is as good on a CPU device). [`Gpu::set_timestamps`] changes it later;
+    /// [`Gpu::dispatch_timed`] chooses per dispatch. `TEXMAP_TIMESTAMPS=1` turns it on.
+    pub timestamps: bool,
 }
 
 impl Default for GpuOptions {
@@ -204,19 +210,21 @@ impl Default for GpuOptions {
             shader_dir: None,
             timeout: Duration::from_secs(120),
             disable_features: Vec::new(),
+            timestamps: false,
         }
     }
 }
 
 impl GpuOptions {
-    /// Defaults overridden by `TEXMAP_VALIDATION=1`, `TEXMAP_DEVICE`, `TEXMAP_SHADER_DIR`
-    /// (`TEXMAP_DISABLE_FEATURES` is read when the device is opened).
+    /// Defaults overridden by `TEXMAP_VALIDATION=1`, `TEXMAP_DEVICE`, `TEXMAP_SHADER_DIR`,
+    /// `TEXMAP_TIMESTAMPS=1` (`TEXMAP_DISABLE_FEATURES` is read when the device is opened).
     pub fn from_env() -> Self {
         let env = |k: &str| std::env::var(k).ok().filter(|v| !v.is_empty());
         Self {
             validation: env("TEXMAP_VALIDATION").is_some_and(|v| v != "0"),
             device: env("TEXMAP_DEVICE"),
             shader_dir: env("TEXMAP_SHADER_DIR").map(PathBuf::from),
+            timestamps: env("TEXMAP_TIMESTAMPS").is_some_and(|v| v != "0"),
             ..Self::default()
         }
     }
@@ -233,6 +241,7 @@ pub struct Gpu {
     kernels: Mutex<HashMap<KernelKey, Arc<Kernel>>>,
     shaders: ShaderSet,
     timeout: Duration,
+    timestamps: AtomicBool,
     shared: Arc<DeviceShared>,
 }
 
@@ -246,8 +255,20 @@ impl Gpu {
             kernels: Mutex::default(),
             shaders: ShaderSet::from_option(opts.shader_dir.as_deref()),
             timeout: opts.timeout,
+            timestamps: AtomicBool::new(opts.timestamps),
             shared,
         })
+    }
+
+    /// Whether [`dispatch`](Self::dispatch) writes timestamps (see [`GpuOptions::timestamps`]).
+    pub fn timestamps(&self) -> bool {
+        self.timestamps.load(Ordering::Relaxed)
+    }
+
+    /// Turns the timestamps of later [`dispatch`](Self::dispatch)es on or off (a benchmark that
+    /// reports GPU time turns them on).
+    pub fn set_timestamps(&self, on: bool) {
+        self.timestamps.store(on, Ordering::Relaxed);
     }
 
     /// The device's identity, limits and features.
@@ -414,8 +435,50 @@ impl Gpu {
 
     /// Creates an image as described and moves it to `GENERAL` layout.
     pub fn create_image(&self, desc: &ImageDesc) -> Result<Image, GpuError> {
+        self.create_image_inner(desc, None)
+    }
+
+    /// [`create_image`](Self::create_image) with level 0 filled from `bytes` (tightly packed),
+    /// the layout transition and the copy in one submission (one round trip, not two).
+    pub fn create_image_with_data(
+        &self,
+        desc: &ImageDesc,
+        bytes: &[u8],
+    ) -> Result<Image, GpuError> {
+        self.create_image_inner(desc, Some(bytes))
+    }
+
+    fn create_image_inner(
+        &self,
+        desc: &ImageDesc,
+        bytes: Option<&[u8]>,
+    ) -> Result<Image, GpuError> {
         self.shared.check_alive()?;
         let image = self.note_loss(&desc.name, Image::new(&self.shared, desc))?;
+        let staging = match bytes {
+            Some(bytes) => {
+                let (len, e) = self.level_bytes(&image, 0)?;
+                if bytes.len() != len {
+                    return Err(GpuError::Invalid(format!(
+                        "image {}: {} bytes given, {len} needed",
+                        desc.name,
+                        bytes.len()
+                    )));
+                }
+                let mut staging = self.create_buffer(&BufferDesc {
+                    name: format!("{} upload", desc.name),
+                    size: len as u64,
+                    usage: vk::BufferUsageFlags::TRANSFER_SRC,
+                    intent: MemoryIntent::CpuToGpu,
+                })?;
+                staging
+                    .mapped_mut()
+                    .ok_or_else(|| GpuError::Invalid("upload buffer is not host-visible".into()))?
+                    .copy_from_slice(bytes);
+                Some((staging, Self::image_copy(&image, 0, e)))
+            }
+            None => None,
+        };
         let barrier = [vk::ImageMemoryBarrier::default()
             .old_layout(vk::ImageLayout::UNDEFINED)
             .new_layout(vk::ImageLayout::GENERAL)
@@ -425,7 +488,8 @@ impl Gpu {
             .subresource_range(conv::color_range(desc.mip_levels.max(1)))
             .dst_access_mask(vk::AccessFlags::MEMORY_READ | vk::AccessFlags::MEMORY_WRITE)];
         self.submit("image layout", false, |dev, cmd| {
-            // SAFETY: the image is live; the transition covers all its levels.
+            // SAFETY: the image is live; the transition covers all its levels; the copy (after
+            // the transition, within level 0) reads a live staging buffer of the level's size.
             unsafe {
                 dev.cmd_pipeline_barrier(
                     cmd,
@@ -435,7 +499,16 @@ impl Gpu {
                     &[],
                     &[],
                     &barrier,
-                )
+                );
+                if let Some((staging, region)) = &staging {
+                    dev.cmd_copy_buffer_to_image(
+                        cmd,
+                        staging.raw,
+                        image.raw,
+                        vk::ImageLayout::GENERAL,
+                        region,
+                    );
+                }
             }
         })?;
         Ok(image)
@@ -551,13 +624,27 @@ impl Gpu {
     }
 
     /// Runs `kernel` over `groups` workgroups with `bindings` (set 0) and `push` constants, and
-    /// waits. Bindings and push size are checked against the shader's reflection first.
+    /// waits. Bindings and push size are checked against the shader's reflection first. Timed
+    /// (GPU time in the stats) when [`timestamps`](Self::timestamps) is on.
     pub fn dispatch(
         &self,
         kernel: &Kernel,
         bindings: &[Binding<'_>],
         push: &[u8],
         groups: [u32; 3],
+    ) -> Result<SubmitStats, GpuError> {
+        self.dispatch_timed(kernel, bindings, push, groups, self.timestamps())
+    }
+
+    /// [`dispatch`](Self::dispatch) with timestamps written around it when `timed` (and the
+    /// queue has them), whatever the `Gpu`'s setting.
+    pub fn dispatch_timed(
+        &self,
+        kernel: &Kernel,
+        bindings: &[Binding<'_>],
+        push: &[u8],
+        groups: [u32; 3],
+        timed: bool,
     ) -> Result<SubmitStats, GpuError> {
         // Before anything else: after a loss the kernel's descriptor pool may still be in use.
         self.shared.check_alive()?;
@@ -570,7 +657,7 @@ impl Gpu {
             )));
         }
         let result = kernel.with_set(bindings, |set| {
-            self.submit(kernel.name(), true, |dev, cmd| {
+            self.submit(kernel.name(), timed, |dev, cmd| {
                 // SAFETY: pipeline, layout and set belong to this device and match each other
                 // (checked above); push size equals the declared range.
                 unsafe {

@@ -85,17 +85,19 @@ impl GpuNoiseTables {
         // A 256 x 256 table as an RGBA8 unorm image: entry a * 256 + z is texel (z, a), its
         // bytes (little-endian) the channels.
         let image = |name: &str, table: &[u32]| -> OpResult<Image> {
-            let img = gpu.create_image(&ImageDesc {
-                name: name.to_string(),
-                dim: ImageDim::D2,
-                extent: [256, 256, 1],
-                format: vk::Format::R8G8B8A8_UNORM,
-                mip_levels: 1,
-                usage: vk::ImageUsageFlags::SAMPLED,
-            })?;
             let bytes: Vec<u8> = table.iter().flat_map(|w| w.to_le_bytes()).collect();
-            gpu.upload_image(&img, 0, &bytes)?;
-            Ok(img)
+            // Created and filled in one submission.
+            Ok(gpu.create_image_with_data(
+                &ImageDesc {
+                    name: name.to_string(),
+                    dim: ImageDim::D2,
+                    extent: [256, 256, 1],
+                    format: vk::Format::R8G8B8A8_UNORM,
+                    mip_levels: 1,
+                    usage: vk::ImageUsageFlags::SAMPLED,
+                },
+                &bytes,
+            )?)
         };
         Ok(GpuNoiseTables {
             seed: tables.seed,
