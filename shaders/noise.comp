@@ -23,6 +23,13 @@
 #define SPI 8
 #endif
 
+// Grid rows of improved noise share their lattice work (common/noise.glsl, row_noise).
+#if POINTS == 0 && BASE == 0
+#define ROW 1
+#else
+#define ROW 0
+#endif
+
 layout(local_size_x = 64, local_size_y = 1, local_size_z = 1) in;
 
 // Mirror of src/params/noise.rs NoiseParams (96 bytes).
@@ -49,7 +56,19 @@ layout(push_constant) uniform NoiseParams {
 
 #include "common/noise.glsl"
 
-layout(std430, set = 0, binding = 2) buffer Out { float values[]; };
+// Stored as vec4s where a whole aligned group of 4 fits (lavapipe stores lane by lane: 4 floats
+// per store instead of 1); the host pads each output buffer to 16 bytes.
+layout(std430, set = 0, binding = 2) buffer Out { vec4 values4[]; };
+
+void store(uint first, uint m, float v[SPI]) {
+    if (m == SPI && (first & 3u) == 0u && SPI % 4 == 0) {
+        for (uint q = 0u; q < SPI / 4u; ++q)
+            values4[(first >> 2) + q] = vec4(v[4u * q], v[4u * q + 1u], v[4u * q + 2u], v[4u * q + 3u]);
+    } else {
+        for (uint s = 0u; s < SPI; ++s)
+            if (s < m) values4[(first + s) >> 2][(first + s) & 3u] = v[s];
+    }
+}
 #if POINTS
 // Noise coordinates (xyz; z = 0 in 2D), already scaled by the host.
 layout(std430, set = 0, binding = 3) readonly buffer Points { vec4 points[]; };
@@ -58,7 +77,7 @@ layout(std430, set = 0, binding = 3) readonly buffer Points { vec4 points[]; };
 void main() {
     vec3 p[SPI];
     float v[SPI];
-    uint n = uint(values.length());
+    uint n = uint(values4.length()) * 4u;
 #if POINTS
     n = min(min(n, pc.count), uint(points.length()));
     uint first = (gl_GlobalInvocationID.y * gl_NumWorkGroups.x * 64u + gl_GlobalInvocationID.x) * SPI;
@@ -66,7 +85,7 @@ void main() {
     uint m = min(SPI, n - first);
     for (uint s = 0u; s < SPI; ++s) p[s] = points[first + min(s, m - 1u)].xyz;
     noise_values(p, m, v);
-    for (uint s = 0u; s < SPI; ++s) if (s < m) values[first + s] = v[s];
+    store(first, m, v);
 #else
     // Large grids are split into runs of rows, one dispatch each (src/gpu/ops/noise.rs).
     uint g = pc.row_base + gl_GlobalInvocationID.y;
@@ -89,6 +108,6 @@ void main() {
 #endif
     }
     noise_values(p, m, v);
-    for (uint s = 0u; s < SPI; ++s) if (s < m) values[row + i0 + s] = v[s];
+    store(row + i0, m, v);
 #endif
 }

@@ -4,8 +4,9 @@
 // `precise` (no fused multiply-add), so its error model (`Tracked`) applies and an f32 evaluation
 // of the same operations reproduces these bits.
 //
-// Needs before inclusion: BASE (0 improved, 1 gradient), DIMS (2 or 3), KIND (0..6), and the push
-// constant block `pc` (NoiseParams).
+// Needs before inclusion: BASE (0 improved, 1 gradient), DIMS (2 or 3), KIND (0..6), SPI, ROW
+// (1: noise_values' points are one row, see there), and the push constant block `pc`
+// (NoiseParams).
 
 // Hash tables derived from the permutation P by the host (src/gpu/ops/noise.rs), so that one
 // sample needs 3 lookups instead of Perlin's 14. All indices are taken mod 256, as P is
@@ -127,6 +128,24 @@ float scorner(vec4 gr, float u, float v, float w) {
 }
 #endif
 
+#if BASE == 0
+// One octave of improved noise inside the cell whose corners are `c`, at offset f = p - floor(p)
+// with fades (u, v, w) = fade(f) (passed in, so that a row's samples share v and w).
+float in_cell_faded(Corners c, vec3 f, float u, float v, float w) {
+    precise vec3 g = f - 1.0;
+#if DIMS == 2
+    return plerp(v, plerp(u, grad(c.lo.x, f.x, f.y, 0.0), grad(c.lo.y, g.x, f.y, 0.0)),
+                    plerp(u, grad(c.lo.z, f.x, g.y, 0.0), grad(c.lo.w, g.x, g.y, 0.0)));
+#else
+    return plerp(w,
+        plerp(v, plerp(u, grad(c.lo.x, f.x, f.y, f.z), grad(c.lo.y, g.x, f.y, f.z)),
+                 plerp(u, grad(c.lo.z, f.x, g.y, f.z), grad(c.lo.w, g.x, g.y, f.z))),
+        plerp(v, plerp(u, grad(c.hi.x, f.x, f.y, g.z), grad(c.hi.y, g.x, f.y, g.z)),
+                 plerp(u, grad(c.hi.z, f.x, g.y, g.z), grad(c.hi.w, g.x, g.y, g.z))));
+#endif
+}
+#endif
+
 // One octave inside the cell whose corners are `c`, at offset f = p - floor(p).
 float in_cell(Corners c, vec3 f) {
 #if BASE == 0
@@ -173,6 +192,59 @@ float base_noise(vec3 p) {
     return ok ? v : 0.0;
 }
 
+#if BASE == 0
+// Improved noise at SPI points of one row, (x[s], y, z) with x increasing: the same values as
+// base_noise, bit for bit (the same operations on the same operands), with the row's work done
+// once. y and z, their lattice and fades are shared; a cell's hashes are fetched only when x
+// enters a new cell, and a step to the next cell reuses one of the two hash texels
+// (H(P(X+1) + Y, Z) is the B texel of cell X and the A texel of cell X+1). At the benchmark's
+// 256 samples per cell that is one fetch pair per invocation instead of SPI.
+void row_noise(float x[SPI], float y, float z, out float r[SPI]) {
+#if DIMS == 2
+    bool okyz = finite1(y);
+    float z0 = 0.0;
+#else
+    bool okyz = finite1(y) && finite1(z);
+    float z0 = z;
+#endif
+    float fly = okyz ? floor(y) : 0.0, flz = okyz ? floor(z0) : 0.0;
+    precise float fy = y - fly;
+    precise float fz = z0 - flz;
+    float v = fade(fy), w = fade(fz);
+    uint Y = lattice(fly);
+#if DIMS == 2
+    uint Z = 0u;
+#else
+    uint Z = lattice(flz);
+#endif
+    uint cur = 256u; // no cell yet (and none follows it: 257 is no lattice value)
+    uvec4 ha = uvec4(0u), hb = uvec4(0u);
+    for (uint s = 0u; s < SPI; ++s) {
+        bool ok = okyz && finite1(x[s]);
+        float flx = ok ? floor(x[s]) : 0.0;
+        uint X = lattice(flx);
+        if (X != cur) {
+            uint px = PP(X);
+            if (X == (cur == 255u ? 0u : cur + 1u)) ha = hb;
+            else ha = H((px & 255u) + Y, Z);
+            hb = H((px >> 8) + Y, Z);
+            cur = X;
+        }
+        Corners c;
+#if DIMS == 2
+        c.lo = uvec4(ha.x, hb.x, ha.z, hb.z);
+        c.hi = c.lo;
+#else
+        c.lo = uvec4(ha.x, hb.x, ha.z, hb.z);
+        c.hi = uvec4(ha.y, hb.y, ha.w, hb.w);
+#endif
+        precise float fx = x[s] - flx;
+        float val = in_cell_faded(c, vec3(fx, fy, fz), fade(fx), v, w);
+        r[s] = ok ? val : 0.0;
+    }
+}
+#endif
+
 // sin(x) for x in radians: reduced to turns r in [-1/2, 1/2], folded to a quarter wave
 // y in [-1, 1] (exact steps), then the Taylor polynomial of sin(pi/2 y) to y^13. GLSL's sin is
 // only specified to 2^-11 within [-pi, pi]; this is within 1e-6 everywhere after reduction.
@@ -199,9 +271,19 @@ float sin_reduced(float x) {
 // The kind KIND at the SPI points p[0..n): v[s]. Fractal sums: sum_{i<N} gain^i n(lac^i p)
 // (|n| for turbulence, marble, wood), amplitudes and frequencies by repeated f32
 // multiplication; the octave count is capped at 16 (the host rejects more).
+// With ROW (grid mode, improved noise) the points are one row, p[s] = (x_s, y, z) with x
+// increasing, and each octave goes through row_noise: the same values.
 void noise_values(vec3 p[SPI], uint n, out float v[SPI]) {
+#if ROW
+    float xs[SPI];
+#endif
 #if KIND == 0 || KIND == 1
+#if ROW
+    for (uint s = 0u; s < SPI; ++s) xs[s] = p[s].x;
+    row_noise(xs, p[0].y, p[0].z, v);
+#else
     for (uint s = 0u; s < SPI; ++s) if (s < n) v[s] = base_noise(p[s]);
+#endif
 #else
 #if KIND == 3 || KIND == 4 || KIND == 5
     const bool absolute = true;
@@ -214,6 +296,20 @@ void noise_values(vec3 p[SPI], uint n, out float v[SPI]) {
     precise float freq = 1.0;
     uint octaves = min(pc.octaves, 16u);
     for (uint i = 0u; i < octaves; ++i) {
+#if ROW
+        float b[SPI];
+        for (uint s = 0u; s < SPI; ++s) {
+            precise float q = p[s].x * freq;
+            xs[s] = q;
+        }
+        precise float qy = p[0].y * freq;
+        precise float qz = p[0].z * freq;
+        row_noise(xs, qy, qz, b);
+        for (uint s = 0u; s < SPI; ++s) {
+            precise float t = sums[s] + amp * (absolute ? abs(b[s]) : b[s]);
+            sums[s] = t;
+        }
+#else
         for (uint s = 0u; s < SPI; ++s) {
             if (s < n) {
                 precise vec3 q = p[s] * freq;
@@ -222,6 +318,7 @@ void noise_values(vec3 p[SPI], uint n, out float v[SPI]) {
                 sums[s] = t;
             }
         }
+#endif
         amp = amp * pc.gain;
         freq = freq * pc.lacunarity;
     }

@@ -143,9 +143,15 @@ pub fn defines(
 /// Most samples one grid run takes (1 GiB of f32 values, as the procedural textures' 16384^2).
 pub const MAX_GRID_SAMPLES: u64 = 1 << 28;
 
+/// Bytes of a buffer of `samples` f32 values: padded to 16, as `noise.comp` stores vec4s and
+/// reaches only whole ones (`values4.length()`).
+pub fn padded_bytes(samples: u64) -> u64 {
+    (samples * 4).next_multiple_of(16)
+}
+
 /// Checks that `samples` f32 values fit one storage-buffer binding of this device.
 fn check_output_size(gpu: &Gpu, samples: u64, what: &str) -> OpResult<u64> {
-    let bytes = samples * 4;
+    let bytes = padded_bytes(samples);
     let limit = gpu.info().max_storage_buffer_range as u64;
     ensure_op!("noise", 
         bytes <= limit,
@@ -215,6 +221,8 @@ struct GridRun {
 /// that no binding exceeds `maxStorageBufferRange` and no dispatch the workgroup counts.
 pub struct GridOut {
     buffers: Vec<Buffer>,
+    /// The values each buffer holds (without its padding).
+    lens: Vec<u64>,
     runs: Vec<GridRun>,
     width: u32,
     samples: u64,
@@ -247,19 +255,20 @@ impl GridOut {
     pub fn chunked(gpu: &Gpu, size: [u32; 3], name: &str) -> OpResult<GridOut> {
         let samples = Self::check_grid(size, name)?;
         let info = gpu.info();
+        // 16 bytes less than the range: room for the padding.
         let runs = super::chunks::row_runs(
             size[1] as u64 * size[2] as u64,
             size[0] as u64 * 4,
-            info.max_storage_buffer_range as u64,
+            (info.max_storage_buffer_range as u64).saturating_sub(16),
             info.max_compute_work_group_count[1],
         )?;
         let mut buffers = Vec::with_capacity(runs.len());
+        let mut lens = Vec::with_capacity(runs.len());
         let mut out = Vec::with_capacity(runs.len());
         for (i, r) in runs.iter().enumerate() {
-            buffers.push(gpu.create_buffer(&BufferDesc::storage(
-                name,
-                r.rows as u64 * size[0] as u64 * 4,
-            ))?);
+            let values = r.rows as u64 * size[0] as u64;
+            buffers.push(gpu.create_buffer(&BufferDesc::storage(name, padded_bytes(values)))?);
+            lens.push(values);
             out.push(GridRun {
                 first: r.first,
                 rows: r.rows,
@@ -269,6 +278,7 @@ impl GridOut {
         }
         Ok(GridOut {
             buffers,
+            lens,
             runs: out,
             width: size[0],
             samples,
@@ -288,6 +298,7 @@ impl GridOut {
         )?;
         Ok(GridOut {
             buffers: vec![gpu.create_buffer(&BufferDesc::storage(name, bytes))?],
+            lens: vec![samples],
             runs: runs
                 .iter()
                 .map(|r| GridRun {
@@ -318,8 +329,10 @@ impl GridOut {
     /// Every value, x fastest, then y, then z.
     pub fn read(&self, gpu: &Gpu) -> OpResult<Vec<f32>> {
         let mut out = Vec::with_capacity(self.samples as usize);
-        for b in &self.buffers {
-            out.extend(gpu.read_buffer::<f32>(b)?);
+        for (b, &len) in self.buffers.iter().zip(&self.lens) {
+            let mut v = gpu.read_buffer::<f32>(b)?;
+            v.truncate(len as usize);
+            out.extend(v);
         }
         out.truncate(self.samples as usize);
         Ok(out)
@@ -444,7 +457,7 @@ pub fn noise_points(
         )?;
         let out = gpu.create_buffer(&BufferDesc::storage(
             "noise point values",
-            chunk.len() as u64 * 4,
+            padded_bytes(chunk.len() as u64),
         ))?;
         let kernel = gpu.kernel("noise", &defines(&p, true, spi)?)?;
         let mut bindings = tables.bindings(kind_base(&p).map_err(|e| OpError::params("noise", format!("{e:#}")))?, &out);
