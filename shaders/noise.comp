@@ -4,7 +4,7 @@
 //
 // Specialised by defines: KIND (NoiseKind, 0..6), BASE (0 improved, 1 gradient), DIMS (2, 3),
 // POINTS (0 grid, 1 points buffer), SPI (samples per invocation, consecutive along x: past
-// lavapipe's per-invocation floor of about 125 M invocations/s).
+// lavapipe's per-invocation floor of about 125 M invocations/s), FAST_OCTAVES and SLOW.
 #extension GL_GOOGLE_include_directive : require
 
 #ifndef KIND
@@ -23,11 +23,14 @@
 #define SPI 8
 #endif
 
-// Grid rows of improved noise share their lattice work (common/noise.glsl, row_noise).
-#if POINTS == 0 && BASE == 0
-#define ROW 1
-#else
-#define ROW 0
+// FAST_OCTAVES: leading octaves whose grid rows share their lattice work (common/noise.glsl,
+// row_noise; the host proves them within two cells per invocation, grid mode only); SLOW:
+// whether octaves follow them.
+#ifndef FAST_OCTAVES
+#define FAST_OCTAVES 0
+#endif
+#ifndef SLOW
+#define SLOW 1
 #endif
 
 layout(local_size_x = 64, local_size_y = 1, local_size_z = 1) in;

@@ -255,3 +255,61 @@ fn largest_grids_and_point_lists_are_split() {
         );
     }
 }
+
+/// Grid rows that share their lattice work (`row_noise`, the leading octaves `fast_octaves`
+/// allows) give the very bits of the per-sample path, which points mode always takes, at the
+/// same f32 coordinates: improved noise and its fractal kinds, 2D and 3D, near the origin and
+/// far from it, rows across lattice cells and across the 256-cell wrap.
+#[test]
+fn shared_rows_match_the_per_sample_path_bit_for_bit() {
+    use texmap::gpu::ops::noise::{fast_octaves, noise_points, SAMPLES_PER_INVOCATION};
+    let gpu = common::gpu();
+    let t = NoiseTables::new(3);
+    let gt = GpuNoiseTables::upload(gpu, &t).unwrap();
+    let kinds = [
+        (NoiseKind::Perlin, 1),
+        (NoiseKind::Fbm, 8),
+        (NoiseKind::Turbulence, 8),
+        (NoiseKind::Marble, 6),
+        (NoiseKind::Clouds, 5),
+    ];
+    for (kind, octaves) in kinds {
+        for dims in [2, 3] {
+            for (origin, step) in [(-3.7f32, 1.0 / 256.0), (250.3, 0.043), (1.0e4, 0.02)] {
+                let p = NoiseParams {
+                    kind: kind as u32,
+                    octaves,
+                    dims,
+                    width: 203,
+                    height: 3,
+                    origin: [origin, -1.3, 0.37, 0.0],
+                    step: [step, 0.7, 0.0, 0.0],
+                    ..NoiseParams::default()
+                };
+                let fast = fast_octaves(&p, false, SAMPLES_PER_INVOCATION);
+                assert!(fast >= 1, "{kind:?} {origin}: no shared octave");
+                let (grid, _) = noise_grid(gpu, &gt, &p).unwrap();
+                // The grid's own f32 coordinates, each operation rounded as the shader's.
+                let mut pts = Vec::new();
+                for j in 0..p.height {
+                    for i in 0..p.width {
+                        let x = p.origin[0] + (i as f32 + 0.5) * p.step[0];
+                        let y = p.origin[1] + (j as f32 + 0.5) * p.step[1];
+                        pts.push([x, y, if dims == 2 { 0.0 } else { p.origin[2] }]);
+                    }
+                }
+                let (each, _) = noise_points(gpu, &gt, &p, &pts).unwrap();
+                for (k, (a, b)) in grid.iter().zip(&each).enumerate() {
+                    assert_eq!(
+                        a.to_bits(),
+                        b.to_bits(),
+                        "{kind:?} {dims}D origin {origin} step {step} ({fast} shared octaves): \
+                         sample {k} at {:?}: grid {a} vs per-sample {b}",
+                        pts[k]
+                    );
+                }
+            }
+        }
+    }
+    common::assert_no_validation_errors(gpu);
+}

@@ -4,9 +4,8 @@
 // `precise` (no fused multiply-add), so its error model (`Tracked`) applies and an f32 evaluation
 // of the same operations reproduces these bits.
 //
-// Needs before inclusion: BASE (0 improved, 1 gradient), DIMS (2 or 3), KIND (0..6), SPI, ROW
-// (1: noise_values' points are one row, see there), and the push constant block `pc`
-// (NoiseParams).
+// Needs before inclusion: BASE (0 improved, 1 gradient), DIMS (2 or 3), KIND (0..6), SPI,
+// FAST_OCTAVES and SLOW (see noise_values), and the push constant block `pc` (NoiseParams).
 
 // Hash tables derived from the permutation P by the host (src/gpu/ops/noise.rs), so that one
 // sample needs 3 lookups instead of Perlin's 14. All indices are taken mod 256, as P is
@@ -128,24 +127,6 @@ float scorner(vec4 gr, float u, float v, float w) {
 }
 #endif
 
-#if BASE == 0
-// One octave of improved noise inside the cell whose corners are `c`, at offset f = p - floor(p)
-// with fades (u, v, w) = fade(f) (passed in, so that a row's samples share v and w).
-float in_cell_faded(Corners c, vec3 f, float u, float v, float w) {
-    precise vec3 g = f - 1.0;
-#if DIMS == 2
-    return plerp(v, plerp(u, grad(c.lo.x, f.x, f.y, 0.0), grad(c.lo.y, g.x, f.y, 0.0)),
-                    plerp(u, grad(c.lo.z, f.x, g.y, 0.0), grad(c.lo.w, g.x, g.y, 0.0)));
-#else
-    return plerp(w,
-        plerp(v, plerp(u, grad(c.lo.x, f.x, f.y, f.z), grad(c.lo.y, g.x, f.y, f.z)),
-                 plerp(u, grad(c.lo.z, f.x, g.y, f.z), grad(c.lo.w, g.x, g.y, f.z))),
-        plerp(v, plerp(u, grad(c.hi.x, f.x, f.y, g.z), grad(c.hi.y, g.x, f.y, g.z)),
-                 plerp(u, grad(c.hi.z, f.x, g.y, g.z), grad(c.hi.w, g.x, g.y, g.z))));
-#endif
-}
-#endif
-
 // One octave inside the cell whose corners are `c`, at offset f = p - floor(p).
 float in_cell(Corners c, vec3 f) {
 #if BASE == 0
@@ -193,12 +174,36 @@ float base_noise(vec3 p) {
 }
 
 #if BASE == 0
-// Improved noise at SPI points of one row, (x[s], y, z) with x increasing: the same values as
-// base_noise, bit for bit (the same operations on the same operands), with the row's work done
-// once. y and z, their lattice and fades are shared; a cell's hashes are fetched only when x
-// enters a new cell, and a step to the next cell reuses one of the two hash texels
-// (H(P(X+1) + Y, Z) is the B texel of cell X and the A texel of cell X+1). At the benchmark's
-// 256 samples per cell that is one fetch pair per invocation instead of SPI.
+// Perlin's grad(hash, x, y, z) of a corner whose y and z are fixed (a row's): x's coefficient
+// sx (+-1, or 0 when the gradient ignores x) and the rest c, so that grad is c when sx = 0 and
+// otherwise sx * x + c, bit for bit: sx * x is exact (a negation), and the one rounded add has
+// the operands grad adds (h < 8: +-x + +-(y or z); h = 12, 14: +-y + +-x; else +-y + +-z,
+// computed here once as grad computes it).
+void grad_yz(uint hash, float y, float z, out float sx, out float c) {
+    uint h = hash & 15u;
+    float s1 = (h & 1u) == 0u ? 1.0 : -1.0;
+    float s2 = (h & 2u) == 0u ? 1.0 : -1.0;
+    if (h < 8u) {
+        sx = s1;
+        c = s2 * (h < 4u ? y : z);
+    } else if (h == 12u || h == 14u) {
+        sx = s2;
+        c = s1 * y;
+    } else {
+        sx = 0.0;
+        precise float t = s1 * y + s2 * z;
+        c = t;
+    }
+}
+
+// Improved noise at SPI points of one row, (x[s], y, z) with x increasing and all x within two
+// cells, floor(x[SPI-1]) <= floor(x[0]) + 1 (the host's FAST_OCTAVES promises it): the same
+// values as base_noise, bit for bit (the same operations on the same operands), with the row's
+// work done once per invocation. lavapipe runs both sides of every branch (masked lanes), so a
+// fetch "only when the cell changes" still costs a fetch per sample; here nothing branches: the
+// two cells' three hash texels (H(P(X+1) + Y, Z) is the B side of cell X and the A side of cell
+// X+1) and their corners' grad_yz coefficients are computed once, and each sample selects its
+// cell's.
 void row_noise(float x[SPI], float y, float z, out float r[SPI]) {
 #if DIMS == 2
     bool okyz = finite1(y);
@@ -210,6 +215,8 @@ void row_noise(float x[SPI], float y, float z, out float r[SPI]) {
     float fly = okyz ? floor(y) : 0.0, flz = okyz ? floor(z0) : 0.0;
     precise float fy = y - fly;
     precise float fz = z0 - flz;
+    precise float gy = fy - 1.0;
+    precise float gz = fz - 1.0;
     float v = fade(fy), w = fade(fz);
     uint Y = lattice(fly);
 #if DIMS == 2
@@ -217,29 +224,39 @@ void row_noise(float x[SPI], float y, float z, out float r[SPI]) {
 #else
     uint Z = lattice(flz);
 #endif
-    uint cur = 256u; // no cell yet (and none follows it: 257 is no lattice value)
-    uvec4 ha = uvec4(0u), hb = uvec4(0u);
+    float fl0 = floor(x[0]);
+    uint X = lattice(fl0);
+    uint p0 = PP(X), p1 = PP(X + 1u);
+    // Texel channels: x (y low, z low), y (y low, z high), z (y high, z low), w (y high, z high).
+    uvec4 h0 = H((p0 & 255u) + Y, Z), h1 = H((p0 >> 8) + Y, Z), h2 = H((p1 >> 8) + Y, Z);
+    vec4 sx0, c0, sx1, c1, sx2, c2;
+    grad_yz(h0.x, fy, fz, sx0.x, c0.x); grad_yz(h0.y, fy, gz, sx0.y, c0.y);
+    grad_yz(h0.z, gy, fz, sx0.z, c0.z); grad_yz(h0.w, gy, gz, sx0.w, c0.w);
+    grad_yz(h1.x, fy, fz, sx1.x, c1.x); grad_yz(h1.y, fy, gz, sx1.y, c1.y);
+    grad_yz(h1.z, gy, fz, sx1.z, c1.z); grad_yz(h1.w, gy, gz, sx1.w, c1.w);
+    grad_yz(h2.x, fy, fz, sx2.x, c2.x); grad_yz(h2.y, fy, gz, sx2.y, c2.y);
+    grad_yz(h2.z, gy, fz, sx2.z, c2.z); grad_yz(h2.w, gy, gz, sx2.w, c2.w);
     for (uint s = 0u; s < SPI; ++s) {
         bool ok = okyz && finite1(x[s]);
-        float flx = ok ? floor(x[s]) : 0.0;
-        uint X = lattice(flx);
-        if (X != cur) {
-            uint px = PP(X);
-            if (X == (cur == 255u ? 0u : cur + 1u)) ha = hb;
-            else ha = H((px & 255u) + Y, Z);
-            hb = H((px >> 8) + Y, Z);
-            cur = X;
-        }
-        Corners c;
-#if DIMS == 2
-        c.lo = uvec4(ha.x, hb.x, ha.z, hb.z);
-        c.hi = c.lo;
-#else
-        c.lo = uvec4(ha.x, hb.x, ha.z, hb.z);
-        c.hi = uvec4(ha.y, hb.y, ha.w, hb.w);
-#endif
+        float flx = floor(x[s]);
+        bool second = flx != fl0;
+        // The cell's A side (corners at x offset f) and B side (at f - 1).
+        vec4 sxa = second ? sx1 : sx0, ca = second ? c1 : c0;
+        vec4 sxb = second ? sx2 : sx1, cb = second ? c2 : c1;
         precise float fx = x[s] - flx;
-        float val = in_cell_faded(c, vec3(fx, fy, fz), fade(fx), v, w);
+        precise float gx = fx - 1.0;
+        float u = fade(fx);
+        precise vec4 ta = sxa * fx + ca;
+        precise vec4 tb = sxb * gx + cb;
+        vec4 ga = mix(ta, ca, equal(sxa, vec4(0.0)));
+        vec4 gb = mix(tb, cb, equal(sxb, vec4(0.0)));
+        // plerp(u, A, B) per channel: (y low z low, y low z high, y high z low, y high z high).
+        precise vec4 xl = ga + u * (gb - ga);
+#if DIMS == 2
+        float val = plerp(v, xl.x, xl.z);
+#else
+        float val = plerp(w, plerp(v, xl.x, xl.z), plerp(v, xl.y, xl.w));
+#endif
         r[s] = ok ? val : 0.0;
     }
 }
@@ -271,14 +288,15 @@ float sin_reduced(float x) {
 // The kind KIND at the SPI points p[0..n): v[s]. Fractal sums: sum_{i<N} gain^i n(lac^i p)
 // (|n| for turbulence, marble, wood), amplitudes and frequencies by repeated f32
 // multiplication; the octave count is capped at 16 (the host rejects more).
-// With ROW (grid mode, improved noise) the points are one row, p[s] = (x_s, y, z) with x
-// increasing, and each octave goes through row_noise: the same values.
+// With FAST_OCTAVES > 0 (grid mode, improved noise) the points are one row, p[s] = (x_s, y, z)
+// with x increasing, and the first FAST_OCTAVES octaves go through row_noise (the same values;
+// the host proves each octave's samples within two cells); SLOW says whether octaves follow.
 void noise_values(vec3 p[SPI], uint n, out float v[SPI]) {
-#if ROW
+#if FAST_OCTAVES > 0
     float xs[SPI];
 #endif
 #if KIND == 0 || KIND == 1
-#if ROW
+#if FAST_OCTAVES > 0
     for (uint s = 0u; s < SPI; ++s) xs[s] = p[s].x;
     row_noise(xs, p[0].y, p[0].z, v);
 #else
@@ -295,8 +313,9 @@ void noise_values(vec3 p[SPI], uint n, out float v[SPI]) {
     precise float amp = 1.0;
     precise float freq = 1.0;
     uint octaves = min(pc.octaves, 16u);
-    for (uint i = 0u; i < octaves; ++i) {
-#if ROW
+    uint i = 0u;
+#if FAST_OCTAVES > 0
+    for (; i < uint(FAST_OCTAVES); ++i) {
         float b[SPI];
         for (uint s = 0u; s < SPI; ++s) {
             precise float q = p[s].x * freq;
@@ -309,7 +328,12 @@ void noise_values(vec3 p[SPI], uint n, out float v[SPI]) {
             precise float t = sums[s] + amp * (absolute ? abs(b[s]) : b[s]);
             sums[s] = t;
         }
-#else
+        amp = amp * pc.gain;
+        freq = freq * pc.lacunarity;
+    }
+#endif
+#if SLOW
+    for (; i < octaves; ++i) {
         for (uint s = 0u; s < SPI; ++s) {
             if (s < n) {
                 precise vec3 q = p[s] * freq;
@@ -318,10 +342,10 @@ void noise_values(vec3 p[SPI], uint n, out float v[SPI]) {
                 sums[s] = t;
             }
         }
-#endif
         amp = amp * pc.gain;
         freq = freq * pc.lacunarity;
     }
+#endif
     for (uint s = 0u; s < SPI; ++s) {
         vec3 q = p[s];
         float t = sums[s];

@@ -124,6 +124,40 @@ impl GpuNoiseTables {
     }
 }
 
+/// How many leading octaves of a grid `noise.comp` may evaluate with `row_noise`: those whose
+/// `spi` consecutive samples along x (every invocation's, including those past the row's end)
+/// span at most two lattice cells, `floor(q_last) <= floor(q_first) + 1`. The shader's
+/// coordinates are `q = (origin + (i + 0.5) * step) * freq` in f32, each operation rounded and
+/// monotonic, so for `step > 0` and `freq > 0` the `q` increase with `i`, and their spread is
+/// below `(spi - 1) * step * freq` plus three roundings of the largest `|q|`; the bound used
+/// here, `(spi - 1) * step * freq * (1 + 2^-20) + 2^-20 * max|q| < 1`, is looser still.
+/// Improved noise only (the seed's gradient noise keeps the per-sample path); 0 in points mode.
+pub fn fast_octaves(params: &NoiseParams, points: bool, spi: u32) -> u32 {
+    let improved = matches!(kind_base(params), Ok(BaseNoise::Improved));
+    let step = params.step[0] as f64;
+    if points || !improved || !(step > 0.0) {
+        return 0;
+    }
+    let fractal = crate::params::noise::NoiseKind::from_u32(params.kind)
+        .is_some_and(|k| k.is_fractal());
+    let octaves = if fractal { params.octaves.min(16) } else { 1 };
+    let reach = params.origin[0].abs() as f64 + (params.width as f64 + spi as f64 + 1.0) * step;
+    let eps = 2f64.powi(-20);
+    // The shader's frequencies: repeated f32 products.
+    let mut freq = 1.0f32;
+    let mut n = 0;
+    for _ in 0..octaves {
+        let f = freq as f64;
+        let span = (spi as f64 - 1.0) * step * f * (1.0 + eps) + eps * reach * f;
+        if !(f > 0.0 && span.is_finite() && span < 1.0 && (reach * f) < 1e30) {
+            break;
+        }
+        n += 1;
+        freq *= params.lacunarity;
+    }
+    n
+}
+
 /// The `#define`s that specialise `noise.comp` for `params`.
 pub fn defines(
     params: &NoiseParams,
@@ -131,12 +165,18 @@ pub fn defines(
     spi: u32,
 ) -> OpResult<Vec<(&'static str, String)>> {
     let base = kind_base(params).map_err(|e| OpError::params("noise", format!("{e:#}")))?;
+    let fast = fast_octaves(params, points, spi);
+    let fractal = crate::params::noise::NoiseKind::from_u32(params.kind)
+        .is_some_and(|k| k.is_fractal());
+    let octaves = if fractal { params.octaves.min(16) } else { 1 };
     Ok(vec![
         ("KIND", params.kind.to_string()),
         ("BASE", (base as u32).to_string()),
         ("DIMS", params.dims.to_string()),
         ("POINTS", u32::from(points).to_string()),
         ("SPI", spi.to_string()),
+        ("FAST_OCTAVES", fast.to_string()),
+        ("SLOW", u32::from(fast < octaves).to_string()),
     ])
 }
 
