@@ -63,7 +63,17 @@ layout(push_constant) uniform NoiseParams {
 // per store instead of 1); the host pads each output buffer to 16 bytes.
 layout(std430, set = 0, binding = 2) buffer Out { vec4 values4[]; };
 
+// ALIGNED (the host's promise: every invocation stores SPI values from a multiple of 4, SPI a
+// multiple of 4) leaves the vec4 path alone: lavapipe would run the other side masked too.
+#ifndef ALIGNED
+#define ALIGNED 0
+#endif
+
 void store(uint first, uint m, float v[SPI]) {
+#if ALIGNED
+    for (uint q = 0u; q < SPI / 4u; ++q)
+        values4[(first >> 2) + q] = vec4(v[4u * q], v[4u * q + 1u], v[4u * q + 2u], v[4u * q + 3u]);
+#else
     if (m == SPI && (first & 3u) == 0u && SPI % 4 == 0) {
         for (uint q = 0u; q < SPI / 4u; ++q)
             values4[(first >> 2) + q] = vec4(v[4u * q], v[4u * q + 1u], v[4u * q + 2u], v[4u * q + 3u]);
@@ -71,6 +81,7 @@ void store(uint first, uint m, float v[SPI]) {
         for (uint s = 0u; s < SPI; ++s)
             if (s < m) values4[(first + s) >> 2][(first + s) & 3u] = v[s];
     }
+#endif
 }
 #if POINTS
 // Noise coordinates (xyz; z = 0 in 2D), already scaled by the host.

@@ -158,6 +158,15 @@ pub fn fast_octaves(params: &NoiseParams, points: bool, spi: u32) -> u32 {
     n
 }
 
+/// Whether every invocation of `noise.comp` stores `spi` values from a multiple of 4 (its
+/// `ALIGNED` vec4-only stores): grid rows (and each dispatch's points) a whole number of
+/// invocations wide, `spi` a multiple of 4. Grid runs store whole rows from a row's start, and
+/// the buffers hold whole rows.
+pub fn aligned_stores(params: &NoiseParams, points: bool, spi: u32) -> bool {
+    let n = if points { params.count } else { params.width };
+    spi % 4 == 0 && n % spi == 0
+}
+
 /// The `#define`s that specialise `noise.comp` for `params`.
 pub fn defines(
     params: &NoiseParams,
@@ -177,6 +186,7 @@ pub fn defines(
         ("SPI", spi.to_string()),
         ("FAST_OCTAVES", fast.to_string()),
         ("SLOW", u32::from(fast < octaves).to_string()),
+        ("ALIGNED", u32::from(aligned_stores(params, points, spi)).to_string()),
     ])
 }
 
