@@ -138,9 +138,7 @@ pub fn fast_octaves(params: &NoiseParams, points: bool, spi: u32) -> u32 {
     if points || !improved || !(step > 0.0) {
         return 0;
     }
-    let fractal = crate::params::noise::NoiseKind::from_u32(params.kind)
-        .is_some_and(|k| k.is_fractal());
-    let octaves = if fractal { params.octaves.min(16) } else { 1 };
+    let octaves = octave_count(params);
     let reach = params.origin[0].abs() as f64 + (params.width as f64 + spi as f64 + 1.0) * step;
     let eps = 2f64.powi(-20);
     // The shader's frequencies: repeated f32 products.
@@ -156,6 +154,17 @@ pub fn fast_octaves(params: &NoiseParams, points: bool, spi: u32) -> u32 {
         freq *= params.lacunarity;
     }
     n
+}
+
+/// Octaves `noise.comp` evaluates: the kind's (at most 16, as the shader caps them), or 1.
+fn octave_count(params: &NoiseParams) -> u32 {
+    let fractal =
+        crate::params::noise::NoiseKind::from_u32(params.kind).is_some_and(|k| k.is_fractal());
+    if fractal {
+        params.octaves.min(16)
+    } else {
+        1
+    }
 }
 
 /// Whether every invocation of `noise.comp` stores `spi` values from a multiple of 4 (its
@@ -175,9 +184,7 @@ pub fn defines(
 ) -> OpResult<Vec<(&'static str, String)>> {
     let base = kind_base(params).map_err(|e| OpError::params("noise", format!("{e:#}")))?;
     let fast = fast_octaves(params, points, spi);
-    let fractal = crate::params::noise::NoiseKind::from_u32(params.kind)
-        .is_some_and(|k| k.is_fractal());
-    let octaves = if fractal { params.octaves.min(16) } else { 1 };
+    let aligned = aligned_stores(params, points, spi);
     Ok(vec![
         ("KIND", params.kind.to_string()),
         ("BASE", (base as u32).to_string()),
@@ -185,8 +192,8 @@ pub fn defines(
         ("POINTS", u32::from(points).to_string()),
         ("SPI", spi.to_string()),
         ("FAST_OCTAVES", fast.to_string()),
-        ("SLOW", u32::from(fast < octaves).to_string()),
-        ("ALIGNED", u32::from(aligned_stores(params, points, spi)).to_string()),
+        ("SLOW", u32::from(fast < octave_count(params)).to_string()),
+        ("ALIGNED", u32::from(aligned).to_string()),
     ])
 }
 
