@@ -85,17 +85,19 @@ impl GpuNoiseTables {
         // A 256 x 256 table as an RGBA8 unorm image: entry a * 256 + z is texel (z, a), its
         // bytes (little-endian) the channels.
         let image = |name: &str, table: &[u32]| -> OpResult<Image> {
-            let img = gpu.create_image(&ImageDesc {
-                name: name.to_string(),
-                dim: ImageDim::D2,
-                extent: [256, 256, 1],
-                format: vk::Format::R8G8B8A8_UNORM,
-                mip_levels: 1,
-                usage: vk::ImageUsageFlags::SAMPLED,
-            })?;
             let bytes: Vec<u8> = table.iter().flat_map(|w| w.to_le_bytes()).collect();
-            gpu.upload_image(&img, 0, &bytes)?;
-            Ok(img)
+            // Created and filled in one submission.
+            Ok(gpu.create_image_with_data(
+                &ImageDesc {
+                    name: name.to_string(),
+                    dim: ImageDim::D2,
+                    extent: [256, 256, 1],
+                    format: vk::Format::R8G8B8A8_UNORM,
+                    mip_levels: 1,
+                    usage: vk::ImageUsageFlags::SAMPLED,
+                },
+                &bytes,
+            )?)
         };
         Ok(GpuNoiseTables {
             seed: tables.seed,
@@ -122,6 +124,58 @@ impl GpuNoiseTables {
     }
 }
 
+/// How many leading octaves of a grid `noise.comp` may evaluate with `row_noise`: those whose
+/// `spi` consecutive samples along x (every invocation's, including those past the row's end)
+/// span at most two lattice cells, `floor(q_last) <= floor(q_first) + 1`. The shader's
+/// coordinates are `q = (origin + (i + 0.5) * step) * freq` in f32, each operation rounded and
+/// monotonic, so for `step > 0` and `freq > 0` the `q` increase with `i`, and their spread is
+/// below `(spi - 1) * step * freq` plus three roundings of the largest `|q|`; the bound used
+/// here, `(spi - 1) * step * freq * (1 + 2^-20) + 2^-20 * max|q| < 1`, is looser still.
+/// Improved noise only (the seed's gradient noise keeps the per-sample path); 0 in points mode.
+pub fn fast_octaves(params: &NoiseParams, points: bool, spi: u32) -> u32 {
+    let improved = matches!(kind_base(params), Ok(BaseNoise::Improved));
+    let step = params.step[0] as f64;
+    if points || !improved || !(step > 0.0) {
+        return 0;
+    }
+    let octaves = octave_count(params);
+    let reach = params.origin[0].abs() as f64 + (params.width as f64 + spi as f64 + 1.0) * step;
+    let eps = 2f64.powi(-20);
+    // The shader's frequencies: repeated f32 products.
+    let mut freq = 1.0f32;
+    let mut n = 0;
+    for _ in 0..octaves {
+        let f = freq as f64;
+        let span = (spi as f64 - 1.0) * step * f * (1.0 + eps) + eps * reach * f;
+        if !(f > 0.0 && span.is_finite() && span < 1.0 && (reach * f) < 1e30) {
+            break;
+        }
+        n += 1;
+        freq *= params.lacunarity;
+    }
+    n
+}
+
+/// Octaves `noise.comp` evaluates: the kind's (at most 16, as the shader caps them), or 1.
+fn octave_count(params: &NoiseParams) -> u32 {
+    let fractal =
+        crate::params::noise::NoiseKind::from_u32(params.kind).is_some_and(|k| k.is_fractal());
+    if fractal {
+        params.octaves.min(16)
+    } else {
+        1
+    }
+}
+
+/// Whether every invocation of `noise.comp` stores `spi` values from a multiple of 4 (its
+/// `ALIGNED` vec4-only stores): grid rows (and each dispatch's points) a whole number of
+/// invocations wide, `spi` a multiple of 4. Grid runs store whole rows from a row's start, and
+/// the buffers hold whole rows.
+pub fn aligned_stores(params: &NoiseParams, points: bool, spi: u32) -> bool {
+    let n = if points { params.count } else { params.width };
+    spi % 4 == 0 && n % spi == 0
+}
+
 /// The `#define`s that specialise `noise.comp` for `params`.
 pub fn defines(
     params: &NoiseParams,
@@ -129,21 +183,32 @@ pub fn defines(
     spi: u32,
 ) -> OpResult<Vec<(&'static str, String)>> {
     let base = kind_base(params).map_err(|e| OpError::params("noise", format!("{e:#}")))?;
+    let fast = fast_octaves(params, points, spi);
+    let aligned = aligned_stores(params, points, spi);
     Ok(vec![
         ("KIND", params.kind.to_string()),
         ("BASE", (base as u32).to_string()),
         ("DIMS", params.dims.to_string()),
         ("POINTS", u32::from(points).to_string()),
         ("SPI", spi.to_string()),
+        ("FAST_OCTAVES", fast.to_string()),
+        ("SLOW", u32::from(fast < octave_count(params)).to_string()),
+        ("ALIGNED", u32::from(aligned).to_string()),
     ])
 }
 
 /// Most samples one grid run takes (1 GiB of f32 values, as the procedural textures' 16384^2).
 pub const MAX_GRID_SAMPLES: u64 = 1 << 28;
 
+/// Bytes of a buffer of `samples` f32 values: padded to 16, as `noise.comp` stores vec4s and
+/// reaches only whole ones (`values4.length()`).
+pub fn padded_bytes(samples: u64) -> u64 {
+    (samples * 4).next_multiple_of(16)
+}
+
 /// Checks that `samples` f32 values fit one storage-buffer binding of this device.
 fn check_output_size(gpu: &Gpu, samples: u64, what: &str) -> OpResult<u64> {
-    let bytes = samples * 4;
+    let bytes = padded_bytes(samples);
     let limit = gpu.info().max_storage_buffer_range as u64;
     ensure_op!(
         "noise",
@@ -216,6 +281,8 @@ struct GridRun {
 /// that no binding exceeds `maxStorageBufferRange` and no dispatch the workgroup counts.
 pub struct GridOut {
     buffers: Vec<Buffer>,
+    /// The values each buffer holds (without its padding).
+    lens: Vec<u64>,
     runs: Vec<GridRun>,
     width: u32,
     samples: u64,
@@ -250,19 +317,20 @@ impl GridOut {
     pub fn chunked(gpu: &Gpu, size: [u32; 3], name: &str) -> OpResult<GridOut> {
         let samples = Self::check_grid(size, name)?;
         let info = gpu.info();
+        // 16 bytes less than the range: room for the padding.
         let runs = super::chunks::row_runs(
             size[1] as u64 * size[2] as u64,
             size[0] as u64 * 4,
-            info.max_storage_buffer_range as u64,
+            (info.max_storage_buffer_range as u64).saturating_sub(16),
             info.max_compute_work_group_count[1],
         )?;
         let mut buffers = Vec::with_capacity(runs.len());
+        let mut lens = Vec::with_capacity(runs.len());
         let mut out = Vec::with_capacity(runs.len());
         for (i, r) in runs.iter().enumerate() {
-            buffers.push(gpu.create_buffer(&BufferDesc::storage(
-                name,
-                r.rows as u64 * size[0] as u64 * 4,
-            ))?);
+            let values = r.rows as u64 * size[0] as u64;
+            buffers.push(gpu.create_buffer(&BufferDesc::storage(name, padded_bytes(values)))?);
+            lens.push(values);
             out.push(GridRun {
                 first: r.first,
                 rows: r.rows,
@@ -272,6 +340,7 @@ impl GridOut {
         }
         Ok(GridOut {
             buffers,
+            lens,
             runs: out,
             width: size[0],
             samples,
@@ -291,6 +360,7 @@ impl GridOut {
         )?;
         Ok(GridOut {
             buffers: vec![gpu.create_buffer(&BufferDesc::storage(name, bytes))?],
+            lens: vec![samples],
             runs: runs
                 .iter()
                 .map(|r| GridRun {
@@ -321,8 +391,10 @@ impl GridOut {
     /// Every value, x fastest, then y, then z.
     pub fn read(&self, gpu: &Gpu) -> OpResult<Vec<f32>> {
         let mut out = Vec::with_capacity(self.samples as usize);
-        for b in &self.buffers {
-            out.extend(gpu.read_buffer::<f32>(b)?);
+        for (b, &len) in self.buffers.iter().zip(&self.lens) {
+            let mut v = gpu.read_buffer::<f32>(b)?;
+            v.truncate(len as usize);
+            out.extend(v);
         }
         out.truncate(self.samples as usize);
         Ok(out)
@@ -457,7 +529,7 @@ pub fn noise_points(
         )?;
         let out = gpu.create_buffer(&BufferDesc::storage(
             "noise point values",
-            chunk.len() as u64 * 4,
+            padded_bytes(chunk.len() as u64),
         ))?;
         let kernel = gpu.kernel("noise", &defines(&p, true, spi)?)?;
         let mut bindings = tables.bindings(
