@@ -44,6 +44,9 @@ fn the_other_variables_take_values_and_empty() {
         ("TEXMAP_MEMORY_LIMIT", "", &["info"]),
         ("TEXMAP_DISABLE_FEATURES", "shaderFloat64", &["info"]),
         ("TEXMAP_DISABLE_FEATURES", "", &["info"]),
+        ("TEXMAP_TIMESTAMPS", "1", &["info"]),
+        ("TEXMAP_TIMESTAMPS", "false", &["info"]),
+        ("TEXMAP_TIMESTAMPS", "", &["info"]),
     ];
     for (k, v, args) in ok {
         let o = texmap(&[(k, v)], args);

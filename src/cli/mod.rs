@@ -266,6 +266,8 @@ pub const ENV_VARS: &[&str] = &[
     "TEXMAP_SHADER_DIR",
     "TEXMAP_TIMEOUT",
     "TEXMAP_MEMORY_LIMIT",
+    "TEXMAP_TIMESTAMPS",
+    "TEXMAP_DISABLE_FEATURES",
 ];
 
 /// Runs an image-writing command with its `--golden` check before (the flags) and after (the

@@ -216,16 +216,25 @@ impl Default for GpuOptions {
     }
 }
 
+/// A boolean environment value as people write it: `0`, `false`, `no`, `off` (any case) and
+/// empty are false, anything else true (as clap's `FalseyValueParser` reads `TEXMAP_VALIDATION`).
+pub fn env_flag(v: &str) -> bool {
+    !matches!(
+        v.trim().to_ascii_lowercase().as_str(),
+        "" | "0" | "false" | "no" | "off" | "n" | "f"
+    )
+}
+
 impl GpuOptions {
     /// Defaults overridden by `TEXMAP_VALIDATION=1`, `TEXMAP_DEVICE`, `TEXMAP_SHADER_DIR`,
     /// `TEXMAP_TIMESTAMPS=1` (`TEXMAP_DISABLE_FEATURES` is read when the device is opened).
     pub fn from_env() -> Self {
         let env = |k: &str| std::env::var(k).ok().filter(|v| !v.is_empty());
         Self {
-            validation: env("TEXMAP_VALIDATION").is_some_and(|v| v != "0"),
+            validation: env("TEXMAP_VALIDATION").is_some_and(|v| env_flag(&v)),
             device: env("TEXMAP_DEVICE"),
             shader_dir: env("TEXMAP_SHADER_DIR").map(PathBuf::from),
-            timestamps: env("TEXMAP_TIMESTAMPS").is_some_and(|v| v != "0"),
+            timestamps: env("TEXMAP_TIMESTAMPS").is_some_and(|v| env_flag(&v)),
             ..Self::default()
         }
     }
@@ -741,5 +750,20 @@ impl Gpu {
             .lock()
             .unwrap()
             .submit(what, self.timeout, timed, record)
+    }
+}
+
+#[cfg(test)]
+mod env_tests {
+    use super::env_flag;
+
+    #[test]
+    fn boolean_environment_values() {
+        for v in ["1", "true", "YES", "on", "2"] {
+            assert!(env_flag(v), "{v}");
+        }
+        for v in ["0", "false", "No", "OFF", ""] {
+            assert!(!env_flag(v), "{v}");
+        }
     }
 }

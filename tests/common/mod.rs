@@ -53,6 +53,7 @@ pub const TEXMAP_ENV: &[&str] = &[
     "TEXMAP_TIMEOUT",
     "TEXMAP_MEMORY_LIMIT",
     "TEXMAP_DISABLE_FEATURES",
+    "TEXMAP_TIMESTAMPS",
 ];
 
 /// `texmap ARGS` with `env` set (and the other `TEXMAP_*` variables cleared).
