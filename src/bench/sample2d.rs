@@ -57,8 +57,24 @@ pub fn benches(gpu: &Gpu, opts: &BenchOpts) -> Result<Vec<BenchRow>> {
     let glsl = prep(Backend::Glsl, true)?;
     let driver = prep(Backend::Driver, true)?;
     let driver_single = prep(Backend::Driver, false)?;
-    let probe = prep(Backend::PlainProbe, false)?;
-    let floor = prep(Backend::StoreFloor, true)?;
+    let probe = op::prepare_probe(
+        gpu,
+        &gt,
+        &params,
+        &coords,
+        op::Probe::PlainTexelFetch,
+        Output::Unorm8,
+        false,
+    )?;
+    let floor = op::prepare_probe(
+        gpu,
+        &gt,
+        &params,
+        &coords,
+        op::Probe::StoreFloor,
+        Output::Unorm8,
+        true,
+    )?;
     let samples = glsl.count() as f64;
     let msamp = |p: &op::Prepared| -> Result<f64> { Ok(samples / (p.run(gpu)? * 1e-9) / 1e6) };
     let runs = opts.runs.max(5);

@@ -52,7 +52,15 @@ pub fn benches(gpu: &Gpu, opts: &BenchOpts) -> Result<Vec<BenchRow>> {
     let glsl = prep(Backend::Glsl, true)?;
     let driver = prep(Backend::Driver, true)?;
     let driver_single = prep(Backend::Driver, false)?;
-    let floor = prep(Backend::StoreFloor, true)?;
+    let floor = op::prepare_probe(
+        gpu,
+        &gv,
+        &params,
+        &coords,
+        op::Probe::StoreFloor,
+        Output::Unorm8,
+        true,
+    )?;
     let samples = glsl.count() as f64;
     let msamp = |p: &op::Prepared| -> Result<f64> { Ok(samples / (p.run(gpu)? * 1e-9) / 1e6) };
     let s = measure_interleaved(

@@ -337,13 +337,47 @@ pub enum Backend {
     GlslGeneric,
     /// The driver's `VkSampler`.
     Driver,
-    /// Benchmark probe: a plain f32 four-texelFetch bilinear (repeat by `fract`) with none of
-    /// the sampler description, one sample at a time; it shows the cost of the fetches alone.
-    /// Not a sampler.
-    PlainProbe,
-    /// Benchmark probe: the GLSL sampler's grid tiles storing their coordinates, no sampling:
-    /// the ceiling of any sampler with that store path. Not a sampler.
+}
+
+/// A benchmark probe: a shader in the samplers' harness that is no sampler, to show what a
+/// part of the harness costs alone ([`prepare_probe`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Probe {
+    /// A plain f32 four-texelFetch bilinear (repeat by `fract`) with none of the sampler
+    /// description, one sample at a time: the cost of the fetches alone.
+    PlainTexelFetch,
+    /// The GLSL sampler's grid tiles storing their coordinates, no sampling: the ceiling of any
+    /// sampler with that store path.
     StoreFloor,
+}
+
+/// What a prepared run dispatches: a [`Backend`] or a [`Probe`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Variant {
+    Glsl,
+    GlslGeneric,
+    Driver,
+    PlainProbe,
+    StoreFloor,
+}
+
+impl From<Backend> for Variant {
+    fn from(b: Backend) -> Self {
+        match b {
+            Backend::Glsl => Variant::Glsl,
+            Backend::GlslGeneric => Variant::GlslGeneric,
+            Backend::Driver => Variant::Driver,
+        }
+    }
+}
+
+impl From<Probe> for Variant {
+    fn from(p: Probe) -> Self {
+        match p {
+            Probe::PlainTexelFetch => Variant::PlainProbe,
+            Probe::StoreFloor => Variant::StoreFloor,
+        }
+    }
 }
 
 /// One prepared sampling run: kernel, push constants and buffers, dispatchable many times
@@ -571,6 +605,52 @@ pub fn prepare_lod<'t>(
     output: Output,
     allow_blocks: bool,
 ) -> OpResult<Prepared<'t>> {
+    prepare_variant(
+        gpu,
+        tex,
+        params,
+        lod,
+        coords,
+        backend.into(),
+        output,
+        allow_blocks,
+    )
+}
+
+/// A benchmark [`Probe`] in the samplers' harness, prepared as [`prepare_with`] prepares a
+/// sampler.
+pub fn prepare_probe<'t>(
+    gpu: &Gpu,
+    tex: &'t GpuTexture2D,
+    params: &SamplerParams,
+    coords: &Coords,
+    probe: Probe,
+    output: Output,
+    allow_blocks: bool,
+) -> OpResult<Prepared<'t>> {
+    prepare_variant(
+        gpu,
+        tex,
+        params,
+        None,
+        coords,
+        probe.into(),
+        output,
+        allow_blocks,
+    )
+}
+
+#[allow(clippy::too_many_arguments)]
+fn prepare_variant<'t>(
+    gpu: &Gpu,
+    tex: &'t GpuTexture2D,
+    params: &SamplerParams,
+    lod: Option<&Lod>,
+    coords: &Coords,
+    backend: Variant,
+    output: Output,
+    allow_blocks: bool,
+) -> OpResult<Prepared<'t>> {
     let per_chunk = results_per_dispatch(gpu, output);
     params
         .validate(2)
@@ -619,14 +699,14 @@ pub fn prepare_lod<'t>(
     };
     let lod_on = lod.is_some();
     let path = match backend {
-        Backend::Glsl | Backend::GlslGeneric if lod_on && allow_blocks => {
+        Variant::Glsl | Variant::GlslGeneric if lod_on && allow_blocks => {
             lod_tile_path(params, &lod_params, tex.size, coords)
         }
-        _ if lod_on && backend != Backend::Driver => GridPath::PerSample,
-        Backend::Glsl | Backend::GlslGeneric | Backend::StoreFloor if allow_blocks => {
+        _ if lod_on && backend != Variant::Driver => GridPath::PerSample,
+        Variant::Glsl | Variant::GlslGeneric | Variant::StoreFloor if allow_blocks => {
             grid_path(params, tex.size, coords)
         }
-        Backend::Driver if allow_blocks && matches!(coords, Coords::Grid { .. }) => {
+        Variant::Driver if allow_blocks && matches!(coords, Coords::Grid { .. }) => {
             GridPath::Tiles(TilePlan::grouping(DRIVER_TILE))
         }
         _ => GridPath::PerSample,
@@ -665,11 +745,11 @@ pub fn prepare_lod<'t>(
     )];
     ensure_op!(
         "sample2d",
-        backend != Backend::StoreFloor || matches!(path, GridPath::Tiles(_)),
+        backend != Variant::StoreFloor || matches!(path, GridPath::Tiles(_)),
         "the store-floor probe needs grid tiles"
     );
     let spi = match backend {
-        Backend::Driver | Backend::PlainProbe => DRIVER_SAMPLES_PER_INVOCATION,
+        Variant::Driver | Variant::PlainProbe => DRIVER_SAMPLES_PER_INVOCATION,
         _ => SAMPLES_PER_INVOCATION,
     };
     defines.push(("SPI", spi.to_string()));
@@ -685,12 +765,12 @@ pub fn prepare_lod<'t>(
     let sampler_defines = params.defines(2);
     let lod_defines = lod_params.defines();
     let (kernel, sampler) = match backend {
-        Backend::Glsl | Backend::GlslGeneric | Backend::StoreFloor => {
-            if backend == Backend::StoreFloor {
+        Variant::Glsl | Variant::GlslGeneric | Variant::StoreFloor => {
+            if backend == Variant::StoreFloor {
                 defines.push(("STORE_FLOOR", "1".to_string()));
             }
             for (k, v) in &sampler_defines {
-                if backend != Backend::GlslGeneric || k == "FILTER" {
+                if backend != Variant::GlslGeneric || k == "FILTER" {
                     defines.push((k.as_str(), v.clone()));
                 }
             }
@@ -702,7 +782,7 @@ pub fn prepare_lod<'t>(
             defines.push(("FORMAT", (tex.format as u32).to_string()));
             (gpu.kernel("sample2d", &defines)?, None)
         }
-        Backend::PlainProbe => {
+        Variant::PlainProbe => {
             ensure_op!(
                 "sample2d",
                 tex.format == Format::Rgba8,
@@ -712,7 +792,7 @@ pub fn prepare_lod<'t>(
             defines.push(("FORMAT", (tex.format as u32).to_string()));
             (gpu.kernel("sample2d", &defines)?, None)
         }
-        Backend::Driver => {
+        Variant::Driver => {
             if let Some(e) = driver_unsupported(params, gpu.info()) {
                 return Err(e);
             }
@@ -873,7 +953,7 @@ pub fn prepare_lod<'t>(
     } else {
         None
     };
-    let lod_table = if lod_on && backend != Backend::Driver {
+    let lod_table = if lod_on && backend != Variant::Driver {
         let mut table = srgb_decode_table();
         table.extend(crate::params::lod::rcp_table());
         table.extend(bytemuck::cast_slice::<LodParams, f32>(

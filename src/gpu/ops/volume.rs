@@ -54,9 +54,40 @@ pub enum Backend {
     GlslGeneric,
     /// The driver's 3D `VkSampler`.
     Driver,
-    /// Benchmark probe: the grid tiles storing their coordinates, no sampling (see the 2D op).
-    /// Not a sampler.
+}
+
+/// A benchmark probe in the volume sampler's harness ([`prepare_probe`]): no sampler.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Probe {
+    /// The grid tiles storing their coordinates, no sampling (see the 2D op).
     StoreFloor,
+}
+
+/// What a prepared run dispatches: a [`Backend`] or a [`Probe`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Variant {
+    Glsl,
+    GlslGeneric,
+    Driver,
+    StoreFloor,
+}
+
+impl From<Backend> for Variant {
+    fn from(b: Backend) -> Self {
+        match b {
+            Backend::Glsl => Variant::Glsl,
+            Backend::GlslGeneric => Variant::GlslGeneric,
+            Backend::Driver => Variant::Driver,
+        }
+    }
+}
+
+impl From<Probe> for Variant {
+    fn from(p: Probe) -> Self {
+        match p {
+            Probe::StoreFloor => Variant::StoreFloor,
+        }
+    }
 }
 
 /// A volume on the GPU: one 3D image in its own format, read by both backends.
@@ -160,15 +191,49 @@ pub fn prepare_with<'v>(
     output: Output,
     allow_blocks: bool,
 ) -> OpResult<Prepared<'v>> {
+    prepare_variant(
+        gpu,
+        vol,
+        params,
+        coords,
+        backend.into(),
+        output,
+        allow_blocks,
+    )
+}
+
+/// A benchmark [`Probe`] in the volume sampler's harness, prepared as [`prepare_with`] prepares
+/// a sampler.
+pub fn prepare_probe<'v>(
+    gpu: &Gpu,
+    vol: &'v GpuVolume,
+    params: &SamplerParams,
+    coords: &Coords,
+    probe: Probe,
+    output: Output,
+    allow_blocks: bool,
+) -> OpResult<Prepared<'v>> {
+    prepare_variant(gpu, vol, params, coords, probe.into(), output, allow_blocks)
+}
+
+fn prepare_variant<'v>(
+    gpu: &Gpu,
+    vol: &'v GpuVolume,
+    params: &SamplerParams,
+    coords: &Coords,
+    backend: Variant,
+    output: Output,
+    allow_blocks: bool,
+) -> OpResult<Prepared<'v>> {
     params
         .validate(3)
         .map_err(|e| OpError::params("volume", format!("{e:#}")))?;
     let per_chunk = results_per_dispatch(gpu, output);
     let tiles = match (backend, coords) {
-        (Backend::Glsl | Backend::GlslGeneric | Backend::StoreFloor, _) if allow_blocks => {
+        (Variant::Glsl | Variant::GlslGeneric | Variant::StoreFloor, _) if allow_blocks => {
             grid_tiles(params, vol.size, coords)
         }
-        (Backend::Driver, Coords::Grid(_)) if allow_blocks => Some(TilePlan::grouping(DRIVER_TILE)),
+        (Variant::Driver, Coords::Grid(_)) if allow_blocks => Some(TilePlan::grouping(DRIVER_TILE)),
         _ => None,
     };
     // Tiles need a whole slice (rows padded to the pitch) per dispatch.
@@ -180,7 +245,7 @@ pub fn prepare_with<'v>(
     });
     ensure_op!(
         "volume",
-        backend != Backend::StoreFloor || tiles.is_some(),
+        backend != Variant::StoreFloor || tiles.is_some(),
         "the store-floor probe needs grid tiles"
     );
     let count = coords.count();
@@ -191,7 +256,7 @@ pub fn prepare_with<'v>(
         "{count} samples are more than one run takes"
     );
     let spi = match backend {
-        Backend::Driver => DRIVER_SAMPLES_PER_INVOCATION,
+        Variant::Driver => DRIVER_SAMPLES_PER_INVOCATION,
         _ => SAMPLES_PER_INVOCATION,
     };
     let max_groups = gpu.info().max_compute_work_group_count;
@@ -209,7 +274,7 @@ pub fn prepare_with<'v>(
     };
     ensure_op!(
         "volume",
-        !(grid_as_points && backend == Backend::StoreFloor),
+        !(grid_as_points && backend == Variant::StoreFloor),
         "the store-floor probe needs grid tiles"
     );
     let mode = match coords {
@@ -226,19 +291,19 @@ pub fn prepare_with<'v>(
     }
     let sampler_defines = params.defines(3);
     let (kernel, sampler) = match backend {
-        Backend::Glsl | Backend::GlslGeneric | Backend::StoreFloor => {
-            if backend == Backend::StoreFloor {
+        Variant::Glsl | Variant::GlslGeneric | Variant::StoreFloor => {
+            if backend == Variant::StoreFloor {
                 defines.push(("STORE_FLOOR", "1".to_string()));
             }
             for (k, v) in &sampler_defines {
-                if backend != Backend::GlslGeneric || k == "FILTER" {
+                if backend != Variant::GlslGeneric || k == "FILTER" {
                     defines.push((k.as_str(), v.clone()));
                 }
             }
             defines.push(("FORMAT", (vol.format as u32).to_string()));
             (gpu.kernel("volume", &defines)?, None)
         }
-        Backend::Driver => {
+        Variant::Driver => {
             if let Some(e) = driver_unsupported(params, gpu.info()) {
                 return Err(e);
             }
