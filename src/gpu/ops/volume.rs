@@ -45,16 +45,8 @@ impl Coords<'_> {
     }
 }
 
-/// Which backend runs the samples.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Backend {
-    /// The GLSL sampler, specialised to the whole sampler description.
-    Glsl,
-    /// The GLSL sampler with only filter, format and mode fixed (see the 2D op).
-    GlslGeneric,
-    /// The driver's 3D `VkSampler`.
-    Driver,
-}
+/// The volume sampler's backends: the 2D sampler's, one set for every image type.
+pub use super::sample2d::Backend;
 
 /// A benchmark probe in the volume sampler's harness ([`prepare_probe`]): no sampler.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
