@@ -95,8 +95,23 @@ pub fn level_check(prev: &Level, reference_chain_level: &Level) -> (Level, Toler
             ),
         );
     }
+    let m = reference::f32_roundings(prev.size);
+    float_step_bounds(
+        prev,
+        m,
+        format!(
+            "f32 weighted sum: gamma_{m} * sum|w v| + u|r| + 2^-120 (f32 roundings per term, \
+             reference rounding, flushed denormals)"
+        ),
+    )
+}
+
+/// The reference's f32 step from `prev` with per-value bounds `gamma_m * sum|w v| + u|r| +
+/// 2^-120`: `m` roundings per term, the reference's own rounding to f32, flushed denormals.
+fn float_step_bounds(prev: &Level, m: u32, why: String) -> (Level, Tolerance) {
+    let r = reference::downsample(prev);
     let mag = reference::float_magnitude(prev);
-    let gamma = reference::gamma_f32(reference::f32_roundings(prev.size));
+    let gamma = reference::gamma_f32(m);
     let u = 2f64.powi(-24);
     let vals = level_field(&r);
     let eps: Vec<f64> = mag
@@ -104,30 +119,20 @@ pub fn level_check(prev: &Level, reference_chain_level: &Level) -> (Level, Toler
         .zip(&vals.data)
         .map(|(a, v)| gamma * a + u * v.abs() + 2f64.powi(-120))
         .collect();
-    let lo = Field::new(
-        vals.width,
-        vals.height,
-        vals.channels,
-        vals.data.iter().zip(&eps).map(|(v, e)| v - e).collect(),
-    );
-    let hi = Field::new(
-        vals.width,
-        vals.height,
-        vals.channels,
-        vals.data.iter().zip(&eps).map(|(v, e)| v + e).collect(),
-    );
-    (
-        r,
-        Tolerance::Bounds {
-            lo,
-            hi,
-            why: format!(
-                "f32 weighted sum: gamma_{} * sum|w v| + u|r| + 2^-120 (f32 roundings per term, \
-                 reference rounding, flushed denormals)",
-                reference::f32_roundings(prev.size)
-            ),
-        },
-    )
+    let field = |sign: f64| {
+        Field::new(
+            vals.width,
+            vals.height,
+            vals.channels,
+            vals.data
+                .iter()
+                .zip(&eps)
+                .map(|(v, e)| v + sign * e)
+                .collect(),
+        )
+    };
+    let (lo, hi) = (field(-1.0), field(1.0));
+    (r, Tolerance::Bounds { lo, hi, why })
 }
 
 /// Checks every level after the base of `levels` (from `backend`) against the reference chain
@@ -197,36 +202,11 @@ pub fn driver_chain(gpu: &Gpu, base: &Level, levels: u32) -> Result<(Vec<Level>,
 /// rounding count doubled, since the driver's evaluation order (nested lerps `a + t (b - a)`)
 /// is its own: each lerp is one product and two sums where the dot product has one of each.
 fn driver_float_tolerance(prev: &Level) -> (Level, Tolerance) {
-    let r = reference::downsample(prev);
-    let mag = reference::float_magnitude(prev);
     let m = 2 * reference::f32_roundings(prev.size);
-    let gamma = reference::gamma_f32(m);
-    let u = 2f64.powi(-24);
-    let vals = level_field(&r);
-    let eps: Vec<f64> = mag
-        .iter()
-        .zip(&vals.data)
-        .map(|(a, v)| gamma * a + u * v.abs() + 2f64.powi(-120))
-        .collect();
-    let lo = Field::new(
-        vals.width,
-        vals.height,
-        vals.channels,
-        vals.data.iter().zip(&eps).map(|(v, e)| v - e).collect(),
-    );
-    let hi = Field::new(
-        vals.width,
-        vals.height,
-        vals.channels,
-        vals.data.iter().zip(&eps).map(|(v, e)| v + e).collect(),
-    );
-    (
-        r,
-        Tolerance::Bounds {
-            lo,
-            hi,
-            why: format!("the driver's f32 filter: gamma_{m} * sum|w v| + u|r| + 2^-120"),
-        },
+    float_step_bounds(
+        prev,
+        m,
+        format!("the driver's f32 filter: gamma_{m} * sum|w v| + u|r| + 2^-120"),
     )
 }
 
