@@ -6,9 +6,9 @@ use std::path::Path;
 
 use anyhow::{Context, Result};
 
-use super::{Figure, Panel};
+use super::{compared_image_panels, Figure, Panel};
 use crate::cli::mip::chain_image;
-use crate::compare::{compare, mask_image, Comparison, Field, Tolerance};
+use crate::compare::{compare, Comparison, Field, Tolerance};
 use crate::gpu::ops::mip as op;
 use crate::gpu::Gpu;
 use crate::params::mip::{full_levels, Level};
@@ -77,22 +77,14 @@ fn pyramid(gpu: &Gpu, out: &Path) -> Result<Figure> {
         &c,
     )?;
     let id = "mip-pyramid";
-    let mask = mask_image(&cmp);
-    let panels = vec![
-        save(
-            out,
-            &format!("{id}-gpu.png"),
-            "GPU (GLSL compute), levels side by side",
-            &g,
-        )?,
-        save(out, &format!("{id}-cpu.png"), "CPU reference", &c)?,
-        save(
-            out,
-            &format!("{id}-mask.png"),
-            "error mask (green: within tolerance)",
-            &mask,
-        )?,
-    ];
+    let panels = compared_image_panels(
+        out,
+        id,
+        "GPU (GLSL compute), levels side by side",
+        &g,
+        &c,
+        &cmp,
+    )?;
     Ok(Figure {
         id: id.into(),
         title: format!(
@@ -220,22 +212,14 @@ fn noise_volume(gpu: &Gpu, out: &Path) -> Result<Figure> {
         &Tolerance::Exact,
     )?;
     let id = "mip-noise-volume";
-    let mask = mask_image(&cmp);
-    let panels = vec![
-        save(
-            out,
-            &format!("{id}-gpu.png"),
-            "GPU: middle z slice of each level, magnified",
-            &g,
-        )?,
-        save(out, &format!("{id}-cpu.png"), "CPU reference", &c)?,
-        save(
-            out,
-            &format!("{id}-mask.png"),
-            "error mask (green: within tolerance)",
-            &mask,
-        )?,
-    ];
+    let panels = compared_image_panels(
+        out,
+        id,
+        "GPU: middle z slice of each level, magnified",
+        &g,
+        &c,
+        &cmp,
+    )?;
     Ok(Figure {
         id: id.into(),
         title: format!("The 3D chain of a {n}^3 noise volume, {levels} levels"),

@@ -65,19 +65,44 @@ pub fn compared_panels(
     reference: &Field,
     cmp: &Comparison,
 ) -> Result<Vec<Panel>> {
-    let mut panels = vec![
-        save_field(out, &format!("{id}-gpu.png"), "GPU (GLSL compute)", gpu)?,
-        save_field(out, &format!("{id}-cpu.png"), "CPU reference", reference)?,
-    ];
-    let mask = crate::compare::mask_image(cmp);
-    let file = format!("{id}-mask.png");
-    mask.save(out.join(&file))
-        .with_context(|| format!("cannot write {}", out.join(&file).display()))?;
-    panels.push(Panel {
-        label: "error mask (green: within tolerance)".into(),
-        file,
-    });
-    Ok(panels)
+    compared_image_panels(
+        out,
+        id,
+        "GPU (GLSL compute)",
+        &crate::compare::field_image(gpu),
+        &crate::compare::field_image(reference),
+        cmp,
+    )
+}
+
+/// [`compared_panels`] for figures drawn as images (sheets of levels, slices), with the GPU
+/// panel's label.
+pub fn compared_image_panels(
+    out: &Path,
+    id: &str,
+    gpu_label: &str,
+    gpu: &image::RgbaImage,
+    reference: &image::RgbaImage,
+    cmp: &Comparison,
+) -> Result<Vec<Panel>> {
+    let save = |file: String, label: &str, img: &image::RgbaImage| -> Result<Panel> {
+        let path = out.join(&file);
+        img.save(&path)
+            .with_context(|| format!("cannot write {}", path.display()))?;
+        Ok(Panel {
+            label: label.to_string(),
+            file,
+        })
+    };
+    Ok(vec![
+        save(format!("{id}-gpu.png"), gpu_label, gpu)?,
+        save(format!("{id}-cpu.png"), "CPU reference", reference)?,
+        save(
+            format!("{id}-mask.png"),
+            "error mask (green: within tolerance)",
+            &crate::compare::mask_image(cmp),
+        )?,
+    ])
 }
 
 /// Makes every figure into `out`, writes `out/index.html`, and returns the figures.
