@@ -3,11 +3,9 @@
 //! ([`crate::reference::lod::chain`]), computed once and given to every backend, so the
 //! comparison is of the sampling alone (the chain has its own checks).
 
-use std::io::Write;
-
 use anyhow::{bail, ensure, Context, Result};
 
-use super::sample::{decimal, Args};
+use super::sample::Args;
 use super::{usage, CliCtx, Outcome, SamplerBackend as B};
 use crate::cases::lod::DRIVER_LAMBDA_SLACK;
 use crate::compare::{compare, Field, Tolerance};
@@ -266,20 +264,7 @@ pub fn run(args: &Args, params: &SamplerParams, format: Format, ctx: &CliCtx) ->
     let (name0, main) = runs.first().context("no backend ran")?;
     log::debug!("output from {name0}");
     match grid {
-        None => {
-            let mut text = String::new();
-            for v in main {
-                let cols: Vec<String> = v.iter().map(|&c| decimal(c)).collect();
-                text.push_str(&cols.join(" "));
-                text.push('\n');
-            }
-            match &args.output {
-                Some(path) => std::fs::write(path, &text)
-                    .with_context(|| format!("cannot write {}", path.display()))?,
-                None if !args.compare => std::io::stdout().write_all(text.as_bytes())?,
-                None => {}
-            }
-        }
+        None => super::sample::write_point_values(args.output.as_deref(), args.compare, main)?,
         Some((w, h, _)) => {
             if let Some(out) = &args.output {
                 write_png(out, w, h, main, format == Format::Rgba8Srgb)?;

@@ -170,6 +170,28 @@ fn sampler_params(args: &Args) -> Result<SamplerParams> {
     args.sampler.params(filter, 2)
 }
 
+/// Writes sampled values a line each (`r g b a` as [`decimal`]s) to `output`, or to standard
+/// output when there is none and `quiet` is false (under `--compare` the verdicts are the output).
+pub fn write_point_values(
+    output: Option<&std::path::Path>,
+    quiet: bool,
+    values: &[[f32; 4]],
+) -> Result<()> {
+    let mut text = String::new();
+    for v in values {
+        let cols: Vec<String> = v.iter().map(|&c| decimal(c)).collect();
+        text.push_str(&cols.join(" "));
+        text.push('\n');
+    }
+    match output {
+        Some(path) => std::fs::write(path, &text)
+            .with_context(|| format!("cannot write {}", path.display()))?,
+        None if !quiet => std::io::stdout().write_all(text.as_bytes())?,
+        None => {}
+    }
+    Ok(())
+}
+
 /// A number with at least 9 significant digits, as a decimal.
 pub fn decimal(v: f32) -> String {
     if v.is_nan() {
@@ -376,18 +398,7 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
     // The output is the first backend's (the one given, or gpu).
     let main = runs.first().context("no backend ran")?;
     if args.points.is_some() {
-        let mut text = String::new();
-        for v in &main.values {
-            let cols: Vec<String> = v.iter().map(|&c| decimal(c)).collect();
-            text.push_str(&cols.join(" "));
-            text.push('\n');
-        }
-        match &args.output {
-            Some(path) => std::fs::write(path, &text)
-                .with_context(|| format!("cannot write {}", path.display()))?,
-            None if !args.compare => std::io::stdout().write_all(text.as_bytes())?,
-            None => {}
-        }
+        write_point_values(args.output.as_deref(), args.compare, &main.values)?;
     } else if let Some(out) = &args.output {
         match bytes8.take() {
             Some(b) => write_rgba8(out, w, h, bytemuck::cast_vec(b))?,

@@ -1,7 +1,6 @@
 //! `texmap volume`: sample a volume texture (raw file or procedural) with the GLSL sampler, the
 //! CPU reference or the driver's 3D `VkSampler`, at a list of points or over a slice.
 
-use std::io::Write;
 use std::path::PathBuf;
 
 use anyhow::{bail, ensure, Context, Result};
@@ -250,20 +249,7 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
     // The output is the first backend's (the one given, or gpu).
     let main = runs.first().context("no backend ran")?;
     match &image {
-        None => {
-            let mut text = String::new();
-            for v in &main.1 {
-                let cols: Vec<String> = v.iter().map(|&c| decimal(c)).collect();
-                text.push_str(&cols.join(" "));
-                text.push('\n');
-            }
-            match &args.output {
-                Some(path) => std::fs::write(path, &text)
-                    .with_context(|| format!("cannot write {}", path.display()))?,
-                None if !args.compare => std::io::stdout().write_all(text.as_bytes())?,
-                None => {}
-            }
-        }
+        None => super::sample::write_point_values(args.output.as_deref(), args.compare, &main.1)?,
         Some((w, h, _)) => {
             if let Some(out) = &args.output {
                 write_png(out, *w, *h, &main.1, false)?;
