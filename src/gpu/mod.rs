@@ -374,6 +374,21 @@ impl Gpu {
         Ok(buf)
     }
 
+    /// A host-visible `TRANSFER_SRC` buffer named after `target` holding `bytes`, for one upload.
+    fn staging_with(&self, target: &str, bytes: &[u8]) -> Result<Buffer, GpuError> {
+        let mut staging = self.create_buffer(&BufferDesc {
+            name: format!("{target} upload"),
+            size: bytes.len() as u64,
+            usage: vk::BufferUsageFlags::TRANSFER_SRC,
+            intent: MemoryIntent::CpuToGpu,
+        })?;
+        staging
+            .mapped_mut()
+            .ok_or_else(|| GpuError::Invalid("upload buffer is not host-visible".into()))?
+            .copy_from_slice(bytes);
+        Ok(staging)
+    }
+
     /// Copies `data` into the start of `buf` through a staging buffer.
     pub fn write_buffer<T: Pod>(&self, buf: &Buffer, data: &[T]) -> Result<(), GpuError> {
         let bytes: &[u8] = bytemuck::cast_slice(data);
@@ -388,16 +403,7 @@ impl Gpu {
                 buf.size()
             )));
         }
-        let mut staging = self.create_buffer(&BufferDesc {
-            name: format!("{} upload", buf.desc().name),
-            size: bytes.len() as u64,
-            usage: vk::BufferUsageFlags::TRANSFER_SRC,
-            intent: MemoryIntent::CpuToGpu,
-        })?;
-        staging
-            .mapped_mut()
-            .ok_or_else(|| GpuError::Invalid("upload buffer is not host-visible".into()))?
-            .copy_from_slice(bytes);
+        let staging = self.staging_with(&buf.desc().name, bytes)?;
         let region = [vk::BufferCopy {
             src_offset: 0,
             dst_offset: 0,
@@ -475,16 +481,7 @@ impl Gpu {
                         bytes.len()
                     )));
                 }
-                let mut staging = self.create_buffer(&BufferDesc {
-                    name: format!("{} upload", desc.name),
-                    size: len as u64,
-                    usage: vk::BufferUsageFlags::TRANSFER_SRC,
-                    intent: MemoryIntent::CpuToGpu,
-                })?;
-                staging
-                    .mapped_mut()
-                    .ok_or_else(|| GpuError::Invalid("upload buffer is not host-visible".into()))?
-                    .copy_from_slice(bytes);
+                let staging = self.staging_with(&desc.name, bytes)?;
                 Some((staging, Self::image_copy(&image, 0, e)))
             }
             None => None,
@@ -569,13 +566,7 @@ impl Gpu {
                 bytes.len()
             )));
         }
-        let mut staging = self.create_buffer(&BufferDesc {
-            name: format!("{} upload", image.desc().name),
-            size: len as u64,
-            usage: vk::BufferUsageFlags::TRANSFER_SRC,
-            intent: MemoryIntent::CpuToGpu,
-        })?;
-        staging.mapped_mut().unwrap().copy_from_slice(bytes);
+        let staging = self.staging_with(&image.desc().name, bytes)?;
         let region = Self::image_copy(image, level, e);
         self.submit("image upload", false, |dev, cmd| {
             // SAFETY: image in GENERAL layout; region within the level.
