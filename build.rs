@@ -14,7 +14,7 @@ fn collect(dir: &Path, root: &Path, out: &mut Vec<String>) {
             collect(&path, root, out);
         } else if matches!(
             path.extension().and_then(|e| e.to_str()),
-            Some("comp" | "glsl")
+            Some("comp" | "vert" | "frag" | "glsl")
         ) {
             let rel = path
                 .strip_prefix(root)

@@ -18,61 +18,13 @@ layout(local_size_x = 8, local_size_y = 8) in;
 #include "common/raster.glsl"
 
 layout(set = 0, binding = 1, std430) readonly buffer Vis { uint64_t vis[]; };
-layout(set = 0, binding = 2) uniform texture2D texels;
-layout(set = 0, binding = 3, std430) readonly buffer SrgbTable { float srgb_table[]; };
 layout(set = 0, binding = 4, std430) writeonly buffer Ids { uint ids[]; };
 layout(set = 0, binding = 5, std430) writeonly buffer Depth { float depths[]; };
 layout(set = 0, binding = 6, std430) writeonly buffer Uvs { vec2 uvs[]; };
 layout(set = 0, binding = 7, std430) writeonly buffer Normals { vec4 normals[]; };
 layout(set = 0, binding = 8, std430) writeonly buffer Colors { vec4 colors[]; };
 
-#define SMP pc.smp
-#define TEX_SIZE uvec3(pc.tex_w, pc.tex_h, 1u)
-#ifdef FORMAT
-#define TEX_FORMAT FORMAT
-#else
-#define TEX_FORMAT (pc.format)
-#endif
-
-vec4 texel_at(ivec3 i) {
-    return texelFetch(texels, clamp(i.xy, ivec2(0), ivec2(pc.tex_w, pc.tex_h) - 1), 0);
-}
-
-uvec4 fetch_unorm8(ivec3 i) {
-    return uvec4(round(texel_at(i) * 255.0));
-}
-
-vec4 fetch_texel(ivec3 i) {
-    if (uint(TEX_FORMAT) == FORMAT_RGBA8_SRGB) {
-        uvec4 t = fetch_unorm8(i);
-        return vec4(srgb_table[t.r], srgb_table[t.g], srgb_table[t.b],
-                    unorm8_quotient(uvec4(t.a), 0u).x);
-    }
-    return texel_at(i);
-}
-
-#include "common/sampler.glsl"
-
-const float PI = 3.14159265358979323846;
-const float TWO_PI = 6.28318530717958647692;
-
-// phi = atan2(y, x) wrapped into [0, 2pi); 0 at the axis (GLSL leaves atan(0, 0) undefined).
-float wrapped_phi(vec2 p) {
-    if (p.x == 0.0 && p.y == 0.0) return 0.0;
-    float phi = atan(p.y, p.x);
-    return phi < 0.0 ? phi + TWO_PI : phi;
-}
-
-vec2 map_uv(vec2 uv, vec3 p) {
-    if (pc.mapping == 1u) {
-        float rxy = length(p.xy);
-        float lat = (p.z == 0.0 && rxy == 0.0) ? 0.0 : atan(p.z, rxy);
-        return vec2(wrapped_phi(p.xy) * (1.0 / TWO_PI), 0.5 + lat * (1.0 / PI));
-    }
-    if (pc.mapping == 2u) return vec2(wrapped_phi(p.xy) * (1.0 / TWO_PI), (p.z + 1.0) * 0.5);
-    if (pc.mapping == 3u) return (p.xy + 1.0) * 0.5;
-    return uv;
-}
+#include "common/raster_shade.glsl"
 
 void main() {
     uint px = gl_GlobalInvocationID.x, py = gl_GlobalInvocationID.y;
@@ -104,13 +56,7 @@ void main() {
         n += b[k] * vec3(tris[r].normal[3u * k], tris[r].normal[3u * k + 1u], tris[r].normal[3u * k + 2u]);
         pos += b[k] * vec3(tris[r].pos[3u * k], tris[r].pos[3u * k + 1u], tris[r].pos[3u * k + 2u]);
     }
-    uv = map_uv(uv, pos) * pc.light_dir.w;
-    float l2 = dot(n, n);
-    n = l2 > 0.0 ? n * inversesqrt(l2) : vec3(0.0, 0.0, 1.0);
-    vec4 c = sample_texture(vec3(uv, 0.0));
-    if (pc.light != 0u) {
-        c.rgb *= max(dot(n, pc.light_dir.xyz), 0.0);
-    }
+    vec4 c = shade(uv, n, pos);
     ids[i] = tris[r].id + 1u;
     depths[i] = uintBitsToFloat(uint(key >> 32));
     uvs[i] = uv;

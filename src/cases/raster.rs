@@ -154,9 +154,37 @@ pub fn check_frame(
             why: "per pixel, from the interpolation bound".into(),
         },
     )?;
-    // Colours: the reference sampler's bounds at the GPU's uv, scaled by the Lambert factor of
-    // the GPU's normal (its dot product: 5 roundings of terms at most 1, then the product by the
-    // colour: one more).
+    let background: Vec<bool> = c.record.iter().map(|&r| r == u32::MAX).collect();
+    check_colour(
+        r,
+        "colour: GPU vs the reference sampler at the GPU's uv (sampler bounds x Lambert factor; wireframe pixels exact)",
+        tris,
+        params,
+        tex,
+        g,
+        &background,
+        |i| c.color[i],
+    )
+}
+
+/// The colour of every pixel of `g` against the reference sampler's bounds at `g`'s own uv
+/// (so a texel boundary between two backends' uv's cannot flip a nearest sample), scaled by the
+/// Lambert factor of `g`'s normal (its dot product: 5 roundings of terms at most 1, then the
+/// product by the colour: one more); `background` pixels hold the background, wireframe
+/// pixels `exact(i)` (integer lines in a colour exact on both sides).
+#[allow(clippy::too_many_arguments)]
+fn check_colour(
+    r: &mut CaseResult,
+    what: &str,
+    tris: &[RasterTri],
+    params: &RasterParams,
+    tex: &Texture2D,
+    g: &RasterOutput,
+    background: &[bool],
+    exact: impl Fn(usize) -> [f64; 4],
+) -> Result<()> {
+    let (w, h) = (params.width, params.height);
+    let n = w as usize * h as usize;
     let sampler = Reference::new(tex, 2, &params.sampler)?;
     let prec = Precision::f32_sampler(&params.sampler, 2);
     let (mut clo, mut chi, mut cref) = (Vec::new(), Vec::new(), Vec::new());
@@ -175,12 +203,13 @@ pub fn check_frame(
     }
     for (i, &is_wire) in wired.iter().enumerate() {
         if is_wire {
-            clo.extend(c.color[i]);
-            chi.extend(c.color[i]);
-            cref.extend(c.color[i]);
+            let e = exact(i);
+            clo.extend(e);
+            chi.extend(e);
+            cref.extend(e);
             continue;
         }
-        if c.record[i] == u32::MAX {
+        if background[i] {
             let b = params.background.map(|x| x as f64);
             clo.extend(b);
             chi.extend(b);
@@ -207,7 +236,7 @@ pub fn check_frame(
     }
     let cf = |d: Vec<f64>| Field::new(w, h, 4, d);
     r.check(
-        "colour: GPU vs the reference sampler at the GPU's uv (sampler bounds x Lambert factor; wireframe pixels exact)",
+        what,
         cf(g.color.iter().flat_map(|v| v.map(|x| x as f64)).collect()),
         cf(cref),
         &Tolerance::Bounds {
@@ -217,6 +246,218 @@ pub fn check_frame(
         },
     )?;
     Ok(())
+}
+
+/// Units of `u` in the driver's depth bound against the compute plane, times the plane's
+/// magnitude over the record ([`driver_depth_bound`]). Vulkan leaves the precision of depth
+/// interpolation to the implementation; this counts what f32 arithmetic costs on either side.
+/// The compute plane: 2 products and 2 sums (4u). The driver's inputs: each vertex depth from
+/// the same plane in the same 4 steps (4u), times `w` and divided by it again (2u). The driver's
+/// own plane from three vertex depths: differences, the products of the setup and the division
+/// by the area (about 8u relative to the setup's own terms, which cancel in a sliver), and its
+/// evaluation at the centre, from vertex 0 or from the framebuffer's origin (4u). 22u, rounded
+/// up to 32.
+pub const DRIVER_DEPTH_ULPS: f64 = 32.0;
+
+/// The driver's depth bound for record `t`: [`DRIVER_DEPTH_ULPS`] `u` times
+/// `|z0| + Ka Ex + Kb Ey`, where `Ka = max(|dz/dx|, (|dz1 dy2| + |dz2 dy1|) / area)` is the
+/// larger of the slope and the magnitude of the products a setup from the vertex depths
+/// cancels (`Kb` likewise), and `Ex` spans the vertices from vertex 0 and from the origin (the
+/// driver may evaluate its plane from either).
+pub fn driver_depth_bound(t: &RasterTri) -> f64 {
+    let [z0, a, b] = t.zplane.map(|x| x as f64);
+    let d: [[f64; 2]; 3] = std::array::from_fn(|i| [0, 1].map(|k| (t.v[i][k] - t.v[0][k]) as f64));
+    let dz: [f64; 3] = std::array::from_fn(|i| a * d[i][0] + b * d[i][1]);
+    let area = t.area() as f64;
+    let ka = a
+        .abs()
+        .max(((dz[1] * d[2][1]).abs() + (dz[2] * d[1][1]).abs()) / area);
+    let kb = b
+        .abs()
+        .max(((dz[2] * d[1][0]).abs() + (dz[1] * d[2][0]).abs()) / area);
+    let span = |k: usize| {
+        (0..3)
+            .map(|i| d[i][k].abs() + (t.v[i][k] as f64).abs())
+            .fold(0.0, f64::max)
+    };
+    DRIVER_DEPTH_ULPS * U * (z0.abs() + ka * span(0) + kb * span(1))
+}
+
+/// What the driver frame differs in from the compute frame.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct DriverDiff {
+    /// Pixels covered by one backend only.
+    pub coverage: usize,
+    /// Pixels whose ids differ.
+    pub ids: usize,
+    /// Of those, pixels where another record lies within the two depth bounds of the visible one
+    /// (either backend may then see either).
+    pub ambiguous: usize,
+    /// Largest `|uv_driver - uv_compute|` where both show the same triangle.
+    pub uv_max: f64,
+    /// Largest colour difference where both show the same triangle.
+    pub color_max: f64,
+}
+
+/// The driver's frame `d` against the compute frame `g` on the same records: coverage
+/// (`id != 0`) bit for bit (both snap the same vertices to the same 1/256 grid and apply the
+/// top-left rule); ids bit for bit except where the depth test is ambiguous (a second record's
+/// compute depth within both records' [`driver_depth_bound`]s of the visible one: the driver
+/// may pick it); depth within the visible record's bound; colour within the reference sampler's
+/// bounds at the driver's own uv. uv and colour against the compute frame are reported (the
+/// driver's interpolation precision is its own), not judged.
+pub fn check_driver(
+    r: &mut CaseResult,
+    tris: &[RasterTri],
+    params: &RasterParams,
+    tex: &Texture2D,
+    d: &RasterOutput,
+    g: &RasterOutput,
+) -> Result<DriverDiff> {
+    let (w, h) = (params.width, params.height);
+    let n = w as usize * h as usize;
+    anyhow::ensure!(
+        d.ids.len() == n && g.ids.len() == n && g.vis.len() == n,
+        "driver and compute frames must both be {w}x{h}"
+    );
+    let mut diff = DriverDiff::default();
+    let cov = |v: &[u32]| Field::new(w, h, 1, v.iter().map(|&x| (x != 0) as u8 as f64).collect());
+    r.check(
+        "coverage id != 0: driver graphics pipeline vs compute (same snapped vertices, both top-left rules: bit for bit)",
+        cov(&d.ids),
+        cov(&g.ids),
+        &Tolerance::Exact,
+    )?;
+    // The records within the depth bounds of each pixel's visible one: the ids the driver may
+    // show there.
+    let visible = |i: usize| (g.vis[i] != cpu::EMPTY).then(|| (g.vis[i] & 0xffff_ffff) as usize);
+    let mut allowed: Vec<bool> = (0..n).map(|i| d.ids[i] == g.ids[i]).collect();
+    let mut ambiguous = vec![false; n];
+    let mut eps = vec![0.0f64; n];
+    for i in 0..n {
+        if let Some(v) = visible(i) {
+            eps[i] = driver_depth_bound(&tris[v]);
+        }
+    }
+    for (rec, t) in tris.iter().enumerate() {
+        let bound = driver_depth_bound(t);
+        let [x0, y0, x1, y1] = t.bbox;
+        for py in y0.max(0)..=y1.min(h as i32 - 1) {
+            for px in x0.max(0)..=x1.min(w as i32 - 1) {
+                let i = (py as u32 * w + px as u32) as usize;
+                let Some(v) = visible(i) else { continue };
+                if v == rec || !t.covers(px, py) {
+                    continue;
+                }
+                let best = f32::from_bits((g.vis[i] >> 32) as u32) as f64;
+                if (t.depth(px, py) as f64) <= best + bound + eps[i] {
+                    ambiguous[i] = true;
+                    if d.ids[i] == t.id + 1 {
+                        allowed[i] = true;
+                        eps[i] += bound;
+                    }
+                }
+            }
+        }
+    }
+    diff.coverage = (0..n)
+        .filter(|&i| (d.ids[i] != 0) != (g.ids[i] != 0))
+        .count();
+    diff.ids = (0..n).filter(|&i| d.ids[i] != g.ids[i]).count();
+    diff.ambiguous = (0..n)
+        .filter(|&i| d.ids[i] != g.ids[i] && ambiguous[i])
+        .count();
+    let expected: Vec<f64> = (0..n)
+        .map(|i| {
+            if allowed[i] {
+                d.ids[i] as f64
+            } else {
+                g.ids[i] as f64
+            }
+        })
+        .collect();
+    let top = tris.last().map_or(1.0, |t| t.id as f64 + 1.0);
+    r.check(
+        "ids k+1: driver vs compute (bit for bit; where another record's depth lies within both depth bounds, either id)",
+        Field::new(w, h, 1, d.ids.iter().map(|&x| x as f64).collect()).with_range(0.0, top),
+        Field::new(w, h, 1, expected).with_range(0.0, top),
+        &Tolerance::Exact,
+    )?;
+    let (mut lo, mut hi) = (Vec::with_capacity(n), Vec::with_capacity(n));
+    for i in 0..n {
+        let z = g.depth[i] as f64;
+        lo.push(z - eps[i]);
+        hi.push(z + eps[i]);
+    }
+    let df = |v: Vec<f64>| Field::new(w, h, 1, v);
+    r.check(
+        "depth: driver D32 attachment vs the compute plane (DRIVER_DEPTH_ULPS u times the plane's magnitude over the record)",
+        df(d.depth.iter().map(|&x| x as f64).collect()),
+        df(g.depth.iter().map(|&x| x as f64).collect()),
+        &Tolerance::Bounds {
+            lo: df(lo),
+            hi: df(hi),
+            why: "f32 plane evaluations on both sides, the driver's setup from vertex depths".into(),
+        },
+    )?;
+    let background: Vec<bool> = d.ids.iter().map(|&i| i == 0).collect();
+    check_colour(
+        r,
+        "colour: driver vs the reference sampler at the driver's uv (sampler bounds x Lambert factor)",
+        tris,
+        params,
+        tex,
+        d,
+        &background,
+        |_| [f64::NAN; 4],
+    )?;
+    for i in 0..n {
+        if d.ids[i] == 0 || d.ids[i] != g.ids[i] {
+            continue;
+        }
+        for k in 0..2 {
+            diff.uv_max = diff.uv_max.max((d.uv[i][k] - g.uv[i][k]).abs() as f64);
+        }
+        for k in 0..4 {
+            diff.color_max = diff
+                .color_max
+                .max((d.color[i][k] - g.color[i][k]).abs() as f64);
+        }
+    }
+    r.note(format!(
+        "driver vs compute: {} pixels differ in coverage, {} in id ({} of them depth-ambiguous); \
+         where both show the same triangle, max |uv| difference {:.3e}, max colour difference \
+         {:.3e} (the driver's interpolation, reported)",
+        diff.coverage, diff.ids, diff.ambiguous, diff.uv_max, diff.color_max
+    ));
+    Ok(diff)
+}
+
+/// [`run_scene`] plus the driver's graphics pipeline on the same records, held to the compute
+/// frame by [`check_driver`]: all three backends in one case.
+pub fn run_scene_driver(
+    gpu: &Gpu,
+    mesh: &Mesh,
+    scene: &Scene,
+    params: &RasterParams,
+    tex: &Texture2D,
+) -> Result<(CaseResult, DriverDiff)> {
+    let tris = setup(mesh, scene)?;
+    let gtex = op::upload_texture(gpu, tex)?;
+    let g = op::render(gpu, &tris, params, &gtex)?;
+    let d = crate::gpu::ops::raster_driver::render(gpu, &tris, params, &gtex)?;
+    let vis = cpu::visibility(&tris, params.width, params.height);
+    let c = cpu::resolve(&tris, &vis, params, Some(tex))?;
+    let mut r = CaseResult::new();
+    check_frame(&mut r, &tris, params, tex, &g, &c, &vis)?;
+    let diff = check_driver(&mut r, &tris, params, tex, &d, &g)?;
+    r.note(format!(
+        "{} records; compute {:.2} ms, driver {:.2} ms",
+        tris.len(),
+        g.raster_ms + g.resolve_ms,
+        d.raster_ms
+    ));
+    Ok((r, diff))
 }
 
 /// Runs both backends on `mesh` in `scene` and compares everything: the comparisons, the
@@ -616,6 +857,65 @@ pub fn cases() -> Vec<Case> {
         anyhow::ensure!(wire > 100, "only {wire} wireframe pixels");
         r.note(format!("{wire} wireframe pixels"));
         Ok(r)
+    }));
+    for (kind, n, seed) in [
+        ("random", 300usize, 1u64),
+        ("centres", 300, 2),
+        ("grid", 300, 3),
+        ("slivers", 200, 4),
+        ("huge", 6, 5),
+    ] {
+        cases.push(Case::new(
+            format!("raster/driver/screen/{kind}"),
+            move |gpu| {
+                let (w, h) = (67, 45);
+                let mesh = random_tris(w, h, n, seed, kind);
+                let scene = screen_scene(w, h);
+                let p = params_for(&scene, Mapping::Uv, Interpolation::Affine);
+                let tex = Texture2D::random(8, 8, Format::Rgba8, seed)?;
+                Ok(run_scene_driver(gpu, &mesh, &scene, &p, &tex)?.0)
+            },
+        ));
+    }
+    for (name, centres) in [("jittered", false), ("centres", true)] {
+        cases.push(Case::new(
+            format!("raster/driver/tiling/{name}"),
+            move |gpu| {
+                let (w, h) = (61, 47);
+                let mesh = tiling(w, h, 9, 7, 11, centres);
+                let scene = screen_scene(w, h);
+                let p = params_for(&scene, Mapping::Uv, Interpolation::Affine);
+                let (mut r, diff) = run_scene_driver(gpu, &mesh, &scene, &p, &white())?;
+                // A tiling has no overlaps: every id must agree, none is depth-ambiguous.
+                r.check(
+                "tiling: pixels whose id differs between driver and compute (none: no overlaps)",
+                Field::new(1, 1, 1, vec![diff.ids as f64]),
+                Field::new(1, 1, 1, vec![0.0]),
+                &Tolerance::Exact,
+            )?;
+                Ok(r)
+            },
+        ));
+    }
+    cases.push(Case::new("raster/driver/sphere", |gpu| {
+        let scene = Scene::new(96, 96);
+        let mut p = params_for(&scene, Mapping::Sphere, Interpolation::Perspective);
+        p.light = 1;
+        let tex = Texture2D::procedural("uv-grid", Format::Rgba8)?;
+        Ok(run_scene_driver(gpu, &Mesh::sphere(128, 64)?, &scene, &p, &tex)?.0)
+    }));
+    cases.push(Case::new("raster/driver/plane/near-crossing", |gpu| {
+        let mut mesh = Mesh::plane();
+        for v in &mut mesh.positions {
+            v[0] *= 8.0;
+            v[1] *= 8.0;
+        }
+        let mut scene = Scene::new(80, 60);
+        scene.eye = [0.0, -1.0, 0.4];
+        scene.target = [0.0, 1.0, 0.0];
+        let p = params_for(&scene, Mapping::Planar, Interpolation::Perspective);
+        let tex = Texture2D::procedural("checker", Format::Rgba8)?;
+        Ok(run_scene_driver(gpu, &mesh, &scene, &p, &tex)?.0)
     }));
     for (mesh, proj) in [
         ("cylinder:24", "perspective:50"),

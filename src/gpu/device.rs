@@ -91,6 +91,12 @@ pub struct DeviceInfo {
     pub max_image_dimension_2d: u32,
     /// Largest 3D image side.
     pub max_image_dimension_3d: u32,
+    /// Largest viewport width and height.
+    pub max_viewport_dimensions: [u32; 2],
+    /// The range viewport corners must lie in.
+    pub viewport_bounds_range: [f32; 2],
+    /// Largest framebuffer width and height.
+    pub max_framebuffer_size: [u32; 2],
     /// Largest storage-buffer binding in bytes.
     pub max_storage_buffer_range: u32,
     /// Largest uniform-buffer binding in bytes.
@@ -614,6 +620,9 @@ fn describe(
         sub_pixel_precision_bits: limits.sub_pixel_precision_bits,
         max_image_dimension_2d: limits.max_image_dimension2_d,
         max_image_dimension_3d: limits.max_image_dimension3_d,
+        max_viewport_dimensions: limits.max_viewport_dimensions,
+        viewport_bounds_range: limits.viewport_bounds_range,
+        max_framebuffer_size: [limits.max_framebuffer_width, limits.max_framebuffer_height],
         max_storage_buffer_range: limits.max_storage_buffer_range,
         max_uniform_buffer_range: limits.max_uniform_buffer_range,
         min_storage_buffer_offset_alignment: limits.min_storage_buffer_offset_alignment,

@@ -286,7 +286,7 @@ impl Image {
                 ImageDim::D3 => vk::ImageViewType::TYPE_3D,
             })
             .format(desc.format)
-            .subresource_range(conv::color_range(desc.mip_levels.max(1)));
+            .subresource_range(conv::range(desc.format, desc.mip_levels.max(1)));
         // SAFETY: `raw` is bound to memory; the view is destroyed before the image.
         let view = unsafe { dev.create_image_view(&view_info, None) }.vk("vkCreateImageView")?;
         shared.set_name(raw, &desc.name);

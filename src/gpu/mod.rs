@@ -2,8 +2,9 @@
 //!
 //! One file per Vulkan concept: [`instance`](self) (loader, layers, messenger), `device`
 //! (selection, features, limits), `memory` (buffers, images, samplers by intent), `command`
-//! (one-shot submission, fence timeout, timestamps), `pipeline` (pipelines from reflection,
-//! binding checks), `debug` (validation messages collected), `conv` (Vulkan structures).
+//! (one-shot submission, fence timeout, timestamps), `pipeline` (compute pipelines from
+//! reflection, binding checks), [`graphics`] (render pass, attachments, graphics pipelines),
+//! `debug` (validation messages collected), `conv` (Vulkan structures).
 //!
 //! ```no_run
 //! # fn main() -> anyhow::Result<()> {
@@ -29,6 +30,7 @@ mod command;
 pub mod conv;
 mod debug;
 mod device;
+pub mod graphics;
 mod instance;
 mod memory;
 pub mod ops;
@@ -492,7 +494,7 @@ impl Gpu {
             .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
             .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
             .image(image.raw)
-            .subresource_range(conv::color_range(desc.mip_levels.max(1)))
+            .subresource_range(conv::range(desc.format, desc.mip_levels.max(1)))
             .dst_access_mask(vk::AccessFlags::MEMORY_READ | vk::AccessFlags::MEMORY_WRITE)];
         self.submit("image layout", false, |dev, cmd| {
             // SAFETY: the image is live; the transition covers all its levels; the copy (after
@@ -536,13 +538,12 @@ impl Gpu {
     }
 
     fn image_copy(image: &Image, level: u32, e: [u32; 3]) -> [vk::BufferImageCopy; 1] {
-        let _ = image;
         [vk::BufferImageCopy {
             buffer_offset: 0,
             buffer_row_length: 0,
             buffer_image_height: 0,
             image_subresource: vk::ImageSubresourceLayers {
-                aspect_mask: vk::ImageAspectFlags::COLOR,
+                aspect_mask: conv::aspect(image.desc().format),
                 mip_level: level,
                 base_array_layer: 0,
                 layer_count: 1,
@@ -666,7 +667,7 @@ impl Gpu {
                     dev.cmd_bind_descriptor_sets(
                         cmd,
                         vk::PipelineBindPoint::COMPUTE,
-                        kernel.pipeline_layout,
+                        kernel.iface.pipeline_layout,
                         0,
                         &[set],
                         &[],
@@ -674,7 +675,7 @@ impl Gpu {
                     if !push.is_empty() {
                         dev.cmd_push_constants(
                             cmd,
-                            kernel.pipeline_layout,
+                            kernel.iface.pipeline_layout,
                             vk::ShaderStageFlags::COMPUTE,
                             0,
                             push,

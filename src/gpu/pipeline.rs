@@ -10,7 +10,7 @@ use super::device::{DeviceInfo, DeviceShared, FloatControls};
 use super::memory::{Buffer, Image, Sampler};
 use super::{GpuError, VkResultExt};
 use crate::shader::spirv;
-use crate::shader::{CompiledShader, ResourceKind};
+use crate::shader::{BindingInfo, CompiledShader, Reflection, ResourceKind};
 
 /// What a SPIR-V capability needs from a Vulkan device (Vulkan spec, appendix "Vulkan
 /// Environment for SPIR-V", table of capabilities).
@@ -274,10 +274,27 @@ pub(super) fn check_shader(info: &DeviceInfo, shader: &CompiledShader) -> Result
 /// A compute pipeline and its layouts.
 pub struct Kernel {
     pub(super) shader: Arc<CompiledShader>,
-    pub(super) set_layout: vk::DescriptorSetLayout,
-    pub(super) pipeline_layout: vk::PipelineLayout,
+    pub(super) iface: Interface,
     pub(super) pipeline: vk::Pipeline,
-    /// One set's worth of descriptors, reset and refilled for every dispatch.
+    shared: Arc<DeviceShared>,
+}
+
+/// The descriptor interface of one pipeline, built from the reflection of its stages (a compute
+/// shader, or a vertex and a fragment shader): the set 0 layout, the push-constant range, the
+/// pipeline layout and a pool of one set. Bindings are checked against it before they are
+/// written.
+pub(super) struct Interface {
+    /// Shown in errors (`raster`, `raster_driver.vert+raster_driver.frag`).
+    name: String,
+    /// Every binding of set 0, the stages' declarations merged.
+    bindings: Vec<BindingInfo>,
+    /// The push-constant block's size (the largest any stage declares).
+    push_constant_size: u32,
+    /// The stages that see the push constants.
+    pub(super) push_stages: vk::ShaderStageFlags,
+    set_layout: vk::DescriptorSetLayout,
+    pub(super) pipeline_layout: vk::PipelineLayout,
+    /// One set's worth of descriptors, reset and refilled for every dispatch or draw.
     pool: std::sync::Mutex<vk::DescriptorPool>,
     shared: Arc<DeviceShared>,
 }
@@ -312,6 +329,16 @@ impl Binding<'_> {
     }
 }
 
+/// The module's words with f32 rounding pinned to nearest even where the device lets a shader
+/// declare it (the bit-exact f32 claims rely on it; see DeviceInfo::float_controls).
+pub(super) fn pinned_code(shared: &DeviceShared, shader: &CompiledShader) -> Vec<u32> {
+    if shared.info.float_controls.rte_f32_declared {
+        spirv::with_rounding_mode_rte(&shader.spirv, 32)
+    } else {
+        shader.spirv.clone()
+    }
+}
+
 impl Kernel {
     pub(super) fn new(
         shared: &Arc<DeviceShared>,
@@ -319,47 +346,20 @@ impl Kernel {
     ) -> Result<Self, GpuError> {
         let refl = &shader.reflection;
         let name = &shader.name;
+        if refl.stage != "compute" {
+            return Err(GpuError::Invalid(format!(
+                "shader {name} is a {} shader, not a compute shader",
+                refl.stage
+            )));
+        }
         // Refuse what the device cannot run before any Vulkan object exists.
         check_shader(&shared.info, &shader)?;
-        // Pin f32 rounding to nearest even where the device lets a shader declare it (the
-        // bit-exact f32 claims rely on it; see DeviceInfo::float_controls).
-        let code = if shared.info.float_controls.rte_f32_declared {
-            spirv::with_rounding_mode_rte(&shader.spirv, 32)
-        } else {
-            shader.spirv.clone()
-        };
-        let layout_bindings: Vec<_> = refl
-            .bindings
-            .iter()
-            .map(|b| {
-                vk::DescriptorSetLayoutBinding::default()
-                    .binding(b.binding)
-                    .descriptor_type(b.kind.descriptor_type())
-                    .descriptor_count(1)
-                    .stage_flags(vk::ShaderStageFlags::COMPUTE)
-            })
-            .collect();
+        let code = pinned_code(shared, &shader);
+        let iface = Interface::new(shared, name, &[(vk::ShaderStageFlags::COMPUTE, refl)])?;
         let dev = &shared.device;
-        // SAFETY: create infos reference locals alive for the calls; objects destroyed in Drop.
+        // SAFETY: create infos reference locals alive for the calls; the module is destroyed
+        // right after, the pipeline in Drop.
         unsafe {
-            let set_layout = dev
-                .create_descriptor_set_layout(
-                    &vk::DescriptorSetLayoutCreateInfo::default().bindings(&layout_bindings),
-                    None,
-                )
-                .vk("vkCreateDescriptorSetLayout")?;
-            let ranges = [vk::PushConstantRange::default()
-                .stage_flags(vk::ShaderStageFlags::COMPUTE)
-                .offset(0)
-                .size(refl.push_constant_size)];
-            let set_layouts = [set_layout];
-            let mut pl_info = vk::PipelineLayoutCreateInfo::default().set_layouts(&set_layouts);
-            if refl.push_constant_size > 0 {
-                pl_info = pl_info.push_constant_ranges(&ranges);
-            }
-            let pipeline_layout = dev
-                .create_pipeline_layout(&pl_info, None)
-                .vk("vkCreatePipelineLayout")?;
             let module = dev
                 .create_shader_module(&vk::ShaderModuleCreateInfo::default().code(&code), None)
                 .vk("vkCreateShaderModule")?;
@@ -369,32 +369,18 @@ impl Kernel {
                 .name(c"main");
             let info = [vk::ComputePipelineCreateInfo::default()
                 .stage(stage)
-                .layout(pipeline_layout)];
+                .layout(iface.pipeline_layout)];
             let result = dev.create_compute_pipelines(vk::PipelineCache::null(), &info, None);
             dev.destroy_shader_module(module, None);
             let pipeline = result.map_err(|(_, e)| GpuError::Vk {
                 call: "vkCreateComputePipelines",
                 result: e,
             })?[0];
-            let sizes = Self::pool_sizes(refl);
-            let pool = dev
-                .create_descriptor_pool(
-                    &vk::DescriptorPoolCreateInfo::default()
-                        .max_sets(1)
-                        .pool_sizes(&sizes),
-                    None,
-                )
-                .vk("vkCreateDescriptorPool")?;
-            shared.set_name(pool, &format!("{name} descriptors"));
             shared.set_name(pipeline, name);
-            shared.set_name(pipeline_layout, &format!("{name} layout"));
-            shared.set_name(set_layout, &format!("{name} set 0"));
             Ok(Self {
                 shader,
-                set_layout,
-                pipeline_layout,
+                iface,
                 pipeline,
-                pool: std::sync::Mutex::new(pool),
                 shared: shared.clone(),
             })
         }
@@ -415,28 +401,182 @@ impl Kernel {
         &self.shader
     }
 
+    /// Checks `bindings` and `push` against the reflection (see [`Interface::check`]).
+    pub(super) fn check(&self, bindings: &[Binding<'_>], push: &[u8]) -> Result<(), GpuError> {
+        self.iface.check(bindings, push)
+    }
+
+    /// See [`Interface::with_set`].
+    pub(super) fn with_set<R>(
+        &self,
+        bindings: &[Binding<'_>],
+        f: impl FnOnce(vk::DescriptorSet) -> Result<R, GpuError>,
+    ) -> Result<R, GpuError> {
+        self.iface.with_set(bindings, f)
+    }
+}
+
+/// Merges the stages' bindings: one binding seen by several stages must have one kind there
+/// (a storage buffer is read-only only where every stage declares it so, and its minimum size
+/// is the largest).
+fn merge_bindings(
+    name: &str,
+    stages: &[(vk::ShaderStageFlags, &Reflection)],
+) -> Result<(Vec<BindingInfo>, Vec<vk::ShaderStageFlags>), GpuError> {
+    let mut merged: Vec<(BindingInfo, vk::ShaderStageFlags)> = Vec::new();
+    for (flags, refl) in stages {
+        for b in &refl.bindings {
+            match merged
+                .iter_mut()
+                .find(|(m, _)| (m.set, m.binding) == (b.set, b.binding))
+            {
+                None => merged.push((b.clone(), *flags)),
+                Some((m, f)) => {
+                    *f |= *flags;
+                    m.kind = match (&m.kind, &b.kind) {
+                        (
+                            ResourceKind::StorageBuffer {
+                                read_only: ra,
+                                min_size: sa,
+                            },
+                            ResourceKind::StorageBuffer {
+                                read_only: rb,
+                                min_size: sb,
+                            },
+                        ) => ResourceKind::StorageBuffer {
+                            read_only: *ra && *rb,
+                            min_size: (*sa).max(*sb),
+                        },
+                        (a, b) if a == b => a.clone(),
+                        (a, b) => {
+                            return Err(GpuError::Binding {
+                                shader: name.to_string(),
+                                message: format!(
+                                    "set {} binding {}: the stages declare {a:?} and {b:?}",
+                                    m.set, m.binding
+                                ),
+                            })
+                        }
+                    };
+                }
+            }
+        }
+    }
+    merged.sort_by_key(|(b, _)| (b.set, b.binding));
+    Ok(merged.into_iter().unzip())
+}
+
+impl Interface {
+    /// The layouts and pool for `stages` (each stage's flag and reflection).
+    pub(super) fn new(
+        shared: &Arc<DeviceShared>,
+        name: &str,
+        stages: &[(vk::ShaderStageFlags, &Reflection)],
+    ) -> Result<Self, GpuError> {
+        let (bindings, flags) = merge_bindings(name, stages)?;
+        let push_constant_size = stages
+            .iter()
+            .map(|(_, r)| r.push_constant_size)
+            .max()
+            .unwrap_or(0);
+        let push_stages = stages
+            .iter()
+            .filter(|(_, r)| r.push_constant_size > 0)
+            .fold(vk::ShaderStageFlags::empty(), |a, (f, _)| a | *f);
+        let layout_bindings: Vec<_> = bindings
+            .iter()
+            .zip(&flags)
+            .map(|(b, f)| {
+                vk::DescriptorSetLayoutBinding::default()
+                    .binding(b.binding)
+                    .descriptor_type(b.kind.descriptor_type())
+                    .descriptor_count(1)
+                    .stage_flags(*f)
+            })
+            .collect();
+        let dev = &shared.device;
+        // SAFETY: create infos reference locals alive for the calls; objects destroyed in Drop
+        // (or right here when a later creation fails).
+        unsafe {
+            let set_layout = dev
+                .create_descriptor_set_layout(
+                    &vk::DescriptorSetLayoutCreateInfo::default().bindings(&layout_bindings),
+                    None,
+                )
+                .vk("vkCreateDescriptorSetLayout")?;
+            let ranges = [vk::PushConstantRange::default()
+                .stage_flags(push_stages)
+                .offset(0)
+                .size(push_constant_size)];
+            let set_layouts = [set_layout];
+            let mut pl_info = vk::PipelineLayoutCreateInfo::default().set_layouts(&set_layouts);
+            if push_constant_size > 0 {
+                pl_info = pl_info.push_constant_ranges(&ranges);
+            }
+            let pipeline_layout = match dev.create_pipeline_layout(&pl_info, None) {
+                Ok(l) => l,
+                Err(e) => {
+                    dev.destroy_descriptor_set_layout(set_layout, None);
+                    return Err(GpuError::Vk {
+                        call: "vkCreatePipelineLayout",
+                        result: e,
+                    });
+                }
+            };
+            let sizes = Self::pool_sizes(&bindings);
+            let pool = match dev.create_descriptor_pool(
+                &vk::DescriptorPoolCreateInfo::default()
+                    .max_sets(1)
+                    .pool_sizes(&sizes),
+                None,
+            ) {
+                Ok(p) => p,
+                Err(e) => {
+                    dev.destroy_pipeline_layout(pipeline_layout, None);
+                    dev.destroy_descriptor_set_layout(set_layout, None);
+                    return Err(GpuError::Vk {
+                        call: "vkCreateDescriptorPool",
+                        result: e,
+                    });
+                }
+            };
+            shared.set_name(pool, &format!("{name} descriptors"));
+            shared.set_name(pipeline_layout, &format!("{name} layout"));
+            shared.set_name(set_layout, &format!("{name} set 0"));
+            Ok(Self {
+                name: name.to_string(),
+                bindings,
+                push_constant_size,
+                push_stages,
+                set_layout,
+                pipeline_layout,
+                pool: std::sync::Mutex::new(pool),
+                shared: shared.clone(),
+            })
+        }
+    }
+
     /// Checks `bindings` and `push` against the reflection: every declared binding supplied once
     /// with a resource of the declared kind and large enough, each buffer range within the
     /// buffer, aligned, and within `maxStorageBufferRange` / `maxUniformBufferRange`, nothing
     /// undeclared, and the push constants of exactly the declared size. Runs before any
     /// descriptor is written.
     pub(super) fn check(&self, bindings: &[Binding<'_>], push: &[u8]) -> Result<(), GpuError> {
-        let refl = &self.shader.reflection;
         let info = &self.shared.info;
         let err = |message: String| GpuError::Binding {
-            shader: self.shader.name.clone(),
+            shader: self.name.clone(),
             message,
         };
-        if push.len() as u32 != refl.push_constant_size {
+        if push.len() as u32 != self.push_constant_size {
             return Err(err(format!(
                 "push constants: host gives {} bytes, shader declares {}",
                 push.len(),
-                refl.push_constant_size
+                self.push_constant_size
             )));
         }
         for b in bindings {
             let n = b.number();
-            let Some(decl) = refl.bindings.iter().find(|d| d.binding == n) else {
+            let Some(decl) = self.bindings.iter().find(|d| d.binding == n) else {
                 return Err(err(format!(
                     "set 0 binding {n}: bound by the host but not declared"
                 )));
@@ -540,7 +680,7 @@ impl Kernel {
                 }
             }
         }
-        for decl in &refl.bindings {
+        for decl in &self.bindings {
             if !bindings.iter().any(|b| b.number() == decl.binding) {
                 return Err(err(format!(
                     "set 0 binding {} ({}): declared by the shader but not bound",
@@ -552,10 +692,10 @@ impl Kernel {
         Ok(())
     }
 
-    /// Pool sizes for one set of this shader's bindings.
-    fn pool_sizes(refl: &crate::shader::Reflection) -> Vec<vk::DescriptorPoolSize> {
+    /// Pool sizes for one set of `bindings`.
+    fn pool_sizes(bindings: &[BindingInfo]) -> Vec<vk::DescriptorPoolSize> {
         let mut sizes: Vec<vk::DescriptorPoolSize> = Vec::new();
-        for b in &refl.bindings {
+        for b in bindings {
             let ty = b.kind.descriptor_type();
             match sizes.iter_mut().find(|s| s.ty == ty) {
                 Some(s) => s.descriptor_count += 1,
@@ -575,7 +715,7 @@ impl Kernel {
         sizes
     }
 
-    /// Resets the kernel's pool, writes `bindings` into a fresh set and runs `f` with it. The
+    /// Resets the pool, writes `bindings` into a fresh set and runs `f` with it. The
     /// pool stays locked until `f` returns, so the set cannot be recycled while a submission
     /// that uses it is in flight.
     pub(super) fn with_set<R>(
@@ -584,7 +724,6 @@ impl Kernel {
         f: impl FnOnce(vk::DescriptorSet) -> Result<R, GpuError>,
     ) -> Result<R, GpuError> {
         let dev = &self.shared.device;
-        let refl = &self.shader.reflection;
         let pool = self.pool.lock().unwrap();
         // After a loss the previous set may still be in use by the lost submission.
         self.shared.check_alive()?;
@@ -635,7 +774,7 @@ impl Kernel {
             let mut writes = Vec::new();
             for b in bindings {
                 let n = b.number();
-                let decl = refl.bindings.iter().find(|d| d.binding == n).unwrap();
+                let decl = self.bindings.iter().find(|d| d.binding == n).unwrap();
                 let w = vk::WriteDescriptorSet::default()
                     .dst_set(set)
                     .dst_binding(n)
@@ -659,19 +798,31 @@ impl Kernel {
     }
 }
 
-impl Drop for Kernel {
+impl Drop for Interface {
     fn drop(&mut self) {
         if self.shared.is_lost() {
-            // A lost submission may still run the pipeline with a set from the pool: leak them.
+            // A lost submission may still use a set from the pool: leak it all.
             return;
         }
-        // SAFETY: no submission using the pipeline is in flight (all are waited on, none lost).
+        // SAFETY: no submission using these objects is in flight (all are waited on, none lost);
+        // the pipelines made with the layout are destroyed before it (their owners' Drop runs
+        // before this field's).
         unsafe {
             let dev = &self.shared.device;
             dev.destroy_descriptor_pool(*self.pool.get_mut().unwrap(), None);
-            dev.destroy_pipeline(self.pipeline, None);
             dev.destroy_pipeline_layout(self.pipeline_layout, None);
             dev.destroy_descriptor_set_layout(self.set_layout, None);
         }
+    }
+}
+
+impl Drop for Kernel {
+    fn drop(&mut self) {
+        if self.shared.is_lost() {
+            // A lost submission may still run the pipeline: leak it.
+            return;
+        }
+        // SAFETY: no submission using the pipeline is in flight (all are waited on, none lost).
+        unsafe { self.shared.device.destroy_pipeline(self.pipeline, None) };
     }
 }

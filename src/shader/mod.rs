@@ -1,4 +1,5 @@
 //! The shader toolchain: GLSL sources (embedded in the binary, or read from `--shader-dir`),
+//! compute (`.comp`), vertex (`.vert`) and fragment (`.frag`) stages by file extension,
 //! compiled to SPIR-V by glslang for Vulkan 1.2 / SPIR-V 1.5, then parsed and validated by naga,
 //! whose reflection gives the descriptor layout, push-constant size and workgroup size.
 //!
@@ -148,25 +149,51 @@ impl ShaderSet {
 }
 
 impl ShaderSet {
-    /// The embedded compute shaders this set lacks (empty for the embedded set): a `--shader-dir`
+    /// The vertex and fragment shaders (`*.vert`, `*.frag`) in this set, sorted, with their
+    /// extension (the name [`compile`] takes for them).
+    pub fn graphics_shaders(&self) -> Result<Vec<String>, ShaderError> {
+        let graphics = |n: &str| n.ends_with(".vert") || n.ends_with(".frag");
+        let mut names: Vec<String> = match self {
+            ShaderSet::Embedded => embedded::EMBEDDED
+                .iter()
+                .map(|(n, _)| n.to_string())
+                .filter(|n| graphics(n) && !n.contains('/'))
+                .collect(),
+            ShaderSet::Dir(dir) => std::fs::read_dir(dir)
+                .map_err(|_| ShaderError::NotFound {
+                    name: "*.vert, *.frag".into(),
+                    origin: self.origin(),
+                })?
+                .filter_map(|e| e.ok())
+                .map(|e| e.file_name().to_string_lossy().to_string())
+                .filter(|n| graphics(n))
+                .collect(),
+        };
+        names.sort();
+        Ok(names)
+    }
+
+    /// The embedded shaders this set lacks (empty for the embedded set; compute shaders by
+    /// name, vertex and fragment shaders with their extension): a `--shader-dir`
     /// replaces the embedded sources wholesale, so every shader texmap runs must be there.
     pub fn missing_shaders(&self) -> Result<Vec<String>, ShaderError> {
         if *self == ShaderSet::Embedded {
             return Ok(Vec::new());
         }
-        let have = self.compute_shaders()?;
-        Ok(ShaderSet::Embedded
-            .compute_shaders()?
-            .into_iter()
-            .filter(|n| !have.contains(n))
-            .collect())
+        let mut have = self.compute_shaders()?;
+        // A directory without graphics shaders only lacks them (not every --shader-dir has them).
+        have.extend(self.graphics_shaders().unwrap_or_default());
+        let mut want = ShaderSet::Embedded.compute_shaders()?;
+        want.extend(ShaderSet::Embedded.graphics_shaders()?);
+        Ok(want.into_iter().filter(|n| !have.contains(n)).collect())
     }
 }
 
-/// A compiled, validated and reflected compute shader.
+/// A compiled, validated and reflected shader (compute, vertex or fragment).
 #[derive(Debug)]
 pub struct CompiledShader {
-    /// Shader name without extension (`sample2d`).
+    /// Shader name: without extension for compute (`sample2d`), with it for the graphics
+    /// stages (`raster_driver.vert`).
     pub name: String,
     /// The `#define`s it was compiled with.
     pub defines: Vec<(String, String)>,
@@ -196,7 +223,19 @@ pub fn compiled_variants() -> Vec<Arc<CompiledShader>> {
     v
 }
 
-/// Compiles `shaders/<name>.comp` with `defines`, once per process.
+/// The file and glslang stage of shader `name`: `<name>.comp` (compute) unless `name` ends in
+/// `.vert` (vertex), `.frag` (fragment) or `.comp`.
+pub fn stage_of(name: &str) -> (String, ShaderStage) {
+    match name.rsplit_once('.') {
+        Some((_, "vert")) => (name.to_string(), ShaderStage::Vertex),
+        Some((_, "frag")) => (name.to_string(), ShaderStage::Fragment),
+        Some((_, "comp")) => (name.to_string(), ShaderStage::Compute),
+        _ => (format!("{name}.comp"), ShaderStage::Compute),
+    }
+}
+
+/// Compiles shader `name` (see [`stage_of`]: `shaders/<name>.comp`, or a `.vert` / `.frag`
+/// file named with its extension) with `defines`, once per process.
 pub fn compile(
     set: &ShaderSet,
     name: &str,
@@ -242,7 +281,7 @@ fn compile_uncached(
     name: &str,
     defines: &[(String, String)],
 ) -> Result<CompiledShader, ShaderError> {
-    let file = format!("{name}.comp");
+    let (file, stage) = stage_of(name);
     let text = set.source(&file)?;
     let compiler = Compiler::acquire().ok_or(ShaderError::NoCompiler)?;
     let source = ShaderSource::from(text);
@@ -275,7 +314,7 @@ fn compile_uncached(
     };
     let input = ShaderInput::new(
         &source,
-        ShaderStage::Compute,
+        stage,
         &options,
         Some(&macro_defs[..]),
         Some(&mut includer),
@@ -287,7 +326,7 @@ fn compile_uncached(
     let mut program = compiler.create_program();
     program.add_shader(&shader);
     let spirv = program
-        .compile(ShaderStage::Compute)
+        .compile(stage)
         .map_err(|e| to_compile_error(glslang_log(&e), &None))?;
     let reflection = reflect::reflect(name, &spirv)?;
     Ok(CompiledShader {

@@ -64,14 +64,16 @@ pub struct BindingInfo {
     pub kind: ResourceKind,
 }
 
-/// A compute shader's whole interface.
+/// A shader's whole interface (one entry point: compute, vertex or fragment).
 #[derive(Debug, Clone, PartialEq, Eq, Serialize)]
 pub struct Reflection {
     /// All resource bindings, sorted by (set, binding).
     pub bindings: Vec<BindingInfo>,
+    /// The entry point's stage: `compute`, `vertex` or `fragment`.
+    pub stage: &'static str,
     /// Size of the push-constant block in bytes (0 when there is none).
     pub push_constant_size: u32,
-    /// `local_size_x/y/z`.
+    /// `local_size_x/y/z` (zero for the graphics stages).
     pub workgroup_size: [u32; 3],
     /// Bytes of `shared` (workgroup) variables, summed (checked against
     /// `maxComputeSharedMemorySize`).
@@ -215,14 +217,25 @@ pub fn reflect(shader: &str, spirv: &[u32]) -> Result<Reflection, ShaderError> {
 
     let entry = module
         .entry_points
-        .iter()
-        .find(|e| e.stage == naga::ShaderStage::Compute)
+        .first()
         .ok_or_else(|| ShaderError::Interface {
             shader: shader.to_string(),
-            message: "no compute entry point".into(),
+            message: "no entry point".into(),
         })?;
+    let stage = match entry.stage {
+        naga::ShaderStage::Compute => "compute",
+        naga::ShaderStage::Vertex => "vertex",
+        naga::ShaderStage::Fragment => "fragment",
+        other => {
+            return Err(ShaderError::Interface {
+                shader: shader.to_string(),
+                message: format!("unsupported entry point stage {other:?}"),
+            })
+        }
+    };
     Ok(Reflection {
         bindings,
+        stage,
         push_constant_size,
         workgroup_size: entry.workgroup_size,
         shared_memory_bytes,

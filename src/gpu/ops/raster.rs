@@ -18,10 +18,10 @@ const RASTER_TILE: u32 = 64;
 /// A texture as the resolve pass reads it (sRGB codes fetched as unorm and decoded in the
 /// shader through the table, as `sample2d.comp` does).
 pub struct RasterTexture {
-    size: [u32; 2],
-    format: Format,
-    image: Image,
-    srgb_table: Buffer,
+    pub(super) size: [u32; 2],
+    pub(super) format: Format,
+    pub(super) image: Image,
+    pub(super) srgb_table: Buffer,
 }
 
 /// Uploads `tex` for the resolve pass (checked against the device's 2D limit).

@@ -1,0 +1,521 @@
+//! Graphics pipelines, for the driver's own rasterizer as an oracle: a render pass (Vulkan 1.0
+//! core; the host opens Vulkan 1.2 without `VK_KHR_dynamic_rendering`, and one render pass per
+//! pipeline costs nothing here) with colour attachments and an optional `D32_SFLOAT` depth
+//! attachment (test `LESS`, cleared to 1), vertices pulled from storage buffers by
+//! `gl_VertexIndex` (no vertex input state), a dynamic viewport and scissor, and the descriptor
+//! layout from naga's reflection of both stages merged ([`Interface`]). Attachments stay in
+//! `GENERAL` layout like every other image of the host, so they read back as any image does.
+
+use std::sync::Arc;
+
+use ash::vk;
+
+use super::device::DeviceShared;
+use super::memory::{Image, ImageDesc, ImageDim};
+use super::pipeline::{check_shader, pinned_code, Binding, Interface};
+use super::{Gpu, GpuError, SubmitStats, VkResultExt};
+use crate::shader::CompiledShader;
+
+/// The depth attachment's format.
+pub const DEPTH_FORMAT: vk::Format = vk::Format::D32_SFLOAT;
+
+/// A graphics pipeline, as plain data.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GraphicsDesc {
+    /// Debug name.
+    pub name: String,
+    /// The vertex shader, with its extension (`raster_driver.vert`).
+    pub vertex: String,
+    /// The fragment shader (`raster_driver.frag`).
+    pub fragment: String,
+    /// `#define`s for both stages.
+    pub defines: Vec<(String, String)>,
+    /// One format per colour attachment, in `location` order.
+    pub color_formats: Vec<vk::Format>,
+    /// A [`DEPTH_FORMAT`] attachment with the depth test `LESS` and depth writes.
+    pub depth: bool,
+    /// Faces dropped (`NONE`, `BACK`, `FRONT`); front faces are counter-clockwise in
+    /// framebuffer coordinates.
+    pub cull: vk::CullModeFlags,
+}
+
+/// A graphics pipeline with its render pass and layouts.
+pub struct GraphicsPipeline {
+    desc: GraphicsDesc,
+    iface: Interface,
+    render_pass: vk::RenderPass,
+    pipeline: vk::Pipeline,
+    shared: Arc<DeviceShared>,
+}
+
+/// The attachments of one frame and their framebuffer.
+pub struct RenderTarget {
+    /// Colour attachments, in `location` order.
+    pub colors: Vec<Image>,
+    /// The depth attachment, if the pipeline has one.
+    pub depth: Option<Image>,
+    framebuffer: vk::Framebuffer,
+    extent: [u32; 2],
+    shared: Arc<DeviceShared>,
+}
+
+/// One draw: what [`Gpu::draw`] records inside the render pass.
+pub struct Draw<'a> {
+    /// Set 0, checked against both stages' reflection.
+    pub bindings: &'a [Binding<'a>],
+    /// Push constants (the declared size exactly).
+    pub push: &'a [u8],
+    /// `[x, y, width, height]` of the viewport in framebuffer pixels (it may extend past the
+    /// framebuffer; the scissor is the whole framebuffer).
+    pub viewport: [f32; 4],
+    /// Vertices drawn as a triangle list (`gl_VertexIndex` 0..count).
+    pub vertex_count: u32,
+    /// Clear value of each colour attachment.
+    pub clear: &'a [vk::ClearColorValue],
+}
+
+impl GraphicsPipeline {
+    fn new(
+        shared: &Arc<DeviceShared>,
+        desc: &GraphicsDesc,
+        vert: &CompiledShader,
+        frag: &CompiledShader,
+    ) -> Result<Self, GpuError> {
+        for (s, want) in [(vert, "vertex"), (frag, "fragment")] {
+            if s.reflection.stage != want {
+                return Err(GpuError::Invalid(format!(
+                    "shader {} is a {} shader, not a {want} shader",
+                    s.name, s.reflection.stage
+                )));
+            }
+            check_shader(&shared.info, s)?;
+        }
+        let name = format!("{}+{}", vert.name, frag.name);
+        let iface = Interface::new(
+            shared,
+            &name,
+            &[
+                (vk::ShaderStageFlags::VERTEX, &vert.reflection),
+                (vk::ShaderStageFlags::FRAGMENT, &frag.reflection),
+            ],
+        )?;
+        let dev = &shared.device;
+        let general = vk::ImageLayout::GENERAL;
+        let mut attachments: Vec<vk::AttachmentDescription> = desc
+            .color_formats
+            .iter()
+            .map(|&f| {
+                vk::AttachmentDescription::default()
+                    .format(f)
+                    .samples(vk::SampleCountFlags::TYPE_1)
+                    .load_op(vk::AttachmentLoadOp::CLEAR)
+                    .store_op(vk::AttachmentStoreOp::STORE)
+                    .stencil_load_op(vk::AttachmentLoadOp::DONT_CARE)
+                    .stencil_store_op(vk::AttachmentStoreOp::DONT_CARE)
+                    .initial_layout(general)
+                    .final_layout(general)
+            })
+            .collect();
+        if desc.depth {
+            attachments.push(
+                vk::AttachmentDescription::default()
+                    .format(DEPTH_FORMAT)
+                    .samples(vk::SampleCountFlags::TYPE_1)
+                    .load_op(vk::AttachmentLoadOp::CLEAR)
+                    .store_op(vk::AttachmentStoreOp::STORE)
+                    .stencil_load_op(vk::AttachmentLoadOp::DONT_CARE)
+                    .stencil_store_op(vk::AttachmentStoreOp::DONT_CARE)
+                    .initial_layout(general)
+                    .final_layout(general),
+            );
+        }
+        let color_refs: Vec<vk::AttachmentReference> = (0..desc.color_formats.len() as u32)
+            .map(|i| vk::AttachmentReference {
+                attachment: i,
+                layout: general,
+            })
+            .collect();
+        let depth_ref = vk::AttachmentReference {
+            attachment: desc.color_formats.len() as u32,
+            layout: general,
+        };
+        let mut subpass = vk::SubpassDescription::default()
+            .pipeline_bind_point(vk::PipelineBindPoint::GRAPHICS)
+            .color_attachments(&color_refs);
+        if desc.depth {
+            subpass = subpass.depth_stencil_attachment(&depth_ref);
+        }
+        let subpasses = [subpass];
+        // Whatever ran before (uploads, clears, readbacks) happens before the pass, and the
+        // pass's writes before whatever follows (the readback copies).
+        let memory = vk::AccessFlags::MEMORY_READ | vk::AccessFlags::MEMORY_WRITE;
+        let dependencies = [
+            vk::SubpassDependency::default()
+                .src_subpass(vk::SUBPASS_EXTERNAL)
+                .dst_subpass(0)
+                .src_stage_mask(vk::PipelineStageFlags::ALL_COMMANDS)
+                .dst_stage_mask(vk::PipelineStageFlags::ALL_GRAPHICS)
+                .src_access_mask(vk::AccessFlags::MEMORY_WRITE)
+                .dst_access_mask(memory),
+            vk::SubpassDependency::default()
+                .src_subpass(0)
+                .dst_subpass(vk::SUBPASS_EXTERNAL)
+                .src_stage_mask(vk::PipelineStageFlags::ALL_GRAPHICS)
+                .dst_stage_mask(vk::PipelineStageFlags::ALL_COMMANDS)
+                .src_access_mask(vk::AccessFlags::MEMORY_WRITE)
+                .dst_access_mask(memory),
+        ];
+        let vcode = pinned_code(shared, vert);
+        let fcode = pinned_code(shared, frag);
+        // SAFETY: every create info references locals alive for its call; the modules are
+        // destroyed right after the pipeline is made, the rest in Drop (or here on failure).
+        unsafe {
+            let render_pass = dev
+                .create_render_pass(
+                    &vk::RenderPassCreateInfo::default()
+                        .attachments(&attachments)
+                        .subpasses(&subpasses)
+                        .dependencies(&dependencies),
+                    None,
+                )
+                .vk("vkCreateRenderPass")?;
+            let module = |code: &[u32]| {
+                dev.create_shader_module(&vk::ShaderModuleCreateInfo::default().code(code), None)
+                    .vk("vkCreateShaderModule")
+            };
+            let vmod = match module(&vcode) {
+                Ok(m) => m,
+                Err(e) => {
+                    dev.destroy_render_pass(render_pass, None);
+                    return Err(e);
+                }
+            };
+            let fmod = match module(&fcode) {
+                Ok(m) => m,
+                Err(e) => {
+                    dev.destroy_shader_module(vmod, None);
+                    dev.destroy_render_pass(render_pass, None);
+                    return Err(e);
+                }
+            };
+            let stages = [
+                vk::PipelineShaderStageCreateInfo::default()
+                    .stage(vk::ShaderStageFlags::VERTEX)
+                    .module(vmod)
+                    .name(c"main"),
+                vk::PipelineShaderStageCreateInfo::default()
+                    .stage(vk::ShaderStageFlags::FRAGMENT)
+                    .module(fmod)
+                    .name(c"main"),
+            ];
+            let vertex_input = vk::PipelineVertexInputStateCreateInfo::default();
+            let assembly = vk::PipelineInputAssemblyStateCreateInfo::default()
+                .topology(vk::PrimitiveTopology::TRIANGLE_LIST);
+            let viewport = vk::PipelineViewportStateCreateInfo::default()
+                .viewport_count(1)
+                .scissor_count(1);
+            let raster = vk::PipelineRasterizationStateCreateInfo::default()
+                .polygon_mode(vk::PolygonMode::FILL)
+                .cull_mode(desc.cull)
+                .front_face(vk::FrontFace::COUNTER_CLOCKWISE)
+                .line_width(1.0);
+            let multisample = vk::PipelineMultisampleStateCreateInfo::default()
+                .rasterization_samples(vk::SampleCountFlags::TYPE_1);
+            let depth = vk::PipelineDepthStencilStateCreateInfo::default()
+                .depth_test_enable(desc.depth)
+                .depth_write_enable(desc.depth)
+                .depth_compare_op(vk::CompareOp::LESS);
+            let blend_attachments: Vec<_> = desc
+                .color_formats
+                .iter()
+                .map(|_| {
+                    vk::PipelineColorBlendAttachmentState::default()
+                        .color_write_mask(vk::ColorComponentFlags::RGBA)
+                })
+                .collect();
+            let blend =
+                vk::PipelineColorBlendStateCreateInfo::default().attachments(&blend_attachments);
+            let dynamic_states = [vk::DynamicState::VIEWPORT, vk::DynamicState::SCISSOR];
+            let dynamic =
+                vk::PipelineDynamicStateCreateInfo::default().dynamic_states(&dynamic_states);
+            let info = [vk::GraphicsPipelineCreateInfo::default()
+                .stages(&stages)
+                .vertex_input_state(&vertex_input)
+                .input_assembly_state(&assembly)
+                .viewport_state(&viewport)
+                .rasterization_state(&raster)
+                .multisample_state(&multisample)
+                .depth_stencil_state(&depth)
+                .color_blend_state(&blend)
+                .dynamic_state(&dynamic)
+                .layout(iface.pipeline_layout)
+                .render_pass(render_pass)
+                .subpass(0)];
+            let result = dev.create_graphics_pipelines(vk::PipelineCache::null(), &info, None);
+            dev.destroy_shader_module(vmod, None);
+            dev.destroy_shader_module(fmod, None);
+            let pipeline = match result {
+                Ok(p) => p[0],
+                Err((_, e)) => {
+                    dev.destroy_render_pass(render_pass, None);
+                    return Err(GpuError::Vk {
+                        call: "vkCreateGraphicsPipelines",
+                        result: e,
+                    });
+                }
+            };
+            shared.set_name(pipeline, &desc.name);
+            shared.set_name(render_pass, &format!("{} render pass", desc.name));
+            Ok(Self {
+                desc: desc.clone(),
+                iface,
+                render_pass,
+                pipeline,
+                shared: shared.clone(),
+            })
+        }
+    }
+
+    /// The description it was made from.
+    pub fn desc(&self) -> &GraphicsDesc {
+        &self.desc
+    }
+}
+
+impl Drop for GraphicsPipeline {
+    fn drop(&mut self) {
+        if self.shared.is_lost() {
+            return; // a lost submission may still use them
+        }
+        // SAFETY: no submission using them is in flight (all are waited on, none lost); the
+        // framebuffers made with the render pass may outlive it (Vulkan allows it).
+        unsafe {
+            self.shared.device.destroy_pipeline(self.pipeline, None);
+            self.shared
+                .device
+                .destroy_render_pass(self.render_pass, None);
+        }
+    }
+}
+
+impl Drop for RenderTarget {
+    fn drop(&mut self) {
+        if self.shared.is_lost() {
+            return;
+        }
+        // SAFETY: no submission using it is in flight; the images outlive it (fields drop
+        // after this).
+        unsafe {
+            self.shared
+                .device
+                .destroy_framebuffer(self.framebuffer, None)
+        };
+    }
+}
+
+impl RenderTarget {
+    /// Width and height.
+    pub fn extent(&self) -> [u32; 2] {
+        self.extent
+    }
+}
+
+impl Gpu {
+    /// Compiles both stages of `desc` and makes the pipeline (checked against the device as
+    /// compute shaders are, the layout from both stages' reflection).
+    pub fn graphics(&self, desc: &GraphicsDesc) -> Result<GraphicsPipeline, GpuError> {
+        self.shared.check_alive()?;
+        let vert = crate::shader::compile(&self.shaders, &desc.vertex, &desc.defines)?;
+        let frag = crate::shader::compile(&self.shaders, &desc.fragment, &desc.defines)?;
+        let p = GraphicsPipeline::new(&self.shared, desc, &vert, &frag);
+        self.note_loss(&desc.name, p)
+    }
+
+    /// Attachments of `extent` for `pipeline` (colour images with `COLOR_ATTACHMENT` usage, the
+    /// depth image) and their framebuffer, checked against `maxFramebufferWidth/Height`.
+    pub fn render_target(
+        &self,
+        pipeline: &GraphicsPipeline,
+        extent: [u32; 2],
+    ) -> Result<RenderTarget, GpuError> {
+        let max = self.info().max_framebuffer_size;
+        if extent[0] == 0 || extent[1] == 0 || extent[0] > max[0] || extent[1] > max[1] {
+            return Err(GpuError::Invalid(format!(
+                "render target {}x{}: outside 1..={}x{} (maxFramebufferWidth/Height of {})",
+                extent[0],
+                extent[1],
+                max[0],
+                max[1],
+                self.info().name
+            )));
+        }
+        let desc = &pipeline.desc;
+        let image = |name: String, format, usage| {
+            self.create_image(&ImageDesc {
+                name,
+                dim: ImageDim::D2,
+                extent: [extent[0], extent[1], 1],
+                format,
+                mip_levels: 1,
+                usage,
+            })
+        };
+        let colors = desc
+            .color_formats
+            .iter()
+            .enumerate()
+            .map(|(i, &f)| {
+                image(
+                    format!("{} colour {i}", desc.name),
+                    f,
+                    vk::ImageUsageFlags::COLOR_ATTACHMENT,
+                )
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        let depth = if desc.depth {
+            Some(image(
+                format!("{} depth", desc.name),
+                DEPTH_FORMAT,
+                vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT,
+            )?)
+        } else {
+            None
+        };
+        let views: Vec<vk::ImageView> = colors.iter().chain(&depth).map(|i| i.view).collect();
+        // SAFETY: the views are live and match the render pass's attachments in number, format
+        // and sample count; the framebuffer is destroyed in Drop before the images.
+        let framebuffer = unsafe {
+            self.shared.device.create_framebuffer(
+                &vk::FramebufferCreateInfo::default()
+                    .render_pass(pipeline.render_pass)
+                    .attachments(&views)
+                    .width(extent[0])
+                    .height(extent[1])
+                    .layers(1),
+                None,
+            )
+        }
+        .vk("vkCreateFramebuffer");
+        let framebuffer = self.note_loss(&desc.name, framebuffer)?;
+        self.shared
+            .set_name(framebuffer, &format!("{} framebuffer", desc.name));
+        Ok(RenderTarget {
+            colors,
+            depth,
+            framebuffer,
+            extent,
+            shared: self.shared.clone(),
+        })
+    }
+
+    /// Clears `target` (colours to `draw.clear`, depth to 1), draws `draw.vertex_count`
+    /// vertices as a triangle list with `pipeline`, and waits. Bindings and push constants are
+    /// checked against the reflection, the viewport against `maxViewportDimensions` and
+    /// `viewportBoundsRange`. Timed (GPU time in the stats) when
+    /// [`timestamps`](Self::timestamps) is on.
+    pub fn draw(
+        &self,
+        pipeline: &GraphicsPipeline,
+        target: &RenderTarget,
+        draw: &Draw<'_>,
+    ) -> Result<SubmitStats, GpuError> {
+        self.shared.check_alive()?;
+        pipeline.iface.check(draw.bindings, draw.push)?;
+        let info = self.info();
+        let [x, y, w, h] = draw.viewport;
+        let [lo, hi] = info.viewport_bounds_range;
+        let maxv = info.max_viewport_dimensions;
+        if !(w > 0.0 && h > 0.0 && w <= maxv[0] as f32 && h <= maxv[1] as f32)
+            || x < lo
+            || y < lo
+            || x + w > hi
+            || y + h > hi
+        {
+            return Err(GpuError::Invalid(format!(
+                "{}: viewport {x},{y} {w}x{h} outside the device's maxViewportDimensions {maxv:?} \
+                 or viewportBoundsRange [{lo}, {hi}]",
+                pipeline.desc.name
+            )));
+        }
+        if draw.clear.len() != pipeline.desc.color_formats.len() {
+            return Err(GpuError::Invalid(format!(
+                "{}: {} clear values for {} colour attachments",
+                pipeline.desc.name,
+                draw.clear.len(),
+                pipeline.desc.color_formats.len()
+            )));
+        }
+        let mut clears: Vec<vk::ClearValue> = draw
+            .clear
+            .iter()
+            .map(|&color| vk::ClearValue { color })
+            .collect();
+        if pipeline.desc.depth {
+            clears.push(vk::ClearValue {
+                depth_stencil: vk::ClearDepthStencilValue {
+                    depth: 1.0,
+                    stencil: 0,
+                },
+            });
+        }
+        let area = vk::Rect2D {
+            offset: vk::Offset2D { x: 0, y: 0 },
+            extent: vk::Extent2D {
+                width: target.extent[0],
+                height: target.extent[1],
+            },
+        };
+        let viewport = vk::Viewport {
+            x,
+            y,
+            width: w,
+            height: h,
+            min_depth: 0.0,
+            max_depth: 1.0,
+        };
+        let iface = &pipeline.iface;
+        let result = iface.with_set(draw.bindings, |set| {
+            self.submit(&pipeline.desc.name, self.timestamps(), |dev, cmd| {
+                // SAFETY: pipeline, render pass, framebuffer, layout and set belong to this
+                // device and match each other (checked above); push size equals the declared
+                // range; the viewport is within the limits.
+                unsafe {
+                    dev.cmd_begin_render_pass(
+                        cmd,
+                        &vk::RenderPassBeginInfo::default()
+                            .render_pass(pipeline.render_pass)
+                            .framebuffer(target.framebuffer)
+                            .render_area(area)
+                            .clear_values(&clears),
+                        vk::SubpassContents::INLINE,
+                    );
+                    dev.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, pipeline.pipeline);
+                    dev.cmd_bind_descriptor_sets(
+                        cmd,
+                        vk::PipelineBindPoint::GRAPHICS,
+                        iface.pipeline_layout,
+                        0,
+                        &[set],
+                        &[],
+                    );
+                    if !draw.push.is_empty() {
+                        dev.cmd_push_constants(
+                            cmd,
+                            iface.pipeline_layout,
+                            iface.push_stages,
+                            0,
+                            draw.push,
+                        );
+                    }
+                    dev.cmd_set_viewport(cmd, 0, &[viewport]);
+                    dev.cmd_set_scissor(cmd, 0, &[area]);
+                    if draw.vertex_count > 0 {
+                        dev.cmd_draw(cmd, draw.vertex_count, 1, 0, 0);
+                    }
+                    dev.cmd_end_render_pass(cmd);
+                }
+            })
+        });
+        self.note_loss(&pipeline.desc.name, result)
+    }
+}

@@ -1,0 +1,195 @@
+//! The rasterizer's driver oracle: the same setup records as [`super::raster`] drawn by the
+//! driver's graphics pipeline (`shaders/raster_driver.vert` + `shaders/raster_driver.frag`,
+//! [`crate::gpu::graphics`]): its own snapping, top-left rule, depth interpolation and test
+//! (`LESS` into a `D32_SFLOAT` attachment, so the first record drawn wins a tie, as the compute
+//! path's `atomicMin` of depth | record does) and perspective interpolation, shading through
+//! the project's GLSL sampler like the resolve pass. Renders into colour, id (`R32_UINT`), uv
+//! and normal attachments and reads them back as a [`RasterOutput`].
+
+use ash::vk;
+
+use super::raster::{RasterOutput, RasterTexture};
+use super::{OpError, OpResult};
+use crate::gpu::graphics::{Draw, GraphicsDesc, GraphicsPipeline, RenderTarget};
+use crate::gpu::{Binding, Buffer, Gpu, Image};
+use crate::params::raster::{RasterParams, RasterTri};
+
+/// The colour, id, uv and normal attachments, in the fragment shader's `location` order.
+const ATTACHMENTS: [vk::Format; 4] = [
+    vk::Format::R32G32B32A32_SFLOAT,
+    vk::Format::R32_UINT,
+    vk::Format::R32G32_SFLOAT,
+    vk::Format::R32G32B32A32_SFLOAT,
+];
+
+/// The viewport's half side `S`: the smallest power of two at least the frame's larger side.
+/// The vertex shader divides fixed-point positions by `256 S` (exact: a power of two) and the
+/// viewport `[-S, S]` per axis multiplies by `S` again, so the driver sees the snapped
+/// positions unrounded (`2/W` for a `W` not a power of two would round).
+pub fn view_scale(width: u32, height: u32) -> u32 {
+    width.max(height).max(1).next_power_of_two()
+}
+
+/// Refuses what the driver path does not do: the Bresenham wireframe (the driver's lines
+/// follow its own line rules, not the seed's midpoint walk).
+pub fn check_supported(gpu: &Gpu, params: &RasterParams) -> OpResult<()> {
+    if params.wire != 0 {
+        return Err(OpError::DriverUnsupported {
+            device: gpu.info().name.clone(),
+            mode: "Bresenham wireframe (--wireframe) in the graphics-pipeline oracle".into(),
+        });
+    }
+    Ok(())
+}
+
+/// A frame's pipeline, attachments and records, reusable across runs (the benchmark).
+pub struct Prepared {
+    params: RasterParams,
+    pipeline: GraphicsPipeline,
+    target: RenderTarget,
+    tris: Buffer,
+    scale: u32,
+}
+
+/// Checks the mode and the sizes (the exact viewport `2S` against `maxViewportDimensions` and
+/// `viewportBoundsRange`), builds the pipeline and the attachments and uploads the records.
+pub fn prepare(
+    gpu: &Gpu,
+    tris: &[RasterTri],
+    params: &RasterParams,
+    tex: &RasterTexture,
+) -> OpResult<Prepared> {
+    check_supported(gpu, params)?;
+    let info = gpu.info();
+    let (w, h) = (params.width, params.height);
+    ensure_op!(
+        "raster driver",
+        w > 0 && h > 0,
+        "render: the frame has no pixels"
+    );
+    let scale = view_scale(w, h);
+    let maxv = info.max_viewport_dimensions;
+    let [lo, hi] = info.viewport_bounds_range;
+    let side = 2 * scale as u64;
+    if side > maxv[0].min(maxv[1]) as u64 || -(scale as f32) < lo || scale as f32 > hi {
+        return Err(OpError::too_large(
+            "raster driver",
+            format!(
+                "render: a {w}x{h} frame needs a {side}x{side} viewport from -{scale} (the \
+                 positions unrounded), over {}'s maxViewportDimensions {maxv:?} or \
+                 viewportBoundsRange [{lo}, {hi}]",
+                info.name
+            ),
+        ));
+    }
+    let tri_bytes = std::mem::size_of_val(tris) as u64;
+    ensure_op!(
+        "raster driver",
+        tri_bytes <= info.max_storage_buffer_range as u64 && tris.len() < (u32::MAX / 3) as usize,
+        "render: {} triangle records ({} MiB) exceed one storage buffer on {} ({} MiB)",
+        tris.len(),
+        tri_bytes >> 20,
+        info.name,
+        info.max_storage_buffer_range >> 20
+    );
+    let mut p = *params;
+    p.tri_count = tris.len() as u32;
+    p.tex_w = tex.size[0];
+    p.tex_h = tex.size[1];
+    p.format = tex.format as u32;
+    let mut defines = params.sampler.defines(2);
+    defines.push(("FORMAT".into(), (tex.format as u32).to_string()));
+    let pipeline = gpu.graphics(&GraphicsDesc {
+        name: "raster driver".into(),
+        vertex: "raster_driver.vert".into(),
+        fragment: "raster_driver.frag".into(),
+        defines,
+        color_formats: ATTACHMENTS.to_vec(),
+        depth: true,
+        // The setup culled already and stored every record with positive area.
+        cull: vk::CullModeFlags::NONE,
+    })?;
+    let target = gpu.render_target(&pipeline, [w, h])?;
+    let dummy = [<RasterTri as bytemuck::Zeroable>::zeroed()];
+    let tris_buf = gpu.upload_buffer(
+        "raster driver triangles",
+        vk::BufferUsageFlags::STORAGE_BUFFER,
+        if tris.is_empty() { &dummy[..] } else { tris },
+    )?;
+    Ok(Prepared {
+        params: p,
+        pipeline,
+        target,
+        tris: tris_buf,
+        scale,
+    })
+}
+
+impl Prepared {
+    /// Clears the attachments and draws every record once: GPU ms (host wall time without
+    /// timestamps).
+    pub fn run(&self, gpu: &Gpu, tex: &RasterTexture) -> OpResult<f64> {
+        let s = self.scale as f32;
+        let b = self.params.background;
+        let nan = [f32::NAN; 4];
+        let clear = [
+            vk::ClearColorValue { float32: b },
+            vk::ClearColorValue { uint32: [0; 4] },
+            vk::ClearColorValue { float32: nan },
+            vk::ClearColorValue { float32: nan },
+        ];
+        let stats = gpu.draw(
+            &self.pipeline,
+            &self.target,
+            &Draw {
+                bindings: &[
+                    Binding::Buffer(0, &self.tris),
+                    Binding::SampledImage(2, &tex.image),
+                    Binding::Buffer(3, &tex.srgb_table),
+                ],
+                push: bytemuck::bytes_of(&self.params),
+                viewport: [-s, -s, 2.0 * s, 2.0 * s],
+                vertex_count: 3 * self.params.tri_count,
+                clear: &clear,
+            },
+        )?;
+        Ok(stats
+            .gpu_ns
+            .map_or(stats.wall.as_secs_f64() * 1e3, |n| n * 1e-6))
+    }
+
+    /// Reads the attachments back (`vis` stays empty: the driver keeps no visibility keys).
+    pub fn read(&self, gpu: &Gpu, ms: f64) -> OpResult<RasterOutput> {
+        fn read<T: bytemuck::Pod>(gpu: &Gpu, image: &Image) -> OpResult<Vec<T>> {
+            Ok(bytemuck::pod_collect_to_vec(&gpu.read_image(image, 0)?))
+        }
+        let c = &self.target.colors;
+        let depth = self
+            .target
+            .depth
+            .as_ref()
+            .ok_or_else(|| OpError::invalid("raster driver", "no depth attachment"))?;
+        Ok(RasterOutput {
+            color: read(gpu, &c[0])?,
+            ids: read(gpu, &c[1])?,
+            uv: read(gpu, &c[2])?,
+            normal: read(gpu, &c[3])?,
+            depth: read(gpu, depth)?,
+            vis: Vec::new(),
+            raster_ms: ms,
+            resolve_ms: 0.0,
+        })
+    }
+}
+
+/// Draws `tris` with `params` and `tex` once and reads the frame back.
+pub fn render(
+    gpu: &Gpu,
+    tris: &[RasterTri],
+    params: &RasterParams,
+    tex: &RasterTexture,
+) -> OpResult<RasterOutput> {
+    let prepared = prepare(gpu, tris, params, tex)?;
+    let ms = prepared.run(gpu, tex)?;
+    prepared.read(gpu, ms)
+}
