@@ -1,11 +1,15 @@
-//! GPU `raster.comp` + `raster_resolve.comp` against the CPU reference, and the fill rule
-//! held against a brute-force check; each check shown able to fail.
+//! GPU `raster.comp` + `raster_resolve.comp` against the CPU reference, the driver's graphics
+//! pipeline (`raster_driver.vert` + `.frag`) against both, and the fill rule held against a
+//! brute-force check; each check shown able to fail.
 
 mod common;
 
-use texmap::cases::raster::{params_for, tiling, white};
+use texmap::cases::raster::{check_driver, params_for, tiling, white};
+use texmap::cases::CaseResult;
 use texmap::compare::{compare, Field, Tolerance};
 use texmap::gpu::ops::raster::{render, upload_texture};
+use texmap::gpu::ops::raster_driver;
+use texmap::gpu::ops::OpError;
 use texmap::params::raster::{setup, Interpolation, Mapping, Projection, RasterTri, Scene};
 use texmap::reference::raster::{coverage_counts, key, EMPTY};
 
@@ -87,6 +91,58 @@ fn a_wrong_fill_rule_is_caught() {
 }
 
 #[test]
+fn driver_tiling_covers_every_centre_once_and_a_changed_id_is_caught() {
+    let gpu = common::gpu();
+    let (w, h) = (61, 47);
+    let mesh = tiling(w, h, 9, 7, 12, true);
+    let mut scene = Scene::new(w, h);
+    scene.projection = Projection::Screen;
+    let tris = setup(&mesh, &scene).unwrap();
+    let p = params_for(&scene, Mapping::Uv, Interpolation::Affine);
+    let tex = upload_texture(gpu, &white()).unwrap();
+    let d = raster_driver::render(gpu, &tris, &p, &tex).unwrap();
+    // The driver's own rasterizer: every centre of the tiling covered (no holes), and the
+    // same ids as the compute path (no overlaps to be ambiguous about).
+    assert!(
+        d.ids.iter().all(|&i| i != 0),
+        "a hole in the driver's tiling"
+    );
+    let g = render(gpu, &tris, &p, &tex).unwrap();
+    assert_eq!(d.ids, g.ids, "driver and compute ids differ on a tiling");
+    let mut r = CaseResult::new();
+    let diff = check_driver(&mut r, &tris, &p, &white(), &d, &g, "compute").unwrap();
+    assert!(r.checks.iter().all(|c| c.comparison.passed));
+    assert_eq!((diff.coverage, diff.ids), (0, 0));
+    // One pixel showing its neighbour's triangle fails the id check.
+    let mut bad = d;
+    let i = (20 * w + 30) as usize;
+    bad.ids[i] = if bad.ids[i] == 1 { 2 } else { 1 };
+    let mut r = CaseResult::new();
+    let diff = check_driver(&mut r, &tris, &p, &white(), &bad, &g, "compute").unwrap();
+    assert_eq!(diff.ids, 1);
+    assert!(r
+        .checks
+        .iter()
+        .any(|c| c.comparison.what.starts_with("ids") && !c.comparison.passed));
+    common::assert_no_validation_errors(gpu);
+}
+
+#[test]
+fn driver_refuses_the_wireframe_with_its_typed_error() {
+    let gpu = common::gpu();
+    let scene = Scene::new(16, 16);
+    let mut p = params_for(&scene, Mapping::Uv, Interpolation::Perspective);
+    p.wire = 1;
+    let tris = setup(&texmap::mesh::Mesh::plane(), &scene).unwrap();
+    let tex = upload_texture(gpu, &white()).unwrap();
+    match raster_driver::render(gpu, &tris, &p, &tex) {
+        Err(OpError::DriverUnsupported { mode, .. }) => assert!(mode.contains("wireframe")),
+        Err(e) => panic!("wrong error: {e}"),
+        Ok(_) => panic!("the driver drew a Bresenham wireframe"),
+    }
+}
+
+#[test]
 fn depth_ties_go_to_the_lower_triangle() {
     // Two identical triangles at the same depth: every covered pixel shows triangle 0.
     let gpu = common::gpu();
@@ -102,6 +158,12 @@ fn depth_ties_go_to_the_lower_triangle() {
     assert!(
         g.ids.iter().all(|&i| i <= 1),
         "triangle 1 (id 2) must lose every tie"
+    );
+    // The driver's LESS test keeps the first triangle drawn: the same.
+    let d = raster_driver::render(gpu, &tris, &p, &tex).unwrap();
+    assert_eq!(
+        d.ids, g.ids,
+        "the driver breaks depth ties as the compute path does"
     );
     common::assert_no_validation_errors(gpu);
 }
@@ -196,6 +258,9 @@ fn render_compare_passes_and_writes_raw_ids() {
         String::from_utf8_lossy(&o.stderr)
     );
     assert!(text.contains("ids k+1") && !text.contains("FAIL"), "{text}");
+    for pair in ["gpu vs cpu:", "driver vs gpu:", "driver vs cpu:"] {
+        assert!(text.contains(pair), "{pair} missing: {text}");
+    }
     let ids: Vec<u32> = std::fs::read(&raw)
         .unwrap()
         .chunks_exact(4)
@@ -204,4 +269,52 @@ fn render_compare_passes_and_writes_raw_ids() {
     assert_eq!(ids.len(), 40 * 30);
     assert_eq!(ids[0], 0, "the corner is background");
     assert!(ids[15 * 40 + 20] > 0, "the centre is the sphere");
+}
+
+#[test]
+fn render_driver_backend_writes_the_drivers_ids_and_refuses_the_wireframe() {
+    let dir = std::env::temp_dir().join(format!("texmap-raster-drv-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let raw = dir.join("ids.raw");
+    let args = [
+        "render",
+        "sphere:32,16",
+        "--size",
+        "40x30",
+        "--backend",
+        "driver",
+        "--output",
+        "id",
+        "-o",
+        raw.to_str().unwrap(),
+    ];
+    let o = texmap(&args);
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{text}{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(
+        text.contains("driver: ") && !text.contains("gpu: "),
+        "{text}"
+    );
+    let ids: Vec<u32> = std::fs::read(&raw)
+        .unwrap()
+        .chunks_exact(4)
+        .map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]))
+        .collect();
+    assert_eq!(ids.len(), 40 * 30);
+    assert_eq!(ids[0], 0, "the corner is background");
+    assert!(ids[15 * 40 + 20] > 0, "the centre is the sphere");
+    let mut wire = args.to_vec();
+    wire.push("--wireframe");
+    let o = texmap(&wire);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("wireframe") && !err.contains("panicked"),
+        "{err}"
+    );
 }

@@ -20,6 +20,34 @@ fn every_embedded_shader_compiles_and_reflects() {
 }
 
 #[test]
+fn graphics_shaders_compile_with_their_stage() {
+    let set = ShaderSet::Embedded;
+    let names = set.graphics_shaders().unwrap();
+    assert!(
+        names.contains(&"raster_driver.vert".to_string())
+            && names.contains(&"raster_driver.frag".to_string()),
+        "{names:?}"
+    );
+    for name in names {
+        let c = compile(&set, &name, &[]).unwrap_or_else(|e| panic!("{name}: {e}"));
+        let want = if name.ends_with(".vert") {
+            "vertex"
+        } else {
+            "fragment"
+        };
+        assert_eq!(c.reflection.stage, want, "{name}");
+        assert_eq!(c.reflection.workgroup_size, [0, 0, 0], "{name}");
+        // Both stages read the same push constants (RasterParams).
+        assert_eq!(c.reflection.push_constant_size, 128, "{name}");
+    }
+    let v = compile(&set, "raster_driver.vert", &[]).unwrap();
+    assert!(
+        v.reflection.bindings.iter().any(|b| b.binding == 0),
+        "the vertex stage pulls the records from binding 0"
+    );
+}
+
+#[test]
 fn reflection_reads_the_interface() {
     let c = compile(&ShaderSet::Embedded, "procedural", &[]).unwrap();
     let r = &c.reflection;

@@ -299,7 +299,8 @@ pub struct DriverDiff {
     pub color_max: f64,
 }
 
-/// The driver's frame `d` against the compute frame `g` on the same records: coverage
+/// The driver's frame `d` against the compute (or CPU: `other` names it) frame `g` on the same
+/// records: coverage
 /// (`id != 0`) bit for bit (both snap the same vertices to the same 1/256 grid and apply the
 /// top-left rule); ids bit for bit except where the depth test is ambiguous (a second record's
 /// compute depth within both records' [`driver_depth_bound`]s of the visible one: the driver
@@ -313,6 +314,7 @@ pub fn check_driver(
     tex: &Texture2D,
     d: &RasterOutput,
     g: &RasterOutput,
+    other: &str,
 ) -> Result<DriverDiff> {
     let (w, h) = (params.width, params.height);
     let n = w as usize * h as usize;
@@ -323,7 +325,7 @@ pub fn check_driver(
     let mut diff = DriverDiff::default();
     let cov = |v: &[u32]| Field::new(w, h, 1, v.iter().map(|&x| (x != 0) as u8 as f64).collect());
     r.check(
-        "coverage id != 0: driver graphics pipeline vs compute (same snapped vertices, both top-left rules: bit for bit)",
+        &format!("coverage id != 0: driver graphics pipeline vs {other} (same snapped vertices, both top-left rules: bit for bit)"),
         cov(&d.ids),
         cov(&g.ids),
         &Tolerance::Exact,
@@ -378,7 +380,7 @@ pub fn check_driver(
         .collect();
     let top = tris.last().map_or(1.0, |t| t.id as f64 + 1.0);
     r.check(
-        "ids k+1: driver vs compute (bit for bit; where another record's depth lies within both depth bounds, either id)",
+        &format!("ids k+1: driver vs {other} (bit for bit; where another record's depth lies within both depth bounds, either id)"),
         Field::new(w, h, 1, d.ids.iter().map(|&x| x as f64).collect()).with_range(0.0, top),
         Field::new(w, h, 1, expected).with_range(0.0, top),
         &Tolerance::Exact,
@@ -391,7 +393,7 @@ pub fn check_driver(
     }
     let df = |v: Vec<f64>| Field::new(w, h, 1, v);
     r.check(
-        "depth: driver D32 attachment vs the compute plane (DRIVER_DEPTH_ULPS u times the plane's magnitude over the record)",
+        &format!("depth: driver D32 attachment vs the {other} plane (DRIVER_DEPTH_ULPS u times the plane's magnitude over the record)"),
         df(d.depth.iter().map(|&x| x as f64).collect()),
         df(g.depth.iter().map(|&x| x as f64).collect()),
         &Tolerance::Bounds {
@@ -425,7 +427,7 @@ pub fn check_driver(
         }
     }
     r.note(format!(
-        "driver vs compute: {} pixels differ in coverage, {} in id ({} of them depth-ambiguous); \
+        "driver vs {other}: {} pixels differ in coverage, {} in id ({} of them depth-ambiguous); \
          where both show the same triangle, max |uv| difference {:.3e}, max colour difference \
          {:.3e} (the driver's interpolation, reported)",
         diff.coverage, diff.ids, diff.ambiguous, diff.uv_max, diff.color_max
@@ -450,7 +452,7 @@ pub fn run_scene_driver(
     let c = cpu::resolve(&tris, &vis, params, Some(tex))?;
     let mut r = CaseResult::new();
     check_frame(&mut r, &tris, params, tex, &g, &c, &vis)?;
-    let diff = check_driver(&mut r, &tris, params, tex, &d, &g)?;
+    let diff = check_driver(&mut r, &tris, params, tex, &d, &g, "compute")?;
     r.note(format!(
         "{} records; compute {:.2} ms, driver {:.2} ms",
         tris.len(),

@@ -1,12 +1,13 @@
-//! `texmap render`: rasterize a mesh with the GLSL compute rasterizer or the CPU reference,
-//! textured through the project's sampler; `--compare` runs both and prints the verdicts.
+//! `texmap render`: rasterize a mesh with the GLSL compute rasterizer, the CPU reference or the
+//! driver's graphics pipeline (the oracle), textured through the project's sampler; `--compare`
+//! runs all three and prints the verdict of every pair.
 
 use std::path::{Path, PathBuf};
 
 use anyhow::{anyhow, bail, ensure, Context, Result};
 
 use super::{usage, CliCtx, Outcome};
-use crate::cases::raster::check_frame;
+use crate::cases::raster::{check_driver, check_frame};
 use crate::cases::CaseResult;
 use crate::gpu::ops::raster as op;
 use crate::mesh::Mesh;
@@ -101,10 +102,11 @@ pub struct Args {
     /// `--golden FILE.png`, `--update-golden`, `--tolerance`.
     #[command(flatten)]
     pub golden: super::golden::GoldenArgs,
-    /// gpu (GLSL compute) or cpu (the reference).
+    /// gpu (GLSL compute), cpu (the reference) or driver (the driver's graphics pipeline on the
+    /// same setup records; no --wireframe).
     #[arg(long, default_value = "gpu")]
     pub backend: String,
-    /// Run both backends and print the verdict of every comparison (writes the GPU's image).
+    /// Run every backend and print the verdict of every pair (writes the GPU's image).
     #[arg(long)]
     pub compare: bool,
     /// Draw every triangle's edges over the fill (Bresenham), in COLOUR (a name or R,G,B,A;
@@ -219,16 +221,15 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
         )));
     }
     let backends: Vec<&str> = if args.compare {
-        vec!["gpu", "cpu"]
+        vec!["gpu", "cpu", "driver"]
     } else {
         match args.backend.as_str() {
-            b @ ("gpu" | "cpu") => vec![b],
-            "driver" => {
+            b @ ("gpu" | "cpu" | "driver") => vec![b],
+            b => {
                 return Err(usage(anyhow!(
-                    "--backend driver: the graphics-pipeline oracle is not built yet"
+                    "--backend {b:?}: expected gpu, cpu or driver"
                 )))
             }
-            b => return Err(usage(anyhow!("--backend {b:?}: expected gpu or cpu"))),
         }
     };
     let mesh = Mesh::open(&args.mesh).map_err(usage)?;
@@ -262,13 +263,13 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
         tris.len()
     );
 
-    let gpu = if backends.contains(&"gpu") {
+    let gpu = if backends.contains(&"gpu") || backends.contains(&"driver") {
         Some(ctx.gpu()?)
     } else {
         None
     };
     let mut gpu_frame = None;
-    if let Some(g) = &gpu {
+    if let (Some(g), true) = (&gpu, backends.contains(&"gpu")) {
         let limit = g.info().max_storage_buffer_range as u64;
         if w as u64 * h as u64 * 16 > limit {
             return Err(usage(anyhow!(
@@ -317,7 +318,30 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
     } else {
         None
     };
+    let driver_frame = match &gpu {
+        Some(g) if backends.contains(&"driver") => {
+            run_driver(g, ctx, &tris, &params, &tex, args.runs, args.compare)?
+        }
+        _ => None,
+    };
     let mut outcome = Outcome::Success;
+    if let Some(d) = &driver_frame {
+        let cpu_out = cpu_frame.as_ref().map(|(c, vis)| cpu_output(c, vis));
+        for (name, other) in [("gpu", gpu_frame.as_ref()), ("cpu", cpu_out.as_ref())] {
+            let Some(other) = other else { continue };
+            let mut r = CaseResult::new();
+            check_driver(&mut r, &tris, &params, &tex, d, other, name)?;
+            for chk in &r.checks {
+                println!("driver vs {name}: {}", chk.comparison);
+                if !chk.comparison.passed {
+                    outcome = Outcome::Failure;
+                }
+            }
+            for note in &r.notes {
+                println!("driver vs {name}: {note}");
+            }
+        }
+    }
     if let (Some(g), Some((c, vis))) = (&gpu_frame, &cpu_frame) {
         let mut r = CaseResult::new();
         check_frame(&mut r, &tris, &params, &tex, g, c, vis)?;
@@ -328,7 +352,7 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
             }
         }
     }
-    let image = match (gpu_frame, cpu_frame) {
+    let image = match (gpu_frame.or(driver_frame), cpu_frame) {
         (Some(g), _) => Image {
             ids: g.ids,
             depth: g.depth,
@@ -356,6 +380,65 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
     )?;
     println!("wrote {}", args.out.display());
     Ok(outcome)
+}
+
+/// The driver's frame (`--backend driver`, or `--compare` where the driver has the mode: else
+/// `None`, the reason printed).
+fn run_driver(
+    g: &crate::gpu::Gpu,
+    ctx: &CliCtx,
+    tris: &[crate::params::raster::RasterTri],
+    params: &RasterParams,
+    tex: &Texture2D,
+    runs: u32,
+    compare: bool,
+) -> Result<Option<op::RasterOutput>> {
+    use crate::gpu::ops::{raster_driver, OpError};
+    match raster_driver::check_supported(g, params) {
+        Err(e @ OpError::DriverUnsupported { .. }) if compare => {
+            println!("driver: skipped ({e})");
+            return Ok(None);
+        }
+        r => r?,
+    }
+    let gtex = op::upload_texture(g, tex).map_err(|e| usage(e.into()))?;
+    let prepared = raster_driver::prepare(g, tris, params, &gtex)?;
+    let mut times = (0..runs.max(1))
+        .map(|_| prepared.run(g, &gtex))
+        .collect::<Result<Vec<f64>, _>>()?;
+    let out = prepared.read(g, times[times.len() - 1])?;
+    ctx.check_validation(g)?;
+    times.sort_by(f64::total_cmp);
+    println!(
+        "driver: {} records, {} runs: draw median {:.2} ms (min {:.2})",
+        tris.len(),
+        times.len(),
+        times[times.len() / 2],
+        times[0]
+    );
+    Ok(Some(out))
+}
+
+/// The CPU frame as the GPU ops return theirs (for the driver's comparisons).
+fn cpu_output(c: &cpu::Frame, vis: &[u64]) -> op::RasterOutput {
+    let f = |v: &[f64]| -> Vec<f32> { v.iter().map(|&x| x as f32).collect() };
+    op::RasterOutput {
+        ids: c.ids.clone(),
+        depth: c.depth.clone(),
+        uv: c.uv.iter().map(|v| [v[0] as f32, v[1] as f32]).collect(),
+        normal: c
+            .normal
+            .iter()
+            .map(|n| {
+                let v = f(n);
+                [v[0], v[1], v[2], 0.0]
+            })
+            .collect(),
+        color: c.color.iter().map(|v| v.map(|x| x as f32)).collect(),
+        vis: vis.to_vec(),
+        raster_ms: 0.0,
+        resolve_ms: 0.0,
+    }
 }
 
 fn write(

@@ -25,10 +25,18 @@ pub struct Args {
 /// Prints one shader's reflected interface.
 pub fn print_reflection(name: &str, r: &Reflection) {
     let [x, y, z] = r.workgroup_size;
-    println!(
-        "{name}.comp: local_size {x}x{y}x{z}, push constants {} bytes, shared memory {} bytes",
-        r.push_constant_size, r.shared_memory_bytes
-    );
+    let file = shader::stage_of(name).0;
+    if r.stage == "compute" {
+        println!(
+            "{file}: local_size {x}x{y}x{z}, push constants {} bytes, shared memory {} bytes",
+            r.push_constant_size, r.shared_memory_bytes
+        );
+    } else {
+        println!(
+            "{file}: {} stage, push constants {} bytes",
+            r.stage, r.push_constant_size
+        );
+    }
     println!("    capabilities {}", r.capabilities.join(" "));
     for b in &r.bindings {
         println!(
@@ -49,18 +57,19 @@ pub fn print_reflection(name: &str, r: &Reflection) {
 /// the device does not enable.
 pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
     let set = ctx.shader_set();
-    let names = set.compute_shaders()?;
+    let mut names = set.compute_shaders()?;
     if names.is_empty() {
         anyhow::bail!(
             "no compute shaders (*.comp) in {}: a --shader-dir must hold a copy of shaders/",
             set.display_path("")
         );
     }
+    names.extend(set.graphics_shaders().unwrap_or_default());
     let mut failed = 0;
     for missing in set.missing_shaders()? {
         eprintln!(
             "{}: missing; texmap runs it, and --shader-dir replaces every embedded shader",
-            set.display_path(&format!("{missing}.comp"))
+            set.display_path(&shader::stage_of(&missing).0)
         );
         failed += 1;
     }
@@ -77,7 +86,7 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
             Ok(c) => {
                 print_reflection(&name, &c.reflection);
                 if let Some(Err(e)) = gpu.as_ref().map(|g| g.check_shader(&c)) {
-                    eprintln!("{}: {e}", set.display_path(&format!("{name}.comp")));
+                    eprintln!("{}: {e}", set.display_path(&shader::stage_of(&name).0));
                     failed += 1;
                 }
             }
