@@ -22,8 +22,9 @@ layout(location = 3) flat out uint v_id;
 
 // The smallest power of two at least max(width, height) (the host's raster_driver::view_scale).
 float view_scale() {
-    uint m = max(max(pc.width, pc.height), 1u);
-    return float(1u << uint(findMSB(m - 1u) + 1));
+    uint m = max(pc.width, pc.height), s = 1u;
+    while (s < m) s <<= 1u;
+    return float(s);
 }
 
 void main() {

@@ -54,16 +54,25 @@ vec2 map_uv(vec2 uv, vec3 p) {
     return uv;
 }
 
-// The pixel's colour from its interpolated uv, normal and object-space position: the mapping
-// and the uv scale (uv becomes the sampled coordinate), the unit normal (+z when it vanishes),
-// the sample and the Lambert factor.
-vec4 shade(inout vec2 uv, inout vec3 n, vec3 pos) {
-    uv = map_uv(uv, pos) * pc.light_dir.w;
+// The unit normal (+z where the interpolated one vanishes).
+vec3 unit_normal(vec3 n) {
     float l2 = dot(n, n);
-    n = l2 > 0.0 ? n * inversesqrt(l2) : vec3(0.0, 0.0, 1.0);
-    vec4 c = sample_texture(vec3(uv, 0.0));
+    return l2 > 0.0 ? n * inversesqrt(l2) : vec3(0.0, 0.0, 1.0);
+}
+
+// The Lambert factor of unit normal n applied to colour c (none without light).
+vec4 lit(vec4 c, vec3 n) {
     if (pc.light != 0u) {
         c.rgb *= max(dot(n, pc.light_dir.xyz), 0.0);
     }
     return c;
+}
+
+// The pixel's colour from its interpolated uv, normal and object-space position: the mapping
+// and the uv scale (uv becomes the sampled coordinate), the unit normal, the sample through the
+// project's sampler and the Lambert factor.
+vec4 shade(inout vec2 uv, inout vec3 n, vec3 pos) {
+    uv = map_uv(uv, pos) * pc.light_dir.w;
+    n = unit_normal(n);
+    return lit(sample_texture(vec3(uv, 0.0)), n);
 }

@@ -166,24 +166,6 @@ pub fn cpu_box_chain(base: &Level, levels: u32, threads: usize) -> Result<Vec<Le
     Ok(b.levels())
 }
 
-fn ms_row(
-    name: String,
-    value: super::Stats,
-    anchor_name: &str,
-    anchor: super::Stats,
-    goal: Option<f64>,
-) -> BenchRow {
-    BenchRow {
-        name,
-        unit: "ms".into(),
-        higher_is_better: false,
-        value,
-        anchor_name: anchor_name.into(),
-        anchor,
-        goal,
-    }
-}
-
 /// The mip benchmarks.
 pub fn benches(gpu: &Gpu, opts: &BenchOpts) -> Result<Vec<BenchRow>> {
     let mut rows = Vec::new();
@@ -243,28 +225,28 @@ pub fn benches(gpu: &Gpu, opts: &BenchOpts) -> Result<Vec<BenchRow>> {
             .map(|ns| format!("{:.2}", ns * 1e-6))
             .collect();
         log::info!("GLSL chain per dispatch (ms): {}", per.join(" "));
-        rows.push(ms_row(
+        rows.push(BenchRow::ms(
             name.clone(),
             s[0],
             "vkCmdBlitImage chain (linear)",
             s[1],
             Some(3.0),
         ));
-        rows.push(ms_row(
+        rows.push(BenchRow::ms(
             "  the same".into(),
             s[0],
             &cpu_name,
             s[4],
             Some(1.0),
         ));
-        rows.push(ms_row(
+        rows.push(BenchRow::ms(
             "  probe: GLSL one dispatch per level".into(),
             s[3],
             "vkCmdBlitImage chain (linear)",
             s[1],
             None,
         ));
-        rows.push(ms_row(
+        rows.push(BenchRow::ms(
             "  probe: GLSL generic path (no SWAR), 1 output/invocation".into(),
             s[2],
             "vkCmdBlitImage chain (linear)",
@@ -293,8 +275,8 @@ pub fn benches(gpu: &Gpu, opts: &BenchOpts) -> Result<Vec<BenchRow>> {
                 &mut || Ok(blit.run(gpu)? * 1e-6),
             ],
         )?;
-        rows.push(ms_row(name, s[0], &cpu_name, s[1], Some(1.0)));
-        rows.push(ms_row(
+        rows.push(BenchRow::ms(name, s[0], &cpu_name, s[1], Some(1.0)));
+        rows.push(BenchRow::ms(
             "  the same".into(),
             s[0],
             "vkCmdBlitImage 3D chain (linear)",

@@ -7,6 +7,7 @@
 
 pub mod mip;
 pub mod noise;
+pub mod raster;
 pub mod sample2d;
 pub mod volume;
 
@@ -151,6 +152,25 @@ impl BenchRow {
         }
     }
 
+    /// A latency row in milliseconds (lower is better) against `anchor`.
+    pub fn ms(
+        name: String,
+        value: Stats,
+        anchor_name: &str,
+        anchor: Stats,
+        goal: Option<f64>,
+    ) -> Self {
+        BenchRow {
+            name,
+            unit: "ms".into(),
+            higher_is_better: false,
+            value,
+            anchor_name: anchor_name.into(),
+            anchor,
+            goal,
+        }
+    }
+
     /// How many times better than the anchor (medians).
     pub fn ratio(&self) -> f64 {
         if self.higher_is_better {
@@ -250,6 +270,7 @@ pub fn names(opts: &BenchOpts) -> Vec<String> {
     v.push(sample2d::trilinear_name(opts));
     v.push(volume::name(opts));
     v.extend(noise::names(opts));
+    v.push(raster::name(opts));
     v
 }
 
@@ -270,6 +291,7 @@ pub fn run(
         volume::benches,
         noise::benches,
         mip::benches,
+        raster::benches,
     ];
     for g in groups {
         for row in g(gpu, opts)? {

@@ -418,6 +418,17 @@ impl Gpu {
         Ok(())
     }
 
+    /// Fills `buf` with the 32-bit `value` (`vkCmdFillBuffer`, no staging copy), its whole size
+    /// rounded down to 4 bytes; the GPU time when [`timestamps`](Self::timestamps) is on.
+    pub fn fill_buffer(&self, buf: &Buffer, value: u32) -> Result<SubmitStats, GpuError> {
+        let size = buf.size() & !3;
+        self.submit("buffer fill", self.timestamps(), |dev, cmd| {
+            // SAFETY: the buffer is live, has TRANSFER_DST usage (every buffer does) and `size`
+            // is a multiple of 4 within it.
+            unsafe { dev.cmd_fill_buffer(cmd, buf.raw, 0, size, value) }
+        })
+    }
+
     /// Reads the whole of `buf` back as `T`s (its size must be a multiple of `size_of::<T>()`).
     pub fn read_buffer<T: Pod>(&self, buf: &Buffer) -> Result<Vec<T>, GpuError> {
         let size = buf.size();

@@ -212,28 +212,30 @@ impl RasterTri {
 }
 
 impl Prepared {
-    /// Clears the visibility buffer, rasterizes and resolves once: GPU ms of both passes.
+    /// Clears the visibility buffer, rasterizes and resolves once: GPU ms of both passes (the
+    /// clear counted with the visibility pass).
     pub fn run(&self, gpu: &Gpu, tex: &RasterTexture) -> OpResult<(f64, f64)> {
-        let pixels = self.params.width as usize * self.params.height as usize;
-        gpu.write_buffer(&self.vis, &vec![u64::MAX; pixels])?;
         let ms =
             |s: crate::gpu::SubmitStats| s.gpu_ns.map_or(s.wall.as_secs_f64() * 1e3, |n| n * 1e-6);
-        let raster_ms = match self.raster_groups {
-            Some(groups) => {
-                let kernel = gpu.kernel("raster", &[])?;
-                ms(gpu.dispatch(
-                    &kernel,
-                    &[
-                        Binding::Buffer(0, &self.tris),
-                        Binding::Buffer(1, &self.vis),
-                        Binding::Buffer(2, &self.work),
-                    ],
-                    bytemuck::bytes_of(&self.params),
-                    groups,
-                )?)
-            }
-            None => 0.0,
-        };
+        // Every key u64::MAX (EMPTY).
+        let clear_ms = ms(gpu.fill_buffer(&self.vis, u32::MAX)?);
+        let raster_ms = clear_ms
+            + match self.raster_groups {
+                Some(groups) => {
+                    let kernel = gpu.kernel("raster", &[])?;
+                    ms(gpu.dispatch(
+                        &kernel,
+                        &[
+                            Binding::Buffer(0, &self.tris),
+                            Binding::Buffer(1, &self.vis),
+                            Binding::Buffer(2, &self.work),
+                        ],
+                        bytemuck::bytes_of(&self.params),
+                        groups,
+                    )?)
+                }
+                None => 0.0,
+            };
         let defines: Vec<(&str, String)> = self
             .defines
             .iter()

@@ -4,15 +4,29 @@
 //! (`LESS` into a `D32_SFLOAT` attachment, so the first record drawn wins a tie, as the compute
 //! path's `atomicMin` of depth | record does) and perspective interpolation, shading through
 //! the project's GLSL sampler like the resolve pass. Renders into colour, id (`R32_UINT`), uv
-//! and normal attachments and reads them back as a [`RasterOutput`].
+//! and normal attachments and reads them back as a [`RasterOutput`]. [`Sampling::VkSampler`]
+//! is the benchmark's lean variant: the driver's `VkSampler` and one RGBA8 colour attachment.
 
 use ash::vk;
 
 use super::raster::{RasterOutput, RasterTexture};
 use super::{OpError, OpResult};
 use crate::gpu::graphics::{Draw, GraphicsDesc, GraphicsPipeline, RenderTarget};
-use crate::gpu::{Binding, Buffer, Gpu, Image};
+use crate::gpu::{Binding, Buffer, Gpu, Image, Sampler};
 use crate::params::raster::{RasterParams, RasterTri};
+use crate::texture::Format;
+
+/// How the fragment stage samples the texture.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Sampling {
+    /// The project's GLSL sampler, as the resolve pass (the oracle): colour, id, uv and normal
+    /// attachments, so every output compares with the compute frame.
+    Glsl,
+    /// The driver's `VkSampler` into one `R8G8B8A8_UNORM` colour attachment (the lean pipeline
+    /// an application would draw with: the benchmark's anchor). Only the modes a `VkSampler`
+    /// has, upper-left origin, non-sRGB formats; ids, uv and normals are not written.
+    VkSampler,
+}
 
 /// The colour, id, uv and normal attachments, in the fragment shader's `location` order.
 const ATTACHMENTS: [vk::Format; 4] = [
@@ -49,17 +63,45 @@ pub struct Prepared {
     target: RenderTarget,
     tris: Buffer,
     scale: u32,
+    sampler: Option<Sampler>,
 }
 
-/// Checks the mode and the sizes (the exact viewport `2S` against `maxViewportDimensions` and
-/// `viewportBoundsRange`), builds the pipeline and the attachments and uploads the records.
+/// [`prepare_with`] the oracle's [`Sampling::Glsl`].
 pub fn prepare(
     gpu: &Gpu,
     tris: &[RasterTri],
     params: &RasterParams,
     tex: &RasterTexture,
 ) -> OpResult<Prepared> {
+    prepare_with(gpu, tris, params, tex, Sampling::Glsl)
+}
+
+/// Checks the mode and the sizes (the exact viewport `2S` against `maxViewportDimensions` and
+/// `viewportBoundsRange`), builds the pipeline and the attachments and uploads the records.
+pub fn prepare_with(
+    gpu: &Gpu,
+    tris: &[RasterTri],
+    params: &RasterParams,
+    tex: &RasterTexture,
+    sampling: Sampling,
+) -> OpResult<Prepared> {
     check_supported(gpu, params)?;
+    let sampler = match sampling {
+        Sampling::Glsl => None,
+        Sampling::VkSampler => {
+            if let Some(e) = super::sample2d::driver_unsupported(&params.sampler, gpu.info()) {
+                return Err(e);
+            }
+            if tex.format == Format::Rgba8Srgb {
+                return Err(OpError::DriverUnsupported {
+                    device: gpu.info().name.clone(),
+                    mode: "sRGB decoding in the lean pipeline (it samples the unorm view)".into(),
+                });
+            }
+            let info = super::sample2d::vk_sampler_info(&params.sampler, 2)?;
+            Some(gpu.create_sampler(&info, "raster driver sampler")?)
+        }
+    };
     let info = gpu.info();
     let (w, h) = (params.width, params.height);
     ensure_op!(
@@ -99,12 +141,19 @@ pub fn prepare(
     p.format = tex.format as u32;
     let mut defines = params.sampler.defines(2);
     defines.push(("FORMAT".into(), (tex.format as u32).to_string()));
+    let color_formats = match sampling {
+        Sampling::Glsl => ATTACHMENTS.to_vec(),
+        Sampling::VkSampler => {
+            defines.push(("VK_SAMPLER".into(), "1".into()));
+            vec![vk::Format::R8G8B8A8_UNORM]
+        }
+    };
     let pipeline = gpu.graphics(&GraphicsDesc {
         name: "raster driver".into(),
         vertex: "raster_driver.vert".into(),
         fragment: "raster_driver.frag".into(),
         defines,
-        color_formats: ATTACHMENTS.to_vec(),
+        color_formats,
         depth: true,
         // The setup culled already and stored every record with positive area.
         cull: vk::CullModeFlags::NONE,
@@ -122,6 +171,7 @@ pub fn prepare(
         target,
         tris: tris_buf,
         scale,
+        sampler,
     })
 }
 
@@ -138,24 +188,38 @@ impl Prepared {
             vk::ClearColorValue { float32: nan },
             vk::ClearColorValue { float32: nan },
         ];
+        let mut bindings = vec![
+            Binding::Buffer(0, &self.tris),
+            Binding::SampledImage(2, &tex.image),
+            Binding::Buffer(3, &tex.srgb_table),
+        ];
+        if let Some(smp) = &self.sampler {
+            bindings.push(Binding::Sampler(4, smp));
+        }
         let stats = gpu.draw(
             &self.pipeline,
             &self.target,
             &Draw {
-                bindings: &[
-                    Binding::Buffer(0, &self.tris),
-                    Binding::SampledImage(2, &tex.image),
-                    Binding::Buffer(3, &tex.srgb_table),
-                ],
+                bindings: &bindings,
                 push: bytemuck::bytes_of(&self.params),
                 viewport: [-s, -s, 2.0 * s, 2.0 * s],
                 vertex_count: 3 * self.params.tri_count,
-                clear: &clear,
+                clear: &clear[..self.target.colors.len()],
             },
         )?;
         Ok(stats
             .gpu_ns
             .map_or(stats.wall.as_secs_f64() * 1e3, |n| n * 1e-6))
+    }
+
+    /// The lean variant's RGBA8 colour attachment, row 0 first (`None` for the oracle).
+    pub fn read_unorm8(&self, gpu: &Gpu) -> OpResult<Option<Vec<[u8; 4]>>> {
+        match self.sampler {
+            None => Ok(None),
+            Some(_) => Ok(Some(bytemuck::pod_collect_to_vec(
+                &gpu.read_image(&self.target.colors[0], 0)?,
+            ))),
+        }
     }
 
     /// Reads the attachments back (`vis` stays empty: the driver keeps no visibility keys).
@@ -164,6 +228,11 @@ impl Prepared {
             Ok(bytemuck::pod_collect_to_vec(&gpu.read_image(image, 0)?))
         }
         let c = &self.target.colors;
+        ensure_op!(
+            "raster driver",
+            self.sampler.is_none(),
+            "the lean pipeline (VkSampler) writes colour alone: read_unorm8"
+        );
         let depth = self
             .target
             .depth
