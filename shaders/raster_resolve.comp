@@ -4,7 +4,8 @@
 // perspective-correct barycentrics (f32), interpolates uv, normal and object-space position,
 // applies the mapping, samples the texture through the GLSL sampler (base level) and lights.
 // The CPU twin is reference::raster::resolve; the error bound is INTERP_ULPS
-// (src/params/raster.rs).
+// (src/params/raster.rs). With COLOR_ONLY defined (ops::raster::Outputs::Color) only the
+// colour is written, and the normal read only for the light.
 #extension GL_GOOGLE_include_directive : require
 #extension GL_EXT_samplerless_texture_functions : require
 #extension GL_EXT_control_flow_attributes : require
@@ -33,10 +34,12 @@ void main() {
     uint64_t key = vis[i];
     float nan = uintBitsToFloat(0x7fc00000u);
     if (key == EMPTY) {
+#ifndef COLOR_ONLY
         ids[i] = 0u;
         depths[i] = 1.0;
         uvs[i] = vec2(nan);
         normals[i] = vec4(nan);
+#endif
         colors[i] = pc.background;
         return;
     }
@@ -49,17 +52,34 @@ void main() {
         vec3 w = b * vec3(tris[r].q[0], tris[r].q[1], tris[r].q[2]);
         b = w / (w.x + w.y + w.z);
     }
+    // Only what is used is read from the record: the uv mapping reads the texture coordinates,
+    // the others the position; the normal is read for the light and the normal output (the
+    // sums are the same expressions in the same order either way).
     vec2 uv = vec2(0.0);
     vec3 n = vec3(0.0), pos = vec3(0.0);
-    [[unroll]] for (uint k = 0u; k < 3u; ++k) {
-        uv += b[k] * vec2(tris[r].uv[2u * k], tris[r].uv[2u * k + 1u]);
-        n += b[k] * vec3(tris[r].normal[3u * k], tris[r].normal[3u * k + 1u], tris[r].normal[3u * k + 2u]);
-        pos += b[k] * vec3(tris[r].pos[3u * k], tris[r].pos[3u * k + 1u], tris[r].pos[3u * k + 2u]);
+    if (pc.mapping == 0u) {
+        [[unroll]] for (uint k = 0u; k < 3u; ++k) {
+            uv += b[k] * vec2(tris[r].uv[2u * k], tris[r].uv[2u * k + 1u]);
+        }
+    } else {
+        [[unroll]] for (uint k = 0u; k < 3u; ++k) {
+            pos += b[k] * vec3(tris[r].pos[3u * k], tris[r].pos[3u * k + 1u], tris[r].pos[3u * k + 2u]);
+        }
+    }
+#ifdef COLOR_ONLY
+    if (pc.light != 0u)
+#endif
+    {
+        [[unroll]] for (uint k = 0u; k < 3u; ++k) {
+            n += b[k] * vec3(tris[r].normal[3u * k], tris[r].normal[3u * k + 1u], tris[r].normal[3u * k + 2u]);
+        }
     }
     vec4 c = shade(uv, n, pos);
+#ifndef COLOR_ONLY
     ids[i] = tris[r].id + 1u;
     depths[i] = uintBitsToFloat(uint(key >> 32));
     uvs[i] = uv;
     normals[i] = vec4(n, 0.0);
+#endif
     colors[i] = c;
 }

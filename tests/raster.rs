@@ -7,7 +7,7 @@ mod common;
 use texmap::cases::raster::{check_driver, params_for, tiling, white};
 use texmap::cases::CaseResult;
 use texmap::compare::{compare, Field, Tolerance};
-use texmap::gpu::ops::raster::{render, upload_texture};
+use texmap::gpu::ops::raster::{prepare_with, render, upload_texture, Outputs};
 use texmap::gpu::ops::raster_driver;
 use texmap::gpu::ops::OpError;
 use texmap::params::raster::{setup, Interpolation, Mapping, Projection, RasterTri, Scene};
@@ -124,6 +124,34 @@ fn driver_tiling_covers_every_centre_once_and_a_changed_id_is_caught() {
         .checks
         .iter()
         .any(|c| c.comparison.what.starts_with("ids") && !c.comparison.passed));
+    common::assert_no_validation_errors(gpu);
+}
+
+#[test]
+fn colour_only_resolve_writes_the_same_colours() {
+    // Outputs::Color skips the other outputs and the reads they need, not the arithmetic of
+    // the colour: bit for bit the same, lit and unlit, uv and sphere mappings.
+    let gpu = common::gpu();
+    let scene = Scene::new(48, 40);
+    let mesh = texmap::mesh::Mesh::sphere(24, 12).unwrap();
+    let tris = setup(&mesh, &scene).unwrap();
+    let tex =
+        texmap::texture::Texture2D::procedural("uv-grid", texmap::texture::Format::Rgba8).unwrap();
+    let gtex = upload_texture(gpu, &tex).unwrap();
+    for (mapping, light) in [(Mapping::Uv, 0), (Mapping::Sphere, 1)] {
+        let mut p = params_for(&scene, mapping, Interpolation::Perspective);
+        p.light = light;
+        let all = render(gpu, &tris, &p, &gtex).unwrap();
+        let c = prepare_with(gpu, &tris, &p, &gtex, Outputs::Color).unwrap();
+        let (a, b) = c.run(gpu, &gtex).unwrap();
+        let colour = c.read(gpu, a, b).unwrap();
+        assert!(colour.ids.is_empty() && colour.uv.is_empty());
+        assert_eq!(colour.vis, all.vis);
+        assert!(
+            colour.color == all.color,
+            "{mapping:?} light {light}: colours differ"
+        );
+    }
     common::assert_no_validation_errors(gpu);
 }
 

@@ -1,9 +1,10 @@
 //! Benchmark: the compute rasterizer (`raster.comp` + `raster_resolve.comp`) against the
 //! driver's graphics pipeline (`raster_driver.vert` + `.frag`) on the same setup records and
-//! the same texture, in the same run: a textured sphere with depth. The anchor is the lean
+//! the same texture, in the same run: a textured sphere with depth. Two pairs, each writing the
+//! same outputs: the compute frame with colours alone (`Outputs::Color`) against the lean
 //! pipeline an application would draw with (the driver's `VkSampler`, one RGBA8 colour
-//! attachment and the depth); the oracle pipeline (the project's sampler, colour, id, uv and
-//! normal attachments: the compute frame's outputs) is the second row. The oracle's frame is
+//! attachment and the depth), and the compute frame with every output against the oracle
+//! pipeline (the project's sampler; colour, id, uv and normal attachments). The oracle's frame is
 //! compared with the compute frame (ids, coverage, depth, colour: `cases::raster::check_driver`)
 //! after the timing, and a failed comparison fails the benchmark; the lean frame's largest
 //! colour difference from the compute frame is logged.
@@ -35,12 +36,12 @@ pub fn name(opts: &BenchOpts) -> String {
     let (s, r, side) = sizes(opts);
     let tris = s * (2 * r - 2);
     format!(
-        "raster sphere:{s},{r} ({}k tris) {side}^2 textured+depth",
+        "raster sphere:{s},{r} ({}k tris) {side}^2 textured+depth, colour out",
         (tris + 500) / 1000
     )
 }
 
-/// Compute frame (clear, visibility, resolve) against the driver's draw (clears and draw),
+/// Compute frames (clear, visibility, resolve) against the driver's draws (clears and draw),
 /// interleaved, in host wall time from recording to the fence, summed over the frame's
 /// submissions (the compute frame's three cost it two extra fence round trips, ~0.2 ms); the
 /// visibility and resolve passes alone as probes. Timestamps are off here: on lavapipe they
@@ -69,6 +70,7 @@ fn run(gpu: &Gpu, opts: &BenchOpts, name: &str) -> Result<Vec<BenchRow>> {
     let tris = setup(&mesh, &scene)?;
     let gtex = op::upload_texture(gpu, &tex)?;
     let compute = op::prepare(gpu, &tris, &params, &gtex)?;
+    let colour = op::prepare_with(gpu, &tris, &params, &gtex, op::Outputs::Color)?;
     let driver = raster_driver::prepare(gpu, &tris, &params, &gtex)?;
     let lean = raster_driver::prepare_with(gpu, &tris, &params, &gtex, Sampling::VkSampler)?;
     let mut passes = Vec::new();
@@ -76,17 +78,25 @@ fn run(gpu: &Gpu, opts: &BenchOpts, name: &str) -> Result<Vec<BenchRow>> {
         opts.runs.max(5),
         &mut [
             &mut || {
-                let (a, b) = compute.run(gpu, &gtex)?;
+                let (a, b) = colour.run(gpu, &gtex)?;
                 passes.push((a, b));
                 Ok(a + b)
             },
             &mut || Ok(lean.run(gpu, &gtex)?),
+            &mut || {
+                let (a, b) = compute.run(gpu, &gtex)?;
+                Ok(a + b)
+            },
             &mut || Ok(driver.run(gpu, &gtex)?),
         ],
     )?;
     // The last run of each left its frame: compare them.
-    let (a, b) = passes[passes.len() - 1];
-    let g = compute.read(gpu, a, b)?;
+    let g = compute.read(gpu, 0.0, 0.0)?;
+    let gc = colour.read(gpu, 0.0, 0.0)?;
+    ensure!(
+        gc.color == g.color,
+        "{name}: the colour-only resolve differs from the full one"
+    );
     let d = driver.read(gpu, 0.0)?;
     let mut r = CaseResult::new();
     let diff = check_driver(&mut r, &tris, &params, &tex, &d, &g, "compute")?;
@@ -124,24 +134,24 @@ fn run(gpu: &Gpu, opts: &BenchOpts, name: &str) -> Result<Vec<BenchRow>> {
     Ok(vec![
         BenchRow::ms(name.to_string(), s[0], anchor, s[1], Some(1.0)),
         BenchRow::ms(
-            "  the same".into(),
-            s[0],
+            "  every output (id, depth, uv, normal, colour)".into(),
+            s[2],
             &format!(
                 "driver oracle, GLSL sampler, 4 outputs (ids differ: {} px)",
                 diff.ids
             ),
-            s[2],
+            s[3],
             None,
         ),
         BenchRow::ms(
-            "  probe: clear + visibility pass (atomicMin)".into(),
+            "  probe: colour frame's clear + visibility pass (atomicMin)".into(),
             stats(|p| p.0),
             anchor,
             s[1],
             None,
         ),
         BenchRow::ms(
-            "  probe: resolve pass".into(),
+            "  probe: colour frame's resolve pass".into(),
             stats(|p| p.1),
             anchor,
             s[1],

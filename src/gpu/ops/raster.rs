@@ -79,6 +79,17 @@ pub struct RasterOutput {
     pub resolve_ms: f64,
 }
 
+/// What the resolve pass writes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Outputs {
+    /// Ids, depth, uv, normals and colours (every [`RasterOutput`] field).
+    All,
+    /// Colours alone (`COLOR_ONLY`; the normal read only for the light): what a renderer draws,
+    /// the benchmark's match for the driver's lean pipeline. [`Prepared::read`] leaves ids,
+    /// depth, uv and normals empty.
+    Color,
+}
+
 /// The buffers of one frame, reusable across runs (the benchmark).
 pub struct Prepared {
     params: RasterParams,
@@ -89,15 +100,27 @@ pub struct Prepared {
     wire_groups: Option<[u32; 3]>,
     work: Buffer,
     defines: Vec<(String, String)>,
+    outputs: Outputs,
 }
 
-/// Sizes every request and allocates the frame's buffers; refuses, with the numbers, a mesh or
-/// a frame that one storage-buffer binding cannot hold.
+/// [`prepare_with`] every output.
 pub fn prepare(
     gpu: &Gpu,
     tris: &[RasterTri],
     params: &RasterParams,
     tex: &RasterTexture,
+) -> OpResult<Prepared> {
+    prepare_with(gpu, tris, params, tex, Outputs::All)
+}
+
+/// Sizes every request and allocates the frame's buffers; refuses, with the numbers, a mesh or
+/// a frame that one storage-buffer binding cannot hold.
+pub fn prepare_with(
+    gpu: &Gpu,
+    tris: &[RasterTri],
+    params: &RasterParams,
+    tex: &RasterTexture,
+    outputs: Outputs,
 ) -> OpResult<Prepared> {
     let info = gpu.info();
     let limit = info.max_storage_buffer_range as u64;
@@ -182,17 +205,21 @@ pub fn prepare(
         if tris.is_empty() { &dummy[..] } else { tris },
     )?;
     let vis = gpu.create_buffer(&BufferDesc::storage("raster visibility", pixels * 8))?;
-    let out =
-        |name: &str, bytes: u64| gpu.create_buffer(&BufferDesc::storage(name, pixels * bytes));
+    // Outputs not written get one element each (the binding's least size).
+    let n = if outputs == Outputs::All { pixels } else { 1 };
+    let out = |name: &str, bytes: u64| gpu.create_buffer(&BufferDesc::storage(name, n * bytes));
     let outs = [
         out("raster ids", 4)?,
         out("raster depth", 4)?,
         out("raster uv", 8)?,
         out("raster normals", 16)?,
-        out("raster colours", 16)?,
+        gpu.create_buffer(&BufferDesc::storage("raster colours", pixels * 16))?,
     ];
     let mut defines = params.sampler.defines(2);
     defines.push(("FORMAT".into(), (tex.format as u32).to_string()));
+    if outputs == Outputs::Color {
+        defines.push(("COLOR_ONLY".into(), "1".into()));
+    }
     Ok(Prepared {
         params: p,
         tris: tris_buf,
@@ -202,6 +229,7 @@ pub fn prepare(
         wire_groups,
         work: work_buf,
         defines,
+        outputs,
     })
 }
 
@@ -279,10 +307,14 @@ impl Prepared {
     /// Reads the frame back.
     pub fn read(&self, gpu: &Gpu, raster_ms: f64, resolve_ms: f64) -> OpResult<RasterOutput> {
         let n = self.params.width as usize * self.params.height as usize;
-        let mut ids: Vec<u32> = gpu.read_buffer(&self.outs[0])?;
-        let mut depth: Vec<f32> = gpu.read_buffer(&self.outs[1])?;
-        let mut uv: Vec<[f32; 2]> = gpu.read_buffer(&self.outs[2])?;
-        let mut normal: Vec<[f32; 4]> = gpu.read_buffer(&self.outs[3])?;
+        fn written<T: bytemuck::Pod>(gpu: &Gpu, b: &Buffer, all: bool) -> OpResult<Vec<T>> {
+            Ok(if all { gpu.read_buffer(b)? } else { Vec::new() })
+        }
+        let all = self.outputs == Outputs::All;
+        let mut ids: Vec<u32> = written(gpu, &self.outs[0], all)?;
+        let mut depth: Vec<f32> = written(gpu, &self.outs[1], all)?;
+        let mut uv: Vec<[f32; 2]> = written(gpu, &self.outs[2], all)?;
+        let mut normal: Vec<[f32; 4]> = written(gpu, &self.outs[3], all)?;
         let mut color: Vec<[f32; 4]> = gpu.read_buffer(&self.outs[4])?;
         let mut vis: Vec<u64> = gpu.read_buffer(&self.vis)?;
         ids.truncate(n);
