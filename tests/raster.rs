@@ -41,14 +41,19 @@ fn wrong_rule(tris: &[RasterTri], w: u32, h: u32, inclusive: bool) -> Vec<u64> {
     vis
 }
 
+/// A 61x47 screen-space tiling (9x7 quads) with its vertices on pixel centres, set up.
+fn centre_tiling(seed: u64) -> (u32, u32, Scene, Vec<RasterTri>) {
+    let (w, h) = (61, 47);
+    let mut scene = Scene::new(w, h);
+    scene.projection = Projection::Screen;
+    let tris = setup(&tiling(w, h, 9, 7, seed, true), &scene).unwrap();
+    (w, h, scene, tris)
+}
+
 #[test]
 fn a_wrong_fill_rule_is_caught() {
     let gpu = common::gpu();
-    let (w, h) = (61, 47);
-    let mesh = tiling(w, h, 9, 7, 11, true);
-    let mut scene = Scene::new(w, h);
-    scene.projection = Projection::Screen;
-    let tris = setup(&mesh, &scene).unwrap();
+    let (w, h, scene, tris) = centre_tiling(11);
     // The brute-force count fails for a rule without the top-left tie-break.
     let mut doubled = 0;
     let mut holes = 0;
@@ -93,11 +98,7 @@ fn a_wrong_fill_rule_is_caught() {
 #[test]
 fn driver_tiling_covers_every_centre_once_and_a_changed_id_is_caught() {
     let gpu = common::gpu();
-    let (w, h) = (61, 47);
-    let mesh = tiling(w, h, 9, 7, 12, true);
-    let mut scene = Scene::new(w, h);
-    scene.projection = Projection::Screen;
-    let tris = setup(&mesh, &scene).unwrap();
+    let (w, _, scene, tris) = centre_tiling(12);
     let p = params_for(&scene, Mapping::Uv, Interpolation::Affine);
     let tex = upload_texture(gpu, &white()).unwrap();
     let d = raster_driver::render(gpu, &tris, &p, &tex).unwrap();
@@ -256,6 +257,18 @@ fn render_refuses_bad_input_with_exit_2() {
     }
 }
 
+/// The raw ids of `sphere:32,16` at 40x30: background in the corner, the sphere in the centre.
+fn assert_sphere_ids(raw: &std::path::Path) {
+    let ids: Vec<u32> = std::fs::read(raw)
+        .unwrap()
+        .chunks_exact(4)
+        .map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]))
+        .collect();
+    assert_eq!(ids.len(), 40 * 30);
+    assert_eq!(ids[0], 0, "the corner is background");
+    assert!(ids[15 * 40 + 20] > 0, "the centre is the sphere");
+}
+
 #[test]
 fn render_compare_passes_and_writes_raw_ids() {
     let dir = std::env::temp_dir().join(format!("texmap-raster-cmp-{}", std::process::id()));
@@ -289,14 +302,7 @@ fn render_compare_passes_and_writes_raw_ids() {
     for pair in ["gpu vs cpu:", "driver vs gpu:", "driver vs cpu:"] {
         assert!(text.contains(pair), "{pair} missing: {text}");
     }
-    let ids: Vec<u32> = std::fs::read(&raw)
-        .unwrap()
-        .chunks_exact(4)
-        .map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]))
-        .collect();
-    assert_eq!(ids.len(), 40 * 30);
-    assert_eq!(ids[0], 0, "the corner is background");
-    assert!(ids[15 * 40 + 20] > 0, "the centre is the sphere");
+    assert_sphere_ids(&raw);
 }
 
 #[test]
@@ -328,14 +334,7 @@ fn render_driver_backend_writes_the_drivers_ids_and_refuses_the_wireframe() {
         text.contains("driver: ") && !text.contains("gpu: "),
         "{text}"
     );
-    let ids: Vec<u32> = std::fs::read(&raw)
-        .unwrap()
-        .chunks_exact(4)
-        .map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]))
-        .collect();
-    assert_eq!(ids.len(), 40 * 30);
-    assert_eq!(ids[0], 0, "the corner is background");
-    assert!(ids[15 * 40 + 20] > 0, "the centre is the sphere");
+    assert_sphere_ids(&raw);
     let mut wire = args.to_vec();
     wire.push("--wireframe");
     let o = texmap(&wire);

@@ -141,15 +141,7 @@ impl BenchRow {
         anchor: Stats,
         goal: Option<f64>,
     ) -> Self {
-        BenchRow {
-            name,
-            unit: "Msamp/s".into(),
-            higher_is_better: true,
-            value,
-            anchor_name: anchor_name.into(),
-            anchor,
-            goal,
-        }
+        Self::with_unit("Msamp/s", true, name, value, anchor_name, anchor, goal)
     }
 
     /// A latency row in milliseconds (lower is better) against `anchor`.
@@ -160,10 +152,22 @@ impl BenchRow {
         anchor: Stats,
         goal: Option<f64>,
     ) -> Self {
+        Self::with_unit("ms", false, name, value, anchor_name, anchor, goal)
+    }
+
+    fn with_unit(
+        unit: &str,
+        higher_is_better: bool,
+        name: String,
+        value: Stats,
+        anchor_name: &str,
+        anchor: Stats,
+        goal: Option<f64>,
+    ) -> Self {
         BenchRow {
             name,
-            unit: "ms".into(),
-            higher_is_better: false,
+            unit: unit.into(),
+            higher_is_better,
             value,
             anchor_name: anchor_name.into(),
             anchor,

@@ -335,12 +335,9 @@ pub fn check_driver(
     let visible = |i: usize| (g.vis[i] != cpu::EMPTY).then(|| (g.vis[i] & 0xffff_ffff) as usize);
     let mut allowed: Vec<bool> = (0..n).map(|i| d.ids[i] == g.ids[i]).collect();
     let mut ambiguous = vec![false; n];
-    let mut eps = vec![0.0f64; n];
-    for i in 0..n {
-        if let Some(v) = visible(i) {
-            eps[i] = driver_depth_bound(&tris[v]);
-        }
-    }
+    let mut eps: Vec<f64> = (0..n)
+        .map(|i| visible(i).map_or(0.0, |v| driver_depth_bound(&tris[v])))
+        .collect();
     for (rec, t) in tris.iter().enumerate() {
         let bound = driver_depth_bound(t);
         let [x0, y0, x1, y1] = t.bbox;
@@ -385,12 +382,12 @@ pub fn check_driver(
         Field::new(w, h, 1, expected).with_range(0.0, top),
         &Tolerance::Exact,
     )?;
-    let (mut lo, mut hi) = (Vec::with_capacity(n), Vec::with_capacity(n));
-    for i in 0..n {
-        let z = g.depth[i] as f64;
-        lo.push(z - eps[i]);
-        hi.push(z + eps[i]);
-    }
+    let (lo, hi): (Vec<f64>, Vec<f64>) = g
+        .depth
+        .iter()
+        .zip(&eps)
+        .map(|(&z, e)| (z as f64 - e, z as f64 + e))
+        .unzip();
     let df = |v: Vec<f64>| Field::new(w, h, 1, v);
     r.check(
         &format!("depth: driver D32 attachment vs the {other} plane (DRIVER_DEPTH_ULPS u times the plane's magnitude over the record)"),
@@ -727,6 +724,21 @@ pub fn sphere_vs_analytic(
     Ok(())
 }
 
+/// A plane 8 units wide seen from just above it, so that it crosses the near plane: the mesh,
+/// the scene and planar-mapped parameters.
+fn near_crossing() -> (Mesh, Scene, RasterParams) {
+    let mut mesh = Mesh::plane();
+    for v in &mut mesh.positions {
+        v[0] *= 8.0;
+        v[1] *= 8.0;
+    }
+    let mut scene = Scene::new(80, 60);
+    scene.eye = [0.0, -1.0, 0.4];
+    scene.target = [0.0, 1.0, 0.0];
+    let p = params_for(&scene, Mapping::Planar, Interpolation::Perspective);
+    (mesh, scene, p)
+}
+
 /// The rasterizer cases.
 pub fn cases() -> Vec<Case> {
     let mut cases = Vec::new();
@@ -737,14 +749,22 @@ pub fn cases() -> Vec<Case> {
         ("slivers", 200, 4),
         ("huge", 6, 5),
     ] {
-        cases.push(Case::new(format!("raster/screen/{kind}"), move |gpu| {
-            let (w, h) = (67, 45);
-            let mesh = random_tris(w, h, n, seed, kind);
-            let scene = screen_scene(w, h);
-            let p = params_for(&scene, Mapping::Uv, Interpolation::Affine);
-            let tex = Texture2D::random(8, 8, Format::Rgba8, seed)?;
-            Ok(run_scene(gpu, &mesh, &scene, &p, &tex)?.0)
-        }));
+        // Compute against the CPU; then all three, the driver against the compute frame.
+        for driver in [false, true] {
+            let name = if driver { "raster/driver" } else { "raster" };
+            cases.push(Case::new(format!("{name}/screen/{kind}"), move |gpu| {
+                let (w, h) = (67, 45);
+                let mesh = random_tris(w, h, n, seed, kind);
+                let scene = screen_scene(w, h);
+                let p = params_for(&scene, Mapping::Uv, Interpolation::Affine);
+                let tex = Texture2D::random(8, 8, Format::Rgba8, seed)?;
+                Ok(if driver {
+                    run_scene_driver(gpu, &mesh, &scene, &p, &tex)?.0
+                } else {
+                    run_scene(gpu, &mesh, &scene, &p, &tex)?.0
+                })
+            }));
+        }
     }
     // Triangles covering far more than 65535 pixels each: lavapipe ends any shader loop after
     // 65535 iterations, so one invocation per triangle over its whole box would stop early.
@@ -780,6 +800,24 @@ pub fn cases() -> Vec<Case> {
             )?;
             Ok(r)
         }));
+        cases.push(Case::new(
+            format!("raster/driver/tiling/{name}"),
+            move |gpu| {
+                let (w, h) = (61, 47);
+                let mesh = tiling(w, h, 9, 7, 11, centres);
+                let scene = screen_scene(w, h);
+                let p = params_for(&scene, Mapping::Uv, Interpolation::Affine);
+                let (mut r, diff) = run_scene_driver(gpu, &mesh, &scene, &p, &white())?;
+                // A tiling has no overlaps: every id must agree, none is depth-ambiguous.
+                r.check(
+                "tiling: pixels whose id differs between driver and compute (none: no overlaps)",
+                Field::new(1, 1, 1, vec![diff.ids as f64]),
+                Field::new(1, 1, 1, vec![0.0]),
+                &Tolerance::Exact,
+            )?;
+                Ok(r)
+            },
+        ));
     }
     cases.push(Case::new("raster/plane/perspective", |gpu| {
         let mut scene = Scene::new(96, 64);
@@ -807,15 +845,7 @@ pub fn cases() -> Vec<Case> {
         Ok(r)
     }));
     cases.push(Case::new("raster/plane/near-crossing", |gpu| {
-        let mut mesh = Mesh::plane();
-        for v in &mut mesh.positions {
-            v[0] *= 8.0;
-            v[1] *= 8.0;
-        }
-        let mut scene = Scene::new(80, 60);
-        scene.eye = [0.0, -1.0, 0.4];
-        scene.target = [0.0, 1.0, 0.0];
-        let p = params_for(&scene, Mapping::Planar, Interpolation::Perspective);
+        let (mesh, scene, p) = near_crossing();
         let (r, tris, _, _) = run_scene(
             gpu,
             &mesh,
@@ -860,45 +890,6 @@ pub fn cases() -> Vec<Case> {
         r.note(format!("{wire} wireframe pixels"));
         Ok(r)
     }));
-    for (kind, n, seed) in [
-        ("random", 300usize, 1u64),
-        ("centres", 300, 2),
-        ("grid", 300, 3),
-        ("slivers", 200, 4),
-        ("huge", 6, 5),
-    ] {
-        cases.push(Case::new(
-            format!("raster/driver/screen/{kind}"),
-            move |gpu| {
-                let (w, h) = (67, 45);
-                let mesh = random_tris(w, h, n, seed, kind);
-                let scene = screen_scene(w, h);
-                let p = params_for(&scene, Mapping::Uv, Interpolation::Affine);
-                let tex = Texture2D::random(8, 8, Format::Rgba8, seed)?;
-                Ok(run_scene_driver(gpu, &mesh, &scene, &p, &tex)?.0)
-            },
-        ));
-    }
-    for (name, centres) in [("jittered", false), ("centres", true)] {
-        cases.push(Case::new(
-            format!("raster/driver/tiling/{name}"),
-            move |gpu| {
-                let (w, h) = (61, 47);
-                let mesh = tiling(w, h, 9, 7, 11, centres);
-                let scene = screen_scene(w, h);
-                let p = params_for(&scene, Mapping::Uv, Interpolation::Affine);
-                let (mut r, diff) = run_scene_driver(gpu, &mesh, &scene, &p, &white())?;
-                // A tiling has no overlaps: every id must agree, none is depth-ambiguous.
-                r.check(
-                "tiling: pixels whose id differs between driver and compute (none: no overlaps)",
-                Field::new(1, 1, 1, vec![diff.ids as f64]),
-                Field::new(1, 1, 1, vec![0.0]),
-                &Tolerance::Exact,
-            )?;
-                Ok(r)
-            },
-        ));
-    }
     cases.push(Case::new("raster/driver/sphere", |gpu| {
         let scene = Scene::new(96, 96);
         let mut p = params_for(&scene, Mapping::Sphere, Interpolation::Perspective);
@@ -907,15 +898,7 @@ pub fn cases() -> Vec<Case> {
         Ok(run_scene_driver(gpu, &Mesh::sphere(128, 64)?, &scene, &p, &tex)?.0)
     }));
     cases.push(Case::new("raster/driver/plane/near-crossing", |gpu| {
-        let mut mesh = Mesh::plane();
-        for v in &mut mesh.positions {
-            v[0] *= 8.0;
-            v[1] *= 8.0;
-        }
-        let mut scene = Scene::new(80, 60);
-        scene.eye = [0.0, -1.0, 0.4];
-        scene.target = [0.0, 1.0, 0.0];
-        let p = params_for(&scene, Mapping::Planar, Interpolation::Perspective);
+        let (mesh, scene, p) = near_crossing();
         let tex = Texture2D::procedural("checker", Format::Rgba8)?;
         Ok(run_scene_driver(gpu, &mesh, &scene, &p, &tex)?.0)
     }));

@@ -101,34 +101,25 @@ impl GraphicsPipeline {
         )?;
         let dev = &shared.device;
         let general = vk::ImageLayout::GENERAL;
-        let mut attachments: Vec<vk::AttachmentDescription> = desc
+        // Every attachment cleared, stored, and in GENERAL before and after.
+        let attachment = |format| {
+            vk::AttachmentDescription::default()
+                .format(format)
+                .samples(vk::SampleCountFlags::TYPE_1)
+                .load_op(vk::AttachmentLoadOp::CLEAR)
+                .store_op(vk::AttachmentStoreOp::STORE)
+                .stencil_load_op(vk::AttachmentLoadOp::DONT_CARE)
+                .stencil_store_op(vk::AttachmentStoreOp::DONT_CARE)
+                .initial_layout(general)
+                .final_layout(general)
+        };
+        let attachments: Vec<vk::AttachmentDescription> = desc
             .color_formats
             .iter()
-            .map(|&f| {
-                vk::AttachmentDescription::default()
-                    .format(f)
-                    .samples(vk::SampleCountFlags::TYPE_1)
-                    .load_op(vk::AttachmentLoadOp::CLEAR)
-                    .store_op(vk::AttachmentStoreOp::STORE)
-                    .stencil_load_op(vk::AttachmentLoadOp::DONT_CARE)
-                    .stencil_store_op(vk::AttachmentStoreOp::DONT_CARE)
-                    .initial_layout(general)
-                    .final_layout(general)
-            })
+            .copied()
+            .chain(desc.depth.then_some(DEPTH_FORMAT))
+            .map(attachment)
             .collect();
-        if desc.depth {
-            attachments.push(
-                vk::AttachmentDescription::default()
-                    .format(DEPTH_FORMAT)
-                    .samples(vk::SampleCountFlags::TYPE_1)
-                    .load_op(vk::AttachmentLoadOp::CLEAR)
-                    .store_op(vk::AttachmentStoreOp::STORE)
-                    .stencil_load_op(vk::AttachmentLoadOp::DONT_CARE)
-                    .stencil_store_op(vk::AttachmentStoreOp::DONT_CARE)
-                    .initial_layout(general)
-                    .final_layout(general),
-            );
-        }
         let color_refs: Vec<vk::AttachmentReference> = (0..desc.color_formats.len() as u32)
             .map(|i| vk::AttachmentReference {
                 attachment: i,
