@@ -207,8 +207,10 @@ fn no_shader_needs_fp64() {
     let set = ShaderSet::from_option(dir.as_deref());
     let mut bad = Vec::new();
     let mut count = 0;
-    // Every shader as it stands (generic), then every sampler specialisation.
-    for name in set.compute_shaders().unwrap() {
+    // Every shader as it stands (generic, the graphics stages too), then every sampler
+    // specialisation.
+    let graphics = set.graphics_shaders().unwrap();
+    for name in set.compute_shaders().unwrap().into_iter().chain(graphics) {
         let c = compile(&set, &name, &[]).unwrap_or_else(|e| panic!("{name}: {e}"));
         count += 1;
         for f in fp64_uses(&c.spirv) {

@@ -18,7 +18,8 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
     let gpu = ctx.gpu()?;
     let set = ctx.shader_set();
     let mut shaders = Vec::new();
-    for name in set.compute_shaders()? {
+    let graphics = set.graphics_shaders()?;
+    for name in set.compute_shaders()?.into_iter().chain(graphics) {
         let compiled = shader::compile(&set, &name, &[])?;
         // Whether this device would run it (capabilities, limits); `texmap shaders` fails on it.
         let refused = gpu.check_shader(&compiled).err().map(|e| e.to_string());

@@ -30,8 +30,8 @@ pub struct Args {
     pub report: PathBuf,
 }
 
-/// Compiles the changed shaders (every `.comp` when a shared include or nothing specific
-/// changed) without defines; prints each error as `file:line: message`. True when all compiled.
+/// Compiles the changed shaders (every shader, `.vert` and `.frag` included, when anything but
+/// `.comp` files or nothing specific changed) without defines; prints each error as `file:line: message`. True when all compiled.
 fn compile_changed(set: &ShaderSet, changed: &[PathBuf]) -> Result<bool> {
     shader::forget_compiled();
     let comps: Vec<String> = changed
@@ -40,7 +40,9 @@ fn compile_changed(set: &ShaderSet, changed: &[PathBuf]) -> Result<bool> {
         .filter_map(|p| p.file_stem().map(|s| s.to_string_lossy().into_owned()))
         .collect();
     let names = if comps.is_empty() || comps.len() < changed.len() {
-        set.compute_shaders()?
+        let mut all = set.compute_shaders()?;
+        all.extend(set.graphics_shaders()?);
+        all
     } else {
         comps
     };
