@@ -3,7 +3,7 @@
 //! pipeline costs nothing here) with colour attachments and an optional `D32_SFLOAT` depth
 //! attachment (test `LESS`, cleared to 1), vertices pulled from storage buffers by
 //! `gl_VertexIndex` (no vertex input state), a dynamic viewport and scissor, and the descriptor
-//! layout from naga's reflection of both stages merged ([`Interface`]). Attachments stay in
+//! layout from naga's reflection of both stages merged (`pipeline::Interface`). Attachments stay in
 //! `GENERAL` layout like every other image of the host, so they read back as any image does.
 
 use std::sync::Arc;
