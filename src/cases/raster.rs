@@ -844,6 +844,16 @@ pub fn cases() -> Vec<Case> {
         );
         Ok(r)
     }));
+    cases.push(Case::new("raster/driver/plane/supersample-4x4", |gpu| {
+        // The sample grid 4x the image per axis, its viewport scale a power of two above it.
+        let mut scene = Scene::new(4 * 40, 4 * 30);
+        scene.supersample = 4;
+        scene.eye = [0.35, -1.45, 0.42];
+        scene.target = [0.0, 0.2, 0.0];
+        let p = params_for(&scene, Mapping::Uv, Interpolation::Perspective);
+        let tex = Texture2D::procedural("checker", Format::Rgba8)?;
+        Ok(run_scene_driver(gpu, &Mesh::plane(), &scene, &p, &tex)?.0)
+    }));
     cases.push(Case::new("raster/plane/near-crossing", |gpu| {
         let (mesh, scene, p) = near_crossing();
         let (r, tris, _, _) = run_scene(
@@ -907,16 +917,24 @@ pub fn cases() -> Vec<Case> {
         ("torus:24,12", "ortho:1.6"),
         ("cube", "perspective"),
     ] {
-        cases.push(Case::new(format!("raster/mesh/{mesh}"), move |gpu| {
-            let mut scene = Scene::new(72, 56);
-            scene.eye = [-2.5, 1.8, 1.4];
-            scene.projection = proj.parse()?;
-            scene.cull = crate::params::raster::Cull::Back;
-            let mut p = params_for(&scene, Mapping::Uv, Interpolation::Perspective);
-            p.light = 1;
-            let tex = Texture2D::procedural("uv-grid:64x32", Format::Rgba8)?;
-            Ok(run_scene(gpu, &Mesh::open(mesh)?, &scene, &p, &tex)?.0)
-        }));
+        for driver in [false, true] {
+            let name = if driver { "raster/driver" } else { "raster" };
+            cases.push(Case::new(format!("{name}/mesh/{mesh}"), move |gpu| {
+                let mut scene = Scene::new(72, 56);
+                scene.eye = [-2.5, 1.8, 1.4];
+                scene.projection = proj.parse()?;
+                scene.cull = crate::params::raster::Cull::Back;
+                let mut p = params_for(&scene, Mapping::Uv, Interpolation::Perspective);
+                p.light = 1;
+                let tex = Texture2D::procedural("uv-grid:64x32", Format::Rgba8)?;
+                let mesh = Mesh::open(mesh)?;
+                Ok(if driver {
+                    run_scene_driver(gpu, &mesh, &scene, &p, &tex)?.0
+                } else {
+                    run_scene(gpu, &mesh, &scene, &p, &tex)?.0
+                })
+            }));
+        }
     }
     cases
 }
