@@ -344,4 +344,15 @@ fn render_driver_backend_writes_the_drivers_ids_and_refuses_the_wireframe() {
         err.contains("wireframe") && !err.contains("panicked"),
         "{err}"
     );
+    // A frame whose exact viewport (2S, S a power of two) exceeds the device's limit is refused
+    // with the numbers (lavapipe: maxViewportDimensions 16384, so 9000 pixels need 32768).
+    let mut wide = args.to_vec();
+    wide[3] = "9000x8";
+    let o = texmap(&wide);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("maxViewportDimensions") && !err.contains("panicked"),
+        "{err}"
+    );
 }
