@@ -38,9 +38,12 @@ layout(push_constant, std430) uniform Params {
 
 // The volume in its own format (R8/RGBA8 unorm, R32F, RGBA32F), read with texelFetch.
 layout(set = 0, binding = 0) uniform texture3D texels;
+// The sampler's table buffer (src/gpu/ops/sample.rs binds every image type's alike): sRGB
+// decoding (unused: volumes have no sRGB format), then a LOD run's tables.
+layout(set = 0, binding = 1, std430) readonly buffer SrgbTable { float srgb_table[]; };
 // Points mode: normalised (u, v, w, unused) per sample.
-layout(set = 0, binding = 1, std430) readonly buffer Points { vec4 points[]; };
-#define RESULTS_BINDING 2
+layout(set = 0, binding = 2, std430) readonly buffer Points { vec4 points[]; };
+#define RESULTS_BINDING 3
 #include "common/results.glsl"
 
 #define SMP pc.smp

@@ -762,6 +762,49 @@ pub fn write_rgba8(path: &Path, width: u32, height: u32, bytes: Vec<u8>) -> Resu
     result.with_context(|| format!("cannot write {}", path.display()))
 }
 
+/// Texel bytes of one image level as the GPU uploads them: its dimensionality (2: a 2D texture,
+/// 3: a volume), extent (2D: depth 1), format and tightly packed bytes.
+pub trait ImageData {
+    /// 2 or 3.
+    fn dims(&self) -> usize;
+    /// Width, height, depth.
+    fn extent(&self) -> [u32; 3];
+    /// Texel format.
+    fn format(&self) -> Format;
+    /// Tightly packed texels, x fastest.
+    fn bytes(&self) -> &[u8];
+}
+
+impl ImageData for Texture2D {
+    fn dims(&self) -> usize {
+        2
+    }
+    fn extent(&self) -> [u32; 3] {
+        [self.width, self.height, 1]
+    }
+    fn format(&self) -> Format {
+        self.format
+    }
+    fn bytes(&self) -> &[u8] {
+        &self.data
+    }
+}
+
+impl ImageData for Volume {
+    fn dims(&self) -> usize {
+        3
+    }
+    fn extent(&self) -> [u32; 3] {
+        self.size
+    }
+    fn format(&self) -> Format {
+        self.format
+    }
+    fn bytes(&self) -> &[u8] {
+        &self.data
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

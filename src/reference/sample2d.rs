@@ -1,12 +1,9 @@
 //! CPU reference for 2D sampling: the shared reference sampler ([`super::sampler`]) applied to a
-//! [`Texture2D`] at a list of points or over an output grid.
+//! 2D texture at a list of points ([`sample_values`], [`sample_with_bounds`], one entry for
+//! every image type) or over an output grid ([`grid_points`]).
 
-use anyhow::Result;
-
-use super::sampler::{Precision, Reference, Sample};
+pub use super::sampler::{sample_values, sample_with_bounds};
 use crate::params::sample2d::Sample2dParams;
-use crate::params::sampler::SamplerParams;
-use crate::texture::Texture2D;
 
 /// The grid's sample coordinates, computed exactly as the shader does (f32, in order).
 pub fn grid_points(width: u32, height: u32, transform: [[f32; 2]; 3]) -> Vec<[f32; 2]> {
@@ -20,34 +17,11 @@ pub fn grid_points(width: u32, height: u32, transform: [[f32; 2]; 3]) -> Vec<[f3
     (0..width * height).map(|i| p.grid_uv(i)).collect()
 }
 
-/// Reference values at `points`.
-pub fn sample_values(
-    tex: &Texture2D,
-    params: &SamplerParams,
-    points: &[[f32; 2]],
-) -> Result<Vec<[f64; 4]>> {
-    let r = Reference::new(tex, 2, params)?;
-    Ok(points.iter().map(|p| r.value([p[0], p[1], 0.0])).collect())
-}
-
-/// Reference values and their bounds under `prec` at `points`; an error where a bound is not
-/// finite ([`Reference::checked_sample`]).
-pub fn sample_with_bounds(
-    tex: &Texture2D,
-    params: &SamplerParams,
-    points: &[[f32; 2]],
-    prec: &Precision,
-) -> Result<Vec<Sample>> {
-    let r = Reference::new(tex, 2, params)?;
-    points
-        .iter()
-        .map(|p| r.checked_sample([p[0], p[1], 0.0], prec))
-        .collect()
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::params::sampler::SamplerParams;
+    use crate::texture::Texture2D;
     use crate::params::sample2d::GridTransform;
     use crate::params::sampler::{Convention, Filter, Origin, Wrap};
     use crate::texture::Format;

@@ -25,6 +25,8 @@ pub const F32_U: f64 = 1.0 / 16_777_216.0;
 
 /// Texel access for the reference sampler, the same for 2D textures (z = 0) and volumes.
 pub trait TexelSource {
+    /// The image's dimensionality: 2 (a 2D texture) or 3 (a volume).
+    fn dims(&self) -> usize;
     /// Size in texels (2D: depth 1).
     fn size(&self) -> [u32; 3];
     /// Texel format.
@@ -36,6 +38,9 @@ pub trait TexelSource {
 }
 
 impl TexelSource for Texture2D {
+    fn dims(&self) -> usize {
+        2
+    }
     fn size(&self) -> [u32; 3] {
         [self.width, self.height, 1]
     }
@@ -51,6 +56,9 @@ impl TexelSource for Texture2D {
 }
 
 impl TexelSource for Volume {
+    fn dims(&self) -> usize {
+        3
+    }
     fn size(&self) -> [u32; 3] {
         self.size
     }
@@ -63,6 +71,48 @@ impl TexelSource for Volume {
     fn texel_unorm8(&self, i: [u32; 3]) -> Option<[u32; 4]> {
         Volume::texel_unorm8(self, i[0], i[1], i[2])
     }
+}
+
+/// A sample coordinate of either image type: `(u, v)` of a 2D image (w = 0) or `(u, v, w)`.
+pub trait Coord: Copy {
+    /// The coordinate as the reference samples it.
+    fn uvw(self) -> [f32; 3];
+}
+
+impl Coord for [f32; 2] {
+    fn uvw(self) -> [f32; 3] {
+        [self[0], self[1], 0.0]
+    }
+}
+
+impl Coord for [f32; 3] {
+    fn uvw(self) -> [f32; 3] {
+        self
+    }
+}
+
+/// Reference values of `src` (its own dimensionality) sampled with `params` at `points`.
+pub fn sample_values<T: TexelSource, C: Coord>(
+    src: &T,
+    params: &SamplerParams,
+    points: &[C],
+) -> Result<Vec<[f64; 4]>> {
+    let r = Reference::new(src, src.dims(), params)?;
+    Ok(points.iter().map(|p| r.value(p.uvw())).collect())
+}
+
+/// Reference values with the bounds of `prec` at `points`; a non-finite bound is an error.
+pub fn sample_with_bounds<T: TexelSource, C: Coord>(
+    src: &T,
+    params: &SamplerParams,
+    points: &[C],
+    prec: &Precision,
+) -> Result<Vec<Sample>> {
+    let r = Reference::new(src, src.dims(), params)?;
+    points
+        .iter()
+        .map(|p| r.checked_sample(p.uvw(), prec))
+        .collect()
 }
 
 /// One sample: the reference value and the interval a correct implementation may return.

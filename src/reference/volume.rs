@@ -1,37 +1,14 @@
 //! CPU reference for volume sampling: the shared reference sampler ([`super::sampler`]) applied
-//! to a [`Volume`] at a list of (u, v, w) points.
+//! to a volume at a list of (u, v, w) points ([`sample_values`], [`sample_with_bounds`], one entry for
+//! every image type).
 
-use anyhow::Result;
-
-use super::sampler::{Precision, Reference, Sample};
-use crate::params::sampler::SamplerParams;
-use crate::texture::Volume;
-
-/// Reference values at `points`.
-pub fn sample_values(
-    vol: &Volume,
-    params: &SamplerParams,
-    points: &[[f32; 3]],
-) -> Result<Vec<[f64; 4]>> {
-    let r = Reference::new(vol, 3, params)?;
-    Ok(points.iter().map(|&p| r.value(p)).collect())
-}
-
-/// Reference values and their bounds under `prec` at `points`; an error where a bound is not
-/// finite ([`Reference::checked_sample`]).
-pub fn sample_with_bounds(
-    vol: &Volume,
-    params: &SamplerParams,
-    points: &[[f32; 3]],
-    prec: &Precision,
-) -> Result<Vec<Sample>> {
-    let r = Reference::new(vol, 3, params)?;
-    points.iter().map(|&p| r.checked_sample(p, prec)).collect()
-}
+pub use super::sampler::{sample_values, sample_with_bounds};
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::params::sampler::SamplerParams;
+    use crate::texture::Volume;
     use crate::params::sampler::{Convention, Filter, Origin, Wrap};
     use crate::params::volume::VolumeGrid;
     use crate::texture::Format;

@@ -3,8 +3,6 @@
 
 use std::sync::Arc;
 
-use bytemuck::Pod;
-
 use super::{OpError, OpResult};
 use crate::gpu::{Binding, Buffer, Gpu, Kernel};
 
@@ -34,9 +32,10 @@ pub(super) fn results_per_dispatch(gpu: &Gpu, output: Output) -> usize {
     ((gpu.info().max_storage_buffer_range as u64 / output.bytes()) as usize).clamp(64, 1 << 22)
 }
 
-/// One dispatch: its push constants, points (none on a grid) and results.
-pub(super) struct Chunk<P> {
-    pub params: P,
+/// One dispatch: its push constants (the bytes of its image type's params struct), points
+/// (none on a grid) and results.
+pub(super) struct Chunk {
+    pub params: Vec<u8>,
     pub points: Option<Buffer>,
     pub results: Buffer,
     pub groups: [u32; 3],
@@ -48,15 +47,15 @@ pub(super) struct Chunk<P> {
 }
 
 /// The dispatches of one run, each with the same kernel.
-pub(super) struct Chunks<P> {
+pub(super) struct Chunks {
     pub kernel: Arc<Kernel>,
-    pub list: Vec<Chunk<P>>,
+    pub list: Vec<Chunk>,
     /// Bound as the points of grid dispatches (the binding must exist).
     pub dummy_points: Option<Buffer>,
     pub output: Output,
 }
 
-impl<P: Pod> Chunks<P> {
+impl Chunks {
     /// Dispatches every chunk once with `bindings(points, results)`; returns the summed GPU
     /// time in nanoseconds (wall time where the device has no timestamps).
     pub fn run<'a>(
@@ -75,7 +74,7 @@ impl<P: Pod> Chunks<P> {
             let stats = gpu.dispatch(
                 &self.kernel,
                 &bindings(points, &c.results),
-                bytemuck::bytes_of(&c.params),
+                &c.params,
                 c.groups,
             )?;
             ns += stats.gpu_ns.unwrap_or(stats.wall.as_secs_f64() * 1e9);
@@ -93,7 +92,7 @@ impl<P: Pod> Chunks<P> {
     }
 }
 
-impl<P: Pod> Chunks<P> {
+impl Chunks {
     /// Every result as stored by an [`Output::Unorm8`] run, in sample order: 4 bytes a
     /// sample instead of the 16 of [`Chunks::read`] (large 8-bit views).
     pub fn read_unorm8(self, gpu: &Gpu) -> OpResult<Vec<[u8; 4]>> {
@@ -122,7 +121,7 @@ impl<P: Pod> Chunks<P> {
 }
 
 /// Appends the results of one dispatch to `out`, without the rows' padding.
-fn read_chunk<P>(gpu: &Gpu, c: &Chunk<P>, output: Output, out: &mut Vec<[f32; 4]>) -> OpResult<()> {
+fn read_chunk(gpu: &Gpu, c: &Chunk, output: Output, out: &mut Vec<[f32; 4]>) -> OpResult<()> {
     let (n, rows) = (c.count, c.rows);
     fn take<T: Copy>(r: &[T], n: usize, rows: Option<(usize, usize)>, mut put: impl FnMut(T)) {
         match rows {

@@ -20,6 +20,7 @@ pub mod mip;
 pub mod noise;
 pub mod procedural;
 pub mod raster;
+pub mod sample;
 pub mod sample2d;
 pub mod tiles;
 pub mod volume;
