@@ -51,70 +51,87 @@ pub fn benches(gpu: &Gpu, opts: &BenchOpts) -> Result<Vec<BenchRow>> {
         height: out,
         transform: GridTransform::default().to_params(out, out, false),
     };
+    harness_rows(
+        gpu,
+        opts,
+        name,
+        &gt,
+        &params,
+        crate::gpu::ops::sample::Coords::from(&coords),
+        "driver VkSampler",
+    )
+}
+
+/// The rows of the samplers' one harness, for either image type: the GLSL sampler (`Glsl`,
+/// tiles) vs the driver oracle (`vk` names it) in the same tiles and stores, the same vs the
+/// driver's one-sample harness, the plain texelFetch probe (2D RGBA8), and the store floor.
+pub(super) fn harness_rows(
+    gpu: &Gpu,
+    opts: &BenchOpts,
+    name: String,
+    img: &op::GpuTexture2D,
+    params: &SamplerParams,
+    coords: crate::gpu::ops::sample::Coords,
+    vk: &str,
+) -> Result<Vec<BenchRow>> {
     let prep = |backend, tiles| {
-        op::prepare_with(gpu, &gt, &params, &coords, backend, Output::Unorm8, tiles)
+        op::prepare_with(gpu, img, params, coords, backend, Output::Unorm8, tiles)
     };
+    let probe = |p, tiles| op::prepare_probe(gpu, img, params, coords, p, Output::Unorm8, tiles);
     let glsl = prep(Backend::Glsl, true)?;
     let driver = prep(Backend::Driver, true)?;
     let driver_single = prep(Backend::Driver, false)?;
-    let probe = op::prepare_probe(
-        gpu,
-        &gt,
-        &params,
-        &coords,
-        op::Probe::PlainTexelFetch,
-        Output::Unorm8,
-        false,
-    )?;
-    let floor = op::prepare_probe(
-        gpu,
-        &gt,
-        &params,
-        &coords,
-        op::Probe::StoreFloor,
-        Output::Unorm8,
-        true,
-    )?;
+    let floor = probe(op::Probe::StoreFloor, true)?;
+    let plain = if img.info.dims == 2 {
+        Some(probe(op::Probe::PlainTexelFetch, false)?)
+    } else {
+        None
+    };
     let samples = glsl.count() as f64;
     let msamp = |p: &op::Prepared| -> Result<f64> { Ok(samples / (p.run(gpu)? * 1e-9) / 1e6) };
-    let runs = opts.runs.max(5);
-    let s = measure_interleaved(
-        runs,
-        &mut [
-            &mut || msamp(&glsl),
-            &mut || msamp(&driver),
-            &mut || msamp(&driver_single),
-            &mut || msamp(&probe),
-            &mut || msamp(&floor),
-        ],
-    )?;
+    type Run<'a> = Box<dyn FnMut() -> Result<f64> + 'a>;
+    let mut fs: Vec<Run> = vec![
+        Box::new(|| msamp(&glsl)),
+        Box::new(|| msamp(&driver)),
+        Box::new(|| msamp(&driver_single)),
+        Box::new(|| msamp(&floor)),
+    ];
+    if let Some(p) = &plain {
+        fs.push(Box::new(move || msamp(p)));
+    }
+    let mut runs: Vec<&mut dyn FnMut() -> Result<f64>> =
+        fs.iter_mut().map(|f| f.as_mut() as _).collect();
+    let s = measure_interleaved(opts.runs.max(5), &mut runs)?;
     let row = BenchRow::msamp;
-    let same = "driver VkSampler, same tiles+stores";
-    let single = "driver VkSampler, 4/invocation, u32";
-    Ok(vec![
-        row(name, s[0], same, s[1], Some(1.5)),
+    let same = format!("{vk}, same tiles+stores");
+    let single = format!("{vk}, 4/invocation, u32");
+    let mut rows = vec![
+        row(name, s[0], &same, s[1], Some(1.5)),
         row(
             "  the same, vs the issue's driver harness".into(),
             s[0],
-            single,
+            &single,
             s[2],
             None,
         ),
-        row(
+    ];
+    if plain.is_some() {
+        rows.push(row(
             "  probe: plain 4-texelFetch bilinear, 4/invocation, u32".into(),
-            s[3],
-            single,
+            s[4],
+            &single,
             s[2],
             None,
-        ),
-        row(
-            "  probe: store floor (tiles' stores, no sampling)".into(),
-            s[4],
-            same,
-            s[1],
-            None,
-        ),
-    ])
+        ));
+    }
+    rows.push(row(
+        "  probe: store floor (tiles' stores, no sampling)".into(),
+        s[3],
+        &same,
+        s[1],
+        None,
+    ));
+    Ok(rows)
 }
 
 /// The trilinear benchmark's texture size and output size.

@@ -5,9 +5,8 @@
 
 use anyhow::Result;
 
-use super::{measure_interleaved, BenchOpts, BenchRow};
-use crate::gpu::ops::sample2d::Output;
-use crate::gpu::ops::volume::{self as op, Backend, Coords};
+use super::{BenchOpts, BenchRow};
+use crate::gpu::ops::volume::{self as op, Coords};
 use crate::gpu::Gpu;
 use crate::params::sampler::{Convention, Filter, Origin, SamplerParams, Wrap};
 use crate::params::volume::VolumeGrid;
@@ -46,49 +45,13 @@ pub fn benches(gpu: &Gpu, opts: &BenchOpts) -> Result<Vec<BenchRow>> {
         Origin::UpperLeft,
     );
     let coords = Coords::Grid(VolumeGrid::unit(out));
-    let prep = |backend, tiles| {
-        op::prepare_with(gpu, &gv, &params, &coords, backend, Output::Unorm8, tiles)
-    };
-    let glsl = prep(Backend::Glsl, true)?;
-    let driver = prep(Backend::Driver, true)?;
-    let driver_single = prep(Backend::Driver, false)?;
-    let floor = op::prepare_probe(
+    super::sample2d::harness_rows(
         gpu,
+        opts,
+        name,
         &gv,
         &params,
-        &coords,
-        op::Probe::StoreFloor,
-        Output::Unorm8,
-        true,
-    )?;
-    let samples = glsl.count() as f64;
-    let msamp = |p: &op::Prepared| -> Result<f64> { Ok(samples / (p.run(gpu)? * 1e-9) / 1e6) };
-    let s = measure_interleaved(
-        opts.runs.max(5),
-        &mut [
-            &mut || msamp(&glsl),
-            &mut || msamp(&driver),
-            &mut || msamp(&driver_single),
-            &mut || msamp(&floor),
-        ],
-    )?;
-    let row = BenchRow::msamp;
-    let same = "driver 3D VkSampler, same tiles+stores";
-    Ok(vec![
-        row(name, s[0], same, s[1], Some(1.5)),
-        row(
-            "  the same, vs the issue's driver harness".into(),
-            s[0],
-            "driver 3D VkSampler, 4/invocation, u32",
-            s[2],
-            None,
-        ),
-        row(
-            "  probe: store floor (tiles' stores, no sampling)".into(),
-            s[3],
-            same,
-            s[1],
-            None,
-        ),
-    ])
+        crate::gpu::ops::sample::Coords::from(&coords),
+        "driver 3D VkSampler",
+    )
 }

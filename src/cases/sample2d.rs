@@ -12,7 +12,7 @@
 
 use anyhow::Result;
 
-use super::sampler::{display_range, DriverSkips, SampleRows, ROW};
+use super::sampler::ROW;
 use super::{Case, CaseResult};
 use crate::compare::{Field, Tolerance};
 use crate::gpu::ops::sample2d::{self as op, Backend, Coords};
@@ -131,72 +131,13 @@ fn matrix_case(
     format: Format,
     backend: Backend,
 ) -> Result<CaseResult> {
-    let mut r = CaseResult::new();
     let conv = params.convention()?;
-    let filter = params.filter()?;
-    let want_driver = params.subtexel_bits == 0 && backend == Backend::GlslGeneric;
-    let driver_why = op::driver_unsupported(params, gpu.info());
-    let device_bits = gpu.info().sub_texel_precision_bits;
-    let (dprec, dwhy) = driver_precision(params, format, device_bits, 2);
-    let fixed = lavapipe_path(params, format, 2) == "8.8 fixed point";
-    let (mut glsl_rows, mut driver_rows) = (SampleRows::default(), SampleRows::default());
-    let mut skips = DriverSkips::default();
-    let mut integer = false;
-    for (k, &size) in SIZES.iter().enumerate() {
+    super::sampler::matrix_case(gpu, params, format, backend, SIZES.len(), |k| {
+        let size = SIZES[k];
         let seed = 0x5A17 + k as u64 * 101 + format as u64;
         let tex = Texture2D::random(size.0, size.1, format, seed)?;
-        let pts = all_points(size, conv, seed);
-        let run_driver = want_driver && driver_why.is_none();
-        let gt = op::upload(gpu, &tex, run_driver)?;
-        let (values, _) = op::sample(gpu, &gt, params, &Coords::Points(&pts), backend)?;
-        let reference = crate::reference::sampler::Reference::new(&tex, 2, params)?;
-        integer = reference.is_integer_path();
-        let prec = Precision::f32_sampler(params, 2);
-        for (p, v) in pts.iter().zip(&values) {
-            glsl_rows.push(*v, &reference.checked_sample([p[0], p[1], 0.0], &prec)?);
-        }
-        if run_driver {
-            let (dv, _) = op::sample(gpu, &gt, params, &Coords::Points(&pts), Backend::Driver)?;
-            for (p, v) in pts.iter().zip(&dv) {
-                if skips.admit(p, &[size.0, size.1], fixed) {
-                    driver_rows.push(*v, &reference.checked_sample([p[0], p[1], 0.0], &dprec)?);
-                }
-            }
-        }
-    }
-    let range = display_range(format);
-    let glsl = match backend {
-        Backend::Glsl => "GLSL (specialised)",
-        _ => "GLSL",
-    };
-    glsl_rows.check_bounds(
-        &mut r,
-        &format!("{glsl} inside CPU bounds"),
-        range,
-        "f32 coordinates (2 ulps of the texel position), the sampler's own weights (N-bit: \
-         either neighbour on the grid), f32 filtering"
-            .into(),
-    )?;
-    glsl_rows.check_values(&mut r, glsl, range, integer, filter, 2)?;
-    if want_driver {
-        match &driver_why {
-            Some(why) => r.note(why.to_string()),
-            None => {
-                r.note(format!(
-                    "driver path (lavapipe): {}",
-                    lavapipe_path(params, format, 2)
-                ));
-                skips.note(&mut r);
-                driver_rows.check_bounds(
-                    &mut r,
-                    &format!("driver VkSampler inside CPU bounds ({device_bits}-bit sub-texel)"),
-                    range,
-                    dwhy,
-                )?;
-            }
-        }
-    }
-    Ok(r)
+        Ok((tex, all_points(size, conv, seed)))
+    })
 }
 
 fn short(f: Format) -> &'static str {

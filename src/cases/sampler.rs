@@ -1,13 +1,18 @@
 //! What the 2D and the volume registries share: GPU results row by row against the CPU
-//! reference's values and `[lo, hi]` bounds, the checks made of them, and the driver samples
-//! that cannot be compared (and why).
+//! reference's values and `[lo, hi]` bounds, the checks made of them, the driver samples
+//! that cannot be compared (and why), and the one matrix case both run ([`matrix_case`]).
 
 use anyhow::{ensure, Result};
 
 use super::CaseResult;
 use crate::compare::{Field, Tolerance};
-use crate::params::sampler::Filter;
-use crate::reference::sampler::{f32_sum_error, Sample, F32_U};
+use crate::gpu::ops::sample::{self as op, Backend, Coords};
+use crate::gpu::Gpu;
+use crate::params::sampler::{Filter, SamplerParams};
+use crate::reference::sampler::{
+    f32_sum_error, Coord, Precision, Reference, Sample, TexelSource, F32_U,
+};
+use crate::reference::tolerance::{driver_precision, lavapipe_path};
 use crate::texture::Format;
 
 /// Samples per row of the comparison images (the evidence shows points as rows of 32).
@@ -271,4 +276,97 @@ mod tests {
             .is_err());
         assert!(res.checks.is_empty());
     }
+}
+
+/// One matrix case of either image type: for each input `k` in `0..inputs` (`input(k)`: an
+/// image of `format` and its coordinates), the GLSL sampler (`backend`: generic or
+/// specialised) against the CPU bounds and value and, for the generic matrix with exact
+/// weights, the driver's `VkSampler` against the bounds for the device's own sub-texel
+/// precision.
+pub(super) fn matrix_case<T, C>(
+    gpu: &Gpu,
+    params: &SamplerParams,
+    format: Format,
+    backend: Backend,
+    inputs: usize,
+    input: impl Fn(usize) -> Result<(T, Vec<C>)>,
+) -> Result<CaseResult>
+where
+    T: TexelSource,
+    C: Coord,
+    for<'a> &'a [C]: Into<Coords<'a>>,
+{
+    let mut r = CaseResult::new();
+    let filter = params.filter()?;
+    let want_driver = params.subtexel_bits == 0 && backend == Backend::GlslGeneric;
+    let mut dims = 2;
+    let mut driver_why = None;
+    let device_bits = gpu.info().sub_texel_precision_bits;
+    let (mut glsl_rows, mut driver_rows) = (SampleRows::default(), SampleRows::default());
+    let mut skips = DriverSkips::default();
+    let mut integer = false;
+    for k in 0..inputs {
+        let (image, pts) = input(k)?;
+        dims = image.dims();
+        driver_why = op::driver_unsupported(params, dims, gpu.info());
+        let (dprec, _) = driver_precision(params, format, device_bits, dims);
+        let fixed = lavapipe_path(params, format, dims) == "8.8 fixed point";
+        let run_driver = want_driver && driver_why.is_none();
+        let gi = op::upload_chain(gpu, std::slice::from_ref(&image), run_driver)?;
+        let (values, _) = op::sample(gpu, &gi, params, &pts[..], backend)?;
+        let reference = Reference::new(&image, dims, params)?;
+        integer = reference.is_integer_path();
+        let prec = Precision::f32_sampler(params, dims);
+        for (p, v) in pts.iter().zip(&values) {
+            glsl_rows.push(*v, &reference.checked_sample(p.uvw(), &prec)?);
+        }
+        if run_driver {
+            let (dv, _) = op::sample(gpu, &gi, params, &pts[..], Backend::Driver)?;
+            let size = TexelSource::size(&image);
+            for (p, v) in pts.iter().zip(&dv) {
+                if skips.admit(&p.uvw()[..dims], &size[..dims], fixed) {
+                    driver_rows.push(*v, &reference.checked_sample(p.uvw(), &dprec)?);
+                }
+            }
+        }
+    }
+    let range = display_range(format);
+    let glsl = match backend {
+        Backend::Glsl => "GLSL (specialised)",
+        _ => "GLSL",
+    };
+    glsl_rows.check_bounds(
+        &mut r,
+        &format!("{glsl} inside CPU bounds"),
+        range,
+        "f32 coordinates (2 ulps of the texel position), the sampler's own weights (N-bit: \
+         either neighbour on the grid), f32 filtering"
+            .into(),
+    )?;
+    glsl_rows.check_values(&mut r, glsl, range, integer, filter, dims)?;
+    if want_driver {
+        match &driver_why {
+            Some(why) => r.note(why.to_string()),
+            None => {
+                r.note(format!(
+                    "driver path (lavapipe): {}",
+                    lavapipe_path(params, format, dims)
+                ));
+                skips.note(&mut r);
+                let (_, dwhy) = driver_precision(params, format, device_bits, dims);
+                let vk = if dims == 3 {
+                    "driver 3D VkSampler"
+                } else {
+                    "driver VkSampler"
+                };
+                driver_rows.check_bounds(
+                    &mut r,
+                    &format!("{vk} inside CPU bounds ({device_bits}-bit sub-texel)"),
+                    range,
+                    dwhy,
+                )?;
+            }
+        }
+    }
+    Ok(r)
 }

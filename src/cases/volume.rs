@@ -7,13 +7,11 @@
 
 use anyhow::Result;
 
-use super::sampler::{display_range, DriverSkips, SampleRows, ROW};
+use super::sampler::ROW;
 use super::{Case, CaseResult};
-use crate::gpu::ops::volume::{self as op, Backend, Coords};
+use crate::gpu::ops::volume::Backend;
 use crate::gpu::Gpu;
 use crate::params::sampler::{Convention, Filter, Origin, SamplerParams, Wrap};
-use crate::reference::sampler::{Precision, Reference};
-use crate::reference::tolerance::{driver_precision, lavapipe_path};
 use crate::texture::{Format, Rng, Volume};
 
 /// The sizes of issue 4's volume matrix.
@@ -96,72 +94,13 @@ fn matrix_case(
     format: Format,
     backend: Backend,
 ) -> Result<CaseResult> {
-    let mut r = CaseResult::new();
     let conv = params.convention()?;
-    let filter = params.filter()?;
-    let want_driver = params.subtexel_bits == 0 && backend == Backend::GlslGeneric;
-    let driver_why = op::driver_unsupported(params, gpu.info());
-    let bits = gpu.info().sub_texel_precision_bits;
-    let (dprec, dwhy) = driver_precision(params, format, bits, 3);
-    let fixed = lavapipe_path(params, format, 3) == "8.8 fixed point";
-    let (mut glsl_rows, mut driver_rows) = (SampleRows::default(), SampleRows::default());
-    let mut skips = DriverSkips::default();
-    let mut integer = false;
-    for (k, &size) in SIZES.iter().enumerate() {
+    super::sampler::matrix_case(gpu, params, format, backend, SIZES.len(), |k| {
+        let size = SIZES[k];
         let seed = 0x7010 + k as u64 * 31 + format as u64;
         let vol = Volume::random(size, format, seed)?;
-        let pts = coordinates(size, conv, seed);
-        let gv = op::upload(gpu, &vol)?;
-        let (values, _) = op::sample(gpu, &gv, params, &Coords::Points(&pts), backend)?;
-        let reference = Reference::new(&vol, 3, params)?;
-        integer = reference.is_integer_path();
-        let prec = Precision::f32_sampler(params, 3);
-        for (p, val) in pts.iter().zip(&values) {
-            glsl_rows.push(*val, &reference.checked_sample(*p, &prec)?);
-        }
-        if want_driver && driver_why.is_none() {
-            let (d, _) = op::sample(gpu, &gv, params, &Coords::Points(&pts), Backend::Driver)?;
-            for (p, val) in pts.iter().zip(&d) {
-                if skips.admit(p, &size, fixed) {
-                    driver_rows.push(*val, &reference.checked_sample(*p, &dprec)?);
-                }
-            }
-        }
-    }
-    let range = display_range(format);
-    let glsl = if backend == Backend::Glsl {
-        "GLSL (specialised)"
-    } else {
-        "GLSL"
-    };
-    glsl_rows.check_bounds(
-        &mut r,
-        &format!("{glsl} inside CPU bounds"),
-        range,
-        "f32 coordinates (2 ulps of the texel position), the sampler's own weights (N-bit: \
-         either neighbour on the grid), f32 filtering"
-            .into(),
-    )?;
-    glsl_rows.check_values(&mut r, glsl, range, integer, filter, 3)?;
-    if want_driver {
-        match &driver_why {
-            Some(why) => r.note(why.to_string()),
-            None => {
-                r.note(format!(
-                    "driver path (lavapipe): {}",
-                    lavapipe_path(params, format, 3)
-                ));
-                skips.note(&mut r);
-                driver_rows.check_bounds(
-                    &mut r,
-                    &format!("driver 3D VkSampler inside CPU bounds ({bits}-bit sub-texel)"),
-                    range,
-                    dwhy,
-                )?;
-            }
-        }
-    }
-    Ok(r)
+        Ok((vol, coordinates(size, conv, seed)))
+    })
 }
 
 /// Every case of the volume registry.

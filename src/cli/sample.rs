@@ -8,14 +8,16 @@ use anyhow::{bail, ensure, Context, Result};
 
 use super::{CliCtx, Outcome};
 use crate::compare::{compare, Comparison, Field, Tolerance};
-use crate::gpu::ops::sample2d::{self as op, Backend, Coords, Output};
+use crate::gpu::ops::sample::{self as op, Backend, Coords, Output};
 use crate::params::sample2d::GridTransform;
 use crate::params::sampler::{
     parse_border, parse_wraps, Convention, Filter, Origin, SamplerParams, MAX_SUBTEXEL_BITS,
     POSITION_LIMIT,
 };
-use crate::reference::sample2d::{grid_points, sample_with_bounds};
-use crate::reference::sampler::{Precision, Sample};
+use crate::reference::sample2d::grid_points;
+use crate::reference::sampler::{
+    sample_values, sample_with_bounds, Coord, Precision, Sample, TexelSource,
+};
 use crate::reference::tolerance::driver_precision;
 use crate::texture::{parse_size2, write_png, write_rgba8, Format, Texture2D};
 
@@ -334,26 +336,104 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
         _ => Vec::new(),
     };
     let coords = match view_transform {
-        Some(t) => Coords::Grid {
+        Some(t) => Coords::View {
             width: w,
             height: h,
             transform: t,
         },
-        None => Coords::Points(&points),
+        None => Coords::Points2(&points),
     };
+    let out = match &view {
+        None => JobOutput::Points(args.output.as_deref()),
+        Some(_) => JobOutput::Image {
+            width: w,
+            height: h,
+            path: args.output.as_deref(),
+        },
+    };
+    run_job(
+        &Job {
+            image: &tex,
+            params,
+            coords,
+            points: &points,
+            out,
+            compare: args.compare,
+            unorm8,
+        },
+        &backends,
+        gpu.as_ref(),
+        ctx,
+    )
+}
+
+/// One sampling run of `texmap sample` or `texmap volume`: the image, its sampler, the
+/// coordinates (as the GPU takes them, and as a list where the reference or a comparison
+/// needs one) and where the output goes.
+pub(super) struct Job<'a, T, C> {
+    /// A 2D texture or a volume.
+    pub image: &'a T,
+    /// The sampler description.
+    pub params: SamplerParams,
+    /// The coordinates as the GPU backends take them.
+    pub coords: op::Coords<'a>,
+    /// Every sample's coordinate (empty where only GPU backends run a grid).
+    pub points: &'a [C],
+    /// Where the first backend's values go.
+    pub out: JobOutput<'a>,
+    /// Print the verdict per pair of backends.
+    pub compare: bool,
+    /// GPU results stored as unorm8 (an 8-bit image output from GPU backends alone).
+    pub unorm8: bool,
+}
+
+/// Where a [`Job`]'s values go.
+pub(super) enum JobOutput<'a> {
+    /// `r g b a` per point, to the file or (unless comparing) standard output.
+    Points(Option<&'a std::path::Path>),
+    /// A `width` x `height` image, to the file if there is one.
+    Image {
+        /// Width.
+        width: u32,
+        /// Height.
+        height: u32,
+        /// The image file.
+        path: Option<&'a std::path::Path>,
+    },
+}
+
+/// Runs `job` on `backends` (the one run loop of `texmap sample` and `texmap volume`): the
+/// output is the first backend's; with `--compare`, the verdict per pair.
+pub(super) fn run_job<T, C>(
+    job: &Job<T, C>,
+    backends: &[super::SamplerBackend],
+    gpu: Option<&crate::gpu::Gpu>,
+    ctx: &CliCtx,
+) -> Result<Outcome>
+where
+    T: TexelSource,
+    C: Coord + std::fmt::Debug,
+{
+    use super::SamplerBackend as B;
+    let params = &job.params;
+    let (dims, format) = (job.image.dims(), job.image.format());
     let mut runs: Vec<Run> = Vec::new();
     let mut skipped: Vec<String> = Vec::new();
     let want_driver = backends.contains(&B::Driver);
-    let driver_why = match &gpu {
-        Some(g) => op::driver_unsupported(&params, g.info()).map(|e| e.to_string()),
+    let driver_why = match gpu {
+        Some(g) => op::driver_unsupported(params, dims, g.info()).map(|e| e.to_string()),
         None => Some("driver: no GPU opened".to_string()),
     };
-    let gt = match &gpu {
-        Some(g) => Some(op::upload(g, &tex, want_driver && driver_why.is_none())?),
+    let gt = match gpu {
+        Some(g) => Some(op::upload_chain(
+            g,
+            std::slice::from_ref(job.image),
+            want_driver && driver_why.is_none(),
+        )?),
         None => None,
     };
     let mut bytes8: Option<Vec<[u8; 4]>> = None;
-    for b in &backends {
+    for b in backends {
         match *b {
             B::Gpu | B::Driver => {
                 let backend = if *b == B::Gpu {
@@ -363,19 +443,23 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
                 };
                 if *b == B::Driver {
                     if let Some(why) = &driver_why {
-                        if args.compare {
+                        if job.compare {
                             skipped.push(why.clone());
                             continue;
                         }
                         bail!("{why}; use --backend gpu or cpu");
                     }
                 }
-                let (g, gt) = (gpu.as_ref().unwrap(), gt.as_ref().unwrap());
-                let out = if unorm8 { Output::Unorm8 } else { Output::F32 };
-                let prepared = op::prepare(g, gt, &params, &coords, backend, out)?;
+                let (g, gt) = (gpu.unwrap(), gt.as_ref().unwrap());
+                let out = if job.unorm8 {
+                    Output::Unorm8
+                } else {
+                    Output::F32
+                };
+                let prepared = op::prepare(g, gt, params, job.coords, backend, out)?;
                 let ms = prepared.run(g)? * 1e-6;
-                log::info!("{} ({backend:?}): {ms:.3} ms GPU time", b.name());
-                let values = if unorm8 {
+                log::info!("{} ({backend:?}, {dims}D): {ms:.3} ms GPU time", b.name());
+                let values = if job.unorm8 {
                     bytes8 = Some(prepared.read_unorm8(g)?);
                     Vec::new()
                 } else {
@@ -387,7 +471,7 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
                 });
             }
             B::Cpu => {
-                let v = crate::reference::sample2d::sample_values(&tex, &params, &points)?;
+                let v = sample_values(job.image, params, job.points)?;
                 runs.push(Run {
                     name: "cpu",
                     values: v.iter().map(|s| s.map(|c| c as f32)).collect(),
@@ -397,20 +481,30 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
     }
     // The output is the first backend's (the one given, or gpu).
     let main = runs.first().context("no backend ran")?;
-    if args.points.is_some() {
-        write_point_values(args.output.as_deref(), args.compare, &main.values)?;
-    } else if let Some(out) = &args.output {
-        match bytes8.take() {
-            Some(b) => write_rgba8(out, w, h, bytemuck::cast_vec(b))?,
-            None => write_png(out, w, h, &main.values, format == Format::Rgba8Srgb)?,
-        }
+    match job.out {
+        JobOutput::Points(path) => write_point_values(path, job.compare, &main.values)?,
+        JobOutput::Image {
+            width,
+            height,
+            path: Some(out),
+        } => match bytes8.take() {
+            Some(b) => write_rgba8(out, width, height, bytemuck::cast_vec(b))?,
+            None => write_png(
+                out,
+                width,
+                height,
+                &main.values,
+                format == Format::Rgba8Srgb,
+            )?,
+        },
+        JobOutput::Image { path: None, .. } => {}
     }
     let mut outcome = Outcome::Success;
-    if args.compare {
+    if job.compare {
         for s in &skipped {
             println!("skipped: {s}");
         }
-        let (verdicts, notes) = pair_verdicts(&tex, &params, format, &points, &runs, gpu.as_ref())?;
+        let (verdicts, notes) = pair_verdicts(job.image, params, job.points, &runs, gpu)?;
         for n in notes {
             println!("{n}");
         }
@@ -421,7 +515,7 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
             }
         }
     }
-    if let Some(g) = &gpu {
+    if let Some(g) = gpu {
         ctx.check_validation(g)?;
     }
     Ok(outcome)
@@ -433,25 +527,25 @@ fn to_field(rows: impl Iterator<Item = [f64; 4]>) -> Field {
 }
 
 /// GPU vs CPU (bounds and value), driver vs CPU (bounds), GPU vs driver.
-fn pair_verdicts(
-    tex: &Texture2D,
+fn pair_verdicts<T: TexelSource, C: Coord + std::fmt::Debug>(
+    tex: &T,
     params: &SamplerParams,
-    format: Format,
-    points: &[[f32; 2]],
+    points: &[C],
     runs: &[Run],
     gpu: Option<&crate::gpu::Gpu>,
 ) -> Result<(Vec<Comparison>, Vec<String>)> {
+    let (dims, format) = (tex.dims(), tex.format());
     let get = |n: &str| runs.iter().find(|r| r.name == n);
     let mut notes = Vec::new();
     // The driver's result at a NaN or infinite coordinate is undefined by the Vulkan spec: those
     // points are reported apart (counted, listed), not judged, in the driver's pairs.
     let bad: Vec<usize> = (0..points.len())
-        .filter(|&i| !points[i].iter().all(|c| c.is_finite()))
+        .filter(|&i| !points[i].uvw().iter().all(|c| c.is_finite()))
         .collect();
     let kept: Vec<usize> = (0..points.len())
-        .filter(|&i| points[i].iter().all(|c| c.is_finite()))
+        .filter(|&i| points[i].uvw().iter().all(|c| c.is_finite()))
         .collect();
-    let driver_points: Vec<[f32; 2]> = kept.iter().map(|&i| points[i]).collect();
+    let driver_points: Vec<C> = kept.iter().map(|&i| points[i]).collect();
     let subset = |r: &Run| Run {
         name: r.name,
         values: kept.iter().map(|&i| r.values[i]).collect(),
@@ -463,12 +557,11 @@ fn pair_verdicts(
             .take(20)
             .map(|&i| {
                 let v: Vec<String> = d.values[i].iter().map(|&c| decimal(c)).collect();
-                format!(
-                    "#{i} ({}, {}) -> {}",
-                    points[i][0],
-                    points[i][1],
-                    v.join(" ")
-                )
+                let p: Vec<String> = points[i].uvw()[..dims]
+                    .iter()
+                    .map(|c| c.to_string())
+                    .collect();
+                format!("#{i} ({}) -> {}", p.join(", "), v.join(" "))
             })
             .collect();
         notes.push(format!(
@@ -483,7 +576,7 @@ fn pair_verdicts(
     let as_field = |r: &Run| to_field(r.values.iter().map(|v| v.map(|c| c as f64)));
     let filter = params.filter()?;
     let mut out = Vec::new();
-    let prec = Precision::f32_sampler(params, 2);
+    let prec = Precision::f32_sampler(params, dims);
     let s: Vec<Sample> = sample_with_bounds(tex, params, points, &prec)?;
     let ref_field = to_field(s.iter().map(|s| s.value));
     let bounds = |s: &[Sample], why: String| Tolerance::Bounds {
@@ -501,16 +594,16 @@ fn pair_verdicts(
                 "f32 coordinates, the sampler's weights, f32 filtering".into(),
             ),
         )?);
-        let r = crate::reference::sampler::Reference::new(tex, 2, params)?;
+        let r = crate::reference::sampler::Reference::new(tex, dims, params)?;
         let tol = if r.is_integer_path() {
             Tolerance::Exact
         } else {
-            let (lo, hi) = crate::reference::tolerance::value_bounds(&s, filter, 2)
+            let (lo, hi) = crate::reference::tolerance::value_bounds(&s, filter, dims)
                 .map_err(|e| anyhow::anyhow!("gpu vs cpu (value): {e}"))?;
             Tolerance::Bounds {
                 lo: to_field(lo.into_iter()),
                 hi: to_field(hi.into_iter()),
-                why: crate::reference::tolerance::value_bounds_why(filter, 2),
+                why: crate::reference::tolerance::value_bounds_why(filter, dims),
             }
         };
         let reference = if r.is_integer_path() {
@@ -529,7 +622,7 @@ fn pair_verdicts(
         let (d, g) = (&subset(d), get("gpu").map(subset));
         let points = &driver_points[..];
         let bits = gpu.info().sub_texel_precision_bits;
-        let (dprec, why) = driver_precision(params, format, bits, 2);
+        let (dprec, why) = driver_precision(params, format, bits, dims);
         let ds = sample_with_bounds(tex, params, points, &dprec)?;
         out.push(compare(
             "driver vs cpu (bounds)",

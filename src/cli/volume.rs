@@ -1,19 +1,18 @@
 //! `texmap volume`: sample a volume texture (raw file or procedural) with the GLSL sampler, the
-//! CPU reference or the driver's 3D `VkSampler`, at a list of points or over a slice.
+//! CPU reference or the driver's 3D `VkSampler`, at a list of points or over a slice. The run
+//! itself is `texmap sample`'s ([`super::sample::run_job`]): this entry point reads a volume
+//! and its points or slice.
 
 use std::path::PathBuf;
 
 use anyhow::{bail, ensure, Context, Result};
 
-use super::sample::decimal;
+use super::sample::{run_job, Job, JobOutput};
 use super::{CliCtx, Outcome};
-use crate::compare::{compare, Field, Tolerance};
-use crate::gpu::ops::volume::{self as op, Backend, Coords};
+use crate::gpu::ops::sample::Coords;
 use crate::params::sampler::{Filter, SamplerParams};
 use crate::params::volume::VolumeGrid;
-use crate::reference::sampler::{Precision, Reference};
-use crate::reference::tolerance::driver_precision;
-use crate::texture::{parse_dims, parse_size2, write_png, Format, Volume};
+use crate::texture::{parse_dims, parse_size2, Format, Volume};
 
 /// Arguments of `texmap volume`.
 #[derive(Debug, clap::Args)]
@@ -199,166 +198,30 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
         }
         _ => unreachable!("checked above: points or a slice"),
     };
-    let gv = match &gpu {
-        Some(g) => Some(op::upload(g, &vol)?),
-        None => None,
-    };
     let coords = match &image {
-        Some((_, _, grid)) => Coords::Grid(*grid),
-        None => Coords::Points(&points),
+        Some((_, _, grid)) => Coords::Grid3(*grid),
+        None => Coords::Points3(&points),
     };
-    let driver_why = match &gpu {
-        Some(g) => op::driver_unsupported(&params, g.info()).map(|e| e.to_string()),
-        None => Some("driver: no GPU opened".to_string()),
+    let out = match &image {
+        None => JobOutput::Points(args.output.as_deref()),
+        Some((w, h, _)) => JobOutput::Image {
+            width: *w,
+            height: *h,
+            path: args.output.as_deref(),
+        },
     };
-    let mut runs: Vec<(&str, Vec<[f32; 4]>)> = Vec::new();
-    for b in &backends {
-        match *b {
-            B::Gpu => {
-                let (v, ms) = op::sample(
-                    gpu.as_ref().unwrap(),
-                    gv.as_ref().unwrap(),
-                    &params,
-                    &coords,
-                    Backend::Glsl,
-                )?;
-                log::info!("GLSL volume sampler: {ms:.3} ms GPU time");
-                runs.push(("gpu", v));
-            }
-            B::Driver => match &driver_why {
-                Some(why) if args.compare => println!("skipped: {why}"),
-                Some(why) => bail!("{why}; use --backend gpu or cpu"),
-                None => {
-                    let (v, ms) = op::sample(
-                        gpu.as_ref().unwrap(),
-                        gv.as_ref().unwrap(),
-                        &params,
-                        &coords,
-                        Backend::Driver,
-                    )?;
-                    log::info!("driver 3D VkSampler: {ms:.3} ms GPU time");
-                    runs.push(("driver", v));
-                }
-            },
-            B::Cpu => {
-                let v = crate::reference::volume::sample_values(&vol, &params, &points)?;
-                runs.push(("cpu", v.iter().map(|s| s.map(|c| c as f32)).collect()));
-            }
-        }
-    }
-    // The output is the first backend's (the one given, or gpu).
-    let main = runs.first().context("no backend ran")?;
-    match &image {
-        None => super::sample::write_point_values(args.output.as_deref(), args.compare, &main.1)?,
-        Some((w, h, _)) => {
-            if let Some(out) = &args.output {
-                write_png(out, *w, *h, &main.1, false)?;
-            }
-        }
-    }
-    let mut outcome = Outcome::Success;
-    if args.compare {
-        let to_field = |rows: Vec<[f64; 4]>| {
-            let n = rows.len() as u32;
-            Field::new(n, 1, 4, rows.into_iter().flatten().collect())
-        };
-        let reference = Reference::new(&vol, 3, &params)?;
-        let filter = params.filter()?;
-        let check = |name: &str,
-                     points: &[[f32; 3]],
-                     values: &[[f32; 4]],
-                     prec: &Precision,
-                     why: String| {
-            let s: Vec<_> = points.iter().map(|&p| reference.sample(p, prec)).collect();
-            compare(
-                name,
-                &to_field(values.iter().map(|v| v.map(|c| c as f64)).collect()),
-                &to_field(s.iter().map(|s| s.value).collect()),
-                &Tolerance::Bounds {
-                    lo: to_field(s.iter().map(|s| s.lo).collect()),
-                    hi: to_field(s.iter().map(|s| s.hi).collect()),
-                    why,
-                },
-            )
-        };
-        let mut results = Vec::new();
-        if let Some((_, v)) = runs.iter().find(|r| r.0 == "gpu") {
-            results.push(check(
-                "gpu vs cpu (bounds)",
-                &points,
-                v,
-                &Precision::f32_sampler(&params, 3),
-                "f32 coordinates, the sampler's weights, f32 filtering".into(),
-            )?);
-            let prec = Precision::f32_sampler(&params, 3);
-            let samples: Vec<_> = points.iter().map(|&p| reference.sample(p, &prec)).collect();
-            let values: Vec<[f64; 4]> = samples.iter().map(|s| s.value).collect();
-            let (tol, want) = if reference.is_integer_path() {
-                (
-                    Tolerance::Exact,
-                    values.iter().map(|v| v.map(|c| c as f32 as f64)).collect(),
-                )
-            } else {
-                let (lo, hi) = crate::reference::tolerance::value_bounds(&samples, filter, 3)
-                    .map_err(|e| anyhow::anyhow!("gpu vs cpu (value): {e}"))?;
-                (
-                    Tolerance::Bounds {
-                        lo: to_field(lo),
-                        hi: to_field(hi),
-                        why: crate::reference::tolerance::value_bounds_why(filter, 3),
-                    },
-                    values,
-                )
-            };
-            results.push(compare(
-                "gpu vs cpu (value)",
-                &to_field(v.iter().map(|v| v.map(|c| c as f64)).collect()),
-                &to_field(want),
-                &tol,
-            )?);
-        }
-        if let (Some((_, v)), Some(g)) = (runs.iter().find(|r| r.0 == "driver"), &gpu) {
-            let (prec, why) =
-                driver_precision(&params, format, g.info().sub_texel_precision_bits, 3);
-            // The driver's result at a NaN or infinite coordinate is undefined by the Vulkan
-            // spec: those points are reported apart (counted, listed), not judged.
-            let finite = |p: &[f32; 3]| p.iter().all(|c| c.is_finite());
-            let bad: Vec<usize> = (0..points.len()).filter(|&i| !finite(&points[i])).collect();
-            if !bad.is_empty() {
-                let listed: Vec<String> = bad
-                    .iter()
-                    .take(20)
-                    .map(|&i| {
-                        let q = points[i];
-                        let r: Vec<String> = v[i].iter().map(|&c| decimal(c)).collect();
-                        format!("#{i} ({}, {}, {}) -> {}", q[0], q[1], q[2], r.join(" "))
-                    })
-                    .collect();
-                println!(
-                    "driver: {} of {} points have NaN or infinite coordinates, where \
-                     VkSampler's result is undefined; reported apart, not judged: {}{}",
-                    bad.len(),
-                    points.len(),
-                    listed.join("; "),
-                    if bad.len() > 20 { "; ..." } else { "" }
-                );
-            }
-            let keep: Vec<usize> = (0..points.len()).filter(|&i| finite(&points[i])).collect();
-            let kp: Vec<[f32; 3]> = keep.iter().map(|&i| points[i]).collect();
-            let kv: Vec<[f32; 4]> = keep.iter().map(|&i| v[i]).collect();
-            if !kp.is_empty() {
-                results.push(check("driver vs cpu (bounds)", &kp, &kv, &prec, why)?);
-            }
-        }
-        for c in results {
-            println!("{c}");
-            if !c.passed {
-                outcome = Outcome::Failure;
-            }
-        }
-    }
-    if let Some(g) = &gpu {
-        ctx.check_validation(g)?;
-    }
-    Ok(outcome)
+    run_job(
+        &Job {
+            image: &vol,
+            params,
+            coords,
+            points: &points,
+            out,
+            compare: args.compare,
+            unorm8: false,
+        },
+        &backends,
+        gpu.as_ref(),
+        ctx,
+    )
 }

@@ -18,19 +18,16 @@
 use anyhow::{ensure, Result};
 
 use crate::params::sampler::{Convention, Filter, Origin, SamplerParams, Wrap, MAX_SUBTEXEL_BITS};
-use crate::texture::{Format, Texture2D, Volume};
+use crate::texture::{Format, ImageData, Texture2D, Volume};
 
 /// Unit roundoff of f32 (half an ulp of 1).
 pub const F32_U: f64 = 1.0 / 16_777_216.0;
 
 /// Texel access for the reference sampler, the same for 2D textures (z = 0) and volumes.
-pub trait TexelSource {
-    /// The image's dimensionality: 2 (a 2D texture) or 3 (a volume).
-    fn dims(&self) -> usize;
+/// Its dimensionality and format are [`ImageData`]'s.
+pub trait TexelSource: ImageData {
     /// Size in texels (2D: depth 1).
     fn size(&self) -> [u32; 3];
-    /// Texel format.
-    fn format(&self) -> Format;
     /// Texel as linear normalised RGBA (missing channels g = b = 0, a = 1).
     fn texel(&self, i: [u32; 3]) -> [f64; 4];
     /// Texel as 8-bit integers, for unorm8 formats.
@@ -38,14 +35,8 @@ pub trait TexelSource {
 }
 
 impl TexelSource for Texture2D {
-    fn dims(&self) -> usize {
-        2
-    }
     fn size(&self) -> [u32; 3] {
         [self.width, self.height, 1]
-    }
-    fn format(&self) -> Format {
-        self.format
     }
     fn texel(&self, i: [u32; 3]) -> [f64; 4] {
         Texture2D::texel(self, i[0], i[1])
@@ -56,14 +47,8 @@ impl TexelSource for Texture2D {
 }
 
 impl TexelSource for Volume {
-    fn dims(&self) -> usize {
-        3
-    }
     fn size(&self) -> [u32; 3] {
         self.size
-    }
-    fn format(&self) -> Format {
-        self.format
     }
     fn texel(&self, i: [u32; 3]) -> [f64; 4] {
         Volume::texel(self, i[0], i[1], i[2])

@@ -119,6 +119,18 @@ impl Coords<'_> {
     }
 }
 
+impl<'a> From<&'a [[f32; 2]]> for Coords<'a> {
+    fn from(p: &'a [[f32; 2]]) -> Self {
+        Coords::Points2(p)
+    }
+}
+
+impl<'a> From<&'a [[f32; 3]]> for Coords<'a> {
+    fn from(p: &'a [[f32; 3]]) -> Self {
+        Coords::Points3(p)
+    }
+}
+
 impl<'a> From<&Coords<'a>> for Coords<'a> {
     fn from(c: &Coords<'a>) -> Self {
         *c
