@@ -93,140 +93,7 @@ vec4 fetch_texel(ivec3 i) {
 #include "common/sampler.glsl"
 
 #ifdef LOD
-// Sampling across levels: the f32 steps of src/params/lod.rs, each rounded step `precise`
-// and mirrored in src/reference/lod.rs; log2 is the one inexact step (its Vulkan error bound
-// is in the reference's lambda interval).
-#ifndef MIP_BITS
-#define MIP_BITS floatBitsToUint(LOD_WORD(3u))
-#endif
-
-// The table buffer of a LOD run: 256 sRGB entries, r(j) = f32(1 / j) for j in 0..=17, then
-// LodParams (src/params/lod.rs) as 12 words (the push constants are full: 128 bytes).
-float rcp_table(uint j) {
-    return srgb_table[256u + j];
-}
-#define LOD_WORD(k) (srgb_table[274u + (k)])
-#define LOD_LEVELS floatBitsToUint(LOD_WORD(1u))
-#define LOD_BIAS LOD_WORD(8u)
-#define LOD_MIN LOD_WORD(9u)
-#define LOD_MAX LOD_WORD(10u)
-#define LOD_INV_ANISO2 LOD_WORD(11u)
-
-void set_level(uint level) {
-    lvl = int(level);
-    lvl_size = max(pc.size >> level, uvec2(1u));
-}
-
-vec4 sample_level(vec2 uv, uint level) {
-    set_level(level);
-    return sample_texture(vec3(uv, 0.0));
-}
-
-struct Selection {
-    uint level;
-    uint next;
-    float delta;
-};
-
-Selection select_levels(float lambda) {
-    Selection s;
-    float top = float(LOD_LEVELS - 1u);
-    precise float lb = lambda + LOD_BIAS;
-    float d = clamp(clamp(lb, LOD_MIN, LOD_MAX), 0.0, top);
-    s.level = 0u;
-    s.next = 0u;
-    s.delta = 0.0;
-    if (uint(MIPMAP) == 1u) {
-        precise float h = d + 0.5;
-        s.level = uint(floor(h));
-        s.next = s.level;
-    } else if (uint(MIPMAP) == 2u) {
-        float hi = floor(d);
-        precise float delta = d - hi;
-        if (uint(MIP_BITS) > 0u) {
-            precise float scaled = delta * exp2_exact(int(MIP_BITS)) + 0.5;
-            delta = floor(scaled) * exp2_exact(-int(MIP_BITS));
-        }
-        s.level = uint(hi);
-        s.next = min(s.level + 1u, LOD_LEVELS - 1u);
-        s.delta = delta;
-    }
-    return s;
-}
-
-// One probe at the selected levels: a * (1 - delta) + b * delta for mip linear.
-vec4 sample_selected(vec2 uv, Selection s) {
-    vec4 a = sample_level(uv, s.level);
-    if (uint(MIPMAP) == 2u) {
-        vec4 b = sample_level(uv, s.next);
-        precise float wa = 1.0 - s.delta;
-        precise vec4 v = a * wa + b * s.delta;
-        return v;
-    }
-    return a;
-}
-
-// Isotropic lambda from gradients g = (du/dx, dv/dx, du/dy, dv/dy): 0.5 log2(max(Px, Py)).
-float grad_lambda(vec4 g) {
-    vec2 sz = vec2(pc.size);
-    precise float mux = g.x * sz.x;
-    precise float mvx = g.y * sz.y;
-    precise float muy = g.z * sz.x;
-    precise float mvy = g.w * sz.y;
-    precise float px = mux * mux + mvx * mvx;
-    precise float py = muy * muy + mvy * mvy;
-    float q = max(px, py);
-    return q > 0.0 ? 0.5 * log2(q) : -64.0;
-}
-
-// Samples at uv with lodin: (lod, -, -, -) explicit, (du/dx, dv/dx, du/dy, dv/dy) gradients.
-// A NaN input gives transparent black.
-vec4 sample_lod(vec2 uv, vec4 lodin) {
-#if LOD_SOURCE == 0
-    float lambda = lodin.x;
-    bool bad = isnan(lambda);
-    Selection s = select_levels(bad ? 0.0 : lambda);
-    vec4 v = sample_selected(uv, s);
-#else
-    bool bad = any(isnan(lodin));
-    vec4 g = bad ? vec4(0.0) : lodin;
-#ifndef ANISO
-    Selection s = select_levels(grad_lambda(g));
-    vec4 v = sample_selected(uv, s);
-#else
-    vec2 sz = vec2(pc.size);
-    precise float mux = g.x * sz.x;
-    precise float mvx = g.y * sz.y;
-    precise float muy = g.z * sz.x;
-    precise float mvy = g.w * sz.y;
-    precise float px = mux * mux + mvx * mvx;
-    precise float py = muy * muy + mvy * mvy;
-    bool x_major = px >= py;
-    float pmax = x_major ? px : py;
-    float pmin = x_major ? py : px;
-    vec2 major = x_major ? g.xy : g.zw;
-    // ceil(eta): the least k with k^2 Pmin >= Pmax, at most ANISO (no division).
-    uint probes = 1u;
-    for (uint k = 1u; k < uint(ANISO); ++k) {
-        precise float t = float(k * k) * pmin;
-        probes = t < pmax ? k + 1u : probes;
-    }
-    precise float qa = pmax * LOD_INV_ANISO2;
-    float q = max(pmin, qa);
-    float lambda = q > 0.0 ? 0.5 * log2(q) : -64.0;
-    Selection s = select_levels(lambda);
-    precise float step = rcp_table(probes + 1u);
-    precise vec4 acc = vec4(0.0);
-    for (uint i = 1u; i <= probes; ++i) {
-        precise float t = float(i) * step - 0.5;
-        precise vec2 p = uv + major * t;
-        acc += sample_selected(p, s);
-    }
-    precise vec4 v = acc * rcp_table(probes);
-#endif
-#endif
-    return bad ? vec4(0.0) : v;
-}
+#include "common/lod.glsl"
 #endif
 
 #ifdef PLAIN_PROBE
@@ -289,7 +156,7 @@ void main() {
 #elif defined(LOD)
     // A view's gradients, so its LOD, are uniform: every sample of the tile reads the same
     // levels (the host proved the footprint at each level the LOD can select).
-    Selection s = select_levels(grad_lambda(vec4(pc.grid_dx, pc.grid_dy)));
+    Selection s = select_levels(grad_lambda(pc.grid_dx, pc.grid_dy));
     set_level(s.level);
     sample_tile(u, v, 0.0, res);
     if (uint(MIPMAP) == 2u) {
@@ -379,7 +246,7 @@ void main() {
             lodin = vec4(pc.grid_dx, pc.grid_dy);
         }
 #ifdef LOD
-        vec4 v = sample_lod(uv, lodin);
+        vec4 v = sample_lod(uv, lodin.x, lodin.xy, lodin.zw);
 #else
         vec4 v = SAMPLE(uv);
 #endif

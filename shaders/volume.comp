@@ -2,7 +2,7 @@
 // The GLSL volume (3D) sampler: reads voxels itself (texelFetch, no sampler) and samples them at
 // a list of points or over an axis-aligned output grid (params: src/params/volume.rs).
 // Specialised per mode by #defines (FILTER, WRAP_U/V/W, CONVENTION, ORIGIN, SUBTEXEL_BITS,
-// FORMAT, MODE, SPI, GRID_TILES); see shaders/common/sampler.glsl for the sampling itself.
+// FORMAT, MODE, SPI, GRID_TILES; LOD, MIPMAP, LOD_SOURCE across levels: common/lod.glsl); see shaders/common/sampler.glsl for the sampling itself.
 #extension GL_GOOGLE_include_directive : require
 #extension GL_EXT_samplerless_texture_functions : require
 #extension GL_EXT_control_flow_attributes : require
@@ -47,7 +47,15 @@ layout(set = 0, binding = 2, std430) readonly buffer Points { vec4 points[]; };
 #include "common/results.glsl"
 
 #define SMP pc.smp
+#ifdef LOD
+// The level being sampled (common/lod.glsl's sample_level sets them): the sampler reads
+// TEX_SIZE and fetches through fetch_texel.
+uvec3 lvl_size;
+int lvl;
+#define TEX_SIZE (lvl_size)
+#else
 #define TEX_SIZE (pc.size)
+#endif
 #ifdef FORMAT
 #define TEX_FORMAT FORMAT
 #else
@@ -60,7 +68,11 @@ layout(set = 0, binding = 2, std430) readonly buffer Points { vec4 points[]; };
 vec4 fetch_texel(ivec3 i) {
     // Indices arrive wrapped; clamping again keeps every read inside the image. R8 and R32F
     // read (r, 0, 0, 1) as Vulkan converts them.
+#ifdef LOD
+    return texelFetch(texels, clamp(i, ivec3(0), ivec3(lvl_size) - 1), lvl);
+#else
     return texelFetch(texels, clamp(i, ivec3(0), ivec3(pc.size) - 1), 0);
+#endif
 }
 
 // 8-bit codes of a unorm8 voxel: the fetched value is within an ulp of t / 255.
@@ -69,6 +81,10 @@ uvec4 fetch_unorm8(ivec3 i) {
 }
 
 #include "common/sampler.glsl"
+
+#ifdef LOD
+#include "common/lod.glsl"
+#endif
 
 // Grid mode: voxel p of the whole grid; slices are split over dispatches (grid_base is this
 // dispatch's first slice) so that results fit one storage buffer.
@@ -127,13 +143,26 @@ void main() {
     for (uint k = 0u; k < uint(SPI); ++k) {
         uint i;
         vec3 uvw;
+        // Across levels: an explicit lod, or the gradients d(uvw)/dx, d(uvw)/dy.
+        float lod = 0.0;
+        vec3 gx = vec3(0.0);
+        vec3 gy = vec3(0.0);
         bool live;
         if (uint(MODE) == 0u) {
             uint group = gl_WorkGroupID.y * gl_NumWorkGroups.x + gl_WorkGroupID.x;
             i = (group * uint(SPI) + k) * uint(LOCAL_SIZE) + lane;
             live = i < pc.count;
             i = min(i, pc.count - 1u);
+#if defined(LOD) && LOD_SOURCE == 1
+            // (u, v, w, -), (du/dx, dv/dx, dw/dx, -), (du/dy, dv/dy, dw/dy, -) per sample.
+            uvw = points[3u * i].xyz;
+            gx = points[3u * i + 1u].xyz;
+            gy = points[3u * i + 2u].xyz;
+#else
+            // (u, v, w, lod) per sample (lod read across levels only).
             uvw = points[i].xyz;
+            lod = points[i].w;
+#endif
         } else {
             uint col = (gl_WorkGroupID.x * uint(SPI) + k) * uint(LOCAL_SIZE) + lane;
             live = col < pc.grid_size.x;
@@ -142,7 +171,11 @@ void main() {
             i = (gl_WorkGroupID.z * pc.grid_size.y + gl_WorkGroupID.y) * pc.grid_size.x + col;
             uvw = grid_coord(p);
         }
+#ifdef LOD
+        vec4 v = sample_lod(uvw, lod, gx, gy);
+#else
         vec4 v = sample_texture(uvw);
+#endif
         if (live) {
             store_result(i, v);
         }

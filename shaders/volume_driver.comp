@@ -43,6 +43,16 @@ layout(set = 0, binding = 2, std430) readonly buffer Points { vec4 points[]; };
 #define MODE (pc.mode)
 #endif
 
+// The driver's lookup: textureLod at level 0 (no LOD), at an explicit LOD, or textureGrad.
+// Bias, clamps and the mip filter live in the VkSampler.
+#if defined(LOD) && LOD_SOURCE == 1
+#define LOOKUP(uvw, lod, gx, gy) textureGrad(sampler3D(tex, smp), uvw, gx, gy)
+#elif defined(LOD)
+#define LOOKUP(uvw, lod, gx, gy) textureLod(sampler3D(tex, smp), uvw, lod)
+#else
+#define LOOKUP(uvw, lod, gx, gy) textureLod(sampler3D(tex, smp), uvw, 0.0)
+#endif
+
 vec3 grid_coord(uvec3 p) {
     precise vec3 f = vec3(p) + 0.5;
     precise vec3 uvw = pc.grid_origin + pc.grid_step * f;
@@ -74,13 +84,23 @@ void main() {
     for (uint k = 0u; k < uint(SPI); ++k) {
         uint i;
         vec3 uvw;
+        float lod = 0.0;
+        vec3 gx = vec3(0.0);
+        vec3 gy = vec3(0.0);
         bool live;
         if (uint(MODE) == 0u) {
             uint group = gl_WorkGroupID.y * gl_NumWorkGroups.x + gl_WorkGroupID.x;
             i = (group * uint(SPI) + k) * uint(LOCAL_SIZE) + lane;
             live = i < pc.count;
             i = min(i, pc.count - 1u);
+#if defined(LOD) && LOD_SOURCE == 1
+            uvw = points[3u * i].xyz;
+            gx = points[3u * i + 1u].xyz;
+            gy = points[3u * i + 2u].xyz;
+#else
             uvw = points[i].xyz;
+            lod = points[i].w;
+#endif
         } else {
             uint col = (gl_WorkGroupID.x * uint(SPI) + k) * uint(LOCAL_SIZE) + lane;
             live = col < pc.grid_size.x;
@@ -89,7 +109,7 @@ void main() {
             i = (gl_WorkGroupID.z * pc.grid_size.y + gl_WorkGroupID.y) * pc.grid_size.x + col;
             uvw = grid_coord(p);
         }
-        vec4 v = textureLod(sampler3D(tex, smp), uvw, 0.0);
+        vec4 v = LOOKUP(uvw, lod, gx, gy);
         if (live) {
             store_result(i, v);
         }

@@ -69,7 +69,7 @@ impl Drop for Mutant {
 /// the sum of the axes' P instead of their maximum (rho off by up to sqrt(2)).
 #[test]
 fn a_wrong_level_fails() {
-    let glsl = "sample2d.comp";
+    let glsl = "common/lod.glsl";
     let driver = "sample2d_driver.comp";
     let mutants = [
         (
@@ -89,8 +89,8 @@ fn a_wrong_level_fails() {
         (
             "rho",
             glsl,
-            "float q = max(px, py);",
-            "float q = px + py;",
+            "float q = max(p.x, p.y);",
+            "float q = p.x + p.y;",
             "mip-nearest/grad",
         ),
         // The driver oracle's check: its lookup one level off.

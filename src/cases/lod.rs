@@ -20,15 +20,15 @@ use anyhow::Result;
 
 use super::sampler::{display_range, SampleRows};
 use super::{Case, CaseResult};
-use crate::gpu::ops::sample2d::{self as op, Backend, Coords, Lod, LodPoints};
+use crate::gpu::ops::sample::{self as op, Backend, Coords, Lod, LodPoints};
 use crate::gpu::Gpu;
 use crate::params::lod::{LodParams, Mipmap, SOURCE_EXPLICIT, SOURCE_GRADIENTS};
 use crate::params::mip::full_levels;
 use crate::params::sampler::{Convention, Filter, Origin, SamplerParams, Wrap};
-use crate::reference::lod::{chain, Freedom, LodInput, LodReference};
-use crate::reference::sampler::{Precision, Sample};
+use crate::reference::lod::{chain, volume_chain, Freedom, LodInput, LodReference};
+use crate::reference::sampler::{Coord, Precision, Sample, TexelSource};
 use crate::reference::tolerance::driver_precision;
-use crate::texture::{Format, Rng, Texture2D};
+use crate::texture::{Format, Rng, Texture2D, Volume};
 
 /// A uniform integer below `n` (n >= 1).
 fn below(rng: &mut Rng, n: u64) -> u64 {
@@ -43,8 +43,10 @@ pub const DRIVER_LAMBDA_SLACK: f64 = 1.0 / 256.0;
 /// One LOD case's description.
 #[derive(Clone, Copy, Debug)]
 pub struct LodCase {
-    /// Texture size.
-    pub size: (u32, u32),
+    /// 2 (a 2D texture) or 3 (a volume).
+    pub dims: usize,
+    /// Texture size (2D: depth 1).
+    pub size: [u32; 3],
     /// Texel format.
     pub format: Format,
     /// Sampler (filter, wraps, sub-texel bits).
@@ -56,39 +58,42 @@ pub struct LodCase {
 impl LodCase {
     /// The case's registry name.
     pub fn name(&self) -> String {
+        let size: Vec<String> = self.size[..self.dims]
+            .iter()
+            .map(|n| n.to_string())
+            .collect();
         format!(
-            "lod/{}x{}/{}/{}/{}",
-            self.size.0,
-            self.size.1,
+            "lod/{}/{}/{}/{}",
+            size.join("x"),
             self.format.name(),
-            self.sampler.label(2),
+            self.sampler.label(self.dims),
             self.lod.label()
         )
     }
 }
 
-/// Points and LOD inputs of a case (see the module docs).
-pub fn case_points(c: &LodCase, seed: u64) -> (Vec<[f32; 2]>, Vec<LodInput>) {
+/// Points (2D: w = 0) and LOD inputs of a case (see the module docs).
+pub fn case_points(c: &LodCase, seed: u64) -> (Vec<[f32; 3]>, Vec<LodInput>) {
     let mut rng = Rng::new(seed);
     let levels = c.lod.levels as f64;
-    let (w, h) = (c.size.0 as f64, c.size.1 as f64);
+    let [w, h, d] = c.size.map(|n| n as f64);
+    let vol = c.dims == 3;
     let mut pts = Vec::new();
     let mut ins = Vec::new();
-    let uv = |rng: &mut Rng, k: i32| -> [f32; 2] {
+    let uv = |rng: &mut Rng, k: i32| -> [f32; 3] {
         // Random, or exactly on a texel edge / centre of level k (when k >= 0).
-        let lw = (w / 2f64.powi(k.max(0))).floor().max(1.0);
-        let lh = (h / 2f64.powi(k.max(0))).floor().max(1.0);
-        match below(rng, 3) {
-            0 => [rng.range(-1.5, 2.5) as f32, rng.range(-1.5, 2.5) as f32],
-            1 => [
-                ((below(rng, lw as u64 * 3) as f64 - lw) / lw) as f32,
-                ((below(rng, lh as u64 * 3) as f64 - lh) / lh) as f32,
-            ],
-            _ => [
-                ((below(rng, lw as u64) as f64 + 0.5) / lw) as f32,
-                ((below(rng, lh as u64) as f64 + 0.5) / lh) as f32,
-            ],
-        }
+        let n = |e: f64| (e / 2f64.powi(k.max(0))).floor().max(1.0);
+        let (lw, lh, ld) = (n(w), n(h), n(d));
+        let kind = below(rng, 3);
+        let axis = |rng: &mut Rng, l: f64| -> f32 {
+            match kind {
+                0 => rng.range(-1.5, 2.5) as f32,
+                1 => ((below(rng, l as u64 * 3) as f64 - l) / l) as f32,
+                _ => ((below(rng, l as u64) as f64 + 0.5) / l) as f32,
+            }
+        };
+        let (u, v) = (axis(rng, lw), axis(rng, lh));
+        [u, v, if vol { axis(rng, ld) } else { 0.0 }]
     };
     if c.lod.source == SOURCE_EXPLICIT {
         let bits = c.lod.mip_bits.max(4);
@@ -130,19 +135,24 @@ pub fn case_points(c: &LodCase, seed: u64) -> (Vec<[f32; 2]>, Vec<LodInput>) {
             };
             let (s, co) = angle.sin_cos();
             let (ma, mi) = (t, t / ratio);
-            // Pixel x along the angle, pixel y across it, in texels; then normalised.
-            let g = if i == 7 {
-                [0.0; 4]
+            // Pixel x along the angle, pixel y across it, in texels; then normalised. A
+            // volume tilts that plane out of z = 0 by a second angle (0 a third of the time:
+            // lambda exactly log2 of 2^k).
+            let tilt = if vol && i % 3 != 0 {
+                rng.range(-1.5, 1.5)
             } else {
-                [
-                    (ma * co / w) as f32,
-                    (ma * s / h) as f32,
-                    (-mi * s / w) as f32,
-                    (mi * co / h) as f32,
-                ]
+                0.0
             };
+            let (ts, tc) = f64::sin_cos(tilt);
+            let gx = [ma * co * tc / w, ma * s * tc / h, ma * ts / d];
+            let gy = [-mi * s / w, mi * co / h, 0.0];
+            let f = |v: f64| if i == 7 { 0.0 } else { v as f32 };
             pts.push(uv(&mut rng, k));
-            ins.push(LodInput::Grad(g));
+            ins.push(if vol {
+                LodInput::Grad3([gx[0], gx[1], gx[2], gy[0], gy[1], gy[2]].map(f))
+            } else {
+                LodInput::Grad([gx[0], gx[1], gy[0], gy[1]].map(f))
+            });
         }
     }
     (pts, ins)
@@ -151,9 +161,6 @@ pub fn case_points(c: &LodCase, seed: u64) -> (Vec<[f32; 2]>, Vec<LodInput>) {
 /// Runs one case on `backend` (the registry uses the specialised GLSL sampler), with the
 /// driver as a third opinion where it has the modes.
 pub fn run_case(gpu: &Gpu, c: &LodCase, backend: Backend, driver: bool) -> Result<CaseResult> {
-    let mut r = CaseResult::new();
-    let base = Texture2D::random(c.size.0, c.size.1, c.format, 0x10D + c.size.0 as u64)?;
-    let levels = chain(&base, c.lod.levels)?;
     let (pts, ins) = case_points(
         c,
         0x5EED + c.lod.mipmap as u64 * 7 + c.lod.anisotropy as u64,
@@ -165,6 +172,24 @@ pub fn run_case(gpu: &Gpu, c: &LodCase, backend: Backend, driver: bool) -> Resul
             _ => 0.0,
         })
         .collect();
+    if c.dims == 3 {
+        let base = Volume::random(c.size, c.format, 0x30D + c.size[0] as u64)?;
+        let levels = volume_chain(&base, c.lod.levels)?;
+        let grads: Vec<[f32; 6]> = ins
+            .iter()
+            .map(|i| match i {
+                LodInput::Grad3(g) => *g,
+                _ => [0.0; 6],
+            })
+            .collect();
+        let lp = match c.lod.source {
+            SOURCE_EXPLICIT => LodPoints::Lod(&lods),
+            _ => LodPoints::Grad3(&grads),
+        };
+        return run_levels(gpu, c, backend, driver, &levels, &pts, &ins, lp);
+    }
+    let base = Texture2D::random(c.size[0], c.size[1], c.format, 0x10D + c.size[0] as u64)?;
+    let levels = chain(&base, c.lod.levels)?;
     let grads: Vec<[f32; 4]> = ins
         .iter()
         .map(|i| match i {
@@ -172,29 +197,48 @@ pub fn run_case(gpu: &Gpu, c: &LodCase, backend: Backend, driver: bool) -> Resul
             _ => [0.0; 4],
         })
         .collect();
-    let lp = if c.lod.source == SOURCE_EXPLICIT {
-        LodPoints::Lod(&lods)
-    } else {
-        LodPoints::Grad(&grads)
+    let lp = match c.lod.source {
+        SOURCE_EXPLICIT => LodPoints::Lod(&lods),
+        _ => LodPoints::Grad(&grads),
     };
+    let pts2: Vec<[f32; 2]> = pts.iter().map(|p| [p[0], p[1]]).collect();
+    run_levels(gpu, c, backend, driver, &levels, &pts2, &ins, lp)
+}
+
+/// [`run_case`] on a chain of either image type, its points and LOD inputs.
+#[allow(clippy::too_many_arguments)]
+fn run_levels<T: TexelSource, C: Coord>(
+    gpu: &Gpu,
+    c: &LodCase,
+    backend: Backend,
+    driver: bool,
+    levels: &[T],
+    pts: &[C],
+    ins: &[LodInput],
+    lp: LodPoints,
+) -> Result<CaseResult>
+where
+    for<'a> &'a [C]: Into<Coords<'a>>,
+{
+    let mut r = CaseResult::new();
+    let dims = c.dims;
     let lod = Lod {
         params: c.lod,
         points: lp,
     };
     let run_driver = driver
-        && op::driver_unsupported(&c.sampler, gpu.info()).is_none()
+        && op::driver_unsupported(&c.sampler, dims, gpu.info()).is_none()
         && c.sampler.subtexel_bits == 0
         && c.lod.anisotropy == 1;
-    let gt = op::upload_chain(gpu, &levels, run_driver)?;
-    let coords = Coords::Points(&pts);
-    let (values, _) = op::sample_lod(gpu, &gt, &c.sampler, &lod, &coords, backend)?;
-    let reference = LodReference::new(&levels, &c.sampler, &c.lod)?;
-    let prec = Precision::f32_sampler(&c.sampler, 2);
+    let gt = op::upload_chain(gpu, levels, run_driver)?;
+    let (values, _) = op::sample_lod(gpu, &gt, &c.sampler, &lod, pts, backend)?;
+    let reference = LodReference::new(levels, &c.sampler, &c.lod)?;
+    let prec = Precision::f32_sampler(&c.sampler, dims);
     let integer = reference.is_integer_path();
     let mut rows = SampleRows::default();
     let mut exact_rows = SampleRows::default();
     let mut ambiguous = 0usize;
-    for ((p, i), v) in pts.iter().zip(&ins).zip(&values) {
+    for ((p, i), v) in pts.iter().zip(ins).zip(&values) {
         let s = reference.sample(*p, *i, Freedom::Glsl, &prec);
         rows.push(*v, &as_sample(s.value, &s));
         if s.candidates.len() > 1 {
@@ -228,15 +272,15 @@ pub fn run_case(gpu: &Gpu, c: &LodCase, backend: Backend, driver: bool) -> Resul
              selection boundary: any of their candidate selections is accepted bit for bit",
             pts.len()
         ));
-        exact_rows.check_values(&mut r, "GLSL (LOD)", range, true, c.sampler.filter()?, 2)?;
+        exact_rows.check_values(&mut r, "GLSL (LOD)", range, true, c.sampler.filter()?, dims)?;
     }
     if run_driver {
-        let (dv, _) = op::sample_lod(gpu, &gt, &c.sampler, &lod, &coords, Backend::Driver)?;
+        let (dv, _) = op::sample_lod(gpu, &gt, &c.sampler, &lod, pts, Backend::Driver)?;
         let device_bits = gpu.info().sub_texel_precision_bits;
         let mip_bits = gpu.info().mipmap_precision_bits;
-        let (mut dprec, mut dwhy) = driver_precision(&c.sampler, c.format, device_bits, 2);
+        let (mut dprec, mut dwhy) = driver_precision(&c.sampler, c.format, device_bits, dims);
         if c.lod.mipmap == Mipmap::Linear as u32
-            && crate::reference::tolerance::lavapipe_path(&c.sampler, c.format, 2)
+            && crate::reference::tolerance::lavapipe_path(&c.sampler, c.format, dims)
                 == "8.8 fixed point"
         {
             // lavapipe's 8.8 path lerps the two levels in 8-bit fixed point too.
@@ -248,13 +292,18 @@ pub fn run_case(gpu: &Gpu, c: &LodCase, backend: Backend, driver: bool) -> Resul
             mip_bits,
         };
         let mut drows = SampleRows::default();
-        for ((p, i), v) in pts.iter().zip(&ins).zip(&dv) {
+        for ((p, i), v) in pts.iter().zip(ins).zip(&dv) {
             let s = reference.sample(*p, *i, freedom, &dprec);
             drows.push(*v, &as_sample(s.value, &s));
         }
+        let vk = if dims == 3 {
+            "driver 3D VkSampler"
+        } else {
+            "driver VkSampler"
+        };
         drows.check_bounds(
             &mut r,
-            "driver VkSampler inside CPU bounds (LOD, the spec's freedom)",
+            &format!("{vk} inside CPU bounds (LOD, the spec's freedom)"),
             range,
             format!(
                 "rho anywhere in the spec's [max |m|, sqrt(2) sum |m|] per axis (gradients), \
@@ -287,7 +336,8 @@ pub fn matrix() -> Vec<LodCase> {
     let mk = |size: (u32, u32), format, sampler, mipmap, source| {
         let levels = full_levels([size.0, size.1, 1]);
         LodCase {
-            size,
+            dims: 2,
+            size: [size.0, size.1, 1],
             format,
             sampler,
             lod: LodParams::new(mipmap, levels, source),
@@ -373,6 +423,72 @@ pub fn matrix() -> Vec<LodCase> {
         c.lod.mip_bits = if bits > 0 { 4 } else { 0 };
         m.push(c);
     }
+    m.extend(volume_matrix());
+    m
+}
+
+/// The volumes of the matrix: NPOT 5x4x3 and 13x6x5 (odd extents, levels that reach 1 on one
+/// axis before the others) and POT 32x32x32; mip nearest and linear, explicit LOD and
+/// gradients (the spec's 3D rho), on the bit-exact integer path (RGBA8, 8-bit weights) and
+/// with float weights (the driver's 3D VkSampler as a third opinion); bias, clamps and
+/// quantisation once. Anisotropy is 2D only.
+fn volume_matrix() -> Vec<LodCase> {
+    let smp = |f: Filter, w: Wrap, bits: u32| {
+        SamplerParams::new(f, [w; 3], Convention::Center, Origin::UpperLeft)
+            .with_subtexel_bits(bits)
+    };
+    let mk = |size: [u32; 3], format, sampler, mipmap, source| LodCase {
+        dims: 3,
+        size,
+        format,
+        sampler,
+        lod: LodParams::new(mipmap, full_levels(size), source),
+    };
+    let fixed = smp(Filter::Linear, Wrap::Repeat, 8);
+    let mut m = Vec::new();
+    for mipmap in [Mipmap::Nearest, Mipmap::Linear] {
+        for source in [SOURCE_EXPLICIT, SOURCE_GRADIENTS] {
+            let mut c = mk([5, 4, 3], Format::Rgba8, fixed, mipmap, source);
+            c.lod.mip_bits = if source == SOURCE_GRADIENTS { 4 } else { 0 };
+            m.push(c);
+        }
+    }
+    for source in [SOURCE_EXPLICIT, SOURCE_GRADIENTS] {
+        m.push(mk(
+            [13, 6, 5],
+            Format::R32f,
+            smp(Filter::Linear, Wrap::MirroredRepeat, 0),
+            Mipmap::Linear,
+            source,
+        ));
+    }
+    m.push(mk(
+        [32, 32, 32],
+        Format::Rgba8,
+        smp(Filter::Linear, Wrap::Repeat, 0),
+        Mipmap::Nearest,
+        SOURCE_EXPLICIT,
+    ));
+    m.push(mk(
+        [32, 32, 32],
+        Format::Rgba32f,
+        smp(Filter::Linear, Wrap::ClampToEdge, 0),
+        Mipmap::Linear,
+        SOURCE_GRADIENTS,
+    ));
+    m.push(mk(
+        [13, 6, 5],
+        Format::Rgba8,
+        smp(Filter::Nearest, Wrap::ClampToBorder, 0),
+        Mipmap::Linear,
+        SOURCE_EXPLICIT,
+    ));
+    let mut c = mk([13, 6, 5], Format::Rgba8, fixed, Mipmap::Linear, SOURCE_GRADIENTS);
+    c.lod.bias = 0.75;
+    c.lod.min_lod = 0.5;
+    c.lod.max_lod = 2.25;
+    c.lod.mip_bits = 4;
+    m.push(c);
     m
 }
 

@@ -204,80 +204,6 @@ impl DriverSkips {
     }
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::params::sampler::{Convention, Origin, SamplerParams, Wrap};
-    use crate::reference::sampler::{Precision, Reference};
-    use crate::texture::Texture2D;
-
-    /// An RGBA32F 8 x 8 texture of 0.25 everywhere but texel (0, 0), which is `odd`.
-    fn texture(odd: [f32; 4]) -> Texture2D {
-        let data = (0..64)
-            .flat_map(|i| if i == 0 { odd } else { [0.25; 4] })
-            .flat_map(f32::to_le_bytes)
-            .collect();
-        Texture2D::new(8, 8, Format::Rgba32f, data).unwrap()
-    }
-
-    /// The value check's verdict on `gpu` at the texture's centre.
-    fn value_check(tex: &Texture2D, gpu: [f32; 4]) -> Result<bool> {
-        let p = SamplerParams::new(
-            Filter::Linear,
-            [Wrap::Repeat; 3],
-            Convention::Center,
-            Origin::UpperLeft,
-        );
-        let r = Reference::new(tex, 2, &p)?;
-        let s = r.checked_sample([0.5, 0.5, 0.0], &Precision::f32_sampler(&p, 2))?;
-        let mut rows = SampleRows::default();
-        rows.push(gpu, &s);
-        let mut res = CaseResult::new();
-        rows.check_values(&mut res, "GLSL", (0.0, 1.0), false, Filter::Linear, 2)?;
-        Ok(res.checks.iter().all(|c| c.comparison.passed))
-    }
-
-    #[test]
-    fn the_value_check_scales_with_the_samples_own_taps() {
-        // An HDR texel elsewhere: its 1e6 once gave +-0.7 of slack everywhere, and a bogus
-        // result passed; now the right value passes and a bogus one fails.
-        let hdr = texture([1e6, -1e6, 1e6, 1.0]);
-        assert!(value_check(&hdr, [0.25; 4]).unwrap());
-        assert!(!value_check(&hdr, [123.0, -7.0, 42.0, 0.0]).unwrap());
-        assert!(!value_check(&hdr, [0.2501, 0.25, 0.25, 0.25]).unwrap());
-        // An infinite texel elsewhere: the same (it made every tolerance infinite).
-        let inf = texture([f32::INFINITY, 0.0, 0.0, 1.0]);
-        assert!(value_check(&inf, [0.25; 4]).unwrap());
-        assert!(!value_check(&inf, [0.2501, 0.25, 0.25, 0.25]).unwrap());
-    }
-
-    #[test]
-    fn a_bound_that_is_not_finite_is_an_error_not_a_pass() {
-        let mut rows = SampleRows::default();
-        let s = Sample {
-            value: [0.25; 4],
-            lo: [f64::NEG_INFINITY; 4],
-            hi: [f64::INFINITY; 4],
-            tap_max_abs: 0.25,
-        };
-        rows.push([0.25; 4], &s);
-        let mut res = CaseResult::new();
-        assert!(rows
-            .check_bounds(&mut res, "GLSL", (0.0, 1.0), "test".into())
-            .is_err());
-        let s = Sample {
-            tap_max_abs: f64::INFINITY,
-            ..s
-        };
-        let mut rows = SampleRows::default();
-        rows.push([0.25; 4], &s);
-        assert!(rows
-            .check_values(&mut res, "GLSL", (0.0, 1.0), false, Filter::Linear, 2)
-            .is_err());
-        assert!(res.checks.is_empty());
-    }
-}
-
 /// One matrix case of either image type: for each input `k` in `0..inputs` (`input(k)`: an
 /// image of `format` and its coordinates), the GLSL sampler (`backend`: generic or
 /// specialised) against the CPU bounds and value and, for the generic matrix with exact
@@ -369,4 +295,78 @@ where
         }
     }
     Ok(r)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::params::sampler::{Convention, Origin, SamplerParams, Wrap};
+    use crate::reference::sampler::{Precision, Reference};
+    use crate::texture::Texture2D;
+
+    /// An RGBA32F 8 x 8 texture of 0.25 everywhere but texel (0, 0), which is `odd`.
+    fn texture(odd: [f32; 4]) -> Texture2D {
+        let data = (0..64)
+            .flat_map(|i| if i == 0 { odd } else { [0.25; 4] })
+            .flat_map(f32::to_le_bytes)
+            .collect();
+        Texture2D::new(8, 8, Format::Rgba32f, data).unwrap()
+    }
+
+    /// The value check's verdict on `gpu` at the texture's centre.
+    fn value_check(tex: &Texture2D, gpu: [f32; 4]) -> Result<bool> {
+        let p = SamplerParams::new(
+            Filter::Linear,
+            [Wrap::Repeat; 3],
+            Convention::Center,
+            Origin::UpperLeft,
+        );
+        let r = Reference::new(tex, 2, &p)?;
+        let s = r.checked_sample([0.5, 0.5, 0.0], &Precision::f32_sampler(&p, 2))?;
+        let mut rows = SampleRows::default();
+        rows.push(gpu, &s);
+        let mut res = CaseResult::new();
+        rows.check_values(&mut res, "GLSL", (0.0, 1.0), false, Filter::Linear, 2)?;
+        Ok(res.checks.iter().all(|c| c.comparison.passed))
+    }
+
+    #[test]
+    fn the_value_check_scales_with_the_samples_own_taps() {
+        // An HDR texel elsewhere: its 1e6 once gave +-0.7 of slack everywhere, and a bogus
+        // result passed; now the right value passes and a bogus one fails.
+        let hdr = texture([1e6, -1e6, 1e6, 1.0]);
+        assert!(value_check(&hdr, [0.25; 4]).unwrap());
+        assert!(!value_check(&hdr, [123.0, -7.0, 42.0, 0.0]).unwrap());
+        assert!(!value_check(&hdr, [0.2501, 0.25, 0.25, 0.25]).unwrap());
+        // An infinite texel elsewhere: the same (it made every tolerance infinite).
+        let inf = texture([f32::INFINITY, 0.0, 0.0, 1.0]);
+        assert!(value_check(&inf, [0.25; 4]).unwrap());
+        assert!(!value_check(&inf, [0.2501, 0.25, 0.25, 0.25]).unwrap());
+    }
+
+    #[test]
+    fn a_bound_that_is_not_finite_is_an_error_not_a_pass() {
+        let mut rows = SampleRows::default();
+        let s = Sample {
+            value: [0.25; 4],
+            lo: [f64::NEG_INFINITY; 4],
+            hi: [f64::INFINITY; 4],
+            tap_max_abs: 0.25,
+        };
+        rows.push([0.25; 4], &s);
+        let mut res = CaseResult::new();
+        assert!(rows
+            .check_bounds(&mut res, "GLSL", (0.0, 1.0), "test".into())
+            .is_err());
+        let s = Sample {
+            tap_max_abs: f64::INFINITY,
+            ..s
+        };
+        let mut rows = SampleRows::default();
+        rows.push([0.25; 4], &s);
+        assert!(rows
+            .check_values(&mut res, "GLSL", (0.0, 1.0), false, Filter::Linear, 2)
+            .is_err());
+        assert!(res.checks.is_empty());
+    }
 }

@@ -311,10 +311,7 @@ pub fn run(args: &Args, params: &SamplerParams, format: Format, ctx: &CliCtx) ->
                     };
                     // A NaN LOD or gradient is undefined for a VkSampler: those samples are
                     // reported, not judged (their bounds are the driver's own value).
-                    let nan = |i: &LodInput| match i {
-                        LodInput::Lod(l) => l.is_nan(),
-                        LodInput::Grad(g) => g.iter().any(|c| c.is_nan()),
-                    };
+                    let nan = |i: &LodInput| i.is_nan();
                     let mut unjudged = 0;
                     let s: Vec<_> = pts
                         .iter()
@@ -396,7 +393,7 @@ fn box_report(
         .iter()
         .map(|&i| match ins[i] {
             LodInput::Grad(g) => reference.box_integral(pts[i], g),
-            LodInput::Lod(_) => [0.0; 4],
+            LodInput::Lod(_) | LodInput::Grad3(_) => [0.0; 4],
         })
         .collect();
     let rms = |v: &dyn Fn(usize) -> [f64; 4]| -> f64 {

@@ -274,12 +274,30 @@ pub struct Footprint {
     pub major: [f32; 2],
 }
 
+/// The squared footprint lengths `(Px, Py)` of gradients `gx = d(uvw)/dx`, `gy = d(uvw)/dy`
+/// on a `size` base level of `dims` axes, in f32 as the shader computes them:
+/// `Px = m_ux^2 + m_vx^2`, then `+ m_wx^2` in 3D (the spec's ideal `rho^2`).
+pub fn footprint_p(gx: [f32; 3], gy: [f32; 3], size: [u32; 3], dims: usize) -> (f32, f32) {
+    let p = |g: [f32; 3]| {
+        let m: [f32; 3] = std::array::from_fn(|a| g[a] * size[a] as f32);
+        let p2 = m[0] * m[0] + m[1] * m[1];
+        if dims == 3 {
+            p2 + m[2] * m[2]
+        } else {
+            p2
+        }
+    };
+    (p(gx), p(gy))
+}
+
 /// The footprint of gradients `g = (du/dx, dv/dx, du/dy, dv/dy)` on a `size` base level.
 pub fn footprint(g: [f32; 4], size: [u32; 2], lod: &LodParams) -> Footprint {
-    let (w, h) = (size[0] as f32, size[1] as f32);
-    let (mux, mvx, muy, mvy) = (g[0] * w, g[1] * h, g[2] * w, g[3] * h);
-    let px = mux * mux + mvx * mvx;
-    let py = muy * muy + mvy * mvy;
+    let (px, py) = footprint_p(
+        [g[0], g[1], 0.0],
+        [g[2], g[3], 0.0],
+        [size[0], size[1], 1],
+        2,
+    );
     let x_major = px >= py;
     let (p_max, p_min) = if x_major { (px, py) } else { (py, px) };
     let major = if x_major { [g[0], g[1]] } else { [g[2], g[3]] };

@@ -22,14 +22,14 @@
 
 use anyhow::{ensure, Result};
 
-use super::sampler::{Precision, Reference, F32_U};
+use super::sampler::{Coord, Precision, Reference, TexelSource, F32_U};
 use crate::params::lod::{
-    combine, footprint, lambda_of, rcp_table, select, LodParams, Mipmap, Selection, LOG2_ERROR,
-    SOURCE_GRADIENTS,
+    combine, footprint, footprint_p, lambda_of, rcp_table, select, LodParams, Mipmap, Selection,
+    LOG2_ERROR, SOURCE_GRADIENTS,
 };
 use crate::params::mip::{level_size, Level};
 use crate::params::sampler::{Filter, SamplerParams};
-use crate::texture::Texture2D;
+use crate::texture::{Texture2D, Volume};
 
 /// The LOD input of one sample.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -38,6 +38,28 @@ pub enum LodInput {
     Lod(f32),
     /// Gradients `(du/dx, dv/dx, du/dy, dv/dy)`, normalised units per pixel (`textureGrad`).
     Grad([f32; 4]),
+    /// A volume's gradients `(du/dx, dv/dx, dw/dx, du/dy, dv/dy, dw/dy)`.
+    Grad3([f32; 6]),
+}
+
+impl LodInput {
+    /// Whether the input holds a NaN (undefined for a `VkSampler`; black for the GLSL).
+    pub fn is_nan(&self) -> bool {
+        match self {
+            LodInput::Lod(l) => l.is_nan(),
+            LodInput::Grad(g) => g.iter().any(|c| c.is_nan()),
+            LodInput::Grad3(g) => g.iter().any(|c| c.is_nan()),
+        }
+    }
+
+    /// The gradients as `(d/dx, d/dy)` triples (2D: w components 0), if any.
+    pub fn gradients(&self) -> Option<([f32; 3], [f32; 3])> {
+        match *self {
+            LodInput::Lod(_) => None,
+            LodInput::Grad(g) => Some(([g[0], g[1], 0.0], [g[2], g[3], 0.0])),
+            LodInput::Grad3(g) => Some(([g[0], g[1], g[2]], [g[3], g[4], g[5]])),
+        }
+    }
 }
 
 /// What an implementation may choose in the LOD computation.
@@ -84,20 +106,32 @@ pub fn chain(tex: &Texture2D, levels: u32) -> Result<Vec<Texture2D>> {
         .collect()
 }
 
-/// The reference for one chain, one sampler and one LOD description.
-pub struct LodReference<'a> {
-    levels: Vec<Reference<'a, Texture2D>>,
-    base: Reference<'a, Texture2D>,
+/// The chain of `vol` with `levels` levels (the box chain of [`super::mip`]), as for
+/// [`chain`].
+pub fn volume_chain(vol: &Volume, levels: u32) -> Result<Vec<Volume>> {
+    let sizes = crate::params::mip::chain_sizes(vol.size, levels)?;
+    ensure!(sizes.len() == levels as usize, "chain of {levels} levels");
+    super::mip::chain(&Level::from_volume(vol), levels)
+        .into_iter()
+        .map(|l| Volume::new(l.size, l.format, l.data))
+        .collect()
+}
+
+/// The reference for one chain (of 2D textures or of volumes), one sampler and one LOD
+/// description.
+pub struct LodReference<'a, T: TexelSource = Texture2D> {
+    levels: Vec<Reference<'a, T>>,
+    base: Reference<'a, T>,
     lod: LodParams,
-    size: [u32; 2],
+    size: [u32; 3],
     rcp: Vec<f32>,
     filter: Filter,
 }
 
-impl<'a> LodReference<'a> {
+impl<'a, T: TexelSource> LodReference<'a, T> {
     /// Prepares sampling `chain` (level 0 first, each the next's parent) with `params` and
-    /// `lod` (whose `levels` must be the chain's length).
-    pub fn new(chain: &'a [Texture2D], params: &SamplerParams, lod: &LodParams) -> Result<Self> {
+    /// `lod` (whose `levels` must be the chain's length). Anisotropy is 2D only.
+    pub fn new(chain: &'a [T], params: &SamplerParams, lod: &LodParams) -> Result<Self> {
         lod.validate()?;
         ensure!(
             lod.levels as usize == chain.len() && !chain.is_empty(),
@@ -105,21 +139,18 @@ impl<'a> LodReference<'a> {
             lod.levels,
             chain.len()
         );
-        let size = [chain[0].width, chain[0].height];
+        let (dims, size) = (chain[0].dims(), chain[0].size());
+        ensure!(
+            dims == 2 || lod.anisotropy == 1,
+            "anisotropic filtering is offered for 2D images only, not volumes"
+        );
         for (k, t) in chain.iter().enumerate() {
-            let s = level_size([size[0], size[1], 1], k as u32);
-            ensure!(
-                [t.width, t.height] == [s[0], s[1]],
-                "level {k} is {}x{}, not {}x{}",
-                t.width,
-                t.height,
-                s[0],
-                s[1]
-            );
+            let s = level_size(size, k as u32);
+            ensure!(t.size() == s, "level {k} is {:?}, not {s:?}", t.size());
         }
         let levels = chain
             .iter()
-            .map(|t| Reference::new(t, 2, params))
+            .map(|t| Reference::new(t, dims, params))
             .collect::<Result<Vec<_>>>()?;
         let nearest = SamplerParams {
             filter: Filter::Nearest as u32,
@@ -128,7 +159,7 @@ impl<'a> LodReference<'a> {
         };
         Ok(Self {
             levels,
-            base: Reference::new(&chain[0], 2, &nearest)?,
+            base: Reference::new(&chain[0], dims, &nearest)?,
             lod: *lod,
             size,
             rcp: rcp_table(),
@@ -143,17 +174,22 @@ impl<'a> LodReference<'a> {
 
     /// The probes (positions) of a sample and the f32 `q` its lambda comes from (explicit:
     /// none).
-    fn probes(&self, uv: [f32; 2], input: LodInput) -> (Vec<[f32; 2]>, Option<f32>) {
+    fn probes(&self, uv: [f32; 3], input: LodInput) -> (Vec<[f32; 3]>, Option<f32>) {
         match input {
             LodInput::Lod(_) => (vec![uv], None),
+            LodInput::Grad3(g) => {
+                // Isotropic (volumes have no anisotropy): q = max(Px, Py).
+                let (px, py) = footprint_p([g[0], g[1], g[2]], [g[3], g[4], g[5]], self.size, 3);
+                (vec![uv], Some(px.max(py)))
+            }
             LodInput::Grad(g) => {
-                let f = footprint(g, self.size, &self.lod);
+                let f = footprint(g, [self.size[0], self.size[1]], &self.lod);
                 let k = f.probes;
                 let step = self.rcp[(k + 1) as usize];
                 let pts = (1..=k)
                     .map(|i| {
                         let t = i as f32 * step - 0.5;
-                        [uv[0] + f.major[0] * t, uv[1] + f.major[1] * t]
+                        [uv[0] + f.major[0] * t, uv[1] + f.major[1] * t, uv[2]]
                     })
                     .collect();
                 (pts, Some(f.q))
@@ -162,11 +198,9 @@ impl<'a> LodReference<'a> {
     }
 
     /// The f32 value for one selection at `probes`, in the shader's order.
-    fn value_at(&self, probes: &[[f32; 2]], s: Selection) -> [f32; 4] {
-        let lv = |k: u32, p: [f32; 2]| -> [f32; 4] {
-            self.levels[k as usize]
-                .value([p[0], p[1], 0.0])
-                .map(|c| c as f32)
+    fn value_at(&self, probes: &[[f32; 3]], s: Selection) -> [f32; 4] {
+        let lv = |k: u32, p: [f32; 3]| -> [f32; 4] {
+            self.levels[k as usize].value(p).map(|c| c as f32)
         };
         let mut acc = [0f32; 4];
         for &p in probes {
@@ -203,18 +237,18 @@ impl<'a> LodReference<'a> {
         }
     }
 
-    /// The spec's interval of `lambda` (before bias) for gradients `g` (isotropic).
-    fn spec_lambda(&self, g: [f32; 4], slack: f64) -> (f64, f64) {
-        let (w, h) = (self.size[0] as f64, self.size[1] as f64);
-        let m = [
-            g[0] as f64 * w,
-            g[1] as f64 * h,
-            g[2] as f64 * w,
-            g[3] as f64 * h,
-        ]
-        .map(f64::abs);
-        let lo = m[0].max(m[1]).max(m[2].max(m[3]));
-        let hi = std::f64::consts::SQRT_2 * (m[0] + m[1]).max(m[2] + m[3]);
+    /// The spec's interval of `lambda` (before bias) for gradients `(gx, gy)` (isotropic):
+    /// `rho_x` in `[max(|m_ux|, |m_vx|, |m_wx|), sqrt(2) (|m_ux| + |m_vx| + |m_wx|)]`, y alike
+    /// (2D: `m_w = 0`).
+    fn spec_lambda(&self, (gx, gy): ([f32; 3], [f32; 3]), slack: f64) -> (f64, f64) {
+        let m = |g: [f32; 3]| -> [f64; 3] {
+            std::array::from_fn(|a| (g[a] as f64 * self.size[a] as f64).abs())
+        };
+        let (mx, my) = (m(gx), m(gy));
+        let max = |v: [f64; 3]| v[0].max(v[1]).max(v[2]);
+        let sum = |v: [f64; 3]| v[0] + v[1] + v[2];
+        let lo = max(mx).max(max(my));
+        let hi = std::f64::consts::SQRT_2 * sum(mx).max(sum(my));
         let l = |r: f64| {
             if r > 0.0 {
                 r.log2()
@@ -227,17 +261,15 @@ impl<'a> LodReference<'a> {
 
     /// The sample at `uv` with `input`, its GLSL candidates and the bounds under `freedom`
     /// and `prec` (the per-level sampler's precision). NaN LOD input or coordinates: black.
-    pub fn sample(
+    pub fn sample<C: Coord>(
         &self,
-        uv: [f32; 2],
+        uv: C,
         input: LodInput,
         freedom: Freedom,
         prec: &Precision,
     ) -> LodSample {
-        let nan_input = match input {
-            LodInput::Lod(l) => l.is_nan(),
-            LodInput::Grad(g) => g.iter().any(|c| c.is_nan()),
-        };
+        let uv = uv.uvw();
+        let nan_input = input.is_nan();
         if nan_input || !uv.iter().all(|c| c.is_finite()) {
             return LodSample {
                 value: [0.0; 4],
@@ -292,8 +324,9 @@ impl<'a> LodReference<'a> {
                     lambda_slack,
                     mip_bits,
                 },
-                LodInput::Grad(g),
+                LodInput::Grad(_) | LodInput::Grad3(_),
             ) => {
+                let g = input.gradients().unwrap_or_default();
                 let (a, b) = self.spec_lambda(g, lambda_slack);
                 (a, b, mip_bits, true)
             }
@@ -311,7 +344,7 @@ impl<'a> LodReference<'a> {
     #[allow(clippy::too_many_arguments)]
     fn bounds(
         &self,
-        probes: &[[f32; 2]],
+        probes: &[[f32; 3]],
         lam_lo: f64,
         lam_hi: f64,
         bits: u32,
@@ -333,7 +366,7 @@ impl<'a> LodReference<'a> {
         let level_bounds = |k: usize| -> Vec<([f64; 4], [f64; 4])> {
             probes
                 .iter()
-                .map(|p| self.levels[k].bounds([p[0], p[1], 0.0], prec))
+                .map(|p| self.levels[k].bounds(*p, prec))
                 .collect()
         };
         // Per probe, the hull over the selections.

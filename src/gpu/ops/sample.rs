@@ -145,8 +145,10 @@ pub enum LodPoints<'a> {
     View,
     /// An explicit LOD per point.
     Lod(&'a [f32]),
-    /// Gradients `(du/dx, dv/dx, du/dy, dv/dy)` per point.
+    /// Gradients `(du/dx, dv/dx, du/dy, dv/dy)` per point of a 2D image.
     Grad(&'a [[f32; 4]]),
+    /// Gradients `(du/dx, dv/dx, dw/dx, du/dy, dv/dy, dw/dy)` per point of a volume.
+    Grad3(&'a [[f32; 6]]),
 }
 
 /// Sampling across levels: the description and its per-sample input.
@@ -745,10 +747,12 @@ fn lod_params(op: &'static str, img: &GpuImage, lod: &Lod, coords: &Coords) -> O
     lod.params
         .validate()
         .map_err(|e| OpError::params(op, format!("{e:#}")))?;
+    // The GLSL's anisotropic probes follow the 2D model (one major axis of Px, Py).
     ensure_op!(
         op,
-        img.info.dims == 2,
-        "sampling across levels is offered for 2D images only"
+        img.info.dims == 2 || lod.params.anisotropy == 1,
+        "anisotropic filtering is offered for 2D images only, not volumes (anisotropy {})",
+        lod.params.anisotropy
     );
     ensure_op!(
         op,
@@ -761,6 +765,15 @@ fn lod_params(op: &'static str, img: &GpuImage, lod: &Lod, coords: &Coords) -> O
         (LodPoints::View, Coords::View { .. }) => (SOURCE_GRADIENTS, None),
         (LodPoints::Lod(v), Coords::Points2(_)) => (SOURCE_EXPLICIT, Some(v.len())),
         (LodPoints::Grad(v), Coords::Points2(_)) => (SOURCE_GRADIENTS, Some(v.len())),
+        (LodPoints::Lod(v), Coords::Points3(_)) => (SOURCE_EXPLICIT, Some(v.len())),
+        (LodPoints::Grad3(v), Coords::Points3(_)) => (SOURCE_GRADIENTS, Some(v.len())),
+        (_, Coords::Grid3(_)) => {
+            return Err(OpError::invalid(
+                op,
+                "a volume grid has no gradients: sample a volume across levels at points \
+                 (an explicit LOD or gradients each)",
+            ))
+        }
         _ => {
             return Err(OpError::invalid(
                 op,
@@ -994,7 +1007,7 @@ fn prepare_variant<'t>(
     let mut chunks = Vec::new();
     if mode == MODE_POINTS {
         // Per sample in the points buffer: 2D (u, v), then (lod, 0) or the two gradient pairs;
-        // 3D (u, v, w, 0).
+        // 3D (u, v, w, lod), or (u, v, w, 0) and the two gradient triples (each padded to 4).
         let lod_points = lod.map(|l| l.points);
         let point_words = |i: usize, out: &mut Vec<f32>| match *coords {
             Coords::Points2(p) => {
@@ -1005,7 +1018,18 @@ fn prepare_variant<'t>(
                     _ => {}
                 }
             }
-            Coords::Points3(p) => out.extend_from_slice(&[p[i][0], p[i][1], p[i][2], 0.0]),
+            Coords::Points3(p) => {
+                let [u, v, w] = p[i];
+                match lod_points {
+                    Some(LodPoints::Lod(l)) => out.extend_from_slice(&[u, v, w, l[i]]),
+                    Some(LodPoints::Grad3(g)) => {
+                        let g = g[i];
+                        out.extend_from_slice(&[u, v, w, 0.0, g[0], g[1], g[2], 0.0]);
+                        out.extend_from_slice(&[g[3], g[4], g[5], 0.0]);
+                    }
+                    _ => out.extend_from_slice(&[u, v, w, 0.0]),
+                }
+            }
             Coords::Grid3(g) => {
                 let (w, h) = (g.size[0] as usize, g.size[1] as usize);
                 let p = g.uvw([(i % w) as u32, (i / w % h) as u32, (i / (w * h)) as u32]);
