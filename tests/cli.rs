@@ -686,3 +686,67 @@ fn lod_flags_and_points_files() {
         "{out}"
     );
 }
+
+/// `texmap volume` across levels: `u v w lod` and 9-number gradient points against the CPU
+/// bounds on both GPU backends; bad LOD input (anisotropy on a volume, NaN bias, a line of the
+/// wrong count, a slice) is a usage error naming it.
+#[test]
+fn volume_lod_flags_and_points_files() {
+    let d = temp("vlod");
+    let four = d.join("lod.txt");
+    std::fs::write(&four, "0.3 0.6 0.5 0\n0.3 0.6 0.2 1.5\n0.7 0.2 0.9 2.25\n").unwrap();
+    let nine = d.join("grad.txt");
+    std::fs::write(
+        &nine,
+        "0.5 0.5 0.5 0.25 0 0 0 0.125 0\n0.2 0.3 0.4 0.02 0.01 0.2 0 0.1 0.05\n",
+    )
+    .unwrap();
+    let vol = ["volume", "procedural:sphere", "--dims", "16x16x8"];
+    for (file, mipmap) in [(&four, "linear"), (&nine, "nearest")] {
+        let mut args = vol.to_vec();
+        args.extend(["--points", file.to_str().unwrap(), "--mipmap", mipmap]);
+        args.push("--compare");
+        let o = texmap(&args);
+        let out = stdout(&o);
+        assert_eq!(o.status.code(), Some(0), "{out}{}", stderr(&o));
+        assert!(out.contains("gpu inside CPU bounds (LOD): PASS"), "{out}");
+        assert!(
+            out.contains("driver inside CPU bounds (LOD): PASS"),
+            "{out}"
+        );
+    }
+    let bad_line = d.join("bad.txt");
+    std::fs::write(&bad_line, "0.5 0.5 0.5 0\n0.2 0.3 0.4\n").unwrap();
+    let p = four.to_str().unwrap();
+    let cases: &[(&[&str], &str)] = &[
+        (
+            &["--points", p, "--mipmap", "linear", "--anisotropy", "4"],
+            "2D textures only",
+        ),
+        (
+            &["--points", p, "--mipmap", "linear", "--lod-bias", "nan"],
+            "--lod-bias NaN",
+        ),
+        (&["--points", p, "--anisotropy", "17"], "--anisotropy 17"),
+        (
+            &["--points", bad_line.to_str().unwrap()],
+            "bad.txt:2: expected 4 numbers, found 3",
+        ),
+        (
+            &[
+                "--slice",
+                "z=1",
+                "-o",
+                "/tmp/never.png",
+                "--mipmap",
+                "linear",
+            ],
+            "at points only",
+        ),
+    ];
+    for (flags, needle) in cases {
+        let mut args = vol.to_vec();
+        args.extend_from_slice(flags);
+        assert_clean_failure(&texmap(&args), 2, needle);
+    }
+}

@@ -122,6 +122,29 @@ fn a_wrong_level_fails() {
     }
 }
 
+/// A volume's footprint without its w term (the 2D rho on a 3D gradient) fails the GLSL's
+/// checks on a volume gradient case whose gradients leave the z = 0 plane.
+#[test]
+fn a_volume_footprint_without_w_fails() {
+    let m = Mutant::new(
+        "rho3",
+        "common/lod.glsl",
+        "precise float px3 = px + mx.z * mx.z;",
+        "precise float px3 = px;",
+    );
+    let gpu = m.gpu();
+    let c = matrix()
+        .into_iter()
+        .find(|c| c.dims == 3 && c.name().contains("r32f") && c.name().ends_with("grad"))
+        .unwrap();
+    let r = run_case(&gpu, &c, Backend::Glsl, false).unwrap();
+    assert!(
+        r.checks.iter().any(|ch| !ch.comparison.passed),
+        "mutant rho3 passed {}",
+        c.name()
+    );
+}
+
 /// A minified axis-aligned view takes grid tiles across levels: bit for bit the per-sample
 /// path's results, and inside the reference's bounds.
 #[test]

@@ -74,9 +74,8 @@ pub(super) fn harness_rows(
     coords: crate::gpu::ops::sample::Coords,
     vk: &str,
 ) -> Result<Vec<BenchRow>> {
-    let prep = |backend, tiles| {
-        op::prepare_with(gpu, img, params, coords, backend, Output::Unorm8, tiles)
-    };
+    let prep =
+        |backend, tiles| op::prepare_with(gpu, img, params, coords, backend, Output::Unorm8, tiles);
     let probe = |p, tiles| op::prepare_probe(gpu, img, params, coords, p, Output::Unorm8, tiles);
     let glsl = prep(Backend::Glsl, true)?;
     let driver = prep(Backend::Driver, true)?;

@@ -483,7 +483,13 @@ fn volume_matrix() -> Vec<LodCase> {
         Mipmap::Linear,
         SOURCE_EXPLICIT,
     ));
-    let mut c = mk([13, 6, 5], Format::Rgba8, fixed, Mipmap::Linear, SOURCE_GRADIENTS);
+    let mut c = mk(
+        [13, 6, 5],
+        Format::Rgba8,
+        fixed,
+        Mipmap::Linear,
+        SOURCE_GRADIENTS,
+    );
     c.lod.bias = 0.75;
     c.lod.min_lod = 0.5;
     c.lod.max_lod = 2.25;

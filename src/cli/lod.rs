@@ -1,24 +1,26 @@
-//! `texmap sample` across mip levels: `--mipmap nearest|linear`, a points file with a LOD or
-//! gradients per point, or `--anisotropy`. The chain is the box chain of `texmap mip`
+//! `texmap sample` and `texmap volume` across mip levels: `--mipmap nearest|linear`, a points
+//! file with a LOD or gradients per point, or `--anisotropy` (2D only). One run loop
+//! ([`run_levels`]) serves both image types. The chain is the box chain of `texmap mip`
 //! ([`crate::reference::lod::chain`]), computed once and given to every backend, so the
 //! comparison is of the sampling alone (the chain has its own checks).
 
 use anyhow::{bail, ensure, Context, Result};
 
 use super::sample::Args;
+use super::sample::JobOutput;
 use super::{usage, CliCtx, Outcome, SamplerBackend as B};
 use crate::cases::lod::DRIVER_LAMBDA_SLACK;
 use crate::compare::{compare, Field, Tolerance};
-use crate::gpu::ops::sample2d::{self as op, Backend, Coords, Lod, LodPoints};
+use crate::gpu::ops::sample::{self as op, Backend, Coords, Lod, LodPoints};
 use crate::params::lod::{LodParams, Mipmap, SOURCE_EXPLICIT, SOURCE_GRADIENTS};
 use crate::params::mip::full_levels;
 use crate::params::sample2d::GridTransform;
 use crate::params::sampler::{Origin, SamplerParams};
-use crate::reference::lod::{chain, Freedom, LodInput, LodReference};
+use crate::reference::lod::{chain, volume_chain, Freedom, LodInput, LodReference};
 use crate::reference::sample2d::grid_points;
-use crate::reference::sampler::Precision;
+use crate::reference::sampler::{Coord, Precision, TexelSource};
 use crate::reference::tolerance::{driver_precision, lavapipe_path};
-use crate::texture::{parse_size2, write_png, Format, Texture2D};
+use crate::texture::{parse_size2, write_png, Format, Texture2D, Volume};
 
 /// The LOD flags of `texmap sample`.
 #[derive(Debug, clap::Args)]
@@ -49,26 +51,41 @@ pub struct LodArgs {
 impl LodArgs {
     /// Whether any flag asks for sampling across levels.
     pub fn wanted(&self) -> bool {
-        self.mipmap != "none" || self.anisotropy != 1 || self.levels.is_some()
+        // Any LOD flag given (a NaN bias included: refused, not ignored).
+        self.mipmap != "none"
+            || self.anisotropy != 1
+            || self.levels.is_some()
+            || self.lod_bias != 0.0
+            || self.min_lod != 0.0
+            || self.max_lod.is_some()
+            || self.mip_bits != 0
     }
 
-    /// The description for a `size` base level and LOD `source`, checked (usage errors).
-    pub fn params(&self, size: [u32; 2], source: u32) -> Result<LodParams> {
+    /// The description for a `size` base level of `dims` axes (2D: depth 1) and LOD
+    /// `source`, checked (usage errors).
+    pub fn params(&self, size: [u32; 3], dims: usize, source: u32) -> Result<LodParams> {
         let mipmap: Mipmap = self.mipmap.parse().context("--mipmap")?;
-        let full = full_levels([size[0], size[1], 1]);
+        let full = full_levels(size);
         let levels = self.levels.unwrap_or(full);
         ensure!(levels >= 1, "--levels 0: at least 1 level");
+        let extent: Vec<String> = size[..dims].iter().map(|n| n.to_string()).collect();
         ensure!(
             levels <= full,
-            "--levels {levels}: a {}x{} texture has at most {full} levels",
-            size[0],
-            size[1]
+            "--levels {levels}: a {} {} has at most {full} levels",
+            extent.join("x"),
+            if dims == 3 { "volume" } else { "texture" }
         );
         ensure!(
             (1..=crate::params::lod::MAX_ANISOTROPY).contains(&self.anisotropy),
             "--anisotropy {}: expected 1 to {}",
             self.anisotropy,
             crate::params::lod::MAX_ANISOTROPY
+        );
+        ensure!(
+            dims == 2 || self.anisotropy == 1,
+            "--anisotropy {}: anisotropic filtering is offered for 2D textures only (the \
+             GLSL's probes follow the 2D footprint model), not volumes",
+            self.anisotropy
         );
         for (name, v) in [("--lod-bias", self.lod_bias), ("--min-lod", self.min_lod)]
             .into_iter()
@@ -86,33 +103,44 @@ impl LodArgs {
     }
 }
 
-/// A points file: `u v`, `u v lod` or `u v dudx dvdx dudy dvdy` per line.
-pub type LodPointsFile = (Vec<[f32; 2]>, Vec<LodInput>, u32);
+/// A points file: coordinates (2D: w = 0), the LOD input per point and its source.
+pub type LodPointsFile = (Vec<[f32; 3]>, Vec<LodInput>, u32);
 
-/// Reads a `sample` points file of 2, 3 or 6 columns (the first line decides; every line
-/// must have as many). Without a LOD column the LOD is 0 (the base level).
-pub fn read_lod_points(path: &std::path::Path) -> Result<LodPointsFile> {
-    let rows = crate::points::read_points_any(path, &[2, 3, 6])?;
+/// Reads a points file of an image of `dims` axes: per line `u v` (`u v w`), `u v lod`
+/// (`u v w lod`) or `u v dudx dvdx dudy dvdy` (`u v w dudx dvdx dwdx dudy dvdy dwdy`); the
+/// first line decides, every line must have as many (a line that has not is named). Without
+/// a LOD column the LOD is 0 (the base level).
+pub fn read_lod_points(path: &std::path::Path, dims: usize) -> Result<LodPointsFile> {
+    let (plain, lod, grad) = if dims == 3 { (3, 4, 9) } else { (2, 3, 6) };
+    let rows = crate::points::read_points_any(path, &[plain, lod, grad])?;
     ensure!(!rows.is_empty(), "{}: no points", path.display());
     let cols = rows[0].len();
-    let uv = rows.iter().map(|r| [r[0] as f32, r[1] as f32]).collect();
-    let (ins, source) = match cols {
-        6 => (
-            rows.iter()
-                .map(|r| LodInput::Grad([r[2] as f32, r[3] as f32, r[4] as f32, r[5] as f32]))
-                .collect(),
-            SOURCE_GRADIENTS,
-        ),
-        3 => (
-            rows.iter().map(|r| LodInput::Lod(r[2] as f32)).collect(),
-            SOURCE_EXPLICIT,
-        ),
-        _ => (
-            rows.iter().map(|_| LodInput::Lod(0.0)).collect(),
-            SOURCE_EXPLICIT,
-        ),
+    let f = |r: &[f64]| -> Vec<f32> { r.iter().map(|&c| c as f32).collect() };
+    let uvw = rows
+        .iter()
+        .map(|r| {
+            [
+                r[0] as f32,
+                r[1] as f32,
+                if dims == 3 { r[2] as f32 } else { 0.0 },
+            ]
+        })
+        .collect();
+    let ins = rows.iter().map(|r| {
+        let t = f(&r[dims..]);
+        match (dims, t.len()) {
+            (_, 0) => LodInput::Lod(0.0),
+            (_, 1) => LodInput::Lod(t[0]),
+            (2, _) => LodInput::Grad([t[0], t[1], t[2], t[3]]),
+            _ => LodInput::Grad3([t[0], t[1], t[2], t[3], t[4], t[5]]),
+        }
+    });
+    let source = if cols == grad {
+        SOURCE_GRADIENTS
+    } else {
+        SOURCE_EXPLICIT
     };
-    Ok((uv, ins, source))
+    Ok((uvw, ins.collect(), source))
 }
 
 fn field(rows: &[[f64; 4]], w: u32, h: u32) -> Field {
@@ -152,8 +180,8 @@ pub fn run(args: &Args, params: &SamplerParams, format: Format, ctx: &CliCtx) ->
     let lower_left = params.origin == Origin::LowerLeft as u32;
     let (pts, ins, source, grid) = match &args.points {
         Some(file) => {
-            let (p, i, s) = read_lod_points(file).map_err(usage)?;
-            (p, i, s, None)
+            let (p, i, s) = read_lod_points(file, 2).map_err(usage)?;
+            (p.iter().map(|p| [p[0], p[1]]).collect(), i, s, None)
         }
         None => {
             ensure!(
@@ -190,7 +218,10 @@ pub fn run(args: &Args, params: &SamplerParams, format: Format, ctx: &CliCtx) ->
             )
         }
     };
-    let lod = args.lod.params(size, source).map_err(usage)?;
+    let lod = args
+        .lod
+        .params([size[0], size[1], 1], 2, source)
+        .map_err(usage)?;
     let levels = chain(&tex, lod.levels)?;
     let lods: Vec<f32> = ins
         .iter()
@@ -208,36 +239,95 @@ pub fn run(args: &Args, params: &SamplerParams, format: Format, ctx: &CliCtx) ->
         .collect();
     let (coords, lp) = match grid {
         Some((w, h, t)) => (
-            Coords::Grid {
+            Coords::View {
                 width: w,
                 height: h,
                 transform: t,
             },
             LodPoints::View,
         ),
-        None if source == SOURCE_GRADIENTS => (Coords::Points(&pts), LodPoints::Grad(&grads)),
-        None => (Coords::Points(&pts), LodPoints::Lod(&lods)),
+        None if source == SOURCE_GRADIENTS => (Coords::Points2(&pts), LodPoints::Grad(&grads)),
+        None => (Coords::Points2(&pts), LodPoints::Lod(&lods)),
     };
     let run = Lod {
         params: lod,
         points: lp,
     };
-    let reference = LodReference::new(&levels, params, &lod)?;
+    let out = match grid {
+        None => JobOutput::Points(args.output.as_deref()),
+        Some((w, h, _)) => JobOutput::Image {
+            width: w,
+            height: h,
+            path: args.output.as_deref(),
+        },
+    };
+    run_levels(
+        &LevelsJob {
+            levels: &levels,
+            params,
+            lod: run,
+            coords,
+            points: &pts,
+            inputs: &ins,
+            out,
+            compare: args.compare,
+        },
+        &backends,
+        ctx,
+    )
+}
+
+/// One run across levels of `texmap sample` or `texmap volume`: the chain (of 2D textures or
+/// volumes), the sampler and LOD description, the coordinates and LOD inputs, the output.
+pub(super) struct LevelsJob<'a, T, C> {
+    /// The chain, level 0 first.
+    pub levels: &'a [T],
+    /// The sampler description.
+    pub params: &'a SamplerParams,
+    /// The LOD description and the GPU's per-sample input.
+    pub lod: Lod<'a>,
+    /// The coordinates as the GPU backends take them.
+    pub coords: Coords<'a>,
+    /// Every sample's coordinate.
+    pub points: &'a [C],
+    /// Every sample's LOD input, as the reference takes it.
+    pub inputs: &'a [LodInput],
+    /// Where the first backend's values go.
+    pub out: JobOutput<'a>,
+    /// Print the verdict per backend.
+    pub compare: bool,
+}
+
+/// Runs `job` on `backends`: the output is the first backend's; with `--compare`, each GPU
+/// backend against the CPU bounds (the GLSL's log2 freedom; the spec's for the driver).
+pub(super) fn run_levels<T: TexelSource, C: Coord>(
+    job: &LevelsJob<T, C>,
+    backends: &[B],
+    ctx: &CliCtx,
+) -> Result<Outcome> {
+    let (params, lod, pts, ins) = (job.params, job.lod.params, job.points, job.inputs);
+    let (dims, format) = (job.levels[0].dims(), job.levels[0].format());
+    let (run, coords) = (&job.lod, job.coords);
+    let reference = LodReference::new(job.levels, params, &lod)?;
     let needs_gpu = backends.iter().any(|b| *b != B::Cpu);
     let gpu = if needs_gpu { Some(ctx.gpu()?) } else { None };
     let gt = match &gpu {
-        Some(g) => Some(op::upload_chain(g, &levels, backends.contains(&B::Driver))?),
+        Some(g) => Some(op::upload_chain(
+            g,
+            job.levels,
+            backends.contains(&B::Driver),
+        )?),
         None => None,
     };
-    let prec = Precision::f32_sampler(params, 2);
+    let prec = Precision::f32_sampler(params, dims);
     let mut runs: Vec<(&'static str, Vec<[f32; 4]>)> = Vec::new();
     let mut skipped = Vec::new();
-    for &b in &backends {
+    for &b in backends {
         match b {
             B::Cpu => runs.push((
                 "cpu",
                 pts.iter()
-                    .zip(&ins)
+                    .zip(ins)
                     .map(|(p, i)| reference.sample(*p, *i, Freedom::Glsl, &prec).value)
                     .collect(),
             )),
@@ -248,12 +338,12 @@ pub fn run(args: &Args, params: &SamplerParams, format: Format, ctx: &CliCtx) ->
                 } else {
                     Backend::Driver
                 };
-                match op::sample_lod(g, gt, params, &run, &coords, backend) {
+                match op::sample_lod(g, gt, params, run, coords, backend) {
                     Ok((v, ms)) => {
                         log::info!("{} (LOD): {ms:.3} ms GPU time", b.name());
                         runs.push((b.name(), v));
                     }
-                    Err(e @ crate::gpu::ops::OpError::DriverUnsupported { .. }) if args.compare => {
+                    Err(e @ crate::gpu::ops::OpError::DriverUnsupported { .. }) if job.compare => {
                         skipped.push(e.to_string())
                     }
                     Err(e) => return Err(e.into()),
@@ -263,23 +353,30 @@ pub fn run(args: &Args, params: &SamplerParams, format: Format, ctx: &CliCtx) ->
     }
     let (name0, main) = runs.first().context("no backend ran")?;
     log::debug!("output from {name0}");
-    match grid {
-        None => super::sample::write_point_values(args.output.as_deref(), args.compare, main)?,
-        Some((w, h, _)) => {
-            if let Some(out) = &args.output {
-                write_png(out, w, h, main, format == Format::Rgba8Srgb)?;
-            }
+    let (w, h) = match job.out {
+        JobOutput::Points(path) => {
+            super::sample::write_point_values(path, job.compare, main)?;
+            (pts.len() as u32, 1)
         }
-    }
+        JobOutput::Image {
+            width,
+            height,
+            path,
+        } => {
+            if let Some(out) = path {
+                write_png(out, width, height, main, format == Format::Rgba8Srgb)?;
+            }
+            (width, height)
+        }
+    };
     let mut outcome = Outcome::Success;
-    if args.compare {
+    if job.compare {
         for s in &skipped {
             println!("skipped: {s}");
         }
-        let (w, h) = grid.map(|g| (g.0, g.1)).unwrap_or((pts.len() as u32, 1));
         let glsl_samples: Vec<_> = pts
             .iter()
-            .zip(&ins)
+            .zip(ins)
             .map(|(p, i)| reference.sample(*p, *i, Freedom::Glsl, &prec))
             .collect();
         let value: Vec<[f64; 4]> = glsl_samples
@@ -298,9 +395,9 @@ pub fn run(args: &Args, params: &SamplerParams, format: Format, ctx: &CliCtx) ->
                 "driver" => {
                     let info = g.unwrap().info();
                     let (mut dp, mut why) =
-                        driver_precision(params, format, info.sub_texel_precision_bits, 2);
+                        driver_precision(params, format, info.sub_texel_precision_bits, dims);
                     if lod.mipmap == Mipmap::Linear as u32
-                        && lavapipe_path(params, format, 2) == "8.8 fixed point"
+                        && lavapipe_path(params, format, dims) == "8.8 fixed point"
                     {
                         dp.value_abs += 2.0 / 255.0;
                         why.push_str("; the mip lerp in 8-bit fixed point");
@@ -315,11 +412,11 @@ pub fn run(args: &Args, params: &SamplerParams, format: Format, ctx: &CliCtx) ->
                     let mut unjudged = 0;
                     let s: Vec<_> = pts
                         .iter()
-                        .zip(&ins)
+                        .zip(ins)
                         .zip(v)
                         .map(|((p, i), got)| {
                             let mut s = reference.sample(*p, *i, f, &dp);
-                            if nan(i) || !p.iter().all(|c| c.is_finite()) {
+                            if nan(i) || !p.uvw().iter().all(|c| c.is_finite()) {
                                 unjudged += 1;
                                 s.lo = got.map(|c| c as f64);
                                 s.hi = s.lo;
@@ -364,8 +461,8 @@ pub fn run(args: &Args, params: &SamplerParams, format: Format, ctx: &CliCtx) ->
                 outcome = Outcome::Failure;
             }
         }
-        if source == SOURCE_GRADIENTS {
-            box_report(&reference, &levels, params, &lod, &pts, &ins, &runs)?;
+        if lod.source == SOURCE_GRADIENTS && dims == 2 {
+            box_report(&reference, job.levels, params, &lod, pts, ins, &runs)?;
         }
     }
     if let Some(g) = &gpu {
@@ -377,12 +474,12 @@ pub fn run(args: &Args, params: &SamplerParams, format: Format, ctx: &CliCtx) ->
 /// Prints each backend's RMS distance to the exact box integral of the footprint, and the
 /// CPU reference's at anisotropy 1 (trilinear) and at the run's, so a report shows how much
 /// closer anisotropic filtering gets.
-fn box_report(
-    reference: &LodReference,
-    levels: &[Texture2D],
+fn box_report<T: TexelSource, C: Coord>(
+    reference: &LodReference<T>,
+    levels: &[T],
     params: &SamplerParams,
     lod: &LodParams,
-    pts: &[[f32; 2]],
+    pts: &[C],
     ins: &[LodInput],
     runs: &[(&'static str, Vec<[f32; 4]>)],
 ) -> Result<()> {
@@ -392,7 +489,10 @@ fn box_report(
     let boxes: Vec<[f64; 4]> = idx
         .iter()
         .map(|&i| match ins[i] {
-            LodInput::Grad(g) => reference.box_integral(pts[i], g),
+            LodInput::Grad(g) => {
+                let p = pts[i].uvw();
+                reference.box_integral([p[0], p[1]], g)
+            }
             LodInput::Lod(_) | LodInput::Grad3(_) => [0.0; 4],
         })
         .collect();
@@ -450,4 +550,80 @@ fn parse_pair(s: &str) -> Result<[f64; 2]> {
     let a: f64 = parts[0].trim().parse().context("--offset")?;
     let b: f64 = parts[1].trim().parse().context("--offset")?;
     Ok([a, b])
+}
+
+/// Runs `texmap volume` across levels: a points file of `u v w lod` or
+/// `u v w dudx dvdx dwdx dudy dvdy dwdy` per line (or `u v w`: level 0) with the LOD flags.
+/// The chain is the box chain of `texmap mip --dims WxHxD`.
+pub fn run_volume(
+    args: &super::volume::Args,
+    params: &SamplerParams,
+    format: Format,
+    dims: [u32; 3],
+    ctx: &CliCtx,
+) -> Result<Outcome> {
+    let backends = super::sampler_backends(&args.backend, args.compare)?;
+    let Some(file) = &args.points else {
+        return Err(usage(anyhow::anyhow!(
+            "a volume is sampled across levels at points only: give --points FILE (`u v w lod` \
+             or `u v w dudx dvdx dwdx dudy dvdy dwdy` per line) instead of --slice"
+        )));
+    };
+    // Sized before anything is read or allocated: the chain (at most 8/7 of the base) on each
+    // side, and per sample the inputs, every backend's results and the comparison's.
+    let vol_bytes = dims.iter().map(|&n| n as u64).product::<u64>() * format.texel_bytes() as u64;
+    let samples = std::fs::metadata(file).map(|m| m.len() / 6).unwrap_or(0);
+    let gpu_needed = backends.iter().any(|b| *b != B::Cpu);
+    ctx.check_memory(
+        &format!(
+            "volume {}x{}x{} {format} across levels",
+            dims[0], dims[1], dims[2]
+        ),
+        crate::budget::Estimate {
+            host: samples * 1024 + 4 * vol_bytes,
+            device: if gpu_needed {
+                samples * 64 + 4 * vol_bytes
+            } else {
+                0
+            },
+        },
+        None,
+    )?;
+    let (pts, ins, source) = read_lod_points(file, 3).map_err(usage)?;
+    let lod = args.lod.params(dims, 3, source).map_err(usage)?;
+    let vol = Volume::open(&args.input, dims, format)?;
+    let levels = volume_chain(&vol, lod.levels)?;
+    let lods: Vec<f32> = ins
+        .iter()
+        .map(|i| if let LodInput::Lod(l) = i { *l } else { 0.0 })
+        .collect();
+    let grads: Vec<[f32; 6]> = ins
+        .iter()
+        .map(|i| match i {
+            LodInput::Grad3(g) => *g,
+            _ => [0.0; 6],
+        })
+        .collect();
+    let lp = if source == SOURCE_GRADIENTS {
+        LodPoints::Grad3(&grads)
+    } else {
+        LodPoints::Lod(&lods)
+    };
+    run_levels(
+        &LevelsJob {
+            levels: &levels,
+            params,
+            lod: Lod {
+                params: lod,
+                points: lp,
+            },
+            coords: Coords::Points3(&pts),
+            points: &pts,
+            inputs: &ins,
+            out: JobOutput::Points(args.output.as_deref()),
+            compare: args.compare,
+        },
+        &backends,
+        ctx,
+    )
 }

@@ -30,7 +30,8 @@ pub struct Args {
     pub filter: String,
     #[command(flatten)]
     pub sampler: super::sample::SamplerArgs,
-    /// Sample at the `u v w` triples of FILE; prints `r g b a` per point (to -o if given).
+    /// Sample at the `u v w` triples of FILE (or `u v w lod`, or `u v w dudx dvdx dwdx dudy
+    /// dvdy dwdy` across levels); prints `r g b a` per point (to -o if given).
     #[arg(long, value_name = "FILE")]
     pub points: Option<PathBuf>,
     /// A slice through voxel layer K of an axis: `z=K` (or `x=K`, `y=K`), written to -o.
@@ -53,6 +54,10 @@ pub struct Args {
     /// Run every available backend (or those of --backend) and print the verdict per pair.
     #[arg(long)]
     pub compare: bool,
+    /// Across levels (points only): `--mipmap`, `--levels`, `--lod-bias`, `--min-lod`,
+    /// `--max-lod`, `--mip-bits` (`--anisotropy` is 2D only).
+    #[command(flatten)]
+    pub lod: super::lod::LodArgs,
 }
 
 fn sampler_params(args: &Args) -> Result<SamplerParams> {
@@ -99,6 +104,19 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
     let d = parse_dims(&args.dims, 3).context("--dims").map_err(usage)?;
     let dims = [d[0], d[1], d[2]];
     crate::texture::check_extent("--dims", &dims, crate::texture::CPU_MAX_3D).map_err(usage)?;
+    // Across levels: LOD flags, or a points file with a LOD or gradients per line.
+    let lod_columns = match &args.points {
+        Some(file) => crate::points::first_columns(file)? != Some(3),
+        None => false,
+    };
+    if args.lod.wanted() || lod_columns {
+        if args.slice.is_some() && args.points.is_some() {
+            return Err(usage(anyhow::anyhow!(
+                "give exactly one of --points FILE and --slice AXIS=K"
+            )));
+        }
+        return super::lod::run_volume(args, &params, format, dims, ctx);
+    }
     let backends = super::sampler_backends(&args.backend, args.compare)?;
     if args.points.is_some() == args.slice.is_some() {
         return Err(usage(anyhow::anyhow!(

@@ -20,11 +20,11 @@ pub fn grid_points(width: u32, height: u32, transform: [[f32; 2]; 3]) -> Vec<[f3
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::params::sampler::SamplerParams;
-    use crate::texture::Texture2D;
     use crate::params::sample2d::GridTransform;
+    use crate::params::sampler::SamplerParams;
     use crate::params::sampler::{Convention, Filter, Origin, Wrap};
     use crate::texture::Format;
+    use crate::texture::Texture2D;
 
     #[test]
     fn identity_grid_of_texture_size_reproduces_the_texture() {

@@ -8,10 +8,10 @@ pub use super::sampler::{sample_values, sample_with_bounds};
 mod tests {
     use super::*;
     use crate::params::sampler::SamplerParams;
-    use crate::texture::Volume;
     use crate::params::sampler::{Convention, Filter, Origin, Wrap};
     use crate::params::volume::VolumeGrid;
     use crate::texture::Format;
+    use crate::texture::Volume;
 
     #[test]
     fn trilinear_at_voxel_centres_is_the_voxel_and_halfway_is_the_mean() {

@@ -666,7 +666,6 @@ pub fn lod_tile_path<'c>(
     GridPath::PerSample
 }
 
-
 /// Prepares sampling `img` with `params` at `coords` on `backend`, storing `output`.
 pub fn prepare<'t, 'c>(
     gpu: &Gpu,
@@ -690,7 +689,16 @@ pub fn prepare_with<'t, 'c>(
     output: Output,
     allow_blocks: bool,
 ) -> OpResult<Prepared<'t>> {
-    prepare_lod(gpu, img, params, None, coords, backend, output, allow_blocks)
+    prepare_lod(
+        gpu,
+        img,
+        params,
+        None,
+        coords,
+        backend,
+        output,
+        allow_blocks,
+    )
 }
 
 /// [`prepare_with`] sampling across levels with `lod` (`None`: the base level, as before).
@@ -997,12 +1005,8 @@ fn prepare_variant<'t>(
             _ => bytemuck::bytes_of(&p3).to_vec(),
         }
     };
-    let results = |n: u64| {
-        gpu.create_buffer(&BufferDesc::storage(
-            "sampler results",
-            n * output.bytes(),
-        ))
-    };
+    let results =
+        |n: u64| gpu.create_buffer(&BufferDesc::storage("sampler results", n * output.bytes()));
     let per_group = (LOCAL_SIZE * spi) as usize;
     let mut chunks = Vec::new();
     if mode == MODE_POINTS {
@@ -1126,7 +1130,8 @@ fn prepare_variant<'t>(
                 );
                 let slices_per_chunk = (per_chunk / plane.max(1))
                     .max(1)
-                    .min(max_groups[2].max(1) as usize) as u32;
+                    .min(max_groups[2].max(1) as usize)
+                    as u32;
                 let mut z = 0u32;
                 while z < g.size[2] {
                     let slices = slices_per_chunk.min(g.size[2] - z);
@@ -1254,7 +1259,16 @@ pub fn sample_lod<'c>(
     coords: impl Into<Coords<'c>>,
     backend: Backend,
 ) -> OpResult<(Vec<[f32; 4]>, f64)> {
-    let prepared = prepare_lod(gpu, img, params, Some(lod), coords, backend, Output::F32, true)?;
+    let prepared = prepare_lod(
+        gpu,
+        img,
+        params,
+        Some(lod),
+        coords,
+        backend,
+        Output::F32,
+        true,
+    )?;
     let ns = prepared.run(gpu)?;
     Ok((prepared.read(gpu)?, ns * 1e-6))
 }

@@ -2,13 +2,12 @@
 //! or a view) and the 2D upload. Everything else is the shared op's, re-exported under the
 //! names 2D callers know.
 
-pub use super::sample::{
-    fetch_format, prepare, prepare_lod, prepare_probe,
-    prepare_with, sample, sample_lod, upload_chain, vk_format, vk_sampler_info, Backend,
-    GpuTexture2D, GridPath, Lod, LodPoints, Output, Prepared, Probe,
-    DRIVER_SAMPLES_PER_INVOCATION, DRIVER_TILE, SAMPLES_PER_INVOCATION,
-};
 use super::sample::{self as op, GpuImage};
+pub use super::sample::{
+    fetch_format, prepare, prepare_lod, prepare_probe, prepare_with, sample, sample_lod,
+    upload_chain, vk_format, vk_sampler_info, Backend, GpuTexture2D, GridPath, Lod, LodPoints,
+    Output, Prepared, Probe, DRIVER_SAMPLES_PER_INVOCATION, DRIVER_TILE, SAMPLES_PER_INVOCATION,
+};
 use super::OpResult;
 use crate::gpu::{DeviceInfo, Gpu};
 use crate::params::lod::LodParams;

@@ -2,11 +2,11 @@
 //! or an axis-aligned grid) and the volume upload. Everything else is the shared op's,
 //! re-exported under the names volume callers know.
 
+use super::sample::{self as op, GridPath};
 pub use super::sample::{
     prepare, prepare_probe, prepare_with, sample, Backend, GpuVolume, Output, Prepared, Probe,
     DRIVER_SAMPLES_PER_INVOCATION, DRIVER_TILE, SAMPLES_PER_INVOCATION,
 };
-use super::sample::{self as op, GridPath};
 use super::tiles::TilePlan;
 use super::{OpError, OpResult};
 use crate::gpu::{DeviceInfo, Gpu};
