@@ -186,6 +186,21 @@ fn sampler_define_sets() -> Vec<(&'static str, Vec<(String, String)>)> {
             ("LOD_SOURCE", source.to_string()),
         ];
         sets.push(("sample2d_driver", defs(&d)));
+        sets.push(("volume_driver", defs(&d)));
+        // Volumes across levels: points only, each mip mode (the 3D rho from gradients).
+        for mipmap in 0..3u32 {
+            let d = [
+                ("FILTER", "1".to_string()),
+                ("FORMAT", "0".into()),
+                ("SPI", "2".into()),
+                ("MODE", "0".into()),
+                ("LOD", "1".into()),
+                ("MIPMAP", mipmap.to_string()),
+                ("LOD_SOURCE", source.to_string()),
+                ("MIP_BITS", "4".into()),
+            ];
+            sets.push(("volume", defs(&d)));
+        }
     }
     // The plain texelFetch probe.
     sets.push((
