@@ -510,33 +510,7 @@ fn large_coordinates_agree_with_the_reference_in_f32() {
     }
     for format in [Format::Rgba8, Format::Rgba32f] {
         let tex = Texture2D::random(61, 47, format, 5).unwrap();
-        let gt = upload(gpu, &tex, false).unwrap();
-        for filter in Filter::ALL {
-            for wrap in Wrap::ALL {
-                for (origin, bits) in [(Origin::UpperLeft, 8), (Origin::LowerLeft, 0)] {
-                    let p = SamplerParams::new(filter, [wrap; 3], Convention::Center, origin)
-                        .with_subtexel_bits(bits);
-                    let (values, _) =
-                        sample(gpu, &gt, &p, &Coords::Points(&pts), Backend::Glsl).unwrap();
-                    let s =
-                        sample_with_bounds(&tex, &p, &pts, &Precision::f32_sampler(&p, 2)).unwrap();
-                    let integer = format == Format::Rgba8 && bits > 0;
-                    for (i, (v, s)) in values.iter().zip(&s).enumerate() {
-                        for (c, &vc) in v.iter().enumerate() {
-                            let g = vc as f64;
-                            let what = format!("{} {format:?} at {:?}", p.label(2), pts[i]);
-                            assert!(s.lo[c] <= g && g <= s.hi[c], "{what}: {g} not in {s:?}");
-                            if integer {
-                                assert_eq!(vc, s.value[c] as f32, "{what}");
-                            } else {
-                                let eps = s.sum_error(filter, 2);
-                                assert!((g - s.value[c]).abs() <= eps, "{what}: {g} vs {s:?}");
-                            }
-                        }
-                    }
-                }
-            }
-        }
+        common::assert_glsl_matches_reference(gpu, &tex, &Filter::ALL, &pts);
     }
     common::assert_no_validation_errors(gpu);
 }

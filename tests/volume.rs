@@ -85,33 +85,12 @@ fn large_coordinates_agree_with_the_reference_in_f32() {
     }
     for format in [Format::Rgba8, Format::R32f] {
         let vol = Volume::random([13, 7, 11], format, 4).unwrap();
-        let gv = upload(gpu, &vol).unwrap();
-        for filter in [Filter::Nearest, Filter::Linear, Filter::Hermite] {
-            for wrap in Wrap::ALL {
-                for (origin, bits) in [(Origin::UpperLeft, 8), (Origin::LowerLeft, 0)] {
-                    let p = SamplerParams::new(filter, [wrap; 3], Convention::Center, origin)
-                        .with_subtexel_bits(bits);
-                    let (values, _) =
-                        sample(gpu, &gv, &p, &Coords::Points(&pts), Backend::Glsl).unwrap();
-                    let s =
-                        sample_with_bounds(&vol, &p, &pts, &Precision::f32_sampler(&p, 3)).unwrap();
-                    let integer = format == Format::Rgba8 && bits > 0;
-                    for (i, (v, s)) in values.iter().zip(&s).enumerate() {
-                        for (c, &vc) in v.iter().enumerate() {
-                            let g = vc as f64;
-                            let what = format!("{} {format:?} at {:?}", p.label(3), pts[i]);
-                            assert!(s.lo[c] <= g && g <= s.hi[c], "{what}: {g} not in {s:?}");
-                            if integer {
-                                assert_eq!(vc, s.value[c] as f32, "{what}");
-                            } else {
-                                let eps = s.sum_error(filter, 3);
-                                assert!((g - s.value[c]).abs() <= eps, "{what}: {g} vs {s:?}");
-                            }
-                        }
-                    }
-                }
-            }
-        }
+        common::assert_glsl_matches_reference(
+            gpu,
+            &vol,
+            &[Filter::Nearest, Filter::Linear, Filter::Hermite],
+            &pts,
+        );
     }
     common::assert_no_validation_errors(gpu);
 }

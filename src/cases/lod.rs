@@ -40,6 +40,42 @@ fn below(rng: &mut Rng, n: u64) -> u64 {
 /// 256th of a level; `delta` is free within `2^-mipmapPrecisionBits` separately.
 pub const DRIVER_LAMBDA_SLACK: f64 = 1.0 / 256.0;
 
+/// The GPU's per-sample LOD input ([`LodPoints`]) of a list of reference inputs, one column
+/// per kind (a list holds one kind: explicit LODs, 2D or 3D gradients).
+pub struct LodColumns {
+    lods: Vec<f32>,
+    grads: Vec<[f32; 4]>,
+    grads3: Vec<[f32; 6]>,
+}
+
+impl LodColumns {
+    /// The columns of `ins`.
+    pub fn new(ins: &[LodInput]) -> Self {
+        let mut c = Self {
+            lods: Vec::new(),
+            grads: Vec::new(),
+            grads3: Vec::new(),
+        };
+        for i in ins {
+            match *i {
+                LodInput::Lod(l) => c.lods.push(l),
+                LodInput::Grad(g) => c.grads.push(g),
+                LodInput::Grad3(g) => c.grads3.push(g),
+            }
+        }
+        c
+    }
+
+    /// The GPU's input for LOD `source` on an image of `dims` axes.
+    pub fn points(&self, source: u32, dims: usize) -> LodPoints<'_> {
+        match (source, dims) {
+            (SOURCE_EXPLICIT, _) => LodPoints::Lod(&self.lods),
+            (_, 3) => LodPoints::Grad3(&self.grads3),
+            _ => LodPoints::Grad(&self.grads),
+        }
+    }
+}
+
 /// One LOD case's description.
 #[derive(Clone, Copy, Debug)]
 pub struct LodCase {
@@ -165,42 +201,15 @@ pub fn run_case(gpu: &Gpu, c: &LodCase, backend: Backend, driver: bool) -> Resul
         c,
         0x5EED + c.lod.mipmap as u64 * 7 + c.lod.anisotropy as u64,
     );
-    let lods: Vec<f32> = ins
-        .iter()
-        .map(|i| match i {
-            LodInput::Lod(l) => *l,
-            _ => 0.0,
-        })
-        .collect();
+    let columns = LodColumns::new(&ins);
+    let lp = columns.points(c.lod.source, c.dims);
     if c.dims == 3 {
         let base = Volume::random(c.size, c.format, 0x30D + c.size[0] as u64)?;
         let levels = volume_chain(&base, c.lod.levels)?;
-        let grads: Vec<[f32; 6]> = ins
-            .iter()
-            .map(|i| match i {
-                LodInput::Grad3(g) => *g,
-                _ => [0.0; 6],
-            })
-            .collect();
-        let lp = match c.lod.source {
-            SOURCE_EXPLICIT => LodPoints::Lod(&lods),
-            _ => LodPoints::Grad3(&grads),
-        };
         return run_levels(gpu, c, backend, driver, &levels, &pts, &ins, lp);
     }
     let base = Texture2D::random(c.size[0], c.size[1], c.format, 0x10D + c.size[0] as u64)?;
     let levels = chain(&base, c.lod.levels)?;
-    let grads: Vec<[f32; 4]> = ins
-        .iter()
-        .map(|i| match i {
-            LodInput::Grad(g) => *g,
-            _ => [0.0; 4],
-        })
-        .collect();
-    let lp = match c.lod.source {
-        SOURCE_EXPLICIT => LodPoints::Lod(&lods),
-        _ => LodPoints::Grad(&grads),
-    };
     let pts2: Vec<[f32; 2]> = pts.iter().map(|p| [p[0], p[1]]).collect();
     run_levels(gpu, c, backend, driver, &levels, &pts2, &ins, lp)
 }

@@ -9,7 +9,7 @@ use anyhow::{bail, ensure, Context, Result};
 use super::sample::Args;
 use super::sample::JobOutput;
 use super::{usage, CliCtx, Outcome, SamplerBackend as B};
-use crate::cases::lod::DRIVER_LAMBDA_SLACK;
+use crate::cases::lod::{LodColumns, DRIVER_LAMBDA_SLACK};
 use crate::compare::{compare, Field, Tolerance};
 use crate::gpu::ops::sample::{self as op, Backend, Coords, Lod, LodPoints};
 use crate::params::lod::{LodParams, Mipmap, SOURCE_EXPLICIT, SOURCE_GRADIENTS};
@@ -223,20 +223,7 @@ pub fn run(args: &Args, params: &SamplerParams, format: Format, ctx: &CliCtx) ->
         .params([size[0], size[1], 1], 2, source)
         .map_err(usage)?;
     let levels = chain(&tex, lod.levels)?;
-    let lods: Vec<f32> = ins
-        .iter()
-        .map(|i| if let LodInput::Lod(l) = i { *l } else { 0.0 })
-        .collect();
-    let grads: Vec<[f32; 4]> = ins
-        .iter()
-        .map(|i| {
-            if let LodInput::Grad(g) = i {
-                *g
-            } else {
-                [0.0; 4]
-            }
-        })
-        .collect();
+    let columns = LodColumns::new(&ins);
     let (coords, lp) = match grid {
         Some((w, h, t)) => (
             Coords::View {
@@ -246,8 +233,7 @@ pub fn run(args: &Args, params: &SamplerParams, format: Format, ctx: &CliCtx) ->
             },
             LodPoints::View,
         ),
-        None if source == SOURCE_GRADIENTS => (Coords::Points2(&pts), LodPoints::Grad(&grads)),
-        None => (Coords::Points2(&pts), LodPoints::Lod(&lods)),
+        None => (Coords::Points2(&pts), columns.points(source, 2)),
     };
     let run = Lod {
         params: lod,
@@ -593,22 +579,8 @@ pub fn run_volume(
     let lod = args.lod.params(dims, 3, source).map_err(usage)?;
     let vol = Volume::open(&args.input, dims, format)?;
     let levels = volume_chain(&vol, lod.levels)?;
-    let lods: Vec<f32> = ins
-        .iter()
-        .map(|i| if let LodInput::Lod(l) = i { *l } else { 0.0 })
-        .collect();
-    let grads: Vec<[f32; 6]> = ins
-        .iter()
-        .map(|i| match i {
-            LodInput::Grad3(g) => *g,
-            _ => [0.0; 6],
-        })
-        .collect();
-    let lp = if source == SOURCE_GRADIENTS {
-        LodPoints::Grad3(&grads)
-    } else {
-        LodPoints::Lod(&lods)
-    };
+    let columns = LodColumns::new(&ins);
+    let lp = columns.points(source, 3);
     run_levels(
         &LevelsJob {
             levels: &levels,

@@ -112,3 +112,51 @@ pub fn copy_of_shaders(dir: &std::path::Path) -> std::path::PathBuf {
     );
     dir.to_path_buf()
 }
+
+/// The GLSL sampler on `image` (a 2D texture or a volume) at `pts`, for every filter of
+/// `filters`, every wrap mode and two (origin, sub-texel bits) pairs, against the CPU
+/// reference: inside its f32 bounds, and bit for bit on the integer path (unorm8 with
+/// fixed-point weights) or within the f32 filter sum's error otherwise.
+pub fn assert_glsl_matches_reference<T, C>(
+    gpu: &Gpu,
+    image: &T,
+    filters: &[texmap::params::sampler::Filter],
+    pts: &[C],
+) where
+    T: texmap::reference::sampler::TexelSource,
+    C: texmap::reference::sampler::Coord + std::fmt::Debug,
+    for<'a> &'a [C]: Into<texmap::gpu::ops::sample::Coords<'a>>,
+{
+    use texmap::gpu::ops::sample::{sample, upload_chain, Backend};
+    use texmap::params::sampler::{Convention, Origin, SamplerParams, Wrap};
+    use texmap::reference::sampler::{sample_with_bounds, Precision};
+    use texmap::texture::Format;
+    let dims = image.dims();
+    let gi = upload_chain(gpu, std::slice::from_ref(image), false).unwrap();
+    for &filter in filters {
+        for wrap in Wrap::ALL {
+            for (origin, bits) in [(Origin::UpperLeft, 8), (Origin::LowerLeft, 0)] {
+                let p = SamplerParams::new(filter, [wrap; 3], Convention::Center, origin)
+                    .with_subtexel_bits(bits);
+                let (values, _) = sample(gpu, &gi, &p, pts, Backend::Glsl).unwrap();
+                let prec = Precision::f32_sampler(&p, dims);
+                let s = sample_with_bounds(image, &p, pts, &prec).unwrap();
+                let format = image.format();
+                let integer = format == Format::Rgba8 && bits > 0;
+                for (i, (v, s)) in values.iter().zip(&s).enumerate() {
+                    for (c, &vc) in v.iter().enumerate() {
+                        let g = vc as f64;
+                        let what = format!("{} {format:?} at {:?}", p.label(dims), pts[i]);
+                        assert!(s.lo[c] <= g && g <= s.hi[c], "{what}: {g} not in {s:?}");
+                        if integer {
+                            assert_eq!(vc, s.value[c] as f32, "{what}");
+                        } else {
+                            let eps = s.sum_error(filter, dims);
+                            assert!((g - s.value[c]).abs() <= eps, "{what}: {g} vs {s:?}");
+                        }
+                    }
+                }
+            }
+        }
+    }
+}
