@@ -8,8 +8,7 @@ use texmap::cases::{run_case, Case, CaseResult};
 use texmap::compare::{compare, Field, Tolerance};
 use texmap::gpu::ops::sample2d::{sample, upload, Backend, Coords};
 use texmap::params::sampler::{Convention, Filter, Origin, SamplerParams, Wrap};
-use texmap::reference::sample2d::{sample_values, sample_with_bounds};
-use texmap::reference::sampler::Precision;
+use texmap::reference::sample2d::sample_values;
 use texmap::texture::{Format, Rng, Texture2D};
 
 #[test]
@@ -24,18 +23,13 @@ fn random_points(n: usize, seed: u64) -> Vec<[f32; 2]> {
         .collect()
 }
 
-fn field(rows: impl Iterator<Item = [f64; 4]>) -> Field {
-    let data: Vec<f64> = rows.flatten().collect();
-    let n = data.len() as u32 / 4;
-    Field::new(n, 1, 4, data)
-}
+use common::field;
 
 /// The bounds check rejects a result made with another wrap mode or texel convention.
 #[test]
 fn bounds_reject_a_wrong_mode() {
     let gpu = common::gpu();
     let tex = Texture2D::random(31, 55, Format::Rgba8, 1).unwrap();
-    let gt = upload(gpu, &tex, false).unwrap();
     let pts = random_points(512, 2);
     let right = SamplerParams::new(
         Filter::Linear,
@@ -57,26 +51,7 @@ fn bounds_reject_a_wrong_mode() {
             ..right
         },
     ];
-    for wrong in variants {
-        let (values, _) = sample(gpu, &gt, &wrong, &Coords::Points(&pts), Backend::Glsl).unwrap();
-        let s = sample_with_bounds(&tex, &right, &pts, &Precision::f32_sampler(&right, 2)).unwrap();
-        let c = compare(
-            "GLSL with a wrong mode vs the right bounds",
-            &field(values.iter().map(|v| v.map(|c| c as f64))),
-            &field(s.iter().map(|s| s.value)),
-            &Tolerance::Bounds {
-                lo: field(s.iter().map(|s| s.lo)),
-                hi: field(s.iter().map(|s| s.hi)),
-                why: "test".into(),
-            },
-        )
-        .unwrap();
-        assert!(
-            !c.passed && c.over > 100,
-            "{} undetected: {c}",
-            wrong.label(2)
-        );
-    }
+    common::assert_wrong_modes_fail(gpu, &tex, &right, &variants, &pts);
     common::assert_no_validation_errors(gpu);
 }
 

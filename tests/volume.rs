@@ -4,7 +4,7 @@
 
 mod common;
 
-use texmap::compare::{compare, Field, Tolerance};
+use texmap::compare::{compare, Tolerance};
 use texmap::gpu::ops::volume::{sample, upload, Backend, Coords};
 use texmap::params::sampler::{Convention, Filter, Origin, SamplerParams, Wrap};
 use texmap::reference::sampler::Precision;
@@ -16,18 +16,13 @@ fn registry_cases_pass() {
     texmap::cases::assert_cases_pass(common::gpu(), "volume/");
 }
 
-fn field(rows: impl Iterator<Item = [f64; 4]>) -> Field {
-    let data: Vec<f64> = rows.flatten().collect();
-    let n = data.len() as u32 / 4;
-    Field::new(n, 1, 4, data)
-}
+use common::field;
 
 /// The bounds reject a result sampled with another wrap on one axis or the corner convention.
 #[test]
 fn bounds_reject_a_wrong_mode() {
     let gpu = common::gpu();
     let vol = Volume::random([7, 5, 6], Format::Rgba8, 8).unwrap();
-    let gv = upload(gpu, &vol).unwrap();
     let mut rng = Rng::new(3);
     let pts: Vec<[f32; 3]> = (0..512)
         .map(|_| [0, 1, 2].map(|_| rng.range(-2.0, 3.0) as f32))
@@ -44,26 +39,7 @@ fn bounds_reject_a_wrong_mode() {
         convention: Convention::Corner as u32,
         ..right
     };
-    for wrong in [wrong_w, wrong_conv] {
-        let (v, _) = sample(gpu, &gv, &wrong, &Coords::Points(&pts), Backend::Glsl).unwrap();
-        let s = sample_with_bounds(&vol, &right, &pts, &Precision::f32_sampler(&right, 3)).unwrap();
-        let c = compare(
-            "wrong mode vs right bounds",
-            &field(v.iter().map(|v| v.map(|c| c as f64))),
-            &field(s.iter().map(|s| s.value)),
-            &Tolerance::Bounds {
-                lo: field(s.iter().map(|s| s.lo)),
-                hi: field(s.iter().map(|s| s.hi)),
-                why: "test".into(),
-            },
-        )
-        .unwrap();
-        assert!(
-            !c.passed && c.over > 100,
-            "{} undetected: {c}",
-            wrong.label(3)
-        );
-    }
+    common::assert_wrong_modes_fail(gpu, &vol, &right, &[wrong_w, wrong_conv], &pts);
     common::assert_no_validation_errors(gpu);
 }
 

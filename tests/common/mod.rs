@@ -160,3 +160,51 @@ pub fn assert_glsl_matches_reference<T, C>(
         }
     }
 }
+
+/// Rows of RGBA values as a one-row field.
+pub fn field(rows: impl Iterator<Item = [f64; 4]>) -> texmap::compare::Field {
+    let data: Vec<f64> = rows.flatten().collect();
+    let n = data.len() as u32 / 4;
+    texmap::compare::Field::new(n, 1, 4, data)
+}
+
+/// Each sampler of `wrongs` run on `image` at `pts` falls outside the bounds of `right` at
+/// more than 100 samples: the bounds are tight enough to tell the modes apart.
+pub fn assert_wrong_modes_fail<T, C>(
+    gpu: &Gpu,
+    image: &T,
+    right: &texmap::params::sampler::SamplerParams,
+    wrongs: &[texmap::params::sampler::SamplerParams],
+    pts: &[C],
+) where
+    T: texmap::reference::sampler::TexelSource,
+    C: texmap::reference::sampler::Coord,
+    for<'a> &'a [C]: Into<texmap::gpu::ops::sample::Coords<'a>>,
+{
+    use texmap::compare::{compare, Tolerance};
+    use texmap::gpu::ops::sample::{sample, upload_chain, Backend};
+    use texmap::reference::sampler::{sample_with_bounds, Precision};
+    let dims = image.dims();
+    let gi = upload_chain(gpu, std::slice::from_ref(image), false).unwrap();
+    for wrong in wrongs {
+        let (values, _) = sample(gpu, &gi, wrong, pts, Backend::Glsl).unwrap();
+        let prec = Precision::f32_sampler(right, dims);
+        let s = sample_with_bounds(image, right, pts, &prec).unwrap();
+        let c = compare(
+            "GLSL with a wrong mode vs the right bounds",
+            &field(values.iter().map(|v| v.map(|c| c as f64))),
+            &field(s.iter().map(|s| s.value)),
+            &Tolerance::Bounds {
+                lo: field(s.iter().map(|s| s.lo)),
+                hi: field(s.iter().map(|s| s.hi)),
+                why: "test".into(),
+            },
+        )
+        .unwrap();
+        assert!(
+            !c.passed && c.over > 100,
+            "{} undetected: {c}",
+            wrong.label(dims)
+        );
+    }
+}
