@@ -149,7 +149,7 @@ fn field(rows: &[[f64; 4]], w: u32, h: u32) -> Field {
 
 /// Runs `texmap sample` across levels.
 pub fn run(args: &Args, params: &SamplerParams, format: Format, ctx: &CliCtx) -> Result<Outcome> {
-    let backends = super::sampler_backends(&args.backend, args.compare)?;
+    let backends = super::sampler_backends(&args.run.backend, args.run.compare)?;
     // Sized before anything is read or allocated: the chain (at most 4/3 of the base) on
     // each side, and per sample the inputs, every backend's results and the comparison's.
     let (tw, th) = Texture2D::planned_size(&args.input)?;
@@ -185,7 +185,7 @@ pub fn run(args: &Args, params: &SamplerParams, format: Format, ctx: &CliCtx) ->
         }
         None => {
             ensure!(
-                args.output.is_some() || args.compare,
+                args.run.output.is_some() || args.run.compare,
                 "a view needs -o OUT.png (or --points FILE, or --compare)"
             );
             ensure!(
@@ -240,11 +240,11 @@ pub fn run(args: &Args, params: &SamplerParams, format: Format, ctx: &CliCtx) ->
         points: lp,
     };
     let out = match grid {
-        None => JobOutput::Points(args.output.as_deref()),
+        None => JobOutput::Points(args.run.output.as_deref()),
         Some((w, h, _)) => JobOutput::Image {
             width: w,
             height: h,
-            path: args.output.as_deref(),
+            path: args.run.output.as_deref(),
         },
     };
     run_levels(
@@ -256,7 +256,7 @@ pub fn run(args: &Args, params: &SamplerParams, format: Format, ctx: &CliCtx) ->
             points: &pts,
             inputs: &ins,
             out,
-            compare: args.compare,
+            compare: args.run.compare,
         },
         &backends,
         ctx,
@@ -548,7 +548,7 @@ pub fn run_volume(
     dims: [u32; 3],
     ctx: &CliCtx,
 ) -> Result<Outcome> {
-    let backends = super::sampler_backends(&args.backend, args.compare)?;
+    let backends = super::sampler_backends(&args.run.backend, args.run.compare)?;
     let Some(file) = &args.points else {
         return Err(usage(anyhow::anyhow!(
             "a volume is sampled across levels at points only: give --points FILE (`u v w lod` \
@@ -592,8 +592,8 @@ pub fn run_volume(
             coords: Coords::Points3(&pts),
             points: &pts,
             inputs: &ins,
-            out: JobOutput::Points(args.output.as_deref()),
-            compare: args.compare,
+            out: JobOutput::Points(args.run.output.as_deref()),
+            compare: args.run.compare,
         },
         &backends,
         ctx,

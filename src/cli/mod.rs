@@ -316,8 +316,12 @@ pub fn main() -> ExitCode {
         Command::Bench(a) => bench::run(a, &ctx),
         Command::Demo(a) => demo::run(a, &ctx),
         Command::Noise(a) => with_golden(&a.golden, a.output.as_deref(), || noise::run(a, &ctx)),
-        Command::Sample(a) => with_golden(&a.golden, a.output.as_deref(), || sample::run(a, &ctx)),
-        Command::Volume(a) => with_golden(&a.golden, a.output.as_deref(), || volume::run(a, &ctx)),
+        Command::Sample(a) => with_golden(&a.run.golden, a.run.output.as_deref(), || {
+            sample::run(a, &ctx)
+        }),
+        Command::Volume(a) => with_golden(&a.run.golden, a.run.output.as_deref(), || {
+            volume::run(a, &ctx)
+        }),
         Command::Mip(a) => mip::run(a, &ctx),
         Command::Render(a) => {
             with_golden(&a.golden, Some(a.out.as_path()), || render::run(a, &ctx))

@@ -50,8 +50,18 @@ pub struct Args {
     /// `r g b a` per point (to -o if given).
     #[arg(long, value_name = "FILE")]
     pub points: Option<PathBuf>,
-    /// Output: a PNG (or JPEG, without alpha) for a view, a text file for --points (default
-    /// stdout).
+    /// `-o`, `--golden`, `--backend`, `--compare`.
+    #[command(flatten)]
+    pub run: RunArgs,
+    #[command(flatten)]
+    pub lod: super::lod::LodArgs,
+}
+
+/// The output and backend flags `texmap sample` and `texmap volume` share.
+#[derive(Debug, clap::Args)]
+pub struct RunArgs {
+    /// Output: an image (PNG; JPEG without alpha) for a view or slice, a text file for
+    /// --points (default stdout).
     #[arg(short = 'o', long = "output", value_name = "OUT")]
     pub output: Option<PathBuf>,
     /// `--golden FILE.png`, `--update-golden`, `--tolerance`.
@@ -66,8 +76,6 @@ pub struct Args {
     /// verdict per pair.
     #[arg(long)]
     pub compare: bool,
-    #[command(flatten)]
-    pub lod: super::lod::LodArgs,
 }
 
 /// Host and device bytes per sample of a run (estimates, generous): what the backends, the
@@ -257,8 +265,8 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
     if args.lod.wanted() || lod_columns {
         return super::lod::run(args, &params, format, ctx);
     }
-    let backends = super::sampler_backends(&args.backend, args.compare)?;
-    if let Some(out) = &args.output {
+    let backends = super::sampler_backends(&args.run.backend, args.run.compare)?;
+    if let Some(out) = &args.run.output {
         if args.points.is_none() {
             crate::texture::check_image_output(out).map_err(usage)?;
         }
@@ -268,7 +276,7 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
         Some(_) => None,
         None => Some(view_args(args).map_err(usage)?),
     };
-    if view.is_some() && args.output.is_none() && !args.compare {
+    if view.is_some() && args.run.output.is_none() && !args.run.compare {
         return Err(usage(anyhow::anyhow!(
             "a view needs -o OUT.png (or --points FILE, or --compare)"
         )));
@@ -296,10 +304,10 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
     let samples = w as u64 * h as u64;
     // A view on the GPU alone to an 8-bit file: results stored as unorm8 (4 bytes a sample).
     let unorm8 = view.is_some()
-        && !args.compare
+        && !args.run.compare
         && format == Format::Rgba8
         && backends.iter().all(|b| *b != B::Cpu);
-    let (host_per, mut device_per) = bytes_per_sample(&backends, args.compare, unorm8);
+    let (host_per, mut device_per) = bytes_per_sample(&backends, args.run.compare, unorm8);
     if args.points.is_some() {
         // The GPU backends' uploaded coordinates.
         device_per += 8 * backends.iter().filter(|b| **b != B::Cpu).count() as u64;
@@ -332,7 +340,7 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
     // backends make a view's themselves.
     let points: Vec<[f32; 2]> = match (points_file, view_transform) {
         (Some(p), _) => p,
-        (None, Some(t)) if args.compare || backends.contains(&B::Cpu) => grid_points(w, h, t),
+        (None, Some(t)) if args.run.compare || backends.contains(&B::Cpu) => grid_points(w, h, t),
         _ => Vec::new(),
     };
     let coords = match view_transform {
@@ -344,11 +352,11 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
         None => Coords::Points2(&points),
     };
     let out = match &view {
-        None => JobOutput::Points(args.output.as_deref()),
+        None => JobOutput::Points(args.run.output.as_deref()),
         Some(_) => JobOutput::Image {
             width: w,
             height: h,
-            path: args.output.as_deref(),
+            path: args.run.output.as_deref(),
         },
     };
     run_job(
@@ -358,7 +366,7 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
             coords,
             points: &points,
             out,
-            compare: args.compare,
+            compare: args.run.compare,
             unorm8,
         },
         &backends,

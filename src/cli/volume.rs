@@ -40,20 +40,9 @@ pub struct Args {
     /// Slice image size WxH (default: the volume's size along the slice's two axes).
     #[arg(long)]
     pub size: Option<String>,
-    /// Output: a PNG for a slice, a text file for --points (default stdout).
-    #[arg(short = 'o', long = "output", value_name = "OUT")]
-    pub output: Option<PathBuf>,
-    /// `--golden FILE.png`, `--update-golden`, `--tolerance`.
+    /// `-o`, `--golden`, `--backend`, `--compare`.
     #[command(flatten)]
-    pub golden: super::golden::GoldenArgs,
-    /// gpu (the GLSL sampler), cpu (the reference) or driver (3D VkSampler), default gpu.
-    /// With --compare, a comma-separated list restricts the comparison to those backends
-    /// (default: all three); the output is the first one's.
-    #[arg(long, value_enum, value_delimiter = ',')]
-    pub backend: Vec<super::SamplerBackend>,
-    /// Run every available backend (or those of --backend) and print the verdict per pair.
-    #[arg(long)]
-    pub compare: bool,
+    pub run: super::sample::RunArgs,
     /// Across levels (points only): `--mipmap`, `--levels`, `--lod-bias`, `--min-lod`,
     /// `--max-lod`, `--mip-bits` (`--anisotropy` is 2D only).
     #[command(flatten)]
@@ -117,7 +106,7 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
         }
         return super::lod::run_volume(args, &params, format, dims, ctx);
     }
-    let backends = super::sampler_backends(&args.backend, args.compare)?;
+    let backends = super::sampler_backends(&args.run.backend, args.run.compare)?;
     if args.points.is_some() == args.slice.is_some() {
         return Err(usage(anyhow::anyhow!(
             "give exactly one of --points FILE and --slice AXIS=K"
@@ -139,9 +128,9 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
             };
             crate::texture::check_extent("--size", &[w, h], crate::texture::CPU_MAX_2D)
                 .map_err(usage)?;
-            match &args.output {
+            match &args.run.output {
                 Some(out) => crate::texture::check_image_output(out).map_err(usage)?,
-                None if !args.compare => {
+                None if !args.run.compare => {
                     return Err(usage(anyhow::anyhow!("--slice needs -o OUT.png")))
                 }
                 None => {}
@@ -172,10 +161,10 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
     // Per sample: each GPU backend's f32 results (device and host), the coordinates and the
     // reference's values for the CPU or a comparison, the comparison's bounds and fields.
     let mut host_per = gpu_runs * 16 + 4;
-    if args.compare || backends.contains(&B::Cpu) {
+    if args.run.compare || backends.contains(&B::Cpu) {
         host_per += 12 + 48;
     }
-    if args.compare {
+    if args.run.compare {
         host_per += 2 * 96 + 12 * 32;
     }
     let gpu = if backends.iter().any(|b| *b != B::Cpu) {
@@ -201,7 +190,7 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
         gpu.as_ref(),
     )?;
     let vol = Volume::open(&args.input, dims, format)?;
-    let needs_points = args.compare || backends.contains(&B::Cpu);
+    let needs_points = args.run.compare || backends.contains(&B::Cpu);
     let (points, image) = match (points_file, slice) {
         (Some(pts), _) => (pts, None),
         (None, Some((axis, k, w, h))) => {
@@ -221,11 +210,11 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
         None => Coords::Points3(&points),
     };
     let out = match &image {
-        None => JobOutput::Points(args.output.as_deref()),
+        None => JobOutput::Points(args.run.output.as_deref()),
         Some((w, h, _)) => JobOutput::Image {
             width: *w,
             height: *h,
-            path: args.output.as_deref(),
+            path: args.run.output.as_deref(),
         },
     };
     run_job(
@@ -235,7 +224,7 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
             coords,
             points: &points,
             out,
-            compare: args.compare,
+            compare: args.run.compare,
             unorm8: false,
         },
         &backends,
