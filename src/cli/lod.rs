@@ -1,6 +1,6 @@
 //! `texmap sample` and `texmap volume` across mip levels: `--mipmap nearest|linear`, a points
 //! file with a LOD or gradients per point, or `--anisotropy` (2D only). One run loop
-//! ([`run_levels`]) serves both image types. The chain is the box chain of `texmap mip`
+//! (`run_levels`) serves both image types. The chain is the box chain of `texmap mip`
 //! ([`crate::reference::lod::chain`]), computed once and given to every backend, so the
 //! comparison is of the sampling alone (the chain has its own checks).
 

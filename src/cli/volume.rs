@@ -1,6 +1,6 @@
 //! `texmap volume`: sample a volume texture (raw file or procedural) with the GLSL sampler, the
 //! CPU reference or the driver's 3D `VkSampler`, at a list of points or over a slice. The run
-//! itself is `texmap sample`'s ([`super::sample::run_job`]): this entry point reads a volume
+//! itself is `texmap sample`'s (`cli::sample::run_job`): this entry point reads a volume
 //! and its points or slice.
 
 use std::path::PathBuf;

@@ -1,6 +1,8 @@
-//! Level-of-detail sampling across mip levels (`shaders/sample2d.comp` with `LOD` defined,
-//! `shaders/sample2d_driver.comp`, `src/reference/lod.rs`): the LOD description both sides
-//! share, and the f32 steps of level selection, written once here and mirrored in GLSL.
+//! Level-of-detail sampling across mip levels (`shaders/common/lod.glsl`, included by
+//! `sample2d.comp` and `volume.comp` with `LOD` defined; the drivers `sample2d_driver.comp` and
+//! `volume_driver.comp`; `src/reference/lod.rs`): the LOD description both sides share, and the
+//! f32 steps of level selection, written once here and mirrored in GLSL, for 2D images and
+//! volumes alike.
 //!
 //! # The arithmetic (Vulkan, chapter Textures, "Scale Factor and Level of Detail")
 //!
@@ -8,10 +10,11 @@
 //! gradients `(du/dx, dv/dx, du/dy, dv/dy)` in normalised units per pixel (`textureGrad`).
 //! From gradients, in correctly rounded f32 steps marked `precise` in GLSL:
 //! `m_ux = du/dx * w`, `m_vx = dv/dx * h` (and y alike), `Px = m_ux^2 + m_vx^2`,
-//! `Py = m_uy^2 + m_vy^2`. The sampler uses the spec's *ideal* `rho = sqrt(P)` (no `max` or
+//! `Py = m_uy^2 + m_vy^2` (a volume adds `+ m_wx^2`, `+ m_wy^2`, in that order: the spec's 3D
+//! `rho`, [`footprint_p`]). The sampler uses the spec's *ideal* `rho = sqrt(P)` (no `max` or
 //! sum approximation) without taking a square root: `lambda = 0.5 * log2(P)`, so the only
 //! inexact step is `log2`, which Vulkan bounds (3 ulp, or 2^-21 absolute in [0.5, 2]).
-//! Anisotropy `N` (1..16): `Pmax = max(Px, Py)`, `Pmin = min`; the probe count is
+//! Anisotropy `N` (1..16; 2D only): `Pmax = max(Px, Py)`, `Pmin = min`; the probe count is
 //! `ceil(eta)`, `eta = min(rho_max / rho_min, N)`, found without a division as the least `k`
 //! with `k^2 * Pmin >= Pmax` (at most `N`); `lambda = 0.5 * log2(max(Pmin, Pmax / N^2))`,
 //! i.e. `log2(rho_max / eta)` (`1 / N^2` is an f32 the host computes). `P = 0` gives
@@ -59,9 +62,9 @@ pub const LAMBDA_ZERO: f32 = -64.0;
 /// f32 of `1 / j` for `j` in `1..=MAX_ANISOTROPY + 1` (`r(0) = 0`).
 pub const RCP_TABLE_OFFSET: usize = 256;
 
-/// The LOD description: 48 bytes of push constants after [`super::sample2d::Sample2dParams`]'s.
+/// The LOD description: 12 words of the sampler's table buffer (the push constants are full).
 ///
-/// GLSL mirror (`shaders/sample2d.comp`): `uint mipmap, levels, source, mip_bits, anisotropy,
+/// GLSL mirror (`shaders/common/lod.glsl`, `LOD_WORD`): `uint mipmap, levels, source, mip_bits, anisotropy,
 /// pad0, pad1, pad2; float bias, min_lod, max_lod, inv_aniso2;`.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq, Pod, Zeroable)]
