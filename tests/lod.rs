@@ -69,7 +69,7 @@ impl Drop for Mutant {
 /// the sum of the axes' P instead of their maximum (rho off by up to sqrt(2)).
 #[test]
 fn a_wrong_level_fails() {
-    let glsl = "sample2d.comp";
+    let glsl = "common/lod.glsl";
     let driver = "sample2d_driver.comp";
     let mutants = [
         (
@@ -89,8 +89,8 @@ fn a_wrong_level_fails() {
         (
             "rho",
             glsl,
-            "float q = max(px, py);",
-            "float q = px + py;",
+            "float q = max(p.x, p.y);",
+            "float q = p.x + p.y;",
             "mip-nearest/grad",
         ),
         // The driver oracle's check: its lookup one level off.
@@ -120,6 +120,29 @@ fn a_wrong_level_fails() {
         assert!(!failed.is_empty(), "mutant {tag} passed {}", c.name());
         eprintln!("mutant {tag} on {}: {}", c.name(), failed.join(" / "));
     }
+}
+
+/// A volume's footprint without its w term (the 2D rho on a 3D gradient) fails the GLSL's
+/// checks on a volume gradient case whose gradients leave the z = 0 plane.
+#[test]
+fn a_volume_footprint_without_w_fails() {
+    let m = Mutant::new(
+        "rho3",
+        "common/lod.glsl",
+        "precise float px3 = px + mx.z * mx.z;",
+        "precise float px3 = px;",
+    );
+    let gpu = m.gpu();
+    let c = matrix()
+        .into_iter()
+        .find(|c| c.dims == 3 && c.name().contains("r32f") && c.name().ends_with("grad"))
+        .unwrap();
+    let r = run_case(&gpu, &c, Backend::Glsl, false).unwrap();
+    assert!(
+        r.checks.iter().any(|ch| !ch.comparison.passed),
+        "mutant rho3 passed {}",
+        c.name()
+    );
 }
 
 /// A minified axis-aligned view takes grid tiles across levels: bit for bit the per-sample

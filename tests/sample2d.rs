@@ -8,8 +8,7 @@ use texmap::cases::{run_case, Case, CaseResult};
 use texmap::compare::{compare, Field, Tolerance};
 use texmap::gpu::ops::sample2d::{sample, upload, Backend, Coords};
 use texmap::params::sampler::{Convention, Filter, Origin, SamplerParams, Wrap};
-use texmap::reference::sample2d::{sample_values, sample_with_bounds};
-use texmap::reference::sampler::Precision;
+use texmap::reference::sample2d::sample_values;
 use texmap::texture::{Format, Rng, Texture2D};
 
 #[test]
@@ -24,18 +23,13 @@ fn random_points(n: usize, seed: u64) -> Vec<[f32; 2]> {
         .collect()
 }
 
-fn field(rows: impl Iterator<Item = [f64; 4]>) -> Field {
-    let data: Vec<f64> = rows.flatten().collect();
-    let n = data.len() as u32 / 4;
-    Field::new(n, 1, 4, data)
-}
+use common::field;
 
 /// The bounds check rejects a result made with another wrap mode or texel convention.
 #[test]
 fn bounds_reject_a_wrong_mode() {
     let gpu = common::gpu();
     let tex = Texture2D::random(31, 55, Format::Rgba8, 1).unwrap();
-    let gt = upload(gpu, &tex, false).unwrap();
     let pts = random_points(512, 2);
     let right = SamplerParams::new(
         Filter::Linear,
@@ -57,26 +51,7 @@ fn bounds_reject_a_wrong_mode() {
             ..right
         },
     ];
-    for wrong in variants {
-        let (values, _) = sample(gpu, &gt, &wrong, &Coords::Points(&pts), Backend::Glsl).unwrap();
-        let s = sample_with_bounds(&tex, &right, &pts, &Precision::f32_sampler(&right, 2)).unwrap();
-        let c = compare(
-            "GLSL with a wrong mode vs the right bounds",
-            &field(values.iter().map(|v| v.map(|c| c as f64))),
-            &field(s.iter().map(|s| s.value)),
-            &Tolerance::Bounds {
-                lo: field(s.iter().map(|s| s.lo)),
-                hi: field(s.iter().map(|s| s.hi)),
-                why: "test".into(),
-            },
-        )
-        .unwrap();
-        assert!(
-            !c.passed && c.over > 100,
-            "{} undetected: {c}",
-            wrong.label(2)
-        );
-    }
+    common::assert_wrong_modes_fail(gpu, &tex, &right, &variants, &pts);
     common::assert_no_validation_errors(gpu);
 }
 
@@ -510,33 +485,7 @@ fn large_coordinates_agree_with_the_reference_in_f32() {
     }
     for format in [Format::Rgba8, Format::Rgba32f] {
         let tex = Texture2D::random(61, 47, format, 5).unwrap();
-        let gt = upload(gpu, &tex, false).unwrap();
-        for filter in Filter::ALL {
-            for wrap in Wrap::ALL {
-                for (origin, bits) in [(Origin::UpperLeft, 8), (Origin::LowerLeft, 0)] {
-                    let p = SamplerParams::new(filter, [wrap; 3], Convention::Center, origin)
-                        .with_subtexel_bits(bits);
-                    let (values, _) =
-                        sample(gpu, &gt, &p, &Coords::Points(&pts), Backend::Glsl).unwrap();
-                    let s =
-                        sample_with_bounds(&tex, &p, &pts, &Precision::f32_sampler(&p, 2)).unwrap();
-                    let integer = format == Format::Rgba8 && bits > 0;
-                    for (i, (v, s)) in values.iter().zip(&s).enumerate() {
-                        for (c, &vc) in v.iter().enumerate() {
-                            let g = vc as f64;
-                            let what = format!("{} {format:?} at {:?}", p.label(2), pts[i]);
-                            assert!(s.lo[c] <= g && g <= s.hi[c], "{what}: {g} not in {s:?}");
-                            if integer {
-                                assert_eq!(vc, s.value[c] as f32, "{what}");
-                            } else {
-                                let eps = s.sum_error(filter, 2);
-                                assert!((g - s.value[c]).abs() <= eps, "{what}: {g} vs {s:?}");
-                            }
-                        }
-                    }
-                }
-            }
-        }
+        common::assert_glsl_matches_reference(gpu, &tex, &Filter::ALL, &pts);
     }
     common::assert_no_validation_errors(gpu);
 }

@@ -4,7 +4,7 @@
 
 mod common;
 
-use texmap::compare::{compare, Field, Tolerance};
+use texmap::compare::{compare, Tolerance};
 use texmap::gpu::ops::volume::{sample, upload, Backend, Coords};
 use texmap::params::sampler::{Convention, Filter, Origin, SamplerParams, Wrap};
 use texmap::reference::sampler::Precision;
@@ -16,18 +16,13 @@ fn registry_cases_pass() {
     texmap::cases::assert_cases_pass(common::gpu(), "volume/");
 }
 
-fn field(rows: impl Iterator<Item = [f64; 4]>) -> Field {
-    let data: Vec<f64> = rows.flatten().collect();
-    let n = data.len() as u32 / 4;
-    Field::new(n, 1, 4, data)
-}
+use common::field;
 
 /// The bounds reject a result sampled with another wrap on one axis or the corner convention.
 #[test]
 fn bounds_reject_a_wrong_mode() {
     let gpu = common::gpu();
     let vol = Volume::random([7, 5, 6], Format::Rgba8, 8).unwrap();
-    let gv = upload(gpu, &vol).unwrap();
     let mut rng = Rng::new(3);
     let pts: Vec<[f32; 3]> = (0..512)
         .map(|_| [0, 1, 2].map(|_| rng.range(-2.0, 3.0) as f32))
@@ -44,26 +39,7 @@ fn bounds_reject_a_wrong_mode() {
         convention: Convention::Corner as u32,
         ..right
     };
-    for wrong in [wrong_w, wrong_conv] {
-        let (v, _) = sample(gpu, &gv, &wrong, &Coords::Points(&pts), Backend::Glsl).unwrap();
-        let s = sample_with_bounds(&vol, &right, &pts, &Precision::f32_sampler(&right, 3)).unwrap();
-        let c = compare(
-            "wrong mode vs right bounds",
-            &field(v.iter().map(|v| v.map(|c| c as f64))),
-            &field(s.iter().map(|s| s.value)),
-            &Tolerance::Bounds {
-                lo: field(s.iter().map(|s| s.lo)),
-                hi: field(s.iter().map(|s| s.hi)),
-                why: "test".into(),
-            },
-        )
-        .unwrap();
-        assert!(
-            !c.passed && c.over > 100,
-            "{} undetected: {c}",
-            wrong.label(3)
-        );
-    }
+    common::assert_wrong_modes_fail(gpu, &vol, &right, &[wrong_w, wrong_conv], &pts);
     common::assert_no_validation_errors(gpu);
 }
 
@@ -85,33 +61,12 @@ fn large_coordinates_agree_with_the_reference_in_f32() {
     }
     for format in [Format::Rgba8, Format::R32f] {
         let vol = Volume::random([13, 7, 11], format, 4).unwrap();
-        let gv = upload(gpu, &vol).unwrap();
-        for filter in [Filter::Nearest, Filter::Linear, Filter::Hermite] {
-            for wrap in Wrap::ALL {
-                for (origin, bits) in [(Origin::UpperLeft, 8), (Origin::LowerLeft, 0)] {
-                    let p = SamplerParams::new(filter, [wrap; 3], Convention::Center, origin)
-                        .with_subtexel_bits(bits);
-                    let (values, _) =
-                        sample(gpu, &gv, &p, &Coords::Points(&pts), Backend::Glsl).unwrap();
-                    let s =
-                        sample_with_bounds(&vol, &p, &pts, &Precision::f32_sampler(&p, 3)).unwrap();
-                    let integer = format == Format::Rgba8 && bits > 0;
-                    for (i, (v, s)) in values.iter().zip(&s).enumerate() {
-                        for (c, &vc) in v.iter().enumerate() {
-                            let g = vc as f64;
-                            let what = format!("{} {format:?} at {:?}", p.label(3), pts[i]);
-                            assert!(s.lo[c] <= g && g <= s.hi[c], "{what}: {g} not in {s:?}");
-                            if integer {
-                                assert_eq!(vc, s.value[c] as f32, "{what}");
-                            } else {
-                                let eps = s.sum_error(filter, 3);
-                                assert!((g - s.value[c]).abs() <= eps, "{what}: {g} vs {s:?}");
-                            }
-                        }
-                    }
-                }
-            }
-        }
+        common::assert_glsl_matches_reference(
+            gpu,
+            &vol,
+            &[Filter::Nearest, Filter::Linear, Filter::Hermite],
+            &pts,
+        );
     }
     common::assert_no_validation_errors(gpu);
 }

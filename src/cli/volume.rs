@@ -1,19 +1,18 @@
 //! `texmap volume`: sample a volume texture (raw file or procedural) with the GLSL sampler, the
-//! CPU reference or the driver's 3D `VkSampler`, at a list of points or over a slice.
+//! CPU reference or the driver's 3D `VkSampler`, at a list of points or over a slice. The run
+//! itself is `texmap sample`'s (`cli::sample::run_job`): this entry point reads a volume
+//! and its points or slice.
 
 use std::path::PathBuf;
 
 use anyhow::{bail, ensure, Context, Result};
 
-use super::sample::decimal;
+use super::sample::{run_job, Job, JobOutput};
 use super::{CliCtx, Outcome};
-use crate::compare::{compare, Field, Tolerance};
-use crate::gpu::ops::volume::{self as op, Backend, Coords};
+use crate::gpu::ops::sample::Coords;
 use crate::params::sampler::{Filter, SamplerParams};
 use crate::params::volume::VolumeGrid;
-use crate::reference::sampler::{Precision, Reference};
-use crate::reference::tolerance::driver_precision;
-use crate::texture::{parse_dims, parse_size2, write_png, Format, Volume};
+use crate::texture::{parse_dims, parse_size2, Format, Volume};
 
 /// Arguments of `texmap volume`.
 #[derive(Debug, clap::Args)]
@@ -31,7 +30,8 @@ pub struct Args {
     pub filter: String,
     #[command(flatten)]
     pub sampler: super::sample::SamplerArgs,
-    /// Sample at the `u v w` triples of FILE; prints `r g b a` per point (to -o if given).
+    /// Sample at the `u v w` triples of FILE (or `u v w lod`, or `u v w dudx dvdx dwdx dudy
+    /// dvdy dwdy` across levels); prints `r g b a` per point (to -o if given).
     #[arg(long, value_name = "FILE")]
     pub points: Option<PathBuf>,
     /// A slice through voxel layer K of an axis: `z=K` (or `x=K`, `y=K`), written to -o.
@@ -40,20 +40,13 @@ pub struct Args {
     /// Slice image size WxH (default: the volume's size along the slice's two axes).
     #[arg(long)]
     pub size: Option<String>,
-    /// Output: a PNG for a slice, a text file for --points (default stdout).
-    #[arg(short = 'o', long = "output", value_name = "OUT")]
-    pub output: Option<PathBuf>,
-    /// `--golden FILE.png`, `--update-golden`, `--tolerance`.
+    /// `-o`, `--golden`, `--backend`, `--compare`.
     #[command(flatten)]
-    pub golden: super::golden::GoldenArgs,
-    /// gpu (the GLSL sampler), cpu (the reference) or driver (3D VkSampler), default gpu.
-    /// With --compare, a comma-separated list restricts the comparison to those backends
-    /// (default: all three); the output is the first one's.
-    #[arg(long, value_enum, value_delimiter = ',')]
-    pub backend: Vec<super::SamplerBackend>,
-    /// Run every available backend (or those of --backend) and print the verdict per pair.
-    #[arg(long)]
-    pub compare: bool,
+    pub run: super::sample::RunArgs,
+    /// Across levels (points only): `--mipmap`, `--levels`, `--lod-bias`, `--min-lod`,
+    /// `--max-lod`, `--mip-bits` (`--anisotropy` is 2D only).
+    #[command(flatten)]
+    pub lod: super::lod::LodArgs,
 }
 
 fn sampler_params(args: &Args) -> Result<SamplerParams> {
@@ -100,7 +93,20 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
     let d = parse_dims(&args.dims, 3).context("--dims").map_err(usage)?;
     let dims = [d[0], d[1], d[2]];
     crate::texture::check_extent("--dims", &dims, crate::texture::CPU_MAX_3D).map_err(usage)?;
-    let backends = super::sampler_backends(&args.backend, args.compare)?;
+    // Across levels: LOD flags, or a points file with a LOD or gradients per line.
+    let lod_columns = match &args.points {
+        Some(file) => crate::points::first_columns(file)? != Some(3),
+        None => false,
+    };
+    if args.lod.wanted() || lod_columns {
+        if args.slice.is_some() && args.points.is_some() {
+            return Err(usage(anyhow::anyhow!(
+                "give exactly one of --points FILE and --slice AXIS=K"
+            )));
+        }
+        return super::lod::run_volume(args, &params, format, dims, ctx);
+    }
+    let backends = super::sampler_backends(&args.run.backend, args.run.compare)?;
     if args.points.is_some() == args.slice.is_some() {
         return Err(usage(anyhow::anyhow!(
             "give exactly one of --points FILE and --slice AXIS=K"
@@ -122,9 +128,9 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
             };
             crate::texture::check_extent("--size", &[w, h], crate::texture::CPU_MAX_2D)
                 .map_err(usage)?;
-            match &args.output {
+            match &args.run.output {
                 Some(out) => crate::texture::check_image_output(out).map_err(usage)?,
-                None if !args.compare => {
+                None if !args.run.compare => {
                     return Err(usage(anyhow::anyhow!("--slice needs -o OUT.png")))
                 }
                 None => {}
@@ -155,10 +161,10 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
     // Per sample: each GPU backend's f32 results (device and host), the coordinates and the
     // reference's values for the CPU or a comparison, the comparison's bounds and fields.
     let mut host_per = gpu_runs * 16 + 4;
-    if args.compare || backends.contains(&B::Cpu) {
+    if args.run.compare || backends.contains(&B::Cpu) {
         host_per += 12 + 48;
     }
-    if args.compare {
+    if args.run.compare {
         host_per += 2 * 96 + 12 * 32;
     }
     let gpu = if backends.iter().any(|b| *b != B::Cpu) {
@@ -184,7 +190,7 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
         gpu.as_ref(),
     )?;
     let vol = Volume::open(&args.input, dims, format)?;
-    let needs_points = args.compare || backends.contains(&B::Cpu);
+    let needs_points = args.run.compare || backends.contains(&B::Cpu);
     let (points, image) = match (points_file, slice) {
         (Some(pts), _) => (pts, None),
         (None, Some((axis, k, w, h))) => {
@@ -199,166 +205,30 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
         }
         _ => unreachable!("checked above: points or a slice"),
     };
-    let gv = match &gpu {
-        Some(g) => Some(op::upload(g, &vol)?),
-        None => None,
-    };
     let coords = match &image {
-        Some((_, _, grid)) => Coords::Grid(*grid),
-        None => Coords::Points(&points),
+        Some((_, _, grid)) => Coords::Grid3(*grid),
+        None => Coords::Points3(&points),
     };
-    let driver_why = match &gpu {
-        Some(g) => op::driver_unsupported(&params, g.info()).map(|e| e.to_string()),
-        None => Some("driver: no GPU opened".to_string()),
+    let out = match &image {
+        None => JobOutput::Points(args.run.output.as_deref()),
+        Some((w, h, _)) => JobOutput::Image {
+            width: *w,
+            height: *h,
+            path: args.run.output.as_deref(),
+        },
     };
-    let mut runs: Vec<(&str, Vec<[f32; 4]>)> = Vec::new();
-    for b in &backends {
-        match *b {
-            B::Gpu => {
-                let (v, ms) = op::sample(
-                    gpu.as_ref().unwrap(),
-                    gv.as_ref().unwrap(),
-                    &params,
-                    &coords,
-                    Backend::Glsl,
-                )?;
-                log::info!("GLSL volume sampler: {ms:.3} ms GPU time");
-                runs.push(("gpu", v));
-            }
-            B::Driver => match &driver_why {
-                Some(why) if args.compare => println!("skipped: {why}"),
-                Some(why) => bail!("{why}; use --backend gpu or cpu"),
-                None => {
-                    let (v, ms) = op::sample(
-                        gpu.as_ref().unwrap(),
-                        gv.as_ref().unwrap(),
-                        &params,
-                        &coords,
-                        Backend::Driver,
-                    )?;
-                    log::info!("driver 3D VkSampler: {ms:.3} ms GPU time");
-                    runs.push(("driver", v));
-                }
-            },
-            B::Cpu => {
-                let v = crate::reference::volume::sample_values(&vol, &params, &points)?;
-                runs.push(("cpu", v.iter().map(|s| s.map(|c| c as f32)).collect()));
-            }
-        }
-    }
-    // The output is the first backend's (the one given, or gpu).
-    let main = runs.first().context("no backend ran")?;
-    match &image {
-        None => super::sample::write_point_values(args.output.as_deref(), args.compare, &main.1)?,
-        Some((w, h, _)) => {
-            if let Some(out) = &args.output {
-                write_png(out, *w, *h, &main.1, false)?;
-            }
-        }
-    }
-    let mut outcome = Outcome::Success;
-    if args.compare {
-        let to_field = |rows: Vec<[f64; 4]>| {
-            let n = rows.len() as u32;
-            Field::new(n, 1, 4, rows.into_iter().flatten().collect())
-        };
-        let reference = Reference::new(&vol, 3, &params)?;
-        let filter = params.filter()?;
-        let check = |name: &str,
-                     points: &[[f32; 3]],
-                     values: &[[f32; 4]],
-                     prec: &Precision,
-                     why: String| {
-            let s: Vec<_> = points.iter().map(|&p| reference.sample(p, prec)).collect();
-            compare(
-                name,
-                &to_field(values.iter().map(|v| v.map(|c| c as f64)).collect()),
-                &to_field(s.iter().map(|s| s.value).collect()),
-                &Tolerance::Bounds {
-                    lo: to_field(s.iter().map(|s| s.lo).collect()),
-                    hi: to_field(s.iter().map(|s| s.hi).collect()),
-                    why,
-                },
-            )
-        };
-        let mut results = Vec::new();
-        if let Some((_, v)) = runs.iter().find(|r| r.0 == "gpu") {
-            results.push(check(
-                "gpu vs cpu (bounds)",
-                &points,
-                v,
-                &Precision::f32_sampler(&params, 3),
-                "f32 coordinates, the sampler's weights, f32 filtering".into(),
-            )?);
-            let prec = Precision::f32_sampler(&params, 3);
-            let samples: Vec<_> = points.iter().map(|&p| reference.sample(p, &prec)).collect();
-            let values: Vec<[f64; 4]> = samples.iter().map(|s| s.value).collect();
-            let (tol, want) = if reference.is_integer_path() {
-                (
-                    Tolerance::Exact,
-                    values.iter().map(|v| v.map(|c| c as f32 as f64)).collect(),
-                )
-            } else {
-                let (lo, hi) = crate::reference::tolerance::value_bounds(&samples, filter, 3)
-                    .map_err(|e| anyhow::anyhow!("gpu vs cpu (value): {e}"))?;
-                (
-                    Tolerance::Bounds {
-                        lo: to_field(lo),
-                        hi: to_field(hi),
-                        why: crate::reference::tolerance::value_bounds_why(filter, 3),
-                    },
-                    values,
-                )
-            };
-            results.push(compare(
-                "gpu vs cpu (value)",
-                &to_field(v.iter().map(|v| v.map(|c| c as f64)).collect()),
-                &to_field(want),
-                &tol,
-            )?);
-        }
-        if let (Some((_, v)), Some(g)) = (runs.iter().find(|r| r.0 == "driver"), &gpu) {
-            let (prec, why) =
-                driver_precision(&params, format, g.info().sub_texel_precision_bits, 3);
-            // The driver's result at a NaN or infinite coordinate is undefined by the Vulkan
-            // spec: those points are reported apart (counted, listed), not judged.
-            let finite = |p: &[f32; 3]| p.iter().all(|c| c.is_finite());
-            let bad: Vec<usize> = (0..points.len()).filter(|&i| !finite(&points[i])).collect();
-            if !bad.is_empty() {
-                let listed: Vec<String> = bad
-                    .iter()
-                    .take(20)
-                    .map(|&i| {
-                        let q = points[i];
-                        let r: Vec<String> = v[i].iter().map(|&c| decimal(c)).collect();
-                        format!("#{i} ({}, {}, {}) -> {}", q[0], q[1], q[2], r.join(" "))
-                    })
-                    .collect();
-                println!(
-                    "driver: {} of {} points have NaN or infinite coordinates, where \
-                     VkSampler's result is undefined; reported apart, not judged: {}{}",
-                    bad.len(),
-                    points.len(),
-                    listed.join("; "),
-                    if bad.len() > 20 { "; ..." } else { "" }
-                );
-            }
-            let keep: Vec<usize> = (0..points.len()).filter(|&i| finite(&points[i])).collect();
-            let kp: Vec<[f32; 3]> = keep.iter().map(|&i| points[i]).collect();
-            let kv: Vec<[f32; 4]> = keep.iter().map(|&i| v[i]).collect();
-            if !kp.is_empty() {
-                results.push(check("driver vs cpu (bounds)", &kp, &kv, &prec, why)?);
-            }
-        }
-        for c in results {
-            println!("{c}");
-            if !c.passed {
-                outcome = Outcome::Failure;
-            }
-        }
-    }
-    if let Some(g) = &gpu {
-        ctx.check_validation(g)?;
-    }
-    Ok(outcome)
+    run_job(
+        &Job {
+            image: &vol,
+            params,
+            coords,
+            points: &points,
+            out,
+            compare: args.run.compare,
+            unorm8: false,
+        },
+        &backends,
+        gpu.as_ref(),
+        ctx,
+    )
 }

@@ -18,17 +18,16 @@
 use anyhow::{ensure, Result};
 
 use crate::params::sampler::{Convention, Filter, Origin, SamplerParams, Wrap, MAX_SUBTEXEL_BITS};
-use crate::texture::{Format, Texture2D, Volume};
+use crate::texture::{Format, ImageData, Texture2D, Volume};
 
 /// Unit roundoff of f32 (half an ulp of 1).
 pub const F32_U: f64 = 1.0 / 16_777_216.0;
 
 /// Texel access for the reference sampler, the same for 2D textures (z = 0) and volumes.
-pub trait TexelSource {
+/// Its dimensionality and format are [`ImageData`]'s.
+pub trait TexelSource: ImageData {
     /// Size in texels (2D: depth 1).
     fn size(&self) -> [u32; 3];
-    /// Texel format.
-    fn format(&self) -> Format;
     /// Texel as linear normalised RGBA (missing channels g = b = 0, a = 1).
     fn texel(&self, i: [u32; 3]) -> [f64; 4];
     /// Texel as 8-bit integers, for unorm8 formats.
@@ -38,9 +37,6 @@ pub trait TexelSource {
 impl TexelSource for Texture2D {
     fn size(&self) -> [u32; 3] {
         [self.width, self.height, 1]
-    }
-    fn format(&self) -> Format {
-        self.format
     }
     fn texel(&self, i: [u32; 3]) -> [f64; 4] {
         Texture2D::texel(self, i[0], i[1])
@@ -54,15 +50,54 @@ impl TexelSource for Volume {
     fn size(&self) -> [u32; 3] {
         self.size
     }
-    fn format(&self) -> Format {
-        self.format
-    }
     fn texel(&self, i: [u32; 3]) -> [f64; 4] {
         Volume::texel(self, i[0], i[1], i[2])
     }
     fn texel_unorm8(&self, i: [u32; 3]) -> Option<[u32; 4]> {
         Volume::texel_unorm8(self, i[0], i[1], i[2])
     }
+}
+
+/// A sample coordinate of either image type: `(u, v)` of a 2D image (w = 0) or `(u, v, w)`.
+pub trait Coord: Copy {
+    /// The coordinate as the reference samples it.
+    fn uvw(self) -> [f32; 3];
+}
+
+impl Coord for [f32; 2] {
+    fn uvw(self) -> [f32; 3] {
+        [self[0], self[1], 0.0]
+    }
+}
+
+impl Coord for [f32; 3] {
+    fn uvw(self) -> [f32; 3] {
+        self
+    }
+}
+
+/// Reference values of `src` (its own dimensionality) sampled with `params` at `points`.
+pub fn sample_values<T: TexelSource, C: Coord>(
+    src: &T,
+    params: &SamplerParams,
+    points: &[C],
+) -> Result<Vec<[f64; 4]>> {
+    let r = Reference::new(src, src.dims(), params)?;
+    Ok(points.iter().map(|p| r.value(p.uvw())).collect())
+}
+
+/// Reference values with the bounds of `prec` at `points`; a non-finite bound is an error.
+pub fn sample_with_bounds<T: TexelSource, C: Coord>(
+    src: &T,
+    params: &SamplerParams,
+    points: &[C],
+    prec: &Precision,
+) -> Result<Vec<Sample>> {
+    let r = Reference::new(src, src.dims(), params)?;
+    points
+        .iter()
+        .map(|p| r.checked_sample(p.uvw(), prec))
+        .collect()
 }
 
 /// One sample: the reference value and the interval a correct implementation may return.

@@ -21,6 +21,7 @@ pub mod noise;
 pub mod procedural;
 pub mod raster;
 pub mod raster_driver;
+pub mod sample;
 pub mod sample2d;
 pub mod tiles;
 pub mod volume;
