@@ -4,6 +4,7 @@
 //! A feature adds `pub fn figures(gpu: &Gpu, out: &Path) -> Result<Vec<Figure>>` in
 //! `src/demo/<feature>.rs` (writing its PNGs into `out`) and one line to [`run`].
 
+pub mod lod;
 pub mod mip;
 pub mod noise;
 pub mod procedural;
@@ -115,6 +116,7 @@ pub fn run(gpu: &Gpu, out: &Path) -> Result<Vec<Figure>> {
     figures.extend(volume::figures(gpu, out).context("volume figures")?);
     figures.extend(noise::figures(gpu, out).context("noise figures")?);
     figures.extend(mip::figures(gpu, out).context("mip figures")?);
+    figures.extend(lod::figures(gpu, out).context("LOD figures")?);
     figures.extend(raster::figures(gpu, out).context("raster figures")?);
     write_index(gpu, out, &figures)?;
     write_overview(out, &figures)?;
