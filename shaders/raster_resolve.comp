@@ -2,7 +2,8 @@
 // The rasterizer's resolve pass: one invocation per pixel. Reads the visibility key, recomputes
 // the record's edge functions at the pixel centre (exact integers), turns them into affine or
 // perspective-correct barycentrics (f32), interpolates uv, normal and object-space position,
-// applies the mapping, samples the texture through the GLSL sampler (base level) and lights.
+// applies the mapping, samples the texture through the GLSL sampler (base level), or with
+// SOLID_NOISE evaluates 3D noise at the scaled object-space position, and lights.
 // The CPU twin is reference::raster::resolve; the error bound is INTERP_ULPS
 // (src/params/raster.rs).
 #extension GL_GOOGLE_include_directive : require
@@ -53,6 +54,55 @@ vec4 fetch_texel(ivec3 i) {
 
 #include "common/sampler.glsl"
 
+#ifdef SOLID_NOISE
+// Solid noise (mapping 4 with a noise texture): the kind KIND of common/noise.glsl at the scaled
+// object-space position, one sample per invocation, then a two-colour ramp. The block mirrors
+// SolidNoise (src/params/raster.rs): NoiseParams' fields, then the ramp.
+layout(std140, set = 0, binding = 11) uniform SolidNoise {
+    uint kind;
+    uint base;
+    uint dims;
+    uint octaves;
+    uint width;
+    uint height;
+    uint depth;
+    uint count;
+    vec4 origin;
+    vec4 step;
+    float gain;
+    float lacunarity;
+    float frequency;
+    float amplitude;
+    float cloud_lo;
+    float cloud_hi;
+    uint row_base;
+    uint store_base;
+    vec4 range; // x: the value at ramp 0, y: 1 / (the range's width)
+    vec4 dark;  // the colour at ramp 0
+    vec4 light; // the colour at ramp 1
+} solid;
+#define NOISE_PC solid
+#define NOISE_DIMS 3
+#define NOISE_HASH_BINDING 9
+#define NOISE_PAIRS_BINDING 10
+#define NOISE_GRADS_BINDING 10
+#define SPI 1
+#define FAST_OCTAVES 0
+#define SLOW 1
+#include "common/noise.glsl"
+
+vec4 solid_colour(vec3 q) {
+    vec3 p[1];
+    p[0] = q;
+    float v[1];
+    noise_values(p, 1u, v);
+    precise float t = (v[0] - solid.range.x) * solid.range.y;
+    t = clamp(t, 0.0, 1.0);
+    precise vec3 c = solid.dark.rgb + t * (solid.light.rgb - solid.dark.rgb);
+    return vec4(c, 1.0);
+}
+#endif
+
 const float PI = 3.14159265358979323846;
 const float TWO_PI = 6.28318530717958647692;
 
@@ -71,6 +121,7 @@ vec2 map_uv(vec2 uv, vec3 p) {
     }
     if (pc.mapping == 2u) return vec2(wrapped_phi(p.xy) * (1.0 / TWO_PI), (p.z + 1.0) * 0.5);
     if (pc.mapping == 3u) return (p.xy + 1.0) * 0.5;
+    if (pc.mapping == 4u) return p.xy;
     return uv;
 }
 
@@ -107,7 +158,12 @@ void main() {
     uv = map_uv(uv, pos) * pc.light_dir.w;
     float l2 = dot(n, n);
     n = l2 > 0.0 ? n * inversesqrt(l2) : vec3(0.0, 0.0, 1.0);
+#ifdef SOLID_NOISE
+    precise vec3 q = pos * pc.light_dir.w;
+    vec4 c = solid_colour(q);
+#else
     vec4 c = sample_texture(vec3(uv, 0.0));
+#endif
     if (pc.light != 0u) {
         c.rgb *= max(dot(n, pc.light_dir.xyz), 0.0);
     }

@@ -205,3 +205,112 @@ fn render_compare_passes_and_writes_raw_ids() {
     assert_eq!(ids[0], 0, "the corner is background");
     assert!(ids[15 * 40 + 20] > 0, "the centre is the sphere");
 }
+
+/// Solid noise on a sphere (Abb. 12 rasterized): the GPU's marble within the noise bound of the
+/// f64 reference, and a shader whose solid coordinate is off by 1e-4 relative fails the colour
+/// check alone (the bound is far tighter than the noise's change).
+#[test]
+fn solid_noise_passes_and_a_shifted_coordinate_fails() {
+    use texmap::cases::raster::run_scene_with;
+    use texmap::mesh::Mesh;
+    use texmap::params::raster::SolidNoise;
+    use texmap::reference::noise::NoiseTables;
+    use texmap::reference::raster::Shading;
+    let scene = Scene::new(64, 64);
+    let mut p = params_for(&scene, Mapping::Solid, Interpolation::Perspective);
+    p.light = 1;
+    p.light_dir[3] = 2.5;
+    let solid = SolidNoise::parse("noise:marble").unwrap();
+    let tables = NoiseTables::new(0);
+    let shading = Shading::Noise {
+        solid: &solid,
+        tables: &tables,
+    };
+    let mesh = Mesh::sphere(40, 20).unwrap();
+    let gpu = common::gpu();
+    let (r, _, _, _) = run_scene_with(gpu, &mesh, &scene, &p, shading).unwrap();
+    for c in &r.checks {
+        assert!(c.comparison.passed, "{}", c.comparison);
+    }
+    common::assert_no_validation_errors(gpu);
+
+    let dir = common::temp_dir("raster-solid-mutant");
+    let shaders = common::copy_of_shaders(&dir.join("shaders"));
+    let f = shaders.join("raster_resolve.comp");
+    let text = std::fs::read_to_string(&f).unwrap();
+    let site = "precise vec3 q = pos * pc.light_dir.w;";
+    assert!(text.contains(site), "mutation site not found");
+    std::fs::write(
+        &f,
+        text.replacen(site, "precise vec3 q = pos * (pc.light_dir.w * 1.0001);", 1),
+    )
+    .unwrap();
+    let mutant = texmap::gpu::Gpu::new(&texmap::gpu::GpuOptions {
+        validation: true,
+        shader_dir: Some(shaders),
+        ..texmap::gpu::GpuOptions::from_env()
+    })
+    .unwrap();
+    let (r, _, _, _) = run_scene_with(&mutant, &mesh, &scene, &p, shading).unwrap();
+    for c in &r.checks {
+        let colour = c.comparison.what.starts_with("colour");
+        assert_eq!(c.comparison.passed, !colour, "{}", c.comparison);
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn render_solid_noise_compares_and_refuses_bad_textures() {
+    let dir = std::env::temp_dir().join(format!("texmap-raster-solid-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let out = dir.join("marble.png");
+    let out = out.to_str().unwrap();
+    let o = texmap(&[
+        "render",
+        "sphere:32,16",
+        "--size",
+        "48x48",
+        "--texture",
+        "noise:turbulence",
+        "--mapping",
+        "solid",
+        "--uv-scale",
+        "3",
+        "--compare",
+        "-o",
+        out,
+    ]);
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(o.status.code(), Some(0), "{text}");
+    assert!(
+        text.contains("GPU solid noise") && !text.contains("FAIL"),
+        "{text}"
+    );
+    let img = image::open(out).unwrap().to_rgba8();
+    let c = img.get_pixel(24, 24);
+    assert!(c[0] > 0 && c[0] < 255, "the centre shows noise: {c:?}");
+    let cases: &[(&[&str], &str)] = &[
+        (
+            &["--texture", "noise:plaid", "--mapping", "solid"],
+            "marble",
+        ),
+        (&["--texture", "noise:marble"], "--mapping solid"),
+        (&["--mapping", "solid"], "noise:KIND"),
+        (
+            &["--texture", "procedural:checker", "--mapping", "solid"],
+            "noise:KIND",
+        ),
+    ];
+    for (args, want) in cases {
+        let mut a = vec!["render", "sphere:8,4", "--size", "8x8", "-o", out];
+        a.extend_from_slice(args);
+        let o = texmap(&a);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert!(
+            err.contains(want) && !err.contains("panicked"),
+            "{args:?}: {err}"
+        );
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -6,6 +6,24 @@
 //
 // Needs before inclusion: BASE (0 improved, 1 gradient), DIMS (2 or 3), KIND (0..6), SPI,
 // FAST_OCTAVES and SLOW (see noise_values), and the push constant block `pc` (NoiseParams).
+// A shader that has other push constants or bindings (raster_resolve.comp's solid noise) names
+// a block with NoiseParams' fields as NOISE_PC, the noise's dimensions as NOISE_DIMS, and the
+// bindings of the tables as NOISE_HASH_BINDING, NOISE_PAIRS_BINDING, NOISE_GRADS_BINDING.
+#ifndef NOISE_PC
+#define NOISE_PC pc
+#endif
+#ifndef NOISE_DIMS
+#define NOISE_DIMS DIMS
+#endif
+#ifndef NOISE_HASH_BINDING
+#define NOISE_HASH_BINDING 0
+#endif
+#ifndef NOISE_PAIRS_BINDING
+#define NOISE_PAIRS_BINDING 4
+#endif
+#ifndef NOISE_GRADS_BINDING
+#define NOISE_GRADS_BINDING 1
+#endif
 
 // Hash tables derived from the permutation P by the host (src/gpu/ops/noise.rs), so that one
 // sample needs 3 lookups instead of Perlin's 14. All indices are taken mod 256, as P is
@@ -15,12 +33,12 @@
 //           P(P(a+1)+z), P(P(a+1)+z+1)).
 //   BASE 1: hash (z, y), byte 2 dj + dk = P(y + dj + P(z + dk)); pgrads[i] = G[P(i)].
 #extension GL_EXT_samplerless_texture_functions : require
-layout(set = 0, binding = 0) uniform texture2D hash_bytes;
+layout(set = 0, binding = NOISE_HASH_BINDING) uniform texture2D hash_bytes;
 #if BASE == 0
-layout(std140, set = 0, binding = 4) uniform Pairs { uvec4 pairs[64]; };
+layout(std140, set = 0, binding = NOISE_PAIRS_BINDING) uniform Pairs { uvec4 pairs[64]; };
 uint PP(uint i) { i &= 255u; return pairs[i >> 2][i & 3u]; }
 #else
-layout(std140, set = 0, binding = 1) uniform Grads { vec4 pgrads[256]; };
+layout(std140, set = 0, binding = NOISE_GRADS_BINDING) uniform Grads { vec4 pgrads[256]; };
 #endif
 // The 4 bytes of hash (z, a): a unorm8 fetch is within an ulp of t / 255, so round(x * 255)
 // is t exactly.
@@ -40,7 +58,7 @@ bool finite1(float x) { return (floatBitsToUint(x) & 0x7f800000u) != 0x7f800000u
 
 // Whether the coordinates the noise reads (x, y; and z in 3D) are finite.
 bool finite_p(vec3 p) {
-#if DIMS == 2
+#if NOISE_DIMS == 2
     return finite1(p.x) && finite1(p.y);
 #else
     return finite1(p.x) && finite1(p.y) && finite1(p.z);
@@ -80,7 +98,7 @@ Corners corners(vec3 fl) {
     uint X = lattice(fl.x), Y = lattice(fl.y);
     uint px = PP(X);
     uint A = (px & 255u) + Y, B = (px >> 8) + Y;
-#if DIMS == 2
+#if NOISE_DIMS == 2
     uvec4 ha = H(A, 0u), hb = H(B, 0u);
     // (P(P(A)), P(P(B)), P(P(A+1)), P(P(B+1)))
     c.lo = uvec4(ha.x, hb.x, ha.z, hb.z);
@@ -94,7 +112,7 @@ Corners corners(vec3 fl) {
 #endif
 #else
     uint X = lattice(fl.x), Y = lattice(fl.y);
-#if DIMS == 2
+#if NOISE_DIMS == 2
     uvec4 hy = H(Y, 0u);
     for (uint di = 0u; di < 2u; ++di)
         for (uint dj = 0u; dj < 2u; ++dj)
@@ -132,7 +150,7 @@ float in_cell(Corners c, vec3 f) {
 #if BASE == 0
     precise vec3 g = f - 1.0;
     float u = fade(f.x), v = fade(f.y);
-#if DIMS == 2
+#if NOISE_DIMS == 2
     return plerp(v, plerp(u, grad(c.lo.x, f.x, f.y, 0.0), grad(c.lo.y, g.x, f.y, 0.0)),
                     plerp(u, grad(c.lo.z, f.x, g.y, 0.0), grad(c.lo.w, g.x, g.y, 0.0)));
 #else
@@ -150,7 +168,7 @@ float in_cell(Corners c, vec3 f) {
         precise float u = f.x - float(di);
         for (uint dj = 0u; dj < 2u; ++dj) {
             precise float v = f.y - float(dj);
-#if DIMS == 2
+#if NOISE_DIMS == 2
             sum = sum + scorner(c.g[di * 2u + dj], u, v, 0.0);
 #else
             for (uint dk = 0u; dk < 2u; ++dk) {
@@ -205,7 +223,7 @@ void grad_yz(uint hash, float y, float z, out float sx, out float c) {
 // X+1) and their corners' grad_yz coefficients are computed once, and each sample selects its
 // cell's.
 void row_noise(float x[SPI], float y, float z, out float r[SPI]) {
-#if DIMS == 2
+#if NOISE_DIMS == 2
     bool okyz = finite1(y);
     float z0 = 0.0;
 #else
@@ -219,7 +237,7 @@ void row_noise(float x[SPI], float y, float z, out float r[SPI]) {
     precise float gz = fz - 1.0;
     float v = fade(fy), w = fade(fz);
     uint Y = lattice(fly);
-#if DIMS == 2
+#if NOISE_DIMS == 2
     uint Z = 0u;
 #else
     uint Z = lattice(flz);
@@ -252,7 +270,7 @@ void row_noise(float x[SPI], float y, float z, out float r[SPI]) {
         vec4 gb = mix(tb, cb, equal(sxb, vec4(0.0)));
         // plerp(u, A, B) per channel: (y low z low, y low z high, y high z low, y high z high).
         precise vec4 xl = ga + u * (gb - ga);
-#if DIMS == 2
+#if NOISE_DIMS == 2
         float val = plerp(v, xl.x, xl.z);
 #else
         float val = plerp(w, plerp(v, xl.x, xl.z), plerp(v, xl.y, xl.w));
@@ -312,7 +330,7 @@ void noise_values(vec3 p[SPI], uint n, out float v[SPI]) {
     for (uint s = 0u; s < SPI; ++s) sums[s] = 0.0;
     precise float amp = 1.0;
     precise float freq = 1.0;
-    uint octaves = min(pc.octaves, 16u);
+    uint octaves = min(NOISE_PC.octaves, 16u);
     uint i = 0u;
 #if FAST_OCTAVES > 0
     for (; i < uint(FAST_OCTAVES); ++i) {
@@ -328,8 +346,8 @@ void noise_values(vec3 p[SPI], uint n, out float v[SPI]) {
             precise float t = sums[s] + amp * (absolute ? abs(b[s]) : b[s]);
             sums[s] = t;
         }
-        amp = amp * pc.gain;
-        freq = freq * pc.lacunarity;
+        amp = amp * NOISE_PC.gain;
+        freq = freq * NOISE_PC.lacunarity;
     }
 #endif
 #if SLOW
@@ -342,8 +360,8 @@ void noise_values(vec3 p[SPI], uint n, out float v[SPI]) {
                 sums[s] = t;
             }
         }
-        amp = amp * pc.gain;
-        freq = freq * pc.lacunarity;
+        amp = amp * NOISE_PC.gain;
+        freq = freq * NOISE_PC.lacunarity;
     }
 #endif
     for (uint s = 0u; s < SPI; ++s) {
@@ -352,16 +370,16 @@ void noise_values(vec3 p[SPI], uint n, out float v[SPI]) {
 #if KIND == 2 || KIND == 3
         v[s] = t;
 #elif KIND == 4
-        precise float phase = pc.frequency * q.x + pc.amplitude * t;
+        precise float phase = NOISE_PC.frequency * q.x + NOISE_PC.amplitude * t;
         v[s] = sin_reduced(phase);
 #elif KIND == 5
         precise float r2 = q.x * q.x + q.y * q.y;
         float r = sqrt(r2);
-        precise float phase = pc.frequency * r + pc.amplitude * t;
+        precise float phase = NOISE_PC.frequency * r + NOISE_PC.amplitude * t;
         precise float w = phase - floor(phase);
         v[s] = w;
 #else
-        precise float c = clamp((t - pc.cloud_lo) / (pc.cloud_hi - pc.cloud_lo), 0.0, 1.0);
+        precise float c = clamp((t - NOISE_PC.cloud_lo) / (NOISE_PC.cloud_hi - NOISE_PC.cloud_lo), 0.0, 1.0);
         precise float cl = c * c * (3.0 - 2.0 * c);
         v[s] = cl;
 #endif

@@ -13,11 +13,14 @@ use crate::compare::{Field, Tolerance};
 use crate::gpu::ops::raster::{self as op, RasterOutput};
 use crate::gpu::Gpu;
 use crate::mesh::Mesh;
+use crate::params::noise::BaseNoise;
 use crate::params::raster::{
-    setup, Interpolation, Mapping, Projection, RasterParams, RasterTri, Scene, INTERP_ULPS,
+    setup, Interpolation, Mapping, Projection, RasterParams, RasterTri, Scene, SolidNoise,
+    INTERP_ULPS,
 };
 use crate::params::sampler::{Convention, Filter, Origin, SamplerParams, Wrap};
-use crate::reference::raster::{self as cpu, Frame};
+use crate::reference::noise::NoiseTables;
+use crate::reference::raster::{self as cpu, Frame, Shading};
 use crate::reference::sampler::{Precision, Reference};
 use crate::texture::{Format, Rng, Texture2D};
 
@@ -57,6 +60,21 @@ pub fn check_frame(
     tris: &[RasterTri],
     params: &RasterParams,
     tex: &Texture2D,
+    g: &RasterOutput,
+    c: &Frame,
+    vis: &[u64],
+) -> Result<()> {
+    check_frame_with(r, tris, params, Shading::Texture(Some(tex)), g, c, vis)
+}
+
+/// [`check_frame`] for any [`Shading`]: with solid noise, colours are held to the noise's
+/// bound at the reference's position, the GPU's coordinates within the interpolation bound of
+/// it ([`cpu::solid_colour`]), times the Lambert factor of the GPU's normal.
+pub fn check_frame_with(
+    r: &mut CaseResult,
+    tris: &[RasterTri],
+    params: &RasterParams,
+    shading: Shading,
     g: &RasterOutput,
     c: &Frame,
     vis: &[u64],
@@ -157,8 +175,14 @@ pub fn check_frame(
     // Colours: the reference sampler's bounds at the GPU's uv, scaled by the Lambert factor of
     // the GPU's normal (its dot product: 5 roundings of terms at most 1, then the product by the
     // colour: one more).
+    let white = white();
+    let tex = match shading {
+        Shading::Texture(t) => t.unwrap_or(&white),
+        Shading::Noise { .. } => &white,
+    };
     let sampler = Reference::new(tex, 2, &params.sampler)?;
     let prec = Precision::f32_sampler(&params.sampler, 2);
+    let scale = params.light_dir[3] as f64;
     let (mut clo, mut chi, mut cref) = (Vec::new(), Vec::new(), Vec::new());
     // Wireframe pixels: integer lines in a colour exact on both sides.
     let mut wired = vec![false; n];
@@ -188,7 +212,26 @@ pub fn check_frame(
             continue;
         }
         let uv = g.uv[i];
-        let s = sampler.checked_sample([uv[0], uv[1], 0.0], &prec)?;
+        let s = match shading {
+            Shading::Noise { solid, tables } => {
+                let t = &tris[c.record[i] as usize];
+                let (px, py) = ((i % w as usize) as i32, (i / w as usize) as i32);
+                let pos: [f64; 3] = {
+                    let wts = cpu::weights(t, px, py, mode);
+                    std::array::from_fn(|k| (0..3).map(|j| wts[j] * t.pos[j][k] as f64).sum())
+                };
+                let q = pos.map(|x| x * scale);
+                let (value, lo, hi) =
+                    cpu::solid_colour(solid, tables, q, cpu::solid_radius(t, scale, q));
+                crate::reference::sampler::Sample {
+                    value,
+                    lo,
+                    hi,
+                    tap_max_abs: 1.0,
+                }
+            }
+            Shading::Texture(_) => sampler.checked_sample([uv[0], uv[1], 0.0], &prec)?,
+        };
         let gn = g.normal[i];
         let l = cpu::lambert(params, [gn[0] as f64, gn[1] as f64, gn[2] as f64]);
         let dl = if params.light != 0 { 6.0 * U } else { 0.0 };
@@ -206,14 +249,27 @@ pub fn check_frame(
         }
     }
     let cf = |d: Vec<f64>| Field::new(w, h, 4, d);
+    let (what, why) = match shading {
+        Shading::Texture(_) => (
+            "colour: GPU vs the reference sampler at the GPU's uv (sampler bounds x Lambert factor; wireframe pixels exact)",
+            "Precision::f32_sampler bounds, Lambert factor within 6u".to_string(),
+        ),
+        Shading::Noise { .. } => (
+            "colour: GPU solid noise vs the f64 noise at the reference's position (noise bound x Lambert factor; wireframe pixels exact)",
+            format!(
+                "{}; the GPU's position within INTERP_ULPS of the reference's; the ramp's f32 steps; Lambert factor within 6u",
+                crate::pair::noise::BOUND_WHY
+            ),
+        ),
+    };
     r.check(
-        "colour: GPU vs the reference sampler at the GPU's uv (sampler bounds x Lambert factor; wireframe pixels exact)",
+        what,
         cf(g.color.iter().flat_map(|v| v.map(|x| x as f64)).collect()),
         cf(cref),
         &Tolerance::Bounds {
             lo: cf(clo),
             hi: cf(chi),
-            why: "Precision::f32_sampler bounds, Lambert factor within 6u".into(),
+            why,
         },
     )?;
     Ok(())
@@ -228,13 +284,24 @@ pub fn run_scene(
     params: &RasterParams,
     tex: &Texture2D,
 ) -> Result<(CaseResult, Vec<RasterTri>, Frame, f64)> {
+    run_scene_with(gpu, mesh, scene, params, Shading::Texture(Some(tex)))
+}
+
+/// [`run_scene`] with any [`Shading`] (a noise texture with the solid mapping).
+pub fn run_scene_with(
+    gpu: &Gpu,
+    mesh: &Mesh,
+    scene: &Scene,
+    params: &RasterParams,
+    shading: Shading,
+) -> Result<(CaseResult, Vec<RasterTri>, Frame, f64)> {
     let tris = setup(mesh, scene)?;
-    let gtex = op::upload_texture(gpu, tex)?;
+    let gtex = upload_shading(gpu, shading)?;
     let g = op::render(gpu, &tris, params, &gtex)?;
     let vis = cpu::visibility(&tris, params.width, params.height);
-    let c = cpu::resolve(&tris, &vis, params, Some(tex))?;
+    let c = cpu::resolve_with(&tris, &vis, params, shading)?;
     let mut r = CaseResult::new();
-    check_frame(&mut r, &tris, params, tex, &g, &c, &vis)?;
+    check_frame_with(&mut r, &tris, params, shading, &g, &c, &vis)?;
     r.note(format!(
         "{} records; GPU raster {:.2} ms, resolve {:.2} ms",
         tris.len(),
@@ -242,6 +309,14 @@ pub fn run_scene(
         g.resolve_ms
     ));
     Ok((r, tris, c, g.raster_ms + g.resolve_ms))
+}
+
+/// Uploads what `shading` needs on the GPU (a white texel for no texture).
+pub fn upload_shading(gpu: &Gpu, shading: Shading) -> Result<op::RasterTexture> {
+    Ok(match shading {
+        Shading::Texture(t) => op::upload_texture(gpu, t.unwrap_or(&white()))?,
+        Shading::Noise { solid, tables } => op::upload_solid_noise(gpu, solid, tables)?,
+    })
 }
 
 /// A mesh of screen-space triangles (positions in pixels, `z` the depth), uv from position.
@@ -601,6 +676,31 @@ pub fn cases() -> Vec<Case> {
         sphere_vs_analytic(&mut r, &scene, &c, 128, 64)?;
         Ok(r)
     }));
+    // Solid noise on a sphere (Abb. 12 rasterized): the object-space position times the scale
+    // into 3D noise, per pixel in the resolve pass; improved-noise marble lit, and fBm of the
+    // seed's gradient noise (the other table layout).
+    for (kind, base, light) in [
+        ("marble", BaseNoise::Improved, true),
+        ("fbm", BaseNoise::Gradient, false),
+    ] {
+        cases.push(Case::new(
+            format!("raster/solid/{kind}-{}", base.name()),
+            move |gpu| {
+                let scene = Scene::new(72, 72);
+                let mut p = params_for(&scene, Mapping::Solid, Interpolation::Perspective);
+                p.light = light as u32;
+                p.light_dir[3] = 2.5;
+                let mut solid = SolidNoise::parse(&format!("noise:{kind}"))?;
+                solid.noise.base = base as u32;
+                let tables = NoiseTables::new(0);
+                let shading = Shading::Noise {
+                    solid: &solid,
+                    tables: &tables,
+                };
+                Ok(run_scene_with(gpu, &Mesh::sphere(48, 24)?, &scene, &p, shading)?.0)
+            },
+        ));
+    }
     cases.push(Case::new("raster/wireframe/sphere", |gpu| {
         let scene = Scene::new(80, 80);
         let mut p = params_for(&scene, Mapping::Sphere, Interpolation::Perspective);

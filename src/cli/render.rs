@@ -6,12 +6,12 @@ use std::path::{Path, PathBuf};
 use anyhow::{anyhow, bail, ensure, Context, Result};
 
 use super::{usage, CliCtx, Outcome};
-use crate::cases::raster::check_frame;
+use crate::cases::raster::check_frame_with;
 use crate::cases::CaseResult;
 use crate::gpu::ops::raster as op;
 use crate::mesh::Mesh;
 use crate::params::raster::{
-    parse_vec3, setup, Cull, Interpolation, Mapping, Projection, RasterParams, Scene,
+    parse_vec3, setup, Cull, Interpolation, Mapping, Projection, RasterParams, Scene, SolidNoise,
 };
 use crate::params::sampler::{
     parse_border, parse_wraps, Convention, Filter, Origin, SamplerParams, MAX_SUBTEXEL_BITS,
@@ -47,10 +47,13 @@ pub struct Args {
     /// Far plane distance.
     #[arg(long, default_value_t = 100.0)]
     pub far: f64,
-    /// An image file or `procedural:checker|uv-grid|texel-grid[:WxH]` (default: white).
+    /// An image file, `procedural:checker|uv-grid|texel-grid[:WxH]` or
+    /// `noise:perlin|gradient|fbm|turbulence|marble|wood|clouds` (3D noise, needs
+    /// `--mapping solid`; default: white).
     #[arg(long)]
     pub texture: Option<String>,
-    /// uv (the mesh's), sphere, cylinder or planar (from the object-space position).
+    /// uv (the mesh's), sphere, cylinder or planar (from the object-space position), or solid
+    /// (the object-space position times --uv-scale into a noise texture).
     #[arg(long, default_value = "uv")]
     pub mapping: String,
     /// perspective (correct) or affine (the seed's screen-linear interpolation).
@@ -232,9 +235,18 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
         }
     };
     let mesh = Mesh::open(&args.mesh).map_err(usage)?;
+    let solid = solid_noise(args.texture.as_deref(), mapping)?;
     let tex = match &args.texture {
-        Some(t) => Texture2D::open(t, format).map_err(usage)?,
-        None => crate::cases::raster::white(),
+        Some(t) if solid.is_none() => Texture2D::open(t, format).map_err(usage)?,
+        _ => crate::cases::raster::white(),
+    };
+    let tables = crate::reference::noise::NoiseTables::new(0);
+    let shading = match &solid {
+        Some(s) => cpu::Shading::Noise {
+            solid: s,
+            tables: &tables,
+        },
+        None => cpu::Shading::Texture(Some(&tex)),
     };
     let l = scene.light_dir();
     let params = RasterParams {
@@ -278,7 +290,7 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
                 limit >> 20
             )));
         }
-        let gtex = op::upload_texture(g, &tex).map_err(|e| usage(e.into()))?;
+        let gtex = crate::cases::raster::upload_shading(g, shading).map_err(usage)?;
         let prepared = op::prepare(g, &tris, &params, &gtex)?;
         let mut times = Vec::new();
         for _ in 0..args.runs.max(1) {
@@ -312,7 +324,7 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
     }
     let cpu_frame = if backends.contains(&"cpu") {
         let vis = cpu::visibility(&tris, w, h);
-        let f = cpu::resolve(&tris, &vis, &params, Some(&tex))?;
+        let f = cpu::resolve_with(&tris, &vis, &params, shading)?;
         Some((f, vis))
     } else {
         None
@@ -320,7 +332,7 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
     let mut outcome = Outcome::Success;
     if let (Some(g), Some((c, vis))) = (&gpu_frame, &cpu_frame) {
         let mut r = CaseResult::new();
-        check_frame(&mut r, &tris, &params, &tex, g, c, vis)?;
+        check_frame_with(&mut r, &tris, &params, shading, g, c, vis)?;
         for chk in &r.checks {
             println!("gpu vs cpu: {}", chk.comparison);
             if !chk.comparison.passed {
@@ -356,6 +368,26 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
     )?;
     println!("wrote {}", args.out.display());
     Ok(outcome)
+}
+
+/// The solid noise of `--texture noise:KIND` (which needs `--mapping solid`, as the solid
+/// mapping needs a noise texture); `None` for image textures.
+fn solid_noise(texture: Option<&str>, mapping: Mapping) -> Result<Option<SolidNoise>> {
+    let noise = texture.filter(|t| t.starts_with("noise:"));
+    match (noise, mapping) {
+        (Some(t), Mapping::Solid) => Ok(Some(
+            SolidNoise::parse(t)
+                .with_context(|| "--texture")
+                .map_err(usage)?,
+        )),
+        (Some(t), _) => Err(usage(anyhow!(
+            "--texture {t}: a noise texture is 3D: it needs --mapping solid"
+        ))),
+        (None, Mapping::Solid) => Err(usage(anyhow!(
+            "--mapping solid: needs a 3D texture, --texture noise:KIND"
+        ))),
+        (None, _) => Ok(None),
+    }
 }
 
 fn write(

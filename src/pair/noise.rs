@@ -18,19 +18,9 @@ pub const BOUND_WHY: &str = "running error bound of the shader's f32 operations 
      coordinates, plus the noise's Lipschitz constant (improved 6.625 per axis, gradient 5.5; \
      2D 4.75 / 4) times the rounding of the coordinates, octave by octave";
 
-/// The value range a kind is drawn over (and its PNG mapping): `[-1, 1]` for the single
-/// octaves, `[-A, A]` for fBm and `[0, A]` for turbulence with `A = sum gain^i`, `[-1, 1]`
-/// for marble, `[0, 1]` for wood and clouds.
+/// The value range a kind is drawn over ([`NoiseParams::display_range`]).
 pub fn display_range(p: &NoiseParams) -> (f64, f64) {
-    let amp: f64 = (0..p.effective_octaves())
-        .map(|i| (p.gain as f64).abs().powi(i as i32))
-        .sum();
-    match NoiseKind::from_u32(p.kind) {
-        Some(NoiseKind::Fbm) => (-amp, amp),
-        Some(NoiseKind::Turbulence) => (0.0, amp),
-        Some(NoiseKind::Wood) | Some(NoiseKind::Clouds) => (0.0, 1.0),
-        _ => (-1.0, 1.0),
-    }
+    p.display_range()
 }
 
 /// A GPU grid evaluation next to its reference and per-sample bounds.

@@ -203,6 +203,21 @@ impl NoiseParams {
         }
     }
 
+    /// The value range the kind is drawn over (and its PNG mapping): `[-1, 1]` for the single
+    /// octaves, `[-A, A]` for fBm and `[0, A]` for turbulence with `A = sum gain^i`, `[-1, 1]`
+    /// for marble, `[0, 1]` for wood and clouds.
+    pub fn display_range(&self) -> (f64, f64) {
+        let amp: f64 = (0..self.effective_octaves())
+            .map(|i| (self.gain as f64).abs().powi(i as i32))
+            .sum();
+        match NoiseKind::from_u32(self.kind) {
+            Some(NoiseKind::Fbm) => (-amp, amp),
+            Some(NoiseKind::Turbulence) => (0.0, amp),
+            Some(NoiseKind::Wood) | Some(NoiseKind::Clouds) => (0.0, 1.0),
+            _ => (-1.0, 1.0),
+        }
+    }
+
     /// Samples in the grid (grid mode) or points (points mode).
     pub fn sample_count(&self) -> u64 {
         if self.count > 0 {

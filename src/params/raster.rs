@@ -25,6 +25,7 @@
 use anyhow::{bail, ensure, Context, Result};
 use bytemuck::{Pod, Zeroable};
 
+use super::noise::{NoiseKind, NoiseParams};
 use super::sampler::SamplerParams;
 use crate::mesh::Mesh;
 
@@ -130,6 +131,9 @@ pub enum Mapping {
     Cylinder = 2,
     /// Planar along `z`: `u = (x + 1) / 2`, `v = (y + 1) / 2`.
     Planar = 3,
+    /// Solid texturing: the object-space position times the uv scale is the texture
+    /// coordinate of a 3D texture ([`SolidNoise`]); the uv output holds its `x` and `y`.
+    Solid = 4,
 }
 
 impl std::str::FromStr for Mapping {
@@ -140,7 +144,8 @@ impl std::str::FromStr for Mapping {
             "sphere" => Mapping::Sphere,
             "cylinder" => Mapping::Cylinder,
             "planar" => Mapping::Planar,
-            _ => bail!("--mapping {s:?}: expected uv, sphere, cylinder or planar"),
+            "solid" => Mapping::Solid,
+            _ => bail!("--mapping {s:?}: expected uv, sphere, cylinder, planar or solid"),
         })
     }
 }
@@ -310,6 +315,75 @@ pub struct RasterParams {
 }
 
 const _: () = assert!(std::mem::size_of::<RasterParams>() == 128);
+
+/// A solid noise texture for [`Mapping::Solid`]: the kind of `noise` (3D, its `texmap noise`
+/// parameters) at the scaled object-space position `q`, drawn through a two-colour ramp,
+/// `dark + t (light - dark)` with `t = clamp((n(q) - range[0]) * range[1], 0, 1)` (f32 steps,
+/// `precise`, on both sides).
+///
+/// GLSL mirror: the uniform block `SolidNoise` of `shaders/raster_resolve.comp` (std140: the
+/// scalars come in groups of four, so it is laid out as this struct).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable)]
+pub struct SolidNoise {
+    /// The noise (kind, base, octaves, gain, ...; `dims` 3; the grid fields unused).
+    pub noise: NoiseParams,
+    /// `[lo, 1 / (hi - lo), 0, 0]`: the kind's display range.
+    pub range: [f32; 4],
+    /// Colour at `t = 0` (linear RGB; `w` unused).
+    pub dark: [f32; 4],
+    /// Colour at `t = 1`.
+    pub light: [f32; 4],
+}
+
+const _: () = assert!(std::mem::size_of::<SolidNoise>() == 144);
+
+impl SolidNoise {
+    /// `noise:KIND` (a `texmap noise --kind` name) with `texmap noise`'s defaults: 5 octaves
+    /// for the fractal kinds, gain 1/2, lacunarity 2, marble frequency and amplitude 4, wood 3
+    /// and 1/2; the ramp of the noise demo's colours (marble veins, wood rings, sky to cloud,
+    /// black to white for the others).
+    pub fn parse(spec: &str) -> Result<Self> {
+        let name = spec
+            .strip_prefix("noise:")
+            .with_context(|| format!("texture {spec:?}: expected noise:KIND"))?;
+        let kind = NoiseKind::from_name(name).with_context(|| {
+            let names: Vec<&str> = NoiseKind::ALL.iter().map(|k| k.name()).collect();
+            format!(
+                "texture {spec:?}: unknown noise kind {name:?}: expected one of {}",
+                names.join(", ")
+            )
+        })?;
+        let wood = kind == NoiseKind::Wood;
+        Ok(Self::new(NoiseParams {
+            kind: kind as u32,
+            dims: 3,
+            octaves: if kind.is_fractal() { 5 } else { 1 },
+            frequency: if wood { 3.0 } else { 4.0 },
+            amplitude: if wood { 0.5 } else { 4.0 },
+            ..NoiseParams::default()
+        }))
+    }
+
+    /// The texture of `noise` (made 3D) with its kind's range and ramp.
+    pub fn new(noise: NoiseParams) -> Self {
+        let noise = NoiseParams { dims: 3, ..noise };
+        let (lo, hi) = noise.display_range();
+        let (dark, light) = match NoiseKind::from_u32(noise.kind) {
+            Some(NoiseKind::Marble) => ([0.22, 0.18, 0.30], [0.96, 0.94, 0.90]),
+            Some(NoiseKind::Wood) => ([0.86, 0.64, 0.38], [0.52, 0.30, 0.13]),
+            Some(NoiseKind::Clouds) => ([0.30, 0.50, 0.90], [1.0, 1.0, 1.0]),
+            _ => ([0.0; 3], [1.0; 3]),
+        };
+        let c = |v: [f32; 3]| [v[0], v[1], v[2], 1.0];
+        Self {
+            noise,
+            range: [lo as f32, (1.0 / (hi - lo)) as f32, 0.0, 0.0],
+            dark: c(dark),
+            light: c(light),
+        }
+    }
+}
 
 /// One triangle after setup, shared by both backends: 41 words (std430, scalars only).
 ///

@@ -749,6 +749,67 @@ pub fn gpu_error_bound(
     (out.v, out.e)
 }
 
+/// [`gpu_error_bound`] where the shader's f32 coordinates are not known exactly but lie
+/// within `radius` (per axis) of `exact`, as an interpolated position does (the rasterizer's
+/// solid noise). The bounds are taken at the nominal f32 point, `exact` rounded, moved by up
+/// to `radius` plus that rounding: per octave the Lipschitz constant times the move (times
+/// the octave's f32 frequency, plus the product's roundings at both points), and the running
+/// error of the evaluation at the larger of the nominal point's and the sampled maximum
+/// ([`ARITH_BOUND_IMPROVED`], [`ARITH_BOUND_GRADIENT`]), which the running error at a point
+/// this close does not exceed. Returns `(reference value, bound)`.
+pub fn gpu_error_bound_within(
+    params: &NoiseParams,
+    t: &NoiseTables,
+    exact: [f64; 3],
+    radius: f64,
+) -> (f64, f64) {
+    let (Ok(kind), Ok(base)) = (params.noise_kind(), kind_base(params)) else {
+        return (0.0, 0.0);
+    };
+    let axes = axes(params.dims);
+    if !exact[..axes].iter().all(|c| c.is_finite()) {
+        return (0.0, 0.0);
+    }
+    let nominal = exact.map(|c| c as f32);
+    let moved = radius
+        + (0..axes)
+            .map(|c| (exact[c] - nominal[c] as f64).abs())
+            .fold(0.0, f64::max);
+    let arith = match base {
+        BaseNoise::Improved => ARITH_BOUND_IMPROVED,
+        BaseNoise::Gradient => ARITH_BOUND_GRADIENT,
+    };
+    let (gain, lac) = (params.gain as f64, params.lacunarity as f64);
+    let (mut f32_freq, mut f32_amp) = (1.0f32, 1.0f32);
+    let shifted = |c: usize| Tracked {
+        v: exact[c],
+        e: radius,
+    };
+    let out = combine(params, kind, shifted(0), shifted(1), |i| {
+        let f = lac.powi(i as i32);
+        let ex = [exact[0] * f, exact[1] * f, exact[2] * f];
+        let g = nominal.map(|c| c * f32_freq);
+        // Octave 0 reads the point itself (times 1.0, exact); later ones its f32 product.
+        let dg = if i == 0 {
+            moved
+        } else {
+            let big = (0..axes).map(|c| (g[c] as f64).abs()).fold(0.0, f64::max);
+            moved * f32_freq as f64 * (1.0 + 2.0 * U) + 2.0 * U * (big + moved * f32_freq as f64)
+        };
+        let mut n = octave_tracked(t, base, params.dims, ex, g);
+        n.e = n.e.max(arith) + lipschitz(base, params.dims) * axes as f64 * dg + TINY;
+        let a = gain.powi(i as i32);
+        let amp = Tracked {
+            v: a,
+            e: (a - f32_amp as f64).abs(),
+        };
+        f32_freq *= params.lacunarity;
+        f32_amp *= params.gain;
+        (amp, n)
+    });
+    (out.v, out.e)
+}
+
 /// A closed-form bound on |GPU - reference| for one octave of the base noise with every
 /// coordinate of magnitude <= `max_abs`: each f32 coordinate is off by at most half an ulp,
 /// `ulp(M)/2 <= M * 2^-24`, through the Lipschitz constant on each axis, plus the arithmetic

@@ -7,9 +7,11 @@ use std::f64::consts::PI;
 
 use anyhow::Result;
 
+use super::noise::NoiseTables;
 use super::sampler::Reference;
+use crate::params::noise::NoiseKind;
 use crate::params::raster::{
-    wire_pixels, Interpolation, Mapping, RasterParams, RasterTri, INTERP_ULPS,
+    wire_pixels, Interpolation, Mapping, RasterParams, RasterTri, SolidNoise, INTERP_ULPS,
 };
 use crate::texture::Texture2D;
 
@@ -104,6 +106,7 @@ pub fn map_uv(mapping: Mapping, uv: [f64; 2], pos: [f64; 3]) -> [f64; 2] {
         }
         Mapping::Cylinder => [phi(pos[0], pos[1]) / (2.0 * PI), (pos[2] + 1.0) * 0.5],
         Mapping::Planar => [(pos[0] + 1.0) * 0.5, (pos[1] + 1.0) * 0.5],
+        Mapping::Solid => [pos[0], pos[1]],
     }
 }
 
@@ -120,6 +123,7 @@ pub fn uv_error(t: &RasterTri, mapping: Mapping, pos: [f64; 3]) -> [f64; 2] {
     let dp = vmax(t.pos).iter().fold(0.0f64, |m, &c| m.max(c)) * INTERP_ULPS * U;
     match mapping {
         Mapping::Uv => d_uv,
+        Mapping::Solid => [dp, dp],
         Mapping::Planar => [0, 1].map(|c| (dp + 2.0 * U * (pos[c].abs() + 1.0)) * 0.5),
         Mapping::Sphere | Mapping::Cylinder => {
             let rxy = pos[0].hypot(pos[1]);
@@ -177,6 +181,76 @@ pub fn lambert(p: &RasterParams, n: [f64; 3]) -> f64 {
     (n[0] * l[0] as f64 + n[1] * l[1] as f64 + n[2] * l[2] as f64).max(0.0)
 }
 
+/// What colours a covered pixel.
+#[derive(Clone, Copy)]
+pub enum Shading<'a> {
+    /// An image texture through the sampler at the mapping's uv (`None`: white).
+    Texture(Option<&'a Texture2D>),
+    /// Solid noise at the scaled object-space position ([`Mapping::Solid`]).
+    Noise {
+        /// The noise and its colour ramp.
+        solid: &'a SolidNoise,
+        /// The permutation and gradient tables of its seed.
+        tables: &'a NoiseTables,
+    },
+}
+
+/// The largest `|gpu - reference|` per axis of the solid coordinate `q = pos * scale` at one
+/// pixel: the interpolated position's bound ([`INTERP_ULPS`] times the largest vertex
+/// coordinate) times the scale, plus the product's rounding.
+pub fn solid_radius(t: &RasterTri, scale: f64, q: [f64; 3]) -> f64 {
+    let dp = vmax(t.pos).iter().fold(0.0f64, |m, &c| m.max(c)) * INTERP_ULPS * U;
+    let big = q.iter().fold(0.0f64, |m, &c| m.max(c.abs()));
+    dp * scale.abs() * (1.0 + U) + U * (big + dp * scale.abs())
+}
+
+/// The colour of solid noise value `v` through the ramp, as the shader's f32 steps would
+/// give it from an exact `v` (evaluated in f64).
+pub fn ramp(solid: &SolidNoise, v: f64) -> [f64; 4] {
+    let t = ((v - solid.range[0] as f64) * solid.range[1] as f64).clamp(0.0, 1.0);
+    let (a, b) = (solid.dark, solid.light);
+    let c = |k: usize| a[k] as f64 + t * (b[k] as f64 - a[k] as f64);
+    [c(0), c(1), c(2), 1.0]
+}
+
+/// The solid noise colour at `q` with per-channel `[lo, hi]` bounds on the GPU's, the
+/// GPU's f32 coordinates within `radius` of `q`: the noise's bound
+/// ([`super::noise::gpu_error_bound_within`]), through the ramp (monotonic in `t`: its ends),
+/// plus the ramp's f32 roundings (`t`: a subtraction and a product, 2 units of its magnitude
+/// and 1 of `|v - lo|` times `1/(hi - lo)`; the colour: three roundings of at most
+/// `|dark| + |light|`). Wood's value is a phase modulo 1: within its bound of a ring boundary
+/// the GPU may land on either side, so `t` may be anything there.
+pub fn solid_colour(
+    solid: &SolidNoise,
+    tables: &NoiseTables,
+    q: [f64; 3],
+    radius: f64,
+) -> ([f64; 4], [f64; 4], [f64; 4]) {
+    let (v, e) = super::noise::gpu_error_bound_within(&solid.noise, tables, q, radius);
+    let (lo, inv) = (solid.range[0] as f64, solid.range[1] as f64);
+    let t = |v: f64| (v - lo) * inv;
+    let slack = |v: f64| 2.0 * U * t(v).abs() + U * (v - lo).abs() * inv.abs();
+    let (mut t_lo, mut t_hi) = (t(v - e) - slack(v - e), t(v + e) + slack(v + e));
+    if inv < 0.0 {
+        std::mem::swap(&mut t_lo, &mut t_hi);
+    }
+    if solid.noise.kind == NoiseKind::Wood as u32 && (v <= e || v >= 1.0 - e) {
+        (t_lo, t_hi) = (0.0, 1.0);
+    }
+    let (t_lo, t_hi) = (t_lo.clamp(0.0, 1.0), t_hi.clamp(0.0, 1.0));
+    let (a, b) = (solid.dark, solid.light);
+    let mut clo = [1.0; 4];
+    let mut chi = [1.0; 4];
+    for k in 0..3 {
+        let (a, b) = (a[k] as f64, b[k] as f64);
+        let at = |t: f64| a + t * (b - a);
+        let s = 3.0 * U * (a.abs() + b.abs());
+        clo[k] = at(t_lo).min(at(t_hi)) - s;
+        chi[k] = at(t_lo).max(at(t_hi)) + s;
+    }
+    (ramp(solid, v), clo, chi)
+}
+
 /// Resolves `vis` (from [`visibility`]) through `tris` with `params`, sampling `tex` (a white
 /// texel where there is none).
 pub fn resolve(
@@ -185,8 +259,22 @@ pub fn resolve(
     params: &RasterParams,
     tex: Option<&Texture2D>,
 ) -> Result<Frame> {
+    resolve_with(tris, vis, params, Shading::Texture(tex))
+}
+
+/// [`resolve`] with `shading`.
+pub fn resolve_with(
+    tris: &[RasterTri],
+    vis: &[u64],
+    params: &RasterParams,
+    shading: Shading,
+) -> Result<Frame> {
     let (w, h) = (params.width, params.height);
     let n = w as usize * h as usize;
+    let tex = match shading {
+        Shading::Texture(t) => t,
+        Shading::Noise { .. } => None,
+    };
     let sampler = tex
         .map(|t| Reference::new(t, 2, &params.sampler))
         .transpose()?;
@@ -212,7 +300,8 @@ pub fn resolve(
         let t = &tris[r as usize];
         let (px, py) = ((i % w as usize) as i32, (i / w as usize) as i32);
         let wts = weights(t, px, py, mode);
-        let uv = map_uv(mapping, lerp3(wts, t.uv), lerp3(wts, t.pos)).map(|c| c * scale);
+        let pos = lerp3(wts, t.pos);
+        let uv = map_uv(mapping, lerp3(wts, t.uv), pos).map(|c| c * scale);
         let nrm = lerp3(wts, t.normal);
         let len = (nrm[0] * nrm[0] + nrm[1] * nrm[1] + nrm[2] * nrm[2]).sqrt();
         let nrm = if len > 0.0 {
@@ -220,9 +309,13 @@ pub fn resolve(
         } else {
             [0.0, 0.0, 1.0]
         };
-        let texel = match &sampler {
-            Some(s) => s.value([uv[0] as f32, uv[1] as f32, 0.0]),
-            None => [1.0; 4],
+        let texel = match (&sampler, shading) {
+            (_, Shading::Noise { solid, tables }) => {
+                let q = pos.map(|c| c * scale);
+                ramp(solid, super::noise::evaluate(&solid.noise, tables, q))
+            }
+            (Some(s), _) => s.value([uv[0] as f32, uv[1] as f32, 0.0]),
+            (None, _) => [1.0; 4],
         };
         let l = lambert(params, nrm);
         f.ids[i] = t.id + 1;
@@ -272,6 +365,7 @@ pub fn mapping_of(params: &RasterParams) -> Mapping {
         1 => Mapping::Sphere,
         2 => Mapping::Cylinder,
         3 => Mapping::Planar,
+        4 => Mapping::Solid,
         _ => Mapping::Uv,
     }
 }

@@ -109,16 +109,26 @@ impl GpuNoiseTables {
     }
 
     fn bindings<'a>(&'a self, base: BaseNoise, out: &'a Buffer) -> Vec<Binding<'a>> {
+        let table = match base {
+            BaseNoise::Improved => 4,
+            BaseNoise::Gradient => 1,
+        };
+        let mut b = self.table_bindings(base, 0, table);
+        b.push(Binding::Buffer(2, out));
+        b
+    }
+
+    /// The two tables `base` reads, bound at `hash` (the 256 x 256 hash image) and `table`
+    /// (the pairs or gradients), as `common/noise.glsl`'s `NOISE_*_BINDING`s name them.
+    pub fn table_bindings(&self, base: BaseNoise, hash: u32, table: u32) -> Vec<Binding<'_>> {
         match base {
             BaseNoise::Improved => vec![
-                Binding::SampledImage(0, &self.improved),
-                Binding::Buffer(4, &self.pairs),
-                Binding::Buffer(2, out),
+                Binding::SampledImage(hash, &self.improved),
+                Binding::Buffer(table, &self.pairs),
             ],
             BaseNoise::Gradient => vec![
-                Binding::SampledImage(0, &self.gradient),
-                Binding::Buffer(1, &self.pgrads),
-                Binding::Buffer(2, out),
+                Binding::SampledImage(hash, &self.gradient),
+                Binding::Buffer(table, &self.pgrads),
             ],
         }
     }

@@ -6,8 +6,11 @@
 use super::{OpError, OpResult};
 use ash::vk;
 
+use super::noise::GpuNoiseTables;
 use crate::gpu::{Binding, Buffer, BufferDesc, Gpu, Image, ImageDesc, ImageDim};
-use crate::params::raster::{RasterParams, RasterTri};
+use crate::params::noise::BaseNoise;
+use crate::params::raster::{Mapping, RasterParams, RasterTri, SolidNoise};
+use crate::reference::noise::{kind_base, NoiseTables};
 use crate::texture::{srgb_decode_table, Format, Texture2D};
 
 /// Invocations per workgroup of the visibility pass.
@@ -22,6 +25,49 @@ pub struct RasterTexture {
     format: Format,
     image: Image,
     srgb_table: Buffer,
+    solid: Option<GpuSolidNoise>,
+}
+
+/// A solid noise on the GPU: its tables and the uniform block of its parameters.
+struct GpuSolidNoise {
+    base: BaseNoise,
+    kind: u32,
+    tables: GpuNoiseTables,
+    block: Buffer,
+}
+
+/// Bindings of the solid noise in `raster_resolve.comp` (its `NOISE_*_BINDING`s and block).
+const SOLID_HASH_BINDING: u32 = 9;
+const SOLID_TABLE_BINDING: u32 = 10;
+const SOLID_BLOCK_BINDING: u32 = 11;
+
+/// Uploads a solid noise texture ([`crate::params::raster::Mapping::Solid`]) with the tables
+/// of `tables`' seed (the image texture bound beside it is a white texel).
+pub fn upload_solid_noise(
+    gpu: &Gpu,
+    solid: &SolidNoise,
+    tables: &NoiseTables,
+) -> OpResult<RasterTexture> {
+    solid
+        .noise
+        .validate()
+        .map_err(|e| OpError::params("raster", format!("solid noise: {e:#}")))?;
+    let base = kind_base(&solid.noise)
+        .map_err(|e| OpError::params("raster", format!("solid noise: {e:#}")))?;
+    let white = Texture2D::new(1, 1, Format::Rgba8, vec![255; 4])
+        .map_err(|e| OpError::invalid("raster", format!("{e:#}")))?;
+    let mut tex = upload_texture(gpu, &white)?;
+    tex.solid = Some(GpuSolidNoise {
+        base,
+        kind: solid.noise.kind,
+        tables: GpuNoiseTables::upload(gpu, tables)?,
+        block: gpu.upload_buffer(
+            "raster solid noise",
+            vk::BufferUsageFlags::UNIFORM_BUFFER,
+            std::slice::from_ref(solid),
+        )?,
+    });
+    Ok(tex)
 }
 
 /// Uploads `tex` for the resolve pass (checked against the device's 2D limit).
@@ -56,6 +102,7 @@ pub fn upload_texture(gpu: &Gpu, tex: &Texture2D) -> OpResult<RasterTexture> {
         format: tex.format,
         image,
         srgb_table,
+        solid: None,
     })
 }
 
@@ -193,6 +240,16 @@ pub fn prepare(
     ];
     let mut defines = params.sampler.defines(2);
     defines.push(("FORMAT".into(), (tex.format as u32).to_string()));
+    if let Some(s) = &tex.solid {
+        ensure_op!(
+            "raster",
+            params.mapping == Mapping::Solid as u32,
+            "render: a noise texture needs the solid mapping"
+        );
+        defines.push(("SOLID_NOISE".into(), "1".into()));
+        defines.push(("KIND".into(), s.kind.to_string()));
+        defines.push(("BASE".into(), (s.base as u32).to_string()));
+    }
     Ok(Prepared {
         params: p,
         tris: tris_buf,
@@ -248,6 +305,14 @@ impl Prepared {
         ];
         for (i, b) in self.outs.iter().enumerate() {
             bindings.push(Binding::Buffer(4 + i as u32, b));
+        }
+        if let Some(s) = &tex.solid {
+            bindings.extend(s.tables.table_bindings(
+                s.base,
+                SOLID_HASH_BINDING,
+                SOLID_TABLE_BINDING,
+            ));
+            bindings.push(Binding::Buffer(SOLID_BLOCK_BINDING, &s.block));
         }
         let resolve_ms = ms(gpu.dispatch_threads(
             &kernel,
