@@ -1,18 +1,20 @@
 //! Demo figures of the rasterizer: the seed's cylinder (Abb. 1), grid sphere (Abb. 7),
-//! wireframe (Abb. 8) and globe (Abb. 9), and affine against perspective-correct
-//! interpolation on a checkerboard plane.
+//! wireframe (Abb. 8) and globe (Abb. 9), affine against perspective-correct interpolation on
+//! a checkerboard plane, and solid noise on the sphere (Abb. 12, and marble).
 
 use std::path::Path;
 
 use anyhow::Result;
 
 use super::{compared_panels, Figure};
-use crate::cases::raster::{params_for, run_scene};
+use crate::cases::raster::{params_for, run_scene_with, white};
 use crate::compare::Field;
 use crate::gpu::Gpu;
 use crate::mesh::Mesh;
 use crate::params::procedural::ProceduralParams;
-use crate::params::raster::{Cull, Interpolation, Mapping, Scene};
+use crate::params::raster::{Cull, Interpolation, Mapping, Scene, SolidNoise};
+use crate::reference::noise::NoiseTables;
+use crate::reference::raster::Shading;
 use crate::texture::{Format, Texture2D};
 
 /// The NASA world map of Debian's `xplanet-images`, when installed.
@@ -29,6 +31,8 @@ struct Item {
     light: bool,
     wire: bool,
     tex: Texture2D,
+    /// A solid noise texture and the scale of the object-space position (replaces `tex`).
+    noise: Option<(SolidNoise, f32)>,
 }
 
 /// The rasterizer figures, each GPU, CPU and the mask of the colour check (the verdict is the
@@ -76,6 +80,7 @@ pub fn figures(gpu: &Gpu, out: &Path) -> Result<Vec<Figure>> {
             light: true,
             wire: false,
             tex: checker.clone(),
+            noise: None,
         },
         Item {
             id: "raster-grid-sphere",
@@ -90,6 +95,7 @@ pub fn figures(gpu: &Gpu, out: &Path) -> Result<Vec<Figure>> {
             light: true,
             wire: false,
             tex: grid.clone(),
+            noise: None,
         },
         Item {
             id: "raster-wireframe",
@@ -104,6 +110,7 @@ pub fn figures(gpu: &Gpu, out: &Path) -> Result<Vec<Figure>> {
             light: true,
             wire: true,
             tex: Texture2D::procedural("uv-grid:512x256", Format::Rgba8)?,
+            noise: None,
         },
         Item {
             id: "raster-globe",
@@ -119,6 +126,7 @@ pub fn figures(gpu: &Gpu, out: &Path) -> Result<Vec<Figure>> {
             light: false,
             wire: false,
             tex: earth,
+            noise: None,
         },
         Item {
             id: "raster-plane-affine",
@@ -133,6 +141,7 @@ pub fn figures(gpu: &Gpu, out: &Path) -> Result<Vec<Figure>> {
             light: false,
             wire: false,
             tex: checker.clone(),
+            noise: None,
         },
         Item {
             id: "raster-plane-perspective",
@@ -145,8 +154,47 @@ pub fn figures(gpu: &Gpu, out: &Path) -> Result<Vec<Figure>> {
             light: false,
             wire: false,
             tex: checker,
+            noise: None,
+        },
+        Item {
+            id: "raster-abb12-noise-sphere",
+            title: "Abb. 12: Perlin noise on a sphere, rasterized (solid texture)",
+            caption: "sphere:128,64 with --texture noise:fbm --mapping solid: 3D fBm (5 octaves                       of Perlin's improved noise) at the interpolated object-space position                       times 3 (radius 3 noise units), per pixel in the resolve pass; no                       parametrisation, no seam, no poles. Lambert light; the ramp of the noise                       figure's Abb. 12."
+                .into(),
+            mesh: Mesh::sphere(128, 64)?,
+            scene: oblique,
+            mapping: Mapping::Solid,
+            interp: Interpolation::Perspective,
+            light: true,
+            wire: false,
+            tex: white(),
+            noise: Some((
+                SolidNoise {
+                    // The noise figure's mapping of [-1, 1] (fBm's range is wider, rarely used).
+                    range: [-1.0, 0.5, 0.0, 0.0],
+                    dark: [0.25, 0.35, 0.75, 1.0],
+                    light: [0.95, 0.85, 0.6, 1.0],
+                    ..SolidNoise::parse("noise:fbm")?
+                },
+                3.0,
+            )),
+        },
+        Item {
+            id: "raster-marble-sphere",
+            title: "A marble sphere: solid turbulence through sin",
+            caption: "sphere:128,64 with --texture noise:marble --mapping solid --uv-scale 2.5:                       sin(4x + 4 turbulence(p)) of the object-space position, veins running                       through the solid, Lambert light."
+                .into(),
+            mesh: Mesh::sphere(128, 64)?,
+            scene: oblique,
+            mapping: Mapping::Solid,
+            interp: Interpolation::Perspective,
+            light: true,
+            wire: false,
+            tex: white(),
+            noise: Some((SolidNoise::parse("noise:marble")?, 2.5)),
         },
     ];
+    let tables = NoiseTables::new(0);
     let mut figures = Vec::new();
     for it in items {
         let mut p = params_for(&it.scene, it.mapping, it.interp);
@@ -155,7 +203,17 @@ pub fn figures(gpu: &Gpu, out: &Path) -> Result<Vec<Figure>> {
             p.wire = 1;
             p.wire_color = u32::from_le_bytes([255, 255, 255, 255]);
         }
-        let (r, _, frame, gpu_ms) = run_scene(gpu, &it.mesh, &it.scene, &p, &it.tex)?;
+        let shading = match &it.noise {
+            Some((solid, scale)) => {
+                p.light_dir[3] = *scale;
+                Shading::Noise {
+                    solid,
+                    tables: &tables,
+                }
+            }
+            None => Shading::Texture(Some(&it.tex)),
+        };
+        let (r, _, frame, gpu_ms) = run_scene_with(gpu, &it.mesh, &it.scene, &p, shading)?;
         let colour = r
             .checks
             .iter()
