@@ -80,7 +80,10 @@ float grad(uint hash, float x, float y, float z) {
     uint h = hash & 15u;
     float u = h < 8u ? x : y;
     float v = h < 4u ? y : ((h == 12u || h == 14u) ? x : z);
-    precise float r = ((h & 1u) == 0u ? u : -u) + ((h & 2u) == 0u ? v : -v);
+    // The signs by flipping the sign bits (what a negation does), not selects: fewer steps.
+    float su = uintBitsToFloat(floatBitsToUint(u) ^ ((h & 1u) << 31));
+    float sv = uintBitsToFloat(floatBitsToUint(v) ^ ((h & 2u) << 30));
+    precise float r = su + sv;
     return r;
 }
 
@@ -201,17 +204,13 @@ void grad_yz(uint hash, float y, float z, out float sx, out float c) {
     uint h = hash & 15u;
     float s1 = (h & 1u) == 0u ? 1.0 : -1.0;
     float s2 = (h & 2u) == 0u ? 1.0 : -1.0;
-    if (h < 8u) {
-        sx = s1;
-        c = s2 * (h < 4u ? y : z);
-    } else if (h == 12u || h == 14u) {
-        sx = s2;
-        c = s1 * y;
-    } else {
-        sx = 0.0;
-        precise float t = s1 * y + s2 * z;
-        c = t;
-    }
+    // Selects, no branches (lavapipe runs every side of a branch with masked lanes, 7 % of
+    // fBm's time here): the products by +-1 are exact, the sum t rounds once, as grad's.
+    float sy = s1 * y;
+    precise float t = sy + s2 * z;
+    bool lo = h < 8u, yx = h == 12u || h == 14u;
+    sx = lo ? s1 : (yx ? s2 : 0.0);
+    c = lo ? s2 * (h < 4u ? y : z) : (yx ? sy : t);
 }
 
 // Improved noise at SPI points of one row, (x[s], y, z) with x increasing and all x within two

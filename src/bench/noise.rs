@@ -27,10 +27,10 @@ use crate::params::noise::{NoiseKind, NoiseParams};
 use crate::reference::bake::bake_params;
 use crate::reference::noise::{evaluate, grid_point, NoiseTables};
 
-/// The benchmark slice: `n x n` samples over 8x8 noise units at z = 0.37 (256 samples per
-/// lattice cell along a row).
+/// The benchmark slice (issue 12's): `n x n` samples at frequency 1/64, one noise unit per 64
+/// samples (32x32 units at n = 2048), at z = 0.37; both sides sample the same coordinates.
 fn slice(kind: NoiseKind, octaves: u32, n: u32) -> NoiseParams {
-    let s = 8.0 / n as f32;
+    let s = 1.0 / 64.0;
     NoiseParams {
         kind: kind as u32,
         octaves,
