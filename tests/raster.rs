@@ -151,6 +151,22 @@ fn render_refuses_bad_input_with_exit_2() {
         (&[nan_obj.to_str().unwrap()], "line 2"),
         (&[empty_obj.to_str().unwrap()], "empty mesh"),
         (&["sphere", "--size", "20000x20000"], "16384"),
+        (
+            &["sphere", "--texture", "noise:plaid", "--mapping", "solid"],
+            "marble",
+        ),
+        (&["sphere", "--texture", "noise:marble"], "--mapping solid"),
+        (&["sphere", "--mapping", "solid"], "noise:KIND"),
+        (
+            &[
+                "sphere",
+                "--texture",
+                "procedural:checker",
+                "--mapping",
+                "solid",
+            ],
+            "noise:KIND",
+        ),
     ];
     for (args, want) in cases {
         let mut a = vec!["render"];
@@ -260,7 +276,7 @@ fn solid_noise_passes_and_a_shifted_coordinate_fails() {
 }
 
 #[test]
-fn render_solid_noise_compares_and_refuses_bad_textures() {
+fn render_solid_noise_compares() {
     let dir = std::env::temp_dir().join(format!("texmap-raster-solid-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let out = dir.join("marble.png");
@@ -289,28 +305,5 @@ fn render_solid_noise_compares_and_refuses_bad_textures() {
     let img = image::open(out).unwrap().to_rgba8();
     let c = img.get_pixel(24, 24);
     assert!(c[0] > 0 && c[0] < 255, "the centre shows noise: {c:?}");
-    let cases: &[(&[&str], &str)] = &[
-        (
-            &["--texture", "noise:plaid", "--mapping", "solid"],
-            "marble",
-        ),
-        (&["--texture", "noise:marble"], "--mapping solid"),
-        (&["--mapping", "solid"], "noise:KIND"),
-        (
-            &["--texture", "procedural:checker", "--mapping", "solid"],
-            "noise:KIND",
-        ),
-    ];
-    for (args, want) in cases {
-        let mut a = vec!["render", "sphere:8,4", "--size", "8x8", "-o", out];
-        a.extend_from_slice(args);
-        let o = texmap(&a);
-        let err = String::from_utf8_lossy(&o.stderr);
-        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
-        assert!(
-            err.contains(want) && !err.contains("panicked"),
-            "{args:?}: {err}"
-        );
-    }
     std::fs::remove_dir_all(&dir).ok();
 }

@@ -159,7 +159,11 @@ pub fn figures(gpu: &Gpu, out: &Path) -> Result<Vec<Figure>> {
         Item {
             id: "raster-abb12-noise-sphere",
             title: "Abb. 12: Perlin noise on a sphere, rasterized (solid texture)",
-            caption: "sphere:128,64 with --texture noise:fbm --mapping solid: 3D fBm (5 octaves                       of Perlin's improved noise) at the interpolated object-space position                       times 3 (radius 3 noise units), per pixel in the resolve pass; no                       parametrisation, no seam, no poles. Lambert light; the ramp of the noise                       figure's Abb. 12."
+            caption: "sphere:128,64 with --texture noise:fbm --mapping solid: 3D fBm (5 octaves \
+                      of Perlin's improved noise) at the interpolated object-space position \
+                      times 3 (radius 3 noise units), per pixel in the resolve pass; no \
+                      parametrisation, no seam, no poles. Lambert light; the ramp of the noise \
+                      figure's Abb. 12."
                 .into(),
             mesh: Mesh::sphere(128, 64)?,
             scene: oblique,
@@ -182,7 +186,9 @@ pub fn figures(gpu: &Gpu, out: &Path) -> Result<Vec<Figure>> {
         Item {
             id: "raster-marble-sphere",
             title: "A marble sphere: solid turbulence through sin",
-            caption: "sphere:128,64 with --texture noise:marble --mapping solid --uv-scale 2.5:                       sin(4x + 4 turbulence(p)) of the object-space position, veins running                       through the solid, Lambert light."
+            caption: "sphere:128,64 with --texture noise:marble --mapping solid --uv-scale 2.5: \
+                      sin(4x + 4 turbulence(p)) of the object-space position, veins running \
+                      through the solid, Lambert light."
                 .into(),
             mesh: Mesh::sphere(128, 64)?,
             scene: oblique,

@@ -715,53 +715,38 @@ pub fn gpu_error_bound(
     exact: [f64; 3],
     gpu: [f32; 3],
 ) -> (f64, f64) {
-    let (Ok(kind), Ok(base)) = (params.noise_kind(), kind_base(params)) else {
-        return (0.0, 0.0);
-    };
-    if !exact[..axes(params.dims)].iter().all(|c| c.is_finite()) {
-        return (0.0, 0.0);
-    }
-    let (gain, lac) = (params.gain as f64, params.lacunarity as f64);
-    let dims = params.dims;
-    let (mut f32_freq, mut f32_amp) = (1.0f32, 1.0f32);
-    let shifted = |c: usize| Tracked {
-        v: exact[c],
-        e: (exact[c] - gpu[c] as f64).abs(),
-    };
-    let out = combine(params, kind, shifted(0), shifted(1), |i| {
-        let f = lac.powi(i as i32);
-        let ex = [exact[0] * f, exact[1] * f, exact[2] * f];
-        let g = if i == 0 {
-            gpu
-        } else {
-            gpu.map(|c| c * f32_freq)
-        };
-        let n = octave_tracked(t, base, dims, ex, g);
-        let a = gain.powi(i as i32);
-        let amp = Tracked {
-            v: a,
-            e: (a - f32_amp as f64).abs(),
-        };
-        f32_freq *= params.lacunarity;
-        f32_amp *= params.gain;
-        (amp, n)
-    });
-    (out.v, out.e)
+    bound_near(params, t, exact, gpu, 0.0)
 }
 
 /// [`gpu_error_bound`] where the shader's f32 coordinates are not known exactly but lie
 /// within `radius` (per axis) of `exact`, as an interpolated position does (the rasterizer's
-/// solid noise). The bounds are taken at the nominal f32 point, `exact` rounded, moved by up
-/// to `radius` plus that rounding: per octave the Lipschitz constant times the move (times
-/// the octave's f32 frequency, plus the product's roundings at both points), and the running
-/// error of the evaluation at the larger of the nominal point's and the sampled maximum
-/// ([`ARITH_BOUND_IMPROVED`], [`ARITH_BOUND_GRADIENT`]), which the running error at a point
-/// this close does not exceed. Returns `(reference value, bound)`.
+/// solid noise): the bound at the nominal f32 point, `exact` rounded, moved by up to `radius`
+/// plus that rounding ([`bound_near`]). Returns `(reference value, bound)`.
 pub fn gpu_error_bound_within(
     params: &NoiseParams,
     t: &NoiseTables,
     exact: [f64; 3],
     radius: f64,
+) -> (f64, f64) {
+    let nominal = exact.map(|c| c as f32);
+    let rounding = (0..axes(params.dims))
+        .map(|c| (exact[c] - nominal[c] as f64).abs())
+        .fold(0.0, f64::max);
+    bound_near(params, t, exact, nominal, radius + rounding)
+}
+
+/// The bound of [`gpu_error_bound`] at the shader's f32 point `gpu`, or, with `moved > 0`, at
+/// any f32 point within `moved` (per axis) of it: per octave the Lipschitz constant times the
+/// move (times the octave's f32 frequency, plus the product's roundings at both points), and
+/// the running error of the evaluation at the larger of `gpu`'s and the sampled maximum
+/// ([`ARITH_BOUND_IMPROVED`], [`ARITH_BOUND_GRADIENT`]), which the running error at a point
+/// this close does not exceed.
+fn bound_near(
+    params: &NoiseParams,
+    t: &NoiseTables,
+    exact: [f64; 3],
+    gpu: [f32; 3],
+    moved: f64,
 ) -> (f64, f64) {
     let (Ok(kind), Ok(base)) = (params.noise_kind(), kind_base(params)) else {
         return (0.0, 0.0);
@@ -770,34 +755,33 @@ pub fn gpu_error_bound_within(
     if !exact[..axes].iter().all(|c| c.is_finite()) {
         return (0.0, 0.0);
     }
-    let nominal = exact.map(|c| c as f32);
-    let moved = radius
-        + (0..axes)
-            .map(|c| (exact[c] - nominal[c] as f64).abs())
-            .fold(0.0, f64::max);
     let arith = match base {
         BaseNoise::Improved => ARITH_BOUND_IMPROVED,
         BaseNoise::Gradient => ARITH_BOUND_GRADIENT,
     };
     let (gain, lac) = (params.gain as f64, params.lacunarity as f64);
+    let dims = params.dims;
     let (mut f32_freq, mut f32_amp) = (1.0f32, 1.0f32);
     let shifted = |c: usize| Tracked {
         v: exact[c],
-        e: radius,
+        e: (exact[c] - gpu[c] as f64).abs() + moved,
     };
     let out = combine(params, kind, shifted(0), shifted(1), |i| {
         let f = lac.powi(i as i32);
         let ex = [exact[0] * f, exact[1] * f, exact[2] * f];
-        let g = nominal.map(|c| c * f32_freq);
         // Octave 0 reads the point itself (times 1.0, exact); later ones its f32 product.
-        let dg = if i == 0 {
-            moved
-        } else {
-            let big = (0..axes).map(|c| (g[c] as f64).abs()).fold(0.0, f64::max);
-            moved * f32_freq as f64 * (1.0 + 2.0 * U) + 2.0 * U * (big + moved * f32_freq as f64)
-        };
-        let mut n = octave_tracked(t, base, params.dims, ex, g);
-        n.e = n.e.max(arith) + lipschitz(base, params.dims) * axes as f64 * dg + TINY;
+        let g = gpu.map(|c| c * f32_freq);
+        let mut n = octave_tracked(t, base, dims, ex, g);
+        if moved > 0.0 {
+            let dg = if i == 0 {
+                moved
+            } else {
+                let big = (0..axes).map(|c| (g[c] as f64).abs()).fold(0.0, f64::max);
+                let m = moved * f32_freq as f64;
+                m * (1.0 + 2.0 * U) + 2.0 * U * (big + m)
+            };
+            n.e = n.e.max(arith) + lipschitz(base, dims) * axes as f64 * dg + TINY;
+        }
         let a = gain.powi(i as i32);
         let amp = Tracked {
             v: a,
