@@ -3,7 +3,8 @@
 // the record's edge functions at the pixel centre (exact integers), turns them into affine or
 // perspective-correct barycentrics (f32), interpolates uv, normal and object-space position,
 // applies the mapping, samples the texture through the GLSL sampler (base level), or with
-// SOLID_NOISE evaluates 3D noise at the scaled object-space position, and lights.
+// SOLID_NOISE evaluates 3D noise (SOLID_VOLUME: samples a volume) at the scaled object-space
+// position, and lights.
 // The CPU twin is reference::raster::resolve; the error bound is INTERP_ULPS
 // (src/params/raster.rs).
 #extension GL_GOOGLE_include_directive : require
@@ -12,14 +13,23 @@
 
 layout(local_size_x = 8, local_size_y = 8) in;
 
+#ifdef SOLID_VOLUME
+// A volume texture at the scaled object-space position (mapping 4): the 3D sampler.
+#define DIMS 3
+#else
 #define DIMS 2
+#endif
 #define SAMPLER_TYPES_ONLY
 #include "common/sampler.glsl"
 #undef SAMPLER_TYPES_ONLY
 #include "common/raster.glsl"
 
 layout(set = 0, binding = 1, std430) readonly buffer Vis { uint64_t vis[]; };
+#ifdef SOLID_VOLUME
+layout(set = 0, binding = 2) uniform texture3D texels;
+#else
 layout(set = 0, binding = 2) uniform texture2D texels;
+#endif
 layout(set = 0, binding = 3, std430) readonly buffer SrgbTable { float srgb_table[]; };
 layout(set = 0, binding = 4, std430) writeonly buffer Ids { uint ids[]; };
 layout(set = 0, binding = 5, std430) writeonly buffer Depth { float depths[]; };
@@ -28,7 +38,11 @@ layout(set = 0, binding = 7, std430) writeonly buffer Normals { vec4 normals[]; 
 layout(set = 0, binding = 8, std430) writeonly buffer Colors { vec4 colors[]; };
 
 #define SMP pc.smp
+#ifdef SOLID_VOLUME
+#define TEX_SIZE uvec3(textureSize(texels, 0))
+#else
 #define TEX_SIZE uvec3(pc.tex_w, pc.tex_h, 1u)
+#endif
 #ifdef FORMAT
 #define TEX_FORMAT FORMAT
 #else
@@ -36,7 +50,11 @@ layout(set = 0, binding = 8, std430) writeonly buffer Colors { vec4 colors[]; };
 #endif
 
 vec4 texel_at(ivec3 i) {
+#ifdef SOLID_VOLUME
+    return texelFetch(texels, clamp(i, ivec3(0), ivec3(TEX_SIZE) - 1), 0);
+#else
     return texelFetch(texels, clamp(i.xy, ivec2(0), ivec2(pc.tex_w, pc.tex_h) - 1), 0);
+#endif
 }
 
 uvec4 fetch_unorm8(ivec3 i) {
@@ -161,6 +179,9 @@ void main() {
 #ifdef SOLID_NOISE
     precise vec3 q = pos * pc.light_dir.w;
     vec4 c = solid_colour(q);
+#elif defined(SOLID_VOLUME)
+    precise vec3 q = pos * pc.light_dir.w;
+    vec4 c = sample_texture(q);
 #else
     vec4 c = sample_texture(vec3(uv, 0.0));
 #endif

@@ -158,15 +158,10 @@ fn render_refuses_bad_input_with_exit_2() {
         (&["sphere", "--texture", "noise:marble"], "--mapping solid"),
         (&["sphere", "--mapping", "solid"], "noise:KIND"),
         (
-            &[
-                "sphere",
-                "--texture",
-                "procedural:checker",
-                "--mapping",
-                "solid",
-            ],
-            "noise:KIND",
+            &["sphere", "--texture", "vol.raw", "--mapping", "solid"],
+            "--dims WxHxD",
         ),
+        (&["sphere", "--dims", "4x4x4"], "--dims: only for a volume"),
     ];
     for (args, want) in cases {
         let mut a = vec!["render"];
@@ -305,5 +300,29 @@ fn render_solid_noise_compares() {
     let img = image::open(out).unwrap().to_rgba8();
     let c = img.get_pixel(24, 24);
     assert!(c[0] > 0 && c[0] < 255, "the centre shows noise: {c:?}");
+    // A procedural volume through the same mapping: the RGB cube's ramps on the sphere.
+    let o = texmap(&[
+        "render",
+        "sphere:32,16",
+        "--size",
+        "48x48",
+        "--texture",
+        "procedural:rgb-cube",
+        "--dims",
+        "8x8x8",
+        "--mapping",
+        "solid",
+        "--uv-scale",
+        "0.5",
+        "--compare",
+        "-o",
+        out,
+    ]);
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(o.status.code(), Some(0), "{text}");
+    assert!(
+        text.contains("GPU solid volume") && !text.contains("FAIL"),
+        "{text}"
+    );
     std::fs::remove_dir_all(&dir).ok();
 }

@@ -178,7 +178,11 @@ pub fn check_frame_with(
     let white = white();
     let tex = match shading {
         Shading::Texture(t) => t.unwrap_or(&white),
-        Shading::Noise { .. } => &white,
+        _ => &white,
+    };
+    let volume = match shading {
+        Shading::Volume(v) => Some(Reference::new(v, 3, &params.sampler)?),
+        _ => None,
     };
     let sampler = Reference::new(tex, 2, &params.sampler)?;
     let prec = Precision::f32_sampler(&params.sampler, 2);
@@ -212,23 +216,43 @@ pub fn check_frame_with(
             continue;
         }
         let uv = g.uv[i];
+        // The solid coordinate at the reference's position and how far the GPU's may be.
+        let solid_q = || {
+            let t = &tris[c.record[i] as usize];
+            let (px, py) = ((i % w as usize) as i32, (i / w as usize) as i32);
+            let wts = cpu::weights(t, px, py, mode);
+            let pos: [f64; 3] =
+                std::array::from_fn(|k| (0..3).map(|j| wts[j] * t.pos[j][k] as f64).sum());
+            let q = pos.map(|x| x * scale);
+            (q, cpu::solid_radius(t, scale, q))
+        };
         let s = match shading {
             Shading::Noise { solid, tables } => {
-                let t = &tris[c.record[i] as usize];
-                let (px, py) = ((i % w as usize) as i32, (i / w as usize) as i32);
-                let pos: [f64; 3] = {
-                    let wts = cpu::weights(t, px, py, mode);
-                    std::array::from_fn(|k| (0..3).map(|j| wts[j] * t.pos[j][k] as f64).sum())
-                };
-                let q = pos.map(|x| x * scale);
-                let (value, lo, hi) =
-                    cpu::solid_colour(solid, tables, q, cpu::solid_radius(t, scale, q));
+                let (q, radius) = solid_q();
+                let (value, lo, hi) = cpu::solid_colour(solid, tables, q, radius);
                 crate::reference::sampler::Sample {
                     value,
                     lo,
                     hi,
                     tap_max_abs: 1.0,
                 }
+            }
+            Shading::Volume(_) => {
+                // The sampler's bounds at the nominal f32 coordinate, its position error
+                // widened by the radius: `coord_ulps` ulps of `max(|x|, n)` are at least
+                // `coord_ulps n 2^-23` texels, so `radius 2^23` more ulps cover `radius n`.
+                let (q, radius) = solid_q();
+                let nominal = q.map(|x| x as f32);
+                let big = q.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+                let vprec = Precision {
+                    coord_ulps: Precision::f32_sampler(&params.sampler, 3).coord_ulps
+                        + (radius + big * U) * 8_388_608.0,
+                    ..Precision::f32_sampler(&params.sampler, 3)
+                };
+                volume
+                    .as_ref()
+                    .ok_or_else(|| anyhow::anyhow!("solid volume: no reference"))?
+                    .checked_sample(nominal, &vprec)?
             }
             Shading::Texture(_) => sampler.checked_sample([uv[0], uv[1], 0.0], &prec)?,
         };
@@ -253,6 +277,10 @@ pub fn check_frame_with(
         Shading::Texture(_) => (
             "colour: GPU vs the reference sampler at the GPU's uv (sampler bounds x Lambert factor; wireframe pixels exact)",
             "Precision::f32_sampler bounds, Lambert factor within 6u".to_string(),
+        ),
+        Shading::Volume(_) => (
+            "colour: GPU solid volume vs the reference 3D sampler at the reference's position (sampler bounds widened by the position's interpolation bound, x Lambert factor)",
+            "Precision::f32_sampler bounds in 3D, coordinate error plus the GPU's position within INTERP_ULPS of the reference's; Lambert factor within 6u".to_string(),
         ),
         Shading::Noise { .. } => (
             "colour: GPU solid noise vs the f64 noise at the reference's position (noise bound x Lambert factor; wireframe pixels exact)",
@@ -316,6 +344,7 @@ pub fn upload_shading(gpu: &Gpu, shading: Shading) -> Result<op::RasterTexture> 
     Ok(match shading {
         Shading::Texture(t) => op::upload_texture(gpu, t.unwrap_or(&white()))?,
         Shading::Noise { solid, tables } => op::upload_solid_noise(gpu, solid, tables)?,
+        Shading::Volume(v) => op::upload_solid_volume(gpu, v)?,
     })
 }
 
@@ -698,6 +727,29 @@ pub fn cases() -> Vec<Case> {
                     tables: &tables,
                 };
                 Ok(run_scene_with(gpu, &Mesh::sphere(48, 24)?, &scene, &p, shading)?.0)
+            },
+        ));
+    }
+    // A volume by the solid mapping: the sphere cut out of an RGB cube (trilinear, repeat) and
+    // a nearest-sampled checker volume (texel boundaries inside the position's bound).
+    for (name, filter) in [("rgb-cube", Filter::Linear), ("checker", Filter::Nearest)] {
+        cases.push(Case::new(
+            format!("raster/solid/volume-{name}"),
+            move |gpu| {
+                let scene = Scene::new(64, 64);
+                let mut p = params_for(&scene, Mapping::Solid, Interpolation::Perspective);
+                p.sampler.filter = filter as u32;
+                p.light = 1;
+                p.light_dir[3] = 0.75;
+                let vol = crate::texture::Volume::procedural(name, [16, 12, 8], Format::Rgba8)?;
+                Ok(run_scene_with(
+                    gpu,
+                    &Mesh::sphere(40, 20)?,
+                    &scene,
+                    &p,
+                    Shading::Volume(&vol),
+                )?
+                .0)
             },
         ));
     }

@@ -165,7 +165,7 @@ enum Command {
     /// clouds: an image, a volume or points, on the GPU or the CPU; optionally baked.
     Noise(noise::Args),
     /// Rasterize a mesh (GLSL compute or the CPU reference), textured through the sampler.
-    Render(render::Args),
+    Render(Box<render::Args>),
     /// Sample a 2D texture (GLSL sampler, CPU reference or VkSampler): a view or points.
     Sample(sample::Args),
     /// Sample a volume texture (GLSL sampler, CPU reference or 3D VkSampler): points or a slice.

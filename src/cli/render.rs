@@ -17,7 +17,7 @@ use crate::params::sampler::{
     parse_border, parse_wraps, Convention, Filter, Origin, SamplerParams, MAX_SUBTEXEL_BITS,
 };
 use crate::reference::raster as cpu;
-use crate::texture::{parse_size2, write_png, Format, Texture2D};
+use crate::texture::{parse_dims, parse_size2, write_png, Format, Texture2D, Volume};
 
 /// Arguments of `texmap render`.
 #[derive(Debug, clap::Args)]
@@ -47,15 +47,19 @@ pub struct Args {
     /// Far plane distance.
     #[arg(long, default_value_t = 100.0)]
     pub far: f64,
-    /// An image file, `procedural:checker|uv-grid|texel-grid[:WxH]` or
-    /// `noise:perlin|gradient|fbm|turbulence|marble|wood|clouds` (3D noise, needs
-    /// `--mapping solid`; default: white).
+    /// An image file, `procedural:checker|uv-grid|texel-grid[:WxH]`,
+    /// `noise:perlin|gradient|fbm|turbulence|marble|wood|clouds` (3D noise) or, with
+    /// `--mapping solid`, a volume: a raw file (`--dims`, as `texmap volume` reads it) or
+    /// `procedural:checker|sphere|rgb-cube|random` (default: white).
     #[arg(long)]
     pub texture: Option<String>,
     /// uv (the mesh's), sphere, cylinder or planar (from the object-space position), or solid
-    /// (the object-space position times --uv-scale into a noise texture).
+    /// (the object-space position times --uv-scale into a noise texture or a volume).
     #[arg(long, default_value = "uv")]
     pub mapping: String,
+    /// A solid volume's size WxHxD (default 32x32x32 for procedural volumes).
+    #[arg(long)]
+    pub dims: Option<String>,
     /// perspective (correct) or affine (the seed's screen-linear interpolation).
     #[arg(long, default_value = "perspective")]
     pub interpolation: String,
@@ -200,7 +204,7 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
         .context("--background")
         .map_err(usage)?;
     let format: Format = parse(&args.format, "--format")?;
-    if format == Format::R8 {
+    if format == Format::R8 && mapping != Mapping::Solid {
         return Err(usage(anyhow!("--format r8 is for volumes only")));
     }
     let what = args.what.as_str();
@@ -235,17 +239,18 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
         }
     };
     let mesh = Mesh::open(&args.mesh).map_err(usage)?;
-    let solid = solid_noise(args.texture.as_deref(), mapping)?;
+    let solid = solid_texture(args, mapping, format)?;
     let tex = match &args.texture {
         Some(t) if solid.is_none() => Texture2D::open(t, format).map_err(usage)?,
         _ => crate::cases::raster::white(),
     };
     let tables = crate::reference::noise::NoiseTables::new(0);
     let shading = match &solid {
-        Some(s) => cpu::Shading::Noise {
+        Some(Solid::Noise(s)) => cpu::Shading::Noise {
             solid: s,
             tables: &tables,
         },
+        Some(Solid::Volume(v)) => cpu::Shading::Volume(v),
         None => cpu::Shading::Texture(Some(&tex)),
     };
     let l = scene.light_dir();
@@ -370,23 +375,54 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
     Ok(outcome)
 }
 
-/// The solid noise of `--texture noise:KIND` (which needs `--mapping solid`, as the solid
-/// mapping needs a noise texture); `None` for image textures.
-fn solid_noise(texture: Option<&str>, mapping: Mapping) -> Result<Option<SolidNoise>> {
+/// The 3D texture of `--mapping solid`.
+enum Solid {
+    Noise(SolidNoise),
+    Volume(Volume),
+}
+
+/// The solid texture of `--texture noise:KIND` (which needs `--mapping solid`) or, with
+/// `--mapping solid`, of a volume (`--dims`); `None` for image textures.
+fn solid_texture(args: &Args, mapping: Mapping, format: Format) -> Result<Option<Solid>> {
+    let texture = args.texture.as_deref();
     let noise = texture.filter(|t| t.starts_with("noise:"));
-    match (noise, mapping) {
-        (Some(t), Mapping::Solid) => Ok(Some(
+    let solid = mapping == Mapping::Solid;
+    if args.dims.is_some() && !(solid && noise.is_none()) {
+        return Err(usage(anyhow!(
+            "--dims: only for a volume texture with --mapping solid"
+        )));
+    }
+    match (texture, noise, solid) {
+        (_, Some(t), true) => Ok(Some(Solid::Noise(
             SolidNoise::parse(t)
                 .with_context(|| "--texture")
                 .map_err(usage)?,
-        )),
-        (Some(t), _) => Err(usage(anyhow!(
+        ))),
+        (_, Some(t), false) => Err(usage(anyhow!(
             "--texture {t}: a noise texture is 3D: it needs --mapping solid"
         ))),
-        (None, Mapping::Solid) => Err(usage(anyhow!(
-            "--mapping solid: needs a 3D texture, --texture noise:KIND"
+        (Some(t), None, true) => {
+            let dims = match (&args.dims, t.starts_with("procedural:")) {
+                (Some(d), _) => parse_dims(d, 3).context("--dims").map_err(usage)?,
+                (None, true) => vec![32, 32, 32],
+                (None, false) => {
+                    return Err(usage(anyhow!(
+                        "--texture {t}: a raw volume needs --dims WxHxD"
+                    )))
+                }
+            };
+            let size = [dims[0], dims[1], dims[2]];
+            crate::texture::check_extent("--dims", &size, crate::texture::CPU_MAX_3D)
+                .map_err(usage)?;
+            let vol = Volume::open(t, size, format)
+                .with_context(|| format!("--texture {t}"))
+                .map_err(usage)?;
+            Ok(Some(Solid::Volume(vol)))
+        }
+        (None, _, true) => Err(usage(anyhow!(
+            "--mapping solid: needs a 3D texture, --texture noise:KIND or a volume"
         ))),
-        (None, _) => Ok(None),
+        (_, None, false) => Ok(None),
     }
 }
 

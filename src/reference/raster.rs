@@ -13,7 +13,7 @@ use crate::params::noise::NoiseKind;
 use crate::params::raster::{
     wire_pixels, Interpolation, Mapping, RasterParams, RasterTri, SolidNoise, INTERP_ULPS,
 };
-use crate::texture::Texture2D;
+use crate::texture::{Texture2D, Volume};
 
 /// The visibility key where nothing is covered.
 pub const EMPTY: u64 = u64::MAX;
@@ -186,6 +186,9 @@ pub fn lambert(p: &RasterParams, n: [f64; 3]) -> f64 {
 pub enum Shading<'a> {
     /// An image texture through the sampler at the mapping's uv (`None`: white).
     Texture(Option<&'a Texture2D>),
+    /// A volume through the 3D sampler at the scaled object-space position
+    /// ([`Mapping::Solid`]).
+    Volume(&'a Volume),
     /// Solid noise at the scaled object-space position ([`Mapping::Solid`]).
     Noise {
         /// The noise and its colour ramp.
@@ -273,11 +276,15 @@ pub fn resolve_with(
     let n = w as usize * h as usize;
     let tex = match shading {
         Shading::Texture(t) => t,
-        Shading::Noise { .. } => None,
+        _ => None,
     };
     let sampler = tex
         .map(|t| Reference::new(t, 2, &params.sampler))
         .transpose()?;
+    let volume = match shading {
+        Shading::Volume(v) => Some(Reference::new(v, 3, &params.sampler)?),
+        _ => None,
+    };
     let mapping = mapping_of(params);
     let mode = interpolation_of(params);
     let scale = params.light_dir[3] as f64;
@@ -313,6 +320,10 @@ pub fn resolve_with(
             (_, Shading::Noise { solid, tables }) => {
                 let q = pos.map(|c| c * scale);
                 ramp(solid, super::noise::evaluate(&solid.noise, tables, q))
+            }
+            (_, Shading::Volume(_)) => {
+                let q = pos.map(|c| (c * scale) as f32);
+                volume.as_ref().map_or([1.0; 4], |v| v.value(q))
             }
             (Some(s), _) => s.value([uv[0] as f32, uv[1] as f32, 0.0]),
             (None, _) => [1.0; 4],

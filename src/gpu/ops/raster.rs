@@ -11,7 +11,7 @@ use crate::gpu::{Binding, Buffer, BufferDesc, Gpu, Image, ImageDesc, ImageDim};
 use crate::params::noise::BaseNoise;
 use crate::params::raster::{Mapping, RasterParams, RasterTri, SolidNoise};
 use crate::reference::noise::{kind_base, NoiseTables};
-use crate::texture::{srgb_decode_table, Format, Texture2D};
+use crate::texture::{srgb_decode_table, Format, Texture2D, Volume};
 
 /// Invocations per workgroup of the visibility pass.
 const RASTER_LOCAL: u32 = 64;
@@ -26,6 +26,8 @@ pub struct RasterTexture {
     image: Image,
     srgb_table: Buffer,
     solid: Option<GpuSolidNoise>,
+    /// The image is a volume ([`upload_solid_volume`]).
+    volume: bool,
 }
 
 /// A solid noise on the GPU: its tables and the uniform block of its parameters.
@@ -103,6 +105,40 @@ pub fn upload_texture(gpu: &Gpu, tex: &Texture2D) -> OpResult<RasterTexture> {
         image,
         srgb_table,
         solid: None,
+        volume: false,
+    })
+}
+
+/// Uploads a volume texture for the solid mapping ([`Mapping::Solid`]: the object-space
+/// position times the uv scale is its (u, v, w)), checked against the device's 3D limit.
+pub fn upload_solid_volume(gpu: &Gpu, vol: &Volume) -> OpResult<RasterTexture> {
+    crate::texture::check_extent(
+        &format!("volume {}x{}x{}", vol.size[0], vol.size[1], vol.size[2]),
+        &vol.size,
+        gpu.info().max_image_dimension_3d,
+    )
+    .map_err(|e| OpError::too_large("raster", format!("{e} on {}", gpu.info().name)))?;
+    let image = gpu.create_image(&ImageDesc {
+        name: "raster volume".into(),
+        dim: ImageDim::D3,
+        extent: vol.size,
+        format: super::sample2d::fetch_format(vol.format),
+        mip_levels: 1,
+        usage: vk::ImageUsageFlags::SAMPLED,
+    })?;
+    gpu.upload_image(&image, 0, &vol.data)?;
+    let srgb_table = gpu.upload_buffer(
+        "raster srgb table",
+        vk::BufferUsageFlags::STORAGE_BUFFER,
+        &srgb_decode_table(),
+    )?;
+    Ok(RasterTexture {
+        size: [vol.size[0], vol.size[1]],
+        format: vol.format,
+        image,
+        srgb_table,
+        solid: None,
+        volume: true,
     })
 }
 
@@ -238,14 +274,17 @@ pub fn prepare(
         out("raster normals", 16)?,
         out("raster colours", 16)?,
     ];
-    let mut defines = params.sampler.defines(2);
+    let mut defines = params.sampler.defines(if tex.volume { 3 } else { 2 });
     defines.push(("FORMAT".into(), (tex.format as u32).to_string()));
+    ensure_op!(
+        "raster",
+        (tex.volume || tex.solid.is_some()) == (params.mapping == Mapping::Solid as u32),
+        "render: the solid mapping needs a volume or noise texture, and they need it"
+    );
+    if tex.volume {
+        defines.push(("SOLID_VOLUME".into(), "1".into()));
+    }
     if let Some(s) = &tex.solid {
-        ensure_op!(
-            "raster",
-            params.mapping == Mapping::Solid as u32,
-            "render: a noise texture needs the solid mapping"
-        );
         defines.push(("SOLID_NOISE".into(), "1".into()));
         defines.push(("KIND".into(), s.kind.to_string()));
         defines.push(("BASE".into(), (s.base as u32).to_string()));
