@@ -217,31 +217,42 @@ fn render_compare_passes_and_writes_raw_ids() {
     assert!(ids[15 * 40 + 20] > 0, "the centre is the sphere");
 }
 
-/// Solid noise on a sphere (Abb. 12 rasterized): the GPU's marble within the noise bound of the
-/// f64 reference, and a shader whose solid coordinate is off by 1e-4 relative fails the colour
-/// check alone (the bound is far tighter than the noise's change).
+/// Solid textures on a sphere (Abb. 12 rasterized): the GPU's marble within the noise bound of
+/// the f64 reference and a trilinear RGB-cube volume within the 3D sampler's, and a shader whose
+/// solid coordinate is off by 1e-4 relative fails the colour check alone for both (the bounds
+/// are far tighter than the textures' change).
 #[test]
-fn solid_noise_passes_and_a_shifted_coordinate_fails() {
+fn solid_textures_pass_and_a_shifted_coordinate_fails() {
     use texmap::cases::raster::run_scene_with;
     use texmap::mesh::Mesh;
     use texmap::params::raster::SolidNoise;
     use texmap::reference::noise::NoiseTables;
     use texmap::reference::raster::Shading;
+    use texmap::texture::{Format, Volume};
     let scene = Scene::new(64, 64);
     let mut p = params_for(&scene, Mapping::Solid, Interpolation::Perspective);
     p.light = 1;
-    p.light_dir[3] = 2.5;
     let solid = SolidNoise::parse("noise:marble").unwrap();
     let tables = NoiseTables::new(0);
-    let shading = Shading::Noise {
-        solid: &solid,
-        tables: &tables,
-    };
+    let vol = Volume::procedural("rgb-cube", [16, 16, 16], Format::Rgba8).unwrap();
+    let shadings = [
+        (
+            2.5,
+            Shading::Noise {
+                solid: &solid,
+                tables: &tables,
+            },
+        ),
+        (0.75, Shading::Volume(&vol)),
+    ];
     let mesh = Mesh::sphere(40, 20).unwrap();
     let gpu = common::gpu();
-    let (r, _, _, _) = run_scene_with(gpu, &mesh, &scene, &p, shading).unwrap();
-    for c in &r.checks {
-        assert!(c.comparison.passed, "{}", c.comparison);
+    for (scale, shading) in shadings {
+        p.light_dir[3] = scale;
+        let (r, _, _, _) = run_scene_with(gpu, &mesh, &scene, &p, shading).unwrap();
+        for c in &r.checks {
+            assert!(c.comparison.passed, "{}", c.comparison);
+        }
     }
     common::assert_no_validation_errors(gpu);
 
@@ -250,10 +261,10 @@ fn solid_noise_passes_and_a_shifted_coordinate_fails() {
     let f = shaders.join("raster_resolve.comp");
     let text = std::fs::read_to_string(&f).unwrap();
     let site = "precise vec3 q = pos * pc.light_dir.w;";
-    assert!(text.contains(site), "mutation site not found");
+    assert_eq!(text.matches(site).count(), 2, "mutation sites not found");
     std::fs::write(
         &f,
-        text.replacen(site, "precise vec3 q = pos * (pc.light_dir.w * 1.0001);", 1),
+        text.replace(site, "precise vec3 q = pos * (pc.light_dir.w * 1.0001);"),
     )
     .unwrap();
     let mutant = texmap::gpu::Gpu::new(&texmap::gpu::GpuOptions {
@@ -262,10 +273,13 @@ fn solid_noise_passes_and_a_shifted_coordinate_fails() {
         ..texmap::gpu::GpuOptions::from_env()
     })
     .unwrap();
-    let (r, _, _, _) = run_scene_with(&mutant, &mesh, &scene, &p, shading).unwrap();
-    for c in &r.checks {
-        let colour = c.comparison.what.starts_with("colour");
-        assert_eq!(c.comparison.passed, !colour, "{}", c.comparison);
+    for (scale, shading) in shadings {
+        p.light_dir[3] = scale;
+        let (r, _, _, _) = run_scene_with(&mutant, &mesh, &scene, &p, shading).unwrap();
+        for c in &r.checks {
+            let colour = c.comparison.what.starts_with("colour");
+            assert_eq!(c.comparison.passed, !colour, "{}", c.comparison);
+        }
     }
     std::fs::remove_dir_all(&dir).ok();
 }
