@@ -285,58 +285,50 @@ fn solid_textures_pass_and_a_shifted_coordinate_fails() {
 }
 
 #[test]
-fn render_solid_noise_compares() {
+fn render_solid_textures_compare() {
     let dir = std::env::temp_dir().join(format!("texmap-raster-solid-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
-    let out = dir.join("marble.png");
+    let out = dir.join("solid.png");
     let out = out.to_str().unwrap();
-    let o = texmap(&[
-        "render",
-        "sphere:32,16",
-        "--size",
-        "48x48",
-        "--texture",
-        "noise:turbulence",
-        "--mapping",
-        "solid",
-        "--uv-scale",
-        "3",
-        "--compare",
-        "-o",
-        out,
-    ]);
-    let text = String::from_utf8_lossy(&o.stdout);
-    assert_eq!(o.status.code(), Some(0), "{text}");
-    assert!(
-        text.contains("GPU solid noise") && !text.contains("FAIL"),
-        "{text}"
-    );
-    let img = image::open(out).unwrap().to_rgba8();
-    let c = img.get_pixel(24, 24);
-    assert!(c[0] > 0 && c[0] < 255, "the centre shows noise: {c:?}");
-    // A procedural volume through the same mapping: the RGB cube's ramps on the sphere.
-    let o = texmap(&[
-        "render",
-        "sphere:32,16",
-        "--size",
-        "48x48",
-        "--texture",
-        "procedural:rgb-cube",
-        "--dims",
-        "8x8x8",
-        "--mapping",
-        "solid",
-        "--uv-scale",
-        "0.5",
-        "--compare",
-        "-o",
-        out,
-    ]);
-    let text = String::from_utf8_lossy(&o.stdout);
-    assert_eq!(o.status.code(), Some(0), "{text}");
-    assert!(
-        text.contains("GPU solid volume") && !text.contains("FAIL"),
-        "{text}"
-    );
+    // Turbulence, and a procedural volume (the RGB cube's ramps), through the solid mapping.
+    let runs: [(&[&str], &str); 2] = [
+        (
+            &["--texture", "noise:turbulence", "--uv-scale", "3"],
+            "GPU solid noise",
+        ),
+        (
+            &[
+                "--texture",
+                "procedural:rgb-cube",
+                "--dims",
+                "8x8x8",
+                "--uv-scale",
+                "0.5",
+            ],
+            "GPU solid volume",
+        ),
+    ];
+    for (args, check) in runs {
+        let mut a = vec![
+            "render",
+            "sphere:32,16",
+            "--size",
+            "48x48",
+            "--mapping",
+            "solid",
+        ];
+        a.extend_from_slice(args);
+        a.extend(["--compare", "-o", out]);
+        let o = texmap(&a);
+        let text = String::from_utf8_lossy(&o.stdout);
+        assert_eq!(o.status.code(), Some(0), "{text}");
+        assert!(text.contains(check) && !text.contains("FAIL"), "{text}");
+        let img = image::open(out).unwrap().to_rgba8();
+        let c = img.get_pixel(24, 24);
+        assert!(
+            c[0] > 0 && c[0] < 255,
+            "{args:?}: the centre is textured: {c:?}"
+        );
+    }
     std::fs::remove_dir_all(&dir).ok();
 }

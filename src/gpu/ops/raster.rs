@@ -79,66 +79,74 @@ pub fn upload_texture(gpu: &Gpu, tex: &Texture2D) -> OpResult<RasterTexture> {
         tex.format != Format::R8,
         "format r8 is for volumes only"
     );
-    crate::texture::check_extent(
-        &format!("texture {}x{}", tex.width, tex.height),
-        &[tex.width, tex.height],
-        gpu.info().max_image_dimension_2d,
+    upload_image(
+        gpu,
+        [tex.width, tex.height, 1],
+        tex.format,
+        &tex.data,
+        false,
     )
-    .map_err(|e| OpError::too_large("raster", format!("{e} on {}", gpu.info().name)))?;
-    let image = gpu.create_image(&ImageDesc {
-        name: "raster texture".into(),
-        dim: ImageDim::D2,
-        extent: [tex.width, tex.height, 1],
-        format: super::sample2d::fetch_format(tex.format),
-        mip_levels: 1,
-        usage: vk::ImageUsageFlags::SAMPLED,
-    })?;
-    gpu.upload_image(&image, 0, &tex.data)?;
-    let srgb_table = gpu.upload_buffer(
-        "raster srgb table",
-        vk::BufferUsageFlags::STORAGE_BUFFER,
-        &srgb_decode_table(),
-    )?;
-    Ok(RasterTexture {
-        size: [tex.width, tex.height],
-        format: tex.format,
-        image,
-        srgb_table,
-        solid: None,
-        volume: false,
-    })
 }
 
 /// Uploads a volume texture for the solid mapping ([`Mapping::Solid`]: the object-space
 /// position times the uv scale is its (u, v, w)), checked against the device's 3D limit.
 pub fn upload_solid_volume(gpu: &Gpu, vol: &Volume) -> OpResult<RasterTexture> {
-    crate::texture::check_extent(
-        &format!("volume {}x{}x{}", vol.size[0], vol.size[1], vol.size[2]),
-        &vol.size,
-        gpu.info().max_image_dimension_3d,
-    )
-    .map_err(|e| OpError::too_large("raster", format!("{e} on {}", gpu.info().name)))?;
+    upload_image(gpu, vol.size, vol.format, &vol.data, true)
+}
+
+/// The image (2D, or 3D for a `volume`) in the format the GLSL sampler fetches, and the sRGB
+/// decode table, checked against the device's limit for the dimension.
+fn upload_image(
+    gpu: &Gpu,
+    size: [u32; 3],
+    format: Format,
+    data: &[u8],
+    volume: bool,
+) -> OpResult<RasterTexture> {
+    let info = gpu.info();
+    let (what, extent, limit, dim) = if volume {
+        (
+            format!("volume {}x{}x{}", size[0], size[1], size[2]),
+            &size[..],
+            info.max_image_dimension_3d,
+            ImageDim::D3,
+        )
+    } else {
+        (
+            format!("texture {}x{}", size[0], size[1]),
+            &size[..2],
+            info.max_image_dimension_2d,
+            ImageDim::D2,
+        )
+    };
+    crate::texture::check_extent(&what, extent, limit)
+        .map_err(|e| OpError::too_large("raster", format!("{e} on {}", info.name)))?;
     let image = gpu.create_image(&ImageDesc {
-        name: "raster volume".into(),
-        dim: ImageDim::D3,
-        extent: vol.size,
-        format: super::sample2d::fetch_format(vol.format),
+        name: if volume {
+            "raster volume"
+        } else {
+            "raster texture"
+        }
+        .into(),
+        dim,
+        extent: size,
+        format: super::sample2d::fetch_format(format),
         mip_levels: 1,
         usage: vk::ImageUsageFlags::SAMPLED,
     })?;
-    gpu.upload_image(&image, 0, &vol.data)?;
+    gpu.upload_image(&image, 0, data)?;
     let srgb_table = gpu.upload_buffer(
         "raster srgb table",
         vk::BufferUsageFlags::STORAGE_BUFFER,
         &srgb_decode_table(),
     )?;
     Ok(RasterTexture {
-        size: [vol.size[0], vol.size[1]],
-        format: vol.format,
+        size: [size[0], size[1]],
+        format,
         image,
         srgb_table,
         solid: None,
-        volume: true,
+        volume,
     })
 }
 
