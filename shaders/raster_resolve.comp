@@ -2,7 +2,9 @@
 // The rasterizer's resolve pass: one invocation per pixel. Reads the visibility key, recomputes
 // the record's edge functions at the pixel centre (exact integers), turns them into affine or
 // perspective-correct barycentrics (f32), interpolates uv, normal and object-space position,
-// applies the mapping, samples the texture through the GLSL sampler (base level) and lights.
+// applies the mapping, samples the texture through the GLSL sampler (base level), or with
+// SOLID_NOISE evaluates 3D noise (SOLID_VOLUME: samples a volume) at the scaled object-space
+// position, and lights.
 // The CPU twin is reference::raster::resolve; the error bound is INTERP_ULPS
 // (src/params/raster.rs). With COLOR_ONLY defined (ops::raster::Outputs::Color) only the
 // colour is written, and the normal read only for the light.
@@ -12,7 +14,12 @@
 
 layout(local_size_x = 8, local_size_y = 8) in;
 
+#ifdef SOLID_VOLUME
+// A volume texture at the scaled object-space position (mapping 4): the 3D sampler.
+#define DIMS 3
+#else
 #define DIMS 2
+#endif
 #define SAMPLER_TYPES_ONLY
 #include "common/sampler.glsl"
 #undef SAMPLER_TYPES_ONLY

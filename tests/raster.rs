@@ -242,6 +242,17 @@ fn render_refuses_bad_input_with_exit_2() {
         (&[nan_obj.to_str().unwrap()], "line 2"),
         (&[empty_obj.to_str().unwrap()], "empty mesh"),
         (&["sphere", "--size", "20000x20000"], "16384"),
+        (
+            &["sphere", "--texture", "noise:plaid", "--mapping", "solid"],
+            "marble",
+        ),
+        (&["sphere", "--texture", "noise:marble"], "--mapping solid"),
+        (&["sphere", "--mapping", "solid"], "noise:KIND"),
+        (
+            &["sphere", "--texture", "vol.raw", "--mapping", "solid"],
+            "--dims WxHxD",
+        ),
+        (&["sphere", "--dims", "4x4x4"], "--dims: only for a volume"),
     ];
     for (args, want) in cases {
         let mut a = vec!["render"];
@@ -355,4 +366,120 @@ fn render_driver_backend_writes_the_drivers_ids_and_refuses_the_wireframe() {
         err.contains("maxViewportDimensions") && !err.contains("panicked"),
         "{err}"
     );
+}
+
+/// Solid textures on a sphere (Abb. 12 rasterized): the GPU's marble within the noise bound of
+/// the f64 reference and a trilinear RGB-cube volume within the 3D sampler's, and a shader whose
+/// solid coordinate is off by 1e-4 relative fails the colour check alone for both (the bounds
+/// are far tighter than the textures' change).
+#[test]
+fn solid_textures_pass_and_a_shifted_coordinate_fails() {
+    use texmap::cases::raster::run_scene_with;
+    use texmap::mesh::Mesh;
+    use texmap::params::raster::SolidNoise;
+    use texmap::reference::noise::NoiseTables;
+    use texmap::reference::raster::Shading;
+    use texmap::texture::{Format, Volume};
+    let scene = Scene::new(64, 64);
+    let mut p = params_for(&scene, Mapping::Solid, Interpolation::Perspective);
+    p.light = 1;
+    let solid = SolidNoise::parse("noise:marble").unwrap();
+    let tables = NoiseTables::new(0);
+    let vol = Volume::procedural("rgb-cube", [16, 16, 16], Format::Rgba8).unwrap();
+    let shadings = [
+        (
+            2.5,
+            Shading::Noise {
+                solid: &solid,
+                tables: &tables,
+            },
+        ),
+        (0.75, Shading::Volume(&vol)),
+    ];
+    let mesh = Mesh::sphere(40, 20).unwrap();
+    let gpu = common::gpu();
+    for (scale, shading) in shadings {
+        p.light_dir[3] = scale;
+        let (r, _, _, _) = run_scene_with(gpu, &mesh, &scene, &p, shading).unwrap();
+        for c in &r.checks {
+            assert!(c.comparison.passed, "{}", c.comparison);
+        }
+    }
+    common::assert_no_validation_errors(gpu);
+
+    let dir = common::temp_dir("raster-solid-mutant");
+    let shaders = common::copy_of_shaders(&dir.join("shaders"));
+    let f = shaders.join("raster_resolve.comp");
+    let text = std::fs::read_to_string(&f).unwrap();
+    let site = "precise vec3 q = pos * pc.light_dir.w;";
+    assert_eq!(text.matches(site).count(), 2, "mutation sites not found");
+    std::fs::write(
+        &f,
+        text.replace(site, "precise vec3 q = pos * (pc.light_dir.w * 1.0001);"),
+    )
+    .unwrap();
+    let mutant = texmap::gpu::Gpu::new(&texmap::gpu::GpuOptions {
+        validation: true,
+        shader_dir: Some(shaders),
+        ..texmap::gpu::GpuOptions::from_env()
+    })
+    .unwrap();
+    for (scale, shading) in shadings {
+        p.light_dir[3] = scale;
+        let (r, _, _, _) = run_scene_with(&mutant, &mesh, &scene, &p, shading).unwrap();
+        for c in &r.checks {
+            let colour = c.comparison.what.starts_with("colour");
+            assert_eq!(c.comparison.passed, !colour, "{}", c.comparison);
+        }
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn render_solid_textures_compare() {
+    let dir = std::env::temp_dir().join(format!("texmap-raster-solid-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let out = dir.join("solid.png");
+    let out = out.to_str().unwrap();
+    // Turbulence, and a procedural volume (the RGB cube's ramps), through the solid mapping.
+    let runs: [(&[&str], &str); 2] = [
+        (
+            &["--texture", "noise:turbulence", "--uv-scale", "3"],
+            "GPU solid noise",
+        ),
+        (
+            &[
+                "--texture",
+                "procedural:rgb-cube",
+                "--dims",
+                "8x8x8",
+                "--uv-scale",
+                "0.5",
+            ],
+            "GPU solid volume",
+        ),
+    ];
+    for (args, check) in runs {
+        let mut a = vec![
+            "render",
+            "sphere:32,16",
+            "--size",
+            "48x48",
+            "--mapping",
+            "solid",
+        ];
+        a.extend_from_slice(args);
+        a.extend(["--compare", "-o", out]);
+        let o = texmap(&a);
+        let text = String::from_utf8_lossy(&o.stdout);
+        assert_eq!(o.status.code(), Some(0), "{text}");
+        assert!(text.contains(check) && !text.contains("FAIL"), "{text}");
+        let img = image::open(out).unwrap().to_rgba8();
+        let c = img.get_pixel(24, 24);
+        assert!(
+            c[0] > 0 && c[0] < 255,
+            "{args:?}: the centre is textured: {c:?}"
+        );
+    }
+    std::fs::remove_dir_all(&dir).ok();
 }

@@ -1,13 +1,23 @@
 // Shared by shaders/raster_resolve.comp and shaders/raster_driver.frag: the texture's bindings,
 // the texel fetch the project's sampler (common/sampler.glsl) reads through, the mappings and
 // the shading of one pixel from its interpolated attributes. Include after common/raster.glsl,
-// with DIMS 2 and the SAMPLER_TYPES_ONLY pass of common/sampler.glsl done.
+// with DIMS (2, or 3 with SOLID_VOLUME) and the SAMPLER_TYPES_ONLY pass of common/sampler.glsl
+// done. SOLID_NOISE (3D noise) and SOLID_VOLUME (a volume) are the solid mapping's textures,
+// compute only: the driver oracle refuses the solid mapping.
 
+#ifdef SOLID_VOLUME
+layout(set = 0, binding = 2) uniform texture3D texels;
+#else
 layout(set = 0, binding = 2) uniform texture2D texels;
+#endif
 layout(set = 0, binding = 3, std430) readonly buffer SrgbTable { float srgb_table[]; };
 
 #define SMP pc.smp
+#ifdef SOLID_VOLUME
+#define TEX_SIZE uvec3(textureSize(texels, 0))
+#else
 #define TEX_SIZE uvec3(pc.tex_w, pc.tex_h, 1u)
+#endif
 #ifdef FORMAT
 #define TEX_FORMAT FORMAT
 #else
@@ -15,7 +25,11 @@ layout(set = 0, binding = 3, std430) readonly buffer SrgbTable { float srgb_tabl
 #endif
 
 vec4 texel_at(ivec3 i) {
+#ifdef SOLID_VOLUME
+    return texelFetch(texels, clamp(i, ivec3(0), ivec3(TEX_SIZE) - 1), 0);
+#else
     return texelFetch(texels, clamp(i.xy, ivec2(0), ivec2(pc.tex_w, pc.tex_h) - 1), 0);
+#endif
 }
 
 uvec4 fetch_unorm8(ivec3 i) {
@@ -32,6 +46,55 @@ vec4 fetch_texel(ivec3 i) {
 }
 
 #include "common/sampler.glsl"
+
+#ifdef SOLID_NOISE
+// Solid noise (mapping 4 with a noise texture): the kind KIND of common/noise.glsl at the scaled
+// object-space position, one sample per invocation, then a two-colour ramp. The block mirrors
+// SolidNoise (src/params/raster.rs): NoiseParams' fields, then the ramp.
+layout(std140, set = 0, binding = 11) uniform SolidNoise {
+    uint kind;
+    uint base;
+    uint dims;
+    uint octaves;
+    uint width;
+    uint height;
+    uint depth;
+    uint count;
+    vec4 origin;
+    vec4 step;
+    float gain;
+    float lacunarity;
+    float frequency;
+    float amplitude;
+    float cloud_lo;
+    float cloud_hi;
+    uint row_base;
+    uint store_base;
+    vec4 range; // x: the value at ramp 0, y: 1 / (the range's width)
+    vec4 dark;  // the colour at ramp 0
+    vec4 light; // the colour at ramp 1
+} solid;
+#define NOISE_PC solid
+#define NOISE_DIMS 3
+#define NOISE_HASH_BINDING 9
+#define NOISE_PAIRS_BINDING 10
+#define NOISE_GRADS_BINDING 10
+#define SPI 1
+#define FAST_OCTAVES 0
+#define SLOW 1
+#include "common/noise.glsl"
+
+vec4 solid_colour(vec3 q) {
+    vec3 p[1];
+    p[0] = q;
+    float v[1];
+    noise_values(p, 1u, v);
+    precise float t = (v[0] - solid.range.x) * solid.range.y;
+    t = clamp(t, 0.0, 1.0);
+    precise vec3 c = solid.dark.rgb + t * (solid.light.rgb - solid.dark.rgb);
+    return vec4(c, 1.0);
+}
+#endif
 
 const float PI = 3.14159265358979323846;
 const float TWO_PI = 6.28318530717958647692;
@@ -51,6 +114,7 @@ vec2 map_uv(vec2 uv, vec3 p) {
     }
     if (pc.mapping == 2u) return vec2(wrapped_phi(p.xy) * (1.0 / TWO_PI), (p.z + 1.0) * 0.5);
     if (pc.mapping == 3u) return (p.xy + 1.0) * 0.5;
+    if (pc.mapping == 4u) return p.xy;
     return uv;
 }
 
@@ -74,5 +138,14 @@ vec4 lit(vec4 c, vec3 n) {
 vec4 shade(inout vec2 uv, inout vec3 n, vec3 pos) {
     uv = map_uv(uv, pos) * pc.light_dir.w;
     n = unit_normal(n);
-    return lit(sample_texture(vec3(uv, 0.0)), n);
+#ifdef SOLID_NOISE
+    precise vec3 q = pos * pc.light_dir.w;
+    vec4 c = solid_colour(q);
+#elif defined(SOLID_VOLUME)
+    precise vec3 q = pos * pc.light_dir.w;
+    vec4 c = sample_texture(q);
+#else
+    vec4 c = sample_texture(vec3(uv, 0.0));
+#endif
+    return lit(c, n);
 }

@@ -13,11 +13,14 @@ use crate::compare::{Field, Tolerance};
 use crate::gpu::ops::raster::{self as op, RasterOutput};
 use crate::gpu::Gpu;
 use crate::mesh::Mesh;
+use crate::params::noise::BaseNoise;
 use crate::params::raster::{
-    setup, Interpolation, Mapping, Projection, RasterParams, RasterTri, Scene, INTERP_ULPS,
+    setup, Interpolation, Mapping, Projection, RasterParams, RasterTri, Scene, SolidNoise,
+    INTERP_ULPS,
 };
 use crate::params::sampler::{Convention, Filter, Origin, SamplerParams, Wrap};
-use crate::reference::raster::{self as cpu, Frame};
+use crate::reference::noise::NoiseTables;
+use crate::reference::raster::{self as cpu, Frame, Shading};
 use crate::reference::sampler::{Precision, Reference};
 use crate::texture::{Format, Rng, Texture2D};
 
@@ -57,6 +60,21 @@ pub fn check_frame(
     tris: &[RasterTri],
     params: &RasterParams,
     tex: &Texture2D,
+    g: &RasterOutput,
+    c: &Frame,
+    vis: &[u64],
+) -> Result<()> {
+    check_frame_with(r, tris, params, Shading::Texture(Some(tex)), g, c, vis)
+}
+
+/// [`check_frame`] for any [`Shading`]: with solid noise, colours are held to the noise's
+/// bound at the reference's position, the GPU's coordinates within the interpolation bound of
+/// it ([`cpu::solid_colour`]), times the Lambert factor of the GPU's normal.
+pub fn check_frame_with(
+    r: &mut CaseResult,
+    tris: &[RasterTri],
+    params: &RasterParams,
+    shading: Shading,
     g: &RasterOutput,
     c: &Frame,
     vis: &[u64],
@@ -160,9 +178,10 @@ pub fn check_frame(
         "colour: GPU vs the reference sampler at the GPU's uv (sampler bounds x Lambert factor; wireframe pixels exact)",
         tris,
         params,
-        tex,
+        shading,
         g,
         &background,
+        Some(&c.record),
         |i| c.color[i],
     )
 }
@@ -171,22 +190,36 @@ pub fn check_frame(
 /// (so a texel boundary between two backends' uv's cannot flip a nearest sample), scaled by the
 /// Lambert factor of `g`'s normal (its dot product: 5 roundings of terms at most 1, then the
 /// product by the colour: one more); `background` pixels hold the background, wireframe
-/// pixels `exact(i)` (integer lines in a colour exact on both sides).
+/// pixels `exact(i)` (integer lines in a colour exact on both sides). A solid shading is held
+/// at the reference's position of each pixel's `records` entry (its bound covers the GPU's
+/// position), so it needs them; `what` names the image-texture check.
 #[allow(clippy::too_many_arguments)]
 fn check_colour(
     r: &mut CaseResult,
     what: &str,
     tris: &[RasterTri],
     params: &RasterParams,
-    tex: &Texture2D,
+    shading: Shading,
     g: &RasterOutput,
     background: &[bool],
+    records: Option<&[u32]>,
     exact: impl Fn(usize) -> [f64; 4],
 ) -> Result<()> {
     let (w, h) = (params.width, params.height);
     let n = w as usize * h as usize;
+    let mode = cpu::interpolation_of(params);
+    let white = white();
+    let tex = match shading {
+        Shading::Texture(t) => t.unwrap_or(&white),
+        _ => &white,
+    };
+    let volume = match shading {
+        Shading::Volume(v) => Some(Reference::new(v, 3, &params.sampler)?),
+        _ => None,
+    };
     let sampler = Reference::new(tex, 2, &params.sampler)?;
     let prec = Precision::f32_sampler(&params.sampler, 2);
+    let scale = params.light_dir[3] as f64;
     let (mut clo, mut chi, mut cref) = (Vec::new(), Vec::new(), Vec::new());
     // Wireframe pixels: integer lines in a colour exact on both sides.
     let mut wired = vec![false; n];
@@ -217,7 +250,47 @@ fn check_colour(
             continue;
         }
         let uv = g.uv[i];
-        let s = sampler.checked_sample([uv[0], uv[1], 0.0], &prec)?;
+        // The solid coordinate at the reference's position and how far the GPU's may be.
+        let solid_q = || -> Result<([f64; 3], f64)> {
+            let rec = records.ok_or_else(|| anyhow::anyhow!("solid shading: no records"))?[i];
+            let t = &tris[rec as usize];
+            let (px, py) = ((i % w as usize) as i32, (i / w as usize) as i32);
+            let wts = cpu::weights(t, px, py, mode);
+            let pos: [f64; 3] =
+                std::array::from_fn(|k| (0..3).map(|j| wts[j] * t.pos[j][k] as f64).sum());
+            let q = pos.map(|x| x * scale);
+            Ok((q, cpu::solid_radius(t, scale, q)))
+        };
+        let s = match shading {
+            Shading::Noise { solid, tables } => {
+                let (q, radius) = solid_q()?;
+                let (value, lo, hi) = cpu::solid_colour(solid, tables, q, radius);
+                crate::reference::sampler::Sample {
+                    value,
+                    lo,
+                    hi,
+                    tap_max_abs: 1.0,
+                }
+            }
+            Shading::Volume(_) => {
+                // The sampler's bounds at the nominal f32 coordinate, its position error
+                // widened by the radius: `coord_ulps` ulps of `max(|x|, n)` are at least
+                // `coord_ulps n 2^-23` texels, so `radius 2^23` more ulps cover `radius n`.
+                let (q, radius) = solid_q()?;
+                let nominal = q.map(|x| x as f32);
+                let big = q.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+                let vprec = Precision {
+                    coord_ulps: Precision::f32_sampler(&params.sampler, 3).coord_ulps
+                        + (radius + big * U) * 8_388_608.0,
+                    ..Precision::f32_sampler(&params.sampler, 3)
+                };
+                volume
+                    .as_ref()
+                    .ok_or_else(|| anyhow::anyhow!("solid volume: no reference"))?
+                    .checked_sample(nominal, &vprec)?
+            }
+            Shading::Texture(_) => sampler.checked_sample([uv[0], uv[1], 0.0], &prec)?,
+        };
         let gn = g.normal[i];
         let l = cpu::lambert(params, [gn[0] as f64, gn[1] as f64, gn[2] as f64]);
         let dl = if params.light != 0 { 6.0 * U } else { 0.0 };
@@ -235,6 +308,23 @@ fn check_colour(
         }
     }
     let cf = |d: Vec<f64>| Field::new(w, h, 4, d);
+    let (what, why) = match shading {
+        Shading::Texture(_) => (
+            what,
+            "Precision::f32_sampler bounds, Lambert factor within 6u".to_string(),
+        ),
+        Shading::Volume(_) => (
+            "colour: GPU solid volume vs the reference 3D sampler at the reference's position (sampler bounds widened by the position's interpolation bound, x Lambert factor)",
+            "Precision::f32_sampler bounds in 3D, coordinate error plus the GPU's position within INTERP_ULPS of the reference's; Lambert factor within 6u".to_string(),
+        ),
+        Shading::Noise { .. } => (
+            "colour: GPU solid noise vs the f64 noise at the reference's position (noise bound x Lambert factor; wireframe pixels exact)",
+            format!(
+                "{}; the GPU's position within INTERP_ULPS of the reference's; the ramp's f32 steps; Lambert factor within 6u",
+                crate::pair::noise::BOUND_WHY
+            ),
+        ),
+    };
     r.check(
         what,
         cf(g.color.iter().flat_map(|v| v.map(|x| x as f64)).collect()),
@@ -242,7 +332,7 @@ fn check_colour(
         &Tolerance::Bounds {
             lo: cf(clo),
             hi: cf(chi),
-            why: "Precision::f32_sampler bounds, Lambert factor within 6u".into(),
+            why,
         },
     )?;
     Ok(())
@@ -405,9 +495,10 @@ pub fn check_driver(
         "colour: driver vs the reference sampler at the driver's uv (sampler bounds x Lambert factor)",
         tris,
         params,
-        tex,
+        Shading::Texture(Some(tex)),
         d,
         &background,
+        None,
         |_| [f64::NAN; 4],
     )?;
     for i in 0..n {
@@ -468,13 +559,24 @@ pub fn run_scene(
     params: &RasterParams,
     tex: &Texture2D,
 ) -> Result<(CaseResult, Vec<RasterTri>, Frame, f64)> {
+    run_scene_with(gpu, mesh, scene, params, Shading::Texture(Some(tex)))
+}
+
+/// [`run_scene`] with any [`Shading`] (a noise texture with the solid mapping).
+pub fn run_scene_with(
+    gpu: &Gpu,
+    mesh: &Mesh,
+    scene: &Scene,
+    params: &RasterParams,
+    shading: Shading,
+) -> Result<(CaseResult, Vec<RasterTri>, Frame, f64)> {
     let tris = setup(mesh, scene)?;
-    let gtex = op::upload_texture(gpu, tex)?;
+    let gtex = upload_shading(gpu, shading)?;
     let g = op::render(gpu, &tris, params, &gtex)?;
     let vis = cpu::visibility(&tris, params.width, params.height);
-    let c = cpu::resolve(&tris, &vis, params, Some(tex))?;
+    let c = cpu::resolve_with(&tris, &vis, params, shading)?;
     let mut r = CaseResult::new();
-    check_frame(&mut r, &tris, params, tex, &g, &c, &vis)?;
+    check_frame_with(&mut r, &tris, params, shading, &g, &c, &vis)?;
     r.note(format!(
         "{} records; GPU raster {:.2} ms, resolve {:.2} ms",
         tris.len(),
@@ -482,6 +584,15 @@ pub fn run_scene(
         g.resolve_ms
     ));
     Ok((r, tris, c, g.raster_ms + g.resolve_ms))
+}
+
+/// Uploads what `shading` needs on the GPU (a white texel for no texture).
+pub fn upload_shading(gpu: &Gpu, shading: Shading) -> Result<op::RasterTexture> {
+    Ok(match shading {
+        Shading::Texture(t) => op::upload_texture(gpu, t.unwrap_or(&white()))?,
+        Shading::Noise { solid, tables } => op::upload_solid_noise(gpu, solid, tables)?,
+        Shading::Volume(v) => op::upload_solid_volume(gpu, v)?,
+    })
 }
 
 /// A mesh of screen-space triangles (positions in pixels, `z` the depth), uv from position.
@@ -884,6 +995,54 @@ pub fn cases() -> Vec<Case> {
         sphere_vs_analytic(&mut r, &scene, &c, 128, 64)?;
         Ok(r)
     }));
+    // Solid noise on a sphere (Abb. 12 rasterized): the object-space position times the scale
+    // into 3D noise, per pixel in the resolve pass; improved-noise marble lit, and fBm of the
+    // seed's gradient noise (the other table layout).
+    for (kind, base, light) in [
+        ("marble", BaseNoise::Improved, true),
+        ("fbm", BaseNoise::Gradient, false),
+    ] {
+        cases.push(Case::new(
+            format!("raster/solid/{kind}-{}", base.name()),
+            move |gpu| {
+                let scene = Scene::new(72, 72);
+                let mut p = params_for(&scene, Mapping::Solid, Interpolation::Perspective);
+                p.light = light as u32;
+                p.light_dir[3] = 2.5;
+                let mut solid = SolidNoise::parse(&format!("noise:{kind}"))?;
+                solid.noise.base = base as u32;
+                let tables = NoiseTables::new(0);
+                let shading = Shading::Noise {
+                    solid: &solid,
+                    tables: &tables,
+                };
+                Ok(run_scene_with(gpu, &Mesh::sphere(48, 24)?, &scene, &p, shading)?.0)
+            },
+        ));
+    }
+    // A volume by the solid mapping: the sphere cut out of an RGB cube (trilinear, repeat) and
+    // a nearest-sampled checker volume (texel boundaries inside the position's bound).
+    for (name, filter) in [("rgb-cube", Filter::Linear), ("checker", Filter::Nearest)] {
+        cases.push(Case::new(
+            format!("raster/solid/volume-{name}"),
+            move |gpu| {
+                let scene = Scene::new(64, 64);
+                let mut p = params_for(&scene, Mapping::Solid, Interpolation::Perspective);
+                p.sampler.filter = filter as u32;
+                p.light = 1;
+                p.light_dir[3] = 0.75;
+                let vol = crate::texture::Volume::procedural(name, [16, 12, 8], Format::Rgba8)?;
+                Ok(run_scene_with(
+                    gpu,
+                    &Mesh::sphere(40, 20)?,
+                    &scene,
+                    &p,
+                    Shading::Volume(&vol),
+                )?
+                .0)
+            },
+        ));
+    }
     cases.push(Case::new("raster/wireframe/sphere", |gpu| {
         let scene = Scene::new(80, 80);
         let mut p = params_for(&scene, Mapping::Sphere, Interpolation::Perspective);

@@ -6,9 +6,12 @@
 use super::{OpError, OpResult};
 use ash::vk;
 
+use super::noise::GpuNoiseTables;
 use crate::gpu::{Binding, Buffer, BufferDesc, Gpu, Image, ImageDesc, ImageDim};
-use crate::params::raster::{RasterParams, RasterTri};
-use crate::texture::{srgb_decode_table, Format, Texture2D};
+use crate::params::noise::BaseNoise;
+use crate::params::raster::{Mapping, RasterParams, RasterTri, SolidNoise};
+use crate::reference::noise::{kind_base, NoiseTables};
+use crate::texture::{srgb_decode_table, Format, Texture2D, Volume};
 
 /// Invocations per workgroup of the visibility pass.
 const RASTER_LOCAL: u32 = 64;
@@ -22,6 +25,51 @@ pub struct RasterTexture {
     pub(super) format: Format,
     pub(super) image: Image,
     pub(super) srgb_table: Buffer,
+    solid: Option<GpuSolidNoise>,
+    /// The image is a volume ([`upload_solid_volume`]).
+    volume: bool,
+}
+
+/// A solid noise on the GPU: its tables and the uniform block of its parameters.
+struct GpuSolidNoise {
+    base: BaseNoise,
+    kind: u32,
+    tables: GpuNoiseTables,
+    block: Buffer,
+}
+
+/// Bindings of the solid noise in `raster_resolve.comp` (its `NOISE_*_BINDING`s and block).
+const SOLID_HASH_BINDING: u32 = 9;
+const SOLID_TABLE_BINDING: u32 = 10;
+const SOLID_BLOCK_BINDING: u32 = 11;
+
+/// Uploads a solid noise texture ([`crate::params::raster::Mapping::Solid`]) with the tables
+/// of `tables`' seed (the image texture bound beside it is a white texel).
+pub fn upload_solid_noise(
+    gpu: &Gpu,
+    solid: &SolidNoise,
+    tables: &NoiseTables,
+) -> OpResult<RasterTexture> {
+    solid
+        .noise
+        .validate()
+        .map_err(|e| OpError::params("raster", format!("solid noise: {e:#}")))?;
+    let base = kind_base(&solid.noise)
+        .map_err(|e| OpError::params("raster", format!("solid noise: {e:#}")))?;
+    let white = Texture2D::new(1, 1, Format::Rgba8, vec![255; 4])
+        .map_err(|e| OpError::invalid("raster", format!("{e:#}")))?;
+    let mut tex = upload_texture(gpu, &white)?;
+    tex.solid = Some(GpuSolidNoise {
+        base,
+        kind: solid.noise.kind,
+        tables: GpuNoiseTables::upload(gpu, tables)?,
+        block: gpu.upload_buffer(
+            "raster solid noise",
+            vk::BufferUsageFlags::UNIFORM_BUFFER,
+            std::slice::from_ref(solid),
+        )?,
+    });
+    Ok(tex)
 }
 
 /// Uploads `tex` for the resolve pass (checked against the device's 2D limit).
@@ -31,31 +79,74 @@ pub fn upload_texture(gpu: &Gpu, tex: &Texture2D) -> OpResult<RasterTexture> {
         tex.format != Format::R8,
         "format r8 is for volumes only"
     );
-    crate::texture::check_extent(
-        &format!("texture {}x{}", tex.width, tex.height),
-        &[tex.width, tex.height],
-        gpu.info().max_image_dimension_2d,
+    upload_image(
+        gpu,
+        [tex.width, tex.height, 1],
+        tex.format,
+        &tex.data,
+        false,
     )
-    .map_err(|e| OpError::too_large("raster", format!("{e} on {}", gpu.info().name)))?;
+}
+
+/// Uploads a volume texture for the solid mapping ([`Mapping::Solid`]: the object-space
+/// position times the uv scale is its (u, v, w)), checked against the device's 3D limit.
+pub fn upload_solid_volume(gpu: &Gpu, vol: &Volume) -> OpResult<RasterTexture> {
+    upload_image(gpu, vol.size, vol.format, &vol.data, true)
+}
+
+/// The image (2D, or 3D for a `volume`) in the format the GLSL sampler fetches, and the sRGB
+/// decode table, checked against the device's limit for the dimension.
+fn upload_image(
+    gpu: &Gpu,
+    size: [u32; 3],
+    format: Format,
+    data: &[u8],
+    volume: bool,
+) -> OpResult<RasterTexture> {
+    let info = gpu.info();
+    let (what, extent, limit, dim) = if volume {
+        (
+            format!("volume {}x{}x{}", size[0], size[1], size[2]),
+            &size[..],
+            info.max_image_dimension_3d,
+            ImageDim::D3,
+        )
+    } else {
+        (
+            format!("texture {}x{}", size[0], size[1]),
+            &size[..2],
+            info.max_image_dimension_2d,
+            ImageDim::D2,
+        )
+    };
+    crate::texture::check_extent(&what, extent, limit)
+        .map_err(|e| OpError::too_large("raster", format!("{e} on {}", info.name)))?;
     let image = gpu.create_image(&ImageDesc {
-        name: "raster texture".into(),
-        dim: ImageDim::D2,
-        extent: [tex.width, tex.height, 1],
-        format: super::sample2d::fetch_format(tex.format),
+        name: if volume {
+            "raster volume"
+        } else {
+            "raster texture"
+        }
+        .into(),
+        dim,
+        extent: size,
+        format: super::sample2d::fetch_format(format),
         mip_levels: 1,
         usage: vk::ImageUsageFlags::SAMPLED,
     })?;
-    gpu.upload_image(&image, 0, &tex.data)?;
+    gpu.upload_image(&image, 0, data)?;
     let srgb_table = gpu.upload_buffer(
         "raster srgb table",
         vk::BufferUsageFlags::STORAGE_BUFFER,
         &srgb_decode_table(),
     )?;
     Ok(RasterTexture {
-        size: [tex.width, tex.height],
-        format: tex.format,
+        size: [size[0], size[1]],
+        format,
         image,
         srgb_table,
+        solid: None,
+        volume,
     })
 }
 
@@ -215,10 +306,23 @@ pub fn prepare_with(
         out("raster normals", 16)?,
         gpu.create_buffer(&BufferDesc::storage("raster colours", pixels * 16))?,
     ];
-    let mut defines = params.sampler.defines(2);
+    let mut defines = params.sampler.defines(if tex.volume { 3 } else { 2 });
     defines.push(("FORMAT".into(), (tex.format as u32).to_string()));
     if outputs == Outputs::Color {
         defines.push(("COLOR_ONLY".into(), "1".into()));
+    }
+    ensure_op!(
+        "raster",
+        (tex.volume || tex.solid.is_some()) == (params.mapping == Mapping::Solid as u32),
+        "render: the solid mapping needs a volume or noise texture, and they need it"
+    );
+    if tex.volume {
+        defines.push(("SOLID_VOLUME".into(), "1".into()));
+    }
+    if let Some(s) = &tex.solid {
+        defines.push(("SOLID_NOISE".into(), "1".into()));
+        defines.push(("KIND".into(), s.kind.to_string()));
+        defines.push(("BASE".into(), (s.base as u32).to_string()));
     }
     Ok(Prepared {
         params: p,
@@ -278,6 +382,14 @@ impl Prepared {
         ];
         for (i, b) in self.outs.iter().enumerate() {
             bindings.push(Binding::Buffer(4 + i as u32, b));
+        }
+        if let Some(s) = &tex.solid {
+            bindings.extend(s.tables.table_bindings(
+                s.base,
+                SOLID_HASH_BINDING,
+                SOLID_TABLE_BINDING,
+            ));
+            bindings.push(Binding::Buffer(SOLID_BLOCK_BINDING, &s.block));
         }
         let resolve_ms = ms(gpu.dispatch_threads(
             &kernel,

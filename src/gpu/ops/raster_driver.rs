@@ -53,6 +53,12 @@ pub fn check_supported(gpu: &Gpu, params: &RasterParams) -> OpResult<()> {
             mode: "Bresenham wireframe (--wireframe) in the graphics-pipeline oracle".into(),
         });
     }
+    if params.mapping == crate::params::raster::Mapping::Solid as u32 {
+        return Err(OpError::DriverUnsupported {
+            device: gpu.info().name.clone(),
+            mode: "solid texturing (--mapping solid) in the graphics-pipeline oracle".into(),
+        });
+    }
     Ok(())
 }
 
