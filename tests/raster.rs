@@ -409,7 +409,8 @@ fn solid_textures_pass_and_a_shifted_coordinate_fails() {
 
     let dir = common::temp_dir("raster-solid-mutant");
     let shaders = common::copy_of_shaders(&dir.join("shaders"));
-    let f = shaders.join("raster_resolve.comp");
+    // The shading include shared by the resolve pass and the driver oracle.
+    let f = shaders.join("common/raster_shade.glsl");
     let text = std::fs::read_to_string(&f).unwrap();
     let site = "precise vec3 q = pos * pc.light_dir.w;";
     assert_eq!(text.matches(site).count(), 2, "mutation sites not found");
