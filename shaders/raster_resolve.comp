@@ -4,7 +4,8 @@
 // perspective-correct barycentrics (f32), interpolates uv, normal and object-space position,
 // applies the mapping, samples the texture through the GLSL sampler (base level), or with
 // SOLID_NOISE evaluates 3D noise (SOLID_VOLUME: samples a volume) at the scaled object-space
-// position, and lights.
+// position, and lights. With LOD: the sampled coordinate's screen-space gradients from the
+// barycentrics' analytic derivatives (below), and the chain sampled at them (common/lod.glsl).
 // The CPU twin is reference::raster::resolve; the error bound is INTERP_ULPS
 // (src/params/raster.rs). With COLOR_ONLY defined (ops::raster::Outputs::Color) only the
 // colour is written, and the normal read only for the light.
@@ -31,6 +32,10 @@ layout(set = 0, binding = 5, std430) writeonly buffer Depth { float depths[]; };
 layout(set = 0, binding = 6, std430) writeonly buffer Uvs { vec2 uvs[]; };
 layout(set = 0, binding = 7, std430) writeonly buffer Normals { vec4 normals[]; };
 layout(set = 0, binding = 8, std430) writeonly buffer Colors { vec4 colors[]; };
+#if defined(LOD) && !defined(COLOR_ONLY)
+// (du/dx, dv/dx, du/dy, dv/dy) of the sampled coordinate, NaN where nothing is covered.
+layout(set = 0, binding = 12, std430) writeonly buffer Grads { vec4 grads[]; };
+#endif
 
 #include "common/raster_shade.glsl"
 
@@ -47,6 +52,9 @@ void main() {
         uvs[i] = vec2(nan);
         normals[i] = vec4(nan);
 #endif
+#if defined(LOD) && !defined(COLOR_ONLY)
+        grads[i] = vec4(nan);
+#endif
         colors[i] = pc.background;
         return;
     }
@@ -55,6 +63,24 @@ void main() {
     i64vec2 p = centre(int(px), int(py));
     i64vec3 e = i64vec3(edge_fn(v1, v2, p), edge_fn(v2, v0, p), edge_fn(v0, v1, p));
     vec3 b = vec3(e) / float(e.x + e.y + e.z);
+#ifdef LOD
+    // d(b_i)/dx, d(b_i)/dy per pixel of the screen-space barycentrics b_i = e_i / area: edge
+    // i's coefficients (exact integers) times ONE (a pixel in fixed point) over the area.
+    float area = float(e.x + e.y + e.z);
+    vec3 dbx = (vec3(float(v1.y - v2.y), float(v2.y - v0.y), float(v0.y - v1.y)) * 256.0) / area;
+    vec3 dby = (vec3(float(v2.x - v1.x), float(v0.x - v2.x), float(v1.x - v0.x)) * 256.0) / area;
+    if (pc.interpolation == 0u) {
+        // B_i = q_i b_i / s, s = sum q_j b_j: dB_i = (q_i db_i - B_i ds) / s.
+        vec3 q = vec3(tris[r].q[0], tris[r].q[1], tris[r].q[2]);
+        vec3 w = b * q;
+        float s = w.x + w.y + w.z;
+        vec3 bp = w / s;
+        vec3 qx = q * dbx, qy = q * dby;
+        float sx = qx.x + qx.y + qx.z, sy = qy.x + qy.y + qy.z;
+        dbx = (qx - bp * sx) / s;
+        dby = (qy - bp * sy) / s;
+    }
+#endif
     if (pc.interpolation == 0u) {
         vec3 w = b * vec3(tris[r].q[0], tris[r].q[1], tris[r].q[2]);
         b = w / (w.x + w.y + w.z);
@@ -81,6 +107,28 @@ void main() {
             n += b[k] * vec3(tris[r].normal[3u * k], tris[r].normal[3u * k + 1u], tris[r].normal[3u * k + 2u]);
         }
     }
+#ifdef LOD
+    // The attributes' gradients by the same weights' derivatives, through the mapping, times
+    // the uv scale.
+    vec4 duv = vec4(0.0);
+    vec3 dpx = vec3(0.0), dpy = vec3(0.0);
+    if (pc.mapping == 0u) {
+        [[unroll]] for (uint k = 0u; k < 3u; ++k) {
+            vec2 t = vec2(tris[r].uv[2u * k], tris[r].uv[2u * k + 1u]);
+            duv += vec4(dbx[k] * t, dby[k] * t);
+        }
+    } else {
+        [[unroll]] for (uint k = 0u; k < 3u; ++k) {
+            vec3 t = vec3(tris[r].pos[3u * k], tris[r].pos[3u * k + 1u], tris[r].pos[3u * k + 2u]);
+            dpx += dbx[k] * t;
+            dpy += dby[k] * t;
+        }
+    }
+    lod_grad = map_grad(duv, pos, dpx, dpy) * pc.light_dir.w;
+#ifndef COLOR_ONLY
+    grads[i] = lod_grad;
+#endif
+#endif
     vec4 c = shade(uv, n, pos);
 #ifndef COLOR_ONLY
     ids[i] = tris[r].id + 1u;

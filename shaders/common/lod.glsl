@@ -2,7 +2,8 @@
 // src/params/lod.rs, each rounded step `precise` and mirrored in src/reference/lod.rs; log2 is
 // the one inexact step (its Vulkan error bound is in the reference's lambda interval).
 //
-// The including shader declares `pc.size` (uvec2 or uvec3), `srgb_table` (the table buffer),
+// The including shader declares `pc.size` (uvec2 or uvec3; or defines LOD_BASE_SIZE, the base
+// level's size), `srgb_table` (the table buffer),
 // the globals `lvl` and `lvl_size` its texel fetch reads, and `sample_texture(vec3)`.
 // Anisotropy (ANISO) is 2D only: the host refuses it for volumes.
 #if DIMS == 2
@@ -13,6 +14,10 @@
 #define LCOORD vec3
 #define LSIZE uvec3
 #define LCOORD3(c) (c)
+#endif
+
+#ifndef LOD_BASE_SIZE
+#define LOD_BASE_SIZE pc.size
 #endif
 
 #ifndef MIP_BITS
@@ -33,7 +38,7 @@ float rcp_table(uint j) {
 
 void set_level(uint level) {
     lvl = int(level);
-    lvl_size = max(pc.size >> level, LSIZE(1u));
+    lvl_size = max(LOD_BASE_SIZE >> level, LSIZE(1u));
 }
 
 vec4 sample_level(LCOORD uv, uint level) {
@@ -88,7 +93,7 @@ vec4 sample_selected(LCOORD uv, Selection s) {
 // The squared footprint lengths (Px, Py) of gradients gx = d(uv)/dx, gy = d(uv)/dy in texels
 // of the base level: Px = m_ux^2 + m_vx^2 (+ m_wx^2 in 3D), in that order.
 vec2 footprint_p(LCOORD gx, LCOORD gy) {
-    LCOORD sz = LCOORD(pc.size);
+    LCOORD sz = LCOORD(LOD_BASE_SIZE);
     precise LCOORD mx = gx * sz;
     precise LCOORD my = gy * sz;
     precise float px = mx.x * mx.x + mx.y * mx.y;

@@ -3,7 +3,10 @@
 // the shading of one pixel from its interpolated attributes. Include after common/raster.glsl,
 // with DIMS (2, or 3 with SOLID_VOLUME) and the SAMPLER_TYPES_ONLY pass of common/sampler.glsl
 // done. SOLID_NOISE (3D noise) and SOLID_VOLUME (a volume) are the solid mapping's textures,
-// compute only: the driver oracle refuses the solid mapping.
+// compute only: the driver oracle refuses the solid mapping. LOD (the defines of
+// LodParams::defines, gradients as the source) samples a 2D chain through common/lod.glsl at
+// the gradients `lod_grad` the resolve pass computes analytically (compute only: the oracle
+// refuses LOD modes).
 
 #ifdef SOLID_VOLUME
 layout(set = 0, binding = 2) uniform texture3D texels;
@@ -13,7 +16,14 @@ layout(set = 0, binding = 2) uniform texture2D texels;
 layout(set = 0, binding = 3, std430) readonly buffer SrgbTable { float srgb_table[]; };
 
 #define SMP pc.smp
-#ifdef SOLID_VOLUME
+#ifdef LOD
+// The level being sampled (set_level sets them) and the pixel's gradients
+// (du/dx, dv/dx, du/dy, dv/dy) of the sampled coordinate.
+uvec2 lvl_size;
+int lvl;
+vec4 lod_grad;
+#define TEX_SIZE uvec3(lvl_size, 1u)
+#elif defined(SOLID_VOLUME)
 #define TEX_SIZE uvec3(textureSize(texels, 0))
 #else
 #define TEX_SIZE uvec3(pc.tex_w, pc.tex_h, 1u)
@@ -25,7 +35,9 @@ layout(set = 0, binding = 3, std430) readonly buffer SrgbTable { float srgb_tabl
 #endif
 
 vec4 texel_at(ivec3 i) {
-#ifdef SOLID_VOLUME
+#ifdef LOD
+    return texelFetch(texels, clamp(i.xy, ivec2(0), ivec2(lvl_size) - 1), lvl);
+#elif defined(SOLID_VOLUME)
     return texelFetch(texels, clamp(i, ivec3(0), ivec3(TEX_SIZE) - 1), 0);
 #else
     return texelFetch(texels, clamp(i.xy, ivec2(0), ivec2(pc.tex_w, pc.tex_h) - 1), 0);
@@ -46,6 +58,11 @@ vec4 fetch_texel(ivec3 i) {
 }
 
 #include "common/sampler.glsl"
+
+#ifdef LOD
+#define LOD_BASE_SIZE uvec2(pc.tex_w, pc.tex_h)
+#include "common/lod.glsl"
+#endif
 
 #ifdef SOLID_NOISE
 // Solid noise (mapping 4 with a noise texture): the kind KIND of common/noise.glsl at the scaled
@@ -118,6 +135,35 @@ vec2 map_uv(vec2 uv, vec3 p) {
     return uv;
 }
 
+#ifdef LOD
+// The mapping's screen-space gradients (du/dx, dv/dx, du/dy, dv/dy), before the uv scale, by
+// the chain rule from the interpolated uv's gradients `duv` (mapping uv) or the position `p`
+// and its gradients `dpx`, `dpy`. phi = atan2(y, x) has the continuous derivative
+// (x dy - y dx) / (x^2 + y^2), so phi's seam needs nothing; the latitude atan2(z, r) has
+// (r dz - z dr) / (r^2 + z^2) with dr = (x dx + y dy) / r. On the axis (r = 0) the angular
+// terms are 0. The reference's map_grad is the same formula in f64.
+vec2 phi_grad(vec3 p, vec3 d, float r2) {
+    return vec2(r2 > 0.0 ? (p.x * d.y - p.y * d.x) / (TWO_PI * r2) : 0.0, 0.0);
+}
+
+vec2 map_grad1(vec2 duv, vec3 p, vec3 d) {
+    if (pc.mapping == 0u) return duv;
+    if (pc.mapping == 3u) return d.xy * 0.5;
+    float r2 = p.x * p.x + p.y * p.y;
+    vec2 g = phi_grad(p, d, r2);
+    if (pc.mapping == 2u) return vec2(g.x, d.z * 0.5);
+    float rxy = sqrt(r2);
+    float dr = rxy > 0.0 ? (p.x * d.x + p.y * d.y) / rxy : 0.0;
+    float rr = r2 + p.z * p.z;
+    g.y = rr > 0.0 ? (rxy * d.z - p.z * dr) / (PI * rr) : 0.0;
+    return g;
+}
+
+vec4 map_grad(vec4 duv, vec3 p, vec3 dpx, vec3 dpy) {
+    return vec4(map_grad1(duv.xy, p, dpx), map_grad1(duv.zw, p, dpy));
+}
+#endif
+
 // The unit normal (+z where the interpolated one vanishes).
 vec3 unit_normal(vec3 n) {
     float l2 = dot(n, n);
@@ -144,6 +190,8 @@ vec4 shade(inout vec2 uv, inout vec3 n, vec3 pos) {
 #elif defined(SOLID_VOLUME)
     precise vec3 q = pos * pc.light_dir.w;
     vec4 c = sample_texture(q);
+#elif defined(LOD)
+    vec4 c = sample_lod(uv, 0.0, lod_grad.xy, lod_grad.zw);
 #else
     vec4 c = sample_texture(vec3(uv, 0.0));
 #endif

@@ -13,12 +13,14 @@ use crate::compare::{Field, Tolerance};
 use crate::gpu::ops::raster::{self as op, RasterOutput};
 use crate::gpu::Gpu;
 use crate::mesh::Mesh;
+use crate::params::lod::LodParams;
 use crate::params::noise::BaseNoise;
 use crate::params::raster::{
     setup, Interpolation, Mapping, Projection, RasterParams, RasterTri, Scene, SolidNoise,
     INTERP_ULPS,
 };
 use crate::params::sampler::{Convention, Filter, Origin, SamplerParams, Wrap};
+use crate::reference::lod::{Freedom, LodInput, LodReference};
 use crate::reference::noise::NoiseTables;
 use crate::reference::raster::{self as cpu, Frame, Shading};
 use crate::reference::sampler::{Precision, Reference};
@@ -172,6 +174,9 @@ pub fn check_frame_with(
             why: "per pixel, from the interpolation bound".into(),
         },
     )?;
+    if !c.grad.is_empty() {
+        check_grads(r, tris, params, g, c)?;
+    }
     let background: Vec<bool> = c.record.iter().map(|&r| r == u32::MAX).collect();
     check_colour(
         r,
@@ -184,6 +189,128 @@ pub fn check_frame_with(
         Some(&c.record),
         |i| c.color[i],
     )
+}
+
+/// The GPU's gradients of the sampled coordinate against the reference's f64 ones
+/// ([`cpu::coord_grads`]), per pixel within [`cpu::grad_error`]; background NaN on both.
+fn check_grads(
+    r: &mut CaseResult,
+    tris: &[RasterTri],
+    params: &RasterParams,
+    g: &RasterOutput,
+    c: &Frame,
+) -> Result<()> {
+    let (w, h) = (params.width, params.height);
+    anyhow::ensure!(
+        g.grad.len() == c.grad.len(),
+        "the GPU frame has {} gradients, the reference {}",
+        g.grad.len(),
+        c.grad.len()
+    );
+    let (mut lo, mut hi) = (Vec::new(), Vec::new());
+    for (i, &rec) in c.record.iter().enumerate() {
+        if rec == u32::MAX {
+            lo.extend([f64::NAN; 4]);
+            hi.extend([f64::NAN; 4]);
+            continue;
+        }
+        let (px, py) = ((i % w as usize) as i32, (i / w as usize) as i32);
+        let e = cpu::grad_error(&tris[rec as usize], px, py, params);
+        for k in 0..4 {
+            lo.push(c.grad[i][k] - e[k]);
+            hi.push(c.grad[i][k] + e[k]);
+        }
+    }
+    let range = c
+        .grad
+        .iter()
+        .flatten()
+        .filter(|v| v.is_finite())
+        .fold((0.0f64, 0.0f64), |(a, b), &v| (a.min(v), b.max(v)));
+    let fld = |d: Vec<f64>| Field::new(w, h, 4, d).with_range(range.0, range.1);
+    r.check(
+        "uv gradients d(uv)/dx, d(uv)/dy: GPU f32 vs CPU f64 (analytic barycentric derivatives through the mapping)",
+        fld(g.grad.iter().flat_map(|v| v.map(|x| x as f64)).collect()),
+        fld(c.grad.iter().flatten().copied().collect()),
+        &Tolerance::Bounds {
+            lo: fld(lo),
+            hi: fld(hi),
+            why: "per pixel: GRAD_ULPS u of the weights' derivative magnitudes, through the mapping (grad_error)".into(),
+        },
+    )
+}
+
+/// The mip chains of `tex` with `levels` levels for a render across levels: the reference's
+/// box chain for the CPU and, from the project's mip op on the GPU, the GPU's. For RGBA8 the
+/// two are compared bit for bit (integer arithmetic on both sides) and the GPU samples its own
+/// chain; for the other formats the mip op's float rounding is `texmap mip`'s to check, and
+/// the GPU samples the reference's chain, so that this comparison is of the sampling alone.
+/// Returns `(gpu, cpu)`.
+pub fn lod_chains(
+    r: &mut CaseResult,
+    gpu: &Gpu,
+    tex: &Texture2D,
+    levels: u32,
+) -> Result<(Vec<Texture2D>, Vec<Texture2D>)> {
+    let cpu_chain = crate::reference::lod::chain(tex, levels)?;
+    if tex.format != Format::Rgba8 {
+        r.note(format!(
+            "{}: the GPU samples the reference's chain (the mip op's float rounding is checked by texmap mip)",
+            tex.format
+        ));
+        return Ok((cpu_chain.clone(), cpu_chain));
+    }
+    let base = crate::params::mip::Level::from_texture(tex);
+    let (levels_gpu, _) = crate::gpu::ops::mip::generate(gpu, &base, levels)?;
+    let gpu_chain = levels_gpu
+        .iter()
+        .map(crate::reference::lod::level_texture)
+        .collect::<Result<Vec<_>>>()?;
+    let flat = |c: &[Texture2D]| -> Vec<f64> {
+        c.iter().flat_map(|t| t.data.iter().map(|&b| b as f64)).collect()
+    };
+    let (a, b) = (flat(&gpu_chain), flat(&cpu_chain));
+    r.check(
+        "mip chain bytes: GPU mip op vs reference box chain (RGBA8 integer rounding: bit for bit)",
+        Field::new(a.len() as u32, 1, 1, a).with_range(0.0, 255.0),
+        Field::new(b.len() as u32, 1, 1, b).with_range(0.0, 255.0),
+        &Tolerance::Exact,
+    )?;
+    Ok((gpu_chain, cpu_chain))
+}
+
+/// [`run_scene_with`] sampling `tex`'s mip chain across levels with `lod` (gradients as the
+/// source; `levels` the chain's): the GPU samples its chain ([`lod_chains`]), the reference
+/// its own, and the frame is checked with the gradients ([`check_frame_with`]).
+pub fn run_scene_lod(
+    gpu: &Gpu,
+    mesh: &Mesh,
+    scene: &Scene,
+    params: &RasterParams,
+    tex: &Texture2D,
+    lod: &LodParams,
+) -> Result<(CaseResult, Vec<RasterTri>, Frame, RasterOutput)> {
+    let mut r = CaseResult::new();
+    let (gpu_chain, cpu_chain) = lod_chains(&mut r, gpu, tex, lod.levels)?;
+    let tris = setup(mesh, scene)?;
+    let gtex = op::upload_texture_lod(gpu, &gpu_chain, lod)?;
+    let g = op::render(gpu, &tris, params, &gtex)?;
+    let vis = cpu::visibility(&tris, params.width, params.height);
+    let shading = Shading::Lod {
+        chain: &cpu_chain,
+        lod,
+    };
+    let c = cpu::resolve_with(&tris, &vis, params, shading)?;
+    check_frame_with(&mut r, &tris, params, shading, &g, &c, &vis)?;
+    r.note(format!(
+        "{} records, {} levels ({}); GPU raster {:.2} ms, resolve {:.2} ms",
+        tris.len(),
+        lod.levels,
+        lod.label(),
+        g.raster_ms,
+        g.resolve_ms
+    ));
+    Ok((r, tris, c, g))
 }
 
 /// The colour of every pixel of `g` against the reference sampler's bounds at `g`'s own uv
@@ -218,6 +345,10 @@ fn check_colour(
         _ => None,
     };
     let sampler = Reference::new(tex, 2, &params.sampler)?;
+    let lod = match shading {
+        Shading::Lod { chain, lod } => Some(LodReference::new(chain, &params.sampler, lod)?),
+        _ => None,
+    };
     let prec = Precision::f32_sampler(&params.sampler, 2);
     let scale = params.light_dir[3] as f64;
     let (mut clo, mut chi, mut cref) = (Vec::new(), Vec::new(), Vec::new());
@@ -290,6 +421,23 @@ fn check_colour(
                     .checked_sample(nominal, &vprec)?
             }
             Shading::Texture(_) => sampler.checked_sample([uv[0], uv[1], 0.0], &prec)?,
+            Shading::Lod { .. } => {
+                // At the GPU's own uv and gradients: their error is checked apart
+                // (check_grads), and a level or texel boundary between the two cannot flip.
+                let gg = *g.grad.get(i).ok_or_else(|| {
+                    anyhow::anyhow!("the GPU frame has no gradients for a LOD shading")
+                })?;
+                let s = lod
+                    .as_ref()
+                    .ok_or_else(|| anyhow::anyhow!("LOD shading: no reference"))?
+                    .sample([uv[0], uv[1]], LodInput::Grad(gg), Freedom::Glsl, &prec);
+                crate::reference::sampler::Sample {
+                    value: s.value.map(|c| c as f64),
+                    lo: s.lo,
+                    hi: s.hi,
+                    tap_max_abs: 1.0,
+                }
+            }
         };
         let gn = g.normal[i];
         let l = cpu::lambert(params, [gn[0] as f64, gn[1] as f64, gn[2] as f64]);
@@ -312,6 +460,10 @@ fn check_colour(
         Shading::Texture(_) => (
             what,
             "Precision::f32_sampler bounds, Lambert factor within 6u".to_string(),
+        ),
+        Shading::Lod { .. } => (
+            "colour: GPU vs the LOD reference at the GPU's uv and gradients (LodReference bounds, the GLSL's log2 freedom, x Lambert factor; wireframe pixels exact)",
+            "LodReference::sample bounds (Freedom::Glsl) over Precision::f32_sampler per level; Lambert factor within 6u".to_string(),
         ),
         Shading::Volume(_) => (
             "colour: GPU solid volume vs the reference 3D sampler at the reference's position (sampler bounds widened by the position's interpolation bound, x Lambert factor)",
@@ -592,6 +744,7 @@ pub fn upload_shading(gpu: &Gpu, shading: Shading) -> Result<op::RasterTexture> 
         Shading::Texture(t) => op::upload_texture(gpu, t.unwrap_or(&white()))?,
         Shading::Noise { solid, tables } => op::upload_solid_noise(gpu, solid, tables)?,
         Shading::Volume(v) => op::upload_solid_volume(gpu, v)?,
+        Shading::Lod { chain, lod } => op::upload_texture_lod(gpu, chain, lod)?,
     })
 }
 
@@ -850,9 +1003,62 @@ fn near_crossing() -> (Mesh, Scene, RasterParams) {
     (mesh, scene, p)
 }
 
+/// The receding checkerboard plane of the LOD figure: the plane 16 units wide, 8 checker
+/// tiles per side (uv scale 8), seen from 0.35 above it towards the horizon, so that one pixel
+/// spans from a fraction of a texel near the camera to whole tiles far away.
+pub fn receding_plane(w: u32, h: u32) -> (Mesh, Scene, RasterParams) {
+    let mut mesh = Mesh::plane();
+    for v in &mut mesh.positions {
+        v[0] *= 8.0;
+        v[1] *= 8.0;
+    }
+    let mut scene = Scene::new(w, h);
+    scene.eye = [0.0, -7.5, 0.35];
+    scene.target = [0.0, 0.0, 0.0];
+    scene.projection = Projection::Perspective(50.0);
+    let mut p = params_for(&scene, Mapping::Uv, Interpolation::Perspective);
+    p.light_dir[3] = 8.0;
+    (mesh, scene, p)
+}
+
+/// The LOD description of a render across the full chain of a `size` texture with `mipmap`
+/// and anisotropy `aniso`, the LOD from the analytic gradients.
+pub fn render_lod(size: [u32; 2], mipmap: crate::params::lod::Mipmap, aniso: u32) -> LodParams {
+    let levels = crate::params::mip::full_levels([size[0], size[1], 1]);
+    let mut lod = LodParams::new(mipmap, levels, crate::params::lod::SOURCE_GRADIENTS)
+        .with_anisotropy(aniso);
+    lod.max_lod = (levels - 1) as f32;
+    lod
+}
+
 /// The rasterizer cases.
 pub fn cases() -> Vec<Case> {
+    use crate::params::lod::Mipmap;
     let mut cases = Vec::new();
+    // Sampling across mip levels at the analytic gradients: the receding plane trilinear and
+    // 16x anisotropic, mip nearest with nearest texels (the integer path), and the lit sphere
+    // trilinear (the chain rule through atan, across phi's seam).
+    for (name, mipmap, filter, aniso) in [
+        ("plane-trilinear", Mipmap::Linear, Filter::Linear, 1),
+        ("plane-aniso16", Mipmap::Linear, Filter::Linear, 16),
+        ("plane-mip-nearest", Mipmap::Nearest, Filter::Nearest, 1),
+    ] {
+        cases.push(Case::new(format!("raster/lod/{name}"), move |gpu| {
+            let (mesh, scene, mut p) = receding_plane(96, 64);
+            p.sampler.filter = filter as u32;
+            let tex = Texture2D::procedural("checker:64x64", Format::Rgba8)?;
+            let lod = render_lod([64, 64], mipmap, aniso);
+            Ok(run_scene_lod(gpu, &mesh, &scene, &p, &tex, &lod)?.0)
+        }));
+    }
+    cases.push(Case::new("raster/lod/sphere-trilinear", |gpu| {
+        let scene = Scene::new(80, 80);
+        let mut p = params_for(&scene, Mapping::Sphere, Interpolation::Perspective);
+        p.light = 1;
+        let tex = Texture2D::procedural("uv-grid:128x64", Format::Rgba8)?;
+        let lod = render_lod([128, 64], Mipmap::Linear, 1);
+        Ok(run_scene_lod(gpu, &Mesh::sphere(64, 32)?, &scene, &p, &tex, &lod)?.0)
+    }));
     for (kind, n, seed) in [
         ("random", 300usize, 1u64),
         ("centres", 300, 2),

@@ -453,6 +453,7 @@ fn cpu_output(c: &cpu::Frame, vis: &[u64]) -> op::RasterOutput {
             })
             .collect(),
         color: c.color.iter().map(|v| v.map(|x| x as f32)).collect(),
+        grad: c.grad.iter().map(|v| v.map(|x| x as f32)).collect(),
         vis: vis.to_vec(),
         raster_ms: 0.0,
         resolve_ms: 0.0,

@@ -47,6 +47,15 @@ pub const GUARD_PX: f64 = 16384.0;
 /// adds 3u (products and sums) relative to `sum w_i |a_i| <= max |a_i|`. 18u, rounded up to 20
 /// for second-order terms; a fused multiply-add only removes roundings.
 pub const INTERP_ULPS: f64 = 20.0;
+/// Error bound of the GPU's f32 gradient of an interpolated attribute (`sum dB_i f_i`, the
+/// weights' screen-space derivatives `dB_i`), in units of `u` times `sum M_i |f_i|`, `M_i` the
+/// magnitude `dB_i` rounds against (`|db_i|` affine; `(|q_i db_i| + B_i sum_j |q_j db_j|) / s`
+/// perspective). `db_i = (edge coefficient * 256) / area`: the area to f32 (1u), the division
+/// (2.5 ulp = 5u): 6u. Perspective: `q_i db_i` (7u), `ds = sum q_j db_j` (9u of its terms'
+/// magnitude), `B_i` (15u, [`INTERP_ULPS`]), `B_i ds` (25u), the difference (26u), `s` (10u)
+/// and the division (5u): 41u of `M_i`. The weighted sum adds 3u: 44u, rounded up to 64 for
+/// second-order terms.
+pub const GRAD_ULPS: f64 = 64.0;
 
 /// How the camera projects.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -1,17 +1,23 @@
 //! CPU reference of the rasterizer: the same integer coverage and f32 depth plane as
 //! `shaders/raster.comp` over the records of [`crate::params::raster::setup`], then the resolve
 //! (`shaders/raster_resolve.comp`): barycentrics from the same edge functions, attributes and
-//! mappings in f64, sampled through the reference sampler.
+//! mappings in f64, sampled through the reference sampler. Sampling across mip levels
+//! ([`Shading::Lod`]) takes the sampled coordinate's screen-space gradients from the
+//! barycentrics' analytic derivatives ([`weight_grads`], [`coord_grads`]), the same formulas the
+//! resolve pass evaluates in f32, held to [`grad_error`].
 
 use std::f64::consts::PI;
 
 use anyhow::Result;
 
+use super::lod::{Freedom, LodInput, LodReference};
 use super::noise::NoiseTables;
-use super::sampler::Reference;
+use super::sampler::{Precision, Reference};
+use crate::params::lod::LodParams;
 use crate::params::noise::NoiseKind;
 use crate::params::raster::{
-    wire_pixels, Interpolation, Mapping, RasterParams, RasterTri, SolidNoise, INTERP_ULPS,
+    wire_pixels, Interpolation, Mapping, RasterParams, RasterTri, SolidNoise, GRAD_ULPS,
+    INTERP_ULPS, ONE,
 };
 use crate::texture::{Texture2D, Volume};
 
@@ -72,6 +78,155 @@ pub fn weights(t: &RasterTri, px: i32, py: i32, interp: Interpolation) -> [f64; 
             p.map(|x| x / s)
         }
     }
+}
+
+/// The derivatives per pixel `(d/dx, d/dy)` of record `t`'s interpolation weights at pixel
+/// `(px, py)`. Screen-space barycentrics `b_i = e_i / area` are linear in the pixel position:
+/// `db_i/dx = -(b_y - a_y) ONE / area`, `db_i/dy = (b_x - a_x) ONE / area` for edge `a -> b`
+/// opposite vertex `i`. Perspective-correct weights `B_i = q_i b_i / s`, `s = sum q_j b_j`,
+/// have `dB_i = (q_i db_i - B_i ds) / s`, `ds = sum q_j db_j`.
+pub fn weight_grads(t: &RasterTri, px: i32, py: i32, interp: Interpolation) -> [[f64; 3]; 2] {
+    let a = t.area() as f64;
+    let v = t.v.map(|c| [c[0] as f64, c[1] as f64]);
+    let one = ONE as f64;
+    let edge = |i: usize| (v[(i + 1) % 3], v[(i + 2) % 3]);
+    let dbx: [f64; 3] = std::array::from_fn(|i| (edge(i).0[1] - edge(i).1[1]) * one / a);
+    let dby: [f64; 3] = std::array::from_fn(|i| (edge(i).1[0] - edge(i).0[0]) * one / a);
+    match interp {
+        Interpolation::Affine => [dbx, dby],
+        Interpolation::Perspective => {
+            let e = t.edges(px, py);
+            let b = e.map(|e| e as f64 / a);
+            let q = t.q.map(|q| q as f64);
+            let s: f64 = (0..3).map(|i| q[i] * b[i]).sum();
+            let bp: [f64; 3] = std::array::from_fn(|i| q[i] * b[i] / s);
+            let d = |db: [f64; 3]| -> [f64; 3] {
+                let ds: f64 = (0..3).map(|j| q[j] * db[j]).sum();
+                std::array::from_fn(|i| (q[i] * db[i] - bp[i] * ds) / s)
+            };
+            [d(dbx), d(dby)]
+        }
+    }
+}
+
+/// The per-weight magnitudes `M_i` the f32 weight derivatives' error is relative to, per axis:
+/// `|db_i|` (affine), `(|q_i db_i| + B_i sum_j |q_j db_j|) / s` (perspective).
+fn weight_grad_magnitudes(t: &RasterTri, px: i32, py: i32, interp: Interpolation) -> [[f64; 3]; 2] {
+    let [dbx, dby] = weight_grads(t, px, py, Interpolation::Affine);
+    match interp {
+        Interpolation::Affine => [dbx.map(f64::abs), dby.map(f64::abs)],
+        Interpolation::Perspective => {
+            let a = t.area() as f64;
+            let b = t.edges(px, py).map(|e| e as f64 / a);
+            let q = t.q.map(|q| q as f64);
+            let s: f64 = (0..3).map(|i| q[i] * b[i]).sum();
+            let m = |db: [f64; 3]| -> [f64; 3] {
+                let sum: f64 = (0..3).map(|j| (q[j] * db[j]).abs()).sum();
+                std::array::from_fn(|i| ((q[i] * db[i]).abs() + q[i] * b[i] / s * sum) / s)
+            };
+            [m(dbx), m(dby)]
+        }
+    }
+}
+
+/// One axis's gradient of the mapping's `(u, v)` (before the uv scale) by the chain rule: from
+/// the interpolated uv's gradient `duv` (mapping uv) or the position `p` and its gradient `d`.
+/// `d phi = (x dy - y dx) / (x^2 + y^2)` is continuous across phi's seam; the latitude
+/// `atan2(z, r)` has `(r dz - z dr) / (r^2 + z^2)`, `dr = (x dx + y dy) / r`; on the axis the
+/// angular terms are 0 (as in `raster_shade.glsl`'s `map_grad1`).
+pub fn map_grad(mapping: Mapping, duv: [f64; 2], p: [f64; 3], d: [f64; 3]) -> [f64; 2] {
+    let r2 = p[0] * p[0] + p[1] * p[1];
+    let dphi = if r2 > 0.0 {
+        (p[0] * d[1] - p[1] * d[0]) / (2.0 * PI * r2)
+    } else {
+        0.0
+    };
+    match mapping {
+        Mapping::Uv => duv,
+        Mapping::Planar | Mapping::Solid => [d[0] * 0.5, d[1] * 0.5],
+        Mapping::Cylinder => [dphi, d[2] * 0.5],
+        Mapping::Sphere => {
+            let rxy = r2.sqrt();
+            let dr = if rxy > 0.0 {
+                (p[0] * d[0] + p[1] * d[1]) / rxy
+            } else {
+                0.0
+            };
+            let rr = r2 + p[2] * p[2];
+            let dv = if rr > 0.0 {
+                (rxy * d[2] - p[2] * dr) / (PI * rr)
+            } else {
+                0.0
+            };
+            [dphi, dv]
+        }
+    }
+}
+
+/// The sampled coordinate's gradients `(du/dx, dv/dx, du/dy, dv/dy)` at pixel `(px, py)` of
+/// record `t`: the weights' derivatives ([`weight_grads`]) applied to the attribute the
+/// mapping reads, through the mapping ([`map_grad`]), times the uv scale.
+pub fn coord_grads(t: &RasterTri, px: i32, py: i32, params: &RasterParams) -> [f64; 4] {
+    let (mapping, interp) = (mapping_of(params), interpolation_of(params));
+    let scale = params.light_dir[3] as f64;
+    let pos = lerp3(weights(t, px, py, interp), t.pos);
+    let [gx, gy] = weight_grads(t, px, py, interp).map(|db| {
+        let duv = lerp3(db, t.uv);
+        let dp = lerp3(db, t.pos);
+        map_grad(mapping, duv, pos, dp)
+    });
+    [gx[0], gx[1], gy[0], gy[1]].map(|g| g * scale)
+}
+
+/// The largest `|gpu - reference|` of each of [`coord_grads`]' four values. The attribute's
+/// gradient `sum dB_i f_i` is held to [`GRAD_ULPS`] `u sum M_i |f_i|` (`M_i` the magnitude the
+/// weights' derivatives round against). Through a mapping, to first order: the gradient's
+/// error times the mapping's (linear) coefficients, plus the change of those coefficients over
+/// the position's own bound ([`INTERP_ULPS`]: evaluated at the bound, doubled for second-order
+/// terms), plus the mapping's f32 steps (16 units of the sum of its terms' magnitudes: products,
+/// sums, `sqrt` and divisions at 2.5 ulp); then the uv scale's product.
+pub fn grad_error(t: &RasterTri, px: i32, py: i32, params: &RasterParams) -> [f64; 4] {
+    let (mapping, interp) = (mapping_of(params), interpolation_of(params));
+    let scale = params.light_dir[3] as f64;
+    let pos = lerp3(weights(t, px, py, interp), t.pos);
+    let dp_pos = vmax(t.pos).iter().fold(0.0f64, |m, &c| m.max(c)) * INTERP_ULPS * U;
+    let grads = weight_grads(t, px, py, interp);
+    let mags = weight_grad_magnitudes(t, px, py, interp);
+    let mut out = [0.0; 4];
+    for axis in 0..2 {
+        let m = mags[axis];
+        let uv_abs = t.uv.map(|c| c.map(f32::abs));
+        let pos_abs = t.pos.map(|c| c.map(f32::abs));
+        let e_uv = lerp3(m, uv_abs).map(|x| GRAD_ULPS * U * x);
+        let e_pos = lerp3(m, pos_abs).map(|x| GRAD_ULPS * U * x);
+        let duv = lerp3(grads[axis], t.uv);
+        let d = lerp3(grads[axis], t.pos);
+        let g0 = map_grad(mapping, duv, pos, d);
+        let e: [f64; 2] = match mapping {
+            Mapping::Uv => e_uv,
+            _ => {
+                let unit = |a: usize| -> [f64; 3] { std::array::from_fn(|k| f64::from(k == a)) };
+                let mut e = [0.0; 2];
+                for a in 0..3 {
+                    let col = map_grad(mapping, [0.0; 2], pos, unit(a));
+                    let mut moved = pos;
+                    moved[a] += dp_pos;
+                    let shifted = map_grad(mapping, duv, moved, d);
+                    for c in 0..2 {
+                        e[c] += col[c].abs() * (e_pos[a] + 16.0 * U * d[a].abs())
+                            + 2.0 * (shifted[c] - g0[c]).abs();
+                    }
+                }
+                e
+            }
+        };
+        for c in 0..2 {
+            let g = g0[c] * scale;
+            let v = e[c] * scale.abs() + U * g.abs();
+            out[2 * axis + c] = if v.is_finite() { v } else { f64::INFINITY };
+        }
+    }
+    out
 }
 
 fn lerp3<const N: usize>(w: [f64; 3], a: [[f32; N]; 3]) -> [f64; N] {
@@ -170,6 +325,9 @@ pub struct Frame {
     pub color: Vec<[f64; 4]>,
     /// The visible record per pixel (`u32::MAX`: none).
     pub record: Vec<u32>,
+    /// [`coord_grads`] per pixel (NaN where nothing is covered); empty unless the shading
+    /// samples across levels ([`Shading::Lod`]).
+    pub grad: Vec<[f64; 4]>,
 }
 
 /// The Lambert factor `max(n . l, 0)` (1 without light).
@@ -189,6 +347,14 @@ pub enum Shading<'a> {
     /// A volume through the 3D sampler at the scaled object-space position
     /// ([`Mapping::Solid`]).
     Volume(&'a Volume),
+    /// An image texture's mip chain sampled across levels ([`LodReference`]) at the mapping's
+    /// uv with the pixel's analytic gradients ([`coord_grads`]).
+    Lod {
+        /// The chain, level 0 first.
+        chain: &'a [Texture2D],
+        /// The LOD description (gradients as the source).
+        lod: &'a LodParams,
+    },
     /// Solid noise at the scaled object-space position ([`Mapping::Solid`]).
     Noise {
         /// The noise and its colour ramp.
@@ -285,6 +451,11 @@ pub fn resolve_with(
         Shading::Volume(v) => Some(Reference::new(v, 3, &params.sampler)?),
         _ => None,
     };
+    let lod = match shading {
+        Shading::Lod { chain, lod } => Some(LodReference::new(chain, &params.sampler, lod)?),
+        _ => None,
+    };
+    let prec = Precision::f32_sampler(&params.sampler, 2);
     let mapping = mapping_of(params);
     let mode = interpolation_of(params);
     let scale = params.light_dir[3] as f64;
@@ -298,6 +469,11 @@ pub fn resolve_with(
         normal: vec![[f64::NAN; 3]; n],
         color: vec![bg; n],
         record: vec![u32::MAX; n],
+        grad: if lod.is_some() {
+            vec![[f64::NAN; 4]; n]
+        } else {
+            Vec::new()
+        },
     };
     for (i, &k) in vis.iter().enumerate().take(n) {
         if k == EMPTY {
@@ -324,6 +500,15 @@ pub fn resolve_with(
             (_, Shading::Volume(_)) => {
                 let q = pos.map(|c| (c * scale) as f32);
                 volume.as_ref().map_or([1.0; 4], |v| v.value(q))
+            }
+            (_, Shading::Lod { .. }) => {
+                let g = coord_grads(t, px, py, params);
+                f.grad[i] = g;
+                let input = LodInput::Grad(g.map(|x| x as f32));
+                let uv = [uv[0] as f32, uv[1] as f32];
+                lod.as_ref()
+                    .map_or([1.0; 4], |r| r.sample(uv, input, Freedom::Glsl, &prec).value)
+                    .map(|c| c as f64)
             }
             (Some(s), _) => s.value([uv[0] as f32, uv[1] as f32, 0.0]),
             (None, _) => [1.0; 4],

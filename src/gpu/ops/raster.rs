@@ -2,12 +2,15 @@
 //! tile) pair over its bounding box, `atomicMin` of depth | record into a 64-bit buffer) then
 //! `shaders/raster_resolve.comp` (per pixel: barycentrics, attributes, mapping, sampling).
 //! The records come from [`crate::params::raster::setup`], the same ones the CPU reference reads.
+//! A texture uploaded with its mip chain ([`upload_texture_lod`]) is sampled across levels at
+//! the gradients the resolve pass computes analytically per pixel.
 
 use super::{OpError, OpResult};
 use ash::vk;
 
 use super::noise::GpuNoiseTables;
 use crate::gpu::{Binding, Buffer, BufferDesc, Gpu, Image, ImageDesc, ImageDim};
+use crate::params::lod::{LodParams, SOURCE_GRADIENTS};
 use crate::params::noise::BaseNoise;
 use crate::params::raster::{Mapping, RasterParams, RasterTri, SolidNoise};
 use crate::reference::noise::{kind_base, NoiseTables};
@@ -28,6 +31,15 @@ pub struct RasterTexture {
     solid: Option<GpuSolidNoise>,
     /// The image is a volume ([`upload_solid_volume`]).
     volume: bool,
+    /// Sampling across the image's levels ([`upload_texture_lod`]).
+    lod: Option<LodParams>,
+}
+
+impl RasterTexture {
+    /// The LOD description of a texture uploaded with its chain.
+    pub fn lod(&self) -> Option<&LodParams> {
+        self.lod.as_ref()
+    }
 }
 
 /// A solid noise on the GPU: its tables and the uniform block of its parameters.
@@ -42,6 +54,8 @@ struct GpuSolidNoise {
 const SOLID_HASH_BINDING: u32 = 9;
 const SOLID_TABLE_BINDING: u32 = 10;
 const SOLID_BLOCK_BINDING: u32 = 11;
+/// Binding of the gradients output of a LOD resolve.
+const GRADS_BINDING: u32 = 12;
 
 /// Uploads a solid noise texture ([`crate::params::raster::Mapping::Solid`]) with the tables
 /// of `tables`' seed (the image texture bound beside it is a white texel).
@@ -83,24 +97,78 @@ pub fn upload_texture(gpu: &Gpu, tex: &Texture2D) -> OpResult<RasterTexture> {
         gpu,
         [tex.width, tex.height, 1],
         tex.format,
-        &tex.data,
+        &[&tex.data],
         false,
     )
+}
+
+/// Uploads the mip chain `chain` (level 0 first, each of Vulkan's size for its level) for the
+/// resolve pass to sample across levels with `lod` (LOD from gradients, `levels` the chain's):
+/// its table buffer holds the sRGB table, the reciprocals and `lod`, as `sample2d.comp`'s LOD
+/// runs read them (`shaders/common/lod.glsl`).
+pub fn upload_texture_lod(
+    gpu: &Gpu,
+    chain: &[Texture2D],
+    lod: &LodParams,
+) -> OpResult<RasterTexture> {
+    lod.validate()
+        .map_err(|e| OpError::params("raster", format!("LOD: {e:#}")))?;
+    ensure_op!(
+        "raster",
+        lod.source == SOURCE_GRADIENTS && lod.levels as usize == chain.len() && !chain.is_empty(),
+        "LOD from gradients over the chain's {} levels (got source {}, {} levels)",
+        chain.len(),
+        lod.source,
+        lod.levels
+    );
+    let base = &chain[0];
+    ensure_op!(
+        "raster",
+        base.format != Format::R8,
+        "format r8 is for volumes only"
+    );
+    for (k, t) in chain.iter().enumerate() {
+        let want = crate::params::mip::level_size([base.width, base.height, 1], k as u32);
+        ensure_op!(
+            "raster",
+            [t.width, t.height, 1] == want && t.format == base.format,
+            "mip level {k} is {}x{} {}, not {}x{} {}",
+            t.width,
+            t.height,
+            t.format,
+            want[0],
+            want[1],
+            base.format
+        );
+    }
+    let data: Vec<&[u8]> = chain.iter().map(|t| &t.data[..]).collect();
+    let mut tex = upload_image(gpu, [base.width, base.height, 1], base.format, &data, false)?;
+    let mut table = srgb_decode_table();
+    table.extend(crate::params::lod::rcp_table());
+    table.extend(bytemuck::cast_slice::<LodParams, f32>(std::slice::from_ref(lod)));
+    tex.srgb_table = gpu.upload_buffer(
+        "raster lod tables",
+        vk::BufferUsageFlags::STORAGE_BUFFER,
+        &table,
+    )?;
+    tex.lod = Some(*lod);
+    Ok(tex)
 }
 
 /// Uploads a volume texture for the solid mapping ([`Mapping::Solid`]: the object-space
 /// position times the uv scale is its (u, v, w)), checked against the device's 3D limit.
 pub fn upload_solid_volume(gpu: &Gpu, vol: &Volume) -> OpResult<RasterTexture> {
-    upload_image(gpu, vol.size, vol.format, &vol.data, true)
+    upload_image(gpu, vol.size, vol.format, &[&vol.data], true)
 }
 
-/// The image (2D, or 3D for a `volume`) in the format the GLSL sampler fetches, and the sRGB
-/// decode table, checked against the device's limit for the dimension.
+/// The image (2D, or 3D for a `volume`; one level per entry of `levels`) in the format the
+/// GLSL sampler fetches, and the sRGB decode table, checked against the device's limit for the
+/// dimension.
 fn upload_image(
     gpu: &Gpu,
     size: [u32; 3],
     format: Format,
-    data: &[u8],
+    levels: &[&[u8]],
     volume: bool,
 ) -> OpResult<RasterTexture> {
     let info = gpu.info();
@@ -131,10 +199,12 @@ fn upload_image(
         dim,
         extent: size,
         format: super::sample2d::fetch_format(format),
-        mip_levels: 1,
+        mip_levels: levels.len() as u32,
         usage: vk::ImageUsageFlags::SAMPLED,
     })?;
-    gpu.upload_image(&image, 0, data)?;
+    for (k, data) in levels.iter().enumerate() {
+        gpu.upload_image(&image, k as u32, data)?;
+    }
     let srgb_table = gpu.upload_buffer(
         "raster srgb table",
         vk::BufferUsageFlags::STORAGE_BUFFER,
@@ -147,6 +217,7 @@ fn upload_image(
         srgb_table,
         solid: None,
         volume,
+        lod: None,
     })
 }
 
@@ -162,6 +233,9 @@ pub struct RasterOutput {
     pub normal: Vec<[f32; 4]>,
     /// Linear RGBA.
     pub color: Vec<[f32; 4]>,
+    /// The sampled coordinate's gradients `(du/dx, dv/dx, du/dy, dv/dy)` per pixel (NaN where
+    /// nothing is covered); empty unless the texture is sampled across levels.
+    pub grad: Vec<[f32; 4]>,
     /// The raw visibility keys (depth bits << 32 | record).
     pub vis: Vec<u64>,
     /// GPU time of the visibility pass, ms.
@@ -187,6 +261,7 @@ pub struct Prepared {
     tris: Buffer,
     vis: Buffer,
     outs: [Buffer; 5],
+    grads: Option<Buffer>,
     raster_groups: Option<[u32; 3]>,
     wire_groups: Option<[u32; 3]>,
     work: Buffer,
@@ -319,6 +394,13 @@ pub fn prepare_with(
     if tex.volume {
         defines.push(("SOLID_VOLUME".into(), "1".into()));
     }
+    let mut grads = None;
+    if let Some(lod) = &tex.lod {
+        defines.extend(lod.defines());
+        if outputs == Outputs::All {
+            grads = Some(gpu.create_buffer(&BufferDesc::storage("raster gradients", pixels * 16))?);
+        }
+    }
     if let Some(s) = &tex.solid {
         defines.push(("SOLID_NOISE".into(), "1".into()));
         defines.push(("KIND".into(), s.kind.to_string()));
@@ -329,6 +411,7 @@ pub fn prepare_with(
         tris: tris_buf,
         vis,
         outs,
+        grads,
         raster_groups,
         wire_groups,
         work: work_buf,
@@ -383,6 +466,9 @@ impl Prepared {
         for (i, b) in self.outs.iter().enumerate() {
             bindings.push(Binding::Buffer(4 + i as u32, b));
         }
+        if let Some(g) = &self.grads {
+            bindings.push(Binding::Buffer(GRADS_BINDING, g));
+        }
         if let Some(s) = &tex.solid {
             bindings.extend(s.tables.table_bindings(
                 s.base,
@@ -429,6 +515,11 @@ impl Prepared {
         let mut normal: Vec<[f32; 4]> = written(gpu, &self.outs[3], all)?;
         let mut color: Vec<[f32; 4]> = gpu.read_buffer(&self.outs[4])?;
         let mut vis: Vec<u64> = gpu.read_buffer(&self.vis)?;
+        let mut grad: Vec<[f32; 4]> = match &self.grads {
+            Some(g) => gpu.read_buffer(g)?,
+            None => Vec::new(),
+        };
+        grad.truncate(n);
         ids.truncate(n);
         depth.truncate(n);
         uv.truncate(n);
@@ -441,6 +532,7 @@ impl Prepared {
             uv,
             normal,
             color,
+            grad,
             vis,
             raster_ms,
             resolve_ms,

@@ -62,6 +62,20 @@ pub fn check_supported(gpu: &Gpu, params: &RasterParams) -> OpResult<()> {
     Ok(())
 }
 
+/// The oracle samples the base level only: a texture sampled across levels (`--mipmap`,
+/// `--anisotropy`) is refused by name. Its fragment stage has implicit derivatives, but
+/// those are the driver's finite differences over a 2x2 quad, not the compute path's
+/// analytic gradients, so the two would differ in the LOD by design, not by a fault.
+pub fn lod_unsupported(gpu: &Gpu, lod: &crate::params::lod::LodParams) -> OpError {
+    OpError::DriverUnsupported {
+        device: gpu.info().name.clone(),
+        mode: format!(
+            "sampling across mip levels ({}) in the graphics-pipeline oracle",
+            lod.label()
+        ),
+    }
+}
+
 /// A frame's pipeline, attachments and records, reusable across runs (the benchmark).
 pub struct Prepared {
     params: RasterParams,
@@ -92,6 +106,9 @@ pub fn prepare_with(
     sampling: Sampling,
 ) -> OpResult<Prepared> {
     check_supported(gpu, params)?;
+    if let Some(lod) = tex.lod() {
+        return Err(lod_unsupported(gpu, lod));
+    }
     let sampler = match sampling {
         Sampling::Glsl => None,
         Sampling::VkSampler => {
@@ -250,6 +267,7 @@ impl Prepared {
             uv: read(gpu, &c[2])?,
             normal: read(gpu, &c[3])?,
             depth: read(gpu, depth)?,
+            grad: Vec::new(),
             vis: Vec::new(),
             raster_ms: ms,
             resolve_ms: 0.0,
