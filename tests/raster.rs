@@ -484,3 +484,171 @@ fn render_solid_textures_compare() {
     }
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// The reference's analytic gradients against differences of its own uv over the pixels of
+/// the same record within two of it (a smooth function there): Richardson's
+/// `(4 D1 - D2) / 3` of the central differences over 1 and 2 pixels leaves a fourth-order
+/// term, under 1e-3 of the gradient here. On the receding plane (uv mapping, perspective) and
+/// a coarse sphere (the chain rule through atan; pairs across phi's seam skipped).
+#[test]
+fn reference_gradients_match_central_differences() {
+    use texmap::cases::raster::receding_plane;
+    use texmap::mesh::Mesh;
+    use texmap::reference::raster::{coord_grads, resolve, visibility};
+    let sphere = {
+        let scene = Scene::new(96, 96);
+        let p = params_for(&scene, Mapping::Sphere, Interpolation::Perspective);
+        (Mesh::sphere(16, 8).unwrap(), scene, p)
+    };
+    for (name, (mesh, scene, p)) in [("plane", receding_plane(96, 64)), ("sphere", sphere)] {
+        let tris = setup(&mesh, &scene).unwrap();
+        let (w, h) = (scene.width as i32, scene.height as i32);
+        let vis = visibility(&tris, w as u32, h as u32);
+        let f = resolve(&tris, &vis, &p, None).unwrap();
+        let idx = |x: i32, y: i32| (y * w + x) as usize;
+        let (mut compared, mut worst) = (0, 0.0f64);
+        for y in 2..h - 2 {
+            for x in 2..w - 2 {
+                let r = f.record[idx(x, y)];
+                let same = (-2..=2)
+                    .flat_map(|k| [(x + k, y), (x, y + k)])
+                    .all(|(a, b)| f.record[idx(a, b)] == r);
+                if r == u32::MAX || !same {
+                    continue;
+                }
+                let g = coord_grads(&tris[r as usize], x, y, &p);
+                // (4 D1 - D2) / 3 along (dx, dy), component c.
+                let rich = |dx: i32, dy: i32, c: usize| {
+                    let uv = |k: i32| f.uv[idx(x + k * dx, y + k * dy)][c];
+                    let d1 = (uv(1) - uv(-1)) / 2.0;
+                    let d2 = (uv(2) - uv(-2)) / 4.0;
+                    ((4.0 * d1 - d2) / 3.0, (uv(2) - uv(-2)).abs())
+                };
+                let fd = [rich(1, 0, 0), rich(1, 0, 1), rich(0, 1, 0), rich(0, 1, 1)];
+                if fd.iter().any(|v| v.1 > 0.5) {
+                    continue;
+                }
+                let scale = g.iter().fold(1e-9f64, |m, v| m.max(v.abs()));
+                for k in 0..4 {
+                    let rel = (g[k] - fd[k].0).abs() / scale;
+                    worst = worst.max(rel);
+                    assert!(rel < 1e-3, "{name} ({x}, {y}) {k}: {g:?} vs {fd:?}");
+                }
+                compared += 1;
+            }
+        }
+        assert!(compared > 500, "{name}: {compared} pixels compared");
+        eprintln!("{name}: {compared} pixels, worst relative difference {worst:.2e}");
+    }
+}
+
+/// A resolve pass whose gradients are off by a factor 1.5 (the uv scale's product in the LOD
+/// path edited) fails the gradient check alone: its colour is still held at its own gradients,
+/// so the gradient check is what catches a wrong LOD; the same scene passes with the shipped
+/// shaders (the registry case).
+#[test]
+fn a_gradient_off_by_a_factor_is_caught() {
+    use texmap::cases::raster::{receding_plane, render_lod, run_scene_lod};
+    use texmap::params::lod::Mipmap;
+    use texmap::texture::{Format, Texture2D};
+    let dir = common::temp_dir("raster-lod-mutant");
+    let shaders = common::copy_of_shaders(&dir.join("shaders"));
+    let f = shaders.join("raster_resolve.comp");
+    let text = std::fs::read_to_string(&f).unwrap();
+    let site = "lod_grad = map_grad(duv, pos, dpx, dpy) * pc.light_dir.w;";
+    assert_eq!(text.matches(site).count(), 1, "mutation site not found");
+    std::fs::write(
+        &f,
+        text.replace(
+            site,
+            "lod_grad = map_grad(duv, pos, dpx, dpy) * (pc.light_dir.w * 1.5);",
+        ),
+    )
+    .unwrap();
+    let mutant = texmap::gpu::Gpu::new(&texmap::gpu::GpuOptions {
+        validation: true,
+        shader_dir: Some(shaders),
+        ..texmap::gpu::GpuOptions::from_env()
+    })
+    .unwrap();
+    let (mesh, scene, p) = receding_plane(96, 64);
+    let tex = Texture2D::procedural("checker:64x64", Format::Rgba8).unwrap();
+    for aniso in [1, 16] {
+        let lod = render_lod([64, 64], Mipmap::Linear, aniso);
+        let (r, _, _, _) = run_scene_lod(&mutant, &mesh, &scene, &p, &tex, &lod).unwrap();
+        for c in &r.checks {
+            let grad = c.comparison.what.starts_with("uv gradients");
+            assert_eq!(c.comparison.passed, !grad, "{}", c.comparison);
+        }
+    }
+    assert!(mutant.take_validation_errors().is_empty());
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+/// `texmap render` across levels: `--compare` passes with trilinear and 16x anisotropy (the
+/// driver skipped by name), `--mipmap none` writes the same bytes as no LOD flag, the driver
+/// backend refuses LOD modes with its typed error (exit 1), and bad LOD flags are usage errors.
+#[test]
+fn render_lod_flags() {
+    let dir = common::temp_dir("raster-lod-cli");
+    let out = |n: &str| dir.join(n).to_str().unwrap().to_string();
+    let base = [
+        "render",
+        "plane",
+        "--size",
+        "64x48",
+        "--eye",
+        "0,-1.5,0.2",
+        "--texture",
+        "procedural:checker",
+        "--uv-scale",
+        "4",
+    ];
+    let run = |extra: &[&str], o: &str| {
+        let mut a: Vec<&str> = base.to_vec();
+        a.extend_from_slice(extra);
+        a.extend(["-o", o]);
+        texmap(&a)
+    };
+    let cmp = out("cmp.png");
+    let o = run(
+        &["--mipmap", "linear", "--anisotropy", "16", "--compare"],
+        &cmp,
+    );
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(o.status.code(), Some(0), "{text}");
+    assert!(
+        text.contains("gpu vs cpu: uv gradients") && text.contains("driver: skipped"),
+        "{text}"
+    );
+    assert!(!text.contains("FAIL"), "{text}");
+    let (a, b) = (out("plain.raw"), out("none.raw"));
+    assert_eq!(run(&[], &a).status.code(), Some(0));
+    assert_eq!(run(&["--mipmap", "none"], &b).status.code(), Some(0));
+    assert_eq!(std::fs::read(&a).unwrap(), std::fs::read(&b).unwrap());
+    let o = run(&["--mipmap", "linear", "--backend", "driver"], &cmp);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("mip levels") && !err.contains("panicked"),
+        "{err}"
+    );
+    for (flags, want) in [
+        (
+            &["--mipmap", "cubic"][..],
+            "expected none, nearest or linear",
+        ),
+        (&["--anisotropy", "17"][..], "--anisotropy 17"),
+        (&["--levels", "9"][..], "at most 7 levels"),
+        (&["--lod-bias", "nan"][..], "--lod-bias"),
+    ] {
+        let o = run(flags, &cmp);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{flags:?}: {err}");
+        assert!(
+            err.contains(want) && !err.contains("panicked"),
+            "{flags:?}: {err}"
+        );
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}

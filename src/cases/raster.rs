@@ -240,47 +240,47 @@ fn check_grads(
     )
 }
 
-/// The mip chains of `tex` with `levels` levels for a render across levels: the reference's
-/// box chain for the CPU and, from the project's mip op on the GPU, the GPU's. For RGBA8 the
-/// two are compared bit for bit (integer arithmetic on both sides) and the GPU samples its own
-/// chain; for the other formats the mip op's float rounding is `texmap mip`'s to check, and
-/// the GPU samples the reference's chain, so that this comparison is of the sampling alone.
-/// Returns `(gpu, cpu)`.
-pub fn lod_chains(
+/// The GPU's mip chain of `tex` for a render across levels, beside the reference's box chain
+/// `cpu_chain` (the CPU's): for RGBA8 from the project's mip op on the GPU, compared with
+/// `cpu_chain` bit for bit (integer arithmetic on both sides); for the other formats the mip
+/// op's float rounding is `texmap mip`'s to check, and the GPU samples `cpu_chain`, so that
+/// this comparison is of the sampling alone.
+pub fn lod_chain(
     r: &mut CaseResult,
     gpu: &Gpu,
     tex: &Texture2D,
-    levels: u32,
-) -> Result<(Vec<Texture2D>, Vec<Texture2D>)> {
-    let cpu_chain = crate::reference::lod::chain(tex, levels)?;
+    cpu_chain: &[Texture2D],
+) -> Result<Vec<Texture2D>> {
     if tex.format != Format::Rgba8 {
         r.note(format!(
             "{}: the GPU samples the reference's chain (the mip op's float rounding is checked by texmap mip)",
             tex.format
         ));
-        return Ok((cpu_chain.clone(), cpu_chain));
+        return Ok(cpu_chain.to_vec());
     }
     let base = crate::params::mip::Level::from_texture(tex);
-    let (levels_gpu, _) = crate::gpu::ops::mip::generate(gpu, &base, levels)?;
+    let (levels_gpu, _) = crate::gpu::ops::mip::generate(gpu, &base, cpu_chain.len() as u32)?;
     let gpu_chain = levels_gpu
         .iter()
         .map(crate::reference::lod::level_texture)
         .collect::<Result<Vec<_>>>()?;
     let flat = |c: &[Texture2D]| -> Vec<f64> {
-        c.iter().flat_map(|t| t.data.iter().map(|&b| b as f64)).collect()
+        c.iter()
+            .flat_map(|t| t.data.iter().map(|&b| b as f64))
+            .collect()
     };
-    let (a, b) = (flat(&gpu_chain), flat(&cpu_chain));
+    let (a, b) = (flat(&gpu_chain), flat(cpu_chain));
     r.check(
         "mip chain bytes: GPU mip op vs reference box chain (RGBA8 integer rounding: bit for bit)",
         Field::new(a.len() as u32, 1, 1, a).with_range(0.0, 255.0),
         Field::new(b.len() as u32, 1, 1, b).with_range(0.0, 255.0),
         &Tolerance::Exact,
     )?;
-    Ok((gpu_chain, cpu_chain))
+    Ok(gpu_chain)
 }
 
 /// [`run_scene_with`] sampling `tex`'s mip chain across levels with `lod` (gradients as the
-/// source; `levels` the chain's): the GPU samples its chain ([`lod_chains`]), the reference
+/// source; `levels` the chain's): the GPU samples its chain ([`lod_chain`]), the reference
 /// its own, and the frame is checked with the gradients ([`check_frame_with`]).
 pub fn run_scene_lod(
     gpu: &Gpu,
@@ -291,7 +291,8 @@ pub fn run_scene_lod(
     lod: &LodParams,
 ) -> Result<(CaseResult, Vec<RasterTri>, Frame, RasterOutput)> {
     let mut r = CaseResult::new();
-    let (gpu_chain, cpu_chain) = lod_chains(&mut r, gpu, tex, lod.levels)?;
+    let cpu_chain = crate::reference::lod::chain(tex, lod.levels)?;
+    let gpu_chain = lod_chain(&mut r, gpu, tex, &cpu_chain)?;
     let tris = setup(mesh, scene)?;
     let gtex = op::upload_texture_lod(gpu, &gpu_chain, lod)?;
     let g = op::render(gpu, &tris, params, &gtex)?;
@@ -1025,8 +1026,8 @@ pub fn receding_plane(w: u32, h: u32) -> (Mesh, Scene, RasterParams) {
 /// and anisotropy `aniso`, the LOD from the analytic gradients.
 pub fn render_lod(size: [u32; 2], mipmap: crate::params::lod::Mipmap, aniso: u32) -> LodParams {
     let levels = crate::params::mip::full_levels([size[0], size[1], 1]);
-    let mut lod = LodParams::new(mipmap, levels, crate::params::lod::SOURCE_GRADIENTS)
-        .with_anisotropy(aniso);
+    let mut lod =
+        LodParams::new(mipmap, levels, crate::params::lod::SOURCE_GRADIENTS).with_anisotropy(aniso);
     lod.max_lod = (levels - 1) as f32;
     lod
 }

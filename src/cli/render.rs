@@ -12,6 +12,7 @@ use crate::cases::raster::check_frame_with;
 use crate::cases::CaseResult;
 use crate::gpu::ops::raster as op;
 use crate::mesh::Mesh;
+use crate::params::lod::{LodParams, SOURCE_GRADIENTS};
 use crate::params::raster::{
     parse_vec3, setup, Cull, Interpolation, Mapping, Projection, RasterParams, Scene, SolidNoise,
 };
@@ -125,6 +126,9 @@ pub struct Args {
     /// output only).
     #[arg(long, default_value_t = 1)]
     pub samples: u32,
+    /// Sampling across mip levels at the analytic gradients (image textures; not the driver).
+    #[command(flatten)]
+    pub lod: super::lod::LodArgs,
     /// GPU: render N times and print the median and minimum GPU times of both passes.
     #[arg(long, default_value_t = 1)]
     pub runs: u32,
@@ -246,6 +250,27 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
         Some(t) if solid.is_none() => Texture2D::open(t, format).map_err(usage)?,
         _ => crate::cases::raster::white(),
     };
+    // Across levels: the full chain's description (usage errors named by flag) and the
+    // reference's box chain, which the CPU samples.
+    let lod = if args.lod.wanted() {
+        if solid.is_some() {
+            return Err(usage(anyhow!(
+                "--mipmap/--anisotropy and the LOD flags: sampling across levels is for image \
+                 textures (not --mapping solid)"
+            )));
+        }
+        let p = args
+            .lod
+            .params([tex.width, tex.height, 1], 2, SOURCE_GRADIENTS)
+            .map_err(usage)?;
+        Some(p)
+    } else {
+        None
+    };
+    let cpu_chain = match &lod {
+        Some(l) => crate::reference::lod::chain(&tex, l.levels)?,
+        None => Vec::new(),
+    };
     let tables = crate::reference::noise::NoiseTables::new(0);
     let shading = match &solid {
         Some(Solid::Noise(s)) => cpu::Shading::Noise {
@@ -253,7 +278,13 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
             tables: &tables,
         },
         Some(Solid::Volume(v)) => cpu::Shading::Volume(v),
-        None => cpu::Shading::Texture(Some(&tex)),
+        None => match &lod {
+            Some(lod) => cpu::Shading::Lod {
+                chain: &cpu_chain,
+                lod,
+            },
+            None => cpu::Shading::Texture(Some(&tex)),
+        },
     };
     let l = scene.light_dir();
     let params = RasterParams {
@@ -297,7 +328,21 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
                 limit >> 20
             )));
         }
-        let gtex = crate::cases::raster::upload_shading(g, shading).map_err(usage)?;
+        let gtex = match (&lod, shading) {
+            (Some(l), _) => {
+                // The GPU's own chain from the mip op (RGBA8: checked against the CPU's).
+                let mut r = CaseResult::new();
+                let chain = crate::cases::raster::lod_chain(&mut r, g, &tex, &cpu_chain)?;
+                for chk in &r.checks {
+                    println!("gpu: {}", chk.comparison);
+                    if !chk.comparison.passed {
+                        bail!("the GPU's mip chain differs from the reference's");
+                    }
+                }
+                op::upload_texture_lod(g, &chain, l).map_err(|e| usage(e.into()))?
+            }
+            (None, s) => crate::cases::raster::upload_shading(g, s).map_err(usage)?,
+        };
         let prepared = op::prepare(g, &tris, &params, &gtex)?;
         let mut times = Vec::new();
         for _ in 0..args.runs.max(1) {
@@ -337,9 +382,16 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
         None
     };
     let driver_frame = match &gpu {
-        Some(g) if backends.contains(&"driver") => {
-            run_driver(g, ctx, &tris, &params, &tex, args.runs, args.compare)?
-        }
+        Some(g) if backends.contains(&"driver") => run_driver(
+            g,
+            ctx,
+            &tris,
+            &params,
+            &tex,
+            lod.as_ref(),
+            args.runs,
+            args.compare,
+        )?,
         _ => None,
     };
     let mut outcome = Outcome::Success;
@@ -401,18 +453,23 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
 }
 
 /// The driver's frame (`--backend driver`, or `--compare` where the driver has the mode: else
-/// `None`, the reason printed).
+/// `None`, the reason printed). The oracle samples the base level only: LOD modes are refused.
 fn run_driver(
     g: &crate::gpu::Gpu,
     ctx: &CliCtx,
     tris: &[crate::params::raster::RasterTri],
     params: &RasterParams,
     tex: &Texture2D,
+    lod: Option<&LodParams>,
     runs: u32,
     compare: bool,
 ) -> Result<Option<op::RasterOutput>> {
     use crate::gpu::ops::{raster_driver, OpError};
-    match raster_driver::check_supported(g, params) {
+    let supported = match lod {
+        Some(l) => Err(raster_driver::lod_unsupported(g, l)),
+        None => raster_driver::check_supported(g, params),
+    };
+    match supported {
         Err(e @ OpError::DriverUnsupported { .. }) if compare => {
             println!("driver: skipped ({e})");
             return Ok(None);

@@ -507,7 +507,9 @@ pub fn resolve_with(
                 let input = LodInput::Grad(g.map(|x| x as f32));
                 let uv = [uv[0] as f32, uv[1] as f32];
                 lod.as_ref()
-                    .map_or([1.0; 4], |r| r.sample(uv, input, Freedom::Glsl, &prec).value)
+                    .map_or([1.0; 4], |r| {
+                        r.sample(uv, input, Freedom::Glsl, &prec).value
+                    })
                     .map(|c| c as f64)
             }
             (Some(s), _) => s.value([uv[0] as f32, uv[1] as f32, 0.0]),

@@ -145,7 +145,9 @@ pub fn upload_texture_lod(
     let mut tex = upload_image(gpu, [base.width, base.height, 1], base.format, &data, false)?;
     let mut table = srgb_decode_table();
     table.extend(crate::params::lod::rcp_table());
-    table.extend(bytemuck::cast_slice::<LodParams, f32>(std::slice::from_ref(lod)));
+    table.extend(bytemuck::cast_slice::<LodParams, f32>(
+        std::slice::from_ref(lod),
+    ));
     tex.srgb_table = gpu.upload_buffer(
         "raster lod tables",
         vk::BufferUsageFlags::STORAGE_BUFFER,
