@@ -113,7 +113,8 @@ pub struct Minified {
     pub figure: Figure,
 }
 
-fn rms(values: &[[f64; 4]], reference: &[[f64; 4]]) -> f64 {
+/// The RMS distance over RGB of `values` to `reference`.
+pub(crate) fn rms(values: &[[f64; 4]], reference: &[[f64; 4]]) -> f64 {
     let s: f64 = values
         .iter()
         .zip(reference)

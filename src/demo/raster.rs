@@ -1,18 +1,24 @@
 //! Demo figures of the rasterizer: the seed's cylinder (Abb. 1), grid sphere (Abb. 7),
 //! wireframe (Abb. 8) and globe (Abb. 9), affine against perspective-correct interpolation on
-//! a checkerboard plane, and solid noise on the sphere (Abb. 12, and marble).
+//! a checkerboard plane, solid noise on the sphere (Abb. 12, and marble), and the receding
+//! checkerboard plane without mipmaps, trilinear and 16x anisotropic at the analytic gradients.
 
 use std::path::Path;
 
 use anyhow::Result;
 
 use super::{compared_panels, Figure};
-use crate::cases::raster::{params_for, run_scene_with, white};
+use crate::cases::raster::{
+    params_for, receding_plane, render_lod, run_scene_lod, run_scene_with, white,
+};
+use crate::cases::CaseResult;
 use crate::compare::Field;
 use crate::gpu::Gpu;
 use crate::mesh::Mesh;
+use crate::params::lod::Mipmap;
 use crate::params::procedural::ProceduralParams;
 use crate::params::raster::{Cull, Interpolation, Mapping, Scene, SolidNoise};
+use crate::reference::lod::{chain, LodReference};
 use crate::reference::noise::NoiseTables;
 use crate::reference::raster::Shading;
 use crate::texture::{Format, Texture2D};
@@ -33,6 +39,101 @@ struct Item {
     tex: Texture2D,
     /// A solid noise texture and the scale of the object-space position (replaces `tex`).
     noise: Option<(SolidNoise, f32)>,
+}
+
+/// The figure's verdict: the first failing check of the frame, else its colour check.
+fn verdict<'r>(r: &'r CaseResult, id: &str) -> Result<&'r crate::cases::Check> {
+    r.checks
+        .iter()
+        .find(|c| !c.comparison.passed)
+        .or_else(|| {
+            r.checks
+                .iter()
+                .find(|c| c.comparison.what.starts_with("colour"))
+        })
+        .ok_or_else(|| anyhow::anyhow!("{id}: no colour check"))
+}
+
+/// The receding-plane figures and what they measured.
+pub struct Receding {
+    /// `(mode, GPU RMS, CPU RMS)` of RGB to the box integral of each pixel's footprint, over
+    /// the sampled pixels (every 3rd row and column whose footprint spans at most 64 texels).
+    pub rms: Vec<(&'static str, f64, f64)>,
+    /// The figures: no mipmaps, trilinear, 16x anisotropic.
+    pub figures: Vec<Figure>,
+}
+
+/// The receding checkerboard plane ([`receding_plane`]) rasterized three ways, each GPU, CPU
+/// and the colour check's mask, and each mode's RMS distance to the box integral of the pixel's
+/// footprint over the base level ([`LodReference::box_integral`] at the reference's uv and
+/// gradients).
+pub fn receding_figures(gpu: &Gpu, out: &Path) -> Result<Receding> {
+    let (w, h) = (240, 160);
+    let (mesh, scene, p) = receding_plane(w, h);
+    let tex = Texture2D::procedural("checker:64x64", Format::Rgba8)?;
+    let size = [tex.width, tex.height];
+    let modes: [(&str, &str, Mipmap, u32, &str); 3] = [
+        ("none", "raster-lod-plane-none", Mipmap::None, 1, "without mipmaps: the base level alone, bilinear; the far rows alias into moire"),
+        ("trilinear", "raster-lod-plane-trilinear", Mipmap::Linear, 1, "--mipmap linear: trilinear at lambda = log2(rho_max) from the analytic gradients; the far rows blur to the checker's mean (the footprint's long axis decides)"),
+        ("aniso16", "raster-lod-plane-aniso16", Mipmap::Linear, 16, "--mipmap linear --anisotropy 16: up to 16 probes along the footprint's major axis at lambda = log2(rho_max / eta); the squares stay sharp further out"),
+    ];
+    let mut boxes: Option<(Vec<usize>, Vec<[f64; 4]>)> = None;
+    let (mut rms, mut figures) = (Vec::new(), Vec::new());
+    for (name, id, mipmap, aniso, what) in modes {
+        let lod = render_lod(size, mipmap, aniso);
+        let (r, _, frame, g) = run_scene_lod(gpu, &mesh, &scene, &p, &tex, &lod)?;
+        let (pixels, bx) = match &boxes {
+            Some(b) => b.clone(),
+            None => {
+                let cpu_chain = chain(&tex, lod.levels)?;
+                let refr = LodReference::new(&cpu_chain, &p.sampler, &lod)?;
+                let mut pixels = Vec::new();
+                let mut bx = Vec::new();
+                for y in (0..h as usize).step_by(3) {
+                    for x in (0..w as usize).step_by(3) {
+                        let i = y * w as usize + x;
+                        let gr = frame.grad[i];
+                        let span = (gr[0].abs() + gr[2].abs()).max(gr[1].abs() + gr[3].abs())
+                            * size[0] as f64;
+                        if frame.record[i] == u32::MAX || !(span <= 64.0) {
+                            continue;
+                        }
+                        let uv = frame.uv[i].map(|c| c as f32);
+                        pixels.push(i);
+                        bx.push(refr.box_integral(uv, gr.map(|c| c as f32)));
+                    }
+                }
+                boxes = Some((pixels.clone(), bx.clone()));
+                (pixels, bx)
+            }
+        };
+        let gpu_px: Vec<[f64; 4]> = pixels
+            .iter()
+            .map(|&i| g.color[i].map(|c| c as f64))
+            .collect();
+        let cpu_px: Vec<[f64; 4]> = pixels.iter().map(|&i| frame.color[i]).collect();
+        let (rg, rc) = (super::lod::rms(&gpu_px, &bx), super::lod::rms(&cpu_px, &bx));
+        log::info!("{id}: rms to the box integral GPU {rg:.5}, CPU {rc:.5}");
+        rms.push((name, rg, rc));
+        let colour = verdict(&r, id)?;
+        let cpu = Field::new(w, h, 4, frame.color.iter().flatten().copied().collect());
+        figures.push(Figure {
+            id: id.into(),
+            title: format!("A receding checkerboard plane, rasterized, {name}"),
+            caption: format!(
+                "The plane 16 units wide, 8 tiles of the 64x64 checker per side, from 0.35 above \
+                 it; {what}. RMS of RGB to the box integral of each pixel's footprint: GPU \
+                 {rg:.4}, CPU {rc:.4} ({} pixels: every 3rd row and column with a footprint of \
+                 at most 64 texels). Mask: the colour at the GPU's uv and gradients inside the \
+                 LodReference bounds; the gradients are checked apart against the f64 ones.",
+                pixels.len()
+            ),
+            panels: compared_panels(out, id, &colour.gpu, &cpu, &colour.comparison)?,
+            comparison: Some(colour.comparison.clone()),
+            gpu_ms: Some(g.raster_ms + g.resolve_ms),
+        });
+    }
+    Ok(Receding { rms, figures })
 }
 
 /// The rasterizer figures, each GPU, CPU and the mask of the colour check (the verdict is the
@@ -220,16 +321,7 @@ pub fn figures(gpu: &Gpu, out: &Path) -> Result<Vec<Figure>> {
             None => Shading::Texture(Some(&it.tex)),
         };
         let (r, _, frame, gpu_ms) = run_scene_with(gpu, &it.mesh, &it.scene, &p, shading)?;
-        let colour = r
-            .checks
-            .iter()
-            .find(|c| !c.comparison.passed)
-            .or_else(|| {
-                r.checks
-                    .iter()
-                    .find(|c| c.comparison.what.starts_with("colour"))
-            })
-            .ok_or_else(|| anyhow::anyhow!("{}: no colour check", it.id))?;
+        let colour = verdict(&r, it.id)?;
         let (w, h) = (it.scene.width, it.scene.height);
         let cpu = Field::new(w, h, 4, frame.color.iter().flatten().copied().collect());
         figures.push(Figure {
@@ -241,5 +333,6 @@ pub fn figures(gpu: &Gpu, out: &Path) -> Result<Vec<Figure>> {
             gpu_ms: Some(gpu_ms),
         });
     }
+    figures.extend(receding_figures(gpu, out)?.figures);
     Ok(figures)
 }
