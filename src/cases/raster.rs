@@ -216,9 +216,9 @@ fn check_grads(
         }
         let (px, py) = ((i % w as usize) as i32, (i / w as usize) as i32);
         let e = cpu::grad_error(&tris[rec as usize], px, py, params);
-        for k in 0..4 {
-            lo.push(c.grad[i][k] - e[k]);
-            hi.push(c.grad[i][k] + e[k]);
+        for (v, e) in c.grad[i].iter().zip(e) {
+            lo.push(v - e);
+            hi.push(v + e);
         }
     }
     let range = c

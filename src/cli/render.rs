@@ -454,6 +454,7 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
 
 /// The driver's frame (`--backend driver`, or `--compare` where the driver has the mode: else
 /// `None`, the reason printed). The oracle samples the base level only: LOD modes are refused.
+#[allow(clippy::too_many_arguments)]
 fn run_driver(
     g: &crate::gpu::Gpu,
     ctx: &CliCtx,

@@ -95,7 +95,8 @@ pub fn receding_figures(gpu: &Gpu, out: &Path) -> Result<Receding> {
                         let gr = frame.grad[i];
                         let span = (gr[0].abs() + gr[2].abs()).max(gr[1].abs() + gr[3].abs())
                             * size[0] as f64;
-                        if frame.record[i] == u32::MAX || !(span <= 64.0) {
+                        // A NaN span (no gradients) is skipped too.
+                        if frame.record[i] == u32::MAX || span.is_nan() || span > 64.0 {
                             continue;
                         }
                         let uv = frame.uv[i].map(|c| c as f32);
