@@ -1052,6 +1052,30 @@ pub fn cases() -> Vec<Case> {
             Ok(run_scene_lod(gpu, &mesh, &scene, &p, &tex, &lod)?.0)
         }));
     }
+    // The other mappings' chain rules and the affine weights' derivatives: the plane by its
+    // position (planar) and affine, the cylinder around z (phi's seam in view).
+    for (name, mapping, interp) in [
+        ("plane-planar", Mapping::Planar, Interpolation::Perspective),
+        ("plane-affine", Mapping::Uv, Interpolation::Affine),
+    ] {
+        cases.push(Case::new(format!("raster/lod/{name}"), move |gpu| {
+            let (mesh, scene, mut p) = receding_plane(96, 64);
+            p.mapping = mapping as u32;
+            p.interpolation = interp as u32;
+            let tex = Texture2D::procedural("checker:64x64", Format::Rgba8)?;
+            let lod = render_lod([64, 64], Mipmap::Linear, 4);
+            Ok(run_scene_lod(gpu, &mesh, &scene, &p, &tex, &lod)?.0)
+        }));
+    }
+    cases.push(Case::new("raster/lod/cylinder-trilinear", |gpu| {
+        let mut scene = Scene::new(80, 64);
+        scene.eye = [2.6, 0.4, 1.2];
+        let mut p = params_for(&scene, Mapping::Cylinder, Interpolation::Perspective);
+        p.light_dir[3] = 4.0;
+        let tex = Texture2D::procedural("checker:64x64", Format::Rgba8)?;
+        let lod = render_lod([64, 64], Mipmap::Linear, 1);
+        Ok(run_scene_lod(gpu, &Mesh::cylinder(48)?, &scene, &p, &tex, &lod)?.0)
+    }));
     cases.push(Case::new("raster/lod/sphere-trilinear", |gpu| {
         let scene = Scene::new(80, 80);
         let mut p = params_for(&scene, Mapping::Sphere, Interpolation::Perspective);
