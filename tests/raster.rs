@@ -171,6 +171,39 @@ fn driver_refuses_the_wireframe_with_its_typed_error() {
     }
 }
 
+/// The oracle samples the base level only: a texture uploaded with its chain is refused with
+/// the typed error naming the mode.
+#[test]
+fn driver_refuses_lod_modes_with_its_typed_error() {
+    use texmap::cases::raster::render_lod;
+    use texmap::gpu::ops::raster::upload_texture_lod;
+    use texmap::params::lod::Mipmap;
+    use texmap::texture::{Format, Texture2D};
+    let gpu = common::gpu();
+    let scene = Scene::new(16, 16);
+    let p = params_for(&scene, Mapping::Uv, Interpolation::Perspective);
+    let tris = setup(&texmap::mesh::Mesh::plane(), &scene).unwrap();
+    let tex = Texture2D::procedural("checker:16x16", Format::Rgba8).unwrap();
+    let lod = render_lod([16, 16], Mipmap::Linear, 4);
+    let chain = texmap::reference::lod::chain(&tex, lod.levels).unwrap();
+    let gtex = upload_texture_lod(gpu, &chain, &lod).unwrap();
+    match raster_driver::render(gpu, &tris, &p, &gtex) {
+        Err(OpError::DriverUnsupported { mode, .. }) => {
+            assert!(
+                mode.contains("mip levels") && mode.contains("aniso4"),
+                "{mode}"
+            )
+        }
+        Err(e) => panic!("wrong error: {e}"),
+        Ok(_) => panic!("the driver sampled across levels"),
+    }
+    // A chain whose levels do not halve is refused by the upload.
+    let mut bad = chain.clone();
+    bad.swap(1, 2);
+    assert!(upload_texture_lod(gpu, &bad, &lod).is_err());
+    common::assert_no_validation_errors(gpu);
+}
+
 #[test]
 fn depth_ties_go_to_the_lower_triangle() {
     // Two identical triangles at the same depth: every covered pixel shows triangle 0.
@@ -368,6 +401,34 @@ fn render_driver_backend_writes_the_drivers_ids_and_refuses_the_wireframe() {
     );
 }
 
+/// A GPU (validation on) whose shaders are a copy with `site` (found `count` times) in `file`
+/// replaced by `mutation`, and the copy's folder (`tag`).
+fn mutant_gpu(
+    tag: &str,
+    file: &str,
+    site: &str,
+    count: usize,
+    mutation: &str,
+) -> (texmap::gpu::Gpu, std::path::PathBuf) {
+    let dir = common::temp_dir(tag);
+    let shaders = common::copy_of_shaders(&dir.join("shaders"));
+    let f = shaders.join(file);
+    let text = std::fs::read_to_string(&f).unwrap();
+    assert_eq!(
+        text.matches(site).count(),
+        count,
+        "mutation sites not found"
+    );
+    std::fs::write(&f, text.replace(site, mutation)).unwrap();
+    let gpu = texmap::gpu::Gpu::new(&texmap::gpu::GpuOptions {
+        validation: true,
+        shader_dir: Some(shaders),
+        ..texmap::gpu::GpuOptions::from_env()
+    })
+    .unwrap();
+    (gpu, dir)
+}
+
 /// Solid textures on a sphere (Abb. 12 rasterized): the GPU's marble within the noise bound of
 /// the f64 reference and a trilinear RGB-cube volume within the 3D sampler's, and a shader whose
 /// solid coordinate is off by 1e-4 relative fails the colour check alone for both (the bounds
@@ -407,24 +468,14 @@ fn solid_textures_pass_and_a_shifted_coordinate_fails() {
     }
     common::assert_no_validation_errors(gpu);
 
-    let dir = common::temp_dir("raster-solid-mutant");
-    let shaders = common::copy_of_shaders(&dir.join("shaders"));
     // The shading include shared by the resolve pass and the driver oracle.
-    let f = shaders.join("common/raster_shade.glsl");
-    let text = std::fs::read_to_string(&f).unwrap();
-    let site = "precise vec3 q = pos * pc.light_dir.w;";
-    assert_eq!(text.matches(site).count(), 2, "mutation sites not found");
-    std::fs::write(
-        &f,
-        text.replace(site, "precise vec3 q = pos * (pc.light_dir.w * 1.0001);"),
-    )
-    .unwrap();
-    let mutant = texmap::gpu::Gpu::new(&texmap::gpu::GpuOptions {
-        validation: true,
-        shader_dir: Some(shaders),
-        ..texmap::gpu::GpuOptions::from_env()
-    })
-    .unwrap();
+    let (mutant, dir) = mutant_gpu(
+        "raster-solid-mutant",
+        "common/raster_shade.glsl",
+        "precise vec3 q = pos * pc.light_dir.w;",
+        2,
+        "precise vec3 q = pos * (pc.light_dir.w * 1.0001);",
+    );
     for (scale, shading) in shadings {
         p.light_dir[3] = scale;
         let (r, _, _, _) = run_scene_with(&mutant, &mesh, &scene, &p, shading).unwrap();
@@ -551,26 +602,13 @@ fn a_gradient_off_by_a_factor_is_caught() {
     use texmap::cases::raster::{receding_plane, render_lod, run_scene_lod};
     use texmap::params::lod::Mipmap;
     use texmap::texture::{Format, Texture2D};
-    let dir = common::temp_dir("raster-lod-mutant");
-    let shaders = common::copy_of_shaders(&dir.join("shaders"));
-    let f = shaders.join("raster_resolve.comp");
-    let text = std::fs::read_to_string(&f).unwrap();
-    let site = "lod_grad = map_grad(duv, pos, dpx, dpy) * pc.light_dir.w;";
-    assert_eq!(text.matches(site).count(), 1, "mutation site not found");
-    std::fs::write(
-        &f,
-        text.replace(
-            site,
-            "lod_grad = map_grad(duv, pos, dpx, dpy) * (pc.light_dir.w * 1.5);",
-        ),
-    )
-    .unwrap();
-    let mutant = texmap::gpu::Gpu::new(&texmap::gpu::GpuOptions {
-        validation: true,
-        shader_dir: Some(shaders),
-        ..texmap::gpu::GpuOptions::from_env()
-    })
-    .unwrap();
+    let (mutant, dir) = mutant_gpu(
+        "raster-lod-mutant",
+        "raster_resolve.comp",
+        "lod_grad = map_grad(duv, pos, dpx, dpy) * pc.light_dir.w;",
+        1,
+        "lod_grad = map_grad(duv, pos, dpx, dpy) * (pc.light_dir.w * 1.5);",
+    );
     let (mesh, scene, p) = receding_plane(96, 64);
     let tex = Texture2D::procedural("checker:64x64", Format::Rgba8).unwrap();
     for aniso in [1, 16] {
