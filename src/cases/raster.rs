@@ -1005,7 +1005,8 @@ fn near_crossing() -> (Mesh, Scene, RasterParams) {
 }
 
 /// The receding checkerboard plane of the LOD figure: the plane 16 units wide, 8 checker
-/// tiles per side (uv scale 8), seen from 0.35 above it towards the horizon, so that one pixel
+/// tiles per side (uv scale 8), seen from 0.35 above it looking 16 degrees down, the horizon
+/// near the top of the frame, so that one pixel
 /// spans from a fraction of a texel near the camera to whole tiles far away.
 pub fn receding_plane(w: u32, h: u32) -> (Mesh, Scene, RasterParams) {
     let mut mesh = Mesh::plane();
@@ -1015,7 +1016,7 @@ pub fn receding_plane(w: u32, h: u32) -> (Mesh, Scene, RasterParams) {
     }
     let mut scene = Scene::new(w, h);
     scene.eye = [0.0, -7.5, 0.35];
-    scene.target = [0.0, 0.0, 0.0];
+    scene.target = [0.0, 0.0, -2.2];
     scene.projection = Projection::Perspective(50.0);
     let mut p = params_for(&scene, Mapping::Uv, Interpolation::Perspective);
     p.light_dir[3] = 8.0;
