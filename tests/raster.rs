@@ -131,22 +131,34 @@ fn driver_tiling_covers_every_centre_once_and_a_changed_id_is_caught() {
 #[test]
 fn colour_only_resolve_writes_the_same_colours() {
     // Outputs::Color skips the other outputs and the reads they need, not the arithmetic of
-    // the colour: bit for bit the same, lit and unlit, uv and sphere mappings.
+    // the colour: bit for bit the same, lit and unlit, uv and sphere mappings, at the base
+    // level and across levels (the gradients computed, not written).
     let gpu = common::gpu();
     let scene = Scene::new(48, 40);
     let mesh = texmap::mesh::Mesh::sphere(24, 12).unwrap();
     let tris = setup(&mesh, &scene).unwrap();
     let tex =
         texmap::texture::Texture2D::procedural("uv-grid", texmap::texture::Format::Rgba8).unwrap();
-    let gtex = upload_texture(gpu, &tex).unwrap();
-    for (mapping, light) in [(Mapping::Uv, 0), (Mapping::Sphere, 1)] {
+    let lod = texmap::cases::raster::render_lod(
+        [tex.width, tex.height],
+        texmap::params::lod::Mipmap::Linear,
+        4,
+    );
+    let chain = texmap::reference::lod::chain(&tex, lod.levels).unwrap();
+    let plain = upload_texture(gpu, &tex).unwrap();
+    let mipped = texmap::gpu::ops::raster::upload_texture_lod(gpu, &chain, &lod).unwrap();
+    for (mapping, light, gtex) in [
+        (Mapping::Uv, 0, &plain),
+        (Mapping::Sphere, 1, &plain),
+        (Mapping::Sphere, 1, &mipped),
+    ] {
         let mut p = params_for(&scene, mapping, Interpolation::Perspective);
         p.light = light;
-        let all = render(gpu, &tris, &p, &gtex).unwrap();
-        let c = prepare_with(gpu, &tris, &p, &gtex, Outputs::Color).unwrap();
-        let (a, b) = c.run(gpu, &gtex).unwrap();
+        let all = render(gpu, &tris, &p, gtex).unwrap();
+        let c = prepare_with(gpu, &tris, &p, gtex, Outputs::Color).unwrap();
+        let (a, b) = c.run(gpu, gtex).unwrap();
         let colour = c.read(gpu, a, b).unwrap();
-        assert!(colour.ids.is_empty() && colour.uv.is_empty());
+        assert!(colour.ids.is_empty() && colour.uv.is_empty() && colour.grad.is_empty());
         assert_eq!(colour.vis, all.vis);
         assert!(
             colour.color == all.color,

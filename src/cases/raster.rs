@@ -56,7 +56,9 @@ pub fn white() -> Texture2D {
 /// Every GPU-vs-reference comparison of one frame: visibility keys, ids and depth bit for bit;
 /// uv and normals within their per-pixel bounds; colours within the reference sampler's
 /// bounds at the GPU's own uv (so a texel boundary between the two uv's cannot flip a
-/// nearest sample), times the Lambert factor of the GPU's normal.
+/// nearest sample), times the Lambert factor of the GPU's normal. Across levels
+/// ([`Shading::Lod`]) also the gradients within [`cpu::grad_error`], and the colour within the
+/// LOD reference's bounds at the GPU's own uv and gradients.
 pub fn check_frame(
     r: &mut CaseResult,
     tris: &[RasterTri],
