@@ -41,6 +41,50 @@ fn buffer_round_trip_is_exact() {
     common::assert_no_validation_errors(gpu);
 }
 
+/// Direct host access (the buffer's own mapping, lavapipe's coherent memory) and staging
+/// copies are interchangeable: every pairing of writer and reader, and a dispatch's output read
+/// either way, gives the same bytes, with validation on.
+#[test]
+fn direct_and_staged_transfers_agree() {
+    // Its own device: the switch is per device and the other tests share theirs.
+    let gpu = &texmap::gpu::Gpu::new(&texmap::gpu::GpuOptions {
+        validation: true,
+        ..texmap::gpu::GpuOptions::from_env()
+    })
+    .expect("a Vulkan device (run tools/setup.sh)");
+    assert!(
+        gpu.direct_host_access(),
+        "direct host access is the default"
+    );
+    let data: Vec<u32> = (0..4096u32).map(|i| i.wrapping_mul(2654435761)).collect();
+    let buf = gpu
+        .create_buffer(&BufferDesc::storage("direct vs staged", 4 * 4096))
+        .unwrap();
+    for (write_direct, read_direct) in [(true, true), (true, false), (false, true), (false, false)]
+    {
+        gpu.write_buffer(&buf, &vec![0u32; 4096]).unwrap();
+        gpu.set_direct_host_access(write_direct);
+        gpu.write_buffer(&buf, &data).unwrap();
+        gpu.set_direct_host_access(read_direct);
+        let back: Vec<u32> = gpu.read_buffer(&buf).unwrap();
+        assert_eq!(
+            back, data,
+            "write direct {write_direct}, read direct {read_direct}"
+        );
+    }
+    // A GPU write read back both ways: the fill runs on the device, not through a mapping.
+    gpu.fill_buffer(&buf, 0xdead_beef).unwrap();
+    for direct in [true, false] {
+        gpu.set_direct_host_access(direct);
+        let back: Vec<u32> = gpu.read_buffer(&buf).unwrap();
+        assert!(
+            back.iter().all(|&v| v == 0xdead_beef),
+            "read direct {direct}"
+        );
+    }
+    common::assert_no_validation_errors(gpu);
+}
+
 #[test]
 fn image_round_trip_is_exact_for_2d_and_3d() {
     let gpu = common::gpu();

@@ -265,11 +265,53 @@ pub fn dispatch_round_trip(gpu: &Gpu, opts: &BenchOpts) -> Result<Vec<BenchRow>>
 }
 
 const DISPATCH_NAME: &str = "empty dispatch round trip (record+submit+wait)";
+const TRANSFER_NAME: &str = "64 KiB buffer write + read back, direct host access";
+
+/// The host's transfers: a 64 KiB buffer written and read back through the buffer's own
+/// mapping (where its memory is host-visible and coherent, as on lavapipe) against the same
+/// through staging buffers (a copy submission each way), interleaved.
+pub fn host_transfer(gpu: &Gpu, opts: &BenchOpts) -> Result<Vec<BenchRow>> {
+    if !opts.wants(TRANSFER_NAME) {
+        return Ok(Vec::new());
+    }
+    let data: Vec<u32> = (0..16384u32).collect();
+    let buf = gpu.create_buffer(&crate::gpu::BufferDesc::storage("bench transfer", 65536))?;
+    let reps = 50;
+    let was = gpu.direct_host_access();
+    let round_trip = |direct: bool| -> Result<f64> {
+        gpu.set_direct_host_access(direct);
+        let t = Instant::now();
+        for _ in 0..reps {
+            gpu.write_buffer(&buf, &data)?;
+            let back: Vec<u32> = gpu.read_buffer(&buf)?;
+            ensure!(
+                back == data,
+                "transfer: the read-back bytes differ from the written ones"
+            );
+        }
+        Ok(t.elapsed().as_secs_f64() * 1e6 / reps as f64)
+    };
+    let s = measure_interleaved(
+        opts.runs,
+        &mut [&mut || round_trip(true), &mut || round_trip(false)],
+    );
+    gpu.set_direct_host_access(was);
+    let s = s?;
+    Ok(vec![BenchRow {
+        name: TRANSFER_NAME.into(),
+        unit: "us".into(),
+        higher_is_better: false,
+        value: s[0],
+        anchor_name: "the same through staging buffers".into(),
+        anchor: s[1],
+        goal: None,
+    }])
+}
 
 /// The printed name of every benchmark at these options' sizes, in run order: what
 /// `--filter` matches.
 pub fn names(opts: &BenchOpts) -> Vec<String> {
-    let mut v = vec![DISPATCH_NAME.to_string()];
+    let mut v = vec![DISPATCH_NAME.to_string(), TRANSFER_NAME.to_string()];
     v.push(sample2d::name(opts));
     v.push(sample2d::trilinear_name(opts));
     v.push(volume::name(opts));
@@ -290,6 +332,7 @@ pub fn run(
     type BenchFn = fn(&Gpu, &BenchOpts) -> Result<Vec<BenchRow>>;
     let groups: &[BenchFn] = &[
         dispatch_round_trip,
+        host_transfer,
         sample2d::benches,
         sample2d::trilinear_benches,
         volume::benches,

@@ -145,6 +145,23 @@ impl Buffer {
             .map(|s| &s[..self.desc.size as usize])
     }
 
+    /// The buffer's mapped bytes where its memory is host-visible and host-coherent whatever
+    /// the intent (a unified-memory device such as lavapipe maps every memory type), so the
+    /// host can write and read it between submissions without a staging copy; `cached` also
+    /// asks for `HOST_CACHED` (reads from uncached memory are slow).
+    pub(super) fn coherent_ptr(&self, cached: bool) -> Option<std::ptr::NonNull<u8>> {
+        let a = self.allocation.as_ref()?;
+        let mut need =
+            vk::MemoryPropertyFlags::HOST_VISIBLE | vk::MemoryPropertyFlags::HOST_COHERENT;
+        if cached {
+            need |= vk::MemoryPropertyFlags::HOST_CACHED;
+        }
+        if !a.memory_properties().contains(need) {
+            return None;
+        }
+        a.mapped_ptr().map(|p| p.cast())
+    }
+
     /// Mutable host view of a mapped buffer.
     pub(super) fn mapped_mut(&mut self) -> Option<&mut [u8]> {
         let size = self.desc.size as usize;

@@ -254,6 +254,7 @@ pub struct Gpu {
     shaders: ShaderSet,
     timeout: Duration,
     timestamps: AtomicBool,
+    direct_host: AtomicBool,
     shared: Arc<DeviceShared>,
 }
 
@@ -268,6 +269,7 @@ impl Gpu {
             shaders: ShaderSet::from_option(opts.shader_dir.as_deref()),
             timeout: opts.timeout,
             timestamps: AtomicBool::new(opts.timestamps),
+            direct_host: AtomicBool::new(true),
             shared,
         })
     }
@@ -281,6 +283,19 @@ impl Gpu {
     /// reports GPU time turns them on).
     pub fn set_timestamps(&self, on: bool) {
         self.timestamps.store(on, Ordering::Relaxed);
+    }
+
+    /// Whether [`write_buffer`](Self::write_buffer) and [`read_buffer`](Self::read_buffer) use a
+    /// buffer's own mapping where its memory is host-visible and coherent (on by default: on a
+    /// unified-memory device a staging copy is a submission and a copy for nothing).
+    pub fn direct_host_access(&self) -> bool {
+        self.direct_host.load(Ordering::Relaxed)
+    }
+
+    /// Turns the direct host access of [`direct_host_access`](Self::direct_host_access) on or
+    /// off (the benchmark measures both; off, every transfer goes through a staging buffer).
+    pub fn set_direct_host_access(&self, on: bool) {
+        self.direct_host.store(on, Ordering::Relaxed);
     }
 
     /// The device's identity, limits and features.
@@ -405,6 +420,15 @@ impl Gpu {
                 buf.size()
             )));
         }
+        if let Some(ptr) = self.direct(buf, false)? {
+            // SAFETY: `ptr` maps the whole buffer (at least `bytes.len()` bytes, checked above)
+            // in host-coherent memory; every submission is waited on before its call returns,
+            // so no GPU work uses the buffer now, and the next submission's leading barrier
+            // (from the host stage) orders this write before it. The crate holds no host view
+            // of a device buffer across calls, so nothing else aliases these bytes.
+            unsafe { std::ptr::copy_nonoverlapping(bytes.as_ptr(), ptr.as_ptr(), bytes.len()) };
+            return Ok(());
+        }
         let staging = self.staging_with(&buf.desc().name, bytes)?;
         let region = [vk::BufferCopy {
             src_offset: 0,
@@ -432,6 +456,13 @@ impl Gpu {
     /// Reads the whole of `buf` back as `T`s (its size must be a multiple of `size_of::<T>()`).
     pub fn read_buffer<T: Pod>(&self, buf: &Buffer) -> Result<Vec<T>, GpuError> {
         let size = buf.size();
+        if let Some(ptr) = self.direct(buf, true)? {
+            // SAFETY: `ptr` maps the whole buffer (`size` bytes) in host-coherent memory; the
+            // submission that wrote it was waited on and ended with a barrier to the host
+            // stage, and no GPU work runs now, so the bytes are stable while they are copied.
+            let bytes = unsafe { std::slice::from_raw_parts(ptr.as_ptr(), size as usize) };
+            return Self::pod_vec(buf, bytes);
+        }
         let staging = self.create_buffer(&BufferDesc {
             name: format!("{} readback", buf.desc().name),
             size,
@@ -450,6 +481,26 @@ impl Gpu {
         let bytes = staging
             .mapped()
             .ok_or_else(|| GpuError::Invalid("readback buffer is not host-visible".into()))?;
+        Self::pod_vec(buf, bytes)
+    }
+
+    /// The mapping of `buf` for a direct host transfer, if direct access is on and its memory
+    /// allows it (`cached`: for reads); `None` means a staging copy.
+    fn direct(
+        &self,
+        buf: &Buffer,
+        cached: bool,
+    ) -> Result<Option<std::ptr::NonNull<u8>>, GpuError> {
+        self.shared.check_alive()?;
+        Ok(if self.direct_host_access() {
+            buf.coherent_ptr(cached)
+        } else {
+            None
+        })
+    }
+
+    /// `bytes` of `buf` as `T`s (a whole number of them).
+    fn pod_vec<T: Pod>(buf: &Buffer, bytes: &[u8]) -> Result<Vec<T>, GpuError> {
         let elem = std::mem::size_of::<T>();
         if bytes.len() % elem != 0 {
             return Err(GpuError::Invalid(format!(
