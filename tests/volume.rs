@@ -204,6 +204,22 @@ fn grid_tiles_match_per_voxel_bit_for_bit() {
                 step: [0.021, -0.033, 0.2],
             },
         ),
+        // Unorm8 tiles of 4 x 4 sum densely (zero weights off each voxel's taps), here with
+        // the border read in every axis and inexact steps (footprints of 5).
+        (
+            [11, 9, 7],
+            Format::Rgba8,
+            SamplerParams {
+                filter: Filter::Hermite as u32,
+                border: [0.25, 0.5, 1.0, 0.75],
+                ..linear(Wrap::ClampToBorder)
+            },
+            VolumeGrid {
+                size: [30, 26, 9],
+                origin: [-0.15, -0.1, -0.2],
+                step: [0.043, 0.047, 0.17],
+            },
+        ),
         // Minified 2x: tiles of 2 x 2 with 3 + 1 footprint texels per axis.
         (
             [32, 32, 8],
@@ -244,7 +260,8 @@ fn grid_tiles_match_per_voxel_bit_for_bit() {
     let t = grid_tiles(&linear(Wrap::Repeat), [32, 32, 16], &coords).unwrap();
     assert_eq!((t.tile, t.foot), ([2, 2], [4, 4]));
     let t = grid_tiles(&linear(Wrap::Repeat), [8, 8, 16], &coords).unwrap();
-    assert_eq!((t.tile, t.foot), ([4, 2], [4, 3]));
+    // Magnified 2x: 4 voxels span 1.5 texels, 3 first taps, 4 footprint texels per axis.
+    assert_eq!((t.tile, t.foot), ([4, 4], [4, 4]));
 }
 
 /// A grid too large for one storage-buffer binding is split over dispatches of whole slices,

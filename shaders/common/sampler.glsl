@@ -490,7 +490,18 @@ void sample_block(vec3 c[BLOCK_N], out vec4 v[BLOCK_N]) {
 #define OFFS_Y (FOOT_Y - TAPS + 1)
 #define FOOT_Z TAPS_Z
 #define TILE_N (TILE_X * TILE_Y)
+// Whether any axis may read the border (a constant where the wraps are specialised).
+#define HAS_BORDER (uint(WRAP_U) == WRAP_CLAMP_TO_BORDER || uint(WRAP_V) == WRAP_CLAMP_TO_BORDER \
+    || (DIMS == 3 && uint(WRAP_W) == WRAP_CLAMP_TO_BORDER))
 #define FOOT_MAX 8
+// Dense sums: each output sums every footprint texel of its axis, weight 0 off its taps, in
+// place of selecting its taps (vector selects cost more than the extra multiply-adds). Exact
+// for finite texels, so unorm8 formats only: a zero-weighted product is +-0, which leaves every
+// partial sum as it was (sums that start at +0 never reach -0), fused or not, and the taps'
+// products are added in the same order. Float formats may hold infinities (0 * inf is NaN).
+#ifndef TILE_DENSE
+#define TILE_DENSE (DIMS == 3 && IS_UNORM8)
+#endif
 
 // Wrapped indices of the footprint taps base..base+count-1 (count <= 8; base reduced as
 // Taps.base). The periodic modes start the second four from base reduced, plus 4: within
@@ -560,6 +571,33 @@ void sample_tile(float u[TILE_X], float v[TILE_Y], float w, out vec4 res[TILE_N]
     [[unroll]] for (int r = 0; r < TILE_Y; ++r) {
         oy[r] = clamp(ty[r].first - my, 0, OFFS_Y - 1);
     }
+    // Dense weights (TILE_DENSE): footprint texel x's weight in column c, 0 off its taps.
+    float wx_d[TILE_X][FOOT_X];
+    int kx_d[TILE_X][FOOT_X];
+    float wy_d[TILE_Y][FOOT_Y];
+    int ky_d[TILE_Y][FOOT_Y];
+    [[unroll]] for (int c = 0; c < TILE_X; ++c) {
+        [[unroll]] for (int x = 0; x < FOOT_X; ++x) {
+            wx_d[c][x] = 0.0;
+            kx_d[c][x] = 0;
+            [[unroll]] for (int kx = 0; kx < TAPS; ++kx) {
+                bool on = x - ox[c] == kx;
+                wx_d[c][x] = on ? tx[c].w[kx] : wx_d[c][x];
+                kx_d[c][x] = on ? tx[c].k[kx] : kx_d[c][x];
+            }
+        }
+    }
+    [[unroll]] for (int r = 0; r < TILE_Y; ++r) {
+        [[unroll]] for (int y = 0; y < FOOT_Y; ++y) {
+            wy_d[r][y] = 0.0;
+            ky_d[r][y] = 0;
+            [[unroll]] for (int ky = 0; ky < TAPS; ++ky) {
+                bool on = y - oy[r] == ky;
+                wy_d[r][y] = on ? ty[r].w[ky] : wy_d[r][y];
+                ky_d[r][y] = on ? ty[r].k[ky] : ky_d[r][y];
+            }
+        }
+    }
     int ix[FOOT_MAX];
     int iy[FOOT_MAX];
     wrap_run(bx, FOOT_X, n.x, uint(WRAP_U), ix);
@@ -575,23 +613,35 @@ void sample_tile(float u[TILE_X], float v[TILE_Y], float w, out vec4 res[TILE_N]
             vec4 f[FOOT_X];
             [[unroll]] for (int x = 0; x < FOOT_X; ++x) {
                 ivec3 i = ivec3(ix[x], iy[y], iz[z]);
-                ivec3 at = max(i, ivec3(0));
+                // Only clamp-to-border wraps give -1 (the border).
+                ivec3 at = HAS_BORDER ? max(i, ivec3(0)) : i;
                 vec4 t = INTEGER_PATH ? vec4(fetch_unorm8(at)) : fetch_texel(at);
-                f[x] = any(lessThan(i, ivec3(0))) ? border : t;
+                f[x] = HAS_BORDER && any(lessThan(i, ivec3(0))) ? border : t;
             }
             [[unroll]] for (int c = 0; c < TILE_X; ++c) {
                 vec4 row_f = vec4(0.0);
                 ivec4 row_i = ivec4(0);
-                [[unroll]] for (int kx = 0; kx < TAPS; ++kx) {
-                    // Selects on values: an index computed at run time would put f in memory.
-                    vec4 t = f[kx];
-                    [[unroll]] for (int j = 1; j < OFFS_X; ++j) {
-                        t = ox[c] == j ? f[j + kx] : t;
+                if (TILE_DENSE) {
+                    [[unroll]] for (int x = 0; x < FOOT_X; ++x) {
+                        if (INTEGER_PATH) {
+                            row_i += kx_d[c][x] * ivec4(f[x]);
+                        } else {
+                            row_f += wx_d[c][x] * f[x];
+                        }
                     }
-                    if (INTEGER_PATH) {
-                        row_i += tx[c].k[kx] * ivec4(t);
-                    } else {
-                        row_f += tx[c].w[kx] * t;
+                } else {
+                    [[unroll]] for (int kx = 0; kx < TAPS; ++kx) {
+                        // Selects on values: an index computed at run time would put f in
+                        // memory.
+                        vec4 t = f[kx];
+                        [[unroll]] for (int j = 1; j < OFFS_X; ++j) {
+                            t = ox[c] == j ? f[j + kx] : t;
+                        }
+                        if (INTEGER_PATH) {
+                            row_i += tx[c].k[kx] * ivec4(t);
+                        } else {
+                            row_f += tx[c].w[kx] * t;
+                        }
                     }
                 }
                 rows_f[z][y][c] = row_f;
@@ -606,17 +656,27 @@ void sample_tile(float u[TILE_X], float v[TILE_Y], float w, out vec4 res[TILE_N]
             [[unroll]] for (int kz = 0; kz < TAPS_Z; ++kz) {
                 vec4 plane_f = vec4(0.0);
                 ivec4 plane_i = ivec4(0);
-                [[unroll]] for (int ky = 0; ky < TAPS; ++ky) {
-                    vec4 rf = rows_f[kz][ky][c];
-                    ivec4 ri = rows_i[kz][ky][c];
-                    [[unroll]] for (int j = 1; j < OFFS_Y; ++j) {
-                        rf = oy[r] == j ? rows_f[kz][j + ky][c] : rf;
-                        ri = oy[r] == j ? rows_i[kz][j + ky][c] : ri;
+                if (TILE_DENSE) {
+                    [[unroll]] for (int y = 0; y < FOOT_Y; ++y) {
+                        if (INTEGER_PATH) {
+                            plane_i += ky_d[r][y] * rows_i[kz][y][c];
+                        } else {
+                            plane_f += wy_d[r][y] * rows_f[kz][y][c];
+                        }
                     }
-                    if (INTEGER_PATH) {
-                        plane_i += ty[r].k[ky] * ri;
-                    } else {
-                        plane_f += ty[r].w[ky] * rf;
+                } else {
+                    [[unroll]] for (int ky = 0; ky < TAPS; ++ky) {
+                        vec4 rf = rows_f[kz][ky][c];
+                        ivec4 ri = rows_i[kz][ky][c];
+                        [[unroll]] for (int j = 1; j < OFFS_Y; ++j) {
+                            rf = oy[r] == j ? rows_f[kz][j + ky][c] : rf;
+                            ri = oy[r] == j ? rows_i[kz][j + ky][c] : ri;
+                        }
+                        if (INTEGER_PATH) {
+                            plane_i += ty[r].k[ky] * ri;
+                        } else {
+                            plane_f += ty[r].w[ky] * rf;
+                        }
                     }
                 }
                 if (INTEGER_PATH) {

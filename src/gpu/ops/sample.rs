@@ -45,10 +45,11 @@ pub const SAMPLES_PER_INVOCATION: u32 = 2;
 /// Samples per invocation of the driver oracle's small shader.
 pub const DRIVER_SAMPLES_PER_INVOCATION: u32 = 4;
 /// Grid tile lengths the GLSL sampler tries, largest first (x at least 2: pairs are stored
-/// together); a volume's tiles are one slice of at most 2 rows (more spills registers).
+/// together); a volume's tiles are one slice (4 rows pay with the unorm8 formats' dense sums,
+/// shaders/common/sampler.glsl's TILE_DENSE: 2 spilled less with the selects).
 const TILE_X_LENS: &[u32] = &[4, 2];
 const TILE_Y_LENS_2D: &[u32] = &[4, 2, 1];
-const TILE_Y_LENS_3D: &[u32] = &[2, 1];
+const TILE_Y_LENS_3D: &[u32] = &[4, 2, 1];
 /// The driver oracle's grid tile: the same store path as the GLSL sampler's tiles.
 pub const DRIVER_TILE: [u32; 2] = [4, 2];
 
