@@ -500,7 +500,7 @@ void sample_block(vec3 c[BLOCK_N], out vec4 v[BLOCK_N]) {
 // partial sum as it was (sums that start at +0 never reach -0), fused or not, and the taps'
 // products are added in the same order. Float formats may hold infinities (0 * inf is NaN).
 #ifndef TILE_DENSE
-#define TILE_DENSE (DIMS == 3 && IS_UNORM8)
+#define TILE_DENSE (IS_UNORM8)
 #endif
 
 // Wrapped indices of the footprint taps base..base+count-1 (count <= 8; base reduced as
