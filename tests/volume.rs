@@ -204,20 +204,22 @@ fn grid_tiles_match_per_voxel_bit_for_bit() {
                 step: [0.021, -0.033, 0.2],
             },
         ),
-        // Unorm8 tiles of 4 x 4 sum densely (zero weights off each voxel's taps), here with
-        // the border read in every axis and inexact steps (footprints of 5).
+        // Unorm8 tiles of 4 x 4 sum densely (zero weights off each voxel's taps, each voxel
+        // only its proven reach), here with the border read in every axis, inexact steps and
+        // first taps decreasing along both axes (a negative x step, v flipped).
         (
             [11, 9, 7],
             Format::Rgba8,
             SamplerParams {
                 filter: Filter::Hermite as u32,
                 border: [0.25, 0.5, 1.0, 0.75],
+                origin: Origin::LowerLeft as u32,
                 ..linear(Wrap::ClampToBorder)
             },
             VolumeGrid {
                 size: [30, 26, 9],
-                origin: [-0.15, -0.1, -0.2],
-                step: [0.043, 0.047, 0.17],
+                origin: [1.15, -0.1, -0.2],
+                step: [-0.043, 0.047, 0.17],
             },
         ),
         // Minified 2x: tiles of 2 x 2 with 3 + 1 footprint texels per axis.

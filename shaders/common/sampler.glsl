@@ -502,6 +502,21 @@ void sample_block(vec3 c[BLOCK_N], out vec4 v[BLOCK_N]) {
 #ifndef TILE_DENSE
 #define TILE_DENSE (IS_UNORM8)
 #endif
+// Per tile column (row), how many footprint texels from the start its taps can reach (the
+// host proves it: src/gpu/ops/tiles.rs, GridAxis::reach); the dense sums skip the rest, whose
+// weights are 0.
+#ifdef REACH_X
+const int reach_x[TILE_X] = int[](REACH_X);
+#define TILE_REACH_X(c) reach_x[c]
+#else
+#define TILE_REACH_X(c) FOOT_X
+#endif
+#ifdef REACH_Y
+const int reach_y[TILE_Y] = int[](REACH_Y);
+#define TILE_REACH_Y(r) reach_y[r]
+#else
+#define TILE_REACH_Y(r) FOOT_Y
+#endif
 
 // Wrapped indices of the footprint taps base..base+count-1 (count <= 8; base reduced as
 // Taps.base). The periodic modes start the second four from base reduced, plus 4: within
@@ -623,7 +638,9 @@ void sample_tile(float u[TILE_X], float v[TILE_Y], float w, out vec4 res[TILE_N]
                 ivec4 row_i = ivec4(0);
                 if (TILE_DENSE) {
                     [[unroll]] for (int x = 0; x < FOOT_X; ++x) {
-                        if (INTEGER_PATH) {
+                        if (x >= TILE_REACH_X(c)) {
+                            // Past this column's reach (a constant after unrolling).
+                        } else if (INTEGER_PATH) {
                             row_i += kx_d[c][x] * ivec4(f[x]);
                         } else {
                             row_f += wx_d[c][x] * f[x];
@@ -658,7 +675,8 @@ void sample_tile(float u[TILE_X], float v[TILE_Y], float w, out vec4 res[TILE_N]
                 ivec4 plane_i = ivec4(0);
                 if (TILE_DENSE) {
                     [[unroll]] for (int y = 0; y < FOOT_Y; ++y) {
-                        if (INTEGER_PATH) {
+                        if (y >= TILE_REACH_Y(r)) {
+                        } else if (INTEGER_PATH) {
                             plane_i += ky_d[r][y] * rows_i[kz][y][c];
                         } else {
                             plane_f += wy_d[r][y] * rows_f[kz][y][c];

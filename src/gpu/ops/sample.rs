@@ -519,7 +519,8 @@ pub fn grid_path<'c>(
                     texels: extent[1],
                 };
                 if let Some(plan) = tiles::plan(filter, x, y, None, TILE_X_LENS, TILE_Y_LENS_2D) {
-                    return GridPath::Tiles(plan);
+                    let flip = params.origin == crate::params::sampler::Origin::LowerLeft as u32;
+                    return GridPath::Tiles(plan.with_reach(x, y, flip, filter.taps() as u32));
                 }
             }
             if grid_blocks_fit(params, [extent[0], extent[1]], width, height, &[o, dx, dy]) {
@@ -535,6 +536,7 @@ pub fn grid_path<'c>(
                 count: g.size[a],
                 texels: extent[a],
             };
+            let flip = params.origin == crate::params::sampler::Origin::LowerLeft as u32;
             tiles::plan(
                 filter,
                 axis(0),
@@ -543,7 +545,9 @@ pub fn grid_path<'c>(
                 TILE_X_LENS,
                 TILE_Y_LENS_3D,
             )
-            .map_or(GridPath::PerSample, GridPath::Tiles)
+            .map_or(GridPath::PerSample, |p| {
+                GridPath::Tiles(p.with_reach(axis(0), axis(1), flip, filter.taps() as u32))
+            })
         }
         Coords::Points2(_) | Coords::Points3(_) => GridPath::PerSample,
     }
@@ -657,9 +661,11 @@ pub fn lod_tile_path<'c>(
                 }
             });
             if ok {
+                // Each level's reach differs: every sample sums the whole footprint.
                 return GridPath::Tiles(TilePlan {
                     tile: [tx, ty],
                     foot,
+                    reach: [[foot[0]; 4], [foot[1]; 4]],
                 });
             }
         }

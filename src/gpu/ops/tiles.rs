@@ -64,6 +64,29 @@ impl GridAxis {
         (d <= u32::MAX as f64).then_some(d as u32)
     }
 
+    /// Per sample k of a tile of `len` (at most 4) along this axis, how many footprint texels
+    /// from the footprint's start its taps can reach (`foot` where nothing narrower is proven).
+    /// The shader's first taps are monotone along an axis (every step of the position is a
+    /// rounded monotone operation, and a period boundary never steps back): increasing where
+    /// the step is positive and the axis not flipped, so the tile's lowest first tap is sample
+    /// 0's and sample k's offset from it is at most `distinct_first_taps(k + 1) - 1`;
+    /// decreasing the other way round, from the last sample.
+    pub fn reach(&self, len: u32, foot: u32, taps: u32, flip: bool) -> [u32; 4] {
+        let increasing = (self.step >= 0.0) != flip;
+        let mut r = [foot; 4];
+        for (k, r) in r.iter_mut().enumerate().take(len.min(4) as usize) {
+            let run = if increasing {
+                k as u32 + 1
+            } else {
+                len - k as u32
+            };
+            if let Some(d) = self.distinct_first_taps(run) {
+                *r = (d - 1 + taps).min(foot);
+            }
+        }
+        r
+    }
+
     /// Whether every coordinate and every step of the shader's position is exact in f32: all
     /// values lie on the grid of q, half the step's lowest set bit (p + 0.5 is a multiple of
     /// 0.5), with q <= 0.5 (so the fraction s - floor(s), the offset 0.5 and the texel
@@ -90,13 +113,20 @@ pub struct TilePlan {
     pub tile: [u32; 2],
     /// Footprint texels along x and y.
     pub foot: [u32; 2],
+    /// Per axis and tile sample, the footprint texels its taps can reach from the start
+    /// ([`GridAxis::reach`]); all `foot` where not proven (the shader then sums them all).
+    pub reach: [[u32; 4]; 2],
 }
 
 impl TilePlan {
     /// Tiles that only group samples, with no footprint (the driver oracle's: the same store
     /// path as the GLSL sampler's tiles).
     pub fn grouping(tile: [u32; 2]) -> Self {
-        TilePlan { tile, foot: [0, 0] }
+        TilePlan {
+            tile,
+            foot: [0, 0],
+            reach: [[0; 4]; 2],
+        }
     }
 
     /// The shader defines: the tile shape, and the footprint where there is one.
@@ -109,6 +139,13 @@ impl TilePlan {
         if self.foot != [0, 0] {
             d.push(("FOOT_X", self.foot[0].to_string()));
             d.push(("FOOT_Y", self.foot[1].to_string()));
+            for (a, name) in ["REACH_X", "REACH_Y"].into_iter().enumerate() {
+                let r = &self.reach[a][..self.tile[a] as usize];
+                if r.iter().any(|&r| r < self.foot[a]) {
+                    let list: Vec<String> = r.iter().map(u32::to_string).collect();
+                    d.push((name, list.join(",")));
+                }
+            }
         }
         d
     }
@@ -140,7 +177,20 @@ pub fn plan(
     (tx >= 2 && tx % 2 == 0).then_some(TilePlan {
         tile: [tx, ty],
         foot: [fx, fy],
+        reach: [[fx; 4], [fy; 4]],
     })
+}
+
+impl TilePlan {
+    /// The plan with its reaches proven on axes `x`, `y` (`flip_y`: v flipped, the lower-left
+    /// origin) for a `taps`-tap filter.
+    pub fn with_reach(mut self, x: GridAxis, y: GridAxis, flip_y: bool, taps: u32) -> Self {
+        self.reach = [
+            x.reach(self.tile[0], self.foot[0], taps, false),
+            y.reach(self.tile[1], self.foot[1], taps, flip_y),
+        ];
+        self
+    }
 }
 
 #[cfg(test)]
@@ -205,5 +255,18 @@ mod tests {
         let p = plan(Filter::Linear, a, b, None, &[4, 2], &[4, 2, 1]).unwrap();
         assert_eq!(p.tile, [4, 4]);
         assert_eq!(p.foot, [4, 5]);
+    }
+
+    #[test]
+    fn reach_follows_the_axis_direction() {
+        // Magnified 2x, exact: sample k's offset from sample 0 is at most 0, 1, 1, 2.
+        let a = axis(0.0, 1.0 / 64.0, 64, 32);
+        assert_eq!(a.reach(4, 4, 2, false), [2, 3, 3, 4]);
+        // Flipped (or a negative step): the lowest first tap is the last sample's.
+        assert_eq!(a.reach(4, 4, 2, true), [4, 3, 3, 2]);
+        let b = axis(1.0, -1.0 / 64.0, 64, 32);
+        assert_eq!(b.reach(4, 4, 2, false), [4, 3, 3, 2]);
+        // Samples past the tile keep the whole footprint.
+        assert_eq!(a.reach(2, 3, 2, false), [2, 3, 3, 3]);
     }
 }
