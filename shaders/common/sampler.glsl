@@ -533,6 +533,18 @@ void wrap_run(int base, int count, uint n, uint mode, out int r[FOOT_MAX]) {
     }
 }
 
+// Footprint texel x's weights for a sample whose taps start at footprint offset o (0 off its
+// taps): the dense sums' (TILE_DENSE).
+void dense_weight(Taps t, int o, int x, out float w, out int k) {
+    w = 0.0;
+    k = 0;
+    [[unroll]] for (int j = 0; j < TAPS; ++j) {
+        bool on = x - o == j;
+        w = on ? t.w[j] : w;
+        k = on ? t.k[j] : k;
+    }
+}
+
 // The taps of one tile axis at coordinate s (non-finite: sampled at 0, flagged).
 Taps tile_axis(float s, uint n, uint wrap, bool flip, inout bool bad) {
     bool b = isnan(s) || isinf(s);
@@ -593,24 +605,12 @@ void sample_tile(float u[TILE_X], float v[TILE_Y], float w, out vec4 res[TILE_N]
     int ky_d[TILE_Y][FOOT_Y];
     [[unroll]] for (int c = 0; c < TILE_X; ++c) {
         [[unroll]] for (int x = 0; x < FOOT_X; ++x) {
-            wx_d[c][x] = 0.0;
-            kx_d[c][x] = 0;
-            [[unroll]] for (int kx = 0; kx < TAPS; ++kx) {
-                bool on = x - ox[c] == kx;
-                wx_d[c][x] = on ? tx[c].w[kx] : wx_d[c][x];
-                kx_d[c][x] = on ? tx[c].k[kx] : kx_d[c][x];
-            }
+            dense_weight(tx[c], ox[c], x, wx_d[c][x], kx_d[c][x]);
         }
     }
     [[unroll]] for (int r = 0; r < TILE_Y; ++r) {
         [[unroll]] for (int y = 0; y < FOOT_Y; ++y) {
-            wy_d[r][y] = 0.0;
-            ky_d[r][y] = 0;
-            [[unroll]] for (int ky = 0; ky < TAPS; ++ky) {
-                bool on = y - oy[r] == ky;
-                wy_d[r][y] = on ? ty[r].w[ky] : wy_d[r][y];
-                ky_d[r][y] = on ? ty[r].k[ky] : ky_d[r][y];
-            }
+            dense_weight(ty[r], oy[r], y, wy_d[r][y], ky_d[r][y]);
         }
     }
     int ix[FOOT_MAX];
