@@ -179,6 +179,49 @@ fn the_power_of_two_fast_path_equals_the_generic_path() {
 }
 
 #[test]
+fn the_tiled_fused_path_equals_one_dispatch_per_level() {
+    // Odd, even and unit extents, 2D and 3D: two levels per dispatch through shared memory
+    // (mip_fused.comp) must give the same integers as one rounded step per level (mip.comp),
+    // and as the reference. Bit for bit: both are the exact integer box.
+    let gpu = common::gpu();
+    let per_level = MipOptions {
+        fuse: false,
+        fuse_tiled: false,
+        ..MipOptions::default()
+    };
+    let tiled = MipOptions {
+        fuse: false,
+        fuse_tiled: true,
+        ..MipOptions::default()
+    };
+    for size in [
+        [301, 157, 1],
+        [67, 67, 35],
+        [35, 67, 9],
+        [64, 64, 1],
+        [1, 7, 1],
+        [255, 3, 1],
+        [33, 1, 1],
+        [16, 4, 8],
+    ] {
+        let base = random_base(size, Format::Rgba8).unwrap();
+        let levels = full_levels(size);
+        let a = texmap::gpu::ops::mip::prepare(gpu, &base, levels, &per_level).unwrap();
+        let b = texmap::gpu::ops::mip::prepare(gpu, &base, levels, &tiled).unwrap();
+        assert!(
+            b.dispatches() < a.dispatches(),
+            "{size:?}: the tiled path fuses"
+        );
+        a.run(gpu).unwrap();
+        b.run(gpu).unwrap();
+        let (one_by_one, fused) = (a.read(gpu).unwrap(), b.read(gpu).unwrap());
+        assert_eq!(one_by_one, fused, "{size:?}");
+        assert_eq!(fused, reference::chain(&base, levels), "{size:?}");
+    }
+    common::assert_no_validation_errors(gpu);
+}
+
+#[test]
 fn demo_figures_pass_their_comparisons() {
     let gpu = common::gpu();
     let out = std::env::temp_dir().join(format!("texmap-mip-demo-{}", std::process::id()));

@@ -1,9 +1,9 @@
-//! Benchmarks of mip chain generation, each against its alternative in the same run:
-//! - a 4096x4096 RGBA8 full chain: the GLSL chain (two levels per dispatch where they fuse;
-//!   GPU timestamps summed over its dispatches)
-//!   against the driver's `vkCmdBlitImage` chain (one submission; GPU timestamps) and against
-//!   a multithreaded CPU box on all cores (wall time);
-//! - a 256^3 RGBA8 volume chain: the GLSL chain against the CPU box.
+//! Benchmarks of mip chain generation, each against its alternatives in the same run, for a
+//! 4096x4096 (power-of-two), a 4095x3071 (odd) and a 256^3 volume RGBA8 full chain: the kept
+//! GLSL chain (two levels per dispatch where they fuse; GPU timestamps summed over its
+//! dispatches) against the driver's `vkCmdBlitImage` chain (one submission; GPU timestamps), a
+//! multithreaded CPU box on all cores (wall time), and one GLSL dispatch per level; probes show
+//! the tiled fused step alone (`mip_fused.comp`, without `FUSE2`).
 //!
 //! The CPU box is a fair competitor, not the reference: power-of-two steps sum the 2x2(x2)
 //! texels of all four channels at once in a u64 (16 bits per channel: at most 8 * 255 + 4
@@ -166,9 +166,27 @@ pub fn cpu_box_chain(base: &Level, levels: u32, threads: usize) -> Result<Vec<Le
     Ok(b.levels())
 }
 
-/// The mip benchmarks.
-pub fn benches(gpu: &Gpu, opts: &BenchOpts) -> Result<Vec<BenchRow>> {
-    let mut rows = Vec::new();
+/// One dispatch per level (the fused paths off).
+fn per_level() -> MipOptions {
+    MipOptions {
+        fuse: false,
+        fuse_tiled: false,
+        ..MipOptions::default()
+    }
+}
+
+/// The rows of one RGBA8 chain: the kept GLSL chain (`MipOptions::default`) against the
+/// driver's blit chain and the CPU box, and probes of the alternatives it was chosen over (one
+/// dispatch per level; the tiled fused step everywhere, without `FUSE2`), all in one sitting.
+fn chain_rows(
+    gpu: &Gpu,
+    opts: &BenchOpts,
+    size: [u32; 3],
+    name: String,
+    blit_goal: Option<f64>,
+    generic_probe: bool,
+    rows: &mut Vec<BenchRow>,
+) -> Result<()> {
     let threads = cpu_threads();
     let profile = if cfg!(debug_assertions) {
         "dev profile"
@@ -176,113 +194,132 @@ pub fn benches(gpu: &Gpu, opts: &BenchOpts) -> Result<Vec<BenchRow>> {
         "release"
     };
     let cpu_name = format!("CPU box, {threads} threads ({profile})");
-    let side = if opts.quick { 1024 } else { 4096 };
-    let name = format!("mip chain RGBA8 {side}^2, GLSL");
-    if opts.wants(&name) || opts.wants("mip") {
-        let base = random_base([side, side, 1], Format::Rgba8)?;
-        let levels = full_levels(base.size);
-        let glsl = op::prepare(gpu, &base, levels, &MipOptions::default())?;
-        let tile1 = op::prepare(
-            gpu,
-            &base,
-            levels,
-            &MipOptions {
-                tile_x: 1,
-                vec4: false,
-                ..MipOptions::default()
+    let blit_name = if size[2] > 1 {
+        "vkCmdBlitImage 3D chain (linear)"
+    } else {
+        "vkCmdBlitImage chain (linear)"
+    };
+    let base = random_base(size, Format::Rgba8)?;
+    let levels = full_levels(base.size);
+    let glsl = op::prepare(gpu, &base, levels, &MipOptions::default())?;
+    let one_by_one = op::prepare(gpu, &base, levels, &per_level())?;
+    let tiled = op::prepare(
+        gpu,
+        &base,
+        levels,
+        &MipOptions {
+            fuse: false,
+            ..MipOptions::default()
+        },
+    )?;
+    let generic = op::prepare(
+        gpu,
+        &base,
+        levels,
+        &MipOptions {
+            tile_x: 1,
+            vec4: false,
+            fuse_tiled: false,
+            ..MipOptions::default()
+        },
+    )?;
+    let blit = gpu.blit_chain(vk_format(Format::Rgba8), base.size, levels, &base.data)?;
+    let mut cpu = CpuBox::new(&base, levels, threads)?;
+    let ms = |ns: f64| ns * 1e-6;
+    let s = measure_interleaved(
+        opts.runs.max(5),
+        &mut [
+            &mut || Ok(ms(glsl.run(gpu)?)),
+            &mut || Ok(ms(blit.run(gpu)?)),
+            &mut || {
+                Ok(time_secs(|| {
+                    cpu.run();
+                    Ok(())
+                })? * 1e3)
             },
-        )?;
-        let unfused = op::prepare(
-            gpu,
-            &base,
-            levels,
-            &MipOptions {
-                fuse: false,
-                ..MipOptions::default()
+            &mut || Ok(ms(one_by_one.run(gpu)?)),
+            &mut || Ok(ms(tiled.run(gpu)?)),
+            &mut || {
+                Ok(if generic_probe {
+                    ms(generic.run(gpu)?)
+                } else {
+                    0.0
+                })
             },
-        )?;
-        let blit = gpu.blit_chain(vk_format(Format::Rgba8), base.size, levels, &base.data)?;
-        let mut cpu = CpuBox::new(&base, levels, threads)?;
-        let ms = |ns: f64| ns * 1e-6;
-        let s = measure_interleaved(
-            opts.runs.max(5),
-            &mut [
-                &mut || Ok(ms(glsl.run(gpu)?)),
-                &mut || Ok(ms(blit.run(gpu)?)),
-                &mut || Ok(ms(tile1.run(gpu)?)),
-                &mut || Ok(ms(unfused.run(gpu)?)),
-                &mut || {
-                    Ok(time_secs(|| {
-                        cpu.run();
-                        Ok(())
-                    })? * 1e3)
-                },
-            ],
-        )?;
-        let per: Vec<String> = glsl
-            .run_steps(gpu)?
-            .iter()
-            .map(|ns| format!("{:.2}", ns * 1e-6))
-            .collect();
-        log::info!("GLSL chain per dispatch (ms): {}", per.join(" "));
+        ],
+    )?;
+    let per: Vec<String> = glsl
+        .run_steps(gpu)?
+        .iter()
+        .map(|ns| format!("{:.2}", ns * 1e-6))
+        .collect();
+    log::info!(
+        "{name}: {} dispatches (one per level: {}), per dispatch (ms): {}",
+        glsl.dispatches(),
+        one_by_one.dispatches(),
+        per.join(" ")
+    );
+    rows.push(BenchRow::ms(name, s[0], blit_name, s[1], blit_goal));
+    rows.push(BenchRow::ms(
+        "  the same".into(),
+        s[0],
+        &cpu_name,
+        s[2],
+        Some(1.0),
+    ));
+    rows.push(BenchRow::ms(
+        format!("  the same ({} dispatches)", glsl.dispatches()),
+        s[0],
+        &format!(
+            "GLSL one dispatch per level ({} dispatches)",
+            one_by_one.dispatches()
+        ),
+        s[3],
+        None,
+    ));
+    rows.push(BenchRow::ms(
+        "  probe: tiled fused steps only (mip_fused.comp, no FUSE2)".into(),
+        s[4],
+        &format!(
+            "GLSL one dispatch per level ({} dispatches)",
+            one_by_one.dispatches()
+        ),
+        s[3],
+        None,
+    ));
+    if generic_probe {
         rows.push(BenchRow::ms(
-            name.clone(),
-            s[0],
-            "vkCmdBlitImage chain (linear)",
-            s[1],
-            Some(3.0),
-        ));
-        rows.push(BenchRow::ms(
-            "  the same".into(),
-            s[0],
-            &cpu_name,
-            s[4],
-            Some(1.0),
-        ));
-        rows.push(BenchRow::ms(
-            "  probe: GLSL one dispatch per level".into(),
-            s[3],
-            "vkCmdBlitImage chain (linear)",
-            s[1],
-            None,
-        ));
-        rows.push(BenchRow::ms(
-            "  probe: GLSL generic path (no SWAR), 1 output/invocation".into(),
-            s[2],
-            "vkCmdBlitImage chain (linear)",
+            "  probe: GLSL generic path (no SWAR, no fusing), 1 output/invocation".into(),
+            s[5],
+            blit_name,
             s[1],
             None,
         ));
     }
+    Ok(())
+}
+
+/// The mip benchmarks.
+pub fn benches(gpu: &Gpu, opts: &BenchOpts) -> Result<Vec<BenchRow>> {
+    let mut rows = Vec::new();
+    let side = if opts.quick { 1024 } else { 4096 };
+    let name = format!("mip chain RGBA8 {side}^2, GLSL");
+    if opts.wants(&name) || opts.wants("mip") {
+        chain_rows(gpu, opts, [side, side, 1], name, Some(3.0), true, &mut rows)?;
+    }
+    let odd = if opts.quick {
+        [1023, 767]
+    } else {
+        [4095, 3071]
+    };
+    let name = format!("mip chain RGBA8 {}x{} (odd), GLSL", odd[0], odd[1]);
+    if opts.wants(&name) || opts.wants("mip") {
+        chain_rows(gpu, opts, [odd[0], odd[1], 1], name, None, false, &mut rows)?;
+    }
     let vside = if opts.quick { 64 } else { 256 };
     let name = format!("mip chain RGBA8 volume {vside}^3, GLSL");
     if opts.wants(&name) || opts.wants("mip") {
-        let base = random_base([vside; 3], Format::Rgba8)?;
-        let levels = full_levels(base.size);
-        let glsl = op::prepare(gpu, &base, levels, &MipOptions::default())?;
-        let blit = gpu.blit_chain(vk_format(Format::Rgba8), base.size, levels, &base.data)?;
-        let mut cpu = CpuBox::new(&base, levels, threads)?;
-        let s = measure_interleaved(
-            opts.runs.max(5),
-            &mut [
-                &mut || Ok(glsl.run(gpu)? * 1e-6),
-                &mut || {
-                    Ok(time_secs(|| {
-                        cpu.run();
-                        Ok(())
-                    })? * 1e3)
-                },
-                &mut || Ok(blit.run(gpu)? * 1e-6),
-            ],
-        )?;
-        rows.push(BenchRow::ms(name, s[0], &cpu_name, s[1], Some(1.0)));
-        rows.push(BenchRow::ms(
-            "  the same".into(),
-            s[0],
-            "vkCmdBlitImage 3D chain (linear)",
-            s[2],
-            None,
-        ));
+        chain_rows(gpu, opts, [vside; 3], name, None, false, &mut rows)?;
     }
     Ok(rows)
 }

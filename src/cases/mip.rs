@@ -42,6 +42,8 @@ pub const SIZES_2D: [[u32; 2]; 7] = [
 ];
 /// The volume chain sizes.
 pub const SIZES_3D: [[u32; 3]; 4] = [[1, 1, 1], [5, 4, 3], [13, 6, 5], [32, 32, 32]];
+/// Odd-extent RGBA8 chains whose fused steps span several workgroup tiles.
+pub const FUSED_SIZES: [[u32; 3]; 3] = [[301, 157, 1], [67, 67, 35], [1000, 1000, 1]];
 /// 2D formats.
 pub const FORMATS_2D: [Format; 4] = [
     Format::Rgba8,
@@ -337,6 +339,11 @@ pub fn cases() -> Vec<Case> {
         for f in FORMATS_3D {
             cases.push(chain_case(s, f));
         }
+    }
+    // Odd extents big enough for several tiles of the fused two-level step (mip_fused.comp),
+    // so tiles share their odd boundary texels.
+    for s in FUSED_SIZES {
+        cases.push(chain_case(s, Format::Rgba8));
     }
     for s in [[64, 64, 1], [256, 256, 1], [37, 23, 1], [255, 3, 1]] {
         for f in FORMATS_2D {

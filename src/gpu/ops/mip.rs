@@ -42,6 +42,9 @@ pub struct MipOptions {
     pub vec4_groups: u32,
     /// Make two power-of-two RGBA8 levels per dispatch (`FUSE2`) where they apply.
     pub fuse: bool,
+    /// Make two RGBA8 levels of any extents per dispatch (`shaders/mip_fused.comp`: tiles of
+    /// the first level in shared memory) where `FUSE2` does not apply.
+    pub fuse_tiled: bool,
     /// Take the u64 (`WIDE`) unorm path even where u32 suffices (tests it on small levels).
     pub force_wide: bool,
 }
@@ -56,6 +59,7 @@ impl Default for MipOptions {
             vec4: true,
             vec4_groups: 2,
             fuse: true,
+            fuse_tiled: true,
         }
     }
 }
@@ -137,11 +141,16 @@ pub fn prepare(gpu: &Gpu, base: &Level, levels: u32, opts: &MipOptions) -> OpRes
     let mut steps = Vec::new();
     let mut k = 0;
     while k + 1 < sizes.len() {
-        let step =
-            match (k + 2 < sizes.len()).then(|| plan_fused(gpu, sizes[k], format, range, opts)) {
-                Some(Some(step)) => step?,
-                _ => plan_step(gpu, sizes[k], sizes[k + 1], format, range, opts)?,
-            };
+        let fused = (k + 2 < sizes.len())
+            .then(|| {
+                plan_fused(gpu, sizes[k], format, range, opts)
+                    .or_else(|| plan_tiled(gpu, sizes[k], format, range, opts))
+            })
+            .flatten();
+        let step = match fused {
+            Some(step) => step?,
+            None => plan_step(gpu, sizes[k], sizes[k + 1], format, range, opts)?,
+        };
         k += if step.fused { 2 } else { 1 };
         steps.push(step);
     }
@@ -209,6 +218,59 @@ fn plan_fused(
             bands: vec![Band {
                 params: MipParams::step(src, format),
                 groups: [gx, gy, gz],
+                copy_in: None,
+                copy_out: None,
+            }],
+            scratch: None,
+        })
+    })())
+}
+
+/// Two RGBA8 levels of any extents in one dispatch (`shaders/mip_fused.comp`), where they
+/// apply: `fuse_tiled`, u32 sums suffice (as `mip.comp`'s u32 path), and the source level fits
+/// one binding (the two after it are smaller). Tiles of the second level: 16 x 16 in 2D (and
+/// volumes whose second level is one slice), 8 x 8 x 4 in volumes.
+fn plan_tiled(
+    gpu: &Gpu,
+    src: [u32; 3],
+    format: Format,
+    range: u64,
+    opts: &MipOptions,
+) -> Option<OpResult<Step>> {
+    let applies = opts.fuse_tiled
+        && format == Format::Rgba8
+        && unorm_fits_u32(src)
+        && buffer_bytes(src, format) <= range;
+    if !applies {
+        return None;
+    }
+    let mid = level_size(src, 1);
+    let last = level_size(src, 2);
+    let tile: [u32; 3] = if last[2] == 1 { [16, 16, 1] } else { [8, 8, 4] };
+    let mut defines: Vec<(&str, String)> = Vec::new();
+    let t1 = ["TAPS1_X", "TAPS1_Y", "TAPS1_Z"];
+    let t2 = ["TAPS2_X", "TAPS2_Y", "TAPS2_Z"];
+    let tn = ["TILE_X", "TILE_Y", "TILE_Z"];
+    for a in 0..3 {
+        defines.push((t1[a], tap_count(src[a]).to_string()));
+        defines.push((t2[a], tap_count(mid[a]).to_string()));
+        defines.push((tn[a], tile[a].to_string()));
+    }
+    Some((|| {
+        let kernel = gpu.kernel("mip_fused", &defines)?;
+        let groups = [0, 1, 2].map(|a| last[a].div_ceil(tile[a]));
+        let max = gpu.info().max_compute_work_group_count;
+        ensure_op!(
+            "mip",
+            (0..3).all(|a| groups[a] <= max[a]),
+            "mip step from {src:?}: {groups:?} workgroups exceed the device's limit {max:?}"
+        );
+        Ok(Step {
+            kernel,
+            fused: true,
+            bands: vec![Band {
+                params: MipParams::step(src, format),
+                groups,
                 copy_in: None,
                 copy_out: None,
             }],
