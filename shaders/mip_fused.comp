@@ -22,6 +22,7 @@
 // Integers only: the host takes this path only when 255 P + P/2 fits a u32 for level k's
 // denominator product P (level k+1's is no larger), as mip.comp's u32 path.
 #version 460
+#extension GL_EXT_shader_explicit_arithmetic_types_int64 : require
 
 #ifndef TILE_X
 #define TILE_X 16
@@ -36,6 +37,7 @@
 layout(local_size_x = TILE_X, local_size_y = TILE_Y, local_size_z = TILE_Z) in;
 
 // Mirrors MipParams (src/params/mip.rs): src = level k, dst = level k+1.
+// band: the Dividers of both steps' denominator products (MipParams::fused).
 layout(push_constant) uniform Params {
     uvec4 src;
     uvec4 dst;
@@ -76,13 +78,19 @@ uvec4 bytes4(uint v) {
 uint load_src(uint i) {
     return src.texels[i];
 }
-#define ACC uvec4
-#define WIDEN(v) bytes4(v)
-uint pack_rgba(uvec4 s, uint d) {
-    uvec4 c = (s + d / 2u) / d;
+// (s + d/2) / d per channel. Where an axis is odd, d varies with the extents: division by the
+// host's magic multiplier (params::mip::Divider; lavapipe divides lane by lane, while the u64
+// multiply, shaderInt64 being required by texmap, is vector ops: measured 134 -> 123 ms on
+// the 4095x3071 chain). Otherwise d is a constant power of two and the compiler shifts.
+uvec4 div_magic(uvec4 n, uint m, uint shifts) {
+    uvec4 t = uvec4((u64vec4(n) * uint64_t(m)) >> 32);
+    return (t + ((n - t) >> (shifts & 255u))) >> (shifts >> 8);
+}
+uint pack(uvec4 c) {
     return c.x | (c.y << 8) | (c.z << 16) | (c.w << 24);
 }
-#define PACK(s, d) pack_rgba(s, d)
+#define ODD1 (TAPS1_X == 3 || TAPS1_Y == 3 || TAPS1_Z == 3)
+#define ODD2 (TAPS2_X == 3 || TAPS2_Y == 3 || TAPS2_Z == 3)
 
 // One level k+1 texel at (x, y, z) from level k: the exact integer box, rounded.
 uint first_step(uvec3 c, uvec3 s) {
@@ -91,17 +99,18 @@ uint first_step(uvec3 c, uvec3 s) {
     uvec3 wz = axis_num(c.z, s.z, TAPS1_Z);
     uint x0 = axis_first(c.x, TAPS1_X), y0 = axis_first(c.y, TAPS1_Y);
     uint z0 = axis_first(c.z, TAPS1_Z);
-    ACC acc = ACC(0u);
+    uvec4 acc = uvec4(0u);
     for (uint k = 0u; k < uint(TAPS1_Z); k++) {
         for (uint j = 0u; j < uint(TAPS1_Y); j++) {
             uint row = ((z0 + k) * s.y + (y0 + j)) * s.x + x0;
             uint wjk = wy[j] * wz[k];
             for (uint i = 0u; i < uint(TAPS1_X); i++) {
-                acc += (wjk * wx[i]) * WIDEN(load_src(row + i));
+                acc += (wjk * wx[i]) * bytes4(load_src(row + i));
             }
         }
     }
-    return PACK(acc, den(s.x, TAPS1_X) * den(s.y, TAPS1_Y) * den(s.z, TAPS1_Z));
+    uint d = den(s.x, TAPS1_X) * den(s.y, TAPS1_Y) * den(s.z, TAPS1_Z);
+    return pack(ODD1 ? div_magic(acc + d / 2u, p.band.x, p.band.y) : (acc + d / 2u) / d);
 }
 
 uint owner(uint i, uint e2, uint t) {
@@ -137,16 +146,17 @@ void main() {
     uvec3 wz = axis_num(o.z, m.z, TAPS2_Z);
     uvec3 l0 = uvec3(axis_first(o.x, TAPS2_X), axis_first(o.y, TAPS2_Y),
                      axis_first(o.z, TAPS2_Z)) - m0;
-    ACC acc = ACC(0u);
+    uvec4 acc = uvec4(0u);
     for (uint k = 0u; k < uint(TAPS2_Z); k++) {
         for (uint j = 0u; j < uint(TAPS2_Y); j++) {
             uint row = ((l0.z + k) * MY + (l0.y + j)) * MX + l0.x;
             uint wjk = wy[j] * wz[k];
             for (uint i = 0u; i < uint(TAPS2_X); i++) {
-                acc += (wjk * wx[i]) * WIDEN(tile[row + i]);
+                acc += (wjk * wx[i]) * bytes4(tile[row + i]);
             }
         }
     }
-    uint v = PACK(acc, den(m.x, TAPS2_X) * den(m.y, TAPS2_Y) * den(m.z, TAPS2_Z));
+    uint d = den(m.x, TAPS2_X) * den(m.y, TAPS2_Y) * den(m.z, TAPS2_Z);
+    uint v = pack(ODD2 ? div_magic(acc + d / 2u, p.band.z, p.band.w) : (acc + d / 2u) / d);
     dst.texels[(o.z * e2.y + o.y) * e2.x + o.x] = v;
 }

@@ -299,27 +299,36 @@ fn chain_rows(
     Ok(())
 }
 
+/// The benchmarked chains: base extent, row name.
+fn chains(opts: &BenchOpts) -> [([u32; 3], String); 3] {
+    let side = if opts.quick { 1024 } else { 4096 };
+    let odd = if opts.quick { [1023, 767] } else { [4095, 3071] };
+    let vside = if opts.quick { 64 } else { 256 };
+    [
+        ([side, side, 1], format!("mip chain RGBA8 {side}^2, GLSL")),
+        (
+            [odd[0], odd[1], 1],
+            format!("mip chain RGBA8 {}x{} (odd), GLSL", odd[0], odd[1]),
+        ),
+        ([vside; 3], format!("mip chain RGBA8 volume {vside}^3, GLSL")),
+    ]
+}
+
+/// The names `--filter` matches.
+pub fn names(opts: &BenchOpts) -> Vec<String> {
+    chains(opts).into_iter().map(|(_, n)| n).collect()
+}
+
 /// The mip benchmarks.
 pub fn benches(gpu: &Gpu, opts: &BenchOpts) -> Result<Vec<BenchRow>> {
     let mut rows = Vec::new();
-    let side = if opts.quick { 1024 } else { 4096 };
-    let name = format!("mip chain RGBA8 {side}^2, GLSL");
-    if opts.wants(&name) || opts.wants("mip") {
-        chain_rows(gpu, opts, [side, side, 1], name, Some(3.0), true, &mut rows)?;
-    }
-    let odd = if opts.quick {
-        [1023, 767]
-    } else {
-        [4095, 3071]
-    };
-    let name = format!("mip chain RGBA8 {}x{} (odd), GLSL", odd[0], odd[1]);
-    if opts.wants(&name) || opts.wants("mip") {
-        chain_rows(gpu, opts, [odd[0], odd[1], 1], name, None, false, &mut rows)?;
-    }
-    let vside = if opts.quick { 64 } else { 256 };
-    let name = format!("mip chain RGBA8 volume {vside}^3, GLSL");
-    if opts.wants(&name) || opts.wants("mip") {
-        chain_rows(gpu, opts, [vside; 3], name, None, false, &mut rows)?;
+    for (i, (size, name)) in chains(opts).into_iter().enumerate() {
+        if opts.wants(&name) {
+            // The power-of-two 2D chain carries the 3x goal against the blit, and the
+            // generic-path probe.
+            let pot2d = i == 0;
+            chain_rows(gpu, opts, size, name, pot2d.then_some(3.0), pot2d, &mut rows)?;
+        }
     }
     Ok(rows)
 }

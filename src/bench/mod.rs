@@ -274,6 +274,7 @@ pub fn names(opts: &BenchOpts) -> Vec<String> {
     v.push(sample2d::trilinear_name(opts));
     v.push(volume::name(opts));
     v.extend(noise::names(opts));
+    v.extend(mip::names(opts));
     v.push(raster::name(opts));
     v
 }

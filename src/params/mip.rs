@@ -229,6 +229,17 @@ impl MipParams {
         }
     }
 
+    /// A two-level step from `src` (`shaders/mip_fused.comp`): [`step`](Self::step), with
+    /// `band` (no bands on this path) holding the [`Divider`]s of both steps' denominator
+    /// products: multiplier, shifts of the first step, then of the second.
+    pub fn fused(src: [u32; 3], format: Format) -> Self {
+        let mut p = Self::step(src, format);
+        let d1 = Divider::new(den_product(src) as u32);
+        let d2 = Divider::new(den_product(level_size(src, 1)) as u32);
+        p.band = [d1.m, d1.shifts(), d2.m, d2.shifts()];
+        p
+    }
+
     /// Source extent.
     pub fn src_size(&self) -> [u32; 3] {
         [self.src[0], self.src[1], self.src[2]]
@@ -255,6 +266,45 @@ impl MipParams {
             bail!("unknown format code {}", self.src[3]);
         }
         Ok(())
+    }
+}
+
+/// Exact unsigned division by a runtime constant `d` without a divide instruction (lavapipe has
+/// no vector integer division and runs one per lane): `n / d == (t + ((n - t) >> s1)) >> s2`
+/// with `t = mulhi(n, m)`, for every u32 `n` (the 33-bit multiplier `2^32 + m` of
+/// Granlund-Montgomery, "round-up" variant, as libdivide).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Divider {
+    /// The low 32 bits of the multiplier.
+    pub m: u32,
+    /// First shift (0 for `d = 1`, else 1).
+    pub s1: u32,
+    /// Second shift (`ceil(log2 d) - 1`, 0 for `d = 1`).
+    pub s2: u32,
+}
+
+impl Divider {
+    /// The divider for `d >= 1`.
+    pub fn new(d: u32) -> Self {
+        assert!(d >= 1, "division by zero");
+        let l = 32 - (d - 1).leading_zeros();
+        let m = (((1u64 << 32) * ((1u64 << l) - d as u64)) / d as u64 + 1) as u32;
+        Self {
+            m,
+            s1: l.min(1),
+            s2: l.saturating_sub(1),
+        }
+    }
+
+    /// `n / d`, as the shader computes it.
+    pub fn div(&self, n: u32) -> u32 {
+        let t = ((n as u64 * self.m as u64) >> 32) as u32;
+        (t + ((n - t) >> self.s1)) >> self.s2
+    }
+
+    /// The shifts packed for a push constant: `s1 | s2 << 8`.
+    pub fn shifts(&self) -> u32 {
+        self.s1 | self.s2 << 8
     }
 }
 
@@ -313,6 +363,34 @@ mod tests {
         }
         assert_eq!(taps(0, 7).num, [3, 3, 1]);
         assert_eq!(taps(2, 7).num, [1, 3, 3]);
+    }
+
+    #[test]
+    fn the_divider_is_exact() {
+        let mut ds: Vec<u32> = (1..300).collect();
+        ds.extend([
+            4095,
+            4096,
+            4097,
+            4095 * 4095,
+            255 * 255 * 255,
+            65537,
+            1 << 24,
+            3 << 20,
+        ]);
+        for d in ds {
+            let div = Divider::new(d);
+            let mut ns: Vec<u32> = (0..2000).collect();
+            ns.extend([u32::MAX, u32::MAX - 1, 255 * d + d / 2, d - 1, d, d + 1]);
+            for k in 1..64u64 {
+                ns.push((k * d as u64).min(u32::MAX as u64) as u32);
+                ns.push(((k * d as u64).min(u32::MAX as u64) as u32).wrapping_sub(1));
+                ns.push((0x9E37_79B9u64.wrapping_mul(k * d as u64) >> 32) as u32);
+            }
+            for n in ns {
+                assert_eq!(div.div(n), n / d, "{n} / {d}");
+            }
+        }
     }
 
     #[test]

@@ -269,7 +269,7 @@ fn plan_tiled(
             kernel,
             fused: true,
             bands: vec![Band {
-                params: MipParams::step(src, format),
+                params: MipParams::fused(src, format),
                 groups,
                 copy_in: None,
                 copy_out: None,
