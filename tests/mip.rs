@@ -215,10 +215,29 @@ fn the_tiled_fused_path_equals_one_dispatch_per_level() {
         a.run(gpu).unwrap();
         b.run(gpu).unwrap();
         let (one_by_one, fused) = (a.read(gpu).unwrap(), b.read(gpu).unwrap());
-        assert_eq!(one_by_one, fused, "{size:?}");
-        assert_eq!(fused, reference::chain(&base, levels), "{size:?}");
+        assert_same_chain(&fused, &one_by_one, &format!("{size:?} fused vs per level"));
+        let expected = reference::chain(&base, levels);
+        assert_same_chain(&fused, &expected, &format!("{size:?} fused vs reference"));
     }
     common::assert_no_validation_errors(gpu);
+}
+
+/// Bit-for-bit equality of two chains, naming the first differing level and byte (not the
+/// whole chain: levels are large).
+fn assert_same_chain(got: &[Level], want: &[Level], what: &str) {
+    assert_eq!(got.len(), want.len(), "{what}: level count");
+    for (k, (g, w)) in got.iter().zip(want).enumerate() {
+        assert_eq!(g.size, w.size, "{what}: level {k} extent");
+        if let Some(i) = g.data.iter().zip(&w.data).position(|(a, b)| a != b) {
+            panic!(
+                "{what}: level {k} {:?} differs first at byte {i} (texel {}): {} vs {}",
+                g.size,
+                i / 4,
+                g.data[i],
+                w.data[i]
+            );
+        }
+    }
 }
 
 #[test]

@@ -302,7 +302,11 @@ fn chain_rows(
 /// The benchmarked chains: base extent, row name.
 fn chains(opts: &BenchOpts) -> [([u32; 3], String); 3] {
     let side = if opts.quick { 1024 } else { 4096 };
-    let odd = if opts.quick { [1023, 767] } else { [4095, 3071] };
+    let odd = if opts.quick {
+        [1023, 767]
+    } else {
+        [4095, 3071]
+    };
     let vside = if opts.quick { 64 } else { 256 };
     [
         ([side, side, 1], format!("mip chain RGBA8 {side}^2, GLSL")),
@@ -310,7 +314,10 @@ fn chains(opts: &BenchOpts) -> [([u32; 3], String); 3] {
             [odd[0], odd[1], 1],
             format!("mip chain RGBA8 {}x{} (odd), GLSL", odd[0], odd[1]),
         ),
-        ([vside; 3], format!("mip chain RGBA8 volume {vside}^3, GLSL")),
+        (
+            [vside; 3],
+            format!("mip chain RGBA8 volume {vside}^3, GLSL"),
+        ),
     ]
 }
 
@@ -327,7 +334,15 @@ pub fn benches(gpu: &Gpu, opts: &BenchOpts) -> Result<Vec<BenchRow>> {
             // The power-of-two 2D chain carries the 3x goal against the blit, and the
             // generic-path probe.
             let pot2d = i == 0;
-            chain_rows(gpu, opts, size, name, pot2d.then_some(3.0), pot2d, &mut rows)?;
+            chain_rows(
+                gpu,
+                opts,
+                size,
+                name,
+                pot2d.then_some(3.0),
+                pot2d,
+                &mut rows,
+            )?;
         }
     }
     Ok(rows)
