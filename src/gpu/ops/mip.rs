@@ -1,9 +1,11 @@
-//! GPU op for `shaders/mip.comp`: upload the base level, one dispatch per level (each level
-//! from the one before, specialised on the level's taps per axis and format), read back.
-//! Power-of-two RGBA8 levels take a fast path (`VEC4`: four texels per access, two channels per
-//! 32-bit lane) and, where two levels in a row are even with whole rows, make both levels in one
-//! dispatch (`FUSE2`): measured against one dispatch per level on lavapipe (4096^2 chain: about
-//! 1.4 to 1.9x faster; `texmap bench --filter mip` shows both) and kept where it applies.
+//! GPU op for `shaders/mip.comp` and `shaders/mip_fused.comp`: upload the base level, make
+//! each level from the one before (specialised on the level's taps per axis and format), read
+//! back. Power-of-two RGBA8 levels take a fast path (`VEC4`: four texels per access, two
+//! channels per 32-bit lane) and, where two levels in a row are even with whole rows, make both
+//! levels in one dispatch (`FUSE2`). Every other RGBA8 pair of steps (odd, even, unit extents;
+//! 2D and 3D) makes two levels per dispatch through shared-memory tiles (`mip_fused.comp`).
+//! Both measured against one dispatch per level on lavapipe (`texmap bench --filter mip`; the
+//! README has the figures) and kept where they apply; sRGB, R8 and floats go level by level.
 //!
 //! Every level lives in its own storage buffer. A step whose source or destination level does
 //! not fit one binding (`maxStorageBufferRange`) runs in bands of destination rows (2D: y,
@@ -80,6 +82,23 @@ struct Step {
     bands: Vec<Band>,
     /// Scratch buffers of a banded step (source band, destination band).
     scratch: Option<(Buffer, Buffer)>,
+}
+
+impl Step {
+    /// A step of one dispatch over the whole level (no bands).
+    fn one_band(kernel: Arc<Kernel>, fused: bool, params: MipParams, groups: [u32; 3]) -> Self {
+        Step {
+            kernel,
+            fused,
+            bands: vec![Band {
+                params,
+                groups,
+                copy_in: None,
+                copy_out: None,
+            }],
+            scratch: None,
+        }
+    }
 }
 
 /// A chain on the GPU: its level buffers and the prepared steps, run as often as wanted.
@@ -212,17 +231,12 @@ fn plan_fused(
             gx <= max[0] && gy <= max[1] && gz <= max[2],
             "mip step from {src:?}: too many workgroups"
         );
-        Ok(Step {
+        Ok(Step::one_band(
             kernel,
-            fused: true,
-            bands: vec![Band {
-                params: MipParams::step(src, format),
-                groups: [gx, gy, gz],
-                copy_in: None,
-                copy_out: None,
-            }],
-            scratch: None,
-        })
+            true,
+            MipParams::step(src, format),
+            [gx, gy, gz],
+        ))
     })())
 }
 
@@ -265,17 +279,12 @@ fn plan_tiled(
             (0..3).all(|a| groups[a] <= max[a]),
             "mip step from {src:?}: {groups:?} workgroups exceed the device's limit {max:?}"
         );
-        Ok(Step {
+        Ok(Step::one_band(
             kernel,
-            fused: true,
-            bands: vec![Band {
-                params: MipParams::fused(src, format),
-                groups,
-                copy_in: None,
-                copy_out: None,
-            }],
-            scratch: None,
-        })
+            true,
+            MipParams::fused(src, format),
+            groups,
+        ))
     })())
 }
 
@@ -337,17 +346,7 @@ fn plan_step(
             gy <= max_groups[1] as u64,
             "mip step from {src:?}: {groups} workgroups exceed the device's limit"
         );
-        return Ok(Step {
-            kernel,
-            fused: false,
-            bands: vec![Band {
-                params: whole,
-                groups: [gx, gy as u32, 1],
-                copy_in: None,
-                copy_out: None,
-            }],
-            scratch: None,
-        });
+        return Ok(Step::one_band(kernel, false, whole, [gx, gy as u32, 1]));
     }
     let outer = outer_axis(src);
     let wg = kernel.workgroup_size();
@@ -380,17 +379,7 @@ fn plan_step(
         "mip step from {src:?}: more workgroups across than the device allows ({max_groups:?})"
     );
     if src_bytes <= range && dst_bytes <= range && (dst[outer] as u64) <= rows_limit {
-        return Ok(Step {
-            kernel,
-            fused: false,
-            bands: vec![Band {
-                params: whole,
-                groups: groups(dst[outer]),
-                copy_in: None,
-                copy_out: None,
-            }],
-            scratch: None,
-        });
+        return Ok(Step::one_band(kernel, false, whole, groups(dst[outer])));
     }
     // Bands of destination rows: at most 2 r + 1 source rows each (r destination rows).
     let by_src = (range / src_row).saturating_sub(1) / 2;
