@@ -24,6 +24,25 @@
 #version 460
 #extension GL_EXT_shader_explicit_arithmetic_types_int64 : require
 
+// Defaults (the odd 3-tap case on x and y) so the file compiles on its own (`texmap shaders`).
+#ifndef TAPS1_X
+#define TAPS1_X 3
+#endif
+#ifndef TAPS1_Y
+#define TAPS1_Y 3
+#endif
+#ifndef TAPS1_Z
+#define TAPS1_Z 1
+#endif
+#ifndef TAPS2_X
+#define TAPS2_X 3
+#endif
+#ifndef TAPS2_Y
+#define TAPS2_Y 3
+#endif
+#ifndef TAPS2_Z
+#define TAPS2_Z 1
+#endif
 #ifndef TILE_X
 #define TILE_X 16
 #endif
