@@ -1,9 +1,11 @@
-//! GPU op for `shaders/mip.comp`: upload the base level, one dispatch per level (each level
-//! from the one before, specialised on the level's taps per axis and format), read back.
-//! Power-of-two RGBA8 levels take a fast path (`VEC4`: four texels per access, two channels per
-//! 32-bit lane) and, where two levels in a row are even with whole rows, make both levels in one
-//! dispatch (`FUSE2`): measured against one dispatch per level on lavapipe (4096^2 chain: about
-//! 1.4 to 1.9x faster; `texmap bench --filter mip` shows both) and kept where it applies.
+//! GPU op for `shaders/mip.comp` and `shaders/mip_fused.comp`: upload the base level, make
+//! each level from the one before (specialised on the level's taps per axis and format), read
+//! back. Power-of-two RGBA8 levels take a fast path (`VEC4`: four texels per access, two
+//! channels per 32-bit lane) and, where two levels in a row are even with whole rows, make both
+//! levels in one dispatch (`FUSE2`). Every other RGBA8 pair of steps (odd, even, unit extents;
+//! 2D and 3D) makes two levels per dispatch through shared-memory tiles (`mip_fused.comp`).
+//! Both measured against one dispatch per level on lavapipe (`texmap bench --filter mip`; the
+//! README has the figures) and kept where they apply; sRGB, R8 and floats go level by level.
 //!
 //! Every level lives in its own storage buffer. A step whose source or destination level does
 //! not fit one binding (`maxStorageBufferRange`) runs in bands of destination rows (2D: y,
@@ -42,6 +44,9 @@ pub struct MipOptions {
     pub vec4_groups: u32,
     /// Make two power-of-two RGBA8 levels per dispatch (`FUSE2`) where they apply.
     pub fuse: bool,
+    /// Make two RGBA8 levels of any extents per dispatch (`shaders/mip_fused.comp`: tiles of
+    /// the first level in shared memory) where `FUSE2` does not apply.
+    pub fuse_tiled: bool,
     /// Take the u64 (`WIDE`) unorm path even where u32 suffices (tests it on small levels).
     pub force_wide: bool,
 }
@@ -56,6 +61,7 @@ impl Default for MipOptions {
             vec4: true,
             vec4_groups: 2,
             fuse: true,
+            fuse_tiled: true,
         }
     }
 }
@@ -76,6 +82,23 @@ struct Step {
     bands: Vec<Band>,
     /// Scratch buffers of a banded step (source band, destination band).
     scratch: Option<(Buffer, Buffer)>,
+}
+
+impl Step {
+    /// A step of one dispatch over the whole level (no bands).
+    fn one_band(kernel: Arc<Kernel>, fused: bool, params: MipParams, groups: [u32; 3]) -> Self {
+        Step {
+            kernel,
+            fused,
+            bands: vec![Band {
+                params,
+                groups,
+                copy_in: None,
+                copy_out: None,
+            }],
+            scratch: None,
+        }
+    }
 }
 
 /// A chain on the GPU: its level buffers and the prepared steps, run as often as wanted.
@@ -137,11 +160,16 @@ pub fn prepare(gpu: &Gpu, base: &Level, levels: u32, opts: &MipOptions) -> OpRes
     let mut steps = Vec::new();
     let mut k = 0;
     while k + 1 < sizes.len() {
-        let step =
-            match (k + 2 < sizes.len()).then(|| plan_fused(gpu, sizes[k], format, range, opts)) {
-                Some(Some(step)) => step?,
-                _ => plan_step(gpu, sizes[k], sizes[k + 1], format, range, opts)?,
-            };
+        let fused = (k + 2 < sizes.len())
+            .then(|| {
+                plan_fused(gpu, sizes[k], format, range, opts)
+                    .or_else(|| plan_tiled(gpu, sizes[k], format, range, opts))
+            })
+            .flatten();
+        let step = match fused {
+            Some(step) => step?,
+            None => plan_step(gpu, sizes[k], sizes[k + 1], format, range, opts)?,
+        };
         k += if step.fused { 2 } else { 1 };
         steps.push(step);
     }
@@ -203,17 +231,60 @@ fn plan_fused(
             gx <= max[0] && gy <= max[1] && gz <= max[2],
             "mip step from {src:?}: too many workgroups"
         );
-        Ok(Step {
+        Ok(Step::one_band(
             kernel,
-            fused: true,
-            bands: vec![Band {
-                params: MipParams::step(src, format),
-                groups: [gx, gy, gz],
-                copy_in: None,
-                copy_out: None,
-            }],
-            scratch: None,
-        })
+            true,
+            MipParams::step(src, format),
+            [gx, gy, gz],
+        ))
+    })())
+}
+
+/// Two RGBA8 levels of any extents in one dispatch (`shaders/mip_fused.comp`), where they
+/// apply: `fuse_tiled`, u32 sums suffice (as `mip.comp`'s u32 path), and the source level fits
+/// one binding (the two after it are smaller). Tiles of the second level: 16 x 16 in 2D (and
+/// volumes whose second level is one slice), 8 x 8 x 4 in volumes.
+fn plan_tiled(
+    gpu: &Gpu,
+    src: [u32; 3],
+    format: Format,
+    range: u64,
+    opts: &MipOptions,
+) -> Option<OpResult<Step>> {
+    let applies = opts.fuse_tiled
+        && format == Format::Rgba8
+        && unorm_fits_u32(src)
+        && buffer_bytes(src, format) <= range;
+    if !applies {
+        return None;
+    }
+    let mid = level_size(src, 1);
+    let last = level_size(src, 2);
+    let tile: [u32; 3] = if last[2] == 1 { [16, 16, 1] } else { [8, 8, 4] };
+    let mut defines: Vec<(&str, String)> = Vec::new();
+    let t1 = ["TAPS1_X", "TAPS1_Y", "TAPS1_Z"];
+    let t2 = ["TAPS2_X", "TAPS2_Y", "TAPS2_Z"];
+    let tn = ["TILE_X", "TILE_Y", "TILE_Z"];
+    for a in 0..3 {
+        defines.push((t1[a], tap_count(src[a]).to_string()));
+        defines.push((t2[a], tap_count(mid[a]).to_string()));
+        defines.push((tn[a], tile[a].to_string()));
+    }
+    Some((|| {
+        let kernel = gpu.kernel("mip_fused", &defines)?;
+        let groups = [0, 1, 2].map(|a| last[a].div_ceil(tile[a]));
+        let max = gpu.info().max_compute_work_group_count;
+        ensure_op!(
+            "mip",
+            (0..3).all(|a| groups[a] <= max[a]),
+            "mip step from {src:?}: {groups:?} workgroups exceed the device's limit {max:?}"
+        );
+        Ok(Step::one_band(
+            kernel,
+            true,
+            MipParams::fused(src, format),
+            groups,
+        ))
     })())
 }
 
@@ -275,17 +346,7 @@ fn plan_step(
             gy <= max_groups[1] as u64,
             "mip step from {src:?}: {groups} workgroups exceed the device's limit"
         );
-        return Ok(Step {
-            kernel,
-            fused: false,
-            bands: vec![Band {
-                params: whole,
-                groups: [gx, gy as u32, 1],
-                copy_in: None,
-                copy_out: None,
-            }],
-            scratch: None,
-        });
+        return Ok(Step::one_band(kernel, false, whole, [gx, gy as u32, 1]));
     }
     let outer = outer_axis(src);
     let wg = kernel.workgroup_size();
@@ -318,17 +379,7 @@ fn plan_step(
         "mip step from {src:?}: more workgroups across than the device allows ({max_groups:?})"
     );
     if src_bytes <= range && dst_bytes <= range && (dst[outer] as u64) <= rows_limit {
-        return Ok(Step {
-            kernel,
-            fused: false,
-            bands: vec![Band {
-                params: whole,
-                groups: groups(dst[outer]),
-                copy_in: None,
-                copy_out: None,
-            }],
-            scratch: None,
-        });
+        return Ok(Step::one_band(kernel, false, whole, groups(dst[outer])));
     }
     // Bands of destination rows: at most 2 r + 1 source rows each (r destination rows).
     let by_src = (range / src_row).saturating_sub(1) / 2;
