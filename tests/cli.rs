@@ -688,8 +688,10 @@ fn lod_flags_and_points_files() {
 }
 
 /// `texmap volume` across levels: `u v w lod` and 9-number gradient points against the CPU
-/// bounds on both GPU backends; bad LOD input (anisotropy on a volume, NaN bias, a line of the
-/// wrong count, a slice) is a usage error naming it.
+/// bounds on both GPU backends; anisotropy 4 on gradients inside them too (the driver's own
+/// anisotropic result reported, not judged) with the box-integral figures; bad LOD input
+/// (anisotropy with an explicit LOD, NaN bias, a line of the wrong count, a slice) is a usage
+/// error naming it.
 #[test]
 fn volume_lod_flags_and_points_files() {
     let d = temp("vlod");
@@ -715,13 +717,25 @@ fn volume_lod_flags_and_points_files() {
             "{out}"
         );
     }
+    let mut args = vol.to_vec();
+    args.extend(["--points", nine.to_str().unwrap(), "--mipmap", "linear"]);
+    args.extend(["--anisotropy", "4", "--compare"]);
+    let o = texmap(&args);
+    let out = stdout(&o);
+    assert_eq!(o.status.code(), Some(0), "{out}{}", stderr(&o));
+    assert!(out.contains("gpu inside CPU bounds (LOD): PASS"), "{out}");
+    assert!(
+        out.contains("driver: anisotropic filtering is the implementation's own"),
+        "{out}"
+    );
+    assert!(out.contains("cpu anisotropy 4: "), "{out}");
     let bad_line = d.join("bad.txt");
     std::fs::write(&bad_line, "0.5 0.5 0.5 0\n0.2 0.3 0.4\n").unwrap();
     let p = four.to_str().unwrap();
     let cases: &[(&[&str], &str)] = &[
         (
             &["--points", p, "--mipmap", "linear", "--anisotropy", "4"],
-            "2D textures only",
+            "anisotropy needs gradients",
         ),
         (
             &["--points", p, "--mipmap", "linear", "--lod-bias", "nan"],

@@ -64,6 +64,15 @@ impl Drop for Mutant {
     }
 }
 
+/// The failed checks of a case result, as text.
+fn failures(r: &texmap::cases::CaseResult) -> Vec<String> {
+    r.checks
+        .iter()
+        .filter(|ch| !ch.comparison.passed)
+        .map(|ch| ch.comparison.to_string())
+        .collect()
+}
+
 /// Shader mutants that pick the wrong level or weight fail the checks: mip nearest rounding
 /// down instead of to nearest, mip linear without its second level's weight, and lambda from
 /// the sum of the axes' P instead of their maximum (rho off by up to sqrt(2)).
@@ -110,13 +119,7 @@ fn a_wrong_level_fails() {
             .iter()
             .find(|c| c.name().ends_with(which) || c.name().contains(&format!("{which}/")))
             .unwrap();
-        let r = run_case(&gpu, c, Backend::Glsl, file == driver).unwrap();
-        let failed: Vec<String> = r
-            .checks
-            .iter()
-            .filter(|ch| !ch.comparison.passed)
-            .map(|ch| ch.comparison.to_string())
-            .collect();
+        let failed = failures(&run_case(&gpu, c, Backend::Glsl, file == driver).unwrap());
         assert!(!failed.is_empty(), "mutant {tag} passed {}", c.name());
         eprintln!("mutant {tag} on {}: {}", c.name(), failed.join(" / "));
     }
@@ -143,6 +146,41 @@ fn a_volume_footprint_without_w_fails() {
         "mutant rho3 passed {}",
         c.name()
     );
+}
+
+/// Volume anisotropy follows the 2D model over the 3D footprint: mutants that drop the w
+/// component from the probes' offsets along the major axis, or cap the probe count one short
+/// of N, fail the GLSL's checks on the 13x6x5 anisotropy-4 case (the integer path, bit exact;
+/// its gradients tilt out of z = 0 and reach 32:1, past the cap).
+#[test]
+fn volume_anisotropy_mutants_fail() {
+    let c = matrix()
+        .into_iter()
+        .find(|c| c.dims == 3 && c.name().starts_with("lod/13x6x5/") && c.lod.anisotropy == 4)
+        .unwrap();
+    // The unmutated case passes first (the mutants' failures are theirs).
+    let r = run_case(common::gpu(), &c, Backend::Glsl, false).unwrap();
+    for ch in &r.checks {
+        assert!(ch.comparison.passed, "{}: {}", c.name(), ch.comparison);
+    }
+    for (tag, from, to) in [
+        (
+            "major-w",
+            "precise LCOORD c = uv + major * t;",
+            "precise LCOORD c = uv + major * LCOORD(vec3(1.0, 1.0, 0.0)) * t;",
+        ),
+        (
+            "probes",
+            "for (uint k = 1u; k < uint(ANISO); ++k) {",
+            "for (uint k = 1u; k + 1u < uint(ANISO); ++k) {",
+        ),
+    ] {
+        let m = Mutant::new(tag, "common/lod.glsl", from, to);
+        let gpu = m.gpu();
+        let failed = failures(&run_case(&gpu, &c, Backend::Glsl, false).unwrap());
+        assert!(!failed.is_empty(), "mutant {tag} passed {}", c.name());
+        eprintln!("mutant {tag} on {}: {}", c.name(), failed.join(" / "));
+    }
 }
 
 /// A minified axis-aligned view takes grid tiles across levels: bit for bit the per-sample
@@ -220,7 +258,7 @@ fn anisotropic_gets_closer_to_the_box_integral_than_trilinear() {
     use texmap::gpu::ops::sample2d::{self as op, Coords, Lod, LodPoints};
     use texmap::params::lod::{LodParams, Mipmap, SOURCE_GRADIENTS};
     use texmap::params::sampler::{Convention, Filter, Origin, SamplerParams, Wrap};
-    use texmap::reference::lod::{Freedom, LodInput, LodReference};
+    use texmap::reference::lod::{grad_pair, Freedom, LodInput, LodReference};
     use texmap::reference::sampler::Precision;
     use texmap::texture::{Format, Texture2D};
     let gpu = common::gpu();
@@ -270,7 +308,7 @@ fn anisotropic_gets_closer_to_the_box_integral_than_trilinear() {
         let r = LodReference::new(&levels, &params, &lp).unwrap();
         let (mut e, mut e_cpu) = (0.0, 0.0);
         for (p, got) in pts.iter().zip(&v) {
-            let b = r.box_integral(*p, g);
+            let b = r.box_integral(*p, grad_pair(g));
             let cpu = r.sample(*p, LodInput::Grad(g), Freedom::Glsl, &prec).value;
             for ch in 0..3 {
                 e += (got[ch] as f64 - b[ch]).powi(2);

@@ -5,7 +5,8 @@
 // The including shader declares `pc.size` (uvec2 or uvec3; or defines LOD_BASE_SIZE, the base
 // level's size), `srgb_table` (the table buffer),
 // the globals `lvl` and `lvl_size` its texel fetch reads, and `sample_texture(vec3)`.
-// Anisotropy (ANISO) is 2D only: the host refuses it for volumes.
+// Anisotropy (ANISO) follows one model in 2D and 3D: Px, Py from footprint_p, the major
+// gradient an LCOORD.
 #if DIMS == 2
 #define LCOORD vec2
 #define LSIZE uvec2
@@ -125,7 +126,7 @@ vec4 sample_lod(LCOORD uv, float lod, LCOORD gx, LCOORD gy) {
     bool bad = any(isnan(gx)) || any(isnan(gy));
     gx = bad ? LCOORD(0.0) : gx;
     gy = bad ? LCOORD(0.0) : gy;
-#if !defined(ANISO) || DIMS != 2
+#if !defined(ANISO)
     Selection s = select_levels(grad_lambda(gx, gy));
     vec4 v = sample_selected(uv, s);
 #else

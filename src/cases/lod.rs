@@ -6,7 +6,8 @@
 //! fixed-point weights (the bit-exact integer path); each filter (nearest, bilinear, hermite,
 //! bicubic) once; each wrap mode once, on the mode most sensitive to it (mip linear, where
 //! two levels of different sizes wrap differently); each float format once; bias, clamps,
-//! `mipmapPrecisionBits` quantisation and anisotropy (2, 4, 16) on the gradient source.
+//! `mipmapPrecisionBits` quantisation and anisotropy (2, 4, 16; volumes 4, 16) on the
+//! gradient source.
 //! Textures are NPOT (37x23: odd extents at every level down to 1x1) and POT (64x64).
 //!
 //! Points: random coordinates and LODs over and beyond the chain, plus LODs exactly at
@@ -421,16 +422,7 @@ pub fn matrix() -> Vec<LodCase> {
         (4, Format::Rgba32f, 0),
         (16, Format::Rgba8, 8),
     ] {
-        let mut c = mk(
-            pot,
-            format,
-            smp(Filter::Linear, Wrap::Repeat, bits),
-            Mipmap::Linear,
-            SOURCE_GRADIENTS,
-        );
-        c.lod = c.lod.with_anisotropy(n);
-        c.lod.mip_bits = if bits > 0 { 4 } else { 0 };
-        m.push(c);
+        m.push(aniso_case(2, [pot.0, pot.1, 1], n, format, bits));
     }
     m.extend(volume_matrix());
     m
@@ -440,7 +432,7 @@ pub fn matrix() -> Vec<LodCase> {
 /// axis before the others) and POT 32x32x32; mip nearest and linear, explicit LOD and
 /// gradients (the spec's 3D rho), on the bit-exact integer path (RGBA8, 8-bit weights) and
 /// with float weights (the driver's 3D VkSampler as a third opinion); bias, clamps and
-/// quantisation once. Anisotropy is 2D only.
+/// quantisation once; anisotropy 4 and 16.
 fn volume_matrix() -> Vec<LodCase> {
     let smp = |f: Filter, w: Wrap, bits: u32| {
         SamplerParams::new(f, [w; 3], Convention::Center, Origin::UpperLeft)
@@ -504,7 +496,38 @@ fn volume_matrix() -> Vec<LodCase> {
     c.lod.max_lod = 2.25;
     c.lod.mip_bits = 4;
     m.push(c);
+    // Anisotropy over the 3D footprint (the w terms in Px, Py and the major axis): NPOT on
+    // the integer path, POT with float weights.
+    for (size, n, format, bits) in [
+        ([13, 6, 5], 4, Format::Rgba8, 8),
+        ([32, 32, 32], 16, Format::Rgba32f, 0),
+    ] {
+        m.push(aniso_case(3, size, n, format, bits));
+    }
     m
+}
+
+/// An anisotropy-`n` case of `dims` axes: mip linear from gradients, bilinear (trilinear in
+/// 3D) with repeat wraps and `bits` sub-texel bits; fixed-point weights also quantise delta
+/// to 4 bits (lavapipe's `mipmapPrecisionBits`).
+fn aniso_case(dims: usize, size: [u32; 3], n: u32, format: Format, bits: u32) -> LodCase {
+    let sampler = SamplerParams::new(
+        Filter::Linear,
+        [Wrap::Repeat; 3],
+        Convention::Center,
+        Origin::UpperLeft,
+    )
+    .with_subtexel_bits(bits);
+    let mut lod =
+        LodParams::new(Mipmap::Linear, full_levels(size), SOURCE_GRADIENTS).with_anisotropy(n);
+    lod.mip_bits = if bits > 0 { 4 } else { 0 };
+    LodCase {
+        dims,
+        size,
+        format,
+        sampler,
+        lod,
+    }
 }
 
 /// Every case of the LOD registry.

@@ -1,5 +1,5 @@
 //! `texmap sample` and `texmap volume` across mip levels: `--mipmap nearest|linear`, a points
-//! file with a LOD or gradients per point, or `--anisotropy` (2D only). One run loop
+//! file with a LOD or gradients per point, or `--anisotropy`. One run loop
 //! (`run_levels`) serves both image types. The chain is the box chain of `texmap mip`
 //! ([`crate::reference::lod::chain`]), computed once and given to every backend, so the
 //! comparison is of the sampling alone (the chain has its own checks).
@@ -80,12 +80,6 @@ impl LodArgs {
             "--anisotropy {}: expected 1 to {}",
             self.anisotropy,
             crate::params::lod::MAX_ANISOTROPY
-        );
-        ensure!(
-            dims == 2 || self.anisotropy == 1,
-            "--anisotropy {}: anisotropic filtering is offered for 2D textures only (the \
-             GLSL's probes follow the 2D footprint model), not volumes",
-            self.anisotropy
         );
         for (name, v) in [("--lod-bias", self.lod_bias), ("--min-lod", self.min_lod)]
             .into_iter()
@@ -447,7 +441,7 @@ pub(super) fn run_levels<T: TexelSource, C: Coord>(
                 outcome = Outcome::Failure;
             }
         }
-        if lod.source == SOURCE_GRADIENTS && dims == 2 {
+        if lod.source == SOURCE_GRADIENTS {
             box_report(&reference, job.levels, params, &lod, pts, ins, &runs)?;
         }
     }
@@ -474,12 +468,9 @@ fn box_report<T: TexelSource, C: Coord>(
     let idx: Vec<usize> = (0..pts.len()).step_by(step).collect();
     let boxes: Vec<[f64; 4]> = idx
         .iter()
-        .map(|&i| match ins[i] {
-            LodInput::Grad(g) => {
-                let p = pts[i].uvw();
-                reference.box_integral([p[0], p[1]], g)
-            }
-            LodInput::Lod(_) | LodInput::Grad3(_) => [0.0; 4],
+        .map(|&i| match ins[i].gradients() {
+            Some(g) => reference.box_integral(pts[i], g),
+            None => [0.0; 4],
         })
         .collect();
     let rms = |v: &dyn Fn(usize) -> [f64; 4]| -> f64 {

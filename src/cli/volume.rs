@@ -44,7 +44,7 @@ pub struct Args {
     #[command(flatten)]
     pub run: super::sample::RunArgs,
     /// Across levels (points only): `--mipmap`, `--levels`, `--lod-bias`, `--min-lod`,
-    /// `--max-lod`, `--mip-bits` (`--anisotropy` is 2D only).
+    /// `--max-lod`, `--mip-bits`, `--anisotropy`.
     #[command(flatten)]
     pub lod: super::lod::LodArgs,
 }

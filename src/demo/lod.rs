@@ -18,7 +18,7 @@ use crate::gpu::Gpu;
 use crate::params::lod::{LodParams, Mipmap, SOURCE_GRADIENTS};
 use crate::params::mip::full_levels;
 use crate::params::sampler::{Convention, Filter, Origin, SamplerParams, Wrap};
-use crate::reference::lod::{chain, Freedom, LodInput, LodReference};
+use crate::reference::lod::{chain, grad_pair, Freedom, LodInput, LodReference};
 use crate::reference::sampler::Precision;
 use crate::texture::{Format, Texture2D};
 
@@ -160,7 +160,7 @@ pub fn minified_checkerboard(gpu: &Gpu, out: &Path) -> Result<Minified> {
             boxes = pts
                 .iter()
                 .zip(&grads)
-                .map(|(p, gr)| reference.box_integral(*p, *gr))
+                .map(|(p, gr)| reference.box_integral(*p, grad_pair(*gr)))
                 .collect();
         }
         let samples: Vec<_> = pts

@@ -18,7 +18,7 @@ use crate::mesh::Mesh;
 use crate::params::lod::Mipmap;
 use crate::params::procedural::ProceduralParams;
 use crate::params::raster::{Cull, Interpolation, Mapping, Scene, SolidNoise};
-use crate::reference::lod::{chain, LodReference};
+use crate::reference::lod::{chain, grad_pair, LodReference};
 use crate::reference::noise::NoiseTables;
 use crate::reference::raster::Shading;
 use crate::texture::{Format, Texture2D};
@@ -101,7 +101,7 @@ pub fn receding_figures(gpu: &Gpu, out: &Path) -> Result<Receding> {
                         }
                         let uv = frame.uv[i].map(|c| c as f32);
                         pixels.push(i);
-                        bx.push(refr.box_integral(uv, gr.map(|c| c as f32)));
+                        bx.push(refr.box_integral(uv, grad_pair(gr.map(|c| c as f32))));
                     }
                 }
                 boxes = Some((pixels.clone(), bx.clone()));

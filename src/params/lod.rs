@@ -14,7 +14,7 @@
 //! `rho`, [`footprint_p`]). The sampler uses the spec's *ideal* `rho = sqrt(P)` (no `max` or
 //! sum approximation) without taking a square root: `lambda = 0.5 * log2(P)`, so the only
 //! inexact step is `log2`, which Vulkan bounds (3 ulp, or 2^-21 absolute in [0.5, 2]).
-//! Anisotropy `N` (1..16; 2D only): `Pmax = max(Px, Py)`, `Pmin = min`; the probe count is
+//! Anisotropy `N` (1..16; 2D images and volumes alike): `Pmax = max(Px, Py)`, `Pmin = min`; the probe count is
 //! `ceil(eta)`, `eta = min(rho_max / rho_min, N)`, found without a division as the least `k`
 //! with `k^2 * Pmin >= Pmax` (at most `N`); `lambda = 0.5 * log2(max(Pmin, Pmax / N^2))`,
 //! i.e. `log2(rho_max / eta)` (`1 / N^2` is an f32 the host computes). `P = 0` gives
@@ -273,8 +273,8 @@ pub struct Footprint {
     pub q: f32,
     /// Probes along the major axis (1 when isotropic).
     pub probes: u32,
-    /// The major axis's gradient in normalised units.
-    pub major: [f32; 2],
+    /// The major axis's gradient in normalised units (2D: w component 0).
+    pub major: [f32; 3],
 }
 
 /// The squared footprint lengths `(Px, Py)` of gradients `gx = d(uvw)/dx`, `gy = d(uvw)/dy`
@@ -293,17 +293,20 @@ pub fn footprint_p(gx: [f32; 3], gy: [f32; 3], size: [u32; 3], dims: usize) -> (
     (p(gx), p(gy))
 }
 
-/// The footprint of gradients `g = (du/dx, dv/dx, du/dy, dv/dy)` on a `size` base level.
-pub fn footprint(g: [f32; 4], size: [u32; 2], lod: &LodParams) -> Footprint {
-    let (px, py) = footprint_p(
-        [g[0], g[1], 0.0],
-        [g[2], g[3], 0.0],
-        [size[0], size[1], 1],
-        2,
-    );
+/// The footprint of gradients `gx = d(uvw)/dx`, `gy = d(uvw)/dy` (2D: w components 0) on a
+/// `size` base level of `dims` axes: `Px`, `Py` from [`footprint_p`], the major axis x's when
+/// `Px >= Py`, the probe count and `q` as the module describes, for 2D images and volumes alike.
+pub fn footprint(
+    gx: [f32; 3],
+    gy: [f32; 3],
+    size: [u32; 3],
+    dims: usize,
+    lod: &LodParams,
+) -> Footprint {
+    let (px, py) = footprint_p(gx, gy, size, dims);
     let x_major = px >= py;
     let (p_max, p_min) = if x_major { (px, py) } else { (py, px) };
-    let major = if x_major { [g[0], g[1]] } else { [g[2], g[3]] };
+    let major = if x_major { gx } else { gy };
     let mut probes = 1;
     let mut q = p_max;
     if lod.anisotropy > 1 {
@@ -451,13 +454,21 @@ mod tests {
     fn anisotropic_footprint_counts_probes_without_division() {
         let lod = LodParams::new(Mipmap::Linear, 8, SOURCE_GRADIENTS).with_anisotropy(4);
         // 3:1 footprint on 64x64: rho 12 and 4 texels, 3 probes at lambda log2(4) = 2.
-        let f = footprint([12.0 / 64.0, 0.0, 0.0, 4.0 / 64.0], [64, 64], &lod);
+        let sz = [64, 64, 1];
+        let f = footprint([12.0 / 64.0, 0.0, 0.0], [0.0, 4.0 / 64.0, 0.0], sz, 2, &lod);
         assert_eq!(f.probes, 3);
         assert_eq!(lambda_of(f.q), 2.0);
         // 8:1 clamps at 4 probes, lambda log2(rho_max / 4).
-        let f = footprint([0.0, 1.0 / 64.0, 8.0 / 64.0, 0.0], [64, 64], &lod);
-        assert_eq!((f.probes, f.major), (4, [8.0 / 64.0, 0.0]));
+        let f = footprint([0.0, 1.0 / 64.0, 0.0], [8.0 / 64.0, 0.0, 0.0], sz, 2, &lod);
+        assert_eq!((f.probes, f.major), (4, [8.0 / 64.0, 0.0, 0.0]));
         assert_eq!(lambda_of(f.q), 1.0);
+        // A volume: the w terms count. x spans (3, 0, 4) texels (rho 5) on 16x16x32, y one
+        // texel along v: 4 probes (5:1 clamped), the major axis x's with its w component.
+        let (gx, gy) = ([3.0 / 16.0, 0.0, 4.0 / 32.0], [0.0, 1.0 / 16.0, 0.0]);
+        let f = footprint(gx, gy, [16, 16, 32], 3, &lod);
+        assert_eq!((f.p_max, f.p_min, f.probes, f.major), (25.0, 1.0, 4, gx));
+        // The same gradients read as 2D drop w: 3:1, 3 probes.
+        assert_eq!(footprint(gx, gy, [16, 16, 32], 2, &lod).probes, 3);
         assert!(LodParams {
             anisotropy: 17,
             ..lod

@@ -56,10 +56,15 @@ impl LodInput {
     pub fn gradients(&self) -> Option<([f32; 3], [f32; 3])> {
         match *self {
             LodInput::Lod(_) => None,
-            LodInput::Grad(g) => Some(([g[0], g[1], 0.0], [g[2], g[3], 0.0])),
+            LodInput::Grad(g) => Some(grad_pair(g)),
             LodInput::Grad3(g) => Some(([g[0], g[1], g[2]], [g[3], g[4], g[5]])),
         }
     }
+}
+
+/// 2D gradients `(du/dx, dv/dx, du/dy, dv/dy)` as `(d/dx, d/dy)` triples, w components 0.
+pub fn grad_pair(g: [f32; 4]) -> ([f32; 3], [f32; 3]) {
+    ([g[0], g[1], 0.0], [g[2], g[3], 0.0])
 }
 
 /// What an implementation may choose in the LOD computation.
@@ -124,13 +129,14 @@ pub struct LodReference<'a, T: TexelSource = Texture2D> {
     base: Reference<'a, T>,
     lod: LodParams,
     size: [u32; 3],
+    dims: usize,
     rcp: Vec<f32>,
     filter: Filter,
 }
 
 impl<'a, T: TexelSource> LodReference<'a, T> {
     /// Prepares sampling `chain` (level 0 first, each the next's parent) with `params` and
-    /// `lod` (whose `levels` must be the chain's length). Anisotropy is 2D only.
+    /// `lod` (whose `levels` must be the chain's length).
     pub fn new(chain: &'a [T], params: &SamplerParams, lod: &LodParams) -> Result<Self> {
         lod.validate()?;
         ensure!(
@@ -140,10 +146,6 @@ impl<'a, T: TexelSource> LodReference<'a, T> {
             chain.len()
         );
         let (dims, size) = (chain[0].dims(), chain[0].size());
-        ensure!(
-            dims == 2 || lod.anisotropy == 1,
-            "anisotropic filtering is offered for 2D images only, not volumes"
-        );
         for (k, t) in chain.iter().enumerate() {
             let s = level_size(size, k as u32);
             ensure!(t.size() == s, "level {k} is {:?}, not {s:?}", t.size());
@@ -162,6 +164,7 @@ impl<'a, T: TexelSource> LodReference<'a, T> {
             base: Reference::new(&chain[0], dims, &nearest)?,
             lod: *lod,
             size,
+            dims,
             rcp: rcp_table(),
             filter: params.filter()?,
         })
@@ -175,26 +178,24 @@ impl<'a, T: TexelSource> LodReference<'a, T> {
     /// The probes (positions) of a sample and the f32 `q` its lambda comes from (explicit:
     /// none).
     fn probes(&self, uv: [f32; 3], input: LodInput) -> (Vec<[f32; 3]>, Option<f32>) {
-        match input {
-            LodInput::Lod(_) => (vec![uv], None),
-            LodInput::Grad3(g) => {
-                // Isotropic (volumes have no anisotropy): q = max(Px, Py).
-                let (px, py) = footprint_p([g[0], g[1], g[2]], [g[3], g[4], g[5]], self.size, 3);
-                (vec![uv], Some(px.max(py)))
-            }
-            LodInput::Grad(g) => {
-                let f = footprint(g, [self.size[0], self.size[1]], &self.lod);
-                let k = f.probes;
-                let step = self.rcp[(k + 1) as usize];
-                let pts = (1..=k)
-                    .map(|i| {
-                        let t = i as f32 * step - 0.5;
-                        [uv[0] + f.major[0] * t, uv[1] + f.major[1] * t, uv[2]]
-                    })
-                    .collect();
-                (pts, Some(f.q))
-            }
+        let Some((gx, gy)) = input.gradients() else {
+            return (vec![uv], None);
+        };
+        if self.lod.anisotropy == 1 {
+            // The GLSL's isotropic branch samples at uv itself.
+            let (px, py) = footprint_p(gx, gy, self.size, self.dims);
+            return (vec![uv], Some(px.max(py)));
         }
+        let f = footprint(gx, gy, self.size, self.dims, &self.lod);
+        let k = f.probes;
+        let step = self.rcp[(k + 1) as usize];
+        let pts = (1..=k)
+            .map(|i| {
+                let t = i as f32 * step - 0.5;
+                std::array::from_fn(|a| uv[a] + f.major[a] * t)
+            })
+            .collect();
+        (pts, Some(f.q))
     }
 
     /// The f32 value for one selection at `probes`, in the shader's order.
@@ -458,22 +459,31 @@ impl<'a, T: TexelSource> LodReference<'a, T> {
     }
 
     /// The exact box integral of the pixel footprint (the parallelogram
-    /// `uv + a g_x + b g_y`, `a, b` in `[-1/2, 1/2]`) over the base level, by dense
-    /// supersampling (`s x s` nearest samples, `s` four per texel the footprint spans, 16 to
-    /// 512): the ideal a minifying filter approximates.
-    pub fn box_integral(&self, uv: [f32; 2], g: [f32; 4]) -> [f64; 4] {
-        let (w, h) = (self.size[0] as f64, self.size[1] as f64);
-        let span = ((g[0] as f64 * w).abs() + (g[2] as f64 * w).abs())
-            .max((g[1] as f64 * h).abs() + (g[3] as f64 * h).abs());
+    /// `uvw + a g_x + b g_y`, `a, b` in `[-1/2, 1/2]`; 2D: `w` fixed) over the base level, by
+    /// dense supersampling (`s x s` nearest samples, `s` four per texel the footprint spans
+    /// along its widest axis, 16 to 512): the ideal a minifying filter approximates.
+    pub fn box_integral<C: Coord>(&self, uv: C, (gx, gy): ([f32; 3], [f32; 3])) -> [f64; 4] {
+        let uvw = uv.uvw();
+        let span = (0..self.dims)
+            .map(|a| {
+                let n = self.size[a] as f64;
+                (gx[a] as f64 * n).abs() + (gy[a] as f64 * n).abs()
+            })
+            .fold(0f64, f64::max);
         let s = ((span * 4.0).ceil() as usize).clamp(16, 512);
         let mut acc = [0f64; 4];
         for j in 0..s {
             let b = (j as f64 + 0.5) / s as f64 - 0.5;
             for i in 0..s {
                 let a = (i as f64 + 0.5) / s as f64 - 0.5;
-                let u = uv[0] as f64 + a * g[0] as f64 + b * g[2] as f64;
-                let v = uv[1] as f64 + a * g[1] as f64 + b * g[3] as f64;
-                let t = self.base.value([u as f32, v as f32, 0.0]);
+                let p: [f32; 3] = std::array::from_fn(|c| {
+                    if c < self.dims {
+                        (uvw[c] as f64 + a * gx[c] as f64 + b * gy[c] as f64) as f32
+                    } else {
+                        uvw[c]
+                    }
+                });
+                let t = self.base.value(p);
                 for c in 0..4 {
                     acc[c] += t[c];
                 }

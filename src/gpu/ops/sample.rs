@@ -614,8 +614,8 @@ pub fn lod_tile_path<'c>(
     if lod.anisotropy != 1 || dx[1] != 0.0 || dy[0] != 0.0 {
         return GridPath::PerSample;
     }
-    let size = [extent[0], extent[1]];
-    let f = footprint([dx[0], dx[1], dy[0], dy[1]], size, lod);
+    let size = [extent[0], extent[1], 1];
+    let f = footprint([dx[0], dx[1], 0.0], [dy[0], dy[1], 0.0], size, 2, lod);
     let l = lambda_of(f.q);
     if !l.is_finite() {
         return GridPath::PerSample;
@@ -762,13 +762,6 @@ fn lod_params(op: &'static str, img: &GpuImage, lod: &Lod, coords: &Coords) -> O
     lod.params
         .validate()
         .map_err(|e| OpError::params(op, format!("{e:#}")))?;
-    // The GLSL's anisotropic probes follow the 2D model (one major axis of Px, Py).
-    ensure_op!(
-        op,
-        img.info.dims == 2 || lod.params.anisotropy == 1,
-        "anisotropic filtering is offered for 2D images only, not volumes (anisotropy {})",
-        lod.params.anisotropy
-    );
     ensure_op!(
         op,
         lod.params.levels == img.info.levels,
