@@ -1174,12 +1174,9 @@ pub fn cases() -> Vec<Case> {
         Ok(r)
     }));
     cases.push(Case::new("raster/plane/supersample-4x4", |gpu| {
-        // --samples 16: the sample grid is 4x the image per axis, positions snapped to 1/256
-        // of an image pixel (multiples of 4 in the grid's fixed point).
-        let mut scene = Scene::new(4 * 40, 4 * 30);
-        scene.supersample = 4;
-        scene.eye = [0.35, -1.45, 0.42];
-        scene.target = [0.0, 0.2, 0.0];
+        // --samples 16: positions snapped to 1/256 of an image pixel (multiples of 4 in the
+        // grid's fixed point).
+        let scene = supersampled_plane_scene();
         let p = params_for(&scene, Mapping::Uv, Interpolation::Perspective);
         let tex = Texture2D::procedural("checker", Format::Rgba8)?;
         let (r, tris, _, _) = run_scene(gpu, &Mesh::plane(), &scene, &p, &tex)?;
@@ -1190,11 +1187,8 @@ pub fn cases() -> Vec<Case> {
         Ok(r)
     }));
     cases.push(Case::new("raster/driver/plane/supersample-4x4", |gpu| {
-        // The sample grid 4x the image per axis, its viewport scale a power of two above it.
-        let mut scene = Scene::new(4 * 40, 4 * 30);
-        scene.supersample = 4;
-        scene.eye = [0.35, -1.45, 0.42];
-        scene.target = [0.0, 0.2, 0.0];
+        // The driver's viewport scale is a power of two above the sample grid.
+        let scene = supersampled_plane_scene();
         let p = params_for(&scene, Mapping::Uv, Interpolation::Perspective);
         let tex = Texture2D::procedural("checker", Format::Rgba8)?;
         Ok(run_scene_driver(gpu, &Mesh::plane(), &scene, &p, &tex)?.0)
@@ -1330,4 +1324,14 @@ pub fn cases() -> Vec<Case> {
         }
     }
     cases
+}
+
+/// The supersampled plane of the `supersample-4x4` cases: a 40x30 image whose sample grid is 4x
+/// the image per axis (`--samples 16`), seen obliquely.
+fn supersampled_plane_scene() -> Scene {
+    let mut scene = Scene::new(4 * 40, 4 * 30);
+    scene.supersample = 4;
+    scene.eye = [0.35, -1.45, 0.42];
+    scene.target = [0.0, 0.2, 0.0];
+    scene
 }
