@@ -2,7 +2,8 @@
 // Evaluates one noise kind over a grid or at a list of points (src/gpu/ops/noise.rs drives it,
 // src/reference/noise.rs is the CPU reference).
 //
-// Specialised by defines: KIND (NoiseKind, 0..6), BASE (0 improved, 1 gradient), DIMS (2, 3),
+// Specialised by defines: KIND (NoiseKind, 0..7), BASE (0 improved, 1 gradient, 2 simplex, with
+// NOISE_SEED and SIMPLEX_SAFE), DIMS (2, 3),
 // POINTS (0 grid, 1 points buffer), SPI (samples per invocation, consecutive along x: past
 // lavapipe's per-invocation floor of about 125 M invocations/s), FAST_OCTAVES and SLOW.
 #extension GL_GOOGLE_include_directive : require
@@ -98,7 +99,7 @@ void main() {
     if (first >= n) return;
     uint m = min(SPI, n - first);
     for (uint s = 0u; s < SPI; ++s) p[s] = points[first + min(s, m - 1u)].xyz;
-    noise_values(p, m, v);
+    noise_values(p, ALIGNED != 0 ? SPI : m, v);
     store(first, m, v);
 #else
     // Large grids are split into runs of rows, one dispatch each (src/gpu/ops/noise.rs).
@@ -121,7 +122,8 @@ void main() {
         p[s] = vec3(x, y, z);
 #endif
     }
-    noise_values(p, m, v);
+    // ALIGNED: every invocation is whole (m == SPI), which lets the compiler drop the checks.
+    noise_values(p, ALIGNED != 0 ? SPI : m, v);
     store(row + i0, m, v);
 #endif
 }

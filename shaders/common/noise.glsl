@@ -4,7 +4,7 @@
 // `precise` (no fused multiply-add), so its error model (`Tracked`) applies and an f32 evaluation
 // of the same operations reproduces these bits.
 //
-// Needs before inclusion: BASE (0 improved, 1 gradient), DIMS (2 or 3), KIND (0..6), SPI,
+// Needs before inclusion: BASE (0 improved, 1 gradient, 2 simplex; NOISE_SEED), DIMS (2 or 3), KIND (0..6), SPI,
 // FAST_OCTAVES and SLOW (see noise_values), and the push constant block `pc` (NoiseParams).
 // A shader that has other push constants or bindings (raster_resolve.comp's solid noise) names
 // a block with NoiseParams' fields as NOISE_PC, the noise's dimensions as NOISE_DIMS, and the
@@ -32,19 +32,24 @@
 //   BASE 0: pairs[i] = P(i) | P(i+1) << 8 (uniform), hash (z, a) = (P(P(a)+z), P(P(a)+z+1),
 //           P(P(a+1)+z), P(P(a+1)+z+1)).
 //   BASE 1: hash (z, y), byte 2 dj + dk = P(y + dj + P(z + dk)); pgrads[i] = G[P(i)].
+//   BASE 2 (simplex) reads no tables: its hash is integer arithmetic on the lattice point.
+#if BASE != 2
 #extension GL_EXT_samplerless_texture_functions : require
 layout(set = 0, binding = NOISE_HASH_BINDING) uniform texture2D hash_bytes;
+#endif
 #if BASE == 0
 layout(std140, set = 0, binding = NOISE_PAIRS_BINDING) uniform Pairs { uvec4 pairs[64]; };
 uint PP(uint i) { i &= 255u; return pairs[i >> 2][i & 3u]; }
-#else
+#elif BASE == 1
 layout(std140, set = 0, binding = NOISE_GRADS_BINDING) uniform Grads { vec4 pgrads[256]; };
 #endif
+#if BASE != 2
 // The 4 bytes of hash (z, a): a unorm8 fetch is within an ulp of t / 255, so round(x * 255)
 // is t exactly.
 uvec4 H(uint a, uint z) {
     return uvec4(round(texelFetch(hash_bytes, ivec2(z & 255u, a & 255u), 0) * 255.0));
 }
+#endif
 
 // floor(x) mod 256 for an integral f32, with no int conversion of a large value (undefined in
 // GLSL): every step is exact for any finite f32.
@@ -87,6 +92,101 @@ float grad(uint hash, float x, float y, float z) {
     return r;
 }
 
+#if BASE == 2
+// Simplex noise with an integer hash (src/reference/noise.rs `simplex`): simdnoise 3's
+// simplex_3d (FastNoise SIMD's) times 32, operation for operation, so that it matches the
+// reference (and simdnoise) bit for bit on a device that keeps subnormals.
+#ifndef NOISE_SEED
+#define NOISE_SEED 0
+#endif
+// SIMPLEX_SAFE: the host proved every octave's coordinates finite, below 2^29 in magnitude
+// and 0 or normal (src/gpu/ops/noise.rs, simplex_safe), so the checks below are no-ops and
+// are left out (12 % of fBm's time on lavapipe).
+#ifndef SIMPLEX_SAFE
+#define SIMPLEX_SAFE 0
+#endif
+
+// An integral float as x86's cvtps_epi32 converts it (INT_MIN out of range): GLSL leaves
+// out-of-range conversions undefined.
+int simplex_int(float f) {
+#if SIMPLEX_SAFE
+    return int(f);
+#else
+    return abs(f) < 2147483648.0 ? int(f) : int(0x80000000u);
+#endif
+}
+
+// The corner's gradient dotted with (x, y, z): hash bits pick u, v and their signs (sign-bit
+// flips, as simdnoise's xors). int products wrap (GLSL: the low 32 bits), >> extends the sign.
+float simplex_grad(ivec3 c, float x, float y, float z) {
+    int h = c.x ^ int(NOISE_SEED);
+    h ^= c.y;
+    h ^= c.z;
+    h = h * h * 60493 * h;
+    h ^= h >> 13;
+    int h13 = h & 13;
+    float u = h13 < 8 ? x : y;
+    float v = h13 < 2 ? y : (h13 == 12 ? x : z);
+    float su = uintBitsToFloat(floatBitsToUint(u) ^ (uint(h) << 31));
+    float sv = uintBitsToFloat(floatBitsToUint(v) ^ (uint(h & 2) << 30));
+    precise float r = su + sv;
+    return r;
+}
+
+// One corner's term (t^2)^2 (g . q), t = 0.6 - |q|^2, where t >= 0 (else 0).
+float simplex_term(ivec3 c, vec3 q) {
+    precise float t = uintBitsToFloat(0x3f19999au) - q.x * q.x - q.y * q.y - q.z * q.z; // f32(0.6)
+    precise float t2 = t * t;
+    precise float v = (t2 * t2) * simplex_grad(c, q.x, q.y, q.z);
+    return t >= 0.0 ? v : 0.0;
+}
+
+float simplex_noise(vec3 p) {
+    // Subnormal coordinates read as +0 (the reference too): a flushing device agrees.
+#if SIMPLEX_SAFE
+    vec3 a = p;
+#else
+    vec3 a = mix(p, vec3(0.0), lessThan(abs(p), vec3(1.17549435e-38)));
+#endif
+    float x = a.x, y = a.y, z = a.z;
+    float F3 = uintBitsToFloat(0x3eaaaaabu); // f32(1/3)
+    float G3 = uintBitsToFloat(0x3e2aaaabu); // f32(1/6)
+    precise float f = F3 * (x + y + z);
+    precise float sx = x + f;
+    precise float sy = y + f;
+    precise float sz = z + f;
+    float xs = floor(sx), ys = floor(sy), zs = floor(sz);
+    ivec3 ijk = ivec3(simplex_int(xs), simplex_int(ys), simplex_int(zs)) * ivec3(1619, 31337, 6791);
+    precise float g = G3 * (xs + ys + zs);
+    precise vec3 d0 = vec3(x, y, z) - (vec3(xs, ys, zs) - g);
+    bool xy = d0.x >= d0.y, yz = d0.y >= d0.z, xz = d0.x >= d0.z;
+    bvec3 c1 = bvec3(xy && xz, !xy && yz, !xz && !yz);
+    bvec3 c2 = bvec3(xy || xz, !xy || yz, !(xz && yz));
+    precise vec3 d1 = (d0 - vec3(c1)) + G3;
+    precise vec3 d2 = (d0 - vec3(c2)) + F3;
+    precise vec3 d3 = d0 + (-0.5);
+    const ivec3 P = ivec3(1619, 31337, 6791);
+    float v0 = simplex_term(ijk, d0);
+    float v1 = simplex_term(ijk + ivec3(c1) * P, d1);
+    float v2 = simplex_term(ijk + ivec3(c2) * P, d2);
+    float v3 = simplex_term(ijk + P, d3);
+    precise float sum = v3 + v2 + v1 + v0;
+    precise float r = sum * 32.0;
+    return r;
+}
+
+// One octave of the base noise at p (0 for non-finite coordinates; z = 0 in 2D).
+float base_noise(vec3 p) {
+#if NOISE_DIMS == 2
+    p.z = 0.0;
+#endif
+#if SIMPLEX_SAFE
+    return simplex_noise(p);
+#else
+    return finite_p(p) ? simplex_noise(p) : 0.0;
+#endif
+}
+#else
 // The lattice cell's corner data: improved noise needs the 8 corner hashes, the seed's noise the
 // 8 corner gradients. Corner order: x, then y, then z low/high.
 #if BASE == 0
@@ -193,6 +293,7 @@ float base_noise(vec3 p) {
     float v = in_cell(corners(fl), f);
     return ok ? v : 0.0;
 }
+#endif
 
 #if BASE == 0
 // Perlin's grad(hash, x, y, z) of a corner whose y and z are fixed (a row's): x's coefficient
@@ -312,7 +413,7 @@ void noise_values(vec3 p[SPI], uint n, out float v[SPI]) {
 #if FAST_OCTAVES > 0
     float xs[SPI];
 #endif
-#if KIND == 0 || KIND == 1
+#if KIND == 0 || KIND == 1 || KIND == 7
 #if FAST_OCTAVES > 0
     for (uint s = 0u; s < SPI; ++s) xs[s] = p[s].x;
     row_noise(xs, p[0].y, p[0].z, v);

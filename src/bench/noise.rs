@@ -23,7 +23,7 @@ use crate::gpu::ops::noise::{
     grid_buffer, noise_grid_into, GpuNoiseTables, GridOut, SAMPLES_PER_INVOCATION,
 };
 use crate::gpu::Gpu;
-use crate::params::noise::{NoiseKind, NoiseParams};
+use crate::params::noise::{BaseNoise, NoiseKind, NoiseParams};
 use crate::reference::bake::bake_params;
 use crate::reference::noise::{evaluate, grid_point, NoiseTables};
 
@@ -251,8 +251,9 @@ fn gpu_once(gpu: &Gpu, gt: &GpuNoiseTables, p: &NoiseParams, out: &GridOut) -> R
     ))
 }
 
-/// The printed names of the noise benchmarks: perlin, fBm, turbulence, points, bake.
-pub fn names(opts: &BenchOpts) -> [String; 5] {
+/// The printed names of the noise benchmarks: perlin, fBm, turbulence, points, bake, then
+/// the simplex base's 1 octave, fBm, turbulence and points (the same function as `simdnoise`'s).
+pub fn names(opts: &BenchOpts) -> [String; 9] {
     let n = if opts.quick { 512 } else { 2048 };
     let count = (n as usize * n as usize) / 4;
     let v: u64 = if opts.quick { 64 } else { 128 };
@@ -265,12 +266,31 @@ pub fn names(opts: &BenchOpts) -> [String; 5] {
             "noise bake: sample {v}^3 fBm volume ({} MiB) {n}^2",
             (v * v * v * 4) >> 20
         ),
+        format!("noise simplex 3D 1 octave {n}^2 (GPU)"),
+        format!("noise simplex-base fbm 3D 8 octaves {n}^2 (GPU)"),
+        format!("noise simplex-base turbulence 3D 8 octaves {n}^2 (GPU)"),
+        format!("noise simplex 3D at {count} random points (GPU)"),
     ]
+}
+
+/// `p` on the simplex base (its single-octave kind for a single-octave `p`).
+fn on_simplex(p: &NoiseParams) -> NoiseParams {
+    let kind = if p.kind == NoiseKind::Perlin as u32 {
+        NoiseKind::Simplex as u32
+    } else {
+        p.kind
+    };
+    NoiseParams {
+        kind,
+        base: BaseNoise::Simplex as u32,
+        ..*p
+    }
 }
 
 /// Every noise benchmark.
 pub fn benches(gpu: &Gpu, opts: &BenchOpts) -> Result<Vec<BenchRow>> {
-    let [perlin_name, fbm_name, turb_name, points_name, bake_name] = names(opts);
+    let [perlin_name, fbm_name, turb_name, points_name, bake_name, s_one_name, s_fbm_name, s_turb_name, s_points_name] =
+        names(opts);
     let n = if opts.quick { 512 } else { 2048 };
     let runs = opts.runs.max(5);
     // The one-thread f64 anchors evaluate every 8th row (quick: every 2nd), fastnoise-lite's
@@ -287,7 +307,8 @@ pub fn benches(gpu: &Gpu, opts: &BenchOpts) -> Result<Vec<BenchRow>> {
     let fbm = slice(NoiseKind::Fbm, 8, n);
     let turb = slice(NoiseKind::Turbulence, 8, n);
     let pts = cpu_rows(&one, stride);
-    if opts.wants(&perlin_name) {
+    let (s_one, s_fbm, s_turb) = (on_simplex(&one), on_simplex(&fbm), on_simplex(&turb));
+    if opts.wants(&perlin_name) || opts.wants(&s_one_name) {
         let out = grid_buffer(gpu, &one, "bench noise")?;
         let crate_perlin = Perlin::new(0);
         let fast = fast_perlin(&one, false);
@@ -295,6 +316,7 @@ pub fn benches(gpu: &Gpu, opts: &BenchOpts) -> Result<Vec<BenchRow>> {
             runs,
             &mut [
                 &mut || gpu_once(gpu, &gt, &one, &out),
+                &mut || gpu_once(gpu, &gt, &s_one, &out),
                 &mut || bands_rate(n, n, &|a, r| simd_band(&one, SimdKind::Gradient, a, r)),
                 &mut || {
                     bands_rate(n, n, &|a, r| {
@@ -305,37 +327,49 @@ pub fn benches(gpu: &Gpu, opts: &BenchOpts) -> Result<Vec<BenchRow>> {
                 &mut || cpu_once(&pts, &|p| evaluate(&one, &t, p)),
             ],
         )?;
-        let g = s[0];
-        rows.push(row(
-            perlin_name.clone(),
-            g,
-            &th("simdnoise gradient (AVX2)"),
-            s[1],
-            Some(1.0),
-        ));
-        rows.push(row(
-            perlin_name.clone(),
-            g,
-            &th("fastnoise-lite Perlin"),
-            s[2],
-            None,
-        ));
-        rows.push(row(
-            perlin_name.clone(),
-            g,
-            "noise crate Perlin (f64, 1 thread)",
-            s[3],
-            Some(3.0),
-        ));
-        rows.push(row(
-            perlin_name.clone(),
-            g,
-            "texmap CPU reference (f64, 1 thread)",
-            s[4],
-            None,
-        ));
+        let (g, gs) = (s[0], s[1]);
+        let s = [s[0], s[2], s[3], s[4], s[5]];
+        if opts.wants(&s_one_name) {
+            rows.push(row(
+                s_one_name.clone(),
+                gs,
+                &th("simdnoise gradient (AVX2, the same function)"),
+                s[1],
+                Some(1.0),
+            ));
+        }
+        if opts.wants(&perlin_name) {
+            rows.push(row(
+                perlin_name.clone(),
+                g,
+                &th("simdnoise gradient (AVX2)"),
+                s[1],
+                Some(1.0),
+            ));
+            rows.push(row(
+                perlin_name.clone(),
+                g,
+                &th("fastnoise-lite Perlin"),
+                s[2],
+                None,
+            ));
+            rows.push(row(
+                perlin_name.clone(),
+                g,
+                "noise crate Perlin (f64, 1 thread)",
+                s[3],
+                Some(3.0),
+            ));
+            rows.push(row(
+                perlin_name.clone(),
+                g,
+                "texmap CPU reference (f64, 1 thread)",
+                s[4],
+                None,
+            ));
+        }
     }
-    if opts.wants(&fbm_name) {
+    if opts.wants(&fbm_name) || opts.wants(&s_fbm_name) {
         let out = grid_buffer(gpu, &fbm, "bench noise")?;
         let crate_fbm = Fbm::<Perlin>::new(0)
             .set_octaves(8)
@@ -349,6 +383,7 @@ pub fn benches(gpu: &Gpu, opts: &BenchOpts) -> Result<Vec<BenchRow>> {
             runs,
             &mut [
                 &mut || gpu_once(gpu, &gt, &fbm, &out),
+                &mut || gpu_once(gpu, &gt, &s_fbm, &out),
                 &mut || bands_rate(q, n, &|a, r| simd_band(&fbm, SimdKind::Fbm, a, r)),
                 &mut || {
                     bands_rate(q, n, &|a, r| {
@@ -359,37 +394,49 @@ pub fn benches(gpu: &Gpu, opts: &BenchOpts) -> Result<Vec<BenchRow>> {
                 &mut || cpu_once(&fpts, &|p| evaluate(&fbm, &t, p)),
             ],
         )?;
-        let g = s[0];
-        rows.push(row(
-            fbm_name.clone(),
-            g,
-            &th("simdnoise fbm (AVX2)"),
-            s[1],
-            Some(1.0),
-        ));
-        rows.push(row(
-            fbm_name.clone(),
-            g,
-            &th("fastnoise-lite Perlin FBm"),
-            s[2],
-            None,
-        ));
-        rows.push(row(
-            fbm_name.clone(),
-            g,
-            "noise crate Fbm<Perlin> (f64, 1 thread)",
-            s[3],
-            Some(8.0),
-        ));
-        rows.push(row(
-            fbm_name.clone(),
-            g,
-            "texmap CPU reference (f64, 1 thread)",
-            s[4],
-            None,
-        ));
+        let (g, gs) = (s[0], s[1]);
+        let s = [s[0], s[2], s[3], s[4], s[5]];
+        if opts.wants(&s_fbm_name) {
+            rows.push(row(
+                s_fbm_name.clone(),
+                gs,
+                &th("simdnoise fbm (AVX2, the same function)"),
+                s[1],
+                Some(1.0),
+            ));
+        }
+        if opts.wants(&fbm_name) {
+            rows.push(row(
+                fbm_name.clone(),
+                g,
+                &th("simdnoise fbm (AVX2)"),
+                s[1],
+                Some(1.0),
+            ));
+            rows.push(row(
+                fbm_name.clone(),
+                g,
+                &th("fastnoise-lite Perlin FBm"),
+                s[2],
+                None,
+            ));
+            rows.push(row(
+                fbm_name.clone(),
+                g,
+                "noise crate Fbm<Perlin> (f64, 1 thread)",
+                s[3],
+                Some(8.0),
+            ));
+            rows.push(row(
+                fbm_name.clone(),
+                g,
+                "texmap CPU reference (f64, 1 thread)",
+                s[4],
+                None,
+            ));
+        }
     }
-    if opts.wants(&turb_name) {
+    if opts.wants(&turb_name) || opts.wants(&s_turb_name) {
         let out = grid_buffer(gpu, &turb, "bench noise")?;
         let fast = fast_perlin(&turb, false);
         let fpts: Vec<[f64; 3]> = pts.iter().step_by(4).copied().collect();
@@ -398,6 +445,7 @@ pub fn benches(gpu: &Gpu, opts: &BenchOpts) -> Result<Vec<BenchRow>> {
             runs,
             &mut [
                 &mut || gpu_once(gpu, &gt, &turb, &out),
+                &mut || gpu_once(gpu, &gt, &s_turb, &out),
                 &mut || bands_rate(q, n, &|a, r| simd_band(&turb, SimdKind::Turbulence, a, r)),
                 &mut || {
                     bands_rate(q, n, &|a, r| {
@@ -409,30 +457,42 @@ pub fn benches(gpu: &Gpu, opts: &BenchOpts) -> Result<Vec<BenchRow>> {
                 &mut || cpu_once(&fpts, &|p| evaluate(&turb, &t, p)),
             ],
         )?;
-        let g = s[0];
-        rows.push(row(
-            turb_name.clone(),
-            g,
-            &th("simdnoise turbulence (AVX2)"),
-            s[1],
-            None,
-        ));
-        rows.push(row(
-            turb_name.clone(),
-            g,
-            &th("fastnoise-lite |Perlin| summed"),
-            s[2],
-            None,
-        ));
-        rows.push(row(
-            turb_name.clone(),
-            g,
-            "texmap CPU reference (f64, 1 thread)",
-            s[3],
-            None,
-        ));
+        let (g, gs) = (s[0], s[1]);
+        let s = [s[0], s[2], s[3], s[4]];
+        if opts.wants(&s_turb_name) {
+            rows.push(row(
+                s_turb_name.clone(),
+                gs,
+                &th("simdnoise turbulence (AVX2, the same function)"),
+                s[1],
+                None,
+            ));
+        }
+        if opts.wants(&turb_name) {
+            rows.push(row(
+                turb_name.clone(),
+                g,
+                &th("simdnoise turbulence (AVX2)"),
+                s[1],
+                None,
+            ));
+            rows.push(row(
+                turb_name.clone(),
+                g,
+                &th("fastnoise-lite |Perlin| summed"),
+                s[2],
+                None,
+            ));
+            rows.push(row(
+                turb_name.clone(),
+                g,
+                "texmap CPU reference (f64, 1 thread)",
+                s[3],
+                None,
+            ));
+        }
     }
-    if opts.wants(&points_name) {
+    if opts.wants(&points_name) || opts.wants(&s_points_name) {
         // Incoherent input: random points, uploaded once; the dispatch alone is timed.
         let count = (n as usize * n as usize) / 4;
         let mut rng = crate::pair::noise::CaseRng::new(5);
@@ -455,6 +515,13 @@ pub fn benches(gpu: &Gpu, opts: &BenchOpts) -> Result<Vec<BenchRow>> {
                     ))
                 },
                 &mut || {
+                    let (_, s) = crate::gpu::ops::noise::noise_points(gpu, &gt, &s_one, &p32)?;
+                    Ok(msamps(
+                        count as u64,
+                        s.gpu_ns.unwrap_or(s.wall.as_nanos() as f64) / 1e9,
+                    ))
+                },
+                &mut || {
                     if has_avx2 {
                         points_rate(&p32, &|c| simd_points(c).unwrap_or(0.0))
                     } else {
@@ -471,30 +538,29 @@ pub fn benches(gpu: &Gpu, opts: &BenchOpts) -> Result<Vec<BenchRow>> {
                 &mut || cpu_once(&sub, &|p| crate_perlin.get(p)),
             ],
         )?;
-        let g = s[0];
-        if has_avx2 {
+        let (g, gs) = (s[0], s[1]);
+        let s = [s[0], s[2], s[3], s[4]];
+        if has_avx2 && opts.wants(&s_points_name) {
             rows.push(row(
-                points_name.clone(),
-                g,
-                &th("simdnoise gradient (AVX2)"),
+                s_points_name.clone(),
+                gs,
+                &th("simdnoise gradient (AVX2, the same function)"),
                 s[1],
                 None,
             ));
         }
-        rows.push(row(
-            points_name.clone(),
-            g,
-            &th("fastnoise-lite Perlin"),
-            s[2],
-            None,
-        ));
-        rows.push(row(
-            points_name.clone(),
-            g,
-            "noise crate Perlin (f64, 1 thread)",
-            s[3],
-            None,
-        ));
+        let mut anchors = vec![
+            (th("fastnoise-lite Perlin"), s[2]),
+            ("noise crate Perlin (f64, 1 thread)".to_string(), s[3]),
+        ];
+        if has_avx2 {
+            anchors.insert(0, (th("simdnoise gradient (AVX2)"), s[1]));
+        }
+        if opts.wants(&points_name) {
+            for (anchor, v) in anchors {
+                rows.push(row(points_name.clone(), g, &anchor, v, None));
+            }
+        }
     }
     if opts.wants(&bake_name) {
         // Sample a 128^3 volume of 8-octave fBm back over the slice vs evaluating it directly.

@@ -5,7 +5,7 @@
 
 use std::ops::{Add, Mul, Neg, Sub};
 
-use anyhow::Result;
+use anyhow::{ensure, Result};
 
 use super::{Case, CaseResult};
 use crate::compare::{Field, Tolerance};
@@ -153,7 +153,8 @@ pub fn cases() -> Vec<Case> {
         let bases: &[BaseNoise] = match kind {
             NoiseKind::Perlin => &[BaseNoise::Improved],
             NoiseKind::Gradient => &[BaseNoise::Gradient],
-            _ => &[BaseNoise::Improved, BaseNoise::Gradient],
+            NoiseKind::Simplex => &[BaseNoise::Simplex],
+            _ => &[BaseNoise::Improved, BaseNoise::Gradient, BaseNoise::Simplex],
         };
         for &base in bases {
             for dims in [2u32, 3] {
@@ -229,6 +230,7 @@ pub fn cases() -> Vec<Case> {
         (BaseNoise::Improved, NoiseKind::Perlin),
         (BaseNoise::Gradient, NoiseKind::Gradient),
         (BaseNoise::Improved, NoiseKind::Turbulence),
+        (BaseNoise::Simplex, NoiseKind::Simplex),
     ] {
         for dims in [2u32, 3] {
             let name = format!("noise/{}/points-up-to-1e4/{dims}d", kind.name());
@@ -289,6 +291,47 @@ pub fn cases() -> Vec<Case> {
         Ok(r)
     }));
 
+    // The simplex base where its input checks matter (`SIMPLEX_SAFE` off): subnormal and
+    // signed-zero coordinates (read as +0), magnitudes past i32 (converted to i32::MIN, as
+    // x86 does), terms of about 1e-39 near the origin, beside ordinary points.
+    for kind in [NoiseKind::Simplex, NoiseKind::Fbm] {
+        let name = format!("noise/{}/simplex-unsafe-coordinates", kind.name());
+        cases.push(Case::new(name, move |gpu| {
+            let mut p = grid_params(kind, BaseNoise::Simplex, 3, 1, 1);
+            p.octaves = if kind.is_fractal() { 3 } else { 1 };
+            let t = NoiseTables::new(9);
+            let gt = GpuNoiseTables::upload(gpu, &t)?;
+            let mut pts: Vec<[f64; 3]> = vec![
+                [1.0e-40, -1.0e-41, 0.0],
+                [-0.0, 0.0, -0.0],
+                [3.0e-38, 3.0e-38, 3.0e-38],
+                [-2.0e-38, 1.5e-38, 2.5e-38],
+                [3.0e9, -3.0e9, 1.0e20],
+                [-2.5e9, 0.75, 1.0e12],
+                [6.0e8, 1.0, -7.0e8],
+            ];
+            let mut rng = CaseRng::new(12);
+            pts.extend((0..200).map(|_| [0.0; 3].map(|_| rng.signed() * 50.0)));
+            let p32: Vec<[f32; 3]> = pts.iter().map(|q| q.map(|c| c as f32)).collect();
+            ensure!(
+                !crate::gpu::ops::noise::simplex_safe(&p, Some(&p32), 8),
+                "these points must take the checked path"
+            );
+            let run = run_points(gpu, &t, &gt, &p, &pts)?;
+            let mut r = CaseResult::new();
+            check_run(
+                &mut r,
+                "GPU simplex (checked path) vs the f32 reference: bit for bit, or a \
+                 flushing device's subnormal difference",
+                &p,
+                &run,
+                pts.len() as u32,
+                1,
+            )?;
+            Ok(r)
+        }));
+    }
+
     // Non-finite coordinates: 0.0 exactly, every kind.
     cases.push(Case::new("noise/non-finite-is-zero", |gpu| {
         let t = NoiseTables::new(0);
@@ -345,12 +388,15 @@ pub fn cases() -> Vec<Case> {
         (BaseNoise::Improved, 2),
         (BaseNoise::Gradient, 3),
         (BaseNoise::Gradient, 2),
+        (BaseNoise::Simplex, 3),
+        (BaseNoise::Simplex, 2),
     ] {
         let name = format!("noise/{}/f32-bits/{dims}d", base.name());
         cases.push(Case::new(name, move |gpu| {
             let kind = match base {
                 BaseNoise::Improved => NoiseKind::Perlin,
                 BaseNoise::Gradient => NoiseKind::Gradient,
+                BaseNoise::Simplex => NoiseKind::Simplex,
             };
             let mut p = grid_params(kind, base, dims, 64, 32);
             p.origin = [-40.3, 17.9, -3.1, 0.0];

@@ -21,11 +21,12 @@ use crate::texture::parse_dims;
 /// Arguments of `texmap noise`.
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// perlin (improved noise 2002), gradient (the seed's sum, Shirley), fbm, turbulence,
-    /// marble, wood or clouds.
+    /// perlin (improved noise 2002), gradient (the seed's sum, Shirley), simplex (simplex
+    /// noise with an integer hash, no tables: simdnoise's), fbm, turbulence, marble, wood or
+    /// clouds.
     #[arg(long, default_value = "perlin")]
     pub kind: String,
-    /// The noise the fractal kinds sum: perlin or gradient.
+    /// The noise the fractal kinds sum: perlin, gradient or simplex.
     #[arg(long, default_value = "perlin")]
     pub base: String,
     /// 2 (the plane z = 0, four lattice corners) or 3.
@@ -111,14 +112,16 @@ fn parse_pair(s: &str, what: &str) -> Result<[f32; 2]> {
 fn params(args: &Args) -> Result<NoiseParams> {
     let kind = NoiseKind::from_name(&args.kind).with_context(|| {
         format!(
-            "--kind {:?}: expected perlin, gradient, fbm, turbulence, marble, wood or clouds",
+            "--kind {:?}: expected perlin, gradient, simplex, fbm, turbulence, marble, wood \
+             or clouds",
             args.kind
         )
     })?;
     let base = match args.base.as_str() {
         "perlin" | "improved" => BaseNoise::Improved,
         "gradient" => BaseNoise::Gradient,
-        other => bail!("--base {other:?}: expected perlin or gradient"),
+        "simplex" => BaseNoise::Simplex,
+        other => bail!("--base {other:?}: expected perlin, gradient or simplex"),
     };
     ensure!(
         args.dims == 2 || args.dims == 3,
@@ -604,7 +607,7 @@ mod tests {
     #[test]
     fn bad_arguments_name_the_problem() {
         let cases: [(&[&str], &str); 7] = [
-            (&["--kind", "simplex"], "--kind"),
+            (&["--kind", "worley"], "--kind"),
             (&["--kind", "fbm", "--octaves", "17"], "--octaves 17"),
             (&["--dims", "2", "--z", "1"], "--z needs --dims 3"),
             (

@@ -16,7 +16,9 @@ use crate::reference::noise::{gpu_error_bound, grid_point, grid_point_f32, Noise
 pub const BOUND_WHY: &str = "running error bound of the shader's f32 operations in their order \
      (Vulkan: add/sub/mul correctly rounded, div 2.5 ulp, sqrt 5 ulp) at its own f32 \
      coordinates, plus the noise's Lipschitz constant (improved 6.625 per axis, gradient 5.5; \
-     2D 4.75 / 4) times the rounding of the coordinates, octave by octave";
+     2D 4.75 / 4) times the rounding of the coordinates, octave by octave; the simplex base, \
+     defined at the f32 coordinates, is its f32 reference there (0, but for the subnormal \
+     results a flushing device may zero), the fractal sums over it the same running bound";
 
 /// The value range a kind is drawn over ([`NoiseParams::display_range`]).
 pub fn display_range(p: &NoiseParams) -> (f64, f64) {

@@ -30,11 +30,13 @@ pub enum NoiseKind {
     Wood = 5,
     /// Clouds: fBm through a soft threshold, `smoothstep(cloud_lo, cloud_hi, fbm(p))`.
     Clouds = 6,
+    /// Simplex noise with a table-free integer hash, one octave ([`BaseNoise::Simplex`]).
+    Simplex = 7,
 }
 
 impl NoiseKind {
     /// Every kind, in discriminant order.
-    pub const ALL: [NoiseKind; 7] = [
+    pub const ALL: [NoiseKind; 8] = [
         NoiseKind::Perlin,
         NoiseKind::Gradient,
         NoiseKind::Fbm,
@@ -42,6 +44,7 @@ impl NoiseKind {
         NoiseKind::Marble,
         NoiseKind::Wood,
         NoiseKind::Clouds,
+        NoiseKind::Simplex,
     ];
 
     /// The name used on the command line and in case names.
@@ -54,6 +57,7 @@ impl NoiseKind {
             NoiseKind::Marble => "marble",
             NoiseKind::Wood => "wood",
             NoiseKind::Clouds => "clouds",
+            NoiseKind::Simplex => "simplex",
         }
     }
 
@@ -69,7 +73,10 @@ impl NoiseKind {
 
     /// Whether the kind sums octaves (and so reads `octaves`, `gain`, `lacunarity`, `base`).
     pub fn is_fractal(self) -> bool {
-        !matches!(self, NoiseKind::Perlin | NoiseKind::Gradient)
+        !matches!(
+            self,
+            NoiseKind::Perlin | NoiseKind::Gradient | NoiseKind::Simplex
+        )
     }
 }
 
@@ -81,6 +88,12 @@ pub enum BaseNoise {
     Improved = 0,
     /// The seed's gradient-noise sum with random unit gradients (Shirley).
     Gradient = 1,
+    /// 3D simplex noise (Perlin 2001, Gustavson's skewed lattice, kernel `(0.6 - r^2)^4`) with
+    /// an integer hash of the lattice point instead of a permutation table: `simdnoise` 3's
+    /// "gradient" noise (FastNoise SIMD's), times 32, bit for bit. It is defined by its f32
+    /// operations at the f32 coordinates (its kernels reach past their simplices, so it is not
+    /// continuous and no f64 evaluation bounds it): `reference::noise::simplex` mirrors them.
+    Simplex = 2,
 }
 
 impl BaseNoise {
@@ -89,6 +102,7 @@ impl BaseNoise {
         match self {
             BaseNoise::Improved => "perlin",
             BaseNoise::Gradient => "gradient",
+            BaseNoise::Simplex => "simplex",
         }
     }
 
@@ -97,6 +111,7 @@ impl BaseNoise {
         match v {
             0 => Some(BaseNoise::Improved),
             1 => Some(BaseNoise::Gradient),
+            2 => Some(BaseNoise::Simplex),
             _ => None,
         }
     }
@@ -380,7 +395,7 @@ mod tests {
             assert_eq!(NoiseKind::from_name(k.name()), Some(k));
             assert_eq!(NoiseKind::from_u32(k as u32), Some(k));
         }
-        assert_eq!(NoiseKind::from_name("simplex"), None);
+        assert_eq!(NoiseKind::from_name("worley"), None);
     }
 
     #[test]

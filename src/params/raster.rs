@@ -363,6 +363,11 @@ impl SolidNoise {
                 names.join(", ")
             )
         })?;
+        anyhow::ensure!(
+            kind != NoiseKind::Simplex,
+            "texture {spec:?}: simplex noise is defined at exact f32 coordinates and is not \
+             continuous, so no bound holds it at interpolated positions; use another kind"
+        );
         let wood = kind == NoiseKind::Wood;
         Ok(Self::new(NoiseParams {
             kind: kind as u32,

@@ -9,6 +9,8 @@
 //!   `sum_{i<N} gain^i |n(lac^i p)|` (gain 1/2, lacunarity 2: the seed's `sum |n(2^i p)| / 2^i`),
 //!   marble `sin(k p.x + a T(p))`, wood `frac(k |p.xy| + a T(p))`, clouds
 //!   `smoothstep(lo, hi, fbm(p))`.
+//! - [`simplex`]: 3D simplex noise with a table-free integer hash, `simdnoise` 3's "gradient"
+//!   noise times 32, bit for bit; defined by its f32 operations (see [`BaseNoise::Simplex`]).
 //! - 2D (`dims == 2`) is the plane `z = 0` of the 3D function, evaluated with four corners
 //!   (equal to the 3D formula at `z = 0`, see the tests).
 //! - Non-finite coordinates give 0.0 (on the GPU too): no hang, no out-of-range index.
@@ -340,13 +342,172 @@ pub fn gradient2<R: Real>(t: &NoiseTables, x: R, y: R) -> R {
     sum
 }
 
-/// One octave of the base noise at `p` (z ignored when `dims == 2`).
+/// `simdnoise`'s lattice primes, x, y, z.
+const SIMPLEX_PRIMES: [i32; 3] = [1619, 31337, 6791];
+/// The skew and unskew factors of the 3D simplex lattice, as f32 constants.
+const SIMPLEX_F3: f32 = 1.0 / 3.0;
+const SIMPLEX_G3: f32 = 1.0 / 6.0;
+
+/// An integral f32 as x86's `cvtps_epi32` converts it: out of the i32 range, `i32::MIN`.
+fn simplex_int(f: f32) -> i32 {
+    if f.abs() < 2_147_483_648.0 {
+        f as i32
+    } else {
+        i32::MIN
+    }
+}
+
+/// The f32 arithmetic of [`simplex_eval`]: IEEE (subnormals kept), or a flush-to-zero device's
+/// (every subnormal result becomes a zero of its sign).
+#[derive(Clone, Copy)]
+struct F32Ops {
+    flush: bool,
+}
+
+impl F32Ops {
+    fn r(self, v: f32) -> f32 {
+        if self.flush && v != 0.0 && v.abs() < f32::MIN_POSITIVE {
+            0.0f32.copysign(v)
+        } else {
+            v
+        }
+    }
+    fn add(self, a: f32, b: f32) -> f32 {
+        self.r(a + b)
+    }
+    fn sub(self, a: f32, b: f32) -> f32 {
+        self.r(a - b)
+    }
+    fn mul(self, a: f32, b: f32) -> f32 {
+        self.r(a * b)
+    }
+}
+
+/// `simdnoise`'s `grad3d`: an integer hash of the corner (its primed lattice coordinates and
+/// the seed), whose bits pick one of 12 edge gradients (u, v and their signs).
+fn simplex_grad(o: F32Ops, seed: i32, c: [i32; 3], x: f32, y: f32, z: f32) -> f32 {
+    let mut h = c[0] ^ seed;
+    h ^= c[1];
+    h ^= c[2];
+    h = h.wrapping_mul(h).wrapping_mul(60493).wrapping_mul(h);
+    h ^= h >> 13;
+    let h13 = h & 13;
+    let u = if h13 < 8 { x } else { y };
+    let v = if h13 < 2 {
+        y
+    } else if h13 == 12 {
+        x
+    } else {
+        z
+    };
+    let su = f32::from_bits(u.to_bits() ^ ((h as u32) << 31));
+    let sv = f32::from_bits(v.to_bits() ^ (((h & 2) as u32) << 30));
+    o.add(su, sv)
+}
+
+/// [`simplex`] with the arithmetic `o`: `simdnoise`'s `simplex_3d` operation for operation.
+fn simplex_eval(seed: i32, p: [f32; 3], o: F32Ops) -> f32 {
+    if !p.iter().all(|c| c.is_finite()) {
+        return 0.0;
+    }
+    // Subnormal coordinates read as +0 on both sides (the shader too), so that a device
+    // that flushes its inputs agrees.
+    let [x, y, z] = p.map(|c| if c.abs() < f32::MIN_POSITIVE { 0.0 } else { c });
+    let f = o.mul(SIMPLEX_F3, o.add(o.add(x, y), z));
+    let (xs, ys, zs) = (
+        o.add(x, f).floor(),
+        o.add(y, f).floor(),
+        o.add(z, f).floor(),
+    );
+    let [px, py, pz] = SIMPLEX_PRIMES;
+    let i = simplex_int(xs).wrapping_mul(px);
+    let j = simplex_int(ys).wrapping_mul(py);
+    let k = simplex_int(zs).wrapping_mul(pz);
+    let g = o.mul(SIMPLEX_G3, o.add(o.add(xs, ys), zs));
+    let x0 = o.sub(x, o.sub(xs, g));
+    let y0 = o.sub(y, o.sub(ys, g));
+    let z0 = o.sub(z, o.sub(zs, g));
+    // The simplex: the order of x0, y0, z0 picks the second and third corners.
+    let (xy, yz, xz) = (x0 >= y0, y0 >= z0, x0 >= z0);
+    let c1 = [xy && xz, !xy && yz, !xz && !yz];
+    let c2 = [xy || xz, !xy || yz, !(xz && yz)];
+    let one = |b: bool| if b { 1.0f32 } else { 0.0 };
+    let prime = |b: bool, p: i32| if b { p } else { 0 };
+    let corner = |d: [bool; 3], off: f32| {
+        [
+            o.add(o.sub(x0, one(d[0])), off),
+            o.add(o.sub(y0, one(d[1])), off),
+            o.add(o.sub(z0, one(d[2])), off),
+        ]
+    };
+    let q1 = corner(c1, SIMPLEX_G3);
+    let q2 = corner(c2, SIMPLEX_F3);
+    let g33 = 3.0f32 / 6.0 - 1.0;
+    let q3 = [o.add(x0, g33), o.add(y0, g33), o.add(z0, g33)];
+    let lattice = |d: [bool; 3]| {
+        [
+            i.wrapping_add(prime(d[0], px)),
+            j.wrapping_add(prime(d[1], py)),
+            k.wrapping_add(prime(d[2], pz)),
+        ]
+    };
+    // One corner's term (t^2)^2 (g . d) with t = 0.6 - |d|^2, and whether t >= 0.
+    let term = |c: [i32; 3], q: [f32; 3]| {
+        let t = o.sub(
+            o.sub(o.sub(0.6, o.mul(q[0], q[0])), o.mul(q[1], q[1])),
+            o.mul(q[2], q[2]),
+        );
+        let t2 = o.mul(t, t);
+        let v = o.mul(o.mul(t2, t2), simplex_grad(o, seed, c, q[0], q[1], q[2]));
+        if t >= 0.0 {
+            v
+        } else {
+            0.0
+        }
+    };
+    let v0 = term([i, j, k], [x0, y0, z0]);
+    let v1 = term(lattice(c1), q1);
+    let v2 = term(lattice(c2), q2);
+    let v3 = term(lattice([true; 3]), q3);
+    let sum = o.add(o.add(o.add(v3, v2), v1), v0);
+    o.mul(sum, 32.0)
+}
+
+/// 3D simplex noise at the f32 point `p` with the hash seed `seed`: `simdnoise` 3's
+/// `simplex_3d(x, y, z, seed)` times 32 (exact, a power of two), bit for bit, with IEEE
+/// subnormals. Non-finite coordinates give 0, subnormal ones read as 0.
+pub fn simplex(seed: i32, p: [f32; 3]) -> f32 {
+    simplex_eval(seed, p, F32Ops { flush: false })
+}
+
+/// How far a device that flushes subnormal results to zero (lavapipe does; Vulkan allows it)
+/// can be from [`simplex`] at `p`: the two evaluations' difference, 0 unless an intermediate
+/// result is subnormal.
+pub fn simplex_flush_slack(seed: i32, p: [f32; 3]) -> f64 {
+    let ftz = simplex_eval(seed, p, F32Ops { flush: true });
+    (simplex(seed, p) as f64 - ftz as f64).abs()
+}
+
+/// The simplex hash seed of a table seed (its bits).
+pub fn simplex_seed(t: &NoiseTables) -> i32 {
+    t.seed as i32
+}
+
+/// [`simplex`] at the f32 point `p` of a `dims`-dimensional noise (z = 0 in 2D).
+pub fn simplex_at(t: &NoiseTables, dims: u32, p: [f32; 3]) -> f32 {
+    let z = if dims == 2 { 0.0 } else { p[2] };
+    simplex(simplex_seed(t), [p[0], p[1], z])
+}
+
+/// One octave of the base noise at `p` (z ignored when `dims == 2`). The simplex base is
+/// evaluated at `p` rounded to f32 (its definition; see [`BaseNoise::Simplex`]).
 pub fn base_noise<R: Real>(t: &NoiseTables, base: BaseNoise, dims: u32, p: [R; 3]) -> R {
     match (base, dims) {
         (BaseNoise::Improved, 2) => improved2(t, p[0], p[1]),
         (BaseNoise::Improved, _) => improved(t, p[0], p[1], p[2]),
         (BaseNoise::Gradient, 2) => gradient2(t, p[0], p[1]),
         (BaseNoise::Gradient, _) => gradient(t, p[0], p[1], p[2]),
+        (BaseNoise::Simplex, _) => R::lit(simplex_at(t, dims, p.map(|c| c.value() as f32)) as f64),
     }
 }
 
@@ -355,6 +516,7 @@ pub fn kind_base(params: &NoiseParams) -> anyhow::Result<BaseNoise> {
     Ok(match params.noise_kind()? {
         NoiseKind::Perlin => BaseNoise::Improved,
         NoiseKind::Gradient => BaseNoise::Gradient,
+        NoiseKind::Simplex => BaseNoise::Simplex,
         _ => params.base_noise()?,
     })
 }
@@ -378,7 +540,7 @@ fn combine<R: Real>(
         sum
     };
     match kind {
-        NoiseKind::Perlin | NoiseKind::Gradient => octave(0).1,
+        NoiseKind::Perlin | NoiseKind::Gradient | NoiseKind::Simplex => octave(0).1,
         NoiseKind::Fbm => fractal(&mut octave, false),
         NoiseKind::Turbulence => fractal(&mut octave, true),
         NoiseKind::Marble => {
@@ -420,10 +582,21 @@ pub fn evaluate(params: &NoiseParams, t: &NoiseTables, p: [f64; 3]) -> f64 {
     }
     let (gain, lac) = (params.gain as f64, params.lacunarity as f64);
     combine(params, kind, p[0], p[1], |i| {
-        let f = lac.powi(i as i32);
-        let n = base_noise(t, base, params.dims, [p[0] * f, p[1] * f, p[2] * f]);
+        let n = if base == BaseNoise::Simplex {
+            // At the shader's f32 octave point: p in f32 times the f32 frequency.
+            let q = p.map(|c| c as f32 * simplex_freq(params, i));
+            simplex_at(t, params.dims, q) as f64
+        } else {
+            let f = lac.powi(i as i32);
+            base_noise(t, base, params.dims, [p[0] * f, p[1] * f, p[2] * f])
+        };
         (gain.powi(i as i32), n)
     })
+}
+
+/// The shader's frequency of octave `i`: `lacunarity^i` by repeated f32 multiplication.
+fn simplex_freq(params: &NoiseParams, i: u32) -> f32 {
+    (0..i).fold(1.0f32, |f, _| f * params.lacunarity)
 }
 
 /// Exact noise coordinates of grid sample `(i, j, k)`: `origin + (index + 0.5) * step`.
@@ -455,7 +628,13 @@ pub fn evaluate_grid(params: &NoiseParams, t: &NoiseTables) -> Vec<f64> {
     for k in 0..params.depth {
         for j in 0..params.height {
             for i in 0..params.width {
-                out.push(evaluate(params, t, grid_point(params, i, j, k)));
+                // The simplex base is defined at the shader's f32 grid points.
+                let p = if kind_base(params).ok() == Some(BaseNoise::Simplex) {
+                    grid_point_f32(params, i, j, k).map(|c| c as f64)
+                } else {
+                    grid_point(params, i, j, k)
+                };
+                out.push(evaluate(params, t, p));
             }
         }
     }
@@ -670,6 +849,8 @@ pub fn lipschitz(base: BaseNoise, dims: u32) -> f64 {
         (BaseNoise::Improved, _) => 6.625,
         (BaseNoise::Gradient, 2) => 4.0,
         (BaseNoise::Gradient, _) => 5.5,
+        // Not continuous (the kernels reach past their simplices): no bound at all.
+        (BaseNoise::Simplex, _) => return f64::INFINITY,
     };
     l * (1.0 + 1e-6)
 }
@@ -694,6 +875,15 @@ fn octave_tracked(
             } else {
                 0.0
             },
+        };
+    }
+    if base == BaseNoise::Simplex {
+        // Defined at the shader's own f32 point: the value there, and a flushing device's
+        // slack; nothing for the shift from `exact`.
+        let z = if dims == 2 { 0.0 } else { gpu[2] };
+        return Tracked {
+            v: simplex_at(t, dims, gpu) as f64,
+            e: simplex_flush_slack(simplex_seed(t), [gpu[0], gpu[1], z]),
         };
     }
     let at_gpu = base_noise(t, base, dims, gpu.map(|c| Tracked::exact(c as f64)));
@@ -758,6 +948,7 @@ fn bound_near(
     let arith = match base {
         BaseNoise::Improved => ARITH_BOUND_IMPROVED,
         BaseNoise::Gradient => ARITH_BOUND_GRADIENT,
+        BaseNoise::Simplex => 0.0,
     };
     let (gain, lac) = (params.gain as f64, params.lacunarity as f64);
     let dims = params.dims;
@@ -804,6 +995,7 @@ pub fn one_octave_bound(base: BaseNoise, dims: u32, max_abs: f64) -> f64 {
     let arith = match base {
         BaseNoise::Improved => ARITH_BOUND_IMPROVED,
         BaseNoise::Gradient => ARITH_BOUND_GRADIENT,
+        BaseNoise::Simplex => 0.0,
     };
     lipschitz(base, dims) * axes * max_abs * (U - 1.0 / 1_125_899_906_842_624.0) + arith
 }
@@ -1041,6 +1233,7 @@ mod tests {
             let arith = match base {
                 BaseNoise::Improved => ARITH_BOUND_IMPROVED,
                 BaseNoise::Gradient => ARITH_BOUND_GRADIENT,
+                BaseNoise::Simplex => unreachable!("the simplex base has no running bound"),
             };
             assert!(
                 worst_e <= arith,
@@ -1087,9 +1280,116 @@ mod shader_constants {
             .map(|&c| (c as f32).to_bits())
             .collect();
         bits.push(((1.0 / std::f64::consts::TAU) as f32).to_bits());
+        // The simplex base's 1/3, 1/6 and 0.6.
+        bits.extend([SIMPLEX_F3, SIMPLEX_G3, 0.6f32].map(f32::to_bits));
         for b in bits {
             let lit = format!("uintBitsToFloat(0x{b:08x}u)");
             assert!(src.contains(&lit), "shader lacks {lit}");
+        }
+    }
+}
+
+#[cfg(test)]
+mod simplex_tests {
+    use super::*;
+
+    /// Points over several scales (including negative and lattice-aligned ones).
+    fn points(n: usize, scale: f64, seed: u64) -> Vec<[f32; 3]> {
+        let mut rng = SplitMix64(seed);
+        let mut v: Vec<[f32; 3]> = (0..n)
+            .map(|_| [0; 3].map(|_| (rng.signed_unit() * scale) as f32))
+            .collect();
+        v.extend([[0.0, 0.0, 0.0], [1.0, -2.0, 3.0], [-0.5, 0.25, 7.0]]);
+        v
+    }
+
+    /// The reference is `simdnoise`'s simplex_3d times 32, bit for bit: its scalar path (its
+    /// integer conversion saturates, so |p| < 2^31 there) and, where the CPU has it, its AVX2
+    /// path, which this project's benchmark runs against.
+    #[cfg(feature = "cli")]
+    #[test]
+    fn simplex_is_simdnoise_times_32_bit_for_bit() {
+        for seed in [0i32, 1, 1337, -5] {
+            for (scale, s) in [(2.0, 1u64), (300.0, 2), (1.0e5, 3)] {
+                for p in points(4000, scale, s) {
+                    // SAFETY: the scalar path has no target-feature requirement.
+                    let want = unsafe { simdnoise::scalar::simplex_3d(p[0], p[1], p[2], seed) };
+                    let got = simplex(seed, p);
+                    assert_eq!(
+                        got.to_bits(),
+                        (want * 32.0).to_bits(),
+                        "seed {seed} at {p:?}"
+                    );
+                }
+            }
+        }
+        #[cfg(target_arch = "x86_64")]
+        if is_x86_feature_detected!("avx2") {
+            use std::arch::x86_64::{_mm256_loadu_ps, _mm256_storeu_ps};
+            let pts = points(4096, 1.0e3, 9);
+            for chunk in pts.chunks_exact(8) {
+                let lane = |a: usize| -> [f32; 8] { std::array::from_fn(|l| chunk[l][a]) };
+                let (xs, ys, zs) = (lane(0), lane(1), lane(2));
+                let mut out = [0.0f32; 8];
+                // SAFETY: AVX2 is present (detected above); the loads and the store are of
+                // 8-float arrays.
+                unsafe {
+                    let v = simdnoise::avx2::simplex_3d(
+                        _mm256_loadu_ps(xs.as_ptr()),
+                        _mm256_loadu_ps(ys.as_ptr()),
+                        _mm256_loadu_ps(zs.as_ptr()),
+                        42,
+                    );
+                    _mm256_storeu_ps(out.as_mut_ptr(), v);
+                }
+                for (p, w) in chunk.iter().zip(out) {
+                    assert_eq!(simplex(42, *p).to_bits(), (w * 32.0).to_bits(), "{p:?}");
+                }
+            }
+        }
+    }
+
+    /// The seed changes the field, its range is about [-1, 1], and non-finite input gives 0.
+    #[test]
+    fn simplex_range_seed_and_non_finite() {
+        let pts = points(20000, 50.0, 4);
+        let (mut lo, mut hi, mut differ) = (0.0f32, 0.0f32, 0);
+        for p in &pts {
+            let v = simplex(3, *p);
+            lo = lo.min(v);
+            hi = hi.max(v);
+            differ += usize::from(v != simplex(4, *p));
+        }
+        assert!(lo > -1.1 && hi < 1.1 && lo < -0.6 && hi > 0.6, "{lo} {hi}");
+        assert!(differ > pts.len() * 9 / 10, "{differ}");
+        for bad in [f32::NAN, f32::INFINITY, f32::NEG_INFINITY] {
+            assert_eq!(simplex(0, [bad, 1.0, 2.0]), 0.0);
+            assert_eq!(simplex(0, [1.0, 2.0, bad]), 0.0);
+        }
+        // Huge but finite coordinates convert to i32::MIN, as x86 does: no panic.
+        assert!(simplex(0, [3.0e9, -3.0e9, 1.0e20]).is_finite());
+    }
+
+    /// A flushing device differs only where an intermediate is subnormal: nowhere on ordinary
+    /// points, and near the origin (a corner term of about 1e-39) by a subnormal-sized amount.
+    #[test]
+    fn simplex_flush_slack_is_zero_but_for_subnormals() {
+        for p in points(5000, 100.0, 5) {
+            assert_eq!(simplex_flush_slack(7, p), 0.0, "{p:?}");
+        }
+        let near = [3.0e-38f32; 3];
+        let slack = simplex_flush_slack(7, near);
+        assert!(slack > 0.0 && slack < 2f64.powi(-100), "{slack}");
+        // Subnormal coordinates read as zero.
+        assert_eq!(simplex(7, [1.0e-40, -1.0e-41, 0.0]), simplex(7, [0.0; 3]));
+    }
+
+    /// The 2D noise is the plane z = 0, whatever z a point carries.
+    #[test]
+    fn simplex_2d_is_the_plane_z0() {
+        let t = NoiseTables::new(5);
+        for p in points(500, 20.0, 6) {
+            assert_eq!(simplex_at(&t, 2, p), simplex(5, [p[0], p[1], 0.0]));
         }
     }
 }

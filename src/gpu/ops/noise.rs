@@ -6,7 +6,7 @@ use ash::vk;
 
 use crate::gpu::{Binding, Buffer, BufferDesc, Gpu, Image, ImageDesc, ImageDim, SubmitStats};
 use crate::params::noise::{BaseNoise, NoiseParams};
-use crate::reference::noise::{kind_base, NoiseTables};
+use crate::reference::noise::{grid_point_f32, kind_base, NoiseTables};
 
 /// Samples each invocation computes, consecutive along x (lavapipe pays a fixed cost per
 /// invocation, about 8 ns; several samples amortise it).
@@ -111,7 +111,7 @@ impl GpuNoiseTables {
     fn bindings<'a>(&'a self, base: BaseNoise, out: &'a Buffer) -> Vec<Binding<'a>> {
         let table = match base {
             BaseNoise::Improved => 4,
-            BaseNoise::Gradient => 1,
+            BaseNoise::Gradient | BaseNoise::Simplex => 1,
         };
         let mut b = self.table_bindings(base, 0, table);
         b.push(Binding::Buffer(2, out));
@@ -119,9 +119,11 @@ impl GpuNoiseTables {
     }
 
     /// The two tables `base` reads, bound at `hash` (the 256 x 256 hash image) and `table`
-    /// (the pairs or gradients), as `common/noise.glsl`'s `NOISE_*_BINDING`s name them.
+    /// (the pairs or gradients), as `common/noise.glsl`'s `NOISE_*_BINDING`s name them; none
+    /// for the simplex base, which hashes without tables.
     pub fn table_bindings(&self, base: BaseNoise, hash: u32, table: u32) -> Vec<Binding<'_>> {
         match base {
+            BaseNoise::Simplex => vec![],
             BaseNoise::Improved => vec![
                 Binding::SampledImage(hash, &self.improved),
                 Binding::Buffer(table, &self.pairs),
@@ -177,6 +179,67 @@ fn octave_count(params: &NoiseParams) -> u32 {
     }
 }
 
+/// The octave frequencies `noise.comp` multiplies by: `lacunarity^i` by repeated f32 products.
+fn shader_frequencies(params: &NoiseParams) -> Vec<f32> {
+    let mut f = 1.0f32;
+    (0..octave_count(params))
+        .map(|_| {
+            let v = f;
+            f *= params.lacunarity;
+            v
+        })
+        .collect()
+}
+
+/// Whether the simplex base may leave out its input checks (`SIMPLEX_SAFE`): every octave's
+/// f32 coordinate `c * f` is finite, below 2^29 in magnitude (so `floor(c + skew)` converts
+/// to i32 exactly) and 0 or normal (so flushing subnormal inputs changes nothing). Checked
+/// on the coordinates themselves: a grid's per-axis values as the shader computes them
+/// ([`grid_point_f32`]; `spi` samples past the row's end included), or the points' smallest
+/// non-zero and largest magnitudes, the products taken with one rounding's margin.
+pub fn simplex_safe(params: &NoiseParams, points: Option<&[[f32; 3]]>, spi: u32) -> bool {
+    const LIMIT: f32 = (1u32 << 29) as f32;
+    let axes = if params.dims == 2 { 2 } else { 3 };
+    let ok = |q: f32| q.is_finite() && q.abs() < LIMIT && (q == 0.0 || q.is_normal());
+    let freqs = shader_frequencies(params);
+    match points {
+        Some(pts) => {
+            let (mut lo, mut hi) = (f32::INFINITY, 0.0f32);
+            for p in pts {
+                for &c in &p[..axes] {
+                    if !c.is_finite() {
+                        return false;
+                    }
+                    if c != 0.0 {
+                        lo = lo.min(c.abs());
+                    }
+                    hi = hi.max(c.abs());
+                }
+            }
+            let margin = 1.0 + f32::EPSILON;
+            freqs.iter().all(|&f| {
+                ok(hi * f * margin) && (lo == f32::INFINITY || (lo * f / margin).is_normal())
+            })
+        }
+        None => {
+            let coords = |n: u32, axis: usize| -> Vec<f32> {
+                (0..n)
+                    .map(|i| {
+                        let ijk = [0, 0, 0].map(|_| i);
+                        grid_point_f32(params, ijk[0], ijk[1], ijk[2])[axis]
+                    })
+                    .collect()
+            };
+            let mut all = coords(params.width + spi, 0);
+            all.extend(coords(params.height, 1));
+            if axes == 3 {
+                all.extend(coords(params.depth, 2));
+            }
+            freqs.iter().all(|&f| all.iter().all(|&c| ok(c * f)))
+        }
+    }
+}
+
 /// Whether every invocation of `noise.comp` stores `spi` values from a multiple of 4 (its
 /// `ALIGNED` vec4-only stores): grid rows (and each dispatch's points) a whole number of
 /// invocations wide, `spi` a multiple of 4. Grid runs store whole rows from a row's start, and
@@ -186,7 +249,14 @@ pub fn aligned_stores(params: &NoiseParams, points: bool, spi: u32) -> bool {
     spi % 4 == 0 && n % spi == 0
 }
 
-/// The `#define`s that specialise `noise.comp` for `params`.
+/// The `#define` of the simplex base's hash seed (`NOISE_SEED`, an int literal): a seed is a
+/// specialisation of the shader, as a table upload is of the other bases.
+pub fn seed_define(tables: &GpuNoiseTables) -> (&'static str, String) {
+    ("NOISE_SEED", (tables.seed as i32).to_string())
+}
+
+/// The `#define`s that specialise `noise.comp` for `params` (with [`seed_define`] for the
+/// simplex base).
 pub fn defines(
     params: &NoiseParams,
     points: bool,
@@ -479,7 +549,12 @@ pub fn noise_grid_into(
         );
     }
     let base = kind_base(params).map_err(|e| OpError::params("noise", format!("{e:#}")))?;
-    let kernel = gpu.kernel("noise", &defines(params, false, spi)?)?;
+    let mut defs = defines(params, false, spi)?;
+    defs.push(seed_define(tables));
+    if base == BaseNoise::Simplex && simplex_safe(params, None, spi) {
+        defs.push(("SIMPLEX_SAFE", "1".into()));
+    }
+    let kernel = gpu.kernel("noise", &defs)?;
     out.dispatch(
         gpu,
         &kernel,
@@ -541,7 +616,12 @@ pub fn noise_points(
             "noise point values",
             padded_bytes(chunk.len() as u64),
         ))?;
-        let kernel = gpu.kernel("noise", &defines(&p, true, spi)?)?;
+        let mut defs = defines(&p, true, spi)?;
+        defs.push(seed_define(tables));
+        if kind_base(&p).ok() == Some(BaseNoise::Simplex) && simplex_safe(&p, Some(chunk), spi) {
+            defs.push(("SIMPLEX_SAFE", "1".into()));
+        }
+        let kernel = gpu.kernel("noise", &defs)?;
         let mut bindings = tables.bindings(
             kind_base(&p).map_err(|e| OpError::params("noise", format!("{e:#}")))?,
             &out,
@@ -566,6 +646,50 @@ pub fn noise_points(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The simplex checks are left out only where they are no-ops.
+    #[test]
+    fn simplex_safe_only_where_the_checks_are_no_ops() {
+        let grid = NoiseParams {
+            kind: crate::params::noise::NoiseKind::Fbm as u32,
+            base: BaseNoise::Simplex as u32,
+            octaves: 8,
+            width: 64,
+            height: 32,
+            origin: [-3.3, -2.1, 0.7, 0.0],
+            step: [0.1, 0.1, 0.0, 0.0],
+            ..NoiseParams::default()
+        };
+        assert!(simplex_safe(&grid, None, 8));
+        // A column at x = 0 exactly is fine; one at a subnormal x is not.
+        let zero = NoiseParams {
+            origin: [-0.05, -2.1, 0.7, 0.0],
+            ..grid
+        };
+        assert_eq!(grid_point_f32(&zero, 0, 0, 0)[0], 0.0);
+        assert!(simplex_safe(&zero, None, 8));
+        let tiny = NoiseParams {
+            origin: [1.0e-39, -2.1, 0.7, 0.0],
+            step: [1.0e-45, 0.1, 0.0, 0.0],
+            ..grid
+        };
+        assert!(!simplex_safe(&tiny, None, 8));
+        // Past 2^29 within 8 octaves.
+        let far = NoiseParams {
+            origin: [5.0e6, -2.1, 0.7, 0.0],
+            ..grid
+        };
+        assert!(!simplex_safe(&far, None, 8));
+        let one = NoiseParams { octaves: 1, ..far };
+        assert!(simplex_safe(&one, None, 8));
+        let pts = [[0.5, -1.0, 2.0], [0.0, 0.25, -3.0]];
+        assert!(simplex_safe(&grid, Some(&pts), 8));
+        assert!(!simplex_safe(&grid, Some(&[[f32::NAN, 0.0, 0.0]]), 8));
+        assert!(!simplex_safe(&grid, Some(&[[1.0e-39, 0.0, 0.0]]), 8));
+        // A 2D noise does not read z.
+        let flat = NoiseParams { dims: 2, ..grid };
+        assert!(simplex_safe(&flat, Some(&[[0.5, 0.5, f32::NAN]]), 8));
+    }
 
     /// The packed tables give the very hashes of Perlin's 14 lookups (and of the seed's
     /// gradient chain), for every lattice cell the shader can meet.

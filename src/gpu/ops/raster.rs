@@ -70,6 +70,12 @@ pub fn upload_solid_noise(
         .map_err(|e| OpError::params("raster", format!("solid noise: {e:#}")))?;
     let base = kind_base(&solid.noise)
         .map_err(|e| OpError::params("raster", format!("solid noise: {e:#}")))?;
+    ensure_op!(
+        "raster",
+        base != BaseNoise::Simplex,
+        "solid noise: the simplex base is not continuous, so no bound holds it at interpolated \
+         positions; use the perlin or gradient base"
+    );
     let white = Texture2D::new(1, 1, Format::Rgba8, vec![255; 4])
         .map_err(|e| OpError::invalid("raster", format!("{e:#}")))?;
     let mut tex = upload_texture(gpu, &white)?;
