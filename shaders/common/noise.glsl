@@ -167,8 +167,9 @@ float simplex_noise(vec3 p) {
     precise vec3 d3 = d0 + (-0.5);
     const ivec3 P = ivec3(1619, 31337, 6791);
     float v0 = simplex_term(ijk, d0);
-    float v1 = simplex_term(ijk + ivec3(c1) * P, d1);
-    float v2 = simplex_term(ijk + ivec3(c2) * P, d2);
+    // Selects, not ivec3(c1) * P: lavapipe multiplies (0.94x -> 1.10x of simdnoise, fBm).
+    float v1 = simplex_term(ijk + mix(ivec3(0), P, c1), d1);
+    float v2 = simplex_term(ijk + mix(ivec3(0), P, c2), d2);
     float v3 = simplex_term(ijk + P, d3);
     precise float sum = v3 + v2 + v1 + v0;
     precise float r = sum * 32.0;

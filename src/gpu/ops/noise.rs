@@ -8,9 +8,13 @@ use crate::gpu::{Binding, Buffer, BufferDesc, Gpu, Image, ImageDesc, ImageDim, S
 use crate::params::noise::{BaseNoise, NoiseParams};
 use crate::reference::noise::{grid_point_f32, kind_base, NoiseTables};
 
-/// Samples each invocation computes, consecutive along x (lavapipe pays a fixed cost per
-/// invocation, about 8 ns; several samples amortise it).
-pub const SAMPLES_PER_INVOCATION: u32 = 8;
+/// Grid samples each invocation computes, consecutive along x (lavapipe pays a fixed cost per
+/// invocation, about 8 ns; several samples amortise it). Paired against 8: one octave 1.01x ->
+/// 1.26x of `simdnoise` (improved noise), 0.79x -> 0.86x (simplex); fBm and turbulence level.
+pub const SAMPLES_PER_INVOCATION: u32 = 16;
+/// Points each invocation of a points dispatch evaluates (16 measured 0.88x of 8: the points'
+/// loads are gathers).
+pub const POINTS_PER_INVOCATION: u32 = 8;
 /// Workgroup width of `noise.comp` (`local_size_x`).
 const LOCAL_SIZE: u32 = 64;
 
@@ -598,7 +602,7 @@ pub fn noise_points(
     points: &[[f32; 3]],
 ) -> OpResult<(Vec<f32>, SubmitStats)> {
     ensure_op!("noise", !points.is_empty(), "noise points: no points given");
-    let spi = SAMPLES_PER_INVOCATION;
+    let spi = POINTS_PER_INVOCATION;
     let mut values = Vec::with_capacity(points.len());
     let mut total: Option<SubmitStats> = None;
     for chunk in points.chunks(points_per_dispatch(gpu, spi)) {
