@@ -479,3 +479,53 @@ fn a_buffer_over_max_storage_buffer_range_is_refused_and_ranges_are_checked() {
     }
     common::assert_no_validation_errors(gpu);
 }
+
+/// Waits that poll the fence first (the default), block at once, or poll past the work's end
+/// all return the finished work: the same values (a deterministic noise grid, small and
+/// large), and the fence round trip completes.
+#[test]
+fn polled_and_blocking_fence_waits_return_the_same_work() {
+    use std::time::Duration;
+    use texmap::gpu::ops::noise::{noise_grid, GpuNoiseTables};
+    use texmap::params::noise::{NoiseKind, NoiseParams};
+    let gpu = common::gpu();
+    let t = texmap::reference::noise::NoiseTables::new(0);
+    let gt = GpuNoiseTables::upload(gpu, &t).unwrap();
+    let before = gpu.fence_poll();
+    assert_eq!(before, texmap::gpu::GpuOptions::default().fence_poll);
+    let grid = |n: u32| NoiseParams {
+        kind: NoiseKind::Fbm as u32,
+        octaves: 6,
+        width: n,
+        height: n,
+        step: [0.05, 0.05, 0.0, 0.0],
+        ..NoiseParams::default()
+    };
+    let mut results = Vec::new();
+    for poll in [
+        Duration::ZERO,
+        Duration::from_micros(100),
+        Duration::from_secs(2),
+    ] {
+        gpu.set_fence_poll(poll);
+        for n in [4u32, 512] {
+            let (v, _) = noise_grid(gpu, &gt, &grid(n)).unwrap();
+            results.push((poll, n, v));
+        }
+        assert!(gpu.fence_round_trip().is_ok());
+    }
+    gpu.set_fence_poll(before);
+    for (poll, n, v) in &results {
+        let first = results.iter().find(|r| r.1 == *n).unwrap();
+        let same = v
+            .iter()
+            .zip(&first.2)
+            .all(|(a, b)| a.to_bits() == b.to_bits());
+        assert!(
+            same && v.len() == (n * n) as usize,
+            "{n}^2 grid with a {poll:?} poll"
+        );
+        assert!(v.iter().any(|&x| x != 0.0), "{n}^2: no work written");
+    }
+    common::assert_no_validation_errors(gpu);
+}

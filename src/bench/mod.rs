@@ -243,25 +243,92 @@ pub fn dispatch_round_trip(gpu: &Gpu, opts: &BenchOpts) -> Result<Vec<BenchRow>>
             Ok(())
         })
     };
-    let s = measure_interleaved(opts.runs, &mut [&mut plain, &mut timed, &mut fence])?;
-    let row = |name: &str, value: Stats, goal| BenchRow {
+    // The same two with waits that block at once (no fence polling), for context.
+    let poll = gpu.fence_poll();
+    let blocking = |f: &mut dyn FnMut() -> Result<f64>| -> Result<f64> {
+        gpu.set_fence_poll(std::time::Duration::ZERO);
+        let r = f();
+        gpu.set_fence_poll(poll);
+        r
+    };
+    let mut plain_block = || blocking(&mut plain_once(gpu, &kernel, reps));
+    let mut fence_block = || blocking(&mut fence_once(gpu, reps));
+    let s = measure_interleaved(
+        opts.runs,
+        &mut [
+            &mut plain,
+            &mut timed,
+            &mut fence,
+            &mut plain_block,
+            &mut fence_block,
+        ],
+    )?;
+    let row = |name: &str, value: Stats, anchor_name: &str, anchor: Stats, goal| BenchRow {
         name: name.into(),
         unit: "us".into(),
         higher_is_better: false,
         value,
-        anchor_name: "bare fence round trip".into(),
-        anchor: s[2],
+        anchor_name: anchor_name.into(),
+        anchor,
         goal,
     };
     // Goal 1.3x the fence: the ratio of a latency row is anchor / value, so 1/1.3.
     Ok(vec![
-        row(DISPATCH_NAME, s[0], Some(0.77)),
+        row(
+            DISPATCH_NAME,
+            s[0],
+            "bare fence round trip",
+            s[2],
+            Some(0.77),
+        ),
         row(
             "  the same with timestamps (GpuOptions::timestamps)",
             s[1],
+            "bare fence round trip",
+            s[2],
+            None,
+        ),
+        row(
+            "  the same, waits blocking at once (fence_poll 0)",
+            s[3],
+            "bare fence round trip, blocking",
+            s[4],
+            None,
+        ),
+        row(
+            "  bare fence round trip, blocking (fence_poll 0)",
+            s[4],
+            "bare fence round trip, polling first",
+            s[2],
             None,
         ),
     ])
+}
+
+/// `reps` empty untimed dispatches' mean round trip (us), as a closure for the harness.
+fn plain_once<'a>(
+    gpu: &'a Gpu,
+    kernel: &'a crate::gpu::Kernel,
+    reps: u32,
+) -> impl FnMut() -> Result<f64> + 'a {
+    move || {
+        let t = Instant::now();
+        for _ in 0..reps {
+            gpu.dispatch_timed(kernel, &[], &[], [1, 1, 1], false)?;
+        }
+        Ok(t.elapsed().as_secs_f64() * 1e6 / reps as f64)
+    }
+}
+
+/// `reps` bare fence round trips' mean (us), as a closure for the harness.
+fn fence_once(gpu: &Gpu, reps: u32) -> impl FnMut() -> Result<f64> + '_ {
+    move || {
+        let t = Instant::now();
+        for _ in 0..reps {
+            gpu.fence_round_trip()?;
+        }
+        Ok(t.elapsed().as_secs_f64() * 1e6 / reps as f64)
+    }
 }
 
 const DISPATCH_NAME: &str = "empty dispatch round trip (record+submit+wait)";

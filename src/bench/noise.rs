@@ -10,7 +10,9 @@
 //! `std::thread::scope`). The dependencies are built optimised even in the dev profile
 //! (`[profile.dev.package."*"]` opt-level 2), so the peers' rows are fair in a dev build too.
 //! Every sample of a row is at the same coordinates on both sides; the peers have their own
-//! noise functions (simplex for `simdnoise`), permutations and gradients.
+//! noise functions (simplex for `simdnoise`), permutations and gradients, except in the
+//! simplex-base rows, where the GPU evaluates `simdnoise`'s very function (its `simplex_3d`
+//! times 32, bit for bit; `reference::noise::simplex`).
 
 use anyhow::Result;
 use fastnoise_lite::{FastNoiseLite, FractalType, NoiseType as FastType};

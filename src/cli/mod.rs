@@ -189,6 +189,7 @@ impl CliCtx {
             device: self.global.device.clone(),
             shader_dir: self.global.shader_dir.clone(),
             timeout: self.global.timeout.unwrap_or(d.timeout),
+            fence_poll: crate::gpu::fence_poll_from_env().unwrap_or(d.fence_poll),
             ..d
         }
     }
@@ -267,6 +268,7 @@ pub const ENV_VARS: &[&str] = &[
     "TEXMAP_TIMEOUT",
     "TEXMAP_MEMORY_LIMIT",
     "TEXMAP_TIMESTAMPS",
+    "TEXMAP_FENCE_POLL_US",
     "TEXMAP_DISABLE_FEATURES",
 ];
 

@@ -538,6 +538,21 @@ pub fn figures(gpu: &Gpu, out: &Path) -> Result<Vec<Figure>> {
         gradient,
         0,
     )?);
+    let mut simplex = grid(NoiseKind::Fbm, 256, 256, 4.0, 6);
+    simplex.base = BaseNoise::Simplex as u32;
+    simplex.dims = 3;
+    simplex.origin[2] = 0.37;
+    figs.push(sheet(
+        gpu,
+        out,
+        "noise-simplex-fbm",
+        "fBm over table-free simplex noise (simdnoise's, bit for bit)",
+        "Six octaves of 3D simplex noise at z = 0.37: an integer hash of the lattice point \
+         instead of a permutation table, simdnoise 3's simplex_3d times 32; the GPU matches \
+         its f32 reference octave for octave.",
+        simplex,
+        0,
+    )?);
     figs.push(baked_slices(
         gpu,
         out,

@@ -36,10 +36,12 @@ pub(super) struct Submitter {
     fence: vk::Fence,
     queries: vk::QueryPool,
     shared: Arc<DeviceShared>,
+    /// How long a wait polls the fence before blocking (`GpuOptions::fence_poll`).
+    pub poll: Duration,
 }
 
 impl Submitter {
-    pub fn new(shared: &Arc<DeviceShared>) -> Result<Self, GpuError> {
+    pub fn new(shared: &Arc<DeviceShared>, poll: Duration) -> Result<Self, GpuError> {
         let dev = &shared.device;
         let pool_info = vk::CommandPoolCreateInfo::default()
             .queue_family_index(shared.queue_family)
@@ -77,6 +79,7 @@ impl Submitter {
                 fence,
                 queries,
                 shared: shared.clone(),
+                poll,
             })
         }
     }
@@ -168,7 +171,7 @@ impl Submitter {
                 dev.queue_submit(*queue, &submit, self.fence)
                     .map_err(lost("vkQueueSubmit"))?;
             }
-            match dev.wait_for_fences(&[self.fence], true, timeout.as_nanos() as u64) {
+            match wait_fence(dev, self.fence, self.poll, timeout) {
                 Ok(()) => {}
                 Err(vk::Result::TIMEOUT) => {
                     // Still running: everything it references must outlive it, so the device
@@ -242,7 +245,7 @@ impl Submitter {
                 dev.queue_submit(*queue, &submit, self.fence)
                     .map_err(|e| lost("vkQueueSubmit", e))?;
             }
-            match dev.wait_for_fences(&[self.fence], true, timeout.as_nanos() as u64) {
+            match wait_fence(dev, self.fence, self.poll, timeout) {
                 Ok(()) => {}
                 Err(vk::Result::TIMEOUT) => {
                     self.shared.mark_lost(LostCause::Timeout {
@@ -259,6 +262,30 @@ impl Submitter {
         }
         Ok(start.elapsed())
     }
+}
+
+/// Waits for `fence`: polls it for up to `poll`, yielding the core between polls (lavapipe's
+/// workers may need it), then blocks for the rest of `timeout`.
+///
+/// # Safety
+/// `fence` belongs to `dev` and is not destroyed meanwhile.
+unsafe fn wait_fence(
+    dev: &ash::Device,
+    fence: vk::Fence,
+    poll: Duration,
+    timeout: Duration,
+) -> Result<(), vk::Result> {
+    let t0 = Instant::now();
+    while t0.elapsed() < poll.min(timeout) {
+        // SAFETY: the caller's fence, on its device.
+        if unsafe { dev.get_fence_status(fence)? } {
+            return Ok(());
+        }
+        std::thread::yield_now();
+    }
+    let left = timeout.saturating_sub(t0.elapsed());
+    // SAFETY: as above.
+    unsafe { dev.wait_for_fences(&[fence], true, left.as_nanos() as u64) }
 }
 
 impl Drop for Submitter {

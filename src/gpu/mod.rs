@@ -203,6 +203,11 @@ pub struct GpuOptions {
     /// is as good on a CPU device). [`Gpu::set_timestamps`] changes it later;
     /// [`Gpu::dispatch_timed`] chooses per dispatch. `TEXMAP_TIMESTAMPS=1` turns it on.
     pub timestamps: bool,
+    /// How long a wait polls its fence (yielding the core between polls) before it blocks:
+    /// a blocked thread's wake-up costs tens of microseconds on a shared machine, more than a
+    /// small dispatch (lavapipe, 2 cores: an empty dispatch's round trip 66-87 us blocking,
+    /// 34-44 us polling). Zero blocks at once; `TEXMAP_FENCE_POLL_US` sets it.
+    pub fence_poll: Duration,
 }
 
 impl Default for GpuOptions {
@@ -214,6 +219,7 @@ impl Default for GpuOptions {
             timeout: Duration::from_secs(120),
             disable_features: Vec::new(),
             timestamps: false,
+            fence_poll: Duration::from_micros(100),
         }
     }
 }
@@ -227,9 +233,16 @@ pub fn env_flag(v: &str) -> bool {
     )
 }
 
+/// `TEXMAP_FENCE_POLL_US`, microseconds (a value that is not a number is ignored).
+pub fn fence_poll_from_env() -> Option<Duration> {
+    let v = std::env::var("TEXMAP_FENCE_POLL_US").ok()?;
+    v.trim().parse().ok().map(Duration::from_micros)
+}
+
 impl GpuOptions {
     /// Defaults overridden by `TEXMAP_VALIDATION=1`, `TEXMAP_DEVICE`, `TEXMAP_SHADER_DIR`,
-    /// `TEXMAP_TIMESTAMPS=1` (`TEXMAP_DISABLE_FEATURES` is read when the device is opened).
+    /// `TEXMAP_TIMESTAMPS=1`, `TEXMAP_FENCE_POLL_US` (`TEXMAP_DISABLE_FEATURES` is read when the
+    /// device is opened).
     pub fn from_env() -> Self {
         let env = |k: &str| std::env::var(k).ok().filter(|v| !v.is_empty());
         Self {
@@ -237,6 +250,7 @@ impl GpuOptions {
             device: env("TEXMAP_DEVICE"),
             shader_dir: env("TEXMAP_SHADER_DIR").map(PathBuf::from),
             timestamps: env("TEXMAP_TIMESTAMPS").is_some_and(|v| env_flag(&v)),
+            fence_poll: fence_poll_from_env().unwrap_or(Self::default().fence_poll),
             ..Self::default()
         }
     }
@@ -262,7 +276,7 @@ impl Gpu {
     /// Opens the loader, the instance (with validation if asked) and the chosen device.
     pub fn new(opts: &GpuOptions) -> Result<Self, GpuError> {
         let shared = Arc::new(DeviceShared::new(opts)?);
-        let submitter = command::Submitter::new(&shared)?;
+        let submitter = command::Submitter::new(&shared, opts.fence_poll)?;
         Ok(Self {
             submitter: Mutex::new(submitter),
             kernels: Mutex::default(),
@@ -277,6 +291,16 @@ impl Gpu {
     /// Whether [`dispatch`](Self::dispatch) writes timestamps (see [`GpuOptions::timestamps`]).
     pub fn timestamps(&self) -> bool {
         self.timestamps.load(Ordering::Relaxed)
+    }
+
+    /// Sets how long later waits poll their fence before blocking ([`GpuOptions::fence_poll`]).
+    pub fn set_fence_poll(&self, poll: Duration) {
+        self.submitter.lock().unwrap().poll = poll;
+    }
+
+    /// How long waits poll their fence before blocking.
+    pub fn fence_poll(&self) -> Duration {
+        self.submitter.lock().unwrap().poll
     }
 
     /// Turns the timestamps of later [`dispatch`](Self::dispatch)es on or off (a benchmark that
