@@ -23,6 +23,10 @@
 #ifndef SPI
 #define SPI 8
 #endif
+// SLICE: the grid has depth 1 (the host's promise), so a row index is its y.
+#ifndef SLICE
+#define SLICE 0
+#endif
 
 // FAST_OCTAVES: leading octaves whose grid rows share their lattice work (common/noise.glsl,
 // row_noise; the host proves them within two cells per invocation, grid mode only); SLOW:
@@ -104,8 +108,14 @@ void main() {
 #else
     // Large grids are split into runs of rows, one dispatch each (src/gpu/ops/noise.rs).
     uint g = pc.row_base + gl_GlobalInvocationID.y;
+#if SLICE
+    // One slice (depth 1): no division, which lavapipe does lane by lane.
+    uint j = g;
+    uint k = 0u;
+#else
     uint j = g % pc.height;
     uint k = g / pc.height;
+#endif
     uint i0 = gl_GlobalInvocationID.x * SPI;
     if (k >= pc.depth || i0 >= pc.width || g < pc.store_base) return;
     uint row = (g - pc.store_base) * pc.width;

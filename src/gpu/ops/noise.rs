@@ -278,6 +278,7 @@ pub fn defines(
         ("FAST_OCTAVES", fast.to_string()),
         ("SLOW", u32::from(fast < octave_count(params)).to_string()),
         ("ALIGNED", u32::from(aligned).to_string()),
+        ("SLICE", u32::from(!points && params.depth == 1).to_string()),
     ])
 }
 
