@@ -200,7 +200,7 @@ fn shader_frequencies(params: &NoiseParams) -> Vec<f32> {
 /// to i32 exactly) and 0 or normal (so flushing subnormal inputs changes nothing). Checked
 /// on the coordinates themselves: a grid's per-axis values as the shader computes them
 /// ([`grid_point_f32`]; `spi` samples past the row's end included), or the points' smallest
-/// non-zero and largest magnitudes, the products taken with one rounding's margin.
+/// non-zero and largest magnitudes, the products taken with a factor 2 of margin.
 pub fn simplex_safe(params: &NoiseParams, points: Option<&[[f32; 3]]>, spi: u32) -> bool {
     const LIMIT: f32 = (1u32 << 29) as f32;
     let axes = if params.dims == 2 { 2 } else { 3 };
@@ -220,9 +220,10 @@ pub fn simplex_safe(params: &NoiseParams, points: Option<&[[f32; 3]]>, spi: u32)
                     hi = hi.max(c.abs());
                 }
             }
-            let margin = 1.0 + f32::EPSILON;
+            // A factor of 2 each way covers the one rounding of the shader's product (and
+            // scaling by 2 is exact).
             freqs.iter().all(|&f| {
-                ok(hi * f * margin) && (lo == f32::INFINITY || (lo * f / margin).is_normal())
+                ok(hi * f * 2.0) && (lo == f32::INFINITY || (lo * f * 0.5).is_normal())
             })
         }
         None => {
