@@ -40,8 +40,23 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
         }
     }
     let gpu = ctx.gpu()?;
+    // A CPU device (lavapipe) runs on the host's cores: say how many, as the CPU rows do.
+    let threads = if gpu.info().device_type == "CPU" {
+        let n = std::env::var("LP_NUM_THREADS")
+            .ok()
+            .and_then(|v| v.parse::<usize>().ok())
+            .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
+            // LP_NUM_THREADS=0: llvmpipe runs the work on its queue thread.
+            .max(1);
+        format!(
+            ", a CPU device: the GPU rows run on {n} thread{}",
+            if n == 1 { "" } else { "s" }
+        )
+    } else {
+        String::new()
+    };
     println!(
-        "texmap bench on {} (median [min..max] of {} runs; ratios are the figure of merit)",
+        "texmap bench on {}{threads} (median [min..max] of {} runs; ratios are the figure of merit)",
         gpu.info().name,
         opts.runs
     );

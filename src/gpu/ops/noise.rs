@@ -222,9 +222,9 @@ pub fn simplex_safe(params: &NoiseParams, points: Option<&[[f32; 3]]>, spi: u32)
             }
             // A factor of 2 each way covers the one rounding of the shader's product (and
             // scaling by 2 is exact).
-            freqs.iter().all(|&f| {
-                ok(hi * f * 2.0) && (lo == f32::INFINITY || (lo * f * 0.5).is_normal())
-            })
+            freqs
+                .iter()
+                .all(|&f| ok(hi * f * 2.0) && (lo == f32::INFINITY || (lo * f * 0.5).is_normal()))
         }
         None => {
             let coords = |n: u32, axis: usize| -> Vec<f32> {
