@@ -2,7 +2,7 @@
 //! reference in Rust.
 //!
 //! Layout: [`gpu`] is the thin Vulkan host, [`shader`] the GLSL toolchain (glslang + naga
-//! reflection), `shaders/` (embedded) the GPU implementation, [`reference`] the CPU reference,
+//! reflection), `shaders/` (embedded) the GPU implementation, [`reference`](mod@reference) the CPU reference,
 //! [`compare`] the comparison harness, [`cases`] the registry of named conformance cases shared by
 //! the tests and `texmap conformance`. Each feature carries one name through all of them.
 //!

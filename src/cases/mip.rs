@@ -9,14 +9,14 @@
 //! - rgba8-srgb: 1 LSB on colour, exact alpha, each level against the reference's step from the
 //!   GPU's previous level (the same input, so differences do not compound down the chain).
 //!   Why 1 LSB: the GPU's linear sum differs from the f64 one by at most `gamma_m` relative
-//!   (m <= 10 roundings, see [`reference::mip::f32_roundings`], plus the table's rounding:
+//!   (m <= 10 roundings, see [`crate::reference::mip::f32_roundings`], plus the table's rounding:
 //!   about 1e-6), and `pow` in f32 adds a few ulp of relative error; the encoded value is thus
 //!   within about 1e-5 of the f64 encoding, far less than half an LSB (1/510). Rounding both to
 //!   the nearest code can then differ by one code only, and only where the f64 value lies
 //!   within 1e-5 of a half-code boundary.
 //! - r32f, rgba32f: each output within `gamma_m * sum|w v| + u |r| + 2^-120` of the f64
 //!   reference `r` of the step from the GPU's previous level: `gamma_m` for the f32 weighted
-//!   sum (derivation at [`reference::mip::f32_roundings`]), `u |r|` for the reference's own
+//!   sum (derivation at [`crate::reference::mip::f32_roundings`]), `u |r|` for the reference's own
 //!   rounding to f32, and 2^-120 for flushed denormals (Vulkan lets a device flush them).
 
 use anyhow::{ensure, Result};

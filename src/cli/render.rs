@@ -42,6 +42,8 @@ pub struct Args {
     pub up: String,
     /// perspective[:FOV_DEG] (vertical, default 45), ortho[:HALF_HEIGHT] (default 1.5) or
     /// screen (OBJ positions are pixels, y down, z the depth).
+    // The brackets are the help text's notation, not links.
+    #[allow(rustdoc::broken_intra_doc_links)]
     #[arg(long, default_value = "perspective")]
     pub projection: String,
     /// Near plane distance.

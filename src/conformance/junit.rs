@@ -46,7 +46,7 @@ fn evidence_text(o: &Outcome) -> String {
     s
 }
 
-/// The JUnit document for `outcomes`, suite `suite` (e.g. "texmap conformance on <device>");
+/// The JUnit document for `outcomes`, suite `suite` (e.g. `"texmap conformance on <device>"`);
 /// with `strict`, an unexpected pass is a failure, as it is for the exit status.
 pub fn document(suite: &str, outcomes: &[Outcome], strict: bool) -> String {
     let sum = Summary::of(outcomes);

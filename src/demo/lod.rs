@@ -107,7 +107,7 @@ fn gpu_sample(
 /// What the figure measured: per mode, the RMS distance of the GPU image (RGB) to the box
 /// integral, and the comparison of all three against the CPU bounds.
 pub struct Minified {
-    /// `(mode name, GPU RMS, CPU RMS)` to the box integral, in [`MODES`] order.
+    /// `(mode name, GPU RMS, CPU RMS)` to the box integral, in `MODES` order.
     pub rms: Vec<(&'static str, f64, f64)>,
     /// The figure.
     pub figure: Figure,

@@ -911,7 +911,7 @@ pub fn gpu_error_bound(
 /// [`gpu_error_bound`] where the shader's f32 coordinates are not known exactly but lie
 /// within `radius` (per axis) of `exact`, as an interpolated position does (the rasterizer's
 /// solid noise): the bound at the nominal f32 point, `exact` rounded, moved by up to `radius`
-/// plus that rounding ([`bound_near`]). Returns `(reference value, bound)`.
+/// plus that rounding (`bound_near`). Returns `(reference value, bound)`.
 pub fn gpu_error_bound_within(
     params: &NoiseParams,
     t: &NoiseTables,

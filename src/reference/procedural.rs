@@ -1,5 +1,5 @@
 //! CPU reference of the procedural textures, from the definitions in
-//! [`ProceduralParams`](crate::params::procedural::ProceduralParams).
+//! [`ProceduralParams`].
 
 use crate::params::procedural::{ProceduralKind, ProceduralParams};
 

@@ -1,7 +1,7 @@
 //! GPU operations, one per feature: upload, bind, dispatch, read back. No feature logic lives
 //! here beyond what the shader needs to be driven.
 //!
-//! Ops return [`OpError`], typed as [`GpuError`](crate::gpu::GpuError) is, so a caller can tell
+//! Ops return [`OpError`], typed as [`GpuError`] is, so a caller can tell
 //! a refused request or a mode the driver lacks from a failure of the device.
 
 /// `ensure_op!(op, condition, "format", args...)`: returns [`OpError::Invalid`] for `op` when the
