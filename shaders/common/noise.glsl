@@ -97,7 +97,7 @@ float grad(uint hash, float x, float y, float z) {
 // simplex_3d (FastNoise SIMD's) times 32, operation for operation, so that it matches the
 // reference (and simdnoise) bit for bit on a device that keeps subnormals.
 #ifndef NOISE_SEED
-#define NOISE_SEED 0
+#define NOISE_SEED 0u
 #endif
 // SIMPLEX_SAFE: the host proved every octave's coordinates finite, below 2^29 in magnitude
 // and 0 or normal (src/gpu/ops/noise.rs, simplex_safe), so the checks below are no-ops and
@@ -119,7 +119,7 @@ int simplex_int(float f) {
 // The corner's gradient dotted with (x, y, z): hash bits pick u, v and their signs (sign-bit
 // flips, as simdnoise's xors). int products wrap (GLSL: the low 32 bits), >> extends the sign.
 float simplex_grad(ivec3 c, float x, float y, float z) {
-    int h = c.x ^ int(NOISE_SEED);
+    int h = c.x ^ int(NOISE_SEED); // a uint literal: int() keeps its bits
     h ^= c.y;
     h ^= c.z;
     h = h * h * 60493 * h;

@@ -332,6 +332,26 @@ pub fn cases() -> Vec<Case> {
         }));
     }
 
+    // The simplex hash seed is the table seed's bits as an i32: the extremes too.
+    cases.push(Case::new("noise/simplex/seed-extremes", |gpu| {
+        let mut r = CaseResult::new();
+        for seed in [0x8000_0000u32, u32::MAX, 1] {
+            let p = grid_params(NoiseKind::Simplex, BaseNoise::Simplex, 3, 32, 16);
+            let t = NoiseTables::new(seed);
+            let gt = GpuNoiseTables::upload(gpu, &t)?;
+            let run = run_grid(gpu, &t, &gt, &p)?;
+            check_run(
+                &mut r,
+                &format!("seed {seed:#x} ({}): GPU vs f32 reference", seed as i32),
+                &p,
+                &run,
+                32,
+                16,
+            )?;
+        }
+        Ok(r)
+    }));
+
     // Non-finite coordinates: 0.0 exactly, every kind.
     cases.push(Case::new("noise/non-finite-is-zero", |gpu| {
         let t = NoiseTables::new(0);

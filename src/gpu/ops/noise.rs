@@ -254,10 +254,11 @@ pub fn aligned_stores(params: &NoiseParams, points: bool, spi: u32) -> bool {
     spi % 4 == 0 && n % spi == 0
 }
 
-/// The `#define` of the simplex base's hash seed (`NOISE_SEED`, an int literal): a seed is a
-/// specialisation of the shader, as a table upload is of the other bases.
+/// The `#define` of the simplex base's hash seed (`NOISE_SEED`, a uint literal, which the
+/// shader reinterprets as an int: every seed has one, `i32::MIN` included): a seed is a
+/// specialisation of the simplex shader, as a table upload is of the other bases.
 pub fn seed_define(tables: &GpuNoiseTables) -> (&'static str, String) {
-    ("NOISE_SEED", (tables.seed as i32).to_string())
+    ("NOISE_SEED", format!("{}u", tables.seed))
 }
 
 /// The `#define`s that specialise `noise.comp` for `params` (with [`seed_define`] for the
@@ -556,9 +557,11 @@ pub fn noise_grid_into(
     }
     let base = kind_base(params).map_err(|e| OpError::params("noise", format!("{e:#}")))?;
     let mut defs = defines(params, false, spi)?;
-    defs.push(seed_define(tables));
-    if base == BaseNoise::Simplex && simplex_safe(params, None, spi) {
-        defs.push(("SIMPLEX_SAFE", "1".into()));
+    if base == BaseNoise::Simplex {
+        defs.push(seed_define(tables));
+        if simplex_safe(params, None, spi) {
+            defs.push(("SIMPLEX_SAFE", "1".into()));
+        }
     }
     let kernel = gpu.kernel("noise", &defs)?;
     out.dispatch(
@@ -623,9 +626,11 @@ pub fn noise_points(
             padded_bytes(chunk.len() as u64),
         ))?;
         let mut defs = defines(&p, true, spi)?;
-        defs.push(seed_define(tables));
-        if kind_base(&p).ok() == Some(BaseNoise::Simplex) && simplex_safe(&p, Some(chunk), spi) {
-            defs.push(("SIMPLEX_SAFE", "1".into()));
+        if kind_base(&p).ok() == Some(BaseNoise::Simplex) {
+            defs.push(seed_define(tables));
+            if simplex_safe(&p, Some(chunk), spi) {
+                defs.push(("SIMPLEX_SAFE", "1".into()));
+            }
         }
         let kernel = gpu.kernel("noise", &defs)?;
         let mut bindings = tables.bindings(
