@@ -44,6 +44,10 @@ pub struct GlobalArgs {
     #[arg(long, global = true, env = "TEXMAP_TIMEOUT", value_name = "SECS",
           value_parser = parse_timeout)]
     pub timeout: Option<std::time::Duration>,
+    /// Microseconds a wait polls its fence, yielding between polls, before it blocks (default
+    /// 100; 0 blocks at once).
+    #[arg(long, global = true, env = "TEXMAP_FENCE_POLL_US", value_name = "US")]
+    pub fence_poll_us: Option<u64>,
     /// Host memory a command may plan to use, e.g. `8G` or `512M` (default: half of physical
     /// memory). Requests are sized before anything is allocated and refused beyond it.
     #[arg(long, global = true, env = "TEXMAP_MEMORY_LIMIT", value_name = "SIZE",
@@ -189,7 +193,10 @@ impl CliCtx {
             device: self.global.device.clone(),
             shader_dir: self.global.shader_dir.clone(),
             timeout: self.global.timeout.unwrap_or(d.timeout),
-            fence_poll: crate::gpu::fence_poll_from_env().unwrap_or(d.fence_poll),
+            fence_poll: self
+                .global
+                .fence_poll_us
+                .map_or(d.fence_poll, std::time::Duration::from_micros),
             ..d
         }
     }
