@@ -218,41 +218,39 @@ pub fn dispatch_round_trip(gpu: &Gpu, opts: &BenchOpts) -> Result<Vec<BenchRow>>
     }
     let kernel = gpu.kernel("empty", &[])?;
     let reps = 200;
-    let per_call_us = |f: &mut dyn FnMut() -> Result<()>| -> Result<f64> {
+    let per_call_us = |f: &dyn Fn() -> Result<()>| -> Result<f64> {
         let t = Instant::now();
         for _ in 0..reps {
             f()?;
         }
         Ok(t.elapsed().as_secs_f64() * 1e6 / reps as f64)
     };
-    let mut plain = || {
-        per_call_us(&mut || {
-            gpu.dispatch_timed(&kernel, &[], &[], [1, 1, 1], false)?;
+    let dispatch_us = |timed: bool| {
+        per_call_us(&|| {
+            gpu.dispatch_timed(&kernel, &[], &[], [1, 1, 1], timed)?;
             Ok(())
         })
     };
-    let mut timed = || {
-        per_call_us(&mut || {
-            gpu.dispatch_timed(&kernel, &[], &[], [1, 1, 1], true)?;
-            Ok(())
-        })
-    };
-    let mut fence = || {
-        per_call_us(&mut || {
+    let fence_us = || {
+        per_call_us(&|| {
             gpu.fence_round_trip()?;
             Ok(())
         })
     };
-    // The same two with waits that block at once (no fence polling), for context.
+    // The untimed dispatch and the fence again with waits that block at once (no fence
+    // polling), for context.
     let poll = gpu.fence_poll();
-    let blocking = |f: &mut dyn FnMut() -> Result<f64>| -> Result<f64> {
+    let blocking = |f: &dyn Fn() -> Result<f64>| -> Result<f64> {
         gpu.set_fence_poll(std::time::Duration::ZERO);
         let r = f();
         gpu.set_fence_poll(poll);
         r
     };
-    let mut plain_block = || blocking(&mut plain_once(gpu, &kernel, reps));
-    let mut fence_block = || blocking(&mut fence_once(gpu, reps));
+    let mut plain = || dispatch_us(false);
+    let mut timed = || dispatch_us(true);
+    let mut fence = fence_us;
+    let mut plain_block = || blocking(&|| dispatch_us(false));
+    let mut fence_block = || blocking(&fence_us);
     let s = measure_interleaved(
         opts.runs,
         &mut [
@@ -303,32 +301,6 @@ pub fn dispatch_round_trip(gpu: &Gpu, opts: &BenchOpts) -> Result<Vec<BenchRow>>
             None,
         ),
     ])
-}
-
-/// `reps` empty untimed dispatches' mean round trip (us), as a closure for the harness.
-fn plain_once<'a>(
-    gpu: &'a Gpu,
-    kernel: &'a crate::gpu::Kernel,
-    reps: u32,
-) -> impl FnMut() -> Result<f64> + 'a {
-    move || {
-        let t = Instant::now();
-        for _ in 0..reps {
-            gpu.dispatch_timed(kernel, &[], &[], [1, 1, 1], false)?;
-        }
-        Ok(t.elapsed().as_secs_f64() * 1e6 / reps as f64)
-    }
-}
-
-/// `reps` bare fence round trips' mean (us), as a closure for the harness.
-fn fence_once(gpu: &Gpu, reps: u32) -> impl FnMut() -> Result<f64> + '_ {
-    move || {
-        let t = Instant::now();
-        for _ in 0..reps {
-            gpu.fence_round_trip()?;
-        }
-        Ok(t.elapsed().as_secs_f64() * 1e6 / reps as f64)
-    }
 }
 
 const DISPATCH_NAME: &str = "empty dispatch round trip (record+submit+wait)";
