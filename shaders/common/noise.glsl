@@ -156,7 +156,8 @@ float simplex_noise(vec3 p) {
     precise float sy = y + f;
     precise float sz = z + f;
     float xs = floor(sx), ys = floor(sy), zs = floor(sz);
-    ivec3 ijk = ivec3(simplex_int(xs), simplex_int(ys), simplex_int(zs)) * ivec3(1619, 31337, 6791);
+    const ivec3 P = ivec3(1619, 31337, 6791); // simdnoise's primes, x, y, z
+    ivec3 ijk = ivec3(simplex_int(xs), simplex_int(ys), simplex_int(zs)) * P;
     precise float g = G3 * (xs + ys + zs);
     precise vec3 d0 = vec3(x, y, z) - (vec3(xs, ys, zs) - g);
     bool xy = d0.x >= d0.y, yz = d0.y >= d0.z, xz = d0.x >= d0.z;
@@ -165,7 +166,6 @@ float simplex_noise(vec3 p) {
     precise vec3 d1 = (d0 - vec3(c1)) + G3;
     precise vec3 d2 = (d0 - vec3(c2)) + F3;
     precise vec3 d3 = d0 + (-0.5);
-    const ivec3 P = ivec3(1619, 31337, 6791);
     float v0 = simplex_term(ijk, d0);
     // Selects, not ivec3(c1) * P: lavapipe multiplies (0.94x -> 1.10x of simdnoise, fBm).
     float v1 = simplex_term(ijk + mix(ivec3(0), P, c1), d1);

@@ -244,6 +244,20 @@ fn points_rate(pts: &[[f32; 3]], f: &(dyn Fn(&[[f32; 3]]) -> f64 + Sync)) -> Res
     Ok(msamps(pts.len() as u64, secs))
 }
 
+/// The GPU's rate at `pts` (Msamp/s): the dispatches alone, as [`gpu_once`].
+fn gpu_points_once(
+    gpu: &Gpu,
+    gt: &GpuNoiseTables,
+    p: &NoiseParams,
+    pts: &[[f32; 3]],
+) -> Result<f64> {
+    let (_, s) = crate::gpu::ops::noise::noise_points(gpu, gt, p, pts)?;
+    Ok(msamps(
+        pts.len() as u64,
+        s.gpu_ns.unwrap_or(s.wall.as_nanos() as f64) / 1e9,
+    ))
+}
+
 /// The GPU's rate over the slice `p` into `out` (Msamp/s).
 fn gpu_once(gpu: &Gpu, gt: &GpuNoiseTables, p: &NoiseParams, out: &GridOut) -> Result<f64> {
     let s = noise_grid_into(gpu, gt, p, out, SAMPLES_PER_INVOCATION)?;
@@ -318,7 +332,6 @@ pub fn benches(gpu: &Gpu, opts: &BenchOpts) -> Result<Vec<BenchRow>> {
             runs,
             &mut [
                 &mut || gpu_once(gpu, &gt, &one, &out),
-                &mut || gpu_once(gpu, &gt, &s_one, &out),
                 &mut || bands_rate(n, n, &|a, r| simd_band(&one, SimdKind::Gradient, a, r)),
                 &mut || {
                     bands_rate(n, n, &|a, r| {
@@ -327,10 +340,11 @@ pub fn benches(gpu: &Gpu, opts: &BenchOpts) -> Result<Vec<BenchRow>> {
                 },
                 &mut || cpu_once(&pts, &|p| crate_perlin.get(p)),
                 &mut || cpu_once(&pts, &|p| evaluate(&one, &t, p)),
+                &mut || gpu_once(gpu, &gt, &s_one, &out),
             ],
         )?;
-        let (g, gs) = (s[0], s[1]);
-        let s = [s[0], s[2], s[3], s[4], s[5]];
+        // The simplex base's GPU figure is the last one measured.
+        let (g, gs) = (s[0], s[s.len() - 1]);
         if opts.wants(&s_one_name) {
             rows.push(row(
                 s_one_name.clone(),
@@ -385,7 +399,6 @@ pub fn benches(gpu: &Gpu, opts: &BenchOpts) -> Result<Vec<BenchRow>> {
             runs,
             &mut [
                 &mut || gpu_once(gpu, &gt, &fbm, &out),
-                &mut || gpu_once(gpu, &gt, &s_fbm, &out),
                 &mut || bands_rate(q, n, &|a, r| simd_band(&fbm, SimdKind::Fbm, a, r)),
                 &mut || {
                     bands_rate(q, n, &|a, r| {
@@ -394,10 +407,11 @@ pub fn benches(gpu: &Gpu, opts: &BenchOpts) -> Result<Vec<BenchRow>> {
                 },
                 &mut || cpu_once(&fpts, &|p| crate_fbm.get(p)),
                 &mut || cpu_once(&fpts, &|p| evaluate(&fbm, &t, p)),
+                &mut || gpu_once(gpu, &gt, &s_fbm, &out),
             ],
         )?;
-        let (g, gs) = (s[0], s[1]);
-        let s = [s[0], s[2], s[3], s[4], s[5]];
+        // The simplex base's GPU figure is the last one measured.
+        let (g, gs) = (s[0], s[s.len() - 1]);
         if opts.wants(&s_fbm_name) {
             rows.push(row(
                 s_fbm_name.clone(),
@@ -447,7 +461,6 @@ pub fn benches(gpu: &Gpu, opts: &BenchOpts) -> Result<Vec<BenchRow>> {
             runs,
             &mut [
                 &mut || gpu_once(gpu, &gt, &turb, &out),
-                &mut || gpu_once(gpu, &gt, &s_turb, &out),
                 &mut || bands_rate(q, n, &|a, r| simd_band(&turb, SimdKind::Turbulence, a, r)),
                 &mut || {
                     bands_rate(q, n, &|a, r| {
@@ -457,10 +470,11 @@ pub fn benches(gpu: &Gpu, opts: &BenchOpts) -> Result<Vec<BenchRow>> {
                     })
                 },
                 &mut || cpu_once(&fpts, &|p| evaluate(&turb, &t, p)),
+                &mut || gpu_once(gpu, &gt, &s_turb, &out),
             ],
         )?;
-        let (g, gs) = (s[0], s[1]);
-        let s = [s[0], s[2], s[3], s[4]];
+        // The simplex base's GPU figure is the last one measured.
+        let (g, gs) = (s[0], s[s.len() - 1]);
         if opts.wants(&s_turb_name) {
             rows.push(row(
                 s_turb_name.clone(),
@@ -509,20 +523,7 @@ pub fn benches(gpu: &Gpu, opts: &BenchOpts) -> Result<Vec<BenchRow>> {
         let s = measure_interleaved(
             runs,
             &mut [
-                &mut || {
-                    let (_, s) = crate::gpu::ops::noise::noise_points(gpu, &gt, &one, &p32)?;
-                    Ok(msamps(
-                        count as u64,
-                        s.gpu_ns.unwrap_or(s.wall.as_nanos() as f64) / 1e9,
-                    ))
-                },
-                &mut || {
-                    let (_, s) = crate::gpu::ops::noise::noise_points(gpu, &gt, &s_one, &p32)?;
-                    Ok(msamps(
-                        count as u64,
-                        s.gpu_ns.unwrap_or(s.wall.as_nanos() as f64) / 1e9,
-                    ))
-                },
+                &mut || gpu_points_once(gpu, &gt, &one, &p32),
                 &mut || {
                     if has_avx2 {
                         points_rate(&p32, &|c| simd_points(c).unwrap_or(0.0))
@@ -538,10 +539,11 @@ pub fn benches(gpu: &Gpu, opts: &BenchOpts) -> Result<Vec<BenchRow>> {
                     })
                 },
                 &mut || cpu_once(&sub, &|p| crate_perlin.get(p)),
+                &mut || gpu_points_once(gpu, &gt, &s_one, &p32),
             ],
         )?;
-        let (g, gs) = (s[0], s[1]);
-        let s = [s[0], s[2], s[3], s[4]];
+        // The simplex base's GPU figure is the last one measured.
+        let (g, gs) = (s[0], s[s.len() - 1]);
         if has_avx2 && opts.wants(&s_points_name) {
             rows.push(row(
                 s_points_name.clone(),

@@ -218,6 +218,15 @@ impl NoiseParams {
         }
     }
 
+    /// Each octave's frequency as the shaders compute it: `lacunarity^i` by repeated f32
+    /// products (the first is 1), for the octaves they sum (at most [`MAX_OCTAVES`], as they
+    /// cap them).
+    pub fn shader_frequencies(&self) -> Vec<f32> {
+        std::iter::successors(Some(1.0f32), |f| Some(f * self.lacunarity))
+            .take(self.effective_octaves().min(MAX_OCTAVES) as usize)
+            .collect()
+    }
+
     /// The value range the kind is drawn over (and its PNG mapping): `[-1, 1]` for the single
     /// octaves, `[-A, A]` for fBm and `[0, A]` for turbulence with `A = sum gain^i`, `[-1, 1]`
     /// for marble, `[0, 1]` for wood and clouds.

@@ -493,10 +493,14 @@ pub fn simplex_seed(t: &NoiseTables) -> i32 {
     t.seed as i32
 }
 
+/// The point a `dims`-dimensional simplex noise reads at `p` (z = 0 in 2D).
+fn simplex_point(dims: u32, p: [f32; 3]) -> [f32; 3] {
+    [p[0], p[1], if dims == 2 { 0.0 } else { p[2] }]
+}
+
 /// [`simplex`] at the f32 point `p` of a `dims`-dimensional noise (z = 0 in 2D).
 pub fn simplex_at(t: &NoiseTables, dims: u32, p: [f32; 3]) -> f32 {
-    let z = if dims == 2 { 0.0 } else { p[2] };
-    simplex(simplex_seed(t), [p[0], p[1], z])
+    simplex(simplex_seed(t), simplex_point(dims, p))
 }
 
 /// One octave of the base noise at `p` (z ignored when `dims == 2`). The simplex base is
@@ -581,10 +585,11 @@ pub fn evaluate(params: &NoiseParams, t: &NoiseTables, p: [f64; 3]) -> f64 {
         return 0.0;
     }
     let (gain, lac) = (params.gain as f64, params.lacunarity as f64);
+    let freqs = params.shader_frequencies();
     combine(params, kind, p[0], p[1], |i| {
         let n = if base == BaseNoise::Simplex {
             // At the shader's f32 octave point: p in f32 times the f32 frequency.
-            let q = p.map(|c| c as f32 * simplex_freq(params, i));
+            let q = p.map(|c| c as f32 * freqs[i as usize]);
             simplex_at(t, params.dims, q) as f64
         } else {
             let f = lac.powi(i as i32);
@@ -592,11 +597,6 @@ pub fn evaluate(params: &NoiseParams, t: &NoiseTables, p: [f64; 3]) -> f64 {
         };
         (gain.powi(i as i32), n)
     })
-}
-
-/// The shader's frequency of octave `i`: `lacunarity^i` by repeated f32 multiplication.
-fn simplex_freq(params: &NoiseParams, i: u32) -> f32 {
-    (0..i).fold(1.0f32, |f, _| f * params.lacunarity)
 }
 
 /// Exact noise coordinates of grid sample `(i, j, k)`: `origin + (index + 0.5) * step`.
@@ -880,10 +880,9 @@ fn octave_tracked(
     if base == BaseNoise::Simplex {
         // Defined at the shader's own f32 point: the value there, and a flushing device's
         // slack; nothing for the shift from `exact`.
-        let z = if dims == 2 { 0.0 } else { gpu[2] };
         return Tracked {
             v: simplex_at(t, dims, gpu) as f64,
-            e: simplex_flush_slack(simplex_seed(t), [gpu[0], gpu[1], z]),
+            e: simplex_flush_slack(simplex_seed(t), simplex_point(dims, gpu)),
         };
     }
     let at_gpu = base_noise(t, base, dims, gpu.map(|c| Tracked::exact(c as f64)));

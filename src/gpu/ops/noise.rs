@@ -154,45 +154,14 @@ pub fn fast_octaves(params: &NoiseParams, points: bool, spi: u32) -> u32 {
     if points || !improved || !(step > 0.0) {
         return 0;
     }
-    let octaves = octave_count(params);
     let reach = params.origin[0].abs() as f64 + (params.width as f64 + spi as f64 + 1.0) * step;
     let eps = 2f64.powi(-20);
-    // The shader's frequencies: repeated f32 products.
-    let mut freq = 1.0f32;
-    let mut n = 0;
-    for _ in 0..octaves {
+    let shared = params.shader_frequencies().into_iter().take_while(|&freq| {
         let f = freq as f64;
         let span = (spi as f64 - 1.0) * step * f * (1.0 + eps) + eps * reach * f;
-        if !(f > 0.0 && span.is_finite() && span < 1.0 && (reach * f) < 1e30) {
-            break;
-        }
-        n += 1;
-        freq *= params.lacunarity;
-    }
-    n
-}
-
-/// Octaves `noise.comp` evaluates: the kind's (at most 16, as the shader caps them), or 1.
-fn octave_count(params: &NoiseParams) -> u32 {
-    let fractal =
-        crate::params::noise::NoiseKind::from_u32(params.kind).is_some_and(|k| k.is_fractal());
-    if fractal {
-        params.octaves.min(16)
-    } else {
-        1
-    }
-}
-
-/// The octave frequencies `noise.comp` multiplies by: `lacunarity^i` by repeated f32 products.
-fn shader_frequencies(params: &NoiseParams) -> Vec<f32> {
-    let mut f = 1.0f32;
-    (0..octave_count(params))
-        .map(|_| {
-            let v = f;
-            f *= params.lacunarity;
-            v
-        })
-        .collect()
+        f > 0.0 && span.is_finite() && span < 1.0 && (reach * f) < 1e30
+    });
+    shared.count() as u32
 }
 
 /// Whether the simplex base may leave out its input checks (`SIMPLEX_SAFE`): every octave's
@@ -205,7 +174,7 @@ pub fn simplex_safe(params: &NoiseParams, points: Option<&[[f32; 3]]>, spi: u32)
     const LIMIT: f32 = (1u32 << 29) as f32;
     let axes = if params.dims == 2 { 2 } else { 3 };
     let ok = |q: f32| q.is_finite() && q.abs() < LIMIT && (q == 0.0 || q.is_normal());
-    let freqs = shader_frequencies(params);
+    let freqs = params.shader_frequencies();
     match points {
         Some(pts) => {
             let (mut lo, mut hi) = (f32::INFINITY, 0.0f32);
@@ -229,10 +198,7 @@ pub fn simplex_safe(params: &NoiseParams, points: Option<&[[f32; 3]]>, spi: u32)
         None => {
             let coords = |n: u32, axis: usize| -> Vec<f32> {
                 (0..n)
-                    .map(|i| {
-                        let ijk = [0, 0, 0].map(|_| i);
-                        grid_point_f32(params, ijk[0], ijk[1], ijk[2])[axis]
-                    })
+                    .map(|i| grid_point_f32(params, i, i, i)[axis])
                     .collect()
             };
             let mut all = coords(params.width + spi, 0);
@@ -261,7 +227,25 @@ pub fn seed_define(tables: &GpuNoiseTables) -> (&'static str, String) {
     ("NOISE_SEED", format!("{}u", tables.seed))
 }
 
-/// The `#define`s that specialise `noise.comp` for `params` (with [`seed_define`] for the
+/// The simplex base's extra `#define`s (none for the other bases): its seed and, where
+/// [`simplex_safe`] proves it, `SIMPLEX_SAFE`.
+fn simplex_defines(
+    params: &NoiseParams,
+    tables: &GpuNoiseTables,
+    points: Option<&[[f32; 3]]>,
+    spi: u32,
+) -> Vec<(&'static str, String)> {
+    if kind_base(params).ok() != Some(BaseNoise::Simplex) {
+        return Vec::new();
+    }
+    let mut defs = vec![seed_define(tables)];
+    if simplex_safe(params, points, spi) {
+        defs.push(("SIMPLEX_SAFE", "1".into()));
+    }
+    defs
+}
+
+/// The `#define`s that specialise `noise.comp` for `params` (with [`simplex_defines`] for the
 /// simplex base).
 pub fn defines(
     params: &NoiseParams,
@@ -278,7 +262,10 @@ pub fn defines(
         ("POINTS", u32::from(points).to_string()),
         ("SPI", spi.to_string()),
         ("FAST_OCTAVES", fast.to_string()),
-        ("SLOW", u32::from(fast < octave_count(params)).to_string()),
+        (
+            "SLOW",
+            u32::from(fast < params.shader_frequencies().len() as u32).to_string(),
+        ),
         ("ALIGNED", u32::from(aligned).to_string()),
         ("SLICE", u32::from(!points && params.depth == 1).to_string()),
     ])
@@ -557,12 +544,7 @@ pub fn noise_grid_into(
     }
     let base = kind_base(params).map_err(|e| OpError::params("noise", format!("{e:#}")))?;
     let mut defs = defines(params, false, spi)?;
-    if base == BaseNoise::Simplex {
-        defs.push(seed_define(tables));
-        if simplex_safe(params, None, spi) {
-            defs.push(("SIMPLEX_SAFE", "1".into()));
-        }
-    }
+    defs.extend(simplex_defines(params, tables, None, spi));
     let kernel = gpu.kernel("noise", &defs)?;
     out.dispatch(
         gpu,
@@ -626,12 +608,7 @@ pub fn noise_points(
             padded_bytes(chunk.len() as u64),
         ))?;
         let mut defs = defines(&p, true, spi)?;
-        if kind_base(&p).ok() == Some(BaseNoise::Simplex) {
-            defs.push(seed_define(tables));
-            if simplex_safe(&p, Some(chunk), spi) {
-                defs.push(("SIMPLEX_SAFE", "1".into()));
-            }
-        }
+        defs.extend(simplex_defines(&p, tables, Some(chunk), spi));
         let kernel = gpu.kernel("noise", &defs)?;
         let mut bindings = tables.bindings(
             kind_base(&p).map_err(|e| OpError::params("noise", format!("{e:#}")))?,
