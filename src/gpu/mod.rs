@@ -205,8 +205,8 @@ pub struct GpuOptions {
     pub timestamps: bool,
     /// How long a wait polls its fence (yielding the core between polls) before it blocks:
     /// a blocked thread's wake-up costs tens of microseconds on a shared machine, more than a
-    /// small dispatch (lavapipe, 2 cores: an empty dispatch's round trip 66-87 us blocking,
-    /// 34-44 us polling). Zero blocks at once; `TEXMAP_FENCE_POLL_US` sets it.
+    /// small dispatch (lavapipe, 2 shared cores: an empty dispatch's round trip 92-97 us
+    /// blocking, 59-64 us polling). Zero blocks at once; `TEXMAP_FENCE_POLL_US` sets it.
     pub fence_poll: Duration,
 }
 
@@ -233,12 +233,6 @@ pub fn env_flag(v: &str) -> bool {
     )
 }
 
-/// `TEXMAP_FENCE_POLL_US`, microseconds (a value that is not a number is ignored).
-pub fn fence_poll_from_env() -> Option<Duration> {
-    let v = std::env::var("TEXMAP_FENCE_POLL_US").ok()?;
-    v.trim().parse().ok().map(Duration::from_micros)
-}
-
 impl GpuOptions {
     /// Defaults overridden by `TEXMAP_VALIDATION=1`, `TEXMAP_DEVICE`, `TEXMAP_SHADER_DIR`,
     /// `TEXMAP_TIMESTAMPS=1`, `TEXMAP_FENCE_POLL_US` (`TEXMAP_DISABLE_FEATURES` is read when the
@@ -250,7 +244,10 @@ impl GpuOptions {
             device: env("TEXMAP_DEVICE"),
             shader_dir: env("TEXMAP_SHADER_DIR").map(PathBuf::from),
             timestamps: env("TEXMAP_TIMESTAMPS").is_some_and(|v| env_flag(&v)),
-            fence_poll: fence_poll_from_env().unwrap_or(Self::default().fence_poll),
+            // Microseconds; a value that is not a number keeps the default.
+            fence_poll: env("TEXMAP_FENCE_POLL_US")
+                .and_then(|v| v.trim().parse().ok())
+                .map_or(Self::default().fence_poll, Duration::from_micros),
             ..Self::default()
         }
     }
