@@ -7,6 +7,7 @@
 pub mod lod;
 pub mod mip;
 pub mod noise;
+pub mod overview;
 pub mod procedural;
 pub mod raster;
 pub mod sample2d;
@@ -119,53 +120,8 @@ pub fn run(gpu: &Gpu, out: &Path) -> Result<Vec<Figure>> {
     figures.extend(lod::figures(gpu, out).context("LOD figures")?);
     figures.extend(raster::figures(gpu, out).context("raster figures")?);
     write_index(gpu, out, &figures)?;
-    write_overview(out, &figures)?;
+    overview::write(out, &figures)?;
     Ok(figures)
-}
-
-/// Side of one tile of `overview.png`.
-const TILE: u32 = 192;
-
-/// `overview.png`: the first panel (the GPU result) of every figure, tiled four across.
-fn write_overview(out: &Path, figures: &[Figure]) -> Result<()> {
-    let tiles: Vec<image::RgbaImage> = figures
-        .iter()
-        .filter_map(|f| f.panels.first())
-        .filter_map(|p| image::open(out.join(&p.file)).ok())
-        .map(|img| {
-            let img = img.to_rgba8();
-            let scale = TILE as f64 / img.width().max(img.height()) as f64;
-            let w = ((img.width() as f64 * scale).round() as u32).clamp(1, TILE);
-            let h = ((img.height() as f64 * scale).round() as u32).clamp(1, TILE);
-            let filter = if scale >= 1.0 {
-                image::imageops::FilterType::Nearest
-            } else {
-                image::imageops::FilterType::Triangle
-            };
-            image::imageops::resize(&img, w, h, filter)
-        })
-        .collect();
-    if tiles.is_empty() {
-        return Ok(());
-    }
-    let cols = tiles.len().min(4) as u32;
-    let rows = (tiles.len() as u32).div_ceil(cols);
-    let gap = 4;
-    let mut sheet = image::RgbaImage::from_pixel(
-        cols * (TILE + gap) + gap,
-        rows * (TILE + gap) + gap,
-        image::Rgba([255, 255, 255, 255]),
-    );
-    for (i, t) in tiles.iter().enumerate() {
-        let (c, r) = (i as u32 % cols, i as u32 / cols);
-        let x = gap + c * (TILE + gap) + (TILE - t.width()) / 2;
-        let y = gap + r * (TILE + gap) + (TILE - t.height()) / 2;
-        image::imageops::overlay(&mut sheet, t, x as i64, y as i64);
-    }
-    let path = out.join("overview.png");
-    sheet
-        .save(&path)
-        .with_context(|| format!("cannot write {}", path.display()))
 }
 
 fn html_escape(s: &str) -> String {
