@@ -20,22 +20,27 @@ pub struct Args {
     /// Print the matching case names (after --shard and skips), one a line, and run nothing.
     #[arg(long)]
     pub list: bool,
-    /// Run the K-th of N deterministic shares of the matching cases (1-based).
+    /// Run the K-th of N deterministic shares of the matching cases (1-based): case i of the
+    /// matching list runs when i mod N = K - 1, so the N shards partition it on any machine.
     #[arg(long, value_name = "K/N")]
     pub shard: Option<Shard>,
-    /// A baseline: one `PATTERN fail|flake|skip  # reason` a line.
+    /// A baseline: one `PATTERN fail|flake|skip  # reason` a line (PATTERN a glob over the whole
+    /// case name; the first matching rule decides). An expected failure does not fail the run,
+    /// a flake is retried, a skip is not run; an expected failure that passes is reported.
     #[arg(long, value_name = "FILE")]
     pub expectations: Option<PathBuf>,
-    /// Extra tries for a case the expectations mark as a flake.
+    /// Extra tries for a case the expectations mark as a flake; it passes if any try passes.
     #[arg(long, value_name = "N", default_value_t = 2)]
     pub flake_retries: u32,
     /// An unexpected pass (a case expected to fail that passes) fails the run.
     #[arg(long)]
     pub strict: bool,
-    /// Write JUnit XML here.
+    /// Write JUnit XML here (a testcase per case with its time; the failing check and its
+    /// evidence files; skipped).
     #[arg(long, value_name = "FILE")]
     pub junit: Option<PathBuf>,
-    /// Write index.html into the report folder.
+    /// Write index.html into the report folder: rows sort by name, verdict or time, and each
+    /// failure shows its GPU image, reference, error mask and heatmap.
     #[arg(long)]
     pub html: bool,
     /// Write report.json, report.txt and the evidence of failures here.

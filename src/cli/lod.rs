@@ -25,7 +25,8 @@ use crate::texture::{parse_size2, write_png, Format, Texture2D, Volume};
 /// The LOD flags of `texmap sample`.
 #[derive(Debug, clap::Args)]
 pub struct LodArgs {
-    /// Mip filter: none (the base level only, the default), nearest or linear.
+    /// Mip filter: none (the base level only, the default), nearest or linear. Any LOD flag,
+    /// --lod-bias alone included, runs across levels.
     #[arg(long, default_value = "none")]
     pub mipmap: String,
     /// Levels of the chain (default: the full chain, down to 1x1).
@@ -40,10 +41,12 @@ pub struct LodArgs {
     /// Highest LOD (maxLod; default: the chain's last level).
     #[arg(long, allow_hyphen_values = true)]
     pub max_lod: Option<f32>,
-    /// delta in N fraction bits (mipmapPrecisionBits; 0: unquantised).
+    /// delta in N fraction bits, rounded to nearest (mipmapPrecisionBits, lavapipe's is 4; 0:
+    /// unquantised).
     #[arg(long, default_value_t = 0)]
     pub mip_bits: u32,
-    /// Maximum anisotropy N (1..16): N probes along the footprint's major axis.
+    /// Maximum anisotropy N (1..16): up to N probes along the footprint's major axis, as many
+    /// as its ratio of axes rounded up.
     #[arg(long, default_value_t = 1)]
     pub anisotropy: u32,
 }

@@ -27,10 +27,12 @@ pub struct Args {
     /// Texel format: rgba8, rgba8-srgb, r32f, rgba32f, r8 (volumes).
     #[arg(long, default_value = "rgba8")]
     pub format: String,
-    /// Number of levels, base included (default: the full chain down to 1x1(x1)).
+    /// Number of levels, base included (default: the full chain down to 1x1(x1)); more than the
+    /// full chain is an error naming the maximum.
     #[arg(long)]
     pub levels: Option<u32>,
-    /// Output folder: level-K.png (2D 8-bit) and chain.png, or level-K.raw (volumes, floats).
+    /// Output folder: level-K.png (2D 8-bit) and chain.png, or level-K.raw (volumes, floats; x
+    /// fastest, then y, then z, little endian).
     #[arg(long, value_name = "DIR")]
     pub out: PathBuf,
     /// gpu (GLSL compute), cpu (the reference) or driver (vkCmdBlitImage, linear filter).

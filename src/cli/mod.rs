@@ -31,13 +31,15 @@ pub struct GlobalArgs {
     /// Use the first Vulkan device whose name contains this (case-insensitive).
     #[arg(long, global = true, env = "TEXMAP_DEVICE", value_name = "SUBSTRING")]
     pub device: Option<String>,
-    /// Enable the Khronos validation layer; any validation error fails the command.
-    /// `TEXMAP_VALIDATION`: 1/true/yes/on enable it, 0/false/no/off or empty do not.
+    /// Enable the Khronos validation layer; any validation error fails the command, and a
+    /// missing layer is an error. `TEXMAP_VALIDATION`: 1/true/yes/on enable it, 0/false/no/off
+    /// or empty do not.
     #[arg(long, global = true, env = "TEXMAP_VALIDATION",
           action = clap::ArgAction::SetTrue,
           value_parser = clap::builder::FalseyValueParser::new())]
     pub validation: bool,
-    /// Load shaders from DIR (laid out like shaders/) instead of the embedded copies.
+    /// Load shaders from DIR (laid out like shaders/) instead of the embedded copies: edit GLSL
+    /// and rerun without rebuilding Rust.
     #[arg(long, global = true, env = "TEXMAP_SHADER_DIR", value_name = "DIR")]
     pub shader_dir: Option<PathBuf>,
     /// Seconds a GPU submission may take before it is an error (default 120).
@@ -45,11 +47,13 @@ pub struct GlobalArgs {
           value_parser = parse_timeout)]
     pub timeout: Option<std::time::Duration>,
     /// Microseconds a wait polls its fence, yielding between polls, before it blocks (default
-    /// 100; 0 blocks at once).
+    /// 100; 0 blocks at once): a blocked thread's wake-up costs more than a small dispatch on a
+    /// shared machine.
     #[arg(long, global = true, env = "TEXMAP_FENCE_POLL_US", value_name = "US")]
     pub fence_poll_us: Option<u64>,
     /// Host memory a command may plan to use, e.g. `8G` or `512M` (default: half of physical
-    /// memory). Requests are sized before anything is allocated and refused beyond it.
+    /// memory). Every request is sized, host and device together on a CPU device, before
+    /// anything is allocated, and refused with the numbers beyond it or the device's heap.
     #[arg(long, global = true, env = "TEXMAP_MEMORY_LIMIT", value_name = "SIZE",
           value_parser = parse_memory_limit)]
     pub memory_limit: Option<u64>,
@@ -140,7 +144,12 @@ pub fn sampler_backends(given: &[SamplerBackend], compare: bool) -> Result<Vec<S
 #[command(
     name = "texmap",
     version,
-    about = "Texture mapping in GLSL compute shaders on Vulkan, held pixel by pixel against a CPU reference"
+    about = "Texture mapping in GLSL compute shaders on Vulkan, held pixel by pixel against a CPU reference",
+    after_help = "Environment only: TEXMAP_TIMESTAMPS=1 records GPU timestamps for every dispatch \
+                  (off by default: on lavapipe they cost more than the dispatch); \
+                  TEXMAP_DISABLE_FEATURES=shaderFloat64,... opens the device without those \
+                  optional features. An empty variable means unset.\n\
+                  Exit status: 0 success, 1 a failed comparison or run, 2 bad usage."
 )]
 struct Cli {
     #[command(flatten)]
@@ -154,27 +163,50 @@ enum Command {
     /// Device, driver, limits and features that matter, and every shader's reflected bindings.
     Info(info::Args),
     /// Compile and validate every shader and print its reflected layout.
+    ///
+    /// Each shader is also checked against the device's limits and features; exit 1 with
+    /// `file:line` on a compile error, a shader over a limit or needing a missing feature, or a
+    /// --shader-dir that lacks a shader.
     Shaders(shaders::Args),
     /// Compare two image files.
     Compare(compare::Args),
     /// Run the registered conformance cases.
+    ///
+    /// A line per case (a progress bar on a terminal), a summary, and report.txt, report.json
+    /// and the evidence of failures in the report folder. Exit 0 when every case met its
+    /// expectation, 1 otherwise, 2 for bad usage (a malformed expectations line is named by
+    /// file and line).
     Conformance(conformance::Args),
     /// Watch the shader folder and rerun the matching cases on every save.
+    ///
+    /// The folder is --shader-dir (default ./shaders). On every save it recompiles what changed
+    /// and reruns the matching cases, printing the summary and the first failure with its
+    /// evidence; a compile error prints `file:line: message` and keeps watching. Ctrl-C ends
+    /// it (exit 0).
     Watch(watch::Args),
     /// Run the benchmarks, each against its anchor.
     Bench(bench::Args),
     /// Write every figure (GPU and CPU side by side) and an index.html.
+    ///
+    /// Each figure is written three times (GPU, CPU reference, error mask) with its verdict and
+    /// GPU time; overview.png tiles the GPU side of every figure, each tile labelled with the
+    /// figure's id and verdict. Exit 1 when a figure's comparison fails.
     Demo(demo::Args),
-    /// Perlin's improved noise, the seed's gradient noise, fBm, turbulence, marble, wood,
-    /// clouds: an image, a volume or points, on the GPU or the CPU; optionally baked.
+    /// Perlin's improved noise, the seed's gradient noise, simplex noise, fBm, turbulence,
+    /// marble, wood, clouds: an image, a volume or points, on the GPU or the CPU; optionally
+    /// baked.
     Noise(noise::Args),
-    /// Rasterize a mesh (GLSL compute or the CPU reference), textured through the sampler.
+    /// Rasterize a mesh (GLSL compute, the CPU reference or the driver's graphics pipeline),
+    /// textured through the sampler.
     Render(Box<render::Args>),
     /// Sample a 2D texture (GLSL sampler, CPU reference or VkSampler): a view or points.
     Sample(sample::Args),
     /// Sample a volume texture (GLSL sampler, CPU reference or 3D VkSampler): points or a slice.
     Volume(volume::Args),
     /// A mip chain (GLSL compute, CPU reference or vkCmdBlitImage): levels written, verdicts.
+    ///
+    /// Each level is the exact box filter of the one before; prints `level K WxH[xD]` per
+    /// level, and with --compare the verdict per backend pair.
     Mip(mip::Args),
 }
 

@@ -10,7 +10,7 @@ use crate::shader::{self, Reflection};
 #[derive(Debug, clap::Args)]
 pub struct Args {
     /// Write every compiled variant (name, defines) here as SPIR-V, plus `--lang`, with an
-    /// index `variants.txt`.
+    /// index `variants.txt` listing each file, or naga's reason it has none.
     #[arg(long, value_name = "DIR")]
     pub emit: Option<std::path::PathBuf>,
     /// The language written beside the SPIR-V, translated by naga.
