@@ -6,20 +6,16 @@
 //! [`compare`] the comparison harness, [`cases`] the registry of named conformance cases shared by
 //! the tests and `texmap conformance`. Each feature carries one name through all of them.
 //!
-//! The default feature `cli` adds the command line (`cli`), the demo figures (`demo`) and the
-//! benchmarks (`bench`); `default-features = false` leaves the host, the ops, the references, the
-//! harness and the cases, without clap or the benchmark anchors.
+//! The command line, the demo figures and the benchmarks belong to the `texmap` binary
+//! (`src/main.rs` with its modules `cli`, `demo` and `bench`), not to this library. The default
+//! feature `cli` only brings the binary's dependencies (clap, the benchmark anchors) and naga's
+//! shader-language writers for `texmap shaders --emit`; `default-features = false` leaves the host,
+//! the ops, the references, the harness, the cases and the runner.
 
-#[cfg(feature = "cli")]
-pub mod bench;
 pub mod budget;
 pub mod cases;
-#[cfg(feature = "cli")]
-pub mod cli;
 pub mod compare;
 pub mod conformance;
-#[cfg(feature = "cli")]
-pub mod demo;
 pub mod gpu;
 pub mod mesh;
 pub mod pair;
@@ -27,4 +23,5 @@ pub mod params;
 pub mod points;
 pub mod reference;
 pub mod shader;
+pub mod testing;
 pub mod texture;

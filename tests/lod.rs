@@ -328,27 +328,3 @@ fn anisotropic_gets_closer_to_the_box_integral_than_trilinear() {
         "{rms:?}"
     );
 }
-
-/// The demo's minified checkerboard: all three filters inside the CPU bounds, the GPU's RMS
-/// distance to the box integral equal to the reference's, and 16x anisotropic closer to the box
-/// integral than trilinear, which is closer than no mips at all (aliasing).
-#[test]
-fn demo_minified_checkerboard_passes_and_anisotropic_gets_closest() {
-    let gpu = common::gpu();
-    let out = std::env::temp_dir().join(format!("texmap-lod-demo-{}", std::process::id()));
-    std::fs::create_dir_all(&out).unwrap();
-    let m = texmap::demo::lod::minified_checkerboard(gpu, &out).unwrap();
-    let c = m.figure.comparison.as_ref().unwrap();
-    assert!(c.passed, "{c}");
-    for p in &m.figure.panels {
-        assert!(out.join(&p.file).exists(), "{}", p.file);
-    }
-    eprintln!("rms to the box integral (mode, gpu, cpu): {:?}", m.rms);
-    let [none, tri, aniso] = [m.rms[0].1, m.rms[1].1, m.rms[2].1];
-    for (name, g, cpu) in &m.rms {
-        assert!((g - cpu).abs() < 1e-3, "{name}: gpu {g} cpu {cpu}");
-    }
-    assert!(aniso < tri && tri < none, "{:?}", m.rms);
-    std::fs::remove_dir_all(&out).unwrap();
-    common::assert_no_validation_errors(gpu);
-}

@@ -135,20 +135,6 @@ fn too_many_levels_are_refused_naming_the_maximum() {
 }
 
 #[test]
-fn the_benchmark_cpu_box_equals_the_reference() {
-    for (size, levels) in [
-        ([64, 32, 1], 7),
-        ([16, 8, 4], 5),
-        ([12, 10, 1], 4),
-        ([8, 8, 8], 4),
-    ] {
-        let base = random_base(size, Format::Rgba8).unwrap();
-        let fast = texmap::bench::mip::cpu_box_chain(&base, levels, 3).unwrap();
-        assert_eq!(fast, reference::chain(&base, levels), "{size:?}");
-    }
-}
-
-#[test]
 fn the_power_of_two_fast_path_equals_the_generic_path() {
     let gpu = common::gpu();
     let generic = MipOptions {
@@ -238,23 +224,6 @@ fn assert_same_chain(got: &[Level], want: &[Level], what: &str) {
             );
         }
     }
-}
-
-#[test]
-fn demo_figures_pass_their_comparisons() {
-    let gpu = common::gpu();
-    let out = std::env::temp_dir().join(format!("texmap-mip-demo-{}", std::process::id()));
-    std::fs::create_dir_all(&out).unwrap();
-    let figures = texmap::demo::mip::figures(gpu, &out).unwrap();
-    for f in &figures {
-        let c = f.comparison.as_ref().unwrap();
-        assert!(c.passed, "{}: {c}", f.id);
-        for p in &f.panels {
-            assert!(out.join(&p.file).exists(), "{}", p.file);
-        }
-    }
-    std::fs::remove_dir_all(&out).unwrap();
-    common::assert_no_validation_errors(gpu);
 }
 
 fn texmap_mip(args: &[&str]) -> std::process::Output {

@@ -702,30 +702,3 @@ fn render_lod_flags() {
     }
     std::fs::remove_dir_all(&dir).ok();
 }
-
-/// The demo's receding plane rasterized without mipmaps, trilinear and 16x anisotropic: every
-/// frame passes its checks, the GPU's RMS to the box integral equals the reference's within
-/// 1e-3, and 16x anisotropic gets closer to the box integral than trilinear, which gets closer
-/// than no mipmaps (aliasing).
-#[test]
-fn demo_receding_plane_passes_and_anisotropic_gets_closest() {
-    let gpu = common::gpu();
-    let out = common::temp_dir("raster-lod-demo");
-    let m = texmap::demo::raster::receding_figures(gpu, &out).unwrap();
-    assert_eq!(m.figures.len(), 3);
-    for f in &m.figures {
-        let c = f.comparison.as_ref().unwrap();
-        assert!(c.passed, "{}: {c}", f.id);
-        for p in &f.panels {
-            assert!(out.join(&p.file).exists(), "{}", p.file);
-        }
-    }
-    eprintln!("rms to the box integral (mode, gpu, cpu): {:?}", m.rms);
-    for (name, g, cpu) in &m.rms {
-        assert!((g - cpu).abs() < 1e-3, "{name}: gpu {g} cpu {cpu}");
-    }
-    let [none, tri, aniso] = [m.rms[0].1, m.rms[1].1, m.rms[2].1];
-    assert!(aniso < tri && tri < none, "{:?}", m.rms);
-    std::fs::remove_dir_all(&out).ok();
-    common::assert_no_validation_errors(gpu);
-}

@@ -146,6 +146,7 @@ impl CpuBox {
     }
 
     /// The levels.
+    #[cfg_attr(not(test), allow(dead_code))] // the test against the reference reads them
     pub fn levels(&self) -> Vec<Level> {
         self.sizes
             .iter()
@@ -160,6 +161,7 @@ impl CpuBox {
 }
 
 /// The multithreaded CPU box chain of an RGBA8 base (see [`CpuBox`]).
+#[cfg_attr(not(test), allow(dead_code))] // the test against the reference runs it
 pub fn cpu_box_chain(base: &Level, levels: u32, threads: usize) -> Result<Vec<Level>> {
     let mut b = CpuBox::new(base, levels, threads)?;
     b.run();
@@ -346,4 +348,26 @@ pub fn benches(gpu: &Gpu, opts: &BenchOpts) -> Result<Vec<BenchRow>> {
         }
     }
     Ok(rows)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use texmap::cases::mip::random_base;
+    use texmap::reference::mip as reference;
+    use texmap::texture::Format;
+
+    #[test]
+    fn the_benchmark_cpu_box_equals_the_reference() {
+        for (size, levels) in [
+            ([64, 32, 1], 7),
+            ([16, 8, 4], 5),
+            ([12, 10, 1], 4),
+            ([8, 8, 8], 4),
+        ] {
+            let base = random_base(size, Format::Rgba8).unwrap();
+            let fast = cpu_box_chain(&base, levels, 3).unwrap();
+            assert_eq!(fast, reference::chain(&base, levels), "{size:?}");
+        }
+    }
 }

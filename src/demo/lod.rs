@@ -108,6 +108,7 @@ fn gpu_sample(
 /// integral, and the comparison of all three against the CPU bounds.
 pub struct Minified {
     /// `(mode name, GPU RMS, CPU RMS)` to the box integral, in `MODES` order.
+    #[cfg_attr(not(test), allow(dead_code))] // the tests hold the modes' order to it
     pub rms: Vec<(&'static str, f64, f64)>,
     /// The figure.
     pub figure: Figure,
@@ -244,4 +245,33 @@ pub fn minified_checkerboard(gpu: &Gpu, out: &Path) -> Result<Minified> {
 /// The LOD figures.
 pub fn figures(gpu: &Gpu, out: &Path) -> Result<Vec<Figure>> {
     Ok(vec![minified_checkerboard(gpu, out)?.figure])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The demo's minified checkerboard: all three filters inside the CPU bounds, the GPU's RMS
+    /// distance to the box integral equal to the reference's, and 16x anisotropic closer to the box
+    /// integral than trilinear, which is closer than no mips at all (aliasing).
+    #[test]
+    fn demo_minified_checkerboard_passes_and_anisotropic_gets_closest() {
+        let gpu = texmap::testing::gpu();
+        let out = std::env::temp_dir().join(format!("texmap-lod-demo-{}", std::process::id()));
+        std::fs::create_dir_all(&out).unwrap();
+        let m = minified_checkerboard(gpu, &out).unwrap();
+        let c = m.figure.comparison.as_ref().unwrap();
+        assert!(c.passed, "{c}");
+        for p in &m.figure.panels {
+            assert!(out.join(&p.file).exists(), "{}", p.file);
+        }
+        eprintln!("rms to the box integral (mode, gpu, cpu): {:?}", m.rms);
+        let [none, tri, aniso] = [m.rms[0].1, m.rms[1].1, m.rms[2].1];
+        for (name, g, cpu) in &m.rms {
+            assert!((g - cpu).abs() < 1e-3, "{name}: gpu {g} cpu {cpu}");
+        }
+        assert!(aniso < tri && tri < none, "{:?}", m.rms);
+        std::fs::remove_dir_all(&out).unwrap();
+        texmap::testing::assert_no_validation_errors(gpu);
+    }
 }

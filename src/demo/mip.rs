@@ -240,3 +240,25 @@ pub fn figures(gpu: &Gpu, out: &Path) -> Result<Vec<Figure>> {
         noise_volume(gpu, out).context("noise volume")?,
     ])
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn demo_figures_pass_their_comparisons() {
+        let gpu = texmap::testing::gpu();
+        let out = std::env::temp_dir().join(format!("texmap-mip-demo-{}", std::process::id()));
+        std::fs::create_dir_all(&out).unwrap();
+        let figures = figures(gpu, &out).unwrap();
+        for f in &figures {
+            let c = f.comparison.as_ref().unwrap();
+            assert!(c.passed, "{}: {c}", f.id);
+            for p in &f.panels {
+                assert!(out.join(&p.file).exists(), "{}", p.file);
+            }
+        }
+        std::fs::remove_dir_all(&out).unwrap();
+        texmap::testing::assert_no_validation_errors(gpu);
+    }
+}

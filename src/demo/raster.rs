@@ -58,6 +58,7 @@ fn verdict<'r>(r: &'r CaseResult, id: &str) -> Result<&'r crate::cases::Check> {
 pub struct Receding {
     /// `(mode, GPU RMS, CPU RMS)` of RGB to the box integral of each pixel's footprint, over
     /// the sampled pixels (every 3rd row and column whose footprint spans at most 64 texels).
+    #[cfg_attr(not(test), allow(dead_code))] // the tests hold the modes' order to it
     pub rms: Vec<(&'static str, f64, f64)>,
     /// The figures: no mipmaps, trilinear, 16x anisotropic.
     pub figures: Vec<Figure>,
@@ -336,4 +337,36 @@ pub fn figures(gpu: &Gpu, out: &Path) -> Result<Vec<Figure>> {
     }
     figures.extend(receding_figures(gpu, out)?.figures);
     Ok(figures)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The demo's receding plane rasterized without mipmaps, trilinear and 16x anisotropic: every
+    /// frame passes its checks, the GPU's RMS to the box integral equals the reference's within
+    /// 1e-3, and 16x anisotropic gets closer to the box integral than trilinear, which gets closer
+    /// than no mipmaps (aliasing).
+    #[test]
+    fn demo_receding_plane_passes_and_anisotropic_gets_closest() {
+        let gpu = texmap::testing::gpu();
+        let out = texmap::testing::temp_dir("raster-lod-demo");
+        let m = receding_figures(gpu, &out).unwrap();
+        assert_eq!(m.figures.len(), 3);
+        for f in &m.figures {
+            let c = f.comparison.as_ref().unwrap();
+            assert!(c.passed, "{}: {c}", f.id);
+            for p in &f.panels {
+                assert!(out.join(&p.file).exists(), "{}", p.file);
+            }
+        }
+        eprintln!("rms to the box integral (mode, gpu, cpu): {:?}", m.rms);
+        for (name, g, cpu) in &m.rms {
+            assert!((g - cpu).abs() < 1e-3, "{name}: gpu {g} cpu {cpu}");
+        }
+        let [none, tri, aniso] = [m.rms[0].1, m.rms[1].1, m.rms[2].1];
+        assert!(aniso < tri && tri < none, "{:?}", m.rms);
+        std::fs::remove_dir_all(&out).ok();
+        texmap::testing::assert_no_validation_errors(gpu);
+    }
 }

@@ -3,46 +3,9 @@
 
 #![allow(dead_code)]
 
-use std::sync::OnceLock;
-
-use texmap::gpu::{Gpu, GpuOptions};
-
-/// The test binary's GPU (lavapipe on CI), opened once with the validation layer.
-///
-/// Panics, failing the test, when there is no Vulkan device: a GPU test never passes silently.
-pub fn gpu() -> &'static Gpu {
-    static GPU: OnceLock<Gpu> = OnceLock::new();
-    GPU.get_or_init(|| {
-        let mut opts = GpuOptions::from_env();
-        opts.validation = true;
-        match Gpu::new(&opts) {
-            Ok(gpu) => {
-                if !gpu.validation_enabled() {
-                    eprintln!(
-                        "warning: VK_LAYER_KHRONOS_validation is not installed; GPU tests run \
-                         without it (run tools/setup.sh)"
-                    );
-                }
-                gpu
-            }
-            Err(e) => panic!(
-                "GPU tests need a Vulkan device and found none: {e}\n\
-                 Install Mesa lavapipe and the loader with `tools/setup.sh` \
-                 (Debian: apt-get install mesa-vulkan-drivers libvulkan1 vulkan-validationlayers)"
-            ),
-        }
-    })
-}
-
-/// Fails if the validation layer reported errors since the last call.
-pub fn assert_no_validation_errors(gpu: &Gpu) {
-    let errors = gpu.take_validation_errors();
-    assert!(
-        errors.is_empty(),
-        "validation errors:\n{}",
-        errors.join("\n")
-    );
-}
+use texmap::gpu::Gpu;
+#[allow(unused_imports)] // not every test binary uses all three
+pub use texmap::testing::{assert_no_validation_errors, gpu, temp_dir};
 
 /// The documented `TEXMAP_*` variables, cleared for every CLI run so the caller's environment
 /// cannot change a test.
@@ -80,14 +43,6 @@ pub fn output_text(o: &std::process::Output) -> String {
         String::from_utf8_lossy(&o.stdout),
         String::from_utf8_lossy(&o.stderr)
     )
-}
-
-/// A fresh, empty temporary folder for one test (`tag` and the process id in its name).
-pub fn temp_dir(tag: &str) -> std::path::PathBuf {
-    let d = std::env::temp_dir().join(format!("texmap-test-{tag}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
 }
 
 /// Copies the folder `from` into `to`, recursively.
