@@ -6,6 +6,13 @@ use std::path::Path;
 
 use anyhow::{bail, Context, Result};
 
+/// What is wrong with a points file's text (a count of numbers, a word that is not a number,
+/// no points at all), naming the file and line: the command line's bad usage (exit 2), where
+/// a file that cannot be read is a runtime failure.
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
+pub struct PointsSyntax(pub String);
+
 /// Parses points text with exactly `columns` numbers a line.
 ///
 /// Blank lines and comments are skipped. `nan`, `inf` and `-inf` parse (the features
@@ -19,17 +26,18 @@ pub fn parse_points(text: &str, columns: usize, source: &str) -> Result<Vec<Vec<
         }
         let fields: Vec<&str> = line.split_whitespace().collect();
         if fields.len() != columns {
-            bail!(
+            return Err(PointsSyntax(format!(
                 "{source}:{}: expected {columns} numbers, found {} in {:?}",
                 index + 1,
                 fields.len(),
                 raw.trim()
-            );
+            ))
+            .into());
         }
         let mut point = Vec::with_capacity(columns);
         for field in fields {
             let value: f64 = field.parse().map_err(|_| {
-                anyhow::anyhow!("{source}:{}: {field:?} is not a number", index + 1)
+                PointsSyntax(format!("{source}:{}: {field:?} is not a number", index + 1))
             })?;
             point.push(value);
         }
@@ -55,12 +63,13 @@ pub fn parse_points_any(text: &str, allowed: &[usize], source: &str) -> Result<V
                 .find(|(_, l)| !l.split('#').next().unwrap_or("").trim().is_empty())
                 .unwrap_or((0, ""));
             let names: Vec<String> = allowed.iter().map(|a| a.to_string()).collect();
-            bail!(
+            return Err(PointsSyntax(format!(
                 "{source}:{}: expected {} numbers, found {n} in {:?}",
                 index + 1,
                 names.join(" or "),
                 raw.trim()
-            );
+            ))
+            .into());
         }
     };
     parse_points(text, columns, source)

@@ -254,10 +254,11 @@ pub fn open_image(path: &Path) -> Result<image::DynamicImage> {
         .with_context(|| format!("cannot open {}", path.display()))?
         .with_guessed_format()
         .with_context(|| format!("cannot read {}", path.display()))?;
+    let jpeg = reader.format() == Some(image::ImageFormat::Jpeg);
     let mut limits = image::Limits::default();
     limits.max_alloc = Some(budget);
     reader.limits(limits);
-    reader.decode().map_err(|e| match e {
+    let img = reader.decode().map_err(|e| match e {
         image::ImageError::Limits(l) => anyhow::anyhow!(
             "{}: decoding it exceeds the memory limit of {} ({l}); raise --memory-limit \
              (TEXMAP_MEMORY_LIMIT)",
@@ -268,7 +269,30 @@ pub fn open_image(path: &Path) -> Result<image::DynamicImage> {
             "{}: not a readable image (PNG, JPEG, ...)",
             path.display()
         )),
-    })
+    })?;
+    if jpeg {
+        let bytes =
+            std::fs::read(path).with_context(|| format!("cannot read {}", path.display()))?;
+        ensure!(
+            jpeg_is_complete(&bytes),
+            "{}: the JPEG is truncated (its last scan has no end-of-image marker): its missing \
+             rows would decode as grey",
+            path.display()
+        );
+    }
+    Ok(img)
+}
+
+/// Whether a JPEG's last scan (the last SOS marker, `FF DA`) is followed by the end-of-image
+/// marker (`FF D9`). The decoder pads a file cut short with grey rather than failing; inside
+/// entropy-coded data `FF` is only ever followed by `00` or a restart marker, so neither marker
+/// can appear there by chance, and anything after the EOI (trailing bytes) is allowed.
+fn jpeg_is_complete(bytes: &[u8]) -> bool {
+    let find_last = |m: u8| bytes.windows(2).rposition(|w| w == [0xFF, m]);
+    match (find_last(0xDA), find_last(0xD9)) {
+        (Some(sos), Some(eoi)) => eoi > sos,
+        _ => false,
+    }
 }
 
 /// A 2D texture.
@@ -754,12 +778,30 @@ pub fn write_rgba8(path: &Path, width: u32, height: u32, bytes: Vec<u8>) -> Resu
         }
     }
     let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("");
-    let result = if ext.eq_ignore_ascii_case("png") {
-        img.save(path)
+    if ext.eq_ignore_ascii_case("png") {
+        save_image(&img, path)
     } else {
-        image::DynamicImage::ImageRgba8(img).to_rgb8().save(path)
-    };
-    result.with_context(|| format!("cannot write {}", path.display()))
+        save_image(&image::DynamicImage::ImageRgba8(img).to_rgb8(), path)
+    }
+}
+
+/// Writes `img` to `path` in the format of its extension (PNG, JPEG). Unlike
+/// `ImageBuffer::save`, whose buffered writer is dropped unflushed (a full disk then passes in
+/// silence), the writer is flushed and every error is returned, naming the file.
+pub fn save_image<P, C>(img: &image::ImageBuffer<P, C>, path: &Path) -> Result<()>
+where
+    P: image::Pixel + image::PixelWithColorType,
+    [P::Subpixel]: image::EncodableLayout,
+    C: std::ops::Deref<Target = [P::Subpixel]>,
+{
+    use std::io::Write;
+    let cannot = || format!("cannot write {}", path.display());
+    let format = image::ImageFormat::from_path(path).with_context(cannot)?;
+    let file = std::fs::File::create(path).with_context(cannot)?;
+    let mut w = std::io::BufWriter::new(file);
+    img.write_to(&mut w, format).with_context(cannot)?;
+    w.flush().with_context(cannot)?;
+    Ok(())
 }
 
 /// Texel bytes of one image level as the GPU uploads them: its dimensionality (2: a 2D texture,

@@ -360,11 +360,12 @@ pub fn names(opts: &BenchOpts) -> Vec<String> {
     v
 }
 
-/// Runs every selected benchmark.
+/// Runs every selected benchmark; `on_row` gets each row as it is measured (its error stops
+/// the run).
 pub fn run(
     gpu: &Gpu,
     opts: &BenchOpts,
-    mut on_row: impl FnMut(&BenchRow),
+    mut on_row: impl FnMut(&BenchRow) -> Result<()>,
 ) -> Result<Vec<BenchRow>> {
     let mut rows = Vec::new();
     // GPU figures are timestamp intervals (the round trip chooses per dispatch).
@@ -382,7 +383,7 @@ pub fn run(
     ];
     for g in groups {
         for row in g(gpu, opts)? {
-            on_row(&row);
+            on_row(&row)?;
             rows.push(row);
         }
     }

@@ -55,14 +55,14 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
     } else {
         String::new()
     };
-    println!(
+    outln!(
         "texmap bench on {}{threads} (median [min..max] of {} runs; ratios are the figure of merit)",
         gpu.info().name,
         opts.runs
-    );
-    let rows = bench::run(&gpu, &opts, |row| println!("{}", row.text()))?;
+    )?;
+    let rows = bench::run(&gpu, &opts, |row| outln!("{}", row.text()))?;
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&rows)?);
+        outln!("{}", serde_json::to_string_pretty(&rows)?)?;
     }
     ctx.check_validation(&gpu)?;
     Ok(Outcome::Success)

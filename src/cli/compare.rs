@@ -82,16 +82,12 @@ pub fn run(args: &Args, _ctx: &CliCtx) -> Result<Outcome> {
     let tol = parse_tolerance_bits(&args.tolerance, abits.max(bbits)).map_err(super::usage)?;
     let what = format!("{} vs {}", args.a.display(), args.b.display());
     let cmp = compare(&what, &a, &b, &tol)?;
-    println!("{cmp}");
+    outln!("{cmp}")?;
     if let Some(out) = &args.diff {
-        mask_image(&cmp)
-            .save(out)
-            .with_context(|| format!("cannot write {}", out.display()))?;
+        crate::texture::save_image(&mask_image(&cmp), out)?;
         let stem = out.file_stem().and_then(|s| s.to_str()).unwrap_or("diff");
         let heat = out.with_file_name(format!("{stem}-heatmap.png"));
-        heatmap_image(&cmp)
-            .save(&heat)
-            .with_context(|| format!("cannot write {}", heat.display()))?;
+        crate::texture::save_image(&heatmap_image(&cmp), &heat)?;
     }
     Ok(if cmp.passed {
         Outcome::Success

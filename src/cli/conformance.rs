@@ -55,7 +55,9 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
     };
     let mut list = cases::matching(filter);
     if list.is_empty() {
-        anyhow::bail!("no case matches {filter:?}");
+        return Err(super::usage(anyhow::anyhow!(
+            "--filter {filter:?} matches no case"
+        )));
     }
     if let Some(shard) = args.shard {
         list = shard.select(list);
@@ -67,7 +69,7 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
                 .is_some_and(|r| r.expect == conformance::Expect::Skip)
         };
         for c in list.iter().filter(|c| !skipped(&c.name)) {
-            println!("{}", c.name);
+            outln!("{}", c.name)?;
         }
         return Ok(Outcome::Success);
     }
@@ -90,6 +92,9 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
         b
     });
     let details = args.details;
+    // The runner's callback returns nothing: the first failed write to stdout is kept and
+    // returned once the run ends.
+    let mut out_err: Option<anyhow::Error> = None;
     let outcomes = conformance::run(&gpu, &list, &opts, &evidence, |o| {
         let quiet = o.verdict != Verdict::Fail && !details;
         let text = match (&o.report, quiet) {
@@ -104,9 +109,16 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
                 b.set_message(o.name.clone());
                 b.inc(1);
             }
-            None => println!("{text}"),
+            None => {
+                if out_err.is_none() {
+                    out_err = outln!("{text}").err();
+                }
+            }
         }
     });
+    if let Some(e) = out_err {
+        return Err(e);
+    }
     if let Some(b) = bar {
         b.finish_and_clear();
     }
@@ -124,7 +136,7 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
             .unwrap_or_default()
     );
     let line = summary.line();
-    println!("{line}");
+    outln!("{line}")?;
     let text: Vec<String> = outcomes
         .iter()
         .map(|o| match &o.report {
@@ -158,9 +170,9 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
     if args.html {
         let page = conformance::html::page(&title, &outcomes, args.strict, &args.report);
         write(args.report.join("index.html"), page)?;
-        println!("report: {}", args.report.join("index.html").display());
+        outln!("report: {}", args.report.join("index.html").display())?;
     } else if !summary.ok(args.strict) {
-        println!("report and evidence: {}", args.report.display());
+        outln!("report and evidence: {}", args.report.display())?;
     }
     ctx.check_validation(&gpu)?;
     Ok(if summary.ok(args.strict) {

@@ -20,10 +20,13 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
     // The figures report GPU milliseconds.
     gpu.set_timestamps(true);
     let figures = crate::demo::run(&gpu, &args.out)?;
-    println!(
+    outln!(
         "{:<34} {:<7} {:>9}  {}",
-        "figure", "verdict", "GPU ms", "max |GPU - CPU|"
-    );
+        "figure",
+        "verdict",
+        "GPU ms",
+        "max |GPU - CPU|"
+    )?;
     let mut failed = 0;
     for f in &figures {
         let (verdict, err) = match &f.comparison {
@@ -40,14 +43,14 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
             .gpu_ms
             .map(|m| format!("{m:.2}"))
             .unwrap_or_else(|| "-".into());
-        println!("{:<34} {:<7} {:>9}  {}", f.id, verdict, ms, err);
+        outln!("{:<34} {:<7} {:>9}  {}", f.id, verdict, ms, err)?;
     }
-    println!(
+    outln!(
         "{} figures, {} failed; open {}",
         figures.len(),
         failed,
         args.out.join("index.html").display()
-    );
+    )?;
     ctx.check_validation(&gpu)?;
     Ok(if failed == 0 {
         Outcome::Success

@@ -48,6 +48,14 @@ impl GoldenArgs {
             )));
         }
         parse_tolerance_bits(&self.tolerance, 8).map_err(usage)?;
+        let golden = self.golden.as_deref().unwrap_or(out);
+        if !self.update_golden && same_file(out, golden) {
+            return Err(usage(anyhow::anyhow!(
+                "--golden {} is the output -o {}: writing the output would replace the golden                  it is compared with (give another -o, or --update-golden to replace it)",
+                golden.display(),
+                out.display()
+            )));
+        }
         Ok(())
     }
 
@@ -63,14 +71,14 @@ impl GoldenArgs {
                 std::fs::create_dir_all(dir)
                     .with_context(|| format!("cannot create {}", dir.display()))?;
             }
-            std::fs::copy(out, golden).with_context(|| {
+            replace_with_copy(out, golden).with_context(|| {
                 format!(
                     "cannot write golden {} from {}",
                     golden.display(),
                     out.display()
                 )
             })?;
-            println!("golden {} updated from {}", golden.display(), out.display());
+            outln!("golden {} updated from {}", golden.display(), out.display())?;
             return Ok(outcome);
         }
         let load = |p: &Path| -> Result<(Field, u32)> {
@@ -83,20 +91,50 @@ impl GoldenArgs {
         let tol = parse_tolerance_bits(&self.tolerance, gbits.max(obits)).map_err(usage)?;
         let what = format!("{} vs golden {}", out.display(), golden.display());
         let cmp = compare(&what, &o, &g, &tol)?;
-        println!("{cmp}");
+        outln!("{cmp}")?;
         if cmp.passed {
             return Ok(outcome);
         }
         let stem = out.file_stem().and_then(|s| s.to_str()).unwrap_or("out");
         let mask = out.with_file_name(format!("{stem}-mask.png"));
         let heat = out.with_file_name(format!("{stem}-heatmap.png"));
-        mask_image(&cmp)
-            .save(&mask)
-            .with_context(|| format!("cannot write {}", mask.display()))?;
-        heatmap_image(&cmp)
-            .save(&heat)
-            .with_context(|| format!("cannot write {}", heat.display()))?;
-        println!("differences: {} and {}", mask.display(), heat.display());
+        crate::texture::save_image(&mask_image(&cmp), &mask)?;
+        crate::texture::save_image(&heatmap_image(&cmp), &heat)?;
+        outln!("differences: {} and {}", mask.display(), heat.display())?;
         Ok(Outcome::Failure)
     }
+}
+
+/// Whether `a` and `b` name the same file (existing or not: then by their folders and names).
+fn same_file(a: &Path, b: &Path) -> bool {
+    let resolve = |p: &Path| -> Option<PathBuf> {
+        if let Ok(c) = p.canonicalize() {
+            return Some(c);
+        }
+        let dir = match p.parent().filter(|d| !d.as_os_str().is_empty()) {
+            Some(d) => d.canonicalize().ok()?,
+            None => std::env::current_dir().ok()?,
+        };
+        Some(dir.join(p.file_name()?))
+    };
+    match (resolve(a), resolve(b)) {
+        (Some(x), Some(y)) => x == y,
+        _ => a == b,
+    }
+}
+
+/// Copies `from` over `to` through a temporary file beside `to`, renamed into place: `to` is
+/// never left truncated, and `from == to` leaves it as it is (`std::fs::copy` onto itself
+/// truncates it to nothing).
+fn replace_with_copy(from: &Path, to: &Path) -> std::io::Result<()> {
+    let name = to
+        .file_name()
+        .map(|n| n.to_string_lossy())
+        .unwrap_or_default();
+    let tmp = to.with_file_name(format!(".{name}.texmap-{}.tmp", std::process::id()));
+    let copied = std::fs::copy(from, &tmp).and_then(|_| std::fs::rename(&tmp, to));
+    if copied.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    copied.map(|_| ())
 }

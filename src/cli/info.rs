@@ -32,48 +32,53 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
             "validation": gpu.validation_enabled(),
             "shaders": shaders.iter().map(|(n, r, refused)| serde_json::json!({"name": n, "reflection": r, "refused": refused})).collect::<Vec<_>>(),
         });
-        println!("{}", serde_json::to_string_pretty(&v)?);
+        outln!("{}", serde_json::to_string_pretty(&v)?)?;
     } else {
-        println!("device               {} ({})", info.name, info.device_type);
-        println!("chosen as            {}", info.rank_reason);
-        println!("driver               {}", info.driver);
-        println!("api version          {}", info.api_version);
-        println!("conformance version  {}", info.conformance_version);
-        println!("subTexelPrecisionBits {}", info.sub_texel_precision_bits);
-        println!("mipmapPrecisionBits  {}", info.mipmap_precision_bits);
-        println!("subPixelPrecisionBits {}", info.sub_pixel_precision_bits);
-        println!(
+        outln!("device               {} ({})", info.name, info.device_type)?;
+        outln!("chosen as            {}", info.rank_reason)?;
+        outln!("driver               {}", info.driver)?;
+        outln!("api version          {}", info.api_version)?;
+        outln!("conformance version  {}", info.conformance_version)?;
+        outln!("subTexelPrecisionBits {}", info.sub_texel_precision_bits)?;
+        outln!("mipmapPrecisionBits  {}", info.mipmap_precision_bits)?;
+        outln!("subPixelPrecisionBits {}", info.sub_pixel_precision_bits)?;
+        outln!(
             "max image 2D / 3D    {} / {}",
-            info.max_image_dimension_2d, info.max_image_dimension_3d
-        );
-        println!(
+            info.max_image_dimension_2d,
+            info.max_image_dimension_3d
+        )?;
+        outln!(
             "max storage buffer   {} bytes (offset alignment {})",
-            info.max_storage_buffer_range, info.min_storage_buffer_offset_alignment
-        );
-        println!(
+            info.max_storage_buffer_range,
+            info.min_storage_buffer_offset_alignment
+        )?;
+        outln!(
             "max uniform buffer   {} bytes (offset alignment {})",
-            info.max_uniform_buffer_range, info.min_uniform_buffer_offset_alignment
-        );
-        println!(
+            info.max_uniform_buffer_range,
+            info.min_uniform_buffer_offset_alignment
+        )?;
+        outln!(
             "push constants       {} bytes",
             info.max_push_constants_size
-        );
-        println!(
+        )?;
+        outln!(
             "shared memory        {} bytes",
             info.max_compute_shared_memory_size
-        );
-        println!(
+        )?;
+        outln!(
             "workgroup            {} invocations, size {:?}, {:?} groups",
             info.max_compute_work_group_invocations,
             info.max_compute_work_group_size,
             info.max_compute_work_group_count
-        );
-        println!("subgroup size        {}", info.subgroup_size);
-        println!("max anisotropy       {}", info.max_sampler_anisotropy);
-        println!(
+        )?;
+        outln!("subgroup size        {}", info.subgroup_size)?;
+        outln!("max anisotropy       {}", info.max_sampler_anisotropy)?;
+        outln!(
             "timestamps           {} ({} ns/tick, {} valid bits)",
-            info.timestamps, info.timestamp_period_ns, info.timestamp_valid_bits
-        );
+            info.timestamps,
+            info.timestamp_period_ns,
+            info.timestamp_valid_bits
+        )?;
         let fc = &info.float_controls;
         let widths = |b: &[bool; 3]| {
             [16, 32, 64]
@@ -84,7 +89,7 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
                 .collect::<Vec<_>>()
                 .join(",")
         };
-        println!(
+        outln!(
             "float controls       RTE {{{}}} RTZ {{{}}} denorm-preserve {{{}}} flush-to-zero {{{}}} \
              signed-zero-inf-nan {{{}}}; rounding independence {}, denorm independence {}",
             widths(&fc.rounding_mode_rte),
@@ -94,45 +99,46 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
             widths(&fc.signed_zero_inf_nan_preserve),
             fc.rounding_mode_independence,
             fc.denorm_behavior_independence
-        );
-        println!("f32 rounding         {}", fc.rounding_note);
-        println!("features (+ enabled, - supported but disabled, . absent; * required):");
+        )?;
+        outln!("f32 rounding         {}", fc.rounding_note)?;
+        outln!("features (+ enabled, - supported but disabled, . absent; * required):")?;
         for f in &info.features {
             let mark = match (f.enabled, f.supported) {
                 (true, _) => '+',
                 (false, true) => '-',
                 (false, false) => '.',
             };
-            println!(
+            outln!(
                 "  {mark}{} {:<40} {}",
                 if f.required { '*' } else { ' ' },
                 f.name,
                 f.purpose
-            );
+            )?;
         }
-        println!(
+        outln!(
             "storage image read/write without format: {} / {}",
-            info.storage_image_read_without_format, info.storage_image_write_without_format
-        );
+            info.storage_image_read_without_format,
+            info.storage_image_write_without_format
+        )?;
         let fmts: Vec<String> = info
             .storage_image_formats
             .iter()
             .map(|(f, ok)| format!("{f}:{}", if *ok { "yes" } else { "no" }))
             .collect();
-        println!("storage-image formats {}", fmts.join(" "));
-        println!(
+        outln!("storage-image formats {}", fmts.join(" "))?;
+        outln!(
             "validation layer     {}",
             if gpu.validation_enabled() {
                 "on"
             } else {
                 "off"
             }
-        );
-        println!();
+        )?;
+        outln!()?;
         for (name, r, refused) in &shaders {
-            super::shaders::print_reflection(name, r);
+            super::shaders::print_reflection(name, r)?;
             if let Some(why) = refused {
-                println!("    refused on this device: {why}");
+                outln!("    refused on this device: {why}")?;
             }
         }
     }

@@ -28,22 +28,26 @@ pub struct LodArgs {
     /// Mip filter: none (the base level only, the default), nearest or linear.
     #[arg(long, default_value = "none")]
     pub mipmap: String,
-    /// Levels of the chain (default: the full chain, down to 1x1).
+    /// Levels of the chain (default: the full chain, down to 1x1); needs --mipmap nearest or
+    /// linear.
     #[arg(long)]
     pub levels: Option<u32>,
-    /// LOD bias, added to lambda (finite, at most 16 in magnitude).
-    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
-    pub lod_bias: f32,
-    /// Lowest LOD (minLod).
-    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
-    pub min_lod: f32,
-    /// Highest LOD (maxLod; default: the chain's last level).
+    /// LOD bias, added to lambda (finite, at most 16 in magnitude; default 0); needs --mipmap
+    /// nearest or linear.
+    #[arg(long, allow_hyphen_values = true)]
+    pub lod_bias: Option<f32>,
+    /// Lowest LOD (minLod; default 0); needs --mipmap nearest or linear.
+    #[arg(long, allow_hyphen_values = true)]
+    pub min_lod: Option<f32>,
+    /// Highest LOD (maxLod; default: the chain's last level); needs --mipmap nearest or linear.
     #[arg(long, allow_hyphen_values = true)]
     pub max_lod: Option<f32>,
-    /// delta in N fraction bits (mipmapPrecisionBits; 0: unquantised).
-    #[arg(long, default_value_t = 0)]
-    pub mip_bits: u32,
-    /// Maximum anisotropy N (1..16): N probes along the footprint's major axis.
+    /// delta in N fraction bits (mipmapPrecisionBits; default 0: unquantised); needs --mipmap
+    /// linear or nearest.
+    #[arg(long)]
+    pub mip_bits: Option<u32>,
+    /// Maximum anisotropy N (1..16): N probes along the footprint's major axis (with --mipmap
+    /// none, on the base level).
     #[arg(long, default_value_t = 1)]
     pub anisotropy: u32,
 }
@@ -52,13 +56,29 @@ impl LodArgs {
     /// Whether any flag asks for sampling across levels.
     pub fn wanted(&self) -> bool {
         // Any LOD flag given (a NaN bias included: refused, not ignored).
-        self.mipmap != "none"
-            || self.anisotropy != 1
-            || self.levels.is_some()
-            || self.lod_bias != 0.0
-            || self.min_lod != 0.0
-            || self.max_lod.is_some()
-            || self.mip_bits != 0
+        self.mipmap != "none" || self.anisotropy != 1 || !self.level_flags().is_empty()
+    }
+
+    /// The flags given that act on the choice of level, as written (`--lod-bias 1`): with
+    /// `--mipmap none` they would change nothing.
+    fn level_flags(&self) -> Vec<String> {
+        let mut v = Vec::new();
+        if let Some(n) = self.levels {
+            v.push(format!("--levels {n}"));
+        }
+        for (name, x) in [
+            ("--lod-bias", self.lod_bias),
+            ("--min-lod", self.min_lod),
+            ("--max-lod", self.max_lod),
+        ] {
+            if let Some(x) = x {
+                v.push(format!("{name} {x}"));
+            }
+        }
+        if let Some(n) = self.mip_bits {
+            v.push(format!("--mip-bits {n}"));
+        }
+        v
     }
 
     /// The description for a `size` base level of `dims` axes (2D: depth 1) and LOD
@@ -81,18 +101,34 @@ impl LodArgs {
             self.anisotropy,
             crate::params::lod::MAX_ANISOTROPY
         );
-        for (name, v) in [("--lod-bias", self.lod_bias), ("--min-lod", self.min_lod)]
-            .into_iter()
-            .chain(self.max_lod.map(|m| ("--max-lod", m)))
-        {
-            ensure!(v.is_finite(), "{name} {v}: must be finite");
+        for (name, v) in [
+            ("--lod-bias", self.lod_bias),
+            ("--min-lod", self.min_lod),
+            ("--max-lod", self.max_lod),
+        ] {
+            if let Some(v) = v {
+                ensure!(v.is_finite(), "{name} {v}: must be finite");
+            }
         }
         let mut p = LodParams::new(mipmap, levels, source).with_anisotropy(self.anisotropy);
-        p.bias = self.lod_bias;
-        p.min_lod = self.min_lod;
+        p.bias = self.lod_bias.unwrap_or(0.0);
+        p.min_lod = self.min_lod.unwrap_or(0.0);
         p.max_lod = self.max_lod.unwrap_or((levels - 1) as f32);
-        p.mip_bits = self.mip_bits;
+        p.mip_bits = self.mip_bits.unwrap_or(0);
         p.validate()?;
+        // Checked after the values, so a bad value is named as such first.
+        let ignored = self.level_flags();
+        ensure!(
+            mipmap != Mipmap::None || ignored.is_empty(),
+            "{}: {} nothing with --mipmap none (the default: the base level only); give \
+             --mipmap nearest or linear",
+            ignored.join(", "),
+            if ignored.len() == 1 {
+                "changes"
+            } else {
+                "change"
+            }
+        );
         Ok(p)
     }
 }
@@ -137,6 +173,18 @@ pub fn read_lod_points(path: &std::path::Path, dims: usize) -> Result<LodPointsF
     Ok((uvw, ins.collect(), source))
 }
 
+/// A points file's LOD or gradients per point choose a level: with `--mipmap none` and no
+/// anisotropy (which probes along the gradients) they would change nothing.
+fn check_point_lods(file: &std::path::Path, lod: &LodParams) -> Result<()> {
+    ensure!(
+        lod.mipmap != Mipmap::None as u32 || lod.anisotropy > 1,
+        "{}: a LOD or gradients per point change nothing with --mipmap none (the default: the \
+         base level only); give --mipmap nearest or linear, or coordinates alone for the base level",
+        file.display()
+    );
+    Ok(())
+}
+
 fn field(rows: &[[f64; 4]], w: u32, h: u32) -> Field {
     Field::new(w, h, 4, rows.iter().flatten().copied().collect())
 }
@@ -146,7 +194,7 @@ pub fn run(args: &Args, params: &SamplerParams, format: Format, ctx: &CliCtx) ->
     let backends = super::sampler_backends(&args.run.backend, args.run.compare)?;
     // Sized before anything is read or allocated: the chain (at most 4/3 of the base) on
     // each side, and per sample the inputs, every backend's results and the comparison's.
-    let (tw, th) = Texture2D::planned_size(&args.input)?;
+    let (tw, th) = super::open_spec(&args.input, || Texture2D::planned_size(&args.input))?;
     let tex_bytes = tw as u64 * th as u64 * format.texel_bytes() as u64;
     let samples = match (&args.points, &args.size) {
         (Some(f), _) => std::fs::metadata(f).map(|m| m.len() / 4).unwrap_or(0),
@@ -169,7 +217,7 @@ pub fn run(args: &Args, params: &SamplerParams, format: Format, ctx: &CliCtx) ->
         estimate,
         None,
     )?;
-    let tex = Texture2D::open(&args.input, format)?;
+    let tex = super::open_spec(&args.input, || Texture2D::open(&args.input, format))?;
     let size = [tex.width, tex.height];
     let lower_left = params.origin == Origin::LowerLeft as u32;
     let (pts, ins, source, grid) = match &args.points {
@@ -178,14 +226,21 @@ pub fn run(args: &Args, params: &SamplerParams, format: Format, ctx: &CliCtx) ->
             (p.iter().map(|p| [p[0], p[1]]).collect(), i, s, None)
         }
         None => {
-            ensure!(
-                args.run.output.is_some() || args.run.compare,
-                "a view needs -o OUT.png (or --points FILE, or --compare)"
-            );
-            ensure!(
-                args.scale.is_finite() && args.scale != 0.0 && args.rotate.is_finite(),
-                "--scale and --rotate must be finite (scale non-zero)"
-            );
+            if args.run.output.is_none() && !args.run.compare {
+                return Err(usage(anyhow::anyhow!(
+                    "a view needs -o OUT.png (or --points FILE, or --compare)"
+                )));
+            }
+            if let Some(out) = &args.run.output {
+                crate::texture::check_image_output(out).map_err(usage)?;
+            }
+            if !(args.scale.is_finite() && args.scale != 0.0 && args.rotate.is_finite()) {
+                return Err(usage(anyhow::anyhow!(
+                    "--scale {} --rotate {}: must be finite (scale non-zero)",
+                    args.scale,
+                    args.rotate
+                )));
+            }
             let (w, h) = match &args.size {
                 Some(s) => parse_size2(s)
                     .with_context(|| format!("--size {s}"))
@@ -216,6 +271,9 @@ pub fn run(args: &Args, params: &SamplerParams, format: Format, ctx: &CliCtx) ->
         .lod
         .params([size[0], size[1], 1], 2, source)
         .map_err(usage)?;
+    if let Some(file) = &args.points {
+        check_point_lods(file, &lod).map_err(usage)?;
+    }
     let levels = chain(&tex, lod.levels)?;
     let columns = LodColumns::new(&ins);
     let (coords, lp) = match grid {
@@ -326,7 +384,7 @@ pub(super) fn run_levels<T: TexelSource, C: Coord>(
                     Err(e @ crate::gpu::ops::OpError::DriverUnsupported { .. }) if job.compare => {
                         skipped.push(e.to_string())
                     }
-                    Err(e) => return Err(e.into()),
+                    Err(e) => return Err(super::op_error(e)),
                 }
             }
         }
@@ -352,7 +410,7 @@ pub(super) fn run_levels<T: TexelSource, C: Coord>(
     let mut outcome = Outcome::Success;
     if job.compare {
         for s in &skipped {
-            println!("skipped: {s}");
+            outln!("skipped: {s}")?;
         }
         let glsl_samples: Vec<_> = pts
             .iter()
@@ -405,17 +463,17 @@ pub(super) fn run_levels<T: TexelSource, C: Coord>(
                         })
                         .collect();
                     if unjudged > 0 {
-                        println!(
+                        outln!(
                             "driver: {unjudged} samples with a NaN LOD, gradient or coordinate \
                              (undefined for a VkSampler) are not judged"
-                        );
+                        )?;
                     }
                     if lod.anisotropy > 1 {
-                        println!(
+                        outln!(
                             "driver: anisotropic filtering is the implementation's own \
                              (the spec leaves its probes open): no verdict, see the box \
                              integral figures"
-                        );
+                        )?;
                         continue;
                     }
                     (
@@ -436,7 +494,7 @@ pub(super) fn run_levels<T: TexelSource, C: Coord>(
                     why,
                 },
             )?;
-            println!("{c}");
+            outln!("{c}")?;
             if !c.passed {
                 outcome = Outcome::Failure;
             }
@@ -496,10 +554,10 @@ fn box_report<T: TexelSource, C: Coord>(
             .value
             .map(|c| c as f64)
     });
-    print!(
+    out!(
         "rms distance to the footprint's box integral ({} samples): cpu anisotropy 1: {t:.5}",
         idx.len()
-    );
+    )?;
     if lod.anisotropy > 1 {
         let a = rms(&|i| {
             reference
@@ -507,15 +565,15 @@ fn box_report<T: TexelSource, C: Coord>(
                 .value
                 .map(|c| c as f64)
         });
-        print!(", cpu anisotropy {}: {a:.5}", lod.anisotropy);
+        out!(", cpu anisotropy {}: {a:.5}", lod.anisotropy)?;
     }
     for (name, v) in runs {
         if *name != "cpu" {
             let r = rms(&|i| v[i].map(|c| c as f64));
-            print!(", {name}: {r:.5}");
+            out!(", {name}: {r:.5}")?;
         }
     }
-    println!();
+    outln!()?;
     Ok(())
 }
 
@@ -568,7 +626,8 @@ pub fn run_volume(
     )?;
     let (pts, ins, source) = read_lod_points(file, 3).map_err(usage)?;
     let lod = args.lod.params(dims, 3, source).map_err(usage)?;
-    let vol = Volume::open(&args.input, dims, format)?;
+    check_point_lods(file, &lod).map_err(usage)?;
+    let vol = super::open_spec(&args.input, || Volume::open(&args.input, dims, format))?;
     let levels = volume_chain(&vol, lod.levels)?;
     let columns = LodColumns::new(&ins);
     let lp = columns.points(source, 3);

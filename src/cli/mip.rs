@@ -4,7 +4,7 @@
 
 use std::path::{Path, PathBuf};
 
-use anyhow::{bail, ensure, Context, Result};
+use anyhow::{Context, Result};
 
 use super::{usage, CliCtx, Outcome};
 use crate::cases::mip::{check_chain, check_driver, driver_chain};
@@ -33,10 +33,13 @@ pub struct Args {
     /// Output folder: level-K.png (2D 8-bit) and chain.png, or level-K.raw (volumes, floats).
     #[arg(long, value_name = "DIR")]
     pub out: PathBuf,
-    /// gpu (GLSL compute), cpu (the reference) or driver (vkCmdBlitImage, linear filter).
-    #[arg(long, default_value = "gpu")]
-    pub backend: String,
-    /// Run every backend and print the verdict per pair.
+    /// gpu (GLSL compute), cpu (the reference) or driver (vkCmdBlitImage, linear filter),
+    /// default gpu. With --compare, a comma-separated list restricts the comparison to those
+    /// backends (default: all three); the levels written are the first one's.
+    #[arg(long, value_enum, value_delimiter = ',')]
+    pub backend: Vec<super::SamplerBackend>,
+    /// Run every backend (or those of --backend) and print each one's verdict against the CPU
+    /// reference (computed as the judge even when cpu is not listed).
     #[arg(long)]
     pub compare: bool,
 }
@@ -61,15 +64,25 @@ fn base_level(args: &Args, format: Format) -> Result<Level> {
         || (!args.input.starts_with("procedural:") && args.input.ends_with(".raw"));
     if volume {
         let d = dims.ok_or_else(|| usage(anyhow::anyhow!("a volume needs --dims WxHxD")))?;
-        return Ok(Level::from_volume(&Volume::open(&args.input, d, format)?));
+        super::check_volume_format(format)?;
+        crate::texture::check_extent("--dims", &d, crate::texture::CPU_MAX_3D).map_err(usage)?;
+        let vol = super::open_spec(&args.input, || Volume::open(&args.input, d, format))?;
+        return Ok(Level::from_volume(&vol));
     }
     let tex = match (args.input.strip_prefix("procedural:"), dims) {
         (Some(name), Some(d)) => {
-            Texture2D::procedural(&format!("{name}:{}x{}", d[0], d[1]), format)?
+            crate::texture::check_extent("--dims", &d[..2], crate::texture::CPU_MAX_2D)
+                .map_err(usage)?;
+            Texture2D::procedural(&format!("{name}:{}x{}", d[0], d[1]), format).map_err(usage)?
         }
-        (Some(name), None) => Texture2D::procedural(name, format)?,
+        (Some(name), None) => Texture2D::procedural(name, format).map_err(usage)?,
         (None, Some(_)) => {
-            bail!("--dims is for procedural inputs and raw volumes; an image file has its own size")
+            return Err(usage(anyhow::anyhow!(
+                "--dims {}: for procedural inputs and raw volumes; the image file {} has its \
+                 own size",
+                args.dims.as_deref().unwrap_or(""),
+                args.input
+            )))
         }
         (None, None) => Texture2D::load(Path::new(&args.input), format)?,
     };
@@ -94,8 +107,7 @@ pub fn write_levels(out: &Path, levels: &[Level], volume: bool) -> Result<()> {
             let img = image::RgbaImage::from_raw(l.size[0], l.size[1], l.data.clone())
                 .context("level bytes")?;
             let p = out.join(format!("level-{k}.png"));
-            img.save(&p)
-                .with_context(|| format!("cannot write {}", p.display()))?;
+            crate::texture::save_image(&img, &p)?;
         } else {
             let p = out.join(format!("level-{k}.raw"));
             std::fs::write(&p, &l.data).with_context(|| format!("cannot write {}", p.display()))?;
@@ -103,9 +115,7 @@ pub fn write_levels(out: &Path, levels: &[Level], volume: bool) -> Result<()> {
     }
     if png {
         let p = out.join("chain.png");
-        chain_image(levels)
-            .save(&p)
-            .with_context(|| format!("cannot write {}", p.display()))?;
+        crate::texture::save_image(&chain_image(levels), &p)?;
     }
     Ok(())
 }
@@ -130,77 +140,72 @@ pub fn chain_image(levels: &[Level]) -> image::RgbaImage {
 
 /// Runs `texmap mip`.
 pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
+    use super::SamplerBackend as B;
     let format: Format = args.format.parse().context("--format").map_err(usage)?;
-    ensure!(
-        matches!(args.backend.as_str(), "gpu" | "cpu" | "driver"),
-        usage(anyhow::anyhow!(
-            "--backend {:?}: expected gpu, cpu or driver",
-            args.backend
-        ))
-    );
+    let backends = super::sampler_backends(&args.backend, args.compare)?;
     let base = base_level(args, format)?;
     let volume = base.size[2] > 1 || format == Format::R8;
     let levels = args.levels.unwrap_or_else(|| full_levels(base.size));
     chain_sizes(base.size, levels)
         .context("--levels")
         .map_err(usage)?;
-    let backends: Vec<&str> = if args.compare {
-        vec!["gpu", "cpu", "driver"]
-    } else {
-        vec![args.backend.as_str()]
-    };
-    let gpu = if backends.iter().any(|b| *b != "cpu") {
+    let gpu = if backends.iter().any(|b| *b != B::Cpu) {
         Some(ctx.gpu()?)
     } else {
         None
     };
-    let mut runs: Vec<(&str, Vec<Level>)> = Vec::new();
-    for b in &backends {
-        let chain = match *b {
-            "gpu" => {
+    let mut runs: Vec<(B, Vec<Level>)> = Vec::new();
+    for &b in &backends {
+        let chain = match b {
+            B::Gpu => {
                 let (l, ns) = op::generate(gpu.as_ref().unwrap(), &base, levels)?;
                 log::info!("GLSL mip chain: {:.3} ms GPU time", ns * 1e-6);
                 l
             }
-            "driver" => {
+            B::Driver => {
                 let (l, ns) = driver_chain(gpu.as_ref().unwrap(), &base, levels)?;
                 log::info!("vkCmdBlitImage chain: {:.3} ms GPU time", ns * 1e-6);
                 l
             }
-            _ => reference::chain(&base, levels),
+            B::Cpu => reference::chain(&base, levels),
         };
         runs.push((b, chain));
     }
-    let main = &runs
-        .iter()
-        .find(|r| r.0 == args.backend)
-        .context("the chosen backend did not run")?
-        .1;
+    // The output is the first backend's (the one given, or gpu).
+    let main = &runs.first().context("no backend ran")?.1;
     write_levels(&args.out, main, volume)?;
     for (k, l) in main.iter().enumerate() {
-        println!("level {k} {}", extent_text(l, volume));
+        outln!("level {k} {}", extent_text(l, volume))?;
     }
     let mut outcome = Outcome::Success;
     if args.compare {
-        let cpu = &runs.iter().find(|r| r.0 == "cpu").unwrap().1;
-        let mut pairs = Vec::new();
-        for (name, chain) in &runs {
-            let mut r = CaseResult::new();
-            match *name {
-                "gpu" => check_chain(&mut r, "GPU mip.comp", chain, cpu)?,
-                "driver" => check_driver(&mut r, chain)?,
-                _ => continue,
+        // The reference judges every other backend, whether or not cpu is listed.
+        let own;
+        let cpu = match runs.iter().find(|r| r.0 == B::Cpu) {
+            Some(r) => &r.1,
+            None => {
+                own = reference::chain(&base, levels);
+                &own
             }
-            pairs.push((*name, r));
+        };
+        let mut pairs = Vec::new();
+        for (b, chain) in &runs {
+            let mut r = CaseResult::new();
+            match b {
+                B::Gpu => check_chain(&mut r, "GPU mip.comp", chain, cpu)?,
+                B::Driver => check_driver(&mut r, chain)?,
+                B::Cpu => continue,
+            }
+            pairs.push((b.name(), r));
         }
         for (name, r) in pairs {
             let ok = r.checks.iter().all(|c| c.comparison.passed);
-            println!("{name} vs cpu: {}", if ok { "PASS" } else { "FAIL" });
+            outln!("{name} vs cpu: {}", if ok { "PASS" } else { "FAIL" })?;
             for c in &r.checks {
-                println!("  {}", c.comparison);
+                outln!("  {}", c.comparison)?;
             }
             for n in &r.notes {
-                println!("  note: {n}");
+                outln!("  note: {n}")?;
             }
             if !ok {
                 outcome = Outcome::Failure;

@@ -1,6 +1,11 @@
 //! The command line: one file per subcommand, each with `Args` and `run`.
 //!
-//! Exit codes: 0 success, 1 a failed comparison or run, 2 bad usage (clap's own).
+//! Exit codes: 0 success (or standard output closed by its reader), 1 a failed comparison or
+//! run (a full standard output or disk included), 2 bad usage (clap's own, and [`UsageError`]).
+
+// First: its macros (`outln!`, `out!`) are in scope in the modules declared after it.
+#[macro_use]
+pub mod out;
 
 pub mod bench;
 pub mod compare;
@@ -193,6 +198,11 @@ impl CliCtx {
             device: self.global.device.clone(),
             shader_dir: self.global.shader_dir.clone(),
             timeout: self.global.timeout.unwrap_or(d.timeout),
+            // Checked at start-up (`main`): a documented word or unset.
+            timestamps: std::env::var("TEXMAP_TIMESTAMPS")
+                .ok()
+                .and_then(|v| crate::gpu::parse_flag(&v))
+                .unwrap_or(false),
             fence_poll: self
                 .global
                 .fence_poll_us
@@ -204,7 +214,17 @@ impl CliCtx {
     /// Opens the GPU. With `--validation`, a missing validation layer is an error (the run
     /// could not keep its promise that validation errors fail it).
     pub fn gpu(&self) -> Result<Gpu> {
-        let gpu = Gpu::new(&self.gpu_options()).context("cannot open the GPU")?;
+        let gpu = match Gpu::new(&self.gpu_options()) {
+            Ok(g) => g,
+            // Before any device is touched: a feature list the host refuses (an unknown or a
+            // required name in TEXMAP_DISABLE_FEATURES) is bad usage.
+            Err(e @ crate::gpu::GpuError::Invalid(_)) => {
+                return Err(usage(
+                    anyhow::Error::new(e).context("TEXMAP_DISABLE_FEATURES"),
+                ))
+            }
+            Err(e) => return Err(anyhow::Error::new(e).context("cannot open the GPU")),
+        };
         if self.global.validation && !gpu.validation_enabled() {
             anyhow::bail!(
                 "--validation (TEXMAP_VALIDATION) was asked for, but the Khronos validation \
@@ -257,6 +277,64 @@ pub fn usage(e: anyhow::Error) -> anyhow::Error {
     anyhow::Error::new(UsageError(e))
 }
 
+/// Opens an input `spec` with `open`: a `procedural:NAME` spec is an argument, so its refusal
+/// (an unknown name, a bad size, a format it does not offer) is bad usage (exit 2); a file's
+/// failure stays a runtime one (exit 1).
+pub fn open_spec<T>(spec: &str, open: impl FnOnce() -> Result<T>) -> Result<T> {
+    let r = open();
+    if spec.starts_with("procedural:") {
+        r.map_err(usage)
+    } else {
+        r
+    }
+}
+
+/// A points file's error: its text's faults ([`crate::points::PointsSyntax`]: a line's count of
+/// numbers, a word that is not a number) are bad usage; a file that cannot be read is not.
+pub fn points_error(e: anyhow::Error) -> anyhow::Error {
+    if e.is::<crate::points::PointsSyntax>() {
+        usage(e)
+    } else {
+        e
+    }
+}
+
+/// An op's error, classified: a request refused before any work (parameters, a size over a
+/// limit, a mode the driver lacks, a request the host refuses) is bad usage (exit 2); a failure
+/// of the device or the host (a lost device, a Vulkan error, memory) is a runtime failure.
+pub fn op_error(e: crate::gpu::ops::OpError) -> anyhow::Error {
+    classify(e.into())
+}
+
+/// [`op_error`] of an `anyhow` error that may hold an op's error (anything else is kept).
+pub fn classify(e: anyhow::Error) -> anyhow::Error {
+    use crate::gpu::{ops::OpError, GpuError};
+    let refused = matches!(
+        e.downcast_ref::<OpError>(),
+        Some(
+            OpError::Invalid { .. }
+                | OpError::TooLarge { .. }
+                | OpError::DriverUnsupported { .. }
+                | OpError::Gpu(GpuError::Invalid(_))
+        )
+    );
+    if refused {
+        usage(e)
+    } else {
+        e
+    }
+}
+
+/// Refuses `rgba8-srgb` for a volume before anything is read: volumes have no sRGB format.
+pub fn check_volume_format(format: crate::texture::Format) -> Result<()> {
+    if format == crate::texture::Format::Rgba8Srgb {
+        return Err(usage(anyhow::anyhow!(
+            "--format rgba8-srgb: volumes have no sRGB format (r8, rgba8, r32f, rgba32f)"
+        )));
+    }
+    Ok(())
+}
+
 /// How a command ended when it did not fail with an error.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Outcome {
@@ -279,6 +357,9 @@ pub const ENV_VARS: &[&str] = &[
     "TEXMAP_DISABLE_FEATURES",
 ];
 
+/// The boolean variables among [`ENV_VARS`] (see [`crate::gpu::parse_flag`]).
+pub const BOOL_ENV_VARS: &[&str] = &["TEXMAP_VALIDATION", "TEXMAP_TIMESTAMPS"];
+
 /// Runs an image-writing command with its `--golden` check before (the flags) and after (the
 /// comparison).
 fn with_golden(
@@ -291,12 +372,44 @@ fn with_golden(
     g.finish(output, outcome)
 }
 
+/// A `--shader-dir` (`TEXMAP_SHADER_DIR`) that is missing or a file is named as such, before a
+/// shader is looked for in it.
+fn check_shader_dir(g: &GlobalArgs) -> Result<()> {
+    let Some(dir) = &g.shader_dir else {
+        return Ok(());
+    };
+    let why = match std::fs::metadata(dir) {
+        Ok(m) if m.is_dir() => return Ok(()),
+        Ok(_) => "is a file, not a folder".to_string(),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => "no such folder".to_string(),
+        Err(e) => format!("cannot read it: {e}"),
+    };
+    Err(usage(anyhow::anyhow!(
+        "--shader-dir {} (TEXMAP_SHADER_DIR): {why}; give a folder laid out like shaders/",
+        dir.display()
+    )))
+}
+
 /// Entry point of the `texmap` binary.
 pub fn main() -> ExitCode {
     for k in ENV_VARS {
         if std::env::var_os(k).is_some_and(|v| v.is_empty()) {
             // Edition 2021, so not `unsafe`; still done first, before any thread exists.
             std::env::remove_var(k);
+        }
+    }
+    // Boolean variables take the documented words only: `TEXMAP_VALIDATION=maybe` is refused
+    // (clap's `FalseyValueParser` would take it as on).
+    for k in BOOL_ENV_VARS {
+        if let Some(v) = std::env::var_os(k) {
+            if v.to_str().and_then(crate::gpu::parse_flag).is_none() {
+                eprintln!(
+                    "texmap: error: {k}={:?}: not a boolean; expected {}",
+                    v.to_string_lossy(),
+                    crate::gpu::FLAG_WORDS
+                );
+                return ExitCode::from(2);
+            }
         }
     }
     let cli = Cli::parse();
@@ -316,7 +429,7 @@ pub fn main() -> ExitCode {
     let ctx = CliCtx {
         global: cli.global.clone(),
     };
-    let result = match &cli.command {
+    let result = check_shader_dir(&cli.global).and_then(|()| match &cli.command {
         Command::Info(a) => info::run(a, &ctx),
         Command::Shaders(a) => shaders::run(a, &ctx),
         Command::Compare(a) => compare::run(a, &ctx),
@@ -335,10 +448,14 @@ pub fn main() -> ExitCode {
         Command::Render(a) => {
             with_golden(&a.golden, Some(a.out.as_path()), || render::run(a, &ctx))
         }
-    };
+    });
+    // What the last `out!` left in stdout's buffer is written now, so its failure is seen.
+    let result = result.and_then(|o| out::flush().map(|()| o));
     match result {
         Ok(Outcome::Success) => ExitCode::SUCCESS,
         Ok(Outcome::Failure) => ExitCode::from(1),
+        // The reader has gone (`texmap info | head -1`): nothing more to say, to no one.
+        Err(e) if e.is::<out::StdoutClosed>() => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("texmap: error: {e}");
             for cause in e.chain().skip(1) {

@@ -1,7 +1,6 @@
 //! `texmap noise`: evaluate a noise kind over an image or volume, or at a list of points, on the
 //! GPU or with the CPU reference; optionally bake it into a volume and sample that back.
 
-use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -26,9 +25,9 @@ pub struct Args {
     /// clouds.
     #[arg(long, default_value = "perlin")]
     pub kind: String,
-    /// The noise the fractal kinds sum: perlin, gradient or simplex.
-    #[arg(long, default_value = "perlin")]
-    pub base: String,
+    /// The noise the fractal kinds sum: perlin (the default), gradient or simplex.
+    #[arg(long)]
+    pub base: Option<String>,
     /// 2 (the plane z = 0, four lattice corners) or 3.
     #[arg(long, default_value_t = 3)]
     pub dims: u32,
@@ -43,15 +42,15 @@ pub struct Args {
     /// axis).
     #[arg(long, allow_hyphen_values = true)]
     pub offset: Option<String>,
-    /// Octaves of the fractal kinds (1..=16).
-    #[arg(long, default_value_t = 5)]
-    pub octaves: u32,
-    /// Amplitude ratio between octaves.
-    #[arg(long, default_value_t = 0.5, allow_hyphen_values = true)]
-    pub gain: f32,
-    /// Frequency ratio between octaves.
-    #[arg(long, default_value_t = 2.0)]
-    pub lacunarity: f32,
+    /// Octaves of the fractal kinds (1..=16, default 5).
+    #[arg(long)]
+    pub octaves: Option<u32>,
+    /// Amplitude ratio between octaves of the fractal kinds (default 0.5).
+    #[arg(long, allow_hyphen_values = true)]
+    pub gain: Option<f32>,
+    /// Frequency ratio between octaves of the fractal kinds (default 2).
+    #[arg(long)]
+    pub lacunarity: Option<f32>,
     /// 0: Perlin's permutation; any other seed: a deterministic shuffle.
     #[arg(long, default_value_t = 0)]
     pub seed: u32,
@@ -64,12 +63,12 @@ pub struct Args {
     /// Marble's / wood's turbulence amplitude a (default: marble 4, wood 0.5).
     #[arg(long, allow_hyphen_values = true)]
     pub amplitude: Option<f32>,
-    /// Clouds: fBm at or below this is clear sky.
-    #[arg(long, default_value_t = -0.1, allow_hyphen_values = true)]
-    pub cloud_lo: f32,
-    /// Clouds: fBm at or above this is full cloud.
-    #[arg(long, default_value_t = 0.5, allow_hyphen_values = true)]
-    pub cloud_hi: f32,
+    /// Clouds: fBm at or below this is clear sky (default -0.1).
+    #[arg(long, allow_hyphen_values = true)]
+    pub cloud_lo: Option<f32>,
+    /// Clouds: fBm at or above this is full cloud (default 0.5).
+    #[arg(long, allow_hyphen_values = true)]
+    pub cloud_hi: Option<f32>,
     /// Evaluate at the `x y z` lines of FILE (`x y` with --dims 2) times --scale instead of a
     /// grid; prints one value a line (17 significant digits on the CPU, 9 on the GPU).
     #[arg(long, value_name = "FILE")]
@@ -117,12 +116,44 @@ fn params(args: &Args) -> Result<NoiseParams> {
             args.kind
         )
     })?;
-    let base = match args.base.as_str() {
+    let base = match args.base.as_deref().unwrap_or("perlin") {
         "perlin" | "improved" => BaseNoise::Improved,
         "gradient" => BaseNoise::Gradient,
         "simplex" => BaseNoise::Simplex,
         other => bail!("--base {other:?}: expected perlin, gradient or simplex"),
     };
+    // A flag the kind does not read would change nothing: refused by name.
+    let given = |name: &str, on: bool| on.then(|| name.to_string());
+    let fractal = kind.is_fractal();
+    let stripes = matches!(kind, NoiseKind::Marble | NoiseKind::Wood);
+    let ignored: Vec<String> = [
+        given("--base", args.base.is_some() && !fractal),
+        given("--octaves", args.octaves.is_some() && !fractal),
+        given("--gain", args.gain.is_some() && !fractal),
+        given("--lacunarity", args.lacunarity.is_some() && !fractal),
+        given("--frequency", args.frequency.is_some() && !stripes),
+        given("--amplitude", args.amplitude.is_some() && !stripes),
+        given(
+            "--cloud-lo",
+            args.cloud_lo.is_some() && kind != NoiseKind::Clouds,
+        ),
+        given(
+            "--cloud-hi",
+            args.cloud_hi.is_some() && kind != NoiseKind::Clouds,
+        ),
+    ]
+    .into_iter()
+    .flatten()
+    .collect();
+    ensure!(
+        ignored.is_empty(),
+        "{}: not read by --kind {} (--base, --octaves, --gain and --lacunarity are for the \
+         fractal kinds fbm, turbulence, marble, wood and clouds; --frequency and --amplitude \
+         for marble and wood; --cloud-lo and --cloud-hi for clouds)",
+        ignored.join(", "),
+        kind.name()
+    );
+    let octaves = args.octaves.unwrap_or(5);
     ensure!(
         args.dims == 2 || args.dims == 3,
         "--dims {}: expected 2 or 3",
@@ -133,25 +164,24 @@ fn params(args: &Args) -> Result<NoiseParams> {
         "--z needs --dims 3 (a 2D noise is the plane z = 0)"
     );
     ensure!(
-        (1..=MAX_OCTAVES).contains(&args.octaves),
-        "--octaves {}: expected 1..={MAX_OCTAVES}",
-        args.octaves
+        (1..=MAX_OCTAVES).contains(&octaves),
+        "--octaves {octaves}: expected 1..={MAX_OCTAVES}"
     );
     let mut p = NoiseParams {
         kind: kind as u32,
         base: base as u32,
         dims: args.dims,
-        octaves: if kind.is_fractal() { args.octaves } else { 1 },
-        gain: args.gain,
-        lacunarity: args.lacunarity,
+        octaves: if fractal { octaves } else { 1 },
+        gain: args.gain.unwrap_or(0.5),
+        lacunarity: args.lacunarity.unwrap_or(2.0),
         frequency: args
             .frequency
             .unwrap_or(if kind == NoiseKind::Wood { 3.0 } else { 4.0 }),
         amplitude: args
             .amplitude
             .unwrap_or(if kind == NoiseKind::Wood { 0.5 } else { 4.0 }),
-        cloud_lo: args.cloud_lo,
-        cloud_hi: args.cloud_hi,
+        cloud_lo: args.cloud_lo.unwrap_or(-0.1),
+        cloud_hi: args.cloud_hi.unwrap_or(0.5),
         ..NoiseParams::default()
     };
     if args.points.is_none() {
@@ -297,7 +327,7 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
                         p.height * p.depth,
                     )?;
                     for c in &r.checks {
-                        println!("{}", c.comparison);
+                        outln!("{}", c.comparison)?;
                         if !c.comparison.passed {
                             outcome = Outcome::Failure;
                         }
@@ -316,7 +346,7 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
         let run = run_grid(gpu, &tables, &gt, &p)?;
         let (g, r, tol) = fields(&p, &run, p.width, p.height * p.depth);
         let c = compare("GPU noise.comp vs CPU reference", &g, &r, &tol)?;
-        println!("{c}");
+        outln!("{c}")?;
         if !c.passed {
             outcome = Outcome::Failure;
         }
@@ -344,7 +374,7 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
         evaluate_grid(&p, &tables)
     };
     write_grid(output, &ext, &p, &values)?;
-    println!(
+    outln!(
         "wrote {} ({}x{}x{} {} samples{}, {})",
         output.display(),
         p.width,
@@ -353,7 +383,7 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
         NoiseKind::from_u32(p.kind).map(|k| k.name()).unwrap_or("?"),
         if bake.is_some() { ", baked" } else { "" },
         if on_gpu { "gpu" } else { "cpu" }
-    );
+    )?;
     if let Some(gpu) = &gpu {
         ctx.check_validation(gpu)?;
     }
@@ -381,9 +411,7 @@ fn write_grid(path: &Path, ext: &str, p: &NoiseParams, values: &[f64]) -> Result
         }
     }
     let field = colour_field(p, &tiled, (w * d) as u32, h as u32);
-    field_image(&field)
-        .save(path)
-        .with_context(|| format!("cannot write {}", path.display()))
+    crate::texture::save_image(&field_image(&field), path)
 }
 
 /// The volume `--bake WxHxD` asks for: it spans the output grid's extent (one voxel layer's
@@ -459,15 +487,15 @@ fn bake_and_sample(
             why: "reported, not judged: trilinear interpolation of a band-limited noise".into(),
         },
     )?;
-    println!(
+    outln!(
         "bake: volume {}x{}x{} f32 = {:.2} MiB (a texture of the same size in R8 would be {:.2} MiB)",
         d[0],
         d[1],
         d[2],
         baked.bytes() as f64 / (1 << 20) as f64,
         baked.bytes() as f64 / 4.0 / (1 << 20) as f64
-    );
-    println!(
+    )?;
+    outln!(
         "bake: baking {:.2} ms; sampling {} samples {:.2} ms vs direct evaluation {:.2} ms: \
          speed-up {:.2}x (break-even after {:.1} evaluations of the output)",
         bake_ns / 1e6,
@@ -476,11 +504,12 @@ fn bake_and_sample(
         direct_ns / 1e6,
         direct_ns / sample_ns,
         bake_ns / (direct_ns - sample_ns).max(1e-9)
-    );
-    println!(
+    )?;
+    outln!(
         "bake: difference to direct evaluation: max {:.3e}, rmse {:.3e}",
-        c.max_abs[0], c.rmse
-    );
+        c.max_abs[0],
+        c.rmse
+    )?;
     let voxels = gpu_bake::read_voxels(gpu, &baked)?
         .iter()
         .map(|&v| v as f64)
@@ -496,16 +525,25 @@ fn run_points_file(
     on_gpu: bool,
     path: &Path,
 ) -> Result<Outcome> {
-    ensure!(
-        args.bake.is_none(),
-        "--bake works on a grid, not with --points"
-    );
-    ensure!(args.z.is_none(), "--z applies to a grid, not to --points");
+    let usage = |m: &str| Err(super::usage(anyhow::anyhow!("{m}")));
+    if args.bake.is_some() {
+        return usage("--bake works on a grid, not with --points");
+    }
+    if args.z.is_some() {
+        return usage("--z applies to a grid, not to --points");
+    }
     let cols = p.dims as usize;
-    let rows = crate::points::read_points(path, cols)?;
-    ensure!(!rows.is_empty(), "{}: no points", path.display());
+    let rows = crate::points::read_points(path, cols).map_err(super::points_error)?;
+    if rows.is_empty() {
+        return Err(super::usage(anyhow::anyhow!(
+            "{}: no points",
+            path.display()
+        )));
+    }
     let scale = args.scale.unwrap_or(1.0);
-    ensure!(scale.is_finite(), "--scale {scale}: not finite");
+    if !scale.is_finite() {
+        return usage(&format!("--scale {scale}: not finite"));
+    }
     let pts: Vec<[f64; 3]> = rows
         .iter()
         .map(|r| {
@@ -559,9 +597,7 @@ fn run_points_file(
         Some(out) => {
             std::fs::write(out, text).with_context(|| format!("cannot write {}", out.display()))?
         }
-        None => std::io::stdout()
-            .write_all(text.as_bytes())
-            .context("cannot write to stdout")?,
+        None => super::out::write_bytes(text.as_bytes())?,
     }
     Ok(outcome)
 }

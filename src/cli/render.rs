@@ -114,10 +114,12 @@ pub struct Args {
     #[command(flatten)]
     pub golden: super::golden::GoldenArgs,
     /// gpu (GLSL compute), cpu (the reference) or driver (the driver's graphics pipeline on the
-    /// same setup records; no --wireframe).
-    #[arg(long, default_value = "gpu")]
-    pub backend: String,
-    /// Run every backend and print the verdict of every pair (writes the GPU's image).
+    /// same setup records; no --wireframe), default gpu. With --compare, a comma-separated list
+    /// restricts the comparison to those backends (default: all three); the image written is
+    /// the first one's.
+    #[arg(long, value_enum, value_delimiter = ',')]
+    pub backend: Vec<super::SamplerBackend>,
+    /// Run every backend (or those of --backend) and print the verdict of every pair.
     #[arg(long)]
     pub compare: bool,
     /// Draw every triangle's edges over the fill (Bresenham), in COLOUR (a name or R,G,B,A;
@@ -131,7 +133,8 @@ pub struct Args {
     /// Sampling across mip levels at the analytic gradients (image textures; not the driver).
     #[command(flatten)]
     pub lod: super::lod::LodArgs,
-    /// GPU: render N times and print the median and minimum GPU times of both passes.
+    /// The GPU backends (gpu, driver): render N times and print the median and minimum GPU
+    /// times (refused for the cpu backend alone, which is not timed).
     #[arg(long, default_value_t = 1)]
     pub runs: u32,
 }
@@ -234,18 +237,17 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
             args.out.display()
         )));
     }
-    let backends: Vec<&str> = if args.compare {
-        vec!["gpu", "cpu", "driver"]
-    } else {
-        match args.backend.as_str() {
-            b @ ("gpu" | "cpu" | "driver") => vec![b],
-            b => {
-                return Err(usage(anyhow!(
-                    "--backend {b:?}: expected gpu, cpu or driver"
-                )))
-            }
-        }
-    };
+    let backends: Vec<&str> = super::sampler_backends(&args.backend, args.compare)?
+        .into_iter()
+        .map(super::SamplerBackend::name)
+        .collect();
+    if args.runs != 1 && backends == ["cpu"] {
+        return Err(usage(anyhow!(
+            "--runs {}: repeats and times the GPU backends (gpu, driver); the cpu backend \
+             renders once, untimed",
+            args.runs
+        )));
+    }
     let mesh = Mesh::open(&args.mesh).map_err(usage)?;
     let solid = solid_texture(args, mapping, format)?;
     let tex = match &args.texture {
@@ -336,14 +338,14 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
                 let mut r = CaseResult::new();
                 let chain = crate::cases::raster::lod_chain(&mut r, g, &tex, &cpu_chain)?;
                 for chk in &r.checks {
-                    println!("gpu: {}", chk.comparison);
+                    outln!("gpu: {}", chk.comparison)?;
                     if !chk.comparison.passed {
                         bail!("the GPU's mip chain differs from the reference's");
                     }
                 }
-                op::upload_texture_lod(g, &chain, l).map_err(|e| usage(e.into()))?
+                op::upload_texture_lod(g, &chain, l).map_err(super::op_error)?
             }
-            (None, s) => crate::cases::raster::upload_shading(g, s).map_err(usage)?,
+            (None, s) => crate::cases::raster::upload_shading(g, s).map_err(super::classify)?,
         };
         let prepared = op::prepare(g, &tris, &params, &gtex)?;
         let mut times = Vec::new();
@@ -362,17 +364,17 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
             let (a, b) = (stat(|t| t.0), stat(|t| t.1));
             let mut tot: Vec<f64> = times.iter().map(|t| t.0 + t.1).collect();
             tot.sort_by(f64::total_cmp);
-            println!(
+            outln!(
                 "gpu: {} records, {} runs: raster median {:.2} ms (min {:.2}), resolve median {:.2} ms (min {:.2}), frame median {:.2} ms (min {:.2})",
                 tris.len(), times.len(), a.0, a.1, b.0, b.1, tot[tot.len() / 2], tot[0]
-            );
+            )?;
         } else {
-            println!(
+            outln!(
                 "gpu: {} records, raster {:.2} ms, resolve {:.2} ms",
                 tris.len(),
                 out.raster_ms,
                 out.resolve_ms
-            );
+            )?;
         }
         gpu_frame = Some(out);
     }
@@ -404,13 +406,13 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
             let mut r = CaseResult::new();
             check_driver(&mut r, &tris, &params, &tex, d, other, name)?;
             for chk in &r.checks {
-                println!("driver vs {name}: {}", chk.comparison);
+                outln!("driver vs {name}: {}", chk.comparison)?;
                 if !chk.comparison.passed {
                     outcome = Outcome::Failure;
                 }
             }
             for note in &r.notes {
-                println!("driver vs {name}: {note}");
+                outln!("driver vs {name}: {note}")?;
             }
         }
     }
@@ -418,29 +420,28 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
         let mut r = CaseResult::new();
         check_frame_with(&mut r, &tris, &params, shading, g, c, vis)?;
         for chk in &r.checks {
-            println!("gpu vs cpu: {}", chk.comparison);
+            outln!("gpu vs cpu: {}", chk.comparison)?;
             if !chk.comparison.passed {
                 outcome = Outcome::Failure;
             }
         }
     }
-    let image = match (gpu_frame.or(driver_frame), cpu_frame) {
-        (Some(g), _) => Image {
-            ids: g.ids,
-            depth: g.depth,
-            uv: g.uv,
-            normal: g.normal.iter().map(|n| [n[0], n[1], n[2]]).collect(),
-            color: g.color,
-        },
-        (None, Some((c, _))) => Image {
-            ids: c.ids,
-            depth: c.depth,
-            uv: c.uv.iter().map(|v| v.map(|x| x as f32)).collect(),
-            normal: c.normal.iter().map(|v| v.map(|x| x as f32)).collect(),
-            color: c.color.iter().map(|v| v.map(|x| x as f32)).collect(),
-        },
-        (None, None) => bail!("no backend ran"),
-    };
+    // The image is the first listed backend's that ran (a skipped driver gives way).
+    let (mut gpu_frame, mut driver_frame, mut cpu_frame) = (gpu_frame, driver_frame, cpu_frame);
+    let image = backends
+        .iter()
+        .find_map(|b| match *b {
+            "gpu" => gpu_frame.take().map(gpu_image),
+            "driver" => driver_frame.take().map(gpu_image),
+            _ => cpu_frame.take().map(|(c, _)| Image {
+                ids: c.ids,
+                depth: c.depth,
+                uv: c.uv.iter().map(|v| v.map(|x| x as f32)).collect(),
+                normal: c.normal.iter().map(|v| v.map(|x| x as f32)).collect(),
+                color: c.color.iter().map(|v| v.map(|x| x as f32)).collect(),
+            }),
+        })
+        .context("no backend ran")?;
     write(
         &args.out,
         &ext,
@@ -450,8 +451,19 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
         &image,
         format == Format::Rgba8Srgb,
     )?;
-    println!("wrote {}", args.out.display());
+    outln!("wrote {}", args.out.display())?;
     Ok(outcome)
+}
+
+/// A GPU backend's frame as written.
+fn gpu_image(g: op::RasterOutput) -> Image {
+    Image {
+        ids: g.ids,
+        depth: g.depth,
+        uv: g.uv,
+        normal: g.normal.iter().map(|n| [n[0], n[1], n[2]]).collect(),
+        color: g.color,
+    }
 }
 
 /// The driver's frame (`--backend driver`, or `--compare` where the driver has the mode: else
@@ -474,12 +486,12 @@ fn run_driver(
     };
     match supported {
         Err(e @ OpError::DriverUnsupported { .. }) if compare => {
-            println!("driver: skipped ({e})");
+            outln!("driver: skipped ({e})")?;
             return Ok(None);
         }
-        r => r?,
+        r => r.map_err(super::op_error)?,
     }
-    let gtex = op::upload_texture(g, tex).map_err(|e| usage(e.into()))?;
+    let gtex = op::upload_texture(g, tex).map_err(super::op_error)?;
     let prepared = raster_driver::prepare(g, tris, params, &gtex)?;
     let mut times = (0..runs.max(1))
         .map(|_| prepared.run(g, &gtex))
@@ -487,13 +499,13 @@ fn run_driver(
     let out = prepared.read(g, times[times.len() - 1])?;
     ctx.check_validation(g)?;
     times.sort_by(f64::total_cmp);
-    println!(
+    outln!(
         "driver: {} records, {} runs: draw median {:.2} ms (min {:.2})",
         tris.len(),
         times.len(),
         times[times.len() / 2],
         times[0]
-    );
+    )?;
     Ok(Some(out))
 }
 

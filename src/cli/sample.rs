@@ -1,12 +1,11 @@
 //! `texmap sample`: sample a 2D texture with the GLSL sampler, the CPU reference or the
 //! driver's `VkSampler`, over a transformed view (an image) or at a list of points.
 
-use std::io::Write;
 use std::path::PathBuf;
 
 use anyhow::{bail, ensure, Context, Result};
 
-use super::{CliCtx, Outcome};
+use super::{usage, CliCtx, Outcome};
 use crate::compare::{compare, Comparison, Field, Tolerance};
 use crate::gpu::ops::sample::{self as op, Backend, Coords, Output};
 use crate::params::sample2d::GridTransform;
@@ -196,7 +195,7 @@ pub fn write_point_values(
     match output {
         Some(path) => std::fs::write(path, &text)
             .with_context(|| format!("cannot write {}", path.display()))?,
-        None if !quiet => std::io::stdout().write_all(text.as_bytes())?,
+        None if !quiet => super::out::write_bytes(text.as_bytes())?,
         None => {}
     }
     Ok(())
@@ -251,7 +250,6 @@ fn view_args(args: &Args) -> Result<ViewArgs> {
 /// Runs `texmap sample`.
 pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
     use super::SamplerBackend as B;
-    let usage = super::usage;
     let params = sampler_params(args).map_err(usage)?;
     let format: Format = args.format.parse().context("--format").map_err(usage)?;
     if format == Format::R8 {
@@ -281,13 +279,15 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
             "a view needs -o OUT.png (or --points FILE, or --compare)"
         )));
     }
-    let (tw, th) = Texture2D::planned_size(&args.input)?;
+    let (tw, th) = super::open_spec(&args.input, || Texture2D::planned_size(&args.input))?;
     let tex_bytes = tw as u64 * th as u64 * format.texel_bytes() as u64;
     let lower_left = params.origin == Origin::LowerLeft as u32;
     let points_file = match &args.points {
         Some(file) => {
-            let pts = crate::points::read_points(file, 2)?;
-            ensure!(!pts.is_empty(), "{}: no points", file.display());
+            let pts = crate::points::read_points(file, 2).map_err(super::points_error)?;
+            if pts.is_empty() {
+                return Err(usage(anyhow::anyhow!("{}: no points", file.display())));
+            }
             Some(
                 pts.iter()
                     .map(|p| [p[0] as f32, p[1] as f32])
@@ -322,7 +322,7 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
         },
         gpu.as_ref(),
     )?;
-    let tex = Texture2D::open(&args.input, format)?;
+    let tex = super::open_spec(&args.input, || Texture2D::open(&args.input, format))?;
     let view_transform = match &view {
         Some((_, offset)) => {
             let v = GridTransform {
@@ -455,7 +455,7 @@ where
                             skipped.push(why.clone());
                             continue;
                         }
-                        bail!("{why}; use --backend gpu or cpu");
+                        return Err(usage(anyhow::anyhow!("{why}; use --backend gpu or cpu")));
                     }
                 }
                 let (g, gt) = (gpu.unwrap(), gt.as_ref().unwrap());
@@ -510,14 +510,14 @@ where
     let mut outcome = Outcome::Success;
     if job.compare {
         for s in &skipped {
-            println!("skipped: {s}");
+            outln!("skipped: {s}")?;
         }
         let (verdicts, notes) = pair_verdicts(job.image, params, job.points, &runs, gpu)?;
         for n in notes {
-            println!("{n}");
+            outln!("{n}")?;
         }
         for c in verdicts {
-            println!("{c}");
+            outln!("{c}")?;
             if !c.passed {
                 outcome = Outcome::Failure;
             }

@@ -23,39 +23,48 @@ pub struct Args {
 }
 
 /// Prints one shader's reflected interface.
-pub fn print_reflection(name: &str, r: &Reflection) {
+pub fn print_reflection(name: &str, r: &Reflection) -> Result<()> {
     let [x, y, z] = r.workgroup_size;
     let file = shader::stage_of(name).0;
     if r.stage == "compute" {
-        println!(
+        outln!(
             "{file}: local_size {x}x{y}x{z}, push constants {} bytes, shared memory {} bytes",
-            r.push_constant_size, r.shared_memory_bytes
-        );
+            r.push_constant_size,
+            r.shared_memory_bytes
+        )?;
     } else {
-        println!(
+        outln!(
             "{file}: {} stage, push constants {} bytes",
-            r.stage, r.push_constant_size
-        );
+            r.stage,
+            r.push_constant_size
+        )?;
     }
-    println!("    capabilities {}", r.capabilities.join(" "));
+    outln!("    capabilities {}", r.capabilities.join(" "))?;
     for b in &r.bindings {
-        println!(
+        outln!(
             "    set {} binding {} {:<14} {:?}",
             b.set,
             b.binding,
             b.name.as_deref().unwrap_or("?"),
             b.kind
-        );
+        )?;
     }
     if let Some(v) = &r.naga_validation {
-        println!("    naga validator (informational): {v}");
+        outln!("    naga validator (informational): {v}")?;
     }
+    Ok(())
 }
 
 /// Runs `texmap shaders`: exit 1 when the source set has no shaders or lacks one texmap runs,
 /// when a shader does not compile, or when one exceeds the device's limits or needs a feature
 /// the device does not enable.
 pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
+    if let Some(dir) = args.emit.as_ref().filter(|d| d.exists() && !d.is_dir()) {
+        return Err(super::usage(anyhow::anyhow!(
+            "--emit {}: is a file; the variants are written into a folder (new or existing)",
+            dir.display()
+        )));
+    }
     let set = ctx.shader_set();
     let mut names = set.compute_shaders()?;
     if names.is_empty() {
@@ -84,7 +93,7 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
     for name in names {
         match shader::compile(&set, &name, &[]) {
             Ok(c) => {
-                print_reflection(&name, &c.reflection);
+                print_reflection(&name, &c.reflection)?;
                 if let Some(Err(e)) = gpu.as_ref().map(|g| g.check_shader(&c)) {
                     eprintln!("{}: {e}", set.display_path(&shader::stage_of(&name).0));
                     failed += 1;
@@ -115,16 +124,16 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
         let written = shader::emit::emit(&variants, dir, args.lang)
             .map_err(|e| anyhow::anyhow!("cannot write into {}: {e}", dir.display()))?;
         let untranslated: Vec<_> = written.iter().filter(|w| w.translation.is_err()).collect();
-        println!(
+        outln!(
             "{} variants written to {} ({} not translated to {:?}; index: variants.txt)",
             written.len(),
             dir.display(),
             untranslated.len(),
             args.lang
-        );
+        )?;
         for w in untranslated {
             let why = w.translation.as_ref().err().unwrap();
-            println!("    not translated: {} [{}]: {why}", w.name, w.defines);
+            outln!("    not translated: {} [{}]: {why}", w.name, w.defines)?;
         }
     }
     if let Some(gpu) = &gpu {

@@ -90,6 +90,7 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
     let usage = super::usage;
     let params = sampler_params(args).map_err(usage)?;
     let format: Format = args.format.parse().context("--format").map_err(usage)?;
+    super::check_volume_format(format)?;
     let d = parse_dims(&args.dims, 3).context("--dims").map_err(usage)?;
     let dims = [d[0], d[1], d[2]];
     crate::texture::check_extent("--dims", &dims, crate::texture::CPU_MAX_3D).map_err(usage)?;
@@ -141,8 +142,10 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
     };
     let points_file = match &args.points {
         Some(file) => {
-            let pts = crate::points::read_points(file, 3)?;
-            ensure!(!pts.is_empty(), "{}: no points", file.display());
+            let pts = crate::points::read_points(file, 3).map_err(super::points_error)?;
+            if pts.is_empty() {
+                return Err(usage(anyhow::anyhow!("{}: no points", file.display())));
+            }
             Some(
                 pts.iter()
                     .map(|p| [p[0] as f32, p[1] as f32, p[2] as f32])
@@ -189,7 +192,7 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
         },
         gpu.as_ref(),
     )?;
-    let vol = Volume::open(&args.input, dims, format)?;
+    let vol = super::open_spec(&args.input, || Volume::open(&args.input, dims, format))?;
     let needs_points = args.run.compare || backends.contains(&B::Cpu);
     let (points, image) = match (points_file, slice) {
         (Some(pts), _) => (pts, None),

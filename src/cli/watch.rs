@@ -49,7 +49,7 @@ fn compile_changed(set: &ShaderSet, changed: &[PathBuf]) -> Result<bool> {
     let mut ok = true;
     for name in names {
         if let Err(e) = shader::compile(set, &name, &[]) {
-            println!("{e}");
+            outln!("{e}")?;
             ok = false;
         }
     }
@@ -64,18 +64,18 @@ fn rerun(ctx: &CliCtx, filter: &str, report: &Path) -> Result<()> {
     let start = Instant::now();
     let outcomes = conformance::run(&gpu, &list, &RunOptions::default(), report, |_| {});
     let summary = Summary::of(&outcomes);
-    println!(
+    outln!(
         "{} in {:.1} s",
         summary.line(),
         start.elapsed().as_secs_f64()
-    );
+    )?;
     if let Some(o) = outcomes.iter().find(|o| o.verdict == Verdict::Fail) {
-        println!("first failure: {}", o.name);
+        outln!("first failure: {}", o.name)?;
         if let Some(m) = o.failure_message() {
-            println!("    {m}");
+            outln!("    {m}")?;
         }
         if let Some(dir) = o.report.as_ref().and_then(|r| r.evidence.first()) {
-            println!("    evidence: {}", dir.display());
+            outln!("    evidence: {}", dir.display())?;
         }
     }
     Ok(())
@@ -131,13 +131,13 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
         if compile_changed(&set, changed)? {
             rerun(&ctx, &filter, &args.report)?;
         } else {
-            println!("not run: a shader does not compile");
+            outln!("not run: a shader does not compile")?;
         }
-        println!("watching {} (Ctrl-C to stop)", dir.display());
+        outln!("watching {} (Ctrl-C to stop)", dir.display())?;
         Ok(())
     };
     if let Err(e) = cycle(&[]) {
-        println!("error: {e:#}");
+        outln!("error: {e:#}")?;
     }
     while !stop.load(Ordering::SeqCst) {
         let Ok(mut changed) = rx.recv_timeout(Duration::from_millis(100)) else {
@@ -157,12 +157,12 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
             .iter()
             .map(|p| p.strip_prefix(&dir).unwrap_or(p).display().to_string())
             .collect();
-        println!("changed: {}", names.join(", "));
+        outln!("changed: {}", names.join(", "))?;
         if let Err(e) = cycle(&changed) {
             // A device or I/O error of one rerun: say it and keep watching.
-            println!("error: {e:#}");
+            outln!("error: {e:#}")?;
         }
     }
-    println!("stopped");
+    outln!("stopped")?;
     Ok(Outcome::Success)
 }

@@ -123,10 +123,7 @@ pub fn write_evidence(
         mask: dir.join("mask.png"),
         heatmap: dir.join("heatmap.png"),
     };
-    let save = |img: RgbaImage, p: &Path| {
-        img.save(p)
-            .with_context(|| format!("cannot write {}", p.display()))
-    };
+    let save = |img: RgbaImage, p: &Path| crate::texture::save_image(&img, p);
     save(field_image(gpu), &ev.gpu)?;
     save(field_image(reference), &ev.reference)?;
     save(mask_image(cmp), &ev.mask)?;

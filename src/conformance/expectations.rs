@@ -41,7 +41,7 @@ pub struct Expectations {
 #[derive(Debug, thiserror::Error)]
 pub enum ExpectationsError {
     /// The file could not be read.
-    #[error("cannot read expectations file {path}: {source}")]
+    #[error("cannot read expectations file {path}")]
     Read {
         /// The file.
         path: String,

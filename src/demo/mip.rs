@@ -20,8 +20,7 @@ const EARTH: &str = "/usr/share/xplanet/images/earth.jpg";
 
 fn save(out: &Path, file: &str, label: &str, img: &image::RgbaImage) -> Result<Panel> {
     let p = out.join(file);
-    img.save(&p)
-        .with_context(|| format!("cannot write {}", p.display()))?;
+    crate::texture::save_image(img, &p)?;
     Ok(Panel {
         label: label.into(),
         file: file.into(),

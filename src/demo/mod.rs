@@ -48,9 +48,7 @@ pub struct Figure {
 /// Saves `field` as `out/<file>` and returns its panel.
 pub fn save_field(out: &Path, file: &str, label: &str, field: &Field) -> Result<Panel> {
     let path = out.join(file);
-    crate::compare::field_image(field)
-        .save(&path)
-        .with_context(|| format!("cannot write {}", path.display()))?;
+    crate::texture::save_image(&crate::compare::field_image(field), &path)?;
     Ok(Panel {
         label: label.to_string(),
         file: file.to_string(),
@@ -88,8 +86,7 @@ pub fn compared_image_panels(
 ) -> Result<Vec<Panel>> {
     let save = |file: String, label: &str, img: &image::RgbaImage| -> Result<Panel> {
         let path = out.join(&file);
-        img.save(&path)
-            .with_context(|| format!("cannot write {}", path.display()))?;
+        crate::texture::save_image(img, &path)?;
         Ok(Panel {
             label: label.to_string(),
             file,
@@ -163,9 +160,7 @@ fn write_overview(out: &Path, figures: &[Figure]) -> Result<()> {
         image::imageops::overlay(&mut sheet, t, x as i64, y as i64);
     }
     let path = out.join("overview.png");
-    sheet
-        .save(&path)
-        .with_context(|| format!("cannot write {}", path.display()))
+    crate::texture::save_image(&sheet, &path)
 }
 
 fn html_escape(s: &str) -> String {

@@ -53,8 +53,7 @@ pub fn colour_field(p: &NoiseParams, values: &[f64], w: u32, h: u32) -> Field {
 
 fn save(img: &RgbaImage, out: &Path, file: &str, label: &str) -> Result<Panel> {
     let path = out.join(file);
-    img.save(&path)
-        .with_context(|| format!("cannot write {}", path.display()))?;
+    crate::texture::save_image(img, &path)?;
     Ok(Panel {
         label: label.into(),
         file: file.into(),

@@ -224,13 +224,27 @@ impl Default for GpuOptions {
     }
 }
 
-/// A boolean environment value as people write it: `0`, `false`, `no`, `off` (any case) and
-/// empty are false, anything else true (as clap's `FalseyValueParser` reads `TEXMAP_VALIDATION`).
-pub fn env_flag(v: &str) -> bool {
-    !matches!(
-        v.trim().to_ascii_lowercase().as_str(),
-        "" | "0" | "false" | "no" | "off" | "n" | "f"
-    )
+/// A boolean environment value in the documented words (any case, surrounding blanks
+/// ignored): `1`, `true`, `yes`, `on` are true; `0`, `false`, `no`, `off` and empty (unset) are
+/// false; anything else is `None` (the command line refuses it, exit 2).
+pub fn parse_flag(v: &str) -> Option<bool> {
+    match v.trim().to_ascii_lowercase().as_str() {
+        "1" | "true" | "yes" | "on" => Some(true),
+        "" | "0" | "false" | "no" | "off" => Some(false),
+        _ => None,
+    }
+}
+
+/// The words [`parse_flag`] takes, for messages.
+pub const FLAG_WORDS: &str = "1, true, yes or on (on), 0, false, no or off (off); empty is unset";
+
+/// [`parse_flag`] of the environment variable `name`'s `value`; a value it does not know is off,
+/// with a warning naming both (a library cannot refuse it as the command line does).
+pub fn env_flag_of(name: &str, value: &str) -> bool {
+    parse_flag(value).unwrap_or_else(|| {
+        log::warn!("{name}={value:?} is not a boolean ({FLAG_WORDS}): taken as off");
+        false
+    })
 }
 
 impl GpuOptions {
@@ -240,10 +254,12 @@ impl GpuOptions {
     pub fn from_env() -> Self {
         let env = |k: &str| std::env::var(k).ok().filter(|v| !v.is_empty());
         Self {
-            validation: env("TEXMAP_VALIDATION").is_some_and(|v| env_flag(&v)),
+            validation: env("TEXMAP_VALIDATION")
+                .is_some_and(|v| env_flag_of("TEXMAP_VALIDATION", &v)),
             device: env("TEXMAP_DEVICE"),
             shader_dir: env("TEXMAP_SHADER_DIR").map(PathBuf::from),
-            timestamps: env("TEXMAP_TIMESTAMPS").is_some_and(|v| env_flag(&v)),
+            timestamps: env("TEXMAP_TIMESTAMPS")
+                .is_some_and(|v| env_flag_of("TEXMAP_TIMESTAMPS", &v)),
             // Microseconds; a value that is not a number keeps the default.
             fence_poll: env("TEXMAP_FENCE_POLL_US")
                 .and_then(|v| v.trim().parse().ok())
@@ -830,15 +846,18 @@ impl Gpu {
 
 #[cfg(test)]
 mod env_tests {
-    use super::env_flag;
+    use super::parse_flag;
 
     #[test]
     fn boolean_environment_values() {
-        for v in ["1", "true", "YES", "on", "2"] {
-            assert!(env_flag(v), "{v}");
+        for v in ["1", "true", "YES", " on "] {
+            assert_eq!(parse_flag(v), Some(true), "{v}");
         }
         for v in ["0", "false", "No", "OFF", ""] {
-            assert!(!env_flag(v), "{v}");
+            assert_eq!(parse_flag(v), Some(false), "{v}");
+        }
+        for v in ["2", "maybe", "n", "f", "enabled"] {
+            assert_eq!(parse_flag(v), None, "{v}");
         }
     }
 }

@@ -229,15 +229,28 @@ impl Scene {
     pub fn frame(&self) -> Result<[[f64; 3]; 3]> {
         let d = sub(self.target, self.eye);
         ensure!(
-            d.iter().all(|c| c.is_finite()) && norm(d) > 0.0,
+            d.iter().all(|c| c.is_finite()),
+            "the eye {:?} and the target {:?} are too far apart: their difference overflows f64",
+            self.eye,
+            self.target
+        );
+        let d = pow2_rescaled(d);
+        ensure!(
+            norm(d) > 0.0,
             "the eye {:?} equals the target {:?}",
             self.eye,
             self.target
         );
         let f = scale(d, 1.0 / norm(d));
-        let r = cross(f, self.up);
+        let up = pow2_rescaled(self.up);
         ensure!(
-            norm(self.up) > 0.0 && norm(r) > 1e-9 * norm(self.up),
+            norm(up) > 0.0 && up.iter().all(|c| c.is_finite()),
+            "the up vector {:?} is zero or not finite",
+            self.up
+        );
+        let r = cross(f, up);
+        ensure!(
+            norm(r) > 1e-9 * norm(up),
             "the up vector {:?} is parallel to the view direction",
             self.up
         );
@@ -736,6 +749,21 @@ fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
 fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
     a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 }
+/// `a` times a power of two (exact: the direction's bits are kept) that brings its largest
+/// component into [2^-500, 2^500], so a tiny or huge vector's norm neither underflows nor
+/// overflows (`--up 0,0,1e-300` is a direction, not zero).
+fn pow2_rescaled(mut a: [f64; 3]) -> [f64; 3] {
+    let big = 2f64.powi(500);
+    let m = |a: &[f64; 3]| a.iter().fold(0.0f64, |m, c| m.max(c.abs()));
+    while m(&a) > 0.0 && m(&a) < 1.0 / big {
+        a = scale(a, big);
+    }
+    while m(&a).is_finite() && m(&a) > big {
+        a = scale(a, 1.0 / big);
+    }
+    a
+}
+
 fn norm(a: [f64; 3]) -> f64 {
     dot(a, a).sqrt()
 }
