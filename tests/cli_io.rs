@@ -121,8 +121,6 @@ fn a_full_stdout_is_an_error() {
 fn a_png_on_a_full_disk_is_an_error_naming_it() {
     let d = temp("full-png");
     let o = full(&d, "o.png");
-    let pts = points(&d, "p.txt", "0.5 0.5\n");
-    let _ = pts;
     let runs: Vec<(Vec<&str>, PathBuf)> = vec![
         (
             vec![
@@ -449,6 +447,8 @@ fn a_lost_device_is_a_runtime_failure() {
     let o = texmap(&[
         "--timeout",
         "0.000001",
+        "--fence-poll-us",
+        "0",
         "render",
         "plane",
         "--size",

@@ -51,7 +51,8 @@ impl GoldenArgs {
         let golden = self.golden.as_deref().unwrap_or(out);
         if !self.update_golden && same_file(out, golden) {
             return Err(usage(anyhow::anyhow!(
-                "--golden {} is the output -o {}: writing the output would replace the golden                  it is compared with (give another -o, or --update-golden to replace it)",
+                "--golden {} is the output -o {}: writing the output would replace the golden \
+                 it is compared with (give another -o, or --update-golden to replace it)",
                 golden.display(),
                 out.display()
             )));

@@ -179,7 +179,8 @@ fn check_point_lods(file: &std::path::Path, lod: &LodParams) -> Result<()> {
     ensure!(
         lod.mipmap != Mipmap::None as u32 || lod.anisotropy > 1,
         "{}: a LOD or gradients per point change nothing with --mipmap none (the default: the \
-         base level only); give --mipmap nearest or linear, or coordinates alone for the base level",
+         base level only); give --mipmap nearest or linear, or coordinates alone for the base \
+         level",
         file.display()
     );
     Ok(())

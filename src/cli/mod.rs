@@ -25,7 +25,7 @@ pub mod watch;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use anyhow::{Context, Result};
+use anyhow::Result;
 use clap::{Parser, Subcommand};
 
 use crate::gpu::{Gpu, GpuOptions};

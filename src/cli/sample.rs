@@ -3,7 +3,7 @@
 
 use std::path::PathBuf;
 
-use anyhow::{bail, ensure, Context, Result};
+use anyhow::{ensure, Context, Result};
 
 use super::{usage, CliCtx, Outcome};
 use crate::compare::{compare, Comparison, Field, Tolerance};

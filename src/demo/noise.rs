@@ -6,7 +6,7 @@
 
 use std::path::Path;
 
-use anyhow::{Context, Result};
+use anyhow::Result;
 use image::{Rgba, RgbaImage};
 
 use super::{compared_panels, Figure, Panel};
