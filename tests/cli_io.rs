@@ -667,6 +667,8 @@ fn flags_that_change_nothing_are_refused() {
             vec![
                 "render",
                 "plane",
+                "--texture",
+                "procedural:checker",
                 "--size",
                 "8x8",
                 "--backend",
