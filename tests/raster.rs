@@ -395,7 +395,8 @@ fn render_driver_backend_writes_the_drivers_ids_and_refuses_the_wireframe() {
     wire.push("--wireframe");
     let o = texmap(&wire);
     let err = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(1), "{err}");
+    // A mode the oracle never has: bad usage.
+    assert_eq!(o.status.code(), Some(2), "{err}");
     assert!(
         err.contains("wireframe") && !err.contains("panicked"),
         "{err}"
@@ -637,7 +638,8 @@ fn a_gradient_off_by_a_factor_is_caught() {
 
 /// `texmap render` across levels: `--compare` passes with trilinear and 16x anisotropy (the
 /// driver skipped by name), `--mipmap none` writes the same bytes as no LOD flag, the driver
-/// backend refuses LOD modes with its typed error (exit 1), and bad LOD flags are usage errors.
+/// backend refuses LOD modes with its typed error (bad usage, exit 2), and bad LOD flags are
+/// usage errors.
 #[test]
 fn render_lod_flags() {
     let dir = common::temp_dir("raster-lod-cli");
@@ -678,7 +680,7 @@ fn render_lod_flags() {
     assert_eq!(std::fs::read(&a).unwrap(), std::fs::read(&b).unwrap());
     let o = run(&["--mipmap", "linear", "--backend", "driver"], &cmp);
     let err = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert_eq!(o.status.code(), Some(2), "{err}");
     assert!(
         err.contains("mip levels") && !err.contains("panicked"),
         "{err}"
