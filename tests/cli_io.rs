@@ -306,6 +306,18 @@ fn usage_errors_exit_2() {
             ],
             "exceeds the limit",
         ),
+        // Over the device's limit (lavapipe: 16384), not the CPU's.
+        (
+            vec![
+                "mip",
+                "procedural:checker",
+                "--dims",
+                "20000x4",
+                "--out",
+                s(&out),
+            ],
+            "20000 exceeds the limit",
+        ),
         (
             vec![
                 "mip",

@@ -158,12 +158,14 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
     for &b in &backends {
         let chain = match b {
             B::Gpu => {
-                let (l, ns) = op::generate(gpu.as_ref().unwrap(), &base, levels)?;
+                let (l, ns) =
+                    op::generate(gpu.as_ref().unwrap(), &base, levels).map_err(super::op_error)?;
                 log::info!("GLSL mip chain: {:.3} ms GPU time", ns * 1e-6);
                 l
             }
             B::Driver => {
-                let (l, ns) = driver_chain(gpu.as_ref().unwrap(), &base, levels)?;
+                let (l, ns) =
+                    driver_chain(gpu.as_ref().unwrap(), &base, levels).map_err(super::classify)?;
                 log::info!("vkCmdBlitImage chain: {:.3} ms GPU time", ns * 1e-6);
                 l
             }
