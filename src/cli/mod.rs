@@ -37,7 +37,8 @@ pub struct GlobalArgs {
     #[arg(long, global = true, env = "TEXMAP_DEVICE", value_name = "SUBSTRING")]
     pub device: Option<String>,
     /// Enable the Khronos validation layer; any validation error fails the command.
-    /// `TEXMAP_VALIDATION`: 1/true/yes/on enable it, 0/false/no/off or empty do not.
+    /// `TEXMAP_VALIDATION`: 1/true/yes/on enable it, 0/false/no/off or empty do not; any other
+    /// value is refused (exit 2).
     #[arg(long, global = true, env = "TEXMAP_VALIDATION",
           action = clap::ArgAction::SetTrue,
           value_parser = clap::builder::FalseyValueParser::new())]
