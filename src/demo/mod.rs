@@ -49,9 +49,7 @@ pub struct Figure {
 /// Saves `field` as `out/<file>` and returns its panel.
 pub fn save_field(out: &Path, file: &str, label: &str, field: &Field) -> Result<Panel> {
     let path = out.join(file);
-    crate::compare::field_image(field)
-        .save(&path)
-        .with_context(|| format!("cannot write {}", path.display()))?;
+    crate::texture::save_image(&crate::compare::field_image(field), &path)?;
     Ok(Panel {
         label: label.to_string(),
         file: file.to_string(),
@@ -89,8 +87,7 @@ pub fn compared_image_panels(
 ) -> Result<Vec<Panel>> {
     let save = |file: String, label: &str, img: &image::RgbaImage| -> Result<Panel> {
         let path = out.join(&file);
-        img.save(&path)
-            .with_context(|| format!("cannot write {}", path.display()))?;
+        crate::texture::save_image(img, &path)?;
         Ok(Panel {
             label: label.to_string(),
             file,

@@ -184,8 +184,7 @@ pub fn write(out: &Path, figures: &[Figure]) -> Result<()> {
         return Ok(());
     };
     let path = out.join("overview.png");
-    img.save(&path)
-        .with_context(|| format!("cannot write {}", path.display()))
+    crate::texture::save_image(&img, &path)
 }
 
 #[cfg(test)]
