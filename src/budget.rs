@@ -38,16 +38,26 @@ pub struct OverBudget {
     pub hint: &'static str,
 }
 
-/// Bytes as MiB (or GiB from 10 GiB on), for messages.
+/// Bytes for messages: whole bytes below 1 KiB, then KiB, MiB, and GiB from 10 GiB on (so a
+/// small budget never reads "0.0 MiB").
 pub fn mib(bytes: u64) -> String {
     if bytes >= 10 << 30 {
         format!("{:.1} GiB", bytes as f64 / (1u64 << 30) as f64)
-    } else {
+    } else if bytes >= 1 << 20 {
         format!("{:.1} MiB", bytes as f64 / (1u64 << 20) as f64)
+    } else if bytes >= 1 << 10 {
+        format!("{:.1} KiB", bytes as f64 / 1024.0)
+    } else if bytes == 1 {
+        "1 byte".to_string()
+    } else {
+        format!("{bytes} bytes")
     }
 }
 
-/// Parses `8G`, `512M`, `64K` or plain bytes.
+/// Parses `8G`, `512M`, `64K` (binary multiples, fractions allowed: `1.5G`) or plain bytes
+/// (a whole number). Refused, naming the value: anything that is not a number, a value that is
+/// not positive, less than one byte (`0.1`, `1e-9K`), a fraction of a byte (`100.5`), or more
+/// than a 64-bit byte count holds (`1e400G`).
 pub fn parse_size(s: &str) -> Result<u64, String> {
     let t = s.trim();
     let (num, mult) = match t.chars().last().map(|c| c.to_ascii_uppercase()) {
@@ -59,11 +69,32 @@ pub fn parse_size(s: &str) -> Result<u64, String> {
     let v: f64 = num
         .trim()
         .parse()
-        .map_err(|_| format!("{s:?} is not a size (e.g. 8G, 512M, 1048576)"))?;
-    if !(v.is_finite() && v > 0.0) {
+        .map_err(|_| format!("{s:?} is not a size (e.g. 8G, 512M, 64K, 1048576)"))?;
+    if v.is_nan() {
+        return Err(format!("{s:?} is not a size (e.g. 8G, 512M, 64K, 1048576)"));
+    }
+    if v < 0.0 || (v == 0.0 && v.is_sign_negative()) {
         return Err(format!("{s:?}: a memory limit must be positive"));
     }
-    Ok((v * mult as f64) as u64)
+    let bytes = v * mult as f64;
+    // 2^64 is exact in f64; everything from it on (and infinity) overflows a u64.
+    if bytes >= 18_446_744_073_709_551_616.0 {
+        return Err(format!(
+            "{s:?}: more bytes than a 64-bit count holds (at most about 16 EiB)"
+        ));
+    }
+    if bytes < 1.0 {
+        return Err(format!(
+            "{s:?} is less than one byte; a memory limit is at least 1 byte (e.g. 512M, 8G)"
+        ));
+    }
+    if mult == 1 && bytes.fract() != 0.0 {
+        return Err(format!(
+            "{s:?}: a fraction of a byte is not a size; give whole bytes or a K, M or G suffix"
+        ));
+    }
+    // A suffixed fraction (`1.3G`) is rounded down to whole bytes.
+    Ok(bytes as u64)
 }
 
 /// Sets the host budget for this process (the `--memory-limit` flag); the first call wins.
@@ -75,11 +106,13 @@ pub fn set_host_limit(bytes: u64) {
 /// memory.
 pub fn host_limit() -> u64 {
     *HOST_LIMIT.get_or_init(|| {
-        if let Some(v) = std::env::var("TEXMAP_MEMORY_LIMIT")
-            .ok()
-            .and_then(|s| parse_size(&s).ok())
-        {
-            return v;
+        if let Ok(s) = std::env::var("TEXMAP_MEMORY_LIMIT") {
+            // The command line refuses a bad value (clap reads the variable through
+            // `parse_size` too); a library caller is told and gets the default.
+            match parse_size(&s) {
+                Ok(v) => return v,
+                Err(e) => log::warn!("TEXMAP_MEMORY_LIMIT ignored: {e}"),
+            }
         }
         physical_memory().map_or(FALLBACK_HOST_BYTES, |m| m / 2)
     })
@@ -164,6 +197,39 @@ mod tests {
         assert_eq!(parse_size("4096"), Ok(4096));
         assert!(parse_size("lots").is_err());
         assert!(parse_size("-1G").is_err());
+        assert_eq!(parse_size("0.5K"), Ok(512));
+        assert_eq!(parse_size("1.5G"), Ok(3 << 29));
+        assert_eq!(parse_size("1"), Ok(1));
+    }
+
+    #[test]
+    fn sizes_that_round_to_nothing_or_overflow_are_refused_by_name() {
+        for (s, why) in [
+            ("0.1", "less than one byte"),
+            ("0", "less than one byte"),
+            ("1e-9K", "less than one byte"),
+            ("100.5", "fraction of a byte"),
+            ("1e400G", "64-bit"),
+            ("17179869184G", "64-bit"),
+            ("nan", "not a size"),
+            ("inf", "64-bit"),
+            ("-0", "positive"),
+        ] {
+            let e = parse_size(s).unwrap_err();
+            assert!(e.contains(why) && e.contains(&format!("{s:?}")), "{s}: {e}");
+        }
+        // The largest whole count below 2^64 that f64 holds parses.
+        assert!(parse_size("16777215G").is_ok());
+    }
+
+    #[test]
+    fn small_sizes_print_in_bytes_and_kib() {
+        assert_eq!(mib(0), "0 bytes");
+        assert_eq!(mib(1), "1 byte");
+        assert_eq!(mib(1000), "1000 bytes");
+        assert_eq!(mib(1536), "1.5 KiB");
+        assert_eq!(mib(64 << 20), "64.0 MiB");
+        assert_eq!(mib(20 << 30), "20.0 GiB");
     }
 
     #[test]

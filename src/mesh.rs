@@ -389,6 +389,129 @@ fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
     ]
 }
 
+/// What a mesh will hold, counted before it is built so a request can be sized first.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct MeshPlan {
+    /// Vertices the mesh will have (for OBJ an upper bound: one per face corner).
+    pub vertices: u64,
+    /// Triangles it will have (OBJ polygons of `n` corners are `n - 2`).
+    pub triangles: u64,
+    /// Bytes that loading needs besides the mesh itself: the OBJ text and the parser's copies
+    /// (0 for the built-in shapes).
+    pub load_bytes: u64,
+}
+
+impl MeshPlan {
+    /// Bytes of the loaded [`Mesh`] and of its loading: 32 per vertex (position, normal, uv),
+    /// 12 per triangle, and [`MeshPlan::load_bytes`].
+    pub fn bytes(&self) -> u64 {
+        self.vertices
+            .saturating_mul(32)
+            .saturating_add(self.triangles.saturating_mul(12))
+            .saturating_add(self.load_bytes)
+    }
+}
+
+/// Counts what [`Mesh::open`] would build from `spec` without building it: the built-in shapes
+/// from their segment counts, an OBJ file by a streaming pre-scan of its `v`, `vt`, `vn` and
+/// `f` lines. `None` where `spec` does not name a mesh or the file cannot be read:
+/// [`Mesh::open`] then says why.
+pub fn plan(spec: &str) -> Option<MeshPlan> {
+    let (name, args) = match spec.split_once(':') {
+        Some((n, a)) => (n, Some(a)),
+        None => (spec, None),
+    };
+    let nums = |def: &[u64]| -> Option<Vec<u64>> {
+        let Some(a) = args else {
+            return Some(def.to_vec());
+        };
+        let v: Vec<u64> = a
+            .split(',')
+            .map(|s| s.trim().parse::<u32>().ok().map(u64::from))
+            .collect::<Option<_>>()?;
+        (!v.is_empty() && v.len() <= def.len()).then(|| {
+            v.iter()
+                .copied()
+                .chain(def[v.len()..].iter().copied())
+                .collect()
+        })
+    };
+    let built_in = |vertices: u64, triangles: u64| {
+        Some(MeshPlan {
+            vertices,
+            triangles,
+            load_bytes: 0,
+        })
+    };
+    match name {
+        // The counts of `Mesh::sphere`, `cylinder`, `torus`, `plane` and `cube`.
+        "sphere" => {
+            let v = nums(&[64, 32])?;
+            let (s, r) = (v[0], v[1]);
+            built_in((r + 1) * (s + 1), 2 * s * r.saturating_sub(1))
+        }
+        "cylinder" => {
+            let s = nums(&[64])?[0];
+            built_in(4 * s + 4, 4 * s)
+        }
+        "torus" => {
+            let v = nums(&[48, 24])?;
+            let (s, r) = (v[0], v[1]);
+            built_in((r + 1) * (s + 1), 2 * s * r)
+        }
+        "plane" if args.is_none() => built_in(4, 2),
+        "cube" if args.is_none() => built_in(24, 12),
+        _ if Path::new(spec)
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("obj")) =>
+        {
+            plan_obj(Path::new(spec))
+        }
+        _ => None,
+    }
+}
+
+/// The OBJ pre-scan of [`plan`]: reads the file line by line (never all of it at once).
+fn plan_obj(path: &Path) -> Option<MeshPlan> {
+    use std::io::BufRead;
+    let file = std::fs::File::open(path).ok()?;
+    let text_bytes = file.metadata().ok()?.len();
+    let (mut attributes, mut corners, mut faces, mut triangles) = (0u64, 0u64, 0u64, 0u64);
+    let mut line = Vec::new();
+    let mut reader = std::io::BufReader::new(file);
+    loop {
+        line.clear();
+        if reader.read_until(b'\n', &mut line).ok()? == 0 {
+            break;
+        }
+        let mut words = line
+            .split(|b| b.is_ascii_whitespace())
+            .filter(|w| !w.is_empty());
+        match words.next() {
+            Some(b"v" | b"vt" | b"vn") => attributes += 1,
+            Some(b"f") => {
+                let n = words.take_while(|w| w[0] != b'#').count() as u64;
+                corners += n;
+                faces += 1;
+                triangles += n.saturating_sub(2);
+            }
+            _ => {}
+        }
+    }
+    // The text (read whole), the parser's attribute arrays (up to 4 f32 each) and, per
+    // corner, its index triple, its vertex's 32 bytes and the de-duplicating map's entry
+    // (about 48 bytes), and the face arities.
+    let load_bytes = text_bytes
+        .saturating_add(attributes.saturating_mul(16))
+        .saturating_add(corners.saturating_mul(12 + 32 + 48))
+        .saturating_add(faces.saturating_mul(4));
+    Some(MeshPlan {
+        vertices: corners,
+        triangles,
+        load_bytes,
+    })
+}
+
 /// Line by line checks of an OBJ file before `tobj` reads it: `v` lines carry 3 (or 4)
 /// finite numbers, `vt` and `vn` numbers, `f` lines at least 3 corners whose indices
 /// (1-based, or negative: relative) name elements defined before the line.
@@ -475,6 +598,37 @@ fn check_obj_lines(text: &str) -> Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn plans_count_what_open_builds() {
+        for spec in [
+            "sphere",
+            "sphere:5,3",
+            "cylinder:7",
+            "torus",
+            "torus:9,4",
+            "plane",
+            "cube",
+        ] {
+            let m = Mesh::open(spec).unwrap();
+            let p = plan(spec).unwrap();
+            assert_eq!(p.vertices, m.positions.len() as u64, "{spec}");
+            assert_eq!(p.triangles, m.triangles() as u64, "{spec}");
+        }
+        let d = std::env::temp_dir().join(format!("texmap-mesh-plan-{}", std::process::id()));
+        std::fs::create_dir_all(&d).unwrap();
+        let obj = d.join("quad.obj");
+        std::fs::write(
+            &obj,
+            "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3 4 # quad\nf 1 2 3\n",
+        )
+        .unwrap();
+        let p = plan(obj.to_str().unwrap()).unwrap();
+        let m = Mesh::open(obj.to_str().unwrap()).unwrap();
+        assert_eq!(p.triangles, m.triangles() as u64);
+        assert!(p.vertices >= m.positions.len() as u64);
+        assert!(plan("nonsense").is_none() && plan("/no/such.obj").is_none());
+    }
 
     #[test]
     fn built_ins_are_valid_and_counted() {

@@ -232,6 +232,22 @@ pub const CPU_MAX_2D: u32 = 32768;
 /// Volume sides above this are refused even on the CPU.
 pub const CPU_MAX_3D: u32 = 4096;
 
+/// Bytes of `size` texels of `format`, in u64 (a 4096^3 rgba32f volume is 1 TiB).
+pub fn texel_bytes_of(size: &[u32], format: Format) -> u64 {
+    size.iter().fold(format.texel_bytes() as u64, |n, &s| {
+        n.saturating_mul(s as u64)
+    })
+}
+
+/// Refuses, before anything is allocated, `size` texels of `format` that the host memory
+/// budget cannot hold ([`crate::budget`]); `what` names them.
+pub fn check_texels(what: &str, size: &[u32], format: Format) -> Result<()> {
+    let dims: Vec<String> = size.iter().map(u32::to_string).collect();
+    crate::budget::Estimate::host(texel_bytes_of(size, format))
+        .check(&format!("{what} {} {format}", dims.join("x")), None)?;
+    Ok(())
+}
+
 /// Opens an image file within the host memory budget ([`crate::budget`]): a directory or a
 /// missing file is named as such, the decoded size is estimated from the header and refused
 /// with the numbers when it does not fit, and the decoder's own limit is the same budget.
@@ -311,6 +327,7 @@ impl Texture2D {
         mut f: impl FnMut(u32, u32) -> [f64; 4],
     ) -> Result<Self> {
         check_extent("texture", &[width, height], CPU_MAX_2D)?;
+        check_texels("texture", &[width, height], format)?;
         let mut data = Vec::with_capacity(width as usize * height as usize * format.texel_bytes());
         for y in 0..height {
             for x in 0..width {
@@ -392,6 +409,14 @@ impl Texture2D {
             Some((n, s)) => (n, Some(parse_size2(s)?)),
             None => (spec, None),
         };
+        if let (true, Some((w, h))) = (
+            matches!(name, "checker" | "checkerboard" | "uv-grid" | "texel-grid"),
+            size,
+        ) {
+            // Named by the spec, before any texel is made.
+            check_extent(&format!("procedural:{spec}"), &[w, h], CPU_MAX_2D)?;
+            check_texels(&format!("procedural:{name}"), &[w, h], format)?;
+        }
         match name {
             "checker" | "checkerboard" => {
                 let (w, h) = size.unwrap_or((64, 64));
@@ -427,6 +452,8 @@ impl Texture2D {
     /// Random texels (seeded): 8-bit formats get every code 0..=255, float formats values in
     /// [-0.5, 1.5] so filtering is exercised beyond the unit range.
     pub fn random(width: u32, height: u32, format: Format, seed: u64) -> Result<Self> {
+        check_extent("texture", &[width, height], CPU_MAX_2D)?;
+        check_texels("random texture", &[width, height], format)?;
         let mut rng = Rng::new(seed);
         let n = width as usize * height as usize;
         let data = random_bytes(format, n, &mut rng);
@@ -583,7 +610,8 @@ impl Volume {
         mut f: impl FnMut(u32, u32, u32) -> [f64; 4],
     ) -> Result<Self> {
         check_extent("volume", &size, CPU_MAX_3D)?;
-        let mut data = Vec::new();
+        check_texels("volume", &size, format)?;
+        let mut data = Vec::with_capacity(texel_bytes_of(&size, format) as usize);
         for z in 0..size[2] {
             for y in 0..size[1] {
                 for x in 0..size[0] {
@@ -597,6 +625,7 @@ impl Volume {
     /// Reads a raw voxel file: `size` voxels of `format`, x fastest; the file size must match.
     pub fn load_raw(path: &Path, size: [u32; 3], format: Format) -> Result<Self> {
         check_extent(&path.display().to_string(), &size, CPU_MAX_3D)?;
+        check_texels(&format!("raw volume {}", path.display()), &size, format)?;
         let want = size.iter().map(|&s| s as u64).product::<u64>() * format.texel_bytes() as u64;
         let meta = std::fs::metadata(path)
             .with_context(|| format!("cannot read raw volume {}", path.display()))?;
@@ -625,6 +654,11 @@ impl Volume {
     /// A procedural volume: `checker` (2x2x2 blocks of alternating colour), `sphere` (a
     /// smooth ball, bright inside), `rgb-cube` (r, g, b ramps along x, y, z), `random`.
     pub fn procedural(name: &str, size: [u32; 3], format: Format) -> Result<Self> {
+        if matches!(name, "checker" | "sphere" | "rgb-cube" | "random") {
+            // Named by the spec, before any voxel is made.
+            check_extent(&format!("procedural:{name}"), &size, CPU_MAX_3D)?;
+            check_texels(&format!("procedural:{name}"), &size, format)?;
+        }
         let centre = |i: u32, n: u32| (i as f64 + 0.5) / n as f64;
         match name {
             "checker" => Self::from_fn(size, format, |x, y, z| {
@@ -666,6 +700,7 @@ impl Volume {
     /// Random voxels (seeded), as [`Texture2D::random`].
     pub fn random(size: [u32; 3], format: Format, seed: u64) -> Result<Self> {
         check_extent("volume", &size, CPU_MAX_3D)?;
+        check_texels("random volume", &size, format)?;
         let n = size.iter().map(|&s| s as usize).product();
         let data = random_bytes(format, n, &mut Rng::new(seed));
         Self::new(size, format, data)

@@ -8,8 +8,9 @@ use crate::bench::{self, BenchOpts};
 /// Arguments of `texmap bench`.
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// Repetitions per measurement (at least 5).
-    #[arg(long, default_value_t = 7, value_parser = clap::value_parser!(u32).range(5..))]
+    /// Repetitions per measurement (5 to 1000).
+    #[arg(long, default_value_t = 7,
+          value_parser = clap::value_parser!(u32).range(5..=super::MAX_RUNS as i64))]
     pub runs: u32,
     /// Smaller problem sizes.
     #[arg(long)]

@@ -26,8 +26,9 @@ pub struct Args {
     /// A baseline: one `PATTERN fail|flake|skip  # reason` a line.
     #[arg(long, value_name = "FILE")]
     pub expectations: Option<PathBuf>,
-    /// Extra tries for a case the expectations mark as a flake.
-    #[arg(long, value_name = "N", default_value_t = 2)]
+    /// Extra tries for a case the expectations mark as a flake (0 to 100).
+    #[arg(long, value_name = "N", default_value_t = 2,
+          value_parser = clap::value_parser!(u32).range(0..=super::MAX_FLAKE_RETRIES as i64))]
     pub flake_retries: u32,
     /// An unexpected pass (a case expected to fail that passes) fails the run.
     #[arg(long)]

@@ -41,8 +41,9 @@ pub struct Args {
     pub compare: bool,
 }
 
-/// Loads the base level the arguments describe.
-fn base_level(args: &Args, format: Format) -> Result<Level> {
+/// The base level the arguments describe, before it is built: its extent, whether the input is
+/// a volume (raw or procedural), and the `--dims` given.
+fn base_size(args: &Args, format: Format) -> Result<([u32; 3], bool)> {
     let dims = match &args.dims {
         None => None,
         Some(s) => Some(match s.split('x').count() {
@@ -61,19 +62,97 @@ fn base_level(args: &Args, format: Format) -> Result<Level> {
         || (!args.input.starts_with("procedural:") && args.input.ends_with(".raw"));
     if volume {
         let d = dims.ok_or_else(|| usage(anyhow::anyhow!("a volume needs --dims WxHxD")))?;
-        return Ok(Level::from_volume(&Volume::open(&args.input, d, format)?));
+        crate::texture::check_extent("--dims", &d, crate::texture::CPU_MAX_3D).map_err(usage)?;
+        return Ok((d, true));
     }
-    let tex = match (args.input.strip_prefix("procedural:"), dims) {
-        (Some(name), Some(d)) => {
-            Texture2D::procedural(&format!("{name}:{}x{}", d[0], d[1]), format)?
+    let (w, h) = match (args.input.strip_prefix("procedural:"), dims) {
+        (Some(_), Some(d)) => {
+            crate::texture::check_extent("--dims", &d[..2], crate::texture::CPU_MAX_2D)
+                .map_err(usage)?;
+            (d[0], d[1])
         }
-        (Some(name), None) => Texture2D::procedural(name, format)?,
+        (Some(_), None) => Texture2D::planned_size(&args.input)?,
         (None, Some(_)) => {
             bail!("--dims is for procedural inputs and raw volumes; an image file has its own size")
         }
-        (None, None) => Texture2D::load(Path::new(&args.input), format)?,
+        (None, None) => Texture2D::planned_size(&args.input)?,
     };
-    Ok(Level::from_texture(&tex))
+    Ok(([w, h, 1], false))
+}
+
+/// Builds the base level of `size` (from [`base_size`]); the texels move into the level.
+fn base_level(args: &Args, format: Format, size: [u32; 3], volume: bool) -> Result<Level> {
+    if volume {
+        let v = Volume::open(&args.input, size, format)?;
+        return Ok(Level {
+            size: v.size,
+            format: v.format,
+            data: v.data,
+        });
+    }
+    let tex = match (args.input.strip_prefix("procedural:"), &args.dims) {
+        (Some(name), Some(_)) => {
+            Texture2D::procedural(&format!("{name}:{}x{}", size[0], size[1]), format)?
+        }
+        (Some(name), None) => Texture2D::procedural(name, format)?,
+        _ => Texture2D::load(Path::new(&args.input), format)?,
+    };
+    Ok(Level {
+        size: [tex.width, tex.height, 1],
+        format: tex.format,
+        data: tex.data,
+    })
+}
+
+/// What `texmap mip` needs, in bytes, for a base of `size` with `levels` levels on `backends`
+/// (`png`: 2D 8-bit output), counted from the code's buffers:
+/// - host: the base level (and, for an image file, its decoding at 32 bytes a pixel, as
+///   [`crate::texture::open_image`] counts it); each backend's chain held whole (the CPU's,
+///   the GPU's read back, the driver's read back) and the GPU op's padded copy of the base;
+///   with `--compare`, one level's comparison at a time (level 1, the largest compared: the two
+///   fields, the bounds and the reference step, 8 fields of f64 per channel, 16 bytes a texel
+///   more for the mask, excess and magnitudes); writing PNGs, a level's image copy and
+///   chain.png (twice the base's width);
+/// - device: per GPU backend the whole chain and a staging copy of the base.
+fn estimate(
+    size: [u32; 3],
+    format: Format,
+    levels: u32,
+    backends: &[&str],
+    compare: bool,
+    image_file: bool,
+    png: bool,
+) -> Result<crate::budget::Estimate> {
+    use crate::texture::texel_bytes_of;
+    let sizes = chain_sizes(size, levels)
+        .context("--levels")
+        .map_err(usage)?;
+    let base = texel_bytes_of(&size, format);
+    let chain = sizes
+        .iter()
+        .fold(0u64, |n, s| n.saturating_add(texel_bytes_of(s, format)));
+    let n = |k: usize| k as u64;
+    let gpu_backends = n(backends.iter().filter(|b| **b != "cpu").count());
+    let mut host = base
+        .saturating_add(chain.saturating_mul(n(backends.len())))
+        .saturating_add(if backends.contains(&"gpu") { base } else { 0 });
+    if image_file {
+        host = host.saturating_add(texel_bytes_of(&size[..2], Format::R8).saturating_mul(32));
+    }
+    if compare {
+        let l1 = sizes.get(1).copied().unwrap_or(size);
+        let texels = texel_bytes_of(&l1, Format::R8);
+        // 8-bit: the two fields, the reference step and a sanity bound's (4); floats: the
+        // fields, the bounds, the values, errors and magnitudes (8).
+        let fields = if format.is_8bit() { 4 } else { 8 };
+        let per = fields * 8 * format.channels() as u64 + 16;
+        host = host.saturating_add(texels.saturating_mul(per));
+    }
+    if png {
+        host = host.saturating_add(base.saturating_mul(3));
+    }
+    let device = gpu_backends.saturating_mul(chain.saturating_add(base));
+    Ok(crate::budget::Estimate { host, device })
 }
 
 fn extent_text(l: &Level, volume: bool) -> String {
@@ -128,7 +207,8 @@ pub fn chain_image(levels: &[Level]) -> image::RgbaImage {
     img
 }
 
-/// Runs `texmap mip`.
+/// Runs `texmap mip`. Everything is sized before the base level is built: its extent against
+/// the CPU's and the device's limits (usage errors), the whole job against the memory budget.
 pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
     let format: Format = args.format.parse().context("--format").map_err(usage)?;
     ensure!(
@@ -138,14 +218,16 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
             args.backend
         ))
     );
-    let base = base_level(args, format)?;
-    let volume = base.size[2] > 1 || format == Format::R8;
-    let levels = args.levels.unwrap_or_else(|| full_levels(base.size));
-    chain_sizes(base.size, levels)
+    let (size, volume_input) = base_size(args, format)?;
+    let volume = size[2] > 1 || format == Format::R8;
+    let levels = args.levels.unwrap_or_else(|| full_levels(size));
+    chain_sizes(size, levels)
         .context("--levels")
         .map_err(usage)?;
+    // The CPU first, so each other chain is checked against it as soon as it is made and kept
+    // only when it is the one written.
     let backends: Vec<&str> = if args.compare {
-        vec!["gpu", "cpu", "driver"]
+        vec!["cpu", "gpu", "driver"]
     } else {
         vec![args.backend.as_str()]
     };
@@ -154,7 +236,43 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
     } else {
         None
     };
-    let mut runs: Vec<(&str, Vec<Level>)> = Vec::new();
+    if let Some(g) = &gpu {
+        let (limit, which) = if size[2] == 1 {
+            (g.info().max_image_dimension_2d, "maxImageDimension2D")
+        } else {
+            (g.info().max_image_dimension_3d, "maxImageDimension3D")
+        };
+        crate::texture::check_extent(
+            &format!("{} ({which} of {})", args.input, g.info().name),
+            &size,
+            limit,
+        )
+        .map_err(usage)?;
+    }
+    let png = !volume && matches!(format, Format::Rgba8 | Format::Rgba8Srgb);
+    let image_file = !volume_input && !args.input.starts_with("procedural:");
+    let [w, h, d] = size;
+    ctx.check_memory(
+        &format!(
+            "mip {} ({w}x{h}x{d} {format}, {levels} levels, {})",
+            args.input,
+            backends.join("+")
+        ),
+        estimate(
+            size,
+            format,
+            levels,
+            &backends,
+            args.compare,
+            image_file,
+            png,
+        )?,
+        gpu.as_ref(),
+    )?;
+    let base = base_level(args, format, size, volume_input)?;
+    let mut main = None;
+    let mut cpu: Option<Vec<Level>> = None;
+    let mut verdicts: Vec<(&str, CaseResult)> = Vec::new();
     for b in &backends {
         let chain = match *b {
             "gpu" => {
@@ -169,42 +287,42 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
             }
             _ => reference::chain(&base, levels),
         };
-        runs.push((b, chain));
+        if args.compare && *b != "cpu" {
+            // Verdicts only: the fields of one level at a time, not of the whole chain.
+            let mut r = CaseResult::lean();
+            match *b {
+                "gpu" => check_chain(&mut r, "GPU mip.comp", &chain, cpu.as_ref().unwrap())?,
+                _ => check_driver(&mut r, &chain)?,
+            }
+            verdicts.push((b, r));
+        }
+        if *b == "cpu" && args.compare {
+            if args.backend == "cpu" {
+                main = Some(chain.clone());
+            }
+            cpu = Some(chain);
+        } else if *b == args.backend {
+            main = Some(chain);
+        }
     }
-    let main = &runs
-        .iter()
-        .find(|r| r.0 == args.backend)
-        .context("the chosen backend did not run")?
-        .1;
-    write_levels(&args.out, main, volume)?;
+    let main = main.context("the chosen backend did not run")?;
+    drop(cpu);
+    write_levels(&args.out, &main, volume)?;
     for (k, l) in main.iter().enumerate() {
         println!("level {k} {}", extent_text(l, volume));
     }
     let mut outcome = Outcome::Success;
-    if args.compare {
-        let cpu = &runs.iter().find(|r| r.0 == "cpu").unwrap().1;
-        let mut pairs = Vec::new();
-        for (name, chain) in &runs {
-            let mut r = CaseResult::new();
-            match *name {
-                "gpu" => check_chain(&mut r, "GPU mip.comp", chain, cpu)?,
-                "driver" => check_driver(&mut r, chain)?,
-                _ => continue,
-            }
-            pairs.push((*name, r));
+    for (name, r) in verdicts {
+        let ok = r.checks.iter().all(|c| c.comparison.passed);
+        println!("{name} vs cpu: {}", if ok { "PASS" } else { "FAIL" });
+        for c in &r.checks {
+            println!("  {}", c.comparison);
         }
-        for (name, r) in pairs {
-            let ok = r.checks.iter().all(|c| c.comparison.passed);
-            println!("{name} vs cpu: {}", if ok { "PASS" } else { "FAIL" });
-            for c in &r.checks {
-                println!("  {}", c.comparison);
-            }
-            for n in &r.notes {
-                println!("  note: {n}");
-            }
-            if !ok {
-                outcome = Outcome::Failure;
-            }
+        for n in &r.notes {
+            println!("  note: {n}");
+        }
+        if !ok {
+            outcome = Outcome::Failure;
         }
     }
     if let Some(g) = &gpu {

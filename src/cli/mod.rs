@@ -73,6 +73,14 @@ fn parse_memory_limit(s: &str) -> Result<u64, String> {
     crate::budget::parse_size(s)
 }
 
+/// Most repetitions `render --runs` and `bench --runs` take: a timing's median settles long
+/// before, and a count near `u32::MAX` would run until killed.
+pub const MAX_RUNS: u32 = 1000;
+
+/// Most extra tries `conformance --flake-retries` takes: a flake that fails 100 times in a row
+/// is a failure, and the count stays far from wrapping `1 + retries`.
+pub const MAX_FLAKE_RETRIES: u32 = 100;
+
 /// The backends of `texmap sample` and `texmap volume`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum SamplerBackend {

@@ -11,7 +11,7 @@ use crate::cases::raster::check_driver;
 use crate::cases::raster::check_frame_with;
 use crate::cases::CaseResult;
 use crate::gpu::ops::raster as op;
-use crate::mesh::Mesh;
+use crate::mesh::{Mesh, MeshPlan};
 use crate::params::lod::{LodParams, SOURCE_GRADIENTS};
 use crate::params::raster::{
     parse_vec3, setup, Cull, Interpolation, Mapping, Projection, RasterParams, Scene, SolidNoise,
@@ -131,8 +131,10 @@ pub struct Args {
     /// Sampling across mip levels at the analytic gradients (image textures; not the driver).
     #[command(flatten)]
     pub lod: super::lod::LodArgs,
-    /// GPU: render N times and print the median and minimum GPU times of both passes.
-    #[arg(long, default_value_t = 1)]
+    /// GPU: render N times (1 to 1000) and print the median and minimum GPU times of both
+    /// passes.
+    #[arg(long, default_value_t = 1,
+          value_parser = clap::value_parser!(u32).range(1..=super::MAX_RUNS as i64))]
     pub runs: u32,
 }
 
@@ -246,7 +248,93 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
             }
         }
     };
-    let mesh = Mesh::open(&args.mesh).map_err(usage)?;
+    // Sized before anything is built: the mesh from its counts (an OBJ by a pre-scan), the
+    // texture from its spec or header, the frames from the size; once more with the exact
+    // records and work list after the setup.
+    let (mesh_plan, mesh) = match crate::mesh::plan(&args.mesh) {
+        Some(p) => (p, None),
+        None => {
+            // Not a mesh name, or a file that cannot be read: `open` says which.
+            let m = Mesh::open(&args.mesh).map_err(usage)?;
+            let p = MeshPlan {
+                vertices: m.positions.len() as u64,
+                triangles: m.triangles() as u64,
+                load_bytes: 0,
+            };
+            (p, Some(m))
+        }
+    };
+    if mesh_plan.triangles > crate::mesh::MAX_TRIANGLES as u64 {
+        return Err(usage(anyhow!(
+            "mesh {}: {} triangles exceed the limit of {}",
+            args.mesh,
+            mesh_plan.triangles,
+            crate::mesh::MAX_TRIANGLES
+        )));
+    }
+    let gpu = if backends.contains(&"gpu") || backends.contains(&"driver") {
+        Some(ctx.gpu()?)
+    } else {
+        None
+    };
+    if let (Some(g), true) = (&gpu, backends.contains(&"gpu")) {
+        // The device's limits first (bad usage), then the budget.
+        let limit = g.info().max_storage_buffer_range as u64;
+        if w as u64 * h as u64 * 16 > limit {
+            return Err(usage(anyhow!(
+                "--size {w}x{h}: {} MiB per colour buffer exceeds {}'s maxStorageBufferRange ({} MiB)",
+                (w as u64 * h as u64 * 16) >> 20,
+                g.info().name,
+                limit >> 20
+            )));
+        }
+    }
+    if let Some(g) = &gpu {
+        // The GPU and the driver hold the records in one storage buffer: a mesh whose
+        // triangles, one record each, overflow it is refused before it is built (clipping can
+        // add records, culling remove some; the exact count is checked again after the setup).
+        let limit = g.info().max_storage_buffer_range as u64;
+        let bytes = mesh_plan.triangles.saturating_mul(RECORD_BYTES);
+        if bytes > limit {
+            return Err(usage(anyhow!(
+                "mesh {}: {} triangles need {} of {RECORD_BYTES}-byte records, over {}'s \
+                 maxStorageBufferRange ({}), one storage buffer for the {} backend; use a \
+                 mesh of at most {} triangles, or --backend cpu",
+                args.mesh,
+                mesh_plan.triangles,
+                crate::budget::mib(bytes),
+                g.info().name,
+                crate::budget::mib(limit),
+                if backends.contains(&"gpu") {
+                    "gpu"
+                } else {
+                    "driver"
+                },
+                limit / RECORD_BYTES
+            )));
+        }
+    }
+    let mut plan = RenderPlan {
+        mesh: mesh_plan,
+        // Before the setup: one record (and one tile) per triangle; clipping can make more,
+        // culling fewer, and the second check counts them.
+        records: mesh_plan.triangles,
+        pairs: if backends.contains(&"gpu") {
+            mesh_plan.triangles
+        } else {
+            0
+        },
+        pixels: w as u64 * h as u64,
+        texture: texture_bytes(args, mapping, format),
+        lod: args.lod.wanted(),
+        backends: backends.iter().map(|b| b.to_string()).collect(),
+        compare: args.compare,
+    };
+    plan.check(ctx, args, gpu.as_ref())?;
+    let mesh = match mesh {
+        Some(m) => m,
+        None => Mesh::open(&args.mesh).map_err(usage)?,
+    };
     let solid = solid_texture(args, mapping, format)?;
     let tex = match &args.texture {
         Some(t) if solid.is_none() => Texture2D::open(t, format).map_err(usage)?,
@@ -313,23 +401,16 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
         mesh.triangles(),
         tris.len()
     );
-
-    let gpu = if backends.contains(&"gpu") || backends.contains(&"driver") {
-        Some(ctx.gpu()?)
+    drop(mesh);
+    plan.records = tris.len() as u64;
+    plan.pairs = if backends.contains(&"gpu") {
+        op::work_pairs(&tris)
     } else {
-        None
+        0
     };
+    plan.check(ctx, args, gpu.as_ref())?;
     let mut gpu_frame = None;
     if let (Some(g), true) = (&gpu, backends.contains(&"gpu")) {
-        let limit = g.info().max_storage_buffer_range as u64;
-        if w as u64 * h as u64 * 16 > limit {
-            return Err(usage(anyhow!(
-                "--size {w}x{h}: {} MiB per colour buffer exceeds {}'s maxStorageBufferRange ({} MiB)",
-                (w as u64 * h as u64 * 16) >> 20,
-                g.info().name,
-                limit >> 20
-            )));
-        }
         let gtex = match (&lod, shading) {
             (Some(l), _) => {
                 // The GPU's own chain from the mip op (RGBA8: checked against the CPU's).
@@ -452,6 +533,141 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
     )?;
     println!("wrote {}", args.out.display());
     Ok(outcome)
+}
+
+/// What `texmap render` builds, counted before it is built ([`RenderPlan::estimate`]).
+struct RenderPlan {
+    mesh: MeshPlan,
+    records: u64,
+    /// (record, tile) pairs of the GPU's work list (0 without the GPU backend).
+    pairs: u64,
+    pixels: u64,
+    /// The texture's bytes ([`texture_bytes`]).
+    texture: TextureBytes,
+    lod: bool,
+    backends: Vec<String>,
+    compare: bool,
+}
+
+/// Bytes per record ([`RasterTri`](crate::params::raster::RasterTri)).
+const RECORD_BYTES: u64 = std::mem::size_of::<crate::params::raster::RasterTri>() as u64;
+
+impl RenderPlan {
+    /// Host and device bytes, from the buffers the code allocates per record, pair and pixel:
+    /// - the mesh and its loading ([`MeshPlan::bytes`]), the records (host; device for the GPU
+    ///   and the driver), the work list (8 bytes a pair, host and device);
+    /// - the texture on the host (and an image file's decoding, 32 bytes a pixel) and on the
+    ///   device per GPU backend; across levels the CPU's and the GPU's chains (under 4/3 of
+    ///   the base each, counted as 2);
+    /// - GPU frame: visibility 8, ids 4, depth 4, uv 8, normal 16, colour 16 (and gradients
+    ///   16 across levels) bytes a pixel on the device, the same read back;
+    /// - CPU frame: visibility 8, ids 4, depth 4, uv 16, normal 24, colour 32, record 4 (and
+    ///   gradients 32);
+    /// - driver frame: attachments 48 bytes a pixel (colour 16, id 4, uv 8, normal 16, depth 4),
+    ///   read back;
+    /// - `--compare`: the CPU frame as the driver's comparisons take it (72), and one pair's
+    ///   comparison at a time: 11 channels of f64 in two fields, bounds, masks (320);
+    /// - writing: the image converted (36) and the PNG's samples and bytes (20).
+    fn estimate(&self) -> crate::budget::Estimate {
+        let has = |b: &str| self.backends.iter().any(|x| x == b);
+        let (gpu, cpu, driver) = (has("gpu"), has("cpu"), has("driver"));
+        let mul = |a: u64, b: u64| a.saturating_mul(b);
+        let gpu_backends = gpu as u64 + driver as u64;
+        let records = mul(self.records, RECORD_BYTES);
+        let t = &self.texture;
+        let tex_copies = if self.lod { 3 } else { 1 };
+        let mut host = [
+            self.mesh.bytes(),
+            records,
+            mul(self.pairs, 8),
+            mul(t.texels, tex_copies),
+            t.decode,
+        ]
+        .iter()
+        .fold(0u64, |a, &b| a.saturating_add(b));
+        let mut device = mul(records, gpu_backends)
+            .saturating_add(mul(self.pairs, 8))
+            .saturating_add(mul(
+                mul(t.texels, gpu_backends),
+                if self.lod { 2 } else { 1 },
+            ));
+        let mut per_pixel_host = 36 + 20;
+        let mut per_pixel_device = 0;
+        if gpu {
+            let px = 56 + if self.lod { 16 } else { 0 };
+            per_pixel_device += px;
+            per_pixel_host += px;
+        }
+        if cpu {
+            per_pixel_host += 92 + if self.lod { 32 } else { 0 };
+        }
+        if driver {
+            per_pixel_device += 48;
+            per_pixel_host += 48;
+        }
+        if self.compare {
+            per_pixel_host += 72 + 320;
+        }
+        host = host.saturating_add(mul(self.pixels, per_pixel_host));
+        device = device.saturating_add(mul(self.pixels, per_pixel_device));
+        crate::budget::Estimate { host, device }
+    }
+
+    /// Checks the estimate against the host budget and the device's heap, naming the numbers.
+    fn check(&self, ctx: &CliCtx, args: &Args, gpu: Option<&crate::gpu::Gpu>) -> Result<()> {
+        let what = format!(
+            "render of {} ({} triangles, {} records, {} (record, tile) pairs, {} pixels, {})",
+            args.mesh,
+            self.mesh.triangles,
+            self.records,
+            self.pairs,
+            self.pixels,
+            self.backends.join("+")
+        );
+        ctx.check_memory(&what, self.estimate(), gpu)
+    }
+}
+
+/// A texture's bytes before it is built.
+#[derive(Clone, Copy, Default)]
+struct TextureBytes {
+    /// Its texels (a 2D texture or a solid volume).
+    texels: u64,
+    /// Decoding an image file: 32 bytes a pixel ([`crate::texture::open_image`]).
+    decode: u64,
+}
+
+/// The texture's bytes from its spec, an image file's header or `--dims`; 0 where the spec
+/// does not parse ([`solid_texture`] and [`Texture2D::open`] then say why).
+fn texture_bytes(args: &Args, mapping: Mapping, format: Format) -> TextureBytes {
+    use crate::texture::texel_bytes_of;
+    let Some(t) = args.texture.as_deref() else {
+        return TextureBytes::default();
+    };
+    if t.starts_with("noise:") {
+        return TextureBytes::default();
+    }
+    if mapping == Mapping::Solid {
+        let dims = match &args.dims {
+            Some(d) => parse_dims(d, 3).ok(),
+            None => Some(vec![32, 32, 32]),
+        };
+        return TextureBytes {
+            texels: dims.map_or(0, |d| texel_bytes_of(&d, format)),
+            decode: 0,
+        };
+    }
+    match Texture2D::planned_size(t) {
+        Ok((w, h)) => TextureBytes {
+            texels: texel_bytes_of(&[w, h], format),
+            decode: if t.starts_with("procedural:") {
+                0
+            } else {
+                texel_bytes_of(&[w, h], Format::R8).saturating_mul(32)
+            },
+        },
+        Err(_) => TextureBytes::default(),
+    }
 }
 
 /// The driver's frame (`--backend driver`, or `--compare` where the driver has the mode: else

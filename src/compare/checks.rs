@@ -20,6 +20,9 @@ pub struct CaseResult {
     pub checks: Vec<Check>,
     /// Remarks shown in the report.
     pub notes: Vec<String>,
+    /// Keep the verdicts only: each check's fields and per-pixel mask are dropped as it is
+    /// recorded (what a command that prints verdicts needs; evidence needs them all).
+    pub lean: bool,
 }
 
 impl CaseResult {
@@ -36,13 +39,31 @@ impl CaseResult {
         reference: Field,
         tol: &Tolerance,
     ) -> anyhow::Result<()> {
-        let comparison = compare(what, &gpu, &reference, tol)?;
+        let mut comparison = compare(what, &gpu, &reference, tol)?;
+        let (gpu, reference) = if self.lean {
+            comparison.mask = Vec::new();
+            comparison.excess = Vec::new();
+            let empty = |f: &Field| {
+                Field::new(0, 0, f.channels, Vec::new()).with_range(f.range.0, f.range.1)
+            };
+            (empty(&gpu), empty(&reference))
+        } else {
+            (gpu, reference)
+        };
         self.checks.push(Check {
             comparison,
             gpu,
             reference,
         });
         Ok(())
+    }
+
+    /// An empty result that keeps verdicts only ([`CaseResult::lean`]).
+    pub fn lean() -> Self {
+        Self {
+            lean: true,
+            ..Self::default()
+        }
     }
 
     /// Adds a note.

@@ -185,7 +185,7 @@ pub fn run(
             }
         } else {
             let max_tries = if expect == Some(Expect::Flake) {
-                1 + opts.flake_retries
+                opts.flake_retries.saturating_add(1)
             } else {
                 1
             };

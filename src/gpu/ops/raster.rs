@@ -263,6 +263,22 @@ pub enum Outputs {
     Color,
 }
 
+/// The number of (record, tile) pairs in the visibility pass's work list: the tiles of
+/// `RASTER_TILE` pixels each record's bounding box touches. Counted without building the list
+/// (it can be far larger than the records: 100k full-screen triangles at 4096x4096 make 409.6M).
+pub fn work_pairs(tris: &[RasterTri]) -> u64 {
+    tris.iter()
+        .map(|t| {
+            let [x0, y0, x1, y1] = t.bbox.map(|c| c.max(0) as u32 / RASTER_TILE);
+            if x1 < x0 || y1 < y0 {
+                0
+            } else {
+                (x1 - x0 + 1) as u64 * (y1 - y0 + 1) as u64
+            }
+        })
+        .sum()
+}
+
 /// The buffers of one frame, reusable across runs (the benchmark).
 pub struct Prepared {
     params: RasterParams,
@@ -327,8 +343,33 @@ pub fn prepare_with(
     p.tex_w = tex.size[0];
     p.tex_h = tex.size[1];
     p.format = tex.format as u32;
-    // The visibility pass's work list: every (record, tile) pair its bounding box touches.
-    let mut work: Vec<[u32; 2]> = Vec::new();
+    // The visibility pass's work list: every (record, tile) pair its bounding box touches,
+    // counted in u64 and checked before the list is built.
+    let pairs = work_pairs(tris);
+    ensure_op!(
+        "raster",
+        pairs.saturating_mul(8) <= limit && pairs < u32::MAX as u64,
+        "render: {pairs} (triangle, tile) pairs ({} MiB) exceed one storage buffer on {} ({} MiB)",
+        pairs.saturating_mul(8) >> 20,
+        info.name,
+        limit >> 20
+    );
+    crate::budget::Estimate {
+        host: pairs * 8,
+        device: pairs * 8,
+    }
+    .check(
+        &format!(
+            "render: the work list of {} records ({pairs} (record, tile) pairs)",
+            tris.len()
+        ),
+        Some(crate::budget::device_of(info)),
+    )
+    .map_err(|e| OpError::TooLarge {
+        op: "raster",
+        message: e.to_string(),
+    })?;
+    let mut work: Vec<[u32; 2]> = Vec::with_capacity(pairs as usize);
     for (r, t) in tris.iter().enumerate() {
         let [x0, y0, x1, y1] = t.bbox.map(|c| c.max(0) as u32 / RASTER_TILE);
         for ty in y0..=y1 {
@@ -337,14 +378,6 @@ pub fn prepare_with(
             }
         }
     }
-    ensure_op!(
-        "raster",
-        (work.len() as u64) * 8 <= limit && work.len() < u32::MAX as usize,
-        "render: {} (triangle, tile) pairs exceed one storage buffer on {} ({} MiB)",
-        work.len(),
-        info.name,
-        limit >> 20
-    );
     p.work_count = work.len() as u32;
     let groups = |n: usize| -> OpResult<Option<[u32; 3]>> {
         if n == 0 {
