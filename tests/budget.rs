@@ -61,7 +61,7 @@ fn memory_limits_parse_by_value_and_print_small_sizes() {
         ("-1G", "positive"),
     ] {
         assert_refused(
-            &["--memory-limit", flag, "info"],
+            &[&format!("--memory-limit={flag}"), "info"],
             &[],
             2,
             &[&format!("{flag:?}"), why],
@@ -265,8 +265,18 @@ fn render_is_sized_before_it_allocates() {
         args.extend_from_slice(&screen);
         assert_refused(&args, &[], 1, needles);
     }
-    // Within the limit the same render runs.
-    let mut args = vec!["--memory-limit", "1G", "render", obj, "-o", png];
+    // Within the limit a render of the same kind runs (fewer triangles: 100k full-screen
+    // ones take minutes on a CPU device).
+    let small = d.join("small.obj");
+    full_screen_obj(&small, 100);
+    let mut args = vec![
+        "--memory-limit",
+        "64M",
+        "render",
+        small.to_str().unwrap(),
+        "-o",
+        png,
+    ];
     args.extend_from_slice(&screen);
     let (o, _) = texmap(&args, &[]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
