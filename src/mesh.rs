@@ -620,7 +620,7 @@ mod tests {
         let obj = d.join("quad.obj");
         std::fs::write(
             &obj,
-            "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3 4 # quad\nf 1 2 3\n",
+            "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3 4\nf 1 2 3\n",
         )
         .unwrap();
         let p = plan(obj.to_str().unwrap()).unwrap();

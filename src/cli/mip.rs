@@ -113,7 +113,8 @@ fn base_level(args: &Args, format: Format, size: [u32; 3], volume: bool) -> Resu
 ///   fields, the bounds and the reference step, 8 fields of f64 per channel, 16 bytes a texel
 ///   more for the mask, excess and magnitudes); writing PNGs, a level's image copy and
 ///   chain.png (twice the base's width);
-/// - device: per GPU backend the whole chain and a staging copy of the base.
+/// - device: per GPU backend the whole chain, a staging copy of the base and one of the chain
+///   read back.
 fn estimate(
     size: [u32; 3],
     format: Format,
@@ -151,7 +152,7 @@ fn estimate(
     if png {
         host = host.saturating_add(base.saturating_mul(3));
     }
-    let device = gpu_backends.saturating_mul(chain.saturating_add(base));
+    let device = gpu_backends.saturating_mul(chain.saturating_mul(2).saturating_add(base));
     Ok(crate::budget::Estimate { host, device })
 }
 
