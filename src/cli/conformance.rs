@@ -29,8 +29,10 @@ pub struct Args {
     /// a flake is retried, a skip is not run; an expected failure that passes is reported.
     #[arg(long, value_name = "FILE")]
     pub expectations: Option<PathBuf>,
-    /// Extra tries for a case the expectations mark as a flake; it passes if any try passes.
-    #[arg(long, value_name = "N", default_value_t = 2)]
+    /// Extra tries for a case the expectations mark as a flake (0 to 100); it passes if any try
+    /// passes.
+    #[arg(long, value_name = "N", default_value_t = 2,
+          value_parser = clap::value_parser!(u32).range(0..=super::MAX_FLAKE_RETRIES as i64))]
     pub flake_retries: u32,
     /// An unexpected pass (a case expected to fail that passes) fails the run.
     #[arg(long)]
