@@ -1,15 +1,18 @@
 //! Triangle meshes as plain data: the built-in shapes of the seed (sphere, cylinder, plane) and
-//! a few more (cube, torus), and Wavefront OBJ files through `tobj`.
+//! a few more (cube, torus), and Wavefront OBJ files (a line-oriented reader of the subset
+//! texmap draws, every error and warning naming its line; see [`Mesh::parse_obj`]).
 //!
 //! Conventions: triangle `k` is the `k`-th entry of [`Mesh::indices`] (OBJ polygons are fans
 //! `v0, vi, vi+1` in file order); front faces are counter-clockwise seen from outside; texture
 //! coordinates have the seed's (and OBJ's) lower-left origin: `v = 1` is the top row of the
 //! image when the sampler's origin is `lower-left`.
 
+use std::borrow::Cow;
+use std::collections::HashMap;
 use std::f64::consts::PI;
 use std::path::Path;
 
-use anyhow::{bail, ensure, Context, Result};
+use anyhow::{anyhow, bail, ensure, Context, Result};
 
 /// An indexed triangle list.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -280,6 +283,9 @@ impl Mesh {
             {
                 Self::load_obj(Path::new(spec))?
             }
+            _ if Path::new(spec).is_dir() => {
+                bail!("mesh {spec}: is a directory, not an OBJ file")
+            }
             _ => bail!(
                 "unknown mesh {spec:?}: expected sphere[:SEG[,RINGS]], cylinder[:SEG], plane, \
                  cube, torus[:SEG[,RINGS]] or a .obj file"
@@ -289,96 +295,420 @@ impl Mesh {
         Ok(m)
     }
 
-    /// Loads a Wavefront OBJ file (every object in it, in file order).
+    /// Loads a Wavefront OBJ file (every object in it, in file order) as [`Mesh::parse_obj`]
+    /// reads it; errors and warnings name `FILE:LINE`.
     pub fn load_obj(path: &Path) -> Result<Self> {
-        let text = std::fs::read_to_string(path)
-            .with_context(|| format!("cannot read {}", path.display()))?;
-        Self::parse_obj(&text).with_context(|| format!("{}", path.display()))
+        if path.is_dir() {
+            bail!("{}: is a directory, not an OBJ file", path.display());
+        }
+        let bytes =
+            std::fs::read(path).with_context(|| format!("cannot read {}", path.display()))?;
+        Self::from_obj_bytes(&bytes, Some(&path.display().to_string()))
     }
 
-    /// Parses OBJ text. Lines are checked first (so an error names its line: a number that
-    /// does not parse, a non-finite position, an index out of range), then `tobj` loads it.
-    /// Missing normals become the face normal, missing texture coordinates `(0, 0)`.
+    /// Parses OBJ text; errors and warnings name `line N`. What is read:
+    ///
+    /// - `v x y z` and `v x y z w` (x, y, z divided by w, as `tobj` and assimp do; `w = 0` is
+    ///   an error), `v x y z r g b` (the colour ignored); other counts are errors;
+    /// - `vt u [v [w]]` (`v = 0` when absent, `w` ignored) and `vn x y z`;
+    /// - `f` with 3 or more corners `v`, `v/vt`, `v/vt/vn` or `v//vn`, each index 1-based or
+    ///   negative (counted back from the last element defined before the line); a polygon is
+    ///   the fan `v0, vi, vi+1` in file order;
+    /// - `o` and `g` start a new object (a vertex is shared by faces of one object only, as
+    ///   in `tobj`); `s`, `usemtl` and `mtllib` are accepted and ignored (no materials);
+    /// - `l` (lines, polylines), `p` (points) and every other statement are ignored with a
+    ///   warning naming the first such line and the count;
+    /// - `#` starts a comment anywhere on a line, a `\` ending a line continues the statement
+    ///   on the next one (the statement is named by its first line), a UTF-8 byte-order mark
+    ///   is skipped, bytes that are not UTF-8 read as U+FFFD (harmless in comments and names).
+    ///
+    /// A corner without `vt` gets uv `(0, 0)`, as a file without any `vt` does, and the other
+    /// corners keep theirs (a warning names the first face lacking them when the mesh has
+    /// some); a corner without `vn` gets the normal of the first triangle using its vertex.
     pub fn parse_obj(text: &str) -> Result<Self> {
-        check_obj_lines(text)?;
-        let opts = tobj::LoadOptions {
-            single_index: true,
-            triangulate: false,
-            ignore_points: true,
-            ignore_lines: true,
-        };
-        let mut reader = std::io::BufReader::new(text.as_bytes());
-        let (models, _) =
-            tobj::load_obj_buf(&mut reader, &opts, |_| Err(tobj::LoadError::OpenFileFailed))
-                .map_err(|e| anyhow::anyhow!("OBJ does not parse: {e}"))?;
-        let mut m = Mesh::default();
-        for model in &models {
-            let mesh = &model.mesh;
-            let base = m.positions.len() as u32;
-            let n = mesh.positions.len() / 3;
-            for i in 0..n {
-                m.positions
-                    .push([0, 1, 2].map(|c| mesh.positions[3 * i + c]));
-                m.normals.push(if mesh.normals.len() >= 3 * n {
-                    [0, 1, 2].map(|c| mesh.normals[3 * i + c])
-                } else {
-                    [f32::NAN; 3]
-                });
-                m.uvs.push(if mesh.texcoords.len() >= 2 * n {
-                    [mesh.texcoords[2 * i], mesh.texcoords[2 * i + 1]]
-                } else {
-                    [0.0, 0.0]
-                });
-            }
-            let arities: Vec<u32> = if mesh.face_arities.is_empty() {
-                vec![3; mesh.indices.len() / 3]
-            } else {
-                mesh.face_arities.clone()
-            };
-            let mut at = 0usize;
-            for a in arities {
-                let a = a as usize;
-                ensure!(
-                    at + a <= mesh.indices.len(),
-                    "OBJ object {:?}: face arities exceed the indices",
-                    model.name
-                );
-                let f = &mesh.indices[at..at + a];
-                for i in 1..a.saturating_sub(1) {
-                    m.indices.push([f[0] + base, f[i] + base, f[i + 1] + base]);
-                }
-                at += a;
-            }
+        Self::from_obj_bytes(text.as_bytes(), None)
+    }
+
+    /// [`parse_obj_bytes`], its warnings logged, the mesh validated.
+    fn from_obj_bytes(bytes: &[u8], file: Option<&str>) -> Result<Self> {
+        let (m, notes) = parse_obj_bytes(bytes, file)?;
+        notes.iter().for_each(|n| log::warn!("{n}"));
+        match file {
+            Some(f) => m.validate().map_err(|e| anyhow!("{f}: {e}"))?,
+            None => m.validate()?,
         }
-        // Face normals where the file has none (the vertex is shared by its faces only when
-        // its v/vt/vn triple is, so a vertex takes the normal of the first face using it).
-        for t in m.indices.clone() {
-            let p = t.map(|i| m.positions.get(i as usize).copied().unwrap_or([0.0; 3]));
-            let e1 = [0, 1, 2].map(|c| p[1][c] as f64 - p[0][c] as f64);
-            let e2 = [0, 1, 2].map(|c| p[2][c] as f64 - p[0][c] as f64);
-            let n = cross(e1, e2);
-            let len = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
-            let n = if len > 0.0 {
-                n.map(|c| c / len)
-            } else {
-                [0.0, 0.0, 1.0]
+        Ok(m)
+    }
+}
+
+/// Triangles the faces of an OBJ file make (`n - 2` for a polygon of `n` corners), counted
+/// without building the mesh or checking indices, so a load can be sized before it allocates.
+pub fn obj_triangle_count(bytes: &[u8]) -> u64 {
+    Statements::new(bytes)
+        .map(|(_, s)| {
+            let mut words = s.split_whitespace();
+            match words.next() {
+                Some("f") => (words.count() as u64).saturating_sub(2),
+                _ => 0,
+            }
+        })
+        .sum()
+}
+
+/// The statements of an OBJ file as `(first line number, text)`: a byte-order mark skipped,
+/// comments (`#` to the end of the line) removed, a line ending in `\` joined with the next
+/// (by a space), blank statements skipped.
+struct Statements<'a> {
+    rest: &'a [u8],
+    line: usize,
+}
+
+impl<'a> Statements<'a> {
+    fn new(bytes: &'a [u8]) -> Self {
+        Self {
+            rest: bytes.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(bytes),
+            line: 0,
+        }
+    }
+
+    /// The next physical line, its comment removed and its end trimmed.
+    fn next_line(&mut self) -> Option<&'a [u8]> {
+        if self.rest.is_empty() {
+            return None;
+        }
+        let (line, rest) = match self.rest.iter().position(|&b| b == b'\n') {
+            Some(i) => (&self.rest[..i], &self.rest[i + 1..]),
+            None => (self.rest, &self.rest[self.rest.len()..]),
+        };
+        self.rest = rest;
+        self.line += 1;
+        // `#` is ASCII, so it never falls inside a multi-byte UTF-8 sequence.
+        let line = match line.iter().position(|&b| b == b'#') {
+            Some(i) => &line[..i],
+            None => line,
+        };
+        Some(line.trim_ascii_end())
+    }
+}
+
+impl<'a> Iterator for Statements<'a> {
+    type Item = (usize, Cow<'a, str>);
+
+    fn next(&mut self) -> Option<Self::Item> {
+        loop {
+            let line = self.next_line()?;
+            let first = self.line;
+            let Some(head) = line.strip_suffix(b"\\") else {
+                if line.trim_ascii_start().is_empty() {
+                    continue;
+                }
+                return Some((first, String::from_utf8_lossy(line)));
             };
-            for i in t {
-                if let Some(v) = m.normals.get_mut(i as usize) {
-                    if v[0].is_nan() {
-                        *v = n.map(|c| c as f32);
+            let mut joined = String::from_utf8_lossy(head).into_owned();
+            while let Some(line) = self.next_line() {
+                joined.push(' ');
+                match line.strip_suffix(b"\\") {
+                    Some(head) => joined.push_str(&String::from_utf8_lossy(head)),
+                    None => {
+                        joined.push_str(&String::from_utf8_lossy(line));
+                        break;
                     }
                 }
             }
-        }
-        for v in &mut m.normals {
-            if v[0].is_nan() {
-                *v = [0.0, 0.0, 1.0];
+            if !joined.trim().is_empty() {
+                return Some((first, Cow::Owned(joined)));
             }
         }
-        m.validate()?;
-        Ok(m)
     }
+}
+
+/// A face corner's missing `vt` or `vn`.
+const NONE: u32 = u32::MAX;
+
+/// Distinct kinds of unknown statement warned about by name; the rest share one warning (a
+/// binary file read as OBJ would otherwise print one per garbage word).
+const NAMED_UNKNOWN: usize = 8;
+
+/// Warnings of one kind, reported once: the message, the first line, how many lines.
+#[derive(Default)]
+struct Notes(Vec<(String, String, usize, usize)>);
+
+impl Notes {
+    fn add(&mut self, key: &str, line: usize, message: impl FnOnce() -> String) {
+        match self.0.iter_mut().find(|n| n.0 == key) {
+            Some(n) => n.3 += 1,
+            None => self.0.push((key.to_string(), message(), line, 1)),
+        }
+    }
+}
+
+/// `s` shortened for a message.
+fn shown(s: &str) -> String {
+    let s = s.trim();
+    match s.char_indices().nth(60) {
+        Some((i, _)) => format!("{:?}...", &s[..i]),
+        None => format!("{s:?}"),
+    }
+}
+
+/// Parses every word as `f32` into `buf` (as many as fit; the count goes on); the error is the
+/// first word that is not a number.
+fn numbers<'w>(words: impl Iterator<Item = &'w str>, buf: &mut [f32; 8]) -> Result<usize, &'w str> {
+    let mut n = 0;
+    for w in words {
+        let x: f32 = w.parse().map_err(|_| w)?;
+        if let Some(slot) = buf.get_mut(n) {
+            *slot = x;
+        }
+        n += 1;
+    }
+    Ok(n)
+}
+
+/// A face corner's 0-based `[v, vt, vn]` (`NONE` where absent), given how many of each are
+/// defined before its line.
+fn corner_indices(word: &str, counts: [usize; 3]) -> Result<[u32; 3], String> {
+    if word.bytes().filter(|&b| b == b'/').count() > 2 {
+        return Err(format!(
+            "face corner {word:?} has more than 3 parts: expected v, v/vt, v/vt/vn or v//vn"
+        ));
+    }
+    let mut out = [NONE; 3];
+    let mut parts = word.split('/');
+    for (slot, what) in ["vertex", "texture coordinate", "normal"]
+        .into_iter()
+        .enumerate()
+    {
+        let Some(part) = parts.next() else { break };
+        if part.is_empty() && slot > 0 {
+            continue;
+        }
+        let i: i64 = part.parse().map_err(|_| {
+            format!("face corner {word:?} is not v, v/vt, v/vt/vn or v//vn with integer indices")
+        })?;
+        let n = counts[slot] as i64;
+        let at = if i > 0 && i <= n {
+            i - 1
+        } else if i < 0 && i >= -n {
+            n + i
+        } else if i == 0 {
+            return Err(format!(
+                "face corner {word:?}: {what} index 0 (OBJ indices start at 1, negative ones \
+                 count back from the last)"
+            ));
+        } else {
+            return Err(format!(
+                "{what} index {i} out of range ({n} defined before this line)"
+            ));
+        };
+        out[slot] = at as u32;
+    }
+    Ok(out)
+}
+
+/// The OBJ reader behind [`Mesh::parse_obj`]: the mesh (not yet validated) and the warnings,
+/// each naming `FILE:LINE` (`line N` without a file name).
+fn parse_obj_bytes(bytes: &[u8], file: Option<&str>) -> Result<(Mesh, Vec<String>)> {
+    let at = |line: usize| match file {
+        Some(f) => format!("{f}:{line}"),
+        None => format!("line {line}"),
+    };
+    let (mut pos, mut tex, mut nrm) = (Vec::new(), Vec::new(), Vec::new());
+    let mut m = Mesh::default();
+    // This object's vertices by their `[v, vt, vn]`, cleared by `o` and `g`.
+    let mut shared: HashMap<[u32; 3], u32> = HashMap::new();
+    let mut notes = Notes::default();
+    let mut unknown = 0;
+    // Corners with `vt` seen; the first face with a corner lacking it, and how many such faces.
+    let (mut uv_seen, mut uv_lacking) = (false, None::<(usize, usize)>);
+    let mut corners = Vec::new();
+    let mut buf = [0f32; 8];
+    for (line, stmt) in Statements::new(bytes) {
+        let mut words = stmt.split_whitespace();
+        let Some(tag) = words.next() else { continue };
+        let not_a_number = |w: &str| {
+            anyhow!(
+                "{}: {tag:?} with a value that is not a number ({}): {}",
+                at(line),
+                shown(w),
+                shown(&stmt)
+            )
+        };
+        match tag {
+            "v" => {
+                let n = numbers(words, &mut buf).map_err(not_a_number)?;
+                let p = match n {
+                    3 | 6 => [buf[0], buf[1], buf[2]],
+                    4 => {
+                        let w = buf[3];
+                        ensure!(
+                            w.is_finite() && w != 0.0,
+                            "{}: vertex weight w = {w} (x, y, z are divided by it): expected a \
+                             finite non-zero number: {}",
+                            at(line),
+                            shown(&stmt)
+                        );
+                        [buf[0] / w, buf[1] / w, buf[2] / w]
+                    }
+                    _ => bail!(
+                        "{}: \"v\" takes 3 numbers (x y z), 4 (x y z w) or 6 (x y z r g b), not \
+                         {n}: {}",
+                        at(line),
+                        shown(&stmt)
+                    ),
+                };
+                ensure!(
+                    p.iter().all(|c| c.is_finite()),
+                    "{}: position is not finite: {}",
+                    at(line),
+                    shown(&stmt)
+                );
+                ensure!(
+                    pos.len() < NONE as usize,
+                    "{}: more than {NONE} vertices",
+                    at(line)
+                );
+                pos.push(p);
+            }
+            "vt" => {
+                let n = numbers(words, &mut buf).map_err(not_a_number)?;
+                ensure!(
+                    n >= 1,
+                    "{}: \"vt\" needs 1 to 3 numbers (u [v [w]]): {}",
+                    at(line),
+                    shown(&stmt)
+                );
+                if n > 3 {
+                    notes.add("vt>3", line, || {
+                        "\"vt\" with more than 3 numbers: the extra ones ignored".into()
+                    });
+                }
+                tex.push([buf[0], if n >= 2 { buf[1] } else { 0.0 }]);
+            }
+            "vn" => {
+                let n = numbers(words, &mut buf).map_err(not_a_number)?;
+                ensure!(
+                    n >= 3,
+                    "{}: \"vn\" needs 3 numbers (x y z): {}",
+                    at(line),
+                    shown(&stmt)
+                );
+                if n > 3 {
+                    notes.add("vn>3", line, || {
+                        "\"vn\" with more than 3 numbers: the extra ones ignored".into()
+                    });
+                }
+                nrm.push([buf[0], buf[1], buf[2]]);
+            }
+            "f" => {
+                ensure!(
+                    words.clone().count() >= 3,
+                    "{}: a face needs 3 corners: {}",
+                    at(line),
+                    shown(&stmt)
+                );
+                corners.clear();
+                let mut lacks_uv = false;
+                for word in words {
+                    let key = corner_indices(word, [pos.len(), tex.len(), nrm.len()])
+                        .map_err(|e| anyhow!("{}: {e}", at(line)))?;
+                    if key[1] == NONE {
+                        lacks_uv = true;
+                    } else {
+                        uv_seen = true;
+                    }
+                    let next = m.positions.len() as u32;
+                    let i = *shared.entry(key).or_insert_with(|| {
+                        m.positions.push(pos[key[0] as usize]);
+                        m.normals.push(match key[2] {
+                            NONE => [f32::NAN; 3],
+                            k => nrm[k as usize],
+                        });
+                        m.uvs.push(match key[1] {
+                            NONE => [0.0; 2],
+                            k => tex[k as usize],
+                        });
+                        next
+                    });
+                    corners.push(i);
+                }
+                if lacks_uv {
+                    let l = uv_lacking.get_or_insert((line, 0));
+                    l.1 += 1;
+                }
+                for i in 1..corners.len() - 1 {
+                    m.indices.push([corners[0], corners[i], corners[i + 1]]);
+                }
+            }
+            "o" | "g" => shared.clear(),
+            "s" | "mtllib" => {}
+            "usemtl" => {
+                if words.next().is_none() {
+                    notes.add("usemtl", line, || {
+                        "\"usemtl\" without a material name: ignored".into()
+                    });
+                }
+            }
+            "l" => notes.add("l", line, || {
+                "lines and polylines (\"l\") are not drawn (texmap draws faces, \"f\"): ignored"
+                    .into()
+            }),
+            "p" => notes.add("p", line, || {
+                "points (\"p\") are not drawn (texmap draws faces, \"f\"): ignored".into()
+            }),
+            _ if notes.0.iter().any(|n| n.0 == tag) || unknown < NAMED_UNKNOWN => {
+                if !notes.0.iter().any(|n| n.0 == tag) {
+                    unknown += 1;
+                }
+                notes.add(tag, line, || {
+                    format!("unknown statement {}: ignored", shown(tag))
+                });
+            }
+            _ => notes.add("", line, || "other unknown statements: ignored".into()),
+        }
+    }
+    let mut out: Vec<String> = notes
+        .0
+        .into_iter()
+        .map(|(_, message, line, count)| match count {
+            1 => format!("{}: {message}", at(line)),
+            n => format!("{}: {message} ({n} lines, the first here)", at(line)),
+        })
+        .collect();
+    if let (true, Some((line, count))) = (uv_seen, uv_lacking) {
+        out.push(format!(
+            "{}: a face with corners lacking texture coordinates (vt) among faces with them: \
+             those corners get uv (0, 0) ({count} such faces, the first here)",
+            at(line)
+        ));
+    }
+    // Face normals where the file has none (the vertex is shared by its faces only when
+    // its v/vt/vn triple is, so a vertex takes the normal of the first face using it).
+    for k in 0..m.indices.len() {
+        let t = m.indices[k];
+        let p = t.map(|i| m.positions[i as usize]);
+        let e1 = [0, 1, 2].map(|c| p[1][c] as f64 - p[0][c] as f64);
+        let e2 = [0, 1, 2].map(|c| p[2][c] as f64 - p[0][c] as f64);
+        let n = cross(e1, e2);
+        let len = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
+        let n = if len > 0.0 {
+            n.map(|c| c / len)
+        } else {
+            [0.0, 0.0, 1.0]
+        };
+        for i in t {
+            let v = &mut m.normals[i as usize];
+            if v[0].is_nan() {
+                *v = n.map(|c| c as f32);
+            }
+        }
+    }
+    for v in &mut m.normals {
+        if v[0].is_nan() {
+            *v = [0.0, 0.0, 1.0];
+        }
+    }
+    Ok((m, out))
 }
 
 fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
@@ -387,89 +717,6 @@ fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
         a[2] * b[0] - a[0] * b[2],
         a[0] * b[1] - a[1] * b[0],
     ]
-}
-
-/// Line by line checks of an OBJ file before `tobj` reads it: `v` lines carry 3 (or 4)
-/// finite numbers, `vt` and `vn` numbers, `f` lines at least 3 corners whose indices
-/// (1-based, or negative: relative) name elements defined before the line.
-fn check_obj_lines(text: &str) -> Result<()> {
-    let (mut nv, mut nt, mut nn) = (0i64, 0i64, 0i64);
-    for (ln, line) in text.lines().enumerate() {
-        let ln = ln + 1;
-        let line = line.split('#').next().unwrap_or("").trim();
-        let mut words = line.split_whitespace();
-        let Some(tag) = words.next() else { continue };
-        let rest: Vec<&str> = words.collect();
-        let numbers = |min: usize| -> Result<Vec<f64>> {
-            let v: Vec<f64> = rest
-                .iter()
-                .map(|w| w.parse::<f64>())
-                .collect::<Result<_, _>>()
-                .map_err(|_| {
-                    anyhow::anyhow!(
-                        "line {ln}: {tag:?} with a value that is not a number: {line:?}"
-                    )
-                })?;
-            ensure!(
-                v.len() >= min,
-                "line {ln}: {tag:?} needs {min} numbers: {line:?}"
-            );
-            Ok(v)
-        };
-        match tag {
-            "v" => {
-                let v = numbers(3)?;
-                ensure!(
-                    v[..3]
-                        .iter()
-                        .all(|c| c.is_finite() && c.abs() <= f32::MAX as f64),
-                    "line {ln}: position is not finite: {line:?}"
-                );
-                nv += 1;
-            }
-            "vt" => {
-                numbers(1)?;
-                nt += 1;
-            }
-            "vn" => {
-                numbers(3)?;
-                nn += 1;
-            }
-            "f" => {
-                ensure!(
-                    rest.len() >= 3,
-                    "line {ln}: a face needs 3 corners: {line:?}"
-                );
-                for corner in &rest {
-                    for (slot, (part, count, what)) in corner
-                        .split('/')
-                        .zip([(nv, "vertex"), (nt, "texture coordinate"), (nn, "normal")])
-                        .map(|(p, (c, w))| (p, c, w))
-                        .enumerate()
-                    {
-                        if part.is_empty() && slot > 0 {
-                            continue;
-                        }
-                        let i: i64 = part.parse().map_err(|_| {
-                            anyhow::anyhow!("line {ln}: face corner {corner:?} is not an index")
-                        })?;
-                        let ok = if i > 0 {
-                            i <= count
-                        } else {
-                            i < 0 && -i <= count
-                        };
-                        ensure!(
-                            ok,
-                            "line {ln}: {what} index {i} out of range ({count} defined before \
-                             this line)"
-                        );
-                    }
-                }
-            }
-            _ => {}
-        }
-    }
-    Ok(())
 }
 
 #[cfg(test)]
@@ -527,5 +774,528 @@ mod tests {
         assert!(e.contains("empty mesh"), "{e}");
         assert!(Mesh::open("sphere:2").is_err());
         assert!(Mesh::open("teapot").is_err());
+    }
+
+    /// `m`'s arrays as bits, so `-0.0` and `0.0` differ.
+    fn bits(m: &Mesh) -> (Vec<[u32; 3]>, Vec<[u32; 3]>, Vec<[u32; 2]>, Vec<[u32; 3]>) {
+        (
+            m.positions.iter().map(|p| p.map(f32::to_bits)).collect(),
+            m.normals.iter().map(|p| p.map(f32::to_bits)).collect(),
+            m.uvs.iter().map(|p| p.map(f32::to_bits)).collect(),
+            m.indices.clone(),
+        )
+    }
+
+    /// The warnings `text` gives (and its mesh).
+    fn notes(text: &str) -> (Mesh, Vec<String>) {
+        parse_obj_bytes(text.as_bytes(), Some("t.obj")).unwrap()
+    }
+
+    /// A valid OBJ file in the subset both readers take, from `seed`: objects and groups,
+    /// repeated corners, every corner form (one per object: the old reader kept uvs and
+    /// normals only for objects whose every corner had them), negative indices, polygons, `v`
+    /// with a weight or a colour, `vt` with `w`, `s`/`usemtl`/`mtllib`, comments, blank lines.
+    fn generated_obj(seed: u64) -> String {
+        let mut x = seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1;
+        let mut r = |n: u64| {
+            x = x
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (x >> 33) % n
+        };
+        let mut s = String::from("# generated\nmtllib a.mtl\n\n");
+        let (mut nv, mut nt, mut nn) = (0i64, 0i64, 0i64);
+        // Colours on every vertex or on none (tobj refused a face on a vertex without one).
+        let coloured = r(4) == 0;
+        for o in 0..1 + r(3) {
+            if o > 0 || r(2) == 0 {
+                s += &format!("{} part{o}\n", ["o", "g"][r(2) as usize]);
+            }
+            let form = r(4);
+            for _ in 0..3 + r(6) {
+                let c = [0; 3].map(|_| (r(2001) as f32 - 1000.0) / 250.0);
+                s += &match if coloured { 1 } else { r(4) } {
+                    0 => format!(
+                        "v {} {} {} {}\n",
+                        c[0],
+                        c[1],
+                        c[2],
+                        [1.0, 2.0, 0.5, -4.0][r(4) as usize]
+                    ),
+                    1 if coloured => format!("v {} {} {} 0.5 0.25 1\n", c[0], c[1], c[2]),
+                    1 | 2 => format!("v {:e} {:e} {:e}\n", c[0], c[1], c[2]),
+                    _ => format!("v {} {} {}\n", c[0], c[1], c[2]),
+                };
+                nv += 1;
+            }
+            for _ in 0..1 + r(4) {
+                let (u, v) = (r(1001) as f32 / 1000.0, r(1001) as f32 / 1000.0);
+                s += &if r(3) == 0 {
+                    format!("vt {u} {v} 0\n")
+                } else {
+                    format!("vt {u} {v}\n")
+                };
+                nt += 1;
+            }
+            for _ in 0..1 + r(4) {
+                s += &format!("vn {} {} 1\n", r(3) as f32 - 1.0, r(3) as f32 - 1.0);
+                nn += 1;
+            }
+            if r(2) == 0 {
+                s += "usemtl stone\n";
+            }
+            if r(3) == 0 {
+                s += "s 1\n\n";
+            }
+            // Small index ranges, so corners repeat within and across faces.
+            let idx = |r: &mut dyn FnMut(u64) -> u64, n: i64| {
+                let i = 1 + r(n.min(6) as u64) as i64;
+                if r(3) == 0 {
+                    (i - n - 1).to_string()
+                } else {
+                    i.to_string()
+                }
+            };
+            for _ in 0..1 + r(6) {
+                s += "f";
+                for _ in 0..3 + r(4) {
+                    let v = idx(&mut r, nv);
+                    s += &match form {
+                        0 => format!(" {v}"),
+                        1 => format!(" {v}/{}", idx(&mut r, nt)),
+                        2 => format!(" {v}/{}/{}", idx(&mut r, nt), idx(&mut r, nn)),
+                        _ => format!(" {v}//{}", idx(&mut r, nn)),
+                    };
+                }
+                s += if r(4) == 0 { "\n# a comment\n" } else { "\n" };
+            }
+        }
+        s
+    }
+
+    #[test]
+    fn obj_reads_as_tobj_did_on_generated_files() {
+        let mut forms = 0;
+        for seed in 0..400 {
+            let text = generated_obj(seed);
+            let old = tobj_reference::parse(&text).unwrap_or_else(|e| panic!("{e}\n{text}"));
+            let new = Mesh::parse_obj(&text).unwrap();
+            assert_eq!(bits(&new), bits(&old), "seed {seed}:\n{text}");
+            assert_eq!(obj_triangle_count(text.as_bytes()), new.triangles() as u64);
+            forms += text.contains("//") as usize;
+        }
+        // The generator reaches the forms the comparison is for.
+        assert!(forms > 50, "{forms}");
+    }
+
+    /// Every `.obj` under `TEXMAP_OBJ_CORPUS` (default: assimp's test models, `apt-get install
+    /// assimp-testmodels`) that the old reader loads loads identically, its polylines left out
+    /// of the old reader's input (it filled them); prints what each reader made of each file.
+    #[test]
+    #[ignore = "needs an OBJ corpus on disk"]
+    fn obj_reads_as_tobj_did_on_a_corpus() {
+        let root = std::env::var("TEXMAP_OBJ_CORPUS")
+            .unwrap_or_else(|_| "/usr/share/assimp/models".to_string());
+        let mut files = Vec::new();
+        let mut dirs = vec![std::path::PathBuf::from(&root)];
+        while let Some(d) = dirs.pop() {
+            for e in std::fs::read_dir(&d).unwrap() {
+                let p = e.unwrap().path();
+                if p.is_dir() {
+                    dirs.push(p);
+                } else if p.extension().is_some_and(|e| e.eq_ignore_ascii_case("obj")) {
+                    files.push(p);
+                }
+            }
+        }
+        files.sort();
+        assert!(!files.is_empty(), "no .obj files under {root}");
+        let mut same = 0;
+        for p in &files {
+            let bytes = std::fs::read(p).unwrap();
+            let new = parse_obj_bytes(&bytes, Some(&p.display().to_string()))
+                .and_then(|(m, n)| m.validate().map(|_| (m, n)));
+            let old = std::str::from_utf8(&bytes)
+                .map_err(anyhow::Error::new)
+                .and_then(|t| {
+                    let kept: Vec<&str> = t
+                        .lines()
+                        .filter(|l| l.split_whitespace().next() != Some("l"))
+                        .collect();
+                    tobj_reference::parse(&kept.join("\n"))
+                });
+            let verdict = match (&old, &new) {
+                (Ok(o), Ok((n, _))) => {
+                    assert_eq!(bits(n), bits(o), "{}", p.display());
+                    same += 1;
+                    format!("same, {} triangles", n.triangles())
+                }
+                (Ok(_), Err(e)) => {
+                    panic!("{}: the old reader loads it, the new one: {e}", p.display())
+                }
+                (Err(o), Ok((n, _))) => format!("new only ({} triangles); old: {o}", n.triangles()),
+                (Err(o), Err(n)) => format!("neither; old: {o}; new: {n}"),
+            };
+            println!("{}: {verdict}", p.display());
+            if let Ok((_, notes)) = &new {
+                notes.iter().for_each(|n| println!("    warning: {n}"));
+            }
+        }
+        println!("{same} of {} files identical", files.len());
+        assert!(same > 0);
+    }
+
+    #[test]
+    fn obj_polylines_and_points_are_ignored_with_a_warning() {
+        let text = "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nl 1 2 3 4\nl 1 2\np 1 2\nf 1 2 3\n";
+        let (m, n) = notes(text);
+        assert_eq!(m.indices, vec![[0, 1, 2]]);
+        assert!(
+            n.iter()
+                .any(|n| n.starts_with("t.obj:5: lines") && n.contains("(2 lines")),
+            "{n:?}"
+        );
+        assert!(n.iter().any(|n| n.starts_with("t.obj:7: points")), "{n:?}");
+        // The old reader filled the polyline.
+        assert_eq!(tobj_reference::parse(text).unwrap().triangles(), 3);
+        let e = Mesh::parse_obj("v 0 0 0\nv 1 0 0\nv 1 1 0\nl 1 2 3\n").unwrap_err();
+        assert!(e.to_string().contains("empty mesh"), "{e}");
+    }
+
+    #[test]
+    fn obj_corners_keep_their_own_uvs() {
+        let text = "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nvt 0.25 0.5\nvt 0.75 0.5\nvt 0.75 1\n\
+                    f 1/1 2/2 3/3\nf 1 3 4\nf 1/1 3 4/3\n";
+        let (m, n) = notes(text);
+        let uv = |k: usize| m.indices[k].map(|i| m.uvs[i as usize]);
+        assert_eq!(uv(0), [[0.25, 0.5], [0.75, 0.5], [0.75, 1.0]]);
+        assert_eq!(uv(1), [[0.0, 0.0]; 3]);
+        assert_eq!(uv(2), [[0.25, 0.5], [0.0, 0.0], [0.75, 1.0]]);
+        assert!(
+            n.iter()
+                .any(|n| n.starts_with("t.obj:9: a face") && n.contains("2 such faces")),
+            "{n:?}"
+        );
+        // The old reader set every uv to (0, 0).
+        assert!(tobj_reference::parse(text)
+            .unwrap()
+            .uvs
+            .iter()
+            .all(|uv| *uv == [0.0, 0.0]));
+        // Without any vt: (0, 0) and no warning.
+        let (m, n) = notes("v 0 0 0\nv 1 0 0\nv 1 1 0\nf 1 2 3\n");
+        assert!(
+            m.uvs.iter().all(|uv| *uv == [0.0, 0.0]) && n.is_empty(),
+            "{n:?}"
+        );
+        // Normals likewise: a corner's own, or its first triangle's.
+        let (m, _) = notes("v 0 0 0\nv 1 0 0\nv 1 1 0\nvn 1 0 0\nf 1//1 2 3\n");
+        assert_eq!(
+            m.normals,
+            vec![[1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, 0.0, 1.0]]
+        );
+    }
+
+    #[test]
+    fn obj_unknown_statements_are_warned_by_line() {
+        let (m, n) = notes(
+            "v 0 0 0\nv 1 0 0\nv 1 1 0\nvp 0.5\ncstype bezier\nvp 1\nf 1 2 3\ns off\nusemtl\n",
+        );
+        assert_eq!(m.triangles(), 1);
+        assert_eq!(
+            n,
+            [
+                "t.obj:4: unknown statement \"vp\": ignored (2 lines, the first here)",
+                "t.obj:5: unknown statement \"cstype\": ignored",
+                "t.obj:9: \"usemtl\" without a material name: ignored",
+            ]
+        );
+        // Past NAMED_UNKNOWN kinds they share one warning.
+        let text: String = (0..20).map(|i| format!("junk{i}\n")).collect();
+        let (_, n) = notes(&(text + "v 0 0 0\nv 1 0 0\nv 1 1 0\nf 1 2 3\n"));
+        assert_eq!(n.len(), NAMED_UNKNOWN + 1, "{n:?}");
+        assert!(
+            n[NAMED_UNKNOWN].starts_with("t.obj:9: other unknown")
+                && n[NAMED_UNKNOWN].contains("(12 lines")
+        );
+    }
+
+    #[test]
+    fn every_obj_error_names_file_and_line() {
+        let tri = "v 0 0 0\nv 1 0 0\nv 0 1 0\n";
+        for (text, want) in [
+            (
+                format!("{tri}f 1/1/1/1 2 3\n"),
+                "t.obj:4: face corner \"1/1/1/1\" has more than 3",
+            ),
+            ("vt\n".into(), "t.obj:1: \"vt\" needs 1 to 3"),
+            (
+                "\n\nvt 0.5 x\n".into(),
+                "t.obj:3: \"vt\" with a value that is not a number (\"x\")",
+            ),
+            (
+                "v 1 2 3 4 5\n".into(),
+                "t.obj:1: \"v\" takes 3 numbers (x y z), 4 (x y z w) or 6 (x y z r g b), not 5",
+            ),
+            ("v 1 2 3 4 5 6 7\n".into(), "not 7"),
+            ("v 1 2 3 0\n".into(), "t.obj:1: vertex weight w = 0"),
+            (
+                "v 1e30 0 0 1e-30\n".into(),
+                "t.obj:1: position is not finite",
+            ),
+            ("v 1 2 inf\n".into(), "t.obj:1: position is not finite"),
+            ("vn 1 2\n".into(), "t.obj:1: \"vn\" needs 3"),
+            (format!("{tri}f 1 2\n"), "t.obj:4: a face needs 3 corners"),
+            (
+                format!("{tri}f 0 1 2\n"),
+                "t.obj:4: face corner \"0\": vertex index 0",
+            ),
+            (
+                format!("{tri}f 1 2 -4\n"),
+                "t.obj:4: vertex index -4 out of range (3 defined",
+            ),
+            (
+                format!("{tri}f 1/1 2/1 3/1\n"),
+                "t.obj:4: texture coordinate index 1 out of range (0",
+            ),
+            (
+                format!("{tri}f 1//x 2 3\n"),
+                "t.obj:4: face corner \"1//x\" is not v, v/vt",
+            ),
+            (
+                format!("{tri}f 1 2 99999999999999999999\n"),
+                "t.obj:4: face corner",
+            ),
+            // A continued statement is named by its first line.
+            (
+                format!("{tri}f 1 \\\n 2 \\\n 4\n"),
+                "t.obj:4: vertex index 4",
+            ),
+            (
+                format!("{tri}f 1 \\\n 2 \\\n 3\nf 1 2 7\n"),
+                "t.obj:7: vertex index 7",
+            ),
+            ("\n".into(), "t.obj: empty mesh"),
+        ] {
+            let e = Mesh::from_obj_bytes(text.as_bytes(), Some("t.obj"))
+                .unwrap_err()
+                .to_string();
+            assert!(e.contains(want), "{text:?}: {e}");
+        }
+        // Legal forms the old reader refused: a trailing comment, `vt u`.
+        let m = Mesh::parse_obj(&format!("{tri}vt 0.5 # u only\nf 1/1 2/1 3/1 # face\n")).unwrap();
+        assert_eq!(m.uvs, vec![[0.5, 0.0]; 3]);
+        let m = Mesh::parse_obj("v 0 0 0 # origin\nv 2 0 0 2\nv 0 1 0 1 0 0\nf 1 2 3\n").unwrap();
+        assert_eq!(
+            m.positions,
+            vec![[0.0; 3], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]
+        );
+    }
+
+    #[test]
+    fn obj_byte_order_mark_continuations_and_foreign_bytes() {
+        let tri = "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n";
+        let bom = format!("\u{feff}{tri}");
+        assert_eq!(
+            Mesh::parse_obj(&bom).unwrap(),
+            Mesh::parse_obj(tri).unwrap()
+        );
+        // The old reader took "\u{feff}v" for an unknown statement.
+        assert!(tobj_reference::parse(&bom).is_err());
+        let m = Mesh::parse_obj("v 0 0 \\\n 0\nv 1 0 0\r\nv 0 1 0\nf 1 \\\r\n2 3\n").unwrap();
+        assert_eq!(m.triangles(), 1);
+        let mut latin1 = b"# caf\xe9\no W\xfcrfel\n".to_vec();
+        latin1.extend_from_slice(tri.as_bytes());
+        let (m, n) = parse_obj_bytes(&latin1, None).unwrap();
+        assert_eq!((m.triangles(), n.len()), (1, 0));
+        assert_eq!(
+            obj_triangle_count(b"f 1 2 3\nf 1 2 3 4 \\\n 5\n# f 1 2 3\nfo 1 2 3\n"),
+            4
+        );
+    }
+
+    #[test]
+    fn a_directory_is_not_a_mesh() {
+        let d = std::env::temp_dir().join(format!("texmap-mesh-dir-{}", std::process::id()));
+        let obj = d.join("d.obj");
+        std::fs::create_dir_all(&obj).unwrap();
+        for p in [&obj, &d] {
+            let e = Mesh::open(p.to_str().unwrap()).unwrap_err().to_string();
+            assert!(e.contains("is a directory, not an OBJ file"), "{e}");
+        }
+        std::fs::remove_dir_all(&d).unwrap();
+    }
+
+    /// The OBJ reader texmap had before its own: `check_obj_lines` then `tobj` (kept here to
+    /// hold the new reader to it on every file both read).
+    mod tobj_reference {
+        use super::super::{cross, Mesh};
+        use anyhow::{ensure, Result};
+
+        pub fn parse(text: &str) -> Result<Mesh> {
+            check_obj_lines(text)?;
+            let opts = tobj::LoadOptions {
+                single_index: true,
+                triangulate: false,
+                ignore_points: true,
+                ignore_lines: true,
+            };
+            let mut reader = std::io::BufReader::new(text.as_bytes());
+            let (models, _) =
+                tobj::load_obj_buf(&mut reader, &opts, |_| Err(tobj::LoadError::OpenFileFailed))
+                    .map_err(|e| anyhow::anyhow!("OBJ does not parse: {e}"))?;
+            let mut m = Mesh::default();
+            for model in &models {
+                let mesh = &model.mesh;
+                let base = m.positions.len() as u32;
+                let n = mesh.positions.len() / 3;
+                for i in 0..n {
+                    m.positions
+                        .push([0, 1, 2].map(|c| mesh.positions[3 * i + c]));
+                    m.normals.push(if mesh.normals.len() >= 3 * n {
+                        [0, 1, 2].map(|c| mesh.normals[3 * i + c])
+                    } else {
+                        [f32::NAN; 3]
+                    });
+                    m.uvs.push(if mesh.texcoords.len() >= 2 * n {
+                        [mesh.texcoords[2 * i], mesh.texcoords[2 * i + 1]]
+                    } else {
+                        [0.0, 0.0]
+                    });
+                }
+                let arities: Vec<u32> = if mesh.face_arities.is_empty() {
+                    vec![3; mesh.indices.len() / 3]
+                } else {
+                    mesh.face_arities.clone()
+                };
+                let mut at = 0usize;
+                for a in arities {
+                    let a = a as usize;
+                    ensure!(
+                        at + a <= mesh.indices.len(),
+                        "OBJ object {:?}: face arities exceed the indices",
+                        model.name
+                    );
+                    let f = &mesh.indices[at..at + a];
+                    for i in 1..a.saturating_sub(1) {
+                        m.indices.push([f[0] + base, f[i] + base, f[i + 1] + base]);
+                    }
+                    at += a;
+                }
+            }
+            // Face normals where the file has none (the vertex is shared by its faces only when
+            // its v/vt/vn triple is, so a vertex takes the normal of the first face using it).
+            for t in m.indices.clone() {
+                let p = t.map(|i| m.positions.get(i as usize).copied().unwrap_or([0.0; 3]));
+                let e1 = [0, 1, 2].map(|c| p[1][c] as f64 - p[0][c] as f64);
+                let e2 = [0, 1, 2].map(|c| p[2][c] as f64 - p[0][c] as f64);
+                let n = cross(e1, e2);
+                let len = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
+                let n = if len > 0.0 {
+                    n.map(|c| c / len)
+                } else {
+                    [0.0, 0.0, 1.0]
+                };
+                for i in t {
+                    if let Some(v) = m.normals.get_mut(i as usize) {
+                        if v[0].is_nan() {
+                            *v = n.map(|c| c as f32);
+                        }
+                    }
+                }
+            }
+            for v in &mut m.normals {
+                if v[0].is_nan() {
+                    *v = [0.0, 0.0, 1.0];
+                }
+            }
+            m.validate()?;
+            Ok(m)
+        }
+
+        /// Line by line checks of an OBJ file before `tobj` reads it: `v` lines carry 3 (or 4)
+        /// finite numbers, `vt` and `vn` numbers, `f` lines at least 3 corners whose indices
+        /// (1-based, or negative: relative) name elements defined before the line.
+        fn check_obj_lines(text: &str) -> Result<()> {
+            let (mut nv, mut nt, mut nn) = (0i64, 0i64, 0i64);
+            for (ln, line) in text.lines().enumerate() {
+                let ln = ln + 1;
+                let line = line.split('#').next().unwrap_or("").trim();
+                let mut words = line.split_whitespace();
+                let Some(tag) = words.next() else { continue };
+                let rest: Vec<&str> = words.collect();
+                let numbers = |min: usize| -> Result<Vec<f64>> {
+                    let v: Vec<f64> = rest
+                        .iter()
+                        .map(|w| w.parse::<f64>())
+                        .collect::<Result<_, _>>()
+                        .map_err(|_| {
+                            anyhow::anyhow!(
+                                "line {ln}: {tag:?} with a value that is not a number: {line:?}"
+                            )
+                        })?;
+                    ensure!(
+                        v.len() >= min,
+                        "line {ln}: {tag:?} needs {min} numbers: {line:?}"
+                    );
+                    Ok(v)
+                };
+                match tag {
+                    "v" => {
+                        let v = numbers(3)?;
+                        ensure!(
+                            v[..3]
+                                .iter()
+                                .all(|c| c.is_finite() && c.abs() <= f32::MAX as f64),
+                            "line {ln}: position is not finite: {line:?}"
+                        );
+                        nv += 1;
+                    }
+                    "vt" => {
+                        numbers(1)?;
+                        nt += 1;
+                    }
+                    "vn" => {
+                        numbers(3)?;
+                        nn += 1;
+                    }
+                    "f" => {
+                        ensure!(
+                            rest.len() >= 3,
+                            "line {ln}: a face needs 3 corners: {line:?}"
+                        );
+                        for corner in &rest {
+                            for (slot, (part, count, what)) in corner
+                                .split('/')
+                                .zip([(nv, "vertex"), (nt, "texture coordinate"), (nn, "normal")])
+                                .map(|(p, (c, w))| (p, c, w))
+                                .enumerate()
+                            {
+                                if part.is_empty() && slot > 0 {
+                                    continue;
+                                }
+                                let i: i64 = part.parse().map_err(|_| {
+                                    anyhow::anyhow!(
+                                        "line {ln}: face corner {corner:?} is not an index"
+                                    )
+                                })?;
+                                let ok = if i > 0 {
+                                    i <= count
+                                } else {
+                                    i < 0 && -i <= count
+                                };
+                                ensure!(
+                                    ok,
+                                    "line {ln}: {what} index {i} out of range ({count} defined before \
+                                     this line)"
+                                );
+                            }
+                        }
+                    }
+                    _ => {}
+                }
+            }
+            Ok(())
+        }
     }
 }

@@ -598,6 +598,9 @@ impl Volume {
     pub fn load_raw(path: &Path, size: [u32; 3], format: Format) -> Result<Self> {
         check_extent(&path.display().to_string(), &size, CPU_MAX_3D)?;
         let want = size.iter().map(|&s| s as u64).product::<u64>() * format.texel_bytes() as u64;
+        if path.is_dir() {
+            bail!("{}: is a directory, not a raw volume file", path.display());
+        }
         let meta = std::fs::metadata(path)
             .with_context(|| format!("cannot read raw volume {}", path.display()))?;
         ensure!(
@@ -862,6 +865,11 @@ mod tests {
         assert_eq!(v.texel(1, 2, 3), [7.0 / 255.0, 0.0, 0.0, 1.0]);
         let err = Volume::load_raw(&p, [2, 3, 5], Format::R8).unwrap_err();
         assert!(err.to_string().contains("needs exactly 30"), "{err}");
+        // A directory is named as one, not as a file of the wrong size.
+        let err = Volume::load_raw(&dir, [2, 3, 4], Format::R8).unwrap_err();
+        assert!(err.to_string().contains("is a directory"), "{err}");
+        let err = Texture2D::load(&dir, Format::Rgba8).unwrap_err();
+        assert!(err.to_string().contains("is a directory"), "{err}");
         std::fs::remove_dir_all(&dir).unwrap();
     }
 

@@ -283,8 +283,8 @@ fn render_refuses_bad_input_with_exit_2() {
         (&["sphere", "--projection", "perspective:180"], "(0, 180)"),
         (&["sphere", "--eye", "0,0,0"], "equals the target"),
         (&["sphere", "--up", "1,0,0"], "parallel"),
-        (&[bad_obj.to_str().unwrap()], "line 3"),
-        (&[nan_obj.to_str().unwrap()], "line 2"),
+        (&[bad_obj.to_str().unwrap()], "bad.obj:3: vertex index 3"),
+        (&[nan_obj.to_str().unwrap()], "nan.obj:2: position"),
         (&[empty_obj.to_str().unwrap()], "empty mesh"),
         (&["sphere", "--size", "20000x20000"], "16384"),
         (
