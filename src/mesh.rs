@@ -513,6 +513,20 @@ fn parse_obj_bytes(bytes: &[u8], file: Option<&str>) -> Result<(Mesh, Vec<String
         Some(f) => format!("{f}:{line}"),
         None => format!("line {line}"),
     };
+    // UTF-16 (and binary files) hold NUL bytes, which no OBJ text does.
+    if let Some(i) = bytes.iter().position(|&b| b == 0) {
+        let line = 1 + bytes[..i].iter().filter(|&&b| b == b'\n').count();
+        let utf16 = bytes.starts_with(b"\xFE\xFF") || bytes.starts_with(b"\xFF\xFE");
+        bail!(
+            "{}: a NUL byte: {}",
+            at(line),
+            if utf16 {
+                "this is UTF-16 text; OBJ is read as UTF-8 (or ASCII)"
+            } else {
+                "not a text file"
+            }
+        );
+    }
     let (mut pos, mut tex, mut nrm) = (Vec::new(), Vec::new(), Vec::new());
     let mut m = Mesh::default();
     // This object's vertices by their `[v, vt, vn]`, cleared by `o` and `g`.
@@ -1108,6 +1122,16 @@ mod tests {
         latin1.extend_from_slice(tri.as_bytes());
         let (m, n) = parse_obj_bytes(&latin1, None).unwrap();
         assert_eq!((m.triangles(), n.len()), (1, 0));
+        for (bytes, want) in [
+            (
+                &b"\xFE\xFF\0v\0 \x001"[..],
+                "line 1: a NUL byte: this is UTF-16",
+            ),
+            (b"v 0 0 0\nv 1\0", "line 2: a NUL byte: not a text file"),
+        ] {
+            let e = Mesh::from_obj_bytes(bytes, None).unwrap_err().to_string();
+            assert!(e.contains(want), "{e}");
+        }
         assert_eq!(
             obj_triangle_count(b"f 1 2 3\nf 1 2 3 4 \\\n 5\n# f 1 2 3\nfo 1 2 3\n"),
             4

@@ -764,3 +764,61 @@ fn volume_lod_flags_and_points_files() {
         assert_clean_failure(&texmap(&args), 2, needle);
     }
 }
+
+/// An OBJ file's errors and warnings name FILE:LINE; a directory is named as one.
+#[test]
+fn render_obj_errors_and_warnings_name_file_and_line() {
+    let d = temp("obj");
+    let out = d.join("x.png");
+    let out = out.to_str().unwrap();
+    let broken = d.join("broken.obj");
+    std::fs::write(&broken, "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1/1/1/1 2 3\n").unwrap();
+    let o = texmap(&[
+        "render",
+        broken.to_str().unwrap(),
+        "-o",
+        out,
+        "--backend",
+        "cpu",
+    ]);
+    assert_clean_failure(&o, 2, "broken.obj:4: face corner \"1/1/1/1\"");
+    let dir = d.join("dir.obj");
+    std::fs::create_dir_all(&dir).unwrap();
+    let o = texmap(&[
+        "render",
+        dir.to_str().unwrap(),
+        "-o",
+        out,
+        "--backend",
+        "cpu",
+    ]);
+    assert_clean_failure(&o, 2, "dir.obj: is a directory, not an OBJ file");
+    // Loads (a byte-order mark, a trailing comment), with one warning per kind ignored.
+    let odd = d.join("odd.obj");
+    std::fs::write(
+        &odd,
+        "\u{feff}v -1 -1 0 # a corner\nv 1 -1 0\nv 0 1 0\nvt 0.5 0.5\nl 1 2 3\ncurv 0 1 1 2\n\
+         f 1/1 2/1 3\n",
+    )
+    .unwrap();
+    let o = texmap(&[
+        "render",
+        odd.to_str().unwrap(),
+        "-o",
+        out,
+        "--backend",
+        "cpu",
+        "--size",
+        "16x16",
+    ]);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(0), "{err}");
+    for want in [
+        "odd.obj:5: lines and polylines",
+        "odd.obj:6: unknown statement \"curv\"",
+        "odd.obj:7: a face with corners lacking texture coordinates",
+    ] {
+        assert!(err.contains(want), "expected {want:?} in: {err}");
+    }
+    std::fs::remove_dir_all(&d).unwrap();
+}
