@@ -790,14 +790,14 @@ mod tests {
         assert!(Mesh::open("teapot").is_err());
     }
 
-    /// `m`'s arrays as bits, so `-0.0` and `0.0` differ.
-    fn bits(m: &Mesh) -> (Vec<[u32; 3]>, Vec<[u32; 3]>, Vec<[u32; 2]>, Vec<[u32; 3]>) {
-        (
-            m.positions.iter().map(|p| p.map(f32::to_bits)).collect(),
-            m.normals.iter().map(|p| p.map(f32::to_bits)).collect(),
-            m.uvs.iter().map(|p| p.map(f32::to_bits)).collect(),
-            m.indices.clone(),
-        )
+    /// `m`'s arrays as bits (so `-0.0` and `0.0` differ): positions, normals, uvs, indices.
+    fn bits(m: &Mesh) -> [Vec<u32>; 4] {
+        [
+            m.positions.iter().flatten().map(|c| c.to_bits()).collect(),
+            m.normals.iter().flatten().map(|c| c.to_bits()).collect(),
+            m.uvs.iter().flatten().map(|c| c.to_bits()).collect(),
+            m.indices.iter().flatten().copied().collect(),
+        ]
     }
 
     /// The warnings `text` gives (and its mesh).
