@@ -214,3 +214,164 @@ fn failures_junit_html_and_expectations() {
     let o = texmap(&strict);
     assert_eq!(o.status.code(), Some(1), "{}", text(&o));
 }
+
+/// A case that loses the device and a case that panics each fail with their reason, and the
+/// cases after them run on a fresh device and pass.
+#[test]
+fn a_lost_device_or_a_panic_fails_only_its_own_case() {
+    use texmap::cases::{Case, CaseResult};
+    use texmap::conformance::{self, RunOptions, Verdict};
+    use texmap::gpu::{Binding, BufferDesc, Gpu, GpuOptions};
+
+    let opts = GpuOptions {
+        validation: true,
+        ..GpuOptions::from_env()
+    };
+    // 100 ms: the spin below runs seconds on lavapipe.
+    let mut gpu = Gpu::new(&GpuOptions {
+        timeout: std::time::Duration::from_millis(100),
+        ..opts.clone()
+    })
+    .expect("a Vulkan device (run tools/setup.sh)");
+    let mut reopened = 0;
+    let mut reopen = || {
+        reopened += 1;
+        Ok(Gpu::new(&opts)?)
+    };
+    let spin = Case::new("lost/spin", |gpu: &Gpu| {
+        let kernel = gpu.kernel("spin", &[])?;
+        let out = gpu.create_buffer(&BufferDesc::storage("spin out", 64))?;
+        // 16384 x 64 invocations of 60000 dependent steps (6e10): seconds on lavapipe, a few
+        // on a CPU as fast as two of these cores, well over 100 ms anywhere texmap runs.
+        gpu.dispatch(
+            &kernel,
+            &[Binding::Buffer(0, &out)],
+            &60_000u32.to_ne_bytes(),
+            [16_384, 1, 1],
+        )?;
+        Ok(CaseResult::new())
+    });
+    let panics = Case::new("lost/panic", |_: &Gpu| -> anyhow::Result<CaseResult> {
+        panic!("boom {}", 42)
+    });
+    let mut list = vec![spin, panics];
+    list.extend(texmap::cases::matching("procedural/checkerboard/1x1"));
+    list.extend(texmap::cases::matching("mip/1x1/r32f"));
+    assert_eq!(list.len(), 4);
+    let d = temp("lost-device");
+    let outcomes = conformance::run(
+        &mut gpu,
+        &mut reopen,
+        &list,
+        &RunOptions::default(),
+        &d,
+        |_| {},
+    );
+    let error = |i: usize| {
+        outcomes[i]
+            .report
+            .as_ref()
+            .and_then(|r| r.error.clone())
+            .unwrap_or_default()
+    };
+    assert_eq!(outcomes[0].verdict, Verdict::Fail);
+    assert!(
+        error(0).contains("spin") && error(0).contains("did not finish"),
+        "{}",
+        error(0)
+    );
+    let notes = outcomes[0].report.as_ref().unwrap().notes.join("\n");
+    assert!(notes.contains("lost during this case"), "{notes}");
+    assert_eq!(outcomes[1].verdict, Verdict::Fail);
+    assert!(error(1).contains("panicked: boom 42"), "{}", error(1));
+    for o in &outcomes[2..] {
+        assert_eq!(
+            o.verdict,
+            Verdict::Pass,
+            "{}",
+            o.report.as_ref().unwrap().text()
+        );
+    }
+    assert_eq!(
+        reopened, 2,
+        "a fresh device after the loss and after the panic"
+    );
+    assert!(gpu.lost().is_none());
+    std::fs::remove_dir_all(d).ok();
+}
+
+/// `--timeout` far below any submission: each case fails with its own timeout, not with the
+/// loss of the one before it.
+#[test]
+fn each_case_after_a_lost_device_runs_on_a_fresh_one() {
+    let d = temp("lost-cli");
+    let report = d.join("report");
+    let o = texmap(&[
+        "--timeout",
+        "0.000001",
+        "conformance",
+        "--filter",
+        "procedural/checkerboard",
+        "--report",
+        report.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o));
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(report.join("report.json")).unwrap())
+            .unwrap();
+    let cases = json["cases"].as_array().unwrap();
+    assert!(cases.len() >= 2, "{}", text(&o));
+    for c in cases {
+        let err = c["report"]["error"].as_str().unwrap_or("");
+        // Before, every case after the first said "the GPU is lost (... did not finish ...)".
+        assert!(
+            err.starts_with("the GPU did not finish") || c["verdict"] == "pass",
+            "{}: {err}",
+            c["name"]
+        );
+    }
+    std::fs::remove_dir_all(d).ok();
+}
+
+/// A rule that matches no case (misspelt or stale) is a warning, and under `--strict` an error.
+#[test]
+fn an_expectations_rule_matching_no_case_is_reported() {
+    let d = temp("unmatched-rule");
+    let path = d.join("baseline.txt");
+    std::fs::write(
+        &path,
+        "procedural/checkerboard/1x1 fail  # kept\nprocedual/* skip  # misspelt\n",
+    )
+    .unwrap();
+    let args = |strict: bool| {
+        let mut a = vec![
+            "conformance",
+            "--list",
+            "--filter",
+            "procedural/checkerboard/1x1",
+            "--expectations",
+            path.to_str().unwrap(),
+        ];
+        if strict {
+            a.push("--strict");
+        }
+        texmap(&a.iter().map(|s| &**s).collect::<Vec<&str>>())
+    };
+    let o = args(false);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    let want = format!(
+        "{}:2: rule \"procedual/*\" (skip) matches no case",
+        path.display()
+    );
+    assert!(err.contains(&format!("warning: {want}")), "{err}");
+    assert!(
+        !err.contains(":1:"),
+        "the matching rule is not reported: {err}"
+    );
+    let o = args(true);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o));
+    assert!(err.contains(&format!("error: {want}")), "{err}");
+    std::fs::remove_dir_all(d).ok();
+}

@@ -283,6 +283,9 @@ fn texmap_shaders_emits_every_compiled_variant() {
             "{out}{}",
             String::from_utf8_lossy(&o.stderr)
         );
+        let err = String::from_utf8_lossy(&o.stderr);
+        // What naga cannot translate is a note on stdout, never an error log line.
+        assert!(!err.contains("ERROR"), "{lang}: {err}");
         let index = std::fs::read_to_string(dir.join("variants.txt")).unwrap();
         let spvs: Vec<_> = std::fs::read_dir(&dir)
             .unwrap()
@@ -311,7 +314,11 @@ fn texmap_shaders_emits_every_compiled_variant() {
             let last = line.rsplit('\t').next().unwrap();
             if let Some(why) = last.strip_prefix("not translated: ") {
                 assert!(!why.is_empty(), "a reason: {line}");
-                assert!(out.contains(why), "listed on stdout too: {line}");
+                assert!(
+                    out.lines()
+                        .any(|l| l.starts_with("note: ") && l.ends_with(why)),
+                    "a note on stdout too: {line}\n{out}"
+                );
             } else {
                 let text = std::fs::read_to_string(dir.join(last)).unwrap();
                 assert!(
@@ -321,4 +328,122 @@ fn texmap_shaders_emits_every_compiled_variant() {
             }
         }
     }
+}
+
+/// A syntax error inside an `#if` branch that only a define enables: the plain compile passes
+/// it, `texmap shaders` compiles every variant the ops request and names the file, line and
+/// variant.
+#[test]
+fn texmap_shaders_compiles_every_variant_the_ops_request() {
+    let dir = copy_of_shaders("variant-cli");
+    let path = dir.join("mip.comp");
+    let src = std::fs::read_to_string(&path).unwrap();
+    // The first `#if WIDE` branch, taken only by the wide sums of 8-bit formats.
+    let at = src
+        .find("#if WIDE\n")
+        .expect("mip.comp has an #if WIDE branch")
+        + "#if WIDE\n".len();
+    let line = src[..at].lines().count() + 1;
+    let broken = format!("{}    nope wide;\n{}", &src[..at], &src[at..]);
+    std::fs::write(&path, broken).unwrap();
+    let set = ShaderSet::Dir(dir.clone());
+    compile(&set, "mip", &[]).expect("the plain compile skips the branch");
+    let (code, err) = shaders_cli(&dir);
+    assert_eq!(code, Some(1), "{err}");
+    assert!(
+        err.contains(&format!("{}:{line}:", path.display())) && err.contains("WIDE=1"),
+        "{err}"
+    );
+    std::fs::remove_dir_all(dir).ok();
+}
+
+/// The variant list is the ops' own: each shader it names exists, every variant compiles, and
+/// each op's switches are there.
+#[test]
+fn every_variant_the_ops_request_compiles() {
+    let variants = texmap::gpu::ops::variants();
+    let set = ShaderSet::Embedded;
+    for v in &variants {
+        compile(&set, &v.shader, &v.defines)
+            .unwrap_or_else(|e| panic!("{} {:?}: {e}", v.shader, v.defines));
+    }
+    let has = |shader: &str, key: &str, value: &str| {
+        variants.iter().any(|v| {
+            v.shader == shader && v.defines.iter().any(|(k, val)| k == key && val == value)
+        })
+    };
+    assert!(has("mip", "WIDE", "1") && has("mip", "FUSE2", "1"));
+    assert!(has("sample2d", "FILTER", "3") && has("volume", "LOD", "1"));
+    assert!(has("noise", "SIMPLEX_SAFE", "1") && has("noise", "POINTS", "1"));
+    assert!(has("raster_resolve", "SOLID_NOISE", "1"));
+    assert!(has("raster_driver.frag", "VK_SAMPLER", "1"));
+    assert!(has("bake", "POINTS", "1"));
+}
+
+/// 64-bit atomics need a feature per storage class: read from each atomic's pointer.
+#[test]
+fn int64_atomics_are_classified_by_storage_class() {
+    use texmap::shader::spirv::{int64_atomic_storage_classes, storage_class as sc};
+    let raster = compile(&ShaderSet::Embedded, "raster", &[]).unwrap();
+    assert_eq!(
+        int64_atomic_storage_classes(&raster.spirv),
+        vec![Some(sc::STORAGE_BUFFER)]
+    );
+    let dir = temp_dir("shared64");
+    std::fs::write(
+        dir.join("shared64.comp"),
+        "#version 460\n#extension GL_EXT_shader_atomic_int64 : require\n\
+         layout(local_size_x = 64) in;\n\
+         layout(set = 0, binding = 0) buffer Out { uint64_t v[]; } o;\n\
+         shared uint64_t s;\n\
+         void main() { atomicAdd(s, uint64_t(1)); barrier(); o.v[gl_LocalInvocationID.x] = s; }\n",
+    )
+    .unwrap();
+    let shared = compile(&ShaderSet::Dir(dir.clone()), "shared64", &[]).unwrap();
+    assert_eq!(
+        int64_atomic_storage_classes(&shared.spirv),
+        vec![Some(sc::WORKGROUP)]
+    );
+    // 32-bit atomics need nothing.
+    let procedural = compile(&ShaderSet::Embedded, "procedural", &[]).unwrap();
+    assert!(int64_atomic_storage_classes(&procedural.spirv).is_empty());
+    std::fs::remove_dir_all(dir).ok();
+}
+
+/// `TEXMAP_DISABLE_FEATURES=shaderBufferInt64Atomics`: the rasterizer's buffer atomics are
+/// refused by name before any pipeline, not left to the validation layer (VUID-06278).
+#[test]
+fn a_disabled_buffer_atomics_feature_refuses_the_rasterizer_by_name() {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_texmap"))
+        .args(["shaders", "--validation"])
+        .env_remove("TEXMAP_SHADER_DIR")
+        .env("TEXMAP_DISABLE_FEATURES", "shaderBufferInt64Atomics")
+        .output()
+        .expect("texmap runs");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("raster.comp")
+            && err.contains("StorageBuffer")
+            && err.contains("shaderBufferInt64Atomics")
+            && !err.contains("VUID"),
+        "{err}"
+    );
+    let d = temp_dir("atomics-render");
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_texmap"))
+        .args(["--validation", "render", "--size", "16x16", "-o"])
+        .arg(d.join("r.png"))
+        .env_remove("TEXMAP_SHADER_DIR")
+        .env("TEXMAP_DISABLE_FEATURES", "shaderBufferInt64Atomics")
+        .output()
+        .expect("texmap runs");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("shader raster")
+            && err.contains("shaderBufferInt64Atomics")
+            && !err.contains("VUID"),
+        "{err}"
+    );
+    std::fs::remove_dir_all(d).ok();
 }

@@ -234,8 +234,11 @@ pub fn random_base(size: [u32; 3], format: Format) -> Result<Level> {
     })
 }
 
-fn chain_case(size: [u32; 3], format: Format) -> Case {
-    let dims = if size[2] == 1 && format != Format::R8 {
+/// The chain case of `size` and `format`, named `mip/WxH/F` for a 2D base, `mip/WxHxD/F` for a
+/// volume (`volume`; r8 bases are always volumes). A 1x1x1 volume runs the same one-level
+/// chain as the 1x1 texture, but under its own name.
+fn chain_case(size: [u32; 3], format: Format, volume: bool) -> Case {
+    let dims = if !volume && size[2] == 1 && format != Format::R8 {
         format!("{}x{}", size[0], size[1])
     } else {
         format!("{}x{}x{}", size[0], size[1], size[2])
@@ -332,18 +335,18 @@ pub fn cases() -> Vec<Case> {
     let mut cases = Vec::new();
     for [w, h] in SIZES_2D {
         for f in FORMATS_2D {
-            cases.push(chain_case([w, h, 1], f));
+            cases.push(chain_case([w, h, 1], f, false));
         }
     }
     for s in SIZES_3D {
         for f in FORMATS_3D {
-            cases.push(chain_case(s, f));
+            cases.push(chain_case(s, f, true));
         }
     }
     // Odd extents big enough for several tiles of the fused two-level step (mip_fused.comp),
     // so tiles share their odd boundary texels.
     for s in FUSED_SIZES {
-        cases.push(chain_case(s, Format::Rgba8));
+        cases.push(chain_case(s, Format::Rgba8, false));
     }
     for s in [[64, 64, 1], [256, 256, 1], [37, 23, 1], [255, 3, 1]] {
         for f in FORMATS_2D {

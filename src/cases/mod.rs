@@ -56,7 +56,26 @@ pub fn all() -> Vec<Case> {
     cases.extend(mip::cases());
     cases.extend(raster::cases());
     cases.extend(lod::cases());
+    assert_unique(&cases);
     cases
+}
+
+/// Panics naming every case name registered more than once: a name is how filters,
+/// expectations, reports and evidence folders find a case, so two cases must not share one.
+pub fn assert_unique(cases: &[Case]) {
+    let mut seen = std::collections::HashSet::new();
+    let mut twice: Vec<&str> = cases
+        .iter()
+        .filter(|c| !seen.insert(c.name.as_str()))
+        .map(|c| c.name.as_str())
+        .collect();
+    twice.sort_unstable();
+    twice.dedup();
+    assert!(
+        twice.is_empty(),
+        "case names registered more than once: {}",
+        twice.join(", ")
+    );
 }
 
 /// Cases whose name contains `filter` (`*` matches any run of characters).
@@ -201,6 +220,21 @@ pub fn run_case(gpu: &Gpu, case: &Case, evidence_root: &Path) -> CaseReport {
 }
 
 impl CaseReport {
+    /// A failed report of case `name` that ran nothing, with `error` as its reason.
+    pub fn not_run(name: &str, error: String) -> Self {
+        Self {
+            name: name.to_string(),
+            passed: false,
+            error: Some(error),
+            checks: Vec::new(),
+            failures: Vec::new(),
+            evidence: Vec::new(),
+            notes: Vec::new(),
+            validation_errors: Vec::new(),
+            duration: Duration::ZERO,
+        }
+    }
+
     /// The report as text: a verdict line, then one indented line per check, note, error.
     pub fn text(&self) -> String {
         let mut s = format!(
@@ -259,6 +293,32 @@ mod tests {
         assert!(glob_match("sample2d/*/repeat", "sample2d/bilinear/repeat"));
         assert!(!glob_match("sample2d/*/clamp", "sample2d/bilinear/repeat"));
         assert!(glob_match("*", "anything"));
+    }
+
+    #[test]
+    fn every_registered_name_is_unique() {
+        // all() asserts it; the count says the mip volume 1x1x1 cases are there under their own
+        // names.
+        let cases = super::all();
+        let names: std::collections::HashSet<&str> =
+            cases.iter().map(|c| c.name.as_str()).collect();
+        assert_eq!(names.len(), cases.len());
+        for n in [
+            "mip/1x1/rgba8",
+            "mip/1x1x1/rgba8",
+            "mip/1x1x1/r32f",
+            "mip/1x1x1/r8",
+        ] {
+            assert!(names.contains(n), "{n}");
+        }
+    }
+
+    #[test]
+    #[should_panic(expected = "registered more than once: a/b")]
+    fn a_repeated_name_is_refused() {
+        use super::{assert_unique, Case, CaseResult};
+        let case = |n: &str| Case::new(n, |_| Ok(CaseResult::new()));
+        assert_unique(&[case("a/b"), case("a/c"), case("a/b")]);
     }
 
     #[test]

@@ -29,7 +29,8 @@ pub struct Args {
     /// Extra tries for a case the expectations mark as a flake.
     #[arg(long, value_name = "N", default_value_t = 2)]
     pub flake_retries: u32,
-    /// An unexpected pass (a case expected to fail that passes) fails the run.
+    /// An unexpected pass (a case expected to fail that passes) fails the run, and so does an
+    /// expectations rule that matches no case (without it, a warning).
     #[arg(long)]
     pub strict: bool,
     /// Write JUnit XML here.
@@ -53,6 +54,30 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
         Some(p) => Expectations::load(p).map_err(|e| super::usage(e.into()))?,
         None => Expectations::default(),
     };
+    if let Some(path) = &args.expectations {
+        // Against every registered case, not the filtered ones: a baseline serves the whole suite.
+        let all = cases::all();
+        let names: Vec<&str> = all.iter().map(|c| c.name.as_str()).collect();
+        let unmatched = expectations.unmatched(&names);
+        for r in &unmatched {
+            let expect = format!("{:?}", r.expect).to_lowercase();
+            eprintln!(
+                "{}: {}:{}: rule {:?} ({expect}) matches no case",
+                if args.strict { "error" } else { "warning" },
+                path.display(),
+                r.line,
+                r.pattern,
+            );
+        }
+        if args.strict && !unmatched.is_empty() {
+            anyhow::bail!(
+                "{} rule(s) of {} match no case (--strict); `texmap conformance --list` names \
+                 every case",
+                unmatched.len(),
+                path.display()
+            );
+        }
+    }
     let mut list = cases::matching(filter);
     if list.is_empty() {
         anyhow::bail!("no case matches {filter:?}");
@@ -71,7 +96,7 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
         }
         return Ok(Outcome::Success);
     }
-    let gpu = ctx.gpu()?;
+    let mut gpu = ctx.gpu()?;
     std::fs::create_dir_all(&args.report)
         .with_context(|| format!("cannot create report folder {}", args.report.display()))?;
     let evidence = args.report.join("evidence");
@@ -90,7 +115,8 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
         b
     });
     let details = args.details;
-    let outcomes = conformance::run(&gpu, &list, &opts, &evidence, |o| {
+    let mut reopen = || ctx.gpu();
+    let outcomes = conformance::run(&mut gpu, &mut reopen, &list, &opts, &evidence, |o| {
         let quiet = o.verdict != Verdict::Fail && !details;
         let text = match (&o.report, quiet) {
             (Some(r), false) => format!("{}\n    {}", o.line(), r.text().replace('\n', "\n    ")),

@@ -300,11 +300,12 @@ pub fn main() -> ExitCode {
         }
     }
     let cli = Cli::parse();
-    // naga's SPIR-V reader warns about decorations it ignores (NoContraction from `precise`):
-    // noise for users, shown from -vv on.
+    // naga's SPIR-V reader warns about decorations it ignores (NoContraction from `precise`),
+    // and its validator logs as an error what it also returns (`shaders --emit --lang msl`
+    // prints that as a note): noise for users, shown from -vv on.
     let level = match cli.global.verbose {
-        0 => "warn,naga=error",
-        1 => "info,naga=error",
+        0 => "warn,naga=off",
+        1 => "info,naga=off",
         _ => "debug",
     };
     env_logger::Builder::from_env(env_logger::Env::default().default_filter_or(level))

@@ -22,6 +22,16 @@ pub struct Args {
     pub cases: Option<String>,
 }
 
+/// ` (variant K=V K=V)` for a variant's defines, empty without any: appended to a message
+/// about one variant.
+pub fn variant_suffix(defines: &[(String, String)]) -> String {
+    if defines.is_empty() {
+        return String::new();
+    }
+    let d: Vec<String> = defines.iter().map(|(k, v)| format!("{k}={v}")).collect();
+    format!(" (variant {})", d.join(" "))
+}
+
 /// Prints one shader's reflected interface.
 pub fn print_reflection(name: &str, r: &Reflection) {
     let [x, y, z] = r.workgroup_size;
@@ -53,7 +63,7 @@ pub fn print_reflection(name: &str, r: &Reflection) {
 }
 
 /// Runs `texmap shaders`: exit 1 when the source set has no shaders or lacks one texmap runs,
-/// when a shader does not compile, or when one exceeds the device's limits or needs a feature
+/// when a shader does not compile (without defines, or in any variant the ops request), or when one exceeds the device's limits or needs a feature
 /// the device does not enable.
 pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
     let set = ctx.shader_set();
@@ -81,6 +91,8 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
             None
         }
     };
+    let variants = crate::gpu::ops::variants();
+    let mut compiled = 0;
     for name in names {
         match shader::compile(&set, &name, &[]) {
             Ok(c) => {
@@ -93,9 +105,32 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
             Err(e) => {
                 eprintln!("{e}");
                 failed += 1;
+                continue;
+            }
+        }
+        // Every variant the ops can request: an error in an `#if` branch the plain compile
+        // skips is found here, not when a run first takes that branch.
+        for v in variants.iter().filter(|v| v.shader == name) {
+            compiled += 1;
+            match shader::compile(&set, &name, &v.defines) {
+                Ok(c) => {
+                    if let Some(Err(e)) = gpu.as_ref().map(|g| g.check_shader(&c)) {
+                        eprintln!(
+                            "{}: {e}{}",
+                            set.display_path(&shader::stage_of(&name).0),
+                            variant_suffix(&v.defines)
+                        );
+                        failed += 1;
+                    }
+                }
+                Err(e) => {
+                    eprintln!("{e}{}", variant_suffix(&v.defines));
+                    failed += 1;
+                }
             }
         }
     }
+    println!("{compiled} variants the ops request compiled and checked");
     if let (Some(dir), true) = (&args.emit, failed == 0) {
         if let Some(pattern) = &args.cases {
             let gpu = gpu
@@ -124,7 +159,19 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
         );
         for w in untranslated {
             let why = w.translation.as_ref().err().unwrap();
-            println!("    not translated: {} [{}]: {why}", w.name, w.defines);
+            // What naga's back end cannot say in that language: recorded in variants.txt, not
+            // a failure of texmap's shaders.
+            println!(
+                "note: {} [{}] not translated to {:?}: {}",
+                w.name,
+                if w.defines.is_empty() {
+                    "-"
+                } else {
+                    &w.defines
+                },
+                args.lang,
+                why.replace(['\n', '\t'], " ")
+            );
         }
     }
     if let Some(gpu) = &gpu {

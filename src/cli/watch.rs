@@ -30,27 +30,67 @@ pub struct Args {
     pub report: PathBuf,
 }
 
-/// Compiles the changed shaders (every shader, `.vert` and `.frag` included, when anything but
-/// `.comp` files or nothing specific changed) without defines; prints each error as `file:line: message`. True when all compiled.
+/// Whether `path` is a file the shaders are made of: a stage (`.comp`, `.vert`, `.frag`) or an
+/// include (`.glsl`).
+fn is_shader_source(path: &Path) -> bool {
+    path.extension()
+        .is_some_and(|e| e == "comp" || e == "vert" || e == "frag" || e == "glsl")
+}
+
+/// Compiles what changed: the saved stage files (`.comp` by name, `.vert` and `.frag` with their
+/// extension), or every shader when an include (`.glsl`) changed or nothing specific did (the
+/// first run); each in every variant the ops request ([`crate::gpu::ops::variants`]). Prints
+/// each error as `file:line: message`, and each shader texmap runs that the folder lacks. True
+/// when all compiled and none is missing: otherwise the cases would only fail for it.
 fn compile_changed(set: &ShaderSet, changed: &[PathBuf]) -> Result<bool> {
     shader::forget_compiled();
-    let comps: Vec<String> = changed
+    let mut ok = true;
+    for missing in set.missing_shaders()? {
+        println!(
+            "{}: missing (texmap runs it)",
+            set.display_path(&shader::stage_of(&missing).0)
+        );
+        ok = false;
+    }
+    let stages: Vec<String> = changed
         .iter()
-        .filter(|p| p.extension().is_some_and(|e| e == "comp"))
-        .filter_map(|p| p.file_stem().map(|s| s.to_string_lossy().into_owned()))
+        .filter(|p| p.extension().is_some_and(|e| e != "glsl"))
+        .filter_map(|p| {
+            let file = p.file_name()?.to_string_lossy().into_owned();
+            Some(match file.strip_suffix(".comp") {
+                Some(stem) => stem.to_string(),
+                None => file,
+            })
+        })
         .collect();
-    let names = if comps.is_empty() || comps.len() < changed.len() {
+    let names = if stages.is_empty() || stages.len() < changed.len() {
         let mut all = set.compute_shaders()?;
         all.extend(set.graphics_shaders()?);
         all
     } else {
-        comps
+        stages
     };
-    let mut ok = true;
+    let variants = crate::gpu::ops::variants();
     for name in names {
-        if let Err(e) = shader::compile(set, &name, &[]) {
-            println!("{e}");
-            ok = false;
+        // A deleted file: reported as missing above (or not one texmap runs).
+        if set.source(&shader::stage_of(&name).0).is_err() {
+            continue;
+        }
+        let mut defines: Vec<&Vec<(String, String)>> = variants
+            .iter()
+            .filter(|v| v.shader == name)
+            .map(|v| &v.defines)
+            .collect();
+        let none = Vec::new();
+        if defines.is_empty() {
+            defines.push(&none);
+        }
+        for d in defines {
+            if let Err(e) = shader::compile(set, &name, d) {
+                println!("{e}{}", super::shaders::variant_suffix(d));
+                ok = false;
+                break;
+            }
         }
     }
     Ok(ok)
@@ -59,10 +99,18 @@ fn compile_changed(set: &ShaderSet, changed: &[PathBuf]) -> Result<bool> {
 /// One rerun: a fresh device (its pipeline cache would hold the old shaders), the matching
 /// cases, the summary and the first failure.
 fn rerun(ctx: &CliCtx, filter: &str, report: &Path) -> Result<()> {
-    let gpu = ctx.gpu()?;
+    let mut gpu = ctx.gpu()?;
     let list = cases::matching(filter);
     let start = Instant::now();
-    let outcomes = conformance::run(&gpu, &list, &RunOptions::default(), report, |_| {});
+    let mut reopen = || ctx.gpu();
+    let outcomes = conformance::run(
+        &mut gpu,
+        &mut reopen,
+        &list,
+        &RunOptions::default(),
+        report,
+        |_| {},
+    );
     let summary = Summary::of(&outcomes);
     println!(
         "{} in {:.1} s",
@@ -95,6 +143,14 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
     if !dir.is_dir() {
         return Err(usage(anyhow::anyhow!(
             "shader folder {} is not a directory",
+            dir.display()
+        )));
+    }
+    let set = ShaderSet::Dir(dir.clone());
+    let any = |names: Result<Vec<String>, _>| names.map(|n| !n.is_empty()).unwrap_or(false);
+    if !any(set.compute_shaders()) && !any(set.graphics_shaders()) {
+        return Err(usage(anyhow::anyhow!(
+            "shader folder {} has no shaders (*.comp, *.vert, *.frag): give a copy of shaders/",
             dir.display()
         )));
     }
@@ -131,7 +187,7 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
         if compile_changed(&set, changed)? {
             rerun(&ctx, &filter, &args.report)?;
         } else {
-            println!("not run: a shader does not compile");
+            println!("not run: a shader does not compile or is missing");
         }
         println!("watching {} (Ctrl-C to stop)", dir.display());
         Ok(())
@@ -147,7 +203,7 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
         while let Ok(more) = rx.recv_timeout(SETTLE) {
             changed.extend(more);
         }
-        changed.retain(|p| p.extension().is_some_and(|e| e == "comp" || e == "glsl"));
+        changed.retain(|p| is_shader_source(p));
         if changed.is_empty() {
             continue;
         }

@@ -111,6 +111,15 @@ impl Expectations {
     pub fn rule_for(&self, case: &str) -> Option<&Rule> {
         self.rules.iter().find(|r| glob_full(&r.pattern, case))
     }
+
+    /// The rules whose pattern matches none of `names` (a misspelt or stale rule, which
+    /// would otherwise expect nothing without a word).
+    pub fn unmatched<'a>(&'a self, names: &[&str]) -> Vec<&'a Rule> {
+        self.rules
+            .iter()
+            .filter(|r| !names.iter().any(|n| glob_full(&r.pattern, n)))
+            .collect()
+    }
 }
 
 #[cfg(test)]
@@ -133,6 +142,18 @@ mod tests {
         // Patterns match the whole name, not a part of it.
         assert!(e.rule_for("volume/xy").is_none());
         assert!(e.rule_for("other/noise/fbm").is_none());
+    }
+
+    #[test]
+    fn rules_that_match_no_case_are_found() {
+        let e = Expectations::parse("noise/* fail\nnoize/* skip\nnoise/fbm flake\n", "t").unwrap();
+        let lines: Vec<usize> = e
+            .unmatched(&["noise/fbm", "mip/1x1/r8"])
+            .iter()
+            .map(|r| r.line)
+            .collect();
+        // A shadowed rule still matches a case; only the misspelt one is unmatched.
+        assert_eq!(lines, vec![2]);
     }
 
     #[test]

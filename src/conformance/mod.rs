@@ -159,10 +159,96 @@ pub struct RunOptions {
     pub flake_retries: u32,
 }
 
+/// The text of a panic's payload (`panic!` with a message gives a `&str` or a `String`).
+fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
+    payload
+        .downcast_ref::<&str>()
+        .map(|s| s.to_string())
+        .or_else(|| payload.downcast_ref::<String>().cloned())
+        .unwrap_or_else(|| "a panic without a message".into())
+}
+
+/// One try of `case`, so that neither a lost device nor a panic sinks the cases after it: a
+/// panic becomes the case's failure with its message, and after a loss (or a panic, which may
+/// leave the device's locks poisoned) `reopen` gives the next case a fresh device. The lost
+/// `Gpu` is dropped, which leaks its objects rather than free what the GPU may still use.
+fn try_case(
+    gpu: &mut Gpu,
+    reopen: &mut dyn FnMut() -> anyhow::Result<Gpu>,
+    case: &Case,
+    evidence: &Path,
+) -> CaseReport {
+    if let Some(cause) = gpu.lost() {
+        // Lost by an earlier case whose reopening failed: try again, or say why it did not run.
+        match reopen() {
+            // A lost device leaks its objects on drop.
+            Ok(fresh) => *gpu = fresh,
+            Err(e) => {
+                return CaseReport::not_run(
+                    &case.name,
+                    format!("not run: the GPU was lost ({cause}) and could not be reopened: {e:#}"),
+                )
+            }
+        }
+    }
+    let start = std::time::Instant::now();
+    let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        run_case(gpu, case, evidence)
+    }));
+    let panicked = result.is_err();
+    let mut report = result.unwrap_or_else(|payload| {
+        let mut r = CaseReport::not_run(
+            &case.name,
+            format!("the case panicked: {}", panic_message(payload.as_ref())),
+        );
+        r.validation_errors = gpu.take_validation_errors();
+        r.duration = start.elapsed();
+        r
+    });
+    let lost = gpu.lost();
+    if let Some(cause) = &lost {
+        report.passed = false;
+        let what = format!(
+            "the GPU was lost during this case ({cause}); the cases after it run on a fresh device"
+        );
+        match &report.error {
+            None => report.error = Some(what),
+            Some(e) if !e.contains("lost") => report.notes.push(what),
+            Some(_) => {}
+        }
+    }
+    if lost.is_some() || panicked {
+        // What the layer says while the old device is dropped belongs to this case.
+        let sink = gpu.validation_sink();
+        match reopen() {
+            Ok(fresh) => {
+                let old = std::mem::replace(gpu, fresh);
+                // Dropping a device a panic left half-used may panic on a poisoned lock: that
+                // leaks what is left of it, and the run goes on.
+                let dropped =
+                    std::panic::catch_unwind(std::panic::AssertUnwindSafe(move || drop(old)));
+                if dropped.is_err() {
+                    report
+                        .notes
+                        .push("the old device could not be closed cleanly (leaked)".into());
+                }
+                report.validation_errors.extend(sink.take_errors());
+            }
+            Err(e) => report
+                .notes
+                .push(format!("a fresh device could not be opened: {e:#}")),
+        }
+        report.passed &= report.validation_errors.is_empty();
+    }
+    report
+}
+
 /// Runs `cases` in order, calling `progress` after each with the outcome; failed comparisons leave
-/// their evidence under `evidence`.
+/// their evidence under `evidence`. A case that loses the device or panics fails with the reason,
+/// and the device is replaced by `reopen()` for the cases after it.
 pub fn run(
-    gpu: &Gpu,
+    gpu: &mut Gpu,
+    reopen: &mut dyn FnMut() -> anyhow::Result<Gpu>,
     cases: &[Case],
     opts: &RunOptions,
     evidence: &Path,
@@ -193,7 +279,7 @@ pub fn run(
             let mut total = Duration::ZERO;
             let mut report = loop {
                 tries += 1;
-                let r = run_case(gpu, case, evidence);
+                let r = try_case(gpu, reopen, case, evidence);
                 total += r.duration;
                 if r.passed || tries >= max_tries {
                     break r;

@@ -37,7 +37,8 @@ fn capability_need(id: u32) -> Option<Need> {
         "Int16" => Need::Feature(&["shaderInt16"]),
         "Int8" => Need::Feature(&["shaderInt8"]),
         "Float16" => Need::Feature(&["shaderFloat16"]),
-        // The module does not say which storage class its 64-bit atomics touch.
+        // The capability needs either feature; which one each atomic needs is read from its
+        // pointer's storage class (`check_int64_atomics`).
         "Int64Atomics" => Need::Feature(&["shaderBufferInt64Atomics", "shaderSharedInt64Atomics"]),
         "StorageImageReadWithoutFormat" => Need::Feature(&["shaderStorageImageReadWithoutFormat"]),
         "StorageImageWriteWithoutFormat" => {
@@ -174,6 +175,7 @@ fn check_capabilities(info: &DeviceInfo, shader: &CompiledShader) -> Result<(), 
             Need::Never(why) => return Err(err(name, "nothing".into(), why.into())),
         }
     }
+    check_int64_atomics(info, shader, &err)?;
     // Float-controls execution modes name their width: that width must be supported.
     let modes: [(u32, &str, FloatProperty); 5] = [
         (4459, "DenormPreserve", |f| f.denorm_preserve),
@@ -203,6 +205,57 @@ fn check_capabilities(info: &DeviceInfo, shader: &CompiledShader) -> Result<(), 
                 format!("{mode_name} (execution mode, {width}-bit)"),
                 format!("the float-controls property for {width}-bit floats"),
                 "does not support".into(),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// The feature each 64-bit integer atomic needs, by the storage class of the memory it touches
+/// (VUID-RuntimeSpirv-None-06278 and -06279): `Int64Atomics` is allowed by either
+/// feature, but an atomic on a buffer needs `shaderBufferInt64Atomics` and one on shared memory
+/// `shaderSharedInt64Atomics`, whichever the device has.
+fn check_int64_atomics(
+    info: &DeviceInfo,
+    shader: &CompiledShader,
+    err: &dyn Fn(String, String, String) -> GpuError,
+) -> Result<(), GpuError> {
+    use spirv::storage_class as sc;
+    for class in spirv::int64_atomic_storage_classes(&shader.spirv) {
+        let what = |c: &str| format!("Int64Atomics (a 64-bit atomic on {c} memory)");
+        let feature = match class {
+            None => {
+                return Err(err(
+                    "Int64Atomics (a 64-bit atomic whose pointer texmap cannot follow)".into(),
+                    "a device check texmap cannot make".into(),
+                    "cannot be confirmed (see spirv::int64_atomic_storage_classes)".into(),
+                ))
+            }
+            Some(sc::STORAGE_BUFFER | sc::UNIFORM | sc::PHYSICAL_STORAGE_BUFFER) => {
+                "shaderBufferInt64Atomics"
+            }
+            Some(sc::WORKGROUP) => "shaderSharedInt64Atomics",
+            // Image atomics also declare Int64ImageEXT, refused above.
+            Some(sc::IMAGE) => continue,
+            Some(other) => {
+                return Err(err(
+                    what(&sc::name(other)),
+                    "nothing".into(),
+                    "allows no atomics on that storage class".into(),
+                ))
+            }
+        };
+        if !info.feature_enabled(feature) {
+            let reason = if info.feature(feature).is_some_and(|s| s.supported) {
+                "supports, but it was disabled (GpuOptions::disable_features or \
+                 TEXMAP_DISABLE_FEATURES)"
+            } else {
+                "does not support"
+            };
+            return Err(err(
+                what(&sc::name(class.unwrap_or_default())),
+                format!("the device feature {feature}"),
+                reason.into(),
             ));
         }
     }

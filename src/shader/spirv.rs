@@ -1,5 +1,6 @@
 //! A few facts read straight from SPIR-V words, where naga's IR keeps none: the capabilities a
-//! module declares (`OpCapability`) and its execution modes (`OpExecutionMode`), and one edit,
+//! module declares (`OpCapability`), its execution modes (`OpExecutionMode`), the storage
+//! classes its 64-bit atomics touch, and one edit,
 //! declaring a float rounding mode on the entry point.
 //!
 //! Transcribed from the SPIR-V specification (unified 1.6): the physical layout (section 2.3),
@@ -141,6 +142,104 @@ pub fn execution_modes(words: &[u32]) -> Vec<(u32, Vec<u32>)> {
         })
         .map(|(_, _, o)| (o[1], o[2..].to_vec()))
         .collect()
+}
+
+/// SPIR-V storage classes (section 3.7) that matter to 64-bit atomics.
+pub mod storage_class {
+    /// `Uniform` (a buffer block in older SPIR-V).
+    pub const UNIFORM: u32 = 2;
+    /// `Workgroup` (GLSL `shared`).
+    pub const WORKGROUP: u32 = 4;
+    /// `Image` (an `OpImageTexelPointer`).
+    pub const IMAGE: u32 = 11;
+    /// `StorageBuffer` (GLSL `buffer`).
+    pub const STORAGE_BUFFER: u32 = 12;
+    /// `PhysicalStorageBuffer` (buffer device addresses).
+    pub const PHYSICAL_STORAGE_BUFFER: u32 = 5349;
+
+    /// The storage class's name, or `StorageClass(N)`.
+    pub fn name(class: u32) -> String {
+        match class {
+            UNIFORM => "Uniform".into(),
+            WORKGROUP => "Workgroup".into(),
+            IMAGE => "Image".into(),
+            STORAGE_BUFFER => "StorageBuffer".into(),
+            PHYSICAL_STORAGE_BUFFER => "PhysicalStorageBuffer".into(),
+            other => format!("StorageClass({other})"),
+        }
+    }
+}
+
+const OP_TYPE_INT: u32 = 21;
+const OP_TYPE_POINTER: u32 = 32;
+/// `OpAtomicStore`: its pointer is the first operand (it has no result).
+const OP_ATOMIC_STORE: u32 = 228;
+/// Atomics with a result type, result id, then the pointer: `OpAtomicLoad` (227),
+/// `OpAtomicExchange` .. `OpAtomicXor` (229..=242), `OpAtomicFMinEXT`/`FMaxEXT` (5614, 5615),
+/// `OpAtomicFAddEXT` (6035).
+fn atomic_with_result(op: u32) -> bool {
+    op == 227 || (229..=242).contains(&op) || op == 5614 || op == 5615 || op == 6035
+}
+/// Instructions that make a pointer, with result type and result id first: `OpFunctionParameter`
+/// (55), `OpVariable` (59), `OpImageTexelPointer` (60), `OpLoad` (61, variable pointers),
+/// `OpAccessChain`, `OpInBoundsAccessChain`, `OpPtrAccessChain` (65..=67),
+/// `OpInBoundsPtrAccessChain` (70), `OpCopyObject` (83).
+fn makes_pointer(op: u32) -> bool {
+    matches!(op, 55 | 59 | 60 | 61 | 65 | 66 | 67 | 70 | 83)
+}
+
+/// The storage classes of the memory that `words`' 64-bit integer atomics operate on, sorted
+/// and without repeats: the pointer operand of every atomic instruction whose pointee is a
+/// 64-bit `OpTypeInt`. Vulkan gates each class by its own feature (`StorageBuffer` and `Uniform`
+/// by `shaderBufferInt64Atomics`, `Workgroup` by `shaderSharedInt64Atomics`; VUIDs
+/// RuntimeSpirv-None-06278/06279), which the `Int64Atomics` capability alone does not say.
+/// `None` in the list stands for an atomic whose pointer texmap could not follow.
+pub fn int64_atomic_storage_classes(words: &[u32]) -> Vec<Option<u32>> {
+    use std::collections::HashMap;
+    let Some(insts) = instructions(words) else {
+        return Vec::new();
+    };
+    let mut int_width: HashMap<u32, u32> = HashMap::new();
+    // Pointer type id -> (storage class, pointee type id).
+    let mut ptr_type: HashMap<u32, (u32, u32)> = HashMap::new();
+    // Pointer value id -> its type id.
+    let mut value_type: HashMap<u32, u32> = HashMap::new();
+    for (op, _, o) in &insts {
+        match *op {
+            OP_TYPE_INT if o.len() >= 2 => {
+                int_width.insert(o[0], o[1]);
+            }
+            OP_TYPE_POINTER if o.len() >= 3 => {
+                ptr_type.insert(o[0], (o[1], o[2]));
+            }
+            op if makes_pointer(op) && o.len() >= 2 => {
+                value_type.insert(o[1], o[0]);
+            }
+            _ => {}
+        }
+    }
+    let mut out: Vec<Option<u32>> = Vec::new();
+    for (op, _, o) in &insts {
+        let pointer = match *op {
+            OP_ATOMIC_STORE => o.first(),
+            op if atomic_with_result(op) => o.get(2),
+            _ => continue,
+        };
+        let Some(ty) = pointer.and_then(|p| value_type.get(p)) else {
+            out.push(None);
+            continue;
+        };
+        let Some(&(class, pointee)) = ptr_type.get(ty) else {
+            out.push(None);
+            continue;
+        };
+        if int_width.get(&pointee) == Some(&64) {
+            out.push(Some(class));
+        }
+    }
+    out.sort();
+    out.dedup();
+    out
 }
 
 /// `words` with `OpCapability RoundingModeRTE` and `OpExecutionMode RoundingModeRTE width` on

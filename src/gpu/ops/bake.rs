@@ -113,7 +113,7 @@ pub fn sample_grid_into(
         .single()
         .ok_or_else(|| OpError::invalid("bake", "voxels in several buffers"))?;
     let spi = SAMPLES_PER_INVOCATION;
-    let kernel = gpu.kernel("bake", &[("POINTS", "0".into()), ("SPI", spi.to_string())])?;
+    let kernel = gpu.kernel("bake", &bake_defines(false, spi))?;
     out.dispatch(
         gpu,
         &kernel,
@@ -160,7 +160,7 @@ pub fn sample_points(
         .single()
         .ok_or_else(|| OpError::invalid("bake", "voxels in several buffers"))?;
     let spi = SAMPLES_PER_INVOCATION;
-    let kernel = gpu.kernel("bake", &[("POINTS", "1".into()), ("SPI", spi.to_string())])?;
+    let kernel = gpu.kernel("bake", &bake_defines(true, spi))?;
     let mut values = Vec::with_capacity(points.len());
     let mut total: Option<SubmitStats> = None;
     for chunk in points.chunks(points_per_dispatch(gpu, spi)) {
@@ -202,4 +202,22 @@ pub fn sample_points(
 /// Reads the baked voxels back.
 pub fn read_voxels(gpu: &Gpu, vol: &BakedVolume) -> OpResult<Vec<f32>> {
     vol.voxels.read(gpu)
+}
+
+/// The defines of `bake.comp`: a grid or points, `spi` samples per invocation.
+fn bake_defines(points: bool, spi: u32) -> [(&'static str, String); 2] {
+    [
+        ("POINTS", u32::from(points).to_string()),
+        ("SPI", spi.to_string()),
+    ]
+}
+
+/// The variants of `bake.comp` the op requests: a grid and points.
+pub(super) fn variants() -> Vec<(&'static str, Vec<(String, String)>)> {
+    [false, true]
+        .map(|points| {
+            let d = bake_defines(points, SAMPLES_PER_INVOCATION);
+            ("bake", d.map(|(k, v)| (k.to_string(), v)).to_vec())
+        })
+        .to_vec()
 }

@@ -204,19 +204,12 @@ fn plan_fused(
     }
     let dst = level_size(src, 1);
     let vg = (opts.vec4_groups.max(2) / 2) * 2;
-    let defines = [
-        ("FORMAT", format_code(format).to_string()),
-        ("TAPS_X", "2".to_string()),
-        ("TAPS_Y", "2".to_string()),
-        ("TAPS_Z", tap_count(src[2]).to_string()),
-        ("VEC4", "1".to_string()),
-        ("VG", vg.to_string()),
-        ("FUSE2", "1".to_string()),
-        (
-            "NARROW",
-            (((dst[0] / 4).div_ceil(vg) < 64) as u32).to_string(),
-        ),
-    ];
+    let defines = fused2_defines(
+        format,
+        tap_count(src[2]),
+        vg,
+        (dst[0] / 4).div_ceil(vg) < 64,
+    );
     Some((|| {
         let kernel = gpu.kernel("mip", &defines)?;
         let wg = kernel.workgroup_size();
@@ -261,15 +254,7 @@ fn plan_tiled(
     let mid = level_size(src, 1);
     let last = level_size(src, 2);
     let tile: [u32; 3] = if last[2] == 1 { [16, 16, 1] } else { [8, 8, 4] };
-    let mut defines: Vec<(&str, String)> = Vec::new();
-    let t1 = ["TAPS1_X", "TAPS1_Y", "TAPS1_Z"];
-    let t2 = ["TAPS2_X", "TAPS2_Y", "TAPS2_Z"];
-    let tn = ["TILE_X", "TILE_Y", "TILE_Z"];
-    for a in 0..3 {
-        defines.push((t1[a], tap_count(src[a]).to_string()));
-        defines.push((t2[a], tap_count(mid[a]).to_string()));
-        defines.push((tn[a], tile[a].to_string()));
-    }
+    let defines = tiled_defines(src, mid, tile);
     Some((|| {
         let kernel = gpu.kernel("mip_fused", &defines)?;
         let groups = [0, 1, 2].map(|a| last[a].div_ceil(tile[a]));
@@ -286,6 +271,110 @@ fn plan_tiled(
             groups,
         ))
     })())
+}
+
+/// The defines of `mip.comp`'s fused two-level RGBA8 step (`FUSE2`, on the vec4 path).
+fn fused2_defines(
+    format: Format,
+    taps_z: u32,
+    vg: u32,
+    narrow: bool,
+) -> [(&'static str, String); 8] {
+    [
+        ("FORMAT", format_code(format).to_string()),
+        ("TAPS_X", "2".to_string()),
+        ("TAPS_Y", "2".to_string()),
+        ("TAPS_Z", taps_z.to_string()),
+        ("VEC4", "1".to_string()),
+        ("VG", vg.to_string()),
+        ("FUSE2", "1".to_string()),
+        ("NARROW", (narrow as u32).to_string()),
+    ]
+}
+
+/// The defines of `mip_fused.comp` for the step from `src` through `mid`, in `tile`s.
+fn tiled_defines(src: [u32; 3], mid: [u32; 3], tile: [u32; 3]) -> Vec<(&'static str, String)> {
+    let mut defines = Vec::new();
+    let t1 = ["TAPS1_X", "TAPS1_Y", "TAPS1_Z"];
+    let t2 = ["TAPS2_X", "TAPS2_Y", "TAPS2_Z"];
+    let tn = ["TILE_X", "TILE_Y", "TILE_Z"];
+    for a in 0..3 {
+        defines.push((t1[a], tap_count(src[a]).to_string()));
+        defines.push((t2[a], tap_count(mid[a]).to_string()));
+        defines.push((tn[a], tile[a].to_string()));
+    }
+    defines
+}
+
+/// The defines of one `mip.comp` step.
+fn step_defines(
+    format: Format,
+    taps: [u32; 3],
+    wide: bool,
+    tx: u32,
+    vec4: bool,
+    vg: u32,
+    narrow: bool,
+) -> [(&'static str, String); 9] {
+    [
+        ("FORMAT", format_code(format).to_string()),
+        ("TAPS_X", taps[0].to_string()),
+        ("TAPS_Y", taps[1].to_string()),
+        ("TAPS_Z", taps[2].to_string()),
+        ("WIDE", (wide as u32).to_string()),
+        ("TX", tx.to_string()),
+        ("VEC4", (vec4 as u32).to_string()),
+        ("VG", vg.to_string()),
+        ("NARROW", (narrow as u32).to_string()),
+    ]
+}
+
+/// The variants of `mip.comp` and `mip_fused.comp` the ops can request, made by the builders
+/// the steps use: every format with 1, 2 and 3 taps per axis, the wide sums of 8-bit formats,
+/// the RGBA8 vec4 path (narrow or not), its fused two-level step (2D and volume), and the tiled
+/// two-level step in 2D and volume tiles.
+pub(super) fn variants() -> Vec<(&'static str, Vec<(String, String)>)> {
+    let own = |v: &[(&'static str, String)]| -> Vec<(String, String)> {
+        v.iter().map(|(k, v)| (k.to_string(), v.clone())).collect()
+    };
+    let opts = MipOptions::default();
+    let mut out = Vec::new();
+    for format in Format::ALL {
+        let tx = if format == Format::R8 { 1 } else { opts.tile_x };
+        for taps in [[2, 1, 1], [2, 2, 2], [3, 3, 3], [1, 3, 2]] {
+            out.push((
+                "mip",
+                own(&step_defines(format, taps, false, tx, false, 1, false)),
+            ));
+        }
+        if format.is_8bit() {
+            out.push((
+                "mip",
+                own(&step_defines(format, [3, 3, 3], true, tx, false, 1, false)),
+            ));
+        }
+    }
+    let vg = opts.vec4_groups;
+    for narrow in [false, true] {
+        for taps_z in [1, 2] {
+            let taps = [2, 2, taps_z];
+            let step = step_defines(Format::Rgba8, taps, false, 4 * vg, true, vg, narrow);
+            out.push(("mip", own(&step)));
+            out.push((
+                "mip",
+                own(&fused2_defines(Format::Rgba8, taps_z, vg, narrow)),
+            ));
+        }
+    }
+    out.push((
+        "mip_fused",
+        own(&tiled_defines([37, 23, 1], [18, 11, 1], [16, 16, 1])),
+    ));
+    out.push((
+        "mip_fused",
+        own(&tiled_defines([67, 67, 35], [33, 33, 17], [8, 8, 4])),
+    ));
+    out
 }
 
 fn plan_step(
@@ -311,20 +400,15 @@ fn plan_step(
     } else {
         opts.tile_x.max(1)
     };
-    let defines = [
-        ("FORMAT", format_code(format).to_string()),
-        ("TAPS_X", tap_count(src[0]).to_string()),
-        ("TAPS_Y", tap_count(src[1]).to_string()),
-        ("TAPS_Z", tap_count(src[2]).to_string()),
-        ("WIDE", (wide as u32).to_string()),
-        ("TX", tx.to_string()),
-        ("VEC4", (vec4 as u32).to_string()),
-        ("VG", vg.to_string()),
-        (
-            "NARROW",
-            ((vec4 && dst[0].div_ceil(tx) < 64) as u32).to_string(),
-        ),
-    ];
+    let defines = step_defines(
+        format,
+        src.map(tap_count),
+        wide,
+        tx,
+        vec4,
+        vg,
+        vec4 && dst[0].div_ceil(tx) < 64,
+    );
     let kernel = gpu.kernel("mip", &defines)?;
     let max_groups = gpu.info().max_compute_work_group_count;
     let whole = MipParams::step(src, format);

@@ -28,6 +28,45 @@ pub mod volume;
 
 use crate::gpu::GpuError;
 
+/// One specialisation of a shader that an op can request: the shader's name (as
+/// [`crate::shader::compile`] takes it) and its `#define`s.
+#[derive(Debug, Clone, PartialEq, Eq, PartialOrd, Ord)]
+pub struct ShaderVariant {
+    /// `sample2d`, `raster_driver.frag`, ...
+    pub shader: String,
+    /// The defines, in the order the op passes them.
+    pub defines: Vec<(String, String)>,
+}
+
+/// Every shader variant the ops can request, each op's list made by the same functions that
+/// make its defines when it runs, so the list cannot drift from the ops: every value of every
+/// switch at least once (not every combination). `texmap shaders` and `texmap watch` compile
+/// them all, so an error inside an `#if` branch is found before a run takes that branch. A
+/// shader no op specialises appears once without defines.
+pub fn variants() -> Vec<ShaderVariant> {
+    let mut all: Vec<(&'static str, Vec<(String, String)>)> = vec![
+        ("procedural", Vec::new()),
+        ("empty", Vec::new()),
+        ("spin", Vec::new()),
+    ];
+    all.extend(bake::variants());
+    all.extend(mip::variants());
+    all.extend(noise::variants());
+    all.extend(raster::variants());
+    all.extend(raster_driver::variants());
+    all.extend(sample::variants());
+    let mut out: Vec<ShaderVariant> = all
+        .into_iter()
+        .map(|(shader, defines)| ShaderVariant {
+            shader: shader.to_string(),
+            defines,
+        })
+        .collect();
+    out.sort();
+    out.dedup();
+    out
+}
+
 /// Why an op did not run or did not finish.
 #[derive(Debug, thiserror::Error)]
 pub enum OpError {

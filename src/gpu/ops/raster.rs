@@ -57,6 +57,88 @@ const SOLID_BLOCK_BINDING: u32 = 11;
 /// Binding of the gradients output of a LOD resolve.
 const GRADS_BINDING: u32 = 12;
 
+/// The defines of `raster_resolve.comp`: the sampler's, the format, colour only or every
+/// output, a volume's or a solid noise's (kind, base) solid mapping, and a LOD's.
+fn resolve_defines(
+    sampler: &crate::params::sampler::SamplerParams,
+    format: Format,
+    volume: bool,
+    color_only: bool,
+    lod: Option<&LodParams>,
+    solid: Option<(u32, BaseNoise)>,
+) -> Vec<(String, String)> {
+    let mut defines = sampler.defines(if volume { 3 } else { 2 });
+    defines.push(("FORMAT".into(), (format as u32).to_string()));
+    if color_only {
+        defines.push(("COLOR_ONLY".into(), "1".into()));
+    }
+    if volume {
+        defines.push(("SOLID_VOLUME".into(), "1".into()));
+    }
+    if let Some(lod) = lod {
+        defines.extend(lod.defines());
+    }
+    if let Some((kind, base)) = solid {
+        defines.push(("SOLID_NOISE".into(), "1".into()));
+        defines.push(("KIND".into(), kind.to_string()));
+        defines.push(("BASE".into(), (base as u32).to_string()));
+    }
+    defines
+}
+
+/// The variants of `raster_resolve.comp` the ops can request, made by [`resolve_defines`]:
+/// every output set with a 2D texture (each format), a volume, each solid noise kind on each
+/// base, and a LOD from explicit levels and from gradients. (`raster.comp` and
+/// `raster_wire.comp` take no defines.)
+pub(super) fn variants() -> Vec<(&'static str, Vec<(String, String)>)> {
+    use crate::params::lod::{MIPMAP_LINEAR, SOURCE_EXPLICIT};
+    use crate::params::noise::NoiseKind;
+    let sampler = crate::params::sampler::SamplerParams::default();
+    let mut out = vec![("raster", Vec::new()), ("raster_wire", Vec::new())];
+    let lod = |source: u32| {
+        let mut l = <LodParams as bytemuck::Zeroable>::zeroed();
+        l.mipmap = MIPMAP_LINEAR;
+        l.levels = 4;
+        l.source = source;
+        l
+    };
+    let lods = [lod(SOURCE_EXPLICIT), lod(SOURCE_GRADIENTS)];
+    for color_only in [false, true] {
+        let mut push = |format, volume, lod, solid| {
+            out.push((
+                "raster_resolve",
+                resolve_defines(&sampler, format, volume, color_only, lod, solid),
+            ))
+        };
+        for format in [
+            Format::Rgba8,
+            Format::Rgba8Srgb,
+            Format::R32f,
+            Format::Rgba32f,
+        ] {
+            push(format, false, None, None);
+        }
+        push(Format::R8, true, None, None);
+        for l in &lods {
+            push(Format::Rgba8, false, Some(l), None);
+        }
+        for kind in NoiseKind::ALL {
+            for base in [BaseNoise::Improved, BaseNoise::Gradient, BaseNoise::Simplex] {
+                let p = crate::params::noise::NoiseParams {
+                    kind: kind as u32,
+                    base: base as u32,
+                    ..Default::default()
+                };
+                // The base the kind really sums (Perlin is always improved noise, ...).
+                if kind_base(&p).ok() == Some(base) {
+                    push(Format::R32f, false, None, Some((kind as u32, base)));
+                }
+            }
+        }
+    }
+    out
+}
+
 /// Uploads a solid noise texture ([`crate::params::raster::Mapping::Solid`]) with the tables
 /// of `tables`' seed (the image texture bound beside it is a white texel).
 pub fn upload_solid_noise(
@@ -389,30 +471,22 @@ pub fn prepare_with(
         out("raster normals", 16)?,
         gpu.create_buffer(&BufferDesc::storage("raster colours", pixels * 16))?,
     ];
-    let mut defines = params.sampler.defines(if tex.volume { 3 } else { 2 });
-    defines.push(("FORMAT".into(), (tex.format as u32).to_string()));
-    if outputs == Outputs::Color {
-        defines.push(("COLOR_ONLY".into(), "1".into()));
-    }
+    let defines = resolve_defines(
+        &params.sampler,
+        tex.format,
+        tex.volume,
+        outputs == Outputs::Color,
+        tex.lod.as_ref(),
+        tex.solid.as_ref().map(|s| (s.kind, s.base)),
+    );
     ensure_op!(
         "raster",
         (tex.volume || tex.solid.is_some()) == (params.mapping == Mapping::Solid as u32),
         "render: the solid mapping needs a volume or noise texture, and they need it"
     );
-    if tex.volume {
-        defines.push(("SOLID_VOLUME".into(), "1".into()));
-    }
     let mut grads = None;
-    if let Some(lod) = &tex.lod {
-        defines.extend(lod.defines());
-        if outputs == Outputs::All {
-            grads = Some(gpu.create_buffer(&BufferDesc::storage("raster gradients", pixels * 16))?);
-        }
-    }
-    if let Some(s) = &tex.solid {
-        defines.push(("SOLID_NOISE".into(), "1".into()));
-        defines.push(("KIND".into(), s.kind.to_string()));
-        defines.push(("BASE".into(), (s.base as u32).to_string()));
+    if tex.lod.is_some() && outputs == Outputs::All {
+        grads = Some(gpu.create_buffer(&BufferDesc::storage("raster gradients", pixels * 16))?);
     }
     Ok(Prepared {
         params: p,

@@ -162,14 +162,10 @@ pub fn prepare_with(
     p.tex_w = tex.size[0];
     p.tex_h = tex.size[1];
     p.format = tex.format as u32;
-    let mut defines = params.sampler.defines(2);
-    defines.push(("FORMAT".into(), (tex.format as u32).to_string()));
+    let defines = driver_defines(&params.sampler, tex.format, sampling);
     let color_formats = match sampling {
         Sampling::Glsl => ATTACHMENTS.to_vec(),
-        Sampling::VkSampler => {
-            defines.push(("VK_SAMPLER".into(), "1".into()));
-            vec![vk::Format::R8G8B8A8_UNORM]
-        }
+        Sampling::VkSampler => vec![vk::Format::R8G8B8A8_UNORM],
     };
     let pipeline = gpu.graphics(&GraphicsDesc {
         name: "raster driver".into(),
@@ -285,4 +281,39 @@ pub fn render(
     let prepared = prepare(gpu, tris, params, tex)?;
     let ms = prepared.run(gpu, tex)?;
     prepared.read(gpu, ms)
+}
+
+/// The defines of `raster_driver.vert` and `.frag`: the GLSL sampler's and the format, and
+/// `VK_SAMPLER` where the driver's sampler shades.
+fn driver_defines(
+    sampler: &crate::params::sampler::SamplerParams,
+    format: Format,
+    sampling: Sampling,
+) -> Vec<(String, String)> {
+    let mut defines = sampler.defines(2);
+    defines.push(("FORMAT".into(), (format as u32).to_string()));
+    if sampling == Sampling::VkSampler {
+        defines.push(("VK_SAMPLER".into(), "1".into()));
+    }
+    defines
+}
+
+/// The variants of the driver oracle's two stages the op can request, made by
+/// [`driver_defines`]: each 2D format, sampled by the GLSL sampler and by a `VkSampler`.
+pub(super) fn variants() -> Vec<(&'static str, Vec<(String, String)>)> {
+    let sampler = crate::params::sampler::SamplerParams::default();
+    let mut out = Vec::new();
+    for sampling in [Sampling::Glsl, Sampling::VkSampler] {
+        for format in [
+            Format::Rgba8,
+            Format::Rgba8Srgb,
+            Format::R32f,
+            Format::Rgba32f,
+        ] {
+            let d = driver_defines(&sampler, format, sampling);
+            out.push(("raster_driver.vert", d.clone()));
+            out.push(("raster_driver.frag", d));
+        }
+    }
+    out
 }

@@ -467,6 +467,72 @@ impl From<Probe> for Variant {
     }
 }
 
+/// Everything that selects one specialisation of the sampling shaders (`sample2d`, `volume`
+/// and their `_driver` twins): what [`kernel_defines`] turns into the shader and its defines,
+/// for the runs and for the list of variants `texmap shaders` compiles ([`variants`]).
+#[derive(Clone, Copy, Debug)]
+struct KernelChoice {
+    dims: usize,
+    backend: Variant,
+    mode: u32,
+    spi: u32,
+    path: GridPath,
+    output: Output,
+    params: SamplerParams,
+    /// The LOD description of a mipmapped run.
+    lod: Option<LodParams>,
+    format: Format,
+}
+
+/// The shader and `#define`s of a sampling run: the one place they are made.
+fn kernel_defines(k: &KernelChoice) -> (&'static str, Vec<(String, String)>) {
+    let d = |key: &str, v: String| (key.to_string(), v);
+    let mut defines = vec![d("MODE", k.mode.to_string()), d("SPI", k.spi.to_string())];
+    match k.path {
+        GridPath::Blocks => defines.push(d("GRID_BLOCKS", "1".into())),
+        GridPath::Tiles(plan) => defines.extend(plan.defines().into_iter().map(|(k, v)| d(k, v))),
+        GridPath::PerSample => {}
+    }
+    if k.output == Output::Unorm8 {
+        defines.push(d("OUT_UNORM8", "1".into()));
+    }
+    let (glsl, driver) = match k.dims {
+        2 => ("sample2d", "sample2d_driver"),
+        _ => ("volume", "volume_driver"),
+    };
+    let lod_defines = k.lod.map(|l| l.defines()).unwrap_or_default();
+    let format = d("FORMAT", (k.format as u32).to_string());
+    match k.backend {
+        Variant::Glsl | Variant::GlslGeneric | Variant::StoreFloor => {
+            if k.backend == Variant::StoreFloor {
+                defines.push(d("STORE_FLOOR", "1".into()));
+            }
+            defines.extend(
+                k.params
+                    .defines(k.dims)
+                    .into_iter()
+                    .filter(|(key, _)| k.backend != Variant::GlslGeneric || key == "FILTER"),
+            );
+            defines.extend(lod_defines);
+            defines.push(format);
+            (glsl, defines)
+        }
+        Variant::PlainProbe => {
+            defines.push(d("PLAIN_PROBE", "1".into()));
+            defines.push(format);
+            (glsl, defines)
+        }
+        Variant::Driver => {
+            defines.extend(
+                lod_defines
+                    .into_iter()
+                    .filter(|(key, _)| key == "LOD" || key == "LOD_SOURCE"),
+            );
+            (driver, defines)
+        }
+    }
+}
+
 /// One prepared sampling run: kernel, push constants and buffers, dispatchable many times
 /// (the benchmark) and read back once.
 pub struct Prepared<'t> {
@@ -907,39 +973,24 @@ fn prepare_variant<'t>(
     } else {
         MODE_POINTS
     };
-    let mut defines: Vec<(&str, String)> =
-        vec![("MODE", mode.to_string()), ("SPI", spi.to_string())];
-    match path {
-        GridPath::Blocks => defines.push(("GRID_BLOCKS", "1".to_string())),
-        GridPath::Tiles(plan) => defines.extend(plan.defines()),
-        GridPath::PerSample => {}
-    }
-    if output == Output::Unorm8 {
-        defines.push(("OUT_UNORM8", "1".to_string()));
-    }
-    let (glsl, driver) = match dims {
-        2 => ("sample2d", "sample2d_driver"),
-        _ => ("volume", "volume_driver"),
-    };
-    let sampler_defines = params.defines(dims);
-    let lod_defines = lod_params.defines();
+    let (shader, defines) = kernel_defines(&KernelChoice {
+        dims,
+        backend,
+        mode,
+        spi,
+        path,
+        output,
+        params: *params,
+        lod: lod_on.then_some(lod_params),
+        format: info.format,
+    });
+    let defines: Vec<(&str, String)> = defines
+        .iter()
+        .map(|(k, v)| (k.as_str(), v.clone()))
+        .collect();
     let (kernel, sampler) = match backend {
         Variant::Glsl | Variant::GlslGeneric | Variant::StoreFloor => {
-            if backend == Variant::StoreFloor {
-                defines.push(("STORE_FLOOR", "1".to_string()));
-            }
-            for (k, v) in &sampler_defines {
-                if backend != Variant::GlslGeneric || k == "FILTER" {
-                    defines.push((k.as_str(), v.clone()));
-                }
-            }
-            if lod_on {
-                for (k, v) in &lod_defines {
-                    defines.push((k.as_str(), v.clone()));
-                }
-            }
-            defines.push(("FORMAT", (info.format as u32).to_string()));
-            (gpu.kernel(glsl, &defines)?, None)
+            (gpu.kernel(shader, &defines)?, None)
         }
         Variant::PlainProbe => {
             ensure_op!(
@@ -947,9 +998,7 @@ fn prepare_variant<'t>(
                 dims == 2 && info.format == Format::Rgba8,
                 "the plain probe reads 2D RGBA8 textures only"
             );
-            defines.push(("PLAIN_PROBE", "1".to_string()));
-            defines.push(("FORMAT", (info.format as u32).to_string()));
-            (gpu.kernel(glsl, &defines)?, None)
+            (gpu.kernel(shader, &defines)?, None)
         }
         Variant::Driver => {
             if let Some(e) = driver_unsupported(params, dims, gpu.info()) {
@@ -967,17 +1016,12 @@ fn prepare_variant<'t>(
                         mode: "anisotropic filtering (samplerAnisotropy)".into(),
                     });
                 }
-                for (k, v) in &lod_defines {
-                    if k == "LOD" || k == "LOD_SOURCE" {
-                        defines.push((k.as_str(), v.clone()));
-                    }
-                }
                 vk_sampler_info_lod(params, dims, &lod_params)?
             } else {
                 vk_sampler_info(params, dims)?
             };
             let smp = gpu.create_sampler(&vk_info, &format!("{op} {}", params.label(dims)))?;
-            (gpu.kernel(driver, &defines)?, Some(smp))
+            (gpu.kernel(shader, &defines)?, Some(smp))
         }
     };
     // Push constants: each image type's shaders read their own struct (the 128 bytes of a
@@ -1271,4 +1315,131 @@ pub fn sample_lod<'c>(
     )?;
     let ns = prepared.run(gpu)?;
     Ok((prepared.read(gpu)?, ns * 1e-6))
+}
+
+/// The variants of the sampling shaders the ops can request, each made by [`kernel_defines`]
+/// as a run makes it: every value of every switch the defines carry (filter, wrap, convention,
+/// origin, sub-texel weights, mode, grid path, output, format, backend, probe, mipmap, LOD
+/// source, anisotropy) at least once, the others at a run's usual values. The numbers that
+/// only size loops or tables (SPI, tile and footprint extents, MIP_BITS) take one value each.
+pub(super) fn variants() -> Vec<(&'static str, Vec<(String, String)>)> {
+    use crate::params::lod::{MIPMAP_LINEAR, MIPMAP_NEAREST, MIPMAP_NONE};
+    use crate::params::sampler as sp;
+    let mut out = Vec::new();
+    for dims in [2usize, 3] {
+        let base = KernelChoice {
+            dims,
+            backend: Variant::Glsl,
+            mode: MODE_GRID,
+            spi: SAMPLES_PER_INVOCATION,
+            path: GridPath::PerSample,
+            output: Output::F32,
+            params: SamplerParams::default(),
+            lod: None,
+            format: Format::Rgba8,
+        };
+        let mut choices = vec![base];
+        let filters: &[u32] = if dims == 2 {
+            &[
+                sp::FILTER_NEAREST,
+                sp::FILTER_LINEAR,
+                sp::FILTER_HERMITE,
+                sp::FILTER_BICUBIC,
+            ]
+        } else {
+            &[sp::FILTER_NEAREST, sp::FILTER_LINEAR, sp::FILTER_HERMITE]
+        };
+        let with = |f: &dyn Fn(&mut KernelChoice)| {
+            let mut c = base;
+            f(&mut c);
+            c
+        };
+        for &filter in filters {
+            choices.push(with(&|c| c.params.filter = filter));
+            // Each filter's tiles with a footprint (reaches shorter than it, so REACH_* too).
+            choices.push(with(&|c| {
+                c.params.filter = filter;
+                c.path = GridPath::Tiles(TilePlan {
+                    tile: [4, 2],
+                    foot: [3, 3],
+                    reach: [[2, 2, 3, 3], [2, 3, 0, 0]],
+                });
+            }));
+        }
+        for wrap in 0..=sp::WRAP_MIRROR_CLAMP_TO_EDGE {
+            choices.push(with(&|c| c.params.wrap = [wrap; 4]));
+        }
+        choices.push(with(&|c| c.params.convention = sp::CONVENTION_CORNER));
+        choices.push(with(&|c| c.params.origin = sp::ORIGIN_LOWER_LEFT));
+        choices.push(with(&|c| c.params.subtexel_bits = sp::MAX_SUBTEXEL_BITS));
+        choices.push(with(&|c| c.mode = MODE_POINTS));
+        choices.push(with(&|c| c.output = Output::Unorm8));
+        if dims == 2 {
+            choices.push(with(&|c| c.path = GridPath::Blocks));
+            choices.push(with(&|c| {
+                c.backend = Variant::PlainProbe;
+                c.path = GridPath::Tiles(TilePlan::grouping(DRIVER_TILE));
+            }));
+        }
+        let formats: &[Format] = if dims == 2 {
+            &[
+                Format::Rgba8,
+                Format::Rgba8Srgb,
+                Format::R32f,
+                Format::Rgba32f,
+            ]
+        } else {
+            &[Format::R8, Format::Rgba8, Format::R32f, Format::Rgba32f]
+        };
+        for &format in formats {
+            choices.push(with(&|c| c.format = format));
+        }
+        choices.push(with(&|c| c.backend = Variant::GlslGeneric));
+        choices.push(with(&|c| {
+            c.backend = Variant::StoreFloor;
+            c.path = GridPath::Tiles(TilePlan::grouping(DRIVER_TILE));
+        }));
+        let lod = |mipmap: u32, source: u32, anisotropy: u32| {
+            let mut l = <LodParams as bytemuck::Zeroable>::zeroed();
+            l.mipmap = mipmap;
+            l.levels = 4;
+            l.source = source;
+            l.mip_bits = 4;
+            l.anisotropy = anisotropy;
+            l
+        };
+        let mut lods = Vec::new();
+        for mipmap in [MIPMAP_NONE, MIPMAP_NEAREST, MIPMAP_LINEAR] {
+            for source in [SOURCE_EXPLICIT, SOURCE_GRADIENTS] {
+                lods.push(lod(mipmap, source, 1));
+            }
+        }
+        lods.push(lod(MIPMAP_LINEAR, SOURCE_GRADIENTS, 4));
+        for &l in &lods {
+            choices.push(with(&|c| c.lod = Some(l)));
+        }
+        // The driver oracle: its own shader, grid (grouping tiles) and points, with and without
+        // a LOD.
+        let driver = with(&|c| {
+            c.backend = Variant::Driver;
+            c.spi = DRIVER_SAMPLES_PER_INVOCATION;
+        });
+        choices.push(driver);
+        choices.push(KernelChoice {
+            path: GridPath::Tiles(TilePlan::grouping(DRIVER_TILE)),
+            ..driver
+        });
+        choices.push(KernelChoice {
+            mode: MODE_POINTS,
+            ..driver
+        });
+        for source in [SOURCE_EXPLICIT, SOURCE_GRADIENTS] {
+            choices.push(KernelChoice {
+                lod: Some(lod(MIPMAP_LINEAR, source, 1)),
+                ..driver
+            });
+        }
+        out.extend(choices.iter().map(kernel_defines));
+    }
+    out
 }
