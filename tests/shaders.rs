@@ -393,6 +393,7 @@ fn int64_atomics_are_classified_by_storage_class() {
     std::fs::write(
         dir.join("shared64.comp"),
         "#version 460\n#extension GL_EXT_shader_atomic_int64 : require\n\
+         #extension GL_EXT_shader_explicit_arithmetic_types_int64 : require\n\
          layout(local_size_x = 64) in;\n\
          layout(set = 0, binding = 0) buffer Out { uint64_t v[]; } o;\n\
          shared uint64_t s;\n\
@@ -431,7 +432,7 @@ fn a_disabled_buffer_atomics_feature_refuses_the_rasterizer_by_name() {
     );
     let d = temp_dir("atomics-render");
     let out = std::process::Command::new(env!("CARGO_BIN_EXE_texmap"))
-        .args(["--validation", "render", "--size", "16x16", "-o"])
+        .args(["--validation", "render", "cube", "--size", "16x16", "-o"])
         .arg(d.join("r.png"))
         .env_remove("TEXMAP_SHADER_DIR")
         .env("TEXMAP_DISABLE_FEATURES", "shaderBufferInt64Atomics")

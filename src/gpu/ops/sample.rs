@@ -1354,16 +1354,17 @@ pub(super) fn variants() -> Vec<(&'static str, Vec<(String, String)>)> {
             f(&mut c);
             c
         };
+        // Tiles with a footprint (reaches shorter than it, so REACH_* too).
+        let footprint_tiles = GridPath::Tiles(TilePlan {
+            tile: [4, 2],
+            foot: [3, 3],
+            reach: [[2, 2, 3, 3], [2, 3, 0, 0]],
+        });
         for &filter in filters {
             choices.push(with(&|c| c.params.filter = filter));
-            // Each filter's tiles with a footprint (reaches shorter than it, so REACH_* too).
             choices.push(with(&|c| {
                 c.params.filter = filter;
-                c.path = GridPath::Tiles(TilePlan {
-                    tile: [4, 2],
-                    foot: [3, 3],
-                    reach: [[2, 2, 3, 3], [2, 3, 0, 0]],
-                });
+                c.path = footprint_tiles;
             }));
         }
         for wrap in 0..=sp::WRAP_MIRROR_CLAMP_TO_EDGE {
@@ -1376,10 +1377,7 @@ pub(super) fn variants() -> Vec<(&'static str, Vec<(String, String)>)> {
         choices.push(with(&|c| c.output = Output::Unorm8));
         if dims == 2 {
             choices.push(with(&|c| c.path = GridPath::Blocks));
-            choices.push(with(&|c| {
-                c.backend = Variant::PlainProbe;
-                c.path = GridPath::Tiles(TilePlan::grouping(DRIVER_TILE));
-            }));
+            choices.push(with(&|c| c.backend = Variant::PlainProbe));
         }
         let formats: &[Format] = if dims == 2 {
             &[
@@ -1395,9 +1393,10 @@ pub(super) fn variants() -> Vec<(&'static str, Vec<(String, String)>)> {
             choices.push(with(&|c| c.format = format));
         }
         choices.push(with(&|c| c.backend = Variant::GlslGeneric));
+        // The store-floor probe runs on the GLSL sampler's own tiles.
         choices.push(with(&|c| {
             c.backend = Variant::StoreFloor;
-            c.path = GridPath::Tiles(TilePlan::grouping(DRIVER_TILE));
+            c.path = footprint_tiles;
         }));
         let lod = |mipmap: u32, source: u32, anisotropy: u32| {
             let mut l = <LodParams as bytemuck::Zeroable>::zeroed();
