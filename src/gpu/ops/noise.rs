@@ -635,6 +635,78 @@ pub fn noise_points(
     ))
 }
 
+/// The variants of `noise.comp` the ops can request, each made by [`defines`] (and the simplex
+/// base's seed and `SIMPLEX_SAFE`, as [`simplex_defines`] adds them): every kind on every base
+/// it can take as a volume, and fBm on every base in 2D and 3D, as a slice and as points, with
+/// one octave and with more than the fast path unrolls (`SLOW`).
+pub(super) fn variants() -> Vec<(&'static str, Vec<(String, String)>)> {
+    use crate::params::noise::NoiseKind;
+    let mut out = Vec::new();
+    let own = |v: Vec<(&'static str, String)>| -> Vec<(String, String)> {
+        v.into_iter().map(|(k, v)| (k.to_string(), v)).collect()
+    };
+    for kind in NoiseKind::ALL {
+        let bases: &[BaseNoise] = match kind {
+            NoiseKind::Perlin => &[BaseNoise::Improved],
+            NoiseKind::Gradient => &[BaseNoise::Gradient],
+            NoiseKind::Simplex => &[BaseNoise::Simplex],
+            _ => &[BaseNoise::Improved, BaseNoise::Gradient, BaseNoise::Simplex],
+        };
+        for &base in bases {
+            // (dims, points, depth, octaves): a volume for every kind and base; the other
+            // shapes (whose defines do not depend on the kind) with fBm on every base.
+            let shapes: &[(u32, bool, u32, u32)] = if kind == NoiseKind::Fbm {
+                &[
+                    (3, false, 4, 1),
+                    (3, false, 1, 1),
+                    (2, false, 1, 1),
+                    (3, true, 1, 1),
+                    (2, true, 1, 1),
+                    (3, false, 4, 12),
+                    (3, true, 1, 12),
+                ]
+            } else {
+                &[(3, false, 4, 1)]
+            };
+            for &(dims, points, depth, octaves) in shapes {
+                {
+                    let params = NoiseParams {
+                        kind: kind as u32,
+                        base: base as u32,
+                        dims,
+                        octaves,
+                        width: 64,
+                        height: 64,
+                        depth,
+                        count: u32::from(points),
+                        ..NoiseParams::default()
+                    };
+                    let spi = if points {
+                        POINTS_PER_INVOCATION
+                    } else {
+                        SAMPLES_PER_INVOCATION
+                    };
+                    let Ok(defs) = defines(&params, points, spi) else {
+                        continue;
+                    };
+                    if base == BaseNoise::Simplex {
+                        let mut d = defs.clone();
+                        d.push(seed_define_of(0));
+                        out.push(("noise", own(d.clone())));
+                        d.push(("SIMPLEX_SAFE", "1".into()));
+                        out.push(("noise", own(d)));
+                    } else {
+                        out.push(("noise", own(defs)));
+                    }
+                }
+            }
+        }
+    }
+    out.sort();
+    out.dedup();
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -731,76 +803,4 @@ mod tests {
             }
         }
     }
-}
-
-/// The variants of `noise.comp` the ops can request, each made by [`defines`] (and the simplex
-/// base's seed and `SIMPLEX_SAFE`, as [`simplex_defines`] adds them): every kind on every base
-/// it can take as a volume, and fBm on every base in 2D and 3D, as a slice and as points, with
-/// one octave and with more than the fast path unrolls (`SLOW`).
-pub(super) fn variants() -> Vec<(&'static str, Vec<(String, String)>)> {
-    use crate::params::noise::NoiseKind;
-    let mut out = Vec::new();
-    let own = |v: Vec<(&'static str, String)>| -> Vec<(String, String)> {
-        v.into_iter().map(|(k, v)| (k.to_string(), v)).collect()
-    };
-    for kind in NoiseKind::ALL {
-        let bases: &[BaseNoise] = match kind {
-            NoiseKind::Perlin => &[BaseNoise::Improved],
-            NoiseKind::Gradient => &[BaseNoise::Gradient],
-            NoiseKind::Simplex => &[BaseNoise::Simplex],
-            _ => &[BaseNoise::Improved, BaseNoise::Gradient, BaseNoise::Simplex],
-        };
-        for &base in bases {
-            // (dims, points, depth, octaves): a volume for every kind and base; the other
-            // shapes (whose defines do not depend on the kind) with fBm on every base.
-            let shapes: &[(u32, bool, u32, u32)] = if kind == NoiseKind::Fbm {
-                &[
-                    (3, false, 4, 1),
-                    (3, false, 1, 1),
-                    (2, false, 1, 1),
-                    (3, true, 1, 1),
-                    (2, true, 1, 1),
-                    (3, false, 4, 12),
-                    (3, true, 1, 12),
-                ]
-            } else {
-                &[(3, false, 4, 1)]
-            };
-            for &(dims, points, depth, octaves) in shapes {
-                {
-                    let params = NoiseParams {
-                        kind: kind as u32,
-                        base: base as u32,
-                        dims,
-                        octaves,
-                        width: 64,
-                        height: 64,
-                        depth,
-                        count: u32::from(points),
-                        ..NoiseParams::default()
-                    };
-                    let spi = if points {
-                        POINTS_PER_INVOCATION
-                    } else {
-                        SAMPLES_PER_INVOCATION
-                    };
-                    let Ok(defs) = defines(&params, points, spi) else {
-                        continue;
-                    };
-                    if base == BaseNoise::Simplex {
-                        let mut d = defs.clone();
-                        d.push(seed_define_of(0));
-                        out.push(("noise", own(d.clone())));
-                        d.push(("SIMPLEX_SAFE", "1".into()));
-                        out.push(("noise", own(d)));
-                    } else {
-                        out.push(("noise", own(defs)));
-                    }
-                }
-            }
-        }
-    }
-    out.sort();
-    out.dedup();
-    out
 }
