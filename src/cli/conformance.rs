@@ -34,7 +34,8 @@ pub struct Args {
     #[arg(long, value_name = "N", default_value_t = 2,
           value_parser = clap::value_parser!(u32).range(0..=super::MAX_FLAKE_RETRIES as i64))]
     pub flake_retries: u32,
-    /// An unexpected pass (a case expected to fail that passes) fails the run.
+    /// An unexpected pass (a case expected to fail that passes) fails the run, and so does an
+    /// expectations rule that matches no case (without it, a warning).
     #[arg(long)]
     pub strict: bool,
     /// Write JUnit XML here (a testcase per case with its time; the failing check and its
@@ -60,6 +61,30 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
         Some(p) => Expectations::load(p).map_err(|e| super::usage(e.into()))?,
         None => Expectations::default(),
     };
+    if let Some(path) = &args.expectations {
+        // Against every registered case, not the filtered ones: a baseline serves the whole suite.
+        let all = cases::all();
+        let names: Vec<&str> = all.iter().map(|c| c.name.as_str()).collect();
+        let unmatched = expectations.unmatched(&names);
+        for r in &unmatched {
+            let expect = format!("{:?}", r.expect).to_lowercase();
+            eprintln!(
+                "{}: {}:{}: rule {:?} ({expect}) matches no case",
+                if args.strict { "error" } else { "warning" },
+                path.display(),
+                r.line,
+                r.pattern,
+            );
+        }
+        if args.strict && !unmatched.is_empty() {
+            anyhow::bail!(
+                "{} rule(s) of {} match no case (--strict); `texmap conformance --list` names \
+                 every case",
+                unmatched.len(),
+                path.display()
+            );
+        }
+    }
     let mut list = cases::matching(filter);
     if list.is_empty() {
         return Err(super::usage(anyhow::anyhow!(
@@ -80,7 +105,7 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
         }
         return Ok(Outcome::Success);
     }
-    let gpu = ctx.gpu()?;
+    let mut gpu = ctx.gpu()?;
     std::fs::create_dir_all(&args.report)
         .with_context(|| format!("cannot create report folder {}", args.report.display()))?;
     let evidence = args.report.join("evidence");
@@ -102,7 +127,8 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
     // The runner's callback returns nothing: the first failed write to stdout is kept and
     // returned once the run ends.
     let mut out_err: Option<anyhow::Error> = None;
-    let outcomes = conformance::run(&gpu, &list, &opts, &evidence, |o| {
+    let mut reopen = || ctx.gpu();
+    let outcomes = conformance::run(&mut gpu, &mut reopen, &list, &opts, &evidence, |o| {
         let quiet = o.verdict != Verdict::Fail && !details;
         let text = match (&o.report, quiet) {
             (Some(r), false) => format!("{}\n    {}", o.line(), r.text().replace('\n', "\n    ")),
