@@ -729,3 +729,50 @@ fn demo_receding_plane_passes_and_anisotropic_gets_closest() {
     std::fs::remove_dir_all(&out).ok();
     common::assert_no_validation_errors(gpu);
 }
+
+/// Non-finite mesh attributes are refused by vertex, naming the mesh (they made every covered
+/// pixel inf or NaN on both sides: "gpu inf vs reference inf"), and a uv scale below f32's
+/// smallest normal, which lavapipe flushes to zero, is within the uv bound's flush-to-zero
+/// term rather than a failure.
+#[test]
+fn render_refuses_non_finite_attributes_and_allows_flushed_uvs() {
+    let dir = common::temp_dir("raster-non-finite");
+    let obj = dir.join("inf.obj");
+    std::fs::write(
+        &obj,
+        "v 0 0 0\nv 1 0 0\nv 0 1 0\nvt inf 0\nvt 1 0\nvt 0 1\nf 1/1 2/2 3/3\n",
+    )
+    .unwrap();
+    let out = dir.join("out.png");
+    let (obj, out) = (obj.to_str().unwrap(), out.to_str().unwrap());
+    let o = texmap(&["render", obj, "--size", "16x16", "--compare", "-o", out]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains(obj) && err.contains("vertex 0") && err.contains("not finite"),
+        "{err}"
+    );
+    let o = texmap(&[
+        "render",
+        "sphere",
+        "--size",
+        "32x32",
+        "--uv-scale",
+        "1e-45",
+        "--compare",
+        "-o",
+        out,
+    ]);
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{text}{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(
+        text.contains("gpu vs cpu: uv") && !text.contains("FAIL"),
+        "{text}"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}

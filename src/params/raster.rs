@@ -569,6 +569,7 @@ fn clip_polygon(poly: Vec<ClipVertex>, d: impl Fn(&[f64; 4]) -> f64) -> Vec<Clip
 /// screen, degenerate after snapping, or culled produce none.
 pub fn setup(mesh: &Mesh, scene: &Scene) -> Result<Vec<RasterTri>> {
     mesh.validate()?;
+    check_attributes(mesh)?;
     scene.validate()?;
     let frame = if scene.projection == Projection::Screen {
         [[0.0; 3]; 3]
@@ -644,6 +645,23 @@ pub fn setup(mesh: &Mesh, scene: &Scene) -> Result<Vec<RasterTri>> {
         }
     }
     Ok(out)
+}
+
+/// Refuses a non-finite texture coordinate or normal (an OBJ `vt inf 0`): interpolated, it
+/// makes every covered pixel's attribute inf or NaN on both sides (`inf - inf`), which no
+/// bound can judge. Positions are checked by [`Mesh::validate`].
+pub fn check_attributes(mesh: &Mesh) -> Result<()> {
+    for (i, (uv, n)) in mesh.uvs.iter().zip(&mesh.normals).enumerate() {
+        ensure!(
+            uv.iter().all(|c| c.is_finite()),
+            "vertex {i}: texture coordinate {uv:?} is not finite (as f32)"
+        );
+        ensure!(
+            n.iter().all(|c| c.is_finite()),
+            "vertex {i}: normal {n:?} is not finite (as f32)"
+        );
+    }
+    Ok(())
 }
 
 /// The record of one positively oriented snapped triangle, or `None` when its bounding box
@@ -804,6 +822,23 @@ mod tests {
         assert!(bad.validate().is_err());
         assert!("perspective:180".parse::<Projection>().is_err());
         assert!("perspective:0".parse::<Projection>().is_err());
+    }
+
+    #[test]
+    fn non_finite_uvs_and_normals_are_refused_by_vertex() {
+        let s = Scene::new(8, 8);
+        let mut m = Mesh::plane();
+        m.uvs[1] = [f32::INFINITY, 0.0];
+        let e = setup(&m, &s).unwrap_err().to_string();
+        assert!(
+            e.contains("vertex 1") && e.contains("texture coordinate"),
+            "{e}"
+        );
+        let mut m = Mesh::plane();
+        m.normals[2][0] = f32::NAN;
+        let e = setup(&m, &s).unwrap_err().to_string();
+        assert!(e.contains("vertex 2") && e.contains("normal"), "{e}");
+        assert!(setup(&Mesh::plane(), &s).is_ok());
     }
 
     #[test]

@@ -568,8 +568,29 @@ pub fn mapping_of(params: &RasterParams) -> Mapping {
     }
 }
 
+/// The smallest normal f32, `2^-126`: a GPU may flush any f32 value below it to zero
+/// (lavapipe does; Vulkan allows it unless `shaderDenormPreserveFloat32` is asked for).
+pub const F32_MIN_NORMAL: f64 = f32::MIN_POSITIVE as f64;
+
+/// What flushing subnormals to zero can cost the uv `v` (scaled by `scale`) of record `t`:
+/// a scale below `2^-126` may read as 0, so the GPU may show 0 for any `v` (`|v|`); else the
+/// final product may flush (`2^-126`), and so may each of the interpolation's at most 8 inputs
+/// and partial results (vertex values, the weighted terms and their sums, each under
+/// `2^-126`), divided by the perspective denominator `sum B_i q_i >= min q_i`, then scaled.
+pub fn flush_error(t: &RasterTri, mode: Interpolation, scale: f64, v: f64) -> f64 {
+    if scale.abs() < F32_MIN_NORMAL {
+        return v.abs() + F32_MIN_NORMAL;
+    }
+    let qmin = match mode {
+        Interpolation::Perspective => t.q.iter().fold(1.0f64, |m, &q| m.min(q as f64)),
+        Interpolation::Affine => 1.0,
+    };
+    F32_MIN_NORMAL * (1.0 + 8.0 * scale.abs() / qmin)
+}
+
 /// Per-pixel `[lo, hi]` of the GPU's `(u, v)` around the reference's: [`uv_error`] scaled by
-/// the uv scale, plus the scaling's rounding. `u` of the periodic mappings is compared on the
+/// the uv scale, plus the scaling's rounding and
+/// [`flush_error`]. `u` of the periodic mappings is compared on the
 /// circle: where the GPU's lies across the seam (more than 1/2 away), the reference's is moved by
 /// one period first. Background pixels must be NaN on both.
 pub fn uv_bounds(
@@ -608,7 +629,7 @@ pub fn uv_bounds(
                     v -= scale;
                 }
             }
-            let e = ec * scale.abs() + U * v.abs() * 2.0;
+            let e = ec * scale.abs() + U * v.abs() * 2.0 + flush_error(t, mode, scale, v);
             lo.push(v - e);
             hi.push(v + e);
             centre.push(v);
