@@ -55,8 +55,12 @@ void main() {
                 precise float z = (z0 + zx * dx) + zy * dy;
                 // Also maps NaN and -0.0 to +0.0, so the key's bits order as depths do.
                 z = z > 0.0 ? min(z, 1.0) : 0.0;
-                uint64_t key = (uint64_t(floatBitsToUint(z)) << 32) | uint64_t(r);
-                atomicMin(vis[uint(py) * pc.width + uint(px)], key);
+                // The far plane: depth 1.0 fails the depth test, as the driver's LESS against
+                // its 1.0 clear (RasterTri::drawn_depth).
+                if (z < 1.0) {
+                    uint64_t key = (uint64_t(floatBitsToUint(z)) << 32) | uint64_t(r);
+                    atomicMin(vis[uint(py) * pc.width + uint(px)], key);
+                }
             }
             e += step_x;
         }

@@ -1,6 +1,7 @@
 #version 460
 // The rasterizer's wireframe pass (after the resolve): one invocation per triangle record,
-// its three edges drawn with the seed's Bresenham / midpoint line in the wire colour over the
+// those of its edges that are the mesh triangle's (Tri.edges: not the clip plane's edges nor
+// the diagonals of a clipped polygon's fan) drawn with the seed's Bresenham / midpoint line in the wire colour over the
 // resolved colours, no depth test. Mirrors params::raster::wire_pixels: the pixel holding
 // each snapped end point, the walk from the lexicographically smaller end (a shared edge gives
 // the same pixels from both triangles), 8-connected, both ends included. Every pixel writes
@@ -53,7 +54,8 @@ void main() {
     ivec2 v0 = ivec2(tris[r].v[0], tris[r].v[1]);
     ivec2 v1 = ivec2(tris[r].v[2], tris[r].v[3]);
     ivec2 v2 = ivec2(tris[r].v[4], tris[r].v[5]);
-    line(v0, v1, c);
-    line(v1, v2, c);
-    line(v2, v0, c);
+    uint edges = tris[r].edges;
+    if ((edges & 1u) != 0u) line(v0, v1, c);
+    if ((edges & 2u) != 0u) line(v1, v2, c);
+    if ((edges & 4u) != 0u) line(v2, v0, c);
 }

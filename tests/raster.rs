@@ -729,3 +729,156 @@ fn demo_receding_plane_passes_and_anisotropic_gets_closest() {
     std::fs::remove_dir_all(&out).ok();
     common::assert_no_validation_errors(gpu);
 }
+
+/// The raw little-endian f32 values of `path`.
+fn raw_f32(path: &std::path::Path) -> Vec<f32> {
+    std::fs::read(path)
+        .unwrap()
+        .chunks_exact(4)
+        .map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]]))
+        .collect()
+}
+
+#[test]
+fn render_supersampling_writes_the_requested_size_resolved() {
+    let dir = std::env::temp_dir().join(format!("texmap-raster-ss-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    // A white strip over x in [0, 1.5] image pixels, the full height and beyond: column 0
+    // covered, column 1 half its samples (x + 0.25 / 0.75 at 4 samples, + 1/8 .. 7/8 at 16),
+    // columns 2 and 3 background.
+    let obj = dir.join("strip.obj");
+    std::fs::write(
+        &obj,
+        "v 0 -1 0.5\nv 1.5 -1 0.5\nv 1.5 5 0.5\nv 0 5 0.5\nf 1 2 3 4\n",
+    )
+    .unwrap();
+    for samples in ["4", "16"] {
+        let raw = dir.join(format!("strip-{samples}.raw"));
+        let png = dir.join(format!("strip-{samples}.png"));
+        for out in [&raw, &png] {
+            let o = texmap(&[
+                "render",
+                obj.to_str().unwrap(),
+                "--projection",
+                "screen",
+                "--size",
+                "4x3",
+                "--samples",
+                samples,
+                "--compare",
+                "-o",
+                out.to_str().unwrap(),
+            ]);
+            let text = String::from_utf8_lossy(&o.stdout);
+            assert_eq!(
+                o.status.code(),
+                Some(0),
+                "{text}{}",
+                String::from_utf8_lossy(&o.stderr)
+            );
+            assert!(
+                text.contains("gpu vs cpu") && !text.contains("FAIL"),
+                "{text}"
+            );
+        }
+        let v = raw_f32(&raw);
+        assert_eq!(
+            v.len(),
+            4 * 3 * 4,
+            "--samples {samples}: a 4x3 RGBA f32 image"
+        );
+        for y in 0..3 {
+            for (x, want) in [1.0f32, 0.5, 0.0, 0.0].into_iter().enumerate() {
+                let px = &v[(y * 4 + x) * 4..][..4];
+                for c in 0..3 {
+                    assert!(
+                        (px[c] - want).abs() <= 1e-6,
+                        "--samples {samples}: pixel ({x}, {y}) {px:?}, want {want}"
+                    );
+                }
+                assert_eq!(px[3], 1.0, "--samples {samples}: pixel ({x}, {y}) alpha");
+            }
+        }
+        // The PNG's IHDR: width and height big endian at bytes 16 and 20.
+        let b = std::fs::read(&png).unwrap();
+        let be = |i: usize| u32::from_be_bytes([b[i], b[i + 1], b[i + 2], b[i + 3]]);
+        assert_eq!(
+            (be(16), be(20)),
+            (4, 3),
+            "--samples {samples}: the PNG's size"
+        );
+    }
+}
+
+#[test]
+fn render_far_plane_is_drawn_by_no_backend() {
+    let dir = std::env::temp_dir().join(format!("texmap-raster-far-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    // A screen-space quad at depth exactly 1 (the far plane): the driver's depth test LESS
+    // against its 1.0 clear fails, and compute and the CPU skip it the same way.
+    let obj = dir.join("far.obj");
+    std::fs::write(&obj, "v 2 2 1\nv 30 3 1\nv 29 20 1\nv 1 21 1\nf 1 2 3 4\n").unwrap();
+    let raw = dir.join("far.raw");
+    let o = texmap(&[
+        "render",
+        obj.to_str().unwrap(),
+        "--projection",
+        "screen",
+        "--size",
+        "32x24",
+        "--compare",
+        "--output",
+        "id",
+        "-o",
+        raw.to_str().unwrap(),
+    ]);
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{text}{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    for pair in ["gpu vs cpu:", "driver vs gpu:", "driver vs cpu:"] {
+        assert!(text.contains(pair), "{pair} missing: {text}");
+    }
+    assert!(!text.contains("FAIL"), "{text}");
+    let ids = std::fs::read(&raw).unwrap();
+    assert_eq!(ids.len(), 32 * 24 * 4);
+    assert!(ids.iter().all(|&b| b == 0), "nothing is drawn at depth 1");
+}
+
+#[test]
+fn render_refuses_coordinates_the_setup_cannot_resolve_by_name() {
+    let dir = std::env::temp_dir().join(format!("texmap-raster-huge-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    // Edge-on (the plane z = 0 holds the eye) and crossing the near plane.
+    for (big, shown) in [("1e20", "1e20"), ("3.4e38", "3.4e38")] {
+        let obj = dir.join(format!("edge-{big}.obj"));
+        std::fs::write(
+            &obj,
+            format!("v -{big} -{big} 0\nv {big} -{big} 0\nv 0 {big} 0\nf 1 2 3\n"),
+        )
+        .unwrap();
+        let out = dir.join("x.png");
+        let o = texmap(&[
+            "render",
+            obj.to_str().unwrap(),
+            "--up",
+            "0,0.6,0.8",
+            "--size",
+            "64x64",
+            "--backend",
+            "cpu",
+            "-o",
+            out.to_str().unwrap(),
+        ]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{big}: {err}");
+        assert!(
+            err.contains("triangle 0") && err.contains(shown) && !err.contains("panicked"),
+            "{big}: {err}"
+        );
+        assert!(!out.exists(), "{big}: nothing written");
+    }
+}

@@ -23,7 +23,8 @@ layout(push_constant, std430) uniform Params {
 
 // One record after the host's setup: snapped vertices (1/256 pixel, y down, positive area),
 // the inclusive pixel bounding box, the depth plane, the mesh triangle, 1/w and attributes.
-// Scalars only, so std430 packs it exactly as the Rust struct (41 words).
+// Bit e of edges: edge v[e] -> v[e + 1] is an edge of the mesh triangle (the wireframe's).
+// Scalars only, so std430 packs it exactly as the Rust struct (42 words).
 struct Tri {
     int v[6];
     int bbox[4];
@@ -33,6 +34,7 @@ struct Tri {
     float uv[6];
     float normal[9];
     float pos[9];
+    uint edges;
 };
 
 layout(set = 0, binding = 0, std430) readonly buffer Tris { Tri tris[]; };

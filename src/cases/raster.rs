@@ -358,15 +358,7 @@ fn check_colour(
     // Wireframe pixels: integer lines in a colour exact on both sides.
     let mut wired = vec![false; n];
     if params.wire != 0 {
-        for t in tris {
-            for e in 0..3 {
-                crate::params::raster::wire_pixels(t.v[e], t.v[(e + 1) % 3], |x, y| {
-                    if x >= 0 && y >= 0 && x < w as i32 && y < h as i32 {
-                        wired[(y * w as i32 + x) as usize] = true;
-                    }
-                });
-            }
-        }
+        cpu::wire_mask(tris, w, h, |i| wired[i] = true);
     }
     for (i, &is_wire) in wired.iter().enumerate() {
         if is_wire {
@@ -538,6 +530,10 @@ pub struct DriverDiff {
     /// Of those, pixels where another record lies within the two depth bounds of the visible one
     /// (either backend may then see either).
     pub ambiguous: usize,
+    /// Of the coverage differences, pixels at the far plane: the compute depth within the
+    /// driver's depth bound of 1.0, which the driver's `LESS` test against its 1.0 clear may
+    /// pass or fail.
+    pub far: usize,
     /// Largest `|uv_driver - uv_compute|` where both show the same triangle.
     pub uv_max: f64,
     /// Largest colour difference where both show the same triangle.
@@ -547,9 +543,12 @@ pub struct DriverDiff {
 /// The driver's frame `d` against the compute (or CPU: `other` names it) frame `g` on the same
 /// records: coverage
 /// (`id != 0`) bit for bit (both snap the same vertices to the same 1/256 grid and apply the
-/// top-left rule); ids bit for bit except where the depth test is ambiguous (a second record's
-/// compute depth within both records' [`driver_depth_bound`]s of the visible one: the driver
-/// may pick it); depth within the visible record's bound; colour within the reference sampler's
+/// top-left rule) except at the far plane (a covering record's compute depth within its
+/// [`driver_depth_bound`] of 1.0: depth 1.0 is not drawn on either side, and the driver's own
+/// depth may fall on either side of it); ids bit for bit except where the depth test is
+/// ambiguous (a second record's compute depth within both records' [`driver_depth_bound`]s of
+/// the visible one: the driver may pick it) or at the far plane; depth within the visible
+/// record's bound; colour within the reference sampler's
 /// bounds at the driver's own uv. uv and colour against the compute frame are reported (the
 /// driver's interpolation precision is its own), not judged.
 pub fn check_driver(
@@ -568,28 +567,42 @@ pub fn check_driver(
         "driver and compute frames must both be {w}x{h}"
     );
     let mut diff = DriverDiff::default();
-    let cov = |v: &[u32]| Field::new(w, h, 1, v.iter().map(|&x| (x != 0) as u8 as f64).collect());
-    r.check(
-        &format!("coverage id != 0: driver graphics pipeline vs {other} (same snapped vertices, both top-left rules: bit for bit)"),
-        cov(&d.ids),
-        cov(&g.ids),
-        &Tolerance::Exact,
-    )?;
     // The records within the depth bounds of each pixel's visible one: the ids the driver may
     // show there.
     let visible = |i: usize| (g.vis[i] != cpu::EMPTY).then(|| (g.vis[i] & 0xffff_ffff) as usize);
     let mut allowed: Vec<bool> = (0..n).map(|i| d.ids[i] == g.ids[i]).collect();
     let mut ambiguous = vec![false; n];
+    // Pixels where the driver may draw or not: at the far plane.
+    let mut far = vec![false; n];
     let mut eps: Vec<f64> = (0..n)
         .map(|i| visible(i).map_or(0.0, |v| driver_depth_bound(&tris[v])))
         .collect();
+    for i in 0..n {
+        // The visible record's depth within its bound of 1.0: the driver may draw nothing.
+        let best = f32::from_bits((g.vis[i] >> 32) as u32) as f64;
+        if visible(i).is_some() && best + eps[i] >= 1.0 {
+            far[i] = true;
+            allowed[i] |= d.ids[i] == 0;
+        }
+    }
     for (rec, t) in tris.iter().enumerate() {
         let bound = driver_depth_bound(t);
         let [x0, y0, x1, y1] = t.bbox;
         for py in y0.max(0)..=y1.min(h as i32 - 1) {
             for px in x0.max(0)..=x1.min(w as i32 - 1) {
                 let i = (py as u32 * w + px as u32) as usize;
-                let Some(v) = visible(i) else { continue };
+                let Some(v) = visible(i) else {
+                    // Nothing drawn here: a covering record lies at the far plane (depth
+                    // 1.0), below which the driver's depth may fall.
+                    if t.covers(px, py) && t.depth(px, py) as f64 + bound >= 1.0 {
+                        far[i] = true;
+                        if d.ids[i] == t.id + 1 {
+                            allowed[i] = true;
+                            eps[i] = eps[i].max(bound);
+                        }
+                    }
+                    continue;
+                };
                 if v == rec || !t.covers(px, py) {
                     continue;
                 }
@@ -604,8 +617,21 @@ pub fn check_driver(
             }
         }
     }
+    let cov = |v: Vec<bool>| Field::new(w, h, 1, v.iter().map(|&x| x as u8 as f64).collect());
+    let drawn = |i: usize| d.ids[i] != 0;
+    r.check(
+        &format!("coverage id != 0: driver graphics pipeline vs {other} (same snapped vertices, both top-left rules: bit for bit; at the far plane, within the depth bound of 1.0, either)"),
+        cov((0..n).map(drawn).collect()),
+        cov((0..n)
+            .map(|i| if far[i] { drawn(i) } else { g.ids[i] != 0 })
+            .collect()),
+        &Tolerance::Exact,
+    )?;
     diff.coverage = (0..n)
         .filter(|&i| (d.ids[i] != 0) != (g.ids[i] != 0))
+        .count();
+    diff.far = (0..n)
+        .filter(|&i| far[i] && (d.ids[i] != 0) != (g.ids[i] != 0))
         .count();
     diff.ids = (0..n).filter(|&i| d.ids[i] != g.ids[i]).count();
     diff.ambiguous = (0..n)
@@ -670,10 +696,10 @@ pub fn check_driver(
         }
     }
     r.note(format!(
-        "driver vs {other}: {} pixels differ in coverage, {} in id ({} of them depth-ambiguous); \
-         where both show the same triangle, max |uv| difference {:.3e}, max colour difference \
-         {:.3e} (the driver's interpolation, reported)",
-        diff.coverage, diff.ids, diff.ambiguous, diff.uv_max, diff.color_max
+        "driver vs {other}: {} pixels differ in coverage ({} at the far plane), {} in id ({} of \
+         them depth-ambiguous); where both show the same triangle, max |uv| difference {:.3e}, \
+         max colour difference {:.3e} (the driver's interpolation, reported)",
+        diff.coverage, diff.far, diff.ids, diff.ambiguous, diff.uv_max, diff.color_max
     ));
     Ok(diff)
 }
@@ -733,12 +759,33 @@ pub fn run_scene_with(
     let mut r = CaseResult::new();
     check_frame_with(&mut r, &tris, params, shading, &g, &c, &vis)?;
     r.note(format!(
-        "{} records; GPU raster {:.2} ms, resolve {:.2} ms",
+        "{} records; GPU raster {:.2} ms, resolve {:.2} ms; {} pixels covered only at depth 1 \
+         (the far plane: not drawn)",
         tris.len(),
         g.raster_ms,
-        g.resolve_ms
+        g.resolve_ms,
+        far_plane_pixels(&tris, &vis, params.width, params.height)
     ));
     Ok((r, tris, c, g.raster_ms + g.resolve_ms))
+}
+
+/// Pixels whose centre some record covers while `vis` shows none: each covering record is at
+/// depth 1.0 there, which the depth test does not draw ([`RasterTri::drawn_depth`]).
+pub fn far_plane_pixels(tris: &[RasterTri], vis: &[u64], width: u32, height: u32) -> usize {
+    let mut covered = vec![false; vis.len()];
+    for t in tris {
+        let [x0, y0, x1, y1] = t.bbox;
+        for py in y0.max(0)..=y1.min(height as i32 - 1) {
+            for px in x0.max(0)..=x1.min(width as i32 - 1) {
+                if t.covers(px, py) {
+                    covered[py as usize * width as usize + px as usize] = true;
+                }
+            }
+        }
+    }
+    (0..vis.len())
+        .filter(|&i| covered[i] && vis[i] == cpu::EMPTY)
+        .count()
 }
 
 /// Uploads what `shading` needs on the GPU (a white texel for no texture).
@@ -1323,6 +1370,169 @@ pub fn cases() -> Vec<Case> {
             }));
         }
     }
+    cases.extend(far_plane_cases());
+    cases.extend(wire_and_setup_cases());
+    cases
+}
+
+/// Screen-space triangles at the far plane: one wholly at depth 1 (not drawn), one rising to 1
+/// across the frame (its depth rounds to 1.0 near that edge), and one in front at 0.5.
+fn far_plane_screen() -> (Mesh, Scene) {
+    let (w, h) = (67, 45);
+    let t = [
+        [[-5.0, -3.0, 1.0], [70.0, 2.0, 1.0], [20.0, 50.0, 1.0]],
+        [[60.5, -4.0, 0.9], [64.0, 49.0, 1.0], [-8.0, 20.25, 1.0]],
+        [[10.0, 10.0, 0.5], [40.0, 12.0, 0.5], [25.0, 40.0, 0.5]],
+    ];
+    (screen_mesh(&t, w, h), screen_scene(w, h))
+}
+
+/// The plane of [`near_crossing`] seen far enough that the far plane (4 units) clips it: its
+/// depth reaches 1 along the clipped edge.
+fn far_crossing() -> (Mesh, Scene, RasterParams) {
+    let (mesh, mut scene, _) = near_crossing();
+    scene.far = 4.0;
+    let p = params_for(&scene, Mapping::Planar, Interpolation::Perspective);
+    (mesh, scene, p)
+}
+
+/// The far plane's rule on all three backends: depth 1.0 is not drawn (the driver's depth
+/// cleared to 1.0 with `LESS`; compute and CPU skip the key).
+fn far_plane_cases() -> Vec<Case> {
+    let mut cases = Vec::new();
+    for driver in [false, true] {
+        let name = if driver { "raster/driver" } else { "raster" };
+        cases.push(Case::new(format!("{name}/far/screen-z1"), move |gpu| {
+            let (mesh, scene) = far_plane_screen();
+            let p = params_for(&scene, Mapping::Uv, Interpolation::Affine);
+            let tex = Texture2D::random(8, 8, Format::Rgba8, 7)?;
+            if driver {
+                return Ok(run_scene_driver(gpu, &mesh, &scene, &p, &tex)?.0);
+            }
+            let (mut r, tris, c, _) = run_scene(gpu, &mesh, &scene, &p, &tex)?;
+            let at_one = c.ids.iter().filter(|&&id| id == 1).count();
+            let covered = (0..c.ids.len())
+                .filter(|&i| {
+                    let (px, py) = ((i % 67) as i32, (i / 67) as i32);
+                    tris.iter().any(|t| t.id == 0 && t.covers(px, py))
+                })
+                .count();
+            anyhow::ensure!(covered > 1000, "the z = 1 triangle covers {covered} pixels");
+            r.check(
+                "pixels showing the triangle at depth 1 (far plane: none drawn)",
+                Field::new(1, 1, 1, vec![at_one as f64]),
+                Field::new(1, 1, 1, vec![0.0]),
+                &Tolerance::Exact,
+            )?;
+            let rising = c.ids.iter().filter(|&&id| id == 2).count();
+            anyhow::ensure!(rising > 0, "the rising triangle is not drawn at all");
+            r.note(format!(
+                "the z = 1 triangle covers {covered} pixel centres, drawn at none; the rising one drawn at {rising}"
+            ));
+            Ok(r)
+        }));
+        cases.push(Case::new(format!("{name}/far/clipped-plane"), move |gpu| {
+            let (mesh, scene, p) = far_crossing();
+            let tex = Texture2D::procedural("checker", Format::Rgba8)?;
+            if driver {
+                return Ok(run_scene_driver(gpu, &mesh, &scene, &p, &tex)?.0);
+            }
+            let (mut r, tris, c, _) = run_scene(gpu, &mesh, &scene, &p, &tex)?;
+            // Clipped vertices on the far plane have w = far: 1/w = 1/4.
+            let on_far = tris
+                .iter()
+                .flat_map(|t| t.q)
+                .filter(|&q| (q - 0.25).abs() < 1e-6)
+                .count();
+            anyhow::ensure!(on_far > 0, "no record has a vertex on the far plane");
+            let deepest = c
+                .depth
+                .iter()
+                .zip(&c.ids)
+                .filter(|(_, &id)| id != 0)
+                .fold(0.0f32, |m, (&z, _)| m.max(z));
+            r.note(format!(
+                "{on_far} record vertices on the far plane; deepest drawn depth {deepest:e}"
+            ));
+            Ok(r)
+        }));
+    }
+    cases
+}
+
+/// Wireframe over clipped triangles, and the setup's refusal of coordinates it cannot resolve.
+fn wire_and_setup_cases() -> Vec<Case> {
+    let mut cases = Vec::new();
+    cases.push(Case::new("raster/wireframe/near-crossing", |gpu| {
+        // The near plane cuts both triangles of the plane into quadrilaterals, each drawn as
+        // a fan of two records: only the mesh's edges are drawn, not the fans' diagonals.
+        let (mesh, scene, mut p) = near_crossing();
+        p.wire = 1;
+        p.wire_color = u32::from_le_bytes([255, 0, 255, 255]);
+        let tex = Texture2D::procedural("checker", Format::Rgba8)?;
+        let (mut r, tris, c, _) = run_scene(gpu, &mesh, &scene, &p, &tex)?;
+        let (w, h) = (p.width, p.height);
+        let mut mesh_edge = vec![false; c.color.len()];
+        cpu::wire_mask(&tris, w, h, |i| mesh_edge[i] = true);
+        let all: Vec<RasterTri> = tris
+            .iter()
+            .map(|t| RasterTri { edges: 0b111, ..*t })
+            .collect();
+        let mut diagonal = vec![false; c.color.len()];
+        cpu::wire_mask(&all, w, h, |i| diagonal[i] = !mesh_edge[i]);
+        let n_diag = diagonal.iter().filter(|&&d| d).count();
+        anyhow::ensure!(
+            n_diag > 10,
+            "the clipped fans' added edges cover only {n_diag} pixels"
+        );
+        let wire = [1.0, 0.0, 1.0, 1.0];
+        let drawn = (0..c.color.len())
+            .filter(|&i| diagonal[i] && c.color[i] == wire)
+            .count();
+        r.check(
+            "pixels only on edges clipping added (fan diagonals, the clip plane's), in the wire colour: none",
+            Field::new(1, 1, 1, vec![drawn as f64]),
+            Field::new(1, 1, 1, vec![0.0]),
+            &Tolerance::Exact,
+        )?;
+        let on_edges = c.color.iter().filter(|&&v| v == wire).count();
+        r.note(format!(
+            "{on_edges} wireframe pixels; {n_diag} pixels of added edges left undrawn"
+        ));
+        Ok(r)
+    }));
+    cases.push(Case::new("raster/setup/huge-coordinates", |gpu| {
+        // A triangle in the plane z = 0 through the eye (edge-on) under a tilted up vector,
+        // crossing the near plane: at 1e20 and 3.4e38 the f64 clipping leaves the near
+        // plane's vertices thousands of pixels off (a spurious band once drawn), so the setup
+        // refuses it by triangle and coordinate; at 10 it is drawn, GPU against the CPU.
+        let mut r = CaseResult::new();
+        let mut scene = Scene::new(64, 64);
+        scene.up = [0.0, 0.6, 0.8];
+        let edge_on = |big: f32| Mesh {
+            positions: vec![[-big, -big, 0.0], [big, -big, 0.0], [0.0, big, 0.0]],
+            normals: vec![[0.0, 0.0, 1.0]; 3],
+            uvs: vec![[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]],
+            indices: vec![[0, 1, 2]],
+        };
+        for big in [1e20f32, 3.4e38] {
+            let e = match setup(&edge_on(big), &scene) {
+                Ok(t) => anyhow::bail!("coordinates of {big:e}: set up into {} records", t.len()),
+                Err(e) => e.to_string(),
+            };
+            anyhow::ensure!(
+                e.contains("triangle 0") && e.contains(&format!("{big:e}")),
+                "coordinates of {big:e}: the refusal names neither the triangle nor the value: {e}"
+            );
+            r.note(format!("{big:e}: {e}"));
+        }
+        let p = params_for(&scene, Mapping::Uv, Interpolation::Perspective);
+        let (r2, tris, _, _) = run_scene(gpu, &edge_on(10.0), &scene, &p, &white())?;
+        r.checks.extend(r2.checks);
+        r.notes.extend(r2.notes);
+        r.note(format!("at 10: {} records", tris.len()));
+        Ok(r)
+    }));
     cases
 }
 

@@ -124,8 +124,9 @@ pub struct Args {
     /// default opaque-white).
     #[arg(long, num_args = 0..=1, default_missing_value = "opaque-white", value_name = "COLOUR")]
     pub wireframe: Option<String>,
-    /// Samples per pixel on a regular grid (1, 4 or 16), averaged in linear light (colour
-    /// output only).
+    /// Samples per pixel on a regular grid (1, 4 or 16), averaged in linear light to --size
+    /// (the mean in f64, rounded once to f32; colour output only: ids, depth, uv and normals
+    /// have no mean). The backends are compared on the sample grid.
     #[arg(long, default_value_t = 1)]
     pub samples: u32,
     /// Sampling across mip levels at the analytic gradients (image textures; not the driver).
@@ -165,6 +166,13 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
         )));
     }
     let (w, h) = (iw.saturating_mul(ss), ih.saturating_mul(ss));
+    let max = crate::params::raster::MAX_SIZE;
+    if ss > 1 && (w > max || h > max) {
+        return Err(usage(anyhow!(
+            "--size {iw}x{ih} --samples {}: the sample grid {w}x{h} exceeds {max} per side",
+            args.samples
+        )));
+    }
     let mut scene = Scene::new(w, h);
     scene.supersample = ss;
     scene.eye = parse_vec3(&args.eye, "--eye").map_err(usage)?;
@@ -441,12 +449,22 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
         },
         (None, None) => bail!("no backend ran"),
     };
+    // The sample grid resolved to the image (colour only: the other outputs are refused
+    // with --samples above).
+    let image = if ss > 1 {
+        Image {
+            color: cpu::resolve_samples(&image.color, w, h, ss),
+            ..image
+        }
+    } else {
+        image
+    };
     write(
         &args.out,
         &ext,
         what,
-        w,
-        h,
+        iw,
+        ih,
         &image,
         format == Format::Rgba8Srgb,
     )?;

@@ -64,7 +64,8 @@ pub enum Projection {
     Perspective(f64),
     /// Orthographic, half the view's height in world units.
     Ortho(f64),
-    /// Positions are pixels already (`x` right, `y` down, `z` the depth in [0, 1]); no camera.
+    /// Positions are the image's pixels already (`x` right, `y` down, `z` the depth in [0, 1],
+    /// supersampled or not); no camera.
     Screen,
 }
 
@@ -399,10 +400,10 @@ impl SolidNoise {
     }
 }
 
-/// One triangle after setup, shared by both backends: 41 words (std430, scalars only).
+/// One triangle after setup, shared by both backends: 42 words (std430, scalars only).
 ///
 /// GLSL mirror: `int v[6]; int bbox[4]; float zplane[3]; uint id; float q[3]; float uv[6];
-/// float normal[9]; float pos[9];`.
+/// float normal[9]; float pos[9]; uint edges;`.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable)]
 pub struct RasterTri {
@@ -423,9 +424,13 @@ pub struct RasterTri {
     pub normal: [[f32; 3]; 3],
     /// Object-space positions per vertex.
     pub pos: [[f32; 3]; 3],
+    /// Bit `e` set: edge `v[e] -> v[(e + 1) % 3]` lies on an edge of the mesh triangle, so the
+    /// wireframe draws it; clear for the edges clipping adds (along a clip plane, and the
+    /// diagonals of the fan a clipped polygon is cut into).
+    pub edges: u32,
 }
 
-const _: () = assert!(std::mem::size_of::<RasterTri>() == 41 * 4);
+const _: () = assert!(std::mem::size_of::<RasterTri>() == 42 * 4);
 
 impl RasterTri {
     /// Twice the signed area in fixed-point units squared (positive for every stored record).
@@ -457,7 +462,8 @@ impl RasterTri {
         (0..3).all(|i| e[i] > 0 || (e[i] == 0 && tl[i]))
     }
 
-    /// The depth at pixel `(px, py)`'s centre: the plane in f32 steps, as the shader does.
+    /// The depth at pixel `(px, py)`'s centre: the plane in f32 steps, as the shader does,
+    /// clamped to [0, 1] ([`RasterTri::drawn_depth`] applies the far plane).
     pub fn depth(&self, px: i32, py: i32) -> f32 {
         let dx = (px as i64 * ONE + ONE / 2 - self.v[0][0] as i64) as f32;
         let dy = (py as i64 * ONE + ONE / 2 - self.v[0][1] as i64) as f32;
@@ -469,6 +475,14 @@ impl RasterTri {
         } else {
             0.0
         }
+    }
+
+    /// The depth at pixel `(px, py)`'s centre where the depth test passes, `None` at the far
+    /// plane: depth 1.0 (a plane reaching 1 or beyond) is not drawn, on both backends as in
+    /// the driver, whose depth attachment is cleared to 1.0 and tested with `LESS`.
+    pub fn drawn_depth(&self, px: i32, py: i32) -> Option<f32> {
+        let z = self.depth(px, py);
+        (z < 1.0).then_some(z)
     }
 }
 
@@ -505,7 +519,14 @@ pub fn snap_scaled(x: f64, ss: u32) -> i64 {
 struct ClipVertex {
     c: [f64; 4],
     a: [f64; 8],
+    /// The polygon's edge from this vertex to the next lies on an edge of the mesh triangle.
+    edge: bool,
+    /// Bound on the absolute error of every component of `c` (f64 roundings so far).
+    err: f64,
 }
+
+/// Unit roundoff of f64.
+const EPS64: f64 = f64::EPSILON / 2.0;
 
 fn lerp_vertex(p: &ClipVertex, q: &ClipVertex, t: f64) -> ClipVertex {
     let mut r = *p;
@@ -518,11 +539,19 @@ fn lerp_vertex(p: &ClipVertex, q: &ClipVertex, t: f64) -> ClipVertex {
     r
 }
 
-/// The viewport `X = ax * x / w + bx` (and likewise `Y`) for a scene.
+fn max_abs(c: &[f64; 4]) -> f64 {
+    c.iter().fold(0.0f64, |m, x| m.max(x.abs()))
+}
+
+/// The viewport `X = ax * x / w + bx` (and likewise `Y`) for a scene. Screen positions are
+/// the image's pixels, so a supersampled grid scales them.
 fn viewport(scene: &Scene) -> [f64; 4] {
     let (w, h) = (scene.width as f64, scene.height as f64);
     match scene.projection {
-        Projection::Screen => [1.0, 0.0, 1.0, 0.0],
+        Projection::Screen => {
+            let ss = scene.supersample as f64;
+            [ss, 0.0, ss, 0.0]
+        }
         _ => [w / 2.0, w / 2.0, -h / 2.0, h / 2.0],
     }
 }
@@ -548,8 +577,23 @@ fn to_clip(scene: &Scene, frame: &[[f64; 3]; 3], p: [f64; 3]) -> [f64; 4] {
     }
 }
 
-/// Sutherland-Hodgman against `d(v) >= 0`, `d` linear in clip coordinates.
-fn clip_polygon(poly: Vec<ClipVertex>, d: impl Fn(&[f64; 4]) -> f64) -> Vec<ClipVertex> {
+/// Sutherland-Hodgman against `d(v) >= 0`, `d` linear in clip coordinates with coefficients
+/// of magnitude `coef`. A new vertex's edge to the next is part of the crossing edge where
+/// the polygon enters the half space, the clip plane's where it leaves. Its error bound: the
+/// end points' (the interpolation is convex), the three roundings of `p + t (q - p)` relative
+/// to `|p| + |q|`, and `t`'s error times `|q - p|`: `t = dp / (dp - dq)` moves by at most
+/// `(e(dp) + e(dq)) / (|dp| + |dq|)` (`dp`, `dq` of opposite signs) plus its two roundings,
+/// `e(d)` the end point's error and three roundings of `d`'s terms, through `coef`.
+fn clip_polygon(
+    poly: Vec<ClipVertex>,
+    d: impl Fn(&[f64; 4]) -> f64,
+    coef: [f64; 4],
+) -> Vec<ClipVertex> {
+    let d_err = |v: &ClipVertex| -> f64 {
+        (0..4)
+            .map(|k| coef[k] * (v.err + 3.0 * EPS64 * v.c[k].abs()))
+            .sum()
+    };
     let mut out = Vec::with_capacity(poly.len() + 1);
     for i in 0..poly.len() {
         let (p, q) = (&poly[i], &poly[(i + 1) % poly.len()]);
@@ -558,15 +602,65 @@ fn clip_polygon(poly: Vec<ClipVertex>, d: impl Fn(&[f64; 4]) -> f64) -> Vec<Clip
             out.push(*p);
         }
         if (dp >= 0.0) != (dq >= 0.0) {
-            out.push(lerp_vertex(p, q, dp / (dp - dq)));
+            let mut x = lerp_vertex(p, q, dp / (dp - dq));
+            x.edge = dp < 0.0 && p.edge;
+            let dt = (d_err(p) + d_err(q)) / (dp.abs() + dq.abs()) + 2.0 * EPS64;
+            let span: [f64; 4] = std::array::from_fn(|k| q.c[k] - p.c[k]);
+            x.err = p.err.max(q.err)
+                + 3.0 * EPS64 * (max_abs(&p.c) + max_abs(&q.c))
+                + dt * max_abs(&span);
+            out.push(x);
         }
     }
     out
 }
 
+/// Bound on the absolute error of [`to_clip`]'s components for a point `p`: the difference
+/// `p - eye` (1 rounding of at most `R = |p| + |eye|` per component), the dot products with the
+/// unit frame (3 products and 2 sums of terms summing to at most `sqrt(3) R`), and the
+/// projection's scaling (at most 3 roundings, coefficient `s`): `16 u s (2 R + near)`.
+fn to_clip_err(scene: &Scene, p: [f64; 3]) -> f64 {
+    let (w, h) = (scene.width as f64, scene.height as f64);
+    let aspect = w / h;
+    let (n, f) = (scene.near, scene.far);
+    let big = |v: [f64; 3]| v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    let r = big(p) + big(scene.eye);
+    let s = match scene.projection {
+        Projection::Screen => return 0.0,
+        Projection::Perspective(fov) => {
+            let t = (fov.to_radians() / 2.0).tan();
+            (1.0 / (t * aspect)).max(1.0 / t).max(f / (f - n)).max(1.0)
+        }
+        Projection::Ortho(half) => (1.0 / (half * aspect)).max(1.0 / half).max(1.0 / (f - n)),
+    };
+    16.0 * EPS64 * s * (2.0 * r + n)
+}
+
+/// How far the setup's f64 arithmetic may move a vertex with clip coordinates `c` (each within
+/// `err`) in the grid's pixels, per axis: `X = ax c0 / c3 + bx` moves by at most
+/// `|ax| err (1 + |c0 / c3|) / |c3|` to first order, over `1 - err / |c3|` for the second;
+/// infinite where `err` reaches `|c3|` (the sign of `w` unresolved).
+fn screen_uncertainty(c: &[f64; 4], err: f64, ax: f64, ay: f64) -> f64 {
+    let w = c[3].abs();
+    if err == 0.0 {
+        return 0.0;
+    }
+    if !(err < w) {
+        return f64::INFINITY;
+    }
+    let k = err / w / (1.0 - err / w);
+    let dx = ax.abs() * k * (1.0 + (c[0] / c[3]).abs());
+    let dy = ay.abs() * k * (1.0 + (c[1] / c[3]).abs());
+    dx.max(dy)
+}
+
 /// Projects, clips, snaps and culls `mesh` for `scene`: the records both backends rasterize,
 /// in triangle order (pieces of one clipped triangle consecutive). Triangles wholly off
-/// screen, degenerate after snapping, or culled produce none.
+/// screen, degenerate after snapping, or culled produce none. A triangle whose coordinates are
+/// so large that the f64 clipping cannot place one of its screen vertices to the 1/256-pixel
+/// snapping step ([`clip_polygon`]'s error bound through the division by `w`: at 1e20 the
+/// near plane's vertices are off by thousands of pixels) is refused, by triangle and
+/// coordinate.
 pub fn setup(mesh: &Mesh, scene: &Scene) -> Result<Vec<RasterTri>> {
     mesh.validate()?;
     scene.validate()?;
@@ -588,6 +682,8 @@ pub fn setup(mesh: &Mesh, scene: &Scene) -> Result<Vec<RasterTri>> {
                 let (n, uv) = (mesh.normals[i], mesh.uvs[i]);
                 ClipVertex {
                     c: to_clip(scene, &frame, p),
+                    edge: true,
+                    err: to_clip_err(scene, p),
                     a: [
                         uv[0] as f64,
                         uv[1] as f64,
@@ -602,14 +698,52 @@ pub fn setup(mesh: &Mesh, scene: &Scene) -> Result<Vec<RasterTri>> {
             })
             .collect();
         // Near and far first (w > 0 after them), then the guard band.
-        let mut poly = clip_polygon(poly, |c| c[2]);
-        poly = clip_polygon(poly, |c| c[3] - c[2]);
-        poly = clip_polygon(poly, |c| ax * c[0] + bx * c[3] + GUARD_PX * c[3]);
-        poly = clip_polygon(poly, |c| (w + GUARD_PX) * c[3] - (ax * c[0] + bx * c[3]));
-        poly = clip_polygon(poly, |c| ay * c[1] + by * c[3] + GUARD_PX * c[3]);
-        poly = clip_polygon(poly, |c| (h + GUARD_PX) * c[3] - (ay * c[1] + by * c[3]));
+        let (gx, gy) = (bx.abs() + GUARD_PX, by.abs() + GUARD_PX);
+        let mut poly = clip_polygon(poly, |c| c[2], [0.0, 0.0, 1.0, 0.0]);
+        poly = clip_polygon(poly, |c| c[3] - c[2], [0.0, 0.0, 1.0, 1.0]);
+        let cx = [ax.abs(), 0.0, 0.0, gx];
+        poly = clip_polygon(poly, |c| ax * c[0] + bx * c[3] + GUARD_PX * c[3], cx);
+        let cx = [ax.abs(), 0.0, 0.0, gx + w];
+        poly = clip_polygon(
+            poly,
+            |c| (w + GUARD_PX) * c[3] - (ax * c[0] + bx * c[3]),
+            cx,
+        );
+        let cy = [0.0, ay.abs(), 0.0, gy];
+        poly = clip_polygon(poly, |c| ay * c[1] + by * c[3] + GUARD_PX * c[3], cy);
+        let cy = [0.0, ay.abs(), 0.0, gy + h];
+        poly = clip_polygon(
+            poly,
+            |c| (h + GUARD_PX) * c[3] - (ay * c[1] + by * c[3]),
+            cy,
+        );
         if poly.len() < 3 {
             continue;
+        }
+        for v in &poly {
+            let moved = screen_uncertainty(&v.c, v.err, ax, ay);
+            if moved > ss as f64 / ONE as f64 {
+                let (i, axis, value) = t
+                    .iter()
+                    .flat_map(|&i| {
+                        let p = mesh.positions[i as usize];
+                        (0..3).map(move |a| (i, a, p[a]))
+                    })
+                    .fold(
+                        (0, 0, 0.0f32),
+                        |m, x| if x.2.abs() > m.2.abs() { x } else { m },
+                    );
+                bail!(
+                    "triangle {k} (vertices {}, {}, {}): its coordinates are too large for the \
+                     setup's f64 clipping and projection: vertex {i}'s {} = {value:e} leaves a \
+                     screen vertex uncertain by {moved:.3e} pixels, more than the 1/256-pixel \
+                     snapping step; scale the mesh down or bring it nearer the origin",
+                    t[0],
+                    t[1],
+                    t[2],
+                    ["x", "y", "z"][axis],
+                );
+            }
         }
         let lo = -GUARD_PX * ONE as f64;
         let screen: Vec<([i32; 2], f64, f64, [f64; 8])> = poly
@@ -623,8 +757,16 @@ pub fn setup(mesh: &Mesh, scene: &Scene) -> Result<Vec<RasterTri>> {
                 ([x as i32, y as i32], (v.c[2] * iw).clamp(0.0, 1.0), iw, v.a)
             })
             .collect();
-        for i in 1..screen.len() - 1 {
+        // Which edges of each fan triangle (0, i, i + 1) are the polygon's own.
+        let on_mesh: Vec<bool> = poly.iter().map(|v| v.edge).collect();
+        let m = screen.len();
+        for i in 1..m - 1 {
             let mut tri = [screen[0], screen[i], screen[i + 1]];
+            let mut edges = [
+                i == 1 && on_mesh[0],
+                on_mesh[i],
+                i + 1 == m - 1 && on_mesh[m - 1],
+            ];
             let a = area([tri[0].0, tri[1].0, tri[2].0]);
             if a == 0 {
                 continue;
@@ -636,9 +778,16 @@ pub fn setup(mesh: &Mesh, scene: &Scene) -> Result<Vec<RasterTri>> {
                 _ => {}
             }
             if a < 0 {
+                // (0, 2, 1): edges 0 -> 2, 2 -> 1, 1 -> 0.
                 tri.swap(1, 2);
+                edges = [edges[2], edges[1], edges[0]];
             }
-            if let Some(r) = record(&tri, k as u32, scene) {
+            if let Some(mut r) = record(&tri, k as u32, scene) {
+                r.edges = edges
+                    .iter()
+                    .enumerate()
+                    .map(|(e, &on)| u32::from(on) << e)
+                    .sum();
                 out.push(r);
             }
         }
@@ -680,6 +829,7 @@ fn record(tri: &[([i32; 2], f64, f64, [f64; 8]); 3], k: u32, scene: &Scene) -> O
         uv: tri.map(|t| [f(t.3[0]), f(t.3[1])]),
         normal: tri.map(|t| [f(t.3[2]), f(t.3[3]), f(t.3[4])]),
         pos: tri.map(|t| [f(t.3[5]), f(t.3[6]), f(t.3[7])]),
+        edges: 0b111,
     })
 }
 
@@ -820,5 +970,84 @@ mod tests {
         let tris = setup(&m, &s).unwrap();
         assert!(tris.len() >= 2, "{}", tris.len());
         assert!(tris.iter().all(|t| t.area() > 0));
+    }
+
+    fn one_triangle(p: [[f32; 3]; 3]) -> Mesh {
+        Mesh {
+            positions: p.to_vec(),
+            normals: vec![[0.0, 0.0, 1.0]; 3],
+            uvs: vec![[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]],
+            indices: vec![[0, 1, 2]],
+        }
+    }
+
+    #[test]
+    fn a_clipped_fan_marks_only_the_mesh_edges() {
+        // One triangle with a vertex behind the near plane: clipped to a quadrilateral (the
+        // edge the near plane adds, and the parts of two mesh edges), cut into two records
+        // that share an added diagonal.
+        let m = one_triangle([[-3.5, -1.0, -0.5], [2.0, 1.0, -0.5], [2.0, -1.0, 0.5]]);
+        let s = Scene::new(32, 32);
+        let tris = setup(&m, &s).unwrap();
+        assert_eq!(tris.len(), 2);
+        let marked: u32 = tris.iter().map(|t| t.edges.count_ones()).sum();
+        assert_eq!(
+            marked,
+            3,
+            "{:?}",
+            tris.iter().map(|t| t.edges).collect::<Vec<_>>()
+        );
+        // The diagonal: the one edge the two records share, marked in neither.
+        let ends = |t: &RasterTri, e: usize| {
+            let (a, b) = (t.v[e], t.v[(e + 1) % 3]);
+            if a <= b {
+                (a, b)
+            } else {
+                (b, a)
+            }
+        };
+        let mut shared = 0;
+        for e in 0..3 {
+            for f in 0..3 {
+                if ends(&tris[0], e) == ends(&tris[1], f) {
+                    shared += 1;
+                    assert_eq!(
+                        (tris[0].edges >> e) & 1,
+                        0,
+                        "the diagonal is not a mesh edge"
+                    );
+                    assert_eq!(
+                        (tris[1].edges >> f) & 1,
+                        0,
+                        "the diagonal is not a mesh edge"
+                    );
+                }
+            }
+        }
+        assert_eq!(shared, 1);
+        // Unclipped, all three edges are the mesh's.
+        let t = setup(&Mesh::plane(), &s).unwrap();
+        assert!(t.iter().all(|t| t.edges == 0b111));
+    }
+
+    #[test]
+    fn huge_coordinates_are_refused_by_triangle_and_coordinate() {
+        for big in [1e20f32, 3.4e38] {
+            let mut m = one_triangle([
+                [-big, -big, 0.3 * big],
+                [big, big, -0.2 * big],
+                [0.0, 0.0, 0.0],
+            ]);
+            let e = setup(&m, &Scene::new(64, 64)).unwrap_err().to_string();
+            assert!(
+                e.contains("triangle 0") && e.contains(&format!("{big:e}")),
+                "{e}"
+            );
+            // The same shape at a size the f64 setup resolves.
+            for p in &mut m.positions {
+                *p = p.map(|c| c / big * 10.0);
+            }
+            setup(&m, &Scene::new(64, 64)).unwrap();
+        }
     }
 }

@@ -32,16 +32,20 @@ pub fn key(z: f32, r: u32) -> u64 {
 }
 
 /// The visibility buffer (`width * height` keys, row 0 first): per pixel the least key among
-/// the records covering its centre, [`EMPTY`] where none does.
+/// the records covering its centre where the depth test passes ([`RasterTri::drawn_depth`]:
+/// depth 1.0 is not drawn), [`EMPTY`] where none does.
 pub fn visibility(tris: &[RasterTri], width: u32, height: u32) -> Vec<u64> {
     let mut vis = vec![EMPTY; width as usize * height as usize];
     for (r, t) in tris.iter().enumerate() {
         let [x0, y0, x1, y1] = t.bbox;
         for py in y0.max(0)..=y1.min(height as i32 - 1) {
             for px in x0.max(0)..=x1.min(width as i32 - 1) {
-                if t.covers(px, py) {
+                if !t.covers(px, py) {
+                    continue;
+                }
+                if let Some(z) = t.drawn_depth(px, py) {
                     let i = py as usize * width as usize + px as usize;
-                    vis[i] = vis[i].min(key(t.depth(px, py), r as u32));
+                    vis[i] = vis[i].min(key(z, r as u32));
                 }
             }
         }
@@ -529,23 +533,58 @@ pub fn resolve_with(
     Ok(f)
 }
 
-/// Draws every record's three edges in the wire colour over `color` (no depth test).
+/// Draws the mesh's edges in the wire colour over `color` (no depth test): every record's
+/// edges that lie on its mesh triangle's ([`RasterTri::edges`]), not those clipping adds.
 pub fn wireframe(tris: &[RasterTri], params: &RasterParams, color: &mut [[f64; 4]]) {
-    let (w, h) = (params.width as i32, params.height as i32);
     // t / 255 rounded to f32, as the shader's exact unorm8 quotient.
     let c = params
         .wire_color
         .to_le_bytes()
         .map(|t| (t as f32 / 255.0) as f64);
+    wire_mask(tris, params.width, params.height, |i| color[i] = c);
+}
+
+/// Calls `plot` with the index of every on-screen pixel of the wireframe ([`wireframe`]'s
+/// pixels; a pixel of several edges once per edge).
+pub fn wire_mask(tris: &[RasterTri], width: u32, height: u32, mut plot: impl FnMut(usize)) {
+    let (w, h) = (width as i32, height as i32);
     for t in tris {
         for e in 0..3 {
+            if (t.edges >> e) & 1 == 0 {
+                continue;
+            }
             wire_pixels(t.v[e], t.v[(e + 1) % 3], |x, y| {
                 if (0..w).contains(&x) && (0..h).contains(&y) {
-                    color[(y * w + x) as usize] = c;
+                    plot((y * w + x) as usize);
                 }
             });
         }
     }
+}
+
+/// The supersampled colour `color` (a `width x height` sample grid, `ss` samples per image
+/// pixel and axis) resolved to the image: per image pixel the mean of its `ss x ss` samples,
+/// summed in f64 in row order and divided by their count, rounded once to f32. Applied to
+/// whichever backend's frame is written, after the backends are compared on the sample grid.
+pub fn resolve_samples(color: &[[f32; 4]], width: u32, height: u32, ss: u32) -> Vec<[f32; 4]> {
+    let (iw, ih, ss) = ((width / ss) as usize, (height / ss) as usize, ss as usize);
+    let n = (ss * ss) as f64;
+    let mut out = Vec::with_capacity(iw * ih);
+    for y in 0..ih {
+        for x in 0..iw {
+            let mut sum = [0.0f64; 4];
+            for sy in 0..ss {
+                let row = (y * ss + sy) * width as usize + x * ss;
+                for c in &color[row..row + ss] {
+                    for k in 0..4 {
+                        sum[k] += c[k] as f64;
+                    }
+                }
+            }
+            out.push(sum.map(|s| (s / n) as f32));
+        }
+    }
+    out
 }
 
 /// The interpolation code of `params`.
@@ -632,6 +671,7 @@ mod tests {
             uv: [[0.0; 2]; 3],
             normal: [[0.0, 0.0, 1.0]; 3],
             pos: [[0.0; 3]; 3],
+            edges: 0b111,
         }
     }
 
