@@ -1464,9 +1464,17 @@ fn far_plane_cases() -> Vec<Case> {
 fn wire_and_setup_cases() -> Vec<Case> {
     let mut cases = Vec::new();
     cases.push(Case::new("raster/wireframe/near-crossing", |gpu| {
-        // The near plane cuts both triangles of the plane into quadrilaterals, each drawn as
-        // a fan of two records: only the mesh's edges are drawn, not the fans' diagonals.
-        let (mesh, scene, mut p) = near_crossing();
+        // A triangle below the eye reaching behind it: the near plane cuts it into a
+        // quadrilateral, drawn as a fan of two records whose diagonal crosses the frame: only
+        // the mesh's edges are drawn, not the diagonal nor the near plane's edge.
+        let scene = Scene::new(48, 48);
+        let mesh = Mesh {
+            positions: vec![[-10.0, 0.0, -0.5], [3.0, -3.0, -0.5], [3.0, 3.0, -0.5]],
+            normals: vec![[0.0, 0.0, 1.0]; 3],
+            uvs: vec![[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]],
+            indices: vec![[0, 1, 2]],
+        };
+        let mut p = params_for(&scene, Mapping::Uv, Interpolation::Perspective);
         p.wire = 1;
         p.wire_color = u32::from_le_bytes([255, 0, 255, 255]);
         let tex = Texture2D::procedural("checker", Format::Rgba8)?;

@@ -577,23 +577,13 @@ fn to_clip(scene: &Scene, frame: &[[f64; 3]; 3], p: [f64; 3]) -> [f64; 4] {
     }
 }
 
-/// Sutherland-Hodgman against `d(v) >= 0`, `d` linear in clip coordinates with coefficients
-/// of magnitude `coef`. A new vertex's edge to the next is part of the crossing edge where
-/// the polygon enters the half space, the clip plane's where it leaves. Its error bound: the
-/// end points' (the interpolation is convex), the three roundings of `p + t (q - p)` relative
-/// to `|p| + |q|`, and `t`'s error times `|q - p|`: `t = dp / (dp - dq)` moves by at most
-/// `(e(dp) + e(dq)) / (|dp| + |dq|)` (`dp`, `dq` of opposite signs) plus its two roundings,
-/// `e(d)` the end point's error and three roundings of `d`'s terms, through `coef`.
-fn clip_polygon(
-    poly: Vec<ClipVertex>,
-    d: impl Fn(&[f64; 4]) -> f64,
-    coef: [f64; 4],
-) -> Vec<ClipVertex> {
-    let d_err = |v: &ClipVertex| -> f64 {
-        (0..4)
-            .map(|k| coef[k] * (v.err + 3.0 * EPS64 * v.c[k].abs()))
-            .sum()
-    };
+/// Sutherland-Hodgman against `d(v) >= 0`, `d` linear in clip coordinates. A new vertex's
+/// edge to the next is part of the crossing edge where the polygon enters the half space, the
+/// clip plane's where it leaves. Its error bound off the crossing edge: the end points' (the
+/// interpolation is convex) and the three roundings of `p + t (q - p)` relative to
+/// `|p| + |q|`. An error of `t` moves the vertex along the mesh edge, so the piece stays
+/// within the triangle: it only shifts where the cut falls, and draws nothing spurious.
+fn clip_polygon(poly: Vec<ClipVertex>, d: impl Fn(&[f64; 4]) -> f64) -> Vec<ClipVertex> {
     let mut out = Vec::with_capacity(poly.len() + 1);
     for i in 0..poly.len() {
         let (p, q) = (&poly[i], &poly[(i + 1) % poly.len()]);
@@ -604,11 +594,7 @@ fn clip_polygon(
         if (dp >= 0.0) != (dq >= 0.0) {
             let mut x = lerp_vertex(p, q, dp / (dp - dq));
             x.edge = dp < 0.0 && p.edge;
-            let dt = (d_err(p) + d_err(q)) / (dp.abs() + dq.abs()) + 2.0 * EPS64;
-            let span: [f64; 4] = std::array::from_fn(|k| q.c[k] - p.c[k]);
-            x.err = p.err.max(q.err)
-                + 3.0 * EPS64 * (max_abs(&p.c) + max_abs(&q.c))
-                + dt * max_abs(&span);
+            x.err = p.err.max(q.err) + 3.0 * EPS64 * (max_abs(&p.c) + max_abs(&q.c));
             out.push(x);
         }
     }
@@ -698,25 +684,12 @@ pub fn setup(mesh: &Mesh, scene: &Scene) -> Result<Vec<RasterTri>> {
             })
             .collect();
         // Near and far first (w > 0 after them), then the guard band.
-        let (gx, gy) = (bx.abs() + GUARD_PX, by.abs() + GUARD_PX);
-        let mut poly = clip_polygon(poly, |c| c[2], [0.0, 0.0, 1.0, 0.0]);
-        poly = clip_polygon(poly, |c| c[3] - c[2], [0.0, 0.0, 1.0, 1.0]);
-        let cx = [ax.abs(), 0.0, 0.0, gx];
-        poly = clip_polygon(poly, |c| ax * c[0] + bx * c[3] + GUARD_PX * c[3], cx);
-        let cx = [ax.abs(), 0.0, 0.0, gx + w];
-        poly = clip_polygon(
-            poly,
-            |c| (w + GUARD_PX) * c[3] - (ax * c[0] + bx * c[3]),
-            cx,
-        );
-        let cy = [0.0, ay.abs(), 0.0, gy];
-        poly = clip_polygon(poly, |c| ay * c[1] + by * c[3] + GUARD_PX * c[3], cy);
-        let cy = [0.0, ay.abs(), 0.0, gy + h];
-        poly = clip_polygon(
-            poly,
-            |c| (h + GUARD_PX) * c[3] - (ay * c[1] + by * c[3]),
-            cy,
-        );
+        let mut poly = clip_polygon(poly, |c| c[2]);
+        poly = clip_polygon(poly, |c| c[3] - c[2]);
+        poly = clip_polygon(poly, |c| ax * c[0] + bx * c[3] + GUARD_PX * c[3]);
+        poly = clip_polygon(poly, |c| (w + GUARD_PX) * c[3] - (ax * c[0] + bx * c[3]));
+        poly = clip_polygon(poly, |c| ay * c[1] + by * c[3] + GUARD_PX * c[3]);
+        poly = clip_polygon(poly, |c| (h + GUARD_PX) * c[3] - (ay * c[1] + by * c[3]));
         if poly.len() < 3 {
             continue;
         }
@@ -986,8 +959,8 @@ mod tests {
         // One triangle with a vertex behind the near plane: clipped to a quadrilateral (the
         // edge the near plane adds, and the parts of two mesh edges), cut into two records
         // that share an added diagonal.
-        let m = one_triangle([[-3.5, -1.0, -0.5], [2.0, 1.0, -0.5], [2.0, -1.0, 0.5]]);
-        let s = Scene::new(32, 32);
+        let m = one_triangle([[-10.0, 0.0, -0.5], [3.0, -3.0, -0.5], [3.0, 3.0, -0.5]]);
+        let s = Scene::new(48, 48);
         let tris = setup(&m, &s).unwrap();
         assert_eq!(tris.len(), 2);
         let marked: u32 = tris.iter().map(|t| t.edges.count_ones()).sum();
