@@ -822,3 +822,29 @@ fn render_obj_errors_and_warnings_name_file_and_line() {
     }
     std::fs::remove_dir_all(&d).unwrap();
 }
+
+/// docs/guide.md quotes every command's `--help` verbatim and every relative link and anchor in
+/// the README and docs/ resolves (`tools/check_docs.py` against this build's binary), so the help
+/// and the guide cannot drift apart.
+#[test]
+fn the_guide_quotes_the_help_and_every_doc_link_resolves() {
+    let root = env!("CARGO_MANIFEST_DIR");
+    let mut c = std::process::Command::new("python3");
+    // A set variable shows in the help as its value: the guide quotes the help without them.
+    for (k, _) in std::env::vars().filter(|(k, _)| k.starts_with("TEXMAP_")) {
+        c.env_remove(k);
+    }
+    let o = c
+        .arg(format!("{root}/tools/check_docs.py"))
+        .arg("--texmap")
+        .arg(env!("CARGO_BIN_EXE_texmap"))
+        .env("COLUMNS", "80")
+        .output()
+        .expect("python3 runs (tools/setup.sh installs it)");
+    assert!(
+        o.status.success(),
+        "{}{}\nrun `python3 tools/check_docs.py --fix` after changing a command's help",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    );
+}

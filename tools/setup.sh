@@ -10,6 +10,7 @@ packages=(
   vulkan-validationlayers # the Khronos validation layer, used by the tests
   spirv-tools             # spirv-val / spirv-dis, for inspecting compiled shaders
   xplanet-images          # /usr/share/xplanet/images/earth.jpg, the globe's world map
+  python3                 # tools/check_docs.py: the guide quotes --help, every link resolves
 )
 
 if ! command -v cargo >/dev/null 2>&1; then
