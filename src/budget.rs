@@ -126,17 +126,6 @@ pub fn physical_memory() -> Option<u64> {
     Some(kib * 1024)
 }
 
-/// The device side of a check: the largest device-local heap, and whether device memory is host
-/// memory (a CPU device such as lavapipe).
-pub fn device_of(info: &crate::gpu::DeviceInfo) -> (u64, bool) {
-    let heap = if info.device_local_heap_bytes == 0 {
-        u64::MAX
-    } else {
-        info.device_local_heap_bytes
-    };
-    (heap, info.device_type.eq_ignore_ascii_case("cpu"))
-}
-
 /// What one request needs, in bytes.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct Estimate {

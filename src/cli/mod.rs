@@ -283,7 +283,7 @@ impl CliCtx {
         est: crate::budget::Estimate,
         gpu: Option<&Gpu>,
     ) -> Result<()> {
-        est.check(what, gpu.map(|g| crate::budget::device_of(g.info())))?;
+        est.check(what, gpu.map(|g| g.info().memory_side()))?;
         Ok(())
     }
 

@@ -8,9 +8,9 @@ use anyhow::{bail, ensure, Context, Result};
 
 use super::{CliCtx, Outcome};
 use crate::compare::{compare, field_image, Field, Tolerance};
-use crate::demo::noise::colour_field;
 use crate::gpu::ops::bake as gpu_bake;
 use crate::gpu::ops::noise::{noise_grid, noise_points, GpuNoiseTables};
+use crate::pair::noise::colour_field;
 use crate::pair::noise::{fields, run_grid, run_points};
 use crate::params::noise::{BaseNoise, NoiseKind, NoiseParams, MAX_OCTAVES};
 use crate::reference::bake as ref_bake;

@@ -151,6 +151,20 @@ pub struct DeviceInfo {
 }
 
 impl DeviceInfo {
+    /// The device side of a memory check ([`crate::budget::Estimate::check`]): the largest
+    /// device-local heap (unbounded when the driver reports none), and whether device memory is
+    /// host memory (a CPU device such as lavapipe).
+    pub fn memory_side(&self) -> (u64, bool) {
+        let heap = if self.device_local_heap_bytes == 0 {
+            u64::MAX
+        } else {
+            self.device_local_heap_bytes
+        };
+        (heap, self.device_type.eq_ignore_ascii_case("cpu"))
+    }
+}
+
+impl DeviceInfo {
     /// Whether feature `name` (Vulkan spelling) is enabled on the device.
     pub fn feature_enabled(&self, name: &str) -> bool {
         self.features.iter().any(|f| f.name == name && f.enabled)

@@ -258,3 +258,36 @@ impl CaseRng {
         (v >> 11) as f64 / (1u64 << 52) as f64 - 1.0
     }
 }
+
+/// `a + t (b - a)` per channel, `t` clamped to `[0, 1]`: the colour ramps of [`colour_field`].
+pub fn lerp3(a: [f64; 3], b: [f64; 3], t: f64) -> [f64; 3] {
+    let t = t.clamp(0.0, 1.0);
+    [0, 1, 2].map(|i| a[i] + t * (b[i] - a[i]))
+}
+
+/// The kind's picture of `values` (`w x h`): grey over the kind's range for the noises and
+/// fractal sums, a colour ramp for marble (dark veins in white), wood (light and dark rings)
+/// and clouds (blue sky to white).
+pub fn colour_field(p: &NoiseParams, values: &[f64], w: u32, h: u32) -> Field {
+    let (lo, hi) = display_range(p);
+    let ramp = |v: f64| -> Option<[f64; 3]> {
+        match NoiseKind::from_u32(p.kind)? {
+            NoiseKind::Marble => Some(lerp3(
+                [0.22, 0.18, 0.30],
+                [0.96, 0.94, 0.90],
+                ((v + 1.0) / 2.0).sqrt(),
+            )),
+            NoiseKind::Wood => Some(lerp3([0.86, 0.64, 0.38], [0.52, 0.30, 0.13], v)),
+            NoiseKind::Clouds => Some(lerp3([0.30, 0.50, 0.90], [1.0, 1.0, 1.0], v)),
+            _ => None,
+        }
+    };
+    if ramp(0.0).is_none() {
+        return Field::new(w, h, 1, values.to_vec()).with_range(lo, hi);
+    }
+    let data = values
+        .iter()
+        .flat_map(|&v| ramp(v).unwrap_or([1.0, 0.0, 1.0]))
+        .collect();
+    Field::new(w, h, 3, data)
+}

@@ -445,7 +445,7 @@ pub fn prepare_with(
             "render: the work list of {} records ({pairs} (record, tile) pairs)",
             tris.len()
         ),
-        Some(crate::budget::device_of(info)),
+        Some(info.memory_side()),
     )
     .map_err(|e| OpError::TooLarge {
         op: "raster",
