@@ -242,29 +242,8 @@ impl Mesh {
     /// A mesh by name: `sphere[:SEG[,RINGS]]` (default 64, 32), `cylinder[:SEG]` (64),
     /// `plane`, `cube`, `torus[:SEG[,RINGS]]` (48, 24), or an OBJ file path.
     pub fn open(spec: &str) -> Result<Self> {
-        let (name, args) = match spec.split_once(':') {
-            Some((n, a)) => (n, Some(a)),
-            None => (spec, None),
-        };
-        let nums = |def: &[u32]| -> Result<Vec<u32>> {
-            let Some(a) = args else {
-                return Ok(def.to_vec());
-            };
-            let v: Vec<u32> = a
-                .split(',')
-                .map(|s| s.trim().parse::<u32>())
-                .collect::<Result<_, _>>()
-                .map_err(|_| anyhow::anyhow!("mesh {spec:?}: expected integers after ':'"))?;
-            ensure!(
-                !v.is_empty() && v.len() <= def.len(),
-                "mesh {spec:?}: expected at most {} numbers",
-                def.len()
-            );
-            Ok(v.iter()
-                .copied()
-                .chain(def[v.len()..].iter().copied())
-                .collect())
-        };
+        let (name, args) = split_spec(spec);
+        let nums = |def: &[u32]| segments(spec, args, def);
         let m = match name {
             "sphere" => {
                 let v = nums(&[64, 32])?;
@@ -733,6 +712,36 @@ fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
     ]
 }
 
+/// A mesh spec's name and the numbers after its `:` (`sphere:32,16` gives `sphere`, `32,16`).
+fn split_spec(spec: &str) -> (&str, Option<&str>) {
+    match spec.split_once(':') {
+        Some((n, a)) => (n, Some(a)),
+        None => (spec, None),
+    }
+}
+
+/// A built-in shape's segment counts: `args` (comma-separated integers, at most as many as
+/// `def`), the rest from `def`; one parser for [`Mesh::open`] and [`plan`].
+fn segments(spec: &str, args: Option<&str>, def: &[u32]) -> Result<Vec<u32>> {
+    let Some(a) = args else {
+        return Ok(def.to_vec());
+    };
+    let v: Vec<u32> = a
+        .split(',')
+        .map(|s| s.trim().parse::<u32>())
+        .collect::<Result<_, _>>()
+        .map_err(|_| anyhow::anyhow!("mesh {spec:?}: expected integers after ':'"))?;
+    ensure!(
+        !v.is_empty() && v.len() <= def.len(),
+        "mesh {spec:?}: expected at most {} numbers",
+        def.len()
+    );
+    Ok(v.iter()
+        .copied()
+        .chain(def[v.len()..].iter().copied())
+        .collect())
+}
+
 /// What a mesh will hold, counted before it is built so a request can be sized first.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct MeshPlan {
@@ -761,24 +770,15 @@ impl MeshPlan {
 /// `f` lines. `None` where `spec` does not name a mesh or the file cannot be read:
 /// [`Mesh::open`] then says why.
 pub fn plan(spec: &str) -> Option<MeshPlan> {
-    let (name, args) = match spec.split_once(':') {
-        Some((n, a)) => (n, Some(a)),
-        None => (spec, None),
-    };
-    let nums = |def: &[u64]| -> Option<Vec<u64>> {
-        let Some(a) = args else {
-            return Some(def.to_vec());
-        };
-        let v: Vec<u64> = a
-            .split(',')
-            .map(|s| s.trim().parse::<u32>().ok().map(u64::from))
-            .collect::<Option<_>>()?;
-        (!v.is_empty() && v.len() <= def.len()).then(|| {
-            v.iter()
-                .copied()
-                .chain(def[v.len()..].iter().copied())
-                .collect()
-        })
+    let (name, args) = split_spec(spec);
+    let nums = |def: &[u32]| -> Option<Vec<u64>> {
+        Some(
+            segments(spec, args, def)
+                .ok()?
+                .into_iter()
+                .map(u64::from)
+                .collect(),
+        )
     };
     let built_in = |vertices: u64, triangles: u64| {
         Some(MeshPlan {

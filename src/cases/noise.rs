@@ -150,12 +150,7 @@ pub fn cases() -> Vec<Case> {
 
     // Every kind, 2D and 3D, on both bases (the single-octave kinds are their own base).
     for kind in NoiseKind::ALL {
-        let bases: &[BaseNoise] = match kind {
-            NoiseKind::Perlin => &[BaseNoise::Improved],
-            NoiseKind::Gradient => &[BaseNoise::Gradient],
-            NoiseKind::Simplex => &[BaseNoise::Simplex],
-            _ => &[BaseNoise::Improved, BaseNoise::Gradient, BaseNoise::Simplex],
-        };
+        let bases = kind.bases();
         for &base in bases {
             for dims in [2u32, 3] {
                 let seed = if dims == 3 && base == BaseNoise::Improved {

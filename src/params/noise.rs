@@ -35,6 +35,17 @@ pub enum NoiseKind {
 }
 
 impl NoiseKind {
+    /// The bases the kind runs on: a single-octave kind is its own base, a fractal sum takes
+    /// any of the three.
+    pub fn bases(self) -> &'static [BaseNoise] {
+        match self {
+            NoiseKind::Perlin => &[BaseNoise::Improved],
+            NoiseKind::Gradient => &[BaseNoise::Gradient],
+            NoiseKind::Simplex => &[BaseNoise::Simplex],
+            _ => &[BaseNoise::Improved, BaseNoise::Gradient, BaseNoise::Simplex],
+        }
+    }
+
     /// Every kind, in discriminant order.
     pub const ALL: [NoiseKind; 8] = [
         NoiseKind::Perlin,

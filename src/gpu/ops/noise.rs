@@ -646,12 +646,7 @@ pub(super) fn variants() -> Vec<(&'static str, Vec<(String, String)>)> {
         v.into_iter().map(|(k, v)| (k.to_string(), v)).collect()
     };
     for kind in NoiseKind::ALL {
-        let bases: &[BaseNoise] = match kind {
-            NoiseKind::Perlin => &[BaseNoise::Improved],
-            NoiseKind::Gradient => &[BaseNoise::Gradient],
-            NoiseKind::Simplex => &[BaseNoise::Simplex],
-            _ => &[BaseNoise::Improved, BaseNoise::Gradient, BaseNoise::Simplex],
-        };
+        let bases = kind.bases();
         for &base in bases {
             // (dims, points, depth, octaves): a volume for every kind and base; the other
             // shapes (whose defines do not depend on the kind) with fBm on every base.
