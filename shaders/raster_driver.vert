@@ -20,11 +20,10 @@ layout(location = 1) out vec3 v_normal;
 layout(location = 2) out vec3 v_pos;
 layout(location = 3) flat out uint v_id;
 
-// The smallest power of two at least max(width, height) (the host's raster_driver::view_scale).
+// The viewport's half side S, a power of two (the host's raster_driver::view_scale, which
+// makes the viewport and this define from one value).
 float view_scale() {
-    uint m = max(pc.width, pc.height), s = 1u;
-    while (s < m) s <<= 1u;
-    return float(s);
+    return float(VIEW_SCALE);
 }
 
 void main() {

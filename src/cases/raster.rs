@@ -1341,6 +1341,33 @@ pub fn cases() -> Vec<Case> {
         let tex = Texture2D::procedural("uv-grid", Format::Rgba8)?;
         Ok(run_scene_driver(gpu, &Mesh::sphere(128, 64)?, &scene, &p, &tex)?.0)
     }));
+    // The driver oracle's viewport (raster_driver::view_scale): a 1-pixel frame, where a
+    // viewport of half side 1 drew nothing, and the default cylinder, whose records reach past
+    // the frame's side (the driver clipped them at [-S, S] and its re-snapped clip vertices lost
+    // 2 pixels at 64x64 and 128x128). Every pixel's coverage and id agree, none excused.
+    for (mesh, w, h) in [
+        ("sphere", 1, 1),
+        ("cylinder", 64, 64),
+        ("cylinder", 128, 128),
+    ] {
+        cases.push(Case::new(
+            format!("raster/driver/viewport/{mesh}/{w}x{h}"),
+            move |gpu| {
+                let scene = Scene::new(w, h);
+                let p = params_for(&scene, Mapping::Uv, Interpolation::Perspective);
+                let mesh = Mesh::open(mesh)?;
+                let (mut r, diff) = run_scene_driver(gpu, &mesh, &scene, &p, &white())?;
+                r.check(
+                    "viewport: pixels whose coverage or id differs between driver and compute \
+                     (none: every record inside the viewport, no ties excused)",
+                    Field::new(2, 1, 1, vec![diff.coverage as f64, diff.ids as f64]),
+                    Field::new(2, 1, 1, vec![0.0; 2]),
+                    &Tolerance::Exact,
+                )?;
+                Ok(r)
+            },
+        ));
+    }
     cases.push(Case::new("raster/driver/plane/near-crossing", |gpu| {
         let (mesh, scene, p) = near_crossing();
         let tex = Texture2D::procedural("checker", Format::Rgba8)?;

@@ -36,12 +36,48 @@ const ATTACHMENTS: [vk::Format; 4] = [
     vk::Format::R32G32B32A32_SFLOAT,
 ];
 
-/// The viewport's half side `S`: the smallest power of two at least the frame's larger side.
-/// The vertex shader divides fixed-point positions by `256 S` (exact: a power of two) and the
-/// viewport `[-S, S]` per axis multiplies by `S` again, so the driver sees the snapped
-/// positions unrounded (`2/W` for a `W` not a power of two would round).
-pub fn view_scale(width: u32, height: u32) -> u32 {
-    width.max(height).max(1).next_power_of_two()
+/// The viewport's half side `S`: the smallest power of two at least the frame's larger side
+/// and every record vertex's magnitude in pixels, so the viewport `[-S, S]` per axis (the clip
+/// volume) holds every vertex and the driver clips nothing. A vertex outside it is clipped by
+/// the driver, and the clipped polygon's new vertices, re-snapped to its 1/256 grid, move the
+/// edge along the old one by a fraction of a grid step: coverage then departs from the
+/// records' (the default `cylinder` at 64x64 lost 2 pixels so). The vertex shader divides
+/// fixed-point positions by `256 S` (exact: a power of two) and the viewport multiplies by `S`
+/// again, so the driver sees the snapped positions unrounded (`2/W` for a `W` not a power of
+/// two would round). Where that `S` is over `max_half` (the device's viewport limits), `S` is
+/// `max_half` or the frame's own power of two, whichever is larger, and the records past it
+/// are clipped by the driver as before. `S` is at least 2: with the viewport `[-1, 1]` of a
+/// 1x1 frame lavapipe draws nothing (the sphere at 1x1: the same records draw the compute
+/// frame's id at `S` = 2, 4 and 8, and nothing at 1); any power of two keeps the positions
+/// exact.
+pub fn view_scale(width: u32, height: u32, tris: &[RasterTri], max_half: u32) -> u32 {
+    let frame = width.max(height).max(2).next_power_of_two();
+    let one = crate::params::raster::ONE as u32;
+    let extent = tris
+        .iter()
+        .flat_map(|t| t.v.iter().flatten())
+        .map(|c| c.unsigned_abs().div_ceil(one))
+        .max()
+        .unwrap_or(0);
+    let all = extent.max(frame).next_power_of_two();
+    if all <= max_half {
+        all
+    } else {
+        frame.max(max_half)
+    }
+}
+
+/// The largest power of two `S` whose viewport `[-S, S]` lies within the device's
+/// `maxViewportDimensions` (`2S`) and `viewportBoundsRange`.
+fn max_half(info: &crate::gpu::DeviceInfo) -> u32 {
+    let maxv = info.max_viewport_dimensions;
+    let [lo, hi] = info.viewport_bounds_range;
+    let mut s = 1u32 << 30;
+    while s > 1 && (2 * s as u64 > maxv[0].min(maxv[1]) as u64 || -(s as f32) < lo || s as f32 > hi)
+    {
+        s >>= 1;
+    }
+    s
 }
 
 /// Refuses what the driver path does not do: the Bresenham wireframe (the driver's lines
@@ -132,7 +168,7 @@ pub fn prepare_with(
         w > 0 && h > 0,
         "render: the frame has no pixels"
     );
-    let scale = view_scale(w, h);
+    let scale = view_scale(w, h, tris, max_half(info));
     let maxv = info.max_viewport_dimensions;
     let [lo, hi] = info.viewport_bounds_range;
     let side = 2 * scale as u64;
@@ -162,7 +198,7 @@ pub fn prepare_with(
     p.tex_w = tex.size[0];
     p.tex_h = tex.size[1];
     p.format = tex.format as u32;
-    let defines = driver_defines(&params.sampler, tex.format, sampling);
+    let defines = driver_defines(&params.sampler, tex.format, sampling, scale);
     let color_formats = match sampling {
         Sampling::Glsl => ATTACHMENTS.to_vec(),
         Sampling::VkSampler => vec![vk::Format::R8G8B8A8_UNORM],
@@ -283,15 +319,18 @@ pub fn render(
     prepared.read(gpu, ms)
 }
 
-/// The defines of `raster_driver.vert` and `.frag`: the GLSL sampler's and the format, and
-/// `VK_SAMPLER` where the driver's sampler shades.
+/// The defines of `raster_driver.vert` and `.frag`: the GLSL sampler's, the format, the
+/// viewport's half side `VIEW_SCALE` ([`view_scale`]), and `VK_SAMPLER` where the driver's
+/// sampler shades.
 fn driver_defines(
     sampler: &crate::params::sampler::SamplerParams,
     format: Format,
     sampling: Sampling,
+    scale: u32,
 ) -> Vec<(String, String)> {
     let mut defines = sampler.defines(2);
     defines.push(("FORMAT".into(), (format as u32).to_string()));
+    defines.push(("VIEW_SCALE".into(), format!("{scale}u")));
     if sampling == Sampling::VkSampler {
         defines.push(("VK_SAMPLER".into(), "1".into()));
     }
@@ -310,7 +349,7 @@ pub(super) fn variants() -> Vec<(&'static str, Vec<(String, String)>)> {
             Format::R32f,
             Format::Rgba32f,
         ] {
-            let d = driver_defines(&sampler, format, sampling);
+            let d = driver_defines(&sampler, format, sampling, 1);
             out.push(("raster_driver.vert", d.clone()));
             out.push(("raster_driver.frag", d));
         }
