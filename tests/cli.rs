@@ -848,3 +848,39 @@ fn the_guide_quotes_the_help_and_every_doc_link_resolves() {
         String::from_utf8_lossy(&o.stderr)
     );
 }
+
+/// The driver oracle's viewport: a 1x1 frame (a viewport of half side 1 drew nothing) and the
+/// default cylinder at 64x64 (records past the frame, clipped by the driver, lost 2 pixels)
+/// agree with compute and the CPU on every pixel's coverage and id.
+#[test]
+fn render_compare_driver_viewport_1x1_and_cylinder() {
+    let d = temp("viewport");
+    for (mesh, size) in [("sphere", "1x1"), ("cylinder", "64x64")] {
+        let png = d.join(format!("{mesh}-{size}.png"));
+        let o = texmap(&[
+            "render",
+            mesh,
+            "--size",
+            size,
+            "--compare",
+            "-o",
+            png.to_str().unwrap(),
+        ]);
+        let out = String::from_utf8_lossy(&o.stdout);
+        assert_eq!(
+            o.status.code(),
+            Some(0),
+            "{mesh} {size}: {out}{}",
+            stderr(&o)
+        );
+        for other in ["gpu", "cpu"] {
+            let want = format!(
+                "driver vs {other}: 0 pixels differ in coverage (0 at the far plane), 0 in id"
+            );
+            assert!(
+                out.contains(&want),
+                "{mesh} {size}: {want:?} missing in {out}"
+            );
+        }
+    }
+}

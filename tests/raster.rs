@@ -903,3 +903,21 @@ fn render_refuses_coordinates_the_setup_cannot_resolve_by_name() {
         assert!(!out.exists(), "{big}: nothing written");
     }
 }
+
+/// The driver's viewport half side: a power of two at least 2 (a 1x1 frame's `[-1, 1]` drew
+/// nothing), at least the frame's side, holding every record vertex (the default cylinder's
+/// record at y = 16817/256 px in a 64x64 frame needs 128), and capped at the device's limit
+/// (then the frame's own power of two, the records past it clipped by the driver).
+#[test]
+fn driver_view_scale_holds_every_vertex_and_is_at_least_two() {
+    let mut t = <RasterTri as bytemuck::Zeroable>::zeroed();
+    assert_eq!(raster_driver::view_scale(1, 1, &[], 8192), 2);
+    assert_eq!(raster_driver::view_scale(3, 2, &[], 8192), 4);
+    assert_eq!(raster_driver::view_scale(64, 64, &[t], 8192), 64);
+    t.v = [[2093, 16817], [2093, -433], [2558, -689]];
+    assert_eq!(raster_driver::view_scale(64, 64, &[t], 8192), 128);
+    t.v[0] = [-16384 * 256, 0];
+    assert_eq!(raster_driver::view_scale(64, 64, &[t], 32768), 16384);
+    assert_eq!(raster_driver::view_scale(64, 64, &[t], 4096), 4096);
+    assert_eq!(raster_driver::view_scale(16384, 64, &[t], 4096), 16384);
+}
