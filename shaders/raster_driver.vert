@@ -22,6 +22,11 @@ layout(location = 3) flat out uint v_id;
 
 // The viewport's half side S, a power of two (the host's raster_driver::view_scale, which
 // makes the viewport and this define from one value).
+// The host always defines it; the default lets the stage compile alone (the no-define pass
+// of `texmap shaders`).
+#ifndef VIEW_SCALE
+#define VIEW_SCALE 2u
+#endif
 float view_scale() {
     return float(VIEW_SCALE);
 }
