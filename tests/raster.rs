@@ -358,6 +358,13 @@ fn render_compare_passes_and_writes_raw_ids() {
     for pair in ["gpu vs cpu:", "driver vs gpu:", "driver vs cpu:"] {
         assert!(text.contains(pair), "{pair} missing: {text}");
     }
+    // The driver's uv judged (a verdict line), its difference from the compute uv reported.
+    for line in [
+        "driver vs cpu: uv: driver vs the reference's f64 uv",
+        "(the driver's interpolation, reported)",
+    ] {
+        assert!(text.contains(line), "{line} missing: {text}");
+    }
     assert_sphere_ids(&raw);
 }
 
@@ -440,6 +447,41 @@ fn mutant_gpu(
     })
     .unwrap();
     (gpu, dir)
+}
+
+/// The driver oracle drawn affinely where perspective is asked for (`w = 1` in
+/// `raster_driver.vert`, uv off by up to 3.9 on the near-plane crossing) fails the driver's uv
+/// check alone, on every perspective driver case with a visible difference: coverage, ids,
+/// depth and colour at the driver's own uv still pass. The shipped shader passes the same
+/// cases (`registry_cases_pass`).
+#[test]
+fn an_affine_driver_fails_the_driver_uv_check() {
+    let (mutant, dir) = mutant_gpu(
+        "raster-driver-affine",
+        "raster_driver.vert",
+        "1.0 / tris[r].q[k]",
+        1,
+        "1.0",
+    );
+    for name in [
+        "raster/driver/plane/near-crossing",
+        "raster/driver/plane/supersample-4x4",
+        "raster/driver/mesh/cube",
+    ] {
+        let cases = texmap::cases::matching(name);
+        assert_eq!(cases.len(), 1, "{name}");
+        let rep = texmap::cases::run_case(&mutant, &cases[0], &dir.join("evidence"));
+        assert!(rep.error.is_none(), "{name}: {:?}", rep.error);
+        assert!(
+            !rep.passed && !rep.failures.is_empty(),
+            "{name} passed affine"
+        );
+        for f in &rep.failures {
+            assert!(f.contains("uv: driver vs the reference"), "{name}: {f}");
+        }
+    }
+    assert!(mutant.take_validation_errors().is_empty());
+    std::fs::remove_dir_all(&dir).ok();
 }
 
 /// Solid textures on a sphere (Abb. 12 rasterized): the GPU's marble within the noise bound of

@@ -520,6 +520,84 @@ pub fn driver_depth_bound(t: &RasterTri) -> f64 {
     DRIVER_DEPTH_ULPS * U * (z0.abs() + ka * span(0) + kb * span(1))
 }
 
+/// Units of `u` in the driver's uv bound ([`driver_uv_error`]), times the magnitude of each
+/// attribute plane ([`plane_magnitude`]). This is the f32 arithmetic of a perspective-correct
+/// interpolation, not a guarantee: Vulkan leaves interpolation precision to the implementation.
+/// The driver interpolates two screen-linear planes, `P = sum b_i f_i q_i` and
+/// `Q = sum b_i q_i` (`b_i` the screen barycentrics, `q_i = 1/w_i`, 1 in affine mode), and
+/// divides. Its vertex inputs: `1/q` in the vertex stage (2.5 ulp), `x w` (1u), its own `1/w`
+/// (2.5 ulp) and `f 1/w` (1u): about 11u of `|f_i q_i|` and of `q_i`. The setup's differences,
+/// products and division by the area: about 8u of the products it cancels (as in
+/// [`DRIVER_DEPTH_ULPS`]). The evaluation at the centre, from vertex 0 or from the origin: 4u.
+/// 23u, rounded up to 32. With `|dP| <= K u M_P` and `|dQ| <= K u M_Q`,
+/// `|P'/Q' - P/Q| <= (K u M_P + |f| K u M_Q) / (Q - K u M_Q)`, plus the division and the
+/// fragment stage's copy (8u of `|f|`).
+pub const DRIVER_UV_ULPS: f64 = 32.0;
+
+/// The magnitude a driver's f32 plane through the vertex values `g` of record `t` rounds
+/// against: `max |g_i| + Ka Ex + Kb Ey`, `Ka = (|dg1 dy2| + |dg2 dy1|) / area` the products a
+/// setup from vertex values cancels (`Kb` likewise) and `Ex`, `Ey` the vertices' span from
+/// vertex 0 and from the origin ([`driver_depth_bound`]'s magnitude for a general plane).
+pub fn plane_magnitude(t: &RasterTri, g: [f64; 3]) -> f64 {
+    let d: [[f64; 2]; 3] = std::array::from_fn(|i| [0, 1].map(|k| (t.v[i][k] - t.v[0][k]) as f64));
+    let dg = [0.0, g[1] - g[0], g[2] - g[0]];
+    let area = t.area() as f64;
+    let ka = ((dg[1] * d[2][1]).abs() + (dg[2] * d[1][1]).abs()) / area;
+    let kb = ((dg[2] * d[1][0]).abs() + (dg[1] * d[2][0]).abs()) / area;
+    let span = |k: usize| {
+        (0..3)
+            .map(|i| d[i][k].abs() + (t.v[i][k] as f64).abs())
+            .fold(0.0, f64::max)
+    };
+    let gmax = g.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    gmax + ka * span(0) + kb * span(1)
+}
+
+/// The largest `|driver - reference|` of the mapping's `(u, v)` (before the uv scale) at pixel
+/// `(px, py)` of record `t`: each interpolated attribute within the [`DRIVER_UV_ULPS`] bound of
+/// its perspective-correct f64 value (q_i = 1 in affine mode), carried through the mapping by
+/// [`cpu::uv_error_with`]; and the reference's position there.
+pub fn driver_uv_error(
+    t: &RasterTri,
+    px: i32,
+    py: i32,
+    mode: Interpolation,
+    mapping: Mapping,
+) -> ([f64; 2], [f64; 3]) {
+    let a = t.area() as f64;
+    let b = t.edges(px, py).map(|e| e as f64 / a);
+    let q: [f64; 3] = match mode {
+        Interpolation::Perspective => t.q.map(|x| x as f64),
+        Interpolation::Affine => [1.0; 3],
+    };
+    let qq: f64 = (0..3).map(|i| b[i] * q[i]).sum();
+    let k = DRIVER_UV_ULPS * U;
+    let mq = plane_magnitude(t, q);
+    let err = |f: [f64; 3]| -> (f64, f64) {
+        let fq: [f64; 3] = std::array::from_fn(|i| f[i] * q[i]);
+        let v = (0..3).map(|i| b[i] * fq[i]).sum::<f64>() / qq;
+        let den = qq - k * mq;
+        let e = (k * plane_magnitude(t, fq) + v.abs() * k * mq) / den + 8.0 * U * v.abs();
+        (
+            v,
+            if den > 0.0 && e.is_finite() {
+                e
+            } else {
+                f64::INFINITY
+            },
+        )
+    };
+    let d_uv = [0, 1].map(|c| err(t.uv.map(|x| x[c] as f64)).1);
+    let mut pos = [0.0; 3];
+    let mut dp = 0.0f64;
+    for c in 0..3 {
+        let (v, e) = err(t.pos.map(|x| x[c] as f64));
+        pos[c] = v;
+        dp = dp.max(e);
+    }
+    (cpu::uv_error_with(mapping, pos, d_uv, dp), pos)
+}
+
 /// What the driver frame differs in from the compute frame.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct DriverDiff {
@@ -682,6 +760,7 @@ pub fn check_driver(
         None,
         |_| [f64::NAN; 4],
     )?;
+    check_driver_uv(r, tris, params, d, g)?;
     for i in 0..n {
         if d.ids[i] == 0 || d.ids[i] != g.ids[i] {
             continue;
@@ -702,6 +781,80 @@ pub fn check_driver(
         diff.coverage, diff.far, diff.ids, diff.ambiguous, diff.uv_max, diff.color_max
     ));
     Ok(diff)
+}
+
+/// The driver's uv against the reference's f64 uv (perspective-correct or affine, as the
+/// params ask) where the driver shows the same triangle as `g` (the visible record of `g`'s
+/// keys), within [`driver_uv_error`] through the mapping, scaled as [`cpu::uv_bounds`] scales
+/// (the scale's rounding and [`cpu::flush_error`]); `u` of the periodic mappings compared on
+/// the circle. Other pixels are not judged (NaN on both).
+fn check_driver_uv(
+    r: &mut CaseResult,
+    tris: &[RasterTri],
+    params: &RasterParams,
+    d: &RasterOutput,
+    g: &RasterOutput,
+) -> Result<()> {
+    let (w, h) = (params.width, params.height);
+    let n = w as usize * h as usize;
+    anyhow::ensure!(d.uv.len() == n, "the driver frame has no uv");
+    let mapping = cpu::mapping_of(params);
+    let mode = cpu::interpolation_of(params);
+    let scale = params.light_dir[3] as f64;
+    let periodic = matches!(mapping, Mapping::Sphere | Mapping::Cylinder);
+    let (mut got, mut centre, mut lo, mut hi) = (
+        Vec::with_capacity(2 * n),
+        Vec::with_capacity(2 * n),
+        Vec::with_capacity(2 * n),
+        Vec::with_capacity(2 * n),
+    );
+    for i in 0..n {
+        if d.ids[i] == 0 || d.ids[i] != g.ids[i] || g.vis[i] == cpu::EMPTY {
+            for v in [&mut got, &mut centre, &mut lo, &mut hi] {
+                v.extend([f64::NAN; 2]);
+            }
+            continue;
+        }
+        let t = &tris[(g.vis[i] & 0xffff_ffff) as usize];
+        let (px, py) = ((i % w as usize) as i32, (i / w as usize) as i32);
+        let (err, pos) = driver_uv_error(t, px, py, mode, mapping);
+        let wts = cpu::weights(t, px, py, mode);
+        let uv: [f64; 2] =
+            std::array::from_fn(|c| (0..3).map(|j| wts[j] * t.uv[j][c] as f64).sum());
+        let m = cpu::map_uv(mapping, uv, pos);
+        for c in 0..2 {
+            let dv = d.uv[i][c] as f64;
+            let mut v = m[c] * scale;
+            if c == 0 && periodic {
+                if dv - v > 0.5 * scale.abs() {
+                    v += scale;
+                } else if v - dv > 0.5 * scale.abs() {
+                    v -= scale;
+                }
+            }
+            let e = err[c] * scale.abs() + 2.0 * U * v.abs() + cpu::flush_error(t, mode, scale, v);
+            got.push(dv);
+            centre.push(v);
+            lo.push(v - e);
+            hi.push(v + e);
+        }
+    }
+    let range = centre
+        .iter()
+        .filter(|v| v.is_finite())
+        .fold((0.0f64, 1.0f64), |(a, b), &v| (a.min(v), b.max(v)));
+    let fld = |v: Vec<f64>| Field::new(w, h, 2, v).with_range(range.0, range.1);
+    r.check(
+        "uv: driver vs the reference's f64 uv where both show the same triangle (DRIVER_UV_ULPS u of each attribute plane's magnitude, through the mapping)",
+        fld(got),
+        fld(centre),
+        &Tolerance::Bounds {
+            lo: fld(lo),
+            hi: fld(hi),
+            why: "the f32 arithmetic of the driver's planes P = sum b f q, Q = sum b q and P/Q (not a Vulkan guarantee)".into(),
+        },
+    )?;
+    Ok(())
 }
 
 /// [`run_scene`] plus the driver's graphics pipeline on the same records, held to the compute

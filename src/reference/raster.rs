@@ -280,6 +280,13 @@ const ATAN_ABS: f64 = 4096.0 / 4_194_304.0;
 pub fn uv_error(t: &RasterTri, mapping: Mapping, pos: [f64; 3]) -> [f64; 2] {
     let d_uv = vmax(t.uv).map(|m| INTERP_ULPS * U * m);
     let dp = vmax(t.pos).iter().fold(0.0f64, |m, &c| m.max(c)) * INTERP_ULPS * U;
+    uv_error_with(mapping, pos, d_uv, dp)
+}
+
+/// [`uv_error`] for given interpolation errors: `d_uv` of the interpolated uv per component,
+/// `dp` of each component of the interpolated position `pos`, carried through the mapping's
+/// formula, plus the mapping's own f32 steps.
+pub fn uv_error_with(mapping: Mapping, pos: [f64; 3], d_uv: [f64; 2], dp: f64) -> [f64; 2] {
     match mapping {
         Mapping::Uv => d_uv,
         Mapping::Solid => [dp, dp],
