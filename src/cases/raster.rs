@@ -627,8 +627,9 @@ pub struct DriverDiff {
 /// ambiguous (a second record's compute depth within both records' [`driver_depth_bound`]s of
 /// the visible one: the driver may pick it) or at the far plane; depth within the visible
 /// record's bound; colour within the reference sampler's
-/// bounds at the driver's own uv. uv and colour against the compute frame are reported (the
-/// driver's interpolation precision is its own), not judged.
+/// bounds at the driver's own uv; uv within [`driver_uv_error`] of the reference's f64 uv
+/// where both show the same triangle. uv and colour against the compute
+/// frame are reported besides.
 pub fn check_driver(
     r: &mut CaseResult,
     tris: &[RasterTri],
