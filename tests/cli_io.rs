@@ -452,7 +452,10 @@ fn usage_errors_exit_2() {
 }
 
 /// A runtime failure is exit 1 even where the command also checks usage: a device lost at its
-/// first submission (a timeout of a microsecond) during a texture upload.
+/// first submission that takes longer than the timeout of a microsecond (an upload, a layout
+/// transition or the raster of a 512x512 sphere: each takes milliseconds on lavapipe, so the
+/// loss does not depend on the machine's speed; an 8x8 frame of the edge-on plane could finish
+/// in time).
 #[test]
 fn a_lost_device_is_a_runtime_failure() {
     let d = temp("lost");
@@ -462,9 +465,9 @@ fn a_lost_device_is_a_runtime_failure() {
         "--fence-poll-us",
         "0",
         "render",
-        "plane",
+        "sphere",
         "--size",
-        "8x8",
+        "512x512",
         "--texture",
         "procedural:checker",
         "-o",
