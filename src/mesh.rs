@@ -679,16 +679,7 @@ fn parse_obj_bytes(bytes: &[u8], file: Option<&str>) -> Result<(Mesh, Vec<String
     // its v/vt/vn triple is, so a vertex takes the normal of the first face using it).
     for k in 0..m.indices.len() {
         let t = m.indices[k];
-        let p = t.map(|i| m.positions[i as usize]);
-        let e1 = [0, 1, 2].map(|c| p[1][c] as f64 - p[0][c] as f64);
-        let e2 = [0, 1, 2].map(|c| p[2][c] as f64 - p[0][c] as f64);
-        let n = cross(e1, e2);
-        let len = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
-        let n = if len > 0.0 {
-            n.map(|c| c / len)
-        } else {
-            [0.0, 0.0, 1.0]
-        };
+        let n = face_normal(t.map(|i| m.positions[i as usize]));
         for i in t {
             let v = &mut m.normals[i as usize];
             if v[0].is_nan() {
@@ -702,6 +693,19 @@ fn parse_obj_bytes(bytes: &[u8], file: Option<&str>) -> Result<(Mesh, Vec<String
         }
     }
     Ok((m, out))
+}
+
+/// The unit normal of the triangle `p` (counter-clockwise), in f64; +z for a degenerate one.
+fn face_normal(p: [[f32; 3]; 3]) -> [f64; 3] {
+    let e1 = [0, 1, 2].map(|c| p[1][c] as f64 - p[0][c] as f64);
+    let e2 = [0, 1, 2].map(|c| p[2][c] as f64 - p[0][c] as f64);
+    let n = cross(e1, e2);
+    let len = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
+    if len > 0.0 {
+        n.map(|c| c / len)
+    } else {
+        [0.0, 0.0, 1.0]
+    }
 }
 
 fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
@@ -1307,7 +1311,7 @@ mod tests {
     /// The OBJ reader texmap had before its own: `check_obj_lines` then `tobj` (kept here to
     /// hold the new reader to it on every file both read).
     mod tobj_reference {
-        use super::super::{cross, Mesh};
+        use super::super::{face_normal, Mesh};
         use anyhow::{ensure, Result};
 
         pub fn parse(text: &str) -> Result<Mesh> {
@@ -1364,16 +1368,9 @@ mod tests {
             // Face normals where the file has none (the vertex is shared by its faces only when
             // its v/vt/vn triple is, so a vertex takes the normal of the first face using it).
             for t in m.indices.clone() {
-                let p = t.map(|i| m.positions.get(i as usize).copied().unwrap_or([0.0; 3]));
-                let e1 = [0, 1, 2].map(|c| p[1][c] as f64 - p[0][c] as f64);
-                let e2 = [0, 1, 2].map(|c| p[2][c] as f64 - p[0][c] as f64);
-                let n = cross(e1, e2);
-                let len = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
-                let n = if len > 0.0 {
-                    n.map(|c| c / len)
-                } else {
-                    [0.0, 0.0, 1.0]
-                };
+                let n = face_normal(
+                    t.map(|i| m.positions.get(i as usize).copied().unwrap_or([0.0; 3])),
+                );
                 for i in t {
                     if let Some(v) = m.normals.get_mut(i as usize) {
                         if v[0].is_nan() {
