@@ -404,12 +404,11 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
         params.wire = 1;
         params.wire_color = u32::from_le_bytes(b);
     }
-    // A mesh's non-finite attributes are refused here, naming the mesh (the OBJ parser keeps
-    // no line per vertex).
-    crate::params::raster::check_attributes(&mesh)
+    // The setup's refusals (non-finite attributes by vertex, coordinates it cannot resolve by
+    // triangle) name the mesh too: the OBJ parser keeps no line per vertex.
+    let tris = setup(&mesh, &scene)
         .with_context(|| format!("mesh {}", args.mesh))
         .map_err(usage)?;
-    let tris = setup(&mesh, &scene).map_err(usage)?;
     log::info!(
         "{} triangles, {} records after clipping and culling",
         mesh.triangles(),
