@@ -69,7 +69,8 @@ fn points(dir: &Path, name: &str, text: &str) -> PathBuf {
 }
 
 /// `texmap info | head -c 0`: the reader is gone before the first line; texmap stops quietly
-/// (exit 0, nothing on stderr) where `println!` panicked with exit 101. Likewise a command
+/// (exit 141, a Unix tool's status when SIGPIPE ends it; nothing on stderr) where `println!`
+/// panicked with exit 101. Likewise a command
 /// without a GPU (`noise --points` on the CPU).
 #[test]
 fn a_closed_stdout_ends_quietly() {
@@ -87,7 +88,7 @@ fn a_closed_stdout_ends_quietly() {
             .unwrap();
         drop(child.stdout.take());
         let o = child.wait_with_output().unwrap();
-        assert_eq!(o.status.code(), Some(0), "{args:?}: {}", stderr(&o));
+        assert_eq!(o.status.code(), Some(141), "{args:?}: {}", stderr(&o));
         assert_eq!(stderr(&o), "", "{args:?}");
     }
 }

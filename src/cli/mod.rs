@@ -1,7 +1,8 @@
 //! The command line: one file per subcommand, each with `Args` and `run`.
 //!
-//! Exit codes: 0 success (or standard output closed by its reader), 1 a failed comparison or
-//! run (a full standard output or disk included), 2 bad usage (clap's own, and [`UsageError`]).
+//! Exit codes: 0 success, 1 a failed comparison or run (a full standard output or disk
+//! included), 2 bad usage (clap's own, and [`UsageError`]), 141 standard output closed by its
+//! reader (SIGPIPE's status).
 
 // First: its macros (`outln!`, `out!`) are in scope in the modules declared after it.
 #[macro_use]
@@ -162,7 +163,8 @@ pub fn sampler_backends(given: &[SamplerBackend], compare: bool) -> Result<Vec<S
                   (off by default: on lavapipe they cost more than the dispatch); \
                   TEXMAP_DISABLE_FEATURES=shaderFloat64,... opens the device without those \
                   optional features. An empty variable means unset.\n\
-                  Exit status: 0 success, 1 a failed comparison or run, 2 bad usage."
+                  Exit status: 0 success, 1 a failed comparison or run, 2 bad usage, 141 standard output closed \
+                  by its reader."
 )]
 struct Cli {
     #[command(flatten)]
@@ -495,8 +497,10 @@ pub fn main() -> ExitCode {
     match result {
         Ok(Outcome::Success) => ExitCode::SUCCESS,
         Ok(Outcome::Failure) => ExitCode::from(1),
-        // The reader has gone (`texmap info | head -1`): nothing more to say, to no one.
-        Err(e) if e.is::<out::StdoutClosed>() => ExitCode::SUCCESS,
+        // The reader has gone (`texmap info | head -1`): nothing more to say, to no one. The
+        // status is a Unix tool's killed by SIGPIPE (128 + 13), not success: the run was cut
+        // short, so a failing comparison piped into `head` must not read as a pass.
+        Err(e) if e.is::<out::StdoutClosed>() => ExitCode::from(141),
         Err(e) => {
             eprintln!("texmap: error: {e}");
             for cause in e.chain().skip(1) {

@@ -5,8 +5,8 @@
 
 use std::io::Write;
 
-/// Standard output was closed by its reader (EPIPE): the command stops and exits 0 without a
-/// message, as Unix filters do when `head` has read enough.
+/// Standard output was closed by its reader (EPIPE): the command stops without a message and
+/// exits 141, as a Unix filter ended by SIGPIPE does when `head` has read enough.
 #[derive(Debug, thiserror::Error)]
 #[error("standard output was closed")]
 pub struct StdoutClosed;
