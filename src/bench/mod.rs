@@ -49,6 +49,71 @@ impl BenchOpts {
     }
 }
 
+/// The machine a benchmark ran on, for the header and the JSON: ratios depend on the CPU model
+/// (a CPU device such as lavapipe runs the GPU rows on the same cores as the anchors), so a
+/// figure without its machine cannot be compared with another.
+#[derive(Debug, Clone, Serialize)]
+pub struct Machine {
+    /// The host CPU's model (`model name` of /proc/cpuinfo; the architecture where there is none).
+    pub cpu: String,
+    /// Cores this process may use (`available_parallelism`): the CPU anchors' thread count.
+    pub cores: usize,
+    /// The Vulkan device's name.
+    pub device: String,
+    /// Threads a CPU device runs its work on (`LP_NUM_THREADS`, else one per core; lavapipe's own
+    /// rule), `None` on a GPU.
+    pub device_threads: Option<usize>,
+}
+
+impl Machine {
+    /// Reads the host and the opened device.
+    pub fn probe(gpu: &Gpu) -> Self {
+        let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+        let cpu = std::fs::read_to_string("/proc/cpuinfo")
+            .ok()
+            .and_then(|s| cpu_model(&s))
+            .unwrap_or_else(|| std::env::consts::ARCH.to_string());
+        let device_threads = (gpu.info().device_type == "CPU").then(|| {
+            std::env::var("LP_NUM_THREADS")
+                .ok()
+                .and_then(|v| v.parse::<usize>().ok())
+                .unwrap_or(cores)
+                // LP_NUM_THREADS=0: llvmpipe runs the work on its queue thread.
+                .max(1)
+        });
+        Self {
+            cpu,
+            cores,
+            device: gpu.info().name.clone(),
+            device_threads,
+        }
+    }
+
+    /// One line: `CPU, N cores; device (a CPU device on M threads)`.
+    pub fn text(&self) -> String {
+        let plural = |n: usize, w: &str| format!("{n} {w}{}", if n == 1 { "" } else { "s" });
+        let threads = match self.device_threads {
+            Some(n) => format!(", a CPU device: the GPU rows run on {}", plural(n, "thread")),
+            None => String::new(),
+        };
+        format!(
+            "{} on {}, {}{threads}",
+            self.device,
+            self.cpu,
+            plural(self.cores, "core")
+        )
+    }
+}
+
+/// The first `model name` of a /proc/cpuinfo text, with runs of spaces squeezed.
+fn cpu_model(cpuinfo: &str) -> Option<String> {
+    cpuinfo.lines().find_map(|l| {
+        let (key, value) = l.split_once(':')?;
+        (key.trim() == "model name" && !value.trim().is_empty())
+            .then(|| value.split_whitespace().collect::<Vec<_>>().join(" "))
+    })
+}
+
 /// Median, minimum and maximum of a set of measurements.
 #[derive(Debug, Clone, Copy, Serialize)]
 pub struct Stats {
@@ -388,4 +453,21 @@ pub fn run(
         }
     }
     Ok(rows)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::cpu_model;
+
+    #[test]
+    fn the_cpu_model_is_the_first_model_name_squeezed() {
+        let text = "processor\t: 0\nvendor_id\t: AuthenticAMD\nmodel name\t: AMD EPYC  7B13 64-Core Processor\n\nprocessor\t: 1\nmodel name\t: other\n";
+        assert_eq!(
+            cpu_model(text).as_deref(),
+            Some("AMD EPYC 7B13 64-Core Processor")
+        );
+        // An arm64 /proc/cpuinfo has no model name: the caller falls back to the architecture.
+        assert_eq!(cpu_model("processor\t: 0\nBogoMIPS\t: 50.00\n"), None);
+        assert_eq!(cpu_model("model name\t:   \n"), None);
+    }
 }

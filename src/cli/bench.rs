@@ -41,29 +41,17 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
         }
     }
     let gpu = ctx.gpu()?;
-    // A CPU device (lavapipe) runs on the host's cores: say how many, as the CPU rows do.
-    let threads = if gpu.info().device_type == "CPU" {
-        let n = std::env::var("LP_NUM_THREADS")
-            .ok()
-            .and_then(|v| v.parse::<usize>().ok())
-            .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
-            // LP_NUM_THREADS=0: llvmpipe runs the work on its queue thread.
-            .max(1);
-        format!(
-            ", a CPU device: the GPU rows run on {n} thread{}",
-            if n == 1 { "" } else { "s" }
-        )
-    } else {
-        String::new()
-    };
+    // Ratios depend on the CPU model: the header names the machine, as the JSON does.
+    let machine = bench::Machine::probe(&gpu);
     outln!(
-        "texmap bench on {}{threads} (median [min..max] of {} runs; ratios are the figure of merit)",
-        gpu.info().name,
+        "texmap bench: {} (median [min..max] of {} runs; ratios are the figure of merit)",
+        machine.text(),
         opts.runs
     )?;
     let rows = bench::run(&gpu, &opts, |row| outln!("{}", row.text()))?;
     if args.json {
-        outln!("{}", serde_json::to_string_pretty(&rows)?)?;
+        let report = serde_json::json!({ "machine": machine, "rows": rows });
+        outln!("{}", serde_json::to_string_pretty(&report)?)?;
     }
     ctx.check_validation(&gpu)?;
     Ok(Outcome::Success)
