@@ -37,8 +37,14 @@ fn graphics_shaders_compile_with_their_stage() {
         };
         assert_eq!(c.reflection.stage, want, "{name}");
         assert_eq!(c.reflection.workgroup_size, [0, 0, 0], "{name}");
-        // Both stages read the same push constants (RasterParams).
-        assert_eq!(c.reflection.push_constant_size, 128, "{name}");
+        // The oracle's stages read the same push constants (RasterParams); the application-style
+        // anchor's vertex stage one clip matrix, its fragment stage none.
+        let push = match name.as_str() {
+            "raster_app.vert" => 64,
+            "raster_app.frag" => 0,
+            _ => 128,
+        };
+        assert_eq!(c.reflection.push_constant_size, push, "{name}");
     }
     let v = compile(&set, "raster_driver.vert", &[]).unwrap();
     assert!(

@@ -1,24 +1,36 @@
-//! Benchmark: the compute rasterizer (`raster.comp` + `raster_resolve.comp`) against the
-//! driver's graphics pipeline (`raster_driver.vert` + `.frag`) on the same setup records and
-//! the same texture, in the same run: a textured sphere with depth. Two pairs, each writing the
-//! same outputs: the compute frame with colours alone (`Outputs::Color`) against the lean
-//! pipeline an application would draw with (the driver's `VkSampler`, one RGBA8 colour
-//! attachment and the depth), and the compute frame with every output against the oracle
-//! pipeline (the project's sampler; colour, id, uv and normal attachments). The oracle's frame is
-//! compared with the compute frame (ids, coverage, depth, colour: `cases::raster::check_driver`)
-//! after the timing, and a failed comparison fails the benchmark; the lean frame's largest
-//! colour difference from the compute frame is logged.
+//! Benchmark: the compute rasterizer (`raster.comp` + `raster_resolve.comp`) against what an
+//! application would draw the same scene with, in the same run. The anchor
+//! ([`crate::gpu::ops::raster_app`]) is an indexed draw from a buffer of the mesh's unique
+//! vertices, uv the only varying, the driver's `VkSampler`, RGBA8 colour and depth, and the
+//! scene's culling in the pipeline; the compute frame writes colours alone
+//! (`Outputs::Color`) and culls in its setup. Three scenes: the issue's 131k-triangle sphere
+//! (culling off, and back faces culled on both sides), a sphere of about 1M tiny triangles, and
+//! a cube of 12 large ones. Rows:
+//! - GPU only: the frame's submissions, host wall time from recording to the fence (the mesh
+//!   already on the device on both sides, the compute frame's setup records too);
+//! - whole frame: mesh in host memory to image in host memory (the compute frame's host setup,
+//!   its buffers and the readback; the anchor's vertex and index upload and readback);
+//! - the compute frame with every output against the driver oracle (`raster_driver.*`: the
+//!   project's sampler, colour, id, uv and normal attachments), whose frame is compared with
+//!   the compute frame (`cases::raster::check_driver`): a failed comparison fails the benchmark;
+//! - probes: the compute frame's passes.
+//!
+//! Every anchor's coverage is checked against the compute frame's
+//! ([`raster_app::coverage_differences`]) so a mis-set anchor (a flipped y, the wrong winding)
+//! fails the benchmark instead of winning it.
+
+use std::time::Instant;
 
 use anyhow::{ensure, Result};
 
-use super::{measure_interleaved, BenchOpts, BenchRow};
+use super::{measure_interleaved, BenchOpts, BenchRow, Stats};
 use crate::cases::raster::{check_driver, params_for};
 use crate::cases::CaseResult;
-use crate::gpu::ops::raster as op;
-use crate::gpu::ops::raster_driver::{self, Sampling};
+use crate::gpu::ops::raster::{self as op, RasterTexture};
+use crate::gpu::ops::{raster_app, raster_driver};
 use crate::gpu::Gpu;
 use crate::mesh::Mesh;
-use crate::params::raster::{setup, Interpolation, Mapping, Scene};
+use crate::params::raster::{setup, Cull, Interpolation, Mapping, RasterParams, RasterTri, Scene};
 use crate::texture::{Format, Texture2D};
 
 /// `(segments, rings, side)`: `sphere:362,182` has `362 * (2 * 182 - 2) = 131044` triangles
@@ -41,12 +53,11 @@ pub fn name(opts: &BenchOpts) -> String {
     )
 }
 
-/// Compute frames (clear, visibility, resolve) against the driver's draws (clears and draw),
-/// interleaved, in host wall time from recording to the fence, summed over the frame's
-/// submissions (the compute frame's three cost it two extra fence round trips, ~0.2 ms); the
-/// visibility and resolve passes alone as probes. Timestamps are off here: on lavapipe they
-/// did not bracket this work (a compute frame of ~150 ms wall read 0.05-3 ms between its
-/// timestamps once a draw had run in the process).
+/// Every row of the three scenes. Timestamps are off here: on lavapipe they did not bracket
+/// this work (a compute frame of ~150 ms wall read 0.05-3 ms between its timestamps once a draw
+/// had run in the process), so both sides are host wall time from recording to the fence,
+/// summed over the frame's submissions (the compute frame's three cost it two extra fence
+/// round trips, ~0.2 ms).
 pub fn benches(gpu: &Gpu, opts: &BenchOpts) -> Result<Vec<BenchRow>> {
     let name = name(opts);
     if !opts.wants(&name) {
@@ -59,35 +70,178 @@ pub fn benches(gpu: &Gpu, opts: &BenchOpts) -> Result<Vec<BenchRow>> {
     rows
 }
 
+/// The anchor's row name.
+const APP: &str = "driver, indexed unique vertices, uv only, VkSampler, RGBA8+depth";
+
+/// The colour frame's parameters for `scene` (uv mapping, the `VkSampler`'s upper-left origin:
+/// the mesh's uv then map the texture upside down, the same on both sides).
+fn colour_params(scene: &Scene) -> RasterParams {
+    let mut params = params_for(scene, Mapping::Uv, Interpolation::Perspective);
+    params.sampler.origin = crate::params::sampler::ORIGIN_UPPER_LEFT;
+    params
+}
+
+/// One scene's pair: the compute colour frame against the application-style pipeline, GPU only
+/// and whole frame, after checking that both cover the same pixels.
+fn pair(
+    gpu: &Gpu,
+    opts: &BenchOpts,
+    gtex: &RasterTexture,
+    mesh: &Mesh,
+    scene: &Scene,
+    label: &str,
+) -> Result<[Stats; 4]> {
+    let params = colour_params(scene);
+    let tris = setup(mesh, scene)?;
+    let colour = op::prepare_with(gpu, &tris, &params, gtex, op::Outputs::Color)?;
+    let mut app = raster_app::prepare(gpu, scene, &params.sampler, gtex, params.background)?;
+    app.upload(gpu, mesh)?;
+    check_coverage(gpu, &tris, &params, gtex, &app, label)?;
+    let whole_compute = || -> Result<f64> {
+        let t = Instant::now();
+        let tris = setup(mesh, scene)?;
+        let f = op::prepare_with(gpu, &tris, &params, gtex, op::Outputs::Color)?;
+        f.run(gpu, gtex)?;
+        std::hint::black_box(f.read(gpu, 0.0, 0.0)?);
+        Ok(t.elapsed().as_secs_f64() * 1e3)
+    };
+    let mut whole_app = raster_app::prepare(gpu, scene, &params.sampler, gtex, params.background)?;
+    let s = measure_interleaved(
+        opts.runs.max(5),
+        &mut [
+            &mut || {
+                let (a, b) = colour.run(gpu, gtex)?;
+                Ok(a + b)
+            },
+            &mut || Ok(app.run(gpu, gtex)?),
+            &mut || whole_compute(),
+            &mut || {
+                let t = Instant::now();
+                whole_app.upload(gpu, mesh)?;
+                whole_app.run(gpu, gtex)?;
+                std::hint::black_box(whole_app.read(gpu)?);
+                Ok(t.elapsed().as_secs_f64() * 1e3)
+            },
+        ],
+    )?;
+    Ok([s[0], s[1], s[2], s[3]])
+}
+
+/// Fails where the anchor's coverage (depth below the clear value) or depth departs from the
+/// compute frame's (a record's id, its depth) at more pixels than the snapping explains
+/// ([`raster_app::coverage_differences`]); logs the count.
+fn check_coverage(
+    gpu: &Gpu,
+    tris: &[RasterTri],
+    params: &RasterParams,
+    gtex: &RasterTexture,
+    app: &raster_app::AppPipeline,
+    label: &str,
+) -> Result<()> {
+    let full = op::prepare(gpu, tris, params, gtex)?;
+    let (a, b) = full.run(gpu, gtex)?;
+    let g = full.read(gpu, a, b)?;
+    app.run(gpu, gtex)?;
+    let depth = app.read_depth(gpu)?;
+    let differ = raster_app::differences(&g.ids, &g.depth, &depth);
+    let one = crate::params::raster::ONE as f64;
+    let lengths = tris.iter().flat_map(|t| {
+        (0..3).map(move |k| {
+            let (p, q) = (t.v[k], t.v[(k + 1) % 3]);
+            ((q[0] - p[0]) as f64).hypot((q[1] - p[1]) as f64) / one
+        })
+    });
+    let (expected, limit) =
+        raster_app::coverage_differences(lengths, gpu.info().sub_pixel_precision_bits);
+    let covered = g.ids.iter().filter(|&&id| id != 0).count();
+    log::info!(
+        "{label}: the anchor's coverage differs from the compute frame's at {differ} of {covered} \
+         covered pixels of {} (snapping explains about {expected:.0}, at most {limit})",
+        g.ids.len()
+    );
+    ensure!(
+        differ as u64 <= limit,
+        "{label}: the application-style anchor covers {differ} pixels differently from the \
+         compute frame ({covered} covered), over the {limit} the two snappings explain: the \
+         anchor is not drawing the same scene"
+    );
+    Ok(())
+}
+
 fn run(gpu: &Gpu, opts: &BenchOpts, name: &str) -> Result<Vec<BenchRow>> {
     let (seg, rings, side) = sizes(opts);
     let mesh = Mesh::sphere(seg, rings)?;
     let scene = Scene::new(side, side);
-    let mut params = params_for(&scene, Mapping::Uv, Interpolation::Perspective);
-    // The VkSampler's origin (the mesh's uv then map the texture upside down: the same on all).
-    params.sampler.origin = crate::params::sampler::ORIGIN_UPPER_LEFT;
+    let params = colour_params(&scene);
     let tex = Texture2D::procedural("uv-grid:1024x512", Format::Rgba8)?;
-    let tris = setup(&mesh, &scene)?;
     let gtex = op::upload_texture(gpu, &tex)?;
-    let compute = op::prepare(gpu, &tris, &params, &gtex)?;
-    let colour = op::prepare_with(gpu, &tris, &params, &gtex, op::Outputs::Color)?;
-    let driver = raster_driver::prepare(gpu, &tris, &params, &gtex)?;
-    let lean = raster_driver::prepare_with(gpu, &tris, &params, &gtex, Sampling::VkSampler)?;
+    let mut rows = Vec::new();
+    let pair_rows = |rows: &mut Vec<BenchRow>, label: &str, s: [Stats; 4], goal| {
+        rows.push(BenchRow::ms(label.to_string(), s[0], APP, s[1], goal));
+        rows.push(BenchRow::ms(
+            "  whole frame: mesh in memory to image in memory, setup included".into(),
+            s[2],
+            "the same driver draw, vertex upload and readback included",
+            s[3],
+            None,
+        ));
+    };
+    let s = pair(gpu, opts, &gtex, &mesh, &scene, name)?;
+    pair_rows(&mut rows, name, s, Some(1.0));
+    let mut culled = scene;
+    culled.cull = Cull::Back;
+    let label = "  back faces culled on both sides";
+    let s = pair(gpu, opts, &gtex, &mesh, &culled, label)?;
+    pair_rows(&mut rows, label, s, Some(1.0));
+    let (tseg, trings) = if opts.quick { (256, 130) } else { (1024, 490) };
+    let tiny = Mesh::sphere(tseg, trings)?;
+    let label = format!(
+        "  tiny triangles: sphere:{tseg},{trings} ({}k tris)",
+        (tiny.triangles() + 500) / 1000
+    );
+    let s = pair(gpu, opts, &gtex, &tiny, &scene, &label)?;
+    pair_rows(&mut rows, &label, s, Some(1.0));
+    // The cube seen obliquely, three faces in view: few, large triangles.
+    let mut near = scene;
+    near.eye = [-3.0, 1.2, 0.9];
+    let label = "  large triangles: cube (12 tris), eye (-3, 1.2, 0.9)";
+    let s = pair(gpu, opts, &gtex, &Mesh::cube(), &near, label)?;
+    pair_rows(&mut rows, label, s, Some(1.0));
+    rows.extend(oracle_rows(gpu, opts, &mesh, &scene, &params, &tex, &gtex, name)?);
+    Ok(rows)
+}
+
+/// The compute frame with every output against the driver oracle, and the colour frame's
+/// passes as probes.
+#[allow(clippy::too_many_arguments)]
+fn oracle_rows(
+    gpu: &Gpu,
+    opts: &BenchOpts,
+    mesh: &Mesh,
+    scene: &Scene,
+    params: &RasterParams,
+    tex: &Texture2D,
+    gtex: &RasterTexture,
+    name: &str,
+) -> Result<Vec<BenchRow>> {
+    let tris = setup(mesh, scene)?;
+    let compute = op::prepare(gpu, &tris, params, gtex)?;
+    let colour = op::prepare_with(gpu, &tris, params, gtex, op::Outputs::Color)?;
+    let driver = raster_driver::prepare(gpu, &tris, params, gtex)?;
     let mut passes = Vec::new();
     let s = measure_interleaved(
         opts.runs.max(5),
         &mut [
             &mut || {
-                let (a, b) = colour.run(gpu, &gtex)?;
+                let (a, b) = compute.run(gpu, gtex)?;
+                Ok(a + b)
+            },
+            &mut || Ok(driver.run(gpu, gtex)?),
+            &mut || {
+                let (a, b) = colour.run(gpu, gtex)?;
                 passes.push((a, b));
                 Ok(a + b)
             },
-            &mut || Ok(lean.run(gpu, &gtex)?),
-            &mut || {
-                let (a, b) = compute.run(gpu, &gtex)?;
-                Ok(a + b)
-            },
-            &mut || Ok(driver.run(gpu, &gtex)?),
         ],
     )?;
     // The last run of each left its frame: compare them.
@@ -99,20 +253,9 @@ fn run(gpu: &Gpu, opts: &BenchOpts, name: &str) -> Result<Vec<BenchRow>> {
     );
     let d = driver.read(gpu, 0.0)?;
     let mut r = CaseResult::new();
-    let diff = check_driver(&mut r, &tris, &params, &tex, &d, &g, "compute")?;
+    let diff = check_driver(&mut r, &tris, params, tex, &d, &g, "compute")?;
     for note in &r.notes {
         log::info!("{name}: {note}");
-    }
-    if let Some(px) = lean.read_unorm8(gpu)? {
-        let max = px
-            .iter()
-            .zip(&g.color)
-            .flat_map(|(l, c)| (0..4).map(move |k| (l[k] as f64 / 255.0 - c[k] as f64).abs()))
-            .fold(0.0f64, f64::max);
-        log::info!(
-            "{name}: lean pipeline (VkSampler, RGBA8) vs compute colour: max |d| {max:.4} \
-             (the driver's 8-bit sampler path and RGBA8 rounding, reported)"
-        );
     }
     let failed: Vec<String> = r
         .checks
@@ -128,33 +271,32 @@ fn run(gpu: &Gpu, opts: &BenchOpts, name: &str) -> Result<Vec<BenchRow>> {
     let stats = |f: fn(&(f64, f64)) -> f64| {
         // Skip the warm-up run.
         let v: Vec<f64> = passes.iter().skip(1).map(f).collect();
-        super::Stats::of(&v)
+        Stats::of(&v)
     };
-    let anchor = "driver pipeline, VkSampler, RGBA8+depth";
+    let colour_frame = "the colour frame, whole";
     Ok(vec![
-        BenchRow::ms(name.to_string(), s[0], anchor, s[1], Some(1.0)),
         BenchRow::ms(
             "  every output (id, depth, uv, normal, colour)".into(),
-            s[2],
+            s[0],
             &format!(
-                "driver oracle, GLSL sampler, 4 outputs (ids differ: {} px)",
+                "driver oracle, records pulled, GLSL sampler, 4 outputs (ids differ: {} px)",
                 diff.ids
             ),
-            s[3],
+            s[1],
             None,
         ),
         BenchRow::ms(
             "  probe: colour frame's clear + visibility pass (atomicMin)".into(),
             stats(|p| p.0),
-            anchor,
-            s[1],
+            colour_frame,
+            s[2],
             None,
         ),
         BenchRow::ms(
             "  probe: colour frame's resolve pass".into(),
             stats(|p| p.1),
-            anchor,
-            s[1],
+            colour_frame,
+            s[2],
             None,
         ),
     ])

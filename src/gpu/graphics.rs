@@ -2,7 +2,8 @@
 //! core; the host opens Vulkan 1.2 without `VK_KHR_dynamic_rendering`, and one render pass per
 //! pipeline costs nothing here) with colour attachments and an optional `D32_SFLOAT` depth
 //! attachment (test `LESS`, cleared to 1), vertices pulled from storage buffers by
-//! `gl_VertexIndex` (no vertex input state), a dynamic viewport and scissor, and the descriptor
+//! `gl_VertexIndex` (the oracle) or read from one interleaved vertex buffer through an index
+//! buffer (the application-style pipeline a benchmark measures against), a dynamic viewport and scissor, and the descriptor
 //! layout from naga's reflection of both stages merged (`pipeline::Interface`). Attachments stay in
 //! `GENERAL` layout like every other image of the host, so they read back as any image does.
 
@@ -11,7 +12,7 @@ use std::sync::Arc;
 use ash::vk;
 
 use super::device::DeviceShared;
-use super::memory::{Image, ImageDesc, ImageDim};
+use super::memory::{Buffer, Image, ImageDesc, ImageDim};
 use super::pipeline::{check_shader, pinned_code, Binding, Interface};
 use super::{Gpu, GpuError, SubmitStats, VkResultExt};
 use crate::shader::CompiledShader;
@@ -37,6 +38,18 @@ pub struct GraphicsDesc {
     /// Faces dropped (`NONE`, `BACK`, `FRONT`); front faces are counter-clockwise in
     /// framebuffer coordinates.
     pub cull: vk::CullModeFlags,
+    /// The vertex buffer's layout, `None` where the vertex stage pulls its own data.
+    pub vertex_layout: Option<VertexLayout>,
+}
+
+/// One interleaved vertex buffer (binding 0, per vertex): what the vertex stage's `in`
+/// variables read.
+#[derive(Debug, Clone, PartialEq, Eq, Hash)]
+pub struct VertexLayout {
+    /// Bytes from one vertex to the next.
+    pub stride: u32,
+    /// `(location, format, byte offset)` of each attribute.
+    pub attributes: Vec<(u32, vk::Format, u32)>,
 }
 
 /// A graphics pipeline with its render pass and layouts.
@@ -68,8 +81,14 @@ pub struct Draw<'a> {
     /// `[x, y, width, height]` of the viewport in framebuffer pixels (it may extend past the
     /// framebuffer; the scissor is the whole framebuffer).
     pub viewport: [f32; 4],
-    /// Vertices drawn as a triangle list (`gl_VertexIndex` 0..count).
+    /// Vertices drawn as a triangle list (`gl_VertexIndex` 0..count), or indices read where
+    /// `indices` is set.
     pub vertex_count: u32,
+    /// The vertex buffer of a pipeline with a [`VertexLayout`].
+    pub vertices: Option<&'a Buffer>,
+    /// A `u32` index buffer: an indexed draw of `vertex_count` indices, each less than the
+    /// vertex buffer's vertex count (the caller checks: the device does not).
+    pub indices: Option<&'a Buffer>,
     /// Clear value of each colour attachment.
     pub clear: &'a [vk::ClearColorValue],
 }
@@ -199,7 +218,30 @@ impl GraphicsPipeline {
                     .module(fmod)
                     .name(c"main"),
             ];
-            let vertex_input = vk::PipelineVertexInputStateCreateInfo::default();
+            let (vbindings, vattrs) = match &desc.vertex_layout {
+                Some(l) => (
+                    vec![vk::VertexInputBindingDescription {
+                        binding: 0,
+                        stride: l.stride,
+                        input_rate: vk::VertexInputRate::VERTEX,
+                    }],
+                    l.attributes
+                        .iter()
+                        .map(|&(location, format, offset)| {
+                            vk::VertexInputAttributeDescription {
+                                location,
+                                binding: 0,
+                                format,
+                                offset,
+                            }
+                        })
+                        .collect(),
+                ),
+                None => (Vec::new(), Vec::new()),
+            };
+            let vertex_input = vk::PipelineVertexInputStateCreateInfo::default()
+                .vertex_binding_descriptions(&vbindings)
+                .vertex_attribute_descriptions(&vattrs);
             let assembly = vk::PipelineInputAssemblyStateCreateInfo::default()
                 .topology(vk::PrimitiveTopology::TRIANGLE_LIST);
             let viewport = vk::PipelineViewportStateCreateInfo::default()
@@ -428,6 +470,22 @@ impl Gpu {
                 pipeline.desc.name
             )));
         }
+        if draw.vertices.is_some() != pipeline.desc.vertex_layout.is_some() {
+            return Err(GpuError::Invalid(format!(
+                "{}: a vertex buffer is needed exactly where the pipeline has a vertex layout",
+                pipeline.desc.name
+            )));
+        }
+        if let Some(ib) = draw.indices {
+            if (draw.vertex_count as u64) * 4 > ib.size() {
+                return Err(GpuError::Invalid(format!(
+                    "{}: {} indices read past a {}-byte index buffer",
+                    pipeline.desc.name,
+                    draw.vertex_count,
+                    ib.size()
+                )));
+            }
+        }
         if draw.clear.len() != pipeline.desc.color_formats.len() {
             return Err(GpuError::Invalid(format!(
                 "{}: {} clear values for {} colour attachments",
@@ -469,7 +527,9 @@ impl Gpu {
             self.submit(&pipeline.desc.name, self.timestamps(), |dev, cmd| {
                 // SAFETY: pipeline, render pass, framebuffer, layout and set belong to this
                 // device and match each other (checked above); push size equals the declared
-                // range; the viewport is within the limits.
+                // range; the viewport is within the limits; the index count fits the index buffer
+                // (checked above) and the caller's indices lie within its vertex buffer
+                // (`Draw::indices`).
                 unsafe {
                     dev.cmd_begin_render_pass(
                         cmd,
@@ -500,8 +560,18 @@ impl Gpu {
                     }
                     dev.cmd_set_viewport(cmd, 0, &[viewport]);
                     dev.cmd_set_scissor(cmd, 0, &[area]);
-                    if draw.vertex_count > 0 {
-                        dev.cmd_draw(cmd, draw.vertex_count, 1, 0, 0);
+                    if let Some(vb) = draw.vertices {
+                        dev.cmd_bind_vertex_buffers(cmd, 0, &[vb.raw], &[0]);
+                    }
+                    match draw.indices {
+                        Some(ib) if draw.vertex_count > 0 => {
+                            dev.cmd_bind_index_buffer(cmd, ib.raw, 0, vk::IndexType::UINT32);
+                            dev.cmd_draw_indexed(cmd, draw.vertex_count, 1, 0, 0, 0);
+                        }
+                        None if draw.vertex_count > 0 => {
+                            dev.cmd_draw(cmd, draw.vertex_count, 1, 0, 0)
+                        }
+                        _ => {}
                     }
                     dev.cmd_end_render_pass(cmd);
                 }

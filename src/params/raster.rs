@@ -294,6 +294,39 @@ impl Scene {
             (_, Ok([_, _, f])) => scale(f, -1.0),
         }
     }
+
+    /// The matrix an application's vertex shader multiplies object-space positions by: row
+    /// `i` times `(p, 1)` is [`setup`]'s clip coordinate `i` of `p`, except that `y` is negated,
+    /// so that Vulkan's viewport `(0, 0, width, height)` (`y` down from `+1`) puts `p` on the
+    /// pixel where the setup's viewport (`y = -h/2 * y_ndc + h/2`) puts it. Refused for the
+    /// screen projection, which has no camera.
+    pub fn clip_matrix(&self) -> Result<[[f64; 4]; 4]> {
+        let [r, u, f] = self.frame()?;
+        let (w, h) = (self.width as f64, self.height as f64);
+        let aspect = w / h;
+        let (n, far) = (self.near, self.far);
+        let row = |a: [f64; 3], s: f64, t: f64| {
+            [a[0] * s, a[1] * s, a[2] * s, (-dot(a, self.eye) + t) * s]
+        };
+        Ok(match self.projection {
+            Projection::Screen => bail!("the screen projection has no camera matrix"),
+            Projection::Perspective(fov) => {
+                let t = (fov.to_radians() / 2.0).tan();
+                [
+                    row(r, 1.0 / (t * aspect), 0.0),
+                    row(u, -1.0 / t, 0.0),
+                    row(f, far / (far - n), -n),
+                    row(f, 1.0, 0.0),
+                ]
+            }
+            Projection::Ortho(half) => [
+                row(r, 1.0 / (half * aspect), 0.0),
+                row(u, -1.0 / half, 0.0),
+                row(f, 1.0 / (far - n), -n),
+                [0.0, 0.0, 0.0, 1.0],
+            ],
+        })
+    }
 }
 
 /// Shading parameters: 128 bytes of push constants (the most every Vulkan device allows).
@@ -921,6 +954,30 @@ fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn the_clip_matrix_is_the_setups_projection_with_y_negated() {
+        let mut scene = Scene::new(640, 360);
+        scene.eye = [-2.5, 1.25, 0.75];
+        scene.target = [0.25, -0.5, 0.125];
+        for projection in [Projection::Perspective(50.0), Projection::Ortho(1.5)] {
+            scene.projection = projection;
+            let m = scene.clip_matrix().unwrap();
+            let frame = scene.frame().unwrap();
+            for p in [[0.0, 0.0, 0.0], [0.5, -0.25, 1.0], [-1.0, 0.75, -0.5]] {
+                let want = to_clip(&scene, &frame, p);
+                for (i, row) in m.iter().enumerate() {
+                    let got = row[0] * p[0] + row[1] * p[1] + row[2] * p[2] + row[3];
+                    let want = if i == 1 { -want[i] } else { want[i] };
+                    // The same products summed in another order: a few f64 roundings of
+                    // terms of magnitude about 10.
+                    assert!((got - want).abs() <= 1e-12, "{projection:?} {p:?} row {i}: {got} vs {want}");
+                }
+            }
+        }
+        scene.projection = Projection::Screen;
+        assert!(scene.clip_matrix().is_err());
+    }
+
     use super::*;
 
     #[test]

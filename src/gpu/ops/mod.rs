@@ -20,6 +20,7 @@ pub mod mip;
 pub mod noise;
 pub mod procedural;
 pub mod raster;
+pub mod raster_app;
 pub mod raster_driver;
 pub mod sample;
 pub mod sample2d;
@@ -53,6 +54,7 @@ pub fn variants() -> Vec<ShaderVariant> {
     all.extend(mip::variants());
     all.extend(noise::variants());
     all.extend(raster::variants());
+    all.extend(raster_app::variants());
     all.extend(raster_driver::variants());
     all.extend(sample::variants());
     let mut out: Vec<ShaderVariant> = all

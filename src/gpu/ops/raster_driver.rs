@@ -212,6 +212,7 @@ pub fn prepare_with(
         depth: true,
         // The setup culled already and stored every record with positive area.
         cull: vk::CullModeFlags::NONE,
+        vertex_layout: None,
     })?;
     let target = gpu.render_target(&pipeline, [w, h])?;
     let dummy = [<RasterTri as bytemuck::Zeroable>::zeroed()];
@@ -259,6 +260,8 @@ impl Prepared {
                 push: bytemuck::bytes_of(&self.params),
                 viewport: [-s, -s, 2.0 * s, 2.0 * s],
                 vertex_count: 3 * self.params.tri_count,
+                vertices: None,
+                indices: None,
                 clear: &clear[..self.target.colors.len()],
             },
         )?;
