@@ -1,9 +1,11 @@
 //! Benchmarks of mip chain generation, each against its alternatives in the same run, for a
 //! 4096x4096 (power-of-two), a 4095x3071 (odd) and a 256^3 volume RGBA8 full chain: the kept
-//! GLSL chain (two levels per dispatch where they fuse; GPU timestamps summed over its
-//! dispatches) against the driver's `vkCmdBlitImage` chain (one submission; GPU timestamps), a
-//! multithreaded CPU box on all cores (wall time), and one GLSL dispatch per level; probes show
-//! the tiled fused step alone (`mip_fused.comp`, without `FUSE2`).
+//! GLSL chain (two levels per dispatch where they fuse) against the driver's `vkCmdBlitImage`
+//! chain (one submission), a multithreaded CPU box on all cores, and one GLSL dispatch per
+//! level; probes show the tiled fused step alone (`mip_fused.comp`, without `FUSE2`). Every
+//! figure of merit is host wall time, from the first submission to the last fence on the GPU
+//! sides; the GPU timestamps of the same runs (summed over the GLSL chain's dispatches) are a
+//! row of their own.
 //!
 //! The CPU box is a fair competitor, not the reference: power-of-two steps sum the 2x2(x2)
 //! texels of all four channels at once in a u64 (16 bits per channel: at most 8 * 255 + 4
@@ -227,29 +229,50 @@ fn chain_rows(
     )?;
     let blit = gpu.blit_chain(vk_format(Format::Rgba8), base.size, levels, &base.data)?;
     let mut cpu = CpuBox::new(&base, levels, threads)?;
-    let ms = |ns: f64| ns * 1e-6;
+    // Every side in host wall time from its first submission to its last fence (the GLSL
+    // chain's several submissions, the blit's one), which is what a caller waits for; the GPU
+    // timestamps are kept beside, since on lavapipe they need not bracket the work.
+    let mut stamps: [Vec<f64>; 2] = [Vec::new(), Vec::new()];
+    let wall = |f: &mut dyn FnMut() -> Result<f64>, stamps: &mut Vec<f64>| -> Result<f64> {
+        let t = std::time::Instant::now();
+        let ns = f()?;
+        let ms = t.elapsed().as_secs_f64() * 1e3;
+        stamps.push(ns * 1e-6);
+        Ok(ms)
+    };
+    let [glsl_stamps, blit_stamps] = &mut stamps;
     let s = measure_interleaved(
         opts.runs.max(5),
         &mut [
-            &mut || Ok(ms(glsl.run(gpu)?)),
-            &mut || Ok(ms(blit.run(gpu)?)),
+            &mut || wall(&mut || Ok(glsl.run(gpu)?), glsl_stamps),
+            &mut || wall(&mut || Ok(blit.run(gpu)?), blit_stamps),
             &mut || {
                 Ok(time_secs(|| {
                     cpu.run();
                     Ok(())
                 })? * 1e3)
             },
-            &mut || Ok(ms(one_by_one.run(gpu)?)),
-            &mut || Ok(ms(tiled.run(gpu)?)),
+            &mut || wall(&mut || Ok(one_by_one.run(gpu)?), &mut Vec::new()),
+            &mut || wall(&mut || Ok(tiled.run(gpu)?), &mut Vec::new()),
             &mut || {
                 Ok(if generic_probe {
-                    ms(generic.run(gpu)?)
+                    wall(&mut || Ok(generic.run(gpu)?), &mut Vec::new())?
                 } else {
                     0.0
                 })
             },
         ],
     )?;
+    // The warm-up run is not among the measurements.
+    let stamp = |v: &[f64]| super::Stats::of(&v[1..]);
+    let (glsl_ts, blit_ts) = (stamp(&stamps[0]), stamp(&stamps[1]));
+    let brackets = |ts: &super::Stats, wall: &super::Stats| {
+        if gpu.timestamps() && ts.median <= wall.median {
+            format!("{:.0}% of the wall time", 100.0 * ts.median / wall.median)
+        } else {
+            "no timestamps: wall time".to_string()
+        }
+    };
     let per: Vec<String> = glsl
         .run_steps(gpu)?
         .iter()
@@ -261,7 +284,13 @@ fn chain_rows(
         one_by_one.dispatches(),
         per.join(" ")
     );
+    let gpu_row = format!(
+        "  GPU timestamps of the same runs (GLSL: {}; blit: {})",
+        brackets(&glsl_ts, &s[0]),
+        brackets(&blit_ts, &s[1])
+    );
     rows.push(BenchRow::ms(name, s[0], blit_name, s[1], blit_goal));
+    rows.push(BenchRow::ms(gpu_row, glsl_ts, blit_name, blit_ts, None));
     rows.push(BenchRow::ms(
         "  the same".into(),
         s[0],

@@ -193,7 +193,10 @@ fn run(gpu: &Gpu, opts: &BenchOpts, name: &str) -> Result<Vec<BenchRow>> {
     let label = "  back faces culled on both sides";
     let s = pair(gpu, opts, &gtex, &mesh, &culled, label)?;
     pair_rows(&mut rows, label, s, Some(1.0));
-    let (tseg, trings) = if opts.quick { (256, 130) } else { (1024, 490) };
+    // The 1M triangles leave about 877k records at 160 bytes, over lavapipe's 128 MiB
+    // storage-buffer range, which the compute frame's one record binding refuses by name: the
+    // largest sphere of this kind under it.
+    let (tseg, trings) = if opts.quick { (256, 130) } else { (1000, 400) };
     let tiny = Mesh::sphere(tseg, trings)?;
     let label = format!(
         "  tiny triangles: sphere:{tseg},{trings} ({}k tris)",
