@@ -139,10 +139,15 @@ fn a_broken_shader_under_shader_dir_names_file_and_line() {
 }
 
 #[test]
-fn no_matching_device_lists_what_was_passed_over() {
+fn no_matching_device_is_bad_usage_listing_the_devices() {
     let o = texmap(&["info", "--device", "no-such-gpu-xyz"]);
-    assert_clean_failure(&o, 1, "no usable Vulkan device");
+    assert_clean_failure(&o, 2, "matches no Vulkan device");
     assert!(stderr(&o).contains("no-such-gpu-xyz"));
+    assert!(
+        stderr(&o).contains("#0 "),
+        "lists the devices: {}",
+        stderr(&o)
+    );
 }
 
 #[test]

@@ -126,7 +126,11 @@ fn failures_junit_html_and_expectations() {
     assert_eq!(cases.len(), 10, "{xml}");
     assert_eq!(failed.len(), 5, "the five checkerboards fail: {xml}");
     for c in &failed {
-        assert_eq!(c.attribute("classname"), Some("procedural.checkerboard"));
+        // The device's label, then the case's folders.
+        assert_eq!(
+            c.attribute("classname"),
+            Some("llvmpipe.procedural.checkerboard")
+        );
         let f = c.children().find(|n| n.has_tag_name("failure")).unwrap();
         assert!(
             f.attribute("message").unwrap().contains("FAIL"),

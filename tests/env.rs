@@ -60,7 +60,7 @@ fn the_other_variables_take_values_and_empty() {
     let o = texmap(&[("TEXMAP_TIMEOUT", "soon")], &["info"]);
     assert_eq!(o.status.code(), Some(2), "{}", text(&o));
     let o = texmap(&[("TEXMAP_DEVICE", "no-such-device")], &["info"]);
-    assert_eq!(o.status.code(), Some(1), "{}", text(&o));
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
     assert!(text(&o).contains("no-such-device"), "{}", text(&o));
     let o = texmap(&[("TEXMAP_DISABLE_FEATURES", "shaderFloat64")], &["info"]);
     let line = text(&o)

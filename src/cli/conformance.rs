@@ -1,15 +1,17 @@
 //! `texmap conformance`: the registered cases, selected by filter, shard and expectations, a line
 //! each (or a progress bar on a terminal), a summary, and the reports: `report.txt`,
-//! `report.json`, `--junit FILE`, `--html` (`index.html`), with the evidence of failures.
+//! `report.json`, `--junit FILE`, `--html` (`index.html`), with the evidence of failures. With
+//! `--device all` (or a comma list) the suite runs on each device in turn into one report.
 
 use std::io::IsTerminal;
 use std::path::PathBuf;
 
-use anyhow::{Context, Result};
+use anyhow::{anyhow, Context, Result};
 
-use super::{CliCtx, Outcome};
+use super::{usage, CliCtx, Outcome};
 use crate::cases;
-use crate::conformance::{self, Expectations, RunOptions, Shard, Summary, Verdict};
+use crate::conformance::{self, DeviceRun, Expectations, RunOptions, Shard, Summary, Verdict};
+use crate::gpu::GpuOptions;
 
 /// Arguments of `texmap conformance`.
 #[derive(Debug, clap::Args)]
@@ -38,12 +40,13 @@ pub struct Args {
     /// expectations rule that matches no case (without it, a warning).
     #[arg(long)]
     pub strict: bool,
-    /// Write JUnit XML here (a testcase per case with its time; the failing check and its
-    /// evidence files; skipped).
+    /// Write JUnit XML here (a testsuite per device, a testcase per case with its time and the
+    /// device's label first in its classname; the failing check and its evidence files; skipped).
     #[arg(long, value_name = "FILE")]
     pub junit: Option<PathBuf>,
-    /// Write index.html into the report folder: rows sort by name, verdict or time, and each
-    /// failure shows its GPU image, reference, error mask and heatmap.
+    /// Write index.html into the report folder: a verdict and time column per device, rows sort
+    /// by name, verdict or time, and each failure shows its GPU image, reference, error mask and
+    /// heatmap.
     #[arg(long)]
     pub html: bool,
     /// Write report.json, report.txt and the evidence of failures here.
@@ -105,14 +108,267 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
         }
         return Ok(Outcome::Success);
     }
-    let mut gpu = ctx.gpu()?;
+    let targets = targets(ctx)?;
     std::fs::create_dir_all(&args.report)
         .with_context(|| format!("cannot create report folder {}", args.report.display()))?;
-    let evidence = args.report.join("evidence");
     let opts = RunOptions {
         expectations,
         flake_retries: args.flake_retries,
     };
+    let several = targets.is_some();
+    let targets = targets.unwrap_or_else(|| vec![Target::default()]);
+    let mut runs = Vec::new();
+    let mut validation = Vec::new();
+    for t in &targets {
+        let spec = t.spec.clone();
+        let mut gpu = match ctx.gpu_on(spec.as_deref()) {
+            Ok(g) => g,
+            // One device of several that cannot run is that device's named failure; alone, it
+            // is the command's error, as for every other command.
+            Err(e) if several => {
+                let label = t.label.clone().unwrap_or_default();
+                let msg = format!("{e:#}");
+                outln!("FAIL {label}: cannot run on this device: {msg}")?;
+                runs.push(DeviceRun::failed(
+                    label,
+                    spec.unwrap_or_default(),
+                    t.info.clone(),
+                    msg,
+                ));
+                continue;
+            }
+            Err(e) => return Err(e),
+        };
+        let label = t
+            .label
+            .clone()
+            .unwrap_or_else(|| crate::gpu::slug(&gpu.info().driver_name));
+        if several {
+            outln!("== {label}: {}", gpu.info().name)?;
+        }
+        let evidence = if several {
+            args.report.join("evidence").join(&label)
+        } else {
+            args.report.join("evidence")
+        };
+        let outcomes = run_on(
+            &mut gpu,
+            ctx,
+            spec.as_deref(),
+            &list,
+            &opts,
+            &evidence,
+            args,
+        )?;
+        // With --validation, what the layer said fails the command (as `check_validation`).
+        validation.extend(gpu.take_validation_errors().into_iter().map(|e| {
+            if several {
+                format!("{label}: {e}")
+            } else {
+                e
+            }
+        }));
+        runs.push(DeviceRun::ran(
+            label,
+            spec.unwrap_or_default(),
+            gpu.info().clone(),
+            outcomes,
+        ));
+    }
+    let summary = Summary::total(&runs.iter().map(|r| r.summary).collect::<Vec<_>>());
+    let suffix = format!(
+        "{}{}",
+        if filter.is_empty() {
+            String::new()
+        } else {
+            format!(", filter {filter:?}")
+        },
+        args.shard
+            .map(|s| format!(", shard {}/{}", s.index, s.count))
+            .unwrap_or_default()
+    );
+    let names: Vec<String> = runs.iter().map(|r| r.title()).collect();
+    let title = format!("texmap conformance on {}{suffix}", names.join(", "));
+    let line = summary.line();
+    if several {
+        for r in &runs {
+            outln!("{}: {}", r.label, r.summary.line())?;
+        }
+    }
+    outln!("{line}")?;
+    let mut text = vec![title.clone()];
+    for r in &runs {
+        if several {
+            text.push(format!(
+                "== {} ({}): {}",
+                r.label,
+                r.title(),
+                r.summary.line()
+            ));
+        }
+        text.extend(r.cases.iter().map(|o| match &o.report {
+            Some(rep) => format!("{}\n    {}", o.line(), rep.text().replace('\n', "\n    ")),
+            None => o.line(),
+        }));
+    }
+    text.push(line.clone());
+    let write = |path: PathBuf, contents: String| {
+        std::fs::write(&path, contents).with_context(|| format!("cannot write {}", path.display()))
+    };
+    write(args.report.join("report.txt"), text.join("\n") + "\n")?;
+    let shard = args.shard.map(|s| format!("{}/{}", s.index, s.count));
+    let json = if several {
+        serde_json::json!({
+            "devices": runs,
+            "filter": filter,
+            "shard": shard,
+            "summary": summary,
+        })
+    } else {
+        let r = &runs[0];
+        serde_json::json!({
+            "device": r.device,
+            "filter": filter,
+            "shard": shard,
+            "summary": summary,
+            "cases": r.cases,
+        })
+    };
+    write(
+        args.report.join("report.json"),
+        serde_json::to_string_pretty(&json)?,
+    )?;
+    if let Some(path) = &args.junit {
+        write(
+            path.clone(),
+            conformance::junit::document(&runs, &suffix, args.strict),
+        )?;
+    }
+    if args.html {
+        let page = conformance::html::page(&title, &runs, args.strict, &args.report);
+        write(args.report.join("index.html"), page)?;
+        outln!("report: {}", args.report.join("index.html").display())?;
+    } else if !summary.ok(args.strict) {
+        outln!("report and evidence: {}", args.report.display())?;
+    }
+    if !validation.is_empty() {
+        anyhow::bail!(
+            "{} validation errors:\n  {}",
+            validation.len(),
+            validation.join("\n  ")
+        );
+    }
+    Ok(if summary.ok(args.strict) {
+        Outcome::Success
+    } else {
+        Outcome::Failure
+    })
+}
+
+/// One device a run covers.
+#[derive(Debug, Clone, Default)]
+struct Target {
+    /// What to open it by (`#N`, a `--device` item); `None`: `--device` as given (the default
+    /// device without one).
+    spec: Option<String>,
+    /// Its report label, decided before it is opened (several devices only).
+    label: Option<String>,
+    /// Its listing, for a device that then cannot be opened.
+    info: Option<crate::gpu::DeviceInfo>,
+}
+
+/// `--device` for a conformance run: one device (or none given), every device, or a list.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum DeviceSpec {
+    /// The one device `--device` picks (or the default).
+    One,
+    /// `all`: every device the loader reports, usable or not.
+    All,
+    /// `a,b`: each item picks one device as `--device` would.
+    List(Vec<String>),
+}
+
+/// Parses `--device` for a conformance run: `all` (any case), or a comma list of device names
+/// (each non-empty; `all` cannot be one of them).
+pub fn parse_device_spec(spec: Option<&str>) -> Result<DeviceSpec, String> {
+    let Some(s) = spec else {
+        return Ok(DeviceSpec::One);
+    };
+    if s.trim().eq_ignore_ascii_case("all") {
+        return Ok(DeviceSpec::All);
+    }
+    if !s.contains(',') {
+        return Ok(DeviceSpec::One);
+    }
+    let items: Vec<String> = s.split(',').map(|i| i.trim().to_string()).collect();
+    if items.iter().any(String::is_empty) {
+        return Err(format!(
+            "--device {s:?}: an empty item in the list; give device names separated by commas, \
+             e.g. llvmpipe,swiftshader"
+        ));
+    }
+    if items.iter().any(|i| i.eq_ignore_ascii_case("all")) {
+        return Err(format!(
+            "--device {s:?}: `all` already means every device; give it alone"
+        ));
+    }
+    Ok(DeviceSpec::List(items))
+}
+
+/// The devices of a run over several (`None`: one device, as `--device` picks it). Each item of
+/// a list must name exactly one device (else bad usage, before anything runs); a device that
+/// texmap cannot use is still a target, so that it is reported as that device's failure.
+fn targets(ctx: &CliCtx) -> Result<Option<Vec<Target>>> {
+    let spec = parse_device_spec(ctx.global.device.as_deref()).map_err(|e| usage(anyhow!(e)))?;
+    if spec == DeviceSpec::One {
+        return Ok(None);
+    }
+    let entries = crate::gpu::Gpu::list_devices(&GpuOptions {
+        device: None,
+        ..ctx.gpu_options()
+    })
+    .context("cannot list the Vulkan devices")?;
+    let mut picked: Vec<usize> = Vec::new();
+    match spec {
+        DeviceSpec::One => unreachable!(),
+        DeviceSpec::All => picked.extend(entries.iter().map(|e| e.index)),
+        DeviceSpec::List(items) => {
+            for item in items {
+                let i =
+                    crate::gpu::Gpu::match_device(&entries, &item).map_err(|e| usage(e.into()))?;
+                if !picked.contains(&i) {
+                    picked.push(i);
+                }
+            }
+        }
+    }
+    if picked.is_empty() {
+        anyhow::bail!("--device all: the Vulkan loader reports no device; tools/setup.sh installs lavapipe and SwiftShader");
+    }
+    let labels = conformance::unique_labels(picked.iter().map(|&i| entries[i].slug()).collect());
+    Ok(Some(
+        picked
+            .into_iter()
+            .zip(labels)
+            .map(|(i, label)| Target {
+                spec: Some(format!("#{i}")),
+                label: Some(label),
+                info: entries[i].info.clone(),
+            })
+            .collect(),
+    ))
+}
+
+/// The suite on one open device; after a loss or a panic, `reopen` opens the same device again.
+fn run_on(
+    gpu: &mut crate::gpu::Gpu,
+    ctx: &CliCtx,
+    spec: Option<&str>,
+    list: &[cases::Case],
+    opts: &RunOptions,
+    evidence: &std::path::Path,
+    args: &Args,
+) -> Result<Vec<conformance::Outcome>> {
     let bar = std::io::stdout().is_terminal().then(|| {
         let b = indicatif::ProgressBar::new(list.len() as u64);
         b.set_style(
@@ -127,8 +383,8 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
     // The runner's callback returns nothing: the first failed write to stdout is kept and
     // returned once the run ends.
     let mut out_err: Option<anyhow::Error> = None;
-    let mut reopen = || ctx.gpu();
-    let outcomes = conformance::run(&mut gpu, &mut reopen, &list, &opts, &evidence, |o| {
+    let mut reopen = || ctx.gpu_on(spec);
+    let outcomes = conformance::run(gpu, &mut reopen, list, opts, evidence, |o| {
         let quiet = o.verdict != Verdict::Fail && !details;
         let text = match (&o.report, quiet) {
             (Some(r), false) => format!("{}\n    {}", o.line(), r.text().replace('\n', "\n    ")),
@@ -155,62 +411,28 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
     if let Some(b) = bar {
         b.finish_and_clear();
     }
-    let summary = Summary::of(&outcomes);
-    let title = format!(
-        "texmap conformance on {}{}{}",
-        gpu.info().name,
-        if filter.is_empty() {
-            String::new()
-        } else {
-            format!(", filter {filter:?}")
-        },
-        args.shard
-            .map(|s| format!(", shard {}/{}", s.index, s.count))
-            .unwrap_or_default()
-    );
-    let line = summary.line();
-    outln!("{line}")?;
-    let text: Vec<String> = outcomes
-        .iter()
-        .map(|o| match &o.report {
-            Some(r) => format!("{}\n    {}", o.line(), r.text().replace('\n', "\n    ")),
-            None => o.line(),
-        })
-        .collect();
-    let write = |path: PathBuf, contents: String| {
-        std::fs::write(&path, contents).with_context(|| format!("cannot write {}", path.display()))
-    };
-    write(
-        args.report.join("report.txt"),
-        format!("{title}\n{}\n{line}\n", text.join("\n")),
-    )?;
-    write(
-        args.report.join("report.json"),
-        serde_json::to_string_pretty(&serde_json::json!({
-            "device": gpu.info(),
-            "filter": filter,
-            "shard": args.shard.map(|s| format!("{}/{}", s.index, s.count)),
-            "summary": summary,
-            "cases": outcomes,
-        }))?,
-    )?;
-    if let Some(path) = &args.junit {
-        write(
-            path.clone(),
-            conformance::junit::document(&title, &outcomes, args.strict),
-        )?;
+    Ok(outcomes)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn device_specs() {
+        assert_eq!(parse_device_spec(None), Ok(DeviceSpec::One));
+        assert_eq!(parse_device_spec(Some("llvmpipe")), Ok(DeviceSpec::One));
+        assert_eq!(parse_device_spec(Some("ALL")), Ok(DeviceSpec::All));
+        assert_eq!(
+            parse_device_spec(Some("llvmpipe, swiftshader")),
+            Ok(DeviceSpec::List(vec![
+                "llvmpipe".into(),
+                "swiftshader".into()
+            ]))
+        );
+        let e = parse_device_spec(Some("llvmpipe,,x")).unwrap_err();
+        assert!(e.contains("empty item"), "{e}");
+        let e = parse_device_spec(Some("all,llvmpipe")).unwrap_err();
+        assert!(e.contains("give it alone"), "{e}");
     }
-    if args.html {
-        let page = conformance::html::page(&title, &outcomes, args.strict, &args.report);
-        write(args.report.join("index.html"), page)?;
-        outln!("report: {}", args.report.join("index.html").display())?;
-    } else if !summary.ok(args.strict) {
-        outln!("report and evidence: {}", args.report.display())?;
-    }
-    ctx.check_validation(&gpu)?;
-    Ok(if summary.ok(args.strict) {
-        Outcome::Success
-    } else {
-        Outcome::Failure
-    })
 }

@@ -1,4 +1,5 @@
-//! `texmap info`: the device and every shader's interface.
+//! `texmap info`: every Vulkan device (usable or not, and which one a run picks), the opened
+//! device in detail, and every shader's interface.
 
 use anyhow::Result;
 
@@ -8,13 +9,25 @@ use crate::shader;
 /// Arguments of `texmap info`.
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// Print JSON instead of text.
+    /// Print JSON instead of text: every device with its features and limits (`devices`), the
+    /// opened one (`device`), and the shaders.
     #[arg(long)]
     pub json: bool,
 }
 
 /// Runs `texmap info`.
 pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
+    let devices = crate::gpu::Gpu::list_devices(&ctx.gpu_options()).map_err(|e| match e {
+        e @ crate::gpu::GpuError::Invalid(_) => {
+            super::usage(anyhow::Error::new(e).context("TEXMAP_DISABLE_FEATURES"))
+        }
+        e => anyhow::Error::new(e).context("cannot list the Vulkan devices"),
+    })?;
+    if !args.json {
+        // First, so that a device that cannot be opened is still listed with why.
+        print_devices(&devices)?;
+        outln!()?;
+    }
     let gpu = ctx.gpu()?;
     let set = ctx.shader_set();
     let mut shaders = Vec::new();
@@ -28,6 +41,7 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
     let info = gpu.info();
     if args.json {
         let v = serde_json::json!({
+            "devices": devices,
             "device": info,
             "validation": gpu.validation_enabled(),
             "shaders": shaders.iter().map(|(n, r, refused)| serde_json::json!({"name": n, "reflection": r, "refused": refused})).collect::<Vec<_>>(),
@@ -37,11 +51,14 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
         outln!("device               {} ({})", info.name, info.device_type)?;
         outln!("chosen as            {}", info.rank_reason)?;
         outln!("driver               {}", info.driver)?;
+        outln!("driver ID            {} ({})", info.driver_id_name, info.driver_id)?;
         outln!("api version          {}", info.api_version)?;
         outln!("conformance version  {}", info.conformance_version)?;
         outln!("subTexelPrecisionBits {}", info.sub_texel_precision_bits)?;
         outln!("mipmapPrecisionBits  {}", info.mipmap_precision_bits)?;
         outln!("subPixelPrecisionBits {}", info.sub_pixel_precision_bits)?;
+        outln!("viewportSubPixelBits {}", info.viewport_sub_pixel_bits)?;
+        outln!("maxSamplerLodBias    {}", info.max_sampler_lod_bias)?;
         outln!(
             "max image 2D / 3D    {} / {}",
             info.max_image_dimension_2d,
@@ -72,7 +89,11 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
             info.max_compute_work_group_count
         )?;
         outln!("subgroup size        {}", info.subgroup_size)?;
-        outln!("max anisotropy       {}", info.max_sampler_anisotropy)?;
+        outln!(
+            "max anisotropy       {} (device limit {})",
+            info.max_sampler_anisotropy,
+            info.max_sampler_anisotropy_limit
+        )?;
         outln!(
             "timestamps           {} ({} ns/tick, {} valid bits)",
             info.timestamps,
@@ -144,4 +165,34 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
     }
     ctx.check_validation(&gpu)?;
     Ok(Outcome::Success)
+}
+
+/// The device table: index, marks, name, type, Vulkan version, driver, and why a device is
+/// unusable.
+fn print_devices(devices: &[crate::gpu::DeviceEntry]) -> Result<()> {
+    outln!(
+        "devices ({}; * default, > picked by this run, #N for --device):",
+        devices.len()
+    )?;
+    for d in devices {
+        let driver = match (d.driver_name.as_str(), d.driver_id_name.as_str()) {
+            ("", _) => String::new(),
+            (n, "") => format!(", driver {n}"),
+            (n, id) => format!(", driver {n} ({id})"),
+        };
+        outln!(
+            "  #{:<2} {}{} {} ({}, Vulkan {}{driver}){}",
+            d.index,
+            if d.default { '*' } else { ' ' },
+            if d.selected { '>' } else { ' ' },
+            d.name,
+            d.device_type,
+            d.api_version,
+            match &d.refused {
+                Some(why) => format!(": unusable: {why}"),
+                None => String::new(),
+            }
+        )?;
+    }
+    Ok(())
 }

@@ -34,7 +34,10 @@ use crate::gpu::{Gpu, GpuOptions};
 /// Options accepted before or after any subcommand.
 #[derive(Debug, Clone, clap::Args)]
 pub struct GlobalArgs {
-    /// Use the first Vulkan device whose name contains this (case-insensitive).
+    /// Use the Vulkan device whose name or driver name contains this (case-insensitive; a whole
+    /// name wins among several), or `#N` for device N of `texmap info` (e.g. `swiftshader`,
+    /// `llvmpipe`). No such device, or several, is exit 2 listing them. `conformance` also takes
+    /// `all` or a comma list, running on each device in turn.
     #[arg(long, global = true, env = "TEXMAP_DEVICE", value_name = "SUBSTRING")]
     pub device: Option<String>,
     /// Enable the Khronos validation layer; any validation error fails the command, and a
@@ -175,7 +178,8 @@ struct Cli {
 
 #[derive(Debug, Subcommand)]
 enum Command {
-    /// Device, driver, limits and features that matter, and every shader's reflected bindings.
+    /// Every Vulkan device (which one a run picks, why one is unusable), the opened device's
+    /// driver, limits and features, and every shader's reflected bindings.
     Info(info::Args),
     /// Compile and validate every shader and print its reflected layout.
     ///
@@ -188,9 +192,10 @@ enum Command {
     /// Run the registered conformance cases.
     ///
     /// A line per case (a progress bar on a terminal), a summary, and report.txt, report.json
-    /// and the evidence of failures in the report folder. Exit 0 when every case met its
-    /// expectation, 1 otherwise, 2 for bad usage (a malformed expectations line is named by
-    /// file and line).
+    /// and the evidence of failures in the report folder. `--device all` (or a comma list of
+    /// devices) runs the suite on each device in turn into one report; a device that cannot run
+    /// is that device's named failure. Exit 0 when every case met its expectation, 1
+    /// otherwise, 2 for bad usage (a malformed expectations line is named by file and line).
     Conformance(conformance::Args),
     /// Watch the shader folder and rerun the matching cases on every save.
     ///
@@ -256,8 +261,20 @@ impl CliCtx {
     /// Opens the GPU. With `--validation`, a missing validation layer is an error (the run
     /// could not keep its promise that validation errors fail it).
     pub fn gpu(&self) -> Result<Gpu> {
-        let gpu = match Gpu::new(&self.gpu_options()) {
+        self.gpu_on(self.global.device.as_deref())
+    }
+
+    /// [`gpu`](Self::gpu) on the device `device` picks instead of `--device`'s (`None`: the
+    /// default device).
+    pub fn gpu_on(&self, device: Option<&str>) -> Result<Gpu> {
+        let opts = GpuOptions {
+            device: device.map(str::to_string),
+            ..self.gpu_options()
+        };
+        let gpu = match Gpu::new(&opts) {
             Ok(g) => g,
+            // No device of that name, or several: bad usage, with the devices listed.
+            Err(e @ crate::gpu::GpuError::DeviceChoice(_)) => return Err(usage(e.into())),
             // Before any device is touched: a feature list the host refuses (an unknown or a
             // required name in TEXMAP_DISABLE_FEATURES) is bad usage.
             Err(e @ crate::gpu::GpuError::Invalid(_)) => {

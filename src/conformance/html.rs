@@ -1,12 +1,13 @@
 //! `index.html` for a report folder: opens from disk without a server (no external scripts or
-//! styles). The summary, every case as a row sortable by name, verdict or time, and for each
-//! failing case its GPU image, reference, error mask and heatmap side by side with the checks.
+//! styles). The summary per device, every case as a row with a verdict and time column per
+//! device (sortable), and for each failing case its GPU image, reference, error mask and heatmap
+//! side by side with the checks.
 
 use std::fmt::Write as _;
 use std::path::Path;
 
 use super::junit::escape;
-use super::{Outcome, Summary, Verdict};
+use super::{DeviceRun, Outcome, Summary, Verdict};
 
 /// A path to show from the report folder: relative when the file lies inside it.
 fn link(report_dir: &Path, file: &Path) -> String {
@@ -37,30 +38,60 @@ t.dataset.dir=d?'d':'a';r.sort((a,b)=>{const x=a.cells[c].dataset.v??a.cells[c].
 y=b.cells[c].dataset.v??b.cells[c].textContent,n=parseFloat(x)-parseFloat(y);\
 const v=isNaN(n)?x.localeCompare(y):n;return d?-v:v});r.forEach(e=>t.tBodies[0].appendChild(e))}";
 
-/// The page for `outcomes`; `title` names the run (device, filter), `report_dir` is where the
-/// page is written (links to evidence are made relative to it).
-pub fn page(title: &str, outcomes: &[Outcome], strict: bool, report_dir: &Path) -> String {
-    let sum = Summary::of(outcomes);
+/// The page of a run over `runs` (one device or several): the summary per device, every case a
+/// row with a verdict, time and tries column per device, and each failure's evidence. `title`
+/// names the run (devices, filter), `report_dir` is where the page is written (links to
+/// evidence are made relative to it).
+pub fn page(title: &str, runs: &[DeviceRun], strict: bool, report_dir: &Path) -> String {
+    let all = Summary::total(&runs.iter().map(|r| r.summary).collect::<Vec<_>>());
     let mut h = String::new();
     let _ = write!(
         h,
         "<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>{t}</title>\
          <style>{STYLE}</style><script>{SCRIPT}</script></head><body>\n<h1>{t}</h1>\n<p><b>{verdict}</b>: {line}</p>\n",
         t = escape(title),
-        verdict = if sum.ok(strict) { "every case met its expectation" } else { "FAILED" },
-        line = escape(&sum.line()),
+        verdict = if all.ok(strict) { "every case met its expectation" } else { "FAILED" },
+        line = escape(&all.line()),
     );
-    let failing: Vec<&Outcome> = outcomes
+    h.push_str("<ul class=\"devices\">\n");
+    for r in runs {
+        let what = match (&r.device, &r.error) {
+            (_, Some(e)) => format!("could not run: {e}"),
+            (Some(d), None) => format!(
+                "{} (Vulkan {}, driver {} {}): {}",
+                d.name,
+                d.api_version,
+                d.driver_name,
+                d.driver_info,
+                r.summary.line()
+            ),
+            (None, None) => r.summary.line(),
+        };
+        let _ = writeln!(h, "<li><b>{}</b>: {}</li>", escape(&r.label), escape(&what));
+    }
+    h.push_str("</ul>\n");
+    let is_failing = |o: &Outcome| {
+        o.verdict == Verdict::Fail || (strict && o.verdict == Verdict::UnexpectedPass)
+    };
+    let anchor = |label: &str, name: &str| escape(&format!("{label}/{name}"));
+    let failing: Vec<(&DeviceRun, &Outcome)> = runs
         .iter()
-        .filter(|o| o.verdict == Verdict::Fail || (strict && o.verdict == Verdict::UnexpectedPass))
+        .flat_map(|r| {
+            r.cases
+                .iter()
+                .filter(|o| is_failing(o))
+                .map(move |o| (r, o))
+        })
         .collect();
     if !failing.is_empty() {
         let _ = writeln!(h, "<h2>Failures ({})</h2>", failing.len());
-        for o in &failing {
+        for (run, o) in &failing {
             let _ = writeln!(
                 h,
-                "<div class=\"fail\" id=\"{0}\"><h3>{0}</h3>",
-                escape(&o.name)
+                "<div class=\"fail\" id=\"{}\"><h3>{} on {}</h3>",
+                anchor(&run.label, &o.name),
+                escape(&o.name),
+                escape(&run.label)
             );
             if let Some(r) = &o.report {
                 let _ = writeln!(h, "<pre>{}</pre>", escape(&r.text()));
@@ -86,30 +117,116 @@ pub fn page(title: &str, outcomes: &[Outcome], strict: bool, report_dir: &Path) 
             h.push_str("</div>\n");
         }
     }
+    // Rows: every case name of any device, in the order first run.
+    let mut names: Vec<&str> = Vec::new();
+    for r in runs {
+        for o in &r.cases {
+            if !names.contains(&o.name.as_str()) {
+                names.push(&o.name);
+            }
+        }
+    }
     h.push_str(
-        "<h2>Cases</h2>\n<table id=\"cases\"><thead><tr><th onclick=\"sortBy(0)\">case</th>\
-         <th onclick=\"sortBy(1)\">verdict</th><th onclick=\"sortBy(2)\">time (ms)</th>\
-         <th>tries</th><th>note</th></tr></thead><tbody>\n",
+        "<h2>Cases</h2>\n<table id=\"cases\"><thead><tr><th onclick=\"sortBy(0)\">case</th>",
     );
-    for o in outcomes {
-        let ms = o.duration().as_secs_f64() * 1e3;
-        let name = if failing.iter().any(|f| f.name == o.name) {
-            format!("<a href=\"#{0}\">{0}</a>", escape(&o.name))
-        } else {
-            escape(&o.name)
-        };
-        let note = o
-            .failure_message()
-            .or_else(|| o.reason.clone())
-            .unwrap_or_default();
-        let _ = writeln!(
+    for (i, r) in runs.iter().enumerate() {
+        let l = escape(&r.label);
+        let _ = write!(
             h,
-            "<tr><td>{name}</td><td class=\"{w}\">{w}</td><td data-v=\"{ms}\">{ms:.1}</td><td>{}</td><td>{}</td></tr>",
-            o.tries,
-            escape(&note),
-            w = o.verdict.word(),
+            "<th onclick=\"sortBy({})\">{l}</th><th onclick=\"sortBy({})\">{l} ms</th><th>tries</th>",
+            1 + 3 * i,
+            2 + 3 * i
         );
+    }
+    h.push_str("<th>note</th></tr></thead><tbody>\n");
+    for name in names {
+        let _ = write!(h, "<tr><td>{}</td>", escape(name));
+        let mut notes = Vec::new();
+        for r in runs {
+            match r.cases.iter().find(|o| o.name == name) {
+                Some(o) => {
+                    let ms = o.duration().as_secs_f64() * 1e3;
+                    let w = o.verdict.word();
+                    let verdict = if is_failing(o) {
+                        format!("<a href=\"#{}\">{w}</a>", anchor(&r.label, name))
+                    } else {
+                        w.to_string()
+                    };
+                    let _ = write!(
+                        h,
+                        "<td class=\"{w}\" data-v=\"{w}\">{verdict}</td><td data-v=\"{ms}\">{ms:.1}</td><td>{}</td>",
+                        o.tries
+                    );
+                    if let Some(n) = o.failure_message().or_else(|| o.reason.clone()) {
+                        notes.push(if runs.len() > 1 {
+                            format!("{}: {n}", r.label)
+                        } else {
+                            n
+                        });
+                    }
+                }
+                // Not run on this device (it could not open, or the case is the other's).
+                None => h.push_str("<td data-v=\"\">-</td><td data-v=\"-1\">-</td><td>-</td>"),
+            }
+        }
+        let _ = writeln!(h, "<td>{}</td></tr>", escape(&notes.join("; ")));
     }
     h.push_str("</tbody></table>\n</body></html>\n");
     h
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::cases::CaseReport;
+
+    #[test]
+    fn a_column_per_device_and_a_device_that_could_not_run_is_shown() {
+        let pass = |name: &str| {
+            let mut r = CaseReport::not_run(name, String::new());
+            r.passed = true;
+            r.error = None;
+            Outcome {
+                name: name.into(),
+                verdict: Verdict::Pass,
+                tries: 1,
+                reason: None,
+                report: Some(r),
+            }
+        };
+        let cases = vec![pass("mip/1x1/r8")];
+        let lava = DeviceRun {
+            label: "llvmpipe".into(),
+            spec: "#1".into(),
+            device: None,
+            error: None,
+            summary: Summary::of(&cases),
+            cases,
+        };
+        let ss = DeviceRun::failed(
+            "swiftshader-driver".into(),
+            "#0".into(),
+            None,
+            "missing required features shaderInt64".into(),
+        );
+        let h = page("two devices", &[lava, ss], false, Path::new("/tmp"));
+        assert!(h.contains("<th onclick=\"sortBy(1)\">llvmpipe</th>"), "{h}");
+        assert!(
+            h.contains("<th onclick=\"sortBy(4)\">swiftshader-driver</th>"),
+            "{h}"
+        );
+        assert!(
+            h.contains("could not run: missing required features shaderInt64"),
+            "{h}"
+        );
+        assert!(h.contains("id=\"swiftshader-driver/device/open\""), "{h}");
+        // The case row: PASS on lavapipe, not run on SwiftShader; the failure row the reverse.
+        let row = h
+            .lines()
+            .find(|l| l.starts_with("<tr><td>mip/1x1/r8"))
+            .unwrap();
+        assert_eq!(row.matches("<td").count(), 1 + 3 + 3 + 1, "{row}");
+        assert!(row.contains(">PASS<") && row.contains(">-<"), "{row}");
+        assert!(h.contains("FAILED"), "the run failed");
+    }
 }

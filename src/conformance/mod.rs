@@ -1,7 +1,8 @@
 //! The conformance runner: selects cases (filter, shard, expectations), runs them with flake
 //! retries, classifies each against its expectation, and writes the reports (text, JSON, JUnit,
 //! HTML). `texmap conformance` is its command line; CI jobs on lavapipe are its users, in the way
-//! deqp-runner drives the Khronos CTS.
+//! deqp-runner drives the Khronos CTS. One run may cover several devices in turn
+//! ([`DeviceRun`]): the reports then hold every device's results side by side.
 
 pub mod expectations;
 pub mod html;
@@ -13,7 +14,7 @@ use std::time::Duration;
 use serde::Serialize;
 
 use crate::cases::{run_case, Case, CaseReport};
-use crate::gpu::Gpu;
+use crate::gpu::{DeviceInfo, Gpu};
 pub use expectations::{Expect, Expectations, ExpectationsError};
 
 /// `--shard K/N`: the K-th (1-based) of N deterministic shares of the matching cases.
@@ -148,6 +149,85 @@ impl Outcome {
         }
         s
     }
+}
+
+/// One device's share of a run: what it is, and its outcomes (or why it could not run).
+#[derive(Debug, Clone, Serialize)]
+pub struct DeviceRun {
+    /// The short name in JUnit class names, HTML columns and evidence folders (`llvmpipe`,
+    /// `swiftshader-driver`), unique within the run.
+    pub label: String,
+    /// What `--device` said for it (`#1`, `swiftshader`).
+    pub spec: String,
+    /// The device, when it opened.
+    pub device: Option<DeviceInfo>,
+    /// Why the device could not run the suite; its `cases` then hold the one failure
+    /// [`DEVICE_CASE`] with this reason.
+    pub error: Option<String>,
+    /// Counts over `cases`.
+    pub summary: Summary,
+    /// The cases' outcomes, in run order.
+    pub cases: Vec<Outcome>,
+}
+
+/// The name of the failure a device that cannot run gets in place of its cases.
+pub const DEVICE_CASE: &str = "device/open";
+
+impl DeviceRun {
+    /// A device that ran the suite.
+    pub fn ran(label: String, spec: String, device: DeviceInfo, cases: Vec<Outcome>) -> Self {
+        Self {
+            label,
+            spec,
+            device: Some(device),
+            error: None,
+            summary: Summary::of(&cases),
+            cases,
+        }
+    }
+
+    /// A device that could not run, named: one failing outcome [`DEVICE_CASE`] says why, so
+    /// every report shows it as this device's failure.
+    pub fn failed(label: String, spec: String, device: Option<DeviceInfo>, error: String) -> Self {
+        let cases = vec![Outcome {
+            name: DEVICE_CASE.into(),
+            verdict: Verdict::Fail,
+            tries: 1,
+            reason: None,
+            report: Some(CaseReport::not_run(DEVICE_CASE, error.clone())),
+        }];
+        Self {
+            label,
+            spec,
+            device,
+            error: Some(error),
+            summary: Summary::of(&cases),
+            cases,
+        }
+    }
+
+    /// The device's name for titles: its Vulkan name, or the label when it never opened.
+    pub fn title(&self) -> String {
+        match &self.device {
+            Some(d) => d.name.clone(),
+            None => self.label.clone(),
+        }
+    }
+}
+
+/// Makes `labels` unique by appending `-2`, `-3`, ... to repeats (two identical GPUs).
+pub fn unique_labels(labels: Vec<String>) -> Vec<String> {
+    let mut out: Vec<String> = Vec::with_capacity(labels.len());
+    for l in labels {
+        let mut candidate = l.clone();
+        let mut n = 1;
+        while out.contains(&candidate) {
+            n += 1;
+            candidate = format!("{l}-{n}");
+        }
+        out.push(candidate);
+    }
+    out
 }
 
 /// What the runner is told.
@@ -326,6 +406,20 @@ pub struct Summary {
 }
 
 impl Summary {
+    /// The sum of `parts` (the whole of a run over several devices).
+    pub fn total(parts: &[Summary]) -> Self {
+        let mut s = Self::default();
+        for p in parts {
+            s.passed += p.passed;
+            s.failed += p.failed;
+            s.expected_failures += p.expected_failures;
+            s.unexpected_passes += p.unexpected_passes;
+            s.flakes += p.flakes;
+            s.skipped += p.skipped;
+        }
+        s
+    }
+
     /// Counts `outcomes`.
     pub fn of(outcomes: &[Outcome]) -> Self {
         let mut s = Self::default();
@@ -393,6 +487,32 @@ mod tests {
         for bad in ["0/3", "4/3", "a/b", "3", "1/0", "-1/2", ""] {
             assert!(bad.parse::<Shard>().is_err(), "{bad}");
         }
+    }
+
+    #[test]
+    fn a_device_that_cannot_run_is_one_named_failure() {
+        let r = DeviceRun::failed(
+            "swiftshader-driver".into(),
+            "#0".into(),
+            None,
+            "missing required features shaderInt64".into(),
+        );
+        assert_eq!(r.summary.failed, 1);
+        assert!(!r.summary.ok(false));
+        assert_eq!(r.cases[0].name, DEVICE_CASE);
+        assert_eq!(
+            r.cases[0].failure_message().as_deref(),
+            Some("missing required features shaderInt64")
+        );
+        assert_eq!(r.title(), "swiftshader-driver");
+        let total = Summary::total(&[r.summary, Summary::default()]);
+        assert_eq!(total.failed, 1);
+    }
+
+    #[test]
+    fn repeated_labels_get_a_number() {
+        let l = unique_labels(vec!["a".into(), "b".into(), "a".into(), "a".into()]);
+        assert_eq!(l, ["a", "b", "a-2", "a-3"]);
     }
 
     #[test]

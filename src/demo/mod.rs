@@ -128,6 +128,24 @@ fn html_escape(s: &str) -> String {
         .replace('"', "&quot;")
 }
 
+/// The paragraph naming the device the figures were made on: name, type, Vulkan version, driver
+/// (name, ID, version text) and the conformance version it claims, so two pages from two
+/// devices (`--device swiftshader`) are told apart.
+fn device_line(d: &crate::gpu::DeviceInfo) -> String {
+    format!(
+        "<p id=\"device\">Device: <b>{}</b> ({}, Vulkan {}); driver <b>{}</b> {} ({}, \
+         driverVersion {:#x}); conformance version {}.</p>\n",
+        html_escape(&d.name),
+        html_escape(&d.device_type),
+        html_escape(&d.api_version),
+        html_escape(&d.driver_name),
+        html_escape(&d.driver_info),
+        html_escape(&d.driver_id_name),
+        d.driver_version,
+        html_escape(&d.conformance_version),
+    )
+}
+
 fn write_index(gpu: &Gpu, out: &Path, figures: &[Figure]) -> Result<()> {
     let mut h = String::new();
     h.push_str("<!doctype html>\n<html><head><meta charset=\"utf-8\"><title>texmap demo</title>\n");
@@ -143,6 +161,7 @@ fn write_index(gpu: &Gpu, out: &Path, figures: &[Figure]) -> Result<()> {
         html_escape(&gpu.info().name),
         html_escape(&gpu.info().driver)
     ));
+    h.push_str(&device_line(gpu.info()));
     h.push_str("<table><tr><th>figure</th><th>verdict</th><th>GPU ms</th></tr>\n");
     for f in figures {
         let verdict = match &f.comparison {
@@ -187,4 +206,37 @@ fn write_index(gpu: &Gpu, out: &Path, figures: &[Figure]) -> Result<()> {
     h.push_str("</body></html>\n");
     let path = out.join("index.html");
     std::fs::write(&path, h).with_context(|| format!("cannot write {}", path.display()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_index_names_the_device_its_driver_and_version() {
+        let gpu = texmap::testing::gpu();
+        let out = std::env::temp_dir().join(format!("texmap-demo-index-{}", std::process::id()));
+        std::fs::create_dir_all(&out).unwrap();
+        write_index(gpu, &out, &[]).unwrap();
+        let page = std::fs::read_to_string(out.join("index.html")).unwrap();
+        let line = page
+            .lines()
+            .find(|l| l.starts_with("<p id=\"device\">"))
+            .expect("a device paragraph");
+        let d = gpu.info();
+        for want in [
+            &d.name,
+            &d.driver_name,
+            &d.driver_id_name,
+            &d.api_version,
+            &d.conformance_version,
+        ] {
+            assert!(
+                !want.is_empty() && line.contains(&html_escape(want)),
+                "{want}: {line}"
+            );
+        }
+        std::fs::remove_dir_all(&out).unwrap();
+        texmap::testing::assert_no_validation_errors(gpu);
+    }
 }

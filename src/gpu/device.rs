@@ -79,6 +79,17 @@ pub struct DeviceInfo {
     pub api_version: String,
     /// Driver name and info (VkPhysicalDeviceDriverProperties).
     pub driver: String,
+    /// The driver's raw `VkDriverId` (VkPhysicalDeviceDriverProperties).
+    pub driver_id: u32,
+    /// `driverID` by name, without its `VK_DRIVER_ID_` prefix (`MESA_LLVMPIPE`,
+    /// `GOOGLE_SWIFTSHADER`): which implementation this is, whatever the device is called.
+    pub driver_id_name: String,
+    /// `VkPhysicalDeviceDriverProperties::driverName` (`llvmpipe`, `SwiftShader driver`).
+    pub driver_name: String,
+    /// `VkPhysicalDeviceDriverProperties::driverInfo` (the driver's version text; may be empty).
+    pub driver_info: String,
+    /// `VkPhysicalDeviceProperties::driverVersion`, in the vendor's own encoding.
+    pub driver_version: u32,
     /// Vulkan conformance version the driver claims.
     pub conformance_version: String,
     /// Fraction bits of texel weights in the driver's filtering.
@@ -87,6 +98,10 @@ pub struct DeviceInfo {
     pub mipmap_precision_bits: u32,
     /// Fraction bits of rasterised vertex positions.
     pub sub_pixel_precision_bits: u32,
+    /// Fraction bits of viewport bounds (`viewportSubPixelBits`).
+    pub viewport_sub_pixel_bits: u32,
+    /// Largest absolute LOD bias a sampler takes (`maxSamplerLodBias`).
+    pub max_sampler_lod_bias: f32,
     /// Largest 2D image side.
     pub max_image_dimension_2d: u32,
     /// Largest 3D image side.
@@ -119,6 +134,8 @@ pub struct DeviceInfo {
     pub sampler_mirror_clamp_to_edge: bool,
     /// Largest sampler anisotropy (0 when anisotropic filtering is unsupported or disabled).
     pub max_sampler_anisotropy: f32,
+    /// `maxSamplerAnisotropy` as the device reports it, whether or not the feature is enabled.
+    pub max_sampler_anisotropy_limit: f32,
     /// Subgroup size.
     pub subgroup_size: u32,
     /// Subgroup operations available in compute shaders (`VkSubgroupFeatureFlags`, 0 when the
@@ -387,26 +404,198 @@ fn type_name(t: vk::PhysicalDeviceType) -> &'static str {
     }
 }
 
-/// Picks among usable devices `(name, type)` in enumeration order: the highest-ranked type wins,
-/// the first enumerated among equals. Returns the index, why it was chosen, and a reason for
-/// every device passed over. `filtered` says the list was already narrowed by `--device`.
+/// What selection knows of one enumerated device.
+#[derive(Debug, Clone)]
+pub(crate) struct DeviceKey {
+    /// `deviceName`.
+    pub name: String,
+    /// `driverName` (empty when unknown).
+    pub driver_name: String,
+    /// The raw `driverID` (0 when unknown).
+    pub driver_id: u32,
+    /// `driverID` without its prefix (`MESA_LLVMPIPE`; empty when unknown).
+    pub driver_id_name: String,
+    /// The device type.
+    pub device_type: vk::PhysicalDeviceType,
+    /// Why texmap cannot use it; `None` for a usable device.
+    pub refused: Option<String>,
+}
+
+/// The device a run uses: its index in enumeration order, why, and why each other usable
+/// device was passed over.
+#[derive(Debug, Clone)]
+pub(crate) struct Choice {
+    pub index: usize,
+    pub reason: String,
+    pub passed: Vec<String>,
+}
+
+/// Rank of a driver among devices of one type: lavapipe first, since texmap's baselines
+/// (tools/lavapipe-expectations.txt) and tolerances were measured on it, so a second CPU
+/// driver (SwiftShader) never becomes the default by enumeration order.
+fn driver_rank(driver_id_name: &str) -> u32 {
+    u32::from(driver_id_name == "MESA_LLVMPIPE")
+}
+
+/// One device of a listing, for messages: `#0 llvmpipe (LLVM 15.0.6, 256 bits) [llvmpipe]`,
+/// with why it is unusable.
+pub(crate) fn key_line(i: usize, k: &DeviceKey) -> String {
+    let mut s = format!("#{i} {}", k.name);
+    if !k.driver_name.is_empty() {
+        s.push_str(&format!(" [driver {}]", k.driver_name));
+    }
+    if let Some(why) = &k.refused {
+        s.push_str(&format!(" (unusable: {why})"));
+    }
+    s
+}
+
+fn key_list(keys: &[DeviceKey]) -> String {
+    if keys.is_empty() {
+        return "none".into();
+    }
+    keys.iter()
+        .enumerate()
+        .map(|(i, k)| key_line(i, k))
+        .collect::<Vec<_>>()
+        .join("; ")
+}
+
+/// Picks the device a run uses among every enumerated one. Without `filter`, the best usable
+/// device by [`choose_device`]'s ranking. With one, the device whose name or driver name
+/// contains it (case-insensitive), the one whose name or driver name equals it when several
+/// contain it, or device `#N` of the enumeration: no such device, or several, is
+/// [`GpuError::DeviceChoice`] (bad usage) listing every device; a match texmap cannot use is
+/// [`GpuError::NoDevice`] with why.
+pub(crate) fn select_device(keys: &[DeviceKey], filter: Option<&str>) -> Result<Choice, GpuError> {
+    let Some(f) = filter else {
+        let usable: Vec<usize> = (0..keys.len())
+            .filter(|&i| keys[i].refused.is_none())
+            .collect();
+        let ranked: Vec<(String, vk::PhysicalDeviceType, String)> = usable
+            .iter()
+            .map(|&i| {
+                (
+                    keys[i].name.clone(),
+                    keys[i].device_type,
+                    keys[i].driver_id_name.clone(),
+                )
+            })
+            .collect();
+        let Some((best, reason, passed)) = choose_device(&ranked, None) else {
+            return Err(GpuError::NoDevice(if keys.is_empty() {
+                "the loader reports no Vulkan device".into()
+            } else {
+                key_list(keys)
+            }));
+        };
+        let mut passed = passed;
+        passed.extend(
+            keys.iter()
+                .filter_map(|k| k.refused.as_ref().map(|w| format!("{}: {w}", k.name))),
+        );
+        return Ok(Choice {
+            index: usable[best],
+            reason,
+            passed,
+        });
+    };
+    let lower = f.to_lowercase();
+    let index = f
+        .strip_prefix('#')
+        .and_then(|n| n.trim().parse::<usize>().ok());
+    let (matched, how): (Vec<usize>, &str) = if let Some(n) = index {
+        (
+            (n < keys.len()).then_some(n).into_iter().collect(),
+            "is its index",
+        )
+    } else {
+        let contains: Vec<usize> = (0..keys.len())
+            .filter(|&i| {
+                keys[i].name.to_lowercase().contains(&lower)
+                    || keys[i].driver_name.to_lowercase().contains(&lower)
+            })
+            .collect();
+        let exact: Vec<usize> = contains
+            .iter()
+            .copied()
+            .filter(|&i| {
+                keys[i].name.eq_ignore_ascii_case(f) || keys[i].driver_name.eq_ignore_ascii_case(f)
+            })
+            .collect();
+        if contains.len() > 1 && exact.len() == 1 {
+            (exact, "is its whole name or driver name")
+        } else {
+            (contains, "is part of its name or driver name")
+        }
+    };
+    match matched.as_slice() {
+        [] => Err(GpuError::DeviceChoice(format!(
+            "--device {f:?} (TEXMAP_DEVICE) matches no Vulkan device; the devices: {}",
+            key_list(keys)
+        ))),
+        [i] => {
+            let k = &keys[*i];
+            if let Some(why) = &k.refused {
+                return Err(GpuError::NoDevice(format!(
+                    "--device {f:?} picks {}, which texmap cannot use: {why}",
+                    k.name
+                )));
+            }
+            Ok(Choice {
+                index: *i,
+                reason: format!("--device {f:?} {how}"),
+                passed: (0..keys.len())
+                    .filter(|j| j != i)
+                    .map(|j| format!("{}: not the device --device {f:?} names", keys[j].name))
+                    .collect(),
+            })
+        }
+        several => Err(GpuError::DeviceChoice(format!(
+            "--device {f:?} (TEXMAP_DEVICE) matches {} devices: {}; give more of the name, the \
+             driver name, or #N for device N of `texmap info`",
+            several.len(),
+            several
+                .iter()
+                .map(|&i| key_line(i, &keys[i]))
+                .collect::<Vec<_>>()
+                .join("; ")
+        ))),
+    }
+}
+
+/// Picks among usable devices `(name, type, driver ID)` in enumeration order: the
+/// highest-ranked type wins, then lavapipe among devices of one type, then the first
+/// enumerated. Returns the index, why it was chosen, and a reason for every device passed
+/// over. `filtered` says the list was already narrowed by `--device`.
 pub(crate) fn choose_device(
-    devices: &[(String, vk::PhysicalDeviceType)],
+    devices: &[(String, vk::PhysicalDeviceType, String)],
     filtered: Option<&str>,
 ) -> Option<(usize, String, Vec<String>)> {
-    let best =
-        (0..devices.len()).max_by_key(|&i| (type_rank(devices[i].1), std::cmp::Reverse(i)))?;
-    let (best_name, best_type) = &devices[best];
+    let best = (0..devices.len()).max_by_key(|&i| {
+        (
+            type_rank(devices[i].1),
+            driver_rank(&devices[i].2),
+            std::cmp::Reverse(i),
+        )
+    })?;
+    let (best_name, best_type, best_driver) = &devices[best];
     let passed = devices
         .iter()
         .enumerate()
         .filter(|(i, _)| *i != best)
-        .map(|(_, (name, t))| {
+        .map(|(_, (name, t, driver))| {
             if type_rank(*t) < type_rank(*best_type) {
                 format!(
                     "{name}: a {} ranks below the {} {best_name}",
                     type_name(*t),
                     type_name(*best_type)
+                )
+            } else if driver_rank(driver) < driver_rank(best_driver) {
+                format!(
+                    "{name}: a {} like {best_name}, which is lavapipe, the driver texmap's \
+                     baselines are measured on",
+                    type_name(*t)
                 )
             } else {
                 format!(
@@ -417,7 +606,8 @@ pub(crate) fn choose_device(
         })
         .collect();
     let mut reason = format!(
-        "the highest-ranked of {} usable device(s): a {} (discrete > integrated > virtual > CPU > other)",
+        "the highest-ranked of {} usable device(s): a {} (discrete > integrated > virtual > CPU > \
+         other; lavapipe first among equals)",
         devices.len(),
         type_name(*best_type)
     );
@@ -425,6 +615,186 @@ pub(crate) fn choose_device(
         reason = format!("--device {f:?} matched it; {reason}");
     }
     Some((best, reason, passed))
+}
+
+/// One enumerated device as `texmap info` lists it: what it is, whether texmap can use it, and
+/// whether a run picks it.
+#[derive(Debug, Clone, Serialize)]
+pub struct DeviceEntry {
+    /// Position in the loader's enumeration (`--device '#N'` picks it).
+    pub index: usize,
+    /// `deviceName`.
+    pub name: String,
+    /// CPU, integrated, discrete, virtual or other.
+    pub device_type: String,
+    /// Vulkan version the device supports.
+    pub api_version: String,
+    /// The raw `VkDriverId` (0 when the device is older than Vulkan 1.2).
+    pub driver_id: u32,
+    /// `driverID` without its prefix (empty when the device is older than Vulkan 1.2).
+    pub driver_id_name: String,
+    /// `driverName` (empty when the device is older than Vulkan 1.2).
+    pub driver_name: String,
+    /// Why texmap cannot use it; `None` when it can.
+    pub refused: Option<String>,
+    /// A run without `--device` picks it.
+    pub default: bool,
+    /// The run's `--device` (or, without one, the default) picks it.
+    pub selected: bool,
+    /// Its features and limits (`None` only for a device older than Vulkan 1.2, whose 1.2
+    /// properties cannot be asked).
+    pub info: Option<DeviceInfo>,
+}
+
+impl DeviceEntry {
+    /// A short name for reports: the driver's name (the device's when it has none), lower case,
+    /// other characters than letters and digits made `-` (`llvmpipe`, `swiftshader-driver`).
+    pub fn slug(&self) -> String {
+        let base = if self.driver_name.is_empty() {
+            &self.name
+        } else {
+            &self.driver_name
+        };
+        slug(base)
+    }
+}
+
+/// `s` in lower case with runs of other characters than ASCII letters and digits made one `-`.
+pub fn slug(s: &str) -> String {
+    let mut out = String::new();
+    for c in s.chars() {
+        if c.is_ascii_alphanumeric() {
+            out.push(c.to_ascii_lowercase());
+        } else if !out.is_empty() && !out.ends_with('-') {
+            out.push('-');
+        }
+    }
+    while out.ends_with('-') {
+        out.pop();
+    }
+    if out.is_empty() {
+        out.push_str("device");
+    }
+    out
+}
+
+/// A device `describe` refuses, with what it could read of it.
+struct Refused {
+    key: DeviceKey,
+    api_version: String,
+    info: Option<DeviceInfo>,
+}
+
+/// Describes every device the loader enumerates, in its order.
+fn enumerate(
+    instance: &ash::Instance,
+    disabled: &[String],
+) -> Result<Vec<Result<Candidate, Refused>>, GpuError> {
+    // SAFETY: a plain query on a live instance.
+    let physicals =
+        unsafe { instance.enumerate_physical_devices() }.vk("vkEnumeratePhysicalDevices")?;
+    Ok(physicals
+        .into_iter()
+        .map(|p| describe(instance, p, disabled))
+        .collect())
+}
+
+fn key_of(r: &Result<Candidate, Refused>) -> DeviceKey {
+    match r {
+        Ok(c) => DeviceKey {
+            name: c.info.name.clone(),
+            driver_name: c.info.driver_name.clone(),
+            driver_id: c.info.driver_id,
+            driver_id_name: c.info.driver_id_name.clone(),
+            device_type: c.device_type,
+            refused: None,
+        },
+        Err(r) => r.key.clone(),
+    }
+}
+
+/// The features not to enable: the caller's, and `TEXMAP_DISABLE_FEATURES`'s, checked.
+fn disabled_features(opts: &GpuOptions) -> Result<Vec<String>, GpuError> {
+    let mut disabled = opts.disable_features.clone();
+    if let Ok(env) = std::env::var("TEXMAP_DISABLE_FEATURES") {
+        disabled.extend(
+            env.split(',')
+                .map(str::trim)
+                .filter(|s| !s.is_empty())
+                .map(str::to_string),
+        );
+    }
+    check_disabled(&disabled)?;
+    Ok(disabled)
+}
+
+/// Every device the loader reports, usable or not, with the default and the one `opts.device`
+/// picks marked. Opens an instance of its own (without validation: it only asks properties).
+pub(super) fn list_devices(opts: &GpuOptions) -> Result<Vec<DeviceEntry>, GpuError> {
+    let disabled = disabled_features(opts)?;
+    let inst = InstanceShared::new(false)?;
+    let described = enumerate(&inst.instance, &disabled)?;
+    let keys: Vec<DeviceKey> = described.iter().map(key_of).collect();
+    let default = select_device(&keys, None).ok().map(|c| c.index);
+    let selected = match opts.device.as_deref() {
+        None => default,
+        f => select_device(&keys, f).ok().map(|c| c.index),
+    };
+    Ok(described
+        .into_iter()
+        .zip(keys)
+        .enumerate()
+        .map(|(index, (d, key))| {
+            let (api_version, info) = match d {
+                Ok(c) => (c.info.api_version.clone(), Some(c.info)),
+                Err(r) => (r.api_version, r.info),
+            };
+            DeviceEntry {
+                index,
+                name: key.name,
+                device_type: type_name(key.device_type).to_string(),
+                api_version,
+                driver_id: key.driver_id,
+                driver_id_name: key.driver_id_name,
+                driver_name: key.driver_name,
+                refused: key.refused,
+                default: default == Some(index),
+                selected: selected == Some(index),
+                info,
+            }
+        })
+        .collect())
+}
+
+/// A fixed-size NUL-terminated Vulkan string as text.
+fn c_text(s: &[std::ffi::c_char]) -> String {
+    // SAFETY: Vulkan fills these arrays with NUL-terminated strings (zeroed when unset).
+    unsafe { CStr::from_ptr(s.as_ptr()) }
+        .to_string_lossy()
+        .into_owned()
+}
+
+/// The index of the one device of `entries` that `filter` names (as `--device` matches),
+/// usable or not; no such device, or several, is [`GpuError::DeviceChoice`].
+pub(super) fn match_device(entries: &[DeviceEntry], filter: &str) -> Result<usize, GpuError> {
+    let keys: Vec<DeviceKey> = entries
+        .iter()
+        .map(|e| DeviceKey {
+            name: e.name.clone(),
+            driver_name: e.driver_name.clone(),
+            driver_id: e.driver_id,
+            driver_id_name: e.driver_id_name.clone(),
+            device_type: vk::PhysicalDeviceType::OTHER,
+            // Matched whether usable or not: the caller reports an unusable one.
+            refused: None,
+        })
+        .collect();
+    select_device(&keys, Some(filter)).map(|c| c.index)
+}
+
+fn driver_id_name(id: vk::DriverId) -> String {
+    // ash prints a known ID by its name without the `VK_DRIVER_ID_` prefix.
+    format!("{id:?}")
 }
 
 struct Candidate {
@@ -510,7 +880,39 @@ fn describe(
     instance: &ash::Instance,
     physical: vk::PhysicalDevice,
     disabled: &[String],
-) -> Result<Candidate, String> {
+) -> Result<Candidate, Refused> {
+    // SAFETY: `physical` came from this instance. Vulkan 1.0 properties first: the 1.2
+    // structures below may only be asked of a 1.2 device.
+    let props10 = unsafe { instance.get_physical_device_properties(physical) };
+    let name = props10
+        .device_name_as_c_str()
+        .map(|c| c.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let refuse = |why: String,
+                  driver: &vk::PhysicalDeviceDriverProperties,
+                  info: Option<DeviceInfo>| Refused {
+        key: DeviceKey {
+            name: name.clone(),
+            driver_name: c_text(&driver.driver_name),
+            driver_id: driver.driver_id.as_raw() as u32,
+            driver_id_name: if driver.driver_id.as_raw() == 0 {
+                String::new()
+            } else {
+                driver_id_name(driver.driver_id)
+            },
+            device_type: props10.device_type,
+            refused: Some(why),
+        },
+        api_version: vk_version(props10.api_version),
+        info,
+    };
+    if props10.api_version < vk::API_VERSION_1_2 {
+        return Err(refuse(
+            format!("Vulkan {} < 1.2", vk_version(props10.api_version)),
+            &vk::PhysicalDeviceDriverProperties::default(),
+            None,
+        ));
+    }
     let mut driver = vk::PhysicalDeviceDriverProperties::default();
     let mut subgroup = vk::PhysicalDeviceSubgroupProperties::default();
     let mut fc = vk::PhysicalDeviceFloatControlsProperties::default();
@@ -538,33 +940,20 @@ fn describe(
     // Unchain: the copies outlive the locals their p_next pointed to.
     supported.v11.p_next = std::ptr::null_mut();
     supported.v12.p_next = std::ptr::null_mut();
-    let name = props
-        .device_name_as_c_str()
-        .map(|c| c.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    if props.api_version < vk::API_VERSION_1_2 {
-        return Err(format!(
-            "{name}: Vulkan {} < 1.2",
-            vk_version(props.api_version)
-        ));
-    }
     let Some(queue_family) = families
         .iter()
         .position(|f| f.queue_flags.contains(vk::QueueFlags::COMPUTE))
     else {
-        return Err(format!("{name}: no compute queue"));
+        return Err(refuse("no compute queue".into(), &driver, None));
     };
     let missing: Vec<&str> = REQUIRED_FEATURES
         .iter()
         .copied()
         .filter(|f| !supported.has(f))
         .collect();
-    if !missing.is_empty() {
-        return Err(format!(
-            "{name}: missing required features {}",
-            missing.join(", ")
-        ));
-    }
+    // Refused after its features and limits are read, so that `texmap info` can list them.
+    let refusal =
+        (!missing.is_empty()).then(|| format!("missing required features {}", missing.join(", ")));
     // Enable every known feature the device has, minus the caller's list.
     let mut enabled = FeatureBits::default();
     let features = KNOWN_FEATURES
@@ -597,12 +986,7 @@ fn describe(
             (n.to_string(), ok)
         })
         .collect();
-    let c = |s: &[std::ffi::c_char]| -> String {
-        // SAFETY: Vulkan returns NUL-terminated fixed-size strings.
-        unsafe { CStr::from_ptr(s.as_ptr()) }
-            .to_string_lossy()
-            .into_owned()
-    };
+    let c = c_text;
     let cv = driver.conformance_version;
     let limits = props.limits;
     let on = |f: &str| enabled.has(f);
@@ -623,15 +1007,23 @@ fn describe(
         .max()
         .unwrap_or(0);
     let info = DeviceInfo {
-        name,
+        name: name.clone(),
         device_type: format!("{:?}", props.device_type),
         rank_reason: String::new(),
         api_version: vk_version(props.api_version),
         driver: format!("{} ({})", c(&driver.driver_name), c(&driver.driver_info)),
+        driver_id: driver.driver_id.as_raw() as u32,
+        driver_id_name: driver_id_name(driver.driver_id),
+        driver_name: c(&driver.driver_name),
+        driver_info: c(&driver.driver_info),
+        driver_version: props.driver_version,
         conformance_version: format!("{}.{}.{}.{}", cv.major, cv.minor, cv.subminor, cv.patch),
         sub_texel_precision_bits: limits.sub_texel_precision_bits,
         mipmap_precision_bits: limits.mipmap_precision_bits,
         sub_pixel_precision_bits: limits.sub_pixel_precision_bits,
+        viewport_sub_pixel_bits: limits.viewport_sub_pixel_bits,
+        max_sampler_lod_bias: limits.max_sampler_lod_bias,
+        max_sampler_anisotropy_limit: limits.max_sampler_anisotropy,
         max_image_dimension_2d: limits.max_image_dimension2_d,
         max_image_dimension_3d: limits.max_image_dimension3_d,
         max_viewport_dimensions: limits.max_viewport_dimensions,
@@ -667,6 +1059,9 @@ fn describe(
         float_controls: float_controls(&fc),
         device_local_heap_bytes,
     };
+    if let Some(why) = refusal {
+        return Err(refuse(why, &driver, Some(info)));
+    }
     Ok(Candidate {
         physical,
         queue_family: queue_family as u32,
@@ -698,58 +1093,19 @@ pub(crate) struct DeviceShared {
 
 impl DeviceShared {
     pub fn new(opts: &GpuOptions) -> Result<Self, GpuError> {
-        let mut disabled = opts.disable_features.clone();
-        if let Ok(env) = std::env::var("TEXMAP_DISABLE_FEATURES") {
-            disabled.extend(
-                env.split(',')
-                    .map(str::trim)
-                    .filter(|s| !s.is_empty())
-                    .map(str::to_string),
-            );
-        }
-        check_disabled(&disabled)?;
+        let disabled = disabled_features(opts)?;
         let device_filter = opts.device.as_deref();
         let inst = InstanceShared::new(opts.validation)?;
-        // SAFETY: a plain query on a live instance.
-        let physicals = unsafe { inst.instance.enumerate_physical_devices() }
-            .vk("vkEnumeratePhysicalDevices")?;
-        let mut rejected = Vec::new();
-        let mut usable = Vec::new();
-        for p in physicals {
-            match describe(&inst.instance, p, &disabled) {
-                Ok(c) => {
-                    if let Some(f) = device_filter {
-                        if !c.info.name.to_lowercase().contains(&f.to_lowercase()) {
-                            let why = format!("{}: name does not contain {f:?}", c.info.name);
-                            log::info!("device passed over: {why}");
-                            rejected.push(why);
-                            continue;
-                        }
-                    }
-                    usable.push(c);
-                }
-                Err(why) => {
-                    log::info!("device passed over: {why}");
-                    rejected.push(why);
-                }
-            }
-        }
-        let ranked: Vec<_> = usable
-            .iter()
-            .map(|c| (c.info.name.clone(), c.device_type))
-            .collect();
-        let Some((best, reason, passed)) = choose_device(&ranked, device_filter) else {
-            return Err(GpuError::NoDevice(if rejected.is_empty() {
-                "the loader reports no Vulkan device".into()
-            } else {
-                rejected.join("; ")
-            }));
-        };
-        for why in passed {
+        let mut described = enumerate(&inst.instance, &disabled)?;
+        let keys: Vec<DeviceKey> = described.iter().map(key_of).collect();
+        let choice = select_device(&keys, device_filter)?;
+        for why in &choice.passed {
             log::info!("device passed over: {why}");
         }
-        let mut cand = usable.swap_remove(best);
-        cand.info.rank_reason = reason;
+        let Ok(mut cand) = described.swap_remove(choice.index) else {
+            unreachable!("select_device picks only usable devices");
+        };
+        cand.info.rank_reason = choice.reason;
         log::info!(
             "device: {} ({}): {}",
             cand.info.name,
@@ -888,8 +1244,10 @@ mod tests {
     use super::*;
     use vk::PhysicalDeviceType as T;
 
-    fn devices(list: &[(&str, T)]) -> Vec<(String, T)> {
-        list.iter().map(|(n, t)| (n.to_string(), *t)).collect()
+    fn devices(list: &[(&str, T)]) -> Vec<(String, T, String)> {
+        list.iter()
+            .map(|(n, t)| (n.to_string(), *t, String::new()))
+            .collect()
     }
 
     #[test]
@@ -929,6 +1287,123 @@ mod tests {
         assert!(reason.starts_with("--device \"f\""), "{reason}");
         assert!(passed[0].contains("enumerated first"), "{passed:?}");
         assert!(choose_device(&[], None).is_none());
+    }
+
+    /// The two CPU drivers of this machine as the loader enumerates them (SwiftShader first).
+    fn two_cpus(swiftshader_refused: bool) -> Vec<DeviceKey> {
+        vec![
+            DeviceKey {
+                name: "SwiftShader Device (Subzero)".into(),
+                driver_name: "SwiftShader driver".into(),
+                driver_id: vk::DriverId::GOOGLE_SWIFTSHADER.as_raw() as u32,
+                driver_id_name: "GOOGLE_SWIFTSHADER".into(),
+                device_type: T::CPU,
+                refused: swiftshader_refused
+                    .then(|| "missing required features shaderInt64".into()),
+            },
+            DeviceKey {
+                name: "llvmpipe (LLVM 15.0.6, 256 bits)".into(),
+                driver_name: "llvmpipe".into(),
+                driver_id: vk::DriverId::MESA_LLVMPIPE.as_raw() as u32,
+                driver_id_name: "MESA_LLVMPIPE".into(),
+                device_type: T::CPU,
+                refused: None,
+            },
+        ]
+    }
+
+    #[test]
+    fn lavapipe_stays_the_default_beside_a_usable_swiftshader_enumerated_first() {
+        for refused in [false, true] {
+            let keys = two_cpus(refused);
+            let c = select_device(&keys, None).unwrap();
+            assert_eq!(c.index, 1, "lavapipe, SwiftShader refused: {refused}");
+            assert_eq!(c.passed.len(), 1, "{:?}", c.passed);
+            let why = &c.passed[0];
+            assert!(
+                why.contains("SwiftShader")
+                    && why.contains(if refused { "shaderInt64" } else { "lavapipe" }),
+                "{why}"
+            );
+        }
+    }
+
+    #[test]
+    fn device_filter_matches_name_or_driver_name_case_insensitively() {
+        let keys = two_cpus(false);
+        for (f, want) in [
+            ("swiftshader", 0),
+            ("SUBZERO", 0),
+            ("llvmpipe", 1),
+            ("LLVM 15", 1),
+            ("#0", 0),
+            ("#1", 1),
+        ] {
+            let c = select_device(&keys, Some(f)).unwrap();
+            assert_eq!(c.index, want, "{f}");
+            assert!(c.reason.contains(f), "{}", c.reason);
+        }
+        // Refused: the one match is named with why, and it is not a usage error.
+        let keys = two_cpus(true);
+        let e = select_device(&keys, Some("swiftshader")).unwrap_err();
+        assert!(matches!(e, GpuError::NoDevice(_)), "{e}");
+        assert!(e.to_string().contains("shaderInt64"), "{e}");
+    }
+
+    #[test]
+    fn an_unmatched_or_ambiguous_filter_is_a_usage_error_listing_the_devices() {
+        let keys = two_cpus(true);
+        for (f, want) in [
+            ("no-such-gpu", "matches no Vulkan device"),
+            ("#2", "matches no Vulkan device"),
+            ("e", "matches 2 devices"),
+        ] {
+            let e = select_device(&keys, Some(f)).unwrap_err();
+            let text = e.to_string();
+            assert!(matches!(e, GpuError::DeviceChoice(_)), "{f}: {text}");
+            assert!(text.contains(want), "{f}: {text}");
+            for name in ["#0 SwiftShader Device (Subzero)", "#1 llvmpipe"] {
+                assert!(text.contains(name), "{f}: lists {name}: {text}");
+            }
+            if want.contains("no Vulkan") {
+                assert!(
+                    text.contains("unusable: missing required features shaderInt64"),
+                    "{text}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn a_whole_name_wins_over_names_that_contain_it() {
+        let mut keys = two_cpus(false);
+        keys[0].name = "llvmpipe-next".into();
+        keys[0].driver_name = "llvmpipe-next".into();
+        assert_eq!(select_device(&keys, Some("LLVMPIPE")).unwrap().index, 1);
+        assert_eq!(select_device(&keys, Some("llvmpipe-n")).unwrap().index, 0);
+    }
+
+    #[test]
+    fn no_usable_device_lists_every_refusal() {
+        let mut keys = two_cpus(true);
+        keys[1].refused = Some("Vulkan 1.1.0 < 1.2".into());
+        let e = select_device(&keys, None).unwrap_err().to_string();
+        assert!(
+            e.contains("shaderInt64") && e.contains("1.1.0 < 1.2"),
+            "{e}"
+        );
+        let e = select_device(&[], None).unwrap_err().to_string();
+        assert!(e.contains("no Vulkan device"), "{e}");
+    }
+
+    #[test]
+    fn slugs_are_short_and_safe() {
+        assert_eq!(slug("SwiftShader driver"), "swiftshader-driver");
+        assert_eq!(
+            slug("llvmpipe (LLVM 15.0.6, 256 bits)"),
+            "llvmpipe-llvm-15-0-6-256-bits"
+        );
+        assert_eq!(slug("..."), "device");
     }
 
     #[test]

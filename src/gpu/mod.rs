@@ -47,7 +47,7 @@ use bytemuck::Pod;
 
 pub use command::SubmitStats;
 pub use debug::DebugSink;
-pub use device::{DeviceInfo, FeatureState, FloatControls, REQUIRED_FEATURES};
+pub use device::{slug, DeviceEntry, DeviceInfo, FeatureState, FloatControls, REQUIRED_FEATURES};
 pub use memory::{Buffer, BufferDesc, Image, ImageDesc, ImageDim, MemoryIntent, Sampler};
 pub use pipeline::{Binding, Kernel};
 
@@ -69,6 +69,9 @@ pub enum GpuError {
          (Debian: mesa-vulkan-drivers), or pick another with --device"
     )]
     NoDevice(String),
+    /// `--device` (`GpuOptions::device`) names no device, or several; the text lists them.
+    #[error("{0}")]
+    DeviceChoice(String),
     /// A Vulkan call returned an error.
     #[error("{call} failed: {result}")]
     Vk {
@@ -188,7 +191,9 @@ impl<T> VkResultExt<T> for Result<T, vk::Result> {
 pub struct GpuOptions {
     /// Enable the Khronos validation layer (when installed) and collect its messages.
     pub validation: bool,
-    /// Pick the first device whose name contains this (case-insensitive).
+    /// Pick the device whose name or driver name contains this (case-insensitive; an exact
+    /// name wins among several), or `#N`, device N in enumeration order. None, or several,
+    /// is [`GpuError::DeviceChoice`].
     pub device: Option<String>,
     /// Load shaders from this directory instead of the embedded copies.
     pub shader_dir: Option<PathBuf>,
@@ -286,6 +291,18 @@ pub struct Gpu {
 }
 
 impl Gpu {
+    /// Every device the loader reports, usable or not, with its features and limits, which one
+    /// a run picks by default, and which one `opts.device` picks; nothing is opened.
+    pub fn list_devices(opts: &GpuOptions) -> Result<Vec<DeviceEntry>, GpuError> {
+        device::list_devices(opts)
+    }
+
+    /// The index in `entries` of the one device `filter` names, as `--device` matches it
+    /// (usable or not); none, or several, is [`GpuError::DeviceChoice`] listing them.
+    pub fn match_device(entries: &[DeviceEntry], filter: &str) -> Result<usize, GpuError> {
+        device::match_device(entries, filter)
+    }
+
     /// Opens the loader, the instance (with validation if asked) and the chosen device.
     pub fn new(opts: &GpuOptions) -> Result<Self, GpuError> {
         let shared = Arc::new(DeviceShared::new(opts)?);

@@ -1,0 +1,315 @@
+//! Two drivers on one machine: lavapipe and SwiftShader (tools/setup.sh installs both). Device
+//! listing, `--device` selection, and one conformance report over every device. These tests
+//! need SwiftShader and fail, saying how to install it, where it is absent.
+
+mod common;
+
+use common::{output_text, temp_dir, texmap, texmap_env};
+use serde_json::Value;
+
+const SETUP_HINT: &str =
+    "SwiftShader is not installed: run tools/setup.sh (as root or with sudo); \
+     it extracts libvk_swiftshader.so from Debian's chromium-common and registers it with the \
+     Vulkan loader (/etc/vulkan/icd.d/texmap_swiftshader_icd.json)";
+
+/// `texmap info --json`'s device list, with SwiftShader and lavapipe in it (else the test fails
+/// with how to install SwiftShader).
+fn devices() -> Vec<Value> {
+    let o = texmap(&["--validation", "info", "--json"]);
+    assert_eq!(o.status.code(), Some(0), "{}", output_text(&o));
+    let v: Value = serde_json::from_slice(&o.stdout).unwrap();
+    let list = v["devices"].as_array().expect("a device list").clone();
+    let has = |id: &str| list.iter().any(|d| d["driver_id_name"] == id);
+    assert!(
+        has("GOOGLE_SWIFTSHADER"),
+        "{SETUP_HINT}; devices: {list:#?}"
+    );
+    assert!(
+        has("MESA_LLVMPIPE"),
+        "lavapipe is missing: run tools/setup.sh (mesa-vulkan-drivers)"
+    );
+    list
+}
+
+fn by_driver<'a>(list: &'a [Value], id: &str) -> &'a Value {
+    list.iter().find(|d| d["driver_id_name"] == id).unwrap()
+}
+
+#[test]
+fn info_lists_both_drivers_with_their_limits_and_lavapipe_is_the_default() {
+    let list = devices();
+    let ss = by_driver(&list, "GOOGLE_SWIFTSHADER");
+    let lvp = by_driver(&list, "MESA_LLVMPIPE");
+    assert_eq!(lvp["default"], true, "{lvp:#}");
+    assert_eq!(lvp["selected"], true);
+    assert_eq!(ss["default"], false);
+    for (d, sub_pixel) in [(ss, 4), (lvp, 8)] {
+        let info = &d["info"];
+        assert_eq!(info["sub_pixel_precision_bits"], sub_pixel, "{}", d["name"]);
+        for limit in [
+            "sub_texel_precision_bits",
+            "mipmap_precision_bits",
+            "viewport_sub_pixel_bits",
+            "max_image_dimension_3d",
+            "max_sampler_lod_bias",
+            "max_sampler_anisotropy_limit",
+        ] {
+            assert!(info[limit].is_number(), "{}: {limit}", d["name"]);
+        }
+        assert!(
+            info["features"].as_array().is_some_and(|f| f.len() > 10),
+            "{}: every known feature",
+            d["name"]
+        );
+        assert!(!info["conformance_version"].as_str().unwrap().is_empty());
+    }
+    // The raw VkDriverId, which the per-driver tolerance policy keys on.
+    assert_eq!(ss["driver_id"], 10, "VK_DRIVER_ID_GOOGLE_SWIFTSHADER");
+    assert_eq!(lvp["driver_id"], 13, "VK_DRIVER_ID_MESA_LLVMPIPE");
+    assert_eq!(ss["info"]["driver_id"], 10);
+    assert_eq!(lvp["info"]["driver_id"], 13);
+    assert_eq!(ss["info"]["max_compute_work_group_invocations"], 256);
+    assert_eq!(ss["driver_name"], "SwiftShader driver");
+    // Listed whether usable or not; when refused, with why.
+    let refused = ss["refused"].as_str();
+    if let Some(why) = refused {
+        assert!(why.contains("shaderInt64"), "{why}");
+    }
+
+    let o = texmap(&["info"]);
+    assert_eq!(o.status.code(), Some(0), "{}", output_text(&o));
+    let text = String::from_utf8_lossy(&o.stdout);
+    let line = |needle: &str| {
+        text.lines()
+            .find(|l| l.trim_start().starts_with('#') && l.contains(needle))
+            .unwrap_or_else(|| panic!("a device line with {needle}: {text}"))
+            .to_string()
+    };
+    let ss_line = line("SwiftShader Device");
+    let lvp_line = line("llvmpipe");
+    assert!(lvp_line.contains("*>"), "default and picked: {lvp_line}");
+    assert!(!ss_line.contains('*'), "{ss_line}");
+    assert!(ss_line.contains("GOOGLE_SWIFTSHADER"), "{ss_line}");
+    if let Some(why) = refused {
+        assert!(ss_line.contains(&format!("unusable: {why}")), "{ss_line}");
+    }
+}
+
+#[test]
+fn device_picks_by_name_or_driver_name_and_refuses_what_is_not_one_device() {
+    let list = devices();
+    let ss = by_driver(&list, "GOOGLE_SWIFTSHADER");
+    // Any case, device or driver name.
+    for f in ["LLVMPIPE", "llvmpipe (LLVM"] {
+        let o = texmap(&["info", "--json", "--device", f]);
+        assert_eq!(o.status.code(), Some(0), "{f}: {}", output_text(&o));
+        let v: Value = serde_json::from_slice(&o.stdout).unwrap();
+        assert_eq!(v["device"]["driver_id_name"], "MESA_LLVMPIPE", "{f}");
+    }
+    for f in ["swiftshader", "SwiftShader driver", "subzero"] {
+        let o = texmap_env(&[("TEXMAP_DEVICE", f)], &["info", "--json"]);
+        match ss["refused"].as_str() {
+            // Until shaderInt64 is optional: a runtime refusal naming the device and why.
+            Some(why) => {
+                assert_eq!(o.status.code(), Some(1), "{f}: {}", output_text(&o));
+                let err = output_text(&o);
+                assert!(
+                    err.contains("SwiftShader") && err.contains(why),
+                    "{f}: {err}"
+                );
+            }
+            None => {
+                assert_eq!(o.status.code(), Some(0), "{f}: {}", output_text(&o));
+                let v: Value = serde_json::from_slice(&o.stdout).unwrap();
+                assert_eq!(v["device"]["driver_id_name"], "GOOGLE_SWIFTSHADER", "{f}");
+            }
+        }
+    }
+    // No device, or two: bad usage that lists the devices.
+    for (f, want) in [
+        ("no-such-gpu-xyz", "matches no Vulkan device"),
+        ("e", "matches 2 devices"),
+        ("all", "matches no Vulkan device"),
+    ] {
+        let o = texmap(&["info", "--device", f]);
+        let err = output_text(&o);
+        assert_eq!(o.status.code(), Some(2), "{f}: {err}");
+        assert!(err.contains(want), "{f}: {err}");
+        assert!(
+            err.contains("SwiftShader Device") && err.contains("llvmpipe"),
+            "{f}: lists the devices: {err}"
+        );
+        assert!(!err.contains("panicked"), "{err}");
+    }
+}
+
+#[test]
+fn conformance_on_every_device_writes_one_report() {
+    let list = devices();
+    let ss_refused = by_driver(&list, "GOOGLE_SWIFTSHADER")["refused"]
+        .as_str()
+        .map(str::to_string);
+    let d = temp_dir("drivers-conformance");
+    let report = d.join("report");
+    let junit = d.join("junit.xml");
+    let o = texmap(&[
+        "--validation",
+        "conformance",
+        "--device",
+        "all",
+        "--filter",
+        "procedural/checkerboard/1x1",
+        "--report",
+        report.to_str().unwrap(),
+        "--junit",
+        junit.to_str().unwrap(),
+        "--html",
+    ]);
+    let text = output_text(&o);
+    assert!(!text.contains("panicked"), "{text}");
+    let json: Value =
+        serde_json::from_str(&std::fs::read_to_string(report.join("report.json")).unwrap())
+            .unwrap();
+    let runs = json["devices"].as_array().expect("per-device results");
+    assert_eq!(runs.len(), list.len(), "{json:#}");
+    let run = |label: &str| {
+        runs.iter()
+            .find(|r| r["label"] == label)
+            .unwrap_or_else(|| panic!("a run labelled {label}: {json:#}"))
+    };
+    let lvp = run("llvmpipe");
+    let ss = run("swiftshader-driver");
+    assert_eq!(lvp["summary"]["passed"], 1, "{lvp:#}");
+    assert_eq!(lvp["device"]["driver_id_name"], "MESA_LLVMPIPE");
+    match &ss_refused {
+        // A device that cannot run is its own named failure, and the run fails.
+        Some(why) => {
+            assert!(
+                ss["error"].as_str().unwrap().contains(why.as_str()),
+                "{ss:#}"
+            );
+            assert_eq!(ss["cases"][0]["name"], "device/open");
+            assert_eq!(ss["cases"][0]["verdict"], "fail");
+            assert_eq!(o.status.code(), Some(1), "{text}");
+            assert!(text.contains("FAIL swiftshader-driver"), "{text}");
+        }
+        None => {
+            assert!(ss["error"].is_null(), "{ss:#}");
+            assert_eq!(ss["cases"][0]["name"], "procedural/checkerboard/1x1");
+        }
+    }
+
+    // JUnit: a suite per device, the device's label first in every class name.
+    let xml = std::fs::read_to_string(&junit).unwrap();
+    let doc = roxmltree::Document::parse(&xml).expect("JUnit parses");
+    let suites = doc
+        .descendants()
+        .filter(|n| n.has_tag_name("testsuite"))
+        .count();
+    assert_eq!(suites, runs.len(), "{xml}");
+    let classes: Vec<&str> = doc
+        .descendants()
+        .filter(|n| n.has_tag_name("testcase"))
+        .map(|n| n.attribute("classname").unwrap())
+        .collect();
+    assert!(
+        classes.contains(&"llvmpipe.procedural.checkerboard"),
+        "{xml}"
+    );
+    assert!(
+        classes.iter().any(|c| c.starts_with("swiftshader-driver.")),
+        "{xml}"
+    );
+
+    // HTML: a verdict column per device.
+    let html = std::fs::read_to_string(report.join("index.html")).unwrap();
+    for label in ["llvmpipe", "swiftshader-driver"] {
+        assert!(html.contains(&format!(">{label}</th>")), "{label}: {html}");
+    }
+
+    // A list names the same devices; an item that names none is bad usage before anything runs.
+    let o = texmap(&[
+        "conformance",
+        "--device",
+        "llvmpipe,swiftshader",
+        "--filter",
+        "procedural/checkerboard/1x1",
+        "--report",
+        report.to_str().unwrap(),
+    ]);
+    let json: Value =
+        serde_json::from_str(&std::fs::read_to_string(report.join("report.json")).unwrap())
+            .unwrap();
+    let labels: Vec<&str> = json["devices"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| r["label"].as_str().unwrap())
+        .collect();
+    assert_eq!(
+        labels,
+        ["llvmpipe", "swiftshader-driver"],
+        "{}",
+        output_text(&o)
+    );
+    let o = texmap(&[
+        "conformance",
+        "--device",
+        "llvmpipe,no-such-gpu",
+        "--filter",
+        "procedural/checkerboard/1x1",
+        "--report",
+        report.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", output_text(&o));
+    assert!(
+        output_text(&o).contains("\"no-such-gpu\""),
+        "{}",
+        output_text(&o)
+    );
+    std::fs::remove_dir_all(d).ok();
+}
+
+/// tools/setup.sh run again on a set-up machine changes nothing, and `--check` says all is
+/// there. (The install itself is not run by a test: it downloads 32 MB.)
+#[test]
+fn setup_is_idempotent_once_everything_is_installed() {
+    devices();
+    let lib = std::path::Path::new("/usr/local/lib/texmap/swiftshader/libvk_swiftshader.so");
+    let manifest = std::path::Path::new("/etc/vulkan/icd.d/texmap_swiftshader_icd.json");
+    let stamp = |p: &std::path::Path| {
+        std::fs::metadata(p)
+            .and_then(|m| m.modified())
+            .unwrap_or_else(|e| panic!("{}: {e}; {SETUP_HINT}", p.display()))
+    };
+    let before = (stamp(lib), stamp(manifest));
+    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/tools/setup.sh");
+    for args in [&[][..], &[][..], &["--check"][..]] {
+        let o = std::process::Command::new(script)
+            .args(args)
+            .output()
+            .unwrap();
+        let text = output_text(&o);
+        assert_eq!(o.status.code(), Some(0), "setup.sh {args:?}: {text}");
+        assert!(text.contains("SwiftShader registered"), "{text}");
+        assert!(
+            !text.contains("installing") && !text.contains("fetching"),
+            "{text}"
+        );
+    }
+    assert_eq!((stamp(lib), stamp(manifest)), before, "nothing rewritten");
+    let o = std::process::Command::new(script)
+        .arg("--frobnicate")
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2), "{}", output_text(&o));
+    let manifest_text = std::fs::read_to_string(manifest).unwrap();
+    // chromium-common's own manifest, its relative library_path made absolute.
+    let manifest: Value = serde_json::from_str(&manifest_text).expect("the manifest parses");
+    assert_eq!(
+        manifest["ICD"]["library_path"],
+        lib.display().to_string(),
+        "{manifest_text}"
+    );
+    assert!(manifest["ICD"]["api_version"].is_string(), "{manifest_text}");
+}
