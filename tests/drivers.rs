@@ -140,6 +140,9 @@ fn device_picks_by_name_or_driver_name_and_refuses_what_is_not_one_device() {
             "{f}: lists the devices: {err}"
         );
         assert!(!err.contains("panicked"), "{err}");
+        if f == "all" {
+            assert!(err.contains("for `texmap conformance`"), "{err}");
+        }
     }
 }
 
@@ -311,5 +314,8 @@ fn setup_is_idempotent_once_everything_is_installed() {
         lib.display().to_string(),
         "{manifest_text}"
     );
-    assert!(manifest["ICD"]["api_version"].is_string(), "{manifest_text}");
+    assert!(
+        manifest["ICD"]["api_version"].is_string(),
+        "{manifest_text}"
+    );
 }

@@ -51,7 +51,11 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
         outln!("device               {} ({})", info.name, info.device_type)?;
         outln!("chosen as            {}", info.rank_reason)?;
         outln!("driver               {}", info.driver)?;
-        outln!("driver ID            {} ({})", info.driver_id_name, info.driver_id)?;
+        outln!(
+            "driver ID            {} ({})",
+            info.driver_id_name,
+            info.driver_id
+        )?;
         outln!("api version          {}", info.api_version)?;
         outln!("conformance version  {}", info.conformance_version)?;
         outln!("subTexelPrecisionBits {}", info.sub_texel_precision_bits)?;

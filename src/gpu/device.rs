@@ -466,7 +466,7 @@ fn key_list(keys: &[DeviceKey]) -> String {
 /// contains it (case-insensitive), the one whose name or driver name equals it when several
 /// contain it, or device `#N` of the enumeration: no such device, or several, is
 /// [`GpuError::DeviceChoice`] (bad usage) listing every device; a match texmap cannot use is
-/// [`GpuError::NoDevice`] with why.
+/// [`GpuError::Unusable`] with why.
 pub(crate) fn select_device(keys: &[DeviceKey], filter: Option<&str>) -> Result<Choice, GpuError> {
     let Some(f) = filter else {
         let usable: Vec<usize> = (0..keys.len())
@@ -531,13 +531,19 @@ pub(crate) fn select_device(keys: &[DeviceKey], filter: Option<&str>) -> Result<
     };
     match matched.as_slice() {
         [] => Err(GpuError::DeviceChoice(format!(
-            "--device {f:?} (TEXMAP_DEVICE) matches no Vulkan device; the devices: {}",
+            "--device {f:?} (TEXMAP_DEVICE) matches no Vulkan device{}; the devices: {}",
+            // `all` and lists name several devices, which only a conformance run takes.
+            if lower.trim() == "all" || f.contains(',') {
+                " (`all` and comma lists are for `texmap conformance`, which runs on each)"
+            } else {
+                ""
+            },
             key_list(keys)
         ))),
         [i] => {
             let k = &keys[*i];
             if let Some(why) = &k.refused {
-                return Err(GpuError::NoDevice(format!(
+                return Err(GpuError::Unusable(format!(
                     "--device {f:?} picks {}, which texmap cannot use: {why}",
                     k.name
                 )));
@@ -689,7 +695,7 @@ struct Refused {
 fn enumerate(
     instance: &ash::Instance,
     disabled: &[String],
-) -> Result<Vec<Result<Candidate, Refused>>, GpuError> {
+) -> Result<Vec<Result<Candidate, Box<Refused>>>, GpuError> {
     // SAFETY: a plain query on a live instance.
     let physicals =
         unsafe { instance.enumerate_physical_devices() }.vk("vkEnumeratePhysicalDevices")?;
@@ -699,7 +705,7 @@ fn enumerate(
         .collect())
 }
 
-fn key_of(r: &Result<Candidate, Refused>) -> DeviceKey {
+fn key_of(r: &Result<Candidate, Box<Refused>>) -> DeviceKey {
     match r {
         Ok(c) => DeviceKey {
             name: c.info.name.clone(),
@@ -880,7 +886,7 @@ fn describe(
     instance: &ash::Instance,
     physical: vk::PhysicalDevice,
     disabled: &[String],
-) -> Result<Candidate, Refused> {
+) -> Result<Candidate, Box<Refused>> {
     // SAFETY: `physical` came from this instance. Vulkan 1.0 properties first: the 1.2
     // structures below may only be asked of a 1.2 device.
     let props10 = unsafe { instance.get_physical_device_properties(physical) };
@@ -888,24 +894,26 @@ fn describe(
         .device_name_as_c_str()
         .map(|c| c.to_string_lossy().into_owned())
         .unwrap_or_default();
-    let refuse = |why: String,
-                  driver: &vk::PhysicalDeviceDriverProperties,
-                  info: Option<DeviceInfo>| Refused {
-        key: DeviceKey {
-            name: name.clone(),
-            driver_name: c_text(&driver.driver_name),
-            driver_id: driver.driver_id.as_raw() as u32,
-            driver_id_name: if driver.driver_id.as_raw() == 0 {
-                String::new()
-            } else {
-                driver_id_name(driver.driver_id)
-            },
-            device_type: props10.device_type,
-            refused: Some(why),
-        },
-        api_version: vk_version(props10.api_version),
-        info,
-    };
+    let refuse =
+        |why: String, driver: &vk::PhysicalDeviceDriverProperties, info: Option<DeviceInfo>| {
+            // Boxed: a refusal carries the whole DeviceInfo, many times a Candidate's handle.
+            Box::new(Refused {
+                key: DeviceKey {
+                    name: name.clone(),
+                    driver_name: c_text(&driver.driver_name),
+                    driver_id: driver.driver_id.as_raw() as u32,
+                    driver_id_name: if driver.driver_id.as_raw() == 0 {
+                        String::new()
+                    } else {
+                        driver_id_name(driver.driver_id)
+                    },
+                    device_type: props10.device_type,
+                    refused: Some(why),
+                },
+                api_version: vk_version(props10.api_version),
+                info,
+            })
+        };
     if props10.api_version < vk::API_VERSION_1_2 {
         return Err(refuse(
             format!("Vulkan {} < 1.2", vk_version(props10.api_version)),
@@ -1346,8 +1354,9 @@ mod tests {
         // Refused: the one match is named with why, and it is not a usage error.
         let keys = two_cpus(true);
         let e = select_device(&keys, Some("swiftshader")).unwrap_err();
-        assert!(matches!(e, GpuError::NoDevice(_)), "{e}");
+        assert!(matches!(e, GpuError::Unusable(_)), "{e}");
         assert!(e.to_string().contains("shaderInt64"), "{e}");
+        assert!(!e.to_string().contains("install lavapipe"), "{e}");
     }
 
     #[test]

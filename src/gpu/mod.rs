@@ -69,6 +69,9 @@ pub enum GpuError {
          (Debian: mesa-vulkan-drivers), or pick another with --device"
     )]
     NoDevice(String),
+    /// `--device` names one device, and texmap cannot use it; the text names it and why.
+    #[error("{0}; `texmap info` lists every device and why one is unusable (docs/drivers.md)")]
+    Unusable(String),
     /// `--device` (`GpuOptions::device`) names no device, or several; the text lists them.
     #[error("{0}")]
     DeviceChoice(String),
