@@ -28,7 +28,7 @@ use crate::params::mip::full_levels;
 use crate::params::sampler::{Convention, Filter, Origin, SamplerParams, Wrap};
 use crate::reference::lod::{chain, volume_chain, Freedom, LodInput, LodReference};
 use crate::reference::sampler::{Coord, Precision, Sample, TexelSource};
-use crate::reference::tolerance::driver_precision;
+use crate::reference::tolerance::{driver_precision, DriverPolicy};
 use crate::texture::{Format, Rng, Texture2D, Volume};
 
 /// A uniform integer below `n` (n >= 1).
@@ -36,10 +36,10 @@ fn below(rng: &mut Rng, n: u64) -> u64 {
     rng.next_u64() % n.max(1)
 }
 
-/// The driver's freedom in `lambda` beyond `rho`'s approximation: its `log2` and LOD
-/// arithmetic (lavapipe: a polynomial `log2`, LOD in 8-bit fixed point on its 8.8 path), one
-/// 256th of a level; `delta` is free within `2^-mipmapPrecisionBits` separately.
-pub const DRIVER_LAMBDA_SLACK: f64 = 1.0 / 256.0;
+/// lavapipe's freedom in `lambda` beyond `rho`'s approximation (`delta` is free within
+/// `2^-mipmapPrecisionBits` separately). Each driver's own is its
+/// [`DriverPolicy`](crate::reference::tolerance::DriverPolicy)'s `lambda_slack`.
+pub const DRIVER_LAMBDA_SLACK: f64 = crate::reference::tolerance::LAVAPIPE_LAMBDA_SLACK;
 
 /// The GPU's per-sample LOD input ([`LodPoints`]) of a list of reference inputs, one column
 /// per kind (a list holds one kind: explicit LODs, 2D or 3D gradients).
@@ -289,16 +289,15 @@ where
         let device_bits = gpu.info().sub_texel_precision_bits;
         let mip_bits = gpu.info().mipmap_precision_bits;
         let (mut dprec, mut dwhy) = driver_precision(&c.sampler, c.format, device_bits, dims);
-        if c.lod.mipmap == Mipmap::Linear as u32
-            && crate::reference::tolerance::lavapipe_path(&c.sampler, c.format, dims)
-                == "8.8 fixed point"
-        {
-            // lavapipe's 8.8 path lerps the two levels in 8-bit fixed point too.
-            dprec.value_abs += 2.0 / 255.0;
-            dwhy.push_str("; the mip lerp in 8-bit fixed point (2/255 more)");
+        let policy = DriverPolicy::for_driver_id(gpu.info().driver_id);
+        if c.lod.mipmap == Mipmap::Linear as u32 {
+            if let Some((slack, why)) = policy.mip_lerp_slack(&c.sampler, c.format, dims) {
+                dprec.value_abs += slack;
+                dwhy.push_str(&format!("; {why}"));
+            }
         }
         let freedom = Freedom::Spec {
-            lambda_slack: DRIVER_LAMBDA_SLACK,
+            lambda_slack: policy.lambda_slack,
             mip_bits,
         };
         let mut drows = SampleRows::default();
@@ -317,9 +316,10 @@ where
             range,
             format!(
                 "rho anywhere in the spec's [max |m|, sqrt(2) sum |m|] per axis (gradients), \
-                 lambda within {DRIVER_LAMBDA_SLACK} levels, delta within \
+                 lambda within {} levels ({}'s policy: {}), delta within \
                  2^-{mip_bits} (mipmapPrecisionBits), either nearest-level rounding; per level: \
-                 {dwhy}"
+                 {dwhy}",
+                policy.lambda_slack, policy.name, policy.lambda_why
             ),
         )?;
     } else if driver {

@@ -9,7 +9,7 @@ use anyhow::{bail, ensure, Context, Result};
 use super::sample::Args;
 use super::sample::JobOutput;
 use super::{usage, CliCtx, Outcome, SamplerBackend as B};
-use crate::cases::lod::{LodColumns, DRIVER_LAMBDA_SLACK};
+use crate::cases::lod::LodColumns;
 use crate::compare::{compare, Field, Tolerance};
 use crate::gpu::ops::sample::{self as op, Backend, Coords, Lod, LodPoints};
 use crate::params::lod::{LodParams, Mipmap, SOURCE_EXPLICIT, SOURCE_GRADIENTS};
@@ -19,7 +19,7 @@ use crate::params::sampler::{Origin, SamplerParams};
 use crate::reference::lod::{chain, volume_chain, Freedom, LodInput, LodReference};
 use crate::reference::sample2d::grid_points;
 use crate::reference::sampler::{Coord, Precision, TexelSource};
-use crate::reference::tolerance::{driver_precision, lavapipe_path};
+use crate::reference::tolerance::{driver_precision, DriverPolicy};
 use crate::texture::{parse_size2, write_png, Format, Texture2D, Volume};
 
 /// The LOD flags of `texmap sample`.
@@ -436,14 +436,15 @@ pub(super) fn run_levels<T: TexelSource, C: Coord>(
                     let info = g.unwrap().info();
                     let (mut dp, mut why) =
                         driver_precision(params, format, info.sub_texel_precision_bits, dims);
-                    if lod.mipmap == Mipmap::Linear as u32
-                        && lavapipe_path(params, format, dims) == "8.8 fixed point"
-                    {
-                        dp.value_abs += 2.0 / 255.0;
-                        why.push_str("; the mip lerp in 8-bit fixed point");
+                    let policy = DriverPolicy::for_driver_id(info.driver_id);
+                    if lod.mipmap == Mipmap::Linear as u32 {
+                        if let Some((slack, w)) = policy.mip_lerp_slack(params, format, dims) {
+                            dp.value_abs += slack;
+                            why.push_str(&format!("; {w}"));
+                        }
                     }
                     let f = Freedom::Spec {
-                        lambda_slack: DRIVER_LAMBDA_SLACK,
+                        lambda_slack: policy.lambda_slack,
                         mip_bits: info.mipmap_precision_bits,
                     };
                     // A NaN LOD or gradient is undefined for a VkSampler: those samples are
