@@ -21,7 +21,7 @@ use crate::params::sample2d::GridTransform;
 use crate::params::sampler::{Convention, Filter, Origin, SamplerParams, Wrap};
 use crate::reference::sample2d::{grid_points, sample_with_bounds};
 use crate::reference::sampler::{f32_sum_error, Precision, F32_U};
-use crate::reference::tolerance::{driver_precision, lavapipe_path};
+use crate::reference::tolerance::{driver_precision, DriverPolicy};
 use crate::texture::{Format, Rng, Texture2D};
 
 /// The sizes of issue 3's matrix.
@@ -329,9 +329,11 @@ fn view_case(gpu: &Gpu, params: &SamplerParams, view: GridTransform) -> Result<C
                 2,
             );
             let ds = sample_with_bounds(&tex, params, &pts, &dprec)?;
+            let policy = DriverPolicy::for_driver_id(gpu.info().driver_id);
             r.note(format!(
-                "driver path (lavapipe): {}",
-                lavapipe_path(params, Format::Rgba8, 2)
+                "driver path ({}): {}",
+                policy.name,
+                policy.sampler_path(params, Format::Rgba8, 2)
             ));
             r.check(
                 "driver view inside CPU bounds",

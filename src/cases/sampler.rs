@@ -12,7 +12,7 @@ use crate::params::sampler::{Filter, SamplerParams};
 use crate::reference::sampler::{
     f32_sum_error, Coord, Precision, Reference, Sample, TexelSource, F32_U,
 };
-use crate::reference::tolerance::{driver_precision, lavapipe_path};
+use crate::reference::tolerance::{driver_precision, DriverPolicy};
 use crate::texture::Format;
 
 /// Samples per row of the comparison images (the evidence shows points as rows of 32).
@@ -228,6 +228,7 @@ where
     let mut dims = 2;
     let mut driver_why = None;
     let device_bits = gpu.info().sub_texel_precision_bits;
+    let policy = DriverPolicy::for_driver_id(gpu.info().driver_id);
     let (mut glsl_rows, mut driver_rows) = (SampleRows::default(), SampleRows::default());
     let mut skips = DriverSkips::default();
     let mut integer = false;
@@ -236,7 +237,7 @@ where
         dims = image.dims();
         driver_why = op::driver_unsupported(params, dims, gpu.info());
         let (dprec, _) = driver_precision(params, format, device_bits, dims);
-        let fixed = lavapipe_path(params, format, dims) == "8.8 fixed point";
+        let fixed = policy.lavapipe_fixed_point(params, format, dims);
         let run_driver = want_driver && driver_why.is_none();
         let gi = op::upload_chain(gpu, std::slice::from_ref(&image), run_driver)?;
         let (values, _) = op::sample(gpu, &gi, params, &pts[..], backend)?;
@@ -275,8 +276,9 @@ where
             Some(why) => r.note(why.to_string()),
             None => {
                 r.note(format!(
-                    "driver path (lavapipe): {}",
-                    lavapipe_path(params, format, dims)
+                    "driver path ({}): {}",
+                    policy.name,
+                    policy.sampler_path(params, format, dims)
                 ));
                 skips.note(&mut r);
                 let (_, dwhy) = driver_precision(params, format, device_bits, dims);

@@ -87,6 +87,42 @@ impl DriverPolicy {
         }
     }
 
+    /// The path the driver's sampler takes for this mode over `dims` axes, for notes:
+    /// lavapipe's [`lavapipe_path`]; SwiftShader's `16-bit fixed point` (8-bit formats without
+    /// a border on any axis: `sampleFilter`, SamplerCore.cpp) or `float32` (`sampleFloatFilter`).
+    pub fn sampler_path(
+        &self,
+        params: &SamplerParams,
+        format: Format,
+        dims: usize,
+    ) -> &'static str {
+        match self.driver {
+            Driver::Lavapipe => lavapipe_path(params, format, dims),
+            Driver::SwiftShader if self.swiftshader_16bit(params, format, dims) => {
+                "16-bit fixed point"
+            }
+            Driver::SwiftShader => "float32",
+        }
+    }
+
+    /// Whether lavapipe's 8.8 fixed-point path, whose texel positions overflow at 2^23
+    /// (`FIXED_POINT_POSITION_LIMIT` of the cases), samples this mode.
+    pub fn lavapipe_fixed_point(
+        &self,
+        params: &SamplerParams,
+        format: Format,
+        dims: usize,
+    ) -> bool {
+        self.driver == Driver::Lavapipe && lavapipe_path(params, format, dims) == "8.8 fixed point"
+    }
+
+    /// SwiftShader filters 8-bit unorm and sRGB in 16-bit fixed point unless a border (or a
+    /// mode texmap does not use: cube, compare, gather, unnormalized coordinates) needs f32.
+    fn swiftshader_16bit(&self, params: &SamplerParams, format: Format, dims: usize) -> bool {
+        let border = (0..dims).any(|a| matches!(params.wrap(a), Ok(Wrap::ClampToBorder)));
+        format.is_8bit() && !border
+    }
+
     /// Extra error of the driver's lerp between two mip levels (`mipmapMode` linear), over the
     /// per-level bounds, and why; `None` when the lerp is f32 or finer than the per-level
     /// bounds already allow.
@@ -110,14 +146,10 @@ impl DriverPolicy {
                     2.0 / 255.0,
                     "the mip lerp in 8-bit fixed point (2/255 more)",
                 )),
-            Driver::SwiftShader => {
-                let border = (0..dims).any(|a| matches!(params.wrap(a), Ok(Wrap::ClampToBorder)));
-                let sixteen = format.is_8bit() && !border;
-                sixteen.then_some((
-                    4.0 / 65280.0,
-                    "the mip lerp in 16-bit fixed point, SwiftShader's 16-bit path (4/65280 more)",
-                ))
-            }
+            Driver::SwiftShader => self.swiftshader_16bit(params, format, dims).then_some((
+                4.0 / 65280.0,
+                "the mip lerp in 16-bit fixed point, SwiftShader's 16-bit path (4/65280 more)",
+            )),
         }
     }
 }
@@ -267,6 +299,16 @@ mod tests {
             Some(4.0 / 65280.0)
         );
         assert_eq!(ss.mip_lerp_slack(&p, Format::Rgba32f, 2), None);
+        assert_eq!(ss.sampler_path(&p, Format::Rgba8, 2), "16-bit fixed point");
+        assert_eq!(ss.sampler_path(&p, Format::Rgba32f, 2), "float32");
+        assert!(!ss.lavapipe_fixed_point(&p, Format::Rgba8, 2));
+        assert_eq!(
+            lvp.sampler_path(&p, Format::Rgba8, 3),
+            lavapipe_path(&p, Format::Rgba8, 3)
+        );
+        let mut border = p;
+        border.wrap = [crate::params::sampler::WRAP_CLAMP_TO_BORDER; 4];
+        assert_eq!(ss.sampler_path(&border, Format::Rgba8, 2), "float32");
     }
 
     #[test]
