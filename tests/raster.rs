@@ -6,7 +6,7 @@ mod common;
 
 use texmap::cases::raster::{check_driver, params_for, tiling, white};
 use texmap::cases::CaseResult;
-use texmap::compare::{compare, Field, Tolerance};
+use texmap::compare::{compare, DriverPolicy, Field, Tolerance};
 use texmap::gpu::ops::raster::{prepare_with, render, upload_texture, Outputs};
 use texmap::gpu::ops::raster_driver;
 use texmap::gpu::ops::OpError;
@@ -110,8 +110,9 @@ fn driver_tiling_covers_every_centre_once_and_a_changed_id_is_caught() {
     );
     let g = render(gpu, &tris, &p, &tex).unwrap();
     assert_eq!(d.ids, g.ids, "driver and compute ids differ on a tiling");
+    let policy = DriverPolicy::for_driver(gpu.info().driver_id);
     let mut r = CaseResult::new();
-    let diff = check_driver(&mut r, &tris, &p, &white(), &d, &g, "compute").unwrap();
+    let diff = check_driver(&mut r, &policy, &tris, &p, &white(), &d, &g, "compute").unwrap();
     assert!(r.checks.iter().all(|c| c.comparison.passed));
     assert_eq!((diff.coverage, diff.ids), (0, 0));
     // One pixel showing its neighbour's triangle fails the id check.
@@ -119,7 +120,7 @@ fn driver_tiling_covers_every_centre_once_and_a_changed_id_is_caught() {
     let i = (20 * w + 30) as usize;
     bad.ids[i] = if bad.ids[i] == 1 { 2 } else { 1 };
     let mut r = CaseResult::new();
-    let diff = check_driver(&mut r, &tris, &p, &white(), &bad, &g, "compute").unwrap();
+    let diff = check_driver(&mut r, &policy, &tris, &p, &white(), &bad, &g, "compute").unwrap();
     assert_eq!(diff.ids, 1);
     assert!(r
         .checks

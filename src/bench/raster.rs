@@ -14,6 +14,7 @@ use anyhow::{ensure, Result};
 use super::{measure_interleaved, BenchOpts, BenchRow};
 use crate::cases::raster::{check_driver, params_for};
 use crate::cases::CaseResult;
+use crate::compare::DriverPolicy;
 use crate::gpu::ops::raster as op;
 use crate::gpu::ops::raster_driver::{self, Sampling};
 use crate::gpu::Gpu;
@@ -99,7 +100,8 @@ fn run(gpu: &Gpu, opts: &BenchOpts, name: &str) -> Result<Vec<BenchRow>> {
     );
     let d = driver.read(gpu, 0.0)?;
     let mut r = CaseResult::new();
-    let diff = check_driver(&mut r, &tris, &params, &tex, &d, &g, "compute")?;
+    let policy = DriverPolicy::for_driver(gpu.info().driver_id);
+    let diff = check_driver(&mut r, &policy, &tris, &params, &tex, &d, &g, "compute")?;
     for note in &r.notes {
         log::info!("{name}: {note}");
     }

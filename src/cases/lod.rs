@@ -21,6 +21,7 @@ use anyhow::Result;
 
 use super::sampler::{display_range, SampleRows};
 use super::{Case, CaseResult};
+use crate::compare::DriverPolicy;
 use crate::gpu::ops::sample::{self as op, Backend, Coords, Lod, LodPoints};
 use crate::gpu::Gpu;
 use crate::params::lod::{LodParams, Mipmap, SOURCE_EXPLICIT, SOURCE_GRADIENTS};
@@ -35,11 +36,6 @@ use crate::texture::{Format, Rng, Texture2D, Volume};
 fn below(rng: &mut Rng, n: u64) -> u64 {
     rng.next_u64() % n.max(1)
 }
-
-/// The driver's freedom in `lambda` beyond `rho`'s approximation: its `log2` and LOD
-/// arithmetic (lavapipe: a polynomial `log2`, LOD in 8-bit fixed point on its 8.8 path), one
-/// 256th of a level; `delta` is free within `2^-mipmapPrecisionBits` separately.
-pub const DRIVER_LAMBDA_SLACK: f64 = 1.0 / 256.0;
 
 /// The GPU's per-sample LOD input ([`LodPoints`]) of a list of reference inputs, one column
 /// per kind (a list holds one kind: explicit LODs, 2D or 3D gradients).
@@ -288,17 +284,20 @@ where
         let (dv, _) = op::sample_lod(gpu, &gt, &c.sampler, &lod, pts, Backend::Driver)?;
         let device_bits = gpu.info().sub_texel_precision_bits;
         let mip_bits = gpu.info().mipmap_precision_bits;
+        let policy = DriverPolicy::for_driver(gpu.info().driver_id);
         let (mut dprec, mut dwhy) = driver_precision(&c.sampler, c.format, device_bits, dims);
-        if c.lod.mipmap == Mipmap::Linear as u32
-            && crate::reference::tolerance::lavapipe_path(&c.sampler, c.format, dims)
-                == "8.8 fixed point"
-        {
-            // lavapipe's 8.8 path lerps the two levels in 8-bit fixed point too.
-            dprec.value_abs += 2.0 / 255.0;
-            dwhy.push_str("; the mip lerp in 8-bit fixed point (2/255 more)");
+        let fixed_point = crate::reference::tolerance::lavapipe_path(&c.sampler, c.format, dims)
+            == "8.8 fixed point";
+        if let (true, Some((slack, why))) = (
+            c.lod.mipmap == Mipmap::Linear as u32,
+            policy.mip_lerp(fixed_point),
+        ) {
+            dprec.value_abs += slack;
+            dwhy.push_str(&format!("; {why} ({:.0}/255 more)", slack * 255.0));
         }
+        let lambda_slack = policy.lambda_slack;
         let freedom = Freedom::Spec {
-            lambda_slack: DRIVER_LAMBDA_SLACK,
+            lambda_slack,
             mip_bits,
         };
         let mut drows = SampleRows::default();
@@ -317,7 +316,7 @@ where
             range,
             format!(
                 "rho anywhere in the spec's [max |m|, sqrt(2) sum |m|] per axis (gradients), \
-                 lambda within {DRIVER_LAMBDA_SLACK} levels, delta within \
+                 lambda within {lambda_slack} levels, delta within \
                  2^-{mip_bits} (mipmapPrecisionBits), either nearest-level rounding; per level: \
                  {dwhy}"
             ),

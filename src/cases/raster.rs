@@ -9,7 +9,7 @@ use std::f64::consts::PI;
 use anyhow::Result;
 
 use super::{Case, CaseResult};
-use crate::compare::{Field, Tolerance};
+use crate::compare::{DriverPolicy, Field, Tolerance};
 use crate::gpu::ops::raster::{self as op, RasterOutput};
 use crate::gpu::Gpu;
 use crate::mesh::Mesh;
@@ -27,6 +27,10 @@ use crate::reference::sampler::{Precision, Reference};
 use crate::texture::{Format, Rng, Texture2D};
 
 const U: f64 = 1.0 / 16_777_216.0;
+
+/// Units of `u` the GLSL's Lambert factor may be off by: its dot product (5 roundings of terms
+/// at most 1) and the product by the colour (one more).
+const GLSL_LAMBERT_ULPS: f64 = 6.0;
 
 /// Shading parameters for a scene with `mapping`, lower-left origin (the seed's), bilinear.
 pub fn params_for(scene: &Scene, mapping: Mapping, interp: Interpolation) -> RasterParams {
@@ -189,6 +193,7 @@ pub fn check_frame_with(
         g,
         &background,
         Some(&c.record),
+        GLSL_LAMBERT_ULPS * U,
         |i| c.color[i],
     )
 }
@@ -318,8 +323,8 @@ pub fn run_scene_lod(
 
 /// The colour of every pixel of `g` against the reference sampler's bounds at `g`'s own uv
 /// (so a texel boundary between two backends' uv's cannot flip a nearest sample), scaled by the
-/// Lambert factor of `g`'s normal (its dot product: 5 roundings of terms at most 1, then the
-/// product by the colour: one more); `background` pixels hold the background, wireframe
+/// Lambert factor of `g`'s normal within `lambert_k` (for the GLSL [`GLSL_LAMBERT_ULPS`] `u`,
+/// for a driver its policy's); `background` pixels hold the background, wireframe
 /// pixels `exact(i)` (integer lines in a colour exact on both sides). A solid shading is held
 /// at the reference's position of each pixel's `records` entry (its bound covers the GPU's
 /// position), so it needs them; `what` names the image-texture check.
@@ -333,6 +338,7 @@ fn check_colour(
     g: &RasterOutput,
     background: &[bool],
     records: Option<&[u32]>,
+    lambert_k: f64,
     exact: impl Fn(usize) -> [f64; 4],
 ) -> Result<()> {
     let (w, h) = (params.width, params.height);
@@ -436,7 +442,7 @@ fn check_colour(
         };
         let gn = g.normal[i];
         let l = cpu::lambert(params, [gn[0] as f64, gn[1] as f64, gn[2] as f64]);
-        let dl = if params.light != 0 { 6.0 * U } else { 0.0 };
+        let dl = if params.light != 0 { lambert_k } else { 0.0 };
         for k in 0..4 {
             let (f_lo, f_hi) = if k < 3 {
                 ((l - dl).max(0.0), l + dl)
@@ -485,23 +491,13 @@ fn check_colour(
     Ok(())
 }
 
-/// Units of `u` in the driver's depth bound against the compute plane, times the plane's
-/// magnitude over the record ([`driver_depth_bound`]). Vulkan leaves the precision of depth
-/// interpolation to the implementation; this counts what f32 arithmetic costs on either side.
-/// The compute plane: 2 products and 2 sums (4u). The driver's inputs: each vertex depth from
-/// the same plane in the same 4 steps (4u), times `w` and divided by it again (2u). The driver's
-/// own plane from three vertex depths: differences, the products of the setup and the division
-/// by the area (about 8u relative to the setup's own terms, which cancel in a sliver), and its
-/// evaluation at the centre, from vertex 0 or from the framebuffer's origin (4u). 22u, rounded
-/// up to 32.
-pub const DRIVER_DEPTH_ULPS: f64 = 32.0;
-
-/// The driver's depth bound for record `t`: [`DRIVER_DEPTH_ULPS`] `u` times
-/// `|z0| + Ka Ex + Kb Ey`, where `Ka = max(|dz/dx|, (|dz1 dy2| + |dz2 dy1|) / area)` is the
+/// The driver's depth bound for record `t` under `policy`: [`DriverPolicy::depth_ulps`] `u`
+/// times `|z0| + Ka Ex + Kb Ey`, where `Ka = max(|dz/dx|, (|dz1 dy2| + |dz2 dy1|) / area)` is the
 /// larger of the slope and the magnitude of the products a setup from the vertex depths
 /// cancels (`Kb` likewise), and `Ex` spans the vertices from vertex 0 and from the origin (the
-/// driver may evaluate its plane from either).
-pub fn driver_depth_bound(t: &RasterTri) -> f64 {
+/// driver may evaluate its plane from either). Vulkan leaves the precision of depth
+/// interpolation to the implementation: the policy counts what f32 arithmetic costs.
+pub fn driver_depth_bound(t: &RasterTri, policy: &DriverPolicy) -> f64 {
     let [z0, a, b] = t.zplane.map(|x| x as f64);
     let d: [[f64; 2]; 3] = std::array::from_fn(|i| [0, 1].map(|k| (t.v[i][k] - t.v[0][k]) as f64));
     let dz: [f64; 3] = std::array::from_fn(|i| a * d[i][0] + b * d[i][1]);
@@ -517,22 +513,8 @@ pub fn driver_depth_bound(t: &RasterTri) -> f64 {
             .map(|i| d[i][k].abs() + (t.v[i][k] as f64).abs())
             .fold(0.0, f64::max)
     };
-    DRIVER_DEPTH_ULPS * U * (z0.abs() + ka * span(0) + kb * span(1))
+    policy.depth_k() * (z0.abs() + ka * span(0) + kb * span(1))
 }
-
-/// Units of `u` in the driver's uv bound ([`driver_uv_error`]), times the magnitude of each
-/// attribute plane ([`plane_magnitude`]). This is the f32 arithmetic of a perspective-correct
-/// interpolation, not a guarantee: Vulkan leaves interpolation precision to the implementation.
-/// The driver interpolates two screen-linear planes, `P = sum b_i f_i q_i` and
-/// `Q = sum b_i q_i` (`b_i` the screen barycentrics, `q_i = 1/w_i`, 1 in affine mode), and
-/// divides. Its vertex inputs: `1/q` in the vertex stage (2.5 ulp), `x w` (1u), its own `1/w`
-/// (2.5 ulp) and `f 1/w` (1u): about 11u of `|f_i q_i|` and of `q_i`. The setup's differences,
-/// products and division by the area: about 8u of the products it cancels (as in
-/// [`DRIVER_DEPTH_ULPS`]). The evaluation at the centre, from vertex 0 or from the origin: 4u.
-/// 23u, rounded up to 32. With `|dP| <= K u M_P` and `|dQ| <= K u M_Q`,
-/// `|P'/Q' - P/Q| <= (K u M_P + |f| K u M_Q) / (Q - K u M_Q)`, plus the division and the
-/// fragment stage's copy (8u of `|f|`).
-pub const DRIVER_UV_ULPS: f64 = 32.0;
 
 /// The magnitude a driver's f32 plane through the vertex values `g` of record `t` rounds
 /// against: `max |g_i| + Ka Ex + Kb Ey`, `Ka = (|dg1 dy2| + |dg2 dy1|) / area` the products a
@@ -554,10 +536,15 @@ pub fn plane_magnitude(t: &RasterTri, g: [f64; 3]) -> f64 {
 }
 
 /// The largest `|driver - reference|` of the mapping's `(u, v)` (before the uv scale) at pixel
-/// `(px, py)` of record `t`: each interpolated attribute within the [`DRIVER_UV_ULPS`] bound of
-/// its perspective-correct f64 value (q_i = 1 in affine mode), carried through the mapping by
-/// [`cpu::uv_error_with`]; and the reference's position there.
+/// `(px, py)` of record `t`: each interpolated attribute within the [`DriverPolicy::uv_ulps`]
+/// bound of its perspective-correct f64 value (q_i = 1 in affine mode), carried through the
+/// mapping by [`cpu::uv_error_with`]; and the reference's position there. The driver
+/// interpolates two screen-linear planes, `P = sum b_i f_i q_i` and `Q = sum b_i q_i` (`b_i` the
+/// screen barycentrics, `q_i = 1/w_i`, 1 in affine mode), and divides: with `|dP| <= K u M_P`
+/// and `|dQ| <= K u M_Q` ([`plane_magnitude`]), `|P'/Q' - P/Q| <= (K u M_P + |f| K u M_Q) /
+/// (Q - K u M_Q)`, plus the division and the fragment stage's copy (8u of `|f|`).
 pub fn driver_uv_error(
+    policy: &DriverPolicy,
     t: &RasterTri,
     px: i32,
     py: i32,
@@ -571,7 +558,7 @@ pub fn driver_uv_error(
         Interpolation::Affine => [1.0; 3],
     };
     let qq: f64 = (0..3).map(|i| b[i] * q[i]).sum();
-    let k = DRIVER_UV_ULPS * U;
+    let k = policy.uv_k();
     let mq = plane_magnitude(t, q);
     let err = |f: [f64; 3]| -> (f64, f64) {
         let fq: [f64; 3] = std::array::from_fn(|i| f[i] * q[i]);
@@ -629,9 +616,11 @@ pub struct DriverDiff {
 /// record's bound; colour within the reference sampler's
 /// bounds at the driver's own uv; uv within [`driver_uv_error`] of the reference's f64 uv
 /// where both show the same triangle. uv and colour against the compute
-/// frame are reported besides.
+/// frame are reported besides. The depth, uv and Lambert bounds are `policy`'s.
+#[allow(clippy::too_many_arguments)]
 pub fn check_driver(
     r: &mut CaseResult,
+    policy: &DriverPolicy,
     tris: &[RasterTri],
     params: &RasterParams,
     tex: &Texture2D,
@@ -654,7 +643,7 @@ pub fn check_driver(
     // Pixels where the driver may draw or not: at the far plane.
     let mut far = vec![false; n];
     let mut eps: Vec<f64> = (0..n)
-        .map(|i| visible(i).map_or(0.0, |v| driver_depth_bound(&tris[v])))
+        .map(|i| visible(i).map_or(0.0, |v| driver_depth_bound(&tris[v], policy)))
         .collect();
     for i in 0..n {
         // The visible record's depth within its bound of 1.0: the driver may draw nothing.
@@ -665,7 +654,7 @@ pub fn check_driver(
         }
     }
     for (rec, t) in tris.iter().enumerate() {
-        let bound = driver_depth_bound(t);
+        let bound = driver_depth_bound(t, policy);
         let [x0, y0, x1, y1] = t.bbox;
         for py in y0.max(0)..=y1.min(h as i32 - 1) {
             for px in x0.max(0)..=x1.min(w as i32 - 1) {
@@ -759,9 +748,10 @@ pub fn check_driver(
         d,
         &background,
         None,
+        policy.lambert_k(),
         |_| [f64::NAN; 4],
     )?;
-    check_driver_uv(r, tris, params, d, g)?;
+    check_driver_uv(r, policy, tris, params, d, g)?;
     for i in 0..n {
         if d.ids[i] == 0 || d.ids[i] != g.ids[i] {
             continue;
@@ -791,6 +781,7 @@ pub fn check_driver(
 /// the circle. Other pixels are not judged (NaN on both).
 fn check_driver_uv(
     r: &mut CaseResult,
+    policy: &DriverPolicy,
     tris: &[RasterTri],
     params: &RasterParams,
     d: &RasterOutput,
@@ -818,7 +809,7 @@ fn check_driver_uv(
         }
         let t = &tris[(g.vis[i] & 0xffff_ffff) as usize];
         let (px, py) = ((i % w as usize) as i32, (i / w as usize) as i32);
-        let (err, pos) = driver_uv_error(t, px, py, mode, mapping);
+        let (err, pos) = driver_uv_error(policy, t, px, py, mode, mapping);
         let wts = cpu::weights(t, px, py, mode);
         let uv: [f64; 2] =
             std::array::from_fn(|c| (0..3).map(|j| wts[j] * t.uv[j][c] as f64).sum());
@@ -875,7 +866,8 @@ pub fn run_scene_driver(
     let c = cpu::resolve(&tris, &vis, params, Some(tex))?;
     let mut r = CaseResult::new();
     check_frame(&mut r, &tris, params, tex, &g, &c, &vis)?;
-    let diff = check_driver(&mut r, &tris, params, tex, &d, &g, "compute")?;
+    let policy = DriverPolicy::for_driver(gpu.info().driver_id);
+    let diff = check_driver(&mut r, &policy, &tris, params, tex, &d, &g, "compute")?;
     r.note(format!(
         "{} records; compute {:.2} ms, driver {:.2} ms",
         tris.len(),

@@ -4,23 +4,19 @@
 //! ([`crate::reference::lod::chain`]), computed once and given to every backend, so the
 //! comparison is of the sampling alone (the chain has its own checks).
 
-use anyhow::{bail, ensure, Context, Result};
+use anyhow::{ensure, Context, Result};
 
-use super::sample::Args;
-use super::sample::JobOutput;
-use super::{usage, CliCtx, Outcome, SamplerBackend as B};
-use crate::cases::lod::{LodColumns, DRIVER_LAMBDA_SLACK};
-use crate::compare::{compare, Field, Tolerance};
-use crate::gpu::ops::sample::{self as op, Backend, Coords, Lod, LodPoints};
+use super::sampling::JobOutput;
+use super::{CliCtx, Outcome, SamplerBackend as B};
+use crate::compare::{compare, DriverPolicy, Field, Tolerance};
+use crate::gpu::ops::sample::{self as op, Backend, Coords, Lod};
 use crate::params::lod::{LodParams, Mipmap, SOURCE_EXPLICIT, SOURCE_GRADIENTS};
 use crate::params::mip::full_levels;
-use crate::params::sample2d::GridTransform;
-use crate::params::sampler::{Origin, SamplerParams};
-use crate::reference::lod::{chain, volume_chain, Freedom, LodInput, LodReference};
-use crate::reference::sample2d::grid_points;
+use crate::params::sampler::SamplerParams;
+use crate::reference::lod::{Freedom, LodInput, LodReference};
 use crate::reference::sampler::{Coord, Precision, TexelSource};
 use crate::reference::tolerance::{driver_precision, lavapipe_path};
-use crate::texture::{parse_size2, write_png, Format, Texture2D, Volume};
+use crate::texture::{write_png, Format};
 
 /// The LOD flags of `texmap sample`.
 #[derive(Debug, clap::Args)]
@@ -176,7 +172,7 @@ pub fn read_lod_points(path: &std::path::Path, dims: usize) -> Result<LodPointsF
 
 /// A points file's LOD or gradients per point choose a level: with `--mipmap none` and no
 /// anisotropy (which probes along the gradients) they would change nothing.
-fn check_point_lods(file: &std::path::Path, lod: &LodParams) -> Result<()> {
+pub(super) fn check_point_lods(file: &std::path::Path, lod: &LodParams) -> Result<()> {
     ensure!(
         lod.mipmap != Mipmap::None as u32 || lod.anisotropy > 1,
         "{}: a LOD or gradients per point change nothing with --mipmap none (the default: the \
@@ -189,132 +185,6 @@ fn check_point_lods(file: &std::path::Path, lod: &LodParams) -> Result<()> {
 
 fn field(rows: &[[f64; 4]], w: u32, h: u32) -> Field {
     Field::new(w, h, 4, rows.iter().flatten().copied().collect())
-}
-
-/// Runs `texmap sample` across levels.
-pub fn run(args: &Args, params: &SamplerParams, format: Format, ctx: &CliCtx) -> Result<Outcome> {
-    let backends = super::sampler_backends(&args.run.backend, args.run.compare)?;
-    // Sized before anything is read or allocated: the chain (at most 4/3 of the base) on
-    // each side, and per sample the inputs, every backend's results and the comparison's.
-    let (tw, th) = super::open_spec(&args.input, || Texture2D::planned_size(&args.input))?;
-    let tex_bytes = tw as u64 * th as u64 * format.texel_bytes() as u64;
-    let samples = match (&args.points, &args.size) {
-        (Some(f), _) => std::fs::metadata(f).map(|m| m.len() / 4).unwrap_or(0),
-        (None, Some(s)) => parse_size2(s)
-            .map(|(w, h)| w as u64 * h as u64)
-            .unwrap_or(0),
-        (None, None) => tw as u64 * th as u64,
-    };
-    let gpu_needed = backends.iter().any(|b| *b != B::Cpu);
-    let estimate = crate::budget::Estimate {
-        host: samples * 1024 + 4 * tex_bytes,
-        device: if gpu_needed {
-            samples * 64 + 4 * tex_bytes
-        } else {
-            0
-        },
-    };
-    ctx.check_memory(
-        &format!("sample across levels of a {tw}x{th} texture"),
-        estimate,
-        None,
-    )?;
-    let tex = super::open_spec(&args.input, || Texture2D::open(&args.input, format))?;
-    let size = [tex.width, tex.height];
-    let lower_left = params.origin == Origin::LowerLeft as u32;
-    let (pts, ins, source, grid) = match &args.points {
-        Some(file) => {
-            let (p, i, s) = read_lod_points(file, 2).map_err(usage)?;
-            (p.iter().map(|p| [p[0], p[1]]).collect(), i, s, None)
-        }
-        None => {
-            if args.run.output.is_none() && !args.run.compare {
-                return Err(usage(anyhow::anyhow!(
-                    "a view needs -o OUT.png (or --points FILE, or --compare)"
-                )));
-            }
-            if let Some(out) = &args.run.output {
-                crate::texture::check_image_output(out).map_err(usage)?;
-            }
-            if !(args.scale.is_finite() && args.scale != 0.0 && args.rotate.is_finite()) {
-                return Err(usage(anyhow::anyhow!(
-                    "--scale {} --rotate {}: must be finite (scale non-zero)",
-                    args.scale,
-                    args.rotate
-                )));
-            }
-            let (w, h) = match &args.size {
-                Some(s) => parse_size2(s)
-                    .with_context(|| format!("--size {s}"))
-                    .map_err(usage)?,
-                None => (tex.width, tex.height),
-            };
-            let offset = parse_pair(&args.offset).map_err(usage)?;
-            let t = GridTransform {
-                scale: args.scale,
-                offset,
-                rotate_deg: args.rotate,
-            }
-            .to_params(w, h, lower_left);
-            super::sample::check_view(&t, w, h, size).map_err(usage)?;
-            // A view's gradients: its steps per pixel (constant over the view).
-            let g = [t[1][0], t[1][1], t[2][0], t[2][1]];
-            let p = grid_points(w, h, t);
-            let n = p.len();
-            (
-                p,
-                vec![LodInput::Grad(g); n],
-                SOURCE_GRADIENTS,
-                Some((w, h, t)),
-            )
-        }
-    };
-    let lod = args
-        .lod
-        .params([size[0], size[1], 1], 2, source)
-        .map_err(usage)?;
-    if let Some(file) = &args.points {
-        check_point_lods(file, &lod).map_err(usage)?;
-    }
-    let levels = chain(&tex, lod.levels)?;
-    let columns = LodColumns::new(&ins);
-    let (coords, lp) = match grid {
-        Some((w, h, t)) => (
-            Coords::View {
-                width: w,
-                height: h,
-                transform: t,
-            },
-            LodPoints::View,
-        ),
-        None => (Coords::Points2(&pts), columns.points(source, 2)),
-    };
-    let run = Lod {
-        params: lod,
-        points: lp,
-    };
-    let out = match grid {
-        None => JobOutput::Points(args.run.output.as_deref()),
-        Some((w, h, _)) => JobOutput::Image {
-            width: w,
-            height: h,
-            path: args.run.output.as_deref(),
-        },
-    };
-    run_levels(
-        &LevelsJob {
-            levels: &levels,
-            params,
-            lod: run,
-            coords,
-            points: &pts,
-            inputs: &ins,
-            out,
-            compare: args.run.compare,
-        },
-        &backends,
-        ctx,
-    )
 }
 
 /// One run across levels of `texmap sample` or `texmap volume`: the chain (of 2D textures or
@@ -395,7 +265,7 @@ pub(super) fn run_levels<T: TexelSource, C: Coord>(
     log::debug!("output from {name0}");
     let (w, h) = match job.out {
         JobOutput::Points(path) => {
-            super::sample::write_point_values(path, job.compare, main)?;
+            super::sampling::write_point_values(path, job.compare, main)?;
             (pts.len() as u32, 1)
         }
         JobOutput::Image {
@@ -436,14 +306,17 @@ pub(super) fn run_levels<T: TexelSource, C: Coord>(
                     let info = g.unwrap().info();
                     let (mut dp, mut why) =
                         driver_precision(params, format, info.sub_texel_precision_bits, dims);
-                    if lod.mipmap == Mipmap::Linear as u32
-                        && lavapipe_path(params, format, dims) == "8.8 fixed point"
-                    {
-                        dp.value_abs += 2.0 / 255.0;
-                        why.push_str("; the mip lerp in 8-bit fixed point");
+                    let policy = DriverPolicy::for_driver(info.driver_id);
+                    let fixed_point = lavapipe_path(params, format, dims) == "8.8 fixed point";
+                    if let (true, Some((slack, lerp))) = (
+                        lod.mipmap == Mipmap::Linear as u32,
+                        policy.mip_lerp(fixed_point),
+                    ) {
+                        dp.value_abs += slack;
+                        why.push_str(&format!("; {lerp}"));
                     }
                     let f = Freedom::Spec {
-                        lambda_slack: DRIVER_LAMBDA_SLACK,
+                        lambda_slack: policy.lambda_slack,
                         mip_bits: info.mipmap_precision_bits,
                     };
                     // A NaN LOD or gradient is undefined for a VkSampler: those samples are
@@ -577,77 +450,4 @@ fn box_report<T: TexelSource, C: Coord>(
     }
     outln!()?;
     Ok(())
-}
-
-fn parse_pair(s: &str) -> Result<[f64; 2]> {
-    let parts: Vec<&str> = s.split(',').collect();
-    if parts.len() != 2 {
-        bail!("--offset {s}: expected U,V");
-    }
-    let a: f64 = parts[0].trim().parse().context("--offset")?;
-    let b: f64 = parts[1].trim().parse().context("--offset")?;
-    Ok([a, b])
-}
-
-/// Runs `texmap volume` across levels: a points file of `u v w lod` or
-/// `u v w dudx dvdx dwdx dudy dvdy dwdy` per line (or `u v w`: level 0) with the LOD flags.
-/// The chain is the box chain of `texmap mip --dims WxHxD`.
-pub fn run_volume(
-    args: &super::volume::Args,
-    params: &SamplerParams,
-    format: Format,
-    dims: [u32; 3],
-    ctx: &CliCtx,
-) -> Result<Outcome> {
-    let backends = super::sampler_backends(&args.run.backend, args.run.compare)?;
-    let Some(file) = &args.points else {
-        return Err(usage(anyhow::anyhow!(
-            "a volume is sampled across levels at points only: give --points FILE (`u v w lod` \
-             or `u v w dudx dvdx dwdx dudy dvdy dwdy` per line) instead of --slice"
-        )));
-    };
-    // Sized before anything is read or allocated: the chain (at most 8/7 of the base) on each
-    // side, and per sample the inputs, every backend's results and the comparison's.
-    let vol_bytes = dims.iter().map(|&n| n as u64).product::<u64>() * format.texel_bytes() as u64;
-    let samples = std::fs::metadata(file).map(|m| m.len() / 6).unwrap_or(0);
-    let gpu_needed = backends.iter().any(|b| *b != B::Cpu);
-    ctx.check_memory(
-        &format!(
-            "volume {}x{}x{} {format} across levels",
-            dims[0], dims[1], dims[2]
-        ),
-        crate::budget::Estimate {
-            host: samples * 1024 + 4 * vol_bytes,
-            device: if gpu_needed {
-                samples * 64 + 4 * vol_bytes
-            } else {
-                0
-            },
-        },
-        None,
-    )?;
-    let (pts, ins, source) = read_lod_points(file, 3).map_err(usage)?;
-    let lod = args.lod.params(dims, 3, source).map_err(usage)?;
-    check_point_lods(file, &lod).map_err(usage)?;
-    let vol = super::open_spec(&args.input, || Volume::open(&args.input, dims, format))?;
-    let levels = volume_chain(&vol, lod.levels)?;
-    let columns = LodColumns::new(&ins);
-    let lp = columns.points(source, 3);
-    run_levels(
-        &LevelsJob {
-            levels: &levels,
-            params,
-            lod: Lod {
-                params: lod,
-                points: lp,
-            },
-            coords: Coords::Points3(&pts),
-            points: &pts,
-            inputs: &ins,
-            out: JobOutput::Points(args.run.output.as_deref()),
-            compare: args.run.compare,
-        },
-        &backends,
-        ctx,
-    )
 }

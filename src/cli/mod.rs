@@ -19,6 +19,7 @@ pub mod mip;
 pub mod noise;
 pub mod render;
 pub mod sample;
+pub mod sampling;
 pub mod shaders;
 pub mod volume;
 pub mod watch;

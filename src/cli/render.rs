@@ -10,6 +10,7 @@ use super::{usage, CliCtx, Outcome};
 use crate::cases::raster::check_driver;
 use crate::cases::raster::check_frame_with;
 use crate::cases::CaseResult;
+use crate::compare::DriverPolicy;
 use crate::gpu::ops::raster as op;
 use crate::mesh::{Mesh, MeshPlan};
 use crate::params::lod::{LodParams, SOURCE_GRADIENTS};
@@ -496,7 +497,8 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
         for (name, other) in [("gpu", gpu_frame.as_ref()), ("cpu", cpu_out.as_ref())] {
             let Some(other) = other else { continue };
             let mut r = CaseResult::new();
-            check_driver(&mut r, &tris, &params, &tex, d, other, name)?;
+            let policy = DriverPolicy::for_driver(gpu.as_ref().map_or(0, |g| g.info().driver_id));
+            check_driver(&mut r, &policy, &tris, &params, &tex, d, other, name)?;
             for chk in &r.checks {
                 outln!("driver vs {name}: {}", chk.comparison)?;
                 if !chk.comparison.passed {

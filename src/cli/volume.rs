@@ -1,17 +1,20 @@
 //! `texmap volume`: sample a volume texture (raw file or procedural) with the GLSL sampler, the
 //! CPU reference or the driver's 3D `VkSampler`, at a list of points or over a slice. The run
-//! itself is `texmap sample`'s (`cli::sample::run_job`): this entry point reads a volume
+//! itself is `texmap sample`'s (`cli::sampling::run_job`): this entry point reads a volume
 //! and its points or slice.
 
 use std::path::PathBuf;
 
 use anyhow::{bail, ensure, Context, Result};
 
-use super::sample::{run_job, Job, JobOutput};
-use super::{CliCtx, Outcome};
-use crate::gpu::ops::sample::Coords;
+use super::lod::{check_point_lods, read_lod_points, LevelsJob};
+use super::sampling::{run_job, Job, JobOutput};
+use super::{usage, CliCtx, Outcome, SamplerBackend as B};
+use crate::cases::lod::LodColumns;
+use crate::gpu::ops::sample::{Coords, Lod};
 use crate::params::sampler::{Filter, SamplerParams};
 use crate::params::volume::VolumeGrid;
+use crate::reference::lod::volume_chain;
 use crate::texture::{parse_dims, parse_size2, Format, Volume};
 
 /// Arguments of `texmap volume`.
@@ -29,7 +32,7 @@ pub struct Args {
     #[arg(long, default_value = "trilinear")]
     pub filter: String,
     #[command(flatten)]
-    pub sampler: super::sample::SamplerArgs,
+    pub sampler: super::sampling::SamplerArgs,
     /// Sample at the `u v w` triples of FILE (or `u v w lod`, or `u v w dudx dvdx dwdx dudy
     /// dvdy dwdy` across levels); prints `r g b a` per point (to -o if given).
     #[arg(long, value_name = "FILE")]
@@ -42,7 +45,7 @@ pub struct Args {
     pub size: Option<String>,
     /// `-o`, `--golden`, `--backend`, `--compare`.
     #[command(flatten)]
-    pub run: super::sample::RunArgs,
+    pub run: super::sampling::RunArgs,
     /// Across levels (points only): `--mipmap`, `--levels`, `--lod-bias`, `--min-lod`,
     /// `--max-lod`, `--mip-bits`, `--anisotropy`.
     #[command(flatten)]
@@ -105,7 +108,7 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
                 "give exactly one of --points FILE and --slice AXIS=K"
             )));
         }
-        return super::lod::run_volume(args, &params, format, dims, ctx);
+        return run_across_levels(args, &params, format, dims, ctx);
     }
     let backends = super::sampler_backends(&args.run.backend, args.run.compare)?;
     if args.points.is_some() == args.slice.is_some() {
@@ -232,6 +235,69 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
         },
         &backends,
         gpu.as_ref(),
+        ctx,
+    )
+}
+
+/// Runs `texmap volume` across levels: a points file of `u v w lod` or
+/// `u v w dudx dvdx dwdx dudy dvdy dwdy` per line (or `u v w`: level 0) with the LOD flags.
+/// The chain is the box chain of `texmap mip --dims WxHxD`.
+fn run_across_levels(
+    args: &Args,
+    params: &SamplerParams,
+    format: Format,
+    dims: [u32; 3],
+    ctx: &CliCtx,
+) -> Result<Outcome> {
+    let backends = super::sampler_backends(&args.run.backend, args.run.compare)?;
+    let Some(file) = &args.points else {
+        return Err(usage(anyhow::anyhow!(
+            "a volume is sampled across levels at points only: give --points FILE (`u v w lod` \
+             or `u v w dudx dvdx dwdx dudy dvdy dwdy` per line) instead of --slice"
+        )));
+    };
+    // Sized before anything is read or allocated: the chain (at most 8/7 of the base) on each
+    // side, and per sample the inputs, every backend's results and the comparison's.
+    let vol_bytes = dims.iter().map(|&n| n as u64).product::<u64>() * format.texel_bytes() as u64;
+    let samples = std::fs::metadata(file).map(|m| m.len() / 6).unwrap_or(0);
+    let gpu_needed = backends.iter().any(|b| *b != B::Cpu);
+    ctx.check_memory(
+        &format!(
+            "volume {}x{}x{} {format} across levels",
+            dims[0], dims[1], dims[2]
+        ),
+        crate::budget::Estimate {
+            host: samples * 1024 + 4 * vol_bytes,
+            device: if gpu_needed {
+                samples * 64 + 4 * vol_bytes
+            } else {
+                0
+            },
+        },
+        None,
+    )?;
+    let (pts, ins, source) = read_lod_points(file, 3).map_err(usage)?;
+    let lod = args.lod.params(dims, 3, source).map_err(usage)?;
+    check_point_lods(file, &lod).map_err(usage)?;
+    let vol = super::open_spec(&args.input, || Volume::open(&args.input, dims, format))?;
+    let levels = volume_chain(&vol, lod.levels)?;
+    let columns = LodColumns::new(&ins);
+    let lp = columns.points(source, 3);
+    super::lod::run_levels(
+        &LevelsJob {
+            levels: &levels,
+            params,
+            lod: Lod {
+                params: lod,
+                points: lp,
+            },
+            coords: Coords::Points3(&pts),
+            points: &pts,
+            inputs: &ins,
+            out: JobOutput::Points(args.run.output.as_deref()),
+            compare: args.run.compare,
+        },
+        &backends,
         ctx,
     )
 }

@@ -8,6 +8,9 @@
 
 pub mod checks;
 mod evidence;
+pub mod policy;
+
+pub use policy::DriverPolicy;
 
 use std::fmt;
 

@@ -79,6 +79,8 @@ pub struct DeviceInfo {
     pub api_version: String,
     /// Driver name and info (VkPhysicalDeviceDriverProperties).
     pub driver: String,
+    /// The driver's raw `VkDriverId` (VkPhysicalDeviceDriverProperties).
+    pub driver_id: u32,
     /// Vulkan conformance version the driver claims.
     pub conformance_version: String,
     /// Fraction bits of texel weights in the driver's filtering.
@@ -628,6 +630,7 @@ fn describe(
         rank_reason: String::new(),
         api_version: vk_version(props.api_version),
         driver: format!("{} ({})", c(&driver.driver_name), c(&driver.driver_info)),
+        driver_id: driver.driver_id.as_raw() as u32,
         conformance_version: format!("{}.{}.{}.{}", cv.major, cv.minor, cv.subminor, cv.patch),
         sub_texel_precision_bits: limits.sub_texel_precision_bits,
         mipmap_precision_bits: limits.mipmap_precision_bits,

@@ -1,0 +1,458 @@
+//! What `texmap sample` and `texmap volume` share: the sampler and output flags, the view
+//! check, and the one run loop (`run_job`) that runs a job on its backends and compares them.
+//! `cli::lod` runs the same jobs across mip levels.
+
+use std::path::PathBuf;
+
+use anyhow::{ensure, Context, Result};
+
+use super::{usage, CliCtx, Outcome};
+use crate::compare::{compare, Comparison, Field, Tolerance};
+use crate::gpu::ops::sample::{self as op, Backend, Output};
+use crate::params::sampler::{
+    parse_border, parse_wraps, Convention, Filter, Origin, SamplerParams, MAX_SUBTEXEL_BITS,
+    POSITION_LIMIT,
+};
+use crate::reference::sampler::{
+    sample_values, sample_with_bounds, Coord, Precision, Sample, TexelSource,
+};
+use crate::reference::tolerance::driver_precision;
+use crate::texture::{write_png, write_rgba8, Format};
+
+/// The output and backend flags `texmap sample` and `texmap volume` share.
+#[derive(Debug, clap::Args)]
+pub struct RunArgs {
+    /// Output: an image (PNG; JPEG without alpha) for a view or slice, a text file for
+    /// --points (default stdout).
+    #[arg(short = 'o', long = "output", value_name = "OUT")]
+    pub output: Option<PathBuf>,
+    /// `--golden FILE.png`, `--update-golden`, `--tolerance`.
+    #[command(flatten)]
+    pub golden: super::golden::GoldenArgs,
+    /// gpu (the GLSL sampler), cpu (the reference) or driver (VkSampler), default gpu. With
+    /// --compare, a comma-separated list restricts the comparison to those backends (default:
+    /// all three); the output is the first one's.
+    #[arg(long, value_enum, value_delimiter = ',')]
+    pub backend: Vec<super::SamplerBackend>,
+    /// Run every available backend (or those of --backend) on the same input and print the
+    /// verdict per pair.
+    #[arg(long)]
+    pub compare: bool,
+}
+
+/// The sampler flags `texmap sample` and `texmap volume` share (the filter is each command's).
+#[derive(Debug, clap::Args)]
+pub struct SamplerArgs {
+    /// Wrap mode for every axis, or one per axis (`U,V`; volumes `U,V,W`): repeat,
+    /// mirrored-repeat, clamp-to-edge, clamp-to-border, mirror-clamp-to-edge.
+    #[arg(long, default_value = "repeat")]
+    pub wrap: String,
+    /// Texel convention: center (Vulkan) or corner (the seed's formula).
+    #[arg(long, default_value = "center")]
+    pub texel: String,
+    /// uv origin: upper-left (Vulkan) or lower-left (the seed; flips v).
+    #[arg(long, default_value = "upper-left")]
+    pub origin: String,
+    /// Border colour for clamp-to-border: transparent-black, opaque-black, opaque-white or
+    /// R,G,B,A (linear).
+    #[arg(long, default_value = "transparent-black")]
+    pub border: String,
+    /// Weights in N fraction bits (0: exact float weights).
+    #[arg(long, default_value_t = 0)]
+    pub subtexel_bits: u32,
+}
+
+impl SamplerArgs {
+    /// The sampler description these flags and `filter` ask for, over `dims` axes.
+    pub fn params(&self, filter: Filter, dims: usize) -> Result<SamplerParams> {
+        let wraps = parse_wraps(&self.wrap, dims).context("--wrap")?;
+        let conv: Convention = self.texel.parse().context("--texel")?;
+        let origin: Origin = self.origin.parse().context("--origin")?;
+        ensure!(
+            self.subtexel_bits <= MAX_SUBTEXEL_BITS,
+            "--subtexel-bits {}: expected 0 (exact) to {MAX_SUBTEXEL_BITS}",
+            self.subtexel_bits
+        );
+        let p = SamplerParams::new(filter, wraps, conv, origin)
+            .with_subtexel_bits(self.subtexel_bits)
+            .with_border(parse_border(&self.border).context("--border")?);
+        p.validate(dims)?;
+        Ok(p)
+    }
+}
+
+/// Checks that the view's coordinates are representable: finite in f32, and within the
+/// sampler's position limit over a `size` texture (else every sample would be transparent
+/// black, silently).
+pub(super) fn check_view(t: &[[f32; 2]; 3], w: u32, h: u32, size: [u32; 2]) -> Result<()> {
+    let [o, dx, dy] = t;
+    for y in [0.0, h as f64] {
+        for x in [0.0, w as f64] {
+            for a in 0..2 {
+                let uv = o[a] as f64 + dx[a] as f64 * x + dy[a] as f64 * y;
+                ensure!(
+                    uv.is_finite() && (uv * size[a] as f64).abs() <= POSITION_LIMIT,
+                    "the view reaches uv {uv:e} on axis {}, beyond what the sampler resolves \
+                     (|uv x texture size| <= {POSITION_LIMIT:e}, coordinates finite in f32); \
+                     choose a smaller --offset/--scale",
+                    ["u", "v"][a]
+                );
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Writes sampled values a line each (`r g b a` as [`decimal`]s) to `output`, or to standard
+/// output when there is none and `quiet` is false (under `--compare` the verdicts are the output).
+pub fn write_point_values(
+    output: Option<&std::path::Path>,
+    quiet: bool,
+    values: &[[f32; 4]],
+) -> Result<()> {
+    let mut text = String::new();
+    for v in values {
+        let cols: Vec<String> = v.iter().map(|&c| decimal(c)).collect();
+        text.push_str(&cols.join(" "));
+        text.push('\n');
+    }
+    match output {
+        Some(path) => std::fs::write(path, &text)
+            .with_context(|| format!("cannot write {}", path.display()))?,
+        None if !quiet => super::out::write_bytes(text.as_bytes())?,
+        None => {}
+    }
+    Ok(())
+}
+
+/// A number with at least 9 significant digits, as a decimal.
+pub fn decimal(v: f32) -> String {
+    if v.is_nan() {
+        return "nan".into();
+    }
+    if v.is_infinite() {
+        return if v > 0.0 { "inf".into() } else { "-inf".into() };
+    }
+    if v == 0.0 {
+        return "0.00000000".into();
+    }
+    let mag = (v.abs() as f64).log10().floor() as i32;
+    let decimals = (8 - mag).clamp(0, 60) as usize;
+    format!("{v:.decimals$}")
+}
+
+struct Run {
+    name: &'static str,
+    values: Vec<[f32; 4]>,
+}
+
+/// One sampling run of `texmap sample` or `texmap volume`: the image, its sampler, the
+/// coordinates (as the GPU takes them, and as a list where the reference or a comparison
+/// needs one) and where the output goes.
+pub(super) struct Job<'a, T, C> {
+    /// A 2D texture or a volume.
+    pub image: &'a T,
+    /// The sampler description.
+    pub params: SamplerParams,
+    /// The coordinates as the GPU backends take them.
+    pub coords: op::Coords<'a>,
+    /// Every sample's coordinate (empty where only GPU backends run a grid).
+    pub points: &'a [C],
+    /// Where the first backend's values go.
+    pub out: JobOutput<'a>,
+    /// Print the verdict per pair of backends.
+    pub compare: bool,
+    /// GPU results stored as unorm8 (an 8-bit image output from GPU backends alone).
+    pub unorm8: bool,
+}
+
+/// Where a [`Job`]'s values go.
+pub(super) enum JobOutput<'a> {
+    /// `r g b a` per point, to the file or (unless comparing) standard output.
+    Points(Option<&'a std::path::Path>),
+    /// A `width` x `height` image, to the file if there is one.
+    Image {
+        /// Width.
+        width: u32,
+        /// Height.
+        height: u32,
+        /// The image file.
+        path: Option<&'a std::path::Path>,
+    },
+}
+
+/// Runs `job` on `backends` (the one run loop of `texmap sample` and `texmap volume`): the
+/// output is the first backend's; with `--compare`, the verdict per pair.
+pub(super) fn run_job<T, C>(
+    job: &Job<T, C>,
+    backends: &[super::SamplerBackend],
+    gpu: Option<&crate::gpu::Gpu>,
+    ctx: &CliCtx,
+) -> Result<Outcome>
+where
+    T: TexelSource,
+    C: Coord + std::fmt::Debug,
+{
+    use super::SamplerBackend as B;
+    let params = &job.params;
+    let (dims, format) = (job.image.dims(), job.image.format());
+    let mut runs: Vec<Run> = Vec::new();
+    let mut skipped: Vec<String> = Vec::new();
+    let want_driver = backends.contains(&B::Driver);
+    let driver_why = match gpu {
+        Some(g) => op::driver_unsupported(params, dims, g.info()).map(|e| e.to_string()),
+        None => Some("driver: no GPU opened".to_string()),
+    };
+    let gt = match gpu {
+        Some(g) => Some(op::upload_chain(
+            g,
+            std::slice::from_ref(job.image),
+            want_driver && driver_why.is_none(),
+        )?),
+        None => None,
+    };
+    let mut bytes8: Option<Vec<[u8; 4]>> = None;
+    for b in backends {
+        match *b {
+            B::Gpu | B::Driver => {
+                let backend = if *b == B::Gpu {
+                    Backend::Glsl
+                } else {
+                    Backend::Driver
+                };
+                if *b == B::Driver {
+                    if let Some(why) = &driver_why {
+                        if job.compare {
+                            skipped.push(why.clone());
+                            continue;
+                        }
+                        return Err(usage(anyhow::anyhow!("{why}; use --backend gpu or cpu")));
+                    }
+                }
+                let (g, gt) = (gpu.unwrap(), gt.as_ref().unwrap());
+                let out = if job.unorm8 {
+                    Output::Unorm8
+                } else {
+                    Output::F32
+                };
+                let prepared = op::prepare(g, gt, params, job.coords, backend, out)?;
+                let ms = prepared.run(g)? * 1e-6;
+                log::info!("{} ({backend:?}, {dims}D): {ms:.3} ms GPU time", b.name());
+                let values = if job.unorm8 {
+                    bytes8 = Some(prepared.read_unorm8(g)?);
+                    Vec::new()
+                } else {
+                    prepared.read(g)?
+                };
+                runs.push(Run {
+                    name: b.name(),
+                    values,
+                });
+            }
+            B::Cpu => {
+                let v = sample_values(job.image, params, job.points)?;
+                runs.push(Run {
+                    name: "cpu",
+                    values: v.iter().map(|s| s.map(|c| c as f32)).collect(),
+                });
+            }
+        }
+    }
+    // The output is the first backend's (the one given, or gpu).
+    let main = runs.first().context("no backend ran")?;
+    match job.out {
+        JobOutput::Points(path) => write_point_values(path, job.compare, &main.values)?,
+        JobOutput::Image {
+            width,
+            height,
+            path: Some(out),
+        } => match bytes8.take() {
+            Some(b) => write_rgba8(out, width, height, bytemuck::cast_vec(b))?,
+            None => write_png(
+                out,
+                width,
+                height,
+                &main.values,
+                format == Format::Rgba8Srgb,
+            )?,
+        },
+        JobOutput::Image { path: None, .. } => {}
+    }
+    let mut outcome = Outcome::Success;
+    if job.compare {
+        for s in &skipped {
+            outln!("skipped: {s}")?;
+        }
+        let (verdicts, notes) = pair_verdicts(job.image, params, job.points, &runs, gpu)?;
+        for n in notes {
+            outln!("{n}")?;
+        }
+        for c in verdicts {
+            outln!("{c}")?;
+            if !c.passed {
+                outcome = Outcome::Failure;
+            }
+        }
+    }
+    if let Some(g) = gpu {
+        ctx.check_validation(g)?;
+    }
+    Ok(outcome)
+}
+
+fn to_field(rows: impl Iterator<Item = [f64; 4]>) -> Field {
+    let data: Vec<f64> = rows.flatten().collect();
+    Field::new((data.len() / 4) as u32, 1, 4, data)
+}
+
+/// GPU vs CPU (bounds and value), driver vs CPU (bounds), GPU vs driver.
+fn pair_verdicts<T: TexelSource, C: Coord + std::fmt::Debug>(
+    tex: &T,
+    params: &SamplerParams,
+    points: &[C],
+    runs: &[Run],
+    gpu: Option<&crate::gpu::Gpu>,
+) -> Result<(Vec<Comparison>, Vec<String>)> {
+    let (dims, format) = (tex.dims(), tex.format());
+    let get = |n: &str| runs.iter().find(|r| r.name == n);
+    let mut notes = Vec::new();
+    // The driver's result at a NaN or infinite coordinate is undefined by the Vulkan spec: those
+    // points are reported apart (counted, listed), not judged, in the driver's pairs.
+    let bad: Vec<usize> = (0..points.len())
+        .filter(|&i| !points[i].uvw().iter().all(|c| c.is_finite()))
+        .collect();
+    let kept: Vec<usize> = (0..points.len())
+        .filter(|&i| points[i].uvw().iter().all(|c| c.is_finite()))
+        .collect();
+    let driver_points: Vec<C> = kept.iter().map(|&i| points[i]).collect();
+    let subset = |r: &Run| Run {
+        name: r.name,
+        values: kept.iter().map(|&i| r.values[i]).collect(),
+    };
+    if !bad.is_empty() && get("driver").is_some() {
+        let d = get("driver").unwrap();
+        let listed: Vec<String> = bad
+            .iter()
+            .take(20)
+            .map(|&i| {
+                let v: Vec<String> = d.values[i].iter().map(|&c| decimal(c)).collect();
+                let p: Vec<String> = points[i].uvw()[..dims]
+                    .iter()
+                    .map(|c| c.to_string())
+                    .collect();
+                format!("#{i} ({}) -> {}", p.join(", "), v.join(" "))
+            })
+            .collect();
+        notes.push(format!(
+            "driver: {} of {} points have NaN or infinite coordinates, where VkSampler's result \
+             is undefined; reported apart, not judged: {}{}",
+            bad.len(),
+            points.len(),
+            listed.join("; "),
+            if bad.len() > 20 { "; ..." } else { "" }
+        ));
+    }
+    let as_field = |r: &Run| to_field(r.values.iter().map(|v| v.map(|c| c as f64)));
+    let filter = params.filter()?;
+    let mut out = Vec::new();
+    let prec = Precision::f32_sampler(params, dims);
+    let s: Vec<Sample> = sample_with_bounds(tex, params, points, &prec)?;
+    let ref_field = to_field(s.iter().map(|s| s.value));
+    let bounds = |s: &[Sample], why: String| Tolerance::Bounds {
+        lo: to_field(s.iter().map(|s| s.lo)),
+        hi: to_field(s.iter().map(|s| s.hi)),
+        why,
+    };
+    if let Some(g) = get("gpu") {
+        out.push(compare(
+            "gpu vs cpu (bounds)",
+            &as_field(g),
+            &ref_field,
+            &bounds(
+                &s,
+                "f32 coordinates, the sampler's weights, f32 filtering".into(),
+            ),
+        )?);
+        let r = crate::reference::sampler::Reference::new(tex, dims, params)?;
+        let tol = if r.is_integer_path() {
+            Tolerance::Exact
+        } else {
+            let (lo, hi) = crate::reference::tolerance::value_bounds(&s, filter, dims)
+                .map_err(|e| anyhow::anyhow!("gpu vs cpu (value): {e}"))?;
+            Tolerance::Bounds {
+                lo: to_field(lo.into_iter()),
+                hi: to_field(hi.into_iter()),
+                why: crate::reference::tolerance::value_bounds_why(filter, dims),
+            }
+        };
+        let reference = if r.is_integer_path() {
+            to_field(s.iter().map(|s| s.value.map(|c| c as f32 as f64)))
+        } else {
+            ref_field.clone()
+        };
+        out.push(compare(
+            "gpu vs cpu (value)",
+            &as_field(g),
+            &reference,
+            &tol,
+        )?);
+    }
+    if let (Some(d), Some(gpu)) = (get("driver"), gpu) {
+        let (d, g) = (&subset(d), get("gpu").map(subset));
+        let points = &driver_points[..];
+        let bits = gpu.info().sub_texel_precision_bits;
+        let (dprec, why) = driver_precision(params, format, bits, dims);
+        let ds = sample_with_bounds(tex, params, points, &dprec)?;
+        out.push(compare(
+            "driver vs cpu (bounds)",
+            &as_field(d),
+            &to_field(ds.iter().map(|s| s.value)),
+            &bounds(&ds, why),
+        )?);
+        if let Some(g) = &g {
+            // Both inside the driver's interval means they differ by at most its width.
+            let gf = as_field(g);
+            let width: Vec<f64> = ds
+                .iter()
+                .flat_map(|s| (0..4).map(move |c| s.hi[c] - s.lo[c]))
+                .collect();
+            let lo = Field::new(
+                gf.width,
+                1,
+                4,
+                gf.data.iter().zip(&width).map(|(v, w)| v - w).collect(),
+            );
+            let hi = Field::new(
+                gf.width,
+                1,
+                4,
+                gf.data.iter().zip(&width).map(|(v, w)| v + w).collect(),
+            );
+            out.push(compare(
+                "driver vs gpu",
+                &as_field(d),
+                &gf,
+                &Tolerance::Bounds {
+                    lo,
+                    hi,
+                    why: "within the width of the driver's CPU interval of the GPU value".into(),
+                },
+            )?);
+        }
+    }
+    Ok((out, notes))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::decimal;
+
+    #[test]
+    fn decimals_keep_nine_significant_digits() {
+        assert_eq!(decimal(0.5), "0.500000000");
+        assert_eq!(decimal(1.0 / 255.0), "0.00392156886");
+        assert_eq!(decimal(12.5), "12.5000000");
+        assert_eq!(decimal(0.0), "0.00000000");
+        assert_eq!(decimal(f32::NAN), "nan");
+    }
+}
