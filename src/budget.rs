@@ -7,9 +7,14 @@
 //! CPU device (lavapipe) device memory is host memory, so both sides count against the host
 //! budget together.
 
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::OnceLock;
 
 static HOST_LIMIT: OnceLock<u64> = OnceLock::new();
+
+/// Bytes of device memory held now by live buffers and images, every device of the process
+/// together (the budget is the process's).
+static DEVICE_LIVE: AtomicU64 = AtomicU64::new(0);
 
 /// Host bytes assumed where `/proc/meminfo` cannot be read.
 const FALLBACK_HOST_BYTES: u64 = 4 << 30;
@@ -149,7 +154,11 @@ impl Estimate {
     /// Checks the estimate against the host budget and, when `device` is given (the largest
     /// device-local heap and whether device memory is host memory), the device's.
     pub fn check(&self, what: &str, device: Option<(u64, bool)>) -> Result<(), OverBudget> {
-        let detail = format!("host {}, device {}", mib(self.host), mib(self.device));
+        let mut detail = format!("host {}, device {}", mib(self.host), mib(self.device));
+        let live = device_live();
+        if device.is_some() && live > 0 {
+            detail.push_str(&format!(", device memory in use {}", mib(live)));
+        }
         let host_limit = host_limit();
         let over = |need, budget, budget_name, hint| OverBudget {
             what: what.to_string(),
@@ -159,19 +168,78 @@ impl Estimate {
             budget_name,
             hint,
         };
-        const HOST_HINT: &str = ", or raise --memory-limit (TEXMAP_MEMORY_LIMIT)";
-        // On a CPU device both sides are the same memory.
+        // On a CPU device both sides are the same memory; device memory already held counts.
+        let live = if device.is_some() { device_live() } else { 0 };
         let shared = device.is_some_and(|(_, shared)| shared);
-        let host_need = if shared { self.total() } else { self.host };
+        let host_need = if shared {
+            self.total().saturating_add(live)
+        } else {
+            self.host
+        };
         if host_need > host_limit {
             return Err(over(host_need, host_limit, "host memory budget", HOST_HINT));
         }
         if let Some((heap, _)) = device {
-            if self.device > heap {
-                return Err(over(self.device, heap, "device's memory heap", ""));
+            let need = self.device.saturating_add(live);
+            if need > heap {
+                return Err(over(need, heap, "device's memory heap", ""));
             }
         }
         Ok(())
+    }
+}
+
+const HOST_HINT: &str = ", or raise --memory-limit (TEXMAP_MEMORY_LIMIT)";
+
+/// Device bytes held now by live buffers and images ([`reserve_device`]).
+pub fn device_live() -> u64 {
+    DEVICE_LIVE.load(Ordering::Relaxed)
+}
+
+/// Device bytes held against the budget until dropped ([`reserve_device`]).
+#[derive(Debug)]
+#[must_use = "dropping the reservation releases it"]
+pub struct DeviceReservation(u64);
+
+impl Drop for DeviceReservation {
+    fn drop(&mut self) {
+        DEVICE_LIVE.fetch_sub(self.0, Ordering::Relaxed);
+    }
+}
+
+/// Holds `bytes` more of device memory for `what`, refused where the live total would pass the
+/// budget: on a CPU device (`device` = the heap and whether device memory is host memory,
+/// [`crate::gpu::DeviceInfo::memory_side`]'s pair) the host budget, elsewhere the heap. Each
+/// request is also sized before by its [`Estimate`]; this holds the sum of what stays
+/// allocated, however many requests make it.
+pub fn reserve_device(
+    what: &str,
+    bytes: u64,
+    device: (u64, bool),
+) -> Result<DeviceReservation, OverBudget> {
+    let (heap, shared) = device;
+    let (budget, budget_name, hint) = if shared {
+        (host_limit().min(heap), "host memory budget", HOST_HINT)
+    } else {
+        (heap, "device's memory heap", "")
+    };
+    let mut live = DEVICE_LIVE.load(Ordering::Relaxed);
+    loop {
+        let need = live.saturating_add(bytes);
+        if need > budget {
+            return Err(OverBudget {
+                what: what.to_string(),
+                need,
+                detail: format!("device memory: {} in use, {} more", mib(live), mib(bytes)),
+                budget,
+                budget_name,
+                hint,
+            });
+        }
+        match DEVICE_LIVE.compare_exchange_weak(live, need, Ordering::Relaxed, Ordering::Relaxed) {
+            Ok(_) => return Ok(DeviceReservation(bytes)),
+            Err(now) => live = now,
+        }
     }
 }
 

@@ -9,6 +9,7 @@ use gpu_allocator::MemoryLocation;
 
 use super::device::DeviceShared;
 use super::{conv, GpuError, VkResultExt};
+use crate::budget::DeviceReservation;
 
 /// What the memory of a buffer is for; the allocator chooses the memory type from it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -31,15 +32,22 @@ impl MemoryIntent {
     }
 }
 
-/// Memory for a resource with `requirements`, placed by `intent`.
+/// Memory for a resource with `requirements`, placed by `intent`, held against the budget by
+/// the live total ([`crate::budget::reserve_device`]) for as long as the reservation lives.
 fn allocate(
     shared: &DeviceShared,
     name: &str,
     requirements: vk::MemoryRequirements,
     intent: MemoryIntent,
     linear: bool,
-) -> Result<Allocation, GpuError> {
-    shared
+) -> Result<(Allocation, DeviceReservation), GpuError> {
+    let reserved = crate::budget::reserve_device(
+        &format!("GPU memory for {name}"),
+        requirements.size,
+        shared.info.memory_side(),
+    )
+    .map_err(|e| GpuError::OverBudget(Box::new(e)))?;
+    let allocation = shared
         .allocator
         .lock()
         .unwrap()
@@ -53,7 +61,8 @@ fn allocate(
         .map_err(|e| GpuError::Alloc {
             name: name.to_string(),
             message: e.to_string(),
-        })
+        })?;
+    Ok((allocation, reserved))
 }
 
 /// A buffer, as plain data (usable as a cache key).
@@ -85,6 +94,8 @@ impl BufferDesc {
 pub struct Buffer {
     pub(super) raw: vk::Buffer,
     allocation: Option<Allocation>,
+    /// Its bytes in the live device total (kept, not released, when the buffer is leaked).
+    reserved: Option<DeviceReservation>,
     desc: BufferDesc,
     shared: Arc<DeviceShared>,
 }
@@ -107,14 +118,15 @@ impl Buffer {
         let raw = unsafe { dev.create_buffer(&info, None) }.vk("vkCreateBuffer")?;
         // SAFETY: `raw` is a live buffer of `dev`.
         let requirements = unsafe { dev.get_buffer_memory_requirements(raw) };
-        let allocation = match allocate(shared, &desc.name, requirements, desc.intent, true) {
-            Ok(a) => a,
-            Err(e) => {
-                // SAFETY: not bound, not in use.
-                unsafe { dev.destroy_buffer(raw, None) };
-                return Err(e);
-            }
-        };
+        let (allocation, reserved) =
+            match allocate(shared, &desc.name, requirements, desc.intent, true) {
+                Ok(a) => a,
+                Err(e) => {
+                    // SAFETY: not bound, not in use.
+                    unsafe { dev.destroy_buffer(raw, None) };
+                    return Err(e);
+                }
+            };
         // SAFETY: the allocation satisfies `requirements` and is bound once.
         unsafe { dev.bind_buffer_memory(raw, allocation.memory(), allocation.offset()) }
             .vk("vkBindBufferMemory")?;
@@ -122,6 +134,7 @@ impl Buffer {
         Ok(Self {
             raw,
             allocation: Some(allocation),
+            reserved: Some(reserved),
             desc: desc.clone(),
             shared: shared.clone(),
         })
@@ -175,8 +188,10 @@ impl Buffer {
 impl Drop for Buffer {
     fn drop(&mut self) {
         if self.shared.is_lost() {
-            // A lost submission may still read or write it: leak the buffer and its memory.
+            // A lost submission may still read or write it: leak the buffer and its memory,
+            // which stays in the live total.
             std::mem::forget(self.allocation.take());
+            std::mem::forget(self.reserved.take());
             return;
         }
         // SAFETY: submissions are waited on before returning, and the device is not lost, so
@@ -220,6 +235,8 @@ pub struct Image {
     pub(super) raw: vk::Image,
     pub(super) view: vk::ImageView,
     allocation: Option<Allocation>,
+    /// Its bytes in the live device total (kept, not released, when the image is leaked).
+    reserved: Option<DeviceReservation>,
     desc: ImageDesc,
     shared: Arc<DeviceShared>,
 }
@@ -279,7 +296,7 @@ impl Image {
         })?;
         // SAFETY: live image of `dev`.
         let requirements = unsafe { dev.get_image_memory_requirements(raw) };
-        let allocation = match allocate(
+        let (allocation, reserved) = match allocate(
             shared,
             &desc.name,
             requirements,
@@ -312,6 +329,7 @@ impl Image {
             raw,
             view,
             allocation: Some(allocation),
+            reserved: Some(reserved),
             desc: desc.clone(),
             shared: shared.clone(),
         })
@@ -331,8 +349,10 @@ impl Image {
 impl Drop for Image {
     fn drop(&mut self) {
         if self.shared.is_lost() {
-            // A lost submission may still use it: leak the image, its view and its memory.
+            // A lost submission may still use it: leak the image, its view and its memory,
+            // which stays in the live total.
             std::mem::forget(self.allocation.take());
+            std::mem::forget(self.reserved.take());
             return;
         }
         // SAFETY: the GPU no longer uses it (every submission is waited on; none was lost).

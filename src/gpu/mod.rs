@@ -85,6 +85,9 @@ pub enum GpuError {
         /// The allocator's message.
         message: String,
     },
+    /// An allocation the budget refuses: the live device total would pass it.
+    #[error(transparent)]
+    OverBudget(Box<crate::budget::OverBudget>),
     /// A submission did not finish in time.
     #[error("the GPU did not finish {what} within {timeout:?} (a hung or runaway dispatch)")]
     Timeout {
