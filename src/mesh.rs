@@ -320,18 +320,105 @@ impl Mesh {
     }
 }
 
-/// Triangles the faces of an OBJ file make (`n - 2` for a polygon of `n` corners), counted
-/// without building the mesh or checking indices, so a load can be sized before it allocates.
-pub fn obj_triangle_count(bytes: &[u8]) -> u64 {
-    Statements::new(bytes)
-        .map(|(_, s)| {
-            let mut words = s.split_whitespace();
-            match words.next() {
-                Some("f") => (words.count() as u64).saturating_sub(2),
-                _ => 0,
+/// What the statements of an OBJ file count to, without building the mesh or checking
+/// indices, so a load can be sized before it allocates: [`plan`]'s streaming pre-scan, the one
+/// OBJ counter, over the reader's own [`Statements`] (continuations, comments and a
+/// byte-order mark as the reader takes them).
+#[derive(Debug, Default, Clone, Copy, PartialEq, Eq)]
+struct ObjCounts {
+    /// `v`, `vt` and `vn` statements.
+    attributes: u64,
+    /// Face corners.
+    corners: u64,
+    /// `f` statements.
+    faces: u64,
+    /// Triangles the faces make (`n - 2` for `n` corners).
+    triangles: u64,
+}
+
+impl ObjCounts {
+    /// Counts one statement (as [`Statements`] yields it).
+    fn add(&mut self, stmt: &str) {
+        let mut words = stmt.split_whitespace();
+        match words.next() {
+            Some("v" | "vt" | "vn") => self.attributes += 1,
+            Some("f") => {
+                let n = words.count() as u64;
+                self.corners += n;
+                self.faces += 1;
+                self.triangles += n.saturating_sub(2);
             }
-        })
-        .sum()
+            _ => {}
+        }
+    }
+
+    /// The counts of a whole OBJ text in memory (the tests' view of [`Self::scan`]).
+    #[cfg(test)]
+    fn of(bytes: &[u8]) -> Self {
+        Self::scan(bytes, bytes.len()).expect("a slice reads without error")
+    }
+
+    /// The counts of the OBJ text `reader` yields, read in blocks of `block` bytes: each
+    /// block's whole statements (up to the last line that does not continue) go through
+    /// [`Statements`], the rest waits for the next block, so the count is exact and the
+    /// memory one block plus the longest continued statement.
+    fn scan(mut reader: impl std::io::Read, block: usize) -> std::io::Result<Self> {
+        let mut c = Self::default();
+        let (mut buf, mut chunk) = (Vec::new(), vec![0u8; block.max(1)]);
+        let (mut line, mut first) = (0, true);
+        loop {
+            let n = match reader.read(&mut chunk) {
+                Ok(n) => n,
+                Err(e) if e.kind() == std::io::ErrorKind::Interrupted => continue,
+                Err(e) => return Err(e),
+            };
+            buf.extend_from_slice(&chunk[..n]);
+            let end = if n == 0 {
+                buf.len()
+            } else {
+                match whole_statements_end(&buf) {
+                    Some(e) => e,
+                    None => continue,
+                }
+            };
+            let mut st = Statements::resume(&buf[..end], line, first);
+            for (_, s) in &mut st {
+                c.add(&s);
+            }
+            (line, first) = (st.line, false);
+            buf.drain(..end);
+            if n == 0 {
+                return Ok(c);
+            }
+        }
+    }
+}
+
+/// The end of the last whole statement in `buf`: just past the last newline whose line does
+/// not continue (does not end in `\` once its comment is removed and its end trimmed).
+fn whole_statements_end(buf: &[u8]) -> Option<usize> {
+    let mut end = buf.len();
+    while let Some(i) = buf[..end].iter().rposition(|&b| b == b'\n') {
+        let start = buf[..i]
+            .iter()
+            .rposition(|&b| b == b'\n')
+            .map_or(0, |j| j + 1);
+        if !clean_line(&buf[start..i]).ends_with(b"\\") {
+            return Some(i + 1);
+        }
+        end = i;
+    }
+    None
+}
+
+/// A physical line with its comment (`#` to the end) removed and its end trimmed.
+fn clean_line(line: &[u8]) -> &[u8] {
+    // `#` is ASCII, so it never falls inside a multi-byte UTF-8 sequence.
+    let line = match line.iter().position(|&b| b == b'#') {
+        Some(i) => &line[..i],
+        None => line,
+    };
+    line.trim_ascii_end()
 }
 
 /// The statements of an OBJ file as `(first line number, text)`: a byte-order mark skipped,
@@ -344,10 +431,17 @@ struct Statements<'a> {
 
 impl<'a> Statements<'a> {
     fn new(bytes: &'a [u8]) -> Self {
-        Self {
-            rest: bytes.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(bytes),
-            line: 0,
-        }
+        Self::resume(bytes, 0, true)
+    }
+
+    /// The statements of `bytes` taken as the text after `line` physical lines of a file
+    /// (`first`: its start, where a byte-order mark is skipped).
+    fn resume(bytes: &'a [u8], line: usize, first: bool) -> Self {
+        let rest = match first {
+            true => bytes.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(bytes),
+            false => bytes,
+        };
+        Self { rest, line }
     }
 
     /// The next physical line, its comment removed and its end trimmed.
@@ -361,12 +455,7 @@ impl<'a> Statements<'a> {
         };
         self.rest = rest;
         self.line += 1;
-        // `#` is ASCII, so it never falls inside a multi-byte UTF-8 sequence.
-        let line = match line.iter().position(|&b| b == b'#') {
-            Some(i) => &line[..i],
-            None => line,
-        };
-        Some(line.trim_ascii_end())
+        Some(clean_line(line))
     }
 }
 
@@ -819,33 +908,17 @@ pub fn plan(spec: &str) -> Option<MeshPlan> {
     }
 }
 
-/// The OBJ pre-scan of [`plan`]: reads the file line by line (never all of it at once).
+/// The OBJ pre-scan of [`plan`]: [`ObjCounts::scan`] of the file in 1 MiB blocks (never all
+/// of it at once), exact as the reader counts.
 fn plan_obj(path: &Path) -> Option<MeshPlan> {
-    use std::io::BufRead;
     let file = std::fs::File::open(path).ok()?;
     let text_bytes = file.metadata().ok()?.len();
-    let (mut attributes, mut corners, mut faces, mut triangles) = (0u64, 0u64, 0u64, 0u64);
-    let mut line = Vec::new();
-    let mut reader = std::io::BufReader::new(file);
-    loop {
-        line.clear();
-        if reader.read_until(b'\n', &mut line).ok()? == 0 {
-            break;
-        }
-        let mut words = line
-            .split(|b| b.is_ascii_whitespace())
-            .filter(|w| !w.is_empty());
-        match words.next() {
-            Some(b"v" | b"vt" | b"vn") => attributes += 1,
-            Some(b"f") => {
-                let n = words.take_while(|w| w[0] != b'#').count() as u64;
-                corners += n;
-                faces += 1;
-                triangles += n.saturating_sub(2);
-            }
-            _ => {}
-        }
-    }
+    let ObjCounts {
+        attributes,
+        corners,
+        faces,
+        triangles,
+    } = ObjCounts::scan(file, 1 << 20).ok()?;
     // The text (read whole), the parser's attribute arrays (up to 4 f32 each) and, per
     // corner, its index triple, its vertex's 32 bytes and the de-duplicating map's entry
     // (about 48 bytes), and the face arities.
@@ -893,6 +966,44 @@ mod tests {
         assert_eq!(p.triangles, m.triangles() as u64);
         assert!(p.vertices >= m.positions.len() as u64);
         assert!(plan("nonsense").is_none() && plan("/no/such.obj").is_none());
+    }
+
+    /// The plan's pre-scan and the reader count alike, to the triangle, on what the old
+    /// line-based pre-scan miscounted (continued face lines, a byte-order mark before `f`,
+    /// comments, `fo`), whatever block the stream splits at.
+    #[test]
+    fn the_pre_scan_counts_exactly_as_the_reader() {
+        let tri = "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\n";
+        let texts = [
+            format!("\u{feff}f 1 2 3\n{tri}f 1 2 3 4 \\\n\n# f 1 2 3\nfo 1 2 3\n"),
+            format!("{tri}f 1 \\\r\n 2 \\\n 3 # c \\\nf 1 2 3 4 # 5 6\nf 4 3 2"),
+            format!("\u{feff}{tri}f 1 2 3\nf 2 3 4\n"),
+        ];
+        for text in &texts {
+            let exact = ObjCounts::of(text.as_bytes()).triangles;
+            for block in [1, 2, 3, 7, 64, 1 << 20] {
+                let c = ObjCounts::scan(text.as_bytes(), block).unwrap();
+                assert_eq!(c.triangles, exact, "block {block}: {text:?}");
+                assert_eq!(c.attributes, 4, "block {block}: {text:?}");
+            }
+        }
+        assert_eq!(
+            texts
+                .iter()
+                .map(|t| ObjCounts::of(t.as_bytes()).triangles)
+                .collect::<Vec<_>>(),
+            [3, 4, 2]
+        );
+        let d = std::env::temp_dir().join(format!("texmap-mesh-scan-{}", std::process::id()));
+        std::fs::create_dir_all(&d).unwrap();
+        let obj = d.join("bom.obj");
+        std::fs::write(&obj, &texts[2]).unwrap();
+        let m = Mesh::open(obj.to_str().unwrap()).unwrap();
+        assert_eq!(
+            plan(obj.to_str().unwrap()).unwrap().triangles,
+            m.triangles() as u64
+        );
+        std::fs::remove_dir_all(&d).unwrap();
     }
 
     #[test]
@@ -1053,7 +1164,10 @@ mod tests {
             let old = tobj_reference::parse(&text).unwrap_or_else(|e| panic!("{e}\n{text}"));
             let new = Mesh::parse_obj(&text).unwrap();
             assert_eq!(bits(&new), bits(&old), "seed {seed}:\n{text}");
-            assert_eq!(obj_triangle_count(text.as_bytes()), new.triangles() as u64);
+            assert_eq!(
+                ObjCounts::of(text.as_bytes()).triangles,
+                new.triangles() as u64
+            );
             forms += text.contains("//") as usize;
         }
         // The generator reaches the forms the comparison is for.
@@ -1291,7 +1405,7 @@ mod tests {
             assert!(e.contains(want), "{e}");
         }
         assert_eq!(
-            obj_triangle_count(b"f 1 2 3\nf 1 2 3 4 \\\n 5\n# f 1 2 3\nfo 1 2 3\n"),
+            ObjCounts::of(b"f 1 2 3\nf 1 2 3 4 \\\n 5\n# f 1 2 3\nfo 1 2 3\n").triangles,
             4
         );
     }
