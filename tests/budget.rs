@@ -4,43 +4,85 @@
 //!
 //! Exit codes: a request over the memory budget is a runtime refusal, exit 1 (as `sample`,
 //! `noise` and `volume` have it); an extent over the CPU's or the device's limits and a count
-//! over its documented maximum are bad usage, exit 2. The time bound of each refusal is a hang
-//! guard (the jobs refused here took 10 s to minutes, or never ended), not a performance claim.
+//! over its documented maximum are bad usage, exit 2. Every child runs under an address-space
+//! limit (`ulimit -v`) far below the jobs refused here, so "refused before it allocates" is
+//! what is tested, not how long the refusal took.
+
+mod common;
 
 use std::process::{Command, Output};
-use std::time::{Duration, Instant};
 
-/// Far above a refusal (milliseconds), far below the jobs it stops.
-const HANG_GUARD: Duration = Duration::from_secs(10);
+use texmap::gpu::BufferDesc;
 
-fn texmap(args: &[&str], env: &[(&str, &str)]) -> (Output, Duration) {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_texmap"));
-    c.args(args)
+/// The address space of every child on a CPU device (`ulimit -v`, KiB): 1 GiB. `texmap info`
+/// on lavapipe needs 384-448 MiB of it and a 64x64 `render --compare` under 512 MiB (measured
+/// with [`CHILD_ENV`]'s one malloc arena and two lavapipe threads, which keep the figure the
+/// same on any core count: each further arena reserves 64 MiB, each thread its stack); the
+/// smallest job refused here, 10M faces of a sphere, took 1.7 GB before it was sized first. A
+/// job that allocated before its check dies of "memory allocation failed" (SIGABRT) or fails
+/// to allocate, instead of being refused.
+const ADDRESS_SPACE_KIB: u64 = 1 << 20;
+
+/// The environment that keeps the children's address space independent of the machine.
+const CHILD_ENV: [(&str, &str); 2] = [("MALLOC_ARENA_MAX", "1"), ("LP_NUM_THREADS", "2")];
+
+/// Whether the children run under [`ADDRESS_SPACE_KIB`]: on a CPU device only. A discrete
+/// GPU's driver reserves address space for the device's memory (tens of GiB on some), so a
+/// limit there measures the driver, not the job.
+fn address_limited() -> bool {
+    static LIMITED: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+    *LIMITED.get_or_init(|| {
+        let o = Command::new(env!("CARGO_BIN_EXE_texmap"))
+            .args(["info", "--json"])
+            .env_remove("TEXMAP_DEVICE")
+            .output()
+            .expect("texmap runs");
+        let info: serde_json::Value = serde_json::from_slice(&o.stdout).expect("info --json");
+        let cpu = info["device"]["device_type"]
+            .as_str()
+            .is_some_and(|t| t.eq_ignore_ascii_case("cpu"));
+        if !cpu {
+            eprintln!("no address-space limit: the device is not a CPU device");
+        }
+        cpu
+    })
+}
+
+/// `texmap ARGS` under [`ADDRESS_SPACE_KIB`] (on a CPU device), with `env` set.
+fn texmap(args: &[&str], env: &[(&str, &str)]) -> Output {
+    let limit = match address_limited() {
+        true => format!("ulimit -v {ADDRESS_SPACE_KIB} && "),
+        false => String::new(),
+    };
+    let mut c = Command::new("sh");
+    c.arg("-c")
+        .arg(format!("{limit}exec \"$0\" \"$@\""))
+        .arg(env!("CARGO_BIN_EXE_texmap"))
+        .args(args)
         .env_remove("TEXMAP_DEVICE")
         .env_remove("TEXMAP_SHADER_DIR")
         .env_remove("TEXMAP_MEMORY_LIMIT");
-    for (k, v) in env {
+    for (k, v) in CHILD_ENV.iter().chain(env) {
         c.env(k, v);
     }
-    let t = Instant::now();
-    let o = c.output().expect("texmap runs");
-    (o, t.elapsed())
+    c.output().expect("texmap runs")
 }
 
 fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
-/// Exit `code`, every needle in stderr, no panic, within the hang guard.
+/// Exit `code`, every needle in stderr, no panic, within the address space (refused before
+/// it allocates).
 fn assert_refused(args: &[&str], env: &[(&str, &str)], code: i32, needles: &[&str]) {
-    let (o, took) = texmap(args, env);
+    let o = texmap(args, env);
     let err = stderr(&o);
     assert_eq!(o.status.code(), Some(code), "{args:?}: {err}");
     for n in needles {
         assert!(err.contains(n), "{args:?}: expected {n:?} in: {err}");
     }
     assert!(!err.contains("panicked"), "{args:?}: {err}");
-    assert!(took < HANG_GUARD, "{args:?} took {took:?}: {err}");
+    assert!(!err.contains("memory allocation"), "{args:?}: {err}");
 }
 
 fn temp(tag: &str) -> std::path::PathBuf {
@@ -132,7 +174,7 @@ fn procedural_inputs_are_sized_before_they_are_built() {
         2,
         &["--dims", "32769"],
     );
-    let (o, _) = texmap(&["info", "--json"], &[]);
+    let o = texmap(&["info", "--json"], &[]);
     let info: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     let max2d = info["device"]["max_image_dimension_2d"].as_u64().unwrap();
     if max2d < 32768 {
@@ -215,7 +257,7 @@ fn procedural_inputs_are_sized_before_they_are_built() {
     );
     assert!(!std::path::Path::new(png).exists(), "nothing written");
     // A job that fits runs under a small budget, --compare included.
-    let (o, _) = texmap(
+    let o = texmap(
         &[
             "--memory-limit",
             "16M",
@@ -278,12 +320,12 @@ fn render_is_sized_before_it_allocates() {
         png,
     ];
     args.extend_from_slice(&screen);
-    let (o, _) = texmap(&args, &[]);
+    let o = texmap(&args, &[]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     // 10M faces of a built-in mesh, and 2M of an OBJ, counted before either is built: over
     // one storage buffer of 164-byte records for the GPU (lavapipe's holds 128 MiB), over the
     // budget for the CPU.
-    let (o, _) = texmap(&["info", "--json"], &[]);
+    let o = texmap(&["info", "--json"], &[]);
     let info: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     let range = info["device"]["max_storage_buffer_range"].as_u64().unwrap();
     if 10_002_432 * 164 > range {
@@ -382,7 +424,7 @@ fn repeat_counts_are_bounded() {
 #[test]
 fn conformance_cases_honour_the_memory_limit() {
     let d = temp("conformance");
-    let (o, took) = texmap(
+    let o = texmap(
         &[
             "--memory-limit",
             "64K",
@@ -401,5 +443,41 @@ fn conformance_cases_honour_the_memory_limit() {
         "{text}"
     );
     assert!(!text.contains("panicked"), "{text}");
-    assert!(took < HANG_GUARD, "took {took:?}");
+    assert!(!text.contains("memory allocation"), "{text}");
+}
+
+/// GPU memory is held against the budget by the live total, not per request: three 24 MiB
+/// buffers each fit a 64 MiB budget alone, the third does not fit beside the first two, and
+/// fits again once one is freed. (This test binary's own budget: the other tests here run
+/// the CLI in child processes with their own.)
+#[test]
+fn device_memory_is_refused_by_the_live_total() {
+    texmap::budget::set_host_limit(64 << 20);
+    let gpu = common::gpu();
+    if !gpu.info().memory_side().1 {
+        // A discrete device's memory is held against its heap, which three buffers of 24 MiB
+        // do not fill.
+        eprintln!("skipped: {} is not a CPU device", gpu.info().name);
+        return;
+    }
+    let base = texmap::budget::device_live();
+    assert!(base < 16 << 20, "{base} bytes live before the test");
+    let desc = |n: &str| BufferDesc::storage(n, 24 << 20);
+    let a = gpu.create_buffer(&desc("a")).unwrap();
+    let b = gpu.create_buffer(&desc("b")).unwrap();
+    assert!(texmap::budget::device_live() >= base + (48 << 20));
+    let e = gpu
+        .create_buffer(&desc("c"))
+        .err()
+        .expect("refused")
+        .to_string();
+    assert!(
+        e.contains("GPU memory for c") && e.contains("in use") && e.contains("64.0 MiB"),
+        "{e}"
+    );
+    drop(a);
+    let c = gpu.create_buffer(&desc("c")).unwrap();
+    drop((b, c));
+    assert_eq!(texmap::budget::device_live(), base);
+    assert!(gpu.lost().is_none());
 }
