@@ -43,6 +43,16 @@ pub struct ShaderVariant {
 /// switch at least once (not every combination). `texmap shaders` and `texmap watch` compile
 /// them all, so an error inside an `#if` branch is found before a run takes that branch. A
 /// shader no op specialises appears once without defines.
+///
+/// Why per switch and not the reachable combinations: they are not a set one could compile.
+/// The 2D GLSL sampler alone reaches 4 filters x 5 wraps on each of 2 axes x 2 conventions x
+/// 2 origins x 9 sub-texel widths x 2 modes x 2 outputs x 4 formats = 57,600 define sets
+/// before its grid paths (tile, footprint and reach extents), mipmap modes, LOD sources and
+/// anisotropy multiply them again (the volume sampler: 5^3 wraps), and the simplex noise base
+/// carries its seed as a define (`NOISE_SEED`, any u32), so the set is unbounded; deduplicating
+/// by SPIR-V hash would still compile each first. Each value of each switch once (about 200
+/// variants) reaches every `#if` branch a value opens; what it misses is an error only a
+/// combination of two branches makes.
 pub fn variants() -> Vec<ShaderVariant> {
     let mut all: Vec<(&'static str, Vec<(String, String)>)> = vec![
         ("procedural", Vec::new()),
