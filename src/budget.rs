@@ -209,7 +209,7 @@ impl Drop for DeviceReservation {
 
 /// Holds `bytes` more of device memory for `what`, refused where the live total would pass the
 /// budget: on a CPU device (`device` = the heap and whether device memory is host memory,
-/// [`crate::gpu::DeviceInfo::memory_side`]'s pair) the host budget, elsewhere the heap. Each
+/// the device's `memory_side()` pair) the host budget, elsewhere the heap. Each
 /// request is also sized before by its [`Estimate`]; this holds the sum of what stays
 /// allocated, however many requests make it.
 pub fn reserve_device(

@@ -194,27 +194,9 @@ pub fn write_levels(out: &Path, levels: &[Level], volume: bool) -> Result<()> {
     }
     if png {
         let p = out.join("chain.png");
-        crate::texture::save_image(&chain_image(levels), &p)?;
+        crate::texture::save_image(&reference::chain_image(levels), &p)?;
     }
     Ok(())
-}
-
-/// The levels of a 2D RGBA8 chain side by side, top-aligned, 2 transparent pixels apart.
-pub fn chain_image(levels: &[Level]) -> image::RgbaImage {
-    let gap = 2;
-    let width: u32 = levels.iter().map(|l| l.size[0] + gap).sum::<u32>() - gap;
-    let mut img = image::RgbaImage::new(width, levels[0].size[1]);
-    let mut x0 = 0;
-    for l in levels {
-        for y in 0..l.size[1] {
-            for x in 0..l.size[0] {
-                let o = ((y * l.size[0] + x) * 4) as usize;
-                img.put_pixel(x0 + x, y, image::Rgba(l.data[o..o + 4].try_into().unwrap()));
-            }
-        }
-        x0 += l.size[0] + gap;
-    }
-    img
 }
 
 /// Runs `texmap mip`. Everything is sized before the base level is built: its extent against

@@ -7,12 +7,12 @@ use std::path::Path;
 use anyhow::{Context, Result};
 
 use super::{compared_image_panels, Figure, Panel};
-use crate::cli::mip::chain_image;
 use crate::compare::{compare, Comparison, Field, Tolerance};
 use crate::gpu::ops::mip as op;
 use crate::gpu::Gpu;
 use crate::params::mip::{full_levels, Level};
 use crate::reference::mip as reference;
+use crate::reference::mip::chain_image;
 use crate::reference::noise::{improved, NoiseTables};
 use crate::texture::{Format, Texture2D, Volume};
 

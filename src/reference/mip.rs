@@ -177,6 +177,25 @@ pub fn gamma_f32(m: u32) -> f64 {
     mu / (1.0 - mu)
 }
 
+/// The levels of a 2D RGBA8 chain side by side, top-aligned, 2 transparent pixels apart (the
+/// picture `texmap mip` writes as `chain.png` and the demo shows).
+pub fn chain_image(levels: &[Level]) -> image::RgbaImage {
+    let gap = 2;
+    let width: u32 = levels.iter().map(|l| l.size[0] + gap).sum::<u32>() - gap;
+    let mut img = image::RgbaImage::new(width, levels[0].size[1]);
+    let mut x0 = 0;
+    for l in levels {
+        for y in 0..l.size[1] {
+            for x in 0..l.size[0] {
+                let o = ((y * l.size[0] + x) * 4) as usize;
+                img.put_pixel(x0 + x, y, image::Rgba(l.data[o..o + 4].try_into().unwrap()));
+            }
+        }
+        x0 += l.size[0] + gap;
+    }
+    img
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
