@@ -155,8 +155,9 @@ struct Image {
     color: Vec<[f32; 4]>,
 }
 
-/// Runs `texmap render`.
-pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
+/// The scene the view flags describe, the image's size and the sample grid's side per pixel
+/// (1, 2 or 4), checked (usage errors).
+fn scene_flags(args: &Args) -> Result<(Scene, (u32, u32), u32)> {
     let (iw, ih) = parse_size2(&args.size).context("--size").map_err(usage)?;
     let ss = match args.samples {
         1 => 1,
@@ -188,6 +189,34 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
     scene.far = args.far;
     scene.cull = parse::<Cull>(&args.cull, "--cull")?;
     scene.validate().map_err(usage)?;
+    Ok((scene, (iw, ih), ss))
+}
+
+/// The texture sampler the flags ask for with `filter`.
+fn sampler_flags(args: &Args, filter: Filter) -> Result<SamplerParams> {
+    let conv: Convention = args.texel.parse().context("--texel")?;
+    let origin: Origin = args.origin.parse().context("--origin")?;
+    ensure!(
+        args.subtexel_bits <= MAX_SUBTEXEL_BITS,
+        "--subtexel-bits {}: expected 0 to {MAX_SUBTEXEL_BITS}",
+        args.subtexel_bits
+    );
+    let p = SamplerParams::new(
+        filter,
+        parse_wraps(&args.wrap, 2).context("--wrap")?,
+        conv,
+        origin,
+    )
+    .with_subtexel_bits(args.subtexel_bits)
+    .with_border(parse_border(&args.border).context("--border")?);
+    p.validate(2)?;
+    Ok(p)
+}
+
+/// Runs `texmap render`.
+pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
+    let (scene, (iw, ih), ss) = scene_flags(args)?;
+    let (w, h) = (scene.width, scene.height);
     let mapping: Mapping = parse(&args.mapping, "--mapping")?;
     let interp: Interpolation = parse(&args.interpolation, "--interpolation")?;
     let light = match args.light.as_str() {
@@ -202,26 +231,7 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
         )));
     }
     let filter: Filter = parse(&args.filter, "--filter")?;
-    let sampler = (|| -> Result<SamplerParams> {
-        let conv: Convention = args.texel.parse().context("--texel")?;
-        let origin: Origin = args.origin.parse().context("--origin")?;
-        ensure!(
-            args.subtexel_bits <= MAX_SUBTEXEL_BITS,
-            "--subtexel-bits {}: expected 0 to {MAX_SUBTEXEL_BITS}",
-            args.subtexel_bits
-        );
-        let p = SamplerParams::new(
-            filter,
-            parse_wraps(&args.wrap, 2).context("--wrap")?,
-            conv,
-            origin,
-        )
-        .with_subtexel_bits(args.subtexel_bits)
-        .with_border(parse_border(&args.border).context("--border")?);
-        p.validate(2)?;
-        Ok(p)
-    })()
-    .map_err(usage)?;
+    let sampler = sampler_flags(args, filter).map_err(usage)?;
     let background = parse_border(&args.background)
         .context("--background")
         .map_err(usage)?;
@@ -229,117 +239,21 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
     if format == Format::R8 && mapping != Mapping::Solid {
         return Err(usage(anyhow!("--format r8 is for volumes only")));
     }
-    let what = args.what.as_str();
-    if !matches!(what, "color" | "id" | "depth" | "uv" | "normal") {
-        return Err(usage(anyhow!(
-            "--output {what:?}: expected color, id, depth, uv or normal"
-        )));
-    }
-    let ext = args
-        .out
-        .extension()
-        .and_then(|e| e.to_str())
-        .unwrap_or("")
-        .to_ascii_lowercase();
-    if !matches!(ext.as_str(), "png" | "raw") {
-        return Err(usage(anyhow!(
-            "-o {}: expected a .png or .raw file",
-            args.out.display()
-        )));
-    }
-    let backends: Vec<&str> = super::sampler_backends(&args.backend, args.compare)?
-        .into_iter()
-        .map(super::SamplerBackend::name)
-        .collect();
-    if args.runs != 1 && backends == ["cpu"] {
-        return Err(usage(anyhow!(
-            "--runs {}: repeats and times the GPU backends (gpu, driver); the cpu backend \
-             renders once, untimed",
-            args.runs
-        )));
-    }
+    let (what, ext) = output_flags(args)?;
+    let backends = backend_flags(args)?;
     // Sized before anything is built: the mesh from its counts (an OBJ by a pre-scan), the
     // texture from its spec or header, the frames from the size; once more with the exact
     // records and work list after the setup.
-    let (mesh_plan, mesh) = match crate::mesh::plan(&args.mesh) {
-        Some(p) => (p, None),
-        None => {
-            // Not a mesh name, or a file that cannot be read: `open` says which.
-            let m = Mesh::open(&args.mesh).map_err(usage)?;
-            let p = MeshPlan {
-                vertices: m.positions.len() as u64,
-                triangles: m.triangles() as u64,
-                load_bytes: 0,
-            };
-            (p, Some(m))
-        }
-    };
-    if mesh_plan.triangles > crate::mesh::MAX_TRIANGLES as u64 {
-        return Err(usage(anyhow!(
-            "mesh {}: {} triangles exceed the limit of {}",
-            args.mesh,
-            mesh_plan.triangles,
-            crate::mesh::MAX_TRIANGLES
-        )));
-    }
+    let (mesh_plan, mesh) = mesh_plan(args)?;
     let gpu = if backends.contains(&"gpu") || backends.contains(&"driver") {
         Some(ctx.gpu()?)
     } else {
         None
     };
-    if let (Some(g), true) = (&gpu, backends.contains(&"gpu")) {
-        // The device's limits first (bad usage), then the budget.
-        let limit = g.info().max_storage_buffer_range as u64;
-        if w as u64 * h as u64 * 16 > limit {
-            return Err(usage(anyhow!(
-                "--size {w}x{h}: {} MiB per colour buffer exceeds {}'s maxStorageBufferRange ({} MiB)",
-                (w as u64 * h as u64 * 16) >> 20,
-                g.info().name,
-                limit >> 20
-            )));
-        }
-    }
     if let Some(g) = &gpu {
-        // The GPU and the driver hold the records in one storage buffer: a mesh whose
-        // triangles, one record each, overflow it is refused before it is built (clipping can
-        // add records, culling remove some; the exact count is checked again after the setup).
-        let limit = g.info().max_storage_buffer_range as u64;
-        let bytes = mesh_plan.triangles.saturating_mul(RECORD_BYTES);
-        if bytes > limit {
-            return Err(usage(anyhow!(
-                "mesh {}: {} triangles need {} of {RECORD_BYTES}-byte records, over {}'s \
-                 maxStorageBufferRange ({}), one storage buffer for the {} backend; use a \
-                 mesh of at most {} triangles, or --backend cpu",
-                args.mesh,
-                mesh_plan.triangles,
-                crate::budget::mib(bytes),
-                g.info().name,
-                crate::budget::mib(limit),
-                if backends.contains(&"gpu") {
-                    "gpu"
-                } else {
-                    "driver"
-                },
-                limit / RECORD_BYTES
-            )));
-        }
+        check_device_limits(args, g, &backends, &mesh_plan, (w, h))?;
     }
-    let mut plan = RenderPlan {
-        mesh: mesh_plan,
-        // Before the setup: one record (and one tile) per triangle; clipping can make more,
-        // culling fewer, and the second check counts them.
-        records: mesh_plan.triangles,
-        pairs: if backends.contains(&"gpu") {
-            mesh_plan.triangles
-        } else {
-            0
-        },
-        pixels: w as u64 * h as u64,
-        texture: texture_bytes(args, mapping, format),
-        lod: args.lod.wanted(),
-        backends: backends.iter().map(|b| b.to_string()).collect(),
-        compare: args.compare,
-    };
+    let mut plan = RenderPlan::before_setup(args, mesh_plan, &backends, (w, h), mapping, format);
     plan.check(ctx, args, gpu.as_ref())?;
     let mesh = match mesh {
         Some(m) => m,
@@ -352,40 +266,13 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
     };
     // Across levels: the full chain's description (usage errors named by flag) and the
     // reference's box chain, which the CPU samples.
-    let lod = if args.lod.wanted() {
-        if solid.is_some() {
-            return Err(usage(anyhow!(
-                "--mipmap/--anisotropy and the LOD flags: sampling across levels is for image \
-                 textures (not --mapping solid)"
-            )));
-        }
-        let p = args
-            .lod
-            .params([tex.width, tex.height, 1], 2, SOURCE_GRADIENTS)
-            .map_err(usage)?;
-        Some(p)
-    } else {
-        None
-    };
+    let lod = lod_flags(args, solid.is_some(), &tex)?;
     let cpu_chain = match &lod {
         Some(l) => crate::reference::lod::chain(&tex, l.levels)?,
         None => Vec::new(),
     };
     let tables = crate::reference::noise::NoiseTables::new(0);
-    let shading = match &solid {
-        Some(Solid::Noise(s)) => cpu::Shading::Noise {
-            solid: s,
-            tables: &tables,
-        },
-        Some(Solid::Volume(v)) => cpu::Shading::Volume(v),
-        None => match &lod {
-            Some(lod) => cpu::Shading::Lod {
-                chain: &cpu_chain,
-                lod,
-            },
-            None => cpu::Shading::Texture(Some(&tex)),
-        },
-    };
+    let shading = shading(&solid, &lod, &cpu_chain, &tex, &tables);
     let l = scene.light_dir();
     let params = RasterParams {
         sampler,
@@ -423,54 +310,20 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
         0
     };
     plan.check(ctx, args, gpu.as_ref())?;
-    let mut gpu_frame = None;
-    if let (Some(g), true) = (&gpu, backends.contains(&"gpu")) {
-        let gtex = match (&lod, shading) {
-            (Some(l), _) => {
-                // The GPU's own chain from the mip op (RGBA8: checked against the CPU's).
-                let mut r = CaseResult::new();
-                let chain = crate::cases::raster::lod_chain(&mut r, g, &tex, &cpu_chain)?;
-                for chk in &r.checks {
-                    outln!("gpu: {}", chk.comparison)?;
-                    if !chk.comparison.passed {
-                        bail!("the GPU's mip chain differs from the reference's");
-                    }
-                }
-                op::upload_texture_lod(g, &chain, l).map_err(super::op_error)?
-            }
-            (None, s) => crate::cases::raster::upload_shading(g, s).map_err(super::classify)?,
-        };
-        let prepared = op::prepare(g, &tris, &params, &gtex)?;
-        let mut times = Vec::new();
-        for _ in 0..args.runs.max(1) {
-            times.push(prepared.run(g, &gtex)?);
-        }
-        let (raster_ms, resolve_ms) = times[times.len() - 1];
-        let out = prepared.read(g, raster_ms, resolve_ms)?;
-        ctx.check_validation(g)?;
-        if times.len() > 1 {
-            let stat = |f: fn(&(f64, f64)) -> f64| {
-                let mut v: Vec<f64> = times.iter().map(f).collect();
-                v.sort_by(f64::total_cmp);
-                (v[v.len() / 2], v[0])
-            };
-            let (a, b) = (stat(|t| t.0), stat(|t| t.1));
-            let mut tot: Vec<f64> = times.iter().map(|t| t.0 + t.1).collect();
-            tot.sort_by(f64::total_cmp);
-            outln!(
-                "gpu: {} records, {} runs: raster median {:.2} ms (min {:.2}), resolve median {:.2} ms (min {:.2}), frame median {:.2} ms (min {:.2})",
-                tris.len(), times.len(), a.0, a.1, b.0, b.1, tot[tot.len() / 2], tot[0]
-            )?;
-        } else {
-            outln!(
-                "gpu: {} records, raster {:.2} ms, resolve {:.2} ms",
-                tris.len(),
-                out.raster_ms,
-                out.resolve_ms
-            )?;
-        }
-        gpu_frame = Some(out);
-    }
+    let gpu_frame = match &gpu {
+        Some(g) if backends.contains(&"gpu") => Some(run_gpu(
+            g,
+            ctx,
+            args,
+            &tris,
+            &params,
+            &tex,
+            lod.as_ref(),
+            shading,
+            &cpu_chain,
+        )?),
+        _ => None,
+    };
     let cpu_frame = if backends.contains(&"cpu") {
         let vis = cpu::visibility(&tris, w, h);
         let f = cpu::resolve_with(&tris, &vis, &params, shading)?;
@@ -491,14 +344,189 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
         )?,
         _ => None,
     };
+    let outcome = verdicts(
+        gpu.as_ref(),
+        &tris,
+        &params,
+        &tex,
+        shading,
+        gpu_frame.as_ref(),
+        cpu_frame.as_ref(),
+        driver_frame.as_ref(),
+    )?;
+    let image = first_image(&backends, gpu_frame, driver_frame, cpu_frame, (w, h), ss)?;
+    write(
+        &args.out,
+        &ext,
+        what,
+        iw,
+        ih,
+        &image,
+        format == Format::Rgba8Srgb,
+    )?;
+    outln!("wrote {}", args.out.display())?;
+    Ok(outcome)
+}
+
+/// The mesh's counts before it is built (an OBJ by its pre-scan), and the mesh where counting
+/// needed it built; refused over [`crate::mesh::MAX_TRIANGLES`].
+fn mesh_plan(args: &Args) -> Result<(MeshPlan, Option<Mesh>)> {
+    let (mesh_plan, mesh) = match crate::mesh::plan(&args.mesh) {
+        Some(p) => (p, None),
+        None => {
+            // Not a mesh name, or a file that cannot be read: `open` says which.
+            let m = Mesh::open(&args.mesh).map_err(usage)?;
+            let p = MeshPlan {
+                vertices: m.positions.len() as u64,
+                triangles: m.triangles() as u64,
+                load_bytes: 0,
+            };
+            (p, Some(m))
+        }
+    };
+    if mesh_plan.triangles > crate::mesh::MAX_TRIANGLES as u64 {
+        return Err(usage(anyhow!(
+            "mesh {}: {} triangles exceed the limit of {}",
+            args.mesh,
+            mesh_plan.triangles,
+            crate::mesh::MAX_TRIANGLES
+        )));
+    }
+    Ok((mesh_plan, mesh))
+}
+
+/// The device's limits on a `w`x`h` frame and the mesh's records, before the budget (usage
+/// errors): the GPU backend's colour buffer and the one storage buffer of records the GPU and
+/// the driver hold.
+fn check_device_limits(
+    args: &Args,
+    g: &crate::gpu::Gpu,
+    backends: &[&str],
+    mesh_plan: &MeshPlan,
+    (w, h): (u32, u32),
+) -> Result<()> {
+    if backends.contains(&"gpu") {
+        // The device's limits first (bad usage), then the budget.
+        let limit = g.info().max_storage_buffer_range as u64;
+        if w as u64 * h as u64 * 16 > limit {
+            return Err(usage(anyhow!(
+                "--size {w}x{h}: {} MiB per colour buffer exceeds {}'s maxStorageBufferRange ({} MiB)",
+                (w as u64 * h as u64 * 16) >> 20,
+                g.info().name,
+                limit >> 20
+            )));
+        }
+    }
+    {
+        // The GPU and the driver hold the records in one storage buffer: a mesh whose
+        // triangles, one record each, overflow it is refused before it is built (clipping can
+        // add records, culling remove some; the exact count is checked again after the setup).
+        let limit = g.info().max_storage_buffer_range as u64;
+        let bytes = mesh_plan.triangles.saturating_mul(RECORD_BYTES);
+        if bytes > limit {
+            return Err(usage(anyhow!(
+                "mesh {}: {} triangles need {} of {RECORD_BYTES}-byte records, over {}'s \
+                 maxStorageBufferRange ({}), one storage buffer for the {} backend; use a \
+                 mesh of at most {} triangles, or --backend cpu",
+                args.mesh,
+                mesh_plan.triangles,
+                crate::budget::mib(bytes),
+                g.info().name,
+                crate::budget::mib(limit),
+                if backends.contains(&"gpu") {
+                    "gpu"
+                } else {
+                    "driver"
+                },
+                limit / RECORD_BYTES
+            )));
+        }
+    }
+    Ok(())
+}
+
+/// The GLSL rasterizer's frame, run `args.runs` times (timed; the last run's frame), its
+/// timings printed; across levels on the GPU's own chain, checked against the CPU's.
+#[allow(clippy::too_many_arguments)]
+fn run_gpu(
+    g: &crate::gpu::Gpu,
+    ctx: &CliCtx,
+    args: &Args,
+    tris: &[crate::params::raster::RasterTri],
+    params: &RasterParams,
+    tex: &Texture2D,
+    lod: Option<&LodParams>,
+    shading: cpu::Shading,
+    cpu_chain: &[Texture2D],
+) -> Result<op::RasterOutput> {
+    let gtex = match (lod, shading) {
+        (Some(l), _) => {
+            // The GPU's own chain from the mip op (RGBA8: checked against the CPU's).
+            let mut r = CaseResult::new();
+            let chain = crate::cases::raster::lod_chain(&mut r, g, tex, cpu_chain)?;
+            for chk in &r.checks {
+                outln!("gpu: {}", chk.comparison)?;
+                if !chk.comparison.passed {
+                    bail!("the GPU's mip chain differs from the reference's");
+                }
+            }
+            op::upload_texture_lod(g, &chain, l).map_err(super::op_error)?
+        }
+        (None, s) => crate::cases::raster::upload_shading(g, s).map_err(super::classify)?,
+    };
+    let prepared = op::prepare(g, tris, params, &gtex)?;
+    let mut times = Vec::new();
+    for _ in 0..args.runs.max(1) {
+        times.push(prepared.run(g, &gtex)?);
+    }
+    let (raster_ms, resolve_ms) = times[times.len() - 1];
+    let out = prepared.read(g, raster_ms, resolve_ms)?;
+    ctx.check_validation(g)?;
+    if times.len() > 1 {
+        let stat = |f: fn(&(f64, f64)) -> f64| {
+            let mut v: Vec<f64> = times.iter().map(f).collect();
+            v.sort_by(f64::total_cmp);
+            (v[v.len() / 2], v[0])
+        };
+        let (a, b) = (stat(|t| t.0), stat(|t| t.1));
+        let mut tot: Vec<f64> = times.iter().map(|t| t.0 + t.1).collect();
+        tot.sort_by(f64::total_cmp);
+        outln!(
+            "gpu: {} records, {} runs: raster median {:.2} ms (min {:.2}), resolve median {:.2} ms (min {:.2}), frame median {:.2} ms (min {:.2})",
+            tris.len(), times.len(), a.0, a.1, b.0, b.1, tot[tot.len() / 2], tot[0]
+        )?;
+    } else {
+        outln!(
+            "gpu: {} records, raster {:.2} ms, resolve {:.2} ms",
+            tris.len(),
+            out.raster_ms,
+            out.resolve_ms
+        )?;
+    }
+    Ok(out)
+}
+
+/// The verdicts of every pair of frames that ran, printed: the driver's against the GPU's
+/// and the CPU's (by the device's [`DriverPolicy`]), the GPU's against the CPU's.
+#[allow(clippy::too_many_arguments)]
+fn verdicts(
+    gpu: Option<&crate::gpu::Gpu>,
+    tris: &[crate::params::raster::RasterTri],
+    params: &RasterParams,
+    tex: &Texture2D,
+    shading: cpu::Shading,
+    gpu_frame: Option<&op::RasterOutput>,
+    cpu_frame: Option<&(cpu::Frame, Vec<u64>)>,
+    driver_frame: Option<&op::RasterOutput>,
+) -> Result<Outcome> {
     let mut outcome = Outcome::Success;
-    if let Some(d) = &driver_frame {
-        let cpu_out = cpu_frame.as_ref().map(|(c, vis)| cpu_output(c, vis));
-        for (name, other) in [("gpu", gpu_frame.as_ref()), ("cpu", cpu_out.as_ref())] {
+    if let Some(d) = driver_frame {
+        let cpu_out = cpu_frame.map(|(c, vis)| cpu_output(c, vis));
+        for (name, other) in [("gpu", gpu_frame), ("cpu", cpu_out.as_ref())] {
             let Some(other) = other else { continue };
             let mut r = CaseResult::new();
-            let policy = DriverPolicy::for_driver(gpu.as_ref().map_or(0, |g| g.info().driver_id));
-            check_driver(&mut r, &policy, &tris, &params, &tex, d, other, name)?;
+            let policy = DriverPolicy::for_driver(gpu.map_or(0, |g| g.info().driver_id));
+            check_driver(&mut r, &policy, tris, params, tex, d, other, name)?;
             for chk in &r.checks {
                 outln!("driver vs {name}: {}", chk.comparison)?;
                 if !chk.comparison.passed {
@@ -510,9 +538,9 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
             }
         }
     }
-    if let (Some(g), Some((c, vis))) = (&gpu_frame, &cpu_frame) {
+    if let (Some(g), Some((c, vis))) = (gpu_frame, cpu_frame) {
         let mut r = CaseResult::new();
-        check_frame_with(&mut r, &tris, &params, shading, g, c, vis)?;
+        check_frame_with(&mut r, tris, params, shading, g, c, vis)?;
         for chk in &r.checks {
             outln!("gpu vs cpu: {}", chk.comparison)?;
             if !chk.comparison.passed {
@@ -520,8 +548,78 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
             }
         }
     }
-    // The image is the first listed backend's that ran (a skipped driver gives way).
-    let (mut gpu_frame, mut driver_frame, mut cpu_frame) = (gpu_frame, driver_frame, cpu_frame);
+    Ok(outcome)
+}
+
+/// The output the flags ask for and the file's extension (`png` or `raw`), checked.
+fn output_flags(args: &Args) -> Result<(&str, String)> {
+    let what = args.what.as_str();
+    if !matches!(what, "color" | "id" | "depth" | "uv" | "normal") {
+        return Err(usage(anyhow!(
+            "--output {what:?}: expected color, id, depth, uv or normal"
+        )));
+    }
+    let ext = args
+        .out
+        .extension()
+        .and_then(|e| e.to_str())
+        .unwrap_or("")
+        .to_ascii_lowercase();
+    if !matches!(ext.as_str(), "png" | "raw") {
+        return Err(usage(anyhow!(
+            "-o {}: expected a .png or .raw file",
+            args.out.display()
+        )));
+    }
+    Ok((what, ext))
+}
+
+/// The backends the flags ask for, by name, in their order; `--runs` only with a GPU one.
+fn backend_flags(args: &Args) -> Result<Vec<&'static str>> {
+    let backends: Vec<&'static str> = super::sampler_backends(&args.backend, args.compare)?
+        .into_iter()
+        .map(super::SamplerBackend::name)
+        .collect();
+    if args.runs != 1 && backends == ["cpu"] {
+        return Err(usage(anyhow!(
+            "--runs {}: repeats and times the GPU backends (gpu, driver); the cpu backend \
+             renders once, untimed",
+            args.runs
+        )));
+    }
+    Ok(backends)
+}
+
+/// Across levels (the LOD flags given): the full chain's description over `tex`, usage errors
+/// named by flag; refused with a solid texture (`solid`).
+fn lod_flags(args: &Args, solid: bool, tex: &Texture2D) -> Result<Option<LodParams>> {
+    Ok(if args.lod.wanted() {
+        if solid {
+            return Err(usage(anyhow!(
+                "--mipmap/--anisotropy and the LOD flags: sampling across levels is for image \
+                 textures (not --mapping solid)"
+            )));
+        }
+        let p = args
+            .lod
+            .params([tex.width, tex.height, 1], 2, SOURCE_GRADIENTS)
+            .map_err(usage)?;
+        Some(p)
+    } else {
+        None
+    })
+}
+
+/// The image to write: the first listed backend's frame that ran (a skipped driver gives
+/// way), its sample grid of side `ss` resolved to one pixel each.
+fn first_image(
+    backends: &[&str],
+    mut gpu_frame: Option<op::RasterOutput>,
+    mut driver_frame: Option<op::RasterOutput>,
+    mut cpu_frame: Option<(cpu::Frame, Vec<u64>)>,
+    (w, h): (u32, u32),
+    ss: u32,
+) -> Result<Image> {
     let image = backends
         .iter()
         .find_map(|b| match *b {
@@ -537,7 +635,7 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
         })
         .context("no backend ran")?;
     // The sample grid resolved to the image (colour only: the other outputs are refused
-    // with --samples above).
+    // with --samples by scene_flags).
     let image = if ss > 1 {
         Image {
             color: cpu::resolve_samples(&image.color, w, h, ss),
@@ -546,17 +644,57 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
     } else {
         image
     };
-    write(
-        &args.out,
-        &ext,
-        what,
-        iw,
-        ih,
-        &image,
-        format == Format::Rgba8Srgb,
-    )?;
-    outln!("wrote {}", args.out.display())?;
-    Ok(outcome)
+    Ok(image)
+}
+
+/// What the CPU shades with: the solid texture, else the chain across levels, else the image.
+fn shading<'a>(
+    solid: &'a Option<Solid>,
+    lod: &'a Option<LodParams>,
+    cpu_chain: &'a [Texture2D],
+    tex: &'a Texture2D,
+    tables: &'a crate::reference::noise::NoiseTables,
+) -> cpu::Shading<'a> {
+    match &solid {
+        Some(Solid::Noise(s)) => cpu::Shading::Noise { solid: s, tables },
+        Some(Solid::Volume(v)) => cpu::Shading::Volume(v),
+        None => match &lod {
+            Some(lod) => cpu::Shading::Lod {
+                chain: cpu_chain,
+                lod,
+            },
+            None => cpu::Shading::Texture(Some(tex)),
+        },
+    }
+}
+
+impl RenderPlan {
+    /// The plan before the setup: one record (and one tile) per triangle.
+    fn before_setup(
+        args: &Args,
+        mesh_plan: MeshPlan,
+        backends: &[&str],
+        (w, h): (u32, u32),
+        mapping: Mapping,
+        format: Format,
+    ) -> Self {
+        RenderPlan {
+            mesh: mesh_plan,
+            // Before the setup: one record (and one tile) per triangle; clipping can make more,
+            // culling fewer, and the second check counts them.
+            records: mesh_plan.triangles,
+            pairs: if backends.contains(&"gpu") {
+                mesh_plan.triangles
+            } else {
+                0
+            },
+            pixels: w as u64 * h as u64,
+            texture: texture_bytes(args, mapping, format),
+            lod: args.lod.wanted(),
+            backends: backends.iter().map(|b| b.to_string()).collect(),
+            compare: args.compare,
+        }
+    }
 }
 
 /// A GPU backend's frame as written.
