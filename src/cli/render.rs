@@ -219,17 +219,7 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
     let (w, h) = (scene.width, scene.height);
     let mapping: Mapping = parse(&args.mapping, "--mapping")?;
     let interp: Interpolation = parse(&args.interpolation, "--interpolation")?;
-    let light = match args.light.as_str() {
-        "none" => 0,
-        "lambert" => 1,
-        l => return Err(usage(anyhow!("--light {l:?}: expected none or lambert"))),
-    };
-    if !(args.uv_scale.is_finite() && args.uv_scale != 0.0) {
-        return Err(usage(anyhow!(
-            "--uv-scale {}: must be finite and non-zero",
-            args.uv_scale
-        )));
-    }
+    let light = light_flags(args)?;
     let filter: Filter = parse(&args.filter, "--filter")?;
     let sampler = sampler_flags(args, filter).map_err(usage)?;
     let background = parse_border(&args.background)
@@ -273,43 +263,14 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
     };
     let tables = crate::reference::noise::NoiseTables::new(0);
     let shading = shading(&solid, &lod, &cpu_chain, &tex, &tables);
-    let l = scene.light_dir();
-    let params = RasterParams {
-        sampler,
-        width: w,
-        height: h,
-        mapping: mapping as u32,
-        interpolation: interp as u32,
-        light,
-        background,
-        light_dir: [l[0] as f32, l[1] as f32, l[2] as f32, args.uv_scale as f32],
-        ..bytemuck::Zeroable::zeroed()
-    };
-    let mut params = params;
+    let mut params = raster_params(args, &scene, sampler, mapping, interp, light, background);
     if let Some(c) = &args.wireframe {
         let c = parse_border(c).context("--wireframe").map_err(usage)?;
         let b = c.map(|x| (x.clamp(0.0, 1.0) * 255.0).round() as u8);
         params.wire = 1;
         params.wire_color = u32::from_le_bytes(b);
     }
-    // The setup's refusals (non-finite attributes by vertex, coordinates it cannot resolve by
-    // triangle) name the mesh too: the OBJ parser keeps no line per vertex.
-    let tris = setup(&mesh, &scene)
-        .with_context(|| format!("mesh {}", args.mesh))
-        .map_err(usage)?;
-    log::info!(
-        "{} triangles, {} records after clipping and culling",
-        mesh.triangles(),
-        tris.len()
-    );
-    drop(mesh);
-    plan.records = tris.len() as u64;
-    plan.pairs = if backends.contains(&"gpu") {
-        op::work_pairs(&tris)
-    } else {
-        0
-    };
-    plan.check(ctx, args, gpu.as_ref())?;
+    let tris = setup_records(args, ctx, gpu.as_ref(), mesh, &scene, &backends, &mut plan)?;
     let gpu_frame = match &gpu {
         Some(g) if backends.contains(&"gpu") => Some(run_gpu(
             g,
@@ -695,6 +656,81 @@ impl RenderPlan {
             compare: args.compare,
         }
     }
+}
+
+/// The `--light` model (0 none, 1 Lambert), with `--uv-scale` checked beside it.
+fn light_flags(args: &Args) -> Result<u32> {
+    let light = match args.light.as_str() {
+        "none" => 0,
+        "lambert" => 1,
+        l => return Err(usage(anyhow!("--light {l:?}: expected none or lambert"))),
+    };
+    if !(args.uv_scale.is_finite() && args.uv_scale != 0.0) {
+        return Err(usage(anyhow!(
+            "--uv-scale {}: must be finite and non-zero",
+            args.uv_scale
+        )));
+    }
+    Ok(light)
+}
+
+/// The shading parameters of the `w`x`h` frame (the wireframe set apart: its flag is read
+/// after the mesh).
+#[allow(clippy::too_many_arguments)]
+fn raster_params(
+    args: &Args,
+    scene: &Scene,
+    sampler: SamplerParams,
+    mapping: Mapping,
+    interp: Interpolation,
+    light: u32,
+    background: [f32; 4],
+) -> RasterParams {
+    let (w, h) = (scene.width, scene.height);
+    let l = scene.light_dir();
+    RasterParams {
+        sampler,
+        width: w,
+        height: h,
+        mapping: mapping as u32,
+        interpolation: interp as u32,
+        light,
+        background,
+        light_dir: [l[0] as f32, l[1] as f32, l[2] as f32, args.uv_scale as f32],
+        ..bytemuck::Zeroable::zeroed()
+    }
+}
+
+/// The mesh's records after clipping and culling, and the plan checked once more with their
+/// exact count and work list.
+fn setup_records(
+    args: &Args,
+    ctx: &CliCtx,
+    gpu: Option<&crate::gpu::Gpu>,
+    mesh: Mesh,
+    scene: &Scene,
+    backends: &[&str],
+    plan: &mut RenderPlan,
+) -> Result<Vec<crate::params::raster::RasterTri>> {
+    // The setup's refusals (non-finite attributes by vertex, coordinates it cannot resolve by
+    // triangle) name the mesh too: the OBJ parser keeps no line per vertex.
+    let tris = setup(&mesh, scene)
+        .with_context(|| format!("mesh {}", args.mesh))
+        .map_err(usage)?;
+    log::info!(
+        "{} triangles, {} records after clipping and culling",
+        mesh.triangles(),
+        tris.len()
+    );
+    drop(mesh);
+    plan.records = tris.len() as u64;
+    plan.pairs = if backends.contains(&"gpu") {
+        op::work_pairs(&tris)
+    } else {
+        0
+    };
+    plan.check(ctx, args, gpu)?;
+    Ok(tris)
 }
 
 /// A GPU backend's frame as written.
