@@ -217,7 +217,6 @@ pub(super) fn run_levels<T: TexelSource, C: Coord>(
 ) -> Result<Outcome> {
     let (params, lod, pts, ins) = (job.params, job.lod.params, job.points, job.inputs);
     let (dims, format) = (job.levels[0].dims(), job.levels[0].format());
-    let (run, coords) = (&job.lod, job.coords);
     let reference = LodReference::new(job.levels, params, &lod)?;
     let needs_gpu = backends.iter().any(|b| *b != B::Cpu);
     let gpu = if needs_gpu { Some(ctx.gpu()?) } else { None };
@@ -230,37 +229,13 @@ pub(super) fn run_levels<T: TexelSource, C: Coord>(
         None => None,
     };
     let prec = Precision::f32_sampler(params, dims);
-    let mut runs: Vec<(&'static str, Vec<[f32; 4]>)> = Vec::new();
-    let mut skipped = Vec::new();
-    for &b in backends {
-        match b {
-            B::Cpu => runs.push((
-                "cpu",
-                pts.iter()
-                    .zip(ins)
-                    .map(|(p, i)| reference.sample(*p, *i, Freedom::Glsl, &prec).value)
-                    .collect(),
-            )),
-            B::Gpu | B::Driver => {
-                let (g, gt) = (gpu.as_ref().unwrap(), gt.as_ref().unwrap());
-                let backend = if b == B::Gpu {
-                    Backend::Glsl
-                } else {
-                    Backend::Driver
-                };
-                match op::sample_lod(g, gt, params, run, coords, backend) {
-                    Ok((v, ms)) => {
-                        log::info!("{} (LOD): {ms:.3} ms GPU time", b.name());
-                        runs.push((b.name(), v));
-                    }
-                    Err(e @ crate::gpu::ops::OpError::DriverUnsupported { .. }) if job.compare => {
-                        skipped.push(e.to_string())
-                    }
-                    Err(e) => return Err(super::op_error(e)),
-                }
-            }
-        }
-    }
+    let (runs, skipped) = run_backends(
+        job,
+        backends,
+        &reference,
+        gpu.as_ref().zip(gt.as_ref()),
+        &prec,
+    )?;
     let (name0, main) = runs.first().context("no backend ran")?;
     log::debug!("output from {name0}");
     let (w, h) = match job.out {
@@ -302,61 +277,19 @@ pub(super) fn run_levels<T: TexelSource, C: Coord>(
                     glsl_samples.iter().map(|s| s.hi).collect(),
                     "the GLSL's lambda within its log2 error; each level's bounds".into(),
                 ),
-                "driver" => {
-                    let info = g.unwrap().info();
-                    let (mut dp, mut why) =
-                        driver_precision(params, format, info.sub_texel_precision_bits, dims);
-                    let policy = DriverPolicy::for_driver(info.driver_id);
-                    let fixed_point = lavapipe_path(params, format, dims) == "8.8 fixed point";
-                    if let (true, Some((slack, lerp))) = (
-                        lod.mipmap == Mipmap::Linear as u32,
-                        policy.mip_lerp(fixed_point),
-                    ) {
-                        dp.value_abs += slack;
-                        why.push_str(&format!("; {lerp}"));
-                    }
-                    let f = Freedom::Spec {
-                        lambda_slack: policy.lambda_slack,
-                        mip_bits: info.mipmap_precision_bits,
-                    };
-                    // A NaN LOD or gradient is undefined for a VkSampler: those samples are
-                    // reported, not judged (their bounds are the driver's own value).
-                    let nan = |i: &LodInput| i.is_nan();
-                    let mut unjudged = 0;
-                    let s: Vec<_> = pts
-                        .iter()
-                        .zip(ins)
-                        .zip(v)
-                        .map(|((p, i), got)| {
-                            let mut s = reference.sample(*p, *i, f, &dp);
-                            if nan(i) || !p.uvw().iter().all(|c| c.is_finite()) {
-                                unjudged += 1;
-                                s.lo = got.map(|c| c as f64);
-                                s.hi = s.lo;
-                            }
-                            s
-                        })
-                        .collect();
-                    if unjudged > 0 {
-                        outln!(
-                            "driver: {unjudged} samples with a NaN LOD, gradient or coordinate \
-                             (undefined for a VkSampler) are not judged"
-                        )?;
-                    }
-                    if lod.anisotropy > 1 {
-                        outln!(
-                            "driver: anisotropic filtering is the implementation's own \
-                             (the spec leaves its probes open): no verdict, see the box \
-                             integral figures"
-                        )?;
-                        continue;
-                    }
-                    (
-                        s.iter().map(|s| s.lo).collect(),
-                        s.iter().map(|s| s.hi).collect(),
-                        format!("the spec's freedom in rho, lambda and delta; per level: {why}"),
-                    )
-                }
+                "driver" => match driver_bounds(
+                    g.unwrap(),
+                    &reference,
+                    params,
+                    &lod,
+                    (format, dims),
+                    pts,
+                    ins,
+                    v,
+                )? {
+                    Some(b) => b,
+                    None => continue,
+                },
                 _ => continue,
             };
             let c = compare(
@@ -382,6 +315,121 @@ pub(super) fn run_levels<T: TexelSource, C: Coord>(
         ctx.check_validation(g)?;
     }
     Ok(outcome)
+}
+
+/// The bounds the driver's samples `v` are held to (the spec's freedom in `rho`, `lambda` and
+/// `delta`, the device's [`DriverPolicy`], each level's driver bounds) and why; samples whose
+/// LOD input or coordinate is NaN are reported, not judged. `None`: no verdict (anisotropic
+/// filtering, the implementation's own).
+#[allow(clippy::too_many_arguments, clippy::type_complexity)]
+fn driver_bounds<T: TexelSource, C: Coord>(
+    g: &crate::gpu::Gpu,
+    reference: &LodReference<T>,
+    params: &SamplerParams,
+    lod: &LodParams,
+    (format, dims): (Format, usize),
+    pts: &[C],
+    ins: &[LodInput],
+    v: &[[f32; 4]],
+) -> Result<Option<(Vec<[f64; 4]>, Vec<[f64; 4]>, String)>> {
+    let info = g.info();
+    let (mut dp, mut why) = driver_precision(params, format, info.sub_texel_precision_bits, dims);
+    let policy = DriverPolicy::for_driver(info.driver_id);
+    let fixed_point = lavapipe_path(params, format, dims) == "8.8 fixed point";
+    if let (true, Some((slack, lerp))) = (
+        lod.mipmap == Mipmap::Linear as u32,
+        policy.mip_lerp(fixed_point),
+    ) {
+        dp.value_abs += slack;
+        why.push_str(&format!("; {lerp}"));
+    }
+    let f = Freedom::Spec {
+        lambda_slack: policy.lambda_slack,
+        mip_bits: info.mipmap_precision_bits,
+    };
+    // A NaN LOD or gradient is undefined for a VkSampler: those samples are
+    // reported, not judged (their bounds are the driver's own value).
+    let nan = |i: &LodInput| i.is_nan();
+    let mut unjudged = 0;
+    let s: Vec<_> = pts
+        .iter()
+        .zip(ins)
+        .zip(v)
+        .map(|((p, i), got)| {
+            let mut s = reference.sample(*p, *i, f, &dp);
+            if nan(i) || !p.uvw().iter().all(|c| c.is_finite()) {
+                unjudged += 1;
+                s.lo = got.map(|c| c as f64);
+                s.hi = s.lo;
+            }
+            s
+        })
+        .collect();
+    if unjudged > 0 {
+        outln!(
+            "driver: {unjudged} samples with a NaN LOD, gradient or coordinate \
+             (undefined for a VkSampler) are not judged"
+        )?;
+    }
+    if lod.anisotropy > 1 {
+        outln!(
+            "driver: anisotropic filtering is the implementation's own \
+             (the spec leaves its probes open): no verdict, see the box \
+             integral figures"
+        )?;
+        return Ok(None);
+    }
+    Ok(Some((
+        s.iter().map(|s| s.lo).collect(),
+        s.iter().map(|s| s.hi).collect(),
+        format!("the spec's freedom in rho, lambda and delta; per level: {why}"),
+    )))
+}
+
+/// Each backend's values of `job`, in order, and the reasons of the backends skipped (the
+/// driver without a mode, under `--compare`).
+#[allow(clippy::type_complexity)]
+fn run_backends<T: TexelSource, C: Coord>(
+    job: &LevelsJob<T, C>,
+    backends: &[B],
+    reference: &LodReference<T>,
+    gpu: Option<(&crate::gpu::Gpu, &op::GpuImage)>,
+    prec: &Precision,
+) -> Result<(Vec<(&'static str, Vec<[f32; 4]>)>, Vec<String>)> {
+    let (params, pts, ins) = (job.params, job.points, job.inputs);
+    let (run, coords) = (&job.lod, job.coords);
+    let mut runs: Vec<(&'static str, Vec<[f32; 4]>)> = Vec::new();
+    let mut skipped = Vec::new();
+    for &b in backends {
+        match b {
+            B::Cpu => runs.push((
+                "cpu",
+                pts.iter()
+                    .zip(ins)
+                    .map(|(p, i)| reference.sample(*p, *i, Freedom::Glsl, prec).value)
+                    .collect(),
+            )),
+            B::Gpu | B::Driver => {
+                let (g, gt) = gpu.expect("a GPU for the GPU backends");
+                let backend = if b == B::Gpu {
+                    Backend::Glsl
+                } else {
+                    Backend::Driver
+                };
+                match op::sample_lod(g, gt, params, run, coords, backend) {
+                    Ok((v, ms)) => {
+                        log::info!("{} (LOD): {ms:.3} ms GPU time", b.name());
+                        runs.push((b.name(), v));
+                    }
+                    Err(e @ crate::gpu::ops::OpError::DriverUnsupported { .. }) if job.compare => {
+                        skipped.push(e.to_string())
+                    }
+                    Err(e) => return Err(super::op_error(e)),
+                }
+            }
+        }
+    }
+    Ok((runs, skipped))
 }
 
 /// Prints each backend's RMS distance to the exact box integral of the footprint, and the
