@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use anyhow::{bail, ensure, Context, Result};
 
 use super::lod::{check_point_lods, read_lod_points, LevelsJob};
-use super::sampling::{check_view, run_job, Job, JobOutput, RunArgs, SamplerArgs};
+use super::sampling::{check_view, read_points_f32, run_job, Job, JobOutput, RunArgs, SamplerArgs};
 use super::{usage, CliCtx, Outcome, SamplerBackend as B};
 use crate::cases::lod::LodColumns;
 use crate::gpu::ops::sample::{Coords, Lod, LodPoints};
@@ -152,17 +152,7 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
     let tex_bytes = tw as u64 * th as u64 * format.texel_bytes() as u64;
     let lower_left = params.origin == Origin::LowerLeft as u32;
     let points_file = match &args.points {
-        Some(file) => {
-            let pts = crate::points::read_points(file, 2).map_err(super::points_error)?;
-            if pts.is_empty() {
-                return Err(usage(anyhow::anyhow!("{}: no points", file.display())));
-            }
-            Some(
-                pts.iter()
-                    .map(|p| [p[0] as f32, p[1] as f32])
-                    .collect::<Vec<_>>(),
-            )
-        }
+        Some(file) => Some(read_points_f32::<2>(file)?),
         None => None,
     };
     let (w, h) = match (&points_file, &view) {
@@ -244,6 +234,60 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
     )
 }
 
+/// A view's points across levels (`--size`, `--scale`, `--offset`, `--rotate` checked, usage
+/// errors), each with the view's constant gradients, and the view's size and transform.
+fn levels_view(args: &Args, tex: &Texture2D, lower_left: bool) -> Result<LevelsView> {
+    let size = [tex.width, tex.height];
+    if args.run.output.is_none() && !args.run.compare {
+        return Err(usage(anyhow::anyhow!(
+            "a view needs -o OUT.png (or --points FILE, or --compare)"
+        )));
+    }
+    if let Some(out) = &args.run.output {
+        crate::texture::check_image_output(out).map_err(usage)?;
+    }
+    if !(args.scale.is_finite() && args.scale != 0.0 && args.rotate.is_finite()) {
+        return Err(usage(anyhow::anyhow!(
+            "--scale {} --rotate {}: must be finite (scale non-zero)",
+            args.scale,
+            args.rotate
+        )));
+    }
+    let (w, h) = match &args.size {
+        Some(s) => parse_size2(s)
+            .with_context(|| format!("--size {s}"))
+            .map_err(usage)?,
+        None => (tex.width, tex.height),
+    };
+    let offset = parse_pair(&args.offset).map_err(usage)?;
+    let t = GridTransform {
+        scale: args.scale,
+        offset,
+        rotate_deg: args.rotate,
+    }
+    .to_params(w, h, lower_left);
+    check_view(&t, w, h, size).map_err(usage)?;
+    // A view's gradients: its steps per pixel (constant over the view).
+    let g = [t[1][0], t[1][1], t[2][0], t[2][1]];
+    let p = grid_points(w, h, t);
+    let n = p.len();
+    Ok((
+        p,
+        vec![LodInput::Grad(g); n],
+        SOURCE_GRADIENTS,
+        Some((w, h, t)),
+    ))
+}
+
+/// A view across levels ([`levels_view`]): its points, their LOD inputs, the LOD source, and
+/// the view's size and transform.
+type LevelsView = (
+    Vec<[f32; 2]>,
+    Vec<LodInput>,
+    u32,
+    Option<(u32, u32, [[f32; 2]; 3])>,
+);
+
 /// Runs `texmap sample` across levels ([`super::lod::run_levels`]).
 fn run_levels(
     args: &Args,
@@ -285,47 +329,7 @@ fn run_levels(
             let (p, i, s) = read_lod_points(file, 2).map_err(usage)?;
             (p.iter().map(|p| [p[0], p[1]]).collect(), i, s, None)
         }
-        None => {
-            if args.run.output.is_none() && !args.run.compare {
-                return Err(usage(anyhow::anyhow!(
-                    "a view needs -o OUT.png (or --points FILE, or --compare)"
-                )));
-            }
-            if let Some(out) = &args.run.output {
-                crate::texture::check_image_output(out).map_err(usage)?;
-            }
-            if !(args.scale.is_finite() && args.scale != 0.0 && args.rotate.is_finite()) {
-                return Err(usage(anyhow::anyhow!(
-                    "--scale {} --rotate {}: must be finite (scale non-zero)",
-                    args.scale,
-                    args.rotate
-                )));
-            }
-            let (w, h) = match &args.size {
-                Some(s) => parse_size2(s)
-                    .with_context(|| format!("--size {s}"))
-                    .map_err(usage)?,
-                None => (tex.width, tex.height),
-            };
-            let offset = parse_pair(&args.offset).map_err(usage)?;
-            let t = GridTransform {
-                scale: args.scale,
-                offset,
-                rotate_deg: args.rotate,
-            }
-            .to_params(w, h, lower_left);
-            check_view(&t, w, h, size).map_err(usage)?;
-            // A view's gradients: its steps per pixel (constant over the view).
-            let g = [t[1][0], t[1][1], t[2][0], t[2][1]];
-            let p = grid_points(w, h, t);
-            let n = p.len();
-            (
-                p,
-                vec![LodInput::Grad(g); n],
-                SOURCE_GRADIENTS,
-                Some((w, h, t)),
-            )
-        }
+        None => levels_view(args, &tex, lower_left)?,
     };
     let lod = args
         .lod

@@ -146,6 +146,19 @@ struct Run {
     values: Vec<[f32; 4]>,
 }
 
+/// The coordinates of a points file of `N` columns as f32, refused where it holds none (the
+/// file's syntax errors are usage errors, [`super::points_error`]).
+pub(super) fn read_points_f32<const N: usize>(file: &std::path::Path) -> Result<Vec<[f32; N]>> {
+    let pts = crate::points::read_points(file, N).map_err(super::points_error)?;
+    if pts.is_empty() {
+        return Err(usage(anyhow::anyhow!("{}: no points", file.display())));
+    }
+    Ok(pts
+        .iter()
+        .map(|p| std::array::from_fn(|i| p[i] as f32))
+        .collect())
+}
+
 /// One sampling run of `texmap sample` or `texmap volume`: the image, its sampler, the
 /// coordinates (as the GPU takes them, and as a list where the reference or a comparison
 /// needs one) and where the output goes.

@@ -8,7 +8,7 @@ use std::path::PathBuf;
 use anyhow::{bail, ensure, Context, Result};
 
 use super::lod::{check_point_lods, read_lod_points, LevelsJob};
-use super::sampling::{run_job, Job, JobOutput};
+use super::sampling::{read_points_f32, run_job, Job, JobOutput};
 use super::{usage, CliCtx, Outcome, SamplerBackend as B};
 use crate::cases::lod::LodColumns;
 use crate::gpu::ops::sample::{Coords, Lod};
@@ -87,10 +87,39 @@ fn parse_slice(s: &str, dims: [u32; 3]) -> Result<(usize, f64)> {
     Ok((axis, k))
 }
 
+/// The slice the flags ask for, checked before anything is allocated: its axis, its index
+/// along it and the output's size.
+fn slice_flags(args: &Args, dims: [u32; 3]) -> Result<Option<(usize, f64, u32, u32)>> {
+    Ok(match &args.slice {
+        Some(s) => {
+            let (axis, k) = parse_slice(s, dims).map_err(usage)?;
+            let (w, h) = match &args.size {
+                Some(s) => parse_size2(s)
+                    .with_context(|| format!("--size {s}"))
+                    .map_err(usage)?,
+                None => match axis {
+                    0 => (dims[1], dims[2]),
+                    1 => (dims[0], dims[2]),
+                    _ => (dims[0], dims[1]),
+                },
+            };
+            crate::texture::check_extent("--size", &[w, h], crate::texture::CPU_MAX_2D)
+                .map_err(usage)?;
+            match &args.run.output {
+                Some(out) => crate::texture::check_image_output(out).map_err(usage)?,
+                None if !args.run.compare => {
+                    return Err(usage(anyhow::anyhow!("--slice needs -o OUT.png")))
+                }
+                None => {}
+            }
+            Some((axis, k, w, h))
+        }
+        None => None,
+    })
+}
+
 /// Runs `texmap volume`.
 pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
-    use super::SamplerBackend as B;
-    let usage = super::usage;
     let params = sampler_params(args).map_err(usage)?;
     let format: Format = args.format.parse().context("--format").map_err(usage)?;
     super::check_volume_format(format)?;
@@ -117,44 +146,9 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
         )));
     }
     // The slice's arguments are checked before anything is allocated.
-    let slice = match &args.slice {
-        Some(s) => {
-            let (axis, k) = parse_slice(s, dims).map_err(usage)?;
-            let (w, h) = match &args.size {
-                Some(s) => parse_size2(s)
-                    .with_context(|| format!("--size {s}"))
-                    .map_err(usage)?,
-                None => match axis {
-                    0 => (dims[1], dims[2]),
-                    1 => (dims[0], dims[2]),
-                    _ => (dims[0], dims[1]),
-                },
-            };
-            crate::texture::check_extent("--size", &[w, h], crate::texture::CPU_MAX_2D)
-                .map_err(usage)?;
-            match &args.run.output {
-                Some(out) => crate::texture::check_image_output(out).map_err(usage)?,
-                None if !args.run.compare => {
-                    return Err(usage(anyhow::anyhow!("--slice needs -o OUT.png")))
-                }
-                None => {}
-            }
-            Some((axis, k, w, h))
-        }
-        None => None,
-    };
+    let slice = slice_flags(args, dims)?;
     let points_file = match &args.points {
-        Some(file) => {
-            let pts = crate::points::read_points(file, 3).map_err(super::points_error)?;
-            if pts.is_empty() {
-                return Err(usage(anyhow::anyhow!("{}: no points", file.display())));
-            }
-            Some(
-                pts.iter()
-                    .map(|p| [p[0] as f32, p[1] as f32, p[2] as f32])
-                    .collect::<Vec<_>>(),
-            )
-        }
+        Some(file) => Some(read_points_f32::<3>(file)?),
         None => None,
     };
     let samples = match (&points_file, slice) {
