@@ -26,6 +26,7 @@ use anyhow::{ensure, Result};
 use super::{measure_interleaved, BenchOpts, BenchRow, Stats};
 use crate::cases::raster::{check_driver, params_for};
 use crate::cases::CaseResult;
+use crate::compare::DriverPolicy;
 use crate::gpu::ops::raster::{self as op, RasterTexture};
 use crate::gpu::ops::{raster_app, raster_driver};
 use crate::gpu::Gpu;
@@ -256,7 +257,8 @@ fn oracle_rows(
     );
     let d = driver.read(gpu, 0.0)?;
     let mut r = CaseResult::new();
-    let diff = check_driver(&mut r, &tris, params, tex, &d, &g, "compute")?;
+    let policy = DriverPolicy::for_driver(gpu.info().driver_id);
+    let diff = check_driver(&mut r, &policy, &tris, params, tex, &d, &g, "compute")?;
     for note in &r.notes {
         log::info!("{name}: {note}");
     }

@@ -21,6 +21,7 @@ use anyhow::Result;
 
 use super::sampler::{display_range, SampleRows};
 use super::{Case, CaseResult};
+use crate::compare::DriverPolicy;
 use crate::gpu::ops::sample::{self as op, Backend, Coords, Lod, LodPoints};
 use crate::gpu::Gpu;
 use crate::params::lod::{LodParams, Mipmap, SOURCE_EXPLICIT, SOURCE_GRADIENTS};
@@ -28,18 +29,13 @@ use crate::params::mip::full_levels;
 use crate::params::sampler::{Convention, Filter, Origin, SamplerParams, Wrap};
 use crate::reference::lod::{chain, volume_chain, Freedom, LodInput, LodReference};
 use crate::reference::sampler::{Coord, Precision, Sample, TexelSource};
-use crate::reference::tolerance::{driver_precision, DriverPolicy};
+use crate::reference::tolerance::driver_precision;
 use crate::texture::{Format, Rng, Texture2D, Volume};
 
 /// A uniform integer below `n` (n >= 1).
 fn below(rng: &mut Rng, n: u64) -> u64 {
     rng.next_u64() % n.max(1)
 }
-
-/// lavapipe's freedom in `lambda` beyond `rho`'s approximation (`delta` is free within
-/// `2^-mipmapPrecisionBits` separately). Each driver's own is its
-/// [`DriverPolicy`](crate::reference::tolerance::DriverPolicy)'s `lambda_slack`.
-pub const DRIVER_LAMBDA_SLACK: f64 = crate::reference::tolerance::LAVAPIPE_LAMBDA_SLACK;
 
 /// The GPU's per-sample LOD input ([`LodPoints`]) of a list of reference inputs, one column
 /// per kind (a list holds one kind: explicit LODs, 2D or 3D gradients).
@@ -288,8 +284,8 @@ where
         let (dv, _) = op::sample_lod(gpu, &gt, &c.sampler, &lod, pts, Backend::Driver)?;
         let device_bits = gpu.info().sub_texel_precision_bits;
         let mip_bits = gpu.info().mipmap_precision_bits;
+        let policy = DriverPolicy::for_driver(gpu.info().driver_id);
         let (mut dprec, mut dwhy) = driver_precision(&c.sampler, c.format, device_bits, dims);
-        let policy = DriverPolicy::for_driver_id(gpu.info().driver_id);
         if c.lod.mipmap == Mipmap::Linear as u32 {
             if let Some((slack, why)) = policy.mip_lerp_slack(&c.sampler, c.format, dims) {
                 dprec.value_abs += slack;

@@ -21,7 +21,8 @@ use crate::params::sample2d::GridTransform;
 use crate::params::sampler::{Convention, Filter, Origin, SamplerParams, Wrap};
 use crate::reference::sample2d::{grid_points, sample_with_bounds};
 use crate::reference::sampler::{f32_sum_error, Precision, F32_U};
-use crate::reference::tolerance::{driver_precision, DriverPolicy};
+use crate::compare::DriverPolicy;
+use crate::reference::tolerance::driver_precision;
 use crate::texture::{Format, Rng, Texture2D};
 
 /// The sizes of issue 3's matrix.
@@ -329,7 +330,7 @@ fn view_case(gpu: &Gpu, params: &SamplerParams, view: GridTransform) -> Result<C
                 2,
             );
             let ds = sample_with_bounds(&tex, params, &pts, &dprec)?;
-            let policy = DriverPolicy::for_driver_id(gpu.info().driver_id);
+            let policy = DriverPolicy::for_driver(gpu.info().driver_id);
             r.note(format!(
                 "driver path ({}): {}",
                 policy.name,

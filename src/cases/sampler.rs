@@ -12,7 +12,8 @@ use crate::params::sampler::{Filter, SamplerParams};
 use crate::reference::sampler::{
     f32_sum_error, Coord, Precision, Reference, Sample, TexelSource, F32_U,
 };
-use crate::reference::tolerance::{driver_precision, DriverPolicy};
+use crate::compare::DriverPolicy;
+use crate::reference::tolerance::driver_precision;
 use crate::texture::Format;
 
 /// Samples per row of the comparison images (the evidence shows points as rows of 32).
@@ -228,7 +229,7 @@ where
     let mut dims = 2;
     let mut driver_why = None;
     let device_bits = gpu.info().sub_texel_precision_bits;
-    let policy = DriverPolicy::for_driver_id(gpu.info().driver_id);
+    let policy = DriverPolicy::for_driver(gpu.info().driver_id);
     let (mut glsl_rows, mut driver_rows) = (SampleRows::default(), SampleRows::default());
     let mut skips = DriverSkips::default();
     let mut integer = false;
