@@ -323,8 +323,10 @@ mod tests {
 
     #[test]
     fn border_wraps_take_swiftshaders_float_path() {
-        let mut border = SamplerParams::default();
-        border.wrap = [crate::params::sampler::WRAP_CLAMP_TO_BORDER; 4];
+        let border = SamplerParams {
+            wrap: [crate::params::sampler::WRAP_CLAMP_TO_BORDER; 4],
+            ..SamplerParams::default()
+        };
         let ss = DriverPolicy::SWIFTSHADER;
         assert_eq!(ss.sampler_path(&border, Format::Rgba8, 2), "float32");
         assert_eq!(ss.mip_lerp_slack(&border, Format::Rgba8, 2), None);
