@@ -20,17 +20,25 @@
 // output is S = sum wx*wy*wz*v over the taps, S <= 255 P with P = Dx*Dy*Dz, and the result is
 // (S + P/2) / P in integers: the exact box rounded to nearest, ties up. The host takes the u32
 // path only when 255 P + P/2 <= 2^32 - 1 (every 2D level of sides up to 4096, volumes up to
-// 255^3), so no intermediate overflows; otherwise WIDE accumulates in u64 (shaderInt64, which
-// texmap requires; 255 * 4095^3 < 2^44). No floating point touches these values.
+// 255^3), so no intermediate overflows; otherwise WIDE accumulates in u64 (255 * 4095^3 <
+// 2^44): uint64_t with shaderInt64, else (INT64 0, common/int64.glsl) the same integers in
+// pairs of 32-bit words, divided by an 8-step long division (the quotient is at most 255).
+// No floating point touches these values.
 //
 // Float arithmetic (r32f, rgba32f, the colour of rgba8-srgb) is f32, no fp64: nested sums per
 // axis, sum_k fz_k (sum_j fy_j (sum_i fx_i v)), with f = float(num) * rcp and rcp = 1/D rounded
 // on the host. The bound it meets is derived in reference::mip::f32_roundings.
 #version 460
 #extension GL_GOOGLE_include_directive : require
-#if WIDE
+#include "common/int64.glsl"
+#ifndef WIDE
+#define WIDE 0
+#endif
+#if WIDE && INT64
 #extension GL_EXT_shader_explicit_arithmetic_types_int64 : require
 #endif
+// WIDE sums in 32-bit word pairs.
+#define WIDE32 (WIDE && !INT64)
 
 #ifndef FORMAT
 #define FORMAT 0
@@ -105,7 +113,9 @@ layout(set = 0, binding = 1) writeonly buffer Dst { uint texels[]; } dst;
 layout(set = 0, binding = 2) readonly buffer Srgb { float decode[]; } srgb;
 #endif
 
-#if WIDE
+#if WIDE32
+#define UACC uvec2
+#elif WIDE
 #define UACC uint64_t
 #define UACC4 u64vec4
 #else
@@ -143,9 +153,36 @@ uint axis_first(uint o, uint taps) {
 #define DEN_Z uint(TAPS_Z)
 #endif
 
+#if WIDE32
+// (s + den/2) / den for S <= 255 P (den = P): the quotient is at most 255, so eight restoring
+// steps of the long division find it, the same integer as the u64 division.
+uint round_div(uvec2 s, uvec2 den) {
+    uvec2 n = w64_add(s, w64_shr1(den));
+    uint q = 0u;
+    for (int b = 7; b >= 0; b--) {
+        uvec2 d = w64_shl(den, uint(b));
+        if (w64_ule(d, n)) {
+            n = w64_sub(n, d);
+            q |= 1u << uint(b);
+        }
+    }
+    return q;
+}
+
+// The denominator product P = a b c (below 2^37).
+uvec2 den_product(uint a, uint b, uint c) {
+    return w64_umul32(w64_umul(a, b), c);
+}
+
+// s += w v: the weight w = wjk wx (u64 as in the uint64_t path), v a value (at most 255).
+void acc_mad(inout uvec2 s, uint wjk, uint wx, uint v) {
+    s = w64_add(s, w64_umul32(w64_umul(wjk, wx), v));
+}
+#else
 uint round_div(UACC s, UACC den) {
     return uint((s + den / UACC(2)) / den);
 }
+#endif
 
 uvec4 bytes4(uint v) {
     return uvec4(v & 255u, (v >> 8) & 255u, (v >> 16) & 255u, v >> 24);
@@ -266,13 +303,23 @@ uint r8_output(uint x, uint y, uint z) {
     for (uint k = 0u; k < uint(TAPS_Z); k++) {
         for (uint j = 0u; j < uint(TAPS_Y); j++) {
             uint row = ((z0 + k) * p.src.y + (y0 + j)) * p.src.x + x0;
+#if WIDE32
+            for (uint i = 0u; i < uint(TAPS_X); i++) {
+                acc_mad(s, wy[j] * wz[k], wx[i], src_byte(row + i));
+            }
+#else
             UACC wjk = UACC(wy[j] * wz[k]);
             for (uint i = 0u; i < uint(TAPS_X); i++) {
                 s += wjk * UACC(wx[i]) * UACC(src_byte(row + i));
             }
+#endif
         }
     }
+#if WIDE32
+    return round_div(s, den_product(DEN_X, DEN_Y, DEN_Z));
+#else
     return round_div(s, UACC(DEN_X) * UACC(DEN_Y) * UACC(DEN_Z));
+#endif
 }
 
 void main() {
@@ -314,7 +361,9 @@ void main() {
     uvec3 wz = axis_num(z, p.src.z, TAPS_Z);
     uint y0 = axis_first(y, TAPS_Y), z0 = axis_first(z, TAPS_Z);
     uint dst_row = (z * p.dst.y + y) * p.dst.x - p.band.y;
-#if FORMAT == 0 || FORMAT == 1
+#if (FORMAT == 0 || FORMAT == 1) && WIDE32
+    UACC den = den_product(DEN_X, DEN_Y, DEN_Z);
+#elif FORMAT == 0 || FORMAT == 1
     UACC den = UACC(DEN_X) * UACC(DEN_Y) * UACC(DEN_Z);
 #endif
     for (uint t = 0u; t < uint(TX); t++) {
@@ -322,7 +371,23 @@ void main() {
         if (x >= p.dst.x) break;
         uvec3 wx = axis_num(x, p.src.x, TAPS_X);
         uint x0 = axis_first(x, TAPS_X);
-#if FORMAT == 0
+#if FORMAT == 0 && WIDE32
+        uvec2 s[4] = uvec2[4](uvec2(0u), uvec2(0u), uvec2(0u), uvec2(0u));
+        for (uint k = 0u; k < uint(TAPS_Z); k++) {
+            for (uint j = 0u; j < uint(TAPS_Y); j++) {
+                uint row = ((z0 + k) * p.src.y + (y0 + j)) * p.src.x + x0 - p.band.x;
+                for (uint i = 0u; i < uint(TAPS_X); i++) {
+                    uvec4 v = bytes4(src.texels[row + i]);
+                    for (uint ch = 0u; ch < 4u; ch++) {
+                        acc_mad(s[ch], wy[j] * wz[k], wx[i], v[ch]);
+                    }
+                }
+            }
+        }
+        uvec4 c = uvec4(round_div(s[0], den), round_div(s[1], den), round_div(s[2], den),
+                        round_div(s[3], den));
+        dst.texels[dst_row + x] = c.x | (c.y << 8) | (c.z << 16) | (c.w << 24);
+#elif FORMAT == 0
         UACC4 s = UACC4(0);
         for (uint k = 0u; k < uint(TAPS_Z); k++) {
             for (uint j = 0u; j < uint(TAPS_Y); j++) {
@@ -344,14 +409,20 @@ void main() {
             vec3 ly = vec3(0.0);
             for (uint j = 0u; j < uint(TAPS_Y); j++) {
                 uint row = ((z0 + k) * p.src.y + (y0 + j)) * p.src.x + x0 - p.band.x;
+#if !WIDE32
                 UACC wjk = UACC(wy[j] * wz[k]);
+#endif
                 vec3 lx = vec3(0.0);
                 for (uint i = 0u; i < uint(TAPS_X); i++) {
                     uint v = src.texels[row + i];
                     vec3 lin = vec3(srgb.decode[v & 255u], srgb.decode[(v >> 8) & 255u],
                                     srgb.decode[(v >> 16) & 255u]);
                     lx += TAPS_X == 1 ? lin : (float(wx[i]) * p.rcp.x) * lin;
+#if WIDE32
+                    acc_mad(alpha, wy[j] * wz[k], wx[i], v >> 24);
+#else
                     alpha += (wjk * UACC(wx[i])) * UACC(v >> 24);
+#endif
                 }
                 ly += TAPS_Y == 1 ? lx : (float(wy[j]) * p.rcp.y) * lx;
             }

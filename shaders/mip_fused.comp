@@ -22,7 +22,11 @@
 // Integers only: the host takes this path only when 255 P + P/2 fits a u32 for level k's
 // denominator product P (level k+1's is no larger), as mip.comp's u32 path.
 #version 460
+#extension GL_GOOGLE_include_directive : require
+#include "common/int64.glsl"
+#if INT64
 #extension GL_EXT_shader_explicit_arithmetic_types_int64 : require
+#endif
 
 // Defaults (the odd 3-tap case on x and y) so the file compiles on its own (`texmap shaders`).
 #ifndef TAPS1_X
@@ -99,10 +103,16 @@ uint load_src(uint i) {
 }
 // (s + d/2) / d per channel. Where an axis is odd, d varies with the extents: division by the
 // host's magic multiplier (params::mip::Divider; lavapipe divides lane by lane, while the u64
-// multiply, shaderInt64 being required by texmap, is vector ops: measured 134 -> 123 ms on
-// the 4095x3071 chain). Otherwise d is a constant power of two and the compiler shifts.
+// multiply is vector ops: measured 134 -> 123 ms on the 4095x3071 chain). Without shaderInt64
+// (INT64 0) the high word comes from umulExtended: the same integer. Otherwise d is a constant
+// power of two and the compiler shifts.
 uvec4 div_magic(uvec4 n, uint m, uint shifts) {
+#if INT64
     uvec4 t = uvec4((u64vec4(n) * uint64_t(m)) >> 32);
+#else
+    uvec4 t, lo;
+    umulExtended(n, uvec4(m), t, lo);
+#endif
     return (t + ((n - t) >> (shifts & 255u))) >> (shifts >> 8);
 }
 uint pack(uvec4 c) {

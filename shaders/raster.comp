@@ -5,8 +5,15 @@
 // from the record's plane in precise f32 steps, and atomicMin of the 64-bit key depth | record
 // into the visibility buffer (lavapipe has 64-bit buffer atomics, not image atomics). The CPU
 // twin is reference::raster::visibility.
+//
+// Without 64-bit buffer atomics (INT64_ATOMICS 0, common/int64.glsl) the same buffer is 32-bit
+// words, pixel i's key as words 2i (record) and 2i + 1 (depth bits): the bytes of the u64 key.
+// Two dispatches of this shader make the key's minimum: RASTER_PASS 1 atomicMin of the depth
+// word, then RASTER_PASS 2 atomicMin of the record word by the fragments whose depth equals the
+// stored one: min(depth), then the least record at that depth, which is the u64 minimum.
+// RASTER_PASS 0 is the single 64-bit pass.
 #extension GL_GOOGLE_include_directive : require
-#extension GL_EXT_shader_atomic_int64 : require
+#define RASTER_EDGES
 
 layout(local_size_x = 64) in;
 
@@ -15,7 +22,23 @@ layout(local_size_x = 64) in;
 #undef SAMPLER_TYPES_ONLY
 #include "common/raster.glsl"
 
+// The default: the one pass where the device has the atomics, else the depth pass.
+#ifndef RASTER_PASS
+#if INT64_ATOMICS
+#define RASTER_PASS 0
+#else
+#define RASTER_PASS 1
+#endif
+#endif
+#if RASTER_PASS == 0
+#if !INT64_ATOMICS
+#error "RASTER_PASS 0 needs 64-bit buffer atomics: run passes 1 and 2"
+#endif
+#extension GL_EXT_shader_atomic_int64 : require
 layout(set = 0, binding = 1, std430) buffer Vis { uint64_t vis[]; };
+#else
+layout(set = 0, binding = 1, std430) buffer Vis { uint vis[]; };
+#endif
 // (record, tile y << 16 | tile x) per invocation.
 layout(set = 0, binding = 2, std430) readonly buffer Work { uvec2 work[]; };
 
@@ -27,12 +50,12 @@ void main() {
     if (local >= pc.work_count) return;
     uint r = min(work[local].x, pc.tri_count - 1u);
     int tx = int(work[local].y & 0xffffu) * TILE, ty = int(work[local].y >> 16) * TILE;
-    i64vec2 v0 = vertex(r, 0u), v1 = vertex(r, 1u), v2 = vertex(r, 2u);
+    FIX2 v0 = vertex(r, 0u), v1 = vertex(r, 1u), v2 = vertex(r, 2u);
     // Edge i is opposite vertex i; a covered centre has every E > 0, or E = 0 on a top-left
     // edge: E + bias > 0 with bias 1 there, 0 elsewhere.
-    int64_t b0 = top_left(v1, v2) ? 1l : 0l;
-    int64_t b1 = top_left(v2, v0) ? 1l : 0l;
-    int64_t b2 = top_left(v0, v1) ? 1l : 0l;
+    int b0 = top_left(v1, v2) ? 1 : 0;
+    int b1 = top_left(v2, v0) ? 1 : 0;
+    int b2 = top_left(v0, v1) ? 1 : 0;
     // The box lies within the screen (host-clamped); clamp again so no input reads or
     // writes outside the buffers.
     int x0 = max(max(tris[r].bbox[0], 0), tx), y0 = max(max(tris[r].bbox[1], 0), ty);
@@ -40,30 +63,69 @@ void main() {
     int y1 = min(min(tris[r].bbox[3], int(pc.height) - 1), ty + TILE - 1);
     if (x0 > x1 || y0 > y1) return;
     float z0 = tris[r].zplane[0], zx = tris[r].zplane[1], zy = tris[r].zplane[2];
+    FIX2 p = centre(x0, y0);
     // Steps of each edge function per pixel: E(p + (256, 0)) = E(p) - 256 dy.
-    i64vec3 step_x = -ONE * i64vec3(v2.y - v1.y, v0.y - v2.y, v1.y - v0.y);
-    i64vec3 step_y = ONE * i64vec3(v2.x - v1.x, v0.x - v2.x, v1.x - v0.x);
-    i64vec2 p = centre(x0, y0);
+#if INT64
+    i64vec3 step_x = -int64_t(ONE) * i64vec3(v2.y - v1.y, v0.y - v2.y, v1.y - v0.y);
+    i64vec3 step_y = int64_t(ONE) * i64vec3(v2.x - v1.x, v0.x - v2.x, v1.x - v0.x);
     i64vec3 row = i64vec3(edge_fn(v1, v2, p), edge_fn(v2, v0, p), edge_fn(v0, v1, p))
         + i64vec3(b0, b1, b2);
+#else
+    // 256 |d| < 2^32: the steps need the 64-bit words too.
+    uvec2 step_x[3] = uvec2[3](w64_imul(-ONE, v2.y - v1.y), w64_imul(-ONE, v0.y - v2.y),
+                               w64_imul(-ONE, v1.y - v0.y));
+    uvec2 step_y[3] = uvec2[3](w64_imul(ONE, v2.x - v1.x), w64_imul(ONE, v0.x - v2.x),
+                               w64_imul(ONE, v1.x - v0.x));
+    uvec2 row[3] = uvec2[3](w64_add(edge_fn(v1, v2, p), uvec2(uint(b0), 0u)),
+                            w64_add(edge_fn(v2, v0, p), uvec2(uint(b1), 0u)),
+                            w64_add(edge_fn(v0, v1, p), uvec2(uint(b2), 0u)));
+#endif
     for (int py = y0; py <= y1; ++py) {
+#if INT64
         i64vec3 e = row;
-        precise float dy = float(int64_t(py) * ONE + ONE / 2l - v0.y);
+#else
+        uvec2 e[3] = row;
+#endif
+        // Below 2^24: exact in int, and the same float as the 64-bit difference.
+        precise float dy = float(py * ONE + ONE / 2 - int(v0.y));
         for (int px = x0; px <= x1; ++px) {
-            if (e.x > 0l && e.y > 0l && e.z > 0l) {
-                precise float dx = float(int64_t(px) * ONE + ONE / 2l - v0.x);
+#if INT64
+            bool inside = e.x > 0l && e.y > 0l && e.z > 0l;
+#else
+            bool inside = w64_gt0(e[0]) && w64_gt0(e[1]) && w64_gt0(e[2]);
+#endif
+            if (inside) {
+                precise float dx = float(px * ONE + ONE / 2 - int(v0.x));
                 precise float z = (z0 + zx * dx) + zy * dy;
                 // Also maps NaN and -0.0 to +0.0, so the key's bits order as depths do.
                 z = z > 0.0 ? min(z, 1.0) : 0.0;
                 // The far plane: depth 1.0 fails the depth test, as the driver's LESS against
                 // its 1.0 clear (RasterTri::drawn_depth).
                 if (z < 1.0) {
+                    uint pixel = uint(py) * pc.width + uint(px);
+#if RASTER_PASS == 0
                     uint64_t key = (uint64_t(floatBitsToUint(z)) << 32) | uint64_t(r);
-                    atomicMin(vis[uint(py) * pc.width + uint(px)], key);
+                    atomicMin(vis[pixel], key);
+#elif RASTER_PASS == 1
+                    atomicMin(vis[2u * pixel + 1u], floatBitsToUint(z));
+#else
+                    // The depth word is final (pass 1 ended before this dispatch began).
+                    if (vis[2u * pixel + 1u] == floatBitsToUint(z)) {
+                        atomicMin(vis[2u * pixel], r);
+                    }
+#endif
                 }
             }
+#if INT64
             e += step_x;
+#else
+            for (uint k = 0u; k < 3u; ++k) e[k] = w64_add(e[k], step_x[k]);
+#endif
         }
+#if INT64
         row += step_y;
+#else
+        for (uint k = 0u; k < 3u; ++k) row[k] = w64_add(row[k], step_y[k]);
+#endif
     }
 }

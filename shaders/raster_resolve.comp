@@ -24,9 +24,15 @@ layout(local_size_x = 8, local_size_y = 8) in;
 #define SAMPLER_TYPES_ONLY
 #include "common/sampler.glsl"
 #undef SAMPLER_TYPES_ONLY
+#define RASTER_EDGES
 #include "common/raster.glsl"
 
+// The key (depth bits << 32 | record); without shaderInt64 its two words, record first.
+#if INT64
 layout(set = 0, binding = 1, std430) readonly buffer Vis { uint64_t vis[]; };
+#else
+layout(set = 0, binding = 1, std430) readonly buffer Vis { uvec2 vis[]; };
+#endif
 layout(set = 0, binding = 4, std430) writeonly buffer Ids { uint ids[]; };
 layout(set = 0, binding = 5, std430) writeonly buffer Depth { float depths[]; };
 layout(set = 0, binding = 6, std430) writeonly buffer Uvs { vec2 uvs[]; };
@@ -43,9 +49,15 @@ void main() {
     uint px = gl_GlobalInvocationID.x, py = gl_GlobalInvocationID.y;
     if (px >= pc.width || py >= pc.height) return;
     uint i = py * pc.width + px;
+#if INT64
     uint64_t key = vis[i];
+    uvec2 words = uvec2(uint(key & 0xffffffffUL), uint(key >> 32));
+#else
+    uvec2 words = vis[i];
+#endif
     float nan = uintBitsToFloat(0x7fc00000u);
-    if (key == EMPTY) {
+    // Every bit set: no fragment.
+    if (all(equal(words, uvec2(0xffffffffu)))) {
 #ifndef COLOR_ONLY
         ids[i] = 0u;
         depths[i] = 1.0;
@@ -58,15 +70,20 @@ void main() {
         colors[i] = pc.background;
         return;
     }
-    uint r = min(uint(key & 0xffffffffUL), pc.tri_count - 1u);
-    i64vec2 v0 = vertex(r, 0u), v1 = vertex(r, 1u), v2 = vertex(r, 2u);
-    i64vec2 p = centre(int(px), int(py));
-    i64vec3 e = i64vec3(edge_fn(v1, v2, p), edge_fn(v2, v0, p), edge_fn(v0, v1, p));
-    vec3 b = vec3(e) / float(e.x + e.y + e.z);
+    uint r = min(words.x, pc.tri_count - 1u);
+    FIX2 v0 = vertex(r, 0u), v1 = vertex(r, 1u), v2 = vertex(r, 2u);
+    FIX2 p = centre(int(px), int(py));
+    EDGE e0 = edge_fn(v1, v2, p), e1 = edge_fn(v2, v0, p), e2 = edge_fn(v0, v1, p);
+#if INT64
+    EDGE sum = e0 + e1 + e2;
+#else
+    EDGE sum = w64_add(w64_add(e0, e1), e2);
+#endif
+    float area = edge_float(sum);
+    vec3 b = vec3(edge_float(e0), edge_float(e1), edge_float(e2)) / area;
 #ifdef LOD
     // d(b_i)/dx, d(b_i)/dy per pixel of the screen-space barycentrics b_i = e_i / area: edge
     // i's coefficients (exact integers) times ONE (a pixel in fixed point) over the area.
-    float area = float(e.x + e.y + e.z);
     vec3 dbx = (vec3(float(v1.y - v2.y), float(v2.y - v0.y), float(v0.y - v1.y)) * 256.0) / area;
     vec3 dby = (vec3(float(v2.x - v1.x), float(v0.x - v2.x), float(v1.x - v0.x)) * 256.0) / area;
     if (pc.interpolation == 0u) {
@@ -132,7 +149,7 @@ void main() {
     vec4 c = shade(uv, n, pos);
 #ifndef COLOR_ONLY
     ids[i] = tris[r].id + 1u;
-    depths[i] = uintBitsToFloat(uint(key >> 32));
+    depths[i] = uintBitsToFloat(words.y);
     uvs[i] = uv;
     normals[i] = vec4(n, 0.0);
 #endif

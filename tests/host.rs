@@ -329,8 +329,8 @@ fn a_shader_needing_a_disabled_feature_is_refused_with_the_capability_named() {
 }
 
 #[test]
-fn only_shader_int64_is_required_and_other_features_are_optional() {
-    assert_eq!(texmap::gpu::REQUIRED_FEATURES, &["shaderInt64"]);
+fn no_feature_is_required() {
+    assert!(texmap::gpu::REQUIRED_FEATURES.is_empty());
     let gpu = common::gpu();
     assert!(
         gpu.info().rank_reason.contains("highest-ranked"),
@@ -340,8 +340,7 @@ fn only_shader_int64_is_required_and_other_features_are_optional() {
     // The rounding mode is declared exactly where the device lets a shader declare it.
     let fc = &gpu.info().float_controls;
     assert_eq!(fc.rte_f32_declared, fc.rounding_mode_rte[1]);
-    let atomics = gpu.info().feature("shaderBufferInt64Atomics").unwrap();
-    assert!(!atomics.required, "nothing uses 64-bit buffer atomics yet");
+    assert!(gpu.info().features.iter().all(|f| !f.required));
     // The same double shader runs where fp64 is enabled (lavapipe has it).
     if gpu.info().shader_float64 {
         let dir = TempShaders::new("f64-on", &[("f64.comp", F64_SHADER.to_string())]);
@@ -359,8 +358,8 @@ fn only_shader_int64_is_required_and_other_features_are_optional() {
         assert_eq!(gpu.read_buffer::<f64>(&out).unwrap(), vec![0.0]);
         assert!(gpu.take_validation_errors().is_empty());
     }
-    // A required or unknown feature cannot be disabled.
-    for bad in ["shaderInt64", "shaderFloat65"] {
+    // An unknown feature cannot be disabled.
+    for bad in ["shaderFloat65"] {
         let e = texmap::gpu::Gpu::new(&texmap::gpu::GpuOptions {
             disable_features: vec![bad.to_string()],
             ..texmap::gpu::GpuOptions::from_env()

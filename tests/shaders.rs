@@ -411,10 +411,12 @@ fn int64_atomics_are_classified_by_storage_class() {
     std::fs::remove_dir_all(dir).ok();
 }
 
-/// `TEXMAP_DISABLE_FEATURES=shaderBufferInt64Atomics`: the rasterizer's buffer atomics are
-/// refused by name before any pipeline, not left to the validation layer (VUID-06278).
+/// `TEXMAP_DISABLE_FEATURES=shaderBufferInt64Atomics`: the rasterizer takes its two 32-bit
+/// atomic passes (INT64=1 INT64_ATOMICS=0), so `shaders` and a compared render pass; a kernel
+/// that asks for the 64-bit atomics anyway is refused by name before any pipeline, not left to
+/// the validation layer (VUID-06278).
 #[test]
-fn a_disabled_buffer_atomics_feature_refuses_the_rasterizer_by_name() {
+fn a_disabled_buffer_atomics_feature_takes_the_32_bit_atomic_passes() {
     let out = std::process::Command::new(env!("CARGO_BIN_EXE_texmap"))
         .args(["shaders", "--validation"])
         .env_remove("TEXMAP_SHADER_DIR")
@@ -422,29 +424,52 @@ fn a_disabled_buffer_atomics_feature_refuses_the_rasterizer_by_name() {
         .output()
         .expect("texmap runs");
     let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(1), "{err}");
-    assert!(
-        err.contains("raster.comp")
-            && err.contains("StorageBuffer")
-            && err.contains("shaderBufferInt64Atomics")
-            && !err.contains("VUID"),
-        "{err}"
-    );
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(out.status.code(), Some(0), "{err}");
+    assert!(stdout.contains("INT64=1 INT64_ATOMICS=0"), "{stdout}");
     let d = temp_dir("atomics-render");
     let out = std::process::Command::new(env!("CARGO_BIN_EXE_texmap"))
-        .args(["--validation", "render", "cube", "--size", "16x16", "-o"])
+        .args([
+            "--validation",
+            "render",
+            "cube",
+            "--size",
+            "16x16",
+            "--compare",
+            "-o",
+        ])
         .arg(d.join("r.png"))
         .env_remove("TEXMAP_SHADER_DIR")
         .env("TEXMAP_DISABLE_FEATURES", "shaderBufferInt64Atomics")
         .output()
         .expect("texmap runs");
     let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(1), "{err}");
-    assert!(
-        err.contains("shader raster")
-            && err.contains("shaderBufferInt64Atomics")
-            && !err.contains("VUID"),
-        "{err}"
-    );
+    assert_eq!(out.status.code(), Some(0), "{err}");
     std::fs::remove_dir_all(d).ok();
+    let gpu = texmap::gpu::Gpu::new(&texmap::gpu::GpuOptions {
+        validation: true,
+        disable_features: vec!["shaderBufferInt64Atomics".into()],
+        ..texmap::gpu::GpuOptions::from_env()
+    })
+    .unwrap();
+    let e = gpu
+        .kernel(
+            "raster",
+            &[
+                ("RASTER_PASS", "0".into()),
+                ("INT64", "1".into()),
+                ("INT64_ATOMICS", "1".into()),
+            ],
+        )
+        .err()
+        .expect("refused")
+        .to_string();
+    assert!(
+        e.contains("shader raster")
+            && e.contains("StorageBuffer")
+            && e.contains("shaderBufferInt64Atomics")
+            && !e.contains("VUID"),
+        "{e}"
+    );
+    assert!(gpu.take_validation_errors().is_empty());
 }

@@ -1,7 +1,7 @@
 // Shared by shaders/raster.comp and shaders/raster_resolve.comp: the push constants (mirror of
 // RasterParams, src/params/raster.rs), the triangle records (RasterTri) and their integer edge
-// functions. Include after common/sampler.glsl's SAMPLER_TYPES_ONLY pass.
-#extension GL_ARB_gpu_shader_int64 : require
+// functions (with RASTER_EDGES defined: the passes that test coverage). Include after
+// common/sampler.glsl's SAMPLER_TYPES_ONLY pass.
 
 layout(push_constant, std430) uniform Params {
     SamplerDesc smp;
@@ -39,24 +39,52 @@ struct Tri {
 
 layout(set = 0, binding = 0, std430) readonly buffer Tris { Tri tris[]; };
 
-const int64_t ONE = 256l;
-const uint64_t EMPTY = 0xffffffffffffffffUL;
+// One pixel in fixed point (1/256 pixel).
+const int ONE = 256;
+
+#ifdef RASTER_EDGES
+#include "common/int64.glsl"
+#if INT64
+#extension GL_ARB_gpu_shader_int64 : require
+#define FIX2 i64vec2
+#define EDGE int64_t
+#else
+// Positions, pixel centres and their differences stay below 2^24 in magnitude
+// (params::raster::MAX_SIZE), so they are exact in int; only the edge functions' products
+// (|E| < 2^50) need 64 bits: common/int64.glsl's words.
+#define FIX2 ivec2
+#define EDGE uvec2
+#endif
 
 // E(p) of edge a -> b: (bx - ax)(py - ay) - (by - ay)(px - ax), exact in 64 bits (|E| < 2^50).
-int64_t edge_fn(i64vec2 a, i64vec2 b, i64vec2 p) {
+EDGE edge_fn(FIX2 a, FIX2 b, FIX2 p) {
+#if INT64
     return (b.x - a.x) * (p.y - a.y) - (b.y - a.y) * (p.x - a.x);
+#else
+    return w64_sub(w64_imul(b.x - a.x, p.y - a.y), w64_imul(b.y - a.y, p.x - a.x));
+#endif
 }
 
 // Top edge (dy = 0, dx > 0: interior below, y down) or left edge (dy < 0).
-bool top_left(i64vec2 a, i64vec2 b) {
+bool top_left(FIX2 a, FIX2 b) {
     return (b.y == a.y && b.x > a.x) || b.y < a.y;
 }
 
-i64vec2 vertex(uint r, uint i) {
-    return i64vec2(tris[r].v[2u * i], tris[r].v[2u * i + 1u]);
+FIX2 vertex(uint r, uint i) {
+    return FIX2(tris[r].v[2u * i], tris[r].v[2u * i + 1u]);
 }
 
 // Pixel centre (px + 0.5, py + 0.5) in fixed point.
-i64vec2 centre(int px, int py) {
-    return i64vec2(int64_t(px) * ONE + ONE / 2l, int64_t(py) * ONE + ONE / 2l);
+FIX2 centre(int px, int py) {
+    return FIX2(px, py) * FIX2(ONE) + FIX2(ONE / 2);
 }
+
+// E as a float: one rounding, as float(int64_t).
+float edge_float(EDGE e) {
+#if INT64
+    return float(e);
+#else
+    return w64_to_float(e);
+#endif
+}
+#endif

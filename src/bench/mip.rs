@@ -301,14 +301,19 @@ fn chain_rows(
     Ok(())
 }
 
-/// The benchmarked chains: base extent, row name.
-fn chains(opts: &BenchOpts) -> [([u32; 3], String); 3] {
-    let side = if opts.quick { 1024 } else { 4096 };
-    let odd = if opts.quick {
+/// The odd 2D chain's base extent.
+pub(super) fn odd_size(opts: &BenchOpts) -> [u32; 2] {
+    if opts.quick {
         [1023, 767]
     } else {
         [4095, 3071]
-    };
+    }
+}
+
+/// The benchmarked chains: base extent, row name.
+fn chains(opts: &BenchOpts) -> [([u32; 3], String); 3] {
+    let side = if opts.quick { 1024 } else { 4096 };
+    let odd = odd_size(opts);
     let vside = if opts.quick { 64 } else { 256 };
     [
         ([side, side, 1], format!("mip chain RGBA8 {side}^2, GLSL")),

@@ -5,6 +5,7 @@
 //! A feature adds `pub fn benches(gpu: &Gpu, opts: &BenchOpts) -> Result<Vec<BenchRow>>` in
 //! `src/bench/<feature>.rs` and one line to [`run`].
 
+pub mod int32;
 pub mod mip;
 pub mod noise;
 pub mod raster;
@@ -357,6 +358,7 @@ pub fn names(opts: &BenchOpts) -> Vec<String> {
     v.extend(noise::names(opts));
     v.extend(mip::names(opts));
     v.push(raster::name(opts));
+    v.extend(int32::names(opts));
     v
 }
 
@@ -380,6 +382,7 @@ pub fn run(
         noise::benches,
         mip::benches,
         raster::benches,
+        int32::benches,
     ];
     for g in groups {
         for row in g(gpu, opts)? {

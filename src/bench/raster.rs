@@ -23,7 +23,7 @@ use crate::texture::{Format, Texture2D};
 
 /// `(segments, rings, side)`: `sphere:362,182` has `362 * (2 * 182 - 2) = 131044` triangles
 /// (the 131k, facets about square), drawn at 1024x1024.
-fn sizes(opts: &BenchOpts) -> (u32, u32, u32) {
+pub(super) fn sizes(opts: &BenchOpts) -> (u32, u32, u32) {
     if opts.quick {
         (128, 65, 256)
     } else {

@@ -115,6 +115,13 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
                 f.purpose
             )?;
         }
+        let v = info.int64_variant();
+        outln!(
+            "shader variant       INT64={} INT64_ATOMICS={} (64-bit integers and atomics where \
+             enabled, else 32-bit words: the same results)",
+            u8::from(v.int64),
+            u8::from(v.atomics)
+        )?;
         outln!(
             "storage image read/write without format: {} / {}",
             info.storage_image_read_without_format,

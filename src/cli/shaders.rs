@@ -101,9 +101,23 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
         }
     };
     let variants = crate::gpu::ops::variants();
+    // The plain compile in the device's 64-bit variant (the shaders' defaults, every feature,
+    // without a device): what the device can run.
+    let device_int64 = gpu.as_ref().map(|g| g.info().int64_variant());
+    let plain = gpu
+        .as_ref()
+        .map(|g| g.info().int64_defines())
+        .unwrap_or_default();
     let mut compiled = 0;
+    let mut checked = 0;
     for name in names {
-        match shader::compile(&set, &name, &[]) {
+        // Graphics stages use no 64-bit integers and take no such defines.
+        let plain: &[(String, String)] = if shader::stage_of(&name).0.ends_with(".comp") {
+            &plain
+        } else {
+            &[]
+        };
+        match shader::compile(&set, &name, plain) {
             Ok(c) => {
                 print_reflection(&name, &c.reflection)?;
                 if let Some(Err(e)) = gpu.as_ref().map(|g| g.check_shader(&c)) {
@@ -119,11 +133,17 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
         }
         // Every variant the ops can request: an error in an `#if` branch the plain compile
         // skips is found here, not when a run first takes that branch.
+        // Each in every 64-bit variant (ShaderVariant::int64); checked against the device where
+        // the device runs that variant (a 32-bit one runs everywhere).
         for v in variants.iter().filter(|v| v.shader == name) {
             compiled += 1;
             match shader::compile(&set, &name, &v.defines) {
                 Ok(c) => {
-                    if let Some(Err(e)) = gpu.as_ref().map(|g| g.check_shader(&c)) {
+                    let gpu = gpu
+                        .as_ref()
+                        .filter(|_| device_int64.is_some_and(|d| v.int64().runs_on(d)));
+                    checked += usize::from(gpu.is_some());
+                    if let Some(Err(e)) = gpu.map(|g| g.check_shader(&c)) {
                         eprintln!(
                             "{}: {e}{}",
                             set.display_path(&shader::stage_of(&name).0),
@@ -139,7 +159,16 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
             }
         }
     }
-    outln!("{compiled} variants the ops request compiled and checked")?;
+    match &gpu {
+        Some(g) => outln!(
+            "{compiled} variants the ops request compiled, {checked} checked against {} (those \
+             of its 64-bit variant: INT64={} INT64_ATOMICS={}, and the 32-bit ones)",
+            g.info().name,
+            u8::from(g.info().int64_variant().int64),
+            u8::from(g.info().int64_variant().atomics)
+        )?,
+        None => outln!("{compiled} variants the ops request compiled")?,
+    }
     if let (Some(dir), true) = (&args.emit, failed == 0) {
         if let Some(pattern) = &args.cases {
             let gpu = gpu

@@ -130,7 +130,8 @@ pub struct DeviceInfo {
     pub timestamps: bool,
     /// Valid bits of the compute queue's timestamps (`timestampValidBits`; 0 for none).
     pub timestamp_valid_bits: u32,
-    /// 64-bit integers in shaders (required).
+    /// 64-bit integers in shaders (enabled when present: the `INT64=1` shader variants, else
+    /// their 32-bit twins; [`DeviceInfo::int64_defines`]).
     pub shader_int64: bool,
     /// 64-bit floats in shaders (enabled when present).
     pub shader_float64: bool,
@@ -174,17 +175,87 @@ impl DeviceInfo {
     pub fn feature(&self, name: &str) -> Option<&FeatureState> {
         self.features.iter().find(|f| f.name == name)
     }
+
+    /// Which 64-bit integer variant of the shaders runs here: `INT64` with `shaderInt64`
+    /// enabled, `INT64_ATOMICS` with `shaderBufferInt64Atomics` as well.
+    pub fn int64_variant(&self) -> Int64Variant {
+        let int64 = self.shader_int64;
+        Int64Variant {
+            int64,
+            atomics: int64 && self.buffer_int64_atomics,
+        }
+    }
+
+    /// The defines [`crate::gpu::Gpu::kernel`] adds to every compute shader
+    /// (shaders/common/int64.glsl): [`Int64Variant::defines`] of [`Self::int64_variant`].
+    pub fn int64_defines(&self) -> Vec<(String, String)> {
+        self.int64_variant().defines()
+    }
 }
 
-/// Features texmap needs from every device, by their Vulkan names: the shaders store packed
-/// pixel pairs as `uint64_t` (shaders/common/results.glsl), and nothing else is needed.
-pub const REQUIRED_FEATURES: &[&str] = &["shaderInt64"];
+/// The 64-bit integer variant of the shaders (shaders/common/int64.glsl). Every variant gives the
+/// same results, bit for bit; the 64-bit ones are the default where the device has the features
+/// (faster on lavapipe).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub struct Int64Variant {
+    /// `INT64=1`: `int64_t`/`uint64_t` in shaders (needs `shaderInt64`); else pairs of 32-bit
+    /// words.
+    pub int64: bool,
+    /// `INT64_ATOMICS=1`: 64-bit buffer atomics (needs `shaderInt64` and
+    /// `shaderBufferInt64Atomics`); else the rasterizer's two 32-bit atomic passes.
+    pub atomics: bool,
+}
+
+impl Int64Variant {
+    /// Every feature on (the default of a shader compiled without defines).
+    pub const WIDE: Int64Variant = Int64Variant {
+        int64: true,
+        atomics: true,
+    };
+    /// No 64-bit feature needed.
+    pub const NARROW: Int64Variant = Int64Variant {
+        int64: false,
+        atomics: false,
+    };
+    /// The names of the defines this variant sets.
+    pub const DEFINE_NAMES: [&'static str; 2] = ["INT64", "INT64_ATOMICS"];
+
+    /// `INT64=0/1`, `INT64_ATOMICS=0/1`.
+    pub fn defines(self) -> Vec<(String, String)> {
+        let b = |on: bool| if on { "1" } else { "0" }.to_string();
+        vec![
+            ("INT64".into(), b(self.int64)),
+            ("INT64_ATOMICS".into(), b(self.atomics)),
+        ]
+    }
+
+    /// Whether a device whose shaders run `device` can run this variant too (a 32-bit one runs
+    /// anywhere).
+    pub fn runs_on(self, device: Int64Variant) -> bool {
+        (!self.int64 || device.int64) && (!self.atomics || device.atomics)
+    }
+}
+
+/// Features texmap needs from every device, by their Vulkan names: none. Where the shaders use
+/// 64-bit integers (`shaderInt64`, `shaderBufferInt64Atomics`) a 32-bit variant gives the same
+/// results on a device without them ([`Int64Variant`]).
+pub const REQUIRED_FEATURES: &[&str] = &[];
+
+/// The features of 64-bit integers in shaders: a device without them (or with them disabled,
+/// `TEXMAP_DISABLE_FEATURES=shaderInt64,shaderBufferInt64Atomics,shaderSharedInt64Atomics`)
+/// runs the 32-bit variants ([`Int64Variant::NARROW`]).
+pub const INT64_FEATURES: [&str; 3] = [
+    "shaderInt64",
+    "shaderBufferInt64Atomics",
+    "shaderSharedInt64Atomics",
+];
 
 /// Every feature texmap knows (and enables when present and not disabled), with its purpose.
 const KNOWN_FEATURES: &[(&str, &str)] = &[
     (
         "shaderInt64",
-        "uint64_t in shaders (the packed RGBA8 stores of shaders/common/results.glsl)",
+        "uint64_t in shaders (the INT64=1 variants: packed RGBA8 pixel pairs, the rasterizer's \
+         edge functions, wide mip sums; else 32-bit words, the same results)",
     ),
     (
         "shaderFloat64",
@@ -195,7 +266,8 @@ const KNOWN_FEATURES: &[(&str, &str)] = &[
     ("shaderFloat16", "float16_t in shaders (SPIR-V Float16)"),
     (
         "shaderBufferInt64Atomics",
-        "64-bit atomics on storage buffers (depth/visibility atomics)",
+        "64-bit atomics on storage buffers (the rasterizer's one-pass depth | record key; else \
+         two 32-bit atomic passes, the same results)",
     ),
     (
         "shaderSharedInt64Atomics",
@@ -934,10 +1006,13 @@ mod tests {
     #[test]
     fn only_optional_known_features_can_be_disabled() {
         assert!(check_disabled(&["shaderFloat64".into()]).is_ok());
-        let e = check_disabled(&["shaderInt64".into()])
-            .unwrap_err()
-            .to_string();
-        assert!(e.contains("requires"), "{e}");
+        // Nothing is required any more: the 64-bit features have 32-bit shader variants.
+        assert!(check_disabled(&[
+            "shaderInt64".into(),
+            "shaderBufferInt64Atomics".into(),
+            "shaderSharedInt64Atomics".into()
+        ])
+        .is_ok());
         let e = check_disabled(&["shaderFloat65".into()])
             .unwrap_err()
             .to_string();

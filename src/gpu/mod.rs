@@ -47,7 +47,9 @@ use bytemuck::Pod;
 
 pub use command::SubmitStats;
 pub use debug::DebugSink;
-pub use device::{DeviceInfo, FeatureState, FloatControls, REQUIRED_FEATURES};
+pub use device::{
+    DeviceInfo, FeatureState, FloatControls, Int64Variant, INT64_FEATURES, REQUIRED_FEATURES,
+};
 pub use memory::{Buffer, BufferDesc, Image, ImageDesc, ImageDim, MemoryIntent, Sampler};
 pub use pipeline::{Binding, Kernel};
 
@@ -282,6 +284,8 @@ pub struct Gpu {
     timeout: Duration,
     timestamps: AtomicBool,
     direct_host: AtomicBool,
+    /// What it was opened with ([`Gpu::reopen_without`]).
+    opts: GpuOptions,
     shared: Arc<DeviceShared>,
 }
 
@@ -297,8 +301,20 @@ impl Gpu {
             timeout: opts.timeout,
             timestamps: AtomicBool::new(opts.timestamps),
             direct_host: AtomicBool::new(true),
+            opts: opts.clone(),
             shared,
         })
+    }
+
+    /// The same device opened a second time with the options this one was opened with and
+    /// `features` disabled as well ([`GpuOptions::disable_features`]): e.g. with
+    /// [`INT64_FEATURES`] to run the 32-bit shader variants beside the 64-bit ones.
+    pub fn reopen_without(&self, features: &[&str]) -> Result<Gpu, GpuError> {
+        let mut opts = self.opts.clone();
+        opts.device = Some(self.shared.info.name.clone());
+        opts.disable_features
+            .extend(features.iter().map(|f| f.to_string()));
+        Gpu::new(&opts)
     }
 
     /// Whether [`dispatch`](Self::dispatch) writes timestamps (see [`GpuOptions::timestamps`]).
@@ -388,11 +404,18 @@ impl Gpu {
     }
 
     /// The pipeline of `shaders/<name>.comp` compiled with `defines`, built once and cached.
+    /// The device's 64-bit variant ([`DeviceInfo::int64_defines`]: `INT64`, `INT64_ATOMICS`) is
+    /// appended unless `defines` names it, so no op picks it itself.
     pub fn kernel(&self, name: &str, defines: &[(&str, String)]) -> Result<Arc<Kernel>, GpuError> {
-        let defines: Vec<(String, String)> = defines
+        let mut defines: Vec<(String, String)> = defines
             .iter()
             .map(|(k, v)| (k.to_string(), v.clone()))
             .collect();
+        for (k, v) in self.shared.info.int64_defines() {
+            if !defines.iter().any(|(d, _)| *d == k) {
+                defines.push((k, v));
+            }
+        }
         let key = (name.to_string(), defines);
         if let Some(k) = self.kernels.lock().unwrap().get(&key) {
             return Ok(k.clone());

@@ -40,18 +40,16 @@ pub fn bake(gpu: &Gpu, tables: &GpuNoiseTables, volume: &NoiseParams) -> OpResul
         volume.dims == 3 && volume.count == 0,
         "bake: the volume must be a 3D grid"
     );
-    let max3d = gpu.info().max_image_dimension_3d;
-    for (name, v) in [
-        ("width", volume.width),
-        ("height", volume.height),
-        ("depth", volume.depth),
-    ] {
-        ensure_op!(
-            "bake",
-            v <= max3d,
-            "bake: volume {name} {v} exceeds the device's 3D limit {max3d}"
-        );
-    }
+    super::check_image_extent(
+        gpu,
+        "bake",
+        &format!(
+            "volume {}x{}x{}",
+            volume.width, volume.height, volume.depth
+        ),
+        &[volume.width, volume.height, volume.depth],
+        3,
+    )?;
     let voxels = GridOut::whole(
         gpu,
         [volume.width, volume.height, volume.depth],

@@ -127,13 +127,8 @@ pub fn prepare(gpu: &Gpu, base: &Level, levels: u32, opts: &MipOptions) -> OpRes
         chain_sizes(base.size, levels).map_err(|e| OpError::params("mip", format!("{e:#}")))?;
     let format = base.format;
     let info = gpu.info();
-    let limit = if base.is_2d() {
-        info.max_image_dimension_2d
-    } else {
-        info.max_image_dimension_3d
-    };
-    crate::texture::check_extent("mip base level", &base.size, limit)
-        .map_err(|e| OpError::too_large("mip", format!("{e} on {}", info.name)))?;
+    let dims = if base.is_2d() { 2 } else { 3 };
+    super::check_image_extent(gpu, "mip", "mip base level", &base.size, dims)?;
     let range = opts
         .max_binding
         .unwrap_or(info.max_storage_buffer_range as u64)
@@ -253,7 +248,12 @@ fn plan_tiled(
     }
     let mid = level_size(src, 1);
     let last = level_size(src, 2);
-    let tile: [u32; 3] = if last[2] == 1 { [16, 16, 1] } else { [8, 8, 4] };
+    let info = gpu.info();
+    let tile = fused_tile(
+        last[2] > 1,
+        info.max_compute_work_group_size,
+        info.max_compute_work_group_invocations,
+    );
     let defines = tiled_defines(src, mid, tile);
     Some((|| {
         let kernel = gpu.kernel("mip_fused", &defines)?;
@@ -290,6 +290,23 @@ fn fused2_defines(
         ("FUSE2", "1".to_string()),
         ("NARROW", (narrow as u32).to_string()),
     ]
+}
+
+/// The tile (local size) of `mip_fused.comp`: 16 x 16 in 2D, 8 x 8 x 4 in volumes, an axis
+/// halved (one over `maxComputeWorkGroupSize`, else the largest) until the tile fits the
+/// device's `maxComputeWorkGroupSize` and `maxComputeWorkGroupInvocations`. Any tile gives the
+/// same texels.
+pub fn fused_tile(volume: bool, max_size: [u32; 3], max_invocations: u32) -> [u32; 3] {
+    let mut t: [u32; 3] = if volume { [8, 8, 4] } else { [16, 16, 1] };
+    let fits = |t: &[u32; 3]| {
+        (0..3).all(|a| t[a] <= max_size[a]) && t.iter().product::<u32>() <= max_invocations
+    };
+    while !fits(&t) && t.iter().product::<u32>() > 1 {
+        let largest = (0..3).rev().max_by_key(|&a| t[a]).unwrap_or(0);
+        let a = (0..3).find(|&a| t[a] > max_size[a]).unwrap_or(largest);
+        t[a] = (t[a] / 2).max(1);
+    }
+    t
 }
 
 /// The defines of `mip_fused.comp` for the step from `src` through `mid`, in `tile`s.

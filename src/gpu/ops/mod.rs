@@ -26,7 +26,7 @@ pub mod sample2d;
 pub mod tiles;
 pub mod volume;
 
-use crate::gpu::GpuError;
+use crate::gpu::{GpuError, Int64Variant};
 
 /// One specialisation of a shader that an op can request: the shader's name (as
 /// [`crate::shader::compile`] takes it) and its `#define`s.
@@ -38,11 +38,30 @@ pub struct ShaderVariant {
     pub defines: Vec<(String, String)>,
 }
 
+impl ShaderVariant {
+    /// The 64-bit variant its defines select (every feature where they name none: the shaders'
+    /// defaults).
+    pub fn int64(&self) -> Int64Variant {
+        let on = |name: &str| {
+            self.defines
+                .iter()
+                .find(|(k, _)| k == name)
+                .is_none_or(|(_, v)| v != "0")
+        };
+        Int64Variant {
+            int64: on("INT64"),
+            atomics: on("INT64") && on("INT64_ATOMICS"),
+        }
+    }
+}
+
 /// Every shader variant the ops can request, each op's list made by the same functions that
 /// make its defines when it runs, so the list cannot drift from the ops: every value of every
 /// switch at least once (not every combination). `texmap shaders` and `texmap watch` compile
 /// them all, so an error inside an `#if` branch is found before a run takes that branch. A
-/// shader no op specialises appears once without defines.
+/// shader no op specialises appears without other defines. Every variant ends with the 64-bit
+/// defines `Gpu::kernel` appends (`INT64`, `INT64_ATOMICS`), once per 64-bit variant that can
+/// run it ([`ShaderVariant::int64`]).
 pub fn variants() -> Vec<ShaderVariant> {
     let mut all: Vec<(&'static str, Vec<(String, String)>)> = vec![
         ("procedural", Vec::new()),
@@ -55,13 +74,35 @@ pub fn variants() -> Vec<ShaderVariant> {
     all.extend(raster::variants());
     all.extend(raster_driver::variants());
     all.extend(sample::variants());
-    let mut out: Vec<ShaderVariant> = all
-        .into_iter()
-        .map(|(shader, defines)| ShaderVariant {
-            shader: shader.to_string(),
-            defines,
-        })
-        .collect();
+    // Each in the 64-bit variants `Gpu::kernel` can append: every feature, none, and (where it
+    // differs: the rasterizer's passes) 64-bit integers without 64-bit atomics.
+    let mut out = Vec::new();
+    for (shader, defines) in all {
+        let pass = defines
+            .iter()
+            .find(|(k, _)| k == "RASTER_PASS")
+            .map(|(_, v)| v.clone());
+        let mut sets = vec![Int64Variant::WIDE, Int64Variant::NARROW];
+        if pass.is_some() {
+            sets.push(Int64Variant {
+                int64: true,
+                atomics: false,
+            });
+        }
+        for set in sets {
+            if let Some(p) = &pass {
+                if !raster::raster_passes(set).iter().any(|q| q.to_string() == *p) {
+                    continue;
+                }
+            }
+            let mut d = defines.clone();
+            d.extend(set.defines());
+            out.push(ShaderVariant {
+                shader: shader.to_string(),
+                defines: d,
+            });
+        }
+    }
     out.sort();
     out.dedup();
     out
@@ -101,6 +142,26 @@ pub enum OpError {
 
 /// `Result` of an op.
 pub type OpResult<T> = Result<T, OpError>;
+
+/// Refuses an image extent (`dims` 2 or 3 sides) over the device's `maxImageDimension2D` /
+/// `maxImageDimension3D` (2048 3D on SwiftShader) as [`OpError::TooLarge`] naming the side, the
+/// numbers, the limit and the device, before anything is allocated.
+pub(crate) fn check_image_extent(
+    gpu: &crate::gpu::Gpu,
+    op: &'static str,
+    what: &str,
+    extent: &[u32],
+    dims: usize,
+) -> OpResult<()> {
+    let info = gpu.info();
+    let (limit, name) = if dims == 3 {
+        (info.max_image_dimension_3d, "maxImageDimension3D")
+    } else {
+        (info.max_image_dimension_2d, "maxImageDimension2D")
+    };
+    crate::texture::check_extent(what, &extent[..dims.min(extent.len())], limit)
+        .map_err(|e| OpError::too_large(op, format!("{e} (the {name} of {})", info.name)))
+}
 
 impl OpError {
     /// An [`OpError::Invalid`] for `op`.

@@ -540,7 +540,7 @@ pub fn noise_grid_into(
         ensure_op!(
             "noise",
             sides.iter().all(|&s| s <= max3d),
-            "noise volume {}x{}x{}: a side exceeds the device's 3D limit {max3d}",
+            "noise volume {}x{}x{}: a side exceeds the device's maxImageDimension3D of {max3d}",
             sides[0],
             sides[1],
             sides[2]

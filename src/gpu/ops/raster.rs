@@ -88,13 +88,17 @@ fn resolve_defines(
 
 /// The variants of `raster_resolve.comp` the ops can request, made by [`resolve_defines`]:
 /// every output set with a 2D texture (each format), a volume, each solid noise kind on each
-/// base, and a LOD from explicit levels and from gradients. (`raster.comp` and
-/// `raster_wire.comp` take no defines.)
+/// base, and a LOD from explicit levels and from gradients; `raster.comp` in each
+/// `RASTER_PASS` ([`raster_passes`]; [`super::variants`] pairs each with the 64-bit variants
+/// that run it). (`raster_wire.comp` takes no defines.)
 pub(super) fn variants() -> Vec<(&'static str, Vec<(String, String)>)> {
     use crate::params::lod::{MIPMAP_LINEAR, SOURCE_EXPLICIT};
     use crate::params::noise::NoiseKind;
     let sampler = crate::params::sampler::SamplerParams::default();
-    let mut out = vec![("raster", Vec::new()), ("raster_wire", Vec::new())];
+    let mut out = vec![("raster_wire", Vec::new())];
+    for pass in [0u32, 1, 2] {
+        out.push(("raster", vec![("RASTER_PASS".into(), pass.to_string())]));
+    }
     let lod = |source: u32| {
         let mut l = <LodParams as bytemuck::Zeroable>::zeroed();
         l.mipmap = MIPMAP_LINEAR;
@@ -261,24 +265,20 @@ fn upload_image(
     levels: &[&[u8]],
     volume: bool,
 ) -> OpResult<RasterTexture> {
-    let info = gpu.info();
-    let (what, extent, limit, dim) = if volume {
+    let (what, extent, dim) = if volume {
         (
             format!("volume {}x{}x{}", size[0], size[1], size[2]),
             &size[..],
-            info.max_image_dimension_3d,
             ImageDim::D3,
         )
     } else {
         (
             format!("texture {}x{}", size[0], size[1]),
             &size[..2],
-            info.max_image_dimension_2d,
             ImageDim::D2,
         )
     };
-    crate::texture::check_extent(&what, extent, limit)
-        .map_err(|e| OpError::too_large("raster", format!("{e} on {}", info.name)))?;
+    super::check_image_extent(gpu, "raster", &what, extent, extent.len())?;
     let image = gpu.create_image(&ImageDesc {
         name: if volume {
             "raster volume"
@@ -359,6 +359,16 @@ pub fn work_pairs(tris: &[RasterTri]) -> u64 {
             }
         })
         .sum()
+}
+
+/// The `RASTER_PASS` values of `raster.comp` a device runs, in order: 0 (one 64-bit atomic
+/// pass) with 64-bit buffer atomics, else 1 (depth) then 2 (record).
+pub fn raster_passes(v: crate::gpu::Int64Variant) -> &'static [u32] {
+    if v.atomics {
+        &[0]
+    } else {
+        &[1, 2]
+    }
 }
 
 /// The buffers of one frame, reusable across runs (the benchmark).
@@ -549,23 +559,24 @@ impl Prepared {
             |s: crate::gpu::SubmitStats| s.gpu_ns.map_or(s.wall.as_secs_f64() * 1e3, |n| n * 1e-6);
         // Every key u64::MAX (EMPTY).
         let clear_ms = ms(gpu.fill_buffer(&self.vis, u32::MAX)?);
-        let raster_ms = clear_ms
-            + match self.raster_groups {
-                Some(groups) => {
-                    let kernel = gpu.kernel("raster", &[])?;
-                    ms(gpu.dispatch(
-                        &kernel,
-                        &[
-                            Binding::Buffer(0, &self.tris),
-                            Binding::Buffer(1, &self.vis),
-                            Binding::Buffer(2, &self.work),
-                        ],
-                        bytemuck::bytes_of(&self.params),
-                        groups,
-                    )?)
-                }
-                None => 0.0,
-            };
+        let mut raster_ms = clear_ms;
+        if let Some(groups) = self.raster_groups {
+            // One 64-bit atomic pass, or (no 64-bit buffer atomics) the depth pass then the
+            // record pass: the same keys (shaders/raster.comp).
+            for pass in raster_passes(gpu.info().int64_variant()) {
+                let kernel = gpu.kernel("raster", &[("RASTER_PASS", pass.to_string())])?;
+                raster_ms += ms(gpu.dispatch(
+                    &kernel,
+                    &[
+                        Binding::Buffer(0, &self.tris),
+                        Binding::Buffer(1, &self.vis),
+                        Binding::Buffer(2, &self.work),
+                    ],
+                    bytemuck::bytes_of(&self.params),
+                    groups,
+                )?);
+            }
+        }
         let defines: Vec<(&str, String)> = self
             .defines
             .iter()

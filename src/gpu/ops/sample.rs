@@ -235,16 +235,17 @@ pub fn upload_chain<T: ImageData>(gpu: &Gpu, chain: &[T], driver: bool) -> OpRes
         );
     }
     let levels = chain.len() as u32;
-    let (limit, what, dim) = match dims {
-        2 => (gpu.info().max_image_dimension_2d, "texture", ImageDim::D2),
-        _ => (gpu.info().max_image_dimension_3d, "volume", ImageDim::D3),
+    let (what, dim) = match dims {
+        2 => ("texture", ImageDim::D2),
+        _ => ("volume", ImageDim::D3),
     };
-    crate::texture::check_extent(
+    super::check_image_extent(
+        gpu,
+        op,
         &format!("{what} {}", extent_name(extent, dims)),
         &extent[..dims],
-        limit,
-    )
-    .map_err(|e| OpError::too_large(op, format!("{e} on {}", gpu.info().name)))?;
+        dims,
+    )?;
     let desc = |name: String, format| ImageDesc {
         name,
         dim,
