@@ -104,14 +104,14 @@ uint load_src(uint i) {
 // (s + d/2) / d per channel. Where an axis is odd, d varies with the extents: division by the
 // host's magic multiplier (params::mip::Divider; lavapipe divides lane by lane, while the u64
 // multiply is vector ops: measured 134 -> 123 ms on the 4095x3071 chain). Without shaderInt64
-// (INT64 0) the high word comes from umulExtended: the same integer. Otherwise d is a constant
-// power of two and the compiler shifts.
+// (INT64 0) the high word comes from common/int64.glsl's w64_umul: the same integer. Otherwise
+// d is a constant power of two and the compiler shifts.
 uvec4 div_magic(uvec4 n, uint m, uint shifts) {
 #if INT64
     uvec4 t = uvec4((u64vec4(n) * uint64_t(m)) >> 32);
 #else
-    uvec4 t, lo;
-    umulExtended(n, uvec4(m), t, lo);
+    uvec4 t = uvec4(w64_umul(n.x, m).y, w64_umul(n.y, m).y, w64_umul(n.z, m).y,
+                    w64_umul(n.w, m).y);
 #endif
     return (t + ((n - t) >> (shifts & 255u))) >> (shifts >> 8);
 }

@@ -20,37 +20,40 @@
 #error "INT64_ATOMICS needs INT64"
 #endif
 
-// a * b, both signed 32-bit: the exact 64-bit product.
-uvec2 w64_imul(int a, int b) {
-    int hi, lo;
-    imulExtended(a, b, hi, lo);
-    return uvec2(uint(lo), uint(hi));
+// No umulExtended/imulExtended/uaddCarry/usubBorrow: naga's SPIR-V reader (the reflection of
+// every pipeline, src/shader) has no UMulExtended, SMulExtended, IAddCarry or ISubBorrow, so
+// the products are four 16 x 16-bit ones and the carries comparisons.
+
+// a * b, both unsigned 32-bit: the exact 64-bit product. Each partial product is below 2^32 and
+// mid below 3 * 2^16, so no step wraps.
+uvec2 w64_umul(uint a, uint b) {
+    uint a0 = a & 0xffffu, a1 = a >> 16, b0 = b & 0xffffu, b1 = b >> 16;
+    uint p00 = a0 * b0, p01 = a0 * b1, p10 = a1 * b0, p11 = a1 * b1;
+    uint mid = (p00 >> 16) + (p01 & 0xffffu) + (p10 & 0xffffu);
+    return uvec2((p00 & 0xffffu) | (mid << 16), p11 + (p01 >> 16) + (p10 >> 16) + (mid >> 16));
 }
 
-// a * b, both unsigned 32-bit: the exact 64-bit product.
-uvec2 w64_umul(uint a, uint b) {
-    uint hi, lo;
-    umulExtended(a, b, hi, lo);
-    return uvec2(lo, hi);
+// a * b, both signed 32-bit: the exact 64-bit product. The unsigned product of the two's
+// complement words, its high word less b where a < 0 and less a where b < 0 (modulo 2^32).
+uvec2 w64_imul(int a, int b) {
+    uvec2 u = w64_umul(uint(a), uint(b));
+    u.y -= (a < 0 ? uint(b) : 0u) + (b < 0 ? uint(a) : 0u);
+    return u;
 }
 
 // a * b modulo 2^64 (exact while the product fits, as uint64_t's).
 uvec2 w64_umul32(uvec2 a, uint b) {
-    uint hi, lo;
-    umulExtended(a.x, b, hi, lo);
-    return uvec2(lo, hi + a.y * b);
+    uvec2 lo = w64_umul(a.x, b);
+    return uvec2(lo.x, lo.y + a.y * b);
 }
 
 uvec2 w64_add(uvec2 a, uvec2 b) {
-    uint carry;
-    uint lo = uaddCarry(a.x, b.x, carry);
-    return uvec2(lo, a.y + b.y + carry);
+    uint lo = a.x + b.x;
+    return uvec2(lo, a.y + b.y + (lo < a.x ? 1u : 0u));
 }
 
 uvec2 w64_sub(uvec2 a, uvec2 b) {
-    uint borrow;
-    uint lo = usubBorrow(a.x, b.x, borrow);
-    return uvec2(lo, a.y - b.y - borrow);
+    return uvec2(a.x - b.x, a.y - b.y - (a.x < b.x ? 1u : 0u));
 }
 
 // Signed a > 0.
