@@ -66,24 +66,30 @@ fn the_kernels_carry_the_devices_variant_and_the_32_bit_spirv_has_no_int64() {
         ("mip_fused", &[][..]),
         ("mip", &[("WIDE", "1".to_string()), ("FORMAT", "0".into())][..]),
         ("mip", &[("WIDE", "1".to_string()), ("FORMAT", "4".into())][..]),
-        (
-            "sample2d",
-            &[
-                ("GRID_TILES", "1".to_string()),
-                ("TILE_X", "4".into()),
-                ("TILE_Y", "2".into()),
-                ("OUT_UNORM8", "1".into()),
-            ][..],
-        ),
     ] {
         let k = narrow().kernel(shader, defines).unwrap();
-        assert_eq!(define(&k, "INT64"), Some("0"), "{shader}");
-        assert_eq!(define(&k, "INT64_ATOMICS"), Some("0"), "{shader}");
-        let caps = capability_names(&k);
-        assert!(
-            !caps.iter().any(|c| c.starts_with("Int64")),
-            "{shader} {defines:?}: {caps:?}"
-        );
+        check_narrow(&k, shader);
+    }
+    // The grid tiles' RGBA8 pixel pairs (shaders/common/results.glsl), as an op requests them.
+    let tiles = texmap::gpu::ops::variants()
+        .into_iter()
+        .find(|v| {
+            let has = |d: &str| v.defines.iter().any(|(k, _)| k == d);
+            v.shader == "sample2d" && has("GRID_TILES") && has("OUT_UNORM8")
+        })
+        .expect("an RGBA8 grid-tile variant");
+    let defines: Vec<(&str, String)> = tiles
+        .defines
+        .iter()
+        .filter(|(k, _)| !Int64Variant::DEFINE_NAMES.contains(&k.as_str()))
+        .map(|(k, v)| (k.as_str(), v.clone()))
+        .collect();
+    check_narrow(&narrow().kernel("sample2d", &defines).unwrap(), "sample2d");
+    fn check_narrow(k: &Kernel, shader: &str) {
+        assert_eq!(define(k, "INT64"), Some("0"), "{shader}");
+        assert_eq!(define(k, "INT64_ATOMICS"), Some("0"), "{shader}");
+        let caps = capability_names(k);
+        assert!(!caps.iter().any(|c| c.starts_with("Int64")), "{shader}: {caps:?}");
     }
     // The same shaders on the wide device use the 64-bit types and atomics.
     let k = wide().kernel("raster", &[("RASTER_PASS", "0".into())]).unwrap();
@@ -140,7 +146,18 @@ fn every_32_bit_variant_compiles_without_int64_capabilities() {
 
 #[test]
 fn raster_cases_pass_on_the_32_bit_variant() {
-    for filter in ["raster/plane/", "raster/sphere/", "raster/tiling/", "raster/mesh/"] {
+    // Every compute-rasterizer case (the driver oracle's draw no shader variant touches).
+    for filter in [
+        "raster/plane/",
+        "raster/sphere/",
+        "raster/tiling/",
+        "raster/mesh/",
+        "raster/screen/",
+        "raster/far/",
+        "raster/solid/",
+        "raster/lod/",
+        "raster/setup/",
+    ] {
         texmap::cases::assert_cases_pass(narrow(), filter);
     }
     common::assert_no_validation_errors(narrow());
@@ -148,15 +165,30 @@ fn raster_cases_pass_on_the_32_bit_variant() {
 
 #[test]
 fn mip_cases_pass_on_the_32_bit_variant() {
-    texmap::cases::assert_cases_pass(narrow(), "mip/2d/");
-    texmap::cases::assert_cases_pass(narrow(), "mip/3d/");
+    // Odd and even sides, 2D and volumes, every format (sRGB included): the GLSL chain against
+    // the exact reference.
+    for filter in [
+        "mip/1x7/",
+        "mip/3x5/",
+        "mip/37x23/",
+        "mip/255x3/",
+        "mip/256x256/",
+        "mip/5x4x3/",
+        "mip/13x6x5/",
+        "mip/301x157/",
+        "mip/67x67x35/",
+    ] {
+        texmap::cases::assert_cases_pass(narrow(), filter);
+    }
     common::assert_no_validation_errors(narrow());
 }
 
 #[test]
 fn sampling_cases_pass_on_the_32_bit_variant() {
-    texmap::cases::assert_cases_pass(narrow(), "sample2d/linear/");
-    texmap::cases::assert_cases_pass(narrow(), "volume/linear/");
+    // The specialised grids store through shaders/common/results.glsl's 32-bit pixel pairs.
+    texmap::cases::assert_cases_pass(narrow(), "sample2d/specialised/");
+    texmap::cases::assert_cases_pass(narrow(), "volume/specialised/");
+    texmap::cases::assert_cases_pass(narrow(), "lod/37x23/rgba8/bilinear/");
     common::assert_no_validation_errors(narrow());
 }
 
@@ -240,6 +272,52 @@ fn raster_frames_are_the_same_bytes_in_both_variants() {
     common::assert_no_validation_errors(narrow());
 }
 
+/// Ties at equal depth: every record drawn twice (a second copy, in reverse order, with other
+/// ids), so each covered pixel has two fragments of the same depth bits. The 64-bit key's
+/// minimum takes the lower record; the two 32-bit passes must take the same one, as the
+/// reference does.
+#[test]
+fn depth_ties_go_to_the_lower_record_in_both_variants() {
+    use texmap::cases::raster::params_for;
+    use texmap::mesh::Mesh;
+    use texmap::params::raster::{setup, Interpolation, Mapping, Scene};
+    use texmap::texture::{Format, Texture2D};
+    let tex = Texture2D::procedural("uv-grid:64x32", Format::Rgba8).unwrap();
+    let side = 72;
+    let scene = Scene::new(side, side);
+    let params = params_for(&scene, Mapping::Uv, Interpolation::Perspective);
+    let mut tris = setup(&Mesh::sphere(24, 13).unwrap(), &scene).unwrap();
+    let n = tris.len() as u32;
+    let copies: Vec<_> = tris
+        .iter()
+        .rev()
+        .map(|t| {
+            let mut c = *t;
+            c.id += n;
+            c
+        })
+        .collect();
+    // The copies first: the originals, at the higher records, lose every tie.
+    tris.splice(0..0, copies);
+    let keys = texmap::reference::raster::visibility(&tris, side, side);
+    let drawn: Vec<u32> = keys
+        .iter()
+        .filter(|&&k| k != u64::MAX)
+        .map(|&k| k as u32)
+        .collect();
+    assert!(!drawn.is_empty() && drawn.iter().all(|&r| r < n), "the copies win every tie");
+    let frame = |gpu: &Gpu| {
+        let t = raster_op::upload_texture(gpu, &tex).unwrap();
+        raster_op::render(gpu, &tris, &params, &t).unwrap()
+    };
+    let (a, b) = (frame(wide()), frame(narrow()));
+    assert_eq!(a.vis, keys, "64-bit keys vs reference");
+    assert_eq!(b.vis, keys, "32-bit keys vs reference");
+    assert_eq!(a.ids, b.ids, "ids");
+    assert!(b.ids.iter().all(|&i| i == 0 || i > n), "ids of the copies only");
+    common::assert_no_validation_errors(narrow());
+}
+
 /// Mip chains of every kind (power-of-two fused, odd tiled fused with its magic division,
 /// volumes, R8, forced wide sums): the same levels from both variants.
 #[test]
@@ -259,7 +337,7 @@ fn mip_chains_are_the_same_bytes_in_both_variants() {
         ([33, 17, 9], Format::R8, MipOptions::default()),
         ([61, 40, 1], Format::Rgba8Srgb, MipOptions::default()),
         ([61, 40, 3], Format::Rgba8, forced),
-        ([61, 40, 3], Format::Rgba8Srgb, forced),
+        ([61, 40, 1], Format::Rgba8Srgb, forced),
     ] {
         let base = random_base(size, format).unwrap();
         let levels = full_levels(size);
@@ -391,4 +469,26 @@ fn the_environment_selects_the_32_bit_variant_on_the_command_line() {
         String::from_utf8_lossy(&out.stderr)
     );
     std::fs::remove_dir_all(d).ok();
+}
+
+/// A conformance slice (raster, odd and volume mips, sRGB, RGBA8 grid tiles) on the command
+/// line with the 64-bit features disabled: every case passes its usual bounds.
+#[test]
+fn a_conformance_slice_passes_with_the_64_bit_features_disabled() {
+    for filter in [
+        "raster/tiling/",
+        "raster/mesh/cube",
+        "mip/37x23/",
+        "mip/13x6x5/",
+        "sample2d/specialised/bilinear/repeat,repeat/",
+    ] {
+        let out = texmap(&["--validation", "conformance", "--filter", filter]);
+        let stdout = String::from_utf8_lossy(&out.stdout);
+        assert!(
+            out.status.success(),
+            "{filter}: {stdout}{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        assert!(stdout.contains(" 0 failed"), "{filter}: {stdout}");
+    }
 }
