@@ -85,6 +85,8 @@ fn the_kernels_carry_the_devices_variant_and_the_32_bit_spirv_has_no_int64() {
         .map(|(k, v)| (k.as_str(), v.clone()))
         .collect();
     check_narrow(&narrow().kernel("sample2d", &defines).unwrap(), "sample2d");
+    let k = wide().kernel("sample2d", &defines).unwrap();
+    assert!(capability_names(&k).iter().any(|c| c == "Int64"), "the 64-bit pixel pairs");
     fn check_narrow(k: &Kernel, shader: &str) {
         assert_eq!(define(k, "INT64"), Some("0"), "{shader}");
         assert_eq!(define(k, "INT64_ATOMICS"), Some("0"), "{shader}");

@@ -1376,6 +1376,12 @@ pub(super) fn variants() -> Vec<(&'static str, Vec<(String, String)>)> {
         choices.push(with(&|c| c.params.subtexel_bits = sp::MAX_SUBTEXEL_BITS));
         choices.push(with(&|c| c.mode = MODE_POINTS));
         choices.push(with(&|c| c.output = Output::Unorm8));
+        // The tiles' RGBA8 pixel pairs: one 64-bit store, or two 32-bit ones without
+        // shaderInt64 (shaders/common/results.glsl).
+        choices.push(with(&|c| {
+            c.output = Output::Unorm8;
+            c.path = footprint_tiles;
+        }));
         if dims == 2 {
             choices.push(with(&|c| c.path = GridPath::Blocks));
             choices.push(with(&|c| c.backend = Variant::PlainProbe));
@@ -1427,6 +1433,11 @@ pub(super) fn variants() -> Vec<(&'static str, Vec<(String, String)>)> {
         choices.push(driver);
         choices.push(KernelChoice {
             path: GridPath::Tiles(TilePlan::grouping(DRIVER_TILE)),
+            ..driver
+        });
+        choices.push(KernelChoice {
+            path: GridPath::Tiles(TilePlan::grouping(DRIVER_TILE)),
+            output: Output::Unorm8,
             ..driver
         });
         choices.push(KernelChoice {
