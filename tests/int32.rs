@@ -494,3 +494,39 @@ fn a_conformance_slice_passes_with_the_64_bit_features_disabled() {
         assert!(stdout.contains(" 0 failed"), "{filter}: {stdout}");
     }
 }
+
+/// A volume one texel over the device's `maxImageDimension3D` is refused before any
+/// allocation, naming the limit, the side and the device: the volume upload and the mip chain's
+/// base. Lavapipe's limit (4096) is the host's own cap (`texture::CPU_MAX_3D`), so the device's
+/// refusal is reached only on a device below it: SwiftShader (2048), where tools/setup.sh
+/// installed it; elsewhere the test says so and passes.
+#[test]
+fn a_volume_over_the_3d_limit_is_refused_by_name() {
+    use texmap::cases::mip::random_base;
+    use texmap::gpu::ops::{mip, volume};
+    use texmap::texture::{Format, Volume};
+    let gpu = match Gpu::new(&texmap::gpu::GpuOptions {
+        device: Some("swiftshader".into()),
+        validation: true,
+        ..texmap::gpu::GpuOptions::from_env()
+    }) {
+        Ok(g) => g,
+        Err(e) => {
+            eprintln!("no SwiftShader device ({e}): the device's 3D refusal is not reached here");
+            return;
+        }
+    };
+    let info = gpu.info();
+    assert_eq!(info.int64_variant(), Int64Variant::NARROW, "SwiftShader lacks shaderInt64");
+    let over = info.max_image_dimension_3d + 1;
+    let vol = Volume::random([over, 1, 2], Format::R8, 3).unwrap();
+    let e = volume::upload(&gpu, &vol).err().expect("refused").to_string();
+    assert!(
+        e.contains("maxImageDimension3D") && e.contains(&over.to_string()) && e.contains(&info.name),
+        "{e}"
+    );
+    let base = random_base([1, over, 2], Format::R8).unwrap();
+    let e = mip::generate(&gpu, &base, 2).err().expect("refused").to_string();
+    assert!(e.contains("maxImageDimension3D") && e.contains(&over.to_string()), "{e}");
+    common::assert_no_validation_errors(&gpu);
+}
