@@ -338,11 +338,10 @@ fn texmap_shaders_compiles_every_variant_the_ops_request() {
     let dir = copy_of_shaders("variant-cli");
     let path = dir.join("mip.comp");
     let src = std::fs::read_to_string(&path).unwrap();
-    // The first `#if WIDE` branch, taken only by the wide sums of 8-bit formats.
-    let at = src
-        .find("#if WIDE\n")
-        .expect("mip.comp has an #if WIDE branch")
-        + "#if WIDE\n".len();
+    // The first `#if WIDE` branch, taken only by the wide sums of 8-bit formats (in their 64-bit
+    // variant: the 32-bit one takes WIDE32's).
+    let branch = "#if WIDE && INT64\n";
+    let at = src.find(branch).expect("mip.comp has an #if WIDE branch") + branch.len();
     let line = src[..at].lines().count() + 1;
     let broken = format!("{}    nope wide;\n{}", &src[..at], &src[at..]);
     std::fs::write(&path, broken).unwrap();
