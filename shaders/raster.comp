@@ -44,6 +44,39 @@ layout(set = 0, binding = 2, std430) readonly buffer Work { uvec2 work[]; };
 
 #define TILE 64
 
+// A covered centre (px, py) of record r: the depth from the record's plane zp in precise f32
+// steps (dy computed once per row, ax the first vertex's x), then this pass's atomic.
+void fragment(uint r, int px, int py, int ax, float dy, vec3 zp) {
+    float z0 = zp.x, zx = zp.y, zy = zp.z;
+    // Below 2^24: exact in int, and the same float as the 64-bit difference.
+    precise float dx = float(px * ONE + ONE / 2 - ax);
+    precise float z = (z0 + zx * dx) + zy * dy;
+    // Also maps NaN and -0.0 to +0.0, so the key's bits order as depths do.
+    z = z > 0.0 ? min(z, 1.0) : 0.0;
+    // The far plane: depth 1.0 fails the depth test, as the driver's LESS against its 1.0 clear
+    // (RasterTri::drawn_depth).
+    if (z >= 1.0) return;
+    uint pixel = uint(py) * pc.width + uint(px);
+#if RASTER_PASS == 0
+    uint64_t key = (uint64_t(floatBitsToUint(z)) << 32) | uint64_t(r);
+    atomicMin(vis[pixel], key);
+#elif RASTER_PASS == 1
+    atomicMin(vis[2u * pixel + 1u], floatBitsToUint(z));
+#else
+    // The depth word is final (pass 1 ended before this dispatch began).
+    if (vis[2u * pixel + 1u] == floatBitsToUint(z)) {
+        atomicMin(vis[2u * pixel], r);
+    }
+#endif
+}
+
+#if !INT64
+// E(p) of edge a -> b in int: exact where every difference is below 2^15 in magnitude.
+int edge_fn32(ivec2 a, ivec2 b, ivec2 p) {
+    return (b.x - a.x) * (p.y - a.y) - (b.y - a.y) * (p.x - a.x);
+}
+#endif
+
 void main() {
     uint local = (gl_WorkGroupID.y * gl_NumWorkGroups.x + gl_WorkGroupID.x) * 64u
         + gl_LocalInvocationIndex;
@@ -62,7 +95,7 @@ void main() {
     int x1 = min(min(tris[r].bbox[2], int(pc.width) - 1), tx + TILE - 1);
     int y1 = min(min(tris[r].bbox[3], int(pc.height) - 1), ty + TILE - 1);
     if (x0 > x1 || y0 > y1) return;
-    float z0 = tris[r].zplane[0], zx = tris[r].zplane[1], zy = tris[r].zplane[2];
+    vec3 zp = vec3(tris[r].zplane[0], tris[r].zplane[1], tris[r].zplane[2]);
     FIX2 p = centre(x0, y0);
     // Steps of each edge function per pixel: E(p + (256, 0)) = E(p) - 256 dy.
 #if INT64
@@ -71,6 +104,28 @@ void main() {
     i64vec3 row = i64vec3(edge_fn(v1, v2, p), edge_fn(v2, v0, p), edge_fn(v0, v1, p))
         + i64vec3(b0, b1, b2);
 #else
+    // The centres swept (one step past the box included) and the vertices within 2^15 (128
+    // pixels) on each axis: every difference below 2^15, each product below 2^30, so every E
+    // (bias included) is exact in int, the same integer as the words give, at a fraction of
+    // their cost. Most records of a mesh take this path; larger ones the words below.
+    ivec2 lo = min(min(min(v0, v1), v2), p);
+    ivec2 hi = max(max(max(v0, v1), v2), centre(x1 + 1, y1 + 1));
+    if (all(lessThan(hi - lo, ivec2(32768)))) {
+        ivec3 sx = -ONE * ivec3(v2.y - v1.y, v0.y - v2.y, v1.y - v0.y);
+        ivec3 sy = ONE * ivec3(v2.x - v1.x, v0.x - v2.x, v1.x - v0.x);
+        ivec3 row32 = ivec3(edge_fn32(v1, v2, p), edge_fn32(v2, v0, p), edge_fn32(v0, v1, p))
+            + ivec3(b0, b1, b2);
+        for (int py = y0; py <= y1; ++py) {
+            ivec3 e = row32;
+            precise float dy = float(py * ONE + ONE / 2 - v0.y);
+            for (int px = x0; px <= x1; ++px) {
+                if (e.x > 0 && e.y > 0 && e.z > 0) fragment(r, px, py, v0.x, dy, zp);
+                e += sx;
+            }
+            row32 += sy;
+        }
+        return;
+    }
     // 256 |d| < 2^32: the steps need the 64-bit words too.
     uvec2 step_x[3] = uvec2[3](w64_imul(-ONE, v2.y - v1.y), w64_imul(-ONE, v0.y - v2.y),
                                w64_imul(-ONE, v1.y - v0.y));
@@ -94,28 +149,7 @@ void main() {
 #else
             bool inside = w64_gt0(e[0]) && w64_gt0(e[1]) && w64_gt0(e[2]);
 #endif
-            if (inside) {
-                precise float dx = float(px * ONE + ONE / 2 - int(v0.x));
-                precise float z = (z0 + zx * dx) + zy * dy;
-                // Also maps NaN and -0.0 to +0.0, so the key's bits order as depths do.
-                z = z > 0.0 ? min(z, 1.0) : 0.0;
-                // The far plane: depth 1.0 fails the depth test, as the driver's LESS against
-                // its 1.0 clear (RasterTri::drawn_depth).
-                if (z < 1.0) {
-                    uint pixel = uint(py) * pc.width + uint(px);
-#if RASTER_PASS == 0
-                    uint64_t key = (uint64_t(floatBitsToUint(z)) << 32) | uint64_t(r);
-                    atomicMin(vis[pixel], key);
-#elif RASTER_PASS == 1
-                    atomicMin(vis[2u * pixel + 1u], floatBitsToUint(z));
-#else
-                    // The depth word is final (pass 1 ended before this dispatch began).
-                    if (vis[2u * pixel + 1u] == floatBitsToUint(z)) {
-                        atomicMin(vis[2u * pixel], r);
-                    }
-#endif
-                }
-            }
+            if (inside) fragment(r, px, py, int(v0.x), dy, zp);
 #if INT64
             e += step_x;
 #else

@@ -234,8 +234,8 @@ fn the_wide_mip_sums_in_32_bit_words_equal_the_reference() {
 
 // --- the two variants write the same bytes --------------------------------------------------
 
-/// Raster frames (sphere, a mesh with depth ties, perspective and affine, every output) and
-/// their raw visibility keys: the same bytes from both variants.
+/// Raster frames (spheres, cubes with small and large faces, perspective and affine, every
+/// output) and their raw visibility keys: the same bytes from both variants and the reference.
 #[test]
 fn raster_frames_are_the_same_bytes_in_both_variants() {
     use texmap::cases::raster::params_for;
@@ -247,6 +247,9 @@ fn raster_frames_are_the_same_bytes_in_both_variants() {
         (Mesh::sphere(32, 17).unwrap(), 96, Interpolation::Perspective),
         (Mesh::cube(), 80, Interpolation::Affine),
         (Mesh::sphere(64, 33).unwrap(), 200, Interpolation::Perspective),
+        // Faces wider than 128 pixels: the 32-bit variant's word-pair edge functions (smaller
+        // records take its int ones, shaders/raster.comp).
+        (Mesh::cube(), 400, Interpolation::Perspective),
     ] {
         let scene = Scene::new(side, side);
         let params = params_for(&scene, Mapping::Uv, interp);
