@@ -40,6 +40,22 @@ fn wide() -> &'static Gpu {
     gpu
 }
 
+/// `a == b`, element for element; a failure names the first differing index and the count, not
+/// the whole frame.
+fn same<T: PartialEq + std::fmt::Debug>(a: &[T], b: &[T], what: &str) {
+    assert_eq!(a.len(), b.len(), "{what}: lengths");
+    let diff: Vec<usize> = (0..a.len()).filter(|&i| a[i] != b[i]).collect();
+    if let Some(&i) = diff.first() {
+        panic!(
+            "{what}: {} of {} differ, the first at {i}: {:?} vs {:?}",
+            diff.len(),
+            a.len(),
+            a[i],
+            b[i]
+        );
+    }
+}
+
 fn capability_names(k: &Kernel) -> Vec<String> {
     spirv::capabilities(&k.shader().spirv)
         .into_iter()
@@ -261,18 +277,18 @@ fn raster_frames_are_the_same_bytes_in_both_variants() {
         let (a, b) = (frame(wide()), frame(narrow()));
         let what = format!("{side}^2 {interp:?}");
         assert!(a.ids.iter().any(|&i| i != 0), "{what}: something is drawn");
-        assert_eq!(a.vis, b.vis, "{what}: visibility keys");
-        assert_eq!(a.ids, b.ids, "{what}: ids");
+        same(&a.vis, &b.vis, &format!("{what}: visibility keys"));
+        same(&a.ids, &b.ids, &format!("{what}: ids"));
         let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
-        assert_eq!(bits(&a.depth), bits(&b.depth), "{what}: depth");
+        same(&bits(&a.depth), &bits(&b.depth), &format!("{what}: depth"));
         let flat2 = |v: &[[f32; 2]]| bits(&v.concat());
         let flat4 = |v: &[[f32; 4]]| bits(&v.concat());
-        assert_eq!(flat2(&a.uv), flat2(&b.uv), "{what}: uv");
-        assert_eq!(flat4(&a.normal), flat4(&b.normal), "{what}: normals");
-        assert_eq!(flat4(&a.color), flat4(&b.color), "{what}: colours");
+        same(&flat2(&a.uv), &flat2(&b.uv), &format!("{what}: uv"));
+        same(&flat4(&a.normal), &flat4(&b.normal), &format!("{what}: normals"));
+        same(&flat4(&a.color), &flat4(&b.color), &format!("{what}: colours"));
         // And the CPU reference's keys.
         let keys = texmap::reference::raster::visibility(&tris, side, side);
-        assert_eq!(b.vis, keys, "{what}: 32-bit keys vs reference");
+        same(&b.vis, &keys, &format!("{what}: 32-bit keys vs reference"));
     }
     common::assert_no_validation_errors(narrow());
 }
@@ -316,9 +332,9 @@ fn depth_ties_go_to_the_lower_record_in_both_variants() {
         raster_op::render(gpu, &tris, &params, &t).unwrap()
     };
     let (a, b) = (frame(wide()), frame(narrow()));
-    assert_eq!(a.vis, keys, "64-bit keys vs reference");
-    assert_eq!(b.vis, keys, "32-bit keys vs reference");
-    assert_eq!(a.ids, b.ids, "ids");
+    same(&a.vis, &keys, &format!("64-bit keys vs reference"));
+    same(&b.vis, &keys, &format!("32-bit keys vs reference"));
+    same(&a.ids, &b.ids, &format!("ids"));
     assert!(b.ids.iter().all(|&i| i == 0 || i > n), "ids of the copies only");
     common::assert_no_validation_errors(narrow());
 }
@@ -401,8 +417,8 @@ fn sampling_results_are_the_same_bytes_in_both_variants() {
             };
             let bits = |v: Vec<[f32; 4]>| v.concat().iter().map(|x| x.to_bits()).collect::<Vec<_>>();
             let what = format!("{backend:?} {output:?}");
-            assert_eq!(bits(run2(wide())), bits(run2(narrow())), "2D {what}");
-            assert_eq!(bits(run3(wide())), bits(run3(narrow())), "3D {what}");
+            same(&bits(run2(wide())), &bits(run2(narrow())), &format!("2D {what}"));
+            same(&bits(run3(wide())), &bits(run3(narrow())), &format!("3D {what}"));
         }
     }
     common::assert_no_validation_errors(narrow());
