@@ -359,15 +359,14 @@ fn no_feature_is_required() {
         assert!(gpu.take_validation_errors().is_empty());
     }
     // An unknown feature cannot be disabled.
-    for bad in ["shaderFloat65"] {
-        let e = texmap::gpu::Gpu::new(&texmap::gpu::GpuOptions {
-            disable_features: vec![bad.to_string()],
-            ..texmap::gpu::GpuOptions::from_env()
-        })
-        .err()
-        .expect("refused");
-        assert!(e.to_string().contains(bad), "{e}");
-    }
+    let bad = "shaderFloat65";
+    let e = texmap::gpu::Gpu::new(&texmap::gpu::GpuOptions {
+        disable_features: vec![bad.to_string()],
+        ..texmap::gpu::GpuOptions::from_env()
+    })
+    .err()
+    .expect("refused");
+    assert!(e.to_string().contains(bad), "{e}");
     common::assert_no_validation_errors(gpu);
 }
 

@@ -332,9 +332,9 @@ fn depth_ties_go_to_the_lower_record_in_both_variants() {
         raster_op::render(gpu, &tris, &params, &t).unwrap()
     };
     let (a, b) = (frame(wide()), frame(narrow()));
-    same(&a.vis, &keys, &format!("64-bit keys vs reference"));
-    same(&b.vis, &keys, &format!("32-bit keys vs reference"));
-    same(&a.ids, &b.ids, &format!("ids"));
+    same(&a.vis, &keys, "64-bit keys vs reference");
+    same(&b.vis, &keys, "32-bit keys vs reference");
+    same(&a.ids, &b.ids, "ids");
     assert!(b.ids.iter().all(|&i| i == 0 || i > n), "ids of the copies only");
     common::assert_no_validation_errors(narrow());
 }
@@ -545,7 +545,7 @@ fn a_volume_over_the_3d_limit_is_refused_by_name() {
         "{e}"
     );
     let base = random_base([1, over, 2], Format::R8).unwrap();
-    let e = mip::generate(&gpu, &base, 2).err().expect("refused").to_string();
+    let e = mip::generate(&gpu, &base, 2).expect_err("refused").to_string();
     assert!(e.contains("maxImageDimension3D") && e.contains(&over.to_string()), "{e}");
     common::assert_no_validation_errors(&gpu);
 }
