@@ -12,11 +12,38 @@ use texmap::gpu::ops::raster as raster_op;
 use texmap::gpu::{Gpu, Int64Variant, Kernel, INT64_FEATURES};
 use texmap::shader::spirv;
 
-/// The shared test GPU opened again with [`INT64_FEATURES`] disabled (validation on).
+/// The wide GPU: the device that runs the 64-bit variants, so that the byte comparisons compare
+/// two variants. The shared test GPU where it has every 64-bit feature (lavapipe); otherwise
+/// (the shared one is SwiftShader, say) lavapipe opened by name.
+fn wide() -> &'static Gpu {
+    static GPU: OnceLock<Gpu> = OnceLock::new();
+    let shared = common::gpu();
+    if shared.info().int64_variant() == Int64Variant::WIDE {
+        return shared;
+    }
+    GPU.get_or_init(|| {
+        let gpu = Gpu::new(&texmap::gpu::GpuOptions {
+            device: Some("llvmpipe".into()),
+            validation: true,
+            ..texmap::gpu::GpuOptions::from_env()
+        })
+        .unwrap_or_else(|e| {
+            panic!(
+                "{} lacks a 64-bit feature and lavapipe does not open ({e}): the byte \
+                 comparisons need a device with every 64-bit feature",
+                shared.info().name
+            )
+        });
+        assert_eq!(gpu.info().int64_variant(), Int64Variant::WIDE, "{}", gpu.info().name);
+        gpu
+    })
+}
+
+/// The wide GPU's device opened again with [`INT64_FEATURES`] disabled (validation on).
 fn narrow() -> &'static Gpu {
     static GPU: OnceLock<Gpu> = OnceLock::new();
     GPU.get_or_init(|| {
-        let gpu = common::gpu()
+        let gpu = wide()
             .reopen_without(&INT64_FEATURES)
             .expect("the test device opens without its 64-bit features");
         assert_eq!(gpu.info().int64_variant(), Int64Variant::NARROW);
@@ -25,19 +52,6 @@ fn narrow() -> &'static Gpu {
         }));
         gpu
     })
-}
-
-/// The wide GPU: the shared test GPU, which must run the 64-bit variants for the byte
-/// comparisons to compare two variants (lavapipe has every 64-bit feature).
-fn wide() -> &'static Gpu {
-    let gpu = common::gpu();
-    assert_eq!(
-        gpu.info().int64_variant(),
-        Int64Variant::WIDE,
-        "the test device lacks a 64-bit feature: the byte comparisons would compare one variant \
-         with itself"
-    );
-    gpu
 }
 
 /// `a == b`, element for element; a failure names the first differing index and the count, not
@@ -237,8 +251,8 @@ fn the_wide_mip_sums_in_32_bit_words_equal_the_reference() {
             // Integers only: exact.
             assert_eq!(got, reference::chain(&base, levels), "{size:?} {format}");
         }
-        let (wide, _) = generate_with(common::gpu(), &base, levels, &forced).unwrap();
-        assert_eq!(got, wide, "{size:?} {format}: 32-bit vs 64-bit sums");
+        let (w64, _) = generate_with(wide(), &base, levels, &forced).unwrap();
+        assert_eq!(got, w64, "{size:?} {format}: 32-bit vs 64-bit sums");
     }
     let size = [257, 257, 257];
     assert!(!texmap::params::mip::unorm_fits_u32(size));
@@ -446,10 +460,13 @@ fn the_fused_mip_tile_fits_the_workgroup_limits() {
 
 // --- the environment variable and the command line ----------------------------------------
 
+/// `texmap args` with the 64-bit features disabled on the wide GPU's device (where the driver
+/// oracle's bounds are lavapipe's: `render --compare` holds it too).
 fn texmap(args: &[&str]) -> std::process::Output {
     std::process::Command::new(env!("CARGO_BIN_EXE_texmap"))
         .args(args)
         .env_remove("TEXMAP_SHADER_DIR")
+        .env("TEXMAP_DEVICE", &wide().info().name)
         .env("TEXMAP_DISABLE_FEATURES", INT64_FEATURES.join(","))
         .output()
         .expect("texmap runs")
