@@ -541,28 +541,61 @@ fn a_volume_over_the_3d_limit_is_refused_by_name() {
     use texmap::cases::mip::random_base;
     use texmap::gpu::ops::{mip, volume};
     use texmap::texture::{Format, Volume};
-    let gpu = match Gpu::new(&texmap::gpu::GpuOptions {
-        device: Some("swiftshader".into()),
-        validation: true,
-        ..texmap::gpu::GpuOptions::from_env()
-    }) {
-        Ok(g) => g,
-        Err(e) => {
-            eprintln!("no SwiftShader device ({e}): the device's 3D refusal is not reached here");
-            return;
-        }
+    let Some(gpu) = swiftshader() else {
+        eprintln!("no SwiftShader device: the device's 3D refusal is not reached here");
+        return;
     };
     let info = gpu.info();
     assert_eq!(info.int64_variant(), Int64Variant::NARROW, "SwiftShader lacks shaderInt64");
     let over = info.max_image_dimension_3d + 1;
     let vol = Volume::random([over, 1, 2], Format::R8, 3).unwrap();
-    let e = volume::upload(&gpu, &vol).err().expect("refused").to_string();
+    let e = volume::upload(gpu, &vol).err().expect("refused").to_string();
     assert!(
         e.contains("maxImageDimension3D") && e.contains(&over.to_string()) && e.contains(&info.name),
         "{e}"
     );
     let base = random_base([1, over, 2], Format::R8).unwrap();
-    let e = mip::generate(&gpu, &base, 2).expect_err("refused").to_string();
+    let e = mip::generate(gpu, &base, 2).expect_err("refused").to_string();
     assert!(e.contains("maxImageDimension3D") && e.contains(&over.to_string()), "{e}");
-    common::assert_no_validation_errors(&gpu);
+    common::assert_no_validation_errors(gpu);
+}
+
+/// SwiftShader (no `shaderInt64`, no 64-bit atomics), where tools/setup.sh installed it; `None`
+/// elsewhere.
+fn swiftshader() -> Option<&'static Gpu> {
+    static GPU: OnceLock<Option<Gpu>> = OnceLock::new();
+    GPU.get_or_init(|| {
+        Gpu::new(&texmap::gpu::GpuOptions {
+            device: Some("swiftshader".into()),
+            validation: true,
+            ..texmap::gpu::GpuOptions::from_env()
+        })
+        .ok()
+    })
+    .as_ref()
+}
+
+/// On a real device without the 64-bit features (SwiftShader, where installed), the 32-bit
+/// variant is what runs, and the GLSL-against-reference cases pass unchanged: raster ids,
+/// coverage and depth bit for bit, odd and volume mips exactly, RGBA8 grid tiles.
+#[test]
+fn the_32_bit_variant_passes_the_reference_cases_on_swiftshader() {
+    let Some(gpu) = swiftshader() else {
+        eprintln!("no SwiftShader device: the 32-bit variant ran on lavapipe only");
+        return;
+    };
+    assert_eq!(gpu.info().int64_variant(), Int64Variant::NARROW);
+    for filter in [
+        "raster/tiling/",
+        "raster/mesh/",
+        "raster/plane/",
+        "mip/37x23/",
+        "mip/13x6x5/",
+        "mip/301x157/",
+        "sample2d/specialised/bilinear/",
+        "volume/specialised/trilinear/",
+    ] {
+        texmap::cases::assert_cases_pass(gpu, filter);
+    }
+    common::assert_no_validation_errors(gpu);
 }
