@@ -416,9 +416,17 @@ fn int64_atomics_are_classified_by_storage_class() {
 /// the validation layer (VUID-06278).
 #[test]
 fn a_disabled_buffer_atomics_feature_takes_the_32_bit_atomic_passes() {
+    // A device with shaderInt64 (lavapipe; the shared test device unless it lacks it, as
+    // SwiftShader does), so that only the atomics go.
+    let device = if common::gpu().info().shader_int64 {
+        common::gpu().info().name.clone()
+    } else {
+        "llvmpipe".to_string()
+    };
     let out = std::process::Command::new(env!("CARGO_BIN_EXE_texmap"))
         .args(["shaders", "--validation"])
         .env_remove("TEXMAP_SHADER_DIR")
+        .env("TEXMAP_DEVICE", &device)
         .env("TEXMAP_DISABLE_FEATURES", "shaderBufferInt64Atomics")
         .output()
         .expect("texmap runs");
@@ -439,6 +447,7 @@ fn a_disabled_buffer_atomics_feature_takes_the_32_bit_atomic_passes() {
         ])
         .arg(d.join("r.png"))
         .env_remove("TEXMAP_SHADER_DIR")
+        .env("TEXMAP_DEVICE", &device)
         .env("TEXMAP_DISABLE_FEATURES", "shaderBufferInt64Atomics")
         .output()
         .expect("texmap runs");
@@ -448,6 +457,7 @@ fn a_disabled_buffer_atomics_feature_takes_the_32_bit_atomic_passes() {
     let gpu = texmap::gpu::Gpu::new(&texmap::gpu::GpuOptions {
         validation: true,
         disable_features: vec!["shaderBufferInt64Atomics".into()],
+        device: Some(device.clone()),
         ..texmap::gpu::GpuOptions::from_env()
     })
     .unwrap();
