@@ -235,16 +235,17 @@ pub fn upload_chain<T: ImageData>(gpu: &Gpu, chain: &[T], driver: bool) -> OpRes
         );
     }
     let levels = chain.len() as u32;
-    let (limit, what, dim) = match dims {
-        2 => (gpu.info().max_image_dimension_2d, "texture", ImageDim::D2),
-        _ => (gpu.info().max_image_dimension_3d, "volume", ImageDim::D3),
+    let (what, dim) = match dims {
+        2 => ("texture", ImageDim::D2),
+        _ => ("volume", ImageDim::D3),
     };
-    crate::texture::check_extent(
+    super::check_image_extent(
+        gpu,
+        op,
         &format!("{what} {}", extent_name(extent, dims)),
         &extent[..dims],
-        limit,
-    )
-    .map_err(|e| OpError::too_large(op, format!("{e} on {}", gpu.info().name)))?;
+        dims,
+    )?;
     let desc = |name: String, format| ImageDesc {
         name,
         dim,
@@ -1375,6 +1376,12 @@ pub(super) fn variants() -> Vec<(&'static str, Vec<(String, String)>)> {
         choices.push(with(&|c| c.params.subtexel_bits = sp::MAX_SUBTEXEL_BITS));
         choices.push(with(&|c| c.mode = MODE_POINTS));
         choices.push(with(&|c| c.output = Output::Unorm8));
+        // The tiles' RGBA8 pixel pairs: one 64-bit store, or two 32-bit ones without
+        // shaderInt64 (shaders/common/results.glsl).
+        choices.push(with(&|c| {
+            c.output = Output::Unorm8;
+            c.path = footprint_tiles;
+        }));
         if dims == 2 {
             choices.push(with(&|c| c.path = GridPath::Blocks));
             choices.push(with(&|c| c.backend = Variant::PlainProbe));
@@ -1426,6 +1433,11 @@ pub(super) fn variants() -> Vec<(&'static str, Vec<(String, String)>)> {
         choices.push(driver);
         choices.push(KernelChoice {
             path: GridPath::Tiles(TilePlan::grouping(DRIVER_TILE)),
+            ..driver
+        });
+        choices.push(KernelChoice {
+            path: GridPath::Tiles(TilePlan::grouping(DRIVER_TILE)),
+            output: Output::Unorm8,
             ..driver
         });
         choices.push(KernelChoice {
