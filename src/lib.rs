@@ -22,6 +22,7 @@ pub mod pair;
 pub mod params;
 pub mod points;
 pub mod reference;
+pub mod scene;
 pub mod shader;
 pub mod testing;
 pub mod texture;

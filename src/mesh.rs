@@ -294,7 +294,8 @@ impl Mesh {
     ///   negative (counted back from the last element defined before the line); a polygon is
     ///   the fan `v0, vi, vi+1` in file order;
     /// - `o` and `g` start a new object (a vertex is shared by faces of one object only, as
-    ///   in `tobj`); `s`, `usemtl` and `mtllib` are accepted and ignored (no materials);
+    ///   in `tobj`); `s` is ignored, `usemtl` and `mtllib` do not change the geometry (the scene
+    ///   loader reads them through [`Mesh::load_obj_groups`]);
     /// - `l` (lines, polylines), `p` (points) and every other statement are ignored with a
     ///   warning naming the first such line and the count;
     /// - `#` starts a comment anywhere on a line, a `\` ending a line continues the statement
@@ -488,6 +489,40 @@ fn corner_indices(word: &str, counts: [usize; 3]) -> Result<[u32; 3], String> {
 /// The OBJ reader behind [`Mesh::parse_obj`]: the mesh (not yet validated) and the warnings,
 /// each naming `FILE:LINE` (`line N` without a file name).
 fn parse_obj_bytes(bytes: &[u8], file: Option<&str>) -> Result<(Mesh, Vec<String>)> {
+    parse_obj_groups(bytes, file).map(|(m, notes, _)| (m, notes))
+}
+
+/// An OBJ file's material statements, for the scene loader ([`crate::scene`]): the `mtllib`
+/// files named and the `usemtl` groups, each from its first triangle on (triangles before the
+/// first `usemtl` have none).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct ObjGroups {
+    /// Each `mtllib` statement's text after the keyword, trimmed, in file order.
+    pub mtllibs: Vec<String>,
+    /// `(first triangle, material name)` per `usemtl`, in file order (the name is the
+    /// statement's text after the keyword, trimmed: names may hold spaces).
+    pub usemtl: Vec<(u32, String)>,
+}
+
+impl Mesh {
+    /// Loads an OBJ file as [`Mesh::load_obj`] does, with its `mtllib` and `usemtl` statements.
+    pub fn load_obj_groups(path: &Path) -> Result<(Self, ObjGroups)> {
+        if path.is_dir() {
+            bail!("{}: is a directory, not an OBJ file", path.display());
+        }
+        let bytes =
+            std::fs::read(path).with_context(|| format!("cannot read {}", path.display()))?;
+        let f = path.display().to_string();
+        let (m, notes, groups) = parse_obj_groups(&bytes, Some(&f))?;
+        notes.iter().for_each(|n| log::warn!("{n}"));
+        m.validate().map_err(|e| anyhow!("{f}: {e}"))?;
+        Ok((m, groups))
+    }
+}
+
+/// [`parse_obj_bytes`] with the material statements.
+fn parse_obj_groups(bytes: &[u8], file: Option<&str>) -> Result<(Mesh, Vec<String>, ObjGroups)> {
+    let mut groups = ObjGroups::default();
     let at = |line: usize| match file {
         Some(f) => format!("{f}:{line}"),
         None => format!("line {line}"),
@@ -634,12 +669,21 @@ fn parse_obj_bytes(bytes: &[u8], file: Option<&str>) -> Result<(Mesh, Vec<String
                 }
             }
             "o" | "g" => shared.clear(),
-            "s" | "mtllib" => {}
+            "s" => {}
+            "mtllib" => {
+                let rest = stmt.trim_start()[tag.len()..].trim();
+                if !rest.is_empty() {
+                    groups.mtllibs.push(rest.to_string());
+                }
+            }
             "usemtl" => {
-                if words.next().is_none() {
+                let rest = stmt.trim_start()[tag.len()..].trim();
+                if rest.is_empty() {
                     notes.add("usemtl", line, || {
                         "\"usemtl\" without a material name: ignored".into()
                     });
+                } else {
+                    groups.usemtl.push((m.indices.len() as u32, rest.to_string()));
                 }
             }
             "l" => notes.add("l", line, || {
@@ -692,7 +736,7 @@ fn parse_obj_bytes(bytes: &[u8], file: Option<&str>) -> Result<(Mesh, Vec<String
             *v = [0.0, 0.0, 1.0];
         }
     }
-    Ok((m, out))
+    Ok((m, out, groups))
 }
 
 /// The unit normal of the triangle `p` (counter-clockwise), in f64; +z for a degenerate one.

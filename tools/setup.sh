@@ -11,6 +11,7 @@ packages=(
   spirv-tools             # spirv-val / spirv-dis, for inspecting compiled shaders
   xplanet-images          # /usr/share/xplanet/images/earth.jpg, the globe's world map
   python3                 # tools/check_docs.py: the guide quotes --help, every link resolves
+  assimp-testmodels       # /usr/share/assimp/models: glTF 2.0 and OBJ test assets (tests/scene.rs)
 )
 
 if ! command -v cargo >/dev/null 2>&1; then

@@ -25,33 +25,44 @@ use crate::texture::{parse_dims, parse_size2, write_png, Format, Texture2D, Volu
 /// Arguments of `texmap render`.
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// `sphere[:SEG[,RINGS]]`, `cylinder[:SEG]`, `plane`, `cube`, `torus[:SEG[,RINGS]]` or an
-    /// OBJ file.
+    /// `sphere[:SEG[,RINGS]]`, `cylinder[:SEG]`, `plane`, `cube`, `torus[:SEG[,RINGS]]`, an
+    /// OBJ file, or a scene file: `.gltf`, `.glb`, or an OBJ naming an MTL library (drawn with
+    /// its materials, textures, samplers and camera when no --texture is given).
     pub mesh: String,
-    /// Output size WxH.
-    #[arg(long, default_value = "512x512")]
-    pub size: String,
-    /// Eye position X,Y,Z.
-    #[arg(long, default_value = "-3,0,0", allow_hyphen_values = true)]
-    pub eye: String,
-    /// Look-at target X,Y,Z.
-    #[arg(long, default_value = "0,0,0", allow_hyphen_values = true)]
-    pub target: String,
-    /// Up vector X,Y,Z.
-    #[arg(long, default_value = "0,0,1", allow_hyphen_values = true)]
-    pub up: String,
+    /// Output size WxH (default 512x512; for a scene file 512 high, as wide as its camera's
+    /// aspect ratio says).
+    #[arg(long)]
+    pub size: Option<String>,
+    /// Eye position X,Y,Z (default -3,0,0; for a scene file its camera's or the automatic
+    /// framing's).
+    #[arg(long, allow_hyphen_values = true)]
+    pub eye: Option<String>,
+    /// Look-at target X,Y,Z (default 0,0,0; for a scene file its camera's).
+    #[arg(long, allow_hyphen_values = true)]
+    pub target: Option<String>,
+    /// Up vector X,Y,Z (default 0,0,1; for a scene file its camera's, +y for the automatic
+    /// framing).
+    #[arg(long, allow_hyphen_values = true)]
+    pub up: Option<String>,
     /// perspective[:FOV_DEG] (vertical, default 45), ortho[:HALF_HEIGHT] (default 1.5) or
-    /// screen (OBJ positions are pixels, y down, z the depth).
+    /// screen (OBJ positions are pixels, y down, z the depth). Default perspective; for a
+    /// scene file its camera's.
     // The brackets are the help text's notation, not links.
     #[allow(rustdoc::broken_intra_doc_links)]
-    #[arg(long, default_value = "perspective")]
-    pub projection: String,
-    /// Near plane distance.
-    #[arg(long, default_value_t = 0.05)]
-    pub near: f64,
-    /// Far plane distance.
-    #[arg(long, default_value_t = 100.0)]
-    pub far: f64,
+    #[arg(long)]
+    pub projection: Option<String>,
+    /// Near plane distance (default 0.05; for a scene file its camera's).
+    #[arg(long)]
+    pub near: Option<f64>,
+    /// Far plane distance (default 100; for a scene file its camera's, or just beyond the
+    /// scene).
+    #[arg(long)]
+    pub far: Option<f64>,
+    /// A scene file's camera N (0 first, in the order of the default scene's nodes); default:
+    /// the first, or, for a file without cameras, the automatic framing (the bounding sphere
+    /// touching the frame's shorter side, seen from the direction (1, 1, 2), up +y).
+    #[arg(long)]
+    pub camera: Option<u32>,
     /// An image file, `procedural:checker|uv-grid|texel-grid[:WxH]`,
     /// `noise:perlin|gradient|fbm|turbulence|marble|wood|clouds` (3D noise) or, with
     /// `--mapping solid`, a volume: a raw file (`--dims`, as `texmap volume` reads it) or
@@ -146,17 +157,41 @@ fn parse<T: std::str::FromStr<Err = anyhow::Error>>(s: &str, what: &str) -> Resu
 }
 
 /// A frame as written: one backend's outputs.
-struct Image {
-    ids: Vec<u32>,
-    depth: Vec<f32>,
-    uv: Vec<[f32; 2]>,
-    normal: Vec<[f32; 3]>,
-    color: Vec<[f32; 4]>,
+pub(super) struct Image {
+    pub(super) ids: Vec<u32>,
+    pub(super) depth: Vec<f32>,
+    pub(super) uv: Vec<[f32; 2]>,
+    pub(super) normal: Vec<[f32; 3]>,
+    pub(super) color: Vec<[f32; 4]>,
+}
+
+impl Image {
+    /// The CPU reference's frame as written (f64 rounded to f32).
+    pub(super) fn from_cpu(c: cpu::Frame) -> Self {
+        Self {
+            ids: c.ids,
+            depth: c.depth,
+            uv: c.uv.iter().map(|v| v.map(|x| x as f32)).collect(),
+            normal: c.normal.iter().map(|v| v.map(|x| x as f32)).collect(),
+            color: c.color.iter().map(|v| v.map(|x| x as f32)).collect(),
+        }
+    }
 }
 
 /// Runs `texmap render`.
 pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
-    let (iw, ih) = parse_size2(&args.size).context("--size").map_err(usage)?;
+    if super::render_scene::wanted(args) {
+        return super::render_scene::run(args, ctx);
+    }
+    if let Some(n) = args.camera {
+        return Err(usage(anyhow!(
+            "--camera {n}: {} is not a scene file (.gltf, .glb, or an OBJ naming an MTL library \
+             without --texture)",
+            args.mesh
+        )));
+    }
+    let size = args.size.as_deref().unwrap_or("512x512");
+    let (iw, ih) = parse_size2(size).context("--size").map_err(usage)?;
     let ss = match args.samples {
         1 => 1,
         4 => 2,
@@ -179,12 +214,16 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
     }
     let mut scene = Scene::new(w, h);
     scene.supersample = ss;
-    scene.eye = parse_vec3(&args.eye, "--eye").map_err(usage)?;
-    scene.target = parse_vec3(&args.target, "--target").map_err(usage)?;
-    scene.up = parse_vec3(&args.up, "--up").map_err(usage)?;
-    scene.projection = parse::<Projection>(&args.projection, "--projection")?;
-    scene.near = args.near;
-    scene.far = args.far;
+    scene.eye = parse_vec3(args.eye.as_deref().unwrap_or("-3,0,0"), "--eye").map_err(usage)?;
+    scene.target =
+        parse_vec3(args.target.as_deref().unwrap_or("0,0,0"), "--target").map_err(usage)?;
+    scene.up = parse_vec3(args.up.as_deref().unwrap_or("0,0,1"), "--up").map_err(usage)?;
+    scene.projection = parse::<Projection>(
+        args.projection.as_deref().unwrap_or("perspective"),
+        "--projection",
+    )?;
+    scene.near = args.near.unwrap_or(0.05);
+    scene.far = args.far.unwrap_or(100.0);
     scene.cull = parse::<Cull>(&args.cull, "--cull")?;
     scene.validate().map_err(usage)?;
     let mapping: Mapping = parse(&args.mapping, "--mapping")?;
@@ -525,13 +564,7 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
         .find_map(|b| match *b {
             "gpu" => gpu_frame.take().map(gpu_image),
             "driver" => driver_frame.take().map(gpu_image),
-            _ => cpu_frame.take().map(|(c, _)| Image {
-                ids: c.ids,
-                depth: c.depth,
-                uv: c.uv.iter().map(|v| v.map(|x| x as f32)).collect(),
-                normal: c.normal.iter().map(|v| v.map(|x| x as f32)).collect(),
-                color: c.color.iter().map(|v| v.map(|x| x as f32)).collect(),
-            }),
+            _ => cpu_frame.take().map(|(c, _)| Image::from_cpu(c)),
         })
         .context("no backend ran")?;
     // The sample grid resolved to the image (colour only: the other outputs are refused
@@ -558,7 +591,7 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
 }
 
 /// A GPU backend's frame as written.
-fn gpu_image(g: op::RasterOutput) -> Image {
+pub(super) fn gpu_image(g: op::RasterOutput) -> Image {
     Image {
         ids: g.ids,
         depth: g.depth,
@@ -569,21 +602,21 @@ fn gpu_image(g: op::RasterOutput) -> Image {
 }
 
 /// What `texmap render` builds, counted before it is built ([`RenderPlan::estimate`]).
-struct RenderPlan {
-    mesh: MeshPlan,
-    records: u64,
+pub(super) struct RenderPlan {
+    pub(super) mesh: MeshPlan,
+    pub(super) records: u64,
     /// (record, tile) pairs of the GPU's work list (0 without the GPU backend).
-    pairs: u64,
-    pixels: u64,
+    pub(super) pairs: u64,
+    pub(super) pixels: u64,
     /// The texture's bytes ([`texture_bytes`]).
-    texture: TextureBytes,
-    lod: bool,
-    backends: Vec<String>,
-    compare: bool,
+    pub(super) texture: TextureBytes,
+    pub(super) lod: bool,
+    pub(super) backends: Vec<String>,
+    pub(super) compare: bool,
 }
 
 /// Bytes per record ([`RasterTri`](crate::params::raster::RasterTri)).
-const RECORD_BYTES: u64 = std::mem::size_of::<crate::params::raster::RasterTri>() as u64;
+pub(super) const RECORD_BYTES: u64 = std::mem::size_of::<crate::params::raster::RasterTri>() as u64;
 
 impl RenderPlan {
     /// Host and device bytes, from the buffers the code allocates per record, pair and pixel:
@@ -647,7 +680,7 @@ impl RenderPlan {
     }
 
     /// Checks the estimate against the host budget and the device's heap, naming the numbers.
-    fn check(&self, ctx: &CliCtx, args: &Args, gpu: Option<&crate::gpu::Gpu>) -> Result<()> {
+    pub(super) fn check(&self, ctx: &CliCtx, args: &Args, gpu: Option<&crate::gpu::Gpu>) -> Result<()> {
         let what = format!(
             "render of {} ({} triangles, {} records, {} (record, tile) pairs, {} pixels, {})",
             args.mesh,
@@ -663,11 +696,11 @@ impl RenderPlan {
 
 /// A texture's bytes before it is built.
 #[derive(Clone, Copy, Default)]
-struct TextureBytes {
+pub(super) struct TextureBytes {
     /// Its texels (a 2D texture or a solid volume).
-    texels: u64,
+    pub(super) texels: u64,
     /// Decoding an image file: 32 bytes a pixel ([`crate::texture::open_image`]).
-    decode: u64,
+    pub(super) decode: u64,
 }
 
 /// The texture's bytes from its spec, an image file's header or `--dims`; 0 where the spec
@@ -706,7 +739,7 @@ fn texture_bytes(args: &Args, mapping: Mapping, format: Format) -> TextureBytes 
 /// The driver's frame (`--backend driver`, or `--compare` where the driver has the mode: else
 /// `None`, the reason printed). The oracle samples the base level only: LOD modes are refused.
 #[allow(clippy::too_many_arguments)]
-fn run_driver(
+pub(super) fn run_driver(
     g: &crate::gpu::Gpu,
     ctx: &CliCtx,
     tris: &[crate::params::raster::RasterTri],
@@ -747,7 +780,7 @@ fn run_driver(
 }
 
 /// The CPU frame as the GPU ops return theirs (for the driver's comparisons).
-fn cpu_output(c: &cpu::Frame, vis: &[u64]) -> op::RasterOutput {
+pub(super) fn cpu_output(c: &cpu::Frame, vis: &[u64]) -> op::RasterOutput {
     let f = |v: &[f64]| -> Vec<f32> { v.iter().map(|&x| x as f32).collect() };
     op::RasterOutput {
         ids: c.ids.clone(),
@@ -820,7 +853,9 @@ fn solid_texture(args: &Args, mapping: Mapping, format: Format) -> Result<Option
     }
 }
 
-fn write(
+/// Writes `img`'s `what` output as `.raw` or `.png` (false colour for all but colour, which
+/// is sRGB-encoded when `srgb`).
+pub(super) fn write(
     path: &Path,
     ext: &str,
     what: &str,

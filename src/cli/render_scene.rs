@@ -1,0 +1,447 @@
+//! `texmap render FILE.gltf|FILE.glb|FILE.obj`: a scene file's meshes with their materials,
+//! from the file's camera or an automatic framing ([`SceneFile::framing`]).
+//!
+//! Several materials in one frame: every backend draws the whole scene once per material,
+//! with that material's texture, sampler and lighting, and each pixel takes its colour from
+//! the pass of the material its visible record belongs to, times the material's base colour.
+//! The visibility of every pass is that of all records (the depth test sees every material),
+//! so a pixel is sampled from its own material's texture only: no texel of one material
+//! reaches another's pixels, whatever the wraps and filters. Each pass is a complete frame,
+//! compared between the backends exactly as `texmap render` compares one (ids bit for bit,
+//! colours within the sampler's bounds); the composition is the same selection by id on
+//! every backend, and the ids are those compared bit for bit. The cost is one raster per
+//! material, against no change to the shaders.
+
+use std::path::Path;
+
+use anyhow::{anyhow, bail, Context, Result};
+
+use super::render::{cpu_output, gpu_image, run_driver, write, Args, Image, RenderPlan};
+use super::render::{TextureBytes, RECORD_BYTES};
+use super::{usage, CliCtx, Outcome};
+use crate::cases::raster::{check_driver, check_frame_with, white};
+use crate::cases::CaseResult;
+use crate::gpu::ops::raster as op;
+use crate::mesh::MeshPlan;
+use crate::params::lod::{LodParams, Mipmap, SOURCE_GRADIENTS};
+use crate::params::raster::{parse_vec3, setup, Cull, Projection, RasterParams, Scene};
+use crate::params::sampler::parse_border;
+use crate::reference::raster as cpu;
+use crate::scene::{Camera, SceneFile};
+use crate::texture::{parse_size2, texel_bytes_of, Format};
+
+/// The frame's height when `--size` is not given (its width follows a camera's aspect).
+const DEFAULT_HEIGHT: u32 = 512;
+
+/// Whether `texmap render SPEC` takes the scene path: a glTF file always; an OBJ file that
+/// names an MTL library when no `--texture` is given (with one, the mesh is drawn with it, as
+/// before scene files).
+pub fn wanted(args: &Args) -> bool {
+    let spec = args.mesh.as_str();
+    if crate::scene::is_gltf(spec) {
+        return true;
+    }
+    if args.texture.is_some() || crate::scene::extension(Path::new(spec)) != "obj" {
+        return false;
+    }
+    // A cheap look for `mtllib` (the reader proper names the lines): a file without one has
+    // no materials.
+    std::fs::read(spec).is_ok_and(|b| b.windows(6).any(|w| w == b"mtllib"))
+}
+
+/// The flags that a scene file replaces with its own settings, refused by name when given.
+fn refuse_flags(args: &Args) -> Result<()> {
+    let f = &args.mesh;
+    let no = |flag: &str, why: &str| Err(usage(anyhow!("{flag} with the scene file {f}: {why}")));
+    if args.texture.is_some() {
+        return no("--texture", "its materials bring their own textures");
+    }
+    if args.mapping != "uv" {
+        return no("--mapping", "its materials map their textures by the file's uv");
+    }
+    if args.lod.wanted() {
+        return no(
+            "--mipmap and the LOD flags",
+            "each material's sampler (glTF's minFilter) chooses its mip filter",
+        );
+    }
+    if args.wireframe.is_some() {
+        return no(
+            "--wireframe",
+            "not drawn over scene files (each material's pass would tint it)",
+        );
+    }
+    Ok(())
+}
+
+/// The camera: `--camera N`, else the file's first, else the automatic framing; then the
+/// explicit `--eye`, `--target`, `--up`, `--projection`, `--near` and `--far` override its
+/// own.
+fn camera(args: &Args, file: &SceneFile, aspect: f64) -> Result<Camera> {
+    let f = &args.mesh;
+    let mut cam = match (args.camera, file.cameras.len()) {
+        (Some(n), 0) => {
+            return Err(usage(anyhow!(
+                "--camera {n}: {f} has no camera (the automatic framing is the default)"
+            )))
+        }
+        (Some(n), c) if n as usize >= c => {
+            return Err(usage(anyhow!(
+                "--camera {n}: {f} has {c} camera{} (0 to {})",
+                if c == 1 { "" } else { "s" },
+                c - 1
+            )))
+        }
+        (Some(n), _) => file.cameras[n as usize].clone(),
+        (None, 0) => file.framing(aspect),
+        (None, _) => file.cameras[0].clone(),
+    };
+    if let Some(e) = &args.eye {
+        cam.eye = parse_vec3(e, "--eye").map_err(usage)?;
+    }
+    if let Some(t) = &args.target {
+        cam.target = parse_vec3(t, "--target").map_err(usage)?;
+    }
+    if let Some(u) = &args.up {
+        cam.up = parse_vec3(u, "--up").map_err(usage)?;
+    }
+    if let Some(p) = &args.projection {
+        cam.projection = p
+            .parse::<Projection>()
+            .context("--projection")
+            .map_err(usage)?;
+        if cam.projection == Projection::Screen {
+            return Err(usage(anyhow!(
+                "--projection screen with the scene file {f}: a scene has a camera"
+            )));
+        }
+    }
+    if let Some(n) = args.near {
+        cam.near = n;
+    }
+    if let Some(fa) = args.far {
+        cam.far = Some(fa);
+    }
+    if cam.far.is_none() {
+        // glTF's infinite perspective: just beyond the scene's bounding sphere.
+        let (c, r) = file.bounds();
+        let d = (0..3)
+            .map(|i| (cam.eye[i] - c[i]).powi(2))
+            .sum::<f64>()
+            .sqrt();
+        cam.far = Some(((d + r) * 1.5).max(cam.near * 10.0));
+    }
+    Ok(cam)
+}
+
+/// Runs `texmap render` on a scene file.
+pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
+    refuse_flags(args)?;
+    let path = Path::new(&args.mesh);
+    // A file's problems are its own (exit 1); the flags' are usage (exit 2).
+    let file = SceneFile::load(path)?;
+    let ss = match args.samples {
+        1 => 1,
+        4 => 2,
+        16 => 4,
+        n => return Err(usage(anyhow!("--samples {n}: expected 1, 4 or 16"))),
+    };
+    let what = args.what.as_str();
+    if !matches!(what, "color" | "id" | "depth" | "uv" | "normal") {
+        return Err(usage(anyhow!(
+            "--output {what:?}: expected color, id, depth, uv or normal"
+        )));
+    }
+    if ss > 1 && what != "color" {
+        return Err(usage(anyhow!(
+            "--samples {}: only for --output color",
+            args.samples
+        )));
+    }
+    let ext = crate::scene::extension(&args.out);
+    if !matches!(ext.as_str(), "png" | "raw") {
+        return Err(usage(anyhow!(
+            "-o {}: expected a .png or .raw file",
+            args.out.display()
+        )));
+    }
+    // The frame: --size, else 512 high and as wide as the chosen camera's aspect says.
+    let pick = args.camera.map_or(0, |n| n as usize);
+    let (iw, ih) = match &args.size {
+        Some(s) => parse_size2(s).context("--size").map_err(usage)?,
+        None => {
+            let a = file.cameras.get(pick).and_then(|c| c.aspect).unwrap_or(1.0);
+            let w = (DEFAULT_HEIGHT as f64 * a).round().clamp(1.0, 4096.0) as u32;
+            (w, DEFAULT_HEIGHT)
+        }
+    };
+    let (w, h) = (iw.saturating_mul(ss), ih.saturating_mul(ss));
+    let cam = camera(args, &file, iw as f64 / ih as f64)?;
+    log::info!(
+        "{}: camera {:?}: eye {:?}, target {:?}, up {:?}, {:?}, near {}, far {:?}",
+        args.mesh,
+        cam.name,
+        cam.eye,
+        cam.target,
+        cam.up,
+        cam.projection,
+        cam.near,
+        cam.far
+    );
+    let mut scene = Scene::new(w, h);
+    scene.supersample = ss;
+    scene.eye = cam.eye;
+    scene.target = cam.target;
+    scene.up = cam.up;
+    scene.projection = cam.projection;
+    scene.near = cam.near;
+    scene.far = cam.far.unwrap_or(100.0);
+    scene.cull = args.cull.parse::<Cull>().context("--cull").map_err(usage)?;
+    scene
+        .validate()
+        .with_context(|| format!("the camera {:?} of {}", cam.name, args.mesh))
+        .map_err(usage)?;
+    let light = match args.light.as_str() {
+        "none" => 0,
+        "lambert" => 1,
+        l => return Err(usage(anyhow!("--light {l:?}: expected none or lambert"))),
+    };
+    let background = parse_border(&args.background)
+        .context("--background")
+        .map_err(usage)?;
+    let backends: Vec<&str> = super::sampler_backends(&args.backend, args.compare)?
+        .into_iter()
+        .map(super::SamplerBackend::name)
+        .collect();
+    if args.runs != 1 {
+        return Err(usage(anyhow!(
+            "--runs {}: timing is for single-texture renders (a scene renders once per \
+             material)",
+            args.runs
+        )));
+    }
+    let gpu = if backends.contains(&"gpu") || backends.contains(&"driver") {
+        Some(ctx.gpu()?)
+    } else {
+        None
+    };
+    let tris = setup(&file.mesh, &scene)
+        .with_context(|| format!("mesh {}", args.mesh))
+        .map_err(usage)?;
+    log::info!(
+        "{}: {} triangles, {} materials, {} records after clipping and culling",
+        args.mesh,
+        file.mesh.triangles(),
+        file.materials.len(),
+        tris.len()
+    );
+    // Sized as one pass at a time (the composite is one more frame) with the largest texture
+    // of any material, twice for the GPU's and the CPU's mip chains.
+    let texels = file
+        .materials
+        .iter()
+        .filter_map(|m| m.texture.as_ref())
+        .map(|t| texel_bytes_of(&[t.width, t.height], Format::Rgba8Srgb))
+        .max()
+        .unwrap_or(0);
+    let plan = RenderPlan {
+        mesh: MeshPlan {
+            vertices: file.mesh.positions.len() as u64,
+            triangles: file.mesh.triangles() as u64,
+            load_bytes: 0,
+        },
+        records: tris.len() as u64,
+        pairs: if backends.contains(&"gpu") {
+            op::work_pairs(&tris)
+        } else {
+            0
+        },
+        pixels: w as u64 * h as u64 * 2,
+        texture: TextureBytes { texels, decode: 0 },
+        lod: file.materials.iter().any(|m| m.mipmap != Mipmap::None),
+        backends: backends.iter().map(|b| b.to_string()).collect(),
+        compare: args.compare,
+    };
+    plan.check(ctx, args, gpu.as_ref())?;
+    if let Some(g) = &gpu {
+        let limit = g.info().max_storage_buffer_range as u64;
+        let bytes = (tris.len() as u64).saturating_mul(RECORD_BYTES);
+        if bytes > limit {
+            return Err(usage(anyhow!(
+                "{}: {} records need {} bytes, over {}'s maxStorageBufferRange ({limit}); use \
+                 --backend cpu",
+                args.mesh,
+                tris.len(),
+                bytes,
+                g.info().name
+            )));
+        }
+    }
+    // The material of each record's pixels: record ids are mesh triangles + 1.
+    let material_of_id = |id: u32| file.material[(id - 1) as usize] as usize;
+    let used: Vec<bool> = {
+        let mut u = vec![false; file.materials.len()];
+        for t in &tris {
+            u[file.material[t.id as usize] as usize] = true;
+        }
+        u
+    };
+    let l = scene.light_dir();
+    let mut composite: Option<Image> = None;
+    let mut outcome = Outcome::Success;
+    let mut passes = 0;
+    let any = used.iter().any(|&u| u);
+    for (mi, mat) in file.materials.iter().enumerate() {
+        // A material no record has draws no pixel (material 0 still runs when none is used:
+        // the background).
+        if !used[mi] && (any || mi > 0) {
+            continue;
+        }
+        passes += 1;
+        let label = format!("material {mi} ({})", mat.name);
+        let white_tex = white();
+        let tex = mat.texture.as_ref().unwrap_or(&white_tex);
+        let params = RasterParams {
+            sampler: mat.sampler,
+            width: w,
+            height: h,
+            mapping: crate::params::raster::Mapping::Uv as u32,
+            interpolation: crate::params::raster::Interpolation::Perspective as u32,
+            light: if mat.unlit { 0 } else { light },
+            background,
+            light_dir: [l[0] as f32, l[1] as f32, l[2] as f32, 1.0],
+            ..bytemuck::Zeroable::zeroed()
+        };
+        let lod = (mat.mipmap != Mipmap::None && mat.texture.is_some()).then(|| {
+            let levels = 32 - tex.width.max(tex.height).leading_zeros();
+            LodParams::new(mat.mipmap, levels, SOURCE_GRADIENTS)
+        });
+        let cpu_chain = match &lod {
+            Some(l) => crate::reference::lod::chain(tex, l.levels)?,
+            None => Vec::new(),
+        };
+        let shading = match &lod {
+            Some(lod) => cpu::Shading::Lod {
+                chain: &cpu_chain,
+                lod,
+            },
+            None => cpu::Shading::Texture(Some(tex)),
+        };
+        let mut gpu_frame = None;
+        if let (Some(g), true) = (&gpu, backends.contains(&"gpu")) {
+            let gtex = match &lod {
+                Some(l) => {
+                    let mut r = CaseResult::new();
+                    let chain = crate::cases::raster::lod_chain(&mut r, g, tex, &cpu_chain)?;
+                    for chk in &r.checks {
+                        outln!("{label}: gpu: {}", chk.comparison)?;
+                        if !chk.comparison.passed {
+                            bail!("{label}: the GPU's mip chain differs from the reference's");
+                        }
+                    }
+                    op::upload_texture_lod(g, &chain, l).map_err(super::op_error)?
+                }
+                None => crate::cases::raster::upload_shading(g, shading)
+                    .map_err(super::classify)?,
+            };
+            let prepared = op::prepare(g, &tris, &params, &gtex)?;
+            let (raster_ms, resolve_ms) = prepared.run(g, &gtex)?;
+            let out = prepared.read(g, raster_ms, resolve_ms)?;
+            ctx.check_validation(g)?;
+            outln!(
+                "{label}: gpu: {} records, raster {:.2} ms, resolve {:.2} ms",
+                tris.len(),
+                out.raster_ms,
+                out.resolve_ms
+            )?;
+            gpu_frame = Some(out);
+        }
+        let cpu_frame = if backends.contains(&"cpu") {
+            let vis = cpu::visibility(&tris, w, h);
+            let f = cpu::resolve_with(&tris, &vis, &params, shading)?;
+            Some((f, vis))
+        } else {
+            None
+        };
+        let driver_frame = match &gpu {
+            Some(g) if backends.contains(&"driver") => {
+                outln!("{label}:")?;
+                run_driver(g, ctx, &tris, &params, tex, lod.as_ref(), 1, args.compare)?
+            }
+            _ => None,
+        };
+        if let Some(d) = &driver_frame {
+            let cpu_out = cpu_frame.as_ref().map(|(c, vis)| cpu_output(c, vis));
+            for (name, other) in [("gpu", gpu_frame.as_ref()), ("cpu", cpu_out.as_ref())] {
+                let Some(other) = other else { continue };
+                let mut r = CaseResult::new();
+                check_driver(&mut r, &tris, &params, tex, d, other, name)?;
+                for chk in &r.checks {
+                    outln!("{label}: driver vs {name}: {}", chk.comparison)?;
+                    if !chk.comparison.passed {
+                        outcome = Outcome::Failure;
+                    }
+                }
+                for note in &r.notes {
+                    outln!("{label}: driver vs {name}: {note}")?;
+                }
+            }
+        }
+        if let (Some(g), Some((c, vis))) = (&gpu_frame, &cpu_frame) {
+            let mut r = CaseResult::new();
+            check_frame_with(&mut r, &tris, &params, shading, g, c, vis)?;
+            for chk in &r.checks {
+                outln!("{label}: gpu vs cpu: {}", chk.comparison)?;
+                if !chk.comparison.passed {
+                    outcome = Outcome::Failure;
+                }
+            }
+        }
+        // The first listed backend's frame that ran, as `texmap render` writes.
+        let (mut gpu_frame, mut driver_frame, mut cpu_frame) = (gpu_frame, driver_frame, cpu_frame);
+        let image = backends
+            .iter()
+            .find_map(|b| match *b {
+                "gpu" => gpu_frame.take().map(gpu_image),
+                "driver" => driver_frame.take().map(gpu_image),
+                _ => cpu_frame.take().map(|(c, _)| Image::from_cpu(c)),
+            })
+            .context("no backend ran")?;
+        let target = composite.get_or_insert_with(|| Image {
+            ids: image.ids.clone(),
+            depth: image.depth.clone(),
+            uv: image.uv.clone(),
+            normal: image.normal.clone(),
+            color: image.color.clone(),
+        });
+        // This material's pixels, times its base colour (the others keep theirs).
+        let k = mat.base_color;
+        for (i, &id) in image.ids.iter().enumerate() {
+            if id != 0 && material_of_id(id) == mi {
+                let c = image.color[i];
+                target.color[i] = [c[0] * k[0], c[1] * k[1], c[2] * k[2], c[3] * k[3]];
+            }
+        }
+    }
+    let image = composite.context("no pass ran")?;
+    let image = if ss > 1 {
+        Image {
+            color: cpu::resolve_samples(&image.color, w, h, ss),
+            ..image
+        }
+    } else {
+        image
+    };
+    outln!(
+        "{}: {} triangles, {} materials ({} drawn), camera {:?}",
+        args.mesh,
+        file.mesh.triangles(),
+        file.materials.len(),
+        passes,
+        cam.name
+    )?;
+    // The textures are sRGB, so is the written image.
+    write(&args.out, &ext, what, iw, ih, &image, true)?;
+    outln!("wrote {}", args.out.display())?;
+    Ok(outcome)
+}

@@ -1,0 +1,258 @@
+//! Scene files through `texmap render`: Debian's `assimp-testmodels` (installed by
+//! `tools/setup.sh`, read in place under /usr/share/assimp/models, not copied) and small OBJ
+//! scenes written here. Valid files render with every backend compared (ids bit for bit,
+//! colours within the sampler's bounds); broken files fail with the file and the problem named,
+//! exit 1 or 2, no panic. Frames are small (CI time).
+
+mod common;
+
+use std::path::{Path, PathBuf};
+use std::process::Output;
+
+use common::{output_text, texmap};
+
+const MODELS: &str = "/usr/share/assimp/models/glTF2";
+
+fn model(rel: &str) -> String {
+    let p = Path::new(MODELS).join(rel);
+    assert!(
+        p.is_file(),
+        "{}: missing: run `bash tools/setup.sh` (it installs assimp-testmodels)",
+        p.display()
+    );
+    p.display().to_string()
+}
+
+fn temp(tag: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("texmap-scene-{tag}-{}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// Renders `file` with every backend compared; returns the output text.
+fn render_compare(file: &str, extra: &[&str]) -> String {
+    let out = temp("out").join(format!(
+        "{}.png",
+        Path::new(file).file_stem().unwrap().to_string_lossy()
+    ));
+    let mut args = vec![
+        "render",
+        file,
+        "--size",
+        "24x24",
+        "--compare",
+        "-o",
+        out.to_str().unwrap(),
+    ];
+    args.extend_from_slice(extra);
+    let o = texmap(&args);
+    let text = output_text(&o);
+    assert_eq!(o.status.code(), Some(0), "{file}: {text}");
+    assert!(text.contains("gpu vs cpu"), "{file}: no comparison: {text}");
+    assert!(!text.contains("panicked"), "{file}: {text}");
+    assert!(out.is_file(), "{file}: no image");
+    text
+}
+
+fn assert_clean_failure(o: &Output, file: &str, needle: &str) {
+    let text = output_text(o);
+    assert!(
+        matches!(o.status.code(), Some(1 | 2)),
+        "{file}: exit {:?}: {text}",
+        o.status.code()
+    );
+    assert!(text.contains(file), "{file}: the error does not name the file: {text}");
+    assert!(text.contains(needle), "{file}: expected {needle:?} in: {text}");
+    assert!(!text.contains("panicked"), "{file}: panic: {text}");
+}
+
+#[test]
+fn khronos_samples_render() {
+    for f in [
+        "BoxTextured-glTF/BoxTextured.gltf",
+        "BoxTextured-glTF-Binary/BoxTextured.glb",
+        "BoxTextured-glTF-Embedded/BoxTextured.gltf",
+        "BoxTexcoords-glTF/boxTexcoords.gltf",
+    ] {
+        let t = render_compare(&model(f), &[]);
+        assert!(t.contains("automatic framing"), "{f}: {t}");
+    }
+}
+
+#[test]
+fn cylinder_engine_renders_every_material() {
+    let f = model("2CylinderEngine-glTF-Binary/2CylinderEngine.glb");
+    let t = render_compare(&f, &["--backend", "gpu,cpu"]);
+    assert!(t.contains("materials ("), "{t}");
+}
+
+#[test]
+fn cameras_from_the_file() {
+    let f = model("cameras/Cameras.gltf");
+    let t = render_compare(&f, &[]);
+    assert!(t.contains("camera \"camera 0\""), "{t}");
+    let t = render_compare(&f, &["--camera", "1"]);
+    assert!(t.contains("camera \"camera 1\""), "{t}");
+    let o = texmap(&["render", &f, "--camera", "2", "-o", "/tmp/x.png"]);
+    assert_clean_failure(&o, &f, "has 2 cameras");
+}
+
+/// The asset generator's primitive modes: strips, fans and lists render, with and without
+/// indices; points and lines are refused by name, and a file holding nothing else says so.
+#[test]
+fn primitive_modes() {
+    for n in 0..=12 {
+        let f = model(&format!(
+            "glTF-Asset-Generator/Mesh_PrimitiveMode/Mesh_PrimitiveMode_{n:02}.gltf"
+        ));
+        match n {
+            4 | 5 | 6 | 11 | 12 => {
+                render_compare(&f, &["--backend", "gpu,cpu"]);
+            }
+            _ => {
+                let o = texmap(&["render", &f, "--size", "8x8", "-o", "/tmp/x.png"]);
+                assert_clean_failure(&o, &f, "every primitive");
+                let mode = match n {
+                    0 | 7 => "POINTS",
+                    1 | 8 => "LINES",
+                    2 | 9 => "LINE_LOOP",
+                    _ => "LINE_STRIP",
+                };
+                assert!(output_text(&o).contains(mode), "{f}: {}", output_text(&o));
+            }
+        }
+    }
+}
+
+#[test]
+fn broken_files_are_refused() {
+    for (f, needle) in [
+        ("IndexOutOfRange/IndexOutOfRange.gltf", "out of range"),
+        ("MissingBin/BoxTextured.gltf", "cannot read"),
+        ("BoxWithInfinites-glTF-Binary/BoxWithInfinites.glb", "not finite"),
+        ("TestNoRootNode/NoScene.gltf", "no scene"),
+        ("TestNoRootNode/SceneWithoutNodes.gltf", "holds no mesh"),
+        ("SchemaFailures/sceneWrongType.gltf", "scene"),
+        ("IncorrectVertexArrays/Cube.gltf", ""),
+        ("RecursiveNodes/RecursiveNodes.gltf", "cycle"),
+    ] {
+        let f = model(f);
+        let o = texmap(&["render", &f, "--size", "8x8", "-o", "/tmp/x.png"]);
+        assert_clean_failure(&o, &f, needle);
+    }
+}
+
+/// Writes a 4x4 PNG of one colour.
+fn png(path: &Path, rgba: [u8; 4]) {
+    image::RgbaImage::from_pixel(4, 4, image::Rgba(rgba))
+        .save(path)
+        .unwrap();
+}
+
+/// Two `usemtl` groups side by side, each with its own texture (one clamped, one repeated):
+/// every pixel of a group shows its own texture's colour only, on every backend, and `Kd`
+/// tints its group.
+#[test]
+fn multi_material_obj() {
+    let d = temp("mtl");
+    std::fs::create_dir_all(d.join("tex")).unwrap();
+    png(&d.join("tex/red.png"), [255, 0, 0, 255]);
+    png(&d.join("tex/green.png"), [0, 255, 0, 255]);
+    std::fs::write(
+        d.join("two.mtl"),
+        "newmtl left side\nKd 1 1 1\nmap_Kd -clamp on tex/red.png\n\n\
+         newmtl right\nKd 0.5 0.5 0.5\nmap_Kd tex/green.png\n",
+    )
+    .unwrap();
+    // Two quads in z = 0 facing +z, uv beyond [0, 1] so the wraps matter.
+    std::fs::write(
+        d.join("two.obj"),
+        "mtllib two.mtl\n\
+         v -1 -0.5 0\nv 0 -0.5 0\nv 0 0.5 0\nv -1 0.5 0\n\
+         v 0 -0.5 0\nv 1 -0.5 0\nv 1 0.5 0\nv 0 0.5 0\n\
+         vt -1 -1\nvt 2 -1\nvt 2 2\nvt -1 2\n\
+         usemtl left side\nf 1/1 2/2 3/3 4/4\n\
+         usemtl right\nf 5/1 6/2 7/3 8/4\n",
+    )
+    .unwrap();
+    let obj = d.join("two.obj");
+    let obj = obj.to_str().unwrap();
+    let t = render_compare(obj, &["--eye", "0,0,3", "--target", "0,0,0"]);
+    assert!(t.contains("material 1 (left side)"), "{t}");
+    assert!(t.contains("material 2 (right)"), "{t}");
+    for backend in ["gpu", "cpu", "driver"] {
+        let ids = d.join(format!("ids-{backend}.raw"));
+        let col = d.join(format!("col-{backend}.raw"));
+        for (what, out) in [("id", &ids), ("color", &col)] {
+            let o = texmap(&[
+                "render", obj, "--size", "24x24", "--eye", "0,0,3", "--target", "0,0,0",
+                "--backend", backend, "--output", what, "-o", out.to_str().unwrap(),
+            ]);
+            assert_eq!(o.status.code(), Some(0), "{}", output_text(&o));
+        }
+        let ids: Vec<u32> = std::fs::read(&ids)
+            .unwrap()
+            .chunks_exact(4)
+            .map(|b| u32::from_le_bytes(b.try_into().unwrap()))
+            .collect();
+        let col: Vec<f32> = std::fs::read(&col)
+            .unwrap()
+            .chunks_exact(4)
+            .map(|b| f32::from_le_bytes(b.try_into().unwrap()))
+            .collect();
+        let (mut left, mut right) = (0, 0);
+        for (i, &id) in ids.iter().enumerate() {
+            let c = &col[i * 4..i * 4 + 4];
+            match id {
+                0 => continue,
+                // Triangles 1, 2: the left quad (red, Kd 1); 3, 4: the right (green, Kd 0.5).
+                1 | 2 => {
+                    left += 1;
+                    near(c, [1.0, 0.0, 0.0, 1.0], backend, i);
+                }
+                _ => {
+                    right += 1;
+                    near(c, [0.0, 0.5, 0.0, 1.0], backend, i);
+                }
+            }
+        }
+        assert!(left > 20 && right > 20, "{backend}: {left} left, {right} right");
+    }
+}
+
+/// Within a few f32 ulps: a constant texture's filter weights sum to 1 only so closely.
+fn near(c: &[f32], want: [f32; 4], backend: &str, i: usize) {
+    assert!(
+        c.iter().zip(want).all(|(a, b)| (a - b).abs() < 1e-5),
+        "{backend}: pixel {i}: {c:?}, expected {want:?} (another material's texel?)"
+    );
+}
+
+/// An OBJ whose MTL library is missing renders white with a warning; a texture that cannot
+/// be read names the MTL file and the image.
+#[test]
+fn obj_material_errors() {
+    let d = temp("mtl-bad");
+    std::fs::write(
+        d.join("a.obj"),
+        "mtllib nowhere.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl x\nf 1 2 3\n",
+    )
+    .unwrap();
+    let a = d.join("a.obj");
+    let o = texmap(&[
+        "render", a.to_str().unwrap(), "--size", "8x8", "--backend", "cpu", "-o",
+        d.join("a.png").to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", output_text(&o));
+    std::fs::write(d.join("b.mtl"), "newmtl x\nmap_Kd missing.png\n").unwrap();
+    std::fs::write(
+        d.join("b.obj"),
+        "mtllib b.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl x\nf 1 2 3\n",
+    )
+    .unwrap();
+    let o = texmap(&[
+        "render", d.join("b.obj").to_str().unwrap(), "--size", "8x8", "--backend", "cpu",
+        "-o", d.join("b.png").to_str().unwrap(),
+    ]);
+    assert_clean_failure(&o, "b.mtl", "missing.png");
+}
