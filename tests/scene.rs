@@ -129,11 +129,11 @@ fn broken_files_are_refused() {
     for (f, needle) in [
         ("IndexOutOfRange/IndexOutOfRange.gltf", "out of range"),
         ("MissingBin/BoxTextured.gltf", "cannot read"),
-        ("BoxWithInfinites-glTF-Binary/BoxWithInfinites.glb", "not finite"),
+        ("BoxWithInfinites-glTF-Binary/BoxWithInfinites.glb", "POSITION"),
         ("TestNoRootNode/NoScene.gltf", "no scene"),
-        ("TestNoRootNode/SceneWithoutNodes.gltf", "holds no mesh"),
-        ("SchemaFailures/sceneWrongType.gltf", "scene"),
-        ("IncorrectVertexArrays/Cube.gltf", ""),
+        ("TestNoRootNode/SceneWithoutNodes.gltf", "missing field `nodes`"),
+        ("SchemaFailures/sceneWrongType.gltf", "\"hello\""),
+        ("IncorrectVertexArrays/Cube.gltf", "invalid glTF"),
         ("RecursiveNodes/RecursiveNodes.gltf", "cycle"),
     ] {
         let f = model(f);

@@ -82,9 +82,10 @@ pub struct Args {
     /// none, back or front.
     #[arg(long, default_value = "none")]
     pub cull: String,
-    /// none or lambert (a directional light from the camera).
-    #[arg(long, default_value = "none")]
-    pub light: String,
+    /// none or lambert (a directional light from the camera). Default none; for a scene file
+    /// lambert (its KHR_materials_unlit materials unlit).
+    #[arg(long)]
+    pub light: Option<String>,
     /// Colour where nothing is covered: a name (transparent-black, opaque-black, opaque-white)
     /// or R,G,B,A (linear).
     #[arg(long, default_value = "opaque-black")]
@@ -228,7 +229,7 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
     scene.validate().map_err(usage)?;
     let mapping: Mapping = parse(&args.mapping, "--mapping")?;
     let interp: Interpolation = parse(&args.interpolation, "--interpolation")?;
-    let light = match args.light.as_str() {
+    let light = match args.light.as_deref().unwrap_or("none") {
         "none" => 0,
         "lambert" => 1,
         l => return Err(usage(anyhow!("--light {l:?}: expected none or lambert"))),

@@ -201,7 +201,7 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
         .validate()
         .with_context(|| format!("the camera {:?} of {}", cam.name, args.mesh))
         .map_err(usage)?;
-    let light = match args.light.as_str() {
+    let light = match args.light.as_deref().unwrap_or("lambert") {
         "none" => 0,
         "lambert" => 1,
         l => return Err(usage(anyhow!("--light {l:?}: expected none or lambert"))),

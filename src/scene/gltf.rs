@@ -91,6 +91,7 @@ fn describe(e: &gltf::Error) -> String {
             )
         }
         gltf::Error::Io(io) => format!("cannot read a file it refers to: {io}"),
+        gltf::Error::Deserialize(j) => format!("not valid glTF JSON: {j}"),
         other => other.to_string(),
     }
 }
@@ -343,7 +344,7 @@ impl Builder<'_> {
         };
         if let Some(k) = indices.iter().position(|&i| i as usize >= n) {
             bail!(
-                "index {k} is {}, out of range for {n} vertices (POSITION's count)",
+                "indices[{k}] = {} is out of range for {n} vertices (POSITION's count)",
                 indices[k]
             );
         }
@@ -417,8 +418,8 @@ impl Builder<'_> {
         }
         let name = match (mat.index(), mat.name()) {
             (None, _) => "the default material".to_string(),
-            (Some(i), Some(n)) => format!("material {i} ({n:?})"),
-            (Some(i), None) => format!("material {i}"),
+            (Some(_), Some(n)) => n.to_string(),
+            (Some(i), None) => format!("glTF material {i}"),
         };
         let pbr = mat.pbr_metallic_roughness();
         let factor = pbr.base_color_factor();
