@@ -130,7 +130,7 @@ fn broken_files_are_refused() {
         ("IndexOutOfRange/IndexOutOfRange.gltf", "out of range"),
         ("MissingBin/BoxTextured.gltf", "cannot read"),
         ("BoxWithInfinites-glTF-Binary/BoxWithInfinites.glb", "POSITION"),
-        ("TestNoRootNode/NoScene.gltf", "no scene"),
+        ("TestNoRootNode/NoScene.gltf", "scene: Index out of bounds"),
         ("TestNoRootNode/SceneWithoutNodes.gltf", "missing field `nodes`"),
         ("SchemaFailures/sceneWrongType.gltf", "\"hello\""),
         ("IncorrectVertexArrays/Cube.gltf", "invalid glTF"),
