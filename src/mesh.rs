@@ -683,7 +683,9 @@ fn parse_obj_groups(bytes: &[u8], file: Option<&str>) -> Result<(Mesh, Vec<Strin
                         "\"usemtl\" without a material name: ignored".into()
                     });
                 } else {
-                    groups.usemtl.push((m.indices.len() as u32, rest.to_string()));
+                    groups
+                        .usemtl
+                        .push((m.indices.len() as u32, rest.to_string()));
                 }
             }
             "l" => notes.add("l", line, || {

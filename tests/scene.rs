@@ -61,8 +61,14 @@ fn assert_clean_failure(o: &Output, file: &str, needle: &str) {
         "{file}: exit {:?}: {text}",
         o.status.code()
     );
-    assert!(text.contains(file), "{file}: the error does not name the file: {text}");
-    assert!(text.contains(needle), "{file}: expected {needle:?} in: {text}");
+    assert!(
+        text.contains(file),
+        "{file}: the error does not name the file: {text}"
+    );
+    assert!(
+        text.contains(needle),
+        "{file}: expected {needle:?} in: {text}"
+    );
     assert!(!text.contains("panicked"), "{file}: panic: {text}");
 }
 
@@ -129,9 +135,15 @@ fn broken_files_are_refused() {
     for (f, needle) in [
         ("IndexOutOfRange/IndexOutOfRange.gltf", "out of range"),
         ("MissingBin/BoxTextured.gltf", "cannot read"),
-        ("BoxWithInfinites-glTF-Binary/BoxWithInfinites.glb", "POSITION"),
+        (
+            "BoxWithInfinites-glTF-Binary/BoxWithInfinites.glb",
+            "POSITION",
+        ),
         ("TestNoRootNode/NoScene.gltf", "scene: Index out of bounds"),
-        ("TestNoRootNode/SceneWithoutNodes.gltf", "missing field `nodes`"),
+        (
+            "TestNoRootNode/SceneWithoutNodes.gltf",
+            "missing field `nodes`",
+        ),
         ("SchemaFailures/sceneWrongType.gltf", "\"hello\""),
         ("IncorrectVertexArrays/Cube.gltf", "invalid glTF"),
         ("RecursiveNodes/RecursiveNodes.gltf", "cycle"),
@@ -185,8 +197,20 @@ fn multi_material_obj() {
         let col = d.join(format!("col-{backend}.raw"));
         for (what, out) in [("id", &ids), ("color", &col)] {
             let o = texmap(&[
-                "render", obj, "--size", "24x24", "--eye", "0,0,3", "--target", "0,0,0",
-                "--backend", backend, "--output", what, "-o", out.to_str().unwrap(),
+                "render",
+                obj,
+                "--size",
+                "24x24",
+                "--eye",
+                "0,0,3",
+                "--target",
+                "0,0,0",
+                "--backend",
+                backend,
+                "--output",
+                what,
+                "-o",
+                out.to_str().unwrap(),
             ]);
             assert_eq!(o.status.code(), Some(0), "{}", output_text(&o));
         }
@@ -216,7 +240,10 @@ fn multi_material_obj() {
                 }
             }
         }
-        assert!(left > 20 && right > 20, "{backend}: {left} left, {right} right");
+        assert!(
+            left > 20 && right > 20,
+            "{backend}: {left} left, {right} right"
+        );
     }
 }
 
@@ -240,7 +267,13 @@ fn obj_material_errors() {
     .unwrap();
     let a = d.join("a.obj");
     let o = texmap(&[
-        "render", a.to_str().unwrap(), "--size", "8x8", "--backend", "cpu", "-o",
+        "render",
+        a.to_str().unwrap(),
+        "--size",
+        "8x8",
+        "--backend",
+        "cpu",
+        "-o",
         d.join("a.png").to_str().unwrap(),
     ]);
     assert_eq!(o.status.code(), Some(0), "{}", output_text(&o));
@@ -251,8 +284,128 @@ fn obj_material_errors() {
     )
     .unwrap();
     let o = texmap(&[
-        "render", d.join("b.obj").to_str().unwrap(), "--size", "8x8", "--backend", "cpu",
-        "-o", d.join("b.png").to_str().unwrap(),
+        "render",
+        d.join("b.obj").to_str().unwrap(),
+        "--size",
+        "8x8",
+        "--backend",
+        "cpu",
+        "-o",
+        d.join("b.png").to_str().unwrap(),
     ]);
     assert_clean_failure(&o, "b.mtl", "missing.png");
+}
+
+/// A glTF of two quads side by side with external buffer and images: each material with its
+/// own texture and sampler (nearest clamp-to-edge beside linear mirrored-repeat, uv beyond
+/// [0, 1]) and base colour; every pixel shows its own material's texture only, on every
+/// backend.
+#[test]
+fn gltf_two_materials_external_files() {
+    let d = temp("gltf2");
+    png(&d.join("red.png"), [255, 0, 0, 255]);
+    png(&d.join("blue.png"), [0, 0, 255, 255]);
+    let pos: [[f32; 3]; 8] = [
+        [-1.0, -0.5, 0.0],
+        [0.0, -0.5, 0.0],
+        [0.0, 0.5, 0.0],
+        [-1.0, 0.5, 0.0],
+        [0.0, -0.5, 0.0],
+        [1.0, -0.5, 0.0],
+        [1.0, 0.5, 0.0],
+        [0.0, 0.5, 0.0],
+    ];
+    let uv: [[f32; 2]; 8] = [
+        [-1.0, 2.0],
+        [2.0, 2.0],
+        [2.0, -1.0],
+        [-1.0, -1.0],
+        [-1.0, 2.0],
+        [2.0, 2.0],
+        [2.0, -1.0],
+        [-1.0, -1.0],
+    ];
+    let idx: [u16; 12] = [0, 1, 2, 0, 2, 3, 4, 5, 6, 4, 6, 7];
+    let mut bin = Vec::new();
+    pos.iter()
+        .flatten()
+        .for_each(|x| bin.extend(x.to_le_bytes()));
+    uv.iter()
+        .flatten()
+        .for_each(|x| bin.extend(x.to_le_bytes()));
+    idx.iter().for_each(|x| bin.extend(x.to_le_bytes()));
+    std::fs::write(d.join("quads.bin"), &bin).unwrap();
+    let json = format!(
+        r#"{{"asset": {{"version": "2.0"}}, "scene": 0, "scenes": [{{"nodes": [0]}}],
+        "nodes": [{{"mesh": 0}}],
+        "meshes": [{{"primitives": [
+            {{"attributes": {{"POSITION": 0, "TEXCOORD_0": 1}}, "indices": 2, "material": 0}},
+            {{"attributes": {{"POSITION": 0, "TEXCOORD_0": 1}}, "indices": 3, "material": 1}}]}}],
+        "materials": [
+            {{"name": "red", "pbrMetallicRoughness": {{"baseColorTexture": {{"index": 0}}}}}},
+            {{"name": "blue", "pbrMetallicRoughness": {{"baseColorTexture": {{"index": 1}},
+              "baseColorFactor": [1, 1, 0.5, 1]}}}}],
+        "textures": [{{"source": 0, "sampler": 0}}, {{"source": 1, "sampler": 1}}],
+        "images": [{{"uri": "red.png"}}, {{"uri": "blue.png"}}],
+        "samplers": [{{"magFilter": 9728, "minFilter": 9728, "wrapS": 33071, "wrapT": 33071}},
+                     {{"magFilter": 9729, "minFilter": 9729, "wrapS": 33648, "wrapT": 33648}}],
+        "buffers": [{{"uri": "quads.bin", "byteLength": {len}}}],
+        "bufferViews": [{{"buffer": 0, "byteOffset": 0, "byteLength": 96}},
+                        {{"buffer": 0, "byteOffset": 96, "byteLength": 64}},
+                        {{"buffer": 0, "byteOffset": 160, "byteLength": 24}}],
+        "accessors": [
+            {{"bufferView": 0, "componentType": 5126, "count": 8, "type": "VEC3",
+              "min": [-1, -0.5, 0], "max": [1, 0.5, 0]}},
+            {{"bufferView": 1, "componentType": 5126, "count": 8, "type": "VEC2"}},
+            {{"bufferView": 2, "byteOffset": 0, "componentType": 5123, "count": 6, "type": "SCALAR"}},
+            {{"bufferView": 2, "byteOffset": 12, "componentType": 5123, "count": 6, "type": "SCALAR"}}]
+        }}"#,
+        len = bin.len()
+    );
+    let file = d.join("quads.gltf");
+    std::fs::write(&file, json).unwrap();
+    let file = file.to_str().unwrap();
+    let view = ["--eye", "0,0,3", "--target", "0,0,0", "--light", "none"];
+    let t = render_compare(file, &view);
+    assert!(
+        t.contains("material 0 (red)") && t.contains("material 1 (blue)"),
+        "{t}"
+    );
+    for backend in ["gpu", "cpu", "driver"] {
+        let (ids, col) = (d.join("ids.raw"), d.join("col.raw"));
+        for (what, out) in [("id", &ids), ("color", &col)] {
+            let mut args = vec!["render", file, "--size", "24x24", "--backend", backend];
+            args.extend_from_slice(&view);
+            args.extend_from_slice(&["--output", what, "-o", out.to_str().unwrap()]);
+            let o = texmap(&args);
+            assert_eq!(o.status.code(), Some(0), "{}", output_text(&o));
+        }
+        let ids = words(&ids, |b| u32::from_le_bytes(b));
+        let col = words(&col, |b| f32::from_le_bytes(b));
+        let (mut red, mut blue) = (0, 0);
+        for (i, &id) in ids.iter().enumerate() {
+            let c = &col[i * 4..i * 4 + 4];
+            match id {
+                0 => {}
+                1 | 2 => {
+                    red += 1;
+                    near(c, [1.0, 0.0, 0.0, 1.0], backend, i);
+                }
+                _ => {
+                    blue += 1;
+                    near(c, [0.0, 0.0, 0.5, 1.0], backend, i);
+                }
+            }
+        }
+        assert!(red > 20 && blue > 20, "{backend}: {red} red, {blue} blue");
+    }
+}
+
+/// A raw file's little-endian 4-byte words.
+fn words<T>(path: &Path, f: impl Fn([u8; 4]) -> T) -> Vec<T> {
+    std::fs::read(path)
+        .unwrap()
+        .chunks_exact(4)
+        .map(|b| f(b.try_into().unwrap()))
+        .collect()
 }

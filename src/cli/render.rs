@@ -681,7 +681,12 @@ impl RenderPlan {
     }
 
     /// Checks the estimate against the host budget and the device's heap, naming the numbers.
-    pub(super) fn check(&self, ctx: &CliCtx, args: &Args, gpu: Option<&crate::gpu::Gpu>) -> Result<()> {
+    pub(super) fn check(
+        &self,
+        ctx: &CliCtx,
+        args: &Args,
+        gpu: Option<&crate::gpu::Gpu>,
+    ) -> Result<()> {
         let what = format!(
             "render of {} ({} triangles, {} records, {} (record, tile) pairs, {} pixels, {})",
             args.mesh,

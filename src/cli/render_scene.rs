@@ -57,7 +57,10 @@ fn refuse_flags(args: &Args) -> Result<()> {
         return no("--texture", "its materials bring their own textures");
     }
     if args.mapping != "uv" {
-        return no("--mapping", "its materials map their textures by the file's uv");
+        return no(
+            "--mapping",
+            "its materials map their textures by the file's uv",
+        );
     }
     if args.lod.wanted() {
         return no(
@@ -225,6 +228,20 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
     } else {
         None
     };
+    if let (Some(g), true) = (&gpu, backends.contains(&"gpu")) {
+        // The device's limits first (bad usage), then the budget, as `texmap render`.
+        let limit = g.info().max_storage_buffer_range as u64;
+        let bytes = w as u64 * h as u64 * 16;
+        if bytes > limit {
+            return Err(usage(anyhow!(
+                "--size {w}x{h}: {} MiB per colour buffer exceeds {}'s maxStorageBufferRange \
+                 ({} MiB)",
+                bytes >> 20,
+                g.info().name,
+                limit >> 20
+            )));
+        }
+    }
     let tris = setup(&file.mesh, &scene)
         .with_context(|| format!("mesh {}", args.mesh))
         .map_err(usage)?;
@@ -341,8 +358,9 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
                     }
                     op::upload_texture_lod(g, &chain, l).map_err(super::op_error)?
                 }
-                None => crate::cases::raster::upload_shading(g, shading)
-                    .map_err(super::classify)?,
+                None => {
+                    crate::cases::raster::upload_shading(g, shading).map_err(super::classify)?
+                }
             };
             let prepared = op::prepare(g, &tris, &params, &gtex)?;
             let (raster_ms, resolve_ms) = prepared.run(g, &gtex)?;

@@ -29,7 +29,8 @@ pub fn load(path: &Path) -> Result<SceneFile> {
     if path.is_dir() {
         bail!("{f}: is a directory, not a glTF file");
     }
-    let (doc, buffers, images) = gltf::import(path).map_err(|e| anyhow!("{f}: {}", describe(&e)))?;
+    let (doc, buffers, images) =
+        gltf::import(path).map_err(|e| anyhow!("{f}: {}", describe(&e)))?;
     let scene = match doc.default_scene().or_else(|| doc.scenes().next()) {
         Some(s) => s,
         None => bail!("{f}: no scene: the file defines no \"scenes\", so nothing is drawn"),
@@ -175,7 +176,10 @@ impl Builder<'_> {
                 "{f}: node {} is its own descendant (the hierarchy {} -> {} has a cycle; glTF's \
                  nodes form a forest)",
                 node.index(),
-                path.iter().map(|i| i.to_string()).collect::<Vec<_>>().join(" -> "),
+                path.iter()
+                    .map(|i| i.to_string())
+                    .collect::<Vec<_>>()
+                    .join(" -> "),
                 node.index()
             );
         }
@@ -274,7 +278,11 @@ impl Builder<'_> {
             up,
             projection,
             // An orthographic znear of 0 is valid glTF; texmap's planes need 0 < near.
-            near: if near > 0.0 { near } else { far.unwrap_or(1.0) * 1e-6 },
+            near: if near > 0.0 {
+                near
+            } else {
+                far.unwrap_or(1.0) * 1e-6
+            },
             far,
             aspect,
         });
@@ -283,7 +291,10 @@ impl Builder<'_> {
 
     fn primitive(&mut self, prim: &gltf::Primitive, m: &Mat4, name: &str) -> Result<()> {
         let mode = prim.mode();
-        if !matches!(mode, Mode::Triangles | Mode::TriangleStrip | Mode::TriangleFan) {
+        if !matches!(
+            mode,
+            Mode::Triangles | Mode::TriangleStrip | Mode::TriangleFan
+        ) {
             let mode_name = match mode {
                 Mode::Points => "POINTS",
                 Mode::Lines => "LINES",
@@ -324,9 +335,8 @@ impl Builder<'_> {
             .and_then(|t| t.tex_coord())
             .or_else(|| info.as_ref().map(|i| i.tex_coord()))
             .unwrap_or(0);
-        let uvs: Option<Vec<[f32; 2]>> = reader
-            .read_tex_coords(set)
-            .map(|r| r.into_f32().collect());
+        let uvs: Option<Vec<[f32; 2]>> =
+            reader.read_tex_coords(set).map(|r| r.into_f32().collect());
         if let Some(v) = &uvs {
             check_len(&format!("TEXCOORD_{set}"), v.len())?;
         } else if info.is_some() {
@@ -389,7 +399,8 @@ impl Builder<'_> {
                 let nrm = match &normals {
                     Some(v) => {
                         let a = v[i].map(|x| x as f64);
-                        let w = [0, 1, 2].map(|r| sign * (0..3).map(|k| nm[r][k] * a[k]).sum::<f64>());
+                        let w =
+                            [0, 1, 2].map(|r| sign * (0..3).map(|k| nm[r][k] * a[k]).sum::<f64>());
                         normalize(w).unwrap_or(flat)
                     }
                     None => flat,
@@ -433,12 +444,12 @@ impl Builder<'_> {
         if let Some(info) = pbr.base_color_texture() {
             let tex = info.texture();
             let img = tex.source();
-            let data = self.images.get(img.index()).ok_or_else(|| {
-                anyhow!("{name}: image {} was not loaded", img.index())
-            })?;
-            out.texture = Some(
-                rgba8(data).with_context(|| format!("{name}: image {}", img.index()))?,
-            );
+            let data = self
+                .images
+                .get(img.index())
+                .ok_or_else(|| anyhow!("{name}: image {} was not loaded", img.index()))?;
+            out.texture =
+                Some(rgba8(data).with_context(|| format!("{name}: image {}", img.index()))?);
             let (filter, mipmap, wraps) = sampler(&tex.sampler());
             out.sampler = SamplerParams::new(filter, wraps, Convention::Center, Origin::UpperLeft);
             out.mipmap = mipmap;
@@ -550,5 +561,38 @@ mod tests {
         assert_eq!(det, -2.0);
         assert_eq!(nm[0][0], 1.0);
         assert_eq!(nm[1][1], -2.0);
+    }
+}
+
+#[cfg(test)]
+mod sampler_tests {
+    use super::*;
+
+    /// Every wrap code and filter enum onto texmap's, and the defaults of absent fields.
+    #[test]
+    fn samplers_map_onto_texmap() {
+        let json = r#"{"asset": {"version": "2.0"}, "samplers": [
+            {"wrapS": 33071, "wrapT": 33648, "magFilter": 9728, "minFilter": 9728},
+            {"wrapS": 10497, "wrapT": 33071, "magFilter": 9729, "minFilter": 9985},
+            {"minFilter": 9984},
+            {"minFilter": 9986},
+            {"magFilter": 9728, "minFilter": 9729},
+            {"magFilter": 9728}
+        ]}"#;
+        let doc = gltf::Gltf::from_slice(json.as_bytes()).unwrap();
+        let got: Vec<_> = doc.samplers().map(|s| sampler(&s)).collect();
+        use Filter::{Linear as L, Nearest as N};
+        use Wrap::{ClampToEdge as C, MirroredRepeat as M, Repeat as R};
+        assert_eq!(
+            got,
+            vec![
+                (N, Mipmap::None, [C, M, M]),
+                (L, Mipmap::Nearest, [R, C, C]),
+                (N, Mipmap::Nearest, [R, R, R]),
+                (N, Mipmap::Linear, [R, R, R]),
+                (L, Mipmap::None, [R, R, R]),
+                (N, Mipmap::Linear, [R, R, R]),
+            ]
+        );
     }
 }

@@ -117,7 +117,9 @@ impl SceneFile {
     /// range.
     fn validate(&self, path: &Path) -> Result<()> {
         let f = path.display();
-        self.mesh.validate().map_err(|e| anyhow::anyhow!("{f}: {e}"))?;
+        self.mesh
+            .validate()
+            .map_err(|e| anyhow::anyhow!("{f}: {e}"))?;
         ensure!(
             self.material.len() == self.mesh.triangles(),
             "{f}: {} material indices for {} triangles",

@@ -59,9 +59,7 @@ pub fn load(path: &Path) -> Result<SceneFile> {
                 let m = match defined.get(name) {
                     Some((file, m)) => material_of(file, m)?,
                     None => {
-                        log::warn!(
-                            "{f}: usemtl {name:?}: no mtllib defines it: drawn white"
-                        );
+                        log::warn!("{f}: usemtl {name:?}: no mtllib defines it: drawn white");
                         Material::default_named(name, Origin::LowerLeft)
                     }
                 };
