@@ -296,13 +296,8 @@ fn obj_material_errors() {
     assert_clean_failure(&o, "b.mtl", "missing.png");
 }
 
-/// A glTF of two quads side by side with external buffer and images: each material with its
-/// own texture and sampler (nearest clamp-to-edge beside linear mirrored-repeat, uv beyond
-/// [0, 1]) and base colour; every pixel shows its own material's texture only, on every
-/// backend.
-#[test]
-fn gltf_two_materials_external_files() {
-    let d = temp("gltf2");
+/// Writes the two-quad glTF's buffer and images into `d`; returns its JSON.
+fn quads_gltf(d: &Path) -> String {
     png(&d.join("red.png"), [255, 0, 0, 255]);
     png(&d.join("blue.png"), [0, 0, 255, 255]);
     let pos: [[f32; 3]; 8] = [
@@ -335,7 +330,7 @@ fn gltf_two_materials_external_files() {
         .for_each(|x| bin.extend(x.to_le_bytes()));
     idx.iter().for_each(|x| bin.extend(x.to_le_bytes()));
     std::fs::write(d.join("quads.bin"), &bin).unwrap();
-    let json = format!(
+    format!(
         r#"{{"asset": {{"version": "2.0"}}, "scene": 0, "scenes": [{{"nodes": [0]}}],
         "nodes": [{{"mesh": 0}}],
         "meshes": [{{"primitives": [
@@ -361,7 +356,17 @@ fn gltf_two_materials_external_files() {
             {{"bufferView": 2, "byteOffset": 12, "componentType": 5123, "count": 6, "type": "SCALAR"}}]
         }}"#,
         len = bin.len()
-    );
+    )
+}
+
+/// A glTF of two quads side by side with external buffer and images: each material with its
+/// own texture and sampler (nearest clamp-to-edge beside linear mirrored-repeat, uv beyond
+/// [0, 1]) and base colour; every pixel shows its own material's texture only, on every
+/// backend.
+#[test]
+fn gltf_two_materials_external_files() {
+    let d = temp("gltf2");
+    let json = quads_gltf(&d);
     let file = d.join("quads.gltf");
     std::fs::write(&file, json).unwrap();
     let file = file.to_str().unwrap();
@@ -408,4 +413,54 @@ fn words<T>(path: &Path, f: impl Fn([u8; 4]) -> T) -> Vec<T> {
         .chunks_exact(4)
         .map(|b| f(b.try_into().unwrap()))
         .collect()
+}
+
+/// Accessors that reach beyond their views or buffers are refused by attribute and accessor
+/// (the reader's "nothing" is not an absent attribute), as is a buffer shorter than declared.
+#[test]
+fn gltf_accessors_beyond_their_data() {
+    let d = temp("gltf-bad");
+    let json = quads_gltf(&d);
+    for (tag, from, to, needle) in [
+        (
+            "count",
+            r#""count": 8, "type": "VEC3""#,
+            r#""count": 800, "type": "VEC3""#,
+            "POSITION: accessor 0 (800 elements)",
+        ),
+        (
+            "view",
+            r#""byteLength": 96}"#,
+            r#""byteLength": 960}"#,
+            "POSITION: accessor 0",
+        ),
+        (
+            "indices",
+            r#""byteOffset": 12, "componentType": 5123, "count": 6"#,
+            r#""byteOffset": 12, "componentType": 5123, "count": 60"#,
+            "indices: accessor 3",
+        ),
+        (
+            "buffer",
+            r#""byteLength": 184"#,
+            r#""byteLength": 1840"#,
+            "expected 1840 bytes",
+        ),
+    ] {
+        assert!(json.contains(from), "{tag}");
+        let f = d.join(format!("{tag}.gltf"));
+        std::fs::write(&f, json.replace(from, to)).unwrap();
+        let f = f.to_str().unwrap();
+        let o = texmap(&[
+            "render",
+            f,
+            "--size",
+            "8x8",
+            "--backend",
+            "cpu",
+            "-o",
+            "/tmp/x.png",
+        ]);
+        assert_clean_failure(&o, f, needle);
+    }
 }

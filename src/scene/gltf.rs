@@ -309,10 +309,22 @@ impl Builder<'_> {
             return Ok(());
         }
         let reader = prim.reader(|b| self.buffers.get(b.index()).map(|d| &d.0[..]));
-        let pos: Vec<[f32; 3]> = reader
-            .read_positions()
-            .ok_or_else(|| anyhow!("no POSITION attribute"))?
-            .collect();
+        // The reader gives nothing for an attribute whose accessor does not fit its buffer
+        // view: an error, not an absent attribute (which would draw silently otherwise).
+        let unreadable = |what: &str, a: &gltf::Accessor| {
+            anyhow!(
+                "{what}: accessor {} ({} elements) reaches beyond its buffer view or buffer",
+                a.index(),
+                a.count()
+            )
+        };
+        let present = |sem: gltf::Semantic| prim.get(&sem);
+        let pos: Vec<[f32; 3]> = match (reader.read_positions(), present(gltf::Semantic::Positions))
+        {
+            (Some(r), _) => r.collect(),
+            (None, Some(a)) => return Err(unreadable("POSITION", &a)),
+            (None, None) => bail!("no POSITION attribute"),
+        };
         let n = pos.len();
         let check_len = |what: &str, len: usize| {
             ensure!(
@@ -323,6 +335,9 @@ impl Builder<'_> {
             Ok(())
         };
         let normals: Option<Vec<[f32; 3]>> = reader.read_normals().map(|r| r.collect());
+        if let (None, Some(a)) = (&normals, present(gltf::Semantic::Normals)) {
+            return Err(unreadable("NORMAL", &a));
+        }
         if let Some(v) = &normals {
             check_len("NORMAL", v.len())?;
         }
@@ -337,6 +352,9 @@ impl Builder<'_> {
             .unwrap_or(0);
         let uvs: Option<Vec<[f32; 2]>> =
             reader.read_tex_coords(set).map(|r| r.into_f32().collect());
+        if let (None, Some(a)) = (&uvs, present(gltf::Semantic::TexCoords(set))) {
+            return Err(unreadable(&format!("TEXCOORD_{set}"), &a));
+        }
         if let Some(v) = &uvs {
             check_len(&format!("TEXCOORD_{set}"), v.len())?;
         } else if info.is_some() {
@@ -348,9 +366,10 @@ impl Builder<'_> {
                 self.file
             );
         }
-        let indices: Vec<u32> = match reader.read_indices() {
-            Some(r) => r.into_u32().collect(),
-            None => (0..n as u32).collect(),
+        let indices: Vec<u32> = match (reader.read_indices(), prim.indices()) {
+            (Some(r), _) => r.into_u32().collect(),
+            (None, Some(a)) => return Err(unreadable("indices", &a)),
+            (None, None) => (0..n as u32).collect(),
         };
         if let Some(k) = indices.iter().position(|&i| i as usize >= n) {
             bail!(
