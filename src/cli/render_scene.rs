@@ -119,6 +119,22 @@ fn camera(args: &Args, file: &SceneFile, aspect: f64) -> Result<Camera> {
             )));
         }
     }
+    let automatic = args.camera.is_none() && file.cameras.is_empty();
+    if automatic && (args.eye.is_some() || args.target.is_some()) {
+        // The framing's planes hug the sphere from its own eye: from another eye they follow
+        // the new distance (an eye inside the sphere gets a near plane of r/1000).
+        let (c, r) = file.bounds();
+        let d = (0..3)
+            .map(|i| (cam.eye[i] - c[i]).powi(2))
+            .sum::<f64>()
+            .sqrt();
+        cam.near = if d > r {
+            (d - r) * 0.5
+        } else {
+            r.max(1e-6) * 1e-3
+        };
+        cam.far = Some((d + r) * 1.5);
+    }
     if let Some(n) = args.near {
         cam.near = n;
     }
