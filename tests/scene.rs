@@ -464,3 +464,11 @@ fn gltf_accessors_beyond_their_data() {
         assert_clean_failure(&o, f, needle);
     }
 }
+
+/// A scene is sized before it is read: over the budget it is refused with the numbers.
+#[test]
+fn scene_load_within_the_budget() {
+    let f = model("BoxTextured-glTF/BoxTextured.gltf");
+    let o = texmap(&["--memory-limit", "1000", "render", &f, "-o", "/tmp/x.png"]);
+    assert_clean_failure(&o, &f, "more than the host memory budget");
+}

@@ -158,6 +158,11 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
     refuse_flags(args)?;
     let path = Path::new(&args.mesh);
     // A file's problems are its own (exit 1); the flags' are usage (exit 2).
+    ctx.check_memory(
+        &format!("loading {}", args.mesh),
+        crate::budget::Estimate::host(load_bytes(path)),
+        None,
+    )?;
     let file = SceneFile::load(path)?;
     let ss = match args.samples {
         1 => 1,
@@ -478,4 +483,50 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
     write(&args.out, &ext, what, iw, ih, &image, true)?;
     outln!("wrote {}", args.out.display())?;
     Ok(outcome)
+}
+
+/// The host bytes loading `path` takes, counted from sizes on disk and image headers before
+/// anything is decoded, so that a file is refused before it is read: an OBJ as `texmap render`
+/// counts one ([`crate::mesh::plan`]); a glTF file, its buffers and its external images three
+/// times (the file, the crate's copies, the mesh built from them) and each external image's
+/// texels three times (decoded, converted, uploaded). Images inside a `.glb` or a `data:` URI
+/// are counted at their encoded size only (their headers are inside the buffers).
+fn load_bytes(path: &Path) -> u64 {
+    let on_disk = |p: &Path| std::fs::metadata(p).map_or(0, |m| m.len());
+    let ext = crate::scene::extension(path);
+    if ext == "obj" {
+        return crate::mesh::plan(&path.display().to_string()).map_or(on_disk(path), |p| p.bytes());
+    }
+    let mut bytes = on_disk(path);
+    if ext == "gltf" {
+        // The JSON is read once here to name its external files (it is a fraction of the load).
+        let dir = path.parent().unwrap_or(Path::new(""));
+        let json: Option<serde_json::Value> = std::fs::read(path)
+            .ok()
+            .and_then(|b| serde_json::from_slice(&b).ok());
+        let uris = |key: &str| -> Vec<std::path::PathBuf> {
+            json.as_ref()
+                .and_then(|j| j.get(key))
+                .and_then(|v| v.as_array())
+                .map(|a| {
+                    a.iter()
+                        .filter_map(|e| e.get("uri").and_then(|u| u.as_str()))
+                        .filter(|u| !u.starts_with("data:"))
+                        .map(|u| dir.join(u))
+                        .collect()
+                })
+                .unwrap_or_default()
+        };
+        for b in uris("buffers") {
+            bytes = bytes.saturating_add(on_disk(&b));
+        }
+        for i in uris("images") {
+            let texels = crate::texture::Texture2D::planned_size(&i.display().to_string())
+                .map_or(0, |(w, h)| texel_bytes_of(&[w, h], Format::Rgba8Srgb));
+            bytes = bytes
+                .saturating_add(on_disk(&i))
+                .saturating_add(texels.saturating_mul(3));
+        }
+    }
+    bytes.saturating_mul(3)
 }
