@@ -214,16 +214,8 @@ fn multi_material_obj() {
             ]);
             assert_eq!(o.status.code(), Some(0), "{}", output_text(&o));
         }
-        let ids: Vec<u32> = std::fs::read(&ids)
-            .unwrap()
-            .chunks_exact(4)
-            .map(|b| u32::from_le_bytes(b.try_into().unwrap()))
-            .collect();
-        let col: Vec<f32> = std::fs::read(&col)
-            .unwrap()
-            .chunks_exact(4)
-            .map(|b| f32::from_le_bytes(b.try_into().unwrap()))
-            .collect();
+        let ids = words(&ids, u32::from_le_bytes);
+        let col = words(&col, f32::from_le_bytes);
         let (mut left, mut right) = (0, 0);
         for (i, &id) in ids.iter().enumerate() {
             let c = &col[i * 4..i * 4 + 4];
@@ -385,8 +377,8 @@ fn gltf_two_materials_external_files() {
             let o = texmap(&args);
             assert_eq!(o.status.code(), Some(0), "{}", output_text(&o));
         }
-        let ids = words(&ids, |b| u32::from_le_bytes(b));
-        let col = words(&col, |b| f32::from_le_bytes(b));
+        let ids = words(&ids, u32::from_le_bytes);
+        let col = words(&col, f32::from_le_bytes);
         let (mut red, mut blue) = (0, 0);
         for (i, &id) in ids.iter().enumerate() {
             let c = &col[i * 4..i * 4 + 4];
