@@ -44,9 +44,16 @@ pub fn wanted(args: &Args) -> bool {
     if args.texture.is_some() || crate::scene::extension(Path::new(spec)) != "obj" {
         return false;
     }
-    // A cheap look for `mtllib` (the reader proper names the lines): a file without one has
-    // no materials.
-    std::fs::read(spec).is_ok_and(|b| b.windows(6).any(|w| w == b"mtllib"))
+    // A streaming look for an `mtllib` statement (the reader proper names the lines), which
+    // allocates a line at a time: the file is sized before it is read whole.
+    use std::io::BufRead;
+    let Ok(f) = std::fs::File::open(spec) else {
+        return false;
+    };
+    std::io::BufReader::new(f)
+        .split(b'\n')
+        .map_while(Result::ok)
+        .any(|l| l.trim_ascii_start().starts_with(b"mtllib"))
 }
 
 /// The flags that a scene file replaces with its own settings, refused by name when given.
