@@ -1,4 +1,4 @@
-//! Scene files as plain data: glTF 2.0 (`.gltf`, `.glb`; [`gltf`](self::gltf)) and Wavefront
+//! Scene files as plain data: glTF 2.0 (`.gltf`, `.glb`; [`gltf`]) and Wavefront
 //! OBJ with its MTL materials ([`obj`]), flattened into one world-space [`Mesh`] with a
 //! material index per triangle, the materials (a base colour, a texture and its sampler), and
 //! the file's cameras.
