@@ -464,3 +464,30 @@ fn scene_load_within_the_budget() {
     let o = texmap(&["--memory-limit", "1000", "render", &f, "-o", "/tmp/x.png"]);
     assert_clean_failure(&o, &f, "more than the host memory budget");
 }
+
+/// assimp's OBJ files with MTL libraries (spaces in material names, `mtllib` after `g`, empty
+/// materials, concave polygons, textures in JPEG) render with their materials, every backend
+/// compared.
+#[test]
+fn assimp_obj_with_materials() {
+    for f in [
+        "box_mat_with_spaces",
+        "concave_polygon",
+        "cube_mtllib_after_g",
+        "cube_usemtl",
+        "empty_mat",
+        "regr01",
+        "regr_3429812",
+        "space_in_material_name",
+        "spider",
+    ] {
+        let p = Path::new(MODELS).join(format!("../OBJ/{f}.obj"));
+        assert!(
+            p.is_file(),
+            "{}: missing: run `bash tools/setup.sh`",
+            p.display()
+        );
+        let t = render_compare(p.to_str().unwrap(), &[]);
+        assert!(t.contains("automatic framing"), "{f}: {t}");
+    }
+}
