@@ -101,20 +101,7 @@ impl Submitter {
         let timed = timed && self.shared.info.timestamps;
         let cmd = self.cmd;
         let shared = &self.shared;
-        let lost = |call: &'static str| {
-            move |result: vk::Result| -> GpuError {
-                if result == vk::Result::ERROR_DEVICE_LOST {
-                    let cause = LostCause::DeviceLost {
-                        what: what.to_string(),
-                        call,
-                    };
-                    shared.mark_lost(cause.clone());
-                    GpuError::Lost { cause }
-                } else {
-                    GpuError::Vk { call, result }
-                }
-            }
-        };
+        let lost = |call: &'static str| move |r: vk::Result| lost_error(shared, what, call, r);
         // SAFETY: the command buffer is not in use (the previous submission was waited on, and
         // the device is not lost); all handles belong to this device; the queue is externally
         // synchronised by its mutex.
@@ -163,30 +150,7 @@ impl Submitter {
                 &[],
             );
             dev.end_command_buffer(cmd).vk("vkEndCommandBuffer")?;
-            dev.reset_fences(&[self.fence]).vk("vkResetFences")?;
-            let cmds = [cmd];
-            let submit = [vk::SubmitInfo::default().command_buffers(&cmds)];
-            {
-                let queue = self.shared.queue.lock().unwrap();
-                dev.queue_submit(*queue, &submit, self.fence)
-                    .map_err(lost("vkQueueSubmit"))?;
-            }
-            match wait_fence(dev, self.fence, self.poll, timeout) {
-                Ok(()) => {}
-                Err(vk::Result::TIMEOUT) => {
-                    // Still running: everything it references must outlive it, so the device
-                    // is lost from here on and every drop leaks.
-                    self.shared.mark_lost(LostCause::Timeout {
-                        what: what.to_string(),
-                        timeout,
-                    });
-                    return Err(GpuError::Timeout {
-                        what: what.to_string(),
-                        timeout,
-                    });
-                }
-                Err(e) => return Err(lost("vkWaitForFences")(e)),
-            }
+            self.submit_and_wait(cmd, what, timeout)?;
             let gpu_ns = if timed {
                 let mut ticks = [0u64; 2];
                 dev.get_query_pool_results(
@@ -217,19 +181,6 @@ impl Submitter {
         self.shared.check_alive()?;
         let what = "empty submission";
         let dev = &self.shared.device;
-        let shared = &self.shared;
-        let lost = |call: &'static str, result: vk::Result| -> GpuError {
-            if result == vk::Result::ERROR_DEVICE_LOST {
-                let cause = LostCause::DeviceLost {
-                    what: what.into(),
-                    call,
-                };
-                shared.mark_lost(cause.clone());
-                GpuError::Lost { cause }
-            } else {
-                GpuError::Vk { call, result }
-            }
-        };
         // SAFETY: as in `submit`.
         unsafe {
             dev.reset_command_buffer(self.cmd, vk::CommandBufferResetFlags::empty())
@@ -237,30 +188,71 @@ impl Submitter {
             dev.begin_command_buffer(self.cmd, &vk::CommandBufferBeginInfo::default())
                 .vk("vkBeginCommandBuffer")?;
             dev.end_command_buffer(self.cmd).vk("vkEndCommandBuffer")?;
+            self.submit_and_wait(self.cmd, what, timeout)?;
+        }
+        Ok(start.elapsed())
+    }
+
+    /// Submits the recorded `cmd` on the queue with the fence and waits up to `timeout`: a
+    /// device lost is marked lost ([`lost_error`]), and so is a timeout, since the submission
+    /// may still run and everything it references must outlive it (every drop leaks from here).
+    ///
+    /// # Safety
+    /// `cmd` is a recorded command buffer of this device, not in use, and the fence's previous
+    /// submission was waited on.
+    unsafe fn submit_and_wait(
+        &self,
+        cmd: vk::CommandBuffer,
+        what: &str,
+        timeout: Duration,
+    ) -> Result<(), GpuError> {
+        let dev = &self.shared.device;
+        // SAFETY: the caller's command buffer and this device's fence and queue; the queue is
+        // externally synchronised by its mutex.
+        unsafe {
             dev.reset_fences(&[self.fence]).vk("vkResetFences")?;
-            let cmds = [self.cmd];
+            let cmds = [cmd];
             let submit = [vk::SubmitInfo::default().command_buffers(&cmds)];
             {
                 let queue = self.shared.queue.lock().unwrap();
                 dev.queue_submit(*queue, &submit, self.fence)
-                    .map_err(|e| lost("vkQueueSubmit", e))?;
+                    .map_err(|r| lost_error(&self.shared, what, "vkQueueSubmit", r))?;
             }
             match wait_fence(dev, self.fence, self.poll, timeout) {
-                Ok(()) => {}
+                Ok(()) => Ok(()),
                 Err(vk::Result::TIMEOUT) => {
                     self.shared.mark_lost(LostCause::Timeout {
-                        what: what.into(),
+                        what: what.to_string(),
                         timeout,
                     });
-                    return Err(GpuError::Timeout {
-                        what: what.into(),
+                    Err(GpuError::Timeout {
+                        what: what.to_string(),
                         timeout,
-                    });
+                    })
                 }
-                Err(e) => return Err(lost("vkWaitForFences", e)),
+                Err(r) => Err(lost_error(&self.shared, what, "vkWaitForFences", r)),
             }
         }
-        Ok(start.elapsed())
+    }
+}
+
+/// The error of Vulkan `call` failing with `result` during `what`: a lost device is marked lost
+/// on `shared` (every later call refuses at once), anything else is a plain Vulkan error.
+fn lost_error(
+    shared: &DeviceShared,
+    what: &str,
+    call: &'static str,
+    result: vk::Result,
+) -> GpuError {
+    if result == vk::Result::ERROR_DEVICE_LOST {
+        let cause = LostCause::DeviceLost {
+            what: what.to_string(),
+            call,
+        };
+        shared.mark_lost(cause.clone());
+        GpuError::Lost { cause }
+    } else {
+        GpuError::Vk { call, result }
     }
 }
 
