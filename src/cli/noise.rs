@@ -350,16 +350,7 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
         if !c.passed {
             outcome = Outcome::Failure;
         }
-        if on_gpu {
-            // Wood was unwrapped to the reference's period for the comparison: fold it back.
-            let wood = p.kind == NoiseKind::Wood as u32;
-            run.gpu
-                .iter()
-                .map(|&v| if wood { v.rem_euclid(1.0) } else { v })
-                .collect()
-        } else {
-            run.reference
-        }
+        run.output(&p, on_gpu)
     } else if let Some(gpu) = &gpu {
         let gt = GpuNoiseTables::upload(gpu, &tables)?;
         let t = Instant::now();
@@ -566,15 +557,7 @@ fn run_points_file(
             if !c.passed {
                 outcome = Outcome::Failure;
             }
-            if on_gpu {
-                let wood = p.kind == NoiseKind::Wood as u32;
-                run.gpu
-                    .iter()
-                    .map(|&v| if wood { v.rem_euclid(1.0) } else { v })
-                    .collect()
-            } else {
-                run.reference
-            }
+            run.output(p, on_gpu)
         } else {
             let p32: Vec<[f32; 3]> = pts.iter().map(|q| q.map(|c| c as f32)).collect();
             let (v, _) = noise_points(&gpu, &gt, p, &p32)?;

@@ -38,6 +38,20 @@ pub struct GridRun {
 }
 
 impl GridRun {
+    /// The values a command writes: the GPU's where it ran on the GPU (`on_gpu`), wood folded
+    /// back to `[0, 1)` (it was unwrapped to the reference's period for the comparison), else
+    /// the reference's.
+    pub fn output(self, params: &NoiseParams, on_gpu: bool) -> Vec<f64> {
+        if !on_gpu {
+            return self.reference;
+        }
+        let wood = params.kind == NoiseKind::Wood as u32;
+        self.gpu
+            .iter()
+            .map(|&v| if wood { v.rem_euclid(1.0) } else { v })
+            .collect()
+    }
+
     /// The largest |gpu - reference| / bound (how much of the bound is used).
     pub fn worst_ratio(&self) -> f64 {
         (0..self.gpu.len())
