@@ -319,6 +319,64 @@ fn to_field(rows: impl Iterator<Item = [f64; 4]>) -> Field {
 }
 
 /// GPU vs CPU (bounds and value), driver vs CPU (bounds), GPU vs driver.
+/// The note on the driver's values `d` at the points `bad` (NaN or infinite coordinates,
+/// where `VkSampler`'s result is undefined): counted, the first 20 listed.
+fn undefined_points_note<C: Coord>(points: &[C], dims: usize, bad: &[usize], d: &Run) -> String {
+    let listed: Vec<String> = bad
+        .iter()
+        .take(20)
+        .map(|&i| {
+            let v: Vec<String> = d.values[i].iter().map(|&c| decimal(c)).collect();
+            let p: Vec<String> = points[i].uvw()[..dims]
+                .iter()
+                .map(|c| c.to_string())
+                .collect();
+            format!("#{i} ({}) -> {}", p.join(", "), v.join(" "))
+        })
+        .collect();
+    format!(
+        "driver: {} of {} points have NaN or infinite coordinates, where VkSampler's result \
+         is undefined; reported apart, not judged: {}{}",
+        bad.len(),
+        points.len(),
+        listed.join("; "),
+        if bad.len() > 20 { "; ..." } else { "" }
+    )
+}
+
+/// The driver's values `d` against the GPU's `g`: both inside the driver's CPU interval
+/// (`ds`) means they differ by at most its width.
+fn driver_vs_gpu(d: &Run, g: &Run, ds: &[Sample]) -> Result<Comparison> {
+    let as_field = |r: &Run| to_field(r.values.iter().map(|v| v.map(|c| c as f64)));
+    let gf = as_field(g);
+    let width: Vec<f64> = ds
+        .iter()
+        .flat_map(|s| (0..4).map(move |c| s.hi[c] - s.lo[c]))
+        .collect();
+    let lo = Field::new(
+        gf.width,
+        1,
+        4,
+        gf.data.iter().zip(&width).map(|(v, w)| v - w).collect(),
+    );
+    let hi = Field::new(
+        gf.width,
+        1,
+        4,
+        gf.data.iter().zip(&width).map(|(v, w)| v + w).collect(),
+    );
+    Ok(compare(
+        "driver vs gpu",
+        &as_field(d),
+        &gf,
+        &Tolerance::Bounds {
+            lo,
+            hi,
+            why: "within the width of the driver's CPU interval of the GPU value".into(),
+        },
+    )?)
+}
+
 fn pair_verdicts<T: TexelSource, C: Coord + std::fmt::Debug>(
     tex: &T,
     params: &SamplerParams,
@@ -342,28 +400,8 @@ fn pair_verdicts<T: TexelSource, C: Coord + std::fmt::Debug>(
         name: r.name,
         values: kept.iter().map(|&i| r.values[i]).collect(),
     };
-    if !bad.is_empty() && get("driver").is_some() {
-        let d = get("driver").unwrap();
-        let listed: Vec<String> = bad
-            .iter()
-            .take(20)
-            .map(|&i| {
-                let v: Vec<String> = d.values[i].iter().map(|&c| decimal(c)).collect();
-                let p: Vec<String> = points[i].uvw()[..dims]
-                    .iter()
-                    .map(|c| c.to_string())
-                    .collect();
-                format!("#{i} ({}) -> {}", p.join(", "), v.join(" "))
-            })
-            .collect();
-        notes.push(format!(
-            "driver: {} of {} points have NaN or infinite coordinates, where VkSampler's result \
-             is undefined; reported apart, not judged: {}{}",
-            bad.len(),
-            points.len(),
-            listed.join("; "),
-            if bad.len() > 20 { "; ..." } else { "" }
-        ));
+    if let (false, Some(d)) = (bad.is_empty(), get("driver")) {
+        notes.push(undefined_points_note(points, dims, &bad, d));
     }
     let as_field = |r: &Run| to_field(r.values.iter().map(|v| v.map(|c| c as f64)));
     let filter = params.filter()?;
@@ -423,34 +461,7 @@ fn pair_verdicts<T: TexelSource, C: Coord + std::fmt::Debug>(
             &bounds(&ds, why),
         )?);
         if let Some(g) = &g {
-            // Both inside the driver's interval means they differ by at most its width.
-            let gf = as_field(g);
-            let width: Vec<f64> = ds
-                .iter()
-                .flat_map(|s| (0..4).map(move |c| s.hi[c] - s.lo[c]))
-                .collect();
-            let lo = Field::new(
-                gf.width,
-                1,
-                4,
-                gf.data.iter().zip(&width).map(|(v, w)| v - w).collect(),
-            );
-            let hi = Field::new(
-                gf.width,
-                1,
-                4,
-                gf.data.iter().zip(&width).map(|(v, w)| v + w).collect(),
-            );
-            out.push(compare(
-                "driver vs gpu",
-                &as_field(d),
-                &gf,
-                &Tolerance::Bounds {
-                    lo,
-                    hi,
-                    why: "within the width of the driver's CPU interval of the GPU value".into(),
-                },
-            )?);
+            out.push(driver_vs_gpu(d, g, &ds)?);
         }
     }
     Ok((out, notes))
