@@ -227,15 +227,9 @@ fn params(args: &Args) -> Result<NoiseParams> {
 const HOST_BYTES_PER_SAMPLE: u64 = 64;
 const COMPARE_BYTES_PER_SAMPLE: u64 = 96;
 
-/// Runs `texmap noise`.
-pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
+/// The grid's output file and its extension (`png` or `raw`), checked (usage errors).
+fn grid_output(args: &Args) -> Result<(&PathBuf, String)> {
     let usage = super::usage;
-    let p = params(args).map_err(usage)?;
-    let on_gpu = args.backend == super::NoiseBackend::Gpu;
-    let tables = NoiseTables::new(args.seed);
-    if let Some(path) = &args.points {
-        return run_points_file(args, ctx, &p, &tables, on_gpu, path);
-    }
     let output = args
         .output
         .as_ref()
@@ -252,14 +246,20 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
             output.display()
         )));
     }
-    let bake = match &args.bake {
-        Some(spec) => Some(bake_volume(&p, spec).map_err(usage)?),
-        None => None,
-    };
-    let samples = p.sample_count();
+    Ok((output, ext))
+}
+
+/// The grid's job (and its bake into `bake`) sized against the budget before anything is
+/// allocated: per sample the values on each side, the comparison's, the bake's voxels.
+fn check_grid_memory(
+    ctx: &CliCtx,
+    args: &Args,
+    p: &NoiseParams,
+    bake: Option<NoiseParams>,
+    gpu: Option<&crate::gpu::Gpu>,
+) -> Result<()> {
+    let (samples, needs_gpu) = (p.sample_count(), gpu.is_some());
     let voxels = bake.map_or(0, |v| v.sample_count());
-    let needs_gpu = on_gpu || args.compare;
-    let gpu = if needs_gpu { Some(ctx.gpu()?) } else { None };
     let mut host = samples * HOST_BYTES_PER_SAMPLE;
     let mut device = 0;
     if args.compare {
@@ -287,60 +287,94 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
             ))
         ),
         crate::budget::Estimate { host, device },
-        gpu.as_ref(),
+        gpu,
     )?;
-    let mut outcome = Outcome::Success;
-    let values: Vec<f64> = if let Some(vol) = bake {
-        let bp = ref_bake::bake_params(
-            &vol,
-            [p.width, p.height, p.depth, 0],
-            [p.origin[0], p.origin[1], p.origin[2]],
-            [p.step[0], p.step[1], p.step[2]],
-        );
-        let cpu = || -> Vec<f64> {
-            let voxels = evaluate_grid(&vol, &tables);
-            ref_bake::sample_grid(&bp, &voxels)
-        };
-        match &gpu {
-            Some(gpu) => {
-                let (sampled, gpu_vox) = bake_and_sample(gpu, &tables, &p, &vol, &bp)?;
-                if args.compare {
-                    let (mut exact, mut f32p) = (Vec::new(), Vec::new());
-                    for k in 0..p.depth {
-                        for j in 0..p.height {
-                            for i in 0..p.width {
-                                let (e, f) = ref_bake::out_point(&bp, i, j, k);
-                                exact.push(e);
-                                f32p.push(f);
-                            }
-                        }
-                    }
-                    let r = crate::pair::noise::bake_checks(
-                        &vol,
-                        &tables,
-                        &gpu_vox,
-                        &bp,
-                        &exact,
-                        &f32p,
-                        sampled.clone(),
-                        p.width,
-                        p.height * p.depth,
-                    )?;
-                    for c in &r.checks {
-                        outln!("{}", c.comparison)?;
-                        if !c.comparison.passed {
-                            outcome = Outcome::Failure;
+    Ok(())
+}
+
+/// The grid's values through a bake into `vol` (the GPU's where it ran on the GPU, else the
+/// CPU's), and with `--compare` the bake's checks printed (a failure sets `outcome`).
+fn baked_values(
+    args: &Args,
+    gpu: Option<&crate::gpu::Gpu>,
+    p: &NoiseParams,
+    vol: &NoiseParams,
+    tables: &NoiseTables,
+    on_gpu: bool,
+    outcome: &mut Outcome,
+) -> Result<Vec<f64>> {
+    let bp = ref_bake::bake_params(
+        vol,
+        [p.width, p.height, p.depth, 0],
+        [p.origin[0], p.origin[1], p.origin[2]],
+        [p.step[0], p.step[1], p.step[2]],
+    );
+    let cpu = || -> Vec<f64> {
+        let voxels = evaluate_grid(vol, tables);
+        ref_bake::sample_grid(&bp, &voxels)
+    };
+    Ok(match gpu {
+        Some(gpu) => {
+            let (sampled, gpu_vox) = bake_and_sample(gpu, tables, p, vol, &bp)?;
+            if args.compare {
+                let (mut exact, mut f32p) = (Vec::new(), Vec::new());
+                for k in 0..p.depth {
+                    for j in 0..p.height {
+                        for i in 0..p.width {
+                            let (e, f) = ref_bake::out_point(&bp, i, j, k);
+                            exact.push(e);
+                            f32p.push(f);
                         }
                     }
                 }
-                if on_gpu {
-                    sampled
-                } else {
-                    cpu()
+                let r = crate::pair::noise::bake_checks(
+                    vol,
+                    tables,
+                    &gpu_vox,
+                    &bp,
+                    &exact,
+                    &f32p,
+                    sampled.clone(),
+                    p.width,
+                    p.height * p.depth,
+                )?;
+                for c in &r.checks {
+                    outln!("{}", c.comparison)?;
+                    if !c.comparison.passed {
+                        *outcome = Outcome::Failure;
+                    }
                 }
             }
-            None => cpu(),
+            if on_gpu {
+                sampled
+            } else {
+                cpu()
+            }
         }
+        None => cpu(),
+    })
+}
+
+/// Runs `texmap noise`.
+pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
+    let usage = super::usage;
+    let p = params(args).map_err(usage)?;
+    let on_gpu = args.backend == super::NoiseBackend::Gpu;
+    let tables = NoiseTables::new(args.seed);
+    if let Some(path) = &args.points {
+        return run_points_file(args, ctx, &p, &tables, on_gpu, path);
+    }
+    let (output, ext) = grid_output(args)?;
+    let bake = match &args.bake {
+        Some(spec) => Some(bake_volume(&p, spec).map_err(usage)?),
+        None => None,
+    };
+    let needs_gpu = on_gpu || args.compare;
+    let gpu = if needs_gpu { Some(ctx.gpu()?) } else { None };
+    check_grid_memory(ctx, args, &p, bake, gpu.as_ref())?;
+    let mut outcome = Outcome::Success;
+    let values: Vec<f64> = if let Some(vol) = bake {
+        baked_values(args, gpu.as_ref(), &p, &vol, &tables, on_gpu, &mut outcome)?
     } else if let (Some(gpu), true) = (&gpu, args.compare) {
         let gt = GpuNoiseTables::upload(gpu, &tables)?;
         let run = run_grid(gpu, &tables, &gt, &p)?;
