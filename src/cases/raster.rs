@@ -1228,8 +1228,22 @@ pub fn render_lod(size: [u32; 2], mipmap: crate::params::lod::Mipmap, aniso: u32
     lod
 }
 
-/// The rasterizer cases.
+/// The rasterizer cases, in the registry's order: each group's builder, then the far plane's
+/// and the wireframe's and setup's.
 pub fn cases() -> Vec<Case> {
+    let mut cases = Vec::new();
+    cases.extend(lod_cases());
+    cases.extend(screen_cases());
+    cases.extend(scene_cases());
+    cases.extend(solid_cases());
+    cases.extend(wire_and_driver_cases());
+    cases.extend(far_plane_cases());
+    cases.extend(wire_and_setup_cases());
+    cases
+}
+
+/// Sampling across mip levels (the LOD cases): the analytic gradients through each mapping's chain rule.
+fn lod_cases() -> Vec<Case> {
     use crate::params::lod::Mipmap;
     let mut cases = Vec::new();
     // Sampling across mip levels at the analytic gradients: the receding plane trilinear and
@@ -1280,6 +1294,12 @@ pub fn cases() -> Vec<Case> {
         let lod = render_lod([128, 64], Mipmap::Linear, 1);
         Ok(run_scene_lod(gpu, &Mesh::sphere(64, 32)?, &scene, &p, &tex, &lod)?.0)
     }));
+    cases
+}
+
+/// Screen-space triangles: random, large, jittered and centred tilings.
+fn screen_cases() -> Vec<Case> {
+    let mut cases = Vec::new();
     for (kind, n, seed) in [
         ("random", 300usize, 1u64),
         ("centres", 300, 2),
@@ -1357,6 +1377,12 @@ pub fn cases() -> Vec<Case> {
             },
         ));
     }
+    cases
+}
+
+/// Scenes: the plane (perspective, supersampled, crossing the near plane), the analytic sphere.
+fn scene_cases() -> Vec<Case> {
+    let mut cases = Vec::new();
     cases.push(Case::new("raster/plane/perspective", |gpu| {
         let mut scene = Scene::new(96, 64);
         scene.eye = [0.3, -2.2, 1.1];
@@ -1416,6 +1442,12 @@ pub fn cases() -> Vec<Case> {
         sphere_vs_analytic(&mut r, &scene, &c, 128, 64)?;
         Ok(r)
     }));
+    cases
+}
+
+/// Solid textures on the sphere: noise and volumes by the object-space position.
+fn solid_cases() -> Vec<Case> {
+    let mut cases = Vec::new();
     // Solid noise on a sphere (Abb. 12 rasterized): the object-space position times the scale
     // into 3D noise, per pixel in the resolve pass; improved-noise marble lit, and fBm of the
     // seed's gradient noise (the other table layout).
@@ -1464,6 +1496,12 @@ pub fn cases() -> Vec<Case> {
             },
         ));
     }
+    cases
+}
+
+/// The wireframe sphere and the driver oracle's scenes, viewport and meshes.
+fn wire_and_driver_cases() -> Vec<Case> {
+    let mut cases = Vec::new();
     cases.push(Case::new("raster/wireframe/sphere", |gpu| {
         let scene = Scene::new(80, 80);
         let mut p = params_for(&scene, Mapping::Sphere, Interpolation::Perspective);
@@ -1543,8 +1581,6 @@ pub fn cases() -> Vec<Case> {
             }));
         }
     }
-    cases.extend(far_plane_cases());
-    cases.extend(wire_and_setup_cases());
     cases
 }
 
