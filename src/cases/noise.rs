@@ -143,11 +143,23 @@ fn grid_params(kind: NoiseKind, base: BaseNoise, dims: u32, w: u32, h: u32) -> N
     }
 }
 
-/// Every noise case.
+/// The grid of the grid cases, `w` x `h`.
+const GRID: (u32, u32) = (64, 48);
+
+/// Every noise case, in the registry's order: each group's builder.
 pub fn cases() -> Vec<Case> {
     let mut cases = Vec::new();
-    let (w, h) = (64u32, 48u32);
+    cases.extend(kind_cases());
+    cases.extend(magnitude_cases());
+    cases.extend(input_cases());
+    cases.extend(exact_and_bake_cases());
+    cases
+}
 
+/// Every kind, 2D and 3D, on both bases.
+fn kind_cases() -> Vec<Case> {
+    let mut cases = Vec::new();
+    let (w, h) = GRID;
     // Every kind, 2D and 3D, on both bases (the single-octave kinds are their own base).
     for kind in NoiseKind::ALL {
         let bases = kind.bases();
@@ -180,6 +192,12 @@ pub fn cases() -> Vec<Case> {
         }
     }
 
+    cases
+}
+
+/// The fractal maximum, a grid far from the origin and random points at growing magnitudes.
+fn magnitude_cases() -> Vec<Case> {
+    let mut cases = Vec::new();
     // The fractal maximum: 16 octaves, a lacunarity and gain with inexact f32 powers.
     cases.push(Case::new("noise/fbm/16-octaves-odd-lacunarity", |gpu| {
         let mut p = grid_params(NoiseKind::Fbm, BaseNoise::Improved, 3, 48, 32);
@@ -261,6 +279,12 @@ pub fn cases() -> Vec<Case> {
         }
     }
 
+    cases
+}
+
+/// Known values and the inputs that need care: simplex edge inputs, seed extremes, non-finite coordinates.
+fn input_cases() -> Vec<Case> {
+    let mut cases = Vec::new();
     // Perlin's known values (their coordinates rounded to f32 on the way to the GPU).
     cases.push(Case::new("noise/perlin/known-values", |gpu| {
         let p = grid_params(NoiseKind::Perlin, BaseNoise::Improved, 3, 1, 1);
@@ -397,6 +421,12 @@ pub fn cases() -> Vec<Case> {
         Ok(r)
     }));
 
+    cases
+}
+
+/// Bit for bit against an f32 evaluation, and the bake.
+fn exact_and_bake_cases() -> Vec<Case> {
+    let mut cases = Vec::new();
     // Bit for bit against an f32 evaluation of the same operations.
     for (base, dims) in [
         (BaseNoise::Improved, 3u32),
