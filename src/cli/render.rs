@@ -325,13 +325,7 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
         )?),
         _ => None,
     };
-    let cpu_frame = if backends.contains(&"cpu") {
-        let vis = cpu::visibility(&tris, w, h);
-        let f = cpu::resolve_with(&tris, &vis, &params, shading)?;
-        Some((f, vis))
-    } else {
-        None
-    };
+    let cpu_frame = cpu_frame(&backends, &tris, (w, h), &params, shading)?;
     let driver_frame = match &gpu {
         Some(g) if backends.contains(&"driver") => run_driver(
             g,
@@ -959,6 +953,22 @@ pub(super) fn run_driver(
         times[0]
     )?;
     Ok(Some(out))
+}
+
+/// The CPU reference's frame and visibility keys where `backends` holds the CPU's.
+pub(super) fn cpu_frame(
+    backends: &[&str],
+    tris: &[crate::params::raster::RasterTri],
+    (w, h): (u32, u32),
+    params: &RasterParams,
+    shading: cpu::Shading,
+) -> Result<Option<(cpu::Frame, Vec<u64>)>> {
+    if !backends.contains(&"cpu") {
+        return Ok(None);
+    }
+    let vis = cpu::visibility(tris, w, h);
+    let f = cpu::resolve_with(tris, &vis, params, shading)?;
+    Ok(Some((f, vis)))
 }
 
 /// The CPU frame as the GPU ops return theirs (for the driver's comparisons).

@@ -402,13 +402,7 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
             )?;
             gpu_frame = Some(out);
         }
-        let cpu_frame = if backends.contains(&"cpu") {
-            let vis = cpu::visibility(&tris, w, h);
-            let f = cpu::resolve_with(&tris, &vis, &params, shading)?;
-            Some((f, vis))
-        } else {
-            None
-        };
+        let cpu_frame = super::render::cpu_frame(&backends, &tris, (w, h), &params, shading)?;
         let driver_frame = match &gpu {
             Some(g) if backends.contains(&"driver") => {
                 outln!("{label}:")?;
