@@ -152,6 +152,18 @@ fn broken_files_are_refused() {
         let o = texmap(&["render", &f, "--size", "8x8", "-o", "/tmp/x.png"]);
         assert_clean_failure(&o, &f, needle);
     }
+    // An attribute naming an accessor the file lacks: the gltf crate's validator panics on it
+    // (gltf-json 1.4), which must end as an error naming the file, not a crash.
+    let d = temp("dangling");
+    let f = d.join("dangling.gltf");
+    std::fs::write(
+        &f,
+        r#"{"asset":{"version":"2.0"},"meshes":[{"primitives":[{"attributes":{"POSITION":7}}]}]}"#,
+    )
+    .unwrap();
+    let f = f.to_str().unwrap();
+    let o = texmap(&["render", f, "--size", "8x8", "-o", "/tmp/x.png"]);
+    assert_clean_failure(&o, f, "not valid glTF");
 }
 
 /// Writes a 4x4 PNG of one colour.

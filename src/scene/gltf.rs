@@ -29,8 +29,7 @@ pub fn load(path: &Path) -> Result<SceneFile> {
     if path.is_dir() {
         bail!("{f}: is a directory, not a glTF file");
     }
-    let (doc, buffers, images) =
-        gltf::import(path).map_err(|e| anyhow!("{f}: {}", describe(&e)))?;
+    let (doc, buffers, images) = import(path).map_err(|e| anyhow!("{f}: {e}"))?;
     let scene = match doc.default_scene().or_else(|| doc.scenes().next()) {
         Some(s) => s,
         None => bail!("{f}: no scene: the file defines no \"scenes\", so nothing is drawn"),
@@ -76,6 +75,37 @@ pub fn load(path: &Path) -> Result<SceneFile> {
 }
 
 /// The crate's error, with the JSON path of each validation failure.
+/// `gltf::import`, with a panic inside the crate turned into an error: its validator indexes
+/// some arrays before checking the index (gltf-json 1.4: a primitive's attribute naming an
+/// accessor the file lacks panics in `mesh.rs`), and a broken file must not abort the run. The
+/// panic's message is kept; the default hook, which would print it with a backtrace as a
+/// crash, is held off while the import runs.
+fn import(
+    path: &Path,
+) -> std::result::Result<
+    (gltf::Document, Vec<gltf::buffer::Data>, Vec<gltf::image::Data>),
+    String,
+> {
+    let hook = std::panic::take_hook();
+    std::panic::set_hook(Box::new(|_| {}));
+    let result = std::panic::catch_unwind(|| gltf::import(path));
+    std::panic::set_hook(hook);
+    match result {
+        Ok(r) => r.map_err(|e| describe(&e)),
+        Err(payload) => {
+            let why = payload
+                .downcast_ref::<String>()
+                .map(String::as_str)
+                .or_else(|| payload.downcast_ref::<&str>().copied())
+                .unwrap_or("no message");
+            Err(format!(
+                "not valid glTF: the gltf crate's validator failed on it ({why}); an index in \
+                 the file likely names an element that does not exist"
+            ))
+        }
+    }
+}
+
 fn describe(e: &gltf::Error) -> String {
     match e {
         gltf::Error::Validation(v) => {
@@ -93,6 +123,9 @@ fn describe(e: &gltf::Error) -> String {
         }
         gltf::Error::Io(io) => format!("cannot read a file it refers to: {io}"),
         gltf::Error::Deserialize(j) => format!("not valid glTF JSON: {j}"),
+        gltf::Error::Binary(b) => {
+            format!("not a valid binary glTF (.glb): {b} (a truncated file reads so)")
+        }
         other => other.to_string(),
     }
 }
