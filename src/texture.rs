@@ -804,17 +804,23 @@ pub fn check_image_output(path: &Path) -> Result<()> {
     Ok(())
 }
 
-/// Writes tightly packed RGBA8 pixels as PNG, or as JPEG without the alpha channel.
-pub fn write_rgba8(path: &Path, width: u32, height: u32, bytes: Vec<u8>) -> Result<()> {
-    check_image_output(path)?;
-    let img = image::RgbaImage::from_raw(width, height, bytes)
-        .context("write_png: buffer size mismatch")?;
+/// Creates the folder an output file goes into, as every command that writes a file does.
+pub fn create_parent(path: &Path) -> Result<()> {
     if let Some(dir) = path.parent() {
         if !dir.as_os_str().is_empty() {
             std::fs::create_dir_all(dir)
                 .with_context(|| format!("cannot create directory {}", dir.display()))?;
         }
     }
+    Ok(())
+}
+
+/// Writes tightly packed RGBA8 pixels as PNG, or as JPEG without the alpha channel.
+pub fn write_rgba8(path: &Path, width: u32, height: u32, bytes: Vec<u8>) -> Result<()> {
+    check_image_output(path)?;
+    let img = image::RgbaImage::from_raw(width, height, bytes)
+        .context("write_png: buffer size mismatch")?;
+    create_parent(path)?;
     let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("");
     if ext.eq_ignore_ascii_case("png") {
         save_image(&img, path)

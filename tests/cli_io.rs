@@ -853,3 +853,25 @@ fn a_truncated_image_is_an_error() {
     let o = texmap(&["compare", s(&whole), s(&whole)]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
 }
+
+/// Every command that writes a file creates the folder it goes into (`render` and `sample` did,
+/// `noise` said "cannot write" for the same path).
+#[test]
+fn outputs_go_into_new_folders() {
+    let d = temp("newdir");
+    for (i, args) in [
+        &["noise", "--kind", "perlin", "--size", "8x8", "-o"][..],
+        &["sample", "procedural:checker", "--size", "8x8", "-o"][..],
+        &["render", "sphere:8,8", "--size", "8x8", "-o"][..],
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        let out = d.join(format!("a{i}/b/out.png"));
+        let mut a = args.to_vec();
+        a.push(s(&out));
+        let o = texmap(&a);
+        assert!(o.status.success(), "{args:?}: {}", stderr(&o));
+        assert!(out.is_file(), "{args:?}: no {}", out.display());
+    }
+}

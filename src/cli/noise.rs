@@ -417,6 +417,7 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
 
 /// Writes grid values as PNG (slices side by side) or raw little-endian f32.
 fn write_grid(path: &Path, ext: &str, p: &NoiseParams, values: &[f64]) -> Result<()> {
+    crate::texture::create_parent(path)?;
     if ext == "raw" {
         let bytes: Vec<u8> = values
             .iter()
