@@ -340,6 +340,7 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
         _ => None,
     };
     let outcome = verdicts(
+        "",
         gpu.as_ref(),
         &tris,
         &params,
@@ -501,10 +502,12 @@ fn run_gpu(
     Ok(out)
 }
 
-/// The verdicts of every pair of frames that ran, printed: the driver's against the GPU's
-/// and the CPU's (by the device's [`DriverPolicy`]), the GPU's against the CPU's.
+/// The verdicts of every pair of frames that ran, printed after `prefix`: the driver's
+/// against the GPU's and the CPU's (by the device's [`DriverPolicy`]), the GPU's against the
+/// CPU's.
 #[allow(clippy::too_many_arguments)]
-fn verdicts(
+pub(super) fn verdicts(
+    prefix: &str,
     gpu: Option<&crate::gpu::Gpu>,
     tris: &[crate::params::raster::RasterTri],
     params: &RasterParams,
@@ -523,13 +526,13 @@ fn verdicts(
             let policy = DriverPolicy::for_driver(gpu.map_or(0, |g| g.info().driver_id));
             check_driver(&mut r, &policy, tris, params, tex, d, other, name)?;
             for chk in &r.checks {
-                outln!("driver vs {name}: {}", chk.comparison)?;
+                outln!("{prefix}driver vs {name}: {}", chk.comparison)?;
                 if !chk.comparison.passed {
                     outcome = Outcome::Failure;
                 }
             }
             for note in &r.notes {
-                outln!("driver vs {name}: {note}")?;
+                outln!("{prefix}driver vs {name}: {note}")?;
             }
         }
     }
@@ -537,7 +540,7 @@ fn verdicts(
         let mut r = CaseResult::new();
         check_frame_with(&mut r, tris, params, shading, g, c, vis)?;
         for chk in &r.checks {
-            outln!("gpu vs cpu: {}", chk.comparison)?;
+            outln!("{prefix}gpu vs cpu: {}", chk.comparison)?;
             if !chk.comparison.passed {
                 outcome = Outcome::Failure;
             }
@@ -972,7 +975,7 @@ pub(super) fn cpu_frame(
 }
 
 /// The CPU frame as the GPU ops return theirs (for the driver's comparisons).
-pub(super) fn cpu_output(c: &cpu::Frame, vis: &[u64]) -> op::RasterOutput {
+fn cpu_output(c: &cpu::Frame, vis: &[u64]) -> op::RasterOutput {
     let f = |v: &[f64]| -> Vec<f32> { v.iter().map(|&x| x as f32).collect() };
     op::RasterOutput {
         ids: c.ids.clone(),

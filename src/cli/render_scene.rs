@@ -16,10 +16,10 @@ use std::path::Path;
 
 use anyhow::{anyhow, bail, Context, Result};
 
-use super::render::{cpu_output, gpu_image, run_driver, write, Args, Image, RenderPlan};
+use super::render::{gpu_image, run_driver, write, Args, Image, RenderPlan};
 use super::render::{TextureBytes, RECORD_BYTES};
 use super::{usage, CliCtx, Outcome};
-use crate::cases::raster::{check_driver, check_frame_with, white};
+use crate::cases::raster::white;
 use crate::cases::CaseResult;
 use crate::gpu::ops::raster as op;
 use crate::mesh::MeshPlan;
@@ -410,33 +410,19 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
             }
             _ => None,
         };
-        if let (Some(d), Some(g)) = (&driver_frame, &gpu) {
-            let policy = crate::compare::DriverPolicy::for_driver(g.info().driver_id);
-            let cpu_out = cpu_frame.as_ref().map(|(c, vis)| cpu_output(c, vis));
-            for (name, other) in [("gpu", gpu_frame.as_ref()), ("cpu", cpu_out.as_ref())] {
-                let Some(other) = other else { continue };
-                let mut r = CaseResult::new();
-                check_driver(&mut r, &policy, &tris, &params, tex, d, other, name)?;
-                for chk in &r.checks {
-                    outln!("{label}: driver vs {name}: {}", chk.comparison)?;
-                    if !chk.comparison.passed {
-                        outcome = Outcome::Failure;
-                    }
-                }
-                for note in &r.notes {
-                    outln!("{label}: driver vs {name}: {note}")?;
-                }
-            }
-        }
-        if let (Some(g), Some((c, vis))) = (&gpu_frame, &cpu_frame) {
-            let mut r = CaseResult::new();
-            check_frame_with(&mut r, &tris, &params, shading, g, c, vis)?;
-            for chk in &r.checks {
-                outln!("{label}: gpu vs cpu: {}", chk.comparison)?;
-                if !chk.comparison.passed {
-                    outcome = Outcome::Failure;
-                }
-            }
+        let pass = super::render::verdicts(
+            &format!("{label}: "),
+            gpu.as_ref(),
+            &tris,
+            &params,
+            tex,
+            shading,
+            gpu_frame.as_ref(),
+            cpu_frame.as_ref(),
+            driver_frame.as_ref(),
+        )?;
+        if pass == Outcome::Failure {
+            outcome = Outcome::Failure;
         }
         // The first listed backend's frame that ran, as `texmap render` writes.
         let (mut gpu_frame, mut driver_frame, mut cpu_frame) = (gpu_frame, driver_frame, cpu_frame);
