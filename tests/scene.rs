@@ -491,3 +491,50 @@ fn assimp_obj_with_materials() {
         assert!(t.contains("automatic framing"), "{f}: {t}");
     }
 }
+
+/// `render --golden` on scene files: a glTF model and a multi-material OBJ each write their
+/// golden, the same render passes against it exactly (ids bit for bit and the same backend:
+/// the same bytes), and another view of the model fails with the mask and heatmap written.
+#[test]
+fn golden_images_of_scene_files() {
+    let d = temp("golden");
+    let spider = Path::new(MODELS).join("../OBJ/spider.obj");
+    for (tag, file) in [
+        ("box", model("BoxTextured-glTF-Binary/BoxTextured.glb")),
+        ("spider", spider.display().to_string()),
+    ] {
+        let out = d.join(format!("{tag}.png"));
+        let golden = d.join(format!("goldens/{tag}.png"));
+        let render = |extra: &[&str]| {
+            let mut a = vec![
+                "render",
+                file.as_str(),
+                "--size",
+                "32x32",
+                "-o",
+                out.to_str().unwrap(),
+                "--golden",
+                golden.to_str().unwrap(),
+            ];
+            a.extend_from_slice(extra);
+            texmap(&a)
+        };
+        let r = render(&["--update-golden"]);
+        assert_eq!(r.status.code(), Some(0), "{tag}: {}", output_text(&r));
+        assert!(golden.is_file(), "{tag}: the golden is written");
+        let r = render(&[]);
+        let text = output_text(&r);
+        assert_eq!(r.status.code(), Some(0), "{tag}: {text}");
+        assert!(text.contains("vs golden") && text.contains("PASS"), "{tag}: {text}");
+        let r = render(&["--eye", "0,0,-6", "--target", "0,0,0", "--up", "0,1,0"]);
+        let text = output_text(&r);
+        assert_eq!(r.status.code(), Some(1), "{tag}: another view: {text}");
+        assert!(text.contains("FAIL"), "{tag}: {text}");
+        let stem = d.join(tag);
+        for suffix in ["-mask.png", "-heatmap.png"] {
+            let p = format!("{}{suffix}", stem.display());
+            assert!(Path::new(&p).is_file(), "{tag}: {p}");
+        }
+    }
+    std::fs::remove_dir_all(&d).ok();
+}

@@ -31,6 +31,7 @@ packages=(
   xplanet-images          # /usr/share/xplanet/images/earth.jpg, the globe's world map
   python3                 # tools/check_docs.py: the guide quotes --help, every link resolves
   assimp-testmodels       # /usr/share/assimp/models: glTF 2.0 and OBJ test assets (tests/scene.rs)
+  glmark2-data            # /usr/share/glmark2/models/bunny.obj: the demo's noise bunny
 )
 
 if ! command -v cargo >/dev/null 2>&1; then

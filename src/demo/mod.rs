@@ -11,6 +11,7 @@ pub mod overview;
 pub mod procedural;
 pub mod raster;
 pub mod sample2d;
+pub mod scene;
 pub mod volume;
 
 use std::path::Path;
@@ -116,6 +117,7 @@ pub fn run(gpu: &Gpu, out: &Path) -> Result<Vec<Figure>> {
     figures.extend(mip::figures(gpu, out).context("mip figures")?);
     figures.extend(lod::figures(gpu, out).context("LOD figures")?);
     figures.extend(raster::figures(gpu, out).context("raster figures")?);
+    figures.extend(scene::figures(gpu, out).context("scene figures")?);
     write_index(gpu, out, &figures)?;
     overview::write(out, &figures)?;
     Ok(figures)
