@@ -34,11 +34,12 @@ fn golden_path() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/golden/box-textured-ids-64x64.png")
 }
 
-/// An id as a colour, one to one for ids below 2^24: each byte bit-reversed (so the small ids
-/// of a small model are bright, distinct colours), opaque; the background (id 0) is black.
+/// An id as a colour, one to one for ids below 2^24: times an odd constant modulo 2^24 (a
+/// bijection there), so neighbouring ids get distinct colours; opaque; the background (id 0)
+/// is black.
 fn id_rgba(id: u32) -> [u8; 4] {
-    let [a, b, c, _] = id.to_le_bytes();
-    [a.reverse_bits(), b.reverse_bits(), c.reverse_bits(), 255]
+    let [r, g, b, _] = (id.wrapping_mul(0x9E_3779) & 0xFF_FFFF).to_le_bytes();
+    [r, g, b, 255]
 }
 
 /// The GPU's and the CPU reference's triangle ids of `file` from `eye` (the automatic
@@ -121,7 +122,8 @@ mod tests {
         check_golden(&gpu, None).unwrap();
         // The check can fail: the box from another side is not the golden.
         if std::env::var("TEXMAP_UPDATE_GOLDEN").is_err() {
-            assert!(check_golden(&gpu, Some([-2.0, -1.5, -2.5])).is_err());
+            let e = check_golden(&gpu, Some([-2.0, -1.5, -2.5])).unwrap_err();
+            assert!(e.contains("vs golden") && e.contains("FAIL"), "{e}");
         }
         let errors = gpu.take_validation_errors();
         assert!(

@@ -148,6 +148,13 @@ fn compose(gpu: &Gpu, file: &SceneFile, name: &str) -> Result<Composed> {
             }
         }
     }
+    // The textures are sRGB and the colours linear: shown encoded, as `texmap render` writes
+    // them (the check was made on the linear values).
+    for c in gpu_c.chunks_exact_mut(4).chain(cpu_c.chunks_exact_mut(4)) {
+        for v in &mut c[..3] {
+            *v = crate::texture::linear_to_srgb(*v);
+        }
+    }
     let over = mask.iter().filter(|&&b| b).count();
     let comparison = Comparison {
         what: format!("colour of {name}, {passes} material passes composed (GPU vs CPU)"),
@@ -203,8 +210,9 @@ pub fn figures(gpu: &Gpu, out: &Path) -> Result<Vec<Figure>> {
             id: id.into(),
             title: title.into(),
             caption: format!(
-                "{what} {} triangles, {} materials drawn, {SIZE}x{SIZE}. Mask: each pixel's \
-                 colour within the reference sampler's bounds for its material's pass.",
+                "{what} {} triangles, {} materials drawn, {SIZE}x{SIZE}, shown sRGB-encoded as \
+                 `texmap render` writes it. Mask: each pixel's linear colour within the reference \
+                 sampler's bounds for its material's pass.",
                 file.mesh.triangles(),
                 c.passes
             ),
