@@ -11,6 +11,7 @@
 //!
 //! The asset is Khronos' BoxTextured.glb from Debian's `assimp-testmodels` (installed by
 //! `tools/setup.sh`), read in place. Run by `cargo test` (`test = true` in Cargo.toml);
+//! `cargo run --example scene_golden` runs the check once;
 //! `TEXMAP_UPDATE_GOLDEN=1 cargo test --example scene_golden` rewrites the golden; a failure
 //! leaves the GPU image, the golden, the error mask and the heatmap in
 //! `target/texmap-evidence/example-scene-golden/`.
@@ -98,14 +99,29 @@ fn check_golden(gpu: &Gpu, eye: Option<[f64; 3]>) -> Result<(), String> {
     if cmp.passed {
         return Ok(());
     }
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("target/texmap-evidence/example-scene-golden");
+    let dir =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("target/texmap-evidence/example-scene-golden");
     let ev = write_evidence(&dir, &cmp, &gpu_field, &Field::from_image(&golden))
         .map_err(|e| format!("{e:#}"))?;
     Err(format!("{cmp}\nevidence: {}", ev.dir.display()))
 }
 
+/// `cargo run --example scene_golden`: the same check once, exit 1 on a mismatch.
 fn main() {
-    println!("run me with `cargo test --example scene_golden`");
+    let gpu = match Gpu::new(&GpuOptions::from_env()) {
+        Ok(g) => g,
+        Err(e) => {
+            eprintln!("no Vulkan device ({e:#}): install lavapipe (Debian: mesa-vulkan-drivers)");
+            std::process::exit(1);
+        }
+    };
+    match check_golden(&gpu, None) {
+        Ok(()) => println!("{ASSET}: ids match {}", golden_path().display()),
+        Err(e) => {
+            eprintln!("{e}");
+            std::process::exit(1);
+        }
+    }
 }
 
 #[cfg(test)]

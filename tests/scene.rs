@@ -525,7 +525,10 @@ fn golden_images_of_scene_files() {
         let r = render(&[]);
         let text = output_text(&r);
         assert_eq!(r.status.code(), Some(0), "{tag}: {text}");
-        assert!(text.contains("vs golden") && text.contains("PASS"), "{tag}: {text}");
+        assert!(
+            text.contains("vs golden") && text.contains("PASS"),
+            "{tag}: {text}"
+        );
         let r = render(&["--eye", "0,0,-6", "--target", "0,0,0", "--up", "0,1,0"]);
         let text = output_text(&r);
         assert_eq!(r.status.code(), Some(1), "{tag}: another view: {text}");
