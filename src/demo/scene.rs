@@ -19,8 +19,8 @@ use crate::reference::noise::NoiseTables;
 use crate::reference::raster::Shading;
 use crate::scene::SceneFile;
 
-/// `assimp-testmodels`' Khronos sample: one texture with its own sampler (linear
-/// magnification, `NEAREST_MIPMAP_LINEAR` minification, repeat).
+/// `assimp-testmodels`' Khronos sample: one texture with its own sampler
+/// (`NEAREST_MIPMAP_LINEAR` minification, `MIRRORED_REPEAT` across, `CLAMP_TO_EDGE` down).
 const BOX_TEXTURED: &str = "/usr/share/assimp/models/glTF2/BoxTextured-glTF/BoxTextured.gltf";
 /// `assimp-testmodels`' spider: an OBJ with an MTL library of several textured materials.
 const SPIDER: &str = "/usr/share/assimp/models/OBJ/spider.obj";
@@ -190,9 +190,10 @@ pub fn figures(gpu: &Gpu, out: &Path) -> Result<Vec<Figure>> {
             BOX_TEXTURED,
             "assimp-testmodels",
             "Khronos' BoxTextured.gltf (assimp-testmodels), as `texmap render` draws it: the \
-             file's sampler (magFilter LINEAR, minFilter NEAREST_MIPMAP_LINEAR, wrap REPEAT) \
-             onto texmap's bilinear filter with nearest-level mip selection, the \
-             baseColorTexture in sRGB, from the automatic framing (the file has no camera).",
+             file's sampler (minFilter NEAREST_MIPMAP_LINEAR: nearest texels within a level, \
+             linear between levels; wrapS MIRRORED_REPEAT, wrapT CLAMP_TO_EDGE) onto texmap's \
+             filter, mip filter and wraps, the baseColorTexture in sRGB, from the automatic \
+             framing (the file has no camera).",
         ),
         (
             "scene-obj-spider",
