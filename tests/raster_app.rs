@@ -48,14 +48,23 @@ fn the_anchor_draws_the_compute_frames_pixels_culled_or_not() {
     for cull in [Cull::None, Cull::Back] {
         scene.cull = cull;
         let (differ, limit, covered) = compare(&sphere, &scene, &scene);
-        assert!(covered > 5000, "{cull:?}: the sphere covers {covered} pixels");
-        assert!(differ as u64 <= limit, "{cull:?}: {differ} pixels differ, limit {limit}");
+        assert!(
+            covered > 5000,
+            "{cull:?}: the sphere covers {covered} pixels"
+        );
+        assert!(
+            differ as u64 <= limit,
+            "{cull:?}: {differ} pixels differ, limit {limit}"
+        );
     }
     let mut oblique = Scene::new(128, 128);
     oblique.eye = [-3.0, 1.2, 0.9];
     oblique.projection = Projection::Ortho(1.5);
     let (differ, limit, _) = compare(&Mesh::cube(), &oblique, &oblique);
-    assert!(differ as u64 <= limit, "cube: {differ} pixels differ, limit {limit}");
+    assert!(
+        differ as u64 <= limit,
+        "cube: {differ} pixels differ, limit {limit}"
+    );
 }
 
 #[test]
@@ -67,13 +76,22 @@ fn a_wrong_anchor_fails_the_check() {
     let mut front = scene;
     front.cull = Cull::Front;
     let (differ, limit, covered) = compare(&sphere, &scene, &front);
-    assert!(differ as u64 > limit, "front culling: {differ} of {covered} differ, limit {limit}");
-    assert!(differ > covered / 2, "front culling: only {differ} of {covered} differ");
+    assert!(
+        differ as u64 > limit,
+        "front culling: {differ} of {covered} differ, limit {limit}"
+    );
+    assert!(
+        differ > covered / 2,
+        "front culling: only {differ} of {covered} differ"
+    );
     // Another camera: the picture moves.
     let mut moved = scene;
     moved.eye = [-3.0, 0.3, 0.0];
     let (differ, limit, _) = compare(&sphere, &scene, &moved);
-    assert!(differ as u64 > limit, "moved camera: {differ} differ, limit {limit}");
+    assert!(
+        differ as u64 > limit,
+        "moved camera: {differ} differ, limit {limit}"
+    );
 }
 
 #[test]
@@ -104,6 +122,9 @@ fn the_anchor_refuses_what_it_cannot_draw() {
     let mut bad = Mesh::cube();
     bad.indices[3][1] = bad.positions.len() as u32;
     let e = app.upload(gpu, &bad).expect_err("an index out of range");
-    assert!(e.to_string().contains("index") || e.to_string().contains("vertex"), "{e}");
+    assert!(
+        e.to_string().contains("index") || e.to_string().contains("vertex"),
+        "{e}"
+    );
     common::assert_no_validation_errors(gpu);
 }

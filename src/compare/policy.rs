@@ -187,7 +187,12 @@ impl DriverPolicy {
     }
 
     /// The path the driver's sampler takes for this mode over `dims` axes, for notes.
-    pub fn sampler_path(&self, params: &SamplerParams, format: Format, dims: usize) -> &'static str {
+    pub fn sampler_path(
+        &self,
+        params: &SamplerParams,
+        format: Format,
+        dims: usize,
+    ) -> &'static str {
         match self.paths {
             SamplerPaths::Lavapipe => lavapipe_path(params, format, dims),
             SamplerPaths::SwiftShader if swiftshader_16bit(params, format, dims) => {
@@ -200,7 +205,12 @@ impl DriverPolicy {
 
     /// Whether lavapipe's 8.8 fixed-point path, whose texel positions overflow at 2^23
     /// (`FIXED_POINT_POSITION_LIMIT` of the cases), samples this mode.
-    pub fn lavapipe_fixed_point(&self, params: &SamplerParams, format: Format, dims: usize) -> bool {
+    pub fn lavapipe_fixed_point(
+        &self,
+        params: &SamplerParams,
+        format: Format,
+        dims: usize,
+    ) -> bool {
         self.paths == SamplerPaths::Lavapipe
             && lavapipe_path(params, format, dims) == "8.8 fixed point"
     }

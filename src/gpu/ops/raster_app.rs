@@ -128,7 +128,11 @@ impl AppPipeline {
         for (p, uv) in mesh.positions.iter().zip(&mesh.uvs) {
             v.extend_from_slice(&[p[0], p[1], p[2], uv[0], uv[1]]);
         }
-        let vb = gpu.upload_buffer("raster app vertices", vk::BufferUsageFlags::VERTEX_BUFFER, &v)?;
+        let vb = gpu.upload_buffer(
+            "raster app vertices",
+            vk::BufferUsageFlags::VERTEX_BUFFER,
+            &v,
+        )?;
         let ib = gpu.upload_buffer(
             "raster app indices",
             vk::BufferUsageFlags::INDEX_BUFFER,
@@ -196,7 +200,10 @@ impl AppPipeline {
 /// pixels; a count of many independent rare events spreads by about its square root, so four
 /// times that plus 16 is far outside a sound setup's range, while a wrong y flip, winding or
 /// cull changes a large share of the covered pixels. Returns `(expected, limit)`.
-pub fn coverage_differences(lengths: impl IntoIterator<Item = f64>, sub_pixel_bits: u32) -> (f64, u64) {
+pub fn coverage_differences(
+    lengths: impl IntoIterator<Item = f64>,
+    sub_pixel_bits: u32,
+) -> (f64, u64) {
     let e = 1.0 / 512.0 + 1.0 / 1024.0 + 0.5 / (1u64 << sub_pixel_bits.min(16)) as f64;
     let expected: f64 = lengths.into_iter().map(|len| 2.0 * e * len).sum();
     (expected, (4.0 * expected).ceil() as u64 + 16)
@@ -217,5 +224,8 @@ pub fn differences(ids: &[u32], compute_depth: &[f32], depth: &[f32]) -> usize {
 
 /// The two stages, which no define specialises.
 pub(super) fn variants() -> Vec<(&'static str, Vec<(String, String)>)> {
-    vec![("raster_app.vert", Vec::new()), ("raster_app.frag", Vec::new())]
+    vec![
+        ("raster_app.vert", Vec::new()),
+        ("raster_app.frag", Vec::new()),
+    ]
 }
