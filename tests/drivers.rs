@@ -319,3 +319,57 @@ fn setup_is_idempotent_once_everything_is_installed() {
         "{manifest_text}"
     );
 }
+
+/// SwiftShader snaps vertices to 1/16 pixel (`subPixelPrecisionBits` 4), texmap to 1/256. For
+/// the driver-oracle comparison every backend then takes records snapped to the device's 1/16
+/// grid, which its rasterizer keeps as given: coverage and ids agree exactly again (on
+/// unsnapped records 34 of `render --compare`'s 2304 ids differed). lavapipe's 8 bits are
+/// texmap's own, so nothing changes there.
+#[test]
+fn the_raster_oracle_snaps_to_the_devices_sub_pixel_bits() {
+    let list = devices();
+    let ss = by_driver(&list, "GOOGLE_SWIFTSHADER");
+    assert_eq!(ss["info"]["sub_pixel_precision_bits"], 4, "{ss:#}");
+    for device in ["swiftshader", "llvmpipe"] {
+        let o = texmap(&[
+            "--device",
+            device,
+            "render",
+            "sphere:32,16",
+            "--size",
+            "64x36",
+            "--texture",
+            "procedural:uv-grid",
+            "--mapping",
+            "sphere",
+            "--backend",
+            "gpu,cpu,driver",
+            "--compare",
+            "-o",
+            temp_dir("drivers-snap").join("f.png").to_str().unwrap(),
+        ]);
+        let text = output_text(&o);
+        assert_eq!(o.status.code(), Some(0), "{device}: {text}");
+        assert!(!text.contains("FAIL"), "{device}: {text}");
+        assert!(text.contains("driver vs cpu:"), "{device}: {text}");
+    }
+    // The registry's driver raster cases, the slivers and huge triangles among them, on
+    // SwiftShader's grid: ids exact, said in the notes.
+    let d = temp_dir("drivers-snap-conf");
+    let o = texmap(&[
+        "--device",
+        "swiftshader",
+        "conformance",
+        "--filter",
+        "raster/driver/screen/*",
+        "--report",
+        d.to_str().unwrap(),
+    ]);
+    let text = output_text(&o);
+    assert_eq!(o.status.code(), Some(0), "{text}");
+    let json = std::fs::read_to_string(d.join("report.json")).unwrap();
+    assert!(
+        json.contains("vertices snapped to 1/16 pixel, the device's subPixelPrecisionBits (4)"),
+        "{json}"
+    );
+}

@@ -16,8 +16,8 @@ use crate::mesh::Mesh;
 use crate::params::lod::LodParams;
 use crate::params::noise::BaseNoise;
 use crate::params::raster::{
-    setup, Interpolation, Mapping, Projection, RasterParams, RasterTri, Scene, SolidNoise,
-    INTERP_ULPS,
+    setup, setup_with_bits, Interpolation, Mapping, Projection, RasterParams, RasterTri, Scene,
+    SolidNoise, INTERP_ULPS, SUBPIXEL_BITS,
 };
 use crate::params::sampler::{Convention, Filter, Origin, SamplerParams, Wrap};
 use crate::reference::lod::{Freedom, LodInput, LodReference};
@@ -849,6 +849,14 @@ fn check_driver_uv(
     Ok(())
 }
 
+/// The sub-pixel bits the driver-oracle records are snapped to on `gpu`: its
+/// `subPixelPrecisionBits`, capped at texmap's [`SUBPIXEL_BITS`] (lavapipe's 8: unchanged
+/// there). A driver snapping to a coarser grid than the records' would move their vertices and
+/// so its coverage; on its own grid it moves none.
+pub fn oracle_sub_pixel_bits(gpu: &Gpu) -> u32 {
+    gpu.info().sub_pixel_precision_bits.min(SUBPIXEL_BITS)
+}
+
 /// [`run_scene`] plus the driver's graphics pipeline on the same records, held to the compute
 /// frame by [`check_driver`]: all three backends in one case.
 pub fn run_scene_driver(
@@ -858,7 +866,10 @@ pub fn run_scene_driver(
     params: &RasterParams,
     tex: &Texture2D,
 ) -> Result<(CaseResult, DriverDiff)> {
-    let tris = setup(mesh, scene)?;
+    // On a device with fewer sub-pixel bits than texmap's 8, all three backends take the
+    // records snapped to the device's grid, which its rasterizer then keeps as given.
+    let bits = oracle_sub_pixel_bits(gpu);
+    let tris = setup_with_bits(mesh, scene, bits)?;
     let gtex = op::upload_texture(gpu, tex)?;
     let g = op::render(gpu, &tris, params, &gtex)?;
     let d = crate::gpu::ops::raster_driver::render(gpu, &tris, params, &gtex)?;
@@ -868,6 +879,13 @@ pub fn run_scene_driver(
     check_frame(&mut r, &tris, params, tex, &g, &c, &vis)?;
     let policy = DriverPolicy::for_driver(gpu.info().driver_id);
     let diff = check_driver(&mut r, &policy, &tris, params, tex, &d, &g, "compute")?;
+    if bits < SUBPIXEL_BITS {
+        r.note(format!(
+            "vertices snapped to 1/{} pixel, the device's subPixelPrecisionBits ({bits}), for \
+             every backend",
+            1u32 << bits
+        ));
+    }
     r.note(format!(
         "{} records; compute {:.2} ms, driver {:.2} ms",
         tris.len(),

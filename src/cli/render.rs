@@ -714,7 +714,20 @@ fn setup_records(
 ) -> Result<Vec<crate::params::raster::RasterTri>> {
     // The setup's refusals (non-finite attributes by vertex, coordinates it cannot resolve by
     // triangle) name the mesh too: the OBJ parser keeps no line per vertex.
-    let tris = setup(&mesh, scene)
+    // With the driver's pipeline in the run, every backend takes the records snapped to the
+    // device's sub-pixel grid (SwiftShader's 1/16 pixel), so the frames stay comparable
+    // pixel for pixel; lavapipe's 8 bits are texmap's own.
+    let bits = match gpu {
+        Some(g) if backends.contains(&"driver") => crate::cases::raster::oracle_sub_pixel_bits(g),
+        _ => crate::params::raster::SUBPIXEL_BITS,
+    };
+    if bits < crate::params::raster::SUBPIXEL_BITS {
+        log::info!(
+            "vertices snapped to 1/{} pixel, the driver's subPixelPrecisionBits",
+            1u32 << bits
+        );
+    }
+    let tris = crate::params::raster::setup_with_bits(&mesh, scene, bits)
         .with_context(|| format!("mesh {}", args.mesh))
         .map_err(usage)?;
     log::info!(

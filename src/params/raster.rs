@@ -557,7 +557,17 @@ pub fn snap(x: f64) -> i64 {
 /// `x` (in pixels of a grid `ss` times finer than the image) snapped to 1/256 of an image
 /// pixel, in the fine grid's fixed-point units: `snap(x / ss) * ss` (exact for ss = 1, 2, 4).
 pub fn snap_scaled(x: f64, ss: u32) -> i64 {
-    snap(x / ss as f64) * ss as i64
+    snap_scaled_bits(x, ss, SUBPIXEL_BITS)
+}
+
+/// [`snap_scaled`] to `2^-bits` of an image pixel (`bits` at most [`SUBPIXEL_BITS`]), still in
+/// 1/256 units: a device with fewer `subPixelPrecisionBits` snaps to its coarser grid, round
+/// half to even as SwiftShader's `RoundInt` does, and a position already on that grid passes
+/// its snapping unchanged.
+pub fn snap_scaled_bits(x: f64, ss: u32, bits: u32) -> i64 {
+    let coarse = SUBPIXEL_BITS - bits.min(SUBPIXEL_BITS);
+    let step = (1i64 << coarse) as f64;
+    (x / ss as f64 * ONE as f64 / step).round_ties_even() as i64 * (1i64 << coarse) * ss as i64
 }
 
 /// A vertex in homogeneous clip space with its attributes (uv 2, normal 3, position 3).
@@ -694,6 +704,15 @@ fn screen_uncertainty(c: &[f64; 4], err: f64, ax: f64, ay: f64) -> f64 {
 /// near plane's vertices are off by thousands of pixels) is refused, by triangle and
 /// coordinate.
 pub fn setup(mesh: &Mesh, scene: &Scene) -> Result<Vec<RasterTri>> {
+    setup_with_bits(mesh, scene, SUBPIXEL_BITS)
+}
+
+/// [`setup`] with the screen positions snapped to `2^-bits` pixel (a device's
+/// `subPixelPrecisionBits`, capped at [`SUBPIXEL_BITS`]) instead of 1/256, still stored in
+/// 1/256 units: the records a driver that snaps to that grid rasterizes exactly as given, so
+/// its coverage and ids can be held to the reference's bit for bit (SwiftShader has 4 bits).
+/// At 8 bits this is [`setup`].
+pub fn setup_with_bits(mesh: &Mesh, scene: &Scene, bits: u32) -> Result<Vec<RasterTri>> {
     mesh.validate()?;
     check_attributes(mesh)?;
     scene.validate()?;
@@ -770,9 +789,9 @@ pub fn setup(mesh: &Mesh, scene: &Scene) -> Result<Vec<RasterTri>> {
             .iter()
             .map(|v| {
                 let iw = 1.0 / v.c[3];
-                let x = snap_scaled(ax * v.c[0] * iw + bx, ss)
+                let x = snap_scaled_bits(ax * v.c[0] * iw + bx, ss, bits)
                     .clamp(lo as i64, ((w + GUARD_PX) * ONE as f64) as i64);
-                let y = snap_scaled(ay * v.c[1] * iw + by, ss)
+                let y = snap_scaled_bits(ay * v.c[1] * iw + by, ss, bits)
                     .clamp(lo as i64, ((h + GUARD_PX) * ONE as f64) as i64);
                 ([x as i32, y as i32], (v.c[2] * iw).clamp(0.0, 1.0), iw, v.a)
             })
@@ -970,7 +989,10 @@ mod tests {
                     let want = if i == 1 { -want[i] } else { want[i] };
                     // The same products summed in another order: a few f64 roundings of
                     // terms of magnitude about 10.
-                    assert!((got - want).abs() <= 1e-12, "{projection:?} {p:?} row {i}: {got} vs {want}");
+                    assert!(
+                        (got - want).abs() <= 1e-12,
+                        "{projection:?} {p:?} row {i}: {got} vs {want}"
+                    );
                 }
             }
         }
@@ -1005,6 +1027,34 @@ mod tests {
             |x, y| back.push((x, y)),
         );
         assert_eq!(px, back, "either direction draws the same pixels");
+    }
+
+    #[test]
+    fn snapping_to_fewer_bits_lands_on_the_coarser_grid_in_the_same_units() {
+        // At texmap's 8 bits it is the 1/256 snapping, supersampled or not.
+        for x in [0.3, 1.5 / 256.0, 2.5 / 256.0, -7.123, 66.99] {
+            for ss in [1, 2, 4] {
+                assert_eq!(snap_scaled_bits(x, ss, 8), snap_scaled(x, ss));
+            }
+        }
+        // At 4 bits (SwiftShader): multiples of 16, ties to even at 1/32.
+        assert_eq!(snap_scaled_bits(0.5 / 16.0, 1, 4), 0);
+        assert_eq!(snap_scaled_bits(1.5 / 16.0, 1, 4), 32);
+        assert_eq!(snap_scaled_bits(2.5 / 16.0, 1, 4), 32);
+        assert_eq!(snap_scaled_bits(10.0 + 7.0 / 256.0, 1, 4), 10 * 256);
+        assert_eq!(snap_scaled_bits(10.0 + 9.0 / 256.0, 1, 4), 10 * 256 + 16);
+        assert_eq!(snap_scaled_bits(-9.0 / 256.0, 2, 4), -32);
+        // A position on the 1/16 grid is kept: the driver's own snapping moves nothing.
+        for k in -40..40 {
+            let x = k as f64 / 16.0;
+            assert_eq!(snap_scaled_bits(x, 1, 4), snap_scaled(x, 1));
+        }
+        // Every record's vertices lie on the coarse grid.
+        let s = Scene::new(64, 64);
+        let tris = setup_with_bits(&Mesh::plane(), &s, 4).unwrap();
+        assert!(!tris.is_empty());
+        assert!(tris.iter().all(|t| t.v.iter().flatten().all(|c| c % 16 == 0)));
+        assert_eq!(setup_with_bits(&Mesh::plane(), &s, 8).unwrap(), setup(&Mesh::plane(), &s).unwrap());
     }
 
     #[test]
