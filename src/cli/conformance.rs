@@ -120,7 +120,8 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
     let mut runs = Vec::new();
     let mut validation = Vec::new();
     for t in &targets {
-        let spec = t.spec.clone();
+        // One device: the one `--device` names (`gpu_on(None)` would open the default).
+        let spec = t.spec.clone().or_else(|| ctx.global.device.clone());
         let mut gpu = match ctx.gpu_on(spec.as_deref()) {
             Ok(g) => g,
             // One device of several that cannot run is that device's named failure; alone, it

@@ -15,7 +15,7 @@ use crate::gpu::ops::raster as op;
 use crate::mesh::{Mesh, MeshPlan};
 use crate::params::lod::{LodParams, SOURCE_GRADIENTS};
 use crate::params::raster::{
-    parse_vec3, setup, Cull, Interpolation, Mapping, Projection, RasterParams, Scene, SolidNoise,
+    parse_vec3, setup_with_bits, Cull, Interpolation, Mapping, Projection, RasterParams, Scene, SolidNoise,
 };
 use crate::params::sampler::{
     parse_border, parse_wraps, Convention, Filter, Origin, SamplerParams, MAX_SUBTEXEL_BITS,
@@ -727,7 +727,7 @@ fn setup_records(
             1u32 << bits
         );
     }
-    let tris = crate::params::raster::setup_with_bits(&mesh, scene, bits)
+    let tris = setup_with_bits(&mesh, scene, bits)
         .with_context(|| format!("mesh {}", args.mesh))
         .map_err(usage)?;
     log::info!(
