@@ -369,7 +369,10 @@ fn the_raster_oracle_snaps_to_the_devices_sub_pixel_bits() {
     assert_eq!(o.status.code(), Some(0), "{text}");
     // `--device` picks the one device the suite runs on (it once ran on the default).
     let head = std::fs::read_to_string(d.join("report.txt")).unwrap();
-    assert!(head.lines().next().unwrap().contains("SwiftShader"), "{head}");
+    assert!(
+        head.lines().next().unwrap().contains("SwiftShader"),
+        "{head}"
+    );
     let json = std::fs::read_to_string(d.join("report.json")).unwrap();
     assert!(
         json.contains("vertices snapped to 1/16 pixel, the device's subPixelPrecisionBits (4)"),

@@ -15,7 +15,8 @@ use crate::gpu::ops::raster as op;
 use crate::mesh::{Mesh, MeshPlan};
 use crate::params::lod::{LodParams, SOURCE_GRADIENTS};
 use crate::params::raster::{
-    parse_vec3, setup_with_bits, Cull, Interpolation, Mapping, Projection, RasterParams, Scene, SolidNoise,
+    parse_vec3, setup_with_bits, Cull, Interpolation, Mapping, Projection, RasterParams, Scene,
+    SolidNoise,
 };
 use crate::params::sampler::{
     parse_border, parse_wraps, Convention, Filter, Origin, SamplerParams, MAX_SUBTEXEL_BITS,

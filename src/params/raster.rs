@@ -1043,7 +1043,7 @@ mod tests {
         assert_eq!(snap_scaled_bits(2.5 / 16.0, 1, 4), 32);
         assert_eq!(snap_scaled_bits(10.0 + 7.0 / 256.0, 1, 4), 10 * 256);
         assert_eq!(snap_scaled_bits(10.0 + 9.0 / 256.0, 1, 4), 10 * 256 + 16);
-        assert_eq!(snap_scaled_bits(-9.0 / 256.0, 2, 4), -32);
+        assert_eq!(snap_scaled_bits(-36.0 / 256.0, 2, 4), -32);
         // A position on the 1/16 grid is kept: the driver's own snapping moves nothing.
         for k in -40..40 {
             let x = k as f64 / 16.0;
@@ -1051,10 +1051,15 @@ mod tests {
         }
         // Every record's vertices lie on the coarse grid.
         let s = Scene::new(64, 64);
-        let tris = setup_with_bits(&Mesh::plane(), &s, 4).unwrap();
+        let m = Mesh::sphere(16, 8).unwrap();
+        let tris = setup_with_bits(&m, &s, 4).unwrap();
         assert!(!tris.is_empty());
-        assert!(tris.iter().all(|t| t.v.iter().flatten().all(|c| c % 16 == 0)));
-        assert_eq!(setup_with_bits(&Mesh::plane(), &s, 8).unwrap(), setup(&Mesh::plane(), &s).unwrap());
+        assert!(tris
+            .iter()
+            .all(|t| t.v.iter().flatten().all(|c| c % 16 == 0)));
+        let fine = setup(&m, &s).unwrap();
+        assert_eq!(setup_with_bits(&m, &s, 8).unwrap(), fine);
+        assert!(fine.iter().flat_map(|t| t.v).flatten().any(|c| c % 16 != 0));
     }
 
     #[test]
