@@ -15,7 +15,8 @@ use crate::gpu::ops::raster as op;
 use crate::mesh::{Mesh, MeshPlan};
 use crate::params::lod::{LodParams, SOURCE_GRADIENTS};
 use crate::params::raster::{
-    parse_vec3, setup, Cull, Interpolation, Mapping, Projection, RasterParams, Scene, SolidNoise,
+    parse_vec3, setup_with_bits, Cull, Interpolation, Mapping, Projection, RasterParams, Scene,
+    SolidNoise,
 };
 use crate::params::sampler::{
     parse_border, parse_wraps, Convention, Filter, Origin, SamplerParams, MAX_SUBTEXEL_BITS,
@@ -745,7 +746,20 @@ fn setup_records(
 ) -> Result<Vec<crate::params::raster::RasterTri>> {
     // The setup's refusals (non-finite attributes by vertex, coordinates it cannot resolve by
     // triangle) name the mesh too: the OBJ parser keeps no line per vertex.
-    let tris = setup(&mesh, scene)
+    // With the driver's pipeline in the run, every backend takes the records snapped to the
+    // device's sub-pixel grid (SwiftShader's 1/16 pixel), so the frames stay comparable
+    // pixel for pixel; lavapipe's 8 bits are texmap's own.
+    let bits = match gpu {
+        Some(g) if backends.contains(&"driver") => crate::cases::raster::oracle_sub_pixel_bits(g),
+        _ => crate::params::raster::SUBPIXEL_BITS,
+    };
+    if bits < crate::params::raster::SUBPIXEL_BITS {
+        log::info!(
+            "vertices snapped to 1/{} pixel, the driver's subPixelPrecisionBits",
+            1u32 << bits
+        );
+    }
+    let tris = setup_with_bits(&mesh, scene, bits)
         .with_context(|| format!("mesh {}", args.mesh))
         .map_err(usage)?;
     log::info!(
