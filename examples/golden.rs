@@ -51,8 +51,35 @@ fn check_golden(gpu: &Gpu, name: &str, params: &ProceduralParams) -> Result<(), 
     Err(format!("{cmp}\nevidence: {}", ev.dir.display()))
 }
 
+/// The goldens this example holds: name and texture.
+fn goldens() -> [(&'static str, ProceduralParams); 2] {
+    [
+        (
+            "checkerboard-96x64",
+            ProceduralParams::checkerboard(96, 64, 8),
+        ),
+        ("uv-grid-128x64", ProceduralParams::uv_grid(128, 64)),
+    ]
+}
+
+/// `cargo run --example golden`: the same check once, exit 1 on a mismatch.
 fn main() {
-    println!("run me with `cargo test --example golden`");
+    let gpu = match Gpu::new(&GpuOptions::from_env()) {
+        Ok(g) => g,
+        Err(e) => {
+            eprintln!("no Vulkan device ({e}): install lavapipe (Debian: mesa-vulkan-drivers)");
+            std::process::exit(1);
+        }
+    };
+    for (name, params) in goldens() {
+        match check_golden(&gpu, name, &params) {
+            Ok(()) => println!("{name}: matches its golden"),
+            Err(e) => {
+                eprintln!("{e}");
+                std::process::exit(1);
+            }
+        }
+    }
 }
 
 #[cfg(test)]
@@ -66,13 +93,9 @@ mod tests {
             ..GpuOptions::from_env()
         })
         .expect("a Vulkan device: install lavapipe (Debian: mesa-vulkan-drivers)");
-        check_golden(
-            &gpu,
-            "checkerboard-96x64",
-            &ProceduralParams::checkerboard(96, 64, 8),
-        )
-        .unwrap();
-        check_golden(&gpu, "uv-grid-128x64", &ProceduralParams::uv_grid(128, 64)).unwrap();
+        for (name, params) in goldens() {
+            check_golden(&gpu, name, &params).unwrap();
+        }
         // The check can fail: a different texture is not the golden (not while rewriting).
         if std::env::var("TEXMAP_UPDATE_GOLDEN").is_err() {
             let wrong = ProceduralParams::checkerboard(96, 64, 4);

@@ -609,24 +609,34 @@ fn lod_flags(args: &Args, solid: bool, tex: &Texture2D) -> Result<Option<LodPara
     })
 }
 
-/// The image to write: the first listed backend's frame that ran (a skipped driver gives
-/// way), its sample grid of side `ss` resolved to one pixel each.
-fn first_image(
+/// The first listed backend's frame that ran (a skipped driver gives way), as written.
+pub(super) fn first_frame(
     backends: &[&str],
     mut gpu_frame: Option<op::RasterOutput>,
     mut driver_frame: Option<op::RasterOutput>,
     mut cpu_frame: Option<(cpu::Frame, Vec<u64>)>,
-    (w, h): (u32, u32),
-    ss: u32,
 ) -> Result<Image> {
-    let image = backends
+    backends
         .iter()
         .find_map(|b| match *b {
             "gpu" => gpu_frame.take().map(gpu_image),
             "driver" => driver_frame.take().map(gpu_image),
             _ => cpu_frame.take().map(|(c, _)| Image::from_cpu(c)),
         })
-        .context("no backend ran")?;
+        .context("no backend ran")
+}
+
+/// The image to write: [`first_frame`], its sample grid of side `ss` resolved to one pixel
+/// each.
+fn first_image(
+    backends: &[&str],
+    gpu_frame: Option<op::RasterOutput>,
+    driver_frame: Option<op::RasterOutput>,
+    cpu_frame: Option<(cpu::Frame, Vec<u64>)>,
+    (w, h): (u32, u32),
+    ss: u32,
+) -> Result<Image> {
+    let image = first_frame(backends, gpu_frame, driver_frame, cpu_frame)?;
     // The sample grid resolved to the image (colour only: the other outputs are refused
     // with --samples by scene_flags).
     let image = if ss > 1 {

@@ -16,7 +16,7 @@ use std::path::Path;
 
 use anyhow::{anyhow, bail, Context, Result};
 
-use super::render::{gpu_image, run_driver, write, Args, Image, RenderPlan};
+use super::render::{run_driver, write, Args, Image, RenderPlan};
 use super::render::{TextureBytes, RECORD_BYTES};
 use super::{usage, CliCtx, Outcome};
 use crate::cases::raster::white;
@@ -24,7 +24,7 @@ use crate::cases::CaseResult;
 use crate::gpu::ops::raster as op;
 use crate::mesh::MeshPlan;
 use crate::params::lod::{LodParams, Mipmap, SOURCE_GRADIENTS};
-use crate::params::raster::{parse_vec3, setup, Cull, Projection, RasterParams, Scene};
+use crate::params::raster::{parse_vec3, setup, Cull, Projection, RasterParams};
 use crate::params::sampler::parse_border;
 use crate::reference::raster as cpu;
 use crate::scene::{Camera, SceneFile};
@@ -219,14 +219,8 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
         cam.near,
         cam.far
     );
-    let mut scene = Scene::new(w, h);
+    let mut scene = cam.scene(w, h);
     scene.supersample = ss;
-    scene.eye = cam.eye;
-    scene.target = cam.target;
-    scene.up = cam.up;
-    scene.projection = cam.projection;
-    scene.near = cam.near;
-    scene.far = cam.far.unwrap_or(100.0);
     scene.cull = args.cull.parse::<Cull>().context("--cull").map_err(usage)?;
     scene
         .validate()
@@ -425,15 +419,7 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
             outcome = Outcome::Failure;
         }
         // The first listed backend's frame that ran, as `texmap render` writes.
-        let (mut gpu_frame, mut driver_frame, mut cpu_frame) = (gpu_frame, driver_frame, cpu_frame);
-        let image = backends
-            .iter()
-            .find_map(|b| match *b {
-                "gpu" => gpu_frame.take().map(gpu_image),
-                "driver" => driver_frame.take().map(gpu_image),
-                _ => cpu_frame.take().map(|(c, _)| Image::from_cpu(c)),
-            })
-            .context("no backend ran")?;
+        let image = super::render::first_frame(&backends, gpu_frame, driver_frame, cpu_frame)?;
         let target = composite.get_or_insert_with(|| Image {
             ids: image.ids.clone(),
             depth: image.depth.clone(),

@@ -46,14 +46,7 @@ fn camera_scene(file: &SceneFile) -> Scene {
         .first()
         .cloned()
         .unwrap_or_else(|| file.framing(1.0));
-    let mut scene = Scene::new(SIZE, SIZE);
-    scene.eye = cam.eye;
-    scene.target = cam.target;
-    scene.up = cam.up;
-    scene.projection = cam.projection;
-    scene.near = cam.near;
-    scene.far = cam.far.unwrap_or(100.0);
-    scene
+    cam.scene(SIZE, SIZE)
 }
 
 /// One composed frame of a scene file: GPU and CPU colours and the colour check's mask, each

@@ -98,6 +98,21 @@ pub struct Camera {
     pub aspect: Option<f64>,
 }
 
+impl Camera {
+    /// The rasterizer's scene of a `width`x`height` frame seen from this camera (an infinite
+    /// far plane at 100, the scene's default).
+    pub fn scene(&self, width: u32, height: u32) -> crate::params::raster::Scene {
+        let mut scene = crate::params::raster::Scene::new(width, height);
+        scene.eye = self.eye;
+        scene.target = self.target;
+        scene.up = self.up;
+        scene.projection = self.projection;
+        scene.near = self.near;
+        scene.far = self.far.unwrap_or(100.0);
+        scene
+    }
+}
+
 impl SceneFile {
     /// Loads `path` by its extension: `.gltf`, `.glb` or `.obj`. Errors name the file.
     pub fn load(path: &Path) -> Result<Self> {
