@@ -10,7 +10,7 @@ use texmap::gpu::ops::raster::{render, upload_texture};
 use texmap::gpu::ops::raster_app::{coverage_differences, differences, prepare};
 use texmap::gpu::ops::OpError;
 use texmap::mesh::Mesh;
-use texmap::params::raster::{setup, Cull, Interpolation, Mapping, Projection, Scene, ONE};
+use texmap::params::raster::{setup, Cull, Interpolation, Mapping, Projection, Scene};
 use texmap::params::sampler::ORIGIN_UPPER_LEFT;
 use texmap::texture::{Format, Texture2D};
 
@@ -29,13 +29,7 @@ fn compare(mesh: &Mesh, scene: &Scene, anchor_scene: &Scene) -> (usize, u64, usi
     let depth = app.read_depth(gpu).unwrap();
     let colour = app.read(gpu).unwrap();
     assert_eq!(colour.len(), depth.len());
-    let lengths = tris.iter().flat_map(|t| {
-        (0..3).map(move |k| {
-            let (p, q) = (t.v[k], t.v[(k + 1) % 3]);
-            ((q[0] - p[0]) as f64).hypot((q[1] - p[1]) as f64) / ONE as f64
-        })
-    });
-    let (_, limit) = coverage_differences(lengths, gpu.info().sub_pixel_precision_bits);
+    let (_, limit) = coverage_differences(&tris, gpu.info().sub_pixel_precision_bits);
     let covered = g.ids.iter().filter(|&&id| id != 0).count();
     common::assert_no_validation_errors(gpu);
     (differences(&g.ids, &g.depth, &depth), limit, covered)

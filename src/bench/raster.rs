@@ -145,15 +145,8 @@ fn check_coverage(
     app.run(gpu, gtex)?;
     let depth = app.read_depth(gpu)?;
     let differ = raster_app::differences(&g.ids, &g.depth, &depth);
-    let one = crate::params::raster::ONE as f64;
-    let lengths = tris.iter().flat_map(|t| {
-        (0..3).map(move |k| {
-            let (p, q) = (t.v[k], t.v[(k + 1) % 3]);
-            ((q[0] - p[0]) as f64).hypot((q[1] - p[1]) as f64) / one
-        })
-    });
     let (expected, limit) =
-        raster_app::coverage_differences(lengths, gpu.info().sub_pixel_precision_bits);
+        raster_app::coverage_differences(tris, gpu.info().sub_pixel_precision_bits);
     let covered = g.ids.iter().filter(|&&id| id != 0).count();
     log::info!(
         "{label}: the anchor's coverage differs from the compute frame's at {differ} of {covered} \

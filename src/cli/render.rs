@@ -169,6 +169,19 @@ pub(super) struct Image {
 }
 
 impl Image {
+    /// The `w`x`h` sample grid of side `ss` per pixel resolved to the image (colour only: the
+    /// other outputs are refused with `--samples` by scene_flags).
+    pub(super) fn resolved(self, w: u32, h: u32, ss: u32) -> Self {
+        if ss > 1 {
+            Self {
+                color: cpu::resolve_samples(&self.color, w, h, ss),
+                ..self
+            }
+        } else {
+            self
+        }
+    }
+
     /// The CPU reference's frame as written (f64 rounded to f32).
     pub(super) fn from_cpu(c: cpu::Frame) -> Self {
         Self {
@@ -636,18 +649,7 @@ fn first_image(
     (w, h): (u32, u32),
     ss: u32,
 ) -> Result<Image> {
-    let image = first_frame(backends, gpu_frame, driver_frame, cpu_frame)?;
-    // The sample grid resolved to the image (colour only: the other outputs are refused
-    // with --samples by scene_flags).
-    let image = if ss > 1 {
-        Image {
-            color: cpu::resolve_samples(&image.color, w, h, ss),
-            ..image
-        }
-    } else {
-        image
-    };
-    Ok(image)
+    Ok(first_frame(backends, gpu_frame, driver_frame, cpu_frame)?.resolved(w, h, ss))
 }
 
 /// What the CPU shades with: the solid texture, else the chain across levels, else the image.

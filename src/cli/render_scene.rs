@@ -436,15 +436,7 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
             }
         }
     }
-    let image = composite.context("no pass ran")?;
-    let image = if ss > 1 {
-        Image {
-            color: cpu::resolve_samples(&image.color, w, h, ss),
-            ..image
-        }
-    } else {
-        image
-    };
+    let image = composite.context("no pass ran")?.resolved(w, h, ss);
     outln!(
         "{}: {} triangles, {} materials ({} drawn), camera {:?}",
         args.mesh,

@@ -13,7 +13,7 @@ use super::{OpError, OpResult};
 use crate::gpu::graphics::{Draw, GraphicsDesc, GraphicsPipeline, RenderTarget, VertexLayout};
 use crate::gpu::{Binding, Buffer, Gpu, Sampler};
 use crate::mesh::Mesh;
-use crate::params::raster::{Cull, Scene};
+use crate::params::raster::{Cull, RasterTri, Scene};
 use crate::params::sampler::SamplerParams;
 use crate::texture::Format;
 
@@ -199,13 +199,21 @@ impl AppPipeline {
 /// edges, so the expected count is the bands' area, `2e` times the edges' total length in
 /// pixels; a count of many independent rare events spreads by about its square root, so four
 /// times that plus 16 is far outside a sound setup's range, while a wrong y flip, winding or
-/// cull changes a large share of the covered pixels. Returns `(expected, limit)`.
-pub fn coverage_differences(
-    lengths: impl IntoIterator<Item = f64>,
-    sub_pixel_bits: u32,
-) -> (f64, u64) {
+/// cull changes a large share of the covered pixels. The lengths are those of `tris`' edges;
+/// `sub_pixel_bits` is the device's. Returns `(expected, limit)`.
+pub fn coverage_differences(tris: &[RasterTri], sub_pixel_bits: u32) -> (f64, u64) {
     let e = 1.0 / 512.0 + 1.0 / 1024.0 + 0.5 / (1u64 << sub_pixel_bits.min(16)) as f64;
-    let expected: f64 = lengths.into_iter().map(|len| 2.0 * e * len).sum();
+    let one = crate::params::raster::ONE as f64;
+    let expected: f64 = tris
+        .iter()
+        .flat_map(|t| {
+            (0..3).map(move |k| {
+                let (p, q) = (t.v[k], t.v[(k + 1) % 3]);
+                ((q[0] - p[0]) as f64).hypot((q[1] - p[1]) as f64) / one
+            })
+        })
+        .map(|len| 2.0 * e * len)
+        .sum();
     (expected, (4.0 * expected).ceil() as u64 + 16)
 }
 
