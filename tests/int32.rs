@@ -34,7 +34,12 @@ fn wide() -> &'static Gpu {
                 shared.info().name
             )
         });
-        assert_eq!(gpu.info().int64_variant(), Int64Variant::WIDE, "{}", gpu.info().name);
+        assert_eq!(
+            gpu.info().int64_variant(),
+            Int64Variant::WIDE,
+            "{}",
+            gpu.info().name
+        );
         gpu
     })
 }
@@ -47,9 +52,11 @@ fn narrow() -> &'static Gpu {
             .reopen_without(&INT64_FEATURES)
             .expect("the test device opens without its 64-bit features");
         assert_eq!(gpu.info().int64_variant(), Int64Variant::NARROW);
-        assert!(gpu.info().features.iter().all(|f| {
-            !INT64_FEATURES.contains(&f.name.as_str()) || !f.enabled
-        }));
+        assert!(gpu
+            .info()
+            .features
+            .iter()
+            .all(|f| { !INT64_FEATURES.contains(&f.name.as_str()) || !f.enabled }));
         gpu
     })
 }
@@ -94,8 +101,14 @@ fn the_kernels_carry_the_devices_variant_and_the_32_bit_spirv_has_no_int64() {
         ("raster", &passes[..]),
         ("raster_resolve", &[][..]),
         ("mip_fused", &[][..]),
-        ("mip", &[("WIDE", "1".to_string()), ("FORMAT", "0".into())][..]),
-        ("mip", &[("WIDE", "1".to_string()), ("FORMAT", "4".into())][..]),
+        (
+            "mip",
+            &[("WIDE", "1".to_string()), ("FORMAT", "0".into())][..],
+        ),
+        (
+            "mip",
+            &[("WIDE", "1".to_string()), ("FORMAT", "4".into())][..],
+        ),
     ] {
         let k = narrow().kernel(shader, defines).unwrap();
         check_narrow(&k, shader);
@@ -116,15 +129,23 @@ fn the_kernels_carry_the_devices_variant_and_the_32_bit_spirv_has_no_int64() {
         .collect();
     check_narrow(&narrow().kernel("sample2d", &defines).unwrap(), "sample2d");
     let k = wide().kernel("sample2d", &defines).unwrap();
-    assert!(capability_names(&k).iter().any(|c| c == "Int64"), "the 64-bit pixel pairs");
+    assert!(
+        capability_names(&k).iter().any(|c| c == "Int64"),
+        "the 64-bit pixel pairs"
+    );
     fn check_narrow(k: &Kernel, shader: &str) {
         assert_eq!(define(k, "INT64"), Some("0"), "{shader}");
         assert_eq!(define(k, "INT64_ATOMICS"), Some("0"), "{shader}");
         let caps = capability_names(k);
-        assert!(!caps.iter().any(|c| c.starts_with("Int64")), "{shader}: {caps:?}");
+        assert!(
+            !caps.iter().any(|c| c.starts_with("Int64")),
+            "{shader}: {caps:?}"
+        );
     }
     // The same shaders on the wide device use the 64-bit types and atomics.
-    let k = wide().kernel("raster", &[("RASTER_PASS", "0".into())]).unwrap();
+    let k = wide()
+        .kernel("raster", &[("RASTER_PASS", "0".into())])
+        .unwrap();
     assert_eq!(define(&k, "INT64"), Some("1"));
     let caps = capability_names(&k);
     assert!(caps.iter().any(|c| c == "Int64Atomics"), "{caps:?}");
@@ -138,8 +159,14 @@ fn the_kernels_carry_the_devices_variant_and_the_32_bit_spirv_has_no_int64() {
         .err()
         .expect("refused");
     assert!(e.to_string().contains("RASTER_PASS 0"), "{e}");
-    assert_eq!(raster_op::raster_passes(narrow().info().int64_variant()), &[1, 2]);
-    assert_eq!(raster_op::raster_passes(wide().info().int64_variant()), &[0]);
+    assert_eq!(
+        raster_op::raster_passes(narrow().info().int64_variant()),
+        &[1, 2]
+    );
+    assert_eq!(
+        raster_op::raster_passes(wide().info().int64_variant()),
+        &[0]
+    );
     common::assert_no_validation_errors(narrow());
 }
 
@@ -156,10 +183,15 @@ fn every_32_bit_variant_compiles_without_int64_capabilities() {
         .iter()
         .filter(|v| v.int64() == Int64Variant::WIDE)
         .count();
-    assert_eq!(narrow_variants.len(), wide_count + 1, "raster: passes 1, 2 vs 0");
+    assert_eq!(
+        narrow_variants.len(),
+        wide_count + 1,
+        "raster: passes 1, 2 vs 0"
+    );
     for v in narrow_variants {
-        let c = texmap::shader::compile(&texmap::shader::ShaderSet::Embedded, &v.shader, &v.defines)
-            .unwrap_or_else(|e| panic!("{} {:?}: {e}", v.shader, v.defines));
+        let c =
+            texmap::shader::compile(&texmap::shader::ShaderSet::Embedded, &v.shader, &v.defines)
+                .unwrap_or_else(|e| panic!("{} {:?}: {e}", v.shader, v.defines));
         let caps: Vec<String> = spirv::capabilities(&c.spirv)
             .into_iter()
             .map(spirv::capability_display)
@@ -258,7 +290,11 @@ fn the_wide_mip_sums_in_32_bit_words_equal_the_reference() {
     assert!(!texmap::params::mip::unorm_fits_u32(size));
     let base = random_base(size, Format::R8).unwrap();
     let (got, _) = generate(gpu, &base, 2).unwrap();
-    assert_eq!(got[1], reference::downsample(&base), "r8 257^3 (sums past 2^32)");
+    assert_eq!(
+        got[1],
+        reference::downsample(&base),
+        "r8 257^3 (sums past 2^32)"
+    );
     common::assert_no_validation_errors(gpu);
 }
 
@@ -274,9 +310,17 @@ fn raster_frames_are_the_same_bytes_in_both_variants() {
     use texmap::texture::{Format, Texture2D};
     let tex = Texture2D::procedural("uv-grid:64x32", Format::Rgba8).unwrap();
     for (mesh, side, interp) in [
-        (Mesh::sphere(32, 17).unwrap(), 96, Interpolation::Perspective),
+        (
+            Mesh::sphere(32, 17).unwrap(),
+            96,
+            Interpolation::Perspective,
+        ),
         (Mesh::cube(), 80, Interpolation::Affine),
-        (Mesh::sphere(64, 33).unwrap(), 200, Interpolation::Perspective),
+        (
+            Mesh::sphere(64, 33).unwrap(),
+            200,
+            Interpolation::Perspective,
+        ),
         // Faces wider than 128 pixels: the 32-bit variant's word-pair edge functions (smaller
         // records take its int ones, shaders/raster.comp).
         (Mesh::cube(), 400, Interpolation::Perspective),
@@ -298,8 +342,16 @@ fn raster_frames_are_the_same_bytes_in_both_variants() {
         let flat2 = |v: &[[f32; 2]]| bits(&v.concat());
         let flat4 = |v: &[[f32; 4]]| bits(&v.concat());
         same(&flat2(&a.uv), &flat2(&b.uv), &format!("{what}: uv"));
-        same(&flat4(&a.normal), &flat4(&b.normal), &format!("{what}: normals"));
-        same(&flat4(&a.color), &flat4(&b.color), &format!("{what}: colours"));
+        same(
+            &flat4(&a.normal),
+            &flat4(&b.normal),
+            &format!("{what}: normals"),
+        );
+        same(
+            &flat4(&a.color),
+            &flat4(&b.color),
+            &format!("{what}: colours"),
+        );
         // And the CPU reference's keys.
         let keys = texmap::reference::raster::visibility(&tris, side, side);
         same(&b.vis, &keys, &format!("{what}: 32-bit keys vs reference"));
@@ -340,7 +392,10 @@ fn depth_ties_go_to_the_lower_record_in_both_variants() {
         .filter(|&&k| k != u64::MAX)
         .map(|&k| k as u32)
         .collect();
-    assert!(!drawn.is_empty() && drawn.iter().all(|&r| r < n), "the copies win every tie");
+    assert!(
+        !drawn.is_empty() && drawn.iter().all(|&r| r < n),
+        "the copies win every tie"
+    );
     let frame = |gpu: &Gpu| {
         let t = raster_op::upload_texture(gpu, &tex).unwrap();
         raster_op::render(gpu, &tris, &params, &t).unwrap()
@@ -349,7 +404,10 @@ fn depth_ties_go_to_the_lower_record_in_both_variants() {
     same(&a.vis, &keys, "64-bit keys vs reference");
     same(&b.vis, &keys, "32-bit keys vs reference");
     same(&a.ids, &b.ids, "ids");
-    assert!(b.ids.iter().all(|&i| i == 0 || i > n), "ids of the copies only");
+    assert!(
+        b.ids.iter().all(|&i| i == 0 || i > n),
+        "ids of the copies only"
+    );
     common::assert_no_validation_errors(narrow());
 }
 
@@ -429,10 +487,19 @@ fn sampling_results_are_the_same_bytes_in_both_variants() {
                 p.run(gpu).unwrap();
                 p.read(gpu).unwrap()
             };
-            let bits = |v: Vec<[f32; 4]>| v.concat().iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            let bits =
+                |v: Vec<[f32; 4]>| v.concat().iter().map(|x| x.to_bits()).collect::<Vec<_>>();
             let what = format!("{backend:?} {output:?}");
-            same(&bits(run2(wide())), &bits(run2(narrow())), &format!("2D {what}"));
-            same(&bits(run3(wide())), &bits(run3(narrow())), &format!("3D {what}"));
+            same(
+                &bits(run2(wide())),
+                &bits(run2(narrow())),
+                &format!("2D {what}"),
+            );
+            same(
+                &bits(run3(wide())),
+                &bits(run3(narrow())),
+                &format!("3D {what}"),
+            );
         }
     }
     common::assert_no_validation_errors(narrow());
@@ -454,7 +521,10 @@ fn the_fused_mip_tile_fits_the_workgroup_limits() {
     assert_eq!(fused_tile(true, [128, 128, 2], 128), [8, 8, 2]);
     for max in [1u32, 2, 3, 64, 100, 255] {
         let t = fused_tile(true, [max, max, max], max);
-        assert!(t.iter().product::<u32>() <= max && t.iter().all(|&a| a <= max), "{max}: {t:?}");
+        assert!(
+            t.iter().product::<u32>() <= max && t.iter().all(|&a| a <= max),
+            "{max}: {t:?}"
+        );
     }
 }
 
@@ -479,7 +549,11 @@ fn texmap(args: &[&str]) -> std::process::Output {
 fn the_environment_selects_the_32_bit_variant_on_the_command_line() {
     let out = texmap(&["info"]);
     let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     assert!(stdout.contains("INT64=0 INT64_ATOMICS=0"), "{stdout}");
     let out = texmap(&["shaders", "--validation"]);
     let (stdout, stderr) = (
@@ -546,17 +620,31 @@ fn a_volume_over_the_3d_limit_is_refused_by_name() {
         return;
     };
     let info = gpu.info();
-    assert_eq!(info.int64_variant(), Int64Variant::NARROW, "SwiftShader lacks shaderInt64");
+    assert_eq!(
+        info.int64_variant(),
+        Int64Variant::NARROW,
+        "SwiftShader lacks shaderInt64"
+    );
     let over = info.max_image_dimension_3d + 1;
     let vol = Volume::random([over, 1, 2], Format::R8, 3).unwrap();
-    let e = volume::upload(gpu, &vol).err().expect("refused").to_string();
+    let e = volume::upload(gpu, &vol)
+        .err()
+        .expect("refused")
+        .to_string();
     assert!(
-        e.contains("maxImageDimension3D") && e.contains(&over.to_string()) && e.contains(&info.name),
+        e.contains("maxImageDimension3D")
+            && e.contains(&over.to_string())
+            && e.contains(&info.name),
         "{e}"
     );
     let base = random_base([1, over, 2], Format::R8).unwrap();
-    let e = mip::generate(gpu, &base, 2).expect_err("refused").to_string();
-    assert!(e.contains("maxImageDimension3D") && e.contains(&over.to_string()), "{e}");
+    let e = mip::generate(gpu, &base, 2)
+        .expect_err("refused")
+        .to_string();
+    assert!(
+        e.contains("maxImageDimension3D") && e.contains(&over.to_string()),
+        "{e}"
+    );
     common::assert_no_validation_errors(gpu);
 }
 

@@ -144,5 +144,11 @@ fn mip_rows(gpu: &Gpu, narrow: &Gpu, opts: &BenchOpts, name: &str) -> Result<Vec
         wide.read(gpu)? == thin.read(narrow)?,
         "{name}: the 32-bit chain differs from the 64-bit one"
     );
-    Ok(vec![BenchRow::ms(name.to_string(), s[1], ANCHOR, s[0], None)])
+    Ok(vec![BenchRow::ms(
+        name.to_string(),
+        s[1],
+        ANCHOR,
+        s[0],
+        None,
+    )])
 }

@@ -94,7 +94,10 @@ impl Machine {
     pub fn text(&self) -> String {
         let plural = |n: usize, w: &str| format!("{n} {w}{}", if n == 1 { "" } else { "s" });
         let threads = match self.device_threads {
-            Some(n) => format!(", a CPU device: the GPU rows run on {}", plural(n, "thread")),
+            Some(n) => format!(
+                ", a CPU device: the GPU rows run on {}",
+                plural(n, "thread")
+            ),
             None => String::new(),
         };
         format!(

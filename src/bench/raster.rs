@@ -204,7 +204,9 @@ fn run(gpu: &Gpu, opts: &BenchOpts, name: &str) -> Result<Vec<BenchRow>> {
     let label = "  large triangles: cube (12 tris), eye (-3, 1.2, 0.9)";
     let s = pair(gpu, opts, &gtex, &Mesh::cube(), &near, label)?;
     pair_rows(&mut rows, label, s, Some(1.0));
-    rows.extend(oracle_rows(gpu, opts, &mesh, &scene, &params, &tex, &gtex, name)?);
+    rows.extend(oracle_rows(
+        gpu, opts, &mesh, &scene, &params, &tex, &gtex, name,
+    )?);
     Ok(rows)
 }
 

@@ -14,6 +14,7 @@ use anyhow::Result;
 
 use super::sampler::ROW;
 use super::{Case, CaseResult};
+use crate::compare::DriverPolicy;
 use crate::compare::{Field, Tolerance};
 use crate::gpu::ops::sample2d::{self as op, Backend, Coords};
 use crate::gpu::Gpu;
@@ -21,7 +22,6 @@ use crate::params::sample2d::GridTransform;
 use crate::params::sampler::{Convention, Filter, Origin, SamplerParams, Wrap};
 use crate::reference::sample2d::{grid_points, sample_with_bounds};
 use crate::reference::sampler::{f32_sum_error, Precision, F32_U};
-use crate::compare::DriverPolicy;
 use crate::reference::tolerance::driver_precision;
 use crate::texture::{Format, Rng, Texture2D};
 

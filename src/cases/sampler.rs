@@ -5,6 +5,7 @@
 use anyhow::{ensure, Result};
 
 use super::CaseResult;
+use crate::compare::DriverPolicy;
 use crate::compare::{Field, Tolerance};
 use crate::gpu::ops::sample::{self as op, Backend, Coords};
 use crate::gpu::Gpu;
@@ -12,7 +13,6 @@ use crate::params::sampler::{Filter, SamplerParams};
 use crate::reference::sampler::{
     f32_sum_error, Coord, Precision, Reference, Sample, TexelSource, F32_U,
 };
-use crate::compare::DriverPolicy;
 use crate::reference::tolerance::driver_precision;
 use crate::texture::Format;
 

@@ -227,14 +227,14 @@ impl GraphicsPipeline {
                     }],
                     l.attributes
                         .iter()
-                        .map(|&(location, format, offset)| {
-                            vk::VertexInputAttributeDescription {
+                        .map(
+                            |&(location, format, offset)| vk::VertexInputAttributeDescription {
                                 location,
                                 binding: 0,
                                 format,
                                 offset,
-                            }
-                        })
+                            },
+                        )
                         .collect(),
                 ),
                 None => (Vec::new(), Vec::new()),

@@ -83,7 +83,11 @@ pub fn load(path: &Path) -> Result<SceneFile> {
 fn import(
     path: &Path,
 ) -> std::result::Result<
-    (gltf::Document, Vec<gltf::buffer::Data>, Vec<gltf::image::Data>),
+    (
+        gltf::Document,
+        Vec<gltf::buffer::Data>,
+        Vec<gltf::image::Data>,
+    ),
     String,
 > {
     let hook = std::panic::take_hook();

@@ -43,10 +43,7 @@ pub fn bake(gpu: &Gpu, tables: &GpuNoiseTables, volume: &NoiseParams) -> OpResul
     super::check_image_extent(
         gpu,
         "bake",
-        &format!(
-            "volume {}x{}x{}",
-            volume.width, volume.height, volume.depth
-        ),
+        &format!("volume {}x{}x{}", volume.width, volume.height, volume.depth),
         &[volume.width, volume.height, volume.depth],
         3,
     )?;

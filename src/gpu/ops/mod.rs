@@ -103,7 +103,10 @@ pub fn variants() -> Vec<ShaderVariant> {
         }
         for set in sets {
             if let Some(p) = &pass {
-                if !raster::raster_passes(set).iter().any(|q| q.to_string() == *p) {
+                if !raster::raster_passes(set)
+                    .iter()
+                    .any(|q| q.to_string() == *p)
+                {
                     continue;
                 }
             }
