@@ -31,7 +31,7 @@ use crate::gpu::ops::raster::{self as op, RasterTexture};
 use crate::gpu::ops::{raster_app, raster_driver};
 use crate::gpu::Gpu;
 use crate::mesh::Mesh;
-use crate::params::raster::{setup, Cull, Interpolation, Mapping, RasterParams, RasterTri, Scene};
+use crate::params::raster::{setup, setup_with_bits, Cull, Interpolation, Mapping, RasterParams, RasterTri, Scene};
 use crate::texture::{Format, Texture2D};
 
 /// `(segments, rings, side)`: `sphere:362,182` has `362 * (2 * 182 - 2) = 131044` triangles
@@ -223,7 +223,10 @@ fn oracle_rows(
     gtex: &RasterTexture,
     name: &str,
 ) -> Result<Vec<BenchRow>> {
-    let tris = setup(mesh, scene)?;
+    // The oracle's records snap to the device's sub-pixel grid (SwiftShader's 1/16), as the
+    // raster cases' do, so its ids and coverage compare exactly; lavapipe's is texmap's 1/256.
+    let bits = crate::cases::raster::oracle_sub_pixel_bits(gpu);
+    let tris = setup_with_bits(mesh, scene, bits)?;
     let compute = op::prepare(gpu, &tris, params, gtex)?;
     let colour = op::prepare_with(gpu, &tris, params, gtex, op::Outputs::Color)?;
     let driver = raster_driver::prepare(gpu, &tris, params, gtex)?;
