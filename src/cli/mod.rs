@@ -8,6 +8,7 @@
 #[macro_use]
 pub mod out;
 
+pub mod across;
 pub mod bench;
 pub mod compare;
 pub mod conformance;
@@ -39,7 +40,8 @@ pub struct GlobalArgs {
     /// Use the Vulkan device whose name or driver name contains this (case-insensitive; a whole
     /// name wins among several), or `#N` for device N of `texmap info` (e.g. `swiftshader`,
     /// `llvmpipe`). No such device, or several, is exit 2 listing them. `conformance` also takes
-    /// `all` or a comma list, running on each device in turn.
+    /// `all` or a comma list, running on each device in turn; so do `sample --compare` and
+    /// `volume --compare`, holding each device's VkSampler against the reference and the others.
     #[arg(long, global = true, env = "TEXMAP_DEVICE", value_name = "SUBSTRING")]
     pub device: Option<String>,
     /// Enable the Khronos validation layer; any validation error fails the command, and a

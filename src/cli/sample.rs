@@ -129,10 +129,24 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
         Some(file) => crate::points::first_columns(file)? != Some(2),
         None => false,
     };
+    // Several devices: each one's VkSampler at the same points (`cli::across`).
+    let across = super::across::targets(ctx)?;
+    if across.is_some() {
+        super::across::check_flags(&args.run, "sample")?;
+        if args.lod.wanted() || lod_columns {
+            return Err(usage(anyhow::anyhow!(
+                "sample --device with several devices samples level 0 (no --lod/--mipmap flags, \
+                 `u v` points); across levels give one device"
+            )));
+        }
+    }
     if args.lod.wanted() || lod_columns {
         return run_levels(args, &params, format, ctx);
     }
-    let backends = super::sampler_backends(&args.run.backend, args.run.compare)?;
+    let backends = match across {
+        Some(_) => vec![B::Driver],
+        None => super::sampler_backends(&args.run.backend, args.run.compare)?,
+    };
     if let Some(out) = &args.run.output {
         if args.points.is_none() {
             crate::texture::check_image_output(out).map_err(usage)?;
@@ -171,7 +185,7 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
         // The GPU backends' uploaded coordinates.
         device_per += 8 * backends.iter().filter(|b| **b != B::Cpu).count() as u64;
     }
-    let needs_gpu = backends.iter().any(|b| *b != B::Cpu);
+    let needs_gpu = across.is_none() && backends.iter().any(|b| *b != B::Cpu);
     let gpu = if needs_gpu { Some(ctx.gpu()?) } else { None };
     ctx.check_memory(
         &format!("sample {}x{} of a {tw}x{th} texture", w, h),
@@ -210,6 +224,19 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
         },
         None => Coords::Points2(&points),
     };
+    if let Some(targets) = &across {
+        let job = super::across::Across {
+            image: &tex,
+            params,
+            coords,
+            points: &points,
+            width: w,
+            height: h,
+            is_points: view.is_none(),
+            evidence: &args.run.evidence,
+        };
+        return super::across::run(&job, targets, ctx);
+    }
     let out = match &view {
         None => JobOutput::Points(args.run.output.as_deref()),
         Some(_) => JobOutput::Image {

@@ -38,6 +38,11 @@ pub struct RunArgs {
     /// verdict per pair.
     #[arg(long)]
     pub compare: bool,
+    /// With `--compare` and several devices (`--device llvmpipe,swiftshader` or `all`): the
+    /// folder for each device's values and images, the reference, and the masks of where
+    /// each device fails its bounds and where each pair of devices differs.
+    #[arg(long, value_name = "DIR", default_value = "texmap-out/devices")]
+    pub evidence: PathBuf,
 }
 
 /// The sampler flags `texmap sample` and `texmap volume` share (the filter is each command's).

@@ -131,6 +131,17 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
         Some(file) => crate::points::first_columns(file)? != Some(3),
         None => false,
     };
+    // Several devices: each one's 3D VkSampler at the same points (`cli::across`).
+    let across = super::across::targets(ctx)?;
+    if across.is_some() {
+        super::across::check_flags(&args.run, "volume")?;
+        if args.lod.wanted() || lod_columns {
+            return Err(usage(anyhow::anyhow!(
+                "volume --device with several devices samples level 0 (no --lod/--mipmap flags, \
+                 `u v w` points); across levels give one device"
+            )));
+        }
+    }
     if args.lod.wanted() || lod_columns {
         if args.slice.is_some() && args.points.is_some() {
             return Err(usage(anyhow::anyhow!(
@@ -139,7 +150,10 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
         }
         return run_across_levels(args, &params, format, dims, ctx);
     }
-    let backends = super::sampler_backends(&args.run.backend, args.run.compare)?;
+    let backends = match across {
+        Some(_) => vec![B::Driver],
+        None => super::sampler_backends(&args.run.backend, args.run.compare)?,
+    };
     if args.points.is_some() == args.slice.is_some() {
         return Err(usage(anyhow::anyhow!(
             "give exactly one of --points FILE and --slice AXIS=K"
@@ -167,7 +181,7 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
     if args.run.compare {
         host_per += 2 * 96 + 12 * 32;
     }
-    let gpu = if backends.iter().any(|b| *b != B::Cpu) {
+    let gpu = if across.is_none() && backends.iter().any(|b| *b != B::Cpu) {
         Some(ctx.gpu()?)
     } else {
         None
@@ -209,6 +223,23 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
         Some((_, _, grid)) => Coords::Grid3(*grid),
         None => Coords::Points3(&points),
     };
+    if let Some(targets) = &across {
+        let (width, height) = match &image {
+            Some((w, h, _)) => (*w, *h),
+            None => (points.len() as u32, 1),
+        };
+        let job = super::across::Across {
+            image: &vol,
+            params,
+            coords,
+            points: &points,
+            width,
+            height,
+            is_points: image.is_none(),
+            evidence: &args.run.evidence,
+        };
+        return super::across::run(&job, targets, ctx);
+    }
     let out = match &image {
         None => JobOutput::Points(args.run.output.as_deref()),
         Some((w, h, _)) => JobOutput::Image {
