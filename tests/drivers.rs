@@ -379,3 +379,250 @@ fn the_raster_oracle_snaps_to_the_devices_sub_pixel_bits() {
         "{json}"
     );
 }
+
+/// `texmap info --json` names the 64-bit integer shader variant of every usable device and of
+/// the opened one: SwiftShader lacks `shaderInt64`, so it runs the 32-bit words; lavapipe the
+/// 64-bit variant, or the 32-bit one with those features disabled.
+#[test]
+fn info_json_names_each_devices_shader_variant() {
+    let list = devices();
+    let ss = by_driver(&list, "GOOGLE_SWIFTSHADER");
+    let lvp = by_driver(&list, "MESA_LLVMPIPE");
+    assert_eq!(ss["shader_variant"]["INT64"], 0, "{ss:#}");
+    assert_eq!(ss["shader_variant"]["INT64_ATOMICS"], 0);
+    assert_eq!(lvp["shader_variant"]["INT64"], 1, "{lvp:#}");
+    assert_eq!(lvp["shader_variant"]["INT64_ATOMICS"], 1);
+    for (device, int64) in [("swiftshader", 0), ("llvmpipe", 1)] {
+        let o = texmap(&["--device", device, "info", "--json"]);
+        assert_eq!(o.status.code(), Some(0), "{}", output_text(&o));
+        let v: Value = serde_json::from_slice(&o.stdout).unwrap();
+        assert_eq!(v["device"]["shader_variant"]["INT64"], int64, "{device}");
+    }
+    let o = texmap_env(
+        &[(
+            "TEXMAP_DISABLE_FEATURES",
+            "shaderInt64,shaderBufferInt64Atomics,shaderSharedInt64Atomics",
+        )],
+        &["--device", "llvmpipe", "info", "--json"],
+    );
+    let v: Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["device"]["shader_variant"]["INT64"], 0, "{v:#}");
+    assert!(v["device"]["shader_variant"]["name"]
+        .as_str()
+        .unwrap()
+        .contains("32-bit"));
+}
+
+/// Writes `text` as a points file in a fresh folder named for `what`.
+fn points_file(what: &str, text: &str) -> (std::path::PathBuf, std::path::PathBuf) {
+    let d = temp_dir(what);
+    let p = d.join("points.txt");
+    std::fs::write(&p, text).unwrap();
+    (d, p)
+}
+
+/// `sample --compare --device llvmpipe,swiftshader` holds both drivers' VkSamplers against the
+/// reference and each other at the same points, and finds a real difference: SwiftShader's
+/// 16-bit path truncates `u = 0.1574857` on 127 texels (position 20.00068) to texel 19, where
+/// lavapipe and the reference read 20 (tools/swiftshader-expectations.txt). The pair's listing
+/// names the point and both values, and the evidence holds each device's values and the masks.
+#[test]
+fn sample_across_devices_finds_swiftshaders_npot_truncation() {
+    devices();
+    let (d, pts) = points_file(
+        "drivers-across-sample",
+        "# the boundary point, then two far from any boundary\n0.1574857 0.5\n0.25 0.25\n0.6 0.3\n",
+    );
+    let ev = d.join("evidence");
+    let o = texmap(&[
+        "--validation",
+        "--device",
+        "llvmpipe,swiftshader",
+        "sample",
+        "procedural:texel-grid:127x9",
+        "--filter",
+        "nearest",
+        "--points",
+        pts.to_str().unwrap(),
+        "--compare",
+        "--evidence",
+        ev.to_str().unwrap(),
+    ]);
+    let text = output_text(&o);
+    // SwiftShader fails its bounds there: the run fails, naming which device.
+    assert_eq!(o.status.code(), Some(1), "{text}");
+    assert!(
+        text.contains("llvmpipe driver vs cpu (bounds): PASS"),
+        "{text}"
+    );
+    assert!(
+        text.contains("swiftshader-driver driver vs cpu (bounds): FAIL"),
+        "{text}"
+    );
+    assert!(
+        text.contains("llvmpipe vs swiftshader-driver: 1 of 3 samples differ"),
+        "{text}"
+    );
+    assert!(text.contains("#0 (0.1574857, 0.5)"), "{text}");
+    // Texel 20's and texel 19's red channels (the texel grid's x ramp) are not the same.
+    let listing = std::fs::read_to_string(ev.join("llvmpipe-vs-swiftshader-driver.txt")).unwrap();
+    assert_eq!(listing.lines().count(), 1, "{listing}");
+    for f in [
+        "reference.png",
+        "llvmpipe.png",
+        "llvmpipe.txt",
+        "swiftshader-driver.txt",
+        "swiftshader-driver-vs-reference-mask.png",
+        "llvmpipe-vs-swiftshader-driver-mask.png",
+        "summary.txt",
+    ] {
+        assert!(ev.join(f).is_file(), "{f} in {}", ev.display());
+    }
+    let lvp = std::fs::read_to_string(ev.join("llvmpipe.txt")).unwrap();
+    let ss = std::fs::read_to_string(ev.join("swiftshader-driver.txt")).unwrap();
+    assert_ne!(lvp.lines().next(), ss.lines().next());
+    assert_eq!(
+        lvp.lines().nth(1),
+        ss.lines().nth(1),
+        "agree off the boundary"
+    );
+
+    // Off every boundary and with a border (SwiftShader's f32 path) they agree exactly.
+    let o = texmap(&[
+        "--device",
+        "llvmpipe,swiftshader",
+        "sample",
+        "procedural:texel-grid:127x9",
+        "--filter",
+        "nearest",
+        "--wrap",
+        "clamp-to-border",
+        "--points",
+        pts.to_str().unwrap(),
+        "--compare",
+        "--evidence",
+        ev.to_str().unwrap(),
+    ]);
+    let text = output_text(&o);
+    assert_eq!(o.status.code(), Some(0), "{text}");
+    assert!(text.contains("0 of 3 samples differ"), "{text}");
+    std::fs::remove_dir_all(d).ok();
+}
+
+/// `volume --compare` over every device: a trilinear slice through an RGBA8 volume, each
+/// device within its bounds, the pair's differences counted; and the flags a cross-device run
+/// cannot take are bad usage naming why.
+#[test]
+fn volume_across_devices_and_what_a_device_list_refuses() {
+    devices();
+    let d = temp_dir("drivers-across-volume");
+    let ev = d.join("evidence");
+    let o = texmap(&[
+        "--device",
+        "all",
+        "volume",
+        "procedural:rgb-cube",
+        "--dims",
+        "17x9x5",
+        "--format",
+        "rgba8",
+        "--slice",
+        "z=2",
+        "--compare",
+        "--evidence",
+        ev.to_str().unwrap(),
+    ]);
+    let text = output_text(&o);
+    assert_eq!(o.status.code(), Some(0), "{text}");
+    assert!(
+        text.contains("swiftshader-driver driver vs cpu (bounds): PASS"),
+        "{text}"
+    );
+    assert!(
+        text.contains("llvmpipe driver vs cpu (bounds): PASS"),
+        "{text}"
+    );
+    assert!(text.contains("samples differ"), "{text}");
+    assert!(ev.join("swiftshader-driver.png").is_file());
+    for (args, want) in [
+        (
+            &[
+                "--device",
+                "llvmpipe,swiftshader",
+                "sample",
+                "procedural:checker",
+                "--size",
+                "8x8",
+                "-o",
+                "x.png",
+            ][..],
+            "needs --compare",
+        ),
+        (
+            &[
+                "--device",
+                "llvmpipe,swiftshader",
+                "sample",
+                "procedural:checker",
+                "--compare",
+                "--backend",
+                "gpu,driver",
+            ][..],
+            "driver oracles",
+        ),
+        (
+            &[
+                "--device",
+                "llvmpipe,swiftshader",
+                "sample",
+                "procedural:checker",
+                "--compare",
+                "-o",
+                "x.png",
+            ][..],
+            "-o and --golden take one device",
+        ),
+        (
+            &[
+                "--device",
+                "llvmpipe,llvmpipe",
+                "sample",
+                "procedural:checker",
+                "--compare",
+            ][..],
+            "at least two",
+        ),
+        (
+            &[
+                "--device",
+                "llvmpipe,swiftshader",
+                "sample",
+                "procedural:checker",
+                "--compare",
+                "--mipmap",
+                "linear",
+            ][..],
+            "across levels give one device",
+        ),
+        (
+            &[
+                "--device",
+                "llvmpipe,no-such-gpu",
+                "volume",
+                "procedural:checker",
+                "--dims",
+                "4x4x4",
+                "--slice",
+                "z=1",
+                "--compare",
+            ][..],
+            "\"no-such-gpu\"",
+        ),
+    ] {
+        let o = texmap(args);
+        let text = output_text(&o);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {text}");
+        assert!(text.contains(want), "{args:?}: {text}");
+    }
+    std::fs::remove_dir_all(d).ok();
+}

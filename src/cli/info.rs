@@ -9,8 +9,8 @@ use crate::shader;
 /// Arguments of `texmap info`.
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// Print JSON instead of text: every device with its features and limits (`devices`), the
-    /// opened one (`device`), and the shaders.
+    /// Print JSON instead of text: every device with its features, limits and the 64-bit shader
+    /// variant it runs (`devices`, `shader_variant`), the opened one (`device`), and the shaders.
     #[arg(long)]
     pub json: bool,
 }
@@ -40,9 +40,21 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
     }
     let info = gpu.info();
     if args.json {
+        // Each usable device's 64-bit integer shader variant, as the text output names it.
+        let mut listed = serde_json::to_value(&devices)?;
+        for (d, e) in listed.as_array_mut().into_iter().flatten().zip(&devices) {
+            let variant = e
+                .info
+                .as_ref()
+                .filter(|_| e.refused.is_none())
+                .map(|i| variant_json(i.int64_variant()));
+            d["shader_variant"] = variant.unwrap_or(serde_json::Value::Null);
+        }
+        let mut device = serde_json::to_value(info)?;
+        device["shader_variant"] = variant_json(info.int64_variant());
         let v = serde_json::json!({
-            "devices": devices,
-            "device": info,
+            "devices": listed,
+            "device": device,
             "validation": gpu.validation_enabled(),
             "shaders": shaders.iter().map(|(n, r, refused)| serde_json::json!({"name": n, "reflection": r, "refused": refused})).collect::<Vec<_>>(),
         });
@@ -176,6 +188,19 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
     }
     ctx.check_validation(&gpu)?;
     Ok(Outcome::Success)
+}
+
+/// A shader variant as JSON: its defines (`INT64`, `INT64_ATOMICS`, 0 or 1) and in words.
+fn variant_json(v: crate::gpu::Int64Variant) -> serde_json::Value {
+    serde_json::json!({
+        "INT64": u8::from(v.int64),
+        "INT64_ATOMICS": u8::from(v.atomics),
+        "name": match (v.int64, v.atomics) {
+            (true, true) => "64-bit integers and 64-bit atomics",
+            (true, false) => "64-bit integers, 32-bit atomics",
+            _ => "32-bit words (no shaderInt64)",
+        },
+    })
 }
 
 /// The device table: index, marks, name, type, Vulkan version, driver, and why a device is
