@@ -8,6 +8,7 @@
 pub mod lod;
 pub mod mip;
 pub mod noise;
+pub mod probes;
 pub mod procedural;
 pub mod raster;
 pub mod sample2d;
@@ -56,6 +57,7 @@ pub fn all() -> Vec<Case> {
     cases.extend(mip::cases());
     cases.extend(raster::cases());
     cases.extend(lod::cases());
+    cases.extend(probes::cases());
     assert_unique(&cases);
     cases
 }
