@@ -3,7 +3,12 @@
 #version 460
 #extension GL_GOOGLE_include_directive : require
 
-layout(local_size_x = 16, local_size_y = 16, local_size_z = 1) in;
+// The workgroup's side, from the device's limits (DeviceInfo::local_side_2d): 16, or 8 where 256
+// invocations exceed maxComputeWorkGroupInvocations. One texel an invocation: no result changes.
+#ifndef LOCAL_SIDE_2D
+#define LOCAL_SIDE_2D 16
+#endif
+layout(local_size_x = LOCAL_SIDE_2D, local_size_y = LOCAL_SIDE_2D, local_size_z = 1) in;
 
 // Mirrors ProceduralParams (src/params/procedural.rs).
 layout(push_constant) uniform Params {

@@ -626,3 +626,55 @@ fn volume_across_devices_and_what_a_device_list_refuses() {
     }
     std::fs::remove_dir_all(d).ok();
 }
+
+/// A device at Vulkan's minimum `maxComputeWorkGroupInvocations` (128), simulated with
+/// `TEXMAP_MAX_WORKGROUP_INVOCATIONS`: `procedural.comp`'s 16 x 16 workgroups become 8 x 8
+/// (`LOCAL_SIDE_2D`) and the fused mip step's tiles shrink, so every shader passes
+/// `texmap shaders` and the cases give the same bit-exact results, on both drivers.
+#[test]
+fn a_128_invocation_device_specialises_the_256_invocation_shaders() {
+    devices();
+    let env = [("TEXMAP_MAX_WORKGROUP_INVOCATIONS", "128")];
+    for device in ["llvmpipe", "swiftshader"] {
+        let o = texmap_env(&env, &["--device", device, "info", "--json"]);
+        assert_eq!(o.status.code(), Some(0), "{}", output_text(&o));
+        let v: Value = serde_json::from_slice(&o.stdout).unwrap();
+        assert_eq!(v["device"]["max_compute_work_group_invocations"], 128);
+        let o = texmap_env(&env, &["--validation", "--device", device, "shaders"]);
+        assert_eq!(o.status.code(), Some(0), "{device}: {}", output_text(&o));
+        let d = temp_dir("drivers-wg128");
+        let o = texmap_env(
+            &env,
+            &[
+                "--validation",
+                "--device",
+                device,
+                "conformance",
+                "--filter",
+                "procedural/*",
+                "--report",
+                d.to_str().unwrap(),
+            ],
+        );
+        let text = output_text(&o);
+        assert_eq!(o.status.code(), Some(0), "{device}: {text}");
+        assert!(text.contains("0 failed"), "{device}: {text}");
+        // Without the variable the device's own 256 (SwiftShader) or 1024 (lavapipe) stays.
+        let o = texmap(&["--device", device, "info", "--json"]);
+        let v: Value = serde_json::from_slice(&o.stdout).unwrap();
+        assert!(
+            v["device"]["max_compute_work_group_invocations"]
+                .as_u64()
+                .unwrap()
+                >= 256
+        );
+        std::fs::remove_dir_all(d).ok();
+    }
+    let o = texmap_env(&[("TEXMAP_MAX_WORKGROUP_INVOCATIONS", "lots")], &["info"]);
+    let text = output_text(&o);
+    assert_eq!(o.status.code(), Some(2), "{text}");
+    assert!(
+        text.contains("TEXMAP_MAX_WORKGROUP_INVOCATIONS=\"lots\"") && !text.contains("panicked"),
+        "{text}"
+    );
+}

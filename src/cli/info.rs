@@ -18,9 +18,7 @@ pub struct Args {
 /// Runs `texmap info`.
 pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
     let devices = crate::gpu::Gpu::list_devices(&ctx.gpu_options()).map_err(|e| match e {
-        e @ crate::gpu::GpuError::Invalid(_) => {
-            super::usage(anyhow::Error::new(e).context("TEXMAP_DISABLE_FEATURES"))
-        }
+        e @ crate::gpu::GpuError::Invalid(_) => super::env_error(e),
         e => anyhow::Error::new(e).context("cannot list the Vulkan devices"),
     })?;
     if !args.json {

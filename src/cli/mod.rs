@@ -169,7 +169,9 @@ pub fn sampler_backends(given: &[SamplerBackend], compare: bool) -> Result<Vec<S
     after_help = "Environment only: TEXMAP_TIMESTAMPS=1 records GPU timestamps for every dispatch \
                   (off by default: on lavapipe they cost more than the dispatch); \
                   TEXMAP_DISABLE_FEATURES=shaderFloat64,... opens the device without those \
-                  optional features. An empty variable means unset.\n\
+                  optional features; TEXMAP_MAX_WORKGROUP_INVOCATIONS=128 reports at most that many \
+                  workgroup invocations (Vulkan's minimum), to try a smaller device. An empty \
+                  variable means unset.\n\
                   Exit status: 0 success, 1 a failed comparison or run, 2 bad usage, 141 standard output closed \
                   by its reader."
 )]
@@ -281,11 +283,7 @@ impl CliCtx {
             Err(e @ crate::gpu::GpuError::DeviceChoice(_)) => return Err(usage(e.into())),
             // Before any device is touched: a feature list the host refuses (an unknown or a
             // required name in TEXMAP_DISABLE_FEATURES) is bad usage.
-            Err(e @ crate::gpu::GpuError::Invalid(_)) => {
-                return Err(usage(
-                    anyhow::Error::new(e).context("TEXMAP_DISABLE_FEATURES"),
-                ))
-            }
+            Err(e @ crate::gpu::GpuError::Invalid(_)) => return Err(env_error(e)),
             Err(e) => return Err(anyhow::Error::new(e).context("cannot open the GPU")),
         };
         if self.global.validation && !gpu.validation_enabled() {
@@ -326,6 +324,17 @@ impl CliCtx {
             errors.len(),
             errors.join("\n  ")
         )
+    }
+}
+
+/// A device option the host refuses before any device is touched (`GpuError::Invalid`): bad
+/// usage, named by its variable (`TEXMAP_MAX_WORKGROUP_INVOCATIONS` names itself; anything else
+/// is `TEXMAP_DISABLE_FEATURES`'s).
+pub fn env_error(e: crate::gpu::GpuError) -> anyhow::Error {
+    if e.to_string().contains("TEXMAP_MAX_WORKGROUP_INVOCATIONS") {
+        usage(anyhow::Error::new(e))
+    } else {
+        usage(anyhow::Error::new(e).context("TEXMAP_DISABLE_FEATURES"))
     }
 }
 
@@ -418,6 +427,7 @@ pub const ENV_VARS: &[&str] = &[
     "TEXMAP_TIMESTAMPS",
     "TEXMAP_FENCE_POLL_US",
     "TEXMAP_DISABLE_FEATURES",
+    "TEXMAP_MAX_WORKGROUP_INVOCATIONS",
 ];
 
 /// The boolean variables among [`ENV_VARS`] (see [`crate::gpu::parse_flag`]).

@@ -106,8 +106,15 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
     let device_int64 = gpu.as_ref().map(|g| g.info().int64_variant());
     let plain = gpu
         .as_ref()
-        .map(|g| g.info().int64_defines())
+        .map(|g| {
+            let mut d = g.info().int64_defines();
+            d.extend(g.info().workgroup_defines());
+            d
+        })
         .unwrap_or_default();
+    // The workgroup side the device takes (`Gpu::kernel` adds it): a variant of another side is
+    // compiled, not held to this device's limits.
+    let device_side = gpu.as_ref().map(|g| g.info().local_side_2d().to_string());
     let mut compiled = 0;
     let mut checked = 0;
     for name in names {
@@ -120,7 +127,8 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
         match shader::compile(&set, &name, plain) {
             Ok(c) => {
                 print_reflection(&name, &c.reflection)?;
-                if let Some(Err(e)) = gpu.as_ref().map(|g| g.check_shader(&c)) {
+                let sized = gpu.as_ref().is_some_and(|g| sized_by_device(&name, &c, g));
+                if let Some(Err(e)) = gpu.as_ref().filter(|_| !sized).map(|g| g.check_shader(&c)) {
                     eprintln!("{}: {e}", set.display_path(&shader::stage_of(&name).0));
                     failed += 1;
                 }
@@ -141,7 +149,13 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
                 Ok(c) => {
                     let gpu = gpu
                         .as_ref()
-                        .filter(|_| device_int64.is_some_and(|d| v.int64().runs_on(d)));
+                        .filter(|_| device_int64.is_some_and(|d| v.int64().runs_on(d)))
+                        .filter(|g| !sized_by_device(&name, &c, g))
+                        .filter(|_| {
+                            v.defines.iter().all(|(k, s)| {
+                                k != crate::gpu::LOCAL_SIDE_2D || Some(s) == device_side.as_ref()
+                            })
+                        });
                     checked += usize::from(gpu.is_some());
                     if let Some(Err(e)) = gpu.map(|g| g.check_shader(&c)) {
                         eprintln!(
@@ -221,4 +235,16 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
         eprintln!("{failed} shader problem(s)");
         Outcome::Failure
     })
+}
+
+/// Whether `c` is a workgroup size this device does not run because the op sizes that shader
+/// to the device when it creates the pipeline (`procedural`'s `LOCAL_SIDE_2D`, `mip_fused`'s
+/// tile from `ops::mip::fused_tile`): compiled, but not held to this device's limits.
+fn sized_by_device(name: &str, c: &shader::CompiledShader, gpu: &crate::gpu::Gpu) -> bool {
+    let info = gpu.info();
+    let wg = c.reflection.workgroup_size;
+    let over = wg.iter().map(|&x| x as u64).product::<u64>()
+        > info.max_compute_work_group_invocations as u64
+        || (0..3).any(|a| wg[a] > info.max_compute_work_group_size[a]);
+    over && crate::gpu::ops::DEVICE_SIZED.contains(&name)
 }

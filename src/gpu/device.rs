@@ -208,7 +208,29 @@ impl DeviceInfo {
     pub fn int64_defines(&self) -> Vec<(String, String)> {
         self.int64_variant().defines()
     }
+
+    /// The side of the square 2D workgroups (`LOCAL_SIDE_2D`, procedural.comp) on this device:
+    /// 16 (256 invocations) where that fits `maxComputeWorkGroupInvocations` and
+    /// `maxComputeWorkGroupSize`, else the largest power of two that does (8 at Vulkan's
+    /// minimum of 128). Each invocation computes its own texel, so the side changes no result.
+    pub fn local_side_2d(&self) -> u32 {
+        let fits = |s: u32| {
+            s * s <= self.max_compute_work_group_invocations
+                && s <= self.max_compute_work_group_size[0]
+                && s <= self.max_compute_work_group_size[1]
+        };
+        [16, 8, 4, 2, 1].into_iter().find(|&s| fits(s)).unwrap_or(1)
+    }
+
+    /// The workgroup defines [`crate::gpu::Gpu::kernel`] adds to every compute shader, chosen
+    /// from this device's limits: `LOCAL_SIDE_2D` ([`Self::local_side_2d`]).
+    pub fn workgroup_defines(&self) -> Vec<(String, String)> {
+        vec![(LOCAL_SIDE_2D.to_string(), self.local_side_2d().to_string())]
+    }
 }
+
+/// The define naming the side of the square 2D workgroups ([`DeviceInfo::local_side_2d`]).
+pub const LOCAL_SIDE_2D: &str = "LOCAL_SIDE_2D";
 
 /// The 64-bit integer variant of the shaders (shaders/common/int64.glsl). Every variant gives the
 /// same results, bit for bit; the 64-bit ones are the default where the device has the features
@@ -803,7 +825,29 @@ fn disabled_features(opts: &GpuOptions) -> Result<Vec<String>, GpuError> {
         );
     }
     check_disabled(&disabled)?;
+    // Checked here, where every open and listing starts; `describe` reads it again.
+    workgroup_limit_env()?;
     Ok(disabled)
+}
+
+/// `TEXMAP_MAX_WORKGROUP_INVOCATIONS=N`: report at most `N` for `maxComputeWorkGroupInvocations`
+/// and each axis of `maxComputeWorkGroupSize`, to try what a device at Vulkan's minimum (128)
+/// would do, as `TEXMAP_DISABLE_FEATURES` does for features. Unset or empty: the device's own.
+pub fn workgroup_limit_env() -> Result<Option<u32>, GpuError> {
+    const VAR: &str = "TEXMAP_MAX_WORKGROUP_INVOCATIONS";
+    let Ok(v) = std::env::var(VAR) else {
+        return Ok(None);
+    };
+    if v.trim().is_empty() {
+        return Ok(None);
+    }
+    match v.trim().parse::<u32>() {
+        Ok(n) if n >= 1 => Ok(Some(n)),
+        _ => Err(GpuError::Invalid(format!(
+            "{VAR}={v:?}: expected a number of invocations of at least 1 (e.g. 128, Vulkan's \
+             minimum maxComputeWorkGroupInvocations)"
+        ))),
+    }
 }
 
 /// Every device the loader reports, usable or not, with the default and the one `opts.device`
@@ -1070,6 +1114,9 @@ fn describe(
     let cv = driver.conformance_version;
     let limits = props.limits;
     let on = |f: &str| enabled.has(f);
+    // Validated before any device is described (`disabled_features`).
+    let wg_limit = workgroup_limit_env().ok().flatten();
+    let wg_cap = |x: u32| wg_limit.map_or(x, |n| x.min(n));
     let subgroup_operations = if subgroup
         .supported_stages
         .contains(vk::ShaderStageFlags::COMPUTE)
@@ -1115,8 +1162,8 @@ fn describe(
         min_uniform_buffer_offset_alignment: limits.min_uniform_buffer_offset_alignment,
         max_push_constants_size: limits.max_push_constants_size,
         max_compute_shared_memory_size: limits.max_compute_shared_memory_size,
-        max_compute_work_group_invocations: limits.max_compute_work_group_invocations,
-        max_compute_work_group_size: limits.max_compute_work_group_size,
+        max_compute_work_group_invocations: wg_cap(limits.max_compute_work_group_invocations),
+        max_compute_work_group_size: limits.max_compute_work_group_size.map(wg_cap),
         max_compute_work_group_count: limits.max_compute_work_group_count,
         max_sampler_anisotropy: if on("samplerAnisotropy") {
             limits.max_sampler_anisotropy

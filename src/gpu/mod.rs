@@ -49,7 +49,7 @@ pub use command::SubmitStats;
 pub use debug::DebugSink;
 pub use device::{
     slug, DeviceEntry, DeviceInfo, FeatureState, FloatControls, Int64Variant, INT64_FEATURES,
-    REQUIRED_FEATURES,
+    LOCAL_SIDE_2D, REQUIRED_FEATURES,
 };
 pub use memory::{Buffer, BufferDesc, Image, ImageDesc, ImageDim, MemoryIntent, Sampler};
 pub use pipeline::{Binding, Kernel};
@@ -435,7 +435,12 @@ impl Gpu {
             .iter()
             .map(|(k, v)| (k.to_string(), v.clone()))
             .collect();
-        for (k, v) in self.shared.info.int64_defines() {
+        let info = &self.shared.info;
+        for (k, v) in info
+            .int64_defines()
+            .into_iter()
+            .chain(info.workgroup_defines())
+        {
             if !defines.iter().any(|(d, _)| *d == k) {
                 defines.push((k, v));
             }

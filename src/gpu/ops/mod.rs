@@ -56,6 +56,11 @@ impl ShaderVariant {
     }
 }
 
+/// The shaders whose workgroup size the ops choose from the device's limits when they create
+/// the pipeline: `procedural` (`DeviceInfo::local_side_2d`) and `mip_fused` (`mip::fused_tile`).
+/// A variant of another size is compiled by `texmap shaders`, not held to this device's limits.
+pub const DEVICE_SIZED: &[&str] = &["procedural", "mip_fused"];
+
 /// Every shader variant the ops can request, each op's list made by the same functions that
 /// make its defines when it runs, so the list cannot drift from the ops: every value of every
 /// switch at least once (not every combination). `texmap shaders` and `texmap watch` compile
@@ -74,11 +79,9 @@ impl ShaderVariant {
 /// variants) reaches every `#if` branch a value opens; what it misses is an error only a
 /// combination of two branches makes.
 pub fn variants() -> Vec<ShaderVariant> {
-    let mut all: Vec<(&'static str, Vec<(String, String)>)> = vec![
-        ("procedural", Vec::new()),
-        ("empty", Vec::new()),
-        ("spin", Vec::new()),
-    ];
+    let mut all: Vec<(&'static str, Vec<(String, String)>)> =
+        vec![("empty", Vec::new()), ("spin", Vec::new())];
+    all.extend(procedural::variants());
     all.extend(bake::variants());
     all.extend(mip::variants());
     all.extend(noise::variants());

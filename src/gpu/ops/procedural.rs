@@ -6,8 +6,18 @@ use super::{OpError, OpResult};
 use crate::gpu::{Binding, BufferDesc, Gpu, SubmitStats};
 use crate::params::procedural::ProceduralParams;
 
-/// Workgroup side of `procedural.comp` (16 x 16).
-const LOCAL_SIZE: u32 = 16;
+/// The variants of `procedural.comp`: its workgroup side for 256 invocations and for Vulkan's
+/// minimum of 128 (`DeviceInfo::local_side_2d`; `Gpu::kernel` picks the device's).
+pub fn variants() -> Vec<(&'static str, Vec<(String, String)>)> {
+    [16, 8]
+        .map(|s| {
+            (
+                "procedural",
+                vec![(crate::gpu::LOCAL_SIDE_2D.to_string(), s.to_string())],
+            )
+        })
+        .to_vec()
+}
 
 /// Generates the texture on the GPU: packed RGBA8 (red in the low byte), row 0 first. Stats are
 /// summed over the dispatches.
@@ -20,7 +30,7 @@ pub fn procedural(gpu: &Gpu, p: &ProceduralParams) -> OpResult<(Vec<u32>, Submit
         p.height as u64,
         row_bytes,
         info.max_storage_buffer_range as u64,
-        info.max_compute_work_group_count[1].saturating_mul(LOCAL_SIZE),
+        info.max_compute_work_group_count[1].saturating_mul(info.local_side_2d()),
     )?;
     let mut texels = Vec::with_capacity(p.width as usize * p.height as usize);
     let mut total: Option<SubmitStats> = None;
