@@ -110,8 +110,19 @@ impl DriverPolicy {
     /// SwiftShader (Subzero), from its code where texmap's cases showed a difference, the
     /// spec's minimums elsewhere.
     ///
-    /// - `depth_ulps`, `uv_ulps` 64 and `lambert_ulps` 6: [`Self::spec_fallback`]'s (its
-    ///   rasterizer's arithmetic is not counted).
+    /// - `depth_ulps` 32, counted from its code (src/Pipeline/VertexRoutine.cpp,
+    ///   SetupRoutine.cpp, PixelRoutine.cpp, src/Device/QuadRasterizer.cpp): each vertex depth
+    ///   from the compute plane's 4 steps (4u), divided by `w` as `pos.z * (1.0f / w)` (two
+    ///   correctly rounded steps, 2u); the setup's differences `z1 - z0`, `z2 - z0` (1u), the
+    ///   area `x1 y2 - x2 y1` from positions on the 1/16 grid (exact as floats; two products and
+    ///   a difference, 3u, which cancel in a sliver as lavapipe's do), `depthRange / area` (1u),
+    ///   `A = (y2 z1 - y1 z2) D` and `B` likewise (4u), `C = z0 range + near` (2u); the
+    ///   evaluation `C + y B` then `mulAdd(x, A, .)` at the pixel centre relative to vertex 0
+    ///   (4u, fused or not). 21u in all, rounded up to the next power of two as lavapipe's 22u
+    ///   is: 32.
+    /// - `uv_ulps` 64 and `lambert_ulps` 6: [`Self::spec_fallback`]'s. Its perspective divide
+    ///   takes `reciprocal(w)`, an approximate reciprocal refined by Newton-Raphson whose error
+    ///   texmap has not counted, so the attribute bound stays the spec's.
     /// - `lambda_slack` [`SWIFTSHADER_LAMBDA_SLACK`]: its `log2sqrt` chord, up to 0.0215
     ///   levels low.
     /// - `mip_lerp` 4/65280 on its 16-bit path: it weights each level by a 16-bit fraction of
@@ -121,7 +132,7 @@ impl DriverPolicy {
     ///   inside the per-level f32 slack.
     pub const SWIFTSHADER: DriverPolicy = DriverPolicy {
         name: "SwiftShader (GOOGLE_SWIFTSHADER)",
-        depth_ulps: 64.0,
+        depth_ulps: 32.0,
         uv_ulps: 64.0,
         lambert_ulps: 6.0,
         lambda_slack: SWIFTSHADER_LAMBDA_SLACK,
