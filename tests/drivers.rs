@@ -678,3 +678,54 @@ fn a_128_invocation_device_specialises_the_256_invocation_shaders() {
         "{text}"
     );
 }
+
+/// The probes behind the README's Drivers table, on both drivers: the mip lerp weight's grid
+/// (lavapipe's 8-bit blend on rgba8, SwiftShader's truncated 16-bit weights), the anisotropic
+/// distances reported, and SwiftShader's large-coordinate overflow an expected failure only
+/// where its expectations say so.
+#[test]
+fn the_probes_measure_each_drivers_freedom() {
+    devices();
+    for (device, expectations, lerp) in [
+        (
+            "llvmpipe",
+            "tools/lavapipe-expectations.txt",
+            "8 bits (step 3.921568e-3)",
+        ),
+        (
+            "swiftshader",
+            "tools/swiftshader-expectations.txt",
+            "16 bits (step 1.531839e-5), truncated",
+        ),
+    ] {
+        let d = temp_dir("drivers-probes");
+        let exp = concat!(env!("CARGO_MANIFEST_DIR"), "/").to_string() + expectations;
+        let o = texmap(&[
+            "--validation",
+            "--device",
+            device,
+            "conformance",
+            "--filter",
+            "probes/",
+            "--expectations",
+            &exp,
+            "--strict",
+            "--report",
+            d.to_str().unwrap(),
+        ]);
+        let text = output_text(&o);
+        assert_eq!(o.status.code(), Some(0), "{device}: {text}");
+        let report = std::fs::read_to_string(d.join("report.txt")).unwrap();
+        assert!(report.contains(lerp), "{device}: {report}");
+        assert!(
+            report.contains("ratio 8: anisotropic max"),
+            "{device}: {report}"
+        );
+        let expected = if device == "swiftshader" { 2 } else { 0 };
+        assert!(
+            text.contains(&format!("({expected} expected failures")),
+            "{device}: {text}"
+        );
+        std::fs::remove_dir_all(d).ok();
+    }
+}
