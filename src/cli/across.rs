@@ -235,7 +235,18 @@ where
     crate::texture::save_image(&field_image(&reference), &file("reference.png"))?;
     let mut runs: Vec<DeviceRun> = Vec::new();
     for t in targets {
-        let gpu = ctx.gpu_on(Some(&t.spec))?;
+        // A device that cannot be opened is that device's failure; the others still run.
+        let gpu = match ctx.gpu_on(Some(&t.spec)) {
+            Ok(g) => g,
+            Err(e) => {
+                say(format!(
+                    "{}: FAIL: cannot run on this device: {e:#}",
+                    t.label
+                ))?;
+                outcome = Outcome::Failure;
+                continue;
+            }
+        };
         let info = gpu.info();
         if let Some(why) = op::driver_unsupported(params, dims, info) {
             say(format!("{}: FAIL: cannot run this mode: {why}", t.label))?;
