@@ -31,7 +31,9 @@ use crate::gpu::ops::raster::{self as op, RasterTexture};
 use crate::gpu::ops::{raster_app, raster_driver};
 use crate::gpu::Gpu;
 use crate::mesh::Mesh;
-use crate::params::raster::{setup, setup_with_bits, Cull, Interpolation, Mapping, RasterParams, RasterTri, Scene};
+use crate::params::raster::{
+    setup, setup_with_bits, Cull, Interpolation, Mapping, RasterParams, RasterTri, Scene,
+};
 use crate::texture::{Format, Texture2D};
 
 /// `(segments, rings, side)`: `sphere:362,182` has `362 * (2 * 182 - 2) = 131044` triangles
