@@ -8,7 +8,8 @@
 // barycentrics' analytic derivatives (below), and the chain sampled at them (common/lod.glsl).
 // The CPU twin is reference::raster::resolve; the error bound is INTERP_ULPS
 // (src/params/raster.rs). With COLOR_ONLY defined (ops::raster::Outputs::Color) only the
-// colour is written, and the normal read only for the light.
+// colour is written, and the normal read only for the light. With BUMP (common/bump.glsl) a
+// height or normal map perturbs the normal, which is what the normal output holds.
 #extension GL_GOOGLE_include_directive : require
 #extension GL_EXT_samplerless_texture_functions : require
 #extension GL_EXT_control_flow_attributes : require
@@ -124,6 +125,14 @@ void main() {
             n += b[k] * vec3(tris[r].normal[3u * k], tris[r].normal[3u * k + 1u], tris[r].normal[3u * k + 2u]);
         }
     }
+#ifdef BUMP
+    // The tangent interpolated like the normal; the record's sign.
+    bump_tangent = vec4(0.0);
+    [[unroll]] for (uint k = 0u; k < 3u; ++k) {
+        bump_tangent.xyz += b[k] * tangents[3u * r + k].xyz;
+    }
+    bump_tangent.w = tangents[3u * r].w;
+#endif
 #ifdef LOD
     // The attributes' gradients by the same weights' derivatives, through the mapping, times
     // the uv scale.

@@ -24,5 +24,6 @@ pub mod points;
 pub mod reference;
 pub mod scene;
 pub mod shader;
+pub mod tangent;
 pub mod testing;
 pub mod texture;

@@ -170,6 +170,11 @@ vec3 unit_normal(vec3 n) {
     return l2 > 0.0 ? n * inversesqrt(l2) : vec3(0.0, 0.0, 1.0);
 }
 
+#ifdef BUMP
+// Bump and normal maps perturb the shading normal (compute only: the oracle refuses them).
+#include "common/bump.glsl"
+#endif
+
 // The Lambert factor of unit normal n applied to colour c (none without light).
 vec4 lit(vec4 c, vec3 n) {
     if (pc.light != 0u) {
@@ -184,6 +189,9 @@ vec4 lit(vec4 c, vec3 n) {
 vec4 shade(inout vec2 uv, inout vec3 n, vec3 pos) {
     uv = map_uv(uv, pos) * pc.light_dir.w;
     n = unit_normal(n);
+#ifdef BUMP
+    n = bump_normal(n, uv);
+#endif
 #ifdef SOLID_NOISE
     precise vec3 q = pos * pc.light_dir.w;
     vec4 c = solid_colour(q);

@@ -5,6 +5,7 @@
 //! A feature adds `pub fn cases() -> Vec<Case>` in `src/cases/<feature>.rs` and one line to
 //! [`all`]. Case names are `<feature>/<what>`.
 
+pub mod bump;
 pub mod lod;
 pub mod mip;
 pub mod noise;

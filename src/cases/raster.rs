@@ -87,8 +87,38 @@ pub fn check_frame_with(
     c: &Frame,
     vis: &[u64],
 ) -> Result<()> {
+    check_frame_inner(r, tris, params, shading, None, g, c, vis)
+}
+
+/// [`check_frame_with`] for a frame shaded with a bump or normal map: the same checks, the
+/// normals (the perturbed ones) held to [`crate::reference::bump::normal_bound`] instead
+/// ([`super::bump::check_normals`]); the colour, as everywhere, at the GPU's own normal.
+#[allow(clippy::too_many_arguments)]
+pub fn check_frame_bump(
+    r: &mut CaseResult,
+    tris: &[RasterTri],
+    params: &RasterParams,
+    shading: Shading,
+    bump: &crate::params::bump::Bump,
+    g: &RasterOutput,
+    c: &Frame,
+    vis: &[u64],
+) -> Result<()> {
+    check_frame_inner(r, tris, params, shading, Some(bump), g, c, vis)
+}
+
+#[allow(clippy::too_many_arguments)]
+fn check_frame_inner(
+    r: &mut CaseResult,
+    tris: &[RasterTri],
+    params: &RasterParams,
+    shading: Shading,
+    bump: Option<&crate::params::bump::Bump>,
+    g: &RasterOutput,
+    c: &Frame,
+    vis: &[u64],
+) -> Result<()> {
     let (w, h) = (params.width, params.height);
-    let n = w as usize * h as usize;
     let ids = |v: &[u32]| {
         Field::new(w, h, 1, v.iter().map(|&x| x as f64).collect())
             .with_range(0.0, tris.last().map_or(1.0, |t| t.id as f64 + 1.0))
@@ -138,6 +168,39 @@ pub fn check_frame_with(
             why: "per pixel: INTERP_ULPS u times the largest vertex attribute, through the mapping".into(),
         },
     )?;
+    if let Some(b) = bump {
+        super::bump::check_normals(r, tris, params, b, g, c)?;
+    } else {
+        check_normals(r, tris, params, g, c)?;
+    }
+    if !c.grad.is_empty() {
+        check_grads(r, tris, params, g, c)?;
+    }
+    let background: Vec<bool> = c.record.iter().map(|&r| r == u32::MAX).collect();
+    check_colour(
+        r,
+        "colour: GPU vs the reference sampler at the GPU's uv (sampler bounds x Lambert factor; wireframe pixels exact)",
+        tris,
+        params,
+        shading,
+        g,
+        &background,
+        Some(&c.record),
+        GLSL_LAMBERT_ULPS * U,
+        |i| c.color[i],
+    )
+}
+
+/// The GPU's unit normals against the reference's, per pixel within the interpolation bound.
+fn check_normals(
+    r: &mut CaseResult,
+    tris: &[RasterTri],
+    params: &RasterParams,
+    g: &RasterOutput,
+    c: &Frame,
+) -> Result<()> {
+    let (w, h) = (params.width, params.height);
+    let n = w as usize * h as usize;
     // Normals: the interpolated normal's error (INTERP_ULPS u max|n_i|) grows by 1/|n| when
     // normalised, plus inversesqrt (2 ulp) and the product (1 rounding): 6u.
     let mode = cpu::interpolation_of(params);
@@ -179,22 +242,6 @@ pub fn check_frame_with(
             hi: nf(nhi),
             why: "per pixel, from the interpolation bound".into(),
         },
-    )?;
-    if !c.grad.is_empty() {
-        check_grads(r, tris, params, g, c)?;
-    }
-    let background: Vec<bool> = c.record.iter().map(|&r| r == u32::MAX).collect();
-    check_colour(
-        r,
-        "colour: GPU vs the reference sampler at the GPU's uv (sampler bounds x Lambert factor; wireframe pixels exact)",
-        tris,
-        params,
-        shading,
-        g,
-        &background,
-        Some(&c.record),
-        GLSL_LAMBERT_ULPS * U,
-        |i| c.color[i],
     )
 }
 

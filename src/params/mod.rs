@@ -1,6 +1,7 @@
 //! Plain-data parameter structs, one per feature, shared by the GPU op (push constants or a
 //! uniform) and the CPU reference, so the two cannot drift apart.
 
+pub mod bump;
 pub mod lod;
 pub mod mip;
 pub mod noise;

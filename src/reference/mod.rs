@@ -1,6 +1,7 @@
 //! The CPU reference: each feature written from the spec in f64, no `unsafe`, no GPU types.
 
 pub mod bake;
+pub mod bump;
 pub mod lod;
 pub mod mip;
 pub mod noise;

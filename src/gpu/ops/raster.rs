@@ -33,6 +33,74 @@ pub struct RasterTexture {
     volume: bool,
     /// Sampling across the image's levels ([`upload_texture_lod`]).
     lod: Option<LodParams>,
+    /// A bump or normal map ([`attach_bump`]).
+    bump: Option<GpuBump>,
+}
+
+/// A bump or normal map on the GPU: the map, the records' tangents and the block's contents
+/// (its origin filled in from the frame's sampler by [`prepare_with`]).
+struct GpuBump {
+    image: Image,
+    tangents: Buffer,
+    /// Tangents uploaded (three a record).
+    count: usize,
+    block: crate::params::bump::BumpBlock,
+}
+
+/// Bindings of a bump map in `raster_resolve.comp` (`shaders/common/bump.glsl`).
+const BUMP_MAP_BINDING: u32 = 13;
+const BUMP_TANGENTS_BINDING: u32 = 14;
+const BUMP_BLOCK_BINDING: u32 = 15;
+
+/// Adds `bump` (its map and its records' tangents) to `tex`: the resolve pass then runs its
+/// `BUMP` variant, which perturbs the shading normal. The records rendered with `tex` must be
+/// those `bump.tangents` were made for ([`prepare_with`] checks the count).
+pub fn attach_bump(
+    gpu: &Gpu,
+    tex: &mut RasterTexture,
+    bump: &crate::params::bump::Bump,
+) -> OpResult<()> {
+    ensure_op!(
+        "raster",
+        !tex.volume && tex.solid.is_none() && tex.lod.is_none(),
+        "render: {} is for image textures sampled at the base level (not a solid mapping or \
+         LOD)",
+        bump.kind.flag()
+    );
+    let m = &bump.map;
+    super::check_image_extent(
+        gpu,
+        "raster",
+        &format!("{} map {}x{}", bump.kind.flag(), m.width, m.height),
+        &[m.width, m.height],
+        2,
+    )?;
+    let image = gpu.create_image(&ImageDesc {
+        name: "raster bump map".into(),
+        dim: ImageDim::D2,
+        extent: [m.width, m.height, 1],
+        format: super::sample2d::fetch_format(Format::Rgba8),
+        mip_levels: 1,
+        usage: vk::ImageUsageFlags::SAMPLED,
+    })?;
+    gpu.upload_image(&image, 0, &m.data)?;
+    let dummy = [[0.0f32; 4]];
+    let tangents = gpu.upload_buffer(
+        "raster tangents",
+        vk::BufferUsageFlags::STORAGE_BUFFER,
+        if bump.tangents.is_empty() {
+            &dummy[..]
+        } else {
+            &bump.tangents
+        },
+    )?;
+    tex.bump = Some(GpuBump {
+        image,
+        tangents,
+        count: bump.tangents.len(),
+        block: bump.block(false),
+    });
+    Ok(())
 }
 
 impl RasterTexture {
@@ -66,6 +134,7 @@ fn resolve_defines(
     color_only: bool,
     lod: Option<&LodParams>,
     solid: Option<(u32, BaseNoise)>,
+    bump: bool,
 ) -> Vec<(String, String)> {
     let mut defines = sampler.defines(if volume { 3 } else { 2 });
     defines.push(("FORMAT".into(), (format as u32).to_string()));
@@ -82,6 +151,9 @@ fn resolve_defines(
         defines.push(("SOLID_NOISE".into(), "1".into()));
         defines.push(("KIND".into(), kind.to_string()));
         defines.push(("BASE".into(), (base as u32).to_string()));
+    }
+    if bump {
+        defines.push(("BUMP".into(), "1".into()));
     }
     defines
 }
@@ -111,7 +183,7 @@ pub(super) fn variants() -> Vec<(&'static str, Vec<(String, String)>)> {
         let mut push = |format, volume, lod, solid| {
             out.push((
                 "raster_resolve",
-                resolve_defines(&sampler, format, volume, color_only, lod, solid),
+                resolve_defines(&sampler, format, volume, color_only, lod, solid, false),
             ))
         };
         for format in [
@@ -138,6 +210,13 @@ pub(super) fn variants() -> Vec<(&'static str, Vec<(String, String)>)> {
                     push(Format::R32f, false, None, Some((kind as u32, base)));
                 }
             }
+        }
+        // Bump and normal maps (image textures at the base level).
+        for format in [Format::Rgba8, Format::Rgba8Srgb] {
+            out.push((
+                "raster_resolve",
+                resolve_defines(&sampler, format, false, color_only, None, None, true),
+            ));
         }
     }
     out
@@ -308,6 +387,7 @@ fn upload_image(
         solid: None,
         volume,
         lod: None,
+        bump: None,
     })
 }
 
@@ -383,6 +463,7 @@ pub struct Prepared {
     work: Buffer,
     defines: Vec<(String, String)>,
     outputs: Outputs,
+    bump_block: Option<Buffer>,
 }
 
 /// [`prepare_with`] every output.
@@ -521,12 +602,35 @@ pub fn prepare_with(
         outputs == Outputs::Color,
         tex.lod.as_ref(),
         tex.solid.as_ref().map(|s| (s.kind, s.base)),
+        tex.bump.is_some(),
     );
     ensure_op!(
         "raster",
         (tex.volume || tex.solid.is_some()) == (params.mapping == Mapping::Solid as u32),
         "render: the solid mapping needs a volume or noise texture, and they need it"
     );
+    let bump_block = match &tex.bump {
+        Some(b) => {
+            ensure_op!(
+                "raster",
+                b.count == 3 * tris.len(),
+                "render: {} tangents for {} records (three a record)",
+                b.count,
+                tris.len()
+            );
+            let flip = params.sampler.origin == crate::params::sampler::ORIGIN_LOWER_LEFT;
+            let block = crate::params::bump::BumpBlock {
+                flip: flip as u32,
+                ..b.block
+            };
+            Some(gpu.upload_buffer(
+                "raster bump block",
+                vk::BufferUsageFlags::STORAGE_BUFFER,
+                std::slice::from_ref(&block),
+            )?)
+        }
+        None => None,
+    };
     let mut grads = None;
     if tex.lod.is_some() && outputs == Outputs::All {
         grads = Some(gpu.create_buffer(&BufferDesc::storage("raster gradients", pixels * 16))?);
@@ -542,6 +646,7 @@ pub fn prepare_with(
         work: work_buf,
         defines,
         outputs,
+        bump_block,
     })
 }
 
@@ -602,6 +707,11 @@ impl Prepared {
                 SOLID_TABLE_BINDING,
             ));
             bindings.push(Binding::Buffer(SOLID_BLOCK_BINDING, &s.block));
+        }
+        if let (Some(b), Some(block)) = (&tex.bump, &self.bump_block) {
+            bindings.push(Binding::SampledImage(BUMP_MAP_BINDING, &b.image));
+            bindings.push(Binding::Buffer(BUMP_TANGENTS_BINDING, &b.tangents));
+            bindings.push(Binding::Buffer(BUMP_BLOCK_BINDING, block));
         }
         let resolve_ms = ms(gpu.dispatch_threads(
             &kernel,

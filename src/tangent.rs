@@ -1,0 +1,214 @@
+//! Tangent frames for bump and normal mapping ([`crate::params::bump`]): per-corner tangents of
+//! a [`Mesh`] from its uv by MikkTSpace (the `mikktspace` crate, the tangent basis glTF and the
+//! common bakers assume), or given ones (a glTF `TANGENT` attribute), and the per-record
+//! tangents the resolve pass reads (three a record, beside the records rather than inside
+//! them, so [`RasterTri`] and everything sized by it stays as it is).
+
+use anyhow::{bail, ensure, Result};
+
+use crate::mesh::Mesh;
+use crate::params::raster::RasterTri;
+
+/// One tangent per corner of each mesh triangle: `xyz` (unit, in the surface along +u) and the
+/// bitangent sign `w` (`B = w cross(N, T)` runs along +v), as MikkTSpace and glTF define them.
+pub type CornerTangents = Vec<[[f32; 4]; 3]>;
+
+struct Geometry<'a> {
+    mesh: &'a Mesh,
+    out: &'a mut CornerTangents,
+}
+
+impl mikktspace::Geometry for Geometry<'_> {
+    fn num_faces(&self) -> usize {
+        self.mesh.indices.len()
+    }
+    fn num_vertices_of_face(&self, _face: usize) -> usize {
+        3
+    }
+    fn position(&self, face: usize, vert: usize) -> [f32; 3] {
+        self.mesh.positions[self.mesh.indices[face][vert] as usize]
+    }
+    fn normal(&self, face: usize, vert: usize) -> [f32; 3] {
+        self.mesh.normals[self.mesh.indices[face][vert] as usize]
+    }
+    fn tex_coord(&self, face: usize, vert: usize) -> [f32; 2] {
+        self.mesh.uvs[self.mesh.indices[face][vert] as usize]
+    }
+    fn set_tangent_encoded(&mut self, tangent: [f32; 4], face: usize, vert: usize) {
+        self.out[face][vert] = tangent;
+    }
+}
+
+/// Twice the uv area of triangle `t` of `mesh` (f64, signed).
+fn uv_area(mesh: &Mesh, t: [u32; 3]) -> f64 {
+    let uv = t.map(|i| mesh.uvs[i as usize].map(f64::from));
+    (uv[1][0] - uv[0][0]) * (uv[2][1] - uv[0][1]) - (uv[2][0] - uv[0][0]) * (uv[1][1] - uv[0][1])
+}
+
+/// MikkTSpace tangents of `mesh` (named `what` in errors), one per triangle corner. Refused
+/// when no triangle has a uv area (a mesh without texture coordinates: an OBJ without `vt`
+/// reads as all zeros), since then no tangent exists anywhere; triangles whose own uv area is
+/// 0 get MikkTSpace's fallback.
+pub fn mikktspace(mesh: &Mesh, what: &str) -> Result<CornerTangents> {
+    ensure!(
+        mesh.indices.iter().any(|&t| uv_area(mesh, t) != 0.0),
+        "{what}: the mesh has no texture coordinates (every triangle's uv area is 0), and bump \
+         and normal maps take their tangents from the uv"
+    );
+    let mut out = vec![[[1.0, 0.0, 0.0, 1.0]; 3]; mesh.indices.len()];
+    let ok = mikktspace::generate_tangents(&mut Geometry {
+        mesh,
+        out: &mut out,
+    });
+    ensure!(
+        ok,
+        "{what}: MikkTSpace could not compute the mesh's tangents"
+    );
+    for (k, c) in out.iter_mut().enumerate() {
+        for t in c.iter_mut() {
+            ensure!(
+                t.iter().all(|x| x.is_finite()),
+                "{what}: triangle {k}: MikkTSpace gave a non-finite tangent {t:?}"
+            );
+            // The sign exactly +-1 (both backends read it as given).
+            t[3] = if t[3] < 0.0 { -1.0 } else { 1.0 };
+        }
+    }
+    Ok(out)
+}
+
+/// Per-vertex tangents (`xyz`, sign `w`: a glTF `TANGENT` attribute) as corner tangents of
+/// `mesh`, checked finite with `w` = +-1 (glTF's rule).
+pub fn from_vertices(mesh: &Mesh, tangents: &[[f32; 4]], what: &str) -> Result<CornerTangents> {
+    ensure!(
+        tangents.len() == mesh.positions.len(),
+        "{what}: {} tangents for {} vertices",
+        tangents.len(),
+        mesh.positions.len()
+    );
+    for (i, t) in tangents.iter().enumerate() {
+        if !t.iter().all(|x| x.is_finite()) || (t[3] != 1.0 && t[3] != -1.0) {
+            bail!("{what}: vertex {i}: TANGENT {t:?} is not finite with w = 1 or -1");
+        }
+    }
+    Ok(mesh
+        .indices
+        .iter()
+        .map(|t| t.map(|i| tangents[i as usize]))
+        .collect())
+}
+
+/// The tangents of every record (three each, in the record's vertex order), from the corner
+/// tangents of the mesh triangle it came from. A record vertex at a corner's position takes
+/// that corner's tangent; one that clipping made (inside an edge) the tangents interpolated
+/// by its barycentric coordinates in the mesh triangle, solved from the positions in f64
+/// (the setup interpolated the position with the same weights). The sign `w` is one per mesh
+/// triangle (that of the sum of its corners' signs), so the two backends never meet a sign
+/// change inside a triangle.
+pub fn record_tangents(
+    mesh: &Mesh,
+    corners: &CornerTangents,
+    tris: &[RasterTri],
+) -> Result<Vec<[f32; 4]>> {
+    ensure!(
+        corners.len() == mesh.indices.len(),
+        "{} corner tangents for {} triangles",
+        corners.len(),
+        mesh.indices.len()
+    );
+    let mut out = Vec::with_capacity(3 * tris.len());
+    for r in tris {
+        let k = r.id as usize;
+        ensure!(
+            k < mesh.indices.len(),
+            "record of triangle {k}: no such triangle"
+        );
+        let p = mesh.indices[k].map(|i| mesh.positions[i as usize]);
+        let c = corners[k];
+        let sign = if c[0][3] + c[1][3] + c[2][3] < 0.0 {
+            -1.0
+        } else {
+            1.0
+        };
+        for v in r.pos {
+            let t = match (0..3).find(|&j| p[j] == v) {
+                Some(j) => [c[j][0], c[j][1], c[j][2]],
+                None => {
+                    let b = barycentric(p, v);
+                    std::array::from_fn(|a| {
+                        (b[0] * c[0][a] as f64 + b[1] * c[1][a] as f64 + b[2] * c[2][a] as f64)
+                            as f32
+                    })
+                }
+            };
+            out.push([t[0], t[1], t[2], sign]);
+        }
+    }
+    Ok(out)
+}
+
+/// The barycentric coordinates of `v` in triangle `p` (least squares in its plane; a
+/// degenerate triangle gives vertex 0's).
+fn barycentric(p: [[f32; 3]; 3], v: [f32; 3]) -> [f64; 3] {
+    let d = |a: [f32; 3], b: [f32; 3]| -> [f64; 3] {
+        std::array::from_fn(|i| a[i] as f64 - b[i] as f64)
+    };
+    let dot = |a: [f64; 3], b: [f64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+    let (e1, e2, e) = (d(p[1], p[0]), d(p[2], p[0]), d(v, p[0]));
+    let (a, b, c) = (dot(e1, e1), dot(e1, e2), dot(e2, e2));
+    let det = a * c - b * b;
+    if det <= 0.0 || !det.is_finite() {
+        return [1.0, 0.0, 0.0];
+    }
+    let (r1, r2) = (dot(e, e1), dot(e, e2));
+    let b1 = (c * r1 - b * r2) / det;
+    let b2 = (a * r2 - b * r1) / det;
+    [1.0 - b1 - b2, b1, b2]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_uv_aligned_quad_has_tangent_plus_x() {
+        let mesh = Mesh {
+            positions: vec![
+                [0.0, 0.0, 0.0],
+                [1.0, 0.0, 0.0],
+                [1.0, 1.0, 0.0],
+                [0.0, 1.0, 0.0],
+            ],
+            normals: vec![[0.0, 0.0, 1.0]; 4],
+            uvs: vec![[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]],
+            indices: vec![[0, 1, 2], [0, 2, 3]],
+        };
+        let t = mikktspace(&mesh, "quad").unwrap();
+        for c in t.iter().flatten() {
+            assert!((c[0] - 1.0).abs() < 1e-6 && c[1].abs() < 1e-6 && c[2].abs() < 1e-6);
+            assert_eq!(c[3], 1.0, "B = cross(N, T) = +y = +v");
+        }
+    }
+
+    #[test]
+    fn no_uv_is_refused_by_name() {
+        let mesh = Mesh {
+            positions: vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 1.0, 0.0]],
+            normals: vec![[0.0, 0.0, 1.0]; 3],
+            uvs: vec![[0.0, 0.0]; 3],
+            indices: vec![[0, 1, 2]],
+        };
+        let e = mikktspace(&mesh, "mesh flat.obj").unwrap_err().to_string();
+        assert!(
+            e.contains("flat.obj") && e.contains("no texture coordinates"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn barycentric_recovers_an_edge_point() {
+        let p = [[0.0, 0.0, 0.0], [2.0, 0.0, 0.0], [0.0, 2.0, 1.0]];
+        let b = barycentric(p, [1.0, 0.0, 0.0]);
+        assert!((b[0] - 0.5).abs() < 1e-12 && (b[1] - 0.5).abs() < 1e-12 && b[2].abs() < 1e-12);
+    }
+}
