@@ -18,6 +18,7 @@ pub mod lod;
 pub mod mip;
 pub mod noise;
 pub mod render;
+pub mod render_bump;
 pub mod render_scene;
 pub mod sample;
 pub mod sampling;

@@ -92,6 +92,22 @@ pub struct Args {
     /// or R,G,B,A (linear).
     #[arg(long, default_value = "opaque-black")]
     pub background: String,
+    /// A height map (an image file; its red channel, a grey map's grey) perturbing the shading
+    /// normal by its gradient, after Blinn 1978, in the tangent frame from the mesh's uv
+    /// (MikkTSpace); `--mapping uv` only, not the driver backend.
+    #[arg(long, value_name = "HEIGHT.png")]
+    pub bump: Option<String>,
+    /// The height of a height-map step of 1, in texel widths (`N' = normalize(N - S (dh/du T +
+    /// dh/dv B))`, the gradient in texels).
+    #[arg(long, default_value_t = 1.0, allow_hyphen_values = true)]
+    pub bump_scale: f64,
+    /// A tangent-space normal map (an image file, glTF's convention: `N' = normalize(T x S + B y
+    /// S + N z)`, `(x, y, z) = 2 texel - 1`); `--mapping uv` only, not the driver backend.
+    #[arg(long, value_name = "FILE.png")]
+    pub normal_map: Option<String>,
+    /// The normal map's scale `S` (glTF's normalTexture.scale).
+    #[arg(long, default_value_t = 1.0, allow_hyphen_values = true)]
+    pub normal_scale: f64,
     /// Multiplies the texture coordinates (tiling).
     #[arg(long, default_value_t = 1.0, allow_hyphen_values = true)]
     pub uv_scale: f64,
@@ -284,7 +300,8 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
         return Err(usage(anyhow!("--format r8 is for volumes only")));
     }
     let (what, ext) = output_flags(args)?;
-    let backends = backend_flags(args)?;
+    let mut backends = backend_flags(args)?;
+    let bump_map = super::render_bump::flags(args, mapping, &mut backends)?;
     // Sized before anything is built: the mesh from its counts (an OBJ by a pre-scan), the
     // texture from its spec or header, the frames from the size; once more with the exact
     // records and work list after the setup.
@@ -324,7 +341,20 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
         params.wire = 1;
         params.wire_color = u32::from_le_bytes(b);
     }
+    let corners = match &bump_map {
+        Some(_) => Some(super::render_bump::corners(args, &mesh)?),
+        None => None,
+    };
+    let bump_mesh = corners.as_ref().map(|_| mesh.clone());
     let tris = setup_records(args, ctx, gpu.as_ref(), mesh, &scene, &backends, &mut plan)?;
+    let bump = match (bump_map, &bump_mesh, &corners) {
+        (Some(mut b), Some(m), Some(c)) => {
+            b.tangents = crate::tangent::record_tangents(m, c, &tris)?;
+            Some(b)
+        }
+        _ => None,
+    };
+    drop(bump_mesh);
     let gpu_frame = match &gpu {
         Some(g) if backends.contains(&"gpu") => Some(run_gpu(
             g,
@@ -336,10 +366,11 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
             lod.as_ref(),
             shading,
             &cpu_chain,
+            bump.as_ref(),
         )?),
         _ => None,
     };
-    let cpu_frame = cpu_frame(&backends, &tris, (w, h), &params, shading)?;
+    let cpu_frame = cpu_frame(&backends, &tris, (w, h), &params, shading, bump.as_ref())?;
     let driver_frame = match &gpu {
         Some(g) if backends.contains(&"driver") => run_driver(
             g,
@@ -360,6 +391,7 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
         &params,
         &tex,
         shading,
+        bump.as_ref(),
         gpu_frame.as_ref(),
         cpu_frame.as_ref(),
         driver_frame.as_ref(),
@@ -468,8 +500,9 @@ fn run_gpu(
     lod: Option<&LodParams>,
     shading: cpu::Shading,
     cpu_chain: &[Texture2D],
+    bump: Option<&crate::params::bump::Bump>,
 ) -> Result<op::RasterOutput> {
-    let gtex = match (lod, shading) {
+    let mut gtex = match (lod, shading) {
         (Some(l), _) => {
             // The GPU's own chain from the mip op (RGBA8: checked against the CPU's).
             let mut r = CaseResult::new();
@@ -484,6 +517,9 @@ fn run_gpu(
         }
         (None, s) => crate::cases::raster::upload_shading(g, s).map_err(super::classify)?,
     };
+    if let Some(b) = bump {
+        op::attach_bump(g, &mut gtex, b).map_err(super::op_error)?;
+    }
     let prepared = op::prepare(g, tris, params, &gtex)?;
     let mut times = Vec::new();
     for _ in 0..args.runs.max(1) {
@@ -527,6 +563,7 @@ pub(super) fn verdicts(
     params: &RasterParams,
     tex: &Texture2D,
     shading: cpu::Shading,
+    bump: Option<&crate::params::bump::Bump>,
     gpu_frame: Option<&op::RasterOutput>,
     cpu_frame: Option<&(cpu::Frame, Vec<u64>)>,
     driver_frame: Option<&op::RasterOutput>,
@@ -552,7 +589,12 @@ pub(super) fn verdicts(
     }
     if let (Some(g), Some((c, vis))) = (gpu_frame, cpu_frame) {
         let mut r = CaseResult::new();
-        check_frame_with(&mut r, tris, params, shading, g, c, vis)?;
+        match bump {
+            Some(b) => {
+                crate::cases::raster::check_frame_bump(&mut r, tris, params, shading, b, g, c, vis)?
+            }
+            None => check_frame_with(&mut r, tris, params, shading, g, c, vis)?,
+        }
         for chk in &r.checks {
             outln!("{prefix}gpu vs cpu: {}", chk.comparison)?;
             if !chk.comparison.passed {
@@ -991,12 +1033,16 @@ pub(super) fn cpu_frame(
     (w, h): (u32, u32),
     params: &RasterParams,
     shading: cpu::Shading,
+    bump: Option<&crate::params::bump::Bump>,
 ) -> Result<Option<(cpu::Frame, Vec<u64>)>> {
     if !backends.contains(&"cpu") {
         return Ok(None);
     }
     let vis = cpu::visibility(tris, w, h);
-    let f = cpu::resolve_with(tris, &vis, params, shading)?;
+    let f = match bump {
+        Some(b) => crate::reference::bump::resolve(tris, &vis, params, shading, b)?,
+        None => cpu::resolve_with(tris, &vis, params, shading)?,
+    };
     Ok(Some((f, vis)))
 }
 

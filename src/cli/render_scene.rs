@@ -396,7 +396,7 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
             )?;
             gpu_frame = Some(out);
         }
-        let cpu_frame = super::render::cpu_frame(&backends, &tris, (w, h), &params, shading)?;
+        let cpu_frame = super::render::cpu_frame(&backends, &tris, (w, h), &params, shading, None)?;
         let driver_frame = match &gpu {
             Some(g) if backends.contains(&"driver") => {
                 outln!("{label}:")?;
@@ -411,6 +411,7 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
             &params,
             tex,
             shading,
+            None,
             gpu_frame.as_ref(),
             cpu_frame.as_ref(),
             driver_frame.as_ref(),

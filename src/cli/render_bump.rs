@@ -1,0 +1,77 @@
+//! `texmap render --bump HEIGHT.png` and `--normal-map FILE.png`: the flags checked and the
+//! map loaded ([`flags`]), the mesh's MikkTSpace tangents ([`corners`]); `render.rs` and
+//! `render_scene.rs` pass the result to the GPU op ([`crate::gpu::ops::raster::attach_bump`]),
+//! the CPU reference ([`crate::reference::bump::resolve`]) and the checks
+//! ([`crate::cases::raster::check_frame_bump`]).
+
+use anyhow::{anyhow, Context, Result};
+
+use super::render::Args;
+use super::usage;
+use crate::mesh::Mesh;
+use crate::params::bump::{Bump, BumpKind};
+use crate::params::raster::Mapping;
+use crate::texture::{Format, Texture2D};
+
+/// The map the flags ask for (`None` without `--bump` or `--normal-map`), loaded as RGBA8
+/// linear data, its scale checked (usage errors naming the flag and the file). The driver
+/// oracle has no bump mapping: asked for by `--backend` it is refused by name; under
+/// `--compare` without `--backend` it is skipped, and says so.
+pub fn flags(
+    args: &Args,
+    mapping: Mapping,
+    backends: &mut Vec<&'static str>,
+) -> Result<Option<Bump>> {
+    let (kind, path, scale) = match (&args.bump, &args.normal_map) {
+        (None, None) => return Ok(None),
+        (Some(_), Some(_)) => {
+            return Err(usage(anyhow!(
+                "--bump and --normal-map: one perturbation at a time (a normal map already \
+                 holds the shape a height map would give)"
+            )))
+        }
+        (Some(p), None) => (BumpKind::Height, p, args.bump_scale),
+        (None, Some(p)) => (BumpKind::Normal, p, args.normal_scale),
+    };
+    let flag = kind.flag();
+    if !(scale.is_finite() && (scale as f32).is_finite()) {
+        let which = if kind == BumpKind::Height {
+            "--bump-scale"
+        } else {
+            "--normal-scale"
+        };
+        return Err(usage(anyhow!("{which} {scale}: must be finite")));
+    }
+    if mapping != Mapping::Uv {
+        return Err(usage(anyhow!(
+            "{flag} {path}: needs --mapping uv (the tangent frame comes from the mesh's uv)"
+        )));
+    }
+    if args.lod.wanted() {
+        return Err(usage(anyhow!(
+            "{flag} {path}: sampling across mip levels is not combined with bump mapping (the \
+             base level only)"
+        )));
+    }
+    if backends.contains(&"driver") {
+        let why = "the driver oracle does not implement bump or normal maps";
+        if args.compare && args.backend.is_empty() {
+            outln!("driver: skipped ({flag}: {why})")?;
+            backends.retain(|b| *b != "driver");
+        } else {
+            return Err(usage(anyhow!(
+                "{flag} {path} with --backend driver: {why}; use gpu or cpu"
+            )));
+        }
+    }
+    let map = Texture2D::open(path, Format::Rgba8)
+        .with_context(|| format!("{flag} {path}"))
+        .map_err(usage)?;
+    let b = Bump::new(kind, scale, map, path).map_err(usage)?;
+    Ok(Some(b))
+}
+
+/// The MikkTSpace tangents of the mesh `args.mesh` names (refused, naming it, without uv).
+pub fn corners(args: &Args, mesh: &Mesh) -> Result<crate::tangent::CornerTangents> {
+    crate::tangent::mikktspace(mesh, &format!("mesh {}", args.mesh)).map_err(usage)
+}
