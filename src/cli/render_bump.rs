@@ -10,7 +10,8 @@ use super::render::Args;
 use super::usage;
 use crate::mesh::Mesh;
 use crate::params::bump::{Bump, BumpKind};
-use crate::params::raster::Mapping;
+use crate::params::raster::{Mapping, RasterTri};
+use crate::scene::SceneFile;
 use crate::texture::{Format, Texture2D};
 
 /// The map the flags ask for (`None` without `--bump` or `--normal-map`), loaded as RGBA8
@@ -47,28 +48,74 @@ pub fn flags(
             "{flag} {path}: needs --mapping uv (the tangent frame comes from the mesh's uv)"
         )));
     }
-    if args.lod.wanted() {
-        return Err(usage(anyhow!(
-            "{flag} {path}: sampling across mip levels is not combined with bump mapping (the \
-             base level only)"
-        )));
-    }
-    if backends.contains(&"driver") {
-        let why = "the driver oracle does not implement bump or normal maps";
-        if args.compare && args.backend.is_empty() {
-            outln!("driver: skipped ({flag}: {why})")?;
-            backends.retain(|b| *b != "driver");
-        } else {
-            return Err(usage(anyhow!(
-                "{flag} {path} with --backend driver: {why}; use gpu or cpu"
-            )));
-        }
-    }
+    no_driver(args, &format!("{flag} {path}"), backends)?;
     let map = Texture2D::open(path, Format::Rgba8)
         .with_context(|| format!("{flag} {path}"))
         .map_err(usage)?;
     let b = Bump::new(kind, scale, map, path).map_err(usage)?;
     Ok(Some(b))
+}
+
+/// The driver oracle has no bump mapping: asked for by `--backend` it is refused, naming
+/// `what`; under `--compare` without `--backend` it is skipped, and says so.
+fn no_driver(args: &Args, what: &str, backends: &mut Vec<&'static str>) -> Result<()> {
+    if backends.contains(&"driver") {
+        let why = "the driver oracle does not implement bump or normal maps";
+        if args.compare && args.backend.is_empty() {
+            outln!("driver: skipped ({what}: {why})")?;
+            backends.retain(|b| *b != "driver");
+        } else {
+            return Err(usage(anyhow!(
+                "{what} with --backend driver: {why}; use gpu or cpu"
+            )));
+        }
+    }
+    Ok(())
+}
+
+/// Per material of `file`, the map its passes draw with (`None`: none): `--bump` or
+/// `--normal-map` for every material, else the material's glTF `normalTexture` with its
+/// scale; each with the tangents of `tris` from the file's `TANGENT` attribute where every
+/// primitive has one, else MikkTSpace's from the uv (a file without uv is refused by name).
+pub fn scene_bumps(
+    args: &Args,
+    file: &SceneFile,
+    tris: &[RasterTri],
+    backends: &mut Vec<&'static str>,
+) -> Result<Vec<Option<Bump>>> {
+    let cli = flags(args, Mapping::Uv, backends)?;
+    let mut out: Vec<Option<Bump>> = match &cli {
+        Some(b) => vec![Some(b.clone()); file.materials.len()],
+        None => file
+            .materials
+            .iter()
+            .map(|m| {
+                m.normal_texture
+                    .as_ref()
+                    .map(|(t, s)| {
+                        let what = format!("{}: material {:?}'s normalTexture", args.mesh, m.name);
+                        Bump::new(BumpKind::Normal, *s as f64, t.clone(), &what)
+                    })
+                    .transpose()
+            })
+            .collect::<Result<_>>()?,
+    };
+    if out.iter().all(Option::is_none) {
+        return Ok(out);
+    }
+    if cli.is_none() {
+        no_driver(args, &format!("{}: its normalTexture", args.mesh), backends)?;
+    }
+    let what = format!("mesh {}", args.mesh);
+    let corners = match &file.tangents {
+        Some(t) => crate::tangent::from_vertices(&file.mesh, t, &what)?,
+        None => crate::tangent::mikktspace(&file.mesh, &what)?,
+    };
+    let tangents = crate::tangent::record_tangents(&file.mesh, &corners, tris)?;
+    for b in out.iter_mut().flatten() {
+        b.tangents = tangents.clone();
+    }
+    Ok(out)
 }
 
 /// The MikkTSpace tangents of the mesh `args.mesh` names (refused, naming it, without uv).

@@ -234,7 +234,7 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
     let background = parse_border(&args.background)
         .context("--background")
         .map_err(usage)?;
-    let backends: Vec<&str> = super::sampler_backends(&args.backend, args.compare)?
+    let mut backends: Vec<&str> = super::sampler_backends(&args.backend, args.compare)?
         .into_iter()
         .map(super::SamplerBackend::name)
         .collect();
@@ -316,6 +316,9 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
             )));
         }
     }
+    // Bump and normal maps: --bump/--normal-map for every material, else each material's own
+    // normalTexture; tangents from the file's TANGENT or MikkTSpace.
+    let bumps = super::render_bump::scene_bumps(args, &file, &tris, &mut backends)?;
     // The material of each record's pixels: record ids are mesh triangles + 1.
     let material_of_id = |id: u32| file.material[(id - 1) as usize] as usize;
     let used: Vec<bool> = {
@@ -366,9 +369,10 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
             },
             None => cpu::Shading::Texture(Some(tex)),
         };
+        let bump = bumps.get(mi).and_then(|b| b.as_ref());
         let mut gpu_frame = None;
         if let (Some(g), true) = (&gpu, backends.contains(&"gpu")) {
-            let gtex = match &lod {
+            let mut gtex = match &lod {
                 Some(l) => {
                     let mut r = CaseResult::new();
                     let chain = crate::cases::raster::lod_chain(&mut r, g, tex, &cpu_chain)?;
@@ -384,6 +388,9 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
                     crate::cases::raster::upload_shading(g, shading).map_err(super::classify)?
                 }
             };
+            if let Some(b) = bump {
+                op::attach_bump(g, &mut gtex, b).map_err(super::op_error)?;
+            }
             let prepared = op::prepare(g, &tris, &params, &gtex)?;
             let (raster_ms, resolve_ms) = prepared.run(g, &gtex)?;
             let out = prepared.read(g, raster_ms, resolve_ms)?;
@@ -396,7 +403,7 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
             )?;
             gpu_frame = Some(out);
         }
-        let cpu_frame = super::render::cpu_frame(&backends, &tris, (w, h), &params, shading, None)?;
+        let cpu_frame = super::render::cpu_frame(&backends, &tris, (w, h), &params, shading, bump)?;
         let driver_frame = match &gpu {
             Some(g) if backends.contains(&"driver") => {
                 outln!("{label}:")?;
@@ -411,7 +418,7 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
             &params,
             tex,
             shading,
-            None,
+            bump,
             gpu_frame.as_ref(),
             cpu_frame.as_ref(),
             driver_frame.as_ref(),

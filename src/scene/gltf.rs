@@ -43,6 +43,7 @@ pub fn load(path: &Path) -> Result<SceneFile> {
             material: Vec::new(),
             materials: Vec::new(),
             cameras: Vec::new(),
+            tangents: Some(Vec::new()),
         },
         material_slots: vec![None; doc.materials().len() + 1],
         drawn: 0,
@@ -378,6 +379,17 @@ impl Builder<'_> {
         if let Some(v) = &normals {
             check_len("NORMAL", v.len())?;
         }
+        let tangents: Option<Vec<[f32; 4]>> = reader.read_tangents().map(|r| r.collect());
+        if let (None, Some(a)) = (&tangents, present(gltf::Semantic::Tangents)) {
+            return Err(unreadable("TANGENT", &a));
+        }
+        if let Some(v) = &tangents {
+            check_len("TANGENT", v.len())?;
+        }
+        if tangents.is_none() {
+            // One primitive without: MikkTSpace for the whole mesh.
+            self.out.tangents = None;
+        }
         let slot = self.material(prim)?;
         let mat = prim.material();
         let info = mat.pbr_metallic_roughness().base_color_texture();
@@ -387,6 +399,16 @@ impl Builder<'_> {
             .and_then(|t| t.tex_coord())
             .or_else(|| info.as_ref().map(|i| i.tex_coord()))
             .unwrap_or(0);
+        if let Some(nt) = mat.normal_texture() {
+            if nt.tex_coord() != set {
+                log::warn!(
+                    "{}: {name}: normalTexture reads TEXCOORD_{}, drawn with the base colour's \
+                     TEXCOORD_{set}",
+                    self.file,
+                    nt.tex_coord()
+                );
+            }
+        }
         let uvs: Option<Vec<[f32; 2]>> =
             reader.read_tex_coords(set).map(|r| r.into_f32().collect());
         if let (None, Some(a)) = (&uvs, present(gltf::Semantic::TexCoords(set))) {
@@ -462,6 +484,14 @@ impl Builder<'_> {
                     None => flat,
                 };
                 mesh.normals.push(nrm.map(|x| x as f32));
+                if let (Some(out), Some(v)) = (self.out.tangents.as_mut(), &tangents) {
+                    // xyz as a direction (the upper 3x3), w mirrored with the transform (the
+                    // bitangent w cross(N, T) flips with the cofactor-transformed normal).
+                    let t = v[i];
+                    let d = transform_dir(m, [t[0], t[1], t[2]].map(|x| x as f64));
+                    let d = normalize(d).unwrap_or([1.0, 0.0, 0.0]);
+                    out.push([d[0] as f32, d[1] as f32, d[2] as f32, t[3] * sign as f32]);
+                }
                 let uv = uvs.as_ref().map_or([0.0; 2], |v| v[i]);
                 mesh.uvs.push(tt.as_ref().map_or(uv, |f| f(uv)));
             }
@@ -509,6 +539,23 @@ impl Builder<'_> {
             let (filter, mipmap, wraps) = sampler(&tex.sampler());
             out.sampler = SamplerParams::new(filter, wraps, Convention::Center, Origin::UpperLeft);
             out.mipmap = mipmap;
+        }
+        if let Some(nt) = mat.normal_texture() {
+            let img = nt.texture().source();
+            let data = self
+                .images
+                .get(img.index())
+                .ok_or_else(|| anyhow!("{name}: image {} was not loaded", img.index()))?;
+            // Linear data: the same bytes as RGBA8 (not sRGB).
+            let t = rgba8(data)
+                .with_context(|| format!("{name}: normalTexture image {}", img.index()))?;
+            let t = Texture2D::new(t.width, t.height, Format::Rgba8, t.data)?;
+            ensure!(
+                nt.scale().is_finite(),
+                "{name}: normalTexture.scale {} is not finite",
+                nt.scale()
+            );
+            out.normal_texture = Some((t, nt.scale()));
         }
         let slot = self.out.materials.len() as u32;
         self.out.materials.push(out);

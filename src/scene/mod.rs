@@ -35,6 +35,10 @@ pub struct SceneFile {
     /// The file's cameras in world space, in the order of the nodes holding them (depth first
     /// through the default scene); empty for OBJ and for a glTF file without one.
     pub cameras: Vec<Camera>,
+    /// One tangent per vertex of [`SceneFile::mesh`] (`xyz`, sign `w`) where every drawn glTF
+    /// primitive has a `TANGENT` attribute (transformed as its normals are); `None` otherwise
+    /// (bump and normal maps then take MikkTSpace tangents from the uv).
+    pub tangents: Option<Vec<[f32; 4]>>,
 }
 
 /// A material as texmap draws it: `base_color` times the texture's sample (white without one).
@@ -54,6 +58,9 @@ pub struct Material {
     pub mipmap: Mipmap,
     /// `KHR_materials_unlit`: not lit by `--light lambert`.
     pub unlit: bool,
+    /// glTF's `normalTexture` (RGBA8, linear data) and its `scale`: a tangent-space normal
+    /// map perturbing the shading normal ([`crate::params::bump`]).
+    pub normal_texture: Option<(Texture2D, f32)>,
 }
 
 impl Material {
@@ -71,6 +78,7 @@ impl Material {
             ),
             mipmap: Mipmap::None,
             unlit: false,
+            normal_texture: None,
         }
     }
 }
@@ -238,6 +246,7 @@ mod tests {
             material: vec![0; 2],
             materials: vec![Material::default_named("m", Origin::UpperLeft)],
             cameras: Vec::new(),
+            tangents: None,
         }
     }
 

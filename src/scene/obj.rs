@@ -76,6 +76,7 @@ pub fn load(path: &Path) -> Result<SceneFile> {
         material,
         materials,
         cameras: Vec::new(),
+        tangents: None,
     })
 }
 

@@ -62,9 +62,8 @@ pub fn attach_bump(
 ) -> OpResult<()> {
     ensure_op!(
         "raster",
-        !tex.volume && tex.solid.is_none() && tex.lod.is_none(),
-        "render: {} is for image textures sampled at the base level (not a solid mapping or \
-         LOD)",
+        !tex.volume && tex.solid.is_none(),
+        "render: {} is for image textures (not a solid mapping)",
         bump.kind.flag()
     );
     let m = &bump.map;
