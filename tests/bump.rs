@@ -136,3 +136,120 @@ fn a_constant_height_map_changes_nothing_bit_for_bit() {
     let cb = |v: &[[f64; 4]]| -> Vec<[u64; 4]> { v.iter().map(|p| p.map(f64::to_bits)).collect() };
     assert_eq!(cb(&c.color), cb(&cplain.color), "CPU colours bit for bit");
 }
+
+fn out_png(tag: &str) -> String {
+    let d = std::env::temp_dir().join(format!("texmap-bump-{}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    d.join(format!("{tag}.png")).display().to_string()
+}
+
+/// `texmap render ARGS --compare`: exit 0, every check passed, the bump's normal check among
+/// them.
+fn render_ok(args: &[&str], needle: &str) -> String {
+    let out = out_png("ok");
+    let mut a = vec!["render"];
+    a.extend_from_slice(args);
+    a.extend(["--compare", "-o", &out]);
+    let o = texmap(&a);
+    let text = output_text(&o);
+    assert_eq!(o.status.code(), Some(0), "{args:?}: {text}");
+    assert!(text.contains(needle), "{args:?}: no {needle:?}: {text}");
+    assert!(
+        !text.contains("FAIL") && !text.contains("panicked"),
+        "{text}"
+    );
+    assert!(text.contains("driver: skipped"), "{text}");
+    text
+}
+
+#[test]
+fn cli_bump_and_normal_map_on_a_sphere_and_on_scene_files() {
+    let size = ["--size", "40x32", "--light", "lambert"];
+    let mut a = vec!["sphere:32,16", "--texture", "procedural:checker"];
+    a.extend(size);
+    a.extend(["--bump", asset(HEIGHT), "--bump-scale", "3"]);
+    render_ok(&a, "normals (--bump 3)");
+    let mut a = vec!["cylinder:24"];
+    a.extend(size);
+    a.extend(["--normal-map", asset(NORMAL), "--normal-scale", "0.5"]);
+    render_ok(&a, "normals (--normal-map 0.5)");
+    // A glTF file with --bump, and one whose materials bring their own normalTexture.
+    let gltf = "/usr/share/assimp/models/glTF2/BoxTextured-glTF/BoxTextured.gltf";
+    render_ok(
+        &[
+            gltf,
+            "--size",
+            "32x32",
+            "--bump",
+            HEIGHT,
+            "--bump-scale",
+            "8",
+        ],
+        "normals (--bump 8)",
+    );
+    let coat = "/usr/share/assimp/models/glTF2/ClearCoat-glTF/ClearCoatTest.gltf";
+    if Path::new(coat).is_file() {
+        let t = render_ok(&[coat, "--size", "32x32"], "normals (--normal-map");
+        assert!(t.contains("its normalTexture"), "{t}");
+    }
+}
+
+fn assert_clean_failure(args: &[&str], needle: &str) {
+    let out = out_png("bad");
+    let mut a = vec!["render"];
+    a.extend_from_slice(args);
+    a.extend(["-o", &out]);
+    let o = texmap(&a);
+    let text = output_text(&o);
+    assert!(
+        matches!(o.status.code(), Some(1 | 2)),
+        "{args:?}: exit {:?}: {text}",
+        o.status.code()
+    );
+    assert!(text.contains(needle), "{args:?}: no {needle:?}: {text}");
+    assert!(!text.contains("panicked"), "{text}");
+}
+
+#[test]
+fn bad_bump_inputs_are_refused_by_name() {
+    let dir = std::env::temp_dir().join(format!("texmap-bump-bad-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let corrupt = dir.join("corrupt.png");
+    std::fs::write(&corrupt, b"not a png").unwrap();
+    let corrupt = corrupt.display().to_string();
+    let missing = dir.join("missing.png").display().to_string();
+    let s = ["sphere:16,8", "--size", "16x16"];
+    let with = |extra: &[&'static str]| -> Vec<&str> {
+        let mut v: Vec<&str> = s.to_vec();
+        v.extend_from_slice(extra);
+        v
+    };
+    let mut a = with(&["--bump"]);
+    a.push(&missing);
+    assert_clean_failure(&a, "missing.png");
+    let mut a = with(&["--normal-map"]);
+    a.push(&corrupt);
+    assert_clean_failure(&a, "corrupt.png");
+    assert_clean_failure(
+        &with(&["--bump", HEIGHT, "--bump-scale", "nan"]),
+        "--bump-scale NaN: must be finite",
+    );
+    assert_clean_failure(
+        &with(&["--normal-map", NORMAL, "--normal-scale", "inf"]),
+        "--normal-scale inf: must be finite",
+    );
+    assert_clean_failure(
+        &with(&["--bump", HEIGHT, "--backend", "driver"]),
+        "does not implement bump",
+    );
+    assert_clean_failure(
+        &with(&["--bump", HEIGHT, "--mapping", "sphere"]),
+        "needs --mapping uv",
+    );
+    // bunny.obj has no texture coordinates.
+    let bunny = "/usr/share/glmark2/models/bunny.obj";
+    assert_clean_failure(
+        &[bunny, "--size", "16x16", "--normal-map", NORMAL],
+        "bunny.obj: the mesh has no texture coordinates",
+    );
+}
