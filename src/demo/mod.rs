@@ -4,6 +4,7 @@
 //! A feature adds `pub fn figures(gpu: &Gpu, out: &Path) -> Result<Vec<Figure>>` in
 //! `src/demo/<feature>.rs` (writing its PNGs into `out`) and one line to [`run`].
 
+pub mod bump;
 pub mod lod;
 pub mod mip;
 pub mod noise;
@@ -118,6 +119,7 @@ pub fn run(gpu: &Gpu, out: &Path) -> Result<Vec<Figure>> {
     figures.extend(lod::figures(gpu, out).context("LOD figures")?);
     figures.extend(raster::figures(gpu, out).context("raster figures")?);
     figures.extend(scene::figures(gpu, out).context("scene figures")?);
+    figures.extend(bump::figures(gpu, out).context("bump figures")?);
     write_index(gpu, out, &figures)?;
     overview::write(out, &figures)?;
     Ok(figures)
