@@ -19,8 +19,8 @@ use crate::texture::{Format, Texture2D};
 
 /// glmark2-data's asteroid height map (1024x1024, grey).
 const HEIGHT: &str = "/usr/share/glmark2/textures/asteroid-height-map.png";
-/// The bump scale: a height step of 1 stands 24 texel widths high.
-const SCALE: f64 = 24.0;
+/// The bump scale: a height step of 1 stands 16 texel widths high.
+const SCALE: f64 = 16.0;
 /// The frame (small, so the demo stays quick on lavapipe).
 const SIZE: u32 = 256;
 
@@ -31,9 +31,11 @@ pub fn figures(gpu: &Gpu, out: &Path) -> Result<Vec<Figure>> {
     }
     let mesh = Mesh::sphere(96, 48)?;
     let mut scene = Scene::new(SIZE, SIZE);
-    scene.eye = [-2.4, -1.2, 1.1];
+    scene.eye = [1.2, -2.4, 0.8];
     let mut p = params_for(&scene, Mapping::Uv, Interpolation::Perspective);
     p.light = 1;
+    // The map is an atlas whose islands fill its lower-left half: uv times 1/2 reads them.
+    p.light_dir[3] = 0.5;
     let tex = white();
     let mut figures = Vec::new();
     // Without bumps: the interpolated normal.
@@ -43,8 +45,8 @@ pub fn figures(gpu: &Gpu, out: &Path) -> Result<Vec<Figure>> {
         "bump-sphere-plain",
         "A sphere without bump mapping",
         format!(
-            "sphere:96,48, untextured, --light lambert, {SIZE}x{SIZE}: the interpolated \
-             normal, the reference beside the GPU for the bump-mapped figure next to it."
+            "sphere:96,48, untextured, --light lambert --uv-scale 0.5, {SIZE}x{SIZE}: the \
+             interpolated normal, the reference beside the GPU for the bump-mapped figure next to it."
         ),
         &r,
         &frame.color,
