@@ -350,7 +350,8 @@ mod tests {
         // h = x / 255 per texel: g_x = 1/255 per texel everywhere inside.
         let b = map(16, 4, |x, _| (x * 10) as u8);
         let g = gradient(&b, [0.5, 0.5], false);
-        assert!((g[0] - 10.0 / 255.0).abs() < 1e-12 && g[1] == 0.0, "{g:?}");
+        // The texels are f32 quotients: within their rounding of 10 / 255.
+        assert!((g[0] - 10.0 / 255.0).abs() < 1e-7 && g[1] == 0.0, "{g:?}");
         let n = perturb(&b, [0.0, 0.0, 1.0], [1.0, 0.0, 0.0], 1.0, [0.5, 0.5], false);
         assert!(n[0] < 0.0 && n[1] == 0.0 && n[2] > 0.0, "{n:?}");
     }
