@@ -89,7 +89,8 @@ fn frame(n: [f64; 3], t: [f64; 3], s: f64) -> Option<([f64; 3], [f64; 3])> {
     let nt = dot(n, t);
     let tp: [f64; 3] = std::array::from_fn(|k| t[k] - n[k] * nt);
     let l = dot(tp, tp).sqrt();
-    if !(l > 0.0) {
+    // NaN too.
+    if l.is_nan() || l <= 0.0 {
         return None;
     }
     let tt = tp.map(|c| c / l);
@@ -272,7 +273,7 @@ pub fn normal_bound(
     let nt = dot(n, tg);
     let tp: [f64; 3] = std::array::from_fn(|k| tg[k] - n[k] * nt);
     let ltp = dot(tp, tp).sqrt();
-    if !(ltp > e_tp) {
+    if ltp.is_nan() || ltp <= e_tp {
         return (reference, 2.0);
     }
     let e_tt = 2.0 * e_tp / ltp + 8.0 * U;
@@ -313,7 +314,7 @@ pub fn normal_bound(
         }
     };
     let lm = dot(m, m).sqrt();
-    if !(lm > e_m) {
+    if lm.is_nan() || lm <= e_m {
         return (reference, 2.0);
     }
     (reference, cap(2.0 * e_m / lm + e_n + 8.0 * U))
