@@ -187,6 +187,18 @@ fn cli_bump_and_normal_map_on_a_sphere_and_on_scene_files() {
         ],
         "normals (--bump 8)",
     );
+    // A glTF file whose primitive brings TANGENT (the tangents used as given), and an OBJ scene
+    // with its MTL materials.
+    let morph = "/usr/share/assimp/models/glTF2/glTF-Sample-Models/AnimatedMorphCube-glTF/AnimatedMorphCube.gltf";
+    render_ok(
+        &[morph, "--size", "32x32", "--normal-map", NORMAL],
+        "normals (--normal-map 1)",
+    );
+    let spider = "/usr/share/assimp/models/OBJ/spider.obj";
+    render_ok(
+        &[spider, "--size", "32x32", "--bump", HEIGHT],
+        "normals (--bump 1)",
+    );
     let coat = "/usr/share/assimp/models/glTF2/ClearCoat-glTF/ClearCoatTest.gltf";
     if Path::new(coat).is_file() {
         let t = render_ok(&[coat, "--size", "32x32"], "normals (--normal-map");

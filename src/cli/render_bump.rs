@@ -107,6 +107,15 @@ pub fn scene_bumps(
         no_driver(args, &format!("{}: its normalTexture", args.mesh), backends)?;
     }
     let what = format!("mesh {}", args.mesh);
+    log::info!(
+        "{}: tangents {}",
+        args.mesh,
+        if file.tangents.is_some() {
+            "from the file's TANGENT"
+        } else {
+            "by MikkTSpace from the uv"
+        }
+    );
     let corners = match &file.tangents {
         Some(t) => crate::tangent::from_vertices(&file.mesh, t, &what)?,
         None => crate::tangent::mikktspace(&file.mesh, &what)?,
