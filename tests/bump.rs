@@ -173,6 +173,27 @@ fn cli_bump_and_normal_map_on_a_sphere_and_on_scene_files() {
     a.extend(size);
     a.extend(["--normal-map", asset(NORMAL), "--normal-scale", "0.5"]);
     render_ok(&a, "normals (--normal-map 0.5)");
+    // Across mip levels (the colour texture's chain; the map at the base level).
+    render_ok(
+        &[
+            "plane",
+            "--eye",
+            "0,-4,0.6",
+            "--texture",
+            "procedural:checker",
+            "--uv-scale",
+            "4",
+            "--mipmap",
+            "linear",
+            "--size",
+            "32x32",
+            "--light",
+            "lambert",
+            "--bump",
+            HEIGHT,
+        ],
+        "uv gradients",
+    );
     // A glTF file with --bump, and one whose materials bring their own normalTexture.
     let gltf = "/usr/share/assimp/models/glTF2/BoxTextured-glTF/BoxTextured.gltf";
     render_ok(
