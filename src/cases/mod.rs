@@ -56,6 +56,7 @@ pub fn all() -> Vec<Case> {
     cases.extend(noise::cases());
     cases.extend(mip::cases());
     cases.extend(raster::cases());
+    cases.extend(bump::cases());
     cases.extend(lod::cases());
     assert_unique(&cases);
     cases
