@@ -64,6 +64,8 @@ vec4 bump_bilinear(int x, int y, vec2 a) {
 
 // The shading normal from the unit normal n at sampled coordinate uv.
 vec3 bump_normal(vec3 n, vec2 uv) {
+    // A non-finite coordinate (an overflowing --uv-scale) reads no map: unperturbed.
+    if (any(isnan(uv)) || any(isinf(uv))) return n;
     int jx, jy;
     float ax, ay;
     bump_axis(uv.x, bump.width, false, jx, ax);

@@ -7,6 +7,7 @@
 //! rows), repeat wrap on both axes, bilinear weights. The texel-space position is computed in
 //! the same f32 steps on both sides (the sampler's: the normalised coordinate's fraction times
 //! the size, flipped, less 1/2), so the two read the same texels at the same fractions.
+//! A non-finite coordinate reads no map and leaves the normal as it is.
 //!
 //! - **Height map** ([`BumpKind::Height`]): `h` is the red channel (`t / 255` for RGBA8). Its
 //!   gradient in texel units is the central difference of the bilinear height one texel either

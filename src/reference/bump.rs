@@ -100,6 +100,10 @@ fn frame(n: [f64; 3], t: [f64; 3], s: f64) -> Option<([f64; 3], [f64; 3])> {
 /// The shading normal from unit normal `n`, interpolated tangent `t` with sign `s`, at the
 /// sampled coordinate `uv` (`flip`: the lower-left origin), as the shader's `bump_normal`.
 pub fn perturb(b: &Bump, n: [f64; 3], t: [f64; 3], s: f64, uv: [f32; 2], flip: bool) -> [f64; 3] {
+    // A non-finite coordinate reads no map (as the shader).
+    if !(uv[0].is_finite() && uv[1].is_finite()) {
+        return n;
+    }
     let scale = b.scale as f64;
     match b.kind {
         BumpKind::Height => {
