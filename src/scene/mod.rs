@@ -36,7 +36,7 @@ pub struct SceneFile {
     /// through the default scene); empty for OBJ and for a glTF file without one.
     pub cameras: Vec<Camera>,
     /// One tangent per vertex of [`SceneFile::mesh`] (`xyz`, sign `w`) where every drawn glTF
-    /// primitive has a `TANGENT` attribute (transformed as its normals are); `None` otherwise
+    /// primitive has a `TANGENT` attribute (by the node's upper 3x3, a surface direction; `w` times the sign of its determinant); `None` otherwise
     /// (bump and normal maps then take MikkTSpace tangents from the uv).
     pub tangents: Option<Vec<[f32; 4]>>,
 }
