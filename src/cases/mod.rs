@@ -5,6 +5,7 @@
 //! A feature adds `pub fn cases() -> Vec<Case>` in `src/cases/<feature>.rs` and one line to
 //! [`all`]. Case names are `<feature>/<what>`.
 
+pub mod bump;
 pub mod lod;
 pub mod mip;
 pub mod noise;
@@ -56,6 +57,7 @@ pub fn all() -> Vec<Case> {
     cases.extend(noise::cases());
     cases.extend(mip::cases());
     cases.extend(raster::cases());
+    cases.extend(bump::cases());
     cases.extend(lod::cases());
     cases.extend(probes::cases());
     assert_unique(&cases);
