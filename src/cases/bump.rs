@@ -76,7 +76,7 @@ pub fn setup_bump(
     bump: &mut Bump,
 ) -> Result<Vec<RasterTri>> {
     let tris = setup(mesh, scene)?;
-    bump.tangents = crate::tangent::record_tangents(mesh, corners, &tris)?;
+    bump.tangents = crate::tangent::record_tangents(mesh, corners, &tris)?.into();
     Ok(tris)
 }
 

@@ -349,7 +349,7 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
     let tris = setup_records(args, ctx, gpu.as_ref(), mesh, &scene, &backends, &mut plan)?;
     let bump = match (bump_map, &bump_mesh, &corners) {
         (Some(mut b), Some(m), Some(c)) => {
-            b.tangents = crate::tangent::record_tangents(m, c, &tris)?;
+            b.tangents = crate::tangent::record_tangents(m, c, &tris)?.into();
             Some(b)
         }
         _ => None,
@@ -740,8 +740,18 @@ impl RenderPlan {
             lod: args.lod.wanted(),
             backends: backends.iter().map(|b| b.to_string()).collect(),
             compare: args.compare,
+            bump: bump_bytes(args),
         }
     }
+}
+
+/// The texels of `--bump` or `--normal-map`'s map (RGBA8) from its spec or header; `None`
+/// without either flag.
+pub(super) fn bump_bytes(args: &Args) -> Option<u64> {
+    let spec = args.bump.as_deref().or(args.normal_map.as_deref())?;
+    Some(Texture2D::planned_size(spec).map_or(0, |(w, h)| {
+        crate::texture::texel_bytes_of(&[w, h], Format::Rgba8)
+    }))
 }
 
 /// The `--light` model (0 none, 1 Lambert), with `--uv-scale` checked beside it.
@@ -855,6 +865,8 @@ pub(super) struct RenderPlan {
     pub(super) lod: bool,
     pub(super) backends: Vec<String>,
     pub(super) compare: bool,
+    /// The bump or normal map's texels (RGBA8), `None` without one ([`bump_bytes`]).
+    pub(super) bump: Option<u64>,
 }
 
 /// Bytes per record ([`RasterTri`](crate::params::raster::RasterTri)).
@@ -875,7 +887,10 @@ impl RenderPlan {
     ///   read back;
     /// - `--compare`: the CPU frame as the driver's comparisons take it (72), and one pair's
     ///   comparison at a time: 11 channels of f64 in two fields, bounds, masks (320);
-    /// - writing: the image converted (36) and the PNG's samples and bytes (20).
+    /// - writing: the image converted (36) and the PNG's samples and bytes (20);
+    /// - a bump or normal map: its texels (host; device for the GPU), the mesh's copy and its
+    ///   corner tangents (48 bytes a triangle) while the records are set up, and the records'
+    ///   tangents (48 bytes a record: host; device for the GPU).
     fn estimate(&self) -> crate::budget::Estimate {
         let has = |b: &str| self.backends.iter().any(|x| x == b);
         let (gpu, cpu, driver) = (has("gpu"), has("cpu"), has("driver"));
@@ -918,6 +933,20 @@ impl RenderPlan {
         }
         host = host.saturating_add(mul(self.pixels, per_pixel_host));
         device = device.saturating_add(mul(self.pixels, per_pixel_device));
+        if let Some(map) = self.bump {
+            let tangents = mul(self.records, 48);
+            host = [
+                map,
+                self.mesh.bytes(),
+                mul(self.mesh.triangles, 48),
+                tangents,
+            ]
+            .iter()
+            .fold(host, |a, &b| a.saturating_add(b));
+            if gpu {
+                device = device.saturating_add(map).saturating_add(tangents);
+            }
+        }
         crate::budget::Estimate { host, device }
     }
 
@@ -1205,4 +1234,45 @@ pub(super) fn write(
         _ => img.color.clone(),
     };
     write_png(path, w, h, &px, srgb && what == "color")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn plan(bump: Option<u64>, backends: &[&str]) -> RenderPlan {
+        RenderPlan {
+            mesh: MeshPlan {
+                vertices: 1000,
+                triangles: 2000,
+                load_bytes: 0,
+            },
+            records: 1900,
+            pairs: 2100,
+            pixels: 64 * 64,
+            texture: TextureBytes::default(),
+            lod: false,
+            backends: backends.iter().map(|b| b.to_string()).collect(),
+            compare: false,
+            bump,
+        }
+    }
+
+    /// A bump map is counted: its texels, the mesh's copy and corner tangents while the records
+    /// are set up, the records' tangents; on the device only for the GPU backend.
+    #[test]
+    fn the_estimate_counts_the_bump_map_and_the_tangents() {
+        let map = 256 * 256 * 4;
+        let (plain, bumped) = (plan(None, &["gpu"]), plan(Some(map), &["gpu"]));
+        let (a, b) = (plain.estimate(), bumped.estimate());
+        let mesh = plain.mesh.bytes();
+        assert_eq!(b.host - a.host, map + mesh + 2000 * 48 + 1900 * 48);
+        assert_eq!(b.device - a.device, map + 1900 * 48);
+        let (a, b) = (
+            plan(None, &["cpu"]).estimate(),
+            plan(Some(map), &["cpu"]).estimate(),
+        );
+        assert_eq!(b.device, a.device);
+        assert!(b.host > a.host);
+    }
 }

@@ -120,7 +120,8 @@ pub fn scene_bumps(
         Some(t) => crate::tangent::from_vertices(&file.mesh, t, &what)?,
         None => crate::tangent::mikktspace(&file.mesh, &what)?,
     };
-    let tangents = crate::tangent::record_tangents(&file.mesh, &corners, tris)?;
+    let tangents: std::sync::Arc<[[f32; 4]]> =
+        crate::tangent::record_tangents(&file.mesh, &corners, tris)?.into();
     for b in out.iter_mut().flatten() {
         b.tangents = tangents.clone();
     }

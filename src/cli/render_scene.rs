@@ -300,6 +300,17 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
         lod: file.materials.iter().any(|m| m.mipmap != Mipmap::None),
         backends: backends.iter().map(|b| b.to_string()).collect(),
         compare: args.compare,
+        // The flags' map, else every material's normalTexture (all are held at once; they
+        // share one set of tangents).
+        bump: super::render::bump_bytes(args).or_else(|| {
+            let normal = file
+                .materials
+                .iter()
+                .filter_map(|m| m.normal_texture.as_ref());
+            normal
+                .map(|(t, _)| texel_bytes_of(&[t.width, t.height], Format::Rgba8))
+                .reduce(u64::saturating_add)
+        }),
     };
     plan.check(ctx, args, gpu.as_ref())?;
     if let Some(g) = &gpu {

@@ -69,10 +69,12 @@ pub struct Bump {
     pub kind: BumpKind,
     /// `S` (finite).
     pub scale: f32,
-    /// The map, RGBA8 (linear data: neither heights nor normals are colours).
-    pub map: Texture2D,
-    /// Three tangents (`xyz`, sign `w` = +-1) per record, in record order.
-    pub tangents: Vec<[f32; 4]>,
+    /// The map, RGBA8 (linear data: neither heights nor normals are colours); shared, not
+    /// copied, by the materials of a scene that draw with it.
+    pub map: std::sync::Arc<Texture2D>,
+    /// Three tangents (`xyz`, sign `w` = +-1) per record, in record order; shared by the
+    /// materials of a scene.
+    pub tangents: std::sync::Arc<[[f32; 4]]>,
 }
 
 impl Bump {
@@ -92,8 +94,8 @@ impl Bump {
         Ok(Self {
             kind,
             scale: scale as f32,
-            map,
-            tangents: Vec::new(),
+            map: std::sync::Arc::new(map),
+            tangents: std::sync::Arc::from(Vec::new()),
         })
     }
 
