@@ -260,8 +260,8 @@ fn sampling_cases_pass_on_the_32_bit_variant() {
 /// exact reference on the 32-bit words.
 #[test]
 fn the_wide_mip_sums_in_32_bit_words_equal_the_reference() {
-    use texmap::cases::mip::random_base;
     use texmap::gpu::ops::mip::{generate, generate_with, MipOptions};
+    use texmap::pair::mip::random_base;
     use texmap::params::mip::full_levels;
     use texmap::reference::mip as reference;
     use texmap::texture::Format;
@@ -415,8 +415,8 @@ fn depth_ties_go_to_the_lower_record_in_both_variants() {
 /// volumes, R8, forced wide sums): the same levels from both variants.
 #[test]
 fn mip_chains_are_the_same_bytes_in_both_variants() {
-    use texmap::cases::mip::random_base;
     use texmap::gpu::ops::mip::{generate_with, MipOptions};
+    use texmap::pair::mip::random_base;
     use texmap::params::mip::full_levels;
     use texmap::texture::Format;
     let forced = MipOptions {
@@ -612,8 +612,8 @@ fn a_conformance_slice_passes_with_the_64_bit_features_disabled() {
 /// installed it; elsewhere the test says so and passes.
 #[test]
 fn a_volume_over_the_3d_limit_is_refused_by_name() {
-    use texmap::cases::mip::random_base;
     use texmap::gpu::ops::{mip, volume};
+    use texmap::pair::mip::random_base;
     use texmap::texture::{Format, Volume};
     let Some(gpu) = swiftshader() else {
         eprintln!("no SwiftShader device: the device's 3D refusal is not reached here");

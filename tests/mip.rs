@@ -4,10 +4,10 @@
 
 mod common;
 
-use texmap::cases::mip::{check_chain, level_field, random_base};
 use texmap::cases::CaseResult;
 use texmap::compare::{compare, Tolerance};
 use texmap::gpu::ops::mip::{generate, generate_with, MipOptions};
+use texmap::pair::mip::{check_chain, level_field, random_base};
 use texmap::params::mip::{full_levels, Level};
 use texmap::reference::mip as reference;
 use texmap::texture::Format;

@@ -15,10 +15,10 @@
 use anyhow::Result;
 
 use super::{measure_interleaved, time_secs, BenchOpts, BenchRow};
-use crate::cases::mip::random_base;
 use crate::gpu::ops::mip::{self as op, MipOptions};
 use crate::gpu::ops::sample2d::vk_format;
 use crate::gpu::Gpu;
+use crate::pair::mip::random_base;
 use crate::params::mip::{full_levels, level_size, Level};
 use crate::texture::Format;
 
@@ -387,7 +387,7 @@ pub fn benches(gpu: &Gpu, opts: &BenchOpts) -> Result<Vec<BenchRow>> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use texmap::cases::mip::random_base;
+    use texmap::pair::mip::random_base;
     use texmap::reference::mip as reference;
     use texmap::texture::Format;
 

@@ -7,9 +7,9 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result};
 
 use super::{usage, CliCtx, Outcome};
-use crate::cases::mip::{check_chain, check_driver, driver_chain};
-use crate::cases::CaseResult;
+use crate::compare::checks::CaseResult;
 use crate::gpu::ops::mip as op;
+use crate::pair::mip::{check_chain, check_driver, driver_chain};
 use crate::params::mip::{chain_sizes, full_levels, Level};
 use crate::reference::mip as reference;
 use crate::texture::{parse_dims, Format, Texture2D, Volume};
@@ -199,6 +199,76 @@ pub fn write_levels(out: &Path, levels: &[Level], volume: bool) -> Result<()> {
     Ok(())
 }
 
+/// Each GPU backend's chain of `levels` levels of `base`, in order: the first backend's kept
+/// (the one written), and with `compare` each one checked against the reference chain `cpu`
+/// as soon as it is made (verdicts only: one level's fields at a time).
+#[allow(clippy::type_complexity)]
+fn run_backends(
+    gpu: Option<&crate::gpu::Gpu>,
+    backends: &[super::SamplerBackend],
+    compare: bool,
+    base: &Level,
+    levels: u32,
+    cpu: Option<&Vec<Level>>,
+) -> Result<(Option<Vec<Level>>, Vec<(&'static str, CaseResult)>)> {
+    use super::SamplerBackend as B;
+    let mut main = None;
+    let mut verdicts = Vec::new();
+    for &b in backends.iter().filter(|b| **b != B::Cpu) {
+        let g = gpu.context("a GPU for the GPU backends")?;
+        let chain = match b {
+            B::Gpu => {
+                let (l, ns) = op::generate(g, base, levels).map_err(super::op_error)?;
+                log::info!("GLSL mip chain: {:.3} ms GPU time", ns * 1e-6);
+                l
+            }
+            B::Driver => {
+                let (l, ns) = driver_chain(g, base, levels).map_err(super::classify)?;
+                log::info!("vkCmdBlitImage chain: {:.3} ms GPU time", ns * 1e-6);
+                l
+            }
+            B::Cpu => unreachable!("the reference ran before the loop"),
+        };
+        if compare {
+            let mut r = CaseResult::lean();
+            match b {
+                B::Gpu => check_chain(
+                    &mut r,
+                    "GPU mip.comp",
+                    &chain,
+                    cpu.context("the reference did not run")?,
+                )?,
+                _ => check_driver(&mut r, &chain)?,
+            }
+            verdicts.push((b.name(), r));
+        }
+        if b == backends[0] {
+            main = Some(chain);
+        }
+    }
+    Ok((main, verdicts))
+}
+
+/// Prints each backend's verdict against the reference with its checks and notes; a failure
+/// of any is the command's.
+fn print_verdicts(verdicts: Vec<(&str, CaseResult)>) -> Result<Outcome> {
+    let mut outcome = Outcome::Success;
+    for (name, r) in verdicts {
+        let ok = r.checks.iter().all(|c| c.comparison.passed);
+        outln!("{name} vs cpu: {}", if ok { "PASS" } else { "FAIL" })?;
+        for c in &r.checks {
+            outln!("  {}", c.comparison)?;
+        }
+        for n in &r.notes {
+            outln!("  note: {n}")?;
+        }
+        if !ok {
+            outcome = Outcome::Failure;
+        }
+    }
+    Ok(outcome)
+}
+
 /// Runs `texmap mip`. Everything is sized before the base level is built: its extent against
 /// the CPU's and the device's limits (usage errors), the whole job against the memory budget.
 pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
@@ -251,37 +321,14 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
     )?;
     let base = base_level(args, format, size, volume_input)?;
     let cpu = (args.compare || first == B::Cpu).then(|| reference::chain(&base, levels));
-    let mut main = None;
-    let mut verdicts: Vec<(&str, CaseResult)> = Vec::new();
-    for &b in backends.iter().filter(|b| **b != B::Cpu) {
-        let chain = match b {
-            B::Gpu => {
-                let (l, ns) =
-                    op::generate(gpu.as_ref().unwrap(), &base, levels).map_err(super::op_error)?;
-                log::info!("GLSL mip chain: {:.3} ms GPU time", ns * 1e-6);
-                l
-            }
-            B::Driver => {
-                let (l, ns) =
-                    driver_chain(gpu.as_ref().unwrap(), &base, levels).map_err(super::classify)?;
-                log::info!("vkCmdBlitImage chain: {:.3} ms GPU time", ns * 1e-6);
-                l
-            }
-            B::Cpu => unreachable!("the reference ran before the loop"),
-        };
-        if args.compare {
-            // Verdicts only: the fields of one level at a time, not of the whole chain.
-            let mut r = CaseResult::lean();
-            match b {
-                B::Gpu => check_chain(&mut r, "GPU mip.comp", &chain, cpu.as_ref().unwrap())?,
-                _ => check_driver(&mut r, &chain)?,
-            }
-            verdicts.push((b.name(), r));
-        }
-        if b == first {
-            main = Some(chain);
-        }
-    }
+    let (main, verdicts) = run_backends(
+        gpu.as_ref(),
+        &backends,
+        args.compare,
+        &base,
+        levels,
+        cpu.as_ref(),
+    )?;
     let main = match (first, &main) {
         (B::Cpu, _) => cpu.as_ref().context("the reference did not run")?,
         (_, Some(m)) => m,
@@ -291,20 +338,7 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
     for (k, l) in main.iter().enumerate() {
         outln!("level {k} {}", extent_text(l, volume))?;
     }
-    let mut outcome = Outcome::Success;
-    for (name, r) in verdicts {
-        let ok = r.checks.iter().all(|c| c.comparison.passed);
-        outln!("{name} vs cpu: {}", if ok { "PASS" } else { "FAIL" })?;
-        for c in &r.checks {
-            outln!("  {}", c.comparison)?;
-        }
-        for n in &r.notes {
-            outln!("  note: {n}")?;
-        }
-        if !ok {
-            outcome = Outcome::Failure;
-        }
-    }
+    let outcome = print_verdicts(verdicts)?;
     if let Some(g) = &gpu {
         ctx.check_validation(g)?;
     }

@@ -10,6 +10,7 @@ use super::{compared_image_panels, Figure, Panel};
 use crate::compare::{compare, Comparison, Field, Tolerance};
 use crate::gpu::ops::mip as op;
 use crate::gpu::Gpu;
+use crate::pair::mip::reference_steps;
 use crate::params::mip::{full_levels, Level};
 use crate::reference::mip as reference;
 use crate::reference::mip::chain_image;
@@ -25,13 +26,6 @@ fn save(out: &Path, file: &str, label: &str, img: &image::RgbaImage) -> Result<P
         label: label.into(),
         file: file.into(),
     })
-}
-
-/// The reference's step from each of the GPU's levels (what each GPU level is held to).
-fn stepwise(levels: &[Level]) -> Vec<Level> {
-    let mut out = vec![levels[0].clone()];
-    out.extend(levels.windows(2).map(|w| reference::downsample(&w[0])));
-    out
 }
 
 /// Compares two side-by-side chain sheets within 1 LSB (sRGB: decode, average, encode in f32).
@@ -69,7 +63,7 @@ fn pyramid(gpu: &Gpu, out: &Path) -> Result<Figure> {
     let base = Level::from_texture(&tex);
     let levels = full_levels(base.size);
     let (got, ns) = op::generate(gpu, &base, levels)?;
-    let (g, c) = (chain_image(&got), chain_image(&stepwise(&got)));
+    let (g, c) = (chain_image(&got), chain_image(&reference_steps(&got)));
     let cmp = compare_sheets(
         "GLSL sRGB chain vs the CPU reference, level by level",
         &g,

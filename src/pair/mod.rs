@@ -2,4 +2,5 @@
 //! step of the case registry, the command line and the demo, so none of them imports another.
 //! Each feature that needs more than one op call and one reference call has a file here.
 
+pub mod mip;
 pub mod noise;
