@@ -21,56 +21,21 @@ use anyhow::Result;
 
 use super::sampler::{display_range, SampleRows};
 use super::{Case, CaseResult};
-use crate::compare::DriverPolicy;
 use crate::gpu::ops::sample::{self as op, Backend, Coords, Lod, LodPoints};
-use crate::gpu::Gpu;
+use crate::gpu::{DeviceInfo, Gpu};
+// `texmap sample` and `texmap volume` name the columns here, as they did before the pair.
+pub use crate::pair::lod::LodColumns;
+use crate::pair::lod::{samples, DriverBound};
 use crate::params::lod::{LodParams, Mipmap, SOURCE_EXPLICIT, SOURCE_GRADIENTS};
 use crate::params::mip::full_levels;
 use crate::params::sampler::{Convention, Filter, Origin, SamplerParams, Wrap};
 use crate::reference::lod::{chain, volume_chain, Freedom, LodInput, LodReference};
 use crate::reference::sampler::{Coord, Precision, Sample, TexelSource};
-use crate::reference::tolerance::driver_precision;
 use crate::texture::{Format, Rng, Texture2D, Volume};
 
 /// A uniform integer below `n` (n >= 1).
 fn below(rng: &mut Rng, n: u64) -> u64 {
     rng.next_u64() % n.max(1)
-}
-
-/// The GPU's per-sample LOD input ([`LodPoints`]) of a list of reference inputs, one column
-/// per kind (a list holds one kind: explicit LODs, 2D or 3D gradients).
-pub struct LodColumns {
-    lods: Vec<f32>,
-    grads: Vec<[f32; 4]>,
-    grads3: Vec<[f32; 6]>,
-}
-
-impl LodColumns {
-    /// The columns of `ins`.
-    pub fn new(ins: &[LodInput]) -> Self {
-        let mut c = Self {
-            lods: Vec::new(),
-            grads: Vec::new(),
-            grads3: Vec::new(),
-        };
-        for i in ins {
-            match *i {
-                LodInput::Lod(l) => c.lods.push(l),
-                LodInput::Grad(g) => c.grads.push(g),
-                LodInput::Grad3(g) => c.grads3.push(g),
-            }
-        }
-        c
-    }
-
-    /// The GPU's input for LOD `source` on an image of `dims` axes.
-    pub fn points(&self, source: u32, dims: usize) -> LodPoints<'_> {
-        match (source, dims) {
-            (SOURCE_EXPLICIT, _) => LodPoints::Lod(&self.lods),
-            (_, 3) => LodPoints::Grad3(&self.grads3),
-            _ => LodPoints::Grad(&self.grads),
-        }
-    }
 }
 
 /// One LOD case's description.
@@ -227,26 +192,46 @@ where
     for<'a> &'a [C]: Into<Coords<'a>>,
 {
     let mut r = CaseResult::new();
-    let dims = c.dims;
     let lod = Lod {
         params: c.lod,
         points: lp,
     };
     let run_driver = driver
-        && op::driver_unsupported(&c.sampler, dims, gpu.info()).is_none()
+        && op::driver_unsupported(&c.sampler, c.dims, gpu.info()).is_none()
         && c.sampler.subtexel_bits == 0
         && c.lod.anisotropy == 1;
     let gt = op::upload_chain(gpu, levels, run_driver)?;
     let (values, _) = op::sample_lod(gpu, &gt, &c.sampler, &lod, pts, backend)?;
     let reference = LodReference::new(levels, &c.sampler, &c.lod)?;
-    let prec = Precision::f32_sampler(&c.sampler, dims);
-    let integer = reference.is_integer_path();
+    check_glsl(&mut r, c, &reference, pts, ins, &values)?;
+    if run_driver {
+        let (dv, _) = op::sample_lod(gpu, &gt, &c.sampler, &lod, pts, Backend::Driver)?;
+        check_driver(&mut r, c, gpu.info(), &reference, pts, ins, &dv)?;
+    } else if driver {
+        r.note("driver: not compared (mode the oracle lacks, fixed-point weights, or anisotropy: the spec leaves the probes to the implementation)");
+    }
+    Ok(r)
+}
+
+/// The GLSL sampler's `values` inside the reference's bounds (its own `log2` freedom) and, on
+/// the integer path, bit for bit one of each sample's candidate selections.
+fn check_glsl<T: TexelSource, C: Coord>(
+    r: &mut CaseResult,
+    c: &LodCase,
+    reference: &LodReference<T>,
+    pts: &[C],
+    ins: &[LodInput],
+    values: &[[f32; 4]],
+) -> Result<()> {
+    let prec = Precision::f32_sampler(&c.sampler, c.dims);
     let mut rows = SampleRows::default();
     let mut exact_rows = SampleRows::default();
     let mut ambiguous = 0usize;
-    for ((p, i), v) in pts.iter().zip(ins).zip(&values) {
-        let s = reference.sample(*p, *i, Freedom::Glsl, &prec);
-        rows.push(*v, &as_sample(s.value, &s));
+    for (s, v) in samples(reference, pts, ins, Freedom::Glsl, &prec)
+        .iter()
+        .zip(values)
+    {
+        rows.push(*v, &as_sample(s.value, s));
         if s.candidates.len() > 1 {
             ambiguous += 1;
         }
@@ -258,12 +243,12 @@ where
             .copied()
             .unwrap_or(s.value);
         if !s.candidates.is_empty() {
-            exact_rows.push(*v, &as_sample(pick, &s));
+            exact_rows.push(*v, &as_sample(pick, s));
         }
     }
     let range = display_range(c.format);
     rows.check_bounds(
-        &mut r,
+        r,
         "GLSL inside CPU bounds (LOD)",
         range,
         "the level(s) the GLSL's lambda selects within its log2 error (3 ulp of lambda, \
@@ -272,56 +257,51 @@ where
          combination"
             .into(),
     )?;
-    if integer {
+    if reference.is_integer_path() {
         r.note(format!(
             "{ambiguous} of {} samples have a lambda within the GLSL's log2 error of a \
              selection boundary: any of their candidate selections is accepted bit for bit",
             pts.len()
         ));
-        exact_rows.check_values(&mut r, "GLSL (LOD)", range, true, c.sampler.filter()?, dims)?;
+        exact_rows.check_values(r, "GLSL (LOD)", range, true, c.sampler.filter()?, c.dims)?;
     }
-    if run_driver {
-        let (dv, _) = op::sample_lod(gpu, &gt, &c.sampler, &lod, pts, Backend::Driver)?;
-        let device_bits = gpu.info().sub_texel_precision_bits;
-        let mip_bits = gpu.info().mipmap_precision_bits;
-        let policy = DriverPolicy::for_driver(gpu.info().driver_id);
-        let (mut dprec, mut dwhy) = driver_precision(&c.sampler, c.format, device_bits, dims);
-        if c.lod.mipmap == Mipmap::Linear as u32 {
-            if let Some((slack, why)) = policy.mip_lerp_slack(&c.sampler, c.format, dims) {
-                dprec.value_abs += slack;
-                dwhy.push_str(&format!("; {why}"));
-            }
-        }
-        let freedom = Freedom::Spec {
-            lambda_slack: policy.lambda_slack,
-            mip_bits,
-        };
-        let mut drows = SampleRows::default();
-        for ((p, i), v) in pts.iter().zip(ins).zip(&dv) {
-            let s = reference.sample(*p, *i, freedom, &dprec);
-            drows.push(*v, &as_sample(s.value, &s));
-        }
-        let vk = if dims == 3 {
-            "driver 3D VkSampler"
-        } else {
-            "driver VkSampler"
-        };
-        drows.check_bounds(
-            &mut r,
-            &format!("{vk} inside CPU bounds (LOD, the spec's freedom)"),
-            range,
-            format!(
-                "rho anywhere in the spec's [max |m|, sqrt(2) sum |m|] per axis (gradients), \
-                 lambda within {} levels ({}'s policy: {}), delta within \
-                 2^-{mip_bits} (mipmapPrecisionBits), either nearest-level rounding; per level: \
-                 {dwhy}",
-                policy.lambda_slack, policy.name, policy.lambda_why
-            ),
-        )?;
-    } else if driver {
-        r.note("driver: not compared (mode the oracle lacks, fixed-point weights, or anisotropy: the spec leaves the probes to the implementation)");
+    Ok(())
+}
+
+/// The driver's `values` inside the reference's bounds under the spec's freedom and the
+/// device's policy ([`DriverBound`]).
+fn check_driver<T: TexelSource, C: Coord>(
+    r: &mut CaseResult,
+    c: &LodCase,
+    info: &DeviceInfo,
+    reference: &LodReference<T>,
+    pts: &[C],
+    ins: &[LodInput],
+    values: &[[f32; 4]],
+) -> Result<()> {
+    let bound = DriverBound::new(info, &c.sampler, c.format, c.dims, &c.lod);
+    let mut drows = SampleRows::default();
+    for (s, v) in bound.samples(reference, pts, ins).iter().zip(values) {
+        drows.push(*v, &as_sample(s.value, s));
     }
-    Ok(r)
+    let vk = if c.dims == 3 {
+        "driver 3D VkSampler"
+    } else {
+        "driver VkSampler"
+    };
+    let (policy, mip_bits) = (&bound.policy, info.mipmap_precision_bits);
+    drows.check_bounds(
+        r,
+        &format!("{vk} inside CPU bounds (LOD, the spec's freedom)"),
+        display_range(c.format),
+        format!(
+            "rho anywhere in the spec's [max |m|, sqrt(2) sum |m|] per axis (gradients), \
+             lambda within {} levels ({}'s policy: {}), delta within \
+             2^-{mip_bits} (mipmapPrecisionBits), either nearest-level rounding; per level: \
+             {}",
+            policy.lambda_slack, policy.name, policy.lambda_why, bound.why
+        ),
+    )
 }
 
 fn as_sample(value: [f32; 4], s: &crate::reference::lod::LodSample) -> Sample {

@@ -8,14 +8,14 @@ use anyhow::{ensure, Context, Result};
 
 use super::sampling::JobOutput;
 use super::{CliCtx, Outcome, SamplerBackend as B};
-use crate::compare::{compare, DriverPolicy, Field, Tolerance};
+use crate::compare::{compare, Field, Tolerance};
 use crate::gpu::ops::sample::{self as op, Backend, Coords, Lod};
+use crate::pair::lod::{samples, DriverBound};
 use crate::params::lod::{LodParams, Mipmap, SOURCE_EXPLICIT, SOURCE_GRADIENTS};
 use crate::params::mip::full_levels;
 use crate::params::sampler::SamplerParams;
 use crate::reference::lod::{Freedom, LodInput, LodReference};
 use crate::reference::sampler::{Coord, Precision, TexelSource};
-use crate::reference::tolerance::driver_precision;
 use crate::texture::{write_png, Format};
 
 /// The LOD flags of `texmap sample`.
@@ -215,7 +215,7 @@ pub(super) fn run_levels<T: TexelSource, C: Coord>(
     backends: &[B],
     ctx: &CliCtx,
 ) -> Result<Outcome> {
-    let (params, lod, pts, ins) = (job.params, job.lod.params, job.points, job.inputs);
+    let (params, lod, pts) = (job.params, job.lod.params, job.points);
     let (dims, format) = (job.levels[0].dims(), job.levels[0].format());
     let reference = LodReference::new(job.levels, params, &lod)?;
     let needs_gpu = backends.iter().any(|b| *b != B::Cpu);
@@ -254,22 +254,55 @@ pub(super) fn run_levels<T: TexelSource, C: Coord>(
             (width, height)
         }
     };
-    let mut outcome = Outcome::Success;
-    if job.compare {
-        for s in &skipped {
+    let outcome = if job.compare {
+        let run = Verdicts {
+            reference: &reference,
+            prec: &prec,
+            gpu: gpu.as_ref(),
+            shape: (w, h),
+        };
+        run.print(job, &runs, &skipped)?
+    } else {
+        Outcome::Success
+    };
+    if let Some(g) = &gpu {
+        ctx.check_validation(g)?;
+    }
+    Ok(outcome)
+}
+
+/// What `--compare` holds a run's backends to: the reference, its per-level precision, the
+/// device (for the driver's bounds) and the output's shape.
+struct Verdicts<'r, 'a, T: TexelSource> {
+    reference: &'r LodReference<'a, T>,
+    prec: &'r Precision,
+    gpu: Option<&'r crate::gpu::Gpu>,
+    shape: (u32, u32),
+}
+
+impl<T: TexelSource> Verdicts<'_, '_, T> {
+    /// Prints the skipped backends, each GPU backend's verdict against the CPU bounds, and for
+    /// gradients the box-integral report.
+    fn print<C: Coord>(
+        &self,
+        job: &LevelsJob<T, C>,
+        runs: &[(&'static str, Vec<[f32; 4]>)],
+        skipped: &[String],
+    ) -> Result<Outcome> {
+        let (params, lod, pts, ins) = (job.params, job.lod.params, job.points, job.inputs);
+        let (dims, format) = (job.levels[0].dims(), job.levels[0].format());
+        let (reference, prec, (w, h)) = (self.reference, self.prec, self.shape);
+        let mut outcome = Outcome::Success;
+        for s in skipped {
             outln!("skipped: {s}")?;
         }
-        let glsl_samples: Vec<_> = pts
-            .iter()
-            .zip(ins)
-            .map(|(p, i)| reference.sample(*p, *i, Freedom::Glsl, &prec))
-            .collect();
+        let glsl_samples = samples(reference, pts, ins, Freedom::Glsl, prec);
         let value: Vec<[f64; 4]> = glsl_samples
             .iter()
             .map(|s| s.value.map(|c| c as f64))
             .collect();
-        let g = gpu.as_ref();
-        for (name, v) in &runs {
+        let g = self.gpu;
+        for (name, v) in runs {
             let got: Vec<[f64; 4]> = v.iter().map(|s| s.map(|c| c as f64)).collect();
             let (lo, hi, why): (Vec<_>, Vec<_>, String) = match *name {
                 "gpu" => (
@@ -279,7 +312,7 @@ pub(super) fn run_levels<T: TexelSource, C: Coord>(
                 ),
                 "driver" => match driver_bounds(
                     g.unwrap(),
-                    &reference,
+                    reference,
                     params,
                     &lod,
                     (format, dims),
@@ -308,17 +341,14 @@ pub(super) fn run_levels<T: TexelSource, C: Coord>(
             }
         }
         if lod.source == SOURCE_GRADIENTS {
-            box_report(&reference, job.levels, params, &lod, pts, ins, &runs)?;
+            box_report(reference, job.levels, params, &lod, pts, ins, runs)?;
         }
+        Ok(outcome)
     }
-    if let Some(g) = &gpu {
-        ctx.check_validation(g)?;
-    }
-    Ok(outcome)
 }
 
 /// The bounds the driver's samples `v` are held to (the spec's freedom in `rho`, `lambda` and
-/// `delta`, the device's [`DriverPolicy`], each level's driver bounds) and why; samples whose
+/// `delta`, the device's [`crate::compare::DriverPolicy`], each level's driver bounds) and why; samples whose
 /// LOD input or coordinate is NaN are reported, not judged. `None`: no verdict (anisotropic
 /// filtering, the implementation's own).
 #[allow(clippy::too_many_arguments, clippy::type_complexity)]
@@ -332,38 +362,18 @@ fn driver_bounds<T: TexelSource, C: Coord>(
     ins: &[LodInput],
     v: &[[f32; 4]],
 ) -> Result<Option<(Vec<[f64; 4]>, Vec<[f64; 4]>, String)>> {
-    let info = g.info();
-    let (mut dp, mut why) = driver_precision(params, format, info.sub_texel_precision_bits, dims);
-    let policy = DriverPolicy::for_driver(info.driver_id);
-    if let (true, Some((slack, lerp))) = (
-        lod.mipmap == Mipmap::Linear as u32,
-        policy.mip_lerp_slack(params, format, dims),
-    ) {
-        dp.value_abs += slack;
-        why.push_str(&format!("; {lerp}"));
-    }
-    let f = Freedom::Spec {
-        lambda_slack: policy.lambda_slack,
-        mip_bits: info.mipmap_precision_bits,
-    };
+    let bound = DriverBound::new(g.info(), params, format, dims, lod);
     // A NaN LOD or gradient is undefined for a VkSampler: those samples are
     // reported, not judged (their bounds are the driver's own value).
-    let nan = |i: &LodInput| i.is_nan();
+    let mut s = bound.samples(reference, pts, ins);
     let mut unjudged = 0;
-    let s: Vec<_> = pts
-        .iter()
-        .zip(ins)
-        .zip(v)
-        .map(|((p, i), got)| {
-            let mut s = reference.sample(*p, *i, f, &dp);
-            if nan(i) || !p.uvw().iter().all(|c| c.is_finite()) {
-                unjudged += 1;
-                s.lo = got.map(|c| c as f64);
-                s.hi = s.lo;
-            }
-            s
-        })
-        .collect();
+    for (((s, p), i), got) in s.iter_mut().zip(pts).zip(ins).zip(v) {
+        if i.is_nan() || !p.uvw().iter().all(|c| c.is_finite()) {
+            unjudged += 1;
+            s.lo = got.map(|c| c as f64);
+            s.hi = s.lo;
+        }
+    }
     if unjudged > 0 {
         outln!(
             "driver: {unjudged} samples with a NaN LOD, gradient or coordinate \
@@ -381,7 +391,10 @@ fn driver_bounds<T: TexelSource, C: Coord>(
     Ok(Some((
         s.iter().map(|s| s.lo).collect(),
         s.iter().map(|s| s.hi).collect(),
-        format!("the spec's freedom in rho, lambda and delta; per level: {why}"),
+        format!(
+            "the spec's freedom in rho, lambda and delta; per level: {}",
+            bound.why
+        ),
     )))
 }
 

@@ -15,6 +15,7 @@ use super::{compared_image_panels, save_field, Figure};
 use crate::compare::{compare, field_image, Field, Tolerance};
 use crate::gpu::ops::sample2d::{self as op, Backend, Coords, GpuTexture2D, Lod, LodPoints};
 use crate::gpu::Gpu;
+use crate::pair::lod::samples;
 use crate::params::lod::{LodParams, Mipmap, SOURCE_GRADIENTS};
 use crate::params::mip::full_levels;
 use crate::params::sampler::{Convention, Filter, Origin, SamplerParams, Wrap};
@@ -124,6 +125,72 @@ pub(crate) fn rms(values: &[[f64; 4]], reference: &[[f64; 4]]) -> f64 {
     (s / (3 * values.len()) as f64).sqrt()
 }
 
+/// The three views stacked top to bottom with a gap, on the GPU and the reference, with the
+/// reference's bounds; the box integral of each pixel's footprint; per mode the RMS distances.
+struct Views {
+    gpu: Vec<f64>,
+    cpu: Vec<f64>,
+    lo: Vec<f64>,
+    hi: Vec<f64>,
+    boxes: Vec<[f64; 4]>,
+    rms: Vec<(&'static str, f64, f64)>,
+    gpu_ms: f64,
+}
+
+/// Pixel rows between two stacked views.
+const GAP: u32 = 4;
+/// The height of the stacked views.
+const SHEET_H: u32 = 3 * H + 2 * GAP;
+
+/// Samples the receding plane in every mode of [`MODES`] on the GPU and the reference.
+fn views(gpu: &Gpu, chain: &[Texture2D], params: &SamplerParams) -> Result<Views> {
+    let levels = chain.len() as u32;
+    let gt = op::upload_chain(gpu, chain, false)?;
+    let prec = Precision::f32_sampler(params, 2);
+    let (pts, grads) = receding_plane();
+    let ins: Vec<LodInput> = grads.iter().map(|g| LodInput::Grad(*g)).collect();
+    let blank = || vec![0.0f64; (W * SHEET_H * 4) as usize];
+    let mut v = Views {
+        gpu: blank(),
+        cpu: blank(),
+        lo: blank(),
+        hi: blank(),
+        boxes: Vec::new(),
+        rms: Vec::new(),
+        gpu_ms: 0.0,
+    };
+    for (k, mode) in MODES.iter().enumerate() {
+        let mut lod =
+            LodParams::new(mode.mipmap, levels, SOURCE_GRADIENTS).with_anisotropy(mode.anisotropy);
+        lod.max_lod = (levels - 1) as f32;
+        let (values, ms) = gpu_sample(gpu, &gt, params, lod, &pts, &grads)?;
+        v.gpu_ms += ms;
+        let reference = LodReference::new(chain, params, &lod)?;
+        if v.boxes.is_empty() {
+            v.boxes = pts
+                .iter()
+                .zip(&grads)
+                .map(|(p, gr)| reference.box_integral(*p, grad_pair(*gr)))
+                .collect();
+        }
+        let samples = samples(&reference, &pts, &ins, Freedom::Glsl, &prec);
+        let got: Vec<[f64; 4]> = values.iter().map(|v| v.map(|x| x as f64)).collect();
+        let cpu: Vec<[f64; 4]> = samples.iter().map(|s| s.value.map(|x| x as f64)).collect();
+        v.rms
+            .push((mode.name, rms(&got, &v.boxes), rms(&cpu, &v.boxes)));
+        let o = (k as u32 * (H + GAP) * W * 4) as usize;
+        for i in 0..pts.len() {
+            for ch in 0..4 {
+                v.gpu[o + 4 * i + ch] = got[i][ch];
+                v.cpu[o + 4 * i + ch] = cpu[i][ch];
+                v.lo[o + 4 * i + ch] = samples[i].lo[ch];
+                v.hi[o + 4 * i + ch] = samples[i].hi[ch];
+            }
+        }
+    }
+    Ok(v)
+}
+
 /// The minified checkerboard figure (written into `out`) and its RMS distances.
 pub fn minified_checkerboard(gpu: &Gpu, out: &Path) -> Result<Minified> {
     // 64x64 texels, 8x8 cells of 8 texels: the plane's far rows span 32 texels along v per
@@ -131,7 +198,6 @@ pub fn minified_checkerboard(gpu: &Gpu, out: &Path) -> Result<Minified> {
     let tex = Texture2D::procedural("checker:64x64", Format::Rgba8)?;
     let levels = full_levels([tex.width, tex.height, 1]);
     let chain = chain(&tex, levels)?;
-    let gt = op::upload_chain(gpu, &chain, false)?;
     let params = SamplerParams::new(
         Filter::Linear,
         [Wrap::Repeat; 3],
@@ -139,50 +205,16 @@ pub fn minified_checkerboard(gpu: &Gpu, out: &Path) -> Result<Minified> {
         Origin::UpperLeft,
     )
     .with_subtexel_bits(8);
-    let prec = Precision::f32_sampler(&params, 2);
-    let (pts, grads) = receding_plane();
-    let n = pts.len();
-    // The views stacked top to bottom with a gap; the box integral beside them.
-    let gap = 4;
-    let sheet_h = 3 * H + 2 * gap;
-    let blank = || vec![0.0f64; (W * sheet_h * 4) as usize];
-    let (mut g, mut c, mut lo, mut hi) = (blank(), blank(), blank(), blank());
-    let mut gpu_ms = 0.0;
-    let mut boxes: Vec<[f64; 4]> = Vec::new();
-    let mut rms_rows = Vec::new();
-    for (k, mode) in MODES.iter().enumerate() {
-        let mut lod =
-            LodParams::new(mode.mipmap, levels, SOURCE_GRADIENTS).with_anisotropy(mode.anisotropy);
-        lod.max_lod = (levels - 1) as f32;
-        let (values, ms) = gpu_sample(gpu, &gt, &params, lod, &pts, &grads)?;
-        gpu_ms += ms;
-        let reference = LodReference::new(&chain, &params, &lod)?;
-        if boxes.is_empty() {
-            boxes = pts
-                .iter()
-                .zip(&grads)
-                .map(|(p, gr)| reference.box_integral(*p, grad_pair(*gr)))
-                .collect();
-        }
-        let samples: Vec<_> = pts
-            .iter()
-            .zip(&grads)
-            .map(|(p, gr)| reference.sample(*p, LodInput::Grad(*gr), Freedom::Glsl, &prec))
-            .collect();
-        let got: Vec<[f64; 4]> = values.iter().map(|v| v.map(|x| x as f64)).collect();
-        let cpu: Vec<[f64; 4]> = samples.iter().map(|s| s.value.map(|x| x as f64)).collect();
-        rms_rows.push((mode.name, rms(&got, &boxes), rms(&cpu, &boxes)));
-        let o = (k as u32 * (H + gap) * W * 4) as usize;
-        for i in 0..n {
-            for ch in 0..4 {
-                g[o + 4 * i + ch] = got[i][ch];
-                c[o + 4 * i + ch] = cpu[i][ch];
-                lo[o + 4 * i + ch] = samples[i].lo[ch];
-                hi[o + 4 * i + ch] = samples[i].hi[ch];
-            }
-        }
-    }
-    let f = |d| Field::new(W, sheet_h, 4, d);
+    let Views {
+        gpu: g,
+        cpu: c,
+        lo,
+        hi,
+        boxes,
+        rms: rms_rows,
+        gpu_ms,
+    } = views(gpu, &chain, &params)?;
+    let f = |d| Field::new(W, SHEET_H, 4, d);
     let cmp = compare(
         "GLSL sampler across levels (none, trilinear, 16x anisotropic) inside the CPU bounds",
         &f(g.clone()),
