@@ -11,6 +11,8 @@
 //! volume` reach this module through their entry modules ([`super::sample2d`],
 //! [`super::volume`]), which only name their coordinate types.
 
+use std::sync::Arc;
+
 use crate::gpu::DeviceInfo;
 use ash::vk;
 
@@ -18,7 +20,7 @@ pub use super::chunks::Output;
 use super::chunks::{results_per_dispatch, Chunk, Chunks};
 use super::tiles::{self, GridAxis, TilePlan};
 use super::{OpError, OpResult};
-use crate::gpu::{Binding, Buffer, BufferDesc, Gpu, Image, ImageDesc, ImageDim};
+use crate::gpu::{Binding, Buffer, BufferDesc, Gpu, Image, ImageDesc, ImageDim, Kernel};
 use crate::params::lod::{LodParams, Mipmap, SOURCE_EXPLICIT, SOURCE_GRADIENTS};
 use crate::params::sample2d::Sample2dParams;
 use crate::params::sampler::{
@@ -873,6 +875,369 @@ fn lod_params(op: &'static str, img: &GpuImage, lod: &Lod, coords: &Coords) -> O
     Ok(lod.params)
 }
 
+/// The path a run takes: the LOD tiles or per-sample path across levels, the shared-footprint
+/// paths on the base level ([`grid_path`]), the driver oracle's grid tiles, else per sample;
+/// a shared path whose whole rows (or slice) do not fit one dispatch falls back to per sample.
+fn choose_path(
+    backend: Variant,
+    lod: Option<&LodParams>,
+    allow_blocks: bool,
+    params: &SamplerParams,
+    extent: [u32; 3],
+    coords: &Coords,
+    per_chunk: usize,
+) -> GridPath {
+    let path = match (backend, lod) {
+        (Variant::Glsl | Variant::GlslGeneric, Some(l)) if allow_blocks => {
+            lod_tile_path(params, l, extent, coords)
+        }
+        (_, Some(_)) if backend != Variant::Driver => GridPath::PerSample,
+        (Variant::Glsl | Variant::GlslGeneric | Variant::StoreFloor, _) if allow_blocks => {
+            grid_path(params, extent, coords)
+        }
+        (Variant::Driver, _) if allow_blocks && coords.is_grid() => {
+            GridPath::Tiles(TilePlan::grouping(DRIVER_TILE))
+        }
+        _ => GridPath::PerSample,
+    };
+    match grid_layout(path, coords) {
+        (_, _, whole) if path != GridPath::PerSample && whole > per_chunk => GridPath::PerSample,
+        _ => path,
+    }
+}
+
+/// Row pitch of the results, rows per invocation, and the results one dispatch must hold
+/// whole (shared paths: a 2D view's rows of tiles or blocks; a volume's slice).
+fn grid_layout(path: GridPath, coords: &Coords) -> (u32, u32, usize) {
+    let (pitch, rows) = match (path, coords) {
+        (GridPath::Tiles(t), Coords::View { width, .. }) => {
+            (width.next_multiple_of(t.tile[0]), t.tile[1])
+        }
+        (GridPath::Tiles(t), Coords::Grid3(g)) => (g.size[0].next_multiple_of(t.tile[0]), 1),
+        (GridPath::Blocks, Coords::View { width, .. }) => (*width, 2),
+        (_, Coords::View { width, .. }) => (*width, 1),
+        (_, Coords::Grid3(g)) => (g.size[0], 1),
+        _ => (0, 1),
+    };
+    let whole = match coords {
+        Coords::Grid3(g) => pitch as usize * g.size[1] as usize,
+        _ => pitch as usize * rows as usize,
+    };
+    (pitch, rows, whole)
+}
+
+/// The kernel of `shader` with `defines`, and for the driver oracle its `VkSampler` (the
+/// modes it lacks refused by name).
+#[allow(clippy::too_many_arguments)]
+fn kernel_and_sampler(
+    gpu: &Gpu,
+    op: &'static str,
+    img: &GpuImage,
+    params: &SamplerParams,
+    backend: Variant,
+    lod: Option<&LodParams>,
+    shader: &str,
+    defines: &[(String, String)],
+) -> OpResult<(Arc<Kernel>, Option<crate::gpu::Sampler>)> {
+    let (dims, format) = (img.info.dims, img.info.format);
+    let defines: Vec<(&str, String)> = defines
+        .iter()
+        .map(|(k, v)| (k.as_str(), v.clone()))
+        .collect();
+    match backend {
+        Variant::Glsl | Variant::GlslGeneric | Variant::StoreFloor => {}
+        Variant::PlainProbe => ensure_op!(
+            op,
+            dims == 2 && format == Format::Rgba8,
+            "the plain probe reads 2D RGBA8 textures only"
+        ),
+        Variant::Driver => {
+            if let Some(e) = driver_unsupported(params, dims, gpu.info()) {
+                return Err(e);
+            }
+            ensure_op!(
+                op,
+                img.driver_image().is_some(),
+                "texture was uploaded without its driver image"
+            );
+            let vk_info = match lod {
+                Some(l) => {
+                    if l.anisotropy > 1 && gpu.info().max_sampler_anisotropy == 0.0 {
+                        return Err(OpError::DriverUnsupported {
+                            device: gpu.info().name.clone(),
+                            mode: "anisotropic filtering (samplerAnisotropy)".into(),
+                        });
+                    }
+                    vk_sampler_info_lod(params, dims, l)?
+                }
+                None => vk_sampler_info(params, dims)?,
+            };
+            let smp = gpu.create_sampler(&vk_info, &format!("{op} {}", params.label(dims)))?;
+            return Ok((gpu.kernel(shader, &defines)?, Some(smp)));
+        }
+    }
+    Ok((gpu.kernel(shader, &defines)?, None))
+}
+
+/// The table buffer of a GLSL run across levels: the image's sRGB decode table, the
+/// reciprocal table, then the LOD description.
+fn lod_table(gpu: &Gpu, lod: &LodParams) -> OpResult<Buffer> {
+    let mut table = srgb_decode_table();
+    table.extend(crate::params::lod::rcp_table());
+    table.extend(bytemuck::cast_slice::<LodParams, f32>(
+        std::slice::from_ref(lod),
+    ));
+    Ok(gpu.upload_buffer(
+        "sampler lod tables",
+        vk::BufferUsageFlags::STORAGE_BUFFER,
+        &table,
+    )?)
+}
+
+/// What every dispatch of one run shares: the device, the image, the sampler description,
+/// the coordinates, the output and the limits a dispatch lives within.
+struct ChunkPlan<'a, 'c> {
+    gpu: &'a Gpu,
+    op: &'static str,
+    info: ImageInfo,
+    params: &'a SamplerParams,
+    coords: &'a Coords<'c>,
+    output: Output,
+    /// Results one dispatch holds (one storage-buffer binding).
+    per_chunk: usize,
+    max_groups: [u32; 3],
+}
+
+impl ChunkPlan<'_, '_> {
+    /// Push constants: each image type's shaders read their own struct (the 128 bytes of a
+    /// volume's are full), filled here from one set of values.
+    fn push(
+        &self,
+        count: usize,
+        mode: u32,
+        grid: &dyn Fn(&mut Sample2dParams, &mut VolumeParams),
+    ) -> Vec<u8> {
+        let info = self.info;
+        let mut p2 = Sample2dParams {
+            sampler: *self.params,
+            size: [info.extent[0], info.extent[1]],
+            format: info.format as u32,
+            count: count as u32,
+            mode,
+            ..bytemuck::Zeroable::zeroed()
+        };
+        let mut p3 = VolumeParams {
+            sampler: *self.params,
+            size: info.extent,
+            format: info.format as u32,
+            count: count as u32,
+            mode,
+            ..bytemuck::Zeroable::zeroed()
+        };
+        grid(&mut p2, &mut p3);
+        match info.dims {
+            2 => bytemuck::bytes_of(&p2).to_vec(),
+            _ => bytemuck::bytes_of(&p3).to_vec(),
+        }
+    }
+
+    /// A results buffer for `n` results.
+    fn results(&self, n: u64) -> OpResult<Buffer> {
+        Ok(self.gpu.create_buffer(&BufferDesc::storage(
+            "sampler results",
+            n * self.output.bytes(),
+        ))?)
+    }
+
+    /// Points mode: each dispatch uploads its share of the points (`per_group` samples a
+    /// workgroup).
+    fn point_chunks(&self, lod: Option<&Lod>, per_group: usize) -> OpResult<Vec<Chunk>> {
+        let count = self.coords.count();
+        let lod_points = lod.map(|l| l.points);
+        let mut chunks = Vec::new();
+        let mut start = 0usize;
+        while start < count {
+            let n = self.per_chunk.min(count - start);
+            let mut words = Vec::new();
+            for i in start..start + n {
+                point_words(self.coords, lod_points, i, &mut words);
+            }
+            let points = self.gpu.upload_buffer(
+                "sampler points",
+                vk::BufferUsageFlags::STORAGE_BUFFER,
+                &words,
+            )?;
+            let total = n.div_ceil(per_group).max(1) as u32;
+            let gx = total.min(self.max_groups[0].max(1));
+            chunks.push(Chunk {
+                params: self.push(n, MODE_POINTS, &|_, _| {}),
+                points: Some(points),
+                results: self.results(n as u64)?,
+                groups: [gx, total.div_ceil(gx), 1],
+                count: n,
+                rows: None,
+            });
+            start += n;
+        }
+        Ok(chunks)
+    }
+
+    /// Grid mode: whole rows (2D) or slices (3D) per dispatch, one workgroup row per output
+    /// row, or per row of blocks or tiles (so dispatches hold whole ones); `per_group` samples
+    /// a workgroup on the per-sample path.
+    fn grid_chunks(&self, path: GridPath, per_group: usize) -> OpResult<Vec<Chunk>> {
+        let (pitch, tile_rows, _) = grid_layout(path, self.coords);
+        let per_group = match path {
+            GridPath::Tiles(t) => LOCAL_SIZE as usize * t.tile[0] as usize,
+            GridPath::Blocks => LOCAL_SIZE as usize * 2,
+            GridPath::PerSample => per_group,
+        };
+        let gx = (pitch as usize).div_ceil(per_group) as u32;
+        match *self.coords {
+            Coords::View {
+                width,
+                height,
+                transform,
+            } => self.view_chunks([width, height], transform, [pitch, tile_rows, gx]),
+            Coords::Grid3(g) => self.slice_chunks(&g, path, pitch, gx),
+            Coords::Points2(_) | Coords::Points3(_) => {
+                Err(OpError::invalid(self.op, "points in grid mode"))
+            }
+        }
+    }
+
+    /// A 2D view's dispatches: whole rows of tiles each, `gx` workgroups across.
+    fn view_chunks(
+        &self,
+        [width, height]: [u32; 2],
+        transform: [[f32; 2]; 3],
+        [pitch, tile_rows, gx]: [u32; 3],
+    ) -> OpResult<Vec<Chunk>> {
+        let max_groups = self.max_groups;
+        ensure_op!(
+            self.op,
+            gx <= max_groups[0],
+            "grid width {width} needs {gx} workgroups across, the device allows {}",
+            max_groups[0]
+        );
+        let rows_per_chunk = (self.per_chunk / pitch as usize)
+            .max(1)
+            .min(max_groups[1].max(1) as usize * tile_rows as usize)
+            as u32;
+        let rows_per_chunk = (rows_per_chunk / tile_rows * tile_rows).max(tile_rows);
+        let mut chunks = Vec::new();
+        let mut row = 0u32;
+        while row < height {
+            let rows = rows_per_chunk.min(height - row);
+            let n = rows as u64 * width as u64;
+            chunks.push(Chunk {
+                params: self.push(n as usize, MODE_GRID, &|p, _| {
+                    p.grid_width = width;
+                    p.grid_base = row;
+                    p.grid_rows = rows;
+                    p.grid_origin = transform[0];
+                    p.grid_dx = transform[1];
+                    p.grid_dy = transform[2];
+                    p.grid_pitch = pitch;
+                }),
+                points: None,
+                results: self.results(rows as u64 * pitch as u64)?,
+                groups: [gx, rows.div_ceil(tile_rows), 1],
+                count: n as usize,
+                rows: Some((width as usize, pitch as usize)),
+            });
+            row += rows;
+        }
+        Ok(chunks)
+    }
+
+    /// A volume grid's dispatches: whole slices each, `gx` workgroups across.
+    fn slice_chunks(
+        &self,
+        g: &VolumeGrid,
+        path: GridPath,
+        pitch: u32,
+        gx: u32,
+    ) -> OpResult<Vec<Chunk>> {
+        let max_groups = self.max_groups;
+        let tile_rows = match path {
+            GridPath::Tiles(t) => t.tile[1],
+            _ => 1,
+        };
+        let plane = pitch as usize * g.size[1] as usize;
+        let gy = g.size[1].div_ceil(tile_rows);
+        ensure_op!(
+            self.op,
+            gx <= max_groups[0] && gy <= max_groups[1],
+            "grid {:?} needs {gx}x{gy} workgroups, the device allows {:?}",
+            g.size,
+            max_groups
+        );
+        let slices_per_chunk = (self.per_chunk / plane.max(1))
+            .max(1)
+            .min(max_groups[2].max(1) as usize) as u32;
+        let mut chunks = Vec::new();
+        let mut z = 0u32;
+        while z < g.size[2] {
+            let slices = slices_per_chunk.min(g.size[2] - z);
+            let n = g.size[0] as u64 * g.size[1] as u64 * slices as u64;
+            chunks.push(Chunk {
+                params: self.push(n as usize, MODE_GRID, &|_, p| {
+                    p.grid_pitch = pitch;
+                    p.grid_base = z;
+                    p.grid_slices = slices;
+                    p.grid_size = g.size;
+                    p.grid_origin = g.origin;
+                    p.grid_step = g.step;
+                }),
+                points: None,
+                results: self.results(plane as u64 * slices as u64)?,
+                groups: [gx, gy, slices],
+                count: n as usize,
+                rows: Some((g.size[0] as usize, pitch as usize)),
+            });
+            z += slices;
+        }
+        Ok(chunks)
+    }
+}
+
+/// Sample `i`'s words in the points buffer: 2D (u, v), then (lod, 0) or the two gradient
+/// pairs; 3D (u, v, w, lod), or (u, v, w, 0) and the two gradient triples (each padded to 4);
+/// a volume grid run as points, its coordinate made with the shaders' own f32 arithmetic.
+fn point_words(coords: &Coords, lod_points: Option<LodPoints>, i: usize, out: &mut Vec<f32>) {
+    match *coords {
+        Coords::Points2(p) => {
+            out.extend_from_slice(&p[i]);
+            match lod_points {
+                Some(LodPoints::Lod(v)) => out.extend_from_slice(&[v[i], 0.0]),
+                Some(LodPoints::Grad(v)) => out.extend_from_slice(&v[i]),
+                _ => {}
+            }
+        }
+        Coords::Points3(p) => {
+            let [u, v, w] = p[i];
+            match lod_points {
+                Some(LodPoints::Lod(l)) => out.extend_from_slice(&[u, v, w, l[i]]),
+                Some(LodPoints::Grad3(g)) => {
+                    let g = g[i];
+                    out.extend_from_slice(&[u, v, w, 0.0, g[0], g[1], g[2], 0.0]);
+                    out.extend_from_slice(&[g[3], g[4], g[5], 0.0]);
+                }
+                _ => out.extend_from_slice(&[u, v, w, 0.0]),
+            }
+        }
+        Coords::Grid3(g) => {
+            let (w, h) = (g.size[0] as usize, g.size[1] as usize);
+            let p = g.uvw([(i % w) as u32, (i / w % h) as u32, (i / (w * h)) as u32]);
+            out.extend_from_slice(&[p[0], p[1], p[2], 0.0]);
+        }
+        Coords::View { .. } => {}
+    }
+}
+
+/// Prepares one run: checks the inputs, chooses the path, the mode and the kernel, and makes
+/// every dispatch's push constants and buffers.
 #[allow(clippy::too_many_arguments)]
 fn prepare_variant<'t>(
     gpu: &Gpu,
@@ -898,47 +1263,18 @@ fn prepare_variant<'t>(
         .validate(dims)
         .map_err(|e| OpError::params(op, format!("{e:#}")))?;
     let lod_params = match lod {
-        None => <LodParams as bytemuck::Zeroable>::zeroed(),
-        Some(l) => lod_params(op, img, l, coords)?,
+        None => None,
+        Some(l) => Some(lod_params(op, img, l, coords)?),
     };
-    let lod_on = lod.is_some();
-    let path = match backend {
-        Variant::Glsl | Variant::GlslGeneric if lod_on && allow_blocks => {
-            lod_tile_path(params, &lod_params, info.extent, coords)
-        }
-        _ if lod_on && backend != Variant::Driver => GridPath::PerSample,
-        Variant::Glsl | Variant::GlslGeneric | Variant::StoreFloor if allow_blocks => {
-            grid_path(params, info.extent, coords)
-        }
-        Variant::Driver if allow_blocks && coords.is_grid() => {
-            GridPath::Tiles(TilePlan::grouping(DRIVER_TILE))
-        }
-        _ => GridPath::PerSample,
-    };
-    // Row pitch of the results, rows per invocation, and the results one dispatch must hold
-    // whole (shared paths: a 2D view's rows of tiles or blocks; a volume's slice).
-    let layout = |path: GridPath| {
-        let (pitch, rows) = match (path, coords) {
-            (GridPath::Tiles(t), Coords::View { width, .. }) => {
-                (width.next_multiple_of(t.tile[0]), t.tile[1])
-            }
-            (GridPath::Tiles(t), Coords::Grid3(g)) => (g.size[0].next_multiple_of(t.tile[0]), 1),
-            (GridPath::Blocks, Coords::View { width, .. }) => (*width, 2),
-            (_, Coords::View { width, .. }) => (*width, 1),
-            (_, Coords::Grid3(g)) => (g.size[0], 1),
-            _ => (0, 1),
-        };
-        let whole = match coords {
-            Coords::Grid3(g) => pitch as usize * g.size[1] as usize,
-            _ => pitch as usize * rows as usize,
-        };
-        (pitch, rows, whole)
-    };
-    let path = match layout(path) {
-        (_, _, whole) if path != GridPath::PerSample && whole > per_chunk => GridPath::PerSample,
-        _ => path,
-    };
-    let (pitch, tile_rows, _) = layout(path);
+    let path = choose_path(
+        backend,
+        lod_params.as_ref(),
+        allow_blocks,
+        params,
+        info.extent,
+        coords,
+        per_chunk,
+    );
     let count = coords.count();
     ensure_op!(op, count > 0, "nothing to sample: no points");
     ensure_op!(
@@ -982,228 +1318,35 @@ fn prepare_variant<'t>(
         path,
         output,
         params: *params,
-        lod: lod_on.then_some(lod_params),
+        lod: lod_params,
         format: info.format,
     });
-    let defines: Vec<(&str, String)> = defines
-        .iter()
-        .map(|(k, v)| (k.as_str(), v.clone()))
-        .collect();
-    let (kernel, sampler) = match backend {
-        Variant::Glsl | Variant::GlslGeneric | Variant::StoreFloor => {
-            (gpu.kernel(shader, &defines)?, None)
-        }
-        Variant::PlainProbe => {
-            ensure_op!(
-                op,
-                dims == 2 && info.format == Format::Rgba8,
-                "the plain probe reads 2D RGBA8 textures only"
-            );
-            (gpu.kernel(shader, &defines)?, None)
-        }
-        Variant::Driver => {
-            if let Some(e) = driver_unsupported(params, dims, gpu.info()) {
-                return Err(e);
-            }
-            ensure_op!(
-                op,
-                img.driver_image().is_some(),
-                "texture was uploaded without its driver image"
-            );
-            let vk_info = if lod_on {
-                if lod_params.anisotropy > 1 && gpu.info().max_sampler_anisotropy == 0.0 {
-                    return Err(OpError::DriverUnsupported {
-                        device: gpu.info().name.clone(),
-                        mode: "anisotropic filtering (samplerAnisotropy)".into(),
-                    });
-                }
-                vk_sampler_info_lod(params, dims, &lod_params)?
-            } else {
-                vk_sampler_info(params, dims)?
-            };
-            let smp = gpu.create_sampler(&vk_info, &format!("{op} {}", params.label(dims)))?;
-            (gpu.kernel(shader, &defines)?, Some(smp))
-        }
+    let (kernel, sampler) = kernel_and_sampler(
+        gpu,
+        op,
+        img,
+        params,
+        backend,
+        lod_params.as_ref(),
+        shader,
+        &defines,
+    )?;
+    let plan = ChunkPlan {
+        gpu,
+        op,
+        info,
+        params,
+        coords,
+        output,
+        per_chunk,
+        max_groups,
     };
-    // Push constants: each image type's shaders read their own struct (the 128 bytes of a
-    // volume's are full), filled here from one set of values.
-    let push = |count: usize, mode: u32, grid: &dyn Fn(&mut Sample2dParams, &mut VolumeParams)| {
-        let mut p2 = Sample2dParams {
-            sampler: *params,
-            size: [info.extent[0], info.extent[1]],
-            format: info.format as u32,
-            count: count as u32,
-            mode,
-            ..bytemuck::Zeroable::zeroed()
-        };
-        let mut p3 = VolumeParams {
-            sampler: *params,
-            size: info.extent,
-            format: info.format as u32,
-            count: count as u32,
-            mode,
-            ..bytemuck::Zeroable::zeroed()
-        };
-        grid(&mut p2, &mut p3);
-        match dims {
-            2 => bytemuck::bytes_of(&p2).to_vec(),
-            _ => bytemuck::bytes_of(&p3).to_vec(),
-        }
-    };
-    let results =
-        |n: u64| gpu.create_buffer(&BufferDesc::storage("sampler results", n * output.bytes()));
     let per_group = (LOCAL_SIZE * spi) as usize;
-    let mut chunks = Vec::new();
-    if mode == MODE_POINTS {
-        // Per sample in the points buffer: 2D (u, v), then (lod, 0) or the two gradient pairs;
-        // 3D (u, v, w, lod), or (u, v, w, 0) and the two gradient triples (each padded to 4).
-        let lod_points = lod.map(|l| l.points);
-        let point_words = |i: usize, out: &mut Vec<f32>| match *coords {
-            Coords::Points2(p) => {
-                out.extend_from_slice(&p[i]);
-                match lod_points {
-                    Some(LodPoints::Lod(v)) => out.extend_from_slice(&[v[i], 0.0]),
-                    Some(LodPoints::Grad(v)) => out.extend_from_slice(&v[i]),
-                    _ => {}
-                }
-            }
-            Coords::Points3(p) => {
-                let [u, v, w] = p[i];
-                match lod_points {
-                    Some(LodPoints::Lod(l)) => out.extend_from_slice(&[u, v, w, l[i]]),
-                    Some(LodPoints::Grad3(g)) => {
-                        let g = g[i];
-                        out.extend_from_slice(&[u, v, w, 0.0, g[0], g[1], g[2], 0.0]);
-                        out.extend_from_slice(&[g[3], g[4], g[5], 0.0]);
-                    }
-                    _ => out.extend_from_slice(&[u, v, w, 0.0]),
-                }
-            }
-            Coords::Grid3(g) => {
-                let (w, h) = (g.size[0] as usize, g.size[1] as usize);
-                let p = g.uvw([(i % w) as u32, (i / w % h) as u32, (i / (w * h)) as u32]);
-                out.extend_from_slice(&[p[0], p[1], p[2], 0.0]);
-            }
-            Coords::View { .. } => {}
-        };
-        let mut start = 0usize;
-        while start < count {
-            let n = per_chunk.min(count - start);
-            let mut words = Vec::new();
-            for i in start..start + n {
-                point_words(i, &mut words);
-            }
-            let points = gpu.upload_buffer(
-                "sampler points",
-                vk::BufferUsageFlags::STORAGE_BUFFER,
-                &words,
-            )?;
-            let total = n.div_ceil(per_group).max(1) as u32;
-            let gx = total.min(max_groups[0].max(1));
-            chunks.push(Chunk {
-                params: push(n, MODE_POINTS, &|_, _| {}),
-                points: Some(points),
-                results: results(n as u64)?,
-                groups: [gx, total.div_ceil(gx), 1],
-                count: n,
-                rows: None,
-            });
-            start += n;
-        }
+    let chunks = if mode == MODE_POINTS {
+        plan.point_chunks(lod, per_group)?
     } else {
-        // Whole rows (2D) or slices (3D) per dispatch: one workgroup row per output row, or
-        // per row of blocks or tiles (so dispatches hold whole ones).
-        let per_group = match path {
-            GridPath::Tiles(t) => LOCAL_SIZE as usize * t.tile[0] as usize,
-            GridPath::Blocks => LOCAL_SIZE as usize * 2,
-            GridPath::PerSample => per_group,
-        };
-        let gx = (pitch as usize).div_ceil(per_group) as u32;
-        match *coords {
-            Coords::View {
-                width,
-                height,
-                transform,
-            } => {
-                ensure_op!(
-                    op,
-                    gx <= max_groups[0],
-                    "grid width {width} needs {gx} workgroups across, the device allows {}",
-                    max_groups[0]
-                );
-                let rows_per_chunk = (per_chunk / pitch as usize)
-                    .max(1)
-                    .min(max_groups[1].max(1) as usize * tile_rows as usize)
-                    as u32;
-                let rows_per_chunk = (rows_per_chunk / tile_rows * tile_rows).max(tile_rows);
-                let mut row = 0u32;
-                while row < height {
-                    let rows = rows_per_chunk.min(height - row);
-                    let n = rows as u64 * width as u64;
-                    chunks.push(Chunk {
-                        params: push(n as usize, MODE_GRID, &|p, _| {
-                            p.grid_width = width;
-                            p.grid_base = row;
-                            p.grid_rows = rows;
-                            p.grid_origin = transform[0];
-                            p.grid_dx = transform[1];
-                            p.grid_dy = transform[2];
-                            p.grid_pitch = pitch;
-                        }),
-                        points: None,
-                        results: results(rows as u64 * pitch as u64)?,
-                        groups: [gx, rows.div_ceil(tile_rows), 1],
-                        count: n as usize,
-                        rows: Some((width as usize, pitch as usize)),
-                    });
-                    row += rows;
-                }
-            }
-            Coords::Grid3(g) => {
-                let tile_rows = match path {
-                    GridPath::Tiles(t) => t.tile[1],
-                    _ => 1,
-                };
-                let plane = pitch as usize * g.size[1] as usize;
-                let gy = g.size[1].div_ceil(tile_rows);
-                ensure_op!(
-                    op,
-                    gx <= max_groups[0] && gy <= max_groups[1],
-                    "grid {:?} needs {gx}x{gy} workgroups, the device allows {:?}",
-                    g.size,
-                    max_groups
-                );
-                let slices_per_chunk = (per_chunk / plane.max(1))
-                    .max(1)
-                    .min(max_groups[2].max(1) as usize)
-                    as u32;
-                let mut z = 0u32;
-                while z < g.size[2] {
-                    let slices = slices_per_chunk.min(g.size[2] - z);
-                    let n = g.size[0] as u64 * g.size[1] as u64 * slices as u64;
-                    chunks.push(Chunk {
-                        params: push(n as usize, MODE_GRID, &|_, p| {
-                            p.grid_pitch = pitch;
-                            p.grid_base = z;
-                            p.grid_slices = slices;
-                            p.grid_size = g.size;
-                            p.grid_origin = g.origin;
-                            p.grid_step = g.step;
-                        }),
-                        points: None,
-                        results: results(plane as u64 * slices as u64)?,
-                        groups: [gx, gy, slices],
-                        count: n as usize,
-                        rows: Some((g.size[0] as usize, pitch as usize)),
-                    });
-                    z += slices;
-                }
-            }
-            Coords::Points2(_) | Coords::Points3(_) => {
-                return Err(OpError::invalid(op, "points in grid mode"))
-            }
-        }
-    }
+        plan.grid_chunks(path, per_group)?
+    };
     // Grid dispatches still bind a points buffer (the binding must exist).
     let dummy_points = if mode == MODE_GRID {
         Some(gpu.upload_buffer(
@@ -1214,19 +1357,9 @@ fn prepare_variant<'t>(
     } else {
         None
     };
-    let lod_table = if lod_on && backend != Variant::Driver {
-        let mut table = srgb_decode_table();
-        table.extend(crate::params::lod::rcp_table());
-        table.extend(bytemuck::cast_slice::<LodParams, f32>(
-            std::slice::from_ref(&lod_params),
-        ));
-        Some(gpu.upload_buffer(
-            "sampler lod tables",
-            vk::BufferUsageFlags::STORAGE_BUFFER,
-            &table,
-        )?)
-    } else {
-        None
+    let lod_table = match lod_params {
+        Some(l) if backend != Variant::Driver => Some(lod_table(gpu, &l)?),
+        _ => None,
     };
     Ok(Prepared {
         img,
@@ -1324,8 +1457,6 @@ pub fn sample_lod<'c>(
 /// source, anisotropy) at least once, the others at a run's usual values. The numbers that
 /// only size loops or tables (SPI, tile and footprint extents, MIP_BITS) take one value each.
 pub(super) fn variants() -> Vec<(&'static str, Vec<(String, String)>)> {
-    use crate::params::lod::{MIPMAP_LINEAR, MIPMAP_NEAREST, MIPMAP_NONE};
-    use crate::params::sampler as sp;
     let mut out = Vec::new();
     for dims in [2usize, 3] {
         let base = KernelChoice {
@@ -1340,117 +1471,149 @@ pub(super) fn variants() -> Vec<(&'static str, Vec<(String, String)>)> {
             format: Format::Rgba8,
         };
         let mut choices = vec![base];
-        let filters: &[u32] = if dims == 2 {
-            &[
-                sp::FILTER_NEAREST,
-                sp::FILTER_LINEAR,
-                sp::FILTER_HERMITE,
-                sp::FILTER_BICUBIC,
-            ]
-        } else {
-            &[sp::FILTER_NEAREST, sp::FILTER_LINEAR, sp::FILTER_HERMITE]
-        };
-        let with = |f: &dyn Fn(&mut KernelChoice)| {
-            let mut c = base;
-            f(&mut c);
-            c
-        };
-        // Tiles with a footprint (reaches shorter than it, so REACH_* too).
-        let footprint_tiles = GridPath::Tiles(TilePlan {
-            tile: [4, 2],
-            foot: [3, 3],
-            reach: [[2, 2, 3, 3], [2, 3, 0, 0]],
-        });
-        for &filter in filters {
-            choices.push(with(&|c| c.params.filter = filter));
-            choices.push(with(&|c| {
-                c.params.filter = filter;
-                c.path = footprint_tiles;
-            }));
-        }
-        for wrap in 0..=sp::WRAP_MIRROR_CLAMP_TO_EDGE {
-            choices.push(with(&|c| c.params.wrap = [wrap; 4]));
-        }
-        choices.push(with(&|c| c.params.convention = sp::CONVENTION_CORNER));
-        choices.push(with(&|c| c.params.origin = sp::ORIGIN_LOWER_LEFT));
-        choices.push(with(&|c| c.params.subtexel_bits = sp::MAX_SUBTEXEL_BITS));
-        choices.push(with(&|c| c.mode = MODE_POINTS));
-        choices.push(with(&|c| c.output = Output::Unorm8));
-        // The tiles' RGBA8 pixel pairs: one 64-bit store, or two 32-bit ones without
-        // shaderInt64 (shaders/common/results.glsl).
-        choices.push(with(&|c| {
-            c.output = Output::Unorm8;
-            c.path = footprint_tiles;
-        }));
-        if dims == 2 {
-            choices.push(with(&|c| c.path = GridPath::Blocks));
-            choices.push(with(&|c| c.backend = Variant::PlainProbe));
-        }
-        let formats: &[Format] = if dims == 2 {
-            &[
-                Format::Rgba8,
-                Format::Rgba8Srgb,
-                Format::R32f,
-                Format::Rgba32f,
-            ]
-        } else {
-            &[Format::R8, Format::Rgba8, Format::R32f, Format::Rgba32f]
-        };
-        for &format in formats {
-            choices.push(with(&|c| c.format = format));
-        }
-        choices.push(with(&|c| c.backend = Variant::GlslGeneric));
-        // The store-floor probe runs on the GLSL sampler's own tiles.
-        choices.push(with(&|c| {
-            c.backend = Variant::StoreFloor;
-            c.path = footprint_tiles;
-        }));
-        let lod = |mipmap: u32, source: u32, anisotropy: u32| {
-            let mut l = <LodParams as bytemuck::Zeroable>::zeroed();
-            l.mipmap = mipmap;
-            l.levels = 4;
-            l.source = source;
-            l.mip_bits = 4;
-            l.anisotropy = anisotropy;
-            l
-        };
-        let mut lods = Vec::new();
-        for mipmap in [MIPMAP_NONE, MIPMAP_NEAREST, MIPMAP_LINEAR] {
-            for source in [SOURCE_EXPLICIT, SOURCE_GRADIENTS] {
-                lods.push(lod(mipmap, source, 1));
-            }
-        }
-        lods.push(lod(MIPMAP_LINEAR, SOURCE_GRADIENTS, 4));
-        for &l in &lods {
-            choices.push(with(&|c| c.lod = Some(l)));
-        }
-        // The driver oracle: its own shader, grid (grouping tiles) and points, with and without
-        // a LOD.
-        let driver = with(&|c| {
-            c.backend = Variant::Driver;
-            c.spi = DRIVER_SAMPLES_PER_INVOCATION;
-        });
-        choices.push(driver);
-        choices.push(KernelChoice {
-            path: GridPath::Tiles(TilePlan::grouping(DRIVER_TILE)),
-            ..driver
-        });
-        choices.push(KernelChoice {
-            path: GridPath::Tiles(TilePlan::grouping(DRIVER_TILE)),
-            output: Output::Unorm8,
-            ..driver
-        });
-        choices.push(KernelChoice {
-            mode: MODE_POINTS,
-            ..driver
-        });
-        for source in [SOURCE_EXPLICIT, SOURCE_GRADIENTS] {
-            choices.push(KernelChoice {
-                lod: Some(lod(MIPMAP_LINEAR, source, 1)),
-                ..driver
-            });
-        }
+        choices.extend(glsl_choices(base));
+        choices.extend(lod_choices(base));
+        choices.extend(driver_choices(base));
         out.extend(choices.iter().map(kernel_defines));
     }
     out
+}
+
+/// `base` with `f` applied.
+fn with(base: KernelChoice, f: &dyn Fn(&mut KernelChoice)) -> KernelChoice {
+    let mut c = base;
+    f(&mut c);
+    c
+}
+
+/// Tiles with a footprint (reaches shorter than it, so REACH_* too).
+const FOOTPRINT_TILES: GridPath = GridPath::Tiles(TilePlan {
+    tile: [4, 2],
+    foot: [3, 3],
+    reach: [[2, 2, 3, 3], [2, 3, 0, 0]],
+});
+
+/// The GLSL sampler's variants on the base level: each filter (per sample and on tiles), wrap,
+/// convention, origin, sub-texel bits, mode, output, path, probe and format of `base`'s image
+/// type, the generic pipeline and the store-floor probe.
+fn glsl_choices(base: KernelChoice) -> Vec<KernelChoice> {
+    use crate::params::sampler as sp;
+    let dims = base.dims;
+    let mut choices = Vec::new();
+    let filters: &[u32] = if dims == 2 {
+        &[
+            sp::FILTER_NEAREST,
+            sp::FILTER_LINEAR,
+            sp::FILTER_HERMITE,
+            sp::FILTER_BICUBIC,
+        ]
+    } else {
+        &[sp::FILTER_NEAREST, sp::FILTER_LINEAR, sp::FILTER_HERMITE]
+    };
+    for &filter in filters {
+        choices.push(with(base, &|c| c.params.filter = filter));
+        choices.push(with(base, &|c| {
+            c.params.filter = filter;
+            c.path = FOOTPRINT_TILES;
+        }));
+    }
+    for wrap in 0..=sp::WRAP_MIRROR_CLAMP_TO_EDGE {
+        choices.push(with(base, &|c| c.params.wrap = [wrap; 4]));
+    }
+    choices.push(with(base, &|c| c.params.convention = sp::CONVENTION_CORNER));
+    choices.push(with(base, &|c| c.params.origin = sp::ORIGIN_LOWER_LEFT));
+    choices.push(with(base, &|c| {
+        c.params.subtexel_bits = sp::MAX_SUBTEXEL_BITS
+    }));
+    choices.push(with(base, &|c| c.mode = MODE_POINTS));
+    choices.push(with(base, &|c| c.output = Output::Unorm8));
+    // The tiles' RGBA8 pixel pairs: one 64-bit store, or two 32-bit ones without
+    // shaderInt64 (shaders/common/results.glsl).
+    choices.push(with(base, &|c| {
+        c.output = Output::Unorm8;
+        c.path = FOOTPRINT_TILES;
+    }));
+    if dims == 2 {
+        choices.push(with(base, &|c| c.path = GridPath::Blocks));
+        choices.push(with(base, &|c| c.backend = Variant::PlainProbe));
+    }
+    let formats: &[Format] = if dims == 2 {
+        &[
+            Format::Rgba8,
+            Format::Rgba8Srgb,
+            Format::R32f,
+            Format::Rgba32f,
+        ]
+    } else {
+        &[Format::R8, Format::Rgba8, Format::R32f, Format::Rgba32f]
+    };
+    for &format in formats {
+        choices.push(with(base, &|c| c.format = format));
+    }
+    choices.push(with(base, &|c| c.backend = Variant::GlslGeneric));
+    // The store-floor probe runs on the GLSL sampler's own tiles.
+    choices.push(with(base, &|c| {
+        c.backend = Variant::StoreFloor;
+        c.path = FOOTPRINT_TILES;
+    }));
+    choices
+}
+
+/// A LOD description of 4 levels with 4-bit `delta` for the variant list.
+fn variant_lod(mipmap: u32, source: u32, anisotropy: u32) -> LodParams {
+    let mut l = <LodParams as bytemuck::Zeroable>::zeroed();
+    l.mipmap = mipmap;
+    l.levels = 4;
+    l.source = source;
+    l.mip_bits = 4;
+    l.anisotropy = anisotropy;
+    l
+}
+
+/// The GLSL sampler across levels: every mip mode with every LOD source, and anisotropy.
+fn lod_choices(base: KernelChoice) -> Vec<KernelChoice> {
+    use crate::params::lod::{MIPMAP_LINEAR, MIPMAP_NEAREST, MIPMAP_NONE};
+    let mut lods = Vec::new();
+    for mipmap in [MIPMAP_NONE, MIPMAP_NEAREST, MIPMAP_LINEAR] {
+        for source in [SOURCE_EXPLICIT, SOURCE_GRADIENTS] {
+            lods.push(variant_lod(mipmap, source, 1));
+        }
+    }
+    lods.push(variant_lod(MIPMAP_LINEAR, SOURCE_GRADIENTS, 4));
+    lods.into_iter()
+        .map(|l| with(base, &|c| c.lod = Some(l)))
+        .collect()
+}
+
+/// The driver oracle: its own shader, grid (grouping tiles) and points, with and without a
+/// LOD.
+fn driver_choices(base: KernelChoice) -> Vec<KernelChoice> {
+    use crate::params::lod::MIPMAP_LINEAR;
+    let driver = with(base, &|c| {
+        c.backend = Variant::Driver;
+        c.spi = DRIVER_SAMPLES_PER_INVOCATION;
+    });
+    let mut choices = vec![
+        driver,
+        KernelChoice {
+            path: GridPath::Tiles(TilePlan::grouping(DRIVER_TILE)),
+            ..driver
+        },
+        KernelChoice {
+            path: GridPath::Tiles(TilePlan::grouping(DRIVER_TILE)),
+            output: Output::Unorm8,
+            ..driver
+        },
+        KernelChoice {
+            mode: MODE_POINTS,
+            ..driver
+        },
+    ];
+    for source in [SOURCE_EXPLICIT, SOURCE_GRADIENTS] {
+        choices.push(KernelChoice {
+            lod: Some(variant_lod(MIPMAP_LINEAR, source, 1)),
+            ..driver
+        });
+    }
+    choices
 }
