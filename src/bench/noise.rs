@@ -303,304 +303,314 @@ fn on_simplex(p: &NoiseParams) -> NoiseParams {
     }
 }
 
+/// What every group of noise benchmarks shares: the device, the options, the tables on both
+/// sides, the slice's side, the runs, and the f64 anchors' coordinates.
+struct Setup<'a> {
+    gpu: &'a Gpu,
+    opts: &'a BenchOpts,
+    t: NoiseTables,
+    gt: GpuNoiseTables,
+    n: u32,
+    runs: usize,
+    /// Every `stride`-th row of the 1-octave slice: the one-thread f64 anchors evaluate every
+    /// 8th row (quick: every 2nd), fastnoise-lite's fractal sums a quarter of the rows: same
+    /// coordinates, fewer of them.
+    pts: Vec<[f64; 3]>,
+}
+
+impl Setup<'_> {
+    /// `s` labelled with the CPU thread count.
+    fn th(&self, s: &str) -> String {
+        let nt = threads();
+        format!("{s}, {nt} thread{}", if nt == 1 { "" } else { "s" })
+    }
+}
+
+/// An anchor row of a group: its name, its place among the group's measurements, its goal.
+type Anchor = (String, usize, Option<f64>);
+
+/// The rows of a group measured in `s` (the GPU first, the simplex base's GPU figure last):
+/// the simplex base's row `simplex` (its name, against measurement 1 with its anchor's name
+/// and goal) and the Perlin rows of `name` against each of `anchors`, the ones `opts` wants.
+fn push_group(
+    rows: &mut Vec<BenchRow>,
+    opts: &BenchOpts,
+    s: &[Stats],
+    simplex: Option<(&String, String, Option<f64>)>,
+    name: &String,
+    anchors: Vec<Anchor>,
+) {
+    let (g, gs) = (s[0], s[s.len() - 1]);
+    if let Some((s_name, anchor, goal)) = simplex {
+        if opts.wants(s_name) {
+            rows.push(BenchRow::msamp(s_name.clone(), gs, &anchor, s[1], goal));
+        }
+    }
+    if opts.wants(name) {
+        for (anchor, i, goal) in anchors {
+            rows.push(BenchRow::msamp(name.clone(), g, &anchor, s[i], goal));
+        }
+    }
+}
+
+/// One octave of Perlin (and the simplex base) over the slice against simdnoise,
+/// fastnoise-lite, the noise crate and the reference.
+fn perlin_rows(x: &Setup, names: [&String; 2], rows: &mut Vec<BenchRow>) -> Result<()> {
+    let (gpu, gt, t, n, pts) = (x.gpu, &x.gt, &x.t, x.n, &x.pts);
+    let one = slice(NoiseKind::Perlin, 1, n);
+    let s_one = on_simplex(&one);
+    let out = grid_buffer(gpu, &one, "bench noise")?;
+    let crate_perlin = Perlin::new(0);
+    let fast = fast_perlin(&one, false);
+    let s = measure_interleaved(
+        x.runs,
+        &mut [
+            &mut || gpu_once(gpu, gt, &one, &out),
+            &mut || bands_rate(n, n, &|a, r| simd_band(&one, SimdKind::Gradient, a, r)),
+            &mut || {
+                bands_rate(n, n, &|a, r| {
+                    fast_band(&one, a, r, &|x, y, z| fast.get_noise_3d(x, y, z))
+                })
+            },
+            &mut || cpu_once(pts, &|p| crate_perlin.get(p)),
+            &mut || cpu_once(pts, &|p| evaluate(&one, t, p)),
+            &mut || gpu_once(gpu, gt, &s_one, &out),
+        ],
+    )?;
+    let simplex = x.th("simdnoise gradient (AVX2, the same function)");
+    push_group(
+        rows,
+        x.opts,
+        &s,
+        Some((names[1], simplex, Some(1.0))),
+        names[0],
+        vec![
+            (x.th("simdnoise gradient (AVX2)"), 1, Some(1.0)),
+            (x.th("fastnoise-lite Perlin"), 2, None),
+            ("noise crate Perlin (f64, 1 thread)".into(), 3, Some(3.0)),
+            ("texmap CPU reference (f64, 1 thread)".into(), 4, None),
+        ],
+    );
+    Ok(())
+}
+
+/// 8-octave fBm (and on the simplex base) over the slice against simdnoise, fastnoise-lite,
+/// the noise crate and the reference (the CPU sides on a quarter of the rows).
+fn fbm_rows(x: &Setup, names: [&String; 2], rows: &mut Vec<BenchRow>) -> Result<()> {
+    let (gpu, gt, t, n) = (x.gpu, &x.gt, &x.t, x.n);
+    let fbm = slice(NoiseKind::Fbm, 8, n);
+    let s_fbm = on_simplex(&fbm);
+    let out = grid_buffer(gpu, &fbm, "bench noise")?;
+    let crate_fbm = Fbm::<Perlin>::new(0)
+        .set_octaves(8)
+        .set_frequency(1.0)
+        .set_lacunarity(2.0)
+        .set_persistence(0.5);
+    let fast = fast_perlin(&fbm, true);
+    let fpts: Vec<[f64; 3]> = x.pts.iter().step_by(4).copied().collect();
+    let q = n / 4;
+    let s = measure_interleaved(
+        x.runs,
+        &mut [
+            &mut || gpu_once(gpu, gt, &fbm, &out),
+            &mut || bands_rate(q, n, &|a, r| simd_band(&fbm, SimdKind::Fbm, a, r)),
+            &mut || {
+                bands_rate(q, n, &|a, r| {
+                    fast_band(&fbm, a, r, &|x, y, z| fast.get_noise_3d(x, y, z))
+                })
+            },
+            &mut || cpu_once(&fpts, &|p| crate_fbm.get(p)),
+            &mut || cpu_once(&fpts, &|p| evaluate(&fbm, t, p)),
+            &mut || gpu_once(gpu, gt, &s_fbm, &out),
+        ],
+    )?;
+    let simplex = x.th("simdnoise fbm (AVX2, the same function)");
+    push_group(
+        rows,
+        x.opts,
+        &s,
+        Some((names[1], simplex, Some(1.0))),
+        names[0],
+        vec![
+            (x.th("simdnoise fbm (AVX2)"), 1, Some(1.0)),
+            (x.th("fastnoise-lite Perlin FBm"), 2, None),
+            (
+                "noise crate Fbm<Perlin> (f64, 1 thread)".into(),
+                3,
+                Some(8.0),
+            ),
+            ("texmap CPU reference (f64, 1 thread)".into(), 4, None),
+        ],
+    );
+    Ok(())
+}
+
+/// 8-octave turbulence (and on the simplex base) over the slice against simdnoise,
+/// fastnoise-lite's |Perlin| summed and the reference (a quarter of the rows).
+fn turbulence_rows(x: &Setup, names: [&String; 2], rows: &mut Vec<BenchRow>) -> Result<()> {
+    let (gpu, gt, t, n) = (x.gpu, &x.gt, &x.t, x.n);
+    let turb = slice(NoiseKind::Turbulence, 8, n);
+    let s_turb = on_simplex(&turb);
+    let out = grid_buffer(gpu, &turb, "bench noise")?;
+    let fast = fast_perlin(&turb, false);
+    let fpts: Vec<[f64; 3]> = x.pts.iter().step_by(4).copied().collect();
+    let q = n / 4;
+    let s = measure_interleaved(
+        x.runs,
+        &mut [
+            &mut || gpu_once(gpu, gt, &turb, &out),
+            &mut || bands_rate(q, n, &|a, r| simd_band(&turb, SimdKind::Turbulence, a, r)),
+            &mut || {
+                bands_rate(q, n, &|a, r| {
+                    fast_band(&turb, a, r, &|x, y, z| {
+                        fast_turbulence(&fast, &turb, x, y, z)
+                    })
+                })
+            },
+            &mut || cpu_once(&fpts, &|p| evaluate(&turb, t, p)),
+            &mut || gpu_once(gpu, gt, &s_turb, &out),
+        ],
+    )?;
+    let simplex = x.th("simdnoise turbulence (AVX2, the same function)");
+    push_group(
+        rows,
+        x.opts,
+        &s,
+        Some((names[1], simplex, None)),
+        names[0],
+        vec![
+            (x.th("simdnoise turbulence (AVX2)"), 1, None),
+            (x.th("fastnoise-lite |Perlin| summed"), 2, None),
+            ("texmap CPU reference (f64, 1 thread)".into(), 3, None),
+        ],
+    );
+    Ok(())
+}
+
+/// One octave at incoherent random points (uploaded once; the dispatch alone is timed), and
+/// on the simplex base, against simdnoise (where the CPU has AVX2), fastnoise-lite and the
+/// noise crate.
+fn points_rows(x: &Setup, names: [&String; 2], rows: &mut Vec<BenchRow>) -> Result<()> {
+    let (gpu, gt, n) = (x.gpu, &x.gt, x.n);
+    let one = slice(NoiseKind::Perlin, 1, n);
+    let s_one = on_simplex(&one);
+    let count = (n as usize * n as usize) / 4;
+    let mut rng = crate::pair::noise::CaseRng::new(5);
+    let pts64: Vec<[f64; 3]> = (0..count)
+        .map(|_| [0.0; 3].map(|_| rng.signed() * 100.0))
+        .collect();
+    let p32: Vec<[f32; 3]> = pts64.iter().map(|p| p.map(|c| c as f32)).collect();
+    let crate_perlin = Perlin::new(0);
+    let fast = fast_perlin(&one, false);
+    let sub: Vec<[f64; 3]> = pts64.iter().step_by(8).copied().collect();
+    let has_avx2 = simd_points(&p32[..8]).is_some();
+    let s = measure_interleaved(
+        x.runs,
+        &mut [
+            &mut || gpu_points_once(gpu, gt, &one, &p32),
+            &mut || {
+                if has_avx2 {
+                    points_rate(&p32, &|c| simd_points(c).unwrap_or(0.0))
+                } else {
+                    Ok(f64::NAN)
+                }
+            },
+            &mut || {
+                points_rate(&p32, &|c| {
+                    c.iter()
+                        .map(|p| fast.get_noise_3d(p[0], p[1], p[2]) as f64)
+                        .sum()
+                })
+            },
+            &mut || cpu_once(&sub, &|p| crate_perlin.get(p)),
+            &mut || gpu_points_once(gpu, gt, &s_one, &p32),
+        ],
+    )?;
+    let simplex = x.th("simdnoise gradient (AVX2, the same function)");
+    let mut anchors = vec![
+        (x.th("fastnoise-lite Perlin"), 2, None),
+        ("noise crate Perlin (f64, 1 thread)".to_string(), 3, None),
+    ];
+    if has_avx2 {
+        anchors.insert(0, (x.th("simdnoise gradient (AVX2)"), 1, None));
+    }
+    let simplex = has_avx2.then_some((names[1], simplex, None));
+    push_group(rows, x.opts, &s, simplex, names[0], anchors);
+    Ok(())
+}
+
+/// Sampling a baked 128^3 (quick: 64^3) volume of 8-octave fBm back over the slice against
+/// evaluating it directly.
+fn bake_row(x: &Setup, name: &str) -> Result<BenchRow> {
+    let (gpu, gt, n, runs) = (x.gpu, &x.gt, x.n, x.runs);
+    let fbm = slice(NoiseKind::Fbm, 8, n);
+    let v = if x.opts.quick { 64 } else { 128 };
+    let s = 8.0 / v as f32;
+    let vol = NoiseParams {
+        width: v,
+        height: v,
+        depth: v,
+        origin: [0.0, 0.0, 0.37 - 4.0, 0.0],
+        step: [s, s, s, 0.0],
+        ..fbm
+    };
+    let baked = gpu_bake::bake(gpu, gt, &vol)?;
+    let bp = bake_params(
+        &vol,
+        [n, n, 1, 0],
+        [fbm.origin[0], fbm.origin[1], fbm.origin[2]],
+        [fbm.step[0], fbm.step[1], 0.0],
+    );
+    let out = gpu_bake::out_buffer(gpu, &bp)?;
+    let sampled = measure(runs, || {
+        let st = gpu_bake::sample_grid_into(gpu, &baked, &bp, &out)?;
+        Ok(msamps(
+            bp.sample_count(),
+            st.gpu_ns.unwrap_or(st.wall.as_nanos() as f64) / 1e9,
+        ))
+    })?;
+    let direct = gpu_grid(gpu, gt, &fbm, runs)?;
+    Ok(BenchRow::msamp(
+        name.to_string(),
+        sampled,
+        "direct 8-octave fBm (GPU)",
+        direct,
+        None,
+    ))
+}
+
 /// Every noise benchmark.
 pub fn benches(gpu: &Gpu, opts: &BenchOpts) -> Result<Vec<BenchRow>> {
-    let [perlin_name, fbm_name, turb_name, points_name, bake_name, s_one_name, s_fbm_name, s_turb_name, s_points_name] =
-        names(opts);
+    let [perlin, fbm, turb, points, bake, s_one, s_fbm, s_turb, s_points] = names(opts);
     let n = if opts.quick { 512 } else { 2048 };
-    let runs = opts.runs.max(5);
-    // The one-thread f64 anchors evaluate every 8th row (quick: every 2nd), fastnoise-lite's
-    // fractal sums a quarter of the rows: same coordinates, fewer of them.
     let stride = if opts.quick { 2 } else { 8 };
     let t = NoiseTables::new(0);
     let gt = GpuNoiseTables::upload(gpu, &t)?;
+    let x = Setup {
+        gpu,
+        opts,
+        gt,
+        n,
+        runs: opts.runs.max(5),
+        pts: cpu_rows(&slice(NoiseKind::Perlin, 1, n), stride),
+        t,
+    };
     let mut rows = Vec::new();
-    let row = BenchRow::msamp;
-    let nt = threads();
-    let th = |s: &str| format!("{s}, {nt} thread{}", if nt == 1 { "" } else { "s" });
-
-    let one = slice(NoiseKind::Perlin, 1, n);
-    let fbm = slice(NoiseKind::Fbm, 8, n);
-    let turb = slice(NoiseKind::Turbulence, 8, n);
-    let pts = cpu_rows(&one, stride);
-    let (s_one, s_fbm, s_turb) = (on_simplex(&one), on_simplex(&fbm), on_simplex(&turb));
-    if opts.wants(&perlin_name) || opts.wants(&s_one_name) {
-        let out = grid_buffer(gpu, &one, "bench noise")?;
-        let crate_perlin = Perlin::new(0);
-        let fast = fast_perlin(&one, false);
-        let s = measure_interleaved(
-            runs,
-            &mut [
-                &mut || gpu_once(gpu, &gt, &one, &out),
-                &mut || bands_rate(n, n, &|a, r| simd_band(&one, SimdKind::Gradient, a, r)),
-                &mut || {
-                    bands_rate(n, n, &|a, r| {
-                        fast_band(&one, a, r, &|x, y, z| fast.get_noise_3d(x, y, z))
-                    })
-                },
-                &mut || cpu_once(&pts, &|p| crate_perlin.get(p)),
-                &mut || cpu_once(&pts, &|p| evaluate(&one, &t, p)),
-                &mut || gpu_once(gpu, &gt, &s_one, &out),
-            ],
-        )?;
-        // The simplex base's GPU figure is the last one measured.
-        let (g, gs) = (s[0], s[s.len() - 1]);
-        if opts.wants(&s_one_name) {
-            rows.push(row(
-                s_one_name.clone(),
-                gs,
-                &th("simdnoise gradient (AVX2, the same function)"),
-                s[1],
-                Some(1.0),
-            ));
-        }
-        if opts.wants(&perlin_name) {
-            rows.push(row(
-                perlin_name.clone(),
-                g,
-                &th("simdnoise gradient (AVX2)"),
-                s[1],
-                Some(1.0),
-            ));
-            rows.push(row(
-                perlin_name.clone(),
-                g,
-                &th("fastnoise-lite Perlin"),
-                s[2],
-                None,
-            ));
-            rows.push(row(
-                perlin_name.clone(),
-                g,
-                "noise crate Perlin (f64, 1 thread)",
-                s[3],
-                Some(3.0),
-            ));
-            rows.push(row(
-                perlin_name.clone(),
-                g,
-                "texmap CPU reference (f64, 1 thread)",
-                s[4],
-                None,
-            ));
-        }
+    let wants = |a: &String, b: &String| opts.wants(a) || opts.wants(b);
+    if wants(&perlin, &s_one) {
+        perlin_rows(&x, [&perlin, &s_one], &mut rows)?;
     }
-    if opts.wants(&fbm_name) || opts.wants(&s_fbm_name) {
-        let out = grid_buffer(gpu, &fbm, "bench noise")?;
-        let crate_fbm = Fbm::<Perlin>::new(0)
-            .set_octaves(8)
-            .set_frequency(1.0)
-            .set_lacunarity(2.0)
-            .set_persistence(0.5);
-        let fast = fast_perlin(&fbm, true);
-        let fpts: Vec<[f64; 3]> = pts.iter().step_by(4).copied().collect();
-        let q = n / 4;
-        let s = measure_interleaved(
-            runs,
-            &mut [
-                &mut || gpu_once(gpu, &gt, &fbm, &out),
-                &mut || bands_rate(q, n, &|a, r| simd_band(&fbm, SimdKind::Fbm, a, r)),
-                &mut || {
-                    bands_rate(q, n, &|a, r| {
-                        fast_band(&fbm, a, r, &|x, y, z| fast.get_noise_3d(x, y, z))
-                    })
-                },
-                &mut || cpu_once(&fpts, &|p| crate_fbm.get(p)),
-                &mut || cpu_once(&fpts, &|p| evaluate(&fbm, &t, p)),
-                &mut || gpu_once(gpu, &gt, &s_fbm, &out),
-            ],
-        )?;
-        // The simplex base's GPU figure is the last one measured.
-        let (g, gs) = (s[0], s[s.len() - 1]);
-        if opts.wants(&s_fbm_name) {
-            rows.push(row(
-                s_fbm_name.clone(),
-                gs,
-                &th("simdnoise fbm (AVX2, the same function)"),
-                s[1],
-                Some(1.0),
-            ));
-        }
-        if opts.wants(&fbm_name) {
-            rows.push(row(
-                fbm_name.clone(),
-                g,
-                &th("simdnoise fbm (AVX2)"),
-                s[1],
-                Some(1.0),
-            ));
-            rows.push(row(
-                fbm_name.clone(),
-                g,
-                &th("fastnoise-lite Perlin FBm"),
-                s[2],
-                None,
-            ));
-            rows.push(row(
-                fbm_name.clone(),
-                g,
-                "noise crate Fbm<Perlin> (f64, 1 thread)",
-                s[3],
-                Some(8.0),
-            ));
-            rows.push(row(
-                fbm_name.clone(),
-                g,
-                "texmap CPU reference (f64, 1 thread)",
-                s[4],
-                None,
-            ));
-        }
+    if wants(&fbm, &s_fbm) {
+        fbm_rows(&x, [&fbm, &s_fbm], &mut rows)?;
     }
-    if opts.wants(&turb_name) || opts.wants(&s_turb_name) {
-        let out = grid_buffer(gpu, &turb, "bench noise")?;
-        let fast = fast_perlin(&turb, false);
-        let fpts: Vec<[f64; 3]> = pts.iter().step_by(4).copied().collect();
-        let q = n / 4;
-        let s = measure_interleaved(
-            runs,
-            &mut [
-                &mut || gpu_once(gpu, &gt, &turb, &out),
-                &mut || bands_rate(q, n, &|a, r| simd_band(&turb, SimdKind::Turbulence, a, r)),
-                &mut || {
-                    bands_rate(q, n, &|a, r| {
-                        fast_band(&turb, a, r, &|x, y, z| {
-                            fast_turbulence(&fast, &turb, x, y, z)
-                        })
-                    })
-                },
-                &mut || cpu_once(&fpts, &|p| evaluate(&turb, &t, p)),
-                &mut || gpu_once(gpu, &gt, &s_turb, &out),
-            ],
-        )?;
-        // The simplex base's GPU figure is the last one measured.
-        let (g, gs) = (s[0], s[s.len() - 1]);
-        if opts.wants(&s_turb_name) {
-            rows.push(row(
-                s_turb_name.clone(),
-                gs,
-                &th("simdnoise turbulence (AVX2, the same function)"),
-                s[1],
-                None,
-            ));
-        }
-        if opts.wants(&turb_name) {
-            rows.push(row(
-                turb_name.clone(),
-                g,
-                &th("simdnoise turbulence (AVX2)"),
-                s[1],
-                None,
-            ));
-            rows.push(row(
-                turb_name.clone(),
-                g,
-                &th("fastnoise-lite |Perlin| summed"),
-                s[2],
-                None,
-            ));
-            rows.push(row(
-                turb_name.clone(),
-                g,
-                "texmap CPU reference (f64, 1 thread)",
-                s[3],
-                None,
-            ));
-        }
+    if wants(&turb, &s_turb) {
+        turbulence_rows(&x, [&turb, &s_turb], &mut rows)?;
     }
-    if opts.wants(&points_name) || opts.wants(&s_points_name) {
-        // Incoherent input: random points, uploaded once; the dispatch alone is timed.
-        let count = (n as usize * n as usize) / 4;
-        let mut rng = crate::pair::noise::CaseRng::new(5);
-        let pts64: Vec<[f64; 3]> = (0..count)
-            .map(|_| [0.0; 3].map(|_| rng.signed() * 100.0))
-            .collect();
-        let p32: Vec<[f32; 3]> = pts64.iter().map(|p| p.map(|c| c as f32)).collect();
-        let crate_perlin = Perlin::new(0);
-        let fast = fast_perlin(&one, false);
-        let sub: Vec<[f64; 3]> = pts64.iter().step_by(8).copied().collect();
-        let has_avx2 = simd_points(&p32[..8]).is_some();
-        let s = measure_interleaved(
-            runs,
-            &mut [
-                &mut || gpu_points_once(gpu, &gt, &one, &p32),
-                &mut || {
-                    if has_avx2 {
-                        points_rate(&p32, &|c| simd_points(c).unwrap_or(0.0))
-                    } else {
-                        Ok(f64::NAN)
-                    }
-                },
-                &mut || {
-                    points_rate(&p32, &|c| {
-                        c.iter()
-                            .map(|p| fast.get_noise_3d(p[0], p[1], p[2]) as f64)
-                            .sum()
-                    })
-                },
-                &mut || cpu_once(&sub, &|p| crate_perlin.get(p)),
-                &mut || gpu_points_once(gpu, &gt, &s_one, &p32),
-            ],
-        )?;
-        // The simplex base's GPU figure is the last one measured.
-        let (g, gs) = (s[0], s[s.len() - 1]);
-        if has_avx2 && opts.wants(&s_points_name) {
-            rows.push(row(
-                s_points_name.clone(),
-                gs,
-                &th("simdnoise gradient (AVX2, the same function)"),
-                s[1],
-                None,
-            ));
-        }
-        let mut anchors = vec![
-            (th("fastnoise-lite Perlin"), s[2]),
-            ("noise crate Perlin (f64, 1 thread)".to_string(), s[3]),
-        ];
-        if has_avx2 {
-            anchors.insert(0, (th("simdnoise gradient (AVX2)"), s[1]));
-        }
-        if opts.wants(&points_name) {
-            for (anchor, v) in anchors {
-                rows.push(row(points_name.clone(), g, &anchor, v, None));
-            }
-        }
+    if wants(&points, &s_points) {
+        points_rows(&x, [&points, &s_points], &mut rows)?;
     }
-    if opts.wants(&bake_name) {
-        // Sample a 128^3 volume of 8-octave fBm back over the slice vs evaluating it directly.
-        let v = if opts.quick { 64 } else { 128 };
-        let s = 8.0 / v as f32;
-        let vol = NoiseParams {
-            width: v,
-            height: v,
-            depth: v,
-            origin: [0.0, 0.0, 0.37 - 4.0, 0.0],
-            step: [s, s, s, 0.0],
-            ..fbm
-        };
-        let baked = gpu_bake::bake(gpu, &gt, &vol)?;
-        let bp = bake_params(
-            &vol,
-            [n, n, 1, 0],
-            [fbm.origin[0], fbm.origin[1], fbm.origin[2]],
-            [fbm.step[0], fbm.step[1], 0.0],
-        );
-        let out = gpu_bake::out_buffer(gpu, &bp)?;
-        let sampled = measure(runs, || {
-            let st = gpu_bake::sample_grid_into(gpu, &baked, &bp, &out)?;
-            Ok(msamps(
-                bp.sample_count(),
-                st.gpu_ns.unwrap_or(st.wall.as_nanos() as f64) / 1e9,
-            ))
-        })?;
-        let direct = gpu_grid(gpu, &gt, &fbm, runs)?;
-        rows.push(row(
-            bake_name.clone(),
-            sampled,
-            "direct 8-octave fBm (GPU)",
-            direct,
-            None,
-        ));
+    if opts.wants(&bake) {
+        rows.push(bake_row(&x, &bake)?);
     }
     Ok(rows)
 }
