@@ -611,10 +611,9 @@ impl Mesh {
 
 /// [`parse_obj_bytes`] with the material statements.
 fn parse_obj_groups(bytes: &[u8], file: Option<&str>) -> Result<(Mesh, Vec<String>, ObjGroups)> {
-    let mut groups = ObjGroups::default();
-    let at = |line: usize| match file {
-        Some(f) => format!("{f}:{line}"),
-        None => format!("line {line}"),
+    let mut o = ObjParser {
+        file,
+        ..ObjParser::default()
     };
     // UTF-16 (and binary files) hold NUL bytes, which no OBJ text does.
     if let Some(i) = bytes.iter().position(|&b| b == 0) {
@@ -622,7 +621,7 @@ fn parse_obj_groups(bytes: &[u8], file: Option<&str>) -> Result<(Mesh, Vec<Strin
         let utf16 = bytes.starts_with(b"\xFE\xFF") || bytes.starts_with(b"\xFF\xFE");
         bail!(
             "{}: a NUL byte: {}",
-            at(line),
+            o.at(line),
             if utf16 {
                 "this is UTF-16 text; OBJ is read as UTF-8 (or ASCII)"
             } else {
@@ -630,204 +629,279 @@ fn parse_obj_groups(bytes: &[u8], file: Option<&str>) -> Result<(Mesh, Vec<Strin
             }
         );
     }
-    let (mut pos, mut tex, mut nrm) = (Vec::new(), Vec::new(), Vec::new());
-    let mut m = Mesh::default();
-    // This object's vertices by their `[v, vt, vn]`, cleared by `o` and `g`.
-    let mut shared: HashMap<[u32; 3], u32> = HashMap::new();
-    let mut notes = Notes::default();
-    let mut unknown = 0;
-    // Corners with `vt` seen; the first face with a corner lacking it, and how many such faces.
-    let (mut uv_seen, mut uv_lacking) = (false, None::<(usize, usize)>);
-    let mut corners = Vec::new();
-    let mut buf = [0f32; 8];
     for (line, stmt) in Statements::new(bytes) {
+        o.statement(line, &stmt)?;
+    }
+    Ok(o.finish())
+}
+
+/// The state of one OBJ read: the file's vertex data, the mesh so far, the notes.
+#[derive(Default)]
+struct ObjParser<'f> {
+    /// The file's name for messages (`None`: `line N`).
+    file: Option<&'f str>,
+    pos: Vec<[f32; 3]>,
+    tex: Vec<[f32; 2]>,
+    nrm: Vec<[f32; 3]>,
+    m: Mesh,
+    groups: ObjGroups,
+    /// This object's vertices by their `[v, vt, vn]`, cleared by `o` and `g`.
+    shared: HashMap<[u32; 3], u32>,
+    notes: Notes,
+    /// Unknown statement kinds named so far.
+    unknown: usize,
+    /// Corners with `vt` seen.
+    uv_seen: bool,
+    /// The first face with a corner lacking `vt`, and how many such faces.
+    uv_lacking: Option<(usize, usize)>,
+    corners: Vec<u32>,
+    buf: [f32; 8],
+}
+
+impl ObjParser<'_> {
+    /// Where `line` is, for messages.
+    fn at(&self, line: usize) -> String {
+        match self.file {
+            Some(f) => format!("{f}:{line}"),
+            None => format!("line {line}"),
+        }
+    }
+
+    /// Reads the statement `stmt` of `line`.
+    fn statement(&mut self, line: usize, stmt: &str) -> Result<()> {
         let mut words = stmt.split_whitespace();
-        let Some(tag) = words.next() else { continue };
-        let not_a_number = |w: &str| {
-            anyhow!(
-                "{}: {tag:?} with a value that is not a number ({}): {}",
-                at(line),
-                shown(w),
-                shown(&stmt)
-            )
+        let Some(tag) = words.next() else {
+            return Ok(());
         };
         match tag {
-            "v" => {
-                let n = numbers(words, &mut buf).map_err(not_a_number)?;
-                let p = match n {
-                    3 | 6 => [buf[0], buf[1], buf[2]],
-                    4 => {
-                        let w = buf[3];
-                        ensure!(
-                            w.is_finite() && w != 0.0,
-                            "{}: vertex weight w = {w} (x, y, z are divided by it): expected a \
-                             finite non-zero number: {}",
-                            at(line),
-                            shown(&stmt)
-                        );
-                        [buf[0] / w, buf[1] / w, buf[2] / w]
-                    }
-                    _ => bail!(
-                        "{}: \"v\" takes 3 numbers (x y z), 4 (x y z w) or 6 (x y z r g b), not \
-                         {n}: {}",
-                        at(line),
-                        shown(&stmt)
-                    ),
-                };
-                ensure!(
-                    p.iter().all(|c| c.is_finite()),
-                    "{}: position is not finite: {}",
-                    at(line),
-                    shown(&stmt)
-                );
-                ensure!(
-                    pos.len() < NONE as usize,
-                    "{}: more than {NONE} vertices",
-                    at(line)
-                );
-                pos.push(p);
-            }
-            "vt" => {
-                let n = numbers(words, &mut buf).map_err(not_a_number)?;
-                ensure!(
-                    n >= 1,
-                    "{}: \"vt\" needs 1 to 3 numbers (u [v [w]]): {}",
-                    at(line),
-                    shown(&stmt)
-                );
-                if n > 3 {
-                    notes.add("vt>3", line, || {
-                        "\"vt\" with more than 3 numbers: the extra ones ignored".into()
-                    });
-                }
-                tex.push([buf[0], if n >= 2 { buf[1] } else { 0.0 }]);
-            }
-            "vn" => {
-                let n = numbers(words, &mut buf).map_err(not_a_number)?;
-                ensure!(
-                    n >= 3,
-                    "{}: \"vn\" needs 3 numbers (x y z): {}",
-                    at(line),
-                    shown(&stmt)
-                );
-                if n > 3 {
-                    notes.add("vn>3", line, || {
-                        "\"vn\" with more than 3 numbers: the extra ones ignored".into()
-                    });
-                }
-                nrm.push([buf[0], buf[1], buf[2]]);
-            }
-            "f" => {
-                ensure!(
-                    words.clone().count() >= 3,
-                    "{}: a face needs 3 corners: {}",
-                    at(line),
-                    shown(&stmt)
-                );
-                corners.clear();
-                let mut lacks_uv = false;
-                for word in words {
-                    let key = corner_indices(word, [pos.len(), tex.len(), nrm.len()])
-                        .map_err(|e| anyhow!("{}: {e}", at(line)))?;
-                    if key[1] == NONE {
-                        lacks_uv = true;
-                    } else {
-                        uv_seen = true;
-                    }
-                    let next = m.positions.len() as u32;
-                    let i = *shared.entry(key).or_insert_with(|| {
-                        m.positions.push(pos[key[0] as usize]);
-                        m.normals.push(match key[2] {
-                            NONE => [f32::NAN; 3],
-                            k => nrm[k as usize],
-                        });
-                        m.uvs.push(match key[1] {
-                            NONE => [0.0; 2],
-                            k => tex[k as usize],
-                        });
-                        next
-                    });
-                    corners.push(i);
-                }
-                if lacks_uv {
-                    let l = uv_lacking.get_or_insert((line, 0));
-                    l.1 += 1;
-                }
-                for i in 1..corners.len() - 1 {
-                    m.indices.push([corners[0], corners[i], corners[i + 1]]);
+            "v" | "vt" | "vn" => {
+                let n = numbers(words, &mut self.buf).map_err(|w| {
+                    anyhow!(
+                        "{}: {tag:?} with a value that is not a number ({}): {}",
+                        self.at(line),
+                        shown(w),
+                        shown(stmt)
+                    )
+                })?;
+                match tag {
+                    "v" => self.vertex(line, stmt, n)?,
+                    "vt" => self.tex_coord(line, stmt, n)?,
+                    _ => self.normal(line, stmt, n)?,
                 }
             }
-            "o" | "g" => shared.clear(),
+            "f" => self.face(line, stmt, words)?,
+            "o" | "g" => self.shared.clear(),
             "s" => {}
             "mtllib" => {
                 let rest = stmt.trim_start()[tag.len()..].trim();
                 if !rest.is_empty() {
-                    groups.mtllibs.push(rest.to_string());
+                    self.groups.mtllibs.push(rest.to_string());
                 }
             }
             "usemtl" => {
                 let rest = stmt.trim_start()[tag.len()..].trim();
                 if rest.is_empty() {
-                    notes.add("usemtl", line, || {
+                    self.notes.add("usemtl", line, || {
                         "\"usemtl\" without a material name: ignored".into()
                     });
                 } else {
-                    groups
-                        .usemtl
-                        .push((m.indices.len() as u32, rest.to_string()));
+                    let first = self.m.indices.len() as u32;
+                    self.groups.usemtl.push((first, rest.to_string()));
                 }
             }
-            "l" => notes.add("l", line, || {
+            "l" => self.notes.add("l", line, || {
                 "lines and polylines (\"l\") are not drawn (texmap draws faces, \"f\"): ignored"
                     .into()
             }),
-            "p" => notes.add("p", line, || {
+            "p" => self.notes.add("p", line, || {
                 "points (\"p\") are not drawn (texmap draws faces, \"f\"): ignored".into()
             }),
-            _ if notes.0.iter().any(|n| n.0 == tag) || unknown < NAMED_UNKNOWN => {
-                if !notes.0.iter().any(|n| n.0 == tag) {
-                    unknown += 1;
-                }
-                notes.add(tag, line, || {
-                    format!("unknown statement {}: ignored", shown(tag))
+            _ => self.unknown_statement(line, tag),
+        }
+        Ok(())
+    }
+
+    /// A `v` of `n` numbers (in `buf`): x y z, x y z w (divided by w) or x y z r g b.
+    fn vertex(&mut self, line: usize, stmt: &str, n: usize) -> Result<()> {
+        let buf = self.buf;
+        let p = match n {
+            3 | 6 => [buf[0], buf[1], buf[2]],
+            4 => {
+                let w = buf[3];
+                ensure!(
+                    w.is_finite() && w != 0.0,
+                    "{}: vertex weight w = {w} (x, y, z are divided by it): expected a \
+                     finite non-zero number: {}",
+                    self.at(line),
+                    shown(stmt)
+                );
+                [buf[0] / w, buf[1] / w, buf[2] / w]
+            }
+            _ => bail!(
+                "{}: \"v\" takes 3 numbers (x y z), 4 (x y z w) or 6 (x y z r g b), not \
+                 {n}: {}",
+                self.at(line),
+                shown(stmt)
+            ),
+        };
+        ensure!(
+            p.iter().all(|c| c.is_finite()),
+            "{}: position is not finite: {}",
+            self.at(line),
+            shown(stmt)
+        );
+        ensure!(
+            self.pos.len() < NONE as usize,
+            "{}: more than {NONE} vertices",
+            self.at(line)
+        );
+        self.pos.push(p);
+        Ok(())
+    }
+
+    /// A `vt` of `n` numbers: u [v [w]] (w ignored).
+    fn tex_coord(&mut self, line: usize, stmt: &str, n: usize) -> Result<()> {
+        ensure!(
+            n >= 1,
+            "{}: \"vt\" needs 1 to 3 numbers (u [v [w]]): {}",
+            self.at(line),
+            shown(stmt)
+        );
+        if n > 3 {
+            self.notes.add("vt>3", line, || {
+                "\"vt\" with more than 3 numbers: the extra ones ignored".into()
+            });
+        }
+        let buf = self.buf;
+        self.tex.push([buf[0], if n >= 2 { buf[1] } else { 0.0 }]);
+        Ok(())
+    }
+
+    /// A `vn` of `n` numbers: x y z.
+    fn normal(&mut self, line: usize, stmt: &str, n: usize) -> Result<()> {
+        ensure!(
+            n >= 3,
+            "{}: \"vn\" needs 3 numbers (x y z): {}",
+            self.at(line),
+            shown(stmt)
+        );
+        if n > 3 {
+            self.notes.add("vn>3", line, || {
+                "\"vn\" with more than 3 numbers: the extra ones ignored".into()
+            });
+        }
+        let buf = self.buf;
+        self.nrm.push([buf[0], buf[1], buf[2]]);
+        Ok(())
+    }
+
+    /// An `f` of the corners `words`, fanned into triangles; a corner's vertex is shared
+    /// within the object where its `v/vt/vn` triple is.
+    fn face<'w>(
+        &mut self,
+        line: usize,
+        stmt: &str,
+        words: impl Iterator<Item = &'w str> + Clone,
+    ) -> Result<()> {
+        ensure!(
+            words.clone().count() >= 3,
+            "{}: a face needs 3 corners: {}",
+            self.at(line),
+            shown(stmt)
+        );
+        self.corners.clear();
+        let mut lacks_uv = false;
+        for word in words {
+            let key = corner_indices(word, [self.pos.len(), self.tex.len(), self.nrm.len()])
+                .map_err(|e| anyhow!("{}: {e}", self.at(line)))?;
+            if key[1] == NONE {
+                lacks_uv = true;
+            } else {
+                self.uv_seen = true;
+            }
+            let (m, pos, tex, nrm) = (&mut self.m, &self.pos, &self.tex, &self.nrm);
+            let next = m.positions.len() as u32;
+            let i = *self.shared.entry(key).or_insert_with(|| {
+                m.positions.push(pos[key[0] as usize]);
+                m.normals.push(match key[2] {
+                    NONE => [f32::NAN; 3],
+                    k => nrm[k as usize],
                 });
+                m.uvs.push(match key[1] {
+                    NONE => [0.0; 2],
+                    k => tex[k as usize],
+                });
+                next
+            });
+            self.corners.push(i);
+        }
+        if lacks_uv {
+            let l = self.uv_lacking.get_or_insert((line, 0));
+            l.1 += 1;
+        }
+        let c = &self.corners;
+        for i in 1..c.len() - 1 {
+            self.m.indices.push([c[0], c[i], c[i + 1]]);
+        }
+        Ok(())
+    }
+
+    /// An unknown statement: the first [`NAMED_UNKNOWN`] kinds noted by name, the rest
+    /// together.
+    fn unknown_statement(&mut self, line: usize, tag: &str) {
+        let named = self.notes.0.iter().any(|n| n.0 == tag);
+        if named || self.unknown < NAMED_UNKNOWN {
+            if !named {
+                self.unknown += 1;
             }
-            _ => notes.add("", line, || "other unknown statements: ignored".into()),
+            self.notes.add(tag, line, || {
+                format!("unknown statement {}: ignored", shown(tag))
+            });
+        } else {
+            self.notes
+                .add("", line, || "other unknown statements: ignored".into());
         }
     }
-    let mut out: Vec<String> = notes
-        .0
-        .into_iter()
-        .map(|(_, message, line, count)| match count {
-            1 => format!("{}: {message}", at(line)),
-            n => format!("{}: {message} ({n} lines, the first here)", at(line)),
-        })
-        .collect();
-    if let (true, Some((line, count))) = (uv_seen, uv_lacking) {
-        out.push(format!(
-            "{}: a face with corners lacking texture coordinates (vt) among faces with them: \
-             those corners get uv (0, 0) ({count} such faces, the first here)",
-            at(line)
-        ));
-    }
-    // Face normals where the file has none (the vertex is shared by its faces only when
-    // its v/vt/vn triple is, so a vertex takes the normal of the first face using it).
-    for k in 0..m.indices.len() {
-        let t = m.indices[k];
-        let n = face_normal(t.map(|i| m.positions[i as usize]));
-        for i in t {
-            let v = &mut m.normals[i as usize];
+
+    /// The mesh with its normals completed, the notes as messages, the material groups.
+    fn finish(self) -> (Mesh, Vec<String>, ObjGroups) {
+        let at = |line| self.at(line);
+        let mut out: Vec<String> = self
+            .notes
+            .0
+            .iter()
+            .map(|(_, message, line, count)| match count {
+                1 => format!("{}: {message}", at(*line)),
+                n => format!("{}: {message} ({n} lines, the first here)", at(*line)),
+            })
+            .collect();
+        if let (true, Some((line, count))) = (self.uv_seen, self.uv_lacking) {
+            out.push(format!(
+                "{}: a face with corners lacking texture coordinates (vt) among faces with \
+                 them: those corners get uv (0, 0) ({count} such faces, the first here)",
+                at(line)
+            ));
+        }
+        let mut m = self.m;
+        // Face normals where the file has none (the vertex is shared by its faces only when
+        // its v/vt/vn triple is, so a vertex takes the normal of the first face using it).
+        for k in 0..m.indices.len() {
+            let t = m.indices[k];
+            let n = face_normal(t.map(|i| m.positions[i as usize]));
+            for i in t {
+                let v = &mut m.normals[i as usize];
+                if v[0].is_nan() {
+                    *v = n.map(|c| c as f32);
+                }
+            }
+        }
+        for v in &mut m.normals {
             if v[0].is_nan() {
-                *v = n.map(|c| c as f32);
+                *v = [0.0, 0.0, 1.0];
             }
         }
+        (m, out, self.groups)
     }
-    for v in &mut m.normals {
-        if v[0].is_nan() {
-            *v = [0.0, 0.0, 1.0];
-        }
-    }
-    Ok((m, out, groups))
 }
 
 /// The unit normal of the triangle `p` (counter-clockwise), in f64; +z for a degenerate one.
