@@ -14,7 +14,7 @@ use ash::vk;
 use super::device::DeviceShared;
 use super::memory::{Buffer, Image, ImageDesc, ImageDim};
 use super::pipeline::{check_shader, pinned_code, Binding, Interface};
-use super::{Gpu, GpuError, SubmitStats, VkResultExt};
+use super::{DeviceInfo, Gpu, GpuError, SubmitStats, VkResultExt};
 use crate::shader::CompiledShader;
 
 /// The depth attachment's format.
@@ -93,6 +93,183 @@ pub struct Draw<'a> {
     pub clear: &'a [vk::ClearColorValue],
 }
 
+/// The render pass of `desc`: every attachment cleared, stored, and in `GENERAL` before and
+/// after; whatever ran before (uploads, clears, readbacks) happens before the pass, and the
+/// pass's writes before whatever follows (the readback copies). The caller destroys it.
+fn create_render_pass(dev: &ash::Device, desc: &GraphicsDesc) -> Result<vk::RenderPass, GpuError> {
+    let general = vk::ImageLayout::GENERAL;
+    let attachment = |format| {
+        vk::AttachmentDescription::default()
+            .format(format)
+            .samples(vk::SampleCountFlags::TYPE_1)
+            .load_op(vk::AttachmentLoadOp::CLEAR)
+            .store_op(vk::AttachmentStoreOp::STORE)
+            .stencil_load_op(vk::AttachmentLoadOp::DONT_CARE)
+            .stencil_store_op(vk::AttachmentStoreOp::DONT_CARE)
+            .initial_layout(general)
+            .final_layout(general)
+    };
+    let attachments: Vec<vk::AttachmentDescription> = desc
+        .color_formats
+        .iter()
+        .copied()
+        .chain(desc.depth.then_some(DEPTH_FORMAT))
+        .map(attachment)
+        .collect();
+    let color_refs: Vec<vk::AttachmentReference> = (0..desc.color_formats.len() as u32)
+        .map(|i| vk::AttachmentReference {
+            attachment: i,
+            layout: general,
+        })
+        .collect();
+    let depth_ref = vk::AttachmentReference {
+        attachment: desc.color_formats.len() as u32,
+        layout: general,
+    };
+    let mut subpass = vk::SubpassDescription::default()
+        .pipeline_bind_point(vk::PipelineBindPoint::GRAPHICS)
+        .color_attachments(&color_refs);
+    if desc.depth {
+        subpass = subpass.depth_stencil_attachment(&depth_ref);
+    }
+    let subpasses = [subpass];
+    let memory = vk::AccessFlags::MEMORY_READ | vk::AccessFlags::MEMORY_WRITE;
+    let dependencies = [
+        vk::SubpassDependency::default()
+            .src_subpass(vk::SUBPASS_EXTERNAL)
+            .dst_subpass(0)
+            .src_stage_mask(vk::PipelineStageFlags::ALL_COMMANDS)
+            .dst_stage_mask(vk::PipelineStageFlags::ALL_GRAPHICS)
+            .src_access_mask(vk::AccessFlags::MEMORY_WRITE)
+            .dst_access_mask(memory),
+        vk::SubpassDependency::default()
+            .src_subpass(0)
+            .dst_subpass(vk::SUBPASS_EXTERNAL)
+            .src_stage_mask(vk::PipelineStageFlags::ALL_GRAPHICS)
+            .dst_stage_mask(vk::PipelineStageFlags::ALL_COMMANDS)
+            .src_access_mask(vk::AccessFlags::MEMORY_WRITE)
+            .dst_access_mask(memory),
+    ];
+    // SAFETY: the create info references locals alive for the call.
+    unsafe {
+        dev.create_render_pass(
+            &vk::RenderPassCreateInfo::default()
+                .attachments(&attachments)
+                .subpasses(&subpasses)
+                .dependencies(&dependencies),
+            None,
+        )
+    }
+    .vk("vkCreateRenderPass")
+}
+
+/// The vertex input bindings and attributes of `layout` (none where the vertex stage pulls
+/// its own data).
+fn vertex_input(
+    layout: Option<&VertexLayout>,
+) -> (
+    Vec<vk::VertexInputBindingDescription>,
+    Vec<vk::VertexInputAttributeDescription>,
+) {
+    let Some(l) = layout else {
+        return (Vec::new(), Vec::new());
+    };
+    let binding = vk::VertexInputBindingDescription {
+        binding: 0,
+        stride: l.stride,
+        input_rate: vk::VertexInputRate::VERTEX,
+    };
+    let attributes = l
+        .attributes
+        .iter()
+        .map(
+            |&(location, format, offset)| vk::VertexInputAttributeDescription {
+                location,
+                binding: 0,
+                format,
+                offset,
+            },
+        )
+        .collect();
+    (vec![binding], attributes)
+}
+
+/// The pipeline of `desc` over the vertex and fragment `modules`, in `render_pass`'s subpass
+/// 0 with `layout`: triangle lists, fill, `desc`'s culling (counter-clockwise front faces),
+/// one sample, `desc`'s depth test, every colour channel written, viewport and scissor
+/// dynamic.
+fn create_pipeline(
+    dev: &ash::Device,
+    desc: &GraphicsDesc,
+    layout: vk::PipelineLayout,
+    render_pass: vk::RenderPass,
+    [vmod, fmod]: [vk::ShaderModule; 2],
+) -> Result<vk::Pipeline, GpuError> {
+    let stages = [
+        vk::PipelineShaderStageCreateInfo::default()
+            .stage(vk::ShaderStageFlags::VERTEX)
+            .module(vmod)
+            .name(c"main"),
+        vk::PipelineShaderStageCreateInfo::default()
+            .stage(vk::ShaderStageFlags::FRAGMENT)
+            .module(fmod)
+            .name(c"main"),
+    ];
+    let (vbindings, vattrs) = vertex_input(desc.vertex_layout.as_ref());
+    let vertex_input = vk::PipelineVertexInputStateCreateInfo::default()
+        .vertex_binding_descriptions(&vbindings)
+        .vertex_attribute_descriptions(&vattrs);
+    let assembly = vk::PipelineInputAssemblyStateCreateInfo::default()
+        .topology(vk::PrimitiveTopology::TRIANGLE_LIST);
+    let viewport = vk::PipelineViewportStateCreateInfo::default()
+        .viewport_count(1)
+        .scissor_count(1);
+    let raster = vk::PipelineRasterizationStateCreateInfo::default()
+        .polygon_mode(vk::PolygonMode::FILL)
+        .cull_mode(desc.cull)
+        .front_face(vk::FrontFace::COUNTER_CLOCKWISE)
+        .line_width(1.0);
+    let multisample = vk::PipelineMultisampleStateCreateInfo::default()
+        .rasterization_samples(vk::SampleCountFlags::TYPE_1);
+    let depth = vk::PipelineDepthStencilStateCreateInfo::default()
+        .depth_test_enable(desc.depth)
+        .depth_write_enable(desc.depth)
+        .depth_compare_op(vk::CompareOp::LESS);
+    let blend_attachments: Vec<_> = desc
+        .color_formats
+        .iter()
+        .map(|_| {
+            vk::PipelineColorBlendAttachmentState::default()
+                .color_write_mask(vk::ColorComponentFlags::RGBA)
+        })
+        .collect();
+    let blend = vk::PipelineColorBlendStateCreateInfo::default().attachments(&blend_attachments);
+    let dynamic_states = [vk::DynamicState::VIEWPORT, vk::DynamicState::SCISSOR];
+    let dynamic = vk::PipelineDynamicStateCreateInfo::default().dynamic_states(&dynamic_states);
+    let info = [vk::GraphicsPipelineCreateInfo::default()
+        .stages(&stages)
+        .vertex_input_state(&vertex_input)
+        .input_assembly_state(&assembly)
+        .viewport_state(&viewport)
+        .rasterization_state(&raster)
+        .multisample_state(&multisample)
+        .depth_stencil_state(&depth)
+        .color_blend_state(&blend)
+        .dynamic_state(&dynamic)
+        .layout(layout)
+        .render_pass(render_pass)
+        .subpass(0)];
+    // SAFETY: the create info references locals alive for the call, and the caller's live
+    // modules, layout and render pass; the caller destroys the pipeline (in Drop).
+    match unsafe { dev.create_graphics_pipelines(vk::PipelineCache::null(), &info, None) } {
+        Ok(p) => Ok(p[0]),
+        Err((_, e)) => Err(GpuError::Vk {
+            call: "vkCreateGraphicsPipelines",
+            result: e,
+        }),
+    }
+}
+
 impl GraphicsPipeline {
     fn new(
         shared: &Arc<DeviceShared>,
@@ -119,194 +296,111 @@ impl GraphicsPipeline {
             ],
         )?;
         let dev = &shared.device;
-        let general = vk::ImageLayout::GENERAL;
-        // Every attachment cleared, stored, and in GENERAL before and after.
-        let attachment = |format| {
-            vk::AttachmentDescription::default()
-                .format(format)
-                .samples(vk::SampleCountFlags::TYPE_1)
-                .load_op(vk::AttachmentLoadOp::CLEAR)
-                .store_op(vk::AttachmentStoreOp::STORE)
-                .stencil_load_op(vk::AttachmentLoadOp::DONT_CARE)
-                .stencil_store_op(vk::AttachmentStoreOp::DONT_CARE)
-                .initial_layout(general)
-                .final_layout(general)
-        };
-        let attachments: Vec<vk::AttachmentDescription> = desc
-            .color_formats
-            .iter()
-            .copied()
-            .chain(desc.depth.then_some(DEPTH_FORMAT))
-            .map(attachment)
-            .collect();
-        let color_refs: Vec<vk::AttachmentReference> = (0..desc.color_formats.len() as u32)
-            .map(|i| vk::AttachmentReference {
-                attachment: i,
-                layout: general,
-            })
-            .collect();
-        let depth_ref = vk::AttachmentReference {
-            attachment: desc.color_formats.len() as u32,
-            layout: general,
-        };
-        let mut subpass = vk::SubpassDescription::default()
-            .pipeline_bind_point(vk::PipelineBindPoint::GRAPHICS)
-            .color_attachments(&color_refs);
-        if desc.depth {
-            subpass = subpass.depth_stencil_attachment(&depth_ref);
-        }
-        let subpasses = [subpass];
-        // Whatever ran before (uploads, clears, readbacks) happens before the pass, and the
-        // pass's writes before whatever follows (the readback copies).
-        let memory = vk::AccessFlags::MEMORY_READ | vk::AccessFlags::MEMORY_WRITE;
-        let dependencies = [
-            vk::SubpassDependency::default()
-                .src_subpass(vk::SUBPASS_EXTERNAL)
-                .dst_subpass(0)
-                .src_stage_mask(vk::PipelineStageFlags::ALL_COMMANDS)
-                .dst_stage_mask(vk::PipelineStageFlags::ALL_GRAPHICS)
-                .src_access_mask(vk::AccessFlags::MEMORY_WRITE)
-                .dst_access_mask(memory),
-            vk::SubpassDependency::default()
-                .src_subpass(0)
-                .dst_subpass(vk::SUBPASS_EXTERNAL)
-                .src_stage_mask(vk::PipelineStageFlags::ALL_GRAPHICS)
-                .dst_stage_mask(vk::PipelineStageFlags::ALL_COMMANDS)
-                .src_access_mask(vk::AccessFlags::MEMORY_WRITE)
-                .dst_access_mask(memory),
-        ];
+        let render_pass = create_render_pass(dev, desc)?;
         let vcode = pinned_code(shared, vert);
         let fcode = pinned_code(shared, frag);
-        // SAFETY: every create info references locals alive for its call; the modules are
-        // destroyed right after the pipeline is made, the rest in Drop (or here on failure).
-        unsafe {
-            let render_pass = dev
-                .create_render_pass(
-                    &vk::RenderPassCreateInfo::default()
-                        .attachments(&attachments)
-                        .subpasses(&subpasses)
-                        .dependencies(&dependencies),
-                    None,
-                )
-                .vk("vkCreateRenderPass")?;
-            let module = |code: &[u32]| {
+        let module = |code: &[u32]| {
+            // SAFETY: the create info references `code`, alive for the call; the module is
+            // destroyed below, right after the pipeline is made (or on failure).
+            unsafe {
                 dev.create_shader_module(&vk::ShaderModuleCreateInfo::default().code(code), None)
-                    .vk("vkCreateShaderModule")
-            };
-            let vmod = match module(&vcode) {
-                Ok(m) => m,
-                Err(e) => {
-                    dev.destroy_render_pass(render_pass, None);
-                    return Err(e);
-                }
-            };
-            let fmod = match module(&fcode) {
-                Ok(m) => m,
-                Err(e) => {
-                    dev.destroy_shader_module(vmod, None);
-                    dev.destroy_render_pass(render_pass, None);
-                    return Err(e);
-                }
-            };
-            let stages = [
-                vk::PipelineShaderStageCreateInfo::default()
-                    .stage(vk::ShaderStageFlags::VERTEX)
-                    .module(vmod)
-                    .name(c"main"),
-                vk::PipelineShaderStageCreateInfo::default()
-                    .stage(vk::ShaderStageFlags::FRAGMENT)
-                    .module(fmod)
-                    .name(c"main"),
-            ];
-            let (vbindings, vattrs) = match &desc.vertex_layout {
-                Some(l) => (
-                    vec![vk::VertexInputBindingDescription {
-                        binding: 0,
-                        stride: l.stride,
-                        input_rate: vk::VertexInputRate::VERTEX,
-                    }],
-                    l.attributes
-                        .iter()
-                        .map(
-                            |&(location, format, offset)| vk::VertexInputAttributeDescription {
-                                location,
-                                binding: 0,
-                                format,
-                                offset,
-                            },
-                        )
-                        .collect(),
-                ),
-                None => (Vec::new(), Vec::new()),
-            };
-            let vertex_input = vk::PipelineVertexInputStateCreateInfo::default()
-                .vertex_binding_descriptions(&vbindings)
-                .vertex_attribute_descriptions(&vattrs);
-            let assembly = vk::PipelineInputAssemblyStateCreateInfo::default()
-                .topology(vk::PrimitiveTopology::TRIANGLE_LIST);
-            let viewport = vk::PipelineViewportStateCreateInfo::default()
-                .viewport_count(1)
-                .scissor_count(1);
-            let raster = vk::PipelineRasterizationStateCreateInfo::default()
-                .polygon_mode(vk::PolygonMode::FILL)
-                .cull_mode(desc.cull)
-                .front_face(vk::FrontFace::COUNTER_CLOCKWISE)
-                .line_width(1.0);
-            let multisample = vk::PipelineMultisampleStateCreateInfo::default()
-                .rasterization_samples(vk::SampleCountFlags::TYPE_1);
-            let depth = vk::PipelineDepthStencilStateCreateInfo::default()
-                .depth_test_enable(desc.depth)
-                .depth_write_enable(desc.depth)
-                .depth_compare_op(vk::CompareOp::LESS);
-            let blend_attachments: Vec<_> = desc
-                .color_formats
-                .iter()
-                .map(|_| {
-                    vk::PipelineColorBlendAttachmentState::default()
-                        .color_write_mask(vk::ColorComponentFlags::RGBA)
-                })
-                .collect();
-            let blend =
-                vk::PipelineColorBlendStateCreateInfo::default().attachments(&blend_attachments);
-            let dynamic_states = [vk::DynamicState::VIEWPORT, vk::DynamicState::SCISSOR];
-            let dynamic =
-                vk::PipelineDynamicStateCreateInfo::default().dynamic_states(&dynamic_states);
-            let info = [vk::GraphicsPipelineCreateInfo::default()
-                .stages(&stages)
-                .vertex_input_state(&vertex_input)
-                .input_assembly_state(&assembly)
-                .viewport_state(&viewport)
-                .rasterization_state(&raster)
-                .multisample_state(&multisample)
-                .depth_stencil_state(&depth)
-                .color_blend_state(&blend)
-                .dynamic_state(&dynamic)
-                .layout(iface.pipeline_layout)
-                .render_pass(render_pass)
-                .subpass(0)];
-            let result = dev.create_graphics_pipelines(vk::PipelineCache::null(), &info, None);
-            dev.destroy_shader_module(vmod, None);
-            dev.destroy_shader_module(fmod, None);
-            let pipeline = match result {
-                Ok(p) => p[0],
-                Err((_, e)) => {
-                    dev.destroy_render_pass(render_pass, None);
-                    return Err(GpuError::Vk {
-                        call: "vkCreateGraphicsPipelines",
-                        result: e,
-                    });
-                }
-            };
-            shared.set_name(pipeline, &desc.name);
-            shared.set_name(render_pass, &format!("{} render pass", desc.name));
-            Ok(Self {
-                desc: desc.clone(),
-                iface,
-                render_pass,
-                pipeline,
-                shared: shared.clone(),
-            })
+            }
+            .vk("vkCreateShaderModule")
+        };
+        let modules = module(&vcode).and_then(|v| match module(&fcode) {
+            Ok(f) => Ok([v, f]),
+            Err(e) => {
+                // SAFETY: `v` was made above and nothing uses it.
+                unsafe { dev.destroy_shader_module(v, None) };
+                Err(e)
+            }
+        });
+        let pipeline = modules.and_then(|m| {
+            let result = create_pipeline(dev, desc, iface.pipeline_layout, render_pass, m);
+            for module in m {
+                // SAFETY: a pipeline keeps what it needs of its modules; nothing else uses them.
+                unsafe { dev.destroy_shader_module(module, None) };
+            }
+            result
+        });
+        let pipeline = match pipeline {
+            Ok(p) => p,
+            Err(e) => {
+                // SAFETY: the render pass was made above and no pipeline uses it.
+                unsafe { dev.destroy_render_pass(render_pass, None) };
+                return Err(e);
+            }
+        };
+        shared.set_name(pipeline, &desc.name);
+        shared.set_name(render_pass, &format!("{} render pass", desc.name));
+        Ok(Self {
+            desc: desc.clone(),
+            iface,
+            render_pass,
+            pipeline,
+            shared: shared.clone(),
+        })
+    }
+
+    /// Checks `draw` against this pipeline and the device `info`: the viewport within the
+    /// device's limits, a vertex buffer exactly where the pipeline has a layout, the index count
+    /// within the index buffer, a clear value per colour attachment.
+    fn check_draw(&self, info: &DeviceInfo, draw: &Draw<'_>) -> Result<(), GpuError> {
+        let name = &self.desc.name;
+        let [x, y, w, h] = draw.viewport;
+        let [lo, hi] = info.viewport_bounds_range;
+        let maxv = info.max_viewport_dimensions;
+        if !(w > 0.0 && h > 0.0 && w <= maxv[0] as f32 && h <= maxv[1] as f32)
+            || x < lo
+            || y < lo
+            || x + w > hi
+            || y + h > hi
+        {
+            return Err(GpuError::Invalid(format!(
+                "{name}: viewport {x},{y} {w}x{h} outside the device's maxViewportDimensions \
+                 {maxv:?} or viewportBoundsRange [{lo}, {hi}]"
+            )));
         }
+        if draw.vertices.is_some() != self.desc.vertex_layout.is_some() {
+            return Err(GpuError::Invalid(format!(
+                "{name}: a vertex buffer is needed exactly where the pipeline has a vertex layout"
+            )));
+        }
+        if let Some(ib) = draw.indices {
+            if (draw.vertex_count as u64) * 4 > ib.size() {
+                return Err(GpuError::Invalid(format!(
+                    "{name}: {} indices read past a {}-byte index buffer",
+                    draw.vertex_count,
+                    ib.size()
+                )));
+            }
+        }
+        if draw.clear.len() != self.desc.color_formats.len() {
+            return Err(GpuError::Invalid(format!(
+                "{name}: {} clear values for {} colour attachments",
+                draw.clear.len(),
+                self.desc.color_formats.len()
+            )));
+        }
+        Ok(())
+    }
+
+    /// The clear values of `draw`'s colour attachments, then the depth attachment's 1.
+    fn clear_values(&self, draw: &Draw<'_>) -> Vec<vk::ClearValue> {
+        let mut clears: Vec<vk::ClearValue> = draw
+            .clear
+            .iter()
+            .map(|&color| vk::ClearValue { color })
+            .collect();
+        if self.desc.depth {
+            clears.push(vk::ClearValue {
+                depth_stencil: vk::ClearDepthStencilValue {
+                    depth: 1.0,
+                    stencil: 0,
+                },
+            });
+        }
+        clears
     }
 
     /// The description it was made from.
@@ -454,59 +548,9 @@ impl Gpu {
     ) -> Result<SubmitStats, GpuError> {
         self.shared.check_alive()?;
         pipeline.iface.check(draw.bindings, draw.push)?;
-        let info = self.info();
+        pipeline.check_draw(self.info(), draw)?;
+        let clears = pipeline.clear_values(draw);
         let [x, y, w, h] = draw.viewport;
-        let [lo, hi] = info.viewport_bounds_range;
-        let maxv = info.max_viewport_dimensions;
-        if !(w > 0.0 && h > 0.0 && w <= maxv[0] as f32 && h <= maxv[1] as f32)
-            || x < lo
-            || y < lo
-            || x + w > hi
-            || y + h > hi
-        {
-            return Err(GpuError::Invalid(format!(
-                "{}: viewport {x},{y} {w}x{h} outside the device's maxViewportDimensions {maxv:?} \
-                 or viewportBoundsRange [{lo}, {hi}]",
-                pipeline.desc.name
-            )));
-        }
-        if draw.vertices.is_some() != pipeline.desc.vertex_layout.is_some() {
-            return Err(GpuError::Invalid(format!(
-                "{}: a vertex buffer is needed exactly where the pipeline has a vertex layout",
-                pipeline.desc.name
-            )));
-        }
-        if let Some(ib) = draw.indices {
-            if (draw.vertex_count as u64) * 4 > ib.size() {
-                return Err(GpuError::Invalid(format!(
-                    "{}: {} indices read past a {}-byte index buffer",
-                    pipeline.desc.name,
-                    draw.vertex_count,
-                    ib.size()
-                )));
-            }
-        }
-        if draw.clear.len() != pipeline.desc.color_formats.len() {
-            return Err(GpuError::Invalid(format!(
-                "{}: {} clear values for {} colour attachments",
-                pipeline.desc.name,
-                draw.clear.len(),
-                pipeline.desc.color_formats.len()
-            )));
-        }
-        let mut clears: Vec<vk::ClearValue> = draw
-            .clear
-            .iter()
-            .map(|&color| vk::ClearValue { color })
-            .collect();
-        if pipeline.desc.depth {
-            clears.push(vk::ClearValue {
-                depth_stencil: vk::ClearDepthStencilValue {
-                    depth: 1.0,
-                    stencil: 0,
-                },
-            });
-        }
         let area = vk::Rect2D {
             offset: vk::Offset2D { x: 0, y: 0 },
             extent: vk::Extent2D {
