@@ -57,7 +57,8 @@ pub struct Args {
     pub details: bool,
 }
 
-/// Runs `texmap conformance`.
+/// Runs `texmap conformance`: the expectations checked, the cases selected (or listed), the
+/// suite run on each target device, the reports written.
 pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
     let filter = args.filter.as_deref().unwrap_or("");
     let expectations = match &args.expectations {
@@ -65,28 +66,7 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
         None => Expectations::default(),
     };
     if let Some(path) = &args.expectations {
-        // Against every registered case, not the filtered ones: a baseline serves the whole suite.
-        let all = cases::all();
-        let names: Vec<&str> = all.iter().map(|c| c.name.as_str()).collect();
-        let unmatched = expectations.unmatched(&names);
-        for r in &unmatched {
-            let expect = format!("{:?}", r.expect).to_lowercase();
-            eprintln!(
-                "{}: {}:{}: rule {:?} ({expect}) matches no case",
-                if args.strict { "error" } else { "warning" },
-                path.display(),
-                r.line,
-                r.pattern,
-            );
-        }
-        if args.strict && !unmatched.is_empty() {
-            anyhow::bail!(
-                "{} rule(s) of {} match no case (--strict); `texmap conformance --list` names \
-                 every case",
-                unmatched.len(),
-                path.display()
-            );
-        }
+        check_rules(&expectations, path, args.strict)?;
     }
     let mut list = cases::matching(filter);
     if list.is_empty() {
@@ -120,63 +100,133 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
     let mut runs = Vec::new();
     let mut validation = Vec::new();
     for t in &targets {
-        // One device: the one `--device` names (`gpu_on(None)` would open the default).
-        let spec = t.spec.clone().or_else(|| ctx.global.device.clone());
-        let mut gpu = match ctx.gpu_on(spec.as_deref()) {
-            Ok(g) => g,
-            // One device of several that cannot run is that device's named failure; alone, it
-            // is the command's error, as for every other command.
-            Err(e) if several => {
-                let label = t.label.clone().unwrap_or_default();
-                let msg = format!("{e:#}");
-                outln!("FAIL {label}: cannot run on this device: {msg}")?;
-                runs.push(DeviceRun::failed(
-                    label,
-                    spec.unwrap_or_default(),
-                    t.info.clone(),
-                    msg,
-                ));
-                continue;
-            }
-            Err(e) => return Err(e),
-        };
-        let label = t
-            .label
-            .clone()
-            .unwrap_or_else(|| crate::gpu::slug(&gpu.info().driver_name));
-        if several {
-            outln!("== {label}: {}", gpu.info().name)?;
-        }
-        let evidence = if several {
-            args.report.join("evidence").join(&label)
-        } else {
-            args.report.join("evidence")
-        };
-        let outcomes = run_on(
-            &mut gpu,
+        run_target(
+            t,
+            several,
+            args,
             ctx,
-            spec.as_deref(),
             &list,
             &opts,
-            &evidence,
-            args,
+            &mut runs,
+            &mut validation,
         )?;
-        // With --validation, what the layer said fails the command (as `check_validation`).
-        validation.extend(gpu.take_validation_errors().into_iter().map(|e| {
-            if several {
-                format!("{label}: {e}")
-            } else {
-                e
-            }
-        }));
-        runs.push(DeviceRun::ran(
-            label,
-            spec.unwrap_or_default(),
-            gpu.info().clone(),
-            outcomes,
-        ));
     }
     let summary = Summary::total(&runs.iter().map(|r| r.summary).collect::<Vec<_>>());
+    write_reports(args, filter, &runs, &summary, several)?;
+    if !validation.is_empty() {
+        anyhow::bail!(
+            "{} validation errors:\n  {}",
+            validation.len(),
+            validation.join("\n  ")
+        );
+    }
+    Ok(if summary.ok(args.strict) {
+        Outcome::Success
+    } else {
+        Outcome::Failure
+    })
+}
+
+/// Warns of (with `strict`, refuses) the rules of the expectations file `path` that match no
+/// case: against every registered case, not the filtered ones, since a baseline serves the
+/// whole suite.
+fn check_rules(expectations: &Expectations, path: &std::path::Path, strict: bool) -> Result<()> {
+    let all = cases::all();
+    let names: Vec<&str> = all.iter().map(|c| c.name.as_str()).collect();
+    let unmatched = expectations.unmatched(&names);
+    for r in &unmatched {
+        let expect = format!("{:?}", r.expect).to_lowercase();
+        eprintln!(
+            "{}: {}:{}: rule {:?} ({expect}) matches no case",
+            if strict { "error" } else { "warning" },
+            path.display(),
+            r.line,
+            r.pattern,
+        );
+    }
+    if strict && !unmatched.is_empty() {
+        anyhow::bail!(
+            "{} rule(s) of {} match no case (--strict); `texmap conformance --list` names \
+             every case",
+            unmatched.len(),
+            path.display()
+        );
+    }
+    Ok(())
+}
+
+/// Runs `list` on the target `t` (one of `several` or the only one), adding its run to
+/// `runs` and what the validation layer said to `validation`.
+#[allow(clippy::too_many_arguments)]
+fn run_target(
+    t: &Target,
+    several: bool,
+    args: &Args,
+    ctx: &CliCtx,
+    list: &[cases::Case],
+    opts: &RunOptions,
+    runs: &mut Vec<DeviceRun>,
+    validation: &mut Vec<String>,
+) -> Result<()> {
+    // One device: the one `--device` names (`gpu_on(None)` would open the default).
+    let spec = t.spec.clone().or_else(|| ctx.global.device.clone());
+    let mut gpu = match ctx.gpu_on(spec.as_deref()) {
+        Ok(g) => g,
+        // One device of several that cannot run is that device's named failure; alone, it
+        // is the command's error, as for every other command.
+        Err(e) if several => {
+            let label = t.label.clone().unwrap_or_default();
+            let msg = format!("{e:#}");
+            outln!("FAIL {label}: cannot run on this device: {msg}")?;
+            runs.push(DeviceRun::failed(
+                label,
+                spec.unwrap_or_default(),
+                t.info.clone(),
+                msg,
+            ));
+            return Ok(());
+        }
+        Err(e) => return Err(e),
+    };
+    let label = t
+        .label
+        .clone()
+        .unwrap_or_else(|| crate::gpu::slug(&gpu.info().driver_name));
+    if several {
+        outln!("== {label}: {}", gpu.info().name)?;
+    }
+    let evidence = if several {
+        args.report.join("evidence").join(&label)
+    } else {
+        args.report.join("evidence")
+    };
+    let outcomes = run_on(&mut gpu, ctx, spec.as_deref(), list, opts, &evidence, args)?;
+    // With --validation, what the layer said fails the command (as `check_validation`).
+    validation.extend(gpu.take_validation_errors().into_iter().map(|e| {
+        if several {
+            format!("{label}: {e}")
+        } else {
+            e
+        }
+    }));
+    runs.push(DeviceRun::ran(
+        label,
+        spec.unwrap_or_default(),
+        gpu.info().clone(),
+        outcomes,
+    ));
+    Ok(())
+}
+
+/// Prints the summary and writes `report.txt`, `report.json`, `--junit` and `--html` of
+/// `runs` (`several` devices, or one).
+fn write_reports(
+    args: &Args,
+    filter: &str,
+    runs: &[DeviceRun],
+    summary: &Summary,
+    several: bool,
+) -> Result<()> {
     let suffix = format!(
         "{}{}",
         if filter.is_empty() {
@@ -192,31 +242,18 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
     let title = format!("texmap conformance on {}{suffix}", names.join(", "));
     let line = summary.line();
     if several {
-        for r in &runs {
+        for r in runs {
             outln!("{}: {}", r.label, r.summary.line())?;
         }
     }
     outln!("{line}")?;
-    let mut text = vec![title.clone()];
-    for r in &runs {
-        if several {
-            text.push(format!(
-                "== {} ({}): {}",
-                r.label,
-                r.title(),
-                r.summary.line()
-            ));
-        }
-        text.extend(r.cases.iter().map(|o| match &o.report {
-            Some(rep) => format!("{}\n    {}", o.line(), rep.text().replace('\n', "\n    ")),
-            None => o.line(),
-        }));
-    }
-    text.push(line.clone());
     let write = |path: PathBuf, contents: String| {
         std::fs::write(&path, contents).with_context(|| format!("cannot write {}", path.display()))
     };
-    write(args.report.join("report.txt"), text.join("\n") + "\n")?;
+    write(
+        args.report.join("report.txt"),
+        report_text(&title, runs, &line, several),
+    )?;
     let shard = args.shard.map(|s| format!("{}/{}", s.index, s.count));
     let json = if several {
         serde_json::json!({
@@ -242,28 +279,39 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
     if let Some(path) = &args.junit {
         write(
             path.clone(),
-            conformance::junit::document(&runs, &suffix, args.strict),
+            conformance::junit::document(runs, &suffix, args.strict),
         )?;
     }
     if args.html {
-        let page = conformance::html::page(&title, &runs, args.strict, &args.report);
+        let page = conformance::html::page(&title, runs, args.strict, &args.report);
         write(args.report.join("index.html"), page)?;
         outln!("report: {}", args.report.join("index.html").display())?;
     } else if !summary.ok(args.strict) {
         outln!("report and evidence: {}", args.report.display())?;
     }
-    if !validation.is_empty() {
-        anyhow::bail!(
-            "{} validation errors:\n  {}",
-            validation.len(),
-            validation.join("\n  ")
-        );
+    Ok(())
+}
+
+/// `report.txt`: the title, per device (of `several`) its summary, a line per case (with its
+/// report where it has one), and the summary `line`.
+fn report_text(title: &str, runs: &[DeviceRun], line: &str, several: bool) -> String {
+    let mut text = vec![title.to_string()];
+    for r in runs {
+        if several {
+            text.push(format!(
+                "== {} ({}): {}",
+                r.label,
+                r.title(),
+                r.summary.line()
+            ));
+        }
+        text.extend(r.cases.iter().map(|o| match &o.report {
+            Some(rep) => format!("{}\n    {}", o.line(), rep.text().replace('\n', "\n    ")),
+            None => o.line(),
+        }));
     }
-    Ok(if summary.ok(args.strict) {
-        Outcome::Success
-    } else {
-        Outcome::Failure
-    })
+    text.push(line.to_string());
+    text.join("\n") + "\n"
 }
 
 /// One device a run covers.
