@@ -65,6 +65,115 @@ pub fn print_reflection(name: &str, r: &Reflection) -> Result<()> {
     Ok(())
 }
 
+/// Problems found, variants compiled, variants checked against the device.
+#[derive(Default)]
+struct Tally {
+    failed: usize,
+    compiled: usize,
+    checked: usize,
+}
+
+/// Compiles `name` plainly (`plain`: the device's 64-bit defines, for compute stages), prints
+/// its reflection and checks it against `gpu`; then every variant the ops can request of it:
+/// an error in an `#if` branch the plain compile skips is found here, not when a run first
+/// takes that branch. Each in every 64-bit variant (ShaderVariant::int64); checked against the
+/// device where the device runs that variant (a 32-bit one runs everywhere).
+fn check_shader(
+    set: &shader::ShaderSet,
+    name: &str,
+    plain: &[(String, String)],
+    variants: &[crate::gpu::ops::ShaderVariant],
+    gpu: Option<&crate::gpu::Gpu>,
+    tally: &mut Tally,
+) -> Result<()> {
+    let file = || set.display_path(&shader::stage_of(name).0);
+    // Graphics stages use no 64-bit integers and take no such defines.
+    let plain: &[(String, String)] = if shader::stage_of(name).0.ends_with(".comp") {
+        plain
+    } else {
+        &[]
+    };
+    match shader::compile(set, name, plain) {
+        Ok(c) => {
+            print_reflection(name, &c.reflection)?;
+            if let Some(Err(e)) = gpu.map(|g| g.check_shader(&c)) {
+                eprintln!("{}: {e}", file());
+                tally.failed += 1;
+            }
+        }
+        Err(e) => {
+            eprintln!("{e}");
+            tally.failed += 1;
+            return Ok(());
+        }
+    }
+    let device_int64 = gpu.map(|g| g.info().int64_variant());
+    for v in variants.iter().filter(|v| v.shader == name) {
+        tally.compiled += 1;
+        match shader::compile(set, name, &v.defines) {
+            Ok(c) => {
+                let gpu = gpu.filter(|_| device_int64.is_some_and(|d| v.int64().runs_on(d)));
+                tally.checked += usize::from(gpu.is_some());
+                if let Some(Err(e)) = gpu.map(|g| g.check_shader(&c)) {
+                    eprintln!("{}: {e}{}", file(), variant_suffix(&v.defines));
+                    tally.failed += 1;
+                }
+            }
+            Err(e) => {
+                eprintln!("{e}{}", variant_suffix(&v.defines));
+                tally.failed += 1;
+            }
+        }
+    }
+    Ok(())
+}
+
+/// `--emit DIR`: (with `--cases`, after running the matching cases so their variants are
+/// compiled) every compiled variant written into `dir` in `--lang`, the untranslated ones
+/// noted.
+fn emit(args: &Args, dir: &std::path::Path, gpu: Option<&crate::gpu::Gpu>) -> Result<()> {
+    if let Some(pattern) = &args.cases {
+        let gpu =
+            gpu.ok_or_else(|| anyhow::anyhow!("--cases needs a device to run the cases on"))?;
+        let list = crate::cases::matching(pattern);
+        if list.is_empty() {
+            return Err(super::usage(anyhow::anyhow!("no case matches {pattern:?}")));
+        }
+        for case in &list {
+            // Only the compiled variants matter here; the verdicts are conformance's job.
+            let _ = crate::cases::run_case(gpu, case, &std::env::temp_dir().join("texmap-emit"));
+        }
+    }
+    let variants = shader::compiled_variants();
+    let written = shader::emit::emit(&variants, dir, args.lang)
+        .map_err(|e| anyhow::anyhow!("cannot write into {}: {e}", dir.display()))?;
+    let untranslated: Vec<_> = written.iter().filter(|w| w.translation.is_err()).collect();
+    outln!(
+        "{} variants written to {} ({} not translated to {:?}; index: variants.txt)",
+        written.len(),
+        dir.display(),
+        untranslated.len(),
+        args.lang
+    )?;
+    for w in untranslated {
+        let why = w.translation.as_ref().err().unwrap();
+        // What naga's back end cannot say in that language: recorded in variants.txt, not
+        // a failure of texmap's shaders.
+        outln!(
+            "note: {} [{}] not translated to {:?}: {}",
+            w.name,
+            if w.defines.is_empty() {
+                "-"
+            } else {
+                &w.defines
+            },
+            args.lang,
+            why.replace(['\n', '\t'], " ")
+        )?;
+    }
+    Ok(())
+}
+
 /// Runs `texmap shaders`: exit 1 when the source set has no shaders or lacks one texmap runs,
 /// when a shader does not compile (without defines, or in any variant the ops request), or when one exceeds the device's limits or needs a feature
 /// the device does not enable.
@@ -100,65 +209,25 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
             None
         }
     };
+    let mut tally = Tally {
+        failed,
+        ..Tally::default()
+    };
     let variants = crate::gpu::ops::variants();
     // The plain compile in the device's 64-bit variant (the shaders' defaults, every feature,
     // without a device): what the device can run.
-    let device_int64 = gpu.as_ref().map(|g| g.info().int64_variant());
     let plain = gpu
         .as_ref()
         .map(|g| g.info().int64_defines())
         .unwrap_or_default();
-    let mut compiled = 0;
-    let mut checked = 0;
     for name in names {
-        // Graphics stages use no 64-bit integers and take no such defines.
-        let plain: &[(String, String)] = if shader::stage_of(&name).0.ends_with(".comp") {
-            &plain
-        } else {
-            &[]
-        };
-        match shader::compile(&set, &name, plain) {
-            Ok(c) => {
-                print_reflection(&name, &c.reflection)?;
-                if let Some(Err(e)) = gpu.as_ref().map(|g| g.check_shader(&c)) {
-                    eprintln!("{}: {e}", set.display_path(&shader::stage_of(&name).0));
-                    failed += 1;
-                }
-            }
-            Err(e) => {
-                eprintln!("{e}");
-                failed += 1;
-                continue;
-            }
-        }
-        // Every variant the ops can request: an error in an `#if` branch the plain compile
-        // skips is found here, not when a run first takes that branch.
-        // Each in every 64-bit variant (ShaderVariant::int64); checked against the device where
-        // the device runs that variant (a 32-bit one runs everywhere).
-        for v in variants.iter().filter(|v| v.shader == name) {
-            compiled += 1;
-            match shader::compile(&set, &name, &v.defines) {
-                Ok(c) => {
-                    let gpu = gpu
-                        .as_ref()
-                        .filter(|_| device_int64.is_some_and(|d| v.int64().runs_on(d)));
-                    checked += usize::from(gpu.is_some());
-                    if let Some(Err(e)) = gpu.map(|g| g.check_shader(&c)) {
-                        eprintln!(
-                            "{}: {e}{}",
-                            set.display_path(&shader::stage_of(&name).0),
-                            variant_suffix(&v.defines)
-                        );
-                        failed += 1;
-                    }
-                }
-                Err(e) => {
-                    eprintln!("{e}{}", variant_suffix(&v.defines));
-                    failed += 1;
-                }
-            }
-        }
+        check_shader(&set, &name, &plain, &variants, gpu.as_ref(), &mut tally)?;
     }
+    let Tally {
+        failed,
+        compiled,
+        checked,
+    } = tally;
     match &gpu {
         Some(g) => outln!(
             "{compiled} variants the ops request compiled, {checked} checked against {} (those \
@@ -170,47 +239,7 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
         None => outln!("{compiled} variants the ops request compiled")?,
     }
     if let (Some(dir), true) = (&args.emit, failed == 0) {
-        if let Some(pattern) = &args.cases {
-            let gpu = gpu
-                .as_ref()
-                .ok_or_else(|| anyhow::anyhow!("--cases needs a device to run the cases on"))?;
-            let list = crate::cases::matching(pattern);
-            if list.is_empty() {
-                return Err(super::usage(anyhow::anyhow!("no case matches {pattern:?}")));
-            }
-            for case in &list {
-                // Only the compiled variants matter here; the verdicts are conformance's job.
-                let _ =
-                    crate::cases::run_case(gpu, case, &std::env::temp_dir().join("texmap-emit"));
-            }
-        }
-        let variants = shader::compiled_variants();
-        let written = shader::emit::emit(&variants, dir, args.lang)
-            .map_err(|e| anyhow::anyhow!("cannot write into {}: {e}", dir.display()))?;
-        let untranslated: Vec<_> = written.iter().filter(|w| w.translation.is_err()).collect();
-        outln!(
-            "{} variants written to {} ({} not translated to {:?}; index: variants.txt)",
-            written.len(),
-            dir.display(),
-            untranslated.len(),
-            args.lang
-        )?;
-        for w in untranslated {
-            let why = w.translation.as_ref().err().unwrap();
-            // What naga's back end cannot say in that language: recorded in variants.txt, not
-            // a failure of texmap's shaders.
-            outln!(
-                "note: {} [{}] not translated to {:?}: {}",
-                w.name,
-                if w.defines.is_empty() {
-                    "-"
-                } else {
-                    &w.defines
-                },
-                args.lang,
-                why.replace(['\n', '\t'], " ")
-            )?;
-        }
+        emit(args, dir, gpu.as_ref())?;
     }
     if let Some(gpu) = &gpu {
         ctx.check_validation(gpu)?;
