@@ -1236,6 +1236,66 @@ fn point_words(coords: &Coords, lod_points: Option<LodPoints>, i: usize, out: &m
     }
 }
 
+/// The number of samples of `coords`, refused when there are none, more than one run takes,
+/// or (the store-floor probe) when `path` has no grid tiles.
+fn checked_count(
+    op: &'static str,
+    coords: &Coords,
+    backend: Variant,
+    path: GridPath,
+) -> OpResult<usize> {
+    let count = coords.count();
+    ensure_op!(op, count > 0, "nothing to sample: no points");
+    ensure_op!(
+        op,
+        count <= u32::MAX as usize / 2,
+        "{count} samples are more than one run takes"
+    );
+    ensure_op!(
+        op,
+        backend != Variant::StoreFloor || matches!(path, GridPath::Tiles(_)),
+        "the store-floor probe needs grid tiles"
+    );
+    Ok(count)
+}
+
+/// The points buffer grid dispatches bind (the binding must exist; nothing reads it).
+fn no_points(gpu: &Gpu) -> OpResult<Buffer> {
+    Ok(gpu.upload_buffer(
+        "sampler no points",
+        vk::BufferUsageFlags::STORAGE_BUFFER,
+        &[[0f32; 4]],
+    )?)
+}
+
+/// The shaders' `MODE` of a run: grid, or points for point lists and for a volume grid run as
+/// points. A volume's shaders split a grid by whole slices only: a grid one slice of which
+/// exceeds one binding (or the workgroup counts) runs as points instead, its coordinates made
+/// chunk by chunk with the shaders' own f32 arithmetic (`VolumeGrid::uvw`), so the values are
+/// the same.
+fn run_mode(
+    coords: &Coords,
+    path: GridPath,
+    spi: u32,
+    per_chunk: usize,
+    max_groups: [u32; 3],
+) -> u32 {
+    let grid_as_points = match coords {
+        Coords::Grid3(g) if path == GridPath::PerSample => {
+            let gx = (g.size[0] as usize).div_ceil((LOCAL_SIZE * spi) as usize);
+            g.size[0] as usize * g.size[1] as usize > per_chunk
+                || gx > max_groups[0] as usize
+                || g.size[1] > max_groups[1]
+        }
+        _ => false,
+    };
+    if coords.is_grid() && !grid_as_points {
+        MODE_GRID
+    } else {
+        MODE_POINTS
+    }
+}
+
 /// Prepares one run: checks the inputs, chooses the path, the mode and the kernel, and makes
 /// every dispatch's push constants and buffers.
 #[allow(clippy::too_many_arguments)]
@@ -1275,41 +1335,13 @@ fn prepare_variant<'t>(
         coords,
         per_chunk,
     );
-    let count = coords.count();
-    ensure_op!(op, count > 0, "nothing to sample: no points");
-    ensure_op!(
-        op,
-        count <= u32::MAX as usize / 2,
-        "{count} samples are more than one run takes"
-    );
-    ensure_op!(
-        op,
-        backend != Variant::StoreFloor || matches!(path, GridPath::Tiles(_)),
-        "the store-floor probe needs grid tiles"
-    );
+    let count = checked_count(op, coords, backend, path)?;
     let spi = match backend {
         Variant::Driver | Variant::PlainProbe => DRIVER_SAMPLES_PER_INVOCATION,
         _ => SAMPLES_PER_INVOCATION,
     };
     let max_groups = gpu.info().max_compute_work_group_count;
-    // A volume's shaders split a grid by whole slices only: a grid one slice of which exceeds
-    // one binding (or the workgroup counts) runs as points instead, its coordinates made chunk
-    // by chunk with the shaders' own f32 arithmetic (`VolumeGrid::uvw`), so the values are the
-    // same.
-    let grid_as_points = match coords {
-        Coords::Grid3(g) if path == GridPath::PerSample => {
-            let gx = (g.size[0] as usize).div_ceil((LOCAL_SIZE * spi) as usize);
-            g.size[0] as usize * g.size[1] as usize > per_chunk
-                || gx > max_groups[0] as usize
-                || g.size[1] > max_groups[1]
-        }
-        _ => false,
-    };
-    let mode = if coords.is_grid() && !grid_as_points {
-        MODE_GRID
-    } else {
-        MODE_POINTS
-    };
+    let mode = run_mode(coords, path, spi, per_chunk, max_groups);
     let (shader, defines) = kernel_defines(&KernelChoice {
         dims,
         backend,
@@ -1348,14 +1380,9 @@ fn prepare_variant<'t>(
         plan.grid_chunks(path, per_group)?
     };
     // Grid dispatches still bind a points buffer (the binding must exist).
-    let dummy_points = if mode == MODE_GRID {
-        Some(gpu.upload_buffer(
-            "sampler no points",
-            vk::BufferUsageFlags::STORAGE_BUFFER,
-            &[[0f32; 4]],
-        )?)
-    } else {
-        None
+    let dummy_points = match mode {
+        MODE_GRID => Some(no_points(gpu)?),
+        _ => None,
     };
     let lod_table = match lod_params {
         Some(l) if backend != Variant::Driver => Some(lod_table(gpu, &l)?),
