@@ -179,9 +179,99 @@ fn per_level() -> MipOptions {
     }
 }
 
-/// The rows of one RGBA8 chain: the kept GLSL chain (`MipOptions::default`) against the
-/// driver's blit chain and the CPU box, and probes of the alternatives it was chosen over (one
-/// dispatch per level; the tiled fused step everywhere, without `FUSE2`), all in one sitting.
+/// The prepared sides of one RGBA8 chain: the kept GLSL chain (`MipOptions::default`), the
+/// alternatives it was chosen over (one dispatch per level; the tiled fused step everywhere,
+/// without `FUSE2`; the generic path), the driver's blit chain and the CPU box.
+struct Sides {
+    glsl: op::GpuChain,
+    one_by_one: op::GpuChain,
+    tiled: op::GpuChain,
+    generic: op::GpuChain,
+    blit: crate::gpu::blit::BlitChain,
+    cpu: CpuBox,
+}
+
+impl Sides {
+    /// Every side of the chain of `levels` levels of `base`, the CPU box on `threads`.
+    fn prepare(gpu: &Gpu, base: &Level, levels: u32, threads: usize) -> Result<Self> {
+        let with = |o: MipOptions| op::prepare(gpu, base, levels, &o);
+        Ok(Self {
+            glsl: with(MipOptions::default())?,
+            one_by_one: with(per_level())?,
+            tiled: with(MipOptions {
+                fuse: false,
+                ..MipOptions::default()
+            })?,
+            generic: with(MipOptions {
+                tile_x: 1,
+                vec4: false,
+                fuse_tiled: false,
+                ..MipOptions::default()
+            })?,
+            blit: gpu.blit_chain(vk_format(Format::Rgba8), base.size, levels, &base.data)?,
+            cpu: CpuBox::new(base, levels, threads)?,
+        })
+    }
+
+    /// Every side in host wall time from its first submission to its last fence (the GLSL
+    /// chain's several submissions, the blit's one), which is what a caller waits for, in
+    /// one interleaved sitting of `runs`; and the GPU timestamps of the GLSL and blit runs
+    /// kept beside (warm-up dropped), since on lavapipe they need not bracket the work. The
+    /// generic path only where `generic_probe` (0 else).
+    fn measure(
+        &mut self,
+        gpu: &Gpu,
+        runs: usize,
+        generic_probe: bool,
+    ) -> Result<(Vec<super::Stats>, [super::Stats; 2])> {
+        let mut stamps: [Vec<f64>; 2] = [Vec::new(), Vec::new()];
+        let wall = |f: &mut dyn FnMut() -> Result<f64>, stamps: &mut Vec<f64>| -> Result<f64> {
+            let t = std::time::Instant::now();
+            let ns = f()?;
+            let ms = t.elapsed().as_secs_f64() * 1e3;
+            stamps.push(ns * 1e-6);
+            Ok(ms)
+        };
+        let [glsl_stamps, blit_stamps] = &mut stamps;
+        let Self {
+            glsl,
+            one_by_one,
+            tiled,
+            generic,
+            blit,
+            cpu,
+        } = self;
+        let s = measure_interleaved(
+            runs,
+            &mut [
+                &mut || wall(&mut || Ok(glsl.run(gpu)?), glsl_stamps),
+                &mut || wall(&mut || Ok(blit.run(gpu)?), blit_stamps),
+                &mut || {
+                    Ok(time_secs(|| {
+                        cpu.run();
+                        Ok(())
+                    })? * 1e3)
+                },
+                &mut || wall(&mut || Ok(one_by_one.run(gpu)?), &mut Vec::new()),
+                &mut || wall(&mut || Ok(tiled.run(gpu)?), &mut Vec::new()),
+                &mut || {
+                    Ok(if generic_probe {
+                        wall(&mut || Ok(generic.run(gpu)?), &mut Vec::new())?
+                    } else {
+                        0.0
+                    })
+                },
+            ],
+        )?;
+        // The warm-up run is not among the measurements.
+        let stamp = |v: &[f64]| super::Stats::of(&v[1..]);
+        Ok((s, [stamp(&stamps[0]), stamp(&stamps[1])]))
+    }
+}
+
+/// The rows of one RGBA8 chain: the kept GLSL chain against the driver's blit chain and the
+/// CPU box, and probes of the alternatives it was chosen over, all in one sitting
+/// ([`Sides`]).
 fn chain_rows(
     gpu: &Gpu,
     opts: &BenchOpts,
@@ -205,67 +295,9 @@ fn chain_rows(
     };
     let base = random_base(size, Format::Rgba8)?;
     let levels = full_levels(base.size);
-    let glsl = op::prepare(gpu, &base, levels, &MipOptions::default())?;
-    let one_by_one = op::prepare(gpu, &base, levels, &per_level())?;
-    let tiled = op::prepare(
-        gpu,
-        &base,
-        levels,
-        &MipOptions {
-            fuse: false,
-            ..MipOptions::default()
-        },
-    )?;
-    let generic = op::prepare(
-        gpu,
-        &base,
-        levels,
-        &MipOptions {
-            tile_x: 1,
-            vec4: false,
-            fuse_tiled: false,
-            ..MipOptions::default()
-        },
-    )?;
-    let blit = gpu.blit_chain(vk_format(Format::Rgba8), base.size, levels, &base.data)?;
-    let mut cpu = CpuBox::new(&base, levels, threads)?;
-    // Every side in host wall time from its first submission to its last fence (the GLSL
-    // chain's several submissions, the blit's one), which is what a caller waits for; the GPU
-    // timestamps are kept beside, since on lavapipe they need not bracket the work.
-    let mut stamps: [Vec<f64>; 2] = [Vec::new(), Vec::new()];
-    let wall = |f: &mut dyn FnMut() -> Result<f64>, stamps: &mut Vec<f64>| -> Result<f64> {
-        let t = std::time::Instant::now();
-        let ns = f()?;
-        let ms = t.elapsed().as_secs_f64() * 1e3;
-        stamps.push(ns * 1e-6);
-        Ok(ms)
-    };
-    let [glsl_stamps, blit_stamps] = &mut stamps;
-    let s = measure_interleaved(
-        opts.runs.max(5),
-        &mut [
-            &mut || wall(&mut || Ok(glsl.run(gpu)?), glsl_stamps),
-            &mut || wall(&mut || Ok(blit.run(gpu)?), blit_stamps),
-            &mut || {
-                Ok(time_secs(|| {
-                    cpu.run();
-                    Ok(())
-                })? * 1e3)
-            },
-            &mut || wall(&mut || Ok(one_by_one.run(gpu)?), &mut Vec::new()),
-            &mut || wall(&mut || Ok(tiled.run(gpu)?), &mut Vec::new()),
-            &mut || {
-                Ok(if generic_probe {
-                    wall(&mut || Ok(generic.run(gpu)?), &mut Vec::new())?
-                } else {
-                    0.0
-                })
-            },
-        ],
-    )?;
-    // The warm-up run is not among the measurements.
-    let stamp = |v: &[f64]| super::Stats::of(&v[1..]);
-    let (glsl_ts, blit_ts) = (stamp(&stamps[0]), stamp(&stamps[1]));
+    let mut sides = Sides::prepare(gpu, &base, levels, threads)?;
+    let (s, [glsl_ts, blit_ts]) = sides.measure(gpu, opts.runs.max(5), generic_probe)?;
+    let (glsl, one_by_one) = (&sides.glsl, &sides.one_by_one);
     let brackets = |ts: &super::Stats, wall: &super::Stats| {
         if gpu.timestamps() && ts.median <= wall.median {
             format!("{:.0}% of the wall time", 100.0 * ts.median / wall.median)
@@ -289,6 +321,10 @@ fn chain_rows(
         brackets(&glsl_ts, &s[0]),
         brackets(&blit_ts, &s[1])
     );
+    let per_level_name = format!(
+        "GLSL one dispatch per level ({} dispatches)",
+        one_by_one.dispatches()
+    );
     rows.push(BenchRow::ms(name, s[0], blit_name, s[1], blit_goal));
     rows.push(BenchRow::ms(gpu_row, glsl_ts, blit_name, blit_ts, None));
     rows.push(BenchRow::ms(
@@ -301,20 +337,14 @@ fn chain_rows(
     rows.push(BenchRow::ms(
         format!("  the same ({} dispatches)", glsl.dispatches()),
         s[0],
-        &format!(
-            "GLSL one dispatch per level ({} dispatches)",
-            one_by_one.dispatches()
-        ),
+        &per_level_name,
         s[3],
         None,
     ));
     rows.push(BenchRow::ms(
         "  probe: tiled fused steps only (mip_fused.comp, no FUSE2)".into(),
         s[4],
-        &format!(
-            "GLSL one dispatch per level ({} dispatches)",
-            one_by_one.dispatches()
-        ),
+        &per_level_name,
         s[3],
         None,
     ));
