@@ -353,31 +353,55 @@ fn push_group(
     }
 }
 
-/// One octave of Perlin (and the simplex base) over the slice against simdnoise,
+/// A group over the slice against all four anchors: the Perlin and fBm benchmarks.
+struct SliceGroup<'a> {
+    /// What the GPU evaluates (the simplex base's twin besides).
+    p: NoiseParams,
+    /// simdnoise's function, and its name in the rows (`gradient`, `fbm`).
+    simd: (SimdKind, &'a str),
+    /// fastnoise-lite's fractal sum or single octave, and its name.
+    fast: (bool, &'a str),
+    /// The noise crate's function, its name and the goal against it.
+    crate_noise: (&'a dyn Fn([f64; 3]) -> f64, &'a str, f64),
+    /// The CPU sides cover a quarter of the rows (fractal sums), else all.
+    quarter: bool,
+}
+
+/// The rows of `g` over the slice (and on the simplex base) against simdnoise,
 /// fastnoise-lite, the noise crate and the reference.
-fn perlin_rows(x: &Setup, names: [&String; 2], rows: &mut Vec<BenchRow>) -> Result<()> {
-    let (gpu, gt, t, n, pts) = (x.gpu, &x.gt, &x.t, x.n, &x.pts);
-    let one = slice(NoiseKind::Perlin, 1, n);
-    let s_one = on_simplex(&one);
-    let out = grid_buffer(gpu, &one, "bench noise")?;
-    let crate_perlin = Perlin::new(0);
-    let fast = fast_perlin(&one, false);
+fn slice_rows(
+    x: &Setup,
+    g: SliceGroup,
+    names: [&String; 2],
+    rows: &mut Vec<BenchRow>,
+) -> Result<()> {
+    let (gpu, gt, t, n) = (x.gpu, &x.gt, &x.t, x.n);
+    let p = g.p;
+    let on_base = on_simplex(&p);
+    let out = grid_buffer(gpu, &p, "bench noise")?;
+    let fast = fast_perlin(&p, g.fast.0);
+    let (pts, bands): (Vec<[f64; 3]>, u32) = if g.quarter {
+        (x.pts.iter().step_by(4).copied().collect(), n / 4)
+    } else {
+        (x.pts.clone(), n)
+    };
     let s = measure_interleaved(
         x.runs,
         &mut [
-            &mut || gpu_once(gpu, gt, &one, &out),
-            &mut || bands_rate(n, n, &|a, r| simd_band(&one, SimdKind::Gradient, a, r)),
+            &mut || gpu_once(gpu, gt, &p, &out),
+            &mut || bands_rate(bands, n, &|a, r| simd_band(&p, g.simd.0, a, r)),
             &mut || {
-                bands_rate(n, n, &|a, r| {
-                    fast_band(&one, a, r, &|x, y, z| fast.get_noise_3d(x, y, z))
+                bands_rate(bands, n, &|a, r| {
+                    fast_band(&p, a, r, &|x, y, z| fast.get_noise_3d(x, y, z))
                 })
             },
-            &mut || cpu_once(pts, &|p| crate_perlin.get(p)),
-            &mut || cpu_once(pts, &|p| evaluate(&one, t, p)),
-            &mut || gpu_once(gpu, gt, &s_one, &out),
+            &mut || cpu_once(&pts, g.crate_noise.0),
+            &mut || cpu_once(&pts, &|q| evaluate(&p, t, q)),
+            &mut || gpu_once(gpu, gt, &on_base, &out),
         ],
     )?;
-    let simplex = x.th("simdnoise gradient (AVX2, the same function)");
+    let simd = g.simd.1;
+    let simplex = x.th(&format!("simdnoise {simd} (AVX2, the same function)"));
     push_group(
         rows,
         x.opts,
@@ -385,64 +409,52 @@ fn perlin_rows(x: &Setup, names: [&String; 2], rows: &mut Vec<BenchRow>) -> Resu
         Some((names[1], simplex, Some(1.0))),
         names[0],
         vec![
-            (x.th("simdnoise gradient (AVX2)"), 1, Some(1.0)),
-            (x.th("fastnoise-lite Perlin"), 2, None),
-            ("noise crate Perlin (f64, 1 thread)".into(), 3, Some(3.0)),
+            (x.th(&format!("simdnoise {simd} (AVX2)")), 1, Some(1.0)),
+            (x.th(g.fast.1), 2, None),
+            (g.crate_noise.1.into(), 3, Some(g.crate_noise.2)),
             ("texmap CPU reference (f64, 1 thread)".into(), 4, None),
         ],
     );
     Ok(())
 }
 
-/// 8-octave fBm (and on the simplex base) over the slice against simdnoise, fastnoise-lite,
-/// the noise crate and the reference (the CPU sides on a quarter of the rows).
+/// One octave of Perlin (and the simplex base) over the slice.
+fn perlin_rows(x: &Setup, names: [&String; 2], rows: &mut Vec<BenchRow>) -> Result<()> {
+    let crate_perlin = Perlin::new(0);
+    let group = SliceGroup {
+        p: slice(NoiseKind::Perlin, 1, x.n),
+        simd: (SimdKind::Gradient, "gradient"),
+        fast: (false, "fastnoise-lite Perlin"),
+        crate_noise: (
+            &|p| crate_perlin.get(p),
+            "noise crate Perlin (f64, 1 thread)",
+            3.0,
+        ),
+        quarter: false,
+    };
+    slice_rows(x, group, names, rows)
+}
+
+/// 8-octave fBm (and on the simplex base) over the slice, the CPU sides on a quarter of the
+/// rows.
 fn fbm_rows(x: &Setup, names: [&String; 2], rows: &mut Vec<BenchRow>) -> Result<()> {
-    let (gpu, gt, t, n) = (x.gpu, &x.gt, &x.t, x.n);
-    let fbm = slice(NoiseKind::Fbm, 8, n);
-    let s_fbm = on_simplex(&fbm);
-    let out = grid_buffer(gpu, &fbm, "bench noise")?;
     let crate_fbm = Fbm::<Perlin>::new(0)
         .set_octaves(8)
         .set_frequency(1.0)
         .set_lacunarity(2.0)
         .set_persistence(0.5);
-    let fast = fast_perlin(&fbm, true);
-    let fpts: Vec<[f64; 3]> = x.pts.iter().step_by(4).copied().collect();
-    let q = n / 4;
-    let s = measure_interleaved(
-        x.runs,
-        &mut [
-            &mut || gpu_once(gpu, gt, &fbm, &out),
-            &mut || bands_rate(q, n, &|a, r| simd_band(&fbm, SimdKind::Fbm, a, r)),
-            &mut || {
-                bands_rate(q, n, &|a, r| {
-                    fast_band(&fbm, a, r, &|x, y, z| fast.get_noise_3d(x, y, z))
-                })
-            },
-            &mut || cpu_once(&fpts, &|p| crate_fbm.get(p)),
-            &mut || cpu_once(&fpts, &|p| evaluate(&fbm, t, p)),
-            &mut || gpu_once(gpu, gt, &s_fbm, &out),
-        ],
-    )?;
-    let simplex = x.th("simdnoise fbm (AVX2, the same function)");
-    push_group(
-        rows,
-        x.opts,
-        &s,
-        Some((names[1], simplex, Some(1.0))),
-        names[0],
-        vec![
-            (x.th("simdnoise fbm (AVX2)"), 1, Some(1.0)),
-            (x.th("fastnoise-lite Perlin FBm"), 2, None),
-            (
-                "noise crate Fbm<Perlin> (f64, 1 thread)".into(),
-                3,
-                Some(8.0),
-            ),
-            ("texmap CPU reference (f64, 1 thread)".into(), 4, None),
-        ],
-    );
-    Ok(())
+    let group = SliceGroup {
+        p: slice(NoiseKind::Fbm, 8, x.n),
+        simd: (SimdKind::Fbm, "fbm"),
+        fast: (true, "fastnoise-lite Perlin FBm"),
+        crate_noise: (
+            &|p| crate_fbm.get(p),
+            "noise crate Fbm<Perlin> (f64, 1 thread)",
+            8.0,
+        ),
+        quarter: true,
+    };
+    slice_rows(x, group, names, rows)
 }
 
 /// 8-octave turbulence (and on the simplex base) over the slice against simdnoise,
