@@ -394,6 +394,8 @@ pub(super) fn variants() -> Vec<(&'static str, Vec<(String, String)>)> {
     out
 }
 
+/// A plain (unfused) step from `src` to `dst`: r8 in one dispatch; else one dispatch over
+/// the whole level where it fits one binding and the workgroup counts, or bands of rows.
 fn plan_step(
     gpu: &Gpu,
     src: [u32; 3],
@@ -402,8 +404,47 @@ fn plan_step(
     range: u64,
     opts: &MipOptions,
 ) -> OpResult<Step> {
+    let (kernel, tx) = step_kernel(gpu, src, dst, format, opts)?;
+    let max_groups = gpu.info().max_compute_work_group_count;
+    let whole = MipParams::step(src, format);
+    if format == Format::R8 {
+        return plan_r8(kernel, src, dst, range, max_groups, whole);
+    }
+    let outer = outer_axis(src);
+    let wg = kernel.workgroup_size();
+    let gx = dst[0].div_ceil(tx).div_ceil(wg[0]);
+    let rows_limit = max_groups[outer] as u64 * wg[outer] as u64;
+    let groups = |rows: u32| -> [u32; 3] {
+        if outer == 1 {
+            [gx, rows.div_ceil(wg[1]), 1]
+        } else {
+            [gx, dst[1].div_ceil(wg[1]), rows.div_ceil(wg[2])]
+        }
+    };
+    ensure_op!(
+        "mip",
+        gx <= max_groups[0] && (outer == 1 || dst[1].div_ceil(wg[1]) <= max_groups[1]),
+        "mip step from {src:?}: more workgroups across than the device allows ({max_groups:?})"
+    );
+    let (src_bytes, dst_bytes) = (buffer_bytes(src, format), buffer_bytes(dst, format));
+    if src_bytes <= range && dst_bytes <= range && (dst[outer] as u64) <= rows_limit {
+        return Ok(Step::one_band(kernel, false, whole, groups(dst[outer])));
+    }
+    plan_bands(gpu, kernel, [src, dst], format, range, rows_limit, &groups)
+}
+
+/// The kernel of a plain (unfused) step and its texels per invocation along x: the
+/// power-of-two RGBA8 fast path (every axis 1 or even, rows of whole 8-texel groups) where it
+/// applies, else `opts`' tile (one texel for r8 and narrow levels); u64 sums where u32 ones
+/// could overflow.
+fn step_kernel(
+    gpu: &Gpu,
+    src: [u32; 3],
+    dst: [u32; 3],
+    format: Format,
+    opts: &MipOptions,
+) -> OpResult<(Arc<Kernel>, u32)> {
     let wide = format.is_8bit() && (opts.force_wide || !unorm_fits_u32(src));
-    // The power-of-two RGBA8 fast path: every axis 1 or even, rows of whole 8-texel groups.
     let vec4 = opts.vec4
         && format == Format::Rgba8
         && tap_count(src[0]) == 2
@@ -426,63 +467,63 @@ fn plan_step(
         vg,
         vec4 && dst[0].div_ceil(tx) < 64,
     );
-    let kernel = gpu.kernel("mip", &defines)?;
-    let max_groups = gpu.info().max_compute_work_group_count;
-    let whole = MipParams::step(src, format);
-    let src_bytes = buffer_bytes(src, format);
-    let dst_bytes = buffer_bytes(dst, format);
-    if format == Format::R8 {
-        ensure_op!(
-            "mip",
-            src_bytes <= range,
-            "mip step from {src:?} r8: {src_bytes} bytes exceed one storage binding \
-             ({range} bytes, maxStorageBufferRange); r8 levels are not split into bands"
-        );
-        let words = (texels(dst) as u64).div_ceil(4);
-        let groups = words.div_ceil(LOCAL_X as u64);
-        let gx = groups.min(max_groups[0] as u64) as u32;
-        let gy = groups.div_ceil(gx as u64);
-        ensure_op!(
-            "mip",
-            gy <= max_groups[1] as u64,
-            "mip step from {src:?}: {groups} workgroups exceed the device's limit"
-        );
-        return Ok(Step::one_band(kernel, false, whole, [gx, gy as u32, 1]));
-    }
-    let outer = outer_axis(src);
-    let wg = kernel.workgroup_size();
-    let gx = dst[0].div_ceil(tx).div_ceil(wg[0]);
-    let texel = format.texel_bytes() as u64;
-    // Bytes per row (2D) or slice (volume) along the outer axis.
-    let src_row = texel
-        * if outer == 1 {
-            src[0] as u64
-        } else {
-            src[0] as u64 * src[1] as u64
-        };
-    let dst_row = texel
-        * if outer == 1 {
-            dst[0] as u64
-        } else {
-            dst[0] as u64 * dst[1] as u64
-        };
-    let rows_limit = max_groups[outer] as u64 * wg[outer] as u64;
-    let groups = |rows: u32| -> [u32; 3] {
-        if outer == 1 {
-            [gx, rows.div_ceil(wg[1]), 1]
-        } else {
-            [gx, dst[1].div_ceil(wg[1]), rows.div_ceil(wg[2])]
-        }
-    };
+    Ok((gpu.kernel("mip", &defines)?, tx))
+}
+
+/// An r8 step: one dispatch of a word (4 texels) per invocation over the whole level, which
+/// must fit one binding (r8 levels are not split into bands).
+fn plan_r8(
+    kernel: Arc<Kernel>,
+    src: [u32; 3],
+    dst: [u32; 3],
+    range: u64,
+    max_groups: [u32; 3],
+    whole: MipParams,
+) -> OpResult<Step> {
+    let src_bytes = buffer_bytes(src, Format::R8);
     ensure_op!(
         "mip",
-        gx <= max_groups[0] && (outer == 1 || dst[1].div_ceil(wg[1]) <= max_groups[1]),
-        "mip step from {src:?}: more workgroups across than the device allows ({max_groups:?})"
+        src_bytes <= range,
+        "mip step from {src:?} r8: {src_bytes} bytes exceed one storage binding \
+         ({range} bytes, maxStorageBufferRange); r8 levels are not split into bands"
     );
-    if src_bytes <= range && dst_bytes <= range && (dst[outer] as u64) <= rows_limit {
-        return Ok(Step::one_band(kernel, false, whole, groups(dst[outer])));
-    }
-    // Bands of destination rows: at most 2 r + 1 source rows each (r destination rows).
+    let words = (texels(dst) as u64).div_ceil(4);
+    let groups = words.div_ceil(LOCAL_X as u64);
+    let gx = groups.min(max_groups[0] as u64) as u32;
+    let gy = groups.div_ceil(gx as u64);
+    ensure_op!(
+        "mip",
+        gy <= max_groups[1] as u64,
+        "mip step from {src:?}: {groups} workgroups exceed the device's limit"
+    );
+    Ok(Step::one_band(kernel, false, whole, [gx, gy as u32, 1]))
+}
+
+/// A step larger than one binding (or than the workgroup counts along the outer axis), in
+/// bands of destination rows (2D) or slices (volumes), each copied through scratch buffers:
+/// at most 2 r + 1 source rows for r destination rows, at most `rows_limit` rows; `groups`
+/// gives a band's workgroups.
+fn plan_bands(
+    gpu: &Gpu,
+    kernel: Arc<Kernel>,
+    [src, dst]: [[u32; 3]; 2],
+    format: Format,
+    range: u64,
+    rows_limit: u64,
+    groups: &dyn Fn(u32) -> [u32; 3],
+) -> OpResult<Step> {
+    let outer = outer_axis(src);
+    let texel = format.texel_bytes() as u64;
+    // Bytes per row (2D) or slice (volume) along the outer axis.
+    let row_bytes = |e: [u32; 3]| {
+        texel
+            * if outer == 1 {
+                e[0] as u64
+            } else {
+                e[0] as u64 * e[1] as u64
+            }
+    };
+    let (src_row, dst_row) = (row_bytes(src), row_bytes(dst));
     let by_src = (range / src_row).saturating_sub(1) / 2;
     let by_dst = range / dst_row;
     let rows = by_src.min(by_dst).min(rows_limit) as u32;
@@ -504,6 +545,7 @@ fn plan_step(
         "mip band destination",
         rows as u64 * dst_row,
     ))?;
+    let whole = MipParams::step(src, format);
     let mut bands = Vec::new();
     let mut a = 0;
     while a < dst[outer] {
