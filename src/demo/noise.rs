@@ -115,8 +115,33 @@ fn plot(rows: &[Vec<f64>], amps: &[f64], w: u32, h: u32, filled: bool) -> RgbaIm
 fn abb10_11(gpu: &Gpu, out: &Path) -> Result<Vec<Figure>> {
     let t = NoiseTables::new(0);
     let gt = GpuNoiseTables::upload(gpu, &t)?;
-    let w = 512u32;
-    let octaves = 5u32;
+    Ok(vec![abb10(gpu, &t, &gt, out)?, abb11(gpu, &t, &gt, out)?])
+}
+
+/// The samples along the line of Abb. 10 and 11.
+const LINE: u32 = 512;
+/// The octaves of Abb. 10 and 11.
+const OCTAVES: u32 = 5;
+
+/// Octave `i`'s amplitude, `1 / 2^i`.
+fn amplitude(i: u32) -> f64 {
+    0.5f64.powi(i as i32)
+}
+
+/// The error-mask panel of figure `id`.
+fn mask_panel(c: &Comparison, out: &Path, id: &str) -> Result<Panel> {
+    save(
+        &mask_image(c),
+        out,
+        &format!("{id}-mask.png"),
+        "error mask (green: within tolerance)",
+    )
+}
+
+/// Abb. 10: improved noise along a line at several frequencies, each octave scaled to its
+/// band.
+fn abb10(gpu: &Gpu, t: &NoiseTables, gt: &GpuNoiseTables, out: &Path) -> Result<Figure> {
+    let (w, octaves) = (LINE, OCTAVES);
     let p1 = NoiseParams {
         dims: 2,
         ..NoiseParams::default()
@@ -132,32 +157,24 @@ fn abb10_11(gpu: &Gpu, out: &Path) -> Result<Vec<Figure>> {
             ]);
         }
     }
-    let run = run_points(gpu, &t, &gt, &p1, &pts)?;
+    let run = run_points(gpu, t, gt, &p1, &pts)?;
     let (g, r, tol) = fields(&p1, &run, w, octaves);
     let cmp = compare("GPU 2D improved noise vs f64 reference", &g, &r, &tol)?;
     let rows = |v: &[f64]| -> Vec<Vec<f64>> {
-        (0..octaves as usize)
+        (0..octaves)
             .map(|i| {
-                let a = 0.5f64.powi(i as i32);
+                let i = i as usize;
                 v[i * w as usize..(i + 1) * w as usize]
                     .iter()
-                    .map(|x| x * a)
+                    .map(|x| x * amplitude(i as u32))
                     .collect()
             })
             .collect()
     };
-    let amps: Vec<f64> = (0..octaves).map(|i| 0.5f64.powi(i as i32)).collect();
-    let mask = |c: &Comparison, id: &str| -> Result<Panel> {
-        save(
-            &mask_image(c),
-            out,
-            &format!("{id}-mask.png"),
-            "error mask (green: within tolerance)",
-        )
-    };
-    let id10 = "noise-abb10-octaves";
-    let fig10 = Figure {
-        id: id10.into(),
+    let amps: Vec<f64> = (0..octaves).map(amplitude).collect();
+    let id = "noise-abb10-octaves";
+    Ok(Figure {
+        id: id.into(),
         title: "Abb. 10: noise functions at several frequencies".into(),
         caption: format!(
             "Improved noise along a line, n(2^i x) / 2^i for i = 0..{} (top to bottom), each \
@@ -168,21 +185,26 @@ fn abb10_11(gpu: &Gpu, out: &Path) -> Result<Vec<Figure>> {
             save(
                 &plot(&rows(&run.gpu), &amps, w, 400, false),
                 out,
-                &format!("{id10}-gpu.png"),
+                &format!("{id}-gpu.png"),
                 "GPU (GLSL compute)",
             )?,
             save(
                 &plot(&rows(&run.reference), &amps, w, 400, false),
                 out,
-                &format!("{id10}-cpu.png"),
+                &format!("{id}-cpu.png"),
                 "CPU reference",
             )?,
-            mask(&cmp, id10)?,
+            mask_panel(&cmp, out, id)?,
         ],
         comparison: Some(cmp),
         gpu_ms: run.stats.gpu_ns.map(|n| n / 1e6),
-    };
-    // Abb. 11: their sum (fBm along the same line) as a mountain profile, and as a height field.
+    })
+}
+
+/// Abb. 11: the octaves' sum (fBm along the line of Abb. 10) as a mountain profile, and as a
+/// height field.
+fn abb11(gpu: &Gpu, t: &NoiseTables, gt: &GpuNoiseTables, out: &Path) -> Result<Figure> {
+    let (w, octaves) = (LINE, OCTAVES);
     let fbm = NoiseParams {
         kind: NoiseKind::Fbm as u32,
         octaves,
@@ -192,17 +214,18 @@ fn abb10_11(gpu: &Gpu, out: &Path) -> Result<Vec<Figure>> {
     let line: Vec<[f64; 3]> = (0..w)
         .map(|x| [(x as f64 + 0.5) / w as f64 * 4.0, 0.37, 0.0])
         .collect();
-    let prof = run_points(gpu, &t, &gt, &fbm, &line)?;
+    let prof = run_points(gpu, t, gt, &fbm, &line)?;
     let (g, r, tol) = fields(&fbm, &prof, w, 1);
-    let cmp11 = compare("GPU fBm profile vs f64 reference", &g, &r, &tol)?;
-    let id11 = "noise-abb11-perlin-function";
+    let cmp = compare("GPU fBm profile vs f64 reference", &g, &r, &tol)?;
+    let id = "noise-abb11-perlin-function";
     let hf = grid(NoiseKind::Fbm, 256, 256, 4.0, octaves);
-    let hrun = run_grid(gpu, &t, &gt, &hf)?;
+    let hrun = run_grid(gpu, t, gt, &hf)?;
     let (hg, hr, htol) = fields(&hf, &hrun, 256, 256);
     let hcmp = compare("GPU fBm height field vs f64 reference", &hg, &hr, &htol)?;
-    let amp_sum: f64 = amps.iter().sum();
-    let fig11 = Figure {
-        id: id11.into(),
+    let amp_sum: f64 = (0..octaves).map(amplitude).sum();
+    let profile = |v: &Vec<f64>| plot(std::slice::from_ref(v), &[amp_sum * 0.6], w, 200, true);
+    Ok(Figure {
+        id: id.into(),
         title: "Abb. 11: a Perlin function (the sum of the octaves) as a mountain profile".into(),
         caption: format!(
             "fBm, sum over i < {octaves} of n(2^i x) / 2^i, along the line of Abb. 10 (a \
@@ -210,47 +233,34 @@ fn abb10_11(gpu: &Gpu, out: &Path) -> Result<Vec<Figure>> {
         ),
         panels: vec![
             save(
-                &plot(
-                    std::slice::from_ref(&prof.gpu),
-                    &[amp_sum * 0.6],
-                    w,
-                    200,
-                    true,
-                ),
+                &profile(&prof.gpu),
                 out,
-                &format!("{id11}-gpu.png"),
+                &format!("{id}-gpu.png"),
                 "GPU profile",
             )?,
             save(
-                &plot(
-                    std::slice::from_ref(&prof.reference),
-                    &[amp_sum * 0.6],
-                    w,
-                    200,
-                    true,
-                ),
+                &profile(&prof.reference),
                 out,
-                &format!("{id11}-cpu.png"),
+                &format!("{id}-cpu.png"),
                 "CPU profile",
             )?,
-            mask(&cmp11, id11)?,
+            mask_panel(&cmp, out, id)?,
             super::save_field(
                 out,
-                &format!("{id11}-height-gpu.png"),
+                &format!("{id}-height-gpu.png"),
                 "GPU height field",
                 &hg,
             )?,
             super::save_field(
                 out,
-                &format!("{id11}-height-cpu.png"),
+                &format!("{id}-height-cpu.png"),
                 "CPU height field",
                 &hr,
             )?,
         ],
-        comparison: Some(cmp11),
+        comparison: Some(cmp),
         gpu_ms: prof.stats.gpu_ns.map(|n| n / 1e6),
-    };
-    Ok(vec![fig10, fig11])
+    })
 }
 
 /// Abb. 12: solid noise on a sphere: 3D fBm evaluated at the visible sphere's surface points
@@ -444,84 +454,92 @@ fn baked_slices(
     })
 }
 
-/// Every noise figure.
-pub fn figures(gpu: &Gpu, out: &Path) -> Result<Vec<Figure>> {
-    let mut figs = abb10_11(gpu, out)?;
-    figs.push(abb12(gpu, out)?);
+/// A noise sheet of the figures: its id, title, caption, grid and table seed ([`sheet`]).
+struct Sheet {
+    id: &'static str,
+    title: &'static str,
+    caption: &'static str,
+    p: NoiseParams,
+    seed: u32,
+}
+
+/// The sheets of [`figures`], in order: turbulence, marble, wood, clouds, the seed's gradient
+/// noise, simplex fBm.
+fn sheets() -> Vec<Sheet> {
     let mut turb = grid(NoiseKind::Turbulence, 256, 256, 4.0, 6);
     turb.base = BaseNoise::Improved as u32;
-    figs.push(sheet(
-        gpu,
-        out,
-        "noise-turbulence",
-        "Turbulence: sum |n(2^i p)| / 2^i (the seed's garbled formula, corrected)",
-        "Six octaves of |improved noise| over 4x4 noise units, 2D.",
-        turb,
-        0,
-    )?);
     let mut marble = grid(NoiseKind::Marble, 256, 256, 4.0, 5);
     marble.frequency = 6.0;
     marble.amplitude = 5.0;
-    figs.push(sheet(
-        gpu,
-        out,
-        "noise-marble",
-        "Marble: sin(k x + a turbulence(p))",
-        "k = 6, a = 5, five octaves; the phase is range-reduced to turns before the shader's \
-         own sine polynomial.",
-        marble,
-        0,
-    )?);
     let mut wood = grid(NoiseKind::Wood, 256, 256, 4.0, 3);
     wood.origin = [-2.0, -2.0, 0.0, 0.0];
     wood.frequency = 5.0;
     wood.amplitude = 0.6;
-    figs.push(sheet(
-        gpu,
-        out,
-        "noise-wood",
-        "Wood: rings of frac(k |p.xy| + a turbulence(p))",
-        "k = 5, a = 0.6, three octaves, centred on the rings' axis; compared modulo 1.",
-        wood,
-        0,
-    )?);
     let clouds = grid(NoiseKind::Clouds, 256, 256, 4.0, 7);
-    figs.push(sheet(
-        gpu,
-        out,
-        "noise-clouds",
-        "Clouds: fBm through a soft threshold",
-        "Seven octaves of fBm, smoothstep from -0.1 (clear) to 0.5 (full cloud).",
-        clouds,
-        3,
-    )?);
     let mut gradient = grid(NoiseKind::Gradient, 256, 256, 8.0, 1);
     gradient.base = BaseNoise::Gradient as u32;
-    figs.push(sheet(
-        gpu,
-        out,
-        "noise-gradient",
-        "The seed's gradient-noise sum (Shirley's solid noise)",
-        "sum over the 4 corners (2D) of w(u) w(v) (G . (u, v)), w(t) = 2|t|^3 - 3|t|^2 + 1, \
-         256 random unit gradients, seed 0.",
-        gradient,
-        0,
-    )?);
     let mut simplex = grid(NoiseKind::Fbm, 256, 256, 4.0, 6);
     simplex.base = BaseNoise::Simplex as u32;
     simplex.dims = 3;
     simplex.origin[2] = 0.37;
-    figs.push(sheet(
-        gpu,
-        out,
-        "noise-simplex-fbm",
-        "fBm over table-free simplex noise (simdnoise's, bit for bit)",
-        "Six octaves of 3D simplex noise at z = 0.37: an integer hash of the lattice point \
-         instead of a permutation table, simdnoise 3's simplex_3d times 32; the GPU matches \
-         its f32 reference octave for octave.",
-        simplex,
-        0,
-    )?);
+    vec![
+        Sheet {
+            id: "noise-turbulence",
+            title: "Turbulence: sum |n(2^i p)| / 2^i (the seed's garbled formula, corrected)",
+            caption: "Six octaves of |improved noise| over 4x4 noise units, 2D.",
+            p: turb,
+            seed: 0,
+        },
+        Sheet {
+            id: "noise-marble",
+            title: "Marble: sin(k x + a turbulence(p))",
+            caption: "k = 6, a = 5, five octaves; the phase is range-reduced to turns before \
+                      the shader's own sine polynomial.",
+            p: marble,
+            seed: 0,
+        },
+        Sheet {
+            id: "noise-wood",
+            title: "Wood: rings of frac(k |p.xy| + a turbulence(p))",
+            caption: "k = 5, a = 0.6, three octaves, centred on the rings' axis; compared modulo \
+                      1.",
+            p: wood,
+            seed: 0,
+        },
+        Sheet {
+            id: "noise-clouds",
+            title: "Clouds: fBm through a soft threshold",
+            caption: "Seven octaves of fBm, smoothstep from -0.1 (clear) to 0.5 (full cloud).",
+            p: clouds,
+            seed: 3,
+        },
+        Sheet {
+            id: "noise-gradient",
+            title: "The seed's gradient-noise sum (Shirley's solid noise)",
+            caption: "sum over the 4 corners (2D) of w(u) w(v) (G . (u, v)), w(t) = 2|t|^3 - \
+                      3|t|^2 + 1, 256 random unit gradients, seed 0.",
+            p: gradient,
+            seed: 0,
+        },
+        Sheet {
+            id: "noise-simplex-fbm",
+            title: "fBm over table-free simplex noise (simdnoise's, bit for bit)",
+            caption: "Six octaves of 3D simplex noise at z = 0.37: an integer hash of the \
+                      lattice point instead of a permutation table, simdnoise 3's simplex_3d \
+                      times 32; the GPU matches its f32 reference octave for octave.",
+            p: simplex,
+            seed: 0,
+        },
+    ]
+}
+
+/// Every noise figure.
+pub fn figures(gpu: &Gpu, out: &Path) -> Result<Vec<Figure>> {
+    let mut figs = abb10_11(gpu, out)?;
+    figs.push(abb12(gpu, out)?);
+    for sh in sheets() {
+        figs.push(sheet(gpu, out, sh.id, sh.title, sh.caption, sh.p, sh.seed)?);
+    }
     figs.push(baked_slices(
         gpu,
         out,
