@@ -284,144 +284,153 @@ fn magnitude_cases() -> Vec<Case> {
 
 /// Known values and the inputs that need care: simplex edge inputs, seed extremes, non-finite coordinates.
 fn input_cases() -> Vec<Case> {
-    let mut cases = Vec::new();
-    // Perlin's known values (their coordinates rounded to f32 on the way to the GPU).
-    cases.push(Case::new("noise/perlin/known-values", |gpu| {
-        let p = grid_params(NoiseKind::Perlin, BaseNoise::Improved, 3, 1, 1);
-        let t = NoiseTables::new(0);
-        let gt = GpuNoiseTables::upload(gpu, &t)?;
-        // 3.14 is Perlin's test point, not pi.
-        #[allow(clippy::approx_constant)]
-        let pts = [[3.14, 42.0, 7.0], [-4.2, 10.0, 6.0], [0.5, 0.5, 0.5]];
-        let run = run_points(gpu, &t, &gt, &p, &pts)?;
-        let mut r = CaseResult::new();
-        check_run(
-            &mut r,
-            "noise(3.14, 42, 7) etc., GPU vs f64",
-            &p,
-            &run,
-            3,
-            1,
-        )?;
-        r.note(format!(
-            "GPU {:?} vs reference {:?}",
-            run.gpu, run.reference
-        ));
-        Ok(r)
-    }));
-
+    let mut cases = vec![Case::new("noise/perlin/known-values", known_values)];
     // The simplex base where its input checks matter (`SIMPLEX_SAFE` off): subnormal and
     // signed-zero coordinates (read as +0), magnitudes past i32 (converted to i32::MIN, as
     // x86 does), terms of about 1e-39 near the origin, beside ordinary points.
     for kind in [NoiseKind::Simplex, NoiseKind::Fbm] {
         let name = format!("noise/{}/simplex-unsafe-coordinates", kind.name());
         cases.push(Case::new(name, move |gpu| {
-            let mut p = grid_params(kind, BaseNoise::Simplex, 3, 1, 1);
-            p.octaves = if kind.is_fractal() { 3 } else { 1 };
-            let t = NoiseTables::new(9);
-            let gt = GpuNoiseTables::upload(gpu, &t)?;
-            let mut pts: Vec<[f64; 3]> = vec![
-                [1.0e-40, -1.0e-41, 0.0],
-                [-0.0, 0.0, -0.0],
-                [3.0e-38, 3.0e-38, 3.0e-38],
-                [-2.0e-38, 1.5e-38, 2.5e-38],
-                [3.0e9, -3.0e9, 1.0e20],
-                [-2.5e9, 0.75, 1.0e12],
-                [6.0e8, 1.0, -7.0e8],
-            ];
-            let mut rng = CaseRng::new(12);
-            pts.extend((0..200).map(|_| [0.0; 3].map(|_| rng.signed() * 50.0)));
-            let p32: Vec<[f32; 3]> = pts.iter().map(|q| q.map(|c| c as f32)).collect();
-            ensure!(
-                !crate::gpu::ops::noise::simplex_safe(&p, Some(&p32), 8),
-                "these points must take the checked path"
-            );
-            let run = run_points(gpu, &t, &gt, &p, &pts)?;
-            let mut r = CaseResult::new();
-            check_run(
-                &mut r,
-                "GPU simplex (checked path) vs the f32 reference: bit for bit, or a \
-                 flushing device's subnormal difference",
-                &p,
-                &run,
-                pts.len() as u32,
-                1,
-            )?;
-            Ok(r)
+            simplex_unsafe_coordinates(gpu, kind)
         }));
     }
-
     // The simplex hash seed is the table seed's bits as an i32: the extremes too.
-    cases.push(Case::new("noise/simplex/seed-extremes", |gpu| {
-        let mut r = CaseResult::new();
-        for seed in [0x8000_0000u32, u32::MAX, 1] {
-            let p = grid_params(NoiseKind::Simplex, BaseNoise::Simplex, 3, 32, 16);
-            let t = NoiseTables::new(seed);
-            let gt = GpuNoiseTables::upload(gpu, &t)?;
-            let run = run_grid(gpu, &t, &gt, &p)?;
-            check_run(
+    cases.push(Case::new("noise/simplex/seed-extremes", seed_extremes));
+    // Non-finite coordinates: 0.0 exactly, every kind.
+    cases.push(Case::new("noise/non-finite-is-zero", non_finite_is_zero));
+    cases
+}
+
+/// Perlin's known values (their coordinates rounded to f32 on the way to the GPU).
+fn known_values(gpu: &Gpu) -> Result<CaseResult> {
+    let p = grid_params(NoiseKind::Perlin, BaseNoise::Improved, 3, 1, 1);
+    let t = NoiseTables::new(0);
+    let gt = GpuNoiseTables::upload(gpu, &t)?;
+    // 3.14 is Perlin's test point, not pi.
+    #[allow(clippy::approx_constant)]
+    let pts = [[3.14, 42.0, 7.0], [-4.2, 10.0, 6.0], [0.5, 0.5, 0.5]];
+    let run = run_points(gpu, &t, &gt, &p, &pts)?;
+    let mut r = CaseResult::new();
+    check_run(
+        &mut r,
+        "noise(3.14, 42, 7) etc., GPU vs f64",
+        &p,
+        &run,
+        3,
+        1,
+    )?;
+    r.note(format!(
+        "GPU {:?} vs reference {:?}",
+        run.gpu, run.reference
+    ));
+    Ok(r)
+}
+
+/// `kind` on the simplex base at coordinates its input checks exist for.
+fn simplex_unsafe_coordinates(gpu: &Gpu, kind: NoiseKind) -> Result<CaseResult> {
+    let mut p = grid_params(kind, BaseNoise::Simplex, 3, 1, 1);
+    p.octaves = if kind.is_fractal() { 3 } else { 1 };
+    let t = NoiseTables::new(9);
+    let gt = GpuNoiseTables::upload(gpu, &t)?;
+    let mut pts: Vec<[f64; 3]> = vec![
+        [1.0e-40, -1.0e-41, 0.0],
+        [-0.0, 0.0, -0.0],
+        [3.0e-38, 3.0e-38, 3.0e-38],
+        [-2.0e-38, 1.5e-38, 2.5e-38],
+        [3.0e9, -3.0e9, 1.0e20],
+        [-2.5e9, 0.75, 1.0e12],
+        [6.0e8, 1.0, -7.0e8],
+    ];
+    let mut rng = CaseRng::new(12);
+    pts.extend((0..200).map(|_| [0.0; 3].map(|_| rng.signed() * 50.0)));
+    let p32: Vec<[f32; 3]> = pts.iter().map(|q| q.map(|c| c as f32)).collect();
+    ensure!(
+        !crate::gpu::ops::noise::simplex_safe(&p, Some(&p32), 8),
+        "these points must take the checked path"
+    );
+    let run = run_points(gpu, &t, &gt, &p, &pts)?;
+    let mut r = CaseResult::new();
+    check_run(
+        &mut r,
+        "GPU simplex (checked path) vs the f32 reference: bit for bit, or a \
+         flushing device's subnormal difference",
+        &p,
+        &run,
+        pts.len() as u32,
+        1,
+    )?;
+    Ok(r)
+}
+
+/// The simplex grid at the extreme table seeds.
+fn seed_extremes(gpu: &Gpu) -> Result<CaseResult> {
+    let mut r = CaseResult::new();
+    for seed in [0x8000_0000u32, u32::MAX, 1] {
+        let p = grid_params(NoiseKind::Simplex, BaseNoise::Simplex, 3, 32, 16);
+        let t = NoiseTables::new(seed);
+        let gt = GpuNoiseTables::upload(gpu, &t)?;
+        let run = run_grid(gpu, &t, &gt, &p)?;
+        check_run(
+            &mut r,
+            &format!("seed {seed:#x} ({}): GPU vs f32 reference", seed as i32),
+            &p,
+            &run,
+            32,
+            16,
+        )?;
+    }
+    Ok(r)
+}
+
+/// Every kind, 2D and 3D, at NaN and infinite coordinates: the documented 0.0, on the GPU and
+/// in the reference.
+fn non_finite_is_zero(gpu: &Gpu) -> Result<CaseResult> {
+    let t = NoiseTables::new(0);
+    let gt = GpuNoiseTables::upload(gpu, &t)?;
+    let bad = [f32::NAN, f32::INFINITY, f32::NEG_INFINITY];
+    let mut pts = Vec::new();
+    for &b in &bad {
+        pts.extend([[b, 0.3, 0.2], [0.3, b, 0.2], [0.3, 0.2, b], [b, b, b]]);
+    }
+    let mut r = CaseResult::new();
+    for kind in NoiseKind::ALL {
+        for dims in [2u32, 3] {
+            let mut p = grid_params(kind, kind_base_of(kind), dims, 1, 1);
+            p.octaves = if kind.is_fractal() { 3 } else { 1 };
+            // In 2D the z coordinate is not read: only points with a bad x or y count.
+            let pts: Vec<[f32; 3]> = if dims == 2 {
+                pts.iter()
+                    .filter(|q| !q[0].is_finite() || !q[1].is_finite())
+                    .copied()
+                    .collect()
+            } else {
+                pts.clone()
+            };
+            let (v, _) = noise_points(gpu, &gt, &p, &pts)?;
+            // The reference is held to the documented value too.
+            let cpu: Vec<f32> = pts
+                .iter()
+                .map(|q| evaluate(&p, &t, q.map(|c| c as f64)) as f32)
+                .collect();
+            documented_zero_check(
                 &mut r,
-                &format!("seed {seed:#x} ({}): GPU vs f32 reference", seed as i32),
-                &p,
-                &run,
-                32,
-                16,
+                &format!(
+                    "{} {dims}D at NaN/inf (GPU): documented value 0.0",
+                    kind.name()
+                ),
+                &v,
+            )?;
+            documented_zero_check(
+                &mut r,
+                &format!(
+                    "{} {dims}D at NaN/inf (CPU): documented value 0.0",
+                    kind.name()
+                ),
+                &cpu,
             )?;
         }
-        Ok(r)
-    }));
-
-    // Non-finite coordinates: 0.0 exactly, every kind.
-    cases.push(Case::new("noise/non-finite-is-zero", |gpu| {
-        let t = NoiseTables::new(0);
-        let gt = GpuNoiseTables::upload(gpu, &t)?;
-        let bad = [f32::NAN, f32::INFINITY, f32::NEG_INFINITY];
-        let mut pts = Vec::new();
-        for &b in &bad {
-            pts.extend([[b, 0.3, 0.2], [0.3, b, 0.2], [0.3, 0.2, b], [b, b, b]]);
-        }
-        let mut r = CaseResult::new();
-        for kind in NoiseKind::ALL {
-            for dims in [2u32, 3] {
-                let mut p = grid_params(kind, kind_base_of(kind), dims, 1, 1);
-                p.octaves = if kind.is_fractal() { 3 } else { 1 };
-                // In 2D the z coordinate is not read: only points with a bad x or y count.
-                let pts: Vec<[f32; 3]> = if dims == 2 {
-                    pts.iter()
-                        .filter(|q| !q[0].is_finite() || !q[1].is_finite())
-                        .copied()
-                        .collect()
-                } else {
-                    pts.clone()
-                };
-                let (v, _) = noise_points(gpu, &gt, &p, &pts)?;
-                // The reference is held to the documented value too.
-                let cpu: Vec<f32> = pts
-                    .iter()
-                    .map(|q| evaluate(&p, &t, q.map(|c| c as f64)) as f32)
-                    .collect();
-                documented_zero_check(
-                    &mut r,
-                    &format!(
-                        "{} {dims}D at NaN/inf (GPU): documented value 0.0",
-                        kind.name()
-                    ),
-                    &v,
-                )?;
-                documented_zero_check(
-                    &mut r,
-                    &format!(
-                        "{} {dims}D at NaN/inf (CPU): documented value 0.0",
-                        kind.name()
-                    ),
-                    &cpu,
-                )?;
-            }
-        }
-        Ok(r)
-    }));
-
-    cases
+    }
+    Ok(r)
 }
 
 /// Bit for bit against an f32 evaluation, and the bake.
