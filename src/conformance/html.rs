@@ -53,6 +53,25 @@ pub fn page(title: &str, runs: &[DeviceRun], strict: bool, report_dir: &Path) ->
         verdict = if all.ok(strict) { "every case met its expectation" } else { "FAILED" },
         line = escape(&all.line()),
     );
+    devices(&mut h, runs);
+    failures(&mut h, runs, strict, report_dir);
+    case_table(&mut h, runs, strict);
+    h.push_str("</body></html>\n");
+    h
+}
+
+/// Whether `o` counts as a failure (an unexpected pass too, with `strict`).
+fn is_failing(o: &Outcome, strict: bool) -> bool {
+    o.verdict == Verdict::Fail || (strict && o.verdict == Verdict::UnexpectedPass)
+}
+
+/// The id of a failure's section: its device's label and its case name.
+fn anchor(label: &str, name: &str) -> String {
+    escape(&format!("{label}/{name}"))
+}
+
+/// The list of devices: each one's name, driver and summary, or why it could not run.
+fn devices(h: &mut String, runs: &[DeviceRun]) {
     h.push_str("<ul class=\"devices\">\n");
     for r in runs {
         let what = match (&r.device, &r.error) {
@@ -70,54 +89,59 @@ pub fn page(title: &str, runs: &[DeviceRun], strict: bool, report_dir: &Path) ->
         let _ = writeln!(h, "<li><b>{}</b>: {}</li>", escape(&r.label), escape(&what));
     }
     h.push_str("</ul>\n");
-    let is_failing = |o: &Outcome| {
-        o.verdict == Verdict::Fail || (strict && o.verdict == Verdict::UnexpectedPass)
-    };
-    let anchor = |label: &str, name: &str| escape(&format!("{label}/{name}"));
+}
+
+/// A section per failing case of each device: its report and its evidence images.
+fn failures(h: &mut String, runs: &[DeviceRun], strict: bool, report_dir: &Path) {
     let failing: Vec<(&DeviceRun, &Outcome)> = runs
         .iter()
         .flat_map(|r| {
             r.cases
                 .iter()
-                .filter(|o| is_failing(o))
+                .filter(|o| is_failing(o, strict))
                 .map(move |o| (r, o))
         })
         .collect();
-    if !failing.is_empty() {
-        let _ = writeln!(h, "<h2>Failures ({})</h2>", failing.len());
-        for (run, o) in &failing {
-            let _ = writeln!(
-                h,
-                "<div class=\"fail\" id=\"{}\"><h3>{} on {}</h3>",
-                anchor(&run.label, &o.name),
-                escape(&o.name),
-                escape(&run.label)
-            );
-            if let Some(r) = &o.report {
-                let _ = writeln!(h, "<pre>{}</pre>", escape(&r.text()));
-                for dir in &r.evidence {
-                    h.push_str("<div>");
-                    for (f, label) in [
-                        ("gpu.png", "GPU"),
-                        ("reference.png", "reference"),
-                        ("mask.png", "error mask"),
-                        ("heatmap.png", "heatmap"),
-                    ] {
-                        let _ = write!(
-                            h,
-                            "<figure><a href=\"{0}\"><img src=\"{0}\" alt=\"{1}\"></a>\
-                             <figcaption>{1}</figcaption></figure>",
-                            link(report_dir, &dir.join(f)),
-                            label
-                        );
-                    }
-                    h.push_str("</div>\n");
-                }
-            }
-            h.push_str("</div>\n");
-        }
+    if failing.is_empty() {
+        return;
     }
-    // Rows: every case name of any device, in the order first run.
+    let _ = writeln!(h, "<h2>Failures ({})</h2>", failing.len());
+    for (run, o) in &failing {
+        let _ = writeln!(
+            h,
+            "<div class=\"fail\" id=\"{}\"><h3>{} on {}</h3>",
+            anchor(&run.label, &o.name),
+            escape(&o.name),
+            escape(&run.label)
+        );
+        if let Some(r) = &o.report {
+            let _ = writeln!(h, "<pre>{}</pre>", escape(&r.text()));
+            for dir in &r.evidence {
+                h.push_str("<div>");
+                for (f, label) in [
+                    ("gpu.png", "GPU"),
+                    ("reference.png", "reference"),
+                    ("mask.png", "error mask"),
+                    ("heatmap.png", "heatmap"),
+                ] {
+                    let _ = write!(
+                        h,
+                        "<figure><a href=\"{0}\"><img src=\"{0}\" alt=\"{1}\"></a>\
+                         <figcaption>{1}</figcaption></figure>",
+                        link(report_dir, &dir.join(f)),
+                        label
+                    );
+                }
+                h.push_str("</div>\n");
+            }
+        }
+        h.push_str("</div>\n");
+    }
+}
+
+/// The table of cases: a row per case name of any device (in the order first run), per
+/// device its verdict (failures linked to their section), time and tries, and the notes.
+fn case_table(h: &mut String, runs: &[DeviceRun], strict: bool) {
     let mut names: Vec<&str> = Vec::new();
     for r in runs {
         for o in &r.cases {
@@ -147,7 +171,7 @@ pub fn page(title: &str, runs: &[DeviceRun], strict: bool, report_dir: &Path) ->
                 Some(o) => {
                     let ms = o.duration().as_secs_f64() * 1e3;
                     let w = o.verdict.word();
-                    let verdict = if is_failing(o) {
+                    let verdict = if is_failing(o, strict) {
                         format!("<a href=\"#{}\">{w}</a>", anchor(&r.label, name))
                     } else {
                         w.to_string()
@@ -171,8 +195,7 @@ pub fn page(title: &str, runs: &[DeviceRun], strict: bool, report_dir: &Path) ->
         }
         let _ = writeln!(h, "<td>{}</td></tr>", escape(&notes.join("; ")));
     }
-    h.push_str("</tbody></table>\n</body></html>\n");
-    h
+    h.push_str("</tbody></table>\n");
 }
 
 #[cfg(test)]
