@@ -95,32 +95,7 @@ fn dims(dim: ImageDimension) -> u32 {
 
 /// Parses and validates `spirv` with naga and extracts its interface.
 pub fn reflect(shader: &str, spirv: &[u32]) -> Result<Reflection, ShaderError> {
-    let options = naga::front::spv::Options {
-        adjust_coordinate_space: false,
-        strict_capabilities: false,
-        block_ctx_dump_prefix: None,
-    };
-    let bytes: &[u8] = bytemuck::cast_slice(spirv);
-    let module =
-        naga::front::spv::parse_u8_slice(bytes, &options).map_err(|e| ShaderError::Naga {
-            shader: shader.to_string(),
-            stage: "parse",
-            message: e.to_string(),
-        })?;
-    // naga's validator enforces WGSL's rules too (it refuses `writeonly` buffers, for one), so
-    // its findings are reported, not fatal: the SPIR-V itself is checked by glslang and, at
-    // pipeline creation, by the validation layer.
-    let validation = naga::valid::Validator::new(
-        naga::valid::ValidationFlags::all(),
-        naga::valid::Capabilities::all(),
-    )
-    .validate(&module)
-    .err()
-    .map(|e| format!("{:?}", e.into_inner()));
-    if let Some(v) = &validation {
-        log::debug!("shader {shader}: naga validation: {v}");
-    }
-
+    let (module, validation) = parse(shader, spirv)?;
     let mut layouter = naga::proc::Layouter::default();
     layouter
         .update(module.to_ctx())
@@ -129,37 +104,10 @@ pub fn reflect(shader: &str, spirv: &[u32]) -> Result<Reflection, ShaderError> {
             stage: "layout",
             message: e.to_string(),
         })?;
-    // Fixed size of a block: a trailing runtime array counts one element.
-    let min_size = |ty: naga::Handle<naga::Type>| -> u64 {
-        match &module.types[ty].inner {
-            TypeInner::Struct { members, span } => match members.last() {
-                Some(last) => match module.types[last.ty].inner {
-                    TypeInner::Array {
-                        size: ArraySize::Dynamic,
-                        stride,
-                        ..
-                    } => last.offset as u64 + stride as u64,
-                    _ => *span as u64,
-                },
-                None => *span as u64,
-            },
-            TypeInner::Array {
-                size: ArraySize::Dynamic,
-                stride,
-                ..
-            } => *stride as u64,
-            _ => layouter[ty].size as u64,
-        }
-    };
-
     let mut bindings = Vec::new();
     let mut push_constant_size = 0u32;
     let mut shared_memory_bytes = 0u64;
     for (_, var) in module.global_variables.iter() {
-        let interface_err = |message: String| ShaderError::Interface {
-            shader: shader.to_string(),
-            message,
-        };
         if var.space == AddressSpace::Immediate {
             push_constant_size = layouter[var.ty].size;
             continue;
@@ -169,52 +117,14 @@ pub fn reflect(shader: &str, spirv: &[u32]) -> Result<Reflection, ShaderError> {
             continue;
         }
         let Some(rb) = &var.binding else { continue };
-        let kind = match var.space {
-            AddressSpace::Storage { access } => ResourceKind::StorageBuffer {
-                read_only: !access.contains(naga::StorageAccess::STORE),
-                min_size: min_size(var.ty),
-            },
-            AddressSpace::Uniform => ResourceKind::UniformBuffer {
-                size: layouter[var.ty].size as u64,
-            },
-            AddressSpace::Handle => match &module.types[var.ty].inner {
-                TypeInner::Sampler { .. } => ResourceKind::Sampler,
-                TypeInner::Image {
-                    dim,
-                    arrayed: false,
-                    class: ImageClass::Sampled { .. },
-                } => ResourceKind::SampledImage { dims: dims(*dim) },
-                TypeInner::Image {
-                    dim,
-                    arrayed: false,
-                    class: ImageClass::Storage { format, .. },
-                } => ResourceKind::StorageImage {
-                    dims: dims(*dim),
-                    format: format!("{format:?}"),
-                },
-                other => {
-                    return Err(interface_err(format!(
-                        "set {} binding {}: unsupported handle type {other:?}",
-                        rb.group, rb.binding
-                    )))
-                }
-            },
-            other => {
-                return Err(interface_err(format!(
-                    "set {} binding {}: unsupported address space {other:?}",
-                    rb.group, rb.binding
-                )))
-            }
-        };
         bindings.push(BindingInfo {
             set: rb.group,
             binding: rb.binding,
             name: var.name.clone(),
-            kind,
+            kind: resource_kind(shader, &module, &layouter, var, rb)?,
         });
     }
     bindings.sort_by_key(|b| (b.set, b.binding));
-
     let entry = module
         .entry_points
         .first()
@@ -244,5 +154,114 @@ pub fn reflect(shader: &str, spirv: &[u32]) -> Result<Reflection, ShaderError> {
             .map(super::spirv::capability_display)
             .collect(),
         naga_validation: validation,
+    })
+}
+
+/// The module of `spirv` as naga reads it, and naga's validator's findings. The validator
+/// enforces WGSL's rules too (it refuses `writeonly` buffers, for one), so its findings are
+/// reported, not fatal: the SPIR-V itself is checked by glslang and, at pipeline creation, by
+/// the validation layer.
+fn parse(shader: &str, spirv: &[u32]) -> Result<(naga::Module, Option<String>), ShaderError> {
+    let options = naga::front::spv::Options {
+        adjust_coordinate_space: false,
+        strict_capabilities: false,
+        block_ctx_dump_prefix: None,
+    };
+    let bytes: &[u8] = bytemuck::cast_slice(spirv);
+    let module =
+        naga::front::spv::parse_u8_slice(bytes, &options).map_err(|e| ShaderError::Naga {
+            shader: shader.to_string(),
+            stage: "parse",
+            message: e.to_string(),
+        })?;
+    let validation = naga::valid::Validator::new(
+        naga::valid::ValidationFlags::all(),
+        naga::valid::Capabilities::all(),
+    )
+    .validate(&module)
+    .err()
+    .map(|e| format!("{:?}", e.into_inner()));
+    if let Some(v) = &validation {
+        log::debug!("shader {shader}: naga validation: {v}");
+    }
+    Ok((module, validation))
+}
+
+/// Fixed size of a block: a trailing runtime array counts one element.
+fn min_size(
+    module: &naga::Module,
+    layouter: &naga::proc::Layouter,
+    ty: naga::Handle<naga::Type>,
+) -> u64 {
+    match &module.types[ty].inner {
+        TypeInner::Struct { members, span } => match members.last() {
+            Some(last) => match module.types[last.ty].inner {
+                TypeInner::Array {
+                    size: ArraySize::Dynamic,
+                    stride,
+                    ..
+                } => last.offset as u64 + stride as u64,
+                _ => *span as u64,
+            },
+            None => *span as u64,
+        },
+        TypeInner::Array {
+            size: ArraySize::Dynamic,
+            stride,
+            ..
+        } => *stride as u64,
+        _ => layouter[ty].size as u64,
+    }
+}
+
+/// What the bound variable `var` (at `rb`) is: a storage or uniform buffer, a sampler, a
+/// sampled or storage image; other handle types and address spaces are refused by name.
+fn resource_kind(
+    shader: &str,
+    module: &naga::Module,
+    layouter: &naga::proc::Layouter,
+    var: &naga::GlobalVariable,
+    rb: &naga::ResourceBinding,
+) -> Result<ResourceKind, ShaderError> {
+    let interface_err = |message: String| ShaderError::Interface {
+        shader: shader.to_string(),
+        message,
+    };
+    Ok(match var.space {
+        AddressSpace::Storage { access } => ResourceKind::StorageBuffer {
+            read_only: !access.contains(naga::StorageAccess::STORE),
+            min_size: min_size(module, layouter, var.ty),
+        },
+        AddressSpace::Uniform => ResourceKind::UniformBuffer {
+            size: layouter[var.ty].size as u64,
+        },
+        AddressSpace::Handle => match &module.types[var.ty].inner {
+            TypeInner::Sampler { .. } => ResourceKind::Sampler,
+            TypeInner::Image {
+                dim,
+                arrayed: false,
+                class: ImageClass::Sampled { .. },
+            } => ResourceKind::SampledImage { dims: dims(*dim) },
+            TypeInner::Image {
+                dim,
+                arrayed: false,
+                class: ImageClass::Storage { format, .. },
+            } => ResourceKind::StorageImage {
+                dims: dims(*dim),
+                format: format!("{format:?}"),
+            },
+            other => {
+                return Err(interface_err(format!(
+                    "set {} binding {}: unsupported handle type {other:?}",
+                    rb.group, rb.binding
+                )))
+            }
+        },
+        other => {
+            return Err(interface_err(format!(
+                "set {} binding {}: unsupported address space {other:?}",
+                rb.group, rb.binding
+            )))
+        }
     })
 }
