@@ -615,7 +615,6 @@ impl Interface {
     /// undeclared, and the push constants of exactly the declared size. Runs before any
     /// descriptor is written.
     pub(super) fn check(&self, bindings: &[Binding<'_>], push: &[u8]) -> Result<(), GpuError> {
-        let info = &self.shared.info;
         let err = |message: String| GpuError::Binding {
             shader: self.name.clone(),
             message,
@@ -651,61 +650,8 @@ impl Interface {
             };
             match (b, buffer, &decl.kind) {
                 (_, Some((buf, offset, range)), ResourceKind::StorageBuffer { min_size, .. })
-                | (_, Some((buf, offset, range)), ResourceKind::UniformBuffer { size: min_size }) =>
-                {
-                    let uniform = matches!(decl.kind, ResourceKind::UniformBuffer { .. });
-                    let (limit, limit_name, align, align_name) = if uniform {
-                        (
-                            info.max_uniform_buffer_range,
-                            "maxUniformBufferRange",
-                            info.min_uniform_buffer_offset_alignment,
-                            "minUniformBufferOffsetAlignment",
-                        )
-                    } else {
-                        (
-                            info.max_storage_buffer_range,
-                            "maxStorageBufferRange",
-                            info.min_storage_buffer_offset_alignment,
-                            "minStorageBufferOffsetAlignment",
-                        )
-                    };
-                    let bname = &buf.desc().name;
-                    if range == 0 || offset.checked_add(range).is_none_or(|end| end > buf.size()) {
-                        return Err(err(format!(
-                            "set 0 binding {n} ({what}): bytes {offset}..+{range} of buffer {bname} \
-                             ({} bytes) is empty or runs past its end",
-                            buf.size()
-                        )));
-                    }
-                    if offset % align.max(1) != 0 {
-                        return Err(err(format!(
-                            "set 0 binding {n} ({what}): offset {offset} into buffer {bname} is not \
-                             a multiple of the device's {align_name} of {align}"
-                        )));
-                    }
-                    if range > limit as u64 {
-                        return Err(err(format!(
-                            "set 0 binding {n} ({what}): {range} bytes of buffer {bname} exceed the \
-                             device's {limit_name} of {limit} bytes; bind it in chunks \
-                             (Binding::BufferRange)"
-                        )));
-                    }
-                    if range < *min_size {
-                        return Err(err(format!(
-                            "set 0 binding {n} ({what}): buffer {bname} binds {range} bytes, shader needs at least {min_size}",
-                        )));
-                    }
-                    let need = if uniform {
-                        vk::BufferUsageFlags::UNIFORM_BUFFER
-                    } else {
-                        vk::BufferUsageFlags::STORAGE_BUFFER
-                    };
-                    if !buf.desc().usage.contains(need) {
-                        return Err(mismatch(&format!(
-                            "buffer {} without {need:?} usage",
-                            buf.desc().name
-                        )));
-                    }
+                | (_, Some((buf, offset, range)), ResourceKind::UniformBuffer { size: min_size }) => {
+                    self.check_buffer(decl, buf, offset, range, *min_size)?
                 }
                 (Binding::SampledImage(_, img), _, ResourceKind::SampledImage { dims })
                 | (Binding::StorageImage(_, img), _, ResourceKind::StorageImage { dims, .. }) => {
@@ -742,6 +688,86 @@ impl Interface {
                 )));
             }
         }
+        Ok(())
+    }
+
+    /// Checks bytes `offset..+range` of `buf` bound at `decl` (a storage or uniform buffer of
+    /// at least `min_size` bytes): within the buffer, aligned and within the device's limits for
+    /// the kind, large enough, and made with the kind's usage.
+    fn check_buffer(
+        &self,
+        decl: &BindingInfo,
+        buf: &Buffer,
+        offset: u64,
+        range: u64,
+        min_size: u64,
+    ) -> Result<(), GpuError> {
+        let info = &self.shared.info;
+        let err = |message: String| GpuError::Binding {
+            shader: self.name.clone(),
+            message,
+        };
+        let (n, what) = (decl.binding, decl.name.as_deref().unwrap_or("?"));
+        let mismatch = |host: &str| {
+            err(format!(
+                "set 0 binding {n} ({what}): host binds {host}, shader declares {:?}",
+                decl.kind
+            ))
+        };
+        let uniform = matches!(decl.kind, ResourceKind::UniformBuffer { .. });
+        let (limit, limit_name, align, align_name) = if uniform {
+            (
+                info.max_uniform_buffer_range,
+                "maxUniformBufferRange",
+                info.min_uniform_buffer_offset_alignment,
+                "minUniformBufferOffsetAlignment",
+            )
+        } else {
+            (
+                info.max_storage_buffer_range,
+                "maxStorageBufferRange",
+                info.min_storage_buffer_offset_alignment,
+                "minStorageBufferOffsetAlignment",
+            )
+        };
+        let bname = &buf.desc().name;
+        if range == 0 || offset.checked_add(range).is_none_or(|end| end > buf.size()) {
+            return Err(err(format!(
+                "set 0 binding {n} ({what}): bytes {offset}..+{range} of buffer {bname} \
+                 ({} bytes) is empty or runs past its end",
+                buf.size()
+            )));
+        }
+        if offset % align.max(1) != 0 {
+            return Err(err(format!(
+                "set 0 binding {n} ({what}): offset {offset} into buffer {bname} is not \
+                 a multiple of the device's {align_name} of {align}"
+            )));
+        }
+        if range > limit as u64 {
+            return Err(err(format!(
+                "set 0 binding {n} ({what}): {range} bytes of buffer {bname} exceed the \
+                 device's {limit_name} of {limit} bytes; bind it in chunks \
+                 (Binding::BufferRange)"
+            )));
+        }
+        if range < min_size {
+            return Err(err(format!(
+                "set 0 binding {n} ({what}): buffer {bname} binds {range} bytes, shader needs at least {min_size}",
+            )));
+        }
+        let need = if uniform {
+            vk::BufferUsageFlags::UNIFORM_BUFFER
+        } else {
+            vk::BufferUsageFlags::STORAGE_BUFFER
+        };
+        if !buf.desc().usage.contains(need) {
+            return Err(mismatch(&format!(
+                "buffer {} without {need:?} usage",
+                buf.desc().name
+            )));
+        }
+
         Ok(())
     }
 
