@@ -107,22 +107,8 @@ fn parse_pair(s: &str, what: &str) -> Result<[f32; 2]> {
     Ok(out)
 }
 
-/// The params the arguments describe (grid size filled in for a grid).
-fn params(args: &Args) -> Result<NoiseParams> {
-    let kind = NoiseKind::from_name(&args.kind).with_context(|| {
-        format!(
-            "--kind {:?}: expected perlin, gradient, simplex, fbm, turbulence, marble, wood \
-             or clouds",
-            args.kind
-        )
-    })?;
-    let base = match args.base.as_deref().unwrap_or("perlin") {
-        "perlin" | "improved" => BaseNoise::Improved,
-        "gradient" => BaseNoise::Gradient,
-        "simplex" => BaseNoise::Simplex,
-        other => bail!("--base {other:?}: expected perlin, gradient or simplex"),
-    };
-    // A flag the kind does not read would change nothing: refused by name.
+/// A flag `kind` does not read would change nothing: refused by name.
+fn check_flags_read(args: &Args, kind: NoiseKind) -> Result<()> {
     let given = |name: &str, on: bool| on.then(|| name.to_string());
     let fractal = kind.is_fractal();
     let stripes = matches!(kind, NoiseKind::Marble | NoiseKind::Wood);
@@ -153,6 +139,64 @@ fn params(args: &Args) -> Result<NoiseParams> {
         ignored.join(", "),
         kind.name()
     );
+    Ok(())
+}
+
+/// The grid of `--size`, `--scale`, `--offset` and `--z` into `p` (wood centred on its rings'
+/// axis by default).
+fn set_grid(args: &Args, kind: NoiseKind, p: &mut NoiseParams) -> Result<()> {
+    let dims = if args.size.matches('x').count() == 2 {
+        parse_dims(&args.size, 3)?
+    } else {
+        parse_dims(&args.size, 2)?
+    };
+    ensure!(
+        dims.len() == 2 || args.dims == 3,
+        "--size {}: a volume needs --dims 3",
+        args.size
+    );
+    let scale = args.scale.unwrap_or(8.0);
+    ensure!(
+        scale.is_finite() && scale > 0.0,
+        "--scale {scale}: expected a positive number"
+    );
+    let step = (scale / dims[0] as f64) as f32;
+    let off = match &args.offset {
+        Some(o) => parse_pair(o, "--offset")?,
+        None if kind == NoiseKind::Wood => {
+            let half = -(scale / 2.0) as f32;
+            [half, half * dims[1] as f32 / dims[0] as f32]
+        }
+        None => [0.0, 0.0],
+    };
+    let z = args.z.unwrap_or(0.0);
+    ensure!(z.is_finite(), "--z {z}: not finite");
+    p.width = dims[0];
+    p.height = dims[1];
+    p.depth = dims.get(2).copied().unwrap_or(1);
+    p.origin = [off[0], off[1], z, 0.0];
+    // A slice sits at z = Z exactly; a volume's voxel centres start half a step above.
+    p.step = [step, step, if p.depth > 1 { step } else { 0.0 }, 0.0];
+    Ok(())
+}
+
+/// The params the arguments describe (grid size filled in for a grid).
+fn params(args: &Args) -> Result<NoiseParams> {
+    let kind = NoiseKind::from_name(&args.kind).with_context(|| {
+        format!(
+            "--kind {:?}: expected perlin, gradient, simplex, fbm, turbulence, marble, wood \
+             or clouds",
+            args.kind
+        )
+    })?;
+    let base = match args.base.as_deref().unwrap_or("perlin") {
+        "perlin" | "improved" => BaseNoise::Improved,
+        "gradient" => BaseNoise::Gradient,
+        "simplex" => BaseNoise::Simplex,
+        other => bail!("--base {other:?}: expected perlin, gradient or simplex"),
+    };
+    check_flags_read(args, kind)?;
+    let fractal = kind.is_fractal();
     let octaves = args.octaves.unwrap_or(5);
     ensure!(
         args.dims == 2 || args.dims == 3,
@@ -185,38 +229,7 @@ fn params(args: &Args) -> Result<NoiseParams> {
         ..NoiseParams::default()
     };
     if args.points.is_none() {
-        let dims = if args.size.matches('x').count() == 2 {
-            parse_dims(&args.size, 3)?
-        } else {
-            parse_dims(&args.size, 2)?
-        };
-        ensure!(
-            dims.len() == 2 || args.dims == 3,
-            "--size {}: a volume needs --dims 3",
-            args.size
-        );
-        let scale = args.scale.unwrap_or(8.0);
-        ensure!(
-            scale.is_finite() && scale > 0.0,
-            "--scale {scale}: expected a positive number"
-        );
-        let step = (scale / dims[0] as f64) as f32;
-        let off = match &args.offset {
-            Some(o) => parse_pair(o, "--offset")?,
-            None if kind == NoiseKind::Wood => {
-                let half = -(scale / 2.0) as f32;
-                [half, half * dims[1] as f32 / dims[0] as f32]
-            }
-            None => [0.0, 0.0],
-        };
-        let z = args.z.unwrap_or(0.0);
-        ensure!(z.is_finite(), "--z {z}: not finite");
-        p.width = dims[0];
-        p.height = dims[1];
-        p.depth = dims.get(2).copied().unwrap_or(1);
-        p.origin = [off[0], off[1], z, 0.0];
-        // A slice sits at z = Z exactly; a volume's voxel centres start half a step above.
-        p.step = [step, step, if p.depth > 1 { step } else { 0.0 }, 0.0];
+        set_grid(args, kind, &mut p)?;
     }
     p.validate().context("noise parameters")?;
     Ok(p)
