@@ -15,11 +15,12 @@ use crate::gpu::ops::bake as gpu_bake;
 use crate::gpu::ops::noise::GpuNoiseTables;
 use crate::gpu::Gpu;
 use crate::pair::noise::{
-    bake_volume_params, colour_field, display_range, fields, lerp3, run_grid, run_points,
+    bake_volume_params, colour_field, display_range, fields, lerp3, reference_grid, run_grid,
+    run_points,
 };
 use crate::params::noise::{BaseNoise, NoiseKind, NoiseParams};
 use crate::reference::bake as ref_bake;
-use crate::reference::noise::{gpu_error_bound, grid_point, grid_point_f32, NoiseTables};
+use crate::reference::noise::NoiseTables;
 
 fn save(img: &RgbaImage, out: &Path, file: &str, label: &str) -> Result<Panel> {
     let path = out.join(file);
@@ -370,21 +371,7 @@ fn baked_slices(
     );
     let (values, stats) = gpu_bake::sample_grid(gpu, &baked, &bp)?;
     let size = [vol.width, vol.height, vol.depth];
-    let (mut ref_vox, mut vox_err) = (Vec::new(), Vec::new());
-    for k in 0..vol.depth {
-        for j in 0..vol.height {
-            for i in 0..vol.width {
-                let (r, b) = gpu_error_bound(
-                    &vol,
-                    &t,
-                    grid_point(&vol, i, j, k),
-                    grid_point_f32(&vol, i, j, k),
-                );
-                ref_vox.push(r);
-                vox_err.push(b);
-            }
-        }
-    }
+    let (ref_vox, vox_err) = reference_grid(&vol, &t);
     let lip = ref_bake::lipschitz(size, &ref_vox);
     let (mut refs, mut bounds) = (Vec::new(), Vec::new());
     // Slices side by side: pixel (x, y) of slice k at column k * out_size + x.

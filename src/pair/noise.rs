@@ -76,15 +76,9 @@ pub fn unwrap_wood(params: &NoiseParams, gpu: &mut [f64], reference: &[f64], bou
     }
 }
 
-/// Runs `params` over its grid on the GPU and the reference, with bounds.
-pub fn run_grid(
-    gpu: &Gpu,
-    tables: &NoiseTables,
-    gpu_tables: &GpuNoiseTables,
-    params: &NoiseParams,
-) -> Result<GridRun> {
-    let (values, stats) = noise_grid(gpu, gpu_tables, params)?;
-    let mut g: Vec<f64> = values.iter().map(|&v| v as f64).collect();
+/// The reference over `params`' grid (x fastest, then y, then z) and each sample's bound
+/// against the GPU's evaluation at its own f32 coordinates.
+pub fn reference_grid(params: &NoiseParams, tables: &NoiseTables) -> (Vec<f64>, Vec<f64>) {
     let n = params.sample_count() as usize;
     let (mut reference, mut bound) = (Vec::with_capacity(n), Vec::with_capacity(n));
     for k in 0..params.depth {
@@ -98,6 +92,19 @@ pub fn run_grid(
             }
         }
     }
+    (reference, bound)
+}
+
+/// Runs `params` over its grid on the GPU and the reference, with bounds.
+pub fn run_grid(
+    gpu: &Gpu,
+    tables: &NoiseTables,
+    gpu_tables: &GpuNoiseTables,
+    params: &NoiseParams,
+) -> Result<GridRun> {
+    let (values, stats) = noise_grid(gpu, gpu_tables, params)?;
+    let mut g: Vec<f64> = values.iter().map(|&v| v as f64).collect();
+    let (reference, bound) = reference_grid(params, tables);
     unwrap_wood(params, &mut g, &reference, &bound);
     Ok(GridRun {
         gpu: g,
@@ -191,17 +198,7 @@ pub fn bake_checks(
     h: u32,
 ) -> Result<CaseResult> {
     // The reference volume and each voxel's bound, as in the noise grid cases.
-    let (mut ref_vox, mut vox_err) = (Vec::new(), Vec::new());
-    for k in 0..vp.depth {
-        for j in 0..vp.height {
-            for i in 0..vp.width {
-                let (r, b) =
-                    gpu_error_bound(vp, t, grid_point(vp, i, j, k), grid_point_f32(vp, i, j, k));
-                ref_vox.push(r);
-                vox_err.push(b);
-            }
-        }
-    }
+    let (ref_vox, vox_err) = reference_grid(vp, t);
     let size = [vp.width, vp.height, vp.depth];
     let mut r = CaseResult::new();
     let range = display_range(vp);
