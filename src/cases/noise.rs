@@ -156,6 +156,22 @@ pub fn cases() -> Vec<Case> {
     cases
 }
 
+/// `p`'s grid with the tables of `seed` on the GPU and the reference, checked as `what`
+/// ([`check_run`]) into `r`.
+fn check_grid(gpu: &Gpu, r: &mut CaseResult, seed: u32, p: &NoiseParams, what: &str) -> Result<()> {
+    let t = NoiseTables::new(seed);
+    let gt = GpuNoiseTables::upload(gpu, &t)?;
+    let run = run_grid(gpu, &t, &gt, p)?;
+    check_run(r, what, p, &run, p.width, p.height)
+}
+
+/// A case of [`check_grid`] alone.
+fn grid_case(gpu: &Gpu, seed: u32, p: &NoiseParams, what: &str) -> Result<CaseResult> {
+    let mut r = CaseResult::new();
+    check_grid(gpu, &mut r, seed, p, what)?;
+    Ok(r)
+}
+
 /// Every kind, 2D and 3D, on both bases.
 fn kind_cases() -> Vec<Case> {
     let mut cases = Vec::new();
@@ -181,12 +197,7 @@ fn kind_cases() -> Vec<Case> {
                     format!("noise/{}/{dims}d/seed{seed}", kind.name())
                 };
                 cases.push(Case::new(name, move |gpu| {
-                    let t = NoiseTables::new(seed);
-                    let gt = GpuNoiseTables::upload(gpu, &t)?;
-                    let run = run_grid(gpu, &t, &gt, &p)?;
-                    let mut r = CaseResult::new();
-                    check_run(&mut r, "GPU noise.comp vs f64 reference", &p, &run, w, h)?;
-                    Ok(r)
+                    grid_case(gpu, seed, &p, "GPU noise.comp vs f64 reference")
                 }));
             }
         }
@@ -204,38 +215,14 @@ fn magnitude_cases() -> Vec<Case> {
         p.octaves = 16;
         p.lacunarity = 2.13;
         p.gain = 0.57;
-        let t = NoiseTables::new(0);
-        let gt = GpuNoiseTables::upload(gpu, &t)?;
-        let run = run_grid(gpu, &t, &gt, &p)?;
-        let mut r = CaseResult::new();
-        check_run(
-            &mut r,
-            "16-octave fBm, GPU vs f64 reference",
-            &p,
-            &run,
-            48,
-            32,
-        )?;
-        Ok(r)
+        grid_case(gpu, 0, &p, "16-octave fBm, GPU vs f64 reference")
     }));
 
     // A grid far from the origin: coordinates near 1e4.
     cases.push(Case::new("noise/perlin/grid-at-1e4", |gpu| {
         let mut p = grid_params(NoiseKind::Perlin, BaseNoise::Improved, 3, 64, 32);
         p.origin = [1.0e4, -1.0e4, 5.0e3, 0.0];
-        let t = NoiseTables::new(0);
-        let gt = GpuNoiseTables::upload(gpu, &t)?;
-        let run = run_grid(gpu, &t, &gt, &p)?;
-        let mut r = CaseResult::new();
-        check_run(
-            &mut r,
-            "improved noise near 1e4, GPU vs f64",
-            &p,
-            &run,
-            64,
-            32,
-        )?;
-        Ok(r)
+        grid_case(gpu, 0, &p, "improved noise near 1e4, GPU vs f64")
     }));
 
     // Random points at growing magnitudes: the bound grows with |x| (input rounding).
@@ -367,17 +354,8 @@ fn seed_extremes(gpu: &Gpu) -> Result<CaseResult> {
     let mut r = CaseResult::new();
     for seed in [0x8000_0000u32, u32::MAX, 1] {
         let p = grid_params(NoiseKind::Simplex, BaseNoise::Simplex, 3, 32, 16);
-        let t = NoiseTables::new(seed);
-        let gt = GpuNoiseTables::upload(gpu, &t)?;
-        let run = run_grid(gpu, &t, &gt, &p)?;
-        check_run(
-            &mut r,
-            &format!("seed {seed:#x} ({}): GPU vs f32 reference", seed as i32),
-            &p,
-            &run,
-            32,
-            16,
-        )?;
+        let what = format!("seed {seed:#x} ({}): GPU vs f32 reference", seed as i32);
+        check_grid(gpu, &mut r, seed, &p, &what)?;
     }
     Ok(r)
 }
