@@ -38,6 +38,25 @@ pub struct GridRun {
 }
 
 impl GridRun {
+    /// The run of `params` from the GPU's `values` and the reference's values and bounds, wood
+    /// unwrapped to the reference's period ([`unwrap_wood`]).
+    fn new(
+        params: &NoiseParams,
+        values: &[f32],
+        reference: Vec<f64>,
+        bound: Vec<f64>,
+        stats: SubmitStats,
+    ) -> Self {
+        let mut gpu: Vec<f64> = values.iter().map(|&v| v as f64).collect();
+        unwrap_wood(params, &mut gpu, &reference, &bound);
+        Self {
+            gpu,
+            reference,
+            bound,
+            stats,
+        }
+    }
+
     /// The values a command writes: the GPU's where it ran on the GPU (`on_gpu`), wood folded
     /// back to `[0, 1)` (it was unwrapped to the reference's period for the comparison), else
     /// the reference's.
@@ -103,15 +122,8 @@ pub fn run_grid(
     params: &NoiseParams,
 ) -> Result<GridRun> {
     let (values, stats) = noise_grid(gpu, gpu_tables, params)?;
-    let mut g: Vec<f64> = values.iter().map(|&v| v as f64).collect();
     let (reference, bound) = reference_grid(params, tables);
-    unwrap_wood(params, &mut g, &reference, &bound);
-    Ok(GridRun {
-        gpu: g,
-        reference,
-        bound,
-        stats,
-    })
+    Ok(GridRun::new(params, &values, reference, bound, stats))
 }
 
 /// Runs `params`' kind at `points` (f64 noise coordinates) on the GPU (f32-rounded points)
@@ -125,20 +137,13 @@ pub fn run_points(
 ) -> Result<GridRun> {
     let p32: Vec<[f32; 3]> = points.iter().map(|p| p.map(|c| c as f32)).collect();
     let (values, stats) = noise_points(gpu, gpu_tables, params, &p32)?;
-    let mut g: Vec<f64> = values.iter().map(|&v| v as f64).collect();
     let (mut reference, mut bound) = (Vec::new(), Vec::new());
     for (p, q) in points.iter().zip(&p32) {
         let (r, b) = gpu_error_bound(params, tables, *p, *q);
         reference.push(r);
         bound.push(b);
     }
-    unwrap_wood(params, &mut g, &reference, &bound);
-    Ok(GridRun {
-        gpu: g,
-        reference,
-        bound,
-        stats,
-    })
+    Ok(GridRun::new(params, &values, reference, bound, stats))
 }
 
 /// The GPU and reference fields of a run (shaped `w x h`, one channel) and its tolerance.
