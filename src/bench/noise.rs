@@ -336,19 +336,19 @@ fn push_group(
     rows: &mut Vec<BenchRow>,
     opts: &BenchOpts,
     s: &[Stats],
-    simplex: Option<(&String, String, Option<f64>)>,
-    name: &String,
+    simplex: Option<(&str, String, Option<f64>)>,
+    name: &str,
     anchors: Vec<Anchor>,
 ) {
     let (g, gs) = (s[0], s[s.len() - 1]);
     if let Some((s_name, anchor, goal)) = simplex {
         if opts.wants(s_name) {
-            rows.push(BenchRow::msamp(s_name.clone(), gs, &anchor, s[1], goal));
+            rows.push(BenchRow::msamp(s_name.to_string(), gs, &anchor, s[1], goal));
         }
     }
     if opts.wants(name) {
         for (anchor, i, goal) in anchors {
-            rows.push(BenchRow::msamp(name.clone(), g, &anchor, s[i], goal));
+            rows.push(BenchRow::msamp(name.to_string(), g, &anchor, s[i], goal));
         }
     }
 }
@@ -546,7 +546,7 @@ fn points_rows(x: &Setup, names: [&String; 2], rows: &mut Vec<BenchRow>) -> Resu
     if has_avx2 {
         anchors.insert(0, (x.th("simdnoise gradient (AVX2)"), 1, None));
     }
-    let simplex = has_avx2.then_some((names[1], simplex, None));
+    let simplex = has_avx2.then_some((names[1].as_str(), simplex, None));
     push_group(rows, x.opts, &s, simplex, names[0], anchors);
     Ok(())
 }
