@@ -38,6 +38,25 @@ pub struct GridRun {
 }
 
 impl GridRun {
+    /// The run of `params` from the GPU's `values` and the reference's values and bounds, wood
+    /// unwrapped to the reference's period ([`unwrap_wood`]).
+    fn new(
+        params: &NoiseParams,
+        values: &[f32],
+        reference: Vec<f64>,
+        bound: Vec<f64>,
+        stats: SubmitStats,
+    ) -> Self {
+        let mut gpu: Vec<f64> = values.iter().map(|&v| v as f64).collect();
+        unwrap_wood(params, &mut gpu, &reference, &bound);
+        Self {
+            gpu,
+            reference,
+            bound,
+            stats,
+        }
+    }
+
     /// The values a command writes: the GPU's where it ran on the GPU (`on_gpu`), wood folded
     /// back to `[0, 1)` (it was unwrapped to the reference's period for the comparison), else
     /// the reference's.
@@ -76,15 +95,9 @@ pub fn unwrap_wood(params: &NoiseParams, gpu: &mut [f64], reference: &[f64], bou
     }
 }
 
-/// Runs `params` over its grid on the GPU and the reference, with bounds.
-pub fn run_grid(
-    gpu: &Gpu,
-    tables: &NoiseTables,
-    gpu_tables: &GpuNoiseTables,
-    params: &NoiseParams,
-) -> Result<GridRun> {
-    let (values, stats) = noise_grid(gpu, gpu_tables, params)?;
-    let mut g: Vec<f64> = values.iter().map(|&v| v as f64).collect();
+/// The reference over `params`' grid (x fastest, then y, then z) and each sample's bound
+/// against the GPU's evaluation at its own f32 coordinates.
+pub fn reference_grid(params: &NoiseParams, tables: &NoiseTables) -> (Vec<f64>, Vec<f64>) {
     let n = params.sample_count() as usize;
     let (mut reference, mut bound) = (Vec::with_capacity(n), Vec::with_capacity(n));
     for k in 0..params.depth {
@@ -98,13 +111,19 @@ pub fn run_grid(
             }
         }
     }
-    unwrap_wood(params, &mut g, &reference, &bound);
-    Ok(GridRun {
-        gpu: g,
-        reference,
-        bound,
-        stats,
-    })
+    (reference, bound)
+}
+
+/// Runs `params` over its grid on the GPU and the reference, with bounds.
+pub fn run_grid(
+    gpu: &Gpu,
+    tables: &NoiseTables,
+    gpu_tables: &GpuNoiseTables,
+    params: &NoiseParams,
+) -> Result<GridRun> {
+    let (values, stats) = noise_grid(gpu, gpu_tables, params)?;
+    let (reference, bound) = reference_grid(params, tables);
+    Ok(GridRun::new(params, &values, reference, bound, stats))
 }
 
 /// Runs `params`' kind at `points` (f64 noise coordinates) on the GPU (f32-rounded points)
@@ -118,20 +137,13 @@ pub fn run_points(
 ) -> Result<GridRun> {
     let p32: Vec<[f32; 3]> = points.iter().map(|p| p.map(|c| c as f32)).collect();
     let (values, stats) = noise_points(gpu, gpu_tables, params, &p32)?;
-    let mut g: Vec<f64> = values.iter().map(|&v| v as f64).collect();
     let (mut reference, mut bound) = (Vec::new(), Vec::new());
     for (p, q) in points.iter().zip(&p32) {
         let (r, b) = gpu_error_bound(params, tables, *p, *q);
         reference.push(r);
         bound.push(b);
     }
-    unwrap_wood(params, &mut g, &reference, &bound);
-    Ok(GridRun {
-        gpu: g,
-        reference,
-        bound,
-        stats,
-    })
+    Ok(GridRun::new(params, &values, reference, bound, stats))
 }
 
 /// The GPU and reference fields of a run (shaped `w x h`, one channel) and its tolerance.
@@ -191,17 +203,7 @@ pub fn bake_checks(
     h: u32,
 ) -> Result<CaseResult> {
     // The reference volume and each voxel's bound, as in the noise grid cases.
-    let (mut ref_vox, mut vox_err) = (Vec::new(), Vec::new());
-    for k in 0..vp.depth {
-        for j in 0..vp.height {
-            for i in 0..vp.width {
-                let (r, b) =
-                    gpu_error_bound(vp, t, grid_point(vp, i, j, k), grid_point_f32(vp, i, j, k));
-                ref_vox.push(r);
-                vox_err.push(b);
-            }
-        }
-    }
+    let (ref_vox, vox_err) = reference_grid(vp, t);
     let size = [vp.width, vp.height, vp.depth];
     let mut r = CaseResult::new();
     let range = display_range(vp);
