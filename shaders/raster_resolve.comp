@@ -9,7 +9,8 @@
 // The CPU twin is reference::raster::resolve; the error bound is INTERP_ULPS
 // (src/params/raster.rs). With COLOR_ONLY defined (ops::raster::Outputs::Color) only the
 // colour is written, and the normal read only for the light. With BUMP (common/bump.glsl) a
-// height or normal map perturbs the normal, which is what the normal output holds.
+// height or normal map perturbs the normal, which is what the normal output holds. With
+// VERTEX_COLOR the sample is multiplied by the interpolated vertex colour (glTF COLOR_0).
 #extension GL_GOOGLE_include_directive : require
 #extension GL_EXT_samplerless_texture_functions : require
 #extension GL_EXT_control_flow_attributes : require
@@ -132,6 +133,15 @@ void main() {
         bump_tangent.xyz += b[k] * tangents[3u * r + k].xyz;
     }
     bump_tangent.w = tangents[3u * r].w;
+#endif
+#ifdef VERTEX_COLOR
+    // c0 + b1 (c1 - c0) + b2 (c2 - c0): equal corners give exactly c0 (a white COLOR_0 is 1.0).
+    {
+        vec4 c0 = vertex_colors[3u * r];
+        precise vec4 vc = c0 + b[1] * (vertex_colors[3u * r + 1u] - c0)
+            + b[2] * (vertex_colors[3u * r + 2u] - c0);
+        vertex_color = vc;
+    }
 #endif
 #ifdef LOD
     // The attributes' gradients by the same weights' derivatives, through the mapping, times

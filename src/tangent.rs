@@ -99,10 +99,7 @@ pub fn from_vertices(mesh: &Mesh, tangents: &[[f32; 4]], what: &str) -> Result<C
 }
 
 /// The tangents of every record (three each, in the record's vertex order), from the corner
-/// tangents of the mesh triangle it came from. A record vertex at a corner's position takes
-/// that corner's tangent; one that clipping made (inside an edge) the tangents interpolated
-/// by its barycentric coordinates in the mesh triangle, solved from the positions in f64
-/// (the setup interpolated the position with the same weights). The sign `w` is one per mesh
+/// tangents of the mesh triangle it came from ([`record_corners`]). The sign `w` is one per mesh
 /// triangle (that of the sum of its corners' signs), so the two backends never meet a sign
 /// change inside a triangle.
 pub fn record_tangents(
@@ -110,9 +107,37 @@ pub fn record_tangents(
     corners: &CornerTangents,
     tris: &[RasterTri],
 ) -> Result<Vec<[f32; 4]>> {
+    let mut out = record_corners(mesh, corners, tris, "corner tangents")?;
+    for (r, chunk) in tris.iter().zip(out.chunks_exact_mut(3)) {
+        let c = corners[r.id as usize];
+        let sign = if c[0][3] + c[1][3] + c[2][3] < 0.0 {
+            -1.0
+        } else {
+            1.0
+        };
+        for t in chunk {
+            t[3] = sign;
+        }
+    }
+    Ok(out)
+}
+
+/// A per-corner attribute (`corners`, one value per corner of each mesh triangle; `what` names
+/// it in errors) at every record's vertices (three a record, in its vertex order). A record
+/// vertex at a corner's position takes that corner's value; one that clipping made (inside an
+/// edge) the values interpolated by its barycentric coordinates in the mesh triangle, solved
+/// from the positions in f64 (the setup interpolated the position with the same weights).
+/// Shared by the tangents and the vertex colours
+/// ([`crate::params::vertex_color::VertexColors`]).
+pub fn record_corners<const N: usize>(
+    mesh: &Mesh,
+    corners: &[[[f32; N]; 3]],
+    tris: &[RasterTri],
+    what: &str,
+) -> Result<Vec<[f32; N]>> {
     ensure!(
         corners.len() == mesh.indices.len(),
-        "{} corner tangents for {} triangles",
+        "{} {what} for {} triangles",
         corners.len(),
         mesh.indices.len()
     );
@@ -125,14 +150,9 @@ pub fn record_tangents(
         );
         let p = mesh.indices[k].map(|i| mesh.positions[i as usize]);
         let c = corners[k];
-        let sign = if c[0][3] + c[1][3] + c[2][3] < 0.0 {
-            -1.0
-        } else {
-            1.0
-        };
         for v in r.pos {
             let t = match (0..3).find(|&j| p[j] == v) {
-                Some(j) => [c[j][0], c[j][1], c[j][2]],
+                Some(j) => c[j],
                 None => {
                     let b = barycentric(p, v);
                     std::array::from_fn(|a| {
@@ -141,7 +161,7 @@ pub fn record_tangents(
                     })
                 }
             };
-            out.push([t[0], t[1], t[2], sign]);
+            out.push(t);
         }
     }
     Ok(out)

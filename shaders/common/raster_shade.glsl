@@ -6,7 +6,8 @@
 // compute only: the driver oracle refuses the solid mapping. LOD (the defines of
 // LodParams::defines, gradients as the source) samples a 2D chain through common/lod.glsl at
 // the gradients `lod_grad` the resolve pass computes analytically (compute only: the oracle
-// refuses LOD modes).
+// refuses LOD modes). VERTEX_COLOR (compute only) multiplies the sample by the pixel's vertex
+// colour.
 
 #ifdef SOLID_VOLUME
 layout(set = 0, binding = 2) uniform texture3D texels;
@@ -175,6 +176,13 @@ vec3 unit_normal(vec3 n) {
 #include "common/bump.glsl"
 #endif
 
+#ifdef VERTEX_COLOR
+// glTF COLOR_0 (compute only: the oracle refuses it), three per record in the records' vertex
+// order (src/params/vertex_color.rs); the resolve pass sets vertex_color before shade().
+layout(set = 0, binding = 16, std430) readonly buffer VertexColors { vec4 vertex_colors[]; };
+vec4 vertex_color;
+#endif
+
 // The Lambert factor of unit normal n applied to colour c (none without light).
 vec4 lit(vec4 c, vec3 n) {
     if (pc.light != 0u) {
@@ -202,6 +210,12 @@ vec4 shade(inout vec2 uv, inout vec3 n, vec3 pos) {
     vec4 c = sample_lod(uv, 0.0, lod_grad.xy, lod_grad.zw);
 #else
     vec4 c = sample_texture(vec3(uv, 0.0));
+#endif
+#ifdef VERTEX_COLOR
+    // The sample times the vertex colour, then lit (the reference's order); times exactly 1.0
+    // (a white COLOR_0) is the identity.
+    precise vec4 cv = c * vertex_color;
+    c = cv;
 #endif
     return lit(c, n);
 }

@@ -87,7 +87,7 @@ pub fn check_frame_with(
     c: &Frame,
     vis: &[u64],
 ) -> Result<()> {
-    check_frame_inner(r, tris, params, shading, None, g, c, vis)
+    check_frame_inner(r, tris, params, shading, None, None, g, c, vis)
 }
 
 /// [`check_frame_with`] for a frame shaded with a bump or normal map: the same checks, the
@@ -104,7 +104,26 @@ pub fn check_frame_bump(
     c: &Frame,
     vis: &[u64],
 ) -> Result<()> {
-    check_frame_inner(r, tris, params, shading, Some(bump), g, c, vis)
+    check_frame_inner(r, tris, params, shading, Some(bump), None, g, c, vis)
+}
+
+/// [`check_frame_with`] (or [`check_frame_bump`] with `bump`) for a frame shaded with vertex
+/// colours ([`crate::params::vertex_color`]): the same checks, the colour bound carried through
+/// the product by the vertex colour, whose GPU value lies within
+/// [`crate::reference::vertex_color::color_bound`] of the reference's at the pixel.
+#[allow(clippy::too_many_arguments)]
+pub fn check_frame_colors(
+    r: &mut CaseResult,
+    tris: &[RasterTri],
+    params: &RasterParams,
+    shading: Shading,
+    bump: Option<&crate::params::bump::Bump>,
+    colors: &crate::params::vertex_color::VertexColors,
+    g: &RasterOutput,
+    c: &Frame,
+    vis: &[u64],
+) -> Result<()> {
+    check_frame_inner(r, tris, params, shading, bump, Some(colors), g, c, vis)
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -114,6 +133,7 @@ fn check_frame_inner(
     params: &RasterParams,
     shading: Shading,
     bump: Option<&crate::params::bump::Bump>,
+    colors: Option<&crate::params::vertex_color::VertexColors>,
     g: &RasterOutput,
     c: &Frame,
     vis: &[u64],
@@ -186,6 +206,7 @@ fn check_frame_inner(
         g,
         &background,
         Some(&c.record),
+        colors,
         GLSL_LAMBERT_ULPS * U,
         |i| c.color[i],
     )
@@ -385,6 +406,7 @@ fn check_colour(
     g: &RasterOutput,
     background: &[bool],
     records: Option<&[u32]>,
+    colors: Option<&crate::params::vertex_color::VertexColors>,
     lambert_k: f64,
     exact: impl Fn(usize) -> [f64; 4],
 ) -> Result<()> {
@@ -490,6 +512,42 @@ fn check_colour(
         let gn = g.normal[i];
         let l = cpu::lambert(params, [gn[0] as f64, gn[1] as f64, gn[2] as f64]);
         let dl = if params.light != 0 { lambert_k } else { 0.0 };
+        if let Some(vc) = colors {
+            // The sample's interval times the vertex colour's (the reference's within its
+            // bound), times the Lambert factor's; two roundings (the products by the colour and
+            // by the factor): (1 + u)^2 - 1 = 2u + u^2 of the result.
+            let rec = records.ok_or_else(|| anyhow::anyhow!("vertex colours: no records"))?[i];
+            let t = &tris[rec as usize];
+            let (px, py) = ((i % w as usize) as i32, (i / w as usize) as i32);
+            let wts = cpu::weights(t, px, py, mode);
+            let v = crate::reference::vertex_color::color_at(vc, rec as usize, wts);
+            let e = crate::reference::vertex_color::color_bound(vc, rec as usize);
+            let widen = 2.0 * U + U * U;
+            for k in 0..4 {
+                let (f_lo, f_hi) = if k < 3 {
+                    ((l - dl).max(0.0), l + dl)
+                } else {
+                    (1.0, 1.0)
+                };
+                let (v_lo, v_hi) = (v[k] - e[k], v[k] + e[k]);
+                let p = [
+                    s.lo[k] * v_lo,
+                    s.lo[k] * v_hi,
+                    s.hi[k] * v_lo,
+                    s.hi[k] * v_hi,
+                ];
+                let (p_lo, p_hi) = (
+                    p.iter().copied().fold(f64::INFINITY, f64::min),
+                    p.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+                );
+                let lo = (p_lo * f_lo).min(p_lo * f_hi);
+                let hi = (p_hi * f_hi).max(p_hi * f_lo);
+                clo.push(lo - widen * lo.abs());
+                chi.push(hi + widen * hi.abs());
+                cref.push(s.value[k] * v[k] * if k < 3 { l } else { 1.0 });
+            }
+            continue;
+        }
         for k in 0..4 {
             let (f_lo, f_hi) = if k < 3 {
                 ((l - dl).max(0.0), l + dl)
@@ -524,6 +582,13 @@ fn check_colour(
                 crate::pair::noise::BOUND_WHY
             ),
         ),
+    };
+    let why = match colors {
+        Some(_) => format!(
+            "{why}; times the vertex colour within reference::vertex_color::color_bound \
+             (INTERP_ULPS u of its corners' magnitude and spread), 2u + u^2 for the two products"
+        ),
+        None => why,
     };
     r.check(
         what,
@@ -794,6 +859,7 @@ pub fn check_driver(
         Shading::Texture(Some(tex)),
         d,
         &background,
+        None,
         None,
         policy.lambert_k(),
         |_| [f64::NAN; 4],

@@ -9,4 +9,5 @@ pub mod procedural;
 pub mod raster;
 pub mod sample2d;
 pub mod sampler;
+pub mod vertex_color;
 pub mod volume;

@@ -10,4 +10,5 @@ pub mod raster;
 pub mod sample2d;
 pub mod sampler;
 pub mod tolerance;
+pub mod vertex_color;
 pub mod volume;

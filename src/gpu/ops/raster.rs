@@ -35,6 +35,8 @@ pub struct RasterTexture {
     lod: Option<LodParams>,
     /// A bump or normal map ([`attach_bump`]).
     bump: Option<GpuBump>,
+    /// The records' vertex colours ([`attach_vertex_colors`]) and their count.
+    vertex_colors: Option<(Buffer, usize)>,
 }
 
 /// A bump or normal map on the GPU: the map, the records' tangents and the block's contents
@@ -102,6 +104,38 @@ pub fn attach_bump(
     Ok(())
 }
 
+/// Binding of the records' vertex colours in `raster_resolve.comp`
+/// (`shaders/common/raster_shade.glsl`).
+const VERTEX_COLORS_BINDING: u32 = 16;
+
+/// Adds the records' vertex colours (glTF `COLOR_0`, three a record) to `tex`: the resolve pass
+/// then runs its `VERTEX_COLOR` variant, which multiplies the sample by the interpolated
+/// colour. The records rendered with `tex` must be those `colors` were made for
+/// ([`prepare_with`] checks the count).
+pub fn attach_vertex_colors(
+    gpu: &Gpu,
+    tex: &mut RasterTexture,
+    colors: &crate::params::vertex_color::VertexColors,
+) -> OpResult<()> {
+    ensure_op!(
+        "raster",
+        !tex.volume && tex.solid.is_none(),
+        "render: vertex colours are for image textures (not a solid mapping)"
+    );
+    let dummy = [[1.0f32; 4]];
+    let buf = gpu.upload_buffer(
+        "raster vertex colours",
+        vk::BufferUsageFlags::STORAGE_BUFFER,
+        if colors.colors.is_empty() {
+            &dummy[..]
+        } else {
+            &colors.colors
+        },
+    )?;
+    tex.vertex_colors = Some((buf, colors.colors.len()));
+    Ok(())
+}
+
 impl RasterTexture {
     /// The LOD description of a texture uploaded with its chain.
     pub fn lod(&self) -> Option<&LodParams> {
@@ -124,6 +158,7 @@ const SOLID_BLOCK_BINDING: u32 = 11;
 /// Binding of the gradients output of a LOD resolve.
 const GRADS_BINDING: u32 = 12;
 
+#[allow(clippy::too_many_arguments)]
 /// The defines of `raster_resolve.comp`: the sampler's, the format, colour only or every
 /// output, a volume's or a solid noise's (kind, base) solid mapping, and a LOD's.
 fn resolve_defines(
@@ -134,6 +169,7 @@ fn resolve_defines(
     lod: Option<&LodParams>,
     solid: Option<(u32, BaseNoise)>,
     bump: bool,
+    vertex_color: bool,
 ) -> Vec<(String, String)> {
     let mut defines = sampler.defines(if volume { 3 } else { 2 });
     defines.push(("FORMAT".into(), (format as u32).to_string()));
@@ -153,6 +189,9 @@ fn resolve_defines(
     }
     if bump {
         defines.push(("BUMP".into(), "1".into()));
+    }
+    if vertex_color {
+        defines.push(("VERTEX_COLOR".into(), "1".into()));
     }
     defines
 }
@@ -182,7 +221,9 @@ pub(super) fn variants() -> Vec<(&'static str, Vec<(String, String)>)> {
         let mut push = |format, volume, lod, solid| {
             out.push((
                 "raster_resolve",
-                resolve_defines(&sampler, format, volume, color_only, lod, solid, false),
+                resolve_defines(
+                    &sampler, format, volume, color_only, lod, solid, false, false,
+                ),
             ))
         };
         for format in [
@@ -214,9 +255,23 @@ pub(super) fn variants() -> Vec<(&'static str, Vec<(String, String)>)> {
         for format in [Format::Rgba8, Format::Rgba8Srgb] {
             out.push((
                 "raster_resolve",
-                resolve_defines(&sampler, format, false, color_only, None, None, true),
+                resolve_defines(&sampler, format, false, color_only, None, None, true, false),
             ));
         }
+        // Vertex colours (glTF COLOR_0 on sRGB base-colour textures).
+        out.push((
+            "raster_resolve",
+            resolve_defines(
+                &sampler,
+                Format::Rgba8Srgb,
+                false,
+                color_only,
+                None,
+                None,
+                false,
+                true,
+            ),
+        ));
     }
     out
 }
@@ -387,6 +442,7 @@ fn upload_image(
         volume,
         lod: None,
         bump: None,
+        vertex_colors: None,
     })
 }
 
@@ -602,7 +658,16 @@ pub fn prepare_with(
         tex.lod.as_ref(),
         tex.solid.as_ref().map(|s| (s.kind, s.base)),
         tex.bump.is_some(),
+        tex.vertex_colors.is_some(),
     );
+    if let Some((_, count)) = &tex.vertex_colors {
+        ensure_op!(
+            "raster",
+            *count == 3 * tris.len(),
+            "render: {count} vertex colours for {} records (three a record)",
+            tris.len()
+        );
+    }
     ensure_op!(
         "raster",
         (tex.volume || tex.solid.is_some()) == (params.mapping == Mapping::Solid as u32),
@@ -711,6 +776,9 @@ impl Prepared {
             bindings.push(Binding::SampledImage(BUMP_MAP_BINDING, &b.image));
             bindings.push(Binding::Buffer(BUMP_TANGENTS_BINDING, &b.tangents));
             bindings.push(Binding::Buffer(BUMP_BLOCK_BINDING, block));
+        }
+        if let Some((b, _)) = &tex.vertex_colors {
+            bindings.push(Binding::Buffer(VERTEX_COLORS_BINDING, b));
         }
         let resolve_ms = ms(gpu.dispatch_threads(
             &kernel,
