@@ -370,7 +370,15 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
         )?),
         _ => None,
     };
-    let cpu_frame = cpu_frame(&backends, &tris, (w, h), &params, shading, bump.as_ref())?;
+    let cpu_frame = cpu_frame(
+        &backends,
+        &tris,
+        (w, h),
+        &params,
+        shading,
+        bump.as_ref(),
+        None,
+    )?;
     let driver_frame = match &gpu {
         Some(g) if backends.contains(&"driver") => run_driver(
             g,
@@ -392,6 +400,7 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
         &tex,
         shading,
         bump.as_ref(),
+        None,
         gpu_frame.as_ref(),
         cpu_frame.as_ref(),
         driver_frame.as_ref(),
@@ -564,6 +573,7 @@ pub(super) fn verdicts(
     tex: &Texture2D,
     shading: cpu::Shading,
     bump: Option<&crate::params::bump::Bump>,
+    colors: Option<&crate::params::vertex_color::VertexColors>,
     gpu_frame: Option<&op::RasterOutput>,
     cpu_frame: Option<&(cpu::Frame, Vec<u64>)>,
     driver_frame: Option<&op::RasterOutput>,
@@ -589,11 +599,14 @@ pub(super) fn verdicts(
     }
     if let (Some(g), Some((c, vis))) = (gpu_frame, cpu_frame) {
         let mut r = CaseResult::new();
-        match bump {
-            Some(b) => {
+        match (bump, colors) {
+            (b, Some(vc)) => crate::cases::raster::check_frame_colors(
+                &mut r, tris, params, shading, b, vc, g, c, vis,
+            )?,
+            (Some(b), None) => {
                 crate::cases::raster::check_frame_bump(&mut r, tris, params, shading, b, g, c, vis)?
             }
-            None => check_frame_with(&mut r, tris, params, shading, g, c, vis)?,
+            (None, None) => check_frame_with(&mut r, tris, params, shading, g, c, vis)?,
         }
         for chk in &r.checks {
             outln!("{prefix}gpu vs cpu: {}", chk.comparison)?;
@@ -741,6 +754,7 @@ impl RenderPlan {
             backends: backends.iter().map(|b| b.to_string()).collect(),
             compare: args.compare,
             bump: bump_bytes(args),
+            vertex_colors: false,
         }
     }
 }
@@ -867,6 +881,8 @@ pub(super) struct RenderPlan {
     pub(super) compare: bool,
     /// The bump or normal map's texels (RGBA8), `None` without one ([`bump_bytes`]).
     pub(super) bump: Option<u64>,
+    /// Vertex colours (a scene file's `COLOR_0`): whether the frame draws them.
+    pub(super) vertex_colors: bool,
 }
 
 /// Bytes per record ([`RasterTri`](crate::params::raster::RasterTri)).
@@ -890,7 +906,9 @@ impl RenderPlan {
     /// - writing: the image converted (36) and the PNG's samples and bytes (20);
     /// - a bump or normal map: its texels (host; device for the GPU), the mesh's copy and its
     ///   corner tangents (48 bytes a triangle) while the records are set up, and the records'
-    ///   tangents (48 bytes a record: host; device for the GPU).
+    ///   tangents (48 bytes a record: host; device for the GPU);
+    /// - vertex colours: the corner colours (48 bytes a triangle) while the records' are made,
+    ///   and the records' (48 bytes a record: host; device for the GPU).
     fn estimate(&self) -> crate::budget::Estimate {
         let has = |b: &str| self.backends.iter().any(|x| x == b);
         let (gpu, cpu, driver) = (has("gpu"), has("cpu"), has("driver"));
@@ -945,6 +963,15 @@ impl RenderPlan {
             .fold(host, |a, &b| a.saturating_add(b));
             if gpu {
                 device = device.saturating_add(map).saturating_add(tangents);
+            }
+        }
+        if self.vertex_colors {
+            let colors = crate::params::vertex_color::VertexColors::bytes(self.records);
+            host = host
+                .saturating_add(mul(self.mesh.triangles, 48))
+                .saturating_add(colors);
+            if gpu {
+                device = device.saturating_add(colors);
             }
         }
         crate::budget::Estimate { host, device }
@@ -1063,14 +1090,18 @@ pub(super) fn cpu_frame(
     params: &RasterParams,
     shading: cpu::Shading,
     bump: Option<&crate::params::bump::Bump>,
+    colors: Option<&crate::params::vertex_color::VertexColors>,
 ) -> Result<Option<(cpu::Frame, Vec<u64>)>> {
     if !backends.contains(&"cpu") {
         return Ok(None);
     }
     let vis = cpu::visibility(tris, w, h);
-    let f = match bump {
-        Some(b) => crate::reference::bump::resolve(tris, &vis, params, shading, b)?,
-        None => cpu::resolve_with(tris, &vis, params, shading)?,
+    let f = match (bump, colors) {
+        (b, Some(vc)) => {
+            crate::reference::vertex_color::resolve(tris, &vis, params, shading, b, vc)?
+        }
+        (Some(b), None) => crate::reference::bump::resolve(tris, &vis, params, shading, b)?,
+        (None, None) => cpu::resolve_with(tris, &vis, params, shading)?,
     };
     Ok(Some((f, vis)))
 }
@@ -1255,6 +1286,7 @@ mod tests {
             backends: backends.iter().map(|b| b.to_string()).collect(),
             compare: false,
             bump,
+            vertex_colors: false,
         }
     }
 

@@ -311,6 +311,7 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
                 .map(|(t, _)| texel_bytes_of(&[t.width, t.height], Format::Rgba8))
                 .reduce(u64::saturating_add)
         }),
+        vertex_colors: file.colors.is_some(),
     };
     plan.check(ctx, args, gpu.as_ref())?;
     if let Some(g) = &gpu {
@@ -330,6 +331,7 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
     // Bump and normal maps: --bump/--normal-map for every material, else each material's own
     // normalTexture; tangents from the file's TANGENT or MikkTSpace.
     let bumps = super::render_bump::scene_bumps(args, &file, &tris, &mut backends)?;
+    let colors = scene_colors(args, &file, &tris, &mut backends)?;
     // The material of each record's pixels: record ids are mesh triangles + 1.
     let material_of_id = |id: u32| file.material[(id - 1) as usize] as usize;
     let used: Vec<bool> = {
@@ -402,6 +404,9 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
             if let Some(b) = bump {
                 op::attach_bump(g, &mut gtex, b).map_err(super::op_error)?;
             }
+            if let Some(vc) = &colors {
+                op::attach_vertex_colors(g, &mut gtex, vc).map_err(super::op_error)?;
+            }
             let prepared = op::prepare(g, &tris, &params, &gtex)?;
             let (raster_ms, resolve_ms) = prepared.run(g, &gtex)?;
             let out = prepared.read(g, raster_ms, resolve_ms)?;
@@ -414,7 +419,15 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
             )?;
             gpu_frame = Some(out);
         }
-        let cpu_frame = super::render::cpu_frame(&backends, &tris, (w, h), &params, shading, bump)?;
+        let cpu_frame = super::render::cpu_frame(
+            &backends,
+            &tris,
+            (w, h),
+            &params,
+            shading,
+            bump,
+            colors.as_ref(),
+        )?;
         let driver_frame = match &gpu {
             Some(g) if backends.contains(&"driver") => {
                 outln!("{label}:")?;
@@ -430,6 +443,7 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
             tex,
             shading,
             bump,
+            colors.as_ref(),
             gpu_frame.as_ref(),
             cpu_frame.as_ref(),
             driver_frame.as_ref(),
@@ -468,6 +482,35 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
     write(&args.out, &ext, what, iw, ih, &image, true)?;
     outln!("wrote {}", args.out.display())?;
     Ok(outcome)
+}
+
+/// The records' vertex colours where the file has `COLOR_0` (`None` otherwise). The driver
+/// oracle does not draw them: asked for by `--backend driver` it is refused by name; under
+/// `--compare` without `--backend` it is skipped, and says so.
+fn scene_colors(
+    args: &Args,
+    file: &SceneFile,
+    tris: &[crate::params::raster::RasterTri],
+    backends: &mut Vec<&'static str>,
+) -> Result<Option<crate::params::vertex_color::VertexColors>> {
+    let Some(per_vertex) = &file.colors else {
+        return Ok(None);
+    };
+    if backends.contains(&"driver") {
+        let why = "the driver oracle does not implement vertex colours";
+        if args.compare && args.backend.is_empty() {
+            outln!("driver: skipped ({}: its COLOR_0: {why})", args.mesh)?;
+            backends.retain(|b| *b != "driver");
+        } else {
+            return Err(usage(anyhow!(
+                "{}: its COLOR_0 with --backend driver: {why}; use gpu or cpu",
+                args.mesh
+            )));
+        }
+    }
+    let what = format!("mesh {}", args.mesh);
+    crate::params::vertex_color::VertexColors::for_records(&file.mesh, per_vertex, tris, &what)
+        .map(Some)
 }
 
 /// The host bytes loading `path` takes, counted from sizes on disk and image headers before

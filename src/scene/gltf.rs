@@ -7,8 +7,9 @@
 //! with or without indices of any component type; `POSITION`, `NORMAL` (flat normals where
 //! it is absent, as the spec says), the `TEXCOORD_n` the material's base-colour texture names
 //! (with `KHR_texture_transform` applied). Points and lines are refused by name, with a
-//! warning; a file where every primitive is refused is an error saying so. `COLOR_0` is not
-//! drawn (texmap's resolve has no vertex colour): a warning says so.
+//! warning; a file where every primitive is refused is an error saying so. `COLOR_0` (`VEC3`
+//! or `VEC4` of `FLOAT`, normalized `UNSIGNED_BYTE` or `UNSIGNED_SHORT`, as the spec allows;
+//! another type is refused by name) multiplies the base colour.
 
 use std::path::Path;
 
@@ -44,6 +45,7 @@ pub fn load(path: &Path) -> Result<SceneFile> {
             materials: Vec::new(),
             cameras: Vec::new(),
             tangents: Some(Vec::new()),
+            colors: None,
         },
         material_slots: vec![None; doc.materials().len() + 1],
         drawn: 0,
@@ -419,11 +421,20 @@ impl Builder<'_> {
         } else if info.is_some() {
             bail!("its material's base-colour texture reads TEXCOORD_{set}, which it lacks");
         }
-        if prim.get(&gltf::Semantic::Colors(0)).is_some() {
-            log::warn!(
-                "{}: {name}: COLOR_0 is not drawn (texmap's resolve has no vertex colour)",
-                self.file
-            );
+        let colors = match prim.get(&gltf::Semantic::Colors(0)) {
+            Some(a) => {
+                let v = read_color_0(&reader, &a)?.ok_or_else(|| unreadable("COLOR_0", &a))?;
+                check_len("COLOR_0", v.len())?;
+                if let Some(i) = v.iter().position(|c| !c.iter().all(|x| x.is_finite())) {
+                    bail!("vertex {i}: COLOR_0 {:?} is not finite", v[i]);
+                }
+                Some(v)
+            }
+            None => None,
+        };
+        if colors.is_some() && self.out.colors.is_none() {
+            // The vertices of the primitives before this one are white (the identity).
+            self.out.colors = Some(vec![[1.0; 4]; self.out.mesh.positions.len()]);
         }
         let indices: Vec<u32> = match (reader.read_indices(), prim.indices()) {
             (Some(r), _) => r.into_u32().collect(),
@@ -491,6 +502,9 @@ impl Builder<'_> {
                     let d = transform_dir(m, [t[0], t[1], t[2]].map(|x| x as f64));
                     let d = normalize(d).unwrap_or([1.0, 0.0, 0.0]);
                     out.push([d[0] as f32, d[1] as f32, d[2] as f32, t[3] * sign as f32]);
+                }
+                if let Some(out) = self.out.colors.as_mut() {
+                    out.push(colors.as_ref().map_or([1.0; 4], |v| v[i]));
                 }
                 let uv = uvs.as_ref().map_or([0.0; 2], |v| v[i]);
                 mesh.uvs.push(tt.as_ref().map_or(uv, |f| f(uv)));
@@ -562,6 +576,47 @@ impl Builder<'_> {
         self.material_slots[key] = Some(slot);
         Ok(slot)
     }
+}
+
+/// A primitive's `COLOR_0` (accessor `a`) as linear RGBA, after checking its type against the
+/// spec's (the crate's reader panics on others): `VEC3` or `VEC4` of `FLOAT`, or of normalized
+/// `UNSIGNED_BYTE` or `UNSIGNED_SHORT` (`t / 255` and `t / 65535`, correctly rounded; the
+/// crate's own conversion multiplies by a rounded reciprocal); alpha 1 for `VEC3`. `None`:
+/// the accessor's data cannot be read.
+fn read_color_0<'a, 's, F>(
+    reader: &gltf::mesh::Reader<'a, 's, F>,
+    a: &gltf::Accessor,
+) -> Result<Option<Vec<[f32; 4]>>>
+where
+    F: Clone + Fn(gltf::Buffer<'a>) -> Option<&'s [u8]>,
+{
+    use gltf::accessor::{DataType as D, Dimensions as V};
+    use gltf::mesh::util::ReadColors as R;
+    let ok_type = match a.data_type() {
+        D::F32 => true,
+        D::U8 | D::U16 => a.normalized(),
+        _ => false,
+    };
+    if !(ok_type && matches!(a.dimensions(), V::Vec3 | V::Vec4)) {
+        bail!(
+            "COLOR_0: accessor {} is {:?} of {:?}{}: glTF allows VEC3 or VEC4 of FLOAT, \
+             normalized UNSIGNED_BYTE or normalized UNSIGNED_SHORT",
+            a.index(),
+            a.dimensions(),
+            a.data_type(),
+            if a.normalized() { " (normalized)" } else { "" }
+        );
+    }
+    let b = |t: u8| t as f32 / 255.0;
+    let s = |t: u16| t as f32 / 65535.0;
+    Ok(reader.read_colors(0).map(|r| match r {
+        R::RgbU8(i) => i.map(|c| [b(c[0]), b(c[1]), b(c[2]), 1.0]).collect(),
+        R::RgbU16(i) => i.map(|c| [s(c[0]), s(c[1]), s(c[2]), 1.0]).collect(),
+        R::RgbF32(i) => i.map(|c| [c[0], c[1], c[2], 1.0]).collect(),
+        R::RgbaU8(i) => i.map(|c| c.map(b)).collect(),
+        R::RgbaU16(i) => i.map(|c| c.map(s)).collect(),
+        R::RgbaF32(i) => i.collect(),
+    }))
 }
 
 /// The triangles of a primitive's index list, in the spec's order: `TRIANGLES` by threes

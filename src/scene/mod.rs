@@ -39,6 +39,11 @@ pub struct SceneFile {
     /// primitive has a `TANGENT` attribute (by the node's upper 3x3, a surface direction; `w` times the sign of its determinant); `None` otherwise
     /// (bump and normal maps then take MikkTSpace tangents from the uv).
     pub tangents: Option<Vec<[f32; 4]>>,
+    /// One linear RGBA colour per vertex of [`SceneFile::mesh`] (glTF `COLOR_0`, alpha 1 for
+    /// `VEC3`) where any drawn primitive has one, white for the vertices of those without (the
+    /// identity: glTF's base colour is `baseColorFactor * baseColorTexture * COLOR_0`); `None`
+    /// otherwise ([`crate::params::vertex_color`]).
+    pub colors: Option<Vec<[f32; 4]>>,
 }
 
 /// A material as texmap draws it: `base_color` times the texture's sample (white without one).
@@ -247,6 +252,7 @@ mod tests {
             materials: vec![Material::default_named("m", Origin::UpperLeft)],
             cameras: Vec::new(),
             tangents: None,
+            colors: None,
         }
     }
 

@@ -77,6 +77,7 @@ pub fn load(path: &Path) -> Result<SceneFile> {
         materials,
         cameras: Vec::new(),
         tangents: None,
+        colors: None,
     })
 }
 
