@@ -330,3 +330,69 @@ fn the_driver_refuses_colour_0_by_name() {
     assert_eq!(o.status.code(), Some(2), "{t}");
     assert!(t.contains("COLOR_0") && t.contains("driver oracle"), "{t}");
 }
+
+/// The colour check with vertex colours can fail: the reference frame itself (as f32) passes,
+/// and the same frame with its colours off by 1e-4 relative (a few hundred ulps, beyond the
+/// sampler's, the vertex colour's and the Lambert factor's bounds together) fails.
+#[test]
+fn the_colour_bound_can_fail() {
+    use texmap::cases::raster::{check_frame_colors, params_for};
+    use texmap::params::raster::{setup, Interpolation, Mapping, Scene};
+    use texmap::reference::raster::{self as cpu, Shading};
+    let mesh = texmap::mesh::Mesh::plane();
+    let mut scene = Scene::new(32, 24);
+    scene.eye = [0.4, -1.5, 2.0];
+    let mut params = params_for(&scene, Mapping::Uv, Interpolation::Perspective);
+    params.light = 1;
+    let tris = setup(&mesh, &scene).unwrap();
+    let per_vertex: Vec<[f32; 4]> = (0..mesh.positions.len())
+        .map(|i| {
+            let c = RGB[i % 4];
+            [c[0], c[1], c[2], 1.0]
+        })
+        .collect();
+    let colors =
+        texmap::params::vertex_color::VertexColors::for_records(&mesh, &per_vertex, &tris, "plane")
+            .unwrap();
+    let vis = cpu::visibility(&tris, params.width, params.height);
+    let shading = Shading::Texture(None);
+    let c = texmap::reference::vertex_color::resolve(&tris, &vis, &params, shading, None, &colors)
+        .unwrap();
+    assert!(c.record.iter().filter(|&&r| r != u32::MAX).count() > 100);
+    let fake = |scale: f64| texmap::gpu::ops::raster::RasterOutput {
+        ids: c.ids.clone(),
+        depth: c.depth.clone(),
+        uv: c.uv.iter().map(|v| v.map(|x| x as f32)).collect(),
+        normal: c
+            .normal
+            .iter()
+            .map(|n| [n[0] as f32, n[1] as f32, n[2] as f32, 0.0])
+            .collect(),
+        color: c
+            .color
+            .iter()
+            .zip(&c.record)
+            .map(|(v, &r)| {
+                let s = if r == u32::MAX { 1.0 } else { scale };
+                v.map(|x| (x * s) as f32)
+            })
+            .collect(),
+        grad: Vec::new(),
+        vis: vis.clone(),
+        raster_ms: 0.0,
+        resolve_ms: 0.0,
+    };
+    let verdict = |scale: f64| {
+        let mut r = texmap::cases::CaseResult::new();
+        let g = fake(scale);
+        check_frame_colors(&mut r, &tris, &params, shading, None, &colors, &g, &c, &vis).unwrap();
+        let colour = r
+            .checks
+            .iter()
+            .find(|k| k.comparison.to_string().contains("colour"))
+            .expect("a colour check");
+        colour.comparison.passed
+    };
+    assert!(verdict(1.0), "the reference as f32 is within its own bound");
+    assert!(!verdict(1.0 + 1e-4), "colours 1e-4 off must fail");
+}
