@@ -1307,4 +1307,18 @@ mod tests {
         assert_eq!(b.device, a.device);
         assert!(b.host > a.host);
     }
+
+    /// Vertex colours are counted: the corner colours while the records' are made, the
+    /// records' colours (host; device for the GPU backend).
+    #[test]
+    fn the_estimate_counts_the_vertex_colours() {
+        let plain = plan(None, &["gpu"]);
+        let coloured = RenderPlan {
+            vertex_colors: true,
+            ..plan(None, &["gpu"])
+        };
+        let (a, b) = (plain.estimate(), coloured.estimate());
+        assert_eq!(b.host - a.host, 2000 * 48 + 1900 * 48);
+        assert_eq!(b.device - a.device, 1900 * 48);
+    }
 }
