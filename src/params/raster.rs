@@ -612,27 +612,6 @@ fn viewport(scene: &Scene) -> [f64; 4] {
     }
 }
 
-/// Clip-space position of an object-space point.
-fn to_clip(scene: &Scene, frame: &[[f64; 3]; 3], p: [f64; 3]) -> [f64; 4] {
-    let (w, h) = (scene.width as f64, scene.height as f64);
-    let aspect = w / h;
-    let (n, f) = (scene.near, scene.far);
-    match scene.projection {
-        Projection::Screen => [p[0], p[1], p[2], 1.0],
-        Projection::Perspective(fov) => {
-            let e = sub(p, scene.eye);
-            let (xe, ye, ze) = (dot(e, frame[0]), dot(e, frame[1]), dot(e, frame[2]));
-            let t = (fov.to_radians() / 2.0).tan();
-            [xe / (t * aspect), ye / t, f / (f - n) * (ze - n), ze]
-        }
-        Projection::Ortho(half) => {
-            let e = sub(p, scene.eye);
-            let (xe, ye, ze) = (dot(e, frame[0]), dot(e, frame[1]), dot(e, frame[2]));
-            [xe / (half * aspect), ye / half, (ze - n) / (f - n), 1.0]
-        }
-    }
-}
-
 /// Sutherland-Hodgman against `d(v) >= 0`, `d` linear in clip coordinates. A new vertex's
 /// edge to the next is part of the crossing edge where the polygon enters the half space, the
 /// clip plane's where it leaves. Its error bound off the crossing edge: the end points' (the
@@ -657,27 +636,6 @@ fn clip_polygon(poly: Vec<ClipVertex>, d: impl Fn(&[f64; 4]) -> f64) -> Vec<Clip
     out
 }
 
-/// Bound on the absolute error of [`to_clip`]'s components for a point `p`: the difference
-/// `p - eye` (1 rounding of at most `R = |p| + |eye|` per component), the dot products with the
-/// unit frame (3 products and 2 sums of terms summing to at most `sqrt(3) R`), and the
-/// projection's scaling (at most 3 roundings, coefficient `s`): `16 u s (2 R + near)`.
-fn to_clip_err(scene: &Scene, p: [f64; 3]) -> f64 {
-    let (w, h) = (scene.width as f64, scene.height as f64);
-    let aspect = w / h;
-    let (n, f) = (scene.near, scene.far);
-    let big = |v: [f64; 3]| v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
-    let r = big(p) + big(scene.eye);
-    let s = match scene.projection {
-        Projection::Screen => return 0.0,
-        Projection::Perspective(fov) => {
-            let t = (fov.to_radians() / 2.0).tan();
-            (1.0 / (t * aspect)).max(1.0 / t).max(f / (f - n)).max(1.0)
-        }
-        Projection::Ortho(half) => (1.0 / (half * aspect)).max(1.0 / half).max(1.0 / (f - n)),
-    };
-    16.0 * EPS64 * s * (2.0 * r + n)
-}
-
 /// How far the setup's f64 arithmetic may move a vertex with clip coordinates `c` (each within
 /// `err`) in the grid's pixels, per axis: `X = ax c0 / c3 + bx` moves by at most
 /// `|ax| err (1 + |c0 / c3|) / |c3|` to first order, over `1 - err / |c3|` for the second;
@@ -696,13 +654,388 @@ fn screen_uncertainty(c: &[f64; 4], err: f64, ax: f64, ay: f64) -> f64 {
     dx.max(dy)
 }
 
+/// The projection's per-scene constants, computed once per setup. Each is the value the
+/// per-vertex expression computed before it was hoisted (`t * aspect`, `f / (f - n)`: the
+/// same operations on the same operands), so the clip coordinates are the same bits.
+#[derive(Clone, Copy)]
+struct Projector {
+    projection: Projection,
+    eye: [f64; 3],
+    frame: [[f64; 3]; 3],
+    near: f64,
+    /// `x` divisor: `t * aspect` (perspective, `t = tan(fov / 2)`) or `half * aspect`.
+    sx: f64,
+    /// `y` divisor: `t` or `half`.
+    sy: f64,
+    /// Perspective: `far / (far - near)`, the factor of `ze - near`; ortho: `far - near`, its
+    /// divisor.
+    sz: f64,
+    /// [`Projector::err`]'s coefficient `s`.
+    err_s: f64,
+    /// The eye's largest magnitude.
+    eye_big: f64,
+}
+
+fn max_abs3(v: [f64; 3]) -> f64 {
+    v.iter().fold(0.0f64, |m, x| m.max(x.abs()))
+}
+
+impl Projector {
+    fn new(scene: &Scene, frame: [[f64; 3]; 3]) -> Self {
+        let (w, h) = (scene.width as f64, scene.height as f64);
+        let aspect = w / h;
+        let (n, f) = (scene.near, scene.far);
+        let (sx, sy, sz, err_s) = match scene.projection {
+            Projection::Screen => (1.0, 1.0, 1.0, 0.0),
+            Projection::Perspective(fov) => {
+                let t = (fov.to_radians() / 2.0).tan();
+                let s = (1.0 / (t * aspect)).max(1.0 / t).max(f / (f - n)).max(1.0);
+                (t * aspect, t, f / (f - n), s)
+            }
+            Projection::Ortho(half) => {
+                let s = (1.0 / (half * aspect)).max(1.0 / half).max(1.0 / (f - n));
+                (half * aspect, half, f - n, s)
+            }
+        };
+        Self {
+            projection: scene.projection,
+            eye: scene.eye,
+            frame,
+            near: n,
+            sx,
+            sy,
+            sz,
+            err_s,
+            eye_big: max_abs3(scene.eye),
+        }
+    }
+
+    /// Clip-space position of an object-space point.
+    fn clip(&self, p: [f64; 3]) -> [f64; 4] {
+        let n = self.near;
+        let eye_space = || {
+            let e = sub(p, self.eye);
+            (
+                dot(e, self.frame[0]),
+                dot(e, self.frame[1]),
+                dot(e, self.frame[2]),
+            )
+        };
+        match self.projection {
+            Projection::Screen => [p[0], p[1], p[2], 1.0],
+            Projection::Perspective(_) => {
+                let (xe, ye, ze) = eye_space();
+                [xe / self.sx, ye / self.sy, self.sz * (ze - n), ze]
+            }
+            Projection::Ortho(_) => {
+                let (xe, ye, ze) = eye_space();
+                [xe / self.sx, ye / self.sy, (ze - n) / self.sz, 1.0]
+            }
+        }
+    }
+
+    /// Bound on the absolute error of [`Projector::clip`]'s components for a point `p`: the
+    /// difference `p - eye` (1 rounding of at most `R = |p| + |eye|` per component), the dot
+    /// products with the unit frame (3 products and 2 sums of terms summing to at most
+    /// `sqrt(3) R`), and the projection's scaling (at most 3 roundings, coefficient `s`):
+    /// `16 u s (2 R + near)`.
+    fn err(&self, p: [f64; 3]) -> f64 {
+        if self.projection == Projection::Screen {
+            return 0.0;
+        }
+        let r = max_abs3(p) + self.eye_big;
+        16.0 * EPS64 * self.err_s * (2.0 * r + self.near)
+    }
+}
+
+/// The clip planes, in the order they are applied: near and far first (`w > 0` after them),
+/// then the guard band. Plane `j` keeps `d(j, c) >= 0`.
+#[derive(Clone, Copy)]
+struct Planes {
+    ax: f64,
+    bx: f64,
+    ay: f64,
+    by: f64,
+    w: f64,
+    h: f64,
+}
+
+impl Planes {
+    fn d(&self, j: usize, c: &[f64; 4]) -> f64 {
+        let Planes {
+            ax,
+            bx,
+            ay,
+            by,
+            w,
+            h,
+        } = *self;
+        match j {
+            0 => c[2],
+            1 => c[3] - c[2],
+            2 => ax * c[0] + bx * c[3] + GUARD_PX * c[3],
+            3 => (w + GUARD_PX) * c[3] - (ax * c[0] + bx * c[3]),
+            4 => ay * c[1] + by * c[3] + GUARD_PX * c[3],
+            _ => (h + GUARD_PX) * c[3] - (ay * c[1] + by * c[3]),
+        }
+    }
+
+    /// Inside every plane: a triangle of three such vertices passes the clipping unchanged.
+    fn inside(&self, c: &[f64; 4]) -> bool {
+        (0..6).all(|j| self.d(j, c) >= 0.0)
+    }
+}
+
+/// What a setup needs of the scene, computed once.
+#[derive(Clone, Copy)]
+struct SetupCtx<'a> {
+    mesh: &'a Mesh,
+    scene: &'a Scene,
+    proj: Projector,
+    planes: Planes,
+    ss: u32,
+    bits: u32,
+}
+
+/// One mesh vertex projected once (a vertex is shared by about six triangles of a closed
+/// mesh): whether it lies inside every clip plane and, for a triangle of such vertices (no
+/// clipping), its snapped screen position, depth, `1 / w` and its screen uncertainty.
+#[derive(Clone, Copy, Default)]
+struct Projected {
+    inside: bool,
+    xy: [i32; 2],
+    z: f64,
+    q: f32,
+    moved: f64,
+}
+
+impl SetupCtx<'_> {
+    fn clip_vertex(&self, i: usize) -> ClipVertex {
+        let p = self.mesh.positions[i].map(|c| c as f64);
+        let (n, uv) = (self.mesh.normals[i], self.mesh.uvs[i]);
+        ClipVertex {
+            c: self.proj.clip(p),
+            edge: true,
+            err: self.proj.err(p),
+            a: [
+                uv[0] as f64,
+                uv[1] as f64,
+                n[0] as f64,
+                n[1] as f64,
+                n[2] as f64,
+                p[0],
+                p[1],
+                p[2],
+            ],
+        }
+    }
+
+    /// The snapped screen position, depth and `1 / w` of clip coordinates `c`.
+    fn screen(&self, c: &[f64; 4]) -> ([i32; 2], f64, f64) {
+        let Planes {
+            ax,
+            bx,
+            ay,
+            by,
+            w,
+            h,
+        } = self.planes;
+        let lo = -GUARD_PX * ONE as f64;
+        let iw = 1.0 / c[3];
+        let x = snap_scaled_bits(ax * c[0] * iw + bx, self.ss, self.bits)
+            .clamp(lo as i64, ((w + GUARD_PX) * ONE as f64) as i64);
+        let y = snap_scaled_bits(ay * c[1] * iw + by, self.ss, self.bits)
+            .clamp(lo as i64, ((h + GUARD_PX) * ONE as f64) as i64);
+        ([x as i32, y as i32], (c[2] * iw).clamp(0.0, 1.0), iw)
+    }
+
+    fn project(&self, i: usize) -> Projected {
+        let p = self.mesh.positions[i].map(|c| c as f64);
+        let c = self.proj.clip(p);
+        if !self.planes.inside(&c) {
+            return Projected::default();
+        }
+        let (xy, z, iw) = self.screen(&c);
+        Projected {
+            inside: true,
+            xy,
+            z,
+            q: iw as f32,
+            moved: screen_uncertainty(&c, self.proj.err(p), self.planes.ax, self.planes.ay),
+        }
+    }
+
+    /// The refusal of triangle `k`, whose screen vertex is uncertain by `moved` pixels: names
+    /// its largest coordinate.
+    fn too_large(&self, k: usize, t: &[u32; 3], moved: f64) -> anyhow::Error {
+        let (i, axis, value) = t
+            .iter()
+            .flat_map(|&i| {
+                let p = self.mesh.positions[i as usize];
+                (0..3).map(move |a| (i, a, p[a]))
+            })
+            .fold(
+                (0, 0, 0.0f32),
+                |m, x| if x.2.abs() > m.2.abs() { x } else { m },
+            );
+        anyhow::anyhow!(
+            "triangle {k} (vertices {}, {}, {}): its coordinates are too large for the \
+             setup's f64 clipping and projection: vertex {i}'s {} = {value:e} leaves a \
+             screen vertex uncertain by {moved:.3e} pixels, more than the 1/256-pixel \
+             snapping step; scale the mesh down or bring it nearer the origin",
+            t[0],
+            t[1],
+            t[2],
+            ["x", "y", "z"][axis],
+        )
+    }
+
+    /// Whether a snapped triangle of twice the signed area `a` (non-zero) is culled.
+    fn culled(&self, a: i64) -> bool {
+        let front = a < 0;
+        match self.scene.cull {
+            Cull::Back => !front,
+            Cull::Front => front,
+            Cull::None => false,
+        }
+    }
+
+    /// Triangle `k`, none of whose vertices is clipped: at most one record, from the
+    /// vertices projected once.
+    fn unclipped(
+        &self,
+        k: usize,
+        t: &[u32; 3],
+        pv: [&Projected; 3],
+        out: &mut Vec<RasterTri>,
+    ) -> Result<()> {
+        for v in pv {
+            if v.moved > self.ss as f64 / ONE as f64 {
+                return Err(self.too_large(k, t, v.moved));
+            }
+        }
+        let mut order = [0, 1, 2];
+        let a = area([pv[0].xy, pv[1].xy, pv[2].xy]);
+        if a == 0 || self.culled(a) {
+            return Ok(());
+        }
+        if a < 0 {
+            order.swap(1, 2);
+        }
+        let v = order.map(|j| pv[j].xy);
+        if let Some(mut r) = record(v, order.map(|j| pv[j].z), k as u32, self.scene) {
+            let mesh = self.mesh;
+            let vi = order.map(|j| t[j] as usize);
+            // f32 -> f64 -> f32 is exact: the mesh's own attributes.
+            r.q = order.map(|j| pv[j].q);
+            r.uv = vi.map(|i| mesh.uvs[i]);
+            r.normal = vi.map(|i| mesh.normals[i]);
+            r.pos = vi.map(|i| mesh.positions[i]);
+            // Every edge of an unclipped triangle is the mesh's.
+            r.edges = 0b111;
+            out.push(r);
+        }
+        Ok(())
+    }
+
+    /// Triangle `k`, which some clip plane cuts: Sutherland-Hodgman against each plane, the
+    /// polygon cut into a fan.
+    fn clipped(&self, k: usize, t: &[u32; 3], out: &mut Vec<RasterTri>) -> Result<()> {
+        let mut poly: Vec<ClipVertex> = t.iter().map(|&i| self.clip_vertex(i as usize)).collect();
+        for j in 0..6 {
+            poly = clip_polygon(poly, |c| self.planes.d(j, c));
+        }
+        if poly.len() < 3 {
+            return Ok(());
+        }
+        for v in &poly {
+            let moved = screen_uncertainty(&v.c, v.err, self.planes.ax, self.planes.ay);
+            if moved > self.ss as f64 / ONE as f64 {
+                return Err(self.too_large(k, t, moved));
+            }
+        }
+        let screen: Vec<([i32; 2], f64, f64, [f64; 8])> = poly
+            .iter()
+            .map(|v| {
+                let (xy, z, iw) = self.screen(&v.c);
+                (xy, z, iw, v.a)
+            })
+            .collect();
+        // Which edges of each fan triangle (0, i, i + 1) are the polygon's own.
+        let m = screen.len();
+        for i in 1..m - 1 {
+            let mut tri = [screen[0], screen[i], screen[i + 1]];
+            let mut edges = [
+                i == 1 && poly[0].edge,
+                poly[i].edge,
+                i + 1 == m - 1 && poly[m - 1].edge,
+            ];
+            let a = area([tri[0].0, tri[1].0, tri[2].0]);
+            if a == 0 || self.culled(a) {
+                continue;
+            }
+            if a < 0 {
+                // (0, 2, 1): edges 0 -> 2, 2 -> 1, 1 -> 0.
+                tri.swap(1, 2);
+                edges = [edges[2], edges[1], edges[0]];
+            }
+            let v = tri.map(|t| t.0);
+            if let Some(mut r) = record(v, tri.map(|t| t.1), k as u32, self.scene) {
+                let f = |x: f64| x as f32;
+                r.q = tri.map(|t| f(t.2));
+                r.uv = tri.map(|t| [f(t.3[0]), f(t.3[1])]);
+                r.normal = tri.map(|t| [f(t.3[2]), f(t.3[3]), f(t.3[4])]);
+                r.pos = tri.map(|t| [f(t.3[5]), f(t.3[6]), f(t.3[7])]);
+                r.edges = edges
+                    .iter()
+                    .enumerate()
+                    .map(|(e, &on)| u32::from(on) << e)
+                    .sum();
+                out.push(r);
+            }
+        }
+        Ok(())
+    }
+
+    /// The records of triangles `first..first + tris.len()`, in order; the first refusal
+    /// among them.
+    fn triangles(
+        &self,
+        first: usize,
+        tris: &[[u32; 3]],
+        pv: &[Projected],
+    ) -> Result<Vec<RasterTri>> {
+        // At most one record per unclipped triangle, the common case.
+        let mut out = Vec::with_capacity(tris.len());
+        for (j, t) in tris.iter().enumerate() {
+            let k = first + j;
+            let v = t.map(|i| &pv[i as usize]);
+            if v.iter().all(|v| v.inside) {
+                self.unclipped(k, t, v, &mut out)?;
+            } else {
+                self.clipped(k, t, &mut out)?;
+            }
+        }
+        Ok(out)
+    }
+}
+
+/// Fewest triangles (or vertices) a setup thread is given: below this a thread costs more to
+/// start (tens of microseconds) than its share of the work.
+const MIN_PER_THREAD: usize = 8192;
+
 /// Projects, clips, snaps and culls `mesh` for `scene`: the records both backends rasterize,
 /// in triangle order (pieces of one clipped triangle consecutive). Triangles wholly off
 /// screen, degenerate after snapping, or culled produce none. A triangle whose coordinates are
 /// so large that the f64 clipping cannot place one of its screen vertices to the 1/256-pixel
 /// snapping step ([`clip_polygon`]'s error bound through the division by `w`: at 1e20 the
 /// near plane's vertices are off by thousands of pixels) is refused, by triangle and
-/// coordinate.
+/// coordinate (the first such triangle in mesh order).
+///
+/// Each mesh vertex is projected once; a triangle none of whose vertices any clip plane cuts
+/// (nearly all) is set up from those, and only the rest go through the clipper. The work is
+/// split over the available cores in contiguous runs of triangles, concatenated in order: the
+/// records are the same, bit for bit and in the same order, on any number of threads.
 pub fn setup(mesh: &Mesh, scene: &Scene) -> Result<Vec<RasterTri>> {
     setup_with_bits(mesh, scene, SUBPIXEL_BITS)
 }
@@ -713,6 +1046,19 @@ pub fn setup(mesh: &Mesh, scene: &Scene) -> Result<Vec<RasterTri>> {
 /// its coverage and ids can be held to the reference's bit for bit (SwiftShader has 4 bits).
 /// At 8 bits this is [`setup`].
 pub fn setup_with_bits(mesh: &Mesh, scene: &Scene, bits: u32) -> Result<Vec<RasterTri>> {
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+    setup_threads(mesh, scene, bits, threads, MIN_PER_THREAD)
+}
+
+/// [`setup_with_bits`] on at most `threads` threads, each given at least `min_per_thread`
+/// triangles (and vertices).
+fn setup_threads(
+    mesh: &Mesh,
+    scene: &Scene,
+    bits: u32,
+    threads: usize,
+    min_per_thread: usize,
+) -> Result<Vec<RasterTri>> {
     mesh.validate()?;
     check_attributes(mesh)?;
     scene.validate()?;
@@ -722,114 +1068,68 @@ pub fn setup_with_bits(mesh: &Mesh, scene: &Scene, bits: u32) -> Result<Vec<Rast
         scene.frame()?
     };
     let [ax, bx, ay, by] = viewport(scene);
-    let ss = scene.supersample;
-    let (w, h) = (scene.width as f64, scene.height as f64);
-    let mut out = Vec::new();
-    for (k, t) in mesh.indices.iter().enumerate() {
-        let poly: Vec<ClipVertex> = t
-            .iter()
-            .map(|&i| {
-                let i = i as usize;
-                let p = mesh.positions[i].map(|c| c as f64);
-                let (n, uv) = (mesh.normals[i], mesh.uvs[i]);
-                ClipVertex {
-                    c: to_clip(scene, &frame, p),
-                    edge: true,
-                    err: to_clip_err(scene, p),
-                    a: [
-                        uv[0] as f64,
-                        uv[1] as f64,
-                        n[0] as f64,
-                        n[1] as f64,
-                        n[2] as f64,
-                        p[0],
-                        p[1],
-                        p[2],
-                    ],
-                }
+    let ctx = SetupCtx {
+        mesh,
+        scene,
+        proj: Projector::new(scene, frame),
+        planes: Planes {
+            ax,
+            bx,
+            ay,
+            by,
+            w: scene.width as f64,
+            h: scene.height as f64,
+        },
+        ss: scene.supersample,
+        bits,
+    };
+    let split = |n: usize| {
+        let t = threads.min(n / min_per_thread.max(1)).max(1);
+        n.div_ceil(t).max(1)
+    };
+    let nv = mesh.positions.len();
+    let mut pv = vec![Projected::default(); nv];
+    let chunk = split(nv);
+    let project = |c: usize, part: &mut [Projected]| {
+        for (j, p) in part.iter_mut().enumerate() {
+            *p = ctx.project(c * chunk + j);
+        }
+    };
+    if chunk >= nv {
+        project(0, &mut pv);
+    } else {
+        std::thread::scope(|s| {
+            for (c, part) in pv.chunks_mut(chunk).enumerate() {
+                s.spawn(move || project(c, part));
+            }
+        });
+    }
+    let chunk = split(mesh.indices.len());
+    if chunk >= mesh.indices.len() {
+        return ctx.triangles(0, &mesh.indices, &pv);
+    }
+    let parts: Vec<Result<Vec<RasterTri>>> = std::thread::scope(|s| {
+        let handles: Vec<_> = mesh
+            .indices
+            .chunks(chunk)
+            .enumerate()
+            .map(|(c, tris)| {
+                let (ctx, pv) = (&ctx, &pv);
+                s.spawn(move || ctx.triangles(c * chunk, tris, pv))
             })
             .collect();
-        // Near and far first (w > 0 after them), then the guard band.
-        let mut poly = clip_polygon(poly, |c| c[2]);
-        poly = clip_polygon(poly, |c| c[3] - c[2]);
-        poly = clip_polygon(poly, |c| ax * c[0] + bx * c[3] + GUARD_PX * c[3]);
-        poly = clip_polygon(poly, |c| (w + GUARD_PX) * c[3] - (ax * c[0] + bx * c[3]));
-        poly = clip_polygon(poly, |c| ay * c[1] + by * c[3] + GUARD_PX * c[3]);
-        poly = clip_polygon(poly, |c| (h + GUARD_PX) * c[3] - (ay * c[1] + by * c[3]));
-        if poly.len() < 3 {
-            continue;
-        }
-        for v in &poly {
-            let moved = screen_uncertainty(&v.c, v.err, ax, ay);
-            if moved > ss as f64 / ONE as f64 {
-                let (i, axis, value) = t
-                    .iter()
-                    .flat_map(|&i| {
-                        let p = mesh.positions[i as usize];
-                        (0..3).map(move |a| (i, a, p[a]))
-                    })
-                    .fold(
-                        (0, 0, 0.0f32),
-                        |m, x| if x.2.abs() > m.2.abs() { x } else { m },
-                    );
-                bail!(
-                    "triangle {k} (vertices {}, {}, {}): its coordinates are too large for the \
-                     setup's f64 clipping and projection: vertex {i}'s {} = {value:e} leaves a \
-                     screen vertex uncertain by {moved:.3e} pixels, more than the 1/256-pixel \
-                     snapping step; scale the mesh down or bring it nearer the origin",
-                    t[0],
-                    t[1],
-                    t[2],
-                    ["x", "y", "z"][axis],
-                );
-            }
-        }
-        let lo = -GUARD_PX * ONE as f64;
-        let screen: Vec<([i32; 2], f64, f64, [f64; 8])> = poly
-            .iter()
-            .map(|v| {
-                let iw = 1.0 / v.c[3];
-                let x = snap_scaled_bits(ax * v.c[0] * iw + bx, ss, bits)
-                    .clamp(lo as i64, ((w + GUARD_PX) * ONE as f64) as i64);
-                let y = snap_scaled_bits(ay * v.c[1] * iw + by, ss, bits)
-                    .clamp(lo as i64, ((h + GUARD_PX) * ONE as f64) as i64);
-                ([x as i32, y as i32], (v.c[2] * iw).clamp(0.0, 1.0), iw, v.a)
-            })
-            .collect();
-        // Which edges of each fan triangle (0, i, i + 1) are the polygon's own.
-        let on_mesh: Vec<bool> = poly.iter().map(|v| v.edge).collect();
-        let m = screen.len();
-        for i in 1..m - 1 {
-            let mut tri = [screen[0], screen[i], screen[i + 1]];
-            let mut edges = [
-                i == 1 && on_mesh[0],
-                on_mesh[i],
-                i + 1 == m - 1 && on_mesh[m - 1],
-            ];
-            let a = area([tri[0].0, tri[1].0, tri[2].0]);
-            if a == 0 {
-                continue;
-            }
-            let front = a < 0;
-            match scene.cull {
-                Cull::Back if !front => continue,
-                Cull::Front if front => continue,
-                _ => {}
-            }
-            if a < 0 {
-                // (0, 2, 1): edges 0 -> 2, 2 -> 1, 1 -> 0.
-                tri.swap(1, 2);
-                edges = [edges[2], edges[1], edges[0]];
-            }
-            if let Some(mut r) = record(&tri, k as u32, scene) {
-                r.edges = edges
-                    .iter()
-                    .enumerate()
-                    .map(|(e, &on)| u32::from(on) << e)
-                    .sum();
-                out.push(r);
-            }
-        }
+        handles
+            .into_iter()
+            .map(|h| h.join().unwrap_or_else(|e| std::panic::resume_unwind(e)))
+            .collect()
+    });
+    // Runs in mesh order: the first refusal is the first triangle's.
+    let mut parts = parts.into_iter();
+    let mut out = parts.next().transpose()?.unwrap_or_default();
+    let rest: Vec<Vec<RasterTri>> = parts.collect::<Result<_>>()?;
+    out.reserve_exact(rest.iter().map(Vec::len).sum());
+    for p in rest {
+        out.extend_from_slice(&p);
     }
     Ok(out)
 }
@@ -851,10 +1151,10 @@ pub fn check_attributes(mesh: &Mesh) -> Result<()> {
     Ok(())
 }
 
-/// The record of one positively oriented snapped triangle, or `None` when its bounding box
-/// misses the screen.
-fn record(tri: &[([i32; 2], f64, f64, [f64; 8]); 3], k: u32, scene: &Scene) -> Option<RasterTri> {
-    let v = [tri[0].0, tri[1].0, tri[2].0];
+/// The geometry of one positively oriented snapped triangle (vertices `v`, depths `z`): its
+/// bounding box and depth plane, attributes zero and edges all set; `None` when its bounding
+/// box misses the screen.
+fn record(v: [[i32; 2]; 3], z: [f64; 3], k: u32, scene: &Scene) -> Option<RasterTri> {
     // Pixels whose centre px * 256 + 128 lies in [min, max].
     let lo = |m: i32| {
         (m as i64 - ONE / 2).div_euclid(ONE) + i64::from((m as i64 - ONE / 2).rem_euclid(ONE) != 0)
@@ -872,19 +1172,19 @@ fn record(tri: &[([i32; 2], f64, f64, [f64; 8]); 3], k: u32, scene: &Scene) -> O
     let a = area(v) as f64;
     let (dx1, dy1) = ((v[1][0] - v[0][0]) as f64, (v[1][1] - v[0][1]) as f64);
     let (dx2, dy2) = ((v[2][0] - v[0][0]) as f64, (v[2][1] - v[0][1]) as f64);
-    let (dz1, dz2) = (tri[1].1 - tri[0].1, tri[2].1 - tri[0].1);
+    let (dz1, dz2) = (z[1] - z[0], z[2] - z[0]);
     let zdx = (dz1 * dy2 - dz2 * dy1) / a;
     let zdy = (dz2 * dx1 - dz1 * dx2) / a;
     let f = |x: f64| x as f32;
     Some(RasterTri {
         v,
         bbox: [x0 as i32, y0 as i32, x1 as i32, y1 as i32],
-        zplane: [f(tri[0].1), f(zdx), f(zdy)],
+        zplane: [f(z[0]), f(zdx), f(zdy)],
         id: k,
-        q: tri.map(|t| f(t.2)),
-        uv: tri.map(|t| [f(t.3[0]), f(t.3[1])]),
-        normal: tri.map(|t| [f(t.3[2]), f(t.3[3]), f(t.3[4])]),
-        pos: tri.map(|t| [f(t.3[5]), f(t.3[6]), f(t.3[7])]),
+        q: [0.0; 3],
+        uv: [[0.0; 2]; 3],
+        normal: [[0.0; 3]; 3],
+        pos: [[0.0; 3]; 3],
         edges: 0b111,
     })
 }
@@ -972,6 +1272,10 @@ fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
 }
 
 #[cfg(test)]
+#[path = "raster_setup_ref.rs"]
+mod setup_ref;
+
+#[cfg(test)]
 mod tests {
     #[test]
     fn the_clip_matrix_is_the_setups_projection_with_y_negated() {
@@ -983,7 +1287,7 @@ mod tests {
             let m = scene.clip_matrix().unwrap();
             let frame = scene.frame().unwrap();
             for p in [[0.0, 0.0, 0.0], [0.5, -0.25, 1.0], [-1.0, 0.75, -0.5]] {
-                let want = to_clip(&scene, &frame, p);
+                let want = setup_ref::to_clip(&scene, &frame, p);
                 for (i, row) in m.iter().enumerate() {
                     let got = row[0] * p[0] + row[1] * p[1] + row[2] * p[2] + row[3];
                     let want = if i == 1 { -want[i] } else { want[i] };
@@ -1197,5 +1501,156 @@ mod tests {
             }
             setup(&m, &Scene::new(64, 64)).unwrap();
         }
+    }
+
+    /// The fast setup against the one it replaced (`setup_ref`, kept verbatim): every record
+    /// bit for bit and in order, or the same refusal, on 1 to 7 threads with chunks small
+    /// enough that every scene is split (so the runs' concatenation is what is tested).
+    fn assert_same_as_before(mesh: &Mesh, scene: &Scene, what: &str) -> usize {
+        let mut n = 0;
+        for bits in [SUBPIXEL_BITS, 4] {
+            let want = setup_ref::setup_with_bits(mesh, scene, bits);
+            for (threads, min) in [(1, 1), (2, 1), (3, 5), (7, 1), (16, 1000)] {
+                let got = setup_threads(mesh, scene, bits, threads, min);
+                match (&want, &got) {
+                    (Ok(w), Ok(g)) => {
+                        assert_eq!(w.len(), g.len(), "{what}, {bits} bits, {threads} threads");
+                        let differ = w
+                            .iter()
+                            .zip(g)
+                            .position(|(a, b)| bytemuck::bytes_of(a) != bytemuck::bytes_of(b));
+                        assert_eq!(
+                            differ, None,
+                            "{what}, {bits} bits, {threads} threads: the first record that differs"
+                        );
+                        n = w.len();
+                    }
+                    (Err(w), Err(g)) => assert_eq!(w.to_string(), g.to_string(), "{what}"),
+                    _ => panic!(
+                        "{what}, {bits} bits, {threads} threads: before {:?}, now {:?}",
+                        want.as_ref().map(Vec::len).map_err(|e| e.to_string()),
+                        got.as_ref().map(Vec::len).map_err(|e| e.to_string())
+                    ),
+                }
+            }
+        }
+        n
+    }
+
+    /// A torus written as an OBJ file (positions, uvs and normals indexed separately, so the
+    /// reader splits vertices at the seams), read back by texmap's OBJ reader.
+    fn obj_torus() -> Mesh {
+        let (segs, rings) = (40, 17);
+        let mut text = String::new();
+        for i in 0..segs {
+            for j in 0..rings {
+                let (a, b) = (
+                    i as f64 / segs as f64 * std::f64::consts::TAU,
+                    j as f64 / rings as f64 * std::f64::consts::TAU,
+                );
+                let r = 1.0 + 0.35 * b.cos();
+                text += &format!(
+                    "v {} {} {}\nvn {} {} {}\n",
+                    r * a.cos(),
+                    r * a.sin(),
+                    0.35 * b.sin(),
+                    b.cos() * a.cos(),
+                    b.cos() * a.sin(),
+                    b.sin()
+                );
+            }
+        }
+        for i in 0..=segs {
+            for j in 0..=rings {
+                text += &format!(
+                    "vt {} {}\n",
+                    i as f64 / segs as f64,
+                    j as f64 / rings as f64
+                );
+            }
+        }
+        let v = |i: usize, j: usize| (i % segs) * rings + (j % rings) + 1;
+        let vt = |i: usize, j: usize| i * (rings + 1) + j + 1;
+        for i in 0..segs {
+            for j in 0..rings {
+                let c = [(i, j), (i + 1, j), (i + 1, j + 1), (i, j + 1)]
+                    .map(|(a, b)| format!("{}/{}/{}", v(a, b), vt(a, b), v(a, b)));
+                text += &format!("f {} {} {} {}\n", c[0], c[1], c[2], c[3]);
+            }
+        }
+        Mesh::parse_obj(&text).unwrap()
+    }
+
+    #[test]
+    fn the_fast_setup_is_the_old_one_bit_for_bit() {
+        let sphere = Mesh::sphere(96, 49).unwrap();
+        let mut scene = Scene::new(256, 192);
+        for cull in [Cull::None, Cull::Back, Cull::Front] {
+            scene.cull = cull;
+            assert!(assert_same_as_before(&sphere, &scene, &format!("sphere, {cull:?}")) > 0);
+        }
+        scene.cull = Cull::None;
+        let cylinder = Mesh::cylinder(200).unwrap();
+        let mut oblique = scene;
+        oblique.eye = [-2.0, 1.1, 0.7];
+        assert!(assert_same_as_before(&cylinder, &oblique, "cylinder") > 0);
+        let torus = obj_torus();
+        assert!(assert_same_as_before(&torus, &oblique, "OBJ torus") > 0);
+        let pyramid = Mesh::load_obj(std::path::Path::new(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/docs/examples/pyramid.obj"
+        )))
+        .unwrap();
+        assert!(assert_same_as_before(&pyramid, &oblique, "pyramid.obj") > 0);
+        // The eye inside the torus's ring and close to the tube, looking along it: the near
+        // plane cuts triangles, and some reach past the guard band.
+        let mut inside = scene;
+        inside.eye = [1.0, 0.0, 0.0];
+        inside.target = [1.0, 1.0, 0.05];
+        inside.near = 0.2;
+        let mut near_cut = 0;
+        for projection in [
+            Projection::Perspective(100.0),
+            Projection::Perspective(30.0),
+        ] {
+            inside.projection = projection;
+            assert!(assert_same_as_before(&torus, &inside, "torus, near plane") > 0);
+            let t = setup(&torus, &inside).unwrap();
+            near_cut += t.iter().filter(|t| t.edges != 0b111).count();
+        }
+        assert!(near_cut > 0, "no triangle was clipped");
+        // Orthographic, supersampled, and screen-space positions.
+        let mut ortho = oblique;
+        ortho.projection = Projection::Ortho(1.2);
+        ortho.supersample = 4;
+        ortho.cull = Cull::Back;
+        assert!(assert_same_as_before(&sphere, &ortho, "ortho, 4x4 samples") > 0);
+        let mut screen = Scene::new(64, 48);
+        screen.projection = Projection::Screen;
+        let mut flat = torus.clone();
+        for p in &mut flat.positions {
+            *p = [p[0] * 40.0 + 32.0, p[1] * 40.0 + 24.0, p[2] * 0.5 + 0.5];
+        }
+        assert!(assert_same_as_before(&flat, &screen, "screen") > 0);
+        // A far plane through the mesh.
+        let mut far = oblique;
+        far.far = 2.5;
+        assert!(assert_same_as_before(&sphere, &far, "far plane") > 0);
+    }
+
+    #[test]
+    fn the_fast_setup_refuses_as_the_old_one_did() {
+        // The first too-large triangle in mesh order is the one named, whichever thread
+        // reached it first.
+        let mut m = Mesh::sphere(64, 33).unwrap();
+        let n = m.positions.len();
+        for i in [n / 2, n / 3] {
+            m.positions[i] = [1e20, -1e20, 3e19];
+        }
+        assert_same_as_before(&m, &Scene::new(64, 64), "huge vertices");
+        let e = setup_threads(&m, &Scene::new(64, 64), 8, 7, 1)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("too large"), "{e}");
     }
 }
