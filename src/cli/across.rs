@@ -35,31 +35,9 @@ pub struct Target {
 /// The devices `--device` lists (`all` or a comma list), or `None` for one device. Each item
 /// must name exactly one device (bad usage otherwise, listing the devices).
 pub fn targets(ctx: &CliCtx) -> Result<Option<Vec<Target>>> {
-    use super::conformance::{parse_device_spec, DeviceSpec};
-    let spec =
-        parse_device_spec(ctx.global.device.as_deref()).map_err(|e| usage(anyhow::anyhow!(e)))?;
-    if spec == DeviceSpec::One {
+    let Some((entries, picked)) = super::conformance::picked_devices(ctx)? else {
         return Ok(None);
-    }
-    let entries = crate::gpu::Gpu::list_devices(&crate::gpu::GpuOptions {
-        device: None,
-        ..ctx.gpu_options()
-    })
-    .context("cannot list the Vulkan devices")?;
-    let mut picked: Vec<usize> = Vec::new();
-    match spec {
-        DeviceSpec::One => unreachable!("handled above"),
-        DeviceSpec::All => picked.extend(entries.iter().map(|e| e.index)),
-        DeviceSpec::List(items) => {
-            for item in items {
-                let i =
-                    crate::gpu::Gpu::match_device(&entries, &item).map_err(|e| usage(e.into()))?;
-                if !picked.contains(&i) {
-                    picked.push(i);
-                }
-            }
-        }
-    }
+    };
     if picked.len() < 2 {
         return Err(usage(anyhow::anyhow!(
             "--device {:?}: names {} device(s); holding drivers against each other needs at \

@@ -364,10 +364,13 @@ pub fn parse_device_spec(spec: Option<&str>) -> Result<DeviceSpec, String> {
     Ok(DeviceSpec::List(items))
 }
 
-/// The devices of a run over several (`None`: one device, as `--device` picks it). Each item of
-/// a list must name exactly one device (else bad usage, before anything runs); a device that
-/// texmap cannot use is still a target, so that it is reported as that device's failure.
-fn targets(ctx: &CliCtx) -> Result<Option<Vec<Target>>> {
+/// The devices `--device` lists (`all` or a comma list) as indices into the loader's list,
+/// each named once (`None`: one device, as `--device` picks it). Each item of a list must name
+/// exactly one device (else bad usage, listing the devices). Shared by the runs over several
+/// devices: `conformance` and `sample`/`volume --compare`.
+pub(super) fn picked_devices(
+    ctx: &CliCtx,
+) -> Result<Option<(Vec<crate::gpu::DeviceEntry>, Vec<usize>)>> {
     let spec = parse_device_spec(ctx.global.device.as_deref()).map_err(|e| usage(anyhow!(e)))?;
     if spec == DeviceSpec::One {
         return Ok(None);
@@ -379,7 +382,7 @@ fn targets(ctx: &CliCtx) -> Result<Option<Vec<Target>>> {
     .context("cannot list the Vulkan devices")?;
     let mut picked: Vec<usize> = Vec::new();
     match spec {
-        DeviceSpec::One => unreachable!(),
+        DeviceSpec::One => unreachable!("handled above"),
         DeviceSpec::All => picked.extend(entries.iter().map(|e| e.index)),
         DeviceSpec::List(items) => {
             for item in items {
@@ -391,6 +394,16 @@ fn targets(ctx: &CliCtx) -> Result<Option<Vec<Target>>> {
             }
         }
     }
+    Ok(Some((entries, picked)))
+}
+
+/// The devices of a run over several (`None`: one device, as `--device` picks it). Each item of
+/// a list must name exactly one device (else bad usage, before anything runs); a device that
+/// texmap cannot use is still a target, so that it is reported as that device's failure.
+fn targets(ctx: &CliCtx) -> Result<Option<Vec<Target>>> {
+    let Some((entries, picked)) = picked_devices(ctx)? else {
+        return Ok(None);
+    };
     if picked.is_empty() {
         anyhow::bail!("--device all: the Vulkan loader reports no device; tools/setup.sh installs lavapipe and SwiftShader");
     }

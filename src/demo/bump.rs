@@ -120,16 +120,6 @@ mod tests {
         let gpu = texmap::testing::gpu();
         let out = texmap::testing::temp_dir("bump-demo");
         let figs = figures(gpu, &out).unwrap();
-        assert_eq!(figs.len(), 2);
-        for f in &figs {
-            let c = f.comparison.as_ref().unwrap();
-            assert!(c.passed, "{}: {c}", f.id);
-            assert_eq!(f.panels.len(), 3, "{}", f.id);
-            for p in &f.panels {
-                assert!(out.join(&p.file).exists(), "{}", p.file);
-            }
-        }
-        std::fs::remove_dir_all(&out).ok();
-        texmap::testing::assert_no_validation_errors(gpu);
+        super::super::assert_figures_pass(gpu, &figs, 2, &out);
     }
 }

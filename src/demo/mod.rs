@@ -212,6 +212,24 @@ fn write_index(gpu: &Gpu, out: &Path, figures: &[Figure]) -> Result<()> {
     std::fs::write(&path, h).with_context(|| format!("cannot write {}", path.display()))
 }
 
+/// Test helper: `figs` are `n` figures, each passing its comparison with its three panels
+/// (GPU, CPU, mask) written under `out`; then `out` is removed and the device's validation
+/// canary read.
+#[cfg(test)]
+pub(crate) fn assert_figures_pass(gpu: &Gpu, figs: &[Figure], n: usize, out: &Path) {
+    assert_eq!(figs.len(), n);
+    for f in figs {
+        let c = f.comparison.as_ref().unwrap();
+        assert!(c.passed, "{}: {c}", f.id);
+        assert_eq!(f.panels.len(), 3, "{}", f.id);
+        for p in &f.panels {
+            assert!(out.join(&p.file).exists(), "{}", p.file);
+        }
+    }
+    std::fs::remove_dir_all(out).ok();
+    texmap::testing::assert_no_validation_errors(gpu);
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
