@@ -396,3 +396,53 @@ fn the_colour_bound_can_fail() {
     assert!(verdict(1.0), "the reference as f32 is within its own bound");
     assert!(!verdict(1.0 + 1e-4), "colours 1e-4 off must fail");
 }
+
+/// glTF `doubleSided` (the scene renderer, not COLOR_0, but on the same synthetic quad): a
+/// single-sided material (glTF's default) culls its back faces, so the quad seen from behind
+/// leaves only the background, on the GPU and the CPU alike, while the same quad marked
+/// `doubleSided` is drawn; from the front both give the same ids bit for bit. `--cull none`
+/// is the default and lets the file decide.
+#[test]
+fn single_sided_materials_cull_their_back_faces() {
+    let d = temp("sides");
+    let single = quad(&d, "single", Colour::None, false, None);
+    let double = d.join("double.gltf");
+    let json = std::fs::read_to_string(&single).unwrap();
+    let marked = json.replacen(r#""name": "m","#, r#""name": "m", "doubleSided": true,"#, 1);
+    assert_ne!(json, marked);
+    std::fs::write(&double, marked).unwrap();
+    let double = double.display().to_string();
+    let ids = |f: &str, eye: &str, backend: &str| -> Vec<u8> {
+        let out = d.join("ids.png");
+        let mut args = vec!["render", f, "--backend", backend, "--output", "id"];
+        args.extend_from_slice(&["-o", out.to_str().unwrap(), "--eye", eye]);
+        args.extend_from_slice(&VIEW[2..]);
+        run(&args);
+        image::open(&out).unwrap().to_rgba8().into_raw()
+    };
+    let (front, back) = ("0.3,-2.5,2", "0.3,2.5,-2");
+    for backend in ["gpu", "cpu"] {
+        assert_eq!(
+            ids(&single, front, backend),
+            ids(&double, front, backend),
+            "{backend}: from the front"
+        );
+        let culled = ids(&single, back, backend);
+        assert!(
+            culled.chunks(4).all(|p| p == culled[..4].as_ref()),
+            "{backend}: not culled"
+        );
+        let drawn = ids(&double, back, backend);
+        assert!(
+            drawn.chunks(4).any(|p| p != drawn[..4].as_ref()),
+            "{backend}: not drawn"
+        );
+    }
+    // Compared on both sides, from behind: the culled records agree bit for bit.
+    let out = d.join("cmp.png");
+    let mut args = vec!["render", &single, "--compare", "--eye", back];
+    args.extend_from_slice(&["-o", out.to_str().unwrap()]);
+    args.extend_from_slice(&VIEW[2..]);
+    let t = run(&args);
+    assert!(!t.contains("FAIL"), "{t}");
+}

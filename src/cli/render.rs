@@ -81,7 +81,8 @@ pub struct Args {
     /// perspective (correct) or affine (the seed's screen-linear interpolation).
     #[arg(long, default_value = "perspective")]
     pub interpolation: String,
-    /// none, back or front.
+    /// none, back or front (every triangle). For a glTF scene `none` lets each material
+    /// decide: single-sided ones (glTF's default) cull their back faces, doubleSided ones not.
     #[arg(long, default_value = "none")]
     pub cull: String,
     /// none or lambert (a directional light from the camera). Default none; for a scene file

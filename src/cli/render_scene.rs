@@ -24,7 +24,10 @@ use crate::cases::CaseResult;
 use crate::gpu::ops::raster as op;
 use crate::mesh::MeshPlan;
 use crate::params::lod::{LodParams, Mipmap, SOURCE_GRADIENTS};
-use crate::params::raster::{parse_vec3, setup, Cull, Projection, RasterParams};
+use crate::params::raster::{
+    parse_vec3, setup, setup_culled, Cull, Projection, RasterParams, RasterTri, Scene,
+    SUBPIXEL_BITS,
+};
 use crate::params::sampler::parse_border;
 use crate::reference::raster as cpu;
 use crate::scene::{Camera, SceneFile};
@@ -264,7 +267,7 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
             )));
         }
     }
-    let tris = setup(&file.mesh, &scene)
+    let tris = scene_setup(&file, &scene, args)
         .with_context(|| format!("mesh {}", args.mesh))
         .map_err(usage)?;
     log::info!(
@@ -557,4 +560,27 @@ fn load_bytes(path: &Path) -> u64 {
         }
     }
     bytes.saturating_mul(3)
+}
+
+/// The records of `file` under `scene`: with `--cull none` (the default) each triangle's
+/// material decides, as glTF says (a single-sided material's back faces are culled, a
+/// `doubleSided` one's and OBJ's are drawn); `--cull back` or `front` applies to every
+/// triangle.
+fn scene_setup(file: &SceneFile, scene: &Scene, args: &Args) -> Result<Vec<RasterTri>> {
+    let single = |m: &u32| !file.materials[*m as usize].double_sided;
+    if scene.cull != Cull::None || !file.material.iter().any(single) {
+        return setup(&file.mesh, scene);
+    }
+    let cull_of: Vec<Cull> = file
+        .material
+        .iter()
+        .map(|m| if single(m) { Cull::Back } else { Cull::None })
+        .collect();
+    log::info!(
+        "{}: back faces of single-sided materials culled ({} of {} triangles)",
+        args.mesh,
+        cull_of.iter().filter(|c| **c == Cull::Back).count(),
+        cull_of.len()
+    );
+    setup_culled(&file.mesh, scene, SUBPIXEL_BITS, &cull_of)
 }

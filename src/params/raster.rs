@@ -795,6 +795,8 @@ struct SetupCtx<'a> {
     planes: Planes,
     ss: u32,
     bits: u32,
+    /// Per mesh triangle, its culling ([`setup_culled`]); `None`: the scene's for every one.
+    cull_of: Option<&'a [Cull]>,
 }
 
 /// One mesh vertex projected once (a vertex is shared by about six triangles of a closed
@@ -890,10 +892,11 @@ impl SetupCtx<'_> {
         )
     }
 
-    /// Whether a snapped triangle of twice the signed area `a` (non-zero) is culled.
-    fn culled(&self, a: i64) -> bool {
+    /// Whether a snapped record of mesh triangle `k` with twice the signed area `a` (non-zero)
+    /// is culled.
+    fn culled(&self, k: usize, a: i64) -> bool {
         let front = a < 0;
-        match self.scene.cull {
+        match self.cull_of.map_or(self.scene.cull, |c| c[k]) {
             Cull::Back => !front,
             Cull::Front => front,
             Cull::None => false,
@@ -916,7 +919,7 @@ impl SetupCtx<'_> {
         }
         let mut order = [0, 1, 2];
         let a = area([pv[0].xy, pv[1].xy, pv[2].xy]);
-        if a == 0 || self.culled(a) {
+        if a == 0 || self.culled(k, a) {
             return Ok(());
         }
         if a < 0 {
@@ -971,7 +974,7 @@ impl SetupCtx<'_> {
                 i + 1 == m - 1 && poly[m - 1].edge,
             ];
             let a = area([tri[0].0, tri[1].0, tri[2].0]);
-            if a == 0 || self.culled(a) {
+            if a == 0 || self.culled(k, a) {
                 continue;
             }
             if a < 0 {
@@ -1047,7 +1050,27 @@ pub fn setup(mesh: &Mesh, scene: &Scene) -> Result<Vec<RasterTri>> {
 /// At 8 bits this is [`setup`].
 pub fn setup_with_bits(mesh: &Mesh, scene: &Scene, bits: u32) -> Result<Vec<RasterTri>> {
     let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
-    setup_threads(mesh, scene, bits, threads, MIN_PER_THREAD)
+    setup_threads(mesh, scene, bits, threads, MIN_PER_THREAD, None)
+}
+
+/// [`setup_with_bits`] with each mesh triangle's own culling, `cull_of[k]` for triangle `k`
+/// (`scene.cull` is not used): a glTF scene culls the back faces of its single-sided
+/// materials only. The records are those [`setup_with_bits`] makes under each triangle's
+/// mode, in the same order.
+pub fn setup_culled(
+    mesh: &Mesh,
+    scene: &Scene,
+    bits: u32,
+    cull_of: &[Cull],
+) -> Result<Vec<RasterTri>> {
+    anyhow::ensure!(
+        cull_of.len() == mesh.indices.len(),
+        "{} culling modes for {} triangles",
+        cull_of.len(),
+        mesh.indices.len()
+    );
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+    setup_threads(mesh, scene, bits, threads, MIN_PER_THREAD, Some(cull_of))
 }
 
 /// [`setup_with_bits`] on at most `threads` threads, each given at least `min_per_thread`
@@ -1058,6 +1081,7 @@ fn setup_threads(
     bits: u32,
     threads: usize,
     min_per_thread: usize,
+    cull_of: Option<&[Cull]>,
 ) -> Result<Vec<RasterTri>> {
     mesh.validate()?;
     check_attributes(mesh)?;
@@ -1082,6 +1106,7 @@ fn setup_threads(
         },
         ss: scene.supersample,
         bits,
+        cull_of,
     };
     let split = |n: usize| {
         let t = threads.min(n / min_per_thread.max(1)).max(1);
@@ -1511,7 +1536,7 @@ mod tests {
         for bits in [SUBPIXEL_BITS, 4] {
             let want = setup_ref::setup_with_bits(mesh, scene, bits);
             for (threads, min) in [(1, 1), (2, 1), (3, 5), (7, 1), (16, 1000)] {
-                let got = setup_threads(mesh, scene, bits, threads, min);
+                let got = setup_threads(mesh, scene, bits, threads, min, None);
                 match (&want, &got) {
                     (Ok(w), Ok(g)) => {
                         assert_eq!(w.len(), g.len(), "{what}, {bits} bits, {threads} threads");
@@ -1581,6 +1606,39 @@ mod tests {
         Mesh::parse_obj(&text).unwrap()
     }
 
+    /// Per-triangle culling gives, triangle by triangle, the records the scene-wide mode of
+    /// that triangle gives, in the same order; a mode list of the wrong length is refused.
+    #[test]
+    fn per_triangle_culling_is_each_triangles_own_mode() {
+        let sphere = Mesh::sphere(48, 25).unwrap();
+        let mut scene = Scene::new(128, 96);
+        scene.eye = [-2.0, 1.1, 0.7];
+        let modes = [Cull::None, Cull::Back, Cull::Front];
+        let cull_of: Vec<Cull> = (0..sphere.indices.len()).map(|k| modes[k % 3]).collect();
+        let by_mode: Vec<Vec<RasterTri>> = modes
+            .iter()
+            .map(|&c| {
+                scene.cull = c;
+                setup(&sphere, &scene).unwrap()
+            })
+            .collect();
+        let mut want: Vec<RasterTri> = by_mode
+            .iter()
+            .enumerate()
+            .flat_map(|(m, r)| r.iter().filter(move |t| t.id as usize % 3 == m).copied())
+            .collect();
+        want.sort_by_key(|t| t.id); // stable: a triangle's records keep their order
+        scene.cull = Cull::None;
+        let got = setup_culled(&sphere, &scene, SUBPIXEL_BITS, &cull_of).unwrap();
+        assert!(got.len() < by_mode[0].len() && got.len() > by_mode[1].len());
+        assert_eq!(
+            bytemuck::cast_slice::<_, u8>(&got),
+            bytemuck::cast_slice::<_, u8>(&want)
+        );
+        let e = setup_culled(&sphere, &scene, SUBPIXEL_BITS, &cull_of[1..]).unwrap_err();
+        assert!(e.to_string().contains("culling modes"), "{e}");
+    }
+
     #[test]
     fn the_fast_setup_is_the_old_one_bit_for_bit() {
         let sphere = Mesh::sphere(96, 49).unwrap();
@@ -1648,7 +1706,7 @@ mod tests {
             m.positions[i] = [1e20, -1e20, 3e19];
         }
         assert_same_as_before(&m, &Scene::new(64, 64), "huge vertices");
-        let e = setup_threads(&m, &Scene::new(64, 64), 8, 7, 1)
+        let e = setup_threads(&m, &Scene::new(64, 64), 8, 7, 1, None)
             .unwrap_err()
             .to_string();
         assert!(e.contains("too large"), "{e}");

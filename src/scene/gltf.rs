@@ -541,6 +541,7 @@ impl Builder<'_> {
         let mut out = Material::default_named(&name, Origin::UpperLeft);
         out.base_color = factor;
         out.unlit = mat.unlit();
+        out.double_sided = mat.double_sided();
         if let Some(info) = pbr.base_color_texture() {
             let tex = info.texture();
             let img = tex.source();

@@ -66,6 +66,9 @@ pub struct Material {
     /// glTF's `normalTexture` (RGBA8, linear data) and its `scale`: a tangent-space normal
     /// map perturbing the shading normal ([`crate::params::bump`]).
     pub normal_texture: Option<(Texture2D, f32)>,
+    /// Both faces drawn (glTF `doubleSided`, false by default there: back faces are culled);
+    /// OBJ has no such flag and draws both.
+    pub double_sided: bool,
 }
 
 impl Material {
@@ -84,6 +87,7 @@ impl Material {
             mipmap: Mipmap::None,
             unlit: false,
             normal_texture: None,
+            double_sided: true,
         }
     }
 }
