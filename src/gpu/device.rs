@@ -998,6 +998,124 @@ fn float_controls(fc: &vk::PhysicalDeviceFloatControlsProperties<'_>) -> FloatCo
     }
 }
 
+/// Every known feature the device has enabled, minus the caller's `disabled` list: the bits
+/// to enable and each feature's state as `texmap info` lists it.
+fn enable_features(
+    supported: &FeatureBits,
+    disabled: &[String],
+) -> (FeatureBits, Vec<FeatureState>) {
+    let mut enabled = FeatureBits::default();
+    let features = KNOWN_FEATURES
+        .iter()
+        .map(|(f, purpose)| {
+            let has = supported.has(f);
+            let on = has && !disabled.iter().any(|d| d == f);
+            if on {
+                *enabled.flag(f).expect("every known feature has a flag") = vk::TRUE;
+            }
+            FeatureState {
+                name: f.to_string(),
+                supported: has,
+                enabled: on,
+                required: REQUIRED_FEATURES.contains(f),
+                purpose: purpose.to_string(),
+            }
+        })
+        .collect();
+    (enabled, features)
+}
+
+/// Whether each of [`FORMATS_OF_INTEREST`] is a storage image with optimal tiling.
+fn storage_image_formats(
+    instance: &ash::Instance,
+    physical: vk::PhysicalDevice,
+) -> Vec<(String, bool)> {
+    FORMATS_OF_INTEREST
+        .iter()
+        .map(|(n, f)| {
+            let mut fp = vk::FormatProperties2::default();
+            // SAFETY: valid physical device and out-struct.
+            unsafe { instance.get_physical_device_format_properties2(physical, *f, &mut fp) };
+            let ok = fp
+                .format_properties
+                .optimal_tiling_features
+                .contains(vk::FormatFeatureFlags::STORAGE_IMAGE);
+            (n.to_string(), ok)
+        })
+        .collect()
+}
+
+/// The largest device-local heap's size (0 where none is marked device-local).
+fn device_local_heap_bytes(instance: &ash::Instance, physical: vk::PhysicalDevice) -> u64 {
+    // SAFETY: valid physical device of this instance.
+    let mem = unsafe { instance.get_physical_device_memory_properties(physical) };
+    mem.memory_heaps[..mem.memory_heap_count as usize]
+        .iter()
+        .filter(|h| h.flags.contains(vk::MemoryHeapFlags::DEVICE_LOCAL))
+        .map(|h| h.size)
+        .max()
+        .unwrap_or(0)
+}
+
+/// What [`describe`] reads of a Vulkan 1.2 device in one chained query each: the 1.2 driver,
+/// subgroup and float-control properties, the 1.0 properties, the 1.0-1.2 features and the
+/// queue families. The chains are cut (`p_next` null) in what is returned: their pointers named
+/// this function's locals.
+struct Queried {
+    driver: vk::PhysicalDeviceDriverProperties<'static>,
+    subgroup: vk::PhysicalDeviceSubgroupProperties<'static>,
+    fc: vk::PhysicalDeviceFloatControlsProperties<'static>,
+    props: vk::PhysicalDeviceProperties,
+    supported: FeatureBits,
+    families: Vec<vk::QueueFamilyProperties>,
+}
+
+fn query(instance: &ash::Instance, physical: vk::PhysicalDevice) -> Queried {
+    let mut driver = vk::PhysicalDeviceDriverProperties::default();
+    let mut subgroup = vk::PhysicalDeviceSubgroupProperties::default();
+    let mut fc = vk::PhysicalDeviceFloatControlsProperties::default();
+    let mut props2 = vk::PhysicalDeviceProperties2::default()
+        .push_next(&mut driver)
+        .push_next(&mut subgroup)
+        .push_next(&mut fc);
+    let mut f11 = vk::PhysicalDeviceVulkan11Features::default();
+    let mut f12 = vk::PhysicalDeviceVulkan12Features::default();
+    let mut feats2 = vk::PhysicalDeviceFeatures2::default()
+        .push_next(&mut f11)
+        .push_next(&mut f12);
+    // SAFETY: `physical` came from this instance; the out-structs are properly chained.
+    let families = unsafe {
+        instance.get_physical_device_properties2(physical, &mut props2);
+        instance.get_physical_device_features2(physical, &mut feats2);
+        instance.get_physical_device_queue_family_properties(physical)
+    };
+    let props = props2.properties;
+    let mut supported = FeatureBits {
+        core: feats2.features,
+        v11: f11,
+        v12: f12,
+    };
+    // Unchain: the copies outlive the locals their p_next pointed to.
+    supported.v11.p_next = std::ptr::null_mut();
+    supported.v12.p_next = std::ptr::null_mut();
+    let unchained = |mut q: Queried| {
+        q.driver.p_next = std::ptr::null_mut();
+        q.subgroup.p_next = std::ptr::null_mut();
+        q.fc.p_next = std::ptr::null_mut();
+        q
+    };
+    unchained(Queried {
+        driver,
+        subgroup,
+        fc,
+        props,
+        supported,
+        families,
+    })
+}
+
+/// One physical device as texmap sees it: a usable candidate with the features it enables, or
+/// refused with the reason and whatever of it could be read (so `texmap info` lists it).
 fn describe(
     instance: &ash::Instance,
     physical: vk::PhysicalDevice,
@@ -1037,33 +1155,14 @@ fn describe(
             None,
         ));
     }
-    let mut driver = vk::PhysicalDeviceDriverProperties::default();
-    let mut subgroup = vk::PhysicalDeviceSubgroupProperties::default();
-    let mut fc = vk::PhysicalDeviceFloatControlsProperties::default();
-    let mut props2 = vk::PhysicalDeviceProperties2::default()
-        .push_next(&mut driver)
-        .push_next(&mut subgroup)
-        .push_next(&mut fc);
-    let mut f11 = vk::PhysicalDeviceVulkan11Features::default();
-    let mut f12 = vk::PhysicalDeviceVulkan12Features::default();
-    let mut feats2 = vk::PhysicalDeviceFeatures2::default()
-        .push_next(&mut f11)
-        .push_next(&mut f12);
-    // SAFETY: `physical` came from this instance; the out-structs are properly chained.
-    let families = unsafe {
-        instance.get_physical_device_properties2(physical, &mut props2);
-        instance.get_physical_device_features2(physical, &mut feats2);
-        instance.get_physical_device_queue_family_properties(physical)
-    };
-    let props = props2.properties;
-    let mut supported = FeatureBits {
-        core: feats2.features,
-        v11: f11,
-        v12: f12,
-    };
-    // Unchain: the copies outlive the locals their p_next pointed to.
-    supported.v11.p_next = std::ptr::null_mut();
-    supported.v12.p_next = std::ptr::null_mut();
+    let Queried {
+        driver,
+        subgroup,
+        fc,
+        props,
+        supported,
+        families,
+    } = query(instance, physical);
     let Some(queue_family) = families
         .iter()
         .position(|f| f.queue_flags.contains(vk::QueueFlags::COMPUTE))
@@ -1078,38 +1177,8 @@ fn describe(
     // Refused after its features and limits are read, so that `texmap info` can list them.
     let refusal =
         (!missing.is_empty()).then(|| format!("missing required features {}", missing.join(", ")));
-    // Enable every known feature the device has, minus the caller's list.
-    let mut enabled = FeatureBits::default();
-    let features = KNOWN_FEATURES
-        .iter()
-        .map(|(f, purpose)| {
-            let has = supported.has(f);
-            let on = has && !disabled.iter().any(|d| d == f);
-            if on {
-                *enabled.flag(f).expect("every known feature has a flag") = vk::TRUE;
-            }
-            FeatureState {
-                name: f.to_string(),
-                supported: has,
-                enabled: on,
-                required: REQUIRED_FEATURES.contains(f),
-                purpose: purpose.to_string(),
-            }
-        })
-        .collect::<Vec<_>>();
-    let storage_image_formats = FORMATS_OF_INTEREST
-        .iter()
-        .map(|(n, f)| {
-            let mut fp = vk::FormatProperties2::default();
-            // SAFETY: valid physical device and out-struct.
-            unsafe { instance.get_physical_device_format_properties2(physical, *f, &mut fp) };
-            let ok = fp
-                .format_properties
-                .optimal_tiling_features
-                .contains(vk::FormatFeatureFlags::STORAGE_IMAGE);
-            (n.to_string(), ok)
-        })
-        .collect();
+    let (enabled, features) = enable_features(&supported, disabled);
+    let storage_image_formats = storage_image_formats(instance, physical);
     let c = c_text;
     let cv = driver.conformance_version;
     let limits = props.limits;
@@ -1125,14 +1194,7 @@ fn describe(
     } else {
         0
     };
-    // SAFETY: valid physical device of this instance.
-    let mem = unsafe { instance.get_physical_device_memory_properties(physical) };
-    let device_local_heap_bytes = mem.memory_heaps[..mem.memory_heap_count as usize]
-        .iter()
-        .filter(|h| h.flags.contains(vk::MemoryHeapFlags::DEVICE_LOCAL))
-        .map(|h| h.size)
-        .max()
-        .unwrap_or(0);
+    let device_local_heap_bytes = device_local_heap_bytes(instance, physical);
     let info = DeviceInfo {
         name: name.clone(),
         device_type: format!("{:?}", props.device_type),
