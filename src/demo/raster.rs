@@ -141,6 +141,17 @@ pub fn receding_figures(gpu: &Gpu, out: &Path) -> Result<Receding> {
 /// The rasterizer figures, each GPU, CPU and the mask of the colour check (the verdict is the
 /// first failing check of the frame, else the colour check).
 pub fn figures(gpu: &Gpu, out: &Path) -> Result<Vec<Figure>> {
+    let tables = NoiseTables::new(0);
+    let mut figures = items()?
+        .into_iter()
+        .map(|it| item_figure(gpu, out, it, &tables))
+        .collect::<Result<Vec<_>>>()?;
+    figures.extend(receding_figures(gpu, out)?.figures);
+    Ok(figures)
+}
+
+/// The figures' scenes, meshes and textures: a table, one [`Item`] a figure.
+fn items() -> Result<Vec<Item>> {
     let size = 320;
     let mut oblique = Scene::new(size, size);
     oblique.eye = [-3.2, 1.4, 1.6];
@@ -169,7 +180,7 @@ pub fn figures(gpu: &Gpu, out: &Path) -> Result<Vec<Figure>> {
         Format::Rgba8,
         bytemuck::cast_slice(&texels).to_vec(),
     )?;
-    let items = vec![
+    Ok(vec![
         Item {
             id: "raster-cylinder",
             title: "Abb. 1: a textured cylinder",
@@ -302,41 +313,36 @@ pub fn figures(gpu: &Gpu, out: &Path) -> Result<Vec<Figure>> {
             tex: white(),
             noise: Some((SolidNoise::parse("noise:marble")?, 2.5)),
         },
-    ];
-    let tables = NoiseTables::new(0);
-    let mut figures = Vec::new();
-    for it in items {
-        let mut p = params_for(&it.scene, it.mapping, it.interp);
-        p.light = it.light as u32;
-        if it.wire {
-            p.wire = 1;
-            p.wire_color = u32::from_le_bytes([255, 255, 255, 255]);
-        }
-        let shading = match &it.noise {
-            Some((solid, scale)) => {
-                p.light_dir[3] = *scale;
-                Shading::Noise {
-                    solid,
-                    tables: &tables,
-                }
-            }
-            None => Shading::Texture(Some(&it.tex)),
-        };
-        let (r, _, frame, gpu_ms) = run_scene_with(gpu, &it.mesh, &it.scene, &p, shading)?;
-        let colour = verdict(&r, it.id)?;
-        let (w, h) = (it.scene.width, it.scene.height);
-        let cpu = Field::new(w, h, 4, frame.color.iter().flatten().copied().collect());
-        figures.push(Figure {
-            id: it.id.into(),
-            title: it.title.into(),
-            caption: it.caption,
-            panels: compared_panels(out, it.id, &colour.gpu, &cpu, &colour.comparison)?,
-            comparison: Some(colour.comparison.clone()),
-            gpu_ms: Some(gpu_ms),
-        });
+    ])
+}
+
+/// One item drawn on the GPU and by the CPU reference, compared, its panels written.
+fn item_figure(gpu: &Gpu, out: &Path, it: Item, tables: &NoiseTables) -> Result<Figure> {
+    let mut p = params_for(&it.scene, it.mapping, it.interp);
+    p.light = it.light as u32;
+    if it.wire {
+        p.wire = 1;
+        p.wire_color = u32::from_le_bytes([255, 255, 255, 255]);
     }
-    figures.extend(receding_figures(gpu, out)?.figures);
-    Ok(figures)
+    let shading = match &it.noise {
+        Some((solid, scale)) => {
+            p.light_dir[3] = *scale;
+            Shading::Noise { solid, tables }
+        }
+        None => Shading::Texture(Some(&it.tex)),
+    };
+    let (r, _, frame, gpu_ms) = run_scene_with(gpu, &it.mesh, &it.scene, &p, shading)?;
+    let colour = verdict(&r, it.id)?;
+    let (w, h) = (it.scene.width, it.scene.height);
+    let cpu = Field::new(w, h, 4, frame.color.iter().flatten().copied().collect());
+    Ok(Figure {
+        id: it.id.into(),
+        title: it.title.into(),
+        caption: it.caption,
+        panels: compared_panels(out, it.id, &colour.gpu, &cpu, &colour.comparison)?,
+        comparison: Some(colour.comparison.clone()),
+        gpu_ms: Some(gpu_ms),
+    })
 }
 
 #[cfg(test)]
