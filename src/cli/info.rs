@@ -38,144 +38,10 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
     }
     let info = gpu.info();
     if args.json {
-        // Each usable device's 64-bit integer shader variant, as the text output names it.
-        let mut listed = serde_json::to_value(&devices)?;
-        for (d, e) in listed.as_array_mut().into_iter().flatten().zip(&devices) {
-            let variant = e
-                .info
-                .as_ref()
-                .filter(|_| e.refused.is_none())
-                .map(|i| variant_json(i.int64_variant()));
-            d["shader_variant"] = variant.unwrap_or(serde_json::Value::Null);
-        }
-        let mut device = serde_json::to_value(info)?;
-        device["shader_variant"] = variant_json(info.int64_variant());
-        let v = serde_json::json!({
-            "devices": listed,
-            "device": device,
-            "validation": gpu.validation_enabled(),
-            "shaders": shaders.iter().map(|(n, r, refused)| serde_json::json!({"name": n, "reflection": r, "refused": refused})).collect::<Vec<_>>(),
-        });
-        outln!("{}", serde_json::to_string_pretty(&v)?)?;
+        print_json(&devices, &gpu, &shaders)?;
     } else {
-        outln!("device               {} ({})", info.name, info.device_type)?;
-        outln!("chosen as            {}", info.rank_reason)?;
-        outln!("driver               {}", info.driver)?;
-        outln!(
-            "driver ID            {} ({})",
-            info.driver_id_name,
-            info.driver_id
-        )?;
-        outln!("api version          {}", info.api_version)?;
-        outln!("conformance version  {}", info.conformance_version)?;
-        outln!("subTexelPrecisionBits {}", info.sub_texel_precision_bits)?;
-        outln!("mipmapPrecisionBits  {}", info.mipmap_precision_bits)?;
-        outln!("subPixelPrecisionBits {}", info.sub_pixel_precision_bits)?;
-        outln!("viewportSubPixelBits {}", info.viewport_sub_pixel_bits)?;
-        outln!("maxSamplerLodBias    {}", info.max_sampler_lod_bias)?;
-        outln!(
-            "max image 2D / 3D    {} / {}",
-            info.max_image_dimension_2d,
-            info.max_image_dimension_3d
-        )?;
-        outln!(
-            "max storage buffer   {} bytes (offset alignment {})",
-            info.max_storage_buffer_range,
-            info.min_storage_buffer_offset_alignment
-        )?;
-        outln!(
-            "max uniform buffer   {} bytes (offset alignment {})",
-            info.max_uniform_buffer_range,
-            info.min_uniform_buffer_offset_alignment
-        )?;
-        outln!(
-            "push constants       {} bytes",
-            info.max_push_constants_size
-        )?;
-        outln!(
-            "shared memory        {} bytes",
-            info.max_compute_shared_memory_size
-        )?;
-        outln!(
-            "workgroup            {} invocations, size {:?}, {:?} groups",
-            info.max_compute_work_group_invocations,
-            info.max_compute_work_group_size,
-            info.max_compute_work_group_count
-        )?;
-        outln!("subgroup size        {}", info.subgroup_size)?;
-        outln!(
-            "max anisotropy       {} (device limit {})",
-            info.max_sampler_anisotropy,
-            info.max_sampler_anisotropy_limit
-        )?;
-        outln!(
-            "timestamps           {} ({} ns/tick, {} valid bits)",
-            info.timestamps,
-            info.timestamp_period_ns,
-            info.timestamp_valid_bits
-        )?;
-        let fc = &info.float_controls;
-        let widths = |b: &[bool; 3]| {
-            [16, 32, 64]
-                .iter()
-                .zip(b)
-                .filter(|(_, on)| **on)
-                .map(|(w, _)| w.to_string())
-                .collect::<Vec<_>>()
-                .join(",")
-        };
-        outln!(
-            "float controls       RTE {{{}}} RTZ {{{}}} denorm-preserve {{{}}} flush-to-zero {{{}}} \
-             signed-zero-inf-nan {{{}}}; rounding independence {}, denorm independence {}",
-            widths(&fc.rounding_mode_rte),
-            widths(&fc.rounding_mode_rtz),
-            widths(&fc.denorm_preserve),
-            widths(&fc.denorm_flush_to_zero),
-            widths(&fc.signed_zero_inf_nan_preserve),
-            fc.rounding_mode_independence,
-            fc.denorm_behavior_independence
-        )?;
-        outln!("f32 rounding         {}", fc.rounding_note)?;
-        outln!("features (+ enabled, - supported but disabled, . absent; * required):")?;
-        for f in &info.features {
-            let mark = match (f.enabled, f.supported) {
-                (true, _) => '+',
-                (false, true) => '-',
-                (false, false) => '.',
-            };
-            outln!(
-                "  {mark}{} {:<40} {}",
-                if f.required { '*' } else { ' ' },
-                f.name,
-                f.purpose
-            )?;
-        }
-        let v = info.int64_variant();
-        outln!(
-            "shader variant       INT64={} INT64_ATOMICS={} (64-bit integers and atomics where \
-             enabled, else 32-bit words: the same results)",
-            u8::from(v.int64),
-            u8::from(v.atomics)
-        )?;
-        outln!(
-            "storage image read/write without format: {} / {}",
-            info.storage_image_read_without_format,
-            info.storage_image_write_without_format
-        )?;
-        let fmts: Vec<String> = info
-            .storage_image_formats
-            .iter()
-            .map(|(f, ok)| format!("{f}:{}", if *ok { "yes" } else { "no" }))
-            .collect();
-        outln!("storage-image formats {}", fmts.join(" "))?;
-        outln!(
-            "validation layer     {}",
-            if gpu.validation_enabled() {
-                "on"
-            } else {
-                "off"
-            }
-        )?;
+        print_limits(info)?;
+        print_features(info, gpu.validation_enabled())?;
         outln!()?;
         for (name, r, refused) in &shaders {
             super::shaders::print_reflection(name, r)?;
@@ -186,6 +52,164 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
     }
     ctx.check_validation(&gpu)?;
     Ok(Outcome::Success)
+}
+
+/// A shader as `texmap info` lists it: name, reflection, and why this device refuses it.
+type ShaderRow = (String, crate::shader::Reflection, Option<String>);
+
+/// `--json`: every device (each usable one with its 64-bit shader variant), the opened device,
+/// the validation layer and the shaders.
+fn print_json(
+    devices: &[crate::gpu::DeviceEntry],
+    gpu: &crate::gpu::Gpu,
+    shaders: &[ShaderRow],
+) -> Result<()> {
+    let info = gpu.info();
+    // Each usable device's 64-bit integer shader variant, as the text output names it.
+    let mut listed = serde_json::to_value(devices)?;
+    for (d, e) in listed.as_array_mut().into_iter().flatten().zip(devices) {
+        let variant = e
+            .info
+            .as_ref()
+            .filter(|_| e.refused.is_none())
+            .map(|i| variant_json(i.int64_variant()));
+        d["shader_variant"] = variant.unwrap_or(serde_json::Value::Null);
+    }
+    let mut device = serde_json::to_value(info)?;
+    device["shader_variant"] = variant_json(info.int64_variant());
+    let v = serde_json::json!({
+        "devices": listed,
+        "device": device,
+        "validation": gpu.validation_enabled(),
+        "shaders": shaders.iter().map(|(n, r, refused)| serde_json::json!({"name": n, "reflection": r, "refused": refused})).collect::<Vec<_>>(),
+    });
+    outln!("{}", serde_json::to_string_pretty(&v)?)?;
+    Ok(())
+}
+
+/// The opened device's identity and limits, one per line.
+fn print_limits(info: &crate::gpu::DeviceInfo) -> Result<()> {
+    outln!("device               {} ({})", info.name, info.device_type)?;
+    outln!("chosen as            {}", info.rank_reason)?;
+    outln!("driver               {}", info.driver)?;
+    outln!(
+        "driver ID            {} ({})",
+        info.driver_id_name,
+        info.driver_id
+    )?;
+    outln!("api version          {}", info.api_version)?;
+    outln!("conformance version  {}", info.conformance_version)?;
+    outln!("subTexelPrecisionBits {}", info.sub_texel_precision_bits)?;
+    outln!("mipmapPrecisionBits  {}", info.mipmap_precision_bits)?;
+    outln!("subPixelPrecisionBits {}", info.sub_pixel_precision_bits)?;
+    outln!("viewportSubPixelBits {}", info.viewport_sub_pixel_bits)?;
+    outln!("maxSamplerLodBias    {}", info.max_sampler_lod_bias)?;
+    outln!(
+        "max image 2D / 3D    {} / {}",
+        info.max_image_dimension_2d,
+        info.max_image_dimension_3d
+    )?;
+    outln!(
+        "max storage buffer   {} bytes (offset alignment {})",
+        info.max_storage_buffer_range,
+        info.min_storage_buffer_offset_alignment
+    )?;
+    outln!(
+        "max uniform buffer   {} bytes (offset alignment {})",
+        info.max_uniform_buffer_range,
+        info.min_uniform_buffer_offset_alignment
+    )?;
+    outln!(
+        "push constants       {} bytes",
+        info.max_push_constants_size
+    )?;
+    outln!(
+        "shared memory        {} bytes",
+        info.max_compute_shared_memory_size
+    )?;
+    outln!(
+        "workgroup            {} invocations, size {:?}, {:?} groups",
+        info.max_compute_work_group_invocations,
+        info.max_compute_work_group_size,
+        info.max_compute_work_group_count
+    )?;
+    outln!("subgroup size        {}", info.subgroup_size)?;
+    outln!(
+        "max anisotropy       {} (device limit {})",
+        info.max_sampler_anisotropy,
+        info.max_sampler_anisotropy_limit
+    )?;
+    outln!(
+        "timestamps           {} ({} ns/tick, {} valid bits)",
+        info.timestamps,
+        info.timestamp_period_ns,
+        info.timestamp_valid_bits
+    )?;
+    Ok(())
+}
+
+/// Float controls, features, the shader variant, storage-image support and the validation
+/// layer.
+fn print_features(info: &crate::gpu::DeviceInfo, validation: bool) -> Result<()> {
+    let fc = &info.float_controls;
+    let widths = |b: &[bool; 3]| {
+        [16, 32, 64]
+            .iter()
+            .zip(b)
+            .filter(|(_, on)| **on)
+            .map(|(w, _)| w.to_string())
+            .collect::<Vec<_>>()
+            .join(",")
+    };
+    outln!(
+        "float controls       RTE {{{}}} RTZ {{{}}} denorm-preserve {{{}}} flush-to-zero {{{}}} \
+         signed-zero-inf-nan {{{}}}; rounding independence {}, denorm independence {}",
+        widths(&fc.rounding_mode_rte),
+        widths(&fc.rounding_mode_rtz),
+        widths(&fc.denorm_preserve),
+        widths(&fc.denorm_flush_to_zero),
+        widths(&fc.signed_zero_inf_nan_preserve),
+        fc.rounding_mode_independence,
+        fc.denorm_behavior_independence
+    )?;
+    outln!("f32 rounding         {}", fc.rounding_note)?;
+    outln!("features (+ enabled, - supported but disabled, . absent; * required):")?;
+    for f in &info.features {
+        let mark = match (f.enabled, f.supported) {
+            (true, _) => '+',
+            (false, true) => '-',
+            (false, false) => '.',
+        };
+        outln!(
+            "  {mark}{} {:<40} {}",
+            if f.required { '*' } else { ' ' },
+            f.name,
+            f.purpose
+        )?;
+    }
+    let v = info.int64_variant();
+    outln!(
+        "shader variant       INT64={} INT64_ATOMICS={} (64-bit integers and atomics where \
+         enabled, else 32-bit words: the same results)",
+        u8::from(v.int64),
+        u8::from(v.atomics)
+    )?;
+    outln!(
+        "storage image read/write without format: {} / {}",
+        info.storage_image_read_without_format,
+        info.storage_image_write_without_format
+    )?;
+    let fmts: Vec<String> = info
+        .storage_image_formats
+        .iter()
+        .map(|(f, ok)| format!("{f}:{}", if *ok { "yes" } else { "no" }))
+        .collect();
+    outln!("storage-image formats {}", fmts.join(" "))?;
+    outln!(
+        "validation layer     {}",
+        if validation { "on" } else { "off" }
+    )?;
+    Ok(())
 }
 
 /// A shader variant as JSON: its defines (`INT64`, `INT64_ATOMICS`, 0 or 1) and in words.
