@@ -331,21 +331,8 @@ impl Builder<'_> {
 
     fn primitive(&mut self, prim: &gltf::Primitive, m: &Mat4, name: &str) -> Result<()> {
         let mode = prim.mode();
-        if !matches!(
-            mode,
-            Mode::Triangles | Mode::TriangleStrip | Mode::TriangleFan
-        ) {
-            let mode_name = match mode {
-                Mode::Points => "POINTS",
-                Mode::Lines => "LINES",
-                Mode::LineLoop => "LINE_LOOP",
-                Mode::LineStrip => "LINE_STRIP",
-                _ => "?",
-            };
-            self.refused.push(format!(
-                "{name}: mode {mode_name} is not drawn (texmap draws triangles: TRIANGLES, \
-                 TRIANGLE_STRIP, TRIANGLE_FAN): refused"
-            ));
+        if let Some(why) = refused_mode(mode, name) {
+            self.refused.push(why);
             return Ok(());
         }
         let reader = prim.reader(|b| self.buffers.get(b.index()).map(|d| &d.0[..]));
@@ -454,6 +441,31 @@ impl Builder<'_> {
                 "vertex {i}: POSITION {p:?} is not finite"
             );
         }
+        let transform = transform.map(|t| (t.offset(), t.rotation() as f64, t.scale()));
+        let v = Vertices {
+            pos,
+            normals,
+            tangents,
+            uvs,
+            colors,
+        };
+        self.append(&v, &tris, m, transform, slot)?;
+        self.drawn += 1;
+        Ok(())
+    }
+
+    /// The primitive's triangles `tris` (indices into `v`) appended to the mesh in world space
+    /// (`m`): positions, normals by the cofactor matrix, tangents by the upper 3x3, uv through
+    /// `transform` (`KHR_texture_transform`'s offset, rotation, scale), colours, and
+    /// material `slot` per triangle.
+    fn append(
+        &mut self,
+        v: &Vertices,
+        tris: &[[u32; 3]],
+        m: &Mat4,
+        transform: Option<([f32; 2], f64, [f32; 2])>,
+        slot: u32,
+    ) -> Result<()> {
         let (nm, det) = normal_matrix(m);
         // The cofactors are the inverse transpose times det: its sign keeps normals outward.
         let sign = if det < 0.0 { -1.0 } else { 1.0 };
@@ -461,8 +473,7 @@ impl Builder<'_> {
         // determinants), so front faces stay counter-clockwise.
         let flip = det < 0.0;
         // KHR_texture_transform: uv' = T R S uv.
-        let tt = transform.map(|t| {
-            let (o, r, s) = (t.offset(), t.rotation() as f64, t.scale());
+        let tt = transform.map(|(o, r, s)| {
             let (sin, cos) = r.sin_cos();
             move |uv: [f32; 2]| {
                 let (u, v) = (uv[0] as f64 * s[0] as f64, uv[1] as f64 * s[1] as f64);
@@ -473,9 +484,9 @@ impl Builder<'_> {
             }
         });
         let mesh = &mut self.out.mesh;
-        for t in tris {
+        for &t in tris {
             let t = if flip { [t[0], t[2], t[1]] } else { t };
-            let wp = t.map(|i| transform_point(m, pos[i as usize].map(|c| c as f64)));
+            let wp = t.map(|i| transform_point(m, v.pos[i as usize].map(|c| c as f64)));
             ensure!(
                 wp.iter().flatten().all(|c| c.is_finite()),
                 "a vertex of triangle {t:?} is not finite once transformed"
@@ -485,9 +496,9 @@ impl Builder<'_> {
             for (c, &i) in t.iter().enumerate() {
                 let i = i as usize;
                 mesh.positions.push(wp[c].map(|x| x as f32));
-                let nrm = match &normals {
-                    Some(v) => {
-                        let a = v[i].map(|x| x as f64);
+                let nrm = match &v.normals {
+                    Some(ns) => {
+                        let a = ns[i].map(|x| x as f64);
                         let w =
                             [0, 1, 2].map(|r| sign * (0..3).map(|k| nm[r][k] * a[k]).sum::<f64>());
                         normalize(w).unwrap_or(flat)
@@ -495,18 +506,18 @@ impl Builder<'_> {
                     None => flat,
                 };
                 mesh.normals.push(nrm.map(|x| x as f32));
-                if let (Some(out), Some(v)) = (self.out.tangents.as_mut(), &tangents) {
+                if let (Some(out), Some(ts)) = (self.out.tangents.as_mut(), &v.tangents) {
                     // xyz as a direction (the upper 3x3), w mirrored with the transform (the
                     // bitangent w cross(N, T) flips with the cofactor-transformed normal).
-                    let t = v[i];
+                    let t = ts[i];
                     let d = transform_dir(m, [t[0], t[1], t[2]].map(|x| x as f64));
                     let d = normalize(d).unwrap_or([1.0, 0.0, 0.0]);
                     out.push([d[0] as f32, d[1] as f32, d[2] as f32, t[3] * sign as f32]);
                 }
                 if let Some(out) = self.out.colors.as_mut() {
-                    out.push(colors.as_ref().map_or([1.0; 4], |v| v[i]));
+                    out.push(v.colors.as_ref().map_or([1.0; 4], |c| c[i]));
                 }
-                let uv = uvs.as_ref().map_or([0.0; 2], |v| v[i]);
+                let uv = v.uvs.as_ref().map_or([0.0; 2], |u| u[i]);
                 mesh.uvs.push(tt.as_ref().map_or(uv, |f| f(uv)));
             }
             mesh.indices.push([base, base + 1, base + 2]);
@@ -516,7 +527,6 @@ impl Builder<'_> {
                 "more than {MAX_TRIANGLES} triangles"
             );
         }
-        self.drawn += 1;
         Ok(())
     }
 
@@ -754,4 +764,34 @@ mod sampler_tests {
             ]
         );
     }
+}
+
+/// A primitive's vertex attributes as read and checked: one element per vertex each.
+struct Vertices {
+    pos: Vec<[f32; 3]>,
+    normals: Option<Vec<[f32; 3]>>,
+    tangents: Option<Vec<[f32; 4]>>,
+    uvs: Option<Vec<[f32; 2]>>,
+    colors: Option<Vec<[f32; 4]>>,
+}
+
+/// Why a primitive of `mode` is not drawn (`None`: a triangle mode texmap draws).
+fn refused_mode(mode: Mode, name: &str) -> Option<String> {
+    if matches!(
+        mode,
+        Mode::Triangles | Mode::TriangleStrip | Mode::TriangleFan
+    ) {
+        return None;
+    }
+    let mode_name = match mode {
+        Mode::Points => "POINTS",
+        Mode::Lines => "LINES",
+        Mode::LineLoop => "LINE_LOOP",
+        Mode::LineStrip => "LINE_STRIP",
+        _ => "?",
+    };
+    Some(format!(
+        "{name}: mode {mode_name} is not drawn (texmap draws triangles: TRIANGLES, \
+         TRIANGLE_STRIP, TRIANGLE_FAN): refused"
+    ))
 }
