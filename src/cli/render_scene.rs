@@ -22,16 +22,19 @@ use super::{usage, CliCtx, Outcome};
 use crate::cases::raster::white;
 use crate::cases::CaseResult;
 use crate::gpu::ops::raster as op;
+use crate::gpu::Gpu;
 use crate::mesh::MeshPlan;
+use crate::params::bump::Bump;
 use crate::params::lod::{LodParams, Mipmap, SOURCE_GRADIENTS};
 use crate::params::raster::{
     parse_vec3, setup, setup_culled, Cull, Projection, RasterParams, RasterTri, Scene,
     SUBPIXEL_BITS,
 };
 use crate::params::sampler::parse_border;
+use crate::params::vertex_color::VertexColors;
 use crate::reference::raster as cpu;
-use crate::scene::{Camera, SceneFile};
-use crate::texture::{parse_size2, texel_bytes_of, Format};
+use crate::scene::{Camera, Material, SceneFile};
+use crate::texture::{parse_size2, texel_bytes_of, Format, Texture2D};
 
 /// The frame's height when `--size` is not given (its width follows a camera's aspect).
 const DEFAULT_HEIGHT: u32 = 512;
@@ -174,6 +177,63 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
         None,
     )?;
     let file = SceneFile::load(path)?;
+    let frame = frame(args, &file)?;
+    let (gpu, mut backends) = devices(args, ctx, &frame)?;
+    let tris = records(args, ctx, &file, &frame, gpu.as_ref(), &backends)?;
+    // Bump and normal maps: --bump/--normal-map for every material, else each material's own
+    // normalTexture; tangents from the file's TANGENT or MikkTSpace.
+    let bumps = super::render_bump::scene_bumps(args, &file, &tris, &mut backends)?;
+    let colors = scene_colors(args, &file, &tris, &mut backends)?;
+    let run = Passes {
+        args,
+        ctx,
+        file: &file,
+        frame: &frame,
+        gpu: gpu.as_ref(),
+        backends: &backends,
+        tris: &tris,
+        bumps: &bumps,
+        colors: colors.as_ref(),
+    };
+    let (composite, passes, outcome) = run.all()?;
+    let (w, h, ss) = (frame.w, frame.h, frame.ss);
+    let image = composite.context("no pass ran")?.resolved(w, h, ss);
+    outln!(
+        "{}: {} triangles, {} materials ({} drawn), camera {:?}",
+        args.mesh,
+        file.mesh.triangles(),
+        file.materials.len(),
+        passes,
+        frame.cam.name
+    )?;
+    // The textures are sRGB, so is the written image.
+    let (iw, ih) = (frame.iw, frame.ih);
+    write(&args.out, &frame.ext, &args.what, iw, ih, &image, true)?;
+    outln!("wrote {}", args.out.display())?;
+    Ok(outcome)
+}
+
+/// The frame a scene is drawn into, from the flags and the file's cameras.
+struct Frame {
+    /// The supersampling factor per axis (1, 2 or 4 for `--samples` 1, 4 or 16).
+    ss: u32,
+    /// The written file's extension (`png` or `raw`).
+    ext: String,
+    /// The written image's size.
+    iw: u32,
+    ih: u32,
+    /// The drawn (supersampled) frame's size.
+    w: u32,
+    h: u32,
+    cam: Camera,
+    scene: Scene,
+    /// `RasterParams::light` for lit materials.
+    light: u32,
+    background: [f32; 4],
+}
+
+/// The flag checks and the camera, in the order `texmap render` reports them.
+fn frame(args: &Args, file: &SceneFile) -> Result<Frame> {
     let ss = match args.samples {
         1 => 1,
         4 => 2,
@@ -210,7 +270,7 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
         }
     };
     let (w, h) = (iw.saturating_mul(ss), ih.saturating_mul(ss));
-    let cam = camera(args, &file, iw as f64 / ih as f64)?;
+    let cam = camera(args, file, iw as f64 / ih as f64)?;
     log::info!(
         "{}: camera {:?}: eye {:?}, target {:?}, up {:?}, {:?}, near {}, far {:?}",
         args.mesh,
@@ -237,7 +297,24 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
     let background = parse_border(&args.background)
         .context("--background")
         .map_err(usage)?;
-    let mut backends: Vec<&str> = super::sampler_backends(&args.backend, args.compare)?
+    Ok(Frame {
+        ss,
+        ext,
+        iw,
+        ih,
+        w,
+        h,
+        cam,
+        scene,
+        light,
+        background,
+    })
+}
+
+/// The backends that run and the device when one of them needs it, with the device's limit
+/// on a colour buffer checked.
+fn devices(args: &Args, ctx: &CliCtx, f: &Frame) -> Result<(Option<Gpu>, Vec<&'static str>)> {
+    let backends: Vec<&str> = super::sampler_backends(&args.backend, args.compare)?
         .into_iter()
         .map(super::SamplerBackend::name)
         .collect();
@@ -255,6 +332,7 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
     };
     if let (Some(g), true) = (&gpu, backends.contains(&"gpu")) {
         // The device's limits first (bad usage), then the budget, as `texmap render`.
+        let (w, h) = (f.w, f.h);
         let limit = g.info().max_storage_buffer_range as u64;
         let bytes = w as u64 * h as u64 * 16;
         if bytes > limit {
@@ -267,7 +345,20 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
             )));
         }
     }
-    let tris = scene_setup(&file, &scene, args)
+    Ok((gpu, backends))
+}
+
+/// The setup's records, then the memory plan checked against the budget and the device's
+/// limit on the record buffer.
+fn records(
+    args: &Args,
+    ctx: &CliCtx,
+    file: &SceneFile,
+    f: &Frame,
+    gpu: Option<&Gpu>,
+    backends: &[&str],
+) -> Result<Vec<RasterTri>> {
+    let tris = scene_setup(file, &f.scene, args)
         .with_context(|| format!("mesh {}", args.mesh))
         .map_err(usage)?;
     log::info!(
@@ -298,7 +389,7 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
         } else {
             0
         },
-        pixels: w as u64 * h as u64 * 2,
+        pixels: f.w as u64 * f.h as u64 * 2,
         texture: TextureBytes { texels, decode: 0 },
         lod: file.materials.iter().any(|m| m.mipmap != Mipmap::None),
         backends: backends.iter().map(|b| b.to_string()).collect(),
@@ -316,8 +407,8 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
         }),
         vertex_colors: file.colors.is_some(),
     };
-    plan.check(ctx, args, gpu.as_ref())?;
-    if let Some(g) = &gpu {
+    plan.check(ctx, args, gpu)?;
+    if let Some(g) = gpu {
         let limit = g.info().max_storage_buffer_range as u64;
         let bytes = (tris.len() as u64).saturating_mul(RECORD_BYTES);
         if bytes > limit {
@@ -331,42 +422,88 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
             )));
         }
     }
-    // Bump and normal maps: --bump/--normal-map for every material, else each material's own
-    // normalTexture; tangents from the file's TANGENT or MikkTSpace.
-    let bumps = super::render_bump::scene_bumps(args, &file, &tris, &mut backends)?;
-    let colors = scene_colors(args, &file, &tris, &mut backends)?;
-    // The material of each record's pixels: record ids are mesh triangles + 1.
-    let material_of_id = |id: u32| file.material[(id - 1) as usize] as usize;
-    let used: Vec<bool> = {
-        let mut u = vec![false; file.materials.len()];
-        for t in &tris {
-            u[file.material[t.id as usize] as usize] = true;
+    Ok(tris)
+}
+
+/// What every material's pass shares: the flags, the frame, the backends and the records
+/// with their attachments.
+struct Passes<'a> {
+    args: &'a Args,
+    ctx: &'a CliCtx,
+    file: &'a SceneFile,
+    frame: &'a Frame,
+    gpu: Option<&'a Gpu>,
+    backends: &'a [&'static str],
+    tris: &'a [RasterTri],
+    /// Each material's bump or normal map (indexed by material; shorter when none has one).
+    bumps: &'a [Option<Bump>],
+    colors: Option<&'a VertexColors>,
+}
+
+impl Passes<'_> {
+    /// One pass per material that a record has, composed by record id: the composite (not
+    /// yet resolved), the number of passes drawn and the verdicts' outcome.
+    fn all(&self) -> Result<(Option<Image>, usize, Outcome)> {
+        let file = self.file;
+        // The material of each record's pixels: record ids are mesh triangles + 1.
+        let material_of_id = |id: u32| file.material[(id - 1) as usize] as usize;
+        let used: Vec<bool> = {
+            let mut u = vec![false; file.materials.len()];
+            for t in self.tris {
+                u[file.material[t.id as usize] as usize] = true;
+            }
+            u
+        };
+        let mut composite: Option<Image> = None;
+        let mut outcome = Outcome::Success;
+        let mut passes = 0;
+        let any = used.iter().any(|&u| u);
+        for (mi, mat) in file.materials.iter().enumerate() {
+            // A material no record has draws no pixel (material 0 still runs when none is
+            // used: the background).
+            if !used[mi] && (any || mi > 0) {
+                continue;
+            }
+            passes += 1;
+            let (pass, image) = self.one(mi, mat)?;
+            if pass == Outcome::Failure {
+                outcome = Outcome::Failure;
+            }
+            let target = composite.get_or_insert_with(|| Image {
+                ids: image.ids.clone(),
+                depth: image.depth.clone(),
+                uv: image.uv.clone(),
+                normal: image.normal.clone(),
+                color: image.color.clone(),
+            });
+            // This material's pixels, times its base colour (the others keep theirs).
+            let k = mat.base_color;
+            for (i, &id) in image.ids.iter().enumerate() {
+                if id != 0 && material_of_id(id) == mi {
+                    let c = image.color[i];
+                    target.color[i] = [c[0] * k[0], c[1] * k[1], c[2] * k[2], c[3] * k[3]];
+                }
+            }
         }
-        u
-    };
-    let l = scene.light_dir();
-    let mut composite: Option<Image> = None;
-    let mut outcome = Outcome::Success;
-    let mut passes = 0;
-    let any = used.iter().any(|&u| u);
-    for (mi, mat) in file.materials.iter().enumerate() {
-        // A material no record has draws no pixel (material 0 still runs when none is used:
-        // the background).
-        if !used[mi] && (any || mi > 0) {
-            continue;
-        }
-        passes += 1;
+        Ok((composite, passes, outcome))
+    }
+
+    /// Material `mi`'s pass on every backend with its verdicts, and the frame of the first
+    /// listed backend that ran, as `texmap render` writes.
+    fn one(&self, mi: usize, mat: &Material) -> Result<(Outcome, Image)> {
+        let (args, f, backends, tris) = (self.args, self.frame, self.backends, self.tris);
         let label = format!("material {mi} ({})", mat.name);
         let white_tex = white();
         let tex = mat.texture.as_ref().unwrap_or(&white_tex);
+        let l = f.scene.light_dir();
         let params = RasterParams {
             sampler: mat.sampler,
-            width: w,
-            height: h,
+            width: f.w,
+            height: f.h,
             mapping: crate::params::raster::Mapping::Uv as u32,
             interpolation: crate::params::raster::Interpolation::Perspective as u32,
-            light: if mat.unlit { 0 } else { light },
-            background,
+            light: if mat.unlit { 0 } else { f.light },
+            background: f.background,
             light_dir: [l[0] as f32, l[1] as f32, l[2] as f32, 1.0],
             ..bytemuck::Zeroable::zeroed()
         };
@@ -385,106 +522,110 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
             },
             None => cpu::Shading::Texture(Some(tex)),
         };
-        let bump = bumps.get(mi).and_then(|b| b.as_ref());
-        let mut gpu_frame = None;
-        if let (Some(g), true) = (&gpu, backends.contains(&"gpu")) {
-            let mut gtex = match &lod {
-                Some(l) => {
-                    let mut r = CaseResult::new();
-                    let chain = crate::cases::raster::lod_chain(&mut r, g, tex, &cpu_chain)?;
-                    for chk in &r.checks {
-                        outln!("{label}: gpu: {}", chk.comparison)?;
-                        if !chk.comparison.passed {
-                            bail!("{label}: the GPU's mip chain differs from the reference's");
-                        }
-                    }
-                    op::upload_texture_lod(g, &chain, l).map_err(super::op_error)?
-                }
-                None => {
-                    crate::cases::raster::upload_shading(g, shading).map_err(super::classify)?
-                }
-            };
-            if let Some(b) = bump {
-                op::attach_bump(g, &mut gtex, b).map_err(super::op_error)?;
-            }
-            if let Some(vc) = &colors {
-                op::attach_vertex_colors(g, &mut gtex, vc).map_err(super::op_error)?;
-            }
-            let prepared = op::prepare(g, &tris, &params, &gtex)?;
-            let (raster_ms, resolve_ms) = prepared.run(g, &gtex)?;
-            let out = prepared.read(g, raster_ms, resolve_ms)?;
-            ctx.check_validation(g)?;
-            outln!(
-                "{label}: gpu: {} records, raster {:.2} ms, resolve {:.2} ms",
-                tris.len(),
-                out.raster_ms,
-                out.resolve_ms
-            )?;
-            gpu_frame = Some(out);
-        }
+        let bump = self.bumps.get(mi).and_then(|b| b.as_ref());
+        let gpu_frame = match self.gpu {
+            Some(g) if backends.contains(&"gpu") => Some(self.gpu_pass(
+                g,
+                &label,
+                &params,
+                tex,
+                lod.as_ref(),
+                &cpu_chain,
+                shading,
+                bump,
+            )?),
+            _ => None,
+        };
         let cpu_frame = super::render::cpu_frame(
-            &backends,
-            &tris,
-            (w, h),
+            backends,
+            tris,
+            (f.w, f.h),
             &params,
             shading,
             bump,
-            colors.as_ref(),
+            self.colors,
         )?;
-        let driver_frame = match &gpu {
+        let driver_frame = match self.gpu {
             Some(g) if backends.contains(&"driver") => {
                 outln!("{label}:")?;
-                run_driver(g, ctx, &tris, &params, tex, lod.as_ref(), 1, args.compare)?
+                run_driver(
+                    g,
+                    self.ctx,
+                    tris,
+                    &params,
+                    tex,
+                    lod.as_ref(),
+                    1,
+                    args.compare,
+                )?
             }
             _ => None,
         };
         let pass = super::render::verdicts(
             &format!("{label}: "),
-            gpu.as_ref(),
-            &tris,
+            self.gpu,
+            tris,
             &params,
             tex,
             shading,
             bump,
-            colors.as_ref(),
+            self.colors,
             gpu_frame.as_ref(),
             cpu_frame.as_ref(),
             driver_frame.as_ref(),
         )?;
-        if pass == Outcome::Failure {
-            outcome = Outcome::Failure;
-        }
         // The first listed backend's frame that ran, as `texmap render` writes.
-        let image = super::render::first_frame(&backends, gpu_frame, driver_frame, cpu_frame)?;
-        let target = composite.get_or_insert_with(|| Image {
-            ids: image.ids.clone(),
-            depth: image.depth.clone(),
-            uv: image.uv.clone(),
-            normal: image.normal.clone(),
-            color: image.color.clone(),
-        });
-        // This material's pixels, times its base colour (the others keep theirs).
-        let k = mat.base_color;
-        for (i, &id) in image.ids.iter().enumerate() {
-            if id != 0 && material_of_id(id) == mi {
-                let c = image.color[i];
-                target.color[i] = [c[0] * k[0], c[1] * k[1], c[2] * k[2], c[3] * k[3]];
-            }
-        }
+        let image = super::render::first_frame(backends, gpu_frame, driver_frame, cpu_frame)?;
+        Ok((pass, image))
     }
-    let image = composite.context("no pass ran")?.resolved(w, h, ss);
-    outln!(
-        "{}: {} triangles, {} materials ({} drawn), camera {:?}",
-        args.mesh,
-        file.mesh.triangles(),
-        file.materials.len(),
-        passes,
-        cam.name
-    )?;
-    // The textures are sRGB, so is the written image.
-    write(&args.out, &ext, what, iw, ih, &image, true)?;
-    outln!("wrote {}", args.out.display())?;
-    Ok(outcome)
+
+    /// The GPU's frame of one material: its texture (with the mip chain checked against the
+    /// reference's first) and the records' attachments uploaded, drawn and read back.
+    #[allow(clippy::too_many_arguments)]
+    fn gpu_pass(
+        &self,
+        g: &Gpu,
+        label: &str,
+        params: &RasterParams,
+        tex: &Texture2D,
+        lod: Option<&LodParams>,
+        cpu_chain: &[Texture2D],
+        shading: cpu::Shading,
+        bump: Option<&Bump>,
+    ) -> Result<op::RasterOutput> {
+        let tris = self.tris;
+        let mut gtex = match lod {
+            Some(l) => {
+                let mut r = CaseResult::new();
+                let chain = crate::cases::raster::lod_chain(&mut r, g, tex, cpu_chain)?;
+                for chk in &r.checks {
+                    outln!("{label}: gpu: {}", chk.comparison)?;
+                    if !chk.comparison.passed {
+                        bail!("{label}: the GPU's mip chain differs from the reference's");
+                    }
+                }
+                op::upload_texture_lod(g, &chain, l).map_err(super::op_error)?
+            }
+            None => crate::cases::raster::upload_shading(g, shading).map_err(super::classify)?,
+        };
+        if let Some(b) = bump {
+            op::attach_bump(g, &mut gtex, b).map_err(super::op_error)?;
+        }
+        if let Some(vc) = self.colors {
+            op::attach_vertex_colors(g, &mut gtex, vc).map_err(super::op_error)?;
+        }
+        let prepared = op::prepare(g, tris, params, &gtex)?;
+        let (raster_ms, resolve_ms) = prepared.run(g, &gtex)?;
+        let out = prepared.read(g, raster_ms, resolve_ms)?;
+        self.ctx.check_validation(g)?;
+        outln!(
+            "{label}: gpu: {} records, raster {:.2} ms, resolve {:.2} ms",
+            tris.len(),
+            out.raster_ms,
+            out.resolve_ms
+        )?;
+        Ok(out)
+    }
 }
 
 /// The records' vertex colours where the file has `COLOR_0` (`None` otherwise). The driver
