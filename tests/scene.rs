@@ -134,7 +134,10 @@ fn primitive_modes() {
 fn broken_files_are_refused() {
     for (f, needle) in [
         ("IndexOutOfRange/IndexOutOfRange.gltf", "out of range"),
-        ("MissingBin/BoxTextured.gltf", "cannot read"),
+        (
+            "MissingBin/BoxTextured.gltf",
+            "cannot read a file it refers to",
+        ),
         (
             "BoxWithInfinites-glTF-Binary/BoxWithInfinites.glb",
             "POSITION",
@@ -164,6 +167,16 @@ fn broken_files_are_refused() {
     let f = f.to_str().unwrap();
     let o = texmap(&["render", f, "--size", "8x8", "-o", "/tmp/x.png"]);
     assert_clean_failure(&o, f, "not valid glTF");
+    // The scene file itself missing is said so, not as a file it refers to.
+    let missing = d.join("missing.glb");
+    let missing = missing.to_str().unwrap();
+    let o = texmap(&["render", missing, "--size", "8x8", "-o", "/tmp/x.png"]);
+    assert_clean_failure(&o, missing, "cannot read it: No such file");
+    assert!(
+        !output_text(&o).contains("refers to"),
+        "{}",
+        output_text(&o)
+    );
 }
 
 /// Writes a 4x4 PNG of one colour.

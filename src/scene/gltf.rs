@@ -30,6 +30,10 @@ pub fn load(path: &Path) -> Result<SceneFile> {
     if path.is_dir() {
         bail!("{f}: is a directory, not a glTF file");
     }
+    // The file itself first: the gltf crate reports it as it reports a missing buffer or image.
+    if let Err(e) = std::fs::File::open(path) {
+        bail!("{f}: cannot read it: {e}");
+    }
     let (doc, buffers, images) = import(path).map_err(|e| anyhow!("{f}: {e}"))?;
     let scene = match doc.default_scene().or_else(|| doc.scenes().next()) {
         Some(s) => s,
