@@ -154,39 +154,18 @@ pub fn resolve(
     shading: Shading,
     bump: &Bump,
 ) -> Result<Frame> {
-    anyhow::ensure!(
-        bump.tangents.len() == 3 * tris.len(),
-        "{} tangents for {} records (three a record)",
-        bump.tangents.len(),
-        tris.len()
-    );
-    let unlit = RasterParams {
-        light: 0,
-        wire: 0,
-        ..*params
-    };
-    let mut f = cpu::resolve_with(tris, vis, &unlit, shading)?;
+    let mut f = cpu::resolve_with(tris, vis, &cpu::unlit(params), shading)?;
     let flip = flip_of(params);
-    let mode = cpu::interpolation_of(params);
-    for i in 0..f.record.len() {
-        let r = f.record[i];
-        if r == u32::MAX {
-            continue;
-        }
-        let t = &tris[r as usize];
-        let (px, py) = ((i % f.width as usize) as i32, (i / f.width as usize) as i32);
-        let wts = cpu::weights(t, px, py, mode);
-        let (tg, s) = tangent_at(bump, r as usize, wts);
+    let tangents = (bump.tangents.len(), "tangents");
+    cpu::shade_covered(&mut f, tris, params, tangents, |f, i, r, wts| {
+        let (tg, s) = tangent_at(bump, r, wts);
         let uv = f.uv[i].map(|c| c as f32);
         let n = perturb(bump, f.normal[i], tg, s, uv, flip);
         let l = cpu::lambert(params, n);
         f.normal[i] = n;
         let c = f.color[i];
         f.color[i] = [c[0] * l, c[1] * l, c[2] * l, c[3]];
-    }
-    if params.wire != 0 {
-        cpu::wireframe(tris, params, &mut f.color);
-    }
+    })?;
     Ok(f)
 }
 

@@ -540,6 +540,49 @@ pub fn resolve_with(
     Ok(f)
 }
 
+/// How the CPU twins of the resolve pass's variants (bump maps, vertex colours) change a
+/// frame after its sample and before its light: `frame` resolved with `params` unlit and
+/// without the wireframe ([`unlit`]), then `shade(frame, pixel, record, weights)` at every
+/// covered pixel, then the wireframe drawn over it as [`resolve_with`] would. `per_record`
+/// values (three a record, `what` naming them) are checked against `tris` first.
+pub fn shade_covered(
+    frame: &mut Frame,
+    tris: &[RasterTri],
+    params: &RasterParams,
+    (per_record, what): (usize, &str),
+    mut shade: impl FnMut(&mut Frame, usize, usize, [f64; 3]),
+) -> Result<()> {
+    anyhow::ensure!(
+        per_record == 3 * tris.len(),
+        "{per_record} {what} for {} records (three a record)",
+        tris.len()
+    );
+    let mode = interpolation_of(params);
+    for i in 0..frame.record.len() {
+        let r = frame.record[i];
+        if r == u32::MAX {
+            continue;
+        }
+        let w = frame.width as usize;
+        let wts = weights(&tris[r as usize], (i % w) as i32, (i / w) as i32, mode);
+        shade(frame, i, r as usize, wts);
+    }
+    if params.wire != 0 {
+        wireframe(tris, params, &mut frame.color);
+    }
+    Ok(())
+}
+
+/// `params` without the light and the wireframe: what [`shade_covered`]'s frame is resolved
+/// with.
+pub fn unlit(params: &RasterParams) -> RasterParams {
+    RasterParams {
+        light: 0,
+        wire: 0,
+        ..*params
+    }
+}
+
 /// Draws the mesh's edges in the wire colour over `color` (no depth test): every record's
 /// edges that lie on its mesh triangle's ([`RasterTri::edges`]), not those clipping adds.
 pub fn wireframe(tris: &[RasterTri], params: &RasterParams, color: &mut [[f64; 4]]) {

@@ -4,7 +4,7 @@
 //! the GPU's f32 vertex colour around this one; the colour check
 //! ([`crate::cases::raster::check_frame_colors`]) carries it through the product.
 
-use anyhow::{ensure, Result};
+use anyhow::Result;
 
 use super::raster::{self as cpu, Frame, Shading, F32_MIN_NORMAL};
 use crate::params::bump::Bump;
@@ -52,30 +52,14 @@ pub fn resolve(
     bump: Option<&Bump>,
     colors: &VertexColors,
 ) -> Result<Frame> {
-    ensure!(
-        colors.colors.len() == 3 * tris.len(),
-        "{} vertex colours for {} records (three a record)",
-        colors.colors.len(),
-        tris.len()
-    );
-    let unlit = RasterParams {
-        light: 0,
-        wire: 0,
-        ..*params
-    };
+    let unlit = cpu::unlit(params);
     let mut f = match bump {
         Some(b) => super::bump::resolve(tris, vis, &unlit, shading, b)?,
         None => cpu::resolve_with(tris, vis, &unlit, shading)?,
     };
-    let mode = cpu::interpolation_of(params);
-    for i in 0..f.record.len() {
-        let r = f.record[i];
-        if r == u32::MAX {
-            continue;
-        }
-        let t = &tris[r as usize];
-        let (px, py) = ((i % f.width as usize) as i32, (i / f.width as usize) as i32);
-        let v = color_at(colors, r as usize, cpu::weights(t, px, py, mode));
+    let per_record = (colors.colors.len(), "vertex colours");
+    cpu::shade_covered(&mut f, tris, params, per_record, |f, i, r, wts| {
+        let v = color_at(colors, r, wts);
         let l = cpu::lambert(params, f.normal[i]);
         let c = f.color[i];
         f.color[i] = [
@@ -84,10 +68,7 @@ pub fn resolve(
             c[2] * v[2] * l,
             c[3] * v[3],
         ];
-    }
-    if params.wire != 0 {
-        cpu::wireframe(tris, params, &mut f.color);
-    }
+    })?;
     Ok(f)
 }
 
