@@ -1098,20 +1098,17 @@ fn query(instance: &ash::Instance, physical: vk::PhysicalDevice) -> Queried {
     // Unchain: the copies outlive the locals their p_next pointed to.
     supported.v11.p_next = std::ptr::null_mut();
     supported.v12.p_next = std::ptr::null_mut();
-    let unchained = |mut q: Queried| {
-        q.driver.p_next = std::ptr::null_mut();
-        q.subgroup.p_next = std::ptr::null_mut();
-        q.fc.p_next = std::ptr::null_mut();
-        q
-    };
-    unchained(Queried {
+    driver.p_next = std::ptr::null_mut();
+    subgroup.p_next = std::ptr::null_mut();
+    fc.p_next = std::ptr::null_mut();
+    Queried {
         driver,
         subgroup,
         fc,
         props,
         supported,
         families,
-    })
+    }
 }
 
 /// One physical device as texmap sees it: a usable candidate with the features it enables, or
