@@ -9,12 +9,12 @@
 use anyhow::{ensure, Result};
 
 use super::{measure_interleaved, BenchOpts, BenchRow};
-use crate::cases::raster::params_for;
 use crate::gpu::ops::mip::{self as mip_op, MipOptions};
 use crate::gpu::ops::raster as raster_op;
 use crate::gpu::{Gpu, Int64Variant, INT64_FEATURES};
 use crate::mesh::Mesh;
 use crate::pair::mip::random_base;
+use crate::pair::raster::params_for;
 use crate::params::mip::full_levels;
 use crate::params::raster::{setup, Interpolation, Mapping, Scene};
 use crate::texture::{Format, Texture2D};

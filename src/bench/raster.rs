@@ -12,7 +12,7 @@
 //!   its buffers and the readback; the anchor's vertex and index upload and readback);
 //! - the compute frame with every output against the driver oracle (`raster_driver.*`: the
 //!   project's sampler, colour, id, uv and normal attachments), whose frame is compared with
-//!   the compute frame (`cases::raster::check_driver`): a failed comparison fails the benchmark;
+//!   the compute frame (`pair::raster::check_driver`): a failed comparison fails the benchmark;
 //! - probes: the compute frame's passes.
 //!
 //! Every anchor's coverage is checked against the compute frame's
@@ -24,13 +24,13 @@ use std::time::Instant;
 use anyhow::{ensure, Result};
 
 use super::{measure_interleaved, BenchOpts, BenchRow, Stats};
-use crate::cases::raster::{check_driver, params_for};
-use crate::cases::CaseResult;
+use crate::compare::checks::CaseResult;
 use crate::compare::DriverPolicy;
 use crate::gpu::ops::raster::{self as op, RasterTexture};
 use crate::gpu::ops::{raster_app, raster_driver};
 use crate::gpu::Gpu;
 use crate::mesh::Mesh;
+use crate::pair::raster::{check_driver, params_for};
 use crate::params::raster::{
     setup, setup_with_bits, Cull, Interpolation, Mapping, RasterParams, RasterTri, Scene,
 };
@@ -227,7 +227,7 @@ fn oracle_rows(
 ) -> Result<Vec<BenchRow>> {
     // The oracle's records snap to the device's sub-pixel grid (SwiftShader's 1/16), as the
     // raster cases' do, so its ids and coverage compare exactly; lavapipe's is texmap's 1/256.
-    let bits = crate::cases::raster::oracle_sub_pixel_bits(gpu);
+    let bits = crate::pair::raster::oracle_sub_pixel_bits(gpu);
     let tris = setup_with_bits(mesh, scene, bits)?;
     let compute = op::prepare(gpu, &tris, params, gtex)?;
     let colour = op::prepare_with(gpu, &tris, params, gtex, op::Outputs::Color)?;

@@ -7,12 +7,12 @@ use std::path::{Path, PathBuf};
 use anyhow::{anyhow, bail, ensure, Context, Result};
 
 use super::{usage, CliCtx, Outcome};
-use crate::cases::raster::check_driver;
-use crate::cases::raster::check_frame_with;
-use crate::cases::CaseResult;
+use crate::compare::checks::CaseResult;
 use crate::compare::DriverPolicy;
 use crate::gpu::ops::raster as op;
 use crate::mesh::{Mesh, MeshPlan};
+use crate::pair::raster::check_driver;
+use crate::pair::raster::check_frame_with;
 use crate::params::lod::{LodParams, SOURCE_GRADIENTS};
 use crate::params::raster::{
     parse_vec3, setup_with_bits, Cull, Interpolation, Mapping, Projection, RasterParams, Scene,
@@ -324,7 +324,7 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
     let solid = solid_texture(args, mapping, format)?;
     let tex = match &args.texture {
         Some(t) if solid.is_none() => Texture2D::open(t, format).map_err(usage)?,
-        _ => crate::cases::raster::white(),
+        _ => crate::pair::raster::white(),
     };
     // Across levels: the full chain's description (usage errors named by flag) and the
     // reference's box chain, which the CPU samples.
@@ -516,7 +516,7 @@ fn run_gpu(
         (Some(l), _) => {
             // The GPU's own chain from the mip op (RGBA8: checked against the CPU's).
             let mut r = CaseResult::new();
-            let chain = crate::cases::raster::lod_chain(&mut r, g, tex, cpu_chain)?;
+            let chain = crate::pair::raster::lod_chain(&mut r, g, tex, cpu_chain)?;
             for chk in &r.checks {
                 outln!("gpu: {}", chk.comparison)?;
                 if !chk.comparison.passed {
@@ -525,7 +525,7 @@ fn run_gpu(
             }
             op::upload_texture_lod(g, &chain, l).map_err(super::op_error)?
         }
-        (None, s) => crate::cases::raster::upload_shading(g, s).map_err(super::classify)?,
+        (None, s) => crate::pair::raster::upload_shading(g, s).map_err(super::classify)?,
     };
     if let Some(b) = bump {
         op::attach_bump(g, &mut gtex, b).map_err(super::op_error)?;
@@ -601,11 +601,11 @@ pub(super) fn verdicts(
     if let (Some(g), Some((c, vis))) = (gpu_frame, cpu_frame) {
         let mut r = CaseResult::new();
         match (bump, colors) {
-            (b, Some(vc)) => crate::cases::raster::check_frame_colors(
+            (b, Some(vc)) => crate::pair::raster::check_frame_colors(
                 &mut r, tris, params, shading, b, vc, g, c, vis,
             )?,
             (Some(b), None) => {
-                crate::cases::raster::check_frame_bump(&mut r, tris, params, shading, b, g, c, vis)?
+                crate::pair::raster::check_frame_bump(&mut r, tris, params, shading, b, g, c, vis)?
             }
             (None, None) => check_frame_with(&mut r, tris, params, shading, g, c, vis)?,
         }
@@ -829,7 +829,7 @@ fn setup_records(
     // device's sub-pixel grid (SwiftShader's 1/16 pixel), so the frames stay comparable
     // pixel for pixel; lavapipe's 8 bits are texmap's own.
     let bits = match gpu {
-        Some(g) if backends.contains(&"driver") => crate::cases::raster::oracle_sub_pixel_bits(g),
+        Some(g) if backends.contains(&"driver") => crate::pair::raster::oracle_sub_pixel_bits(g),
         _ => crate::params::raster::SUBPIXEL_BITS,
     };
     if bits < crate::params::raster::SUBPIXEL_BITS {

@@ -2,7 +2,7 @@
 //! map loaded ([`flags`]), the mesh's MikkTSpace tangents ([`corners`]); `render.rs` and
 //! `render_scene.rs` pass the result to the GPU op ([`crate::gpu::ops::raster::attach_bump`]),
 //! the CPU reference ([`crate::reference::bump::resolve`]) and the checks
-//! ([`crate::cases::raster::check_frame_bump`]).
+//! ([`crate::pair::raster::check_frame_bump`]).
 
 use anyhow::{anyhow, Context, Result};
 

@@ -19,11 +19,11 @@ use anyhow::{anyhow, bail, Context, Result};
 use super::render::{run_driver, write, Args, Image, RenderPlan};
 use super::render::{TextureBytes, RECORD_BYTES};
 use super::{usage, CliCtx, Outcome};
-use crate::cases::raster::white;
-use crate::cases::CaseResult;
+use crate::compare::checks::CaseResult;
 use crate::gpu::ops::raster as op;
 use crate::gpu::Gpu;
 use crate::mesh::MeshPlan;
+use crate::pair::raster::white;
 use crate::params::bump::Bump;
 use crate::params::lod::{LodParams, Mipmap, SOURCE_GRADIENTS};
 use crate::params::raster::{
@@ -597,7 +597,7 @@ impl Passes<'_> {
         let mut gtex = match lod {
             Some(l) => {
                 let mut r = CaseResult::new();
-                let chain = crate::cases::raster::lod_chain(&mut r, g, tex, cpu_chain)?;
+                let chain = crate::pair::raster::lod_chain(&mut r, g, tex, cpu_chain)?;
                 for chk in &r.checks {
                     outln!("{label}: gpu: {}", chk.comparison)?;
                     if !chk.comparison.passed {
@@ -606,7 +606,7 @@ impl Passes<'_> {
                 }
                 op::upload_texture_lod(g, &chain, l).map_err(super::op_error)?
             }
-            None => crate::cases::raster::upload_shading(g, shading).map_err(super::classify)?,
+            None => crate::pair::raster::upload_shading(g, shading).map_err(super::classify)?,
         };
         if let Some(b) = bump {
             op::attach_bump(g, &mut gtex, b).map_err(super::op_error)?;

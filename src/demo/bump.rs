@@ -7,11 +7,11 @@ use std::path::Path;
 use anyhow::{bail, Context, Result};
 
 use super::{compared_panels, Figure};
-use crate::cases::bump::{run_bump, setup_bump};
-use crate::cases::raster::{params_for, run_scene_with, white};
 use crate::compare::Field;
 use crate::gpu::Gpu;
 use crate::mesh::Mesh;
+use crate::pair::bump::{run_bump, setup_bump};
+use crate::pair::raster::{params_for, run_scene_with, white};
 use crate::params::bump::{Bump, BumpKind};
 use crate::params::raster::{Interpolation, Mapping, Scene};
 use crate::reference::raster::Shading;
@@ -82,7 +82,7 @@ fn figure(
     id: &str,
     title: &str,
     caption: String,
-    r: &crate::cases::CaseResult,
+    r: &crate::compare::checks::CaseResult,
     cpu: &[[f64; 4]],
     ms: f64,
 ) -> Result<Figure> {

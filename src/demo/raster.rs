@@ -8,13 +8,13 @@ use std::path::Path;
 use anyhow::Result;
 
 use super::{compared_panels, Figure};
-use crate::cases::raster::{
-    params_for, receding_plane, render_lod, run_scene_lod, run_scene_with, white,
-};
-use crate::cases::CaseResult;
+use crate::compare::checks::CaseResult;
 use crate::compare::Field;
 use crate::gpu::Gpu;
 use crate::mesh::Mesh;
+use crate::pair::raster::{
+    params_for, receding_plane, render_lod, run_scene_lod, run_scene_with, white,
+};
 use crate::params::lod::Mipmap;
 use crate::params::procedural::ProceduralParams;
 use crate::params::raster::{Cull, Interpolation, Mapping, Scene, SolidNoise};
@@ -42,7 +42,7 @@ struct Item {
 }
 
 /// The figure's verdict: the first failing check of the frame, else its colour check.
-fn verdict<'r>(r: &'r CaseResult, id: &str) -> Result<&'r crate::cases::Check> {
+fn verdict<'r>(r: &'r CaseResult, id: &str) -> Result<&'r crate::compare::checks::Check> {
     r.checks
         .iter()
         .find(|c| !c.comparison.passed)

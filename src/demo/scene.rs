@@ -10,9 +10,9 @@ use std::path::Path;
 use anyhow::{bail, Context, Result};
 
 use super::{compared_panels, Figure};
-use crate::cases::raster::{params_for, run_scene_lod, run_scene_with, white};
 use crate::compare::{Comparison, Field};
 use crate::gpu::Gpu;
+use crate::pair::raster::{params_for, run_scene_lod, run_scene_with, white};
 use crate::params::lod::{LodParams, Mipmap, SOURCE_GRADIENTS};
 use crate::params::raster::{Interpolation, Mapping, Scene, SolidNoise};
 use crate::reference::noise::NoiseTables;

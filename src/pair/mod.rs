@@ -2,6 +2,8 @@
 //! step of the case registry, the command line and the demo, so none of them imports another.
 //! Each feature that needs more than one op call and one reference call has a file here.
 
+pub mod bump;
 pub mod lod;
 pub mod mip;
 pub mod noise;
+pub mod raster;
