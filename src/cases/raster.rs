@@ -24,9 +24,8 @@ use crate::texture::{Format, Rng, Texture2D};
 // The runs and checks are the pair's; re-exported at the paths tests and examples name.
 pub use crate::pair::raster::{
     check_driver, check_frame, check_frame_bump, check_frame_colors, check_frame_with,
-    driver_depth_bound, driver_uv_error, far_plane_pixels, lod_chain, oracle_sub_pixel_bits,
-    params_for, plane_magnitude, receding_plane, render_lod, run_scene, run_scene_driver,
-    run_scene_lod, run_scene_with, upload_shading, white, DriverDiff,
+    far_plane_pixels, lod_chain, oracle_sub_pixel_bits, params_for, receding_plane, render_lod,
+    run_scene, run_scene_driver, run_scene_lod, run_scene_with, upload_shading, white, DriverDiff,
 };
 
 /// A mesh of screen-space triangles (positions in pixels, `z` the depth), uv from position.

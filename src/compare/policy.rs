@@ -57,10 +57,10 @@ pub struct DriverPolicy {
     /// Which policy this is, for reports.
     pub name: &'static str,
     /// Units of `u` in the driver's depth bound against the compute plane, times the plane's
-    /// magnitude over the record (`cases::raster::driver_depth_bound`).
+    /// magnitude over the record (`reference::tolerance::driver_depth_bound`).
     pub depth_ulps: f64,
     /// Units of `u` in the driver's uv bound, times each attribute plane's magnitude
-    /// (`cases::raster::driver_uv_error`).
+    /// (`reference::tolerance::driver_uv_error`).
     pub uv_ulps: f64,
     /// Units of `u` the Lambert factor of the driver's interpolated normal may be off by (its
     /// fragment stage's dot product and the product by the colour).

@@ -7,13 +7,17 @@
 //! - visibility keys, ids and depth, GLSL vs CPU: exact (the same integer coverage and the same
 //!   correctly rounded f32 depth plane);
 //! - uv, GLSL vs CPU: [`cpu::uv_bounds`] (`INTERP_ULPS` u of the largest vertex attribute,
-//!   through the mapping); normals: the interpolation bound over `|n|` plus inversesqrt;
-//!   gradients: [`cpu::grad_error`];
+//!   through the mapping); normals: [`tolerance::normal_error`]; gradients:
+//!   [`cpu::grad_error`];
 //! - colour: the reference sampler's bounds at the backend's own uv, times the Lambert factor
-//!   of its own normal within [`GLSL_LAMBERT_ULPS`] u (a driver: its policy's);
-//! - the driver against the compute frame: the bounds of [`crate::compare::DriverPolicy`]
-//!   (depth, uv and the Lambert factor; counts of a known implementation's f32 arithmetic, not
-//!   Vulkan guarantees), see [`check_driver`].
+//!   of its own normal within [`tolerance::GLSL_LAMBERT_ULPS`] u (a driver: its policy's);
+//! - the driver against the compute frame: [`tolerance::driver_depth_bound`] and
+//!   [`tolerance::driver_uv_error`] scaled by the device's [`crate::compare::DriverPolicy`]
+//!   (counts of a known implementation's f32 arithmetic, not Vulkan guarantees), see
+//!   [`check_driver`].
+//!
+//! Every bound of the rasterizer not in `reference::raster` (uv, gradients) is in
+//! [`crate::reference::tolerance`]; the per-driver numbers are `compare::DriverPolicy`'s.
 
 use anyhow::Result;
 
@@ -25,19 +29,16 @@ use crate::mesh::Mesh;
 use crate::params::lod::LodParams;
 use crate::params::raster::{
     setup, setup_with_bits, Interpolation, Mapping, Projection, RasterParams, RasterTri, Scene,
-    INTERP_ULPS, SUBPIXEL_BITS,
+    SUBPIXEL_BITS,
 };
 use crate::params::sampler::{Convention, Filter, Origin, SamplerParams, Wrap};
 use crate::reference::lod::{Freedom, LodInput, LodReference};
 use crate::reference::raster::{self as cpu, Frame, Shading};
 use crate::reference::sampler::{Precision, Reference};
+use crate::reference::tolerance::{self, driver_depth_bound, driver_uv_error};
 use crate::texture::{Format, Texture2D};
 
 const U: f64 = 1.0 / 16_777_216.0;
-
-/// Units of `u` the GLSL's Lambert factor may be off by: its dot product (5 roundings of terms
-/// at most 1) and the product by the colour (one more).
-pub const GLSL_LAMBERT_ULPS: f64 = 6.0;
 
 /// Shading parameters for a scene with `mapping`, lower-left origin (the seed's), bilinear.
 pub fn params_for(scene: &Scene, mapping: Mapping, interp: Interpolation) -> RasterParams {
@@ -214,7 +215,7 @@ fn check_frame_inner(
         &background,
         Some(&c.record),
         colors,
-        GLSL_LAMBERT_ULPS * U,
+        tolerance::GLSL_LAMBERT_ULPS * U,
         |i| c.color[i],
     )
 }
@@ -229,8 +230,6 @@ fn check_normals(
 ) -> Result<()> {
     let (w, h) = (params.width, params.height);
     let n = w as usize * h as usize;
-    // Normals: the interpolated normal's error (INTERP_ULPS u max|n_i|) grows by 1/|n| when
-    // normalised, plus inversesqrt (2 ulp) and the product (1 rounding): 6u.
     let mode = cpu::interpolation_of(params);
     let (mut nlo, mut nhi) = (Vec::with_capacity(3 * n), Vec::with_capacity(3 * n));
     for i in 0..n {
@@ -242,16 +241,7 @@ fn check_normals(
         }
         let t = &tris[rec as usize];
         let wts = cpu::weights(t, (i % w as usize) as i32, (i / w as usize) as i32, mode);
-        let m: [f64; 3] =
-            std::array::from_fn(|k| (0..3).map(|j| wts[j] * t.normal[j][k] as f64).sum());
-        let len = (m[0] * m[0] + m[1] * m[1] + m[2] * m[2]).sqrt();
-        let nmax = t
-            .normal
-            .iter()
-            .flatten()
-            .fold(0.0f64, |a, &b| a.max((b as f64).abs()));
-        let e = 2.0 * INTERP_ULPS * U * nmax * 3f64.sqrt() / len + 6.0 * U;
-        let e = if e.is_finite() { e.min(2.0) } else { 2.0 };
+        let e = tolerance::normal_error(t, wts);
         for k in 0..3 {
             nlo.push(c.normal[i][k] - e);
             nhi.push(c.normal[i][k] + e);
@@ -398,7 +388,7 @@ pub fn run_scene_lod(
 
 /// The colour of every pixel of `g` against the reference sampler's bounds at `g`'s own uv
 /// (so a texel boundary between two backends' uv's cannot flip a nearest sample), scaled by the
-/// Lambert factor of `g`'s normal within `lambert_k` (for the GLSL [`GLSL_LAMBERT_ULPS`] `u`,
+/// Lambert factor of `g`'s normal within `lambert_k` (for the GLSL [`tolerance::GLSL_LAMBERT_ULPS`] `u`,
 /// for a driver its policy's); `background` pixels hold the background, wireframe
 /// pixels `exact(i)` (integer lines in a colour exact on both sides). A solid shading is held
 /// at the reference's position of each pixel's `records` entry (its bound covers the GPU's
@@ -610,100 +600,6 @@ fn check_colour(
     Ok(())
 }
 
-/// The driver's depth bound for record `t` under `policy`: [`DriverPolicy::depth_ulps`] `u`
-/// times `|z0| + Ka Ex + Kb Ey`, where `Ka = max(|dz/dx|, (|dz1 dy2| + |dz2 dy1|) / area)` is the
-/// larger of the slope and the magnitude of the products a setup from the vertex depths
-/// cancels (`Kb` likewise), and `Ex` spans the vertices from vertex 0 and from the origin (the
-/// driver may evaluate its plane from either). Vulkan leaves the precision of depth
-/// interpolation to the implementation: the policy counts what f32 arithmetic costs.
-pub fn driver_depth_bound(t: &RasterTri, policy: &DriverPolicy) -> f64 {
-    let [z0, a, b] = t.zplane.map(|x| x as f64);
-    let d: [[f64; 2]; 3] = std::array::from_fn(|i| [0, 1].map(|k| (t.v[i][k] - t.v[0][k]) as f64));
-    let dz: [f64; 3] = std::array::from_fn(|i| a * d[i][0] + b * d[i][1]);
-    let area = t.area() as f64;
-    let ka = a
-        .abs()
-        .max(((dz[1] * d[2][1]).abs() + (dz[2] * d[1][1]).abs()) / area);
-    let kb = b
-        .abs()
-        .max(((dz[2] * d[1][0]).abs() + (dz[1] * d[2][0]).abs()) / area);
-    let span = |k: usize| {
-        (0..3)
-            .map(|i| d[i][k].abs() + (t.v[i][k] as f64).abs())
-            .fold(0.0, f64::max)
-    };
-    policy.depth_k() * (z0.abs() + ka * span(0) + kb * span(1))
-}
-
-/// The magnitude a driver's f32 plane through the vertex values `g` of record `t` rounds
-/// against: `max |g_i| + Ka Ex + Kb Ey`, `Ka = (|dg1 dy2| + |dg2 dy1|) / area` the products a
-/// setup from vertex values cancels (`Kb` likewise) and `Ex`, `Ey` the vertices' span from
-/// vertex 0 and from the origin ([`driver_depth_bound`]'s magnitude for a general plane).
-pub fn plane_magnitude(t: &RasterTri, g: [f64; 3]) -> f64 {
-    let d: [[f64; 2]; 3] = std::array::from_fn(|i| [0, 1].map(|k| (t.v[i][k] - t.v[0][k]) as f64));
-    let dg = [0.0, g[1] - g[0], g[2] - g[0]];
-    let area = t.area() as f64;
-    let ka = ((dg[1] * d[2][1]).abs() + (dg[2] * d[1][1]).abs()) / area;
-    let kb = ((dg[2] * d[1][0]).abs() + (dg[1] * d[2][0]).abs()) / area;
-    let span = |k: usize| {
-        (0..3)
-            .map(|i| d[i][k].abs() + (t.v[i][k] as f64).abs())
-            .fold(0.0, f64::max)
-    };
-    let gmax = g.iter().fold(0.0f64, |m, x| m.max(x.abs()));
-    gmax + ka * span(0) + kb * span(1)
-}
-
-/// The largest `|driver - reference|` of the mapping's `(u, v)` (before the uv scale) at pixel
-/// `(px, py)` of record `t`: each interpolated attribute within the [`DriverPolicy::uv_ulps`]
-/// bound of its perspective-correct f64 value (q_i = 1 in affine mode), carried through the
-/// mapping by [`cpu::uv_error_with`]; and the reference's position there. The driver
-/// interpolates two screen-linear planes, `P = sum b_i f_i q_i` and `Q = sum b_i q_i` (`b_i` the
-/// screen barycentrics, `q_i = 1/w_i`, 1 in affine mode), and divides: with `|dP| <= K u M_P`
-/// and `|dQ| <= K u M_Q` ([`plane_magnitude`]), `|P'/Q' - P/Q| <= (K u M_P + |f| K u M_Q) /
-/// (Q - K u M_Q)`, plus the division and the fragment stage's copy (8u of `|f|`).
-pub fn driver_uv_error(
-    policy: &DriverPolicy,
-    t: &RasterTri,
-    px: i32,
-    py: i32,
-    mode: Interpolation,
-    mapping: Mapping,
-) -> ([f64; 2], [f64; 3]) {
-    let a = t.area() as f64;
-    let b = t.edges(px, py).map(|e| e as f64 / a);
-    let q: [f64; 3] = match mode {
-        Interpolation::Perspective => t.q.map(|x| x as f64),
-        Interpolation::Affine => [1.0; 3],
-    };
-    let qq: f64 = (0..3).map(|i| b[i] * q[i]).sum();
-    let k = policy.uv_k();
-    let mq = plane_magnitude(t, q);
-    let err = |f: [f64; 3]| -> (f64, f64) {
-        let fq: [f64; 3] = std::array::from_fn(|i| f[i] * q[i]);
-        let v = (0..3).map(|i| b[i] * fq[i]).sum::<f64>() / qq;
-        let den = qq - k * mq;
-        let e = (k * plane_magnitude(t, fq) + v.abs() * k * mq) / den + 8.0 * U * v.abs();
-        (
-            v,
-            if den > 0.0 && e.is_finite() {
-                e
-            } else {
-                f64::INFINITY
-            },
-        )
-    };
-    let d_uv = [0, 1].map(|c| err(t.uv.map(|x| x[c] as f64)).1);
-    let mut pos = [0.0; 3];
-    let mut dp = 0.0f64;
-    for c in 0..3 {
-        let (v, e) = err(t.pos.map(|x| x[c] as f64));
-        pos[c] = v;
-        dp = dp.max(e);
-    }
-    (cpu::uv_error_with(mapping, pos, d_uv, dp), pos)
-}
-
 /// What the driver frame differs in from the compute frame.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct DriverDiff {
@@ -762,7 +658,7 @@ pub fn check_driver(
     // Pixels where the driver may draw or not: at the far plane.
     let mut far = vec![false; n];
     let mut eps: Vec<f64> = (0..n)
-        .map(|i| visible(i).map_or(0.0, |v| driver_depth_bound(&tris[v], policy)))
+        .map(|i| visible(i).map_or(0.0, |v| driver_depth_bound(&tris[v], policy.depth_k())))
         .collect();
     for i in 0..n {
         // The visible record's depth within its bound of 1.0: the driver may draw nothing.
@@ -773,7 +669,7 @@ pub fn check_driver(
         }
     }
     for (rec, t) in tris.iter().enumerate() {
-        let bound = driver_depth_bound(t, policy);
+        let bound = driver_depth_bound(t, policy.depth_k());
         let [x0, y0, x1, y1] = t.bbox;
         for py in y0.max(0)..=y1.min(h as i32 - 1) {
             for px in x0.max(0)..=x1.min(w as i32 - 1) {
@@ -929,7 +825,7 @@ fn check_driver_uv(
         }
         let t = &tris[(g.vis[i] & 0xffff_ffff) as usize];
         let (px, py) = ((i % w as usize) as i32, (i / w as usize) as i32);
-        let (err, pos) = driver_uv_error(policy, t, px, py, mode, mapping);
+        let (err, pos) = driver_uv_error(policy.uv_k(), t, px, py, mode, mapping);
         let wts = cpu::weights(t, px, py, mode);
         let uv: [f64; 2] =
             std::array::from_fn(|c| (0..3).map(|j| wts[j] * t.uv[j][c] as f64).sum());
