@@ -409,23 +409,8 @@ fn check_colour(
 ) -> Result<()> {
     let (w, h) = (params.width, params.height);
     let n = w as usize * h as usize;
-    let mode = cpu::interpolation_of(params);
     let white = white();
-    let tex = match shading {
-        Shading::Texture(t) => t.unwrap_or(&white),
-        _ => &white,
-    };
-    let volume = match shading {
-        Shading::Volume(v) => Some(Reference::new(v, 3, &params.sampler)?),
-        _ => None,
-    };
-    let sampler = Reference::new(tex, 2, &params.sampler)?;
-    let lod = match shading {
-        Shading::Lod { chain, lod } => Some(LodReference::new(chain, &params.sampler, lod)?),
-        _ => None,
-    };
-    let prec = Precision::f32_sampler(&params.sampler, 2);
-    let scale = params.light_dir[3] as f64;
+    let refs = ColourRefs::new(params, shading, &white)?;
     let (mut clo, mut chi, mut cref) = (Vec::new(), Vec::new(), Vec::new());
     // Wireframe pixels: integer lines in a colour exact on both sides.
     let mut wired = vec![false; n];
@@ -433,33 +418,106 @@ fn check_colour(
         cpu::wire_mask(tris, w, h, |i| wired[i] = true);
     }
     for (i, &is_wire) in wired.iter().enumerate() {
-        if is_wire {
-            let e = exact(i);
+        if is_wire || background[i] {
+            let e = if is_wire {
+                exact(i)
+            } else {
+                params.background.map(|x| x as f64)
+            };
             clo.extend(e);
             chi.extend(e);
             cref.extend(e);
             continue;
         }
-        if background[i] {
-            let b = params.background.map(|x| x as f64);
-            clo.extend(b);
-            chi.extend(b);
-            cref.extend(b);
-            continue;
-        }
+        let s = refs.sample(i, tris, params, shading, g, records)?;
+        let gn = g.normal[i];
+        let l = cpu::lambert(params, [gn[0] as f64, gn[1] as f64, gn[2] as f64]);
+        let dl = if params.light != 0 { lambert_k } else { 0.0 };
+        let vc = match colors {
+            Some(vc) => {
+                let rec = records.ok_or_else(|| anyhow::anyhow!("vertex colours: no records"))?[i];
+                Some(vertex_colour_at(tris, params, vc, rec, i))
+            }
+            None => None,
+        };
+        let (lo, hi, value) = pixel_bounds(&s, l, dl, vc);
+        clo.extend(lo);
+        chi.extend(hi);
+        cref.extend(value);
+    }
+    let cf = |d: Vec<f64>| Field::new(w, h, 4, d);
+    let (what, why) = colour_labels(what, shading, colors.is_some());
+    r.check(
+        what,
+        cf(g.color.iter().flat_map(|v| v.map(|x| x as f64)).collect()),
+        cf(cref),
+        &Tolerance::Bounds {
+            lo: cf(clo),
+            hi: cf(chi),
+            why,
+        },
+    )?;
+    Ok(())
+}
+
+/// The references a colour check samples for a shading: the image texture's (white for any
+/// other shading), the volume's and the LOD chain's where the shading has them, and the f32
+/// sampler's precision.
+struct ColourRefs<'a> {
+    sampler: Reference<'a, Texture2D>,
+    volume: Option<Reference<'a, crate::texture::Volume>>,
+    lod: Option<LodReference<'a>>,
+    prec: Precision,
+}
+
+impl<'a> ColourRefs<'a> {
+    fn new(params: &RasterParams, shading: Shading<'a>, white: &'a Texture2D) -> Result<Self> {
+        let tex = match shading {
+            Shading::Texture(t) => t.unwrap_or(white),
+            _ => white,
+        };
+        let volume = match shading {
+            Shading::Volume(v) => Some(Reference::new(v, 3, &params.sampler)?),
+            _ => None,
+        };
+        let sampler = Reference::new(tex, 2, &params.sampler)?;
+        let lod = match shading {
+            Shading::Lod { chain, lod } => Some(LodReference::new(chain, &params.sampler, lod)?),
+            _ => None,
+        };
+        Ok(Self {
+            sampler,
+            volume,
+            lod,
+            prec: Precision::f32_sampler(&params.sampler, 2),
+        })
+    }
+
+    /// The reference's sample and bounds at pixel `i` of `g` (a covered one): an image
+    /// texture at `g`'s uv, across levels at its uv and gradients, a solid one at the
+    /// reference's position of the pixel's `records` entry (its bound covers `g`'s position).
+    fn sample(
+        &self,
+        i: usize,
+        tris: &[RasterTri],
+        params: &RasterParams,
+        shading: Shading,
+        g: &RasterOutput,
+        records: Option<&[u32]>,
+    ) -> Result<crate::reference::sampler::Sample> {
         let uv = g.uv[i];
+        let scale = params.light_dir[3] as f64;
         // The solid coordinate at the reference's position and how far the GPU's may be.
         let solid_q = || -> Result<([f64; 3], f64)> {
             let rec = records.ok_or_else(|| anyhow::anyhow!("solid shading: no records"))?[i];
             let t = &tris[rec as usize];
-            let (px, py) = ((i % w as usize) as i32, (i / w as usize) as i32);
-            let wts = cpu::weights(t, px, py, mode);
+            let wts = pixel_weights(t, params, i);
             let pos: [f64; 3] =
                 std::array::from_fn(|k| (0..3).map(|j| wts[j] * t.pos[j][k] as f64).sum());
             let q = pos.map(|x| x * scale);
             Ok((q, cpu::solid_radius(t, scale, q)))
         };
-        let s = match shading {
+        Ok(match shading {
             Shading::Noise { solid, tables } => {
                 let (q, radius) = solid_q()?;
                 let (value, lo, hi) = cpu::solid_colour(solid, tables, q, radius);
@@ -482,22 +540,30 @@ fn check_colour(
                         + (radius + big * U) * 8_388_608.0,
                     ..Precision::f32_sampler(&params.sampler, 3)
                 };
-                volume
+                self.volume
                     .as_ref()
                     .ok_or_else(|| anyhow::anyhow!("solid volume: no reference"))?
                     .checked_sample(nominal, &vprec)?
             }
-            Shading::Texture(_) => sampler.checked_sample([uv[0], uv[1], 0.0], &prec)?,
+            Shading::Texture(_) => self
+                .sampler
+                .checked_sample([uv[0], uv[1], 0.0], &self.prec)?,
             Shading::Lod { .. } => {
                 // At the GPU's own uv and gradients: their error is checked apart
                 // (check_grads), and a level or texel boundary between the two cannot flip.
                 let gg = *g.grad.get(i).ok_or_else(|| {
                     anyhow::anyhow!("the GPU frame has no gradients for a LOD shading")
                 })?;
-                let s = lod
+                let s = self
+                    .lod
                     .as_ref()
                     .ok_or_else(|| anyhow::anyhow!("LOD shading: no reference"))?
-                    .sample([uv[0], uv[1]], LodInput::Grad(gg), Freedom::Glsl, &prec);
+                    .sample(
+                        [uv[0], uv[1]],
+                        LodInput::Grad(gg),
+                        Freedom::Glsl,
+                        &self.prec,
+                    );
                 crate::reference::sampler::Sample {
                     value: s.value.map(|c| c as f64),
                     lo: s.lo,
@@ -505,27 +571,53 @@ fn check_colour(
                     tap_max_abs: 1.0,
                 }
             }
+        })
+    }
+}
+
+/// The reference's interpolation weights of record `t` at pixel `i` of the frame.
+fn pixel_weights(t: &RasterTri, params: &RasterParams, i: usize) -> [f64; 3] {
+    let w = params.width as usize;
+    let mode = cpu::interpolation_of(params);
+    cpu::weights(t, (i % w) as i32, (i / w) as i32, mode)
+}
+
+/// The reference's vertex colour of record `rec` at pixel `i` and its bound
+/// ([`crate::reference::vertex_color::color_bound`]).
+fn vertex_colour_at(
+    tris: &[RasterTri],
+    params: &RasterParams,
+    vc: &crate::params::vertex_color::VertexColors,
+    rec: u32,
+    i: usize,
+) -> ([f64; 4], [f64; 4]) {
+    let wts = pixel_weights(&tris[rec as usize], params, i);
+    let v = crate::reference::vertex_color::color_at(vc, rec as usize, wts);
+    let e = crate::reference::vertex_color::color_bound(vc, rec as usize);
+    (v, e)
+}
+
+/// The bounds and the reference value of one pixel's colour: the sample `s`'s interval times
+/// the Lambert factor `l` within `dl` (RGB; alpha unlit), one rounding (`u`) of the result; with
+/// a vertex colour `vc` (its value and bound), the sample's interval times the colour's, two
+/// roundings (the products by the colour and by the factor): (1 + u)^2 - 1 = 2u + u^2.
+fn pixel_bounds(
+    s: &crate::reference::sampler::Sample,
+    l: f64,
+    dl: f64,
+    vc: Option<([f64; 4], [f64; 4])>,
+) -> ([f64; 4], [f64; 4], [f64; 4]) {
+    let (mut lo, mut hi, mut value) = ([0.0; 4], [0.0; 4], [0.0; 4]);
+    for k in 0..4 {
+        let (f_lo, f_hi) = if k < 3 {
+            ((l - dl).max(0.0), l + dl)
+        } else {
+            (1.0, 1.0)
         };
-        let gn = g.normal[i];
-        let l = cpu::lambert(params, [gn[0] as f64, gn[1] as f64, gn[2] as f64]);
-        let dl = if params.light != 0 { lambert_k } else { 0.0 };
-        if let Some(vc) = colors {
-            // The sample's interval times the vertex colour's (the reference's within its
-            // bound), times the Lambert factor's; two roundings (the products by the colour and
-            // by the factor): (1 + u)^2 - 1 = 2u + u^2 of the result.
-            let rec = records.ok_or_else(|| anyhow::anyhow!("vertex colours: no records"))?[i];
-            let t = &tris[rec as usize];
-            let (px, py) = ((i % w as usize) as i32, (i / w as usize) as i32);
-            let wts = cpu::weights(t, px, py, mode);
-            let v = crate::reference::vertex_color::color_at(vc, rec as usize, wts);
-            let e = crate::reference::vertex_color::color_bound(vc, rec as usize);
-            let widen = 2.0 * U + U * U;
-            for k in 0..4 {
-                let (f_lo, f_hi) = if k < 3 {
-                    ((l - dl).max(0.0), l + dl)
-                } else {
-                    (1.0, 1.0)
-                };
+        let f = if k < 3 { l } else { 1.0 };
+        match vc {
+            Some((v, e)) => {
+                let widen = 2.0 * U + U * U;
                 let (v_lo, v_hi) = (v[k] - e[k], v[k] + e[k]);
                 let p = [
                     s.lo[k] * v_lo,
@@ -537,28 +629,27 @@ fn check_colour(
                     p.iter().copied().fold(f64::INFINITY, f64::min),
                     p.iter().copied().fold(f64::NEG_INFINITY, f64::max),
                 );
-                let lo = (p_lo * f_lo).min(p_lo * f_hi);
-                let hi = (p_hi * f_hi).max(p_hi * f_lo);
-                clo.push(lo - widen * lo.abs());
-                chi.push(hi + widen * hi.abs());
-                cref.push(s.value[k] * v[k] * if k < 3 { l } else { 1.0 });
+                let a = (p_lo * f_lo).min(p_lo * f_hi);
+                let b = (p_hi * f_hi).max(p_hi * f_lo);
+                lo[k] = a - widen * a.abs();
+                hi[k] = b + widen * b.abs();
+                value[k] = s.value[k] * v[k] * f;
             }
-            continue;
-        }
-        for k in 0..4 {
-            let (f_lo, f_hi) = if k < 3 {
-                ((l - dl).max(0.0), l + dl)
-            } else {
-                (1.0, 1.0)
-            };
-            let lo = (s.lo[k] * f_lo).min(s.lo[k] * f_hi);
-            let hi = (s.hi[k] * f_hi).max(s.hi[k] * f_lo);
-            clo.push(lo - U * lo.abs());
-            chi.push(hi + U * hi.abs());
-            cref.push(s.value[k] * if k < 3 { l } else { 1.0 });
+            None => {
+                let a = (s.lo[k] * f_lo).min(s.lo[k] * f_hi);
+                let b = (s.hi[k] * f_hi).max(s.hi[k] * f_lo);
+                lo[k] = a - U * a.abs();
+                hi[k] = b + U * b.abs();
+                value[k] = s.value[k] * f;
+            }
         }
     }
-    let cf = |d: Vec<f64>| Field::new(w, h, 4, d);
+    (lo, hi, value)
+}
+
+/// The colour check's name and its tolerance's `why` for `shading` (`what` names the
+/// image-texture check), with vertex colours when `colors`.
+fn colour_labels<'w>(what: &'w str, shading: Shading, colors: bool) -> (&'w str, String) {
     let (what, why) = match shading {
         Shading::Texture(_) => (
             what,
@@ -580,24 +671,14 @@ fn check_colour(
             ),
         ),
     };
-    let why = match colors {
-        Some(_) => format!(
+    if colors {
+        let why = format!(
             "{why}; times the vertex colour within reference::vertex_color::color_bound \
              (INTERP_ULPS u of its corners' magnitude and spread), 2u + u^2 for the two products"
-        ),
-        None => why,
-    };
-    r.check(
-        what,
-        cf(g.color.iter().flat_map(|v| v.map(|x| x as f64)).collect()),
-        cf(cref),
-        &Tolerance::Bounds {
-            lo: cf(clo),
-            hi: cf(chi),
-            why,
-        },
-    )?;
-    Ok(())
+        );
+        return (what, why);
+    }
+    (what, why)
 }
 
 /// What the driver frame differs in from the compute frame.
@@ -649,80 +730,140 @@ pub fn check_driver(
         d.ids.len() == n && g.ids.len() == n && g.vis.len() == n,
         "driver and compute frames must both be {w}x{h}"
     );
-    let mut diff = DriverDiff::default();
-    // The records within the depth bounds of each pixel's visible one: the ids the driver may
-    // show there.
-    let visible = |i: usize| (g.vis[i] != cpu::EMPTY).then(|| (g.vis[i] & 0xffff_ffff) as usize);
-    let mut allowed: Vec<bool> = (0..n).map(|i| d.ids[i] == g.ids[i]).collect();
-    let mut ambiguous = vec![false; n];
-    // Pixels where the driver may draw or not: at the far plane.
-    let mut far = vec![false; n];
-    let mut eps: Vec<f64> = (0..n)
-        .map(|i| visible(i).map_or(0.0, |v| driver_depth_bound(&tris[v], policy.depth_k())))
-        .collect();
-    for i in 0..n {
-        // The visible record's depth within its bound of 1.0: the driver may draw nothing.
-        let best = f32::from_bits((g.vis[i] >> 32) as u32) as f64;
-        if visible(i).is_some() && best + eps[i] >= 1.0 {
-            far[i] = true;
-            allowed[i] |= d.ids[i] == 0;
+    let leeway = DriverLeeway::new(policy, tris, params, d, g);
+    check_driver_visibility(r, tris, params, d, g, &leeway, other)?;
+    let background: Vec<bool> = d.ids.iter().map(|&i| i == 0).collect();
+    check_colour(
+        r,
+        "colour: driver vs the reference sampler at the driver's uv (sampler bounds x Lambert factor)",
+        tris,
+        params,
+        Shading::Texture(Some(tex)),
+        d,
+        &background,
+        None,
+        None,
+        policy.lambert_k(),
+        |_| [f64::NAN; 4],
+    )?;
+    check_driver_uv(r, policy, tris, params, d, g)?;
+    let diff = DriverDiff::measure(d, g, &leeway);
+    r.note(format!(
+        "driver vs {other}: {} pixels differ in coverage ({} at the far plane), {} in id ({} of \
+         them depth-ambiguous); where both show the same triangle, max |uv| difference {:.3e}, \
+         max colour difference {:.3e} (the driver's interpolation, reported)",
+        diff.coverage, diff.far, diff.ids, diff.ambiguous, diff.uv_max, diff.color_max
+    ));
+    Ok(diff)
+}
+
+/// What the driver may show differently from the compute frame, per pixel: another id where
+/// the depth test is ambiguous or at the far plane (`allowed`), nothing at the far plane
+/// (`far`), and the depth bound there (`eps`: the visible record's, grown by each record the
+/// driver may show instead).
+struct DriverLeeway {
+    allowed: Vec<bool>,
+    ambiguous: Vec<bool>,
+    far: Vec<bool>,
+    eps: Vec<f64>,
+}
+
+impl DriverLeeway {
+    /// The leeway of the driver frame `d` against `g` on `tris` under `policy`.
+    fn new(
+        policy: &DriverPolicy,
+        tris: &[RasterTri],
+        params: &RasterParams,
+        d: &RasterOutput,
+        g: &RasterOutput,
+    ) -> Self {
+        let (w, h) = (params.width, params.height);
+        let n = w as usize * h as usize;
+        // The records within the depth bounds of each pixel's visible one: the ids the driver
+        // may show there.
+        let visible =
+            |i: usize| (g.vis[i] != cpu::EMPTY).then(|| (g.vis[i] & 0xffff_ffff) as usize);
+        let mut allowed: Vec<bool> = (0..n).map(|i| d.ids[i] == g.ids[i]).collect();
+        let mut ambiguous = vec![false; n];
+        // Pixels where the driver may draw or not: at the far plane.
+        let mut far = vec![false; n];
+        let mut eps: Vec<f64> = (0..n)
+            .map(|i| visible(i).map_or(0.0, |v| driver_depth_bound(&tris[v], policy.depth_k())))
+            .collect();
+        for i in 0..n {
+            // The visible record's depth within its bound of 1.0: the driver may draw nothing.
+            let best = f32::from_bits((g.vis[i] >> 32) as u32) as f64;
+            if visible(i).is_some() && best + eps[i] >= 1.0 {
+                far[i] = true;
+                allowed[i] |= d.ids[i] == 0;
+            }
         }
-    }
-    for (rec, t) in tris.iter().enumerate() {
-        let bound = driver_depth_bound(t, policy.depth_k());
-        let [x0, y0, x1, y1] = t.bbox;
-        for py in y0.max(0)..=y1.min(h as i32 - 1) {
-            for px in x0.max(0)..=x1.min(w as i32 - 1) {
-                let i = (py as u32 * w + px as u32) as usize;
-                let Some(v) = visible(i) else {
-                    // Nothing drawn here: a covering record lies at the far plane (depth
-                    // 1.0), below which the driver's depth may fall.
-                    if t.covers(px, py) && t.depth(px, py) as f64 + bound >= 1.0 {
-                        far[i] = true;
+        for (rec, t) in tris.iter().enumerate() {
+            let bound = driver_depth_bound(t, policy.depth_k());
+            let [x0, y0, x1, y1] = t.bbox;
+            for py in y0.max(0)..=y1.min(h as i32 - 1) {
+                for px in x0.max(0)..=x1.min(w as i32 - 1) {
+                    let i = (py as u32 * w + px as u32) as usize;
+                    let Some(v) = visible(i) else {
+                        // Nothing drawn here: a covering record lies at the far plane (depth
+                        // 1.0), below which the driver's depth may fall.
+                        if t.covers(px, py) && t.depth(px, py) as f64 + bound >= 1.0 {
+                            far[i] = true;
+                            if d.ids[i] == t.id + 1 {
+                                allowed[i] = true;
+                                eps[i] = eps[i].max(bound);
+                            }
+                        }
+                        continue;
+                    };
+                    if v == rec || !t.covers(px, py) {
+                        continue;
+                    }
+                    let best = f32::from_bits((g.vis[i] >> 32) as u32) as f64;
+                    if (t.depth(px, py) as f64) <= best + bound + eps[i] {
+                        ambiguous[i] = true;
                         if d.ids[i] == t.id + 1 {
                             allowed[i] = true;
-                            eps[i] = eps[i].max(bound);
+                            eps[i] += bound;
                         }
-                    }
-                    continue;
-                };
-                if v == rec || !t.covers(px, py) {
-                    continue;
-                }
-                let best = f32::from_bits((g.vis[i] >> 32) as u32) as f64;
-                if (t.depth(px, py) as f64) <= best + bound + eps[i] {
-                    ambiguous[i] = true;
-                    if d.ids[i] == t.id + 1 {
-                        allowed[i] = true;
-                        eps[i] += bound;
                     }
                 }
             }
         }
+        Self {
+            allowed,
+            ambiguous,
+            far,
+            eps,
+        }
     }
+}
+
+/// The driver's coverage, ids and depth against `g`'s, within `leeway`.
+fn check_driver_visibility(
+    r: &mut CaseResult,
+    tris: &[RasterTri],
+    params: &RasterParams,
+    d: &RasterOutput,
+    g: &RasterOutput,
+    leeway: &DriverLeeway,
+    other: &str,
+) -> Result<()> {
+    let (w, h) = (params.width, params.height);
+    let n = w as usize * h as usize;
     let cov = |v: Vec<bool>| Field::new(w, h, 1, v.iter().map(|&x| x as u8 as f64).collect());
     let drawn = |i: usize| d.ids[i] != 0;
     r.check(
         &format!("coverage id != 0: driver graphics pipeline vs {other} (same snapped vertices, both top-left rules: bit for bit; at the far plane, within the depth bound of 1.0, either)"),
         cov((0..n).map(drawn).collect()),
         cov((0..n)
-            .map(|i| if far[i] { drawn(i) } else { g.ids[i] != 0 })
+            .map(|i| if leeway.far[i] { drawn(i) } else { g.ids[i] != 0 })
             .collect()),
         &Tolerance::Exact,
     )?;
-    diff.coverage = (0..n)
-        .filter(|&i| (d.ids[i] != 0) != (g.ids[i] != 0))
-        .count();
-    diff.far = (0..n)
-        .filter(|&i| far[i] && (d.ids[i] != 0) != (g.ids[i] != 0))
-        .count();
-    diff.ids = (0..n).filter(|&i| d.ids[i] != g.ids[i]).count();
-    diff.ambiguous = (0..n)
-        .filter(|&i| d.ids[i] != g.ids[i] && ambiguous[i])
-        .count();
     let expected: Vec<f64> = (0..n)
         .map(|i| {
-            if allowed[i] {
+            if leeway.allowed[i] {
                 d.ids[i] as f64
             } else {
                 g.ids[i] as f64
@@ -739,7 +880,7 @@ pub fn check_driver(
     let (lo, hi): (Vec<f64>, Vec<f64>) = g
         .depth
         .iter()
-        .zip(&eps)
+        .zip(&leeway.eps)
         .map(|(&z, e)| (z as f64 - e, z as f64 + e))
         .unzip();
     let df = |v: Vec<f64>| Field::new(w, h, 1, v);
@@ -752,42 +893,41 @@ pub fn check_driver(
             hi: df(hi),
             why: "f32 plane evaluations on both sides, the driver's setup from vertex depths".into(),
         },
-    )?;
-    let background: Vec<bool> = d.ids.iter().map(|&i| i == 0).collect();
-    check_colour(
-        r,
-        "colour: driver vs the reference sampler at the driver's uv (sampler bounds x Lambert factor)",
-        tris,
-        params,
-        Shading::Texture(Some(tex)),
-        d,
-        &background,
-        None,
-        None,
-        policy.lambert_k(),
-        |_| [f64::NAN; 4],
-    )?;
-    check_driver_uv(r, policy, tris, params, d, g)?;
-    for i in 0..n {
-        if d.ids[i] == 0 || d.ids[i] != g.ids[i] {
-            continue;
+    )
+}
+
+impl DriverDiff {
+    /// What `d` differs in from `g`, the far plane and the ambiguous pixels from `leeway`.
+    fn measure(d: &RasterOutput, g: &RasterOutput, leeway: &DriverLeeway) -> Self {
+        let n = d.ids.len();
+        let mut diff = DriverDiff {
+            coverage: (0..n)
+                .filter(|&i| (d.ids[i] != 0) != (g.ids[i] != 0))
+                .count(),
+            far: (0..n)
+                .filter(|&i| leeway.far[i] && (d.ids[i] != 0) != (g.ids[i] != 0))
+                .count(),
+            ids: (0..n).filter(|&i| d.ids[i] != g.ids[i]).count(),
+            ambiguous: (0..n)
+                .filter(|&i| d.ids[i] != g.ids[i] && leeway.ambiguous[i])
+                .count(),
+            ..Default::default()
+        };
+        for i in 0..n {
+            if d.ids[i] == 0 || d.ids[i] != g.ids[i] {
+                continue;
+            }
+            for k in 0..2 {
+                diff.uv_max = diff.uv_max.max((d.uv[i][k] - g.uv[i][k]).abs() as f64);
+            }
+            for k in 0..4 {
+                diff.color_max = diff
+                    .color_max
+                    .max((d.color[i][k] - g.color[i][k]).abs() as f64);
+            }
         }
-        for k in 0..2 {
-            diff.uv_max = diff.uv_max.max((d.uv[i][k] - g.uv[i][k]).abs() as f64);
-        }
-        for k in 0..4 {
-            diff.color_max = diff
-                .color_max
-                .max((d.color[i][k] - g.color[i][k]).abs() as f64);
-        }
+        diff
     }
-    r.note(format!(
-        "driver vs {other}: {} pixels differ in coverage ({} at the far plane), {} in id ({} of \
-         them depth-ambiguous); where both show the same triangle, max |uv| difference {:.3e}, \
-         max colour difference {:.3e} (the driver's interpolation, reported)",
-        diff.coverage, diff.far, diff.ids, diff.ambiguous, diff.uv_max, diff.color_max
-    ));
-    Ok(diff)
 }
 
 /// The driver's uv against the reference's f64 uv (perspective-correct or affine, as the
