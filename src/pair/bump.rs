@@ -31,23 +31,12 @@ pub fn check_normals(
 ) -> Result<()> {
     let (w, h) = (params.width, params.height);
     let inputs = bump::BoundInputs::new(b);
-    let (mut lo, mut hi, mut centre) = (Vec::new(), Vec::new(), Vec::new());
-    for (i, &rec) in c.record.iter().enumerate() {
-        if rec == u32::MAX {
-            lo.extend([f64::NAN; 3]);
-            hi.extend([f64::NAN; 3]);
-            centre.extend([f64::NAN; 3]);
-            continue;
-        }
+    let (lo, hi, centre) = super::raster::covered_bounds(&c.record, |i, rec| {
         let (px, py) = ((i % w as usize) as i32, (i / w as usize) as i32);
         let uv = g.uv[i];
         let (n, e) = bump::normal_bound(tris, params, b, inputs, rec as usize, px, py, uv);
-        for v in n {
-            lo.push(v - e);
-            hi.push(v + e);
-            centre.push(v);
-        }
-    }
+        n.map(|v| (v, e))
+    });
     let nf = |d: Vec<f64>| Field::new(w, h, 3, d).with_range(-1.0, 1.0);
     r.check(
         &format!(

@@ -181,11 +181,7 @@ fn check_frame_inner(
         &Tolerance::Exact,
     )?;
     let (lo, hi, centre) = cpu::uv_bounds(tris, c, params, &g.uv);
-    let uv_range = centre
-        .iter()
-        .filter(|v| v.is_finite())
-        .fold((0.0f64, 1.0f64), |(a, b), &v| (a.min(v), b.max(v)));
-    let fld = |d: Vec<f64>| Field::new(w, h, 2, d).with_range(uv_range.0, uv_range.1);
+    let fld = uv_field(w, h, &centre);
     r.check(
         "uv: GPU f32 vs CPU f64 (INTERP_ULPS interpolation bound through the mapping, atan at 4096 ulp)",
         fld(g.uv.iter().flat_map(|v| v.map(|x| x as f64)).collect()),
@@ -220,6 +216,50 @@ fn check_frame_inner(
     )
 }
 
+/// The range of the finite `values` and `init` (the range a field always spans).
+fn finite_range<'v>(values: impl IntoIterator<Item = &'v f64>, init: (f64, f64)) -> (f64, f64) {
+    values
+        .into_iter()
+        .filter(|v| v.is_finite())
+        .fold(init, |(a, b), &v| (a.min(v), b.max(v)))
+}
+
+/// The fields of a uv check on a `w`x`h` frame, drawn over the finite values of `centre` and
+/// [0, 1].
+fn uv_field(w: u32, h: u32, centre: &[f64]) -> impl Fn(Vec<f64>) -> Field {
+    let range = finite_range(centre, (0.0, 1.0));
+    move |d| Field::new(w, h, 2, d).with_range(range.0, range.1)
+}
+
+/// Per-pixel bounds `v ± e` of a check over `N` channels, `at(i, rec)` giving each channel's
+/// `(v, e)` at pixel `i` of record `rec`; NaN at the background (no record), where neither side
+/// is judged. Lower bounds, upper bounds and the centres.
+pub fn covered_bounds<const N: usize>(
+    records: &[u32],
+    mut at: impl FnMut(usize, u32) -> [(f64, f64); N],
+) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
+    let len = N * records.len();
+    let (mut lo, mut hi, mut centre) = (
+        Vec::with_capacity(len),
+        Vec::with_capacity(len),
+        Vec::with_capacity(len),
+    );
+    for (i, &rec) in records.iter().enumerate() {
+        if rec == u32::MAX {
+            lo.extend([f64::NAN; N]);
+            hi.extend([f64::NAN; N]);
+            centre.extend([f64::NAN; N]);
+            continue;
+        }
+        for (v, e) in at(i, rec) {
+            lo.push(v - e);
+            hi.push(v + e);
+            centre.push(v);
+        }
+    }
+    (lo, hi, centre)
+}
+
 /// The GPU's unit normals against the reference's, per pixel within the interpolation bound.
 fn check_normals(
     r: &mut CaseResult,
@@ -229,24 +269,11 @@ fn check_normals(
     c: &Frame,
 ) -> Result<()> {
     let (w, h) = (params.width, params.height);
-    let n = w as usize * h as usize;
-    let mode = cpu::interpolation_of(params);
-    let (mut nlo, mut nhi) = (Vec::with_capacity(3 * n), Vec::with_capacity(3 * n));
-    for i in 0..n {
-        let rec = c.record[i];
-        if rec == u32::MAX {
-            nlo.extend([f64::NAN; 3]);
-            nhi.extend([f64::NAN; 3]);
-            continue;
-        }
+    let (nlo, nhi, _) = covered_bounds(&c.record, |i, rec| {
         let t = &tris[rec as usize];
-        let wts = cpu::weights(t, (i % w as usize) as i32, (i / w as usize) as i32, mode);
-        let e = tolerance::normal_error(t, wts);
-        for k in 0..3 {
-            nlo.push(c.normal[i][k] - e);
-            nhi.push(c.normal[i][k] + e);
-        }
-    }
+        let e = tolerance::normal_error(t, pixel_weights(t, params, i));
+        c.normal[i].map(|v| (v, e))
+    });
     let nf = |d: Vec<f64>| Field::new(w, h, 3, d).with_range(-1.0, 1.0);
     r.check(
         "normals: GPU f32 vs CPU f64 (interpolation bound over |n|, inversesqrt 2 ulp)",
@@ -279,26 +306,12 @@ fn check_grads(
         g.grad.len(),
         c.grad.len()
     );
-    let (mut lo, mut hi) = (Vec::new(), Vec::new());
-    for (i, &rec) in c.record.iter().enumerate() {
-        if rec == u32::MAX {
-            lo.extend([f64::NAN; 4]);
-            hi.extend([f64::NAN; 4]);
-            continue;
-        }
+    let (lo, hi, _) = covered_bounds::<4>(&c.record, |i, rec| {
         let (px, py) = ((i % w as usize) as i32, (i / w as usize) as i32);
         let e = cpu::grad_error(&tris[rec as usize], px, py, params);
-        for (v, e) in c.grad[i].iter().zip(e) {
-            lo.push(v - e);
-            hi.push(v + e);
-        }
-    }
-    let range = c
-        .grad
-        .iter()
-        .flatten()
-        .filter(|v| v.is_finite())
-        .fold((0.0f64, 0.0f64), |(a, b), &v| (a.min(v), b.max(v)));
+        std::array::from_fn(|k| (c.grad[i][k], e[k]))
+    });
+    let range = finite_range(c.grad.iter().flatten(), (0.0, 0.0));
     let fld = |d: Vec<f64>| Field::new(w, h, 4, d).with_range(range.0, range.1);
     r.check(
         "uv gradients d(uv)/dx, d(uv)/dy: GPU f32 vs CPU f64 (analytic barycentric derivatives through the mapping)",
@@ -987,11 +1000,7 @@ fn check_driver_uv(
             hi.push(v + e);
         }
     }
-    let range = centre
-        .iter()
-        .filter(|v| v.is_finite())
-        .fold((0.0f64, 1.0f64), |(a, b), &v| (a.min(v), b.max(v)));
-    let fld = |v: Vec<f64>| Field::new(w, h, 2, v).with_range(range.0, range.1);
+    let fld = uv_field(w, h, &centre);
     r.check(
         "uv: driver vs the reference's f64 uv where both show the same triangle (DRIVER_UV_ULPS u of each attribute plane's magnitude, through the mapping)",
         fld(got),
