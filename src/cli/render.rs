@@ -286,68 +286,221 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
             args.mesh
         )));
     }
-    let (scene, (iw, ih), ss) = scene_flags(args)?;
-    let (w, h) = (scene.width, scene.height);
-    let mapping: Mapping = parse(&args.mapping, "--mapping")?;
-    let interp: Interpolation = parse(&args.interpolation, "--interpolation")?;
-    let light = light_flags(args)?;
-    let filter: Filter = parse(&args.filter, "--filter")?;
-    let sampler = sampler_flags(args, filter).map_err(usage)?;
-    let background = parse_border(&args.background)
-        .context("--background")
-        .map_err(usage)?;
-    let format: Format = parse(&args.format, "--format")?;
-    if format == Format::R8 && mapping != Mapping::Solid {
-        return Err(usage(anyhow!("--format r8 is for volumes only")));
-    }
-    let (what, ext) = output_flags(args)?;
-    let mut backends = backend_flags(args)?;
-    let bump_map = super::render_bump::flags(args, mapping, &mut backends)?;
+    let mut job = Job::parse(args)?;
+    let (w, h) = (job.scene.width, job.scene.height);
     // Sized before anything is built: the mesh from its counts (an OBJ by a pre-scan), the
     // texture from its spec or header, the frames from the size; once more with the exact
     // records and work list after the setup.
     let (mesh_plan, mesh) = mesh_plan(args)?;
-    let gpu = if backends.contains(&"gpu") || backends.contains(&"driver") {
+    let gpu = if job.backends.contains(&"gpu") || job.backends.contains(&"driver") {
         Some(ctx.gpu()?)
     } else {
         None
     };
     if let Some(g) = &gpu {
-        check_device_limits(args, g, &backends, &mesh_plan, (w, h))?;
+        check_device_limits(args, g, &job.backends, &mesh_plan, (w, h))?;
     }
-    let mut plan = RenderPlan::before_setup(args, mesh_plan, &backends, (w, h), mapping, format);
+    let mut plan = RenderPlan::before_setup(
+        args,
+        mesh_plan,
+        &job.backends,
+        (w, h),
+        job.mapping,
+        job.format,
+    );
     plan.check(ctx, args, gpu.as_ref())?;
-    let mesh = match mesh {
-        Some(m) => m,
-        None => Mesh::open(&args.mesh).map_err(usage)?,
-    };
-    let solid = solid_texture(args, mapping, format)?;
-    let tex = match &args.texture {
-        Some(t) if solid.is_none() => Texture2D::open(t, format).map_err(usage)?,
-        _ => crate::pair::raster::white(),
-    };
-    // Across levels: the full chain's description (usage errors named by flag) and the
-    // reference's box chain, which the CPU samples.
-    let lod = lod_flags(args, solid.is_some(), &tex)?;
-    let cpu_chain = match &lod {
-        Some(l) => crate::reference::lod::chain(&tex, l.levels)?,
-        None => Vec::new(),
-    };
-    let tables = crate::reference::noise::NoiseTables::new(0);
-    let shading = shading(&solid, &lod, &cpu_chain, &tex, &tables);
-    let mut params = raster_params(args, &scene, sampler, mapping, interp, light, background);
-    if let Some(c) = &args.wireframe {
-        let c = parse_border(c).context("--wireframe").map_err(usage)?;
-        let b = c.map(|x| (x.clamp(0.0, 1.0) * 255.0).round() as u8);
-        params.wire = 1;
-        params.wire_color = u32::from_le_bytes(b);
+    let (mesh, inputs) = Inputs::open(args, &job, mesh)?;
+    let shading = inputs.shading();
+    let params = job.params(args)?;
+    let bump_map = job.bump_map.take();
+    let (tris, bump) = records(args, ctx, gpu.as_ref(), mesh, &job, bump_map, &mut plan)?;
+    let frames = Frames::render(
+        ctx,
+        args,
+        gpu.as_ref(),
+        &job,
+        &tris,
+        &params,
+        &inputs,
+        bump.as_ref(),
+    )?;
+    let outcome = verdicts(
+        "",
+        gpu.as_ref(),
+        &tris,
+        &params,
+        &inputs.tex,
+        shading,
+        bump.as_ref(),
+        None,
+        frames.gpu.as_ref(),
+        frames.cpu.as_ref(),
+        frames.driver.as_ref(),
+    )?;
+    let (iw, ih) = job.image;
+    let image = first_image(
+        &job.backends,
+        frames.gpu,
+        frames.driver,
+        frames.cpu,
+        (w, h),
+        job.ss,
+    )?;
+    let srgb = job.format == Format::Rgba8Srgb;
+    write(&args.out, &job.ext, job.what, iw, ih, &image, srgb)?;
+    outln!("wrote {}", args.out.display())?;
+    Ok(outcome)
+}
+
+/// A render of a mesh as its flags describe it, parsed and checked before anything is built
+/// (usage errors named by flag).
+struct Job<'a> {
+    scene: Scene,
+    /// The image's size (the sample grid's divided by `ss`).
+    image: (u32, u32),
+    /// The sample grid's side per pixel.
+    ss: u32,
+    mapping: Mapping,
+    interp: Interpolation,
+    light: u32,
+    sampler: SamplerParams,
+    background: [f32; 4],
+    format: Format,
+    /// The output written and the file's extension.
+    what: &'a str,
+    ext: String,
+    backends: Vec<&'static str>,
+    /// The bump or normal map, its tangents filled in after the setup ([`records`]).
+    bump_map: Option<crate::params::bump::Bump>,
+}
+
+impl<'a> Job<'a> {
+    /// The flags in the order they are checked (the first bad one is the error).
+    fn parse(args: &'a Args) -> Result<Self> {
+        let (scene, image, ss) = scene_flags(args)?;
+        let mapping: Mapping = parse(&args.mapping, "--mapping")?;
+        let interp: Interpolation = parse(&args.interpolation, "--interpolation")?;
+        let light = light_flags(args)?;
+        let filter: Filter = parse(&args.filter, "--filter")?;
+        let sampler = sampler_flags(args, filter).map_err(usage)?;
+        let background = parse_border(&args.background)
+            .context("--background")
+            .map_err(usage)?;
+        let format: Format = parse(&args.format, "--format")?;
+        if format == Format::R8 && mapping != Mapping::Solid {
+            return Err(usage(anyhow!("--format r8 is for volumes only")));
+        }
+        let (what, ext) = output_flags(args)?;
+        let mut backends = backend_flags(args)?;
+        let bump_map = super::render_bump::flags(args, mapping, &mut backends)?;
+        Ok(Self {
+            scene,
+            image,
+            ss,
+            mapping,
+            interp,
+            light,
+            sampler,
+            background,
+            format,
+            what,
+            ext,
+            backends,
+            bump_map,
+        })
     }
+
+    /// The rasterizer's parameters, with the wireframe's colour (a usage error if bad).
+    fn params(&self, args: &Args) -> Result<RasterParams> {
+        let mut params = raster_params(
+            args,
+            &self.scene,
+            self.sampler,
+            self.mapping,
+            self.interp,
+            self.light,
+            self.background,
+        );
+        if let Some(c) = &args.wireframe {
+            let c = parse_border(c).context("--wireframe").map_err(usage)?;
+            let b = c.map(|x| (x.clamp(0.0, 1.0) * 255.0).round() as u8);
+            params.wire = 1;
+            params.wire_color = u32::from_le_bytes(b);
+        }
+        Ok(params)
+    }
+}
+
+/// What a render shades with: the image texture (white for none or a solid one), the solid
+/// noise or volume, and across levels the full chain's description and the reference's box
+/// chain, which the CPU samples.
+struct Inputs {
+    solid: Option<Solid>,
+    tex: Texture2D,
+    lod: Option<LodParams>,
+    cpu_chain: Vec<Texture2D>,
+    tables: crate::reference::noise::NoiseTables,
+}
+
+impl Inputs {
+    /// The mesh (`mesh` where counting built it) and the inputs, opened and checked.
+    fn open(args: &Args, job: &Job, mesh: Option<Mesh>) -> Result<(Mesh, Self)> {
+        let mesh = match mesh {
+            Some(m) => m,
+            None => Mesh::open(&args.mesh).map_err(usage)?,
+        };
+        let solid = solid_texture(args, job.mapping, job.format)?;
+        let tex = match &args.texture {
+            Some(t) if solid.is_none() => Texture2D::open(t, job.format).map_err(usage)?,
+            _ => crate::pair::raster::white(),
+        };
+        let lod = lod_flags(args, solid.is_some(), &tex)?;
+        let cpu_chain = match &lod {
+            Some(l) => crate::reference::lod::chain(&tex, l.levels)?,
+            None => Vec::new(),
+        };
+        let tables = crate::reference::noise::NoiseTables::new(0);
+        let inputs = Self {
+            solid,
+            tex,
+            lod,
+            cpu_chain,
+            tables,
+        };
+        Ok((mesh, inputs))
+    }
+
+    fn shading(&self) -> cpu::Shading<'_> {
+        shading(
+            &self.solid,
+            &self.lod,
+            &self.cpu_chain,
+            &self.tex,
+            &self.tables,
+        )
+    }
+}
+
+/// The setup records of `mesh` ([`setup_records`]) and `bump_map` with its tangents from the
+/// mesh's corners (MikkTSpace) per record.
+fn records(
+    args: &Args,
+    ctx: &CliCtx,
+    gpu: Option<&crate::gpu::Gpu>,
+    mesh: Mesh,
+    job: &Job,
+    bump_map: Option<crate::params::bump::Bump>,
+    plan: &mut RenderPlan,
+) -> Result<(
+    Vec<crate::params::raster::RasterTri>,
+    Option<crate::params::bump::Bump>,
+)> {
     let corners = match &bump_map {
         Some(_) => Some(super::render_bump::corners(args, &mesh)?),
         None => None,
     };
     let bump_mesh = corners.as_ref().map(|_| mesh.clone());
-    let tris = setup_records(args, ctx, gpu.as_ref(), mesh, &scene, &backends, &mut plan)?;
+    let tris = setup_records(args, ctx, gpu, mesh, &job.scene, &job.backends, plan)?;
     let bump = match (bump_map, &bump_mesh, &corners) {
         (Some(mut b), Some(m), Some(c)) => {
             b.tangents = crate::tangent::record_tangents(m, c, &tris)?.into();
@@ -355,69 +508,67 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
         }
         _ => None,
     };
-    drop(bump_mesh);
-    let gpu_frame = match &gpu {
-        Some(g) if backends.contains(&"gpu") => Some(run_gpu(
-            g,
-            ctx,
-            args,
-            &tris,
-            &params,
-            &tex,
-            lod.as_ref(),
-            shading,
-            &cpu_chain,
-            bump.as_ref(),
-        )?),
-        _ => None,
-    };
-    let cpu_frame = cpu_frame(
-        &backends,
-        &tris,
-        (w, h),
-        &params,
-        shading,
-        bump.as_ref(),
-        None,
-    )?;
-    let driver_frame = match &gpu {
-        Some(g) if backends.contains(&"driver") => run_driver(
-            g,
-            ctx,
-            &tris,
-            &params,
-            &tex,
-            lod.as_ref(),
-            args.runs,
-            args.compare,
-        )?,
-        _ => None,
-    };
-    let outcome = verdicts(
-        "",
-        gpu.as_ref(),
-        &tris,
-        &params,
-        &tex,
-        shading,
-        bump.as_ref(),
-        None,
-        gpu_frame.as_ref(),
-        cpu_frame.as_ref(),
-        driver_frame.as_ref(),
-    )?;
-    let image = first_image(&backends, gpu_frame, driver_frame, cpu_frame, (w, h), ss)?;
-    write(
-        &args.out,
-        &ext,
-        what,
-        iw,
-        ih,
-        &image,
-        format == Format::Rgba8Srgb,
-    )?;
-    outln!("wrote {}", args.out.display())?;
-    Ok(outcome)
+    Ok((tris, bump))
+}
+
+/// The frames of the backends that ran: the GLSL compute pass's, the CPU reference's (with
+/// its visibility keys) and the driver's.
+struct Frames {
+    gpu: Option<op::RasterOutput>,
+    cpu: Option<(cpu::Frame, Vec<u64>)>,
+    driver: Option<op::RasterOutput>,
+}
+
+impl Frames {
+    /// Each backend of `job` on `tris`, in the order gpu, cpu, driver.
+    #[allow(clippy::too_many_arguments)]
+    fn render(
+        ctx: &CliCtx,
+        args: &Args,
+        gpu: Option<&crate::gpu::Gpu>,
+        job: &Job,
+        tris: &[crate::params::raster::RasterTri],
+        params: &RasterParams,
+        inputs: &Inputs,
+        bump: Option<&crate::params::bump::Bump>,
+    ) -> Result<Self> {
+        let shading = inputs.shading();
+        let gpu_frame = match gpu {
+            Some(g) if job.backends.contains(&"gpu") => Some(run_gpu(
+                g,
+                ctx,
+                args,
+                tris,
+                params,
+                &inputs.tex,
+                inputs.lod.as_ref(),
+                shading,
+                &inputs.cpu_chain,
+                bump,
+            )?),
+            _ => None,
+        };
+        let size = (job.scene.width, job.scene.height);
+        let cpu_frame = cpu_frame(&job.backends, tris, size, params, shading, bump, None)?;
+        let driver_frame = match gpu {
+            Some(g) if job.backends.contains(&"driver") => run_driver(
+                g,
+                ctx,
+                tris,
+                params,
+                &inputs.tex,
+                inputs.lod.as_ref(),
+                args.runs,
+                args.compare,
+            )?,
+            _ => None,
+        };
+        Ok(Self {
+            gpu: gpu_frame,
+            cpu: cpu_frame,
+            driver: driver_frame,
+        })
+    }
 }
 
 /// The mesh's counts before it is built (an OBJ by its pre-scan), and the mesh where counting
