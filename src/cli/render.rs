@@ -288,27 +288,7 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
     }
     let mut job = Job::parse(args)?;
     let (w, h) = (job.scene.width, job.scene.height);
-    // Sized before anything is built: the mesh from its counts (an OBJ by a pre-scan), the
-    // texture from its spec or header, the frames from the size; once more with the exact
-    // records and work list after the setup.
-    let (mesh_plan, mesh) = mesh_plan(args)?;
-    let gpu = if job.backends.contains(&"gpu") || job.backends.contains(&"driver") {
-        Some(ctx.gpu()?)
-    } else {
-        None
-    };
-    if let Some(g) = &gpu {
-        check_device_limits(args, g, &job.backends, &mesh_plan, (w, h))?;
-    }
-    let mut plan = RenderPlan::before_setup(
-        args,
-        mesh_plan,
-        &job.backends,
-        (w, h),
-        job.mapping,
-        job.format,
-    );
-    plan.check(ctx, args, gpu.as_ref())?;
+    let (gpu, mut plan, mesh) = job.plan(args, ctx)?;
     let (mesh, inputs) = Inputs::open(args, &job, mesh)?;
     let shading = inputs.shading();
     let params = job.params(args)?;
@@ -408,6 +388,38 @@ impl<'a> Job<'a> {
             backends,
             bump_map,
         })
+    }
+
+    /// The device (for the gpu and driver backends), the render's plan, checked against the
+    /// device's limits and the memory budget, and the mesh where counting built it. Sized
+    /// before anything is built: the mesh from its counts (an OBJ by a pre-scan), the texture
+    /// from its spec or header, the frames from the size; once more with the exact records and
+    /// work list after the setup.
+    fn plan(
+        &self,
+        args: &Args,
+        ctx: &CliCtx,
+    ) -> Result<(Option<crate::gpu::Gpu>, RenderPlan, Option<Mesh>)> {
+        let (w, h) = (self.scene.width, self.scene.height);
+        let (mesh_plan, mesh) = mesh_plan(args)?;
+        let gpu = if self.backends.contains(&"gpu") || self.backends.contains(&"driver") {
+            Some(ctx.gpu()?)
+        } else {
+            None
+        };
+        if let Some(g) = &gpu {
+            check_device_limits(args, g, &self.backends, &mesh_plan, (w, h))?;
+        }
+        let plan = RenderPlan::before_setup(
+            args,
+            mesh_plan,
+            &self.backends,
+            (w, h),
+            self.mapping,
+            self.format,
+        );
+        plan.check(ctx, args, gpu.as_ref())?;
+        Ok((gpu, plan, mesh))
     }
 
     /// The rasterizer's parameters, with the wireframe's colour (a usage error if bad).
