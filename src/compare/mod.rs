@@ -280,6 +280,36 @@ pub struct Comparison {
     pub first_failure: Option<(usize, usize, f64, f64)>,
 }
 
+impl Comparison {
+    /// A verdict from its per-pixel `mask` and `excess` over a `width`x`height` field: `over`
+    /// the masked pixels, passed when there are none; no error statistics (`max_abs` empty,
+    /// `rmse` 0, `psnr` infinite, no first failure) for the caller to fill in.
+    pub fn from_mask(
+        what: String,
+        tolerance: String,
+        mask: Vec<bool>,
+        excess: Vec<f64>,
+        (width, height): (u32, u32),
+    ) -> Self {
+        let over = mask.iter().filter(|&&m| m).count();
+        Comparison {
+            what,
+            tolerance,
+            passed: over == 0,
+            pixels: mask.len(),
+            over,
+            max_abs: Vec::new(),
+            rmse: 0.0,
+            psnr: f64::INFINITY,
+            mask,
+            excess,
+            width,
+            height,
+            first_failure: None,
+        }
+    }
+}
+
 impl fmt::Display for Comparison {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         let max: Vec<String> = self.max_abs.iter().map(|m| format!("{m:.3e}")).collect();
@@ -370,7 +400,6 @@ pub fn compare(
             }
         }
     }
-    let over = mask.iter().filter(|&&m| m).count();
     let rmse = if finite > 0 {
         (sum_sq / finite as f64).sqrt()
     } else {
@@ -385,19 +414,17 @@ pub fn compare(
         20.0 * (span / rmse).log10()
     };
     Ok(Comparison {
-        what: what.to_string(),
-        tolerance: tol.describe(),
-        passed: over == 0,
-        pixels: n,
-        over,
         max_abs,
         rmse,
         psnr,
-        mask,
-        excess,
-        width: gpu.width,
-        height: gpu.height,
         first_failure,
+        ..Comparison::from_mask(
+            what.to_string(),
+            tol.describe(),
+            mask,
+            excess,
+            (gpu.width, gpu.height),
+        )
     })
 }
 

@@ -10,13 +10,14 @@ use std::path::Path;
 use anyhow::{bail, Context, Result};
 
 use super::{compared_panels, Figure};
+use crate::compare::checks::CaseResult;
 use crate::compare::{Comparison, Field};
 use crate::gpu::Gpu;
 use crate::pair::raster::{params_for, run_scene_lod, run_scene_with, white};
 use crate::params::lod::{LodParams, Mipmap, SOURCE_GRADIENTS};
 use crate::params::raster::{Interpolation, Mapping, Scene, SolidNoise};
 use crate::reference::noise::NoiseTables;
-use crate::reference::raster::Shading;
+use crate::reference::raster::{Frame, Shading};
 use crate::scene::SceneFile;
 
 /// `assimp-testmodels`' Khronos sample: one texture with its own sampler
@@ -69,59 +70,120 @@ struct Composed {
 /// from the first pass), its RMSE is the largest and its PSNR the smallest of the passes'.
 fn compose(gpu: &Gpu, file: &SceneFile, name: &str) -> Result<Composed> {
     let scene = camera_scene(file);
-    let n = (SIZE * SIZE) as usize;
-    let (mut gpu_c, mut cpu_c) = (vec![0.0; n * 4], vec![0.0; n * 4]);
-    let mut mask = vec![false; n];
-    let mut excess = vec![0.0; n];
-    let (mut all_passed, mut rmse, mut psnr, mut gpu_ms) = (true, 0.0f64, f64::INFINITY, 0.0);
-    let (mut max_abs, mut tolerances) = (vec![0.0f64; 4], Vec::<String>::new());
-    let mut first_failure = None;
     let mut used = vec![false; file.materials.len()];
     for &m in &file.material {
         used[m as usize] = true;
     }
-    let mut passes = 0;
+    let mut acc = Composition::new();
     for (mi, mat) in file.materials.iter().enumerate() {
         if !used[mi] {
             continue;
         }
-        let mut p = params_for(&scene, Mapping::Uv, Interpolation::Perspective);
-        p.sampler = mat.sampler;
-        p.light = (!mat.unlit) as u32;
-        let white_tex = white();
-        let tex = mat.texture.as_ref().unwrap_or(&white_tex);
-        let (r, frame, ms) = if mat.mipmap != Mipmap::None && mat.texture.is_some() {
-            let levels = 32 - tex.width.max(tex.height).leading_zeros();
-            let lod = LodParams::new(mat.mipmap, levels, SOURCE_GRADIENTS);
-            let (r, _, frame, g) = run_scene_lod(gpu, &file.mesh, &scene, &p, tex, &lod)?;
-            (r, frame, g.raster_ms + g.resolve_ms)
-        } else {
-            let (r, _, frame, ms) =
-                run_scene_with(gpu, &file.mesh, &scene, &p, Shading::Texture(Some(tex)))?;
-            (r, frame, ms)
-        };
-        passes += 1;
-        gpu_ms += ms;
-        all_passed &= r.checks.iter().all(|c| c.comparison.passed);
+        let (r, frame, ms) = material_pass(gpu, file, &scene, mat)?;
+        acc.add(file, name, mi, &r, &frame, ms)?;
+    }
+    Ok(acc.finish(name))
+}
+
+/// One material's full frame as `texmap render` draws it: its texture (white for none),
+/// sampler and mip filter, Lambert light unless unlit; the checks, the reference's frame and
+/// the GPU milliseconds.
+fn material_pass(
+    gpu: &Gpu,
+    file: &SceneFile,
+    scene: &Scene,
+    mat: &crate::scene::Material,
+) -> Result<(CaseResult, Frame, f64)> {
+    let mut p = params_for(scene, Mapping::Uv, Interpolation::Perspective);
+    p.sampler = mat.sampler;
+    p.light = (!mat.unlit) as u32;
+    let white_tex = white();
+    let tex = mat.texture.as_ref().unwrap_or(&white_tex);
+    Ok(if mat.mipmap != Mipmap::None && mat.texture.is_some() {
+        let levels = 32 - tex.width.max(tex.height).leading_zeros();
+        let lod = LodParams::new(mat.mipmap, levels, SOURCE_GRADIENTS);
+        let (r, _, frame, g) = run_scene_lod(gpu, &file.mesh, scene, &p, tex, &lod)?;
+        (r, frame, g.raster_ms + g.resolve_ms)
+    } else {
+        let (r, _, frame, ms) =
+            run_scene_with(gpu, &file.mesh, scene, &p, Shading::Texture(Some(tex)))?;
+        (r, frame, ms)
+    })
+}
+
+/// The passes composed so far: each pixel's colours, mask and excess from the pass of its
+/// material (the background from the first), the statistics over all passes.
+struct Composition {
+    gpu_c: Vec<f64>,
+    cpu_c: Vec<f64>,
+    mask: Vec<bool>,
+    excess: Vec<f64>,
+    all_passed: bool,
+    rmse: f64,
+    psnr: f64,
+    gpu_ms: f64,
+    max_abs: Vec<f64>,
+    tolerances: Vec<String>,
+    first_failure: Option<(usize, usize, f64, f64)>,
+    passes: usize,
+}
+
+impl Composition {
+    fn new() -> Self {
+        let n = (SIZE * SIZE) as usize;
+        Self {
+            gpu_c: vec![0.0; n * 4],
+            cpu_c: vec![0.0; n * 4],
+            mask: vec![false; n],
+            excess: vec![0.0; n],
+            all_passed: true,
+            rmse: 0.0,
+            psnr: f64::INFINITY,
+            gpu_ms: 0.0,
+            max_abs: vec![0.0; 4],
+            tolerances: Vec::new(),
+            first_failure: None,
+            passes: 0,
+        }
+    }
+
+    /// Material `mi`'s pass (its checks `r`, the reference's `frame`, `ms` on the GPU) onto
+    /// the pixels that show it; an error naming the scene `name` and the material when the
+    /// pass has no colour check.
+    fn add(
+        &mut self,
+        file: &SceneFile,
+        name: &str,
+        mi: usize,
+        r: &CaseResult,
+        frame: &Frame,
+        ms: f64,
+    ) -> Result<()> {
+        self.passes += 1;
+        self.gpu_ms += ms;
+        self.all_passed &= r.checks.iter().all(|c| c.comparison.passed);
         let colour = r
             .checks
             .iter()
             .find(|c| c.comparison.what.starts_with("colour"))
-            .with_context(|| format!("{name}: material {mi} ({}): no colour check", mat.name))?;
+            .with_context(|| {
+                let m = &file.materials[mi].name;
+                format!("{name}: material {mi} ({m}): no colour check")
+            })?;
         let c = &colour.comparison;
-        rmse = rmse.max(c.rmse);
-        psnr = psnr.min(c.psnr);
-        for (m, &a) in max_abs.iter_mut().zip(&c.max_abs) {
+        self.rmse = self.rmse.max(c.rmse);
+        self.psnr = self.psnr.min(c.psnr);
+        for (m, &a) in self.max_abs.iter_mut().zip(&c.max_abs) {
             *m = m.max(a);
         }
-        if !tolerances.contains(&c.tolerance) {
-            tolerances.push(c.tolerance.clone());
+        if !self.tolerances.contains(&c.tolerance) {
+            self.tolerances.push(c.tolerance.clone());
         }
-        let k = mat.base_color;
-        for i in 0..n {
+        let k = file.materials[mi].base_color;
+        for i in 0..self.mask.len() {
             let id = frame.ids[i];
             let mine = if id == 0 {
-                passes == 1
+                self.passes == 1
             } else {
                 file.material[(id - 1) as usize] as usize == mi
             };
@@ -131,46 +193,54 @@ fn compose(gpu: &Gpu, file: &SceneFile, name: &str) -> Result<Composed> {
             // The material's base colour times its sample, on both sides alike.
             let f = if id == 0 { [1.0; 4] } else { k.map(f64::from) };
             for ch in 0..4 {
-                gpu_c[i * 4 + ch] = colour.gpu.data[i * 4 + ch] * f[ch];
-                cpu_c[i * 4 + ch] = frame.color[i][ch] * f[ch];
+                self.gpu_c[i * 4 + ch] = colour.gpu.data[i * 4 + ch] * f[ch];
+                self.cpu_c[i * 4 + ch] = frame.color[i][ch] * f[ch];
             }
-            mask[i] = c.mask.get(i).copied().unwrap_or(false);
-            excess[i] = c.excess.get(i).copied().unwrap_or(0.0);
-            if mask[i] && first_failure.is_none() {
-                first_failure = c.first_failure;
+            self.mask[i] = c.mask.get(i).copied().unwrap_or(false);
+            self.excess[i] = c.excess.get(i).copied().unwrap_or(0.0);
+            if self.mask[i] && self.first_failure.is_none() {
+                self.first_failure = c.first_failure;
             }
         }
+        Ok(())
     }
-    // The textures are sRGB and the colours linear: shown encoded, as `texmap render` writes
-    // them (the check was made on the linear values).
-    for c in gpu_c.chunks_exact_mut(4).chain(cpu_c.chunks_exact_mut(4)) {
-        for v in &mut c[..3] {
-            *v = crate::texture::linear_to_srgb(*v);
+
+    /// The composed frame of `name`, its colours sRGB-encoded for display.
+    fn finish(mut self, name: &str) -> Composed {
+        // The textures are sRGB and the colours linear: shown encoded, as `texmap render`
+        // writes them (the check was made on the linear values).
+        for c in self
+            .gpu_c
+            .chunks_exact_mut(4)
+            .chain(self.cpu_c.chunks_exact_mut(4))
+        {
+            for v in &mut c[..3] {
+                *v = crate::texture::linear_to_srgb(*v);
+            }
+        }
+        let passes = self.passes;
+        let mut comparison = Comparison {
+            max_abs: self.max_abs,
+            rmse: self.rmse,
+            psnr: self.psnr,
+            first_failure: self.first_failure,
+            ..Comparison::from_mask(
+                format!("colour of {name}, {passes} material passes composed (GPU vs CPU)"),
+                self.tolerances.join("; "),
+                self.mask,
+                self.excess,
+                (SIZE, SIZE),
+            )
+        };
+        comparison.passed &= self.all_passed;
+        Composed {
+            gpu: Field::new(SIZE, SIZE, 4, self.gpu_c),
+            cpu: Field::new(SIZE, SIZE, 4, self.cpu_c),
+            comparison,
+            gpu_ms: self.gpu_ms,
+            passes,
         }
     }
-    let over = mask.iter().filter(|&&b| b).count();
-    let comparison = Comparison {
-        what: format!("colour of {name}, {passes} material passes composed (GPU vs CPU)"),
-        tolerance: tolerances.join("; "),
-        passed: all_passed && over == 0,
-        pixels: n,
-        over,
-        max_abs,
-        rmse,
-        psnr,
-        mask,
-        excess,
-        width: SIZE,
-        height: SIZE,
-        first_failure,
-    };
-    Ok(Composed {
-        gpu: Field::new(SIZE, SIZE, 4, gpu_c),
-        cpu: Field::new(SIZE, SIZE, 4, cpu_c),
-        comparison,
-        gpu_ms,
-        passes,
-    })
 }
 
 /// The scene-file figures: BoxTextured (glTF), the spider (OBJ + MTL), the noise bunny.
