@@ -4,7 +4,7 @@
 
 use std::path::Path;
 
-use anyhow::{bail, Context, Result};
+use anyhow::{bail, Result};
 
 use super::{compared_panels, Figure};
 use crate::compare::Field;
@@ -86,16 +86,7 @@ fn figure(
     cpu: &[[f64; 4]],
     ms: f64,
 ) -> Result<Figure> {
-    let shown = r
-        .checks
-        .iter()
-        .find(|c| !c.comparison.passed)
-        .or_else(|| {
-            r.checks
-                .iter()
-                .find(|c| c.comparison.what.starts_with("colour"))
-        })
-        .with_context(|| format!("{id}: no colour check"))?;
+    let shown = super::raster::verdict(r, id)?;
     let cpu = Field::new(SIZE, SIZE, 4, cpu.iter().flatten().copied().collect());
     let all = r.checks.iter().all(|c| c.comparison.passed);
     let mut comparison = shown.comparison.clone();
@@ -117,9 +108,6 @@ mod tests {
     /// Both figures are made and pass, with their three panels written.
     #[test]
     fn bump_figures_pass() {
-        let gpu = texmap::testing::gpu();
-        let out = texmap::testing::temp_dir("bump-demo");
-        let figs = figures(gpu, &out).unwrap();
-        super::super::assert_figures_pass(gpu, &figs, 2, &out);
+        super::super::scene::assert_made_and_pass("bump-demo", 2, figures);
     }
 }

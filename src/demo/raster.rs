@@ -41,8 +41,39 @@ struct Item {
     noise: Option<(SolidNoise, f32)>,
 }
 
-/// The figure's verdict: the first failing check of the frame, else its colour check.
-fn verdict<'r>(r: &'r CaseResult, id: &str) -> Result<&'r crate::compare::checks::Check> {
+impl Item {
+    /// The lit sphere:128,64 seen from `scene` in solid `noise` at the object-space position
+    /// times `scale`.
+    fn noise_sphere(
+        id: &'static str,
+        title: &'static str,
+        caption: &str,
+        scene: Scene,
+        noise: SolidNoise,
+        scale: f32,
+    ) -> Result<Item> {
+        Ok(Item {
+            id,
+            title,
+            caption: caption.into(),
+            mesh: Mesh::sphere(128, 64)?,
+            scene,
+            mapping: Mapping::Solid,
+            interp: Interpolation::Perspective,
+            light: true,
+            wire: false,
+            tex: white(),
+            noise: Some((noise, scale)),
+        })
+    }
+}
+
+/// The figure's verdict: the first failing check of the frame, else its colour check (the
+/// raster, scene and bump figures show its GPU side).
+pub(super) fn verdict<'r>(
+    r: &'r CaseResult,
+    id: &str,
+) -> Result<&'r crate::compare::checks::Check> {
     r.checks
         .iter()
         .find(|c| !c.comparison.passed)
@@ -270,49 +301,33 @@ fn items() -> Result<Vec<Item>> {
             tex: checker,
             noise: None,
         },
-        Item {
-            id: "raster-abb12-noise-sphere",
-            title: "Abb. 12: Perlin noise on a sphere, rasterized (solid texture)",
-            caption: "sphere:128,64 with --texture noise:fbm --mapping solid: 3D fBm (5 octaves \
-                      of Perlin's improved noise) at the interpolated object-space position \
-                      times 3 (radius 3 noise units), per pixel in the resolve pass; no \
-                      parametrisation, no seam, no poles. Lambert light; the ramp of the noise \
-                      figure's Abb. 12."
-                .into(),
-            mesh: Mesh::sphere(128, 64)?,
-            scene: oblique,
-            mapping: Mapping::Solid,
-            interp: Interpolation::Perspective,
-            light: true,
-            wire: false,
-            tex: white(),
-            noise: Some((
-                SolidNoise {
-                    // The noise figure's mapping of [-1, 1] (fBm's range is wider, rarely used).
-                    range: [-1.0, 0.5, 0.0, 0.0],
-                    dark: [0.25, 0.35, 0.75, 1.0],
-                    light: [0.95, 0.85, 0.6, 1.0],
-                    ..SolidNoise::parse("noise:fbm")?
-                },
-                3.0,
-            )),
-        },
-        Item {
-            id: "raster-marble-sphere",
-            title: "A marble sphere: solid turbulence through sin",
-            caption: "sphere:128,64 with --texture noise:marble --mapping solid --uv-scale 2.5: \
-                      sin(4x + 4 turbulence(p)) of the object-space position, veins running \
-                      through the solid, Lambert light."
-                .into(),
-            mesh: Mesh::sphere(128, 64)?,
-            scene: oblique,
-            mapping: Mapping::Solid,
-            interp: Interpolation::Perspective,
-            light: true,
-            wire: false,
-            tex: white(),
-            noise: Some((SolidNoise::parse("noise:marble")?, 2.5)),
-        },
+        Item::noise_sphere(
+            "raster-abb12-noise-sphere",
+            "Abb. 12: Perlin noise on a sphere, rasterized (solid texture)",
+            "sphere:128,64 with --texture noise:fbm --mapping solid: 3D fBm (5 octaves of \
+             Perlin's improved noise) at the interpolated object-space position times 3 \
+             (radius 3 noise units), per pixel in the resolve pass; no parametrisation, no \
+             seam, no poles. Lambert light; the ramp of the noise figure's Abb. 12.",
+            oblique,
+            SolidNoise {
+                // The noise figure's mapping of [-1, 1] (fBm's range is wider, rarely used).
+                range: [-1.0, 0.5, 0.0, 0.0],
+                dark: [0.25, 0.35, 0.75, 1.0],
+                light: [0.95, 0.85, 0.6, 1.0],
+                ..SolidNoise::parse("noise:fbm")?
+            },
+            3.0,
+        )?,
+        Item::noise_sphere(
+            "raster-marble-sphere",
+            "A marble sphere: solid turbulence through sin",
+            "sphere:128,64 with --texture noise:marble --mapping solid --uv-scale 2.5: \
+             sin(4x + 4 turbulence(p)) of the object-space position, veins running through \
+             the solid, Lambert light.",
+            oblique,
+            SolidNoise::parse("noise:marble")?,
+            2.5,
+        )?,
     ])
 }
 
@@ -358,21 +373,12 @@ mod tests {
         let gpu = texmap::testing::gpu();
         let out = texmap::testing::temp_dir("raster-lod-demo");
         let m = receding_figures(gpu, &out).unwrap();
-        assert_eq!(m.figures.len(), 3);
-        for f in &m.figures {
-            let c = f.comparison.as_ref().unwrap();
-            assert!(c.passed, "{}: {c}", f.id);
-            for p in &f.panels {
-                assert!(out.join(&p.file).exists(), "{}", p.file);
-            }
-        }
         eprintln!("rms to the box integral (mode, gpu, cpu): {:?}", m.rms);
         for (name, g, cpu) in &m.rms {
             assert!((g - cpu).abs() < 1e-3, "{name}: gpu {g} cpu {cpu}");
         }
         let [none, tri, aniso] = [m.rms[0].1, m.rms[1].1, m.rms[2].1];
         assert!(aniso < tri && tri < none, "{:?}", m.rms);
-        std::fs::remove_dir_all(&out).ok();
-        texmap::testing::assert_no_validation_errors(gpu);
+        super::super::assert_figures_pass(gpu, &m.figures, 3, &out);
     }
 }

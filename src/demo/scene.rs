@@ -305,16 +305,7 @@ fn bunny(gpu: &Gpu, out: &Path) -> Result<Figure> {
         tables: &tables,
     };
     let (r, _, frame, ms) = run_scene_with(gpu, &file.mesh, &scene, &p, shading)?;
-    let colour = r
-        .checks
-        .iter()
-        .find(|c| !c.comparison.passed)
-        .or_else(|| {
-            r.checks
-                .iter()
-                .find(|c| c.comparison.what.starts_with("colour"))
-        })
-        .context("bunny: no colour check")?;
+    let colour = super::raster::verdict(&r, "bunny")?;
     let cpu = Field::new(
         SIZE,
         SIZE,
@@ -336,6 +327,20 @@ fn bunny(gpu: &Gpu, out: &Path) -> Result<Figure> {
     })
 }
 
+/// `figures` made on the test device into a fresh folder `dir`: `n` of them, each passing
+/// with its three panels written ([`super::assert_figures_pass`]).
+#[cfg(test)]
+pub(super) fn assert_made_and_pass(
+    dir: &str,
+    n: usize,
+    figures: impl Fn(&Gpu, &Path) -> Result<Vec<Figure>>,
+) {
+    let gpu = texmap::testing::gpu();
+    let out = texmap::testing::temp_dir(dir);
+    let figs = figures(gpu, &out).unwrap();
+    super::assert_figures_pass(gpu, &figs, n, &out);
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -343,9 +348,6 @@ mod tests {
     /// Every scene figure is made and passes, with its three panels written.
     #[test]
     fn scene_figures_pass() {
-        let gpu = texmap::testing::gpu();
-        let out = texmap::testing::temp_dir("scene-demo");
-        let figs = figures(gpu, &out).unwrap();
-        super::super::assert_figures_pass(gpu, &figs, 3, &out);
+        assert_made_and_pass("scene-demo", 3, figures);
     }
 }
