@@ -340,15 +340,6 @@ impl Builder<'_> {
             return Ok(());
         }
         let reader = prim.reader(|b| self.buffers.get(b.index()).map(|d| &d.0[..]));
-        // The reader gives nothing for an attribute whose accessor does not fit its buffer
-        // view: an error, not an absent attribute (which would draw silently otherwise).
-        let unreadable = |what: &str, a: &gltf::Accessor| {
-            anyhow!(
-                "{what}: accessor {} ({} elements) reaches beyond its buffer view or buffer",
-                a.index(),
-                a.count()
-            )
-        };
         let present = |sem: gltf::Semantic| prim.get(&sem);
         let pos: Vec<[f32; 3]> = match (reader.read_positions(), present(gltf::Semantic::Positions))
         {
@@ -357,33 +348,70 @@ impl Builder<'_> {
             (None, None) => bail!("no POSITION attribute"),
         };
         let n = pos.len();
-        let check_len = |what: &str, len: usize| {
-            ensure!(
-                len == n,
-                "{what} has {len} elements, POSITION {n}: every attribute of a primitive has \
-                 one element per vertex"
-            );
-            Ok(())
-        };
-        let normals: Option<Vec<[f32; 3]>> = reader.read_normals().map(|r| r.collect());
-        if let (None, Some(a)) = (&normals, present(gltf::Semantic::Normals)) {
-            return Err(unreadable("NORMAL", &a));
-        }
-        if let Some(v) = &normals {
-            check_len("NORMAL", v.len())?;
-        }
-        let tangents: Option<Vec<[f32; 4]>> = reader.read_tangents().map(|r| r.collect());
-        if let (None, Some(a)) = (&tangents, present(gltf::Semantic::Tangents)) {
-            return Err(unreadable("TANGENT", &a));
-        }
-        if let Some(v) = &tangents {
-            check_len("TANGENT", v.len())?;
-        }
+        let normals = optional(
+            reader.read_normals().map(|r| r.collect()),
+            present(gltf::Semantic::Normals),
+            "NORMAL",
+            n,
+        )?;
+        let tangents = optional(
+            reader.read_tangents().map(|r| r.collect()),
+            present(gltf::Semantic::Tangents),
+            "TANGENT",
+            n,
+        )?;
         if tangents.is_none() {
             // One primitive without: MikkTSpace for the whole mesh.
             self.out.tangents = None;
         }
         let slot = self.material(prim)?;
+        let (set, transform, textured) = self.uv_set(prim, name);
+        let uvs = optional(
+            reader.read_tex_coords(set).map(|r| r.into_f32().collect()),
+            present(gltf::Semantic::TexCoords(set)),
+            &format!("TEXCOORD_{set}"),
+            n,
+        )?;
+        if uvs.is_none() && textured {
+            bail!("its material's base-colour texture reads TEXCOORD_{set}, which it lacks");
+        }
+        let colors = match prim.get(&gltf::Semantic::Colors(0)) {
+            Some(a) => Some(colors_0(&reader, &a, n)?),
+            None => None,
+        };
+        if colors.is_some() && self.out.colors.is_none() {
+            // The vertices of the primitives before this one are white (the identity).
+            self.out.colors = Some(vec![[1.0; 4]; self.out.mesh.positions.len()]);
+        }
+        let indices = indices(&reader, prim, n)?;
+        let tris = assemble(mode, &indices);
+        for (i, p) in pos.iter().enumerate() {
+            ensure!(
+                p.iter().all(|c| c.is_finite()),
+                "vertex {i}: POSITION {p:?} is not finite"
+            );
+        }
+        let v = Vertices {
+            pos,
+            normals,
+            tangents,
+            uvs,
+            colors,
+        };
+        self.append(&v, &tris, m, transform, slot)?;
+        self.drawn += 1;
+        Ok(())
+    }
+
+    /// The texture-coordinate set the primitive is drawn with (the base-colour texture's, or
+    /// its `KHR_texture_transform`'s override; 0 without a texture), that transform as
+    /// (offset, rotation, scale), and whether the material has a base-colour texture. A normal
+    /// texture reading another set is drawn with this one, with a warning.
+    fn uv_set(
+        &self,
+        prim: &gltf::Primitive,
+        name: &str,
+    ) -> (u32, Option<([f32; 2], f64, [f32; 2])>, bool) {
         let mat = prim.material();
         let info = mat.pbr_metallic_roughness().base_color_texture();
         let transform = info.as_ref().and_then(|i| i.texture_transform());
@@ -402,60 +430,8 @@ impl Builder<'_> {
                 );
             }
         }
-        let uvs: Option<Vec<[f32; 2]>> =
-            reader.read_tex_coords(set).map(|r| r.into_f32().collect());
-        if let (None, Some(a)) = (&uvs, present(gltf::Semantic::TexCoords(set))) {
-            return Err(unreadable(&format!("TEXCOORD_{set}"), &a));
-        }
-        if let Some(v) = &uvs {
-            check_len(&format!("TEXCOORD_{set}"), v.len())?;
-        } else if info.is_some() {
-            bail!("its material's base-colour texture reads TEXCOORD_{set}, which it lacks");
-        }
-        let colors = match prim.get(&gltf::Semantic::Colors(0)) {
-            Some(a) => {
-                let v = read_color_0(&reader, &a)?.ok_or_else(|| unreadable("COLOR_0", &a))?;
-                check_len("COLOR_0", v.len())?;
-                if let Some(i) = v.iter().position(|c| !c.iter().all(|x| x.is_finite())) {
-                    bail!("vertex {i}: COLOR_0 {:?} is not finite", v[i]);
-                }
-                Some(v)
-            }
-            None => None,
-        };
-        if colors.is_some() && self.out.colors.is_none() {
-            // The vertices of the primitives before this one are white (the identity).
-            self.out.colors = Some(vec![[1.0; 4]; self.out.mesh.positions.len()]);
-        }
-        let indices: Vec<u32> = match (reader.read_indices(), prim.indices()) {
-            (Some(r), _) => r.into_u32().collect(),
-            (None, Some(a)) => return Err(unreadable("indices", &a)),
-            (None, None) => (0..n as u32).collect(),
-        };
-        if let Some(k) = indices.iter().position(|&i| i as usize >= n) {
-            bail!(
-                "indices[{k}] = {} is out of range for {n} vertices (POSITION's count)",
-                indices[k]
-            );
-        }
-        let tris = assemble(mode, &indices);
-        for (i, p) in pos.iter().enumerate() {
-            ensure!(
-                p.iter().all(|c| c.is_finite()),
-                "vertex {i}: POSITION {p:?} is not finite"
-            );
-        }
         let transform = transform.map(|t| (t.offset(), t.rotation() as f64, t.scale()));
-        let v = Vertices {
-            pos,
-            normals,
-            tangents,
-            uvs,
-            colors,
-        };
-        self.append(&v, &tris, m, transform, slot)?;
-        self.drawn += 1;
-        Ok(())
+        (set, transform, info.is_some())
     }
 
     /// The primitive's triangles `tris` (indices into `v`) appended to the mesh in world space
@@ -591,6 +567,85 @@ impl Builder<'_> {
         self.material_slots[key] = Some(slot);
         Ok(slot)
     }
+}
+
+/// The reader gives nothing for an attribute whose accessor does not fit its buffer view: an
+/// error, not an absent attribute (which would draw silently otherwise).
+fn unreadable(what: &str, a: &gltf::Accessor) -> anyhow::Error {
+    anyhow!(
+        "{what}: accessor {} ({} elements) reaches beyond its buffer view or buffer",
+        a.index(),
+        a.count()
+    )
+}
+
+/// Every attribute of a primitive has one element per vertex: `len` of `what` against
+/// POSITION's `n`.
+fn check_len(what: &str, len: usize, n: usize) -> Result<()> {
+    ensure!(
+        len == n,
+        "{what} has {len} elements, POSITION {n}: every attribute of a primitive has \
+         one element per vertex"
+    );
+    Ok(())
+}
+
+/// An optional attribute `what` as `read` (the reader's), with its `accessor` when the
+/// primitive names one: absent is `None`, named but unreadable an error, and so is a count
+/// other than POSITION's `n`.
+fn optional<T>(
+    read: Option<Vec<T>>,
+    accessor: Option<gltf::Accessor>,
+    what: &str,
+    n: usize,
+) -> Result<Option<Vec<T>>> {
+    if let (None, Some(a)) = (&read, accessor) {
+        return Err(unreadable(what, &a));
+    }
+    if let Some(v) = &read {
+        check_len(what, v.len(), n)?;
+    }
+    Ok(read)
+}
+
+/// COLOR_0 through accessor `a`, read and checked: one finite colour per vertex (`n`).
+fn colors_0<'a, 's, F>(
+    reader: &gltf::mesh::Reader<'a, 's, F>,
+    a: &gltf::Accessor,
+    n: usize,
+) -> Result<Vec<[f32; 4]>>
+where
+    F: Clone + Fn(gltf::Buffer<'a>) -> Option<&'s [u8]>,
+{
+    let v = read_color_0(reader, a)?.ok_or_else(|| unreadable("COLOR_0", a))?;
+    check_len("COLOR_0", v.len(), n)?;
+    if let Some(i) = v.iter().position(|c| !c.iter().all(|x| x.is_finite())) {
+        bail!("vertex {i}: COLOR_0 {:?} is not finite", v[i]);
+    }
+    Ok(v)
+}
+
+/// The primitive's indices (0..n without an accessor), each checked against the `n` vertices.
+fn indices<'a, 's, F>(
+    reader: &gltf::mesh::Reader<'a, 's, F>,
+    prim: &gltf::Primitive,
+    n: usize,
+) -> Result<Vec<u32>>
+where
+    F: Clone + Fn(gltf::Buffer<'a>) -> Option<&'s [u8]>,
+{
+    let indices: Vec<u32> = match (reader.read_indices(), prim.indices()) {
+        (Some(r), _) => r.into_u32().collect(),
+        (None, Some(a)) => return Err(unreadable("indices", &a)),
+        (None, None) => (0..n as u32).collect(),
+    };
+    if let Some(k) = indices.iter().position(|&i| i as usize >= n) {
+        bail!(
+            "indices[{k}] = {} is out of range for {n} vertices (POSITION's count)",
+            indices[k]
+        );
+    }
+    Ok(indices)
 }
 
 /// A primitive's `COLOR_0` (accessor `a`) as linear RGBA, after checking its type against the
