@@ -563,66 +563,10 @@ fn key_list(keys: &[DeviceKey]) -> String {
 /// [`GpuError::Unusable`] with why.
 pub(crate) fn select_device(keys: &[DeviceKey], filter: Option<&str>) -> Result<Choice, GpuError> {
     let Some(f) = filter else {
-        let usable: Vec<usize> = (0..keys.len())
-            .filter(|&i| keys[i].refused.is_none())
-            .collect();
-        let ranked: Vec<(String, vk::PhysicalDeviceType, String)> = usable
-            .iter()
-            .map(|&i| {
-                (
-                    keys[i].name.clone(),
-                    keys[i].device_type,
-                    keys[i].driver_id_name.clone(),
-                )
-            })
-            .collect();
-        let Some((best, reason, passed)) = choose_device(&ranked, None) else {
-            return Err(GpuError::NoDevice(if keys.is_empty() {
-                "the loader reports no Vulkan device".into()
-            } else {
-                key_list(keys)
-            }));
-        };
-        let mut passed = passed;
-        passed.extend(
-            keys.iter()
-                .filter_map(|k| k.refused.as_ref().map(|w| format!("{}: {w}", k.name))),
-        );
-        return Ok(Choice {
-            index: usable[best],
-            reason,
-            passed,
-        });
+        return select_default(keys);
     };
     let lower = f.to_lowercase();
-    let index = f
-        .strip_prefix('#')
-        .and_then(|n| n.trim().parse::<usize>().ok());
-    let (matched, how): (Vec<usize>, &str) = if let Some(n) = index {
-        (
-            (n < keys.len()).then_some(n).into_iter().collect(),
-            "is its index",
-        )
-    } else {
-        let contains: Vec<usize> = (0..keys.len())
-            .filter(|&i| {
-                keys[i].name.to_lowercase().contains(&lower)
-                    || keys[i].driver_name.to_lowercase().contains(&lower)
-            })
-            .collect();
-        let exact: Vec<usize> = contains
-            .iter()
-            .copied()
-            .filter(|&i| {
-                keys[i].name.eq_ignore_ascii_case(f) || keys[i].driver_name.eq_ignore_ascii_case(f)
-            })
-            .collect();
-        if contains.len() > 1 && exact.len() == 1 {
-            (exact, "is its whole name or driver name")
-        } else {
-            (contains, "is part of its name or driver name")
-        }
-    };
+    let (matched, how) = matching(keys, f, &lower);
     match matched.as_slice() {
         [] => Err(GpuError::DeviceChoice(format!(
             "--device {f:?} (TEXMAP_DEVICE) matches no Vulkan device{}; the devices: {}",
@@ -661,6 +605,75 @@ pub(crate) fn select_device(keys: &[DeviceKey], filter: Option<&str>) -> Result<
                 .collect::<Vec<_>>()
                 .join("; ")
         ))),
+    }
+}
+
+/// [`select_device`] without a filter: the best usable device by [`choose_device`]'s ranking,
+/// every refused one passed over with why.
+fn select_default(keys: &[DeviceKey]) -> Result<Choice, GpuError> {
+    let usable: Vec<usize> = (0..keys.len())
+        .filter(|&i| keys[i].refused.is_none())
+        .collect();
+    let ranked: Vec<(String, vk::PhysicalDeviceType, String)> = usable
+        .iter()
+        .map(|&i| {
+            (
+                keys[i].name.clone(),
+                keys[i].device_type,
+                keys[i].driver_id_name.clone(),
+            )
+        })
+        .collect();
+    let Some((best, reason, passed)) = choose_device(&ranked, None) else {
+        return Err(GpuError::NoDevice(if keys.is_empty() {
+            "the loader reports no Vulkan device".into()
+        } else {
+            key_list(keys)
+        }));
+    };
+    let mut passed = passed;
+    passed.extend(
+        keys.iter()
+            .filter_map(|k| k.refused.as_ref().map(|w| format!("{}: {w}", k.name))),
+    );
+    Ok(Choice {
+        index: usable[best],
+        reason,
+        passed,
+    })
+}
+
+/// The devices `--device f` names (`lower` is `f` in lower case) and how: device `#N`, else
+/// every device whose name or driver name contains it, narrowed to the one that equals it when
+/// several contain it.
+fn matching(keys: &[DeviceKey], f: &str, lower: &str) -> (Vec<usize>, &'static str) {
+    let index = f
+        .strip_prefix('#')
+        .and_then(|n| n.trim().parse::<usize>().ok());
+    if let Some(n) = index {
+        (
+            (n < keys.len()).then_some(n).into_iter().collect(),
+            "is its index",
+        )
+    } else {
+        let contains: Vec<usize> = (0..keys.len())
+            .filter(|&i| {
+                keys[i].name.to_lowercase().contains(lower)
+                    || keys[i].driver_name.to_lowercase().contains(lower)
+            })
+            .collect();
+        let exact: Vec<usize> = contains
+            .iter()
+            .copied()
+            .filter(|&i| {
+                keys[i].name.eq_ignore_ascii_case(f) || keys[i].driver_name.eq_ignore_ascii_case(f)
+            })
+            .collect();
+        if contains.len() > 1 && exact.len() == 1 {
+            (exact, "is its whole name or driver name")
+        } else {
+            (contains, "is part of its name or driver name")
+        }
     }
 }
 
@@ -1125,58 +1138,103 @@ fn describe(
         .device_name_as_c_str()
         .map(|c| c.to_string_lossy().into_owned())
         .unwrap_or_default();
-    let refuse =
-        |why: String, driver: &vk::PhysicalDeviceDriverProperties, info: Option<DeviceInfo>| {
-            // Boxed: a refusal carries the whole DeviceInfo, many times a Candidate's handle.
-            Box::new(Refused {
-                key: DeviceKey {
-                    name: name.clone(),
-                    driver_name: c_text(&driver.driver_name),
-                    driver_id: driver.driver_id.as_raw() as u32,
-                    driver_id_name: if driver.driver_id.as_raw() == 0 {
-                        String::new()
-                    } else {
-                        driver_id_name(driver.driver_id)
-                    },
-                    device_type: props10.device_type,
-                    refused: Some(why),
-                },
-                api_version: vk_version(props10.api_version),
-                info,
-            })
-        };
     if props10.api_version < vk::API_VERSION_1_2 {
-        return Err(refuse(
-            format!("Vulkan {} < 1.2", vk_version(props10.api_version)),
+        return Err(refusal(
+            &name,
+            &props10,
             &vk::PhysicalDeviceDriverProperties::default(),
+            format!("Vulkan {} < 1.2", vk_version(props10.api_version)),
             None,
         ));
     }
-    let Queried {
-        driver,
-        subgroup,
-        fc,
-        props,
-        supported,
-        families,
-    } = query(instance, physical);
-    let Some(queue_family) = families
+    let q = query(instance, physical);
+    let Some(queue_family) = q
+        .families
         .iter()
         .position(|f| f.queue_flags.contains(vk::QueueFlags::COMPUTE))
     else {
-        return Err(refuse("no compute queue".into(), &driver, None));
+        return Err(refusal(
+            &name,
+            &props10,
+            &q.driver,
+            "no compute queue".into(),
+            None,
+        ));
     };
     let missing: Vec<&str> = REQUIRED_FEATURES
         .iter()
         .copied()
-        .filter(|f| !supported.has(f))
+        .filter(|f| !q.supported.has(f))
         .collect();
     // Refused after its features and limits are read, so that `texmap info` can list them.
-    let refusal =
+    let refused =
         (!missing.is_empty()).then(|| format!("missing required features {}", missing.join(", ")));
-    let (enabled, features) = enable_features(&supported, disabled);
+    let (enabled, features) = enable_features(&q.supported, disabled);
+    let info = device_info(
+        instance,
+        physical,
+        &name,
+        &q,
+        queue_family,
+        &enabled,
+        features,
+    );
+    if let Some(why) = refused {
+        return Err(refusal(&name, &props10, &q.driver, why, Some(info)));
+    }
+    Ok(Candidate {
+        physical,
+        queue_family: queue_family as u32,
+        device_type: q.props.device_type,
+        bits: enabled,
+        info,
+    })
+}
+
+/// Device `name` (1.0 properties `props10`, 1.2 driver properties `driver`: the defaults for a
+/// device older than 1.2) refused for `why`, with what could be read of it.
+fn refusal(
+    name: &str,
+    props10: &vk::PhysicalDeviceProperties,
+    driver: &vk::PhysicalDeviceDriverProperties,
+    why: String,
+    info: Option<DeviceInfo>,
+) -> Box<Refused> {
+    // Boxed: a refusal carries the whole DeviceInfo, many times a Candidate's handle.
+    Box::new(Refused {
+        key: DeviceKey {
+            name: name.to_string(),
+            driver_name: c_text(&driver.driver_name),
+            driver_id: driver.driver_id.as_raw() as u32,
+            driver_id_name: if driver.driver_id.as_raw() == 0 {
+                String::new()
+            } else {
+                driver_id_name(driver.driver_id)
+            },
+            device_type: props10.device_type,
+            refused: Some(why),
+        },
+        api_version: vk_version(props10.api_version),
+        info,
+    })
+}
+
+/// What `texmap info` lists of device `name`, from its query `q`: the driver, the limits (the
+/// workgroup ones capped by `TEXMAP_MAX_WORKGROUP_INVOCATIONS`), the `enabled` features and
+/// every known feature's state (`features`), the storage-image formats and the largest
+/// device-local heap. `queue_family` is the compute queue's.
+fn device_info(
+    instance: &ash::Instance,
+    physical: vk::PhysicalDevice,
+    name: &str,
+    q: &Queried,
+    queue_family: usize,
+    enabled: &FeatureBits,
+    features: Vec<FeatureState>,
+) -> DeviceInfo {
     let storage_image_formats = storage_image_formats(instance, physical);
     let c = c_text;
+    let (driver, props, subgroup) = (&q.driver, &q.props, &q.subgroup);
     let cv = driver.conformance_version;
     let limits = props.limits;
     let on = |f: &str| enabled.has(f);
@@ -1192,8 +1250,9 @@ fn describe(
         0
     };
     let device_local_heap_bytes = device_local_heap_bytes(instance, physical);
-    let info = DeviceInfo {
-        name: name.clone(),
+    let family = &q.families[queue_family];
+    DeviceInfo {
+        name: name.to_string(),
         device_type: format!("{:?}", props.device_type),
         rank_reason: String::new(),
         api_version: vk_version(props.api_version),
@@ -1233,8 +1292,8 @@ fn describe(
         subgroup_size: subgroup.subgroup_size,
         subgroup_operations,
         timestamp_period_ns: limits.timestamp_period,
-        timestamps: families[queue_family].timestamp_valid_bits > 0,
-        timestamp_valid_bits: families[queue_family].timestamp_valid_bits,
+        timestamps: family.timestamp_valid_bits > 0,
+        timestamp_valid_bits: family.timestamp_valid_bits,
         shader_int64: on("shaderInt64"),
         shader_float64: on("shaderFloat64"),
         buffer_int64_atomics: on("shaderBufferInt64Atomics"),
@@ -1242,19 +1301,9 @@ fn describe(
         storage_image_write_without_format: on("shaderStorageImageWriteWithoutFormat"),
         storage_image_formats,
         features,
-        float_controls: float_controls(&fc),
+        float_controls: float_controls(&q.fc),
         device_local_heap_bytes,
-    };
-    if let Some(why) = refusal {
-        return Err(refuse(why, &driver, Some(info)));
     }
-    Ok(Candidate {
-        physical,
-        queue_family: queue_family as u32,
-        device_type: props.device_type,
-        bits: enabled,
-        info,
-    })
 }
 
 /// Device-level state. Every GPU object holds an `Arc` of it, so it is destroyed last:
