@@ -575,18 +575,7 @@ pub fn grid_path<'c>(
             transform: [o, dx, dy],
         } => {
             if dx[1] == 0.0 && dy[0] == 0.0 {
-                let x = GridAxis {
-                    origin: o[0],
-                    step: dx[0],
-                    count: width,
-                    texels: extent[0],
-                };
-                let y = GridAxis {
-                    origin: o[1],
-                    step: dy[1],
-                    count: height,
-                    texels: extent[1],
-                };
+                let [x, y] = view_axes(o, [dx[0], dy[1]], [width, height], [extent[0], extent[1]]);
                 if let Some(plan) = tiles::plan(filter, x, y, None, TILE_X_LENS, TILE_Y_LENS_2D) {
                     let flip = params.origin == crate::params::sampler::Origin::LowerLeft as u32;
                     return GridPath::Tiles(plan.with_reach(x, y, flip, filter.taps() as u32));
@@ -620,6 +609,17 @@ pub fn grid_path<'c>(
         }
         Coords::Points2(_) | Coords::Points3(_) => GridPath::PerSample,
     }
+}
+
+/// The two axes of an axis-aligned 2D view through origin `o` with per-pixel `step`s, `count`
+/// pixels on a texture (or level) of `texels`.
+fn view_axes(o: [f32; 2], step: [f32; 2], count: [u32; 2], texels: [u32; 2]) -> [GridAxis; 2] {
+    [0, 1].map(|a| GridAxis {
+        origin: o[a],
+        step: step[a],
+        count: count[a],
+        texels: texels[a],
+    })
 }
 
 /// Whether the GLSL sampler's grid blocks serve a `width` x `height` grid through `[o, dx, dy]`
@@ -709,18 +709,7 @@ pub fn lod_tile_path<'c>(
             let mut foot = [0u32; 2];
             let ok = levels.iter().all(|&k| {
                 let ls = crate::params::mip::level_size([size[0], size[1], 1], k);
-                let x = GridAxis {
-                    origin: o[0],
-                    step: dx[0],
-                    count: width,
-                    texels: ls[0],
-                };
-                let y = GridAxis {
-                    origin: o[1],
-                    step: dy[1],
-                    count: height,
-                    texels: ls[1],
-                };
+                let [x, y] = view_axes(o, [dx[0], dy[1]], [width, height], [ls[0], ls[1]]);
                 match tiles::plan(filter, x, y, None, &[tx], &[ty]) {
                     Some(p) => {
                         foot = [foot[0].max(p.foot[0]), foot[1].max(p.foot[1])];
@@ -791,16 +780,13 @@ pub fn prepare_lod<'t, 'c>(
     output: Output,
     allow_blocks: bool,
 ) -> OpResult<Prepared<'t>> {
-    prepare_variant(
-        gpu,
-        img,
-        params,
+    let how = How {
         lod,
-        &coords.into(),
-        backend.into(),
+        backend: backend.into(),
         output,
         allow_blocks,
-    )
+    };
+    prepare_variant(gpu, img, params, &coords.into(), how)
 }
 
 /// A benchmark [`Probe`] in the samplers' harness, prepared as [`prepare_with`] prepares a
@@ -814,16 +800,13 @@ pub fn prepare_probe<'t, 'c>(
     output: Output,
     allow_blocks: bool,
 ) -> OpResult<Prepared<'t>> {
-    prepare_variant(
-        gpu,
-        img,
-        params,
-        None,
-        &coords.into(),
-        probe.into(),
+    let how = How {
+        lod: None,
+        backend: probe.into(),
         output,
         allow_blocks,
-    )
+    };
+    prepare_variant(gpu, img, params, &coords.into(), how)
 }
 
 /// The LOD description `lod` asks for, checked against the image and the coordinates.
@@ -1296,19 +1279,39 @@ fn run_mode(
     }
 }
 
-/// Prepares one run: checks the inputs, chooses the path, the mode and the kernel, and makes
-/// every dispatch's push constants and buffers.
-#[allow(clippy::too_many_arguments)]
-fn prepare_variant<'t>(
-    gpu: &Gpu,
-    img: &'t GpuImage,
-    params: &SamplerParams,
-    lod: Option<&Lod>,
-    coords: &Coords,
+/// How one run samples: across levels with `lod` (`None`: the base level), as `backend`, into
+/// `output`, with the shared-footprint paths allowed or not.
+#[derive(Clone, Copy)]
+struct How<'l, 'a> {
+    lod: Option<&'l Lod<'a>>,
     backend: Variant,
     output: Output,
     allow_blocks: bool,
-) -> OpResult<Prepared<'t>> {
+}
+
+/// The checked inputs of one run and the way it takes: the op's name, the results one
+/// dispatch holds, the LOD description, the path, the sample count, the samples per
+/// invocation, the device's workgroup counts and the shaders' `MODE`.
+struct Route {
+    op: &'static str,
+    per_chunk: usize,
+    lod_params: Option<LodParams>,
+    path: GridPath,
+    count: usize,
+    spi: u32,
+    max_groups: [u32; 3],
+    mode: u32,
+}
+
+/// Checks the inputs of sampling `img` with `params` at `coords` as `how` says, and chooses
+/// the path and the mode.
+fn route(
+    gpu: &Gpu,
+    img: &GpuImage,
+    params: &SamplerParams,
+    coords: &Coords,
+    how: How<'_, '_>,
+) -> OpResult<Route> {
     let info = img.info;
     let dims = info.dims;
     let op = op_name(dims);
@@ -1318,73 +1321,96 @@ fn prepare_variant<'t>(
         "{}D coordinates for a {dims}D image",
         coords.dims()
     );
-    let per_chunk = results_per_dispatch(gpu, output);
+    let per_chunk = results_per_dispatch(gpu, how.output);
     params
         .validate(dims)
         .map_err(|e| OpError::params(op, format!("{e:#}")))?;
-    let lod_params = match lod {
+    let lod_params = match how.lod {
         None => None,
         Some(l) => Some(lod_params(op, img, l, coords)?),
     };
     let path = choose_path(
-        backend,
+        how.backend,
         lod_params.as_ref(),
-        allow_blocks,
+        how.allow_blocks,
         params,
         info.extent,
         coords,
         per_chunk,
     );
-    let count = checked_count(op, coords, backend, path)?;
-    let spi = match backend {
+    let count = checked_count(op, coords, how.backend, path)?;
+    let spi = match how.backend {
         Variant::Driver | Variant::PlainProbe => DRIVER_SAMPLES_PER_INVOCATION,
         _ => SAMPLES_PER_INVOCATION,
     };
     let max_groups = gpu.info().max_compute_work_group_count;
     let mode = run_mode(coords, path, spi, per_chunk, max_groups);
-    let (shader, defines) = kernel_defines(&KernelChoice {
-        dims,
-        backend,
-        mode,
-        spi,
+    Ok(Route {
+        op,
+        per_chunk,
+        lod_params,
         path,
+        count,
+        spi,
+        max_groups,
+        mode,
+    })
+}
+
+/// Prepares one run: checks the inputs, chooses the path, the mode ([`route`]) and the kernel,
+/// and makes every dispatch's push constants and buffers.
+fn prepare_variant<'t>(
+    gpu: &Gpu,
+    img: &'t GpuImage,
+    params: &SamplerParams,
+    coords: &Coords,
+    how: How<'_, '_>,
+) -> OpResult<Prepared<'t>> {
+    let r = route(gpu, img, params, coords, how)?;
+    let (info, backend, output) = (img.info, how.backend, how.output);
+    let (shader, defines) = kernel_defines(&KernelChoice {
+        dims: info.dims,
+        backend,
+        mode: r.mode,
+        spi: r.spi,
+        path: r.path,
         output,
         params: *params,
-        lod: lod_params,
+        lod: r.lod_params,
         format: info.format,
     });
     let (kernel, sampler) = kernel_and_sampler(
         gpu,
-        op,
+        r.op,
         img,
         params,
         backend,
-        lod_params.as_ref(),
+        r.lod_params.as_ref(),
         shader,
         &defines,
     )?;
     let plan = ChunkPlan {
         gpu,
-        op,
+        op: r.op,
         info,
         params,
         coords,
         output,
-        per_chunk,
-        max_groups,
+        per_chunk: r.per_chunk,
+        max_groups: r.max_groups,
     };
-    let per_group = (LOCAL_SIZE * spi) as usize;
-    let chunks = if mode == MODE_POINTS {
-        plan.point_chunks(lod, per_group)?
+    let per_group = (LOCAL_SIZE * r.spi) as usize;
+    let chunks = if r.mode == MODE_POINTS {
+        plan.point_chunks(how.lod, per_group)?
     } else {
-        plan.grid_chunks(path, per_group)?
+        plan.grid_chunks(r.path, per_group)?
     };
     // Grid dispatches still bind a points buffer (the binding must exist).
-    let dummy_points = match mode {
+    let dummy_points = match r.mode {
         MODE_GRID => Some(no_points(gpu)?),
         _ => None,
     };
-    let lod_table = match lod_params {
+    let lod_table = match r.lod_params {
         Some(l) if backend != Variant::Driver => Some(lod_table(gpu, &l)?),
         _ => None,
     };
@@ -1398,7 +1424,7 @@ fn prepare_variant<'t>(
             dummy_points,
             output,
         },
-        count,
+        count: r.count,
     })
 }
 
@@ -1527,15 +1553,27 @@ fn glsl_choices(base: KernelChoice) -> Vec<KernelChoice> {
     use crate::params::sampler as sp;
     let dims = base.dims;
     let mut choices = Vec::new();
-    let filters: &[u32] = if dims == 2 {
-        &[
-            sp::FILTER_NEAREST,
-            sp::FILTER_LINEAR,
-            sp::FILTER_HERMITE,
-            sp::FILTER_BICUBIC,
-        ]
+    // Bicubic is 2D only; volumes have R8 where images have sRGB.
+    let (filters, formats): (&[u32], &[Format]) = if dims == 2 {
+        (
+            &[
+                sp::FILTER_NEAREST,
+                sp::FILTER_LINEAR,
+                sp::FILTER_HERMITE,
+                sp::FILTER_BICUBIC,
+            ],
+            &[
+                Format::Rgba8,
+                Format::Rgba8Srgb,
+                Format::R32f,
+                Format::Rgba32f,
+            ],
+        )
     } else {
-        &[sp::FILTER_NEAREST, sp::FILTER_LINEAR, sp::FILTER_HERMITE]
+        (
+            &[sp::FILTER_NEAREST, sp::FILTER_LINEAR, sp::FILTER_HERMITE],
+            &[Format::R8, Format::Rgba8, Format::R32f, Format::Rgba32f],
+        )
     };
     for &filter in filters {
         choices.push(with(base, &|c| c.params.filter = filter));
@@ -1564,16 +1602,6 @@ fn glsl_choices(base: KernelChoice) -> Vec<KernelChoice> {
         choices.push(with(base, &|c| c.path = GridPath::Blocks));
         choices.push(with(base, &|c| c.backend = Variant::PlainProbe));
     }
-    let formats: &[Format] = if dims == 2 {
-        &[
-            Format::Rgba8,
-            Format::Rgba8Srgb,
-            Format::R32f,
-            Format::Rgba32f,
-        ]
-    } else {
-        &[Format::R8, Format::Rgba8, Format::R32f, Format::Rgba32f]
-    };
     for &format in formats {
         choices.push(with(base, &|c| c.format = format));
     }
