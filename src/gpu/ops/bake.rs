@@ -1,13 +1,11 @@
 //! GPU op for baking noise into a volume (`noise.comp` over a 3D grid, the voxels staying on the
 //! GPU) and sampling it back with `shaders/bake.comp`'s trilinear fetch.
 
-use ash::vk;
-
 use super::noise::{
-    add_stats, linear_groups, noise_grid_into, points_per_dispatch, GpuNoiseTables, GridOut,
+    linear_groups, noise_grid_into, points_per_dispatch, GpuNoiseTables, GridOut, PointRun,
 };
 use super::{OpError, OpResult};
-use crate::gpu::{Binding, BufferDesc, Gpu, SubmitStats};
+use crate::gpu::{Binding, Gpu, SubmitStats};
 use crate::params::noise::{BakeParams, NoiseParams};
 
 /// Samples per invocation of `bake.comp`.
@@ -156,19 +154,12 @@ pub fn sample_points(
         .ok_or_else(|| OpError::invalid("bake", "voxels in several buffers"))?;
     let spi = SAMPLES_PER_INVOCATION;
     let kernel = gpu.kernel("bake", &bake_defines(true, spi))?;
-    let mut values = Vec::with_capacity(points.len());
-    let mut total: Option<SubmitStats> = None;
+    let mut run = PointRun::new(points.len());
     for chunk in points.chunks(points_per_dispatch(gpu, spi)) {
         let mut p = *params;
         p.out_size[3] = chunk.len() as u32;
         check(vol, &p)?;
-        let coords: Vec<[f32; 4]> = chunk.iter().map(|c| [c[0], c[1], c[2], 0.0]).collect();
-        let input =
-            gpu.upload_buffer("bake points", vk::BufferUsageFlags::STORAGE_BUFFER, &coords)?;
-        let out = gpu.create_buffer(&BufferDesc::storage(
-            "bake point values",
-            chunk.len() as u64 * 4,
-        ))?;
+        let (input, out) = PointRun::buffers(gpu, "bake", chunk, chunk.len() as u64 * 4)?;
         let groups = linear_groups(gpu, (chunk.len() as u64).div_ceil(spi as u64))?;
         let stats = gpu.dispatch(
             &kernel,
@@ -180,18 +171,9 @@ pub fn sample_points(
             bytemuck::bytes_of(&p),
             groups,
         )?;
-        let mut v: Vec<f32> = gpu.read_buffer(&out)?;
-        v.truncate(chunk.len());
-        values.extend(v);
-        total = Some(match total {
-            None => stats,
-            Some(t) => add_stats(t, stats),
-        });
+        run.add(gpu, &out, chunk.len(), stats)?;
     }
-    Ok((
-        values,
-        total.ok_or_else(|| OpError::invalid("bake", "no points"))?,
-    ))
+    run.finish("bake")
 }
 
 /// Reads the baked voxels back.

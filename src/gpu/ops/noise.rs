@@ -307,6 +307,76 @@ pub fn add_stats(a: SubmitStats, b: SubmitStats) -> SubmitStats {
     }
 }
 
+/// Adds one dispatch's `stats` to the `total` of the run's dispatches so far.
+pub(super) fn accumulate(total: &mut Option<SubmitStats>, stats: SubmitStats) {
+    *total = Some(match *total {
+        None => stats,
+        Some(t) => add_stats(t, stats),
+    });
+}
+
+/// A points run made of several dispatches (each chunk's inputs and outputs within one
+/// binding): the values read back so far and the dispatches' summed stats.
+pub(super) struct PointRun {
+    values: Vec<f32>,
+    total: Option<SubmitStats>,
+}
+
+impl PointRun {
+    /// A run over `points` points.
+    pub(super) fn new(points: usize) -> Self {
+        PointRun {
+            values: Vec::with_capacity(points),
+            total: None,
+        }
+    }
+
+    /// One chunk's buffers, named after `what`: its points as vec4s (w = 0), and `out_bytes`
+    /// for its values.
+    pub(super) fn buffers(
+        gpu: &Gpu,
+        what: &str,
+        chunk: &[[f32; 3]],
+        out_bytes: u64,
+    ) -> OpResult<(Buffer, Buffer)> {
+        let coords: Vec<[f32; 4]> = chunk.iter().map(|c| [c[0], c[1], c[2], 0.0]).collect();
+        let input = gpu.upload_buffer(
+            &format!("{what} points"),
+            vk::BufferUsageFlags::STORAGE_BUFFER,
+            &coords,
+        )?;
+        let out = gpu.create_buffer(&BufferDesc::storage(
+            &format!("{what} point values"),
+            out_bytes,
+        ))?;
+        Ok((input, out))
+    }
+
+    /// A dispatch's first `n` values, read from `out`, and its `stats`.
+    pub(super) fn add(
+        &mut self,
+        gpu: &Gpu,
+        out: &Buffer,
+        n: usize,
+        stats: SubmitStats,
+    ) -> OpResult<()> {
+        let mut v: Vec<f32> = gpu.read_buffer(out)?;
+        v.truncate(n);
+        self.values.extend(v);
+        accumulate(&mut self.total, stats);
+        Ok(())
+    }
+
+    /// The values and the summed stats (op `op`: a run without dispatches is an error).
+    pub(super) fn finish(self, op: &'static str) -> OpResult<(Vec<f32>, SubmitStats)> {
+        Ok((
+            self.values,
+            self.total
+                .ok_or_else(|| OpError::invalid(op, "no points"))?,
+        ))
+    }
+}
+
 /// Workgroup counts covering `invocations` in a 1D dispatch folded into x and y (each at most
 /// the device's limit); the shader linearises `gid.y * groups_x * 64 + gid.x`.
 pub fn linear_groups(gpu: &Gpu, invocations: u64) -> OpResult<[u32; 3]> {
@@ -503,10 +573,7 @@ impl GridOut {
                 bytemuck::bytes_of(&p),
                 [gx, r.rows, 1],
             )?;
-            total = Some(match total {
-                None => s,
-                Some(t) => add_stats(t, s),
-            });
+            accumulate(&mut total, s);
         }
         total.ok_or_else(|| OpError::invalid("noise", format!("{what}: an empty grid")))
     }
@@ -594,23 +661,14 @@ pub fn noise_points(
 ) -> OpResult<(Vec<f32>, SubmitStats)> {
     ensure_op!("noise", !points.is_empty(), "noise points: no points given");
     let spi = POINTS_PER_INVOCATION;
-    let mut values = Vec::with_capacity(points.len());
-    let mut total: Option<SubmitStats> = None;
+    let mut run = PointRun::new(points.len());
     for chunk in points.chunks(points_per_dispatch(gpu, spi)) {
         let mut p = *params;
         p.count = chunk.len() as u32;
         p.validate()
             .map_err(|e| OpError::params("noise", format!("{e:#}")))?;
-        let coords: Vec<[f32; 4]> = chunk.iter().map(|c| [c[0], c[1], c[2], 0.0]).collect();
-        let input = gpu.upload_buffer(
-            "noise points",
-            vk::BufferUsageFlags::STORAGE_BUFFER,
-            &coords,
-        )?;
-        let out = gpu.create_buffer(&BufferDesc::storage(
-            "noise point values",
-            padded_bytes(chunk.len() as u64),
-        ))?;
+        let (input, out) =
+            PointRun::buffers(gpu, "noise", chunk, padded_bytes(chunk.len() as u64))?;
         let mut defs = defines(&p, true, spi)?;
         defs.extend(simplex_defines(&p, tables, Some(chunk), spi));
         let kernel = gpu.kernel("noise", &defs)?;
@@ -621,18 +679,9 @@ pub fn noise_points(
         bindings.push(Binding::Buffer(3, &input));
         let groups = linear_groups(gpu, (chunk.len() as u64).div_ceil(spi as u64))?;
         let stats = gpu.dispatch(&kernel, &bindings, bytemuck::bytes_of(&p), groups)?;
-        let mut v: Vec<f32> = gpu.read_buffer(&out)?;
-        v.truncate(chunk.len());
-        values.extend(v);
-        total = Some(match total {
-            None => stats,
-            Some(t) => add_stats(t, stats),
-        });
+        run.add(gpu, &out, chunk.len(), stats)?;
     }
-    Ok((
-        values,
-        total.ok_or_else(|| OpError::invalid("noise", "no points"))?,
-    ))
+    run.finish("noise")
 }
 
 /// The variants of `noise.comp` the ops can request, each made by [`defines`] (and the simplex
