@@ -324,6 +324,32 @@ struct Taps {
     count: usize,
 }
 
+/// Catmull-Rom's four weight intervals for a fraction in `[a_lo, a_hi]`: the extremes at the
+/// ends and the critical points inside, widened by the fixed-point rounding of `grid`.
+fn bicubic_weights(a_lo: f64, a_hi: f64, grid: f64) -> ([f64; 4], [f64; 4]) {
+    let mut pts = vec![a_lo, a_hi];
+    for crit in [1.0 / 3.0, 2.0 / 3.0] {
+        if crit > a_lo && crit < a_hi {
+            pts.push(crit);
+        }
+    }
+    let mut w_lo = [f64::INFINITY; 4];
+    let mut w_hi = [f64::NEG_INFINITY; 4];
+    for &a in &pts {
+        let w = catmull_rom(a);
+        for k in 0..4 {
+            w_lo[k] = w_lo[k].min(w[k]);
+            w_hi[k] = w_hi[k].max(w[k]);
+        }
+    }
+    // Fixed-point: three weights rounded, the fourth takes their sum's error.
+    for k in 0..4 {
+        w_lo[k] -= 2.0 * grid;
+        w_hi[k] += 2.0 * grid;
+    }
+    (w_lo, w_hi)
+}
+
 /// A candidate for the bounds on one axis: a first tap and the interval of its fraction.
 #[derive(Clone, Copy, Debug)]
 struct Candidate {
@@ -585,12 +611,33 @@ impl<'a, T: TexelSource> Reference<'a, T> {
     /// on a `2^-bits` grid (0: exact).
     fn axis_bounds(&self, axis: usize, x: f64, delta: f64, bits: u32) -> AxisBounds {
         let n = self.size[axis];
-        let wrap = self.wraps[axis];
         let grid = if bits > 0 {
             1.0 / (1u32 << bits) as f64
         } else {
             0.0
         };
+        let (lo, hi) = self.position_interval(axis, x, delta, bits);
+        let (f_lo, f_hi) = (lo.floor(), hi.floor());
+        if f_hi - f_lo > 3.0 {
+            return AxisBounds::Unresolved(self.axis_support(axis, n, f_lo, f_hi));
+        }
+        let mut cands = Vec::new();
+        let mut i0 = f_lo;
+        while i0 <= f_hi {
+            let a_lo = (lo.max(i0) - i0).clamp(0.0, 1.0);
+            let a_hi = (hi.min(i0 + 1.0) - i0).clamp(0.0, 1.0);
+            cands.push(self.candidate(axis, i0 as i64, [a_lo, a_hi], bits, grid));
+            i0 += 1.0;
+        }
+        AxisBounds::Resolved(cands)
+    }
+
+    /// The interval of axis `axis`'s texel-space position `x` known to within `delta` texels:
+    /// the filter's half-texel shift, the sub-texel grid's rounding (`bits`) and, for the
+    /// clamping wraps, the clamp to n + 8 texels.
+    fn position_interval(&self, axis: usize, x: f64, delta: f64, bits: u32) -> (f64, f64) {
+        let n = self.size[axis];
+        let wrap = self.wraps[axis];
         let p = if self.filter != Filter::Nearest && !self.corner {
             x - 0.5
         } else {
@@ -614,88 +661,76 @@ impl<'a, T: TexelSource> Reference<'a, T> {
             lo = lo.clamp(-lim, lim);
             hi = hi.clamp(-lim, lim);
         }
-        let (f_lo, f_hi) = (lo.floor(), hi.floor());
-        if f_hi - f_lo > 3.0 {
-            let mut support: Vec<Option<u32>> = Vec::new();
-            if f_hi - f_lo >= 2.0 * n as f64 + 4.0 {
-                support.extend((0..n).map(Some));
-                if wrap == Wrap::ClampToBorder {
-                    support.push(None);
-                }
-            } else {
-                let first = f_lo as i64 - 1;
-                for i in first..=f_hi as i64 + 2 {
-                    let w = self.wrap(axis, i);
-                    if !support.contains(&w) {
-                        support.push(w);
-                    }
+        (lo, hi)
+    }
+
+    /// Every texel of axis `axis` (`n` texels) that first taps from `f_lo` to `f_hi` can reach,
+    /// when there are too many candidates to evaluate each.
+    fn axis_support(&self, axis: usize, n: u32, f_lo: f64, f_hi: f64) -> Vec<Option<u32>> {
+        let wrap = self.wraps[axis];
+        let mut support: Vec<Option<u32>> = Vec::new();
+        if f_hi - f_lo >= 2.0 * n as f64 + 4.0 {
+            support.extend((0..n).map(Some));
+            if wrap == Wrap::ClampToBorder {
+                support.push(None);
+            }
+        } else {
+            let first = f_lo as i64 - 1;
+            for i in first..=f_hi as i64 + 2 {
+                let w = self.wrap(axis, i);
+                if !support.contains(&w) {
+                    support.push(w);
                 }
             }
-            return AxisBounds::Unresolved(support);
         }
-        let mut cands = Vec::new();
-        let mut i0 = f_lo;
-        while i0 <= f_hi {
-            let a_lo = (lo.max(i0) - i0).clamp(0.0, 1.0);
-            let a_hi = (hi.min(i0 + 1.0) - i0).clamp(0.0, 1.0);
-            let i = i0 as i64;
-            let mut c = Candidate {
-                idx: [None; 4],
-                count: self.filter.taps(),
-                w_lo: [1.0; 4],
-                w_hi: [1.0; 4],
-            };
-            match self.filter {
-                Filter::Nearest => c.idx[0] = self.wrap(axis, i),
-                Filter::Linear => {
-                    c.idx[0] = self.wrap(axis, i);
-                    c.idx[1] = self.wrap(axis, i + 1);
-                    // On the grid already where there is one (above).
-                    c.w_lo[1] = a_lo;
-                    c.w_hi[1] = a_hi;
-                }
-                Filter::Hermite => {
-                    c.idx[0] = self.wrap(axis, i);
-                    c.idx[1] = self.wrap(axis, i + 1);
-                    // The weight rounded to the grid: either neighbour.
-                    let (h_lo, h_hi) = (hermite(a_lo), hermite(a_hi));
-                    (c.w_lo[1], c.w_hi[1]) = if bits > 0 {
-                        let g = (1u32 << bits) as f64;
-                        ((h_lo * g).floor() / g, (h_hi * g).ceil() / g)
-                    } else {
-                        (h_lo, h_hi)
-                    };
-                }
-                Filter::Bicubic => {
-                    for k in 0..4 {
-                        c.idx[k] = self.wrap(axis, i - 1 + k as i64);
-                    }
-                    let mut pts = vec![a_lo, a_hi];
-                    for crit in [1.0 / 3.0, 2.0 / 3.0] {
-                        if crit > a_lo && crit < a_hi {
-                            pts.push(crit);
-                        }
-                    }
-                    c.w_lo = [f64::INFINITY; 4];
-                    c.w_hi = [f64::NEG_INFINITY; 4];
-                    for &a in &pts {
-                        let w = catmull_rom(a);
-                        for k in 0..4 {
-                            c.w_lo[k] = c.w_lo[k].min(w[k]);
-                            c.w_hi[k] = c.w_hi[k].max(w[k]);
-                        }
-                    }
-                    // Fixed-point: three weights rounded, the fourth takes their sum's error.
-                    for k in 0..4 {
-                        c.w_lo[k] -= 2.0 * grid;
-                        c.w_hi[k] += 2.0 * grid;
-                    }
-                }
+        support
+    }
+
+    /// The candidate of first tap `i` on axis `axis` whose fraction lies in `[a_lo, a_hi]`:
+    /// its taps and their weight intervals on a `2^-bits` grid (`grid` = 2^-bits, 0: exact).
+    fn candidate(
+        &self,
+        axis: usize,
+        i: i64,
+        [a_lo, a_hi]: [f64; 2],
+        bits: u32,
+        grid: f64,
+    ) -> Candidate {
+        let mut c = Candidate {
+            idx: [None; 4],
+            count: self.filter.taps(),
+            w_lo: [1.0; 4],
+            w_hi: [1.0; 4],
+        };
+        match self.filter {
+            Filter::Nearest => c.idx[0] = self.wrap(axis, i),
+            Filter::Linear => {
+                c.idx[0] = self.wrap(axis, i);
+                c.idx[1] = self.wrap(axis, i + 1);
+                // On the grid already where there is one (position_interval).
+                c.w_lo[1] = a_lo;
+                c.w_hi[1] = a_hi;
             }
-            cands.push(c);
-            i0 += 1.0;
+            Filter::Hermite => {
+                c.idx[0] = self.wrap(axis, i);
+                c.idx[1] = self.wrap(axis, i + 1);
+                // The weight rounded to the grid: either neighbour.
+                let (h_lo, h_hi) = (hermite(a_lo), hermite(a_hi));
+                (c.w_lo[1], c.w_hi[1]) = if bits > 0 {
+                    let g = (1u32 << bits) as f64;
+                    ((h_lo * g).floor() / g, (h_hi * g).ceil() / g)
+                } else {
+                    (h_lo, h_hi)
+                };
+            }
+            Filter::Bicubic => {
+                for k in 0..4 {
+                    c.idx[k] = self.wrap(axis, i - 1 + k as i64);
+                }
+                (c.w_lo, c.w_hi) = bicubic_weights(a_lo, a_hi, grid);
+            }
         }
-        AxisBounds::Resolved(cands)
+        c
     }
 
     /// The interval a correct implementation with `prec` may return at `coord`. Where a bound
