@@ -67,6 +67,63 @@ pub fn grad_pair(g: [f32; 4]) -> ([f32; 3], [f32; 3]) {
     ([g[0], g[1], 0.0], [g[2], g[3], 0.0])
 }
 
+/// Per probe, the hull of the bounds of every level selection taken so far.
+struct Hull {
+    lo: Vec<[f64; 4]>,
+    hi: Vec<[f64; 4]>,
+}
+
+impl Hull {
+    /// An empty hull of `probes` probes.
+    fn new(probes: usize) -> Self {
+        Hull {
+            lo: vec![[f64::INFINITY; 4]; probes],
+            hi: vec![[f64::NEG_INFINITY; 4]; probes],
+        }
+    }
+
+    /// Widens probe `p`'s hull to `[l, h]`.
+    fn take(&mut self, p: usize, l: [f64; 4], h: [f64; 4]) {
+        for c in 0..4 {
+            self.lo[p][c] = self.lo[p][c].min(l[c]);
+            self.hi[p][c] = self.hi[p][c].max(h[c]);
+        }
+    }
+
+    /// Widens every probe's hull to its bounds on one level.
+    fn take_level(&mut self, bounds: Vec<([f64; 4], [f64; 4])>) {
+        for (p, b) in bounds.into_iter().enumerate() {
+            self.take(p, b.0, b.1);
+        }
+    }
+
+    /// The probes' mean and the f32 slack: the combination's three roundings and the mean's
+    /// n - 1 adds and one multiply, each at most an f32 unit of the largest magnitude
+    /// involved.
+    fn mean(&self) -> ([f64; 4], [f64; 4]) {
+        let (lo, hi) = (&self.lo, &self.hi);
+        let n = lo.len() as f64;
+        let mut out_lo = [0.0; 4];
+        let mut out_hi = [0.0; 4];
+        for c in 0..4 {
+            out_lo[c] = lo.iter().map(|b| b[c]).sum::<f64>() / n;
+            out_hi[c] = hi.iter().map(|b| b[c]).sum::<f64>() / n;
+        }
+        let mag = out_lo
+            .iter()
+            .chain(&out_hi)
+            .chain(lo.iter().flatten())
+            .chain(hi.iter().flatten())
+            .fold(0f64, |m, v| m.max(v.abs()));
+        let slack = (4.0 + 2.0 * n) * F32_U * mag;
+        for c in 0..4 {
+            out_lo[c] -= slack;
+            out_hi[c] += slack;
+        }
+        (out_lo, out_hi)
+    }
+}
+
 /// What an implementation may choose in the LOD computation.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Freedom {
@@ -354,15 +411,7 @@ impl<'a, T: TexelSource> LodReference<'a, T> {
         prec: &Precision,
     ) -> ([f64; 4], [f64; 4]) {
         let top = (self.lod.levels - 1) as f64;
-        let lod = &self.lod;
-        // The selection's f32 steps are monotonic in lambda; the bias add rounds once.
-        let d = |l: f64, dir: f64| {
-            let b = l + lod.bias as f64;
-            let b = b + dir * (b.abs() * 2.0 * F32_U + 1e-12);
-            b.clamp(lod.min_lod as f64, lod.max_lod as f64)
-                .clamp(0.0, top)
-        };
-        let (d_lo, d_hi) = (d(lam_lo, -1.0), d(lam_hi, 1.0));
+        let (d_lo, d_hi) = self.level_interval(lam_lo, lam_hi, top);
         // Per level and probe: the per-level sampler's bounds.
         let level_bounds = |k: usize| -> Vec<([f64; 4], [f64; 4])> {
             probes
@@ -370,21 +419,9 @@ impl<'a, T: TexelSource> LodReference<'a, T> {
                 .map(|p| self.levels[k].bounds(*p, prec))
                 .collect()
         };
-        // Per probe, the hull over the selections.
-        let mut lo = vec![[f64::INFINITY; 4]; probes.len()];
-        let mut hi = vec![[f64::NEG_INFINITY; 4]; probes.len()];
-        let mut take = |p: usize, l: [f64; 4], h: [f64; 4]| {
-            for c in 0..4 {
-                lo[p][c] = lo[p][c].min(l[c]);
-                hi[p][c] = hi[p][c].max(h[c]);
-            }
-        };
-        match lod.mipmap().unwrap_or(Mipmap::None) {
-            Mipmap::None => {
-                for (p, b) in level_bounds(0).into_iter().enumerate() {
-                    take(p, b.0, b.1);
-                }
-            }
+        let mut hull = Hull::new(probes.len());
+        match self.lod.mipmap().unwrap_or(Mipmap::None) {
+            Mipmap::None => hull.take_level(level_bounds(0)),
             Mipmap::Nearest => {
                 // floor(d + 0.5) and, for a VkSampler, ceil(d + 0.5) - 1 too.
                 let k_lo = if both_roundings {
@@ -394,9 +431,7 @@ impl<'a, T: TexelSource> LodReference<'a, T> {
                 } as usize;
                 let k_hi = ((d_hi + 0.5).floor().min(top)) as usize;
                 for k in k_lo..=k_hi {
-                    for (p, b) in level_bounds(k).into_iter().enumerate() {
-                        take(p, b.0, b.1);
-                    }
+                    hull.take_level(level_bounds(k));
                 }
             }
             Mipmap::Linear => {
@@ -408,54 +443,58 @@ impl<'a, T: TexelSource> LodReference<'a, T> {
                     (b, Freedom::Spec { .. }) => 1.0 / (1u32 << b) as f64,
                 };
                 let (a, b) = ((d_lo - qe).max(0.0), (d_hi + qe).min(top));
-                let mut k = a.floor();
-                while k <= b.floor() {
-                    let ku = k as usize;
-                    let first = level_bounds(ku);
-                    let next = if ku + 1 < self.levels.len() {
-                        level_bounds(ku + 1)
-                    } else {
-                        first.clone()
-                    };
-                    let e0 = (a.max(k) - k).clamp(0.0, 1.0);
-                    let e1 = (b.min(k + 1.0) - k).clamp(0.0, 1.0);
-                    for e in [e0, e1] {
-                        for p in 0..probes.len() {
-                            let l: [f64; 4] = std::array::from_fn(|c| {
-                                (1.0 - e) * first[p].0[c] + e * next[p].0[c]
-                            });
-                            let h: [f64; 4] = std::array::from_fn(|c| {
-                                (1.0 - e) * first[p].1[c] + e * next[p].1[c]
-                            });
-                            take(p, l, h);
-                        }
-                    }
-                    k += 1.0;
-                }
+                self.linear_hull(&mut hull, a, b, &level_bounds);
             }
         }
-        // The probes' mean and the f32 slack: the combination's three roundings and the
-        // mean's n - 1 adds and one multiply, each at most an f32 unit of the largest
-        // magnitude involved.
-        let n = probes.len() as f64;
-        let mut out_lo = [0.0; 4];
-        let mut out_hi = [0.0; 4];
-        for c in 0..4 {
-            out_lo[c] = lo.iter().map(|b| b[c]).sum::<f64>() / n;
-            out_hi[c] = hi.iter().map(|b| b[c]).sum::<f64>() / n;
+        hull.mean()
+    }
+
+    /// The interval of the level `d` (lambda plus the bias, clamped to the LOD range and the
+    /// levels `0..=top`) for a lambda in `[lam_lo, lam_hi]`. The selection's f32 steps are
+    /// monotonic in lambda; the bias add rounds once.
+    fn level_interval(&self, lam_lo: f64, lam_hi: f64, top: f64) -> (f64, f64) {
+        let lod = &self.lod;
+        let d = |l: f64, dir: f64| {
+            let b = l + lod.bias as f64;
+            let b = b + dir * (b.abs() * 2.0 * F32_U + 1e-12);
+            b.clamp(lod.min_lod as f64, lod.max_lod as f64)
+                .clamp(0.0, top)
+        };
+        (d(lam_lo, -1.0), d(lam_hi, 1.0))
+    }
+
+    /// Linear mip filtering with the level `d` in `[a, b]`: per level pair `k`, `k + 1` the
+    /// blend of their bounds (`level_bounds`) at both ends of the fraction's interval, into
+    /// `hull`.
+    fn linear_hull(
+        &self,
+        hull: &mut Hull,
+        a: f64,
+        b: f64,
+        level_bounds: &dyn Fn(usize) -> Vec<([f64; 4], [f64; 4])>,
+    ) {
+        let mut k = a.floor();
+        while k <= b.floor() {
+            let ku = k as usize;
+            let first = level_bounds(ku);
+            let next = if ku + 1 < self.levels.len() {
+                level_bounds(ku + 1)
+            } else {
+                first.clone()
+            };
+            let e0 = (a.max(k) - k).clamp(0.0, 1.0);
+            let e1 = (b.min(k + 1.0) - k).clamp(0.0, 1.0);
+            for e in [e0, e1] {
+                for p in 0..first.len() {
+                    let l: [f64; 4] =
+                        std::array::from_fn(|c| (1.0 - e) * first[p].0[c] + e * next[p].0[c]);
+                    let h: [f64; 4] =
+                        std::array::from_fn(|c| (1.0 - e) * first[p].1[c] + e * next[p].1[c]);
+                    hull.take(p, l, h);
+                }
+            }
+            k += 1.0;
         }
-        let mag = out_lo
-            .iter()
-            .chain(&out_hi)
-            .chain(lo.iter().flatten())
-            .chain(hi.iter().flatten())
-            .fold(0f64, |m, v| m.max(v.abs()));
-        let slack = (4.0 + 2.0 * n) * F32_U * mag;
-        for c in 0..4 {
-            out_lo[c] -= slack;
-            out_hi[c] += slack;
-        }
-        (out_lo, out_hi)
     }
 
     /// The exact box integral of the pixel footprint (the parallelogram
