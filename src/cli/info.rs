@@ -89,62 +89,89 @@ fn print_json(
 
 /// The opened device's identity and limits, one per line.
 fn print_limits(info: &crate::gpu::DeviceInfo) -> Result<()> {
-    outln!("device               {} ({})", info.name, info.device_type)?;
-    outln!("chosen as            {}", info.rank_reason)?;
-    outln!("driver               {}", info.driver)?;
-    outln!(
-        "driver ID            {} ({})",
-        info.driver_id_name,
-        info.driver_id
-    )?;
-    outln!("api version          {}", info.api_version)?;
-    outln!("conformance version  {}", info.conformance_version)?;
-    outln!("subTexelPrecisionBits {}", info.sub_texel_precision_bits)?;
-    outln!("mipmapPrecisionBits  {}", info.mipmap_precision_bits)?;
-    outln!("subPixelPrecisionBits {}", info.sub_pixel_precision_bits)?;
-    outln!("viewportSubPixelBits {}", info.viewport_sub_pixel_bits)?;
-    outln!("maxSamplerLodBias    {}", info.max_sampler_lod_bias)?;
-    outln!(
-        "max image 2D / 3D    {} / {}",
-        info.max_image_dimension_2d,
-        info.max_image_dimension_3d
-    )?;
-    outln!(
-        "max storage buffer   {} bytes (offset alignment {})",
-        info.max_storage_buffer_range,
-        info.min_storage_buffer_offset_alignment
-    )?;
-    outln!(
-        "max uniform buffer   {} bytes (offset alignment {})",
-        info.max_uniform_buffer_range,
-        info.min_uniform_buffer_offset_alignment
-    )?;
-    outln!(
-        "push constants       {} bytes",
-        info.max_push_constants_size
-    )?;
-    outln!(
-        "shared memory        {} bytes",
-        info.max_compute_shared_memory_size
-    )?;
-    outln!(
-        "workgroup            {} invocations, size {:?}, {:?} groups",
-        info.max_compute_work_group_invocations,
-        info.max_compute_work_group_size,
-        info.max_compute_work_group_count
-    )?;
-    outln!("subgroup size        {}", info.subgroup_size)?;
-    outln!(
-        "max anisotropy       {} (device limit {})",
-        info.max_sampler_anisotropy,
-        info.max_sampler_anisotropy_limit
-    )?;
-    outln!(
-        "timestamps           {} ({} ns/tick, {} valid bits)",
-        info.timestamps,
-        info.timestamp_period_ns,
-        info.timestamp_valid_bits
-    )?;
+    let i = info;
+    // Names padded to 20 (the longer two run one space past).
+    let rows = [
+        ("device", format!("{} ({})", i.name, i.device_type)),
+        ("chosen as", i.rank_reason.clone()),
+        ("driver", i.driver.clone()),
+        (
+            "driver ID",
+            format!("{} ({})", i.driver_id_name, i.driver_id),
+        ),
+        ("api version", i.api_version.clone()),
+        ("conformance version", i.conformance_version.clone()),
+        (
+            "subTexelPrecisionBits",
+            i.sub_texel_precision_bits.to_string(),
+        ),
+        ("mipmapPrecisionBits", i.mipmap_precision_bits.to_string()),
+        (
+            "subPixelPrecisionBits",
+            i.sub_pixel_precision_bits.to_string(),
+        ),
+        (
+            "viewportSubPixelBits",
+            i.viewport_sub_pixel_bits.to_string(),
+        ),
+        ("maxSamplerLodBias", i.max_sampler_lod_bias.to_string()),
+        (
+            "max image 2D / 3D",
+            format!(
+                "{} / {}",
+                i.max_image_dimension_2d, i.max_image_dimension_3d
+            ),
+        ),
+        (
+            "max storage buffer",
+            format!(
+                "{} bytes (offset alignment {})",
+                i.max_storage_buffer_range, i.min_storage_buffer_offset_alignment
+            ),
+        ),
+        (
+            "max uniform buffer",
+            format!(
+                "{} bytes (offset alignment {})",
+                i.max_uniform_buffer_range, i.min_uniform_buffer_offset_alignment
+            ),
+        ),
+        (
+            "push constants",
+            format!("{} bytes", i.max_push_constants_size),
+        ),
+        (
+            "shared memory",
+            format!("{} bytes", i.max_compute_shared_memory_size),
+        ),
+        (
+            "workgroup",
+            format!(
+                "{} invocations, size {:?}, {:?} groups",
+                i.max_compute_work_group_invocations,
+                i.max_compute_work_group_size,
+                i.max_compute_work_group_count
+            ),
+        ),
+        ("subgroup size", i.subgroup_size.to_string()),
+        (
+            "max anisotropy",
+            format!(
+                "{} (device limit {})",
+                i.max_sampler_anisotropy, i.max_sampler_anisotropy_limit
+            ),
+        ),
+        (
+            "timestamps",
+            format!(
+                "{} ({} ns/tick, {} valid bits)",
+                i.timestamps, i.timestamp_period_ns, i.timestamp_valid_bits
+            ),
+        ),
+    ];
+    for (name, value) in rows {
+        outln!("{name:<20} {value}")?;
+    }
     Ok(())
 }
 
