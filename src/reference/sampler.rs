@@ -942,11 +942,13 @@ impl<'a, T: TexelSource> Reference<'a, T> {
             for wyc in &wy {
                 for wxc in &wx {
                     let mut acc = [0.0; 4];
-                    for kz in 0..c[2].count {
-                        for ky in 0..c[1].count {
-                            for kx in 0..c[0].count {
-                                let w = wxc[kx] * wyc[ky] * wzc[kz];
-                                let t = self.fetch([c[0].idx[kx], c[1].idx[ky], c[2].idx[kz]]);
+                    // Each tap with its weight, z outermost, x innermost.
+                    let taps = |k: usize, w: [f64; 2]| w.into_iter().zip(c[k].idx).take(c[k].count);
+                    for (wz_k, iz) in taps(2, *wzc) {
+                        for (wy_k, iy) in taps(1, *wyc) {
+                            for (wx_k, ix) in taps(0, *wxc) {
+                                let w = wx_k * wy_k * wz_k;
+                                let t = self.fetch([ix, iy, iz]);
                                 for ch in 0..4 {
                                     acc[ch] += w * t[ch];
                                 }

@@ -57,6 +57,9 @@ pub fn driver_precision(
     (prec, why)
 }
 
+/// Per sample, the lowest and the highest value allowed (`lo`, `hi`).
+pub type SampleBounds = (Vec<[f64; 4]>, Vec<[f64; 4]>);
+
 /// The GLSL sampler's f32 value against the reference's, sample by sample: each within
 /// [`Sample::sum_error`] (the f32 filtering error over the texels that sample's taps read, never
 /// the whole texture's largest texel). `(lo, hi)` per sample, or an error naming the first sample
@@ -65,7 +68,7 @@ pub fn value_bounds(
     samples: &[Sample],
     filter: Filter,
     dims: usize,
-) -> Result<(Vec<[f64; 4]>, Vec<[f64; 4]>), String> {
+) -> Result<SampleBounds, String> {
     let mut lo = Vec::with_capacity(samples.len());
     let mut hi = Vec::with_capacity(samples.len());
     for (i, s) in samples.iter().enumerate() {

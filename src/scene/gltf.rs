@@ -407,11 +407,7 @@ impl Builder<'_> {
     /// its `KHR_texture_transform`'s override; 0 without a texture), that transform as
     /// (offset, rotation, scale), and whether the material has a base-colour texture. A normal
     /// texture reading another set is drawn with this one, with a warning.
-    fn uv_set(
-        &self,
-        prim: &gltf::Primitive,
-        name: &str,
-    ) -> (u32, Option<([f32; 2], f64, [f32; 2])>, bool) {
+    fn uv_set(&self, prim: &gltf::Primitive, name: &str) -> (u32, Option<UvTransform>, bool) {
         let mat = prim.material();
         let info = mat.pbr_metallic_roughness().base_color_texture();
         let transform = info.as_ref().and_then(|i| i.texture_transform());
@@ -443,7 +439,7 @@ impl Builder<'_> {
         v: &Vertices,
         tris: &[[u32; 3]],
         m: &Mat4,
-        transform: Option<([f32; 2], f64, [f32; 2])>,
+        transform: Option<UvTransform>,
         slot: u32,
     ) -> Result<()> {
         let (nm, det) = normal_matrix(m);
@@ -824,6 +820,9 @@ mod sampler_tests {
         );
     }
 }
+
+/// `KHR_texture_transform`'s offset, rotation (radians) and scale.
+type UvTransform = ([f32; 2], f64, [f32; 2]);
 
 /// A primitive's vertex attributes as read and checked: one element per vertex each.
 struct Vertices {

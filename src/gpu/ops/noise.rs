@@ -151,7 +151,8 @@ impl GpuNoiseTables {
 pub fn fast_octaves(params: &NoiseParams, points: bool, spi: u32) -> u32 {
     let improved = matches!(kind_base(params), Ok(BaseNoise::Improved));
     let step = params.step[0] as f64;
-    if points || !improved || !(step > 0.0) {
+    // A NaN step takes the per-sample path too.
+    if points || !improved || step.is_nan() || step <= 0.0 {
         return 0;
     }
     let reach = params.origin[0].abs() as f64 + (params.width as f64 + spi as f64 + 1.0) * step;
@@ -346,7 +347,7 @@ impl PointRun {
             &coords,
         )?;
         let out = gpu.create_buffer(&BufferDesc::storage(
-            &format!("{what} point values"),
+            format!("{what} point values"),
             out_bytes,
         ))?;
         Ok((input, out))
