@@ -88,24 +88,16 @@ mod tests {
 
     #[test]
     fn procedural_textures_match_their_goldens() {
-        let gpu = Gpu::new(&GpuOptions {
-            validation: true,
-            ..GpuOptions::from_env()
-        })
-        .expect("a Vulkan device: install lavapipe (Debian: mesa-vulkan-drivers)");
+        // The library's test support: one GPU with the validation layer on.
+        let gpu = texmap::testing::gpu();
         for (name, params) in goldens() {
-            check_golden(&gpu, name, &params).unwrap();
+            check_golden(gpu, name, &params).unwrap();
         }
         // The check can fail: a different texture is not the golden (not while rewriting).
         if std::env::var("TEXMAP_UPDATE_GOLDEN").is_err() {
             let wrong = ProceduralParams::checkerboard(96, 64, 4);
-            assert!(check_golden(&gpu, "checkerboard-96x64", &wrong).is_err());
+            assert!(check_golden(gpu, "checkerboard-96x64", &wrong).is_err());
         }
-        let errors = gpu.take_validation_errors();
-        assert!(
-            errors.is_empty(),
-            "validation errors:\n{}",
-            errors.join("\n")
-        );
+        texmap::testing::assert_no_validation_errors(gpu);
     }
 }

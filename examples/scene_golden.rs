@@ -130,22 +130,14 @@ mod tests {
 
     #[test]
     fn a_gltf_asset_matches_its_golden() {
-        let gpu = Gpu::new(&GpuOptions {
-            validation: true,
-            ..GpuOptions::from_env()
-        })
-        .expect("a Vulkan device: install lavapipe (Debian: mesa-vulkan-drivers)");
-        check_golden(&gpu, None).unwrap();
+        // The library's test support: one GPU with the validation layer on.
+        let gpu = texmap::testing::gpu();
+        check_golden(gpu, None).unwrap();
         // The check can fail: the box from another side is not the golden.
         if std::env::var("TEXMAP_UPDATE_GOLDEN").is_err() {
-            let e = check_golden(&gpu, Some([-2.0, -1.5, -2.5])).unwrap_err();
+            let e = check_golden(gpu, Some([-2.0, -1.5, -2.5])).unwrap_err();
             assert!(e.contains("vs golden") && e.contains("FAIL"), "{e}");
         }
-        let errors = gpu.take_validation_errors();
-        assert!(
-            errors.is_empty(),
-            "validation errors:\n{}",
-            errors.join("\n")
-        );
+        texmap::testing::assert_no_validation_errors(gpu);
     }
 }
