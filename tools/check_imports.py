@@ -62,6 +62,8 @@ ALLOWED = {
     # `texmap conformance` and `texmap watch` run the registry: its cases and its runner.
     ("cli::conformance", "cases"),
     ("cli::watch", "cases"),
+    # `texmap shaders --cases PATTERN` runs the cases a shader serves, on the edited shader.
+    ("cli::shaders", "cases"),
     # `texmap bench` and `texmap demo` are the binary's bench and demo.
     ("cli::bench", "bench"),
     ("cli::demo", "demo"),

@@ -2,6 +2,7 @@
 //! uniform) and the CPU reference, so the two cannot drift apart.
 
 pub mod bump;
+pub mod corners;
 pub mod lod;
 pub mod mip;
 pub mod noise;

@@ -32,7 +32,7 @@ impl VertexColors {
     /// The records' colours from one colour per vertex of `mesh` (`per_vertex`; `what` names
     /// the mesh in errors): a record vertex at a corner takes its colour, one that clipping made
     /// the colours interpolated by its barycentric coordinates in the mesh triangle
-    /// ([`crate::tangent::record_corners`], as the tangents). Non-finite colours are refused.
+    /// ([`crate::params::corners::record_corners`], as the tangents). Non-finite colours are refused.
     pub fn for_records(
         mesh: &Mesh,
         per_vertex: &[[f32; 4]],
@@ -59,7 +59,7 @@ impl VertexColors {
             .iter()
             .map(|t| t.map(|i| per_vertex[i as usize]))
             .collect();
-        let colors = crate::tangent::record_corners(mesh, &corners, tris, "corner colours")
+        let colors = crate::params::corners::record_corners(mesh, &corners, tris, "corner colours")
             .map_err(|e| anyhow::anyhow!("{what}: {e}"))?;
         Ok(Self {
             colors: colors.into(),
