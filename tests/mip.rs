@@ -66,10 +66,12 @@ fn a_wrong_srgb_level_fails() {
 
 #[test]
 fn banded_steps_match_whole_steps() {
-    // A binding limit of 8 KiB forces every large step into bands of rows (2D) or slices (3D).
+    // A binding limit of 8 KiB forces every large step into bands of rows (2D) or slices (3D)
+    // (on buffers: the image chain has no bands).
     let gpu = common::gpu();
     let opts = MipOptions {
         max_binding: Some(8192),
+        images: false,
         ..MipOptions::default()
     };
     for (size, format) in [
@@ -173,11 +175,13 @@ fn the_tiled_fused_path_equals_one_dispatch_per_level() {
     let per_level = MipOptions {
         fuse: false,
         fuse_tiled: false,
+        images: false,
         ..MipOptions::default()
     };
     let tiled = MipOptions {
         fuse: false,
         fuse_tiled: true,
+        images: false,
         ..MipOptions::default()
     };
     for size in [
@@ -204,6 +208,42 @@ fn the_tiled_fused_path_equals_one_dispatch_per_level() {
         assert_same_chain(&fused, &one_by_one, &format!("{size:?} fused vs per level"));
         let expected = reference::chain(&base, levels);
         assert_same_chain(&fused, &expected, &format!("{size:?} fused vs reference"));
+    }
+    common::assert_no_validation_errors(gpu);
+}
+
+#[test]
+fn the_image_chain_equals_the_buffer_chain() {
+    // RGBA8 chains FUSE2 does not take run on storage images (mip_image.comp), one dispatch
+    // per level: odd, even and unit extents, 2D and 3D, rows whose width is no multiple of the
+    // outputs per invocation. The same integers as the buffer steps (mip.comp, one per level)
+    // and the reference, bit for bit: both are the exact integer box.
+    let gpu = common::gpu();
+    let buffers = MipOptions {
+        fuse: false,
+        fuse_tiled: false,
+        images: false,
+        ..MipOptions::default()
+    };
+    for size in [
+        [301, 157, 1],
+        [4095, 3, 1],
+        [67, 67, 35],
+        [35, 67, 9],
+        [1, 7, 1],
+        [255, 3, 1],
+        [33, 1, 1],
+        [17, 16, 1],
+        [6, 10, 1],
+        [16, 4, 7],
+    ] {
+        let base = random_base(size, Format::Rgba8).unwrap();
+        let levels = full_levels(size);
+        let (images, _) = generate_with(gpu, &base, levels, &MipOptions::default()).unwrap();
+        let (per_level, _) = generate_with(gpu, &base, levels, &buffers).unwrap();
+        assert_same_chain(&images, &per_level, &format!("{size:?} images vs buffers"));
+        let expected = reference::chain(&base, levels);
+        assert_same_chain(&images, &expected, &format!("{size:?} images vs reference"));
     }
     common::assert_no_validation_errors(gpu);
 }

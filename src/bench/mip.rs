@@ -170,11 +170,12 @@ pub fn cpu_box_chain(base: &Level, levels: u32, threads: usize) -> Result<Vec<Le
     Ok(b.levels())
 }
 
-/// One dispatch per level (the fused paths off).
+/// One dispatch per level on buffers (the fused paths and the image chain off).
 fn per_level() -> MipOptions {
     MipOptions {
         fuse: false,
         fuse_tiled: false,
+        images: false,
         ..MipOptions::default()
     }
 }
@@ -200,12 +201,14 @@ impl Sides {
             one_by_one: with(per_level())?,
             tiled: with(MipOptions {
                 fuse: false,
+                images: false,
                 ..MipOptions::default()
             })?,
             generic: with(MipOptions {
                 tile_x: 1,
                 vec4: false,
                 fuse_tiled: false,
+                images: false,
                 ..MipOptions::default()
             })?,
             blit: gpu.blit_chain(vk_format(Format::Rgba8), base.size, levels, &base.data)?,

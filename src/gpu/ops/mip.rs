@@ -17,7 +17,7 @@ use std::sync::Arc;
 use super::{OpError, OpResult};
 use ash::vk;
 
-use crate::gpu::{Binding, Buffer, BufferDesc, Gpu, Kernel};
+use crate::gpu::{Binding, Buffer, BufferDesc, Gpu, Image, ImageDesc, ImageDim, Kernel};
 use crate::params::mip::{
     chain_sizes, format_code, level_size, outer_axis, tap_count, taps, texels, unorm_fits_u32,
     Level, MipParams,
@@ -49,6 +49,10 @@ pub struct MipOptions {
     pub fuse_tiled: bool,
     /// Take the u64 (`WIDE`) unorm path even where u32 suffices (tests it on small levels).
     pub force_wide: bool,
+    /// Make RGBA8 chains whose base `FUSE2` does not take (an odd or unit axis, rows not of
+    /// whole 16-texel groups) on storage images, one dispatch per level
+    /// (`shaders/mip_image.comp`), where the integer sums fit u32; else the buffer paths above.
+    pub images: bool,
 }
 
 impl Default for MipOptions {
@@ -62,6 +66,7 @@ impl Default for MipOptions {
             vec4_groups: 2,
             fuse: true,
             fuse_tiled: true,
+            images: true,
         }
     }
 }
@@ -107,7 +112,10 @@ pub struct GpuChain {
     pub format: Format,
     /// Level extents.
     pub sizes: Vec<[u32; 3]>,
+    /// The level buffers of a buffer chain (empty for an image chain).
     levels: Vec<Buffer>,
+    /// The level images of an image chain (empty for a buffer chain).
+    images: Vec<Image>,
     steps: Vec<Step>,
     srgb_table: Option<Buffer>,
 }
@@ -129,6 +137,9 @@ pub fn prepare(gpu: &Gpu, base: &Level, levels: u32, opts: &MipOptions) -> OpRes
     let info = gpu.info();
     let dims = if base.is_2d() { 2 } else { 3 };
     super::check_image_extent(gpu, "mip", "mip base level", &base.size, dims)?;
+    if takes_images(base.size, format, opts) {
+        return prepare_images(gpu, base, sizes);
+    }
     let range = opts
         .max_binding
         .unwrap_or(info.max_storage_buffer_range as u64)
@@ -172,9 +183,103 @@ pub fn prepare(gpu: &Gpu, base: &Level, levels: u32, opts: &MipOptions) -> OpRes
         format,
         sizes,
         levels: level_bufs,
+        images: Vec::new(),
         steps,
         srgb_table,
     })
+}
+
+/// Whether the chain of `base` is made on storage images ([`MipOptions::images`]): RGBA8,
+/// u32 sums (not `force_wide`), and a base `FUSE2` would not take.
+fn takes_images(base: [u32; 3], format: Format, opts: &MipOptions) -> bool {
+    opts.images
+        && !opts.force_wide
+        && format == Format::Rgba8
+        && unorm_fits_u32(base)
+        && !fuse2_fits(base)
+}
+
+/// Whether `FUSE2` takes a step from `src` by its extents: width a multiple of 16, height
+/// (and a volume's depth) of 4.
+fn fuse2_fits(src: [u32; 3]) -> bool {
+    src[0] % 16 == 0 && src[1] % 4 == 0 && (src[2] == 1 || src[2] % 4 == 0)
+}
+
+/// An image chain: every level an R8G8B8A8_UINT storage image (the RGBA8 bytes as they are),
+/// the base uploaded, one `mip_image.comp` dispatch per level.
+fn prepare_images(gpu: &Gpu, base: &Level, sizes: Vec<[u32; 3]>) -> OpResult<GpuChain> {
+    let dim = if base.is_2d() {
+        ImageDim::D2
+    } else {
+        ImageDim::D3
+    };
+    let desc = |k: usize| ImageDesc {
+        name: format!("mip level {k}"),
+        dim,
+        extent: sizes[k],
+        format: vk::Format::R8G8B8A8_UINT,
+        mip_levels: 1,
+        usage: vk::ImageUsageFlags::STORAGE,
+    };
+    let mut images = vec![gpu.create_image_with_data(&desc(0), &base.data)?];
+    for k in 1..sizes.len() {
+        images.push(gpu.create_image(&desc(k))?);
+    }
+    let max = gpu.info().max_compute_work_group_count;
+    let mut steps = Vec::new();
+    for w in sizes.windows(2) {
+        let (src, dst) = (w[0], w[1]);
+        let defines = image_defines(dim, src);
+        let kernel = gpu.kernel("mip_image", &defines)?;
+        let wg = kernel.workgroup_size();
+        let ox = image_outputs_x(src);
+        let groups = [
+            dst[0].div_ceil(ox * wg[0]),
+            dst[1].div_ceil(wg[1]),
+            dst[2].div_ceil(wg[2]),
+        ];
+        ensure_op!(
+            "mip",
+            (0..3).all(|a| groups[a] <= max[a]),
+            "mip step from {src:?}: {groups:?} workgroups exceed the device's limit {max:?}"
+        );
+        let params = MipParams::fused(src, Format::Rgba8);
+        steps.push(Step::one_band(kernel, false, params, groups));
+    }
+    Ok(GpuChain {
+        format: Format::Rgba8,
+        sizes,
+        levels: Vec::new(),
+        images,
+        steps,
+        srgb_table: None,
+    })
+}
+
+/// Outputs per invocation along x of a `mip_image.comp` step from `src` (1 from a width of 1).
+fn image_outputs_x(src: [u32; 3]) -> u32 {
+    if src[0] == 1 {
+        1
+    } else {
+        IMAGE_OX
+    }
+}
+
+/// Outputs per invocation along x of `mip_image.comp` (sharing the odd footprints' middle
+/// column: 5 loads a row for 2 outputs, not 6). Measured on the 4095x3071 chain in process CPU
+/// time: 1: 48-52 ms, 2: 41-44, 4: 42-44, 8: 60-68.
+const IMAGE_OX: u32 = 2;
+
+/// The defines of one `mip_image.comp` step from `src`.
+fn image_defines(dim: ImageDim, src: [u32; 3]) -> [(&'static str, String); 5] {
+    let d = if dim == ImageDim::D3 { 3 } else { 2 };
+    [
+        ("DIM", d.to_string()),
+        ("TAPS_X", tap_count(src[0]).to_string()),
+        ("TAPS_Y", tap_count(src[1]).to_string()),
+        ("TAPS_Z", tap_count(src[2]).to_string()),
+        ("OX", image_outputs_x(src).to_string()),
+    ]
 }
 
 /// Two power-of-two RGBA8 levels in one dispatch (`FUSE2`), where they apply: the source
@@ -190,9 +295,7 @@ fn plan_fused(
     let applies = opts.fuse
         && opts.vec4
         && format == Format::Rgba8
-        && src[0] % 16 == 0
-        && src[1] % 4 == 0
-        && (src[2] == 1 || src[2] % 4 == 0)
+        && fuse2_fits(src)
         && buffer_bytes(src, format) <= range;
     if !applies {
         return None;
@@ -391,6 +494,12 @@ pub(super) fn variants() -> Vec<(&'static str, Vec<(String, String)>)> {
         "mip_fused",
         own(&tiled_defines([67, 67, 35], [33, 33, 17], [8, 8, 4])),
     ));
+    for src in [[37, 23, 1], [1, 7, 1], [64, 1, 1]] {
+        out.push(("mip_image", own(&image_defines(ImageDim::D2, src))));
+    }
+    for src in [[13, 6, 5], [8, 8, 8]] {
+        out.push(("mip_image", own(&image_defines(ImageDim::D3, src))));
+    }
     out
 }
 
@@ -589,6 +698,9 @@ impl GpuChain {
     /// Runs every step once; returns each step's GPU time in nanoseconds (a fused step makes
     /// two levels).
     pub fn run_steps(&self, gpu: &Gpu) -> OpResult<Vec<f64>> {
+        if !self.images.is_empty() {
+            return self.run_image_steps(gpu);
+        }
         let mut per = Vec::new();
         let mut k = 0;
         for step in &self.steps {
@@ -626,6 +738,26 @@ impl GpuChain {
         Ok(per)
     }
 
+    /// [`run_steps`](Self::run_steps) of an image chain: one dispatch per level.
+    fn run_image_steps(&self, gpu: &Gpu) -> OpResult<Vec<f64>> {
+        let mut per = Vec::new();
+        for (k, step) in self.steps.iter().enumerate() {
+            let band = &step.bands[0];
+            let bindings = [
+                Binding::StorageImage(0, &self.images[k]),
+                Binding::StorageImage(1, &self.images[k + 1]),
+            ];
+            let stats = gpu.dispatch(
+                &step.kernel,
+                &bindings,
+                bytemuck::bytes_of(&band.params),
+                band.groups,
+            )?;
+            per.push(stats.gpu_ns.unwrap_or(stats.wall.as_secs_f64() * 1e9));
+        }
+        Ok(per)
+    }
+
     /// Number of dispatches one run makes (fused steps make two levels in one).
     pub fn dispatches(&self) -> usize {
         self.steps.iter().map(|s| s.bands.len()).sum()
@@ -633,14 +765,24 @@ impl GpuChain {
 
     /// Reads every level back.
     pub fn read(&self, gpu: &Gpu) -> OpResult<Vec<Level>> {
+        let level = |s: [u32; 3], bytes: Vec<u8>| {
+            Level::new(s, self.format, bytes).map_err(|e| OpError::params("mip", format!("{e:#}")))
+        };
+        if !self.images.is_empty() {
+            return self
+                .sizes
+                .iter()
+                .zip(&self.images)
+                .map(|(&s, img)| level(s, gpu.read_image(img, 0)?))
+                .collect();
+        }
         self.sizes
             .iter()
             .zip(&self.levels)
             .map(|(&s, b)| {
                 let mut bytes: Vec<u8> = gpu.read_buffer(b)?;
                 bytes.truncate(level_bytes(s, self.format) as usize);
-                Level::new(s, self.format, bytes)
-                    .map_err(|e| OpError::params("mip", format!("{e:#}")))
+                level(s, bytes)
             })
             .collect()
     }
