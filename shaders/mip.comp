@@ -34,7 +34,13 @@
 #ifndef WIDE
 #define WIDE 0
 #endif
-#if WIDE && INT64
+#ifndef VEC4
+#define VEC4 0
+#endif
+#ifndef FUSE2
+#define FUSE2 0
+#endif
+#if (WIDE || (VEC4 && FUSE2)) && INT64
 #extension GL_EXT_shader_explicit_arithmetic_types_int64 : require
 #endif
 // WIDE sums in 32-bit word pairs.
@@ -88,7 +94,16 @@ layout(push_constant) uniform Params {
     uvec4 band; // source texel offset, destination texel offset, band rows, outer axis
 } p;
 
-#if VEC4
+#if VEC4 && FUSE2 && INT64
+// FUSE2 with shaderInt64: eight source texels per u64vec4 element (the source width is a
+// multiple of 16), four destination texels per u64vec2. lavapipe loads and stores a buffer
+// lane by lane with a branch per component, so 64-bit components halve those per texel:
+// measured on the 4096^2 chain, process CPU time 30 -> 19-21 ms. The same words as uvec4s.
+#define WORDS64 1
+layout(set = 0, binding = 0) readonly buffer Src { u64vec4 texels[]; } src;
+layout(set = 0, binding = 1) writeonly buffer Dst { u64vec2 texels[]; } dst;
+layout(set = 0, binding = 2) writeonly buffer Dst2 { u64vec2 texels[]; } dst2;
+#elif VEC4
 // Four RGBA8 texels per element; the source width is a multiple of 8 (the host checks), so
 // every source and destination row starts on an element.
 layout(set = 0, binding = 0) readonly buffer Src { uvec4 texels[]; } src;
@@ -200,6 +215,12 @@ uvec4 lo_lanes(uvec4 v) { return v & 0x00FF00FFu; }
 uvec4 hi_lanes(uvec4 v) { return (v >> 8) & 0x00FF00FFu; }
 
 #if FUSE2
+#if WORDS64
+// Four packed texels as two 64-bit words (x low).
+#define STORE4(v) u64vec2(pack64((v).xy), pack64((v).zw))
+#else
+#define STORE4(v) (v)
+#endif
 // Adds the pair sums of inputs 8g .. 8g+7 of one row (a: 0..3, b: 4..7) to outputs 4g .. 4g+3.
 void acc_pair(uvec4 a, uvec4 b, inout uvec4 lo, inout uvec4 hi) {
     uvec4 even = uvec4(a.x, a.z, b.x, b.z), odd = uvec4(a.y, a.w, b.y, b.w);
@@ -219,11 +240,17 @@ uvec4 first_level(uint y1, uint z1, uint g) {
     for (uint k = 0u; k < uint(TAPS_Z); k++) {
         for (uint j = 0u; j < 2u; j++) {
             uint e = ((axis_first(z1, TAPS_Z) + k) * p.src.y + 2u * y1 + j) * sw + 2u * g;
+#if WORDS64
+            u64vec4 w = src.texels[e >> 1]; // e is even: inputs 8g .. 8g+7
+            acc_pair(uvec4(unpack32(w.x), unpack32(w.y)), uvec4(unpack32(w.z), unpack32(w.w)),
+                     lo, hi);
+#else
             acc_pair(src.texels[e], src.texels[e + 1u], lo, hi);
+#endif
         }
     }
     uvec4 v = finish(lo, hi);
-    dst.texels[(z1 * p.dst.y + y1) * (p.dst.x >> 2) + g] = v;
+    dst.texels[(z1 * p.dst.y + y1) * (p.dst.x >> 2) + g] = STORE4(v);
     return v;
 }
 
@@ -246,7 +273,7 @@ void main() {
                 acc_pair(first_level(y1, z1, g), first_level(y1, z1, g + 1u), lo, hi);
             }
         }
-        dst2.texels[(Z * l2.y + Y) * (l2.x >> 2) + g / 2u] = finish(lo, hi);
+        dst2.texels[(Z * l2.y + Y) * (l2.x >> 2) + g / 2u] = STORE4(finish(lo, hi));
     }
 }
 #else

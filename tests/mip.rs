@@ -149,6 +149,9 @@ fn the_power_of_two_fast_path_equals_the_generic_path() {
         [48, 12, 1],
         [16, 4, 8],
         [32, 32, 32],
+        // Rows of a partial last invocation (2 groups per invocation in 2D, 4 in volumes).
+        [80, 16, 1],
+        [48, 8, 8],
     ] {
         let base = random_base(size, Format::Rgba8).unwrap();
         let levels = full_levels(size);

@@ -42,6 +42,10 @@ pub struct MipOptions {
     pub vec4: bool,
     /// Groups of four outputs per invocation on the `VEC4` path.
     pub vec4_groups: u32,
+    /// The same for the two-level (`FUSE2`) steps of volumes: 4 (2 in 2D). Measured on the
+    /// 256^3 chain in process CPU time on lavapipe: 4: 38-41 ms, 2: 45-47, 8: 65-66; in 2D 2
+    /// beats 4 (30-32 against 39-41 ms on 4096^2).
+    pub vec4_groups_3d: u32,
     /// Make two power-of-two RGBA8 levels per dispatch (`FUSE2`) where they apply.
     pub fuse: bool,
     /// Make two RGBA8 levels of any extents per dispatch (`shaders/mip_fused.comp`: tiles of
@@ -64,6 +68,7 @@ impl Default for MipOptions {
             force_wide: false,
             vec4: true,
             vec4_groups: 2,
+            vec4_groups_3d: 4,
             fuse: true,
             fuse_tiled: true,
             images: true,
@@ -301,7 +306,12 @@ fn plan_fused(
         return None;
     }
     let dst = level_size(src, 1);
-    let vg = (opts.vec4_groups.max(2) / 2) * 2;
+    let groups = if src[2] > 1 {
+        opts.vec4_groups_3d
+    } else {
+        opts.vec4_groups
+    };
+    let vg = (groups.max(2) / 2) * 2;
     let defines = fused2_defines(
         format,
         tap_count(src[2]),
@@ -480,9 +490,10 @@ pub(super) fn variants() -> Vec<(&'static str, Vec<(String, String)>)> {
             let taps = [2, 2, taps_z];
             let step = step_defines(Format::Rgba8, taps, false, 4 * vg, true, vg, narrow);
             out.push(("mip", own(&step)));
+            let fvg = if taps_z == 2 { opts.vec4_groups_3d } else { vg };
             out.push((
                 "mip",
-                own(&fused2_defines(Format::Rgba8, taps_z, vg, narrow)),
+                own(&fused2_defines(Format::Rgba8, taps_z, fvg, narrow)),
             ));
         }
     }
