@@ -43,8 +43,10 @@
 #define TAPS_Z 1
 #endif
 
-// 8 lanes of lavapipe's vectors along x, 8 rows.
-layout(local_size_x = 8, local_size_y = 8, local_size_z = 1) in;
+// Two of lavapipe's 8-lane vectors along x, 4 rows. Measured on the 4095x3071 chain in process
+// CPU time: 16 x 4: 38-40 ms, 32 x 2: 38-40, 8 x 8: 42-43, 8 x 4: 44-49, 64 x 1: 39-59,
+// 8 x 16: 61-80.
+layout(local_size_x = 16, local_size_y = 4, local_size_z = 1) in;
 
 // Mirrors MipParams (src/params/mip.rs), from MipParams::fused: band.xy is this step's divider.
 layout(push_constant) uniform Params {
