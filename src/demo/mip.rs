@@ -69,25 +69,42 @@ fn pyramid(gpu: &Gpu, out: &Path) -> Result<Figure> {
         &g,
         &c,
     )?;
-    let id = "mip-pyramid";
-    let panels = compared_image_panels(
+    let title = format!(
+        "A photograph's mip pyramid: {levels} levels, {}x{} down to 1x1",
+        base.size[0], base.size[1]
+    );
+    let caption = format!(
+        "{source}, as RGBA8 sRGB, every level the exact box of the level before it \
+         (decoded to linear light, averaged, encoded), one GLSL dispatch per level."
+    );
+    let label = "GPU (GLSL compute), levels side by side";
+    sheet_figure(
         out,
-        id,
-        "GPU (GLSL compute), levels side by side",
-        &g,
-        &c,
-        &cmp,
-    )?;
+        "mip-pyramid",
+        label,
+        [&g, &c],
+        cmp,
+        [title, caption],
+        ns,
+    )
+}
+
+/// A figure of a GPU sheet against the CPU's: the compared panels under `id` (the GPU's
+/// labelled `label`), `cmp`, `[title, caption]` and the GPU time `ns`.
+fn sheet_figure(
+    out: &Path,
+    id: &str,
+    label: &str,
+    [gpu, cpu]: [&image::RgbaImage; 2],
+    cmp: Comparison,
+    [title, caption]: [String; 2],
+    ns: f64,
+) -> Result<Figure> {
+    let panels = compared_image_panels(out, id, label, gpu, cpu, &cmp)?;
     Ok(Figure {
         id: id.into(),
-        title: format!(
-            "A photograph's mip pyramid: {levels} levels, {}x{} down to 1x1",
-            base.size[0], base.size[1]
-        ),
-        caption: format!(
-            "{source}, as RGBA8 sRGB, every level the exact box of the level before it \
-             (decoded to linear light, averaged, encoded), one GLSL dispatch per level."
-        ),
+        title,
+        caption,
         panels,
         comparison: Some(cmp),
         gpu_ms: Some(ns * 1e-6),
@@ -204,25 +221,20 @@ fn noise_volume(gpu: &Gpu, out: &Path) -> Result<Figure> {
         &f(&c),
         &Tolerance::Exact,
     )?;
-    let id = "mip-noise-volume";
-    let panels = compared_image_panels(
+    let title = format!("The 3D chain of a {n}^3 noise volume, {levels} levels");
+    let caption = "Perlin's improved noise baked into an R8 volume; every level halves all three \
+                   axes with the exact 2x2x2 box in integers; the middle slice of each level."
+        .to_string();
+    let label = "GPU: middle z slice of each level, magnified";
+    sheet_figure(
         out,
-        id,
-        "GPU: middle z slice of each level, magnified",
-        &g,
-        &c,
-        &cmp,
-    )?;
-    Ok(Figure {
-        id: id.into(),
-        title: format!("The 3D chain of a {n}^3 noise volume, {levels} levels"),
-        caption: "Perlin's improved noise baked into an R8 volume; every level halves all three \
-                  axes with the exact 2x2x2 box in integers; the middle slice of each level."
-            .into(),
-        panels,
-        comparison: Some(cmp),
-        gpu_ms: Some(ns * 1e-6),
-    })
+        "mip-noise-volume",
+        label,
+        [&g, &c],
+        cmp,
+        [title, caption],
+        ns,
+    )
 }
 
 /// The mip figures.

@@ -168,18 +168,21 @@ pub fn prepare(gpu: &Gpu, base: &Level, levels: u32, opts: &MipOptions) -> OpRes
     } else {
         None
     };
+    let plan = Planner {
+        gpu,
+        format,
+        range,
+        opts,
+    };
     let mut steps = Vec::new();
     let mut k = 0;
     while k + 1 < sizes.len() {
         let fused = (k + 2 < sizes.len())
-            .then(|| {
-                plan_fused(gpu, sizes[k], format, range, opts)
-                    .or_else(|| plan_tiled(gpu, sizes[k], format, range, opts))
-            })
+            .then(|| plan.fused(sizes[k]).or_else(|| plan.tiled(sizes[k])))
             .flatten();
         let step = match fused {
             Some(step) => step?,
-            None => plan_step(gpu, sizes[k], sizes[k + 1], format, range, opts)?,
+            None => plan.step(sizes[k], sizes[k + 1])?,
         };
         k += if step.fused { 2 } else { 1 };
         steps.push(step);
@@ -230,7 +233,6 @@ fn prepare_images(gpu: &Gpu, base: &Level, sizes: Vec<[u32; 3]>) -> OpResult<Gpu
     for k in 1..sizes.len() {
         images.push(gpu.create_image(&desc(k))?);
     }
-    let max = gpu.info().max_compute_work_group_count;
     let mut steps = Vec::new();
     for w in sizes.windows(2) {
         let (src, dst) = (w[0], w[1]);
@@ -243,13 +245,8 @@ fn prepare_images(gpu: &Gpu, base: &Level, sizes: Vec<[u32; 3]>) -> OpResult<Gpu
             dst[1].div_ceil(wg[1]),
             dst[2].div_ceil(wg[2]),
         ];
-        ensure_op!(
-            "mip",
-            (0..3).all(|a| groups[a] <= max[a]),
-            "mip step from {src:?}: {groups:?} workgroups exceed the device's limit {max:?}"
-        );
         let params = MipParams::fused(src, Format::Rgba8);
-        steps.push(Step::one_band(kernel, false, params, groups));
+        steps.push(whole_step(gpu, kernel, false, params, groups)?);
     }
     Ok(GpuChain {
         format: Format::Rgba8,
@@ -287,103 +284,136 @@ fn image_defines(dim: ImageDim, src: [u32; 3]) -> [(&'static str, String); 5] {
     ]
 }
 
-/// Two power-of-two RGBA8 levels in one dispatch (`FUSE2`), where they apply: the source
-/// width a multiple of 16, height (and a volume's depth) of 4 (both levels even, rows of whole
-/// elements), and all three levels within one binding.
-fn plan_fused(
-    gpu: &Gpu,
-    src: [u32; 3],
+/// What the steps of a buffer chain are planned from: the device, the format, the largest
+/// binding and the options.
+#[derive(Clone, Copy)]
+struct Planner<'a> {
+    gpu: &'a Gpu,
     format: Format,
     range: u64,
-    opts: &MipOptions,
-) -> Option<OpResult<Step>> {
-    let applies = opts.fuse
-        && opts.vec4
-        && format == Format::Rgba8
-        && fuse2_fits(src)
-        && buffer_bytes(src, format) <= range;
-    if !applies {
-        return None;
-    }
-    let dst = level_size(src, 1);
-    let groups = if src[2] > 1 {
-        opts.vec4_groups_3d
-    } else {
-        opts.vec4_groups
-    };
-    let vg = (groups.max(2) / 2) * 2;
-    let defines = fused2_defines(
-        format,
-        tap_count(src[2]),
-        vg,
-        (dst[0] / 4).div_ceil(vg) < 64,
-    );
-    Some((|| {
-        let kernel = gpu.kernel("mip", &defines)?;
-        let wg = kernel.workgroup_size();
-        let gx = (dst[0] / 4)
-            .div_ceil(vg)
-            .div_ceil(kernel.workgroup_size()[0]);
-        let gy = (dst[1] / 2).div_ceil(wg[1]);
-        let gz = (dst[2] / 2).max(1);
-        let max = gpu.info().max_compute_work_group_count;
-        ensure_op!(
-            "mip",
-            gx <= max[0] && gy <= max[1] && gz <= max[2],
-            "mip step from {src:?}: too many workgroups"
-        );
-        Ok(Step::one_band(
-            kernel,
-            true,
-            MipParams::step(src, format),
-            [gx, gy, gz],
-        ))
-    })())
+    opts: &'a MipOptions,
 }
 
-/// Two RGBA8 levels of any extents in one dispatch (`shaders/mip_fused.comp`), where they
-/// apply: `fuse_tiled`, u32 sums suffice (as `mip.comp`'s u32 path), and the source level fits
-/// one binding (the two after it are smaller). Tiles of the second level: 16 x 16 in 2D (and
-/// volumes whose second level is one slice), 8 x 8 x 4 in volumes.
-fn plan_tiled(
+/// A step of one dispatch of `groups` workgroups over the whole level, the counts checked
+/// against the device's limit.
+fn whole_step(
     gpu: &Gpu,
-    src: [u32; 3],
-    format: Format,
-    range: u64,
-    opts: &MipOptions,
-) -> Option<OpResult<Step>> {
-    let applies = opts.fuse_tiled
-        && format == Format::Rgba8
-        && unorm_fits_u32(src)
-        && buffer_bytes(src, format) <= range;
-    if !applies {
-        return None;
-    }
-    let mid = level_size(src, 1);
-    let last = level_size(src, 2);
-    let info = gpu.info();
-    let tile = fused_tile(
-        last[2] > 1,
-        info.max_compute_work_group_size,
-        info.max_compute_work_group_invocations,
+    kernel: Arc<Kernel>,
+    fused: bool,
+    params: MipParams,
+    groups: [u32; 3],
+) -> OpResult<Step> {
+    let src = params.src_size();
+    let max = gpu.info().max_compute_work_group_count;
+    ensure_op!(
+        "mip",
+        (0..3).all(|a| groups[a] <= max[a]),
+        "mip step from {src:?}: {groups:?} workgroups exceed the device's limit {max:?}"
     );
-    let defines = tiled_defines(src, mid, tile);
-    Some((|| {
-        let kernel = gpu.kernel("mip_fused", &defines)?;
-        let groups = [0, 1, 2].map(|a| last[a].div_ceil(tile[a]));
-        let max = gpu.info().max_compute_work_group_count;
+    Ok(Step::one_band(kernel, fused, params, groups))
+}
+
+impl Planner<'_> {
+    /// Two power-of-two RGBA8 levels in one dispatch (`FUSE2`), where they apply: the source
+    /// width a multiple of 16, height (and a volume's depth) of 4 (both levels even, rows of whole
+    /// elements), and all three levels within one binding.
+    fn fused(&self, src: [u32; 3]) -> Option<OpResult<Step>> {
+        let (gpu, format, range, opts) = (self.gpu, self.format, self.range, self.opts);
+        let applies = opts.fuse
+            && opts.vec4
+            && format == Format::Rgba8
+            && fuse2_fits(src)
+            && buffer_bytes(src, format) <= range;
+        if !applies {
+            return None;
+        }
+        let dst = level_size(src, 1);
+        let groups = if src[2] > 1 {
+            opts.vec4_groups_3d
+        } else {
+            opts.vec4_groups
+        };
+        let vg = (groups.max(2) / 2) * 2;
+        let defines = fused2_defines(
+            format,
+            tap_count(src[2]),
+            vg,
+            (dst[0] / 4).div_ceil(vg) < 64,
+        );
+        Some((|| {
+            let kernel = gpu.kernel("mip", &defines)?;
+            let wg = kernel.workgroup_size();
+            let gx = (dst[0] / 4)
+                .div_ceil(vg)
+                .div_ceil(kernel.workgroup_size()[0]);
+            let gy = (dst[1] / 2).div_ceil(wg[1]);
+            let gz = (dst[2] / 2).max(1);
+            let params = MipParams::step(src, format);
+            whole_step(gpu, kernel, true, params, [gx, gy, gz])
+        })())
+    }
+
+    /// Two RGBA8 levels of any extents in one dispatch (`shaders/mip_fused.comp`), where they
+    /// apply: `fuse_tiled`, u32 sums suffice (as `mip.comp`'s u32 path), and the source level fits
+    /// one binding (the two after it are smaller). Tiles of the second level: 16 x 16 in 2D (and
+    /// volumes whose second level is one slice), 8 x 8 x 4 in volumes.
+    fn tiled(&self, src: [u32; 3]) -> Option<OpResult<Step>> {
+        let (gpu, format, range, opts) = (self.gpu, self.format, self.range, self.opts);
+        let applies = opts.fuse_tiled
+            && format == Format::Rgba8
+            && unorm_fits_u32(src)
+            && buffer_bytes(src, format) <= range;
+        if !applies {
+            return None;
+        }
+        let mid = level_size(src, 1);
+        let last = level_size(src, 2);
+        let info = gpu.info();
+        let tile = fused_tile(
+            last[2] > 1,
+            info.max_compute_work_group_size,
+            info.max_compute_work_group_invocations,
+        );
+        let defines = tiled_defines(src, mid, tile);
+        Some((|| {
+            let kernel = gpu.kernel("mip_fused", &defines)?;
+            let groups = [0, 1, 2].map(|a| last[a].div_ceil(tile[a]));
+            whole_step(gpu, kernel, true, MipParams::fused(src, format), groups)
+        })())
+    }
+
+    /// A plain (unfused) step from `src` to `dst`: r8 in one dispatch; else one dispatch over
+    /// the whole level where it fits one binding and the workgroup counts, or bands of rows.
+    fn step(&self, src: [u32; 3], dst: [u32; 3]) -> OpResult<Step> {
+        let (gpu, format, range, opts) = (self.gpu, self.format, self.range, self.opts);
+        let (kernel, tx) = step_kernel(gpu, src, dst, format, opts)?;
+        let max_groups = gpu.info().max_compute_work_group_count;
+        let whole = MipParams::step(src, format);
+        if format == Format::R8 {
+            return plan_r8(kernel, src, dst, range, max_groups, whole);
+        }
+        let outer = outer_axis(src);
+        let wg = kernel.workgroup_size();
+        let gx = dst[0].div_ceil(tx).div_ceil(wg[0]);
+        let rows_limit = max_groups[outer] as u64 * wg[outer] as u64;
+        let groups = |rows: u32| -> [u32; 3] {
+            if outer == 1 {
+                [gx, rows.div_ceil(wg[1]), 1]
+            } else {
+                [gx, dst[1].div_ceil(wg[1]), rows.div_ceil(wg[2])]
+            }
+        };
         ensure_op!(
             "mip",
-            (0..3).all(|a| groups[a] <= max[a]),
-            "mip step from {src:?}: {groups:?} workgroups exceed the device's limit {max:?}"
+            gx <= max_groups[0] && (outer == 1 || dst[1].div_ceil(wg[1]) <= max_groups[1]),
+            "mip step from {src:?}: more workgroups across than the device allows ({max_groups:?})"
         );
-        Ok(Step::one_band(
-            kernel,
-            true,
-            MipParams::fused(src, format),
-            groups,
-        ))
-    })())
+        let (src_bytes, dst_bytes) = (buffer_bytes(src, format), buffer_bytes(dst, format));
+        if src_bytes <= range && dst_bytes <= range && (dst[outer] as u64) <= rows_limit {
+            return Ok(Step::one_band(kernel, false, whole, groups(dst[outer])));
+        }
+        plan_bands(gpu, kernel, [src, dst], format, range, rows_limit, &groups)
+    }
 }
 
 /// The defines of `mip.comp`'s fused two-level RGBA8 step (`FUSE2`, on the vec4 path).
@@ -512,45 +542,6 @@ pub(super) fn variants() -> Vec<(&'static str, Vec<(String, String)>)> {
         out.push(("mip_image", own(&image_defines(ImageDim::D3, src))));
     }
     out
-}
-
-/// A plain (unfused) step from `src` to `dst`: r8 in one dispatch; else one dispatch over
-/// the whole level where it fits one binding and the workgroup counts, or bands of rows.
-fn plan_step(
-    gpu: &Gpu,
-    src: [u32; 3],
-    dst: [u32; 3],
-    format: Format,
-    range: u64,
-    opts: &MipOptions,
-) -> OpResult<Step> {
-    let (kernel, tx) = step_kernel(gpu, src, dst, format, opts)?;
-    let max_groups = gpu.info().max_compute_work_group_count;
-    let whole = MipParams::step(src, format);
-    if format == Format::R8 {
-        return plan_r8(kernel, src, dst, range, max_groups, whole);
-    }
-    let outer = outer_axis(src);
-    let wg = kernel.workgroup_size();
-    let gx = dst[0].div_ceil(tx).div_ceil(wg[0]);
-    let rows_limit = max_groups[outer] as u64 * wg[outer] as u64;
-    let groups = |rows: u32| -> [u32; 3] {
-        if outer == 1 {
-            [gx, rows.div_ceil(wg[1]), 1]
-        } else {
-            [gx, dst[1].div_ceil(wg[1]), rows.div_ceil(wg[2])]
-        }
-    };
-    ensure_op!(
-        "mip",
-        gx <= max_groups[0] && (outer == 1 || dst[1].div_ceil(wg[1]) <= max_groups[1]),
-        "mip step from {src:?}: more workgroups across than the device allows ({max_groups:?})"
-    );
-    let (src_bytes, dst_bytes) = (buffer_bytes(src, format), buffer_bytes(dst, format));
-    if src_bytes <= range && dst_bytes <= range && (dst[outer] as u64) <= rows_limit {
-        return Ok(Step::one_band(kernel, false, whole, groups(dst[outer])));
-    }
-    plan_bands(gpu, kernel, [src, dst], format, range, rows_limit, &groups)
 }
 
 /// The kernel of a plain (unfused) step and its texels per invocation along x: the
