@@ -1,8 +1,10 @@
 //! Benchmarks of mip chain generation, each against its alternatives in the same run, for a
 //! 4096x4096 (power-of-two), a 4095x3071 (odd) and a 256^3 volume RGBA8 full chain: the kept
-//! GLSL chain (two levels per dispatch where they fuse) against the driver's `vkCmdBlitImage`
-//! chain (one submission), a multithreaded CPU box on all cores, and one GLSL dispatch per
-//! level; probes show the tiled fused step alone (`mip_fused.comp`, without `FUSE2`). Every
+//! GLSL chain (two levels per dispatch where `FUSE2` fuses; the odd chain on storage images,
+//! one dispatch per level) against the driver's `vkCmdBlitImage` chain (one submission), a
+//! multithreaded CPU box on all cores, and one GLSL dispatch per level on buffers; probes show
+//! the tiled fused step alone on buffers (`mip_fused.comp`, without `FUSE2`: the odd chain's
+//! path before the image chain). Every
 //! figure of merit is host wall time, from the first submission to the last fence on the GPU
 //! sides; the GPU timestamps of the same runs (summed over the GLSL chain's dispatches) are a
 //! row of their own.

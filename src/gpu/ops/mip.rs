@@ -1,16 +1,22 @@
-//! GPU op for `shaders/mip.comp` and `shaders/mip_fused.comp`: upload the base level, make
-//! each level from the one before (specialised on the level's taps per axis and format), read
-//! back. Power-of-two RGBA8 levels take a fast path (`VEC4`: four texels per access, two
-//! channels per 32-bit lane) and, where two levels in a row are even with whole rows, make both
-//! levels in one dispatch (`FUSE2`). Every other RGBA8 pair of steps (odd, even, unit extents;
-//! 2D and 3D) makes two levels per dispatch through shared-memory tiles (`mip_fused.comp`).
-//! Both measured against one dispatch per level on lavapipe (`texmap bench --filter mip`; the
-//! README has the figures) and kept where they apply; sRGB, R8 and floats go level by level.
+//! GPU op for `shaders/mip.comp`, `shaders/mip_fused.comp` and `shaders/mip_image.comp`:
+//! upload the base level, make each level from the one before (specialised on the level's taps
+//! per axis and format), read back. Power-of-two RGBA8 levels take a fast path (`VEC4`: four
+//! texels per access, two channels per 32-bit lane) and, where two levels in a row are even
+//! with whole rows, make both levels in one dispatch (`FUSE2`; with shaderInt64 eight texels
+//! per load). An RGBA8 chain whose base `FUSE2` does not take (odd or unit extents, 2D and 3D)
+//! runs on storage images, one `mip_image.comp` dispatch per level: lavapipe gathers image
+//! loads as vectors where buffer loads go lane by lane. Without the image chain, every other
+//! RGBA8 pair of steps makes two levels per dispatch through shared-memory tiles
+//! (`mip_fused.comp`). Each measured against the others on lavapipe (`texmap bench --filter
+//! mip`; docs/performance.md has the figures) and kept where it wins; sRGB, R8 and floats go
+//! level by level on buffers.
 //!
-//! Every level lives in its own storage buffer. A step whose source or destination level does
-//! not fit one binding (`maxStorageBufferRange`) runs in bands of destination rows (2D: y,
-//! volumes: z): the band's source rows are copied into a scratch buffer that fits, dispatched,
-//! and the result copied into the level. Dispatches are sized against the workgroup-count limit.
+//! A buffer chain keeps every level in its own storage buffer. A step whose source or
+//! destination level does not fit one binding (`maxStorageBufferRange`) runs in bands of
+//! destination rows (2D: y, volumes: z): the band's source rows are copied into a scratch
+//! buffer that fits, dispatched, and the result copied into the level. An image chain keeps
+//! every level in an R8G8B8A8_UINT image (the RGBA8 bytes as they are; images need no bands).
+//! Dispatches are sized against the workgroup-count limit.
 
 use std::sync::Arc;
 
