@@ -40,7 +40,10 @@
 #ifndef FUSE2
 #define FUSE2 0
 #endif
-#if (WIDE || (VEC4 && FUSE2)) && INT64
+#if WIDE && INT64
+#extension GL_EXT_shader_explicit_arithmetic_types_int64 : require
+#endif
+#if VEC4 && FUSE2 && INT64 && !WIDE
 #extension GL_EXT_shader_explicit_arithmetic_types_int64 : require
 #endif
 // WIDE sums in 32-bit word pairs.
