@@ -1,23 +1,29 @@
-//! GPU op for `shaders/mip.comp` and `shaders/mip_fused.comp`: upload the base level, make
-//! each level from the one before (specialised on the level's taps per axis and format), read
-//! back. Power-of-two RGBA8 levels take a fast path (`VEC4`: four texels per access, two
-//! channels per 32-bit lane) and, where two levels in a row are even with whole rows, make both
-//! levels in one dispatch (`FUSE2`). Every other RGBA8 pair of steps (odd, even, unit extents;
-//! 2D and 3D) makes two levels per dispatch through shared-memory tiles (`mip_fused.comp`).
-//! Both measured against one dispatch per level on lavapipe (`texmap bench --filter mip`; the
-//! README has the figures) and kept where they apply; sRGB, R8 and floats go level by level.
+//! GPU op for `shaders/mip.comp`, `shaders/mip_fused.comp` and `shaders/mip_image.comp`:
+//! upload the base level, make each level from the one before (specialised on the level's taps
+//! per axis and format), read back. Power-of-two RGBA8 levels take a fast path (`VEC4`: four
+//! texels per access, two channels per 32-bit lane) and, where two levels in a row are even
+//! with whole rows, make both levels in one dispatch (`FUSE2`; with shaderInt64 eight texels
+//! per load). An RGBA8 chain whose base `FUSE2` does not take (odd or unit extents, 2D and 3D)
+//! runs on storage images, one `mip_image.comp` dispatch per level: lavapipe gathers image
+//! loads as vectors where buffer loads go lane by lane. Without the image chain, every other
+//! RGBA8 pair of steps makes two levels per dispatch through shared-memory tiles
+//! (`mip_fused.comp`). Each measured against the others on lavapipe (`texmap bench --filter
+//! mip`; docs/performance.md has the figures) and kept where it wins; sRGB, R8 and floats go
+//! level by level on buffers.
 //!
-//! Every level lives in its own storage buffer. A step whose source or destination level does
-//! not fit one binding (`maxStorageBufferRange`) runs in bands of destination rows (2D: y,
-//! volumes: z): the band's source rows are copied into a scratch buffer that fits, dispatched,
-//! and the result copied into the level. Dispatches are sized against the workgroup-count limit.
+//! A buffer chain keeps every level in its own storage buffer. A step whose source or
+//! destination level does not fit one binding (`maxStorageBufferRange`) runs in bands of
+//! destination rows (2D: y, volumes: z): the band's source rows are copied into a scratch
+//! buffer that fits, dispatched, and the result copied into the level. An image chain keeps
+//! every level in an R8G8B8A8_UINT image (the RGBA8 bytes as they are; images need no bands).
+//! Dispatches are sized against the workgroup-count limit.
 
 use std::sync::Arc;
 
 use super::{OpError, OpResult};
 use ash::vk;
 
-use crate::gpu::{Binding, Buffer, BufferDesc, Gpu, Kernel};
+use crate::gpu::{Binding, Buffer, BufferDesc, Gpu, Image, ImageDesc, ImageDim, Kernel};
 use crate::params::mip::{
     chain_sizes, format_code, level_size, outer_axis, tap_count, taps, texels, unorm_fits_u32,
     Level, MipParams,
@@ -42,6 +48,10 @@ pub struct MipOptions {
     pub vec4: bool,
     /// Groups of four outputs per invocation on the `VEC4` path.
     pub vec4_groups: u32,
+    /// The same for the two-level (`FUSE2`) steps of volumes: 4 (2 in 2D). Measured on the
+    /// 256^3 chain in process CPU time on lavapipe: 4: 38-41 ms, 2: 45-47, 8: 65-66; in 2D 2
+    /// beats 4 (30-32 against 39-41 ms on 4096^2).
+    pub vec4_groups_3d: u32,
     /// Make two power-of-two RGBA8 levels per dispatch (`FUSE2`) where they apply.
     pub fuse: bool,
     /// Make two RGBA8 levels of any extents per dispatch (`shaders/mip_fused.comp`: tiles of
@@ -49,6 +59,10 @@ pub struct MipOptions {
     pub fuse_tiled: bool,
     /// Take the u64 (`WIDE`) unorm path even where u32 suffices (tests it on small levels).
     pub force_wide: bool,
+    /// Make RGBA8 chains whose base `FUSE2` does not take (an odd or unit axis, rows not of
+    /// whole 16-texel groups) on storage images, one dispatch per level
+    /// (`shaders/mip_image.comp`), where the integer sums fit u32; else the buffer paths above.
+    pub images: bool,
 }
 
 impl Default for MipOptions {
@@ -60,8 +74,10 @@ impl Default for MipOptions {
             force_wide: false,
             vec4: true,
             vec4_groups: 2,
+            vec4_groups_3d: 4,
             fuse: true,
             fuse_tiled: true,
+            images: true,
         }
     }
 }
@@ -107,7 +123,10 @@ pub struct GpuChain {
     pub format: Format,
     /// Level extents.
     pub sizes: Vec<[u32; 3]>,
+    /// The level buffers of a buffer chain (empty for an image chain).
     levels: Vec<Buffer>,
+    /// The level images of an image chain (empty for a buffer chain).
+    images: Vec<Image>,
     steps: Vec<Step>,
     srgb_table: Option<Buffer>,
 }
@@ -129,6 +148,9 @@ pub fn prepare(gpu: &Gpu, base: &Level, levels: u32, opts: &MipOptions) -> OpRes
     let info = gpu.info();
     let dims = if base.is_2d() { 2 } else { 3 };
     super::check_image_extent(gpu, "mip", "mip base level", &base.size, dims)?;
+    if takes_images(base.size, format, opts) {
+        return prepare_images(gpu, base, sizes);
+    }
     let range = opts
         .max_binding
         .unwrap_or(info.max_storage_buffer_range as u64)
@@ -152,18 +174,21 @@ pub fn prepare(gpu: &Gpu, base: &Level, levels: u32, opts: &MipOptions) -> OpRes
     } else {
         None
     };
+    let plan = Planner {
+        gpu,
+        format,
+        range,
+        opts,
+    };
     let mut steps = Vec::new();
     let mut k = 0;
     while k + 1 < sizes.len() {
         let fused = (k + 2 < sizes.len())
-            .then(|| {
-                plan_fused(gpu, sizes[k], format, range, opts)
-                    .or_else(|| plan_tiled(gpu, sizes[k], format, range, opts))
-            })
+            .then(|| plan.fused(sizes[k]).or_else(|| plan.tiled(sizes[k])))
             .flatten();
         let step = match fused {
             Some(step) => step?,
-            None => plan_step(gpu, sizes[k], sizes[k + 1], format, range, opts)?,
+            None => plan.step(sizes[k], sizes[k + 1])?,
         };
         k += if step.fused { 2 } else { 1 };
         steps.push(step);
@@ -172,105 +197,229 @@ pub fn prepare(gpu: &Gpu, base: &Level, levels: u32, opts: &MipOptions) -> OpRes
         format,
         sizes,
         levels: level_bufs,
+        images: Vec::new(),
         steps,
         srgb_table,
     })
 }
 
-/// Two power-of-two RGBA8 levels in one dispatch (`FUSE2`), where they apply: the source
-/// width a multiple of 16, height (and a volume's depth) of 4 (both levels even, rows of whole
-/// elements), and all three levels within one binding.
-fn plan_fused(
-    gpu: &Gpu,
-    src: [u32; 3],
-    format: Format,
-    range: u64,
-    opts: &MipOptions,
-) -> Option<OpResult<Step>> {
-    let applies = opts.fuse
-        && opts.vec4
+/// Whether the chain of `base` is made on storage images ([`MipOptions::images`]): RGBA8,
+/// u32 sums (not `force_wide`), and a base `FUSE2` would not take.
+fn takes_images(base: [u32; 3], format: Format, opts: &MipOptions) -> bool {
+    opts.images
+        && !opts.force_wide
         && format == Format::Rgba8
-        && src[0] % 16 == 0
-        && src[1] % 4 == 0
-        && (src[2] == 1 || src[2] % 4 == 0)
-        && buffer_bytes(src, format) <= range;
-    if !applies {
-        return None;
-    }
-    let dst = level_size(src, 1);
-    let vg = (opts.vec4_groups.max(2) / 2) * 2;
-    let defines = fused2_defines(
-        format,
-        tap_count(src[2]),
-        vg,
-        (dst[0] / 4).div_ceil(vg) < 64,
-    );
-    Some((|| {
-        let kernel = gpu.kernel("mip", &defines)?;
-        let wg = kernel.workgroup_size();
-        let gx = (dst[0] / 4)
-            .div_ceil(vg)
-            .div_ceil(kernel.workgroup_size()[0]);
-        let gy = (dst[1] / 2).div_ceil(wg[1]);
-        let gz = (dst[2] / 2).max(1);
-        let max = gpu.info().max_compute_work_group_count;
-        ensure_op!(
-            "mip",
-            gx <= max[0] && gy <= max[1] && gz <= max[2],
-            "mip step from {src:?}: too many workgroups"
-        );
-        Ok(Step::one_band(
-            kernel,
-            true,
-            MipParams::step(src, format),
-            [gx, gy, gz],
-        ))
-    })())
+        && unorm_fits_u32(base)
+        && !fuse2_fits(base)
 }
 
-/// Two RGBA8 levels of any extents in one dispatch (`shaders/mip_fused.comp`), where they
-/// apply: `fuse_tiled`, u32 sums suffice (as `mip.comp`'s u32 path), and the source level fits
-/// one binding (the two after it are smaller). Tiles of the second level: 16 x 16 in 2D (and
-/// volumes whose second level is one slice), 8 x 8 x 4 in volumes.
-fn plan_tiled(
-    gpu: &Gpu,
-    src: [u32; 3],
+/// Whether `FUSE2` takes a step from `src` by its extents: width a multiple of 16, height
+/// (and a volume's depth) of 4.
+fn fuse2_fits(src: [u32; 3]) -> bool {
+    src[0] % 16 == 0 && src[1] % 4 == 0 && (src[2] == 1 || src[2] % 4 == 0)
+}
+
+/// An image chain: every level an R8G8B8A8_UINT storage image (the RGBA8 bytes as they are),
+/// the base uploaded, one `mip_image.comp` dispatch per level.
+fn prepare_images(gpu: &Gpu, base: &Level, sizes: Vec<[u32; 3]>) -> OpResult<GpuChain> {
+    let dim = if base.is_2d() {
+        ImageDim::D2
+    } else {
+        ImageDim::D3
+    };
+    let desc = |k: usize| ImageDesc {
+        name: format!("mip level {k}"),
+        dim,
+        extent: sizes[k],
+        format: vk::Format::R8G8B8A8_UINT,
+        mip_levels: 1,
+        usage: vk::ImageUsageFlags::STORAGE,
+    };
+    let mut images = vec![gpu.create_image_with_data(&desc(0), &base.data)?];
+    for k in 1..sizes.len() {
+        images.push(gpu.create_image(&desc(k))?);
+    }
+    let mut steps = Vec::new();
+    for w in sizes.windows(2) {
+        let (src, dst) = (w[0], w[1]);
+        let defines = image_defines(dim, src);
+        let kernel = gpu.kernel("mip_image", &defines)?;
+        let wg = kernel.workgroup_size();
+        let ox = image_outputs_x(src);
+        let groups = [
+            dst[0].div_ceil(ox * wg[0]),
+            dst[1].div_ceil(wg[1]),
+            dst[2].div_ceil(wg[2]),
+        ];
+        let params = MipParams::fused(src, Format::Rgba8);
+        steps.push(whole_step(gpu, kernel, false, params, groups)?);
+    }
+    Ok(GpuChain {
+        format: Format::Rgba8,
+        sizes,
+        levels: Vec::new(),
+        images,
+        steps,
+        srgb_table: None,
+    })
+}
+
+/// Outputs per invocation along x of a `mip_image.comp` step from `src` (1 from a width of 1).
+fn image_outputs_x(src: [u32; 3]) -> u32 {
+    if src[0] == 1 {
+        1
+    } else {
+        IMAGE_OX
+    }
+}
+
+/// Outputs per invocation along x of `mip_image.comp` (sharing the odd footprints' middle
+/// column: 5 loads a row for 2 outputs, not 6). Measured on the 4095x3071 chain in process CPU
+/// time: 1: 48-52 ms, 2: 41-44, 4: 42-44, 8: 60-68.
+const IMAGE_OX: u32 = 2;
+
+/// The defines of one `mip_image.comp` step from `src`.
+fn image_defines(dim: ImageDim, src: [u32; 3]) -> [(&'static str, String); 5] {
+    let d = if dim == ImageDim::D3 { 3 } else { 2 };
+    [
+        ("DIM", d.to_string()),
+        ("TAPS_X", tap_count(src[0]).to_string()),
+        ("TAPS_Y", tap_count(src[1]).to_string()),
+        ("TAPS_Z", tap_count(src[2]).to_string()),
+        ("OX", image_outputs_x(src).to_string()),
+    ]
+}
+
+/// What the steps of a buffer chain are planned from: the device, the format, the largest
+/// binding and the options.
+#[derive(Clone, Copy)]
+struct Planner<'a> {
+    gpu: &'a Gpu,
     format: Format,
     range: u64,
-    opts: &MipOptions,
-) -> Option<OpResult<Step>> {
-    let applies = opts.fuse_tiled
-        && format == Format::Rgba8
-        && unorm_fits_u32(src)
-        && buffer_bytes(src, format) <= range;
-    if !applies {
-        return None;
-    }
-    let mid = level_size(src, 1);
-    let last = level_size(src, 2);
-    let info = gpu.info();
-    let tile = fused_tile(
-        last[2] > 1,
-        info.max_compute_work_group_size,
-        info.max_compute_work_group_invocations,
+    opts: &'a MipOptions,
+}
+
+/// A step of one dispatch of `groups` workgroups over the whole level, the counts checked
+/// against the device's limit.
+fn whole_step(
+    gpu: &Gpu,
+    kernel: Arc<Kernel>,
+    fused: bool,
+    params: MipParams,
+    groups: [u32; 3],
+) -> OpResult<Step> {
+    let src = params.src_size();
+    let max = gpu.info().max_compute_work_group_count;
+    ensure_op!(
+        "mip",
+        (0..3).all(|a| groups[a] <= max[a]),
+        "mip step from {src:?}: {groups:?} workgroups exceed the device's limit {max:?}"
     );
-    let defines = tiled_defines(src, mid, tile);
-    Some((|| {
-        let kernel = gpu.kernel("mip_fused", &defines)?;
-        let groups = [0, 1, 2].map(|a| last[a].div_ceil(tile[a]));
-        let max = gpu.info().max_compute_work_group_count;
+    Ok(Step::one_band(kernel, fused, params, groups))
+}
+
+impl Planner<'_> {
+    /// Two power-of-two RGBA8 levels in one dispatch (`FUSE2`), where they apply: the source
+    /// width a multiple of 16, height (and a volume's depth) of 4 (both levels even, rows of whole
+    /// elements), and all three levels within one binding.
+    fn fused(&self, src: [u32; 3]) -> Option<OpResult<Step>> {
+        let (gpu, format, range, opts) = (self.gpu, self.format, self.range, self.opts);
+        let applies = opts.fuse
+            && opts.vec4
+            && format == Format::Rgba8
+            && fuse2_fits(src)
+            && buffer_bytes(src, format) <= range;
+        if !applies {
+            return None;
+        }
+        let dst = level_size(src, 1);
+        let groups = if src[2] > 1 {
+            opts.vec4_groups_3d
+        } else {
+            opts.vec4_groups
+        };
+        let vg = (groups.max(2) / 2) * 2;
+        let defines = fused2_defines(
+            format,
+            tap_count(src[2]),
+            vg,
+            (dst[0] / 4).div_ceil(vg) < 64,
+        );
+        Some((|| {
+            let kernel = gpu.kernel("mip", &defines)?;
+            let wg = kernel.workgroup_size();
+            let gx = (dst[0] / 4)
+                .div_ceil(vg)
+                .div_ceil(kernel.workgroup_size()[0]);
+            let gy = (dst[1] / 2).div_ceil(wg[1]);
+            let gz = (dst[2] / 2).max(1);
+            let params = MipParams::step(src, format);
+            whole_step(gpu, kernel, true, params, [gx, gy, gz])
+        })())
+    }
+
+    /// Two RGBA8 levels of any extents in one dispatch (`shaders/mip_fused.comp`), where they
+    /// apply: `fuse_tiled`, u32 sums suffice (as `mip.comp`'s u32 path), and the source level fits
+    /// one binding (the two after it are smaller). Tiles of the second level: 16 x 16 in 2D (and
+    /// volumes whose second level is one slice), 8 x 8 x 4 in volumes.
+    fn tiled(&self, src: [u32; 3]) -> Option<OpResult<Step>> {
+        let (gpu, format, range, opts) = (self.gpu, self.format, self.range, self.opts);
+        let applies = opts.fuse_tiled
+            && format == Format::Rgba8
+            && unorm_fits_u32(src)
+            && buffer_bytes(src, format) <= range;
+        if !applies {
+            return None;
+        }
+        let mid = level_size(src, 1);
+        let last = level_size(src, 2);
+        let info = gpu.info();
+        let tile = fused_tile(
+            last[2] > 1,
+            info.max_compute_work_group_size,
+            info.max_compute_work_group_invocations,
+        );
+        let defines = tiled_defines(src, mid, tile);
+        Some((|| {
+            let kernel = gpu.kernel("mip_fused", &defines)?;
+            let groups = [0, 1, 2].map(|a| last[a].div_ceil(tile[a]));
+            whole_step(gpu, kernel, true, MipParams::fused(src, format), groups)
+        })())
+    }
+
+    /// A plain (unfused) step from `src` to `dst`: r8 in one dispatch; else one dispatch over
+    /// the whole level where it fits one binding and the workgroup counts, or bands of rows.
+    fn step(&self, src: [u32; 3], dst: [u32; 3]) -> OpResult<Step> {
+        let (gpu, format, range, opts) = (self.gpu, self.format, self.range, self.opts);
+        let (kernel, tx) = step_kernel(gpu, src, dst, format, opts)?;
+        let max_groups = gpu.info().max_compute_work_group_count;
+        let whole = MipParams::step(src, format);
+        if format == Format::R8 {
+            return plan_r8(kernel, src, dst, range, max_groups, whole);
+        }
+        let outer = outer_axis(src);
+        let wg = kernel.workgroup_size();
+        let gx = dst[0].div_ceil(tx).div_ceil(wg[0]);
+        let rows_limit = max_groups[outer] as u64 * wg[outer] as u64;
+        let groups = |rows: u32| -> [u32; 3] {
+            if outer == 1 {
+                [gx, rows.div_ceil(wg[1]), 1]
+            } else {
+                [gx, dst[1].div_ceil(wg[1]), rows.div_ceil(wg[2])]
+            }
+        };
         ensure_op!(
             "mip",
-            (0..3).all(|a| groups[a] <= max[a]),
-            "mip step from {src:?}: {groups:?} workgroups exceed the device's limit {max:?}"
+            gx <= max_groups[0] && (outer == 1 || dst[1].div_ceil(wg[1]) <= max_groups[1]),
+            "mip step from {src:?}: more workgroups across than the device allows ({max_groups:?})"
         );
-        Ok(Step::one_band(
-            kernel,
-            true,
-            MipParams::fused(src, format),
-            groups,
-        ))
-    })())
+        let (src_bytes, dst_bytes) = (buffer_bytes(src, format), buffer_bytes(dst, format));
+        if src_bytes <= range && dst_bytes <= range && (dst[outer] as u64) <= rows_limit {
+            return Ok(Step::one_band(kernel, false, whole, groups(dst[outer])));
+        }
+        plan_bands(gpu, kernel, [src, dst], format, range, rows_limit, &groups)
+    }
 }
 
 /// The defines of `mip.comp`'s fused two-level RGBA8 step (`FUSE2`, on the vec4 path).
@@ -377,9 +526,10 @@ pub(super) fn variants() -> Vec<(&'static str, Vec<(String, String)>)> {
             let taps = [2, 2, taps_z];
             let step = step_defines(Format::Rgba8, taps, false, 4 * vg, true, vg, narrow);
             out.push(("mip", own(&step)));
+            let fvg = if taps_z == 2 { opts.vec4_groups_3d } else { vg };
             out.push((
                 "mip",
-                own(&fused2_defines(Format::Rgba8, taps_z, vg, narrow)),
+                own(&fused2_defines(Format::Rgba8, taps_z, fvg, narrow)),
             ));
         }
     }
@@ -391,46 +541,13 @@ pub(super) fn variants() -> Vec<(&'static str, Vec<(String, String)>)> {
         "mip_fused",
         own(&tiled_defines([67, 67, 35], [33, 33, 17], [8, 8, 4])),
     ));
+    for src in [[37, 23, 1], [1, 7, 1], [64, 1, 1]] {
+        out.push(("mip_image", own(&image_defines(ImageDim::D2, src))));
+    }
+    for src in [[13, 6, 5], [8, 8, 8]] {
+        out.push(("mip_image", own(&image_defines(ImageDim::D3, src))));
+    }
     out
-}
-
-/// A plain (unfused) step from `src` to `dst`: r8 in one dispatch; else one dispatch over
-/// the whole level where it fits one binding and the workgroup counts, or bands of rows.
-fn plan_step(
-    gpu: &Gpu,
-    src: [u32; 3],
-    dst: [u32; 3],
-    format: Format,
-    range: u64,
-    opts: &MipOptions,
-) -> OpResult<Step> {
-    let (kernel, tx) = step_kernel(gpu, src, dst, format, opts)?;
-    let max_groups = gpu.info().max_compute_work_group_count;
-    let whole = MipParams::step(src, format);
-    if format == Format::R8 {
-        return plan_r8(kernel, src, dst, range, max_groups, whole);
-    }
-    let outer = outer_axis(src);
-    let wg = kernel.workgroup_size();
-    let gx = dst[0].div_ceil(tx).div_ceil(wg[0]);
-    let rows_limit = max_groups[outer] as u64 * wg[outer] as u64;
-    let groups = |rows: u32| -> [u32; 3] {
-        if outer == 1 {
-            [gx, rows.div_ceil(wg[1]), 1]
-        } else {
-            [gx, dst[1].div_ceil(wg[1]), rows.div_ceil(wg[2])]
-        }
-    };
-    ensure_op!(
-        "mip",
-        gx <= max_groups[0] && (outer == 1 || dst[1].div_ceil(wg[1]) <= max_groups[1]),
-        "mip step from {src:?}: more workgroups across than the device allows ({max_groups:?})"
-    );
-    let (src_bytes, dst_bytes) = (buffer_bytes(src, format), buffer_bytes(dst, format));
-    if src_bytes <= range && dst_bytes <= range && (dst[outer] as u64) <= rows_limit {
-        return Ok(Step::one_band(kernel, false, whole, groups(dst[outer])));
-    }
-    plan_bands(gpu, kernel, [src, dst], format, range, rows_limit, &groups)
 }
 
 /// The kernel of a plain (unfused) step and its texels per invocation along x: the
@@ -589,6 +706,9 @@ impl GpuChain {
     /// Runs every step once; returns each step's GPU time in nanoseconds (a fused step makes
     /// two levels).
     pub fn run_steps(&self, gpu: &Gpu) -> OpResult<Vec<f64>> {
+        if !self.images.is_empty() {
+            return self.run_image_steps(gpu);
+        }
         let mut per = Vec::new();
         let mut k = 0;
         for step in &self.steps {
@@ -626,6 +746,26 @@ impl GpuChain {
         Ok(per)
     }
 
+    /// [`run_steps`](Self::run_steps) of an image chain: one dispatch per level.
+    fn run_image_steps(&self, gpu: &Gpu) -> OpResult<Vec<f64>> {
+        let mut per = Vec::new();
+        for (k, step) in self.steps.iter().enumerate() {
+            let band = &step.bands[0];
+            let bindings = [
+                Binding::StorageImage(0, &self.images[k]),
+                Binding::StorageImage(1, &self.images[k + 1]),
+            ];
+            let stats = gpu.dispatch(
+                &step.kernel,
+                &bindings,
+                bytemuck::bytes_of(&band.params),
+                band.groups,
+            )?;
+            per.push(stats.gpu_ns.unwrap_or(stats.wall.as_secs_f64() * 1e9));
+        }
+        Ok(per)
+    }
+
     /// Number of dispatches one run makes (fused steps make two levels in one).
     pub fn dispatches(&self) -> usize {
         self.steps.iter().map(|s| s.bands.len()).sum()
@@ -633,14 +773,24 @@ impl GpuChain {
 
     /// Reads every level back.
     pub fn read(&self, gpu: &Gpu) -> OpResult<Vec<Level>> {
+        let level = |s: [u32; 3], bytes: Vec<u8>| {
+            Level::new(s, self.format, bytes).map_err(|e| OpError::params("mip", format!("{e:#}")))
+        };
+        if !self.images.is_empty() {
+            return self
+                .sizes
+                .iter()
+                .zip(&self.images)
+                .map(|(&s, img)| level(s, gpu.read_image(img, 0)?))
+                .collect();
+        }
         self.sizes
             .iter()
             .zip(&self.levels)
             .map(|(&s, b)| {
                 let mut bytes: Vec<u8> = gpu.read_buffer(b)?;
                 bytes.truncate(level_bytes(s, self.format) as usize);
-                Level::new(s, self.format, bytes)
-                    .map_err(|e| OpError::params("mip", format!("{e:#}")))
+                level(s, bytes)
             })
             .collect()
     }
