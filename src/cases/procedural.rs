@@ -2,10 +2,8 @@
 //! the same integer definitions.
 
 use super::{Case, CaseResult};
-use crate::compare::{Field, Tolerance};
-use crate::gpu::ops;
+use crate::pair::procedural as pair;
 use crate::params::procedural::ProceduralParams;
-use crate::reference;
 
 /// The procedural cases: both kinds over sizes from 1x1 to a non-power-of-two 1000x500.
 pub fn cases() -> Vec<Case> {
@@ -19,14 +17,13 @@ pub fn cases() -> Vec<Case> {
         for p in [checker, grid] {
             let name = format!("procedural/{}/{w}x{h}", p.kind().unwrap().name());
             cases.push(Case::new(name, move |gpu| {
-                let (texels, _) = ops::procedural::procedural(gpu, &p)?;
-                let expected = reference::procedural::procedural(&p);
+                let run = pair::run(gpu, &p)?;
                 let mut r = CaseResult::new();
                 r.check(
                     "GPU procedural.comp vs CPU reference (integer arithmetic: bit for bit)",
-                    Field::from_packed_rgba8(w, h, &texels),
-                    Field::from_packed_rgba8(w, h, &expected),
-                    &Tolerance::Exact,
+                    run.gpu,
+                    run.reference,
+                    &pair::TOLERANCE,
                 )?;
                 Ok(r)
             }));

@@ -5,10 +5,10 @@ use std::path::Path;
 use anyhow::Result;
 
 use super::{compared_panels, Figure};
-use crate::compare::{compare, Field, Tolerance};
-use crate::gpu::{ops, Gpu};
+use crate::compare::compare;
+use crate::gpu::Gpu;
+use crate::pair::procedural as pair;
 use crate::params::procedural::ProceduralParams;
-use crate::reference;
 
 /// The uv grid (the seed's world-map stand-in, Abb. 7) and a checkerboard.
 pub fn figures(gpu: &Gpu, out: &Path) -> Result<Vec<Figure>> {
@@ -29,15 +29,13 @@ pub fn figures(gpu: &Gpu, out: &Path) -> Result<Vec<Figure>> {
     ];
     let mut figures = Vec::new();
     for (id, title, caption, p) in items {
-        let (texels, stats) = ops::procedural::procedural(gpu, &p)?;
-        let gpu_field = Field::from_packed_rgba8(p.width, p.height, &texels);
-        let cpu_field =
-            Field::from_packed_rgba8(p.width, p.height, &reference::procedural::procedural(&p));
+        let run = pair::run(gpu, &p)?;
+        let (gpu_field, cpu_field, stats) = (run.gpu, run.reference, run.stats);
         let cmp = compare(
             "GPU vs CPU, bit for bit (integer arithmetic)",
             &gpu_field,
             &cpu_field,
-            &Tolerance::Exact,
+            &pair::TOLERANCE,
         )?;
         figures.push(Figure {
             id: id.into(),
