@@ -15,10 +15,10 @@ use anyhow::{Context, Result};
 use super::sampling::{decimal, write_point_values};
 use super::{usage, CliCtx, Outcome};
 use crate::compare::{compare, field_image, mask_image, Comparison, Field, Tolerance};
-use crate::gpu::ops::sample::{self as op, Backend, Output};
+use crate::gpu::ops::sample as op;
+use crate::pair::sample as pair;
 use crate::params::sampler::SamplerParams;
-use crate::reference::sampler::{sample_with_bounds, Coord, TexelSource};
-use crate::reference::tolerance::driver_precision;
+use crate::reference::sampler::{Coord, TexelSource};
 
 /// How many differing points a pair lists on standard output (the evidence lists them all).
 const LISTED: usize = 5;
@@ -169,6 +169,19 @@ fn coord<C: Coord>(p: C, dims: usize) -> String {
     c.join(", ")
 }
 
+/// What a cross-device run prints: each line to standard output and to the evidence's
+/// `summary.txt`.
+struct Summary(String);
+
+impl Summary {
+    fn say(&mut self, line: String) -> Result<()> {
+        outln!("{line}")?;
+        self.0.push_str(&line);
+        self.0.push('\n');
+        Ok(())
+    }
+}
+
 /// Runs `job` on every device of `targets`: prints each device's verdict against the reference
 /// (its own sub-texel bits) and each pair's differences, and writes the evidence. Exit 1 when a
 /// device fails its bounds or cannot run the mode.
@@ -177,28 +190,18 @@ where
     T: TexelSource,
     C: Coord + std::fmt::Debug,
 {
-    let (dims, format) = (job.image.dims(), job.image.format());
-    let params = &job.params;
-    let (w, h) = (job.width, job.height);
+    let dims = job.image.dims();
     std::fs::create_dir_all(job.evidence)
         .with_context(|| format!("cannot create evidence folder {}", job.evidence.display()))?;
-    let file = |name: &str| -> PathBuf { job.evidence.join(name) };
     // The driver's result at a NaN or infinite coordinate is undefined (the spec): such points
     // are left out of every verdict and pair, and counted.
     let finite = |p: &C| p.uvw()[..dims].iter().all(|c| c.is_finite());
     let kept: Vec<usize> = (0..job.points.len())
         .filter(|&i| finite(&job.points[i]))
         .collect();
-    let mut outcome = Outcome::Success;
-    let mut summary = String::new();
-    let mut say = |line: String| -> Result<()> {
-        outln!("{line}")?;
-        summary.push_str(&line);
-        summary.push('\n');
-        Ok(())
-    };
+    let mut summary = Summary(String::new());
     if kept.len() < job.points.len() {
-        say(format!(
+        summary.say(format!(
             "{} of {} points have NaN or infinite coordinates, where VkSampler's result is \
              undefined: left out of every verdict and pair",
             job.points.len() - kept.len(),
@@ -206,18 +209,53 @@ where
         ))?;
     }
     let reference = {
-        let prec = crate::reference::sampler::Precision::f32_sampler(params, dims);
-        let s = sample_with_bounds(job.image, params, job.points, &prec)?;
-        to_field(w, h, s.iter().map(|s| s.value))
+        let s = pair::glsl_samples(job.image, &job.params, job.points)?;
+        to_field(job.width, job.height, s.iter().map(|s| s.value))
     };
-    crate::texture::save_image(&field_image(&reference), &file("reference.png"))?;
+    crate::texture::save_image(&field_image(&reference), &job.file("reference.png"))?;
+    let (runs, mut outcome) = device_runs(job, targets, &kept, ctx, &mut summary)?;
+    for r in &runs {
+        if !report_device(job, r, &mut summary)? {
+            outcome = Outcome::Failure;
+        }
+    }
+    for (i, a) in runs.iter().enumerate() {
+        for b in &runs[i + 1..] {
+            report_pair(job, a, b, &kept, &mut summary)?;
+        }
+    }
+    summary.say(format!("evidence: {}", job.evidence.display()))?;
+    let file = job.file("summary.txt");
+    std::fs::write(&file, &summary.0)
+        .with_context(|| format!("cannot write {}", file.display()))?;
+    Ok(outcome)
+}
+
+impl<T, C> Across<'_, T, C> {
+    /// The evidence file `name`.
+    fn file(&self, name: &str) -> PathBuf {
+        self.evidence.join(name)
+    }
+}
+
+/// Each device of `targets` that opens and has the mode, its driver's values judged against the
+/// reference at the points `kept` ([`pair::on_device`]); a device that cannot is that
+/// device's failure (said in `summary`, the outcome a failure), and the others still run.
+fn device_runs<T: TexelSource, C: Coord>(
+    job: &Across<T, C>,
+    targets: &[Target],
+    kept: &[usize],
+    ctx: &CliCtx,
+    summary: &mut Summary,
+) -> Result<(Vec<DeviceRun>, Outcome)> {
+    let params = &job.params;
+    let mut outcome = Outcome::Success;
     let mut runs: Vec<DeviceRun> = Vec::new();
     for t in targets {
-        // A device that cannot be opened is that device's failure; the others still run.
         let gpu = match ctx.gpu_on(Some(&t.spec)) {
             Ok(g) => g,
             Err(e) => {
-                say(format!(
+                summary.say(format!(
                     "{}: FAIL: cannot run on this device: {e:#}",
                     t.label
                 ))?;
@@ -226,20 +264,14 @@ where
             }
         };
         let info = gpu.info();
-        if let Some(why) = op::driver_unsupported(params, dims, info) {
-            say(format!("{}: FAIL: cannot run this mode: {why}", t.label))?;
+        if let Some(why) = op::driver_unsupported(params, job.image.dims(), info) {
+            summary.say(format!("{}: FAIL: cannot run this mode: {why}", t.label))?;
             outcome = Outcome::Failure;
             continue;
         }
-        let gt = op::upload_chain(&gpu, std::slice::from_ref(job.image), true)?;
-        let prepared = op::prepare(&gpu, &gt, params, job.coords, Backend::Driver, Output::F32)?;
-        prepared.run(&gpu)?;
-        let vals = prepared.read(&gpu)?;
-        ctx.check_validation(&gpu)?;
         // Judged at the device's own subTexelPrecisionBits: the spec's freedom on it.
-        let bits = info.sub_texel_precision_bits;
-        let (dprec, why) = driver_precision(params, format, bits, dims);
-        let ds = sample_with_bounds(job.image, params, job.points, &dprec)?;
+        let (vals, ds, bound) = pair::on_device(&gpu, job.image, params, job.coords, job.points)?;
+        ctx.check_validation(&gpu)?;
         let pick = |rows: Vec<[f64; 4]>| {
             to_field(kept.len() as u32, 1, kept.iter().map(move |&i| rows[i]))
         };
@@ -251,7 +283,7 @@ where
             &Tolerance::Bounds {
                 lo: pick(ds.iter().map(|s| s.lo).collect()),
                 hi: pick(ds.iter().map(|s| s.hi).collect()),
-                why,
+                why: bound.why,
             },
         )?;
         runs.push(DeviceRun {
@@ -261,72 +293,87 @@ where
             verdict,
         });
     }
-    for r in &runs {
-        say(format!("{}: {}", r.label, r.name))?;
-        say(format!("{}", r.verdict))?;
-        if !r.verdict.passed {
-            outcome = Outcome::Failure;
-        }
-        let field = to_field(w, h, r.values.iter().map(|v| v.map(|c| c as f64)));
-        crate::texture::save_image(&field_image(&field), &file(&format!("{}.png", r.label)))?;
-        crate::texture::save_image(
-            &mask_image(&r.verdict),
-            &file(&format!("{}-vs-reference-mask.png", r.label)),
+    Ok((runs, outcome))
+}
+
+/// Says device run `r`'s verdict and writes its evidence (values image, mask, values as text
+/// for points). Whether it passed.
+fn report_device<T, C>(job: &Across<T, C>, r: &DeviceRun, summary: &mut Summary) -> Result<bool> {
+    summary.say(format!("{}: {}", r.label, r.name))?;
+    summary.say(format!("{}", r.verdict))?;
+    let field = to_field(
+        job.width,
+        job.height,
+        r.values.iter().map(|v| v.map(|c| c as f64)),
+    );
+    crate::texture::save_image(&field_image(&field), &job.file(&format!("{}.png", r.label)))?;
+    crate::texture::save_image(
+        &mask_image(&r.verdict),
+        &job.file(&format!("{}-vs-reference-mask.png", r.label)),
+    )?;
+    if job.is_points {
+        write_point_values(
+            Some(&job.file(&format!("{}.txt", r.label))),
+            true,
+            &r.values,
         )?;
-        if job.is_points {
-            write_point_values(Some(&file(&format!("{}.txt", r.label))), true, &r.values)?;
-        }
     }
-    for (i, a) in runs.iter().enumerate() {
-        for b in &runs[i + 1..] {
-            let d = pair_diff(&a.values, &b.values, &kept);
-            let name = format!("{}-vs-{}", a.label, b.label);
-            let mut line = format!(
-                "{} vs {}: {} of {} samples differ, max|d| {:.3e} (reported, not judged: each \
-                 driver is judged against the reference above; two may differ within the spec)",
-                a.label,
-                b.label,
-                d.differing.len(),
-                d.compared,
-                d.max_abs
-            );
-            let mut listing = String::new();
-            for &k in &d.differing {
-                let _ = writeln!(
-                    listing,
-                    "#{k} ({}): {} {} | {} {}",
-                    coord(job.points[k], dims),
-                    a.label,
-                    values(&a.values[k]),
-                    b.label,
-                    values(&b.values[k])
-                );
-            }
-            for l in listing.lines().take(LISTED) {
-                line.push_str("\n    ");
-                line.push_str(l);
-            }
-            if d.differing.len() > LISTED {
-                let _ = write!(
-                    line,
-                    "\n    ... {} more in {}",
-                    d.differing.len() - LISTED,
-                    file(&format!("{name}.txt")).display()
-                );
-            }
-            say(line)?;
-            std::fs::write(file(&format!("{name}.txt")), &listing)
-                .with_context(|| format!("cannot write {}", file(&name).display()))?;
-            crate::texture::save_image(
-                &difference_mask(w, h, &d),
-                &file(&format!("{name}-mask.png")),
-            )?;
-        }
+    Ok(r.verdict.passed)
+}
+
+/// Says where and by how much devices `a` and `b` differ at the points `kept` (the first
+/// [`LISTED`] differences listed), and writes the pair's listing and difference mask.
+fn report_pair<T: TexelSource, C: Coord>(
+    job: &Across<T, C>,
+    a: &DeviceRun,
+    b: &DeviceRun,
+    kept: &[usize],
+    summary: &mut Summary,
+) -> Result<()> {
+    let dims = job.image.dims();
+    let d = pair_diff(&a.values, &b.values, kept);
+    let name = format!("{}-vs-{}", a.label, b.label);
+    let mut line = format!(
+        "{} vs {}: {} of {} samples differ, max|d| {:.3e} (reported, not judged: each \
+         driver is judged against the reference above; two may differ within the spec)",
+        a.label,
+        b.label,
+        d.differing.len(),
+        d.compared,
+        d.max_abs
+    );
+    let mut listing = String::new();
+    for &k in &d.differing {
+        let _ = writeln!(
+            listing,
+            "#{k} ({}): {} {} | {} {}",
+            coord(job.points[k], dims),
+            a.label,
+            values(&a.values[k]),
+            b.label,
+            values(&b.values[k])
+        );
     }
-    say(format!("evidence: {}", job.evidence.display()))?;
-    std::fs::write(file("summary.txt"), &summary)
-        .with_context(|| format!("cannot write {}", file("summary.txt").display()))?;
-    Ok(outcome)
+    for l in listing.lines().take(LISTED) {
+        line.push_str("\n    ");
+        line.push_str(l);
+    }
+    if d.differing.len() > LISTED {
+        let _ = write!(
+            line,
+            "\n    ... {} more in {}",
+            d.differing.len() - LISTED,
+            job.file(&format!("{name}.txt")).display()
+        );
+    }
+    summary.say(line)?;
+    std::fs::write(job.file(&format!("{name}.txt")), &listing)
+        .with_context(|| format!("cannot write {}", job.file(&name).display()))?;
+    crate::texture::save_image(
+        &difference_mask(job.width, job.height, &d),
+        &job.file(&format!("{name}-mask.png")),
+    )?;
+    Ok(())
 }
 
 /// A pair's difference mask: red where the two devices differ, green where they agree, laid

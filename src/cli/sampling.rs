@@ -7,16 +7,13 @@ use std::path::PathBuf;
 use anyhow::{ensure, Context, Result};
 
 use super::{usage, CliCtx, Outcome};
-use crate::compare::{compare, Comparison, Field, Tolerance};
-use crate::gpu::ops::sample::{self as op, Backend, Output};
+use crate::gpu::ops::sample::{self as op, Backend};
+use crate::pair::sample::{self as pair, Run};
 use crate::params::sampler::{
     parse_border, parse_wraps, Convention, Filter, Origin, SamplerParams, MAX_SUBTEXEL_BITS,
     POSITION_LIMIT,
 };
-use crate::reference::sampler::{
-    sample_values, sample_with_bounds, Coord, Precision, Sample, TexelSource,
-};
-use crate::reference::tolerance::driver_precision;
+use crate::reference::sampler::{sample_values, Coord, TexelSource};
 use crate::texture::{write_png, write_rgba8, Format};
 
 /// The output and backend flags `texmap sample` and `texmap volume` share.
@@ -146,11 +143,6 @@ pub fn decimal(v: f32) -> String {
     format!("{v:.decimals$}")
 }
 
-struct Run {
-    name: &'static str,
-    values: Vec<[f32; 4]>,
-}
-
 /// The coordinates of a points file of `N` columns as f32, refused where it holds none (the
 /// file's syntax errors are usage errors, [`super::points_error`]).
 pub(super) fn read_points_f32<const N: usize>(file: &std::path::Path) -> Result<Vec<[f32; N]>> {
@@ -211,99 +203,25 @@ where
     T: TexelSource,
     C: Coord + std::fmt::Debug,
 {
-    use super::SamplerBackend as B;
-    let params = &job.params;
-    let (dims, format) = (job.image.dims(), job.image.format());
-    let mut runs: Vec<Run> = Vec::new();
-    let mut skipped: Vec<String> = Vec::new();
-    let want_driver = backends.contains(&B::Driver);
-    let driver_why = match gpu {
-        Some(g) => op::driver_unsupported(params, dims, g.info()).map(|e| e.to_string()),
-        None => Some("driver: no GPU opened".to_string()),
-    };
-    let gt = match gpu {
-        Some(g) => Some(op::upload_chain(
-            g,
-            std::slice::from_ref(job.image),
-            want_driver && driver_why.is_none(),
-        )?),
-        None => None,
-    };
-    let mut bytes8: Option<Vec<[u8; 4]>> = None;
-    for b in backends {
-        match *b {
-            B::Gpu | B::Driver => {
-                let backend = if *b == B::Gpu {
-                    Backend::Glsl
-                } else {
-                    Backend::Driver
-                };
-                if *b == B::Driver {
-                    if let Some(why) = &driver_why {
-                        if job.compare {
-                            skipped.push(why.clone());
-                            continue;
-                        }
-                        return Err(usage(anyhow::anyhow!("{why}; use --backend gpu or cpu")));
-                    }
-                }
-                let (g, gt) = (gpu.unwrap(), gt.as_ref().unwrap());
-                let out = if job.unorm8 {
-                    Output::Unorm8
-                } else {
-                    Output::F32
-                };
-                let prepared = op::prepare(g, gt, params, job.coords, backend, out)?;
-                let ms = prepared.run(g)? * 1e-6;
-                log::info!("{} ({backend:?}, {dims}D): {ms:.3} ms GPU time", b.name());
-                let values = if job.unorm8 {
-                    bytes8 = Some(prepared.read_unorm8(g)?);
-                    Vec::new()
-                } else {
-                    prepared.read(g)?
-                };
-                runs.push(Run {
-                    name: b.name(),
-                    values,
-                });
-            }
-            B::Cpu => {
-                let v = sample_values(job.image, params, job.points)?;
-                runs.push(Run {
-                    name: "cpu",
-                    values: v.iter().map(|s| s.map(|c| c as f32)).collect(),
-                });
-            }
-        }
-    }
+    let (runs, bytes8, skipped) = run_backends(job, backends, gpu)?;
     // The output is the first backend's (the one given, or gpu).
     let main = runs.first().context("no backend ran")?;
-    match job.out {
-        JobOutput::Points(path) => write_point_values(path, job.compare, &main.values)?,
-        JobOutput::Image {
-            width,
-            height,
-            path: Some(out),
-        } => match bytes8.take() {
-            Some(b) => write_rgba8(out, width, height, bytemuck::cast_vec(b))?,
-            None => write_png(
-                out,
-                width,
-                height,
-                &main.values,
-                format == Format::Rgba8Srgb,
-            )?,
-        },
-        JobOutput::Image { path: None, .. } => {}
-    }
+    write_output(job, main, bytes8)?;
     let mut outcome = Outcome::Success;
     if job.compare {
         for s in &skipped {
             outln!("skipped: {s}")?;
         }
-        let (verdicts, notes) = pair_verdicts(job.image, params, job.points, &runs, gpu)?;
-        for n in notes {
-            outln!("{n}")?;
+        let info = gpu.map(|g| g.info());
+        let verdicts = pair::verdicts(job.image, &job.params, job.points, &runs, info)?;
+        let bad = pair::undefined_points(job.points);
+        if let (false, Some(d)) = (bad.is_empty(), runs.iter().find(|r| r.name == "driver")) {
+            // The driver's result at a NaN or infinite coordinate is undefined by the Vulkan
+            // spec: those points are reported apart (counted, listed), not judged.
+            outln!(
+                "{}",
+                undefined_points_note(job.points, job.image.dims(), &bad, d)
+            )?;
         }
         for c in verdicts {
             outln!("{c}")?;
@@ -318,12 +236,102 @@ where
     Ok(outcome)
 }
 
-fn to_field(rows: impl Iterator<Item = [f64; 4]>) -> Field {
-    let data: Vec<f64> = rows.flatten().collect();
-    Field::new((data.len() / 4) as u32, 1, 4, data)
+/// What [`run_backends`] returns: every backend's run in order, the first GPU run's unorm8
+/// codes (an 8-bit image output), and the backends skipped under `--compare` with why.
+type BackendRuns = (Vec<Run>, Option<Vec<[u8; 4]>>, Vec<String>);
+
+/// Runs each of `backends` on `job` in turn ([`pair::run`] for the GPU ones, the reference for
+/// the CPU). The driver where it cannot run the mode is skipped under `--compare`, else a usage
+/// error.
+fn run_backends<T: TexelSource, C: Coord>(
+    job: &Job<T, C>,
+    backends: &[super::SamplerBackend],
+    gpu: Option<&crate::gpu::Gpu>,
+) -> Result<BackendRuns> {
+    use super::SamplerBackend as B;
+    let params = &job.params;
+    let dims = job.image.dims();
+    let (mut runs, mut skipped) = (Vec::new(), Vec::new());
+    let driver_why = match gpu {
+        Some(g) => op::driver_unsupported(params, dims, g.info()).map(|e| e.to_string()),
+        None => Some("driver: no GPU opened".to_string()),
+    };
+    let gt = match gpu {
+        Some(g) => Some(op::upload_chain(
+            g,
+            std::slice::from_ref(job.image),
+            backends.contains(&B::Driver) && driver_why.is_none(),
+        )?),
+        None => None,
+    };
+    let mut bytes8: Option<Vec<[u8; 4]>> = None;
+    for b in backends {
+        let backend = match *b {
+            B::Cpu => {
+                let v = sample_values(job.image, params, job.points)?;
+                let values = v.iter().map(|s| s.map(|c| c as f32)).collect();
+                runs.push(Run {
+                    name: "cpu",
+                    values,
+                });
+                continue;
+            }
+            B::Gpu => Backend::Glsl,
+            B::Driver => Backend::Driver,
+        };
+        if let (B::Driver, Some(why)) = (b, &driver_why) {
+            if job.compare {
+                skipped.push(why.clone());
+                continue;
+            }
+            return Err(usage(anyhow::anyhow!("{why}; use --backend gpu or cpu")));
+        }
+        let (g, gt) = (gpu.unwrap(), gt.as_ref().unwrap());
+        let (values, ms) = pair::run(g, gt, params, job.coords, backend, job.unorm8)?;
+        log::info!("{} ({backend:?}, {dims}D): {ms:.3} ms GPU time", b.name());
+        let values = match values {
+            pair::Values::F32(v) => v,
+            pair::Values::Unorm8(v) => {
+                bytes8 = Some(v);
+                Vec::new()
+            }
+        };
+        runs.push(Run {
+            name: b.name(),
+            values,
+        });
+    }
+    Ok((runs, bytes8, skipped))
 }
 
-/// GPU vs CPU (bounds and value), driver vs CPU (bounds), GPU vs driver.
+/// Writes the first backend's values `main` (or its unorm8 codes `bytes8`) where `job.out`
+/// says.
+fn write_output<T: TexelSource, C>(
+    job: &Job<T, C>,
+    main: &Run,
+    bytes8: Option<Vec<[u8; 4]>>,
+) -> Result<()> {
+    match job.out {
+        JobOutput::Points(path) => write_point_values(path, job.compare, &main.values)?,
+        JobOutput::Image {
+            width,
+            height,
+            path: Some(out),
+        } => match bytes8 {
+            Some(b) => write_rgba8(out, width, height, bytemuck::cast_vec(b))?,
+            None => write_png(
+                out,
+                width,
+                height,
+                &main.values,
+                job.image.format() == Format::Rgba8Srgb,
+            )?,
+        },
+        JobOutput::Image { path: None, .. } => {}
+    }
+    Ok(())
+}
+
 /// The note on the driver's values `d` at the points `bad` (NaN or infinite coordinates,
 /// where `VkSampler`'s result is undefined): counted, the first 20 listed.
 fn undefined_points_note<C: Coord>(points: &[C], dims: usize, bad: &[usize], d: &Run) -> String {
@@ -347,129 +355,6 @@ fn undefined_points_note<C: Coord>(points: &[C], dims: usize, bad: &[usize], d: 
         listed.join("; "),
         if bad.len() > 20 { "; ..." } else { "" }
     )
-}
-
-/// The driver's values `d` against the GPU's `g`: both inside the driver's CPU interval
-/// (`ds`) means they differ by at most its width.
-fn driver_vs_gpu(d: &Run, g: &Run, ds: &[Sample]) -> Result<Comparison> {
-    let as_field = |r: &Run| to_field(r.values.iter().map(|v| v.map(|c| c as f64)));
-    let gf = as_field(g);
-    let width: Vec<f64> = ds
-        .iter()
-        .flat_map(|s| (0..4).map(move |c| s.hi[c] - s.lo[c]))
-        .collect();
-    let lo = Field::new(
-        gf.width,
-        1,
-        4,
-        gf.data.iter().zip(&width).map(|(v, w)| v - w).collect(),
-    );
-    let hi = Field::new(
-        gf.width,
-        1,
-        4,
-        gf.data.iter().zip(&width).map(|(v, w)| v + w).collect(),
-    );
-    Ok(compare(
-        "driver vs gpu",
-        &as_field(d),
-        &gf,
-        &Tolerance::Bounds {
-            lo,
-            hi,
-            why: "within the width of the driver's CPU interval of the GPU value".into(),
-        },
-    )?)
-}
-
-fn pair_verdicts<T: TexelSource, C: Coord + std::fmt::Debug>(
-    tex: &T,
-    params: &SamplerParams,
-    points: &[C],
-    runs: &[Run],
-    gpu: Option<&crate::gpu::Gpu>,
-) -> Result<(Vec<Comparison>, Vec<String>)> {
-    let (dims, format) = (tex.dims(), tex.format());
-    let get = |n: &str| runs.iter().find(|r| r.name == n);
-    let mut notes = Vec::new();
-    // The driver's result at a NaN or infinite coordinate is undefined by the Vulkan spec: those
-    // points are reported apart (counted, listed), not judged, in the driver's pairs.
-    let bad: Vec<usize> = (0..points.len())
-        .filter(|&i| !points[i].uvw().iter().all(|c| c.is_finite()))
-        .collect();
-    let kept: Vec<usize> = (0..points.len())
-        .filter(|&i| points[i].uvw().iter().all(|c| c.is_finite()))
-        .collect();
-    let driver_points: Vec<C> = kept.iter().map(|&i| points[i]).collect();
-    let subset = |r: &Run| Run {
-        name: r.name,
-        values: kept.iter().map(|&i| r.values[i]).collect(),
-    };
-    if let (false, Some(d)) = (bad.is_empty(), get("driver")) {
-        notes.push(undefined_points_note(points, dims, &bad, d));
-    }
-    let as_field = |r: &Run| to_field(r.values.iter().map(|v| v.map(|c| c as f64)));
-    let filter = params.filter()?;
-    let mut out = Vec::new();
-    let prec = Precision::f32_sampler(params, dims);
-    let s: Vec<Sample> = sample_with_bounds(tex, params, points, &prec)?;
-    let ref_field = to_field(s.iter().map(|s| s.value));
-    let bounds = |s: &[Sample], why: String| Tolerance::Bounds {
-        lo: to_field(s.iter().map(|s| s.lo)),
-        hi: to_field(s.iter().map(|s| s.hi)),
-        why,
-    };
-    if let Some(g) = get("gpu") {
-        out.push(compare(
-            "gpu vs cpu (bounds)",
-            &as_field(g),
-            &ref_field,
-            &bounds(
-                &s,
-                "f32 coordinates, the sampler's weights, f32 filtering".into(),
-            ),
-        )?);
-        let r = crate::reference::sampler::Reference::new(tex, dims, params)?;
-        let tol = if r.is_integer_path() {
-            Tolerance::Exact
-        } else {
-            let (lo, hi) = crate::reference::tolerance::value_bounds(&s, filter, dims)
-                .map_err(|e| anyhow::anyhow!("gpu vs cpu (value): {e}"))?;
-            Tolerance::Bounds {
-                lo: to_field(lo.into_iter()),
-                hi: to_field(hi.into_iter()),
-                why: crate::reference::tolerance::value_bounds_why(filter, dims),
-            }
-        };
-        let reference = if r.is_integer_path() {
-            to_field(s.iter().map(|s| s.value.map(|c| c as f32 as f64)))
-        } else {
-            ref_field.clone()
-        };
-        out.push(compare(
-            "gpu vs cpu (value)",
-            &as_field(g),
-            &reference,
-            &tol,
-        )?);
-    }
-    if let (Some(d), Some(gpu)) = (get("driver"), gpu) {
-        let (d, g) = (&subset(d), get("gpu").map(subset));
-        let points = &driver_points[..];
-        let bits = gpu.info().sub_texel_precision_bits;
-        let (dprec, why) = driver_precision(params, format, bits, dims);
-        let ds = sample_with_bounds(tex, params, points, &dprec)?;
-        out.push(compare(
-            "driver vs cpu (bounds)",
-            &as_field(d),
-            &to_field(ds.iter().map(|s| s.value)),
-            &bounds(&ds, why),
-        )?);
-        if let Some(g) = &g {
-            out.push(driver_vs_gpu(d, g, &ds)?);
-        }
-    }
-    Ok((out, notes))
 }
 
 #[cfg(test)]

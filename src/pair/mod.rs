@@ -5,3 +5,4 @@
 pub mod lod;
 pub mod mip;
 pub mod noise;
+pub mod sample;
