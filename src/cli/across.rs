@@ -60,6 +60,29 @@ pub fn targets(ctx: &CliCtx) -> Result<Option<Vec<Target>>> {
     ))
 }
 
+/// The devices of a level-0 run of `what` (`sample`, `volume`) when `--device` lists several
+/// ([`targets`], the flags checked by [`check_flags`]), or `None` for one device. Across levels
+/// (`levels`) takes one device; `points` names the plain points format for the message.
+pub fn level0_targets(
+    run: &super::sampling::RunArgs,
+    what: &str,
+    points: &str,
+    levels: bool,
+    ctx: &CliCtx,
+) -> Result<Option<Vec<Target>>> {
+    let across = targets(ctx)?;
+    if across.is_some() {
+        check_flags(run, what)?;
+        if levels {
+            return Err(usage(anyhow::anyhow!(
+                "{what} --device with several devices samples level 0 (no --lod/--mipmap flags, \
+                 {points} points); across levels give one device"
+            )));
+        }
+    }
+    Ok(across)
+}
+
 /// What a cross-device run is asked: the flags checked against a device list, before anything
 /// is read. `what` names the command for messages.
 pub fn check_flags(run: &super::sampling::RunArgs, what: &str) -> Result<()> {

@@ -6,7 +6,9 @@ use std::path::PathBuf;
 use anyhow::{bail, ensure, Context, Result};
 
 use super::lod::{check_point_lods, read_lod_points, LevelsJob};
-use super::sampling::{check_view, read_points_f32, run_job, Job, JobOutput, RunArgs, SamplerArgs};
+use super::sampling::{
+    check_view, lod_columns, read_points_f32, run_level0, Job, JobOutput, RunArgs, SamplerArgs,
+};
 use super::{usage, CliCtx, Outcome, SamplerBackend as B};
 use crate::gpu::ops::sample::{Coords, Lod, LodPoints};
 use crate::pair::lod::LodColumns;
@@ -125,85 +127,27 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
         return Err(usage(anyhow::anyhow!("--format r8 is for volumes only")));
     }
     // Across levels: LOD flags, or a points file with a LOD or gradients per line.
-    let lod_columns = match &args.points {
-        Some(file) => crate::points::first_columns(file)? != Some(2),
-        None => false,
-    };
+    let levels = args.lod.wanted() || lod_columns(args.points.as_deref(), 2)?;
     // Several devices: each one's VkSampler at the same points (`cli::across`).
-    let across = super::across::targets(ctx)?;
-    if across.is_some() {
-        super::across::check_flags(&args.run, "sample")?;
-        if args.lod.wanted() || lod_columns {
-            return Err(usage(anyhow::anyhow!(
-                "sample --device with several devices samples level 0 (no --lod/--mipmap flags, \
-                 `u v` points); across levels give one device"
-            )));
-        }
-    }
-    if args.lod.wanted() || lod_columns {
+    let across = super::across::level0_targets(&args.run, "sample", "`u v`", levels, ctx)?;
+    if levels {
         return run_levels(args, &params, format, ctx);
     }
     let backends = match across {
         Some(_) => vec![B::Driver],
         None => super::sampler_backends(&args.run.backend, args.run.compare)?,
     };
-    if let Some(out) = &args.run.output {
-        if args.points.is_none() {
-            crate::texture::check_image_output(out).map_err(usage)?;
-        }
-    }
-    // The view's arguments are checked before anything is read or allocated.
-    let view = match &args.points {
-        Some(_) => None,
-        None => Some(view_args(args).map_err(usage)?),
-    };
-    if view.is_some() && args.run.output.is_none() && !args.run.compare {
-        return Err(usage(anyhow::anyhow!(
-            "a view needs -o OUT.png (or --points FILE, or --compare)"
-        )));
-    }
-    let (tw, th) = super::open_spec(&args.input, || Texture2D::planned_size(&args.input))?;
-    let tex_bytes = tw as u64 * th as u64 * format.texel_bytes() as u64;
-    let lower_left = params.origin == Origin::LowerLeft as u32;
-    let points_file = match &args.points {
-        Some(file) => Some(read_points_f32::<2>(file)?),
-        None => None,
-    };
-    let (w, h) = match (&points_file, &view) {
-        (Some(p), _) => (p.len() as u32, 1),
-        (None, Some((Some(s), _))) => *s,
-        (None, _) => (tw, th),
-    };
-    let samples = w as u64 * h as u64;
-    // A view on the GPU alone to an 8-bit file: results stored as unorm8 (4 bytes a sample).
-    let unorm8 = view.is_some()
-        && !args.run.compare
-        && format == Format::Rgba8
-        && backends.iter().all(|b| *b != B::Cpu);
-    let (host_per, mut device_per) = bytes_per_sample(&backends, args.run.compare, unorm8);
-    if args.points.is_some() {
-        // The GPU backends' uploaded coordinates.
-        device_per += 8 * backends.iter().filter(|b| **b != B::Cpu).count() as u64;
-    }
-    let needs_gpu = across.is_none() && backends.iter().any(|b| *b != B::Cpu);
-    let gpu = if needs_gpu { Some(ctx.gpu()?) } else { None };
-    ctx.check_memory(
-        &format!("sample {}x{} of a {tw}x{th} texture", w, h),
-        crate::budget::Estimate {
-            host: samples * host_per + 2 * tex_bytes,
-            device: samples * device_per + 2 * tex_bytes,
-        },
-        gpu.as_ref(),
-    )?;
+    let plan = Plan::new(args, &backends, format, across.is_none(), ctx)?;
     let tex = super::open_spec(&args.input, || Texture2D::open(&args.input, format))?;
-    let view_transform = match &view {
+    let (w, h) = plan.size;
+    let view_transform = match &plan.view {
         Some((_, offset)) => {
             let v = GridTransform {
                 scale: args.scale,
                 offset: *offset,
                 rotate_deg: args.rotate,
             };
-            let t = v.to_params(w, h, lower_left);
+            let t = v.to_params(w, h, params.origin == Origin::LowerLeft as u32);
             check_view(&t, w, h, [tex.width, tex.height]).map_err(usage)?;
             Some(t)
         }
@@ -211,54 +155,125 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
     };
     // The coordinates as a list: the CPU reference and the comparison need them; the GPU
     // backends make a view's themselves.
-    let points: Vec<[f32; 2]> = match (points_file, view_transform) {
+    let points: Vec<[f32; 2]> = match (plan.points, view_transform) {
         (Some(p), _) => p,
         (None, Some(t)) if args.run.compare || backends.contains(&B::Cpu) => grid_points(w, h, t),
         _ => Vec::new(),
     };
-    let coords = match view_transform {
-        Some(t) => Coords::View {
-            width: w,
-            height: h,
-            transform: t,
-        },
-        None => Coords::Points2(&points),
+    let (coords, out) = match view_transform {
+        Some(t) => (
+            Coords::View {
+                width: w,
+                height: h,
+                transform: t,
+            },
+            JobOutput::Image {
+                width: w,
+                height: h,
+                path: args.run.output.as_deref(),
+            },
+        ),
+        None => (
+            Coords::Points2(&points),
+            JobOutput::Points(args.run.output.as_deref()),
+        ),
     };
-    if let Some(targets) = &across {
-        let job = super::across::Across {
-            image: &tex,
-            params,
-            coords,
-            points: &points,
-            width: w,
-            height: h,
-            is_points: view.is_none(),
-            evidence: &args.run.evidence,
-        };
-        return super::across::run(&job, targets, ctx);
-    }
-    let out = match &view {
-        None => JobOutput::Points(args.run.output.as_deref()),
-        Some(_) => JobOutput::Image {
-            width: w,
-            height: h,
-            path: args.run.output.as_deref(),
-        },
+    let job = Job {
+        image: &tex,
+        params,
+        coords,
+        points: &points,
+        out,
+        compare: args.run.compare,
+        unorm8: plan.unorm8,
     };
-    run_job(
-        &Job {
-            image: &tex,
-            params,
-            coords,
-            points: &points,
-            out,
-            compare: args.run.compare,
-            unorm8,
-        },
+    let gpu = plan.gpu.as_ref();
+    run_level0(
+        &job,
+        across.as_deref(),
+        &args.run.evidence,
         &backends,
-        gpu.as_ref(),
+        gpu,
         ctx,
     )
+}
+
+/// A level-0 run of `texmap sample` as planned before the texture is read: the view's
+/// arguments or the points file's points, the output's size, whether GPU results are stored as
+/// unorm8, and the GPU (where one device runs a GPU backend); the memory it needs checked.
+struct Plan {
+    view: Option<ViewArgs>,
+    points: Option<Vec<[f32; 2]>>,
+    size: (u32, u32),
+    unorm8: bool,
+    gpu: Option<crate::gpu::Gpu>,
+}
+
+impl Plan {
+    /// The plan for `args` on `backends` with `format` texels; `one_device`: not across
+    /// devices (the GPU is opened here).
+    fn new(
+        args: &Args,
+        backends: &[B],
+        format: Format,
+        one_device: bool,
+        ctx: &CliCtx,
+    ) -> Result<Self> {
+        if let Some(out) = &args.run.output {
+            if args.points.is_none() {
+                crate::texture::check_image_output(out).map_err(usage)?;
+            }
+        }
+        // The view's arguments are checked before anything is read or allocated.
+        let view = match &args.points {
+            Some(_) => None,
+            None => Some(view_args(args).map_err(usage)?),
+        };
+        if view.is_some() && args.run.output.is_none() && !args.run.compare {
+            return Err(usage(anyhow::anyhow!(
+                "a view needs -o OUT.png (or --points FILE, or --compare)"
+            )));
+        }
+        let (tw, th) = super::open_spec(&args.input, || Texture2D::planned_size(&args.input))?;
+        let tex_bytes = tw as u64 * th as u64 * format.texel_bytes() as u64;
+        let points = match &args.points {
+            Some(file) => Some(read_points_f32::<2>(file)?),
+            None => None,
+        };
+        let (w, h) = match (&points, &view) {
+            (Some(p), _) => (p.len() as u32, 1),
+            (None, Some((Some(s), _))) => *s,
+            (None, _) => (tw, th),
+        };
+        let samples = w as u64 * h as u64;
+        // A view on the GPU alone to an 8-bit file: results stored as unorm8 (4 bytes a sample).
+        let unorm8 = view.is_some()
+            && !args.run.compare
+            && format == Format::Rgba8
+            && backends.iter().all(|b| *b != B::Cpu);
+        let (host_per, mut device_per) = bytes_per_sample(backends, args.run.compare, unorm8);
+        if args.points.is_some() {
+            // The GPU backends' uploaded coordinates.
+            device_per += 8 * backends.iter().filter(|b| **b != B::Cpu).count() as u64;
+        }
+        let needs_gpu = one_device && backends.iter().any(|b| *b != B::Cpu);
+        let gpu = if needs_gpu { Some(ctx.gpu()?) } else { None };
+        ctx.check_memory(
+            &format!("sample {}x{} of a {tw}x{th} texture", w, h),
+            crate::budget::Estimate {
+                host: samples * host_per + 2 * tex_bytes,
+                device: samples * device_per + 2 * tex_bytes,
+            },
+            gpu.as_ref(),
+        )?;
+        Ok(Self {
+            view,
+            points,
+            size: (w, h),
+            unorm8,
+            gpu,
+        })
+    }
 }
 
 /// A view's points across levels (`--size`, `--scale`, `--offset`, `--rotate` checked, usage

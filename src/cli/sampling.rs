@@ -191,6 +191,49 @@ pub(super) enum JobOutput<'a> {
     },
 }
 
+/// Runs `job` on every device of `across` (`cli::across`, its evidence into `evidence`) or,
+/// for one device, on `backends` ([`run_job`]).
+pub(super) fn run_level0<T, C>(
+    job: &Job<T, C>,
+    across: Option<&[super::across::Target]>,
+    evidence: &std::path::Path,
+    backends: &[super::SamplerBackend],
+    gpu: Option<&crate::gpu::Gpu>,
+    ctx: &CliCtx,
+) -> Result<Outcome>
+where
+    T: TexelSource,
+    C: Coord + std::fmt::Debug,
+{
+    let Some(targets) = across else {
+        return run_job(job, backends, gpu, ctx);
+    };
+    let (width, height, is_points) = match job.out {
+        JobOutput::Points(_) => (job.points.len() as u32, 1, true),
+        JobOutput::Image { width, height, .. } => (width, height, false),
+    };
+    let a = super::across::Across {
+        image: job.image,
+        params: job.params,
+        coords: job.coords,
+        points: job.points,
+        width,
+        height,
+        is_points,
+        evidence,
+    };
+    super::across::run(&a, targets, ctx)
+}
+
+/// Whether the points file `file` (if any) has other than `n` columns: a LOD or gradients per
+/// line, a run across levels.
+pub(super) fn lod_columns(file: Option<&std::path::Path>, n: usize) -> Result<bool> {
+    Ok(match file {
+        Some(file) => crate::points::first_columns(file)? != Some(n),
+        None => false,
+    })
+}
+
 /// Runs `job` on `backends` (the one run loop of `texmap sample` and `texmap volume`): the
 /// output is the first backend's; with `--compare`, the verdict per pair.
 pub(super) fn run_job<T, C>(

@@ -8,7 +8,7 @@ use std::path::PathBuf;
 use anyhow::{bail, ensure, Context, Result};
 
 use super::lod::{check_point_lods, read_lod_points, LevelsJob};
-use super::sampling::{read_points_f32, run_job, Job, JobOutput};
+use super::sampling::{lod_columns, read_points_f32, run_level0, Job, JobOutput};
 use super::{usage, CliCtx, Outcome, SamplerBackend as B};
 use crate::gpu::ops::sample::{Coords, Lod};
 use crate::pair::lod::LodColumns;
@@ -127,22 +127,10 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
     let dims = [d[0], d[1], d[2]];
     crate::texture::check_extent("--dims", &dims, crate::texture::CPU_MAX_3D).map_err(usage)?;
     // Across levels: LOD flags, or a points file with a LOD or gradients per line.
-    let lod_columns = match &args.points {
-        Some(file) => crate::points::first_columns(file)? != Some(3),
-        None => false,
-    };
+    let levels = args.lod.wanted() || lod_columns(args.points.as_deref(), 3)?;
     // Several devices: each one's 3D VkSampler at the same points (`cli::across`).
-    let across = super::across::targets(ctx)?;
-    if across.is_some() {
-        super::across::check_flags(&args.run, "volume")?;
-        if args.lod.wanted() || lod_columns {
-            return Err(usage(anyhow::anyhow!(
-                "volume --device with several devices samples level 0 (no --lod/--mipmap flags, \
-                 `u v w` points); across levels give one device"
-            )));
-        }
-    }
-    if args.lod.wanted() || lod_columns {
+    let across = super::across::level0_targets(&args.run, "volume", "`u v w`", levels, ctx)?;
+    if levels {
         if args.slice.is_some() && args.points.is_some() {
             return Err(usage(anyhow::anyhow!(
                 "give exactly one of --points FILE and --slice AXIS=K"
@@ -170,6 +158,67 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
         (None, Some((_, _, w, h))) => w as u64 * h as u64,
         _ => 0,
     };
+    let one_device = across.is_none();
+    let gpu = open_checked(args, &backends, format, dims, samples, one_device, ctx)?;
+    let vol = super::open_spec(&args.input, || Volume::open(&args.input, dims, format))?;
+    let needs_points = args.run.compare || backends.contains(&B::Cpu);
+    let (points, image) = match (points_file, slice) {
+        (Some(pts), _) => (pts, None),
+        (None, Some((axis, k, w, h))) => {
+            let at = ((k + 0.5) / dims[axis] as f64) as f32;
+            let (grid, _) = VolumeGrid::slice(axis, at, w, h);
+            let pts = if needs_points {
+                grid.points()
+            } else {
+                Vec::new()
+            };
+            (pts, Some((w, h, grid)))
+        }
+        _ => unreachable!("checked above: points or a slice"),
+    };
+    let output = args.run.output.as_deref();
+    let (coords, out) = match image {
+        Some((width, height, grid)) => (
+            Coords::Grid3(grid),
+            JobOutput::Image {
+                width,
+                height,
+                path: output,
+            },
+        ),
+        None => (Coords::Points3(&points), JobOutput::Points(output)),
+    };
+    let job = Job {
+        image: &vol,
+        params,
+        coords,
+        points: &points,
+        out,
+        compare: args.run.compare,
+        unorm8: false,
+    };
+    let gpu = gpu.as_ref();
+    run_level0(
+        &job,
+        across.as_deref(),
+        &args.run.evidence,
+        &backends,
+        gpu,
+        ctx,
+    )
+}
+
+/// The GPU where one device (`one_device`) runs a GPU backend of `backends`, opened, and the
+/// memory a run of `samples` samples of a `dims` volume of `format` needs, checked.
+fn open_checked(
+    args: &Args,
+    backends: &[B],
+    format: Format,
+    dims: [u32; 3],
+    samples: u64,
+    one_device: bool,
+    ctx: &CliCtx,
+) -> Result<Option<crate::gpu::Gpu>> {
     let vol_bytes = dims.iter().map(|&s| s as u64).product::<u64>() * format.texel_bytes() as u64;
     let gpu_runs = backends.iter().filter(|b| **b != B::Cpu).count() as u64;
     // Per sample: each GPU backend's f32 results (device and host), the coordinates and the
@@ -181,7 +230,7 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
     if args.run.compare {
         host_per += 2 * 96 + 12 * 32;
     }
-    let gpu = if across.is_none() && backends.iter().any(|b| *b != B::Cpu) {
+    let gpu = if one_device && backends.iter().any(|b| *b != B::Cpu) {
         Some(ctx.gpu()?)
     } else {
         None
@@ -203,65 +252,7 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
         },
         gpu.as_ref(),
     )?;
-    let vol = super::open_spec(&args.input, || Volume::open(&args.input, dims, format))?;
-    let needs_points = args.run.compare || backends.contains(&B::Cpu);
-    let (points, image) = match (points_file, slice) {
-        (Some(pts), _) => (pts, None),
-        (None, Some((axis, k, w, h))) => {
-            let at = ((k + 0.5) / dims[axis] as f64) as f32;
-            let (grid, _) = VolumeGrid::slice(axis, at, w, h);
-            let pts = if needs_points {
-                grid.points()
-            } else {
-                Vec::new()
-            };
-            (pts, Some((w, h, grid)))
-        }
-        _ => unreachable!("checked above: points or a slice"),
-    };
-    let coords = match &image {
-        Some((_, _, grid)) => Coords::Grid3(*grid),
-        None => Coords::Points3(&points),
-    };
-    if let Some(targets) = &across {
-        let (width, height) = match &image {
-            Some((w, h, _)) => (*w, *h),
-            None => (points.len() as u32, 1),
-        };
-        let job = super::across::Across {
-            image: &vol,
-            params,
-            coords,
-            points: &points,
-            width,
-            height,
-            is_points: image.is_none(),
-            evidence: &args.run.evidence,
-        };
-        return super::across::run(&job, targets, ctx);
-    }
-    let out = match &image {
-        None => JobOutput::Points(args.run.output.as_deref()),
-        Some((w, h, _)) => JobOutput::Image {
-            width: *w,
-            height: *h,
-            path: args.run.output.as_deref(),
-        },
-    };
-    run_job(
-        &Job {
-            image: &vol,
-            params,
-            coords,
-            points: &points,
-            out,
-            compare: args.run.compare,
-            unorm8: false,
-        },
-        &backends,
-        gpu.as_ref(),
-        ctx,
-    )
+    Ok(gpu)
 }
 
 /// Runs `texmap volume` across levels: a points file of `u v w lod` or
