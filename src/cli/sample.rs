@@ -140,19 +140,7 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
     let plan = Plan::new(args, &backends, format, across.is_none(), ctx)?;
     let tex = super::open_spec(&args.input, || Texture2D::open(&args.input, format))?;
     let (w, h) = plan.size;
-    let view_transform = match &plan.view {
-        Some((_, offset)) => {
-            let v = GridTransform {
-                scale: args.scale,
-                offset: *offset,
-                rotate_deg: args.rotate,
-            };
-            let t = v.to_params(w, h, params.origin == Origin::LowerLeft as u32);
-            check_view(&t, w, h, [tex.width, tex.height]).map_err(usage)?;
-            Some(t)
-        }
-        None => None,
-    };
+    let view_transform = plan.transform(args, &params, &tex)?;
     // The coordinates as a list: the CPU reference and the comparison need them; the GPU
     // backends make a view's themselves.
     let points: Vec<[f32; 2]> = match (plan.points, view_transform) {
@@ -273,6 +261,27 @@ impl Plan {
             unorm8,
             gpu,
         })
+    }
+
+    /// The view's transform over `tex` (checked: usage errors), for a view.
+    fn transform(
+        &self,
+        args: &Args,
+        params: &SamplerParams,
+        tex: &Texture2D,
+    ) -> Result<Option<[[f32; 2]; 3]>> {
+        let Some((_, offset)) = &self.view else {
+            return Ok(None);
+        };
+        let (w, h) = self.size;
+        let v = GridTransform {
+            scale: args.scale,
+            offset: *offset,
+            rotate_deg: args.rotate,
+        };
+        let t = v.to_params(w, h, params.origin == Origin::LowerLeft as u32);
+        check_view(&t, w, h, [tex.width, tex.height]).map_err(usage)?;
+        Ok(Some(t))
     }
 }
 

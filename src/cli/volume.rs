@@ -162,20 +162,7 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
     let gpu = open_checked(args, &backends, format, dims, samples, one_device, ctx)?;
     let vol = super::open_spec(&args.input, || Volume::open(&args.input, dims, format))?;
     let needs_points = args.run.compare || backends.contains(&B::Cpu);
-    let (points, image) = match (points_file, slice) {
-        (Some(pts), _) => (pts, None),
-        (None, Some((axis, k, w, h))) => {
-            let at = ((k + 0.5) / dims[axis] as f64) as f32;
-            let (grid, _) = VolumeGrid::slice(axis, at, w, h);
-            let pts = if needs_points {
-                grid.points()
-            } else {
-                Vec::new()
-            };
-            (pts, Some((w, h, grid)))
-        }
-        _ => unreachable!("checked above: points or a slice"),
-    };
+    let (points, image) = coordinates(points_file, slice, dims, needs_points);
     let output = args.run.output.as_deref();
     let (coords, out) = match image {
         Some((width, height, grid)) => (
@@ -206,6 +193,33 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
         gpu,
         ctx,
     )
+}
+
+/// A slice `(w, h, grid)` where there is one.
+type SliceGrid = Option<(u32, u32, VolumeGrid)>;
+
+/// The run's points and slice: the points file's, or the slice's grid (its points listed where
+/// the reference or a comparison `needs_points`).
+fn coordinates(
+    points_file: Option<Vec<[f32; 3]>>,
+    slice: Option<(usize, f64, u32, u32)>,
+    dims: [u32; 3],
+    needs_points: bool,
+) -> (Vec<[f32; 3]>, SliceGrid) {
+    match (points_file, slice) {
+        (Some(pts), _) => (pts, None),
+        (None, Some((axis, k, w, h))) => {
+            let at = ((k + 0.5) / dims[axis] as f64) as f32;
+            let (grid, _) = VolumeGrid::slice(axis, at, w, h);
+            let pts = if needs_points {
+                grid.points()
+            } else {
+                Vec::new()
+            };
+            (pts, Some((w, h, grid)))
+        }
+        _ => unreachable!("checked above: points or a slice"),
+    }
 }
 
 /// The GPU where one device (`one_device`) runs a GPU backend of `backends`, opened, and the
