@@ -429,36 +429,22 @@ fn volume_matrix() -> Vec<LodCase> {
             m.push(c);
         }
     }
-    for source in [SOURCE_EXPLICIT, SOURCE_GRADIENTS] {
-        m.push(mk(
-            [13, 6, 5],
-            Format::R32f,
-            smp(Filter::Linear, Wrap::MirroredRepeat, 0),
-            Mipmap::Linear,
-            source,
-        ));
+    // Float weights (the driver's 3D VkSampler as a third opinion): size, format, filter,
+    // wrap, mip filter, LOD source.
+    use Filter::{Linear, Nearest};
+    use Format::{R32f, Rgba32f, Rgba8};
+    use Mipmap::{Linear as MipLinear, Nearest as MipNearest};
+    #[rustfmt::skip]
+    let float_weights = [
+        ([13, 6, 5], R32f, Linear, Wrap::MirroredRepeat, MipLinear, SOURCE_EXPLICIT),
+        ([13, 6, 5], R32f, Linear, Wrap::MirroredRepeat, MipLinear, SOURCE_GRADIENTS),
+        ([32, 32, 32], Rgba8, Linear, Wrap::Repeat, MipNearest, SOURCE_EXPLICIT),
+        ([32, 32, 32], Rgba32f, Linear, Wrap::ClampToEdge, MipLinear, SOURCE_GRADIENTS),
+        ([13, 6, 5], Rgba8, Nearest, Wrap::ClampToBorder, MipLinear, SOURCE_EXPLICIT),
+    ];
+    for (size, format, filter, wrap, mipmap, source) in float_weights {
+        m.push(mk(size, format, smp(filter, wrap, 0), mipmap, source));
     }
-    m.push(mk(
-        [32, 32, 32],
-        Format::Rgba8,
-        smp(Filter::Linear, Wrap::Repeat, 0),
-        Mipmap::Nearest,
-        SOURCE_EXPLICIT,
-    ));
-    m.push(mk(
-        [32, 32, 32],
-        Format::Rgba32f,
-        smp(Filter::Linear, Wrap::ClampToEdge, 0),
-        Mipmap::Linear,
-        SOURCE_GRADIENTS,
-    ));
-    m.push(mk(
-        [13, 6, 5],
-        Format::Rgba8,
-        smp(Filter::Nearest, Wrap::ClampToBorder, 0),
-        Mipmap::Linear,
-        SOURCE_EXPLICIT,
-    ));
     let mut c = mk(
         [13, 6, 5],
         Format::Rgba8,

@@ -24,10 +24,10 @@ use super::{Case, CaseResult};
 use crate::compare::{Field, Tolerance};
 use crate::gpu::ops::sample::{self as op, Backend, Coords, Lod, LodPoints, Output};
 use crate::gpu::Gpu;
+use crate::pair::sample as pair;
 use crate::params::lod::{LodParams, Mipmap, SOURCE_EXPLICIT, SOURCE_GRADIENTS};
 use crate::params::sampler::{Convention, Filter, Origin, SamplerParams, Wrap};
-use crate::reference::sampler::{sample_values, sample_with_bounds};
-use crate::reference::tolerance::driver_precision;
+use crate::reference::sampler::sample_values;
 use crate::texture::{Format, Texture2D};
 
 /// The mip-lerp probe's `lambda` grid: `1 / LERP_STEPS` apart, finer than any weight grid a
@@ -290,6 +290,109 @@ fn box_integral(
     Ok(sum.map(|s| s / v.len() as f64))
 }
 
+/// The probe's footprints: the minor axis 2 texels, the major 2 r texels, at five angles,
+/// `PER` random points each.
+const RATIOS: [u32; 4] = [1, 2, 4, 8];
+const ANGLES: [f64; 5] = [0.0, 30.0, 45.0, 60.0, 90.0];
+const PER: usize = 8;
+
+/// The anisotropy probe's points on a `size` texture: each point, its gradients and its
+/// footprint's ratio of axes, with the f32 coordinates and gradients the driver gets.
+struct Footprints {
+    pts: Vec<[f64; 2]>,
+    grads: Vec<([f64; 2], [f64; 2])>,
+    keys: Vec<u32>,
+    pts32: Vec<[f32; 2]>,
+    g32: Vec<[f32; 4]>,
+}
+
+impl Footprints {
+    fn new(size: u32) -> Self {
+        let mut rng = Lcg(0x5eed_a150);
+        let (mut pts, mut grads, mut keys) = (Vec::new(), Vec::new(), Vec::new());
+        for &ratio in &RATIOS {
+            for &deg in &ANGLES {
+                let a = deg.to_radians();
+                let minor = 2.0 / size as f64;
+                let major = minor * ratio as f64;
+                let gx = [major * a.cos(), major * a.sin()];
+                let gy = [-minor * a.sin(), minor * a.cos()];
+                for _ in 0..PER {
+                    pts.push([rng.next(), rng.next()]);
+                    grads.push((gx, gy));
+                    keys.push(ratio);
+                }
+            }
+        }
+        let pts32 = pts.iter().map(|p| [p[0] as f32, p[1] as f32]).collect();
+        let g32 = grads
+            .iter()
+            .map(|(x, y)| [x[0] as f32, x[1] as f32, y[0] as f32, y[1] as f32])
+            .collect();
+        Self {
+            pts,
+            grads,
+            keys,
+            pts32,
+            g32,
+        }
+    }
+
+    /// The box integral of level 0 over each footprint, at the f32 coordinates the driver
+    /// gets.
+    fn boxes(&self, tex: &Texture2D, params: &SamplerParams) -> Result<Vec<[f64; 4]>> {
+        let mut boxes = Vec::with_capacity(self.pts.len());
+        for (p, (gx, gy)) in self.pts.iter().zip(&self.grads) {
+            let p = [p[0] as f32 as f64, p[1] as f32 as f64];
+            boxes.push(box_integral(tex, params, p, *gx, *gy, 48)?);
+        }
+        Ok(boxes)
+    }
+
+    /// Per ratio, the largest and mean distance (over RGB) of `vals` to the `boxes`.
+    fn stats(&self, ratio: u32, vals: &[[f32; 4]], boxes: &[[f64; 4]]) -> (f64, f64) {
+        let dist = |v: &[f32; 4], b: &[f64; 4]| {
+            (0..3)
+                .map(|c| (v[c] as f64 - b[c]).abs())
+                .fold(0.0, f64::max)
+        };
+        let d: Vec<f64> = (0..self.pts.len())
+            .filter(|&i| self.keys[i] == ratio)
+            .map(|i| dist(&vals[i], &boxes[i]))
+            .collect();
+        let max = d.iter().copied().fold(0.0, f64::max);
+        (max, d.iter().sum::<f64>() / d.len() as f64)
+    }
+}
+
+/// The driver's `VkSampler` with anisotropy `n`, mip linear from the footprints' gradients,
+/// over the chain `gt` of `levels` levels.
+fn driver_aniso(
+    gpu: &Gpu,
+    gt: &op::GpuImage,
+    levels: u32,
+    params: &SamplerParams,
+    fp: &Footprints,
+    n: u32,
+) -> Result<Vec<[f32; 4]>> {
+    let lod = Lod {
+        params: LodParams::new(Mipmap::Linear, levels, SOURCE_GRADIENTS).with_anisotropy(n),
+        points: LodPoints::Grad(&fp.g32),
+    };
+    let prepared = op::prepare_lod(
+        gpu,
+        gt,
+        params,
+        Some(&lod),
+        Coords::Points2(&fp.pts32),
+        Backend::Driver,
+        Output::F32,
+        true,
+    )?;
+    prepared.run(gpu)?;
+    Ok(prepared.read(gpu)?)
+}
+
 /// The anisotropy probe: see the module's notes.
 fn aniso_case(gpu: &Gpu) -> Result<CaseResult> {
     let mut r = CaseResult::new();
@@ -310,74 +413,15 @@ fn aniso_case(gpu: &Gpu) -> Result<CaseResult> {
     );
     let info = gpu.info();
     let max_aniso = (info.max_sampler_anisotropy.floor() as u32).clamp(1, 16);
-    // Footprints: the minor axis 2 texels, the major 2 r texels, at five angles.
-    let ratios = [1u32, 2, 4, 8];
-    let angles = [0.0f64, 30.0, 45.0, 60.0, 90.0];
-    let per = 8;
-    let mut rng = Lcg(0x5eed_a150);
-    let (mut pts, mut grads, mut keys) = (Vec::new(), Vec::new(), Vec::new());
-    for &ratio in &ratios {
-        for &deg in &angles {
-            let a = deg.to_radians();
-            let minor = 2.0 / size as f64;
-            let major = minor * ratio as f64;
-            let gx = [major * a.cos(), major * a.sin()];
-            let gy = [-minor * a.sin(), minor * a.cos()];
-            for _ in 0..per {
-                pts.push([rng.next(), rng.next()]);
-                grads.push((gx, gy));
-                keys.push(ratio);
-            }
-        }
-    }
-    let pts32: Vec<[f32; 2]> = pts.iter().map(|p| [p[0] as f32, p[1] as f32]).collect();
-    let g32: Vec<[f32; 4]> = grads
-        .iter()
-        .map(|(x, y)| [x[0] as f32, x[1] as f32, y[0] as f32, y[1] as f32])
-        .collect();
-    let mut boxes = Vec::with_capacity(pts.len());
-    for (p, (gx, gy)) in pts.iter().zip(&grads) {
-        // The f32 coordinates and gradients the driver gets.
-        let p = [p[0] as f32 as f64, p[1] as f32 as f64];
-        boxes.push(box_integral(&tex, &params, p, *gx, *gy, 48)?);
-    }
-    let run = |n: u32| -> Result<Vec<[f32; 4]>> {
-        let lod = Lod {
-            params: LodParams::new(Mipmap::Linear, levels.len() as u32, SOURCE_GRADIENTS)
-                .with_anisotropy(n),
-            points: LodPoints::Grad(&g32),
-        };
-        let prepared = op::prepare_lod(
-            gpu,
-            &gt,
-            &params,
-            Some(&lod),
-            Coords::Points2(&pts32),
-            Backend::Driver,
-            Output::F32,
-            true,
-        )?;
-        prepared.run(gpu)?;
-        Ok(prepared.read(gpu)?)
-    };
-    let aniso = run(max_aniso)?;
-    let iso = run(1)?;
-    let dist = |v: &[f32; 4], b: &[f64; 4]| {
-        (0..3)
-            .map(|c| (v[c] as f64 - b[c]).abs())
-            .fold(0.0, f64::max)
-    };
+    let fp = Footprints::new(size);
+    let boxes = fp.boxes(&tex, &params)?;
+    let n_levels = levels.len() as u32;
+    let aniso = driver_aniso(gpu, &gt, n_levels, &params, &fp, max_aniso)?;
+    let iso = driver_aniso(gpu, &gt, n_levels, &params, &fp, 1)?;
     let mut lines = Vec::new();
-    for &ratio in &ratios {
-        let stats = |vals: &[[f32; 4]]| {
-            let d: Vec<f64> = (0..pts.len())
-                .filter(|&i| keys[i] == ratio)
-                .map(|i| dist(&vals[i], &boxes[i]))
-                .collect();
-            let max = d.iter().copied().fold(0.0, f64::max);
-            (max, d.iter().sum::<f64>() / d.len() as f64)
-        };
-        let ((am, aa), (im, ia)) = (stats(&aniso), stats(&iso));
+    for &ratio in &RATIOS {
+        let (am, aa) = fp.stats(ratio, &aniso, &boxes);
+        let (im, ia) = fp.stats(ratio, &iso, &boxes);
         lines.push(format!(
             "ratio {ratio}: anisotropic max {am:.4} mean {aa:.4}, isotropic max {im:.4} \
              mean {ia:.4}"
@@ -385,13 +429,13 @@ fn aniso_case(gpu: &Gpu) -> Result<CaseResult> {
     }
     r.note(format!(
         "distance to the box integral of level 0 over the footprint (max over RGB, {} angles x \
-         {per} points per ratio, maxAnisotropy {max_aniso}): {}",
-        angles.len(),
+         {PER} points per ratio, maxAnisotropy {max_aniso}): {}",
+        ANGLES.len(),
         lines.join("; ")
     ));
     // Any filter with non-negative weights summing to 1 stays inside the texels' range.
     let (lo, hi) = texel_range(&tex);
-    let n = pts.len();
+    let n = fp.pts.len();
     let rows = |v: [f64; 4]| field(std::iter::repeat_n(v, n));
     r.check(
         "anisotropic values are weighted averages of texels",
@@ -441,25 +485,14 @@ fn large_coords_case(gpu: &Gpu, wrap: Wrap, filter: Filter) -> Result<CaseResult
         anyhow::bail!("{why}");
     }
     let gt = op::upload_chain(gpu, std::slice::from_ref(&tex), true)?;
-    let prepared = op::prepare(
-        gpu,
-        &gt,
-        &params,
-        Coords::Points2(&pts),
-        Backend::Driver,
-        Output::F32,
-    )?;
-    prepared.run(gpu)?;
-    let values = prepared.read(gpu)?;
-    let bits = gpu.info().sub_texel_precision_bits;
-    let (prec, why) = driver_precision(&params, Format::Rgba8, bits, 2);
-    let s = sample_with_bounds(&tex, &params, &pts, &prec).context("the reference's bounds")?;
-    let policy = crate::compare::DriverPolicy::for_driver(gpu.info().driver_id);
-    r.note(format!(
-        "driver path ({}): {}",
-        policy.name,
-        policy.sampler_path(&params, Format::Rgba8, 2)
-    ));
+    let coords = Coords::Points2(&pts);
+    let (values, _) = pair::run(gpu, &gt, &params, coords, Backend::Driver)?;
+    let bound = pair::DriverBound::new(gpu.info(), &params, Format::Rgba8, 2);
+    let s = bound
+        .samples(&tex, &params, &pts)
+        .context("the reference's bounds")?;
+    let why = bound.why.clone();
+    r.note(bound.path(&params, Format::Rgba8, 2));
     // Per magnitude, how many samples leave their bounds: where a failure starts.
     let outside = |i: usize| {
         (0..4).any(|c| {

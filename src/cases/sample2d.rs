@@ -12,17 +12,16 @@
 
 use anyhow::Result;
 
-use super::sampler::ROW;
+use super::sampler::{next_down, next_up, sized_matrix_case, ROW};
 use super::{Case, CaseResult};
-use crate::compare::DriverPolicy;
 use crate::compare::{Field, Tolerance};
 use crate::gpu::ops::sample2d::{self as op, Backend, Coords};
 use crate::gpu::Gpu;
+use crate::pair::sample as pair;
 use crate::params::sample2d::GridTransform;
 use crate::params::sampler::{Convention, Filter, Origin, SamplerParams, Wrap};
-use crate::reference::sample2d::{grid_points, sample_with_bounds};
-use crate::reference::sampler::{f32_sum_error, Precision, F32_U};
-use crate::reference::tolerance::driver_precision;
+use crate::reference::sample2d::grid_points;
+use crate::reference::sampler::{f32_sum_error, F32_U};
 use crate::texture::{Format, Rng, Texture2D};
 
 /// The sizes of issue 3's matrix.
@@ -99,20 +98,6 @@ pub fn coordinate_sets(
     ]
 }
 
-fn next_up(x: f32) -> f32 {
-    if x == 0.0 {
-        f32::from_bits(1)
-    } else if x > 0.0 {
-        f32::from_bits(x.to_bits() + 1)
-    } else {
-        f32::from_bits(x.to_bits() - 1)
-    }
-}
-
-fn next_down(x: f32) -> f32 {
-    -next_up(-x)
-}
-
 /// All sets concatenated and padded (with the centre of the texture) to whole rows.
 fn all_points(size: (u32, u32), conv: Convention, seed: u64) -> Vec<[f32; 2]> {
     let mut pts: Vec<[f32; 2]> = coordinate_sets(size, conv, seed)
@@ -132,13 +117,17 @@ fn matrix_case(
     format: Format,
     backend: Backend,
 ) -> Result<CaseResult> {
-    let conv = params.convention()?;
-    super::sampler::matrix_case(gpu, params, format, backend, SIZES.len(), |k| {
-        let size = SIZES[k];
-        let seed = 0x5A17 + k as u64 * 101 + format as u64;
-        let tex = Texture2D::random(size.0, size.1, format, seed)?;
-        Ok((tex, all_points(size, conv, seed)))
-    })
+    let random = |size: (u32, u32), format, seed| Texture2D::random(size.0, size.1, format, seed);
+    sized_matrix_case(
+        gpu,
+        params,
+        format,
+        backend,
+        &SIZES,
+        (0x5A17, 101),
+        random,
+        all_points,
+    )
 }
 
 fn short(f: Format) -> &'static str {
@@ -147,8 +136,27 @@ fn short(f: Format) -> &'static str {
 
 /// Every case of the 2D sampling registry.
 pub fn cases() -> Vec<Case> {
+    [
+        full_matrix(),
+        mixed_wraps(),
+        custom_border(),
+        specialised(),
+        views(),
+    ]
+    .into_iter()
+    .flatten()
+    .collect()
+}
+
+/// The matrix case `sample2d/{group}{label}/{format}` of `p` on `backend`.
+fn case(group: &str, p: SamplerParams, format: Format, backend: Backend) -> Case {
+    let name = format!("sample2d/{group}{}/{}", p.label(2), short(format));
+    Case::new(name, move |gpu| matrix_case(gpu, &p, format, backend))
+}
+
+/// The full matrix, same wrap on both axes.
+fn full_matrix() -> Vec<Case> {
     let mut cases = Vec::new();
-    // The full matrix, same wrap on both axes.
     for filter in Filter::ALL {
         for wrap in Wrap::ALL {
             for conv in [Convention::Center, Convention::Corner] {
@@ -158,17 +166,19 @@ pub fn cases() -> Vec<Case> {
                             let p = SamplerParams::new(filter, [wrap; 3], conv, origin)
                                 .with_subtexel_bits(bits)
                                 .with_border([1.0, 1.0, 1.0, 1.0]);
-                            let name = format!("sample2d/{}/{}", p.label(2), short(format));
-                            cases.push(Case::new(name, move |gpu| {
-                                matrix_case(gpu, &p, format, Backend::GlslGeneric)
-                            }));
+                            cases.push(case("", p, format, Backend::GlslGeneric));
                         }
                     }
                 }
             }
         }
     }
-    // Mixed wraps per axis (bilinear, RGBA8 and R32F: both driver paths).
+    cases
+}
+
+/// Mixed wraps per axis (bilinear, RGBA8 and R32F: both driver paths).
+fn mixed_wraps() -> Vec<Case> {
+    let mut cases = Vec::new();
     for wu in Wrap::ALL {
         for wv in Wrap::ALL {
             if wu == wv {
@@ -182,14 +192,16 @@ pub fn cases() -> Vec<Case> {
                     Origin::UpperLeft,
                 )
                 .with_border([0.0, 0.0, 0.0, 1.0]);
-                let name = format!("sample2d/{}/{}", p.label(2), short(format));
-                cases.push(Case::new(name, move |gpu| {
-                    matrix_case(gpu, &p, format, Backend::GlslGeneric)
-                }));
+                cases.push(case("", p, format, Backend::GlslGeneric));
             }
         }
     }
-    // A custom border colour (the GLSL sampler has it, the driver needs an extension).
+    cases
+}
+
+/// A custom border colour (the GLSL sampler has it, the driver needs an extension).
+fn custom_border() -> Vec<Case> {
+    let mut cases = Vec::new();
     for filter in [Filter::Nearest, Filter::Linear, Filter::Bicubic] {
         for format in FORMATS {
             let p = SamplerParams::new(
@@ -199,13 +211,15 @@ pub fn cases() -> Vec<Case> {
                 Origin::UpperLeft,
             )
             .with_border([0.25, 0.5, 0.75, 0.5]);
-            let name = format!("sample2d/custom-border/{}/{}", p.label(2), short(format));
-            cases.push(Case::new(name, move |gpu| {
-                matrix_case(gpu, &p, format, Backend::GlslGeneric)
-            }));
+            cases.push(case("custom-border/", p, format, Backend::GlslGeneric));
         }
     }
-    // Fully specialised kernels: the same matrix slice, GLSL specialised vs the CPU.
+    cases
+}
+
+/// Fully specialised kernels: the same matrix slice, GLSL specialised vs the CPU.
+fn specialised() -> Vec<Case> {
+    let mut cases = Vec::new();
     for filter in Filter::ALL {
         for wrap in Wrap::ALL {
             for (conv, origin, bits, format) in [
@@ -216,16 +230,17 @@ pub fn cases() -> Vec<Case> {
                 let p = SamplerParams::new(filter, [wrap; 3], conv, origin)
                     .with_subtexel_bits(bits)
                     .with_border([1.0, 1.0, 1.0, 1.0]);
-                let name = format!("sample2d/specialised/{}/{}", p.label(2), short(format));
-                cases.push(Case::new(name, move |gpu| {
-                    matrix_case(gpu, &p, format, Backend::Glsl)
-                }));
+                cases.push(case("specialised/", p, format, Backend::Glsl));
             }
         }
     }
-    // Views through the uv transform (grid mode): rotated (the GLSL sampler's grid blocks or
-    // per-pixel path), and axis-aligned minified and magnified (its grid tiles), in both
-    // texel conventions.
+    cases
+}
+
+/// Views through the uv transform (grid mode): rotated (the GLSL sampler's grid blocks or
+/// per-pixel path), and axis-aligned minified and magnified (its grid tiles), in both texel
+/// conventions.
+fn views() -> Vec<Case> {
     let views = [
         ("view", 2.5, 30.0, &[Convention::Center][..]),
         (
@@ -241,6 +256,7 @@ pub fn cases() -> Vec<Case> {
             &[Convention::Center, Convention::Corner][..],
         ),
     ];
+    let mut cases = Vec::new();
     for (kind, scale, rotate_deg, conventions) in views {
         for filter in Filter::ALL {
             for wrap in [Wrap::Repeat, Wrap::MirroredRepeat, Wrap::ClampToBorder] {
@@ -281,8 +297,7 @@ fn view_case(gpu: &Gpu, params: &SamplerParams, view: GridTransform) -> Result<C
     ));
     let (values, _) = op::sample(gpu, &gt, params, &coords, Backend::Glsl)?;
     let pts = grid_points(w, h, t);
-    let prec = Precision::f32_sampler(params, 2);
-    let samples = sample_with_bounds(&tex, params, &pts, &prec)?;
+    let samples = pair::glsl_samples(&tex, params, &pts)?;
     let to_field = |rows: Vec<[f64; 4]>| Field::new(w, h, 4, rows.into_iter().flatten().collect());
     let gpu_field = to_field(values.iter().map(|v| v.map(|c| c as f64)).collect());
     let ref_field = to_field(samples.iter().map(|s| s.value).collect());
@@ -293,7 +308,7 @@ fn view_case(gpu: &Gpu, params: &SamplerParams, view: GridTransform) -> Result<C
         &Tolerance::Bounds {
             lo: to_field(samples.iter().map(|s| s.lo).collect()),
             hi: to_field(samples.iter().map(|s| s.hi).collect()),
-            why: "f32 coordinates, the sampler's weights, f32 filtering".into(),
+            why: pair::GLSL_WHY.into(),
         },
     )?;
     let filter = params.filter()?;
@@ -323,19 +338,9 @@ fn view_case(gpu: &Gpu, params: &SamplerParams, view: GridTransform) -> Result<C
         Some(why) => r.note(why.to_string()),
         None => {
             let (dv, _) = op::sample(gpu, &gt, params, &coords, Backend::Driver)?;
-            let (dprec, why) = driver_precision(
-                params,
-                Format::Rgba8,
-                gpu.info().sub_texel_precision_bits,
-                2,
-            );
-            let ds = sample_with_bounds(&tex, params, &pts, &dprec)?;
-            let policy = DriverPolicy::for_driver(gpu.info().driver_id);
-            r.note(format!(
-                "driver path ({}): {}",
-                policy.name,
-                policy.sampler_path(params, Format::Rgba8, 2)
-            ));
+            let bound = pair::DriverBound::new(gpu.info(), params, Format::Rgba8, 2);
+            let ds = bound.samples(&tex, params, &pts)?;
+            r.note(bound.path(params, Format::Rgba8, 2));
             r.check(
                 "driver view inside CPU bounds",
                 to_field(dv.iter().map(|v| v.map(|c| c as f64)).collect()),
@@ -343,7 +348,7 @@ fn view_case(gpu: &Gpu, params: &SamplerParams, view: GridTransform) -> Result<C
                 &Tolerance::Bounds {
                     lo: to_field(ds.iter().map(|s| s.lo).collect()),
                     hi: to_field(ds.iter().map(|s| s.hi).collect()),
-                    why,
+                    why: bound.why,
                 },
             )?;
         }

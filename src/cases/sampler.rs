@@ -5,15 +5,12 @@
 use anyhow::{ensure, Result};
 
 use super::CaseResult;
-use crate::compare::DriverPolicy;
 use crate::compare::{Field, Tolerance};
 use crate::gpu::ops::sample::{self as op, Backend, Coords};
 use crate::gpu::Gpu;
-use crate::params::sampler::{Filter, SamplerParams};
-use crate::reference::sampler::{
-    f32_sum_error, Coord, Precision, Reference, Sample, TexelSource, F32_U,
-};
-use crate::reference::tolerance::driver_precision;
+use crate::pair::sample::{self as pair, DriverBound};
+use crate::params::sampler::{Convention, Filter, SamplerParams};
+use crate::reference::sampler::{f32_sum_error, Coord, Reference, Sample, TexelSource, F32_U};
 use crate::texture::Format;
 
 /// Samples per row of the comparison images (the evidence shows points as rows of 32).
@@ -228,8 +225,6 @@ where
     let want_driver = params.subtexel_bits == 0 && backend == Backend::GlslGeneric;
     let mut dims = 2;
     let mut driver_why = None;
-    let device_bits = gpu.info().sub_texel_precision_bits;
-    let policy = DriverPolicy::for_driver(gpu.info().driver_id);
     let (mut glsl_rows, mut driver_rows) = (SampleRows::default(), SampleRows::default());
     let mut skips = DriverSkips::default();
     let mut integer = false;
@@ -237,14 +232,14 @@ where
         let (image, pts) = input(k)?;
         dims = image.dims();
         driver_why = op::driver_unsupported(params, dims, gpu.info());
-        let (dprec, _) = driver_precision(params, format, device_bits, dims);
-        let fixed = policy.lavapipe_fixed_point(params, format, dims);
+        let bound = DriverBound::new(gpu.info(), params, format, dims);
+        let fixed = bound.policy.lavapipe_fixed_point(params, format, dims);
         let run_driver = want_driver && driver_why.is_none();
         let gi = op::upload_chain(gpu, std::slice::from_ref(&image), run_driver)?;
         let (values, _) = op::sample(gpu, &gi, params, &pts[..], backend)?;
         let reference = Reference::new(&image, dims, params)?;
         integer = reference.is_integer_path();
-        let prec = Precision::f32_sampler(params, dims);
+        let prec = pair::glsl_precision(params, dims);
         for (p, v) in pts.iter().zip(&values) {
             glsl_rows.push(*v, &reference.checked_sample(p.uvw(), &prec)?);
         }
@@ -253,7 +248,7 @@ where
             let size = TexelSource::size(&image);
             for (p, v) in pts.iter().zip(&dv) {
                 if skips.admit(&p.uvw()[..dims], &size[..dims], fixed) {
-                    driver_rows.push(*v, &reference.checked_sample(p.uvw(), &dprec)?);
+                    driver_rows.push(*v, &reference.checked_sample(p.uvw(), &bound.prec)?);
                 }
             }
         }
@@ -276,13 +271,9 @@ where
         match &driver_why {
             Some(why) => r.note(why.to_string()),
             None => {
-                r.note(format!(
-                    "driver path ({}): {}",
-                    policy.name,
-                    policy.sampler_path(params, format, dims)
-                ));
+                let bound = DriverBound::new(gpu.info(), params, format, dims);
+                r.note(bound.path(params, format, dims));
                 skips.note(&mut r);
-                let (_, dwhy) = driver_precision(params, format, device_bits, dims);
                 let vk = if dims == 3 {
                     "driver 3D VkSampler"
                 } else {
@@ -290,14 +281,58 @@ where
                 };
                 driver_rows.check_bounds(
                     &mut r,
-                    &format!("{vk} inside CPU bounds ({device_bits}-bit sub-texel)"),
+                    &format!("{vk} inside CPU bounds ({}-bit sub-texel)", bound.bits),
                     range,
-                    dwhy,
+                    bound.why,
                 )?;
             }
         }
     }
     Ok(r)
+}
+
+/// [`matrix_case`] over a registry's `sizes`: input `k` is `image(sizes[k], format, seed)` at
+/// `points(sizes[k], convention, seed)`, with `seed = base + k * step + format` (`seeds`:
+/// `(base, step)`, each registry's own, so its textures and points stay what they are).
+#[allow(clippy::too_many_arguments)]
+pub(super) fn sized_matrix_case<S, T, C>(
+    gpu: &Gpu,
+    params: &SamplerParams,
+    format: Format,
+    backend: Backend,
+    sizes: &[S],
+    seeds: (u64, u64),
+    image: impl Fn(S, Format, u64) -> Result<T>,
+    points: impl Fn(S, Convention, u64) -> Vec<C>,
+) -> Result<CaseResult>
+where
+    S: Copy,
+    T: TexelSource,
+    C: Coord,
+    for<'a> &'a [C]: Into<Coords<'a>>,
+{
+    let conv = params.convention()?;
+    matrix_case(gpu, params, format, backend, sizes.len(), |k| {
+        let size = sizes[k];
+        let seed = seeds.0 + k as u64 * seeds.1 + format as u64;
+        Ok((image(size, format, seed)?, points(size, conv, seed)))
+    })
+}
+
+/// The next f32 above `x` (the smallest subnormal above zero).
+pub(super) fn next_up(x: f32) -> f32 {
+    if x == 0.0 {
+        f32::from_bits(1)
+    } else if x > 0.0 {
+        f32::from_bits(x.to_bits() + 1)
+    } else {
+        f32::from_bits(x.to_bits() - 1)
+    }
+}
+
+/// The next f32 below `x`.
+pub(super) fn next_down(x: f32) -> f32 {
+    -next_up(-x)
 }
 
 #[cfg(test)]

@@ -7,7 +7,7 @@
 
 use anyhow::Result;
 
-use super::sampler::ROW;
+use super::sampler::{next_down, next_up, sized_matrix_case, ROW};
 use super::{Case, CaseResult};
 use crate::gpu::ops::volume::Backend;
 use crate::gpu::Gpu;
@@ -18,16 +18,6 @@ use crate::texture::{Format, Rng, Volume};
 pub const SIZES: [[u32; 3]; 4] = [[1, 1, 1], [3, 7, 5], [16, 16, 16], [63, 63, 63]];
 /// The volume formats.
 pub const FORMATS: [Format; 4] = [Format::R8, Format::Rgba8, Format::R32f, Format::Rgba32f];
-
-fn next_up(x: f32) -> f32 {
-    if x == 0.0 {
-        f32::from_bits(1)
-    } else if x > 0.0 {
-        f32::from_bits(x.to_bits() + 1)
-    } else {
-        f32::from_bits(x.to_bits() - 1)
-    }
-}
 
 /// Coordinates for a volume of `size`: sub-texel grid, random in [-3, 4]^3, texel edges (on
 /// and one ulp either side), extremes; padded to whole rows.
@@ -56,7 +46,7 @@ pub fn coordinates(size: [u32; 3], conv: Convention, seed: u64) -> Vec<[f32; 3]>
             let k = rng.range(-n[a], 2.0 * n[a]).floor();
             let half = if rng.unit() < 0.5 { 0.0 } else { centre };
             let u = ((k + half) / n[a]) as f32;
-            for e in [u, -next_up(-u), next_up(u)] {
+            for e in [u, next_down(u), next_up(u)] {
                 let mut p = [0, 1, 2].map(|_| rng.range(-0.5, 1.5) as f32);
                 p[a] = e;
                 pts.push(p);
@@ -94,13 +84,17 @@ fn matrix_case(
     format: Format,
     backend: Backend,
 ) -> Result<CaseResult> {
-    let conv = params.convention()?;
-    super::sampler::matrix_case(gpu, params, format, backend, SIZES.len(), |k| {
-        let size = SIZES[k];
-        let seed = 0x7010 + k as u64 * 31 + format as u64;
-        let vol = Volume::random(size, format, seed)?;
-        Ok((vol, coordinates(size, conv, seed)))
-    })
+    let random = |size, format, seed| Volume::random(size, format, seed);
+    sized_matrix_case(
+        gpu,
+        params,
+        format,
+        backend,
+        &SIZES,
+        (0x7010, 31),
+        random,
+        coordinates,
+    )
 }
 
 /// Every case of the volume registry.

@@ -330,15 +330,14 @@ fn run_backends<T: TexelSource, C: Coord>(
             return Err(usage(anyhow::anyhow!("{why}; use --backend gpu or cpu")));
         }
         let (g, gt) = (gpu.unwrap(), gt.as_ref().unwrap());
-        let (values, ms) = pair::run(g, gt, params, job.coords, backend, job.unorm8)?;
-        log::info!("{} ({backend:?}, {dims}D): {ms:.3} ms GPU time", b.name());
-        let values = match values {
-            pair::Values::F32(v) => v,
-            pair::Values::Unorm8(v) => {
-                bytes8 = Some(v);
-                Vec::new()
-            }
+        let (values, ms) = if job.unorm8 {
+            let (codes, ms) = pair::run_unorm8(g, gt, params, job.coords, backend)?;
+            bytes8 = Some(codes);
+            (Vec::new(), ms)
+        } else {
+            pair::run(g, gt, params, job.coords, backend)?
         };
+        log::info!("{} ({backend:?}, {dims}D): {ms:.3} ms GPU time", b.name());
         runs.push(Run {
             name: b.name(),
             values,

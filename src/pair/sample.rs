@@ -6,8 +6,8 @@
 //!
 //! One sampler serves 2D textures and volumes (as the op does), so one file holds both pairs:
 //! the volume entry points are the same functions given a [`crate::texture::Volume`] and
-//! `[f32; 3]` points ([`run`], [`glsl_samples`], [`DriverBound::new`] with `dims` 3,
-//! [`DriverBound::samples`], [`on_device`], [`verdicts`]).
+//! `[f32; 3]` points ([`run`], [`on_device`], [`glsl_samples`], [`DriverBound::new`] with `dims` 3,
+//! [`DriverBound::samples`], [`verdicts`]).
 //!
 //! Bounds, each with its derivation beside the reference:
 //! - GLSL sampler inside the reference's bounds: [`glsl_precision`] (f32 coordinates, the
@@ -100,34 +100,31 @@ impl DriverBound {
     }
 }
 
-/// What a GPU backend's run returns: f32 values, or unorm8 codes where the output is an 8-bit
-/// image.
-pub enum Values {
-    /// RGBA per sample.
-    F32(Vec<[f32; 4]>),
-    /// RGBA8 codes per sample.
-    Unorm8(Vec<[u8; 4]>),
-}
-
 /// Runs `backend` on `image` (uploaded with `op::upload_chain`) with `params` at `coords`:
-/// its values (as unorm8 codes where `unorm8`) and GPU milliseconds.
+/// its values and GPU milliseconds.
 pub fn run(
     gpu: &Gpu,
     image: &GpuImage,
     params: &SamplerParams,
     coords: Coords,
     backend: Backend,
-    unorm8: bool,
-) -> Result<(Values, f64)> {
-    let out = if unorm8 { Output::Unorm8 } else { Output::F32 };
-    let prepared = op::prepare(gpu, image, params, coords, backend, out)?;
+) -> Result<(Vec<[f32; 4]>, f64)> {
+    let prepared = op::prepare(gpu, image, params, coords, backend, Output::F32)?;
     let ms = prepared.run(gpu)? * 1e-6;
-    let values = if unorm8 {
-        Values::Unorm8(prepared.read_unorm8(gpu)?)
-    } else {
-        Values::F32(prepared.read(gpu)?)
-    };
-    Ok((values, ms))
+    Ok((prepared.read(gpu)?, ms))
+}
+
+/// [`run`], its values stored as unorm8 codes (an 8-bit image output: 4 bytes a sample).
+pub fn run_unorm8(
+    gpu: &Gpu,
+    image: &GpuImage,
+    params: &SamplerParams,
+    coords: Coords,
+    backend: Backend,
+) -> Result<(Vec<[u8; 4]>, f64)> {
+    let prepared = op::prepare(gpu, image, params, coords, backend, Output::Unorm8)?;
+    let ms = prepared.run(gpu)? * 1e-6;
+    Ok((prepared.read_unorm8(gpu)?, ms))
 }
 
 /// The driver's `VkSampler` on one device: `image` uploaded for it and sampled with `params`
@@ -140,9 +137,7 @@ pub fn on_device<T: TexelSource, C: Coord>(
     points: &[C],
 ) -> Result<(Vec<[f32; 4]>, Vec<Sample>, DriverBound)> {
     let gt = op::upload_chain(gpu, std::slice::from_ref(image), true)?;
-    let prepared = op::prepare(gpu, &gt, params, coords, Backend::Driver, Output::F32)?;
-    prepared.run(gpu)?;
-    let values = prepared.read(gpu)?;
+    let (values, _) = run(gpu, &gt, params, coords, Backend::Driver)?;
     let bound = DriverBound::new(gpu.info(), params, image.format(), image.dims());
     let samples = bound.samples(image, params, points)?;
     Ok((values, samples, bound))
