@@ -7,7 +7,7 @@ use anyhow::{bail, ensure, Context, Result};
 
 use super::lod::{check_point_lods, read_lod_points, LevelsJob};
 use super::sampling::{
-    check_view, lod_columns, read_points_f32, run_level0, Job, JobOutput, RunArgs, SamplerArgs,
+    check_view, lod_columns, read_points_f32, run_job, Job, JobOutput, RunArgs, SamplerArgs,
 };
 use super::{usage, CliCtx, Outcome, SamplerBackend as B};
 use crate::gpu::ops::sample::{Coords, Lod, LodPoints};
@@ -174,16 +174,10 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
         out,
         compare: args.run.compare,
         unorm8: plan.unorm8,
+        evidence: &args.run.evidence,
     };
     let gpu = plan.gpu.as_ref();
-    run_level0(
-        &job,
-        across.as_deref(),
-        &args.run.evidence,
-        &backends,
-        gpu,
-        ctx,
-    )
+    run_job(&job, across.as_deref(), &backends, gpu, ctx)
 }
 
 /// A level-0 run of `texmap sample` as planned before the texture is read: the view's

@@ -174,6 +174,8 @@ pub(super) struct Job<'a, T, C> {
     pub compare: bool,
     /// GPU results stored as unorm8 (an 8-bit image output from GPU backends alone).
     pub unorm8: bool,
+    /// Where a cross-device run's evidence goes.
+    pub evidence: &'a std::path::Path,
 }
 
 /// Where a [`Job`]'s values go.
@@ -191,23 +193,16 @@ pub(super) enum JobOutput<'a> {
     },
 }
 
-/// Runs `job` on every device of `across` (`cli::across`, its evidence into `evidence`) or,
-/// for one device, on `backends` ([`run_job`]).
-pub(super) fn run_level0<T, C>(
+/// Runs `job` on every device of `targets` (`cli::across`).
+fn run_across<T, C>(
     job: &Job<T, C>,
-    across: Option<&[super::across::Target]>,
-    evidence: &std::path::Path,
-    backends: &[super::SamplerBackend],
-    gpu: Option<&crate::gpu::Gpu>,
+    targets: &[super::across::Target],
     ctx: &CliCtx,
 ) -> Result<Outcome>
 where
     T: TexelSource,
     C: Coord + std::fmt::Debug,
 {
-    let Some(targets) = across else {
-        return run_job(job, backends, gpu, ctx);
-    };
     let (width, height, is_points) = match job.out {
         JobOutput::Points(_) => (job.points.len() as u32, 1, true),
         JobOutput::Image { width, height, .. } => (width, height, false),
@@ -220,7 +215,7 @@ where
         width,
         height,
         is_points,
-        evidence,
+        evidence: job.evidence,
     };
     super::across::run(&a, targets, ctx)
 }
@@ -234,10 +229,12 @@ pub(super) fn lod_columns(file: Option<&std::path::Path>, n: usize) -> Result<bo
     })
 }
 
-/// Runs `job` on `backends` (the one run loop of `texmap sample` and `texmap volume`): the
-/// output is the first backend's; with `--compare`, the verdict per pair.
+/// Runs `job` on every device of `across` ([`run_across`]) or, on one device, on `backends`
+/// (the one run loop of `texmap sample` and `texmap volume`): the output is the first
+/// backend's; with `--compare`, the verdict per pair.
 pub(super) fn run_job<T, C>(
     job: &Job<T, C>,
+    across: Option<&[super::across::Target]>,
     backends: &[super::SamplerBackend],
     gpu: Option<&crate::gpu::Gpu>,
     ctx: &CliCtx,
@@ -246,6 +243,9 @@ where
     T: TexelSource,
     C: Coord + std::fmt::Debug,
 {
+    if let Some(targets) = across {
+        return run_across(job, targets, ctx);
+    }
     let (runs, bytes8, skipped) = run_backends(job, backends, gpu)?;
     // The output is the first backend's (the one given, or gpu).
     let main = runs.first().context("no backend ran")?;

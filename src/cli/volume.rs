@@ -8,7 +8,7 @@ use std::path::PathBuf;
 use anyhow::{bail, ensure, Context, Result};
 
 use super::lod::{check_point_lods, read_lod_points, LevelsJob};
-use super::sampling::{lod_columns, read_points_f32, run_level0, Job, JobOutput};
+use super::sampling::{lod_columns, read_points_f32, run_job, Job, JobOutput};
 use super::{usage, CliCtx, Outcome, SamplerBackend as B};
 use crate::gpu::ops::sample::{Coords, Lod};
 use crate::pair::lod::LodColumns;
@@ -183,16 +183,10 @@ pub fn run(args: &Args, ctx: &CliCtx) -> Result<Outcome> {
         out,
         compare: args.run.compare,
         unorm8: false,
+        evidence: &args.run.evidence,
     };
     let gpu = gpu.as_ref();
-    run_level0(
-        &job,
-        across.as_deref(),
-        &args.run.evidence,
-        &backends,
-        gpu,
-        ctx,
-    )
+    run_job(&job, across.as_deref(), &backends, gpu, ctx)
 }
 
 /// A slice `(w, h, grid)` where there is one.
