@@ -12,7 +12,7 @@
 
 use anyhow::Result;
 
-use super::sampler::{next_down, next_up, sized_matrix_case, ROW};
+use super::sampler::{next_down, next_up, pad_rows, sized_matrix_case};
 use super::{Case, CaseResult};
 use crate::compare::{Field, Tolerance};
 use crate::gpu::ops::sample2d::{self as op, Backend, Coords};
@@ -100,34 +100,11 @@ pub fn coordinate_sets(
 
 /// All sets concatenated and padded (with the centre of the texture) to whole rows.
 fn all_points(size: (u32, u32), conv: Convention, seed: u64) -> Vec<[f32; 2]> {
-    let mut pts: Vec<[f32; 2]> = coordinate_sets(size, conv, seed)
+    let pts: Vec<[f32; 2]> = coordinate_sets(size, conv, seed)
         .into_iter()
         .flat_map(|(_, p)| p)
         .collect();
-    while pts.len() % ROW != 0 {
-        pts.push([0.5, 0.5]);
-    }
-    pts
-}
-
-/// One matrix case: all sizes, all coordinate sets, GLSL (generic or specialised) and driver.
-fn matrix_case(
-    gpu: &Gpu,
-    params: &SamplerParams,
-    format: Format,
-    backend: Backend,
-) -> Result<CaseResult> {
-    let random = |size: (u32, u32), format, seed| Texture2D::random(size.0, size.1, format, seed);
-    sized_matrix_case(
-        gpu,
-        params,
-        format,
-        backend,
-        &SIZES,
-        (0x5A17, 101),
-        random,
-        all_points,
-    )
+    pad_rows(pts, [0.5, 0.5])
 }
 
 fn short(f: Format) -> &'static str {
@@ -148,10 +125,23 @@ pub fn cases() -> Vec<Case> {
     .collect()
 }
 
-/// The matrix case `sample2d/{group}{label}/{format}` of `p` on `backend`.
+/// The matrix case `sample2d/{group}{label}/{format}` of `p` on `backend`: every size, its
+/// random texture and all coordinate sets, GLSL (generic or specialised) and driver.
 fn case(group: &str, p: SamplerParams, format: Format, backend: Backend) -> Case {
     let name = format!("sample2d/{group}{}/{}", p.label(2), short(format));
-    Case::new(name, move |gpu| matrix_case(gpu, &p, format, backend))
+    Case::new(name, move |gpu| {
+        let random = |(w, h), format, seed| Texture2D::random(w, h, format, seed);
+        sized_matrix_case(
+            gpu,
+            &p,
+            format,
+            backend,
+            &SIZES,
+            (0x5A17, 101),
+            random,
+            all_points,
+        )
+    })
 }
 
 /// The full matrix, same wrap on both axes.

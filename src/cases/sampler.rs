@@ -319,6 +319,14 @@ where
     })
 }
 
+/// `pts` padded with `fill` to whole rows of [`ROW`].
+pub(super) fn pad_rows<C: Copy>(mut pts: Vec<C>, fill: C) -> Vec<C> {
+    while pts.len() % ROW != 0 {
+        pts.push(fill);
+    }
+    pts
+}
+
 /// The next f32 above `x` (the smallest subnormal above zero).
 pub(super) fn next_up(x: f32) -> f32 {
     if x == 0.0 {

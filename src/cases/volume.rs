@@ -5,12 +5,9 @@
 //! against the CPU bounds and value, the driver's 3D `VkSampler` against the bounds for the
 //! device's own sub-texel precision.
 
-use anyhow::Result;
-
-use super::sampler::{next_down, next_up, sized_matrix_case, ROW};
-use super::{Case, CaseResult};
+use super::sampler::{next_down, next_up, pad_rows, sized_matrix_case};
+use super::Case;
 use crate::gpu::ops::volume::Backend;
-use crate::gpu::Gpu;
 use crate::params::sampler::{Convention, Filter, Origin, SamplerParams, Wrap};
 use crate::texture::{Format, Rng, Volume};
 
@@ -72,29 +69,26 @@ pub fn coordinates(size: [u32; 3], conv: Convention, seed: u64) -> Vec<[f32; 3]>
         pts.push([0.29, 0.73, e]);
         pts.push([e, e, e]);
     }
-    while pts.len() % ROW != 0 {
-        pts.push([0.5; 3]);
-    }
-    pts
+    pad_rows(pts, [0.5; 3])
 }
 
-fn matrix_case(
-    gpu: &Gpu,
-    params: &SamplerParams,
-    format: Format,
-    backend: Backend,
-) -> Result<CaseResult> {
-    let random = |size, format, seed| Volume::random(size, format, seed);
-    sized_matrix_case(
-        gpu,
-        params,
-        format,
-        backend,
-        &SIZES,
-        (0x7010, 31),
-        random,
-        coordinates,
-    )
+/// The matrix case `volume/{group}{label}/{format}` of `p` on `backend`: every size, its
+/// random volume and [`coordinates`].
+fn case(group: &str, p: SamplerParams, format: Format, backend: Backend) -> Case {
+    let name = format!("volume/{group}{}/{}", p.label(3), format.name());
+    Case::new(name, move |gpu| {
+        let random = |size, format, seed| Volume::random(size, format, seed);
+        sized_matrix_case(
+            gpu,
+            &p,
+            format,
+            backend,
+            &SIZES,
+            (0x7010, 31),
+            random,
+            coordinates,
+        )
+    })
 }
 
 /// Every case of the volume registry.
@@ -108,10 +102,7 @@ pub fn cases() -> Vec<Case> {
                         let p = SamplerParams::new(filter, [wrap; 3], conv, Origin::UpperLeft)
                             .with_subtexel_bits(bits)
                             .with_border([1.0, 1.0, 1.0, 1.0]);
-                        let name = format!("volume/{}/{}", p.label(3), format.name());
-                        cases.push(Case::new(name, move |gpu| {
-                            matrix_case(gpu, &p, format, Backend::GlslGeneric)
-                        }));
+                        cases.push(case("", p, format, Backend::GlslGeneric));
                     }
                 }
             }
@@ -132,10 +123,7 @@ pub fn cases() -> Vec<Case> {
         for format in [Format::Rgba8, Format::R32f] {
             let p = SamplerParams::new(Filter::Linear, w, Convention::Center, Origin::UpperLeft)
                 .with_border([0.0, 0.0, 0.0, 1.0]);
-            let name = format!("volume/{}/{}", p.label(3), format.name());
-            cases.push(Case::new(name, move |gpu| {
-                matrix_case(gpu, &p, format, Backend::GlslGeneric)
-            }));
+            cases.push(case("", p, format, Backend::GlslGeneric));
         }
     }
     for filter in [Filter::Nearest, Filter::Linear, Filter::Hermite] {
@@ -145,10 +133,7 @@ pub fn cases() -> Vec<Case> {
             Convention::Center,
             Origin::LowerLeft,
         );
-        let name = format!("volume/{}/rgba8", p.label(3));
-        cases.push(Case::new(name, move |gpu| {
-            matrix_case(gpu, &p, Format::Rgba8, Backend::GlslGeneric)
-        }));
+        cases.push(case("", p, Format::Rgba8, Backend::GlslGeneric));
     }
     // Fully specialised kernels on a slice of the matrix.
     for filter in [Filter::Nearest, Filter::Linear, Filter::Hermite] {
@@ -160,10 +145,7 @@ pub fn cases() -> Vec<Case> {
                 let p = SamplerParams::new(filter, [wrap; 3], conv, Origin::UpperLeft)
                     .with_subtexel_bits(bits)
                     .with_border([1.0, 1.0, 1.0, 1.0]);
-                let name = format!("volume/specialised/{}/{}", p.label(3), format.name());
-                cases.push(Case::new(name, move |gpu| {
-                    matrix_case(gpu, &p, format, Backend::Glsl)
-                }));
+                cases.push(case("specialised/", p, format, Backend::Glsl));
             }
         }
     }
