@@ -29,7 +29,7 @@ use crate::params::lod::{LodParams, Mipmap, SOURCE_EXPLICIT, SOURCE_GRADIENTS};
 use crate::params::mip::full_levels;
 use crate::params::sampler::{Convention, Filter, Origin, SamplerParams, Wrap};
 use crate::reference::lod::{chain, volume_chain, Freedom, LodInput, LodReference};
-use crate::reference::sampler::{Coord, Precision, Sample, TexelSource};
+use crate::reference::sampler::{Coord, Sample, TexelSource};
 use crate::texture::{Format, Rng, Texture2D, Volume};
 
 /// A uniform integer below `n` (n >= 1).
@@ -222,7 +222,7 @@ fn check_glsl<T: TexelSource, C: Coord>(
     ins: &[LodInput],
     values: &[[f32; 4]],
 ) -> Result<()> {
-    let prec = Precision::f32_sampler(&c.sampler, c.dims);
+    let prec = crate::pair::sample::glsl_precision(&c.sampler, c.dims);
     let mut rows = SampleRows::default();
     let mut exact_rows = SampleRows::default();
     let mut ambiguous = 0usize;

@@ -228,7 +228,7 @@ pub(super) fn run_levels<T: TexelSource, C: Coord>(
         )?),
         None => None,
     };
-    let prec = Precision::f32_sampler(params, dims);
+    let prec = crate::pair::sample::glsl_precision(params, dims);
     let (runs, skipped) = run_backends(
         job,
         backends,
@@ -476,7 +476,7 @@ fn box_report<T: TexelSource, C: Coord>(
         }
         (s / (3 * idx.len()) as f64).sqrt()
     };
-    let prec = Precision::f32_sampler(params, 2);
+    let prec = crate::pair::sample::glsl_precision(params, 2);
     let tri = LodParams {
         anisotropy: 1,
         inv_aniso2: 1.0,

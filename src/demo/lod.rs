@@ -16,11 +16,11 @@ use crate::compare::{compare, field_image, Field, Tolerance};
 use crate::gpu::ops::sample2d::{self as op, Backend, Coords, GpuTexture2D, Lod, LodPoints};
 use crate::gpu::Gpu;
 use crate::pair::lod::samples;
+use crate::pair::sample as pair;
 use crate::params::lod::{LodParams, Mipmap, SOURCE_GRADIENTS};
 use crate::params::mip::full_levels;
 use crate::params::sampler::{Convention, Filter, Origin, SamplerParams, Wrap};
 use crate::reference::lod::{chain, grad_pair, Freedom, LodInput, LodReference};
-use crate::reference::sampler::Precision;
 use crate::texture::{Format, Texture2D};
 
 /// Output width and height of one view.
@@ -146,7 +146,7 @@ const SHEET_H: u32 = 3 * H + 2 * GAP;
 fn views(gpu: &Gpu, chain: &[Texture2D], params: &SamplerParams) -> Result<Views> {
     let levels = chain.len() as u32;
     let gt = op::upload_chain(gpu, chain, false)?;
-    let prec = Precision::f32_sampler(params, 2);
+    let prec = pair::glsl_precision(params, 2);
     let (pts, grads) = receding_plane();
     let ins: Vec<LodInput> = grads.iter().map(|g| LodInput::Grad(*g)).collect();
     let blank = || vec![0.0f64; (W * SHEET_H * 4) as usize];

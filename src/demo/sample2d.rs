@@ -9,10 +9,10 @@ use super::{compared_panels, Figure};
 use crate::compare::{compare, Field, Tolerance};
 use crate::gpu::ops::sample2d::{self as op, Backend, Coords};
 use crate::gpu::Gpu;
+use crate::pair::sample as pair;
 use crate::params::sample2d::GridTransform;
 use crate::params::sampler::{Convention, Filter, Origin, SamplerParams, Wrap};
-use crate::reference::sample2d::{grid_points, sample_with_bounds};
-use crate::reference::sampler::Precision;
+use crate::reference::sample2d::grid_points;
 use crate::texture::{Format, Texture2D};
 
 /// One tile of a sheet: a sampler and a view.
@@ -50,8 +50,7 @@ fn sheet(gpu: &Gpu, tex: &Texture2D, tiles: &[Tile], tw: u32, th: u32, cols: u32
         };
         let (values, ms) = op::sample(gpu, &gt, &tile.params, &coords, Backend::Glsl)?;
         gpu_ms += ms;
-        let prec = Precision::f32_sampler(&tile.params, 2);
-        let samples = sample_with_bounds(tex, &tile.params, &grid_points(tw, th, t), &prec)?;
+        let samples = pair::glsl_samples(tex, &tile.params, &grid_points(tw, th, t))?;
         let (ox, oy) = (
             (k as u32 % cols) * (tw + GAP),
             (k as u32 / cols) * (th + GAP),

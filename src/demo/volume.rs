@@ -9,9 +9,10 @@ use super::{compared_panels, Figure};
 use crate::compare::{compare, Field, Tolerance};
 use crate::gpu::ops::volume::{self as op, Backend, Coords};
 use crate::gpu::Gpu;
+use crate::pair::sample as pair;
 use crate::params::sampler::{Convention, Filter, Origin, SamplerParams, Wrap};
 use crate::params::volume::VolumeGrid;
-use crate::reference::sampler::{Precision, Reference};
+use crate::reference::sampler::Reference;
 use crate::texture::{Format, Rng, Volume};
 
 const GAP: u32 = 4;
@@ -45,7 +46,7 @@ pub fn figures(gpu: &Gpu, out: &Path) -> Result<Vec<Figure>> {
             Origin::UpperLeft,
         );
         let reference = Reference::new(&vol, 3, &params)?;
-        let prec = Precision::f32_sampler(&params, 3);
+        let prec = pair::glsl_precision(&params, 3);
         for (k, &layer) in layers.iter().enumerate() {
             let at = ((layer + 0.5) / n as f64) as f32;
             let (grid, _) = VolumeGrid::slice(2, at, tile, tile);
