@@ -12,7 +12,7 @@
 
 use anyhow::Result;
 
-use super::sampler::{next_down, next_up, pad_rows, sized_matrix_case};
+use super::sampler::{next_down, next_up, pad_rows, sized_matrix_case, EXTREMES};
 use super::{Case, CaseResult};
 use crate::compare::{Field, Tolerance};
 use crate::gpu::ops::sample2d::{self as op, Backend, Coords};
@@ -70,22 +70,8 @@ pub fn coordinate_sets(
             }
         }
     }
-    let specials = [
-        0.0f32,
-        1.0,
-        -1.0,
-        1e6,
-        -1e6,
-        3e38,
-        -3e38,
-        1e-30,
-        -1e-30,
-        f32::NAN,
-        f32::INFINITY,
-        f32::NEG_INFINITY,
-    ];
     let mut extreme = Vec::new();
-    for &e in &specials {
+    for &e in &EXTREMES {
         extreme.push([e, 0.37]);
         extreme.push([0.61, e]);
         extreme.push([e, e]);

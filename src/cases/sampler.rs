@@ -319,6 +319,23 @@ where
     })
 }
 
+/// Extreme coordinate values the matrices sample at: zero, the unit, large and near-overflow
+/// magnitudes, a tiny one either side of zero, NaN and the infinities.
+pub(super) const EXTREMES: [f32; 12] = [
+    0.0,
+    1.0,
+    -1.0,
+    1e6,
+    -1e6,
+    3e38,
+    -3e38,
+    1e-30,
+    -1e-30,
+    f32::NAN,
+    f32::INFINITY,
+    f32::NEG_INFINITY,
+];
+
 /// `pts` padded with `fill` to whole rows of [`ROW`].
 pub(super) fn pad_rows<C: Copy>(mut pts: Vec<C>, fill: C) -> Vec<C> {
     while pts.len() % ROW != 0 {

@@ -5,7 +5,7 @@
 //! against the CPU bounds and value, the driver's 3D `VkSampler` against the bounds for the
 //! device's own sub-texel precision.
 
-use super::sampler::{next_down, next_up, pad_rows, sized_matrix_case};
+use super::sampler::{next_down, next_up, pad_rows, sized_matrix_case, EXTREMES};
 use super::Case;
 use crate::gpu::ops::volume::Backend;
 use crate::params::sampler::{Convention, Filter, Origin, SamplerParams, Wrap};
@@ -50,20 +50,12 @@ pub fn coordinates(size: [u32; 3], conv: Convention, seed: u64) -> Vec<[f32; 3]>
             }
         }
     }
-    let specials = [
-        0.0f32,
-        1.0,
-        -1.0,
-        1e6,
-        -1e6,
-        3e38,
-        -3e38,
-        1e-30,
-        f32::NAN,
-        f32::INFINITY,
-        f32::NEG_INFINITY,
-    ];
-    for &e in &specials {
+    // All but the negative tiny value (the volume matrix never had it; its cases stay as
+    // they are).
+    for &e in EXTREMES
+        .iter()
+        .filter(|e| e.to_bits() != (-1e-30f32).to_bits())
+    {
         pts.push([e, 0.37, 0.52]);
         pts.push([0.61, e, 0.44]);
         pts.push([0.29, 0.73, e]);
