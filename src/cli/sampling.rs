@@ -1,6 +1,7 @@
 //! What `texmap sample` and `texmap volume` share: the sampler and output flags, the view
-//! check, and the one run loop (`run_job`) that runs a job on its backends and compares them.
-//! `cli::lod` runs the same jobs across mip levels.
+//! check, and the one run loop (`run_job`) that runs a job on its backends (or, with several
+//! devices, `cli::across`) through the sampler pair ([`crate::pair::sample`]), writes the first
+//! one's values and prints the pair's verdicts. `cli::lod` runs the same jobs across mip levels.
 
 use std::path::PathBuf;
 
