@@ -289,3 +289,44 @@ pub fn verdicts<T: TexelSource, C: Coord>(
     }
     Ok(out)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sample(lo: f64, hi: f64) -> Sample {
+        Sample {
+            value: [(lo + hi) / 2.0; 4],
+            lo: [lo; 4],
+            hi: [hi; 4],
+            tap_max_abs: hi,
+        }
+    }
+
+    #[test]
+    fn undefined_points_are_those_with_a_nan_or_infinite_coordinate() {
+        let pts = [
+            [0.5f32, 0.5],
+            [f32::NAN, 0.0],
+            [0.0, f32::INFINITY],
+            [1e30, -1e30],
+        ];
+        assert_eq!(undefined_points(&pts), vec![1, 2]);
+        let pts3 = [[0.5f32, 0.5, f32::NEG_INFINITY], [0.0; 3]];
+        assert_eq!(undefined_points(&pts3), vec![0]);
+    }
+
+    #[test]
+    fn driver_and_glsl_agree_within_the_width_of_the_drivers_interval() {
+        // The interval [0.25, 0.5] is 0.25 wide: the driver 0.2 from the GLSL value passes,
+        // 0.3 fails.
+        let ds = [sample(0.25, 0.5)];
+        let run = |v: f32, name| Run {
+            name,
+            values: vec![[v; 4]],
+        };
+        let g = run(0.3, "gpu");
+        assert!(driver_vs_glsl(&run(0.5, "driver"), &g, &ds).unwrap().passed);
+        assert!(!driver_vs_glsl(&run(0.6, "driver"), &g, &ds).unwrap().passed);
+    }
+}
