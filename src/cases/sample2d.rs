@@ -26,6 +26,8 @@ use crate::texture::{Format, Rng, Texture2D};
 
 /// The sizes of issue 3's matrix.
 pub const SIZES: [(u32, u32); 5] = [(1, 1), (3, 7), (31, 55), (127, 99), (256, 256)];
+/// The seeds of input `k` of a matrix case: `base + k * step + format` (`(base, step)`).
+const SEEDS: (u64, u64) = (0x5A17, 101);
 /// The formats of issue 3's matrix.
 pub const FORMATS: [Format; 4] = [
     Format::Rgba8,
@@ -117,16 +119,7 @@ fn case(group: &str, p: SamplerParams, format: Format, backend: Backend) -> Case
     let name = format!("sample2d/{group}{}/{}", p.label(2), short(format));
     Case::new(name, move |gpu| {
         let random = |(w, h), format, seed| Texture2D::random(w, h, format, seed);
-        sized_matrix_case(
-            gpu,
-            &p,
-            format,
-            backend,
-            &SIZES,
-            (0x5A17, 101),
-            random,
-            all_points,
-        )
+        sized_matrix_case(gpu, &p, format, backend, &SIZES, SEEDS, random, all_points)
     })
 }
 

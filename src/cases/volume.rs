@@ -13,6 +13,8 @@ use crate::texture::{Format, Rng, Volume};
 
 /// The sizes of issue 4's volume matrix.
 pub const SIZES: [[u32; 3]; 4] = [[1, 1, 1], [3, 7, 5], [16, 16, 16], [63, 63, 63]];
+/// The seeds of input `k` of a matrix case: `base + k * step + format` (`(base, step)`).
+const SEEDS: (u64, u64) = (0x7010, 31);
 /// The volume formats.
 pub const FORMATS: [Format; 4] = [Format::R8, Format::Rgba8, Format::R32f, Format::Rgba32f];
 
@@ -70,16 +72,7 @@ fn case(group: &str, p: SamplerParams, format: Format, backend: Backend) -> Case
     let name = format!("volume/{group}{}/{}", p.label(3), format.name());
     Case::new(name, move |gpu| {
         let random = |size, format, seed| Volume::random(size, format, seed);
-        sized_matrix_case(
-            gpu,
-            &p,
-            format,
-            backend,
-            &SIZES,
-            (0x7010, 31),
-            random,
-            coordinates,
-        )
+        sized_matrix_case(gpu, &p, format, backend, &SIZES, SEEDS, random, coordinates)
     })
 }
 
