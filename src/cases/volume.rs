@@ -5,29 +5,18 @@
 //! against the CPU bounds and value, the driver's 3D `VkSampler` against the bounds for the
 //! device's own sub-texel precision.
 
-use anyhow::Result;
-
-use super::sampler::ROW;
-use super::{Case, CaseResult};
+use super::sampler::{next_down, next_up, pad_rows, sized_matrix_case, EXTREMES};
+use super::Case;
 use crate::gpu::ops::volume::Backend;
-use crate::gpu::Gpu;
 use crate::params::sampler::{Convention, Filter, Origin, SamplerParams, Wrap};
 use crate::texture::{Format, Rng, Volume};
 
 /// The sizes of issue 4's volume matrix.
 pub const SIZES: [[u32; 3]; 4] = [[1, 1, 1], [3, 7, 5], [16, 16, 16], [63, 63, 63]];
+/// The seeds of input `k` of a matrix case: `base + k * step + format` (`(base, step)`).
+const SEEDS: (u64, u64) = (0x7010, 31);
 /// The volume formats.
 pub const FORMATS: [Format; 4] = [Format::R8, Format::Rgba8, Format::R32f, Format::Rgba32f];
-
-fn next_up(x: f32) -> f32 {
-    if x == 0.0 {
-        f32::from_bits(1)
-    } else if x > 0.0 {
-        f32::from_bits(x.to_bits() + 1)
-    } else {
-        f32::from_bits(x.to_bits() - 1)
-    }
-}
 
 /// Coordinates for a volume of `size`: sub-texel grid, random in [-3, 4]^3, texel edges (on
 /// and one ulp either side), extremes; padded to whole rows.
@@ -56,50 +45,34 @@ pub fn coordinates(size: [u32; 3], conv: Convention, seed: u64) -> Vec<[f32; 3]>
             let k = rng.range(-n[a], 2.0 * n[a]).floor();
             let half = if rng.unit() < 0.5 { 0.0 } else { centre };
             let u = ((k + half) / n[a]) as f32;
-            for e in [u, -next_up(-u), next_up(u)] {
+            for e in [u, next_down(u), next_up(u)] {
                 let mut p = [0, 1, 2].map(|_| rng.range(-0.5, 1.5) as f32);
                 p[a] = e;
                 pts.push(p);
             }
         }
     }
-    let specials = [
-        0.0f32,
-        1.0,
-        -1.0,
-        1e6,
-        -1e6,
-        3e38,
-        -3e38,
-        1e-30,
-        f32::NAN,
-        f32::INFINITY,
-        f32::NEG_INFINITY,
-    ];
-    for &e in &specials {
+    // All but the negative tiny value (the volume matrix never had it; its cases stay as
+    // they are).
+    for &e in EXTREMES
+        .iter()
+        .filter(|e| e.to_bits() != (-1e-30f32).to_bits())
+    {
         pts.push([e, 0.37, 0.52]);
         pts.push([0.61, e, 0.44]);
         pts.push([0.29, 0.73, e]);
         pts.push([e, e, e]);
     }
-    while pts.len() % ROW != 0 {
-        pts.push([0.5; 3]);
-    }
-    pts
+    pad_rows(pts, [0.5; 3])
 }
 
-fn matrix_case(
-    gpu: &Gpu,
-    params: &SamplerParams,
-    format: Format,
-    backend: Backend,
-) -> Result<CaseResult> {
-    let conv = params.convention()?;
-    super::sampler::matrix_case(gpu, params, format, backend, SIZES.len(), |k| {
-        let size = SIZES[k];
-        let seed = 0x7010 + k as u64 * 31 + format as u64;
-        let vol = Volume::random(size, format, seed)?;
-        Ok((vol, coordinates(size, conv, seed)))
+/// The matrix case `volume/{group}{label}/{format}` of `p` on `backend`: every size, its
+/// random volume and [`coordinates`].
+fn case(group: &str, p: SamplerParams, format: Format, backend: Backend) -> Case {
+    let name = format!("volume/{group}{}/{}", p.label(3), format.name());
+    Case::new(name, move |gpu| {
+        let random = |size, format, seed| Volume::random(size, format, seed);
+        sized_matrix_case(gpu, &p, format, backend, &SIZES, SEEDS, random, coordinates)
     })
 }
 
@@ -114,10 +87,7 @@ pub fn cases() -> Vec<Case> {
                         let p = SamplerParams::new(filter, [wrap; 3], conv, Origin::UpperLeft)
                             .with_subtexel_bits(bits)
                             .with_border([1.0, 1.0, 1.0, 1.0]);
-                        let name = format!("volume/{}/{}", p.label(3), format.name());
-                        cases.push(Case::new(name, move |gpu| {
-                            matrix_case(gpu, &p, format, Backend::GlslGeneric)
-                        }));
+                        cases.push(case("", p, format, Backend::GlslGeneric));
                     }
                 }
             }
@@ -138,10 +108,7 @@ pub fn cases() -> Vec<Case> {
         for format in [Format::Rgba8, Format::R32f] {
             let p = SamplerParams::new(Filter::Linear, w, Convention::Center, Origin::UpperLeft)
                 .with_border([0.0, 0.0, 0.0, 1.0]);
-            let name = format!("volume/{}/{}", p.label(3), format.name());
-            cases.push(Case::new(name, move |gpu| {
-                matrix_case(gpu, &p, format, Backend::GlslGeneric)
-            }));
+            cases.push(case("", p, format, Backend::GlslGeneric));
         }
     }
     for filter in [Filter::Nearest, Filter::Linear, Filter::Hermite] {
@@ -151,10 +118,7 @@ pub fn cases() -> Vec<Case> {
             Convention::Center,
             Origin::LowerLeft,
         );
-        let name = format!("volume/{}/rgba8", p.label(3));
-        cases.push(Case::new(name, move |gpu| {
-            matrix_case(gpu, &p, Format::Rgba8, Backend::GlslGeneric)
-        }));
+        cases.push(case("", p, Format::Rgba8, Backend::GlslGeneric));
     }
     // Fully specialised kernels on a slice of the matrix.
     for filter in [Filter::Nearest, Filter::Linear, Filter::Hermite] {
@@ -166,10 +130,7 @@ pub fn cases() -> Vec<Case> {
                 let p = SamplerParams::new(filter, [wrap; 3], conv, Origin::UpperLeft)
                     .with_subtexel_bits(bits)
                     .with_border([1.0, 1.0, 1.0, 1.0]);
-                let name = format!("volume/specialised/{}/{}", p.label(3), format.name());
-                cases.push(Case::new(name, move |gpu| {
-                    matrix_case(gpu, &p, format, Backend::Glsl)
-                }));
+                cases.push(case("specialised/", p, format, Backend::Glsl));
             }
         }
     }

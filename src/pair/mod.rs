@@ -8,3 +8,4 @@ pub mod mip;
 pub mod noise;
 pub mod procedural;
 pub mod raster;
+pub mod sample;
