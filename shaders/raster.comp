@@ -14,6 +14,7 @@
 // RASTER_PASS 0 is the single 64-bit pass.
 #extension GL_GOOGLE_include_directive : require
 #define RASTER_EDGES
+#define TRI_PAIRS
 
 layout(local_size_x = 64) in;
 
@@ -91,11 +92,12 @@ void main() {
     int b2 = top_left(v0, v1) ? 1 : 0;
     // The box lies within the screen (host-clamped); clamp again so no input reads or
     // writes outside the buffers.
-    int x0 = max(max(tris[r].bbox[0], 0), tx), y0 = max(max(tris[r].bbox[1], 0), ty);
-    int x1 = min(min(tris[r].bbox[2], int(pc.width) - 1), tx + TILE - 1);
-    int y1 = min(min(tris[r].bbox[3], int(pc.height) - 1), ty + TILE - 1);
+    ivec4 bbox = tri_bbox(r);
+    int x0 = max(max(bbox[0], 0), tx), y0 = max(max(bbox[1], 0), ty);
+    int x1 = min(min(bbox[2], int(pc.width) - 1), tx + TILE - 1);
+    int y1 = min(min(bbox[3], int(pc.height) - 1), ty + TILE - 1);
     if (x0 > x1 || y0 > y1) return;
-    vec3 zp = vec3(tris[r].zplane[0], tris[r].zplane[1], tris[r].zplane[2]);
+    vec3 zp = tri_zplane(r);
     FIX2 p = centre(x0, y0);
     // Steps of each edge function per pixel: E(p + (256, 0)) = E(p) - 256 dy.
 #if INT64

@@ -27,6 +27,7 @@ layout(local_size_x = 8, local_size_y = 8) in;
 #include "common/sampler.glsl"
 #undef SAMPLER_TYPES_ONLY
 #define RASTER_EDGES
+#define TRI_PAIRS
 #include "common/raster.glsl"
 
 // The key (depth bits << 32 | record); without shaderInt64 its two words, record first.
@@ -37,9 +38,44 @@ layout(set = 0, binding = 1, std430) readonly buffer Vis { uvec2 vis[]; };
 #endif
 layout(set = 0, binding = 4, std430) writeonly buffer Ids { uint ids[]; };
 layout(set = 0, binding = 5, std430) writeonly buffer Depth { float depths[]; };
+#if INT64
+// The vec2 and vec4 outputs as 64-bit words (their bits, low word first): half the stores, each
+// a loop over the SIMD lanes on lavapipe, as the records' loads (common/raster.glsl).
+layout(set = 0, binding = 6, std430) writeonly buffer Uvs { uint64_t uvs[]; };
+layout(set = 0, binding = 7, std430) writeonly buffer Normals { uint64_t normals[]; };
+layout(set = 0, binding = 8, std430) writeonly buffer Colors { uint64_t colors[]; };
+
+void store_uv(uint i, vec2 v) {
+    uvs[i] = packUint2x32(floatBitsToUint(v));
+}
+
+void store_vec4(uint i, vec4 v, bool normal) {
+    uint64_t lo = packUint2x32(floatBitsToUint(v.xy)), hi = packUint2x32(floatBitsToUint(v.zw));
+    if (normal) {
+        normals[2u * i] = lo;
+        normals[2u * i + 1u] = hi;
+    } else {
+        colors[2u * i] = lo;
+        colors[2u * i + 1u] = hi;
+    }
+}
+#else
 layout(set = 0, binding = 6, std430) writeonly buffer Uvs { vec2 uvs[]; };
 layout(set = 0, binding = 7, std430) writeonly buffer Normals { vec4 normals[]; };
 layout(set = 0, binding = 8, std430) writeonly buffer Colors { vec4 colors[]; };
+
+void store_uv(uint i, vec2 v) {
+    uvs[i] = v;
+}
+
+void store_vec4(uint i, vec4 v, bool normal) {
+    if (normal) {
+        normals[i] = v;
+    } else {
+        colors[i] = v;
+    }
+}
+#endif
 #if defined(LOD) && !defined(COLOR_ONLY)
 // (du/dx, dv/dx, du/dy, dv/dy) of the sampled coordinate, NaN where nothing is covered.
 layout(set = 0, binding = 12, std430) writeonly buffer Grads { vec4 grads[]; };
@@ -63,13 +99,13 @@ void main() {
 #ifndef COLOR_ONLY
         ids[i] = 0u;
         depths[i] = 1.0;
-        uvs[i] = vec2(nan);
-        normals[i] = vec4(nan);
+        store_uv(i, vec2(nan));
+        store_vec4(i, vec4(nan), true);
 #endif
 #if defined(LOD) && !defined(COLOR_ONLY)
         grads[i] = vec4(nan);
 #endif
-        colors[i] = pc.background;
+        store_vec4(i, pc.background, false);
         return;
     }
     uint r = min(words.x, pc.tri_count - 1u);
@@ -82,6 +118,23 @@ void main() {
     EDGE sum = w64_add(w64_add(e0, e1), e2);
 #endif
     float area = edge_float(sum);
+    // Pair 8 holds q's last word and uv's first.
+    vec3 q = vec3(1.0);
+    vec2 t[3];
+    uvec2 p8 = uvec2(0u);
+    if (pc.interpolation == 0u || pc.mapping == 0u) {
+        p8 = tri_pair(r, 8u);
+    }
+    if (pc.interpolation == 0u) {
+        q = tri_q(tri_pair(r, 7u), p8);
+    }
+    if (pc.mapping == 0u) {
+        tri_uv(r, p8, t);
+    }
+    vec3 tp[3];
+    if (pc.mapping != 0u) {
+        tri_pos(r, tp);
+    }
     vec3 b = vec3(edge_float(e0), edge_float(e1), edge_float(e2)) / area;
 #ifdef LOD
     // d(b_i)/dx, d(b_i)/dy per pixel of the screen-space barycentrics b_i = e_i / area: edge
@@ -90,7 +143,6 @@ void main() {
     vec3 dby = (vec3(float(v2.x - v1.x), float(v0.x - v2.x), float(v1.x - v0.x)) * 256.0) / area;
     if (pc.interpolation == 0u) {
         // B_i = q_i b_i / s, s = sum q_j b_j: dB_i = (q_i db_i - B_i ds) / s.
-        vec3 q = vec3(tris[r].q[0], tris[r].q[1], tris[r].q[2]);
         vec3 w = b * q;
         float s = w.x + w.y + w.z;
         vec3 bp = w / s;
@@ -101,7 +153,7 @@ void main() {
     }
 #endif
     if (pc.interpolation == 0u) {
-        vec3 w = b * vec3(tris[r].q[0], tris[r].q[1], tris[r].q[2]);
+        vec3 w = b * q;
         b = w / (w.x + w.y + w.z);
     }
     // Only what is used is read from the record: the uv mapping reads the texture coordinates,
@@ -111,19 +163,21 @@ void main() {
     vec3 n = vec3(0.0), pos = vec3(0.0);
     if (pc.mapping == 0u) {
         [[unroll]] for (uint k = 0u; k < 3u; ++k) {
-            uv += b[k] * vec2(tris[r].uv[2u * k], tris[r].uv[2u * k + 1u]);
+            uv += b[k] * t[k];
         }
     } else {
         [[unroll]] for (uint k = 0u; k < 3u; ++k) {
-            pos += b[k] * vec3(tris[r].pos[3u * k], tris[r].pos[3u * k + 1u], tris[r].pos[3u * k + 2u]);
+            pos += b[k] * tp[k];
         }
     }
 #ifdef COLOR_ONLY
     if (pc.light != 0u)
 #endif
     {
+        vec3 tn[3];
+        tri_normal(r, tn);
         [[unroll]] for (uint k = 0u; k < 3u; ++k) {
-            n += b[k] * vec3(tris[r].normal[3u * k], tris[r].normal[3u * k + 1u], tris[r].normal[3u * k + 2u]);
+            n += b[k] * tn[k];
         }
     }
 #ifdef BUMP
@@ -150,14 +204,12 @@ void main() {
     vec3 dpx = vec3(0.0), dpy = vec3(0.0);
     if (pc.mapping == 0u) {
         [[unroll]] for (uint k = 0u; k < 3u; ++k) {
-            vec2 t = vec2(tris[r].uv[2u * k], tris[r].uv[2u * k + 1u]);
-            duv += vec4(dbx[k] * t, dby[k] * t);
+            duv += vec4(dbx[k] * t[k], dby[k] * t[k]);
         }
     } else {
         [[unroll]] for (uint k = 0u; k < 3u; ++k) {
-            vec3 t = vec3(tris[r].pos[3u * k], tris[r].pos[3u * k + 1u], tris[r].pos[3u * k + 2u]);
-            dpx += dbx[k] * t;
-            dpy += dby[k] * t;
+            dpx += dbx[k] * tp[k];
+            dpy += dby[k] * tp[k];
         }
     }
     lod_grad = map_grad(duv, pos, dpx, dpy) * pc.light_dir.w;
@@ -167,10 +219,10 @@ void main() {
 #endif
     vec4 c = shade(uv, n, pos);
 #ifndef COLOR_ONLY
-    ids[i] = tris[r].id + 1u;
+    ids[i] = tri_id(r) + 1u;
     depths[i] = uintBitsToFloat(words.y);
-    uvs[i] = uv;
-    normals[i] = vec4(n, 0.0);
+    store_uv(i, uv);
+    store_vec4(i, vec4(n, 0.0), true);
 #endif
-    colors[i] = c;
+    store_vec4(i, c, false);
 }
