@@ -1,7 +1,10 @@
 #version 460
 // The rasterizer's visibility pass: one invocation per (triangle record, 64x64 tile) pair of
-// the host's work list, over the pixels of the record's bounding box within the tile (no
-// invocation loops more than 4096 times: lavapipe ends any loop after 65535 iterations), integer edge functions with the top-left rule (src/params/raster.rs), the depth
+// the host's work list, or per 16x16 sub-tile where the record's box within the tile is large
+// (ops::raster::for_each_work: the lanes of a large triangle share its pixels), over the pixels
+// of the record's bounding box within it (no invocation loops more than 4096 times: lavapipe
+// ends any loop after 65535 iterations), integer edge functions with the top-left rule
+// (src/params/raster.rs), the depth
 // from the record's plane in precise f32 steps, and atomicMin of the 64-bit key depth | record
 // into the visibility buffer (lavapipe has 64-bit buffer atomics, not image atomics). The CPU
 // twin is reference::raster::visibility.
@@ -40,10 +43,12 @@ layout(set = 0, binding = 1, std430) buffer Vis { uint64_t vis[]; };
 #else
 layout(set = 0, binding = 1, std430) buffer Vis { uint vis[]; };
 #endif
-// (record, tile y << 16 | tile x) per invocation.
+// (record | SUB_FLAG for a sub-tile, tile y << 16 | tile x in SUB units) per invocation.
 layout(set = 0, binding = 2, std430) readonly buffer Work { uvec2 work[]; };
 
 #define TILE 64
+#define SUB 16
+#define SUB_FLAG 0x80000000u
 
 // A covered centre (px, py) of record r: the depth from the record's plane zp in precise f32
 // steps (dy computed once per row, ax the first vertex's x), then this pass's atomic.
@@ -82,8 +87,10 @@ void main() {
     uint local = (gl_WorkGroupID.y * gl_NumWorkGroups.x + gl_WorkGroupID.x) * 64u
         + gl_LocalInvocationIndex;
     if (local >= pc.work_count) return;
-    uint r = min(work[local].x, pc.tri_count - 1u);
-    int tx = int(work[local].y & 0xffffu) * TILE, ty = int(work[local].y >> 16) * TILE;
+    uvec2 entry = work[local];
+    uint r = min(entry.x & ~SUB_FLAG, pc.tri_count - 1u);
+    int span = (entry.x & SUB_FLAG) != 0u ? SUB : TILE;
+    int tx = int(entry.y & 0xffffu) * SUB, ty = int(entry.y >> 16) * SUB;
     FIX2 v0 = vertex(r, 0u), v1 = vertex(r, 1u), v2 = vertex(r, 2u);
     // Edge i is opposite vertex i; a covered centre has every E > 0, or E = 0 on a top-left
     // edge: E + bias > 0 with bias 1 there, 0 elsewhere.
@@ -94,8 +101,8 @@ void main() {
     // writes outside the buffers.
     ivec4 bbox = tri_bbox(r);
     int x0 = max(max(bbox[0], 0), tx), y0 = max(max(bbox[1], 0), ty);
-    int x1 = min(min(bbox[2], int(pc.width) - 1), tx + TILE - 1);
-    int y1 = min(min(bbox[3], int(pc.height) - 1), ty + TILE - 1);
+    int x1 = min(min(bbox[2], int(pc.width) - 1), tx + span - 1);
+    int y1 = min(min(bbox[3], int(pc.height) - 1), ty + span - 1);
     if (x0 > x1 || y0 > y1) return;
     vec3 zp = tri_zplane(r);
     FIX2 p = centre(x0, y0);

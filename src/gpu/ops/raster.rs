@@ -480,20 +480,83 @@ pub enum Outputs {
     Color,
 }
 
-/// The number of (record, tile) pairs in the visibility pass's work list: the tiles of
-/// `RASTER_TILE` pixels each record's bounding box touches. Counted without building the list
-/// (it can be far larger than the records: 100k full-screen triangles at 4096x4096 make 409.6M).
-pub fn work_pairs(tris: &[RasterTri]) -> u64 {
-    tris.iter()
-        .map(|t| {
-            let [x0, y0, x1, y1] = t.bbox.map(|c| c.max(0) as u32 / RASTER_TILE);
-            if x1 < x0 || y1 < y0 {
-                0
-            } else {
-                (x1 - x0 + 1) as u64 * (y1 - y0 + 1) as u64
+/// Side of the sub-tiles a large box is split into (`SUB` in `raster.comp`): one invocation
+/// walks at most this squared, so the lanes of a large triangle share its pixels.
+const RASTER_SUB: u32 = 16;
+/// A record's box within a tile larger than this many pixels is split into sub-tiles.
+const SPLIT_PIXELS: u32 = 512;
+/// Bit of a work entry's record word marking a sub-tile (records stay below 2^25: 168 bytes
+/// each within one storage buffer of at most 4 GiB).
+const SUB_FLAG: u32 = 1 << 31;
+
+/// Whether no pixel centre of the rectangle `[x0, x1] x [y0, y1]` is covered by `t`: some edge
+/// function (bias included, the top-left rule) is at most 0 at its four corner centres, and so
+/// everywhere in it (it is affine). Exact in i64, as the shader's test; only a rectangle with no
+/// covered centre is skipped, so the keys are the same.
+fn misses(t: &RasterTri, [x0, y0, x1, y1]: [u32; 4]) -> bool {
+    use crate::params::raster::{edge, top_left, ONE};
+    let v = t.v.map(|c| [c[0] as i64, c[1] as i64]);
+    let centre = |x: u32, y: u32| [x as i64 * ONE + ONE / 2, y as i64 * ONE + ONE / 2];
+    let corners = [
+        centre(x0, y0),
+        centre(x1, y0),
+        centre(x0, y1),
+        centre(x1, y1),
+    ];
+    [(1, 2), (2, 0), (0, 1)].iter().any(|&(a, b)| {
+        let bias = top_left(v[a], v[b]) as i64;
+        corners.iter().all(|&p| edge(v[a], v[b], p) + bias <= 0)
+    })
+}
+
+/// Calls `f` with each entry of the visibility pass's work list: (record, tile y << 16 | tile
+/// x), the tile's corner in `RASTER_SUB` units. Each tile of `RASTER_TILE` pixels a record's
+/// bounding box touches is one entry, or, where the box within it exceeds `SPLIT_PIXELS`, its
+/// sub-tiles of `RASTER_SUB` that the triangle may cover (the record word flagged `SUB_FLAG`),
+/// consecutive so that neighbouring lanes walk alike.
+fn for_each_work(tris: &[RasterTri], mut f: impl FnMut(u32, u32)) {
+    let per = RASTER_TILE / RASTER_SUB;
+    for (r, t) in tris.iter().enumerate() {
+        let [bx0, by0, bx1, by1] = t.bbox.map(|c| c.max(0) as u32);
+        if bx1 < bx0 || by1 < by0 {
+            continue;
+        }
+        for ty in by0 / RASTER_TILE..=by1 / RASTER_TILE {
+            for tx in bx0 / RASTER_TILE..=bx1 / RASTER_TILE {
+                let x0 = bx0.max(tx * RASTER_TILE);
+                let y0 = by0.max(ty * RASTER_TILE);
+                let x1 = bx1.min(tx * RASTER_TILE + RASTER_TILE - 1);
+                let y1 = by1.min(ty * RASTER_TILE + RASTER_TILE - 1);
+                if (x1 - x0 + 1) * (y1 - y0 + 1) <= SPLIT_PIXELS {
+                    f(r as u32, (ty * per) << 16 | tx * per);
+                    continue;
+                }
+                for sy in y0 / RASTER_SUB..=y1 / RASTER_SUB {
+                    for sx in x0 / RASTER_SUB..=x1 / RASTER_SUB {
+                        let rect = [
+                            x0.max(sx * RASTER_SUB),
+                            y0.max(sy * RASTER_SUB),
+                            x1.min(sx * RASTER_SUB + RASTER_SUB - 1),
+                            y1.min(sy * RASTER_SUB + RASTER_SUB - 1),
+                        ];
+                        if !misses(t, rect) {
+                            f(r as u32 | SUB_FLAG, sy << 16 | sx);
+                        }
+                    }
+                }
             }
-        })
-        .sum()
+        }
+    }
+}
+
+/// The number of entries in the visibility pass's work list ([`for_each_work`]: the tiles of
+/// `RASTER_TILE` pixels each record's bounding box touches, large boxes split into the
+/// sub-tiles the triangle may cover). Counted without building the list (it can be far larger
+/// than the records: 100k full-screen triangles at 4096x4096 make 409.6M).
+pub fn work_pairs(tris: &[RasterTri]) -> u64 {
+    let mut n = 0u64;
+    for_each_work(tris, |_, _| n += 1);
+    n
 }
 
 /// The `RASTER_PASS` values of `raster.comp` a device runs, in order: 0 (one 64-bit atomic
@@ -531,29 +594,36 @@ pub fn prepare(
     prepare_with(gpu, tris, params, tex, Outputs::All)
 }
 
-/// Sizes every request and allocates the frame's buffers; refuses, with the numbers, a mesh or
-/// a frame that one storage-buffer binding cannot hold.
-pub fn prepare_with(
-    gpu: &Gpu,
+/// Refuses, naming `op`, records that one storage-buffer binding cannot hold, or more than
+/// `max_records` of them (shared with the driver oracle).
+pub(super) fn check_records(
+    info: &crate::gpu::DeviceInfo,
+    op: &'static str,
     tris: &[RasterTri],
-    params: &RasterParams,
-    tex: &RasterTexture,
-    outputs: Outputs,
-) -> OpResult<Prepared> {
-    let info = gpu.info();
-    let limit = info.max_storage_buffer_range as u64;
-    let pixels = params.width as u64 * params.height as u64;
-    ensure_op!("raster", pixels > 0, "render: the frame has no pixels");
+    max_records: u64,
+) -> OpResult<()> {
     let tri_bytes = std::mem::size_of_val(tris) as u64;
     ensure_op!(
-        "raster",
-        tri_bytes <= limit,
+        op,
+        tri_bytes <= info.max_storage_buffer_range as u64 && (tris.len() as u64) < max_records,
         "render: {} triangle records ({} MiB) exceed one storage buffer on {} ({} MiB)",
         tris.len(),
         tri_bytes >> 20,
         info.name,
-        limit >> 20
+        info.max_storage_buffer_range >> 20
     );
+    Ok(())
+}
+
+/// The frame's checks before anything is sized: pixels, the records, a colour buffer within
+/// one binding. Returns the pixel count.
+fn check_frame(gpu: &Gpu, tris: &[RasterTri], params: &RasterParams) -> OpResult<u64> {
+    let info = gpu.info();
+    let limit = info.max_storage_buffer_range as u64;
+    let pixels = params.width as u64 * params.height as u64;
+    ensure_op!("raster", pixels > 0, "render: the frame has no pixels");
+    // Below SUB_FLAG, the work entries' flag bit.
+    check_records(info, "raster", tris, SUB_FLAG as u64)?;
     ensure_op!(
         "raster",
         pixels * 16 <= limit,
@@ -565,14 +635,14 @@ pub fn prepare_with(
         info.name,
         limit >> 20
     );
-    let max = info.max_compute_work_group_count;
-    let mut p = *params;
-    p.tri_count = tris.len() as u32;
-    p.tex_w = tex.size[0];
-    p.tex_h = tex.size[1];
-    p.format = tex.format as u32;
-    // The visibility pass's work list: every (record, tile) pair its bounding box touches,
-    // counted in u64 and checked before the list is built.
+    Ok(pixels)
+}
+
+/// The visibility pass's work list ([`for_each_work`]), counted in u64 and checked against one
+/// binding and the memory budget before it is built.
+fn work_list(gpu: &Gpu, tris: &[RasterTri]) -> OpResult<Vec<[u32; 2]>> {
+    let info = gpu.info();
+    let limit = info.max_storage_buffer_range as u64;
     let pairs = work_pairs(tris);
     ensure_op!(
         "raster",
@@ -598,68 +668,32 @@ pub fn prepare_with(
         message: e.to_string(),
     })?;
     let mut work: Vec<[u32; 2]> = Vec::with_capacity(pairs as usize);
-    for (r, t) in tris.iter().enumerate() {
-        let [x0, y0, x1, y1] = t.bbox.map(|c| c.max(0) as u32 / RASTER_TILE);
-        for ty in y0..=y1 {
-            for tx in x0..=x1 {
-                work.push([r as u32, ty << 16 | tx]);
-            }
-        }
+    for_each_work(tris, |r, tile| work.push([r, tile]));
+    Ok(work)
+}
+
+/// Workgroups of `RASTER_LOCAL` for `n` invocations in rows within the device's counts (`None`
+/// for none).
+fn groups(gpu: &Gpu, n: usize) -> OpResult<Option<[u32; 3]>> {
+    if n == 0 {
+        return Ok(None);
     }
-    p.work_count = work.len() as u32;
-    let groups = |n: usize| -> OpResult<Option<[u32; 3]>> {
-        if n == 0 {
-            return Ok(None);
-        }
-        let total = (n as u64).div_ceil(RASTER_LOCAL as u64);
-        let gx = total.min(max[0] as u64) as u32;
-        let gy = total.div_ceil(gx as u64);
-        ensure_op!(
-            "raster",
-            gy <= max[1] as u64,
-            "render: {n} invocations need {gy} workgroup rows, the device allows {}",
-            max[1]
-        );
-        Ok(Some([gx, gy as u32, 1]))
-    };
-    let raster_groups = groups(work.len())?;
-    let wire_groups = groups(tris.len())?;
-    let work_buf = gpu.upload_buffer(
-        "raster work list",
-        vk::BufferUsageFlags::STORAGE_BUFFER,
-        if work.is_empty() {
-            &[[0u32; 2]][..]
-        } else {
-            &work
-        },
-    )?;
-    let dummy = [RasterTri::zeroed_record()];
-    let tris_buf = gpu.upload_buffer(
-        "raster triangles",
-        vk::BufferUsageFlags::STORAGE_BUFFER,
-        if tris.is_empty() { &dummy[..] } else { tris },
-    )?;
-    let vis = gpu.create_buffer(&BufferDesc::storage("raster visibility", pixels * 8))?;
-    // Outputs not written get one element each (the binding's least size).
-    let n = if outputs == Outputs::All { pixels } else { 1 };
-    let out = |name: &str, bytes: u64| gpu.create_buffer(&BufferDesc::storage(name, n * bytes));
-    let outs = [
-        out("raster ids", 4)?,
-        out("raster depth", 4)?,
-        out("raster uv", 8)?,
-        out("raster normals", 16)?,
-        gpu.create_buffer(&BufferDesc::storage("raster colours", pixels * 16))?,
-    ];
-    let defines = resolve_defines(
-        &params.sampler,
-        tex.format,
-        tex.volume,
-        outputs == Outputs::Color,
-        tex.lod.as_ref(),
-        tex.solid.as_ref().map(|s| (s.kind, s.base)),
-        tex.bump.is_some(),
-        tex.vertex_colors.is_some(),
+    let max = gpu.info().max_compute_work_group_count;
+    let total = (n as u64).div_ceil(RASTER_LOCAL as u64);
+    let gx = total.min(max[0] as u64) as u32;
+    let gy = total.div_ceil(gx as u64);
+    ensure_op!(
+        "raster",
+        gy <= max[1] as u64,
+        "render: {n} invocations need {gy} workgroup rows, the device allows {}",
+        max[1]
     );
+    Ok(Some([gx, gy as u32, 1]))
+}
+
+/// Refuses a texture's extras that do not fit the records or the mapping: vertex colours and
+/// tangents three a record, a solid mapping with a volume or noise texture and only with one.
+fn check_texture(tex: &RasterTexture, tris: &[RasterTri], params: &RasterParams) -> OpResult<()> {
     if let Some((_, count)) = &tex.vertex_colors {
         ensure_op!(
             "raster",
@@ -673,32 +707,107 @@ pub fn prepare_with(
         (tex.volume || tex.solid.is_some()) == (params.mapping == Mapping::Solid as u32),
         "render: the solid mapping needs a volume or noise texture, and they need it"
     );
-    let bump_block = match &tex.bump {
-        Some(b) => {
-            ensure_op!(
-                "raster",
-                b.count == 3 * tris.len(),
-                "render: {} tangents for {} records (three a record)",
-                b.count,
-                tris.len()
-            );
-            let flip = params.sampler.origin == crate::params::sampler::ORIGIN_LOWER_LEFT;
-            let block = crate::params::bump::BumpBlock {
-                flip: flip as u32,
-                ..b.block
-            };
-            Some(gpu.upload_buffer(
-                "raster bump block",
-                vk::BufferUsageFlags::STORAGE_BUFFER,
-                std::slice::from_ref(&block),
-            )?)
-        }
-        None => None,
+    if let Some(b) = &tex.bump {
+        ensure_op!(
+            "raster",
+            b.count == 3 * tris.len(),
+            "render: {} tangents for {} records (three a record)",
+            b.count,
+            tris.len()
+        );
+    }
+    Ok(())
+}
+
+/// The bump block with the frame's origin (the map flipped with a lower-left origin).
+fn bump_block(gpu: &Gpu, tex: &RasterTexture, params: &RasterParams) -> OpResult<Option<Buffer>> {
+    let Some(b) = &tex.bump else {
+        return Ok(None);
     };
+    let flip = params.sampler.origin == crate::params::sampler::ORIGIN_LOWER_LEFT;
+    let block = crate::params::bump::BumpBlock {
+        flip: flip as u32,
+        ..b.block
+    };
+    Ok(Some(gpu.upload_buffer(
+        "raster bump block",
+        vk::BufferUsageFlags::STORAGE_BUFFER,
+        std::slice::from_ref(&block),
+    )?))
+}
+
+/// The frame's device buffers: the visibility keys, the five outputs (those not written one
+/// element each, the binding's least size) and a LOD frame's gradients.
+fn frame_buffers(
+    gpu: &Gpu,
+    pixels: u64,
+    outputs: Outputs,
+    lod: bool,
+) -> OpResult<(Buffer, [Buffer; 5], Option<Buffer>)> {
+    let vis = gpu.create_buffer(&BufferDesc::storage("raster visibility", pixels * 8))?;
+    let n = if outputs == Outputs::All { pixels } else { 1 };
+    let out = |name: &str, bytes: u64| gpu.create_buffer(&BufferDesc::storage(name, n * bytes));
+    let outs = [
+        out("raster ids", 4)?,
+        out("raster depth", 4)?,
+        out("raster uv", 8)?,
+        out("raster normals", 16)?,
+        gpu.create_buffer(&BufferDesc::storage("raster colours", pixels * 16))?,
+    ];
     let mut grads = None;
-    if tex.lod.is_some() && outputs == Outputs::All {
+    if lod && outputs == Outputs::All {
         grads = Some(gpu.create_buffer(&BufferDesc::storage("raster gradients", pixels * 16))?);
     }
+    Ok((vis, outs, grads))
+}
+
+/// Sizes every request and allocates the frame's buffers; refuses, with the numbers, a mesh or
+/// a frame that one storage-buffer binding cannot hold.
+pub fn prepare_with(
+    gpu: &Gpu,
+    tris: &[RasterTri],
+    params: &RasterParams,
+    tex: &RasterTexture,
+    outputs: Outputs,
+) -> OpResult<Prepared> {
+    let pixels = check_frame(gpu, tris, params)?;
+    let mut p = *params;
+    p.tri_count = tris.len() as u32;
+    p.tex_w = tex.size[0];
+    p.tex_h = tex.size[1];
+    p.format = tex.format as u32;
+    let work = work_list(gpu, tris)?;
+    p.work_count = work.len() as u32;
+    let raster_groups = groups(gpu, work.len())?;
+    let wire_groups = groups(gpu, tris.len())?;
+    check_texture(tex, tris, params)?;
+    let work_buf = gpu.upload_buffer(
+        "raster work list",
+        vk::BufferUsageFlags::STORAGE_BUFFER,
+        if work.is_empty() {
+            &[[0u32; 2]][..]
+        } else {
+            &work
+        },
+    )?;
+    drop(work);
+    let dummy = [RasterTri::zeroed_record()];
+    let tris_buf = gpu.upload_buffer(
+        "raster triangles",
+        vk::BufferUsageFlags::STORAGE_BUFFER,
+        if tris.is_empty() { &dummy[..] } else { tris },
+    )?;
+    let (vis, outs, grads) = frame_buffers(gpu, pixels, outputs, tex.lod.is_some())?;
+    let defines = resolve_defines(
+        &params.sampler,
+        tex.format,
+        tex.volume,
+        outputs == Outputs::Color,
+        tex.lod.as_ref(),
+        tex.solid.as_ref().map(|s| (s.kind, s.base)),
+        tex.bump.is_some(),
+        tex.vertex_colors.is_some(),
+    );
     Ok(Prepared {
         params: p,
         tris: tris_buf,
@@ -708,9 +817,9 @@ pub fn prepare_with(
         raster_groups,
         wire_groups,
         work: work_buf,
+        bump_block: bump_block(gpu, tex, params)?,
         defines,
         outputs,
-        bump_block,
     })
 }
 

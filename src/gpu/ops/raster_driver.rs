@@ -183,16 +183,8 @@ pub fn prepare_with(
             ),
         ));
     }
-    let tri_bytes = std::mem::size_of_val(tris) as u64;
-    ensure_op!(
-        "raster driver",
-        tri_bytes <= info.max_storage_buffer_range as u64 && tris.len() < (u32::MAX / 3) as usize,
-        "render: {} triangle records ({} MiB) exceed one storage buffer on {} ({} MiB)",
-        tris.len(),
-        tri_bytes >> 20,
-        info.name,
-        info.max_storage_buffer_range >> 20
-    );
+    // Three vertices a record in one u32 vertex count.
+    super::raster::check_records(info, "raster driver", tris, (u32::MAX / 3) as u64)?;
     let mut p = *params;
     p.tri_count = tris.len() as u32;
     p.tex_w = tex.size[0];
