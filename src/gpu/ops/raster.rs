@@ -963,3 +963,92 @@ pub fn render(
     let (a, b) = prepared.run(gpu, tex)?;
     prepared.read(gpu, a, b)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mesh::Mesh;
+    use crate::params::raster::{setup, Scene};
+
+    /// The pixels entry (`word`, `tile`) walks: its tile or sub-tile within the record's box.
+    fn region(t: &RasterTri, word: u32, tile: u32) -> [u32; 4] {
+        let span = if word & SUB_FLAG != 0 {
+            RASTER_SUB
+        } else {
+            RASTER_TILE
+        };
+        let (tx, ty) = ((tile & 0xffff) * RASTER_SUB, (tile >> 16) * RASTER_SUB);
+        let [bx0, by0, bx1, by1] = t.bbox.map(|c| c.max(0) as u32);
+        [
+            bx0.max(tx),
+            by0.max(ty),
+            bx1.min(tx + span - 1),
+            by1.min(ty + span - 1),
+        ]
+    }
+
+    /// Every covered pixel centre of every record lies in exactly one of its entries' regions,
+    /// no region walks more than a tile, a sub-tile entry no more than a sub-tile, and the
+    /// cube's large triangles are split: the keys the visibility pass makes are those of the
+    /// whole boxes.
+    #[test]
+    fn the_work_list_covers_every_covered_pixel_once() {
+        let mut cube = Scene::new(1024, 1024);
+        cube.eye = [-3.0, 1.2, 0.9];
+        let mut plane = Scene::new(700, 500);
+        plane.eye = [-0.5, -0.4, 2.0];
+        let scenes = [
+            (Mesh::cube(), cube),
+            (Mesh::plane(), plane),
+            (Mesh::sphere(48, 24).unwrap(), Scene::new(300, 200)),
+        ];
+        for (mesh, scene) in &scenes {
+            let tris = setup(mesh, scene).unwrap();
+            let mut entries = vec![Vec::new(); tris.len()];
+            for_each_work(&tris, |word, tile| {
+                entries[(word & !SUB_FLAG) as usize].push((word, tile))
+            });
+            assert_eq!(
+                work_pairs(&tris),
+                entries.iter().map(|e| e.len() as u64).sum::<u64>()
+            );
+            let mut split = 0;
+            for (r, t) in tris.iter().enumerate() {
+                let regions: Vec<[u32; 4]> = entries[r]
+                    .iter()
+                    .map(|&(w, tile)| {
+                        let g = region(t, w, tile);
+                        let n = (g[2] - g[0] + 1) * (g[3] - g[1] + 1);
+                        let most = if w & SUB_FLAG != 0 {
+                            split += 1;
+                            RASTER_SUB * RASTER_SUB
+                        } else {
+                            SPLIT_PIXELS
+                        };
+                        assert!(g[0] <= g[2] && g[1] <= g[3] && n <= most, "{g:?}");
+                        g
+                    })
+                    .collect();
+                let [x0, y0, x1, y1] = t.bbox;
+                for py in y0.max(0)..=y1 {
+                    for px in x0.max(0)..=x1 {
+                        let inside = regions
+                            .iter()
+                            .filter(|g| {
+                                (g[0]..=g[2]).contains(&(px as u32))
+                                    && (g[1]..=g[3]).contains(&(py as u32))
+                            })
+                            .count();
+                        if t.covers(px, py) {
+                            assert_eq!(inside, 1, "record {r} pixel ({px}, {py})");
+                        }
+                        assert!(inside <= 1);
+                    }
+                }
+            }
+            if tris.len() < 20 {
+                assert!(split > 0, "large triangles split into sub-tiles");
+            }
+        }
+    }
+}
