@@ -81,6 +81,12 @@ void store_vec4(uint i, vec4 v, bool normal) {
 layout(set = 0, binding = 12, std430) writeonly buffer Grads { vec4 grads[]; };
 #endif
 
+// The interpolation: a constant where the host defines it, as MAPPING and LIGHT
+// (common/raster_shade.glsl).
+#ifndef INTERPOLATION
+#define INTERPOLATION (pc.interpolation)
+#endif
+
 #include "common/raster_shade.glsl"
 
 void main() {
@@ -122,17 +128,17 @@ void main() {
     vec3 q = vec3(1.0);
     vec2 t[3];
     uvec2 p8 = uvec2(0u);
-    if (pc.interpolation == 0u || pc.mapping == 0u) {
+    if (uint(INTERPOLATION) == 0u || uint(MAPPING) == 0u) {
         p8 = tri_pair(r, 8u);
     }
-    if (pc.interpolation == 0u) {
+    if (uint(INTERPOLATION) == 0u) {
         q = tri_q(tri_pair(r, 7u), p8);
     }
-    if (pc.mapping == 0u) {
+    if (uint(MAPPING) == 0u) {
         tri_uv(r, p8, t);
     }
     vec3 tp[3];
-    if (pc.mapping != 0u) {
+    if (uint(MAPPING) != 0u) {
         tri_pos(r, tp);
     }
     vec3 b = vec3(edge_float(e0), edge_float(e1), edge_float(e2)) / area;
@@ -141,7 +147,7 @@ void main() {
     // i's coefficients (exact integers) times ONE (a pixel in fixed point) over the area.
     vec3 dbx = (vec3(float(v1.y - v2.y), float(v2.y - v0.y), float(v0.y - v1.y)) * 256.0) / area;
     vec3 dby = (vec3(float(v2.x - v1.x), float(v0.x - v2.x), float(v1.x - v0.x)) * 256.0) / area;
-    if (pc.interpolation == 0u) {
+    if (uint(INTERPOLATION) == 0u) {
         // B_i = q_i b_i / s, s = sum q_j b_j: dB_i = (q_i db_i - B_i ds) / s.
         vec3 w = b * q;
         float s = w.x + w.y + w.z;
@@ -152,7 +158,7 @@ void main() {
         dby = (qy - bp * sy) / s;
     }
 #endif
-    if (pc.interpolation == 0u) {
+    if (uint(INTERPOLATION) == 0u) {
         vec3 w = b * q;
         b = w / (w.x + w.y + w.z);
     }
@@ -161,7 +167,7 @@ void main() {
     // sums are the same expressions in the same order either way).
     vec2 uv = vec2(0.0);
     vec3 n = vec3(0.0), pos = vec3(0.0);
-    if (pc.mapping == 0u) {
+    if (uint(MAPPING) == 0u) {
         [[unroll]] for (uint k = 0u; k < 3u; ++k) {
             uv += b[k] * t[k];
         }
@@ -171,7 +177,7 @@ void main() {
         }
     }
 #ifdef COLOR_ONLY
-    if (pc.light != 0u)
+    if (uint(LIGHT) != 0u)
 #endif
     {
         vec3 tn[3];
@@ -202,7 +208,7 @@ void main() {
     // the uv scale.
     vec4 duv = vec4(0.0);
     vec3 dpx = vec3(0.0), dpy = vec3(0.0);
-    if (pc.mapping == 0u) {
+    if (uint(MAPPING) == 0u) {
         [[unroll]] for (uint k = 0u; k < 3u; ++k) {
             duv += vec4(dbx[k] * t[k], dby[k] * t[k]);
         }

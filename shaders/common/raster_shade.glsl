@@ -9,6 +9,16 @@
 // refuses LOD modes). VERTEX_COLOR (compute only) multiplies the sample by the pixel's vertex
 // colour.
 
+// The mapping and the light: the push constants', or constants where the including shader
+// defines MAPPING and LIGHT (the compute resolve: ops::raster::resolve_defines), so the
+// branches of the modes not drawn vanish at compile time (position mappings stay run-time).
+#ifndef MAPPING
+#define MAPPING (pc.mapping)
+#endif
+#ifndef LIGHT
+#define LIGHT (pc.light)
+#endif
+
 #ifdef SOLID_VOLUME
 layout(set = 0, binding = 2) uniform texture3D texels;
 #else
@@ -125,14 +135,14 @@ float wrapped_phi(vec2 p) {
 }
 
 vec2 map_uv(vec2 uv, vec3 p) {
-    if (pc.mapping == 1u) {
+    if (uint(MAPPING) == 1u) {
         float rxy = length(p.xy);
         float lat = (p.z == 0.0 && rxy == 0.0) ? 0.0 : atan(p.z, rxy);
         return vec2(wrapped_phi(p.xy) * (1.0 / TWO_PI), 0.5 + lat * (1.0 / PI));
     }
-    if (pc.mapping == 2u) return vec2(wrapped_phi(p.xy) * (1.0 / TWO_PI), (p.z + 1.0) * 0.5);
-    if (pc.mapping == 3u) return (p.xy + 1.0) * 0.5;
-    if (pc.mapping == 4u) return p.xy;
+    if (uint(MAPPING) == 2u) return vec2(wrapped_phi(p.xy) * (1.0 / TWO_PI), (p.z + 1.0) * 0.5);
+    if (uint(MAPPING) == 3u) return (p.xy + 1.0) * 0.5;
+    if (uint(MAPPING) == 4u) return p.xy;
     return uv;
 }
 
@@ -148,11 +158,11 @@ vec2 phi_grad(vec3 p, vec3 d, float r2) {
 }
 
 vec2 map_grad1(vec2 duv, vec3 p, vec3 d) {
-    if (pc.mapping == 0u) return duv;
-    if (pc.mapping == 3u) return d.xy * 0.5;
+    if (uint(MAPPING) == 0u) return duv;
+    if (uint(MAPPING) == 3u) return d.xy * 0.5;
     float r2 = p.x * p.x + p.y * p.y;
     vec2 g = phi_grad(p, d, r2);
-    if (pc.mapping == 2u) return vec2(g.x, d.z * 0.5);
+    if (uint(MAPPING) == 2u) return vec2(g.x, d.z * 0.5);
     float rxy = sqrt(r2);
     float dr = rxy > 0.0 ? (p.x * d.x + p.y * d.y) / rxy : 0.0;
     float rr = r2 + p.z * p.z;
@@ -185,7 +195,7 @@ vec4 vertex_color;
 
 // The Lambert factor of unit normal n applied to colour c (none without light).
 vec4 lit(vec4 c, vec3 n) {
-    if (pc.light != 0u) {
+    if (uint(LIGHT) != 0u) {
         c.rgb *= max(dot(n, pc.light_dir.xyz), 0.0);
     }
     return c;

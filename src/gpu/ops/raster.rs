@@ -158,10 +158,32 @@ const SOLID_BLOCK_BINDING: u32 = 11;
 /// Binding of the gradients output of a LOD resolve.
 const GRADS_BINDING: u32 = 12;
 
+/// The frame's mapping, light and interpolation (`RasterParams`' codes), compiled into the
+/// resolve pass as `MAPPING` (uv and solid only: [`resolve_defines`]), `LIGHT` and
+/// `INTERPOLATION`, so the code of the modes not drawn is not compiled in at all.
+#[derive(Clone, Copy)]
+struct Shading {
+    mapping: u32,
+    light: u32,
+    interpolation: u32,
+}
+
+impl Shading {
+    fn of(params: &RasterParams) -> Self {
+        Shading {
+            mapping: params.mapping,
+            light: params.light,
+            interpolation: params.interpolation,
+        }
+    }
+}
+
 #[allow(clippy::too_many_arguments)]
 /// The defines of `raster_resolve.comp`: the sampler's, the format, colour only or every
-/// output, a volume's or a solid noise's (kind, base) solid mapping, and a LOD's.
+/// output, a volume's or a solid noise's (kind, base) solid mapping, a LOD's, and the shading
+/// modes.
 fn resolve_defines(
+    shading: Shading,
     sampler: &crate::params::sampler::SamplerParams,
     format: Format,
     volume: bool,
@@ -172,6 +194,17 @@ fn resolve_defines(
     vertex_color: bool,
 ) -> Vec<(String, String)> {
     let mut defines = sampler.defines(if volume { 3 } else { 2 });
+    // Only the uv and solid mappings: a constant position mapping lets the compiler reassociate
+    // its arithmetic with the uv scale's product (different bits from the branch's, where the
+    // merge keeps them apart), so those stay run-time.
+    if shading.mapping == Mapping::Uv as u32 || shading.mapping == Mapping::Solid as u32 {
+        defines.push(("MAPPING".into(), format!("{}u", shading.mapping)));
+    }
+    defines.push(("LIGHT".into(), format!("{}u", shading.light)));
+    defines.push((
+        "INTERPOLATION".into(),
+        format!("{}u", shading.interpolation),
+    ));
     defines.push(("FORMAT".into(), (format as u32).to_string()));
     if color_only {
         defines.push(("COLOR_ONLY".into(), "1".into()));
@@ -217,12 +250,54 @@ pub(super) fn variants() -> Vec<(&'static str, Vec<(String, String)>)> {
         l
     };
     let lods = [lod(SOURCE_EXPLICIT), lod(SOURCE_GRADIENTS)];
+    let plain = Shading {
+        mapping: Mapping::Uv as u32,
+        light: 0,
+        interpolation: 0,
+    };
     for color_only in [false, true] {
-        let mut push = |format, volume, lod, solid| {
+        // The position mappings (run-time), lit and affine.
+        for mapping in [Mapping::Sphere, Mapping::Cylinder, Mapping::Planar] {
+            let shading = Shading {
+                mapping: mapping as u32,
+                light: 1,
+                interpolation: 1,
+            };
             out.push((
                 "raster_resolve",
                 resolve_defines(
-                    &sampler, format, volume, color_only, lod, solid, false, false,
+                    shading,
+                    &sampler,
+                    Format::Rgba8,
+                    false,
+                    color_only,
+                    None,
+                    None,
+                    false,
+                    false,
+                ),
+            ));
+        }
+        // The solid mapping for volumes and noise, the uv mapping otherwise; no light,
+        // perspective (the other modes below).
+        let mut push = |format, volume, lod, solid: Option<(u32, BaseNoise)>| {
+            let mapping = if volume || solid.is_some() {
+                Mapping::Solid as u32
+            } else {
+                Mapping::Uv as u32
+            };
+            out.push((
+                "raster_resolve",
+                resolve_defines(
+                    Shading { mapping, ..plain },
+                    &sampler,
+                    format,
+                    volume,
+                    color_only,
+                    lod,
+                    solid,
+                    false,
+                    false,
                 ),
             ))
         };
@@ -255,13 +330,16 @@ pub(super) fn variants() -> Vec<(&'static str, Vec<(String, String)>)> {
         for format in [Format::Rgba8, Format::Rgba8Srgb] {
             out.push((
                 "raster_resolve",
-                resolve_defines(&sampler, format, false, color_only, None, None, true, false),
+                resolve_defines(
+                    plain, &sampler, format, false, color_only, None, None, true, false,
+                ),
             ));
         }
         // Vertex colours (glTF COLOR_0 on sRGB base-colour textures).
         out.push((
             "raster_resolve",
             resolve_defines(
+                plain,
                 &sampler,
                 Format::Rgba8Srgb,
                 false,
@@ -799,6 +877,7 @@ pub fn prepare_with(
     )?;
     let (vis, outs, grads) = frame_buffers(gpu, pixels, outputs, tex.lod.is_some())?;
     let defines = resolve_defines(
+        Shading::of(params),
         &params.sampler,
         tex.format,
         tex.volume,
