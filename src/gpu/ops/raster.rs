@@ -169,6 +169,18 @@ struct Shading {
 }
 
 impl Shading {
+    /// The uv mapping, no light, perspective.
+    const PLAIN: Shading = Shading {
+        mapping: Mapping::Uv as u32,
+        light: 0,
+        interpolation: 0,
+    };
+    /// The solid mapping (volumes and noise), no light, perspective.
+    const SOLID: Shading = Shading {
+        mapping: Mapping::Solid as u32,
+        ..Shading::PLAIN
+    };
+
     fn of(params: &RasterParams) -> Self {
         Shading {
             mapping: params.mapping,
@@ -235,13 +247,21 @@ fn resolve_defines(
 /// `RASTER_PASS` ([`raster_passes`]; [`super::variants`] pairs each with the 64-bit variants
 /// that run it). (`raster_wire.comp` takes no defines.)
 pub(super) fn variants() -> Vec<(&'static str, Vec<(String, String)>)> {
-    use crate::params::lod::{MIPMAP_LINEAR, SOURCE_EXPLICIT};
-    use crate::params::noise::NoiseKind;
-    let sampler = crate::params::sampler::SamplerParams::default();
     let mut out = vec![("raster_wire", Vec::new())];
     for pass in [0u32, 1, 2] {
         out.push(("raster", vec![("RASTER_PASS".into(), pass.to_string())]));
     }
+    for color_only in [false, true] {
+        out.extend(resolve_variants(color_only));
+    }
+    out
+}
+
+/// [`variants`]' `raster_resolve.comp` ones, colour only or every output.
+fn resolve_variants(color_only: bool) -> Vec<(&'static str, Vec<(String, String)>)> {
+    use crate::params::lod::{MIPMAP_LINEAR, SOURCE_EXPLICIT};
+    use crate::params::noise::NoiseKind;
+    let sampler = crate::params::sampler::SamplerParams::default();
     let lod = |source: u32| {
         let mut l = <LodParams as bytemuck::Zeroable>::zeroed();
         l.mipmap = MIPMAP_LINEAR;
@@ -250,105 +270,93 @@ pub(super) fn variants() -> Vec<(&'static str, Vec<(String, String)>)> {
         l
     };
     let lods = [lod(SOURCE_EXPLICIT), lod(SOURCE_GRADIENTS)];
-    let plain = Shading {
-        mapping: Mapping::Uv as u32,
-        light: 0,
-        interpolation: 0,
+    let (plain, solid_map) = (Shading::PLAIN, Shading::SOLID);
+    let mut out = Vec::new();
+    let resolve = |shading, format, volume, lod, solid, bump, vc| {
+        let d = resolve_defines(
+            shading, &sampler, format, volume, color_only, lod, solid, bump, vc,
+        );
+        ("raster_resolve", d)
     };
-    for color_only in [false, true] {
-        // The position mappings (run-time), lit and affine.
-        for mapping in [Mapping::Sphere, Mapping::Cylinder, Mapping::Planar] {
-            let shading = Shading {
-                mapping: mapping as u32,
-                light: 1,
-                interpolation: 1,
-            };
-            out.push((
-                "raster_resolve",
-                resolve_defines(
-                    shading,
-                    &sampler,
-                    Format::Rgba8,
-                    false,
-                    color_only,
-                    None,
-                    None,
-                    false,
-                    false,
-                ),
-            ));
-        }
-        // The solid mapping for volumes and noise, the uv mapping otherwise; no light,
-        // perspective (the other modes below).
-        let mut push = |format, volume, lod, solid: Option<(u32, BaseNoise)>| {
-            let mapping = if volume || solid.is_some() {
-                Mapping::Solid as u32
-            } else {
-                Mapping::Uv as u32
-            };
-            out.push((
-                "raster_resolve",
-                resolve_defines(
-                    Shading { mapping, ..plain },
-                    &sampler,
-                    format,
-                    volume,
-                    color_only,
-                    lod,
-                    solid,
-                    false,
-                    false,
-                ),
-            ))
-        };
-        for format in [
+    for format in [
+        Format::Rgba8,
+        Format::Rgba8Srgb,
+        Format::R32f,
+        Format::Rgba32f,
+    ] {
+        out.push(resolve(plain, format, false, None, None, false, false));
+    }
+    out.push(resolve(
+        solid_map,
+        Format::R8,
+        true,
+        None,
+        None,
+        false,
+        false,
+    ));
+    for l in &lods {
+        out.push(resolve(
+            plain,
             Format::Rgba8,
-            Format::Rgba8Srgb,
-            Format::R32f,
-            Format::Rgba32f,
-        ] {
-            push(format, false, None, None);
-        }
-        push(Format::R8, true, None, None);
-        for l in &lods {
-            push(Format::Rgba8, false, Some(l), None);
-        }
-        for kind in NoiseKind::ALL {
-            for base in [BaseNoise::Improved, BaseNoise::Gradient, BaseNoise::Simplex] {
-                let p = crate::params::noise::NoiseParams {
-                    kind: kind as u32,
-                    base: base as u32,
-                    ..Default::default()
-                };
-                // The base the kind really sums (Perlin is always improved noise, ...).
-                if kind_base(&p).ok() == Some(base) {
-                    push(Format::R32f, false, None, Some((kind as u32, base)));
-                }
+            false,
+            Some(l),
+            None,
+            false,
+            false,
+        ));
+    }
+    for kind in NoiseKind::ALL {
+        for base in [BaseNoise::Improved, BaseNoise::Gradient, BaseNoise::Simplex] {
+            let p = crate::params::noise::NoiseParams {
+                kind: kind as u32,
+                base: base as u32,
+                ..Default::default()
+            };
+            // The base the kind really sums (Perlin is always improved noise, ...).
+            if kind_base(&p).ok() == Some(base) {
+                let noise = Some((kind as u32, base));
+                out.push(resolve(
+                    solid_map,
+                    Format::R32f,
+                    false,
+                    None,
+                    noise,
+                    false,
+                    false,
+                ));
             }
         }
-        // Bump and normal maps (image textures at the base level).
-        for format in [Format::Rgba8, Format::Rgba8Srgb] {
-            out.push((
-                "raster_resolve",
-                resolve_defines(
-                    plain, &sampler, format, false, color_only, None, None, true, false,
-                ),
-            ));
-        }
-        // Vertex colours (glTF COLOR_0 on sRGB base-colour textures).
-        out.push((
-            "raster_resolve",
-            resolve_defines(
-                plain,
-                &sampler,
-                Format::Rgba8Srgb,
-                false,
-                color_only,
-                None,
-                None,
-                false,
-                true,
-            ),
+    }
+    // Bump and normal maps (image textures at the base level).
+    for format in [Format::Rgba8, Format::Rgba8Srgb] {
+        out.push(resolve(plain, format, false, None, None, true, false));
+    }
+    // Vertex colours (glTF COLOR_0 on sRGB base-colour textures).
+    out.push(resolve(
+        plain,
+        Format::Rgba8Srgb,
+        false,
+        None,
+        None,
+        false,
+        true,
+    ));
+    // The position mappings (run-time), lit and affine.
+    for mapping in [Mapping::Sphere, Mapping::Cylinder, Mapping::Planar] {
+        let shading = Shading {
+            mapping: mapping as u32,
+            light: 1,
+            interpolation: 1,
+        };
+        out.push(resolve(
+            shading,
+            Format::Rgba8,
+            false,
+            None,
+            None,
+            false,
+            false,
         ));
     }
     out
