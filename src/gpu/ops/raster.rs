@@ -614,7 +614,7 @@ fn for_each_work(tris: &[RasterTri], mut f: impl FnMut(u32, u32)) {
                 let x1 = bx1.min(tx * RASTER_TILE + RASTER_TILE - 1);
                 let y1 = by1.min(ty * RASTER_TILE + RASTER_TILE - 1);
                 if (x1 - x0 + 1) * (y1 - y0 + 1) <= SPLIT_PIXELS {
-                    f(r as u32, (ty * per) << 16 | tx * per);
+                    f(r as u32, ((ty * per) << 16) | (tx * per));
                     continue;
                 }
                 for sy in y0 / RASTER_SUB..=y1 / RASTER_SUB {
@@ -626,7 +626,7 @@ fn for_each_work(tris: &[RasterTri], mut f: impl FnMut(u32, u32)) {
                             y1.min(sy * RASTER_SUB + RASTER_SUB - 1),
                         ];
                         if !misses(t, rect) {
-                            f(r as u32 | SUB_FLAG, sy << 16 | sx);
+                            f(r as u32 | SUB_FLAG, (sy << 16) | sx);
                         }
                     }
                 }
