@@ -1,5 +1,6 @@
 //! GPU op for the rasterizer: `shaders/raster.comp` (visibility: per (triangle record, 64x64
-//! tile) pair over its bounding box, `atomicMin` of depth | record into a 64-bit buffer) then
+//! tile) pair over its bounding box, or per 16x16 sub-tile of a large one ([`work_pairs`]),
+//! `atomicMin` of depth | record into a 64-bit buffer) then
 //! `shaders/raster_resolve.comp` (per pixel: barycentrics, attributes, mapping, sampling).
 //! The records come from [`crate::params::raster::setup`], the same ones the CPU reference reads.
 //! A texture uploaded with its mip chain ([`upload_texture_lod`]) is sampled across levels at
