@@ -297,7 +297,8 @@ fn render_is_sized_before_it_allocates() {
     for (limit, needles) in [
         // Refused by the first estimate (mesh, records, frames), before the mesh is built.
         ("64M", &["100000 triangles", "needs about", "64.0 MiB"][..]),
-        // Passes that, refused by the exact work list after the setup: 64 tiles a record.
+        // Passes that, refused by the exact work list after the setup: 64 tiles a record (not
+        // split into sub-tiles: that would add 96M entries, over what a split may add).
         (
             "192M",
             &["6400000 (record, tile) pairs", "needs about", "192.0 MiB"],

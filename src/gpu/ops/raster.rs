@@ -600,8 +600,9 @@ fn misses(t: &RasterTri, [x0, y0, x1, y1]: [u32; 4]) -> bool {
 /// x), the tile's corner in `RASTER_SUB` units. Each tile of `RASTER_TILE` pixels a record's
 /// bounding box touches is one entry, or, where the box within it exceeds `SPLIT_PIXELS`, its
 /// sub-tiles of `RASTER_SUB` that the triangle may cover (the record word flagged `SUB_FLAG`),
-/// consecutive so that neighbouring lanes walk alike.
-fn for_each_work(tris: &[RasterTri], mut f: impl FnMut(u32, u32)) {
+/// consecutive so that neighbouring lanes walk alike. With `split` false no box is split (the
+/// list of whole tiles; see [`splits`]).
+fn for_each_work_with(tris: &[RasterTri], split: bool, mut f: impl FnMut(u32, u32)) {
     let per = RASTER_TILE / RASTER_SUB;
     for (r, t) in tris.iter().enumerate() {
         let [bx0, by0, bx1, by1] = t.bbox.map(|c| c.max(0) as u32);
@@ -614,7 +615,7 @@ fn for_each_work(tris: &[RasterTri], mut f: impl FnMut(u32, u32)) {
                 let y0 = by0.max(ty * RASTER_TILE);
                 let x1 = bx1.min(tx * RASTER_TILE + RASTER_TILE - 1);
                 let y1 = by1.min(ty * RASTER_TILE + RASTER_TILE - 1);
-                if (x1 - x0 + 1) * (y1 - y0 + 1) <= SPLIT_PIXELS {
+                if !split || (x1 - x0 + 1) * (y1 - y0 + 1) <= SPLIT_PIXELS {
                     f(r as u32, ((ty * per) << 16) | (tx * per));
                     continue;
                 }
@@ -644,6 +645,25 @@ pub fn work_pairs(tris: &[RasterTri]) -> u64 {
     let mut n = 0u64;
     for_each_work(tris, |_, _| n += 1);
     n
+}
+
+/// Most entries the split may add to the list of whole tiles (32 MiB of 8-byte entries): many
+/// large triangles (a mesh of full-screen quads) would otherwise grow it up to 16 times, past
+/// the memory budget or one storage buffer, where the whole-tile list fits.
+const MAX_SPLIT_EXTRA: u64 = 1 << 22;
+
+/// Whether the list splits large boxes into sub-tiles: where that adds at most
+/// [`MAX_SPLIT_EXTRA`] entries. Either list gives the same keys (the same covered pixels).
+fn splits(tris: &[RasterTri]) -> bool {
+    let (mut whole, mut split) = (0u64, 0u64);
+    for_each_work_with(tris, false, |_, _| whole += 1);
+    for_each_work_with(tris, true, |_, _| split += 1);
+    split <= whole + MAX_SPLIT_EXTRA
+}
+
+/// [`for_each_work_with`], split where [`splits`] says so: the list the frame uses.
+fn for_each_work(tris: &[RasterTri], f: impl FnMut(u32, u32)) {
+    for_each_work_with(tris, splits(tris), f)
 }
 
 /// The `RASTER_PASS` values of `raster.comp` a device runs, in order: 0 (one 64-bit atomic
@@ -1138,5 +1158,20 @@ mod tests {
                 assert!(split > 0, "large triangles split into sub-tiles");
             }
         }
+    }
+
+    /// Many large triangles are not split (the split would add more than `MAX_SPLIT_EXTRA`
+    /// entries), a few are; either way the list counts what it holds.
+    #[test]
+    fn many_large_triangles_keep_whole_tiles() {
+        let mut scene = Scene::new(1024, 1024);
+        scene.eye = [-0.5, -0.4, 2.0];
+        let plane = setup(&Mesh::plane(), &scene).unwrap();
+        assert!(splits(&plane), "a plane's two triangles are split");
+        let many: Vec<RasterTri> = plane.iter().cycle().take(4000).copied().collect();
+        assert!(!splits(&many), "4000 large triangles keep whole tiles");
+        let mut whole = 0u64;
+        for_each_work_with(&many, false, |_, _| whole += 1);
+        assert_eq!(work_pairs(&many), whole);
     }
 }
