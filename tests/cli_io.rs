@@ -75,7 +75,9 @@ fn points(dir: &Path, name: &str, text: &str) -> PathBuf {
 #[test]
 fn a_closed_stdout_ends_quietly() {
     let d = temp("epipe");
-    let p = points(&d, "p.txt", &"0.5 0.25 0.125\n".repeat(2000));
+    // 20000 points print 460 KB, past any pipe's buffer (64 KiB on Linux): the write must meet
+    // the closed end even where texmap runs before the reader is dropped.
+    let p = points(&d, "p.txt", &"0.5 0.25 0.125\n".repeat(20000));
     for args in [
         &["info"][..],
         &["info", "--json"],
