@@ -11,6 +11,10 @@
 // colour is written, and the normal read only for the light. With BUMP (common/bump.glsl) a
 // height or normal map perturbs the normal, which is what the normal output holds. With
 // VERTEX_COLOR the sample is multiplied by the interpolated vertex colour (glTF COLOR_0).
+// With COLOR_RGBA8 as well (ops::raster::Outputs::Rgba8) the colour is stored as one packed
+// word of 8-bit codes, write_png's (src/texture.rs) exactly, and uncovered pixels are left as
+// they are: the host filled the buffer with the background's word (one store per pixel, not
+// four, each a loop over the lanes on lavapipe).
 #extension GL_GOOGLE_include_directive : require
 #extension GL_EXT_samplerless_texture_functions : require
 #extension GL_EXT_control_flow_attributes : require
@@ -43,7 +47,9 @@ layout(set = 0, binding = 5, std430) writeonly buffer Depth { float depths[]; };
 // a loop over the SIMD lanes on lavapipe, as the records' loads (common/raster.glsl).
 layout(set = 0, binding = 6, std430) writeonly buffer Uvs { uint64_t uvs[]; };
 layout(set = 0, binding = 7, std430) writeonly buffer Normals { uint64_t normals[]; };
+#ifndef COLOR_RGBA8
 layout(set = 0, binding = 8, std430) writeonly buffer Colors { uint64_t colors[]; };
+#endif
 
 void store_uv(uint i, vec2 v) {
     uvs[i] = packUint2x32(floatBitsToUint(v));
@@ -54,15 +60,20 @@ void store_vec4(uint i, vec4 v, bool normal) {
     if (normal) {
         normals[2u * i] = lo;
         normals[2u * i + 1u] = hi;
-    } else {
+    }
+#ifndef COLOR_RGBA8
+    else {
         colors[2u * i] = lo;
         colors[2u * i + 1u] = hi;
     }
+#endif
 }
 #else
 layout(set = 0, binding = 6, std430) writeonly buffer Uvs { vec2 uvs[]; };
 layout(set = 0, binding = 7, std430) writeonly buffer Normals { vec4 normals[]; };
+#ifndef COLOR_RGBA8
 layout(set = 0, binding = 8, std430) writeonly buffer Colors { vec4 colors[]; };
+#endif
 
 void store_uv(uint i, vec2 v) {
     uvs[i] = v;
@@ -71,9 +82,39 @@ void store_uv(uint i, vec2 v) {
 void store_vec4(uint i, vec4 v, bool normal) {
     if (normal) {
         normals[i] = v;
-    } else {
+    }
+#ifndef COLOR_RGBA8
+    else {
         colors[i] = v;
     }
+#endif
+}
+#endif
+#ifdef COLOR_RGBA8
+layout(set = 0, binding = 8, std430) writeonly buffer Colors { uint colors8[]; };
+
+// write_png's code of one channel, round(clamp(v, 0, 1) * 255) in f64 with ties away from zero
+// and NaN as 0, in integers: v = m 2^-s (v < 1: s >= 24), so v * 255 = M 2^-s exactly with
+// M = 255 m < 2^32, and the rounding adds the first dropped bit. (An f32 product rounds and
+// can land on a tie from either side.)
+uint unorm8(float v) {
+    uint bits = floatBitsToUint(v);
+    // Negative (sign set, -0 and negative NaNs included) or NaN: 0; 1 and above (+inf): 255.
+    if ((bits >> 31) != 0u || bits > 0x7f800000u) return 0u;
+    if (bits >= 0x3f800000u) return 255u;
+    uint e = bits >> 23;
+    // Subnormal: below 2^-126, code 0.
+    if (e == 0u) return 0u;
+    uint s = 150u - e;
+    uint m = 255u * ((bits & 0x7fffffu) | 0x800000u);
+    if (s >= 33u) return 0u;
+    if (s == 32u) return m >> 31;
+    return (m >> s) + ((m >> (s - 1u)) & 1u);
+}
+
+// The four codes, red in the low byte (write_png's byte order read as a little-endian word).
+uint pack_rgba8(vec4 c) {
+    return unorm8(c.r) | (unorm8(c.g) << 8) | (unorm8(c.b) << 16) | (unorm8(c.a) << 24);
 }
 #endif
 #if defined(LOD) && !defined(COLOR_ONLY)
@@ -111,7 +152,9 @@ void main() {
 #if defined(LOD) && !defined(COLOR_ONLY)
         grads[i] = vec4(nan);
 #endif
+#ifndef COLOR_RGBA8
         store_vec4(i, pc.background, false);
+#endif
         return;
     }
     uint r = min(words.x, pc.tri_count - 1u);
@@ -230,5 +273,9 @@ void main() {
     store_uv(i, uv);
     store_vec4(i, vec4(n, 0.0), true);
 #endif
+#ifdef COLOR_RGBA8
+    colors8[i] = pack_rgba8(c);
+#else
     store_vec4(i, c, false);
+#endif
 }

@@ -785,6 +785,19 @@ pub fn write_png(
     write_rgba8(path, width, height, bytes)
 }
 
+/// The 8-bit code [`write_png`] writes for the channel value `v` without the sRGB encoding:
+/// `round(clamp(v, 0, 1) * 255)` in f64 (ties away from zero), NaN as 0.
+pub fn unorm8_code(v: f32) -> u8 {
+    let v = if v.is_nan() { 0.0 } else { v as f64 };
+    (v.clamp(0.0, 1.0) * 255.0).round() as u8
+}
+
+/// One pixel's four [`unorm8_code`]s as the little-endian word of [`write_png`]'s RGBA bytes
+/// (red in the low byte): the packed colour of `ops::raster::Outputs::Rgba8`.
+pub fn rgba8_word(px: [f32; 4]) -> u32 {
+    u32::from_le_bytes(px.map(unorm8_code))
+}
+
 /// The image file types texmap writes, by extension: `png` (RGBA) or `jpg`/`jpeg` (RGB: JPEG
 /// has no alpha, so it is dropped). Checked before any work, so no empty file is left behind.
 pub fn check_image_output(path: &Path) -> Result<()> {

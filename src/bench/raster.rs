@@ -2,8 +2,9 @@
 //! application would draw the same scene with, in the same run. The anchor
 //! ([`crate::gpu::ops::raster_app`]) is an indexed draw from a buffer of the mesh's unique
 //! vertices, uv the only varying, the driver's `VkSampler`, RGBA8 colour and depth, and the
-//! scene's culling in the pipeline; the compute frame writes colours alone
-//! (`Outputs::Color`) and culls in its setup. Three scenes: the issue's 131k-triangle sphere
+//! scene's culling in the pipeline; the compute frame writes colours alone, packed as RGBA8
+//! codes (`Outputs::Rgba8`, the 8-bit codes a PNG of the float colours holds), and culls in its
+//! setup. Three scenes: the issue's 131k-triangle sphere
 //! (culling off, and back faces culled on both sides), a sphere of about 1M tiny triangles, and
 //! a cube of 12 large ones. Rows:
 //! - GPU only: the frame's submissions, host wall time from recording to the fence (the mesh
@@ -34,7 +35,7 @@ use crate::pair::raster::{check_driver, params_for};
 use crate::params::raster::{
     setup, setup_with_bits, Cull, Interpolation, Mapping, RasterParams, RasterTri, Scene,
 };
-use crate::texture::{Format, Texture2D};
+use crate::texture::{rgba8_word, Format, Texture2D};
 
 /// `(segments, rings, side)`: `sphere:362,182` has `362 * (2 * 182 - 2) = 131044` triangles
 /// (the issue's 131k, facets about square), drawn at 1024x1024.
@@ -96,16 +97,16 @@ fn pair(
 ) -> Result<[Stats; 4]> {
     let params = colour_params(scene);
     let tris = setup(mesh, scene)?;
-    let colour = op::prepare_with(gpu, &tris, &params, gtex, op::Outputs::Color)?;
+    let colour = op::prepare_with(gpu, &tris, &params, gtex, op::Outputs::Rgba8)?;
     let mut app = raster_app::prepare(gpu, scene, &params.sampler, gtex, params.background)?;
     app.upload(gpu, mesh)?;
     check_coverage(gpu, &tris, &params, gtex, &app, label)?;
     let whole_compute = || -> Result<f64> {
         let t = Instant::now();
         let tris = setup(mesh, scene)?;
-        let f = op::prepare_with(gpu, &tris, &params, gtex, op::Outputs::Color)?;
+        let f = op::prepare_with(gpu, &tris, &params, gtex, op::Outputs::Rgba8)?;
         f.run(gpu, gtex)?;
-        std::hint::black_box(f.read(gpu, 0.0, 0.0)?);
+        std::hint::black_box(f.read_rgba8(gpu)?);
         Ok(t.elapsed().as_secs_f64() * 1e3)
     };
     let mut whole_app = raster_app::prepare(gpu, scene, &params.sampler, gtex, params.background)?;
@@ -230,7 +231,7 @@ fn oracle_rows(
     let bits = crate::pair::raster::oracle_sub_pixel_bits(gpu);
     let tris = setup_with_bits(mesh, scene, bits)?;
     let compute = op::prepare(gpu, &tris, params, gtex)?;
-    let colour = op::prepare_with(gpu, &tris, params, gtex, op::Outputs::Color)?;
+    let colour = op::prepare_with(gpu, &tris, params, gtex, op::Outputs::Rgba8)?;
     let driver = raster_driver::prepare(gpu, &tris, params, gtex)?;
     let mut passes = Vec::new();
     let s = measure_interleaved(
@@ -250,10 +251,19 @@ fn oracle_rows(
     )?;
     // The last run of each left its frame: compare them.
     let g = compute.read(gpu, 0.0, 0.0)?;
-    let gc = colour.read(gpu, 0.0, 0.0)?;
+    // Exact: the packed codes are write_png's quantisation of the same float colours.
+    let packed = colour.read_rgba8(gpu)?;
+    let quantised: Vec<u32> = g.color.iter().map(|&c| rgba8_word(c)).collect();
+    let differ = packed
+        .iter()
+        .zip(&quantised)
+        .filter(|(a, b)| a != b)
+        .count();
     ensure!(
-        gc.color == g.color,
-        "{name}: the colour-only resolve differs from the full one"
+        packed.len() == quantised.len() && differ == 0,
+        "{name}: the packed colour-only resolve differs from the full one's quantised colours \
+         at {differ} of {} pixels",
+        quantised.len()
     );
     let d = driver.read(gpu, 0.0)?;
     let mut r = CaseResult::new();

@@ -542,6 +542,19 @@ impl Gpu {
         })
     }
 
+    /// Fills each buffer with its 32-bit value as [`fill_buffer`](Self::fill_buffer), all in
+    /// one submission (one fence wait, not one each).
+    pub fn fill_buffers(&self, fills: &[(&Buffer, u32)]) -> Result<SubmitStats, GpuError> {
+        self.submit("buffer fill", self.timestamps(), |dev, cmd| {
+            for (buf, value) in fills {
+                // SAFETY: as fill_buffer's: each buffer is live, has TRANSFER_DST usage and
+                // the size is a multiple of 4 within it; the fills' buffers are distinct
+                // regions written by transfers alone, so no barrier is needed between them.
+                unsafe { dev.cmd_fill_buffer(cmd, buf.raw, 0, buf.size() & !3, *value) }
+            }
+        })
+    }
+
     /// Reads the whole of `buf` back as `T`s (its size must be a multiple of `size_of::<T>()`).
     pub fn read_buffer<T: Pod>(&self, buf: &Buffer) -> Result<Vec<T>, GpuError> {
         let size = buf.size();

@@ -200,7 +200,7 @@ fn resolve_defines(
     sampler: &crate::params::sampler::SamplerParams,
     format: Format,
     volume: bool,
-    color_only: bool,
+    outputs: Outputs,
     lod: Option<&LodParams>,
     solid: Option<(u32, BaseNoise)>,
     bump: bool,
@@ -219,8 +219,11 @@ fn resolve_defines(
         format!("{}u", shading.interpolation),
     ));
     defines.push(("FORMAT".into(), (format as u32).to_string()));
-    if color_only {
+    if outputs != Outputs::All {
         defines.push(("COLOR_ONLY".into(), "1".into()));
+    }
+    if outputs == Outputs::Rgba8 {
+        defines.push(("COLOR_RGBA8".into(), "1".into()));
     }
     if volume {
         defines.push(("SOLID_VOLUME".into(), "1".into()));
@@ -252,14 +255,14 @@ pub(super) fn variants() -> Vec<(&'static str, Vec<(String, String)>)> {
     for pass in [0u32, 1, 2] {
         out.push(("raster", vec![("RASTER_PASS".into(), pass.to_string())]));
     }
-    for color_only in [false, true] {
-        out.extend(resolve_variants(color_only));
+    for outputs in [Outputs::All, Outputs::Color, Outputs::Rgba8] {
+        out.extend(resolve_variants(outputs));
     }
     out
 }
 
-/// [`variants`]' `raster_resolve.comp` ones, colour only or every output.
-fn resolve_variants(color_only: bool) -> Vec<(&'static str, Vec<(String, String)>)> {
+/// [`variants`]' `raster_resolve.comp` ones for one output set.
+fn resolve_variants(outputs: Outputs) -> Vec<(&'static str, Vec<(String, String)>)> {
     use crate::params::lod::{MIPMAP_LINEAR, SOURCE_EXPLICIT};
     use crate::params::noise::NoiseKind;
     let sampler = crate::params::sampler::SamplerParams::default();
@@ -275,7 +278,7 @@ fn resolve_variants(color_only: bool) -> Vec<(&'static str, Vec<(String, String)
     let mut out = Vec::new();
     let resolve = |shading, format, volume, lod, solid, bump, vc| {
         let d = resolve_defines(
-            shading, &sampler, format, volume, color_only, lod, solid, bump, vc,
+            shading, &sampler, format, volume, outputs, lod, solid, bump, vc,
         );
         ("raster_resolve", d)
     };
@@ -565,6 +568,12 @@ pub enum Outputs {
     /// the benchmark's match for the driver's lean pipeline. [`Prepared::read`] leaves ids,
     /// depth, uv and normals empty.
     Color,
+    /// Colours alone as [`Outputs::Color`], each pixel one word of 8-bit codes
+    /// ([`crate::texture::rgba8_word`]: what [`crate::texture::write_png`] writes without the
+    /// sRGB encoding), uncovered pixels filled with the background's word before the resolve.
+    /// Read with [`Prepared::read_rgba8`]; [`Prepared::read`] leaves the colours empty too.
+    /// No wireframe (its pass writes float colours).
+    Rgba8,
 }
 
 /// Side of the sub-tiles a large box is split into (`SUB` in `raster.comp`): one invocation
@@ -839,7 +848,10 @@ fn frame_buffers(
         out("raster depth", 4)?,
         out("raster uv", 8)?,
         out("raster normals", 16)?,
-        gpu.create_buffer(&BufferDesc::storage("raster colours", pixels * 16))?,
+        gpu.create_buffer(&BufferDesc::storage(
+            "raster colours",
+            pixels * if outputs == Outputs::Rgba8 { 4 } else { 16 },
+        ))?,
     ];
     let mut grads = None;
     if lod && outputs == Outputs::All {
@@ -858,6 +870,13 @@ pub fn prepare_with(
     outputs: Outputs,
 ) -> OpResult<Prepared> {
     let pixels = check_frame(gpu, tris, params)?;
+    if outputs == Outputs::Rgba8 && params.wire != 0 {
+        return Err(OpError::params(
+            "raster",
+            "the packed RGBA8 output takes no wireframe (its pass writes float colours); \
+             render the float colours (Outputs::Color)",
+        ));
+    }
     let mut p = *params;
     p.tri_count = tris.len() as u32;
     p.tex_w = tex.size[0];
@@ -890,7 +909,7 @@ pub fn prepare_with(
         &params.sampler,
         tex.format,
         tex.volume,
-        outputs == Outputs::Color,
+        outputs,
         tex.lod.as_ref(),
         tex.solid.as_ref().map(|s| (s.kind, s.base)),
         tex.bump.is_some(),
@@ -923,8 +942,16 @@ impl Prepared {
     pub fn run(&self, gpu: &Gpu, tex: &RasterTexture) -> OpResult<(f64, f64)> {
         let ms =
             |s: crate::gpu::SubmitStats| s.gpu_ns.map_or(s.wall.as_secs_f64() * 1e3, |n| n * 1e-6);
-        // Every key u64::MAX (EMPTY).
-        let clear_ms = ms(gpu.fill_buffer(&self.vis, u32::MAX)?);
+        // Every key u64::MAX (EMPTY); a packed frame's colours the background's word, which
+        // the resolve leaves at uncovered pixels (one transfer, no per-lane stores).
+        let mut fills = vec![(&self.vis, u32::MAX)];
+        if self.outputs == Outputs::Rgba8 {
+            fills.push((
+                &self.outs[4],
+                crate::texture::rgba8_word(self.params.background),
+            ));
+        }
+        let clear_ms = ms(gpu.fill_buffers(&fills)?);
         let mut raster_ms = clear_ms;
         if let Some(groups) = self.raster_groups {
             // One 64-bit atomic pass, or (no 64-bit buffer atomics) the depth pass then the
@@ -1013,7 +1040,11 @@ impl Prepared {
         let mut depth: Vec<f32> = written(gpu, &self.outs[1], all)?;
         let mut uv: Vec<[f32; 2]> = written(gpu, &self.outs[2], all)?;
         let mut normal: Vec<[f32; 4]> = written(gpu, &self.outs[3], all)?;
-        let mut color: Vec<[f32; 4]> = gpu.read_buffer(&self.outs[4])?;
+        let mut color: Vec<[f32; 4]> = if self.outputs == Outputs::Rgba8 {
+            Vec::new()
+        } else {
+            gpu.read_buffer(&self.outs[4])?
+        };
         let mut vis: Vec<u64> = gpu.read_buffer(&self.vis)?;
         let mut grad: Vec<[f32; 4]> = match &self.grads {
             Some(g) => gpu.read_buffer(g)?,
@@ -1037,6 +1068,26 @@ impl Prepared {
             raster_ms,
             resolve_ms,
         })
+    }
+}
+
+impl Prepared {
+    /// Reads an [`Outputs::Rgba8`] frame's packed colours back, one word per pixel (red in the
+    /// low byte); refuses another frame's.
+    pub fn read_rgba8(&self, gpu: &Gpu) -> OpResult<Vec<u32>> {
+        if self.outputs != Outputs::Rgba8 {
+            return Err(OpError::params(
+                "raster",
+                format!(
+                    "read_rgba8 of a frame prepared with {:?} outputs, not Rgba8",
+                    self.outputs
+                ),
+            ));
+        }
+        let n = self.params.width as usize * self.params.height as usize;
+        let mut words: Vec<u32> = gpu.read_buffer(&self.outs[4])?;
+        words.truncate(n);
+        Ok(words)
     }
 }
 
