@@ -93,28 +93,29 @@ void store_vec4(uint i, vec4 v, bool normal) {
 #ifdef COLOR_RGBA8
 layout(set = 0, binding = 8, std430) writeonly buffer Colors { uint colors8[]; };
 
-// write_png's code of one channel, round(clamp(v, 0, 1) * 255) in f64 with ties away from zero
-// and NaN as 0, in integers: v = m 2^-s (v < 1: s >= 24), so v * 255 = M 2^-s exactly with
-// M = 255 m < 2^32, and the rounding adds the first dropped bit. (An f32 product rounds and
-// can land on a tie from either side.)
-uint unorm8(float v) {
-    uint bits = floatBitsToUint(v);
-    // Negative (sign set, -0 and negative NaNs included) or NaN: 0; 1 and above (+inf): 255.
-    if ((bits >> 31) != 0u || bits > 0x7f800000u) return 0u;
-    if (bits >= 0x3f800000u) return 255u;
-    uint e = bits >> 23;
-    // Subnormal: below 2^-126, code 0.
-    if (e == 0u) return 0u;
-    uint s = 150u - e;
-    uint m = 255u * ((bits & 0x7fffffu) | 0x800000u);
-    if (s >= 33u) return 0u;
-    if (s == 32u) return m >> 31;
-    return (m >> s) + ((m >> (s - 1u)) & 1u);
+// write_png's codes, round(clamp(v, 0, 1) * 255) in f64 with ties away from zero and NaN as 0,
+// exactly in f32 (an f32 product rounds, and can land on a tie from either side): v splits
+// into h, its 12 leading bits, and l = v - h, so A = 255 h and B = 255 l are exact (20 bits
+// each) and v * 255 = A + B; f = A + 0.5 is exact wherever a tie is near (A >= 0.25: 21 bits),
+// and the code is floor(f) plus one where B reaches the next integer: B >= floor(f) + 1 - f,
+// an exact difference (Sterbenz). `precise`: no reassociation of any step.
+uvec4 unorm8(vec4 c) {
+    precise vec4 v = clamp(c, 0.0, 1.0);
+    precise vec4 h = uintBitsToFloat(floatBitsToUint(v) & 0xfffff000u);
+    precise vec4 l = v - h;
+    precise vec4 a = h * 255.0;
+    precise vec4 b = l * 255.0;
+    precise vec4 f = a + 0.5;
+    precise vec4 t = floor(f);
+    precise vec4 d = (t + 1.0) - f;
+    uvec4 code = uvec4(t) + uvec4(greaterThanEqual(b, d));
+    return mix(code, uvec4(0u), isnan(c));
 }
 
 // The four codes, red in the low byte (write_png's byte order read as a little-endian word).
 uint pack_rgba8(vec4 c) {
-    return unorm8(c.r) | (unorm8(c.g) << 8) | (unorm8(c.b) << 16) | (unorm8(c.a) << 24);
+    uvec4 k = unorm8(c);
+    return k.r | (k.g << 8) | (k.b << 16) | (k.a << 24);
 }
 #endif
 #if defined(LOD) && !defined(COLOR_ONLY)
