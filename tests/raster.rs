@@ -964,3 +964,143 @@ fn driver_view_scale_holds_every_vertex_and_is_at_least_two() {
     assert_eq!(raster_driver::view_scale(64, 64, &[t], 4096), 4096);
     assert_eq!(raster_driver::view_scale(16384, 64, &[t], 4096), 16384);
 }
+
+/// A 32x32 float texture of the 8-bit quantisation's ties: each `(2k + 1) / 510` rounded to f32
+/// and its two f32 neighbours, where an f32 product `v * 255` can round onto the tie from
+/// either side, and values beyond [0, 1].
+fn tie_texture() -> texmap::texture::Texture2D {
+    use texmap::texture::{Format, Texture2D};
+    let mut values = vec![-0.25f32, -0.0, 0.0, 1.0, 1.5, f32::MIN_POSITIVE, 1e-30];
+    for k in 0..255u32 {
+        let t = ((2 * k + 1) as f64 / 510.0) as f32;
+        values.extend([
+            f32::from_bits(t.to_bits() - 1),
+            t,
+            f32::from_bits(t.to_bits() + 1),
+        ]);
+    }
+    let data: Vec<u8> = (0..32 * 32 * 4)
+        .flat_map(|i| values[(i * 7) % values.len()].to_le_bytes())
+        .collect();
+    Texture2D::new(32, 32, Format::Rgba32f, data).unwrap()
+}
+
+#[test]
+fn packed_rgba8_frame_is_the_quantised_float_frame() {
+    // Outputs::Rgba8 packs each colour as write_png's 8-bit codes of the same float colour
+    // (exact: integer codes, no tolerance), uncovered pixels the background's (filled before
+    // the resolve): the sphere lit and unlit, the cube, a plane across levels, an sRGB
+    // texture's linear colours, and float textures beyond [0, 1] and on the ties.
+    use texmap::gpu::ops::raster::upload_texture_lod;
+    use texmap::params::sampler::FILTER_NEAREST;
+    use texmap::texture::{rgba8_word, Format, Texture2D};
+    let gpu = common::gpu();
+    let scene = Scene::new(96, 80);
+    let sphere = texmap::mesh::Mesh::sphere(24, 12).unwrap();
+    let cube = texmap::mesh::Mesh::cube();
+    let plane = texmap::mesh::Mesh::plane();
+    let grid = Texture2D::procedural("uv-grid", Format::Rgba8).unwrap();
+    let lod = texmap::cases::raster::render_lod(
+        [grid.width, grid.height],
+        texmap::params::lod::Mipmap::Linear,
+        4,
+    );
+    let chain = texmap::reference::lod::chain(&grid, lod.levels).unwrap();
+    let plain = upload_texture(gpu, &grid).unwrap();
+    let mipped = upload_texture_lod(gpu, &chain, &lod).unwrap();
+    let srgb = upload_texture(gpu, &grid.convert(Format::Rgba8Srgb).unwrap()).unwrap();
+    let random =
+        upload_texture(gpu, &Texture2D::random(64, 64, Format::Rgba32f, 5).unwrap()).unwrap();
+    let ties = upload_texture(gpu, &tie_texture()).unwrap();
+    let mut near_ties = 0usize;
+    for (what, mesh, mapping, light, gtex, nearest) in [
+        ("sphere unlit", &sphere, Mapping::Uv, 0, &plain, false),
+        ("sphere lit", &sphere, Mapping::Sphere, 1, &plain, false),
+        ("cube lit", &cube, Mapping::Uv, 1, &plain, false),
+        (
+            "plane across levels",
+            &plane,
+            Mapping::Uv,
+            1,
+            &mipped,
+            false,
+        ),
+        (
+            "sphere, sRGB texture",
+            &sphere,
+            Mapping::Uv,
+            1,
+            &srgb,
+            false,
+        ),
+        (
+            "sphere, float texture",
+            &sphere,
+            Mapping::Uv,
+            0,
+            &random,
+            true,
+        ),
+        ("cube, the ties", &cube, Mapping::Uv, 0, &ties, true),
+    ] {
+        // The plane (z = 0) seen obliquely from in front, so the levels vary across it.
+        let mut scene = scene;
+        if std::ptr::eq(mesh, &plane) {
+            scene.eye = [0.0, -2.5, 1.2];
+        }
+        let tris = setup(mesh, &scene).unwrap();
+        let mut p = params_for(&scene, mapping, Interpolation::Perspective);
+        p.light = light;
+        p.background = [0.25, 0.5019608, 1.5, f32::NAN];
+        if nearest {
+            p.sampler.filter = FILTER_NEAREST;
+        }
+        let all = render(gpu, &tris, &p, gtex).unwrap();
+        let covered = all.ids.iter().filter(|&&id| id != 0).count();
+        assert!(covered > 100, "{what}: {covered} pixels covered");
+        let c = prepare_with(gpu, &tris, &p, gtex, Outputs::Rgba8).unwrap();
+        let (a, b) = c.run(gpu, gtex).unwrap();
+        assert!(c.read(gpu, a, b).unwrap().color.is_empty());
+        let packed = c.read_rgba8(gpu).unwrap();
+        let quantised: Vec<u32> = all.color.iter().map(|&px| rgba8_word(px)).collect();
+        let differ = packed
+            .iter()
+            .zip(&quantised)
+            .filter(|(a, b)| a != b)
+            .count();
+        assert!(
+            packed.len() == quantised.len() && differ == 0,
+            "{what}: {differ} of {} pixels differ",
+            quantised.len()
+        );
+        // Where the frame is on the ties, an f32 product's rounding would differ: the check
+        // above can fail.
+        if what == "cube, the ties" {
+            near_ties = all
+                .color
+                .iter()
+                .flatten()
+                .filter(|&&v| {
+                    let naive = (v.clamp(0.0, 1.0) * 255.0 + 0.5).floor() as u32;
+                    naive != texmap::texture::unorm8_code(v) as u32
+                })
+                .count();
+        }
+    }
+    assert!(
+        near_ties > 0,
+        "no tie in the frame the f32 product rounds wrongly"
+    );
+    // The wireframe's pass writes float colours, and a float frame has no packed words.
+    let tris = setup(&sphere, &scene).unwrap();
+    let mut p = params_for(&scene, Mapping::Uv, Interpolation::Perspective);
+    p.wire = 1;
+    assert!(matches!(
+        prepare_with(gpu, &tris, &p, &plain, Outputs::Rgba8),
+        Err(OpError::Invalid { .. })
+    ));
+    p.wire = 0;
+    let c = prepare_with(gpu, &tris, &p, &plain, Outputs::Color).unwrap();
+    assert!(matches!(c.read_rgba8(gpu), Err(OpError::Invalid { .. })));
+    common::assert_no_validation_errors(gpu);
+}
