@@ -11,6 +11,10 @@
 // colour is written, and the normal read only for the light. With BUMP (common/bump.glsl) a
 // height or normal map perturbs the normal, which is what the normal output holds. With
 // VERTEX_COLOR the sample is multiplied by the interpolated vertex colour (glTF COLOR_0).
+// With COLOR_RGBA8 as well (ops::raster::Outputs::Rgba8) the colour is stored as one packed
+// word of 8-bit codes, write_png's (src/texture.rs) exactly, and uncovered pixels are left as
+// they are: the host filled the buffer with the background's word (one store per pixel, not
+// four, each a loop over the lanes on lavapipe).
 #extension GL_GOOGLE_include_directive : require
 #extension GL_EXT_samplerless_texture_functions : require
 #extension GL_EXT_control_flow_attributes : require
@@ -43,7 +47,9 @@ layout(set = 0, binding = 5, std430) writeonly buffer Depth { float depths[]; };
 // a loop over the SIMD lanes on lavapipe, as the records' loads (common/raster.glsl).
 layout(set = 0, binding = 6, std430) writeonly buffer Uvs { uint64_t uvs[]; };
 layout(set = 0, binding = 7, std430) writeonly buffer Normals { uint64_t normals[]; };
+#ifndef COLOR_RGBA8
 layout(set = 0, binding = 8, std430) writeonly buffer Colors { uint64_t colors[]; };
+#endif
 
 void store_uv(uint i, vec2 v) {
     uvs[i] = packUint2x32(floatBitsToUint(v));
@@ -54,15 +60,20 @@ void store_vec4(uint i, vec4 v, bool normal) {
     if (normal) {
         normals[2u * i] = lo;
         normals[2u * i + 1u] = hi;
-    } else {
+    }
+#ifndef COLOR_RGBA8
+    else {
         colors[2u * i] = lo;
         colors[2u * i + 1u] = hi;
     }
+#endif
 }
 #else
 layout(set = 0, binding = 6, std430) writeonly buffer Uvs { vec2 uvs[]; };
 layout(set = 0, binding = 7, std430) writeonly buffer Normals { vec4 normals[]; };
+#ifndef COLOR_RGBA8
 layout(set = 0, binding = 8, std430) writeonly buffer Colors { vec4 colors[]; };
+#endif
 
 void store_uv(uint i, vec2 v) {
     uvs[i] = v;
@@ -71,9 +82,40 @@ void store_uv(uint i, vec2 v) {
 void store_vec4(uint i, vec4 v, bool normal) {
     if (normal) {
         normals[i] = v;
-    } else {
+    }
+#ifndef COLOR_RGBA8
+    else {
         colors[i] = v;
     }
+#endif
+}
+#endif
+#ifdef COLOR_RGBA8
+layout(set = 0, binding = 8, std430) writeonly buffer Colors { uint colors8[]; };
+
+// write_png's codes, round(clamp(v, 0, 1) * 255) in f64 with ties away from zero and NaN as 0,
+// exactly in f32 (an f32 product rounds, and can land on a tie from either side): v splits
+// into h, its 12 leading bits, and l = v - h, so A = 255 h and B = 255 l are exact (20 bits
+// each) and v * 255 = A + B; f = A + 0.5 is exact wherever a tie is near (A >= 0.25: 21 bits),
+// and the code is floor(f) plus one where B reaches the next integer: B >= floor(f) + 1 - f,
+// an exact difference (Sterbenz). `precise`: no reassociation of any step.
+uvec4 unorm8(vec4 c) {
+    precise vec4 v = clamp(c, 0.0, 1.0);
+    precise vec4 h = uintBitsToFloat(floatBitsToUint(v) & 0xfffff000u);
+    precise vec4 l = v - h;
+    precise vec4 a = h * 255.0;
+    precise vec4 b = l * 255.0;
+    precise vec4 f = a + 0.5;
+    precise vec4 t = floor(f);
+    precise vec4 d = (t + 1.0) - f;
+    uvec4 code = uvec4(t) + uvec4(greaterThanEqual(b, d));
+    return mix(code, uvec4(0u), isnan(c));
+}
+
+// The four codes, red in the low byte (write_png's byte order read as a little-endian word).
+uint pack_rgba8(vec4 c) {
+    uvec4 k = unorm8(c);
+    return k.r | (k.g << 8) | (k.b << 16) | (k.a << 24);
 }
 #endif
 #if defined(LOD) && !defined(COLOR_ONLY)
@@ -111,7 +153,9 @@ void main() {
 #if defined(LOD) && !defined(COLOR_ONLY)
         grads[i] = vec4(nan);
 #endif
+#ifndef COLOR_RGBA8
         store_vec4(i, pc.background, false);
+#endif
         return;
     }
     uint r = min(words.x, pc.tri_count - 1u);
@@ -230,5 +274,9 @@ void main() {
     store_uv(i, uv);
     store_vec4(i, vec4(n, 0.0), true);
 #endif
+#ifdef COLOR_RGBA8
+    colors8[i] = pack_rgba8(c);
+#else
     store_vec4(i, c, false);
+#endif
 }
