@@ -611,9 +611,18 @@ fn misses(t: &RasterTri, [x0, y0, x1, y1]: [u32; 4]) -> bool {
 /// sub-tiles of `RASTER_SUB` that the triangle may cover (the record word flagged `SUB_FLAG`),
 /// consecutive so that neighbouring lanes walk alike. With `split` false no box is split (the
 /// list of whole tiles; see [`splits`]).
-fn for_each_work_with(tris: &[RasterTri], split: bool, mut f: impl FnMut(u32, u32)) {
+fn for_each_work_with(tris: &[RasterTri], split: bool, f: impl FnMut(u32, u32)) {
+    walk_work(tris.iter().enumerate(), split, f)
+}
+
+/// [`for_each_work_with`] over the records `tris` yields with their indices.
+fn walk_work<'a>(
+    tris: impl Iterator<Item = (usize, &'a RasterTri)>,
+    split: bool,
+    mut f: impl FnMut(u32, u32),
+) {
     let per = RASTER_TILE / RASTER_SUB;
-    for (r, t) in tris.iter().enumerate() {
+    for (r, t) in tris {
         let [bx0, by0, bx1, by1] = t.bbox.map(|c| c.max(0) as u32);
         if bx1 < bx0 || by1 < by0 {
             continue;
@@ -664,9 +673,17 @@ const MAX_SPLIT_EXTRA: u64 = 1 << 22;
 /// Whether the list splits large boxes into sub-tiles: where that adds at most
 /// [`MAX_SPLIT_EXTRA`] entries. Either list gives the same keys (the same covered pixels).
 fn splits(tris: &[RasterTri]) -> bool {
+    // Only a box over SPLIT_PIXELS can have a tile over it: the other records' entries are the
+    // same in both lists, so only the large ones are walked (a mesh of small triangles, none).
+    let large = || {
+        tris.iter().enumerate().filter(|(_, t)| {
+            let [x0, y0, x1, y1] = t.bbox.map(|c| c.max(0) as u64);
+            x1 >= x0 && y1 >= y0 && (x1 - x0 + 1) * (y1 - y0 + 1) > SPLIT_PIXELS as u64
+        })
+    };
     let (mut whole, mut split) = (0u64, 0u64);
-    for_each_work_with(tris, false, |_, _| whole += 1);
-    for_each_work_with(tris, true, |_, _| split += 1);
+    walk_work(large(), false, |_, _| whole += 1);
+    walk_work(large(), true, |_, _| split += 1);
     split <= whole + MAX_SPLIT_EXTRA
 }
 
