@@ -163,7 +163,7 @@ fn texel_unorm8(format: Format, data: &[u8], index: usize) -> Option<[u32; 4]> {
 /// Encodes linear RGBA values into `format`'s bytes (8-bit formats round to nearest, sRGB
 /// encodes the colour channels; channels a format lacks are dropped).
 fn encode_texel(format: Format, rgba: [f64; 4], out: &mut Vec<u8>) {
-    let unorm = |v: f64| (v.clamp(0.0, 1.0) * 255.0).round() as u8;
+    let unorm = unorm8_of;
     match format {
         Format::Rgba8 => out.extend(rgba.map(unorm)),
         Format::Rgba8Srgb => {
@@ -773,13 +773,12 @@ pub fn write_png(
     let mut bytes = Vec::with_capacity(rgba.len() * 4);
     for px in rgba {
         for (c, &v) in px.iter().enumerate() {
-            let v = if v.is_nan() { 0.0 } else { v as f64 };
-            let v = if srgb_encode && c < 3 {
-                linear_to_srgb(v)
+            bytes.push(if srgb_encode && c < 3 {
+                let v = if v.is_nan() { 0.0 } else { v as f64 };
+                unorm8_of(linear_to_srgb(v))
             } else {
-                v
-            };
-            bytes.push((v.clamp(0.0, 1.0) * 255.0).round() as u8);
+                unorm8_code(v)
+            });
         }
     }
     write_rgba8(path, width, height, bytes)
@@ -788,7 +787,11 @@ pub fn write_png(
 /// The 8-bit code [`write_png`] writes for the channel value `v` without the sRGB encoding:
 /// `round(clamp(v, 0, 1) * 255)` in f64 (ties away from zero), NaN as 0.
 pub fn unorm8_code(v: f32) -> u8 {
-    let v = if v.is_nan() { 0.0 } else { v as f64 };
+    unorm8_of(if v.is_nan() { 0.0 } else { v as f64 })
+}
+
+/// `round(clamp(v, 0, 1) * 255)`, ties away from zero.
+fn unorm8_of(v: f64) -> u8 {
     (v.clamp(0.0, 1.0) * 255.0).round() as u8
 }
 

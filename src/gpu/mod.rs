@@ -534,12 +534,7 @@ impl Gpu {
     /// Fills `buf` with the 32-bit `value` (`vkCmdFillBuffer`, no staging copy), its whole size
     /// rounded down to 4 bytes; the GPU time when [`timestamps`](Self::timestamps) is on.
     pub fn fill_buffer(&self, buf: &Buffer, value: u32) -> Result<SubmitStats, GpuError> {
-        let size = buf.size() & !3;
-        self.submit("buffer fill", self.timestamps(), |dev, cmd| {
-            // SAFETY: the buffer is live, has TRANSFER_DST usage (every buffer does) and `size`
-            // is a multiple of 4 within it.
-            unsafe { dev.cmd_fill_buffer(cmd, buf.raw, 0, size, value) }
-        })
+        self.fill_buffers(&[(buf, value)])
     }
 
     /// Fills each buffer with its 32-bit value as [`fill_buffer`](Self::fill_buffer), all in
@@ -547,9 +542,10 @@ impl Gpu {
     pub fn fill_buffers(&self, fills: &[(&Buffer, u32)]) -> Result<SubmitStats, GpuError> {
         self.submit("buffer fill", self.timestamps(), |dev, cmd| {
             for (buf, value) in fills {
-                // SAFETY: as fill_buffer's: each buffer is live, has TRANSFER_DST usage and
-                // the size is a multiple of 4 within it; the fills' buffers are distinct
-                // regions written by transfers alone, so no barrier is needed between them.
+                // SAFETY: each buffer is live, has TRANSFER_DST usage (every buffer does) and
+                // the size is rounded down to a multiple of 4 within it; the fills' buffers are
+                // distinct regions written by transfers alone, so no barrier is needed between
+                // them.
                 unsafe { dev.cmd_fill_buffer(cmd, buf.raw, 0, buf.size() & !3, *value) }
             }
         })

@@ -1106,9 +1106,7 @@ impl Prepared {
             resolve_ms,
         })
     }
-}
 
-impl Prepared {
     /// Reads an [`Outputs::Rgba8`] frame's packed colours back, one word per pixel (red in the
     /// low byte); refuses another frame's.
     pub fn read_rgba8(&self, gpu: &Gpu) -> OpResult<Vec<u32>> {
