@@ -18,10 +18,10 @@
 
 use std::path::{Path, PathBuf};
 
-use texmap::cases::raster::params_for;
 use texmap::compare::{compare, write_evidence, Field, Tolerance};
 use texmap::gpu::ops::raster::{render, upload_texture};
 use texmap::gpu::{Gpu, GpuOptions};
+use texmap::pair::raster::params_for;
 use texmap::params::raster::{setup, Interpolation, Mapping, Scene};
 use texmap::reference::raster::{resolve_with, visibility, Shading};
 use texmap::scene::SceneFile;

@@ -10,10 +10,10 @@ mod common;
 use std::path::Path;
 
 use common::{output_text, texmap};
-use texmap::cases::bump::{run_bump, setup_bump};
-use texmap::cases::raster::params_for;
 use texmap::gpu::ops::raster::{render, upload_texture};
 use texmap::mesh::Mesh;
+use texmap::pair::bump::{run_bump, setup_bump};
+use texmap::pair::raster::params_for;
 use texmap::params::bump::{Bump, BumpKind};
 use texmap::params::raster::{Interpolation, Mapping, RasterParams, Scene};
 use texmap::texture::{Format, Texture2D};

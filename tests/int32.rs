@@ -304,8 +304,8 @@ fn the_wide_mip_sums_in_32_bit_words_equal_the_reference() {
 /// output) and their raw visibility keys: the same bytes from both variants and the reference.
 #[test]
 fn raster_frames_are_the_same_bytes_in_both_variants() {
-    use texmap::cases::raster::params_for;
     use texmap::mesh::Mesh;
+    use texmap::pair::raster::params_for;
     use texmap::params::raster::{setup, Interpolation, Mapping, Scene};
     use texmap::texture::{Format, Texture2D};
     let tex = Texture2D::procedural("uv-grid:64x32", Format::Rgba8).unwrap();
@@ -365,8 +365,8 @@ fn raster_frames_are_the_same_bytes_in_both_variants() {
 /// reference does.
 #[test]
 fn depth_ties_go_to_the_lower_record_in_both_variants() {
-    use texmap::cases::raster::params_for;
     use texmap::mesh::Mesh;
+    use texmap::pair::raster::params_for;
     use texmap::params::raster::{setup, Interpolation, Mapping, Scene};
     use texmap::texture::{Format, Texture2D};
     let tex = Texture2D::procedural("uv-grid:64x32", Format::Rgba8).unwrap();

@@ -4,12 +4,13 @@
 
 mod common;
 
-use texmap::cases::raster::{check_driver, params_for, tiling, white};
+use texmap::cases::raster::tiling;
 use texmap::cases::CaseResult;
 use texmap::compare::{compare, DriverPolicy, Field, Tolerance};
 use texmap::gpu::ops::raster::{prepare_with, render, upload_texture, Outputs};
 use texmap::gpu::ops::raster_driver;
 use texmap::gpu::ops::OpError;
+use texmap::pair::raster::{check_driver, params_for, white};
 use texmap::params::raster::{setup, Interpolation, Mapping, Projection, RasterTri, Scene};
 use texmap::reference::raster::{coverage_counts, key, EMPTY};
 
@@ -140,7 +141,7 @@ fn colour_only_resolve_writes_the_same_colours() {
     let tris = setup(&mesh, &scene).unwrap();
     let tex =
         texmap::texture::Texture2D::procedural("uv-grid", texmap::texture::Format::Rgba8).unwrap();
-    let lod = texmap::cases::raster::render_lod(
+    let lod = texmap::pair::raster::render_lod(
         [tex.width, tex.height],
         texmap::params::lod::Mipmap::Linear,
         4,
@@ -188,8 +189,8 @@ fn driver_refuses_the_wireframe_with_its_typed_error() {
 /// the typed error naming the mode.
 #[test]
 fn driver_refuses_lod_modes_with_its_typed_error() {
-    use texmap::cases::raster::render_lod;
     use texmap::gpu::ops::raster::upload_texture_lod;
+    use texmap::pair::raster::render_lod;
     use texmap::params::lod::Mipmap;
     use texmap::texture::{Format, Texture2D};
     let gpu = common::gpu();
@@ -491,8 +492,8 @@ fn an_affine_driver_fails_the_driver_uv_check() {
 /// are far tighter than the textures' change).
 #[test]
 fn solid_textures_pass_and_a_shifted_coordinate_fails() {
-    use texmap::cases::raster::run_scene_with;
     use texmap::mesh::Mesh;
+    use texmap::pair::raster::run_scene_with;
     use texmap::params::raster::SolidNoise;
     use texmap::reference::noise::NoiseTables;
     use texmap::reference::raster::Shading;
@@ -599,8 +600,8 @@ fn render_solid_textures_compare() {
 /// a coarse sphere (the chain rule through atan; pairs across phi's seam skipped).
 #[test]
 fn reference_gradients_match_central_differences() {
-    use texmap::cases::raster::receding_plane;
     use texmap::mesh::Mesh;
+    use texmap::pair::raster::receding_plane;
     use texmap::reference::raster::{coord_grads, resolve, visibility};
     let sphere = {
         let scene = Scene::new(96, 96);
@@ -655,7 +656,7 @@ fn reference_gradients_match_central_differences() {
 /// shaders (the registry case).
 #[test]
 fn a_gradient_off_by_a_factor_is_caught() {
-    use texmap::cases::raster::{receding_plane, render_lod, run_scene_lod};
+    use texmap::pair::raster::{receding_plane, render_lod, run_scene_lod};
     use texmap::params::lod::Mipmap;
     use texmap::texture::{Format, Texture2D};
     let (mutant, dir) = mutant_gpu(
@@ -1000,7 +1001,7 @@ fn packed_rgba8_frame_is_the_quantised_float_frame() {
     let cube = texmap::mesh::Mesh::cube();
     let plane = texmap::mesh::Mesh::plane();
     let grid = Texture2D::procedural("uv-grid", Format::Rgba8).unwrap();
-    let lod = texmap::cases::raster::render_lod(
+    let lod = texmap::pair::raster::render_lod(
         [grid.width, grid.height],
         texmap::params::lod::Mipmap::Linear,
         4,

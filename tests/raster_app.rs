@@ -5,11 +5,11 @@
 
 mod common;
 
-use texmap::cases::raster::params_for;
 use texmap::gpu::ops::raster::{render, upload_texture};
 use texmap::gpu::ops::raster_app::{coverage_differences, differences, prepare};
 use texmap::gpu::ops::OpError;
 use texmap::mesh::Mesh;
+use texmap::pair::raster::params_for;
 use texmap::params::raster::{setup, Cull, Interpolation, Mapping, Projection, Scene};
 use texmap::params::sampler::ORIGIN_UPPER_LEFT;
 use texmap::texture::{Format, Texture2D};

@@ -336,7 +336,7 @@ fn the_driver_refuses_colour_0_by_name() {
 /// sampler's, the vertex colour's and the Lambert factor's bounds together) fails.
 #[test]
 fn the_colour_bound_can_fail() {
-    use texmap::cases::raster::{check_frame_colors, params_for};
+    use texmap::pair::raster::{check_frame_colors, params_for};
     use texmap::params::raster::{setup, Interpolation, Mapping, Scene};
     use texmap::reference::raster::{self as cpu, Shading};
     let mesh = texmap::mesh::Mesh::plane();

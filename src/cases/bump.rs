@@ -9,7 +9,7 @@ use anyhow::Result;
 use crate::compare::{Field, Tolerance};
 use crate::gpu::ops::raster as op;
 use crate::mesh::Mesh;
-pub use crate::pair::bump::{check_normals, run_bump, setup_bump};
+use crate::pair::bump::{run_bump, setup_bump};
 use crate::params::bump::Bump;
 use crate::params::raster::{RasterParams, Scene};
 use crate::texture::Texture2D;

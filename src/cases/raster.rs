@@ -21,11 +21,9 @@ use crate::reference::raster::{self as cpu, Frame, Shading};
 use crate::reference::sampler::F32_U as U;
 use crate::texture::{Format, Rng, Texture2D};
 
-// The runs and checks are the pair's; re-exported at the paths tests and examples name.
-pub use crate::pair::raster::{
-    check_driver, check_frame, check_frame_bump, check_frame_colors, check_frame_with,
-    far_plane_pixels, lod_chain, oracle_sub_pixel_bits, params_for, receding_plane, render_lod,
-    run_scene, run_scene_driver, run_scene_lod, run_scene_with, upload_shading, white, DriverDiff,
+use crate::pair::raster::{
+    params_for, receding_plane, render_lod, run_scene, run_scene_driver, run_scene_lod,
+    run_scene_with, white,
 };
 
 /// A mesh of screen-space triangles (positions in pixels, `z` the depth), uv from position.

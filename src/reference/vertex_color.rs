@@ -2,7 +2,7 @@
 //! the frame's sample times the pixel's interpolated vertex colour, then the Lambert factor of
 //! its (possibly bump-perturbed) normal, in the shader's order, in f64. [`color_bound`] bounds
 //! the GPU's f32 vertex colour around this one; the colour check
-//! ([`crate::cases::raster::check_frame_colors`]) carries it through the product.
+//! ([`crate::pair::raster::check_frame_colors`]) carries it through the product.
 
 use anyhow::Result;
 
