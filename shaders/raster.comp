@@ -16,6 +16,7 @@
 // stored one: min(depth), then the least record at that depth, which is the u64 minimum.
 // RASTER_PASS 0 is the single 64-bit pass.
 #extension GL_GOOGLE_include_directive : require
+#extension GL_EXT_control_flow_attributes : require
 #define RASTER_EDGES
 #define TRI_PAIRS
 
@@ -50,18 +51,10 @@ layout(set = 0, binding = 2, std430) readonly buffer Work { uvec2 work[]; };
 #define SUB 16
 #define SUB_FLAG 0x80000000u
 
-// A covered centre (px, py) of record r: the depth from the record's plane zp in precise f32
-// steps (dy computed once per row, ax the first vertex's x), then this pass's atomic.
+// A covered centre (px, py) of record r (cover, below): its depth, then this pass's atomic.
 void fragment(uint r, int px, int py, int ax, float dy, vec3 zp) {
-    float z0 = zp.x, zx = zp.y, zy = zp.z;
-    // Below 2^24: exact in int, and the same float as the 64-bit difference.
-    precise float dx = float(px * ONE + ONE / 2 - ax);
-    precise float z = (z0 + zx * dx) + zy * dy;
-    // Also maps NaN and -0.0 to +0.0, so the key's bits order as depths do.
-    z = z > 0.0 ? min(z, 1.0) : 0.0;
-    // The far plane: depth 1.0 fails the depth test, as the driver's LESS against its 1.0 clear
-    // (RasterTri::drawn_depth).
-    if (z >= 1.0) return;
+    float z;
+    if (!fragment_depth(px, ax, dy, zp, z)) return;
     uint pixel = uint(py) * pc.width + uint(px);
 #if RASTER_PASS == 0
     uint64_t key = (uint64_t(floatBitsToUint(z)) << 32) | uint64_t(r);
@@ -76,6 +69,40 @@ void fragment(uint r, int px, int py, int ax, float dy, vec3 zp) {
 #endif
 }
 
+#if INT64
+// The covered columns of a row, exactly: edge c is E(k) = e[c] + k s[c] at column x0 + k (bias
+// included), covered where E(k) > 0. An f32 quotient finds each bound within one column (its
+// error is below half a column wherever the bound lies within 2^20 columns; beyond that the
+// clamp keeps it outside the row), and exact i64 tests at the bound and its neighbour settle
+// it: the same columns the per-pixel test covers. Returns (lo, hi), empty where lo > hi.
+ivec2 row_span(i64vec3 e, i64vec3 s, int last) {
+    int lo = 0, hi = last;
+    [[unroll]] for (int c = 0; c < 3; ++c) {
+        int64_t ec = e[c], sc = s[c];
+        if (sc == 0l) {
+            if (ec <= 0l) hi = -1;
+            continue;
+        }
+        // The root of E: k = -e / s, clamped to columns where the f32 error stays below one.
+        float q = clamp(float(-ec) / float(sc), -2.0, 1048576.0);
+        if (sc > 0l) {
+            // The least k with E(k) > 0: floor(q) + 1, moved by one where the tests say so.
+            int k = int(floor(q)) + 1;
+            if (ec + sc * int64_t(k) <= 0l) k += 1;
+            if (ec + sc * int64_t(k - 1) > 0l) k -= 1;
+            lo = max(lo, k);
+        } else {
+            // The greatest k with E(k) > 0: ceil(q) - 1, moved likewise.
+            int k = int(ceil(q)) - 1;
+            if (ec + sc * int64_t(k) <= 0l) k -= 1;
+            if (ec + sc * int64_t(k + 1) > 0l) k += 1;
+            hi = min(hi, k);
+        }
+    }
+    return ivec2(lo, hi);
+}
+#endif
+
 #if !INT64
 // E(p) of edge a -> b in int: exact where every difference is below 2^15 in magnitude.
 int edge_fn32(ivec2 a, ivec2 b, ivec2 p) {
@@ -83,15 +110,11 @@ int edge_fn32(ivec2 a, ivec2 b, ivec2 p) {
 }
 #endif
 
-void main() {
-    uint local = (gl_WorkGroupID.y * gl_NumWorkGroups.x + gl_WorkGroupID.x) * 64u
-        + gl_LocalInvocationIndex;
-    if (local >= pc.work_count) return;
-    uvec2 entry = work[local];
-    uint r = min(entry.x & ~SUB_FLAG, pc.tri_count - 1u);
-    int span = (entry.x & SUB_FLAG) != 0u ? SUB : TILE;
-    int tx = int(entry.y & 0xffffu) * SUB, ty = int(entry.y >> 16) * SUB;
-    FIX2 v0 = vertex(r, 0u), v1 = vertex(r, 1u), v2 = vertex(r, 2u);
+// Record r over the pixels of its box within the span x span square at (tx, ty).
+void cover(uint r, int tx, int ty, int span) {
+    // Texels 0-3: the vertices (words 0-5), the box (6-9), the depth plane (10-12).
+    uvec4 t0 = tri_texel(r, 0u), t1 = tri_texel(r, 1u), t2 = tri_texel(r, 2u);
+    FIX2 v0 = FIX2(ivec2(t0.xy)), v1 = FIX2(ivec2(t0.zw)), v2 = FIX2(ivec2(t1.xy));
     // Edge i is opposite vertex i; a covered centre has every E > 0, or E = 0 on a top-left
     // edge: E + bias > 0 with bias 1 there, 0 elsewhere.
     int b0 = top_left(v1, v2) ? 1 : 0;
@@ -99,12 +122,12 @@ void main() {
     int b2 = top_left(v0, v1) ? 1 : 0;
     // The box lies within the screen (host-clamped); clamp again so no input reads or
     // writes outside the buffers.
-    ivec4 bbox = tri_bbox(r);
+    ivec4 bbox = ivec4(t1.zw, t2.xy);
     int x0 = max(max(bbox[0], 0), tx), y0 = max(max(bbox[1], 0), ty);
     int x1 = min(min(bbox[2], int(pc.width) - 1), tx + span - 1);
     int y1 = min(min(bbox[3], int(pc.height) - 1), ty + span - 1);
     if (x0 > x1 || y0 > y1) return;
-    vec3 zp = tri_zplane(r);
+    vec3 zp = uintBitsToFloat(uvec3(t2.zw, tri_texel(r, 3u).x));
     FIX2 p = centre(x0, y0);
     // Steps of each edge function per pixel: E(p + (256, 0)) = E(p) - 256 dy.
 #if INT64
@@ -152,23 +175,34 @@ void main() {
 #endif
         // Below 2^24: exact in int, and the same float as the 64-bit difference.
         precise float dy = float(py * ONE + ONE / 2 - int(v0.y));
-        for (int px = x0; px <= x1; ++px) {
 #if INT64
-            bool inside = e.x > 0l && e.y > 0l && e.z > 0l;
-#else
-            bool inside = w64_gt0(e[0]) && w64_gt0(e[1]) && w64_gt0(e[2]);
-#endif
-            if (inside) fragment(r, px, py, int(v0.x), dy, zp);
-#if INT64
-            e += step_x;
-#else
-            for (uint k = 0u; k < 3u; ++k) e[k] = w64_add(e[k], step_x[k]);
-#endif
+        // Only the covered columns: a vector of lanes loops as long as its longest span.
+        ivec2 k = row_span(e, step_x, x1 - x0);
+        for (int px = x0 + k.x; px <= x0 + k.y; ++px) {
+            fragment(r, px, py, int(v0.x), dy, zp);
         }
+#else
+        for (int px = x0; px <= x1; ++px) {
+            bool inside = w64_gt0(e[0]) && w64_gt0(e[1]) && w64_gt0(e[2]);
+            if (inside) fragment(r, px, py, int(v0.x), dy, zp);
+            for (uint k = 0u; k < 3u; ++k) e[k] = w64_add(e[k], step_x[k]);
+        }
+#endif
 #if INT64
         row += step_y;
 #else
         for (uint k = 0u; k < 3u; ++k) row[k] = w64_add(row[k], step_y[k]);
 #endif
     }
+}
+
+void main() {
+    uint local = (gl_WorkGroupID.y * gl_NumWorkGroups.x + gl_WorkGroupID.x) * 64u
+        + gl_LocalInvocationIndex;
+    if (local >= pc.work_count) return;
+    uvec2 entry = work[local];
+    uint r = min(entry.x & ~SUB_FLAG, pc.tri_count - 1u);
+    int span = (entry.x & SUB_FLAG) != 0u ? SUB : TILE;
+    int tx = int(entry.y & 0xffffu) * SUB, ty = int(entry.y >> 16) * SUB;
+    cover(r, tx, ty, span);
 }

@@ -14,12 +14,15 @@
 // With COLOR_RGBA8 as well (ops::raster::Outputs::Rgba8) the colour is stored as one packed
 // word of 8-bit codes, write_png's (src/texture.rs) exactly, and uncovered pixels are left as
 // they are: the host filled the buffer with the background's word (one store per pixel, not
-// four, each a loop over the lanes on lavapipe).
+// four, each a loop over the lanes on lavapipe), so only the spans some record's box touches
+// run (lavapipe runs every instruction of a vector of lanes even when none is covered).
 #extension GL_GOOGLE_include_directive : require
 #extension GL_EXT_samplerless_texture_functions : require
 #extension GL_EXT_control_flow_attributes : require
 
-layout(local_size_x = 8, local_size_y = 8) in;
+// Rows of 64: each workgroup reads and writes 64 consecutive pixels of the buffers (one page
+// where an 8x8 block touches eight).
+layout(local_size_x = 64) in;
 
 #ifdef SOLID_VOLUME
 // A volume texture at the scaled object-space position (mapping 4): the 3D sampler.
@@ -34,12 +37,6 @@ layout(local_size_x = 8, local_size_y = 8) in;
 #define TRI_PAIRS
 #include "common/raster.glsl"
 
-// The key (depth bits << 32 | record); without shaderInt64 its two words, record first.
-#if INT64
-layout(set = 0, binding = 1, std430) readonly buffer Vis { uint64_t vis[]; };
-#else
-layout(set = 0, binding = 1, std430) readonly buffer Vis { uvec2 vis[]; };
-#endif
 layout(set = 0, binding = 4, std430) writeonly buffer Ids { uint ids[]; };
 layout(set = 0, binding = 5, std430) writeonly buffer Depth { float depths[]; };
 #if INT64
@@ -131,16 +128,9 @@ layout(set = 0, binding = 12, std430) writeonly buffer Grads { vec4 grads[]; };
 
 #include "common/raster_shade.glsl"
 
-void main() {
-    uint px = gl_GlobalInvocationID.x, py = gl_GlobalInvocationID.y;
-    if (px >= pc.width || py >= pc.height) return;
-    uint i = py * pc.width + px;
-#if INT64
-    uint64_t key = vis[i];
-    uvec2 words = uvec2(uint(key & 0xffffffffUL), uint(key >> 32));
-#else
-    uvec2 words = vis[i];
-#endif
+// Pixel i = (px, py) of the frame from its visibility key's words (record, depth bits; every
+// bit set where no fragment landed): the outputs the defines ask for.
+void resolve_pixel(uint i, uint px, uint py, uvec2 words) {
     float nan = uintBitsToFloat(0x7fc00000u);
     // Every bit set: no fragment.
     if (all(equal(words, uvec2(0xffffffffu)))) {
@@ -159,7 +149,10 @@ void main() {
         return;
     }
     uint r = min(words.x, pc.tri_count - 1u);
-    FIX2 v0 = vertex(r, 0u), v1 = vertex(r, 1u), v2 = vertex(r, 2u);
+    // The texels the pixel needs, each fetched once: the vertices (texels 0-1), q (words
+    // 14-16: texels 3-4) and uv (words 17-22: texels 4-5).
+    uvec4 t0 = tri_texel(r, 0u), t1 = tri_texel(r, 1u);
+    FIX2 v0 = FIX2(ivec2(t0.xy)), v1 = FIX2(ivec2(t0.zw)), v2 = FIX2(ivec2(t1.xy));
     FIX2 p = centre(int(px), int(py));
     EDGE e0 = edge_fn(v1, v2, p), e1 = edge_fn(v2, v0, p), e2 = edge_fn(v0, v1, p);
 #if INT64
@@ -168,18 +161,25 @@ void main() {
     EDGE sum = w64_add(w64_add(e0, e1), e2);
 #endif
     float area = edge_float(sum);
-    // Pair 8 holds q's last word and uv's first.
     vec3 q = vec3(1.0);
     vec2 t[3];
-    uvec2 p8 = uvec2(0u);
-    if (uint(INTERPOLATION) == 0u || uint(MAPPING) == 0u) {
-        p8 = tri_pair(r, 8u);
-    }
+    uvec4 t3 = uvec4(0u), t4 = uvec4(0u), t5 = uvec4(0u);
     if (uint(INTERPOLATION) == 0u) {
-        q = tri_q(tri_pair(r, 7u), p8);
+        t3 = tri_texel(r, 3u);
+    }
+    if (uint(INTERPOLATION) == 0u || uint(MAPPING) == 0u) {
+        t4 = tri_texel(r, 4u);
     }
     if (uint(MAPPING) == 0u) {
-        tri_uv(r, p8, t);
+        t5 = tri_texel(r, 5u);
+    }
+    if (uint(INTERPOLATION) == 0u) {
+        q = uintBitsToFloat(uvec3(t3.zw, t4.x));
+    }
+    if (uint(MAPPING) == 0u) {
+        t[0] = uintBitsToFloat(t4.yz);
+        t[1] = uintBitsToFloat(uvec2(t4.w, t5.x));
+        t[2] = uintBitsToFloat(t5.yz);
     }
     vec3 tp[3];
     if (uint(MAPPING) != 0u) {
@@ -279,4 +279,49 @@ void main() {
 #else
     store_vec4(i, c, false);
 #endif
+}
+
+// The key (depth bits << 32 | record); without shaderInt64 its two words, record first. With
+// CLEAR_KEYS (the packed frame, whose keys are not read back) each key read is cleared (every
+// bit set) for the next frame, so no frame fills the buffer (ops::raster::Prepared::fills).
+#ifdef CLEAR_KEYS
+#define VIS_ACCESS
+#else
+#define VIS_ACCESS readonly
+#endif
+#if INT64
+layout(set = 0, binding = 1, std430) VIS_ACCESS buffer Vis { uint64_t vis[]; };
+#else
+layout(set = 0, binding = 1, std430) VIS_ACCESS buffer Vis { uvec2 vis[]; };
+#endif
+#ifdef COLOR_RGBA8
+// The 64-pixel spans any record's box touches (y << 16 | x / 64), one a workgroup; the grid's
+// extra workgroups read SPAN_NONE (ops::raster::resolve_spans).
+layout(set = 0, binding = 18, std430) readonly buffer Spans { uint spans[]; };
+#define SPAN_NONE 0xffffffffu
+#endif
+
+void main() {
+#ifdef COLOR_RGBA8
+    uint span = spans[gl_WorkGroupID.y * gl_NumWorkGroups.x + gl_WorkGroupID.x];
+    if (span == SPAN_NONE) return;
+    uint px = (span & 0xffffu) * 64u + gl_LocalInvocationID.x, py = span >> 16;
+#else
+    uint px = gl_GlobalInvocationID.x, py = gl_GlobalInvocationID.y;
+#endif
+    if (px >= pc.width || py >= pc.height) return;
+    uint i = py * pc.width + px;
+#if INT64
+    uint64_t key = vis[i];
+    uvec2 words = uvec2(uint(key & 0xffffffffUL), uint(key >> 32));
+#ifdef CLEAR_KEYS
+    vis[i] = ~0UL;
+#endif
+#else
+    uvec2 words = vis[i];
+#ifdef CLEAR_KEYS
+    vis[i] = uvec2(~0u);
+#endif
+#endif
+    resolve_pixel(i, px, py, words);
 }

@@ -324,20 +324,41 @@ fn render_is_sized_before_it_allocates() {
     let o = texmap(&args, &[]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     // 10M faces of a built-in mesh, and 2M of an OBJ, counted before either is built: over
-    // one storage buffer of 164-byte records for the GPU (lavapipe's holds 128 MiB), over the
-    // budget for the CPU.
+    // one storage buffer of 168-byte records for the driver (lavapipe's holds 128 MiB), over
+    // the budget for the CPU; 50M over the GPU's records image.
     let o = texmap(&["info", "--json"], &[]);
     let info: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     let range = info["device"]["max_storage_buffer_range"].as_u64().unwrap();
-    if 10_002_432 * 164 > range {
+    if 10_002_432 * 168 > range {
         assert_refused(
-            &["render", "sphere:4096,1222", "-o", png],
+            &[
+                "render",
+                "sphere:4096,1222",
+                "--backend",
+                "driver",
+                "-o",
+                png,
+            ],
             &[],
             2,
             &[
                 "sphere:4096,1222",
                 "10002432 triangles",
                 "maxStorageBufferRange",
+            ],
+        );
+    }
+    // The GPU's records image holds 16384 rows of 16384 texels on lavapipe, 11 a record.
+    let most = 16384 * info["device"]["max_image_dimension_2d"].as_u64().unwrap() / 11;
+    if 50_020_352 > most {
+        assert_refused(
+            &["render", "sphere:8192,3054", "-o", png],
+            &[],
+            2,
+            &[
+                "sphere:8192,3054",
+                "50020352 triangles",
+                "records the gpu backend holds",
             ],
         );
     }

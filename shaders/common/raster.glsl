@@ -38,71 +38,38 @@ struct Tri {
 };
 
 #ifdef TRI_PAIRS
-// The records as pairs of words (TRI_PAIRS, the compute passes): with shaderInt64 one 64-bit
-// load per pair, since lavapipe loads a per-invocation address lane by lane, one loop of the
-// SIMD lanes per component, so halving the components read halves the loops; the same bits as
-// Tri's fields (tri_* below name them by word).
-#include "common/int64.glsl"
-#if INT64
-#extension GL_ARB_gpu_shader_int64 : require
-layout(set = 0, binding = 0, std430) readonly buffer Tris { uint64_t tri_words[]; };
+// The records as RGBA32UI texels (TRI_PAIRS, the compute passes; ops::raster::record_texels:
+// 11 a record, rows of 16384): lavapipe fetches a texel's 16 bytes for each lane at once,
+// where a storage buffer's per-invocation load loops over the SIMD lanes for every component.
+// The same bits as Tri's fields (tri_* below name them by word).
+#extension GL_EXT_samplerless_texture_functions : require
+layout(set = 0, binding = 17) uniform utexture2D tri_texels;
 
-// Words 2k, 2k + 1 of record r.
-uvec2 tri_pair(uint r, uint k) {
-    return unpackUint2x32(tri_words[21u * r + k]);
-}
-#else
-layout(set = 0, binding = 0, std430) readonly buffer Tris { uint tri_words[]; };
-
-uvec2 tri_pair(uint r, uint k) {
-    return uvec2(tri_words[42u * r + 2u * k], tri_words[42u * r + 2u * k + 1u]);
-}
-#endif
-
-// bbox (words 6-9).
-ivec4 tri_bbox(uint r) {
-    return ivec4(tri_pair(r, 3u), tri_pair(r, 4u));
+// Words 4j..4j + 3 of record r.
+uvec4 tri_texel(uint r, uint j) {
+    uint t = 11u * r + j;
+    return texelFetch(tri_texels, ivec2(t & 16383u, t >> 14), 0);
 }
 
-// zplane (words 10-12).
-vec3 tri_zplane(uint r) {
-    return uintBitsToFloat(uvec3(tri_pair(r, 5u), tri_pair(r, 6u).x));
-}
-
-// q (words 14-16).
-vec3 tri_q(uvec2 p7, uvec2 p8) {
-    return uintBitsToFloat(uvec3(p7, p8.x));
-}
-
-// uv (words 17-22) from pair 8 and pairs 9-11.
-void tri_uv(uint r, uvec2 p8, out vec2 t[3]) {
-    uvec2 p9 = tri_pair(r, 9u), p10 = tri_pair(r, 10u), p11 = tri_pair(r, 11u);
-    t[0] = uintBitsToFloat(uvec2(p8.y, p9.x));
-    t[1] = uintBitsToFloat(uvec2(p9.y, p10.x));
-    t[2] = uintBitsToFloat(uvec2(p10.y, p11.x));
-}
-
-// normal (words 23-31).
+// normal (words 23-31: texels 5-7).
 void tri_normal(uint r, out vec3 n[3]) {
-    uvec2 a = tri_pair(r, 11u), b = tri_pair(r, 12u), c = tri_pair(r, 13u);
-    uvec2 d = tri_pair(r, 14u), e = tri_pair(r, 15u);
-    n[0] = uintBitsToFloat(uvec3(a.y, b));
-    n[1] = uintBitsToFloat(uvec3(c, d.x));
-    n[2] = uintBitsToFloat(uvec3(d.y, e));
+    uvec4 a = tri_texel(r, 5u), b = tri_texel(r, 6u), c = tri_texel(r, 7u);
+    n[0] = uintBitsToFloat(uvec3(a.w, b.xy));
+    n[1] = uintBitsToFloat(uvec3(b.zw, c.x));
+    n[2] = uintBitsToFloat(c.yzw);
 }
 
-// pos (words 32-40).
+// pos (words 32-40: texels 8-10).
 void tri_pos(uint r, out vec3 p[3]) {
-    uvec2 a = tri_pair(r, 16u), b = tri_pair(r, 17u), c = tri_pair(r, 18u);
-    uvec2 d = tri_pair(r, 19u), e = tri_pair(r, 20u);
-    p[0] = uintBitsToFloat(uvec3(a, b.x));
-    p[1] = uintBitsToFloat(uvec3(b.y, c));
-    p[2] = uintBitsToFloat(uvec3(d, e.x));
+    uvec4 a = tri_texel(r, 8u), b = tri_texel(r, 9u), c = tri_texel(r, 10u);
+    p[0] = uintBitsToFloat(a.xyz);
+    p[1] = uintBitsToFloat(uvec3(a.w, b.xy));
+    p[2] = uintBitsToFloat(uvec3(b.zw, c.x));
 }
 
-// id (word 13).
+// id (word 13: texel 3).
 uint tri_id(uint r) {
-    return tri_pair(r, 6u).y;
+    return tri_texel(r, 3u).y;
 }
 #else
 layout(set = 0, binding = 0, std430) readonly buffer Tris { Tri tris[]; };
@@ -139,17 +106,24 @@ bool top_left(FIX2 a, FIX2 b) {
     return (b.y == a.y && b.x > a.x) || b.y < a.y;
 }
 
-FIX2 vertex(uint r, uint i) {
-#ifdef TRI_PAIRS
-    return FIX2(ivec2(tri_pair(r, i)));
-#else
-    return FIX2(tris[r].v[2u * i], tris[r].v[2u * i + 1u]);
-#endif
-}
 
 // Pixel centre (px + 0.5, py + 0.5) in fixed point.
 FIX2 centre(int px, int py) {
     return FIX2(px, py) * FIX2(ONE) + FIX2(ONE / 2);
+}
+
+// The depth at a covered centre of column px from the record's plane zp in precise f32 steps
+// (dy computed once per row, ax the first vertex's x), clamped to [0, 1]; false at the far
+// plane: depth 1.0 fails the depth test, as the driver's LESS against its 1.0 clear
+// (RasterTri::drawn_depth).
+bool fragment_depth(int px, int ax, float dy, vec3 zp, out float z) {
+    float z0 = zp.x, zx = zp.y, zy = zp.z;
+    // Below 2^24: exact in int, and the same float as the 64-bit difference.
+    precise float dx = float(px * ONE + ONE / 2 - ax);
+    precise float zr = (z0 + zx * dx) + zy * dy;
+    // Also maps NaN and -0.0 to +0.0, so the key's bits order as depths do.
+    z = zr > 0.0 ? min(zr, 1.0) : 0.0;
+    return z < 1.0;
 }
 
 // E as a float: one rounding, as float(int64_t).

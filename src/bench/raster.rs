@@ -5,8 +5,8 @@
 //! scene's culling in the pipeline; the compute frame writes colours alone, packed as RGBA8
 //! codes (`Outputs::Rgba8`, the 8-bit codes a PNG of the float colours holds), and culls in its
 //! setup. Three scenes: the 131k-triangle sphere
-//! (culling off, and back faces culled on both sides), a sphere of about 1M tiny triangles, and
-//! a cube of 12 large ones. Rows:
+//! (culling off, and back faces culled on both sides), a sphere of about 1M tiny triangles
+//! (`sphere:1024,490`), and a cube of 12 large ones. Rows:
 //! - GPU only: the frame's submissions, host wall time from recording to the fence (the mesh
 //!   already on the device on both sides, the compute frame's setup records too);
 //! - whole frame: mesh in host memory to image in host memory (the compute frame's host setup,
@@ -59,9 +59,9 @@ pub fn name(opts: &BenchOpts) -> String {
 
 /// Every row of the three scenes. Timestamps are off here: on lavapipe they did not bracket
 /// this work (a compute frame of ~150 ms wall read 0.05-3 ms between its timestamps once a draw
-/// had run in the process), so both sides are host wall time from recording to the fence,
-/// summed over the frame's submissions (the compute frame's three cost it two extra fence
-/// round trips, ~0.2 ms).
+/// had run in the process), so both sides are host wall time from recording to the fence of
+/// one submission (the compute frame's passes apart by barriers: `Prepared::run_frame`); the
+/// probes time the passes as submissions of their own.
 pub fn benches(gpu: &Gpu, opts: &BenchOpts) -> Result<Vec<BenchRow>> {
     let name = name(opts);
     if !opts.wants(&name) {
@@ -105,7 +105,7 @@ fn pair(
         let t = Instant::now();
         let tris = setup(mesh, scene)?;
         let f = op::prepare_with(gpu, &tris, &params, gtex, op::Outputs::Rgba8)?;
-        f.run(gpu, gtex)?;
+        f.run_frame(gpu, gtex)?;
         std::hint::black_box(f.read_rgba8(gpu)?);
         Ok(t.elapsed().as_secs_f64() * 1e3)
     };
@@ -113,10 +113,7 @@ fn pair(
     let s = measure_interleaved(
         opts.runs.max(5),
         &mut [
-            &mut || {
-                let (a, b) = colour.run(gpu, gtex)?;
-                Ok(a + b)
-            },
+            &mut || colour.run_frame(gpu, gtex).map_err(Into::into),
             &mut || Ok(app.run(gpu, gtex)?),
             &mut || whole_compute(),
             &mut || {
@@ -190,10 +187,9 @@ fn run(gpu: &Gpu, opts: &BenchOpts, name: &str) -> Result<Vec<BenchRow>> {
     let label = "  back faces culled on both sides";
     let s = pair(gpu, opts, &gtex, &mesh, &culled, label)?;
     pair_rows(&mut rows, label, s, Some(1.0));
-    // The 1M triangles leave about 877k records at 160 bytes, over lavapipe's 128 MiB
-    // storage-buffer range, which the compute frame's one record binding refuses by name: the
-    // largest sphere of this kind under it.
-    let (tseg, trings) = if opts.quick { (256, 130) } else { (1000, 400) };
+    // About 1M triangles, 877k records after culling and clipping (the records live in an
+    // image of texels, not one storage buffer, so lavapipe's 128 MiB range does not bound them).
+    let (tseg, trings) = if opts.quick { (256, 130) } else { (1024, 490) };
     let tiny = Mesh::sphere(tseg, trings)?;
     let label = format!(
         "  tiny triangles: sphere:{tseg},{trings} ({}k tris)",

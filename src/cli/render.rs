@@ -611,8 +611,8 @@ fn mesh_plan(args: &Args) -> Result<(MeshPlan, Option<Mesh>)> {
 }
 
 /// The device's limits on a `w`x`h` frame and the mesh's records, before the budget (usage
-/// errors): the GPU backend's colour buffer and the one storage buffer of records the GPU and
-/// the driver hold.
+/// errors): the GPU backend's colour buffer and records image, the one storage buffer of
+/// records the driver holds.
 fn check_device_limits(
     args: &Args,
     g: &crate::gpu::Gpu,
@@ -632,27 +632,37 @@ fn check_device_limits(
             )));
         }
     }
-    {
-        // The GPU and the driver hold the records in one storage buffer: a mesh whose
-        // triangles, one record each, overflow it is refused before it is built (clipping can
-        // add records, culling remove some; the exact count is checked again after the setup).
+    if backends.contains(&"gpu") {
+        // The GPU holds the records as an image of texels (and, for a wireframe, in one
+        // storage buffer): a mesh of more triangles, one record each, is refused before it is
+        // built (clipping can add records, culling remove some; the exact count is checked
+        // again after the setup).
+        let most = op::max_records(g.info(), args.wireframe.is_some());
+        if mesh_plan.triangles > most {
+            return Err(usage(anyhow!(
+                "mesh {}: {} triangles, over the {most} records the gpu backend holds on {}; \
+                 use a smaller mesh, or --backend cpu",
+                args.mesh,
+                mesh_plan.triangles,
+                g.info().name,
+            )));
+        }
+    }
+    if backends.contains(&"driver") {
+        // The driver reads the records from one storage buffer: a mesh whose triangles
+        // overflow it is refused before it is built.
         let limit = g.info().max_storage_buffer_range as u64;
         let bytes = mesh_plan.triangles.saturating_mul(RECORD_BYTES);
         if bytes > limit {
             return Err(usage(anyhow!(
                 "mesh {}: {} triangles need {} of {RECORD_BYTES}-byte records, over {}'s \
-                 maxStorageBufferRange ({}), one storage buffer for the {} backend; use a \
+                 maxStorageBufferRange ({}), one storage buffer for the driver backend; use a \
                  mesh of at most {} triangles, or --backend cpu",
                 args.mesh,
                 mesh_plan.triangles,
                 crate::budget::mib(bytes),
                 g.info().name,
                 crate::budget::mib(limit),
-                if backends.contains(&"gpu") {
-                    "gpu"
-                } else {
-                    "driver"
-                },
                 limit / RECORD_BYTES
             )));
         }
@@ -1055,7 +1065,8 @@ pub(super) const RECORD_BYTES: u64 = std::mem::size_of::<crate::params::raster::
 impl RenderPlan {
     /// Host and device bytes, from the buffers the code allocates per record, pair and pixel:
     /// - the mesh and its loading ([`MeshPlan::bytes`]), the records (host; device for the GPU
-    ///   and the driver), the work list (8 bytes a pair, host and device);
+    ///   and the driver), the GPU's records image (176 bytes a record, host and device), the
+    ///   work list (8 bytes a pair, host and device);
     /// - the texture on the host (and an image file's decoding, 32 bytes a pixel) and on the
     ///   device per GPU backend; across levels the CPU's and the GPU's chains (under 4/3 of
     ///   the base each, counted as 2);
@@ -1090,7 +1101,13 @@ impl RenderPlan {
         ]
         .iter()
         .fold(0u64, |a, &b| a.saturating_add(b));
+        // The GPU's records again as texels (RECORD_TEXELS of 16 bytes each), built on the host.
+        let texels = mul(self.records, op::RECORD_TEXELS as u64 * 16);
+        if gpu {
+            host = host.saturating_add(texels);
+        }
         let mut device = mul(records, gpu_backends)
+            .saturating_add(if gpu { texels } else { 0 })
             .saturating_add(mul(self.pairs, 8))
             .saturating_add(mul(
                 mul(t.texels, gpu_backends),

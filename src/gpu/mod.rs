@@ -810,14 +810,7 @@ impl Gpu {
     ) -> Result<SubmitStats, GpuError> {
         // Before anything else: after a loss the kernel's descriptor pool may still be in use.
         self.shared.check_alive()?;
-        kernel.check(bindings, push)?;
-        let max = self.info().max_compute_work_group_count;
-        if (0..3).any(|i| groups[i] > max[i]) || groups.contains(&0) {
-            return Err(GpuError::Invalid(format!(
-                "shader {}: {groups:?} workgroups, the device allows 1..={max:?}",
-                kernel.name()
-            )));
-        }
+        self.check_dispatch(kernel, bindings, push, groups)?;
         let result = kernel.with_set(bindings, |set| {
             self.submit(kernel.name(), timed, |dev, cmd| {
                 // SAFETY: pipeline, layout and set belong to this device and match each other
@@ -881,6 +874,101 @@ impl Gpu {
         self.dispatch(kernel, bindings, push, groups)
     }
 
+    /// Checks a dispatch's bindings and push constants against the kernel's reflection and its
+    /// grid against the device's limits.
+    fn check_dispatch(
+        &self,
+        kernel: &Kernel,
+        bindings: &[Binding<'_>],
+        push: &[u8],
+        groups: [u32; 3],
+    ) -> Result<(), GpuError> {
+        kernel.check(bindings, push)?;
+        let max = self.info().max_compute_work_group_count;
+        if (0..3).any(|i| groups[i] > max[i]) || groups.contains(&0) {
+            return Err(GpuError::Invalid(format!(
+                "shader {}: {groups:?} workgroups, the device allows 1..={max:?}",
+                kernel.name()
+            )));
+        }
+        Ok(())
+    }
+
+    /// The `fills` ([`fill_buffers`](Self::fill_buffers)), then each step's dispatch in order,
+    /// a full barrier between any two, in one submission (one fence wait, where a dispatch
+    /// each waits as many times): a frame of several passes. Each kernel may appear once (its
+    /// descriptor set is held for the submission). Timed as [`dispatch`](Self::dispatch).
+    pub fn dispatch_steps(
+        &self,
+        what: &str,
+        fills: &[(&Buffer, u32)],
+        steps: &[DispatchStep<'_>],
+    ) -> Result<SubmitStats, GpuError> {
+        self.shared.check_alive()?;
+        for (i, s) in steps.iter().enumerate() {
+            self.check_dispatch(s.kernel, s.bindings, s.push, s.groups)?;
+            if steps[..i].iter().any(|t| std::ptr::eq(t.kernel, s.kernel)) {
+                return Err(GpuError::Invalid(format!(
+                    "{what}: shader {} twice in one submission",
+                    s.kernel.name()
+                )));
+            }
+        }
+        let mut sets = Vec::with_capacity(steps.len());
+        let result = with_sets(steps, &mut sets, &mut |sets| {
+            self.submit(what, self.timestamps(), |dev, cmd| {
+                let barrier = [conv::full_barrier()];
+                // SAFETY: each buffer is live with TRANSFER_DST usage and the fill's size lies
+                // within it; each step's pipeline, layout and set belong to this device and
+                // match (checked above), its push size equals the declared range; the barriers
+                // order every pass's writes before the next one's reads.
+                unsafe {
+                    for (buf, value) in fills {
+                        dev.cmd_fill_buffer(cmd, buf.raw, 0, buf.size() & !3, *value);
+                    }
+                    for (i, (s, set)) in steps.iter().zip(sets).enumerate() {
+                        if i > 0 || !fills.is_empty() {
+                            dev.cmd_pipeline_barrier(
+                                cmd,
+                                vk::PipelineStageFlags::ALL_COMMANDS,
+                                vk::PipelineStageFlags::ALL_COMMANDS,
+                                vk::DependencyFlags::empty(),
+                                &barrier,
+                                &[],
+                                &[],
+                            );
+                        }
+                        let layout = s.kernel.iface.pipeline_layout;
+                        dev.cmd_bind_pipeline(
+                            cmd,
+                            vk::PipelineBindPoint::COMPUTE,
+                            s.kernel.pipeline,
+                        );
+                        dev.cmd_bind_descriptor_sets(
+                            cmd,
+                            vk::PipelineBindPoint::COMPUTE,
+                            layout,
+                            0,
+                            &[*set],
+                            &[],
+                        );
+                        if !s.push.is_empty() {
+                            dev.cmd_push_constants(
+                                cmd,
+                                layout,
+                                vk::ShaderStageFlags::COMPUTE,
+                                0,
+                                s.push,
+                            );
+                        }
+                        dev.cmd_dispatch(cmd, s.groups[0], s.groups[1], s.groups[2]);
+                    }
+                }
+            })
+        });
+        self.note_loss(what, result)
+    }
+
     /// Submits and waits for an empty command buffer: the bare fence round trip.
     pub fn fence_round_trip(&self) -> Result<Duration, GpuError> {
         self.shared.check_alive()?;
@@ -902,6 +990,34 @@ impl Gpu {
             .lock()
             .unwrap()
             .submit(what, self.timeout, timed, record)
+    }
+}
+
+/// One dispatch of [`Gpu::dispatch_steps`]: as [`Gpu::dispatch`]'s arguments.
+pub struct DispatchStep<'a> {
+    /// The kernel.
+    pub kernel: &'a Kernel,
+    /// Set 0's bindings.
+    pub bindings: &'a [Binding<'a>],
+    /// The push constants.
+    pub push: &'a [u8],
+    /// The workgroups.
+    pub groups: [u32; 3],
+}
+
+/// Runs `f` with every step's descriptor set, each held (its kernel's pool locked) until `f`
+/// returns.
+fn with_sets<R>(
+    steps: &[DispatchStep<'_>],
+    sets: &mut Vec<vk::DescriptorSet>,
+    f: &mut dyn FnMut(&[vk::DescriptorSet]) -> Result<R, GpuError>,
+) -> Result<R, GpuError> {
+    match steps.split_first() {
+        None => f(sets),
+        Some((s, rest)) => s.kernel.with_set(s.bindings, |set| {
+            sets.push(set);
+            with_sets(rest, sets, f)
+        }),
     }
 }
 

@@ -158,6 +158,10 @@ const SOLID_TABLE_BINDING: u32 = 10;
 const SOLID_BLOCK_BINDING: u32 = 11;
 /// Binding of the gradients output of a LOD resolve.
 const GRADS_BINDING: u32 = 12;
+/// The records image (`tri_texels`, common/raster.glsl).
+const RECORD_TEXELS_BINDING: u32 = 17;
+/// The packed frame's span list (`spans`, raster_resolve.comp).
+const SPANS_BINDING: u32 = 18;
 
 /// The frame's mapping, light and interpolation (`RasterParams`' codes), compiled into the
 /// resolve pass as `MAPPING` (uv and solid only: [`resolve_defines`]), `LIGHT` and
@@ -223,7 +227,9 @@ fn resolve_defines(
         defines.push(("COLOR_ONLY".into(), "1".into()));
     }
     if outputs == Outputs::Rgba8 {
+        // Its keys are not read back: the resolve clears them for the next frame.
         defines.push(("COLOR_RGBA8".into(), "1".into()));
+        defines.push(("CLEAR_KEYS".into(), "1".into()));
     }
     if volume {
         defines.push(("SOLID_VOLUME".into(), "1".into()));
@@ -571,7 +577,8 @@ pub enum Outputs {
     /// Colours alone as [`Outputs::Color`], each pixel one word of 8-bit codes
     /// ([`crate::texture::rgba8_word`]: what [`crate::texture::write_png`] writes without the
     /// sRGB encoding), uncovered pixels filled with the background's word before the resolve.
-    /// Read with [`Prepared::read_rgba8`]; [`Prepared::read`] leaves the colours empty too.
+    /// Read with [`Prepared::read_rgba8`]; [`Prepared::read`] leaves the colours empty too, and
+    /// the visibility keys, which its resolve clears for the next run.
     /// No wireframe (its pass writes float colours).
     Rgba8,
 }
@@ -702,16 +709,31 @@ pub fn raster_passes(v: crate::gpu::Int64Variant) -> &'static [u32] {
     }
 }
 
+/// One dispatch of a frame ([`Prepared::passes`]).
+struct Pass<'a> {
+    kernel: std::sync::Arc<crate::gpu::Kernel>,
+    bindings: Vec<Binding<'a>>,
+    groups: [u32; 3],
+    /// Timed with the resolve (else with the visibility pass).
+    resolve: bool,
+}
+
 /// The buffers of one frame, reusable across runs (the benchmark).
 pub struct Prepared {
     params: RasterParams,
-    tris: Buffer,
+    /// The records as a storage buffer, for the wireframe's pass alone.
+    tris: Option<Buffer>,
+    /// The records as RGBA32UI texels, 11 a record (common/raster.glsl `tri_texel`).
+    tri_texels: Image,
     vis: Buffer,
     outs: [Buffer; 5],
     grads: Option<Buffer>,
     raster_groups: Option<[u32; 3]>,
     wire_groups: Option<[u32; 3]>,
     work: Buffer,
+    /// The packed frame's spans ([`resolve_spans`]) and their grid; `None` for the other
+    /// outputs, or where no record's box is on screen.
+    spans: Option<(Buffer, [u32; 3])>,
     defines: Vec<(String, String)>,
     outputs: Outputs,
     bump_block: Option<Buffer>,
@@ -748,6 +770,18 @@ pub(super) fn check_records(
     Ok(())
 }
 
+/// The most records the compute frame holds on `info`'s device: as many as its image of
+/// texels ([`record_texels`]) holds, below the work entries' flag bit; with a wireframe, also
+/// one storage buffer of them (its pass reads them there).
+pub fn max_records(info: &crate::gpu::DeviceInfo, wire: bool) -> u64 {
+    let texels = RECORD_ROW as u64 * info.max_image_dimension_2d as u64;
+    let mut n = (texels / RECORD_TEXELS as u64).min(SUB_FLAG as u64 - 1);
+    if wire {
+        n = n.min(info.max_storage_buffer_range as u64 / std::mem::size_of::<RasterTri>() as u64);
+    }
+    n
+}
+
 /// The frame's checks before anything is sized: pixels, the records, a colour buffer within
 /// one binding. Returns the pixel count.
 fn check_frame(gpu: &Gpu, tris: &[RasterTri], params: &RasterParams) -> OpResult<u64> {
@@ -755,8 +789,19 @@ fn check_frame(gpu: &Gpu, tris: &[RasterTri], params: &RasterParams) -> OpResult
     let limit = info.max_storage_buffer_range as u64;
     let pixels = params.width as u64 * params.height as u64;
     ensure_op!("raster", pixels > 0, "render: the frame has no pixels");
-    // Below SUB_FLAG, the work entries' flag bit.
-    check_records(info, "raster", tris, SUB_FLAG as u64)?;
+    if params.wire != 0 {
+        check_records(info, "raster", tris, SUB_FLAG as u64)?;
+    }
+    let most = max_records(info, params.wire != 0);
+    ensure_op!(
+        "raster",
+        tris.len() as u64 <= most,
+        "render: {} triangle records exceed the {most} that {}'s records image holds \
+         ({RECORD_TEXELS} texels a record, {RECORD_ROW} x {} of them)",
+        tris.len(),
+        info.name,
+        info.max_image_dimension_2d
+    );
     ensure_op!(
         "raster",
         pixels * 16 <= limit,
@@ -897,6 +942,78 @@ fn frame_buffers(
     Ok((vis, outs, grads))
 }
 
+/// Pixels of one resolve span: `raster_resolve.comp`'s workgroup, one row of 64.
+const SPAN: u32 = 64;
+/// The grid's padding in the span list (`SPAN_NONE` in the shader).
+const SPAN_NONE: u32 = u32::MAX;
+
+/// The `width` x `height` frame's spans of [`SPAN`] pixels (`y << 16 | x / SPAN`) that some
+/// record's box touches, in row order: the packed frame's resolve runs only these, since
+/// lavapipe runs every instruction of a vector of lanes even where none is covered, and the
+/// other pixels keep the background word the fill wrote. The boxes hold every covered pixel,
+/// so the frame is the one the whole grid resolves.
+pub fn resolve_spans(tris: &[RasterTri], width: u32, height: u32) -> Vec<u32> {
+    let per_row = width.div_ceil(SPAN) as usize;
+    let mut touched = vec![false; per_row * height as usize];
+    for t in tris {
+        let [x0, y0, x1, y1] = t.bbox;
+        let (x0, y0) = (x0.max(0) as u32, y0.max(0) as u32);
+        let (x1, y1) = (x1.min(width as i32 - 1), y1.min(height as i32 - 1));
+        if x1 < x0 as i32 || y1 < y0 as i32 {
+            continue;
+        }
+        let (s0, s1) = ((x0 / SPAN) as usize, (x1 as u32 / SPAN) as usize);
+        for y in y0 as usize..=y1 as usize {
+            touched[y * per_row + s0..=y * per_row + s1].fill(true);
+        }
+    }
+    (0..touched.len())
+        .filter(|&i| touched[i])
+        .map(|i| (((i / per_row) as u32) << 16) | (i % per_row) as u32)
+        .collect()
+}
+
+/// The span list padded with [`SPAN_NONE`] to the grid that runs it, a span a workgroup.
+fn span_buffer(gpu: &Gpu, spans: &[u32]) -> OpResult<Option<(Buffer, [u32; 3])>> {
+    let Some(grid) = groups(gpu, spans.len() * SPAN as usize)? else {
+        return Ok(None);
+    };
+    let mut list = spans.to_vec();
+    list.resize((grid[0] * grid[1]) as usize, SPAN_NONE);
+    let buf = gpu.upload_buffer("raster spans", vk::BufferUsageFlags::STORAGE_BUFFER, &list)?;
+    Ok(Some((buf, grid)))
+}
+
+/// Texels of 16 bytes a record takes in [`record_texels`] (42 words and two of padding).
+pub const RECORD_TEXELS: u32 = 11;
+/// The records image's width in texels (`tri_texel`'s shift).
+const RECORD_ROW: u32 = 16384;
+
+/// The records as an RGBA32UI image, [`RECORD_TEXELS`] texels a record in rows of
+/// [`RECORD_ROW`]: lavapipe fetches a texel's 16 bytes per lane at once, where a storage
+/// buffer's per-invocation load loops over the lanes for every word.
+fn record_texels(gpu: &Gpu, tris: &[RasterTri]) -> OpResult<Image> {
+    let texels = tris.len() as u64 * RECORD_TEXELS as u64;
+    let width = texels.min(RECORD_ROW as u64) as u32;
+    let height = texels.div_ceil(RECORD_ROW as u64) as u32;
+    let mut words = vec![0u32; width as usize * height as usize * 4];
+    for (r, t) in tris.iter().enumerate() {
+        let at = r * RECORD_TEXELS as usize * 4;
+        words[at..at + 42].copy_from_slice(bytemuck::cast_slice(std::slice::from_ref(t)));
+    }
+    Ok(gpu.create_image_with_data(
+        &ImageDesc {
+            name: "raster record texels".into(),
+            dim: ImageDim::D2,
+            extent: [width, height, 1],
+            format: vk::Format::R32G32B32A32_UINT,
+            mip_levels: 1,
+            usage: vk::ImageUsageFlags::SAMPLED,
+        },
+        bytemuck::cast_slice(&words),
+    )?)
+}
+
 /// Sizes every request and allocates the frame's buffers; refuses, with the numbers, a mesh or
 /// a frame that one storage-buffer binding cannot hold.
 pub fn prepare_with(
@@ -935,12 +1052,20 @@ pub fn prepare_with(
     )?;
     drop(work);
     let dummy = [RasterTri::zeroed_record()];
-    let tris_buf = gpu.upload_buffer(
-        "raster triangles",
-        vk::BufferUsageFlags::STORAGE_BUFFER,
-        if tris.is_empty() { &dummy[..] } else { tris },
-    )?;
+    let tris_buf = match params.wire {
+        0 => None,
+        _ => Some(gpu.upload_buffer(
+            "raster triangles",
+            vk::BufferUsageFlags::STORAGE_BUFFER,
+            if tris.is_empty() { &dummy[..] } else { tris },
+        )?),
+    };
+    let tri_texels = record_texels(gpu, if tris.is_empty() { &dummy[..] } else { tris })?;
     let (vis, outs, grads) = frame_buffers(gpu, pixels, outputs, tex.lod.is_some())?;
+    let spans = match outputs {
+        Outputs::Rgba8 => span_buffer(gpu, &resolve_spans(tris, p.width, p.height))?,
+        _ => None,
+    };
     let defines = resolve_defines(
         Shading::of(params),
         &params.sampler,
@@ -952,19 +1077,23 @@ pub fn prepare_with(
         tex.bump.is_some(),
         tex.vertex_colors.is_some(),
     );
-    Ok(Prepared {
+    let prepared = Prepared {
         params: p,
         tris: tris_buf,
+        tri_texels,
         vis,
         outs,
         grads,
         raster_groups,
         wire_groups,
         work: work_buf,
+        spans,
         bump_block: bump_block(gpu, tex, params)?,
         defines,
         outputs,
-    })
+    };
+    gpu.fill_buffers(&prepared.fills())?;
+    Ok(prepared)
 }
 
 impl RasterTri {
@@ -974,13 +1103,67 @@ impl RasterTri {
 }
 
 impl Prepared {
-    /// Clears the visibility buffer, rasterizes and resolves once: GPU ms of both passes (the
-    /// clear counted with the visibility pass).
+    /// Rasterizes and resolves once ([`Prepared::fills`]: the keys cleared first, or by the
+    /// previous run's resolve), each pass its own submission: GPU ms of the visibility and the
+    /// resolve passes (a clear counted with the first).
     pub fn run(&self, gpu: &Gpu, tex: &RasterTexture) -> OpResult<(f64, f64)> {
         let ms =
             |s: crate::gpu::SubmitStats| s.gpu_ns.map_or(s.wall.as_secs_f64() * 1e3, |n| n * 1e-6);
-        // Every key u64::MAX (EMPTY); a packed frame's colours the background's word, which
-        // the resolve leaves at uncovered pixels (one transfer, no per-lane stores).
+        let passes = self.passes(gpu, tex)?;
+        let fills = self.frame_fills();
+        let mut raster_ms = if fills.is_empty() {
+            0.0
+        } else {
+            ms(gpu.fill_buffers(&fills)?)
+        };
+        let mut resolve_ms = 0.0;
+        for p in &passes {
+            let t = ms(gpu.dispatch(&p.kernel, &p.bindings, self.push(), p.groups)?);
+            if p.resolve {
+                resolve_ms += t;
+            } else {
+                raster_ms += t;
+            }
+        }
+        Ok((raster_ms, resolve_ms))
+    }
+
+    /// [`run`](Self::run) in one submission (the passes apart by barriers, one fence wait):
+    /// the frame's GPU ms, what a renderer pays.
+    pub fn run_frame(&self, gpu: &Gpu, tex: &RasterTexture) -> OpResult<f64> {
+        let passes = self.passes(gpu, tex)?;
+        let steps: Vec<_> = passes
+            .iter()
+            .map(|p| crate::gpu::DispatchStep {
+                kernel: &p.kernel,
+                bindings: &p.bindings,
+                push: self.push(),
+                groups: p.groups,
+            })
+            .collect();
+        let s = gpu.dispatch_steps("raster frame", &self.frame_fills(), &steps)?;
+        Ok(s.gpu_ns.map_or(s.wall.as_secs_f64() * 1e3, |n| n * 1e-6))
+    }
+
+    fn push(&self) -> &[u8] {
+        bytemuck::bytes_of(&self.params)
+    }
+
+    /// The state every frame starts from, written when the frame is prepared: every key
+    /// u64::MAX (EMPTY); a packed frame's colours the background's word, which no pass writes
+    /// at an uncovered pixel (the records, and so the covered pixels, are the same every run).
+    /// The packed frame's resolve writes EMPTY back to each key it reads (`CLEAR_KEYS`: the
+    /// visibility pass writes only within the records' boxes, which its spans cover), so only
+    /// the frames whose keys are read back fill them again each run
+    /// ([`Prepared::frame_fills`]).
+    fn frame_fills(&self) -> Vec<(&Buffer, u32)> {
+        match self.outputs {
+            Outputs::Rgba8 => Vec::new(),
+            _ => vec![(&self.vis, u32::MAX)],
+        }
+    }
+
+    fn fills(&self) -> Vec<(&Buffer, u32)> {
         let mut fills = vec![(&self.vis, u32::MAX)];
         if self.outputs == Outputs::Rgba8 {
             fills.push((
@@ -988,23 +1171,26 @@ impl Prepared {
                 crate::texture::rgba8_word(self.params.background),
             ));
         }
-        let clear_ms = ms(gpu.fill_buffers(&fills)?);
-        let mut raster_ms = clear_ms;
+        fills
+    }
+
+    /// The frame's dispatches in order: the visibility pass (one 64-bit atomic pass, or
+    /// without 64-bit buffer atomics the depth pass then the record pass: the same keys,
+    /// shaders/raster.comp), the resolve, the wireframe.
+    fn passes<'a>(&'a self, gpu: &Gpu, tex: &'a RasterTexture) -> OpResult<Vec<Pass<'a>>> {
+        let mut passes = Vec::new();
         if let Some(groups) = self.raster_groups {
-            // One 64-bit atomic pass, or (no 64-bit buffer atomics) the depth pass then the
-            // record pass: the same keys (shaders/raster.comp).
             for pass in raster_passes(gpu.info().int64_variant()) {
-                let kernel = gpu.kernel("raster", &[("RASTER_PASS", pass.to_string())])?;
-                raster_ms += ms(gpu.dispatch(
-                    &kernel,
-                    &[
-                        Binding::Buffer(0, &self.tris),
+                passes.push(Pass {
+                    kernel: gpu.kernel("raster", &[("RASTER_PASS", pass.to_string())])?,
+                    bindings: vec![
+                        Binding::SampledImage(RECORD_TEXELS_BINDING, &self.tri_texels),
                         Binding::Buffer(1, &self.vis),
                         Binding::Buffer(2, &self.work),
                     ],
-                    bytemuck::bytes_of(&self.params),
                     groups,
-                )?);
+                    resolve: false,
+                });
             }
         }
         let defines: Vec<(&str, String)> = self
@@ -1014,7 +1200,7 @@ impl Prepared {
             .collect();
         let kernel = gpu.kernel("raster_resolve", &defines)?;
         let mut bindings = vec![
-            Binding::Buffer(0, &self.tris),
+            Binding::SampledImage(RECORD_TEXELS_BINDING, &self.tri_texels),
             Binding::Buffer(1, &self.vis),
             Binding::SampledImage(2, &tex.image),
             Binding::Buffer(3, &tex.srgb_table),
@@ -1041,29 +1227,38 @@ impl Prepared {
         if let Some((b, _)) = &tex.vertex_colors {
             bindings.push(Binding::Buffer(VERTEX_COLORS_BINDING, b));
         }
-        let resolve_ms = ms(gpu.dispatch_threads(
-            &kernel,
-            &bindings,
-            bytemuck::bytes_of(&self.params),
-            [self.params.width, self.params.height, 1],
-        )?);
-        let wire_ms = match self.wire_groups {
-            Some(groups) if self.params.wire != 0 => {
-                let kernel = gpu.kernel("raster_wire", &[])?;
-                ms(gpu.dispatch(
-                    &kernel,
-                    &[
-                        Binding::Buffer(0, &self.tris),
-                        Binding::Buffer(1, &self.outs[4]),
-                    ],
-                    bytemuck::bytes_of(&self.params),
-                    groups,
-                )?)
+        // The packed frame runs its spans (none on screen: nothing to resolve); the others
+        // every pixel, 64 a workgroup row.
+        let grid = match (&self.spans, self.outputs) {
+            (Some((list, grid)), _) => {
+                bindings.push(Binding::Buffer(SPANS_BINDING, list));
+                Some(*grid)
             }
-            _ => 0.0,
+            (None, Outputs::Rgba8) => None,
+            (None, _) => {
+                let wg = kernel.workgroup_size();
+                let (w, h) = (self.params.width, self.params.height);
+                Some([w.div_ceil(wg[0].max(1)), h.div_ceil(wg[1].max(1)), 1])
+            }
         };
-        // The wireframe is part of the shading.
-        Ok((raster_ms, resolve_ms + wire_ms))
+        if let Some(groups) = grid {
+            passes.push(Pass {
+                kernel,
+                bindings,
+                groups,
+                resolve: true,
+            });
+        }
+        if let (Some(groups), Some(tris)) = (self.wire_groups, &self.tris) {
+            passes.push(Pass {
+                kernel: gpu.kernel("raster_wire", &[])?,
+                bindings: vec![Binding::Buffer(0, tris), Binding::Buffer(1, &self.outs[4])],
+                groups,
+                // The wireframe is part of the shading.
+                resolve: true,
+            });
+        }
+        Ok(passes)
     }
 
     /// Reads the frame back.
@@ -1082,7 +1277,12 @@ impl Prepared {
         } else {
             gpu.read_buffer(&self.outs[4])?
         };
-        let mut vis: Vec<u64> = gpu.read_buffer(&self.vis)?;
+        // A packed frame's resolve clears its keys (CLEAR_KEYS): none to read.
+        let mut vis: Vec<u64> = if self.outputs == Outputs::Rgba8 {
+            Vec::new()
+        } else {
+            gpu.read_buffer(&self.vis)?
+        };
         let mut grad: Vec<[f32; 4]> = match &self.grads {
             Some(g) => gpu.read_buffer(g)?,
             None => Vec::new(),
