@@ -112,8 +112,8 @@ int edge_fn32(ivec2 a, ivec2 b, ivec2 p) {
 
 // Record r over the pixels of its box within the span x span square at (tx, ty).
 void cover(uint r, int tx, int ty, int span) {
-    // Texels 0-3: the vertices (words 0-5), the box (6-9), the depth plane (10-12).
-    uvec4 t0 = tri_texel(r, 0u), t1 = tri_texel(r, 1u), t2 = tri_texel(r, 2u);
+    // The vertices (texel 0, texel 1's xy), the box (texel 4), the depth plane (texel 5's xyz).
+    uvec4 t0 = tri_texel(r, 0u), t1 = tri_texel(r, 1u), t4 = tri_texel(r, 4u);
     FIX2 v0 = FIX2(ivec2(t0.xy)), v1 = FIX2(ivec2(t0.zw)), v2 = FIX2(ivec2(t1.xy));
     // Edge i is opposite vertex i; a covered centre has every E > 0, or E = 0 on a top-left
     // edge: E + bias > 0 with bias 1 there, 0 elsewhere.
@@ -122,12 +122,12 @@ void cover(uint r, int tx, int ty, int span) {
     int b2 = top_left(v0, v1) ? 1 : 0;
     // The box lies within the screen (host-clamped); clamp again so no input reads or
     // writes outside the buffers.
-    ivec4 bbox = ivec4(t1.zw, t2.xy);
+    ivec4 bbox = ivec4(t4);
     int x0 = max(max(bbox[0], 0), tx), y0 = max(max(bbox[1], 0), ty);
     int x1 = min(min(bbox[2], int(pc.width) - 1), tx + span - 1);
     int y1 = min(min(bbox[3], int(pc.height) - 1), ty + span - 1);
     if (x0 > x1 || y0 > y1) return;
-    vec3 zp = uintBitsToFloat(uvec3(t2.zw, tri_texel(r, 3u).x));
+    vec3 zp = uintBitsToFloat(tri_texel(r, 5u).xyz);
     FIX2 p = centre(x0, y0);
     // Steps of each edge function per pixel: E(p + (256, 0)) = E(p) - 256 dy.
 #if INT64

@@ -149,8 +149,9 @@ void resolve_pixel(uint i, uint px, uint py, uvec2 words) {
         return;
     }
     uint r = min(words.x, pc.tri_count - 1u);
-    // The texels the pixel needs, each fetched once: the vertices (texels 0-1), q (words
-    // 14-16: texels 3-4) and uv (words 17-22: texels 4-5).
+    // The texels the pixel needs, each fetched once, one cache line (ops::raster::TEXEL_WORDS):
+    // the vertices (texel 0, texel 1's xy), q (texel 1's zw, texel 2's x), uv (texel 2's yzw,
+    // texel 3's xyz).
     uvec4 t0 = tri_texel(r, 0u), t1 = tri_texel(r, 1u);
     FIX2 v0 = FIX2(ivec2(t0.xy)), v1 = FIX2(ivec2(t0.zw)), v2 = FIX2(ivec2(t1.xy));
     FIX2 p = centre(int(px), int(py));
@@ -163,23 +164,20 @@ void resolve_pixel(uint i, uint px, uint py, uvec2 words) {
     float area = edge_float(sum);
     vec3 q = vec3(1.0);
     vec2 t[3];
-    uvec4 t3 = uvec4(0u), t4 = uvec4(0u), t5 = uvec4(0u);
-    if (uint(INTERPOLATION) == 0u) {
+    uvec4 t2 = uvec4(0u), t3 = uvec4(0u);
+    if (uint(INTERPOLATION) == 0u || uint(MAPPING) == 0u) {
+        t2 = tri_texel(r, 2u);
+    }
+    if (uint(MAPPING) == 0u) {
         t3 = tri_texel(r, 3u);
     }
-    if (uint(INTERPOLATION) == 0u || uint(MAPPING) == 0u) {
-        t4 = tri_texel(r, 4u);
-    }
-    if (uint(MAPPING) == 0u) {
-        t5 = tri_texel(r, 5u);
-    }
     if (uint(INTERPOLATION) == 0u) {
-        q = uintBitsToFloat(uvec3(t3.zw, t4.x));
+        q = uintBitsToFloat(uvec3(t1.zw, t2.x));
     }
     if (uint(MAPPING) == 0u) {
-        t[0] = uintBitsToFloat(t4.yz);
-        t[1] = uintBitsToFloat(uvec2(t4.w, t5.x));
-        t[2] = uintBitsToFloat(t5.yz);
+        t[0] = uintBitsToFloat(t2.yz);
+        t[1] = uintBitsToFloat(uvec2(t2.w, t3.x));
+        t[2] = uintBitsToFloat(t3.yz);
     }
     vec3 tp[3];
     if (uint(MAPPING) != 0u) {

@@ -348,8 +348,8 @@ fn render_is_sized_before_it_allocates() {
             ],
         );
     }
-    // The GPU's records image holds 16384 rows of 16384 texels on lavapipe, 11 a record.
-    let most = 16384 * info["device"]["max_image_dimension_2d"].as_u64().unwrap() / 11;
+    // The GPU's records image holds 16384 rows of 16384 texels on lavapipe, 12 a record.
+    let most = 16384 * info["device"]["max_image_dimension_2d"].as_u64().unwrap() / 12;
     if 50_020_352 > most {
         assert_refused(
             &["render", "sphere:8192,3054", "-o", png],

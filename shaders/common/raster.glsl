@@ -39,37 +39,39 @@ struct Tri {
 
 #ifdef TRI_PAIRS
 // The records as RGBA32UI texels (TRI_PAIRS, the compute passes; ops::raster::record_texels:
-// 11 a record, rows of 16384): lavapipe fetches a texel's 16 bytes for each lane at once,
+// 12 a record, rows of 16384): lavapipe fetches a texel's 16 bytes for each lane at once,
 // where a storage buffer's per-invocation load loops over the SIMD lanes for every component.
-// The same bits as Tri's fields (tri_* below name them by word).
+// The same bits as Tri's fields in the order of ops::raster::TEXEL_WORDS: what the resolve
+// reads first (vertices, q, uv, id) in texels 0-3, one 64-byte line; the box in texel 4, the
+// depth plane and the edges in 5, the normals and positions in 6-10.
 #extension GL_EXT_samplerless_texture_functions : require
 layout(set = 0, binding = 17) uniform utexture2D tri_texels;
 
 // Words 4j..4j + 3 of record r.
 uvec4 tri_texel(uint r, uint j) {
-    uint t = 11u * r + j;
+    uint t = 12u * r + j;
     return texelFetch(tri_texels, ivec2(t & 16383u, t >> 14), 0);
 }
 
-// normal (words 23-31: texels 5-7).
+// normal (texel 6, texel 7, texel 8's x).
 void tri_normal(uint r, out vec3 n[3]) {
-    uvec4 a = tri_texel(r, 5u), b = tri_texel(r, 6u), c = tri_texel(r, 7u);
-    n[0] = uintBitsToFloat(uvec3(a.w, b.xy));
-    n[1] = uintBitsToFloat(uvec3(b.zw, c.x));
-    n[2] = uintBitsToFloat(c.yzw);
+    uvec4 a = tri_texel(r, 6u), b = tri_texel(r, 7u), c = tri_texel(r, 8u);
+    n[0] = uintBitsToFloat(a.xyz);
+    n[1] = uintBitsToFloat(uvec3(a.w, b.xy));
+    n[2] = uintBitsToFloat(uvec3(b.zw, c.x));
 }
 
-// pos (words 32-40: texels 8-10).
+// pos (texel 8's yzw, texel 9, texel 10's xy).
 void tri_pos(uint r, out vec3 p[3]) {
     uvec4 a = tri_texel(r, 8u), b = tri_texel(r, 9u), c = tri_texel(r, 10u);
-    p[0] = uintBitsToFloat(a.xyz);
-    p[1] = uintBitsToFloat(uvec3(a.w, b.xy));
-    p[2] = uintBitsToFloat(uvec3(b.zw, c.x));
+    p[0] = uintBitsToFloat(a.yzw);
+    p[1] = uintBitsToFloat(b.xyz);
+    p[2] = uintBitsToFloat(uvec3(b.w, c.xy));
 }
 
-// id (word 13: texel 3).
+// id (texel 3's w).
 uint tri_id(uint r) {
-    return tri_texel(r, 3u).y;
+    return tri_texel(r, 3u).w;
 }
 #else
 layout(set = 0, binding = 0, std430) readonly buffer Tris { Tri tris[]; };

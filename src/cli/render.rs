@@ -1065,7 +1065,7 @@ pub(super) const RECORD_BYTES: u64 = std::mem::size_of::<crate::params::raster::
 impl RenderPlan {
     /// Host and device bytes, from the buffers the code allocates per record, pair and pixel:
     /// - the mesh and its loading ([`MeshPlan::bytes`]), the records (host; device for the GPU
-    ///   and the driver), the GPU's records image (176 bytes a record, host and device), the
+    ///   and the driver), the GPU's records image (192 bytes a record, host and device), the
     ///   work list (8 bytes a pair, host and device);
     /// - the texture on the host (and an image file's decoding, 32 bytes a pixel) and on the
     ///   device per GPU backend; across levels the CPU's and the GPU's chains (under 4/3 of

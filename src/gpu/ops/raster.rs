@@ -723,7 +723,7 @@ pub struct Prepared {
     params: RasterParams,
     /// The records as a storage buffer, for the wireframe's pass alone.
     tris: Option<Buffer>,
-    /// The records as RGBA32UI texels, 11 a record (common/raster.glsl `tri_texel`).
+    /// The records as RGBA32UI texels, 12 a record (common/raster.glsl `tri_texel`).
     tri_texels: Image,
     vis: Buffer,
     outs: [Buffer; 5],
@@ -984,8 +984,27 @@ fn span_buffer(gpu: &Gpu, spans: &[u32]) -> OpResult<Option<(Buffer, [u32; 3])>>
     Ok(Some((buf, grid)))
 }
 
-/// Texels of 16 bytes a record takes in [`record_texels`] (42 words and two of padding).
-pub const RECORD_TEXELS: u32 = 11;
+/// Texels of 16 bytes a record takes in [`record_texels`]: its 42 words and 6 of padding, so
+/// each record starts a 64-byte line.
+pub const RECORD_TEXELS: u32 = 12;
+
+/// The record's words (as [`RasterTri`]'s, by index) in the order of its texels: what the
+/// resolve reads (vertices, `q`, uv, the id) in texels 0-3, one 64-byte line; the box in
+/// texel 4; the depth plane and the edges in 5; the normals and positions in 6-10 (`None`:
+/// padding). `tri_texel` and its accessors in `shaders/common/raster.glsl` read this order.
+pub const TEXEL_WORDS: [Option<u8>; 48] = {
+    let order: [u8; 42] = [
+        0, 1, 2, 3, 4, 5, 14, 15, 16, 17, 18, 19, 20, 21, 22, 13, 6, 7, 8, 9, 10, 11, 12, 41, 23,
+        24, 25, 26, 27, 28, 29, 30, 31, 32, 33, 34, 35, 36, 37, 38, 39, 40,
+    ];
+    let mut out = [None; 48];
+    let mut i = 0;
+    while i < 42 {
+        out[i] = Some(order[i]);
+        i += 1;
+    }
+    out
+};
 /// The records image's width in texels (`tri_texel`'s shift).
 const RECORD_ROW: u32 = 16384;
 
@@ -998,8 +1017,13 @@ fn record_texels(gpu: &Gpu, tris: &[RasterTri]) -> OpResult<Image> {
     let height = texels.div_ceil(RECORD_ROW as u64) as u32;
     let mut words = vec![0u32; width as usize * height as usize * 4];
     for (r, t) in tris.iter().enumerate() {
+        let src: &[u32; 42] = bytemuck::cast_ref(t);
         let at = r * RECORD_TEXELS as usize * 4;
-        words[at..at + 42].copy_from_slice(bytemuck::cast_slice(std::slice::from_ref(t)));
+        for (dst, w) in words[at..at + 48].iter_mut().zip(TEXEL_WORDS) {
+            if let Some(w) = w {
+                *dst = src[w as usize];
+            }
+        }
     }
     Ok(gpu.create_image_with_data(
         &ImageDesc {
