@@ -896,8 +896,9 @@ impl Gpu {
 
     /// The `fills` ([`fill_buffers`](Self::fill_buffers)), then each step's dispatch in order,
     /// a full barrier between any two, in one submission (one fence wait, where a dispatch
-    /// each waits as many times): a frame of several passes. Each kernel may appear once (its
-    /// descriptor set is held for the submission). Timed as [`dispatch`](Self::dispatch).
+    /// each waits as many times): a frame of several passes, a chain of levels. A kernel may
+    /// appear up to 32 times (its descriptor sets are held for the submission). Timed as
+    /// [`dispatch`](Self::dispatch).
     pub fn dispatch_steps(
         &self,
         what: &str,
@@ -905,17 +906,11 @@ impl Gpu {
         steps: &[DispatchStep<'_>],
     ) -> Result<SubmitStats, GpuError> {
         self.shared.check_alive()?;
-        for (i, s) in steps.iter().enumerate() {
+        for s in steps {
             self.check_dispatch(s.kernel, s.bindings, s.push, s.groups)?;
-            if steps[..i].iter().any(|t| std::ptr::eq(t.kernel, s.kernel)) {
-                return Err(GpuError::Invalid(format!(
-                    "{what}: shader {} twice in one submission",
-                    s.kernel.name()
-                )));
-            }
         }
-        let mut sets = Vec::with_capacity(steps.len());
-        let result = with_sets(steps, &mut sets, &mut |sets| {
+        let mut sets = vec![vk::DescriptorSet::null(); steps.len()];
+        let result = with_sets(steps, &mut sets, 0, &mut |sets| {
             self.submit(what, self.timestamps(), |dev, cmd| {
                 let barrier = [conv::full_barrier()];
                 // SAFETY: each buffer is live with TRANSFER_DST usage and the fill's size lies
@@ -1005,20 +1000,31 @@ pub struct DispatchStep<'a> {
     pub groups: [u32; 3],
 }
 
-/// Runs `f` with every step's descriptor set, each held (its kernel's pool locked) until `f`
-/// returns.
+/// Runs `f` with every step's descriptor set (`sets[i]` step i's), the sets of each kernel
+/// from its first step at or after `from` on written together and held (its pool locked)
+/// until `f` returns: one lock per kernel, taken once.
 fn with_sets<R>(
     steps: &[DispatchStep<'_>],
-    sets: &mut Vec<vk::DescriptorSet>,
+    sets: &mut [vk::DescriptorSet],
+    from: usize,
     f: &mut dyn FnMut(&[vk::DescriptorSet]) -> Result<R, GpuError>,
 ) -> Result<R, GpuError> {
-    match steps.split_first() {
-        None => f(sets),
-        Some((s, rest)) => s.kernel.with_set(s.bindings, |set| {
-            sets.push(set);
-            with_sets(rest, sets, f)
-        }),
-    }
+    let same = |a: &DispatchStep<'_>, b: &DispatchStep<'_>| std::ptr::eq(a.kernel, b.kernel);
+    // The next kernel not yet given its sets: the first step whose kernel no earlier step has.
+    let next = (from..steps.len()).find(|&i| !steps[..i].iter().any(|t| same(t, &steps[i])));
+    let Some(i) = next else {
+        return f(sets);
+    };
+    let mine: Vec<usize> = (i..steps.len())
+        .filter(|&j| same(&steps[j], &steps[i]))
+        .collect();
+    let each: Vec<&[Binding<'_>]> = mine.iter().map(|&j| steps[j].bindings).collect();
+    steps[i].kernel.with_sets(&each, |got| {
+        for (&j, &set) in mine.iter().zip(got) {
+            sets[j] = set;
+        }
+        with_sets(steps, sets, i + 1, f)
+    })
 }
 
 #[cfg(test)]

@@ -459,6 +459,15 @@ impl Kernel {
         self.iface.check(bindings, push)
     }
 
+    /// See [`Interface::with_sets`].
+    pub(super) fn with_sets<R>(
+        &self,
+        each: &[&[Binding<'_>]],
+        f: impl FnOnce(&[vk::DescriptorSet]) -> Result<R, GpuError>,
+    ) -> Result<R, GpuError> {
+        self.iface.with_sets(each, f)
+    }
+
     /// See [`Interface::with_set`].
     pub(super) fn with_set<R>(
         &self,
@@ -579,7 +588,7 @@ impl Interface {
             let sizes = Self::pool_sizes(&bindings);
             let pool = match dev.create_descriptor_pool(
                 &vk::DescriptorPoolCreateInfo::default()
-                    .max_sets(1)
+                    .max_sets(MAX_SETS)
                     .pool_sizes(&sizes),
                 None,
             ) {
@@ -772,15 +781,16 @@ impl Interface {
     }
 
     /// Pool sizes for one set of `bindings`.
+    /// Room for [`MAX_SETS`] sets of `bindings`.
     fn pool_sizes(bindings: &[BindingInfo]) -> Vec<vk::DescriptorPoolSize> {
         let mut sizes: Vec<vk::DescriptorPoolSize> = Vec::new();
         for b in bindings {
             let ty = b.kind.descriptor_type();
             match sizes.iter_mut().find(|s| s.ty == ty) {
-                Some(s) => s.descriptor_count += 1,
+                Some(s) => s.descriptor_count += MAX_SETS,
                 None => sizes.push(vk::DescriptorPoolSize {
                     ty,
-                    descriptor_count: 1,
+                    descriptor_count: MAX_SETS,
                 }),
             }
         }
@@ -788,7 +798,7 @@ impl Interface {
             // A pool needs at least one size; an empty set still needs allocating.
             sizes.push(vk::DescriptorPoolSize {
                 ty: vk::DescriptorType::STORAGE_BUFFER,
-                descriptor_count: 1,
+                descriptor_count: MAX_SETS,
             });
         }
         sizes
@@ -802,24 +812,52 @@ impl Interface {
         bindings: &[Binding<'_>],
         f: impl FnOnce(vk::DescriptorSet) -> Result<R, GpuError>,
     ) -> Result<R, GpuError> {
+        self.with_sets(&[bindings], |sets| f(sets[0]))
+    }
+
+    /// One set for each entry of `each` (at most [`MAX_SETS`]), written, held (the pool
+    /// locked) while `f` records and waits for the submission that uses them.
+    pub(super) fn with_sets<R>(
+        &self,
+        each: &[&[Binding<'_>]],
+        f: impl FnOnce(&[vk::DescriptorSet]) -> Result<R, GpuError>,
+    ) -> Result<R, GpuError> {
+        if each.is_empty() || each.len() > MAX_SETS as usize {
+            return Err(GpuError::Invalid(format!(
+                "shader {}: {} descriptor sets in one submission, 1..={MAX_SETS} allowed",
+                self.name,
+                each.len()
+            )));
+        }
         let dev = &self.shared.device;
         let pool = self.pool.lock().unwrap();
-        // After a loss the previous set may still be in use by the lost submission.
+        // After a loss the previous sets may still be in use by the lost submission.
         self.shared.check_alive()?;
-        // SAFETY: the pool's previous set is no longer in use (its submission was waited on
-        // while this lock was held, and the device is not lost); write infos reference locals
-        // alive for the update call.
-        let set = unsafe {
+        // SAFETY: the pool's previous sets are no longer in use (their submission was waited
+        // on while this lock was held, and the device is not lost).
+        let sets = unsafe {
             dev.reset_descriptor_pool(*pool, vk::DescriptorPoolResetFlags::empty())
                 .vk("vkResetDescriptorPool")?;
-            let layouts = [self.set_layout];
-            let set = dev
-                .allocate_descriptor_sets(
-                    &vk::DescriptorSetAllocateInfo::default()
-                        .descriptor_pool(*pool)
-                        .set_layouts(&layouts),
-                )
-                .vk("vkAllocateDescriptorSets")?[0];
+            let layouts = vec![self.set_layout; each.len()];
+            dev.allocate_descriptor_sets(
+                &vk::DescriptorSetAllocateInfo::default()
+                    .descriptor_pool(*pool)
+                    .set_layouts(&layouts),
+            )
+            .vk("vkAllocateDescriptorSets")?
+        };
+        for (set, bindings) in sets.iter().zip(each) {
+            self.write_set(*set, bindings);
+        }
+        f(&sets)
+    }
+
+    /// Writes `bindings` (checked against the reflection) into `set`.
+    fn write_set(&self, set: vk::DescriptorSet, bindings: &[Binding<'_>]) {
+        let dev = &self.shared.device;
+        // SAFETY: the set is live and not in use by any submission; the write infos reference
+        // locals alive for the update call.
+        unsafe {
             let mut buffer_infos = Vec::new();
             let mut image_infos = Vec::new();
             for b in bindings {
@@ -871,11 +909,12 @@ impl Interface {
                 writes.push(w);
             }
             dev.update_descriptor_sets(&writes, &[]);
-            set
-        };
-        f(set)
+        }
     }
 }
+
+/// Descriptor sets one kernel may hold in one submission ([`Interface::with_sets`]).
+pub(super) const MAX_SETS: u32 = 32;
 
 impl Drop for Interface {
     fn drop(&mut self) {

@@ -697,10 +697,64 @@ fn plan_bands(
 }
 
 impl GpuChain {
-    /// Runs every step once; returns the summed GPU time in nanoseconds (wall time where the
-    /// device has no timestamps).
+    /// Runs every step once; returns the GPU time in nanoseconds (wall time where the device
+    /// has no timestamps). Every dispatch in one submission (`Gpu::dispatch_steps`: one fence
+    /// wait, not one a level), unless a step goes through scratch buffers, whose copies are
+    /// submissions of their own ([`run_steps`](Self::run_steps)).
     pub fn run(&self, gpu: &Gpu) -> OpResult<f64> {
-        Ok(self.run_steps(gpu)?.iter().sum())
+        // (A kernel holds at most 32 descriptor sets in one submission.)
+        if self.steps.iter().any(|s| s.scratch.is_some()) || self.dispatches() > 32 {
+            return Ok(self.run_steps(gpu)?.iter().sum());
+        }
+        let mut bindings = Vec::new();
+        let mut k = 0;
+        for (i, step) in self.steps.iter().enumerate() {
+            for _ in &step.bands {
+                bindings.push(if self.images.is_empty() {
+                    self.band_bindings(&self.levels[k], &self.levels[k + 1], k, step.fused)
+                } else {
+                    vec![
+                        Binding::StorageImage(0, &self.images[i]),
+                        Binding::StorageImage(1, &self.images[i + 1]),
+                    ]
+                });
+            }
+            k += if step.fused { 2 } else { 1 };
+        }
+        let bands = self
+            .steps
+            .iter()
+            .flat_map(|s| s.bands.iter().map(move |b| (s, b)));
+        let steps: Vec<_> = bands
+            .zip(&bindings)
+            .map(|((s, b), bindings)| crate::gpu::DispatchStep {
+                kernel: &s.kernel,
+                bindings,
+                push: bytemuck::bytes_of(&b.params),
+                groups: b.groups,
+            })
+            .collect();
+        let stats = gpu.dispatch_steps("mip chain", &[], &steps)?;
+        Ok(stats.gpu_ns.unwrap_or(stats.wall.as_secs_f64() * 1e9))
+    }
+
+    /// A buffer step's bindings: source, destination, and the sRGB table or (fused) the
+    /// second level.
+    fn band_bindings<'a>(
+        &'a self,
+        src: &'a Buffer,
+        dst: &'a Buffer,
+        k: usize,
+        fused: bool,
+    ) -> Vec<Binding<'a>> {
+        let mut bindings = vec![Binding::Buffer(0, src), Binding::Buffer(1, dst)];
+        if let Some(t) = &self.srgb_table {
+            bindings.push(Binding::Buffer(2, t));
+        }
+        if fused {
+            bindings.push(Binding::Buffer(2, &self.levels[k + 2]));
+        }
+        bindings
     }
 
     /// Runs every step once; returns each step's GPU time in nanoseconds (a fused step makes
@@ -722,13 +776,7 @@ impl GpuChain {
                 if let (Some((off, len)), Some((s, _))) = (band.copy_in, &step.scratch) {
                     ns += gpu.copy_buffer_region(src, off, s, 0, len)?;
                 }
-                let mut bindings = vec![Binding::Buffer(0, bsrc), Binding::Buffer(1, bdst)];
-                if let Some(t) = &self.srgb_table {
-                    bindings.push(Binding::Buffer(2, t));
-                }
-                if step.fused {
-                    bindings.push(Binding::Buffer(2, &self.levels[k + 2]));
-                }
+                let bindings = self.band_bindings(bsrc, bdst, k, step.fused);
                 let stats = gpu.dispatch(
                     &step.kernel,
                     &bindings,
