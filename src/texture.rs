@@ -801,6 +801,17 @@ pub fn rgba8_word(px: [f32; 4]) -> u32 {
     u32::from_le_bytes(px.map(unorm8_code))
 }
 
+/// The pixels where the packed frame `words` is not [`rgba8_word`] of the float frame
+/// `colours`, a pixel one of them lacks counted as differing: 0 where they agree exactly.
+pub fn rgba8_mismatches(words: &[u32], colours: &[[f32; 4]]) -> usize {
+    let differ = words
+        .iter()
+        .zip(colours)
+        .filter(|(&w, &c)| w != rgba8_word(c))
+        .count();
+    differ + words.len().abs_diff(colours.len())
+}
+
 /// The image file types texmap writes, by extension: `png` (RGBA) or `jpg`/`jpeg` (RGB: JPEG
 /// has no alpha, so it is dropped). Checked before any work, so no empty file is left behind.
 pub fn check_image_output(path: &Path) -> Result<()> {

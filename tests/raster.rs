@@ -994,7 +994,7 @@ fn packed_rgba8_frame_is_the_quantised_float_frame() {
     // texture's linear colours, and float textures beyond [0, 1] and on the ties.
     use texmap::gpu::ops::raster::upload_texture_lod;
     use texmap::params::sampler::FILTER_NEAREST;
-    use texmap::texture::{rgba8_word, Format, Texture2D};
+    use texmap::texture::{rgba8_mismatches, Format, Texture2D};
     let gpu = common::gpu();
     let scene = Scene::new(96, 80);
     let sphere = texmap::mesh::Mesh::sphere(24, 12).unwrap();
@@ -1061,18 +1061,21 @@ fn packed_rgba8_frame_is_the_quantised_float_frame() {
         assert!(covered > 100, "{what}: {covered} pixels covered");
         let c = prepare_with(gpu, &tris, &p, gtex, Outputs::Rgba8).unwrap();
         let (a, b) = c.run(gpu, gtex).unwrap();
-        assert!(c.read(gpu, a, b).unwrap().color.is_empty());
-        let packed = c.read_rgba8(gpu).unwrap();
-        let quantised: Vec<u32> = all.color.iter().map(|&px| rgba8_word(px)).collect();
-        let differ = packed
-            .iter()
-            .zip(&quantised)
-            .filter(|(a, b)| a != b)
-            .count();
-        assert!(
-            packed.len() == quantised.len() && differ == 0,
+        let keys = c.read(gpu, a, b).unwrap();
+        assert!(keys.color.is_empty() && keys.vis.is_empty());
+        let differ = rgba8_mismatches(&c.read_rgba8(gpu).unwrap(), &all.color);
+        assert_eq!(
+            differ,
+            0,
             "{what}: {differ} of {} pixels differ",
-            quantised.len()
+            all.color.len()
+        );
+        // Again in one submission, from the keys the first run's resolve cleared: the same.
+        c.run_frame(gpu, gtex).unwrap();
+        let differ = rgba8_mismatches(&c.read_rgba8(gpu).unwrap(), &all.color);
+        assert_eq!(
+            differ, 0,
+            "{what}, the second frame: {differ} pixels differ"
         );
         // Where the frame is on the ties, an f32 product's rounding would differ: the check
         // above can fail.

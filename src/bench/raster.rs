@@ -35,7 +35,7 @@ use crate::pair::raster::{check_driver, params_for};
 use crate::params::raster::{
     setup, setup_with_bits, Cull, Interpolation, Mapping, RasterParams, RasterTri, Scene,
 };
-use crate::texture::{rgba8_word, Format, Texture2D};
+use crate::texture::{rgba8_mismatches, Format, Texture2D};
 
 /// `(segments, rings, side)`: `sphere:362,182` has `362 * (2 * 182 - 2) = 131044` triangles
 /// (the issue's 131k, facets about square), drawn at 1024x1024.
@@ -248,18 +248,12 @@ fn oracle_rows(
     // The last run of each left its frame: compare them.
     let g = compute.read(gpu, 0.0, 0.0)?;
     // Exact: the packed codes are write_png's quantisation of the same float colours.
-    let packed = colour.read_rgba8(gpu)?;
-    let quantised: Vec<u32> = g.color.iter().map(|&c| rgba8_word(c)).collect();
-    let differ = packed
-        .iter()
-        .zip(&quantised)
-        .filter(|(a, b)| a != b)
-        .count();
+    let differ = rgba8_mismatches(&colour.read_rgba8(gpu)?, &g.color);
     ensure!(
-        packed.len() == quantised.len() && differ == 0,
+        differ == 0,
         "{name}: the packed colour-only resolve differs from the full one's quantised colours \
          at {differ} of {} pixels",
-        quantised.len()
+        g.color.len()
     );
     let d = driver.read(gpu, 0.0)?;
     let mut r = CaseResult::new();

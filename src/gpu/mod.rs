@@ -540,15 +540,7 @@ impl Gpu {
     /// Fills each buffer with its 32-bit value as [`fill_buffer`](Self::fill_buffer), all in
     /// one submission (one fence wait, not one each).
     pub fn fill_buffers(&self, fills: &[(&Buffer, u32)]) -> Result<SubmitStats, GpuError> {
-        self.submit("buffer fill", self.timestamps(), |dev, cmd| {
-            for (buf, value) in fills {
-                // SAFETY: each buffer is live, has TRANSFER_DST usage (every buffer does) and
-                // the size is rounded down to a multiple of 4 within it; the fills' buffers are
-                // distinct regions written by transfers alone, so no barrier is needed between
-                // them.
-                unsafe { dev.cmd_fill_buffer(cmd, buf.raw, 0, buf.size() & !3, *value) }
-            }
-        })
+        self.record_steps("buffer fill", fills, &[], self.timestamps())
     }
 
     /// Reads the whole of `buf` back as `T`s (its size must be a multiple of `size_of::<T>()`).
@@ -808,37 +800,13 @@ impl Gpu {
         groups: [u32; 3],
         timed: bool,
     ) -> Result<SubmitStats, GpuError> {
-        // Before anything else: after a loss the kernel's descriptor pool may still be in use.
-        self.shared.check_alive()?;
-        self.check_dispatch(kernel, bindings, push, groups)?;
-        let result = kernel.with_set(bindings, |set| {
-            self.submit(kernel.name(), timed, |dev, cmd| {
-                // SAFETY: pipeline, layout and set belong to this device and match each other
-                // (checked above); push size equals the declared range.
-                unsafe {
-                    dev.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::COMPUTE, kernel.pipeline);
-                    dev.cmd_bind_descriptor_sets(
-                        cmd,
-                        vk::PipelineBindPoint::COMPUTE,
-                        kernel.iface.pipeline_layout,
-                        0,
-                        &[set],
-                        &[],
-                    );
-                    if !push.is_empty() {
-                        dev.cmd_push_constants(
-                            cmd,
-                            kernel.iface.pipeline_layout,
-                            vk::ShaderStageFlags::COMPUTE,
-                            0,
-                            push,
-                        );
-                    }
-                    dev.cmd_dispatch(cmd, groups[0], groups[1], groups[2]);
-                }
-            })
-        });
-        self.note_loss(kernel.name(), result)
+        let step = DispatchStep {
+            kernel,
+            bindings,
+            push,
+            groups,
+        };
+        self.record_steps(kernel.name(), &[], &[step], timed)
     }
 
     /// Marks the device lost when `result` is a `VK_ERROR_DEVICE_LOST` from any call (the
@@ -869,9 +837,7 @@ impl Gpu {
         push: &[u8],
         threads: [u32; 3],
     ) -> Result<SubmitStats, GpuError> {
-        let wg = kernel.workgroup_size();
-        let groups = [0, 1, 2].map(|i| threads[i].div_ceil(wg[i].max(1)));
-        self.dispatch(kernel, bindings, push, groups)
+        self.dispatch(kernel, bindings, push, kernel.groups_for(threads))
     }
 
     /// Checks a dispatch's bindings and push constants against the kernel's reflection and its
@@ -905,16 +871,31 @@ impl Gpu {
         fills: &[(&Buffer, u32)],
         steps: &[DispatchStep<'_>],
     ) -> Result<SubmitStats, GpuError> {
+        self.record_steps(what, fills, steps, self.timestamps())
+    }
+
+    /// The one recording of fills and dispatches behind [`fill_buffers`](Self::fill_buffers),
+    /// [`dispatch_timed`](Self::dispatch_timed) and [`dispatch_steps`](Self::dispatch_steps),
+    /// timestamps around it where `timed`.
+    fn record_steps(
+        &self,
+        what: &str,
+        fills: &[(&Buffer, u32)],
+        steps: &[DispatchStep<'_>],
+        timed: bool,
+    ) -> Result<SubmitStats, GpuError> {
+        // Before anything else: after a loss a kernel's descriptor pool may still be in use.
         self.shared.check_alive()?;
         for s in steps {
             self.check_dispatch(s.kernel, s.bindings, s.push, s.groups)?;
         }
         let mut sets = vec![vk::DescriptorSet::null(); steps.len()];
         let result = with_sets(steps, &mut sets, 0, &mut |sets| {
-            self.submit(what, self.timestamps(), |dev, cmd| {
+            self.submit(what, timed, |dev, cmd| {
                 let barrier = [conv::full_barrier()];
-                // SAFETY: each buffer is live with TRANSFER_DST usage and the fill's size lies
-                // within it; each step's pipeline, layout and set belong to this device and
+                // SAFETY: each buffer is live, has TRANSFER_DST usage (every buffer does) and the
+                // fill's size, rounded down to 4 bytes, lies within it; the fills' buffers are
+                // distinct regions written by transfers alone; each step's pipeline, layout and set belong to this device and
                 // match (checked above), its push size equals the declared range; the barriers
                 // order every pass's writes before the next one's reads.
                 unsafe {

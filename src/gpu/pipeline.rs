@@ -449,6 +449,12 @@ impl Kernel {
         self.shader.reflection.workgroup_size
     }
 
+    /// The workgroups that cover `threads` invocations (the shader bounds-checks its id).
+    pub fn groups_for(&self, threads: [u32; 3]) -> [u32; 3] {
+        let wg = self.workgroup_size();
+        [0, 1, 2].map(|i| threads[i].div_ceil(wg[i].max(1)))
+    }
+
     /// The compiled shader with its reflection.
     pub fn shader(&self) -> &CompiledShader {
         &self.shader
@@ -466,15 +472,6 @@ impl Kernel {
         f: impl FnOnce(&[vk::DescriptorSet]) -> Result<R, GpuError>,
     ) -> Result<R, GpuError> {
         self.iface.with_sets(each, f)
-    }
-
-    /// See [`Interface::with_set`].
-    pub(super) fn with_set<R>(
-        &self,
-        bindings: &[Binding<'_>],
-        f: impl FnOnce(vk::DescriptorSet) -> Result<R, GpuError>,
-    ) -> Result<R, GpuError> {
-        self.iface.with_set(bindings, f)
     }
 }
 

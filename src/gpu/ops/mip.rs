@@ -349,9 +349,7 @@ impl Planner<'_> {
         Some((|| {
             let kernel = gpu.kernel("mip", &defines)?;
             let wg = kernel.workgroup_size();
-            let gx = (dst[0] / 4)
-                .div_ceil(vg)
-                .div_ceil(kernel.workgroup_size()[0]);
+            let gx = (dst[0] / 4).div_ceil(vg).div_ceil(wg[0]);
             let gy = (dst[1] / 2).div_ceil(wg[1]);
             let gz = (dst[2] / 2).max(1);
             let params = MipParams::step(src, format);

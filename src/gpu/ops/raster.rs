@@ -1259,11 +1259,7 @@ impl Prepared {
                 Some(*grid)
             }
             (None, Outputs::Rgba8) => None,
-            (None, _) => {
-                let wg = kernel.workgroup_size();
-                let (w, h) = (self.params.width, self.params.height);
-                Some([w.div_ceil(wg[0].max(1)), h.div_ceil(wg[1].max(1)), 1])
-            }
+            (None, _) => Some(kernel.groups_for([self.params.width, self.params.height, 1])),
         };
         if let Some(groups) = grid {
             passes.push(Pass {
