@@ -4,9 +4,9 @@
 //! vertices, uv the only varying, the driver's `VkSampler`, RGBA8 colour and depth, and the
 //! scene's culling in the pipeline; the compute frame writes colours alone, packed as RGBA8
 //! codes (`Outputs::Rgba8`, the 8-bit codes a PNG of the float colours holds), and culls in its
-//! setup. Three scenes: the 131k-triangle sphere
-//! (culling off, and back faces culled on both sides), a sphere of about 1M tiny triangles
-//! (`sphere:1024,490`), and a cube of 12 large ones. Rows:
+//! setup. Three scenes: the 131k-triangle sphere and a sphere of about 1M tiny
+//! triangles (`sphere:1024,490`), each with culling off and with back faces culled on both
+//! sides, and a cube of 12 large ones. Rows:
 //! - GPU only: the frame's submissions, host wall time from recording to the fence (the mesh
 //!   already on the device on both sides, the compute frame's setup records too);
 //! - whole frame: mesh in host memory to image in host memory (the compute frame's host setup,
@@ -197,6 +197,9 @@ fn run(gpu: &Gpu, opts: &BenchOpts, name: &str) -> Result<Vec<BenchRow>> {
     );
     let s = pair(gpu, opts, &gtex, &tiny, &scene, &label)?;
     pair_rows(&mut rows, &label, s, Some(1.0));
+    let label = "  tiny triangles, back faces culled on both sides";
+    let s = pair(gpu, opts, &gtex, &tiny, &culled, label)?;
+    pair_rows(&mut rows, label, s, Some(1.0));
     // The cube seen obliquely, three faces in view: few, large triangles.
     let mut near = scene;
     near.eye = [-3.0, 1.2, 0.9];

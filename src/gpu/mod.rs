@@ -480,18 +480,20 @@ impl Gpu {
         Ok(buf)
     }
 
-    /// A host-visible `TRANSFER_SRC` buffer named after `target` holding `bytes`, for one upload.
-    fn staging_with(&self, target: &str, bytes: &[u8]) -> Result<Buffer, GpuError> {
-        let mut staging = self.create_buffer(&BufferDesc {
+    /// A host-visible `TRANSFER_SRC` buffer of `len` bytes named after `target`, for one upload.
+    fn staging(&self, target: &str, len: usize) -> Result<Buffer, GpuError> {
+        self.create_buffer(&BufferDesc {
             name: format!("{target} upload"),
-            size: bytes.len() as u64,
+            size: len as u64,
             usage: vk::BufferUsageFlags::TRANSFER_SRC,
             intent: MemoryIntent::CpuToGpu,
-        })?;
-        staging
-            .mapped_mut()
-            .ok_or_else(|| GpuError::Invalid("upload buffer is not host-visible".into()))?
-            .copy_from_slice(bytes);
+        })
+    }
+
+    /// [`staging`](Self::staging) holding `bytes`.
+    fn staging_with(&self, target: &str, bytes: &[u8]) -> Result<Buffer, GpuError> {
+        let mut staging = self.staging(target, bytes.len())?;
+        staging_bytes(&mut staging)?.copy_from_slice(bytes);
         Ok(staging)
     }
 
@@ -605,7 +607,7 @@ impl Gpu {
 
     /// Creates an image as described and moves it to `GENERAL` layout.
     pub fn create_image(&self, desc: &ImageDesc) -> Result<Image, GpuError> {
-        self.create_image_inner(desc, None)
+        self.create_image_inner(desc, None::<fn(&mut [u8]) -> Result<(), GpuError>>)
     }
 
     /// [`create_image`](Self::create_image) with level 0 filled from `bytes` (tightly packed),
@@ -615,27 +617,43 @@ impl Gpu {
         desc: &ImageDesc,
         bytes: &[u8],
     ) -> Result<Image, GpuError> {
-        self.create_image_inner(desc, Some(bytes))
+        self.create_image_filled(desc, |dst| {
+            if bytes.len() != dst.len() {
+                return Err(GpuError::Invalid(format!(
+                    "image {}: {} bytes given, {} needed",
+                    desc.name,
+                    bytes.len(),
+                    dst.len()
+                )));
+            }
+            dst.copy_from_slice(bytes);
+            Ok(())
+        })
+    }
+
+    /// [`create_image_with_data`](Self::create_image_with_data) with level 0's bytes (tightly
+    /// packed) written by `fill`, every byte of them, straight into the staging buffer: no host
+    /// copy of a large image (the rasterizer's records).
+    pub fn create_image_filled(
+        &self,
+        desc: &ImageDesc,
+        fill: impl FnOnce(&mut [u8]) -> Result<(), GpuError>,
+    ) -> Result<Image, GpuError> {
+        self.create_image_inner(desc, Some(fill))
     }
 
     fn create_image_inner(
         &self,
         desc: &ImageDesc,
-        bytes: Option<&[u8]>,
+        fill: Option<impl FnOnce(&mut [u8]) -> Result<(), GpuError>>,
     ) -> Result<Image, GpuError> {
         self.shared.check_alive()?;
         let image = self.note_loss(&desc.name, Image::new(&self.shared, desc))?;
-        let staging = match bytes {
-            Some(bytes) => {
+        let staging = match fill {
+            Some(fill) => {
                 let (len, e) = self.level_bytes(&image, 0)?;
-                if bytes.len() != len {
-                    return Err(GpuError::Invalid(format!(
-                        "image {}: {} bytes given, {len} needed",
-                        desc.name,
-                        bytes.len()
-                    )));
-                }
-                let staging = self.staging_with(&desc.name, bytes)?;
+                let mut staging = self.staging(&desc.name, len)?;
+                fill(staging_bytes(&mut staging)?)?;
                 Some((staging, Self::image_copy(&image, 0, e)))
             }
             None => None,
@@ -979,6 +997,13 @@ pub struct DispatchStep<'a> {
     pub push: &'a [u8],
     /// The workgroups.
     pub groups: [u32; 3],
+}
+
+/// A staging buffer's mapped bytes.
+fn staging_bytes(staging: &mut Buffer) -> Result<&mut [u8], GpuError> {
+    staging
+        .mapped_mut()
+        .ok_or_else(|| GpuError::Invalid("upload buffer is not host-visible".into()))
 }
 
 /// Runs `f` with every step's descriptor set (`sets[i]` step i's), the sets of each kernel

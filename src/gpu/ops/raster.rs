@@ -662,13 +662,19 @@ fn walk_work<'a>(
     }
 }
 
-/// The number of entries in the visibility pass's work list ([`for_each_work`]: the tiles of
-/// `RASTER_TILE` pixels each record's bounding box touches, large boxes split into the
-/// sub-tiles the triangle may cover). Counted without building the list (it can be far larger
-/// than the records: 100k full-screen triangles at 4096x4096 make 409.6M).
+/// The number of entries in the visibility pass's work list ([`for_each_work_with`], split
+/// where [`splits`] says so: the tiles of `RASTER_TILE` pixels each record's bounding box
+/// touches, large boxes split into the sub-tiles the triangle may cover). Counted without
+/// building the list (it can be far larger than the records: 100k full-screen triangles at
+/// 4096x4096 make 409.6M).
 pub fn work_pairs(tris: &[RasterTri]) -> u64 {
+    work_pairs_with(tris, splits(tris))
+}
+
+/// [`work_pairs`] with the split decided.
+fn work_pairs_with(tris: &[RasterTri], split: bool) -> u64 {
     let mut n = 0u64;
-    for_each_work(tris, |_, _| n += 1);
+    for_each_work_with(tris, split, |_, _| n += 1);
     n
 }
 
@@ -692,11 +698,6 @@ fn splits(tris: &[RasterTri]) -> bool {
     walk_work(large(), false, |_, _| whole += 1);
     walk_work(large(), true, |_, _| split += 1);
     split <= whole + MAX_SPLIT_EXTRA
-}
-
-/// [`for_each_work_with`], split where [`splits`] says so: the list the frame uses.
-fn for_each_work(tris: &[RasterTri], f: impl FnMut(u32, u32)) {
-    for_each_work_with(tris, splits(tris), f)
 }
 
 /// The `RASTER_PASS` values of `raster.comp` a device runs, in order: 0 (one 64-bit atomic
@@ -816,12 +817,14 @@ fn check_frame(gpu: &Gpu, tris: &[RasterTri], params: &RasterParams) -> OpResult
     Ok(pixels)
 }
 
-/// The visibility pass's work list ([`for_each_work`]), counted in u64 and checked against one
-/// binding and the memory budget before it is built.
+/// The visibility pass's work list ([`for_each_work_with`]), counted in u64 and checked
+/// against one binding and the memory budget before it is built.
 fn work_list(gpu: &Gpu, tris: &[RasterTri]) -> OpResult<Vec<[u32; 2]>> {
     let info = gpu.info();
     let limit = info.max_storage_buffer_range as u64;
-    let pairs = work_pairs(tris);
+    // Decided once for the count and the list (a pass over every record).
+    let split = splits(tris);
+    let pairs = work_pairs_with(tris, split);
     ensure_op!(
         "raster",
         pairs.saturating_mul(8) <= limit && pairs < u32::MAX as u64,
@@ -846,7 +849,7 @@ fn work_list(gpu: &Gpu, tris: &[RasterTri]) -> OpResult<Vec<[u32; 2]>> {
         message: e.to_string(),
     })?;
     let mut work: Vec<[u32; 2]> = Vec::with_capacity(pairs as usize);
-    for_each_work(tris, |r, tile| work.push([r, tile]));
+    for_each_work_with(tris, split, |r, tile| work.push([r, tile]));
     Ok(work)
 }
 
@@ -1015,28 +1018,31 @@ fn record_texels(gpu: &Gpu, tris: &[RasterTri]) -> OpResult<Image> {
     let texels = tris.len() as u64 * RECORD_TEXELS as u64;
     let width = texels.min(RECORD_ROW as u64) as u32;
     let height = texels.div_ceil(RECORD_ROW as u64) as u32;
-    let mut words = vec![0u32; width as usize * height as usize * 4];
-    for (r, t) in tris.iter().enumerate() {
-        let src: &[u32; 42] = bytemuck::cast_ref(t);
-        let at = r * RECORD_TEXELS as usize * 4;
-        for (dst, w) in words[at..at + 48].iter_mut().zip(TEXEL_WORDS) {
-            if let Some(w) = w {
-                *dst = src[w as usize];
-            }
+    let desc = ImageDesc {
+        name: "raster record texels".into(),
+        dim: ImageDim::D2,
+        extent: [width, height, 1],
+        format: vk::Format::R32G32B32A32_UINT,
+        mip_levels: 1,
+        usage: vk::ImageUsageFlags::SAMPLED,
+    };
+    // Written straight into the staging buffer (a 1M-triangle mesh's records are 170 MB): each
+    // record's 48 words, padding zero, then zeros to the end of the last row.
+    let fill = |bytes: &mut [u8]| {
+        let (records, rest) = bytes.split_at_mut(tris.len() * RECORD_BYTES);
+        for (dst, t) in records.chunks_exact_mut(RECORD_BYTES).zip(tris) {
+            let src: &[u32; 42] = bytemuck::cast_ref(t);
+            let words = TEXEL_WORDS.map(|w| w.map_or(0, |w| src[w as usize]));
+            dst.copy_from_slice(bytemuck::bytes_of(&words));
         }
-    }
-    Ok(gpu.create_image_with_data(
-        &ImageDesc {
-            name: "raster record texels".into(),
-            dim: ImageDim::D2,
-            extent: [width, height, 1],
-            format: vk::Format::R32G32B32A32_UINT,
-            mip_levels: 1,
-            usage: vk::ImageUsageFlags::SAMPLED,
-        },
-        bytemuck::cast_slice(&words),
-    )?)
+        rest.fill(0);
+        Ok(())
+    };
+    Ok(gpu.create_image_filled(&desc, fill)?)
 }
+
+/// Bytes of one record in [`record_texels`].
+const RECORD_BYTES: usize = RECORD_TEXELS as usize * 16;
 
 /// Sizes every request and allocates the frame's buffers; refuses, with the numbers, a mesh or
 /// a frame that one storage-buffer binding cannot hold.
@@ -1399,7 +1405,7 @@ mod tests {
         for (mesh, scene) in &scenes {
             let tris = setup(mesh, scene).unwrap();
             let mut entries = vec![Vec::new(); tris.len()];
-            for_each_work(&tris, |word, tile| {
+            for_each_work_with(&tris, splits(&tris), |word, tile| {
                 entries[(word & !SUB_FLAG) as usize].push((word, tile))
             });
             assert_eq!(
