@@ -61,11 +61,11 @@ pub fn coordinate_sets(
         .collect();
     // Texel edges: nearest switches at integers x = k, linear filters at p = k.
     let mut edges = Vec::new();
-    for a in 0..2 {
+    for (a, &na) in n.iter().enumerate() {
         for _ in 0..16 {
-            let k = (rng.range(-n[a], 2.0 * n[a])).floor();
+            let k = (rng.range(-na, 2.0 * na)).floor();
             let half = if rng.unit() < 0.5 { 0.0 } else { centre };
-            let u = ((k + half) / n[a]) as f32;
+            let u = ((k + half) / na) as f32;
             for e in [u, next_down(u), next_up(u)] {
                 let other = rng.range(-0.5, 1.5) as f32;
                 edges.push(if a == 0 { [e, other] } else { [other, e] });

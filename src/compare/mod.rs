@@ -376,7 +376,7 @@ pub fn compare(
     let (mut sum_sq, mut finite) = (0.0f64, 0usize);
     let mut first_failure = None;
     for p in 0..n {
-        for c in 0..ch {
+        for (c, max_c) in max_abs.iter_mut().enumerate() {
             let i = p * ch + c;
             let (v, r) = (gpu.data[i], reference.data[i]);
             let d = if v == r || (v.is_nan() && r.is_nan()) {
@@ -389,7 +389,7 @@ pub fn compare(
                 sum_sq += d * d;
                 finite += 1;
             }
-            max_abs[c] = max_abs[c].max(d);
+            *max_c = max_c.max(d);
             let e = tol.excess(i, v, r);
             if e > 0.0 {
                 if !mask[p] && first_failure.is_none() {

@@ -192,9 +192,9 @@ impl Composition {
             }
             // The material's base colour times its sample, on both sides alike.
             let f = if id == 0 { [1.0; 4] } else { k.map(f64::from) };
-            for ch in 0..4 {
-                self.gpu_c[i * 4 + ch] = colour.gpu.data[i * 4 + ch] * f[ch];
-                self.cpu_c[i * 4 + ch] = frame.color[i][ch] * f[ch];
+            for (ch, &fc) in f.iter().enumerate() {
+                self.gpu_c[i * 4 + ch] = colour.gpu.data[i * 4 + ch] * fc;
+                self.cpu_c[i * 4 + ch] = frame.color[i][ch] * fc;
             }
             self.mask[i] = c.mask.get(i).copied().unwrap_or(false);
             self.excess[i] = c.excess.get(i).copied().unwrap_or(0.0);

@@ -645,7 +645,8 @@ fn screen_uncertainty(c: &[f64; 4], err: f64, ax: f64, ay: f64) -> f64 {
     if err == 0.0 {
         return 0.0;
     }
-    if !(err < w) {
+    // Also where either is NaN: the sign of w unresolved.
+    if err.partial_cmp(&w) != Some(std::cmp::Ordering::Less) {
         return f64::INFINITY;
     }
     let k = err / w / (1.0 - err / w);
