@@ -112,6 +112,37 @@ fn image_round_trip_is_exact_for_2d_and_3d() {
 }
 
 #[test]
+fn images_created_with_their_bytes_read_back_exactly() {
+    let gpu = common::gpu();
+    let desc = ImageDesc {
+        name: "filled".into(),
+        dim: ImageDim::D2,
+        extent: [9, 5, 1],
+        format: vk::Format::R32G32B32A32_UINT,
+        mip_levels: 1,
+        usage: vk::ImageUsageFlags::SAMPLED,
+    };
+    let bytes: Vec<u8> = (0..9 * 5 * 16).map(|i| (i * 13 % 251) as u8).collect();
+    // Written into the staging buffer by the caller (the rasterizer's records), and copied.
+    let filled = gpu
+        .create_image_filled(&desc, |dst| {
+            assert_eq!(dst.len(), bytes.len(), "the fill sees level 0's bytes");
+            dst.copy_from_slice(&bytes);
+            Ok(())
+        })
+        .unwrap();
+    assert_eq!(gpu.read_image(&filled, 0).unwrap(), bytes);
+    let copied = gpu.create_image_with_data(&desc, &bytes).unwrap();
+    assert_eq!(gpu.read_image(&copied, 0).unwrap(), bytes);
+    let e = gpu
+        .create_image_with_data(&desc, &bytes[16..])
+        .err()
+        .expect("a short level 0 is refused");
+    assert!(e.to_string().contains("704 bytes given, 720 needed"), "{e}");
+    common::assert_no_validation_errors(gpu);
+}
+
+#[test]
 fn images_over_the_device_limit_are_refused() {
     let gpu = common::gpu();
     let too_big = gpu.info().max_image_dimension_2d + 1;
