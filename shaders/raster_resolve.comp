@@ -21,7 +21,7 @@
 #extension GL_EXT_control_flow_attributes : require
 
 // Rows of 64: each workgroup reads and writes 64 consecutive pixels of the buffers (one page
-// where an 8x8 block touches eight).
+// where an 8x8 block touches eight); the packed frame's, 64 / SPAN spans of SPAN pixels.
 layout(local_size_x = 64) in;
 
 #ifdef SOLID_VOLUME
@@ -293,17 +293,19 @@ layout(set = 0, binding = 1, std430) VIS_ACCESS buffer Vis { uint64_t vis[]; };
 layout(set = 0, binding = 1, std430) VIS_ACCESS buffer Vis { uvec2 vis[]; };
 #endif
 #ifdef COLOR_RGBA8
-// The 64-pixel spans any record's box touches (y << 16 | x / 64), one a workgroup; the grid's
-// extra workgroups read SPAN_NONE (ops::raster::resolve_spans).
+// The SPAN-pixel spans any record's box touches (y << 16 | x / SPAN), 64 / SPAN a workgroup;
+// the grid's extra entries are SPAN_NONE (ops::raster::resolve_spans).
 layout(set = 0, binding = 18, std430) readonly buffer Spans { uint spans[]; };
 #define SPAN_NONE 0xffffffffu
 #endif
 
 void main() {
 #ifdef COLOR_RGBA8
-    uint span = spans[gl_WorkGroupID.y * gl_NumWorkGroups.x + gl_WorkGroupID.x];
+    // 64 / SPAN spans a workgroup, one a vector of SPAN lanes.
+    uint group = gl_WorkGroupID.y * gl_NumWorkGroups.x + gl_WorkGroupID.x;
+    uint span = spans[group * (64u / SPAN) + gl_LocalInvocationID.x / SPAN];
     if (span == SPAN_NONE) return;
-    uint px = (span & 0xffffu) * 64u + gl_LocalInvocationID.x, py = span >> 16;
+    uint px = (span & 0xffffu) * SPAN + gl_LocalInvocationID.x % SPAN, py = span >> 16;
 #else
     uint px = gl_GlobalInvocationID.x, py = gl_GlobalInvocationID.y;
 #endif

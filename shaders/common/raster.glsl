@@ -42,14 +42,15 @@ struct Tri {
 // 12 a record, rows of 16384): lavapipe fetches a texel's 16 bytes for each lane at once,
 // where a storage buffer's per-invocation load loops over the SIMD lanes for every component.
 // The same bits as Tri's fields in the order of ops::raster::TEXEL_WORDS: what the resolve
-// reads first (vertices, q, uv, id) in texels 0-3, one 64-byte line; the box in texel 4, the
-// depth plane and the edges in 5, the normals and positions in 6-10.
+// reads first (vertices, q, uv, id) in texels 0-3, the box in texel 4, the depth plane and the
+// edges in 5, the normals and positions in 6-10; in two planes, every record's texels 0-3 (one
+// 64-byte line each, neighbours adjacent), then every record's texels 4-11.
 #extension GL_EXT_samplerless_texture_functions : require
 layout(set = 0, binding = 17) uniform utexture2D tri_texels;
 
-// Words 4j..4j + 3 of record r.
+// Words 4j..4j + 3 of record r (j a constant at every call, so the choice of plane folds).
 uvec4 tri_texel(uint r, uint j) {
-    uint t = 12u * r + j;
+    uint t = j < 4u ? 4u * r + j : 4u * pc.tri_count + 8u * r + (j - 4u);
     return texelFetch(tri_texels, ivec2(t & 16383u, t >> 14), 0);
 }
 
