@@ -281,7 +281,8 @@ void resolve_pixel(uint i, uint px, uint py, uvec2 words) {
 
 // The key (depth bits << 32 | record); without shaderInt64 its two words, record first. With
 // CLEAR_KEYS (the packed frame, whose keys are not read back) each key read is cleared (every
-// bit set) for the next frame, so no frame fills the buffer (ops::raster::Prepared::fills).
+// bit set) for the next frame, so only its preparation fills the buffer
+// (ops::raster::Prepared::prepare_fills).
 #ifdef CLEAR_KEYS
 #define VIS_ACCESS
 #else

@@ -39,7 +39,7 @@ struct Tri {
 
 #ifdef TRI_PAIRS
 // The records as RGBA32UI texels (TRI_PAIRS, the compute passes; ops::raster::record_texels:
-// 12 a record, rows of 16384): lavapipe fetches a texel's 16 bytes for each lane at once,
+// 12 a record in rows of 16384): lavapipe fetches a texel's 16 bytes for each lane at once,
 // where a storage buffer's per-invocation load loops over the SIMD lanes for every component.
 // The same bits as Tri's fields in the order of ops::raster::TEXEL_WORDS: what the resolve
 // reads first (vertices, q, uv, id) in texels 0-3, the box in texel 4, the depth plane and the
@@ -108,7 +108,6 @@ EDGE edge_fn(FIX2 a, FIX2 b, FIX2 p) {
 bool top_left(FIX2 a, FIX2 b) {
     return (b.y == a.y && b.x > a.x) || b.y < a.y;
 }
-
 
 // Pixel centre (px + 0.5, py + 0.5) in fixed point.
 FIX2 centre(int px, int py) {

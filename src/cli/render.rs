@@ -1101,7 +1101,8 @@ impl RenderPlan {
         ]
         .iter()
         .fold(0u64, |a, &b| a.saturating_add(b));
-        // The GPU's records again as texels (RECORD_TEXELS of 16 bytes each), built on the host.
+        // The GPU's records again as texels (RECORD_TEXELS of 16 bytes each), written into a
+        // staging buffer in host memory, then the image.
         let texels = mul(self.records, op::RECORD_TEXELS as u64 * 16);
         if gpu {
             host = host.saturating_add(texels);

@@ -913,9 +913,10 @@ impl Gpu {
                 let barrier = [conv::full_barrier()];
                 // SAFETY: each buffer is live, has TRANSFER_DST usage (every buffer does) and the
                 // fill's size, rounded down to 4 bytes, lies within it; the fills' buffers are
-                // distinct regions written by transfers alone; each step's pipeline, layout and set belong to this device and
-                // match (checked above), its push size equals the declared range; the barriers
-                // order every pass's writes before the next one's reads.
+                // distinct regions written by transfers alone; each step's pipeline, layout and
+                // set belong to this device and match (checked above), its push size equals the
+                // declared range; the barriers order every pass's writes before the next one's
+                // reads.
                 unsafe {
                     for (buf, value) in fills {
                         dev.cmd_fill_buffer(cmd, buf.raw, 0, buf.size() & !3, *value);

@@ -777,8 +777,7 @@ impl Interface {
         Ok(())
     }
 
-    /// Pool sizes for one set of `bindings`.
-    /// Room for [`MAX_SETS`] sets of `bindings`.
+    /// Pool sizes with room for [`MAX_SETS`] sets of `bindings`.
     fn pool_sizes(bindings: &[BindingInfo]) -> Vec<vk::DescriptorPoolSize> {
         let mut sizes: Vec<vk::DescriptorPoolSize> = Vec::new();
         for b in bindings {

@@ -700,8 +700,9 @@ impl GpuChain {
     /// wait, not one a level), unless a step goes through scratch buffers, whose copies are
     /// submissions of their own ([`run_steps`](Self::run_steps)).
     pub fn run(&self, gpu: &Gpu) -> OpResult<f64> {
-        // (A kernel holds at most 32 descriptor sets in one submission.)
-        if self.steps.iter().any(|s| s.scratch.is_some()) || self.dispatches() > 32 {
+        // (A kernel holds at most MAX_SETS descriptor sets in one submission.)
+        let max_sets = crate::gpu::pipeline::MAX_SETS as usize;
+        if self.steps.iter().any(|s| s.scratch.is_some()) || self.dispatches() > max_sets {
             return Ok(self.run_steps(gpu)?.iter().sum());
         }
         let mut bindings = Vec::new();

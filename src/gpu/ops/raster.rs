@@ -1038,7 +1038,8 @@ fn record_texels(gpu: &Gpu, tris: &[RasterTri]) -> OpResult<Image> {
         usage: vk::ImageUsageFlags::SAMPLED,
     };
     // Written straight into the staging buffer (a 1M-triangle mesh's records are 170 MB): each
-    // record's 48 words, padding zero, then zeros to the end of the last row.
+    // record's 48 words (padding zero), its first 16 in the first plane and the rest in the
+    // second, then zeros to the end of the last row.
     let fill = |bytes: &mut [u8]| {
         let (first, rest) = bytes.split_at_mut(tris.len() * FIRST_BYTES);
         let (second, rest) = rest.split_at_mut(tris.len() * (RECORD_BYTES - FIRST_BYTES));
@@ -1060,8 +1061,8 @@ fn record_texels(gpu: &Gpu, tris: &[RasterTri]) -> OpResult<Image> {
 
 /// Bytes of one record in [`record_texels`].
 const RECORD_BYTES: usize = RECORD_TEXELS as usize * 16;
-/// Bytes of a record's first texels (0-3: what the resolve reads), all records' first.
-const FIRST_BYTES: usize = 64;
+/// Bytes of a record's texels in the first plane (0-3: what the resolve reads).
+const FIRST_BYTES: usize = 4 * 16;
 
 /// Sizes every request and allocates the frame's buffers; refuses, with the numbers, a mesh or
 /// a frame that one storage-buffer binding cannot hold.
@@ -1141,7 +1142,10 @@ pub fn prepare_with(
         defines,
         outputs,
     };
-    gpu.fill_buffers(&prepared.fills())?;
+    let fills = prepared.prepare_fills();
+    if !fills.is_empty() {
+        gpu.fill_buffers(&fills)?;
+    }
     Ok(prepared)
 }
 
@@ -1152,8 +1156,8 @@ impl RasterTri {
 }
 
 impl Prepared {
-    /// Rasterizes and resolves once ([`Prepared::fills`]: the keys cleared first, or by the
-    /// previous run's resolve), each pass its own submission: GPU ms of the visibility and the
+    /// Rasterizes and resolves once ([`Prepared::frame_fills`]: the keys cleared first, or by
+    /// the previous run's resolve), each pass its own submission: GPU ms of the visibility and the
     /// resolve passes (a clear counted with the first).
     pub fn run(&self, gpu: &Gpu, tex: &RasterTexture) -> OpResult<(f64, f64)> {
         let ms =
@@ -1198,13 +1202,10 @@ impl Prepared {
         bytemuck::bytes_of(&self.params)
     }
 
-    /// The state every frame starts from, written when the frame is prepared: every key
-    /// u64::MAX (EMPTY); a packed frame's colours the background's word, which no pass writes
-    /// at an uncovered pixel (the records, and so the covered pixels, are the same every run).
-    /// The packed frame's resolve writes EMPTY back to each key it reads (`CLEAR_KEYS`: the
-    /// visibility pass writes only within the records' boxes, which its spans cover), so only
-    /// the frames whose keys are read back fill them again each run
-    /// ([`Prepared::frame_fills`]).
+    /// The fills of every run: the frames whose keys are read back (every output, colours as
+    /// floats) start from every key u64::MAX (EMPTY) each time. The packed frame has none: its
+    /// resolve writes EMPTY back to each key it reads (`CLEAR_KEYS`: the visibility pass
+    /// writes only within the records' boxes, which its spans cover).
     fn frame_fills(&self) -> Vec<(&Buffer, u32)> {
         match self.outputs {
             Outputs::Rgba8 => Vec::new(),
@@ -1212,15 +1213,21 @@ impl Prepared {
         }
     }
 
-    fn fills(&self) -> Vec<(&Buffer, u32)> {
-        let mut fills = vec![(&self.vis, u32::MAX)];
-        if self.outputs == Outputs::Rgba8 {
-            fills.push((
-                &self.outs[4],
-                crate::texture::rgba8_word(self.params.background),
-            ));
+    /// The packed frame's state, written once when it is prepared: every key EMPTY, every
+    /// colour the background's word, which no pass writes at an uncovered pixel (the records,
+    /// and so the covered pixels, are the same every run). The other frames fill at each run
+    /// ([`frame_fills`](Self::frame_fills)).
+    fn prepare_fills(&self) -> Vec<(&Buffer, u32)> {
+        match self.outputs {
+            Outputs::Rgba8 => vec![
+                (&self.vis, u32::MAX),
+                (
+                    &self.outs[4],
+                    crate::texture::rgba8_word(self.params.background),
+                ),
+            ],
+            _ => Vec::new(),
         }
-        fills
     }
 
     /// The frame's dispatches in order: the visibility pass (one 64-bit atomic pass, or
