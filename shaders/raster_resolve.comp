@@ -15,7 +15,9 @@
 // word of 8-bit codes, write_png's (src/texture.rs) exactly, and uncovered pixels are left as
 // they are: the host filled the buffer with the background's word (one store per pixel, not
 // four, each a loop over the lanes on lavapipe), so only the spans some record's box touches
-// run (lavapipe runs every instruction of a vector of lanes even when none is covered).
+// run (lavapipe runs every instruction of a vector of lanes even when none is covered). With
+// BINNED as well (ops::raster::Route) there is no visibility pass: main below walks the host's
+// bins of 8x8 tiles, makes each pixel's key in registers and resolves it.
 #extension GL_GOOGLE_include_directive : require
 #extension GL_EXT_samplerless_texture_functions : require
 #extension GL_EXT_control_flow_attributes : require
@@ -279,6 +281,72 @@ void resolve_pixel(uint i, uint px, uint py, uvec2 words) {
 #endif
 }
 
+#ifdef BINNED
+// The binned frame (ops::raster::bin_tiles, the packed frame where the device has shaderInt64):
+// visibility and resolve in one pass, one SIMD vector of 8 lanes an 8x8 tile, each lane a
+// column of it. The vector walks the records whose boxes touch its tile (the host's bins), so a
+// record is fetched once for 64 pixels; each lane keeps its 8 keys in registers (the minimum,
+// as the visibility pass's atomicMin makes it: the same keys, reference::raster::visibility),
+// then resolves them row by row. No key goes through memory, no atomic runs.
+#if !INT64
+#error "BINNED needs shaderInt64: the two-pass frame runs without it"
+#endif
+// Per dispatched tile (tile y << 16 | tile x, its first entry in `bins`); the tile after the
+// last holds the end. Padding tiles (BIN_NONE) have no entries.
+layout(set = 0, binding = 19, std430) readonly buffer Tiles { uvec2 tiles[]; };
+layout(set = 0, binding = 20, std430) readonly buffer Bins { uint bins[]; };
+#define BIN_NONE 0xffffffffu
+#define BIN_TILE 8
+
+// Record r at column px of the tile's rows ty..ty + 7: each covered centre's key, kept where it
+// is the least (the visibility pass's coverage, depth and key, pixel by pixel: raster.comp's
+// cover and fragment).
+void cover_column(uint r, int px, int ty, inout uint64_t keys[BIN_TILE]) {
+    uvec4 t0 = tri_texel(r, 0u), t1 = tri_texel(r, 1u);
+    vec3 zp = uintBitsToFloat(tri_texel(r, 5u).xyz);
+    FIX2 v0 = FIX2(ivec2(t0.xy)), v1 = FIX2(ivec2(t0.zw)), v2 = FIX2(ivec2(t1.xy));
+    // The top-left rule as raster.comp's: E + bias > 0, bias 1 on a top or left edge.
+    i64vec3 bias = i64vec3(top_left(v1, v2) ? 1l : 0l, top_left(v2, v0) ? 1l : 0l,
+                           top_left(v0, v1) ? 1l : 0l);
+    FIX2 p = centre(px, ty);
+    i64vec3 e = i64vec3(edge_fn(v1, v2, p), edge_fn(v2, v0, p), edge_fn(v0, v1, p)) + bias;
+    i64vec3 step_y = int64_t(ONE) * i64vec3(v2.x - v1.x, v0.x - v2.x, v1.x - v0.x);
+    // fragment_depth's steps: (z0 + zx dx) + zy dy, the first sum the same at every row.
+    precise float dx = float(px * ONE + ONE / 2 - int(v0.x));
+    precise float zrow = zp.x + zp.y * dx;
+    [[unroll]] for (int k = 0; k < BIN_TILE; ++k) {
+        precise float dy = float((ty + k) * ONE + ONE / 2 - int(v0.y));
+        precise float zr = zrow + zp.z * dy;
+        float z = zr > 0.0 ? min(zr, 1.0) : 0.0;
+        bool hit = e.x > 0l && e.y > 0l && e.z > 0l && z < 1.0;
+        uint64_t key = (uint64_t(floatBitsToUint(z)) << 32) | uint64_t(r);
+        keys[k] = hit ? min(keys[k], key) : keys[k];
+        e += step_y;
+    }
+}
+
+void main() {
+    uint group = gl_WorkGroupID.y * gl_NumWorkGroups.x + gl_WorkGroupID.x;
+    uint t = group * (64u / BIN_TILE) + gl_LocalInvocationID.x / BIN_TILE;
+    uvec2 tile = tiles[t];
+    uint first = tile.y, end = tiles[t + 1u].y;
+    int px = int(tile.x & 0xffffu) * BIN_TILE + int(gl_LocalInvocationID.x % BIN_TILE);
+    int ty = int(tile.x >> 16) * BIN_TILE;
+    uint64_t keys[BIN_TILE];
+    [[unroll]] for (int k = 0; k < BIN_TILE; ++k) keys[k] = ~0UL;
+    // At most MAX_BIN entries (the host's bound, below lavapipe's 65535 iterations of a loop).
+    for (uint j = first; j < end; ++j) {
+        cover_column(min(bins[j], pc.tri_count - 1u), px, ty, keys);
+    }
+    [[unroll]] for (int k = 0; k < BIN_TILE; ++k) {
+        int py = ty + k;
+        if (tile.x != BIN_NONE && uint(px) < pc.width && uint(py) < pc.height) {
+            uvec2 words = uvec2(uint(keys[k] & 0xffffffffUL), uint(keys[k] >> 32));
+            resolve_pixel(uint(py) * pc.width + uint(px), uint(px), uint(py), words);
+        }
+    }
+}
+#else
 // The key (depth bits << 32 | record); without shaderInt64 its two words, record first. With
 // CLEAR_KEYS (the packed frame, whose keys are not read back) each key read is cleared (every
 // bit set) for the next frame, so only its preparation fills the buffer
@@ -326,3 +394,4 @@ void main() {
 #endif
     resolve_pixel(i, px, py, words);
 }
+#endif

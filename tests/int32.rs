@@ -178,15 +178,21 @@ fn every_32_bit_variant_compiles_without_int64_capabilities() {
         .iter()
         .filter(|v| v.int64() == Int64Variant::NARROW)
         .collect();
-    // Each op variant appears in both 64-bit variants.
-    let wide_count = variants
+    // Each op variant appears in both 64-bit variants, but for the rasterizer's passes (1 and
+    // 2 narrow, 0 wide) and the binned packed frame (64-bit only: ops::raster::Route).
+    let binned =
+        |v: &&texmap::gpu::ops::ShaderVariant| v.defines.iter().any(|(k, _)| k == "BINNED");
+    let wide: Vec<_> = variants
         .iter()
         .filter(|v| v.int64() == Int64Variant::WIDE)
-        .count();
+        .collect();
+    let wide_binned = wide.iter().filter(|v| binned(v)).count();
+    assert!(wide_binned > 0);
+    assert!(!narrow_variants.iter().any(binned));
     assert_eq!(
         narrow_variants.len(),
-        wide_count + 1,
-        "raster: passes 1, 2 vs 0"
+        wide.len() - wide_binned + 1,
+        "raster: passes 1, 2 vs 0; the binned frames 64-bit only"
     );
     for v in narrow_variants {
         let c =

@@ -7,7 +7,9 @@ mod common;
 use texmap::cases::raster::tiling;
 use texmap::cases::CaseResult;
 use texmap::compare::{compare, DriverPolicy, Field, Tolerance};
-use texmap::gpu::ops::raster::{prepare_with, render, upload_texture, Outputs};
+use texmap::gpu::ops::raster::{
+    prepare_routed, prepare_with, render, upload_texture, Outputs, Route,
+};
 use texmap::gpu::ops::raster_driver;
 use texmap::gpu::ops::OpError;
 use texmap::pair::raster::{check_driver, params_for, white};
@@ -991,7 +993,9 @@ fn packed_rgba8_frame_is_the_quantised_float_frame() {
     // Outputs::Rgba8 packs each colour as write_png's 8-bit codes of the same float colour
     // (exact: integer codes, no tolerance), uncovered pixels the background's (filled before
     // the resolve): the sphere lit and unlit, the cube, a plane across levels, an sRGB
-    // texture's linear colours, and float textures beyond [0, 1] and on the ties.
+    // texture's linear colours, and float textures beyond [0, 1] and on the ties; by both
+    // routes (Route: binned where the device has shaderInt64, and two passes), in a frame of
+    // whole 8x8 tiles and in one of partial tiles at its right and bottom edges.
     use texmap::gpu::ops::raster::upload_texture_lod;
     use texmap::params::sampler::FILTER_NEAREST;
     use texmap::texture::{rgba8_mismatches, Format, Texture2D};
@@ -1043,9 +1047,20 @@ fn packed_rgba8_frame_is_the_quantised_float_frame() {
             true,
         ),
         ("cube, the ties", &cube, Mapping::Uv, 0, &ties, true),
+        (
+            "sphere unlit, partial tiles",
+            &sphere,
+            Mapping::Uv,
+            0,
+            &plain,
+            false,
+        ),
     ] {
         // The plane (z = 0) seen obliquely from in front, so the levels vary across it.
         let mut scene = scene;
+        if what.ends_with("partial tiles") {
+            scene = Scene::new(101, 75);
+        }
         if std::ptr::eq(mesh, &plane) {
             scene.eye = [0.0, -2.5, 1.2];
         }
@@ -1059,24 +1074,34 @@ fn packed_rgba8_frame_is_the_quantised_float_frame() {
         let all = render(gpu, &tris, &p, gtex).unwrap();
         let covered = all.ids.iter().filter(|&&id| id != 0).count();
         assert!(covered > 100, "{what}: {covered} pixels covered");
-        let c = prepare_with(gpu, &tris, &p, gtex, Outputs::Rgba8).unwrap();
-        let (a, b) = c.run(gpu, gtex).unwrap();
-        let keys = c.read(gpu, a, b).unwrap();
-        assert!(keys.color.is_empty() && keys.vis.is_empty());
-        let differ = rgba8_mismatches(&c.read_rgba8(gpu).unwrap(), &all.color);
-        assert_eq!(
-            differ,
-            0,
-            "{what}: {differ} of {} pixels differ",
-            all.color.len()
-        );
-        // Again in one submission, from the keys the first run's resolve cleared: the same.
-        c.run_frame(gpu, gtex).unwrap();
-        let differ = rgba8_mismatches(&c.read_rgba8(gpu).unwrap(), &all.color);
-        assert_eq!(
-            differ, 0,
-            "{what}, the second frame: {differ} pixels differ"
-        );
+        for route in [Route::Auto, Route::TwoPass] {
+            let c = prepare_routed(gpu, &tris, &p, gtex, Outputs::Rgba8, route).unwrap();
+            // These frames' bins are light: the binned route wherever it can run.
+            let int64 = gpu.info().int64_variant().int64;
+            assert_eq!(
+                c.binned(),
+                route == Route::Auto && int64,
+                "{what}: {route:?}"
+            );
+            let (a, b) = c.run(gpu, gtex).unwrap();
+            let keys = c.read(gpu, a, b).unwrap();
+            assert!(keys.color.is_empty() && keys.vis.is_empty());
+            let differ = rgba8_mismatches(&c.read_rgba8(gpu).unwrap(), &all.color);
+            assert_eq!(
+                differ,
+                0,
+                "{what}, {route:?}: {differ} of {} pixels differ",
+                all.color.len()
+            );
+            // Again in one submission (the two-pass frame from the keys the first run's
+            // resolve cleared): the same.
+            c.run_frame(gpu, gtex).unwrap();
+            let differ = rgba8_mismatches(&c.read_rgba8(gpu).unwrap(), &all.color);
+            assert_eq!(
+                differ, 0,
+                "{what}, {route:?}, the second frame: {differ} pixels differ"
+            );
+        }
         // Where the frame is on the ties, an f32 product's rounding would differ: the check
         // above can fail.
         if what == "cube, the ties" {

@@ -380,7 +380,7 @@ fn every_variant_the_ops_request_compiles() {
     assert!(has("mip", "WIDE", "1") && has("mip", "FUSE2", "1"));
     assert!(has("sample2d", "FILTER", "3") && has("volume", "LOD", "1"));
     assert!(has("noise", "SIMPLEX_SAFE", "1") && has("noise", "POINTS", "1"));
-    assert!(has("raster_resolve", "SOLID_NOISE", "1"));
+    assert!(has("raster_resolve", "SOLID_NOISE", "1") && has("raster_resolve", "BINNED", "1"));
     assert!(has("raster_driver.frag", "VK_SAMPLER", "1"));
     assert!(has("bake", "POINTS", "1"));
 }

@@ -14,7 +14,8 @@
 //! - the compute frame with every output against the driver oracle (`raster_driver.*`: the
 //!   project's sampler, colour, id, uv and normal attachments), whose frame is compared with
 //!   the compute frame (`pair::raster::check_driver`): a failed comparison fails the benchmark;
-//! - probes: the compute frame's passes.
+//! - the packed frame's two routes against each other (`op::Route`: binned, visibility and
+//!   resolve in one pass, and two passes), and probes: the two-pass frame's passes.
 //!
 //! Every anchor's coverage is checked against the compute frame's
 //! ([`raster_app::coverage_differences`]) so a mis-set anchor (a flipped y, the wrong winding)
@@ -212,8 +213,8 @@ fn run(gpu: &Gpu, opts: &BenchOpts, name: &str) -> Result<Vec<BenchRow>> {
     Ok(rows)
 }
 
-/// The compute frame with every output against the driver oracle, and the colour frame's
-/// passes as probes.
+/// The compute frame with every output against the driver oracle, the packed frame's routes
+/// against each other, and the two-pass frame's passes as probes.
 #[allow(clippy::too_many_arguments)]
 fn oracle_rows(
     gpu: &Gpu,
@@ -230,7 +231,15 @@ fn oracle_rows(
     let bits = crate::pair::raster::oracle_sub_pixel_bits(gpu);
     let tris = setup_with_bits(mesh, scene, bits)?;
     let compute = op::prepare(gpu, &tris, params, gtex)?;
-    let colour = op::prepare_with(gpu, &tris, params, gtex, op::Outputs::Rgba8)?;
+    let colour = op::prepare_routed(
+        gpu,
+        &tris,
+        params,
+        gtex,
+        op::Outputs::Rgba8,
+        op::Route::TwoPass,
+    )?;
+    let binned = op::prepare_with(gpu, &tris, params, gtex, op::Outputs::Rgba8)?;
     let driver = raster_driver::prepare(gpu, &tris, params, gtex)?;
     let mut passes = Vec::new();
     let s = measure_interleaved(
@@ -246,18 +255,24 @@ fn oracle_rows(
                 passes.push((a, b));
                 Ok(a + b)
             },
+            &mut || {
+                let (a, b) = binned.run(gpu, gtex)?;
+                Ok(a + b)
+            },
         ],
     )?;
     // The last run of each left its frame: compare them.
     let g = compute.read(gpu, 0.0, 0.0)?;
     // Exact: the packed codes are write_png's quantisation of the same float colours.
-    let differ = rgba8_mismatches(&colour.read_rgba8(gpu)?, &g.color);
-    ensure!(
-        differ == 0,
-        "{name}: the packed colour-only resolve differs from the full one's quantised colours \
-         at {differ} of {} pixels",
-        g.color.len()
-    );
+    for (frame, route) in [(&colour, "two-pass"), (&binned, "binned")] {
+        let differ = rgba8_mismatches(&frame.read_rgba8(gpu)?, &g.color);
+        ensure!(
+            differ == 0,
+            "{name}: the {route} packed colour frame differs from the full one's quantised \
+             colours at {differ} of {} pixels",
+            g.color.len()
+        );
+    }
     let d = driver.read(gpu, 0.0)?;
     let mut r = CaseResult::new();
     let policy = DriverPolicy::for_driver(gpu.info().driver_id);
@@ -281,7 +296,12 @@ fn oracle_rows(
         let v: Vec<f64> = passes.iter().skip(1).map(f).collect();
         Stats::of(&v)
     };
-    let colour_frame = "the colour frame, whole";
+    let colour_frame = "the two-pass colour frame, whole";
+    let route = if binned.binned() {
+        "binned: visibility and resolve in one pass"
+    } else {
+        "auto route, two-pass here"
+    };
     Ok(vec![
         BenchRow::ms(
             "  every output (id, depth, uv, normal, colour)".into(),
@@ -294,14 +314,21 @@ fn oracle_rows(
             None,
         ),
         BenchRow::ms(
-            "  probe: colour frame's clear + visibility pass (atomicMin)".into(),
+            format!("  colour frame, {route}"),
+            s[3],
+            "the two-pass colour frame (visibility, then resolve)",
+            s[2],
+            None,
+        ),
+        BenchRow::ms(
+            "  probe: two-pass colour frame's visibility pass (atomicMin)".into(),
             stats(|p| p.0),
             colour_frame,
             s[2],
             None,
         ),
         BenchRow::ms(
-            "  probe: colour frame's resolve pass".into(),
+            "  probe: two-pass colour frame's resolve pass".into(),
             stats(|p| p.1),
             colour_frame,
             s[2],

@@ -104,7 +104,12 @@ pub fn variants() -> Vec<ShaderVariant> {
                 atomics: false,
             });
         }
+        // The binned frame runs only with 64-bit integers (`raster::binned`).
+        let binned = defines.iter().any(|(k, _)| k == "BINNED");
         for set in sets {
+            if binned && !set.int64 {
+                continue;
+            }
             if let Some(p) = &pass {
                 if !raster::raster_passes(set)
                     .iter()

@@ -4,7 +4,9 @@
 //! `shaders/raster_resolve.comp` (per pixel: barycentrics, attributes, mapping, sampling).
 //! The records come from [`crate::params::raster::setup`], the same ones the CPU reference reads.
 //! A texture uploaded with its mip chain ([`upload_texture_lod`]) is sampled across levels at
-//! the gradients the resolve pass computes analytically per pixel.
+//! the gradients the resolve pass computes analytically per pixel. The packed colour frame
+//! ([`Outputs::Rgba8`]) is binned where it can be ([`Route`], [`bin_tiles`]): one pass over
+//! 8x8 tiles makes the same keys in registers and resolves them.
 
 use super::{OpError, OpResult};
 use ash::vk;
@@ -162,6 +164,9 @@ const GRADS_BINDING: u32 = 12;
 const RECORD_TEXELS_BINDING: u32 = 17;
 /// The packed frame's span list (`spans`, raster_resolve.comp).
 const SPANS_BINDING: u32 = 18;
+/// The binned frame's tiles and bins (`Tiles`, `Bins` in `raster_resolve.comp`).
+const BIN_TILES_BINDING: u32 = 19;
+const BIN_ENTRIES_BINDING: u32 = 20;
 
 /// The frame's mapping, light and interpolation (`RasterParams`' codes), compiled into the
 /// resolve pass as `MAPPING` (uv and solid only: [`resolve_defines`]), `LIGHT` and
@@ -265,7 +270,22 @@ pub(super) fn variants() -> Vec<(&'static str, Vec<(String, String)>)> {
     for outputs in [Outputs::All, Outputs::Color, Outputs::Rgba8] {
         out.extend(resolve_variants(outputs));
     }
+    // The packed frame's binned route too.
+    let binned: Vec<_> = resolve_variants(Outputs::Rgba8)
+        .into_iter()
+        .map(|(s, d)| (s, binned_defines(d)))
+        .collect();
+    out.extend(binned);
     out
+}
+
+/// The packed frame's resolve defines ([`resolve_defines`] with [`Outputs::Rgba8`]) for the
+/// binned route ([`bin_tiles`]): `BINNED` in place of the two-pass route's key clearing and
+/// spans.
+fn binned_defines(mut defines: Vec<(String, String)>) -> Vec<(String, String)> {
+    defines.retain(|(k, _)| k != "CLEAR_KEYS" && k != "SPAN");
+    defines.push(("BINNED".into(), "1".into()));
+    defines
 }
 
 /// [`variants`]' `raster_resolve.comp` ones for one output set.
@@ -737,9 +757,25 @@ pub struct Prepared {
     /// The packed frame's spans ([`resolve_spans`]) and their grid; `None` for the other
     /// outputs, or where no record's box is on screen.
     spans: Option<(Buffer, [u32; 3])>,
+    /// The packed frame's bins where it takes the binned route ([`Route`]).
+    binned: Option<BinnedFrame>,
+    /// Whether the frame took the binned route (with nothing on screen, no bins).
+    route_binned: bool,
     defines: Vec<(String, String)>,
     outputs: Outputs,
     bump_block: Option<Buffer>,
+}
+
+/// How the packed frame ([`Outputs::Rgba8`]) finds each pixel's record.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Route {
+    /// Binned ([`bin_tiles`]: visibility and resolve in one pass over 8x8 tiles, the keys in
+    /// registers) where the device has shaderInt64 and the bins fit their bounds, else
+    /// [`Route::TwoPass`]. The other outputs always take the two-pass route (their keys, ids and
+    /// depths are read back from the buffers).
+    Auto,
+    /// The visibility pass's atomics into the key buffer, then the resolve over the spans.
+    TwoPass,
 }
 
 /// [`prepare_with`] every output.
@@ -919,15 +955,17 @@ fn bump_block(gpu: &Gpu, tex: &RasterTexture, params: &RasterParams) -> OpResult
     )?))
 }
 
-/// The frame's device buffers: the visibility keys, the five outputs (those not written one
-/// element each, the binding's least size) and a LOD frame's gradients.
+/// The frame's device buffers: `keys` visibility keys (one where the binned frame keeps them in
+/// registers), the five outputs (those not written one element each, the binding's least
+/// size) and a LOD frame's gradients.
 fn frame_buffers(
     gpu: &Gpu,
     pixels: u64,
+    keys: u64,
     outputs: Outputs,
     lod: bool,
 ) -> OpResult<(Buffer, [Buffer; 5], Option<Buffer>)> {
-    let vis = gpu.create_buffer(&BufferDesc::storage("raster visibility", pixels * 8))?;
+    let vis = gpu.create_buffer(&BufferDesc::storage("raster visibility", keys * 8))?;
     let n = if outputs == Outputs::All { pixels } else { 1 };
     let out = |name: &str, bytes: u64| gpu.create_buffer(&BufferDesc::storage(name, n * bytes));
     let outs = [
@@ -993,6 +1031,132 @@ fn span_buffer(gpu: &Gpu, spans: &[u32]) -> OpResult<Option<(Buffer, [u32; 3])>>
     );
     let buf = gpu.upload_buffer("raster spans", vk::BufferUsageFlags::STORAGE_BUFFER, &list)?;
     Ok(Some((buf, grid)))
+}
+
+/// Side of the binned frame's tiles in pixels (`BIN_TILE` in `raster_resolve.comp`): one
+/// SIMD vector of lavapipe's (8 lanes) a tile, each lane a column of 8 pixels.
+pub const BIN_TILE: u32 = 8;
+/// Most records one tile's bin holds: its vector loops once a record, and lavapipe ends a loop
+/// after 65535 iterations. A frame with a fuller tile takes the two-pass route.
+pub const MAX_BIN: u32 = 1 << 15;
+/// Most (tile, record) entries of the binned frame (128 MiB of them); a frame with more (many
+/// large triangles) takes the two-pass route, whose work list splits large boxes.
+pub const MAX_BIN_ENTRIES: u64 = 1 << 25;
+/// Most entries a tile's bin holds on average for the frame to take the binned route. Each
+/// entry costs its tile's vector three record fetches and eight rows of edge tests, which the
+/// two-pass route spends only on the pixels of the record's box: on lavapipe (machine C,
+/// docs/performance.md) the binned frame ran 1.3-1.8x faster at 8.7 entries a tile (the
+/// 131k sphere culled), the same at 26.6 (unculled), about 1.1x slower at 35 (the 1M sphere
+/// culled) and 1.5x slower at 113 (unculled).
+pub const MAX_MEAN_BIN: u64 = 32;
+/// A padding tile of the binned frame's grid (`BIN_NONE` in the shader).
+const BIN_NONE: u32 = u32::MAX;
+
+/// The binned frame's bins ([`bin_tiles`]).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Bins {
+    /// Each tile that some record may cover, in row order: (tile y << 16 | tile x, its first
+    /// entry in `entries`); a tile's entries end where the next tile's begin, or at the end.
+    pub tiles: Vec<[u32; 2]>,
+    /// The records of each tile in turn, each tile's in record order.
+    pub entries: Vec<u32>,
+}
+
+/// The `width` x `height` frame's tiles of [`BIN_TILE`] pixels and the records each may be
+/// covered by: every tile a record's box touches, except (where the box touches more than two
+/// tiles) those in which no pixel centre is covered ([`misses`], exact). `None` where a tile
+/// holds more than [`MAX_BIN`] records or the bins more than [`MAX_BIN_ENTRIES`] entries: the
+/// frame then takes the two-pass route. Every covered pixel's records are in its tile's bin,
+/// so the keys are the visibility pass's.
+pub fn bin_tiles(tris: &[RasterTri], width: u32, height: u32) -> Option<Bins> {
+    let (tw, th) = (width.div_ceil(BIN_TILE), height.div_ceil(BIN_TILE));
+    // The tiles of record t that may hold a covered centre, by tile index.
+    let walk = |t: &RasterTri, f: &mut dyn FnMut(usize)| {
+        let [x0, y0, x1, y1] = t.bbox;
+        let (x0, y0) = (x0.max(0) as u32, y0.max(0) as u32);
+        let (x1, y1) = (x1.min(width as i32 - 1), y1.min(height as i32 - 1));
+        if x1 < x0 as i32 || y1 < y0 as i32 {
+            return;
+        }
+        let (x1, y1) = (x1 as u32, y1 as u32);
+        let (tx0, ty0, tx1, ty1) = (x0 / BIN_TILE, y0 / BIN_TILE, x1 / BIN_TILE, y1 / BIN_TILE);
+        let test = (tx1 - tx0 + 1) * (ty1 - ty0 + 1) > 2;
+        for ty in ty0..=ty1 {
+            for tx in tx0..=tx1 {
+                let rect = [
+                    x0.max(tx * BIN_TILE),
+                    y0.max(ty * BIN_TILE),
+                    x1.min(tx * BIN_TILE + BIN_TILE - 1),
+                    y1.min(ty * BIN_TILE + BIN_TILE - 1),
+                ];
+                if !test || !misses(t, rect) {
+                    f((ty * tw + tx) as usize);
+                }
+            }
+        }
+    };
+    let mut counts = vec![0u32; tw as usize * th as usize];
+    let mut total = 0u64;
+    for t in tris {
+        walk(t, &mut |i| {
+            counts[i] = counts[i].saturating_add(1);
+            total += 1;
+        });
+        if total > MAX_BIN_ENTRIES {
+            return None;
+        }
+    }
+    if counts.iter().any(|&c| c > MAX_BIN) {
+        return None;
+    }
+    // Each tile's first entry (counts become the fill cursors).
+    let mut tiles = Vec::new();
+    let mut next = 0u32;
+    for (i, c) in counts.iter_mut().enumerate() {
+        let first = next;
+        next += *c;
+        if *c > 0 {
+            let (tx, ty) = (i as u32 % tw, i as u32 / tw);
+            tiles.push([(ty << 16) | tx, first]);
+        }
+        *c = first;
+    }
+    let mut entries = vec![0u32; total as usize];
+    for (r, t) in tris.iter().enumerate() {
+        walk(t, &mut |i| {
+            entries[counts[i] as usize] = r as u32;
+            counts[i] += 1;
+        });
+    }
+    Some(Bins { tiles, entries })
+}
+
+/// The binned frame's device lists and grid, `64 / BIN_TILE` tiles a workgroup.
+struct BinnedFrame {
+    tiles: Buffer,
+    entries: Buffer,
+    groups: [u32; 3],
+}
+
+/// Uploads `bins` with its grid: the tile list padded with empty [`BIN_NONE`] tiles to whole
+/// workgroups, then one more whose first entry is the end. `None` where no tile has a record.
+fn binned_frame(gpu: &Gpu, bins: &Bins) -> OpResult<Option<BinnedFrame>> {
+    let per_group = RASTER_LOCAL / BIN_TILE;
+    let Some(groups) = groups(gpu, bins.tiles.len() * BIN_TILE as usize)? else {
+        return Ok(None);
+    };
+    let end = bins.entries.len() as u32;
+    let mut tiles = bins.tiles.clone();
+    tiles.resize(
+        (groups[0] * groups[1] * per_group) as usize + 1,
+        [BIN_NONE, end],
+    );
+    let usage = vk::BufferUsageFlags::STORAGE_BUFFER;
+    Ok(Some(BinnedFrame {
+        tiles: gpu.upload_buffer("raster bin tiles", usage, &tiles)?,
+        entries: gpu.upload_buffer("raster bin entries", usage, &bins.entries)?,
+        groups,
+    }))
 }
 
 /// Texels of 16 bytes a record takes in [`record_texels`]: its 42 words and 6 of padding, 4 in
@@ -1065,13 +1229,54 @@ const RECORD_BYTES: usize = RECORD_TEXELS as usize * 16;
 const FIRST_BYTES: usize = 4 * 16;
 
 /// Sizes every request and allocates the frame's buffers; refuses, with the numbers, a mesh or
-/// a frame that one storage-buffer binding cannot hold.
+/// a frame that one storage-buffer binding cannot hold. The packed frame takes [`Route::Auto`].
 pub fn prepare_with(
     gpu: &Gpu,
     tris: &[RasterTri],
     params: &RasterParams,
     tex: &RasterTexture,
     outputs: Outputs,
+) -> OpResult<Prepared> {
+    prepare_routed(gpu, tris, params, tex, outputs, Route::Auto)
+}
+
+/// The bins of a packed frame that takes the binned route (`route`, the device's 64-bit
+/// integers, the bins' bounds and [`MAX_MEAN_BIN`], the memory budget), else `None`.
+fn route_bins(
+    gpu: &Gpu,
+    tris: &[RasterTri],
+    p: &RasterParams,
+    outputs: Outputs,
+    route: Route,
+) -> Option<Bins> {
+    if outputs != Outputs::Rgba8 || route != Route::Auto || !gpu.info().int64_variant().int64 {
+        return None;
+    }
+    let bins = bin_tiles(tris, p.width, p.height)?;
+    if bins.entries.len() as u64 > MAX_MEAN_BIN * bins.tiles.len() as u64 {
+        return None;
+    }
+    let bytes = (bins.entries.len() as u64 + 2 * bins.tiles.len() as u64) * 4;
+    let fits = crate::budget::Estimate {
+        host: bytes,
+        device: bytes,
+    }
+    .check(
+        "render: the binned frame's bins",
+        Some(gpu.info().memory_side()),
+    )
+    .is_ok();
+    fits.then_some(bins)
+}
+
+/// [`prepare_with`] with the packed frame's route chosen (the other outputs ignore it).
+pub fn prepare_routed(
+    gpu: &Gpu,
+    tris: &[RasterTri],
+    params: &RasterParams,
+    tex: &RasterTexture,
+    outputs: Outputs,
+    route: Route,
 ) -> OpResult<Prepared> {
     let pixels = check_frame(gpu, tris, params)?;
     if outputs == Outputs::Rgba8 && params.wire != 0 {
@@ -1086,7 +1291,12 @@ pub fn prepare_with(
     p.tex_w = tex.size[0];
     p.tex_h = tex.size[1];
     p.format = tex.format as u32;
-    let work = work_list(gpu, tris)?;
+    let bins = route_bins(gpu, tris, &p, outputs, route);
+    // The binned frame has no visibility pass: no work list.
+    let work = match bins {
+        Some(_) => Vec::new(),
+        None => work_list(gpu, tris)?,
+    };
     p.work_count = work.len() as u32;
     let raster_groups = groups(gpu, work.len())?;
     let wire_groups = groups(gpu, tris.len())?;
@@ -1111,12 +1321,19 @@ pub fn prepare_with(
         )?),
     };
     let tri_texels = record_texels(gpu, if tris.is_empty() { &dummy[..] } else { tris })?;
-    let (vis, outs, grads) = frame_buffers(gpu, pixels, outputs, tex.lod.is_some())?;
-    let spans = match outputs {
-        Outputs::Rgba8 => span_buffer(gpu, &resolve_spans(tris, p.width, p.height))?,
+    let keys = if bins.is_some() { 1 } else { pixels };
+    let (vis, outs, grads) = frame_buffers(gpu, pixels, keys, outputs, tex.lod.is_some())?;
+    let spans = match (outputs, &bins) {
+        (Outputs::Rgba8, None) => span_buffer(gpu, &resolve_spans(tris, p.width, p.height))?,
         _ => None,
     };
-    let defines = resolve_defines(
+    let binned = match &bins {
+        Some(b) => binned_frame(gpu, b)?,
+        None => None,
+    };
+    let route_binned = bins.is_some();
+    drop(bins);
+    let mut defines = resolve_defines(
         Shading::of(params),
         &params.sampler,
         tex.format,
@@ -1127,6 +1344,9 @@ pub fn prepare_with(
         tex.bump.is_some(),
         tex.vertex_colors.is_some(),
     );
+    if route_binned {
+        defines = binned_defines(defines);
+    }
     let prepared = Prepared {
         params: p,
         tris: tris_buf,
@@ -1138,6 +1358,8 @@ pub fn prepare_with(
         wire_groups,
         work: work_buf,
         spans,
+        binned,
+        route_binned,
         bump_block: bump_block(gpu, tex, params)?,
         defines,
         outputs,
@@ -1217,17 +1439,22 @@ impl Prepared {
     /// colour the background's word, which no pass writes at an uncovered pixel (the records,
     /// and so the covered pixels, are the same every run). The other frames fill at each run
     /// ([`frame_fills`](Self::frame_fills)).
+    /// The binned frame keeps its keys in registers: only the colours.
     fn prepare_fills(&self) -> Vec<(&Buffer, u32)> {
-        match self.outputs {
-            Outputs::Rgba8 => vec![
-                (&self.vis, u32::MAX),
-                (
-                    &self.outs[4],
-                    crate::texture::rgba8_word(self.params.background),
-                ),
-            ],
+        let background = (
+            &self.outs[4],
+            crate::texture::rgba8_word(self.params.background),
+        );
+        match (self.outputs, self.route_binned) {
+            (Outputs::Rgba8, true) => vec![background],
+            (Outputs::Rgba8, false) => vec![(&self.vis, u32::MAX), background],
             _ => Vec::new(),
         }
+    }
+
+    /// Whether the frame takes the binned route ([`Route`]).
+    pub fn binned(&self) -> bool {
+        self.route_binned
     }
 
     /// The frame's dispatches in order: the visibility pass (one 64-bit atomic pass, or
@@ -1257,10 +1484,13 @@ impl Prepared {
         let kernel = gpu.kernel("raster_resolve", &defines)?;
         let mut bindings = vec![
             Binding::SampledImage(RECORD_TEXELS_BINDING, &self.tri_texels),
-            Binding::Buffer(1, &self.vis),
             Binding::SampledImage(2, &tex.image),
             Binding::Buffer(3, &tex.srgb_table),
         ];
+        // The binned frame reads its bins, not keys.
+        if !self.route_binned {
+            bindings.push(Binding::Buffer(1, &self.vis));
+        }
         for (i, b) in self.outs.iter().enumerate() {
             bindings.push(Binding::Buffer(4 + i as u32, b));
         }
@@ -1286,6 +1516,11 @@ impl Prepared {
         // The packed frame runs its spans (none on screen: nothing to resolve); the others
         // every pixel, 64 a workgroup row.
         let grid = match (&self.spans, self.outputs) {
+            _ if self.route_binned => self.binned.as_ref().map(|b| {
+                bindings.push(Binding::Buffer(BIN_TILES_BINDING, &b.tiles));
+                bindings.push(Binding::Buffer(BIN_ENTRIES_BINDING, &b.entries));
+                b.groups
+            }),
             (Some((list, grid)), _) => {
                 bindings.push(Binding::Buffer(SPANS_BINDING, list));
                 Some(*grid)
@@ -1476,6 +1711,91 @@ mod tests {
                 assert!(split > 0, "large triangles split into sub-tiles");
             }
         }
+    }
+
+    /// Every record covering a pixel centre is in the bin of that pixel's tile, every entry's
+    /// box touches its tile, each bin is in record order and the tiles in row order: the binned
+    /// frame's keys are the visibility pass's. The plane's and the cube's large triangles lose
+    /// the tiles they miss; a frame of partial tiles bins its edges.
+    #[test]
+    fn the_bins_hold_every_covering_record() {
+        let mut cube = Scene::new(300, 260);
+        cube.eye = [-3.0, 1.2, 0.9];
+        let mut plane = Scene::new(203, 141);
+        plane.eye = [-0.5, -0.4, 2.0];
+        let scenes = [
+            (Mesh::cube(), cube),
+            (Mesh::plane(), plane),
+            (Mesh::sphere(48, 24).unwrap(), Scene::new(301, 197)),
+        ];
+        for (mesh, scene) in &scenes {
+            let tris = setup(mesh, scene).unwrap();
+            let (w, h) = (scene.width, scene.height);
+            let bins = bin_tiles(&tris, w, h).expect("within the bounds");
+            let tw = w.div_ceil(BIN_TILE);
+            let mut bin = std::collections::HashMap::new();
+            for (i, &[tile, first]) in bins.tiles.iter().enumerate() {
+                let end = bins
+                    .tiles
+                    .get(i + 1)
+                    .map_or(bins.entries.len(), |t| t[1] as usize);
+                let entries = &bins.entries[first as usize..end];
+                assert!(!entries.is_empty() && entries.windows(2).all(|e| e[0] < e[1]));
+                let (tx, ty) = (tile & 0xffff, tile >> 16);
+                assert!(tx < tw && ty < h.div_ceil(BIN_TILE));
+                for &r in entries {
+                    let [x0, y0, x1, y1] = tris[r as usize].bbox;
+                    let (lo_x, lo_y) = ((tx * BIN_TILE) as i32, (ty * BIN_TILE) as i32);
+                    assert!(x0 < lo_x + BIN_TILE as i32 && x1 >= lo_x);
+                    assert!(y0 < lo_y + BIN_TILE as i32 && y1 >= lo_y);
+                }
+                bin.insert(ty * tw + tx, entries);
+            }
+            assert!(bins.tiles.windows(2).all(|t| {
+                let key = |w: u32| ((w >> 16) * tw) + (w & 0xffff);
+                key(t[0][0]) < key(t[1][0])
+            }));
+            let mut pruned = 0u64;
+            for (r, t) in tris.iter().enumerate() {
+                let [x0, y0, x1, y1] = t.bbox;
+                let mut touched = std::collections::HashSet::new();
+                for py in y0.max(0)..=y1.min(h as i32 - 1) {
+                    for px in x0.max(0)..=x1.min(w as i32 - 1) {
+                        let tile = (py as u32 / BIN_TILE) * tw + px as u32 / BIN_TILE;
+                        touched.insert(tile);
+                        if t.covers(px, py) {
+                            let holds = bin.get(&tile).is_some_and(|e| e.contains(&(r as u32)));
+                            assert!(holds, "record {r} covers ({px}, {py}), not in its bin");
+                        }
+                    }
+                }
+                let held = touched
+                    .iter()
+                    .filter(|tile| bin.get(tile).is_some_and(|e| e.contains(&(r as u32))))
+                    .count();
+                pruned += (touched.len() - held) as u64;
+            }
+            if tris.len() < 20 {
+                assert!(pruned > 0, "no tile a large triangle misses was left out");
+            }
+        }
+    }
+
+    /// A tile of more than `MAX_BIN` records takes the two-pass route; at `MAX_BIN` it is
+    /// binned. No record on screen: no tiles.
+    #[test]
+    fn a_full_tile_takes_the_two_pass_route() {
+        let mut t = RasterTri::zeroed_record();
+        t.bbox = [1, 1, 2, 2];
+        let full = vec![t; MAX_BIN as usize];
+        let bins = bin_tiles(&full, 64, 64).expect("at the bound");
+        assert_eq!(bins.tiles, vec![[0, 0]]);
+        assert_eq!(bins.entries.len(), MAX_BIN as usize);
+        let over = vec![t; MAX_BIN as usize + 1];
+        assert_eq!(bin_tiles(&over, 64, 64), None);
+        t.bbox = [70, 1, 72, 2];
+        let off = bin_tiles(&[t], 64, 64).unwrap();
+        assert!(off.tiles.is_empty() && off.entries.is_empty());
     }
 
     /// Many large triangles are not split (the split would add more than `MAX_SPLIT_EXTRA`
