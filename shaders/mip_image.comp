@@ -1,20 +1,20 @@
 // Mip chain generation on RGBA8 storage images: one level from the one before, the exact
 // integer box of shaders/mip.comp (src/params/mip.rs has the rules, src/reference/mip.rs the
 // CPU twin), for the RGBA8 chains FUSE2 does not take (odd extents, 2D and 3D; see
-// src/gpu/ops/mip.rs). OX outputs per invocation along x (2 from the host), which share the
-// columns between their footprints.
+// src/gpu/ops/mip.rs). Each invocation makes four outputs along x, one texel of the packed
+// level below.
 //
 // Why images: lavapipe loads a storage buffer lane by lane, each component behind its own
 // branch, and shared memory the same way, while imageLoad is a vector gather, unpacked by
-// vector code. On the 4095x3071 chain one such dispatch per level costs about a third of the
-// CPU time of the buffer chain with its tiled two-level steps (mip_fused.comp), whose 3-tap
-// loads were most of its time. The images are R8G8B8A8_UINT (rgba8ui: the codes as integers,
-// the bytes of the RGBA8 level unchanged), so no conversion touches a value.
+// vector code. The levels are packed: R32G32B32A32_UINT texels, each four RGBA8 texels' words
+// (texel 4 q + i of a row in component i of packed texel q, the RGBA8 bytes unchanged), rows
+// padded with zero words to whole packed texels. A gather then fetches four texels a lane:
+// three of them make a row's footprint of four outputs, where unpacked texels took five loads
+// for two (on the 4095x3071 chain most of the time was the loads).
 //
 // Specialised by #define (the host picks them per step):
 //   DIM             2 or 3: uimage2D or uimage3D
 //   TAPS_X/Y/Z      taps per axis: 1 (extent 1), 2 (even extent), 3 (odd extent)
-//   OX              outputs per invocation along x (1 where the source width is 1)
 //
 // Integers only, as mip.comp's u32 path: the host takes this path only when 255 P + P/2 fits
 // a u32 for the base level's denominator product P (later levels' are smaller). With weights
@@ -43,9 +43,10 @@
 #define TAPS_Z 1
 #endif
 
-// Two of lavapipe's 8-lane vectors along x, 4 rows. Measured on the 4095x3071 chain in process
-// CPU time: 16 x 4: 38-40 ms, 32 x 2: 38-40, 8 x 8: 42-43, 8 x 4: 44-49, 64 x 1: 39-59,
-// 8 x 16: 61-80.
+// Two of lavapipe's 8-lane vectors along x, 4 rows. Measured on the 4095x3071 chain of
+// unpacked texels in process CPU time: 16 x 4: 38-40 ms, 32 x 2: 38-40, 8 x 8: 42-43, 8 x 4:
+// 44-49, 64 x 1: 39-59, 8 x 16: 61-80; packed, 16 x 4, 32 x 2, 64 x 1 and 8 x 8 within the
+// noise of one another in wall time (19-23 ms).
 layout(local_size_x = 16, local_size_y = 4, local_size_z = 1) in;
 
 // Mirrors MipParams (src/params/mip.rs), from MipParams::fused: band.xy is this step's divider.
@@ -57,13 +58,13 @@ layout(push_constant) uniform Params {
 } p;
 
 #if DIM == 3
-layout(set = 0, binding = 0, rgba8ui) uniform readonly uimage3D src;
-layout(set = 0, binding = 1, rgba8ui) uniform writeonly uimage3D dst;
-#define AT(c) ivec3(c)
+layout(set = 0, binding = 0, rgba32ui) uniform readonly uimage3D src;
+layout(set = 0, binding = 1, rgba32ui) uniform writeonly uimage3D dst;
+#define AT(x, y, z) ivec3(x, y, z)
 #else
-layout(set = 0, binding = 0, rgba8ui) uniform readonly uimage2D src;
-layout(set = 0, binding = 1, rgba8ui) uniform writeonly uimage2D dst;
-#define AT(c) ivec2((c).xy)
+layout(set = 0, binding = 0, rgba32ui) uniform readonly uimage2D src;
+layout(set = 0, binding = 1, rgba32ui) uniform writeonly uimage2D dst;
+#define AT(x, y, z) ivec2(x, y)
 #endif
 
 // Integer weight numerators of output o along an axis of extent d with `taps` taps.
@@ -94,45 +95,62 @@ uvec4 div_magic(uvec4 n, uint m, uint shifts) {
     return (t + ((n - t) >> (shifts & 255u))) >> (shifts >> 8);
 }
 
-#ifndef OX
-#define OX 2
-#endif
-// OXN outputs per invocation read NX source columns: 2 OXN + 1 for 3 taps, 2 OXN for 2.
-#if TAPS_X == 1
-#define NX 1
-#define OXN 1
+// A texel's word as its four 8-bit codes, and back.
+uvec4 texel_codes(uint w) {
+    return uvec4(w & 255u, (w >> 8) & 255u, (w >> 16) & 255u, w >> 24);
+}
+
+uint texel_word(uvec4 v) {
+    return v.r | (v.g << 8) | (v.b << 16) | (v.a << 24);
+}
+
+// Packed source texels a row's footprint of four outputs spans: source columns 8 q to 8 q + 8
+// for 3 taps, 8 q + 7 for 2, column 0 for 1 (a width of 1).
+#if TAPS_X == 3
+#define NQ 3
+#elif TAPS_X == 2
+#define NQ 2
 #else
-#define OXN OX
-#define NX (2 * OX + TAPS_X - 2)
+#define NQ 1
 #endif
 
 void main() {
     uvec3 g = gl_GlobalInvocationID;
-    uvec3 o = uvec3(g.x * uint(OXN), g.yz);
+    // Outputs 4 q .. 4 q + 3 of row (y, z): packed texel q.
+    uint q = g.x;
+    uvec3 o = uvec3(4u * q, g.yz);
     if (any(greaterThanEqual(o, p.dst.xyz))) return;
     uvec3 wy = axis_num(o.y, p.src.y, TAPS_Y);
     uvec3 wz = axis_num(o.z, p.src.z, TAPS_Z);
-    uvec3 c0 = uvec3(axis_first(o.x, TAPS_X), axis_first(o.y, TAPS_Y), axis_first(o.z, TAPS_Z));
+    uint y0 = axis_first(o.y, TAPS_Y), z0 = axis_first(o.z, TAPS_Z);
+    uint x0 = TAPS_X == 1 ? 0u : 2u * q;
+    uint last = (p.src.x - 1u) >> 2;
     uint n = p.src.x >> 1;
-    uvec4 acc[OXN];
-    for (int u = 0; u < OXN; u++) acc[u] = uvec4(0u);
+    uvec4 acc[4];
+    for (int u = 0; u < 4; u++) acc[u] = uvec4(0u);
     for (uint k = 0u; k < uint(TAPS_Z); k++) {
         for (uint j = 0u; j < uint(TAPS_Y); j++) {
-            uvec4 t[NX];
-            for (int i = 0; i < NX; i++) {
-                // Clamped: the columns of outputs past the row's end are read but never used.
-                uint x = min(c0.x + uint(i), p.src.x - 1u);
-                t[i] = imageLoad(src, AT(uvec3(x, c0.y + j, c0.z + k)));
+            uint s[4 * NQ];
+            for (int i = 0; i < NQ; i++) {
+                // Clamped: packed texels past the row's end hold only columns that outputs past
+                // the level's end would read.
+                uvec4 t = imageLoad(src, AT(min(x0 + uint(i), last), y0 + j, z0 + k));
+                s[4 * i] = t.x;
+                s[4 * i + 1] = t.y;
+                s[4 * i + 2] = t.z;
+                s[4 * i + 3] = t.w;
             }
             uint wjk = wy[j] * wz[k];
-            for (int u = 0; u < OXN; u++) {
+            for (int u = 0; u < 4; u++) {
 #if TAPS_X == 3
                 uint ou = o.x + uint(u);
-                acc[u] += wjk * ((n - ou) * t[2 * u] + n * t[2 * u + 1] + (ou + 1u) * t[2 * u + 2]);
+                acc[u] += wjk * ((n - ou) * texel_codes(s[2 * u]) + n * texel_codes(s[2 * u + 1])
+                                 + (ou + 1u) * texel_codes(s[2 * u + 2]));
 #elif TAPS_X == 2
-                acc[u] += wjk * (t[2 * u] + t[2 * u + 1]);
+                acc[u] += wjk * (texel_codes(s[2 * u]) + texel_codes(s[2 * u + 1]));
 #else
-                acc[u] += wjk * t[0];
+                // A width of 1: output 0 alone (the others are padding).
+                acc[u] += wjk * texel_codes(s[0]);
 #endif
             }
         }
@@ -143,13 +161,15 @@ void main() {
 #else
     const uint d = uint(TAPS_X * TAPS_Y * TAPS_Z);
 #endif
-    for (int u = 0; u < OXN; u++) {
-        if (o.x + uint(u) >= p.dst.x) break;
+    // Outputs past the level's end are zero words (the padding).
+    uvec4 words = uvec4(0u);
+    for (int u = 0; u < 4; u++) {
 #if ODD
         uvec4 v = div_magic(acc[u] + d / 2u, p.band.x, p.band.y);
 #else
         uvec4 v = (acc[u] + d / 2u) / d;
 #endif
-        imageStore(dst, AT(o + uvec3(u, 0u, 0u)), v);
+        words[u] = o.x + uint(u) < p.dst.x ? texel_word(v) : 0u;
     }
+    imageStore(dst, AT(q, o.y, o.z), words);
 }

@@ -164,7 +164,18 @@ fn estimate(
     if png {
         host = host.saturating_add(base.saturating_mul(3));
     }
-    let device = gpu_backends.saturating_mul(chain.saturating_mul(2).saturating_add(base));
+    // The device's levels: an RGBA8 chain on images has rows padded to whole groups of four
+    // texels (up to 4x a one-texel-wide level's bytes).
+    let padded = |s: &[u32; 3]| {
+        let mut s = *s;
+        if format == Format::Rgba8 {
+            s[0] = s[0].div_ceil(4).saturating_mul(4);
+        }
+        texel_bytes_of(&s, format)
+    };
+    let device_chain = sizes.iter().fold(0u64, |n, s| n.saturating_add(padded(s)));
+    let device =
+        gpu_backends.saturating_mul(device_chain.saturating_mul(2).saturating_add(padded(&size)));
     Ok(crate::budget::Estimate { host, device })
 }
 

@@ -15,7 +15,8 @@
 //! destination level does not fit one binding (`maxStorageBufferRange`) runs in bands of
 //! destination rows (2D: y, volumes: z): the band's source rows are copied into a scratch
 //! buffer that fits, dispatched, and the result copied into the level. An image chain keeps
-//! every level in an R8G8B8A8_UINT image (the RGBA8 bytes as they are; images need no bands).
+//! every level in an R32G32B32A32_UINT image, four RGBA8 texels a texel (their bytes as they
+//! are, rows padded: a gather fetches four texels a lane; images need no bands).
 //! Dispatches are sized against the workgroup-count limit.
 
 use std::sync::Arc;
@@ -219,8 +220,39 @@ fn fuse2_fits(src: [u32; 3]) -> bool {
     src[0] % 16 == 0 && src[1] % 4 == 0 && (src[2] == 1 || src[2] % 4 == 0)
 }
 
-/// An image chain: every level an R8G8B8A8_UINT storage image (the RGBA8 bytes as they are),
-/// the base uploaded, one `mip_image.comp` dispatch per level.
+/// Texels of a level a packed image texel holds (`mip_image.comp`): four RGBA8 words.
+const PACK: u32 = 4;
+
+/// The packed image extent of a level of `size`: rows of whole packed texels.
+fn packed_extent(size: [u32; 3]) -> [u32; 3] {
+    [size[0].div_ceil(PACK), size[1], size[2]]
+}
+
+/// The RGBA8 bytes of a level of `size` as its packed image's rows, padded with zero texels.
+fn pack_rows(size: [u32; 3], data: &[u8]) -> Vec<u8> {
+    let row = size[0] as usize * 4;
+    let padded = packed_extent(size)[0] as usize * PACK as usize * 4;
+    let mut out = vec![0u8; padded * size[1] as usize * size[2] as usize];
+    for (dst, src) in out.chunks_exact_mut(padded).zip(data.chunks_exact(row)) {
+        dst[..row].copy_from_slice(src);
+    }
+    out
+}
+
+/// The inverse of [`pack_rows`]: the level's RGBA8 bytes, the padding dropped.
+fn unpack_rows(size: [u32; 3], packed: &[u8]) -> Vec<u8> {
+    let row = size[0] as usize * 4;
+    let padded = packed_extent(size)[0] as usize * PACK as usize * 4;
+    packed
+        .chunks_exact(padded)
+        .flat_map(|r| &r[..row])
+        .copied()
+        .collect()
+}
+
+/// An image chain: every level an R32G32B32A32_UINT storage image of packed texels, four
+/// RGBA8 texels each (their bytes as they are, rows padded: [`pack_rows`]), the base uploaded,
+/// one `mip_image.comp` dispatch per level, four outputs an invocation.
 fn prepare_images(gpu: &Gpu, base: &Level, sizes: Vec<[u32; 3]>) -> OpResult<GpuChain> {
     let dim = if base.is_2d() {
         ImageDim::D2
@@ -230,24 +262,22 @@ fn prepare_images(gpu: &Gpu, base: &Level, sizes: Vec<[u32; 3]>) -> OpResult<Gpu
     let desc = |k: usize| ImageDesc {
         name: format!("mip level {k}"),
         dim,
-        extent: sizes[k],
-        format: vk::Format::R8G8B8A8_UINT,
+        extent: packed_extent(sizes[k]),
+        format: vk::Format::R32G32B32A32_UINT,
         mip_levels: 1,
         usage: vk::ImageUsageFlags::STORAGE,
     };
-    let mut images = vec![gpu.create_image_with_data(&desc(0), &base.data)?];
+    let mut images = vec![gpu.create_image_with_data(&desc(0), &pack_rows(base.size, &base.data))?];
     for k in 1..sizes.len() {
         images.push(gpu.create_image(&desc(k))?);
     }
     let mut steps = Vec::new();
     for w in sizes.windows(2) {
         let (src, dst) = (w[0], w[1]);
-        let defines = image_defines(dim, src);
-        let kernel = gpu.kernel("mip_image", &defines)?;
+        let kernel = gpu.kernel("mip_image", &image_defines(dim, src))?;
         let wg = kernel.workgroup_size();
-        let ox = image_outputs_x(src);
         let groups = [
-            dst[0].div_ceil(ox * wg[0]),
+            packed_extent(dst)[0].div_ceil(wg[0]),
             dst[1].div_ceil(wg[1]),
             dst[2].div_ceil(wg[2]),
         ];
@@ -264,29 +294,14 @@ fn prepare_images(gpu: &Gpu, base: &Level, sizes: Vec<[u32; 3]>) -> OpResult<Gpu
     })
 }
 
-/// Outputs per invocation along x of a `mip_image.comp` step from `src` (1 from a width of 1).
-fn image_outputs_x(src: [u32; 3]) -> u32 {
-    if src[0] == 1 {
-        1
-    } else {
-        IMAGE_OX
-    }
-}
-
-/// Outputs per invocation along x of `mip_image.comp` (sharing the odd footprints' middle
-/// column: 5 loads a row for 2 outputs, not 6). Measured on the 4095x3071 chain in process CPU
-/// time: 1: 48-52 ms, 2: 41-44, 4: 42-44, 8: 60-68.
-const IMAGE_OX: u32 = 2;
-
 /// The defines of one `mip_image.comp` step from `src`.
-fn image_defines(dim: ImageDim, src: [u32; 3]) -> [(&'static str, String); 5] {
+fn image_defines(dim: ImageDim, src: [u32; 3]) -> [(&'static str, String); 4] {
     let d = if dim == ImageDim::D3 { 3 } else { 2 };
     [
         ("DIM", d.to_string()),
         ("TAPS_X", tap_count(src[0]).to_string()),
         ("TAPS_Y", tap_count(src[1]).to_string()),
         ("TAPS_Z", tap_count(src[2]).to_string()),
-        ("OX", image_outputs_x(src).to_string()),
     ]
 }
 
@@ -828,7 +843,7 @@ impl GpuChain {
                 .sizes
                 .iter()
                 .zip(&self.images)
-                .map(|(&s, img)| level(s, gpu.read_image(img, 0)?))
+                .map(|(&s, img)| level(s, unpack_rows(s, &gpu.read_image(img, 0)?)))
                 .collect();
         }
         self.sizes
@@ -858,4 +873,31 @@ pub fn generate_with(
     let chain = prepare(gpu, base, levels, opts)?;
     let ns = chain.run(gpu)?;
     Ok((chain.read(gpu)?, ns))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn packed_rows_keep_every_texel_and_pad_with_zeros() {
+        // Widths below, at and past a packed texel's four, volumes' rows too: the padding is
+        // zero and dropping it gives the level back.
+        for size in [[1, 3, 1], [3, 2, 1], [4, 1, 1], [5, 2, 3], [9, 1, 2]] {
+            let n = (size[0] * size[1] * size[2]) as usize * 4;
+            let data: Vec<u8> = (0..n).map(|i| (i % 251) as u8 + 1).collect();
+            let packed = pack_rows(size, &data);
+            let row = packed_extent(size)[0] as usize * 16;
+            assert_eq!(packed.len(), row * (size[1] * size[2]) as usize, "{size:?}");
+            for (r, chunk) in packed.chunks_exact(row).enumerate() {
+                let w = size[0] as usize * 4;
+                assert_eq!(&chunk[..w], &data[r * w..(r + 1) * w], "{size:?} row {r}");
+                assert!(
+                    chunk[w..].iter().all(|&b| b == 0),
+                    "{size:?} row {r} padding"
+                );
+            }
+            assert_eq!(unpack_rows(size, &packed), data, "{size:?}");
+        }
+    }
 }
