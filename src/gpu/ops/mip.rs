@@ -24,7 +24,7 @@ use std::sync::Arc;
 use super::{OpError, OpResult};
 use ash::vk;
 
-use crate::gpu::{Binding, Buffer, BufferDesc, Gpu, Image, ImageDesc, ImageDim, Kernel};
+use crate::gpu::{Binding, Buffer, BufferDesc, Gpu, GpuError, Image, ImageDesc, ImageDim, Kernel};
 use crate::params::mip::{
     chain_sizes, format_code, level_size, outer_axis, tap_count, taps, texels, unorm_fits_u32,
     Level, MipParams,
@@ -228,15 +228,26 @@ fn packed_extent(size: [u32; 3]) -> [u32; 3] {
     [size[0].div_ceil(PACK), size[1], size[2]]
 }
 
-/// The RGBA8 bytes of a level of `size` as its packed image's rows, padded with zero texels.
-fn pack_rows(size: [u32; 3], data: &[u8]) -> Vec<u8> {
+/// Writes the RGBA8 bytes `data` of a level of `size` into `out` as its packed image's rows,
+/// each padded with zero texels (every byte of `out` written: it is the staging buffer).
+fn pack_rows(size: [u32; 3], data: &[u8], out: &mut [u8]) -> Result<(), GpuError> {
     let row = size[0] as usize * 4;
     let padded = packed_extent(size)[0] as usize * PACK as usize * 4;
-    let mut out = vec![0u8; padded * size[1] as usize * size[2] as usize];
+    let rows = size[1] as usize * size[2] as usize;
+    if data.len() != row * rows || out.len() != padded * rows {
+        return Err(GpuError::Invalid(format!(
+            "mip level {size:?}: {} bytes to pack into {}, {} and {} expected",
+            data.len(),
+            out.len(),
+            row * rows,
+            padded * rows
+        )));
+    }
     for (dst, src) in out.chunks_exact_mut(padded).zip(data.chunks_exact(row)) {
         dst[..row].copy_from_slice(src);
+        dst[row..].fill(0);
     }
-    out
+    Ok(())
 }
 
 /// The inverse of [`pack_rows`]: the level's RGBA8 bytes, the padding dropped.
@@ -267,7 +278,9 @@ fn prepare_images(gpu: &Gpu, base: &Level, sizes: Vec<[u32; 3]>) -> OpResult<Gpu
         mip_levels: 1,
         usage: vk::ImageUsageFlags::STORAGE,
     };
-    let mut images = vec![gpu.create_image_with_data(&desc(0), &pack_rows(base.size, &base.data))?];
+    // The base's rows padded straight into the staging buffer (no host copy of the level).
+    let mut images =
+        vec![gpu.create_image_filled(&desc(0), |out| pack_rows(base.size, &base.data, out))?];
     for k in 1..sizes.len() {
         images.push(gpu.create_image(&desc(k))?);
     }
@@ -886,9 +899,10 @@ mod tests {
         for size in [[1, 3, 1], [3, 2, 1], [4, 1, 1], [5, 2, 3], [9, 1, 2]] {
             let n = (size[0] * size[1] * size[2]) as usize * 4;
             let data: Vec<u8> = (0..n).map(|i| (i % 251) as u8 + 1).collect();
-            let packed = pack_rows(size, &data);
             let row = packed_extent(size)[0] as usize * 16;
-            assert_eq!(packed.len(), row * (size[1] * size[2]) as usize, "{size:?}");
+            // Filled with garbage first: the padding is written, not left as found.
+            let mut packed = vec![0xa5u8; row * (size[1] * size[2]) as usize];
+            pack_rows(size, &data, &mut packed).unwrap();
             for (r, chunk) in packed.chunks_exact(row).enumerate() {
                 let w = size[0] as usize * 4;
                 assert_eq!(&chunk[..w], &data[r * w..(r + 1) * w], "{size:?} row {r}");

@@ -1065,10 +1065,11 @@ pub struct Bins {
 /// The `width` x `height` frame's tiles of [`BIN_TILE`] pixels and the records each may be
 /// covered by: every tile a record's box touches, except (where the box touches more than two
 /// tiles) those in which no pixel centre is covered ([`misses`], exact). `None` where a tile
-/// holds more than [`MAX_BIN`] records or the bins more than [`MAX_BIN_ENTRIES`] entries: the
-/// frame then takes the two-pass route. Every covered pixel's records are in its tile's bin,
-/// so the keys are the visibility pass's.
-pub fn bin_tiles(tris: &[RasterTri], width: u32, height: u32) -> Option<Bins> {
+/// holds more than [`MAX_BIN`] records, the bins more than [`MAX_BIN_ENTRIES`] entries or more
+/// than `max_mean` a tile on average (the route's [`MAX_MEAN_BIN`]), found by the count before
+/// any entry is written: the frame then takes the two-pass route. Every covered pixel's records
+/// are in its tile's bin, so the keys are the visibility pass's.
+pub fn bin_tiles(tris: &[RasterTri], width: u32, height: u32, max_mean: u64) -> Option<Bins> {
     let (tw, th) = (width.div_ceil(BIN_TILE), height.div_ceil(BIN_TILE));
     // The tiles of record t that may hold a covered centre, by tile index.
     let walk = |t: &RasterTri, f: &mut dyn FnMut(usize)| {
@@ -1106,7 +1107,8 @@ pub fn bin_tiles(tris: &[RasterTri], width: u32, height: u32) -> Option<Bins> {
             return None;
         }
     }
-    if counts.iter().any(|&c| c > MAX_BIN) {
+    let tiles_used = counts.iter().filter(|&&c| c > 0).count() as u64;
+    if counts.iter().any(|&c| c > MAX_BIN) || total > max_mean.saturating_mul(tiles_used) {
         return None;
     }
     // Each tile's first entry (counts become the fill cursors).
@@ -1252,10 +1254,7 @@ fn route_bins(
     if outputs != Outputs::Rgba8 || route != Route::Auto || !gpu.info().int64_variant().int64 {
         return None;
     }
-    let bins = bin_tiles(tris, p.width, p.height)?;
-    if bins.entries.len() as u64 > MAX_MEAN_BIN * bins.tiles.len() as u64 {
-        return None;
-    }
+    let bins = bin_tiles(tris, p.width, p.height, MAX_MEAN_BIN)?;
     let bytes = (bins.entries.len() as u64 + 2 * bins.tiles.len() as u64) * 4;
     let fits = crate::budget::Estimate {
         host: bytes,
@@ -1648,22 +1647,30 @@ mod tests {
         ]
     }
 
+    /// The work-list and bin tests' scenes at these frame sizes: the cube's and the plane's
+    /// large triangles seen obliquely, and a small sphere's.
+    fn list_scenes(cube: [u32; 2], plane: [u32; 2], sphere: [u32; 2]) -> [(Mesh, Scene); 3] {
+        let mut c = Scene::new(cube[0], cube[1]);
+        c.eye = [-3.0, 1.2, 0.9];
+        let mut p = Scene::new(plane[0], plane[1]);
+        p.eye = [-0.5, -0.4, 2.0];
+        [
+            (Mesh::cube(), c),
+            (Mesh::plane(), p),
+            (
+                Mesh::sphere(48, 24).unwrap(),
+                Scene::new(sphere[0], sphere[1]),
+            ),
+        ]
+    }
+
     /// Every covered pixel centre of every record lies in exactly one of its entries' regions,
     /// no region walks more than a tile, a sub-tile entry no more than a sub-tile, and the
     /// cube's large triangles are split: the keys the visibility pass makes are those of the
     /// whole boxes.
     #[test]
     fn the_work_list_covers_every_covered_pixel_once() {
-        let mut cube = Scene::new(1024, 1024);
-        cube.eye = [-3.0, 1.2, 0.9];
-        let mut plane = Scene::new(700, 500);
-        plane.eye = [-0.5, -0.4, 2.0];
-        let scenes = [
-            (Mesh::cube(), cube),
-            (Mesh::plane(), plane),
-            (Mesh::sphere(48, 24).unwrap(), Scene::new(300, 200)),
-        ];
-        for (mesh, scene) in &scenes {
+        for (mesh, scene) in &list_scenes([1024, 1024], [700, 500], [300, 200]) {
             let tris = setup(mesh, scene).unwrap();
             let mut entries = vec![Vec::new(); tris.len()];
             for_each_work_with(&tris, splits(&tris), |word, tile| {
@@ -1719,19 +1726,10 @@ mod tests {
     /// the tiles they miss; a frame of partial tiles bins its edges.
     #[test]
     fn the_bins_hold_every_covering_record() {
-        let mut cube = Scene::new(300, 260);
-        cube.eye = [-3.0, 1.2, 0.9];
-        let mut plane = Scene::new(203, 141);
-        plane.eye = [-0.5, -0.4, 2.0];
-        let scenes = [
-            (Mesh::cube(), cube),
-            (Mesh::plane(), plane),
-            (Mesh::sphere(48, 24).unwrap(), Scene::new(301, 197)),
-        ];
-        for (mesh, scene) in &scenes {
+        for (mesh, scene) in &list_scenes([300, 260], [203, 141], [301, 197]) {
             let tris = setup(mesh, scene).unwrap();
             let (w, h) = (scene.width, scene.height);
-            let bins = bin_tiles(&tris, w, h).expect("within the bounds");
+            let bins = bin_tiles(&tris, w, h, u64::MAX).expect("within the bounds");
             let tw = w.div_ceil(BIN_TILE);
             let mut bin = std::collections::HashMap::new();
             for (i, &[tile, first]) in bins.tiles.iter().enumerate() {
@@ -1782,19 +1780,29 @@ mod tests {
     }
 
     /// A tile of more than `MAX_BIN` records takes the two-pass route; at `MAX_BIN` it is
-    /// binned. No record on screen: no tiles.
+    /// binned. Bins heavier than the mean bound on average take it too. No record on screen:
+    /// no tiles.
     #[test]
     fn a_full_tile_takes_the_two_pass_route() {
         let mut t = RasterTri::zeroed_record();
         t.bbox = [1, 1, 2, 2];
         let full = vec![t; MAX_BIN as usize];
-        let bins = bin_tiles(&full, 64, 64).expect("at the bound");
+        let bins = bin_tiles(&full, 64, 64, u64::MAX).expect("at the bound");
         assert_eq!(bins.tiles, vec![[0, 0]]);
         assert_eq!(bins.entries.len(), MAX_BIN as usize);
         let over = vec![t; MAX_BIN as usize + 1];
-        assert_eq!(bin_tiles(&over, 64, 64), None);
+        assert_eq!(bin_tiles(&over, 64, 64, u64::MAX), None);
+        // One tile of 4 records, one of 2: a mean of 3.
+        let mut far = t;
+        far.bbox = [9, 1, 10, 2];
+        let mixed = [t, t, t, t, far, far];
+        assert_eq!(
+            bin_tiles(&mixed, 64, 64, 3).map(|b| b.entries.len()),
+            Some(6)
+        );
+        assert_eq!(bin_tiles(&mixed, 64, 64, 2), None);
         t.bbox = [70, 1, 72, 2];
-        let off = bin_tiles(&[t], 64, 64).unwrap();
+        let off = bin_tiles(&[t], 64, 64, u64::MAX).unwrap();
         assert!(off.tiles.is_empty() && off.entries.is_empty());
     }
 
