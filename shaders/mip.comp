@@ -235,6 +235,56 @@ uvec4 finish(uvec4 lo, uvec4 hi) {
     return ((lo >> SHIFT) & 0x00FF00FFu) | (((hi >> SHIFT) & 0x00FF00FFu) << 8);
 }
 
+#if TAPS_Z == 1
+// Source texels 8i .. 8i+7 of the level (i in 8-texel units), as 0..3 and 4..7.
+void load8(uint i, out uvec4 a, out uvec4 b) {
+#if WORDS64
+    u64vec4 w = src.texels[i];
+    a = uvec4(unpack32(w.x), unpack32(w.y));
+    b = uvec4(unpack32(w.z), unpack32(w.w));
+#else
+    a = src.texels[2u * i];
+    b = src.texels[2u * i + 1u];
+#endif
+}
+
+void main() {
+    // Two levels: rows 2Y, 2Y+1 of the first, elements g0 .. g0+VG-1 (VG even), and row Y of
+    // the second, elements g0/2 .., from the first's rounded values as they are made: the
+    // same integers as two separate steps. The four source rows' texels of element g are
+    // loaded together, then those of g + 1: a lane's g opens its cache lines (g + 1 shares
+    // them), and lavapipe loads lane by lane, so misses overlap only where their loads are
+    // near in the program. Measured on the 4096^2 chain (alternating with the former order,
+    // loads between stores, in one process): 7.9-8.3 ms against 9.1-9.5; the same in the
+    // 32-bit variant; volumes keep that order (this one measured 3% slower there).
+    uint g0 = gl_GlobalInvocationID.x * uint(VG);
+    uint Y = gl_GlobalInvocationID.y;
+    uvec2 l2 = uvec2(p.dst.x / 2u, p.dst.y / 2u);
+    if (Y >= l2.y) return;
+    uint sw = p.src.x >> 3; // 8-texel units a source row
+    uint dw = p.dst.x >> 2; // elements a first-level row
+    for (uint t = 0u; t < uint(VG); t += 2u) {
+        uint g = g0 + t;
+        if (4u * g >= p.dst.x) return;
+        uvec4 v[4]; // first level: row 2Y + j1, element g + h at 2 j1 + h
+        for (uint h = 0u; h < 2u; h++) {
+            uvec4 a[4], b[4];
+            for (uint r = 0u; r < 4u; r++) load8((4u * Y + r) * sw + g + h, a[r], b[r]);
+            for (uint j1 = 0u; j1 < 2u; j1++) {
+                uvec4 lo = uvec4(HALF | (HALF << 16)), hi = lo;
+                acc_pair(a[2u * j1], b[2u * j1], lo, hi);
+                acc_pair(a[2u * j1 + 1u], b[2u * j1 + 1u], lo, hi);
+                v[2u * j1 + h] = finish(lo, hi);
+                dst.texels[(2u * Y + j1) * dw + g + h] = STORE4(v[2u * j1 + h]);
+            }
+        }
+        uvec4 lo2 = uvec4(HALF | (HALF << 16)), hi2 = lo2;
+        acc_pair(v[0], v[1], lo2, hi2);
+        acc_pair(v[2], v[3], lo2, hi2);
+        dst2.texels[Y * (l2.x >> 2) + g / 2u] = STORE4(finish(lo2, hi2));
+    }
+}
+#else
 // Element g of row y1, slice z1 of the first level (from 2 rows x TAPS_Z slices of the
 // source), stored and returned.
 uvec4 first_level(uint y1, uint z1, uint g) {
@@ -279,6 +329,7 @@ void main() {
         dst2.texels[(Z * l2.y + Y) * (l2.x >> 2) + g / 2u] = STORE4(finish(lo, hi));
     }
 }
+#endif
 #else
 void main() {
     // Outputs 4g .. 4g+3 of a row, for VG consecutive groups g: inputs 8g .. 8g+7 of each
