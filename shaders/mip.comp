@@ -9,11 +9,13 @@
 //   VEC4    1: the power-of-two RGBA8 fast path (below), VG groups of 4 outputs per invocation
 //   FUSE2   1 (with VEC4): two levels per dispatch, the second from the first in registers
 //   NARROW  1 (with VEC4): 8 x 8 workgroups for rows of fewer than 64 invocations
+//   SRC_IMAGE 1 (with FUSE2): the source level is a packed storage image (below)
 //
 // Levels live in storage buffers, tightly packed like the texture's bytes (x fastest, then y,
 // then z). Buffers rather than storage images: RGBA8_SRGB cannot be a storage image, an R8 or
 // RGBA8 storage image read needs a format qualifier per format, and buffers let a level be
-// split into bands that each fit maxStorageBufferRange.
+// split into bands that each fit maxStorageBufferRange. (One exception: a FUSE2 chain's base,
+// read from a packed storage image, SRC_IMAGE.)
 //
 // Unorm arithmetic (rgba8, r8, and the alpha of rgba8-srgb) is exact: with integer numerators
 // wx, wy, wz (each axis's weights sum to its denominator Dx, Dy, Dz: 1, 2 or the odd extent) an
@@ -79,6 +81,9 @@
 #ifndef NARROW
 #define NARROW 0
 #endif
+#ifndef SRC_IMAGE
+#define SRC_IMAGE 0
+#endif
 
 #if VEC4 && NARROW
 // 8 x 8 for levels whose rows are narrower than 64 invocations (a 256^3 volume's rows are 16):
@@ -103,13 +108,17 @@ layout(push_constant) uniform Params {
 // lane by lane with a branch per component, so 64-bit components halve those per texel:
 // measured on the 4096^2 chain, process CPU time 30 -> 19-21 ms. The same words as uvec4s.
 #define WORDS64 1
+#if !SRC_IMAGE
 layout(set = 0, binding = 0) readonly buffer Src { u64vec4 texels[]; } src;
+#endif
 layout(set = 0, binding = 1) writeonly buffer Dst { u64vec2 texels[]; } dst;
 layout(set = 0, binding = 2) writeonly buffer Dst2 { u64vec2 texels[]; } dst2;
 #elif VEC4
 // Four RGBA8 texels per element; the source width is a multiple of 8 (the host checks), so
 // every source and destination row starts on an element.
+#if !SRC_IMAGE
 layout(set = 0, binding = 0) readonly buffer Src { uvec4 texels[]; } src;
+#endif
 layout(set = 0, binding = 1) writeonly buffer Dst { uvec4 texels[]; } dst;
 #if FUSE2
 // The level after dst (its width a multiple of 4 as well).
@@ -125,6 +134,19 @@ layout(set = 0, binding = 1) writeonly buffer Dst { vec4 texels[]; } dst;
 // Packed RGBA8 texels (red in the low byte), or R8 bytes four to a word.
 layout(set = 0, binding = 0) readonly buffer Src { uint texels[]; } src;
 layout(set = 0, binding = 1) writeonly buffer Dst { uint texels[]; } dst;
+#endif
+#if VEC4 && FUSE2 && SRC_IMAGE
+// The source level (the chain's base) as packed texels: R32G32B32A32_UINT, texel q of a row
+// holding RGBA8 texels 4q .. 4q+3, the level's bytes unchanged (FUSE2's widths are multiples
+// of 16). lavapipe fetches an image texel as one vector load a lane, its lanes' loads
+// independent, where a buffer's loads go lane by lane through one register: measured on
+// FUSE2's first step (alternating in one process), 4096^2 6.9-8.4 ms against 12.7-14.8 from
+// the buffer, 256^3 14.0-14.3 against 21.8-22.1.
+#if TAPS_Z == 2
+layout(set = 0, binding = 0, rgba32ui) readonly uniform uimage3D src_image;
+#else
+layout(set = 0, binding = 0, rgba32ui) readonly uniform uimage2D src_image;
+#endif
 #endif
 #if FORMAT == 1
 // The decoded value of every sRGB code (texture::srgb_decode_table, f64 rounded to f32).
@@ -236,13 +258,18 @@ uvec4 finish(uvec4 lo, uvec4 hi) {
 }
 
 #if TAPS_Z == 1
-// Source texels 8i .. 8i+7 of the level (i in 8-texel units), as 0..3 and 4..7.
-void load8(uint i, out uvec4 a, out uvec4 b) {
-#if WORDS64
-    u64vec4 w = src.texels[i];
+// Source texels 8g .. 8g+7 of source row `row`, as 0..3 and 4..7.
+void load8(uint row, uint g, out uvec4 a, out uvec4 b) {
+#if SRC_IMAGE
+    ivec2 q = ivec2(2u * g, row);
+    a = imageLoad(src_image, q);
+    b = imageLoad(src_image, q + ivec2(1, 0));
+#elif WORDS64
+    u64vec4 w = src.texels[row * (p.src.x >> 3) + g];
     a = uvec4(unpack32(w.x), unpack32(w.y));
     b = uvec4(unpack32(w.z), unpack32(w.w));
 #else
+    uint i = row * (p.src.x >> 3) + g;
     a = src.texels[2u * i];
     b = src.texels[2u * i + 1u];
 #endif
@@ -261,7 +288,6 @@ void main() {
     uint Y = gl_GlobalInvocationID.y;
     uvec2 l2 = uvec2(p.dst.x / 2u, p.dst.y / 2u);
     if (Y >= l2.y) return;
-    uint sw = p.src.x >> 3; // 8-texel units a source row
     uint dw = p.dst.x >> 2; // elements a first-level row
     for (uint t = 0u; t < uint(VG); t += 2u) {
         uint g = g0 + t;
@@ -269,7 +295,7 @@ void main() {
         uvec4 v[4]; // first level: row 2Y + j1, element g + h at 2 j1 + h
         for (uint h = 0u; h < 2u; h++) {
             uvec4 a[4], b[4];
-            for (uint r = 0u; r < 4u; r++) load8((4u * Y + r) * sw + g + h, a[r], b[r]);
+            for (uint r = 0u; r < 4u; r++) load8(4u * Y + r, g + h, a[r], b[r]);
             for (uint j1 = 0u; j1 < 2u; j1++) {
                 uvec4 lo = uvec4(HALF | (HALF << 16)), hi = lo;
                 acc_pair(a[2u * j1], b[2u * j1], lo, hi);
@@ -293,7 +319,10 @@ uvec4 first_level(uint y1, uint z1, uint g) {
     for (uint k = 0u; k < uint(TAPS_Z); k++) {
         for (uint j = 0u; j < 2u; j++) {
             uint e = ((axis_first(z1, TAPS_Z) + k) * p.src.y + 2u * y1 + j) * sw + 2u * g;
-#if WORDS64
+#if SRC_IMAGE
+            ivec3 q = ivec3(2u * g, 2u * y1 + j, axis_first(z1, TAPS_Z) + k);
+            acc_pair(imageLoad(src_image, q), imageLoad(src_image, q + ivec3(1, 0, 0)), lo, hi);
+#elif WORDS64
             u64vec4 w = src.texels[e >> 1]; // e is even: inputs 8g .. 8g+7
             acc_pair(uvec4(unpack32(w.x), unpack32(w.y)), uvec4(unpack32(w.z), unpack32(w.w)),
                      lo, hi);

@@ -156,6 +156,11 @@ fn the_power_of_two_fast_path_equals_the_generic_path() {
         let base = random_base(size, Format::Rgba8).unwrap();
         let levels = full_levels(size);
         let (fast, _) = generate(gpu, &base, levels).unwrap();
+        let chain = texmap::gpu::ops::mip::prepare(gpu, &base, levels, &MipOptions::default());
+        assert!(
+            chain.unwrap().base_from_image(),
+            "{size:?}: FUSE2 from the packed base"
+        );
         let (slow, _) = generate_with(gpu, &base, levels, &generic).unwrap();
         assert_eq!(fast, slow, "{size:?}");
         let unfused = MipOptions {
@@ -164,6 +169,14 @@ fn the_power_of_two_fast_path_equals_the_generic_path() {
         };
         let (one_by_one, _) = generate_with(gpu, &base, levels, &unfused).unwrap();
         assert_eq!(fast, one_by_one, "{size:?} fused two levels per dispatch");
+        // FUSE2's first step reads the base from a packed image by default; from its buffer
+        // the same.
+        let from_buffer = MipOptions {
+            image_base: false,
+            ..MipOptions::default()
+        };
+        let (buffered, _) = generate_with(gpu, &base, levels, &from_buffer).unwrap();
+        assert_eq!(fast, buffered, "{size:?} FUSE2 from the base's buffer");
         assert_eq!(fast, reference::chain(&base, levels), "{size:?}");
     }
     common::assert_no_validation_errors(gpu);

@@ -184,12 +184,14 @@ fn per_level() -> MipOptions {
 
 /// The prepared sides of one RGBA8 chain: the kept GLSL chain (`MipOptions::default`), the
 /// alternatives it was chosen over (one dispatch per level; the tiled fused step everywhere,
-/// without `FUSE2`; the generic path), the driver's blit chain and the CPU box.
+/// without `FUSE2`; the generic path; `FUSE2` from the base's buffer), the driver's blit chain
+/// and the CPU box.
 struct Sides {
     glsl: op::GpuChain,
     one_by_one: op::GpuChain,
     tiled: op::GpuChain,
     generic: op::GpuChain,
+    buffered: op::GpuChain,
     blit: crate::gpu::blit::BlitChain,
     cpu: CpuBox,
 }
@@ -211,6 +213,10 @@ impl Sides {
                 vec4: false,
                 fuse_tiled: false,
                 images: false,
+                ..MipOptions::default()
+            })?,
+            buffered: with(MipOptions {
+                image_base: false,
                 ..MipOptions::default()
             })?,
             blit: gpu.blit_chain(vk_format(Format::Rgba8), base.size, levels, &base.data)?,
@@ -243,6 +249,7 @@ impl Sides {
             one_by_one,
             tiled,
             generic,
+            buffered,
             blit,
             cpu,
         } = self;
@@ -266,6 +273,7 @@ impl Sides {
                         0.0
                     })
                 },
+                &mut || wall(&mut || Ok(buffered.run(gpu)?), &mut Vec::new()),
             ],
         )?;
         // The warm-up run is not among the measurements.
@@ -346,6 +354,15 @@ fn chain_rows(
         s[3],
         None,
     ));
+    if glsl.base_from_image() {
+        rows.push(BenchRow::ms(
+            "  the same (FUSE2's first step from the packed base image)".into(),
+            s[0],
+            "the same, from the base's buffer",
+            s[6],
+            None,
+        ));
+    }
     rows.push(BenchRow::ms(
         "  probe: tiled fused steps only (mip_fused.comp, no FUSE2)".into(),
         s[4],

@@ -5,7 +5,9 @@
 //! with whole rows, make both levels in one dispatch (`FUSE2`; with shaderInt64 eight texels
 //! per load). An RGBA8 chain whose base `FUSE2` does not take (odd or unit extents, 2D and 3D)
 //! runs on storage images, one `mip_image.comp` dispatch per level: lavapipe gathers image
-//! loads as vectors where buffer loads go lane by lane. Without the image chain, every other
+//! loads as vectors where buffer loads go lane by lane. For the same reason a `FUSE2` chain's
+//! first step reads the base from a packed storage image (`SRC_IMAGE`) and writes its two
+//! levels to buffers, as every later step does. Without the image chain, every other
 //! RGBA8 pair of steps makes two levels per dispatch through shared-memory tiles
 //! (`mip_fused.comp`). Each measured against the others on lavapipe (`texmap bench --filter
 //! mip`; docs/performance.md has the figures) and kept where it wins; sRGB, R8 and floats go
@@ -64,6 +66,9 @@ pub struct MipOptions {
     /// whole 16-texel groups) on storage images, one dispatch per level
     /// (`shaders/mip_image.comp`), where the integer sums fit u32; else the buffer paths above.
     pub images: bool,
+    /// Read the base of a chain whose first step is `FUSE2` from a packed storage image
+    /// (`SRC_IMAGE`), where the device can make it; else from its buffer.
+    pub image_base: bool,
 }
 
 impl Default for MipOptions {
@@ -79,6 +84,7 @@ impl Default for MipOptions {
             fuse: true,
             fuse_tiled: true,
             images: true,
+            image_base: true,
         }
     }
 }
@@ -124,8 +130,12 @@ pub struct GpuChain {
     pub format: Format,
     /// Level extents.
     pub sizes: Vec<[u32; 3]>,
-    /// The level buffers of a buffer chain (empty for an image chain).
+    /// The level buffers of a buffer chain from level `first` on (empty for an image chain).
     levels: Vec<Buffer>,
+    /// The first level in `levels`: 1 where the base is `base_image`, else 0.
+    first: usize,
+    /// The packed base of a buffer chain whose first step reads it (`SRC_IMAGE`).
+    base_image: Option<Image>,
     /// The level images of an image chain (empty for a buffer chain).
     images: Vec<Image>,
     steps: Vec<Step>,
@@ -156,10 +166,40 @@ pub fn prepare(gpu: &Gpu, base: &Level, levels: u32, opts: &MipOptions) -> OpRes
         .max_binding
         .unwrap_or(info.max_storage_buffer_range as u64)
         .min(info.max_storage_buffer_range as u64);
-    let mut padded = base.data.clone();
-    padded.resize(buffer_bytes(base.size, format) as usize, 0);
-    let mut level_bufs =
-        vec![gpu.upload_buffer("mip level 0", vk::BufferUsageFlags::STORAGE_BUFFER, &padded)?];
+    let plan = Planner {
+        gpu,
+        format,
+        range,
+        opts,
+    };
+    let base_image = if plan.image_base(base.size, sizes.len()) {
+        let desc = ImageDesc {
+            name: "mip level 0 (packed)".into(),
+            dim: if base.is_2d() {
+                ImageDim::D2
+            } else {
+                ImageDim::D3
+            },
+            extent: packed_extent(base.size),
+            format: vk::Format::R32G32B32A32_UINT,
+            mip_levels: 1,
+            usage: vk::ImageUsageFlags::STORAGE,
+        };
+        Some(gpu.create_image_filled(&desc, |out| pack_rows(base.size, &base.data, out))?)
+    } else {
+        None
+    };
+    let first = base_image.is_some() as usize;
+    let mut level_bufs = Vec::new();
+    if base_image.is_none() {
+        let mut padded = base.data.clone();
+        padded.resize(buffer_bytes(base.size, format) as usize, 0);
+        level_bufs.push(gpu.upload_buffer(
+            "mip level 0",
+            vk::BufferUsageFlags::STORAGE_BUFFER,
+            &padded,
+        )?);
+    }
     for (k, &s) in sizes.iter().enumerate().skip(1) {
         level_bufs.push(gpu.create_buffer(&BufferDesc::storage(
             format!("mip level {k}"),
@@ -175,17 +215,15 @@ pub fn prepare(gpu: &Gpu, base: &Level, levels: u32, opts: &MipOptions) -> OpRes
     } else {
         None
     };
-    let plan = Planner {
-        gpu,
-        format,
-        range,
-        opts,
-    };
     let mut steps = Vec::new();
     let mut k = 0;
     while k + 1 < sizes.len() {
+        let src_image = k == 0 && base_image.is_some();
         let fused = (k + 2 < sizes.len())
-            .then(|| plan.fused(sizes[k]).or_else(|| plan.tiled(sizes[k])))
+            .then(|| {
+                plan.fused(sizes[k], src_image)
+                    .or_else(|| plan.tiled(sizes[k]))
+            })
             .flatten();
         let step = match fused {
             Some(step) => step?,
@@ -198,6 +236,8 @@ pub fn prepare(gpu: &Gpu, base: &Level, levels: u32, opts: &MipOptions) -> OpRes
         format,
         sizes,
         levels: level_bufs,
+        first,
+        base_image,
         images: Vec::new(),
         steps,
         srgb_table,
@@ -301,6 +341,8 @@ fn prepare_images(gpu: &Gpu, base: &Level, sizes: Vec<[u32; 3]>) -> OpResult<Gpu
         format: Format::Rgba8,
         sizes,
         levels: Vec::new(),
+        first: 0,
+        base_image: None,
         images,
         steps,
         srgb_table: None,
@@ -348,17 +390,34 @@ fn whole_step(
 }
 
 impl Planner<'_> {
-    /// Two power-of-two RGBA8 levels in one dispatch (`FUSE2`), where they apply: the source
-    /// width a multiple of 16, height (and a volume's depth) of 4 (both levels even, rows of whole
-    /// elements), and all three levels within one binding.
-    fn fused(&self, src: [u32; 3]) -> Option<OpResult<Step>> {
-        let (gpu, format, range, opts) = (self.gpu, self.format, self.range, self.opts);
-        let applies = opts.fuse
+    /// Whether two power-of-two RGBA8 levels from `src` go in one dispatch (`FUSE2`): the
+    /// source width a multiple of 16, height (and a volume's depth) of 4 (both levels even, rows
+    /// of whole elements), and all three levels within one binding.
+    fn fuses(&self, src: [u32; 3]) -> bool {
+        let opts = self.opts;
+        opts.fuse
             && opts.vec4
-            && format == Format::Rgba8
+            && self.format == Format::Rgba8
             && fuse2_fits(src)
-            && buffer_bytes(src, format) <= range;
-        if !applies {
+            && buffer_bytes(src, self.format) <= self.range
+    }
+
+    /// Whether a chain of `levels` levels from `base` reads its base from a packed image
+    /// ([`MipOptions::image_base`]): its first step is `FUSE2` and the device can make the
+    /// image.
+    fn image_base(&self, base: [u32; 3], levels: usize) -> bool {
+        let dims = if base[2] > 1 { 3 } else { 2 };
+        self.opts.image_base
+            && levels > 2
+            && self.fuses(base)
+            && super::check_image_extent(self.gpu, "mip", "", &packed_extent(base), dims).is_ok()
+    }
+
+    /// The `FUSE2` step from `src` where it applies ([`fuses`](Self::fuses)), its source the
+    /// packed base image where `src_image`.
+    fn fused(&self, src: [u32; 3], src_image: bool) -> Option<OpResult<Step>> {
+        let (gpu, format, opts) = (self.gpu, self.format, self.opts);
+        if !self.fuses(src) {
             return None;
         }
         let dst = level_size(src, 1);
@@ -373,6 +432,7 @@ impl Planner<'_> {
             tap_count(src[2]),
             vg,
             (dst[0] / 4).div_ceil(vg) < 64,
+            src_image,
         );
         Some((|| {
             let kernel = gpu.kernel("mip", &defines)?;
@@ -454,7 +514,8 @@ fn fused2_defines(
     taps_z: u32,
     vg: u32,
     narrow: bool,
-) -> [(&'static str, String); 8] {
+    src_image: bool,
+) -> [(&'static str, String); 9] {
     [
         ("FORMAT", format_code(format).to_string()),
         ("TAPS_X", "2".to_string()),
@@ -464,6 +525,7 @@ fn fused2_defines(
         ("VG", vg.to_string()),
         ("FUSE2", "1".to_string()),
         ("NARROW", (narrow as u32).to_string()),
+        ("SRC_IMAGE", (src_image as u32).to_string()),
     ]
 }
 
@@ -523,8 +585,8 @@ fn step_defines(
 
 /// The variants of `mip.comp` and `mip_fused.comp` the ops can request, made by the builders
 /// the steps use: every format with 1, 2 and 3 taps per axis, the wide sums of 8-bit formats,
-/// the RGBA8 vec4 path (narrow or not), its fused two-level step (2D and volume), and the tiled
-/// two-level step in 2D and volume tiles.
+/// the RGBA8 vec4 path (narrow or not), its fused two-level step (2D and volume, from a buffer
+/// and from the packed base image), and the tiled two-level step in 2D and volume tiles.
 pub(super) fn variants() -> Vec<(&'static str, Vec<(String, String)>)> {
     let own = |v: &[(&'static str, String)]| -> Vec<(String, String)> {
         v.iter().map(|(k, v)| (k.to_string(), v.clone())).collect()
@@ -553,10 +615,18 @@ pub(super) fn variants() -> Vec<(&'static str, Vec<(String, String)>)> {
             let step = step_defines(Format::Rgba8, taps, false, 4 * vg, true, vg, narrow);
             out.push(("mip", own(&step)));
             let fvg = if taps_z == 2 { opts.vec4_groups_3d } else { vg };
-            out.push((
-                "mip",
-                own(&fused2_defines(Format::Rgba8, taps_z, fvg, narrow)),
-            ));
+            for src_image in [false, true] {
+                out.push((
+                    "mip",
+                    own(&fused2_defines(
+                        Format::Rgba8,
+                        taps_z,
+                        fvg,
+                        narrow,
+                        src_image,
+                    )),
+                ));
+            }
         }
     }
     out.push((
@@ -738,7 +808,7 @@ impl GpuChain {
         for (i, step) in self.steps.iter().enumerate() {
             for _ in &step.bands {
                 bindings.push(if self.images.is_empty() {
-                    self.band_bindings(&self.levels[k], &self.levels[k + 1], k, step.fused)
+                    self.band_bindings(k, None, step.fused)?
                 } else {
                     vec![
                         Binding::StorageImage(0, &self.images[i]),
@@ -765,23 +835,42 @@ impl GpuChain {
         Ok(stats.gpu_ns.unwrap_or(stats.wall.as_secs_f64() * 1e9))
     }
 
-    /// A buffer step's bindings: source, destination, and the sRGB table or (fused) the
-    /// second level.
+    /// Level `k`'s buffer (`None` for a base kept as `base_image`).
+    fn buffer(&self, k: usize) -> OpResult<&Buffer> {
+        k.checked_sub(self.first)
+            .and_then(|i| self.levels.get(i))
+            .ok_or_else(|| OpError::invalid("mip", format!("level {k} has no buffer")))
+    }
+
+    /// The bindings of a band of the buffer step from level `k`: source (the packed base image
+    /// for the first step of a chain that has one), destination, and the sRGB table or (fused)
+    /// the second level; `scratch` the band's own source and destination buffers.
     fn band_bindings<'a>(
         &'a self,
-        src: &'a Buffer,
-        dst: &'a Buffer,
         k: usize,
+        scratch: Option<&'a (Buffer, Buffer)>,
         fused: bool,
-    ) -> Vec<Binding<'a>> {
-        let mut bindings = vec![Binding::Buffer(0, src), Binding::Buffer(1, dst)];
+    ) -> OpResult<Vec<Binding<'a>>> {
+        let mut bindings = match (scratch, &self.base_image) {
+            (Some((s, d)), _) => vec![Binding::Buffer(0, s), Binding::Buffer(1, d)],
+            (None, Some(img)) if k == 0 => {
+                vec![
+                    Binding::StorageImage(0, img),
+                    Binding::Buffer(1, self.buffer(1)?),
+                ]
+            }
+            (None, _) => vec![
+                Binding::Buffer(0, self.buffer(k)?),
+                Binding::Buffer(1, self.buffer(k + 1)?),
+            ],
+        };
         if let Some(t) = &self.srgb_table {
             bindings.push(Binding::Buffer(2, t));
         }
         if fused {
-            bindings.push(Binding::Buffer(2, &self.levels[k + 2]));
+            bindings.push(Binding::Buffer(2, self.buffer(k + 2)?));
         }
-        bindings
+        Ok(bindings)
     }
 
     /// Runs every step once; returns each step's GPU time in nanoseconds (a fused step makes
@@ -794,16 +883,11 @@ impl GpuChain {
         let mut k = 0;
         for step in &self.steps {
             let mut ns = 0.0;
-            let (src, dst) = (&self.levels[k], &self.levels[k + 1]);
             for band in &step.bands {
-                let (bsrc, bdst) = match &step.scratch {
-                    Some((s, d)) => (s, d),
-                    None => (src, dst),
-                };
                 if let (Some((off, len)), Some((s, _))) = (band.copy_in, &step.scratch) {
-                    ns += gpu.copy_buffer_region(src, off, s, 0, len)?;
+                    ns += gpu.copy_buffer_region(self.buffer(k)?, off, s, 0, len)?;
                 }
-                let bindings = self.band_bindings(bsrc, bdst, k, step.fused);
+                let bindings = self.band_bindings(k, step.scratch.as_ref(), step.fused)?;
                 let stats = gpu.dispatch(
                     &step.kernel,
                     &bindings,
@@ -812,7 +896,7 @@ impl GpuChain {
                 )?;
                 ns += stats.gpu_ns.unwrap_or(stats.wall.as_secs_f64() * 1e9);
                 if let (Some((off, len)), Some((_, d))) = (band.copy_out, &step.scratch) {
-                    ns += gpu.copy_buffer_region(d, 0, dst, off, len)?;
+                    ns += gpu.copy_buffer_region(d, 0, self.buffer(k + 1)?, off, len)?;
                 }
             }
             per.push(ns);
@@ -841,6 +925,11 @@ impl GpuChain {
         Ok(per)
     }
 
+    /// Whether the first step reads the base from a packed image ([`MipOptions::image_base`]).
+    pub fn base_from_image(&self) -> bool {
+        self.base_image.is_some()
+    }
+
     /// Number of dispatches one run makes (fused steps make two levels in one).
     pub fn dispatches(&self) -> usize {
         self.steps.iter().map(|s| s.bands.len()).sum()
@@ -861,9 +950,12 @@ impl GpuChain {
         }
         self.sizes
             .iter()
-            .zip(&self.levels)
-            .map(|(&s, b)| {
-                let mut bytes: Vec<u8> = gpu.read_buffer(b)?;
+            .enumerate()
+            .map(|(k, &s)| {
+                if let (0, Some(img)) = (k, &self.base_image) {
+                    return level(s, unpack_rows(s, &gpu.read_image(img, 0)?));
+                }
+                let mut bytes: Vec<u8> = gpu.read_buffer(self.buffer(k)?)?;
                 bytes.truncate(level_bytes(s, self.format) as usize);
                 level(s, bytes)
             })
