@@ -41,17 +41,19 @@ struct Tri {
 // The records as RGBA32UI texels (TRI_PAIRS, the compute passes; ops::raster::record_texels:
 // 12 a record in rows of 16384): lavapipe fetches a texel's 16 bytes for each lane at once,
 // where a storage buffer's per-invocation load loops over the SIMD lanes for every component.
+// A storage image, not a sampled one: a sampled image's texelFetch takes a level, whose row
+// pitch and offset lavapipe then gathers lane by lane at every fetch (measured on the culled
+// 131k sphere's binned frame, alternating in one process: 11.1-12.8 ms against 14.7-17.7).
 // The same bits as Tri's fields in the order of ops::raster::TEXEL_WORDS: what the resolve
 // reads first (vertices, q, uv, id) in texels 0-3, the box in texel 4, the depth plane and the
 // edges in 5, the normals and positions in 6-10; in two planes, every record's texels 0-3 (one
 // 64-byte line each, neighbours adjacent), then every record's texels 4-11.
-#extension GL_EXT_samplerless_texture_functions : require
-layout(set = 0, binding = 17) uniform utexture2D tri_texels;
+layout(set = 0, binding = 17, rgba32ui) readonly uniform uimage2D tri_texels;
 
 // Words 4j..4j + 3 of record r (j a constant at every call, so the choice of plane folds).
 uvec4 tri_texel(uint r, uint j) {
     uint t = j < 4u ? 4u * r + j : 4u * pc.tri_count + 8u * r + (j - 4u);
-    return texelFetch(tri_texels, ivec2(t & 16383u, t >> 14), 0);
+    return imageLoad(tri_texels, ivec2(t & 16383u, t >> 14));
 }
 
 // normal (texel 6, texel 7, texel 8's x).

@@ -1185,9 +1185,10 @@ pub const TEXEL_WORDS: [Option<u8>; 48] = {
 /// The records image's width in texels (`tri_texel`'s shift).
 const RECORD_ROW: u32 = 16384;
 
-/// The records as an RGBA32UI image, [`RECORD_TEXELS`] texels a record in rows of
+/// The records as an RGBA32UI storage image, [`RECORD_TEXELS`] texels a record in rows of
 /// [`RECORD_ROW`]: lavapipe fetches a texel's 16 bytes per lane at once, where a storage
-/// buffer's per-invocation load loops over the lanes for every word. Two planes: every
+/// buffer's per-invocation load loops over the lanes for every word (and a sampled image's
+/// `texelFetch` gathers its level's pitch lane by lane). Two planes: every
 /// record's texels 0-3 (what the resolve reads, 64 bytes a record, neighbours' lines
 /// adjacent), then every record's texels 4-11 (texel `4 n + 8 r + j - 4` of record `r` of
 /// `n`): the resolve 3-8 % faster (the lowest of 200 frames, four alternating pairs).
@@ -1201,7 +1202,7 @@ fn record_texels(gpu: &Gpu, tris: &[RasterTri]) -> OpResult<Image> {
         extent: [width, height, 1],
         format: vk::Format::R32G32B32A32_UINT,
         mip_levels: 1,
-        usage: vk::ImageUsageFlags::SAMPLED,
+        usage: vk::ImageUsageFlags::STORAGE,
     };
     // Written straight into the staging buffer (a 1M-triangle mesh's records are 170 MB): each
     // record's 48 words (padding zero), its first 16 in the first plane and the rest in the
@@ -1466,7 +1467,7 @@ impl Prepared {
                 passes.push(Pass {
                     kernel: gpu.kernel("raster", &[("RASTER_PASS", pass.to_string())])?,
                     bindings: vec![
-                        Binding::SampledImage(RECORD_TEXELS_BINDING, &self.tri_texels),
+                        Binding::StorageImage(RECORD_TEXELS_BINDING, &self.tri_texels),
                         Binding::Buffer(1, &self.vis),
                         Binding::Buffer(2, &self.work),
                     ],
@@ -1482,7 +1483,7 @@ impl Prepared {
             .collect();
         let kernel = gpu.kernel("raster_resolve", &defines)?;
         let mut bindings = vec![
-            Binding::SampledImage(RECORD_TEXELS_BINDING, &self.tri_texels),
+            Binding::StorageImage(RECORD_TEXELS_BINDING, &self.tri_texels),
             Binding::SampledImage(2, &tex.image),
             Binding::Buffer(3, &tex.srgb_table),
         ];
