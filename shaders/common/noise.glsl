@@ -27,15 +27,16 @@
 
 // Hash tables derived from the permutation P by the host (src/gpu/ops/noise.rs), so that one
 // sample needs 3 lookups instead of Perlin's 14. All indices are taken mod 256, as P is
-// periodic in the doubled table. The 256 x 256 table is an RGBA8 unorm image, texel (z, a)
-// holding 4 bytes: lavapipe fetches texels as one vector gather, buffer loads lane by lane.
+// periodic in the doubled table. The 256 x 256 table is an RGBA8 uint storage image, texel
+// (z, a) holding 4 bytes: lavapipe fetches texels as one vector gather, buffer loads lane by
+// lane, and a storage image's imageLoad takes no level, whose pitch a sampled image's
+// texelFetch gathers lane by lane.
 //   BASE 0: pairs[i] = P(i) | P(i+1) << 8 (uniform), hash (z, a) = (P(P(a)+z), P(P(a)+z+1),
 //           P(P(a+1)+z), P(P(a+1)+z+1)).
 //   BASE 1: hash (z, y), byte 2 dj + dk = P(y + dj + P(z + dk)); pgrads[i] = G[P(i)].
 //   BASE 2 (simplex) reads no tables: its hash is integer arithmetic on the lattice point.
 #if BASE != 2
-#extension GL_EXT_samplerless_texture_functions : require
-layout(set = 0, binding = NOISE_HASH_BINDING) uniform texture2D hash_bytes;
+layout(set = 0, binding = NOISE_HASH_BINDING, rgba8ui) readonly uniform uimage2D hash_bytes;
 #endif
 #if BASE == 0
 layout(std140, set = 0, binding = NOISE_PAIRS_BINDING) uniform Pairs { uvec4 pairs[64]; };
@@ -44,10 +45,9 @@ uint PP(uint i) { i &= 255u; return pairs[i >> 2][i & 3u]; }
 layout(std140, set = 0, binding = NOISE_GRADS_BINDING) uniform Grads { vec4 pgrads[256]; };
 #endif
 #if BASE != 2
-// The 4 bytes of hash (z, a): a unorm8 fetch is within an ulp of t / 255, so round(x * 255)
-// is t exactly.
+// The 4 bytes of hash (z, a).
 uvec4 H(uint a, uint z) {
-    return uvec4(round(texelFetch(hash_bytes, ivec2(z & 255u, a & 255u), 0) * 255.0));
+    return imageLoad(hash_bytes, ivec2(z & 255u, a & 255u));
 }
 #endif
 

@@ -86,8 +86,8 @@ impl GpuNoiseTables {
     pub fn upload(gpu: &Gpu, tables: &NoiseTables) -> OpResult<GpuNoiseTables> {
         let packed = PackedTables::new(tables);
         let uniform = vk::BufferUsageFlags::UNIFORM_BUFFER;
-        // A 256 x 256 table as an RGBA8 unorm image: entry a * 256 + z is texel (z, a), its
-        // bytes (little-endian) the channels.
+        // A 256 x 256 table as an RGBA8 uint storage image: entry a * 256 + z is texel (z, a),
+        // its bytes (little-endian) the channels.
         let image = |name: &str, table: &[u32]| -> OpResult<Image> {
             let bytes: Vec<u8> = table.iter().flat_map(|w| w.to_le_bytes()).collect();
             // Created and filled in one submission.
@@ -96,9 +96,9 @@ impl GpuNoiseTables {
                     name: name.to_string(),
                     dim: ImageDim::D2,
                     extent: [256, 256, 1],
-                    format: vk::Format::R8G8B8A8_UNORM,
+                    format: vk::Format::R8G8B8A8_UINT,
                     mip_levels: 1,
-                    usage: vk::ImageUsageFlags::SAMPLED,
+                    usage: vk::ImageUsageFlags::STORAGE,
                 },
                 &bytes,
             )?)
@@ -129,11 +129,11 @@ impl GpuNoiseTables {
         match base {
             BaseNoise::Simplex => vec![],
             BaseNoise::Improved => vec![
-                Binding::SampledImage(hash, &self.improved),
+                Binding::StorageImage(hash, &self.improved),
                 Binding::Buffer(table, &self.pairs),
             ],
             BaseNoise::Gradient => vec![
-                Binding::SampledImage(hash, &self.gradient),
+                Binding::StorageImage(hash, &self.gradient),
                 Binding::Buffer(table, &self.pgrads),
             ],
         }
