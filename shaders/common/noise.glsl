@@ -29,8 +29,8 @@
 // sample needs 3 lookups instead of Perlin's 14. All indices are taken mod 256, as P is
 // periodic in the doubled table. The 256 x 256 table is an RGBA8 uint storage image, texel
 // (z, a) holding 4 bytes: lavapipe fetches texels as one vector gather, buffer loads lane by
-// lane, and a storage image's imageLoad takes no level, whose pitch a sampled image's
-// texelFetch gathers lane by lane.
+// lane; read with imageLoad, the codes as they are (no round), measured faster than the
+// unorm sampled image's texelFetch (ops/noise.rs).
 //   BASE 0: pairs[i] = P(i) | P(i+1) << 8 (uniform), hash (z, a) = (P(P(a)+z), P(P(a)+z+1),
 //           P(P(a+1)+z), P(P(a+1)+z+1)).
 //   BASE 1: hash (z, y), byte 2 dj + dk = P(y + dj + P(z + dk)); pgrads[i] = G[P(i)].

@@ -41,9 +41,10 @@ struct Tri {
 // The records as RGBA32UI texels (TRI_PAIRS, the compute passes; ops::raster::record_texels:
 // 12 a record in rows of 16384): lavapipe fetches a texel's 16 bytes for each lane at once,
 // where a storage buffer's per-invocation load loops over the SIMD lanes for every component.
-// A storage image, not a sampled one: a sampled image's texelFetch takes a level, whose row
-// pitch and offset lavapipe then gathers lane by lane at every fetch (measured on the culled
-// 131k sphere's binned frame, alternating in one process: 11.1-12.8 ms against 14.7-17.7).
+// A storage image, not a sampled one: lavapipe's texelFetch of an integer sampled image
+// gathers from the image's level tables lane by lane at every fetch, imageLoad does not
+// (measured on the culled 131k sphere's binned frame, alternating in one process: 11.1-12.8
+// ms against 14.7-17.7; unorm and float sampled images measure no slower than storage ones).
 // The same bits as Tri's fields in the order of ops::raster::TEXEL_WORDS: what the resolve
 // reads first (vertices, q, uv, id) in texels 0-3, the box in texel 4, the depth plane and the
 // edges in 5, the normals and positions in 6-10; in two planes, every record's texels 0-3 (one

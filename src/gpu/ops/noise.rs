@@ -87,7 +87,9 @@ impl GpuNoiseTables {
         let packed = PackedTables::new(tables);
         let uniform = vk::BufferUsageFlags::UNIFORM_BUFFER;
         // A 256 x 256 table as an RGBA8 uint storage image: entry a * 256 + z is texel (z, a),
-        // its bytes (little-endian) the channels.
+        // its bytes (little-endian) the channels. Against the unorm sampled image it replaced,
+        // four alternating pairs of `texmap bench --filter noise` (Msamp/s): one octave
+        // 345-463 -> 487-574, fBm 27.9-35.6 -> 33.9-38.0.
         let image = |name: &str, table: &[u32]| -> OpResult<Image> {
             let bytes: Vec<u8> = table.iter().flat_map(|w| w.to_le_bytes()).collect();
             // Created and filled in one submission.

@@ -1187,8 +1187,8 @@ const RECORD_ROW: u32 = 16384;
 
 /// The records as an RGBA32UI storage image, [`RECORD_TEXELS`] texels a record in rows of
 /// [`RECORD_ROW`]: lavapipe fetches a texel's 16 bytes per lane at once, where a storage
-/// buffer's per-invocation load loops over the lanes for every word (and a sampled image's
-/// `texelFetch` gathers its level's pitch lane by lane). Two planes: every
+/// buffer's per-invocation load loops over the lanes for every word (and `texelFetch` of an
+/// integer sampled image gathers from its level tables lane by lane). Two planes: every
 /// record's texels 0-3 (what the resolve reads, 64 bytes a record, neighbours' lines
 /// adjacent), then every record's texels 4-11 (texel `4 n + 8 r + j - 4` of record `r` of
 /// `n`): the resolve 3-8 % faster (the lowest of 200 frames, four alternating pairs).
