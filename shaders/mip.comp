@@ -257,24 +257,30 @@ uvec4 finish(uvec4 lo, uvec4 hi) {
     return ((lo >> SHIFT) & 0x00FF00FFu) | (((hi >> SHIFT) & 0x00FF00FFu) << 8);
 }
 
-#if TAPS_Z == 1
-// Source texels 8g .. 8g+7 of source row `row`, as 0..3 and 4..7.
-void load8(uint row, uint g, out uvec4 a, out uvec4 b) {
-#if SRC_IMAGE
+// Source texels 8g .. 8g+7 of row `row` of slice `slice` (0 in 2D), as 0..3 and 4..7.
+void load8(uint row, uint slice, uint g, out uvec4 a, out uvec4 b) {
+#if SRC_IMAGE && TAPS_Z == 2
+    ivec3 q = ivec3(2u * g, row, slice);
+    a = imageLoad(src_image, q);
+    b = imageLoad(src_image, q + ivec3(1, 0, 0));
+#elif SRC_IMAGE
     ivec2 q = ivec2(2u * g, row);
     a = imageLoad(src_image, q);
     b = imageLoad(src_image, q + ivec2(1, 0));
-#elif WORDS64
-    u64vec4 w = src.texels[row * (p.src.x >> 3) + g];
+#else
+    uint i = (slice * p.src.y + row) * (p.src.x >> 3) + g;
+#if WORDS64
+    u64vec4 w = src.texels[i];
     a = uvec4(unpack32(w.x), unpack32(w.y));
     b = uvec4(unpack32(w.z), unpack32(w.w));
 #else
-    uint i = row * (p.src.x >> 3) + g;
     a = src.texels[2u * i];
     b = src.texels[2u * i + 1u];
 #endif
+#endif
 }
 
+#if TAPS_Z == 1
 void main() {
     // Two levels: rows 2Y, 2Y+1 of the first, elements g0 .. g0+VG-1 (VG even), and row Y of
     // the second, elements g0/2 .., from the first's rounded values as they are made: the
@@ -295,7 +301,7 @@ void main() {
         uvec4 v[4]; // first level: row 2Y + j1, element g + h at 2 j1 + h
         for (uint h = 0u; h < 2u; h++) {
             uvec4 a[4], b[4];
-            for (uint r = 0u; r < 4u; r++) load8(4u * Y + r, g + h, a[r], b[r]);
+            for (uint r = 0u; r < 4u; r++) load8(4u * Y + r, 0u, g + h, a[r], b[r]);
             for (uint j1 = 0u; j1 < 2u; j1++) {
                 uvec4 lo = uvec4(HALF | (HALF << 16)), hi = lo;
                 acc_pair(a[2u * j1], b[2u * j1], lo, hi);
@@ -314,21 +320,12 @@ void main() {
 // Element g of row y1, slice z1 of the first level (from 2 rows x TAPS_Z slices of the
 // source), stored and returned.
 uvec4 first_level(uint y1, uint z1, uint g) {
-    uint sw = p.src.x >> 2;
     uvec4 lo = uvec4(HALF | (HALF << 16)), hi = lo;
     for (uint k = 0u; k < uint(TAPS_Z); k++) {
         for (uint j = 0u; j < 2u; j++) {
-            uint e = ((axis_first(z1, TAPS_Z) + k) * p.src.y + 2u * y1 + j) * sw + 2u * g;
-#if SRC_IMAGE
-            ivec3 q = ivec3(2u * g, 2u * y1 + j, axis_first(z1, TAPS_Z) + k);
-            acc_pair(imageLoad(src_image, q), imageLoad(src_image, q + ivec3(1, 0, 0)), lo, hi);
-#elif WORDS64
-            u64vec4 w = src.texels[e >> 1]; // e is even: inputs 8g .. 8g+7
-            acc_pair(uvec4(unpack32(w.x), unpack32(w.y)), uvec4(unpack32(w.z), unpack32(w.w)),
-                     lo, hi);
-#else
-            acc_pair(src.texels[e], src.texels[e + 1u], lo, hi);
-#endif
+            uvec4 a, b;
+            load8(2u * y1 + j, axis_first(z1, TAPS_Z) + k, g, a, b);
+            acc_pair(a, b, lo, hi);
         }
     }
     uvec4 v = finish(lo, hi);

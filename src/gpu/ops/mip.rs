@@ -130,10 +130,9 @@ pub struct GpuChain {
     pub format: Format,
     /// Level extents.
     pub sizes: Vec<[u32; 3]>,
-    /// The level buffers of a buffer chain from level `first` on (empty for an image chain).
+    /// The level buffers of a buffer chain, from level 1 on where the base is `base_image`
+    /// (empty for an image chain).
     levels: Vec<Buffer>,
-    /// The first level in `levels`: 1 where the base is `base_image`, else 0.
-    first: usize,
     /// The packed base of a buffer chain whose first step reads it (`SRC_IMAGE`).
     base_image: Option<Image>,
     /// The level images of an image chain (empty for a buffer chain).
@@ -173,23 +172,10 @@ pub fn prepare(gpu: &Gpu, base: &Level, levels: u32, opts: &MipOptions) -> OpRes
         opts,
     };
     let base_image = if plan.image_base(base.size, sizes.len()) {
-        let desc = ImageDesc {
-            name: "mip level 0 (packed)".into(),
-            dim: if base.is_2d() {
-                ImageDim::D2
-            } else {
-                ImageDim::D3
-            },
-            extent: packed_extent(base.size),
-            format: vk::Format::R32G32B32A32_UINT,
-            mip_levels: 1,
-            usage: vk::ImageUsageFlags::STORAGE,
-        };
-        Some(gpu.create_image_filled(&desc, |out| pack_rows(base.size, &base.data, out))?)
+        Some(upload_packed_base(gpu, base)?)
     } else {
         None
     };
-    let first = base_image.is_some() as usize;
     let mut level_bufs = Vec::new();
     if base_image.is_none() {
         let mut padded = base.data.clone();
@@ -236,7 +222,6 @@ pub fn prepare(gpu: &Gpu, base: &Level, levels: u32, opts: &MipOptions) -> OpRes
         format,
         sizes,
         levels: level_bufs,
-        first,
         base_image,
         images: Vec::new(),
         steps,
@@ -301,28 +286,43 @@ fn unpack_rows(size: [u32; 3], packed: &[u8]) -> Vec<u8> {
         .collect()
 }
 
+/// The packed storage image of level `k` of a chain whose base is `dim` (a volume's levels stay
+/// 3D down to one texel): R32G32B32A32_UINT, four RGBA8 texels a texel ([`pack_rows`]).
+fn packed_desc(k: usize, dim: ImageDim, size: [u32; 3]) -> ImageDesc {
+    ImageDesc {
+        name: format!("mip level {k}"),
+        dim,
+        extent: packed_extent(size),
+        format: vk::Format::R32G32B32A32_UINT,
+        mip_levels: 1,
+        usage: vk::ImageUsageFlags::STORAGE,
+    }
+}
+
+/// The dimension of a chain's images from its base.
+fn chain_dim(base: &Level) -> ImageDim {
+    if base.is_2d() {
+        ImageDim::D2
+    } else {
+        ImageDim::D3
+    }
+}
+
+/// `base` as its packed image, its rows padded straight into the staging buffer (no host copy
+/// of the level).
+fn upload_packed_base(gpu: &Gpu, base: &Level) -> OpResult<Image> {
+    let desc = packed_desc(0, chain_dim(base), base.size);
+    Ok(gpu.create_image_filled(&desc, |out| pack_rows(base.size, &base.data, out))?)
+}
+
 /// An image chain: every level an R32G32B32A32_UINT storage image of packed texels, four
 /// RGBA8 texels each (their bytes as they are, rows padded: [`pack_rows`]), the base uploaded,
 /// one `mip_image.comp` dispatch per level, four outputs an invocation.
 fn prepare_images(gpu: &Gpu, base: &Level, sizes: Vec<[u32; 3]>) -> OpResult<GpuChain> {
-    let dim = if base.is_2d() {
-        ImageDim::D2
-    } else {
-        ImageDim::D3
-    };
-    let desc = |k: usize| ImageDesc {
-        name: format!("mip level {k}"),
-        dim,
-        extent: packed_extent(sizes[k]),
-        format: vk::Format::R32G32B32A32_UINT,
-        mip_levels: 1,
-        usage: vk::ImageUsageFlags::STORAGE,
-    };
-    // The base's rows padded straight into the staging buffer (no host copy of the level).
-    let mut images =
-        vec![gpu.create_image_filled(&desc(0), |out| pack_rows(base.size, &base.data, out))?];
-    for k in 1..sizes.len() {
-        images.push(gpu.create_image(&desc(k))?);
+    let dim = chain_dim(base);
+    let mut images = vec![upload_packed_base(gpu, base)?];
+    for (k, &size) in sizes.iter().enumerate().skip(1) {
+        images.push(gpu.create_image(&packed_desc(k, dim, size))?);
     }
     let mut steps = Vec::new();
     for w in sizes.windows(2) {
@@ -341,7 +341,6 @@ fn prepare_images(gpu: &Gpu, base: &Level, sizes: Vec<[u32; 3]>) -> OpResult<Gpu
         format: Format::Rgba8,
         sizes,
         levels: Vec::new(),
-        first: 0,
         base_image: None,
         images,
         steps,
@@ -835,9 +834,9 @@ impl GpuChain {
         Ok(stats.gpu_ns.unwrap_or(stats.wall.as_secs_f64() * 1e9))
     }
 
-    /// Level `k`'s buffer (`None` for a base kept as `base_image`).
+    /// Level `k`'s buffer (none for a base kept as `base_image`).
     fn buffer(&self, k: usize) -> OpResult<&Buffer> {
-        k.checked_sub(self.first)
+        k.checked_sub(self.base_image.is_some() as usize)
             .and_then(|i| self.levels.get(i))
             .ok_or_else(|| OpError::invalid("mip", format!("level {k} has no buffer")))
     }
